@@ -1,1 +1,73 @@
-//! plumb-excitation
+//! plumb-excitation: the inputs of a seismic-control study.
+//!
+//! - [`Record`]: ground-motion records (PEER NGA `.AT2`, plain text) in m/s^2, PGA scaling,
+//!   linear resampling, time windows. The project's records ship in the top-level `records/`
+//!   folder (see its README for provenance); [`default_record`] is El Centro 1940 N-S.
+//! - [`stochastic`]: Kanai-Tajimi and Clough-Penzien filtered white noise, amplitude envelopes,
+//!   band-limited white noise, harmonic and swept-sine inputs, all reproducible from a seed.
+//! - [`uncertainty`]: the unmodelled-dynamics input f(t), bounded random alternatives, sensor
+//!   noise, and seeded parameter samples (mass, stiffness, damping factors).
+//! - [`spectral`]: power spectral density estimates (periodogram, Welch) in the PSD convention
+//!   of [`stochastic`].
+//!
+//! All random generators use `rand_chacha::ChaCha20Rng`; a result depends only on the seed (and,
+//! for indexed draws, the index), never on the thread or on the order of calls.
+
+mod error;
+mod fft;
+mod read;
+mod record;
+mod rng;
+mod small;
+pub mod spectral;
+pub mod stochastic;
+pub mod uncertainty;
+
+use std::path::PathBuf;
+
+pub use error::{ParameterError, RecordError};
+pub use read::ReadOptions;
+pub use record::{Record, Units, G};
+
+/// File name of the default earthquake: El Centro 1940 N-S (Imperial Valley-02, El Centro
+/// Array #9, component 180), PGA 0.2808 g, 5372 points at 0.01 s; in the `records/` folder.
+pub const DEFAULT_RECORD: &str = "RSN6_IMPVALL_ELC180.AT2";
+
+/// The names of the records shipped in `records/`.
+pub const SHIPPED_RECORDS: [&str; 7] = [
+    "RSN6_IMPVALL_ELC180.AT2",
+    "RSN6_IMPVALL_ELC270.AT2",
+    "RSN6_IMPVALL_ELC-UP.AT2",
+    "elcentro_chopra.csv",
+    "RSN753_LOMAP_CLS000.AT2",
+    "RSN77_SFERN_PUL164.AT2",
+    "RSN1690_NORTH_SYL360.AT2",
+];
+
+const DEFAULT_RECORD_TEXT: &str = include_str!("../../../records/RSN6_IMPVALL_ELC180.AT2");
+
+/// The folder of the shipped records: `$PLUMB_RECORDS_DIR` if set, else the workspace's
+/// `records/` (located at compile time from this crate's manifest).
+pub fn records_dir() -> PathBuf {
+    if let Some(dir) = std::env::var_os("PLUMB_RECORDS_DIR") {
+        return PathBuf::from(dir);
+    }
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("..")
+        .join("records")
+}
+
+/// Path of a shipped record by file name, in [`records_dir`].
+pub fn shipped_record_path(name: &str) -> PathBuf {
+    records_dir().join(name)
+}
+
+/// The default earthquake, [`DEFAULT_RECORD`] (El Centro 1940 N-S), in m/s^2 at its own 0.01 s
+/// step. Compiled into the library, so it needs no file at run time; `source` is set to its path
+/// in [`records_dir`].
+pub fn default_record() -> Result<Record, RecordError> {
+    let mut r = Record::parse_at2(DEFAULT_RECORD_TEXT, DEFAULT_RECORD, None)?;
+    r.source = Some(shipped_record_path(DEFAULT_RECORD));
+    Ok(r)
+}

@@ -219,6 +219,12 @@ impl ParameterSample {
     pub fn damping_factor(&self) -> f64 {
         if self.damping_factors.is_empty() {
             1.0
+        } else if self
+            .damping_factors
+            .iter()
+            .all(|v| *v == self.damping_factors[0])
+        {
+            self.damping_factors[0]
         } else {
             self.damping_factors.iter().sum::<f64>() / self.damping_factors.len() as f64
         }

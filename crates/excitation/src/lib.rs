@@ -10,6 +10,26 @@
 //! - [`spectral`]: power spectral density estimates (periodogram, Welch) in the PSD convention
 //!   of [`stochastic`].
 //!
+//! ```
+//! use plumb_excitation::stochastic::{kanai_tajimi, Envelope, FilteredNoiseOptions, KanaiTajimi, TimeGrid};
+//! use plumb_excitation::uncertainty::UnmodelledInput;
+//! use plumb_excitation::{default_record, G};
+//!
+//! // El Centro 1940 N-S in m/s^2, scaled to 0.4 g
+//! let elc = default_record()?.scaled_to_pga(0.4 * G)?;
+//! // the seed paper's f(t) = 0.02 sin(10 t) on the same samples
+//! let f = UnmodelledInput::seed_paper().sample(elc.grid())?;
+//! assert_eq!(f.len(), elc.len());
+//! // a 20 s Kanai-Tajimi motion with a Saragoni-Hart envelope, seed 7, then scaled to 0.3 g
+//! let opts = FilteredNoiseOptions {
+//!     envelope: Envelope::saragoni_hart_boore(0.2, 0.05, 20.0)?,
+//!     ..Default::default()
+//! };
+//! let kt = kanai_tajimi(&KanaiTajimi::firm_soil(1.0), TimeGrid::new(0.01, 20.0)?, &opts, 7)?;
+//! let kt = kt.scaled_to_pga(0.3 * G)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! All random generators use `rand_chacha::ChaCha20Rng`; a result depends only on the seed (and,
 //! for indexed draws, the index), never on the thread or on the order of calls.
 

@@ -164,6 +164,29 @@ fn parse_num(token: &str) -> Num {
     }
 }
 
+/// Splits fixed-width E-format fields written without a separating blank, such as
+/// `-.1234E-02-.5678E-03`, at each sign that follows a digit or a point. None unless every
+/// piece is a finite number and there are at least two.
+fn split_glued(token: &str) -> Option<Vec<f64>> {
+    let b = token.as_bytes();
+    let mut cuts = vec![0];
+    for i in 1..b.len() {
+        if (b[i] == b'-' || b[i] == b'+') && (b[i - 1].is_ascii_digit() || b[i - 1] == b'.') {
+            cuts.push(i);
+        }
+    }
+    if cuts.len() < 2 {
+        return None;
+    }
+    cuts.push(b.len());
+    cuts.windows(2)
+        .map(|w| match parse_num(&token[w[0]..w[1]]) {
+            Num::Ok(v) => Some(v),
+            _ => None,
+        })
+        .collect()
+}
+
 fn at2_units(line: &str) -> Option<Units> {
     let upper = line.to_ascii_uppercase();
     if upper.contains("VELOCITY") || upper.contains("DISPLACEMENT") {
@@ -295,13 +318,27 @@ fn parse_at2(text: &str, path: &Path, units: Option<Units>) -> Result<Record, Re
                         excess_line = Some(lineno);
                     }
                 }
-                Num::NonNumeric => {
-                    return Err(RecordError::NonNumeric {
-                        path: path.to_path_buf(),
-                        line: lineno,
-                        token: token.to_string(),
-                    })
-                }
+                Num::NonNumeric => match split_glued(token) {
+                    // fixed-width fields that touch: "-.1234E-02-.5678E-03"
+                    Some(parts) => {
+                        for v in parts {
+                            found += 1;
+                            last_data_line = lineno;
+                            if found <= npts {
+                                values.push(v * scale);
+                            } else if excess_line.is_none() {
+                                excess_line = Some(lineno);
+                            }
+                        }
+                    }
+                    None => {
+                        return Err(RecordError::NonNumeric {
+                            path: path.to_path_buf(),
+                            line: lineno,
+                            token: token.to_string(),
+                        })
+                    }
+                },
                 Num::NonFinite => {
                     return Err(RecordError::NonFinite {
                         path: path.to_path_buf(),

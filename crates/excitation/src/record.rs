@@ -112,6 +112,14 @@ impl Record {
         (0..self.len()).map(|k| k as f64 * self.dt).collect()
     }
 
+    /// The record's time grid (for generating f(t), noise, ... on the same samples).
+    pub fn grid(&self) -> crate::stochastic::TimeGrid {
+        crate::stochastic::TimeGrid {
+            dt: self.dt,
+            n: self.len(),
+        }
+    }
+
     /// Time of the last sample, (len - 1) dt, s.
     pub fn duration(&self) -> f64 {
         self.len().saturating_sub(1) as f64 * self.dt

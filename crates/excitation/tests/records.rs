@@ -123,6 +123,19 @@ fn at2_size_line_variants() {
             assert!((a - w).abs() < 1e-15);
         }
     }
+    // fixed-width fields that touch
+    let p = dir.write(
+        "glued.AT2",
+        &at2(
+            "NPTS= 4, DT= .01 SEC",
+            "  .1000000E-01-.2000000E-01\n  .3000000E-01 -.4000000E-01\n",
+        ),
+    );
+    let r = Record::read_at2(&p).unwrap();
+    assert_eq!(
+        r.accel_mps2,
+        [0.01, -0.02, 0.03, -0.04].map(|v| v * G).to_vec()
+    );
     // cm/s^2 and m/s^2 units lines, and a units override
     let p = dir.write(
         "cm.AT2",

@@ -50,6 +50,16 @@ impl Units {
     }
 }
 
+impl std::fmt::Display for Units {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Units::G => "g",
+            Units::Mps2 => "m/s^2",
+            Units::Cmps2 => "cm/s^2",
+        })
+    }
+}
+
 /// A ground acceleration sampled at a uniform step, the first sample at t = 0.
 ///
 /// Between samples the record is taken as linear (the hold plumb's exact simulator assumes).

@@ -440,6 +440,9 @@ fn units_conversions() {
     assert_eq!(Units::parse("gal"), Some(Units::Cmps2));
     assert_eq!(Units::parse("g"), Some(Units::G));
     assert_eq!(Units::parse("cm/s"), None);
+    for u in [Units::G, Units::Mps2, Units::Cmps2] {
+        assert_eq!(Units::parse(&u.to_string()), Some(u));
+    }
     let r = Record::new("x", 0.01, vec![G, -2.0 * G]).unwrap();
     assert_eq!(r.in_units(Units::G), vec![1.0, -2.0]);
     assert!(Record::new("bad", 0.01, vec![1.0, f64::NAN]).is_err());

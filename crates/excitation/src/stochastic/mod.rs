@@ -1,4 +1,4 @@
-//! Stochastic ground motion and deterministic test inputs, each returned as a [`Record`].
+//! Stochastic ground motion and deterministic test inputs, each returned as a [`Record`](crate::Record).
 //!
 //! # PSD convention
 //!

@@ -91,6 +91,40 @@ fn kanai_tajimi_exact_matches_its_psd() {
     assert!((var / k.variance() - 1.0).abs() < 0.05);
 }
 
+/// At a coarse step (Nyquist 63 rad/s) the exact scheme follows the *aliased* spectrum, as the
+/// samples of the continuous process must; the unaliased S(omega) is off near Nyquist.
+#[test]
+fn kanai_tajimi_exact_at_coarse_step_follows_the_aliased_spectrum() {
+    let dt = 0.05;
+    let grid = TimeGrid::with_len(dt, 2048).unwrap();
+    let recs: Vec<Record> = (0..60)
+        .map(|s| kanai_tajimi(&kt(), grid, &Default::default(), 6000 + s).unwrap())
+        .collect();
+    let est = ensemble_psd(&recs, 256);
+    let k = kt();
+    let bands = [
+        (2.0, 10.0),
+        (10.0, 20.0),
+        (20.0, 35.0),
+        (35.0, 50.0),
+        (50.0, 62.0),
+    ];
+    let worst = band_errors(&est, &|w| aliased(&k, w, dt), &bands, "KT exact dt=0.05");
+    assert!(worst < TOL);
+    let (m, _) = est.band_mean(50.0, 62.0);
+    let (plain, nb) = (
+        est.omega_rad_s
+            .iter()
+            .filter(|w| **w >= 50.0 && **w <= 62.0)
+            .map(|w| k.psd(*w))
+            .sum::<f64>(),
+        est.band_mean(50.0, 62.0).1,
+    );
+    let plain = plain / nb as f64;
+    println!("KT exact dt=0.05: 50-62 rad/s estimate {m:.3e}, unaliased S {plain:.3e}");
+    assert!(m / plain > 1.3, "aliasing visible near Nyquist");
+}
+
 #[test]
 fn kanai_tajimi_fine_step_matches_its_psd() {
     let grid = TimeGrid::with_len(0.01, 4096).unwrap();

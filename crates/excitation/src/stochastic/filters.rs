@@ -410,3 +410,54 @@ impl Filter {
         Ok(out)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Van Loan pair (Phi, Qd) and the continuous Lyapunov solution P must satisfy the
+    /// discrete Lyapunov equation P = Phi P Phi' + Qd: two independent routes to the same law.
+    #[test]
+    fn van_loan_discretisation_preserves_the_stationary_covariance() {
+        let cp = CloughPenzien::firm_soil(0.3);
+        let f = cp.filter();
+        let n = f.n;
+        for dt in [0.001, 0.01, 0.05, 0.2] {
+            let m = 2 * n;
+            let q = f.noise_cov(cp.s0);
+            let mut big = small::zeros(m);
+            for i in 0..n {
+                for j in 0..n {
+                    big[i * m + j] = -f.a[i * n + j] * dt;
+                    big[i * m + n + j] = q[i * n + j] * dt;
+                    big[(n + i) * m + n + j] = f.a[j * n + i] * dt;
+                }
+            }
+            let e = small::expm(&big, m);
+            let mut f12 = small::zeros(n);
+            let mut f22 = small::zeros(n);
+            for i in 0..n {
+                for j in 0..n {
+                    f12[i * n + j] = e[i * m + n + j];
+                    f22[i * n + j] = e[(n + i) * m + n + j];
+                }
+            }
+            let phi = small::transpose(&f22, n);
+            let qd = small::mul(&phi, &f12, n);
+            // Phi against exp(A dt) computed directly
+            let a_dt: small::M = f.a.iter().map(|v| v * dt).collect();
+            let phi2 = small::expm(&a_dt, n);
+            let p = f.stationary_cov(cp.s0).unwrap();
+            let ppp = small::mul(&small::mul(&phi, &p, n), &small::transpose(&phi, n), n);
+            let scale = p.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+            let mut res = 0.0f64;
+            let mut dphi = 0.0f64;
+            for i in 0..n * n {
+                res = res.max((ppp[i] + qd[i] - p[i]).abs());
+                dphi = dphi.max((phi[i] - phi2[i]).abs());
+            }
+            assert!(res < 1e-10 * scale, "dt {dt}: residual {res} vs {scale}");
+            assert!(dphi < 1e-12, "dt {dt}: Phi differs by {dphi}");
+        }
+    }
+}

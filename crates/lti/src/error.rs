@@ -38,4 +38,46 @@ pub enum LtiError {
     /// A numerical kernel (eigenvalues, factorisation, Riccati/Lyapunov solver) failed.
     #[error("numerical failure in {what}: {detail}")]
     Numerical { what: &'static str, detail: String },
+    /// A system that must be asymptotically stable (for a norm) has a pole with Re >= 0.
+    #[error("{what}: the system is not asymptotically stable (largest pole real part {max_real_part:e})")]
+    Unstable {
+        what: &'static str,
+        max_real_part: f64,
+    },
+    /// A matrix that must be inverted is singular or too ill-conditioned, judged by its
+    /// reciprocal condition number `rcond` (smallest over largest singular value).
+    #[error("{what} is singular or ill-conditioned (reciprocal condition {rcond:e} below {threshold:e})")]
+    Singular {
+        what: &'static str,
+        rcond: f64,
+        threshold: f64,
+    },
+    /// An index into the inputs or outputs is out of range.
+    #[error("{what}: index {index} out of range for {len} signals")]
+    Index {
+        what: &'static str,
+        index: usize,
+        len: usize,
+    },
+    /// A scalar argument is out of its admissible range (sampling time, tolerance, ...).
+    #[error("invalid argument {what} = {value:e}: {expected}")]
+    InvalidArgument {
+        what: &'static str,
+        value: f64,
+        expected: &'static str,
+    },
+    /// A norm is infinite: the H2 norm of a system with D != 0.
+    #[error("{what} is infinite: {reason}")]
+    Infinite {
+        what: &'static str,
+        reason: &'static str,
+    },
+    /// An iteration did not converge within its iteration budget.
+    #[error("{what} did not converge in {iterations} iterations (bracket [{lower:e}, {upper:e}])")]
+    Convergence {
+        what: &'static str,
+        iterations: usize,
+        lower: f64,
+        upper: f64,
+    },
 }

@@ -1,0 +1,53 @@
+//! The H2 norm from the controllability Gramian.
+//!
+//! For a stable, strictly proper G, `||G||_2^2 = trace(C P C')` where `A P + P A' + B B' = 0`
+//! (K. Zhou, J. C. Doyle, K. Glover, *Robust and Optimal Control*, 1996, Lemma 4.4). The
+//! Lyapunov equation is solved by `plumb_riccati::lyap` on the balanced system (SLICOT
+//! TB01ID state scaling), which leaves the norm unchanged.
+
+use crate::balance::balance_system;
+use crate::{LtiError, StateSpace};
+
+impl StateSpace {
+    /// The H2 norm `sqrt(trace(C P C'))`. Errors with [`LtiError::Infinite`] when D is not
+    /// zero and with [`LtiError::Unstable`] when a pole has `Re >= 0`.
+    pub fn h2_norm(&self) -> Result<f64, LtiError> {
+        if (0..self.d.ncols()).any(|j| (0..self.d.nrows()).any(|i| self.d[(i, j)] != 0.0)) {
+            return Err(LtiError::Infinite {
+                what: "H2 norm",
+                reason: "the feedthrough D is not zero",
+            });
+        }
+        if self.nstates() == 0 {
+            return Ok(0.0);
+        }
+        let abscissa = self.spectral_abscissa()?;
+        if abscissa >= 0.0 || abscissa.is_nan() {
+            return Err(LtiError::Unstable {
+                what: "H2 norm",
+                max_real_part: abscissa,
+            });
+        }
+        let (sys, _) = balance_system(self);
+        let bbt = &sys.b * sys.b.transpose();
+        let p =
+            plumb_riccati::lyap(sys.a.as_ref(), bbt.as_ref()).map_err(|e| LtiError::Numerical {
+                what: "H2 norm (Lyapunov equation A P + P A' + B B' = 0)",
+                detail: e.to_string(),
+            })?;
+        let cpc = &(&sys.c * &p) * sys.c.transpose();
+        let mut trace = 0.0;
+        let mut scale = 0.0;
+        for i in 0..cpc.nrows() {
+            trace += cpc[(i, i)];
+            scale += cpc[(i, i)].abs();
+        }
+        if !trace.is_finite() || trace < -1e-8 * scale {
+            return Err(LtiError::Numerical {
+                what: "H2 norm",
+                detail: format!("trace(C P C') = {trace:e} is not a non-negative number"),
+            });
+        }
+        Ok(trace.max(0.0).sqrt())
+    }
+}

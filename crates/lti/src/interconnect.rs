@@ -1,0 +1,340 @@
+//! Interconnections: series, parallel, feedback, the lower linear fractional transformation
+//! and input/output selection (the formulas of K. Zhou, J. C. Doyle, K. Glover, *Robust and
+//! Optimal Control*, 1996, sec. 3.6 and 10.1, written out for direct feedthrough terms).
+//!
+//! Algebraic loops are closed through `(I - D22 Dk)^-1`; the loop is declared ill-posed when
+//! `sigma_min(I - D22 Dk) / max(sigma_max(I - D22 Dk), 1 + ||D22|| ||Dk||)` is below
+//! [`WELL_POSED_RCOND`] (a reciprocal condition number that also counts cancellation: a
+//! scalar loop `1 - d22 k = 1e-13` is ill-posed although a 1x1 matrix has condition 1).
+
+use faer::{Mat, MatRef};
+
+use crate::util::{blocks, checked_solve, eye, sigma_max};
+use crate::{LtiError, StateSpace};
+
+/// Reciprocal condition number below which a feedback loop `I - D22 Dk` is declared
+/// ill-posed (singular); see the module documentation for the measure.
+pub const WELL_POSED_RCOND: f64 = 1e-10;
+
+fn with_names(mut sys: StateSpace, inputs: Vec<String>, outputs: Vec<String>) -> StateSpace {
+    debug_assert_eq!(inputs.len(), sys.ninputs());
+    debug_assert_eq!(outputs.len(), sys.noutputs());
+    sys.input_names = inputs;
+    sys.output_names = outputs;
+    sys
+}
+
+fn dim_err(what: &'static str, er: usize, ec: usize, r: usize, c: usize) -> LtiError {
+    LtiError::Dimension {
+        what,
+        expected_rows: er,
+        expected_cols: ec,
+        rows: r,
+        cols: c,
+    }
+}
+
+impl StateSpace {
+    /// Series connection `next ∘ self`: the outputs of `self` drive the inputs of `next`
+    /// (transfer matrix `G_next(s) G_self(s)`). The state is `[x_self; x_next]`; input names
+    /// are those of `self`, output names those of `next`.
+    pub fn series(&self, next: &StateSpace) -> Result<StateSpace, LtiError> {
+        if next.ninputs() != self.noutputs() {
+            return Err(dim_err(
+                "series: inputs of `next` vs outputs of `self`",
+                self.noutputs(),
+                1,
+                next.ninputs(),
+                1,
+            ));
+        }
+        let (n1, n2) = (self.nstates(), next.nstates());
+        let (m, p) = (self.ninputs(), next.noutputs());
+        let b2c1 = &next.b * &self.c;
+        let b2d1 = &next.b * &self.d;
+        let d2c1 = &next.d * &self.c;
+        let a = blocks(
+            &[n1, n2],
+            &[n1, n2],
+            &[
+                &[Some(self.a.as_ref()), None],
+                &[Some(b2c1.as_ref()), Some(next.a.as_ref())],
+            ],
+        );
+        let b = blocks(
+            &[n1, n2],
+            &[m],
+            &[&[Some(self.b.as_ref())], &[Some(b2d1.as_ref())]],
+        );
+        let c = blocks(
+            &[p],
+            &[n1, n2],
+            &[&[Some(d2c1.as_ref()), Some(next.c.as_ref())]],
+        );
+        let d = &next.d * &self.d;
+        let sys = StateSpace::new(a, b, c, d)?;
+        Ok(with_names(
+            sys,
+            self.input_names.clone(),
+            next.output_names.clone(),
+        ))
+    }
+
+    /// Parallel connection `G_self + G_other` (same inputs, outputs summed). State
+    /// `[x_self; x_other]`; names are those of `self`.
+    pub fn parallel(&self, other: &StateSpace) -> Result<StateSpace, LtiError> {
+        if other.ninputs() != self.ninputs() || other.noutputs() != self.noutputs() {
+            return Err(dim_err(
+                "parallel: `other` (outputs x inputs)",
+                self.noutputs(),
+                self.ninputs(),
+                other.noutputs(),
+                other.ninputs(),
+            ));
+        }
+        let (n1, n2) = (self.nstates(), other.nstates());
+        let (m, p) = (self.ninputs(), self.noutputs());
+        let a = blocks(
+            &[n1, n2],
+            &[n1, n2],
+            &[
+                &[Some(self.a.as_ref()), None],
+                &[None, Some(other.a.as_ref())],
+            ],
+        );
+        let b = blocks(
+            &[n1, n2],
+            &[m],
+            &[&[Some(self.b.as_ref())], &[Some(other.b.as_ref())]],
+        );
+        let c = blocks(
+            &[p],
+            &[n1, n2],
+            &[&[Some(self.c.as_ref()), Some(other.c.as_ref())]],
+        );
+        let d = &self.d + &other.d;
+        let sys = StateSpace::new(a, b, c, d)?;
+        Ok(with_names(
+            sys,
+            self.input_names.clone(),
+            self.output_names.clone(),
+        ))
+    }
+
+    /// Feedback around `self` through `k`: `u = r + sign * K y` (python-control's
+    /// `feedback(sys, k, sign)`, whose default is `sign = -1`). The closed loop maps `r` to
+    /// the outputs `y` of `self`; its state is `[x_self; x_k]`; names are those of `self`.
+    /// Errors when the algebraic loop `I - sign D_k D` is singular or ill-conditioned.
+    pub fn feedback(&self, k: &StateSpace, sign: f64) -> Result<StateSpace, LtiError> {
+        if !sign.is_finite() {
+            return Err(LtiError::InvalidArgument {
+                what: "feedback sign",
+                value: sign,
+                expected: "a finite number (usually -1 or +1)",
+            });
+        }
+        if k.ninputs() != self.noutputs() || k.noutputs() != self.ninputs() {
+            return Err(dim_err(
+                "feedback: `k` (outputs x inputs)",
+                self.ninputs(),
+                self.noutputs(),
+                k.noutputs(),
+                k.ninputs(),
+            ));
+        }
+        // Feedback is the lower LFT of P = [[G, G], [G, G]]-like plant: write it directly.
+        // u = r + s (Ck xk + Dk y), y = C x + D u  =>  (I - s D Dk) y = C x + D r + s D Ck xk.
+        let (n, nk) = (self.nstates(), k.nstates());
+        let (m, p) = (self.ninputs(), self.noutputs());
+        let sdk = Mat::from_fn(k.noutputs(), k.ninputs(), |i, j| sign * k.d[(i, j)]);
+        let sck = Mat::from_fn(k.noutputs(), nk, |i, j| sign * k.c[(i, j)]);
+        let loop_mat = &eye(p) - &(&self.d * &sdk);
+        // y = Y (C x + D sCk xk + D r)
+        let rhs = blocks(
+            &[p],
+            &[n, nk, m],
+            &[&[
+                Some(self.c.as_ref()),
+                Some((&self.d * &sck).as_ref()),
+                Some(self.d.as_ref()),
+            ]],
+        );
+        let scale = 1.0 + sigma_max(self.d.as_ref(), "D")? * sigma_max(sdk.as_ref(), "Dk")?;
+        let y = checked_solve(
+            loop_mat.as_ref(),
+            rhs.as_ref(),
+            "feedback loop I - sign D Dk",
+            scale,
+            WELL_POSED_RCOND,
+        )?;
+        let (yx, yk, yr) = split3(y.as_ref(), n, nk, m);
+        // u = r + sCk xk + sDk y
+        let ux = &sdk * &yx;
+        let uk = &sck + &(&sdk * &yk);
+        let ur = &eye(m) + &(&sdk * &yr);
+        let a = blocks(
+            &[n, nk],
+            &[n, nk],
+            &[
+                &[
+                    Some((&self.a + &(&self.b * &ux)).as_ref()),
+                    Some((&self.b * &uk).as_ref()),
+                ],
+                &[
+                    Some((&k.b * &yx).as_ref()),
+                    Some((&k.a + &(&k.b * &yk)).as_ref()),
+                ],
+            ],
+        );
+        let b = blocks(
+            &[n, nk],
+            &[m],
+            &[
+                &[Some((&self.b * &ur).as_ref())],
+                &[Some((&k.b * &yr).as_ref())],
+            ],
+        );
+        let c = blocks(&[p], &[n, nk], &[&[Some(yx.as_ref()), Some(yk.as_ref())]]);
+        let sys = StateSpace::new(a, b, c, yr)?;
+        Ok(with_names(
+            sys,
+            self.input_names.clone(),
+            self.output_names.clone(),
+        ))
+    }
+
+    /// Lower linear fractional transformation `F_l(P, K)` of the generalised plant `self`
+    /// (inputs `[w; u]`, outputs `[z; y]`, the last `nmeas` outputs measured and the last `ncon`
+    /// inputs controlled) with the controller `K: y -> u`, closed as `u = K y` (positive
+    /// feedback, the `hinfsyn` convention). D22 is handled: the loop is closed through
+    /// `(I - D22 Dk)^-1`, and an ill-posed loop (reciprocal condition below
+    /// [`WELL_POSED_RCOND`]) is an error. The state is `[x_plant; x_controller]`; the names
+    /// are the plant's w inputs and z outputs.
+    pub fn lft_lower(
+        &self,
+        k: &StateSpace,
+        nmeas: usize,
+        ncon: usize,
+    ) -> Result<StateSpace, LtiError> {
+        let pp = self.partition(nmeas, ncon)?;
+        if k.ninputs() != nmeas || k.noutputs() != ncon {
+            return Err(dim_err(
+                "lft_lower: controller (outputs = ncon x inputs = nmeas)",
+                ncon,
+                nmeas,
+                k.noutputs(),
+                k.ninputs(),
+            ));
+        }
+        let (n, nk) = (self.nstates(), k.nstates());
+        let (nw, nz) = (pp.nw(), pp.nz());
+        // y = Y (C2 x + D22 Ck xk + D21 w), Y = (I - D22 Dk)^-1
+        let loop_mat = &eye(nmeas) - &(&pp.d22 * &k.d);
+        let d22ck = &pp.d22 * &k.c;
+        let rhs = blocks(
+            &[nmeas],
+            &[n, nk, nw],
+            &[&[
+                Some(pp.c2.as_ref()),
+                Some(d22ck.as_ref()),
+                Some(pp.d21.as_ref()),
+            ]],
+        );
+        let scale = 1.0 + sigma_max(pp.d22.as_ref(), "D22")? * sigma_max(k.d.as_ref(), "Dk")?;
+        let y = checked_solve(
+            loop_mat.as_ref(),
+            rhs.as_ref(),
+            "lft_lower loop I - D22 Dk",
+            scale,
+            WELL_POSED_RCOND,
+        )?;
+        let (yx, yk, yw) = split3(y.as_ref(), n, nk, nw);
+        // u = Ck xk + Dk y
+        let ux = &k.d * &yx;
+        let uk = &k.c + &(&k.d * &yk);
+        let uw = &k.d * &yw;
+        let a = blocks(
+            &[n, nk],
+            &[n, nk],
+            &[
+                &[
+                    Some((&pp.a + &(&pp.b2 * &ux)).as_ref()),
+                    Some((&pp.b2 * &uk).as_ref()),
+                ],
+                &[
+                    Some((&k.b * &yx).as_ref()),
+                    Some((&k.a + &(&k.b * &yk)).as_ref()),
+                ],
+            ],
+        );
+        let b = blocks(
+            &[n, nk],
+            &[nw],
+            &[
+                &[Some((&pp.b1 + &(&pp.b2 * &uw)).as_ref())],
+                &[Some((&k.b * &yw).as_ref())],
+            ],
+        );
+        let c = blocks(
+            &[nz],
+            &[n, nk],
+            &[&[
+                Some((&pp.c1 + &(&pp.d12 * &ux)).as_ref()),
+                Some((&pp.d12 * &uk).as_ref()),
+            ]],
+        );
+        let d = &pp.d11 + &(&pp.d12 * &uw);
+        let sys = StateSpace::new(a, b, c, d)?;
+        Ok(with_names(
+            sys,
+            self.input_names[..nw].to_vec(),
+            self.output_names[..nz].to_vec(),
+        ))
+    }
+
+    /// The subsystem with the outputs `rows` (in that order; repeats allowed), keeping
+    /// their names.
+    pub fn select_outputs(&self, rows: &[usize]) -> Result<StateSpace, LtiError> {
+        let p = self.noutputs();
+        if let Some(&bad) = rows.iter().find(|&&r| r >= p) {
+            return Err(LtiError::Index {
+                what: "select_outputs",
+                index: bad,
+                len: p,
+            });
+        }
+        let c = Mat::from_fn(rows.len(), self.nstates(), |i, j| self.c[(rows[i], j)]);
+        let d = Mat::from_fn(rows.len(), self.ninputs(), |i, j| self.d[(rows[i], j)]);
+        let sys = StateSpace::new(self.a.clone(), self.b.clone(), c, d)?;
+        let names = rows.iter().map(|&r| self.output_names[r].clone()).collect();
+        Ok(with_names(sys, self.input_names.clone(), names))
+    }
+
+    /// The subsystem with the inputs `cols` (in that order; repeats allowed), keeping their
+    /// names.
+    pub fn select_inputs(&self, cols: &[usize]) -> Result<StateSpace, LtiError> {
+        let m = self.ninputs();
+        if let Some(&bad) = cols.iter().find(|&&c| c >= m) {
+            return Err(LtiError::Index {
+                what: "select_inputs",
+                index: bad,
+                len: m,
+            });
+        }
+        let b = Mat::from_fn(self.nstates(), cols.len(), |i, j| self.b[(i, cols[j])]);
+        let d = Mat::from_fn(self.noutputs(), cols.len(), |i, j| self.d[(i, cols[j])]);
+        let sys = StateSpace::new(self.a.clone(), b, self.c.clone(), d)?;
+        let names = cols.iter().map(|&c| self.input_names[c].clone()).collect();
+        Ok(with_names(sys, names, self.output_names.clone()))
+    }
+}
+
+/// Splits the columns of `m` into three consecutive blocks of widths `w1`, `w2`, `w3`.
+fn split3(m: MatRef<'_, f64>, w1: usize, w2: usize, w3: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
+    let r = m.nrows();
+    (
+        m.submatrix(0, 0, r, w1).to_owned(),
+        m.submatrix(0, w1, r, w2).to_owned(),
+        m.submatrix(0, w1 + w2, r, w3).to_owned(),
+    )
+}

@@ -1,0 +1,34 @@
+//! Poles (eigenvalues of A, by faer's real Schur/QR eigenvalue solver) and stability.
+
+use faer::c64;
+
+use crate::{LtiError, StateSpace};
+
+impl StateSpace {
+    /// The poles of the system: the eigenvalues of A (complex pairs adjacent), in the order
+    /// the eigenvalue solver returns them.
+    pub fn poles(&self) -> Result<Vec<c64>, LtiError> {
+        if self.nstates() == 0 {
+            return Ok(Vec::new());
+        }
+        self.a.eigenvalues().map_err(|e| LtiError::Numerical {
+            what: "poles (eigenvalues of A)",
+            detail: format!("{e:?}"),
+        })
+    }
+
+    /// The largest real part of the poles (`-inf` for a static gain).
+    pub fn spectral_abscissa(&self) -> Result<f64, LtiError> {
+        Ok(self
+            .poles()?
+            .iter()
+            .map(|p| p.re)
+            .fold(f64::NEG_INFINITY, f64::max))
+    }
+
+    /// True when every pole has a strictly negative real part (asymptotic stability). A
+    /// static gain is stable.
+    pub fn is_stable(&self) -> Result<bool, LtiError> {
+        Ok(self.spectral_abscissa()? < 0.0)
+    }
+}

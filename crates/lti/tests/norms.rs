@@ -1,0 +1,306 @@
+//! H-infinity and H2 norms against closed forms, dense frequency sweeps and integrated
+//! impulse responses.
+
+mod common;
+
+use common::*;
+use faer::Mat;
+use plumb_lti::{expm, LtiError, StateSpace};
+
+/// max sigma_max over a log grid, then refined by golden-section search around the best
+/// grid point: an independent (slow) estimate of the H-infinity norm.
+fn sweep_peak(sys: &StateSpace, w_lo: f64, w_hi: f64, npts: usize) -> (f64, f64) {
+    let f = |w: f64| sys.sigma_max_at(w).unwrap();
+    let (l0, l1) = (w_lo.ln(), w_hi.ln());
+    let grid: Vec<f64> = (0..npts)
+        .map(|i| (l0 + (l1 - l0) * i as f64 / (npts - 1) as f64).exp())
+        .collect();
+    let mut best = (f(0.0), 0.0, 0usize);
+    for (i, &w) in grid.iter().enumerate() {
+        let s = f(w);
+        if s > best.0 {
+            best = (s, w, i);
+        }
+    }
+    if best.1 == 0.0 {
+        return (best.0, 0.0);
+    }
+    let i = best.2;
+    let (mut a, mut b) = (grid[i.saturating_sub(1)], grid[(i + 1).min(npts - 1)]);
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..200 {
+        let (x1, x2) = (b - g * (b - a), a + g * (b - a));
+        if f(x1) > f(x2) {
+            b = x2;
+        } else {
+            a = x1;
+        }
+    }
+    let w = 0.5 * (a + b);
+    (f(w).max(best.0), w)
+}
+
+#[test]
+fn hinf_first_order_lag() {
+    for &(k, a) in &[(3.0, 2.0), (1.0, 1e-3), (1e6, 50.0), (2.0, 1e4)] {
+        let sys = StateSpace::new(
+            mat(1, 1, &[-a]),
+            mat(1, 1, &[1.0]),
+            mat(1, 1, &[k]),
+            mat(1, 1, &[0.0]),
+        )
+        .unwrap();
+        let h = sys.hinf_norm().unwrap();
+        let e = (h.norm - k / a).abs() / (k / a);
+        eprintln!(
+            "k/(s+a), k {k}, a {a}: rel err {e:e}, peak w {}, iterations {}",
+            h.peak_frequency, h.iterations
+        );
+        assert!(e < 1e-12, "rel err {e:e}");
+        assert!(h.peak_frequency.abs() < 1e-6 * a);
+        assert!(h.upper_bound >= h.norm);
+    }
+}
+
+#[test]
+fn hinf_lightly_damped_second_order() {
+    for &wn in &[1.0, 37.0] {
+        for &zeta in &[0.5, 0.2, 0.05, 1e-2, 3e-3, 1e-3] {
+            let sys = second_order(zeta, wn);
+            let h = sys.hinf_norm().unwrap();
+            let exact = 1.0 / (2.0 * zeta * (1.0 - zeta * zeta).sqrt());
+            let w_exact = wn * (1.0 - 2.0 * zeta * zeta).sqrt();
+            let e = (h.norm - exact).abs() / exact;
+            let ew = (h.peak_frequency - w_exact).abs() / w_exact;
+            eprintln!(
+                "second order wn {wn} zeta {zeta:e}: norm rel err {e:e}, peak w rel err {ew:e}, iterations {}",
+                h.iterations
+            );
+            assert!(e < 1e-9, "zeta {zeta}: rel err {e:e}");
+            assert!(h.norm <= exact * (1.0 + 1e-13), "norm above the true peak");
+            assert!(ew < 1e-4 * zeta.max(1e-3), "peak frequency off by {ew:e}");
+        }
+    }
+}
+
+#[test]
+fn hinf_mimo_against_dense_sweep() {
+    let mut r = rng(21);
+    for (trial, with_d) in [(0, false), (1, true), (2, false), (3, true)] {
+        let sys = random_stable(&mut r, 7, 3, 2, with_d);
+        let h = sys.hinf_norm().unwrap();
+        let (sw, w) = sweep_peak(&sys, 1e-3, 1e3, 20_000);
+        let e = (h.norm - sw) / sw;
+        eprintln!(
+            "MIMO trial {trial} (D != 0: {with_d}): hinf {:.12e} at {:.6}, sweep {:.12e} at {:.6}, rel diff {e:e}, iterations {}",
+            h.norm, h.peak_frequency, sw, w, h.iterations
+        );
+        assert!(e > -1e-9, "hinf below the sweep: {e:e}");
+        assert!(e < 1e-9, "hinf above the sweep: {e:e}");
+    }
+}
+
+#[test]
+fn hinf_with_feedthrough() {
+    // G = k/(s+a) + d: |G(j w)| between |k/a + d| (w = 0) and |d| (w -> inf)
+    let sys = |k: f64, a: f64, d: f64| {
+        StateSpace::new(
+            mat(1, 1, &[-a]),
+            mat(1, 1, &[1.0]),
+            mat(1, 1, &[k]),
+            mat(1, 1, &[d]),
+        )
+        .unwrap()
+    };
+    let h = sys(2.0, 1.0, 0.5).hinf_norm().unwrap();
+    assert!(
+        (h.norm - 2.5).abs() < 1e-12 * 2.5 && h.peak_frequency.abs() < 1e-6,
+        "{h:?}"
+    );
+    // peak at infinity: k/a = 1, d = -3 -> |G(0)| = 2, |G(inf)| = 3
+    let h = sys(1.0, 1.0, -3.0).hinf_norm().unwrap();
+    assert!((h.norm - 3.0).abs() < 1e-12 * 3.0, "{h:?}");
+    assert!(
+        h.peak_frequency.is_infinite() || h.peak_frequency > 1e6,
+        "{h:?}"
+    );
+    // resonance plus feedthrough against the sweep
+    let mut res = second_order(0.02, 5.0);
+    res.d[(0, 0)] = 0.7;
+    let h = res.hinf_norm().unwrap();
+    let (sw, _) = sweep_peak(&res, 1e-2, 1e2, 20_000);
+    let e = (h.norm - sw) / sw;
+    eprintln!("resonance + D: hinf {} sweep {} rel diff {e:e}", h.norm, sw);
+    assert!(e.abs() < 1e-9);
+}
+
+/// A 5-story shear building (masses 2e5 kg, stiffnesses 1e8 N/m, Rayleigh 5 %), forces in N
+/// at every floor, displacements in m: the badly scaled case the synthesis crate verifies.
+fn shear_building(force_scale: f64) -> StateSpace {
+    let n = 5;
+    let (m, k) = (2e5, 1e8);
+    let mut kk = Mat::<f64>::zeros(n, n);
+    for i in 0..n {
+        kk[(i, i)] = if i + 1 < n { 2.0 * k } else { k };
+        if i + 1 < n {
+            kk[(i, i + 1)] = -k;
+            kk[(i + 1, i)] = -k;
+        }
+    }
+    let minv = 1.0 / m;
+    // Rayleigh damping C = alpha M + beta K, 5 % at about 10 and 60 rad/s
+    let (w1, w2, z) = (10.0, 60.0, 0.05);
+    let beta = 2.0 * z / (w1 + w2);
+    let alpha = beta * w1 * w2;
+    let a = Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+        (true, true) => 0.0,
+        (true, false) => {
+            if i == j - n {
+                1.0
+            } else {
+                0.0
+            }
+        }
+        (false, true) => -minv * kk[(i - n, j)],
+        (false, false) => {
+            -minv * (alpha * m * (if i == j { 1.0 } else { 0.0 }) + beta * kk[(i - n, j - n)])
+        }
+    });
+    let b = Mat::from_fn(2 * n, n + 1, |i, j| {
+        if i < n {
+            0.0
+        } else if j == 0 {
+            -1.0 // ground acceleration
+        } else if i - n == j - 1 {
+            force_scale * minv
+        } else {
+            0.0
+        }
+    });
+    let c = Mat::from_fn(n, 2 * n, |i, j| if i == j { 100.0 } else { 0.0 });
+    StateSpace::new(a, b, c, Mat::zeros(n, n + 1)).unwrap()
+}
+
+#[test]
+fn hinf_badly_scaled_building() {
+    for force_scale in [1.0, 1e6] {
+        let sys = shear_building(force_scale);
+        let h = sys.hinf_norm().unwrap();
+        let (sw, w) = sweep_peak(&sys, 1.0, 300.0, 20_000);
+        let e = (h.norm - sw) / sw;
+        eprintln!(
+            "shear building (force scale {force_scale:e}): hinf {:.12e} at {:.6} rad/s, sweep {:.12e} at {:.6}, rel diff {e:e}, iterations {}",
+            h.norm, h.peak_frequency, sw, w, h.iterations
+        );
+        assert!(e.abs() < 1e-9, "rel diff {e:e}");
+    }
+}
+
+#[test]
+fn hinf_errors() {
+    let unstable = StateSpace::new(
+        mat(1, 1, &[0.5]),
+        mat(1, 1, &[1.0]),
+        mat(1, 1, &[1.0]),
+        mat(1, 1, &[0.0]),
+    )
+    .unwrap();
+    assert!(matches!(
+        unstable.hinf_norm(),
+        Err(LtiError::Unstable { .. })
+    ));
+    let marginal = second_order(0.0, 1.0);
+    assert!(matches!(
+        marginal.hinf_norm(),
+        Err(LtiError::Unstable { .. })
+    ));
+    assert!(matches!(
+        second_order(0.1, 1.0).hinf_norm_tol(0.0),
+        Err(LtiError::InvalidArgument { .. })
+    ));
+    let g = StateSpace::gain(mat(2, 2, &[3.0, 0.0, 0.0, -4.0])).unwrap();
+    assert!((g.hinf_norm().unwrap().norm - 4.0).abs() < 1e-14);
+    // a looser tolerance still brackets the norm
+    let h = second_order(0.01, 1.0).hinf_norm_tol(1e-3).unwrap();
+    let exact = 1.0 / (2.0 * 0.01 * (1.0f64 - 1e-4).sqrt());
+    assert!(h.norm <= exact * (1.0 + 1e-12) && h.norm >= exact * (1.0 - 1e-3));
+}
+
+#[test]
+fn h2_first_order_closed_form() {
+    for &(k, a) in &[(3.0, 2.0), (1.0, 1e-3), (1e3, 40.0)] {
+        let sys = StateSpace::new(
+            mat(1, 1, &[-a]),
+            mat(1, 1, &[1.0]),
+            mat(1, 1, &[k]),
+            mat(1, 1, &[0.0]),
+        )
+        .unwrap();
+        let h2 = sys.h2_norm().unwrap();
+        let exact = (k * k / (2.0 * a)).sqrt();
+        let e = (h2 - exact).abs() / exact;
+        eprintln!("H2 k/(s+a), k {k}, a {a}: rel err {e:e}");
+        assert!(e < 1e-12);
+    }
+    // second order: ||wn^2/(s^2 + 2 zeta wn s + wn^2)||_2^2 = wn / (4 zeta)
+    let (zeta, wn) = (0.05, 7.0);
+    let e = (second_order(zeta, wn).h2_norm().unwrap() - (wn / (4.0 * zeta)).sqrt()).abs();
+    assert!(
+        e < 1e-11 * (wn / (4.0 * zeta)).sqrt(),
+        "second order H2 err {e:e}"
+    );
+}
+
+#[test]
+fn h2_against_integrated_impulse_response() {
+    let mut r = rng(33);
+    let sys = random_stable(&mut r, 6, 2, 3, false);
+    // ||G||_2^2 = int_0^inf ||C e^{At} B||_F^2 dt, by composite Simpson on [0, T]
+    let (dt, steps) = (1e-3, 60_000); // T = 60 s; spectral abscissa <= -0.3 => tail ~ e^{-36}
+    let phi = expm(Mat::from_fn(6, 6, |i, j| sys.a[(i, j)] * dt).as_ref()).unwrap();
+    let mut x = sys.b.clone();
+    let mut integral = 0.0;
+    for k in 0..=steps {
+        let h = &sys.c * &x;
+        let f: f64 = (0..h.ncols())
+            .map(|j| (0..h.nrows()).map(|i| h[(i, j)] * h[(i, j)]).sum::<f64>())
+            .sum();
+        let wgt = if k == 0 || k == steps {
+            1.0
+        } else if k % 2 == 1 {
+            4.0
+        } else {
+            2.0
+        };
+        integral += wgt * f;
+        x = &phi * &x;
+    }
+    integral *= dt / 3.0;
+    let h2 = sys.h2_norm().unwrap();
+    let e = (h2 - integral.sqrt()).abs() / h2;
+    eprintln!(
+        "H2 vs integrated impulse response: {h2:.12e} vs {:.12e}, rel diff {e:e}",
+        integral.sqrt()
+    );
+    assert!(e < 1e-9);
+}
+
+#[test]
+fn h2_errors() {
+    let sys = StateSpace::new(
+        mat(1, 1, &[-1.0]),
+        mat(1, 1, &[1.0]),
+        mat(1, 1, &[1.0]),
+        mat(1, 1, &[0.1]),
+    )
+    .unwrap();
+    assert!(matches!(sys.h2_norm(), Err(LtiError::Infinite { .. })));
+    let sys = StateSpace::new(
+        mat(1, 1, &[1.0]),
+        mat(1, 1, &[1.0]),
+        mat(1, 1, &[1.0]),
+        mat(1, 1, &[0.0]),
+    )
+    .unwrap();
+    assert!(matches!(sys.h2_norm(), Err(LtiError::Unstable { .. })));
+}

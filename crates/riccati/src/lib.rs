@@ -1,1 +1,134 @@
-//! plumb-riccati
+//! plumb-riccati: real Schur forms, Lyapunov and Sylvester equations and continuous algebraic
+//! Riccati equations on faer.
+//!
+//! - [`care`], [`care_with`], [`care_lqr`]: the stabilising solution of
+//!   `A'X + XA - XGX + Q = 0` (G, Q symmetric, either possibly indefinite, as in the
+//!   H-infinity X and Y equations), by the ordered Schur method (Laub 1979) or the matrix sign
+//!   function (Roberts 1980, Byers 1987), each refined by Newton steps; see [`care`](mod@care).
+//! - [`lyap`]: `A X + X A' + Q = 0`; [`sylvester`]: `A X + X B + C = 0`, by Bartels-Stewart
+//!   on the real Schur form (default) or by the matrix sign function (stable A, B only).
+//! - [`schur`]: the real Schur form with reordering (LAPACK dlahqr / dtrexc / dlaexc).
+
+// `!(x < y)` is deliberate throughout: it is true for NaN. Index loops mirror LAPACK.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
+mod balance;
+mod bartels_stewart;
+mod care;
+mod care_schur;
+mod dense;
+mod error;
+pub mod schur;
+mod sign;
+mod small;
+mod sylvester_sign;
+
+pub use care::{care, care_lqr, care_lqr_with, care_with, Care, CareLqr, CareMethod, CareOptions};
+pub use error::RiccatiError;
+
+use faer::{Mat, MatRef};
+
+use dense::{check_finite, check_shape, check_square};
+
+/// Method for [`lyap_with`] and [`sylvester_with`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SylvesterMethod {
+    /// Bartels-Stewart on the real Schur forms (any A, B with `lambda_i(A) + lambda_j(B) != 0`).
+    #[default]
+    BartelsStewart,
+    /// Matrix sign function of `[[A, C], [0, -B]]` (A and B must both be stable).
+    Sign,
+}
+
+/// Solves the Lyapunov equation `A X + X A' + Q = 0`.
+///
+/// The solution is unique when no two eigenvalues of A sum to zero; for symmetric Q it is
+/// symmetric (and returned exactly symmetric).
+pub fn lyap(a: MatRef<f64>, q: MatRef<f64>) -> Result<Mat<f64>, RiccatiError> {
+    let n = check_square(a, "A")?;
+    check_shape(q, "Q", n, n)?;
+    check_finite(a, "A")?;
+    check_finite(q, "Q")?;
+    lyap_unchecked(a, q)
+}
+
+/// [`lyap`] with a chosen method.
+pub fn lyap_with(
+    a: MatRef<f64>,
+    q: MatRef<f64>,
+    method: SylvesterMethod,
+) -> Result<Mat<f64>, RiccatiError> {
+    let n = check_square(a, "A")?;
+    check_shape(q, "Q", n, n)?;
+    check_finite(a, "A")?;
+    check_finite(q, "Q")?;
+    match method {
+        SylvesterMethod::BartelsStewart => lyap_unchecked(a, q),
+        SylvesterMethod::Sign => {
+            let x = sylvester_sign::sylvester_sign(a, a.transpose(), q)?;
+            Ok(symmetrise_if(q, x))
+        }
+    }
+}
+
+/// [`sylvester`] with a chosen method.
+pub fn sylvester_with(
+    a: MatRef<f64>,
+    b: MatRef<f64>,
+    c: MatRef<f64>,
+    method: SylvesterMethod,
+) -> Result<Mat<f64>, RiccatiError> {
+    let n = check_square(a, "A")?;
+    let m = check_square(b, "B")?;
+    check_shape(c, "C", n, m)?;
+    check_finite(a, "A")?;
+    check_finite(b, "B")?;
+    check_finite(c, "C")?;
+    if n == 0 || m == 0 {
+        return Ok(Mat::zeros(n, m));
+    }
+    match method {
+        SylvesterMethod::BartelsStewart => bartels_stewart::sylvester_bs(a, b, c),
+        SylvesterMethod::Sign => sylvester_sign::sylvester_sign(a, b, c),
+    }
+}
+
+fn symmetrise_if(q: MatRef<f64>, x: Mat<f64>) -> Mat<f64> {
+    if dense::asymmetry(q) == 0.0 {
+        dense::symmetrised(x.as_ref())
+    } else {
+        x
+    }
+}
+
+/// Solves the Sylvester equation `A X + X B + C = 0` (A n x n, B m x m, C n x m).
+///
+/// The solution is unique when `lambda_i(A) + lambda_j(B) != 0` for all i, j.
+pub fn sylvester(a: MatRef<f64>, b: MatRef<f64>, c: MatRef<f64>) -> Result<Mat<f64>, RiccatiError> {
+    let n = check_square(a, "A")?;
+    let m = check_square(b, "B")?;
+    check_shape(c, "C", n, m)?;
+    check_finite(a, "A")?;
+    check_finite(b, "B")?;
+    check_finite(c, "C")?;
+    sylvester_unchecked(a, b, c)
+}
+
+pub(crate) fn sylvester_unchecked(
+    a: MatRef<f64>,
+    b: MatRef<f64>,
+    c: MatRef<f64>,
+) -> Result<Mat<f64>, RiccatiError> {
+    if a.nrows() == 0 || b.nrows() == 0 {
+        return Ok(Mat::zeros(a.nrows(), b.nrows()));
+    }
+    bartels_stewart::sylvester_bs(a, b, c)
+}
+
+pub(crate) fn lyap_unchecked(a: MatRef<f64>, q: MatRef<f64>) -> Result<Mat<f64>, RiccatiError> {
+    if a.nrows() == 0 {
+        return Ok(Mat::zeros(0, 0));
+    }
+    let x = bartels_stewart::lyap_bs(a, q)?;
+    Ok(symmetrise_if(q, x))
+}

@@ -1,0 +1,388 @@
+//! The continuous algebraic Riccati equation `A'X + XA - XGX + Q = 0` (G, Q symmetric, either
+//! possibly indefinite) and its LQR form.
+//!
+//! Both methods find the stable invariant subspace `[U1; U2]` of the Hamiltonian
+//! `H = [[A, -G], [-Q, -A']]`; the stabilising solution is `X = U2 U1^{-1}`:
+//! - [`CareMethod::Schur`]: ordered real Schur form of H (Laub 1979, "A Schur method for solving
+//!   algebraic Riccati equations", IEEE TAC 24(6), sec. III);
+//! - [`CareMethod::Sign`]: the matrix sign function W = sign(H) (Roberts 1980; Byers 1987
+//!   determinantal scaling), X from the overdetermined system
+//!   `[W12; W22 + I] X = -[W11 + I; W21]` (Gardiner & Laub 1986, "A generalization of the
+//!   matrix-sign-function solution for algebraic Riccati equations", Int. J. Control 44, eq. 15).
+//!
+//! Either result is refined by Newton's method on the Riccati equation (Kleinman 1968, IEEE TAC
+//! 13; Benner & Byers 1998, IEEE TAC 43, "An exact line search method for solving generalized
+//! continuous-time algebraic Riccati equations" for the correction form): with
+//! `Ac = A - G X` and residual `R(X)`, solve `Ac' D + D Ac + R(X) = 0`, `X <- X + D`.
+//!
+//! Before solving, the Hamiltonian is balanced by a symplectic diagonal similarity
+//! `diag(D, D^{-1})` (Benner 2000, "Symplectic balancing of Hamiltonian matrices", SIAM J. Sci.
+//! Comput. 22(5), Alg. 3, without permutations), and X is scaled `X = s X~` so that the norms of
+//! `s G` and `Q / s` agree (Gardiner & Laub 1986, sec. 4; Laub 1979 sec. V remarks on scaling).
+
+use faer::linalg::solvers::SolveLstsq;
+use faer::{c64, Mat, MatRef};
+
+use crate::dense::{
+    care_relative_residual, care_residual, check_finite, check_shape, check_square,
+    check_symmetric, fro, symmetrised,
+};
+use crate::sign::{sign, Structure};
+use crate::RiccatiError;
+
+/// Which algorithm solves the Riccati equation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CareMethod {
+    /// Ordered real Schur form of the Hamiltonian (Laub 1979).
+    Schur,
+    /// Matrix sign function of the Hamiltonian (Roberts 1980, Byers 1987).
+    Sign,
+}
+
+/// Options of [`care_with`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CareOptions {
+    /// Algorithm (default [`CareMethod::Sign`], the faster one by measurement, see the crate docs).
+    pub method: CareMethod,
+    /// Symplectic balancing and X scaling of the Hamiltonian before solving (default true).
+    pub balance: bool,
+    /// Accepted relative asymmetry `||M - M'||_F / ||M||_F` of G and Q (default 1e-10);
+    /// within it, the symmetric parts are used.
+    pub symmetry_tol: f64,
+    /// Hamiltonian eigenvalues with `|Re lambda| / ||H||_F` below this count as on the imaginary
+    /// axis (default 1e-10; ||H|| of the balanced Hamiltonian when balancing).
+    pub axis_tol: f64,
+    /// Maximum number of Newton refinement steps after the direct solve (default 3).
+    pub refine_steps: usize,
+    /// A solution whose relative residual exceeds this is an error
+    /// [`RiccatiError::Inaccurate`] (default 1e-8).
+    pub residual_tol: f64,
+}
+
+impl Default for CareOptions {
+    fn default() -> Self {
+        Self {
+            method: CareMethod::Sign,
+            balance: true,
+            symmetry_tol: 1e-10,
+            axis_tol: 1e-10,
+            refine_steps: 3,
+            residual_tol: 1e-8,
+        }
+    }
+}
+
+/// The stabilising solution of a CARE with its diagnostics.
+#[derive(Debug, Clone)]
+pub struct Care {
+    /// The symmetric stabilising solution X.
+    pub x: Mat<f64>,
+    /// `||A'X + XA - XGX + Q||_F / (||Q||_F + 2||A'X||_F + ||XGX||_F)`.
+    pub residual: f64,
+    /// Eigenvalues of `A - G X` (the stable half of the Hamiltonian's spectrum).
+    pub closed_loop_eigenvalues: Vec<c64>,
+    /// `min |Re lambda(H)| / ||H||_F` (of the balanced Hamiltonian when balancing).
+    pub axis_distance: f64,
+    /// The method that produced X.
+    pub method: CareMethod,
+    /// Newton refinement steps taken.
+    pub refine_steps: usize,
+}
+
+/// The LQR-form solution: X, the gain `K = R^{-1}(B'X + S')` and the underlying [`Care`].
+#[derive(Debug, Clone)]
+pub struct CareLqr {
+    pub x: Mat<f64>,
+    pub k: Mat<f64>,
+    pub care: Care,
+}
+
+/// Solves `A'X + XA - XGX + Q = 0` for the stabilising X with default options.
+pub fn care(a: MatRef<f64>, g: MatRef<f64>, q: MatRef<f64>) -> Result<Care, RiccatiError> {
+    care_with(a, g, q, &CareOptions::default())
+}
+
+/// Solves `A'X + XA - (XB + S) R^{-1} (B'X + S') + Q = 0` (R symmetric positive definite,
+/// S optional cross weight, n x m), returning X and `K = R^{-1}(B'X + S')`, so that
+/// `A - B K` is stable. Reduced to [`care`] with `A - B R^{-1} S'`, `G = B R^{-1} B'`,
+/// `Q - S R^{-1} S'`.
+pub fn care_lqr(
+    a: MatRef<f64>,
+    b: MatRef<f64>,
+    q: MatRef<f64>,
+    r: MatRef<f64>,
+    s: Option<MatRef<f64>>,
+) -> Result<CareLqr, RiccatiError> {
+    care_lqr_with(a, b, q, r, s, &CareOptions::default())
+}
+
+/// [`care_lqr`] with options.
+pub fn care_lqr_with(
+    a: MatRef<f64>,
+    b: MatRef<f64>,
+    q: MatRef<f64>,
+    r: MatRef<f64>,
+    s: Option<MatRef<f64>>,
+    opts: &CareOptions,
+) -> Result<CareLqr, RiccatiError> {
+    let n = check_square(a, "A")?;
+    let m = b.ncols();
+    check_shape(b, "B", n, m)?;
+    check_shape(q, "Q", n, n)?;
+    check_shape(r, "R", m, m)?;
+    for (mat, name) in [(a, "A"), (b, "B"), (q, "Q"), (r, "R")] {
+        check_finite(mat, name)?;
+    }
+    if let Some(s) = s {
+        check_shape(s, "S", n, m)?;
+        check_finite(s, "S")?;
+    }
+    check_symmetric(r, "R", opts.symmetry_tol)?;
+    check_symmetric(q, "Q", opts.symmetry_tol)?;
+    let r = symmetrised(r);
+    let llt = r
+        .llt(faer::Side::Lower)
+        .map_err(|_| RiccatiError::Singular {
+            what: "R is not positive definite".into(),
+        })?;
+    use faer::linalg::solvers::Solve;
+    // R^{-1} B' and R^{-1} S'
+    let rib = llt.solve(b.transpose());
+    let g = symmetrised((b * &rib).as_ref());
+    let (ar, qr) = match s {
+        Some(s) => {
+            let ris = llt.solve(s.transpose());
+            let ar = a - b * &ris;
+            let qr = symmetrised((q - s * &ris).as_ref());
+            (ar, qr)
+        }
+        None => (a.to_owned(), symmetrised(q)),
+    };
+    let care = care_with(ar.as_ref(), g.as_ref(), qr.as_ref(), opts)?;
+    let mut rhs = b.transpose() * &care.x;
+    if let Some(s) = s {
+        rhs += s.transpose();
+    }
+    let k = llt.solve(&rhs);
+    Ok(CareLqr {
+        x: care.x.clone(),
+        k,
+        care,
+    })
+}
+
+/// Solves `A'X + XA - XGX + Q = 0` for the stabilising X.
+pub fn care_with(
+    a: MatRef<f64>,
+    g: MatRef<f64>,
+    q: MatRef<f64>,
+    opts: &CareOptions,
+) -> Result<Care, RiccatiError> {
+    let n = check_square(a, "A")?;
+    check_shape(g, "G", n, n)?;
+    check_shape(q, "Q", n, n)?;
+    check_finite(a, "A")?;
+    check_finite(g, "G")?;
+    check_finite(q, "Q")?;
+    check_symmetric(g, "G", opts.symmetry_tol)?;
+    check_symmetric(q, "Q", opts.symmetry_tol)?;
+    let g = symmetrised(g);
+    let q = symmetrised(q);
+    if n == 0 {
+        return Ok(Care {
+            x: Mat::zeros(0, 0),
+            residual: 0.0,
+            closed_loop_eigenvalues: vec![],
+            axis_distance: f64::INFINITY,
+            method: opts.method,
+            refine_steps: 0,
+        });
+    }
+
+    // balancing: A~ = D^-1 A D, G~ = s D^-1 G D^-1, Q~ = D Q D / s, X = s D^-1 X~ D^-1
+    let (d, s) = if opts.balance {
+        crate::balance::symplectic_balance(a, g.as_ref(), q.as_ref())
+    } else {
+        (vec![1.0; n], 1.0)
+    };
+    let ab = Mat::from_fn(n, n, |i, j| a[(i, j)] * d[j] / d[i]);
+    let gb = Mat::from_fn(n, n, |i, j| s * g[(i, j)] / (d[i] * d[j]));
+    let qb = Mat::from_fn(n, n, |i, j| q[(i, j)] * d[i] * d[j] / s);
+    let hnorm =
+        (2.0 * fro(ab.as_ref()).powi(2) + fro(gb.as_ref()).powi(2) + fro(qb.as_ref()).powi(2))
+            .sqrt();
+
+    let xb = match opts.method {
+        CareMethod::Sign => solve_sign(ab.as_ref(), gb.as_ref(), qb.as_ref(), hnorm, opts)?,
+        CareMethod::Schur => {
+            crate::care_schur::solve_schur(ab.as_ref(), gb.as_ref(), qb.as_ref(), hnorm, opts)?
+        }
+    };
+    let (xb, steps) = newton_refine(ab.as_ref(), gb.as_ref(), qb.as_ref(), xb, opts.refine_steps);
+
+    let x = Mat::from_fn(n, n, |i, j| s * xb[(i, j)] / (d[i] * d[j]));
+    let x = symmetrised(x.as_ref());
+    check_finite(x.as_ref(), "X").map_err(|_| RiccatiError::NoStabilizingSolution {
+        detail: "the computed X is not finite".into(),
+    })?;
+    let residual = care_relative_residual(a, g.as_ref(), q.as_ref(), x.as_ref());
+
+    // closed loop on the balanced data (same spectrum, better conditioned)
+    let acl = &ab - &gb * &xb;
+    let eigs = acl.eigenvalues().map_err(|_| RiccatiError::Convergence {
+        what: "closed-loop eigenvalues (QR algorithm)",
+        iterations: 0,
+    })?;
+    let min_re = eigs
+        .iter()
+        .map(|l| l.re.abs())
+        .fold(f64::INFINITY, f64::min);
+    let axis_distance = min_re / hnorm.max(f64::MIN_POSITIVE);
+    if axis_distance < opts.axis_tol {
+        return Err(RiccatiError::ImaginaryAxis {
+            distance: axis_distance,
+        });
+    }
+    if let Some(bad) = eigs.iter().find(|l| !(l.re < 0.0)) {
+        return Err(RiccatiError::NoStabilizingSolution {
+            detail: format!(
+                "A - G X has the eigenvalue {:.6e} {:+.6e}i in the closed right half plane",
+                bad.re, bad.im
+            ),
+        });
+    }
+    if !(residual <= opts.residual_tol) {
+        return Err(RiccatiError::Inaccurate {
+            residual,
+            tol: opts.residual_tol,
+        });
+    }
+    Ok(Care {
+        x,
+        residual,
+        closed_loop_eigenvalues: eigs,
+        axis_distance,
+        method: opts.method,
+        refine_steps: steps,
+    })
+}
+
+/// The Hamiltonian `[[A, -G], [-Q, -A']]`.
+pub(crate) fn hamiltonian(a: MatRef<f64>, g: MatRef<f64>, q: MatRef<f64>) -> Mat<f64> {
+    let n = a.nrows();
+    Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+        (true, true) => a[(i, j)],
+        (true, false) => -g[(i, j - n)],
+        (false, true) => -q[(i - n, j)],
+        (false, false) => -a[(j - n, i - n)],
+    })
+}
+
+/// Distance of the Hamiltonian spectrum from the imaginary axis, relative to `hnorm`
+/// (used to explain a failure).
+pub(crate) fn hamiltonian_axis_distance(h: MatRef<f64>, hnorm: f64) -> Option<f64> {
+    let eigs = h.eigenvalues().ok()?;
+    let min_re = eigs
+        .iter()
+        .map(|l| l.re.abs())
+        .fold(f64::INFINITY, f64::min);
+    Some(min_re / hnorm.max(f64::MIN_POSITIVE))
+}
+
+/// Maps a failure of a direct method to ImaginaryAxis when the spectrum explains it.
+pub(crate) fn explain_failure(
+    h: MatRef<f64>,
+    hnorm: f64,
+    opts: &CareOptions,
+    err: RiccatiError,
+) -> RiccatiError {
+    match hamiltonian_axis_distance(h, hnorm) {
+        Some(dist) if dist < opts.axis_tol.max(1e3 * f64::EPSILON) => {
+            RiccatiError::ImaginaryAxis { distance: dist }
+        }
+        _ => err,
+    }
+}
+
+/// Sign-function solve on (already balanced) data.
+fn solve_sign(
+    a: MatRef<f64>,
+    g: MatRef<f64>,
+    q: MatRef<f64>,
+    hnorm: f64,
+    opts: &CareOptions,
+) -> Result<Mat<f64>, RiccatiError> {
+    let n = a.nrows();
+    let h = hamiltonian(a, g, q);
+    let (w, _iters) = match sign(h.as_ref(), Structure::Hamiltonian) {
+        Ok(r) => r,
+        Err(e) => return Err(explain_failure(h.as_ref(), hnorm, opts, e)),
+    };
+    // [W12; W22 + I] X = -[W11 + I; W21]
+    let lhs = Mat::from_fn(2 * n, n, |i, j| {
+        if i < n {
+            w[(i, n + j)]
+        } else {
+            w[(i, n + j)] + if i - n == j { 1.0 } else { 0.0 }
+        }
+    });
+    let rhs = Mat::from_fn(2 * n, n, |i, j| {
+        if i < n {
+            -(w[(i, j)] + if i == j { 1.0 } else { 0.0 })
+        } else {
+            -w[(i, j)]
+        }
+    });
+    let qr = lhs.col_piv_qr();
+    let rr = qr.R();
+    let rmax = rr[(0, 0)].abs();
+    let rmin = (0..n)
+        .map(|i| rr[(i, i)].abs())
+        .fold(f64::INFINITY, f64::min);
+    if !(rmin > 1e2 * (n as f64) * f64::EPSILON * rmax) {
+        let e = RiccatiError::NoStabilizingSolution {
+            detail: format!(
+                "stable invariant subspace is not a graph: [W12; W22+I] rank deficient (pivot ratio {:.3e})",
+                rmin / rmax
+            ),
+        };
+        return Err(explain_failure(h.as_ref(), hnorm, opts, e));
+    }
+    let x = qr.solve_lstsq(&rhs);
+    Ok(symmetrised(x.as_ref()))
+}
+
+/// Newton refinement (correction form), keeping a step only while it lowers the residual.
+pub(crate) fn newton_refine(
+    a: MatRef<f64>,
+    g: MatRef<f64>,
+    q: MatRef<f64>,
+    x0: Mat<f64>,
+    max_steps: usize,
+) -> (Mat<f64>, usize) {
+    let mut x = x0;
+    let (mut r, scale) = care_residual(a, g, q, x.as_ref());
+    let mut res = fro(r.as_ref()) / scale.max(f64::MIN_POSITIVE);
+    let mut steps = 0;
+    for _ in 0..max_steps {
+        if res <= 4.0 * f64::EPSILON {
+            break;
+        }
+        let acl = a - g * &x;
+        // Ac' D + D Ac + R = 0 is lyap(Ac', R)
+        let Ok(dx) = crate::lyap_unchecked(acl.transpose(), r.as_ref()) else {
+            break;
+        };
+        let xn = symmetrised((&x + &dx).as_ref());
+        let (rn, scale_n) = care_residual(a, g, q, xn.as_ref());
+        let resn = fro(rn.as_ref()) / scale_n.max(f64::MIN_POSITIVE);
+        if !(resn < res) {
+            break;
+        }
+        x = xn;
+        r = rn;
+        res = resn;
+        steps += 1;
+    }
+    (x, steps)
+}

@@ -1,0 +1,57 @@
+//! The Schur method for the CARE (Laub 1979, "A Schur method for solving algebraic Riccati
+//! equations", IEEE TAC 24(6), sec. III): an ordered real Schur form
+//! `H = Z T Z'` with the n stable eigenvalues leading; the first n columns `[U1; U2]` of Z
+//! span the stable invariant subspace and `X = U2 U1^{-1}` (computed by solving
+//! `U1' X = U2'`, then symmetrised).
+
+use faer::linalg::solvers::Solve;
+use faer::{Mat, MatRef};
+
+use crate::care::{hamiltonian, CareOptions};
+use crate::dense::symmetrised;
+use crate::schur::{real_schur, reorder};
+use crate::RiccatiError;
+
+pub(crate) fn solve_schur(
+    a: MatRef<f64>,
+    g: MatRef<f64>,
+    q: MatRef<f64>,
+    hnorm: f64,
+    opts: &CareOptions,
+) -> Result<Mat<f64>, RiccatiError> {
+    let n = a.nrows();
+    let h = hamiltonian(a, g, q);
+    let mut s = real_schur(h.as_ref())?;
+    let eigs = s.eigenvalues();
+    let min_re = eigs
+        .iter()
+        .map(|l| l.re.abs())
+        .fold(f64::INFINITY, f64::min);
+    let distance = min_re / hnorm.max(f64::MIN_POSITIVE);
+    if distance < opts.axis_tol {
+        return Err(RiccatiError::ImaginaryAxis { distance });
+    }
+    let k = reorder(&mut s, |re, _| re < 0.0)?;
+    if k != n {
+        // an unequal split means eigenvalues at (numerically) zero real part
+        return Err(RiccatiError::ImaginaryAxis { distance });
+    }
+    let u1 = s.z.as_ref().submatrix(0, 0, n, n);
+    let u2 = s.z.as_ref().submatrix(n, 0, n, n);
+    let sv = u1
+        .singular_values()
+        .map_err(|_| RiccatiError::Convergence {
+            what: "singular values of U1 (SVD)",
+            iterations: 0,
+        })?;
+    let smin = sv.last().copied().unwrap_or(0.0);
+    if !(smin > 1e2 * (n as f64) * f64::EPSILON) {
+        return Err(RiccatiError::NoStabilizingSolution {
+            detail: format!("stable invariant subspace is not a graph: sigma_min(U1) = {smin:.3e}"),
+        });
+    }
+    // X U1 = U2  <=>  U1' X' = U2'
+    let lu = u1.transpose().partial_piv_lu();
+    let xt = lu.solve(u2.transpose());
+    Ok(symmetrised(xt.transpose()))
+}

@@ -1,0 +1,669 @@
+//! The real Schur form `A = Z T Z'` (Z orthogonal, T upper quasi-triangular with standardised
+//! 2x2 blocks for complex pairs) and its reordering.
+//!
+//! - Hessenberg reduction: faer's blocked Householder reduction
+//!   (`faer::linalg::evd::hessenberg`); faer 0.24 keeps its own real Schur QR private, so
+//! - the QR iteration is the implicit double-shift Francis algorithm as in LAPACK dlahqr
+//!   (Golub & Van Loan, "Matrix Computations", 4th ed., Alg. 7.5.1-7.5.2; Ahues & Tisseur's
+//!   deflation criterion, LAPACK Working Note 122), with 2x2 blocks standardised by dlanv2;
+//! - reordering swaps adjacent 1x1/2x2 blocks as LAPACK dtrexc/dlaexc: solve the small
+//!   Sylvester equation `T11 X - X T22 = T12`, an orthogonal Q from the QR factorisation of
+//!   `[-X; I]` (Householder), with the swap rejected if it would perturb T by more than
+//!   `10 eps ||T||` (Bai & Demmel 1993, "On swapping diagonal blocks in real Schur form",
+//!   Linear Algebra Appl. 186).
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::{c64, Mat, MatRef, Par};
+
+use crate::dense::{check_finite, check_square};
+use crate::small::{givens, householder, small_sylvester, standardise_2x2};
+use crate::RiccatiError;
+
+/// A real Schur decomposition `A = Z T Z'`.
+#[derive(Debug, Clone)]
+pub struct RealSchur {
+    /// Upper quasi-triangular; 2x2 diagonal blocks hold complex pairs, in standard form
+    /// (equal diagonal, off-diagonal entries of opposite sign).
+    pub t: Mat<f64>,
+    /// Orthogonal.
+    pub z: Mat<f64>,
+}
+
+impl RealSchur {
+    /// Eigenvalues in the order of the diagonal of T.
+    pub fn eigenvalues(&self) -> Vec<c64> {
+        eigenvalues_of_quasi_triangular(self.t.as_ref())
+    }
+
+    /// Diagonal blocks of T as `(start, size)`.
+    pub fn blocks(&self) -> Vec<(usize, usize)> {
+        blocks(self.t.as_ref())
+    }
+}
+
+/// Diagonal blocks `(start, size)` of a quasi-triangular matrix.
+pub(crate) fn blocks(t: MatRef<f64>) -> Vec<(usize, usize)> {
+    let n = t.nrows();
+    let mut out = Vec::new();
+    let mut j = 0;
+    while j < n {
+        let size = if j + 1 < n && t[(j + 1, j)] != 0.0 {
+            2
+        } else {
+            1
+        };
+        out.push((j, size));
+        j += size;
+    }
+    out
+}
+
+/// Eigenvalues of the diagonal blocks of a quasi-triangular matrix.
+pub(crate) fn eigenvalues_of_quasi_triangular(t: MatRef<f64>) -> Vec<c64> {
+    let mut out = Vec::with_capacity(t.nrows());
+    for (j, size) in blocks(t) {
+        if size == 1 {
+            out.push(c64::new(t[(j, j)], 0.0));
+        } else {
+            let ([a, b, c, d], _, _) =
+                standardise_2x2(t[(j, j)], t[(j, j + 1)], t[(j + 1, j)], t[(j + 1, j + 1)]);
+            if c == 0.0 {
+                out.push(c64::new(a, 0.0));
+                out.push(c64::new(d, 0.0));
+            } else {
+                let im = b.abs().sqrt() * c.abs().sqrt();
+                out.push(c64::new(a, im));
+                out.push(c64::new(d, -im));
+            }
+        }
+    }
+    out
+}
+
+/// The real Schur decomposition of a square matrix.
+pub fn real_schur(a: MatRef<f64>) -> Result<RealSchur, RiccatiError> {
+    let n = check_square(a, "A")?;
+    check_finite(a, "A")?;
+    let mut t = a.to_owned();
+    let mut z = Mat::<f64>::identity(n, n);
+    if n <= 1 {
+        return Ok(RealSchur { t, z });
+    }
+    hessenberg(&mut t, &mut z);
+    francis_qr(&mut t, &mut z)?;
+    Ok(RealSchur { t, z })
+}
+
+/// Hessenberg reduction in place, `z` receives the orthogonal factor (z = I on entry).
+fn hessenberg(h: &mut Mat<f64>, z: &mut Mat<f64>) {
+    use faer::linalg::evd::hessenberg as hb;
+    let n = h.nrows();
+    let par = Par::Seq;
+    let bs = faer::linalg::qr::no_pivoting::factor::recommended_block_size::<f64>(n - 1, n - 1);
+    let mut householder_factor = Mat::<f64>::zeros(bs, n - 1);
+    let req = hb::hessenberg_in_place_scratch::<f64>(n, bs, par, Default::default()).or(
+        faer::linalg::householder::apply_block_householder_sequence_on_the_right_in_place_scratch::<
+            f64,
+        >(n - 1, bs, n - 1),
+    );
+    let mut buf = MemBuffer::new(req);
+    let stack = MemStack::new(&mut buf);
+    hb::hessenberg_in_place(
+        h.as_mut(),
+        householder_factor.as_mut(),
+        par,
+        stack,
+        Default::default(),
+    );
+    faer::linalg::householder::apply_block_householder_sequence_on_the_right_in_place_with_conj(
+        h.as_ref().submatrix(1, 0, n - 1, n - 1),
+        householder_factor.as_ref(),
+        faer::Conj::No,
+        z.as_mut().submatrix_mut(1, 1, n - 1, n - 1),
+        par,
+        stack,
+    );
+    for j in 0..n {
+        for i in j + 2..n {
+            h[(i, j)] = 0.0;
+        }
+    }
+}
+
+/// Applies the rotation `[c s; -s c]` to rows r1, r2 of `m`, columns `cols`.
+fn rot_rows(m: &mut Mat<f64>, r1: usize, r2: usize, cols: std::ops::Range<usize>, c: f64, s: f64) {
+    for j in cols {
+        let x = m[(r1, j)];
+        let y = m[(r2, j)];
+        m[(r1, j)] = c * x + s * y;
+        m[(r2, j)] = c * y - s * x;
+    }
+}
+
+/// Applies the rotation to columns c1, c2 of `m`, rows `rows` (`M <- M [c -s; s c]`).
+fn rot_cols(m: &mut Mat<f64>, c1: usize, c2: usize, rows: std::ops::Range<usize>, c: f64, s: f64) {
+    for i in rows {
+        let x = m[(i, c1)];
+        let y = m[(i, c2)];
+        m[(i, c1)] = c * x + s * y;
+        m[(i, c2)] = c * y - s * x;
+    }
+}
+
+/// Standardises the 2x2 block at rows/columns (k, k+1) of T and updates Z.
+fn standardise_block(t: &mut Mat<f64>, z: &mut Mat<f64>, k: usize) {
+    let n = t.nrows();
+    let ([a, b, c, d], cs, sn) =
+        standardise_2x2(t[(k, k)], t[(k, k + 1)], t[(k + 1, k)], t[(k + 1, k + 1)]);
+    t[(k, k)] = a;
+    t[(k, k + 1)] = b;
+    t[(k + 1, k)] = c;
+    t[(k + 1, k + 1)] = d;
+    if k + 2 < n {
+        rot_rows(t, k, k + 1, k + 2..n, cs, sn);
+    }
+    rot_cols(t, k, k + 1, 0..k, cs, sn);
+    rot_cols(z, k, k + 1, 0..n, cs, sn);
+}
+
+/// Implicit double-shift QR on an upper Hessenberg matrix (LAPACK dlahqr, wantt = wantz =
+/// true), accumulating into `z`.
+fn francis_qr(h: &mut Mat<f64>, z: &mut Mat<f64>) -> Result<(), RiccatiError> {
+    let n = h.nrows();
+    let ulp = f64::EPSILON;
+    let smlnum = f64::MIN_POSITIVE * (n as f64 / ulp);
+    let itmax = 30 * n.max(10);
+    let mut i = n - 1; // active block is l..=i
+    let mut total_its = 0usize;
+    loop {
+        let mut l = 0usize;
+        let mut converged = false;
+        for its in 0..=itmax {
+            // look for a single small subdiagonal element
+            let mut k = i;
+            while k > l {
+                let hkk1 = h[(k, k - 1)].abs();
+                if hkk1 <= smlnum {
+                    break;
+                }
+                let mut tst = h[(k - 1, k - 1)].abs() + h[(k, k)].abs();
+                if tst == 0.0 {
+                    if k >= l + 2 {
+                        tst += h[(k - 1, k - 2)].abs();
+                    }
+                    if k < i {
+                        tst += h[(k + 1, k)].abs();
+                    }
+                }
+                if hkk1 <= ulp * tst {
+                    let ab = hkk1.max(h[(k - 1, k)].abs());
+                    let ba = hkk1.min(h[(k - 1, k)].abs());
+                    let diff = (h[(k - 1, k - 1)] - h[(k, k)]).abs();
+                    let aa = h[(k, k)].abs().max(diff);
+                    let bb = h[(k, k)].abs().min(diff);
+                    let s = aa + ab;
+                    if ba * (ab / s) <= smlnum.max(ulp * (bb * (aa / s))) {
+                        break;
+                    }
+                }
+                k -= 1;
+            }
+            l = k;
+            if l > 0 {
+                h[(l, l - 1)] = 0.0;
+            }
+            if l + 1 >= i {
+                converged = true;
+                break;
+            }
+            total_its += 1;
+            // shifts
+            let (h11, h12, h21, h22);
+            if its == 10 {
+                let s = h[(l + 1, l)].abs() + h[(l + 2, l + 1)].abs();
+                h11 = 0.75 * s + h[(l, l)];
+                h12 = -0.4375 * s;
+                h21 = s;
+                h22 = h11;
+            } else if its == 20 {
+                let s = h[(i, i - 1)].abs() + h[(i - 1, i - 2)].abs();
+                h11 = 0.75 * s + h[(i, i)];
+                h12 = -0.4375 * s;
+                h21 = s;
+                h22 = h11;
+            } else {
+                h11 = h[(i - 1, i - 1)];
+                h21 = h[(i, i - 1)];
+                h12 = h[(i - 1, i)];
+                h22 = h[(i, i)];
+            }
+            let s = h11.abs() + h12.abs() + h21.abs() + h22.abs();
+            let (rt1r, rt1i, rt2r, rt2i);
+            if s == 0.0 {
+                rt1r = 0.0;
+                rt1i = 0.0;
+                rt2r = 0.0;
+                rt2i = 0.0;
+            } else {
+                let (h11, h12, h21, h22) = (h11 / s, h12 / s, h21 / s, h22 / s);
+                let tr = (h11 + h22) / 2.0;
+                let det = (h11 - tr) * (h22 - tr) - h12 * h21;
+                let rtdisc = det.abs().sqrt();
+                if det >= 0.0 {
+                    rt1r = tr * s;
+                    rt2r = rt1r;
+                    rt1i = rtdisc * s;
+                    rt2i = -rt1i;
+                } else {
+                    let r1 = tr + rtdisc;
+                    let r2 = tr - rtdisc;
+                    let r = if (r1 - h22).abs() <= (r2 - h22).abs() {
+                        r1
+                    } else {
+                        r2
+                    } * s;
+                    rt1r = r;
+                    rt2r = r;
+                    rt1i = 0.0;
+                    rt2i = 0.0;
+                }
+            }
+            // look for two consecutive small subdiagonal elements
+            let mut m = i - 2;
+            let mut v = [0.0f64; 3];
+            loop {
+                let h21s = h[(m + 1, m)];
+                let s = (h[(m, m)] - rt2r).abs() + rt2i.abs() + h21s.abs();
+                let h21s = h21s / s;
+                v[0] = h21s * h[(m, m + 1)] + (h[(m, m)] - rt1r) * ((h[(m, m)] - rt2r) / s)
+                    - rt1i * (rt2i / s);
+                v[1] = h21s * (h[(m, m)] + h[(m + 1, m + 1)] - rt1r - rt2r);
+                v[2] = h21s * h[(m + 2, m + 1)];
+                let s = v[0].abs() + v[1].abs() + v[2].abs();
+                v[0] /= s;
+                v[1] /= s;
+                v[2] /= s;
+                if m == l {
+                    break;
+                }
+                let h00 = h[(m, m - 1)].abs() * (v[1].abs() + v[2].abs());
+                let h01 = v[0].abs()
+                    * (h[(m - 1, m - 1)].abs() + h[(m, m)].abs() + h[(m + 1, m + 1)].abs());
+                if h00 <= ulp * h01 {
+                    break;
+                }
+                m -= 1;
+            }
+            // double-shift QR step
+            for k in m..i {
+                let nr = 3.min(i - k + 1);
+                if k > m {
+                    for r in 0..nr {
+                        v[r] = h[(k + r, k - 1)];
+                    }
+                }
+                let (beta, t1) = householder(v[0], &mut v[1..nr]);
+                if k > m {
+                    h[(k, k - 1)] = beta;
+                    h[(k + 1, k - 1)] = 0.0;
+                    if k + 2 <= i {
+                        h[(k + 2, k - 1)] = 0.0;
+                    }
+                } else if m > l {
+                    h[(k, k - 1)] *= 1.0 - t1;
+                }
+                let v2 = v[1];
+                let t2 = t1 * v2;
+                if nr == 3 {
+                    let v3 = v[2];
+                    let t3 = t1 * v3;
+                    for j in k..n {
+                        let sum = h[(k, j)] + v2 * h[(k + 1, j)] + v3 * h[(k + 2, j)];
+                        h[(k, j)] -= sum * t1;
+                        h[(k + 1, j)] -= sum * t2;
+                        h[(k + 2, j)] -= sum * t3;
+                    }
+                    for j in 0..=(k + 3).min(i) {
+                        let sum = h[(j, k)] + v2 * h[(j, k + 1)] + v3 * h[(j, k + 2)];
+                        h[(j, k)] -= sum * t1;
+                        h[(j, k + 1)] -= sum * t2;
+                        h[(j, k + 2)] -= sum * t3;
+                    }
+                    let (z0, rest) = z.as_mut().split_at_col_mut(k);
+                    let _ = z0;
+                    let (zk, rest) = rest.split_at_col_mut(1);
+                    let (zk1, zk2) = rest.split_at_col_mut(1);
+                    let zk = zk.col_mut(0).try_as_col_major_mut().unwrap().as_slice_mut();
+                    let zk1 = zk1
+                        .col_mut(0)
+                        .try_as_col_major_mut()
+                        .unwrap()
+                        .as_slice_mut();
+                    let zk2 = zk2
+                        .col_mut(0)
+                        .try_as_col_major_mut()
+                        .unwrap()
+                        .as_slice_mut();
+                    for j in 0..n {
+                        let sum = zk[j] + v2 * zk1[j] + v3 * zk2[j];
+                        zk[j] -= sum * t1;
+                        zk1[j] -= sum * t2;
+                        zk2[j] -= sum * t3;
+                    }
+                } else if nr == 2 {
+                    for j in k..n {
+                        let sum = h[(k, j)] + v2 * h[(k + 1, j)];
+                        h[(k, j)] -= sum * t1;
+                        h[(k + 1, j)] -= sum * t2;
+                    }
+                    for j in 0..=i {
+                        let sum = h[(j, k)] + v2 * h[(j, k + 1)];
+                        h[(j, k)] -= sum * t1;
+                        h[(j, k + 1)] -= sum * t2;
+                    }
+                    for j in 0..n {
+                        let sum = z[(j, k)] + v2 * z[(j, k + 1)];
+                        z[(j, k)] -= sum * t1;
+                        z[(j, k + 1)] -= sum * t2;
+                    }
+                }
+            }
+        }
+        if !converged {
+            return Err(RiccatiError::Convergence {
+                what: "real Schur QR iteration",
+                iterations: total_its,
+            });
+        }
+        if l + 1 == i {
+            // 2x2 block at (i-1, i)
+            standardise_block(h, z, i - 1);
+        }
+        if l == 0 {
+            break;
+        }
+        i = l - 1;
+        if i == 0 {
+            break;
+        }
+    }
+    Ok(())
+}
+
+/// Applies the reflector `I - tau u u'` (u of length 3) from the left to rows r..r+3 of `m`,
+/// columns `cols`.
+fn reflect_left(m: &mut Mat<f64>, u: &[f64; 3], tau: f64, r: usize, cols: std::ops::Range<usize>) {
+    for j in cols {
+        let s = u[0] * m[(r, j)] + u[1] * m[(r + 1, j)] + u[2] * m[(r + 2, j)];
+        let f = tau * s;
+        m[(r, j)] -= f * u[0];
+        m[(r + 1, j)] -= f * u[1];
+        m[(r + 2, j)] -= f * u[2];
+    }
+}
+
+/// Applies the reflector from the right to columns c..c+3, rows `rows`.
+fn reflect_right(m: &mut Mat<f64>, u: &[f64; 3], tau: f64, c: usize, rows: std::ops::Range<usize>) {
+    for i in rows {
+        let s = u[0] * m[(i, c)] + u[1] * m[(i, c + 1)] + u[2] * m[(i, c + 2)];
+        let f = tau * s;
+        m[(i, c)] -= f * u[0];
+        m[(i, c + 1)] -= f * u[1];
+        m[(i, c + 2)] -= f * u[2];
+    }
+}
+
+/// Swaps the adjacent diagonal blocks of sizes n1 (at j1) and n2 (at j1 + n1) of T (LAPACK
+/// dlaexc), updating Z. Returns false (T, Z untouched) if the swap is rejected as too
+/// ill-conditioned.
+fn swap_blocks(t: &mut Mat<f64>, z: &mut Mat<f64>, j1: usize, n1: usize, n2: usize) -> bool {
+    let n = t.nrows();
+    let j2 = j1 + 1;
+    if n1 == 1 && n2 == 1 {
+        let t11 = t[(j1, j1)];
+        let t22 = t[(j2, j2)];
+        let (cs, sn) = givens(t[(j1, j2)], t22 - t11);
+        if j2 + 1 < n {
+            rot_rows(t, j1, j2, j2 + 1..n, cs, sn);
+        }
+        rot_cols(t, j1, j2, 0..j1, cs, sn);
+        t[(j1, j1)] = t22;
+        t[(j2, j2)] = t11;
+        rot_cols(z, j1, j2, 0..n, cs, sn);
+        return true;
+    }
+    let nd = n1 + n2;
+    // copy the diagonal block to D (4x4 max)
+    let mut d = Mat::<f64>::zeros(nd, nd);
+    let mut dnorm = 0.0f64;
+    for jj in 0..nd {
+        for ii in 0..nd {
+            d[(ii, jj)] = t[(j1 + ii, j1 + jj)];
+            dnorm = dnorm.max(d[(ii, jj)].abs());
+        }
+    }
+    let eps = f64::EPSILON;
+    let smlnum = f64::MIN_POSITIVE / eps;
+    let thresh = (10.0 * eps * dnorm).max(smlnum);
+    // T11 X - X T22 = T12
+    let mut tl = [0.0; 4];
+    let mut tr = [0.0; 4];
+    let mut b = [0.0; 4];
+    for jj in 0..n1 {
+        for ii in 0..n1 {
+            tl[ii + 2 * jj] = d[(ii, jj)];
+        }
+    }
+    for jj in 0..n2 {
+        for ii in 0..n2 {
+            tr[ii + 2 * jj] = d[(n1 + ii, n1 + jj)];
+        }
+    }
+    for jj in 0..n2 {
+        for ii in 0..n1 {
+            b[ii + 2 * jj] = d[(ii, n1 + jj)];
+        }
+    }
+    let smin = (eps * dnorm).max(smlnum);
+    let x = match small_sylvester(n1, n2, &tl, &tr, -1.0, &b, smin) {
+        Some(x) => x,
+        None => {
+            // (nearly) equal eigenvalues: perturb as dlasy2 does by solving with smin pivots
+            match small_sylvester_perturbed(n1, n2, &tl, &tr, &b, smin) {
+                Some(x) => x,
+                None => return false,
+            }
+        }
+    };
+    let scale = 1.0;
+    let x = |i: usize, j: usize| x[i + 2 * j];
+    let mut dd = d.clone();
+    if n1 == 1 && n2 == 2 {
+        let mut u = [scale, x(0, 0), x(0, 1)];
+        let (beta, tau) = {
+            let (head, last) = u.split_at_mut(2);
+            householder(last[0], head)
+        };
+        let _ = beta;
+        u[2] = 1.0;
+        let t11 = t[(j1, j1)];
+        reflect_left(&mut dd, &u, tau, 0, 0..3);
+        reflect_right(&mut dd, &u, tau, 0, 0..3);
+        let err = dd[(2, 0)]
+            .abs()
+            .max(dd[(2, 1)].abs())
+            .max((dd[(2, 2)] - t11).abs());
+        if err > thresh {
+            return false;
+        }
+        reflect_left(t, &u, tau, j1, j1..n);
+        reflect_right(t, &u, tau, j1, 0..j2 + 1);
+        let j3 = j1 + 2;
+        t[(j3, j1)] = 0.0;
+        t[(j3, j2)] = 0.0;
+        t[(j3, j3)] = t11;
+        reflect_right(z, &u, tau, j1, 0..n);
+    } else if n1 == 2 && n2 == 1 {
+        let mut u = [-x(0, 0), -x(1, 0), scale];
+        let (_, tau) = {
+            let (head, rest) = u.split_at_mut(1);
+            householder(head[0], rest)
+        };
+        u[0] = 1.0;
+        let j3 = j1 + 2;
+        let t33 = t[(j3, j3)];
+        reflect_left(&mut dd, &u, tau, 0, 0..3);
+        reflect_right(&mut dd, &u, tau, 0, 0..3);
+        let err = dd[(1, 0)]
+            .abs()
+            .max(dd[(2, 0)].abs())
+            .max((dd[(0, 0)] - t33).abs());
+        if err > thresh {
+            return false;
+        }
+        reflect_right(t, &u, tau, j1, 0..j3 + 1);
+        reflect_left(t, &u, tau, j1, j2..n);
+        t[(j1, j1)] = t33;
+        t[(j2, j1)] = 0.0;
+        t[(j3, j1)] = 0.0;
+        reflect_right(z, &u, tau, j1, 0..n);
+    } else {
+        // n1 = n2 = 2
+        let mut u1 = [-x(0, 0), -x(1, 0), scale];
+        let (_, tau1) = {
+            let (head, rest) = u1.split_at_mut(1);
+            householder(head[0], rest)
+        };
+        u1[0] = 1.0;
+        let temp = -tau1 * (x(0, 1) + u1[1] * x(1, 1));
+        let mut u2 = [-temp * u1[1] - x(1, 1), -temp * u1[2], scale];
+        let (_, tau2) = {
+            let (head, rest) = u2.split_at_mut(1);
+            householder(head[0], rest)
+        };
+        u2[0] = 1.0;
+        reflect_left(&mut dd, &u1, tau1, 0, 0..4);
+        reflect_right(&mut dd, &u1, tau1, 0, 0..4);
+        reflect_left(&mut dd, &u2, tau2, 1, 0..4);
+        reflect_right(&mut dd, &u2, tau2, 1, 0..4);
+        let err = dd[(2, 0)]
+            .abs()
+            .max(dd[(2, 1)].abs())
+            .max(dd[(3, 0)].abs())
+            .max(dd[(3, 1)].abs());
+        if err > thresh {
+            return false;
+        }
+        let j4 = j1 + 3;
+        reflect_left(t, &u1, tau1, j1, j1..n);
+        reflect_right(t, &u1, tau1, j1, 0..j4 + 1);
+        reflect_left(t, &u2, tau2, j2, j1..n);
+        reflect_right(t, &u2, tau2, j2, 0..j4 + 1);
+        let j3 = j1 + 2;
+        t[(j3, j1)] = 0.0;
+        t[(j3, j2)] = 0.0;
+        t[(j4, j1)] = 0.0;
+        t[(j4, j2)] = 0.0;
+        reflect_right(z, &u1, tau1, j1, 0..n);
+        reflect_right(z, &u2, tau2, j2, 0..n);
+    }
+    if n2 == 2 {
+        standardise_block(t, z, j1);
+    }
+    if n1 == 2 {
+        standardise_block(t, z, j1 + n2);
+    }
+    true
+}
+
+/// dlasy2's fallback: solve with pivots clamped at smin (the swap is then tested).
+fn small_sylvester_perturbed(
+    n1: usize,
+    n2: usize,
+    tl: &[f64; 4],
+    tr: &[f64; 4],
+    b: &[f64; 4],
+    smin: f64,
+) -> Option<[f64; 4]> {
+    // shift TL by smin: a perturbation of size eps ||D||, as dlasy2's pivot clamping
+    let mut tl2 = *tl;
+    tl2[0] += smin;
+    if n1 == 2 {
+        tl2[3] += smin;
+    }
+    small_sylvester(n1, n2, &tl2, tr, -1.0, b, 0.0)
+}
+
+/// Reorders the Schur form so that the eigenvalues for which `select(re, im)` holds come
+/// first (LAPACK dtrsen's ordering by dtrexc). Returns the number of selected eigenvalues
+/// moved to the front, or an error if a swap was rejected.
+pub fn reorder(
+    s: &mut RealSchur,
+    select: impl Fn(f64, f64) -> bool,
+) -> Result<usize, RiccatiError> {
+    let n = s.t.nrows();
+    let mut k = 0usize;
+    let mut j = 0usize;
+    while j < n {
+        let size = if j + 1 < n && s.t[(j + 1, j)] != 0.0 {
+            2
+        } else {
+            1
+        };
+        let (re, im) = block_eigenvalue(s.t.as_ref(), j, size);
+        if select(re, im) {
+            let mut here = j;
+            while here > k {
+                let p = if here >= 2 && s.t[(here - 1, here - 2)] != 0.0 && here - 2 >= k {
+                    2
+                } else {
+                    1
+                };
+                if !swap_blocks(&mut s.t, &mut s.z, here - p, p, size) {
+                    return Err(RiccatiError::Convergence {
+                        what: "Schur reordering (block swap rejected as ill-conditioned)",
+                        iterations: 0,
+                    });
+                }
+                here -= p;
+            }
+            k += size;
+        }
+        j += size;
+    }
+    Ok(k)
+}
+
+/// Real part and |imaginary part| of a diagonal block's eigenvalues.
+fn block_eigenvalue(t: MatRef<f64>, j: usize, size: usize) -> (f64, f64) {
+    if size == 1 {
+        (t[(j, j)], 0.0)
+    } else {
+        let b = t[(j, j + 1)];
+        let c = t[(j + 1, j)];
+        (
+            0.5 * (t[(j, j)] + t[(j + 1, j + 1)]),
+            (b.abs() * c.abs()).sqrt(),
+        )
+    }
+}
+
+/// Moves the eigenvalues with negative real part to the leading positions; returns their
+/// number (the dimension of the stable invariant subspace spanned by the leading columns
+/// of Z). If a swap is rejected, stops and returns the number placed so far.
+pub fn reorder_stable_first(s: &mut RealSchur) -> usize {
+    match reorder(s, |re, _| re < 0.0) {
+        Ok(k) => k,
+        Err(_) => {
+            let mut k = 0;
+            for (j, size) in s.blocks() {
+                if block_eigenvalue(s.t.as_ref(), j, size).0 < 0.0 {
+                    k += size;
+                } else {
+                    break;
+                }
+            }
+            k
+        }
+    }
+}

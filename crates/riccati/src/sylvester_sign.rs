@@ -1,0 +1,78 @@
+//! Sylvester and Lyapunov equations by the sign function of the block-triangular matrix
+//! `M = [[A, C], [0, -B]]`: when A and B are both stable, `sign(M) = [[-I, 2X], [0, I]]` for the
+//! solution of `A X + X B + C = 0` (Roberts 1980, Int. J. Control 32, sec. 4; Higham,
+//! "Functions of Matrices", sec. 2.4). The Newton iteration on M decouples into
+//! `A <- (A/c + c A^-1)/2`, `B <- (B/c + c B^-1)/2`, `C <- (C/c + c A^-1 C B^-1)/2`.
+//! Used as an independent cross-check of Bartels-Stewart and for stable problems.
+
+use faer::{Mat, MatRef};
+
+use crate::dense::{inverse_logdet, norm1};
+use crate::sign::MAX_SIGN_ITER;
+use crate::RiccatiError;
+
+/// Solves `A X + X B + C = 0` for stable A and B. Inputs are assumed checked.
+pub(crate) fn sylvester_sign(
+    a: MatRef<f64>,
+    b: MatRef<f64>,
+    c: MatRef<f64>,
+) -> Result<Mat<f64>, RiccatiError> {
+    let (na, nb) = (a.nrows(), b.nrows());
+    let nn = (na + nb) as f64;
+    let mut ak = a.to_owned();
+    let mut bk = b.to_owned();
+    let mut ck = c.to_owned();
+    let tol = nn.sqrt() * f64::EPSILON * 10.0;
+    let mut scaling = true;
+    let mut finishing = false;
+    let mut prev = f64::INFINITY;
+    for _ in 1..=MAX_SIGN_ITER {
+        let (ai, lda) = inverse_logdet(ak.as_ref(), "A in the Sylvester sign iteration")?;
+        let (bi, ldb) = inverse_logdet(bk.as_ref(), "B in the Sylvester sign iteration")?;
+        let s = if scaling {
+            ((lda + ldb) / nn).exp()
+        } else {
+            1.0
+        };
+        let aic = &ai * &ck;
+        let aicbi = &aic * &bi;
+        let an = Mat::from_fn(na, na, |i, j| 0.5 * (ak[(i, j)] / s + s * ai[(i, j)]));
+        let bn = Mat::from_fn(nb, nb, |i, j| 0.5 * (bk[(i, j)] / s + s * bi[(i, j)]));
+        let cn = Mat::from_fn(na, nb, |i, j| 0.5 * (ck[(i, j)] / s + s * aicbi[(i, j)]));
+        let change = (norm1((&an - &ak).as_ref()) + norm1((&bn - &bk).as_ref()))
+            / (norm1(an.as_ref()) + norm1(bn.as_ref())).max(f64::MIN_POSITIVE);
+        ak = an;
+        bk = bn;
+        ck = cn;
+        if !change.is_finite() {
+            break;
+        }
+        if change < 1e-2 {
+            scaling = false;
+        }
+        if finishing || change <= tol || (!scaling && change < 1e-6 && change > 0.5 * prev) {
+            // A_k -> sign(A) = -I and B_k -> -I when both are stable
+            let mut dev: f64 = 0.0;
+            for i in 0..na {
+                dev = dev.max((ak[(i, i)] + 1.0).abs());
+            }
+            for i in 0..nb {
+                dev = dev.max((bk[(i, i)] + 1.0).abs());
+            }
+            if dev > 1e-6 {
+                return Err(RiccatiError::Singular {
+                    what: "sign-function Sylvester solver needs stable A and B".into(),
+                });
+            }
+            return Ok(Mat::from_fn(na, nb, |i, j| 0.5 * ck[(i, j)]));
+        }
+        if !scaling && change * change <= tol {
+            finishing = true;
+        }
+        prev = change;
+    }
+    Err(RiccatiError::Convergence {
+        what: "Sylvester sign iteration",
+        iterations: MAX_SIGN_ITER,
+    })
+}

@@ -29,4 +29,4 @@ pub use expm::expm;
 pub use hinf::HinfNorm;
 pub use interconnect::WELL_POSED_RCOND;
 pub use plant::Partitioned;
-pub use statespace::StateSpace;
+pub use statespace::{ss, StateSpace};

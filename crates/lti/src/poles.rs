@@ -1,17 +1,23 @@
-//! Poles (eigenvalues of A, by faer's real Schur/QR eigenvalue solver) and stability.
+//! Poles (eigenvalues of A, by faer's real Schur/QR eigenvalue solver after `dgebal`-style
+//! diagonal balancing) and stability.
 
 use faer::c64;
+
+use crate::balance::balance_matrix;
 
 use crate::{LtiError, StateSpace};
 
 impl StateSpace {
     /// The poles of the system: the eigenvalues of A (complex pairs adjacent), in the order
-    /// the eigenvalue solver returns them.
+    /// the eigenvalue solver returns them. A is balanced by a diagonal similarity first
+    /// (Parlett-Reinsch), which matters for badly scaled models (stiffness 1e8 next to 1).
     pub fn poles(&self) -> Result<Vec<c64>, LtiError> {
         if self.nstates() == 0 {
             return Ok(Vec::new());
         }
-        self.a.eigenvalues().map_err(|e| LtiError::Numerical {
+        let mut a = self.a.clone();
+        balance_matrix(&mut a);
+        a.eigenvalues().map_err(|e| LtiError::Numerical {
             what: "poles (eigenvalues of A)",
             detail: format!("{e:?}"),
         })

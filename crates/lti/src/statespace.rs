@@ -53,6 +53,11 @@ fn default_names(prefix: &str, n: usize) -> Vec<String> {
     (1..=n).map(|i| format!("{prefix}{i}")).collect()
 }
 
+/// python-control's `ss(A, B, C, D)`: the same as [`StateSpace::new`].
+pub fn ss(a: Mat<f64>, b: Mat<f64>, c: Mat<f64>, d: Mat<f64>) -> Result<StateSpace, LtiError> {
+    StateSpace::new(a, b, c, d)
+}
+
 impl StateSpace {
     /// Builds a system, checking that A is square, that B, C and D fit it, and that every entry
     /// is finite.

@@ -304,3 +304,60 @@ fn h2_errors() {
     .unwrap();
     assert!(matches!(sys.h2_norm(), Err(LtiError::Unstable { .. })));
 }
+
+/// Diagonal state scaling x = T x~ with T spanning 12 decades changes neither norm.
+#[test]
+fn norms_invariant_under_wild_state_scaling() {
+    let mut r = rng(44);
+    let sys = random_stable(&mut r, 6, 2, 2, false);
+    let t: Vec<f64> = (0..6).map(|i| 10f64.powi(2 * i - 6)).collect();
+    let mut scaled = sys.clone();
+    scaled.a = Mat::from_fn(6, 6, |i, j| sys.a[(i, j)] * t[j] / t[i]);
+    scaled.b = Mat::from_fn(6, 2, |i, j| sys.b[(i, j)] / t[i]);
+    scaled.c = Mat::from_fn(2, 6, |i, j| sys.c[(i, j)] * t[j]);
+    let (h0, h1) = (sys.hinf_norm().unwrap(), scaled.hinf_norm().unwrap());
+    let e = (h0.norm - h1.norm).abs() / h0.norm;
+    let (g0, g1) = (sys.h2_norm().unwrap(), scaled.h2_norm().unwrap());
+    let e2 = (g0 - g1).abs() / g0;
+    eprintln!("state scaling over 1e-6..1e4: hinf rel diff {e:e}, h2 rel diff {e2:e}");
+    assert!(e < 1e-9 && e2 < 1e-9);
+}
+
+/// Twelve lightly damped, closely spaced modes (zeta = 1e-3 .. 5e-3), two inputs and two
+/// outputs: many near-axis Hamiltonian eigenvalues.
+#[test]
+fn hinf_many_close_lightly_damped_modes() {
+    let nm = 12;
+    let mut r = rng(55);
+    let mut a = Mat::<f64>::zeros(2 * nm, 2 * nm);
+    for k in 0..nm {
+        let wn = 10.0 * (1.0 + 0.01 * k as f64);
+        let zeta = 1e-3 * (1.0 + 4.0 * (k as f64) / nm as f64);
+        a[(2 * k, 2 * k + 1)] = 1.0;
+        a[(2 * k + 1, 2 * k)] = -wn * wn;
+        a[(2 * k + 1, 2 * k + 1)] = -2.0 * zeta * wn;
+    }
+    let b = Mat::from_fn(2 * nm, 2, |i, _| {
+        if i % 2 == 1 {
+            rand::Rng::random_range(&mut r, -1.0..1.0)
+        } else {
+            0.0
+        }
+    });
+    let c = Mat::from_fn(2, 2 * nm, |_, j| {
+        if j % 2 == 0 {
+            rand::Rng::random_range(&mut r, -1.0..1.0)
+        } else {
+            0.0
+        }
+    });
+    let sys = StateSpace::new(a, b, c, Mat::zeros(2, 2)).unwrap();
+    let h = sys.hinf_norm().unwrap();
+    let (sw, w) = sweep_peak(&sys, 9.0, 12.5, 8_000);
+    let e = (h.norm - sw) / sw;
+    eprintln!(
+        "12 close modes: hinf {:.12e} at {:.8}, sweep {:.12e} at {:.8}, rel diff {e:e}, iterations {}",
+        h.norm, h.peak_frequency, sw, w, h.iterations
+    );
+    assert!(e > -1e-9 && e < 1e-9, "rel diff {e:e}");
+}

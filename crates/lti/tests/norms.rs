@@ -134,66 +134,138 @@ fn hinf_with_feedthrough() {
     assert!(e.abs() < 1e-9);
 }
 
-/// A 5-story shear building (masses 2e5 kg, stiffnesses 1e8 N/m, Rayleigh 5 %), forces in N
-/// at every floor, displacements in m: the badly scaled case the synthesis crate verifies.
-fn shear_building(force_scale: f64) -> StateSpace {
+/// The seed building (NOTES.md: masses ~2e5 kg, stiffnesses ~1e8 N/m, Rayleigh 5 % in modes
+/// 1 and 5) as a generalised plant: w = ground acceleration, u = 5 inter-story forces in
+/// MN; z = [100 q; u], y = absolute accelerations of floors 1, 3, 5 (D22 != 0).
+fn seed_plant() -> StateSpace {
     let n = 5;
-    let (m, k) = (2e5, 1e8);
+    let m = [215.2e3, 209.2e3, 207.0e3, 204.8e3, 266.1e3];
+    let ks = [147e6, 113e6, 99e6, 89e6, 84e6];
     let mut kk = Mat::<f64>::zeros(n, n);
     for i in 0..n {
-        kk[(i, i)] = if i + 1 < n { 2.0 * k } else { k };
+        kk[(i, i)] += ks[i];
         if i + 1 < n {
-            kk[(i, i + 1)] = -k;
-            kk[(i + 1, i)] = -k;
+            kk[(i, i)] += ks[i + 1];
+            kk[(i, i + 1)] = -ks[i + 1];
+            kk[(i + 1, i)] = -ks[i + 1];
         }
     }
-    let minv = 1.0 / m;
-    // Rayleigh damping C = alpha M + beta K, 5 % at about 10 and 60 rad/s
-    let (w1, w2, z) = (10.0, 60.0, 0.05);
-    let beta = 2.0 * z / (w1 + w2);
-    let alpha = beta * w1 * w2;
+    let (w1, w5, z) = (6.3347, 42.5594, 0.05);
+    let a1 = 2.0 * z / (w1 + w5);
+    let a0 = a1 * w1 * w5;
+    let cc = Mat::from_fn(n, n, |i, j| {
+        a0 * if i == j { m[i] } else { 0.0 } + a1 * kk[(i, j)]
+    });
+    // B0: force u_j (MN) pushes floor j and pulls floor j-1
+    let b0 = Mat::from_fn(n, n, |i, j| {
+        1e6 * if i == j {
+            1.0
+        } else if i + 1 == j {
+            -1.0
+        } else {
+            0.0
+        }
+    });
+    let minv = |mat: &Mat<f64>| Mat::from_fn(n, mat.ncols(), |i, j| mat[(i, j)] / m[i]);
+    let (mk, mc, mb) = (minv(&kk), minv(&cc), minv(&b0));
     let a = Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
         (true, true) => 0.0,
         (true, false) => {
-            if i == j - n {
+            if i + n == j {
                 1.0
             } else {
                 0.0
             }
         }
-        (false, true) => -minv * kk[(i - n, j)],
-        (false, false) => {
-            -minv * (alpha * m * (if i == j { 1.0 } else { 0.0 }) + beta * kk[(i - n, j - n)])
-        }
+        (false, true) => -mk[(i - n, j)],
+        (false, false) => -mc[(i - n, j - n)],
     });
-    let b = Mat::from_fn(2 * n, n + 1, |i, j| {
+    let b = Mat::from_fn(2 * n, 1 + n, |i, j| match (i < n, j) {
+        (true, _) => 0.0,
+        (false, 0) => -1.0,
+        (false, j) => mb[(i - n, j - 1)],
+    });
+    let sensors = [0usize, 2, 4];
+    let (nz, ny) = (2 * n, 3);
+    let c = Mat::from_fn(nz + ny, 2 * n, |i, j| {
         if i < n {
+            if i == j {
+                100.0
+            } else {
+                0.0
+            }
+        } else if i < nz {
             0.0
-        } else if j == 0 {
-            -1.0 // ground acceleration
-        } else if i - n == j - 1 {
-            force_scale * minv
         } else {
-            0.0
+            let f = sensors[i - nz];
+            if j < n {
+                -mk[(f, j)]
+            } else {
+                -mc[(f, j - n)]
+            }
         }
     });
-    let c = Mat::from_fn(n, 2 * n, |i, j| if i == j { 100.0 } else { 0.0 });
-    StateSpace::new(a, b, c, Mat::zeros(n, n + 1)).unwrap()
+    let d = Mat::from_fn(nz + ny, 1 + n, |i, j| {
+        if j == 0 || i < n {
+            0.0
+        } else if i < nz {
+            if i - n == j - 1 {
+                1.0
+            } else {
+                0.0
+            }
+        } else {
+            mb[(sensors[i - nz], j - 1)]
+        }
+    });
+    StateSpace::new(a, b, c, d).unwrap()
 }
 
 #[test]
-fn hinf_badly_scaled_building() {
-    for force_scale in [1.0, 1e6] {
-        let sys = shear_building(force_scale);
-        let h = sys.hinf_norm().unwrap();
-        let (sw, w) = sweep_peak(&sys, 1.0, 300.0, 20_000);
-        let e = (h.norm - sw) / sw;
-        eprintln!(
-            "shear building (force scale {force_scale:e}): hinf {:.12e} at {:.6} rad/s, sweep {:.12e} at {:.6}, rel diff {e:e}, iterations {}",
-            h.norm, h.peak_frequency, sw, w, h.iterations
-        );
-        assert!(e.abs() < 1e-9, "rel diff {e:e}");
-    }
+fn hinf_badly_scaled_seed_plant_and_closed_loop() {
+    let p = seed_plant();
+    let h = p.hinf_norm().unwrap();
+    let (sw, w) = sweep_peak(&p, 0.5, 500.0, 20_000);
+    let e = (h.norm - sw) / sw;
+    eprintln!(
+        "seed plant (all channels, D != 0): hinf {:.12e} at {:.6} rad/s, sweep {:.12e} at {:.6}, rel diff {e:e}, iterations {}",
+        h.norm, h.peak_frequency, sw, w, h.iterations
+    );
+    assert!(e.abs() < 1e-9, "rel diff {e:e}");
+    // w -> 100 q only (the uncontrolled response)
+    let g = p
+        .select_inputs(&[0])
+        .unwrap()
+        .select_outputs(&[0, 1, 2, 3, 4])
+        .unwrap();
+    let h = g.hinf_norm().unwrap();
+    let (sw, _) = sweep_peak(&g, 0.5, 500.0, 20_000);
+    let e = (h.norm - sw) / sw;
+    eprintln!(
+        "seed plant ground -> 100 q: hinf {:.12e} at {:.6}, rel diff to sweep {e:e}",
+        h.norm, h.peak_frequency
+    );
+    assert!(e.abs() < 1e-9);
+    // closed loop through a first-order acceleration feedback u = K y with D22 != 0 and
+    // Dk != 0, built by lft_lower
+    let kd = Mat::from_fn(5, 3, |i, j| if i == 2 * j { -0.05 } else { 0.0 });
+    let k = StateSpace::new(
+        Mat::from_fn(3, 3, |i, j| if i == j { -20.0 } else { 0.0 }),
+        Mat::from_fn(3, 3, |i, j| if i == j { 1.0 } else { 0.0 }),
+        Mat::from_fn(5, 3, |i, j| if i == 2 * j { -0.5 } else { 0.0 }),
+        kd,
+    )
+    .unwrap();
+    let cl = p.lft_lower(&k, 3, 5).unwrap();
+    assert!(cl.is_stable().unwrap());
+    let h = cl.hinf_norm().unwrap();
+    let (sw, w) = sweep_peak(&cl, 0.5, 500.0, 20_000);
+    let e = (h.norm - sw) / sw;
+    eprintln!(
+        "seed closed loop (13 states): hinf {:.12e} at {:.6}, sweep {:.12e} at {:.6}, rel diff {e:e}, iterations {}",
+        h.norm, h.peak_frequency, sw, w, h.iterations
+    );
+    assert!(e.abs() < 1e-9, "rel diff {e:e}");
 }
 
 #[test]

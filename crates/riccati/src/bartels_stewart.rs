@@ -10,7 +10,7 @@
 //! the block columns are processed from the last one.
 
 use faer::linalg::matmul::matmul;
-use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::reborrow::Reborrow;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 use crate::schur::{blocks, real_schur};
@@ -64,7 +64,7 @@ fn max_abs(m: MatRef<f64>) -> f64 {
 fn solve_quasi_triangular(
     s: MatRef<f64>,
     side: Side,
-    mut f: MatMut<f64>,
+    f: &mut Mat<f64>,
 ) -> Result<(), RiccatiError> {
     let n = s.nrows();
     let m = side.n();
@@ -78,6 +78,9 @@ fn solve_quasi_triangular(
         Side::Upper(t) | Side::TransposeOf(t) => max_abs(t),
     };
     let smin = (f64::EPSILON * (max_abs(s) + tnorm)).max(f64::MIN_POSITIVE) * 4.0;
+    // plain column-major copies for the scalar loops
+    let sv: Vec<f64> = (0..n * n).map(|k| s[(k % n, k / n)]).collect();
+    let mut fv: Vec<f64> = (0..n * m).map(|k| f[(k % n, k / n)]).collect();
     for &(l0, nl) in &tblocks {
         let mut tl = [0.0; 4];
         for jj in 0..nl {
@@ -91,34 +94,35 @@ fn solve_quasi_triangular(
             let mut rhs = [0.0; 4];
             for jj in 0..nk {
                 for ii in 0..nk {
-                    sk[ii + 2 * jj] = s[(k0 + ii, k0 + jj)];
+                    sk[ii + 2 * jj] = sv[(k0 + ii) + (k0 + jj) * n];
                 }
             }
             for jj in 0..nl {
                 for ii in 0..nk {
-                    rhs[ii + 2 * jj] = f[(k0 + ii, l0 + jj)];
+                    rhs[ii + 2 * jj] = fv[(k0 + ii) + (l0 + jj) * n];
                 }
             }
             let y = small_sylvester(nk, nl, &sk, &tl, 1.0, &rhs, smin).ok_or_else(|| {
                 RiccatiError::Singular {
-                    what: "Sylvester/Lyapunov equation: eigenvalues of A and -B (nearly) coincide, no unique solution".into(),
+                    what: "Sylvester/Lyapunov equation: eigenvalues of A and -B (nearly) \
+                           coincide, no unique solution"
+                        .into(),
                 }
             })?;
             for jj in 0..nl {
                 for ii in 0..nk {
-                    f[(k0 + ii, l0 + jj)] = y[ii + 2 * jj];
+                    fv[(k0 + ii) + (l0 + jj) * n] = y[ii + 2 * jj];
                 }
             }
             // rows above: F[0..k0, l] -= S[0..k0, k] Y_kl
-            if k0 > 0 {
-                for jj in 0..nl {
-                    for ii in 0..nk {
-                        let yv = y[ii + 2 * jj];
-                        if yv != 0.0 {
-                            let scol = s.col(k0 + ii);
-                            for r in 0..k0 {
-                                f[(r, l0 + jj)] -= scol[r] * yv;
-                            }
+            for jj in 0..nl {
+                let fcol = &mut fv[(l0 + jj) * n..(l0 + jj) * n + k0];
+                for ii in 0..nk {
+                    let yv = y[ii + 2 * jj];
+                    if yv != 0.0 {
+                        let scol = &sv[(k0 + ii) * n..(k0 + ii) * n + k0];
+                        for (fr, sr) in fcol.iter_mut().zip(scol) {
+                            *fr -= sr * yv;
                         }
                     }
                 }
@@ -131,10 +135,11 @@ fn solve_quasi_triangular(
             (l0 + nl, m - l0 - nl)
         };
         if nj > 0 {
-            let yl = f.rb().submatrix(0, l0, n, nl).to_owned();
+            let fm = MatMut::from_column_major_slice_mut(&mut fv, n, m);
+            let yl = fm.rb().submatrix(0, l0, n, nl).to_owned();
             let tlj = side.sub(l0, j0, nl, nj);
             matmul(
-                f.rb_mut().submatrix_mut(0, j0, n, nj),
+                fm.submatrix_mut(0, j0, n, nj),
                 Accum::Add,
                 yl.as_ref(),
                 tlj,
@@ -143,6 +148,7 @@ fn solve_quasi_triangular(
             );
         }
     }
+    *f = Mat::from_fn(n, m, |i, j| fv[i + j * n]);
     Ok(())
 }
 
@@ -156,7 +162,7 @@ pub(crate) fn sylvester_bs(
     let sb = real_schur(b)?;
     // F = -U' C V
     let mut f = -(sa.z.transpose() * c * &sb.z);
-    solve_quasi_triangular(sa.t.as_ref(), Side::Upper(sb.t.as_ref()), f.as_mut())?;
+    solve_quasi_triangular(sa.t.as_ref(), Side::Upper(sb.t.as_ref()), &mut f)?;
     Ok(&sa.z * &f * sb.z.transpose())
 }
 
@@ -164,6 +170,6 @@ pub(crate) fn sylvester_bs(
 pub(crate) fn lyap_bs(a: MatRef<f64>, q: MatRef<f64>) -> Result<Mat<f64>, RiccatiError> {
     let sa = real_schur(a)?;
     let mut f = -(sa.z.transpose() * q * &sa.z);
-    solve_quasi_triangular(sa.t.as_ref(), Side::TransposeOf(sa.t.as_ref()), f.as_mut())?;
+    solve_quasi_triangular(sa.t.as_ref(), Side::TransposeOf(sa.t.as_ref()), &mut f)?;
     Ok(&sa.z * &f * sa.z.transpose())
 }

@@ -90,8 +90,13 @@ pub fn real_schur(a: MatRef<f64>) -> Result<RealSchur, RiccatiError> {
         return Ok(RealSchur { t, z });
     }
     hessenberg(&mut t, &mut z);
-    francis_qr(&mut t, &mut z)?;
-    Ok(RealSchur { t, z })
+    let mut ts = Sq::from_mat(t.as_ref());
+    let mut zs = Sq::from_mat(z.as_ref());
+    francis_qr(&mut ts, &mut zs)?;
+    Ok(RealSchur {
+        t: ts.to_mat(),
+        z: zs.to_mat(),
+    })
 }
 
 /// Hessenberg reduction in place, `z` receives the orthogonal factor (z = I on entry).
@@ -131,7 +136,7 @@ fn hessenberg(h: &mut Mat<f64>, z: &mut Mat<f64>) {
 }
 
 /// Applies the rotation `[c s; -s c]` to rows r1, r2 of `m`, columns `cols`.
-fn rot_rows(m: &mut Mat<f64>, r1: usize, r2: usize, cols: std::ops::Range<usize>, c: f64, s: f64) {
+fn rot_rows(m: &mut Sq, r1: usize, r2: usize, cols: std::ops::Range<usize>, c: f64, s: f64) {
     for j in cols {
         let x = m[(r1, j)];
         let y = m[(r2, j)];
@@ -141,7 +146,7 @@ fn rot_rows(m: &mut Mat<f64>, r1: usize, r2: usize, cols: std::ops::Range<usize>
 }
 
 /// Applies the rotation to columns c1, c2 of `m`, rows `rows` (`M <- M [c -s; s c]`).
-fn rot_cols(m: &mut Mat<f64>, c1: usize, c2: usize, rows: std::ops::Range<usize>, c: f64, s: f64) {
+fn rot_cols(m: &mut Sq, c1: usize, c2: usize, rows: std::ops::Range<usize>, c: f64, s: f64) {
     for i in rows {
         let x = m[(i, c1)];
         let y = m[(i, c2)];
@@ -151,7 +156,7 @@ fn rot_cols(m: &mut Mat<f64>, c1: usize, c2: usize, rows: std::ops::Range<usize>
 }
 
 /// Standardises the 2x2 block at rows/columns (k, k+1) of T and updates Z.
-fn standardise_block(t: &mut Mat<f64>, z: &mut Mat<f64>, k: usize) {
+fn standardise_block(t: &mut Sq, z: &mut Sq, k: usize) {
     let n = t.nrows();
     let ([a, b, c, d], cs, sn) =
         standardise_2x2(t[(k, k)], t[(k, k + 1)], t[(k + 1, k)], t[(k + 1, k + 1)]);
@@ -168,7 +173,7 @@ fn standardise_block(t: &mut Mat<f64>, z: &mut Mat<f64>, k: usize) {
 
 /// Implicit double-shift QR on an upper Hessenberg matrix (LAPACK dlahqr, wantt = wantz =
 /// true), accumulating into `z`.
-fn francis_qr(h: &mut Mat<f64>, z: &mut Mat<f64>) -> Result<(), RiccatiError> {
+fn francis_qr(h: &mut Sq, z: &mut Sq) -> Result<(), RiccatiError> {
     let n = h.nrows();
     let ulp = f64::EPSILON;
     let smlnum = f64::MIN_POSITIVE * (n as f64 / ulp);
@@ -329,26 +334,11 @@ fn francis_qr(h: &mut Mat<f64>, z: &mut Mat<f64>) -> Result<(), RiccatiError> {
                         h[(j, k + 1)] -= sum * t2;
                         h[(j, k + 2)] -= sum * t3;
                     }
-                    let (z0, rest) = z.as_mut().split_at_col_mut(k);
-                    let _ = z0;
-                    let (zk, rest) = rest.split_at_col_mut(1);
-                    let (zk1, zk2) = rest.split_at_col_mut(1);
-                    let zk = zk.col_mut(0).try_as_col_major_mut().unwrap().as_slice_mut();
-                    let zk1 = zk1
-                        .col_mut(0)
-                        .try_as_col_major_mut()
-                        .unwrap()
-                        .as_slice_mut();
-                    let zk2 = zk2
-                        .col_mut(0)
-                        .try_as_col_major_mut()
-                        .unwrap()
-                        .as_slice_mut();
                     for j in 0..n {
-                        let sum = zk[j] + v2 * zk1[j] + v3 * zk2[j];
-                        zk[j] -= sum * t1;
-                        zk1[j] -= sum * t2;
-                        zk2[j] -= sum * t3;
+                        let sum = z[(j, k)] + v2 * z[(j, k + 1)] + v3 * z[(j, k + 2)];
+                        z[(j, k)] -= sum * t1;
+                        z[(j, k + 1)] -= sum * t2;
+                        z[(j, k + 2)] -= sum * t3;
                     }
                 } else if nr == 2 {
                     for j in k..n {
@@ -392,7 +382,7 @@ fn francis_qr(h: &mut Mat<f64>, z: &mut Mat<f64>) -> Result<(), RiccatiError> {
 
 /// Applies the reflector `I - tau u u'` (u of length 3) from the left to rows r..r+3 of `m`,
 /// columns `cols`.
-fn reflect_left(m: &mut Mat<f64>, u: &[f64; 3], tau: f64, r: usize, cols: std::ops::Range<usize>) {
+fn reflect_left(m: &mut Sq, u: &[f64; 3], tau: f64, r: usize, cols: std::ops::Range<usize>) {
     for j in cols {
         let s = u[0] * m[(r, j)] + u[1] * m[(r + 1, j)] + u[2] * m[(r + 2, j)];
         let f = tau * s;
@@ -403,7 +393,7 @@ fn reflect_left(m: &mut Mat<f64>, u: &[f64; 3], tau: f64, r: usize, cols: std::o
 }
 
 /// Applies the reflector from the right to columns c..c+3, rows `rows`.
-fn reflect_right(m: &mut Mat<f64>, u: &[f64; 3], tau: f64, c: usize, rows: std::ops::Range<usize>) {
+fn reflect_right(m: &mut Sq, u: &[f64; 3], tau: f64, c: usize, rows: std::ops::Range<usize>) {
     for i in rows {
         let s = u[0] * m[(i, c)] + u[1] * m[(i, c + 1)] + u[2] * m[(i, c + 2)];
         let f = tau * s;
@@ -416,7 +406,7 @@ fn reflect_right(m: &mut Mat<f64>, u: &[f64; 3], tau: f64, c: usize, rows: std::
 /// Swaps the adjacent diagonal blocks of sizes n1 (at j1) and n2 (at j1 + n1) of T (LAPACK
 /// dlaexc), updating Z. Returns false (T, Z untouched) if the swap is rejected as too
 /// ill-conditioned.
-fn swap_blocks(t: &mut Mat<f64>, z: &mut Mat<f64>, j1: usize, n1: usize, n2: usize) -> bool {
+fn swap_blocks(t: &mut Sq, z: &mut Sq, j1: usize, n1: usize, n2: usize) -> bool {
     let n = t.nrows();
     let j2 = j1 + 1;
     if n1 == 1 && n2 == 1 {
@@ -434,7 +424,7 @@ fn swap_blocks(t: &mut Mat<f64>, z: &mut Mat<f64>, j1: usize, n1: usize, n2: usi
     }
     let nd = n1 + n2;
     // copy the diagonal block to D (4x4 max)
-    let mut d = Mat::<f64>::zeros(nd, nd);
+    let mut d = Sq::zeros(nd);
     let mut dnorm = 0.0f64;
     for jj in 0..nd {
         for ii in 0..nd {
@@ -602,24 +592,38 @@ pub fn reorder(
     select: impl Fn(f64, f64) -> bool,
 ) -> Result<usize, RiccatiError> {
     let n = s.t.nrows();
+    let mut t = Sq::from_mat(s.t.as_ref());
+    let mut z = Sq::from_mat(s.z.as_ref());
+    let result = reorder_sq(&mut t, &mut z, n, select);
+    s.t = t.to_mat();
+    s.z = z.to_mat();
+    result
+}
+
+fn reorder_sq(
+    t: &mut Sq,
+    z: &mut Sq,
+    n: usize,
+    select: impl Fn(f64, f64) -> bool,
+) -> Result<usize, RiccatiError> {
     let mut k = 0usize;
     let mut j = 0usize;
     while j < n {
-        let size = if j + 1 < n && s.t[(j + 1, j)] != 0.0 {
+        let size = if j + 1 < n && t[(j + 1, j)] != 0.0 {
             2
         } else {
             1
         };
-        let (re, im) = block_eigenvalue(s.t.as_ref(), j, size);
+        let (re, im) = block_eigenvalue_sq(t, j, size);
         if select(re, im) {
             let mut here = j;
             while here > k {
-                let p = if here >= 2 && s.t[(here - 1, here - 2)] != 0.0 && here - 2 >= k {
+                let p = if here >= 2 && t[(here - 1, here - 2)] != 0.0 && here - 2 >= k {
                     2
                 } else {
                     1
                 };
-                if !swap_blocks(&mut s.t, &mut s.z, here - p, p, size) {
+                if !swap_blocks(t, z, here - p, p, size) {
                     return Err(RiccatiError::Convergence {
                         what: "Schur reordering (block swap rejected as ill-conditioned)",
                         iterations: 0,
@@ -632,6 +636,19 @@ pub fn reorder(
         j += size;
     }
     Ok(k)
+}
+
+fn block_eigenvalue_sq(t: &Sq, j: usize, size: usize) -> (f64, f64) {
+    if size == 1 {
+        (t[(j, j)], 0.0)
+    } else {
+        let b = t[(j, j + 1)];
+        let c = t[(j + 1, j)];
+        (
+            0.5 * (t[(j, j)] + t[(j + 1, j + 1)]),
+            (b.abs() * c.abs()).sqrt(),
+        )
+    }
 }
 
 /// Real part and |imaginary part| of a diagonal block's eigenvalues.
@@ -665,5 +682,53 @@ pub fn reorder_stable_first(s: &mut RealSchur) -> usize {
             }
             k
         }
+    }
+}
+
+/// A square column-major matrix on a plain `Vec`, for the scalar inner loops (cheap indexing
+/// in the test profile's opt-level 1).
+#[derive(Clone)]
+pub(crate) struct Sq {
+    n: usize,
+    d: Vec<f64>,
+}
+
+impl Sq {
+    fn zeros(n: usize) -> Self {
+        Self {
+            n,
+            d: vec![0.0; n * n],
+        }
+    }
+    fn from_mat(m: MatRef<f64>) -> Self {
+        let n = m.nrows();
+        let mut d = Vec::with_capacity(n * n);
+        for j in 0..n {
+            for i in 0..n {
+                d.push(m[(i, j)]);
+            }
+        }
+        Self { n, d }
+    }
+    fn to_mat(&self) -> Mat<f64> {
+        Mat::from_fn(self.n, self.n, |i, j| self.d[i + j * self.n])
+    }
+    fn nrows(&self) -> usize {
+        self.n
+    }
+}
+
+impl std::ops::Index<(usize, usize)> for Sq {
+    type Output = f64;
+    #[inline(always)]
+    fn index(&self, (i, j): (usize, usize)) -> &f64 {
+        &self.d[i + j * self.n]
+    }
+}
+
+impl std::ops::IndexMut<(usize, usize)> for Sq {
+    #[inline(always)]
+    fn index_mut(&mut self, (i, j): (usize, usize)) -> &mut f64 {
+        &mut self.d[i + j * self.n]
     }
 }

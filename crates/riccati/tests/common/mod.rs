@@ -26,10 +26,13 @@ pub fn rel_diff(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
 /// G = B B' (B n x m), Q = C'C.
 pub fn random_care(seed: u64, n: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
     let mut r = rng(seed);
-    let a = randn(&mut r, n, n) * faer::Scale(1.0 / (n as f64).sqrt());
+    // entries uniform in (-1, 1): spectral radius of A about 1 / sqrt(3), about half of the
+    // eigenvalues unstable; B and C scaled so that ||G||, ||Q|| are O(1) as well
+    let sc = 1.0 / (n as f64).sqrt();
+    let a = randn(&mut r, n, n) * faer::Scale(sc);
     let m = (n / 3).max(1);
-    let b = randn(&mut r, n, m);
-    let c = randn(&mut r, m, n);
+    let b = randn(&mut r, n, m) * faer::Scale(sc);
+    let c = randn(&mut r, m, n) * faer::Scale(sc);
     let g = &b * b.transpose();
     let q = c.transpose() * &c;
     (a, g, q)

@@ -1,0 +1,50 @@
+//! Random stabilisable problems (seeded): residual <= 1e-12 and agreement of the Schur and
+//! sign methods to 1e-9 relative, n = 10, 50, 200.
+
+mod common;
+use common::*;
+use plumb_riccati::{care_with, CareMethod, CareOptions};
+
+fn run(seed: u64, n: usize) {
+    let (a, g, q) = random_care(seed, n);
+    let mut sols = Vec::new();
+    for method in [CareMethod::Schur, CareMethod::Sign] {
+        let opts = CareOptions {
+            method,
+            ..Default::default()
+        };
+        let t = std::time::Instant::now();
+        let s = care_with(a.as_ref(), g.as_ref(), q.as_ref(), &opts).unwrap();
+        println!(
+            "n={n} seed={seed} {method:?}: residual {:.2e}, axis distance {:.2e}, refine steps {}, {:.1} ms",
+            s.residual,
+            s.axis_distance,
+            s.refine_steps,
+            t.elapsed().as_secs_f64() * 1e3
+        );
+        assert!(s.residual <= 1e-12, "{method:?} residual {}", s.residual);
+        assert!(s.closed_loop_eigenvalues.iter().all(|l| l.re < 0.0));
+        sols.push(s.x);
+    }
+    let d = rel_diff(&sols[0], &sols[1]);
+    println!("n={n} seed={seed}: Schur vs sign rel diff {d:.2e}");
+    assert!(d <= 1e-9, "methods disagree: {d}");
+}
+
+#[test]
+fn random_n10() {
+    for seed in 0..5 {
+        run(100 + seed, 10);
+    }
+}
+
+#[test]
+fn random_n50() {
+    run(200, 50);
+    run(201, 50);
+}
+
+#[test]
+fn random_n200() {
+    run(300, 200);
+}

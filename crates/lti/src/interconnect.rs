@@ -292,6 +292,40 @@ impl StateSpace {
         ))
     }
 
+    /// Block-diagonal union (python-control's `append`): inputs `[u_self; u_other]`, outputs
+    /// `[y_self; y_other]`, state `[x_self; x_other]`, names concatenated.
+    pub fn append(&self, other: &StateSpace) -> Result<StateSpace, LtiError> {
+        let (n1, n2) = (self.nstates(), other.nstates());
+        let (m1, m2) = (self.ninputs(), other.ninputs());
+        let (p1, p2) = (self.noutputs(), other.noutputs());
+        let diag = |x: &Mat<f64>, y: &Mat<f64>, r: [usize; 2], c: [usize; 2]| {
+            blocks(
+                &r,
+                &c,
+                &[&[Some(x.as_ref()), None], &[None, Some(y.as_ref())]],
+            )
+        };
+        let sys = StateSpace::new(
+            diag(&self.a, &other.a, [n1, n2], [n1, n2]),
+            diag(&self.b, &other.b, [n1, n2], [m1, m2]),
+            diag(&self.c, &other.c, [p1, p2], [n1, n2]),
+            diag(&self.d, &other.d, [p1, p2], [m1, m2]),
+        )?;
+        let inputs = self
+            .input_names
+            .iter()
+            .chain(&other.input_names)
+            .cloned()
+            .collect();
+        let outputs = self
+            .output_names
+            .iter()
+            .chain(&other.output_names)
+            .cloned()
+            .collect();
+        Ok(with_names(sys, inputs, outputs))
+    }
+
     /// The subsystem with the outputs `rows` (in that order; repeats allowed), keeping
     /// their names.
     pub fn select_outputs(&self, rows: &[usize]) -> Result<StateSpace, LtiError> {

@@ -6,7 +6,27 @@
 //! first-order-hold discretisation, the frequency response and the H2 and H-infinity norms
 //! (Bruinsma-Steinbuch 1990).
 //!
-//! With the `nalgebra` feature, [`nalgebra_interop`] converts matrices both ways.
+//! With the `nalgebra` feature, `nalgebra_interop` converts matrices both ways.
+//!
+//! ```
+//! use faer::mat;
+//! use plumb_lti::StateSpace;
+//!
+//! // a lightly damped mode wn^2 / (s^2 + 2 zeta wn s + wn^2), zeta = 0.01, wn = 2 rad/s
+//! let (zeta, wn) = (0.01_f64, 2.0_f64);
+//! let sys = StateSpace::new(
+//!     mat![[0.0, 1.0], [-wn * wn, -2.0 * zeta * wn]],
+//!     mat![[0.0], [wn * wn]],
+//!     mat![[1.0, 0.0]],
+//!     mat![[0.0]],
+//! )?;
+//! let h = sys.hinf_norm()?;
+//! let exact = 1.0 / (2.0 * zeta * (1.0 - zeta * zeta).sqrt());
+//! assert!((h.norm - exact).abs() < 1e-9 * exact);
+//! let foh = sys.c2d_foh(0.01)?; // x[k+1] = phi x[k] + gamma0 u[k] + gamma1 u[k+1]
+//! assert_eq!(foh.phi.nrows(), 2);
+//! # Ok::<(), plumb_lti::LtiError>(())
+//! ```
 
 mod balance;
 mod discretise;

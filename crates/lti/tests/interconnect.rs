@@ -86,6 +86,14 @@ fn series_parallel_feedback_against_transfer_matrices() {
             "w {w}: series {e1:e}, parallel {e2:e}"
         );
     }
+    let app = g1.append(&g2).unwrap();
+    for w in FREQS {
+        let ga = g_at(&app, w);
+        let e1 = cdiff(&ga.view((0, 0), (3, 2)).clone_owned(), &g_ref(&g1, w));
+        let e2 = cdiff(&ga.view((3, 2), (2, 3)).clone_owned(), &g_ref(&g2, w));
+        let off = ga.view((0, 2), (3, 3)).norm() + ga.view((3, 0), (2, 2)).norm();
+        assert!(e1 < 1e-12 && e2 < 1e-12 && off == 0.0, "append w {w}");
+    }
     eprintln!("series/parallel/feedback: worst rel diff {worst:e}");
     assert_eq!(ser.input_names, g1.input_names);
     assert_eq!(ser.output_names, g2.output_names);

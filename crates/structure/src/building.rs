@@ -1,0 +1,340 @@
+//! The shear building: mass, stiffness and damping matrices and story heights.
+
+use faer::Mat;
+
+use crate::la::{
+    check_finite_mat, check_list, check_positive_list, check_shape, check_symmetric, cholesky,
+    max_abs, sym_eigen, symmetrise,
+};
+use crate::StructureError;
+
+/// How the damping matrix C of a [`ShearBuilding`] is made.
+///
+/// Modes are numbered from 1 (the fundamental mode) in ascending frequency.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Damping {
+    /// No damping: C = 0.
+    None,
+    /// An explicit symmetric positive semidefinite C (N s/m), floor 1 first.
+    Matrix(Mat<f64>),
+    /// Rayleigh damping C = a0 M + a1 K with ratio `ratio_i` in mode `mode_i` and `ratio_j`
+    /// in mode `mode_j` (Chopra, *Dynamics of Structures*, 4th ed., section 11.4.1, eq. 11.4.5:
+    /// zeta_n = a0 / (2 w_n) + a1 w_n / 2).
+    Rayleigh {
+        ratio_i: f64,
+        mode_i: usize,
+        ratio_j: f64,
+        mode_j: usize,
+    },
+    /// Modal damping, one ratio per mode, or a single ratio for all modes:
+    /// C = M Phi diag(2 zeta_n w_n) Phi' M with mass-normalised Phi
+    /// (Chopra, section 11.5, eq. 11.5.6).
+    Modal(Vec<f64>),
+}
+
+/// A linear shear building: one lateral degree of freedom per floor, floor 1 first.
+///
+/// Units: masses in kg, stiffnesses in N/m, damping in N s/m, heights in m.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShearBuilding {
+    pub(crate) m: Mat<f64>,
+    pub(crate) k: Mat<f64>,
+    pub(crate) c: Mat<f64>,
+    pub(crate) heights: Vec<f64>,
+    /// Lower Cholesky factor of M (M = L L').
+    pub(crate) chol_m: Mat<f64>,
+}
+
+/// Shear-building stiffness assembly: story j (between floors j-1 and j, floor 0 the ground)
+/// of stiffness k_j contributes k_j to K[j][j], K[j-1][j-1] and -k_j to K[j][j-1], K[j-1][j].
+pub fn shear_stiffness(stiffnesses: &[f64]) -> Mat<f64> {
+    let n = stiffnesses.len();
+    let mut k = Mat::zeros(n, n);
+    for (j, &kj) in stiffnesses.iter().enumerate() {
+        k[(j, j)] += kj;
+        if j > 0 {
+            k[(j - 1, j - 1)] += kj;
+            k[(j, j - 1)] -= kj;
+            k[(j - 1, j)] -= kj;
+        }
+    }
+    k
+}
+
+impl ShearBuilding {
+    /// A shear building from story masses (kg, floor 1 first), inter-story stiffnesses (N/m,
+    /// story 1 = ground to floor 1 first) and story heights (m). No damping yet.
+    pub fn from_stories(
+        masses: &[f64],
+        stiffnesses: &[f64],
+        heights: &[f64],
+    ) -> Result<Self, StructureError> {
+        if masses.is_empty() {
+            return Err(StructureError::Empty { what: "masses" });
+        }
+        let n = masses.len();
+        for (what, len) in [
+            ("stiffnesses", stiffnesses.len()),
+            ("heights", heights.len()),
+        ] {
+            if len != n {
+                return Err(StructureError::Length {
+                    what,
+                    expected: n,
+                    found: len,
+                });
+            }
+        }
+        check_positive_list(masses, "masses")?;
+        check_positive_list(stiffnesses, "stiffnesses")?;
+        let m = Mat::from_fn(n, n, |i, j| if i == j { masses[i] } else { 0.0 });
+        Self::from_matrices(m, shear_stiffness(stiffnesses), heights)
+    }
+
+    /// A building from full mass and stiffness matrices (n x n, floor 1 first) and the n story
+    /// heights. M must be symmetric positive definite, K symmetric positive definite (a fixed
+    /// base). Matrices are symmetrised after the check (relative asymmetry at most 1e-10).
+    pub fn from_matrices(
+        m: Mat<f64>,
+        k: Mat<f64>,
+        heights: &[f64],
+    ) -> Result<Self, StructureError> {
+        let n = m.nrows();
+        if n == 0 {
+            return Err(StructureError::Empty { what: "M" });
+        }
+        check_shape(m.as_ref(), "M", n, n)?;
+        check_shape(k.as_ref(), "K", n, n)?;
+        if heights.len() != n {
+            return Err(StructureError::Length {
+                what: "heights",
+                expected: n,
+                found: heights.len(),
+            });
+        }
+        check_finite_mat(m.as_ref(), "M")?;
+        check_finite_mat(k.as_ref(), "K")?;
+        check_positive_list(heights, "heights")?;
+        check_symmetric(m.as_ref(), "M")?;
+        check_symmetric(k.as_ref(), "K")?;
+        let m = symmetrise(m.as_ref());
+        let k = symmetrise(k.as_ref());
+        let chol_m = cholesky(m.as_ref(), "M")?;
+        cholesky(k.as_ref(), "K")?;
+        Ok(Self {
+            m,
+            k,
+            c: Mat::zeros(n, n),
+            heights: heights.to_vec(),
+            chol_m,
+        })
+    }
+
+    /// Replaces the damping matrix.
+    pub fn with_damping(mut self, d: &Damping) -> Result<Self, StructureError> {
+        self.c = self.damping_matrix(d)?;
+        Ok(self)
+    }
+
+    /// The damping matrix the given specification produces for this building (C unchanged).
+    pub fn damping_matrix(&self, d: &Damping) -> Result<Mat<f64>, StructureError> {
+        let n = self.nfloors();
+        let c = match d {
+            Damping::None => Mat::zeros(n, n),
+            Damping::Matrix(c) => {
+                check_shape(c.as_ref(), "C", n, n)?;
+                check_finite_mat(c.as_ref(), "C")?;
+                check_symmetric(c.as_ref(), "C")?;
+                symmetrise(c.as_ref())
+            }
+            Damping::Rayleigh {
+                ratio_i,
+                mode_i,
+                ratio_j,
+                mode_j,
+            } => {
+                let (a0, a1) = self.rayleigh_coefficients(*ratio_i, *mode_i, *ratio_j, *mode_j)?;
+                Mat::from_fn(n, n, |r, s| a0 * self.m[(r, s)] + a1 * self.k[(r, s)])
+            }
+            Damping::Modal(ratios) => self.modal_damping(ratios)?,
+        };
+        check_psd(&c, "C")?;
+        Ok(c)
+    }
+
+    /// Rayleigh coefficients (a0 in 1/s, a1 in s) of C = a0 M + a1 K giving ratio `zi` in mode
+    /// `i` and `zj` in mode `j` (1-based): a1 = 2 (zj wj - zi wi) / (wj^2 - wi^2),
+    /// a0 = 2 wi wj (zi wj - zj wi) / (wj^2 - wi^2) (Chopra eq. 11.4.9 generalised to two
+    /// ratios).
+    pub fn rayleigh_coefficients(
+        &self,
+        zi: f64,
+        i: usize,
+        zj: f64,
+        j: usize,
+    ) -> Result<(f64, f64), StructureError> {
+        let n = self.nfloors();
+        check_list(&[zi, zj], "Rayleigh ratios")?;
+        for (idx, z) in [zi, zj].into_iter().enumerate() {
+            if z < 0.0 {
+                return Err(StructureError::Negative {
+                    what: "Rayleigh ratios",
+                    index: idx + 1,
+                    value: z,
+                });
+            }
+        }
+        for mode in [i, j] {
+            if mode == 0 || mode > n {
+                return Err(StructureError::Mode {
+                    what: "Rayleigh damping",
+                    mode,
+                    nmodes: n,
+                });
+            }
+        }
+        if i == j {
+            return Err(StructureError::SameModes { mode: i });
+        }
+        let w = self.natural_frequencies()?;
+        let (wi, wj) = (w[i - 1], w[j - 1]);
+        let den = wj * wj - wi * wi;
+        if den.abs() <= 1e-12 * wj * wj.max(wi * wi) {
+            return Err(StructureError::Numerical {
+                what: "Rayleigh damping",
+                detail: format!("modes {i} and {j} have the same frequency"),
+            });
+        }
+        let a1 = 2.0 * (zj * wj - zi * wi) / den;
+        let a0 = 2.0 * wi * wj * (zi * wj - zj * wi) / den;
+        Ok((a0, a1))
+    }
+
+    fn modal_damping(&self, ratios: &[f64]) -> Result<Mat<f64>, StructureError> {
+        let n = self.nfloors();
+        if ratios.len() != 1 && ratios.len() != n {
+            return Err(StructureError::Length {
+                what: "modal damping ratios (1 or one per mode)",
+                expected: n,
+                found: ratios.len(),
+            });
+        }
+        check_list(ratios, "modal damping ratios")?;
+        for (i, &z) in ratios.iter().enumerate() {
+            if z < 0.0 {
+                return Err(StructureError::Negative {
+                    what: "modal damping ratios",
+                    index: i + 1,
+                    value: z,
+                });
+            }
+        }
+        let (w, phi) = self.eigen()?;
+        // M Phi, then C = (M Phi) diag(2 zeta w) (M Phi)'.
+        let mphi = &self.m * &phi;
+        let d: Vec<f64> = (0..n)
+            .map(|r| 2.0 * ratios[if ratios.len() == 1 { 0 } else { r }] * w[r])
+            .collect();
+        let c = Mat::from_fn(n, n, |r, s| {
+            (0..n).map(|p| mphi[(r, p)] * d[p] * mphi[(s, p)]).sum()
+        });
+        Ok(symmetrise(c.as_ref()))
+    }
+
+    /// Number of floors (= stories = degrees of freedom).
+    pub fn nfloors(&self) -> usize {
+        self.m.nrows()
+    }
+    /// Mass matrix M (kg).
+    pub fn mass(&self) -> &Mat<f64> {
+        &self.m
+    }
+    /// Stiffness matrix K (N/m).
+    pub fn stiffness(&self) -> &Mat<f64> {
+        &self.k
+    }
+    /// Damping matrix C (N s/m).
+    pub fn damping(&self) -> &Mat<f64> {
+        &self.c
+    }
+    /// Story heights (m), story 1 first.
+    pub fn heights(&self) -> &[f64] {
+        &self.heights
+    }
+    /// Total mass 1' M 1 (kg).
+    pub fn total_mass(&self) -> f64 {
+        let n = self.nfloors();
+        (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .map(|(i, j)| self.m[(i, j)])
+            .sum()
+    }
+
+    /// Natural frequencies (rad/s), ascending.
+    pub fn natural_frequencies(&self) -> Result<Vec<f64>, StructureError> {
+        Ok(self.eigen()?.0)
+    }
+
+    /// Frequencies (rad/s, ascending) and mass-normalised mode shapes (roof component
+    /// positive) of K phi = w^2 M phi, by Cholesky reduction M = L L' to the standard symmetric
+    /// problem (L^-1 K L^-T) v = w^2 v, phi = L^-T v (Golub & Van Loan, *Matrix Computations*,
+    /// 4th ed., section 8.7.2, algorithm 8.7.1).
+    pub(crate) fn eigen(&self) -> Result<(Vec<f64>, Mat<f64>), StructureError> {
+        let n = self.nfloors();
+        let l = &self.chol_m;
+        let x = crate::la::solve_lower(l.as_ref(), self.k.as_ref()); // L^-1 K
+        let xt = x.transpose().to_owned(); // K L^-T
+        let a = crate::la::solve_lower(l.as_ref(), xt.as_ref()); // L^-1 K L^-T
+        let (lam, v) = sym_eigen(a.as_ref(), "modal analysis")?;
+        let mut w = Vec::with_capacity(n);
+        for (i, &l2) in lam.iter().enumerate() {
+            if l2.is_nan() || l2 <= 0.0 || !l2.is_finite() {
+                return Err(StructureError::Numerical {
+                    what: "modal analysis",
+                    detail: format!("eigenvalue {} of (K, M) is {l2:e}", i + 1),
+                });
+            }
+            w.push(l2.sqrt());
+        }
+        let mut phi = crate::la::solve_lower_transpose(l.as_ref(), v.as_ref());
+        for c in 0..n {
+            // Roof component positive; if it vanishes, the largest component positive.
+            let roof = phi[(n - 1, c)];
+            let scale = (0..n).fold(0.0f64, |a, r| a.max(phi[(r, c)].abs()));
+            let pivot = if roof.abs() > 1e-12 * scale {
+                roof
+            } else {
+                let mut best = 0.0f64;
+                for r in 0..n {
+                    if phi[(r, c)].abs() > best.abs() + 1e-12 * scale {
+                        best = phi[(r, c)];
+                    }
+                }
+                best
+            };
+            if pivot < 0.0 {
+                for r in 0..n {
+                    phi[(r, c)] = -phi[(r, c)];
+                }
+            }
+        }
+        Ok((w, phi))
+    }
+}
+
+/// Rejects a symmetric matrix with an eigenvalue below `-1e-12 max|lambda|`.
+fn check_psd(c: &Mat<f64>, what: &'static str) -> Result<(), StructureError> {
+    if max_abs(c.as_ref()) == 0.0 {
+        return Ok(());
+    }
+    let (lam, _) = sym_eigen(c.as_ref(), "damping check")?;
+    let lmax = lam.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+    let lmin = lam[0];
+    if lmin < -1e-12 * lmax {
+        return Err(StructureError::NotPositiveSemidefinite {
+            what,
+            min_eigenvalue: lmin,
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,125 @@
+use plumb_lti::LtiError;
+use thiserror::Error;
+
+/// Errors of plumb-structure; each names the quantity or condition at fault.
+///
+/// Indices in messages are 1-based (floor 1, story 1, mode 1, actuator 1), matrix entries
+/// 0-based `(row, col)`.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum StructureError {
+    /// A list or matrix that must not be empty is.
+    #[error("{what} is empty")]
+    Empty { what: &'static str },
+    /// Two lists that must match in length do not.
+    #[error("{what}: expected {expected} values, found {found}")]
+    Length {
+        what: &'static str,
+        expected: usize,
+        found: usize,
+    },
+    /// A matrix has the wrong shape.
+    #[error(
+        "dimension mismatch: {what}: expected {expected_rows}x{expected_cols}, found {rows}x{cols}"
+    )]
+    Dimension {
+        what: &'static str,
+        expected_rows: usize,
+        expected_cols: usize,
+        rows: usize,
+        cols: usize,
+    },
+    /// A value in a list is NaN or infinite (index 1-based).
+    #[error("{what}[{index}] is not finite")]
+    NonFinite { what: &'static str, index: usize },
+    /// A matrix entry is NaN or infinite.
+    #[error("matrix {what} has a non-finite entry at ({row}, {col})")]
+    NonFiniteMatrix {
+        what: &'static str,
+        row: usize,
+        col: usize,
+    },
+    /// A value that must be strictly positive is not (index 1-based).
+    #[error("{what}[{index}] = {value} must be positive")]
+    NonPositive {
+        what: &'static str,
+        index: usize,
+        value: f64,
+    },
+    /// A value that must be non-negative is negative (index 1-based).
+    #[error("{what}[{index}] = {value} must be non-negative")]
+    Negative {
+        what: &'static str,
+        index: usize,
+        value: f64,
+    },
+    /// A matrix that must be symmetric is not: `asymmetry = max|A - A'| / max|A|`.
+    #[error("matrix {what} is not symmetric (relative asymmetry {asymmetry:e})")]
+    NotSymmetric { what: &'static str, asymmetry: f64 },
+    /// A matrix that must be symmetric positive definite is not (Cholesky failed).
+    #[error("matrix {what} is not positive definite")]
+    NotPositiveDefinite { what: &'static str },
+    /// A matrix that must be positive semidefinite has a negative eigenvalue.
+    #[error("matrix {what} is not positive semidefinite (smallest eigenvalue {min_eigenvalue:e})")]
+    NotPositiveSemidefinite {
+        what: &'static str,
+        min_eigenvalue: f64,
+    },
+    /// A 1-based mode number is out of range.
+    #[error("{what}: mode {mode} does not exist (the building has {nmodes} modes)")]
+    Mode {
+        what: &'static str,
+        mode: usize,
+        nmodes: usize,
+    },
+    /// Rayleigh damping needs two different modes.
+    #[error("Rayleigh damping needs two different modes (both are mode {mode})")]
+    SameModes { mode: usize },
+    /// A 1-based floor or story number is out of range.
+    #[error("{what}: floor/story {floor} does not exist (the building has {nfloors})")]
+    Floor {
+        what: &'static str,
+        floor: usize,
+        nfloors: usize,
+    },
+    /// A floor or story is listed twice.
+    #[error("{what}: story {index} is listed twice")]
+    Duplicate { what: &'static str, index: usize },
+    /// A list of signal names has the wrong length.
+    #[error("{what}: {found} names given for {expected} signals")]
+    Names {
+        what: &'static str,
+        expected: usize,
+        found: usize,
+    },
+    /// A numerical kernel failed.
+    #[error("numerical failure in {what}: {detail}")]
+    Numerical { what: &'static str, detail: String },
+    /// A time history has no signals or no samples.
+    #[error("history {what} is empty")]
+    EmptyHistory { what: &'static str },
+    /// A time history holds a NaN or infinity (signal and step 0-based).
+    #[error("history {what}: signal {signal}, step {step} is not finite")]
+    NonFiniteHistory {
+        what: &'static str,
+        signal: usize,
+        step: usize,
+    },
+    /// The signals of one history differ in length.
+    #[error("history {what}: signal {signal} has {found} samples, signal 0 has {expected}")]
+    RaggedHistory {
+        what: &'static str,
+        signal: usize,
+        expected: usize,
+        found: usize,
+    },
+    /// A ratio to a baseline is undefined: the baseline is zero where the response is not.
+    #[error("{what}[{index}]: baseline is zero but the response is {value}")]
+    ZeroBaseline {
+        what: &'static str,
+        index: usize,
+        value: f64,
+    },
+    /// An error of the state-space layer.
+    #[error(transparent)]
+    Lti(#[from] LtiError),
+}

@@ -1,0 +1,256 @@
+//! Response metrics from time histories.
+//!
+//! A history is `&[Vec<f64>]` with **one `Vec` per signal** (floor, story or actuator, floor 1
+//! first), each holding that signal's samples over time (the layout `plumb-sim` returns and
+//! `lsim` takes). All signals of one history must have the same, nonzero number of samples and
+//! only finite values; otherwise a typed error names the history, signal and step.
+//! RMS values assume uniform sampling: sqrt(mean(x_k^2)) over all samples.
+
+use crate::StructureError;
+
+/// Checks a history: nonempty, rectangular, finite. Returns the number of samples.
+pub fn validate_history(h: &[Vec<f64>], what: &'static str) -> Result<usize, StructureError> {
+    if h.is_empty() || h[0].is_empty() {
+        return Err(StructureError::EmptyHistory { what });
+    }
+    let len = h[0].len();
+    for (s, sig) in h.iter().enumerate() {
+        if sig.len() != len {
+            return Err(StructureError::RaggedHistory {
+                what,
+                signal: s,
+                expected: len,
+                found: sig.len(),
+            });
+        }
+        if let Some(step) = sig.iter().position(|v| !v.is_finite()) {
+            return Err(StructureError::NonFiniteHistory {
+                what,
+                signal: s,
+                step,
+            });
+        }
+    }
+    Ok(len)
+}
+
+/// Peak absolute value of each signal.
+pub fn peaks(h: &[Vec<f64>], what: &'static str) -> Result<Vec<f64>, StructureError> {
+    validate_history(h, what)?;
+    Ok(h.iter()
+        .map(|s| s.iter().fold(0.0f64, |a, v| a.max(v.abs())))
+        .collect())
+}
+
+/// Root-mean-square of each signal.
+pub fn rms(h: &[Vec<f64>], what: &'static str) -> Result<Vec<f64>, StructureError> {
+    let len = validate_history(h, what)?;
+    Ok(h.iter()
+        .map(|s| (s.iter().map(|v| v * v).sum::<f64>() / len as f64).sqrt())
+        .collect())
+}
+
+/// Drift histories from floor displacement histories: drift_j = q_j - q_{j-1}, q_0 = 0.
+pub fn drifts_from_displacements(q: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, StructureError> {
+    validate_history(q, "displacement")?;
+    Ok((0..q.len())
+        .map(|j| {
+            if j == 0 {
+                q[0].clone()
+            } else {
+                q[j].iter().zip(&q[j - 1]).map(|(a, b)| a - b).collect()
+            }
+        })
+        .collect())
+}
+
+/// Drift ratios drift_j / h_j (dimensionless) of per-story drifts (e.g. peaks).
+pub fn drift_ratios(drifts: &[f64], heights: &[f64]) -> Result<Vec<f64>, StructureError> {
+    check_values(drifts, "drifts")?;
+    check_heights(heights, drifts.len())?;
+    Ok(drifts.iter().zip(heights).map(|(d, h)| d / h).collect())
+}
+
+fn check_values(v: &[f64], what: &'static str) -> Result<(), StructureError> {
+    if v.is_empty() {
+        return Err(StructureError::Empty { what });
+    }
+    crate::la::check_list(v, what)
+}
+
+fn check_heights(heights: &[f64], n: usize) -> Result<(), StructureError> {
+    if heights.len() != n {
+        return Err(StructureError::Length {
+            what: "heights",
+            expected: n,
+            found: heights.len(),
+        });
+    }
+    crate::la::check_positive_list(heights, "heights")
+}
+
+/// Options of the drift-code check (the seed's eq. 16-17).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriftCheckOptions {
+    /// Deflection amplification factor Cd: inelastic drift = Cd * elastic drift. Default 5.5,
+    /// the ASCE 7-16 Table 12.2-1 value for a steel special moment frame (the seed does not
+    /// give Cd; this is a documented choice, set it for other lateral systems).
+    pub cd: f64,
+    /// Allowed inelastic drift as a fraction of story height. Default 0.015 (the seed's
+    /// eq. 17: delta_p <= 0.015 h_j).
+    pub limit_ratio: f64,
+}
+
+impl Default for DriftCheckOptions {
+    fn default() -> Self {
+        Self {
+            cd: 5.5,
+            limit_ratio: 0.015,
+        }
+    }
+}
+
+/// The drift check of one story.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriftCheck {
+    /// Story number, 1-based.
+    pub story: usize,
+    /// Peak elastic drift |delta_e| (m).
+    pub elastic_drift: f64,
+    /// Inelastic drift delta_p = Cd |delta_e| (m).
+    pub inelastic_drift: f64,
+    /// Allowed drift limit_ratio * h_j (m).
+    pub allowed: f64,
+    /// delta_p / allowed (passes when <= 1).
+    pub ratio: f64,
+    /// delta_p <= allowed.
+    pub passes: bool,
+}
+
+/// The drift-code check of the seed's eq. 16-17 (after ASCE 7-16 section 12.8.6):
+/// delta_p = Cd delta_e <= limit_ratio h_j for each story j, delta_e the peak elastic drift.
+pub fn drift_check(
+    peak_elastic_drifts: &[f64],
+    heights: &[f64],
+    opts: &DriftCheckOptions,
+) -> Result<Vec<DriftCheck>, StructureError> {
+    check_values(peak_elastic_drifts, "peak elastic drifts")?;
+    check_heights(heights, peak_elastic_drifts.len())?;
+    crate::la::check_positive_list(&[opts.cd], "drift check cd")?;
+    crate::la::check_positive_list(&[opts.limit_ratio], "drift check limit_ratio")?;
+    Ok(peak_elastic_drifts
+        .iter()
+        .zip(heights)
+        .enumerate()
+        .map(|(j, (d, h))| {
+            let elastic = d.abs();
+            let inelastic = opts.cd * elastic;
+            let allowed = opts.limit_ratio * h;
+            DriftCheck {
+                story: j + 1,
+                elastic_drift: elastic,
+                inelastic_drift: inelastic,
+                allowed,
+                ratio: inelastic / allowed,
+                passes: inelastic <= allowed,
+            }
+        })
+        .collect())
+}
+
+/// Ratios response / baseline, element by element (0 where both are zero).
+pub fn ratios_to_baseline(response: &[f64], baseline: &[f64]) -> Result<Vec<f64>, StructureError> {
+    check_values(response, "response")?;
+    check_values(baseline, "baseline")?;
+    if response.len() != baseline.len() {
+        return Err(StructureError::Length {
+            what: "baseline",
+            expected: response.len(),
+            found: baseline.len(),
+        });
+    }
+    response
+        .iter()
+        .zip(baseline)
+        .enumerate()
+        .map(|(i, (&r, &b))| {
+            if b == 0.0 {
+                if r == 0.0 {
+                    Ok(0.0)
+                } else {
+                    Err(StructureError::ZeroBaseline {
+                        what: "ratio to baseline",
+                        index: i + 1,
+                        value: r,
+                    })
+                }
+            } else {
+                Ok(r / b)
+            }
+        })
+        .collect()
+}
+
+/// Reductions relative to a baseline, in %: 100 (1 - response / baseline) (positive = the
+/// response is smaller).
+pub fn reductions_percent(response: &[f64], baseline: &[f64]) -> Result<Vec<f64>, StructureError> {
+    Ok(ratios_to_baseline(response, baseline)?
+        .into_iter()
+        .map(|r| 100.0 * (1.0 - r))
+        .collect())
+}
+
+/// Peak and RMS of every physical response of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResponseSummary {
+    pub peak_displacement_m: Vec<f64>,
+    pub rms_displacement_m: Vec<f64>,
+    pub peak_drift_m: Vec<f64>,
+    pub rms_drift_m: Vec<f64>,
+    /// Peak drift / story height.
+    pub peak_drift_ratio: Vec<f64>,
+    pub peak_abs_acceleration_mps2: Vec<f64>,
+    pub rms_abs_acceleration_mps2: Vec<f64>,
+    pub peak_force_n: Vec<f64>,
+    pub rms_force_n: Vec<f64>,
+}
+
+impl ResponseSummary {
+    /// Summarises per-signal histories of floor displacement (m), absolute acceleration
+    /// (m/s^2) and actuator force (N; may be empty for an uncontrolled run, giving empty force
+    /// vectors); drifts are computed from the displacements.
+    pub fn from_histories(
+        displacement: &[Vec<f64>],
+        abs_acceleration: &[Vec<f64>],
+        force: &[Vec<f64>],
+        heights: &[f64],
+    ) -> Result<Self, StructureError> {
+        let drift = drifts_from_displacements(displacement)?;
+        let peak_drift = peaks(&drift, "drift")?;
+        let (peak_force_n, rms_force_n) = if force.is_empty() {
+            (Vec::new(), Vec::new())
+        } else {
+            (peaks(force, "force")?, rms(force, "force")?)
+        };
+        Ok(Self {
+            peak_displacement_m: peaks(displacement, "displacement")?,
+            rms_displacement_m: rms(displacement, "displacement")?,
+            peak_drift_ratio: drift_ratios(&peak_drift, heights)?,
+            rms_drift_m: rms(&drift, "drift")?,
+            peak_drift_m: peak_drift,
+            peak_abs_acceleration_mps2: peaks(abs_acceleration, "absolute acceleration")?,
+            rms_abs_acceleration_mps2: rms(abs_acceleration, "absolute acceleration")?,
+            peak_force_n,
+            rms_force_n,
+        })
+    }
+
+    /// The drift check of this run's peak drifts.
+    pub fn drift_check(
+        &self,
+        heights: &[f64],
+        opts: &DriftCheckOptions,
+    ) -> Result<Vec<DriftCheck>, StructureError> {
+        drift_check(&self.peak_drift_m, heights, opts)
+    }
+}

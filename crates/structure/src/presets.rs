@@ -1,0 +1,52 @@
+//! The seed paper's building (section 7, eq. 21; /work/shared/seed/NOTES.md).
+
+use faer::Mat;
+
+use crate::{Actuators, Damping, Sensor, ShearBuilding};
+
+/// Story masses (kg), floor 1 first.
+pub const SEED_MASSES: [f64; 5] = [215.2e3, 209.2e3, 207.0e3, 204.8e3, 266.1e3];
+/// Inter-story stiffnesses (N/m), story 1 (ground to floor 1) first.
+pub const SEED_STIFFNESSES: [f64; 5] = [147e6, 113e6, 99e6, 89e6, 84e6];
+/// Story heights (m).
+pub const SEED_HEIGHTS: [f64; 5] = [4.2, 3.6, 3.6, 3.6, 3.6];
+/// The damping matrix printed in the seed's eq. 21, in kN s/m (multiply by 1e3 for N s/m).
+/// It equals Rayleigh damping at 5 % in modes 1 and 5 to about 1e-4 relative.
+pub const SEED_DAMPING_KNS_PER_M: [[f64; 5]; 5] = [
+    [650.4, -231.1, 0.0, 0.0, 0.0],
+    [-231.1, 548.9, -202.5, 0.0, 0.0],
+    [0.0, -202.5, 498.6, -182.0, 0.0],
+    [0.0, 0.0, -182.0, 466.7, -171.8],
+    [0.0, 0.0, 0.0, -171.8, 318.5],
+];
+/// Newtons per control unit of the seed preset (forces in MN).
+pub const SEED_UNIT_NEWTONS: f64 = 1e6;
+/// Sensor noise gain of the seed preset.
+pub const SEED_NOISE_GAIN: f64 = 0.01;
+/// Floors with absolute-acceleration sensors in the seed.
+pub const SEED_SENSOR_FLOORS: [usize; 3] = [1, 3, 5];
+
+/// The printed damping matrix (N s/m).
+pub fn seed_damping_matrix() -> Mat<f64> {
+    Mat::from_fn(5, 5, |i, j| SEED_DAMPING_KNS_PER_M[i][j] * 1e3)
+}
+
+/// The seed building: NOTES.md masses, stiffnesses and heights with the printed damping matrix.
+pub fn seed_building() -> ShearBuilding {
+    ShearBuilding::from_stories(&SEED_MASSES, &SEED_STIFFNESSES, &SEED_HEIGHTS)
+        .and_then(|b| b.with_damping(&Damping::Matrix(seed_damping_matrix())))
+        .expect("the seed building data are valid (tested)")
+}
+
+/// One inter-story actuator per story, u in MN.
+pub fn seed_actuators() -> Actuators {
+    Actuators::every_story(5, SEED_UNIT_NEWTONS).expect("valid seed actuators (tested)")
+}
+
+/// Absolute accelerations of floors 1, 3 and 5 with noise gain 0.01.
+pub fn seed_sensors() -> Vec<Sensor> {
+    SEED_SENSOR_FLOORS
+        .iter()
+        .map(|&f| Sensor::absolute_acceleration(f, SEED_NOISE_GAIN))
+        .collect()
+}

@@ -1,0 +1,62 @@
+use thiserror::Error;
+
+/// Errors of plumb-sync; each names the quantity or condition at fault.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SyncError {
+    /// The number of floors (or controls) is zero where it must not be.
+    #[error("{what} must be at least 1")]
+    Empty { what: &'static str },
+    /// A vector or list has the wrong length.
+    #[error("{what}: expected {expected} values, found {found}")]
+    Length {
+        what: &'static str,
+        expected: usize,
+        found: usize,
+    },
+    /// A matrix has the wrong shape.
+    #[error(
+        "dimension mismatch: {what}: expected {expected_rows}x{expected_cols}, found {rows}x{cols}"
+    )]
+    Dimension {
+        what: &'static str,
+        expected_rows: usize,
+        expected_cols: usize,
+        rows: usize,
+        cols: usize,
+    },
+    /// A value is NaN or infinite.
+    #[error("{what} has a non-finite value")]
+    NonFinite { what: &'static str },
+    /// A weight is negative.
+    #[error("{what} weight {value} must be non-negative")]
+    NegativeWeight { what: &'static str, value: f64 },
+    /// I + alpha T is singular or too badly conditioned to invert.
+    #[error(
+        "I + alpha T is singular to working precision (condition number estimate {condition:e})"
+    )]
+    Singular { condition: f64 },
+    /// The builder was given no rows.
+    #[error("the regulated output has no rows")]
+    NoRows,
+    /// A numerical kernel failed.
+    #[error("numerical failure in {what}: {detail}")]
+    Numerical { what: &'static str, detail: String },
+    /// A history has no signals or no samples.
+    #[error("history {what} is empty")]
+    EmptyHistory { what: &'static str },
+    /// A history holds a NaN or infinity (signal and step 0-based).
+    #[error("history {what}: signal {signal}, step {step} is not finite")]
+    NonFiniteHistory {
+        what: &'static str,
+        signal: usize,
+        step: usize,
+    },
+    /// The signals of one history differ in length.
+    #[error("history {what}: signal {signal} has {found} samples, signal 0 has {expected}")]
+    RaggedHistory {
+        what: &'static str,
+        signal: usize,
+        expected: usize,
+        found: usize,
+    },
+}

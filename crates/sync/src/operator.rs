@@ -1,0 +1,132 @@
+//! The drift operator T and the coupling matrix I + alpha T (the seed's eq. 3-4).
+
+use faer::Mat;
+
+use crate::SyncError;
+
+/// The drift operator T of the seed's eq. 3 for `n` stories: lower bidiagonal, ones on the
+/// diagonal and -1 below, so (T q)_j = q_j - q_{j-1} with q_0 = 0 (the ground). Note the seed
+/// prints the transpose under its eq. 5; eq. 3 is the right one (seed/NOTES.md).
+pub fn drift_operator(n: usize) -> Mat<f64> {
+    Mat::from_fn(n, n, |i, j| {
+        if i == j {
+            1.0
+        } else if i == j + 1 {
+            -1.0
+        } else {
+            0.0
+        }
+    })
+}
+
+/// The coupling weight alpha of E_c = (I + alpha T) e (the seed's eq. 4).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Alpha {
+    /// alpha I (the seed's example: alpha = 1; alpha = 0 gives E_c = e).
+    Scalar(f64),
+    /// diag(alpha_1 .. alpha_n), one value per story.
+    PerStory(Vec<f64>),
+    /// A full n x n matrix.
+    Matrix(Mat<f64>),
+}
+
+impl Alpha {
+    /// The n x n matrix of this alpha.
+    pub fn matrix(&self, n: usize) -> Result<Mat<f64>, SyncError> {
+        let m = match self {
+            Alpha::Scalar(a) => Mat::from_fn(n, n, |i, j| if i == j { *a } else { 0.0 }),
+            Alpha::PerStory(v) => {
+                if v.len() != n {
+                    return Err(SyncError::Length {
+                        what: "alpha per story",
+                        expected: n,
+                        found: v.len(),
+                    });
+                }
+                Mat::from_fn(n, n, |i, j| if i == j { v[i] } else { 0.0 })
+            }
+            Alpha::Matrix(m) => {
+                if m.nrows() != n || m.ncols() != n {
+                    return Err(SyncError::Dimension {
+                        what: "alpha matrix",
+                        expected_rows: n,
+                        expected_cols: n,
+                        rows: m.nrows(),
+                        cols: m.ncols(),
+                    });
+                }
+                m.clone()
+            }
+        };
+        for j in 0..n {
+            for i in 0..n {
+                if !m[(i, j)].is_finite() {
+                    return Err(SyncError::NonFinite { what: "alpha" });
+                }
+            }
+        }
+        Ok(m)
+    }
+}
+
+/// Largest condition number accepted for I + alpha T.
+pub const MAX_COUPLING_CONDITION: f64 = 1e12;
+
+/// The 2-norm condition number sigma_max / sigma_min of I + alpha T (infinite when singular).
+pub fn coupling_condition(n: usize, alpha: &Alpha) -> Result<f64, SyncError> {
+    let c = coupling_unchecked(n, alpha)?;
+    condition(&c)
+}
+
+fn condition(c: &Mat<f64>) -> Result<f64, SyncError> {
+    let s = c.singular_values().map_err(|e| SyncError::Numerical {
+        what: "singular values of I + alpha T",
+        detail: format!("{e:?}"),
+    })?;
+    let smax = s.first().copied().unwrap_or(0.0);
+    let smin = s.last().copied().unwrap_or(0.0);
+    Ok(if smin > 0.0 {
+        smax / smin
+    } else {
+        f64::INFINITY
+    })
+}
+
+fn coupling_unchecked(n: usize, alpha: &Alpha) -> Result<Mat<f64>, SyncError> {
+    if n == 0 {
+        return Err(SyncError::Empty {
+            what: "number of stories",
+        });
+    }
+    let a = alpha.matrix(n)?;
+    let t = drift_operator(n);
+    let at = &a * &t;
+    Ok(Mat::from_fn(n, n, |i, j| {
+        at[(i, j)] + if i == j { 1.0 } else { 0.0 }
+    }))
+}
+
+/// The coupling matrix I + alpha T of E_c = (I + alpha T) e, checked invertible: its 2-norm
+/// condition number (from the singular values) must be at most [`MAX_COUPLING_CONDITION`].
+/// With scalar alpha it is singular exactly at alpha = -1.
+pub fn coupling_matrix(n: usize, alpha: &Alpha) -> Result<Mat<f64>, SyncError> {
+    let c = coupling_unchecked(n, alpha)?;
+    let cond = condition(&c)?;
+    if cond.is_nan() || cond > MAX_COUPLING_CONDITION {
+        return Err(SyncError::Singular { condition: cond });
+    }
+    Ok(c)
+}
+
+/// The coupled error E_c = (I + alpha T) e of one error vector (the seed's eq. 4).
+pub fn coupled_error(e: &[f64], alpha: &Alpha) -> Result<Vec<f64>, SyncError> {
+    if e.iter().any(|v| !v.is_finite()) {
+        return Err(SyncError::NonFinite {
+            what: "error vector",
+        });
+    }
+    let c = coupling_matrix(e.len(), alpha)?;
+    Ok((0..e.len())
+        .map(|i| (0..e.len()).map(|j| c[(i, j)] * e[j]).sum())
+        .collect())
+}

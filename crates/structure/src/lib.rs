@@ -11,6 +11,26 @@
 //! - [`metrics`]: peaks, RMS, drift ratios, the drift-code check, reductions to a baseline;
 //! - [`presets`]: the seed paper's 5-story building.
 //!
+//! The seed preset's generalised plant (DESIGN.md), with plumb-sync's regulated outputs:
+//!
+//! ```
+//! use plumb_structure::presets::{seed_actuators, seed_building, seed_sensors};
+//! use plumb_sync::{Alpha, RegulatedOutputs};
+//!
+//! let model = seed_building().model(&seed_actuators(), &seed_sensors()).unwrap();
+//! // z = [100 (I + T) q; 1.0 u]
+//! let reg = RegulatedOutputs::new(5, 5)
+//!     .coupled_error(Alpha::Scalar(1.0), 100.0)
+//!     .effort(1.0)
+//!     .build()
+//!     .unwrap();
+//! let p = model.generalised_plant(&[], &reg.c1, &reg.d12, &reg.names).unwrap();
+//! // inputs [ground_acceleration; 3 noises; u1..u5], outputs [10 z; 3 y]
+//! assert_eq!((p.nstates(), p.ninputs(), p.noutputs()), (10, 9, 13));
+//! let parts = p.partition(model.nsensors(), model.ncontrols()).unwrap();
+//! assert_eq!(parts.nw(), 4);
+//! ```
+//!
 //! Units are SI throughout (kg, N/m, N s/m, m, s); control inputs are in control units of
 //! [`Actuators::unit_newtons`] newtons.
 

@@ -360,7 +360,6 @@ impl StructuralModel {
     /// `drift_story<j>`, `force_<control name>`.
     pub fn physical_outputs(&self) -> Result<StateSpace, StructureError> {
         let nx = self.nstates();
-        let n = self.nfloors();
         let nu = self.ncontrols();
         let b = hcat(&[&self.b_ground, &self.b_force], nx);
         let blocks = [
@@ -377,16 +376,46 @@ impl StructuralModel {
         let inputs: Vec<String> = std::iter::once(self.names.ground.clone())
             .chain(self.names.controls.iter().cloned())
             .collect();
-        let outputs: Vec<String> = (1..=n)
+        let outputs = self.physical_output_names();
+        Ok(StateSpace::new(self.a.clone(), b, c, d)?
+            .with_input_names(inputs)?
+            .with_output_names(outputs)?)
+    }
+
+    /// Names of the physical outputs, in the order of [`StructuralModel::physical_outputs`].
+    pub fn physical_output_names(&self) -> Vec<String> {
+        let n = self.nfloors();
+        (1..=n)
             .map(|i| format!("disp_floor{i}"))
             .chain((1..=n).map(|i| format!("vel_floor{i}")))
             .chain((1..=n).map(|i| format!("acc_abs_floor{i}")))
             .chain((1..=n).map(|i| format!("drift_story{i}")))
             .chain(self.names.controls.iter().map(|u| format!("force_{u}")))
-            .collect();
-        Ok(StateSpace::new(self.a.clone(), b, c, d)?
-            .with_input_names(inputs)?
-            .with_output_names(outputs)?)
+            .collect()
+    }
+
+    /// The plant for closed-loop simulation: the same inputs as
+    /// [`StructuralModel::generalised_plant`] (`[a_g; noise; extra; u]`), outputs
+    /// `[physical outputs (4n + nu); y (ny)]`. Its lower LFT with a controller designed on the
+    /// generalised plant (`lft_lower(k, nsensors(), ncontrols())`) maps the exogenous inputs to
+    /// the physical responses of the controlled building, with the same extra channels
+    /// (e.g. the robust designs' f) acting on the structure.
+    pub fn physical_plant(
+        &self,
+        extra_w: &[(String, Mat<f64>)],
+    ) -> Result<StateSpace, StructureError> {
+        let nx = self.nstates();
+        let nu = self.ncontrols();
+        let blocks = [
+            &self.displacement,
+            &self.velocity,
+            &self.abs_acceleration,
+            &self.drift,
+            &self.story_force,
+        ];
+        let c = stack(&blocks.map(|b| &b.0), nx);
+        let d = stack(&blocks.map(|b| &b.1), nu);
+        self.generalised_plant_full(extra_w, &c, None, &d, &self.physical_output_names())
     }
 
     /// The measurement system: inputs [a_g; v (one per sensor); u], outputs y (the sensors with

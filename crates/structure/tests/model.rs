@@ -244,3 +244,66 @@ fn d11_ground_column() {
         .unwrap();
     assert_eq!(p.d[(0, 0)], -1.0);
 }
+
+#[test]
+fn physical_plant_matches_generalised_plant_layout() {
+    let model = seed_building()
+        .model(&seed_actuators(), &seed_sensors())
+        .unwrap();
+    let bf = Mat::from_fn(10, 1, |i, _| if i < 4 { 1.0 } else { 0.0 });
+    let extra = vec![("f".to_string(), bf)];
+    let pp = model.physical_plant(&extra).unwrap();
+    let ph = model.physical_outputs().unwrap();
+    assert_eq!(pp.ninputs(), 1 + 3 + 1 + 5);
+    assert_eq!(pp.noutputs(), 25 + 3);
+    assert_eq!(pp.output_names[..25], ph.output_names[..]);
+    assert_eq!(pp.output_names[25], "acc_abs_floor1");
+    assert_eq!(pp.input_names[4], "f");
+    // Physical rows: same C; D on u equals physical_outputs' D on u; no feed of w.
+    for i in 0..25 {
+        for j in 0..10 {
+            assert_eq!(pp.c[(i, j)], ph.c[(i, j)]);
+        }
+        for j in 0..5 {
+            assert_eq!(pp.d[(i, 5 + j)], ph.d[(i, 1 + j)]);
+        }
+        assert!((0..5).all(|j| pp.d[(i, j)] == 0.0));
+    }
+    assert_eq!(pp.b[(2, 4)], 1.0);
+    assert_eq!(pp.b[(7, 0)], -1.0);
+}
+
+#[test]
+fn static_response_to_story_forces() {
+    // Steady state of x' = A x + b_force u is q = K^-1 B0 s u (nalgebra as oracle).
+    let b = seed_building();
+    let model = b.model(&seed_actuators(), &seed_sensors()).unwrap();
+    let u = [0.1, -0.2, 0.3, 0.05, 0.4];
+    let an = nalgebra::DMatrix::from_fn(10, 10, |i, j| model.a[(i, j)]);
+    let bu = nalgebra::DVector::from_fn(10, |i, _| {
+        (0..5).map(|j| model.b_force[(i, j)] * u[j]).sum::<f64>()
+    });
+    let x = an.lu().solve(&(-bu)).unwrap();
+    let k = nalgebra::DMatrix::from_fn(5, 5, |i, j| b.stiffness()[(i, j)]);
+    let f = nalgebra::DVector::from_fn(5, |i, _| {
+        1e6 * (u[i] - if i + 1 < 5 { u[i + 1] } else { 0.0 })
+    });
+    let q = k.lu().solve(&f).unwrap();
+    for i in 0..5 {
+        assert!((x[i] - q[i]).abs() < 1e-10 * q.amax(), "{i}");
+        assert!(x[5 + i].abs() < 1e-12);
+    }
+    // Story drifts of a shear building under story forces: drift_j = u_j s / k_j... only with
+    // one actuator; check story 3 alone: drift_3 = 1e6 * 0.3 / 99e6, others zero.
+    let f3 = nalgebra::DVector::from_fn(5, |i, _| match i {
+        2 => 0.3e6,
+        1 => -0.3e6,
+        _ => 0.0,
+    });
+    let q3 = nalgebra::DMatrix::from_fn(5, 5, |i, j| b.stiffness()[(i, j)])
+        .lu()
+        .solve(&f3)
+        .unwrap();
+    assert!((q3[2] - q3[1] - 0.3e6 / 99e6).abs() < 1e-15);
+    assert!(q3[0].abs() < 1e-15 && (q3[4] - q3[2]).abs() < 1e-15);
+}

@@ -6,6 +6,8 @@
 //! only finite values; otherwise a typed error names the history, signal and step.
 //! RMS values assume uniform sampling: sqrt(mean(x_k^2)) over all samples.
 
+use serde::{Deserialize, Serialize};
+
 use crate::StructureError;
 
 /// Checks a history: nonempty, rectangular, finite. Returns the number of samples.
@@ -89,8 +91,10 @@ fn check_heights(heights: &[f64], n: usize) -> Result<(), StructureError> {
     crate::la::check_positive_list(heights, "heights")
 }
 
-/// Options of the drift-code check (the seed's eq. 16-17).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Options of the drift-code check (the seed's eq. 16-17). Deserialises with missing fields
+/// taking the defaults.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct DriftCheckOptions {
     /// Deflection amplification factor Cd: inelastic drift = Cd * elastic drift. Default 5.5,
     /// the ASCE 7-16 Table 12.2-1 value for a steel special moment frame (the seed does not
@@ -111,7 +115,7 @@ impl Default for DriftCheckOptions {
 }
 
 /// The drift check of one story.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DriftCheck {
     /// Story number, 1-based.
     pub story: usize,
@@ -200,8 +204,8 @@ pub fn reductions_percent(response: &[f64], baseline: &[f64]) -> Result<Vec<f64>
         .collect())
 }
 
-/// Peak and RMS of every physical response of a run.
-#[derive(Debug, Clone, PartialEq)]
+/// Peak and RMS of every physical response of a run (per floor, story or actuator).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ResponseSummary {
     pub peak_displacement_m: Vec<f64>,
     pub rms_displacement_m: Vec<f64>,

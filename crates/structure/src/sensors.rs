@@ -1,9 +1,12 @@
 //! Measurements.
 
+use serde::{Deserialize, Serialize};
+
 use crate::StructureError;
 
 /// What a sensor measures. Displacements and velocities are relative to the ground.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum SensorKind {
     /// Absolute (inertial) acceleration of a floor, m/s^2: q_i'' + a_g.
     AbsoluteAcceleration,
@@ -17,7 +20,7 @@ pub enum SensorKind {
 
 /// One sensor: its kind, the floor (1-based; for [`SensorKind::Drift`] the story) and the gain
 /// of its noise channel (measurement = signal + noise_gain * v, v one exogenous input).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Sensor {
     pub kind: SensorKind,
     pub floor: usize,

@@ -200,3 +200,56 @@ fn general_matrices_and_uneven_building() {
     let s: f64 = md.effective_mass.iter().sum();
     assert!((s - b.total_mass()).abs() < 1e-12 * b.total_mass());
 }
+
+#[test]
+fn random_buildings_against_nalgebra() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    for n in [1usize, 2, 7, 20] {
+        let m: Vec<f64> = (0..n).map(|_| rng.random_range(1e5..3e5)).collect();
+        let k: Vec<f64> = (0..n).map(|_| rng.random_range(5e7..2e8)).collect();
+        let h = vec![3.5; n];
+        let b = ShearBuilding::from_stories(&m, &k, &h).unwrap();
+        let kk = b.stiffness();
+        let a = nalgebra::DMatrix::from_fn(n, n, |i, j| kk[(i, j)] / (m[i] * m[j]).sqrt());
+        let mut ev: Vec<f64> = a
+            .symmetric_eigen()
+            .eigenvalues
+            .iter()
+            .map(|l| l.sqrt())
+            .collect();
+        ev.sort_by(f64::total_cmp);
+        let ratios: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..0.2)).collect();
+        let b = b.with_damping(&Damping::Modal(ratios.clone())).unwrap();
+        let md = b.modal().unwrap();
+        for i in 0..n {
+            assert!(
+                (md.frequencies_rad_s[i] - ev[i]).abs() < 1e-10 * ev[n - 1],
+                "n={n} mode {i}"
+            );
+            assert!(
+                (md.damping_ratios[i] - ratios[i]).abs() < 1e-12,
+                "n={n} mode {i}"
+            );
+            assert!(md.shapes[(n - 1, i)] >= 0.0);
+        }
+        let s: f64 = md.effective_mass.iter().sum();
+        assert!((s - b.total_mass()).abs() < 1e-10 * b.total_mass(), "n={n}");
+        if n == 1 {
+            let r = b.damping_matrix(&Damping::Rayleigh {
+                ratio_i: 0.05,
+                mode_i: 1,
+                ratio_j: 0.05,
+                mode_j: 2,
+            });
+            assert!(matches!(
+                r,
+                Err(plumb_structure::StructureError::Mode {
+                    mode: 2,
+                    nmodes: 1,
+                    ..
+                })
+            ));
+        }
+    }
+}

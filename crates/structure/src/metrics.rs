@@ -204,6 +204,28 @@ pub fn reductions_percent(response: &[f64], baseline: &[f64]) -> Result<Vec<f64>
         .collect())
 }
 
+/// Actuator utilisation |peak force| / capacity per actuator (both in N; > 1 exceeds the
+/// capacity).
+pub fn capacity_ratios(
+    peak_force_n: &[f64],
+    capacity_n: &[f64],
+) -> Result<Vec<f64>, StructureError> {
+    check_values(peak_force_n, "peak forces")?;
+    if capacity_n.len() != peak_force_n.len() {
+        return Err(StructureError::Length {
+            what: "actuator capacity",
+            expected: peak_force_n.len(),
+            found: capacity_n.len(),
+        });
+    }
+    crate::la::check_positive_list(capacity_n, "actuator capacity")?;
+    Ok(peak_force_n
+        .iter()
+        .zip(capacity_n)
+        .map(|(f, c)| f.abs() / c)
+        .collect())
+}
+
 /// Peak and RMS of every physical response of a run (per floor, story or actuator).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ResponseSummary {

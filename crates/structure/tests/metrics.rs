@@ -70,3 +70,11 @@ fn reductions() {
     let q = metrics::ratios_to_baseline(&[1.0, 3.0], &[2.0, 4.0]).unwrap();
     assert_eq!(q, vec![0.5, 0.75]);
 }
+
+#[test]
+fn capacity() {
+    let r = metrics::capacity_ratios(&[1e6, -3e6], &[2e6, 2e6]).unwrap();
+    assert_eq!(r, vec![0.5, 1.5]);
+    assert!(metrics::capacity_ratios(&[1e6], &[2e6, 2e6]).is_err());
+    assert!(metrics::capacity_ratios(&[1e6], &[0.0]).is_err());
+}

@@ -413,3 +413,25 @@ fn errors_display() {
     let e = ShearBuilding::from_stories(&[1.0, -1.0], &[1.0, 1.0], &[1.0, 1.0]).unwrap_err();
     assert_eq!(e.to_string(), "masses[2] = -1 must be positive");
 }
+
+#[test]
+fn rayleigh_on_repeated_frequencies() {
+    let id = Mat::<f64>::identity(2, 2);
+    let b = ShearBuilding::from_matrices(id.clone(), id, &[1.0, 1.0]).unwrap();
+    let r = b.damping_matrix(&Damping::Rayleigh {
+        ratio_i: 0.05,
+        mode_i: 1,
+        ratio_j: 0.05,
+        mode_j: 2,
+    });
+    assert!(
+        matches!(
+            r,
+            Err(E::Numerical {
+                what: "Rayleigh damping",
+                ..
+            })
+        ),
+        "{r:?}"
+    );
+}

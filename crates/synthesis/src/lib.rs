@@ -1,1 +1,30 @@
-//! plumb-synthesis
+//! plumb-synthesis: LQR, Kalman filter, H2/LQG and H-infinity synthesis with gamma iteration,
+//! and the robust H-infinity plant of the seed paper.
+//!
+//! - [`hinfsyn`]: the central H-infinity controller of a general generalised plant (D11, D22,
+//!   cross terms, any full-rank D12 and D21), with a verified gamma iteration; see [`hinf`].
+//! - [`hinf_state_feedback`]: H-infinity state feedback (full information).
+//! - [`lqr`], [`lqe`], [`h2syn`]: H2 synthesis; see [`h2`].
+//! - [`add_unmodelled_input`]: appends the unmodelled-dynamics input f (seed sec. 6).
+//!
+//! Controllers are `u = K y` (positive feedback) as in MATLAB's and python-control's hinfsyn.
+
+// `!(x < y)` is used on purpose: it is true for NaN, so a NaN never passes a test.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+mod checks;
+mod error;
+pub mod h2;
+pub mod hinf;
+mod linalg;
+mod normalise;
+mod robust;
+mod state_feedback;
+
+pub use error::SynthesisError;
+pub use h2::{h2syn, lqe, lqr, H2Solution, Lqe, Lqr};
+pub use hinf::{
+    hinfsyn, HinfDiagnostics, HinfOptions, HinfSolution, LevelDiagnostics, LevelFailure,
+};
+pub use robust::add_unmodelled_input;
+pub use state_feedback::{hinf_state_feedback, HinfStateFeedback};

@@ -1,0 +1,752 @@
+//! H-infinity output-feedback synthesis of a general generalised plant: the central
+//! controller at a level gamma and the gamma iteration.
+//!
+//! # Formulas
+//! After the normalisation of [`crate::normalise`] (`D12 = [0; I]`, `D21 = [0 I]`, D22 set
+//! aside) the level-gamma problem is solved by the general formulas of Glover and Doyle (1988,
+//! "State-space formulae for all stabilizing controllers that satisfy an H-infinity norm bound
+//! and relations to risk sensitivity", Syst. Control Lett. 11) in the form of Zhou, Doyle and
+//! Glover, *Robust and Optimal Control* (1996), Theorem 17.1, which allow D11 != 0 and the
+//! cross terms `D12'C1`, `B1 D21'` without loop shifting. With
+//! `D1. = [D11 D12]`, `D.1 = [D11; D21]`, `B = [B1 B2]`, `C = [C1; C2]`,
+//!
+//! ```text
+//!   R  = D1.'D1. - diag(gamma^2 I, 0)          R~ = D.1 D.1' - diag(gamma^2 I, 0)
+//!   X:  Ax'X + X Ax - X B R^-1 B' X + C1'(I - D1. R^-1 D1.')C1 = 0,  Ax = A - B R^-1 D1.'C1
+//!   Y:  Ay Y + Y Ay' - Y C' R~^-1 C Y + B1(I - D.1' R~^-1 D.1)B1' = 0, Ay = A - B1 D.1' R~^-1 C
+//!   F = -R^-1 (D1.'C1 + B'X) = [F11; F12; F2],  L = -(B1 D.1' + Y C') R~^-1 = [L11 L12 L2]
+//! ```
+//!
+//! (the Hamiltonians H and J of ZDG eq. 17.2-17.3 written as CAREs for
+//! [`plumb_riccati::care`]). A controller with `||Fl(P, K)||_inf < gamma` exists iff
+//! `gamma > max(sigma_max[D1111 D1112], sigma_max[D1111' D1121'])`, X and Y exist
+//! (stabilising), `X >= 0`, `Y >= 0` and `rho(X Y) < gamma^2`. The central controller (Q = 0 in
+//! ZDG's parametrisation, with `D^12^-1` and `D^21^-1` cancelled out) is
+//!
+//! ```text
+//!   Dk = D^11 = -D1121 D1111' (gamma^2 I - D1111 D1111')^-1 D1112 - D1122
+//!   Z  = (I - gamma^-2 Y X)^-1
+//!   Bk = -Z L2 + Z (B2 + L12) Dk
+//!   Ck = F2 - Dk (C2 + F12)
+//!   Ak = A + B F - Bk (C2 + F12)
+//! ```
+//!
+//! For `D11 = 0` and no cross terms this is the DGKF (1989) central controller of
+//! seed/NOTES.md. The controller is mapped back through the scalings and the state balancing;
+//! D22 is put back as `K = K0 (I + D22 K0)^-1` (u = K y, positive feedback; ZDG sec. 17.2).
+//!
+//! # Acceptance of a level
+//! A level is feasible only when: the D11 bound holds; both CAREs have stabilising solutions
+//! (residual checked by the solver); X and Y are positive semidefinite (min eigenvalue >=
+//! -psd_tol * max eigenvalue); `rho(XY) / gamma^2 < 1`; and, independently of all Riccati
+//! conditions, the closed loop `Fl(P, K)` of the *original* plant (plumb-lti `lft_lower`) is
+//! stable and its H-infinity norm (plumb-lti `hinf_norm`, Bruinsma-Steinbuch) is at most
+//! `gamma (1 + norm_slack)`.
+//!
+//! # Gamma iteration
+//! Bisection in log scale between an infeasible lower level (the D11 bound, or one found by
+//! division by 10) and a feasible upper level (found by multiplication by 10 from
+//! `gamma_start`), until `hi / lo <= 1 + rel_tol`; gamma_opt is the feasible end. With
+//! `backoff > 1` the controller is rebuilt at `backoff * gamma_opt`, as MATLAB's hinfsyn.
+
+use faer::Mat;
+use plumb_lti::StateSpace;
+use plumb_riccati::{care, RiccatiError};
+
+use crate::checks::check_all;
+use crate::linalg::{
+    block, cols, eye, hcat, inv, mul, mul3, rows, scale, sigma_max, spectral_radius, sym,
+    sym_eig_range, t, vcat,
+};
+use crate::normalise::{normalise, Normalised};
+use crate::SynthesisError;
+
+/// Options of [`hinfsyn`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct HinfOptions {
+    /// Synthesis at this fixed level instead of the gamma iteration.
+    pub gamma: Option<f64>,
+    /// Relative tolerance of the gamma iteration: stop when `hi / lo <= 1 + rel_tol`
+    /// (default 1e-6).
+    pub rel_tol: f64,
+    /// Back-off factor >= 1: the controller is rebuilt at `backoff * gamma_opt`
+    /// (default 1.0, none).
+    pub backoff: f64,
+    /// Largest level tried by the upward search (default `1e12 * max(1, gamma_start)`).
+    pub gamma_max: Option<f64>,
+    /// First level tried (default `2 * D11 bound`, or 1 when D11 = 0).
+    pub gamma_start: Option<f64>,
+    /// Maximum number of levels tried in total (default 200).
+    pub max_iter: usize,
+    /// Relative tolerance of the positive semidefiniteness test of X and Y (default 1e-8).
+    pub psd_tol: f64,
+    /// Accepted relative excess of the verified closed-loop norm over gamma (default 1e-6).
+    pub norm_slack: f64,
+    /// Balance the plant's states before solving (default true).
+    pub balance: bool,
+}
+
+impl Default for HinfOptions {
+    fn default() -> Self {
+        Self {
+            gamma: None,
+            rel_tol: 1e-6,
+            backoff: 1.0,
+            gamma_max: None,
+            gamma_start: None,
+            max_iter: 200,
+            psd_tol: 1e-8,
+            norm_slack: 1e-6,
+            balance: true,
+        }
+    }
+}
+
+impl HinfOptions {
+    /// Options for synthesis at a fixed level.
+    pub fn fixed(gamma: f64) -> Self {
+        Self {
+            gamma: Some(gamma),
+            ..Self::default()
+        }
+    }
+
+    pub(crate) fn validate(&self) -> Result<(), SynthesisError> {
+        let bad = |what, value, why| Err(SynthesisError::InvalidOption { what, value, why });
+        if let Some(g) = self.gamma {
+            if !(g.is_finite() && g > 0.0) {
+                return bad("gamma", g, "must be positive and finite");
+            }
+        }
+        if !(self.rel_tol.is_finite() && self.rel_tol > 0.0) {
+            return bad("rel_tol", self.rel_tol, "must be positive");
+        }
+        if !(self.backoff.is_finite() && self.backoff >= 1.0) {
+            return bad("backoff", self.backoff, "must be >= 1");
+        }
+        if let Some(g) = self.gamma_max {
+            if !(g.is_finite() && g > 0.0) {
+                return bad("gamma_max", g, "must be positive and finite");
+            }
+        }
+        if let Some(g) = self.gamma_start {
+            if !(g.is_finite() && g > 0.0) {
+                return bad("gamma_start", g, "must be positive and finite");
+            }
+        }
+        if self.max_iter == 0 {
+            return bad("max_iter", 0.0, "must be >= 1");
+        }
+        if !(self.psd_tol.is_finite() && self.psd_tol >= 0.0) {
+            return bad("psd_tol", self.psd_tol, "must be >= 0");
+        }
+        if !(self.norm_slack.is_finite() && self.norm_slack >= 0.0) {
+            return bad("norm_slack", self.norm_slack, "must be >= 0");
+        }
+        Ok(())
+    }
+}
+
+/// Why a level was rejected.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LevelFailure {
+    /// gamma <= max(sigma_max[D1111 D1112], sigma_max[D1111' D1121']).
+    D11Bound { bound: f64 },
+    /// The X equation has no stabilising solution (solver's error).
+    RiccatiX(RiccatiError),
+    /// The Y equation has no stabilising solution (solver's error).
+    RiccatiY(RiccatiError),
+    /// X is not positive semidefinite.
+    XNotPsd { min_eig: f64, max_eig: f64 },
+    /// Y is not positive semidefinite.
+    YNotPsd { min_eig: f64, max_eig: f64 },
+    /// rho(XY) >= gamma^2.
+    SpectralRadius { rho_over_gamma2: f64 },
+    /// The controller could not be formed (I - gamma^-2 YX or I + Dk D22 singular, ...).
+    Controller(String),
+    /// The verified closed loop is unstable.
+    ClosedLoopUnstable { max_real_pole: f64 },
+    /// The verified closed-loop norm exceeds gamma (1 + norm_slack).
+    NormAboveGamma { achieved: f64 },
+    /// The closed-loop verification itself failed (interconnection or norm computation).
+    Verification(String),
+}
+
+impl std::fmt::Display for LevelFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::D11Bound { bound } => write!(f, "gamma is not above the D11 bound {bound:.6e}"),
+            Self::RiccatiX(e) => write!(f, "X Riccati equation: {e}"),
+            Self::RiccatiY(e) => write!(f, "Y Riccati equation: {e}"),
+            Self::XNotPsd { min_eig, max_eig } => {
+                write!(f, "X is not positive semidefinite (eigenvalues in [{min_eig:.3e}, {max_eig:.3e}])")
+            }
+            Self::YNotPsd { min_eig, max_eig } => {
+                write!(f, "Y is not positive semidefinite (eigenvalues in [{min_eig:.3e}, {max_eig:.3e}])")
+            }
+            Self::SpectralRadius { rho_over_gamma2 } => {
+                write!(f, "rho(XY)/gamma^2 = {rho_over_gamma2:.6} >= 1")
+            }
+            Self::Controller(s) => write!(f, "controller construction: {s}"),
+            Self::ClosedLoopUnstable { max_real_pole } => {
+                write!(f, "closed loop unstable (max Re pole {max_real_pole:.3e})")
+            }
+            Self::NormAboveGamma { achieved } => {
+                write!(f, "verified closed-loop norm {achieved:.9e} exceeds gamma")
+            }
+            Self::Verification(s) => write!(f, "closed-loop verification failed: {s}"),
+        }
+    }
+}
+
+/// Diagnostics of one level.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LevelDiagnostics {
+    pub gamma: f64,
+    /// None when the level was accepted.
+    pub failure: Option<LevelFailure>,
+    /// Scale-free residuals of the X and Y equations (as reported by plumb-riccati).
+    pub x_residual: Option<f64>,
+    pub y_residual: Option<f64>,
+    /// Extreme eigenvalues of X and Y (balanced, normalised coordinates).
+    pub min_eig_x: Option<f64>,
+    pub max_eig_x: Option<f64>,
+    pub min_eig_y: Option<f64>,
+    pub max_eig_y: Option<f64>,
+    /// rho(XY) / gamma^2.
+    pub rho_xy_over_gamma2: Option<f64>,
+    /// Largest real part of the verified closed-loop poles.
+    pub closed_loop_max_real_pole: Option<f64>,
+    /// Verified closed-loop H-infinity norm.
+    pub achieved_norm: Option<f64>,
+}
+
+impl LevelDiagnostics {
+    /// True when the level was accepted.
+    pub fn feasible(&self) -> bool {
+        self.failure.is_none()
+    }
+    /// The failure as text ("feasible" if none).
+    pub fn failure_text(&self) -> String {
+        match &self.failure {
+            None => "feasible".into(),
+            Some(f) => f.to_string(),
+        }
+    }
+}
+
+/// Diagnostics of a whole synthesis.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct HinfDiagnostics {
+    /// Levels tried.
+    pub iterations: usize,
+    /// The D11 lower bound (0 when D11 = 0).
+    pub d11_bound: f64,
+    /// Final bracket (infeasible lo, feasible hi) of the iteration.
+    pub bracket: (f64, f64),
+    /// Every level tried, in order, with its verdict.
+    pub history: Vec<(f64, bool)>,
+    pub last_feasible: Option<LevelDiagnostics>,
+    pub last_infeasible: Option<LevelDiagnostics>,
+    /// The diagonal state scaling used (x = diag(s) x_balanced).
+    pub state_scaling: Vec<f64>,
+}
+
+/// Result of [`hinfsyn`].
+#[derive(Debug, Clone)]
+pub struct HinfSolution {
+    /// The level the controller was built for (`backoff * gamma_opt`, or the fixed gamma).
+    pub gamma: f64,
+    /// The smallest feasible level found (the fixed gamma when one was given).
+    pub gamma_opt: f64,
+    /// The controller, u = K y (positive feedback), in the plant's units.
+    pub controller: StateSpace,
+    /// The closed-loop H-infinity norm, computed independently (Bruinsma-Steinbuch).
+    pub achieved_norm: f64,
+    /// Frequency (rad/s) of the closed-loop peak.
+    pub peak_frequency: f64,
+    pub closed_loop_stable: bool,
+    /// The closed loop w -> z.
+    pub closed_loop: StateSpace,
+    /// X and Y of the accepted level (original state coordinates, normalised signals).
+    pub x: Mat<f64>,
+    pub y: Mat<f64>,
+    pub diagnostics: HinfDiagnostics,
+}
+
+/// One accepted level.
+#[derive(Debug, Clone)]
+pub(crate) struct Accepted {
+    pub controller: StateSpace,
+    pub closed_loop: StateSpace,
+    pub achieved_norm: f64,
+    pub peak_frequency: f64,
+    pub x: Mat<f64>,
+    pub y: Mat<f64>,
+}
+
+/// The D11 bound `max(sigma_max[D1111 D1112], sigma_max[D1111' D1121'])` (ZDG Thm 17.1 (i)).
+pub(crate) fn d11_bound(n: &Normalised) -> Result<f64, SynthesisError> {
+    let (nw, nu, nz, ny) = (n.nw(), n.nu(), n.nz(), n.ny());
+    let top = rows(&n.d11, 0, nz - nu);
+    let left = cols(&n.d11, 0, nw - ny);
+    Ok(sigma_max(&top)?.max(sigma_max(&left)?))
+}
+
+/// Riccati part of a level: X, Y, F, L and the conditions.
+struct RiccatiLevel {
+    x: Mat<f64>,
+    y: Mat<f64>,
+    f: Mat<f64>,
+    l: Mat<f64>,
+}
+
+fn riccati_level(
+    n: &Normalised,
+    gamma: f64,
+    bound: f64,
+    psd_tol: f64,
+    d: &mut LevelDiagnostics,
+) -> Result<RiccatiLevel, LevelFailure> {
+    let (nw, nz) = (n.nw(), n.nz());
+    if !(gamma > bound * (1.0 + 1e-12)) {
+        return Err(LevelFailure::D11Bound { bound });
+    }
+    let g2 = gamma * gamma;
+    let ctl = |e: SynthesisError| LevelFailure::Controller(e.to_string());
+    let d12 = n.d12();
+    let d21 = n.d21();
+    let d1dot = hcat(&n.d11, &d12); // nz x (nw+nu)
+    let ddot1 = vcat(&n.d11, &d21); // (nz+ny) x nw
+    let b = hcat(&n.b1, &n.b2);
+    let c = vcat(&n.c1, &n.c2);
+    let mut r = mul(&t(&d1dot), &d1dot);
+    for i in 0..nw {
+        r[(i, i)] -= g2;
+    }
+    let mut rt = mul(&ddot1, &t(&ddot1));
+    for i in 0..nz {
+        rt[(i, i)] -= g2;
+    }
+    let r_inv = inv(&r, "R = D1.'D1. - diag(gamma^2 I, 0)").map_err(ctl)?;
+    let rt_inv = inv(&rt, "R~ = D.1 D.1' - diag(gamma^2 I, 0)").map_err(ctl)?;
+    // X equation
+    let ax = &n.a - mul3(&b, &r_inv, &mul(&t(&d1dot), &n.c1));
+    let gx = sym(&mul3(&b, &r_inv, &t(&b)));
+    let iz = eye(nz) - mul3(&d1dot, &r_inv, &t(&d1dot));
+    let qx = sym(&mul3(&t(&n.c1), &iz, &n.c1));
+    let cx = care(ax.as_ref(), gx.as_ref(), qx.as_ref()).map_err(LevelFailure::RiccatiX)?;
+    d.x_residual = Some(cx.residual);
+    let x = sym(&cx.x);
+    // Y equation (dual)
+    let ay = &n.a - mul3(&n.b1, &t(&ddot1), &mul(&rt_inv, &c));
+    let gy = sym(&mul3(&t(&c), &rt_inv, &c));
+    let iw = eye(nw) - mul3(&t(&ddot1), &rt_inv, &ddot1);
+    let qy = sym(&mul3(&n.b1, &iw, &t(&n.b1)));
+    let ayt = t(&ay);
+    let cy = care(ayt.as_ref(), gy.as_ref(), qy.as_ref()).map_err(LevelFailure::RiccatiY)?;
+    d.y_residual = Some(cy.residual);
+    let y = sym(&cy.x);
+    // Positive semidefiniteness
+    let (xmin, xmax) = sym_eig_range(&x).map_err(ctl)?;
+    let (ymin, ymax) = sym_eig_range(&y).map_err(ctl)?;
+    d.min_eig_x = Some(xmin);
+    d.max_eig_x = Some(xmax);
+    d.min_eig_y = Some(ymin);
+    d.max_eig_y = Some(ymax);
+    if xmin < -psd_tol * xmax.abs().max(f64::MIN_POSITIVE) {
+        return Err(LevelFailure::XNotPsd {
+            min_eig: xmin,
+            max_eig: xmax,
+        });
+    }
+    if ymin < -psd_tol * ymax.abs().max(f64::MIN_POSITIVE) {
+        return Err(LevelFailure::YNotPsd {
+            min_eig: ymin,
+            max_eig: ymax,
+        });
+    }
+    let rho = spectral_radius(&mul(&x, &y)).map_err(ctl)? / g2;
+    d.rho_xy_over_gamma2 = Some(rho);
+    if !(rho < 1.0) {
+        return Err(LevelFailure::SpectralRadius {
+            rho_over_gamma2: rho,
+        });
+    }
+    // F = -R^-1 (D1.'C1 + B'X), L = -(B1 D.1' + Y C') R~^-1
+    let f = scale(
+        -1.0,
+        &mul(&r_inv, &(mul(&t(&d1dot), &n.c1) + mul(&t(&b), &x))),
+    );
+    let l = scale(
+        -1.0,
+        &mul(&(mul(&n.b1, &t(&ddot1)) + mul(&y, &t(&c))), &rt_inv),
+    );
+    Ok(RiccatiLevel { x, y, f, l })
+}
+
+/// (Ak, Bk, Ck, Dk).
+type Realisation = (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>);
+
+/// The central controller of the normalised, balanced plant (ZDG Thm 17.1, Q = 0).
+fn central_controller(
+    n: &Normalised,
+    gamma: f64,
+    rl: &RiccatiLevel,
+) -> Result<Realisation, SynthesisError> {
+    let (nw, nu, nz, ny) = (n.nw(), n.nu(), n.nz(), n.ny());
+    let nst = n.a.nrows();
+    let g2 = gamma * gamma;
+    let (p1a, m1a) = (nz - nu, nw - ny);
+    let d1111 = block(&n.d11, 0, p1a, 0, m1a);
+    let d1112 = block(&n.d11, 0, p1a, m1a, ny);
+    let d1121 = block(&n.d11, p1a, nu, 0, m1a);
+    let d1122 = block(&n.d11, p1a, nu, m1a, ny);
+    let mut g = scale(-1.0, &mul(&d1111, &t(&d1111)));
+    for i in 0..p1a {
+        g[(i, i)] += g2;
+    }
+    let g_inv = inv(&g, "gamma^2 I - D1111 D1111'")?;
+    let dk = scale(
+        -1.0,
+        &(mul3(&d1121, &t(&d1111), &mul(&g_inv, &d1112)) + &d1122),
+    );
+    let f12 = rows(&rl.f, m1a, ny);
+    let f2 = rows(&rl.f, nw, nu);
+    let l12 = cols(&rl.l, p1a, nu);
+    let l2 = cols(&rl.l, nz, ny);
+    let zi = eye(nst) - scale(1.0 / g2, &mul(&rl.y, &rl.x));
+    let z = inv(&zi, "I - gamma^-2 Y X")?;
+    let c2f = &n.c2 + &f12;
+    let bk = mul(&z, &(mul(&(&n.b2 + &l12), &dk) - &l2));
+    let ck = &f2 - mul(&dk, &c2f);
+    let b = hcat(&n.b1, &n.b2);
+    let ak = &n.a + mul(&b, &rl.f) - mul(&bk, &c2f);
+    Ok((ak, bk, ck, dk))
+}
+
+/// Maps a controller of the normalised, balanced plant back to the original plant and puts
+/// D22 back: returns the controller u = K y of the original plant.
+pub(crate) fn denormalise_controller(
+    n: &Normalised,
+    ak: Mat<f64>,
+    bk: Mat<f64>,
+    ck: Mat<f64>,
+    dk: Mat<f64>,
+) -> Result<StateSpace, SynthesisError> {
+    let s = &n.state_scale;
+    let nk = ak.nrows();
+    // controller states estimate balanced plant states; map them to the original coordinates
+    // when the dimensions match (they do for the central controller).
+    let (ak, bk, ck) = if nk == s.len() {
+        let ak = Mat::from_fn(nk, nk, |i, j| ak[(i, j)] * s[i] / s[j]);
+        let bk = Mat::from_fn(nk, bk.ncols(), |i, j| bk[(i, j)] * s[i]);
+        let ck = Mat::from_fn(ck.nrows(), nk, |i, j| ck[(i, j)] / s[j]);
+        (ak, bk, ck)
+    } else {
+        (ak, bk, ck)
+    };
+    let bk = mul(&bk, &n.r21_inv);
+    let ck = mul(&n.r12_inv, &ck);
+    let dk = mul3(&n.r12_inv, &dk, &n.r21_inv);
+    // D22: u = K0 (y - D22 u)  =>  u = M Ck xk + M Dk y, M = (I + Dk D22)^-1
+    let nu = n.nu();
+    let (ak, bk, ck, dk) = if n.d22.norm_max() > 0.0 {
+        let mi = eye(nu) + mul(&dk, &n.d22);
+        let m =
+            inv(&mi, "I + Dk D22").map_err(|_| SynthesisError::IllPosed { what: "I + Dk D22" })?;
+        let mck = mul(&m, &ck);
+        let mdk = mul(&m, &dk);
+        let ak = &ak - mul3(&bk, &n.d22, &mck);
+        let bk = mul(&bk, &(eye(n.ny()) - mul(&n.d22, &mdk)));
+        (ak, bk, mck, mdk)
+    } else {
+        (ak, bk, ck, dk)
+    };
+    Ok(StateSpace::new(ak, bk, ck, dk)?)
+}
+
+/// Independent verification of a controller on the original plant: stability of the lower
+/// LFT and its H-infinity norm. Returns (closed loop, norm, peak frequency, max Re pole).
+pub(crate) fn verify(
+    p: &StateSpace,
+    k: &StateSpace,
+    nmeas: usize,
+    ncon: usize,
+) -> Result<(StateSpace, f64, f64, f64), String> {
+    let cl = p.lft_lower(k, nmeas, ncon).map_err(|e| e.to_string())?;
+    let poles = cl.poles().map_err(|e| e.to_string())?;
+    let max_re = poles.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+    if !(max_re < 0.0) {
+        return Ok((cl, f64::INFINITY, f64::NAN, max_re));
+    }
+    let hn = cl.hinf_norm().map_err(|e| e.to_string())?;
+    Ok((cl, hn.norm, hn.peak_frequency, max_re))
+}
+
+/// Tries one level on the normalised plant; on success also verifies on the original plant.
+pub(crate) fn try_level(
+    p: &StateSpace,
+    nmeas: usize,
+    ncon: usize,
+    n: &Normalised,
+    gamma: f64,
+    bound: f64,
+    opts: &HinfOptions,
+) -> (LevelDiagnostics, Option<Accepted>) {
+    let mut d = LevelDiagnostics {
+        gamma,
+        ..Default::default()
+    };
+    let rl = match riccati_level(n, gamma, bound, opts.psd_tol, &mut d) {
+        Ok(rl) => rl,
+        Err(f) => {
+            d.failure = Some(f);
+            return (d, None);
+        }
+    };
+    let k = match central_controller(n, gamma, &rl)
+        .and_then(|(ak, bk, ck, dk)| denormalise_controller(n, ak, bk, ck, dk))
+    {
+        Ok(k) => k,
+        Err(e) => {
+            d.failure = Some(LevelFailure::Controller(e.to_string()));
+            return (d, None);
+        }
+    };
+    let (cl, norm, peak, max_re) = match verify(p, &k, nmeas, ncon) {
+        Ok(v) => v,
+        Err(e) => {
+            d.failure = Some(LevelFailure::Verification(e));
+            return (d, None);
+        }
+    };
+    d.closed_loop_max_real_pole = Some(max_re);
+    if !(max_re < 0.0) {
+        d.failure = Some(LevelFailure::ClosedLoopUnstable {
+            max_real_pole: max_re,
+        });
+        return (d, None);
+    }
+    d.achieved_norm = Some(norm);
+    if !(norm <= gamma * (1.0 + opts.norm_slack)) {
+        d.failure = Some(LevelFailure::NormAboveGamma { achieved: norm });
+        return (d, None);
+    }
+    let s = &n.state_scale;
+    let unscale =
+        |m: &Mat<f64>| Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] / (s[i] * s[j]));
+    let y_orig = Mat::from_fn(rl.y.nrows(), rl.y.ncols(), |i, j| {
+        rl.y[(i, j)] * s[i] * s[j]
+    });
+    let acc = Accepted {
+        controller: k,
+        closed_loop: cl,
+        achieved_norm: norm,
+        peak_frequency: peak,
+        x: unscale(&rl.x),
+        y: y_orig,
+    };
+    (d, Some(acc))
+}
+
+/// The outcome of a gamma iteration over any level test.
+pub(crate) struct Iteration<T> {
+    pub gamma_opt: f64,
+    pub best: T,
+    pub diagnostics: HinfDiagnostics,
+}
+
+/// Generic gamma iteration (see the module docs); `level(gamma)` returns the diagnostics and,
+/// when feasible, the accepted result.
+pub(crate) fn iterate<T>(
+    bound: f64,
+    opts: &HinfOptions,
+    mut level: impl FnMut(f64) -> (LevelDiagnostics, Option<T>),
+) -> Result<Iteration<T>, SynthesisError> {
+    let mut diag = HinfDiagnostics {
+        d11_bound: bound,
+        ..Default::default()
+    };
+    let record = |diag: &mut HinfDiagnostics, d: LevelDiagnostics| {
+        diag.iterations += 1;
+        diag.history.push((d.gamma, d.feasible()));
+        if d.feasible() {
+            diag.last_feasible = Some(d);
+        } else {
+            diag.last_infeasible = Some(d);
+        }
+    };
+    let start = opts
+        .gamma_start
+        .unwrap_or(if bound > 0.0 { 2.0 * bound } else { 1.0 })
+        .max(bound * 1.01);
+    let gamma_max = opts.gamma_max.unwrap_or(1e12 * start.max(1.0));
+    // upward search for a feasible level
+    let mut lo = bound;
+    let mut g = start.min(gamma_max);
+    let (mut hi, mut best) = loop {
+        let (d, acc) = level(g);
+        let feasible = d.feasible();
+        let last = d.clone();
+        record(&mut diag, d);
+        if let (true, Some(acc)) = (feasible, acc) {
+            break (g, acc);
+        }
+        lo = lo.max(g);
+        if g >= gamma_max || diag.iterations >= opts.max_iter {
+            return Err(SynthesisError::NoFeasibleLevel {
+                gamma_max,
+                diagnostics: Box::new(last),
+            });
+        }
+        g = (g * 10.0).min(gamma_max);
+    };
+    // downward search for an infeasible level when none is known
+    if lo <= 0.0 {
+        let floor = hi * 1e-12;
+        let mut g = hi / 10.0;
+        loop {
+            if g < floor || diag.iterations >= opts.max_iter {
+                lo = g;
+                break;
+            }
+            let (d, acc) = level(g);
+            let feasible = d.feasible();
+            record(&mut diag, d);
+            match (feasible, acc) {
+                (true, Some(acc)) => {
+                    hi = g;
+                    best = acc;
+                    g /= 10.0;
+                }
+                _ => {
+                    lo = g;
+                    break;
+                }
+            }
+        }
+    }
+    // log-scale bisection
+    while hi / lo > 1.0 + opts.rel_tol && diag.iterations < opts.max_iter {
+        let mid = (lo * hi).sqrt();
+        if !(mid > lo && mid < hi) {
+            break;
+        }
+        let (d, acc) = level(mid);
+        let feasible = d.feasible();
+        record(&mut diag, d);
+        match (feasible, acc) {
+            (true, Some(acc)) => {
+                hi = mid;
+                best = acc;
+            }
+            _ => lo = mid,
+        }
+    }
+    diag.bracket = (lo, hi);
+    Ok(Iteration {
+        gamma_opt: hi,
+        best,
+        diagnostics: diag,
+    })
+}
+
+/// H-infinity synthesis of the central controller of a generalised plant, as MATLAB's and
+/// python-control's `hinfsyn`: the last `nmeas` outputs of `p` are the measurements y, the last
+/// `ncon` inputs the controls u; the controller is `u = K y` (positive feedback).
+///
+/// Checks the standard assumptions first (each failure is its own [`SynthesisError`]
+/// variant), then iterates gamma (or tries the fixed `opts.gamma`). See the module docs for the
+/// formulas, the acceptance test and the iteration.
+pub fn hinfsyn(
+    p: &StateSpace,
+    nmeas: usize,
+    ncon: usize,
+    opts: &HinfOptions,
+) -> Result<HinfSolution, SynthesisError> {
+    opts.validate()?;
+    let part = p.partition(nmeas, ncon)?;
+    let n = normalise(&part, opts.balance)?;
+    check_all(&n)?;
+    let bound = d11_bound(&n)?;
+    let level = |g: f64| try_level(p, nmeas, ncon, &n, g, bound, opts);
+    let (gamma_opt, acc, mut diagnostics) = match opts.gamma {
+        Some(g) => {
+            let (d, acc) = level(g);
+            match acc {
+                Some(acc) if d.feasible() => {
+                    let diagnostics = HinfDiagnostics {
+                        iterations: 1,
+                        d11_bound: bound,
+                        bracket: (g, g),
+                        history: vec![(g, true)],
+                        last_feasible: Some(d),
+                        ..Default::default()
+                    };
+                    (g, acc, diagnostics)
+                }
+                _ => {
+                    return Err(SynthesisError::Infeasible {
+                        gamma: g,
+                        diagnostics: Box::new(d),
+                    })
+                }
+            }
+        }
+        None => {
+            let it = iterate(bound, opts, level)?;
+            (it.gamma_opt, it.best, it.diagnostics)
+        }
+    };
+    let (gamma, acc) = if opts.gamma.is_none() && opts.backoff > 1.0 {
+        let g = opts.backoff * gamma_opt;
+        let (d, acc2) = try_level(p, nmeas, ncon, &n, g, bound, opts);
+        diagnostics.iterations += 1;
+        diagnostics.history.push((g, d.feasible()));
+        match acc2 {
+            Some(a) if d.feasible() => {
+                diagnostics.last_feasible = Some(d);
+                (g, a)
+            }
+            _ => {
+                return Err(SynthesisError::Infeasible {
+                    gamma: g,
+                    diagnostics: Box::new(d),
+                })
+            }
+        }
+    } else {
+        (gamma_opt, acc)
+    };
+    diagnostics.state_scaling = n.state_scale.clone();
+    let controller = name_controller(acc.controller, p, nmeas, ncon);
+    Ok(HinfSolution {
+        gamma,
+        gamma_opt,
+        controller,
+        achieved_norm: acc.achieved_norm,
+        peak_frequency: acc.peak_frequency,
+        closed_loop_stable: true,
+        closed_loop: acc.closed_loop,
+        x: acc.x,
+        y: acc.y,
+        diagnostics,
+    })
+}
+
+/// Names the controller's inputs after the plant's measurements and its outputs after the
+/// plant's controls.
+pub(crate) fn name_controller(
+    k: StateSpace,
+    p: &StateSpace,
+    nmeas: usize,
+    ncon: usize,
+) -> StateSpace {
+    let ins: Vec<String> = p.output_names[p.noutputs() - nmeas..].to_vec();
+    let outs: Vec<String> = p.input_names[p.ninputs() - ncon..].to_vec();
+    let k2 = k.clone();
+    k2.with_input_names(ins)
+        .and_then(|k| k.with_output_names(outs))
+        .unwrap_or(k)
+}

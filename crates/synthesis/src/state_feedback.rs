@@ -1,0 +1,289 @@
+//! H-infinity state feedback (the full-information problem with static gain), Zhou, Doyle and
+//! Glover 1996, Theorem 16.9 (Doyle, Glover, Khargonekar, Francis 1989, sec. III), with a
+//! general full-column-rank D12 and the cross term D12'C1: with `D12 = U [0; R12]`,
+//! `U' C1 = [C1a; C1b]`, `B2~ = B2 R12^-1`,
+//!
+//! ```text
+//!   (A - B2~ C1b)'X + X (A - B2~ C1b) - X (B2~ B2~' - gamma^-2 B1 B1') X + C1a'C1a = 0,
+//!   u = F x,  F = -R12^-1 (B2~' X + C1b),
+//! ```
+//!
+//! feasible iff the stabilising X exists and `X >= 0`; each accepted level is verified by the
+//! stability and the H-infinity norm (plumb-lti) of `(A + B2 F, B1, C1 + D12 F, 0)`.
+
+use faer::Mat;
+use plumb_lti::StateSpace;
+use plumb_riccati::care;
+
+use crate::checks::{check_stabilisable, control_axis};
+use crate::hinf::{iterate, HinfDiagnostics, HinfOptions, LevelDiagnostics, LevelFailure};
+use crate::linalg::{all_finite, cols, hcat, mul, rows, scale, sym, sym_eig_range, t};
+use crate::normalise::{apply_state_scaling, balance_states, scale_cols, scale_rows_inv, RANK_TOL};
+use crate::SynthesisError;
+
+/// Result of [`hinf_state_feedback`].
+#[derive(Debug, Clone)]
+pub struct HinfStateFeedback {
+    /// The level the gain was built for.
+    pub gamma: f64,
+    /// The smallest feasible level found (the fixed gamma when one was given).
+    pub gamma_opt: f64,
+    /// State-feedback gain, u = F x.
+    pub f: Mat<f64>,
+    /// Riccati solution (original coordinates, normalised u).
+    pub x: Mat<f64>,
+    /// Verified closed-loop H-infinity norm.
+    pub achieved_norm: f64,
+    /// The closed loop w -> z.
+    pub closed_loop: StateSpace,
+    pub diagnostics: HinfDiagnostics,
+}
+
+struct Fi {
+    a: Mat<f64>,
+    b1: Mat<f64>,
+    b2: Mat<f64>,
+    c1: Mat<f64>,
+    r12_inv: Mat<f64>,
+    s: Vec<f64>,
+}
+
+/// H-infinity state feedback for `x' = A x + B1 w + B2 u`, `z = C1 x + D12 u`: the fixed level
+/// `opts.gamma`, or the gamma iteration of [`crate::hinfsyn`] (same options).
+pub fn hinf_state_feedback(
+    a: &Mat<f64>,
+    b1: &Mat<f64>,
+    b2: &Mat<f64>,
+    c1: &Mat<f64>,
+    d12: &Mat<f64>,
+    opts: &HinfOptions,
+) -> Result<HinfStateFeedback, SynthesisError> {
+    opts.validate()?;
+    let n = a.nrows();
+    let dim = |what, e: String, f: String| {
+        Err(SynthesisError::Dimension {
+            what,
+            expected: e,
+            found: f,
+        })
+    };
+    if a.ncols() != n {
+        return dim("A", "square".to_string(), format!("{}x{}", n, a.ncols()));
+    }
+    if b1.nrows() != n || b2.nrows() != n || c1.ncols() != n {
+        return dim(
+            "B1, B2 rows / C1 columns",
+            format!("{n}"),
+            format!("{}, {}, {}", b1.nrows(), b2.nrows(), c1.ncols()),
+        );
+    }
+    let (nz, nu) = (c1.nrows(), b2.ncols());
+    if d12.nrows() != nz || d12.ncols() != nu {
+        return dim(
+            "D12",
+            format!("{nz}x{nu}"),
+            format!("{}x{}", d12.nrows(), d12.ncols()),
+        );
+    }
+    for (m, what) in [(a, "A"), (b1, "B1"), (b2, "B2"), (c1, "C1"), (d12, "D12")] {
+        if !all_finite(m) {
+            return Err(SynthesisError::NonFinite { what });
+        }
+    }
+    if nu == 0 {
+        return Err(SynthesisError::Empty {
+            what: "control input",
+        });
+    }
+    if nz < nu {
+        return Err(SynthesisError::D12RankDeficient {
+            rows: nz,
+            cols: nu,
+            ratio: 0.0,
+        });
+    }
+    let svd = d12
+        .svd()
+        .map_err(|_| SynthesisError::Numerical { what: "SVD of D12" })?;
+    let sv: Vec<f64> = (0..nu).map(|i| svd.S()[i]).collect();
+    let ratio = if sv[0] > 0.0 { sv[nu - 1] / sv[0] } else { 0.0 };
+    if !(ratio > RANK_TOL) {
+        return Err(SynthesisError::D12RankDeficient {
+            rows: nz,
+            cols: nu,
+            ratio,
+        });
+    }
+    let u = svd.U().to_owned();
+    let u_new = hcat(&cols(&u, nu, nz - nu), &cols(&u, 0, nu));
+    let v = svd.V().to_owned();
+    let r12_inv = Mat::from_fn(nu, nu, |i, j| v[(i, j)] / sv[j]);
+    let mut fi = Fi {
+        a: a.clone(),
+        b1: b1.clone(),
+        b2: mul(b2, &r12_inv),
+        c1: mul(&t(&u_new), c1),
+        r12_inv,
+        s: vec![1.0; n],
+    };
+    if opts.balance {
+        let s = balance_states(&fi.a, &hcat(&fi.b1, &fi.b2), &fi.c1);
+        apply_state_scaling(&mut fi.a, &s);
+        scale_rows_inv(&mut fi.b1, &s);
+        scale_rows_inv(&mut fi.b2, &s);
+        scale_cols(&mut fi.c1, &s);
+        fi.s = s;
+    }
+    check_stabilisable(&fi.a, &fi.b2)?;
+    control_axis(&fi.a, &fi.b2, &fi.c1)?;
+    let level = |g: f64| fi_level(&fi, a, b1, b2, c1, d12, g, opts.psd_tol, opts.norm_slack);
+    let (gamma_opt, best, mut diagnostics) = match opts.gamma {
+        Some(g) => {
+            let (d, acc) = level(g);
+            match acc {
+                Some(acc) if d.feasible() => {
+                    let diagnostics = HinfDiagnostics {
+                        iterations: 1,
+                        bracket: (g, g),
+                        history: vec![(g, true)],
+                        last_feasible: Some(d),
+                        ..Default::default()
+                    };
+                    (g, acc, diagnostics)
+                }
+                _ => {
+                    return Err(SynthesisError::Infeasible {
+                        gamma: g,
+                        diagnostics: Box::new(d),
+                    })
+                }
+            }
+        }
+        None => {
+            let it = iterate(0.0, opts, level)?;
+            (it.gamma_opt, it.best, it.diagnostics)
+        }
+    };
+    let (gamma, best) = if opts.gamma.is_none() && opts.backoff > 1.0 {
+        let g = opts.backoff * gamma_opt;
+        let (d, acc) = level(g);
+        match acc {
+            Some(acc) if d.feasible() => (g, acc),
+            _ => {
+                return Err(SynthesisError::Infeasible {
+                    gamma: g,
+                    diagnostics: Box::new(d),
+                })
+            }
+        }
+    } else {
+        (gamma_opt, best)
+    };
+    diagnostics.state_scaling = fi.s.clone();
+    Ok(HinfStateFeedback {
+        gamma,
+        gamma_opt,
+        f: best.0,
+        x: best.1,
+        achieved_norm: best.2,
+        closed_loop: best.3,
+        diagnostics,
+    })
+}
+
+/// (F, X, achieved norm, closed loop) of an accepted level.
+type FiAccepted = (Mat<f64>, Mat<f64>, f64, StateSpace);
+
+#[allow(clippy::too_many_arguments)]
+fn fi_level(
+    fi: &Fi,
+    a: &Mat<f64>,
+    b1: &Mat<f64>,
+    b2: &Mat<f64>,
+    c1: &Mat<f64>,
+    d12: &Mat<f64>,
+    gamma: f64,
+    psd_tol: f64,
+    norm_slack: f64,
+) -> (LevelDiagnostics, Option<FiAccepted>) {
+    let mut d = LevelDiagnostics {
+        gamma,
+        ..Default::default()
+    };
+    let (nz, nu) = (fi.c1.nrows(), fi.b2.ncols());
+    let c1a = rows(&fi.c1, 0, nz - nu);
+    let c1b = rows(&fi.c1, nz - nu, nu);
+    let ax = &fi.a - mul(&fi.b2, &c1b);
+    let g =
+        sym(&(mul(&fi.b2, &t(&fi.b2)) - scale(1.0 / (gamma * gamma), &mul(&fi.b1, &t(&fi.b1)))));
+    let q = sym(&mul(&t(&c1a), &c1a));
+    let x = match care(ax.as_ref(), g.as_ref(), q.as_ref()) {
+        Ok(c) => {
+            d.x_residual = Some(c.residual);
+            sym(&c.x)
+        }
+        Err(e) => {
+            d.failure = Some(LevelFailure::RiccatiX(e));
+            return (d, None);
+        }
+    };
+    match sym_eig_range(&x) {
+        Ok((lo, hi)) => {
+            d.min_eig_x = Some(lo);
+            d.max_eig_x = Some(hi);
+            if lo < -psd_tol * hi.abs().max(f64::MIN_POSITIVE) {
+                d.failure = Some(LevelFailure::XNotPsd {
+                    min_eig: lo,
+                    max_eig: hi,
+                });
+                return (d, None);
+            }
+        }
+        Err(e) => {
+            d.failure = Some(LevelFailure::Controller(e.to_string()));
+            return (d, None);
+        }
+    }
+    let s = &fi.s;
+    let f_bal = scale(-1.0, &(mul(&t(&fi.b2), &x) + &c1b));
+    let f_n = mul(&fi.r12_inv, &f_bal);
+    // back to original state coordinates: u = F_bal x_bal = F_bal D^-1 x
+    let f = Mat::from_fn(f_n.nrows(), f_n.ncols(), |i, j| f_n[(i, j)] / s[j]);
+    let x_orig = Mat::from_fn(x.nrows(), x.ncols(), |i, j| x[(i, j)] / (s[i] * s[j]));
+    let acl = a + mul(b2, &f);
+    let ccl = c1 + mul(d12, &f);
+    let cl = match StateSpace::new(acl, b1.clone(), ccl, Mat::zeros(c1.nrows(), b1.ncols())) {
+        Ok(cl) => cl,
+        Err(e) => {
+            d.failure = Some(LevelFailure::Verification(e.to_string()));
+            return (d, None);
+        }
+    };
+    let max_re = match cl.poles() {
+        Ok(p) => p.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max),
+        Err(e) => {
+            d.failure = Some(LevelFailure::Verification(e.to_string()));
+            return (d, None);
+        }
+    };
+    d.closed_loop_max_real_pole = Some(max_re);
+    if !(max_re < 0.0) {
+        d.failure = Some(LevelFailure::ClosedLoopUnstable {
+            max_real_pole: max_re,
+        });
+        return (d, None);
+    }
+    let norm = match cl.hinf_norm() {
+        Ok(h) => h.norm,
+        Err(e) => {
+            d.failure = Some(LevelFailure::Verification(e.to_string()));
+            return (d, None);
+        }
+    };
+    d.achieved_norm = Some(norm);
+    if !(norm <= gamma * (1.0 + norm_slack)) {
+        d.failure = Some(LevelFailure::NormAboveGamma { achieved: norm });
+        return (d, None);
+    }
+    (d, Some((f, x_orig, norm, cl)))
+}

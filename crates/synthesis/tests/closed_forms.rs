@@ -1,0 +1,251 @@
+//! Closed-form H-infinity and H2 answers.
+
+mod common;
+
+use common::{m, plant};
+use faer::Mat;
+use plumb_synthesis::{h2syn, hinf_state_feedback, hinfsyn, lqe, lqr, HinfOptions, SynthesisError};
+
+/// x' = a x + w + u, z = [x; u], state feedback u = f x: the closed loop is
+/// [1; f] / (s - a - f), peak at w = 0, and min_f (1 + f^2)/(a + f)^2 = 1/(1 + a^2) at
+/// f = 1/a (a < 0): gamma_opt = 1/sqrt(1 + a^2).
+#[test]
+fn scalar_state_feedback_gamma_opt() {
+    for a in [-1.0f64, -0.5, -3.0] {
+        let sol = hinf_state_feedback(
+            &m(1, 1, &[a]),
+            &m(1, 1, &[1.0]),
+            &m(1, 1, &[1.0]),
+            &m(2, 1, &[1.0, 0.0]),
+            &m(2, 1, &[0.0, 1.0]),
+            &HinfOptions::default(),
+        )
+        .unwrap();
+        let exact = 1.0 / (1.0 + a * a).sqrt();
+        println!(
+            "FI a = {a}: gamma_opt = {:.9} (exact {exact:.9}), achieved {:.9}",
+            sol.gamma_opt, sol.achieved_norm
+        );
+        assert!(
+            (sol.gamma_opt / exact - 1.0).abs() < 2e-6,
+            "{} vs {exact}",
+            sol.gamma_opt
+        );
+        assert!(sol.achieved_norm <= sol.gamma * (1.0 + 1e-6));
+        let below = hinf_state_feedback(
+            &m(1, 1, &[a]),
+            &m(1, 1, &[1.0]),
+            &m(1, 1, &[1.0]),
+            &m(2, 1, &[1.0, 0.0]),
+            &m(2, 1, &[0.0, 1.0]),
+            &HinfOptions::fixed(exact * 0.999),
+        );
+        assert!(matches!(below, Err(SynthesisError::Infeasible { .. })));
+    }
+}
+
+/// x' = a x + w1 + u, z = [x; u], y = x + w2. X = Y = (a + sqrt(a^2 + b))/b with
+/// b = 1 - gamma^-2 (gamma > 1), and rho(XY) < gamma^2 iff a + sqrt(a^2 + b) < gamma b.
+/// For a = 0: gamma_opt = sqrt(2). (Valid for a >= 0, where no gamma <= 1 is feasible.)
+fn scalar_output_plant(a: f64) -> plumb_lti::StateSpace {
+    plant(
+        m(1, 1, &[a]),
+        m(1, 2, &[1.0, 0.0]),
+        m(1, 1, &[1.0]),
+        m(2, 1, &[1.0, 0.0]),
+        m(1, 1, &[1.0]),
+        Mat::zeros(2, 2),
+        m(2, 1, &[0.0, 1.0]),
+        m(1, 2, &[0.0, 1.0]),
+        Mat::zeros(1, 1),
+    )
+}
+
+fn scalar_output_gamma_opt(a: f64) -> f64 {
+    // bisection on h(gamma) = gamma b - a - sqrt(a^2 + b), increasing for gamma > 1
+    let h = |g: f64| {
+        let b = 1.0 - 1.0 / (g * g);
+        g * b - a - (a * a + b).sqrt()
+    };
+    let (mut lo, mut hi) = (1.0 + 1e-12, 1e3);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if h(mid) > 0.0 {
+            hi = mid
+        } else {
+            lo = mid
+        }
+    }
+    hi
+}
+
+#[test]
+fn scalar_output_feedback_gamma_opt() {
+    assert!((scalar_output_gamma_opt(0.0) - 2f64.sqrt()).abs() < 1e-12);
+    for a in [0.0, 1.0, 3.0] {
+        let p = scalar_output_plant(a);
+        let exact = scalar_output_gamma_opt(a);
+        let sol = hinfsyn(&p, 1, 1, &HinfOptions::default()).unwrap();
+        println!(
+            "output feedback a = {a}: gamma_opt = {:.9} (closed form {exact:.9}), achieved {:.9}, {} levels",
+            sol.gamma_opt, sol.achieved_norm, sol.diagnostics.iterations
+        );
+        assert!(
+            (sol.gamma_opt / exact - 1.0).abs() < 2e-6,
+            "{} vs {exact}",
+            sol.gamma_opt
+        );
+        let (stable, norm) = common::closed_loop_norm(&p, &sol.controller, 1, 1);
+        assert!(stable);
+        assert!(norm <= sol.gamma * (1.0 + 1e-6));
+        assert!(matches!(
+            hinfsyn(&p, 1, 1, &HinfOptions::fixed(exact * 0.999)),
+            Err(SynthesisError::Infeasible { .. })
+        ));
+    }
+}
+
+/// The DGKF central controller of the scalar a = 0 problem at gamma = 2, by hand:
+/// b = 3/4, X = Y = 1/sqrt(b), Z = 1/(1 - X^2/4), F = -X, L = -Y,
+/// Ak = gamma^-2 X + F + Z L, Bk = -Z L, Ck = F.
+#[test]
+fn scalar_central_controller_by_hand() {
+    let p = scalar_output_plant(0.0);
+    let g = 2.0f64;
+    let b = 1.0 - 1.0 / (g * g);
+    let x = 1.0 / b.sqrt();
+    let z = 1.0 / (1.0 - x * x / (g * g));
+    let ak = x / (g * g) - x - z * x;
+    let bk = z * x;
+    let ck = -x;
+    let sol = hinfsyn(&p, 1, 1, &HinfOptions::fixed(g)).unwrap();
+    let k = &sol.controller;
+    // transfer function at a few frequencies (coordinate-free)
+    for w in [0.0, 0.3, 1.0, 5.0] {
+        let s = faer::c64::new(0.0, w);
+        let mine = faer::c64::new(k.c[(0, 0)] * k.b[(0, 0)], 0.0) / (s - k.a[(0, 0)]) + k.d[(0, 0)];
+        let hand = faer::c64::new(ck * bk, 0.0) / (s - ak);
+        assert!(
+            (mine - hand).norm() < 1e-9 * hand.norm().max(1.0),
+            "w = {w}: {mine:?} vs {hand:?}"
+        );
+    }
+}
+
+/// H2 = LQR + Kalman (separation): z = [Q^{1/2} x; R^{1/2} u], x' = A x + G w1 + B u,
+/// y = C x + V^{1/2} w2. h2syn must reproduce K = [A - B Kc - Lf C, Lf; -Kc, 0] with Kc from
+/// lqr(A, B, Q, R) and Lf from lqe(A, G, C, I, V), and the closed-loop H2 norm
+/// tr(C1 P C1') + tr(R^{1/2} Kc S Kc' R^{1/2}) ... checked against the Lyapunov norm.
+#[test]
+fn h2_is_lqr_plus_kalman() {
+    let a = m(3, 3, &[0.1, 1.0, 0.0, -2.0, -0.3, 1.0, 0.5, 0.0, -1.0]);
+    let gw = m(3, 2, &[1.0, 0.0, 0.0, 1.0, 0.3, 0.2]);
+    let b = m(3, 1, &[0.0, 1.0, 0.5]);
+    let c = m(2, 3, &[1.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+    let q = m(3, 3, &[2.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.5]);
+    let qh = m(
+        3,
+        3,
+        &[
+            2f64.sqrt(),
+            0.0,
+            0.0,
+            0.0,
+            1.0,
+            0.0,
+            0.0,
+            0.0,
+            0.5f64.sqrt(),
+        ],
+    );
+    let r = 0.3f64;
+    let v = m(2, 2, &[0.04, 0.0, 0.0, 0.09]);
+    let vh = m(2, 2, &[0.2, 0.0, 0.0, 0.3]);
+    // plant: w = [w1 (2); w2 (2)], z = [qh x (3); sqrt(r) u]
+    let b1 = Mat::from_fn(3, 4, |i, j| if j < 2 { gw[(i, j)] } else { 0.0 });
+    let c1 = Mat::from_fn(4, 3, |i, j| if i < 3 { qh[(i, j)] } else { 0.0 });
+    let d12 = m(4, 1, &[0.0, 0.0, 0.0, r.sqrt()]);
+    let d21 = Mat::from_fn(2, 4, |i, j| if j >= 2 { vh[(i, j - 2)] } else { 0.0 });
+    let p = plant(
+        a.clone(),
+        b1,
+        b.clone(),
+        c1,
+        c.clone(),
+        Mat::zeros(4, 4),
+        d12,
+        d21,
+        Mat::zeros(2, 1),
+    );
+    let sol = h2syn(&p, 2, 1).unwrap();
+    let rr = m(1, 1, &[r]);
+    let kc = lqr(a.as_ref(), b.as_ref(), q.as_ref(), rr.as_ref(), None).unwrap();
+    let lf = lqe(
+        a.as_ref(),
+        gw.as_ref(),
+        c.as_ref(),
+        Mat::<f64>::identity(2, 2).as_ref(),
+        v.as_ref(),
+        None,
+    )
+    .unwrap();
+    let ak = &a - &b * &kc.k - &lf.l * &c;
+    let kk = plumb_lti::StateSpace::new(ak, lf.l.clone(), -&kc.k, Mat::zeros(1, 2)).unwrap();
+    let cl = p.lft_lower(&kk, 2, 1).unwrap();
+    let h2_sep = cl.h2_norm().unwrap();
+    // separation formula: ||T||^2 = tr(G'XG) + tr(R Kc P Kc')  (ZDG Thm 14.7 in LQG form)
+    let gxg = (gw.transpose() * &kc.x * &gw)
+        .diagonal()
+        .column_vector()
+        .iter()
+        .sum::<f64>();
+    let kpk = (&kc.k * &lf.p * kc.k.transpose())
+        .diagonal()
+        .column_vector()
+        .iter()
+        .sum::<f64>()
+        * r;
+    let h2_formula = (gxg + kpk).sqrt();
+    println!("H2: h2syn {:.12} formula(lib) {:.12} LQR+Kalman {h2_sep:.12} trace formula {h2_formula:.12}", sol.h2_norm, sol.h2_norm_formula);
+    assert!((sol.h2_norm / h2_sep - 1.0).abs() < 1e-8);
+    assert!((sol.h2_norm_formula / h2_sep - 1.0).abs() < 1e-8);
+    assert!((h2_formula / h2_sep - 1.0).abs() < 1e-8);
+    assert!(sol.closed_loop_stable);
+    // same controller transfer function
+    for w in [0.0, 0.7, 3.0] {
+        let g1 = sol.controller.freqresp(w).unwrap();
+        let g2 = kk.freqresp(w).unwrap();
+        for i in 0..1 {
+            for j in 0..2 {
+                assert!((g1[(i, j)] - g2[(i, j)]).norm() < 1e-7 * g2[(i, j)].norm().max(1.0));
+            }
+        }
+    }
+    // lqr closed-loop poles stable, lqe too
+    assert!(kc.poles.iter().all(|z| z.re < 0.0));
+    assert!(lf.poles.iter().all(|z| z.re < 0.0));
+}
+
+/// lqr residual: A'X + XA - X B R^-1 B' X + Q = 0, with cross term S.
+#[test]
+fn lqr_with_cross_term_residual() {
+    let a = m(2, 2, &[0.0, 1.0, 2.0, -1.0]);
+    let b = m(2, 1, &[0.0, 1.0]);
+    let q = m(2, 2, &[1.0, 0.0, 0.0, 1.0]);
+    let r = m(1, 1, &[1.0]);
+    let s = m(2, 1, &[0.1, 0.2]);
+    let sol = lqr(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        r.as_ref(),
+        Some(s.as_ref()),
+    )
+    .unwrap();
+    let xb_s = &sol.x * &b + &s;
+    let res = a.transpose() * &sol.x + &sol.x * &a - &xb_s * xb_s.transpose() + &q;
+    assert!(res.norm_max() < 1e-10 * sol.x.norm_max());
+    let k_expect = b.transpose() * &sol.x + s.transpose();
+    assert!((&sol.k - &k_expect).norm_max() < 1e-12 * k_expect.norm_max().max(1.0));
+    assert!(sol.poles.iter().all(|z| z.re < 0.0));
+}

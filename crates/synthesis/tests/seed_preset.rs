@@ -1,0 +1,132 @@
+//! The seed preset of DESIGN.md, built by hand.
+
+mod common;
+
+use common::seed::{drift_operator, seed_plant};
+use faer::Mat;
+use plumb_lti::StateSpace;
+use plumb_synthesis::{
+    add_unmodelled_input, h2syn, hinfsyn, HinfOptions, HinfSolution, SynthesisError,
+};
+
+const NMEAS: usize = 3;
+const NCON: usize = 5;
+
+fn bf() -> Mat<f64> {
+    Mat::from_fn(10, 1, |i, _| if i < 4 { 1.0 } else { 0.0 })
+}
+
+/// Closed loop of a controller on the evaluation plant: ground acceleration -> coupled
+/// error (I + T) q (m per m/s^2).
+fn coupled_error_loop(k: &StateSpace) -> StateSpace {
+    let eval = seed_plant(1.0, false);
+    let cl = eval.lft_lower(k, NMEAS, NCON).unwrap();
+    // outputs 0..5 = 100 (I + T) q; input 0 = ground acceleration
+    let e = cl
+        .select_outputs(&[0, 1, 2, 3, 4])
+        .unwrap()
+        .select_inputs(&[0])
+        .unwrap();
+    let c = Mat::from_fn(e.c.nrows(), e.c.ncols(), |i, j| e.c[(i, j)] / 100.0);
+    let d = Mat::from_fn(e.d.nrows(), e.d.ncols(), |i, j| e.d[(i, j)] / 100.0);
+    StateSpace::new(e.a.clone(), e.b.clone(), c, d).unwrap()
+}
+
+fn design(name: &str, p: &StateSpace) -> HinfSolution {
+    let t0 = std::time::Instant::now();
+    let sol =
+        hinfsyn(p, NMEAS, NCON, &HinfOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let (stable, norm) = common::closed_loop_norm(p, &sol.controller, NMEAS, NCON);
+    let d = &sol.diagnostics;
+    println!(
+        "{name}: gamma_opt = {:.7}, achieved = {:.7} (verified {:.7}) at {:.3} rad/s, {} levels, {:.1} ms; last infeasible: {}",
+        sol.gamma_opt,
+        sol.achieved_norm,
+        norm,
+        sol.peak_frequency,
+        d.iterations,
+        t0.elapsed().as_secs_f64() * 1e3,
+        d.last_infeasible.as_ref().map(|l| format!("gamma {:.7}: {}", l.gamma, l.failure_text())).unwrap_or_default()
+    );
+    if let Some(l) = &d.last_feasible {
+        println!(
+            "    last feasible: rho(XY)/g^2 = {:?}, min eig X = {:?}, min eig Y = {:?}, residuals {:?} {:?}",
+            l.rho_xy_over_gamma2, l.min_eig_x, l.min_eig_y, l.x_residual, l.y_residual
+        );
+    }
+    assert!(stable, "{name}: closed loop unstable");
+    assert!(sol.closed_loop_stable);
+    assert!(
+        norm <= sol.gamma * (1.0 + 1e-6),
+        "{name}: achieved {norm} > gamma {}",
+        sol.gamma
+    );
+    assert!(matches!(
+        hinfsyn(
+            p,
+            NMEAS,
+            NCON,
+            &HinfOptions::fixed(sol.gamma_opt * (1.0 - 1e-3))
+        ),
+        Err(SynthesisError::Infeasible { .. })
+    ));
+    sol
+}
+
+#[test]
+fn unmodelled_input_matches_hand_built() {
+    for alpha in [0.0, 1.0] {
+        let p = add_unmodelled_input(&seed_plant(alpha, false), NMEAS, NCON, &bf(), None, None)
+            .unwrap();
+        let q = seed_plant(alpha, true);
+        assert_eq!(p.b, q.b);
+        assert_eq!(p.d, q.d);
+        assert_eq!(p.input_names, q.input_names);
+        assert_eq!(p.input_names[4], "f");
+    }
+}
+
+#[test]
+fn seed_designs() {
+    let plain = seed_plant(0.0, false);
+    let sync = seed_plant(1.0, false);
+    let rplain = add_unmodelled_input(&plain, NMEAS, NCON, &bf(), None, None).unwrap();
+    let rsync = add_unmodelled_input(&sync, NMEAS, NCON, &bf(), None, None).unwrap();
+    let h = design("hinf", &plain);
+    let hs = design("hinf-sync", &sync);
+    let rh = design("robust-hinf", &rplain);
+    let rhs = design("robust-hinf-sync", &rsync);
+    // coupled error (I + T) q from ground acceleration
+    let mut rows = vec![];
+    for (name, sol) in [
+        ("hinf", &h),
+        ("hinf-sync", &hs),
+        ("robust-hinf", &rh),
+        ("robust-hinf-sync", &rhs),
+    ] {
+        let e = coupled_error_loop(&sol.controller);
+        let hinf = e.hinf_norm().unwrap().norm;
+        let h2 = e.h2_norm().unwrap();
+        println!("{name}: ground accel -> (I+T)q: Hinf {hinf:.6e} m/(m/s^2), H2 {h2:.6e}");
+        rows.push((hinf, h2));
+    }
+    let lqg = h2syn(&plain, NMEAS, NCON).unwrap();
+    println!(
+        "lqg (H2 of the hinf plant): closed-loop H2 norm {:.6} (formula {:.6})",
+        lqg.h2_norm, lqg.h2_norm_formula
+    );
+    // synchronised designs reduce the coupled error relative to the plain ones
+    assert!(
+        rows[1].0 < rows[0].0,
+        "hinf-sync Hinf {} !< hinf {}",
+        rows[1].0,
+        rows[0].0
+    );
+    assert!(
+        rows[3].0 < rows[2].0,
+        "robust-hinf-sync Hinf {} !< robust-hinf {}",
+        rows[3].0,
+        rows[2].0
+    );
+    let _ = drift_operator(5);
+}

@@ -1,1 +1,79 @@
-fn main() {}
+//! `cargo xtask`: the experiment runner and the benchmark driver (thin wrapper over the
+//! `xtask` library, so the test suite can run experiments without spawning cargo).
+
+mod bench;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "cargo xtask", about = "plumb's task runner")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run experiment files: validate each, design controllers, simulate, write results.
+    Experiment {
+        /// One or more experiment files (TOML); all are validated before any work starts.
+        #[arg(required = true)]
+        configs: Vec<PathBuf>,
+        /// Output folder (default target/experiments/<name>/). With several files, each
+        /// experiment goes to DIR/<name>/.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// No progress bars and no summary on the terminal.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Run the benchmarks (criterion) and the peer comparison.
+    Bench {
+        /// Short measurement times.
+        #[arg(long)]
+        quick: bool,
+        /// Compare against the peer implementations.
+        #[arg(long)]
+        compare: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Experiment {
+            configs,
+            out,
+            quiet,
+        } => {
+            let opts = xtask::RunOptions {
+                out,
+                quiet,
+                progress: !quiet,
+            };
+            match xtask::run_experiments(&configs, &opts) {
+                Ok(done) => {
+                    if !quiet {
+                        for d in &done {
+                            println!("{}", d.screen_summary);
+                        }
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        Command::Bench { quick, compare } => match bench::run(quick, compare) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
+    }
+}

@@ -1,0 +1,329 @@
+//! `cargo xtask bench [--quick] [--compare]`: runs the criterion benchmarks of plumb-benches,
+//! prints the medians, writes the scaling table and, with `--compare`, exports the identical
+//! problems and runs the peer comparison (`benches/peers/compare.py`: SciPy, SLICOT through
+//! slycot, python-control).
+//!
+//! Outputs, under the cargo target directory (`$CARGO_TARGET_DIR` or `<workspace>/target`):
+//! - `bench/medians.json` (`{criterion id: median ns}`) and `bench/medians.md`;
+//! - `bench/scaling.md`: `care` and `hinfsyn` time against the number of stories, with the
+//!   log-log least-squares growth exponent;
+//! - with `--compare`: `bench/problems/*.json`, `bench/compare.md`, `bench/compare.json`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::SystemTime;
+
+use serde_json::Value;
+
+/// The benchmark groups plumb-benches defines.
+const GROUPS: [&str; 7] = [
+    "care_random",
+    "care_hinf",
+    "hinfsyn",
+    "lsim_foh",
+    "expm",
+    "scaling_care",
+    "scaling_hinfsyn",
+];
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."))
+}
+
+fn target_dir(root: &Path) -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .map(|p| if p.is_absolute() { p } else { root.join(p) })
+        .unwrap_or_else(|| root.join("target"))
+}
+
+fn cargo() -> String {
+    std::env::var("CARGO").unwrap_or_else(|_| "cargo".into())
+}
+
+fn run_cmd(cmd: &mut Command, what: &str) -> Result<(), String> {
+    eprintln!("xtask bench: {what}: {cmd:?}");
+    let status = cmd
+        .status()
+        .map_err(|e| format!("{what}: cannot start: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("{what} failed ({status})"))
+    }
+}
+
+/// One criterion result.
+#[derive(Debug, Clone)]
+struct Median {
+    id: String,
+    group: String,
+    param: Option<f64>,
+    median_ns: f64,
+}
+
+/// Collects `median.point_estimate` of every `<target>/criterion/**/new/estimates.json`
+/// written since `since` (so stale results of an earlier, larger run are not mixed in).
+fn read_medians(criterion_dir: &Path, since: SystemTime) -> Vec<Median> {
+    let mut out = Vec::new();
+    let mut stack = vec![criterion_dir.to_path_buf()];
+    while let Some(dir) = stack.pop() {
+        let Ok(rd) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for e in rd.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                if p.file_name().is_some_and(|n| n == "new") {
+                    if let Some(m) = read_one(&p, since) {
+                        out.push(m);
+                    }
+                } else {
+                    stack.push(p);
+                }
+            }
+        }
+    }
+    out.sort_by(|a, b| {
+        (
+            a.group.as_str(),
+            a.id.split('/').nth(1).unwrap_or(""),
+            a.param.unwrap_or(0.0),
+        )
+            .partial_cmp(&(
+                b.group.as_str(),
+                b.id.split('/').nth(1).unwrap_or(""),
+                b.param.unwrap_or(0.0),
+            ))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    out
+}
+
+fn read_one(new_dir: &Path, since: SystemTime) -> Option<Median> {
+    let est_path = new_dir.join("estimates.json");
+    let modified = std::fs::metadata(&est_path)
+        .and_then(|m| m.modified())
+        .ok()?;
+    if modified < since {
+        return None;
+    }
+    let est: Value = serde_json::from_str(&std::fs::read_to_string(&est_path).ok()?).ok()?;
+    let bench: Value =
+        serde_json::from_str(&std::fs::read_to_string(new_dir.join("benchmark.json")).ok()?)
+            .ok()?;
+    let id = bench.get("full_id")?.as_str()?.to_string();
+    let group = bench.get("group_id")?.as_str()?.to_string();
+    if !GROUPS.contains(&group.as_str()) {
+        return None;
+    }
+    let param = bench
+        .get("value_str")
+        .and_then(Value::as_str)
+        .and_then(|s| s.parse().ok());
+    let median_ns = est.get("median")?.get("point_estimate")?.as_f64()?;
+    Some(Median {
+        id,
+        group,
+        param,
+        median_ns,
+    })
+}
+
+fn fmt_ns(ns: f64) -> String {
+    if ns >= 1e9 {
+        format!("{:.3} s", ns * 1e-9)
+    } else if ns >= 1e6 {
+        format!("{:.3} ms", ns * 1e-6)
+    } else if ns >= 1e3 {
+        format!("{:.3} us", ns * 1e-3)
+    } else {
+        format!("{ns:.0} ns")
+    }
+}
+
+/// Least-squares slope of log t against log n: t ~ n^slope.
+fn growth_exponent(points: &[(f64, f64)]) -> Option<f64> {
+    let pts: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|(n, t)| *n > 0.0 && *t > 0.0)
+        .map(|(n, t)| (n.ln(), t.ln()))
+        .collect();
+    if pts.len() < 2 {
+        return None;
+    }
+    let k = pts.len() as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / k;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / k;
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
+}
+
+fn scaling_table(medians: &[Median], command: &str) -> String {
+    let mut s = String::from("# Scaling with the number of stories\n\n");
+    s.push_str(
+        "Uniform shear building (plumb-structure: 2.2e5 kg and 1.06e8 N/m per story, Rayleigh 5 % \
+         in modes 1 and min(5, n)), actuators in every story, accelerometers on every other floor \
+         and the roof, z = [100 (I + T) q; u]. `care`: the state-feedback Riccati equation \
+         A'X + XA - X B2 B2' X + C1'C1 = 0 (state 2n), default method. `hinfsyn`: gamma iteration \
+         to relative tolerance 1e-6, default options. Medians of criterion.\n\n",
+    );
+    for (group, label) in [("scaling_care", "care"), ("scaling_hinfsyn", "hinfsyn")] {
+        let pts: Vec<(f64, f64)> = medians
+            .iter()
+            .filter(|m| m.group == group)
+            .filter_map(|m| m.param.map(|p| (p, m.median_ns)))
+            .collect();
+        if pts.is_empty() {
+            s.push_str(&format!("`{label}`: no results.\n\n"));
+            continue;
+        }
+        s.push_str(&format!(
+            "## `{label}`\n\n| stories | states | median |\n|---|---|---|\n"
+        ));
+        for (n, t) in &pts {
+            s.push_str(&format!("| {n} | {} | {} |\n", 2.0 * n, fmt_ns(*t)));
+        }
+        match growth_exponent(&pts) {
+            Some(e) => s.push_str(&format!(
+                "\nFitted growth (log-log least squares over all points): time ~ stories^{e:.2}\n"
+            )),
+            None => s.push_str("\nToo few points to fit a growth exponent.\n"),
+        }
+        // The tail exponent (largest three sizes) shows the asymptotic cost without the
+        // fixed overhead of the small sizes.
+        if pts.len() >= 4 {
+            if let Some(e) = growth_exponent(&pts[pts.len() - 3..]) {
+                s.push_str(&format!(
+                    "Largest three sizes only: time ~ stories^{e:.2}\n"
+                ));
+            }
+        }
+        s.push('\n');
+    }
+    s.push_str(&format!("Made by `{command}`.\n"));
+    s
+}
+
+/// Runs the benchmarks (and, with `compare`, the peer comparison).
+pub fn run(quick: bool, compare: bool) -> Result<(), String> {
+    let root = workspace_root();
+    let target = target_dir(&root);
+    let out = target.join("bench");
+    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let command = format!(
+        "cargo xtask bench{}{}",
+        if quick { " --quick" } else { "" },
+        if compare { " --compare" } else { "" }
+    );
+
+    // Timestamps of criterion files have a coarse resolution on some file systems.
+    let since = SystemTime::now() - std::time::Duration::from_secs(2);
+    let mut cmd = Command::new(cargo());
+    cmd.current_dir(&root)
+        .args(["bench", "-p", "plumb-benches", "--benches", "--"])
+        .arg("--noplot");
+    if quick {
+        cmd.args([
+            "--warm-up-time",
+            "0.1",
+            "--measurement-time",
+            "0.3",
+            "--sample-size",
+            "10",
+        ]);
+        cmd.env("PLUMB_BENCH_QUICK", "1");
+    } else {
+        cmd.env_remove("PLUMB_BENCH_QUICK");
+    }
+    run_cmd(&mut cmd, "criterion benchmarks")?;
+
+    let medians = read_medians(&target.join("criterion"), since);
+    if medians.is_empty() {
+        return Err(format!(
+            "no criterion results under {}",
+            target.join("criterion").display()
+        ));
+    }
+    let mut table = String::from("| benchmark | median |\n|---|---|\n");
+    for m in &medians {
+        table.push_str(&format!("| {} | {} |\n", m.id, fmt_ns(m.median_ns)));
+    }
+    println!("\n{table}");
+    let json: serde_json::Map<String, Value> = medians
+        .iter()
+        .map(|m| (m.id.clone(), Value::from(m.median_ns)))
+        .collect();
+    let write = |name: &str, text: String| -> Result<(), String> {
+        let p = out.join(name);
+        std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))?;
+        eprintln!("xtask bench: wrote {}", p.display());
+        Ok(())
+    };
+    write(
+        "medians.json",
+        serde_json::to_string_pretty(&Value::Object(json)).map_err(|e| e.to_string())?,
+    )?;
+    write(
+        "medians.md",
+        format!("# plumb criterion medians\n\n{table}\nMade by `{command}`.\n"),
+    )?;
+    let scaling = scaling_table(&medians, &command);
+    println!("{scaling}");
+    write("scaling.md", scaling)?;
+
+    if compare {
+        let problems = out.join("problems");
+        let mut cmd = Command::new(cargo());
+        cmd.current_dir(&root)
+            .args([
+                "run",
+                "--profile",
+                "bench",
+                "-p",
+                "plumb-benches",
+                "--bin",
+                "export-problems",
+                "--",
+            ])
+            .arg(&problems);
+        run_cmd(&mut cmd, "export problems")?;
+        let script = root.join("benches/peers/compare.py");
+        let mut cmd = Command::new("python3");
+        cmd.current_dir(&root)
+            .arg(&script)
+            .arg("--problems")
+            .arg(&problems)
+            .arg("--plumb-medians")
+            .arg(out.join("medians.json"))
+            .arg("--out")
+            .arg(&out);
+        if quick {
+            cmd.arg("--quick");
+        }
+        run_cmd(&mut cmd, "peer comparison (benches/peers/compare.py)")?;
+        if let Ok(md) = std::fs::read_to_string(out.join("compare.md")) {
+            println!("{md}");
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::growth_exponent;
+
+    #[test]
+    fn exponent_of_a_power_law() {
+        let pts: Vec<(f64, f64)> = [5.0, 10.0, 20.0, 50.0]
+            .iter()
+            .map(|&n: &f64| (n, 3.0 * n.powf(2.7)))
+            .collect();
+        assert!((growth_exponent(&pts).unwrap() - 2.7).abs() < 1e-12);
+        assert!(growth_exponent(&pts[..1]).is_none());
+    }
+}

@@ -1,0 +1,179 @@
+//! Excitation signals of a run: ground acceleration, the unmodelled input f(t) and sensor
+//! noise, all sampled on one time grid.
+
+use plumb_excitation::Record;
+
+use crate::config::{ExcitationSpec, Experiment, GroundMotion, RecordScaling};
+use crate::Error;
+
+/// The sampled inputs of one excitation.
+#[derive(Debug, Clone)]
+pub struct Signals {
+    pub name: String,
+    /// Human-readable description for the report.
+    pub description: String,
+    pub dt: f64,
+    /// Ground acceleration, m/s^2, sample k at t = k dt.
+    pub ground: Vec<f64>,
+    /// f(t) (zeros when the unmodelled input does not act).
+    pub f: Vec<f64>,
+    /// One noise signal per sensor (unit-less; the sensor's noise gain multiplies it).
+    pub noise: Vec<Vec<f64>>,
+}
+
+impl Signals {
+    pub fn len(&self) -> usize {
+        self.ground.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.ground.is_empty()
+    }
+    /// Input channels in the closed loop's order: [a_g; v_1..v_ny; f].
+    pub fn channels(&self) -> Vec<&[f64]> {
+        let mut c: Vec<&[f64]> = vec![&self.ground];
+        c.extend(self.noise.iter().map(Vec::as_slice));
+        c.push(&self.f);
+        c
+    }
+}
+
+fn xerr(name: &str) -> impl Fn(plumb_excitation::RecordError) -> Error + '_ {
+    move |e| Error::Excitation {
+        excitation: name.to_owned(),
+        detail: e.to_string(),
+    }
+}
+
+/// Reads and transforms the ground motion of an excitation.
+pub fn ground_motion(e: &ExcitationSpec) -> Result<(Record, String), Error> {
+    match &e.motion {
+        GroundMotion::Record {
+            path,
+            scaling,
+            window_s,
+            dt_s,
+        } => {
+            let mut r = Record::read(path, &Default::default()).map_err(xerr(&e.name))?;
+            let mut desc = format!(
+                "record {} (PGA {:.4} m/s^2 = {:.4} g, dt {} s, {:.2} s)",
+                path.file_name()
+                    .map(|s| s.to_string_lossy())
+                    .unwrap_or_default(),
+                r.pga(),
+                r.pga_g(),
+                r.dt,
+                r.duration()
+            );
+            if let Some(dt) = dt_s {
+                r = r.resampled(*dt).map_err(xerr(&e.name))?;
+                desc.push_str(&format!(", resampled to {dt} s"));
+            }
+            if let Some((t0, t1)) = window_s {
+                r = r.window(*t0, *t1).map_err(xerr(&e.name))?;
+                desc.push_str(&format!(", window {t0}-{t1} s"));
+            }
+            match scaling {
+                RecordScaling::Factor(f) if *f == 1.0 => desc.push_str(", unscaled"),
+                RecordScaling::Factor(f) => {
+                    r = r.scaled(*f).map_err(xerr(&e.name))?;
+                    desc.push_str(&format!(", scaled by {f}"));
+                }
+                RecordScaling::PgaMps2(p) => {
+                    r = r.scaled_to_pga(*p).map_err(xerr(&e.name))?;
+                    desc.push_str(&format!(", scaled to PGA {p:.4} m/s^2"));
+                }
+            }
+            Ok((r, desc))
+        }
+        GroundMotion::Harmonic {
+            amplitude_mps2,
+            omega_rad_s,
+            duration_s,
+            dt_s,
+        } => {
+            let n = (duration_s / dt_s).round() as usize + 1;
+            let a: Vec<f64> = (0..n)
+                .map(|k| amplitude_mps2 * (omega_rad_s * k as f64 * dt_s).sin())
+                .collect();
+            let r = Record::new(e.name.clone(), *dt_s, a).map_err(xerr(&e.name))?;
+            Ok((
+                r,
+                format!("harmonic {amplitude_mps2} m/s^2 sin({omega_rad_s} t), {duration_s} s"),
+            ))
+        }
+        GroundMotion::Stochastic { .. } => stochastic(e),
+    }
+}
+
+fn stochastic(e: &ExcitationSpec) -> Result<(Record, String), Error> {
+    Err(Error::NotAvailable {
+        what: format!(
+            "excitation `{}`: stochastic ground motion (plumb-excitation::stochastic) is not wired in yet",
+            e.name
+        ),
+    })
+}
+
+/// Standard normal samples from a seeded ChaCha20 stream (Box-Muller).
+fn normal(seed: u64, stream: u64, n: usize) -> Vec<f64> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha20Rng::seed_from_u64(seed);
+    rng.set_stream(stream);
+    let mut out = Vec::with_capacity(n + 1);
+    while out.len() < n {
+        let u1: f64 = 1.0 - rng.random::<f64>();
+        let u2: f64 = rng.random::<f64>();
+        let r = (-2.0 * u1.ln()).sqrt();
+        let th = std::f64::consts::TAU * u2;
+        out.push(r * th.cos());
+        out.push(r * th.sin());
+    }
+    out.truncate(n);
+    out
+}
+
+/// All input signals of an excitation.
+pub fn signals(exp: &Experiment, e: &ExcitationSpec) -> Result<Signals, Error> {
+    let (r, mut description) = ground_motion(e)?;
+    let n = r.len();
+    let dt = r.dt;
+    let um = &exp.unmodelled;
+    let f: Vec<f64> = if e.unmodelled {
+        description.push_str(&format!(
+            "; with f(t) = {} sin({} t)",
+            um.amplitude, um.omega_rad_s
+        ));
+        (0..n)
+            .map(|k| um.amplitude * (um.omega_rad_s * k as f64 * dt).sin())
+            .collect()
+    } else {
+        vec![0.0; n]
+    };
+    let ny = exp.sensors.floors.len();
+    let noise = (0..ny)
+        .map(|i| {
+            if e.sensor_noise_rms > 0.0 {
+                normal(e.noise_seed, i as u64, n)
+                    .into_iter()
+                    .map(|x| x * e.sensor_noise_rms)
+                    .collect()
+            } else {
+                vec![0.0; n]
+            }
+        })
+        .collect();
+    if e.sensor_noise_rms > 0.0 {
+        description.push_str(&format!(
+            "; sensor noise rms {} (seed {})",
+            e.sensor_noise_rms, e.noise_seed
+        ));
+    }
+    Ok(Signals {
+        name: e.name.clone(),
+        description,
+        dt,
+        ground: r.accel_mps2,
+        f,
+        noise,
+    })
+}

@@ -1,0 +1,219 @@
+//! Output folder written atomically, and the JSON / CSV writers that refuse non-finite numbers.
+//!
+//! Everything is written to a hidden sibling folder `.<name>.partial-<pid>`; [`Staging::commit`]
+//! renames it over the destination (the previous good folder is moved aside first and removed
+//! only after the new one is in place). Dropping an uncommitted [`Staging`] removes the partial
+//! folder, so a failed run leaves the last good results untouched and nothing half-written.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+/// Output errors.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{file}: non-finite value at `{at}`; refusing to write NaN or infinity")]
+    NonFinite { file: String, at: String },
+    #[error("{file}: cannot serialise: {detail}")]
+    Serialise { file: String, detail: String },
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> OutputError + '_ {
+    move |source| OutputError::Io {
+        path: path.to_owned(),
+        source,
+    }
+}
+
+/// A partially written output folder.
+#[derive(Debug)]
+pub struct Staging {
+    dest: PathBuf,
+    tmp: PathBuf,
+    committed: bool,
+}
+
+impl Staging {
+    /// Creates the hidden staging folder beside `dest`.
+    pub fn new(dest: &Path) -> Result<Self, OutputError> {
+        let parent = dest
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        fs::create_dir_all(parent).map_err(io(parent))?;
+        let name = dest
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "experiment".into());
+        let tmp = parent.join(format!(".{name}.partial-{}", std::process::id()));
+        if tmp.exists() {
+            fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
+        }
+        fs::create_dir_all(&tmp).map_err(io(&tmp))?;
+        Ok(Self {
+            dest: dest.to_owned(),
+            tmp,
+            committed: false,
+        })
+    }
+
+    /// The staging folder (write here).
+    pub fn dir(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// Where the results will be once committed.
+    pub fn dest(&self) -> &Path {
+        &self.dest
+    }
+
+    /// A path inside the staging folder, creating its parent folders.
+    pub fn path(&self, rel: &str) -> Result<PathBuf, OutputError> {
+        let p = self.tmp.join(rel);
+        if let Some(parent) = p.parent() {
+            fs::create_dir_all(parent).map_err(io(parent))?;
+        }
+        Ok(p)
+    }
+
+    /// Moves the staging folder into place, replacing the previous results.
+    pub fn commit(mut self) -> Result<PathBuf, OutputError> {
+        let old = self.tmp.with_file_name(format!(
+            ".{}.old-{}",
+            self.dest
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            std::process::id()
+        ));
+        let had_old = self.dest.exists();
+        if had_old {
+            if old.exists() {
+                fs::remove_dir_all(&old).map_err(io(&old))?;
+            }
+            fs::rename(&self.dest, &old).map_err(io(&self.dest))?;
+        }
+        if let Err(e) = fs::rename(&self.tmp, &self.dest) {
+            if had_old {
+                let _ = fs::rename(&old, &self.dest);
+            }
+            return Err(OutputError::Io {
+                path: self.dest.clone(),
+                source: e,
+            });
+        }
+        self.committed = true;
+        if had_old {
+            let _ = fs::remove_dir_all(&old);
+        }
+        Ok(self.dest.clone())
+    }
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = fs::remove_dir_all(&self.tmp);
+        }
+    }
+}
+
+/// Finds the first non-finite float in a serialisable value (walks its TOML image, which
+/// keeps NaN, unlike JSON where it would silently become `null`).
+pub fn find_non_finite<T: Serialize>(value: &T) -> Result<Option<String>, String> {
+    fn walk(v: &toml::Value, at: &str) -> Option<String> {
+        match v {
+            toml::Value::Float(x) if !x.is_finite() => Some(at.to_owned()),
+            toml::Value::Array(a) => a
+                .iter()
+                .enumerate()
+                .find_map(|(i, x)| walk(x, &format!("{at}[{i}]"))),
+            toml::Value::Table(t) => t.iter().find_map(|(k, x)| {
+                walk(
+                    x,
+                    &if at.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{at}.{k}")
+                    },
+                )
+            }),
+            _ => None,
+        }
+    }
+    // Wrap so that top-level arrays serialise too.
+    #[derive(Serialize)]
+    struct Wrap<'a, T: Serialize> {
+        value: &'a T,
+    }
+    let v = toml::Value::try_from(Wrap { value }).map_err(|e| e.to_string())?;
+    Ok(walk(&v, "").map(|s| {
+        s.trim_start_matches("value")
+            .trim_start_matches('.')
+            .to_owned()
+    }))
+}
+
+/// Writes pretty JSON after checking that every number is finite.
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), OutputError> {
+    let file = path.display().to_string();
+    match find_non_finite(value) {
+        Ok(Some(at)) => return Err(OutputError::NonFinite { file, at }),
+        Ok(None) => {}
+        Err(detail) => return Err(OutputError::Serialise { file, detail }),
+    }
+    let text = serde_json::to_string_pretty(value).map_err(|e| OutputError::Serialise {
+        file: file.clone(),
+        detail: e.to_string(),
+    })?;
+    fs::write(path, text + "\n").map_err(io(path))
+}
+
+/// Writes a CSV with a header and columns of equal length; every value must be finite.
+pub fn write_csv(path: &Path, header: &[String], columns: &[Vec<f64>]) -> Result<(), OutputError> {
+    let file = path.display().to_string();
+    let nrows = columns.first().map_or(0, Vec::len);
+    for (name, col) in header.iter().zip(columns) {
+        if col.len() != nrows {
+            return Err(OutputError::Serialise {
+                file,
+                detail: format!("column `{name}` has {} rows, expected {nrows}", col.len()),
+            });
+        }
+        if let Some(i) = col.iter().position(|x| !x.is_finite()) {
+            return Err(OutputError::NonFinite {
+                file,
+                at: format!("column `{name}`, row {}", i + 1),
+            });
+        }
+    }
+    let mut w = csv::Writer::from_path(path).map_err(|e| OutputError::Serialise {
+        file: file.clone(),
+        detail: e.to_string(),
+    })?;
+    let ser = |e: csv::Error| OutputError::Serialise {
+        file: file.clone(),
+        detail: e.to_string(),
+    };
+    w.write_record(header).map_err(ser)?;
+    let mut row = Vec::with_capacity(columns.len());
+    for r in 0..nrows {
+        row.clear();
+        row.extend(columns.iter().map(|c| format!("{:e}", c[r])));
+        w.write_record(&row).map_err(ser)?;
+    }
+    w.flush().map_err(io(path))
+}
+
+/// A faer matrix as row-major nested vectors.
+pub fn rows(m: &faer::Mat<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
+}

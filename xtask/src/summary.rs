@@ -1,0 +1,201 @@
+//! The serialised outputs: summary.json (the fields of DESIGN.md, plus extras), and the
+//! controller / plant files.
+
+use serde::Serialize;
+
+use plumb_lti::StateSpace;
+
+use crate::output::rows;
+
+/// summary.json.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub experiment: String,
+    pub description: String,
+    pub config_file: String,
+    pub structure: StructureSummary,
+    pub controllers: Vec<ControllerSummary>,
+    pub runs: Vec<RunSummary>,
+    pub monte_carlo: Option<MonteCarloSummary>,
+    pub tradeoff: Option<TradeoffSummary>,
+    pub figures: Vec<String>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct StructureSummary {
+    pub nfloors: usize,
+    pub natural_frequencies_rad_s: Vec<f64>,
+    pub damping_ratios: Vec<f64>,
+    pub masses_kg: Vec<f64>,
+    pub stiffnesses_n_per_m: Vec<f64>,
+    pub heights_m: Vec<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ControllerSummary {
+    pub name: String,
+    pub kind: String,
+    pub sync: bool,
+    pub robust: bool,
+    pub gamma: Option<f64>,
+    pub gamma_opt: Option<f64>,
+    pub achieved_hinf_norm: Option<f64>,
+    pub closed_loop_stable: Option<bool>,
+    pub controller_file: Option<String>,
+    pub plant_file: Option<String>,
+    pub controller_states: Option<usize>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct DriftCheckRow {
+    pub story: usize,
+    pub height_m: f64,
+    pub elastic_drift_m: f64,
+    pub inelastic_drift_m: f64,
+    pub allowed_m: f64,
+    pub ratio: f64,
+    pub passes: bool,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    pub controller: String,
+    pub excitation: String,
+    pub peak_displacement_m: Vec<f64>,
+    pub peak_drift_m: Vec<f64>,
+    pub peak_abs_acceleration_mps2: Vec<f64>,
+    #[serde(rename = "peak_force_N")]
+    pub peak_force_n: Vec<f64>,
+    pub rms_displacement_m: Vec<f64>,
+    pub peak_coupled_error_m: Vec<f64>,
+    pub drift_check: Vec<DriftCheckRow>,
+    pub history_file: Option<String>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Percentiles {
+    pub p5: f64,
+    pub p50: f64,
+    pub p95: f64,
+    pub max: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct MonteCarloController {
+    pub controller: String,
+    pub samples: usize,
+    pub stable: usize,
+    pub fraction_stable: f64,
+    /// Percentiles over the stable samples of the largest peak drift of any story (m);
+    /// null when no sample is stable.
+    pub max_peak_drift_m: Option<Percentiles>,
+    /// Per story, percentiles of the peak drift over the stable samples.
+    pub peak_drift_m_per_story: Vec<Percentiles>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct MonteCarloSummary {
+    pub samples: usize,
+    pub seed: u64,
+    pub mass_spread: f64,
+    pub stiffness_spread: f64,
+    pub damping_spread: f64,
+    pub distribution: String,
+    pub per_story: bool,
+    pub excitation: String,
+    pub controllers: Vec<MonteCarloController>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct TradeoffPoint {
+    pub controller: String,
+    /// `effort_weight` or `alpha`.
+    pub parameter: String,
+    pub value: f64,
+    pub gamma: f64,
+    pub max_peak_drift_m: f64,
+    #[serde(rename = "max_peak_force_N")]
+    pub max_peak_force_n: f64,
+    pub closed_loop_stable: bool,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct TradeoffSummary {
+    pub excitation: String,
+    pub points: Vec<TradeoffPoint>,
+}
+
+/// controllers/<name>.json and plants/<name>.json: `{a, b, c, d}` row-major, with names and
+/// units.
+#[derive(Debug, Clone, Serialize)]
+pub struct SystemFile {
+    pub name: String,
+    pub description: String,
+    pub a: Vec<Vec<f64>>,
+    pub b: Vec<Vec<f64>>,
+    pub c: Vec<Vec<f64>>,
+    pub d: Vec<Vec<f64>>,
+    pub state_names: Vec<String>,
+    pub input_names: Vec<String>,
+    pub input_units: Vec<String>,
+    pub output_names: Vec<String>,
+    pub output_units: Vec<String>,
+    /// For plants: how many of the last outputs are measurements and of the last inputs are
+    /// controls (the hinfsyn partition).
+    pub nmeas: Option<usize>,
+    pub ncon: Option<usize>,
+    pub time_unit: String,
+}
+
+impl SystemFile {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        name: &str,
+        description: &str,
+        sys: &StateSpace,
+        state_names: Vec<String>,
+        input_units: Vec<String>,
+        output_units: Vec<String>,
+        nmeas: Option<usize>,
+        ncon: Option<usize>,
+    ) -> Self {
+        Self {
+            name: name.to_owned(),
+            description: description.to_owned(),
+            a: rows(&sys.a),
+            b: rows(&sys.b),
+            c: rows(&sys.c),
+            d: rows(&sys.d),
+            state_names,
+            input_names: sys.input_names.clone(),
+            input_units,
+            output_names: sys.output_names.clone(),
+            output_units,
+            nmeas,
+            ncon,
+            time_unit: "s".into(),
+        }
+    }
+}
+
+/// The unit of a named plant signal (by the naming conventions of plumb-structure and
+/// [`crate::design::regulated`]).
+pub fn unit_of(name: &str, sensor_unit: &str, control_unit: &str) -> String {
+    if name == plumb_structure::GROUND_INPUT {
+        "m/s^2".into()
+    } else if name.starts_with("noise_") {
+        "1 (times the sensor's noise gain)".into()
+    } else if name.starts_with("f_") {
+        "1 (enters the state derivative through Bf)".into()
+    } else if name.starts_with("z_") {
+        "1 (weighted)".into()
+    } else if name.starts_with('u') {
+        control_unit.into()
+    } else if name.starts_with("dq") {
+        "m/s".into()
+    } else if name.starts_with('q') {
+        "m".into()
+    } else {
+        sensor_unit.into()
+    }
+}

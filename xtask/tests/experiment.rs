@@ -1,0 +1,367 @@
+//! The runner end to end: the paper preset (short window) runs, summary.json has every
+//! DESIGN.md field with finite values, and the uncontrolled peaks agree with an independent
+//! Newmark integration of M q'' + C q' + K q = -M 1 a_g.
+
+#![allow(clippy::needless_range_loop)]
+
+use std::path::{Path, PathBuf};
+
+use xtask::config;
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_owned()
+}
+
+fn tmp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("plumb-xtask-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// configs/paper.toml with every record cut to its first `seconds` seconds.
+fn paper_text(seconds: f64) -> String {
+    let text = std::fs::read_to_string(workspace().join("configs/paper.toml")).unwrap();
+    text.replace(
+        "file = \"records/RSN6_IMPVALL_ELC180.AT2\"",
+        &format!("file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, {seconds}]"),
+    )
+}
+
+fn paper_path() -> PathBuf {
+    workspace().join("configs/paper.toml")
+}
+
+fn opts(out: &Path) -> xtask::RunOptions {
+    xtask::RunOptions {
+        out: Some(out.to_owned()),
+        quiet: true,
+        progress: false,
+    }
+}
+
+fn all_finite(v: &serde_json::Value, at: &str) {
+    match v {
+        serde_json::Value::Number(n) => {
+            assert!(n.as_f64().is_some_and(f64::is_finite), "{at} is not finite")
+        }
+        serde_json::Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                all_finite(x, &format!("{at}[{i}]"));
+            }
+        }
+        serde_json::Value::Object(o) => {
+            for (k, x) in o {
+                all_finite(x, &format!("{at}.{k}"));
+            }
+        }
+        _ => {}
+    }
+}
+
+fn array_len(v: &serde_json::Value, key: &str) -> usize {
+    v[key]
+        .as_array()
+        .unwrap_or_else(|| panic!("`{key}` is not an array"))
+        .len()
+}
+
+#[test]
+fn paper_preset_runs_and_summary_has_every_field() {
+    let exp = config::parse(&paper_path(), &paper_text(10.0)).expect("paper.toml validates");
+    let out = tmp_dir("paper");
+    let done = xtask::run_experiment(&exp, &out, &opts(&out)).expect("paper preset runs");
+    assert_eq!(done.out_dir, out);
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    let s: serde_json::Value = serde_json::from_str(&text).unwrap();
+    all_finite(&s, "summary");
+    assert_eq!(s["experiment"], "paper");
+    let w = s["structure"]["natural_frequencies_rad_s"]
+        .as_array()
+        .unwrap();
+    let expected = [6.3347, 17.7475, 28.2295, 36.4262, 42.5594];
+    assert_eq!(w.len(), 5);
+    for (a, b) in w.iter().zip(expected) {
+        let a = a.as_f64().unwrap();
+        assert!((a - b).abs() / b < 1e-4, "frequency {a} vs NOTES.md {b}");
+    }
+    let names: Vec<&str> = s["controllers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "uncontrolled",
+            "lqg",
+            "hinf",
+            "hinf-sync",
+            "robust-hinf",
+            "robust-hinf-sync"
+        ]
+    );
+    for c in s["controllers"].as_array().unwrap() {
+        for f in [
+            "name",
+            "kind",
+            "gamma",
+            "gamma_opt",
+            "achieved_hinf_norm",
+            "closed_loop_stable",
+            "controller_file",
+            "plant_file",
+        ] {
+            assert!(c.get(f).is_some(), "controller field `{f}` missing");
+        }
+        let name = c["name"].as_str().unwrap();
+        if c["kind"] == "hinf" {
+            let g = c["gamma"].as_f64().unwrap();
+            let go = c["gamma_opt"].as_f64().unwrap();
+            let a = c["achieved_hinf_norm"].as_f64().unwrap();
+            assert!(
+                go > 0.0 && g >= go * (1.0 - 1e-9),
+                "{name}: gamma {g} < gamma_opt {go}"
+            );
+            assert!(
+                a <= g * (1.0 + 1e-5),
+                "{name}: achieved {a} above gamma {g}"
+            );
+            assert_eq!(c["closed_loop_stable"], true, "{name} unstable");
+        }
+        if c["kind"] == "none" {
+            assert!(c["gamma"].is_null() && c["controller_file"].is_null());
+        } else {
+            for key in ["controller_file", "plant_file"] {
+                let f = c[key].as_str().unwrap();
+                let sys: serde_json::Value =
+                    serde_json::from_str(&std::fs::read_to_string(out.join(f)).unwrap()).unwrap();
+                for m in [
+                    "a",
+                    "b",
+                    "c",
+                    "d",
+                    "input_names",
+                    "output_names",
+                    "input_units",
+                ] {
+                    assert!(sys.get(m).is_some(), "{f}: `{m}` missing");
+                }
+            }
+        }
+    }
+    let runs = s["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 6 + 5);
+    for r in runs {
+        for f in [
+            "peak_displacement_m",
+            "peak_drift_m",
+            "peak_abs_acceleration_mps2",
+            "peak_force_N",
+            "rms_displacement_m",
+            "drift_check",
+        ] {
+            assert_eq!(array_len(r, f), 5, "run field `{f}`");
+        }
+        assert!(r["controller"].is_string() && r["excitation"].is_string());
+    }
+    for f in [
+        "report.md",
+        "fig06_displacement_floor5.svg",
+        "fig13_force_story5.svg",
+        "histories/uncontrolled__elcentro.csv",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    // The synchronised H-infinity controller reduces the roof displacement (fig. 6).
+    let peak = |c: &str, q: &str| -> f64 {
+        runs.iter()
+            .find(|r| r["controller"] == c && r["excitation"] == "elcentro")
+            .unwrap()[q][4]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(peak("hinf-sync", "peak_displacement_m") < peak("uncontrolled", "peak_displacement_m"));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+// ---- independent reference: Newmark average acceleration on the full MDOF system ----
+
+fn solve(a: &[Vec<f64>], b: &[f64]) -> Vec<f64> {
+    let n = b.len();
+    let mut m: Vec<Vec<f64>> = a.to_vec();
+    let mut x = b.to_vec();
+    for k in 0..n {
+        let p = (k..n)
+            .max_by(|&i, &j| m[i][k].abs().total_cmp(&m[j][k].abs()))
+            .unwrap();
+        m.swap(k, p);
+        x.swap(k, p);
+        for i in k + 1..n {
+            let f = m[i][k] / m[k][k];
+            for j in k..n {
+                m[i][j] -= f * m[k][j];
+            }
+            x[i] -= f * x[k];
+        }
+    }
+    for k in (0..n).rev() {
+        let s: f64 = (k + 1..n).map(|j| m[k][j] * x[j]).sum();
+        x[k] = (x[k] - s) / m[k][k];
+    }
+    x
+}
+
+fn matvec(a: &[Vec<f64>], x: &[f64]) -> Vec<f64> {
+    a.iter()
+        .map(|r| r.iter().zip(x).map(|(p, q)| p * q).sum())
+        .collect()
+}
+
+/// Peaks of displacement, drift and absolute acceleration per floor, sampled every `dt`,
+/// Newmark (gamma = 1/2, beta = 1/4) with `sub` sub-steps per sample and the ground
+/// acceleration linear between samples (Chopra, Dynamics of Structures, sec. 5.4 / 15.3).
+fn newmark_peaks(
+    m: &[f64],
+    k: &[Vec<f64>],
+    c: &[Vec<f64>],
+    ag: &[f64],
+    dt: f64,
+    sub: usize,
+) -> [Vec<f64>; 3] {
+    let n = m.len();
+    let h = dt / sub as f64;
+    let (g, b) = (0.5, 0.25);
+    let khat: Vec<Vec<f64>> = (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| {
+                    k[i][j] + g / (b * h) * c[i][j] + if i == j { m[i] / (b * h * h) } else { 0.0 }
+                })
+                .collect()
+        })
+        .collect();
+    let mut q = vec![0.0; n];
+    let mut v = vec![0.0; n];
+    let accel = |q: &[f64], v: &[f64], a_g: f64| -> Vec<f64> {
+        let kq = matvec(k, q);
+        let cv = matvec(c, v);
+        (0..n)
+            .map(|i| (-m[i] * a_g - kq[i] - cv[i]) / m[i])
+            .collect()
+    };
+    let mut a = accel(&q, &v, ag[0]);
+    let mut peaks = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+    let record = |q: &[f64], a: &[f64], a_g: f64, peaks: &mut [Vec<f64>; 3]| {
+        for i in 0..n {
+            let drift = q[i] - if i > 0 { q[i - 1] } else { 0.0 };
+            peaks[0][i] = f64::max(peaks[0][i], q[i].abs());
+            peaks[1][i] = f64::max(peaks[1][i], drift.abs());
+            peaks[2][i] = f64::max(peaks[2][i], (a[i] + a_g).abs());
+        }
+    };
+    record(&q, &a, ag[0], &mut peaks);
+    for s in 0..ag.len() - 1 {
+        for r in 1..=sub {
+            let a_g = ag[s] + (ag[s + 1] - ag[s]) * r as f64 / sub as f64;
+            // p_hat = p + M (q/(b h^2) + v/(b h) + (1/(2b) - 1) a) + C (g q/(b h) + (g/b - 1) v + h (g/(2b) - 1) a)
+            let mq: Vec<f64> = (0..n)
+                .map(|i| m[i] * (q[i] / (b * h * h) + v[i] / (b * h) + (0.5 / b - 1.0) * a[i]))
+                .collect();
+            let cterm: Vec<f64> = (0..n)
+                .map(|i| {
+                    g * q[i] / (b * h) + (g / b - 1.0) * v[i] + h * (g / (2.0 * b) - 1.0) * a[i]
+                })
+                .collect();
+            let cq = matvec(c, &cterm);
+            let phat: Vec<f64> = (0..n).map(|i| -m[i] * a_g + mq[i] + cq[i]).collect();
+            let qn = solve(&khat, &phat);
+            let vn: Vec<f64> = (0..n)
+                .map(|i| {
+                    g / (b * h) * (qn[i] - q[i])
+                        + (1.0 - g / b) * v[i]
+                        + h * (1.0 - g / (2.0 * b)) * a[i]
+                })
+                .collect();
+            q = qn;
+            v = vn;
+            a = accel(&q, &v, a_g);
+        }
+        record(&q, &a, ag[s + 1], &mut peaks);
+    }
+    peaks
+}
+
+#[test]
+fn uncontrolled_peaks_match_an_independent_newmark_integration() {
+    let text = paper_text(10.0);
+    let exp = config::parse(&paper_path(), &text).unwrap();
+    let out = tmp_dir("newmark");
+    let done = xtask::run_experiment(&exp, &out, &opts(&out)).unwrap();
+    let run = done
+        .summary
+        .runs
+        .iter()
+        .find(|r| r.controller == "uncontrolled" && r.excitation == "elcentro")
+        .unwrap();
+    // The reference reads the record itself and builds K and C from the config's numbers.
+    let s = &exp.structure;
+    let n = s.masses_kg.len();
+    let kk = &s.stiffnesses_n_per_m;
+    let k: Vec<Vec<f64>> = (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| {
+                    if i == j {
+                        kk[i] + if i + 1 < n { kk[i + 1] } else { 0.0 }
+                    } else if j == i + 1 {
+                        -kk[j]
+                    } else if i == j + 1 {
+                        -kk[i]
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let c = match &s.damping {
+        config::DampingSpec::Matrix(c) => c.clone(),
+        other => panic!("paper.toml damping is {other:?}"),
+    };
+    let rec = std::fs::read_to_string(workspace().join("records/RSN6_IMPVALL_ELC180.AT2")).unwrap();
+    let mut lines = rec.lines().skip(3);
+    let header = lines.next().unwrap();
+    assert!(header.contains("DT="));
+    let ag: Vec<f64> = lines
+        .flat_map(|l| {
+            l.split_whitespace()
+                .map(|x| x.parse::<f64>().unwrap() * 9.80665)
+                .collect::<Vec<_>>()
+        })
+        .take(1001)
+        .collect();
+    let [pd, pr, pa] = newmark_peaks(&s.masses_kg, &k, &c, &ag, 0.01, 40);
+    let close = |what: &str, ours: &[f64], reference: &[f64]| {
+        let scale = reference.iter().copied().fold(0.0, f64::max);
+        for (i, (a, b)) in ours.iter().zip(reference).enumerate() {
+            let rel = (a - b).abs() / scale;
+            assert!(
+                rel < 1e-3,
+                "{what} floor {}: runner {a:.6e}, Newmark {b:.6e}, rel {rel:.2e}",
+                i + 1
+            );
+        }
+    };
+    close("peak displacement", &run.peak_displacement_m, &pd);
+    close("peak drift", &run.peak_drift_m, &pr);
+    close(
+        "peak absolute acceleration",
+        &run.peak_abs_acceleration_mps2,
+        &pa,
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}

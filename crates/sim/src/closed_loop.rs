@@ -1,0 +1,328 @@
+//! The linear closed loop, assembled as one state-space system and simulated exactly.
+//!
+//! With P partitioned as `x' = A x + B1 w + B2 u`, `z = C1 x + D11 w + D12 u`,
+//! `y = C2 x + D21 w + D22 u` and the controller `xk' = Ak xk + Bk y`, `u = Ck xk + Dk y`,
+//! the loop equation `u = Ck xk + Dk (C2 x + D21 w + D22 u)` is solved once with
+//! `E = (I - Dk D22)^-1` (invertible exactly when `I - D22 Dk` is; Zhou-Doyle-Glover,
+//! *Robust and Optimal Control*, 1996, sec. 10.1, the well-posedness of the LFT):
+//!
+//! ```text
+//!   u = E Dk C2 x + E Ck xk + E Dk D21 w            =: Ux x + Uk xk + Uw w
+//!   y = (C2 + D22 Ux) x + D22 Uk xk + (D21 + D22 Uw) w
+//!   [x; xk]' = [A + B2 Ux, B2 Uk; Bk Yx, Ak + Bk Yk] [x; xk] + [B1 + B2 Uw; Bk Yw] w
+//! ```
+//!
+//! and the outputs are the physical ones `Cp x + dg w_ground + Df u`, the controls u, and
+//! optionally y and z.
+
+use faer::linalg::matmul::matmul;
+use faer::linalg::solvers::DenseSolveCore;
+use faer::{Accum, Mat, MatRef, Par};
+use plumb_lti::StateSpace;
+
+use crate::inputs::resample_linear;
+use crate::interconnect::{Excitation, Loop};
+use crate::lsim::{window_samples, Divergence, Hold, Kernel, LsimPlan, Record};
+use crate::{Histories, SimError};
+
+pub(crate) fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+    let mut c = Mat::zeros(a.nrows(), b.ncols());
+    if a.ncols() > 0 {
+        matmul(c.as_mut(), Accum::Replace, a, b, 1.0, Par::Seq);
+    }
+    c
+}
+
+/// `E = (I - Dk D22)^-1`, with a typed error when the loop is ill-posed.
+pub(crate) fn loop_inverse(dk: &Mat<f64>, d22: &Mat<f64>) -> Result<Mat<f64>, SimError> {
+    let nu = dk.nrows();
+    let mut l = mul(dk.as_ref(), d22.as_ref());
+    l *= faer::Scale(-1.0);
+    for i in 0..nu {
+        l[(i, i)] += 1.0;
+    }
+    if nu == 0 {
+        return Ok(l);
+    }
+    let sv = l.singular_values().map_err(|e| SimError::AlgebraicLoop {
+        detail: format!("SVD of I - Dk D22 failed: {e:?}"),
+    })?;
+    let smax = sv.iter().cloned().fold(0.0_f64, f64::max);
+    let smin = sv.iter().cloned().fold(f64::INFINITY, f64::min);
+    if !(smin > 1e-12 * smax.max(1.0)) {
+        return Err(SimError::AlgebraicLoop {
+            detail: format!(
+                "I - Dk D22 is singular to working precision (singular values {smin:e} .. {smax:e}): the loop through the controller feedthrough and D22 is ill-posed"
+            ),
+        });
+    }
+    Ok(l.full_piv_lu().inverse())
+}
+
+/// Options of [`ClosedLoop::simulate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClosedLoopOptions {
+    /// Input hold (default FOH, exact for records).
+    pub hold: Hold,
+    /// Resample the excitation linearly by this integer factor (outputs at `dt / refine`).
+    pub refine: usize,
+    /// Simulate only `t0 <= t <= t1` of the excitation.
+    pub window: Option<(f64, f64)>,
+    /// Initial plant state [q; q'] (controller states start at zero), default zero.
+    pub x0: Option<Vec<f64>>,
+    /// Also record the measurements y.
+    pub record_measurements: bool,
+    /// Also record the regulated outputs z.
+    pub record_regulated: bool,
+    /// Divergence rule.
+    pub divergence: Divergence,
+}
+
+impl Default for ClosedLoopOptions {
+    fn default() -> Self {
+        Self {
+            hold: Hold::Foh,
+            refine: 1,
+            window: None,
+            x0: None,
+            record_measurements: false,
+            record_regulated: false,
+            divergence: Divergence::default(),
+        }
+    }
+}
+
+/// A plant, its physical outputs and a controller, closed into one LTI system.
+#[derive(Debug, Clone)]
+pub struct ClosedLoop {
+    lp: Loop,
+    /// States [x; xk], inputs w (the plant's), outputs [physical; u; y; z].
+    system: StateSpace,
+    units: Vec<String>,
+    control_unit: String,
+}
+
+impl ClosedLoop {
+    /// Closes `plant` (generalised plant: last `nmeas` outputs y, last `ncon` inputs u) with
+    /// `controller` (u = K y; `None` = uncontrolled) and attaches `physical` (inputs
+    /// [ground acceleration; u], the plant's state, outputs [q; q'; abs acc; drift; story force]).
+    /// The ground acceleration is w channel 0 (see [`ClosedLoop::with_ground_channel`]).
+    pub fn new(
+        plant: &StateSpace,
+        nmeas: usize,
+        ncon: usize,
+        physical: &StateSpace,
+        controller: Option<&StateSpace>,
+    ) -> Result<Self, SimError> {
+        Self::build(Loop::new(plant, nmeas, ncon, physical, controller, 0)?)
+    }
+
+    /// Uses w channel `index` as the ground acceleration.
+    pub fn with_ground_channel(self, index: usize) -> Result<Self, SimError> {
+        let mut lp = self.lp;
+        if index >= lp.p.nw() {
+            return Err(SimError::Index {
+                what: "ground w channel",
+                index,
+                available: lp.p.nw(),
+            });
+        }
+        lp.ground_channel = index;
+        let mut s = Self::build(lp)?;
+        s.control_unit = self.control_unit;
+        s.apply_units();
+        Ok(s)
+    }
+
+    /// Sets the units of the physical outputs (one per output).
+    pub fn with_physical_units(mut self, units: Vec<String>) -> Result<Self, SimError> {
+        if units.len() != self.lp.phys_names.len() {
+            return Err(SimError::InvalidOption {
+                what: "physical units",
+                detail: format!(
+                    "{} units for {} physical outputs",
+                    units.len(),
+                    self.lp.phys_names.len()
+                ),
+            });
+        }
+        self.lp.phys_units = units;
+        self.apply_units();
+        Ok(self)
+    }
+
+    /// Sets the unit of the controls (e.g. "MN").
+    pub fn with_control_unit(mut self, unit: &str) -> Self {
+        self.control_unit = unit.to_string();
+        self.apply_units();
+        self
+    }
+
+    fn apply_units(&mut self) {
+        let (np, nu, ny, nz) = (
+            self.lp.phys_names.len(),
+            self.lp.p.nu(),
+            self.lp.p.ny(),
+            self.lp.p.nz(),
+        );
+        let mut u = self.lp.phys_units.clone();
+        u.extend(std::iter::repeat_n(self.control_unit.clone(), nu));
+        u.extend(std::iter::repeat_n(String::new(), ny + nz));
+        debug_assert_eq!(u.len(), np + nu + ny + nz);
+        self.units = u;
+    }
+
+    fn build(lp: Loop) -> Result<Self, SimError> {
+        let p = &lp.p;
+        let k = &lp.k;
+        let (nx, nk, nw, nu, ny, nz) = (lp.nx(), lp.nk(), p.nw(), p.nu(), p.ny(), p.nz());
+        let np = lp.phys_names.len();
+        let e = loop_inverse(&k.d, &p.d22)?;
+        let edk = mul(e.as_ref(), k.d.as_ref());
+        let ux = mul(edk.as_ref(), p.c2.as_ref());
+        let uk = mul(e.as_ref(), k.c.as_ref());
+        let uw = mul(edk.as_ref(), p.d21.as_ref());
+        let yx = &p.c2 + mul(p.d22.as_ref(), ux.as_ref());
+        let yk = mul(p.d22.as_ref(), uk.as_ref());
+        let yw = &p.d21 + mul(p.d22.as_ref(), uw.as_ref());
+
+        let ns = nx + nk;
+        let a11 = &p.a + mul(p.b2.as_ref(), ux.as_ref());
+        let a12 = mul(p.b2.as_ref(), uk.as_ref());
+        let a21 = mul(k.b.as_ref(), yx.as_ref());
+        let a22 = &k.a + mul(k.b.as_ref(), yk.as_ref());
+        let a = Mat::from_fn(ns, ns, |i, j| match (i < nx, j < nx) {
+            (true, true) => a11[(i, j)],
+            (true, false) => a12[(i, j - nx)],
+            (false, true) => a21[(i - nx, j)],
+            (false, false) => a22[(i - nx, j - nx)],
+        });
+        let b1 = &p.b1 + mul(p.b2.as_ref(), uw.as_ref());
+        let b2 = mul(k.b.as_ref(), yw.as_ref());
+        let b = Mat::from_fn(
+            ns,
+            nw,
+            |i, j| if i < nx { b1[(i, j)] } else { b2[(i - nx, j)] },
+        );
+
+        // Output blocks: (Cx, Ck, D) per group.
+        let cp_x = &lp.c_phys + mul(lp.d_force.as_ref(), ux.as_ref());
+        let cp_k = mul(lp.d_force.as_ref(), uk.as_ref());
+        let mut dp = mul(lp.d_force.as_ref(), uw.as_ref());
+        for i in 0..np {
+            dp[(i, lp.ground_channel)] += lp.d_ground[i];
+        }
+        let cz_x = &p.c1 + mul(p.d12.as_ref(), ux.as_ref());
+        let cz_k = mul(p.d12.as_ref(), uk.as_ref());
+        let dz = &p.d11 + mul(p.d12.as_ref(), uw.as_ref());
+        let groups: [(&Mat<f64>, &Mat<f64>, &Mat<f64>); 4] = [
+            (&cp_x, &cp_k, &dp),
+            (&ux, &uk, &uw),
+            (&yx, &yk, &yw),
+            (&cz_x, &cz_k, &dz),
+        ];
+        let nout = np + nu + ny + nz;
+        let mut c = Mat::zeros(nout, ns);
+        let mut d = Mat::zeros(nout, nw);
+        let mut r0 = 0;
+        for (gx, gk, gd) in groups {
+            for i in 0..gx.nrows() {
+                for j in 0..nx {
+                    c[(r0 + i, j)] = gx[(i, j)];
+                }
+                for j in 0..nk {
+                    c[(r0 + i, nx + j)] = gk[(i, j)];
+                }
+                for j in 0..nw {
+                    d[(r0 + i, j)] = gd[(i, j)];
+                }
+            }
+            r0 += gx.nrows();
+        }
+        let mut names = lp.phys_names.clone();
+        names.extend(lp.u_names.iter().cloned());
+        names.extend(lp.y_names.iter().cloned());
+        names.extend(lp.z_names.iter().cloned());
+        let system = StateSpace::new(a, b, c, d)?
+            .with_input_names(lp.w_names.clone())?
+            .with_output_names(names)?;
+        let mut s = Self {
+            lp,
+            system,
+            units: Vec::new(),
+            control_unit: String::new(),
+        };
+        s.apply_units();
+        Ok(s)
+    }
+
+    /// The closed-loop system: states [plant x; controller xk], inputs w, outputs
+    /// [physical; u; y; z].
+    pub fn system(&self) -> &StateSpace {
+        &self.system
+    }
+
+    /// Number of physical outputs, controls, measurements and regulated outputs.
+    pub fn output_counts(&self) -> (usize, usize, usize, usize) {
+        (
+            self.lp.phys_names.len(),
+            self.lp.p.nu(),
+            self.lp.p.ny(),
+            self.lp.p.nz(),
+        )
+    }
+
+    /// Simulates the closed loop under `excitation` (exact with FOH): histories of the
+    /// physical outputs and the controls u (and y, z on request), named, with units, at the
+    /// excitation's step (or `dt / refine`). `final_state` is [x; xk].
+    pub fn simulate(
+        &self,
+        excitation: &Excitation,
+        opts: &ClosedLoopOptions,
+    ) -> Result<Histories, SimError> {
+        let w = self.lp.w_samples(excitation)?;
+        let dt = excitation.dt;
+        let (k0, k1) = window_samples(opts.window, dt, excitation.nsamples())?;
+        let factor = opts.refine.max(1);
+        let w: Vec<Vec<f64>> = w
+            .iter()
+            .map(|c| resample_linear(&c[k0..=k1], factor))
+            .collect();
+        let dt_run = dt / factor as f64;
+        let (np, nu, ny, nz) = self.output_counts();
+        let mut rows: Vec<usize> = (0..np + nu).collect();
+        if opts.record_measurements {
+            rows.extend(np + nu..np + nu + ny);
+        }
+        if opts.record_regulated {
+            rows.extend(np + nu + ny..np + nu + ny + nz);
+        }
+        let x0 = match &opts.x0 {
+            None => None,
+            Some(x) => {
+                if x.len() != self.lp.nx() {
+                    return Err(SimError::InitialState {
+                        expected: self.lp.nx(),
+                        detail: format!("{} entries given for the plant state", x.len()),
+                    });
+                }
+                let mut full = x.clone();
+                full.resize(self.lp.nx() + self.lp.nk(), 0.0);
+                Some(full)
+            }
+        };
+        let plan = LsimPlan::new(
+            &self.system,
+            dt_run,
+            opts.hold,
+            &Record::OutputIndices(rows.clone()),
+        )?;
+        let mut h = plan.run(&w, x0.as_deref(), opts.divergence, Kernel::default())?;
+        let t0 = k0 as f64 * dt;
+        for (k, t) in h.t.iter_mut().enumerate() {
+            *t = t0 + k as f64 * dt_run;
+        }
+        h.units = rows.iter().map(|&i| self.units[i].clone()).collect();
+        Ok(h)
+    }
+}

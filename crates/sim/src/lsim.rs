@@ -1,0 +1,516 @@
+//! Exact simulation of LTI systems with sampled inputs.
+//!
+//! With first-order hold (inputs linear between samples, the reading of a ground-motion
+//! record) the discretisation `x[k+1] = Phi x[k] + Gamma0 u[k] + Gamma1 u[k+1]` of plumb-lti's
+//! `c2d_foh` is exact (Franklin, Powell, Workman, *Digital Control of Dynamic Systems*, 3rd ed.,
+//! 1998, sec. 6.3.2, "triangle hold equivalent"); with zero-order hold `x[k+1] = Phi x[k] +
+//! Gamma u[k]` (`c2d_zoh`) is exact for piecewise-constant inputs.
+//!
+//! The step loop runs on the change of variable `xi[k] = x[k] - Gamma1 u[k]`
+//! (Franklin-Powell-Workman eq. 6.49), which turns the FOH recursion into one
+//! matrix-vector product per step,
+//!
+//! ```text
+//!   [ xi[k+1] ]   [ Phi   Phi Gamma1 + Gamma0 ] [ xi[k] ]
+//!   [ r[k]    ] = [ Cr    Cr Gamma1 + Dr      ] [ u[k]  ]
+//! ```
+//!
+//! with `r = Cr x + Dr u` the recorded signals (all states: `Cr = I, Dr = 0`; outputs: rows of
+//! C and D). The matrix is stored once, column-major and contiguous; the loop allocates nothing.
+
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, MatMut, MatRef, Par};
+use plumb_lti::StateSpace;
+
+use crate::inputs::{check_channels, check_dt, resample_linear};
+use crate::{Histories, SimError};
+
+/// How the inputs behave between samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Hold {
+    /// Piecewise constant (zero-order hold).
+    Zoh,
+    /// Piecewise linear (first-order / triangle hold): exact for records.
+    #[default]
+    Foh,
+}
+
+/// Which signals to record, chosen before the run.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Record {
+    /// All states, named `x1`, `x2`, ...
+    States,
+    /// All outputs, with the system's output names.
+    #[default]
+    Outputs,
+    /// All states, then all outputs.
+    StatesAndOutputs,
+    /// The outputs with these indices (0-based), in this order.
+    OutputIndices(Vec<usize>),
+    /// The outputs with these names, in this order.
+    OutputNames(Vec<String>),
+}
+
+/// When a run counts as diverged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Divergence {
+    /// `|x|_inf > growth * (|x0|_inf + N (|Gamma0|_inf + |Gamma1|_inf) max|u|)`, N the number of
+    /// steps: the bracket bounds the state of a system whose transition matrix powers have norm
+    /// at most 1, so `growth` is the transient amplification allowed. Default `Growth(1e6)`.
+    Growth(f64),
+    /// `|x|_inf > bound` (absolute, in the state's units).
+    Bound(f64),
+}
+
+impl Default for Divergence {
+    fn default() -> Self {
+        Divergence::Growth(1e6)
+    }
+}
+
+/// The dense kernel of the step loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Kernel {
+    /// Hand-written column-axpy loops on contiguous storage (measured faster for n = 20).
+    #[default]
+    Loops,
+    /// faer's `matmul` into preallocated buffers.
+    Faer,
+}
+
+/// Options of [`lsim_with`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LsimOptions {
+    /// Initial state at the first simulated sample (default zero).
+    pub x0: Option<Vec<f64>>,
+    /// Input hold (default FOH).
+    pub hold: Hold,
+    /// Signals to record (default all outputs).
+    pub record: Record,
+    /// Simulate only the samples with `t0 <= t <= t1` (times on the input's axis, sample k at
+    /// `k dt`; `x0` applies at the first of them). Default: all samples.
+    pub window: Option<(f64, f64)>,
+    /// Resample the inputs linearly by this integer factor (step `dt / refine`); 0 or 1 = none.
+    pub refine: usize,
+    /// Divergence rule (default `Growth(1e6)`).
+    pub divergence: Divergence,
+    /// Dense kernel (default the faster one).
+    pub kernel: Kernel,
+}
+
+/// `lsim(sys, u, dt, x0, hold, record)`: simulates `sys` under inputs `u` (one slice per input,
+/// all of the same length, sample k at time `k dt`) from state `x0` (default zero).
+///
+/// Errors: input count/length mismatch, non-finite inputs, bad `dt` or `x0`, unknown output
+/// names or indices, divergence, discretisation failures.
+pub fn lsim<U: AsRef<[f64]>>(
+    sys: &StateSpace,
+    u: &[U],
+    dt: f64,
+    x0: Option<&[f64]>,
+    hold: Hold,
+    record: &Record,
+) -> Result<Histories, SimError> {
+    lsim_with(
+        sys,
+        u,
+        dt,
+        &LsimOptions {
+            x0: x0.map(<[f64]>::to_vec),
+            hold,
+            record: record.clone(),
+            ..Default::default()
+        },
+    )
+}
+
+/// [`lsim`] with all options (window, refinement, divergence rule, kernel).
+pub fn lsim_with<U: AsRef<[f64]>>(
+    sys: &StateSpace,
+    u: &[U],
+    dt: f64,
+    opts: &LsimOptions,
+) -> Result<Histories, SimError> {
+    check_dt(dt, "dt")?;
+    if u.len() != sys.ninputs() {
+        return Err(SimError::ChannelCount {
+            what: "lsim inputs",
+            expected: sys.ninputs(),
+            found: u.len(),
+        });
+    }
+    let nsamp = if u.is_empty() {
+        return Err(SimError::ChannelCount {
+            what: "lsim inputs (a system without inputs needs lsim_autonomous)",
+            expected: 1,
+            found: 0,
+        });
+    } else {
+        check_channels(u, "lsim inputs", None)?
+    };
+    let (k0, k1) = window_samples(opts.window, dt, nsamp)?;
+    let factor = opts.refine.max(1);
+    let windowed: Vec<Vec<f64>> = u
+        .iter()
+        .map(|c| resample_linear(&c.as_ref()[k0..=k1], factor))
+        .collect();
+    let dt_run = dt / factor as f64;
+    let plan = LsimPlan::new(sys, dt_run, opts.hold, &opts.record)?;
+    let mut h = plan.run(&windowed, opts.x0.as_deref(), opts.divergence, opts.kernel)?;
+    let t0 = k0 as f64 * dt;
+    for (k, t) in h.t.iter_mut().enumerate() {
+        *t = t0 + k as f64 * dt_run;
+    }
+    Ok(h)
+}
+
+/// Sample range `[k0, k1]` of a window on a grid of `n` samples at `dt`.
+pub(crate) fn window_samples(
+    window: Option<(f64, f64)>,
+    dt: f64,
+    n: usize,
+) -> Result<(usize, usize), SimError> {
+    if n == 0 {
+        return Err(SimError::InputLength {
+            what: "inputs",
+            channel: 0,
+            expected: 1,
+            found: 0,
+        });
+    }
+    let Some((a, b)) = window else {
+        return Ok((0, n - 1));
+    };
+    let bad = |detail: String| SimError::Window {
+        start: a,
+        end: b,
+        detail,
+    };
+    if !(a.is_finite() && b.is_finite() && a <= b && a >= 0.0) {
+        return Err(bad("need finite 0 <= start <= end".into()));
+    }
+    let k0 = (a / dt - 1e-9).ceil().max(0.0) as usize;
+    let k1 = ((b / dt + 1e-9).floor() as usize).min(n - 1);
+    if k0 > k1 {
+        return Err(bad(format!(
+            "no input sample inside (record: {n} samples at dt = {dt} s)"
+        )));
+    }
+    Ok((k0, k1))
+}
+
+/// A discretised system with its recorded rows, reusable across input sets (Monte Carlo,
+/// several records at the same step).
+#[derive(Debug, Clone)]
+pub struct LsimPlan {
+    n: usize,
+    m: usize,
+    r: usize,
+    dt: f64,
+    /// (n + r) x (n + m), column-major contiguous.
+    step: Vec<f64>,
+    /// Gamma1 (n x m, column-major): x = xi + Gamma1 u.
+    gamma1: Vec<f64>,
+    /// inf-norms of Gamma0 + Gamma1 (for the growth rule).
+    gamma_norm: f64,
+    names: Vec<String>,
+}
+
+fn inf_norm_mat(a: MatRef<'_, f64>) -> f64 {
+    (0..a.nrows())
+        .map(|i| (0..a.ncols()).map(|j| a[(i, j)].abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+    let mut c = Mat::zeros(a.nrows(), b.ncols());
+    matmul(c.as_mut(), Accum::Replace, a, b, 1.0, Par::Seq);
+    c
+}
+
+/// Rows of C and D to record.
+fn record_rows(sys: &StateSpace, record: &Record) -> Result<(Vec<usize>, bool), SimError> {
+    let p = sys.noutputs();
+    Ok(match record {
+        Record::States => (vec![], true),
+        Record::Outputs => ((0..p).collect(), false),
+        Record::StatesAndOutputs => ((0..p).collect(), true),
+        Record::OutputIndices(ix) => {
+            if let Some(&i) = ix.iter().find(|&&i| i >= p) {
+                return Err(SimError::Index {
+                    what: "output",
+                    index: i,
+                    available: p,
+                });
+            }
+            (ix.clone(), false)
+        }
+        Record::OutputNames(names) => {
+            let mut rows = Vec::with_capacity(names.len());
+            for name in names {
+                let i = sys
+                    .output_names
+                    .iter()
+                    .position(|n| n == name)
+                    .ok_or_else(|| SimError::UnknownSignal {
+                        what: "output",
+                        name: name.clone(),
+                    })?;
+                rows.push(i);
+            }
+            (rows, false)
+        }
+    })
+}
+
+impl LsimPlan {
+    /// Discretises `sys` at step `dt` with `hold` (plumb-lti `c2d_foh` / `c2d_zoh`) and fixes the
+    /// recorded signals.
+    pub fn new(sys: &StateSpace, dt: f64, hold: Hold, record: &Record) -> Result<Self, SimError> {
+        check_dt(dt, "dt")?;
+        let (phi, gamma0, gamma1) = match hold {
+            Hold::Foh => {
+                let f = sys.c2d_foh(dt)?;
+                (f.phi, f.gamma0, f.gamma1)
+            }
+            Hold::Zoh => {
+                let z = sys.c2d_zoh(dt)?;
+                let g1 = Mat::zeros(z.b.nrows(), z.b.ncols());
+                (z.a, z.b, g1)
+            }
+        };
+        Self::from_matrices(sys, phi, gamma0, gamma1, dt, record)
+    }
+
+    /// Builds the plan from given discrete matrices `x[k+1] = phi x[k] + gamma0 u[k] + gamma1
+    /// u[k+1]` (ZOH: `gamma1 = 0`), recording from `sys`'s C and D.
+    pub fn from_matrices(
+        sys: &StateSpace,
+        phi: Mat<f64>,
+        gamma0: Mat<f64>,
+        gamma1: Mat<f64>,
+        dt: f64,
+        record: &Record,
+    ) -> Result<Self, SimError> {
+        let (n, m) = (sys.nstates(), sys.ninputs());
+        for (mat, what, r, c) in [
+            (&phi, "Phi", n, n),
+            (&gamma0, "Gamma0", n, m),
+            (&gamma1, "Gamma1", n, m),
+        ] {
+            if mat.nrows() != r || mat.ncols() != c {
+                return Err(SimError::Interconnection {
+                    what,
+                    detail: format!(
+                        "discrete matrix is {}x{}, expected {r}x{c}",
+                        mat.nrows(),
+                        mat.ncols()
+                    ),
+                });
+            }
+        }
+        let (rows, states) = record_rows(sys, record)?;
+        let mut names: Vec<String> = Vec::new();
+        if states {
+            names.extend((1..=n).map(|i| format!("x{i}")));
+        }
+        names.extend(rows.iter().map(|&i| sys.output_names[i].clone()));
+        let r = names.len();
+        let ns = if states { n } else { 0 };
+
+        // Top block: [Phi, Phi Gamma1 + Gamma0].
+        let mut top_u = mul(phi.as_ref(), gamma1.as_ref());
+        top_u += &gamma0;
+        // Recorded outputs: [C_r, C_r Gamma1 + D_r].
+        let cr = Mat::from_fn(rows.len(), n, |i, j| sys.c[(rows[i], j)]);
+        let dr = Mat::from_fn(rows.len(), m, |i, j| sys.d[(rows[i], j)]);
+        let mut out_u = mul(cr.as_ref(), gamma1.as_ref());
+        out_u += &dr;
+
+        let nr = n + r;
+        let mut step = vec![0.0; nr * (n + m)];
+        for j in 0..n + m {
+            let col = &mut step[j * nr..(j + 1) * nr];
+            for i in 0..n {
+                col[i] = if j < n {
+                    phi[(i, j)]
+                } else {
+                    top_u[(i, j - n)]
+                };
+            }
+            for i in 0..ns {
+                col[n + i] = if j < n {
+                    if i == j {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                } else {
+                    gamma1[(i, j - n)]
+                };
+            }
+            for i in 0..rows.len() {
+                col[n + ns + i] = if j < n { cr[(i, j)] } else { out_u[(i, j - n)] };
+            }
+        }
+        let g1: Vec<f64> = (0..m)
+            .flat_map(|j| (0..n).map(move |i| (i, j)))
+            .map(|(i, j)| gamma1[(i, j)])
+            .collect();
+        Ok(Self {
+            n,
+            m,
+            r,
+            dt,
+            step,
+            gamma1: g1,
+            gamma_norm: inf_norm_mat(gamma0.as_ref()) + inf_norm_mat(gamma1.as_ref()),
+            names,
+        })
+    }
+
+    /// Number of recorded signals.
+    pub fn nrecorded(&self) -> usize {
+        self.r
+    }
+
+    /// Names of the recorded signals.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// The step of the plan.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Runs the plan on inputs `u` (one slice per input, sample k at `k dt`), from `x0`.
+    /// Times start at 0. The loop allocates nothing after the output buffers.
+    pub fn run<U: AsRef<[f64]>>(
+        &self,
+        u: &[U],
+        x0: Option<&[f64]>,
+        divergence: Divergence,
+        kernel: Kernel,
+    ) -> Result<Histories, SimError> {
+        let (n, m, r) = (self.n, self.m, self.r);
+        if u.len() != m {
+            return Err(SimError::ChannelCount {
+                what: "lsim inputs",
+                expected: m,
+                found: u.len(),
+            });
+        }
+        let nsamp = check_channels(u, "lsim inputs", None)?;
+        if nsamp == 0 {
+            return Err(SimError::InputLength {
+                what: "lsim inputs",
+                channel: 0,
+                expected: 1,
+                found: 0,
+            });
+        }
+        let mut xi = vec![0.0; n];
+        if let Some(x0) = x0 {
+            if x0.len() != n {
+                return Err(SimError::InitialState {
+                    expected: n,
+                    detail: format!("{} entries given", x0.len()),
+                });
+            }
+            if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
+                return Err(SimError::InitialState {
+                    expected: n,
+                    detail: format!("entry {i} is not finite"),
+                });
+            }
+            xi.copy_from_slice(x0);
+        }
+        let x0_norm = xi.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        let u_max = u
+            .iter()
+            .flat_map(|c| c.as_ref().iter())
+            .fold(0.0_f64, |a, v| a.max(v.abs()));
+        let bound = match divergence {
+            Divergence::Bound(b) => b,
+            Divergence::Growth(g) => {
+                let reference = x0_norm + nsamp as f64 * self.gamma_norm * u_max;
+                if reference == 0.0 {
+                    f64::INFINITY
+                } else {
+                    g * reference
+                }
+            }
+        };
+        // xi[0] = x0 - Gamma1 u[0].
+        for j in 0..m {
+            let uj = u[j].as_ref()[0];
+            for i in 0..n {
+                xi[i] -= self.gamma1[j * n + i] * uj;
+            }
+        }
+
+        let nr = n + r;
+        let mut v = vec![0.0; n + m];
+        let mut out = vec![0.0; nr];
+        let mut signals: Vec<Vec<f64>> = (0..r).map(|_| vec![0.0; nsamp]).collect();
+        v[..n].copy_from_slice(&xi);
+        let step_ref = MatRef::from_column_major_slice(&self.step, nr, n + m);
+        for k in 0..nsamp {
+            for j in 0..m {
+                v[n + j] = u[j].as_ref()[k];
+            }
+            match kernel {
+                Kernel::Loops => {
+                    out.fill(0.0);
+                    for (j, &vj) in v.iter().enumerate() {
+                        let col = &self.step[j * nr..(j + 1) * nr];
+                        for (o, c) in out.iter_mut().zip(col) {
+                            *o += c * vj;
+                        }
+                    }
+                }
+                Kernel::Faer => {
+                    let dst = MatMut::from_column_major_slice_mut(&mut out, nr, 1);
+                    let rhs = MatRef::from_column_major_slice(&v, n + m, 1);
+                    matmul(dst, Accum::Replace, step_ref, rhs, 1.0, Par::Seq);
+                }
+            }
+            for (s, &o) in signals.iter_mut().zip(&out[n..]) {
+                s[k] = o;
+            }
+            if k + 1 < nsamp {
+                let norm = out[..n].iter().fold(0.0_f64, |a, x| {
+                    if x.is_nan() {
+                        f64::INFINITY
+                    } else {
+                        a.max(x.abs())
+                    }
+                });
+                if !(norm <= bound) {
+                    return Err(SimError::Diverged {
+                        time: (k + 1) as f64 * self.dt,
+                        norm,
+                        bound,
+                    });
+                }
+                v[..n].copy_from_slice(&out[..n]);
+            }
+        }
+        // x[N-1] = xi[N-1] + Gamma1 u[N-1].
+        let mut final_state = v[..n].to_vec();
+        for j in 0..m {
+            let uj = u[j].as_ref()[nsamp - 1];
+            for i in 0..n {
+                final_state[i] += self.gamma1[j * n + i] * uj;
+            }
+        }
+        Ok(Histories {
+            t: (0..nsamp).map(|k| k as f64 * self.dt).collect(),
+            names: self.names.clone(),
+            units: vec![String::new(); r],
+            signals,
+            final_state,
+        })
+    }
+}

@@ -25,7 +25,19 @@ impl Shaping {
     }
 }
 
-/// Regulated outputs z = C1 x + D12 u:
+/// The plumb-sync alpha of a validated alpha spec.
+pub fn alpha_of(a: &AlphaSpec) -> plumb_sync::Alpha {
+    match a {
+        AlphaSpec::Scalar(x) => plumb_sync::Alpha::Scalar(*x),
+        AlphaSpec::PerStory(v) => plumb_sync::Alpha::PerStory(v.clone()),
+        AlphaSpec::Matrix(m) => {
+            let n = m.len();
+            plumb_sync::Alpha::Matrix(Mat::from_fn(n, n, |i, j| m[i][j]))
+        }
+    }
+}
+
+/// Regulated outputs z = C1 x + D12 u (plumb-sync `RegulatedOutputs`):
 /// `w_d (I + alpha T) q` (synchronised; `w_d q` otherwise), `w_drift T q` when the drift
 /// weight is positive, and `w_e u` (seed eq. 3-4; DESIGN.md's preset).
 pub fn regulated(
@@ -33,48 +45,23 @@ pub fn regulated(
     sync: bool,
     shaping: &Shaping,
     nu: usize,
-) -> (Mat<f64>, Mat<f64>, Vec<String>) {
+) -> Result<plumb_sync::Regulated, String> {
     let n = exp.structure.nfloors();
     let reg = &exp.regulated;
-    let mut rows: Vec<(Vec<f64>, Vec<f64>, String)> = Vec::new();
+    let mut b = plumb_sync::RegulatedOutputs::new(n, nu);
     if reg.displacement_weight > 0.0 {
-        let coupling = if sync {
-            crate::config::coupling_matrix(n, &shaping.alpha)
+        b = if sync {
+            b.coupled_error(alpha_of(&shaping.alpha), reg.displacement_weight)
         } else {
-            crate::config::coupling_matrix(n, &AlphaSpec::Scalar(0.0))
+            b.displacement(reg.displacement_weight)
         };
-        for (i, row) in coupling.iter().enumerate() {
-            let mut c = vec![0.0; 2 * n];
-            for j in 0..n {
-                c[j] = reg.displacement_weight * row[j];
-            }
-            let name = if sync {
-                format!("z_coupled_error{}", i + 1)
-            } else {
-                format!("z_disp_floor{}", i + 1)
-            };
-            rows.push((c, vec![0.0; nu], name));
-        }
     }
     if reg.drift_weight > 0.0 {
-        for j in 0..n {
-            let mut c = vec![0.0; 2 * n];
-            c[j] = reg.drift_weight;
-            if j > 0 {
-                c[j - 1] = -reg.drift_weight;
-            }
-            rows.push((c, vec![0.0; nu], format!("z_drift_story{}", j + 1)));
-        }
+        b = b.drift(reg.drift_weight);
     }
-    for k in 0..nu {
-        let mut d = vec![0.0; nu];
-        d[k] = shaping.effort_weight;
-        rows.push((vec![0.0; 2 * n], d, format!("z_effort_u{}", k + 1)));
-    }
-    let nz = rows.len();
-    let c1 = Mat::from_fn(nz, 2 * n, |i, j| rows[i].0[j]);
-    let d12 = Mat::from_fn(nz, nu, |i, j| rows[i].1[j]);
-    (c1, d12, rows.into_iter().map(|r| r.2).collect())
+    b.effort(shaping.effort_weight)
+        .build()
+        .map_err(|e| format!("regulated outputs: {e}"))
 }
 
 /// A designed controller with the numbers summary.json reports.
@@ -116,7 +103,8 @@ pub fn design_plant(
     shaping: &Shaping,
 ) -> Result<StateSpace, Error> {
     let nu = model.ncontrols();
-    let (c1, d12, names) = regulated(exp, spec.sync, shaping, nu);
+    let plumb_sync::Regulated { c1, d12, names, .. } =
+        regulated(exp, spec.sync, shaping, nu).map_err(derr(&spec.name))?;
     let extra: Vec<(String, Mat<f64>)> = if spec.robust {
         vec![("f_unmodelled".to_owned(), crate::model::bf_column(exp))]
     } else {

@@ -3,7 +3,9 @@
 
 use plumb_excitation::Record;
 
-use crate::config::{ExcitationSpec, Experiment, GroundMotion, RecordScaling};
+use crate::config::{
+    Envelope, ExcitationSpec, Experiment, GroundMotion, RecordScaling, StochasticModel,
+};
 use crate::Error;
 
 /// The sampled inputs of one excitation.
@@ -105,13 +107,79 @@ pub fn ground_motion(e: &ExcitationSpec) -> Result<(Record, String), Error> {
     }
 }
 
+/// Filtered white noise (plumb-excitation: Kanai-Tajimi or Clough-Penzien, exact discrete
+/// equivalent, stationary start), modulated by the envelope, then scaled to the target PGA.
+/// Envelopes: Saragoni-Hart with Boore's (2003) eps = 0.2, eta = 0.05, tn = duration; Jennings
+/// with t1 = 0.1 T, t2 = 0.4 T and decay to 5 % at T.
 fn stochastic(e: &ExcitationSpec) -> Result<(Record, String), Error> {
-    Err(Error::NotAvailable {
-        what: format!(
-            "excitation `{}`: stochastic ground motion (plumb-excitation::stochastic) is not wired in yet",
-            e.name
+    use plumb_excitation::stochastic as st;
+    let GroundMotion::Stochastic {
+        model,
+        pga_mps2,
+        duration_s,
+        dt_s,
+        seed,
+        omega_g,
+        zeta_g,
+        omega_f,
+        zeta_f,
+        envelope,
+    } = &e.motion
+    else {
+        unreachable!("called for stochastic motions only")
+    };
+    let perr = |x: plumb_excitation::ParameterError| Error::Excitation {
+        excitation: e.name.clone(),
+        detail: x.to_string(),
+    };
+    let t = *duration_s;
+    let env = match envelope {
+        Envelope::None => st::Envelope::None,
+        Envelope::SaragoniHart => st::Envelope::saragoni_hart_boore(0.2, 0.05, t).map_err(perr)?,
+        Envelope::Jennings => st::Envelope::Jennings {
+            t1: 0.1 * t,
+            t2: 0.4 * t,
+            c: -(0.05f64).ln() / (0.6 * t),
+        },
+    };
+    let grid = st::TimeGrid::new(*dt_s, t).map_err(perr)?;
+    let opts = st::FilteredNoiseOptions {
+        envelope: env,
+        ..Default::default()
+    };
+    let (r, what) = match model {
+        StochasticModel::KanaiTajimi => {
+            let kt = st::KanaiTajimi {
+                omega_g: *omega_g,
+                zeta_g: *zeta_g,
+                s0: 1.0,
+            };
+            (
+                st::kanai_tajimi(&kt, grid, &opts, *seed).map_err(perr)?,
+                "Kanai-Tajimi",
+            )
+        }
+        StochasticModel::CloughPenzien => {
+            let cp = st::CloughPenzien {
+                omega_g: *omega_g,
+                zeta_g: *zeta_g,
+                omega_f: *omega_f,
+                zeta_f: *zeta_f,
+                s0: 1.0,
+            };
+            (
+                st::clough_penzien(&cp, grid, &opts, *seed).map_err(perr)?,
+                "Clough-Penzien",
+            )
+        }
+    };
+    let r = r.scaled_to_pga(*pga_mps2).map_err(xerr(&e.name))?;
+    Ok((
+        r,
+        format!(
+            "{what} ground motion (wg {omega_g} rad/s, zeta_g {zeta_g}), {envelope:?} envelope, PGA {pga_mps2} m/s^2, {t} s at {dt_s} s, seed {seed}"
         ),
-    })
+    ))
 }
 
 /// Standard normal samples from a seeded ChaCha20 stream (Box-Muller).

@@ -347,6 +347,12 @@ fn uncontrolled_peaks_match_an_independent_newmark_integration() {
     let [pd, pr, pa] = newmark_peaks(&s.masses_kg, &k, &c, &ag, 0.01, 40);
     let close = |what: &str, ours: &[f64], reference: &[f64]| {
         let scale = reference.iter().copied().fold(0.0, f64::max);
+        let worst = ours
+            .iter()
+            .zip(reference)
+            .map(|(a, b)| (a - b).abs() / scale)
+            .fold(0.0, f64::max);
+        eprintln!("{what}: largest relative difference to Newmark {worst:.2e}");
         for (i, (a, b)) in ours.iter().zip(reference).enumerate() {
             let rel = (a - b).abs() / scale;
             assert!(

@@ -801,7 +801,10 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
                 };
                 GroundMotion::Stochastic {
                     model,
-                    pga_mps2: need(&e.pga_mps2, "pga_mps2")?,
+                    pga_mps2: match &e.pga_g {
+                        Some(g) => positive(loc, g, &f("pga_g"))? * 9.80665,
+                        None => need(&e.pga_mps2, "pga_mps2")?,
+                    },
                     duration_s: need(&e.duration_s, "duration_s")?,
                     dt_s: opt_pos(loc, &e.dt_s, &f("dt_s"), 0.01)?,
                     seed: e.seed.unwrap_or(1),

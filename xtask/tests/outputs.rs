@@ -1,0 +1,158 @@
+//! The output layer on synthetic data: SVG plots of every kind, the non-finite guard of the
+//! JSON/CSV writers, and the atomic output folder.
+
+use std::path::PathBuf;
+
+use xtask::output::{self, Staging};
+use xtask::plot::{self, Labels, Series};
+
+fn tmp(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("plumb-out-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn labels(title: &str) -> Labels {
+    Labels {
+        title: title.into(),
+        x: "time (s)".into(),
+        y: "displacement (m)".into(),
+    }
+}
+
+fn sine(label: &str, amp: f64) -> Series {
+    Series {
+        label: label.into(),
+        points: (0..500)
+            .map(|k| {
+                let t = k as f64 * 0.01;
+                (t, amp * (6.3 * t).sin())
+            })
+            .collect(),
+    }
+}
+
+#[test]
+fn every_plot_kind_writes_an_svg_with_title_and_legend() {
+    let d = tmp("plots");
+    let s = [sine("uncontrolled", 0.14), sine("hinf-sync", 0.002)];
+    plot::lines(&d.join("a.svg"), &labels("Fig. 6 test"), &s).unwrap();
+    let bars = [
+        Series {
+            label: "hinf".into(),
+            points: (1..=5).map(|i| (i as f64, 1e-3 * i as f64)).collect(),
+        },
+        Series {
+            label: "uncontrolled".into(),
+            points: (1..=5).map(|i| (i as f64, 3e-2)).collect(),
+        },
+    ];
+    plot::story_peaks(&d.join("b.svg"), &labels("peaks"), &bars).unwrap();
+    let samples = [Series {
+        label: "hinf".into(),
+        points: (0..200)
+            .map(|i| (1e-3 + 1e-5 * (i % 37) as f64, 0.0))
+            .collect(),
+    }];
+    plot::histogram(&d.join("c.svg"), &labels("histogram"), &samples, 20).unwrap();
+    plot::pareto(&d.join("e.svg"), &labels("pareto"), &bars).unwrap();
+    for (f, title, legend) in [
+        ("a.svg", "Fig. 6 test", "hinf-sync"),
+        ("b.svg", "peaks", "uncontrolled"),
+        ("c.svg", "histogram", "hinf"),
+        ("e.svg", "pareto", "hinf"),
+    ] {
+        let text = std::fs::read_to_string(d.join(f)).unwrap();
+        assert!(text.starts_with("<svg"), "{f}");
+        assert!(
+            text.contains(title) && text.contains(legend),
+            "{f}: title or legend missing"
+        );
+        assert!(text.contains("displacement (m)") || f == "c.svg" || f == "b.svg" || f == "e.svg");
+    }
+    let _ = std::fs::remove_dir_all(d);
+}
+
+#[test]
+fn plots_refuse_non_finite_data() {
+    let d = tmp("plotnan");
+    let mut s = sine("bad", 1.0);
+    s.points[17].1 = f64::NAN;
+    let e = plot::lines(&d.join("x.svg"), &labels("x"), &[s]).unwrap_err();
+    assert!(
+        matches!(e, plot::PlotError::NonFinite { index: 17, .. }),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(d);
+}
+
+#[derive(serde::Serialize)]
+struct Thing {
+    name: String,
+    values: Vec<f64>,
+    maybe: Option<f64>,
+    nested: Vec<Vec<f64>>,
+}
+
+#[test]
+fn json_and_csv_writers_refuse_nan() {
+    let d = tmp("nan");
+    let good = Thing {
+        name: "x".into(),
+        values: vec![1.0, 2.0],
+        maybe: None,
+        nested: vec![vec![1.0], vec![2.0]],
+    };
+    output::write_json(&d.join("good.json"), &good).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("good.json")).unwrap()).unwrap();
+    assert!(v["maybe"].is_null(), "None is written as null");
+    let bad = Thing {
+        nested: vec![vec![1.0], vec![f64::INFINITY]],
+        ..good
+    };
+    let e = output::write_json(&d.join("bad.json"), &bad).unwrap_err();
+    assert!(e.to_string().contains("nested[1][0]"), "{e}");
+    assert!(!d.join("bad.json").exists());
+    let e = output::write_csv(
+        &d.join("bad.csv"),
+        &["t".into(), "q".into()],
+        &[vec![0.0, 1.0], vec![0.5, f64::NAN]],
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("column `q`, row 2"), "{e}");
+    let _ = std::fs::remove_dir_all(d);
+}
+
+#[test]
+fn staging_is_atomic() {
+    let root = tmp("stage");
+    let dest = root.join("exp");
+    // A first good run.
+    let s = Staging::new(&dest).unwrap();
+    std::fs::write(s.path("summary.json").unwrap(), "first").unwrap();
+    s.commit().unwrap();
+    // A failed run (dropped before commit) leaves the good one and no partial folder.
+    {
+        let s = Staging::new(&dest).unwrap();
+        std::fs::write(s.path("summary.json").unwrap(), "half").unwrap();
+        assert!(s.dir().exists());
+    }
+    assert_eq!(
+        std::fs::read_to_string(dest.join("summary.json")).unwrap(),
+        "first"
+    );
+    // A second good run replaces it completely.
+    let s = Staging::new(&dest).unwrap();
+    std::fs::write(s.path("other.txt").unwrap(), "second").unwrap();
+    s.commit().unwrap();
+    assert!(!dest.join("summary.json").exists());
+    assert!(dest.join("other.txt").exists());
+    let names: Vec<String> = std::fs::read_dir(&root)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["exp"]);
+    let _ = std::fs::remove_dir_all(root);
+}

@@ -280,7 +280,7 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
     }
     let _ = writeln!(
         m,
-        "  {:<20} {:<16} {:>11} {:>9} {:>11} {:>11} {:>6}",
+        "  {:<20} {:<22} {:>11} {:>9} {:>11} {:>11} {:>6}",
         "run", "excitation", "max drift", "vs none", "max acc", "max force", "code"
     );
     for r in s.runs.iter().take(40) {
@@ -288,7 +288,7 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
         let base = baseline(exp, s, &r.excitation).map(|b| max(&b.peak_drift_m));
         let _ = writeln!(
             m,
-            "  {:<20} {:<16} {:>11.4e} {:>9} {:>11.4e} {:>11.4e} {:>6}",
+            "  {:<20} {:<22} {:>11.4e} {:>9} {:>11.4e} {:>11.4e} {:>6}",
             r.controller,
             r.excitation,
             d,

@@ -130,3 +130,34 @@ fn seed_designs() {
     );
     let _ = drift_operator(5);
 }
+
+/// The hand-built building has the natural frequencies of seed/NOTES.md and 5 % damping in
+/// modes 1 and 5 (eigenvalues of A: zeta = -Re / |lambda|).
+#[test]
+fn hand_built_building_matches_notes() {
+    let p = seed_plant(0.0, false);
+    let mut ev: Vec<faer::c64> = p
+        .poles()
+        .unwrap()
+        .into_iter()
+        .filter(|z| z.im > 0.0)
+        .collect();
+    ev.sort_by(|a, b| a.norm().partial_cmp(&b.norm()).unwrap());
+    let notes = [6.3347, 17.7475, 28.2295, 36.4262, 42.5594];
+    let zeta_notes = [0.050, 0.034, 0.039, 0.045, 0.050];
+    for (i, z) in ev.iter().enumerate() {
+        let w = z.norm();
+        let zeta = -z.re / w;
+        assert!(
+            (w / notes[i] - 1.0).abs() < 1e-4,
+            "mode {}: {w} vs {}",
+            i + 1,
+            notes[i]
+        );
+        assert!(
+            (zeta - zeta_notes[i]).abs() < 1e-3,
+            "mode {}: zeta {zeta}",
+            i + 1
+        );
+    }
+}

@@ -50,7 +50,9 @@ pub struct CareOptions {
     /// within it, the symmetric parts are used.
     pub symmetry_tol: f64,
     /// Hamiltonian eigenvalues with `|Re lambda| / ||H||_F` below this count as on the imaginary
-    /// axis (default 1e-10; ||H|| of the balanced Hamiltonian when balancing).
+    /// axis (default 1e-8, about sqrt(eps): a defective eigenvalue on the axis, as at the
+    /// optimal H-infinity level, is perturbed by about sqrt(eps) ||H|| in floating point);
+    /// ||H|| is that of the balanced Hamiltonian when balancing.
     pub axis_tol: f64,
     /// Maximum number of Newton refinement steps after the direct solve (default 3).
     pub refine_steps: usize,
@@ -65,7 +67,7 @@ impl Default for CareOptions {
             method: CareMethod::Sign,
             balance: true,
             symmetry_tol: 1e-10,
-            axis_tol: 1e-10,
+            axis_tol: 1e-8,
             refine_steps: 3,
             residual_tol: 1e-8,
         }
@@ -83,7 +85,8 @@ pub struct Care {
     pub closed_loop_eigenvalues: Vec<c64>,
     /// `min |Re lambda(H)| / ||H||_F` (of the balanced Hamiltonian when balancing).
     pub axis_distance: f64,
-    /// The method that produced X.
+    /// The method that produced X ([`CareMethod::Schur`] also when the sign iteration did not
+    /// converge and the Schur method took over).
     pub method: CareMethod,
     /// Newton refinement steps taken.
     pub refine_steps: usize,
@@ -212,11 +215,20 @@ pub fn care_with(
         (2.0 * fro(ab.as_ref()).powi(2) + fro(gb.as_ref()).powi(2) + fro(qb.as_ref()).powi(2))
             .sqrt();
 
+    let mut method = opts.method;
+    let schur =
+        || crate::care_schur::solve_schur(ab.as_ref(), gb.as_ref(), qb.as_ref(), hnorm, opts);
     let xb = match opts.method {
-        CareMethod::Sign => solve_sign(ab.as_ref(), gb.as_ref(), qb.as_ref(), hnorm, opts)?,
-        CareMethod::Schur => {
-            crate::care_schur::solve_schur(ab.as_ref(), gb.as_ref(), qb.as_ref(), hnorm, opts)?
-        }
+        CareMethod::Sign => match solve_sign(ab.as_ref(), gb.as_ref(), qb.as_ref(), hnorm, opts) {
+            Ok(x) => x,
+            // a sign iteration that does not converge falls back to the Schur method
+            Err(RiccatiError::Convergence { .. }) => {
+                method = CareMethod::Schur;
+                schur()?
+            }
+            Err(e) => return Err(e),
+        },
+        CareMethod::Schur => schur()?,
     };
     let (xb, steps) = newton_refine(ab.as_ref(), gb.as_ref(), qb.as_ref(), xb, opts.refine_steps);
 
@@ -262,7 +274,7 @@ pub fn care_with(
         residual,
         closed_loop_eigenvalues: eigs,
         axis_distance,
-        method: opts.method,
+        method,
         refine_steps: steps,
     })
 }

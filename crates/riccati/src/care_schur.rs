@@ -7,7 +7,7 @@
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef};
 
-use crate::care::{hamiltonian, CareOptions};
+use crate::care::{explain_failure, hamiltonian, CareOptions};
 use crate::dense::symmetrised;
 use crate::schur::{real_schur, reorder};
 use crate::RiccatiError;
@@ -21,7 +21,7 @@ pub(crate) fn solve_schur(
 ) -> Result<Mat<f64>, RiccatiError> {
     let n = a.nrows();
     let h = hamiltonian(a, g, q);
-    let mut s = real_schur(h.as_ref())?;
+    let mut s = real_schur(h.as_ref()).map_err(|e| explain_failure(h.as_ref(), hnorm, opts, e))?;
     let eigs = s.eigenvalues();
     let min_re = eigs
         .iter()
@@ -31,7 +31,8 @@ pub(crate) fn solve_schur(
     if distance < opts.axis_tol {
         return Err(RiccatiError::ImaginaryAxis { distance });
     }
-    let k = reorder(&mut s, |re, _| re < 0.0)?;
+    let k = reorder(&mut s, |re, _| re < 0.0)
+        .map_err(|e| explain_failure(h.as_ref(), hnorm, opts, e))?;
     if k != n {
         // an unequal split means eigenvalues at (numerically) zero real part
         return Err(RiccatiError::ImaginaryAxis { distance });

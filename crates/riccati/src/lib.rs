@@ -8,6 +8,25 @@
 //! - [`lyap`]: `A X + X A' + Q = 0`; [`sylvester`]: `A X + X B + C = 0`, by Bartels-Stewart
 //!   on the real Schur form (default) or by the matrix sign function (stable A, B only).
 //! - [`schur`]: the real Schur form with reordering (LAPACK dlahqr / dtrexc / dlaexc).
+//!
+//! ## Default CARE method
+//!
+//! [`CareMethod::Sign`] is the default, by measurement (`cargo bench -p plumb-riccati`,
+//! random problems with n/3 inputs, medians on the shared 2-core build machine, both methods
+//! including balancing, Newton refinement and diagnostics):
+//!
+//! | n | Schur | Sign |
+//! |---|---|---|
+//! | 10 | 0.57 ms | 0.59 ms |
+//! | 50 | 20 ms | 13 ms |
+//! | 100 | 129 ms | 90 ms |
+//! | 200 | 1.57 s | 0.64 s |
+//! | 400 | 13.8 s | 2.46 s |
+//!
+//! The sign iteration runs on faer's blocked LU and matrix products, the Schur method on the
+//! scalar double-shift QR and block swaps of [`schur`]; both reach residuals near machine
+//! precision after refinement and agree to ~1e-13 on the tests, so the Schur method is kept as
+//! the independent cross-check (`CareOptions { method: CareMethod::Schur, .. }`).
 
 // `!(x < y)` is deliberate throughout: it is true for NaN. Index loops mirror LAPACK.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]

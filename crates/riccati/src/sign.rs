@@ -84,7 +84,7 @@ pub(crate) fn sign(
         }
         // quadratic convergence: the step after a change of c changes by about c^2, so once
         // c^2 is below rounding one more step finishes; stagnation means rounding level.
-        if finishing || change <= tol || (!scaling && change < 1e-6 && change > 0.5 * prev_change) {
+        if finishing || change <= tol || (!scaling && change < 1e-3 && change > 0.5 * prev_change) {
             return Ok((z, k));
         }
         if !scaling && change * change <= tol {

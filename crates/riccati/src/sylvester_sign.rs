@@ -50,7 +50,7 @@ pub(crate) fn sylvester_sign(
         if change < 1e-2 {
             scaling = false;
         }
-        if finishing || change <= tol || (!scaling && change < 1e-6 && change > 0.5 * prev) {
+        if finishing || change <= tol || (!scaling && change < 1e-3 && change > 0.5 * prev) {
             // A_k -> sign(A) = -I and B_k -> -I when both are stable
             let mut dev: f64 = 0.0;
             for i in 0..na {

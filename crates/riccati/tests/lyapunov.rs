@@ -69,3 +69,51 @@ fn dimension_and_finiteness_errors() {
         })
     ));
 }
+
+#[test]
+fn unstable_a_and_sign_cross_check() {
+    use plumb_riccati::{lyap_with, sylvester_with, SylvesterMethod};
+    // unstable but lambda_i + lambda_j != 0: Bartels-Stewart handles it, oracle agrees
+    let mut r = rng(31);
+    let n = 9;
+    let a = randn(&mut r, n, n) + Mat::<f64>::identity(n, n) * faer::Scale(0.3);
+    let c = randn(&mut r, n, n);
+    let q = &c * c.transpose();
+    let x = lyap(a.as_ref(), q.as_ref()).unwrap();
+    let oracle = sylvester_oracle(&a, &a.transpose().to_owned(), &q);
+    let d = rel_diff(&x, &oracle);
+    println!("lyap unstable A: vs oracle {d:.2e}");
+    assert!(d < 1e-10);
+    // stable: sign-function method agrees with Bartels-Stewart
+    let a = randn(&mut r, n, n) - Mat::<f64>::identity(n, n) * faer::Scale(2.5);
+    let b = randn(&mut r, 4, 4) - Mat::<f64>::identity(4, 4) * faer::Scale(2.5);
+    let cc = randn(&mut r, n, 4);
+    let x1 = sylvester_with(
+        a.as_ref(),
+        b.as_ref(),
+        cc.as_ref(),
+        SylvesterMethod::BartelsStewart,
+    )
+    .unwrap();
+    let x2 = sylvester_with(a.as_ref(), b.as_ref(), cc.as_ref(), SylvesterMethod::Sign).unwrap();
+    let d = rel_diff(&x1, &x2);
+    println!("sylvester BS vs sign: {d:.2e}");
+    assert!(d < 1e-12);
+    let l1 = lyap_with(a.as_ref(), q.as_ref(), SylvesterMethod::BartelsStewart).unwrap();
+    let l2 = lyap_with(a.as_ref(), q.as_ref(), SylvesterMethod::Sign).unwrap();
+    assert!(rel_diff(&l1, &l2) < 1e-12);
+}
+
+#[test]
+fn no_unique_solution_is_a_typed_error() {
+    // A = diag(1, -1): lambda_1 + lambda_2 = 0
+    let a = Mat::from_fn(2, 2, |i, j| match (i, j) {
+        (0, 0) => 1.0,
+        (1, 1) => -1.0,
+        _ => 0.0,
+    });
+    let q = Mat::<f64>::identity(2, 2);
+    let e = lyap(a.as_ref(), q.as_ref()).unwrap_err();
+    println!("{e}");
+    assert!(matches!(e, RiccatiError::Singular { .. }));
+}

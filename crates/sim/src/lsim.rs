@@ -7,7 +7,7 @@
 //! Gamma u[k]` (`c2d_zoh`) is exact for piecewise-constant inputs.
 //!
 //! The step loop runs on the change of variable `xi[k] = x[k] - Gamma1 u[k]`
-//! (Franklin-Powell-Workman eq. 6.49), which turns the FOH recursion into one
+//! (the usual realisation of the triangle-hold equivalent), which turns the FOH recursion into one
 //! matrix-vector product per step,
 //!
 //! ```text
@@ -71,10 +71,11 @@ impl Default for Divergence {
 /// The dense kernel of the step loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Kernel {
-    /// Hand-written column-axpy loops on contiguous storage (measured faster for n = 20).
-    #[default]
+    /// Hand-written column-axpy loops on contiguous storage.
     Loops,
-    /// faer's `matmul` into preallocated buffers.
+    /// faer's `matmul` into preallocated buffers: measured faster for 20 states, 10 inputs,
+    /// 30 recorded signals (benches/lsim.rs: 10.5 ms against 17.4 ms for 5372 steps).
+    #[default]
     Faer,
 }
 

@@ -1,6 +1,6 @@
 //! Single-degree-of-freedom oscillator `m x'' + c x' + k x = F(t)` against closed forms
-//! (Chopra, *Dynamics of Structures*, 4th ed., eq. 2.2.4, 3.2.2 and Table 4.x for the step and
-//! ramp; the harmonic case as particular + homogeneous solution).
+//! (Chopra, *Dynamics of Structures*, 4th ed., ch. 2-4: free vibration, harmonic, step and ramp
+//! responses, each written here as particular + homogeneous solution).
 #![allow(clippy::needless_range_loop)]
 
 use faer::Mat;
@@ -303,4 +303,27 @@ fn window_and_refine() {
 
 fn peak(x: &[f64]) -> f64 {
     x.iter().fold(0.0_f64, |m, v| m.max(v.abs()))
+}
+
+#[test]
+fn both_kernels_agree() {
+    use plumb_sim::{Divergence, Kernel, LsimPlan};
+    let (dt, n) = (0.01, 1001);
+    let u = vec![times(n, dt)
+        .iter()
+        .map(|t| (3.0 * t).sin())
+        .collect::<Vec<_>>()];
+    let plan = LsimPlan::new(&sdof(), dt, Hold::Foh, &Record::StatesAndOutputs).unwrap();
+    let a = plan
+        .run(&u, Some(&[0.1, 0.0]), Divergence::default(), Kernel::Loops)
+        .unwrap();
+    let b = plan
+        .run(&u, Some(&[0.1, 0.0]), Divergence::default(), Kernel::Faer)
+        .unwrap();
+    assert_eq!(a.names, ["x1", "x2", "x", "v"]);
+    for (sa, sb) in a.signals.iter().zip(&b.signals) {
+        for (x, y) in sa.iter().zip(sb) {
+            assert!((x - y).abs() <= 1e-13 * peak(sa).max(1e-300));
+        }
+    }
 }

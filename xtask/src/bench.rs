@@ -294,10 +294,10 @@ pub fn run(quick: bool, compare: bool) -> Result<(), String> {
         run_cmd(&mut cmd, "export problems")?;
         let script = root.join("benches/peers/compare.py");
         let mut cmd = Command::new("python3");
-        cmd.current_dir(&root)
-            .arg(&script)
+        cmd.current_dir(root)
+            .arg(script)
             .arg("--problems")
-            .arg(&problems)
+            .arg(problems)
             .arg("--plumb-medians")
             .arg(out.join("medians.json"))
             .arg("--out")

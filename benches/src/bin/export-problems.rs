@@ -1,0 +1,110 @@
+//! Writes the benchmark problems and plumb's solutions to `<out>/*.json` for
+//! `benches/peers/compare.py`: the identical matrices the criterion benches time.
+//!
+//! Usage: `export-problems [OUT_DIR]` (default `target/bench/problems`).
+
+use std::path::PathBuf;
+
+use plumb_benches::cases::{expm, seed_closed_loop, simulate, solve_care, synthesise};
+use plumb_benches::json::mat_json;
+use plumb_benches::problems::{care_problem, expm_matrix, CareKind, CARE_SIZES, EXPM_SIZES};
+use plumb_benches::record::el_centro;
+use plumb_benches::seed::seed_plant;
+use plumb_lti::StateSpace;
+use plumb_riccati::CareMethod;
+use serde_json::{json, Value};
+
+fn ss_json(s: &StateSpace) -> Value {
+    json!({"a": mat_json(&s.a), "b": mat_json(&s.b), "c": mat_json(&s.c), "d": mat_json(&s.d)})
+}
+
+fn write(dir: &std::path::Path, name: &str, v: &Value) -> Result<(), String> {
+    let path = dir.join(format!("{name}.json"));
+    let text = serde_json::to_string(v).map_err(|e| e.to_string())?;
+    std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    eprintln!("export-problems: wrote {}", path.display());
+    Ok(())
+}
+
+fn run() -> Result<(), String> {
+    let out = std::env::args()
+        .nth(1)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("target/bench/problems"));
+    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+
+    for kind in [CareKind::Stabilisable, CareKind::HinfIndefinite] {
+        for &n in &CARE_SIZES {
+            let p = care_problem(kind, n);
+            let mut plumb = serde_json::Map::new();
+            for (tag, m) in [("schur", CareMethod::Schur), ("sign", CareMethod::Sign)] {
+                let v = match solve_care(&p, m) {
+                    Ok(c) => {
+                        json!({"x": mat_json(&c.x), "residual": c.residual, "refine_steps": c.refine_steps})
+                    }
+                    Err(e) => json!({"x": null, "error": e.to_string()}),
+                };
+                plumb.insert(tag.into(), v);
+            }
+            let v = json!({
+                "kind": kind.tag(), "name": p.name(), "n": n, "gamma": p.gamma,
+                "a": mat_json(&p.a), "b": mat_json(&p.b), "r": p.r, "g": mat_json(&p.g), "q": mat_json(&p.q),
+                "plumb": plumb,
+            });
+            write(&out, &p.name(), &v)?;
+        }
+    }
+
+    let pl = seed_plant()?;
+    let plant = json!({"a": mat_json(&pl.p.a), "b": mat_json(&pl.p.b), "c": mat_json(&pl.p.c),
+                       "d": mat_json(&pl.p.d), "nmeas": pl.nmeas, "ncon": pl.ncon});
+    let sol = synthesise(&pl);
+    let plumb = match &sol {
+        Ok(s) => {
+            json!({"gamma": s.gamma, "gamma_opt": s.gamma_opt, "achieved_norm": s.achieved_norm,
+                        "closed_loop_stable": s.closed_loop_stable, "controller": ss_json(&s.controller)})
+        }
+        Err(e) => json!({"error": e}),
+    };
+    write(
+        &out,
+        "hinfsyn_seed",
+        &json!({"kind": "hinfsyn", "name": "hinfsyn_seed", "plant": plant, "plumb": plumb}),
+    )?;
+
+    if let Ok(s) = &sol {
+        let rec = el_centro()?;
+        let cl = seed_closed_loop(&pl, &s.controller)?;
+        let h = simulate(&cl, &rec)?;
+        // y[k][i]: sample k, output i (row per time step, as scipy returns it).
+        let y: Vec<Vec<f64>> = (0..h.t.len())
+            .map(|k| h.signals.iter().map(|sig| sig[k]).collect())
+            .collect();
+        write(
+            &out,
+            "lsim_seed",
+            &json!({"kind": "lsim", "name": "lsim_seed", "system": ss_json(&cl),
+               "dt": rec.dt, "u": rec.accel_mps2, "plumb": {"y": y}}),
+        )?;
+    } else {
+        eprintln!("export-problems: no seed controller, so no simulation case");
+    }
+
+    for &n in &EXPM_SIZES {
+        let a = expm_matrix(n, 5.0);
+        let e = expm(&a).ok().map(|e| mat_json(&e));
+        write(
+            &out,
+            &format!("expm_n{n}"),
+            &json!({"kind": "expm", "name": format!("expm_n{n}"), "a": mat_json(&a), "plumb": {"expm": e}}),
+        )?;
+    }
+    Ok(())
+}
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("export-problems: {e}");
+        std::process::exit(1);
+    }
+}

@@ -1,0 +1,53 @@
+//! The benchmark cases as callable functions, shared by the criterion benches and the
+//! `export-problems` binary (so what is timed is exactly what is exported).
+
+use faer::Mat;
+use plumb_lti::StateSpace;
+use plumb_riccati::{care_with, Care, CareMethod, CareOptions, RiccatiError};
+use plumb_sim::{lsim, Histories, Hold, Record};
+use plumb_synthesis::{hinfsyn, HinfOptions, HinfSolution};
+
+use crate::problems::CareProblem;
+use crate::record::GroundRecord;
+use crate::seed::Plant;
+
+/// `care_with` with the given method and otherwise default options.
+pub fn solve_care(p: &CareProblem, method: CareMethod) -> Result<Care, RiccatiError> {
+    let opts = CareOptions {
+        method,
+        ..CareOptions::default()
+    };
+    care_with(p.a.as_ref(), p.g.as_ref(), p.q.as_ref(), &opts)
+}
+
+/// `hinfsyn` with gamma iteration (default options: relative tolerance 1e-6, no back-off).
+pub fn synthesise(pl: &Plant) -> Result<HinfSolution, String> {
+    hinfsyn(&pl.p, pl.nmeas, pl.ncon, &HinfOptions::default()).map_err(|e| e.to_string())
+}
+
+/// The seed closed loop for simulation: ground acceleration -> z (the regulated outputs,
+/// 100 (I + T) q and u), lower LFT of the plant with the controller.
+pub fn seed_closed_loop(pl: &Plant, k: &StateSpace) -> Result<StateSpace, String> {
+    let cl =
+        pl.p.lft_lower(k, pl.nmeas, pl.ncon)
+            .map_err(|e| e.to_string())?;
+    cl.select_inputs(&[0]).map_err(|e| e.to_string())
+}
+
+/// FOH simulation of `sys` (one input) under the record, all outputs recorded.
+pub fn simulate(sys: &StateSpace, rec: &GroundRecord) -> Result<Histories, String> {
+    lsim(
+        sys,
+        &[&rec.accel_mps2[..]],
+        rec.dt,
+        None,
+        Hold::Foh,
+        &Record::Outputs,
+    )
+    .map_err(|e| e.to_string())
+}
+
+/// Matrix exponential through plumb-lti.
+pub fn expm(a: &Mat<f64>) -> Result<Mat<f64>, String> {
+    plumb_lti::expm(a.as_ref()).map_err(|e| e.to_string())
+}

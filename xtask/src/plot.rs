@@ -120,7 +120,7 @@ pub fn lines(path: &Path, labels: &Labels, series: &[Series]) -> Result<(), Plot
         .configure_mesh()
         .x_desc(&labels.x)
         .y_desc(&labels.y)
-        .y_label_formatter(&|v| format!("{v:.3e}"))
+        .y_label_formatter(&|v| tick_label(*v))
         .draw()
         .map_err(draw_err(&fig))?;
     for (i, s) in series.iter().enumerate() {
@@ -171,7 +171,7 @@ pub fn story_peaks(path: &Path, labels: &Labels, series: &[Series]) -> Result<()
                 String::new()
             }
         })
-        .y_label_formatter(&|v| format!("{v:.3e}"))
+        .y_label_formatter(&|v| tick_label(*v))
         .disable_x_mesh()
         .draw()
         .map_err(draw_err(&fig))?;
@@ -240,7 +240,7 @@ pub fn histogram(
         .configure_mesh()
         .x_desc(&labels.x)
         .y_desc(&labels.y)
-        .x_label_formatter(&|v| format!("{v:.3e}"))
+        .x_label_formatter(&|v| tick_label(*v))
         .draw()
         .map_err(draw_err(&fig))?;
     for (i, (s, c)) in series.iter().zip(&counts).enumerate() {
@@ -284,8 +284,8 @@ pub fn pareto(path: &Path, labels: &Labels, series: &[Series]) -> Result<(), Plo
         .configure_mesh()
         .x_desc(&labels.x)
         .y_desc(&labels.y)
-        .x_label_formatter(&|v| format!("{v:.3e}"))
-        .y_label_formatter(&|v| format!("{v:.3e}"))
+        .x_label_formatter(&|v| tick_label(*v))
+        .y_label_formatter(&|v| tick_label(*v))
         .draw()
         .map_err(draw_err(&fig))?;
     for (i, s) in series.iter().enumerate() {
@@ -309,4 +309,35 @@ pub fn pareto(path: &Path, labels: &Labels, series: &[Series]) -> Result<(), Plo
         .draw()
         .map_err(draw_err(&fig))?;
     root.present().map_err(draw_err(&fig))
+}
+
+/// An axis tick label a reader can take in at a glance: plain decimals for moderate magnitudes
+/// (0.05, 1.5, 250), scientific notation only for very small or large ones, and exact zero for
+/// the round-off that plotters' tick positions carry (-2.8e-17 at the origin).
+fn tick_label(v: f64) -> String {
+    let a = v.abs();
+    if a < 1e-12 {
+        "0".to_string()
+    } else if (1e-3..1e5).contains(&a) {
+        let s = format!("{v:.4}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        s.to_string()
+    } else {
+        format!("{v:.2e}")
+    }
+}
+
+#[cfg(test)]
+mod tick_tests {
+    use super::tick_label;
+
+    #[test]
+    fn tick_labels_are_plain_where_they_can_be() {
+        assert_eq!(tick_label(-2.776e-17), "0");
+        assert_eq!(tick_label(0.15), "0.15");
+        assert_eq!(tick_label(-0.05), "-0.05");
+        assert_eq!(tick_label(2.5), "2.5");
+        assert_eq!(tick_label(3.0e6), "3.00e6");
+        assert_eq!(tick_label(2.0e-4), "2.00e-4");
+    }
 }

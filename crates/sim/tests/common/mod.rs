@@ -177,39 +177,24 @@ pub fn controller(gain_mn_per_mps: f64, feedthrough: f64) -> StateSpace {
     StateSpace::new(a, b, c, d).unwrap()
 }
 
-/// El Centro 1940 NS (RSN6 ELC180) in m/s^2 at dt = 0.01 s, read from the AT2 file (4 header
-/// lines, values in g). Falls back to a synthetic enveloped multi-sine record when the file is
-/// not present (so the tests run anywhere); the flag says which.
+/// El Centro 1940 NS (RSN6 ELC180) in m/s^2 at dt = 0.01 s, read from the project's shipped
+/// AT2 file (4 header lines, values in g). The flag is kept for callers that report which
+/// record they ran; it is always true now that the record ships with the repository.
 pub fn el_centro() -> (Vec<f64>, f64, bool) {
-    for path in [
-        "/work/main/records/RSN6_IMPVALL_ELC180.AT2",
-        concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../records/RSN6_IMPVALL_ELC180.AT2"
-        ),
-        "/work/shared/records/RSN6_IMPVALL_ELC180.AT2",
-    ] {
-        if let Ok(text) = std::fs::read_to_string(path) {
-            let vals: Vec<f64> = text
-                .lines()
-                .skip(4)
-                .flat_map(|l| l.split_whitespace())
-                .map(|v| v.parse::<f64>().unwrap() * 9.80665)
-                .collect();
-            assert_eq!(vals.len(), 5372, "NPTS of {path}");
-            return (vals, 0.01, true);
-        }
-    }
-    let dt = 0.01;
-    let vals = (0..5372)
-        .map(|k| {
-            let t = k as f64 * dt;
-            let env = (t / 2.0).min(1.0) * (-(t - 10.0).max(0.0) / 8.0).exp();
-            env * 3.0
-                * ((6.0 * t).sin() + 0.7 * (17.0 * t + 0.3).sin() + 0.4 * (29.0 * t + 1.0).sin())
-        })
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../records/RSN6_IMPVALL_ELC180.AT2"
+    );
+    let text =
+        std::fs::read_to_string(path).expect("shipped record records/RSN6_IMPVALL_ELC180.AT2");
+    let vals: Vec<f64> = text
+        .lines()
+        .skip(4)
+        .flat_map(|l| l.split_whitespace())
+        .map(|v| v.parse::<f64>().unwrap() * 9.80665)
         .collect();
-    (vals, dt, false)
+    assert_eq!(vals.len(), 5372, "NPTS of {path}");
+    (vals, 0.01, true)
 }
 
 pub fn peak(x: &[f64]) -> f64 {

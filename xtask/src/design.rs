@@ -169,7 +169,7 @@ pub fn design(
             gamma: None,
             gamma_opt: None,
             achieved_hinf_norm: None,
-            closed_loop_stable: closed::is_stable(&cl.a)?,
+            closed_loop_stable: closed::is_stable(&cl)?,
         });
     }
     let p = design_plant(exp, model, spec, shaping)?;
@@ -214,7 +214,7 @@ pub fn design(
     // Stability of the closed loop on the design plant's own model (the truth plant with the
     // nominal parameters): checked here, independently of the synthesis.
     let cl = closed::physical_loop(model, &bf, Some((&k, measured))).map_err(derr(&spec.name))?;
-    let stable = closed::is_stable(&cl.a)?;
+    let stable = closed::is_stable(&cl)?;
     let achieved = match achieved {
         Some(a) => Some(a),
         None => closed_loop_hinf(&p, &k, nmeas, nu).ok().flatten(),
@@ -242,7 +242,7 @@ fn closed_loop_hinf(
     ncon: usize,
 ) -> Result<Option<f64>, String> {
     let cl = closed::lft_lower(p, k, nmeas, ncon)?;
-    if !closed::is_stable(&cl.a).map_err(|e| e.to_string())? {
+    if !closed::is_stable(&cl).map_err(|e| e.to_string())? {
         return Ok(None);
     }
     cl.hinf_norm()

@@ -126,7 +126,7 @@ pub fn monte_carlo(
                         detail,
                     }
                 })?;
-                if !closed::is_stable(&cl.a)? {
+                if !closed::is_stable(&cl)? {
                     out.push(None);
                     continue;
                 }

@@ -40,8 +40,19 @@
 //! (residual checked by the solver); X and Y are positive semidefinite (min eigenvalue >=
 //! -psd_tol * max eigenvalue); `rho(XY) / gamma^2 < 1`; and, independently of all Riccati
 //! conditions, the closed loop `Fl(P, K)` of the *original* plant (plumb-lti `lft_lower`) is
-//! stable and its H-infinity norm (plumb-lti `hinf_norm`, Bruinsma-Steinbuch) is at most
-//! `gamma (1 + norm_slack)`.
+//! stable and its H-infinity norm is at most `gamma (1 + norm_slack)`.
+//!
+//! The Riccati conditions are checked first and a level failing them is rejected before the
+//! controller is built. During the iteration the norm condition is decided by the
+//! single-level Hamiltonian test of [`crate::levelset`] (Boyd-Balakrishnan-Kabamba 1989,
+//! Bruinsma-Steinbuch 1990) at the level `gamma (1 + norm_slack)`: for a stable closed loop
+//! it holds iff `sigma_max(D) < gamma (1 + norm_slack)` and that Hamiltonian has no
+//! imaginary-axis eigenvalue, with every near-axis candidate checked by a direct
+//! `sigma_max(G(jw))` evaluation. The full norm (plumb-lti `hinf_norm`) is computed once, for
+//! the controller that is returned (`achieved_norm`, `peak_frequency`); should it exceed
+//! `gamma (1 + norm_slack)`, that level is recorded as infeasible and the search continues
+//! upward with fully verified levels. A fixed `gamma` and the back-off level are always
+//! fully verified.
 //!
 //! # Gamma iteration
 //! Bisection in log scale between an infeasible lower level (the D11 bound, or one found by
@@ -54,6 +65,7 @@ use plumb_lti::StateSpace;
 use plumb_riccati::{care, RiccatiError};
 
 use crate::checks::check_all;
+use crate::levelset::{below_level, LevelTest};
 use crate::linalg::{
     block, cols, eye, hcat, inv, mul, mul3, rows, scale, sigma_max, spectral_radius, sym,
     sym_eig_range, t, vcat,
@@ -466,25 +478,20 @@ pub(crate) fn denormalise_controller(
     Ok(StateSpace::new(ak, bk, ck, dk)?)
 }
 
-/// Independent verification of a controller on the original plant: stability of the lower
-/// LFT and its H-infinity norm. Returns (closed loop, norm, peak frequency, max Re pole).
-pub(crate) fn verify(
-    p: &StateSpace,
-    k: &StateSpace,
-    nmeas: usize,
-    ncon: usize,
-) -> Result<(StateSpace, f64, f64, f64), String> {
-    let cl = p.lft_lower(k, nmeas, ncon).map_err(|e| e.to_string())?;
-    let poles = cl.poles().map_err(|e| e.to_string())?;
-    let max_re = poles.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
-    if !(max_re < 0.0) {
-        return Ok((cl, f64::INFINITY, f64::NAN, max_re));
-    }
+/// The full closed-loop H-infinity norm (plumb-lti `hinf_norm`, Bruinsma-Steinbuch) of a
+/// closed loop already known to be stable: (norm, peak frequency).
+pub(crate) fn full_norm(cl: &StateSpace) -> Result<(f64, f64), String> {
     let hn = cl.hinf_norm().map_err(|e| e.to_string())?;
-    Ok((cl, hn.norm, hn.peak_frequency, max_re))
+    Ok((hn.norm, hn.peak_frequency))
 }
 
 /// Tries one level on the normalised plant; on success also verifies on the original plant.
+///
+/// With `full`, the closed-loop norm is computed (`hinf_norm`) and compared with
+/// `gamma (1 + norm_slack)`; without, the single-level Hamiltonian test of
+/// [`crate::levelset`] decides `||Fl(P, K)||_inf < gamma (1 + norm_slack)` and the returned
+/// `achieved_norm` / `peak_frequency` are NaN until [`finish_level`] fills them in.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn try_level(
     p: &StateSpace,
     nmeas: usize,
@@ -493,6 +500,7 @@ pub(crate) fn try_level(
     gamma: f64,
     bound: f64,
     opts: &HinfOptions,
+    full: bool,
 ) -> (LevelDiagnostics, Option<Accepted>) {
     let mut d = LevelDiagnostics {
         gamma,
@@ -514,7 +522,15 @@ pub(crate) fn try_level(
             return (d, None);
         }
     };
-    let (cl, norm, peak, max_re) = match verify(p, &k, nmeas, ncon) {
+    let stability = p
+        .lft_lower(&k, nmeas, ncon)
+        .map_err(|e| e.to_string())
+        .and_then(|cl| {
+            let poles = cl.poles().map_err(|e| e.to_string())?;
+            let max_re = poles.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+            Ok((cl, max_re))
+        });
+    let (cl, max_re) = match stability {
         Ok(v) => v,
         Err(e) => {
             d.failure = Some(LevelFailure::Verification(e));
@@ -528,11 +544,35 @@ pub(crate) fn try_level(
         });
         return (d, None);
     }
-    d.achieved_norm = Some(norm);
-    if !(norm <= gamma * (1.0 + opts.norm_slack)) {
-        d.failure = Some(LevelFailure::NormAboveGamma { achieved: norm });
-        return (d, None);
-    }
+    let level = gamma * (1.0 + opts.norm_slack);
+    let (norm, peak) = if full {
+        match full_norm(&cl) {
+            Ok((norm, peak)) => {
+                d.achieved_norm = Some(norm);
+                if !(norm <= level) {
+                    d.failure = Some(LevelFailure::NormAboveGamma { achieved: norm });
+                    return (d, None);
+                }
+                (norm, peak)
+            }
+            Err(e) => {
+                d.failure = Some(LevelFailure::Verification(e));
+                return (d, None);
+            }
+        }
+    } else {
+        match below_level(&cl, level) {
+            Ok(LevelTest::Below) => (f64::NAN, f64::NAN),
+            Ok(LevelTest::Above { sigma }) => {
+                d.failure = Some(LevelFailure::NormAboveGamma { achieved: sigma });
+                return (d, None);
+            }
+            Err(e) => {
+                d.failure = Some(LevelFailure::Verification(e));
+                return (d, None);
+            }
+        }
+    };
     let s = &n.state_scale;
     let unscale =
         |m: &Mat<f64>| Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] / (s[i] * s[j]));
@@ -548,6 +588,120 @@ pub(crate) fn try_level(
         y: y_orig,
     };
     (d, Some(acc))
+}
+
+/// The full verification of a level accepted by the single-level test: computes the
+/// closed-loop norm and checks `norm <= gamma (1 + norm_slack)`. On failure returns the
+/// level's failure.
+fn finish_level(acc: &mut Accepted, gamma: f64, opts: &HinfOptions) -> Result<(), LevelFailure> {
+    let (norm, peak) = full_norm(&acc.closed_loop).map_err(LevelFailure::Verification)?;
+    if !(norm <= gamma * (1.0 + opts.norm_slack)) {
+        return Err(LevelFailure::NormAboveGamma { achieved: norm });
+    }
+    acc.achieved_norm = norm;
+    acc.peak_frequency = peak;
+    Ok(())
+}
+
+/// Gamma iteration with the single-level test, then the full norm of the final controller
+/// only. When that final check fails, the level is recorded as infeasible and the search
+/// continues upward from it with fully verified levels (search by growing factors, then
+/// log bisection to `rel_tol`), so no controller whose verified norm exceeds its gamma is
+/// returned.
+fn iterate_verified(
+    bound: f64,
+    opts: &HinfOptions,
+    gamma_max_opt: Option<f64>,
+    level: impl Fn(f64, bool) -> (LevelDiagnostics, Option<Accepted>),
+) -> Result<Iteration<Accepted>, SynthesisError> {
+    let mut it = iterate(bound, opts, |g| level(g, false))?;
+    let gamma_max = gamma_max_opt.unwrap_or(f64::INFINITY);
+    let fail_at = |it: &mut Iteration<Accepted>, g: f64, f: LevelFailure| {
+        let mut d = it
+            .diagnostics
+            .last_feasible
+            .take()
+            .filter(|d| d.gamma == g)
+            .unwrap_or(LevelDiagnostics {
+                gamma: g,
+                ..Default::default()
+            });
+        if let LevelFailure::NormAboveGamma { achieved } = f {
+            d.achieved_norm = Some(achieved);
+        }
+        d.failure = Some(f);
+        it.diagnostics.iterations += 1;
+        it.diagnostics.history.push((g, false));
+        it.diagnostics.last_infeasible = Some(d);
+    };
+    match finish_level(&mut it.best, it.gamma_opt, opts) {
+        Ok(()) => {
+            if let Some(d) = it.diagnostics.last_feasible.as_mut() {
+                if d.gamma == it.gamma_opt {
+                    d.achieved_norm = Some(it.best.achieved_norm);
+                }
+            }
+            return Ok(it);
+        }
+        Err(f) => {
+            let g = it.gamma_opt;
+            fail_at(&mut it, g, f);
+        }
+    }
+    // Continue upward with fully verified levels.
+    let mut lo = it.gamma_opt;
+    let mut factor = 1.0 + 2.0 * opts.rel_tol;
+    let mut hi;
+    loop {
+        let g = (lo * factor).min(gamma_max);
+        if !(g > lo) || it.diagnostics.iterations >= opts.max_iter {
+            return Err(SynthesisError::NoFeasibleLevel {
+                gamma_max,
+                diagnostics: Box::new(it.diagnostics.last_infeasible.clone().unwrap_or_default()),
+            });
+        }
+        let (d, acc) = level(g, true);
+        let feasible = d.feasible();
+        it.diagnostics.iterations += 1;
+        it.diagnostics.history.push((g, feasible));
+        match acc {
+            Some(acc) if feasible => {
+                it.diagnostics.last_feasible = Some(d);
+                it.best = acc;
+                hi = g;
+                break;
+            }
+            _ => {
+                it.diagnostics.last_infeasible = Some(d);
+                lo = g;
+                factor *= factor;
+            }
+        }
+    }
+    while hi / lo > 1.0 + opts.rel_tol && it.diagnostics.iterations < opts.max_iter {
+        let mid = (lo * hi).sqrt();
+        if !(mid > lo && mid < hi) {
+            break;
+        }
+        let (d, acc) = level(mid, true);
+        let feasible = d.feasible();
+        it.diagnostics.iterations += 1;
+        it.diagnostics.history.push((mid, feasible));
+        match acc {
+            Some(acc) if feasible => {
+                it.diagnostics.last_feasible = Some(d);
+                it.best = acc;
+                hi = mid;
+            }
+            _ => {
+                it.diagnostics.last_infeasible = Some(d);
+                lo = mid;
+            }
+        }
+    }
+    it.gamma_opt = hi;
+    it.diagnostics.bracket = (lo, hi);
+    Ok(it)
 }
 
 /// The outcome of a gamma iteration over any level test.
@@ -670,10 +824,10 @@ pub fn hinfsyn(
     let n = normalise(&part, opts.balance)?;
     check_all(&n)?;
     let bound = d11_bound(&n)?;
-    let level = |g: f64| try_level(p, nmeas, ncon, &n, g, bound, opts);
+    let level = |g: f64, full: bool| try_level(p, nmeas, ncon, &n, g, bound, opts, full);
     let (gamma_opt, acc, mut diagnostics) = match opts.gamma {
         Some(g) => {
-            let (d, acc) = level(g);
+            let (d, acc) = level(g, true);
             match acc {
                 Some(acc) if d.feasible() => {
                     let diagnostics = HinfDiagnostics {
@@ -695,13 +849,13 @@ pub fn hinfsyn(
             }
         }
         None => {
-            let it = iterate(bound, opts, level)?;
+            let it = iterate_verified(bound, opts, opts.gamma_max, level)?;
             (it.gamma_opt, it.best, it.diagnostics)
         }
     };
     let (gamma, acc) = if opts.gamma.is_none() && opts.backoff > 1.0 {
         let g = opts.backoff * gamma_opt;
-        let (d, acc2) = try_level(p, nmeas, ncon, &n, g, bound, opts);
+        let (d, acc2) = try_level(p, nmeas, ncon, &n, g, bound, opts, true);
         diagnostics.iterations += 1;
         diagnostics.history.push((g, d.feasible()));
         match acc2 {

@@ -16,6 +16,7 @@ mod checks;
 mod error;
 pub mod h2;
 pub mod hinf;
+mod levelset;
 mod linalg;
 mod normalise;
 mod robust;

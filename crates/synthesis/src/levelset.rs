@@ -29,6 +29,7 @@
 use faer::linalg::solvers::Solve;
 use faer::Mat;
 use plumb_lti::StateSpace;
+use plumb_riccati::schur::real_schur;
 
 use crate::linalg::{all_finite, eye, mul, sigma_max, t};
 
@@ -181,9 +182,11 @@ pub(crate) fn below_level(sys: &StateSpace, gamma: f64) -> Result<LevelTest, Str
         .map(|j| (0..2 * n).map(|i| h[(i, j)].abs()).sum::<f64>())
         .fold(0.0, f64::max);
     let scale = 1e-3 * norm1 / (2 * n) as f64;
-    let eig = h
-        .eigenvalues()
-        .map_err(|e| format!("Hamiltonian eigenvalues: {e:?}"))?;
+    // plumb-riccati's double-shift QR (LAPACK dlahqr) is several times faster than faer's
+    // `eigenvalues` at these sizes (measured on the seed closed loop, 2n = 40).
+    let eig = real_schur(h.as_ref())
+        .map_err(|e| format!("Hamiltonian eigenvalues: {e}"))?
+        .eigenvalues();
     let mut w: Vec<f64> = eig
         .iter()
         .filter(|l| l.im >= 0.0 && l.re.abs() <= AXIS_TOL * (l.norm() + scale))

@@ -22,12 +22,9 @@ pub struct Perturbation {
     pub damping: f64,
 }
 
-/// The nominal building (damping as specified).
-pub fn nominal_building(exp: &Experiment) -> Result<ShearBuilding, Error> {
-    let s = &exp.structure;
-    let b = ShearBuilding::from_stories(&s.masses_kg, &s.stiffnesses_n_per_m, &s.heights_m)
-        .map_err(serr("building"))?;
-    let d = match &s.damping {
+/// plumb-structure's damping specification for the configured one.
+fn damping(spec: &DampingSpec) -> Damping {
+    match spec {
         DampingSpec::None => Damping::None,
         DampingSpec::Matrix(rows) => {
             let n = rows.len();
@@ -45,13 +42,23 @@ pub fn nominal_building(exp: &Experiment) -> Result<ShearBuilding, Error> {
             mode_j: *mode_j,
         },
         DampingSpec::Modal(r) => Damping::Modal(r.clone()),
-    };
+    }
+}
+
+/// The nominal building (damping as specified).
+pub fn nominal_building(exp: &Experiment) -> Result<ShearBuilding, Error> {
+    let s = &exp.structure;
+    let b = ShearBuilding::from_stories(&s.masses_kg, &s.stiffnesses_n_per_m, &s.heights_m)
+        .map_err(serr("building"))?;
+    let d = damping(&s.damping);
     b.with_damping(&d).map_err(serr("damping"))
 }
 
-/// A perturbed building: masses and stiffnesses scaled story by story; the damping matrix is
-/// the nominal one times `p.damping` (damping is identified as a matrix, and does not follow
-/// the mass and stiffness errors).
+/// A perturbed building: masses and stiffnesses scaled story by story. Rayleigh or modal
+/// damping is rebuilt from the perturbed M and K (the ratios follow the sample's modes) and
+/// then scaled by `p.damping`; an explicit matrix (or none) is the nominal C times
+/// `p.damping` (a matrix is identified as such, and does not follow the mass and stiffness
+/// errors).
 pub fn perturbed_building(
     exp: &Experiment,
     nominal: &ShearBuilding,
@@ -70,9 +77,15 @@ pub fn perturbed_building(
         .zip(&p.stiffness)
         .map(|(a, b)| a * b)
         .collect();
-    let c = nominal.damping() * faer::Scale(p.damping);
-    ShearBuilding::from_stories(&m, &k, &s.heights_m)
-        .and_then(|b| b.with_damping(&Damping::Matrix(c)))
+    let b =
+        ShearBuilding::from_stories(&m, &k, &s.heights_m).map_err(serr("perturbed building"))?;
+    let c = match &s.damping {
+        DampingSpec::Rayleigh { .. } | DampingSpec::Modal(_) => b
+            .damping_matrix(&damping(&s.damping))
+            .map_err(serr("perturbed building damping"))?,
+        DampingSpec::None | DampingSpec::Matrix(_) => nominal.damping().to_owned(),
+    } * faer::Scale(p.damping);
+    b.with_damping(&Damping::Matrix(c))
         .map_err(serr("perturbed building"))
 }
 

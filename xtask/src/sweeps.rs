@@ -3,6 +3,10 @@
 
 use rayon::prelude::*;
 
+use plumb_excitation::uncertainty::{
+    Distribution as LibDistribution, ParameterSampler, ParameterSpec,
+    Perturbation as LibPerturbation, Scope,
+};
 use plumb_structure::{ShearBuilding, StructuralModel};
 
 use crate::config::{AlphaSpec, Distribution, Experiment, MonteCarloSpec, TradeoffSpec};
@@ -21,44 +25,47 @@ pub struct MonteCarloResult {
     pub max_peak_drift: Vec<(String, Vec<f64>)>,
 }
 
-/// Seeded scale factors of sample `index`: uniform on [1 - s, 1 + s], or normal with standard
-/// deviation s / 2 truncated (by resampling) to the same interval. One ChaCha20 stream per
-/// sample, so results do not depend on the thread schedule.
-pub fn perturbation(spec: &MonteCarloSpec, n: usize, index: usize) -> Perturbation {
-    use rand::{Rng, SeedableRng};
-    let mut rng = rand_chacha::ChaCha20Rng::seed_from_u64(spec.seed);
-    rng.set_stream(index as u64 + 1);
-    let mut draw = |s: f64| -> f64 {
+/// The seeded sampler of the Monte Carlo factors (plumb-excitation's
+/// `uncertainty::ParameterSampler`: sample i depends only on (seed, i), so results do not
+/// depend on the thread schedule). Uniform: factors on [1 - s, 1 + s]; normal: standard
+/// deviation s / 2, truncated below at 1 - s (the library truncates from below only). Mass
+/// and stiffness factors are per story when `per_story`, else global; the damping factor is
+/// always one number for the whole building.
+pub fn sampler(spec: &MonteCarloSpec) -> Result<ParameterSampler, Error> {
+    let dist = |s: f64| -> LibDistribution {
         if s == 0.0 {
-            return 1.0;
+            return LibDistribution::Fixed;
         }
         match spec.distribution {
-            Distribution::Uniform => 1.0 + s * (2.0 * rng.random::<f64>() - 1.0),
-            Distribution::Normal => loop {
-                let u1: f64 = 1.0 - rng.random::<f64>();
-                let u2: f64 = rng.random::<f64>();
-                let z = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
-                let x = 1.0 + 0.5 * s * z;
-                if (x - 1.0).abs() <= s {
-                    break x;
-                }
+            Distribution::Uniform => LibDistribution::uniform(s),
+            Distribution::Normal => LibDistribution::Normal {
+                rel_std: 0.5 * s,
+                min_factor: 1.0 - s,
             },
         }
     };
-    let mut vec_of = |s: f64| -> Vec<f64> {
-        if spec.per_story {
-            (0..n).map(|_| draw(s)).collect()
-        } else {
-            vec![draw(s); n]
-        }
+    let scope = if spec.per_story {
+        Scope::PerStory
+    } else {
+        Scope::Global
     };
-    let mass = vec_of(spec.mass);
-    let stiffness = vec_of(spec.stiffness);
-    let damping = draw(spec.damping);
+    let ps = ParameterSpec {
+        mass: LibPerturbation::new(dist(spec.mass), scope),
+        stiffness: LibPerturbation::new(dist(spec.stiffness), scope),
+        damping: LibPerturbation::new(dist(spec.damping), Scope::Global),
+    };
+    ParameterSampler::new(ps, spec.seed).map_err(|e| Error::NotAvailable {
+        what: format!("monte carlo sampler: {e}"),
+    })
+}
+
+/// Scale factors of sample `index` of `sampler` for an `n`-story building.
+pub fn perturbation(sampler: &ParameterSampler, n: usize, index: usize) -> Perturbation {
+    let s = sampler.sample_at(n, index as u64);
     Perturbation {
-        mass,
-        stiffness,
-        damping,
+        damping: s.damping_factor(),
+        mass: s.mass_factors,
+        stiffness: s.stiffness_factors,
     }
 }
 
@@ -111,11 +118,12 @@ pub fn monte_carlo(
         .filter_map(|c| designs.iter().find(|d| &d.spec.name == c))
         .collect();
     let bf = crate::model::bf_column(exp);
+    let sampler = sampler(spec)?;
     let pb = progress::bar(show, spec.samples as u64, "monte carlo");
     let outcomes: Vec<Vec<SampleOutcome>> = (0..spec.samples)
         .into_par_iter()
         .map(|i| -> Result<Vec<SampleOutcome>, Error> {
-            let p = perturbation(spec, n, i);
+            let p = perturbation(&sampler, n, i);
             let b = crate::model::perturbed_building(exp, nominal, &p)?;
             let model: StructuralModel = crate::model::structural_model(exp, &b)?;
             let mut out = Vec::with_capacity(chosen.len());

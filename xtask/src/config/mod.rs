@@ -226,7 +226,7 @@ pub struct MonteCarloSpec {
     pub samples: usize,
     pub seed: u64,
     /// Relative spread: uniform on [1 - s, 1 + s], or normal with standard deviation s/2
-    /// truncated to the same interval.
+    /// truncated below at 1 - s.
     pub mass: f64,
     pub stiffness: f64,
     pub damping: f64,

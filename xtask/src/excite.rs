@@ -1,6 +1,7 @@
 //! Excitation signals of a run: ground acceleration, the unmodelled input f(t) and sensor
 //! noise, all sampled on one time grid.
 
+use plumb_excitation::uncertainty::{sensor_noise, UnmodelledInput};
 use plumb_excitation::Record;
 
 use crate::config::{
@@ -36,6 +37,13 @@ impl Signals {
         c.extend(self.noise.iter().map(Vec::as_slice));
         c.push(&self.f);
         c
+    }
+}
+
+fn perr(name: &str) -> impl Fn(plumb_excitation::ParameterError) -> Error + '_ {
+    move |e| Error::Excitation {
+        excitation: name.to_owned(),
+        detail: e.to_string(),
     }
 }
 
@@ -182,24 +190,6 @@ fn stochastic(e: &ExcitationSpec) -> Result<(Record, String), Error> {
     ))
 }
 
-/// Standard normal samples from a seeded ChaCha20 stream (Box-Muller).
-fn normal(seed: u64, stream: u64, n: usize) -> Vec<f64> {
-    use rand::{Rng, SeedableRng};
-    let mut rng = rand_chacha::ChaCha20Rng::seed_from_u64(seed);
-    rng.set_stream(stream);
-    let mut out = Vec::with_capacity(n + 1);
-    while out.len() < n {
-        let u1: f64 = 1.0 - rng.random::<f64>();
-        let u2: f64 = rng.random::<f64>();
-        let r = (-2.0 * u1.ln()).sqrt();
-        let th = std::f64::consts::TAU * u2;
-        out.push(r * th.cos());
-        out.push(r * th.sin());
-    }
-    out.truncate(n);
-    out
-}
-
 /// All input signals of an excitation.
 pub fn signals(exp: &Experiment, e: &ExcitationSpec) -> Result<Signals, Error> {
     let (r, mut description) = ground_motion(e)?;
@@ -211,25 +201,22 @@ pub fn signals(exp: &Experiment, e: &ExcitationSpec) -> Result<Signals, Error> {
             "; with f(t) = {} sin({} t)",
             um.amplitude, um.omega_rad_s
         ));
-        (0..n)
-            .map(|k| um.amplitude * (um.omega_rad_s * k as f64 * dt).sin())
-            .collect()
+        UnmodelledInput::Sine {
+            amplitude: um.amplitude,
+            omega: um.omega_rad_s,
+            phase: 0.0,
+        }
+        .sample(plumb_excitation::stochastic::TimeGrid { dt, n })
+        .map_err(perr(&e.name))?
     } else {
         vec![0.0; n]
     };
     let ny = exp.sensors.floors.len();
-    let noise = (0..ny)
-        .map(|i| {
-            if e.sensor_noise_rms > 0.0 {
-                normal(e.noise_seed, i as u64, n)
-                    .into_iter()
-                    .map(|x| x * e.sensor_noise_rms)
-                    .collect()
-            } else {
-                vec![0.0; n]
-            }
-        })
-        .collect();
+    let noise = if e.sensor_noise_rms > 0.0 {
+        sensor_noise(&vec![e.sensor_noise_rms; ny], n, e.noise_seed).map_err(perr(&e.name))?
+    } else {
+        vec![vec![0.0; n]; ny]
+    };
     if e.sensor_noise_rms > 0.0 {
         description.push_str(&format!(
             "; sensor noise rms {} (seed {})",

@@ -139,16 +139,21 @@ pub fn simulate(
     Ok((h.t, h.signals))
 }
 
-fn peaks(h: &[Vec<f64>]) -> Vec<f64> {
-    h.iter()
-        .map(|s| s.iter().fold(0.0_f64, |m, x| m.max(x.abs())))
-        .collect()
+fn metric_err(run: &str) -> impl Fn(plumb_structure::StructureError) -> Error + '_ {
+    move |e| Error::NonFinite {
+        what: format!("run `{run}` histories"),
+        detail: e.to_string(),
+    }
 }
 
-fn rms(h: &[Vec<f64>]) -> Vec<f64> {
-    h.iter()
-        .map(|s| (s.iter().map(|x| x * x).sum::<f64>() / s.len().max(1) as f64).sqrt())
-        .collect()
+/// Peak absolute value of each signal (plumb-structure's `metrics::peaks`).
+pub(crate) fn peaks(h: &[Vec<f64>], run: &str) -> Result<Vec<f64>, Error> {
+    plumb_structure::metrics::peaks(h, "closed-loop history").map_err(metric_err(run))
+}
+
+/// RMS of each signal (plumb-structure's `metrics::rms`).
+fn rms(h: &[Vec<f64>], run: &str) -> Result<Vec<f64>, Error> {
+    plumb_structure::metrics::rms(h, "closed-loop history").map_err(metric_err(run))
 }
 
 /// Splits closed-loop output histories into per-floor / per-story quantities.
@@ -192,12 +197,12 @@ fn run_one(
     let (t, signals) = simulate(exp, model, d, sig)?;
     let (disp, acc, drift, force) = split_histories(exp, signals);
     let ce = coupled_error(exp, &disp);
-    let peak_drift = peaks(&drift);
+    let run = format!("{}@{}", d.spec.name, sig.name);
+    let peak_drift = peaks(&drift, &run)?;
     let opts = DriftCheckOptions {
         cd: exp.drift_check.cd,
         limit_ratio: exp.drift_check.limit_ratio,
     };
-    let run = format!("{}@{}", d.spec.name, sig.name);
     let checks = drift_check(&peak_drift, &exp.structure.heights_m, &opts).map_err(|e| {
         Error::NonFinite {
             what: format!("run `{run}` drift check"),
@@ -207,12 +212,12 @@ fn run_one(
     let summary = RunSummary {
         controller: d.spec.name.clone(),
         excitation: sig.name.clone(),
-        peak_displacement_m: peaks(&disp),
+        peak_displacement_m: peaks(&disp, &run)?,
         peak_drift_m: peak_drift,
-        peak_abs_acceleration_mps2: peaks(&acc),
-        peak_force_n: peaks(&force),
-        rms_displacement_m: rms(&disp),
-        peak_coupled_error_m: peaks(&ce),
+        peak_abs_acceleration_mps2: peaks(&acc, &run)?,
+        peak_force_n: peaks(&force, &run)?,
+        rms_displacement_m: rms(&disp, &run)?,
+        peak_coupled_error_m: peaks(&ce, &run)?,
         drift_check: checks
             .iter()
             .map(|c| DriftCheckRow {

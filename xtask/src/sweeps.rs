@@ -13,7 +13,7 @@ use crate::config::{AlphaSpec, Distribution, Experiment, MonteCarloSpec, Tradeof
 use crate::design::{self, Designed, Shaping};
 use crate::excite::Signals;
 use crate::model::Perturbation;
-use crate::runner::{simulate, split_histories};
+use crate::runner::{peaks, simulate, split_histories};
 use crate::summary::*;
 use crate::{closed, progress, Error};
 
@@ -140,12 +140,7 @@ pub fn monte_carlo(
                 }
                 let (_, h) = simulate(exp, &model, d, sig)?;
                 let (_, _, drift, _) = split_histories(exp, h);
-                out.push(Some(
-                    drift
-                        .iter()
-                        .map(|s| s.iter().fold(0.0_f64, |m, x| m.max(x.abs())))
-                        .collect(),
-                ));
+                out.push(Some(peaks(&drift, &format!("{} sample {i}", d.spec.name))?));
             }
             pb.inc(1);
             Ok(out)
@@ -247,10 +242,9 @@ pub fn tradeoff(
                 let d = design::design(exp, model, cs, shaping)?;
                 let (_, h) = simulate(exp, model, &d, sig)?;
                 let (_, _, drift, force) = split_histories(exp, h);
-                let pk = |v: &[Vec<f64>]| {
-                    v.iter()
-                        .flat_map(|s| s.iter())
-                        .fold(0.0_f64, |m, x| m.max(x.abs()))
+                let run = format!("{c} {param} = {value}");
+                let pk = |v: &[Vec<f64>]| -> Result<f64, Error> {
+                    Ok(peaks(v, &run)?.into_iter().fold(0.0_f64, f64::max))
                 };
                 pb.inc(1);
                 Ok(TradeoffPoint {
@@ -258,8 +252,8 @@ pub fn tradeoff(
                     parameter: (*param).to_owned(),
                     value: *value,
                     gamma: d.gamma.unwrap_or(0.0),
-                    max_peak_drift_m: pk(&drift),
-                    max_peak_force_n: pk(&force),
+                    max_peak_drift_m: pk(&drift)?,
+                    max_peak_force_n: pk(&force)?,
                     closed_loop_stable: d.closed_loop_stable,
                 })
             },

@@ -45,7 +45,7 @@ fn factor(c: f64, r: f64) -> f64 {
 
 /// Balances a square matrix in place by a diagonal similarity `D^-1 M D` (powers of two) and
 /// returns the diagonal `d`.
-pub(crate) fn balance_matrix(m: &mut Mat<f64>) -> Vec<f64> {
+pub fn balance_matrix(m: &mut Mat<f64>) -> Vec<f64> {
     let n = m.nrows();
     let mut d = vec![1.0; n];
     for _ in 0..MAX_SWEEPS {
@@ -73,7 +73,7 @@ pub(crate) fn balance_matrix(m: &mut Mat<f64>) -> Vec<f64> {
 /// Balances a system by a diagonal state scaling `x = D x~`: `A~ = D^-1 A D`,
 /// `B~ = D^-1 B`, `C~ = C D` (SLICOT TB01ID with `JOB = 'A'`). The transfer matrix is
 /// unchanged; the diagonal is returned.
-pub(crate) fn balance_system(sys: &StateSpace) -> (StateSpace, Vec<f64>) {
+pub fn balance_system(sys: &StateSpace) -> (StateSpace, Vec<f64>) {
     let n = sys.nstates();
     let (mut a, mut b, mut c) = (sys.a.clone(), sys.b.clone(), sys.c.clone());
     let mut d = vec![1.0; n];

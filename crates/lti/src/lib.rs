@@ -28,7 +28,7 @@
 //! # Ok::<(), plumb_lti::LtiError>(())
 //! ```
 
-mod balance;
+pub mod balance;
 mod discretise;
 mod error;
 mod expm;

@@ -28,6 +28,7 @@
 
 use faer::linalg::solvers::Solve;
 use faer::Mat;
+use plumb_lti::balance::{balance_matrix, balance_system};
 use plumb_lti::StateSpace;
 use plumb_riccati::schur::real_schur;
 
@@ -35,8 +36,6 @@ use crate::linalg::{all_finite, eye, mul, sigma_max, t};
 
 /// Relative tolerance of the imaginary-axis test (as plumb-lti's `hinf_norm`).
 const AXIS_TOL: f64 = 1e-6;
-const RADIX: f64 = 2.0;
-const MAX_SWEEPS: usize = 100;
 
 /// Outcome of [`below_level`].
 pub(crate) enum LevelTest {
@@ -44,96 +43,6 @@ pub(crate) enum LevelTest {
     Below,
     /// A point with `sigma_max(G(j w)) >= gamma` was found (or `sigma_max(D) >= gamma`).
     Above { sigma: f64 },
-}
-
-/// Osborne / `dgebal` scaling factor (power of two), 1 unless it reduces `c + r` by 5 %.
-fn factor(c: f64, r: f64) -> f64 {
-    if c == 0.0 || r == 0.0 || !c.is_finite() || !r.is_finite() {
-        return 1.0;
-    }
-    let s = c + r;
-    let (mut c, mut r, mut f) = (c, r, 1.0);
-    let mut g = r / RADIX;
-    while c < g && f < 1e100 {
-        f *= RADIX;
-        c *= RADIX;
-        r /= RADIX;
-        g /= RADIX;
-    }
-    g = c / RADIX;
-    while g >= r && f > 1e-100 {
-        f /= RADIX;
-        c /= RADIX;
-        g /= RADIX;
-        r *= RADIX;
-    }
-    if c + r < 0.95 * s {
-        f
-    } else {
-        1.0
-    }
-}
-
-/// Diagonal similarity balancing of a square matrix in place (`dgebal`, scaling only).
-fn balance_matrix(m: &mut Mat<f64>) {
-    let n = m.nrows();
-    for _ in 0..MAX_SWEEPS {
-        let mut changed = false;
-        for i in 0..n {
-            let c: f64 = (0..n).filter(|&k| k != i).map(|k| m[(k, i)].abs()).sum();
-            let r: f64 = (0..n).filter(|&k| k != i).map(|k| m[(i, k)].abs()).sum();
-            let f = factor(c, r);
-            if f != 1.0 {
-                changed = true;
-                for k in 0..n {
-                    m[(k, i)] *= f;
-                    m[(i, k)] /= f;
-                }
-            }
-        }
-        if !changed {
-            break;
-        }
-    }
-}
-
-/// State balancing of a system (SLICOT TB01ID, JOB = 'A'); the transfer matrix is unchanged.
-pub(crate) fn balance_system(sys: &StateSpace) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
-    let n = sys.nstates();
-    let (mut a, mut b, mut c) = (sys.a.clone(), sys.b.clone(), sys.c.clone());
-    for _ in 0..MAX_SWEEPS {
-        let mut changed = false;
-        for i in 0..n {
-            let col: f64 = (0..n)
-                .filter(|&k| k != i)
-                .map(|k| a[(k, i)].abs())
-                .sum::<f64>()
-                + (0..c.nrows()).map(|k| c[(k, i)].abs()).sum::<f64>();
-            let row: f64 = (0..n)
-                .filter(|&k| k != i)
-                .map(|k| a[(i, k)].abs())
-                .sum::<f64>()
-                + (0..b.ncols()).map(|k| b[(i, k)].abs()).sum::<f64>();
-            let f = factor(col, row);
-            if f != 1.0 {
-                changed = true;
-                for k in 0..n {
-                    a[(k, i)] *= f;
-                    a[(i, k)] /= f;
-                }
-                for k in 0..c.nrows() {
-                    c[(k, i)] *= f;
-                }
-                for k in 0..b.ncols() {
-                    b[(i, k)] /= f;
-                }
-            }
-        }
-        if !changed {
-            break;
-        }
-    }
-    (a, b, c)
 }
 
 /// Tests `||G||_inf < gamma` for a system `G` already known to be stable (see the module
@@ -147,7 +56,8 @@ pub(crate) fn below_level(sys: &StateSpace, gamma: f64) -> Result<LevelTest, Str
     if n == 0 || m == 0 || p == 0 {
         return Ok(LevelTest::Below);
     }
-    let (a, b, c) = balance_system(sys);
+    let (balanced, _) = balance_system(sys);
+    let (a, b, c) = (balanced.a, balanced.b, balanced.c);
     let bal = StateSpace::new(a, b, c, sys.d.clone()).map_err(|e| e.to_string())?;
     let sigma = |w: f64| bal.sigma_max_at(w).map_err(|e| e.to_string());
     let s0 = sigma(0.0)?;
@@ -177,7 +87,7 @@ pub(crate) fn below_level(sys: &StateSpace, gamma: f64) -> Result<LevelTest, Str
     if !all_finite(&h) {
         return Err(format!("Hamiltonian at gamma = {gamma:e} is not finite"));
     }
-    balance_matrix(&mut h);
+    let _ = balance_matrix(&mut h);
     let norm1 = (0..2 * n)
         .map(|j| (0..2 * n).map(|i| h[(i, j)].abs()).sum::<f64>())
         .fold(0.0, f64::max);

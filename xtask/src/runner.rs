@@ -175,17 +175,17 @@ pub fn split_histories(exp: &Experiment, signals: Vec<Vec<f64>>) -> (Hist, Hist,
 }
 
 /// (I + alpha T) q at each time.
-pub fn coupled_error(exp: &Experiment, disp: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    let n = disp.len();
-    let c = config::coupling_matrix(n, &exp.regulated.alpha);
-    let len = disp.first().map_or(0, Vec::len);
-    (0..n)
-        .map(|i| {
-            (0..len)
-                .map(|k| (0..n).map(|j| c[i][j] * disp[j][k]).sum())
-                .collect()
-        })
-        .collect()
+pub fn coupled_error(
+    exp: &Experiment,
+    disp: &[Vec<f64>],
+    run: &str,
+) -> Result<Vec<Vec<f64>>, Error> {
+    plumb_sync::coupled_error_history(disp, &crate::design::alpha_of(&exp.regulated.alpha)).map_err(
+        |e| Error::NonFinite {
+            what: format!("run `{run}` coupled error"),
+            detail: e.to_string(),
+        },
+    )
 }
 
 fn run_one(
@@ -196,8 +196,8 @@ fn run_one(
 ) -> Result<RunResult, Error> {
     let (t, signals) = simulate(exp, model, d, sig)?;
     let (disp, acc, drift, force) = split_histories(exp, signals);
-    let ce = coupled_error(exp, &disp);
     let run = format!("{}@{}", d.spec.name, sig.name);
+    let ce = coupled_error(exp, &disp, &run)?;
     let peak_drift = peaks(&drift, &run)?;
     let opts = DriftCheckOptions {
         cd: exp.drift_check.cd,

@@ -87,17 +87,16 @@ fn read_medians(criterion_dir: &Path, since: SystemTime) -> Vec<Median> {
             }
         }
     }
+    // Order by group, then by the function within it (the id without its last, numeric
+    // component), then numerically by the size, so 5 comes before 10.
+    let function = |m: &Median| {
+        m.id.rsplit_once('/')
+            .map_or("", |(head, _)| head)
+            .to_string()
+    };
     out.sort_by(|a, b| {
-        (
-            a.group.as_str(),
-            a.id.split('/').nth(1).unwrap_or(""),
-            a.param.unwrap_or(0.0),
-        )
-            .partial_cmp(&(
-                b.group.as_str(),
-                b.id.split('/').nth(1).unwrap_or(""),
-                b.param.unwrap_or(0.0),
-            ))
+        (function(a), a.param.unwrap_or(0.0))
+            .partial_cmp(&(function(b), b.param.unwrap_or(0.0)))
             .unwrap_or(std::cmp::Ordering::Equal)
     });
     out

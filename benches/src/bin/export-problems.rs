@@ -27,15 +27,28 @@ fn write(dir: &std::path::Path, name: &str, v: &Value) -> Result<(), String> {
 }
 
 fn run() -> Result<(), String> {
-    let out = std::env::args()
-        .nth(1)
+    // export-problems [DIR] [--only SUBSTRING]
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let only = args
+        .iter()
+        .position(|a| a == "--only")
+        .map(|i| args.get(i + 1).cloned().ok_or("--only needs a value"))
+        .transpose()?;
+    let out = args
+        .iter()
+        .take_while(|a| *a != "--only")
+        .next()
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from("target/bench/problems"));
+    let wanted = |name: &str| only.as_deref().is_none_or(|o| name.contains(o));
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
 
     for kind in [CareKind::Stabilisable, CareKind::HinfIndefinite] {
         for &n in &CARE_SIZES {
             let p = care_problem(kind, n);
+            if !wanted(&p.name()) {
+                continue;
+            }
             let mut plumb = serde_json::Map::new();
             for (tag, m) in [("schur", CareMethod::Schur), ("sign", CareMethod::Sign)] {
                 let v = match solve_care(&p, m) {
@@ -55,6 +68,9 @@ fn run() -> Result<(), String> {
         }
     }
 
+    if !(wanted("hinfsyn_seed") || wanted("lsim_seed")) {
+        return export_expm(&out, &wanted);
+    }
     let pl = seed_plant()?;
     let plant = json!({"a": mat_json(&pl.p.a), "b": mat_json(&pl.p.b), "c": mat_json(&pl.p.c),
                        "d": mat_json(&pl.p.d), "nmeas": pl.nmeas, "ncon": pl.ncon});
@@ -66,13 +82,15 @@ fn run() -> Result<(), String> {
         }
         Err(e) => json!({"error": e}),
     };
-    write(
-        &out,
-        "hinfsyn_seed",
-        &json!({"kind": "hinfsyn", "name": "hinfsyn_seed", "plant": plant, "plumb": plumb}),
-    )?;
+    if wanted("hinfsyn_seed") {
+        write(
+            &out,
+            "hinfsyn_seed",
+            &json!({"kind": "hinfsyn", "name": "hinfsyn_seed", "plant": plant, "plumb": plumb}),
+        )?;
+    }
 
-    if let Ok(s) = &sol {
+    if let (Ok(s), true) = (&sol, wanted("lsim_seed")) {
         let rec = el_centro()?;
         let cl = seed_closed_loop(&pl, &s.controller)?;
         let h = simulate(&cl, &rec)?;
@@ -86,15 +104,22 @@ fn run() -> Result<(), String> {
             &json!({"kind": "lsim", "name": "lsim_seed", "system": ss_json(&cl),
                "dt": rec.dt, "u": rec.accel_mps2, "plumb": {"y": y}}),
         )?;
-    } else {
+    } else if sol.is_err() && wanted("lsim_seed") {
         eprintln!("export-problems: no seed controller, so no simulation case");
     }
 
+    export_expm(&out, &wanted)
+}
+
+fn export_expm(out: &std::path::Path, wanted: &dyn Fn(&str) -> bool) -> Result<(), String> {
     for &n in &EXPM_SIZES {
+        if !wanted(&format!("expm_n{n}")) {
+            continue;
+        }
         let a = expm_matrix(n, 5.0);
         let e = expm(&a).ok().map(|e| mat_json(&e));
         write(
-            &out,
+            out,
             &format!("expm_n{n}"),
             &json!({"kind": "expm", "name": format!("expm_n{n}"), "a": mat_json(&a), "plumb": {"expm": e}}),
         )?;

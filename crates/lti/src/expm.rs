@@ -1,11 +1,25 @@
 //! The matrix exponential by scaling and squaring.
 //!
-//! N. J. Higham, "The scaling and squaring method for the matrix exponential revisited",
-//! SIAM J. Matrix Anal. Appl. 26(4):1179-1193, 2005, Algorithm 2.3: with `theta_m` the
-//! largest 1-norm for which the degree-m diagonal Pade approximant r_m meets unit roundoff
-//! (Table 2.3), use r_3, r_5, r_7 or r_9 when `||A||_1 <= theta_m`; otherwise scale
-//! `A / 2^s` with `s = ceil(log2(||A||_1 / theta_13))`, apply r_13 (evaluated as in eq. 2.2
-//! with six matrix products) and square s times.
+//! A. H. Al-Mohy, N. J. Higham, "A new scaling and squaring algorithm for the matrix
+//! exponential", SIAM J. Matrix Anal. Appl. 31(3):970-989, 2009, Algorithm 6.1: the degree m of
+//! the diagonal Pade approximant r_m and the scaling 2^-s are chosen from
+//! `d_k = ||A^k||_1^{1/k}` (k = 4, 6, 8, 10) instead of `||A||_1` (Higham 2005, Algorithm 2.3),
+//! which avoids the overscaling, and the loss of accuracy in the squaring phase, that `||A||_1`
+//! causes for strongly non-normal matrices (a stiff closed loop with a badly scaled
+//! controller realisation is one); `ell(A, m)` adds squarings only where the backward-error
+//! bound of `|A|` says they are needed (eq. 5.1 and sec. 5). theta_m are those of Higham,
+//! "The scaling and squaring method for the matrix exponential revisited", SIAM J. Matrix Anal.
+//! Appl. 26(4):1179-1193, 2005, Table 2.3; r_13 is evaluated as in its eq. 2.2 (six products).
+//!
+//! A is not balanced first: on the stiff seed closed loop (benches, `lsim_seed`) balancing
+//! doubled the error against a 60-digit reference (1.2e-8 against 6.5e-9, both at the
+//! problem's own conditioning: a half-ulp perturbation of the data moves the result by 3e-9 to
+//! 8e-9).
+//!
+//! The 1-norms of `A^8` and `A^10` are estimated from matrix-vector products (Hager 1984,
+//! "Condition estimates", SIAM J. Sci. Stat. Comput. 5; Higham 1988, ACM TOMS 14, Algorithm 4.1,
+//! the estimator of LAPACK `dlacon`); `||(|A|)^{2m+1}||_1` is exact from 2m+1 products with the
+//! vector of ones, since the matrix is nonnegative.
 
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef};
@@ -22,6 +36,18 @@ const THETA: [(usize, f64); 5] = [
     (9, 2.097_847_961_257_068e0),
     (13, 5.371_920_351_148_152e0),
 ];
+
+/// `1 / |c_{2m+1}| = (2m)! (2m+1)! / (m!)^2`, the reciprocal of the leading coefficient of the
+/// Pade backward-error series (Al-Mohy and Higham 2009, eq. 5.1), for m = 3, 5, 7, 9, 13.
+fn c_recip(m: usize) -> f64 {
+    match m {
+        3 => 100_800.0,
+        5 => 10_059_033_600.0,
+        7 => 4_487_938_430_976_000.0,
+        9 => 5.914_384_781_877_412e21,
+        _ => 1.132_507_756_060_211_1e35,
+    }
+}
 
 /// Coefficients b_0..b_m of the numerator p_m(x) = sum b_j x^j of the [m/m] Pade
 /// approximant of e^x (the denominator is p_m(-x)); Higham (2005), eq. 2.1.
@@ -75,7 +101,7 @@ fn lincomb(n: usize, terms: &[(f64, MatRef<'_, f64>)]) -> Mat<f64> {
     Mat::from_fn(n, n, |i, j| terms.iter().map(|(c, m)| c * m[(i, j)]).sum())
 }
 
-/// The matrix exponential e^A of a square matrix (Higham 2005, Algorithm 2.3).
+/// The matrix exponential e^A of a square matrix (Al-Mohy and Higham 2009, Algorithm 6.1).
 ///
 /// Errors on a non-square or non-finite A, and when the result overflows.
 pub fn expm(a: MatRef<'_, f64>) -> Result<Mat<f64>, LtiError> {
@@ -86,32 +112,142 @@ pub fn expm(a: MatRef<'_, f64>) -> Result<Mat<f64>, LtiError> {
     if n == 0 {
         return Ok(Mat::zeros(0, 0));
     }
-    let norm = norm1(a);
-    let eye = Mat::<f64>::identity(n, n);
+    expm_al_mohy_higham(a)
+}
 
-    // Low degrees: no scaling needed.
-    for &(m, theta) in &THETA[..4] {
-        if norm <= theta {
-            return pade_low(a, m, &eye);
+/// `||B_1 B_2 ... B_k||_1` estimated from products with vectors (Hager 1984; Higham 1988,
+/// Algorithm 4.1): a lower bound, exact in most cases after two or three sweeps.
+fn normest_product(factors: &[MatRef<'_, f64>]) -> f64 {
+    let n = factors[0].nrows();
+    let apply = |x: &Mat<f64>| {
+        let mut y = x.clone();
+        for f in factors.iter().rev() {
+            y = *f * &y;
+        }
+        y
+    };
+    let apply_t = |x: &Mat<f64>| {
+        let mut y = x.clone();
+        for f in factors {
+            y = f.transpose() * &y;
+        }
+        y
+    };
+    let col_norm1 = |y: &Mat<f64>| (0..n).map(|i| y[(i, 0)].abs()).sum::<f64>();
+    let mut x = Mat::from_fn(n, 1, |_, _| 1.0 / n as f64);
+    let mut y = apply(&x);
+    let mut est = col_norm1(&y);
+    for _ in 0..5 {
+        let xi = Mat::from_fn(n, 1, |i, _| if y[(i, 0)] >= 0.0 { 1.0 } else { -1.0 });
+        let z = apply_t(&xi);
+        let (j, zmax) = (0..n)
+            .map(|i| (i, z[(i, 0)].abs()))
+            .fold((0, -1.0), |b, c| if c.1 > b.1 { c } else { b });
+        let ztx: f64 = (0..n).map(|i| z[(i, 0)] * x[(i, 0)]).sum();
+        if zmax <= ztx {
+            break;
+        }
+        x = Mat::from_fn(n, 1, |i, _| if i == j { 1.0 } else { 0.0 });
+        y = apply(&x);
+        let e = col_norm1(&y);
+        if e <= est {
+            break;
+        }
+        est = e;
+    }
+    // Higham's extra test vector, against the estimator's known worst cases.
+    if n > 1 {
+        let alt = Mat::from_fn(n, 1, |i, _| {
+            let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+            sign * (1.0 + i as f64 / (n - 1) as f64)
+        });
+        est = est.max(2.0 * col_norm1(&apply(&alt)) / (3.0 * n as f64));
+    }
+    est
+}
+
+/// `ell(A, m) = max(ceil(log2(alpha / u) / (2m)), 0)` with
+/// `alpha = |c_{2m+1}| ||(|A|)^{2m+1}||_1 / ||A||_1` (Al-Mohy and Higham 2009, eq. 5.1 and
+/// Algorithm 6.1): the extra squarings the backward-error bound asks for.
+fn ell(a: MatRef<'_, f64>, m: usize) -> i32 {
+    let n = a.nrows();
+    let na = norm1(a);
+    if na == 0.0 {
+        return 0;
+    }
+    // ||B||_1 = max_j (B' 1)_j for nonnegative B = |A|^{2m+1}; the vector is renormalised
+    // every product (log2 of the norm accumulated) so that the power cannot overflow.
+    let mut v = vec![1.0; n];
+    let mut w = vec![0.0; n];
+    let mut log2_norm = 0.0;
+    for _ in 0..2 * m + 1 {
+        for (j, wj) in w.iter_mut().enumerate() {
+            *wj = (0..n).map(|i| a[(i, j)].abs() * v[i]).sum();
+        }
+        let top = w.iter().fold(0.0_f64, |acc, &x| acc.max(x));
+        if top == 0.0 {
+            return 0;
+        }
+        log2_norm += top.log2();
+        for (vi, wi) in v.iter_mut().zip(&w) {
+            *vi = wi / top;
         }
     }
+    // log2(alpha / u), alpha = ||(|A|)^{2m+1}||_1 / (||A||_1 / |c_{2m+1}|), u = 2^-53
+    let log2_alpha_over_u = log2_norm - na.log2() - c_recip(m).log2() + 53.0;
+    (log2_alpha_over_u / (2 * m) as f64).ceil().max(0.0) as i32
+}
+
+/// Algorithm 6.1 of Al-Mohy and Higham (2009) (without its triangular-matrix refinement).
+fn expm_al_mohy_higham(a: MatRef<'_, f64>) -> Result<Mat<f64>, LtiError> {
+    let n = a.nrows();
+    let eye = Mat::<f64>::identity(n, n);
+    let a2 = a * a;
+    let d6_est = normest_product(&[a2.as_ref(), a2.as_ref(), a2.as_ref()]).powf(1.0 / 6.0);
+    let eta1 = normest_product(&[a2.as_ref(), a2.as_ref()])
+        .powf(0.25)
+        .max(d6_est);
+    if eta1 <= THETA[0].1 && ell(a, 3) == 0 {
+        return pade_low(a, 3, &[&eye, &a2]);
+    }
+    let a4 = &a2 * &a2;
+    let d4 = norm1(a4.as_ref()).powf(0.25);
+    let eta2 = d4.max(d6_est);
+    if eta2 <= THETA[1].1 && ell(a, 5) == 0 {
+        return pade_low(a, 5, &[&eye, &a2, &a4]);
+    }
+    let a6 = &a4 * &a2;
+    let d6 = norm1(a6.as_ref()).powf(1.0 / 6.0);
+    let d8 = normest_product(&[a4.as_ref(), a4.as_ref()]).powf(0.125);
+    let eta3 = d6.max(d8);
+    if eta3 <= THETA[2].1 && ell(a, 7) == 0 {
+        return pade_low(a, 7, &[&eye, &a2, &a4, &a6]);
+    }
+    if eta3 <= THETA[3].1 && ell(a, 9) == 0 {
+        let a8 = &a4 * &a4;
+        return pade_low(a, 9, &[&eye, &a2, &a4, &a6, &a8]);
+    }
+    let d10 = normest_product(&[a4.as_ref(), a6.as_ref()]).powf(0.1);
+    let eta5 = eta3.min(d8.max(d10));
 
     // Degree 13 with scaling.
     let theta13 = THETA[4].1;
-    let s = ((norm / theta13).log2().ceil()).max(0.0);
-    if s > 1100.0 {
+    let s0 = (eta5 / theta13).log2().ceil().max(0.0);
+    if s0.is_nan() || s0 > 1100.0 {
         return Err(LtiError::Numerical {
             what: "expm",
-            detail: format!("1-norm {norm:e} too large: e^A overflows"),
+            detail: format!("||A^k||^(1/k) = {eta5:e} too large: e^A overflows"),
         });
     }
-    let s = s as i32;
+    let s0 = s0 as i32;
+    let scaled = Mat::from_fn(n, n, |i, j| a[(i, j)] * 2f64.powi(-s0));
+    let s = s0 + ell(scaled.as_ref(), 13);
     let scale = 2f64.powi(-s);
     let a1 = Mat::from_fn(n, n, |i, j| a[(i, j)] * scale);
+    let a2 = Mat::from_fn(n, n, |i, j| a2[(i, j)] * scale * scale);
+    let a4 = Mat::from_fn(n, n, |i, j| a4[(i, j)] * scale.powi(4));
+    let a6 = Mat::from_fn(n, n, |i, j| a6[(i, j)] * scale.powi(6));
     let b = pade_coefficients(13);
-    let a2 = &a1 * &a1;
-    let a4 = &a2 * &a2;
-    let a6 = &a4 * &a2;
     let u_inner = lincomb(
         n,
         &[
@@ -156,23 +292,17 @@ pub fn expm(a: MatRef<'_, f64>) -> Result<Mat<f64>, LtiError> {
     finish(r)
 }
 
-/// r_m(A) for m in {3, 5, 7, 9} (Higham 2005, eq. 2.1, even/odd splitting).
-fn pade_low(a: MatRef<'_, f64>, m: usize, eye: &Mat<f64>) -> Result<Mat<f64>, LtiError> {
+/// r_m(A) for m in {3, 5, 7, 9} from the even powers I, A^2, ..., A^(m-1) (Higham 2005,
+/// eq. 2.1, even/odd splitting).
+fn pade_low(a: MatRef<'_, f64>, m: usize, even_powers: &[&Mat<f64>]) -> Result<Mat<f64>, LtiError> {
     let n = a.nrows();
     let b = pade_coefficients(m);
-    let a2 = a * a;
-    // Even powers I, A^2, A^4, ... up to A^(m-1).
-    let mut powers = vec![eye.clone(), a2.clone()];
-    while powers.len() < m.div_ceil(2) {
-        let next = powers.last().expect("non-empty") * &a2;
-        powers.push(next);
-    }
-    let odd: Vec<(f64, MatRef<'_, f64>)> = powers
+    let odd: Vec<(f64, MatRef<'_, f64>)> = even_powers
         .iter()
         .enumerate()
         .map(|(k, p)| (b[2 * k + 1], p.as_ref()))
         .collect();
-    let even: Vec<(f64, MatRef<'_, f64>)> = powers
+    let even: Vec<(f64, MatRef<'_, f64>)> = even_powers
         .iter()
         .enumerate()
         .map(|(k, p)| (b[2 * k], p.as_ref()))

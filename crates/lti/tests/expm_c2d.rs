@@ -56,6 +56,41 @@ fn expm_diagonalisable_exact() {
     }
 }
 
+/// Al-Mohy and Higham (2009), sec. 1 and Example 5.1: for the non-normal triangular
+/// `[[l1, b], [0, l2]]` with large b, scaling by `||A||_1` (Higham 2005) overscales and the
+/// squarings lose the small entries. Closed form: `[[e^l1, b (e^l1 - e^l2) / (l1 - l2)],
+/// [0, e^l2]]`. Every entry must be accurate relative to itself.
+#[test]
+fn expm_non_normal_triangular_entrywise() {
+    let mut worst: f64 = 0.0;
+    for &(l1, l2, b) in &[
+        (1.0, -1.0, 1e8),
+        (-0.5, -3.7e4 * 1e-3, 1e9),
+        (-2.0, -40.0, 1e6),
+        (0.25, -8.0, 1e12),
+    ] {
+        let a = Mat::from_fn(2, 2, |i, j| match (i, j) {
+            (0, 0) => l1,
+            (0, 1) => b,
+            (1, 1) => l2,
+            _ => 0.0,
+        });
+        let e = expm(a.as_ref()).unwrap();
+        let exact = [
+            (0, 0, f64::exp(l1)),
+            (0, 1, b * (f64::exp(l1) - f64::exp(l2)) / (l1 - l2)),
+            (1, 1, f64::exp(l2)),
+        ];
+        for (i, j, v) in exact {
+            let rel = (e[(i, j)] - v).abs() / v.abs();
+            worst = worst.max(rel);
+            assert!(rel < 1e-12, "({l1}, {l2}, {b:e}) entry ({i},{j}): rel {rel:e}");
+        }
+        assert_eq!(e[(1, 0)], 0.0);
+    }
+    eprintln!("non-normal triangular: worst entrywise relative error {worst:e}");
+}
+
 #[test]
 fn expm_nilpotent_finite_series() {
     let n = 5;

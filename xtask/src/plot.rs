@@ -1,8 +1,11 @@
 //! SVG figures (plotters): time histories, per-story peak profiles, histograms and Pareto
 //! scatter plots. Every function checks its data for non-finite values before drawing.
 
+use std::ops::Range;
 use std::path::Path;
 
+use plotters::chart::{ChartContext, MeshStyle};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 /// One labelled curve or bar group.
@@ -102,43 +105,84 @@ fn bounds(series: &[Series], include_zero: bool) -> (f64, f64, f64, f64) {
     (x0, x1, y0, y1)
 }
 
-/// Lines y(x) for each series (time histories, sweeps).
-pub fn lines(path: &Path, labels: &Labels, series: &[Series]) -> Result<(), PlotError> {
-    let fig = path.display().to_string();
-    check(&fig, series)?;
-    let (x0, x1, y0, y1) = bounds(series, true);
+/// The plotting area of every figure: f64 axes on an SVG canvas.
+type Chart<'a> = ChartContext<'a, SVGBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+/// The mesh (grid, ticks, axis descriptions) of a [`Chart`], before it is drawn.
+type Mesh<'a, 'b> = MeshStyle<'a, 'b, RangedCoordf64, RangedCoordf64, SVGBackend<'a>>;
+
+/// The set-up every figure shares, in drawing order: a white `SIZE` canvas, the title, 15 px
+/// margins, label areas 45 px (x) and `y_label_area` px (y) wide, axes over the ranges `x`
+/// and `y`, the mesh with the axis descriptions (`mesh` adds the kind's tick options before
+/// it is drawn), then the kind's own series (`series`, which labels them for the legend), and
+/// last the legend in the upper right corner.
+fn figure(
+    path: &Path,
+    fig: &str,
+    labels: &Labels,
+    y_label_area: u32,
+    (x, y): (Range<f64>, Range<f64>),
+    mesh: impl FnOnce(&mut Mesh<'_, '_>),
+    series: impl FnOnce(&mut Chart<'_>) -> Result<(), PlotError>,
+) -> Result<(), PlotError> {
     let root = SVGBackend::new(path, SIZE).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err(&fig))?;
+    root.fill(&WHITE).map_err(draw_err(fig))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(&labels.title, ("sans-serif", 20))
         .margin(15)
         .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(draw_err(&fig))?;
-    chart
-        .configure_mesh()
-        .x_desc(&labels.x)
-        .y_desc(&labels.y)
-        .y_label_formatter(&|v| tick_label(*v))
-        .draw()
-        .map_err(draw_err(&fig))?;
-    for (i, s) in series.iter().enumerate() {
-        let c = color(i);
-        chart
-            .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(1)))
-            .map_err(draw_err(&fig))?
-            .label(&s.label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-    }
+        .y_label_area_size(y_label_area)
+        .build_cartesian_2d(x, y)
+        .map_err(draw_err(fig))?;
+    let mut m = chart.configure_mesh();
+    m.x_desc(&labels.x).y_desc(&labels.y);
+    mesh(&mut m);
+    m.draw().map_err(draw_err(fig))?;
+    series(&mut chart)?;
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .position(SeriesLabelPosition::UpperRight)
         .draw()
-        .map_err(draw_err(&fig))?;
-    root.present().map_err(draw_err(&fig))
+        .map_err(draw_err(fig))?;
+    root.present().map_err(draw_err(fig))
+}
+
+/// [`tick_label`] in the form plotters' label formatters take.
+fn tick(v: &f64) -> String {
+    tick_label(*v)
+}
+
+/// Story numbers (1, 2, ...) at the integer ticks of a [`story_peaks`] axis, nothing between.
+fn story_tick(v: &f64) -> String {
+    if (v - v.round()).abs() < 1e-9 && *v >= 1.0 {
+        format!("{}", v.round() as i64)
+    } else {
+        String::new()
+    }
+}
+
+/// Lines y(x) for each series (time histories, sweeps).
+pub fn lines(path: &Path, labels: &Labels, series: &[Series]) -> Result<(), PlotError> {
+    let fig = path.display().to_string();
+    check(&fig, series)?;
+    let (x0, x1, y0, y1) = bounds(series, true);
+    let mesh = |m: &mut Mesh<'_, '_>| {
+        m.y_label_formatter(&tick);
+    };
+    figure(path, &fig, labels, 80, (x0..x1, y0..y1), mesh, |chart| {
+        for (i, s) in series.iter().enumerate() {
+            let c = color(i);
+            chart
+                .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(1)))
+                .map_err(draw_err(&fig))?
+                .label(&s.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
+        }
+        Ok(())
+    })
 }
 
 /// Grouped bars: one group per story (x = story number 1..n), one bar per series.
@@ -150,52 +194,29 @@ pub fn story_peaks(path: &Path, labels: &Labels, series: &[Series]) -> Result<()
         .flat_map(|s| s.points.iter().map(|p| p.0))
         .fold(1.0_f64, f64::max);
     let (_, _, _, y1) = bounds(series, true);
-    let root = SVGBackend::new(path, SIZE).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err(&fig))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(&labels.title, ("sans-serif", 20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d(0.5..nstories + 0.5, 0.0..y1)
-        .map_err(draw_err(&fig))?;
-    chart
-        .configure_mesh()
-        .x_desc(&labels.x)
-        .y_desc(&labels.y)
-        .x_labels(nstories as usize + 1)
-        .x_label_formatter(&|v| {
-            if (v - v.round()).abs() < 1e-9 && *v >= 1.0 {
-                format!("{}", v.round() as i64)
-            } else {
-                String::new()
-            }
-        })
-        .y_label_formatter(&|v| tick_label(*v))
-        .disable_x_mesh()
-        .draw()
-        .map_err(draw_err(&fig))?;
-    let k = series.len().max(1) as f64;
-    let width = 0.8 / k;
-    for (i, s) in series.iter().enumerate() {
-        let c = color(i);
-        let off = -0.4 + width * i as f64;
-        chart
-            .draw_series(s.points.iter().map(|&(x, y)| {
-                Rectangle::new([(x + off, 0.0), (x + off + width * 0.95, y)], c.filled())
-            }))
-            .map_err(draw_err(&fig))?
-            .label(&s.label)
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.filled()));
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(draw_err(&fig))?;
-    root.present().map_err(draw_err(&fig))
+    let mesh = |m: &mut Mesh<'_, '_>| {
+        m.x_labels(nstories as usize + 1)
+            .x_label_formatter(&story_tick)
+            .y_label_formatter(&tick)
+            .disable_x_mesh();
+    };
+    let x = 0.5..nstories + 0.5;
+    figure(path, &fig, labels, 80, (x, 0.0..y1), mesh, |chart| {
+        let k = series.len().max(1) as f64;
+        let width = 0.8 / k;
+        for (i, s) in series.iter().enumerate() {
+            let c = color(i);
+            let off = -0.4 + width * i as f64;
+            chart
+                .draw_series(s.points.iter().map(|&(x, y)| {
+                    Rectangle::new([(x + off, 0.0), (x + off + width * 0.95, y)], c.filled())
+                }))
+                .map_err(draw_err(&fig))?
+                .label(&s.label)
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.filled()));
+        }
+        Ok(())
+    })
 }
 
 /// Overlaid histograms of samples (one per series, y values ignored; x are the samples).
@@ -227,43 +248,33 @@ pub fn histogram(
         })
         .collect();
     let ymax = counts.iter().flatten().copied().max().unwrap_or(1).max(1) as f64;
-    let root = SVGBackend::new(path, SIZE).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err(&fig))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(&labels.title, ("sans-serif", 20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(lo..hi, 0.0..ymax * 1.08)
-        .map_err(draw_err(&fig))?;
-    chart
-        .configure_mesh()
-        .x_desc(&labels.x)
-        .y_desc(&labels.y)
-        .x_label_formatter(&|v| tick_label(*v))
-        .draw()
-        .map_err(draw_err(&fig))?;
-    for (i, (s, c)) in series.iter().zip(&counts).enumerate() {
-        let col = color(i);
-        chart
-            .draw_series(c.iter().enumerate().filter(|(_, n)| **n > 0).map(|(b, n)| {
-                let x = lo + w * b as f64;
-                Rectangle::new([(x, 0.0), (x + w, *n as f64)], col.mix(0.45).filled())
-            }))
-            .map_err(draw_err(&fig))?
-            .label(&s.label)
-            .legend(move |(x, y)| {
-                Rectangle::new([(x, y - 5), (x + 15, y + 5)], col.mix(0.6).filled())
-            });
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(draw_err(&fig))?;
-    root.present().map_err(draw_err(&fig))
+    let mesh = |m: &mut Mesh<'_, '_>| {
+        m.x_label_formatter(&tick);
+    };
+    figure(
+        path,
+        &fig,
+        labels,
+        60,
+        (lo..hi, 0.0..ymax * 1.08),
+        mesh,
+        |chart| {
+            for (i, (s, c)) in series.iter().zip(&counts).enumerate() {
+                let col = color(i);
+                chart
+                    .draw_series(c.iter().enumerate().filter(|(_, n)| **n > 0).map(|(b, n)| {
+                        let x = lo + w * b as f64;
+                        Rectangle::new([(x, 0.0), (x + w, *n as f64)], col.mix(0.45).filled())
+                    }))
+                    .map_err(draw_err(&fig))?
+                    .label(&s.label)
+                    .legend(move |(x, y)| {
+                        Rectangle::new([(x, y - 5), (x + 15, y + 5)], col.mix(0.6).filled())
+                    });
+            }
+            Ok(())
+        },
+    )
 }
 
 /// Scatter points joined by lines, one series per design family (Pareto fronts).
@@ -271,44 +282,25 @@ pub fn pareto(path: &Path, labels: &Labels, series: &[Series]) -> Result<(), Plo
     let fig = path.display().to_string();
     check(&fig, series)?;
     let (x0, x1, y0, y1) = bounds(series, false);
-    let root = SVGBackend::new(path, SIZE).into_drawing_area();
-    root.fill(&WHITE).map_err(draw_err(&fig))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(&labels.title, ("sans-serif", 20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(draw_err(&fig))?;
-    chart
-        .configure_mesh()
-        .x_desc(&labels.x)
-        .y_desc(&labels.y)
-        .x_label_formatter(&|v| tick_label(*v))
-        .y_label_formatter(&|v| tick_label(*v))
-        .draw()
-        .map_err(draw_err(&fig))?;
-    for (i, s) in series.iter().enumerate() {
-        let c = color(i);
-        let mut pts = s.points.clone();
-        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(1)))
-            .map_err(draw_err(&fig))?;
-        chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled())))
-            .map_err(draw_err(&fig))?
-            .label(&s.label)
-            .legend(move |(x, y)| Circle::new((x + 8, y), 4, c.filled()));
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(draw_err(&fig))?;
-    root.present().map_err(draw_err(&fig))
+    let mesh = |m: &mut Mesh<'_, '_>| {
+        m.x_label_formatter(&tick).y_label_formatter(&tick);
+    };
+    figure(path, &fig, labels, 80, (x0..x1, y0..y1), mesh, |chart| {
+        for (i, s) in series.iter().enumerate() {
+            let c = color(i);
+            let mut pts = s.points.clone();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(1)))
+                .map_err(draw_err(&fig))?;
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled())))
+                .map_err(draw_err(&fig))?
+                .label(&s.label)
+                .legend(move |(x, y)| Circle::new((x + 8, y), 4, c.filled()));
+        }
+        Ok(())
+    })
 }
 
 /// An axis tick label a reader can take in at a glance: plain decimals for moderate magnitudes

@@ -59,6 +59,33 @@ pub(crate) fn loop_inverse(dk: &Mat<f64>, d22: &Mat<f64>) -> Result<Mat<f64>, Si
     Ok(l.full_piv_lu().inverse())
 }
 
+/// The excitation's w samples (one `Vec` per w channel) cut to `window` (the whole record for
+/// `None`), with the indices `(k0, k1)` of the first and last sample kept.
+pub(crate) fn windowed_w(
+    lp: &Loop,
+    excitation: &Excitation,
+    window: Option<(f64, f64)>,
+) -> Result<(Vec<Vec<f64>>, usize, usize), SimError> {
+    let w = lp.w_samples(excitation)?;
+    let (k0, k1) = window_samples(window, excitation.dt, excitation.nsamples())?;
+    Ok((w.iter().map(|c| c[k0..=k1].to_vec()).collect(), k0, k1))
+}
+
+/// The loop's initial state `[x; xk]` from the plant's `x` (`nx` entries, checked), the
+/// controller states zero; `None` (zero state) stays `None`.
+pub(crate) fn loop_x0(lp: &Loop, x: Option<&[f64]>) -> Result<Option<Vec<f64>>, SimError> {
+    let Some(x) = x else { return Ok(None) };
+    if x.len() != lp.nx() {
+        return Err(SimError::InitialState {
+            expected: lp.nx(),
+            detail: format!("{} entries given for the plant state", x.len()),
+        });
+    }
+    let mut full = x.to_vec();
+    full.resize(lp.nx() + lp.nk(), 0.0);
+    Ok(Some(full))
+}
+
 /// Options of [`ClosedLoop::simulate`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClosedLoopOptions {
@@ -280,14 +307,10 @@ impl ClosedLoop {
         excitation: &Excitation,
         opts: &ClosedLoopOptions,
     ) -> Result<Histories, SimError> {
-        let w = self.lp.w_samples(excitation)?;
+        let (w, k0, _) = windowed_w(&self.lp, excitation, opts.window)?;
         let dt = excitation.dt;
-        let (k0, k1) = window_samples(opts.window, dt, excitation.nsamples())?;
         let factor = opts.refine.max(1);
-        let w: Vec<Vec<f64>> = w
-            .iter()
-            .map(|c| resample_linear(&c[k0..=k1], factor))
-            .collect();
+        let w: Vec<Vec<f64>> = w.iter().map(|c| resample_linear(c, factor)).collect();
         let dt_run = dt / factor as f64;
         let (np, nu, ny, nz) = self.output_counts();
         let mut rows: Vec<usize> = (0..np + nu).collect();
@@ -297,20 +320,7 @@ impl ClosedLoop {
         if opts.record_regulated {
             rows.extend(np + nu + ny..np + nu + ny + nz);
         }
-        let x0 = match &opts.x0 {
-            None => None,
-            Some(x) => {
-                if x.len() != self.lp.nx() {
-                    return Err(SimError::InitialState {
-                        expected: self.lp.nx(),
-                        detail: format!("{} entries given for the plant state", x.len()),
-                    });
-                }
-                let mut full = x.clone();
-                full.resize(self.lp.nx() + self.lp.nk(), 0.0);
-                Some(full)
-            }
-        };
+        let x0 = loop_x0(&self.lp, opts.x0.as_deref())?;
         let plan = LsimPlan::new(
             &self.system,
             dt_run,

@@ -25,6 +25,7 @@ mod inputs;
 mod interconnect;
 mod linear_rhs;
 mod lsim;
+mod matvec;
 mod nonlinear;
 mod ode;
 

@@ -16,7 +16,10 @@
 //! ```
 //!
 //! with `r = Cr x + Dr u` the recorded signals (all states: `Cr = I, Dr = 0`; outputs: rows of
-//! C and D). The matrix is stored once, column-major and contiguous; the loop allocates nothing.
+//! C and D). The matrix is stored once, column-major and contiguous. The run goes in blocks of
+//! samples through one small buffer: the state recursion (the only sequential part) is a
+//! matrix-vector product per step, and each block's recorded signals are one matrix-matrix
+//! product; nothing is allocated in the loop besides the output histories.
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
@@ -68,14 +71,15 @@ impl Default for Divergence {
     }
 }
 
-/// The dense kernel of the step loop.
+/// The dense kernel of the step loop's state recursion.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Kernel {
-    /// Hand-written column-axpy loops on contiguous storage.
-    Loops,
-    /// faer's `matmul` into preallocated buffers: measured faster for 20 states, 10 inputs,
-    /// 30 recorded signals (benches/lsim.rs: 10.5 ms against 17.4 ms for 5372 steps).
+    /// Hand-written register-blocked matrix-vector product (AVX2 + FMA where the processor
+    /// has them, chosen at run time): measured faster at step-loop sizes (crates/sim/benches/
+    /// lsim.rs, 20 states, 10 inputs, 5372 steps: 1.61 ms against 1.80 ms, machine under load).
     #[default]
+    Loops,
+    /// faer's `matmul` per step (the general routine; kept as a cross-check).
     Faer,
 }
 
@@ -451,53 +455,99 @@ impl LsimPlan {
             }
         }
 
+        // The run goes in blocks of BLOCK samples through a small buffer
+        // V = [v_0 v_1 ... v_len], v_c = [xi[k0 + c]; u[k0 + c]], (n + m) x (BLOCK + 1)
+        // column-major: the recursion writes xi[k+1] = S_top v_k into the next column, then
+        // the block's recorded signals come from one product Y' = V' S_out', and the last
+        // column starts the next block. The buffers stay in cache and are allocated once.
+        const BLOCK: usize = 256;
+        let nm = n + m;
         let nr = n + r;
-        let mut v = vec![0.0; n + m];
-        let mut out = vec![0.0; nr];
-        let mut signals: Vec<Vec<f64>> = (0..r).map(|_| vec![0.0; nsamp]).collect();
-        v[..n].copy_from_slice(&xi);
-        let step_ref = MatRef::from_column_major_slice(&self.step, nr, n + m);
-        for k in 0..nsamp {
+        let step_ref = MatRef::from_column_major_slice(&self.step, nr, nm);
+        let s_top = step_ref.subrows(0, n);
+        let s_out = step_ref.subrows(n, r);
+        let s_top_buf: Vec<f64> = (0..nm)
+            .flat_map(|j| self.step[j * nr..j * nr + n].iter().copied())
+            .collect();
+        let mut vblk = vec![0.0; nm * (BLOCK + 1)];
+        let mut yblk = vec![0.0; (BLOCK + 1) * r];
+        let mut signals: Vec<Vec<f64>> = (0..r).map(|_| Vec::with_capacity(nsamp)).collect();
+        vblk[..n].copy_from_slice(&xi);
+        for j in 0..m {
+            vblk[n + j] = u[j].as_ref()[0];
+        }
+        let mut k0 = 0;
+        loop {
+            let len = (nsamp - 1 - k0).min(BLOCK);
             for j in 0..m {
-                v[n + j] = u[j].as_ref()[k];
+                let uj = &u[j].as_ref()[k0 + 1..=k0 + len];
+                for (col, &x) in vblk[nm..].chunks_exact_mut(nm).zip(uj) {
+                    col[n + j] = x;
+                }
             }
-            match kernel {
-                Kernel::Loops => {
-                    out.fill(0.0);
-                    for (j, &vj) in v.iter().enumerate() {
-                        let col = &self.step[j * nr..(j + 1) * nr];
-                        for (o, c) in out.iter_mut().zip(col) {
-                            *o += c * vj;
-                        }
+            for c in 0..len {
+                let (done, rest) = vblk.split_at_mut((c + 1) * nm);
+                let v = &done[c * nm..];
+                let next = &mut rest[..n];
+                match kernel {
+                    Kernel::Loops => crate::matvec::matvec(next, &s_top_buf, v),
+                    Kernel::Faer => {
+                        let dst = MatMut::from_column_major_slice_mut(next, n, 1);
+                        let rhs = MatRef::from_column_major_slice(v, nm, 1);
+                        matmul(dst, Accum::Replace, s_top, rhs, 1.0, Par::Seq);
                     }
                 }
-                Kernel::Faer => {
-                    let dst = MatMut::from_column_major_slice_mut(&mut out, nr, 1);
-                    let rhs = MatRef::from_column_major_slice(&v, n + m, 1);
-                    matmul(dst, Accum::Replace, step_ref, rhs, 1.0, Par::Seq);
-                }
             }
-            for (s, &o) in signals.iter_mut().zip(&out[n..]) {
-                s[k] = o;
-            }
-            if k + 1 < nsamp {
-                let norm = out[..n].iter().fold(0.0_f64, |a, x| {
+            // Divergence, checked once per block (branch-free scan, then the first offender).
+            let exceeds = |x: &f64| !(x.abs() <= bound);
+            let any = (1..=len).fold(false, |acc, c| {
+                acc | vblk[c * nm..c * nm + n]
+                    .iter()
+                    .fold(false, |a, x| a | exceeds(x))
+            });
+            if any {
+                let c = (1..=len)
+                    .find(|&c| vblk[c * nm..c * nm + n].iter().any(exceeds))
+                    .unwrap_or(len);
+                let norm = vblk[c * nm..c * nm + n].iter().fold(0.0_f64, |a, x| {
                     if x.is_nan() {
                         f64::INFINITY
                     } else {
                         a.max(x.abs())
                     }
                 });
-                if !(norm <= bound) {
-                    return Err(SimError::Diverged {
-                        time: (k + 1) as f64 * self.dt,
-                        norm,
-                        bound,
-                    });
-                }
-                v[..n].copy_from_slice(&out[..n]);
+                return Err(SimError::Diverged {
+                    time: (k0 + c) as f64 * self.dt,
+                    norm,
+                    bound,
+                });
             }
+            // Recorded samples k0 .. k0 + len - 1 (and the last one in the last block).
+            let last = k0 + len == nsamp - 1;
+            let cols = if last { len + 1 } else { len };
+            if r > 0 && cols > 0 {
+                let vmat = MatRef::from_column_major_slice(&vblk[..nm * cols], nm, cols);
+                let dst = MatMut::from_column_major_slice_mut(&mut yblk[..cols * r], cols, r);
+                matmul(
+                    dst,
+                    Accum::Replace,
+                    vmat.transpose(),
+                    s_out.transpose(),
+                    1.0,
+                    Par::Seq,
+                );
+                for (sig, y) in signals.iter_mut().zip(yblk.chunks_exact(cols)) {
+                    sig.extend_from_slice(y);
+                }
+            }
+            // the block's last column (the final state in the last block) starts the next one
+            vblk.copy_within(len * nm..(len + 1) * nm, 0);
+            if last {
+                break;
+            }
+            k0 += len;
         }
+        let v = &vblk[..nm];
         // x[N-1] = xi[N-1] + Gamma1 u[N-1].
         let mut final_state = v[..n].to_vec();
         for j in 0..m {

@@ -22,10 +22,9 @@
 use faer::Mat;
 use plumb_lti::StateSpace;
 
-use crate::closed_loop::{loop_inverse, mul};
+use crate::closed_loop::{loop_inverse, loop_x0, mul, windowed_w};
 use crate::inputs::{resample_linear, SampledInputs};
 use crate::interconnect::{Excitation, Loop};
-use crate::lsim::window_samples;
 use crate::ode::{dopri45, Dopri45Options, OdeStats, Rhs};
 use crate::{Histories, SimError};
 
@@ -197,11 +196,9 @@ impl NonlinearClosedLoop {
         excitation: &Excitation,
         opts: &NonlinearOptions,
     ) -> Result<NonlinearRun, SimError> {
-        let w = self.lp.w_samples(excitation)?;
+        let (w_win, k0, k1) = windowed_w(&self.lp, excitation, opts.window)?;
         let dt = excitation.dt;
-        let (k0, k1) = window_samples(opts.window, dt, excitation.nsamples())?;
         let factor = opts.refine.max(1);
-        let w_win: Vec<Vec<f64>> = w.iter().map(|c| c[k0..=k1].to_vec()).collect();
         let t0 = k0 as f64 * dt;
         let inputs = SampledInputs::new(&w_win, dt, t0)?;
         let n_out = (k1 - k0) * factor + 1;
@@ -211,16 +208,7 @@ impl NonlinearClosedLoop {
         let w_out: Vec<Vec<f64>> = w_win.iter().map(|c| resample_linear(c, factor)).collect();
 
         let (nx, nk, nu) = (self.lp.nx(), self.lp.nk(), self.lp.p.nu());
-        let mut x0 = vec![0.0; nx + nk];
-        if let Some(x) = &opts.x0 {
-            if x.len() != nx {
-                return Err(SimError::InitialState {
-                    expected: nx,
-                    detail: format!("{} entries given for the plant state", x.len()),
-                });
-            }
-            x0[..nx].copy_from_slice(x);
-        }
+        let x0 = loop_x0(&self.lp, opts.x0.as_deref())?.unwrap_or_else(|| vec![0.0; nx + nk]);
         let bound = match opts.divergence_bound {
             Some(b) => b,
             None => {

@@ -132,6 +132,16 @@ fn default_bound(x0: &[f64], bound: Option<f64>) -> f64 {
     bound.unwrap_or_else(|| 1e10 * inf_norm(x0).max(1.0))
 }
 
+/// The divergence test after every accepted step: `|x|_inf <= bound` at `time`, else
+/// [`SimError::Diverged`] (a NaN state fails it, see [`inf_norm`]).
+fn check_divergence(x: &[f64], time: f64, bound: f64) -> Result<(), SimError> {
+    let norm = inf_norm(x);
+    if !(norm <= bound) {
+        return Err(SimError::Diverged { time, norm, bound });
+    }
+    Ok(())
+}
+
 /// Classical RK4 with `substeps` equal steps between consecutive output times `t_out`.
 /// `observe(rhs, k, t_out[k], x)` is called at every output time, `k = 0` first with `x0`.
 /// Errors: bad times or `x0`, or divergence (`|x|_inf > divergence_bound`, default
@@ -190,14 +200,7 @@ where
             }
             stats.evaluations += 4;
             stats.accepted += 1;
-            let norm = inf_norm(&x);
-            if !(norm <= bound) {
-                return Err(SimError::Diverged {
-                    time: t + h,
-                    norm,
-                    bound,
-                });
-            }
+            check_divergence(&x, t + h, bound)?;
         }
         observe(rhs, k + 1, w[1], &x);
     }
@@ -436,15 +439,7 @@ where
             fac_old = err.max(1e-4);
             stats.accepted += 1;
             last_rejected = false;
-
-            let norm = inf_norm(&x1);
-            if !(norm <= bound) {
-                return Err(SimError::Diverged {
-                    time: t_new,
-                    norm,
-                    bound,
-                });
-            }
+            check_divergence(&x1, t_new, bound)?;
 
             // Dense output coefficients, then the output times inside (t, t_new].
             if next_out < t_out.len() && t_out[next_out] < t_new {

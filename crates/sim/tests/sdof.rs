@@ -327,3 +327,81 @@ fn both_kernels_agree() {
         }
     }
 }
+
+/// The step loop runs in blocks of samples; across every block boundary (and for runs of one
+/// and two samples) it must reproduce the plain FOH recursion
+/// `x[k+1] = Phi x[k] + Gamma0 u[k] + Gamma1 u[k+1]`, `y[k] = C x[k] + D u[k]` on plumb-lti's
+/// discrete matrices, states, outputs and final state alike, with both kernels.
+#[test]
+fn block_boundaries_reproduce_the_plain_recursion() {
+    use faer::Mat;
+    use plumb_sim::{Divergence, Kernel, LsimPlan};
+    let base = sdof();
+    // two inputs: the second drives the velocity row, D nonzero
+    let sys = plumb_lti::ss(
+        base.a.clone(),
+        Mat::from_fn(2, 2, |i, j| {
+            if j == 0 {
+                base.b[(i, 0)]
+            } else {
+                0.3 * i as f64
+            }
+        }),
+        base.c.clone(),
+        Mat::from_fn(base.noutputs(), 2, |i, j| 0.1 * (i + 2 * j) as f64),
+    )
+    .unwrap();
+    let dt = 0.02;
+    let foh = sys.c2d_foh(dt).unwrap();
+    for nsamp in [1usize, 2, 255, 256, 257, 258, 513, 700] {
+        let u: Vec<Vec<f64>> = (0..2)
+            .map(|j| {
+                (0..nsamp)
+                    .map(|k| ((1.0 + j as f64) * 0.37 * k as f64).sin())
+                    .collect()
+            })
+            .collect();
+        let x0 = [0.05, -0.2];
+        let mut x = x0.to_vec();
+        let mut want: Vec<Vec<f64>> = vec![Vec::new(); 2 + sys.noutputs()];
+        for k in 0..nsamp {
+            for i in 0..2 {
+                want[i].push(x[i]);
+            }
+            for o in 0..sys.noutputs() {
+                let y = (0..2).map(|i| sys.c[(o, i)] * x[i]).sum::<f64>()
+                    + (0..2).map(|j| sys.d[(o, j)] * u[j][k]).sum::<f64>();
+                want[2 + o].push(y);
+            }
+            if k + 1 < nsamp {
+                x = (0..2)
+                    .map(|i| {
+                        (0..2).map(|l| foh.phi[(i, l)] * x[l]).sum::<f64>()
+                            + (0..2)
+                                .map(|j| {
+                                    foh.gamma0[(i, j)] * u[j][k] + foh.gamma1[(i, j)] * u[j][k + 1]
+                                })
+                                .sum::<f64>()
+                    })
+                    .collect();
+            }
+        }
+        let plan = LsimPlan::new(&sys, dt, Hold::Foh, &Record::StatesAndOutputs).unwrap();
+        for kernel in [Kernel::Loops, Kernel::Faer] {
+            let h = plan
+                .run(&u, Some(&x0), Divergence::default(), kernel)
+                .unwrap();
+            assert_eq!(h.t.len(), nsamp);
+            for (got, w) in h.signals.iter().zip(&want) {
+                assert_eq!(got.len(), nsamp);
+                let scale = peak(w).max(1e-300);
+                for (a, b) in got.iter().zip(w) {
+                    assert!((a - b).abs() <= 1e-12 * scale, "N {nsamp}: {a} vs {b}");
+                }
+            }
+            for i in 0..2 {
+                assert!((h.final_state[i] - x[i]).abs() <= 1e-12 * (1.0 + x[i].abs()));
+            }
+        }
+    }
+}

@@ -1,30 +1,42 @@
 //! FOH simulation of the seed closed loop (plant + plumb's hinfsyn controller, ground
-//! acceleration -> z) over the El Centro record (5372 samples at 0.01 s), discretisation included.
+//! acceleration -> z) over the El Centro record (5372 samples at 0.01 s), discretisation
+//! included: with the controller at gamma_opt (the benchmark of the peer comparison) and
+//! rebuilt at 1.2 gamma_opt (a well-conditioned loop, same sizes).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use plumb_benches::cases::{seed_closed_loop, simulate, synthesise};
+use plumb_benches::cases::{seed_closed_loop, simulate};
 use plumb_benches::record::el_centro;
 use plumb_benches::seed::seed_plant;
+use plumb_synthesis::{hinfsyn, HinfOptions};
 
 mod common;
 
 fn bench_lsim(c: &mut Criterion) {
-    let setup = || -> Result<_, String> {
-        let pl = seed_plant()?;
-        let k = synthesise(&pl)?.controller;
-        let cl = seed_closed_loop(&pl, &k)?;
-        let rec = el_centro()?;
-        simulate(&cl, &rec)?;
-        Ok((cl, rec))
-    };
-    let (cl, rec) = match setup() {
-        Ok(v) => v,
-        Err(e) => return eprintln!("lsim_foh/seed_el_centro: setup failed ({e}); not timed"),
-    };
     let mut group = c.benchmark_group("lsim_foh");
-    group.bench_function("seed_el_centro", |b| {
-        b.iter(|| simulate(&cl, &rec).map(|h| h.t.len()))
-    });
+    for (id, backoff) in [("seed_el_centro", 1.0), ("seed_backoff_el_centro", 1.2)] {
+        let setup = || -> Result<_, String> {
+            let pl = seed_plant()?;
+            let opts = HinfOptions {
+                backoff,
+                ..HinfOptions::default()
+            };
+            let k = hinfsyn(&pl.p, pl.nmeas, pl.ncon, &opts)
+                .map_err(|e| e.to_string())?
+                .controller;
+            let cl = seed_closed_loop(&pl, &k)?;
+            let rec = el_centro()?;
+            simulate(&cl, &rec)?;
+            Ok((cl, rec))
+        };
+        let (cl, rec) = match setup() {
+            Ok(v) => v,
+            Err(e) => {
+                eprintln!("lsim_foh/{id}: setup failed ({e}); not timed");
+                continue;
+            }
+        };
+        group.bench_function(id, |b| b.iter(|| simulate(&cl, &rec).map(|h| h.t.len())));
+    }
     group.finish();
 }
 

@@ -5,7 +5,8 @@ matrices to the criterion benches), and judges every side's accuracy with the sa
 
   CARE   scipy.linalg.solve_continuous_are, SLICOT SB02MD       residual (scale-free, below)
   H-inf  SLICOT SB10AD (slycot), python-control hinfsyn         achieved closed-loop norm
-  lsim   scipy.signal.lsim (linear interpolation = FOH)          max trajectory deviation
+  lsim   scipy.signal.lsim (linear interpolation = FOH)          max trajectory deviation, and
+         each side's error against a 60-digit reference (mpmath)
   expm   scipy.linalg.expm                                       relative difference
 
 CARE residual: ||A'X + XA - XGX + Q||_F / (||Q||_F + 2 ||A'X||_F + ||XGX||_F), for every side.
@@ -27,7 +28,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 VENV = HERE / ".venv"
-PACKAGES = ["numpy", "scipy", "slycot", "control"]
+PACKAGES = ["numpy", "scipy", "slycot", "control", "mpmath"]
 SB10AD_GAMMA0 = 1e6
 LONG_CALL_S = 1.0
 
@@ -49,9 +50,13 @@ def ensure_venv():
                 f"{VENV}. slycot needs a manylinux wheel for this Python/platform (or a "
                 "Fortran toolchain to build it). Remove the .venv and retry once fixed."
             )
-    r = subprocess.run([str(py), "-c", "import numpy, scipy, slycot, control"])
-    if r.returncode != 0:
-        sys.exit(f"compare.py: {VENV} exists but cannot import numpy/scipy/slycot/control; delete it and retry")
+    check = [str(py), "-c", "import " + ", ".join(PACKAGES)]
+    if subprocess.run(check, stderr=subprocess.DEVNULL).returncode != 0:
+        # an older venv may lack a package added since: install what is missing once
+        print(f"compare.py: installing {' '.join(PACKAGES)} into {VENV}", file=sys.stderr)
+        subprocess.run([str(py), "-m", "pip", "install", "--quiet", *PACKAGES])
+    if subprocess.run(check).returncode != 0:
+        sys.exit(f"compare.py: {VENV} exists but cannot import {', '.join(PACKAGES)}; delete it and retry")
     os.execv(str(py), [str(py), __file__, *sys.argv[1:]])
 
 
@@ -63,6 +68,7 @@ import scipy.linalg as sla  # noqa: E402
 import scipy.signal as ssig  # noqa: E402
 import slycot  # noqa: E402
 import control  # noqa: E402
+import mpmath  # noqa: E402
 
 
 PEER_CACHE = {}
@@ -263,6 +269,37 @@ def run_hinf(prob, medians, quick):
     return case
 
 
+def foh_matrices(a, b, dt, digits=None):
+    """FOH (triangle-hold) discretisation from the block exponential
+    exp([[A dt, B dt, 0], [0, 0, I], [0, 0, 0]]) = [[Phi, G1, G2], [0, I, I], [0, 0, I]],
+    x[k+1] = Phi x[k] + (G1 - G2) u[k] + G2 u[k+1]; in `digits`-digit arithmetic (mpmath)
+    when given, else scipy.linalg.expm."""
+    n, m = a.shape[0], b.shape[1]
+    big = np.zeros((n + 2 * m, n + 2 * m))
+    big[:n, :n] = a * dt
+    big[:n, n:n + m] = b * dt
+    big[n:n + m, n + m:] = np.eye(m)
+    if digits:
+        with mpmath.workdps(digits):
+            e = np.array(mpmath.expm(mpmath.matrix(big.tolist())).tolist(), dtype=float)
+    else:
+        e = sla.expm(big)
+    phi, g1, g2 = e[:n, :n], e[:n, n:n + m], e[:n, n + m:]
+    return phi, g1 - g2, g2
+
+
+def foh_run(phi, g0, g1, c, d, u):
+    """The FOH recursion in double precision (its own rounding is ~1e-14 here)."""
+    steps = u.shape[0]
+    x = np.zeros(phi.shape[0])
+    y = np.zeros((steps, c.shape[0]))
+    for k in range(steps):
+        y[k] = c @ x + d @ u[k]
+        if k + 1 < steps:
+            x = phi @ x + g0 @ u[k] + g1 @ u[k + 1]
+    return y
+
+
 def run_lsim(prob, medians, quick):
     sysm = prob["system"]
     a, b, c, d = (arr(sysm[k]) for k in "abcd")
@@ -270,7 +307,7 @@ def run_lsim(prob, medians, quick):
     dt = prob["dt"]
     t = dt * np.arange(len(u))
     case = {"case": prob["name"], "kind": "lsim", "n": a.shape[0], "steps": len(u), "plumb": {}, "peers": {}}
-    med = medians.get("lsim_foh/seed_el_centro")
+    med = medians.get(prob.get("bench_id", "lsim_foh/seed_el_centro"))
     y_pl = arr(prob["plumb"]["y"]) if prob.get("plumb", {}).get("y") is not None else None
     fn = lambda: ssig.lsim((a, b, c, d), u, t, interp=True)  # noqa: E731
     _, y_sc, _ = fn()
@@ -278,17 +315,31 @@ def run_lsim(prob, medians, quick):
     y_sc = np.asarray(y_sc).reshape(len(u), -1)
     peak = np.max(np.abs(y_sc), axis=0)
     peak[peak == 0] = 1.0
+
+    def dev(y1, y2):
+        return float(np.max(np.max(np.abs(y1 - y2), axis=0) / peak))
+
+    # Reference: the exact FOH matrices in 60-digit arithmetic, then the recursion.
+    u2 = u.reshape(len(u), -1)
+    y_ref = foh_run(*foh_matrices(a, b, dt, digits=60), c, d, u2)
+    # The problem's own conditioning: the same reference on A and B with every entry
+    # perturbed by half an ulp (the rounding of the data when it was stored).
+    rng = np.random.default_rng(1)
+    a_p = a * (1 + 2.0**-53 * rng.choice([-1.0, 1.0], size=a.shape))
+    b_p = b * (1 + 2.0**-53 * rng.choice([-1.0, 1.0], size=b.shape))
+    data_cond = dev(foh_run(*foh_matrices(a_p, b_p, dt, digits=60), c, d, u2), y_ref)
+
     e_pl = {"median_s": med * 1e-9 if med is not None else None}
     if y_pl is not None:
         if y_pl.shape != y_sc.shape:
             y_pl = y_pl.T
-        dev = float(np.max(np.max(np.abs(y_pl - y_sc), axis=0) / peak))
-        e_pl["max_rel_deviation_vs_scipy"] = dev
+        e_pl["max_rel_deviation_vs_scipy"] = dev(y_pl, y_sc)
+        e_pl["max_rel_error_vs_reference"] = dev(y_pl, y_ref)
     case["plumb"]["lsim_foh"] = e_pl
+    case["data_conditioning"] = data_cond
     case["peers"]["scipy.signal.lsim"] = {"median_s": cached["median_s"] if cached else median_time(fn, quick),
-                                          "max_rel_deviation_vs_plumb": e_pl.get("max_rel_deviation_vs_scipy")}
-    # A second, independent reference: scipy's own discretisation (cont2discrete 'foh') at
-    # double the work is not needed; the closed-form FOH recursion is the same method.
+                                          "max_rel_deviation_vs_plumb": e_pl.get("max_rel_deviation_vs_scipy"),
+                                          "max_rel_error_vs_reference": dev(y_sc, y_ref)}
     return case
 
 
@@ -384,14 +435,24 @@ def write_report(cases, out_dir, meta):
                       f"achieved norm = {fmt_x(pl.get('reported_achieved_norm'))} (its own Bruinsma-Steinbuch); "
                       f"recomputed here: {fmt_x(pl.get('hinf_norm_ab13dd'))} (AB13DD)."]
         lines.append("")
-    for c in (c for c in cases if c["kind"] == "lsim"):
-        p, s = c["plumb"]["lsim_foh"], c["peers"]["scipy.signal.lsim"]
-        lines += [f"## FOH simulation, {c['case']} ({c['n']} states, {c['steps']} steps)", "",
-                  "| plumb lsim (FOH) | scipy.signal.lsim (interp=True) | ratio | max |y_plumb - y_scipy| / peak |",
-                  "|---|---|---|---|",
-                  f"| {fmt_t(p.get('median_s'))} | {fmt_t(s.get('median_s'))} | "
-                  f"{fmt_x(ratio(s.get('median_s'), p.get('median_s')))} | {fmt_x(p.get('max_rel_deviation_vs_scipy'))} |",
-                  ""]
+    sims = [c for c in cases if c["kind"] == "lsim"]
+    if sims:
+        lines += ["## FOH simulation of the seed closed loop over El Centro", "",
+                  "Deviations are max over outputs of max_k |y - y'| / peak |y|. Reference: the exact FOH "
+                  "matrices computed in 60-digit arithmetic (mpmath), then the recursion. Data "
+                  "conditioning: how far the reference itself moves when every entry of A and B is "
+                  "perturbed by half an ulp (the rounding of the stored data): no double-precision "
+                  "method can be expected closer to the reference than that.", "",
+                  "| case | states, steps | plumb lsim (FOH) | scipy.signal.lsim (interp=True) | ratio "
+                  "| plumb vs scipy | plumb vs reference | scipy vs reference | data conditioning |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for c in sims:
+            p, s = c["plumb"]["lsim_foh"], c["peers"]["scipy.signal.lsim"]
+            lines.append(f"| {c['case']} | {c['n']}, {c['steps']} | {fmt_t(p.get('median_s'))} | "
+                         f"{fmt_t(s.get('median_s'))} | {fmt_x(ratio(s.get('median_s'), p.get('median_s')))} | "
+                         f"{fmt_x(p.get('max_rel_deviation_vs_scipy'))} | {fmt_x(p.get('max_rel_error_vs_reference'))} | "
+                         f"{fmt_x(s.get('max_rel_error_vs_reference'))} | {fmt_x(c.get('data_conditioning'))} |")
+        lines.append("")
     ex = [c for c in cases if c["kind"] == "expm"]
     if ex:
         lines += ["## Matrix exponential", "", "| n | plumb expm | scipy.linalg.expm | ratio | rel. difference |",

@@ -12,6 +12,7 @@ use plumb_benches::record::el_centro;
 use plumb_benches::seed::seed_plant;
 use plumb_lti::StateSpace;
 use plumb_riccati::CareMethod;
+use plumb_synthesis::{hinfsyn, HinfOptions};
 use serde_json::{json, Value};
 
 fn ss_json(s: &StateSpace) -> Value {
@@ -68,7 +69,7 @@ fn run() -> Result<(), String> {
         }
     }
 
-    if !(wanted("hinfsyn_seed") || wanted("lsim_seed")) {
+    if !(wanted("hinfsyn_seed") || wanted("lsim_seed") || wanted("lsim_seed_backoff")) {
         return export_expm(&out, &wanted);
     }
     let pl = seed_plant()?;
@@ -90,9 +91,40 @@ fn run() -> Result<(), String> {
         )?;
     }
 
-    if let (Ok(s), true) = (&sol, wanted("lsim_seed")) {
+    // The seed closed loop at gamma_opt (the benchmark), and with the controller rebuilt at
+    // 1.2 gamma_opt (the back-off of configs/robustness.toml): the optimal controller has a
+    // pole near -3.7e6 rad/s and a badly scaled realisation, which makes the discretisation
+    // ill-conditioned; the back-off case shows the agreement on a well-conditioned loop.
+    let backoff = HinfOptions {
+        backoff: 1.2,
+        ..HinfOptions::default()
+    };
+    let cases = [
+        ("lsim_seed", "lsim_foh/seed_el_centro", None),
+        (
+            "lsim_seed_backoff",
+            "lsim_foh/seed_backoff_el_centro",
+            Some(&backoff),
+        ),
+    ];
+    for (name, bench_id, opts) in cases {
+        if !wanted(name) {
+            continue;
+        }
+        let k = match (opts, &sol) {
+            (None, Ok(s)) => s.controller.clone(),
+            (Some(o), _) => {
+                hinfsyn(&pl.p, pl.nmeas, pl.ncon, o)
+                    .map_err(|e| e.to_string())?
+                    .controller
+            }
+            (None, Err(_)) => {
+                eprintln!("export-problems: no seed controller, so no {name} case");
+                continue;
+            }
+        };
         let rec = el_centro()?;
-        let cl = seed_closed_loop(&pl, &s.controller)?;
+        let cl = seed_closed_loop(&pl, &k)?;
         let h = simulate(&cl, &rec)?;
         // y[k][i]: sample k, output i (row per time step, as scipy returns it).
         let y: Vec<Vec<f64>> = (0..h.t.len())
@@ -100,12 +132,10 @@ fn run() -> Result<(), String> {
             .collect();
         write(
             &out,
-            "lsim_seed",
-            &json!({"kind": "lsim", "name": "lsim_seed", "system": ss_json(&cl),
+            name,
+            &json!({"kind": "lsim", "name": name, "bench_id": bench_id, "system": ss_json(&cl),
                "dt": rec.dt, "u": rec.accel_mps2, "plumb": {"y": y}}),
         )?;
-    } else if sol.is_err() && wanted("lsim_seed") {
-        eprintln!("export-problems: no seed controller, so no simulation case");
     }
 
     export_expm(&out, &wanted)

@@ -16,7 +16,8 @@
 //! problem's own conditioning: a half-ulp perturbation of the data moves the result by 3e-9 to
 //! 8e-9).
 //!
-//! The 1-norms of `A^8` and `A^10` are estimated from matrix-vector products (Hager 1984,
+//! The 1-norms of the powers not formed anyway (`A^6` early, `A^8`, `A^10`) are exact from
+//! explicit products up to order 48 and beyond that estimated from matrix-vector products (Hager 1984,
 //! "Condition estimates", SIAM J. Sci. Stat. Comput. 5; Higham 1988, ACM TOMS 14, Algorithm 4.1,
 //! the estimator of LAPACK `dlacon`); `||(|A|)^{2m+1}||_1` is exact from 2m+1 products with the
 //! vector of ones, since the matrix is nonnegative.
@@ -115,6 +116,23 @@ pub fn expm(a: MatRef<'_, f64>) -> Result<Mat<f64>, LtiError> {
     expm_al_mohy_higham(a)
 }
 
+/// Up to this order the 1-norms of matrix powers are computed exactly from the explicit
+/// products (cheaper than the estimator's vector sweeps at these sizes, and exact).
+const EXACT_NORM_MAX_N: usize = 48;
+
+/// `||B_1 B_2 ... B_k||_1`: exact for small orders, else estimated ([`normest_product`]).
+fn product_norm(factors: &[MatRef<'_, f64>]) -> f64 {
+    if factors[0].nrows() <= EXACT_NORM_MAX_N {
+        let mut p = factors[0].to_owned();
+        for f in &factors[1..] {
+            p = &p * *f;
+        }
+        norm1(p.as_ref())
+    } else {
+        normest_product(factors)
+    }
+}
+
 /// `||B_1 B_2 ... B_k||_1` estimated from products with vectors (Hager 1984; Higham 1988,
 /// Algorithm 4.1): a lower bound, exact in most cases after two or three sweeps.
 fn normest_product(factors: &[MatRef<'_, f64>]) -> f64 {
@@ -177,12 +195,23 @@ fn ell(a: MatRef<'_, f64>, m: usize) -> i32 {
     }
     // ||B||_1 = max_j (B' 1)_j for nonnegative B = |A|^{2m+1}; the vector is renormalised
     // every product (log2 of the norm accumulated) so that the power cannot overflow.
+    let abs_a = Mat::from_fn(n, n, |i, j| a[(i, j)].abs());
     let mut v = vec![1.0; n];
     let mut w = vec![0.0; n];
     let mut log2_norm = 0.0;
     for _ in 0..2 * m + 1 {
-        for (j, wj) in w.iter_mut().enumerate() {
-            *wj = (0..n).map(|i| a[(i, j)].abs() * v[i]).sum();
+        // w = |A|' v (faer's product for large orders; plain loops avoid its set-up cost
+        // for small ones)
+        if n <= EXACT_NORM_MAX_N {
+            for (j, wj) in w.iter_mut().enumerate() {
+                *wj = abs_a.col(j).iter().zip(&v).map(|(x, y)| x * y).sum();
+            }
+        } else {
+            let vm = MatRef::from_column_major_slice(&v, n, 1);
+            let wm = abs_a.transpose() * vm;
+            for (i, wi) in w.iter_mut().enumerate() {
+                *wi = wm[(i, 0)];
+            }
         }
         let top = w.iter().fold(0.0_f64, |acc, &x| acc.max(x));
         if top == 0.0 {
@@ -203,8 +232,8 @@ fn expm_al_mohy_higham(a: MatRef<'_, f64>) -> Result<Mat<f64>, LtiError> {
     let n = a.nrows();
     let eye = Mat::<f64>::identity(n, n);
     let a2 = a * a;
-    let d6_est = normest_product(&[a2.as_ref(), a2.as_ref(), a2.as_ref()]).powf(1.0 / 6.0);
-    let eta1 = normest_product(&[a2.as_ref(), a2.as_ref()])
+    let d6_est = product_norm(&[a2.as_ref(), a2.as_ref(), a2.as_ref()]).powf(1.0 / 6.0);
+    let eta1 = product_norm(&[a2.as_ref(), a2.as_ref()])
         .powf(0.25)
         .max(d6_est);
     if eta1 <= THETA[0].1 && ell(a, 3) == 0 {
@@ -218,7 +247,7 @@ fn expm_al_mohy_higham(a: MatRef<'_, f64>) -> Result<Mat<f64>, LtiError> {
     }
     let a6 = &a4 * &a2;
     let d6 = norm1(a6.as_ref()).powf(1.0 / 6.0);
-    let d8 = normest_product(&[a4.as_ref(), a4.as_ref()]).powf(0.125);
+    let d8 = product_norm(&[a4.as_ref(), a4.as_ref()]).powf(0.125);
     let eta3 = d6.max(d8);
     if eta3 <= THETA[2].1 && ell(a, 7) == 0 {
         return pade_low(a, 7, &[&eye, &a2, &a4, &a6]);
@@ -227,7 +256,7 @@ fn expm_al_mohy_higham(a: MatRef<'_, f64>) -> Result<Mat<f64>, LtiError> {
         let a8 = &a4 * &a4;
         return pade_low(a, 9, &[&eye, &a2, &a4, &a6, &a8]);
     }
-    let d10 = normest_product(&[a4.as_ref(), a6.as_ref()]).powf(0.1);
+    let d10 = product_norm(&[a4.as_ref(), a6.as_ref()]).powf(0.1);
     let eta5 = eta3.min(d8.max(d10));
 
     // Degree 13 with scaling.

@@ -84,7 +84,10 @@ fn expm_non_normal_triangular_entrywise() {
         for (i, j, v) in exact {
             let rel = (e[(i, j)] - v).abs() / v.abs();
             worst = worst.max(rel);
-            assert!(rel < 1e-12, "({l1}, {l2}, {b:e}) entry ({i},{j}): rel {rel:e}");
+            assert!(
+                rel < 1e-12,
+                "({l1}, {l2}, {b:e}) entry ({i},{j}): rel {rel:e}"
+            );
         }
         assert_eq!(e[(1, 0)], 0.0);
     }

@@ -365,6 +365,11 @@ fn solve_sign(
 }
 
 /// Newton refinement (correction form), keeping a step only while it lowers the residual.
+/// It stops at the rounding level of the residual's own evaluation, `max(4, n) eps` relative
+/// (Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., sec. 3.5: an inner
+/// product of length n is exact to about `n eps`), and after a step that gains less than a
+/// factor 2 (Newton's method gains far more per step until rounding dominates, Kleinman 1968),
+/// so that no Lyapunov solve is spent on rounding noise.
 pub(crate) fn newton_refine(
     a: MatRef<f64>,
     g: MatRef<f64>,
@@ -376,8 +381,9 @@ pub(crate) fn newton_refine(
     let (mut r, scale) = care_residual(a, g, q, x.as_ref());
     let mut res = fro(r.as_ref()) / scale.max(f64::MIN_POSITIVE);
     let mut steps = 0;
+    let floor = (a.nrows().max(4) as f64) * f64::EPSILON;
     for _ in 0..max_steps {
-        if res <= 4.0 * f64::EPSILON {
+        if res <= floor {
             break;
         }
         let acl = a - g * &x;
@@ -391,10 +397,14 @@ pub(crate) fn newton_refine(
         if !(resn < res) {
             break;
         }
+        let gain = res / resn;
         x = xn;
         r = rn;
         res = resn;
         steps += 1;
+        if gain < 2.0 {
+            break;
+        }
     }
     (x, steps)
 }

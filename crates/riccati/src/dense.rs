@@ -104,6 +104,12 @@ pub(crate) fn norm1(m: MatRef<f64>) -> f64 {
     best
 }
 
+/// Up to this order [`inverse_logdet`] runs its own Gauss-Jordan inversion on contiguous storage: faer's blocked
+/// and recursive routines spend more on set-up than on arithmetic at these sizes (a 20 x 20
+/// inverse, the sign iteration of a 10-state H-infinity Riccati equation: about 270 000
+/// instructions in faer, measured with callgrind).
+const SMALL_LU_MAX_N: usize = 64;
+
 /// An inverse from partial-pivoting LU together with `log |det M|`; `Err(Singular)` when a
 /// pivot is zero or below `n * eps` times the largest pivot.
 pub(crate) fn inverse_logdet(m: MatRef<f64>, what: &str) -> Result<(Mat<f64>, f64), RiccatiError> {
@@ -111,15 +117,17 @@ pub(crate) fn inverse_logdet(m: MatRef<f64>, what: &str) -> Result<(Mat<f64>, f6
     if n == 0 {
         return Ok((Mat::zeros(0, 0), 0.0));
     }
-    let lu = m.partial_piv_lu();
-    let u = lu.U();
-    let mut umax = 0.0f64;
-    for i in 0..n {
-        umax = umax.max(u[(i, i)].abs());
-    }
+    let (inv, pivots) = if n <= SMALL_LU_MAX_N {
+        small_lu_inverse(m)
+    } else {
+        let lu = m.partial_piv_lu();
+        let u = lu.U();
+        let pivots: Vec<f64> = (0..n).map(|i| u[(i, i)].abs()).collect();
+        (lu.inverse(), pivots)
+    };
+    let umax = pivots.iter().fold(0.0f64, |a, &p| a.max(p));
     let mut logdet = 0.0;
-    for i in 0..n {
-        let p = u[(i, i)].abs();
+    for &p in &pivots {
         if !(p > (n as f64) * f64::EPSILON * umax) {
             return Err(RiccatiError::Singular {
                 what: format!("{what} (LU pivot {p:.3e}, largest {umax:.3e})"),
@@ -127,11 +135,69 @@ pub(crate) fn inverse_logdet(m: MatRef<f64>, what: &str) -> Result<(Mat<f64>, f6
         }
         logdet += p.ln();
     }
-    let inv = lu.inverse();
     check_finite(inv.as_ref(), "inverse").map_err(|_| RiccatiError::Singular {
         what: format!("{what} (non-finite inverse)"),
     })?;
     Ok((inv, logdet))
+}
+
+/// `M^-1` by Gauss-Jordan elimination with partial (row) pivoting, in place, with `|pivot_k|`
+/// (the pivots of LU with partial pivoting, so `prod |pivot_k| = |det M|`). Step k turns
+/// column k into e_k and updates every column by one contiguous, full-length axpy, so the work
+/// is n^2 vectorisable axpys of length n; the row exchanges are undone on the columns at the
+/// end (Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., sec. 14.4). A zero
+/// pivot leaves a zero in the pivots, which the caller reports.
+fn small_lu_inverse(m: MatRef<f64>) -> (Mat<f64>, Vec<f64>) {
+    let n = m.nrows();
+    let mut a: Vec<f64> = (0..n)
+        .flat_map(|j| (0..n).map(move |i| (i, j)))
+        .map(|(i, j)| m[(i, j)])
+        .collect();
+    let mut ipiv = vec![0usize; n];
+    let mut pivots = vec![0.0; n];
+    let mut c = vec![0.0; n];
+    for k in 0..n {
+        let p = {
+            let col = &a[k * n..(k + 1) * n];
+            (k..n).fold(k, |b, i| if col[i].abs() > col[b].abs() { i } else { b })
+        };
+        ipiv[k] = p;
+        if p != k {
+            for j in 0..n {
+                a.swap(j * n + k, j * n + p);
+            }
+        }
+        let piv = a[k * n + k];
+        pivots[k] = piv.abs();
+        if piv == 0.0 {
+            return (Mat::from_fn(n, n, |_, _| f64::NAN), pivots);
+        }
+        // c = column k without its pivot; column k becomes e_k, then row k is scaled
+        c.copy_from_slice(&a[k * n..(k + 1) * n]);
+        c[k] = 0.0;
+        a[k * n..(k + 1) * n].fill(0.0);
+        a[k * n + k] = 1.0;
+        let inv_piv = 1.0 / piv;
+        for colj in a.chunks_exact_mut(n) {
+            let r = colj[k] * inv_piv;
+            colj[k] = r;
+            if r != 0.0 {
+                for (x, ci) in colj.iter_mut().zip(&c) {
+                    *x -= ci * r;
+                }
+            }
+        }
+    }
+    // (P M)^-1 = M^-1 P^T: undo the exchanges on the columns, last first
+    for k in (0..n).rev() {
+        let p = ipiv[k];
+        if p != k {
+            for i in 0..n {
+                a.swap(k * n + i, p * n + i);
+            }
+        }
+    }
+    (Mat::from_fn(n, n, |i, j| a[j * n + i]), pivots)
 }
 
 /// `A' X + X A - X G X + Q` (the Riccati residual) and the scale
@@ -162,5 +228,51 @@ pub(crate) fn care_relative_residual(
         nr
     } else {
         nr / scale
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The small LU inverse against faer's (blocked) one and the definition: `||M X - I||`,
+    /// `log |det M|`, pivoting (a zero leading entry), and a singular matrix.
+    #[test]
+    fn small_lu_inverse_matches_faer() {
+        for n in [1usize, 2, 5, 20, 33, 64] {
+            let m = Mat::from_fn(n, n, |i, j| {
+                let v = ((i * 37 + j * 11 + 3) % 17) as f64 - 8.0;
+                if n > 1 && i == 0 && j == 0 {
+                    0.0 // forces a row exchange at the first step
+                } else {
+                    v / 5.0 + if i == j { 0.5 } else { 0.0 }
+                }
+            });
+            let (x, logdet) = inverse_logdet(m.as_ref(), "test").unwrap();
+            let lu = m.partial_piv_lu();
+            let xf = lu.inverse();
+            let u = lu.U();
+            let logdet_f: f64 = (0..n).map(|i| u[(i, i)].abs().ln()).sum();
+            let mut res = &m * &x;
+            for i in 0..n {
+                res[(i, i)] -= 1.0;
+            }
+            let cond = norm1(m.as_ref()) * norm1(x.as_ref());
+            assert!(
+                norm1(res.as_ref()) <= 1e2 * n as f64 * f64::EPSILON * cond,
+                "n {n}"
+            );
+            let diff = norm1((&x - &xf).as_ref()) / norm1(xf.as_ref());
+            assert!(diff <= 1e3 * f64::EPSILON * cond, "n {n}: {diff:e}");
+            assert!(
+                (logdet - logdet_f).abs() <= 1e-12 * (1.0 + logdet_f.abs()),
+                "n {n}"
+            );
+        }
+        let singular = Mat::from_fn(4, 4, |i, j| (i + j) as f64);
+        assert!(matches!(
+            inverse_logdet(singular.as_ref(), "test"),
+            Err(RiccatiError::Singular { .. })
+        ));
     }
 }

@@ -387,9 +387,16 @@ pub(crate) fn newton_refine(
             break;
         }
         let acl = a - g * &x;
-        // Ac' D + D Ac + R = 0 is lyap(Ac', R)
-        let Ok(dx) = crate::lyap_unchecked(acl.transpose(), r.as_ref()) else {
-            break;
+        // Ac' D + D Ac + R = 0 is lyap(Ac', R). Ac is stable (the solution is stabilising),
+        // so the sign-function solver applies: one inverse and two products per step, several
+        // times faster than Bartels-Stewart on our unblocked Schur form; Bartels-Stewart
+        // remains the fallback. Either way a step is kept only if it lowers the residual.
+        let dx = match crate::sylvester_sign::lyap_sign(acl.transpose(), r.as_ref()) {
+            Ok(dx) => dx,
+            Err(_) => match crate::lyap_unchecked(acl.transpose(), r.as_ref()) {
+                Ok(dx) => dx,
+                Err(_) => break,
+            },
         };
         let xn = symmetrised((&x + &dx).as_ref());
         let (rn, scale_n) = care_residual(a, g, q, xn.as_ref());

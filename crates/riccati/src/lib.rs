@@ -84,7 +84,10 @@ pub fn lyap_with(
     match method {
         SylvesterMethod::BartelsStewart => lyap_unchecked(a, q),
         SylvesterMethod::Sign => {
-            let x = sylvester_sign::sylvester_sign(a, a.transpose(), q)?;
+            if a.nrows() == 0 {
+                return Ok(Mat::zeros(0, 0));
+            }
+            let x = sylvester_sign::lyap_sign(a, q)?;
             Ok(symmetrise_if(q, x))
         }
     }

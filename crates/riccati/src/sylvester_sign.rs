@@ -76,3 +76,58 @@ pub(crate) fn sylvester_sign(
         iterations: MAX_SIGN_ITER,
     })
 }
+
+/// Solves the Lyapunov equation `A X + X A' + Q = 0` for stable A by the same iteration with
+/// `B = A'`: the B iterate stays the transpose of the A iterate, so one inverse per step
+/// serves both (`A_k^-1` and `A_k^-T`), and the work per step is one inverse and two products
+/// (Benner and Quintana-Orti 1999, "Solving stable generalized Lyapunov equations with the
+/// matrix sign function", Numer. Algorithms 20, sec. 2, with Byers' determinantal scaling
+/// `c_k = |det A_k|^{1/n}`). Inputs are assumed checked.
+pub(crate) fn lyap_sign(a: MatRef<f64>, q: MatRef<f64>) -> Result<Mat<f64>, RiccatiError> {
+    let n = a.nrows();
+    let mut ak = a.to_owned();
+    let mut qk = q.to_owned();
+    let tol = (2.0 * n as f64).sqrt() * f64::EPSILON * 10.0;
+    let mut scaling = true;
+    let mut finishing = false;
+    let mut prev = f64::INFINITY;
+    for _ in 1..=MAX_SIGN_ITER {
+        let (ai, logdet) = inverse_logdet(ak.as_ref(), "A in the Lyapunov sign iteration")?;
+        let s = if scaling {
+            (logdet / n as f64).exp()
+        } else {
+            1.0
+        };
+        // Q <- (Q / s + s A^-1 Q A^-T) / 2
+        let aiq = &ai * &qk;
+        let aiqait = &aiq * ai.transpose();
+        let an = Mat::from_fn(n, n, |i, j| 0.5 * (ak[(i, j)] / s + s * ai[(i, j)]));
+        let qn = Mat::from_fn(n, n, |i, j| 0.5 * (qk[(i, j)] / s + s * aiqait[(i, j)]));
+        let change = norm1((&an - &ak).as_ref()) / norm1(an.as_ref()).max(f64::MIN_POSITIVE);
+        ak = an;
+        qk = qn;
+        if !change.is_finite() {
+            break;
+        }
+        if change < 1e-2 {
+            scaling = false;
+        }
+        if finishing || change <= tol || (!scaling && change < 1e-3 && change > 0.5 * prev) {
+            let dev = (0..n).fold(0.0_f64, |d, i| d.max((ak[(i, i)] + 1.0).abs()));
+            if dev > 1e-6 {
+                return Err(RiccatiError::Singular {
+                    what: "sign-function Lyapunov solver needs a stable A".into(),
+                });
+            }
+            return Ok(Mat::from_fn(n, n, |i, j| 0.5 * qk[(i, j)]));
+        }
+        if !scaling && change * change <= tol {
+            finishing = true;
+        }
+        prev = change;
+    }
+    Err(RiccatiError::Convergence {
+        what: "Lyapunov sign iteration",
+        iterations: MAX_SIGN_ITER,
+    })
+}

@@ -72,6 +72,27 @@ import mpmath  # noqa: E402
 
 
 PEER_CACHE = {}
+PLUMB_TIMER = {"path": None, "budget": 1.0}
+
+
+def plumb_adjacent(name):
+    """plumb's times for a case measured now, right after the peers (benches time-case binary):
+    {variant: median seconds}, or {} without a timer."""
+    if not PLUMB_TIMER["path"]:
+        return {}
+    r = subprocess.run([PLUMB_TIMER["path"], name, str(PLUMB_TIMER["budget"])],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        print(f"compare.py: time-case {name} failed: {r.stderr.strip()}", file=sys.stderr)
+        return {}
+    return json.loads(r.stdout)
+
+
+def use_adjacent(entry, adjacent, key):
+    """Put the adjacent plumb time in median_s (the ratio's basis), keep criterion's aside."""
+    entry["criterion_median_s"] = entry.get("median_s")
+    if adjacent.get(key) is not None:
+        entry["median_s"] = adjacent[key]
 
 
 def arr(v):
@@ -206,6 +227,9 @@ def run_care(prob, medians, quick):
         except Exception as ex:  # noqa: BLE001
             entry["error"] = f"{type(ex).__name__}: {ex}"
         case["peers"][name] = entry
+    adjacent = plumb_adjacent(prob["name"])
+    for method in ("schur", "sign"):
+        use_adjacent(case["plumb"][method], adjacent, method)
     return case
 
 
@@ -266,6 +290,7 @@ def run_hinf(prob, medians, quick):
         except Exception as ex:  # noqa: BLE001
             e["error"] = f"{type(ex).__name__}: {ex}"
         case["peers"][name] = e
+    use_adjacent(case["plumb"]["hinfsyn"], plumb_adjacent(prob["name"]), "hinfsyn")
     return case
 
 
@@ -340,6 +365,7 @@ def run_lsim(prob, medians, quick):
     case["peers"]["scipy.signal.lsim"] = {"median_s": cached["median_s"] if cached else median_time(fn, quick),
                                           "max_rel_deviation_vs_plumb": e_pl.get("max_rel_deviation_vs_scipy"),
                                           "max_rel_error_vs_reference": dev(y_sc, y_ref)}
+    use_adjacent(e_pl, plumb_adjacent(prob["name"]), "lsim_foh")
     return case
 
 
@@ -355,6 +381,7 @@ def run_expm(prob, medians, quick):
     case["plumb"]["expm"] = e
     cached = PEER_CACHE.get(prob["name"], {}).get("scipy.linalg.expm")
     case["peers"]["scipy.linalg.expm"] = cached or {"median_s": median_time(lambda: sla.expm(a), quick)}
+    use_adjacent(e, plumb_adjacent(prob["name"]), "expm")
     return case
 
 
@@ -471,6 +498,8 @@ def main():
     ap.add_argument("--plumb-medians", required=True, type=Path, help="JSON {criterion full id: median ns}")
     ap.add_argument("--out", required=True, type=Path)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--plumb-timer", type=Path, default=None,
+                    help="benches' time-case binary: re-time plumb on each case right after its peers")
     ap.add_argument("--only", default=None, help="substring filter on case names")
     ap.add_argument("--max-n", type=int, default=None, help="skip CARE cases larger than this")
     ap.add_argument("--reuse-peers", type=Path, default=None,
@@ -479,6 +508,9 @@ def main():
     if args.reuse_peers is not None and args.reuse_peers.exists():
         PEER_CACHE.update({c["case"]: c["peers"] for c in json.loads(args.reuse_peers.read_text())["cases"]})
 
+    if args.plumb_timer is not None:
+        PLUMB_TIMER["path"] = str(args.plumb_timer)
+        PLUMB_TIMER["budget"] = 0.3 if args.quick else 1.0
     medians = json.loads(args.plumb_medians.read_text()) if args.plumb_medians.exists() else {}
     files = sorted(args.problems.glob("*.json"))
     if not files:
@@ -511,7 +543,10 @@ def main():
     args.out.mkdir(parents=True, exist_ok=True)
     meta = (f"numpy {np.__version__}, scipy {scipy.__version__}, slycot {slycot.__version__}, "
             f"control {control.__version__}; BLAS threads as configured by the environment; "
-            f"{'quick' if args.quick else 'full'} timing mode (timeit median).")
+            f"{'quick' if args.quick else 'full'} timing mode (timeit median). "
+            + ("plumb times: measured by benches' time-case right after the peers on each case "
+               "(same minute, same batching as timeit); criterion medians are in medians.md."
+               if args.plumb_timer is not None else "plumb times: criterion medians."))
 
     def clean(o):
         if isinstance(o, float) and not np.isfinite(o):

@@ -7,7 +7,9 @@
 //! - `bench/medians.json` (`{criterion id: median ns}`) and `bench/medians.md`;
 //! - `bench/scaling.md`: `care` and `hinfsyn` time against the number of stories, with the
 //!   log-log least-squares growth exponent;
-//! - with `--compare`: `bench/problems/*.json`, `bench/compare.md`, `bench/compare.json`.
+//! - with `--compare`: `bench/problems/*.json`, `bench/compare.md`, `bench/compare.json`; the
+//!   ratios there use plumb times measured by the `time-case` binary right after the peers on
+//!   each case (the criterion medians stay in `medians.md`).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -291,6 +293,23 @@ pub fn run(quick: bool, compare: bool) -> Result<(), String> {
             ])
             .arg(&problems);
         run_cmd(&mut cmd, "export problems")?;
+        // plumb is timed again on each case right after its peers (same minute), so that the
+        // ratios do not depend on how the machine's speed drifts between the two runs.
+        let mut cmd = Command::new(cargo());
+        cmd.current_dir(&root).args([
+            "build",
+            "--profile",
+            "bench",
+            "-p",
+            "plumb-benches",
+            "--bin",
+            "time-case",
+        ]);
+        run_cmd(&mut cmd, "build time-case")?;
+        // the bench profile builds into the release directory
+        let timer = target
+            .join("release")
+            .join(format!("time-case{}", std::env::consts::EXE_SUFFIX));
         let script = root.join("benches/peers/compare.py");
         let mut cmd = Command::new("python3");
         cmd.current_dir(root)
@@ -300,7 +319,9 @@ pub fn run(quick: bool, compare: bool) -> Result<(), String> {
             .arg("--plumb-medians")
             .arg(out.join("medians.json"))
             .arg("--out")
-            .arg(&out);
+            .arg(&out)
+            .arg("--plumb-timer")
+            .arg(&timer);
         if quick {
             cmd.arg("--quick");
         }

@@ -365,11 +365,12 @@ fn solve_sign(
 }
 
 /// Newton refinement (correction form), keeping a step only while it lowers the residual.
-/// It stops at the rounding level of the residual's own evaluation, `max(4, n) eps` relative
-/// (Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., sec. 3.5: an inner
-/// product of length n is exact to about `n eps`), and after a step that gains less than a
-/// factor 2 (Newton's method gains far more per step until rounding dominates, Kleinman 1968),
-/// so that no Lyapunov solve is spent on rounding noise.
+/// It stops once the relative residual is below `4 eps`, and after a step that gains less than
+/// a factor 2 (Newton's method gains far more per step until rounding dominates, Kleinman
+/// 1968), so that no further Lyapunov solve is spent on rounding noise. (A floor of `n eps`,
+/// the rounding level of the residual's own evaluation, was tried: faster, but it left the
+/// Schur method's residual above SB02MD's on the H-infinity benchmark problems, 2.4e-15
+/// against 1.0e-15 at n = 10.)
 pub(crate) fn newton_refine(
     a: MatRef<f64>,
     g: MatRef<f64>,
@@ -381,7 +382,7 @@ pub(crate) fn newton_refine(
     let (mut r, scale) = care_residual(a, g, q, x.as_ref());
     let mut res = fro(r.as_ref()) / scale.max(f64::MIN_POSITIVE);
     let mut steps = 0;
-    let floor = (a.nrows().max(4) as f64) * f64::EPSILON;
+    let floor = 4.0 * f64::EPSILON;
     for _ in 0..max_steps {
         if res <= floor {
             break;

@@ -1,0 +1,124 @@
+//! Times one plumb benchmark case in this process, for `benches/peers/compare.py`: the peer
+//! script calls it right after timing the peers on the same case, so that both sides are
+//! measured within the same minute (on a shared machine whose speed drifts between the
+//! criterion run and the peer run, only adjacent timings give a fair ratio). The case is rebuilt
+//! from its name by the same deterministic generators as the criterion benches and
+//! `export-problems`, so the matrices are the identical ones.
+//!
+//! Usage: `time-case NAME [BUDGET_SECONDS]`, NAME one of `care_random_n<N>`, `care_hinf_n<N>`,
+//! `hinfsyn_seed`, `lsim_seed`, `lsim_seed_backoff`, `expm_n<N>`. Prints one JSON object:
+//! `{"case": NAME, "<variant>": median seconds per call, ...}`. Timing as Python's `timeit`:
+//! calls are batched to about a tenth of the budget, the median over the batches is reported.
+
+use std::time::{Duration, Instant};
+
+use plumb_benches::cases::{expm, seed_closed_loop, simulate, solve_care};
+use plumb_benches::problems::{care_problem, expm_matrix, CareKind};
+use plumb_benches::record::el_centro;
+use plumb_benches::seed::seed_plant;
+use plumb_riccati::CareMethod;
+use plumb_synthesis::{hinfsyn, HinfOptions};
+use serde_json::{json, Map, Value};
+
+/// Median seconds per call of `f` within about `budget`.
+fn median_time(budget: Duration, mut f: impl FnMut()) -> f64 {
+    let t0 = Instant::now();
+    f();
+    let once = t0.elapsed().max(Duration::from_nanos(100));
+    if once > budget {
+        return once.as_secs_f64();
+    }
+    let per_batch = budget.as_secs_f64() / 10.0;
+    let number = ((per_batch / once.as_secs_f64()) as usize).max(1);
+    let repeats =
+        ((budget.as_secs_f64() / (number as f64 * once.as_secs_f64())) as usize).clamp(3, 15);
+    let mut times: Vec<f64> = (0..repeats)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..number {
+                f();
+            }
+            t.elapsed().as_secs_f64() / number as f64
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+fn size(name: &str, prefix: &str) -> Option<usize> {
+    name.strip_prefix(prefix)?.parse().ok()
+}
+
+fn run(name: &str, budget: Duration) -> Result<Value, String> {
+    let mut out = Map::new();
+    out.insert("case".into(), json!(name));
+    let kinds = [
+        ("care_random_n", CareKind::Stabilisable),
+        ("care_hinf_n", CareKind::HinfIndefinite),
+    ];
+    if let Some((kind, n)) = kinds
+        .iter()
+        .find_map(|(p, k)| size(name, p).map(|n| (*k, n)))
+    {
+        let p = care_problem(kind, n);
+        for (tag, m) in [("schur", CareMethod::Schur), ("sign", CareMethod::Sign)] {
+            solve_care(&p, m).map_err(|e| format!("{name} {tag}: {e}"))?;
+            let t = median_time(budget, || {
+                std::hint::black_box(solve_care(&p, m).ok());
+            });
+            out.insert(tag.into(), json!(t));
+        }
+    } else if let Some(n) = size(name, "expm_n") {
+        let a = expm_matrix(n, 5.0);
+        let t = median_time(budget, || {
+            std::hint::black_box(expm(&a).ok());
+        });
+        out.insert("expm".into(), json!(t));
+    } else if name == "hinfsyn_seed" {
+        let pl = seed_plant()?;
+        let opts = HinfOptions::default();
+        let t = median_time(budget, || {
+            std::hint::black_box(hinfsyn(&pl.p, pl.nmeas, pl.ncon, &opts).ok());
+        });
+        out.insert("hinfsyn".into(), json!(t));
+    } else if name == "lsim_seed" || name == "lsim_seed_backoff" {
+        let pl = seed_plant()?;
+        let opts = HinfOptions {
+            backoff: if name == "lsim_seed" { 1.0 } else { 1.2 },
+            ..HinfOptions::default()
+        };
+        let k = hinfsyn(&pl.p, pl.nmeas, pl.ncon, &opts)
+            .map_err(|e| e.to_string())?
+            .controller;
+        let cl = seed_closed_loop(&pl, &k)?;
+        let rec = el_centro()?;
+        simulate(&cl, &rec)?;
+        let t = median_time(budget, || {
+            std::hint::black_box(simulate(&cl, &rec).ok());
+        });
+        out.insert("lsim_foh".into(), json!(t));
+    } else {
+        return Err(format!("unknown case {name:?}"));
+    }
+    Ok(Value::Object(out))
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let Some(name) = args.first() else {
+        eprintln!("usage: time-case NAME [BUDGET_SECONDS]");
+        std::process::exit(2);
+    };
+    let budget = args
+        .get(1)
+        .and_then(|s| s.parse::<f64>().ok())
+        .filter(|b| b.is_finite() && *b > 0.0)
+        .unwrap_or(1.0);
+    match run(name, Duration::from_secs_f64(budget)) {
+        Ok(v) => println!("{v}"),
+        Err(e) => {
+            eprintln!("time-case: {e}");
+            std::process::exit(1);
+        }
+    }
+}

@@ -4,10 +4,9 @@
 //! rebuilt at 1.2 gamma_opt (a well-conditioned loop, same sizes).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use plumb_benches::cases::{seed_closed_loop, simulate};
+use plumb_benches::cases::{seed_closed_loop_backoff, simulate};
 use plumb_benches::record::el_centro;
 use plumb_benches::seed::seed_plant;
-use plumb_synthesis::{hinfsyn, HinfOptions};
 
 mod common;
 
@@ -15,15 +14,7 @@ fn bench_lsim(c: &mut Criterion) {
     let mut group = c.benchmark_group("lsim_foh");
     for (id, backoff) in [("seed_el_centro", 1.0), ("seed_backoff_el_centro", 1.2)] {
         let setup = || -> Result<_, String> {
-            let pl = seed_plant()?;
-            let opts = HinfOptions {
-                backoff,
-                ..HinfOptions::default()
-            };
-            let k = hinfsyn(&pl.p, pl.nmeas, pl.ncon, &opts)
-                .map_err(|e| e.to_string())?
-                .controller;
-            let cl = seed_closed_loop(&pl, &k)?;
+            let cl = seed_closed_loop_backoff(&seed_plant()?, backoff)?;
             let rec = el_centro()?;
             simulate(&cl, &rec)?;
             Ok((cl, rec))

@@ -34,6 +34,20 @@ pub fn seed_closed_loop(pl: &Plant, k: &StateSpace) -> Result<StateSpace, String
     cl.select_inputs(&[0]).map_err(|e| e.to_string())
 }
 
+/// The seed closed loop (as [`seed_closed_loop`]) with plumb's hinfsyn controller rebuilt at
+/// `backoff * gamma_opt` (1.0: the controller at gamma_opt, the lsim benchmark; 1.2: the
+/// back-off of configs/robustness.toml, a well-conditioned loop).
+pub fn seed_closed_loop_backoff(pl: &Plant, backoff: f64) -> Result<StateSpace, String> {
+    let opts = HinfOptions {
+        backoff,
+        ..HinfOptions::default()
+    };
+    let k = hinfsyn(&pl.p, pl.nmeas, pl.ncon, &opts)
+        .map_err(|e| e.to_string())?
+        .controller;
+    seed_closed_loop(pl, &k)
+}
+
 /// FOH simulation of `sys` (one input) under the record, all outputs recorded.
 pub fn simulate(sys: &StateSpace, rec: &GroundRecord) -> Result<Histories, String> {
     lsim(

@@ -5,14 +5,13 @@
 
 use std::path::PathBuf;
 
-use plumb_benches::cases::{expm, seed_closed_loop, simulate, solve_care, synthesise};
+use plumb_benches::cases::{expm, seed_closed_loop_backoff, simulate, solve_care, synthesise};
 use plumb_benches::json::mat_json;
 use plumb_benches::problems::{care_problem, expm_matrix, CareKind, CARE_SIZES, EXPM_SIZES};
 use plumb_benches::record::el_centro;
 use plumb_benches::seed::seed_plant;
 use plumb_lti::StateSpace;
 use plumb_riccati::CareMethod;
-use plumb_synthesis::{hinfsyn, HinfOptions};
 use serde_json::{json, Value};
 
 fn ss_json(s: &StateSpace) -> Value {
@@ -95,36 +94,20 @@ fn run() -> Result<(), String> {
     // 1.2 gamma_opt (the back-off of configs/robustness.toml): the optimal controller has a
     // pole near -3.7e6 rad/s and a badly scaled realisation, which makes the discretisation
     // ill-conditioned; the back-off case shows the agreement on a well-conditioned loop.
-    let backoff = HinfOptions {
-        backoff: 1.2,
-        ..HinfOptions::default()
-    };
     let cases = [
-        ("lsim_seed", "lsim_foh/seed_el_centro", None),
-        (
-            "lsim_seed_backoff",
-            "lsim_foh/seed_backoff_el_centro",
-            Some(&backoff),
-        ),
+        ("lsim_seed", "lsim_foh/seed_el_centro", 1.0),
+        ("lsim_seed_backoff", "lsim_foh/seed_backoff_el_centro", 1.2),
     ];
-    for (name, bench_id, opts) in cases {
+    for (name, bench_id, backoff) in cases {
         if !wanted(name) {
             continue;
         }
-        let k = match (opts, &sol) {
-            (None, Ok(s)) => s.controller.clone(),
-            (Some(o), _) => {
-                hinfsyn(&pl.p, pl.nmeas, pl.ncon, o)
-                    .map_err(|e| e.to_string())?
-                    .controller
-            }
-            (None, Err(_)) => {
-                eprintln!("export-problems: no seed controller, so no {name} case");
-                continue;
-            }
-        };
+        if backoff == 1.0 && sol.is_err() {
+            eprintln!("export-problems: no seed controller, so no {name} case");
+            continue;
+        }
         let rec = el_centro()?;
-        let cl = seed_closed_loop(&pl, &k)?;
+        let cl = seed_closed_loop_backoff(&pl, backoff)?;
         let h = simulate(&cl, &rec)?;
         // y[k][i]: sample k, output i (row per time step, as scipy returns it).
         let y: Vec<Vec<f64>> = (0..h.t.len())

@@ -12,7 +12,7 @@
 
 use std::time::{Duration, Instant};
 
-use plumb_benches::cases::{expm, seed_closed_loop, simulate, solve_care};
+use plumb_benches::cases::{expm, seed_closed_loop_backoff, simulate, solve_care};
 use plumb_benches::problems::{care_problem, expm_matrix, CareKind};
 use plumb_benches::record::el_centro;
 use plumb_benches::seed::seed_plant;
@@ -82,15 +82,8 @@ fn run(name: &str, budget: Duration) -> Result<Value, String> {
         });
         out.insert("hinfsyn".into(), json!(t));
     } else if name == "lsim_seed" || name == "lsim_seed_backoff" {
-        let pl = seed_plant()?;
-        let opts = HinfOptions {
-            backoff: if name == "lsim_seed" { 1.0 } else { 1.2 },
-            ..HinfOptions::default()
-        };
-        let k = hinfsyn(&pl.p, pl.nmeas, pl.ncon, &opts)
-            .map_err(|e| e.to_string())?
-            .controller;
-        let cl = seed_closed_loop(&pl, &k)?;
+        let backoff = if name == "lsim_seed" { 1.0 } else { 1.2 };
+        let cl = seed_closed_loop_backoff(&seed_plant()?, backoff)?;
         let rec = el_centro()?;
         simulate(&cl, &rec)?;
         let t = median_time(budget, || {

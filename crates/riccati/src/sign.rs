@@ -3,9 +3,10 @@
 //! (Roberts 1980, "Linear model reduction and solution of the algebraic Riccati equation by use
 //! of the sign function", Int. J. Control 32, eq. (10)), with Byers' determinantal scaling
 //! `c_k = |det Z_k|^{1/N}` (Byers 1987, "Solving the algebraic Riccati equation with the matrix
-//! sign function", Linear Algebra Appl. 85, sec. 3) and the stopping rule of Higham,
-//! "Functions of Matrices" (SIAM 2008), sec. 5.8: stop scaling once the relative change is
-//! below 1e-2, and stop when the change no longer decreases quadratically.
+//! sign function", Linear Algebra Appl. 85, sec. 3) and the stopping rule
+//! ([`SignConvergence`]) of Higham, "Functions of Matrices" (SIAM 2008), sec. 5.8: stop
+//! scaling once the relative change is below 1e-2, and stop when the change no longer
+//! decreases quadratically.
 
 use faer::{Mat, MatRef};
 
@@ -14,6 +15,53 @@ use crate::RiccatiError;
 
 /// Maximum number of Newton steps.
 pub(crate) const MAX_SIGN_ITER: usize = 100;
+
+/// The stopping rule shared by the scaled Newton sign iterations (Higham, "Functions of
+/// Matrices", sec. 5.8): scaling is switched off once the relative change of a step is below
+/// 1e-2; the iteration has converged when the change is below `tol = sqrt(N) eps 10` (N the
+/// order of the matrix whose sign is computed), when it stagnates (no longer halves, below
+/// 1e-3, without scaling), or one step after the change squared fell below `tol` (quadratic
+/// convergence: the next step is at rounding level).
+pub(crate) struct SignConvergence {
+    tol: f64,
+    scaling: bool,
+    finishing: bool,
+    prev: f64,
+}
+
+impl SignConvergence {
+    pub(crate) fn new(order: usize) -> Self {
+        Self {
+            tol: (order as f64).sqrt() * f64::EPSILON * 10.0,
+            scaling: true,
+            finishing: false,
+            prev: f64::INFINITY,
+        }
+    }
+
+    /// Whether the next step is to be scaled.
+    pub(crate) fn scaling(&self) -> bool {
+        self.scaling
+    }
+
+    /// Records the (finite) relative change of a step; true when the iteration has converged.
+    pub(crate) fn converged(&mut self, change: f64) -> bool {
+        if change < 1e-2 {
+            self.scaling = false;
+        }
+        if self.finishing
+            || change <= self.tol
+            || (!self.scaling && change < 1e-3 && change > 0.5 * self.prev)
+        {
+            return true;
+        }
+        if !self.scaling && change * change <= self.tol {
+            self.finishing = true;
+        }
+        self.prev = change;
+        false
+    }
+}
 
 /// Optional structure kept exactly through the iteration.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -55,13 +103,10 @@ pub(crate) fn sign(
 ) -> Result<(Mat<f64>, usize), RiccatiError> {
     let nn = m.nrows();
     let mut z = m.to_owned();
-    let mut scaling = true;
-    let mut prev_change = f64::INFINITY;
-    let mut finishing = false;
-    let tol = (nn as f64).sqrt() * f64::EPSILON * 10.0;
+    let mut stop = SignConvergence::new(nn);
     for k in 1..=MAX_SIGN_ITER {
         let (zinv, logdet) = inverse_logdet(z.as_ref(), "sign-function iterate")?;
-        let c = if scaling {
+        let c = if stop.scaling() {
             (logdet / nn as f64).exp()
         } else {
             1.0
@@ -79,18 +124,9 @@ pub(crate) fn sign(
                 iterations: k,
             });
         }
-        if change < 1e-2 {
-            scaling = false;
-        }
-        // quadratic convergence: the step after a change of c changes by about c^2, so once
-        // c^2 is below rounding one more step finishes; stagnation means rounding level.
-        if finishing || change <= tol || (!scaling && change < 1e-3 && change > 0.5 * prev_change) {
+        if stop.converged(change) {
             return Ok((z, k));
         }
-        if !scaling && change * change <= tol {
-            finishing = true;
-        }
-        prev_change = change;
     }
     Err(RiccatiError::Convergence {
         what: "matrix sign iteration",

@@ -8,7 +8,7 @@
 use faer::{Mat, MatRef};
 
 use crate::dense::{inverse_logdet, norm1};
-use crate::sign::MAX_SIGN_ITER;
+use crate::sign::{SignConvergence, MAX_SIGN_ITER};
 use crate::RiccatiError;
 
 /// Solves `A X + X B + C = 0` for stable A and B. Inputs are assumed checked.
@@ -22,14 +22,11 @@ pub(crate) fn sylvester_sign(
     let mut ak = a.to_owned();
     let mut bk = b.to_owned();
     let mut ck = c.to_owned();
-    let tol = nn.sqrt() * f64::EPSILON * 10.0;
-    let mut scaling = true;
-    let mut finishing = false;
-    let mut prev = f64::INFINITY;
+    let mut stop = SignConvergence::new(na + nb);
     for _ in 1..=MAX_SIGN_ITER {
         let (ai, lda) = inverse_logdet(ak.as_ref(), "A in the Sylvester sign iteration")?;
         let (bi, ldb) = inverse_logdet(bk.as_ref(), "B in the Sylvester sign iteration")?;
-        let s = if scaling {
+        let s = if stop.scaling() {
             ((lda + ldb) / nn).exp()
         } else {
             1.0
@@ -47,10 +44,7 @@ pub(crate) fn sylvester_sign(
         if !change.is_finite() {
             break;
         }
-        if change < 1e-2 {
-            scaling = false;
-        }
-        if finishing || change <= tol || (!scaling && change < 1e-3 && change > 0.5 * prev) {
+        if stop.converged(change) {
             // A_k -> sign(A) = -I and B_k -> -I when both are stable
             let mut dev: f64 = 0.0;
             for i in 0..na {
@@ -66,10 +60,6 @@ pub(crate) fn sylvester_sign(
             }
             return Ok(Mat::from_fn(na, nb, |i, j| 0.5 * ck[(i, j)]));
         }
-        if !scaling && change * change <= tol {
-            finishing = true;
-        }
-        prev = change;
     }
     Err(RiccatiError::Convergence {
         what: "Sylvester sign iteration",
@@ -87,13 +77,10 @@ pub(crate) fn lyap_sign(a: MatRef<f64>, q: MatRef<f64>) -> Result<Mat<f64>, Ricc
     let n = a.nrows();
     let mut ak = a.to_owned();
     let mut qk = q.to_owned();
-    let tol = (2.0 * n as f64).sqrt() * f64::EPSILON * 10.0;
-    let mut scaling = true;
-    let mut finishing = false;
-    let mut prev = f64::INFINITY;
+    let mut stop = SignConvergence::new(2 * n);
     for _ in 1..=MAX_SIGN_ITER {
         let (ai, logdet) = inverse_logdet(ak.as_ref(), "A in the Lyapunov sign iteration")?;
-        let s = if scaling {
+        let s = if stop.scaling() {
             (logdet / n as f64).exp()
         } else {
             1.0
@@ -109,10 +96,7 @@ pub(crate) fn lyap_sign(a: MatRef<f64>, q: MatRef<f64>) -> Result<Mat<f64>, Ricc
         if !change.is_finite() {
             break;
         }
-        if change < 1e-2 {
-            scaling = false;
-        }
-        if finishing || change <= tol || (!scaling && change < 1e-3 && change > 0.5 * prev) {
+        if stop.converged(change) {
             let dev = (0..n).fold(0.0_f64, |d, i| d.max((ak[(i, i)] + 1.0).abs()));
             if dev > 1e-6 {
                 return Err(RiccatiError::Singular {
@@ -121,10 +105,6 @@ pub(crate) fn lyap_sign(a: MatRef<f64>, q: MatRef<f64>) -> Result<Mat<f64>, Ricc
             }
             return Ok(Mat::from_fn(n, n, |i, j| 0.5 * qk[(i, j)]));
         }
-        if !scaling && change * change <= tol {
-            finishing = true;
-        }
-        prev = change;
     }
     Err(RiccatiError::Convergence {
         what: "Lyapunov sign iteration",

@@ -1,4 +1,5 @@
-//! The matrix exponential (plumb-lti, Higham 2005 Pade 13) of random matrices of 1-norm 5.
+//! The matrix exponential (plumb-lti, Al-Mohy & Higham 2009 scaling and squaring) of random
+//! matrices of 1-norm 5.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use plumb_benches::cases::expm;

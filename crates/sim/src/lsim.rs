@@ -75,8 +75,9 @@ impl Default for Divergence {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Kernel {
     /// Hand-written register-blocked matrix-vector product (AVX2 + FMA where the processor
-    /// has them, chosen at run time): measured faster at step-loop sizes (crates/sim/benches/
-    /// lsim.rs, 20 states, 10 inputs, 5372 steps: 1.61 ms against 1.80 ms, machine under load).
+    /// has them, chosen at run time): faster than faer's general product at step-loop sizes
+    /// (crates/sim/benches/lsim.rs, 20 states and 10 inputs over 5372 steps: 1.61 ms against
+    /// 1.80 ms on a loaded machine; callgrind: 87M against 147M instructions).
     #[default]
     Loops,
     /// faer's `matmul` per step (the general routine; kept as a cross-check).

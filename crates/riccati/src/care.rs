@@ -388,10 +388,11 @@ pub(crate) fn newton_refine(
             break;
         }
         let acl = a - g * &x;
-        // Ac' D + D Ac + R = 0 is lyap(Ac', R). Ac is stable (the solution is stabilising),
-        // so the sign-function solver applies: one inverse and two products per step, several
-        // times faster than Bartels-Stewart on our unblocked Schur form; Bartels-Stewart
-        // remains the fallback. Either way a step is kept only if it lowers the residual.
+        // Ac' D + D Ac + R = 0 is lyap(Ac', R). Ac is stable (X is stabilising), so the
+        // sign-function solver applies: one inverse and two products per step, somewhat
+        // cheaper than Bartels-Stewart on our unblocked Schur form (7 % fewer instructions for
+        // the whole solve at n = 100, callgrind); Bartels-Stewart remains the fallback. Either
+        // way a step is kept only if it lowers the residual.
         let dx = match crate::sylvester_sign::lyap_sign(acl.transpose(), r.as_ref()) {
             Ok(dx) => dx,
             Err(_) => match crate::lyap_unchecked(acl.transpose(), r.as_ref()) {

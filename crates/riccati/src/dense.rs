@@ -104,10 +104,11 @@ pub(crate) fn norm1(m: MatRef<f64>) -> f64 {
     best
 }
 
-/// Up to this order [`inverse_logdet`] runs its own Gauss-Jordan inversion on contiguous storage: faer's blocked
-/// and recursive routines spend more on set-up than on arithmetic at these sizes (a 20 x 20
-/// inverse, the sign iteration of a 10-state H-infinity Riccati equation: about 270 000
-/// instructions in faer, measured with callgrind).
+/// Up to this order [`inverse_logdet`] runs its own Gauss-Jordan inversion on contiguous
+/// storage: faer's blocked and recursive routines spend much of their work on set-up at these
+/// sizes. For the 20 x 20 iterates of a 10-state H-infinity Riccati equation (hinfsyn on the
+/// seed preset, callgrind): about 103 000 instructions per inverse with faer, 79 000 with this
+/// one, copies included.
 const SMALL_LU_MAX_N: usize = 64;
 
 /// An inverse from partial-pivoting LU together with `log |det M|`; `Err(Singular)` when a

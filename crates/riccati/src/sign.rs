@@ -13,8 +13,14 @@ use faer::{Mat, MatRef};
 use crate::dense::{inverse_logdet, norm1};
 use crate::RiccatiError;
 
-/// Maximum number of Newton steps.
-pub(crate) const MAX_SIGN_ITER: usize = 100;
+/// Maximum number of Newton steps. An eigenvalue at relative distance delta from the
+/// imaginary axis needs about log2(1/delta) + 7 steps (test `converges_within_the_limit_near_
+/// the_axis`: 34 at 1e-8, the CARE's default axis tolerance, 46 at 1e-12), so 60 steps
+/// cover every problem the CARE would accept, with room to spare. The limit matters on
+/// failure: a Hamiltonian with eigenvalues on the axis keeps them there under the structured
+/// iteration, which then never converges (an infeasible level of the gamma iteration), and
+/// every step until the limit is an inverse spent for nothing (it was 100).
+pub(crate) const MAX_SIGN_ITER: usize = 60;
 
 /// The stopping rule shared by the scaled Newton sign iterations (Higham, "Functions of
 /// Matrices", sec. 5.8): scaling is switched off once the relative change of a step is below
@@ -132,4 +138,64 @@ pub(crate) fn sign(
         what: "matrix sign iteration",
         iterations: MAX_SIGN_ITER,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `Q diag(blocks) Q'` of order 40: complex pairs `re +- i im` spread over `spread` in
+    /// modulus, one pair at relative distance `delta` from the imaginary axis.
+    fn near_axis(delta: f64, spread: f64) -> Mat<f64> {
+        let n = 40;
+        let mut s = 7u64;
+        let mut r = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        let q = Mat::from_fn(n, n, |_, _| r()).qr().compute_Q();
+        let mut d = Mat::<f64>::zeros(n, n);
+        for k in 0..n / 2 {
+            let mag = spread.powf(k as f64 / (n / 2 - 1) as f64);
+            let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let (re, im) = if k == n / 4 {
+                (delta * mag, mag)
+            } else {
+                (0.5 * mag, 0.8 * mag)
+            };
+            d[(2 * k, 2 * k)] = sign * re;
+            d[(2 * k + 1, 2 * k + 1)] = sign * re;
+            d[(2 * k, 2 * k + 1)] = im;
+            d[(2 * k + 1, 2 * k)] = -im;
+        }
+        &q * &d * q.transpose()
+    }
+
+    /// MAX_SIGN_ITER must leave room for every eigenvalue the CARE accepts: those at relative
+    /// distance down to its axis_tol (1e-8) need about log2(1/delta) + 7 steps (the Newton map
+    /// takes an eigenvalue near the axis to about delta on the real line, from where
+    /// unscaled steps halve it). Here: 34 steps at 1e-8, 46 at 1e-12, spread 1e6. The limit
+    /// is checked with a margin, at 1e-12, and the result is checked to be the sign.
+    #[test]
+    fn converges_within_the_limit_near_the_axis() {
+        for spread in [1.0, 1e3, 1e6] {
+            for delta in [1e-2, 1e-8, 1e-12] {
+                let a = near_axis(delta, spread);
+                let (w, k) = sign(a.as_ref(), Structure::General)
+                    .unwrap_or_else(|e| panic!("delta {delta:e} spread {spread:e}: {e}"));
+                assert!(k <= MAX_SIGN_ITER);
+                // sign(A)^2 = I and sign(A) commutes with A
+                let n = a.nrows();
+                let w2 = &w * &w - Mat::<f64>::identity(n, n);
+                assert!(
+                    norm1(w2.as_ref()) < 1e-6,
+                    "delta {delta:e}: ||W^2 - I|| too large"
+                );
+                let comm = &w * &a - &a * &w;
+                assert!(norm1(comm.as_ref()) < 1e-6 * norm1(a.as_ref()) * norm1(w.as_ref()));
+            }
+        }
+    }
 }

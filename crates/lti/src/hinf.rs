@@ -74,61 +74,86 @@ fn sigma_at(sys: &StateSpace, w: f64) -> Result<f64, LtiError> {
     sys.sigma_max_at(w)
 }
 
+/// The level-gamma Hamiltonian H(gamma) of the module docs, balanced by `dgebal`'s diagonal
+/// similarity, with the scale of its imaginary-axis test. Shared with plumb-synthesis's
+/// single-level test, which solves the eigenvalue problem with its own QR algorithm.
+#[derive(Debug, Clone)]
+pub struct LevelHamiltonian {
+    /// The balanced H(gamma), of order 2n.
+    pub h: Mat<f64>,
+    /// `1e-3 ||H||_1 / 2n`: the absolute part of the imaginary-axis test.
+    scale: f64,
+}
+
+impl LevelHamiltonian {
+    /// Builds H(gamma) of `sys` (which the caller has balanced; `gamma > sigma_max(D)`).
+    pub fn new(sys: &StateSpace, gamma: f64) -> Result<Self, LtiError> {
+        let (n, m, p) = (sys.nstates(), sys.ninputs(), sys.noutputs());
+        let (a, b, c, d) = (&sys.a, &sys.b, &sys.c, &sys.d);
+        // R = gamma^2 I - D'D (positive definite because gamma > sigma_max(D)).
+        let dtd = d.transpose() * d;
+        let r = Mat::from_fn(m, m, |i, j| {
+            (if i == j { gamma * gamma } else { 0.0 }) - dtd[(i, j)]
+        });
+        let lu = r.partial_piv_lu();
+        // R^-1 [D'C, B']
+        let rhs = blocks(
+            &[m],
+            &[n, n],
+            &[&[Some((d.transpose() * c).as_ref()), Some(b.transpose())]],
+        );
+        let sol = lu.solve(&rhs);
+        let rdc = sol.as_ref().submatrix(0, 0, m, n).to_owned();
+        let rbt = sol.as_ref().submatrix(0, n, m, n).to_owned();
+        let ah = a + &(b * &rdc);
+        let g = b * &rbt;
+        // I + D R^-1 D'
+        let rdt = lu.solve(d.transpose());
+        let inner = &eye(p) + &(d * &rdt);
+        let q = &(c.transpose() * &inner) * c;
+        let mq = Mat::from_fn(n, n, |i, j| -q[(i, j)]);
+        let mah = Mat::from_fn(n, n, |i, j| -ah[(j, i)]);
+        let mut h = blocks(
+            &[n, n],
+            &[n, n],
+            &[
+                &[Some(ah.as_ref()), Some(g.as_ref())],
+                &[Some(mq.as_ref()), Some(mah.as_ref())],
+            ],
+        );
+        if !crate::util::all_finite(h.as_ref()) {
+            return Err(LtiError::Numerical {
+                what: "H-infinity norm",
+                detail: format!("Hamiltonian at gamma = {gamma:e} is not finite"),
+            });
+        }
+        balance_matrix(&mut h);
+        let scale = 1e-3 * norm1(h.as_ref()) / (2 * n).max(1) as f64;
+        Ok(Self { h, scale })
+    }
+
+    /// The crossing frequencies (>= 0, sorted): `Im l` of the eigenvalues `l` of H with
+    /// `Im l >= 0` and `|Re l| <= AXIS_TOL (|l| + scale)`.
+    pub fn axis_frequencies(&self, eigenvalues: &[c64]) -> Vec<f64> {
+        let mut w: Vec<f64> = eigenvalues
+            .iter()
+            .filter(|l| l.im >= 0.0 && l.re.abs() <= AXIS_TOL * (l.norm() + self.scale))
+            .map(|l| l.im)
+            .collect();
+        w.sort_by(f64::total_cmp);
+        w
+    }
+}
+
 /// Crossing frequencies (>= 0, sorted) of the level `gamma`, from the imaginary-axis
 /// eigenvalues of H(gamma).
 fn crossings(sys: &StateSpace, gamma: f64) -> Result<Vec<f64>, LtiError> {
-    let (n, m, p) = (sys.nstates(), sys.ninputs(), sys.noutputs());
-    let (a, b, c, d) = (&sys.a, &sys.b, &sys.c, &sys.d);
-    // R = gamma^2 I - D'D (positive definite because gamma > sigma_max(D)).
-    let dtd = d.transpose() * d;
-    let r = Mat::from_fn(m, m, |i, j| {
-        (if i == j { gamma * gamma } else { 0.0 }) - dtd[(i, j)]
-    });
-    let lu = r.partial_piv_lu();
-    // R^-1 [D'C, B']
-    let rhs = blocks(
-        &[m],
-        &[n, n],
-        &[&[Some((d.transpose() * c).as_ref()), Some(b.transpose())]],
-    );
-    let sol = lu.solve(&rhs);
-    let rdc = sol.as_ref().submatrix(0, 0, m, n).to_owned();
-    let rbt = sol.as_ref().submatrix(0, n, m, n).to_owned();
-    let ah = a + &(b * &rdc);
-    let g = b * &rbt;
-    // I + D R^-1 D'
-    let rdt = lu.solve(d.transpose());
-    let inner = &eye(p) + &(d * &rdt);
-    let q = &(c.transpose() * &inner) * c;
-    let mq = Mat::from_fn(n, n, |i, j| -q[(i, j)]);
-    let mah = Mat::from_fn(n, n, |i, j| -ah[(j, i)]);
-    let mut h = blocks(
-        &[n, n],
-        &[n, n],
-        &[
-            &[Some(ah.as_ref()), Some(g.as_ref())],
-            &[Some(mq.as_ref()), Some(mah.as_ref())],
-        ],
-    );
-    if !crate::util::all_finite(h.as_ref()) {
-        return Err(LtiError::Numerical {
-            what: "H-infinity norm",
-            detail: format!("Hamiltonian at gamma = {gamma:e} is not finite"),
-        });
-    }
-    balance_matrix(&mut h);
-    let scale = 1e-3 * norm1(h.as_ref()) / (2 * n) as f64;
-    let eig = h.eigenvalues().map_err(|e| LtiError::Numerical {
+    let lh = LevelHamiltonian::new(sys, gamma)?;
+    let eig = lh.h.eigenvalues().map_err(|e| LtiError::Numerical {
         what: "H-infinity norm (Hamiltonian eigenvalues)",
         detail: format!("{e:?}"),
     })?;
-    let mut w: Vec<f64> = eig
-        .iter()
-        .filter(|l| l.im >= 0.0 && l.re.abs() <= AXIS_TOL * (l.norm() + scale))
-        .map(|l| l.im)
-        .collect();
-    w.sort_by(f64::total_cmp);
-    Ok(w)
+    Ok(lh.axis_frequencies(&eig))
 }
 
 /// Golden-section maximisation of `sigma_max(G(jw))` on `[lo, hi]` (the crossing interval

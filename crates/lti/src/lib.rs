@@ -46,7 +46,7 @@ mod util;
 pub use discretise::{Discrete, Foh};
 pub use error::LtiError;
 pub use expm::expm;
-pub use hinf::HinfNorm;
+pub use hinf::{HinfNorm, LevelHamiltonian};
 pub use interconnect::WELL_POSED_RCOND;
 pub use plant::Partitioned;
 pub use statespace::{ss, StateSpace};

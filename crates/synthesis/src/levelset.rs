@@ -13,11 +13,11 @@
 //! computing the H-infinity norm of a transfer matrix and related problems", Math. Control
 //! Signals Systems 2:207-219, 1989; N. A. Bruinsma, M. Steinbuch, Syst. Control Lett.
 //! 14:287-293, 1990). This is one step of the level-set iteration of plumb-lti's
-//! `hinf_norm`, whose helpers are private, so the test is written here with the same
-//! numerical measures:
+//! `hinf_norm`, with the same H(gamma) and axis test (plumb-lti's `LevelHamiltonian`) and
+//! its own choice of QR algorithm for the eigenvalues:
 //! - the states are balanced first (SLICOT TB01ID diagonal scaling, powers of two) and H by
 //!   the `dgebal` diagonal similarity before its eigenvalues are computed;
-//! - an eigenvalue `l` counts as imaginary when `|Re l| <= AXIS_TOL (|l| + scale)`, a
+//! - an eigenvalue `l` counts as imaginary when `|Re l| <= 1e-6 (|l| + scale)`, a
 //!   deliberately loose relative test: a candidate is never trusted by itself, the level is
 //!   rejected only on a directly evaluated `sigma_max(G(jw)) >= gamma`, at `w = |Im l|`, at
 //!   the midpoints of consecutive candidates (where sigma exceeds gamma between two true
@@ -26,16 +26,12 @@
 //! A level accepted here is still verified by the full norm computation before a controller
 //! is returned (see [`crate::hinf`]).
 
-use faer::linalg::solvers::Solve;
 use faer::Mat;
-use plumb_lti::balance::{balance_matrix, balance_system};
-use plumb_lti::StateSpace;
+use plumb_lti::balance::balance_system;
+use plumb_lti::{LevelHamiltonian, StateSpace};
 use plumb_riccati::schur::real_schur;
 
-use crate::linalg::{all_finite, eye, mul, sigma_max, t};
-
-/// Relative tolerance of the imaginary-axis test (as plumb-lti's `hinf_norm`).
-const AXIS_TOL: f64 = 1e-6;
+use crate::linalg::sigma_max;
 
 /// Outcome of [`below_level`].
 pub(crate) enum LevelTest {
@@ -64,45 +60,8 @@ pub(crate) fn below_level(sys: &StateSpace, gamma: f64) -> Result<LevelTest, Str
     if !(s0 < gamma) {
         return Ok(LevelTest::Above { sigma: s0 });
     }
-    let (a, b, c, d) = (&bal.a, &bal.b, &bal.c, &bal.d);
-    // R = gamma^2 I - D'D > 0 since sigma_max(D) < gamma.
-    let mut r = scale_neg(&mul(&t(d), d));
-    for i in 0..m {
-        r[(i, i)] += gamma * gamma;
-    }
-    let lu = r.partial_piv_lu();
-    let rdc = lu.solve(&mul(&t(d), c)); // R^-1 D'C
-    let rbt = lu.solve(t(b)); // R^-1 B'
-    let rdt = lu.solve(t(d)); // R^-1 D'
-    let ah = a + mul(b, &rdc);
-    let g = mul(b, &rbt);
-    let inner = eye(p) + mul(d, &rdt);
-    let q = mul(&mul(&t(c), &inner), c);
-    let mut h = Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
-        (true, true) => ah[(i, j)],
-        (true, false) => g[(i, j - n)],
-        (false, true) => -q[(i - n, j)],
-        (false, false) => -ah[(j - n, i - n)],
-    });
-    if !all_finite(&h) {
-        return Err(format!("Hamiltonian at gamma = {gamma:e} is not finite"));
-    }
-    let _ = balance_matrix(&mut h);
-    let norm1 = (0..2 * n)
-        .map(|j| (0..2 * n).map(|i| h[(i, j)].abs()).sum::<f64>())
-        .fold(0.0, f64::max);
-    let scale = 1e-3 * norm1 / (2 * n) as f64;
-    // plumb-riccati's double-shift QR (LAPACK dlahqr) is several times faster than faer's
-    // `eigenvalues` at these sizes (measured on the seed closed loop, 2n = 40).
-    let eig = real_schur(h.as_ref())
-        .map_err(|e| format!("Hamiltonian eigenvalues: {e}"))?
-        .eigenvalues();
-    let mut w: Vec<f64> = eig
-        .iter()
-        .filter(|l| l.im >= 0.0 && l.re.abs() <= AXIS_TOL * (l.norm() + scale))
-        .map(|l| l.im)
-        .collect();
-    w.sort_by(f64::total_cmp);
+    let lh = LevelHamiltonian::new(&bal, gamma).map_err(|e| e.to_string())?;
+    let w = lh.axis_frequencies(&hamiltonian_eigenvalues(&lh.h)?);
     for (i, &wi) in w.iter().enumerate() {
         let s = sigma(wi)?;
         if !(s < gamma) {
@@ -118,6 +77,75 @@ pub(crate) fn below_level(sys: &StateSpace, gamma: f64) -> Result<LevelTest, Str
     Ok(LevelTest::Below)
 }
 
-fn scale_neg(a: &Mat<f64>) -> Mat<f64> {
-    Mat::from_fn(a.nrows(), a.ncols(), |i, j| -a[(i, j)])
+/// Order of H from which faer's blocked multishift QR computes its eigenvalues instead of
+/// plumb-riccati's unblocked double-shift QR (LAPACK `dlahqr`). Measured on dense random
+/// matrices of order N (same run): the unblocked QR takes 0.55x faer's time at N = 40 (the
+/// seed's closed-loop Hamiltonian), 1.1x at 80, 2.5x at 160, 3.6x at 400 and 8.8x at 1600
+/// (34 s against 3.9 s, the Hamiltonian of a 200-story closed loop).
+const BLOCKED_QR_MIN_ORDER: usize = 96;
+
+fn hamiltonian_eigenvalues(h: &Mat<f64>) -> Result<Vec<faer::c64>, String> {
+    if h.nrows() < BLOCKED_QR_MIN_ORDER {
+        Ok(real_schur(h.as_ref())
+            .map_err(|e| format!("Hamiltonian eigenvalues: {e}"))?
+            .eigenvalues())
+    } else {
+        h.eigenvalues()
+            .map_err(|e| format!("Hamiltonian eigenvalues: {e:?}"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A stable system of order `n` (n even): lightly damped modes `-zeta w +- i w`, w from
+    /// 0.5 to 50, in random orthogonal coordinates, with random B, C and D (2 inputs, 3
+    /// outputs); deterministic.
+    fn lightly_damped(n: usize) -> StateSpace {
+        let mut s = 11u64;
+        let mut r = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        let q = Mat::from_fn(n, n, |_, _| r()).qr().compute_Q();
+        let mut modal = Mat::<f64>::zeros(n, n);
+        for k in 0..n / 2 {
+            let w = 0.5 * 100f64.powf(k as f64 / (n / 2) as f64);
+            let zeta = 0.02 + 0.01 * (k % 3) as f64;
+            modal[(2 * k, 2 * k)] = -zeta * w;
+            modal[(2 * k + 1, 2 * k + 1)] = -zeta * w;
+            modal[(2 * k, 2 * k + 1)] = w;
+            modal[(2 * k + 1, 2 * k)] = -w;
+        }
+        let a = &q * &modal * q.transpose();
+        let b = Mat::from_fn(n, 2, |_, _| r());
+        let c = Mat::from_fn(3, n, |_, _| r());
+        let d = Mat::from_fn(3, 2, |_, _| 0.1 * r());
+        StateSpace::new(a, b, c, d).unwrap()
+    }
+
+    /// The verdict just above and just below the norm, which plumb-lti's `hinf_norm` computes
+    /// independently (its own iteration, faer's eigenvalues), for a Hamiltonian solved by the
+    /// unblocked QR (order 2n = 20) and by faer's (2n = 120, and 2n = 96, the switch).
+    #[test]
+    fn verdict_brackets_the_norm_with_either_eigenvalue_solver() {
+        for n in [10, 48, 60] {
+            let sys = lightly_damped(n);
+            assert_eq!(2 * n >= BLOCKED_QR_MIN_ORDER, n >= 48);
+            let norm = sys.hinf_norm().unwrap().norm;
+            assert!(norm.is_finite() && norm > 0.0);
+            for (level, below) in [(norm * (1.0 + 1e-6), true), (norm * (1.0 - 1e-6), false)] {
+                match below_level(&sys, level).unwrap() {
+                    LevelTest::Below => assert!(below, "n = {n}: norm {norm} not found above"),
+                    LevelTest::Above { sigma } => {
+                        assert!(!below, "n = {n}: {sigma} >= level {level} above the norm");
+                        assert!(sigma >= level && sigma <= norm * (1.0 + 1e-9));
+                    }
+                }
+            }
+        }
+    }
 }

@@ -58,13 +58,24 @@ fn run_cmd(cmd: &mut Command, what: &str) -> Result<(), String> {
     }
 }
 
-/// One criterion result.
+/// Story counts of the `hinfsyn` scaling table beyond criterion's sizes (plumb-benches'
+/// `SCALING_HINF_STORIES`): one call takes tens of seconds to minutes there, and criterion's
+/// ten samples at least would take most of an hour, so the `time-case` binary times them
+/// (the median of three calls within [`SINGLE_CALL_BUDGET_S`], or one call when a call is
+/// longer). Full runs only.
+const SINGLE_CALL_HINF_STORIES: [usize; 2] = [100, 200];
+/// Time budget of each `time-case` call for [`SINGLE_CALL_HINF_STORIES`], in seconds.
+const SINGLE_CALL_BUDGET_S: f64 = 60.0;
+
+/// One timing: a criterion median, or a `time-case` timing (`calls` set).
 #[derive(Debug, Clone)]
 struct Median {
     id: String,
     group: String,
     param: Option<f64>,
     median_ns: f64,
+    /// `time-case`'s (batches, calls per batch); None for criterion.
+    calls: Option<(usize, usize)>,
 }
 
 /// Collects `median.point_estimate` of every `<target>/criterion/**/new/estimates.json`
@@ -131,6 +142,7 @@ fn read_one(new_dir: &Path, since: SystemTime) -> Option<Median> {
         group,
         param,
         median_ns,
+        calls: None,
     })
 }
 
@@ -171,12 +183,17 @@ fn scaling_table(medians: &[Median], command: &str) -> String {
          in modes 1 and min(5, n)), actuators in every story, accelerometers on every other floor \
          and the roof, z = [100 (I + T) q; u]. `care`: the state-feedback Riccati equation \
          A'X + XA - X B2 B2' X + C1'C1 = 0 (state 2n), default method. `hinfsyn`: gamma iteration \
-         to relative tolerance 1e-6, default options. Medians of criterion.\n\n",
+         to relative tolerance 1e-6, default options. Medians of criterion, except where the \
+         last column gives the calls timed by benches' `time-case` (sizes too slow for \
+         criterion's ten samples).\n\n",
     );
     for (group, label) in [("scaling_care", "care"), ("scaling_hinfsyn", "hinfsyn")] {
-        let pts: Vec<(f64, f64)> = medians
+        let rows: Vec<&Median> = medians
             .iter()
-            .filter(|m| m.group == group)
+            .filter(|m| m.group == group && m.param.is_some())
+            .collect();
+        let pts: Vec<(f64, f64)> = rows
+            .iter()
             .filter_map(|m| m.param.map(|p| (p, m.median_ns)))
             .collect();
         if pts.is_empty() {
@@ -184,10 +201,17 @@ fn scaling_table(medians: &[Median], command: &str) -> String {
             continue;
         }
         s.push_str(&format!(
-            "## `{label}`\n\n| stories | states | median |\n|---|---|---|\n"
+            "## `{label}`\n\n| stories | states | median | timed by |\n|---|---|---|---|\n"
         ));
-        for (n, t) in &pts {
-            s.push_str(&format!("| {n} | {} | {} |\n", 2.0 * n, fmt_ns(*t)));
+        for m in &rows {
+            let (n, t) = (m.param.unwrap_or(0.0), m.median_ns);
+            let by = match m.calls {
+                None => "criterion".to_string(),
+                Some((1, 1)) => "time-case, 1 call".to_string(),
+                Some((b, 1)) => format!("time-case, median of {b} calls"),
+                Some((b, k)) => format!("time-case, median of {b} batches of {k} calls"),
+            };
+            s.push_str(&format!("| {n} | {} | {} | {by} |\n", 2.0 * n, fmt_ns(t)));
         }
         match growth_exponent(&pts) {
             Some(e) => s.push_str(&format!(
@@ -208,6 +232,46 @@ fn scaling_table(medians: &[Median], command: &str) -> String {
     }
     s.push_str(&format!("Made by `{command}`.\n"));
     s
+}
+
+/// Times `hinfsyn` on the uniform building of `stories` stories with `time-case`.
+fn time_large_hinfsyn(timer: &Path, stories: usize) -> Result<Median, String> {
+    let case = format!("hinfsyn_stories{stories}");
+    eprintln!(
+        "xtask bench: {case}: hinfsyn at {stories} stories, timed by time-case \
+         (up to three calls; about 20 s each at 100 stories and 2 min at 200 on 2 cores)"
+    );
+    let out = Command::new(timer)
+        .arg(&case)
+        .arg(SINGLE_CALL_BUDGET_S.to_string())
+        .output()
+        .map_err(|e| format!("{}: cannot start: {e}", timer.display()))?;
+    if !out.status.success() {
+        return Err(format!(
+            "time-case {case} failed ({}): {}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr).trim()
+        ));
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let v: Value = serde_json::from_str(text.trim())
+        .map_err(|e| format!("time-case {case}: output {text:?} is not JSON: {e}"))?;
+    let field = |k: &str| {
+        v.get(k)
+            .and_then(Value::as_f64)
+            .ok_or_else(|| format!("time-case {case}: no number {k:?} in {text:?}"))
+    };
+    let median_s = field("hinfsyn")?;
+    let batches = field("hinfsyn_batches")? as usize;
+    let per_batch = field("hinfsyn_per_batch")? as usize;
+    eprintln!("xtask bench: {case}: {}", fmt_ns(median_s * 1e9));
+    Ok(Median {
+        id: format!("scaling_hinfsyn/{stories}"),
+        group: "scaling_hinfsyn".into(),
+        param: Some(stories as f64),
+        median_ns: median_s * 1e9,
+        calls: Some((batches, per_batch)),
+    })
 }
 
 /// Runs the benchmarks (and, with `compare`, the peer comparison).
@@ -243,16 +307,41 @@ pub fn run(quick: bool, compare: bool) -> Result<(), String> {
     }
     run_cmd(&mut cmd, "criterion benchmarks")?;
 
-    let medians = read_medians(&target.join("criterion"), since);
+    let mut medians = read_medians(&target.join("criterion"), since);
     if medians.is_empty() {
         return Err(format!(
             "no criterion results under {}",
             target.join("criterion").display()
         ));
     }
+    let mut cmd = Command::new(cargo());
+    cmd.current_dir(&root).args([
+        "build",
+        "--profile",
+        "bench",
+        "-p",
+        "plumb-benches",
+        "--bin",
+        "time-case",
+    ]);
+    run_cmd(&mut cmd, "build time-case")?;
+    // the bench profile builds into the release directory
+    let timer = target
+        .join("release")
+        .join(format!("time-case{}", std::env::consts::EXE_SUFFIX));
+    if !quick {
+        for n in SINGLE_CALL_HINF_STORIES {
+            medians.push(time_large_hinfsyn(&timer, n)?);
+        }
+    }
     let mut table = String::from("| benchmark | median |\n|---|---|\n");
     for m in &medians {
-        table.push_str(&format!("| {} | {} |\n", m.id, fmt_ns(m.median_ns)));
+        let by = if m.calls.is_some() {
+            " (time-case)"
+        } else {
+            ""
+        };
+        table.push_str(&format!("| {} | {}{by} |\n", m.id, fmt_ns(m.median_ns)));
     }
     println!("\n{table}");
     let json: serde_json::Map<String, Value> = medians
@@ -271,7 +360,10 @@ pub fn run(quick: bool, compare: bool) -> Result<(), String> {
     )?;
     write(
         "medians.md",
-        format!("# plumb criterion medians\n\n{table}\nMade by `{command}`.\n"),
+        format!(
+            "# plumb criterion medians\n\nRows marked (time-case) are timed by benches' \
+             time-case binary instead (see scaling.md).\n\n{table}\nMade by `{command}`.\n"
+        ),
     )?;
     let scaling = scaling_table(&medians, &command);
     println!("{scaling}");
@@ -295,21 +387,6 @@ pub fn run(quick: bool, compare: bool) -> Result<(), String> {
         run_cmd(&mut cmd, "export problems")?;
         // plumb is timed again on each case right after its peers (same minute), so that the
         // ratios do not depend on how the machine's speed drifts between the two runs.
-        let mut cmd = Command::new(cargo());
-        cmd.current_dir(&root).args([
-            "build",
-            "--profile",
-            "bench",
-            "-p",
-            "plumb-benches",
-            "--bin",
-            "time-case",
-        ]);
-        run_cmd(&mut cmd, "build time-case")?;
-        // the bench profile builds into the release directory
-        let timer = target
-            .join("release")
-            .join(format!("time-case{}", std::env::consts::EXE_SUFFIX));
         let script = root.join("benches/peers/compare.py");
         let mut cmd = Command::new("python3");
         cmd.current_dir(root)

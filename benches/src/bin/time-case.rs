@@ -6,27 +6,36 @@
 //! `export-problems`, so the matrices are the identical ones.
 //!
 //! Usage: `time-case NAME [BUDGET_SECONDS]`, NAME one of `care_random_n<N>`, `care_hinf_n<N>`,
-//! `hinfsyn_seed`, `lsim_seed`, `lsim_seed_backoff`, `expm_n<N>`. Prints one JSON object:
-//! `{"case": NAME, "<variant>": median seconds per call, ...}`. Timing as Python's `timeit`:
-//! calls are batched to about a tenth of the budget, the median over the batches is reported.
+//! `hinfsyn_seed`, `hinfsyn_stories<N>` (the uniform building of the scaling table),
+//! `lsim_seed`, `lsim_seed_backoff`, `expm_n<N>`. Prints one JSON object:
+//! `{"case": NAME, "<variant>": median seconds per call, "<variant>_batches": B,
+//! "<variant>_per_batch": K, ...}` (the median over B batches of K calls each).
+//! Timing as Python's `timeit`: calls are batched to about a tenth of the budget, the median
+//! over the batches is reported; a call longer than the budget is timed once.
+//! `cargo xtask bench` also uses it for the hinfsyn scaling sizes too slow for criterion.
 
 use std::time::{Duration, Instant};
 
 use plumb_benches::cases::{expm, seed_closed_loop_backoff, simulate, solve_care};
 use plumb_benches::problems::{care_problem, expm_matrix, CareKind};
 use plumb_benches::record::el_centro;
-use plumb_benches::seed::seed_plant;
+use plumb_benches::seed::{seed_plant, uniform_plant};
 use plumb_riccati::CareMethod;
 use plumb_synthesis::{hinfsyn, HinfOptions};
 use serde_json::{json, Map, Value};
 
-/// Median seconds per call of `f` within about `budget`.
-fn median_time(budget: Duration, mut f: impl FnMut()) -> f64 {
+/// Median seconds per call of `f` within about `budget`, over batches of calls (one batch of
+/// one call when a single call exceeds the budget).
+fn median_time(budget: Duration, mut f: impl FnMut()) -> Timing {
     let t0 = Instant::now();
     f();
     let once = t0.elapsed().max(Duration::from_nanos(100));
     if once > budget {
-        return once.as_secs_f64();
+        return Timing {
+            median_s: once.as_secs_f64(),
+            batches: 1,
+            per_batch: 1,
+        };
     }
     let per_batch = budget.as_secs_f64() / 10.0;
     let number = ((per_batch / once.as_secs_f64()) as usize).max(1);
@@ -42,7 +51,27 @@ fn median_time(budget: Duration, mut f: impl FnMut()) -> f64 {
         })
         .collect();
     times.sort_by(f64::total_cmp);
-    times[times.len() / 2]
+    Timing {
+        median_s: times[times.len() / 2],
+        batches: repeats,
+        per_batch: number,
+    }
+}
+
+struct Timing {
+    median_s: f64,
+    batches: usize,
+    per_batch: usize,
+}
+
+impl Timing {
+    /// `"<variant>": median seconds per call`, `"<variant>_batches"` and
+    /// `"<variant>_per_batch"`: the batches the median is over and the calls in each.
+    fn record(&self, out: &mut Map<String, Value>, variant: &str) {
+        out.insert(variant.into(), json!(self.median_s));
+        out.insert(format!("{variant}_batches"), json!(self.batches));
+        out.insert(format!("{variant}_per_batch"), json!(self.per_batch));
+    }
 }
 
 fn size(name: &str, prefix: &str) -> Option<usize> {
@@ -66,21 +95,28 @@ fn run(name: &str, budget: Duration) -> Result<Value, String> {
             let t = median_time(budget, || {
                 std::hint::black_box(solve_care(&p, m).ok());
             });
-            out.insert(tag.into(), json!(t));
+            t.record(&mut out, tag);
         }
     } else if let Some(n) = size(name, "expm_n") {
         let a = expm_matrix(n, 5.0);
         let t = median_time(budget, || {
             std::hint::black_box(expm(&a).ok());
         });
-        out.insert("expm".into(), json!(t));
+        t.record(&mut out, "expm");
     } else if name == "hinfsyn_seed" {
         let pl = seed_plant()?;
         let opts = HinfOptions::default();
         let t = median_time(budget, || {
             std::hint::black_box(hinfsyn(&pl.p, pl.nmeas, pl.ncon, &opts).ok());
         });
-        out.insert("hinfsyn".into(), json!(t));
+        t.record(&mut out, "hinfsyn");
+    } else if let Some(n) = size(name, "hinfsyn_stories") {
+        let pl = uniform_plant(n)?;
+        let opts = HinfOptions::default();
+        let t = median_time(budget, || {
+            std::hint::black_box(hinfsyn(&pl.p, pl.nmeas, pl.ncon, &opts).ok());
+        });
+        t.record(&mut out, "hinfsyn");
     } else if name == "lsim_seed" || name == "lsim_seed_backoff" {
         let backoff = if name == "lsim_seed" { 1.0 } else { 1.2 };
         let cl = seed_closed_loop_backoff(&seed_plant()?, backoff)?;
@@ -89,7 +125,7 @@ fn run(name: &str, budget: Duration) -> Result<Value, String> {
         let t = median_time(budget, || {
             std::hint::black_box(simulate(&cl, &rec).ok());
         });
-        out.insert("lsim_foh".into(), json!(t));
+        t.record(&mut out, "lsim_foh");
     } else {
         return Err(format!("unknown case {name:?}"));
     }

@@ -89,18 +89,67 @@ pub fn real_schur(a: MatRef<f64>) -> Result<RealSchur, RiccatiError> {
     if n <= 1 {
         return Ok(RealSchur { t, z });
     }
-    hessenberg(&mut t, &mut z);
+    hessenberg(&mut t, Some(&mut z));
     let mut ts = Sq::from_mat(t.as_ref());
     let mut zs = Sq::from_mat(z.as_ref());
-    francis_qr(&mut ts, &mut zs)?;
+    francis_qr(&mut ts, Some(&mut zs))?;
     Ok(RealSchur {
         t: ts.to_mat(),
         z: zs.to_mat(),
     })
 }
 
-/// Hessenberg reduction in place, `z` receives the orthogonal factor (z = I on entry).
-fn hessenberg(h: &mut Mat<f64>, z: &mut Mat<f64>) {
+/// The eigenvalues of a square matrix, by the same QR algorithm as [`real_schur`] without
+/// the Schur form: LAPACK dlahqr with `wantt = wantz = false`, which updates only the
+/// active diagonal block and accumulates no transformations (about a third of the work of
+/// [`real_schur`] on the QR sweeps). Complex pairs are adjacent, positive imaginary part
+/// first.
+pub fn eigenvalues(a: MatRef<f64>) -> Result<Vec<c64>, RiccatiError> {
+    let n = check_square(a, "A")?;
+    check_finite(a, "A")?;
+    let mut t = a.to_owned();
+    if n > 1 {
+        hessenberg(&mut t, None);
+    }
+    let mut ts = Sq::from_mat(t.as_ref());
+    if n > 1 {
+        francis_qr(&mut ts, None)?;
+    }
+    Ok(eigenvalues_of_quasi_triangular(ts.to_mat().as_ref()))
+}
+
+/// Order from which [`eigvals`] uses faer's blocked multishift QR rather than the unblocked
+/// one of [`eigenvalues`]. Measured on dense random matrices of order N (same run), the
+/// unblocked QR without Schur vectors takes 0.59x faer's time at N = 40, 0.81x at 96, 0.98x at
+/// 128, 1.2x at 200, 2.1x at 400 and 2.8x at 800 (the full [`real_schur`]: 0.96x at 40, 11.6x
+/// at 1600).
+pub const BLOCKED_QR_MIN_ORDER: usize = 128;
+
+/// The eigenvalues of a square matrix by whichever QR algorithm is faster at its order:
+/// [`eigenvalues`] below [`BLOCKED_QR_MIN_ORDER`] (faer's should that fail to converge),
+/// faer's blocked multishift QR with aggressive early deflation from it.
+pub fn eigvals(a: MatRef<f64>) -> Result<Vec<c64>, RiccatiError> {
+    let faer_qr = || {
+        a.eigenvalues().map_err(|_| RiccatiError::Convergence {
+            what: "eigenvalues (faer's QR algorithm)",
+            iterations: 0,
+        })
+    };
+    if a.nrows() < BLOCKED_QR_MIN_ORDER {
+        match eigenvalues(a) {
+            Err(RiccatiError::Convergence { .. }) => faer_qr(),
+            other => other,
+        }
+    } else {
+        check_square(a, "A")?;
+        check_finite(a, "A")?;
+        faer_qr()
+    }
+}
+
+/// Hessenberg reduction in place; `z`, when given, receives the orthogonal factor (z = I on
+/// entry).
+fn hessenberg(h: &mut Mat<f64>, z: Option<&mut Mat<f64>>) {
     use faer::linalg::evd::hessenberg as hb;
     let n = h.nrows();
     let par = Par::Seq;
@@ -120,14 +169,16 @@ fn hessenberg(h: &mut Mat<f64>, z: &mut Mat<f64>) {
         stack,
         Default::default(),
     );
-    faer::linalg::householder::apply_block_householder_sequence_on_the_right_in_place_with_conj(
-        h.as_ref().submatrix(1, 0, n - 1, n - 1),
-        householder_factor.as_ref(),
-        faer::Conj::No,
-        z.as_mut().submatrix_mut(1, 1, n - 1, n - 1),
-        par,
-        stack,
-    );
+    if let Some(z) = z {
+        faer::linalg::householder::apply_block_householder_sequence_on_the_right_in_place_with_conj(
+            h.as_ref().submatrix(1, 0, n - 1, n - 1),
+            householder_factor.as_ref(),
+            faer::Conj::No,
+            z.as_mut().submatrix_mut(1, 1, n - 1, n - 1),
+            par,
+            stack,
+        );
+    }
     for j in 0..n {
         for i in j + 2..n {
             h[(i, j)] = 0.0;
@@ -155,8 +206,9 @@ fn rot_cols(m: &mut Sq, c1: usize, c2: usize, rows: std::ops::Range<usize>, c: f
     }
 }
 
-/// Standardises the 2x2 block at rows/columns (k, k+1) of T and updates Z.
-fn standardise_block(t: &mut Sq, z: &mut Sq, k: usize) {
+/// Standardises the 2x2 block at rows/columns (k, k+1) of T; with `z` (the full Schur form)
+/// also the rest of T and Z.
+fn standardise_block(t: &mut Sq, z: Option<&mut Sq>, k: usize) {
     let n = t.nrows();
     let ([a, b, c, d], cs, sn) =
         standardise_2x2(t[(k, k)], t[(k, k + 1)], t[(k + 1, k)], t[(k + 1, k + 1)]);
@@ -164,16 +216,20 @@ fn standardise_block(t: &mut Sq, z: &mut Sq, k: usize) {
     t[(k, k + 1)] = b;
     t[(k + 1, k)] = c;
     t[(k + 1, k + 1)] = d;
-    if k + 2 < n {
-        rot_rows(t, k, k + 1, k + 2..n, cs, sn);
+    if let Some(z) = z {
+        if k + 2 < n {
+            rot_rows(t, k, k + 1, k + 2..n, cs, sn);
+        }
+        rot_cols(t, k, k + 1, 0..k, cs, sn);
+        rot_cols(z, k, k + 1, 0..n, cs, sn);
     }
-    rot_cols(t, k, k + 1, 0..k, cs, sn);
-    rot_cols(z, k, k + 1, 0..n, cs, sn);
 }
 
-/// Implicit double-shift QR on an upper Hessenberg matrix (LAPACK dlahqr, wantt = wantz =
-/// true), accumulating into `z`.
-fn francis_qr(h: &mut Sq, z: &mut Sq) -> Result<(), RiccatiError> {
+/// Implicit double-shift QR on an upper Hessenberg matrix (LAPACK dlahqr). With `z`
+/// (`wantt = wantz = true`) the whole of H is updated to the Schur form T and the
+/// transformations are accumulated into `z`; without (`wantt = wantz = false`) only the
+/// active block is updated, which leaves the eigenvalues on the diagonal blocks.
+fn francis_qr(h: &mut Sq, mut z: Option<&mut Sq>) -> Result<(), RiccatiError> {
     let n = h.nrows();
     let ulp = f64::EPSILON;
     let smlnum = f64::MIN_POSITIVE * (n as f64 / ulp);
@@ -299,7 +355,10 @@ fn francis_qr(h: &mut Sq, z: &mut Sq) -> Result<(), RiccatiError> {
                 }
                 m -= 1;
             }
-            // double-shift QR step
+            // double-shift QR step; rows are updated on columns k..i2, columns on rows i1..,
+            // with (i1, i2) = (0, n - 1) for the full Schur form and (l, i) otherwise
+            let full = z.is_some();
+            let (i1, i2) = if full { (0, n - 1) } else { (l, i) };
             for k in m..i {
                 let nr = 3.min(i - k + 1);
                 if k > m {
@@ -322,39 +381,43 @@ fn francis_qr(h: &mut Sq, z: &mut Sq) -> Result<(), RiccatiError> {
                 if nr == 3 {
                     let v3 = v[2];
                     let t3 = t1 * v3;
-                    for j in k..n {
+                    for j in k..=i2 {
                         let sum = h[(k, j)] + v2 * h[(k + 1, j)] + v3 * h[(k + 2, j)];
                         h[(k, j)] -= sum * t1;
                         h[(k + 1, j)] -= sum * t2;
                         h[(k + 2, j)] -= sum * t3;
                     }
-                    for j in 0..=(k + 3).min(i) {
+                    for j in i1..=(k + 3).min(i) {
                         let sum = h[(j, k)] + v2 * h[(j, k + 1)] + v3 * h[(j, k + 2)];
                         h[(j, k)] -= sum * t1;
                         h[(j, k + 1)] -= sum * t2;
                         h[(j, k + 2)] -= sum * t3;
                     }
-                    for j in 0..n {
-                        let sum = z[(j, k)] + v2 * z[(j, k + 1)] + v3 * z[(j, k + 2)];
-                        z[(j, k)] -= sum * t1;
-                        z[(j, k + 1)] -= sum * t2;
-                        z[(j, k + 2)] -= sum * t3;
+                    if let Some(z) = z.as_deref_mut() {
+                        for j in 0..n {
+                            let sum = z[(j, k)] + v2 * z[(j, k + 1)] + v3 * z[(j, k + 2)];
+                            z[(j, k)] -= sum * t1;
+                            z[(j, k + 1)] -= sum * t2;
+                            z[(j, k + 2)] -= sum * t3;
+                        }
                     }
                 } else if nr == 2 {
-                    for j in k..n {
+                    for j in k..=i2 {
                         let sum = h[(k, j)] + v2 * h[(k + 1, j)];
                         h[(k, j)] -= sum * t1;
                         h[(k + 1, j)] -= sum * t2;
                     }
-                    for j in 0..=i {
+                    for j in i1..=i {
                         let sum = h[(j, k)] + v2 * h[(j, k + 1)];
                         h[(j, k)] -= sum * t1;
                         h[(j, k + 1)] -= sum * t2;
                     }
-                    for j in 0..n {
-                        let sum = z[(j, k)] + v2 * z[(j, k + 1)];
-                        z[(j, k)] -= sum * t1;
-                        z[(j, k + 1)] -= sum * t2;
+                    if let Some(z) = z.as_deref_mut() {
+                        for j in 0..n {
+                            let sum = z[(j, k)] + v2 * z[(j, k + 1)];
+                            z[(j, k)] -= sum * t1;
+                            z[(j, k + 1)] -= sum * t2;
+                        }
                     }
                 }
             }
@@ -367,7 +430,7 @@ fn francis_qr(h: &mut Sq, z: &mut Sq) -> Result<(), RiccatiError> {
         }
         if l + 1 == i {
             // 2x2 block at (i-1, i)
-            standardise_block(h, z, i - 1);
+            standardise_block(h, z.as_deref_mut(), i - 1);
         }
         if l == 0 {
             break;
@@ -558,10 +621,10 @@ fn swap_blocks(t: &mut Sq, z: &mut Sq, j1: usize, n1: usize, n2: usize) -> bool 
         reflect_right(z, &u2, tau2, j2, 0..n);
     }
     if n2 == 2 {
-        standardise_block(t, z, j1);
+        standardise_block(t, Some(&mut *z), j1);
     }
     if n1 == 2 {
-        standardise_block(t, z, j1 + n2);
+        standardise_block(t, Some(&mut *z), j1 + n2);
     }
     true
 }

@@ -149,3 +149,61 @@ fn reordering_puts_exactly_the_stable_eigenvalues_first() {
         assert!(inv < 1e-13);
     }
 }
+
+/// The eigenvalues-only QR (`wantt = wantz = false`) against known eigenvalues: `Q D Q'`,
+/// Q orthogonal, D block diagonal with real eigenvalues and complex pairs of moduli from
+/// 1e-3 to 1e3; and against the full Schur form's and faer's on random matrices.
+#[test]
+fn eigenvalues_only_qr_matches_known_spectrum_and_schur() {
+    use faer::c64;
+    use plumb_riccati::schur::eigenvalues;
+    for (seed, n) in [(11u64, 9usize), (12, 40), (13, 121)] {
+        let mut r = rng(seed);
+        let q = randn(&mut r, n, n).qr().compute_Q();
+        let mut d = Mat::<f64>::zeros(n, n);
+        let mut known = Vec::new();
+        let mut k = 0;
+        while k < n {
+            let mag = 10f64.powf(-3.0 + 6.0 * k as f64 / n as f64);
+            if k + 1 < n && k % 3 != 0 {
+                let (re, im) = (-0.3 * mag, mag);
+                d[(k, k)] = re;
+                d[(k + 1, k + 1)] = re;
+                d[(k, k + 1)] = im;
+                d[(k + 1, k)] = -im;
+                known.push(c64::new(re, im));
+                known.push(c64::new(re, -im));
+                k += 2;
+            } else {
+                d[(k, k)] = 0.7 * mag;
+                known.push(c64::new(0.7 * mag, 0.0));
+                k += 1;
+            }
+        }
+        let a = &q * &d * q.transpose();
+        let mine = sorted(eigenvalues(a.as_ref()).unwrap());
+        let known = sorted(known);
+        assert_eq!(mine.len(), n);
+        for (x, y) in mine.iter().zip(known.iter()) {
+            // a well-conditioned (normal) spectrum: backward stable to eps ||A||
+            assert!((x - y).norm() < 1e-12 * 1e3, "n = {n}: {x} vs {y}");
+        }
+        let rand = randn(&mut r, n, n);
+        let mine = sorted(eigenvalues(rand.as_ref()).unwrap());
+        let schur = sorted(real_schur(rand.as_ref()).unwrap().eigenvalues());
+        let theirs = sorted(rand.eigenvalues().unwrap());
+        let scale = fro(&rand);
+        for ((x, y), z) in mine.iter().zip(schur.iter()).zip(theirs.iter()) {
+            assert!((x - y).norm() < 1e-10 * scale, "n = {n}: {x} vs Schur {y}");
+            assert!((x - z).norm() < 1e-10 * scale, "n = {n}: {x} vs faer {z}");
+        }
+    }
+    assert!(eigenvalues(Mat::<f64>::zeros(0, 0).as_ref())
+        .unwrap()
+        .is_empty());
+    let one = Mat::from_fn(1, 1, |_, _| -2.5);
+    assert_eq!(
+        eigenvalues(one.as_ref()).unwrap(),
+        vec![c64::new(-2.5, 0.0)]
+    );
+}

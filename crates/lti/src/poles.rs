@@ -1,5 +1,6 @@
-//! Poles (eigenvalues of A, by faer's real Schur/QR eigenvalue solver after `dgebal`-style
-//! diagonal balancing) and stability.
+//! Poles (eigenvalues of A after `dgebal`-style diagonal balancing, by plumb-riccati's
+//! `eigvals`: its unblocked double-shift QR below order 128, faer's blocked QR above) and
+//! stability.
 
 use faer::c64;
 
@@ -17,9 +18,9 @@ impl StateSpace {
         }
         let mut a = self.a.clone();
         balance_matrix(&mut a);
-        a.eigenvalues().map_err(|e| LtiError::Numerical {
+        plumb_riccati::schur::eigvals(a.as_ref()).map_err(|e| LtiError::Numerical {
             what: "poles (eigenvalues of A)",
-            detail: format!("{e:?}"),
+            detail: e.to_string(),
         })
     }
 

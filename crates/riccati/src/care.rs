@@ -241,10 +241,7 @@ pub fn care_with(
 
     // closed loop on the balanced data (same spectrum, better conditioned)
     let acl = &ab - &gb * &xb;
-    let eigs = acl.eigenvalues().map_err(|_| RiccatiError::Convergence {
-        what: "closed-loop eigenvalues (QR algorithm)",
-        iterations: 0,
-    })?;
+    let eigs = crate::schur::eigvals(acl.as_ref())?;
     let min_re = eigs
         .iter()
         .map(|l| l.re.abs())

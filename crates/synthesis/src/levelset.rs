@@ -26,10 +26,9 @@
 //! A level accepted here is still verified by the full norm computation before a controller
 //! is returned (see [`crate::hinf`]).
 
-use faer::Mat;
 use plumb_lti::balance::balance_system;
 use plumb_lti::{LevelHamiltonian, StateSpace};
-use plumb_riccati::schur::real_schur;
+use plumb_riccati::schur::eigvals;
 
 use crate::linalg::sigma_max;
 
@@ -61,7 +60,10 @@ pub(crate) fn below_level(sys: &StateSpace, gamma: f64) -> Result<LevelTest, Str
         return Ok(LevelTest::Above { sigma: s0 });
     }
     let lh = LevelHamiltonian::new(&bal, gamma).map_err(|e| e.to_string())?;
-    let w = lh.axis_frequencies(&hamiltonian_eigenvalues(&lh.h)?);
+    // plumb-riccati's unblocked QR below order 128 (0.59x faer's time at the seed's order 40),
+    // faer's blocked QR above (an 8 x stories Hamiltonian for a building's closed loop)
+    let eig = eigvals(lh.h.as_ref()).map_err(|e| format!("Hamiltonian eigenvalues: {e}"))?;
+    let w = lh.axis_frequencies(&eig);
     for (i, &wi) in w.iter().enumerate() {
         let s = sigma(wi)?;
         if !(s < gamma) {
@@ -77,27 +79,10 @@ pub(crate) fn below_level(sys: &StateSpace, gamma: f64) -> Result<LevelTest, Str
     Ok(LevelTest::Below)
 }
 
-/// Order of H from which faer's blocked multishift QR computes its eigenvalues instead of
-/// plumb-riccati's unblocked double-shift QR (LAPACK `dlahqr`). Measured on dense random
-/// matrices of order N (same run): the unblocked QR takes 0.55x faer's time at N = 40 (the
-/// seed's closed-loop Hamiltonian), 1.1x at 80, 2.5x at 160, 3.6x at 400 and 8.8x at 1600
-/// (34 s against 3.9 s, the Hamiltonian of a 200-story closed loop).
-const BLOCKED_QR_MIN_ORDER: usize = 96;
-
-fn hamiltonian_eigenvalues(h: &Mat<f64>) -> Result<Vec<faer::c64>, String> {
-    if h.nrows() < BLOCKED_QR_MIN_ORDER {
-        Ok(real_schur(h.as_ref())
-            .map_err(|e| format!("Hamiltonian eigenvalues: {e}"))?
-            .eigenvalues())
-    } else {
-        h.eigenvalues()
-            .map_err(|e| format!("Hamiltonian eigenvalues: {e:?}"))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use faer::Mat;
 
     /// A stable system of order `n` (n even): lightly damped modes `-zeta w +- i w`, w from
     /// 0.5 to 50, in random orthogonal coordinates, with random B, C and D (2 inputs, 3
@@ -129,12 +114,12 @@ mod tests {
 
     /// The verdict just above and just below the norm, which plumb-lti's `hinf_norm` computes
     /// independently (its own iteration, faer's eigenvalues), for a Hamiltonian solved by the
-    /// unblocked QR (order 2n = 20) and by faer's (2n = 120, and 2n = 96, the switch).
+    /// unblocked QR (order 2n = 20 and 120) and by faer's (2n = 128, the switch, and 140).
     #[test]
     fn verdict_brackets_the_norm_with_either_eigenvalue_solver() {
-        for n in [10, 48, 60] {
+        for n in [10, 60, 64, 70] {
             let sys = lightly_damped(n);
-            assert_eq!(2 * n >= BLOCKED_QR_MIN_ORDER, n >= 48);
+            assert_eq!(2 * n >= plumb_riccati::schur::BLOCKED_QR_MIN_ORDER, n >= 64);
             let norm = sys.hinf_norm().unwrap().norm;
             assert!(norm.is_finite() && norm > 0.0);
             for (level, below) in [(norm * (1.0 + 1e-6), true), (norm * (1.0 - 1e-6), false)] {

@@ -96,7 +96,7 @@ pub(crate) fn eigenvalues(a: &Mat<f64>) -> Result<Vec<c64>, SynthesisError> {
     if a.nrows() == 0 {
         return Ok(vec![]);
     }
-    a.eigenvalues().map_err(|_| SynthesisError::Numerical {
+    plumb_riccati::schur::eigvals(a.as_ref()).map_err(|_| SynthesisError::Numerical {
         what: "eigenvalues",
     })
 }

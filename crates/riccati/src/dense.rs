@@ -150,10 +150,14 @@ pub(crate) fn inverse_logdet(m: MatRef<f64>, what: &str) -> Result<(Mat<f64>, f6
 /// pivot leaves a zero in the pivots, which the caller reports.
 fn small_lu_inverse(m: MatRef<f64>) -> (Mat<f64>, Vec<f64>) {
     let n = m.nrows();
-    let mut a: Vec<f64> = (0..n)
-        .flat_map(|j| (0..n).map(move |i| (i, j)))
-        .map(|(i, j)| m[(i, j)])
-        .collect();
+    // column by column (a flat_map collect here cost more than a fifth of the inverse)
+    let mut a: Vec<f64> = Vec::with_capacity(n * n);
+    for j in 0..n {
+        match m.col(j).try_as_col_major() {
+            Some(col) => a.extend_from_slice(col.as_slice()),
+            None => a.extend((0..n).map(|i| m[(i, j)])),
+        }
+    }
     let mut ipiv = vec![0usize; n];
     let mut pivots = vec![0.0; n];
     let mut c = vec![0.0; n];
@@ -198,7 +202,13 @@ fn small_lu_inverse(m: MatRef<f64>) -> (Mat<f64>, Vec<f64>) {
             }
         }
     }
-    (Mat::from_fn(n, n, |i, j| a[j * n + i]), pivots)
+    let mut inv = Mat::<f64>::zeros(n, n);
+    for (j, col) in a.chunks_exact(n).enumerate() {
+        for (i, &x) in col.iter().enumerate() {
+            inv[(i, j)] = x;
+        }
+    }
+    (inv, pivots)
 }
 
 /// `A' X + X A - X G X + Q` (the Riccati residual) and the scale

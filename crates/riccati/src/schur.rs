@@ -381,43 +381,17 @@ fn francis_qr(h: &mut Sq, mut z: Option<&mut Sq>) -> Result<(), RiccatiError> {
                 if nr == 3 {
                     let v3 = v[2];
                     let t3 = t1 * v3;
-                    for j in k..=i2 {
-                        let sum = h[(k, j)] + v2 * h[(k + 1, j)] + v3 * h[(k + 2, j)];
-                        h[(k, j)] -= sum * t1;
-                        h[(k + 1, j)] -= sum * t2;
-                        h[(k + 2, j)] -= sum * t3;
-                    }
-                    for j in i1..=(k + 3).min(i) {
-                        let sum = h[(j, k)] + v2 * h[(j, k + 1)] + v3 * h[(j, k + 2)];
-                        h[(j, k)] -= sum * t1;
-                        h[(j, k + 1)] -= sum * t2;
-                        h[(j, k + 2)] -= sum * t3;
-                    }
+                    let t = [t1, t2, t3];
+                    h.reflect_rows3(k, k..i2 + 1, [v2, v3], t);
+                    h.reflect_cols3(k, i1..(k + 3).min(i) + 1, [v2, v3], t);
                     if let Some(z) = z.as_deref_mut() {
-                        for j in 0..n {
-                            let sum = z[(j, k)] + v2 * z[(j, k + 1)] + v3 * z[(j, k + 2)];
-                            z[(j, k)] -= sum * t1;
-                            z[(j, k + 1)] -= sum * t2;
-                            z[(j, k + 2)] -= sum * t3;
-                        }
+                        z.reflect_cols3(k, 0..n, [v2, v3], t);
                     }
                 } else if nr == 2 {
-                    for j in k..=i2 {
-                        let sum = h[(k, j)] + v2 * h[(k + 1, j)];
-                        h[(k, j)] -= sum * t1;
-                        h[(k + 1, j)] -= sum * t2;
-                    }
-                    for j in i1..=i {
-                        let sum = h[(j, k)] + v2 * h[(j, k + 1)];
-                        h[(j, k)] -= sum * t1;
-                        h[(j, k + 1)] -= sum * t2;
-                    }
+                    h.reflect_rows2(k, k..i2 + 1, v2, [t1, t2]);
+                    h.reflect_cols2(k, i1..i + 1, v2, [t1, t2]);
                     if let Some(z) = z.as_deref_mut() {
-                        for j in 0..n {
-                            let sum = z[(j, k)] + v2 * z[(j, k + 1)];
-                            z[(j, k)] -= sum * t1;
-                            z[(j, k + 1)] -= sum * t2;
-                        }
+                        z.reflect_cols2(k, 0..n, v2, [t1, t2]);
                     }
                 }
             }
@@ -756,7 +730,59 @@ pub(crate) struct Sq {
     d: Vec<f64>,
 }
 
+/// The reflector updates of the double-shift QR step, on column slices (contiguous in this
+/// column-major storage), so that the column updates vectorise and the row updates index
+/// without bounds checks per element.
 impl Sq {
+    /// Rows k..k+3, columns `cols`: `x <- x - (x0 + v2 x1 + v3 x2) [t1 t2 t3]`.
+    fn reflect_rows3(&mut self, k: usize, cols: std::ops::Range<usize>, v: [f64; 2], t: [f64; 3]) {
+        let n = self.n;
+        for j in cols {
+            let c = &mut self.d[j * n + k..j * n + k + 3];
+            let sum = c[0] + v[0] * c[1] + v[1] * c[2];
+            c[0] -= sum * t[0];
+            c[1] -= sum * t[1];
+            c[2] -= sum * t[2];
+        }
+    }
+
+    /// Columns k..k+3, rows `rows`.
+    fn reflect_cols3(&mut self, k: usize, rows: std::ops::Range<usize>, v: [f64; 2], t: [f64; 3]) {
+        let n = self.n;
+        let (c0, rest) = self.d[k * n..(k + 3) * n].split_at_mut(n);
+        let (c1, c2) = rest.split_at_mut(n);
+        let (c0, c1, c2) = (&mut c0[rows.clone()], &mut c1[rows.clone()], &mut c2[rows]);
+        for ((x0, x1), x2) in c0.iter_mut().zip(c1.iter_mut()).zip(c2.iter_mut()) {
+            let sum = *x0 + v[0] * *x1 + v[1] * *x2;
+            *x0 -= sum * t[0];
+            *x1 -= sum * t[1];
+            *x2 -= sum * t[2];
+        }
+    }
+
+    /// Rows k..k+2, columns `cols`.
+    fn reflect_rows2(&mut self, k: usize, cols: std::ops::Range<usize>, v2: f64, t: [f64; 2]) {
+        let n = self.n;
+        for j in cols {
+            let c = &mut self.d[j * n + k..j * n + k + 2];
+            let sum = c[0] + v2 * c[1];
+            c[0] -= sum * t[0];
+            c[1] -= sum * t[1];
+        }
+    }
+
+    /// Columns k..k+2, rows `rows`.
+    fn reflect_cols2(&mut self, k: usize, rows: std::ops::Range<usize>, v2: f64, t: [f64; 2]) {
+        let n = self.n;
+        let (c0, c1) = self.d[k * n..(k + 2) * n].split_at_mut(n);
+        let (c0, c1) = (&mut c0[rows.clone()], &mut c1[rows]);
+        for (x0, x1) in c0.iter_mut().zip(c1.iter_mut()) {
+            let sum = *x0 + v2 * *x1;
+            *x0 -= sum * t[0];
+            *x1 -= sum * t[1];
+        }
+    }
+
     fn zeros(n: usize) -> Self {
         Self {
             n,

@@ -7,7 +7,9 @@
 //!   function (Roberts 1980, Byers 1987), each refined by Newton steps; see [`care`](mod@care).
 //! - [`lyap`]: `A X + X A' + Q = 0`; [`sylvester`]: `A X + X B + C = 0`, by Bartels-Stewart
 //!   on the real Schur form (default) or by the matrix sign function (stable A, B only).
-//! - [`schur`]: the real Schur form with reordering (LAPACK dlahqr / dtrexc / dlaexc).
+//! - [`schur`]: the real Schur form with reordering (LAPACK dlahqr / dtrexc / dlaexc), and
+//!   eigenvalues alone (`schur::eigvals`: dlahqr without Schur vectors below order 128,
+//!   faer's blocked QR above).
 //!
 //! ## Default CARE method
 //!

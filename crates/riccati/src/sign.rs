@@ -143,18 +143,15 @@ pub(crate) fn sign(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     /// `Q diag(blocks) Q'` of order 40: complex pairs `re +- i im` spread over `spread` in
     /// modulus, one pair at relative distance `delta` from the imaginary axis.
     fn near_axis(delta: f64, spread: f64) -> Mat<f64> {
         let n = 40;
-        let mut s = 7u64;
-        let mut r = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut r = || rng.random_range(-0.5..0.5);
         let q = Mat::from_fn(n, n, |_, _| r()).qr().compute_Q();
         let mut d = Mat::<f64>::zeros(n, n);
         for k in 0..n / 2 {

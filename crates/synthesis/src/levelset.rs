@@ -83,18 +83,15 @@ pub(crate) fn below_level(sys: &StateSpace, gamma: f64) -> Result<LevelTest, Str
 mod tests {
     use super::*;
     use faer::Mat;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     /// A stable system of order `n` (n even): lightly damped modes `-zeta w +- i w`, w from
     /// 0.5 to 50, in random orthogonal coordinates, with random B, C and D (2 inputs, 3
     /// outputs); deterministic.
     fn lightly_damped(n: usize) -> StateSpace {
-        let mut s = 11u64;
-        let mut r = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut r = || rng.random_range(-0.5..0.5);
         let q = Mat::from_fn(n, n, |_, _| r()).qr().compute_Q();
         let mut modal = Mat::<f64>::zeros(n, n);
         for k in 0..n / 2 {

@@ -412,7 +412,37 @@ pub fn run(quick: bool, compare: bool) -> Result<(), String> {
 
 #[cfg(test)]
 mod tests {
-    use super::growth_exponent;
+    use super::{growth_exponent, scaling_table, Median};
+
+    /// time-case rows join criterion's in the table and in the fit, each labelled.
+    #[test]
+    fn scaling_table_labels_and_fits_every_row() {
+        let row = |n: f64, calls| Median {
+            id: format!("scaling_hinfsyn/{n}"),
+            group: "scaling_hinfsyn".into(),
+            param: Some(n),
+            median_ns: 1e6 * n.powi(2),
+            calls,
+        };
+        let medians = vec![
+            row(5.0, None),
+            row(50.0, None),
+            row(100.0, Some((3, 1))),
+            row(200.0, Some((1, 1))),
+        ];
+        let t = scaling_table(&medians, "cargo xtask bench");
+        assert!(t.contains("| 5 | 10 | 25.000 ms | criterion |"), "{t}");
+        assert!(
+            t.contains("| 100 | 200 | 10.000 s | time-case, median of 3 calls |"),
+            "{t}"
+        );
+        assert!(
+            t.contains("| 200 | 400 | 40.000 s | time-case, 1 call |"),
+            "{t}"
+        );
+        assert!(t.contains("time ~ stories^2.00"), "{t}");
+        assert!(t.contains("`care`: no results."), "{t}");
+    }
 
     #[test]
     fn exponent_of_a_power_law() {

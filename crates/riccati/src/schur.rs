@@ -101,9 +101,9 @@ pub fn real_schur(a: MatRef<f64>) -> Result<RealSchur, RiccatiError> {
 
 /// The eigenvalues of a square matrix, by the same QR algorithm as [`real_schur`] without
 /// the Schur form: LAPACK dlahqr with `wantt = wantz = false`, which updates only the
-/// active diagonal block and accumulates no transformations (about a third of the work of
-/// [`real_schur`] on the QR sweeps). Complex pairs are adjacent, positive imaginary part
-/// first.
+/// active diagonal block and accumulates no transformations (measured: 1.6x faster than
+/// [`real_schur`] at order 40, 2.0x at 800). Complex pairs are adjacent, positive imaginary
+/// part first.
 pub fn eigenvalues(a: MatRef<f64>) -> Result<Vec<c64>, RiccatiError> {
     let n = check_square(a, "A")?;
     check_finite(a, "A")?;

@@ -19,8 +19,9 @@
 //! The 1-norms of the powers not formed anyway (`A^6` early, `A^8`, `A^10`) are exact from
 //! explicit products up to order 48 and beyond that estimated from matrix-vector products (Hager 1984,
 //! "Condition estimates", SIAM J. Sci. Stat. Comput. 5; Higham 1988, ACM TOMS 14, Algorithm 4.1,
-//! the estimator of LAPACK `dlacon`); `||(|A|)^{2m+1}||_1` is exact from 2m+1 products with the
-//! vector of ones, since the matrix is nonnegative.
+//! the estimator of LAPACK `dlacon`); `||(|A|)^{2m+1}||_1` is exact from products with the
+//! vector of ones, since the matrix is nonnegative, one sequence of at most 27 serving every
+//! degree.
 
 use faer::linalg::solvers::Solve;
 use faer::{Mat, MatRef};
@@ -184,75 +185,122 @@ fn normest_product(factors: &[MatRef<'_, f64>]) -> f64 {
     est
 }
 
-/// `ell(A, m) = max(ceil(log2(alpha / u) / (2m)), 0)` with
-/// `alpha = |c_{2m+1}| ||(|A|)^{2m+1}||_1 / ||A||_1` (Al-Mohy and Higham 2009, eq. 5.1 and
-/// Algorithm 6.1): the extra squarings the backward-error bound asks for.
-fn ell(a: MatRef<'_, f64>, m: usize) -> i32 {
-    let n = a.nrows();
-    let na = norm1(a);
-    if na == 0.0 {
-        return 0;
+/// `log2 ||(|A|)^k||_1` for growing k, for [`AbsPowerNorms::ell`]. `||B||_1 = max_j (B' 1)_j`
+/// for the nonnegative `B = |A|^k`, so one sequence `v <- |A|' v` from the vector of ones gives
+/// every k: the k = 2m + 1 that ell needs for m = 3, 5, 7, 9 and 13 are prefixes of one another,
+/// and the scaled `2^-s A` of degree 13 shifts the norms exactly by powers of two. |A| is built
+/// once per exponential and at most 27 products are made.
+struct AbsPowerNorms {
+    abs_a: Mat<f64>,
+    /// `log2 ||A||_1` (-inf for A = 0).
+    log2_norm_a: f64,
+    /// The last vector of the sequence, renormalised to max 1 (so that no power overflows).
+    v: Vec<f64>,
+    w: Vec<f64>,
+    /// `log2 ||(|A|)^k||_1` for k = 1, 2, ... as far as computed; the sequence stops early at
+    /// a zero power.
+    log2_norms: Vec<f64>,
+    zero_power: bool,
+}
+
+impl AbsPowerNorms {
+    fn new(a: MatRef<'_, f64>) -> Self {
+        let n = a.nrows();
+        Self {
+            abs_a: Mat::from_fn(n, n, |i, j| a[(i, j)].abs()),
+            log2_norm_a: norm1(a).log2(),
+            v: vec![1.0; n],
+            w: vec![0.0; n],
+            log2_norms: Vec::new(),
+            zero_power: false,
+        }
     }
-    // ||B||_1 = max_j (B' 1)_j for nonnegative B = |A|^{2m+1}; the vector is renormalised
-    // every product (log2 of the norm accumulated) so that the power cannot overflow.
-    let abs_a = Mat::from_fn(n, n, |i, j| a[(i, j)].abs());
-    let mut v = vec![1.0; n];
-    let mut w = vec![0.0; n];
-    let mut log2_norm = 0.0;
-    for _ in 0..2 * m + 1 {
-        // w = |A|' v (faer's product for large orders; plain loops avoid its set-up cost
-        // for small ones)
-        if n <= EXACT_NORM_MAX_N {
-            for (j, wj) in w.iter_mut().enumerate() {
-                *wj = abs_a.col(j).iter().zip(&v).map(|(x, y)| x * y).sum();
+
+    /// `log2 ||(|A|)^k||_1`, k >= 1, or None when that power is zero.
+    fn log2_norm(&mut self, k: usize) -> Option<f64> {
+        let n = self.v.len();
+        while self.log2_norms.len() < k && !self.zero_power {
+            // w = |A|' v (faer's product for large orders; plain loops avoid its set-up
+            // cost for small ones)
+            if n <= EXACT_NORM_MAX_N {
+                for (j, wj) in self.w.iter_mut().enumerate() {
+                    *wj = self
+                        .abs_a
+                        .col(j)
+                        .iter()
+                        .zip(&self.v)
+                        .map(|(x, y)| x * y)
+                        .sum();
+                }
+            } else {
+                let vm = MatRef::from_column_major_slice(&self.v, n, 1);
+                let wm = self.abs_a.transpose() * vm;
+                for (i, wi) in self.w.iter_mut().enumerate() {
+                    *wi = wm[(i, 0)];
+                }
             }
-        } else {
-            let vm = MatRef::from_column_major_slice(&v, n, 1);
-            let wm = abs_a.transpose() * vm;
-            for (i, wi) in w.iter_mut().enumerate() {
-                *wi = wm[(i, 0)];
+            let top = self.w.iter().fold(0.0_f64, |acc, &x| acc.max(x));
+            if top == 0.0 {
+                self.zero_power = true;
+                break;
+            }
+            let prev = self.log2_norms.last().copied().unwrap_or(0.0);
+            self.log2_norms.push(prev + top.log2());
+            for (vi, wi) in self.v.iter_mut().zip(&self.w) {
+                *vi = wi / top;
             }
         }
-        let top = w.iter().fold(0.0_f64, |acc, &x| acc.max(x));
-        if top == 0.0 {
+        self.log2_norms.get(k - 1).copied()
+    }
+
+    /// `ell(2^-s A, m) = max(ceil(log2(alpha / u) / (2m)), 0)` with
+    /// `alpha = |c_{2m+1}| ||(|B|)^{2m+1}||_1 / ||B||_1`, `B = 2^-s A` (Al-Mohy and Higham
+    /// 2009, eq. 5.1 and Algorithm 6.1): the extra squarings the backward-error bound asks
+    /// for.
+    fn ell(&mut self, m: usize, s: i32) -> i32 {
+        if self.log2_norm_a == f64::NEG_INFINITY {
             return 0;
         }
-        log2_norm += top.log2();
-        for (vi, wi) in v.iter_mut().zip(&w) {
-            *vi = wi / top;
-        }
+        let k = 2 * m + 1;
+        let Some(log2_power) = self.log2_norm(k) else {
+            return 0;
+        };
+        // log2(alpha / u), u = 2^-53; ||(|B|)^k|| = 2^(-s k) ||(|A|)^k||, ||B|| = 2^-s ||A||
+        let s = f64::from(s);
+        let log2_alpha_over_u =
+            (log2_power - s * k as f64) - (self.log2_norm_a - s) - c_recip(m).log2() + 53.0;
+        (log2_alpha_over_u / (2 * m) as f64).ceil().max(0.0) as i32
     }
-    // log2(alpha / u), alpha = ||(|A|)^{2m+1}||_1 / (||A||_1 / |c_{2m+1}|), u = 2^-53
-    let log2_alpha_over_u = log2_norm - na.log2() - c_recip(m).log2() + 53.0;
-    (log2_alpha_over_u / (2 * m) as f64).ceil().max(0.0) as i32
 }
 
 /// Algorithm 6.1 of Al-Mohy and Higham (2009) (without its triangular-matrix refinement).
 fn expm_al_mohy_higham(a: MatRef<'_, f64>) -> Result<Mat<f64>, LtiError> {
     let n = a.nrows();
     let eye = Mat::<f64>::identity(n, n);
+    let mut abs_powers = AbsPowerNorms::new(a);
+    let mut ell = |m: usize, s: i32| abs_powers.ell(m, s);
     let a2 = a * a;
     let d6_est = product_norm(&[a2.as_ref(), a2.as_ref(), a2.as_ref()]).powf(1.0 / 6.0);
     let eta1 = product_norm(&[a2.as_ref(), a2.as_ref()])
         .powf(0.25)
         .max(d6_est);
-    if eta1 <= THETA[0].1 && ell(a, 3) == 0 {
+    if eta1 <= THETA[0].1 && ell(3, 0) == 0 {
         return pade_low(a, 3, &[&eye, &a2]);
     }
     let a4 = &a2 * &a2;
     let d4 = norm1(a4.as_ref()).powf(0.25);
     let eta2 = d4.max(d6_est);
-    if eta2 <= THETA[1].1 && ell(a, 5) == 0 {
+    if eta2 <= THETA[1].1 && ell(5, 0) == 0 {
         return pade_low(a, 5, &[&eye, &a2, &a4]);
     }
     let a6 = &a4 * &a2;
     let d6 = norm1(a6.as_ref()).powf(1.0 / 6.0);
     let d8 = product_norm(&[a4.as_ref(), a4.as_ref()]).powf(0.125);
     let eta3 = d6.max(d8);
-    if eta3 <= THETA[2].1 && ell(a, 7) == 0 {
+    if eta3 <= THETA[2].1 && ell(7, 0) == 0 {
         return pade_low(a, 7, &[&eye, &a2, &a4, &a6]);
     }
-    if eta3 <= THETA[3].1 && ell(a, 9) == 0 {
+    if eta3 <= THETA[3].1 && ell(9, 0) == 0 {
         let a8 = &a4 * &a4;
         return pade_low(a, 9, &[&eye, &a2, &a4, &a6, &a8]);
     }
@@ -269,8 +317,7 @@ fn expm_al_mohy_higham(a: MatRef<'_, f64>) -> Result<Mat<f64>, LtiError> {
         });
     }
     let s0 = s0 as i32;
-    let scaled = Mat::from_fn(n, n, |i, j| a[(i, j)] * 2f64.powi(-s0));
-    let s = s0 + ell(scaled.as_ref(), 13);
+    let s = s0 + ell(13, s0);
     let scale = 2f64.powi(-s);
     let a1 = Mat::from_fn(n, n, |i, j| a[(i, j)] * scale);
     let a2 = Mat::from_fn(n, n, |i, j| a2[(i, j)] * scale * scale);

@@ -11,6 +11,12 @@ use crate::dense::{inverse_logdet, norm1};
 use crate::sign::{SignConvergence, MAX_SIGN_ITER};
 use crate::RiccatiError;
 
+/// `max_i |M_ii + 1|`: how far the converged iterate's diagonal is from that of
+/// `sign(M) = -I`, which a stable M has.
+fn diagonal_off_minus_one(m: &Mat<f64>) -> f64 {
+    (0..m.nrows()).fold(0.0_f64, |d, i| d.max((m[(i, i)] + 1.0).abs()))
+}
+
 /// Solves `A X + X B + C = 0` for stable A and B. Inputs are assumed checked.
 pub(crate) fn sylvester_sign(
     a: MatRef<f64>,
@@ -46,14 +52,7 @@ pub(crate) fn sylvester_sign(
         }
         if stop.converged(change) {
             // A_k -> sign(A) = -I and B_k -> -I when both are stable
-            let mut dev: f64 = 0.0;
-            for i in 0..na {
-                dev = dev.max((ak[(i, i)] + 1.0).abs());
-            }
-            for i in 0..nb {
-                dev = dev.max((bk[(i, i)] + 1.0).abs());
-            }
-            if dev > 1e-6 {
+            if diagonal_off_minus_one(&ak).max(diagonal_off_minus_one(&bk)) > 1e-6 {
                 return Err(RiccatiError::Singular {
                     what: "sign-function Sylvester solver needs stable A and B".into(),
                 });
@@ -97,8 +96,7 @@ pub(crate) fn lyap_sign(a: MatRef<f64>, q: MatRef<f64>) -> Result<Mat<f64>, Ricc
             break;
         }
         if stop.converged(change) {
-            let dev = (0..n).fold(0.0_f64, |d, i| d.max((ak[(i, i)] + 1.0).abs()));
-            if dev > 1e-6 {
+            if diagonal_off_minus_one(&ak) > 1e-6 {
                 return Err(RiccatiError::Singular {
                     what: "sign-function Lyapunov solver needs a stable A".into(),
                 });

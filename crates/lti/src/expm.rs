@@ -278,29 +278,28 @@ fn expm_al_mohy_higham(a: MatRef<'_, f64>) -> Result<Mat<f64>, LtiError> {
     let n = a.nrows();
     let eye = Mat::<f64>::identity(n, n);
     let mut abs_powers = AbsPowerNorms::new(a);
-    let mut ell = |m: usize, s: i32| abs_powers.ell(m, s);
     let a2 = a * a;
     let d6_est = product_norm(&[a2.as_ref(), a2.as_ref(), a2.as_ref()]).powf(1.0 / 6.0);
     let eta1 = product_norm(&[a2.as_ref(), a2.as_ref()])
         .powf(0.25)
         .max(d6_est);
-    if eta1 <= THETA[0].1 && ell(3, 0) == 0 {
+    if eta1 <= THETA[0].1 && abs_powers.ell(3, 0) == 0 {
         return pade_low(a, 3, &[&eye, &a2]);
     }
     let a4 = &a2 * &a2;
     let d4 = norm1(a4.as_ref()).powf(0.25);
     let eta2 = d4.max(d6_est);
-    if eta2 <= THETA[1].1 && ell(5, 0) == 0 {
+    if eta2 <= THETA[1].1 && abs_powers.ell(5, 0) == 0 {
         return pade_low(a, 5, &[&eye, &a2, &a4]);
     }
     let a6 = &a4 * &a2;
     let d6 = norm1(a6.as_ref()).powf(1.0 / 6.0);
     let d8 = product_norm(&[a4.as_ref(), a4.as_ref()]).powf(0.125);
     let eta3 = d6.max(d8);
-    if eta3 <= THETA[2].1 && ell(7, 0) == 0 {
+    if eta3 <= THETA[2].1 && abs_powers.ell(7, 0) == 0 {
         return pade_low(a, 7, &[&eye, &a2, &a4, &a6]);
     }
-    if eta3 <= THETA[3].1 && ell(9, 0) == 0 {
+    if eta3 <= THETA[3].1 && abs_powers.ell(9, 0) == 0 {
         let a8 = &a4 * &a4;
         return pade_low(a, 9, &[&eye, &a2, &a4, &a6, &a8]);
     }
@@ -317,7 +316,7 @@ fn expm_al_mohy_higham(a: MatRef<'_, f64>) -> Result<Mat<f64>, LtiError> {
         });
     }
     let s0 = s0 as i32;
-    let s = s0 + ell(13, s0);
+    let s = s0 + abs_powers.ell(13, s0);
     let scale = 2f64.powi(-s);
     let a1 = Mat::from_fn(n, n, |i, j| a[(i, j)] * scale);
     let a2 = Mat::from_fn(n, n, |i, j| a2[(i, j)] * scale * scale);

@@ -231,6 +231,7 @@ fn standardise_block(t: &mut Sq, z: Option<&mut Sq>, k: usize) {
 /// active block is updated, which leaves the eigenvalues on the diagonal blocks.
 fn francis_qr(h: &mut Sq, mut z: Option<&mut Sq>) -> Result<(), RiccatiError> {
     let n = h.nrows();
+    let full = z.is_some();
     let ulp = f64::EPSILON;
     let smlnum = f64::MIN_POSITIVE * (n as f64 / ulp);
     let itmax = 30 * n.max(10);
@@ -357,7 +358,6 @@ fn francis_qr(h: &mut Sq, mut z: Option<&mut Sq>) -> Result<(), RiccatiError> {
             }
             // double-shift QR step; rows are updated on columns k..i2, columns on rows i1..,
             // with (i1, i2) = (0, n - 1) for the full Schur form and (l, i) otherwise
-            let full = z.is_some();
             let (i1, i2) = if full { (0, n - 1) } else { (l, i) };
             for k in m..i {
                 let nr = 3.min(i - k + 1);

@@ -314,17 +314,21 @@ pub fn run(quick: bool, compare: bool) -> Result<(), String> {
             target.join("criterion").display()
         ));
     }
-    let mut cmd = Command::new(cargo());
-    cmd.current_dir(&root).args([
-        "build",
-        "--profile",
-        "bench",
-        "-p",
-        "plumb-benches",
-        "--bin",
-        "time-case",
-    ]);
-    run_cmd(&mut cmd, "build time-case")?;
+    // time-case times the large hinfsyn sizes (full runs) and plumb's side of the peer
+    // comparison (--compare); a plain quick run needs neither
+    if !quick || compare {
+        let mut cmd = Command::new(cargo());
+        cmd.current_dir(&root).args([
+            "build",
+            "--profile",
+            "bench",
+            "-p",
+            "plumb-benches",
+            "--bin",
+            "time-case",
+        ]);
+        run_cmd(&mut cmd, "build time-case")?;
+    }
     // the bench profile builds into the release directory
     let timer = target
         .join("release")

@@ -4,7 +4,8 @@
 //! plant (w, u -> z, y), interconnections (series, parallel, feedback, lower LFT,
 //! selection), poles, the matrix exponential ([`expm`], Al-Mohy & Higham 2009), zero- and
 //! first-order-hold discretisation, the frequency response and the H2 and H-infinity norms
-//! (Bruinsma-Steinbuch 1990).
+//! (Bruinsma-Steinbuch 1990), and block diagonalisation by well-conditioned similarity
+//! ([`bdschur`], Bavely-Stewart 1979).
 //!
 //! With the `nalgebra` feature, `nalgebra_interop` converts matrices both ways.
 //!
@@ -29,6 +30,7 @@
 //! ```
 
 pub mod balance;
+mod bdschur;
 mod discretise;
 mod error;
 mod expm;
@@ -43,6 +45,7 @@ mod poles;
 mod statespace;
 mod util;
 
+pub use bdschur::{bdschur, BdschurOptions, BlockDiagonal};
 pub use discretise::{Discrete, Foh};
 pub use error::LtiError;
 pub use expm::expm;

@@ -152,6 +152,15 @@ fn solve_quasi_triangular(
     Ok(())
 }
 
+/// Solves `S Y + Y T = F` in place of F for upper quasi-triangular S and T.
+pub(crate) fn solve_upper(
+    s: MatRef<f64>,
+    t: MatRef<f64>,
+    f: &mut Mat<f64>,
+) -> Result<(), RiccatiError> {
+    solve_quasi_triangular(s, Side::Upper(t), f)
+}
+
 /// Bartels-Stewart Sylvester solve (inputs checked by the caller).
 pub(crate) fn sylvester_bs(
     a: MatRef<f64>,

@@ -6,7 +6,8 @@
 //!   H-infinity X and Y equations), by the ordered Schur method (Laub 1979) or the matrix sign
 //!   function (Roberts 1980, Byers 1987), each refined by Newton steps; see [`care`](mod@care).
 //! - [`lyap`]: `A X + X A' + Q = 0`; [`sylvester`]: `A X + X B + C = 0`, by Bartels-Stewart
-//!   on the real Schur form (default) or by the matrix sign function (stable A, B only).
+//!   on the real Schur form (default) or by the matrix sign function (stable A, B only);
+//!   [`sylvester_quasi_triangular`]: the same back substitution on given Schur forms.
 //! - [`schur`]: the real Schur form with reordering (LAPACK dlahqr / dtrexc / dlaexc), and
 //!   eigenvalues alone (`schur::eigvals`: dlahqr without Schur vectors below order 128,
 //!   faer's blocked QR above).
@@ -136,6 +137,29 @@ pub fn sylvester(a: MatRef<f64>, b: MatRef<f64>, c: MatRef<f64>) -> Result<Mat<f
     check_finite(b, "B")?;
     check_finite(c, "C")?;
     sylvester_unchecked(a, b, c)
+}
+
+/// Solves `S Y + Y T = F` for S (n x n) and T (m x m) already upper quasi-triangular (real
+/// Schur forms, 2x2 diagonal blocks for complex pairs): the back substitution of
+/// Bartels-Stewart without the Schur factorisations (LAPACK dtrsyl), O(n m (n + m)).
+///
+/// Errors when an eigenvalue of S and one of -T (nearly) coincide, or on bad shapes.
+pub fn sylvester_quasi_triangular(
+    s: MatRef<f64>,
+    t: MatRef<f64>,
+    f: MatRef<f64>,
+) -> Result<Mat<f64>, RiccatiError> {
+    let n = check_square(s, "S")?;
+    let m = check_square(t, "T")?;
+    check_shape(f, "F", n, m)?;
+    check_finite(s, "S")?;
+    check_finite(t, "T")?;
+    check_finite(f, "F")?;
+    let mut y = f.to_owned();
+    if n > 0 && m > 0 {
+        bartels_stewart::solve_upper(s, t, &mut y)?;
+    }
+    Ok(y)
 }
 
 pub(crate) fn sylvester_unchecked(

@@ -637,6 +637,55 @@ pub fn reorder(
     result
 }
 
+/// Moves the diagonal block of the upper quasi-triangular `t` that starts at row `from` up to
+/// start at row `to <= from` (LAPACK dtrexc, moving towards the top), by orthogonal swaps of
+/// adjacent blocks; `z` (any n x n matrix, e.g. accumulated Schur vectors) is postmultiplied by
+/// the same orthogonal transformations. `to` must be the first row of a block. Returns the row
+/// where the block starts afterwards (`to`), or an error if a swap was rejected as
+/// ill-conditioned (Bai & Demmel's test), with `t` and `z` holding the swaps done before it.
+pub fn move_block(
+    t: &mut Mat<f64>,
+    z: &mut Mat<f64>,
+    from: usize,
+    to: usize,
+) -> Result<usize, RiccatiError> {
+    let n = check_square(t.as_ref(), "T")?;
+    crate::dense::check_shape(z.as_ref(), "Z", n, n)?;
+    if from >= n || to > from {
+        return Err(RiccatiError::Convergence {
+            what: "Schur block move (needs to <= from < n)",
+            iterations: 0,
+        });
+    }
+    let mut ts = Sq::from_mat(t.as_ref());
+    let mut zs = Sq::from_mat(z.as_ref());
+    let size = if from + 1 < n && ts[(from + 1, from)] != 0.0 {
+        2
+    } else {
+        1
+    };
+    let mut here = from;
+    let mut result = Ok(to);
+    while here > to {
+        let p = if here >= 2 && ts[(here - 1, here - 2)] != 0.0 && here - 2 >= to {
+            2
+        } else {
+            1
+        };
+        if !swap_blocks(&mut ts, &mut zs, here - p, p, size) {
+            result = Err(RiccatiError::Convergence {
+                what: "Schur block move (block swap rejected as ill-conditioned)",
+                iterations: 0,
+            });
+            break;
+        }
+        here -= p;
+    }
+    *t = ts.to_mat();
+    *z = zs.to_mat();
+    result
+}
+
 fn reorder_sq(
     t: &mut Sq,
     z: &mut Sq,

@@ -1,0 +1,380 @@
+//! Block diagonalisation by well-conditioned similarity, `A = V D V^-1` with D block
+//! diagonal (MATLAB's `bdschur`, SLICOT MB03RD): C. Bavely & G. W. Stewart, "An algorithm for
+//! computing reducing subspaces by block diagonalization", SIAM J. Numer. Anal. 16(2), 1979;
+//! Golub & Van Loan, *Matrix Computations*, 4th ed., sec. 7.6.3.
+//!
+//! 1. Balance A by a diagonal similarity (powers of two, exact) and take its real Schur form
+//!    `T = Z' A Z` (plumb-riccati).
+//! 2. From the top, the leading block `T11` (a 1x1 or 2x2 block at first) is decoupled from
+//!    the trailing part by `Y = [I P; 0 I]`, `T11 P - P T22 = -T12` (plumb-riccati's
+//!    quasi-triangular Sylvester solve), which zeroes `T12`. The step is accepted only when
+//!    `max |P_ij| <= pmax`: then `Y` has condition at most about `(1 + pmax sqrt(k l))^2`.
+//!    Otherwise the block of `T22` whose eigenvalues are nearest to those of `T11` ("closest
+//!    neighbour") is moved next to it by orthogonal swaps and the two are merged, and the
+//!    step is tried again. Clusters of close eigenvalues so end up in one diagonal block.
+//! 3. `V` is the product of the balancing, Z, the swaps and the `Y`s; `V^-1` is computed by
+//!    an LU factorisation with full pivoting, and the condition number and both residuals
+//!    are measured on the result rather than bounded a priori (a product of well-conditioned
+//!    factors need not be well conditioned).
+
+use faer::linalg::matmul::matmul;
+use faer::linalg::solvers::DenseSolveCore;
+use faer::{c64, Accum, Mat, MatRef, Par};
+
+use crate::balance::balance_matrix;
+use crate::util::{all_finite, norm1};
+use crate::LtiError;
+
+/// Options of [`bdschur`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BdschurOptions {
+    /// Largest entry accepted in a decoupling solution P (Bavely and Stewart's bound).
+    /// Default 100, so that each elementary transformation has condition number of order
+    /// 1e4 at most.
+    pub pmax: f64,
+    /// Largest diagonal block: when merging would exceed it, the whole trailing part is kept
+    /// as one block (the result is still a valid block-diagonal form). Default unlimited.
+    pub max_block: usize,
+    /// Balance A by a diagonal similarity first (default true).
+    pub balance: bool,
+}
+
+impl Default for BdschurOptions {
+    fn default() -> Self {
+        Self {
+            pmax: 100.0,
+            max_block: usize::MAX,
+            balance: true,
+        }
+    }
+}
+
+/// The result of [`bdschur`]: `A = v d v_inv`.
+#[derive(Debug, Clone)]
+pub struct BlockDiagonal {
+    /// Block diagonal; each diagonal block is upper quasi-triangular (a real Schur form, 2x2
+    /// blocks in standard form for complex pairs).
+    pub d: Mat<f64>,
+    /// The transformation.
+    pub v: Mat<f64>,
+    /// Its computed inverse.
+    pub v_inv: Mat<f64>,
+    /// The diagonal blocks of `d` as `(start, size)`.
+    pub blocks: Vec<(usize, usize)>,
+    /// `||v||_1 ||v_inv||_1`.
+    pub cond: f64,
+    /// `||A v - v d||_1 / (||A||_1 ||v||_1)`.
+    pub residual: f64,
+    /// `||I - v_inv v||_1`.
+    pub inverse_residual: f64,
+}
+
+impl BlockDiagonal {
+    /// The largest diagonal block.
+    pub fn largest_block(&self) -> usize {
+        self.blocks.iter().map(|b| b.1).max().unwrap_or(0)
+    }
+}
+
+fn numerical(what: &'static str) -> impl Fn(plumb_riccati::RiccatiError) -> LtiError {
+    move |e| LtiError::Numerical {
+        what,
+        detail: e.to_string(),
+    }
+}
+
+/// Size of the diagonal block of the quasi-triangular `t` starting at row `i`.
+fn block_size(t: &Mat<f64>, i: usize) -> usize {
+    if i + 1 < t.nrows() && t[(i + 1, i)] != 0.0 {
+        2
+    } else {
+        1
+    }
+}
+
+/// Eigenvalues of the diagonal blocks of `t` in rows `i0..i1`.
+fn eigenvalues(t: &Mat<f64>, i0: usize, i1: usize) -> Vec<c64> {
+    let mut out = Vec::new();
+    let mut i = i0;
+    while i < i1 {
+        if block_size(t, i) == 1 {
+            out.push(c64::new(t[(i, i)], 0.0));
+            i += 1;
+        } else {
+            let (a, b, c, d) = (t[(i, i)], t[(i, i + 1)], t[(i + 1, i)], t[(i + 1, i + 1)]);
+            let mean = 0.5 * (a + d);
+            let disc = 0.25 * (a - d) * (a - d) + b * c;
+            if disc >= 0.0 {
+                out.push(c64::new(mean + disc.sqrt(), 0.0));
+                out.push(c64::new(mean - disc.sqrt(), 0.0));
+            } else {
+                out.push(c64::new(mean, (-disc).sqrt()));
+                out.push(c64::new(mean, -(-disc).sqrt()));
+            }
+            i += 2;
+        }
+    }
+    out
+}
+
+/// Tries to decouple rows/columns `i0..i1` of the quasi-triangular `t` from `i1..n`:
+/// returns P with `T11 P - P T22 = -T12` if it exists and `max |P| <= pmax`.
+fn decoupling(t: &Mat<f64>, i0: usize, i1: usize, pmax: f64) -> Option<Mat<f64>> {
+    let n = t.nrows();
+    let (k, l) = (i1 - i0, n - i1);
+    let t11 = t.as_ref().submatrix(i0, i0, k, k);
+    let neg_t22 = Mat::from_fn(l, l, |i, j| -t[(i1 + i, i1 + j)]);
+    let neg_t12 = Mat::from_fn(k, l, |i, j| -t[(i0 + i, i1 + j)]);
+    let p = plumb_riccati::sylvester_quasi_triangular(t11, neg_t22.as_ref(), neg_t12.as_ref())
+        .ok()?;
+    let big = (0..l).any(|j| (0..k).any(|i| !(p[(i, j)].abs() <= pmax)));
+    (!big).then_some(p)
+}
+
+/// Block diagonalisation `A = V D V^-1` by the Bavely-Stewart algorithm (see the module
+/// documentation). Errors on a non-square or non-finite A, or if the Schur form fails.
+pub fn bdschur(a: MatRef<'_, f64>, opts: &BdschurOptions) -> Result<BlockDiagonal, LtiError> {
+    let n = a.nrows();
+    if a.ncols() != n {
+        return Err(LtiError::Dimension {
+            what: "bdschur: A",
+            expected_rows: n,
+            expected_cols: n,
+            rows: n,
+            cols: a.ncols(),
+        });
+    }
+    if !all_finite(a) {
+        let (row, col) = (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .find(|&(i, j)| !a[(i, j)].is_finite())
+            .unwrap_or((0, 0));
+        return Err(LtiError::NonFinite {
+            what: "bdschur: A",
+            row,
+            col,
+        });
+    }
+    if !(opts.pmax >= 1.0) {
+        return Err(LtiError::InvalidArgument {
+            what: "bdschur: pmax",
+            value: opts.pmax,
+            expected: "a bound >= 1",
+        });
+    }
+    let mut ab = a.to_owned();
+    let scale = if opts.balance {
+        balance_matrix(&mut ab)
+    } else {
+        vec![1.0; n]
+    };
+    let schur = plumb_riccati::schur::real_schur(ab.as_ref())
+        .map_err(numerical("bdschur: real Schur form"))?;
+    let (mut t, mut v) = (schur.t, schur.z);
+    let max_block = opts.max_block.max(1);
+    let mut blocks = Vec::new();
+    let mut i0 = 0;
+    while i0 < n {
+        let mut i1 = i0 + block_size(&t, i0);
+        loop {
+            if i1 == n {
+                break;
+            }
+            if let Some(p) = decoupling(&t, i0, i1, opts.pmax) {
+                // V[:, i1..] += V[:, i0..i1] P; T12 = 0.
+                let (k, l) = (i1 - i0, n - i1);
+                let vc = v.as_ref().submatrix(0, i0, n, k).to_owned();
+                matmul(
+                    v.as_mut().submatrix_mut(0, i1, n, l),
+                    Accum::Add,
+                    vc.as_ref(),
+                    p.as_ref(),
+                    1.0,
+                    Par::Seq,
+                );
+                for j in i1..n {
+                    for i in i0..i1 {
+                        t[(i, j)] = 0.0;
+                    }
+                }
+                break;
+            }
+            // Merge the nearest block of T22 (closest neighbour), unless too large.
+            let inside = eigenvalues(&t, i0, i1);
+            let mut best = (f64::INFINITY, i1);
+            let mut j = i1;
+            while j < n {
+                let size = block_size(&t, j);
+                let d = eigenvalues(&t, j, j + size)
+                    .iter()
+                    .flat_map(|e| inside.iter().map(move |f| (e - f).norm()))
+                    .fold(f64::INFINITY, f64::min);
+                if d < best.0 {
+                    best = (d, j);
+                }
+                j += size;
+            }
+            let size = block_size(&t, best.1);
+            if i1 - i0 + size > max_block
+                || plumb_riccati::schur::move_block(&mut t, &mut v, best.1, i1).is_err()
+            {
+                i1 = n;
+                break;
+            }
+            i1 += block_size(&t, i1);
+        }
+        blocks.push((i0, i1 - i0));
+        i0 = i1;
+    }
+    // Undo the balancing: A = S Ab S^-1, so V = S V_b.
+    for i in 0..n {
+        for j in 0..n {
+            v[(i, j)] *= scale[i];
+        }
+    }
+    let v_inv = v.full_piv_lu().inverse();
+    let mut d = Mat::zeros(n, n);
+    for &(s, k) in &blocks {
+        for j in s..s + k {
+            for i in s..s + k {
+                d[(i, j)] = t[(i, j)];
+            }
+        }
+    }
+    let av = a * &v;
+    let vd = &v * &d;
+    let residual = norm1((&av - &vd).as_ref()) / (norm1(a) * norm1(v.as_ref())).max(f64::MIN_POSITIVE);
+    let mut f = &v_inv * &v;
+    for i in 0..n {
+        f[(i, i)] -= 1.0;
+    }
+    let cond = norm1(v.as_ref()) * norm1(v_inv.as_ref());
+    Ok(BlockDiagonal {
+        d,
+        inverse_residual: norm1(f.as_ref()),
+        cond: if cond.is_finite() { cond } else { f64::INFINITY },
+        residual,
+        v,
+        v_inv,
+        blocks,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn check(a: &Mat<f64>, bd: &BlockDiagonal) {
+        let n = a.nrows();
+        assert!(bd.residual < 1e-13, "residual {}", bd.residual);
+        assert!(bd.inverse_residual < 1e-11 * bd.cond.max(1.0), "{}", bd.inverse_residual);
+        // d really is block diagonal with the reported blocks
+        let owner: Vec<usize> = bd
+            .blocks
+            .iter()
+            .enumerate()
+            .flat_map(|(b, &(_, k))| std::iter::repeat_n(b, k))
+            .collect();
+        assert_eq!(owner.len(), n);
+        for i in 0..n {
+            for j in 0..n {
+                if owner[i] != owner[j] {
+                    assert_eq!(bd.d[(i, j)], 0.0);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn random_matrices_split_into_small_blocks() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for n in [1, 2, 5, 20, 60] {
+            let a = Mat::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
+            let bd = bdschur(a.as_ref(), &BdschurOptions::default()).unwrap();
+            check(&a, &bd);
+            assert!(bd.largest_block() <= 2, "n = {n}: {:?}", bd.blocks);
+            assert!(bd.cond < 1e6, "n = {n}: cond {}", bd.cond);
+            // eigenvalues of d's blocks match nalgebra's of A
+            let na = nalgebra::DMatrix::from_fn(n, n, |i, j| a[(i, j)]);
+            let mut ours: Vec<(f64, f64)> = eigenvalues(&bd.d, 0, n)
+                .iter()
+                .map(|e| (e.re, e.im))
+                .collect();
+            let mut theirs: Vec<(f64, f64)> = na
+                .complex_eigenvalues()
+                .iter()
+                .map(|e| (e.re, e.im))
+                .collect();
+            let key = |x: &(f64, f64), y: &(f64, f64)| {
+                (x.0, x.1).partial_cmp(&(y.0, y.1)).unwrap()
+            };
+            ours.sort_by(key);
+            theirs.sort_by(key);
+            for (x, y) in ours.iter().zip(&theirs) {
+                assert!((x.0 - y.0).abs() + (x.1 - y.1).abs() < 1e-10, "{x:?} {y:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_jordan_block_stays_one_cluster() {
+        // J = 0.5 I + N (one defective eigenvalue) next to a well-separated 2x2 rotation.
+        let n = 6;
+        let mut a = Mat::<f64>::zeros(n, n);
+        for i in 0..4 {
+            a[(i, i)] = 0.5;
+            if i + 1 < 4 {
+                a[(i, i + 1)] = 1.0;
+            }
+        }
+        a[(4, 4)] = -2.0;
+        a[(5, 5)] = -2.0;
+        a[(4, 5)] = 3.0;
+        a[(5, 4)] = -3.0;
+        // hide the structure behind an orthogonal similarity
+        let q = Mat::from_fn(n, n, |i, j| ((i * n + j) as f64 * 0.7).sin())
+            .qr()
+            .compute_Q();
+        let a = q.transpose() * &a * &q;
+        let bd = bdschur(a.as_ref(), &BdschurOptions::default()).unwrap();
+        check(&a, &bd);
+        let mut sizes: Vec<usize> = bd.blocks.iter().map(|b| b.1).collect();
+        sizes.sort();
+        assert_eq!(sizes, vec![2, 4], "{:?}", bd.blocks);
+    }
+
+    #[test]
+    fn max_block_keeps_the_rest_together() {
+        let mut a = Mat::<f64>::zeros(5, 5);
+        for i in 0..5 {
+            a[(i, i)] = 1.0;
+            if i + 1 < 5 {
+                a[(i, i + 1)] = 1.0;
+            }
+        }
+        let opts = BdschurOptions {
+            max_block: 2,
+            ..BdschurOptions::default()
+        };
+        let bd = bdschur(a.as_ref(), &opts).unwrap();
+        check(&a, &bd);
+        assert_eq!(bd.blocks, vec![(0, 5)]);
+    }
+
+    #[test]
+    fn bad_input_is_a_typed_error() {
+        let a = Mat::from_fn(2, 3, |_, _| 1.0);
+        assert!(matches!(
+            bdschur(a.as_ref(), &BdschurOptions::default()),
+            Err(LtiError::Dimension { .. })
+        ));
+        let mut a = Mat::<f64>::identity(2, 2);
+        a[(1, 0)] = f64::NAN;
+        assert!(matches!(
+            bdschur(a.as_ref(), &BdschurOptions::default()),
+            Err(LtiError::NonFinite { row: 1, col: 0, .. })
+        ));
+    }
+}

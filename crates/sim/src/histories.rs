@@ -1,4 +1,4 @@
-use crate::SimError;
+use crate::{LsimReport, SimError};
 
 /// Time histories: one `Vec` per signal (column-major over time), with names and units.
 ///
@@ -15,6 +15,9 @@ pub struct Histories {
     pub signals: Vec<Vec<f64>>,
     /// The state at the last sample time (of the system simulated, in its own coordinates).
     pub final_state: Vec<f64>,
+    /// For exact LTI simulations ([`crate::lsim`], [`crate::LsimPlan`]): the recursion that
+    /// ran (dense or modal) and its diagnostics; `None` otherwise.
+    pub report: Option<LsimReport>,
 }
 
 /// Result of [`crate::lsim`]: the same container.

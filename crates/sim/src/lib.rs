@@ -3,7 +3,9 @@
 //! - LTI systems with sampled inputs, exactly: [`lsim`] / [`lsim_with`] / [`LsimPlan`] on
 //!   plumb-lti's first-order-hold (`c2d_foh`, exact for inputs linear between samples, i.e.
 //!   ground-motion records) and zero-order-hold (`c2d_zoh`) discretisations; an
-//!   allocation-free step loop; the recorded signals chosen up front ([`Record`]).
+//!   allocation-free step loop; the recorded signals chosen up front ([`Record`]); a dense or
+//!   a modal (block-diagonal, O(n) per step) recursion ([`LsimMethod`]), the one used and its
+//!   error bound in each result's [`LsimReport`].
 //! - Nonlinear or time-varying systems: fixed-step [`rk4`] and adaptive Dormand-Prince 5(4)
 //!   [`dopri45`] with PI step control, FSAL and order-4 dense output, on a user [`Rhs`];
 //!   [`SampledInputs`] reads sampled inputs linearly between samples; [`LinearRhs`] wraps a
@@ -26,6 +28,7 @@ mod interconnect;
 mod linear_rhs;
 mod lsim;
 mod matvec;
+mod modal;
 mod nonlinear;
 mod ode;
 
@@ -36,6 +39,7 @@ pub use inputs::{resample_linear, SampledInputs};
 pub use interconnect::{Channel, Excitation};
 pub use linear_rhs::LinearRhs;
 pub use lsim::{lsim, lsim_with, Divergence, Hold, Kernel, LsimOptions, LsimPlan, Record};
+pub use modal::{LsimMethod, LsimPath, LsimReport, ModalOptions, ModalReport};
 pub use nonlinear::{
     inter_story_velocity, ForceLaw, NonlinearClosedLoop, NonlinearOptions, NonlinearRun,
 };

@@ -26,6 +26,7 @@ use faer::{Accum, Mat, MatMut, MatRef, Par};
 use plumb_lti::StateSpace;
 
 use crate::inputs::{check_channels, check_dt, resample_linear};
+use crate::modal::{LsimMethod, LsimReport, ModalChoice, ModalOptions};
 use crate::{Histories, SimError};
 
 /// How the inputs behave between samples.
@@ -102,6 +103,11 @@ pub struct LsimOptions {
     pub divergence: Divergence,
     /// Dense kernel (default the faster one).
     pub kernel: Kernel,
+    /// Dense or modal recursion (default `Auto`: modal where it is cheaper and its
+    /// transformation well conditioned, dense otherwise); see [`LsimMethod`].
+    pub method: LsimMethod,
+    /// Bounds of the modal path (condition number, error bound relative to the peaks).
+    pub modal: ModalOptions,
 }
 
 /// `lsim(sys, u, dt, x0, hold, record)`: simulates `sys` under inputs `u` (one slice per input,
@@ -130,7 +136,8 @@ pub fn lsim<U: AsRef<[f64]>>(
     )
 }
 
-/// [`lsim`] with all options (window, refinement, divergence rule, kernel).
+/// [`lsim`] with all options (window, refinement, divergence rule, kernel, dense or modal
+/// recursion). The result's `report` says which recursion ran.
 pub fn lsim_with<U: AsRef<[f64]>>(
     sys: &StateSpace,
     u: &[U],
@@ -161,7 +168,14 @@ pub fn lsim_with<U: AsRef<[f64]>>(
         .map(|c| resample_linear(&c.as_ref()[k0..=k1], factor))
         .collect();
     let dt_run = dt / factor as f64;
-    let plan = LsimPlan::new(sys, dt_run, opts.hold, &opts.record)?;
+    let plan = LsimPlan::with_method(
+        sys,
+        dt_run,
+        opts.hold,
+        &opts.record,
+        opts.method,
+        &opts.modal,
+    )?;
     let mut h = plan.run(&windowed, opts.x0.as_deref(), opts.divergence, opts.kernel)?;
     let t0 = k0 as f64 * dt;
     for (k, t) in h.t.iter_mut().enumerate() {
@@ -220,7 +234,21 @@ pub struct LsimPlan {
     /// inf-norms of Gamma0 + Gamma1 (for the growth rule).
     gamma_norm: f64,
     names: Vec<String>,
+    /// The modal form, when asked for and built, or why not.
+    modal: ModalChoice,
 }
+
+/// What a run needs besides the inputs: checked sizes, the shifted initial state
+/// `xi[0] = x0 - Gamma1 u[0]`, the divergence bound and the largest input.
+pub(crate) struct RunSetup {
+    pub(crate) nsamp: usize,
+    pub(crate) xi0: Vec<f64>,
+    pub(crate) bound: f64,
+    pub(crate) u_max: f64,
+}
+
+/// Samples per block of the step loops: the block buffers stay in cache.
+pub(crate) const BLOCK: usize = 256;
 
 fn inf_norm_mat(a: MatRef<'_, f64>) -> f64 {
     (0..a.nrows())
@@ -271,8 +299,24 @@ fn record_rows(sys: &StateSpace, record: &Record) -> Result<(Vec<usize>, bool), 
 
 impl LsimPlan {
     /// Discretises `sys` at step `dt` with `hold` (plumb-lti `c2d_foh` / `c2d_zoh`) and fixes the
-    /// recorded signals.
+    /// recorded signals; the recursion is chosen as by [`LsimMethod::Auto`].
     pub fn new(sys: &StateSpace, dt: f64, hold: Hold, record: &Record) -> Result<Self, SimError> {
+        Self::with_method(
+            sys,
+            dt,
+            hold,
+            record,
+            LsimMethod::Auto,
+            &ModalOptions::default(),
+        )
+    }
+
+    fn new_dense(
+        sys: &StateSpace,
+        dt: f64,
+        hold: Hold,
+        record: &Record,
+    ) -> Result<Self, SimError> {
         check_dt(dt, "dt")?;
         let (phi, gamma0, gamma1) = match hold {
             Hold::Foh => {
@@ -289,7 +333,8 @@ impl LsimPlan {
     }
 
     /// Builds the plan from given discrete matrices `x[k+1] = phi x[k] + gamma0 u[k] + gamma1
-    /// u[k+1]` (ZOH: `gamma1 = 0`), recording from `sys`'s C and D.
+    /// u[k+1]` (ZOH: `gamma1 = 0`), recording from `sys`'s C and D; dense recursion (see
+    /// [`LsimPlan::modal`] for the modal one).
     pub fn from_matrices(
         sys: &StateSpace,
         phi: Mat<f64>,
@@ -372,7 +417,41 @@ impl LsimPlan {
             gamma1: g1,
             gamma_norm: inf_norm_mat(gamma0.as_ref()) + inf_norm_mat(gamma1.as_ref()),
             names,
+            modal: ModalChoice::dense(),
         })
+    }
+
+    /// [`LsimPlan::new`] with the recursion chosen by `method` (`new` is `Auto` with default
+    /// modal options). `Auto` builds the modal form when it is cheaper per step than the
+    /// dense one and keeps it when its transformation's condition number is within
+    /// `modal.max_cond`; `Modal` builds it whatever its conditioning; `Dense` never does.
+    pub fn with_method(
+        sys: &StateSpace,
+        dt: f64,
+        hold: Hold,
+        record: &Record,
+        method: LsimMethod,
+        modal: &ModalOptions,
+    ) -> Result<Self, SimError> {
+        Self::new_dense(sys, dt, hold, record)?.modal(method, modal)
+    }
+
+    /// The dense step matrix `[Phi, S_u; C_r, D_r']` ((n + r) x (n + m), column-major), the
+    /// shift `Gamma1` (n x m) and the sizes (n, m, r).
+    pub(crate) fn dense_parts(&self) -> (&[f64], &[f64], usize, usize, usize) {
+        (&self.step, &self.gamma1, self.n, self.m, self.r)
+    }
+
+    /// Which recursion the plan's runs use, with the modal diagnostics (the per-run error
+    /// bound is in each run's report).
+    pub fn report(&self) -> LsimReport {
+        self.modal.report()
+    }
+
+    /// This plan with the recursion chosen by `method` (see [`LsimPlan::with_method`]).
+    pub fn modal(mut self, method: LsimMethod, modal: &ModalOptions) -> Result<Self, SimError> {
+        self.modal = ModalChoice::build(&self, method, modal)?;
+        Ok(self)
     }
 
     /// Number of recorded signals.
@@ -391,7 +470,8 @@ impl LsimPlan {
     }
 
     /// Runs the plan on inputs `u` (one slice per input, sample k at `k dt`), from `x0`.
-    /// Times start at 0. The loop allocates nothing after the output buffers.
+    /// Times start at 0. The loop allocates nothing after the output buffers. The dense
+    /// kernel applies to the dense recursion only.
     pub fn run<U: AsRef<[f64]>>(
         &self,
         u: &[U],
@@ -399,7 +479,18 @@ impl LsimPlan {
         divergence: Divergence,
         kernel: Kernel,
     ) -> Result<Histories, SimError> {
-        let (n, m, r) = (self.n, self.m, self.r);
+        let setup = self.setup(u, x0, divergence)?;
+        self.modal.run(self, u, &setup, kernel)
+    }
+
+    /// Checks the inputs and the initial state and fixes the divergence bound.
+    pub(crate) fn setup<U: AsRef<[f64]>>(
+        &self,
+        u: &[U],
+        x0: Option<&[f64]>,
+        divergence: Divergence,
+    ) -> Result<RunSetup, SimError> {
+        let (n, m) = (self.n, self.m);
         if u.len() != m {
             return Err(SimError::ChannelCount {
                 what: "lsim inputs",
@@ -455,13 +546,30 @@ impl LsimPlan {
                 xi[i] -= self.gamma1[j * n + i] * uj;
             }
         }
+        Ok(RunSetup {
+            nsamp,
+            xi0: xi,
+            bound,
+            u_max,
+        })
+    }
+
+    /// The dense recursion.
+    pub(crate) fn run_dense<U: AsRef<[f64]>>(
+        &self,
+        u: &[U],
+        setup: &RunSetup,
+        kernel: Kernel,
+    ) -> Result<Histories, SimError> {
+        let (n, m, r) = (self.n, self.m, self.r);
+        let (nsamp, bound) = (setup.nsamp, setup.bound);
+        let xi = &setup.xi0;
 
         // The run goes in blocks of BLOCK samples through a small buffer
         // V = [v_0 v_1 ... v_len], v_c = [xi[k0 + c]; u[k0 + c]], (n + m) x (BLOCK + 1)
         // column-major: the recursion writes xi[k+1] = S_top v_k into the next column, then
         // the block's recorded signals come from one product Y' = V' S_out', and the last
         // column starts the next block. The buffers stay in cache and are allocated once.
-        const BLOCK: usize = 256;
         let nm = n + m;
         let nr = n + r;
         let step_ref = MatRef::from_column_major_slice(&self.step, nr, nm);
@@ -526,21 +634,7 @@ impl LsimPlan {
             // Recorded samples k0 .. k0 + len - 1 (and the last one in the last block).
             let last = k0 + len == nsamp - 1;
             let cols = if last { len + 1 } else { len };
-            if r > 0 && cols > 0 {
-                let vmat = MatRef::from_column_major_slice(&vblk[..nm * cols], nm, cols);
-                let dst = MatMut::from_column_major_slice_mut(&mut yblk[..cols * r], cols, r);
-                matmul(
-                    dst,
-                    Accum::Replace,
-                    vmat.transpose(),
-                    s_out.transpose(),
-                    1.0,
-                    Par::Seq,
-                );
-                for (sig, y) in signals.iter_mut().zip(yblk.chunks_exact(cols)) {
-                    sig.extend_from_slice(y);
-                }
-            }
+            record_block(&vblk, nm, cols, s_out, &mut yblk, &mut signals);
             // the block's last column (the final state in the last block) starts the next one
             vblk.copy_within(len * nm..(len + 1) * nm, 0);
             if last {
@@ -557,12 +651,52 @@ impl LsimPlan {
                 final_state[i] += self.gamma1[j * n + i] * uj;
             }
         }
-        Ok(Histories {
+        Ok(self.histories(nsamp, signals, final_state))
+    }
+
+    /// The histories of a run (times from 0, no units, no report yet).
+    pub(crate) fn histories(
+        &self,
+        nsamp: usize,
+        signals: Vec<Vec<f64>>,
+        final_state: Vec<f64>,
+    ) -> Histories {
+        Histories {
             t: (0..nsamp).map(|k| k as f64 * self.dt).collect(),
             names: self.names.clone(),
-            units: vec![String::new(); r],
+            units: vec![String::new(); self.r],
             signals,
             final_state,
-        })
+            report: None,
+        }
+    }
+}
+
+/// The recorded signals of one block: `Y' = V' S_out'` over the block's first `cols` columns
+/// `v_c = [state; u]` of `vblk` (`nm` rows), appended to `signals`.
+pub(crate) fn record_block(
+    vblk: &[f64],
+    nm: usize,
+    cols: usize,
+    s_out: MatRef<'_, f64>,
+    yblk: &mut [f64],
+    signals: &mut [Vec<f64>],
+) {
+    let r = s_out.nrows();
+    if r == 0 || cols == 0 {
+        return;
+    }
+    let vmat = MatRef::from_column_major_slice(&vblk[..nm * cols], nm, cols);
+    let dst = MatMut::from_column_major_slice_mut(&mut yblk[..cols * r], cols, r);
+    matmul(
+        dst,
+        Accum::Replace,
+        vmat.transpose(),
+        s_out.transpose(),
+        1.0,
+        Par::Seq,
+    );
+    for (sig, y) in signals.iter_mut().zip(yblk.chunks_exact(cols)) {
+        sig.extend_from_slice(y);
     }
 }

@@ -277,6 +277,7 @@ impl NonlinearClosedLoop {
                 units,
                 signals,
                 final_state,
+                report: None,
             },
             stats,
         })

@@ -1,0 +1,766 @@
+//! The modal (block-diagonal) recursion of [`crate::LsimPlan`].
+//!
+//! The dense step `xi[k+1] = Phi xi[k] + S_u u[k]`, `r[k] = C_r xi[k] + D_r' u[k]` (see
+//! [`crate::lsim`]) costs `2 n^2` flops and each step waits for the last. With
+//! `Phi = V Lambda V^-1`, Lambda block diagonal with 1x1 and 2x2 blocks (plumb-lti's
+//! [`plumb_lti::bdschur`]: real Schur form, then Bavely-Stewart decoupling by Sylvester
+//! equations), the state `z = V^-1 xi` obeys
+//!
+//! ```text
+//!   z[k+1] = Lambda z[k] + (V^-1 S_u) u[k],      r[k] = (C_r V) z[k] + D_r' u[k],
+//! ```
+//!
+//! the same recursion in other coordinates: a step is O(n) (independent 1x1 and 2x2 blocks,
+//! stored as separate arrays so that the loop vectorises), the input terms of a block of
+//! steps are one matrix product and the recorded signals of the block another, as in the dense
+//! loop. Clusters of eigenvalues that cannot be decoupled well stay together as small
+//! quasi-triangular blocks.
+//!
+//! ## Error bound
+//!
+//! The modal run differs from the exact recursion on the same `Phi, S_u` by the error of the
+//! transformation and by rounding. With `W` the computed `V^-1`, `E = W Phi V - Lambda` and
+//! `F = W V - I` (both measured when the plan is built), each step commits a local error of at
+//! most `phi = (||E|| + ||F|| + 2 eps ||Lambda||) max_k |z[k]| + ((||F|| + 2 eps) ||W S_u|| +
+//! n eps || |W| |S_u| ||) max_k |u[k]|` (infinity norms), which block b of Lambda carries
+//! forward with the gain `A_b(N) = sum_{j<N} ||Lambda_b^j||` over the run's N steps (a 2x2
+//! block of a complex pair is a scaled rotation after a diagonal scaling of condition
+//! `kappa_b`, so `A_b <= sqrt(2) kappa_b sum rho_b^j`; larger clusters sum their powers). The
+//! bound on recorded signal i is
+//!
+//! ```text
+//!   e_i = sum_j |C~_ij| A_b(j)(N) phi + eps ((n + m + 2) sum_j |C~_ij| + n (|C_r| |V|)_i 1) max_k |z[k]|
+//! ```
+//!
+//! (the second term: rounding of the output product and of `C~ = C_r V`), and a run reports
+//! `max_i e_i / peak_i`. It is a first-order bound on the deviation from the exact recursion;
+//! the tests check it against the dense recursion.
+
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, MatMut, MatRef, Par};
+use plumb_lti::{bdschur, BdschurOptions};
+
+use crate::lsim::{record_block, Kernel, LsimPlan, RunSetup, BLOCK};
+use crate::matvec::matvec;
+use crate::{Histories, SimError};
+
+/// Which recursion [`crate::lsim_with`] and [`LsimPlan`] use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LsimMethod {
+    /// The modal recursion where its step is cheaper than the dense one (by the flop count
+    /// of both, see [`ModalOptions`]) and its transformation is well conditioned
+    /// (`cond(V) <= max_cond`), and where a run's error bound is within `tolerance` of the
+    /// recorded peaks; otherwise the dense recursion (a run whose bound is too large is
+    /// simulated again densely).
+    #[default]
+    Auto,
+    /// Always the dense recursion.
+    Dense,
+    /// Always the modal recursion (whatever its conditioning; the report gives its error
+    /// bound).
+    Modal,
+}
+
+/// The recursion a run used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LsimPath {
+    /// `xi[k+1] = Phi xi[k] + S_u u[k]`, dense.
+    Dense,
+    /// `z[k+1] = Lambda z[k] + W S_u u[k]`, Lambda block diagonal.
+    Modal,
+}
+
+/// Bounds of the modal path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModalOptions {
+    /// Largest entry of each Bavely-Stewart decoupling solution (plumb-lti
+    /// [`BdschurOptions::pmax`]); default 100.
+    pub pmax: f64,
+    /// Largest diagonal block of Lambda (clusters of close eigenvalues); default 8.
+    pub max_block: usize,
+    /// `Auto` only: largest condition number `||V||_1 ||V^-1||_1` accepted; default 1e8.
+    pub max_cond: f64,
+    /// `Auto` only: largest error bound of a run relative to the peak of each recorded
+    /// signal (see the module documentation); above it the run is repeated densely. Default
+    /// 1e-10.
+    pub tolerance: f64,
+}
+
+impl Default for ModalOptions {
+    fn default() -> Self {
+        Self {
+            pmax: 100.0,
+            max_block: 8,
+            max_cond: 1e8,
+            tolerance: 1e-10,
+        }
+    }
+}
+
+/// `Auto` takes the modal step only below this fraction of the dense step's flops: the
+/// decomposition costs O(n^3) once and the modal step's memory traffic is not free.
+const MODAL_COST_RATIO: f64 = 0.6;
+
+/// Diagnostics of the modal transformation of a plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModalReport {
+    /// `||V||_1 ||V^-1||_1`.
+    pub cond: f64,
+    /// Number of diagonal blocks of Lambda.
+    pub blocks: usize,
+    /// The largest of them.
+    pub largest_block: usize,
+    /// `||W Phi V - Lambda||_inf` (W the computed `V^-1`).
+    pub residual: f64,
+    /// `||W V - I||_inf`.
+    pub inverse_residual: f64,
+    /// Multiply-adds of a modal step (recursion, inputs, recorded signals).
+    pub step_cost: usize,
+    /// Multiply-adds of a dense step.
+    pub dense_step_cost: usize,
+    /// The run's bound on the modal result's deviation from the exact recursion, relative
+    /// to the peak of each recorded signal (the largest over signals); `None` in a plan's
+    /// report and for runs that did not take the modal path.
+    pub error_bound: Option<f64>,
+}
+
+/// Which recursion a run (or a plan) used, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LsimReport {
+    /// The method asked for.
+    pub requested: LsimMethod,
+    /// The recursion that produced the result.
+    pub path: LsimPath,
+    /// The modal transformation, when one was built.
+    pub modal: Option<ModalReport>,
+    /// Why `Auto` ran the dense recursion, when it did.
+    pub fallback: Option<String>,
+}
+
+/// A plan's choice: the modal plan when built, with the reason when not.
+#[derive(Debug, Clone)]
+pub(crate) struct ModalChoice {
+    requested: LsimMethod,
+    plan: Option<Box<ModalPlan>>,
+    report: Option<ModalReport>,
+    reason: Option<String>,
+    tolerance: f64,
+}
+
+impl ModalChoice {
+    /// The dense recursion, nothing asked.
+    pub(crate) fn dense() -> Self {
+        Self {
+            requested: LsimMethod::Dense,
+            plan: None,
+            report: None,
+            reason: None,
+            tolerance: 0.0,
+        }
+    }
+
+    pub(crate) fn build(
+        plan: &LsimPlan,
+        method: LsimMethod,
+        opts: &ModalOptions,
+    ) -> Result<Self, SimError> {
+        let mut choice = Self {
+            requested: method,
+            tolerance: opts.tolerance,
+            ..Self::dense()
+        };
+        if method == LsimMethod::Dense {
+            return Ok(choice);
+        }
+        if !(opts.tolerance >= 0.0) || !(opts.max_cond >= 1.0) || !(opts.pmax >= 1.0) {
+            return Err(SimError::InvalidOption {
+                what: "modal",
+                detail: format!(
+                    "need tolerance >= 0, max_cond >= 1, pmax >= 1 (got {}, {}, {})",
+                    opts.tolerance, opts.max_cond, opts.pmax
+                ),
+            });
+        }
+        let auto = method == LsimMethod::Auto;
+        let mp = match ModalPlan::new(plan, opts) {
+            Ok(mp) => mp,
+            Err(e) if auto => {
+                choice.reason = Some(format!("no block-diagonal form: {e}"));
+                return Ok(choice);
+            }
+            Err(e) => return Err(e),
+        };
+        let rep = mp.report.clone();
+        choice.report = Some(rep.clone());
+        if auto && !(rep.cond <= opts.max_cond) {
+            choice.reason = Some(format!(
+                "transformation condition {:.1e} above max_cond {:.1e}",
+                rep.cond, opts.max_cond
+            ));
+        } else if auto && rep.step_cost as f64 > MODAL_COST_RATIO * rep.dense_step_cost as f64 {
+            choice.reason = Some(format!(
+                "modal step ({} multiply-adds) not cheaper than {MODAL_COST_RATIO} x the dense \
+                 one ({})",
+                rep.step_cost, rep.dense_step_cost
+            ));
+        } else {
+            choice.plan = Some(Box::new(mp));
+        }
+        Ok(choice)
+    }
+
+    /// The plan-level report (no run yet).
+    pub(crate) fn report(&self) -> LsimReport {
+        LsimReport {
+            requested: self.requested,
+            path: if self.plan.is_some() {
+                LsimPath::Modal
+            } else {
+                LsimPath::Dense
+            },
+            modal: self.report.clone(),
+            fallback: self.reason.clone(),
+        }
+    }
+
+    /// Runs `plan` by the chosen recursion and attaches the report.
+    pub(crate) fn run<U: AsRef<[f64]>>(
+        &self,
+        plan: &LsimPlan,
+        u: &[U],
+        setup: &RunSetup,
+        kernel: Kernel,
+    ) -> Result<Histories, SimError> {
+        let mut report = self.report();
+        let Some(mp) = &self.plan else {
+            let mut h = plan.run_dense(u, setup, kernel)?;
+            h.report = Some(report);
+            return Ok(h);
+        };
+        let (mut h, bound) = mp.run(plan, u, setup)?;
+        if let Some(m) = report.modal.as_mut() {
+            m.error_bound = Some(bound);
+        }
+        if self.requested == LsimMethod::Auto && !(bound <= self.tolerance) {
+            h = plan.run_dense(u, setup, kernel)?;
+            report.path = LsimPath::Dense;
+            report.fallback = Some(format!(
+                "modal error bound {bound:.1e} of the peaks above the tolerance {:.1e}",
+                self.tolerance
+            ));
+        }
+        h.report = Some(report);
+        Ok(h)
+    }
+}
+
+/// A small diagonal block of Lambda kept whole (a cluster), column-major.
+#[derive(Debug, Clone)]
+struct Cluster {
+    off: usize,
+    k: usize,
+    mat: Vec<f64>,
+}
+
+/// How a block of Lambda carries an error forward: `A(N) = sum_{j<N} ||Lambda_b^j||_inf`.
+#[derive(Debug, Clone)]
+enum Gain {
+    /// `kappa sum_{j<N} rho^j`.
+    Geometric { kappa: f64, rho: f64 },
+    /// Sums of the powers' norms up to `2^i` steps, i = 0..=POWER_LOG2, and
+    /// `||Lambda_b^H||`, H = 2^POWER_LOG2, for longer runs.
+    Powers { sums: Vec<f64>, tail: f64 },
+}
+
+const POWER_LOG2: usize = 14;
+
+impl Gain {
+    fn of_powers(mat: &[f64], k: usize) -> Gain {
+        let norm = |p: &[f64]| {
+            (0..k)
+                .map(|i| (0..k).map(|l| p[i + k * l].abs()).sum::<f64>())
+                .fold(0.0, f64::max)
+        };
+        let mut p: Vec<f64> = (0..k * k)
+            .map(|x| if x % (k + 1) == 0 { 1.0 } else { 0.0 })
+            .collect();
+        let mut next = vec![0.0; k * k];
+        let mut sums = Vec::with_capacity(POWER_LOG2 + 1);
+        let mut sum = 0.0;
+        let h = 1usize << POWER_LOG2;
+        for j in 0..h {
+            let pn = norm(&p);
+            sum += pn;
+            if (j + 1).is_power_of_two() {
+                sums.push(sum);
+            }
+            if pn == 0.0 {
+                break;
+            }
+            for c in 0..k {
+                for i in 0..k {
+                    next[i + k * c] = (0..k).map(|l| p[i + k * l] * mat[l + k * c]).sum();
+                }
+            }
+            std::mem::swap(&mut p, &mut next);
+        }
+        let tail = norm(&p);
+        while sums.len() <= POWER_LOG2 {
+            sums.push(sum);
+        }
+        Gain::Powers { sums, tail }
+    }
+
+    fn over(&self, steps: usize) -> f64 {
+        let nsteps = steps.max(1);
+        match *self {
+            Gain::Geometric { kappa, rho } => {
+                let n = nsteps as f64;
+                let sum = if (1.0 - rho).abs() < 1e-12 {
+                    n
+                } else {
+                    (1.0 - rho.powf(n)) / (1.0 - rho)
+                };
+                kappa * sum
+            }
+            Gain::Powers { ref sums, tail } => {
+                let h = 1usize << POWER_LOG2;
+                if nsteps <= h {
+                    sums[nsteps.next_power_of_two().trailing_zeros() as usize]
+                } else {
+                    let q = nsteps.div_ceil(h) as f64;
+                    sums[POWER_LOG2] * q * tail.max(1.0).powf(q - 1.0)
+                }
+            }
+        }
+    }
+}
+
+/// The modal plan: Lambda in arrays, the transformed input and output matrices, and the error
+/// model.
+#[derive(Debug, Clone)]
+pub(crate) struct ModalPlan {
+    n: usize,
+    m: usize,
+    r: usize,
+    /// 1x1 blocks (components 0..n1).
+    n1: usize,
+    /// 2x2 blocks of complex pairs: first components n1..n1+n2, second n1+n2..n1+2 n2.
+    n2: usize,
+    lam: Vec<f64>,
+    /// Each pair block `[p q; r s]`, as four arrays.
+    pair: [Vec<f64>; 4],
+    /// The other blocks, after the pairs.
+    clusters: Vec<Cluster>,
+    /// `W S_u`, n x m column-major.
+    bt: Vec<f64>,
+    /// `[C_r V, D_r']`, r x (n + m) column-major.
+    out: Vec<f64>,
+    /// V (n x n, column-major), for the final state and the divergence check.
+    v: Vec<f64>,
+    /// W (n x n, column-major), for the initial state.
+    w: Vec<f64>,
+    v_inf: f64,
+    /// Error model (see the module docs): `|C_r V|` (r x n), the block of each component and
+    /// each block's components and gain, the local error per unit state component
+    /// `|E| + |F| + 2 eps |Lambda|` (n x n) and per unit input `(|F| + 2 eps) |W S_u| +
+    /// n eps |W| |S_u|` (n x m), and the output rounding per unit state component (r x n),
+    /// all column-major.
+    abs_c: Vec<f64>,
+    block_of: Vec<usize>,
+    gains: Vec<Gain>,
+    err_state: Vec<f64>,
+    err_input: Vec<f64>,
+    out_round: Vec<f64>,
+    pub(crate) report: ModalReport,
+}
+
+fn inf_norm(a: MatRef<'_, f64>) -> f64 {
+    (0..a.nrows())
+        .map(|i| (0..a.ncols()).map(|j| a[(i, j)].abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+fn col_major(a: MatRef<'_, f64>) -> Vec<f64> {
+    (0..a.ncols())
+        .flat_map(|j| (0..a.nrows()).map(move |i| a[(i, j)]))
+        .collect()
+}
+
+impl ModalPlan {
+    fn new(plan: &LsimPlan, opts: &ModalOptions) -> Result<Self, SimError> {
+        let (step, _, n, m, r) = plan.dense_parts();
+        let nr = n + r;
+        let top = MatRef::from_column_major_slice(step, nr, n + m);
+        let phi = top.submatrix(0, 0, n, n);
+        let s_u = top.submatrix(0, n, n, m);
+        let c_r = top.submatrix(n, 0, r, n);
+        let d_r = top.submatrix(n, n, r, m);
+        let bd = bdschur(
+            phi,
+            &BdschurOptions {
+                pmax: opts.pmax,
+                max_block: opts.max_block,
+                balance: true,
+            },
+        )?;
+        // Layout: 1x1 blocks, then complex-pair blocks (first components, second components),
+        // then the clusters; `perm[j]` is the column of bd.d for layout component j.
+        let is_pair = |&(s, k): &(usize, usize)| k == 2 && bd.d[(s + 1, s)] != 0.0;
+        let reals: Vec<usize> = bd.blocks.iter().filter(|b| b.1 == 1).map(|b| b.0).collect();
+        let pairs: Vec<usize> = bd.blocks.iter().filter(|b| is_pair(b)).map(|b| b.0).collect();
+        let others: Vec<(usize, usize)> = bd
+            .blocks
+            .iter()
+            .filter(|b| b.1 > 1 && !is_pair(b))
+            .copied()
+            .collect();
+        let (n1, n2) = (reals.len(), pairs.len());
+        let mut perm: Vec<usize> = reals.clone();
+        perm.extend(pairs.iter().copied());
+        perm.extend(pairs.iter().map(|s| s + 1));
+        let mut clusters = Vec::new();
+        let mut gains = Vec::new();
+        let mut gain_of = vec![0; n];
+        for (i, &s) in reals.iter().enumerate() {
+            gain_of[i] = gains.len();
+            gains.push(Gain::Geometric {
+                kappa: 1.0,
+                rho: bd.d[(s, s)].abs(),
+            });
+        }
+        // A pair block in standard form `[a b; c a]`, b c < 0, becomes rho times a rotation
+        // (a normal matrix, whose powers have 2-norm rho^j) after the scaling diag(1, delta),
+        // delta = sqrt(|c| / |b|), of its second coordinate.
+        let mut pair = [vec![], vec![], vec![], vec![]];
+        let mut delta = vec![1.0; n];
+        for (i, &s) in pairs.iter().enumerate() {
+            let (a, b, c, d) = (bd.d[(s, s)], bd.d[(s, s + 1)], bd.d[(s + 1, s)], bd.d[(s + 1, s + 1)]);
+            let dl = (c.abs() / b.abs()).sqrt();
+            delta[n1 + n2 + i] = dl;
+            pair[0].push(a);
+            pair[1].push(b * dl);
+            pair[2].push(c / dl);
+            pair[3].push(d);
+            gain_of[n1 + i] = gains.len();
+            gain_of[n1 + n2 + i] = gains.len();
+            gains.push(Gain::Geometric {
+                kappa: std::f64::consts::SQRT_2,
+                rho: (a * d - b * c).abs().sqrt(),
+            });
+        }
+        for &(s, k) in &others {
+            let off = perm.len();
+            perm.extend(s..s + k);
+            let mat = col_major(bd.d.as_ref().submatrix(s, s, k, k));
+            for g in &mut gain_of[off..off + k] {
+                *g = gains.len();
+            }
+            gains.push(Gain::of_powers(&mat, k));
+            clusters.push(Cluster { off, k, mat });
+        }
+        debug_assert_eq!(perm.len(), n);
+        let v = Mat::from_fn(n, n, |i, j| bd.v[(i, perm[j])] * delta[j]);
+        let w = Mat::from_fn(n, n, |i, j| bd.v_inv[(perm[i], j)] / delta[i]);
+        let mut lam_mat = Mat::zeros(n, n);
+        for i in 0..n1 {
+            lam_mat[(i, i)] = bd.d[(reals[i], reals[i])];
+        }
+        for j in 0..n2 {
+            let (a, b) = (n1 + j, n1 + n2 + j);
+            lam_mat[(a, a)] = pair[0][j];
+            lam_mat[(a, b)] = pair[1][j];
+            lam_mat[(b, a)] = pair[2][j];
+            lam_mat[(b, b)] = pair[3][j];
+        }
+        for cl in &clusters {
+            for l in 0..cl.k {
+                for i in 0..cl.k {
+                    lam_mat[(cl.off + i, cl.off + l)] = cl.mat[i + cl.k * l];
+                }
+            }
+        }
+        let eps = f64::EPSILON;
+        let e = &w * (phi * &v) - &lam_mat;
+        let mut f = &w * &v;
+        for i in 0..n {
+            f[(i, i)] -= 1.0;
+        }
+        let bt = &w * s_u;
+        let ct = c_r * &v;
+        let abs = |a: MatRef<'_, f64>| Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)].abs());
+        let (e_n, f_n) = (inf_norm(e.as_ref()), inf_norm(f.as_ref()));
+        let ws = abs(w.as_ref()) * abs(s_u);
+        let cv = abs(c_r) * abs(v.as_ref());
+        let abs_ct = abs(ct.as_ref());
+        let out_round = Mat::from_fn(r, n, |i, j| {
+            eps * ((n + m + 2) as f64 * abs_ct[(i, j)] + n as f64 * cv[(i, j)])
+        });
+        let abs_f = abs(f.as_ref());
+        let err_state = Mat::from_fn(n, n, |i, j| {
+            e[(i, j)].abs() + abs_f[(i, j)] + 2.0 * eps * lam_mat[(i, j)].abs()
+        });
+        let mut err_input = &abs_f * abs(bt.as_ref());
+        for j in 0..m {
+            for i in 0..n {
+                err_input[(i, j)] += 2.0 * eps * bt[(i, j)].abs() + n as f64 * eps * ws[(i, j)];
+            }
+        }
+
+        let mut out = Mat::zeros(r, n + m);
+        out.as_mut().submatrix_mut(0, 0, r, n).copy_from(&ct);
+        out.as_mut().submatrix_mut(0, n, r, m).copy_from(d_r);
+        let cluster_cost: usize = clusters.iter().map(|c| c.k * c.k).sum();
+        let report = ModalReport {
+            cond: bd.cond,
+            blocks: bd.blocks.len(),
+            largest_block: bd.largest_block(),
+            residual: e_n,
+            inverse_residual: f_n,
+            step_cost: n1 + 4 * n2 + cluster_cost + n * m + r * (n + m) + n,
+            dense_step_cost: n * (n + m) + r * (n + m),
+            error_bound: None,
+        };
+        Ok(Self {
+            n,
+            m,
+            r,
+            n1,
+            n2,
+            lam: reals.iter().map(|&s| bd.d[(s, s)]).collect(),
+            pair,
+            clusters,
+            bt: col_major(bt.as_ref()),
+            out: col_major(out.as_ref()),
+            v_inf: inf_norm(v.as_ref()),
+            v: col_major(v.as_ref()),
+            w: col_major(w.as_ref()),
+            abs_c: col_major(abs_ct.as_ref()),
+            block_of: gain_of,
+            gains,
+            err_state: col_major(err_state.as_ref()),
+            err_input: col_major(err_input.as_ref()),
+            out_round: col_major(out_round.as_ref()),
+            report,
+        })
+    }
+
+    /// The error bound of a run relative to the recorded peaks (see the module docs), from
+    /// the largest magnitude of each state component and each input over the run.
+    fn error_bound(&self, peaks: &[f64], z_max: &[f64], u_max: &[f64], steps: usize) -> f64 {
+        let (n, m, r) = (self.n, self.m, self.r);
+        // local error of each component per step, then the largest in each block, carried
+        let mut local = vec![0.0; n];
+        for (j, &zj) in z_max.iter().enumerate() {
+            for (i, l) in local.iter_mut().enumerate() {
+                *l += self.err_state[i + n * j] * zj;
+            }
+        }
+        for (j, &uj) in u_max.iter().enumerate().take(m) {
+            for (i, l) in local.iter_mut().enumerate() {
+                *l += self.err_input[i + n * j] * uj;
+            }
+        }
+        let mut carried = vec![0.0_f64; self.gains.len()];
+        for (&b, &l) in self.block_of.iter().zip(&local) {
+            carried[b] = carried[b].max(l);
+        }
+        for (c, g) in carried.iter_mut().zip(&self.gains) {
+            *c *= g.over(steps);
+        }
+        let mut worst = 0.0_f64;
+        for (i, &peak) in peaks.iter().enumerate() {
+            let e: f64 = (0..n)
+                .map(|j| {
+                    self.abs_c[i + r * j] * carried[self.block_of[j]]
+                        + self.out_round[i + r * j] * z_max[j]
+                })
+                .sum();
+            if e > 0.0 {
+                worst = worst.max(if peak > 0.0 { e / peak } else { f64::INFINITY });
+            } else if e.is_nan() {
+                worst = f64::INFINITY;
+            }
+        }
+        worst
+    }
+
+    /// One run; returns the histories and the error bound relative to the peaks.
+    pub(crate) fn run<U: AsRef<[f64]>>(
+        &self,
+        plan: &LsimPlan,
+        u: &[U],
+        setup: &RunSetup,
+    ) -> Result<(Histories, f64), SimError> {
+        let (n, m, r) = (self.n, self.m, self.r);
+        let nm = n + m;
+        let nsamp = setup.nsamp;
+        let mut vblk = vec![0.0; nm * (BLOCK + 1)];
+        let mut wblk = vec![0.0; n * BLOCK];
+        let mut yblk = vec![0.0; (BLOCK + 1) * r];
+        let mut signals: Vec<Vec<f64>> = (0..r).map(|_| Vec::with_capacity(nsamp)).collect();
+        matvec(&mut vblk[..n], &self.w, &setup.xi0);
+        for j in 0..m {
+            vblk[n + j] = u[j].as_ref()[0];
+        }
+        let mut z_max: Vec<f64> = vblk[..n].iter().map(|x| x.abs()).collect();
+        let u_max: Vec<f64> = u
+            .iter()
+            .map(|c| c.as_ref().iter().fold(0.0_f64, |a, x| a.max(x.abs())))
+            .collect();
+        // |xi| <= |V| |z|: only a z above this can be a divergence (then checked exactly).
+        let z_limit = if self.v_inf > 0.0 {
+            setup.bound / self.v_inf
+        } else {
+            f64::INFINITY
+        };
+        let bt = MatRef::from_column_major_slice(&self.bt, n, m);
+        let s_out = MatRef::from_column_major_slice(&self.out, r, nm);
+        let mut xi = vec![0.0; n];
+        let mut k0 = 0;
+        loop {
+            let len = (nsamp - 1 - k0).min(BLOCK);
+            for j in 0..m {
+                let uj = &u[j].as_ref()[k0 + 1..=k0 + len];
+                for (col, &x) in vblk[nm..].chunks_exact_mut(nm).zip(uj) {
+                    col[n + j] = x;
+                }
+            }
+            if len > 0 {
+                let ublk = MatRef::from_column_major_slice(&vblk[..nm * len], nm, len);
+                let dst = MatMut::from_column_major_slice_mut(&mut wblk[..n * len], n, len);
+                matmul(
+                    dst,
+                    Accum::Replace,
+                    bt,
+                    ublk.subrows(n, m),
+                    1.0,
+                    Par::Seq,
+                );
+                self.steps(&mut vblk, &wblk, len);
+            }
+            let mut suspect = false;
+            for c in 1..=len {
+                for (zm, &x) in z_max.iter_mut().zip(&vblk[c * nm..c * nm + n]) {
+                    *zm = zm.max(x.abs());
+                    suspect |= !(x.abs() <= z_limit);
+                }
+            }
+            if suspect {
+                for c in 1..=len {
+                    let z = &vblk[c * nm..c * nm + n];
+                    if z.iter().all(|x| x.abs() <= z_limit) {
+                        continue;
+                    }
+                    matvec(&mut xi, &self.v, z);
+                    let norm = xi.iter().fold(0.0_f64, |a, x| {
+                        if x.is_nan() {
+                            f64::INFINITY
+                        } else {
+                            a.max(x.abs())
+                        }
+                    });
+                    if !(norm <= setup.bound) {
+                        return Err(SimError::Diverged {
+                            time: (k0 + c) as f64 * plan.dt(),
+                            norm,
+                            bound: setup.bound,
+                        });
+                    }
+                }
+            }
+            let last = k0 + len == nsamp - 1;
+            let cols = if last { len + 1 } else { len };
+            record_block(&vblk, nm, cols, s_out, &mut yblk, &mut signals);
+            vblk.copy_within(len * nm..(len + 1) * nm, 0);
+            if last {
+                break;
+            }
+            k0 += len;
+        }
+        // x[N-1] = V z[N-1] + Gamma1 u[N-1].
+        let mut final_state = vec![0.0; n];
+        matvec(&mut final_state, &self.v, &vblk[..n]);
+        let gamma1 = plan.dense_parts().1;
+        for j in 0..m {
+            let uj = u[j].as_ref()[nsamp - 1];
+            for i in 0..n {
+                final_state[i] += gamma1[j * n + i] * uj;
+            }
+        }
+        let h = plan.histories(nsamp, signals, final_state);
+        let bound = self.error_bound(&h.peaks(), &z_max, &u_max, nsamp);
+        Ok((h, bound))
+    }
+
+    /// `len` steps `z[c+1] = Lambda z[c] + w[c]` on the block buffer (columns of `n + m`
+    /// rows, the state first) with the input terms `wblk` (n x len).
+    fn steps(&self, vblk: &mut [f64], wblk: &[f64], len: usize) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the processor has AVX2 and FMA (checked just above), the only
+                // requirement of the target-feature function.
+                unsafe { steps_avx2_fma(self, vblk, wblk, len) };
+                return;
+            }
+        }
+        steps_body::<false>(self, vblk, wblk, len)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn steps_avx2_fma(p: &ModalPlan, vblk: &mut [f64], wblk: &[f64], len: usize) {
+    steps_body::<true>(p, vblk, wblk, len)
+}
+
+#[inline(always)]
+fn fma<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FMA {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
+
+#[inline(always)]
+fn steps_body<const FMA: bool>(p: &ModalPlan, vblk: &mut [f64], wblk: &[f64], len: usize) {
+    let (n, n1, n2) = (p.n, p.n1, p.n2);
+    let nm = n + p.m;
+    let [pa, pb, pc, pd] = &p.pair;
+    let (pa, pb, pc, pd) = (&pa[..n2], &pb[..n2], &pc[..n2], &pd[..n2]);
+    let lam = &p.lam[..n1];
+    for c in 0..len {
+        let (done, rest) = vblk.split_at_mut((c + 1) * nm);
+        let z = &done[c * nm..c * nm + n];
+        let next = &mut rest[..n];
+        let w = &wblk[c * n..(c + 1) * n];
+        {
+            let (next_r, next_rest) = next.split_at_mut(n1);
+            for i in 0..n1 {
+                next_r[i] = fma::<FMA>(lam[i], z[i], w[i]);
+            }
+            let (za, zb) = (&z[n1..n1 + n2], &z[n1 + n2..n1 + 2 * n2]);
+            let (wa, wb) = (&w[n1..n1 + n2], &w[n1 + n2..n1 + 2 * n2]);
+            let (na, next_rest) = next_rest.split_at_mut(n2);
+            let nb = &mut next_rest[..n2];
+            for j in 0..n2 {
+                na[j] = fma::<FMA>(pa[j], za[j], fma::<FMA>(pb[j], zb[j], wa[j]));
+                nb[j] = fma::<FMA>(pc[j], za[j], fma::<FMA>(pd[j], zb[j], wb[j]));
+            }
+        }
+        for cl in &p.clusters {
+            let (off, k) = (cl.off, cl.k);
+            for i in 0..k {
+                let mut acc = w[off + i];
+                for l in 0..k {
+                    acc = fma::<FMA>(cl.mat[i + k * l], z[off + l], acc);
+                }
+                next[off + i] = acc;
+            }
+        }
+    }
+}

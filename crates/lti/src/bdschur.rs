@@ -83,6 +83,12 @@ fn numerical(what: &'static str) -> impl Fn(plumb_riccati::RiccatiError) -> LtiE
     }
 }
 
+fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+    let mut c = Mat::zeros(a.nrows(), b.ncols());
+    matmul(c.as_mut(), Accum::Replace, a, b, 1.0, Par::Seq);
+    c
+}
+
 /// Size of the diagonal block of the quasi-triangular `t` starting at row `i`.
 fn block_size(t: &Mat<f64>, i: usize) -> usize {
     if i + 1 < t.nrows() && t[(i + 1, i)] != 0.0 {
@@ -125,8 +131,8 @@ fn decoupling(t: &Mat<f64>, i0: usize, i1: usize, pmax: f64) -> Option<Mat<f64>>
     let t11 = t.as_ref().submatrix(i0, i0, k, k);
     let neg_t22 = Mat::from_fn(l, l, |i, j| -t[(i1 + i, i1 + j)]);
     let neg_t12 = Mat::from_fn(k, l, |i, j| -t[(i0 + i, i1 + j)]);
-    let p = plumb_riccati::sylvester_quasi_triangular(t11, neg_t22.as_ref(), neg_t12.as_ref())
-        .ok()?;
+    let p =
+        plumb_riccati::sylvester_quasi_triangular(t11, neg_t22.as_ref(), neg_t12.as_ref()).ok()?;
     let big = (0..l).any(|j| (0..k).any(|i| !(p[(i, j)].abs() <= pmax)));
     (!big).then_some(p)
 }
@@ -241,10 +247,11 @@ pub fn bdschur(a: MatRef<'_, f64>, opts: &BdschurOptions) -> Result<BlockDiagona
             }
         }
     }
-    let av = a * &v;
-    let vd = &v * &d;
-    let residual = norm1((&av - &vd).as_ref()) / (norm1(a) * norm1(v.as_ref())).max(f64::MIN_POSITIVE);
-    let mut f = &v_inv * &v;
+    let av = mul(a, v.as_ref());
+    let vd = mul(v.as_ref(), d.as_ref());
+    let residual =
+        norm1((&av - &vd).as_ref()) / (norm1(a) * norm1(v.as_ref())).max(f64::MIN_POSITIVE);
+    let mut f = mul(v_inv.as_ref(), v.as_ref());
     for i in 0..n {
         f[(i, i)] -= 1.0;
     }
@@ -252,7 +259,11 @@ pub fn bdschur(a: MatRef<'_, f64>, opts: &BdschurOptions) -> Result<BlockDiagona
     Ok(BlockDiagonal {
         d,
         inverse_residual: norm1(f.as_ref()),
-        cond: if cond.is_finite() { cond } else { f64::INFINITY },
+        cond: if cond.is_finite() {
+            cond
+        } else {
+            f64::INFINITY
+        },
         residual,
         v,
         v_inv,
@@ -269,7 +280,11 @@ mod tests {
     fn check(a: &Mat<f64>, bd: &BlockDiagonal) {
         let n = a.nrows();
         assert!(bd.residual < 1e-13, "residual {}", bd.residual);
-        assert!(bd.inverse_residual < 1e-11 * bd.cond.max(1.0), "{}", bd.inverse_residual);
+        assert!(
+            bd.inverse_residual < 1e-11 * bd.cond.max(1.0),
+            "{}",
+            bd.inverse_residual
+        );
         // d really is block diagonal with the reported blocks
         let owner: Vec<usize> = bd
             .blocks
@@ -307,9 +322,7 @@ mod tests {
                 .iter()
                 .map(|e| (e.re, e.im))
                 .collect();
-            let key = |x: &(f64, f64), y: &(f64, f64)| {
-                (x.0, x.1).partial_cmp(&(y.0, y.1)).unwrap()
-            };
+            let key = |x: &(f64, f64), y: &(f64, f64)| (x.0, x.1).partial_cmp(&(y.0, y.1)).unwrap();
             ours.sort_by(key);
             theirs.sort_by(key);
             for (x, y) in ours.iter().zip(&theirs) {

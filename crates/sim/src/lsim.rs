@@ -239,12 +239,11 @@ pub struct LsimPlan {
 }
 
 /// What a run needs besides the inputs: checked sizes, the shifted initial state
-/// `xi[0] = x0 - Gamma1 u[0]`, the divergence bound and the largest input.
+/// `xi[0] = x0 - Gamma1 u[0]` and the divergence bound.
 pub(crate) struct RunSetup {
     pub(crate) nsamp: usize,
     pub(crate) xi0: Vec<f64>,
     pub(crate) bound: f64,
-    pub(crate) u_max: f64,
 }
 
 /// Samples per block of the step loops: the block buffers stay in cache.
@@ -256,7 +255,7 @@ fn inf_norm_mat(a: MatRef<'_, f64>) -> f64 {
         .fold(0.0, f64::max)
 }
 
-fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+pub(crate) fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
     let mut c = Mat::zeros(a.nrows(), b.ncols());
     matmul(c.as_mut(), Accum::Replace, a, b, 1.0, Par::Seq);
     c
@@ -311,12 +310,7 @@ impl LsimPlan {
         )
     }
 
-    fn new_dense(
-        sys: &StateSpace,
-        dt: f64,
-        hold: Hold,
-        record: &Record,
-    ) -> Result<Self, SimError> {
+    fn new_dense(sys: &StateSpace, dt: f64, hold: Hold, record: &Record) -> Result<Self, SimError> {
         check_dt(dt, "dt")?;
         let (phi, gamma0, gamma1) = match hold {
             Hold::Foh => {
@@ -550,7 +544,6 @@ impl LsimPlan {
             nsamp,
             xi0: xi,
             bound,
-            u_max,
         })
     }
 

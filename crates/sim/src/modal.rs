@@ -40,7 +40,7 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 use plumb_lti::{bdschur, BdschurOptions};
 
-use crate::lsim::{record_block, Kernel, LsimPlan, RunSetup, BLOCK};
+use crate::lsim::{mul, record_block, Kernel, LsimPlan, RunSetup, BLOCK};
 use crate::matvec::matvec;
 use crate::{Histories, SimError};
 
@@ -82,7 +82,8 @@ pub struct ModalOptions {
     pub max_cond: f64,
     /// `Auto` only: largest error bound of a run relative to the peak of each recorded
     /// signal (see the module documentation); above it the run is repeated densely. Default
-    /// 1e-10.
+    /// 1e-9. The bound is conservative: on shear buildings of 5 to 200 stories under El
+    /// Centro it is 70 to 330 times the observed deviation from the dense recursion.
     pub tolerance: f64,
 }
 
@@ -92,14 +93,23 @@ impl Default for ModalOptions {
             pmax: 100.0,
             max_block: 8,
             max_cond: 1e8,
-            tolerance: 1e-10,
+            tolerance: 1e-9,
         }
     }
 }
 
-/// `Auto` takes the modal step only below this fraction of the dense step's flops: the
-/// decomposition costs O(n^3) once and the modal step's memory traffic is not free.
-const MODAL_COST_RATIO: f64 = 0.6;
+/// `Auto` takes the modal step only below this fraction of the dense step's cost, counted in
+/// multiply-adds with the step recursion (sequential, one matrix-vector product after the
+/// other) weighted [`SEQUENTIAL_WEIGHT`] times the blocked products of inputs and outputs:
+/// the decomposition costs O(n^3) once.
+const MODAL_COST_RATIO: f64 = 0.75;
+/// Relative cost of a multiply-add in the step recursion and in a blocked matrix product
+/// (measured on the shear buildings of 5 to 200 stories: the dense recursion runs at about
+/// half the rate of the output product).
+const SEQUENTIAL_WEIGHT: usize = 2;
+/// `Auto` keeps the dense recursion below this many states (the decomposition is not worth
+/// its set-up there).
+const MIN_MODAL_STATES: usize = 6;
 
 /// Diagnostics of the modal transformation of a plan.
 #[derive(Debug, Clone, PartialEq)]
@@ -114,9 +124,10 @@ pub struct ModalReport {
     pub residual: f64,
     /// `||W V - I||_inf`.
     pub inverse_residual: f64,
-    /// Multiply-adds of a modal step (recursion, inputs, recorded signals).
+    /// Cost of a modal step (multiply-adds of the recursion, weighted as sequential work,
+    /// plus those of the input and output products and the divergence scan).
     pub step_cost: usize,
-    /// Multiply-adds of a dense step.
+    /// Cost of a dense step, counted the same way.
     pub dense_step_cost: usize,
     /// The run's bound on the modal result's deviation from the exact recursion, relative
     /// to the peak of each recorded signal (the largest over signals); `None` in a plan's
@@ -182,6 +193,13 @@ impl ModalChoice {
             });
         }
         let auto = method == LsimMethod::Auto;
+        let n = plan.dense_parts().2;
+        if auto && n < MIN_MODAL_STATES {
+            choice.reason = Some(format!(
+                "{n} states: below {MIN_MODAL_STATES}, the dense step is as cheap"
+            ));
+            return Ok(choice);
+        }
         let mp = match ModalPlan::new(plan, opts) {
             Ok(mp) => mp,
             Err(e) if auto => {
@@ -199,8 +217,7 @@ impl ModalChoice {
             ));
         } else if auto && rep.step_cost as f64 > MODAL_COST_RATIO * rep.dense_step_cost as f64 {
             choice.reason = Some(format!(
-                "modal step ({} multiply-adds) not cheaper than {MODAL_COST_RATIO} x the dense \
-                 one ({})",
+                "modal step (cost {}) not cheaper than {MODAL_COST_RATIO} x the dense one ({})",
                 rep.step_cost, rep.dense_step_cost
             ));
         } else {
@@ -408,7 +425,12 @@ impl ModalPlan {
         // then the clusters; `perm[j]` is the column of bd.d for layout component j.
         let is_pair = |&(s, k): &(usize, usize)| k == 2 && bd.d[(s + 1, s)] != 0.0;
         let reals: Vec<usize> = bd.blocks.iter().filter(|b| b.1 == 1).map(|b| b.0).collect();
-        let pairs: Vec<usize> = bd.blocks.iter().filter(|b| is_pair(b)).map(|b| b.0).collect();
+        let pairs: Vec<usize> = bd
+            .blocks
+            .iter()
+            .filter(|b| is_pair(b))
+            .map(|b| b.0)
+            .collect();
         let others: Vec<(usize, usize)> = bd
             .blocks
             .iter()
@@ -435,7 +457,12 @@ impl ModalPlan {
         let mut pair = [vec![], vec![], vec![], vec![]];
         let mut delta = vec![1.0; n];
         for (i, &s) in pairs.iter().enumerate() {
-            let (a, b, c, d) = (bd.d[(s, s)], bd.d[(s, s + 1)], bd.d[(s + 1, s)], bd.d[(s + 1, s + 1)]);
+            let (a, b, c, d) = (
+                bd.d[(s, s)],
+                bd.d[(s, s + 1)],
+                bd.d[(s + 1, s)],
+                bd.d[(s + 1, s + 1)],
+            );
             let dl = (c.abs() / b.abs()).sqrt();
             delta[n1 + n2 + i] = dl;
             pair[0].push(a);
@@ -481,17 +508,17 @@ impl ModalPlan {
             }
         }
         let eps = f64::EPSILON;
-        let e = &w * (phi * &v) - &lam_mat;
-        let mut f = &w * &v;
+        let e = mul(w.as_ref(), mul(phi, v.as_ref()).as_ref()) - &lam_mat;
+        let mut f = mul(w.as_ref(), v.as_ref());
         for i in 0..n {
             f[(i, i)] -= 1.0;
         }
-        let bt = &w * s_u;
-        let ct = c_r * &v;
+        let bt = mul(w.as_ref(), s_u);
+        let ct = mul(c_r, v.as_ref());
         let abs = |a: MatRef<'_, f64>| Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)].abs());
         let (e_n, f_n) = (inf_norm(e.as_ref()), inf_norm(f.as_ref()));
-        let ws = abs(w.as_ref()) * abs(s_u);
-        let cv = abs(c_r) * abs(v.as_ref());
+        let ws = mul(abs(w.as_ref()).as_ref(), abs(s_u).as_ref());
+        let cv = mul(abs(c_r).as_ref(), abs(v.as_ref()).as_ref());
         let abs_ct = abs(ct.as_ref());
         let out_round = Mat::from_fn(r, n, |i, j| {
             eps * ((n + m + 2) as f64 * abs_ct[(i, j)] + n as f64 * cv[(i, j)])
@@ -500,7 +527,7 @@ impl ModalPlan {
         let err_state = Mat::from_fn(n, n, |i, j| {
             e[(i, j)].abs() + abs_f[(i, j)] + 2.0 * eps * lam_mat[(i, j)].abs()
         });
-        let mut err_input = &abs_f * abs(bt.as_ref());
+        let mut err_input = mul(abs_f.as_ref(), abs(bt.as_ref()).as_ref());
         for j in 0..m {
             for i in 0..n {
                 err_input[(i, j)] += 2.0 * eps * bt[(i, j)].abs() + n as f64 * eps * ws[(i, j)];
@@ -517,8 +544,8 @@ impl ModalPlan {
             largest_block: bd.largest_block(),
             residual: e_n,
             inverse_residual: f_n,
-            step_cost: n1 + 4 * n2 + cluster_cost + n * m + r * (n + m) + n,
-            dense_step_cost: n * (n + m) + r * (n + m),
+            step_cost: SEQUENTIAL_WEIGHT * (n1 + 4 * n2 + cluster_cost) + n * m + r * (n + m) + n,
+            dense_step_cost: SEQUENTIAL_WEIGHT * n * (n + m) + r * (n + m),
             error_bound: None,
         };
         Ok(Self {
@@ -629,14 +656,7 @@ impl ModalPlan {
             if len > 0 {
                 let ublk = MatRef::from_column_major_slice(&vblk[..nm * len], nm, len);
                 let dst = MatMut::from_column_major_slice_mut(&mut wblk[..n * len], n, len);
-                matmul(
-                    dst,
-                    Accum::Replace,
-                    bt,
-                    ublk.subrows(n, m),
-                    1.0,
-                    Par::Seq,
-                );
+                matmul(dst, Accum::Replace, bt, ublk.subrows(n, m), 1.0, Par::Seq);
                 self.steps(&mut vblk, &wblk, len);
             }
             let mut suspect = false;

@@ -11,8 +11,7 @@ use faer::linalg::solvers::DenseSolveCore;
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    lsim_with, ClosedLoop, Hold, LsimMethod, LsimOptions, LsimPath, ModalOptions, Record,
-    SimError,
+    lsim_with, ClosedLoop, Hold, LsimMethod, LsimOptions, LsimPath, ModalOptions, Record, SimError,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -56,9 +55,7 @@ fn exact_recursion(
         }
     };
     let steps = u[0].len();
-    let mut x: Vec<(f64, f64)> = (0..n)
-        .map(|i| (x0.map_or(0.0, |x| x[i]), 0.0))
-        .collect();
+    let mut x: Vec<(f64, f64)> = (0..n).map(|i| (x0.map_or(0.0, |x| x[i]), 0.0)).collect();
     let p = if record_states { n } else { sys.noutputs() };
     let mut y = vec![Vec::with_capacity(steps); p];
     for k in 0..steps {
@@ -238,11 +235,19 @@ fn two_modes_under_a_ramp_match_the_closed_form() {
     let b = Mat::from_fn(4, 1, |i, _| (i % 2) as f64);
     let c = Mat::from_fn(1, 4, |_, j| ((j + 1) % 2) as f64);
     // x = T x~: hide the structure (T well conditioned, not orthogonal)
-    let t = Mat::from_fn(4, 4, |i, j| if i == j { 2.0 } else { 0.3 * ((i + 2 * j) as f64).sin() });
+    let t = Mat::from_fn(4, 4, |i, j| {
+        if i == j {
+            2.0
+        } else {
+            0.3 * ((i + 2 * j) as f64).sin()
+        }
+    });
     let ti = t.full_piv_lu().inverse();
     let sys = StateSpace::new(&ti * &a * &t, &ti * &b, &c * &t, Mat::zeros(1, 1)).unwrap();
     let (dt, steps) = (0.01, 3000);
-    let u = vec![(0..steps).map(|k| ramp * k as f64 * dt).collect::<Vec<f64>>()];
+    let u = vec![(0..steps)
+        .map(|k| ramp * k as f64 * dt)
+        .collect::<Vec<f64>>()];
     let exact: Vec<f64> = (0..steps)
         .map(|k| {
             let tk = k as f64 * dt;
@@ -288,7 +293,10 @@ fn building_modal_matches_the_exact_recursion() {
     let dev = rel_dev(&h.signals, &exact);
     let bound = m.error_bound.unwrap();
     assert!(dev < 1e-11, "deviation {dev:e}");
-    assert!(dev <= bound && bound < 1e-10, "deviation {dev:e}, bound {bound:e}");
+    assert!(
+        dev <= bound && bound < 1e-10,
+        "deviation {dev:e}, bound {bound:e}"
+    );
     let dense = lsim_with(&sys, &u, dt, &opts(LsimMethod::Dense)).unwrap();
     assert!(rel_dev(&dense.signals, &exact) < 1e-11);
     assert_eq!(dense.report.unwrap().path, LsimPath::Dense);
@@ -311,7 +319,10 @@ fn closed_loop_modal_matches_the_exact_recursion() {
     assert_eq!(rep.path, LsimPath::Modal, "{rep:?}");
     let bound = rep.modal.unwrap().error_bound.unwrap();
     let dev = rel_dev(&h.signals, &exact);
-    assert!(dev <= bound && dev < 1e-10, "deviation {dev:e}, bound {bound:e}");
+    assert!(
+        dev <= bound && dev < 1e-10,
+        "deviation {dev:e}, bound {bound:e}"
+    );
 }
 
 /// Initial state, several inputs, states and outputs recorded, both holds.
@@ -332,10 +343,30 @@ fn initial_state_states_and_both_holds() {
                 ..LsimOptions::default()
             };
             let h = lsim_with(&sys, &u, dt, &o).unwrap();
-            let bound = h.report.as_ref().unwrap().modal.as_ref().unwrap().error_bound.unwrap();
+            let bound = h
+                .report
+                .as_ref()
+                .unwrap()
+                .modal
+                .as_ref()
+                .unwrap()
+                .error_bound
+                .unwrap();
             let dev = rel_dev(&h.signals, &exact);
-            assert!(dev <= bound && dev < 1e-11, "{hold:?} {record:?}: {dev:e} / {bound:e}");
-            let dense = lsim_with(&sys, &u, dt, &LsimOptions { method: LsimMethod::Dense, ..o }).unwrap();
+            assert!(
+                dev <= bound && dev < 1e-11,
+                "{hold:?} {record:?}: {dev:e} / {bound:e}"
+            );
+            let dense = lsim_with(
+                &sys,
+                &u,
+                dt,
+                &LsimOptions {
+                    method: LsimMethod::Dense,
+                    ..o
+                },
+            )
+            .unwrap();
             let fs = max_diff(&h.final_state, &dense.final_state) / peak(&dense.final_state);
             assert!(fs < 1e-11, "final state {fs:e}");
         }

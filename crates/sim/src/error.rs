@@ -80,6 +80,13 @@ pub enum SimError {
     /// The loop through D22 and the controller's feedthrough cannot be closed.
     #[error("algebraic loop: {detail}")]
     AlgebraicLoop { detail: String },
+    /// An error in one run of a batch.
+    #[error("run {run}: {source}")]
+    Run {
+        run: usize,
+        #[source]
+        source: Box<SimError>,
+    },
     /// An error of plumb-lti (discretisation, matrix exponential).
     #[error(transparent)]
     Lti(#[from] LtiError),

@@ -5,7 +5,10 @@
 //!   ground-motion records) and zero-order-hold (`c2d_zoh`) discretisations; an
 //!   allocation-free step loop; the recorded signals chosen up front ([`Record`]); a dense or
 //!   a modal (block-diagonal, O(n) per step) recursion ([`LsimMethod`]), the one used and its
-//!   error bound in each result's [`LsimReport`].
+//!   error bound in each result's [`LsimReport`]; many runs through one system in one call
+//!   ([`lsim_batch`], [`LsimPlan::run_batch`]: peaks and RMS per run, histories on request,
+//!   threads over runs) and intensities by scaling one run ([`Histories::scaled`],
+//!   [`LsimPlan::run_intensities`], [`BatchLsim::scaled`]: exact by linearity from rest).
 //! - Nonlinear or time-varying systems: fixed-step [`rk4`] and adaptive Dormand-Prince 5(4)
 //!   [`dopri45`] with PI step control, FSAL and order-4 dense output, on a user [`Rhs`];
 //!   [`SampledInputs`] reads sampled inputs linearly between samples; [`LinearRhs`] wraps a
@@ -20,6 +23,7 @@
 // (a NaN norm counts as divergence).
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod batch;
 mod closed_loop;
 mod error;
 mod histories;
@@ -32,6 +36,7 @@ mod modal;
 mod nonlinear;
 mod ode;
 
+pub use batch::{lsim_batch, BatchLsim, BatchOptions};
 pub use closed_loop::{ClosedLoop, ClosedLoopOptions};
 pub use error::SimError;
 pub use histories::{Histories, Lsim};

@@ -144,6 +144,30 @@ pub fn lsim_with<U: AsRef<[f64]>>(
     dt: f64,
     opts: &LsimOptions,
 ) -> Result<Histories, SimError> {
+    let (windowed, dt_run, t0) = windowed_inputs(sys, u, dt, opts)?;
+    let plan = LsimPlan::with_method(
+        sys,
+        dt_run,
+        opts.hold,
+        &opts.record,
+        opts.method,
+        &opts.modal,
+    )?;
+    let mut h = plan.run(&windowed, opts.x0.as_deref(), opts.divergence, opts.kernel)?;
+    for (k, t) in h.t.iter_mut().enumerate() {
+        *t = t0 + k as f64 * dt_run;
+    }
+    Ok(h)
+}
+
+/// The inputs of `lsim_with` after its window and refinement, with the run's step and the
+/// time of its first sample.
+pub(crate) fn windowed_inputs<U: AsRef<[f64]>>(
+    sys: &StateSpace,
+    u: &[U],
+    dt: f64,
+    opts: &LsimOptions,
+) -> Result<(Vec<Vec<f64>>, f64, f64), SimError> {
     check_dt(dt, "dt")?;
     if u.len() != sys.ninputs() {
         return Err(SimError::ChannelCount {
@@ -167,21 +191,7 @@ pub fn lsim_with<U: AsRef<[f64]>>(
         .iter()
         .map(|c| resample_linear(&c.as_ref()[k0..=k1], factor))
         .collect();
-    let dt_run = dt / factor as f64;
-    let plan = LsimPlan::with_method(
-        sys,
-        dt_run,
-        opts.hold,
-        &opts.record,
-        opts.method,
-        &opts.modal,
-    )?;
-    let mut h = plan.run(&windowed, opts.x0.as_deref(), opts.divergence, opts.kernel)?;
-    let t0 = k0 as f64 * dt;
-    for (k, t) in h.t.iter_mut().enumerate() {
-        *t = t0 + k as f64 * dt_run;
-    }
-    Ok(h)
+    Ok((windowed, dt / factor as f64, k0 as f64 * dt))
 }
 
 /// Sample range `[k0, k1]` of a window on a grid of `n` samples at `dt`.
@@ -240,6 +250,7 @@ pub struct LsimPlan {
 
 /// What a run needs besides the inputs: checked sizes, the shifted initial state
 /// `xi[0] = x0 - Gamma1 u[0]` and the divergence bound.
+#[derive(Clone)]
 pub(crate) struct RunSetup {
     pub(crate) nsamp: usize,
     pub(crate) xi0: Vec<f64>,
@@ -440,6 +451,10 @@ impl LsimPlan {
     /// bound is in each run's report).
     pub fn report(&self) -> LsimReport {
         self.modal.report()
+    }
+
+    pub(crate) fn modal_choice(&self) -> &ModalChoice {
+        &self.modal
     }
 
     /// This plan with the recursion chosen by `method` (see [`LsimPlan::with_method`]).

@@ -226,6 +226,18 @@ impl ModalChoice {
         Ok(choice)
     }
 
+    pub(crate) fn modal_plan(&self) -> Option<&ModalPlan> {
+        self.plan.as_deref()
+    }
+
+    pub(crate) fn requested(&self) -> LsimMethod {
+        self.requested
+    }
+
+    pub(crate) fn tolerance(&self) -> f64 {
+        self.tolerance
+    }
+
     /// The plan-level report (no run yet).
     pub(crate) fn report(&self) -> LsimReport {
         LsimReport {
@@ -574,7 +586,13 @@ impl ModalPlan {
 
     /// The error bound of a run relative to the recorded peaks (see the module docs), from
     /// the largest magnitude of each state component and each input over the run.
-    fn error_bound(&self, peaks: &[f64], z_max: &[f64], u_max: &[f64], steps: usize) -> f64 {
+    pub(crate) fn error_bound(
+        &self,
+        peaks: &[f64],
+        z_max: &[f64],
+        u_max: &[f64],
+        steps: usize,
+    ) -> f64 {
         let (n, m, r) = (self.n, self.m, self.r);
         // local error of each component per step, then the largest in each block, carried
         let mut local = vec![0.0; n];
@@ -626,7 +644,7 @@ impl ModalPlan {
         let mut wblk = vec![0.0; n * BLOCK];
         let mut yblk = vec![0.0; (BLOCK + 1) * r];
         let mut signals: Vec<Vec<f64>> = (0..r).map(|_| Vec::with_capacity(nsamp)).collect();
-        matvec(&mut vblk[..n], &self.w, &setup.xi0);
+        self.to_modal(&setup.xi0, &mut vblk[..n]);
         for j in 0..m {
             vblk[n + j] = u[j].as_ref()[0];
         }
@@ -672,7 +690,7 @@ impl ModalPlan {
                     if z.iter().all(|x| x.abs() <= z_limit) {
                         continue;
                     }
-                    matvec(&mut xi, &self.v, z);
+                    self.from_modal(z, &mut xi);
                     let norm = xi.iter().fold(0.0_f64, |a, x| {
                         if x.is_nan() {
                             f64::INFINITY
@@ -700,7 +718,7 @@ impl ModalPlan {
         }
         // x[N-1] = V z[N-1] + Gamma1 u[N-1].
         let mut final_state = vec![0.0; n];
-        matvec(&mut final_state, &self.v, &vblk[..n]);
+        self.from_modal(&vblk[..n], &mut final_state);
         let gamma1 = plan.dense_parts().1;
         for j in 0..m {
             let uj = u[j].as_ref()[nsamp - 1];
@@ -718,23 +736,76 @@ impl ModalPlan {
     fn steps(&self, vblk: &mut [f64], wblk: &[f64], len: usize) {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the processor has AVX2 and FMA (checked just above), the only
+            if has_fma() {
+                // SAFETY: the processor has AVX2 and FMA (checked by has_fma), the only
                 // requirement of the target-feature function.
-                unsafe { steps_avx2_fma(self, vblk, wblk, len) };
+                unsafe { chain_avx2_fma(self, vblk, wblk, len) };
                 return;
             }
         }
-        steps_body::<false>(self, vblk, wblk, len)
+        chain::<false>(self, vblk, wblk, len)
+    }
+
+    /// One step for each of `cols` runs: column c of `next` (stride `nm`) gets
+    /// `Lambda z_c + w_c`, z_c column c of `cur` (stride `nm`), w_c column c of `w` (stride n).
+    pub(crate) fn step_runs(
+        &self,
+        cur: &[f64],
+        w: &[f64],
+        next: &mut [f64],
+        nm: usize,
+        cols: usize,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if has_fma() {
+                // SAFETY: as in `steps`.
+                unsafe { runs_avx2_fma(self, cur, w, next, nm, cols) };
+                return;
+            }
+        }
+        runs::<false>(self, cur, w, next, nm, cols)
+    }
+
+    /// `z = W xi`.
+    pub(crate) fn to_modal(&self, xi: &[f64], z: &mut [f64]) {
+        matvec(z, &self.w, xi);
+    }
+
+    /// `xi = V z`.
+    pub(crate) fn from_modal(&self, z: &[f64], xi: &mut [f64]) {
+        matvec(xi, &self.v, z);
+    }
+
+    /// `W S_u` (n x m) and `[C_r V, D_r']` (r x (n + m)).
+    pub(crate) fn matrices(&self) -> (MatRef<'_, f64>, MatRef<'_, f64>) {
+        (
+            MatRef::from_column_major_slice(&self.bt, self.n, self.m),
+            MatRef::from_column_major_slice(&self.out, self.r, self.n + self.m),
+        )
+    }
+
+    /// `||V||_inf`.
+    pub(crate) fn v_inf(&self) -> f64 {
+        self.v_inf
     }
 }
 
 #[cfg(target_arch = "x86_64")]
+fn has_fma() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+}
+
+#[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn steps_avx2_fma(p: &ModalPlan, vblk: &mut [f64], wblk: &[f64], len: usize) {
-    steps_body::<true>(p, vblk, wblk, len)
+fn chain_avx2_fma(p: &ModalPlan, vblk: &mut [f64], wblk: &[f64], len: usize) {
+    chain::<true>(p, vblk, wblk, len)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn runs_avx2_fma(p: &ModalPlan, cur: &[f64], w: &[f64], next: &mut [f64], nm: usize, cols: usize) {
+    runs::<true>(p, cur, w, next, nm, cols)
 }
 
 #[inline(always)]
@@ -746,41 +817,73 @@ fn fma<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
+/// Successive steps of one run through the block buffer (column c+1 from column c).
 #[inline(always)]
-fn steps_body<const FMA: bool>(p: &ModalPlan, vblk: &mut [f64], wblk: &[f64], len: usize) {
-    let (n, n1, n2) = (p.n, p.n1, p.n2);
+fn chain<const FMA: bool>(p: &ModalPlan, vblk: &mut [f64], wblk: &[f64], len: usize) {
+    let n = p.n;
     let nm = n + p.m;
+    for c in 0..len {
+        let (done, rest) = vblk.split_at_mut((c + 1) * nm);
+        step::<FMA>(
+            p,
+            &done[c * nm..c * nm + n],
+            &wblk[c * n..(c + 1) * n],
+            &mut rest[..n],
+        );
+    }
+}
+
+/// One step of each of `cols` runs.
+#[inline(always)]
+fn runs<const FMA: bool>(
+    p: &ModalPlan,
+    cur: &[f64],
+    w: &[f64],
+    next: &mut [f64],
+    nm: usize,
+    cols: usize,
+) {
+    let n = p.n;
+    for c in 0..cols {
+        step::<FMA>(
+            p,
+            &cur[c * nm..c * nm + n],
+            &w[c * n..(c + 1) * n],
+            &mut next[c * nm..c * nm + n],
+        );
+    }
+}
+
+/// `next = Lambda z + w`: the 1x1 blocks, the pairs (as four arrays, so that the loop
+/// vectorises), then the clusters.
+#[inline(always)]
+fn step<const FMA: bool>(p: &ModalPlan, z: &[f64], w: &[f64], next: &mut [f64]) {
+    let (n1, n2) = (p.n1, p.n2);
     let [pa, pb, pc, pd] = &p.pair;
     let (pa, pb, pc, pd) = (&pa[..n2], &pb[..n2], &pc[..n2], &pd[..n2]);
     let lam = &p.lam[..n1];
-    for c in 0..len {
-        let (done, rest) = vblk.split_at_mut((c + 1) * nm);
-        let z = &done[c * nm..c * nm + n];
-        let next = &mut rest[..n];
-        let w = &wblk[c * n..(c + 1) * n];
-        {
-            let (next_r, next_rest) = next.split_at_mut(n1);
-            for i in 0..n1 {
-                next_r[i] = fma::<FMA>(lam[i], z[i], w[i]);
-            }
-            let (za, zb) = (&z[n1..n1 + n2], &z[n1 + n2..n1 + 2 * n2]);
-            let (wa, wb) = (&w[n1..n1 + n2], &w[n1 + n2..n1 + 2 * n2]);
-            let (na, next_rest) = next_rest.split_at_mut(n2);
-            let nb = &mut next_rest[..n2];
-            for j in 0..n2 {
-                na[j] = fma::<FMA>(pa[j], za[j], fma::<FMA>(pb[j], zb[j], wa[j]));
-                nb[j] = fma::<FMA>(pc[j], za[j], fma::<FMA>(pd[j], zb[j], wb[j]));
-            }
+    {
+        let (next_r, next_rest) = next.split_at_mut(n1);
+        for i in 0..n1 {
+            next_r[i] = fma::<FMA>(lam[i], z[i], w[i]);
         }
-        for cl in &p.clusters {
-            let (off, k) = (cl.off, cl.k);
-            for i in 0..k {
-                let mut acc = w[off + i];
-                for l in 0..k {
-                    acc = fma::<FMA>(cl.mat[i + k * l], z[off + l], acc);
-                }
-                next[off + i] = acc;
+        let (za, zb) = (&z[n1..n1 + n2], &z[n1 + n2..n1 + 2 * n2]);
+        let (wa, wb) = (&w[n1..n1 + n2], &w[n1 + n2..n1 + 2 * n2]);
+        let (na, next_rest) = next_rest.split_at_mut(n2);
+        let nb = &mut next_rest[..n2];
+        for j in 0..n2 {
+            na[j] = fma::<FMA>(pa[j], za[j], fma::<FMA>(pb[j], zb[j], wa[j]));
+            nb[j] = fma::<FMA>(pc[j], za[j], fma::<FMA>(pd[j], zb[j], wb[j]));
+        }
+    }
+    for cl in &p.clusters {
+        let (off, k) = (cl.off, cl.k);
+        for i in 0..k {
+            let mut acc = w[off + i];
+            for l in 0..k {
+                acc = fma::<FMA>(cl.mat[i + k * l], z[off + l], acc);
             }
+            next[off + i] = acc;
         }
     }
 }

@@ -641,7 +641,7 @@ impl ModalPlan {
         let nm = n + m;
         let nsamp = setup.nsamp;
         let mut vblk = vec![0.0; nm * (BLOCK + 1)];
-        let mut wblk = vec![0.0; n * BLOCK];
+        let mut wblk = vec![0.0; if m > FUSED_INPUTS { n * BLOCK } else { 0 }];
         let mut yblk = vec![0.0; (BLOCK + 1) * r];
         let mut signals: Vec<Vec<f64>> = (0..r).map(|_| Vec::with_capacity(nsamp)).collect();
         self.to_modal(&setup.xi0, &mut vblk[..n]);
@@ -662,6 +662,7 @@ impl ModalPlan {
         let bt = MatRef::from_column_major_slice(&self.bt, n, m);
         let s_out = MatRef::from_column_major_slice(&self.out, r, nm);
         let mut xi = vec![0.0; n];
+        let mut block_max = vec![0.0; n];
         let mut k0 = 0;
         loop {
             let len = (nsamp - 1 - k0).min(BLOCK);
@@ -672,19 +673,14 @@ impl ModalPlan {
                 }
             }
             if len > 0 {
-                let ublk = MatRef::from_column_major_slice(&vblk[..nm * len], nm, len);
-                let dst = MatMut::from_column_major_slice_mut(&mut wblk[..n * len], n, len);
-                matmul(dst, Accum::Replace, bt, ublk.subrows(n, m), 1.0, Par::Seq);
+                if m > FUSED_INPUTS {
+                    let ublk = MatRef::from_column_major_slice(&vblk[..nm * len], nm, len);
+                    let dst = MatMut::from_column_major_slice_mut(&mut wblk[..n * len], n, len);
+                    matmul(dst, Accum::Replace, bt, ublk.subrows(n, m), 1.0, Par::Seq);
+                }
                 self.steps(&mut vblk, &wblk, len);
             }
-            let mut suspect = false;
-            for c in 1..=len {
-                for (zm, &x) in z_max.iter_mut().zip(&vblk[c * nm..c * nm + n]) {
-                    *zm = zm.max(x.abs());
-                    suspect |= !(x.abs() <= z_limit);
-                }
-            }
-            if suspect {
+            if !scan(&vblk, nm, n, len, &mut z_max, &mut block_max, z_limit) {
                 for c in 1..=len {
                     let z = &vblk[c * nm..c * nm + n];
                     if z.iter().all(|x| x.abs() <= z_limit) {
@@ -791,6 +787,39 @@ impl ModalPlan {
     }
 }
 
+/// Up to this many inputs the input terms `W S_u u[k]` are summed inside the step loop;
+/// with more, each block's are one matrix product first.
+const FUSED_INPUTS: usize = 4;
+
+/// Updates the largest magnitude of each state component over columns `1..=len` of the
+/// block buffer (`block_max`: this block's, `z_max`: the run's); returns false when a
+/// column may exceed `limit` or holds a NaN (the caller then checks exactly). The maxima are
+/// selects that vectorise (and skip NaNs); a NaN in a block's state stays in it (the blocks
+/// are decoupled and `NaN x + w` is NaN), so the last column shows it.
+fn scan(
+    vblk: &[f64],
+    nm: usize,
+    n: usize,
+    len: usize,
+    z_max: &mut [f64],
+    block_max: &mut [f64],
+    limit: f64,
+) -> bool {
+    block_max.fill(0.0);
+    for c in 1..=len {
+        for (bm, &x) in block_max.iter_mut().zip(&vblk[c * nm..c * nm + n]) {
+            let a = x.abs();
+            *bm = if a > *bm { a } else { *bm };
+        }
+    }
+    let mut ok = true;
+    for (zm, &bm) in z_max.iter_mut().zip(block_max.iter()) {
+        *zm = zm.max(bm);
+        ok &= bm <= limit;
+    }
+    ok && vblk[len * nm..len * nm + n].iter().all(|x| !x.is_nan())
+}
+
 #[cfg(target_arch = "x86_64")]
 fn has_fma() -> bool {
     std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
@@ -817,19 +846,27 @@ fn fma<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
-/// Successive steps of one run through the block buffer (column c+1 from column c).
+/// Successive steps of one run through the block buffer (column c+1 from column c), with
+/// the input terms from `wblk` or, for few inputs, summed here from the buffer's inputs.
 #[inline(always)]
 fn chain<const FMA: bool>(p: &ModalPlan, vblk: &mut [f64], wblk: &[f64], len: usize) {
-    let n = p.n;
-    let nm = n + p.m;
+    let (n, m) = (p.n, p.m);
+    let nm = n + m;
     for c in 0..len {
         let (done, rest) = vblk.split_at_mut((c + 1) * nm);
-        step::<FMA>(
-            p,
-            &done[c * nm..c * nm + n],
-            &wblk[c * n..(c + 1) * n],
-            &mut rest[..n],
-        );
+        let (z, u) = done[c * nm..].split_at(n);
+        let next = &mut rest[..n];
+        if m > FUSED_INPUTS {
+            next.copy_from_slice(&wblk[c * n..(c + 1) * n]);
+        } else {
+            next.fill(0.0);
+            for (j, &uj) in u.iter().enumerate() {
+                for (x, &b) in next.iter_mut().zip(&p.bt[j * n..(j + 1) * n]) {
+                    *x = fma::<FMA>(b, uj, *x);
+                }
+            }
+        }
+        step::<FMA>(p, z, next);
     }
 }
 
@@ -845,19 +882,16 @@ fn runs<const FMA: bool>(
 ) {
     let n = p.n;
     for c in 0..cols {
-        step::<FMA>(
-            p,
-            &cur[c * nm..c * nm + n],
-            &w[c * n..(c + 1) * n],
-            &mut next[c * nm..c * nm + n],
-        );
+        let dst = &mut next[c * nm..c * nm + n];
+        dst.copy_from_slice(&w[c * n..(c + 1) * n]);
+        step::<FMA>(p, &cur[c * nm..c * nm + n], dst);
     }
 }
 
-/// `next = Lambda z + w`: the 1x1 blocks, the pairs (as four arrays, so that the loop
-/// vectorises), then the clusters.
+/// `next = Lambda z + next` (next holding the input terms): the 1x1 blocks, the pairs (as
+/// four arrays, so that the loop vectorises), then the clusters.
 #[inline(always)]
-fn step<const FMA: bool>(p: &ModalPlan, z: &[f64], w: &[f64], next: &mut [f64]) {
+fn step<const FMA: bool>(p: &ModalPlan, z: &[f64], next: &mut [f64]) {
     let (n1, n2) = (p.n1, p.n2);
     let [pa, pb, pc, pd] = &p.pair;
     let (pa, pb, pc, pd) = (&pa[..n2], &pb[..n2], &pc[..n2], &pd[..n2]);
@@ -865,21 +899,20 @@ fn step<const FMA: bool>(p: &ModalPlan, z: &[f64], w: &[f64], next: &mut [f64]) 
     {
         let (next_r, next_rest) = next.split_at_mut(n1);
         for i in 0..n1 {
-            next_r[i] = fma::<FMA>(lam[i], z[i], w[i]);
+            next_r[i] = fma::<FMA>(lam[i], z[i], next_r[i]);
         }
         let (za, zb) = (&z[n1..n1 + n2], &z[n1 + n2..n1 + 2 * n2]);
-        let (wa, wb) = (&w[n1..n1 + n2], &w[n1 + n2..n1 + 2 * n2]);
         let (na, next_rest) = next_rest.split_at_mut(n2);
         let nb = &mut next_rest[..n2];
         for j in 0..n2 {
-            na[j] = fma::<FMA>(pa[j], za[j], fma::<FMA>(pb[j], zb[j], wa[j]));
-            nb[j] = fma::<FMA>(pc[j], za[j], fma::<FMA>(pd[j], zb[j], wb[j]));
+            na[j] = fma::<FMA>(pa[j], za[j], fma::<FMA>(pb[j], zb[j], na[j]));
+            nb[j] = fma::<FMA>(pc[j], za[j], fma::<FMA>(pd[j], zb[j], nb[j]));
         }
     }
     for cl in &p.clusters {
         let (off, k) = (cl.off, cl.k);
         for i in 0..k {
-            let mut acc = w[off + i];
+            let mut acc = next[off + i];
             for l in 0..k {
                 acc = fma::<FMA>(cl.mat[i + k * l], z[off + l], acc);
             }

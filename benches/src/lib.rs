@@ -6,6 +6,8 @@
 
 pub mod cases;
 pub mod json;
+pub mod lsim_cases;
 pub mod problems;
 pub mod record;
 pub mod seed;
+pub mod timing;

@@ -17,65 +17,16 @@
 //! over the batches is reported; a call longer than the budget is timed once.
 //! `cargo xtask bench` also uses it for the hinfsyn scaling sizes too slow for criterion.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use plumb_benches::cases::{expm, seed_closed_loop_backoff, simulate, solve_care};
 use plumb_benches::problems::{care_problem, expm_matrix, CareKind};
 use plumb_benches::record::el_centro;
 use plumb_benches::seed::{seed_designs, seed_plant, sync_building_plant, uniform_plant, Plant};
+use plumb_benches::timing::median_time;
 use plumb_riccati::CareMethod;
 use plumb_synthesis::{hinfsyn, HinfOptions};
 use serde_json::{json, Map, Value};
-
-/// Median seconds per call of `f` within about `budget`, over batches of calls (one batch of
-/// one call when a single call exceeds the budget).
-fn median_time(budget: Duration, mut f: impl FnMut()) -> Timing {
-    let t0 = Instant::now();
-    f();
-    let once = t0.elapsed().max(Duration::from_nanos(100));
-    if once > budget {
-        return Timing {
-            median_s: once.as_secs_f64(),
-            batches: 1,
-            per_batch: 1,
-        };
-    }
-    let per_batch = budget.as_secs_f64() / 10.0;
-    let number = ((per_batch / once.as_secs_f64()) as usize).max(1);
-    let repeats =
-        ((budget.as_secs_f64() / (number as f64 * once.as_secs_f64())) as usize).clamp(3, 15);
-    let mut times: Vec<f64> = (0..repeats)
-        .map(|_| {
-            let t = Instant::now();
-            for _ in 0..number {
-                f();
-            }
-            t.elapsed().as_secs_f64() / number as f64
-        })
-        .collect();
-    times.sort_by(f64::total_cmp);
-    Timing {
-        median_s: times[times.len() / 2],
-        batches: repeats,
-        per_batch: number,
-    }
-}
-
-struct Timing {
-    median_s: f64,
-    batches: usize,
-    per_batch: usize,
-}
-
-impl Timing {
-    /// `"<variant>": median seconds per call`, `"<variant>_batches"` and
-    /// `"<variant>_per_batch"`: the batches the median is over and the calls in each.
-    fn record(&self, out: &mut Map<String, Value>, variant: &str) {
-        out.insert(variant.into(), json!(self.median_s));
-        out.insert(format!("{variant}_batches"), json!(self.batches));
-        out.insert(format!("{variant}_per_batch"), json!(self.per_batch));
-    }
-}
 
 fn size(name: &str, prefix: &str) -> Option<usize> {
     name.strip_prefix(prefix)?.parse().ok()

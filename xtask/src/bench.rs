@@ -12,7 +12,9 @@
 //! - with `--compare`: `bench/problems/*.json`, `bench/compare.md`, `bench/compare.json`,
 //!   `bench/study.json` (the seed study end to end against python-control + slycot); the
 //!   ratios there use plumb times measured by the `time-case` binary right after the peers on
-//!   each case (the criterion medians stay in `medians.md`).
+//!   each case (the criterion medians stay in `medians.md`); and `bench/lsim_compare.md`,
+//!   `bench/lsim_compare.json` from `benches/peers/lsim_peers.py` (modal and batched lsim
+//!   against scipy, plumb timed by the `lsim-case` binary).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -21,7 +23,7 @@ use std::time::SystemTime;
 use serde_json::Value;
 
 /// The benchmark groups plumb-benches defines.
-const GROUPS: [&str; 7] = [
+const GROUPS: [&str; 12] = [
     "care_random",
     "care_hinf",
     "hinfsyn",
@@ -29,6 +31,29 @@ const GROUPS: [&str; 7] = [
     "expm",
     "scaling_care",
     "scaling_hinfsyn",
+    "lsim_modal",
+    "lsim_growth_dense",
+    "lsim_growth_modal",
+    "lsim_growth_modal_run",
+    "lsim_batch",
+];
+
+/// The growth tables of `scaling.md`: (criterion group, label).
+const SCALING_TABLES: [(&str, &str); 5] = [
+    ("scaling_care", "care"),
+    ("scaling_hinfsyn", "hinfsyn"),
+    (
+        "lsim_growth_dense",
+        "lsim, dense path (one call, El Centro)",
+    ),
+    (
+        "lsim_growth_modal",
+        "lsim, modal path (one call, El Centro)",
+    ),
+    (
+        "lsim_growth_modal_run",
+        "lsim, modal path (a run of a reused plan)",
+    ),
 ];
 
 fn workspace_root() -> PathBuf {
@@ -200,9 +225,11 @@ fn scaling_table(medians: &[Median], command: &str) -> String {
          A'X + XA - X B2 B2' X + C1'C1 = 0 (state 2n), default method. `hinfsyn`: gamma iteration \
          to relative tolerance 1e-4, default options. Medians of criterion, except where the \
          last column gives the calls timed by benches' `time-case` (sizes too slow for \
-         criterion's ten samples).\n\n",
+         criterion's ten samples). `lsim`: FOH simulation of the uncontrolled building under \
+         El Centro (5372 samples), ground acceleration to the story drifts 100 (I + T) q, by the \
+         dense and the modal recursion (plumb-benches `lsim_cases`).\n\n",
     );
-    for (group, label) in [("scaling_care", "care"), ("scaling_hinfsyn", "hinfsyn")] {
+    for (group, label) in SCALING_TABLES {
         let rows: Vec<&Median> = medians
             .iter()
             .filter(|m| m.group == group && m.param.is_some())
@@ -421,6 +448,45 @@ pub fn run(quick: bool, compare: bool) -> Result<(), String> {
             .arg(out.join("study.json"))
             .args(["--repeats", if quick { "1" } else { "5" }]);
         run_cmd(&mut cmd, "seed study (benches/peers/study.py)")?;
+        compare_lsim(&root, &target, &out, &problems, quick)?;
+    }
+    Ok(())
+}
+
+/// The modal and batched lsim comparison: `lsim-case export`, then
+/// `benches/peers/lsim_peers.py` (which times plumb with `lsim-case` right after scipy).
+fn compare_lsim(
+    root: &Path,
+    target: &Path,
+    out: &Path,
+    problems: &Path,
+    quick: bool,
+) -> Result<(), String> {
+    let mut cmd = bench_cargo(root, target, "run");
+    cmd.args(["--profile", "bench", "--bin", "lsim-case", "--", "export"])
+        .arg(problems);
+    run_cmd(&mut cmd, "export lsim problems")?;
+    let timer = target
+        .join("release")
+        .join(format!("lsim-case{}", std::env::consts::EXE_SUFFIX));
+    let mut cmd = Command::new("python3");
+    cmd.current_dir(root)
+        .arg(root.join("benches/peers/lsim_peers.py"))
+        .arg("--problems")
+        .arg(problems)
+        .arg("--out")
+        .arg(out)
+        .arg("--plumb-timer")
+        .arg(&timer);
+    if quick {
+        cmd.arg("--quick");
+    }
+    run_cmd(
+        &mut cmd,
+        "lsim peer comparison (benches/peers/lsim_peers.py)",
+    )?;
+    if let Ok(md) = std::fs::read_to_string(out.join("lsim_compare.md")) {
+        println!("{md}");
     }
     Ok(())
 }

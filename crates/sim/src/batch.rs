@@ -338,6 +338,7 @@ impl LsimPlan {
             None => (Some(dense.subrows(0, n)), dense.subrows(n, r)),
         };
         let input = modal.map(|mp| mp.matrices().0);
+        let skip = modal.map_or(0, ModalPlan::dropped);
         let mut v = vec![0.0; nm * cols];
         let mut vn = vec![0.0; nm * cols];
         let mut w = vec![0.0; n * cols];
@@ -386,7 +387,14 @@ impl LsimPlan {
             if r > 0 {
                 let dst = MatMut::from_column_major_slice_mut(&mut y, r, cols);
                 let src = MatRef::from_column_major_slice(&v, nm, cols);
-                matmul(dst, Accum::Replace, s_out, src, 1.0, Par::Seq);
+                matmul(
+                    dst,
+                    Accum::Replace,
+                    s_out.subcols(skip, nm - skip),
+                    src.subrows(skip, nm - skip),
+                    1.0,
+                    Par::Seq,
+                );
             }
             for c in 0..cols {
                 if k >= lens[c] {

@@ -642,7 +642,7 @@ impl LsimPlan {
             // Recorded samples k0 .. k0 + len - 1 (and the last one in the last block).
             let last = k0 + len == nsamp - 1;
             let cols = if last { len + 1 } else { len };
-            record_block(&vblk, nm, cols, s_out, &mut yblk, &mut signals);
+            record_block(&vblk, nm, cols, 0, s_out, &mut yblk, &mut signals);
             // the block's last column (the final state in the last block) starts the next one
             vblk.copy_within(len * nm..(len + 1) * nm, 0);
             if last {
@@ -681,11 +681,13 @@ impl LsimPlan {
 }
 
 /// The recorded signals of one block: `Y' = V' S_out'` over the block's first `cols` columns
-/// `v_c = [state; u]` of `vblk` (`nm` rows), appended to `signals`.
+/// `v_c = [state; u]` of `vblk` (`nm` rows), appended to `signals`; the first `skip` rows
+/// (state components with zero columns in `S_out`) are left out of the product.
 pub(crate) fn record_block(
     vblk: &[f64],
     nm: usize,
     cols: usize,
+    skip: usize,
     s_out: MatRef<'_, f64>,
     yblk: &mut [f64],
     signals: &mut [Vec<f64>],
@@ -694,7 +696,9 @@ pub(crate) fn record_block(
     if r == 0 || cols == 0 {
         return;
     }
-    let vmat = MatRef::from_column_major_slice(&vblk[..nm * cols], nm, cols);
+    let vmat =
+        MatRef::from_column_major_slice(&vblk[..nm * cols], nm, cols).subrows(skip, nm - skip);
+    let s_out = s_out.subcols(skip, nm - skip);
     let dst = MatMut::from_column_major_slice_mut(&mut yblk[..cols * r], cols, r);
     matmul(
         dst,

@@ -103,6 +103,9 @@ impl Default for ModalOptions {
 /// other) weighted [`SEQUENTIAL_WEIGHT`] times the blocked products of inputs and outputs:
 /// the decomposition costs O(n^3) once.
 const MODAL_COST_RATIO: f64 = 0.75;
+/// A pair's second output direction is dropped when it is this small relative to the first
+/// (its size enters the error bound).
+const OUTPUT_DROP: f64 = 1e-11;
 /// Relative cost of a multiply-add in the step recursion and in a blocked matrix product
 /// (measured on the shear buildings of 5 to 200 stories: the dense recursion runs at about
 /// half the rate of the output product).
@@ -124,6 +127,9 @@ pub struct ModalReport {
     pub residual: f64,
     /// `||W V - I||_inf`.
     pub inverse_residual: f64,
+    /// State components that enter the recorded signals (a mode that the outputs see
+    /// through one combination of its two coordinates contributes one).
+    pub output_states: usize,
     /// Cost of a modal step (multiply-adds of the recursion, weighted as sequential work,
     /// plus those of the input and output products and the divergence scan).
     pub step_cost: usize,
@@ -374,8 +380,11 @@ pub(crate) struct ModalPlan {
     r: usize,
     /// 1x1 blocks (components 0..n1).
     n1: usize,
-    /// 2x2 blocks of complex pairs: first components n1..n1+n2, second n1+n2..n1+2 n2.
+    /// 2x2 blocks of complex pairs. Layout of the state: second pair coordinates 0..n2, 1x1
+    /// blocks n2..n2+n1, first pair coordinates n2+n1..n1+2 n2, clusters.
     n2: usize,
+    /// The first `dropped` state components do not enter the recorded signals.
+    dropped: usize,
     lam: Vec<f64>,
     /// Each pair block `[p q; r s]`, as four arrays.
     pair: [Vec<f64>; 4],
@@ -433,92 +442,128 @@ impl ModalPlan {
                 balance: true,
             },
         )?;
-        // Layout: 1x1 blocks, then complex-pair blocks (first components, second components),
-        // then the clusters; `perm[j]` is the column of bd.d for layout component j.
+        // Blocks: 1x1, complex pairs (2x2 in standard form), clusters.
         let is_pair = |&(s, k): &(usize, usize)| k == 2 && bd.d[(s + 1, s)] != 0.0;
         let reals: Vec<usize> = bd.blocks.iter().filter(|b| b.1 == 1).map(|b| b.0).collect();
-        let pairs: Vec<usize> = bd
-            .blocks
-            .iter()
-            .filter(|b| is_pair(b))
-            .map(|b| b.0)
-            .collect();
         let others: Vec<(usize, usize)> = bd
             .blocks
             .iter()
             .filter(|b| b.1 > 1 && !is_pair(b))
             .copied()
             .collect();
-        let (n1, n2) = (reals.len(), pairs.len());
-        let mut perm: Vec<usize> = reals.clone();
-        perm.extend(pairs.iter().copied());
-        perm.extend(pairs.iter().map(|s| s + 1));
-        let mut clusters = Vec::new();
+        // Each pair's coordinates: a pair block in standard form `[a b; c a]`, b c < 0,
+        // becomes rho times a rotation (a normal matrix, whose powers have 2-norm rho^j) after
+        // the scaling diag(1, delta), delta = sqrt(|c| / |b|), of its second coordinate; a
+        // rotation G of the two coordinates keeps that form and is chosen so that the second
+        // column of `C_r V` is the smaller singular direction. Where it is negligible (a mode
+        // seen through one combination of its coordinates, as displacements and drifts see a
+        // classically damped mode) it is dropped from the output product.
+        struct PairBasis {
+            s: usize,
+            t: Mat<f64>,
+            droppable: bool,
+        }
+        let mut bases: Vec<PairBasis> = Vec::new();
+        for &(s, _) in bd.blocks.iter().filter(|b| is_pair(b)) {
+            let (b, c) = (bd.d[(s, s + 1)], bd.d[(s + 1, s)]);
+            let dl = (c.abs() / b.abs()).sqrt();
+            let vs = Mat::from_fn(n, 2, |i, j| {
+                bd.v[(i, s + j)] * if j == 1 { dl } else { 1.0 }
+            });
+            let cs = mul(c_r, vs.as_ref());
+            let dot = |x: usize, y: usize| (0..r).map(|i| cs[(i, x)] * cs[(i, y)]).sum::<f64>();
+            let (g11, g12, g22) = (dot(0, 0), dot(0, 1), dot(1, 1));
+            let th = 0.5 * (2.0 * g12).atan2(g11 - g22);
+            let (co, si) = (th.cos(), th.sin());
+            // T = diag(1, delta) G, G = [co -si; si co]: first column the larger direction
+            let t = faer::mat![[co, -si], [dl * si, dl * co]];
+            let ct2 = mul(cs.as_ref(), faer::mat![[co, -si], [si, co]].as_ref());
+            let norm = |j: usize| (0..r).map(|i| ct2[(i, j)].powi(2)).sum::<f64>().sqrt();
+            let droppable = r > 0 && norm(1) <= OUTPUT_DROP * norm(0);
+            bases.push(PairBasis { s, t, droppable });
+        }
+        bases.sort_by_key(|p| !p.droppable);
+        let (n1, n2) = (reals.len(), bases.len());
+        let dropped = bases.iter().filter(|p| p.droppable).count();
+        // Layout: second pair coordinates (the dropped ones first), 1x1 blocks, first pair
+        // coordinates, clusters. V = bd.v T, W = T^-1 bd.v_inv, Lambda = T^-1 D T.
+        let mut v = Mat::<f64>::zeros(n, n);
+        let mut w = Mat::<f64>::zeros(n, n);
+        let mut lam_mat = Mat::<f64>::zeros(n, n);
+        let (off_r, off_a, off_c) = (n2, n2 + n1, 2 * n2 + n1);
         let mut gains = Vec::new();
         let mut gain_of = vec![0; n];
         for (i, &s) in reals.iter().enumerate() {
-            gain_of[i] = gains.len();
+            let j = off_r + i;
+            v.col_mut(j).copy_from(bd.v.col(s));
+            w.row_mut(j).copy_from(bd.v_inv.row(s));
+            lam_mat[(j, j)] = bd.d[(s, s)];
+            gain_of[j] = gains.len();
             gains.push(Gain::Geometric {
                 kappa: 1.0,
                 rho: bd.d[(s, s)].abs(),
             });
         }
-        // A pair block in standard form `[a b; c a]`, b c < 0, becomes rho times a rotation
-        // (a normal matrix, whose powers have 2-norm rho^j) after the scaling diag(1, delta),
-        // delta = sqrt(|c| / |b|), of its second coordinate.
         let mut pair = [vec![], vec![], vec![], vec![]];
-        let mut delta = vec![1.0; n];
-        for (i, &s) in pairs.iter().enumerate() {
+        for (i, pb) in bases.iter().enumerate() {
+            let s = pb.s;
+            let t = &pb.t;
+            let det = t[(0, 0)] * t[(1, 1)] - t[(0, 1)] * t[(1, 0)];
+            let ti = faer::mat![
+                [t[(1, 1)] / det, -t[(0, 1)] / det],
+                [-t[(1, 0)] / det, t[(0, 0)] / det]
+            ];
+            let vs = mul(bd.v.as_ref().subcols(s, 2), t.as_ref());
+            let ws = mul(ti.as_ref(), bd.v_inv.as_ref().subrows(s, 2));
+            let blk = mul(
+                mul(ti.as_ref(), bd.d.as_ref().submatrix(s, s, 2, 2)).as_ref(),
+                t.as_ref(),
+            );
+            let (ja, jb) = (off_a + i, i);
+            for (k, j) in [(0, ja), (1, jb)] {
+                v.col_mut(j).copy_from(vs.col(k));
+                w.row_mut(j).copy_from(ws.row(k));
+            }
+            lam_mat[(ja, ja)] = blk[(0, 0)];
+            lam_mat[(ja, jb)] = blk[(0, 1)];
+            lam_mat[(jb, ja)] = blk[(1, 0)];
+            lam_mat[(jb, jb)] = blk[(1, 1)];
+            for (arr, x) in
+                pair.iter_mut()
+                    .zip([blk[(0, 0)], blk[(0, 1)], blk[(1, 0)], blk[(1, 1)]])
+            {
+                arr.push(x);
+            }
+            gain_of[ja] = gains.len();
+            gain_of[jb] = gains.len();
             let (a, b, c, d) = (
                 bd.d[(s, s)],
                 bd.d[(s, s + 1)],
                 bd.d[(s + 1, s)],
                 bd.d[(s + 1, s + 1)],
             );
-            let dl = (c.abs() / b.abs()).sqrt();
-            delta[n1 + n2 + i] = dl;
-            pair[0].push(a);
-            pair[1].push(b * dl);
-            pair[2].push(c / dl);
-            pair[3].push(d);
-            gain_of[n1 + i] = gains.len();
-            gain_of[n1 + n2 + i] = gains.len();
             gains.push(Gain::Geometric {
                 kappa: std::f64::consts::SQRT_2,
                 rho: (a * d - b * c).abs().sqrt(),
             });
         }
+        let mut clusters = Vec::new();
+        let mut off = off_c;
         for &(s, k) in &others {
-            let off = perm.len();
-            perm.extend(s..s + k);
-            let mat = col_major(bd.d.as_ref().submatrix(s, s, k, k));
-            for g in &mut gain_of[off..off + k] {
-                *g = gains.len();
+            for l in 0..k {
+                v.col_mut(off + l).copy_from(bd.v.col(s + l));
+                w.row_mut(off + l).copy_from(bd.v_inv.row(s + l));
+                for i in 0..k {
+                    lam_mat[(off + i, off + l)] = bd.d[(s + i, s + l)];
+                }
+                gain_of[off + l] = gains.len();
             }
+            let mat = col_major(bd.d.as_ref().submatrix(s, s, k, k));
             gains.push(Gain::of_powers(&mat, k));
             clusters.push(Cluster { off, k, mat });
+            off += k;
         }
-        debug_assert_eq!(perm.len(), n);
-        let v = Mat::from_fn(n, n, |i, j| bd.v[(i, perm[j])] * delta[j]);
-        let w = Mat::from_fn(n, n, |i, j| bd.v_inv[(perm[i], j)] / delta[i]);
-        let mut lam_mat = Mat::zeros(n, n);
-        for i in 0..n1 {
-            lam_mat[(i, i)] = bd.d[(reals[i], reals[i])];
-        }
-        for j in 0..n2 {
-            let (a, b) = (n1 + j, n1 + n2 + j);
-            lam_mat[(a, a)] = pair[0][j];
-            lam_mat[(a, b)] = pair[1][j];
-            lam_mat[(b, a)] = pair[2][j];
-            lam_mat[(b, b)] = pair[3][j];
-        }
-        for cl in &clusters {
-            for l in 0..cl.k {
-                for i in 0..cl.k {
-                    lam_mat[(cl.off + i, cl.off + l)] = cl.mat[i + cl.k * l];
-                }
-            }
-        }
+        debug_assert_eq!(off, n);
         let eps = f64::EPSILON;
         let e = mul(w.as_ref(), mul(phi, v.as_ref()).as_ref()) - &lam_mat;
         let mut f = mul(w.as_ref(), v.as_ref());
@@ -526,14 +571,21 @@ impl ModalPlan {
             f[(i, i)] -= 1.0;
         }
         let bt = mul(w.as_ref(), s_u);
-        let ct = mul(c_r, v.as_ref());
+        let mut ct = mul(c_r, v.as_ref());
+        let dropped_part = Mat::from_fn(r, dropped, |i, j| ct[(i, j)].abs());
+        ct.as_mut().subcols_mut(0, dropped).fill(0.0);
         let abs = |a: MatRef<'_, f64>| Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)].abs());
         let (e_n, f_n) = (inf_norm(e.as_ref()), inf_norm(f.as_ref()));
         let ws = mul(abs(w.as_ref()).as_ref(), abs(s_u).as_ref());
         let cv = mul(abs(c_r).as_ref(), abs(v.as_ref()).as_ref());
         let abs_ct = abs(ct.as_ref());
         let out_round = Mat::from_fn(r, n, |i, j| {
-            eps * ((n + m + 2) as f64 * abs_ct[(i, j)] + n as f64 * cv[(i, j)])
+            let d = if j < dropped {
+                dropped_part[(i, j)]
+            } else {
+                0.0
+            };
+            d + eps * ((n + m + 2) as f64 * abs_ct[(i, j)] + n as f64 * cv[(i, j)])
         });
         let abs_f = abs(f.as_ref());
         let err_state = Mat::from_fn(n, n, |i, j| {
@@ -556,7 +608,11 @@ impl ModalPlan {
             largest_block: bd.largest_block(),
             residual: e_n,
             inverse_residual: f_n,
-            step_cost: SEQUENTIAL_WEIGHT * (n1 + 4 * n2 + cluster_cost) + n * m + r * (n + m) + n,
+            output_states: n - dropped,
+            step_cost: SEQUENTIAL_WEIGHT * (n1 + 4 * n2 + cluster_cost)
+                + n * m
+                + r * (n - dropped + m)
+                + n,
             dense_step_cost: SEQUENTIAL_WEIGHT * n * (n + m) + r * (n + m),
             error_bound: None,
         };
@@ -566,6 +622,7 @@ impl ModalPlan {
             r,
             n1,
             n2,
+            dropped,
             lam: reals.iter().map(|&s| bd.d[(s, s)]).collect(),
             pair,
             clusters,
@@ -705,7 +762,15 @@ impl ModalPlan {
             }
             let last = k0 + len == nsamp - 1;
             let cols = if last { len + 1 } else { len };
-            record_block(&vblk, nm, cols, s_out, &mut yblk, &mut signals);
+            record_block(
+                &vblk,
+                nm,
+                cols,
+                self.dropped,
+                s_out,
+                &mut yblk,
+                &mut signals,
+            );
             vblk.copy_within(len * nm..(len + 1) * nm, 0);
             if last {
                 break;
@@ -779,6 +844,11 @@ impl ModalPlan {
             MatRef::from_column_major_slice(&self.bt, self.n, self.m),
             MatRef::from_column_major_slice(&self.out, self.r, self.n + self.m),
         )
+    }
+
+    /// The leading state components left out of the output product.
+    pub(crate) fn dropped(&self) -> usize {
+        self.dropped
     }
 
     /// `||V||_inf`.
@@ -897,13 +967,14 @@ fn step<const FMA: bool>(p: &ModalPlan, z: &[f64], next: &mut [f64]) {
     let (pa, pb, pc, pd) = (&pa[..n2], &pb[..n2], &pc[..n2], &pd[..n2]);
     let lam = &p.lam[..n1];
     {
-        let (next_r, next_rest) = next.split_at_mut(n1);
+        let (nb, next_rest) = next.split_at_mut(n2);
+        let (next_r, next_rest) = next_rest.split_at_mut(n1);
+        let na = &mut next_rest[..n2];
+        let zr = &z[n2..n2 + n1];
         for i in 0..n1 {
-            next_r[i] = fma::<FMA>(lam[i], z[i], next_r[i]);
+            next_r[i] = fma::<FMA>(lam[i], zr[i], next_r[i]);
         }
-        let (za, zb) = (&z[n1..n1 + n2], &z[n1 + n2..n1 + 2 * n2]);
-        let (na, next_rest) = next_rest.split_at_mut(n2);
-        let nb = &mut next_rest[..n2];
+        let (za, zb) = (&z[n2 + n1..n1 + 2 * n2], &z[..n2]);
         for j in 0..n2 {
             na[j] = fma::<FMA>(pa[j], za[j], fma::<FMA>(pb[j], zb[j], na[j]));
             nb[j] = fma::<FMA>(pc[j], za[j], fma::<FMA>(pd[j], zb[j], nb[j]));

@@ -290,6 +290,8 @@ fn building_modal_matches_the_exact_recursion() {
     assert_eq!(rep.path, LsimPath::Modal, "{rep:?}");
     let m = rep.modal.unwrap();
     assert!(m.largest_block <= 2 && m.cond < 1e4, "{m:?}");
+    // drifts see each classically damped mode through one combination of its coordinates
+    assert!(m.output_states < 30, "{m:?}");
     let dev = rel_dev(&h.signals, &exact);
     let bound = m.error_bound.unwrap();
     assert!(dev < 1e-11, "deviation {dev:e}");

@@ -2,10 +2,11 @@
 //! over noise seeds, many records, tradeoff points that share a closed loop), and intensities
 //! by scaling.
 //!
-//! The states of all runs form one matrix (n x runs, a column per run), so that each step is a
-//! matrix product `[Phi S_u] [X; U]` (dense) or the block-diagonal step of every column after
-//! the product `(W S_u) U` (modal), and the recorded signals of the step one more product. Runs
-//! are split over threads in contiguous groups; every product inside a thread is sequential.
+//! On the dense path the states of all runs form one matrix (n x runs, a column per run), so
+//! that each step is one matrix product `[Phi S_u] [X; U]` and the recorded signals of the
+//! step one more; on the modal path (O(n) per step, outputs a product per block of samples
+//! already) the runs go one after the other. Runs are split over threads in contiguous
+//! groups; every product inside a thread is sequential.
 //! Runs of different lengths share the time axis from sample 0: each stops at its own last
 //! sample (the shorter ones are padded with zero input, which changes nothing before their
 //! end), and their results have their own lengths.
@@ -45,14 +46,8 @@ where
         prepared.push(w);
         (dt_run, t0) = (d, t);
     }
-    let plan = LsimPlan::with_method(
-        sys,
-        dt_run,
-        opts.hold,
-        &opts.record,
-        opts.method,
-        &opts.modal,
-    )?;
+    let steps = prepared.iter().map(|r| r.first().map_or(0, Vec::len)).sum();
+    let plan = LsimPlan::from_options(sys, dt_run, opts, steps)?;
     let mut out = plan.run_batch(
         &prepared,
         opts.x0.as_deref(),
@@ -312,8 +307,10 @@ impl LsimPlan {
         Ok(out)
     }
 
-    /// One group of runs, step by step with the states as the columns of one matrix.
-    /// `first` is the index of the group's first run (for error messages).
+    /// One group of runs: by the modal recursion one run after the other (its step is O(n)
+    /// and its outputs a product per block of samples already), by the dense one step by step
+    /// with the states as the columns of one matrix. `first` is the index of the group's
+    /// first run (for error messages).
     fn group<R, U>(
         &self,
         runs: &[R],
@@ -326,22 +323,18 @@ impl LsimPlan {
         R: AsRef<[U]>,
         U: AsRef<[f64]>,
     {
+        if let Some(mp) = modal {
+            return self.modal_group(runs, setups, first, keep, mp);
+        }
         let (step, gamma1, n, m, r) = self.dense_parts();
         let nm = n + m;
-        let nr = n + r;
         let cols = runs.len();
         let lens: Vec<usize> = setups.iter().map(|s| s.nsamp).collect();
         let steps = lens.iter().copied().max().unwrap_or(0);
-        let dense = MatRef::from_column_major_slice(step, nr, nm);
-        let (s_top, s_out) = match modal {
-            Some(mp) => (None, mp.matrices().1),
-            None => (Some(dense.subrows(0, n)), dense.subrows(n, r)),
-        };
-        let input = modal.map(|mp| mp.matrices().0);
-        let skip = modal.map_or(0, ModalPlan::dropped);
+        let dense = MatRef::from_column_major_slice(step, n + r, nm);
+        let (s_top, s_out) = (dense.subrows(0, n), dense.subrows(n, r));
         let mut v = vec![0.0; nm * cols];
         let mut vn = vec![0.0; nm * cols];
-        let mut w = vec![0.0; n * cols];
         let mut y = vec![0.0; r * cols];
         let mut peaks = vec![vec![0.0_f64; r]; cols];
         let mut sumsq = vec![vec![0.0_f64; r]; cols];
@@ -351,14 +344,6 @@ impl LsimPlan {
                 .map(|&l| (0..r).map(|_| Vec::with_capacity(l)).collect())
                 .collect()
         });
-        let mut z_max = vec![0.0_f64; if modal.is_some() { n * cols } else { 0 }];
-        let z_limit: Vec<f64> = setups
-            .iter()
-            .map(|s| match modal {
-                Some(mp) if mp.v_inf() > 0.0 => s.bound / mp.v_inf(),
-                _ => s.bound,
-            })
-            .collect();
         let input_at = |c: usize, j: usize, k: usize| -> f64 {
             if k < lens[c] {
                 runs[c].as_ref()[j].as_ref()[k]
@@ -368,33 +353,17 @@ impl LsimPlan {
         };
         for c in 0..cols {
             let col = &mut v[c * nm..(c + 1) * nm];
-            match modal {
-                Some(mp) => mp.to_modal(&setups[c].xi0, &mut col[..n]),
-                None => col[..n].copy_from_slice(&setups[c].xi0),
-            }
+            col[..n].copy_from_slice(&setups[c].xi0);
             for j in 0..m {
                 col[n + j] = input_at(c, j, 0);
             }
-            if modal.is_some() {
-                for i in 0..n {
-                    z_max[c * n + i] = col[i].abs();
-                }
-            }
         }
-        let mut xi = vec![0.0; n];
         for k in 0..steps {
             // recorded signals of sample k
             if r > 0 {
                 let dst = MatMut::from_column_major_slice_mut(&mut y, r, cols);
                 let src = MatRef::from_column_major_slice(&v, nm, cols);
-                matmul(
-                    dst,
-                    Accum::Replace,
-                    s_out.subcols(skip, nm - skip),
-                    src.subrows(skip, nm - skip),
-                    1.0,
-                    Par::Seq,
-                );
+                matmul(dst, Accum::Replace, s_out, src, 1.0, Par::Seq);
             }
             for c in 0..cols {
                 if k >= lens[c] {
@@ -413,10 +382,7 @@ impl LsimPlan {
                 if k + 1 == lens[c] {
                     // x = xi + Gamma1 u at the run's last sample; then the run rests
                     let col = &mut v[c * nm..(c + 1) * nm];
-                    match modal {
-                        Some(mp) => mp.from_modal(&col[..n], &mut finals[c]),
-                        None => finals[c].copy_from_slice(&col[..n]),
-                    }
+                    finals[c].copy_from_slice(&col[..n]);
                     for j in 0..m {
                         for i in 0..n {
                             finals[c][i] += gamma1[j * n + i] * col[n + j];
@@ -428,20 +394,10 @@ impl LsimPlan {
             if k + 1 == steps {
                 break;
             }
-            // next states
+            // next states: [Phi S_u] [X; U]
             let src = MatRef::from_column_major_slice(&v, nm, cols);
-            match (modal, s_top, input) {
-                (Some(mp), _, Some(bt)) => {
-                    let dst = MatMut::from_column_major_slice_mut(&mut w, n, cols);
-                    matmul(dst, Accum::Replace, bt, src.subrows(n, m), 1.0, Par::Seq);
-                    mp.step_runs(&v, &w, &mut vn, nm, cols);
-                }
-                (None, Some(top), _) => {
-                    let dst = MatMut::from_column_major_slice_with_stride_mut(&mut vn, n, cols, nm);
-                    matmul(dst, Accum::Replace, top, src, 1.0, Par::Seq);
-                }
-                _ => unreachable!("a modal plan has its input matrix"),
-            }
+            let dst = MatMut::from_column_major_slice_with_stride_mut(&mut vn, n, cols, nm);
+            matmul(dst, Accum::Replace, s_top, src, 1.0, Par::Seq);
             for c in 0..cols {
                 let col = &mut vn[c * nm..(c + 1) * nm];
                 for j in 0..m {
@@ -451,40 +407,23 @@ impl LsimPlan {
                     col[..n].fill(0.0);
                     continue;
                 }
-                // divergence: on the state (modal: |xi| <= |V| |z|, then exactly)
                 let state = &col[..n];
-                if state.iter().any(|x| !(x.abs() <= z_limit[c])) {
-                    let norm_of = |s: &[f64]| {
-                        s.iter().fold(0.0_f64, |a, x| {
-                            if x.is_nan() {
-                                f64::INFINITY
-                            } else {
-                                a.max(x.abs())
-                            }
-                        })
-                    };
-                    let norm = match modal {
-                        Some(mp) => {
-                            mp.from_modal(state, &mut xi);
-                            norm_of(&xi)
+                if state.iter().any(|x| !(x.abs() <= setups[c].bound)) {
+                    let norm = state.iter().fold(0.0_f64, |a, x| {
+                        if x.is_nan() {
+                            f64::INFINITY
+                        } else {
+                            a.max(x.abs())
                         }
-                        None => norm_of(state),
-                    };
-                    if !(norm <= setups[c].bound) {
-                        return Err(SimError::Run {
-                            run: first + c,
-                            source: Box::new(SimError::Diverged {
-                                time: (k + 1) as f64 * self.dt(),
-                                norm,
-                                bound: setups[c].bound,
-                            }),
-                        });
-                    }
-                }
-                if modal.is_some() {
-                    for (zm, x) in z_max[c * n..(c + 1) * n].iter_mut().zip(state) {
-                        *zm = zm.max(x.abs());
-                    }
+                    });
+                    return Err(SimError::Run {
+                        run: first + c,
+                        source: Box::new(SimError::Diverged {
+                            time: (k + 1) as f64 * self.dt(),
+                            norm,
+                            bound: setups[c].bound,
+                        }),
+                    });
                 }
             }
             std::mem::swap(&mut v, &mut vn);
@@ -494,26 +433,53 @@ impl LsimPlan {
             .zip(&lens)
             .map(|(s, &l)| s.iter().map(|x| (x / l as f64).sqrt()).collect())
             .collect();
-        let bounds = match modal {
-            Some(mp) => (0..cols)
-                .map(|c| {
-                    let u_max: Vec<f64> = runs[c]
-                        .as_ref()
-                        .iter()
-                        .map(|ch| ch.as_ref().iter().fold(0.0_f64, |a, x| a.max(x.abs())))
-                        .collect();
-                    mp.error_bound(&peaks[c], &z_max[c * n..(c + 1) * n], &u_max, lens[c])
-                })
-                .collect(),
-            None => vec![0.0; cols],
-        };
         Ok(Group {
             peaks,
             rms,
             final_states: finals,
             histories: hist,
-            bounds,
+            bounds: vec![0.0; cols],
         })
+    }
+}
+
+impl LsimPlan {
+    /// A group of runs by the modal recursion, one after the other.
+    fn modal_group<R, U>(
+        &self,
+        runs: &[R],
+        setups: &[RunSetup],
+        first: usize,
+        keep: bool,
+        mp: &ModalPlan,
+    ) -> Result<Group, SimError>
+    where
+        R: AsRef<[U]>,
+        U: AsRef<[f64]>,
+    {
+        let mut g = Group {
+            peaks: Vec::with_capacity(runs.len()),
+            rms: Vec::with_capacity(runs.len()),
+            final_states: Vec::with_capacity(runs.len()),
+            histories: keep.then(Vec::new),
+            bounds: Vec::with_capacity(runs.len()),
+        };
+        for (c, (run, setup)) in runs.iter().zip(setups).enumerate() {
+            let (h, bound) = mp
+                .run(self, run.as_ref(), setup)
+                .map_err(|e| SimError::Run {
+                    run: first + c,
+                    source: Box::new(e),
+                })?;
+            g.peaks.push(h.peaks());
+            g.rms.push(h.rms());
+            g.bounds.push(bound);
+            g.final_states.push(h.final_state);
+            if let Some(hs) = g.histories.as_mut() {
+                hs.push(h.signals);
+            }
+        }
+        Ok(g)
     }
 }
 

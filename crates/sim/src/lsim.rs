@@ -20,6 +20,10 @@
 //! samples through one small buffer: the state recursion (the only sequential part) is a
 //! matrix-vector product per step, and each block's recorded signals are one matrix-matrix
 //! product; nothing is allocated in the loop besides the output histories.
+//!
+//! The same recursion can run in block-diagonal (modal) coordinates, O(n) per step, with an a
+//! posteriori error bound and the dense loop as the fallback ([`LsimMethod`], module `modal`);
+//! many runs through one plan go through [`LsimPlan::run_batch`].
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
@@ -145,14 +149,8 @@ pub fn lsim_with<U: AsRef<[f64]>>(
     opts: &LsimOptions,
 ) -> Result<Histories, SimError> {
     let (windowed, dt_run, t0) = windowed_inputs(sys, u, dt, opts)?;
-    let plan = LsimPlan::with_method(
-        sys,
-        dt_run,
-        opts.hold,
-        &opts.record,
-        opts.method,
-        &opts.modal,
-    )?;
+    let steps = windowed.first().map_or(0, Vec::len);
+    let plan = LsimPlan::from_options(sys, dt_run, opts, steps)?;
     let mut h = plan.run(&windowed, opts.x0.as_deref(), opts.divergence, opts.kernel)?;
     for (k, t) in h.t.iter_mut().enumerate() {
         *t = t0 + k as f64 * dt_run;
@@ -438,7 +436,23 @@ impl LsimPlan {
         method: LsimMethod,
         modal: &ModalOptions,
     ) -> Result<Self, SimError> {
-        Self::new_dense(sys, dt, hold, record)?.modal(method, modal)
+        let mut plan = Self::new_dense(sys, dt, hold, record)?;
+        plan.modal = ModalChoice::build(&plan, method, modal, None)?;
+        Ok(plan)
+    }
+
+    /// The plan of a single `lsim_with` or `lsim_batch` call of `steps` samples in all at
+    /// step `dt`: hold, recorded signals and recursion from `opts` (`Auto` counts the modal
+    /// set-up against the steps it saves).
+    pub(crate) fn from_options(
+        sys: &StateSpace,
+        dt: f64,
+        opts: &LsimOptions,
+        steps: usize,
+    ) -> Result<Self, SimError> {
+        let mut plan = Self::new_dense(sys, dt, opts.hold, &opts.record)?;
+        plan.modal = ModalChoice::build(&plan, opts.method, &opts.modal, Some(steps))?;
+        Ok(plan)
     }
 
     /// The dense step matrix `[Phi, S_u; C_r, D_r']` ((n + r) x (n + m), column-major), the
@@ -459,7 +473,7 @@ impl LsimPlan {
 
     /// This plan with the recursion chosen by `method` (see [`LsimPlan::with_method`]).
     pub fn modal(mut self, method: LsimMethod, modal: &ModalOptions) -> Result<Self, SimError> {
-        self.modal = ModalChoice::build(&self, method, modal)?;
+        self.modal = ModalChoice::build(&self, method, modal, None)?;
         Ok(self)
     }
 
@@ -596,12 +610,7 @@ impl LsimPlan {
         let mut k0 = 0;
         loop {
             let len = (nsamp - 1 - k0).min(BLOCK);
-            for j in 0..m {
-                let uj = &u[j].as_ref()[k0 + 1..=k0 + len];
-                for (col, &x) in vblk[nm..].chunks_exact_mut(nm).zip(uj) {
-                    col[n + j] = x;
-                }
-            }
+            fill_inputs(&mut vblk, nm, n, u, k0, len);
             for c in 0..len {
                 let (done, rest) = vblk.split_at_mut((c + 1) * nm);
                 let v = &done[c * nm..];
@@ -676,6 +685,24 @@ impl LsimPlan {
             signals,
             final_state,
             report: None,
+        }
+    }
+}
+
+/// Puts `u[k0 + 1 ..= k0 + len]` into the input rows (from row `n`) of columns `1..=len` of
+/// the block buffer (columns of `nm` rows).
+pub(crate) fn fill_inputs<U: AsRef<[f64]>>(
+    vblk: &mut [f64],
+    nm: usize,
+    n: usize,
+    u: &[U],
+    k0: usize,
+    len: usize,
+) {
+    for (j, ch) in u.iter().enumerate() {
+        let uj = &ch.as_ref()[k0 + 1..=k0 + len];
+        for (col, &x) in vblk[nm..].chunks_exact_mut(nm).zip(uj) {
+            col[n + j] = x;
         }
     }
 }

@@ -40,7 +40,7 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 use plumb_lti::{bdschur, BdschurOptions};
 
-use crate::lsim::{mul, record_block, Kernel, LsimPlan, RunSetup, BLOCK};
+use crate::lsim::{fill_inputs, mul, record_block, Kernel, LsimPlan, RunSetup, BLOCK};
 use crate::matvec::matvec;
 use crate::{Histories, SimError};
 
@@ -110,6 +110,15 @@ const OUTPUT_DROP: f64 = 1e-11;
 /// (measured on the shear buildings of 5 to 200 stories: the dense recursion runs at about
 /// half the rate of the output product).
 const SEQUENTIAL_WEIGHT: usize = 2;
+/// The set-up of the modal form (block diagonalisation, transformed matrices, error model)
+/// in the units of the step costs: `SETUP_COST n^3 + SETUP_FIXED`. Measured (criterion, El
+/// Centro, one call each): the modal call costs as much as the dense one on the 50-story
+/// building (100 states) and more on the 20-state seed loop (1.70 ms against 1.33 ms), less
+/// on the 25-story building (5.8 ms against 6.4 ms); so a single call of El Centro's length
+/// takes the modal path from about 30 to 100 states, a reused plan wherever its step is
+/// cheaper.
+const SETUP_COST: f64 = 120.0;
+const SETUP_FIXED: f64 = 4e6;
 /// `Auto` keeps the dense recursion below this many states (the decomposition is not worth
 /// its set-up there).
 const MIN_MODAL_STATES: usize = 6;
@@ -176,10 +185,13 @@ impl ModalChoice {
         }
     }
 
+    /// `steps`: the samples the plan will run in all (a single call of `lsim_with` or
+    /// `lsim_batch`); `None` for a plan kept for reuse, whose set-up is not counted.
     pub(crate) fn build(
         plan: &LsimPlan,
         method: LsimMethod,
         opts: &ModalOptions,
+        steps: Option<usize>,
     ) -> Result<Self, SimError> {
         let mut choice = Self {
             requested: method,
@@ -205,6 +217,22 @@ impl ModalChoice {
                 "{n} states: below {MIN_MODAL_STATES}, the dense step is as cheap"
             ));
             return Ok(choice);
+        }
+        if let (true, Some(steps)) = (auto, steps) {
+            // One call: the O(n^3) set-up must pay for itself over the run (estimated step
+            // costs: every block a pair, every state in the output product).
+            let (_, _, n, m, r) = plan.dense_parts();
+            let dense = SEQUENTIAL_WEIGHT * n * (n + m) + r * (n + m);
+            let modal = SEQUENTIAL_WEIGHT * 2 * n + n * m + r * (n + m) + n;
+            let saved = steps as f64 * dense.saturating_sub(modal) as f64;
+            let setup = SETUP_COST * (n as f64).powi(3) + SETUP_FIXED;
+            if saved < setup {
+                choice.reason = Some(format!(
+                    "{steps} steps save about {saved:.1e} of the {setup:.1e} the block \
+                     diagonalisation costs (in multiply-adds of the cost model)"
+                ));
+                return Ok(choice);
+            }
         }
         let mp = match ModalPlan::new(plan, opts) {
             Ok(mp) => mp,
@@ -643,13 +671,7 @@ impl ModalPlan {
 
     /// The error bound of a run relative to the recorded peaks (see the module docs), from
     /// the largest magnitude of each state component and each input over the run.
-    pub(crate) fn error_bound(
-        &self,
-        peaks: &[f64],
-        z_max: &[f64],
-        u_max: &[f64],
-        steps: usize,
-    ) -> f64 {
+    fn error_bound(&self, peaks: &[f64], z_max: &[f64], u_max: &[f64], steps: usize) -> f64 {
         let (n, m, r) = (self.n, self.m, self.r);
         // local error of each component per step, then the largest in each block, carried
         let mut local = vec![0.0; n];
@@ -723,12 +745,7 @@ impl ModalPlan {
         let mut k0 = 0;
         loop {
             let len = (nsamp - 1 - k0).min(BLOCK);
-            for j in 0..m {
-                let uj = &u[j].as_ref()[k0 + 1..=k0 + len];
-                for (col, &x) in vblk[nm..].chunks_exact_mut(nm).zip(uj) {
-                    col[n + j] = x;
-                }
-            }
+            fill_inputs(&mut vblk, nm, n, u, k0, len);
             if len > 0 {
                 if m > FUSED_INPUTS {
                     let ublk = MatRef::from_column_major_slice(&vblk[..nm * len], nm, len);
@@ -807,53 +824,14 @@ impl ModalPlan {
         chain::<false>(self, vblk, wblk, len)
     }
 
-    /// One step for each of `cols` runs: column c of `next` (stride `nm`) gets
-    /// `Lambda z_c + w_c`, z_c column c of `cur` (stride `nm`), w_c column c of `w` (stride n).
-    pub(crate) fn step_runs(
-        &self,
-        cur: &[f64],
-        w: &[f64],
-        next: &mut [f64],
-        nm: usize,
-        cols: usize,
-    ) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if has_fma() {
-                // SAFETY: as in `steps`.
-                unsafe { runs_avx2_fma(self, cur, w, next, nm, cols) };
-                return;
-            }
-        }
-        runs::<false>(self, cur, w, next, nm, cols)
-    }
-
     /// `z = W xi`.
-    pub(crate) fn to_modal(&self, xi: &[f64], z: &mut [f64]) {
+    fn to_modal(&self, xi: &[f64], z: &mut [f64]) {
         matvec(z, &self.w, xi);
     }
 
     /// `xi = V z`.
-    pub(crate) fn from_modal(&self, z: &[f64], xi: &mut [f64]) {
+    fn from_modal(&self, z: &[f64], xi: &mut [f64]) {
         matvec(xi, &self.v, z);
-    }
-
-    /// `W S_u` (n x m) and `[C_r V, D_r']` (r x (n + m)).
-    pub(crate) fn matrices(&self) -> (MatRef<'_, f64>, MatRef<'_, f64>) {
-        (
-            MatRef::from_column_major_slice(&self.bt, self.n, self.m),
-            MatRef::from_column_major_slice(&self.out, self.r, self.n + self.m),
-        )
-    }
-
-    /// The leading state components left out of the output product.
-    pub(crate) fn dropped(&self) -> usize {
-        self.dropped
-    }
-
-    /// `||V||_inf`.
-    pub(crate) fn v_inf(&self) -> f64 {
-        self.v_inf
     }
 }
 
@@ -901,12 +879,6 @@ fn chain_avx2_fma(p: &ModalPlan, vblk: &mut [f64], wblk: &[f64], len: usize) {
     chain::<true>(p, vblk, wblk, len)
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn runs_avx2_fma(p: &ModalPlan, cur: &[f64], w: &[f64], next: &mut [f64], nm: usize, cols: usize) {
-    runs::<true>(p, cur, w, next, nm, cols)
-}
-
 #[inline(always)]
 fn fma<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
     if FMA {
@@ -937,24 +909,6 @@ fn chain<const FMA: bool>(p: &ModalPlan, vblk: &mut [f64], wblk: &[f64], len: us
             }
         }
         step::<FMA>(p, z, next);
-    }
-}
-
-/// One step of each of `cols` runs.
-#[inline(always)]
-fn runs<const FMA: bool>(
-    p: &ModalPlan,
-    cur: &[f64],
-    w: &[f64],
-    next: &mut [f64],
-    nm: usize,
-    cols: usize,
-) {
-    let n = p.n;
-    for c in 0..cols {
-        let dst = &mut next[c * nm..c * nm + n];
-        dst.copy_from_slice(&w[c * n..(c + 1) * n]);
-        step::<FMA>(p, &cur[c * nm..c * nm + n], dst);
     }
 }
 

@@ -11,7 +11,8 @@ use faer::linalg::solvers::DenseSolveCore;
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    lsim_with, ClosedLoop, Hold, LsimMethod, LsimOptions, LsimPath, ModalOptions, Record, SimError,
+    lsim_with, ClosedLoop, Divergence, Hold, Kernel, LsimMethod, LsimOptions, LsimPath, LsimPlan,
+    ModalOptions, Record, SimError,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -277,13 +278,14 @@ fn two_modes_under_a_ramp_match_the_closed_form() {
     }
 }
 
-/// A 20-story building (40 states, 20 drifts) under El Centro: Auto takes the modal path, its
-/// result is within 1e-9 of the peaks of the exact recursion, and the reported bound holds.
+/// A 20-story building (40 states, 20 drifts) under El Centro: Auto takes the modal path (a
+/// single call of the record's length pays for the decomposition), its result is within 1e-9
+/// of the peaks of the exact recursion, and the reported bound holds.
 #[test]
 fn building_modal_matches_the_exact_recursion() {
     let sys = uniform_building(20);
     let (ag, dt, _) = el_centro();
-    let u = vec![ag[..2000].to_vec()];
+    let u = vec![ag.clone()];
     let exact = exact_recursion(&sys, &u, dt, Hold::Foh, None, false);
     let h = lsim_with(&sys, &u, dt, &opts(LsimMethod::Auto)).unwrap();
     let rep = h.report.clone().unwrap();
@@ -316,7 +318,11 @@ fn closed_loop_modal_matches_the_exact_recursion() {
     let steps = 1500;
     let u = vec![ag[..steps].to_vec()];
     let exact = exact_recursion(&sys, &u, dt, Hold::Foh, None, false);
-    let h = lsim_with(&sys, &u, dt, &opts(LsimMethod::Auto)).unwrap();
+    // a plan kept for reuse: Auto does not count the decomposition against one run
+    let plan = LsimPlan::new(&sys, dt, Hold::Foh, &Record::Outputs).unwrap();
+    let h = plan
+        .run(&u, None, Divergence::default(), Kernel::default())
+        .unwrap();
     let rep = h.report.clone().unwrap();
     assert_eq!(rep.path, LsimPath::Modal, "{rep:?}");
     let bound = rep.modal.unwrap().error_bound.unwrap();
@@ -430,6 +436,15 @@ fn ill_conditioned_transformation_falls_back() {
     assert_eq!(rep.path, LsimPath::Dense);
     assert!(rep.fallback.is_some());
     assert_eq!(h.signals, dense.signals);
+    // a single short call does not pay for the decomposition of a larger system
+    let big = random_stable(30, 1, 2, 8);
+    let short = ramp_and_chirp(1, 200, dt);
+    let rep = lsim_with(&big, &short, dt, &LsimOptions::default())
+        .unwrap()
+        .report
+        .unwrap();
+    assert_eq!(rep.path, LsimPath::Dense);
+    assert!(rep.fallback.unwrap().contains("steps save"));
     // with the default pmax the close poles stay one cluster, and the modal result is accurate
     let clustered = lsim_with(&sys, &u, dt, &opts(LsimMethod::Modal)).unwrap();
     let m = clustered.report.unwrap().modal.unwrap();

@@ -133,7 +133,7 @@ fn decoupling(t: &Mat<f64>, i0: usize, i1: usize, pmax: f64) -> Option<Mat<f64>>
     let neg_t12 = Mat::from_fn(k, l, |i, j| -t[(i0 + i, i1 + j)]);
     let p =
         plumb_riccati::sylvester_quasi_triangular(t11, neg_t22.as_ref(), neg_t12.as_ref()).ok()?;
-    let big = (0..l).any(|j| (0..k).any(|i| !(p[(i, j)].abs() <= pmax)));
+    let big = (0..l).any(|j| (0..k).any(|i| p[(i, j)].is_nan() || p[(i, j)].abs() > pmax));
     (!big).then_some(p)
 }
 
@@ -161,7 +161,7 @@ pub fn bdschur(a: MatRef<'_, f64>, opts: &BdschurOptions) -> Result<BlockDiagona
             col,
         });
     }
-    if !(opts.pmax >= 1.0) {
+    if opts.pmax.is_nan() || opts.pmax < 1.0 {
         return Err(LtiError::InvalidArgument {
             what: "bdschur: pmax",
             value: opts.pmax,

@@ -67,7 +67,7 @@ where
 }
 
 /// Options of [`LsimPlan::run_batch`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct BatchOptions {
     /// Keep every run's full histories (default false: peaks and RMS only).
     pub keep_histories: bool,
@@ -76,16 +76,6 @@ pub struct BatchOptions {
     /// Divergence rule, applied to each run (default `Growth(1e6)`; [`lsim_batch`] takes
     /// the one of its `LsimOptions`).
     pub divergence: Divergence,
-}
-
-impl Default for BatchOptions {
-    fn default() -> Self {
-        Self {
-            keep_histories: false,
-            threads: 0,
-            divergence: Divergence::default(),
-        }
-    }
 }
 
 /// The results of a batch: per run, the peak and RMS value of every recorded signal, the

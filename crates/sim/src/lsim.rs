@@ -603,7 +603,7 @@ impl LsimPlan {
         let mut vblk = vec![0.0; nm * (BLOCK + 1)];
         let mut yblk = vec![0.0; (BLOCK + 1) * r];
         let mut signals: Vec<Vec<f64>> = (0..r).map(|_| Vec::with_capacity(nsamp)).collect();
-        vblk[..n].copy_from_slice(&xi);
+        vblk[..n].copy_from_slice(xi);
         for j in 0..m {
             vblk[n + j] = u[j].as_ref()[0];
         }

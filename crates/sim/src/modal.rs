@@ -723,7 +723,7 @@ impl ModalPlan {
         let mut wblk = vec![0.0; if m > FUSED_INPUTS { n * BLOCK } else { 0 }];
         let mut yblk = vec![0.0; (BLOCK + 1) * r];
         let mut signals: Vec<Vec<f64>> = (0..r).map(|_| Vec::with_capacity(nsamp)).collect();
-        self.to_modal(&setup.xi0, &mut vblk[..n]);
+        self.state_to_modal(&setup.xi0, &mut vblk[..n]);
         for j in 0..m {
             vblk[n + j] = u[j].as_ref()[0];
         }
@@ -760,7 +760,7 @@ impl ModalPlan {
                     if z.iter().all(|x| x.abs() <= z_limit) {
                         continue;
                     }
-                    self.from_modal(z, &mut xi);
+                    self.modal_to_state(z, &mut xi);
                     let norm = xi.iter().fold(0.0_f64, |a, x| {
                         if x.is_nan() {
                             f64::INFINITY
@@ -796,7 +796,7 @@ impl ModalPlan {
         }
         // x[N-1] = V z[N-1] + Gamma1 u[N-1].
         let mut final_state = vec![0.0; n];
-        self.from_modal(&vblk[..n], &mut final_state);
+        self.modal_to_state(&vblk[..n], &mut final_state);
         let gamma1 = plan.dense_parts().1;
         for j in 0..m {
             let uj = u[j].as_ref()[nsamp - 1];
@@ -825,12 +825,12 @@ impl ModalPlan {
     }
 
     /// `z = W xi`.
-    fn to_modal(&self, xi: &[f64], z: &mut [f64]) {
+    fn state_to_modal(&self, xi: &[f64], z: &mut [f64]) {
         matvec(z, &self.w, xi);
     }
 
     /// `xi = V z`.
-    fn from_modal(&self, z: &[f64], xi: &mut [f64]) {
+    fn modal_to_state(&self, z: &[f64], xi: &mut [f64]) {
         matvec(xi, &self.v, z);
     }
 }

@@ -20,21 +20,29 @@
 //!
 //! The modal run differs from the exact recursion on the same `Phi, S_u` by the error of the
 //! transformation and by rounding. With `W` the computed `V^-1`, `E = W Phi V - Lambda` and
-//! `F = W V - I` (both measured when the plan is built), each step commits a local error of at
-//! most `phi = (||E|| + ||F|| + 2 eps ||Lambda||) max_k |z[k]| + ((||F|| + 2 eps) ||W S_u|| +
-//! n eps || |W| |S_u| ||) max_k |u[k]|` (infinity norms), which block b of Lambda carries
-//! forward with the gain `A_b(N) = sum_{j<N} ||Lambda_b^j||` over the run's N steps (a 2x2
-//! block of a complex pair is a scaled rotation after a diagonal scaling of condition
-//! `kappa_b`, so `A_b <= sqrt(2) kappa_b sum rho_b^j`; larger clusters sum their powers). The
-//! bound on recorded signal i is
+//! `F = W V - I` (both measured when the plan is built), each step commits in state component
+//! i a local error of at most
 //!
 //! ```text
-//!   e_i = sum_j |C~_ij| A_b(j)(N) phi + eps ((n + m + 2) sum_j |C~_ij| + n (|C_r| |V|)_i 1) max_k |z[k]|
+//!   f_i = sum_j (|E| + |F| + 2 eps |Lambda|)_ij zmax_j
+//!       + sum_l ((|F| + 2 eps) |W S_u| + n eps |W| |S_u|)_il umax_l
 //! ```
 //!
-//! (the second term: rounding of the output product and of `C~ = C_r V`), and a run reports
-//! `max_i e_i / peak_i`. It is a first-order bound on the deviation from the exact recursion;
-//! the tests check it against the dense recursion.
+//! (`zmax_j`, `umax_l`: the largest magnitude of state component j and input l over the run),
+//! which block b of Lambda carries forward with the gain `A_b(N) = sum_{j<N} ||Lambda_b^j||`
+//! over the run's N steps (a complex pair is scaled to rho times a rotation, so that
+//! `A_b <= sqrt(2) sum rho_b^j`; larger clusters sum their powers). The bound on recorded
+//! signal i is
+//!
+//! ```text
+//!   e_i = sum_j |C~_ij| A_b(j)(N) max_{k in b(j)} f_k
+//!       + sum_j (d_ij + eps ((n + m + 2) |C~_ij| + n (|C_r| |V|)_ij)) zmax_j
+//! ```
+//!
+//! (`C~ = C_r V`; the second sum: output directions dropped from the product, `d_ij`, and the
+//! rounding of the output product and of `C~`), and a run reports `max_i e_i / peak_i`. It is
+//! a first-order bound on the deviation from the exact recursion; the tests check it against
+//! the exact recursion in double-double arithmetic.
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};

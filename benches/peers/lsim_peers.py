@@ -91,7 +91,7 @@ def run_case(prob, timer, quick):
     if prob["system_name"] == "seed":
         ref60 = recursion(*foh_matrices(a, b, dt, digits=60), c, d, u, float)
         case["scipy"]["vs_exact_foh"] = dev(y_sc, ref60)
-    for tag in ("dense", "auto"):
+    for tag in ("dense", "modal", "auto"):
         p = prob["plumb"][tag]
         y = arr(p["y"])
         e = {"vs_exact_recursion": dev(y, ref), "vs_scipy": dev(y, y_sc), "path": p.get("path"),
@@ -143,16 +143,19 @@ def write_report(cases, thr, out, meta):
         lines.append(f"| {c['case']} | {c['n']}, {c['outputs']} | {fmt_t(ts)} | {fmt_t(p['dense'].get('median_s'))} | "
                      f"{fmt_t(p['modal'].get('median_s'))} | {fmt_t(p['auto'].get('median_s'))} | "
                      f"{fmt_t(p['modal_run'].get('median_s'))} | {rs} | {p['auto'].get('path')} |")
-    lines += ["", "| system | scipy vs exact recursion | plumb dense vs exact recursion | plumb Auto vs exact "
-              "recursion | plumb Auto vs scipy | scipy vs exact FOH | plumb dense vs exact FOH | "
-              "plumb Auto vs exact FOH |", "|---|---|---|---|---|---|---|---|"]
+    lines += ["", "| system | scipy vs exact recursion | plumb dense vs exact recursion | plumb modal vs exact "
+              "recursion | plumb modal vs scipy | scipy vs exact FOH | plumb dense vs exact FOH | "
+              "plumb modal vs exact FOH |", "|---|---|---|---|---|---|---|---|"]
     for c in cases:
         s, p = c["scipy"], c["plumb"]
         lines.append(f"| {c['case']} | {fmt_x(s['vs_exact_recursion'])} | {fmt_x(p['dense']['vs_exact_recursion'])} | "
-                     f"{fmt_x(p['auto']['vs_exact_recursion'])} | {fmt_x(p['auto']['vs_scipy'])} | "
+                     f"{fmt_x(p['modal']['vs_exact_recursion'])} | {fmt_x(p['modal']['vs_scipy'])} | "
                      f"{fmt_x(s.get('vs_exact_foh'))} | {fmt_x(p['dense'].get('vs_exact_foh'))} | "
-                     f"{fmt_x(p['auto'].get('vs_exact_foh'))} |")
-    lines += ["", "Auto's reports:", ""] + [f"- {c['case']}: `{c['plumb']['auto'].get('report')}`" for c in cases]
+                     f"{fmt_x(p['modal'].get('vs_exact_foh'))} |")
+    lines += ["", "Reports of the modal and the Auto calls:", ""]
+    for c in cases:
+        for tag in ("modal", "auto"):
+            lines.append(f"- {c['case']}, {tag}: `{c['plumb'][tag].get('report')}`")
     if thr:
         pl = thr["plumb"]
         lines += ["", f"## Throughput: {thr['runs']} runs of the 50-story building (El Centro's length, "

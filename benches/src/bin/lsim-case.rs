@@ -3,8 +3,8 @@
 //! - `lsim-case export DIR`: writes `DIR/lsim_modal_<system>.json` for the systems `seed` (the
 //!   seed closed loop at gamma_opt, 20 states) and `building50` (50 stories, 100 states, 50
 //!   outputs): the system, the El Centro record, plumb's FOH matrices (for the
-//!   extended-precision reference recursion) and plumb's outputs by the dense and the Auto
-//!   path, with Auto's report.
+//!   extended-precision reference recursion) and plumb's outputs by the dense, the modal and
+//!   the Auto path, with their reports.
 //! - `lsim-case time NAME [BUDGET_SECONDS]`: times plumb on a case right after the peers (same
 //!   minute); NAME is `lsim_modal_<system>` (one `lsim_with` call by each method, and a run of
 //!   a reused modal plan) or `lsim_batch_building50` (1,000 noise runs through one plan on all
@@ -32,7 +32,7 @@ fn export(dir: &PathBuf) -> Result<(), String> {
         let sys = system(name)?;
         let foh = sys.c2d_foh(rec.dt).map_err(|e| e.to_string())?;
         let mut plumb = Map::new();
-        for method in [LsimMethod::Dense, LsimMethod::Auto] {
+        for method in [LsimMethod::Dense, LsimMethod::Modal, LsimMethod::Auto] {
             let h = simulate_with(&sys, &rec, method)?;
             // y[k][i]: sample k, output i (as scipy returns it)
             let y: Vec<Vec<f64>> = (0..h.t.len())

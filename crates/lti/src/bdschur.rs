@@ -18,12 +18,11 @@
 //!    factors need not be well conditioned).
 
 use faer::linalg::matmul::matmul;
-use faer::linalg::solvers::DenseSolveCore;
 use faer::{c64, Accum, Mat, MatRef, Par};
 
 use crate::balance::balance_matrix;
-use crate::util::{all_finite, norm1};
 use crate::LtiError;
+use plumb_dense::{all_finite, inverse, norm1, Parallelism};
 
 /// Options of [`bdschur`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,9 +83,7 @@ fn numerical(what: &'static str) -> impl Fn(plumb_riccati::RiccatiError) -> LtiE
 }
 
 fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
-    let mut c = Mat::zeros(a.nrows(), b.ncols());
-    matmul(c.as_mut(), Accum::Replace, a, b, 1.0, Par::Seq);
-    c
+    plumb_dense::mul(a, b, Par::Seq)
 }
 
 /// Size of the diagonal block of the quasi-triangular `t` starting at row `i`.
@@ -131,8 +128,13 @@ fn decoupling(t: &Mat<f64>, i0: usize, i1: usize, pmax: f64) -> Option<Mat<f64>>
     let t11 = t.as_ref().submatrix(i0, i0, k, k);
     let neg_t22 = Mat::from_fn(l, l, |i, j| -t[(i1 + i, i1 + j)]);
     let neg_t12 = Mat::from_fn(k, l, |i, j| -t[(i0 + i, i1 + j)]);
-    let p =
-        plumb_riccati::sylvester_quasi_triangular(t11, neg_t22.as_ref(), neg_t12.as_ref()).ok()?;
+    let p = plumb_riccati::sylvester_quasi_triangular(
+        t11,
+        neg_t22.as_ref(),
+        neg_t12.as_ref(),
+        Parallelism::Sequential,
+    )
+    .ok()?;
     let big = (0..l).any(|j| (0..k).any(|i| p[(i, j)].is_nan() || p[(i, j)].abs() > pmax));
     (!big).then_some(p)
 }
@@ -238,7 +240,7 @@ pub fn bdschur(a: MatRef<'_, f64>, opts: &BdschurOptions) -> Result<BlockDiagona
             v[(i, j)] *= scale[i];
         }
     }
-    let v_inv = v.full_piv_lu().inverse();
+    let v_inv = inverse(&v, Par::Seq);
     let mut d = Mat::zeros(n, n);
     for &(s, k) in &blocks {
         for j in s..s + k {

@@ -48,9 +48,8 @@ mod sylvester_sign;
 pub use care::{care, care_lqr, care_lqr_with, care_with, Care, CareLqr, CareMethod, CareOptions};
 pub use error::RiccatiError;
 
-use faer::{Mat, MatRef};
-
-use dense::{check_finite, check_shape, check_square};
+use faer::{Mat, MatRef, Par};
+use plumb_dense::{check_finite, check_shape, check_square, Parallelism};
 
 /// Method for [`lyap_with`] and [`sylvester_with`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -71,7 +70,7 @@ pub fn lyap(a: MatRef<f64>, q: MatRef<f64>) -> Result<Mat<f64>, RiccatiError> {
     check_shape(q, "Q", n, n)?;
     check_finite(a, "A")?;
     check_finite(q, "Q")?;
-    lyap_unchecked(a, q)
+    lyap_unchecked(a, q, Parallelism::Auto.par(n))
 }
 
 /// [`lyap`] with a chosen method.
@@ -84,13 +83,14 @@ pub fn lyap_with(
     check_shape(q, "Q", n, n)?;
     check_finite(a, "A")?;
     check_finite(q, "Q")?;
+    let par = Parallelism::Auto.par(n);
     match method {
-        SylvesterMethod::BartelsStewart => lyap_unchecked(a, q),
+        SylvesterMethod::BartelsStewart => lyap_unchecked(a, q, par),
         SylvesterMethod::Sign => {
             if a.nrows() == 0 {
                 return Ok(Mat::zeros(0, 0));
             }
-            let x = sylvester_sign::lyap_sign(a, q)?;
+            let x = sylvester_sign::lyap_sign(a, q, par)?;
             Ok(symmetrise_if(q, x))
         }
     }
@@ -112,15 +112,16 @@ pub fn sylvester_with(
     if n == 0 || m == 0 {
         return Ok(Mat::zeros(n, m));
     }
+    let par = Parallelism::Auto.par(n.max(m));
     match method {
-        SylvesterMethod::BartelsStewart => bartels_stewart::sylvester_bs(a, b, c),
-        SylvesterMethod::Sign => sylvester_sign::sylvester_sign(a, b, c),
+        SylvesterMethod::BartelsStewart => bartels_stewart::sylvester_bs(a, b, c, par),
+        SylvesterMethod::Sign => sylvester_sign::sylvester_sign(a, b, c, par),
     }
 }
 
 fn symmetrise_if(q: MatRef<f64>, x: Mat<f64>) -> Mat<f64> {
-    if dense::asymmetry(q) == 0.0 {
-        dense::symmetrised(x.as_ref())
+    if plumb_dense::asymmetry(q) == 0.0 {
+        plumb_dense::symmetrise(&x)
     } else {
         x
     }
@@ -136,18 +137,23 @@ pub fn sylvester(a: MatRef<f64>, b: MatRef<f64>, c: MatRef<f64>) -> Result<Mat<f
     check_finite(a, "A")?;
     check_finite(b, "B")?;
     check_finite(c, "C")?;
-    sylvester_unchecked(a, b, c)
+    if n == 0 || m == 0 {
+        return Ok(Mat::zeros(n, m));
+    }
+    bartels_stewart::sylvester_bs(a, b, c, Parallelism::Auto.par(n.max(m)))
 }
 
 /// Solves `S Y + Y T = F` for S (n x n) and T (m x m) already upper quasi-triangular (real
 /// Schur forms, 2x2 diagonal blocks for complex pairs): the back substitution of
-/// Bartels-Stewart without the Schur factorisations (LAPACK dtrsyl), O(n m (n + m)).
+/// Bartels-Stewart without the Schur factorisations (LAPACK dtrsyl), O(n m (n + m)), its
+/// block updates run with `parallelism`.
 ///
 /// Errors when an eigenvalue of S and one of -T (nearly) coincide, or on bad shapes.
 pub fn sylvester_quasi_triangular(
     s: MatRef<f64>,
     t: MatRef<f64>,
     f: MatRef<f64>,
+    parallelism: Parallelism,
 ) -> Result<Mat<f64>, RiccatiError> {
     let n = check_square(s, "S")?;
     let m = check_square(t, "T")?;
@@ -157,26 +163,19 @@ pub fn sylvester_quasi_triangular(
     check_finite(f, "F")?;
     let mut y = f.to_owned();
     if n > 0 && m > 0 {
-        bartels_stewart::solve_upper(s, t, &mut y)?;
+        bartels_stewart::solve_upper(s, t, &mut y, parallelism.par(n.max(m)))?;
     }
     Ok(y)
 }
 
-pub(crate) fn sylvester_unchecked(
+pub(crate) fn lyap_unchecked(
     a: MatRef<f64>,
-    b: MatRef<f64>,
-    c: MatRef<f64>,
+    q: MatRef<f64>,
+    par: Par,
 ) -> Result<Mat<f64>, RiccatiError> {
-    if a.nrows() == 0 || b.nrows() == 0 {
-        return Ok(Mat::zeros(a.nrows(), b.nrows()));
-    }
-    bartels_stewart::sylvester_bs(a, b, c)
-}
-
-pub(crate) fn lyap_unchecked(a: MatRef<f64>, q: MatRef<f64>) -> Result<Mat<f64>, RiccatiError> {
     if a.nrows() == 0 {
         return Ok(Mat::zeros(0, 0));
     }
-    let x = bartels_stewart::lyap_bs(a, q)?;
+    let x = bartels_stewart::lyap_bs(a, q, par)?;
     Ok(symmetrise_if(q, x))
 }

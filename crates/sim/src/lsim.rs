@@ -27,6 +27,7 @@
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
+use plumb_dense::{mul, norm_inf, Parallelism};
 use plumb_lti::StateSpace;
 
 use crate::inputs::{check_channels, check_dt, resample_linear};
@@ -112,6 +113,9 @@ pub struct LsimOptions {
     pub method: LsimMethod,
     /// Bounds of the modal path (condition number, error bound relative to the peaks).
     pub modal: ModalOptions,
+    /// Parallelism of the plan's block products (default [`Parallelism::Auto`]; the per-step
+    /// recursion is a matrix-vector product and always sequential).
+    pub parallelism: Parallelism,
 }
 
 /// `lsim(sys, u, dt, x0, hold, record)`: simulates `sys` under inputs `u` (one slice per input,
@@ -150,7 +154,7 @@ pub fn lsim_with<U: AsRef<[f64]>>(
 ) -> Result<Histories, SimError> {
     let (windowed, dt_run, t0) = windowed_inputs(sys, u, dt, opts)?;
     let steps = windowed.first().map_or(0, Vec::len);
-    let plan = LsimPlan::from_options(sys, dt_run, opts, steps)?;
+    let plan = LsimPlan::from_options(sys, dt_run, opts, steps)?.with_parallelism(opts.parallelism);
     let mut h = plan.run(&windowed, opts.x0.as_deref(), opts.divergence, opts.kernel)?;
     for (k, t) in h.t.iter_mut().enumerate() {
         *t = t0 + k as f64 * dt_run;
@@ -242,6 +246,8 @@ pub struct LsimPlan {
     /// inf-norms of Gamma0 + Gamma1 (for the growth rule).
     gamma_norm: f64,
     names: Vec<String>,
+    /// Parallelism of the block products of the recorded signals.
+    par: Par,
     /// The modal form, when asked for and built, or why not.
     modal: ModalChoice,
 }
@@ -257,18 +263,6 @@ pub(crate) struct RunSetup {
 
 /// Samples per block of the step loops: the block buffers stay in cache.
 pub(crate) const BLOCK: usize = 256;
-
-fn inf_norm_mat(a: MatRef<'_, f64>) -> f64 {
-    (0..a.nrows())
-        .map(|i| (0..a.ncols()).map(|j| a[(i, j)].abs()).sum::<f64>())
-        .fold(0.0, f64::max)
-}
-
-pub(crate) fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
-    let mut c = Mat::zeros(a.nrows(), b.ncols());
-    matmul(c.as_mut(), Accum::Replace, a, b, 1.0, Par::Seq);
-    c
-}
 
 /// Rows of C and D to record.
 fn record_rows(sys: &StateSpace, record: &Record) -> Result<(Vec<usize>, bool), SimError> {
@@ -373,12 +367,13 @@ impl LsimPlan {
         let ns = if states { n } else { 0 };
 
         // Top block: [Phi, Phi Gamma1 + Gamma0].
-        let mut top_u = mul(phi.as_ref(), gamma1.as_ref());
+        let par = Parallelism::Auto.par(n);
+        let mut top_u = mul(&phi, &gamma1, par);
         top_u += &gamma0;
         // Recorded outputs: [C_r, C_r Gamma1 + D_r].
         let cr = Mat::from_fn(rows.len(), n, |i, j| sys.c[(rows[i], j)]);
         let dr = Mat::from_fn(rows.len(), m, |i, j| sys.d[(rows[i], j)]);
-        let mut out_u = mul(cr.as_ref(), gamma1.as_ref());
+        let mut out_u = mul(&cr, &gamma1, par);
         out_u += &dr;
 
         let nr = n + r;
@@ -418,8 +413,9 @@ impl LsimPlan {
             dt,
             step,
             gamma1: g1,
-            gamma_norm: inf_norm_mat(gamma0.as_ref()) + inf_norm_mat(gamma1.as_ref()),
+            gamma_norm: norm_inf(&gamma0) + norm_inf(&gamma1),
             names,
+            par,
             modal: ModalChoice::dense(),
         })
     }
@@ -475,6 +471,12 @@ impl LsimPlan {
     pub fn modal(mut self, method: LsimMethod, modal: &ModalOptions) -> Result<Self, SimError> {
         self.modal = ModalChoice::build(&self, method, modal, None)?;
         Ok(self)
+    }
+
+    /// Chooses the parallelism of the run's block products (default [`Parallelism::Auto`]).
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.par = parallelism.par(self.n + self.r);
+        self
     }
 
     /// Number of recorded signals.
@@ -651,7 +653,7 @@ impl LsimPlan {
             // Recorded samples k0 .. k0 + len - 1 (and the last one in the last block).
             let last = k0 + len == nsamp - 1;
             let cols = if last { len + 1 } else { len };
-            record_block(&vblk, nm, cols, 0, s_out, &mut yblk, &mut signals);
+            record_block(&vblk, nm, cols, 0, s_out, &mut yblk, &mut signals, self.par);
             // the block's last column (the final state in the last block) starts the next one
             vblk.copy_within(len * nm..(len + 1) * nm, 0);
             if last {
@@ -718,6 +720,7 @@ pub(crate) fn record_block(
     s_out: MatRef<'_, f64>,
     yblk: &mut [f64],
     signals: &mut [Vec<f64>],
+    par: Par,
 ) {
     let r = s_out.nrows();
     if r == 0 || cols == 0 {
@@ -733,7 +736,7 @@ pub(crate) fn record_block(
         vmat.transpose(),
         s_out.transpose(),
         1.0,
-        Par::Seq,
+        par,
     );
     for (sig, y) in signals.iter_mut().zip(yblk.chunks_exact(cols)) {
         sig.extend_from_slice(y);

@@ -48,7 +48,7 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 use plumb_lti::{bdschur, BdschurOptions};
 
-use crate::lsim::{fill_inputs, mul, record_block, Kernel, LsimPlan, RunSetup, BLOCK};
+use crate::lsim::{fill_inputs, record_block, Kernel, LsimPlan, RunSetup, BLOCK};
 use crate::matvec::matvec;
 use crate::{Histories, SimError};
 
@@ -795,6 +795,7 @@ impl ModalPlan {
                 s_out,
                 &mut yblk,
                 &mut signals,
+                Par::Seq,
             );
             vblk.copy_within(len * nm..(len + 1) * nm, 0);
             if last {
@@ -952,4 +953,9 @@ fn step<const FMA: bool>(p: &ModalPlan, z: &[f64], next: &mut [f64]) {
             next[off + i] = acc;
         }
     }
+}
+
+/// Products of the modal set-up, sequential like its recursion.
+fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+    plumb_dense::mul(a, b, Par::Seq)
 }

@@ -9,6 +9,8 @@
 //!   noise, and seeded parameter samples (mass, stiffness, damping factors).
 //! - [`spectral`]: power spectral density estimates (periodogram, Welch) in the PSD convention
 //!   of [`stochastic`].
+//! - [`spectrum`]: elastic response spectra (SD, PSV, PSA = Sa(T), peak absolute acceleration)
+//!   by the exact piecewise-linear recursion of Nigam & Jennings (1969).
 //!
 //! ```
 //! use plumb_excitation::stochastic::{kanai_tajimi, Envelope, FilteredNoiseOptions, KanaiTajimi, TimeGrid};
@@ -38,6 +40,7 @@ mod read;
 mod record;
 mod rng;
 pub mod spectral;
+pub mod spectrum;
 pub mod stochastic;
 pub mod uncertainty;
 

@@ -5,8 +5,8 @@
 
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    Channel, ClosedLoop, ClosedLoopOptions, Excitation, Histories, NonlinearClosedLoop,
-    NonlinearOptions, SimError,
+    Channel, ClosedLoop, ClosedLoopOptions, Divergence, Excitation, Histories, Hold, Kernel,
+    LsimPlan, NonlinearClosedLoop, NonlinearOptions, Record, SimError,
 };
 use plumb_structure::StructuralModel;
 
@@ -90,5 +90,44 @@ impl RunLoop {
             None => self.linear.simulate(&ex, &ClosedLoopOptions::default()),
             Some(nl) => Ok(nl.simulate(&ex, &NonlinearOptions::default())?.histories),
         }
+    }
+
+    /// Whether the loop runs through a nonlinear device (its response does not scale with
+    /// the excitation).
+    pub fn is_nonlinear(&self) -> bool {
+        self.nonlinear.is_some()
+    }
+
+    /// The peak story drifts (m, story 1 first) under the ground acceleration `ground` alone
+    /// (step `dt`, no noise, no f): a linear loop records the drifts only (the outputs named
+    /// `drift_story<j>`) through the same exact recursion as [`RunLoop::simulate`].
+    pub fn peak_drifts(&self, dt: f64, ground: &[f64]) -> Result<Vec<f64>, SimError> {
+        let sys = self.linear.system();
+        let drift = |name: &String| name.starts_with("drift_story");
+        let h = match &self.nonlinear {
+            Some(nl) => {
+                let ex = Excitation::ground(dt, ground.to_vec());
+                let mut h = nl.simulate(&ex, &NonlinearOptions::default())?.histories;
+                let keep: Vec<usize> = (0..h.names.len()).filter(|&i| drift(&h.names[i])).collect();
+                h.signals = keep
+                    .iter()
+                    .map(|&i| std::mem::take(&mut h.signals[i]))
+                    .collect();
+                h
+            }
+            None => {
+                let rows: Vec<usize> = (0..sys.output_names.len())
+                    .filter(|&i| drift(&sys.output_names[i]))
+                    .collect();
+                let plan = LsimPlan::new(sys, dt, Hold::Foh, &Record::OutputIndices(rows))?;
+                // The ground acceleration is w channel 0 (ClosedLoop::new); the others are zero.
+                let zeros = vec![0.0; ground.len()];
+                let w: Vec<&[f64]> = (0..sys.b.ncols())
+                    .map(|j| if j == 0 { ground } else { zeros.as_slice() })
+                    .collect();
+                plan.run(&w, None, Divergence::default(), Kernel::default())?
+            }
+        };
+        Ok(h.peaks())
     }
 }

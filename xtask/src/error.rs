@@ -69,6 +69,10 @@ pub enum Error {
     /// Drawing a figure failed.
     #[error("{0}")]
     Plot(#[from] PlotError),
+    /// A shard cannot be run or shards cannot be merged (what is missing, doubled or
+    /// mismatched).
+    #[error("{0}")]
+    Shard(String),
 }
 
 /// The results of parallel work, or the error of the first item that failed in the

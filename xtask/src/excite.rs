@@ -80,33 +80,46 @@ pub fn ground_motion(e: &Excitation) -> Result<(Record, String), Error> {
             dt_s,
             seed,
         } => {
-            // Filtered white noise (plumb-excitation: exact discrete equivalent, stationary
-            // start), modulated by the envelope, then scaled to the target PGA.
-            let opts = st::FilteredNoiseOptions {
-                envelope: *envelope,
-                ..Default::default()
-            };
-            let (r, what, omega_g, zeta_g) = match filter {
-                Filter::KanaiTajimi(kt) => (
-                    st::kanai_tajimi(kt, *grid, &opts, *seed).map_err(perr(&e.name))?,
-                    "Kanai-Tajimi",
-                    kt.omega_g,
-                    kt.zeta_g,
-                ),
-                Filter::CloughPenzien(cp) => (
-                    st::clough_penzien(cp, *grid, &opts, *seed).map_err(perr(&e.name))?,
-                    "Clough-Penzien",
-                    cp.omega_g,
-                    cp.zeta_g,
-                ),
-            };
-            let r = r.scaled_to_pga(*pga_mps2).map_err(xerr(&e.name))?;
+            // Filtered white noise, then scaled to the target PGA.
+            let r = filtered_noise(filter, *envelope, *grid, *seed)
+                .map_err(perr(&e.name))?
+                .scaled_to_pga(*pga_mps2)
+                .map_err(xerr(&e.name))?;
+            let (what, omega_g, zeta_g) = filter.describe();
             Ok((
                 r,
                 format!(
                     "{what} ground motion (wg {omega_g} rad/s, zeta_g {zeta_g}), {envelope_kind:?} envelope, PGA {pga_mps2} m/s^2, {duration_s} s at {dt_s} s, seed {seed}"
                 ),
             ))
+        }
+    }
+}
+
+/// Filtered white noise at unit intensity (plumb-excitation: exact discrete equivalent,
+/// stationary start), modulated by the envelope.
+pub fn filtered_noise(
+    filter: &Filter,
+    envelope: st::Envelope,
+    grid: st::TimeGrid,
+    seed: u64,
+) -> Result<Record, plumb_excitation::ParameterError> {
+    let opts = st::FilteredNoiseOptions {
+        envelope,
+        ..Default::default()
+    };
+    match filter {
+        Filter::KanaiTajimi(kt) => st::kanai_tajimi(kt, grid, &opts, seed),
+        Filter::CloughPenzien(cp) => st::clough_penzien(cp, grid, &opts, seed),
+    }
+}
+
+impl Filter {
+    /// The model's name and its ground filter's frequency (rad/s) and damping.
+    pub fn describe(&self) -> (&'static str, f64, f64) {
+        match self {
+            Filter::KanaiTajimi(kt) => ("Kanai-Tajimi", kt.omega_g, kt.zeta_g),
+            Filter::CloughPenzien(cp) => ("Clough-Penzien", cp.omega_g, cp.zeta_g),
         }
     }
 }

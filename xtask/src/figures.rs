@@ -42,6 +42,7 @@ pub fn draw_all(
     runs: &[RunResult],
     mc: Option<&MonteCarloResult>,
     tradeoff: Option<&TradeoffSummary>,
+    ida: Option<&crate::ida::IdaResults>,
     stage: &Staging,
 ) -> Result<Vec<String>, Error> {
     let mut files = Vec::new();
@@ -152,6 +153,10 @@ pub fn draw_all(
                     y: "largest peak story drift (m)".into(),
                 };
                 plot::pareto(&path, &labels, &series)?;
+            }
+            FigureKind::Ida { .. } | FigureKind::Fragility { .. } => {
+                let Some(r) = ida else { continue };
+                crate::ida::figures::draw(exp, f, r, &path)?;
             }
         }
         files.push(file);

@@ -9,6 +9,8 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use xtask::shard::ShardSpec;
+
 #[derive(Parser)]
 #[command(
     name = "plumb",
@@ -36,6 +38,55 @@ enum Command {
         /// report.md and summary.json).
         #[arg(long)]
         quiet: bool,
+        /// Run only shard K of N of the experiment's units and write the partial result
+        /// DIR/shard-K-of-N.json (default DIR: target/experiments/<name>-shards) for `merge`.
+        /// Inside a Slurm array job it defaults to the task's: SLURM_ARRAY_TASK_ID of
+        /// SLURM_ARRAY_TASK_COUNT (`--shard none` runs the whole experiment there).
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+    },
+    /// Merge the partial results of `experiment --shard` into the outputs of an unsharded
+    /// run (after checking that every unit is there exactly once).
+    Merge {
+        /// Shard files, or folders holding shard-K-of-N.json files.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Output folder (default target/experiments/<name>/).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// No warnings or summary on the terminal.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Write sbatch scripts for a sharded study on a Slurm cluster: a job array of --tasks
+    /// shards and a merge job that runs when all have succeeded (in <out>-slurm/).
+    Slurm {
+        config: PathBuf,
+        /// Number of array tasks (shards).
+        #[arg(long)]
+        tasks: usize,
+        /// Merged output folder (default target/experiments/<name>/).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        #[arg(long)]
+        partition: Option<String>,
+        /// Wall time of each task (e.g. 30, 02:00:00, 1-00).
+        #[arg(long)]
+        time: Option<String>,
+        /// CPUs per task (rayon uses them).
+        #[arg(long)]
+        cpus_per_task: Option<usize>,
+        /// Memory per task (e.g. 2G).
+        #[arg(long)]
+        mem: Option<String>,
+        #[arg(long)]
+        account: Option<String>,
+        /// Another #SBATCH option, as written after `#SBATCH ` (repeatable).
+        #[arg(long = "sbatch", value_name = "OPTION")]
+        extra: Vec<String>,
+        /// Submit the jobs (run the generated submit.sh).
+        #[arg(long)]
+        submit: bool,
     },
     /// Run the benchmarks (criterion) and the peer comparison.
     Bench {
@@ -48,14 +99,90 @@ enum Command {
     },
 }
 
+/// An error on stderr, and failure.
+fn fail(e: impl std::fmt::Display) -> ExitCode {
+    eprintln!("error: {e}");
+    ExitCode::FAILURE
+}
+
+/// Within a Slurm task, rayon uses the CPUs it was given (`SLURM_CPUS_PER_TASK`) unless
+/// `RAYON_NUM_THREADS` says otherwise.
+fn set_threads() {
+    if std::env::var_os("RAYON_NUM_THREADS").is_some() {
+        return;
+    }
+    if let Some(n) = std::env::var("SLURM_CPUS_PER_TASK")
+        .ok()
+        .and_then(|v| v.trim().parse::<usize>().ok())
+        .filter(|n| *n > 0)
+    {
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global();
+    }
+}
+
+/// Runs one shard of one experiment.
+fn shard(configs: &[PathBuf], spec: ShardSpec, out: Option<PathBuf>, quiet: bool) -> ExitCode {
+    let [config] = configs else {
+        return fail("--shard runs one experiment file at a time");
+    };
+    let opts = xtask::RunOptions {
+        out: None,
+        quiet,
+        progress: !quiet,
+    };
+    let start = std::time::Instant::now();
+    let dir = match out {
+        Some(d) => d,
+        None => match xtask::shard::load(config) {
+            Ok((exp, _)) => xtask::shard::default_dir(&exp.name),
+            Err(e) => return fail(e),
+        },
+    };
+    match xtask::shard::run_shard(config, spec, &dir, &opts) {
+        Ok((file, n)) => {
+            if !quiet {
+                let _ = writeln!(
+                    std::io::stdout().lock(),
+                    "shard {spec}: {n} units in {:.2} s, written to {}",
+                    start.elapsed().as_secs_f64(),
+                    file.display()
+                );
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => fail(e),
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    set_threads();
     match cli.command {
         Command::Experiment {
             configs,
             out,
             quiet,
+            shard: given,
         } => {
+            let spec = match given.as_deref() {
+                Some("none") => Ok(None),
+                Some(t) => ShardSpec::parse(t).map(Some),
+                None => ShardSpec::from_slurm_env(),
+            };
+            match spec {
+                Err(e) => return fail(format!("--shard: {e}")),
+                Ok(Some(s)) => {
+                    if given.is_none() && !quiet {
+                        eprintln!(
+                            "running shard {s} (from SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT; --shard none runs the whole experiment)"
+                        );
+                    }
+                    return shard(&configs, s, out, quiet);
+                }
+                Ok(None) => {}
+            }
             let opts = xtask::RunOptions {
                 out,
                 quiet,
@@ -77,6 +204,71 @@ fn main() -> ExitCode {
                     ExitCode::FAILURE
                 }
             }
+        }
+        Command::Merge { shards, out, quiet } => {
+            let opts = xtask::RunOptions {
+                out: out.clone(),
+                quiet,
+                progress: false,
+            };
+            match xtask::shard::merge(&shards, out.as_deref(), &opts) {
+                Ok(done) => {
+                    if !quiet {
+                        let _ = writeln!(std::io::stdout().lock(), "{}", done.screen_summary);
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => fail(e),
+            }
+        }
+        Command::Slurm {
+            config,
+            tasks,
+            out,
+            partition,
+            time,
+            cpus_per_task,
+            mem,
+            account,
+            extra,
+            submit,
+        } => {
+            let o = xtask::slurm::SlurmOptions {
+                tasks,
+                partition,
+                time,
+                cpus_per_task,
+                mem,
+                account,
+                extra,
+                out,
+            };
+            let plumb = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("plumb"));
+            let (s, units) = match xtask::slurm::write_scripts(&config, &plumb, &o) {
+                Ok(x) => x,
+                Err(e) => return fail(e),
+            };
+            println!(
+                "{units} units in {tasks} array tasks (about {} each)\n  array job: {}\n  merge job: {} (after the array succeeds)\n  submit:    {}\n  results:   {}",
+                units.div_ceil(tasks.max(1)),
+                s.array.display(),
+                s.merge.display(),
+                s.submit.display(),
+                s.out.display()
+            );
+            if tasks > units {
+                eprintln!(
+                    "warning: {tasks} tasks for {units} units: some tasks have nothing to do"
+                );
+            }
+            if submit {
+                match std::process::Command::new("bash").arg(&s.submit).status() {
+                    Ok(st) if st.success() => {}
+                    Ok(st) => return fail(format!("{} failed: {st}", s.submit.display())),
+                    Err(e) => return fail(format!("cannot run {}: {e}", s.submit.display())),
+                }
+            }
+            ExitCode::SUCCESS
         }
         Command::Bench { quick, compare } => match bench::run(quick, compare) {
             Ok(()) => ExitCode::SUCCESS,

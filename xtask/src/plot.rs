@@ -48,13 +48,13 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
-fn color(i: usize) -> RGBColor {
+pub(crate) fn color(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
 const SIZE: (u32, u32) = (900, 540);
 
-fn check(figure: &str, series: &[Series]) -> Result<(), PlotError> {
+pub(crate) fn check(figure: &str, series: &[Series]) -> Result<(), PlotError> {
     if series.iter().all(|s| s.points.is_empty()) {
         return Err(PlotError::Empty {
             figure: figure.into(),
@@ -76,14 +76,14 @@ fn check(figure: &str, series: &[Series]) -> Result<(), PlotError> {
     Ok(())
 }
 
-fn draw_err<E: std::fmt::Debug>(figure: &str) -> impl Fn(E) -> PlotError + '_ {
+pub(crate) fn draw_err<E: std::fmt::Debug>(figure: &str) -> impl Fn(E) -> PlotError + '_ {
     move |e| PlotError::Draw {
         figure: figure.into(),
         detail: format!("{e:?}"),
     }
 }
 
-fn bounds(series: &[Series], include_zero: bool) -> (f64, f64, f64, f64) {
+pub(crate) fn bounds(series: &[Series], include_zero: bool) -> (f64, f64, f64, f64) {
     let pts = series.iter().flat_map(|s| s.points.iter());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for &(x, y) in pts {
@@ -106,16 +106,17 @@ fn bounds(series: &[Series], include_zero: bool) -> (f64, f64, f64, f64) {
 }
 
 /// The plotting area of every figure: f64 axes on an SVG canvas.
-type Chart<'a> = ChartContext<'a, SVGBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+pub(crate) type Chart<'a> =
+    ChartContext<'a, SVGBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 /// The mesh (grid, ticks, axis descriptions) of a [`Chart`], before it is drawn.
-type Mesh<'a, 'b> = MeshStyle<'a, 'b, RangedCoordf64, RangedCoordf64, SVGBackend<'a>>;
+pub(crate) type Mesh<'a, 'b> = MeshStyle<'a, 'b, RangedCoordf64, RangedCoordf64, SVGBackend<'a>>;
 
 /// The set-up every figure shares, in drawing order: a white `SIZE` canvas, the title, 15 px
 /// margins, label areas 45 px (x) and `y_label_area` px (y) wide, axes over the ranges `x`
 /// and `y`, the mesh with the axis descriptions (`mesh` adds the kind's tick options before
 /// it is drawn), then the kind's own series (`series`, which labels them for the legend), and
 /// last the legend in the upper right corner.
-fn figure(
+pub(crate) fn figure(
     path: &Path,
     fig: &str,
     labels: &Labels,
@@ -149,7 +150,7 @@ fn figure(
 }
 
 /// [`tick_label`] in the form plotters' label formatters take.
-fn tick(v: &f64) -> String {
+pub(crate) fn tick(v: &f64) -> String {
     tick_label(*v)
 }
 

@@ -291,6 +291,14 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
         let _ = writeln!(m);
     }
 
+    if let Some(ida) = &s.ida {
+        m.push_str(&crate::ida::report::markdown(
+            exp,
+            ida,
+            s.fragility.as_deref(),
+        ));
+    }
+
     if !figures.is_empty() {
         let _ = writeln!(m, "## Figures\n");
         for (f, spec) in figures.iter().zip(&exp.figures) {
@@ -373,6 +381,9 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
                     .map_or("-".into(), |p| format!("{:.4e} m", p.p95))
             );
         }
+    }
+    if let Some(ida) = &s.ida {
+        m.push_str(&crate::ida::report::screen(ida, s.fragility.as_deref()));
     }
     if let Some(t) = &s.tradeoff {
         let _ = writeln!(

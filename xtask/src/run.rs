@@ -11,7 +11,7 @@ use crate::summary::{DriftCheckRow, RunSummary};
 use crate::Error;
 
 /// One quantity of a run, one signal per floor (or story), floor 1 first.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct QuantityHistory {
     pub quantity: Quantity,
     /// The unit of every signal (from the simulation's outputs).
@@ -23,7 +23,7 @@ pub struct QuantityHistory {
 }
 
 /// The histories of a run: every [`Quantity`], in the order of [`Quantity::ALL`].
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RunHistory {
     pub t: Vec<f64>,
     pub quantities: Vec<QuantityHistory>,
@@ -38,7 +38,7 @@ impl RunHistory {
 }
 
 /// A simulated run with its summary.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RunResult {
     pub key: RunKey,
     pub history: RunHistory,

@@ -7,15 +7,14 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::closed_loop::RunLoop;
 use crate::config::{self, Experiment, Warning};
-use crate::design::{self, Designed, Shaping};
-use crate::error::first_error;
-use crate::excite::{self, Signals};
+use crate::excite::Signals;
 use crate::output::{self, Staging};
 use crate::run::{self, RunResult};
 use crate::summary::*;
-use crate::{figures, progress, report, sweeps, write, Error};
+use crate::units::{self, Outcome, Unit};
+use crate::write::DesignOutputs;
+use crate::{figures, report, sweeps, write, Error};
 
 /// Options of a run.
 #[derive(Debug, Clone, Default)]
@@ -121,7 +120,8 @@ fn run_warnings(exp: &Experiment, runs: &[RunResult]) -> Vec<Warning> {
     out
 }
 
-/// Runs one validated experiment into `dest` (atomically).
+/// Runs one validated experiment into `dest` (atomically): every unit of its work
+/// ([`units::all`]) in this process.
 pub fn run_experiment(
     exp: &Experiment,
     dest: &Path,
@@ -129,56 +129,62 @@ pub fn run_experiment(
 ) -> Result<Completed, Error> {
     let start = Instant::now();
     let show = opts.progress && !opts.quiet;
-    let model = crate::model::nominal_model(exp)?;
-    let signals: Vec<Signals> = exp
-        .excitations
-        .iter()
-        .map(|e| excite::signals(exp, e))
-        .collect::<Result<_, _>>()?;
+    let prep = units::prepare(exp, show)?;
+    let all = units::all(exp);
+    let outcomes = prep.compute_all(&all, show)?;
+    let designs = write::designs(exp, &prep.model, &prep.designs)?;
+    write_results(exp, dest, opts, &designs, &prep.signals, outcomes, start)
+}
 
-    // Designs (in parallel), and their closed loops with the nominal building.
-    let shaping = Shaping::of(exp);
-    let pb = progress::bar(show, exp.controllers.len() as u64, "design");
-    let designs: Vec<Designed> = first_error(
-        (0..exp.controllers.len())
-            .into_par_iter()
-            .map(|c| {
-                let d = design::design(exp, &model, c, &shaping);
-                pb.inc(1);
-                d
-            })
-            .collect(),
-    )?;
-    pb.finish_and_clear();
-    let loops: Vec<RunLoop> = designs
-        .iter()
-        .map(|d| d.run_loop(exp, &model, &exp.controllers[d.index].device))
-        .collect::<Result<_, _>>()?;
-
-    // Runs, in the order of `exp.runs`.
-    let pb = progress::bar(show, exp.runs.len() as u64, "runs");
-    let runs: Vec<RunResult> = first_error(
-        exp.runs
-            .par_iter()
-            .map(|&key| {
-                let r = run::run(exp, &loops[key.controller], key, &signals[key.excitation]);
-                pb.inc(1);
-                r
-            })
-            .collect(),
-    )?;
-    pb.finish_and_clear();
-
-    let mc = match &exp.monte_carlo {
-        Some(m) => Some(sweeps::monte_carlo(exp, &designs, &signals, m, show)?),
-        None => None,
-    };
-    let tradeoff = match &exp.tradeoff {
-        Some(t) => Some(sweeps::tradeoff(exp, &model, &signals, t, show)?),
-        None => None,
-    };
+/// Writes the outputs of an experiment from its designs and the outcomes of all its units
+/// (in the order of [`units::all`]): an unsharded run and a merge of shards both end here.
+pub fn write_results(
+    exp: &Experiment,
+    dest: &Path,
+    opts: &RunOptions,
+    designs: &DesignOutputs,
+    signals: &[Signals],
+    outcomes: Vec<Outcome>,
+    start: Instant,
+) -> Result<Completed, Error> {
+    let all = units::all(exp);
+    if outcomes.len() != all.len() {
+        return Err(Error::NotAvailable {
+            what: format!("{} unit results for {} units", outcomes.len(), all.len()),
+        });
+    }
+    let mut runs: Vec<RunResult> = Vec::new();
+    let mut samples = Vec::new();
+    let mut points = Vec::new();
+    let mut ida_entries = Vec::new();
+    for (u, o) in all.iter().zip(outcomes) {
+        match (u, o) {
+            (Unit::Run { .. }, Outcome::Run(r)) => runs.push(r),
+            (Unit::Sample { .. }, Outcome::Sample(s)) => samples.push(s),
+            (Unit::Tradeoff { .. }, Outcome::Tradeoff(p)) => points.push(p),
+            (Unit::Ida(i), Outcome::Ida(o)) => ida_entries.push((*i, o)),
+            (u, _) => {
+                return Err(Error::NotAvailable {
+                    what: format!("unit {}: its result is of another kind", u.id()),
+                })
+            }
+        }
+    }
+    let mc = exp
+        .monte_carlo
+        .as_ref()
+        .map(|m| sweeps::monte_carlo_summary(exp, m, &samples));
+    let tradeoff = exp
+        .tradeoff
+        .as_ref()
+        .map(|t| sweeps::tradeoff_summary(exp, t, points));
+    let ida_refs: Vec<_> = ida_entries.iter().map(|(u, o)| (*u, o)).collect();
+    let ida = crate::ida::summarise(exp, &ida_refs);
     let mut warnings = exp.warnings.clone();
-    let later = run_warnings(exp, &runs);
+    let mut later = run_warnings(exp, &runs);
+    if let Some(r) = &ida {
+        later.extend(r.warnings.iter().cloned());
+    }
     if !opts.quiet {
         for w in &later {
             eprintln!("{}", w.display(&exp.source));
@@ -188,12 +194,23 @@ pub fn run_experiment(
 
     // Write.
     let stage = Staging::new(dest)?;
-    let controllers = write::systems(exp, &model, &designs, &stage)?;
+    write::write_designs(&stage, designs)?;
     // one history file per run, formatted in parallel (most of a run's output time)
     runs.par_iter()
         .try_for_each(|r| write::history(&stage, r))?;
-    let figure_files = figures::draw_all(exp, &runs, mc.as_ref(), tradeoff.as_ref(), &stage)?;
+    let figure_files = figures::draw_all(
+        exp,
+        &runs,
+        mc.as_ref(),
+        tradeoff.as_ref(),
+        ida.as_ref(),
+        &stage,
+    )?;
     let st = &exp.structure;
+    let (ida_summary, fragility) = match ida {
+        Some(r) => (Some(r.summary), r.fragility),
+        None => (None, None),
+    };
     let summary = Summary {
         experiment: exp.name.clone(),
         description: exp.description.clone(),
@@ -206,15 +223,17 @@ pub fn run_experiment(
             stiffnesses_n_per_m: st.stiffnesses_n_per_m.clone(),
             heights_m: st.heights_m.clone(),
         },
-        controllers,
+        controllers: designs.controllers.clone(),
         runs: runs.iter().map(|r| r.summary.clone()).collect(),
         monte_carlo: mc.map(|m| m.summary),
         tradeoff,
+        ida: ida_summary,
+        fragility,
         figures: figure_files.clone(),
         warnings,
     };
     output::write_json(&stage.path("summary.json")?, &summary)?;
-    let md = report::markdown(exp, &summary, &signals, &figure_files);
+    let md = report::markdown(exp, &summary, signals, &figure_files);
     std::fs::write(stage.path("report.md")?, md).map_err(|e| {
         Error::Output(output::OutputError::Io {
             path: stage.dir().join("report.md"),

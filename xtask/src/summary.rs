@@ -1,7 +1,7 @@
 //! The serialised outputs: summary.json (the field names and meanings other tools rely on,
 //! listed in `configs/README.md`, plus extras), and the controller / plant files.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use plumb_lti::StateSpace;
 
@@ -19,6 +19,12 @@ pub struct Summary {
     pub runs: Vec<RunSummary>,
     pub monte_carlo: Option<MonteCarloSummary>,
     pub tradeoff: Option<TradeoffSummary>,
+    /// `[ida]`: intensities, IDA curves per controller and motion, fractiles.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ida: Option<crate::ida::IdaSummary>,
+    /// `[fragility]`: per controller and limit state, the lognormal median and beta.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fragility: Option<Vec<crate::ida::FragilityRow>>,
     pub figures: Vec<String>,
     /// Plausibility warnings of the config and of the runs.
     pub warnings: Vec<Warning>,
@@ -34,7 +40,7 @@ pub struct StructureSummary {
     pub heights_m: Vec<f64>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ControllerSummary {
     pub name: String,
     pub kind: String,
@@ -49,7 +55,7 @@ pub struct ControllerSummary {
     pub controller_states: Option<usize>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct DriftCheckRow {
     pub story: usize,
     pub height_m: f64,
@@ -60,7 +66,7 @@ pub struct DriftCheckRow {
     pub passes: bool,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RunSummary {
     pub controller: String,
     pub excitation: String,
@@ -73,7 +79,7 @@ pub struct RunSummary {
     pub peak_coupled_error_m: Vec<f64>,
     /// With `actuators.capacity_n`: per story, the peak actuator force over the capacity
     /// (null in stories without an actuator).
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub peak_force_over_capacity: Option<Vec<Option<f64>>>,
     pub drift_check: Vec<DriftCheckRow>,
     pub history_file: Option<String>,
@@ -113,7 +119,7 @@ pub struct MonteCarloSummary {
     pub controllers: Vec<MonteCarloController>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TradeoffPoint {
     pub controller: String,
     /// `effort_weight` or `alpha`.
@@ -134,7 +140,7 @@ pub struct TradeoffSummary {
 
 /// controllers/<name>.json and plants/<name>.json: `{a, b, c, d}` row-major, with names and
 /// units.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SystemFile {
     pub name: String,
     pub description: String,

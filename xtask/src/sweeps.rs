@@ -1,8 +1,6 @@
 //! Monte Carlo robustness sweeps (controllers designed on the nominal model, run on perturbed
 //! buildings) and the effort-weight / alpha trade-off sweep.
 
-use rayon::prelude::*;
-
 use plumb_structure::StructuralModel;
 use plumb_sync::Alpha;
 
@@ -12,7 +10,7 @@ use crate::excite::Signals;
 use crate::model::Perturbation;
 use crate::run::{self, max_peak, peaks};
 use crate::summary::*;
-use crate::{progress, Error};
+use crate::Error;
 
 /// Monte Carlo results: the summary and, per controller, the largest peak drift of each stable
 /// sample (for the histogram).
@@ -59,49 +57,50 @@ fn percentiles(mut v: Vec<f64>) -> Option<Percentiles> {
 
 /// Outcome of one sample for one controller: None if the closed loop is unstable, else the
 /// peak drift per story.
-type SampleOutcome = Option<Vec<f64>>;
+pub type SampleOutcome = Option<Vec<f64>>;
 
-pub fn monte_carlo(
+/// Monte Carlo sample `i`: every Monte Carlo controller on the perturbed building.
+pub fn monte_carlo_sample(
     exp: &Experiment,
     designs: &[Designed],
     signals: &[Signals],
     spec: &MonteCarlo,
-    show: bool,
-) -> Result<MonteCarloResult, Error> {
+    i: usize,
+) -> Result<Vec<SampleOutcome>, Error> {
     let n = exp.structure.nfloors();
     let sig = &signals[spec.excitation];
-    let pb = progress::bar(show, spec.samples as u64, "monte carlo");
-    let outcomes: Vec<Result<Vec<SampleOutcome>, Error>> = (0..spec.samples)
-        .into_par_iter()
-        .map(|i| -> Result<Vec<SampleOutcome>, Error> {
-            let p = perturbation(spec, n, i);
-            let b = crate::model::perturbed_building(exp, &p)?;
-            let model: StructuralModel = crate::model::structural_model(exp, &b)?;
-            let mut out = Vec::with_capacity(spec.controllers.len());
-            for &c in &spec.controllers {
-                let d = &designs[c];
-                let lp = d.run_loop(exp, &model, &exp.controllers[c].device)?;
-                let name = format!("{} sample {i}", exp.controllers[c].name);
-                if !lp.is_stable().map_err(|e| Error::NotAvailable {
-                    what: format!("{name}: eigenvalues of the closed loop: {e}"),
-                })? {
-                    out.push(None);
-                    continue;
-                }
-                let mut h = lp.simulate(sig).map_err(|e| Error::Simulation {
-                    origin: Box::new(exp.controllers[c].origin.clone()),
-                    run: name.clone(),
-                    detail: e.to_string(),
-                })?;
-                let drift = run::take_quantity(exp, &mut h, Quantity::Drift, &name)?;
-                out.push(Some(peaks(&drift, &name)?));
-            }
-            pb.inc(1);
-            Ok(out)
-        })
-        .collect::<Vec<_>>();
-    let outcomes = crate::error::first_error(outcomes)?;
-    pb.finish_and_clear();
+    let p = perturbation(spec, n, i);
+    let b = crate::model::perturbed_building(exp, &p)?;
+    let model: StructuralModel = crate::model::structural_model(exp, &b)?;
+    let mut out = Vec::with_capacity(spec.controllers.len());
+    for &c in &spec.controllers {
+        let d = &designs[c];
+        let lp = d.run_loop(exp, &model, &exp.controllers[c].device)?;
+        let name = format!("{} sample {i}", exp.controllers[c].name);
+        if !lp.is_stable().map_err(|e| Error::NotAvailable {
+            what: format!("{name}: eigenvalues of the closed loop: {e}"),
+        })? {
+            out.push(None);
+            continue;
+        }
+        let mut h = lp.simulate(sig).map_err(|e| Error::Simulation {
+            origin: Box::new(exp.controllers[c].origin.clone()),
+            run: name.clone(),
+            detail: e.to_string(),
+        })?;
+        let drift = run::take_quantity(exp, &mut h, Quantity::Drift, &name)?;
+        out.push(Some(peaks(&drift, &name)?));
+    }
+    Ok(out)
+}
+
+/// The Monte Carlo summary of the samples' outcomes (sample order).
+pub fn monte_carlo_summary(
+    exp: &Experiment,
+    spec: &MonteCarlo,
+    outcomes: &[Vec<SampleOutcome>],
+) -> MonteCarloResult {
+    let n = exp.structure.nfloors();
     let mut controllers = Vec::new();
     let mut hist = Vec::new();
     for (j, &c) in spec.controllers.iter().enumerate() {
@@ -123,7 +122,7 @@ pub fn monte_carlo(
         });
         hist.push((c, maxes));
     }
-    Ok(MonteCarloResult {
+    MonteCarloResult {
         summary: MonteCarloSummary {
             samples: spec.samples,
             seed: spec.sampler.seed(),
@@ -136,25 +135,21 @@ pub fn monte_carlo(
             controllers,
         },
         max_peak_drift: hist,
-    })
+    }
 }
 
 /// One design of the trade-off sweep.
-struct Point {
-    controller: usize,
-    parameter: &'static str,
-    value: f64,
-    shaping: Shaping,
+#[derive(Debug, Clone)]
+pub struct Point {
+    pub controller: usize,
+    pub parameter: &'static str,
+    pub value: f64,
+    pub shaping: Shaping,
 }
 
-pub fn tradeoff(
-    exp: &Experiment,
-    model: &StructuralModel,
-    signals: &[Signals],
-    spec: &Tradeoff,
-    show: bool,
-) -> Result<TradeoffSummary, Error> {
-    let sig = &signals[spec.excitation];
+/// The designs of the trade-off sweep, in order: per controller its effort weights, then (if
+/// synchronised) its alphas.
+pub fn tradeoff_jobs(exp: &Experiment, spec: &Tradeoff) -> Vec<Point> {
     let base = Shaping::of(exp);
     let mut jobs: Vec<Point> = Vec::new();
     for &c in &spec.controllers {
@@ -183,47 +178,58 @@ pub fn tradeoff(
             }
         }
     }
-    let pb = progress::bar(show, jobs.len() as u64, "trade-off");
-    let points: Vec<Result<TradeoffPoint, Error>> = jobs
-        .par_iter()
-        .map(|p| -> Result<TradeoffPoint, Error> {
-            let name = &exp.controllers[p.controller].name;
-            let run = format!("{name} {} = {}", p.parameter, p.value);
-            // A failure names the sweep's table and the point.
-            let in_sweep = |e: Error| match e {
-                Error::Design { detail, hint, .. } => Error::Design {
-                    origin: Box::new(spec.origin.clone()),
-                    controller: name.clone(),
-                    detail: format!("{run}: {detail}"),
-                    hint,
-                },
-                other => other,
-            };
-            let d = design::design(exp, model, p.controller, &p.shaping).map_err(in_sweep)?;
-            let lp = d.run_loop(exp, model, &exp.controllers[p.controller].device)?;
-            let mut h = lp.simulate(sig).map_err(|e| Error::Simulation {
-                origin: Box::new(spec.origin.clone()),
-                run: run.clone(),
-                detail: e.to_string(),
-            })?;
-            let drift = run::take_quantity(exp, &mut h, Quantity::Drift, &run)?;
-            let force = run::take_quantity(exp, &mut h, Quantity::Force, &run)?;
-            pb.inc(1);
-            Ok(TradeoffPoint {
-                controller: name.clone(),
-                parameter: p.parameter.to_owned(),
-                value: p.value,
-                gamma: d.gamma.unwrap_or(0.0),
-                max_peak_drift_m: max_peak(&drift, &run)?,
-                max_peak_force_n: max_peak(&force, &run)?,
-                closed_loop_stable: d.closed_loop_stable,
-            })
-        })
-        .collect::<Vec<_>>();
-    let points = crate::error::first_error(points)?;
-    pb.finish_and_clear();
-    Ok(TradeoffSummary {
+    jobs
+}
+
+/// One point of the trade-off sweep: the design and its run.
+pub fn tradeoff_point(
+    exp: &Experiment,
+    model: &StructuralModel,
+    signals: &[Signals],
+    spec: &Tradeoff,
+    p: &Point,
+) -> Result<TradeoffPoint, Error> {
+    let sig = &signals[spec.excitation];
+    let name = &exp.controllers[p.controller].name;
+    let run = format!("{name} {} = {}", p.parameter, p.value);
+    // A failure names the sweep's table and the point.
+    let in_sweep = |e: Error| match e {
+        Error::Design { detail, hint, .. } => Error::Design {
+            origin: Box::new(spec.origin.clone()),
+            controller: name.clone(),
+            detail: format!("{run}: {detail}"),
+            hint,
+        },
+        other => other,
+    };
+    let d = design::design(exp, model, p.controller, &p.shaping).map_err(in_sweep)?;
+    let lp = d.run_loop(exp, model, &exp.controllers[p.controller].device)?;
+    let mut h = lp.simulate(sig).map_err(|e| Error::Simulation {
+        origin: Box::new(spec.origin.clone()),
+        run: run.clone(),
+        detail: e.to_string(),
+    })?;
+    let drift = run::take_quantity(exp, &mut h, Quantity::Drift, &run)?;
+    let force = run::take_quantity(exp, &mut h, Quantity::Force, &run)?;
+    Ok(TradeoffPoint {
+        controller: name.clone(),
+        parameter: p.parameter.to_owned(),
+        value: p.value,
+        gamma: d.gamma.unwrap_or(0.0),
+        max_peak_drift_m: max_peak(&drift, &run)?,
+        max_peak_force_n: max_peak(&force, &run)?,
+        closed_loop_stable: d.closed_loop_stable,
+    })
+}
+
+/// The trade-off summary of its points (job order).
+pub fn tradeoff_summary(
+    exp: &Experiment,
+    spec: &Tradeoff,
+    points: Vec<TradeoffPoint>,
+) -> TradeoffSummary {
+    TradeoffSummary {
         excitation: exp.excitations[spec.excitation].name.clone(),
         points,
-    })
+    }
 }

@@ -14,15 +14,30 @@ pub fn unit_suffix(unit: &str) -> String {
     unit.replace("/s^2", "ps2").replace("/s", "ps")
 }
 
-/// Writes `controllers/<name>.json` and `plants/<name>.json` of every design; returns the
-/// controllers' summaries.
-pub fn systems(
+/// What the designs contribute to the outputs: the controllers' summaries and their
+/// `controllers/<name>.json` and `plants/<name>.json` files (file name, content), in order.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct DesignOutputs {
+    pub controllers: Vec<ControllerSummary>,
+    pub files: Vec<(String, SystemFile)>,
+}
+
+/// Writes the design files into the output folder.
+pub fn write_designs(stage: &Staging, d: &DesignOutputs) -> Result<(), Error> {
+    for (file, content) in &d.files {
+        output::write_json(&stage.path(file)?, content)?;
+    }
+    Ok(())
+}
+
+/// The controllers' summaries and the controller and plant files of every design.
+pub fn designs(
     exp: &Experiment,
     model: &StructuralModel,
     designs: &[Designed],
-    stage: &Staging,
-) -> Result<Vec<ControllerSummary>, Error> {
+) -> Result<DesignOutputs, Error> {
     let mut out = Vec::new();
+    let mut files = Vec::new();
     for d in designs {
         let c = &exp.controllers[d.index];
         let (mut cf, mut pf) = (None, None);
@@ -41,7 +56,7 @@ pub fn systems(
                 Some(p.nmeas),
                 Some(p.ncon),
             );
-            output::write_json(&stage.path(&pfile)?, &sf)?;
+            files.push((pfile.clone(), sf));
             let kfile = format!("controllers/{}.json", c.name);
             let k = k
                 .clone()
@@ -64,7 +79,7 @@ pub fn systems(
                 None,
                 None,
             );
-            output::write_json(&stage.path(&kfile)?, &kf)?;
+            files.push((kfile.clone(), kf));
             cf = Some(kfile);
             pf = Some(pfile);
         }
@@ -82,7 +97,10 @@ pub fn systems(
             controller_states: d.controller.as_ref().map(|k| k.nstates()),
         });
     }
-    Ok(out)
+    Ok(DesignOutputs {
+        controllers: out,
+        files,
+    })
 }
 
 /// Writes `histories/<controller>__<excitation>.csv`: `time_s`, then every signal of every

@@ -157,7 +157,7 @@ pub struct Excitation {
 }
 
 /// One run: a controller under an excitation (indices).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct RunKey {
     pub controller: usize,
     pub excitation: usize,
@@ -209,6 +209,14 @@ pub enum FigureKind {
     Histogram { controllers: Vec<usize> },
     /// The trade-off sweep's peak drift against peak force.
     Pareto,
+    /// IDA curves (intensity against peak drift ratio) of these IDA controllers (indices into
+    /// [`Experiment::controllers`]; empty = all of the IDA's).
+    Ida { controllers: Vec<usize> },
+    /// Fragility curves at one drift-ratio limit, with the empirical exceedance fractions.
+    Fragility {
+        controllers: Vec<usize>,
+        limit_drift_ratio: f64,
+    },
 }
 
 /// One `[[figures]]` table.
@@ -243,6 +251,8 @@ pub struct Experiment {
     pub drift_check: DriftCheckOptions,
     pub monte_carlo: Option<MonteCarlo>,
     pub tradeoff: Option<Tradeoff>,
+    /// `[ida]` (with `[fragility]`): incremental dynamic analysis over a ground-motion suite.
+    pub ida: Option<Ida>,
     pub figures: Vec<Figure>,
     pub write_csv: bool,
     /// Plausibility warnings found while validating.
@@ -256,4 +266,85 @@ impl Experiment {
             .iter()
             .position(|r| r.controller == controller && r.excitation == excitation)
     }
+}
+
+/// The intensity measure of an IDA, in g.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum IntensityMeasure {
+    /// Peak ground acceleration.
+    Pga,
+    /// Pseudo-spectral acceleration at `period_s` (the nominal building's first period) with
+    /// `damping_ratio` (5 %).
+    Sa { period_s: f64, damping_ratio: f64 },
+}
+
+impl IntensityMeasure {
+    /// The keyword of summary.json: `pga` or `sa_t1`.
+    pub fn keyword(&self) -> &'static str {
+        match self {
+            Self::Pga => "pga",
+            Self::Sa { .. } => "sa_t1",
+        }
+    }
+}
+
+/// The ground motions of an IDA.
+#[derive(Debug, Clone)]
+pub enum Suite {
+    /// Records, read (and resampled) as asked, unscaled.
+    Records(Vec<Record>),
+    /// `count` filtered-white-noise motions at unit intensity; motion i (from 0) has seed
+    /// `seed + i`.
+    Stochastic {
+        filter: Filter,
+        envelope: Envelope,
+        envelope_kind: EnvelopeKind,
+        grid: TimeGrid,
+        count: usize,
+        seed: u64,
+    },
+}
+
+impl Suite {
+    /// The number of motions.
+    pub fn len(&self) -> usize {
+        match self {
+            Self::Records(r) => r.len(),
+            Self::Stochastic { count, .. } => *count,
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The seed of motion `m` (stochastic suites).
+    pub fn seed(&self, m: usize) -> Option<u64> {
+        match self {
+            Self::Records(_) => None,
+            Self::Stochastic { seed, .. } => Some(seed.wrapping_add(m as u64)),
+        }
+    }
+}
+
+/// `[fragility]`: lognormal fragility functions fitted to the IDA's exceedance counts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fragility {
+    /// Drift-ratio limit states (drift / story height, e.g. 0.01 = 1 %).
+    pub limit_drift_ratios: Vec<f64>,
+    /// Pool the `[monte_carlo]` buildings with the motions (else the nominal building only).
+    pub monte_carlo: bool,
+}
+
+/// `[ida]`: every IDA controller under every motion of the suite, scaled to every intensity.
+#[derive(Debug, Clone)]
+pub struct Ida {
+    pub measure: IntensityMeasure,
+    /// Target intensities, g, increasing.
+    pub intensities_g: Vec<f64>,
+    /// Indices of the controllers analysed, in the file's order.
+    pub controllers: Vec<usize>,
+    pub suite: Suite,
+    pub fragility: Option<Fragility>,
+    pub origin: Origin,
 }

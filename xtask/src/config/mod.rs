@@ -10,8 +10,9 @@ mod validate;
 
 pub use error::{ConfigError, ConfigErrorKind, Locator, Origin, Warning};
 pub use experiment::{
-    Controller, Design, Device, Excitation, Experiment, Figure, FigureKind, Filter, MonteCarlo,
-    Motion, Regulated, RunKey, Structure, Tradeoff, Unmodelled,
+    Controller, Design, Device, Excitation, Experiment, Figure, FigureKind, Filter, Fragility, Ida,
+    IntensityMeasure, MonteCarlo, Motion, Regulated, RunKey, Structure, Suite, Tradeoff,
+    Unmodelled,
 };
 pub use raw::{Distribution, EnvelopeKind, Quantity, RawConfig};
 pub use suggest::{edit_distance, nearest};

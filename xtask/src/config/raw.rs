@@ -118,10 +118,12 @@ pub enum FigureKeyword {
     StoryPeaks,
     Histogram,
     Pareto,
+    Ida,
+    Fragility,
 }
 
 /// A response quantity of a run (`figures[].quantity`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Quantity {
     Displacement,
@@ -186,6 +188,8 @@ pub struct RawConfig {
     pub drift_check: RawDriftCheck,
     pub monte_carlo: Option<RawMonteCarlo>,
     pub tradeoff: Option<RawTradeoff>,
+    pub ida: Option<RawIda>,
+    pub fragility: Option<RawFragility>,
     #[serde(default)]
     pub figures: Vec<RawFigure>,
     #[serde(default)]
@@ -338,10 +342,76 @@ pub struct RawFigure {
     pub floor: Option<Spanned<usize>>,
     pub runs: Option<Spanned<Vec<RawRunRef>>>,
     pub controllers: Option<Spanned<Vec<String>>>,
+    pub limit_drift_ratio: Option<Spanned<f64>>,
 }
 
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawOutput {
     pub csv: Option<bool>,
+}
+
+/// `ida.intensity_measure`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IntensityKeyword {
+    /// Peak ground acceleration.
+    Pga,
+    /// 5 %-damped pseudo-spectral acceleration at the building's first period.
+    SaT1,
+}
+
+/// `ida.suite.kind`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SuiteKind {
+    Records,
+    Folder,
+    Stochastic,
+}
+
+/// `fragility.buildings`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FragilityBuildings {
+    Nominal,
+    MonteCarlo,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawIda {
+    pub intensity_measure: Spanned<IntensityKeyword>,
+    pub intensities_g: Spanned<Vec<f64>>,
+    pub controllers: Option<Spanned<Vec<String>>>,
+    pub suite: Spanned<RawSuite>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSuite {
+    pub kind: Spanned<SuiteKind>,
+    // records
+    pub files: Option<Spanned<Vec<String>>>,
+    // folder
+    pub folder: Option<Spanned<String>>,
+    // records and folder: resampling; stochastic: the step
+    pub dt_s: Option<Spanned<f64>>,
+    // stochastic
+    pub count: Option<Spanned<usize>>,
+    pub model: Option<Spanned<StochasticModel>>,
+    pub duration_s: Option<Spanned<f64>>,
+    pub seed: Option<Spanned<u64>>,
+    pub omega_g_rad_s: Option<Spanned<f64>>,
+    pub zeta_g: Option<Spanned<f64>>,
+    pub omega_f_rad_s: Option<Spanned<f64>>,
+    pub zeta_f: Option<Spanned<f64>>,
+    pub envelope: Option<Spanned<EnvelopeKind>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFragility {
+    pub limit_drift_ratios: Option<Spanned<Vec<f64>>>,
+    pub buildings: Option<Spanned<FragilityBuildings>>,
 }

@@ -193,6 +193,35 @@ fn need(
     }
 }
 
+/// Finds (see [`resolve_path`]) and reads the record `file` named at `at` by `field`.
+pub(super) fn read_record(
+    cx: &Ctx,
+    file: &str,
+    at: std::ops::Range<usize>,
+    field: &str,
+) -> R<(std::path::PathBuf, Record)> {
+    let path = resolve_path(&cx.loc.file, file).map_err(|tried| {
+        let tried: Vec<String> = tried.iter().map(|p| format!("`{}`", p.display())).collect();
+        cx.err(
+            at.clone(),
+            field,
+            K::MissingRecord,
+            format!("record file `{file}` not found; tried {}", tried.join(", ")),
+            Some("relative paths are looked up beside the config file, in its parent folder, in the current directory, then among the shipped records (records/README.md lists them)"),
+        )
+    })?;
+    let r = Record::read(&path, &Default::default()).map_err(|err| {
+        cx.err(
+            at,
+            field,
+            K::MissingRecord,
+            format!("record file `{}` cannot be read: {err}", path.display()),
+            None,
+        )
+    })?;
+    Ok((path, r))
+}
+
 fn record(cx: &Ctx, e: &RawExcitation, f: &dyn Fn(&str) -> String) -> R<Motion> {
     let file = e.file.as_ref().ok_or_else(|| {
         cx.err(
@@ -203,35 +232,13 @@ fn record(cx: &Ctx, e: &RawExcitation, f: &dyn Fn(&str) -> String) -> R<Motion> 
             Some("e.g. file = \"records/RSN6_IMPVALL_ELC180.AT2\""),
         )
     })?;
-    let path = resolve_path(&cx.loc.file, file.get_ref()).map_err(|tried| {
-        let tried: Vec<String> = tried.iter().map(|p| format!("`{}`", p.display())).collect();
-        cx.err(
-            span(file),
-            f("file"),
-            K::MissingRecord,
-            format!(
-                "record file `{}` not found; tried {}",
-                file.get_ref(),
-                tried.join(", ")
-            ),
-            Some("relative paths are looked up beside the config file, in its parent folder, in the current directory, then among the shipped records (records/README.md lists them)"),
-        )
-    })?;
+    let (path, mut r) = read_record(cx, file.get_ref(), span(file), &f("file"))?;
     let rec_err = |at: std::ops::Range<usize>, field: &str| {
         let field = f(field);
         move |e: plumb_excitation::RecordError| -> ConfigError {
             cx.err(at.clone(), field.clone(), K::Invalid, e.to_string(), None)
         }
     };
-    let mut r = Record::read(&path, &Default::default()).map_err(|err| {
-        cx.err(
-            span(file),
-            f("file"),
-            K::MissingRecord,
-            format!("record file `{}` cannot be read: {err}", path.display()),
-            None,
-        )
-    })?;
     let mut description = format!(
         "record {} (PGA {:.4} m/s^2 = {:.4} g, dt {} s, {:.2} s)",
         path.file_name()
@@ -333,30 +340,51 @@ fn pga(
     Ok(None)
 }
 
+/// The fields of a filtered-white-noise motion, wherever they are written (an excitation, an
+/// IDA suite); `kind` is the span missing fields are blamed on.
+pub(super) struct StochasticFields<'a> {
+    pub kind: std::ops::Range<usize>,
+    pub model: &'a Option<Spanned<StochasticModel>>,
+    pub duration_s: &'a Option<Spanned<f64>>,
+    pub dt_s: &'a Option<Spanned<f64>>,
+    pub omega_g_rad_s: &'a Option<Spanned<f64>>,
+    pub zeta_g: &'a Option<Spanned<f64>>,
+    pub omega_f_rad_s: &'a Option<Spanned<f64>>,
+    pub zeta_f: &'a Option<Spanned<f64>>,
+    pub envelope: &'a Option<Spanned<EnvelopeKind>>,
+}
+
+/// A checked filtered-white-noise motion without its scaling and seed.
+pub(super) struct StochasticParts {
+    pub filter: Filter,
+    pub envelope: Envelope,
+    pub envelope_kind: EnvelopeKind,
+    pub grid: TimeGrid,
+    pub duration_s: f64,
+    pub dt_s: f64,
+}
+
 /// Filtered white noise: plumb-excitation's filter, envelope and time grid, checked here.
 /// Envelopes: Saragoni-Hart with Boore's (2003) eps = 0.2, eta = 0.05, tn = duration;
 /// Jennings with t1 = 0.1 T, t2 = 0.4 T and decay to 5 % at T.
-fn stochastic(cx: &Ctx, e: &RawExcitation, f: &dyn Fn(&str) -> String) -> R<Motion> {
-    if e.pga_mps2.is_some() && e.pga_g.is_some() {
-        return Err(cx.err(
-            span(&e.kind),
-            f("pga_mps2"),
-            K::Invalid,
-            "give one of `pga_mps2`, `pga_g`",
-            None,
-        ));
-    }
-    let (_, pga_mps2) = pga(cx, e, f)?.ok_or_else(|| {
-        cx.err(
-            span(&e.kind),
-            f("pga_mps2"),
-            K::MissingField,
-            "a stochastic excitation needs `pga_mps2` or `pga_g` (its target peak ground acceleration)",
-            None,
-        )
-    })?;
-    let duration_s = need(cx, e, &e.duration_s, "duration_s", f)?;
-    let dt_s = cx.opt_pos(&e.dt_s, &f("dt_s"), 0.01)?;
+pub(super) fn stochastic_parts(
+    cx: &Ctx,
+    e: &StochasticFields,
+    f: &dyn Fn(&str) -> String,
+) -> R<StochasticParts> {
+    let duration_s = match e.duration_s {
+        Some(v) => cx.positive(v, &f("duration_s"))?,
+        None => {
+            return Err(cx.err(
+                e.kind.clone(),
+                f("duration_s"),
+                K::MissingField,
+                "a stochastic motion needs `duration_s`",
+                None,
+            ))
+        }
+    };
+    let dt_s = cx.opt_pos(e.dt_s, &f("dt_s"), 0.01)?;
     let perr = |at: std::ops::Range<usize>, field: &str| {
         let field = f(field);
         move |err: plumb_excitation::ParameterError| {
@@ -365,8 +393,8 @@ fn stochastic(cx: &Ctx, e: &RawExcitation, f: &dyn Fn(&str) -> String) -> R<Moti
     };
     let dur_span = e.duration_s.as_ref().map_or(0..0, span);
     let grid = TimeGrid::new(dt_s, duration_s).map_err(perr(dur_span.clone(), "duration_s"))?;
-    let omega_g = cx.opt_pos(&e.omega_g_rad_s, &f("omega_g_rad_s"), 15.6)?;
-    let zeta_g = cx.opt_pos(&e.zeta_g, &f("zeta_g"), 0.6)?;
+    let omega_g = cx.opt_pos(e.omega_g_rad_s, &f("omega_g_rad_s"), 15.6)?;
+    let zeta_g = cx.opt_pos(e.zeta_g, &f("zeta_g"), 0.6)?;
     let model = e
         .model
         .as_ref()
@@ -379,19 +407,19 @@ fn stochastic(cx: &Ctx, e: &RawExcitation, f: &dyn Fn(&str) -> String) -> R<Moti
                 s0: 1.0,
             };
             kt.validate()
-                .map_err(perr(span(&e.kind), "omega_g_rad_s"))?;
+                .map_err(perr(e.kind.clone(), "omega_g_rad_s"))?;
             Filter::KanaiTajimi(kt)
         }
         StochasticModel::CloughPenzien => {
             let cp = CloughPenzien {
                 omega_g,
                 zeta_g,
-                omega_f: cx.opt_pos(&e.omega_f_rad_s, &f("omega_f_rad_s"), 1.5)?,
-                zeta_f: cx.opt_pos(&e.zeta_f, &f("zeta_f"), 0.6)?,
+                omega_f: cx.opt_pos(e.omega_f_rad_s, &f("omega_f_rad_s"), 1.5)?,
+                zeta_f: cx.opt_pos(e.zeta_f, &f("zeta_f"), 0.6)?,
                 s0: 1.0,
             };
             cp.validate()
-                .map_err(perr(span(&e.kind), "omega_f_rad_s"))?;
+                .map_err(perr(e.kind.clone(), "omega_f_rad_s"))?;
             Filter::CloughPenzien(cp)
         }
     };
@@ -411,14 +439,59 @@ fn stochastic(cx: &Ctx, e: &RawExcitation, f: &dyn Fn(&str) -> String) -> R<Moti
             c: -(0.05f64).ln() / (0.6 * t),
         },
     };
-    Ok(Motion::Stochastic {
+    Ok(StochasticParts {
         filter,
         envelope,
         envelope_kind,
         grid,
-        pga_mps2,
         duration_s,
         dt_s,
+    })
+}
+
+/// A stochastic excitation: the motion's parts, scaled to its target PGA.
+fn stochastic(cx: &Ctx, e: &RawExcitation, f: &dyn Fn(&str) -> String) -> R<Motion> {
+    if e.pga_mps2.is_some() && e.pga_g.is_some() {
+        return Err(cx.err(
+            span(&e.kind),
+            f("pga_mps2"),
+            K::Invalid,
+            "give one of `pga_mps2`, `pga_g`",
+            None,
+        ));
+    }
+    let (_, pga_mps2) = pga(cx, e, f)?.ok_or_else(|| {
+        cx.err(
+            span(&e.kind),
+            f("pga_mps2"),
+            K::MissingField,
+            "a stochastic excitation needs `pga_mps2` or `pga_g` (its target peak ground acceleration)",
+            None,
+        )
+    })?;
+    let p = stochastic_parts(
+        cx,
+        &StochasticFields {
+            kind: span(&e.kind),
+            model: &e.model,
+            duration_s: &e.duration_s,
+            dt_s: &e.dt_s,
+            omega_g_rad_s: &e.omega_g_rad_s,
+            zeta_g: &e.zeta_g,
+            omega_f_rad_s: &e.omega_f_rad_s,
+            zeta_f: &e.zeta_f,
+            envelope: &e.envelope,
+        },
+        f,
+    )?;
+    Ok(Motion::Stochastic {
+        filter: p.filter,
+        envelope: p.envelope,
+        envelope_kind: p.envelope_kind,
+        grid: p.grid,
+        pga_mps2,
+        duration_s: p.duration_s,
+        dt_s: p.dt_s,
         seed: e.seed.as_ref().map_or(1, |s| *s.get_ref()),
     })
 }

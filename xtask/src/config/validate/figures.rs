@@ -6,7 +6,7 @@ use std::collections::HashSet;
 use super::sweeps::Refs;
 use super::{span, Ctx, R};
 use crate::config::error::ConfigErrorKind as K;
-use crate::config::experiment::{Figure, FigureKind, MonteCarlo, RunKey};
+use crate::config::experiment::{Figure, FigureKind, Ida, MonteCarlo, RunKey};
 use crate::config::raw::{FigureKeyword, RawFigure};
 
 /// What the figures may refer to.
@@ -17,6 +17,7 @@ pub(super) struct Context<'a> {
     pub actuator_stories: &'a [usize],
     pub monte_carlo: Option<&'a MonteCarlo>,
     pub tradeoff: bool,
+    pub ida: Option<&'a Ida>,
 }
 
 pub(super) fn figures(cx: &Ctx, raw: &[RawFigure], ctx: &Context) -> R<Vec<Figure>> {
@@ -31,6 +32,8 @@ pub(super) fn figures(cx: &Ctx, raw: &[RawFigure], ctx: &Context) -> R<Vec<Figur
             FigureKeyword::StoryPeaks => "story_peaks",
             FigureKeyword::Histogram => "histogram",
             FigureKeyword::Pareto => "pareto",
+            FigureKeyword::Ida => "ida",
+            FigureKeyword::Fragility => "fragility",
         };
         let why = format!("does not apply to a `{keyword}` figure");
         let history = kind == FigureKeyword::TimeHistory;
@@ -42,8 +45,14 @@ pub(super) fn figures(cx: &Ctx, raw: &[RawFigure], ctx: &Context) -> R<Vec<Figur
         if !history {
             cx.not_here(&fg.floor, &f("floor"), &why)?;
         }
-        if kind != FigureKeyword::Histogram {
+        if !matches!(
+            kind,
+            FigureKeyword::Histogram | FigureKeyword::Ida | FigureKeyword::Fragility
+        ) {
             cx.not_here(&fg.controllers, &f("controllers"), &why)?;
+        }
+        if kind != FigureKeyword::Fragility {
+            cx.not_here(&fg.limit_drift_ratio, &f("limit_drift_ratio"), &why)?;
         }
         let kind = match kind {
             FigureKeyword::TimeHistory | FigureKeyword::StoryPeaks => {
@@ -149,6 +158,7 @@ pub(super) fn figures(cx: &Ctx, raw: &[RawFigure], ctx: &Context) -> R<Vec<Figur
                 }
                 FigureKind::Pareto
             }
+            FigureKeyword::Ida | FigureKeyword::Fragility => ida_figure(cx, fg, ctx, &f)?,
         };
         out.push(Figure {
             file,
@@ -206,4 +216,78 @@ fn runs(cx: &Ctx, fg: &RawFigure, ctx: &Context, f: &dyn Fn(&str) -> String) -> 
         out.push(run);
     }
     Ok(out)
+}
+
+/// An `ida` or `fragility` figure: its controllers (of the IDA) and limit state.
+fn ida_figure(
+    cx: &Ctx,
+    fg: &RawFigure,
+    ctx: &Context,
+    f: &dyn Fn(&str) -> String,
+) -> R<FigureKind> {
+    let fragility = *fg.kind.get_ref() == FigureKeyword::Fragility;
+    let section = if fragility { "[fragility]" } else { "[ida]" };
+    let Some(ida) = ctx.ida.filter(|i| !fragility || i.fragility.is_some()) else {
+        return Err(cx.err(
+            span(&fg.kind),
+            f("kind"),
+            K::Reference,
+            format!("this figure needs a {section} section"),
+            None,
+        ));
+    };
+    let controllers = match &fg.controllers {
+        None => vec![],
+        Some(v) => {
+            let c = ctx.refs.controllers.indices(cx, v, &f("controllers"))?;
+            if let Some(&x) = c.iter().find(|x| !ida.controllers.contains(x)) {
+                return Err(cx.err(
+                    span(v),
+                    f("controllers"),
+                    K::Reference,
+                    format!(
+                        "controller `{}` is not in the IDA",
+                        ctx.refs.designs[x].name
+                    ),
+                    Some("`ida.controllers` lists the controllers analysed"),
+                ));
+            }
+            c
+        }
+    };
+    if !fragility {
+        return Ok(FigureKind::Ida { controllers });
+    }
+    let limits = ida
+        .fragility
+        .as_ref()
+        .map(|fr| fr.limit_drift_ratios.clone())
+        .unwrap_or_default();
+    let given = fg.limit_drift_ratio.as_ref().ok_or_else(|| {
+        cx.err(
+            span(&fg.kind),
+            f("limit_drift_ratio"),
+            K::MissingField,
+            "a fragility figure needs `limit_drift_ratio` (one of `fragility.limit_drift_ratios`)",
+            None,
+        )
+    })?;
+    let x = *given.get_ref();
+    if !limits.contains(&x) {
+        let list: Vec<String> = limits.iter().map(|l| l.to_string()).collect();
+        return Err(cx.err(
+            span(given),
+            f("limit_drift_ratio"),
+            K::Reference,
+            format!("{x} is not one of the fragility's limit states"),
+            Some(&format!(
+                "`fragility.limit_drift_ratios`: {}",
+                list.join(", ")
+            )),
+        ));
+    }
+    Ok(FigureKind::Fragility {
+        controllers,
+        limit_drift_ratio: x,
+    })
 }

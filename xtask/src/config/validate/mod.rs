@@ -5,6 +5,7 @@
 mod controllers;
 mod excitations;
 mod figures;
+mod ida;
 mod regulated;
 mod structure;
 mod sweeps;
@@ -327,6 +328,18 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
         .as_ref()
         .map(|t| sweeps::tradeoff(&cx, t, &refs, n, actuators.nactuators()))
         .transpose()?;
+    let ida = match (&raw.ida, &raw.fragility) {
+        (Some(i), f) => Some(ida::ida(
+            &mut cx,
+            i,
+            f.as_ref(),
+            &refs,
+            &structure,
+            monte_carlo.is_some(),
+        )?),
+        (None, Some(_)) => return Err(ida::needs_ida(&cx)),
+        (None, None) => None,
+    };
     let figures = figures::figures(
         &cx,
         &raw.figures,
@@ -337,6 +350,7 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
             actuator_stories: &actuator_stories,
             monte_carlo: monte_carlo.as_ref(),
             tradeoff: tradeoff.is_some(),
+            ida: ida.as_ref(),
         },
     )?;
     Ok(Experiment {
@@ -355,6 +369,7 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
         drift_check,
         monte_carlo,
         tradeoff,
+        ida,
         figures,
         write_csv: raw.output.csv.unwrap_or(true),
         warnings: cx.warnings,

@@ -1,0 +1,264 @@
+//! IDA curves (intensity against peak drift ratio, Vamvatsikos & Cornell's axes) and
+//! fragility curves (probability of exceedance against intensity, the fitted lognormal with
+//! the empirical fractions as points).
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::IdaResults;
+use crate::config::{Experiment, Figure, FigureKind};
+use crate::plot::{self, check, color, draw_err, figure, tick, Labels, Mesh, Series};
+use crate::Error;
+
+/// The given title, or the generated one.
+fn title(given: &str, generated: impl FnOnce() -> String) -> String {
+    if given.is_empty() {
+        generated()
+    } else {
+        given.to_owned()
+    }
+}
+
+/// The IDA controllers a figure draws (its own list, or all of the IDA's).
+fn controllers<'a>(exp: &'a Experiment, given: &[usize]) -> Vec<&'a str> {
+    let all = exp.ida.as_ref().map_or(&[][..], |i| &i.controllers[..]);
+    let which = if given.is_empty() { all } else { given };
+    which
+        .iter()
+        .map(|&c| exp.controllers[c].name.as_str())
+        .collect()
+}
+
+/// Draws an `ida` or `fragility` figure.
+pub fn draw(exp: &Experiment, f: &Figure, r: &IdaResults, path: &Path) -> Result<(), Error> {
+    let unit = &r.summary.intensity_unit;
+    let im = match r.summary.period_s {
+        Some(t) => format!("Sa(T1 = {t:.3} s, 5 %)"),
+        None => "PGA".to_owned(),
+    };
+    match &f.kind {
+        FigureKind::Ida { controllers: c } => {
+            let names = controllers(exp, c);
+            let labels = Labels {
+                title: title(&f.title, || {
+                    format!(
+                        "IDA curves of {} ({} motions)",
+                        names.join(", "),
+                        r.summary.motions.len()
+                    )
+                }),
+                x: "peak story drift ratio (%)".into(),
+                y: format!("{im} ({unit})"),
+            };
+            ida_curves(path, &labels, r, &names)
+        }
+        FigureKind::Fragility {
+            controllers: c,
+            limit_drift_ratio,
+        } => {
+            let names = controllers(exp, c);
+            let labels = Labels {
+                title: title(&f.title, || {
+                    format!(
+                        "fragility: peak drift ratio above {} %",
+                        100.0 * limit_drift_ratio
+                    )
+                }),
+                x: format!("{im} ({unit})"),
+                y: "probability of exceedance".into(),
+            };
+            fragility_curves(path, &labels, r, &names, *limit_drift_ratio)
+        }
+        _ => Ok(()),
+    }
+}
+
+/// A curve through the origin: (drift ratio in %, intensity) at every intensity.
+fn ida_points(intensities: &[f64], ratios: &[f64]) -> Vec<(f64, f64)> {
+    std::iter::once((0.0, 0.0))
+        .chain(ratios.iter().zip(intensities).map(|(d, x)| (100.0 * d, *x)))
+        .collect()
+}
+
+/// One controller: every motion's curve (thin) and the 16/50/84 % fractiles (thick, dashed);
+/// several: each controller's fractiles in its colour.
+fn ida_curves(path: &Path, labels: &Labels, r: &IdaResults, names: &[&str]) -> Result<(), Error> {
+    let s = &r.summary;
+    let fig = path.display().to_string();
+    let one = names.len() == 1;
+    let mut thin: Vec<Series> = Vec::new();
+    if one {
+        for c in s.curves.iter().filter(|c| c.controller == names[0]) {
+            thin.push(Series {
+                label: c.motion.clone(),
+                points: ida_points(&s.intensities, &c.peak_drift_ratio),
+            });
+        }
+    }
+    let fractiles: Vec<(usize, [Series; 3])> = names
+        .iter()
+        .enumerate()
+        .filter_map(|(i, n)| {
+            s.fractiles
+                .iter()
+                .find(|f| f.controller == *n)
+                .map(|f| (i, f))
+        })
+        .map(|(i, f)| {
+            let mk = |label: String, v: &[f64]| Series {
+                label,
+                points: ida_points(&s.intensities, v),
+            };
+            (
+                i,
+                [
+                    mk(format!("{} median", f.controller), &f.p50),
+                    mk(format!("{} 16 %", f.controller), &f.p16),
+                    mk(format!("{} 84 %", f.controller), &f.p84),
+                ],
+            )
+        })
+        .collect();
+    let all: Vec<Series> = thin
+        .iter()
+        .cloned()
+        .chain(fractiles.iter().flat_map(|(_, f)| f.iter().cloned()))
+        .collect();
+    check(&fig, &all)?;
+    let (_, x1, _, y1) = plot::bounds(&all, true);
+    let mesh = |m: &mut Mesh<'_, '_>| {
+        m.x_label_formatter(&tick).y_label_formatter(&tick);
+    };
+    figure(path, &fig, labels, 70, (0.0..x1, 0.0..y1), mesh, |chart| {
+        for t in &thin {
+            chart
+                .draw_series(LineSeries::new(
+                    t.points.iter().copied(),
+                    RGBColor(150, 150, 150).mix(0.5).stroke_width(1),
+                ))
+                .map_err(draw_err(&fig))?;
+        }
+        for (i, [p50, p16, p84]) in &fractiles {
+            let c = color(*i);
+            chart
+                .draw_series(LineSeries::new(
+                    p50.points.iter().copied(),
+                    c.stroke_width(3),
+                ))
+                .map_err(draw_err(&fig))?
+                .label(&p50.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
+                });
+            for (k, q) in [p16, p84].into_iter().enumerate() {
+                let series = chart
+                    .draw_series(DashedLineSeries::new(
+                        q.points.iter().copied(),
+                        6,
+                        4,
+                        c.stroke_width(2),
+                    ))
+                    .map_err(draw_err(&fig))?;
+                if k == 0 {
+                    series
+                        .label(format!("{} 16 / 84 %", names[*i]))
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(1))
+                        });
+                }
+            }
+        }
+        Ok(())
+    })
+    .map_err(Error::from)
+}
+
+/// The lognormal CDF of each fitted controller and its empirical fractions z_j / n_j.
+fn fragility_curves(
+    path: &Path,
+    labels: &Labels,
+    r: &IdaResults,
+    names: &[&str],
+    limit: f64,
+) -> Result<(), Error> {
+    let fig = path.display().to_string();
+    let xs = &r.summary.intensities;
+    let top = xs.last().copied().unwrap_or(1.0) * 1.05;
+    let mut fitted = Vec::new();
+    let mut points = Vec::new();
+    for (i, n) in names.iter().enumerate() {
+        let Some(row) = super::fragility_of(r.fragility.as_deref(), n, limit) else {
+            continue;
+        };
+        let pts: Vec<(f64, f64)> = xs
+            .iter()
+            .zip(row.analyses.iter().zip(&row.exceedances))
+            .filter(|(_, (a, _))| **a > 0)
+            .map(|(x, (a, z))| (*x, *z as f64 / *a as f64))
+            .collect();
+        let label = match (row.median, row.beta) {
+            (Some(m), Some(b)) => {
+                let curve: Vec<(f64, f64)> = (1..=200)
+                    .map(|k| {
+                        let x = top * k as f64 / 200.0;
+                        (x, super::fragility::norm_cdf((x / m).ln() / b))
+                    })
+                    .collect();
+                fitted.push((i, curve));
+                let u = if row.unstable_fraction > 0.0 {
+                    format!(", {:.0} % unstable", 100.0 * row.unstable_fraction)
+                } else {
+                    String::new()
+                };
+                format!(
+                    "{n}: median {m:.3} {}, beta {b:.2}{u}",
+                    r.summary.intensity_unit
+                )
+            }
+            _ => format!("{n}: no fit"),
+        };
+        points.push((i, label, pts));
+    }
+    let all: Vec<Series> = points
+        .iter()
+        .map(|(_, l, p)| Series {
+            label: l.clone(),
+            points: p.clone(),
+        })
+        .chain(fitted.iter().map(|(_, c)| Series {
+            label: String::new(),
+            points: c.clone(),
+        }))
+        .collect();
+    check(&fig, &all)?;
+    let mesh = |m: &mut Mesh<'_, '_>| {
+        m.x_label_formatter(&tick).y_label_formatter(&tick);
+    };
+    figure(
+        path,
+        &fig,
+        labels,
+        60,
+        (0.0..top, 0.0..1.02),
+        mesh,
+        |chart| {
+            for (i, c) in &fitted {
+                let col = color(*i);
+                chart
+                    .draw_series(LineSeries::new(c.iter().copied(), col.stroke_width(2)))
+                    .map_err(draw_err(&fig))?;
+            }
+            for (i, label, pts) in &points {
+                let col = color(*i);
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))
+                    .map_err(draw_err(&fig))?
+                    .label(label)
+                    .legend(move |(x, y)| Circle::new((x + 8, y), 4, col.filled()));
+            }
+            Ok(())
+        },
+    )
+    .map_err(Error::from)
+}

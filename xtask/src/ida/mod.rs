@@ -1,0 +1,501 @@
+//! Incremental dynamic analysis (Vamvatsikos & Cornell 2002, "Incremental dynamic analysis",
+//! *Earthquake Eng. Struct. Dyn.* 31(3), 491-514): every IDA controller under every motion of
+//! a suite, scaled to rising intensities (PGA, or the 5 %-damped pseudo-spectral acceleration
+//! Sa(T1) at the nominal building's first period, plumb-excitation's Nigam-Jennings spectrum),
+//! the peak drift ratio (largest story drift / story height) at each; and from the exceedance
+//! counts, lognormal fragility functions ([`fragility`], Baker 2015).
+//!
+//! A linear closed loop is simulated once per motion, from rest: its response to `s a_g(t)` is
+//! `s` times its response to `a_g(t)`, so the peak drift ratio at intensity x is the unscaled
+//! one times x / IM(a_g), exactly. A loop through a nonlinear device (saturation, a
+//! semi-active law) does not scale and is simulated at each intensity.
+//!
+//! The work is split into units ([`IdaUnit`]): per building (the nominal one, then the
+//! `[monte_carlo]` samples when the fragility pools them) and motion, one unit for the linear
+//! loops (all intensities) and one per intensity for the nonlinear ones.
+
+pub mod figures;
+pub mod fragility;
+pub mod report;
+
+use serde::{Deserialize, Serialize};
+
+use plumb_excitation::spectrum::pseudo_spectral_acceleration;
+use plumb_excitation::{Record, G};
+
+use crate::closed_loop::RunLoop;
+use crate::config::{Device, Experiment, Filter, Ida, IntensityMeasure, Suite, Warning};
+use crate::design::Designed;
+use crate::sweeps::percentile;
+use crate::Error;
+
+/// One unit of IDA work.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct IdaUnit {
+    /// `None`: the nominal building; `Some(i)`: Monte Carlo sample i.
+    pub building: Option<usize>,
+    /// The motion (index in the suite).
+    pub motion: usize,
+    /// `None`: the linear loops at every intensity (by scaling); `Some(j)`: the nonlinear
+    /// loops at intensity j.
+    pub intensity: Option<usize>,
+}
+
+/// The result of one unit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IdaOutcome {
+    /// The motion's own (unscaled) intensity, g.
+    pub intensity_g: f64,
+    /// Its PGA, g.
+    pub pga_g: f64,
+    /// Per controller of the unit (index in the experiment): the peak drift ratio at each
+    /// intensity of the unit, `None` when the closed loop is unstable on the unit's building.
+    pub drift_ratios: Vec<(usize, Option<Vec<f64>>)>,
+}
+
+fn is_linear(exp: &Experiment, c: usize) -> bool {
+    exp.controllers[c].device == Device::Linear
+}
+
+/// The units of the experiment's IDA, in order: buildings, then motions, then the linear unit
+/// and the nonlinear ones by intensity.
+pub fn units(exp: &Experiment) -> Vec<IdaUnit> {
+    let Some(ida) = &exp.ida else {
+        return Vec::new();
+    };
+    let linear = ida.controllers.iter().any(|&c| is_linear(exp, c));
+    let nonlinear = ida.controllers.iter().any(|&c| !is_linear(exp, c));
+    let mut buildings = vec![None];
+    if let (Some(mc), Some(true)) = (
+        &exp.monte_carlo,
+        ida.fragility.as_ref().map(|f| f.monte_carlo),
+    ) {
+        buildings.extend((0..mc.samples).map(Some));
+    }
+    let mut out = Vec::new();
+    for building in buildings {
+        for motion in 0..ida.suite.len() {
+            if linear {
+                out.push(IdaUnit {
+                    building,
+                    motion,
+                    intensity: None,
+                });
+            }
+            if nonlinear {
+                out.extend((0..ida.intensities_g.len()).map(|j| IdaUnit {
+                    building,
+                    motion,
+                    intensity: Some(j),
+                }));
+            }
+        }
+    }
+    out
+}
+
+/// The name of motion `m`: the record's file stem, or `kt-001`, `cp-001`, ... for
+/// stochastic motions.
+pub fn motion_name(ida: &Ida, m: usize) -> String {
+    match &ida.suite {
+        Suite::Records(r) => r[m].name.clone(),
+        Suite::Stochastic { filter, count, .. } => {
+            let prefix = match filter {
+                Filter::KanaiTajimi(_) => "kt",
+                Filter::CloughPenzien(_) => "cp",
+            };
+            let width = count.to_string().len().max(3);
+            format!("{prefix}-{:0width$}", m + 1)
+        }
+    }
+}
+
+/// Motion `m` of the suite, unscaled.
+pub fn motion(ida: &Ida, m: usize) -> Result<Record, Error> {
+    match &ida.suite {
+        Suite::Records(r) => Ok(r[m].clone()),
+        Suite::Stochastic {
+            filter,
+            envelope,
+            grid,
+            ..
+        } => {
+            let seed = ida.suite.seed(m).unwrap_or(0);
+            let mut r =
+                crate::excite::filtered_noise(filter, *envelope, *grid, seed).map_err(|e| {
+                    Error::Excitation {
+                        excitation: motion_name(ida, m),
+                        detail: e.to_string(),
+                    }
+                })?;
+            r.name = motion_name(ida, m);
+            Ok(r)
+        }
+    }
+}
+
+/// The intensity of a record, g.
+pub fn intensity_g(measure: &IntensityMeasure, r: &Record) -> Result<f64, Error> {
+    let x = match measure {
+        IntensityMeasure::Pga => r.pga_g(),
+        IntensityMeasure::Sa {
+            period_s,
+            damping_ratio,
+        } => {
+            pseudo_spectral_acceleration(r, *period_s, *damping_ratio).map_err(|e| {
+                Error::Excitation {
+                    excitation: r.name.clone(),
+                    detail: format!("spectral acceleration: {e}"),
+                }
+            })? / G
+        }
+    };
+    if !(x.is_finite() && x > 0.0) {
+        return Err(Error::Excitation {
+            excitation: r.name.clone(),
+            detail: format!("its intensity is {x} g: it cannot be scaled to the IDA's intensities"),
+        });
+    }
+    Ok(x)
+}
+
+/// The peak drift ratio: the largest story drift over its story height.
+fn drift_ratio(peaks: &[f64], heights: &[f64]) -> f64 {
+    peaks
+        .iter()
+        .zip(heights)
+        .map(|(d, h)| d / h)
+        .fold(0.0, f64::max)
+}
+
+/// Runs one unit. `loops` are the nominal closed loops (one per controller).
+pub fn compute(
+    exp: &Experiment,
+    designs: &[Designed],
+    loops: &[RunLoop],
+    u: &IdaUnit,
+) -> Result<IdaOutcome, Error> {
+    let ida = exp.ida.as_ref().ok_or_else(|| Error::NotAvailable {
+        what: "an IDA unit in an experiment without [ida]".into(),
+    })?;
+    let rec = motion(ida, u.motion)?;
+    let im = intensity_g(&ida.measure, &rec)?;
+    let controllers: Vec<usize> = ida
+        .controllers
+        .iter()
+        .copied()
+        .filter(|&c| is_linear(exp, c) == u.intensity.is_none())
+        .collect();
+    let sample_loops: Vec<RunLoop> = match u.building {
+        None => Vec::new(),
+        Some(i) => {
+            let spec = exp
+                .monte_carlo
+                .as_ref()
+                .ok_or_else(|| Error::NotAvailable {
+                    what: "a Monte Carlo building without [monte_carlo]".into(),
+                })?;
+            let p = crate::sweeps::perturbation(spec, exp.structure.nfloors(), i);
+            let b = crate::model::perturbed_building(exp, &p)?;
+            let model = crate::model::structural_model(exp, &b)?;
+            controllers
+                .iter()
+                .map(|&c| designs[c].run_loop(exp, &model, &exp.controllers[c].device))
+                .collect::<Result<_, _>>()?
+        }
+    };
+    let heights = &exp.structure.heights_m;
+    let mut drift_ratios = Vec::with_capacity(controllers.len());
+    for (k, &c) in controllers.iter().enumerate() {
+        let lp = if u.building.is_some() {
+            &sample_loops[k]
+        } else {
+            &loops[c]
+        };
+        let run = || {
+            let b = u
+                .building
+                .map_or("nominal building".into(), |i| format!("sample {i}"));
+            format!("{} under `{}` ({b})", exp.controllers[c].name, rec.name)
+        };
+        let stable = lp.is_stable().map_err(|e| Error::NotAvailable {
+            what: format!("{}: eigenvalues of the closed loop: {e}", run()),
+        })?;
+        if !stable {
+            drift_ratios.push((c, None));
+            continue;
+        }
+        let sim_err = |e: plumb_sim::SimError| Error::Simulation {
+            origin: Box::new(ida.origin.clone()),
+            run: run(),
+            detail: e.to_string(),
+        };
+        let values = match u.intensity {
+            None => {
+                let r0 = drift_ratio(
+                    &lp.peak_drifts(rec.dt, &rec.accel_mps2).map_err(sim_err)?,
+                    heights,
+                );
+                ida.intensities_g.iter().map(|x| r0 * (x / im)).collect()
+            }
+            Some(j) => {
+                let s = ida.intensities_g[j] / im;
+                let g: Vec<f64> = rec.accel_mps2.iter().map(|a| a * s).collect();
+                vec![drift_ratio(
+                    &lp.peak_drifts(rec.dt, &g).map_err(sim_err)?,
+                    heights,
+                )]
+            }
+        };
+        drift_ratios.push((c, Some(values)));
+    }
+    Ok(IdaOutcome {
+        intensity_g: im,
+        pga_g: rec.pga_g(),
+        drift_ratios,
+    })
+}
+
+/// summary.json `ida.motions[]`.
+#[derive(Debug, Clone, Serialize)]
+pub struct IdaMotion {
+    pub name: String,
+    /// Its own (unscaled) intensity, g.
+    pub intensity: f64,
+    pub pga_g: f64,
+    /// The seed of a stochastic motion.
+    pub seed: Option<u64>,
+}
+
+/// summary.json `ida.curves[]`: one IDA curve on the nominal building.
+#[derive(Debug, Clone, Serialize)]
+pub struct IdaCurve {
+    pub controller: String,
+    pub motion: String,
+    /// One per intensity.
+    pub peak_drift_ratio: Vec<f64>,
+}
+
+/// summary.json `ida.fractiles[]`: the 16, 50 and 84 % fractiles over the motions of the
+/// peak drift ratio at each intensity (nominal building).
+#[derive(Debug, Clone, Serialize)]
+pub struct IdaFractiles {
+    pub controller: String,
+    pub p16: Vec<f64>,
+    pub p50: Vec<f64>,
+    pub p84: Vec<f64>,
+}
+
+/// summary.json `ida`.
+#[derive(Debug, Clone, Serialize)]
+pub struct IdaSummary {
+    /// `pga` or `sa_t1`.
+    pub intensity_measure: String,
+    /// The unit of every intensity (and fragility median): `g`.
+    pub intensity_unit: String,
+    /// T1 of Sa(T1), s (null for PGA).
+    pub period_s: Option<f64>,
+    /// Damping ratio of Sa(T1) (null for PGA).
+    pub damping_ratio: Option<f64>,
+    pub intensities: Vec<f64>,
+    pub motions: Vec<IdaMotion>,
+    pub curves: Vec<IdaCurve>,
+    pub fractiles: Vec<IdaFractiles>,
+}
+
+/// summary.json `fragility[]`.
+#[derive(Debug, Clone, Serialize)]
+pub struct FragilityRow {
+    pub controller: String,
+    pub limit_drift_ratio: f64,
+    /// theta, in the intensity's unit (g); null when the counts admit no fit (see `note`).
+    pub median: Option<f64>,
+    pub beta: Option<f64>,
+    /// `nominal` or `monte_carlo`: the buildings pooled with the motions.
+    pub buildings: String,
+    /// Per intensity: the analyses with a stable closed loop and how many of them exceed the
+    /// limit (the fit's data).
+    pub analyses: Vec<usize>,
+    pub exceedances: Vec<usize>,
+    /// The fraction of (building, motion) analyses whose closed loop is unstable: they exceed
+    /// every limit at every intensity, so P(exceed | x) = u + (1 - u) Phi(ln(x / median) / beta).
+    pub unstable_fraction: f64,
+    /// Why there is no fit, or that it is extrapolated.
+    pub note: Option<String>,
+}
+
+/// The IDA and fragility results of an experiment.
+#[derive(Debug, Clone)]
+pub struct IdaResults {
+    pub summary: IdaSummary,
+    pub fragility: Option<Vec<FragilityRow>>,
+    pub warnings: Vec<Warning>,
+}
+
+/// The fragility row of a controller and limit.
+pub fn fragility_of<'a>(
+    rows: Option<&'a [FragilityRow]>,
+    controller: &str,
+    limit: f64,
+) -> Option<&'a FragilityRow> {
+    rows?
+        .iter()
+        .find(|r| r.controller == controller && r.limit_drift_ratio == limit)
+}
+
+/// The drift ratios of each (controller, building, motion) at every intensity, from the units'
+/// outcomes (None: unstable).
+type Table = std::collections::BTreeMap<(usize, Option<usize>, usize), Option<Vec<f64>>>;
+
+/// Collects the units' outcomes into the summary, the fractiles and the fragility fits.
+pub fn summarise(exp: &Experiment, entries: &[(IdaUnit, &IdaOutcome)]) -> Option<IdaResults> {
+    let ida = exp.ida.as_ref()?;
+    let ni = ida.intensities_g.len();
+    let mut table: Table = Table::new();
+    let mut motions: Vec<Option<IdaMotion>> = vec![None; ida.suite.len()];
+    for (u, o) in entries {
+        if u.building.is_none() && motions[u.motion].is_none() {
+            motions[u.motion] = Some(IdaMotion {
+                name: motion_name(ida, u.motion),
+                intensity: o.intensity_g,
+                pga_g: o.pga_g,
+                seed: ida.suite.seed(u.motion),
+            });
+        }
+        for (c, v) in &o.drift_ratios {
+            let slot = table
+                .entry((*c, u.building, u.motion))
+                .or_insert_with(|| Some(vec![0.0; ni]));
+            match (u.intensity, v, slot.as_mut()) {
+                (_, None, _) => *slot = None,
+                (None, Some(v), Some(s)) => s.copy_from_slice(v),
+                (Some(j), Some(v), Some(s)) => s[j] = v[0],
+                (_, Some(_), None) => {}
+            }
+        }
+    }
+    let mut warnings = Vec::new();
+    let mut curves = Vec::new();
+    let mut fractiles = Vec::new();
+    for &c in &ida.controllers {
+        let name = &exp.controllers[c].name;
+        let rows: Vec<(usize, &Vec<f64>)> = (0..ida.suite.len())
+            .filter_map(|m| {
+                table
+                    .get(&(c, None, m))
+                    .and_then(|v| v.as_ref())
+                    .map(|v| (m, v))
+            })
+            .collect();
+        if rows.len() < ida.suite.len() {
+            warnings.push(Warning {
+                field: Some("ida.controllers".into()),
+                line: None,
+                message: format!(
+                    "controller `{name}`: the closed loop is unstable on the nominal building; it has no IDA curves"
+                ),
+                hint: Some("in the fragility it exceeds every limit".into()),
+            });
+        }
+        for (m, v) in &rows {
+            curves.push(IdaCurve {
+                controller: name.clone(),
+                motion: motion_name(ida, *m),
+                peak_drift_ratio: (*v).clone(),
+            });
+        }
+        if !rows.is_empty() {
+            let at = |p: f64| -> Vec<f64> {
+                (0..ni)
+                    .map(|j| {
+                        let mut x: Vec<f64> = rows.iter().map(|(_, v)| v[j]).collect();
+                        x.sort_by(f64::total_cmp);
+                        percentile(&x, p)
+                    })
+                    .collect()
+            };
+            fractiles.push(IdaFractiles {
+                controller: name.clone(),
+                p16: at(16.0),
+                p50: at(50.0),
+                p84: at(84.0),
+            });
+        }
+    }
+    let fragility = ida.fragility.as_ref().map(|fr| {
+        let pooled = |b: Option<usize>| b.is_some() == fr.monte_carlo;
+        let mut out = Vec::new();
+        for &c in &ida.controllers {
+            for &limit in &fr.limit_drift_ratios {
+                let cells: Vec<&Option<Vec<f64>>> = table
+                    .iter()
+                    .filter(|((cc, b, _), _)| *cc == c && pooled(*b))
+                    .map(|(_, v)| v)
+                    .collect();
+                let stable: Vec<&Vec<f64>> = cells.iter().filter_map(|v| v.as_ref()).collect();
+                let unstable_fraction =
+                    (cells.len() - stable.len()) as f64 / cells.len().max(1) as f64;
+                let stripes: Vec<fragility::Stripe> = (0..ni)
+                    .map(|j| fragility::Stripe {
+                        intensity: ida.intensities_g[j],
+                        analyses: stable.len(),
+                        exceedances: stable.iter().filter(|v| v[j] > limit).count(),
+                    })
+                    .collect();
+                let top = ida.intensities_g[ni - 1];
+                let (median, beta, note) = if stable.is_empty() {
+                    (
+                        None,
+                        None,
+                        Some("the closed loop is unstable on every building".to_owned()),
+                    )
+                } else {
+                    match fragility::fit(&stripes, "g") {
+                        fragility::Fit::Lognormal { median, beta, .. } => {
+                            let note = (median > top).then(|| {
+                                format!(
+                                    "extrapolated: the median lies above the largest intensity analysed ({top} g)"
+                                )
+                            });
+                            (Some(median), Some(beta), note)
+                        }
+                        fragility::Fit::None(why) => (None, None, Some(why)),
+                    }
+                };
+                out.push(FragilityRow {
+                    controller: exp.controllers[c].name.clone(),
+                    limit_drift_ratio: limit,
+                    median,
+                    beta,
+                    buildings: if fr.monte_carlo { "monte_carlo" } else { "nominal" }.into(),
+                    analyses: stripes.iter().map(|s| s.analyses).collect(),
+                    exceedances: stripes.iter().map(|s| s.exceedances).collect(),
+                    unstable_fraction,
+                    note,
+                });
+            }
+        }
+        out
+    });
+    let (period_s, damping_ratio) = match ida.measure {
+        IntensityMeasure::Pga => (None, None),
+        IntensityMeasure::Sa {
+            period_s,
+            damping_ratio,
+        } => (Some(period_s), Some(damping_ratio)),
+    };
+    Some(IdaResults {
+        summary: IdaSummary {
+            intensity_measure: ida.measure.keyword().into(),
+            intensity_unit: "g".into(),
+            period_s,
+            damping_ratio,
+            intensities: ida.intensities_g.clone(),
+            motions: motions.into_iter().flatten().collect(),
+            curves,
+            fractiles,
+        },
+        fragility,
+        warnings,
+    })
+}

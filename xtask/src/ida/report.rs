@@ -1,0 +1,183 @@
+//! The IDA and fragility sections of report.md and their lines of the terminal summary.
+
+use std::fmt::Write;
+
+use super::{fragility_of, FragilityRow, IdaSummary};
+use crate::config::{Device, Experiment};
+
+fn pct(x: f64) -> String {
+    format!("{:.3}", 100.0 * x)
+}
+
+/// An intensity: plain for moderate magnitudes, scientific for extrapolated extremes.
+fn num(x: f64) -> String {
+    if (1e-3..1e4).contains(&x.abs()) {
+        format!("{x:.4}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+/// `## Incremental dynamic analysis` and `## Fragility`.
+pub fn markdown(exp: &Experiment, s: &IdaSummary, fragility: Option<&[FragilityRow]>) -> String {
+    let mut m = String::new();
+    let Some(ida) = &exp.ida else {
+        return m;
+    };
+    let im = match s.period_s {
+        Some(t) => format!(
+            "Sa(T1), the pseudo-spectral acceleration at the nominal building's first period T1 = {t:.4} s with {:.0} % damping",
+            100.0 * s.damping_ratio.unwrap_or(0.05)
+        ),
+        None => "PGA".to_owned(),
+    };
+    let _ = writeln!(m, "## Incremental dynamic analysis\n");
+    let _ = writeln!(
+        m,
+        "{} motions scaled to {} intensities of {im}, in {}. Peak drift ratio: the largest story drift over its story height, on the nominal building.",
+        s.motions.len(),
+        s.intensities.len(),
+        s.intensity_unit
+    );
+    let linear = ida
+        .controllers
+        .iter()
+        .any(|&c| exp.controllers[c].device == Device::Linear);
+    let nonlinear = ida
+        .controllers
+        .iter()
+        .any(|&c| exp.controllers[c].device != Device::Linear);
+    if linear {
+        let _ = writeln!(
+            m,
+            "Linear closed loops are simulated once per motion and scaled: the response from rest to s a_g(t) is s times the response to a_g(t), so this is exact, not an approximation."
+        );
+    }
+    if nonlinear {
+        let _ = writeln!(
+            m,
+            "Loops through a nonlinear device are simulated at every intensity."
+        );
+    }
+    let _ = writeln!(
+        m,
+        "\n**Median (16 % - 84 %) peak drift ratio over the motions, %**\n"
+    );
+    let mut header = format!("| {} ({}) |", s.intensity_measure, s.intensity_unit);
+    let mut sep = "|---|".to_owned();
+    for f in &s.fractiles {
+        header.push_str(&format!(" {} |", f.controller));
+        sep.push_str("---|");
+    }
+    let _ = writeln!(m, "{header}\n{sep}");
+    for (j, x) in s.intensities.iter().enumerate() {
+        let mut row = format!("| {x} |");
+        for f in &s.fractiles {
+            row.push_str(&format!(
+                " {} ({} - {}) |",
+                pct(f.p50[j]),
+                pct(f.p16[j]),
+                pct(f.p84[j])
+            ));
+        }
+        let _ = writeln!(m, "{row}");
+    }
+    let _ = writeln!(m);
+
+    let Some(rows) = fragility else {
+        return m;
+    };
+    let _ = writeln!(m, "## Fragility\n");
+    let pooled = rows.first().map(|r| r.buildings.as_str()) == Some("monte_carlo");
+    let _ = writeln!(
+        m,
+        "Lognormal fragility functions P(drift ratio > limit | IM = x) = Phi(ln(x / median) / beta), fitted by maximum likelihood to the exceedance counts at every intensity (Baker 2015); {}. Median in {}. A closed loop that is unstable on a building exceeds every limit at every intensity: with u the unstable fraction, P(exceed | x) = u + (1 - u) Phi(ln(x / median) / beta), the fit made on the stable analyses. * marks a median above the largest intensity analysed (extrapolated).\n",
+        if pooled {
+            format!(
+                "each count pools the motions on the {} `[monte_carlo]` buildings",
+                exp.monte_carlo.as_ref().map_or(0, |mc| mc.samples)
+            )
+        } else {
+            "each count is over the motions on the nominal building".to_owned()
+        },
+        s.intensity_unit
+    );
+    let limits: Vec<f64> = ida
+        .fragility
+        .as_ref()
+        .map(|f| f.limit_drift_ratios.clone())
+        .unwrap_or_default();
+    let mut header = "| controller | unstable |".to_owned();
+    let mut sep = "|---|---|".to_owned();
+    for l in &limits {
+        header.push_str(&format!(" {} % median | beta |", pct(*l)));
+        sep.push_str("---|---|");
+    }
+    let _ = writeln!(m, "{header}\n{sep}");
+    let mut notes = Vec::new();
+    for &c in &ida.controllers {
+        let name = &exp.controllers[c].name;
+        let unstable = rows
+            .iter()
+            .find(|r| &r.controller == name)
+            .map_or(0.0, |r| r.unstable_fraction);
+        let mut row = format!("| {name} | {unstable:.3} |");
+        for &l in &limits {
+            let Some(f) = fragility_of(Some(rows), name, l) else {
+                row.push_str(" - | - |");
+                continue;
+            };
+            match (f.median, f.beta) {
+                (Some(md), Some(b)) => {
+                    let star = if f.note.is_some() { "*" } else { "" };
+                    row.push_str(&format!(" {}{star} | {} |", num(md), num(b)));
+                }
+                _ => {
+                    row.push_str(" - | - |");
+                    if let Some(n) = &f.note {
+                        notes.push(format!("`{name}` at {} %: {n}", pct(l)));
+                    }
+                }
+            }
+        }
+        let _ = writeln!(m, "{row}");
+    }
+    let _ = writeln!(m);
+    for n in notes {
+        let _ = writeln!(m, "- {n}");
+    }
+    let _ = writeln!(m);
+    m
+}
+
+/// Terminal lines: the median drift ratio at the top intensity and the fitted medians.
+pub fn screen(s: &IdaSummary, fragility: Option<&[FragilityRow]>) -> String {
+    let mut m = String::new();
+    let top = s.intensities.len().saturating_sub(1);
+    for f in &s.fractiles {
+        let _ = write!(
+            m,
+            "  ida {:<20} median drift ratio {:>7} % at {} {}",
+            f.controller,
+            pct(f.p50[top]),
+            s.intensities[top],
+            s.intensity_unit
+        );
+        if let Some(rows) = fragility {
+            let medians: Vec<String> = rows
+                .iter()
+                .filter(|row| row.controller == f.controller)
+                .map(|row| {
+                    format!(
+                        "{}%: {}",
+                        pct(row.limit_drift_ratio),
+                        row.median.map_or("-".into(), num)
+                    )
+                })
+                .collect();
+            let _ = write!(m, "; fragility medians {}", medians.join(", "));
+        }
+        let _ = writeln!(m);
+    }
+    m
+}

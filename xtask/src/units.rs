@@ -1,0 +1,220 @@
+//! An experiment's work as a list of independent units, in a fixed order: the runs (controller
+//! x excitation), the Monte Carlo samples, the trade-off points, the IDA units (building x
+//! motion, and intensity for nonlinear loops). A unit's result depends only on the experiment
+//! and the unit (its seed is fixed by the experiment: Monte Carlo sample i by the sampler's
+//! seed and i, stochastic motion m by the suite's seed + m), never on which process or thread
+//! runs it, so any split of the list into shards gives the same results.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use plumb_structure::StructuralModel;
+
+use crate::closed_loop::RunLoop;
+use crate::config::Experiment;
+use crate::design::{self, Designed, Shaping};
+use crate::error::first_error;
+use crate::excite::{self, Signals};
+use crate::ida::{IdaOutcome, IdaUnit};
+use crate::run::{self, RunResult};
+use crate::summary::TradeoffPoint;
+use crate::sweeps::{self, Point, SampleOutcome};
+use crate::{progress, Error};
+
+/// One unit of work.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Unit {
+    /// Run `Experiment::runs[index]`.
+    Run {
+        index: usize,
+    },
+    /// Monte Carlo sample `index`.
+    Sample {
+        index: usize,
+    },
+    /// Trade-off point `index` (of [`sweeps::tradeoff_jobs`]).
+    Tradeoff {
+        index: usize,
+    },
+    Ida(IdaUnit),
+}
+
+impl Unit {
+    /// A short stable name: `run:3`, `sample:17`, `tradeoff:2`, `ida:nominal:m7`,
+    /// `ida:b12:m7`, `ida:b12:m7:i3` (indices from 0).
+    pub fn id(&self) -> String {
+        match self {
+            Self::Run { index } => format!("run:{index}"),
+            Self::Sample { index } => format!("sample:{index}"),
+            Self::Tradeoff { index } => format!("tradeoff:{index}"),
+            Self::Ida(u) => {
+                let b = u.building.map_or("nominal".into(), |b| format!("b{b}"));
+                let i = u.intensity.map_or(String::new(), |i| format!(":i{i}"));
+                format!("ida:{b}:m{}{i}", u.motion)
+            }
+        }
+    }
+
+    /// The seed that fixes the unit's random inputs, if it has any.
+    pub fn seed(&self, exp: &Experiment) -> Option<u64> {
+        match self {
+            Self::Sample { .. } => exp.monte_carlo.as_ref().map(|m| m.sampler.seed()),
+            Self::Ida(u) => exp.ida.as_ref().and_then(|i| i.suite.seed(u.motion)),
+            _ => None,
+        }
+    }
+}
+
+/// Every unit of the experiment, in order.
+pub fn all(exp: &Experiment) -> Vec<Unit> {
+    let mut out: Vec<Unit> = (0..exp.runs.len())
+        .map(|index| Unit::Run { index })
+        .collect();
+    if let Some(mc) = &exp.monte_carlo {
+        out.extend((0..mc.samples).map(|index| Unit::Sample { index }));
+    }
+    if let Some(t) = &exp.tradeoff {
+        let n = sweeps::tradeoff_jobs(exp, t).len();
+        out.extend((0..n).map(|index| Unit::Tradeoff { index }));
+    }
+    out.extend(crate::ida::units(exp).into_iter().map(Unit::Ida));
+    out
+}
+
+/// The indices (into [`all`]) of shard `k` of `n` (1-based): every n-th unit from the k-th,
+/// so that each kind of work spreads over the shards.
+pub fn shard(total: usize, k: usize, n: usize) -> Vec<usize> {
+    (0..total).filter(|i| i % n == k - 1).collect()
+}
+
+/// The result of one unit.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    Run(RunResult),
+    Sample(Vec<SampleOutcome>),
+    Tradeoff(TradeoffPoint),
+    Ida(IdaOutcome),
+}
+
+/// What every unit needs, built once per process: the nominal model, the excitations'
+/// signals, the designs and their nominal closed loops.
+pub struct Prepared<'a> {
+    pub exp: &'a Experiment,
+    pub model: StructuralModel,
+    pub signals: Vec<Signals>,
+    pub designs: Vec<Designed>,
+    pub loops: Vec<RunLoop>,
+    tradeoff_jobs: Vec<Point>,
+}
+
+/// The excitations' signals.
+pub fn signals(exp: &Experiment) -> Result<Vec<Signals>, Error> {
+    exp.excitations
+        .iter()
+        .map(|e| excite::signals(exp, e))
+        .collect()
+}
+
+/// Designs every controller (in parallel) and builds its nominal closed loop.
+pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
+    let model = crate::model::nominal_model(exp)?;
+    let signals = signals(exp)?;
+    let shaping = Shaping::of(exp);
+    let pb = progress::bar(show, exp.controllers.len() as u64, "design");
+    let designs: Vec<Designed> = first_error(
+        (0..exp.controllers.len())
+            .into_par_iter()
+            .map(|c| {
+                let d = design::design(exp, &model, c, &shaping);
+                pb.inc(1);
+                d
+            })
+            .collect(),
+    )?;
+    pb.finish_and_clear();
+    let loops: Vec<RunLoop> = designs
+        .iter()
+        .map(|d| d.run_loop(exp, &model, &exp.controllers[d.index].device))
+        .collect::<Result<_, _>>()?;
+    let tradeoff_jobs = exp
+        .tradeoff
+        .as_ref()
+        .map_or_else(Vec::new, |t| sweeps::tradeoff_jobs(exp, t));
+    Ok(Prepared {
+        exp,
+        model,
+        signals,
+        designs,
+        loops,
+        tradeoff_jobs,
+    })
+}
+
+impl Prepared<'_> {
+    /// Runs one unit.
+    pub fn compute(&self, unit: &Unit) -> Result<Outcome, Error> {
+        let exp = self.exp;
+        let missing = |what: &str| Error::NotAvailable {
+            what: format!("unit {}: the experiment has no {what}", unit.id()),
+        };
+        Ok(match *unit {
+            Unit::Run { index } => {
+                let key = *exp.runs.get(index).ok_or_else(|| missing("such run"))?;
+                Outcome::Run(run::run(
+                    exp,
+                    &self.loops[key.controller],
+                    key,
+                    &self.signals[key.excitation],
+                )?)
+            }
+            Unit::Sample { index } => {
+                let mc = exp
+                    .monte_carlo
+                    .as_ref()
+                    .ok_or_else(|| missing("[monte_carlo]"))?;
+                Outcome::Sample(sweeps::monte_carlo_sample(
+                    exp,
+                    &self.designs,
+                    &self.signals,
+                    mc,
+                    index,
+                )?)
+            }
+            Unit::Tradeoff { index } => {
+                let t = exp.tradeoff.as_ref().ok_or_else(|| missing("[tradeoff]"))?;
+                let p = self
+                    .tradeoff_jobs
+                    .get(index)
+                    .ok_or_else(|| missing("such trade-off point"))?;
+                Outcome::Tradeoff(sweeps::tradeoff_point(
+                    exp,
+                    &self.model,
+                    &self.signals,
+                    t,
+                    p,
+                )?)
+            }
+            Unit::Ida(u) => Outcome::Ida(crate::ida::compute(exp, &self.designs, &self.loops, &u)?),
+        })
+    }
+
+    /// Runs `units` on rayon's threads, with a progress line; the results in the units'
+    /// order (or the error of the first unit that failed, in that order).
+    pub fn compute_all(&self, units: &[Unit], show: bool) -> Result<Vec<Outcome>, Error> {
+        let pb = progress::study(show, units.len() as u64, "units");
+        let out = first_error(
+            units
+                .par_iter()
+                .map(|u| {
+                    let r = self.compute(u);
+                    pb.inc();
+                    r
+                })
+                .collect(),
+        );
+        pb.finish();
+        out
+    }
+}

@@ -57,20 +57,31 @@ impl ShardSpec {
     /// `SLURM_ARRAY_TASK_MIN`, so `--array=0-7` and `--array=1-8` both work) of
     /// `SLURM_ARRAY_TASK_COUNT`; `None` outside an array job.
     pub fn from_slurm_env() -> Result<Option<Self>, String> {
-        let var = |k: &str| std::env::var(k).ok().filter(|v| !v.trim().is_empty());
-        let (Some(id), Some(count)) = (var("SLURM_ARRAY_TASK_ID"), var("SLURM_ARRAY_TASK_COUNT"))
-        else {
+        let var = |k: &str| std::env::var(k).ok();
+        Self::from_vars(
+            var("SLURM_ARRAY_TASK_ID").as_deref(),
+            var("SLURM_ARRAY_TASK_COUNT").as_deref(),
+            var("SLURM_ARRAY_TASK_MIN").as_deref(),
+        )
+    }
+
+    /// [`ShardSpec::from_slurm_env`] from the variables' values.
+    pub fn from_vars(
+        id: Option<&str>,
+        count: Option<&str>,
+        min: Option<&str>,
+    ) -> Result<Option<Self>, String> {
+        let (Some(id), Some(count)) = (given(id), given(count)) else {
             return Ok(None);
         };
         let num = |name: &str, v: &str| -> Result<usize, String> {
-            v.trim()
-                .parse()
+            v.parse()
                 .map_err(|_| format!("{name} = `{v}` is not a number"))
         };
-        let id = num("SLURM_ARRAY_TASK_ID", &id)?;
-        let n = num("SLURM_ARRAY_TASK_COUNT", &count)?;
-        let min = match var("SLURM_ARRAY_TASK_MIN") {
-            Some(m) => num("SLURM_ARRAY_TASK_MIN", &m)?,
+        let id = num("SLURM_ARRAY_TASK_ID", id)?;
+        let n = num("SLURM_ARRAY_TASK_COUNT", count)?;
+        let min = match given(min) {
+            Some(m) => num("SLURM_ARRAY_TASK_MIN", m)?,
             None => usize::from(id > 0),
         };
         let k = id.checked_sub(min).map(|d| d + 1).filter(|k| *k <= n);
@@ -86,6 +97,11 @@ impl ShardSpec {
     pub fn file_name(&self) -> String {
         format!("shard-{}-of-{}.json", self.k, self.n)
     }
+}
+
+/// A variable's value, trimmed, if it is set and not empty.
+fn given(v: Option<&str>) -> Option<&str> {
+    v.map(str::trim).filter(|v| !v.is_empty())
 }
 
 impl std::fmt::Display for ShardSpec {

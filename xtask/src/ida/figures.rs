@@ -141,13 +141,15 @@ fn ida_curves(path: &Path, labels: &Labels, r: &IdaResults, names: &[&str]) -> R
         }
         for (i, [p50, p16, p84]) in &fractiles {
             let c = color(*i);
+            let label = if one {
+                "median".to_owned()
+            } else {
+                names[*i].to_owned()
+            };
             chart
-                .draw_series(LineSeries::new(
-                    p50.points.iter().copied(),
-                    c.stroke_width(3),
-                ))
+                .draw_series(LineSeries::new(p50.points.iter().copied(), c.stroke_width(3)))
                 .map_err(draw_err(&fig))?
-                .label(&p50.label)
+                .label(label)
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
                 });
@@ -160,12 +162,10 @@ fn ida_curves(path: &Path, labels: &Labels, r: &IdaResults, names: &[&str]) -> R
                         c.stroke_width(2),
                     ))
                     .map_err(draw_err(&fig))?;
-                if k == 0 {
-                    series
-                        .label(format!("{} 16 / 84 %", names[*i]))
-                        .legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(1))
-                        });
+                if one && k == 0 {
+                    series.label("16 % and 84 %").legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(1))
+                    });
                 }
             }
         }

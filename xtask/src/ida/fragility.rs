@@ -111,9 +111,13 @@ fn separation(stripes: &[Stripe], unit: &str) -> Option<String> {
         Some(format!(
             "every analysis exceeds the limit from {bottom} {unit} on"
         ))
-    } else if highest_stay <= lowest_exceed {
+    } else if highest_stay < lowest_exceed {
         Some(format!(
-            "the stripes separate (no exceedance up to {highest_stay} {unit}, only exceedances from {lowest_exceed} {unit} on): the dispersion is not identifiable; add intensities between"
+            "the stripes separate (no exceedance up to {highest_stay} {unit}, every analysis exceeding from {lowest_exceed} {unit} on): the dispersion is not identifiable; add intensities between"
+        ))
+    } else if highest_stay == lowest_exceed {
+        Some(format!(
+            "the stripes separate (no exceedance below {highest_stay} {unit}, every analysis exceeding above it): the dispersion is not identifiable; add intensities around it"
         ))
     } else {
         None

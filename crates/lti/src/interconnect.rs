@@ -1,6 +1,7 @@
-//! Interconnections: series, parallel, feedback, the lower linear fractional transformation
-//! and input/output selection (the formulas of K. Zhou, J. C. Doyle, K. Glover, *Robust and
-//! Optimal Control*, 1996, sec. 3.6 and 10.1, written out for direct feedthrough terms).
+//! Interconnections: series, parallel, feedback, the lower and upper linear fractional
+//! transformations and input/output selection (the formulas of K. Zhou, J. C. Doyle, K. Glover,
+//! *Robust and Optimal Control*, 1996, sec. 3.6 and 10.1, written out for direct feedthrough
+//! terms).
 //!
 //! Algebraic loops are closed through `(I - D22 Dk)^-1` after the well-posedness test of
 //! [`crate::well_posed_loop`].
@@ -294,6 +295,36 @@ impl StateSpace {
             self.input_names[..nw].to_vec(),
             self.output_names[..nz].to_vec(),
         ))
+    }
+
+    /// Upper linear fractional transformation `F_u(P, Delta)` of `self` (inputs
+    /// `[w_delta; w]`, outputs `[z_delta; z]`, the first `nz_delta` outputs and the first
+    /// `nw_delta` inputs the uncertainty channel) with `delta: z_delta -> w_delta`, closed as
+    /// `w_delta = Delta z_delta`: `P22 + P21 Delta (I - P11 Delta)^-1 P12` (ZDG sec. 10.1). It is
+    /// [`StateSpace::lft_lower`] of the plant with the channel moved last, so well-posedness
+    /// is decided by the same test. The state is `[x_plant; x_delta]`; the names are the
+    /// plant's w inputs and z outputs.
+    pub fn lft_upper(
+        &self,
+        delta: &StateSpace,
+        nz_delta: usize,
+        nw_delta: usize,
+    ) -> Result<StateSpace, LtiError> {
+        let (m, p) = (self.ninputs(), self.noutputs());
+        if nz_delta > p || nw_delta > m {
+            return Err(dim_err(
+                "lft_upper: uncertainty channel (outputs x inputs) larger than the plant",
+                nz_delta,
+                nw_delta,
+                p,
+                m,
+            ));
+        }
+        let cols: Vec<usize> = (nw_delta..m).chain(0..nw_delta).collect();
+        let rows: Vec<usize> = (nz_delta..p).chain(0..nz_delta).collect();
+        self.select_inputs(&cols)?
+            .select_outputs(&rows)?
+            .lft_lower(delta, nz_delta, nw_delta)
     }
 
     /// Block-diagonal union (python-control's `append`): inputs `[u_self; u_other]`, outputs

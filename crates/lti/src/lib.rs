@@ -1,7 +1,7 @@
 //! plumb-lti: continuous-time state-space systems on faer.
 //!
 //! `StateSpace { a, b, c, d }` with named inputs and outputs, the partition of a generalised
-//! plant (w, u -> z, y), interconnections (series, parallel, feedback, lower LFT,
+//! plant (w, u -> z, y), interconnections (series, parallel, feedback, lower and upper LFT,
 //! selection), poles, the matrix exponential ([`expm`], Al-Mohy & Higham 2009), zero- and
 //! first-order-hold discretisation, the frequency response and the H2 and H-infinity norms
 //! (Bruinsma-Steinbuch 1990).

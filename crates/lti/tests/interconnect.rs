@@ -241,3 +241,35 @@ fn poles_and_stability() {
         .is_stable()
         .unwrap());
 }
+
+#[test]
+fn lft_upper_against_transfer_matrices() {
+    let mut r = rng(11);
+    // plant: w_delta (2), w (2) -> z_delta (2), z (3); Delta a dynamic 2x2 system
+    let p = random_stable(&mut r, 4, 4, 5, true);
+    let delta = random_stable(&mut r, 2, 2, 2, true);
+    let cl = p.lft_upper(&delta, 2, 2).unwrap();
+    assert_eq!((cl.nstates(), cl.ninputs(), cl.noutputs()), (6, 2, 3));
+    for w in FREQS {
+        let pg = g_ref(&p, w);
+        let dg = g_ref(&delta, w);
+        let p11 = pg.view((0, 0), (2, 2)).clone_owned();
+        let p12 = pg.view((0, 2), (2, 2)).clone_owned();
+        let p21 = pg.view((2, 0), (3, 2)).clone_owned();
+        let p22 = pg.view((2, 2), (3, 2)).clone_owned();
+        // F_u = P22 + P21 Delta (I - P11 Delta)^-1 P12
+        let inner = (CMat::identity(2, 2) - &p11 * &dg)
+            .lu()
+            .solve(&p12)
+            .unwrap();
+        let expect = p22 + p21 * dg * inner;
+        let e = cdiff(&g_at(&cl, w), &expect);
+        assert!(e < 1e-10, "w {w}: {e:e}");
+    }
+    assert_eq!(cl.input_names, p.input_names[2..].to_vec());
+    assert_eq!(cl.output_names, p.output_names[2..].to_vec());
+    assert!(matches!(
+        p.lft_upper(&delta, 6, 2),
+        Err(LtiError::Dimension { .. })
+    ));
+}

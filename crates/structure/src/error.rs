@@ -120,6 +120,17 @@ pub enum StructureError {
         index: usize,
         value: f64,
     },
+    /// An uncertainty radius is outside [0, 1) (index 1-based).
+    #[error("{what}[{index}] = {value} must be in [0, 1)")]
+    Radius {
+        what: &'static str,
+        index: usize,
+        value: f64,
+    },
+    /// A per-story parametrisation needs a shear building (diagonal M, K assembled from
+    /// story stiffnesses).
+    #[error("not a shear building: {what}")]
+    NotShearBuilding { what: &'static str },
     /// An error of the state-space layer.
     #[error(transparent)]
     Lti(#[from] LtiError),

@@ -8,6 +8,10 @@
 //!   [`StructuralModel`] x = [q; q'] driven by ground acceleration and control forces, its
 //!   [`StructuralModel::generalised_plant`] for H-infinity/H2 synthesis and its
 //!   [`StructuralModel::physical_outputs`];
+//! - [`ShearBuilding::uncertain_model`]: the building with real parametric uncertainty in
+//!   story stiffness and floor mass as a linear fractional transformation
+//!   ([`UncertainModel`], [`UncertainPlant`]: the generalised plant with an uncertainty
+//!   channel), and [`ShearBuilding::perturbed`], the same building built directly;
 //! - [`metrics`]: peaks, RMS, drift ratios, the drift-code check, reductions to a baseline;
 //! - [`presets`]: the seed paper's 5-story building.
 //!
@@ -43,6 +47,7 @@ mod modal;
 mod model;
 pub mod presets;
 mod sensors;
+mod uncertain;
 
 pub use actuators::Actuators;
 pub use building::{shear_stiffness, Damping, ShearBuilding};
@@ -50,3 +55,4 @@ pub use error::StructureError;
 pub use modal::ModalData;
 pub use model::{ModelNames, StructuralModel, GROUND_INPUT};
 pub use sensors::{Sensor, SensorKind};
+pub use uncertain::{ParametricUncertainty, UncertainModel, UncertainParameter, UncertainPlant};

@@ -1,0 +1,534 @@
+//! mu over frequency and the robust stability margin of a loop `M(s)` closed by a structured
+//! uncertainty (MATLAB's `mussv` on a frequency response and `robstab`).
+//!
+//! By the small-mu theorem (Doyle 1982; Zhou, Doyle & Glover, *Robust and Optimal Control*,
+//! 1996, Theorem 11.8 for complex, Fan, Tits & Doyle 1991 for mixed structures) the loop of a
+//! stable M with every structured, stable Delta with `||Delta||_inf < 1 / beta` is stable iff
+//! `sup_w mu(M(jw)) <= beta`; for real parameters (constant real Delta) the same holds with
+//! the mixed mu. So `1 / peak upper bound` is a guaranteed stability margin and a structured
+//! Delta making `I - M(jw) Delta` singular at some w gives the other side.
+//!
+//! # Frequency grid
+//! The automatic grid is logarithmic (`points_per_decade`) from a tenth of the slowest to ten
+//! times the fastest pole of M, plus w = 0 and seven points across the half-power band of
+//! every pole with damping below 0.7, `|p| (1 + zeta t)` for t in {0, +-0.25, +-0.75, +-1.5}
+//! (where a lightly damped peak is); the largest local peaks of the upper bound are then
+//! refined (`refine` rounds, six new points between the peak's neighbours each round). The
+//! margin is guaranteed on the grid; between grid points it rests on the refinement, as in
+//! every frequency-gridded mu tool.
+//!
+//! # Destabilising perturbation (real parameters)
+//! For an all-real structure the lower bound at a grid frequency is usually 0 (real mu is
+//! discontinuous in w; a real Delta makes `I - M(jw) Delta` singular only at the frequency
+//! where a pole crosses the axis). The margin's upper side is found in the state space
+//! instead: for directions q (the power iteration's real parts at the largest peaks of the
+//! upper bound, and their sign vertices), the smallest s with the loop `F_u(M, s diag(q))`
+//! not stable is found by a geometric scan and bisection on its spectral abscissa (to 1e-9
+//! relative). The smallest such s over the directions is the size of the destabilising
+//! perturbation, and the frequency of the pole on the axis there is reported.
+
+use faer::{c64, Mat, Par};
+use plumb_lti::StateSpace;
+
+use crate::blocks::BlockStructure;
+use crate::bounds::{mu_bounds_warm, Warm};
+use crate::cla::{self, ZERO};
+use crate::{MuOptions, RobustError};
+
+/// mu bounds over frequency.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MuAnalysis {
+    /// Frequencies (rad/s), ascending.
+    pub frequencies: Vec<f64>,
+    /// Upper bound at each frequency.
+    pub upper: Vec<f64>,
+    /// Lower bound at each frequency.
+    pub lower: Vec<f64>,
+    /// Complex upper bound at each frequency (the D-K iteration's quantity).
+    pub complex_upper: Vec<f64>,
+    /// The complex bound's D scalings at each frequency, one per block (the last block's 1).
+    pub scalings: Vec<Vec<f64>>,
+    /// Largest upper bound, and where.
+    pub peak_upper: f64,
+    pub peak_frequency: f64,
+    /// Largest lower bound, and where.
+    pub peak_lower: f64,
+    pub peak_lower_frequency: f64,
+    /// Largest complex upper bound.
+    pub peak_complex_upper: f64,
+    /// The structured Delta (m x p) of the largest lower bound: `det(I - M(j w) Delta) = 0` at
+    /// `peak_lower_frequency`, `sigma_max(Delta) = 1 / peak_lower`.
+    pub perturbation: Option<Mat<c64>>,
+    /// The power iteration's structured directions at each frequency (internal).
+    pub(crate) directions: Vec<Option<Mat<c64>>>,
+}
+
+impl MuAnalysis {
+    /// Number of frequencies analysed.
+    pub fn grid_size(&self) -> usize {
+        self.frequencies.len()
+    }
+}
+
+/// The frequency response of a real state-space system at many frequencies.
+pub(crate) struct FreqResp {
+    a: Mat<c64>,
+    b: Mat<c64>,
+    c: Mat<c64>,
+    d: Mat<c64>,
+    par: Par,
+}
+
+impl FreqResp {
+    pub(crate) fn new(sys: &StateSpace, par: Par) -> Self {
+        Self {
+            a: cla::complexify(sys.a.as_ref()),
+            b: cla::complexify(sys.b.as_ref()),
+            c: cla::complexify(sys.c.as_ref()),
+            d: cla::complexify(sys.d.as_ref()),
+            par,
+        }
+    }
+
+    pub(crate) fn at(&self, w: f64) -> Result<Mat<c64>, RobustError> {
+        let n = self.a.nrows();
+        if n == 0 {
+            return Ok(self.d.clone());
+        }
+        let jwa = Mat::from_fn(n, n, |i, j| {
+            let diag = if i == j { c64::new(0.0, w) } else { ZERO };
+            diag - self.a[(i, j)]
+        });
+        let x =
+            cla::solve(jwa.as_ref(), self.b.as_ref(), self.par).ok_or(RobustError::Numerical {
+                what: "frequency response",
+                detail: format!("j w I - A is singular at w = {w} rad/s (a pole on the axis)"),
+            })?;
+        Ok(&cla::mul(self.c.as_ref(), x.as_ref(), self.par) + &self.d)
+    }
+}
+
+pub(crate) fn check_system(sys: &StateSpace, s: &BlockStructure) -> Result<(), RobustError> {
+    if sys.noutputs() != s.nz() || sys.ninputs() != s.nw() {
+        return Err(RobustError::Dimension {
+            what: "system seen by the uncertainty (outputs x inputs)",
+            expected: format!("{}x{}", s.nz(), s.nw()),
+            found: format!("{}x{}", sys.noutputs(), sys.ninputs()),
+        });
+    }
+    let abscissa = sys.spectral_abscissa()?;
+    if !(abscissa < 0.0) {
+        return Err(RobustError::Unstable {
+            what: "the nominal loop M",
+            abscissa,
+        });
+    }
+    Ok(())
+}
+
+/// The automatic frequency grid of a system with poles `poles` (see the module docs).
+pub(crate) fn auto_grid(poles: &[c64], points_per_decade: usize) -> Vec<f64> {
+    let mags: Vec<f64> = poles
+        .iter()
+        .map(|p| p.norm())
+        .filter(|m| *m > 0.0)
+        .collect();
+    let (lo, hi) = if mags.is_empty() {
+        (0.1, 10.0)
+    } else {
+        let lo = mags.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = mags.iter().copied().fold(0.0, f64::max);
+        (0.1 * lo, 10.0 * hi)
+    };
+    let decades = (hi / lo).log10().max(1.0);
+    let npts = (decades * points_per_decade as f64).ceil() as usize + 1;
+    let mut w: Vec<f64> = (0..npts)
+        .map(|k| lo * (hi / lo).powf(k as f64 / (npts - 1) as f64))
+        .collect();
+    w.push(0.0);
+    for p in poles {
+        let wn = p.norm();
+        if wn == 0.0 {
+            continue;
+        }
+        let zeta = -p.re / wn;
+        if zeta < 0.7 {
+            for t in [-1.5, -0.75, -0.25, 0.0, 0.25, 0.75, 1.5] {
+                let v = wn * (1.0 + zeta * t);
+                if v > 0.0 {
+                    w.push(v);
+                }
+            }
+        }
+    }
+    sort_dedup(w)
+}
+
+fn sort_dedup(mut w: Vec<f64>) -> Vec<f64> {
+    w.sort_by(f64::total_cmp);
+    w.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs().max(1e-300));
+    w
+}
+
+struct Point {
+    w: f64,
+    upper: f64,
+    lower: f64,
+    complex_upper: f64,
+    d: Vec<f64>,
+    perturbation: Option<Mat<c64>>,
+    warm: Warm,
+}
+
+/// The points of a frequency sweep, to which frequencies can be added.
+struct Sweep<'a> {
+    fr: FreqResp,
+    structure: &'a BlockStructure,
+    opts: &'a MuOptions,
+    pts: Vec<Point>,
+}
+
+impl<'a> Sweep<'a> {
+    fn new(sys: &StateSpace, structure: &'a BlockStructure, opts: &'a MuOptions) -> Self {
+        let par = opts.parallelism.par(sys.nstates());
+        Self {
+            fr: FreqResp::new(sys, par),
+            structure,
+            opts,
+            pts: Vec::new(),
+        }
+    }
+
+    fn eval(&self, w: f64, warm: Option<&Warm>) -> Result<Point, RobustError> {
+        let m = self.fr.at(w)?;
+        let (b, warm) = mu_bounds_warm(m.as_ref(), self.structure, self.opts, warm)?;
+        Ok(Point {
+            w,
+            upper: b.upper,
+            lower: b.lower,
+            complex_upper: b.complex_upper,
+            d: b.complex_d,
+            perturbation: b.perturbation,
+            warm,
+        })
+    }
+
+    /// Evaluates the (sorted) frequencies in turn, each warm-started from the previous one.
+    fn sweep(&mut self, grid: &[f64]) -> Result<(), RobustError> {
+        for &w in grid {
+            let p = self.eval(w, self.pts.last().map(|p| &p.warm))?;
+            self.pts.push(p);
+        }
+        Ok(())
+    }
+
+    /// Adds frequencies, each warm-started from the nearest point already there.
+    fn add(&mut self, freqs: &[f64]) -> Result<(), RobustError> {
+        let mut new = Vec::with_capacity(freqs.len());
+        for &w in freqs {
+            let near = self
+                .pts
+                .iter()
+                .min_by(|a, b| (a.w - w).abs().total_cmp(&(b.w - w).abs()))
+                .map(|p| &p.warm);
+            new.push(self.eval(w, near)?);
+        }
+        self.pts.extend(new);
+        self.pts.sort_by(|a, b| a.w.total_cmp(&b.w));
+        self.pts
+            .dedup_by(|a, b| (a.w - b.w).abs() <= 1e-12 * b.w.max(1e-300));
+        Ok(())
+    }
+
+    /// `rounds` rounds of six new points between the neighbours of the largest local peaks.
+    fn refine(&mut self, rounds: usize, peaks: usize) -> Result<(), RobustError> {
+        for _ in 0..rounds {
+            let mut new = Vec::new();
+            for i in local_peaks(&self.pts, peaks) {
+                let left = if i > 0 {
+                    self.pts[i - 1].w
+                } else {
+                    self.pts[i].w
+                };
+                let right = self.pts.get(i + 1).map_or(self.pts[i].w, |p| p.w);
+                for k in 1..=6 {
+                    let t = k as f64 / 7.0;
+                    new.push(if left > 0.0 {
+                        left * (right / left).powf(t)
+                    } else {
+                        right * t
+                    });
+                }
+            }
+            self.add(&new)?;
+        }
+        Ok(())
+    }
+}
+
+/// mu bounds of the stable system `sys` (inputs `structure.nw()`, outputs `structure.nz()`:
+/// the loop seen by the uncertainty) over frequency; see the module documentation.
+pub fn mu_frequency(
+    sys: &StateSpace,
+    structure: &BlockStructure,
+    opts: &MuOptions,
+) -> Result<MuAnalysis, RobustError> {
+    Ok(summarise(&run_sweep(sys, structure, opts)?))
+}
+
+fn run_sweep<'a>(
+    sys: &StateSpace,
+    structure: &'a BlockStructure,
+    opts: &'a MuOptions,
+) -> Result<Sweep<'a>, RobustError> {
+    opts.validate()?;
+    check_system(sys, structure)?;
+    let mut sw = Sweep::new(sys, structure, opts);
+    match &opts.frequencies {
+        Some(f) => sw.sweep(&sort_dedup(f.clone()))?,
+        None => {
+            sw.sweep(&auto_grid(&sys.poles()?, opts.points_per_decade))?;
+            sw.refine(opts.refine, opts.refine_peaks)?;
+        }
+    }
+    Ok(sw)
+}
+
+/// Indices of the `k` largest local maxima of the upper bound.
+fn local_peaks(pts: &[Point], k: usize) -> Vec<usize> {
+    let n = pts.len();
+    let mut peaks: Vec<usize> = (0..n)
+        .filter(|&i| {
+            let u = pts[i].upper;
+            (i == 0 || u >= pts[i - 1].upper) && (i + 1 == n || u >= pts[i + 1].upper)
+        })
+        .collect();
+    peaks.sort_by(|&a, &b| pts[b].upper.total_cmp(&pts[a].upper));
+    peaks.truncate(k);
+    peaks
+}
+
+fn summarise(sw: &Sweep<'_>) -> MuAnalysis {
+    let pts = &sw.pts;
+    let argmax = |v: &dyn Fn(&Point) -> f64| -> usize {
+        (0..pts.len())
+            .max_by(|&a, &b| v(&pts[a]).total_cmp(&v(&pts[b])))
+            .unwrap_or(0)
+    };
+    let iu = argmax(&|p| p.upper);
+    let il = argmax(&|p| p.lower);
+    let ic = argmax(&|p| p.complex_upper);
+    MuAnalysis {
+        frequencies: pts.iter().map(|p| p.w).collect(),
+        upper: pts.iter().map(|p| p.upper).collect(),
+        lower: pts.iter().map(|p| p.lower).collect(),
+        complex_upper: pts.iter().map(|p| p.complex_upper).collect(),
+        scalings: pts.iter().map(|p| p.d.clone()).collect(),
+        peak_upper: pts[iu].upper,
+        peak_frequency: pts[iu].w,
+        peak_lower: pts[il].lower,
+        peak_lower_frequency: pts[il].w,
+        peak_complex_upper: pts[ic].complex_upper,
+        perturbation: pts[il].perturbation.clone(),
+        directions: pts.iter().map(|p| p.warm.direction.clone()).collect(),
+    }
+}
+
+/// A perturbation that destabilises the loop.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Destabilising {
+    /// The structured Delta (m x p). For an all-real structure it is real and diagonal:
+    /// the parameter values are [`Destabilising::parameters`].
+    pub delta: Mat<c64>,
+    /// Its size, `max_i sigma_max(Delta_i)`.
+    pub size: f64,
+    /// The frequency (rad/s) of the loop's pole on the imaginary axis (or where
+    /// `I - M(jw) Delta` is singular).
+    pub frequency: f64,
+}
+
+impl Destabilising {
+    /// The real parts of the diagonal of Delta: for an all-real structure, the parameter
+    /// values (relative to the uncertainty radii) that make the loop marginally stable.
+    pub fn parameters(&self) -> Vec<f64> {
+        (0..self.delta.nrows().min(self.delta.ncols()))
+            .map(|i| self.delta[(i, i)].re)
+            .collect()
+    }
+}
+
+/// Robust stability of a loop (MATLAB's `robstab`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustStability {
+    /// The mu analysis over frequency.
+    pub analysis: MuAnalysis,
+    /// Guaranteed margin `1 / peak upper bound`: every structured Delta smaller than this
+    /// keeps the loop stable (infinite when mu is 0 everywhere).
+    pub margin_lower: f64,
+    /// Size of the smallest destabilising perturbation found (infinite when none was).
+    pub margin_upper: f64,
+    /// Frequency (rad/s) of the upper bound's peak.
+    pub critical_frequency: f64,
+    /// The destabilising perturbation of size `margin_upper`.
+    pub destabilising: Option<Destabilising>,
+}
+
+impl RobustStability {
+    /// Upper bound of the peak mu (`1 / margin_lower`).
+    pub fn mu_peak(&self) -> f64 {
+        self.analysis.peak_upper
+    }
+}
+
+/// Robust stability of the stable loop `sys` (the system seen by the uncertainty) for the
+/// block structure; see the module documentation.
+pub fn robstab(
+    sys: &StateSpace,
+    structure: &BlockStructure,
+    opts: &MuOptions,
+) -> Result<RobustStability, RobustError> {
+    let mut sw = run_sweep(sys, structure, opts)?;
+    let mut analysis = summarise(&sw);
+    let mut destabilising = analysis.perturbation.as_ref().map(|d| Destabilising {
+        delta: d.clone(),
+        size: 1.0 / analysis.peak_lower,
+        frequency: analysis.peak_lower_frequency,
+    });
+    if structure.all_real() {
+        // The search starts around the guaranteed margin (capped where mu is ~0 everywhere).
+        let margin = (1.0 / analysis.peak_upper.max(1e-300)).min(1e6);
+        if let Some(found) = real_destabilising(sys, structure, &analysis, margin) {
+            // A destabilising size below the guaranteed margin means the grid missed the
+            // crossing: analyse around its frequency (mu there is at least 1 / size).
+            if found.size < margin * (1.0 - 1e-6) && opts.frequencies.is_none() {
+                let w = found.frequency;
+                let near: Vec<f64> = [0.0, 0.98, 0.99, 0.995, 1.0, 1.005, 1.01, 1.02]
+                    .iter()
+                    .map(|t| if *t == 0.0 { 0.0 } else { w * t })
+                    .filter(|v| w > 0.0 || *v == 0.0)
+                    .collect();
+                sw.add(&near)?;
+                sw.refine(opts.refine, opts.refine_peaks)?;
+                analysis = summarise(&sw);
+            }
+            if destabilising.as_ref().is_none_or(|d| found.size < d.size) {
+                destabilising = Some(found);
+            }
+        }
+    }
+    let margin_lower = if analysis.peak_upper > 0.0 {
+        1.0 / analysis.peak_upper
+    } else {
+        f64::INFINITY
+    };
+    let margin_upper = destabilising.as_ref().map_or(f64::INFINITY, |d| d.size);
+    Ok(RobustStability {
+        critical_frequency: analysis.peak_frequency,
+        analysis,
+        margin_lower,
+        margin_upper,
+        destabilising,
+    })
+}
+
+/// Spectral abscissa of the loop `F_u(M, diag(delta))` (+infinity when `I - D diag(delta)`
+/// is singular, an ill-posed loop) and the frequency of its rightmost pole.
+fn abscissa(sys: &StateSpace, delta: &[f64]) -> (f64, f64) {
+    let n = delta.len();
+    let rightmost = StateSpace::gain(Mat::from_fn(
+        n,
+        n,
+        |i, j| if i == j { delta[i] } else { 0.0 },
+    ))
+    .and_then(|gain| sys.lft_upper(&gain, n, n))
+    .and_then(|cl| cl.poles())
+    .ok()
+    .and_then(|p| p.into_iter().max_by(|a, b| a.re.total_cmp(&b.re)));
+    match rightmost {
+        Some(p) => (p.re, p.im.abs()),
+        None => (f64::INFINITY, 0.0),
+    }
+}
+
+/// The smallest s in (0, s_max] with the loop at `s q` not stable (bisected to 1e-9
+/// relative), with the frequency of the rightmost pole there.
+fn critical_scale(sys: &StateSpace, q: &[f64], s_start: f64, s_max: f64) -> Option<(f64, f64)> {
+    let at = |s: f64| -> (f64, f64) {
+        let d: Vec<f64> = q.iter().map(|v| v * s).collect();
+        abscissa(sys, &d)
+    };
+    let mut lo = 0.0;
+    let mut s = s_start.min(s_max);
+    let mut hi = None;
+    while s <= s_max * (1.0 + 1e-12) {
+        if at(s).0 >= 0.0 {
+            hi = Some(s);
+            break;
+        }
+        lo = s;
+        s *= 1.15;
+    }
+    let mut hi = hi?;
+    while hi - lo > 1e-9 * hi {
+        let mid = 0.5 * (lo + hi);
+        if at(mid).0 >= 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Some((hi, at(hi).1))
+}
+
+fn real_destabilising(
+    sys: &StateSpace,
+    s: &BlockStructure,
+    analysis: &MuAnalysis,
+    margin_lower: f64,
+) -> Option<Destabilising> {
+    let nb = s.len();
+    // Candidate directions from the largest peaks of the upper bound.
+    let mut order: Vec<usize> = (0..analysis.frequencies.len()).collect();
+    order.sort_by(|&a, &b| analysis.upper[b].total_cmp(&analysis.upper[a]));
+    let mut cands: Vec<Vec<f64>> = Vec::new();
+    for &i in order.iter().take(6) {
+        if let Some(q) = &analysis.directions[i] {
+            let v: Vec<f64> = (0..nb)
+                .map(|k| q[(s.w_range(k).start, s.z_range(k).start)].re)
+                .collect();
+            let top = v.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+            if top > 0.0 {
+                let v: Vec<f64> = v.iter().map(|x| x / top).collect();
+                let vertex: Vec<f64> = v
+                    .iter()
+                    .map(|x| if *x < 0.0 { -1.0 } else { 1.0 })
+                    .collect();
+                let opposite: Vec<f64> = vertex.iter().map(|x| -x).collect();
+                cands.push(v);
+                cands.push(vertex);
+                cands.push(opposite);
+            }
+        }
+    }
+    cands.dedup();
+    let mut best: Option<(f64, f64, Vec<f64>)> = None;
+    for q in &cands {
+        let s_max = best.as_ref().map_or(50.0 * margin_lower, |b| b.0);
+        if let Some((sc, w)) = critical_scale(sys, q, 0.5 * margin_lower, s_max) {
+            if best.as_ref().is_none_or(|b| sc < b.0) {
+                best = Some((sc, w, q.clone()));
+            }
+        }
+    }
+    best.map(|(sc, w, q)| {
+        let mut delta = Mat::<c64>::zeros(s.nw(), s.nz());
+        for k in 0..nb {
+            delta[(s.w_range(k).start, s.z_range(k).start)] = c64::new(q[k] * sc, 0.0);
+        }
+        Destabilising {
+            delta,
+            size: sc,
+            frequency: w,
+        }
+    })
+}

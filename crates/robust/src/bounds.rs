@@ -1,0 +1,694 @@
+//! Bounds on the structured singular value of one complex matrix.
+//!
+//! For `M` (p x m) and a [`BlockStructure`],
+//! `mu(M) = 1 / min { sigma_max(Delta) : Delta structured, det(I - M Delta) = 0 }`
+//! (0 when no structured Delta makes `I - M Delta` singular; Doyle 1982; Packard & Doyle,
+//! "The complex structured singular value", Automatica 29, 1993).
+//!
+//! # Upper bound
+//! With `D = diag(d_i I)` (one positive scalar per block, commuting with Delta) and, for the
+//! real scalar blocks, real `g_i` collected in `G` (m x p, `g_i` where block i's row and column
+//! meet), Fan, Tits & Doyle ("Robustness in the presence of mixed parametric uncertainty and
+//! unmodeled dynamics", IEEE TAC 36, 1991, Theorem 4.1; Young, Newlin & Doyle, "Computing
+//! bounds for the mixed mu problem", Int. J. Robust Nonlinear Control 5, 1995, eq. 11) give
+//!
+//! ```text
+//!   mu(M) <= sqrt(max(0, lambda_max(H))),   H = N' N + j (G N - N' G'),   N = D M D^-1
+//! ```
+//!
+//! for every such (D, G) (G written in the scaled coordinates). With G = 0 this is the
+//! complex bound `sigma_max(D M D^-1)`, convex in log d (Sezginer & Overton 1990). The bound
+//! starts from Osborne's balancing of the block norms (Osborne 1960; the Frobenius-norm
+//! minimiser of D M D^-1), then minimises `lambda_max(H)` by BFGS over (log d, g) (Lewis &
+//! Overton 2013; [`crate::optim`]), first with G = 0 (the complex bound, whose D the D-K
+//! iteration fits), then with G free. Every (D, G) the search visits is a valid bound; the
+//! reported one is evaluated afresh at the final point.
+//!
+//! # Lower bound
+//! The power iteration of Packard, Fan & Doyle ("A power method for the structured singular
+//! value", CDC 1988) for complex blocks, with the real-block update of Young & Doyle ("A lower
+//! bound for the mixed mu problem", IEEE TAC 42, 1997), on the D-scaled matrix (mu and the
+//! iteration's perturbation are invariant under D). Its perturbation direction Q is then made
+//! exact: `mu(M) >= max |lambda|` over the real eigenvalues of `Q M` when every block is
+//! real, `rho(Q M)` when none is, and in the mixed case the complex blocks are scaled to make
+//! `I - M Delta` singular with the real part held (the construction of Young & Doyle, sec. 4).
+//! The returned Delta satisfies `det(I - M Delta) = 0` to rounding and `sigma_max(Delta) =
+//! 1 / lower`.
+
+use faer::{c64, Mat, MatRef, Par};
+
+use crate::blocks::{Block, BlockStructure};
+use crate::cla::{self, ZERO};
+use crate::optim::{minimise, Stop};
+use crate::{MuOptions, RobustError};
+
+/// The scalings of an upper bound: `d` one per block (D = diag(d_i I), the last block's
+/// d = 1), `g` one per real block (in block order), in the scaled coordinates of the module
+/// docs.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Scaling {
+    pub d: Vec<f64>,
+    pub g: Vec<f64>,
+}
+
+/// Bounds on mu of one matrix.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MuBounds {
+    /// Upper bound (D-G bound when the structure has real blocks and `real_bound`).
+    pub upper: f64,
+    /// Lower bound (0 when no destabilising direction was found).
+    pub lower: f64,
+    /// The complex upper bound `min_D sigma_max(D M D^-1)` reached (>= `upper`).
+    pub complex_upper: f64,
+    /// D (and G) of `upper`.
+    pub scaling: Scaling,
+    /// D of `complex_upper` (what D-K iteration fits).
+    pub complex_d: Vec<f64>,
+    /// A structured Delta (m x p) with `det(I - M Delta) = 0` and `sigma_max(Delta) =
+    /// 1 / lower`; None when `lower` is 0.
+    pub perturbation: Option<Mat<c64>>,
+}
+
+/// A warm start for [`mu_bounds_warm`]: the log-scalings of a neighbouring problem.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub(crate) struct Warm {
+    pub x_complex: Vec<f64>,
+    pub x_mixed: Vec<f64>,
+    pub g: Vec<f64>,
+    /// The power iteration's structured direction Q (m x p, block norms <= 1).
+    pub direction: Option<Mat<c64>>,
+}
+
+/// Bounds on the structured singular value of `m` (p x m, p = `structure.nz()`,
+/// m = `structure.nw()`); see the module documentation.
+pub fn mu_bounds(
+    m: MatRef<'_, c64>,
+    structure: &BlockStructure,
+    opts: &MuOptions,
+) -> Result<MuBounds, RobustError> {
+    opts.validate()?;
+    check_matrix(m, structure)?;
+    Ok(mu_bounds_warm(m, structure, opts, None)?.0)
+}
+
+pub(crate) fn check_matrix(m: MatRef<'_, c64>, s: &BlockStructure) -> Result<(), RobustError> {
+    if m.nrows() != s.nz() || m.ncols() != s.nw() {
+        return Err(RobustError::Dimension {
+            what: "matrix for the block structure",
+            expected: format!("{}x{}", s.nz(), s.nw()),
+            found: format!("{}x{}", m.nrows(), m.ncols()),
+        });
+    }
+    if !cla::all_finite(m) {
+        return Err(RobustError::NonFinite { what: "matrix M" });
+    }
+    Ok(())
+}
+
+struct Problem<'a> {
+    m: MatRef<'a, c64>,
+    s: &'a BlockStructure,
+    /// Indices of the real blocks.
+    real: Vec<usize>,
+    par: Par,
+}
+
+impl Problem<'_> {
+    fn nb(&self) -> usize {
+        self.s.len()
+    }
+
+    /// D M D^-1 for log-scalings x (one per block).
+    fn scaled(&self, x: &[f64]) -> Mat<c64> {
+        let (p, m) = self.m.shape();
+        let mut rs = vec![1.0; p];
+        let mut cs = vec![1.0; m];
+        for b in 0..self.nb() {
+            let e = x[b].exp();
+            self.s.z_range(b).for_each(|r| rs[r] = e);
+            self.s.w_range(b).for_each(|c| cs[c] = 1.0 / e);
+        }
+        Mat::from_fn(p, m, |i, j| self.m[(i, j)] * (rs[i] * cs[j]))
+    }
+
+    /// lambda_max(H) at (x, g) and, with `grad`, its gradient in x (all blocks) and g.
+    fn eval(&self, x: &[f64], g: &[f64], grad: bool) -> Option<(f64, Vec<f64>, Vec<f64>)> {
+        let n = self.scaled(x);
+        let m = n.ncols();
+        let mut h = cla::mul(n.adjoint(), n.as_ref(), self.par);
+        for (k, &b) in self.real.iter().enumerate() {
+            if g[k] == 0.0 {
+                continue;
+            }
+            let (r, c) = (self.s.z_range(b).start, self.s.w_range(b).start);
+            // j (X - X'), X = G N: row c of X is g_k times row r of N.
+            for col in 0..m {
+                let xv = n[(r, col)] * g[k];
+                let jx = c64::new(-xv.im, xv.re);
+                h[(c, col)] += jx;
+                h[(col, c)] += jx.conj();
+            }
+        }
+        let (lam, v) = cla::herm_max(h.as_ref(), self.par)?;
+        if !grad {
+            return Some((lam, Vec::new(), Vec::new()));
+        }
+        let vv: Vec<c64> = (0..m).map(|i| v[i]).collect();
+        let p = n.nrows();
+        let u: Vec<c64> = (0..p)
+            .map(|i| (0..m).map(|j| n[(i, j)] * vv[j]).sum())
+            .collect();
+        let mut sv = u.clone();
+        for (k, &b) in self.real.iter().enumerate() {
+            let (r, c) = (self.s.z_range(b).start, self.s.w_range(b).start);
+            let t = vv[c] * g[k];
+            sv[r] -= c64::new(-t.im, t.re);
+        }
+        let ws: Vec<c64> = (0..m)
+            .map(|j| (0..p).map(|i| n[(i, j)].conj() * sv[i]).sum())
+            .collect();
+        let gx = (0..self.nb())
+            .map(|b| {
+                let zpart: f64 = self.s.z_range(b).map(|r| (sv[r].conj() * u[r]).re).sum();
+                let wpart: f64 = self.s.w_range(b).map(|c| (ws[c].conj() * vv[c]).re).sum();
+                2.0 * (zpart - wpart)
+            })
+            .collect();
+        let gg = self
+            .real
+            .iter()
+            .map(|&b| {
+                let (r, c) = (self.s.z_range(b).start, self.s.w_range(b).start);
+                -2.0 * (vv[c].conj() * u[r]).im
+            })
+            .collect();
+        Some((lam, gx, gg))
+    }
+
+    /// Osborne balancing of the block norms: log-scalings, the last one 0.
+    fn osborne(&self) -> Vec<f64> {
+        let nb = self.nb();
+        let a = Mat::from_fn(nb, nb, |i, j| {
+            let (zr, wr) = (self.s.z_range(i), self.s.w_range(j));
+            let mut s = 0.0;
+            for r in zr.clone() {
+                for c in wr.clone() {
+                    s += self.m[(r, c)].norm_sqr();
+                }
+            }
+            s
+        });
+        let mut d2 = vec![1.0f64; nb];
+        for _ in 0..20 {
+            let mut change = 0.0f64;
+            for i in 0..nb {
+                let row: f64 = (0..nb).filter(|&j| j != i).map(|j| a[(i, j)] / d2[j]).sum();
+                let col: f64 = (0..nb).filter(|&j| j != i).map(|j| a[(j, i)] * d2[j]).sum();
+                if row > 0.0 && col > 0.0 {
+                    let new = (col / row).sqrt().clamp(1e-16, 1e16);
+                    change = change.max((new / d2[i]).ln().abs());
+                    d2[i] = new;
+                }
+            }
+            if change < 1e-3 {
+                break;
+            }
+        }
+        let last = d2[nb - 1].ln();
+        d2.iter().map(|v| 0.5 * (v.ln() - last)).collect()
+    }
+}
+
+/// Bounds with an optional warm start; also returns the warm start for a neighbour.
+pub(crate) fn mu_bounds_warm(
+    m: MatRef<'_, c64>,
+    s: &BlockStructure,
+    opts: &MuOptions,
+    warm: Option<&Warm>,
+) -> Result<(MuBounds, Warm), RobustError> {
+    let par = opts.parallelism.par(m.nrows().max(m.ncols()));
+    let pr = Problem {
+        m,
+        s,
+        real: s.real_blocks(),
+        par,
+    };
+    let nb = s.len();
+    let nr = pr.real.len();
+    let fail = |what: &'static str| RobustError::Numerical {
+        what,
+        detail: "eigenvalue decomposition failed".into(),
+    };
+    let zeros_g = vec![0.0; nr];
+    let value = |x: &[f64], g: &[f64]| pr.eval(x, g, false).map(|v| v.0);
+
+    // Complex bound: Osborne start (or the warm start when better), BFGS over log d.
+    // Start from the best of D = I, Osborne's D and the warm start.
+    let mut x0 = vec![0.0; nb];
+    let mut f0 = value(&x0, &zeros_g).ok_or_else(|| fail("mu upper bound"))?;
+    let candidates = [Some(pr.osborne()), warm.map(|w| w.x_complex.clone())];
+    for x in candidates.into_iter().flatten().filter(|x| x.len() == nb) {
+        if let Some(f) = value(&x, &zeros_g).filter(|&f| f < f0) {
+            (x0, f0) = (x, f);
+        }
+    }
+    let stop = Stop {
+        max_iter: opts.max_iter,
+        rel_tol: opts.rel_tol,
+        below: f64::NEG_INFINITY,
+    };
+    let free = nb - 1; // the last block's d stays 1
+    let xc = if free == 0 {
+        x0.clone()
+    } else {
+        let res = minimise(x0[..free].to_vec(), &stop, |y| {
+            let mut x = y.to_vec();
+            x.push(0.0);
+            pr.eval(&x, &zeros_g, true)
+                .map(|(f, gx, _)| (f, gx[..free].to_vec()))
+        })
+        .ok_or_else(|| fail("mu upper bound"))?;
+        let mut x = res.x;
+        x.push(0.0);
+        x
+    };
+    let fc = value(&xc, &zeros_g).ok_or_else(|| fail("mu upper bound"))?;
+    let complex_upper = fc.max(0.0).sqrt();
+
+    // Lower bound by power iteration on the D-scaled matrix.
+    let nmat = pr.scaled(&xc);
+    let (lower, perturbation, direction) = lower_bound(m, nmat.as_ref(), s, opts.power_iter, par);
+
+    // Mixed bound: BFGS over (log d, g) from the complex optimum (or the warm start).
+    let (mut xm, mut gm, mut fm) = (xc.clone(), zeros_g.clone(), fc);
+    if nr > 0 && opts.real_bound && fc > 0.0 {
+        let (mut xs, mut gs) = (xc.clone(), zeros_g.clone());
+        if let Some(w) = warm.filter(|w| w.x_mixed.len() == nb && w.g.len() == nr) {
+            if value(&w.x_mixed, &w.g).is_some_and(|f| f < fc) {
+                xs = w.x_mixed.clone();
+                gs = w.g.clone();
+            }
+        }
+        let mut y0 = xs[..free].to_vec();
+        y0.extend_from_slice(&gs);
+        let below = if lower > 0.0 {
+            (lower * lower) * (1.0 + opts.rel_tol)
+        } else {
+            0.0
+        };
+        let stop_m = Stop { below, ..stop };
+        let res = minimise(y0, &stop_m, |y| {
+            let mut x = y[..free].to_vec();
+            x.push(0.0);
+            pr.eval(&x, &y[free..], true).map(|(f, gx, gg)| {
+                let mut grad = gx[..free].to_vec();
+                grad.extend(gg);
+                (f, grad)
+            })
+        })
+        .ok_or_else(|| fail("mu upper bound (D-G)"))?;
+        let mut x = res.x[..free].to_vec();
+        x.push(0.0);
+        let g = res.x[free..].to_vec();
+        if let Some(f) = value(&x, &g) {
+            if f < fm {
+                (xm, gm, fm) = (x, g, f);
+            }
+        }
+    }
+    let upper = fm.max(0.0).sqrt();
+    // The lower bound is exact; an upper bound below it is rounding in a converged search.
+    let upper = upper.max(lower);
+    let bounds = MuBounds {
+        upper,
+        lower,
+        complex_upper: complex_upper.max(upper),
+        scaling: Scaling {
+            d: xm.iter().map(|v| v.exp()).collect(),
+            g: gm.clone(),
+        },
+        complex_d: xc.iter().map(|v| v.exp()).collect(),
+        perturbation,
+    };
+    let warm = Warm {
+        x_complex: xc,
+        x_mixed: xm,
+        g: gm,
+        direction,
+    };
+    Ok((bounds, warm))
+}
+
+/// A deterministic small complex perturbation (to leave invariant directions).
+fn wiggle(i: usize) -> c64 {
+    let t = i as f64;
+    c64::new((1.3 * t + 0.7).sin(), (2.1 * t + 0.3).cos()) * 0.01
+}
+
+fn unit(v: &mut [c64]) -> f64 {
+    let nv = cla::norm2(v);
+    if nv > 0.0 {
+        v.iter_mut().for_each(|z| *z /= nv);
+    }
+    nv
+}
+
+/// The power iteration on `n` (the scaled matrix); returns the structured direction Q
+/// (m x p, each block of norm <= 1) and the iteration's estimate of mu.
+fn power_iteration(
+    n: MatRef<'_, c64>,
+    s: &BlockStructure,
+    b0: &[c64],
+    w0: &[c64],
+    iters: usize,
+    par: Par,
+) -> (Mat<c64>, f64) {
+    let (p, m) = n.shape();
+    let nb = s.len();
+    let step = (p.max(m) as f64) / 4.0;
+    let mut b = b0.to_vec();
+    let mut w = w0.to_vec();
+    let mut a = vec![ZERO; p];
+    let mut z = vec![ZERO; p];
+    let mut qb = vec![1.0f64; nb];
+    let mut qz = vec![1.0f64; nb];
+    let mut beta = 0.0f64;
+    let tiny = 1e-300;
+    let matvec = |mat: MatRef<'_, c64>, x: &[c64], adjoint: bool| -> Vec<c64> {
+        let xm = Mat::from_fn(x.len(), 1, |i, _| x[i]);
+        let y = if adjoint {
+            cla::mul(mat.adjoint(), xm.as_ref(), par)
+        } else {
+            cla::mul(mat, xm.as_ref(), par)
+        };
+        (0..y.nrows()).map(|i| y[(i, 0)]).collect()
+    };
+    for it in 0..iters {
+        a = matvec(n, &b, false);
+        let beta1 = unit(&mut a);
+        if !(beta1 > 1e-300) {
+            break;
+        }
+        if it == 0 {
+            for (k, blk) in s.blocks().iter().enumerate() {
+                if blk.is_real() {
+                    let (r, c) = (s.z_range(k).start, s.w_range(k).start);
+                    let v = (b[c].conj() * a[r]).re;
+                    qb[k] = if v < 0.0 { -1.0 } else { 1.0 };
+                }
+            }
+        }
+        for (k, blk) in s.blocks().iter().enumerate() {
+            let (zr, wr) = (s.z_range(k), s.w_range(k));
+            match blk {
+                Block::Real => {
+                    let (r, c) = (zr.start, wr.start);
+                    let ratio = b[c].norm() / a[r].norm().max(tiny);
+                    let q = qb[k].signum() * ratio + step * (w[c].conj() * a[r]).re;
+                    qz[k] = q / q.abs().max(1.0);
+                    z[r] = w[c] * qz[k];
+                }
+                Block::Complex => {
+                    let (r, c) = (zr.start, wr.start);
+                    let phi = w[c].conj() * a[r];
+                    z[r] = if phi.norm() > tiny {
+                        w[c] * (phi / phi.norm())
+                    } else {
+                        ZERO
+                    };
+                }
+                Block::Full { .. } => {
+                    let na = cla::norm2(&a[zr.clone()]);
+                    let nw = cla::norm2(&w[wr.clone()]);
+                    let f = if na > tiny { nw / na } else { 0.0 };
+                    for r in zr {
+                        z[r] = a[r] * f;
+                    }
+                }
+            }
+        }
+        let mut wn = matvec(n, &z, true);
+        let beta2 = unit(&mut wn);
+        if !(beta2 > 1e-300) {
+            break;
+        }
+        w = wn;
+        let mut bn = vec![ZERO; m];
+        for (k, blk) in s.blocks().iter().enumerate() {
+            let (zr, wr) = (s.z_range(k), s.w_range(k));
+            match blk {
+                Block::Real => {
+                    let (r, c) = (zr.start, wr.start);
+                    let ratio = b[c].norm() / a[r].norm().max(tiny);
+                    let q = qz[k].signum() * ratio + step * (w[c].conj() * a[r]).re;
+                    qb[k] = q / q.abs().max(1.0);
+                    bn[c] = a[r] * qb[k];
+                }
+                Block::Complex => {
+                    let (r, c) = (zr.start, wr.start);
+                    let psi = a[r].conj() * w[c];
+                    bn[c] = if psi.norm() > tiny {
+                        a[r] * (psi / psi.norm())
+                    } else {
+                        ZERO
+                    };
+                }
+                Block::Full { .. } => {
+                    let na = cla::norm2(&a[zr.clone()]);
+                    let nw = cla::norm2(&w[wr.clone()]);
+                    let f = if nw > tiny { na / nw } else { 0.0 };
+                    for c in wr {
+                        bn[c] = w[c] * f;
+                    }
+                }
+            }
+        }
+        let new_beta = beta1.max(beta2);
+        let change = bn
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| (x - y).norm())
+            .fold(0.0f64, f64::max);
+        b = bn;
+        let done = (new_beta - beta).abs() <= 1e-12 * new_beta && change <= 1e-10;
+        beta = new_beta;
+        if done {
+            break;
+        }
+    }
+    // Q: real blocks q_b, complex blocks the unit dyads b_k a_k' / (|b_k| |a_k|).
+    let mut q = Mat::<c64>::zeros(m, p);
+    for (k, blk) in s.blocks().iter().enumerate() {
+        let (zr, wr) = (s.z_range(k), s.w_range(k));
+        if blk.is_real() {
+            q[(wr.start, zr.start)] = c64::new(qb[k], 0.0);
+            continue;
+        }
+        let na = cla::norm2(&a[zr.clone()]);
+        let nbk = cla::norm2(&b[wr.clone()]);
+        if na > tiny && nbk > tiny {
+            for c in wr.clone() {
+                for r in zr.clone() {
+                    q[(c, r)] = b[c] * a[r].conj() / (na * nbk);
+                }
+            }
+        }
+    }
+    (q, beta)
+}
+
+/// Largest `|lambda|` over the eigenvalues of `qm` that are real (to 1e-9 relative).
+fn largest_real_eigenvalue(qm: MatRef<'_, c64>, par: Par) -> Option<f64> {
+    let ev = cla::eigvals(qm, par)?;
+    ev.iter()
+        .filter(|l| l.norm() > 0.0 && l.im.abs() <= 1e-9 * l.norm())
+        .map(|l| l.re)
+        .max_by(|a, b| a.abs().total_cmp(&b.abs()))
+}
+
+/// The exact lower bound of a direction Q (see the module docs): (lower, Delta).
+fn lower_from_direction(
+    m: MatRef<'_, c64>,
+    s: &BlockStructure,
+    q: &Mat<c64>,
+    beta: f64,
+    par: Par,
+) -> (f64, Option<Mat<c64>>) {
+    let real = s.real_blocks();
+    let nr = real.len();
+    if nr == 0 || nr == s.len() {
+        let qm = cla::mul(q.as_ref(), m, par);
+        let lam = if nr == 0 {
+            cla::eigvals(qm.as_ref(), par)
+                .and_then(|ev| ev.into_iter().max_by(|a, b| a.norm().total_cmp(&b.norm())))
+        } else {
+            largest_real_eigenvalue(qm.as_ref(), par).map(|l| c64::new(l, 0.0))
+        };
+        return match lam {
+            Some(l) if l.norm() > 0.0 => {
+                let delta = Mat::from_fn(q.nrows(), q.ncols(), |i, j| q[(i, j)] / l);
+                let size = sigma_of_structured(&delta, s);
+                if size > 0.0 {
+                    (1.0 / size, Some(delta))
+                } else {
+                    (0.0, None)
+                }
+            }
+            _ => (0.0, None),
+        };
+    }
+    if !(beta > 0.0) {
+        return (0.0, None);
+    }
+    // Mixed: hold the real part at Q_r / beta, close it, scale the complex blocks.
+    let rz: Vec<usize> = real.iter().map(|&b| s.z_range(b).start).collect();
+    let rw: Vec<usize> = real.iter().map(|&b| s.w_range(b).start).collect();
+    let cz: Vec<usize> = (0..s.nz()).filter(|r| !rz.contains(r)).collect();
+    let cw: Vec<usize> = (0..s.nw()).filter(|c| !rw.contains(c)).collect();
+    let sub = |rows: &[usize], cols: &[usize]| {
+        Mat::from_fn(rows.len(), cols.len(), |i, j| m[(rows[i], cols[j])])
+    };
+    let dr = Mat::from_fn(nr, nr, |i, j| {
+        if i == j {
+            q[(rw[i], rz[i])] / beta
+        } else {
+            ZERO
+        }
+    });
+    let (mrr, mrc, mcr, mcc) = (sub(&rz, &rw), sub(&rz, &cw), sub(&cz, &rw), sub(&cz, &cw));
+    let lhs = Mat::from_fn(nr, nr, |i, j| {
+        let id = if i == j { c64::new(1.0, 0.0) } else { ZERO };
+        id - (0..nr).map(|k| mrr[(i, k)] * dr[(k, j)]).sum::<c64>()
+    });
+    let Some(x) = cla::solve(lhs.as_ref(), mrc.as_ref(), par) else {
+        return (0.0, None);
+    };
+    // Mloop = Mcc + Mcr Dr (I - Mrr Dr)^-1 Mrc
+    let mloop = &mcc
+        + &cla::mul(
+            cla::mul(mcr.as_ref(), dr.as_ref(), par).as_ref(),
+            x.as_ref(),
+            par,
+        );
+    let qc = Mat::from_fn(cw.len(), cz.len(), |i, j| q[(cw[i], cz[j])]);
+    let mq = cla::mul(mloop.as_ref(), qc.as_ref(), par);
+    let Some(lam) = cla::eigvals(mq.as_ref(), par)
+        .and_then(|ev| ev.into_iter().max_by(|a, b| a.norm().total_cmp(&b.norm())))
+    else {
+        return (0.0, None);
+    };
+    if !(lam.norm() > 0.0) {
+        return (0.0, None);
+    }
+    let mut delta = Mat::<c64>::zeros(s.nw(), s.nz());
+    for i in 0..nr {
+        delta[(rw[i], rz[i])] = dr[(i, i)];
+    }
+    for (i, &c) in cw.iter().enumerate() {
+        for (j, &r) in cz.iter().enumerate() {
+            delta[(c, r)] = qc[(i, j)] / lam;
+        }
+    }
+    let size = sigma_of_structured(&delta, s);
+    if size > 0.0 {
+        (1.0 / size, Some(delta))
+    } else {
+        (0.0, None)
+    }
+}
+
+/// sigma_max of a structured Delta: the largest block norm.
+fn sigma_of_structured(delta: &Mat<c64>, s: &BlockStructure) -> f64 {
+    (0..s.len())
+        .map(|k| {
+            let (zr, wr) = (s.z_range(k), s.w_range(k));
+            let blk = Mat::from_fn(wr.len(), zr.len(), |i, j| {
+                delta[(wr.start + i, zr.start + j)]
+            });
+            cla::sigma_max(blk.as_ref(), Par::Seq).unwrap_or(f64::INFINITY)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The best exact lower bound over a few power-iteration starts (and, in a mixed structure,
+/// the complex blocks alone), with the first start's direction Q.
+fn lower_bound(
+    m: MatRef<'_, c64>,
+    scaled: MatRef<'_, c64>,
+    s: &BlockStructure,
+    iters: usize,
+    par: Par,
+) -> (f64, Option<Mat<c64>>, Option<Mat<c64>>) {
+    let Some((_, _, v)) = cla::svd_thin(scaled, par) else {
+        return (0.0, None, None);
+    };
+    let mw = scaled.ncols();
+    let col = |k: usize| -> Vec<c64> {
+        let k = k.min(v.ncols().saturating_sub(1));
+        let mut x: Vec<c64> = (0..mw).map(|i| v[(i, k)] + wiggle(i + 7 * k)).collect();
+        unit(&mut x);
+        x
+    };
+    let starts = [(col(0), col(0)), (col(0), col(1))];
+    let mut best: (f64, Option<Mat<c64>>) = (0.0, None);
+    let mut first = None;
+    for (b0, w0) in &starts {
+        let (q, beta) = power_iteration(scaled, s, b0, w0, iters, par);
+        let cand = lower_from_direction(m, s, &q, beta, par);
+        if cand.0 > best.0 {
+            best = cand;
+        }
+        first.get_or_insert(q);
+    }
+    // Mixed structure: the complex blocks alone (real blocks at zero) also bound mu.
+    let real = s.real_blocks();
+    if !real.is_empty() && real.len() < s.len() {
+        let keep: Vec<usize> = (0..s.len()).filter(|k| !real.contains(k)).collect();
+        let blocks: Vec<Block> = keep.iter().map(|&k| s.blocks()[k]).collect();
+        if let Ok(cs) = BlockStructure::new(blocks) {
+            let rows: Vec<usize> = keep.iter().flat_map(|&k| s.z_range(k)).collect();
+            let cols: Vec<usize> = keep.iter().flat_map(|&k| s.w_range(k)).collect();
+            let mc = Mat::from_fn(rows.len(), cols.len(), |i, j| m[(rows[i], cols[j])]);
+            let (lc, dc, _) = lower_bound(mc.as_ref(), mc.as_ref(), &cs, iters, par);
+            if lc > best.0 {
+                if let Some(dc) = dc {
+                    let mut delta = Mat::<c64>::zeros(s.nw(), s.nz());
+                    for (i, &c) in cols.iter().enumerate() {
+                        for (j, &r) in rows.iter().enumerate() {
+                            delta[(c, r)] = dc[(i, j)];
+                        }
+                    }
+                    best = (lc, Some(delta));
+                }
+            }
+        }
+    }
+    (best.0, best.1, first)
+}
+
+/// `sigma_max(D M D^-1)` for given block scalings (for tests and the D-K iteration's checks).
+pub fn scaled_sigma_max(
+    m: MatRef<'_, c64>,
+    structure: &BlockStructure,
+    d: &[f64],
+) -> Result<f64, RobustError> {
+    check_matrix(m, structure)?;
+    if d.len() != structure.len() || d.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+        return Err(RobustError::Dimension {
+            what: "block scalings (one positive value per block)",
+            expected: structure.len().to_string(),
+            found: d.len().to_string(),
+        });
+    }
+    let pr = Problem {
+        m,
+        s: structure,
+        real: Vec::new(),
+        par: Par::Seq,
+    };
+    let x: Vec<f64> = d.iter().map(|v| v.ln()).collect();
+    cla::sigma_max(pr.scaled(&x).as_ref(), Par::Seq).ok_or(RobustError::Numerical {
+        what: "sigma_max",
+        detail: "SVD failed".into(),
+    })
+}

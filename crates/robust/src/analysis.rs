@@ -175,6 +175,8 @@ struct Point {
     upper: f64,
     lower: f64,
     complex_upper: f64,
+    /// Whether `upper` is the D-G bound (else it is the complex bound).
+    tightened: bool,
     d: Vec<f64>,
     perturbation: Option<Mat<c64>>,
     warm: Warm,
@@ -199,24 +201,64 @@ impl<'a> Sweep<'a> {
         }
     }
 
-    fn eval(&self, w: f64, warm: Option<&Warm>) -> Result<Point, RobustError> {
+    fn eval(&self, w: f64, warm: Option<&Warm>, mixed: bool) -> Result<Point, RobustError> {
         let m = self.fr.at(w)?;
-        let (b, warm) = mu_bounds_warm(m.as_ref(), self.structure, self.opts, warm)?;
+        let (b, warm) = mu_bounds_warm(m.as_ref(), self.structure, self.opts, warm, mixed)?;
         Ok(Point {
             w,
             upper: b.upper,
             lower: b.lower,
             complex_upper: b.complex_upper,
+            tightened: mixed,
             d: b.complex_d,
             perturbation: b.perturbation,
             warm,
         })
     }
 
+    /// Whether the structure has a D-G bound tighter than the complex one.
+    fn has_mixed(&self) -> bool {
+        self.opts.real_bound && self.structure.blocks().iter().any(|b| b.is_real())
+    }
+
+    /// The D-G bound where it can matter: at the points in decreasing order of the complex
+    /// bound, until the complex bound falls below the largest D-G bound found (below it, the
+    /// complex bound cannot be the peak). With `all`, at every point.
+    fn tighten(&mut self, all: bool) -> Result<(), RobustError> {
+        if !self.has_mixed() {
+            self.pts.iter_mut().for_each(|p| p.tightened = true);
+            return Ok(());
+        }
+        let mut order: Vec<usize> = (0..self.pts.len()).collect();
+        order.sort_by(|&a, &b| {
+            self.pts[b]
+                .complex_upper
+                .total_cmp(&self.pts[a].complex_upper)
+        });
+        let mut best = self
+            .pts
+            .iter()
+            .filter(|p| p.tightened)
+            .map(|p| p.upper)
+            .fold(0.0f64, f64::max);
+        for i in order {
+            if !all && self.pts[i].complex_upper <= best {
+                break;
+            }
+            if !self.pts[i].tightened {
+                let warm = self.pts[i].warm.clone();
+                let p = self.eval(self.pts[i].w, Some(&warm), true)?;
+                self.pts[i] = p;
+            }
+            best = best.max(self.pts[i].upper);
+        }
+        Ok(())
+    }
+
     /// Evaluates the (sorted) frequencies in turn, each warm-started from the previous one.
     fn sweep(&mut self, grid: &[f64]) -> Result<(), RobustError> {
         for &w in grid {
-            let p = self.eval(w, self.pts.last().map(|p| &p.warm))?;
+            let p = self.eval(w, self.pts.last().map(|p| &p.warm), false)?;
             self.pts.push(p);
         }
         Ok(())
@@ -231,7 +273,7 @@ impl<'a> Sweep<'a> {
                 .iter()
                 .min_by(|a, b| (a.w - w).abs().total_cmp(&(b.w - w).abs()))
                 .map(|p| &p.warm);
-            new.push(self.eval(w, near)?);
+            new.push(self.eval(w, near, false)?);
         }
         self.pts.extend(new);
         self.pts.sort_by(|a, b| a.w.total_cmp(&b.w));
@@ -240,8 +282,10 @@ impl<'a> Sweep<'a> {
         Ok(())
     }
 
-    /// `rounds` rounds of six new points between the neighbours of the largest local peaks.
+    /// `rounds` rounds of six new points between the neighbours of the largest local peaks
+    /// of the (tightened) upper bound.
     fn refine(&mut self, rounds: usize, peaks: usize) -> Result<(), RobustError> {
+        self.tighten(self.opts.tighten_all)?;
         for _ in 0..rounds {
             let mut new = Vec::new();
             for i in local_peaks(&self.pts, peaks) {
@@ -261,6 +305,7 @@ impl<'a> Sweep<'a> {
                 }
             }
             self.add(&new)?;
+            self.tighten(self.opts.tighten_all)?;
         }
         Ok(())
     }
@@ -285,7 +330,10 @@ fn run_sweep<'a>(
     check_system(sys, structure)?;
     let mut sw = Sweep::new(sys, structure, opts);
     match &opts.frequencies {
-        Some(f) => sw.sweep(&sort_dedup(f.clone()))?,
+        Some(f) => {
+            sw.sweep(&sort_dedup(f.clone()))?;
+            sw.tighten(opts.tighten_all)?;
+        }
         None => {
             sw.sweep(&auto_grid(&sys.poles()?, opts.points_per_decade))?;
             sw.refine(opts.refine, opts.refine_peaks)?;

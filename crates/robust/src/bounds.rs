@@ -18,11 +18,15 @@
 //!
 //! for every such (D, G) (G written in the scaled coordinates). With G = 0 this is the
 //! complex bound `sigma_max(D M D^-1)`, convex in log d (Sezginer & Overton 1990). The bound
-//! starts from Osborne's balancing of the block norms (Osborne 1960; the Frobenius-norm
-//! minimiser of D M D^-1), then minimises `lambda_max(H)` by BFGS over (log d, g) (Lewis &
-//! Overton 2013; [`crate::optim`]), first with G = 0 (the complex bound, whose D the D-K
-//! iteration fits), then with G free. Every (D, G) the search visits is a valid bound; the
-//! reported one is evaluated afresh at the final point.
+//! starts from the better of D = I and Osborne's balancing of the block norms (Osborne 1960;
+//! the Frobenius-norm minimiser of D M D^-1), then minimises `lambda_max(H)` over (log d, g),
+//! first with G = 0 (the complex bound, whose D the D-K iteration fits), then with G free.
+//! `lambda_max` is not smooth where eigenvalues coalesce, which is where its minimum usually
+//! is, so the search runs BFGS ([`crate::optim`]) on soft maxima
+//! `lambda_max + ln(sum exp(t (lambda_i - lambda_max))) / t` of increasing t (a continuation
+//! in the smoothing of eigenvalue optimisation, e.g. Nesterov, "Smoothing technique and its
+//! applications in semidefinite optimization", Math. Programming 110, 2007). Every (D, G) is
+//! a valid bound; the reported one is the true `lambda_max` at the best stage end.
 //!
 //! # Lower bound
 //! The power iteration of Packard, Fan & Doyle ("A power method for the structured singular
@@ -88,7 +92,7 @@ pub fn mu_bounds(
 ) -> Result<MuBounds, RobustError> {
     opts.validate()?;
     check_matrix(m, structure)?;
-    Ok(mu_bounds_warm(m, structure, opts, None)?.0)
+    Ok(mu_bounds_warm(m, structure, opts, None, true)?.0)
 }
 
 pub(crate) fn check_matrix(m: MatRef<'_, c64>, s: &BlockStructure) -> Result<(), RobustError> {
@@ -131,8 +135,17 @@ impl Problem<'_> {
         Mat::from_fn(p, m, |i, j| self.m[(i, j)] * (rs[i] * cs[j]))
     }
 
-    /// lambda_max(H) at (x, g) and, with `grad`, its gradient in x (all blocks) and g.
-    fn eval(&self, x: &[f64], g: &[f64], grad: bool) -> Option<(f64, Vec<f64>, Vec<f64>)> {
+    /// lambda_max(H) at (x, g) and, with `grad`, its gradient in x (all blocks) and g. With
+    /// `smooth = Some(t)` the value is the soft maximum
+    /// `lambda_max + ln(sum_i exp(t (lambda_i - lambda_max))) / t` (within `ln(m) / t` of
+    /// lambda_max, and smooth where eigenvalues coalesce) and the gradient its gradient.
+    fn eval(
+        &self,
+        x: &[f64],
+        g: &[f64],
+        grad: bool,
+        smooth: Option<f64>,
+    ) -> Option<(f64, Vec<f64>, Vec<f64>)> {
         let n = self.scaled(x);
         let m = n.ncols();
         let mut h = cla::mul(n.adjoint(), n.as_ref(), self.par);
@@ -149,40 +162,111 @@ impl Problem<'_> {
                 h[(col, c)] += jx.conj();
             }
         }
-        let (lam, v) = cla::herm_max(h.as_ref(), self.par)?;
+        if !grad && smooth.is_none() {
+            let (vals, _) = cla::herm_eig(h.as_ref(), false, self.par)?;
+            return Some((vals[m - 1], Vec::new(), Vec::new()));
+        }
+        let (vals, vecs) = cla::herm_eig(h.as_ref(), true, self.par)?;
+        let vecs = vecs?;
+        let lmax = vals[m - 1];
+        let (value, weights): (f64, Vec<(usize, f64)>) = match smooth {
+            None => (lmax, vec![(m - 1, 1.0)]),
+            Some(t) => {
+                let e: Vec<f64> = vals.iter().map(|l| (t * (l - lmax)).exp()).collect();
+                let sum: f64 = e.iter().sum();
+                let w = (0..m)
+                    .filter(|&i| e[i] / sum > 1e-12)
+                    .map(|i| (i, e[i] / sum))
+                    .collect();
+                (lmax + sum.ln() / t, w)
+            }
+        };
         if !grad {
-            return Some((lam, Vec::new(), Vec::new()));
+            return Some((value, Vec::new(), Vec::new()));
         }
-        let vv: Vec<c64> = (0..m).map(|i| v[i]).collect();
         let p = n.nrows();
-        let u: Vec<c64> = (0..p)
-            .map(|i| (0..m).map(|j| n[(i, j)] * vv[j]).sum())
-            .collect();
-        let mut sv = u.clone();
-        for (k, &b) in self.real.iter().enumerate() {
-            let (r, c) = (self.s.z_range(b).start, self.s.w_range(b).start);
-            let t = vv[c] * g[k];
-            sv[r] -= c64::new(-t.im, t.re);
-        }
-        let ws: Vec<c64> = (0..m)
-            .map(|j| (0..p).map(|i| n[(i, j)].conj() * sv[i]).sum())
-            .collect();
-        let gx = (0..self.nb())
-            .map(|b| {
+        let mut gx = vec![0.0; self.nb()];
+        let mut gg = vec![0.0; self.real.len()];
+        for (idx, wt) in weights {
+            let vv: Vec<c64> = (0..m).map(|i| vecs[(i, idx)]).collect();
+            let u: Vec<c64> = (0..p)
+                .map(|i| (0..m).map(|j| n[(i, j)] * vv[j]).sum())
+                .collect();
+            // s = N v - j G' v; d lambda / d x_b = 2 (Re s_b' u_b - Re (N' s)_b' v_b).
+            let mut sv = u.clone();
+            for (k, &b) in self.real.iter().enumerate() {
+                let (r, c) = (self.s.z_range(b).start, self.s.w_range(b).start);
+                let t = vv[c] * g[k];
+                sv[r] -= c64::new(-t.im, t.re);
+            }
+            let ws: Vec<c64> = (0..m)
+                .map(|j| (0..p).map(|i| n[(i, j)].conj() * sv[i]).sum())
+                .collect();
+            for (b, gxb) in gx.iter_mut().enumerate() {
                 let zpart: f64 = self.s.z_range(b).map(|r| (sv[r].conj() * u[r]).re).sum();
                 let wpart: f64 = self.s.w_range(b).map(|c| (ws[c].conj() * vv[c]).re).sum();
-                2.0 * (zpart - wpart)
-            })
-            .collect();
-        let gg = self
-            .real
-            .iter()
-            .map(|&b| {
+                *gxb += wt * 2.0 * (zpart - wpart);
+            }
+            // d lambda / d g_k = -2 Im(conj(v_c) u_r).
+            for (k, &b) in self.real.iter().enumerate() {
                 let (r, c) = (self.s.z_range(b).start, self.s.w_range(b).start);
-                -2.0 * (vv[c].conj() * u[r]).im
-            })
-            .collect();
-        Some((lam, gx, gg))
+                gg[k] += wt * -2.0 * (vv[c].conj() * u[r]).im;
+            }
+        }
+        Some((value, gx, gg))
+    }
+
+    /// Minimises lambda_max(H) over the free variables `y` (log d of all blocks but the last,
+    /// then g when `with_g`) by BFGS on soft maxima of increasing sharpness (t = 8, 64, 512,
+    /// 4096 over the current lambda_max), each warm-started from the last; returns the point
+    /// with the smallest true lambda_max met at the ends of the stages.
+    fn search(&self, y0: Vec<f64>, with_g: bool, stop: &Stop) -> Option<(Vec<f64>, f64)> {
+        let free = self.nb() - 1;
+        let split = |y: &[f64]| -> (Vec<f64>, Vec<f64>) {
+            let mut x = y[..free].to_vec();
+            x.push(0.0);
+            let g = if with_g {
+                y[free..].to_vec()
+            } else {
+                vec![0.0; self.real.len()]
+            };
+            (x, g)
+        };
+        let truth = |y: &[f64]| -> Option<f64> {
+            let (x, g) = split(y);
+            self.eval(&x, &g, false, None).map(|v| v.0)
+        };
+        let mut best_y = y0.clone();
+        let mut best = truth(&y0)?;
+        if y0.is_empty() || best <= stop.below {
+            return Some((best_y, best));
+        }
+        let mut y = y0;
+        for k in [8.0, 64.0, 512.0, 4096.0] {
+            let scale = best.abs().max(1e-300);
+            let t = k / scale;
+            let res = minimise(y.clone(), stop, |yy| {
+                let (x, g) = split(yy);
+                self.eval(&x, &g, true, Some(t)).map(|(f, gx, gg)| {
+                    let mut grad = gx[..free].to_vec();
+                    if with_g {
+                        grad.extend(gg);
+                    }
+                    (f, grad)
+                })
+            })?;
+            y = res.0;
+            if let Some(f) = truth(&y) {
+                if f < best {
+                    best = f;
+                    best_y = y.clone();
+                }
+            }
+            if best <= stop.below {
+                break;
+            }
+        }
+        Some((best_y, best))
     }
 
     /// Osborne balancing of the block norms: log-scalings, the last one 0.
@@ -219,12 +303,14 @@ impl Problem<'_> {
     }
 }
 
-/// Bounds with an optional warm start; also returns the warm start for a neighbour.
+/// Bounds with an optional warm start; also returns the warm start for a neighbour. Without
+/// `mixed` the D-G search is skipped (`upper` is the complex bound).
 pub(crate) fn mu_bounds_warm(
     m: MatRef<'_, c64>,
     s: &BlockStructure,
     opts: &MuOptions,
     warm: Option<&Warm>,
+    mixed: bool,
 ) -> Result<(MuBounds, Warm), RobustError> {
     let par = opts.parallelism.par(m.nrows().max(m.ncols()));
     let pr = Problem {
@@ -240,7 +326,7 @@ pub(crate) fn mu_bounds_warm(
         detail: "eigenvalue decomposition failed".into(),
     };
     let zeros_g = vec![0.0; nr];
-    let value = |x: &[f64], g: &[f64]| pr.eval(x, g, false).map(|v| v.0);
+    let value = |x: &[f64], g: &[f64]| pr.eval(x, g, false, None).map(|v| v.0);
 
     // Complex bound: Osborne start (or the warm start when better), BFGS over log d.
     // Start from the best of D = I, Osborne's D and the warm start.
@@ -258,20 +344,11 @@ pub(crate) fn mu_bounds_warm(
         below: f64::NEG_INFINITY,
     };
     let free = nb - 1; // the last block's d stays 1
-    let xc = if free == 0 {
-        x0.clone()
-    } else {
-        let res = minimise(x0[..free].to_vec(), &stop, |y| {
-            let mut x = y.to_vec();
-            x.push(0.0);
-            pr.eval(&x, &zeros_g, true)
-                .map(|(f, gx, _)| (f, gx[..free].to_vec()))
-        })
+    let (yc, _) = pr
+        .search(x0[..free].to_vec(), false, &stop)
         .ok_or_else(|| fail("mu upper bound"))?;
-        let mut x = res.x;
-        x.push(0.0);
-        x
-    };
+    let mut xc = yc;
+    xc.push(0.0);
     let fc = value(&xc, &zeros_g).ok_or_else(|| fail("mu upper bound"))?;
     let complex_upper = fc.max(0.0).sqrt();
 
@@ -281,7 +358,7 @@ pub(crate) fn mu_bounds_warm(
 
     // Mixed bound: BFGS over (log d, g) from the complex optimum (or the warm start).
     let (mut xm, mut gm, mut fm) = (xc.clone(), zeros_g.clone(), fc);
-    if nr > 0 && opts.real_bound && fc > 0.0 {
+    if mixed && nr > 0 && opts.real_bound && fc > 0.0 {
         let (mut xs, mut gs) = (xc.clone(), zeros_g.clone());
         if let Some(w) = warm.filter(|w| w.x_mixed.len() == nb && w.g.len() == nr) {
             if value(&w.x_mixed, &w.g).is_some_and(|f| f < fc) {
@@ -297,23 +374,13 @@ pub(crate) fn mu_bounds_warm(
             0.0
         };
         let stop_m = Stop { below, ..stop };
-        let res = minimise(y0, &stop_m, |y| {
-            let mut x = y[..free].to_vec();
+        let (ym, f) = pr
+            .search(y0, true, &stop_m)
+            .ok_or_else(|| fail("mu upper bound (D-G)"))?;
+        if f < fm {
+            let mut x = ym[..free].to_vec();
             x.push(0.0);
-            pr.eval(&x, &y[free..], true).map(|(f, gx, gg)| {
-                let mut grad = gx[..free].to_vec();
-                grad.extend(gg);
-                (f, grad)
-            })
-        })
-        .ok_or_else(|| fail("mu upper bound (D-G)"))?;
-        let mut x = res.x[..free].to_vec();
-        x.push(0.0);
-        let g = res.x[free..].to_vec();
-        if let Some(f) = value(&x, &g) {
-            if f < fm {
-                (xm, gm, fm) = (x, g, f);
-            }
+            (xm, gm, fm) = (x, ym[free..].to_vec(), f);
         }
     }
     let upper = fm.max(0.0).sqrt();
@@ -361,7 +428,6 @@ fn power_iteration(
     b0: &[c64],
     w0: &[c64],
     iters: usize,
-    par: Par,
 ) -> (Mat<c64>, f64) {
     let (p, m) = n.shape();
     let nb = s.len();
@@ -374,17 +440,26 @@ fn power_iteration(
     let mut qz = vec![1.0f64; nb];
     let mut beta = 0.0f64;
     let tiny = 1e-300;
-    let matvec = |mat: MatRef<'_, c64>, x: &[c64], adjoint: bool| -> Vec<c64> {
-        let xm = Mat::from_fn(x.len(), 1, |i, _| x[i]);
-        let y = if adjoint {
-            cla::mul(mat.adjoint(), xm.as_ref(), par)
-        } else {
-            cla::mul(mat, xm.as_ref(), par)
-        };
-        (0..y.nrows()).map(|i| y[(i, 0)]).collect()
+    // y = N x and y = N' x without allocation (N is small and dense).
+    let matvec = |x: &[c64], y: &mut [c64]| {
+        y.iter_mut().for_each(|v| *v = ZERO);
+        for (j, &xj) in x.iter().enumerate() {
+            if xj != ZERO {
+                for (i, yi) in y.iter_mut().enumerate() {
+                    *yi += n[(i, j)] * xj;
+                }
+            }
+        }
     };
+    let matvec_adj = |x: &[c64], y: &mut [c64]| {
+        for (j, yj) in y.iter_mut().enumerate() {
+            *yj = (0..x.len()).map(|i| n[(i, j)].conj() * x[i]).sum();
+        }
+    };
+    let mut wn = vec![ZERO; m];
+    let mut bn = vec![ZERO; m];
     for it in 0..iters {
-        a = matvec(n, &b, false);
+        matvec(&b, &mut a);
         let beta1 = unit(&mut a);
         if !(beta1 > 1e-300) {
             break;
@@ -427,13 +502,13 @@ fn power_iteration(
                 }
             }
         }
-        let mut wn = matvec(n, &z, true);
+        matvec_adj(&z, &mut wn);
         let beta2 = unit(&mut wn);
         if !(beta2 > 1e-300) {
             break;
         }
-        w = wn;
-        let mut bn = vec![ZERO; m];
+        std::mem::swap(&mut w, &mut wn);
+        bn.iter_mut().for_each(|v| *v = ZERO);
         for (k, blk) in s.blocks().iter().enumerate() {
             let (zr, wr) = (s.z_range(k), s.w_range(k));
             match blk {
@@ -467,10 +542,10 @@ fn power_iteration(
         let change = bn
             .iter()
             .zip(&b)
-            .map(|(x, y)| (x - y).norm())
+            .map(|(x, y)| (x - y).norm_sqr())
             .fold(0.0f64, f64::max);
-        b = bn;
-        let done = (new_beta - beta).abs() <= 1e-12 * new_beta && change <= 1e-10;
+        std::mem::swap(&mut b, &mut bn);
+        let done = (new_beta - beta).abs() <= 1e-12 * new_beta && change <= 1e-20;
         beta = new_beta;
         if done {
             break;
@@ -633,7 +708,7 @@ fn lower_bound(
     let mut best: (f64, Option<Mat<c64>>) = (0.0, None);
     let mut first = None;
     for (b0, w0) in &starts {
-        let (q, beta) = power_iteration(scaled, s, b0, w0, iters, par);
+        let (q, beta) = power_iteration(scaled, s, b0, w0, iters);
         let cand = lower_from_direction(m, s, &q, beta, par);
         if cand.0 > best.0 {
             best = cand;

@@ -7,7 +7,7 @@ use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::linalg::lu::partial_pivoting::{factor as lu_factor, solve as lu_solve};
 use faer::linalg::svd::{self, ComputeSvdVectors};
 use faer::traits::Conjugate;
-use faer::{c64, Col, Mat, MatRef, Par};
+use faer::{c64, Mat, MatRef, Par};
 
 pub(crate) const ZERO: c64 = c64 { re: 0.0, im: 0.0 };
 
@@ -73,14 +73,6 @@ pub(crate) fn herm_eig(
     .ok()?;
     let vals: Vec<f64> = (0..n).map(|i| s[i].re).collect();
     vals.iter().all(|v| v.is_finite()).then_some((vals, u))
-}
-
-/// Largest eigenvalue of a Hermitian matrix and a unit eigenvector.
-pub(crate) fn herm_max(h: MatRef<'_, c64>, par: Par) -> Option<(f64, Col<c64>)> {
-    let n = h.nrows();
-    let (vals, u) = herm_eig(h, true, par)?;
-    let u = u?;
-    Some((vals[n - 1], u.col(n - 1).to_owned()))
 }
 
 /// Thin SVD: singular values (non-increasing), U (p x k), V (m x k), k = min(p, m).

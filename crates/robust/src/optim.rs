@@ -1,16 +1,8 @@
-//! BFGS with a weak Wolfe line search, for the small, convex-but-nonsmooth scaling problems
-//! of the mu upper bound (largest eigenvalue of a scaled matrix). Lewis & Overton, "Nonsmooth
-//! optimization via quasi-Newton methods", Math. Programming 141 (2013): BFGS with the
-//! bracketing weak Wolfe search of their sec. 4.2 copes with the kinks where the largest
-//! eigenvalue is multiple. Any point it returns is a valid scaling, so stopping early only
-//! costs tightness.
-
-/// Outcome of [`minimise`].
-pub(crate) struct Minimum {
-    pub x: Vec<f64>,
-    pub f: f64,
-    pub iterations: usize,
-}
+//! BFGS with a weak Wolfe line search (Nocedal & Wright, *Numerical Optimization*, 2nd ed.,
+//! alg. 6.1 with the bracketing search of Lewis & Overton, "Nonsmooth optimization via
+//! quasi-Newton methods", Math. Programming 141, 2013, sec. 4.2), for the small scaling
+//! problems of the mu upper bound. Any point it returns is a valid scaling, so stopping early
+//! only costs tightness.
 
 /// Stopping rules of [`minimise`].
 pub(crate) struct Stop {
@@ -26,9 +18,10 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Minimises `f` from `x0`; `eval(x)` returns `(f(x), gradient)` or None where f is not
-/// defined (treated as +infinity by the line search).
-pub(crate) fn minimise<F>(x0: Vec<f64>, stop: &Stop, mut eval: F) -> Option<Minimum>
+/// Minimises `f` from `x0`, returning the point and f there; `eval(x)` returns
+/// `(f(x), gradient)` or None where f is not defined (treated as +infinity by the line
+/// search).
+pub(crate) fn minimise<F>(x0: Vec<f64>, stop: &Stop, mut eval: F) -> Option<(Vec<f64>, f64)>
 where
     F: FnMut(&[f64]) -> Option<(f64, Vec<f64>)>,
 {
@@ -36,11 +29,7 @@ where
     let (mut f, mut g) = eval(&x0)?;
     let mut x = x0;
     if n == 0 || f <= stop.below {
-        return Some(Minimum {
-            x,
-            f,
-            iterations: 0,
-        });
+        return Some((x, f));
     }
     // Inverse Hessian approximation, row-major n x n.
     let mut h = vec![0.0; n * n];
@@ -126,7 +115,7 @@ where
             break;
         }
     }
-    Some(Minimum { x, f, iterations })
+    Some((x, f))
 }
 
 #[cfg(test)]
@@ -134,13 +123,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn rosenbrock_and_a_kink() {
+    fn rosenbrock() {
         let stop = Stop {
             max_iter: 500,
             rel_tol: 0.0,
             below: f64::NEG_INFINITY,
         };
-        let m = minimise(vec![-1.2, 1.0], &stop, |x| {
+        let (x, f) = minimise(vec![-1.2, 1.0], &stop, |x| {
             let (a, b) = (x[0], x[1]);
             let f = (1.0 - a).powi(2) + 100.0 * (b - a * a).powi(2);
             let g = vec![
@@ -151,21 +140,9 @@ mod tests {
         })
         .unwrap();
         assert!(
-            (m.x[0] - 1.0).abs() < 1e-5 && (m.x[1] - 1.0).abs() < 1e-5,
-            "{:?}",
-            m.x
+            (x[0] - 1.0).abs() < 1e-5 && (x[1] - 1.0).abs() < 1e-5,
+            "{x:?}"
         );
-        // max(|x0 - 1|, 2 |x1 + 0.5|): nonsmooth on a line through the minimiser.
-        let m = minimise(vec![3.0, 2.0], &stop, |x| {
-            let (p, q) = ((x[0] - 1.0).abs(), 2.0 * (x[1] + 0.5).abs());
-            let g = if p >= q {
-                vec![(x[0] - 1.0).signum(), 0.0]
-            } else {
-                vec![0.0, 2.0 * (x[1] + 0.5).signum()]
-            };
-            Some((p.max(q), g))
-        })
-        .unwrap();
-        assert!(m.f < 1e-6, "f = {}", m.f);
+        assert!(f < 1e-10, "f = {f}");
     }
 }

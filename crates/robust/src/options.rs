@@ -21,6 +21,10 @@ pub struct MuOptions {
     pub refine: usize,
     /// How many local peaks are refined (default 3).
     pub refine_peaks: usize,
+    /// Compute the D-G bound at every frequency (default false: only where the complex bound
+    /// exceeds the largest D-G bound found, which gives the same peak; elsewhere the reported
+    /// upper bound is the complex one).
+    pub tighten_all: bool,
     /// How faer's kernels run (default [`Parallelism::Auto`]).
     pub parallelism: Parallelism,
 }
@@ -36,6 +40,7 @@ impl Default for MuOptions {
             points_per_decade: 12,
             refine: 3,
             refine_peaks: 3,
+            tighten_all: false,
             parallelism: Parallelism::Auto,
         }
     }

@@ -1,1 +1,83 @@
-fn main() {}
+//! The seed's mu computations (stiffness +-20 %, mass +-10 %, 10 real parameters):
+//! robust stability analysis of the synchronised H-infinity loop, mu over frequency of the
+//! robust-performance structure, and the whole D-K iteration.
+//!
+//! `cargo bench -p plumb-robust --bench mu`
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use plumb_lti::StateSpace;
+use plumb_robust::{mu_frequency, musyn, robstab, Block, BlockStructure, MuOptions, MusynOptions};
+use plumb_structure::presets::{seed_actuators, seed_building, seed_sensors};
+use plumb_structure::{ParametricUncertainty, UncertainPlant};
+use plumb_sync::{Alpha, RegulatedOutputs};
+use plumb_synthesis::{hinfsyn, HinfOptions};
+
+fn seed_plant() -> UncertainPlant {
+    let um = seed_building()
+        .uncertain_model(
+            &seed_actuators(),
+            &seed_sensors(),
+            &ParametricUncertainty::uniform(5, 0.2, 0.1),
+        )
+        .unwrap();
+    let reg = RegulatedOutputs::new(5, 5)
+        .coupled_error(Alpha::Scalar(1.0), 100.0)
+        .effort(1.0)
+        .build()
+        .unwrap();
+    um.generalised_plant(&[], &reg.c1, &reg.d12, &reg.names)
+        .unwrap()
+}
+
+fn bench(c: &mut Criterion) {
+    let up = seed_plant();
+    let k = hinfsyn(
+        &up.nominal().unwrap(),
+        3,
+        5,
+        &HinfOptions {
+            backoff: 1.1,
+            ..HinfOptions::default()
+        },
+    )
+    .unwrap()
+    .controller;
+    let cl: StateSpace = up.plant.lft_lower(&k, 3, 5).unwrap();
+    let sel: Vec<usize> = (0..10).collect();
+    let m = cl
+        .select_inputs(&sel)
+        .unwrap()
+        .select_outputs(&sel)
+        .unwrap();
+    let rs_structure = BlockStructure::real(10).unwrap();
+    let rp_structure = rs_structure
+        .with(Block::Full { rows: 4, cols: 10 })
+        .unwrap();
+    let opts = MuOptions::default();
+    let rs = robstab(&m, &rs_structure, &opts).unwrap();
+    let rp = mu_frequency(&cl, &rp_structure, &opts).unwrap();
+    eprintln!(
+        "seed hinf-sync loop: robstab {} frequencies (mu peak {:.4}); robust performance {} frequencies (mu peak {:.4})",
+        rs.analysis.grid_size(),
+        rs.mu_peak(),
+        rp.grid_size(),
+        rp.peak_upper
+    );
+    c.bench_function("robstab seed hinf-sync (10 real parameters)", |b| {
+        b.iter(|| robstab(&m, &rs_structure, &opts).unwrap())
+    });
+    c.bench_function("mu_frequency seed hinf-sync robust performance", |b| {
+        b.iter(|| mu_frequency(&cl, &rp_structure, &opts).unwrap())
+    });
+    let dk = MusynOptions::default();
+    c.bench_function("musyn seed (stiffness 20 %, mass 10 %)", |b| {
+        b.iter(|| musyn(&up.plant, &rs_structure, 3, 5, &dk).unwrap())
+    });
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(10);
+    targets = bench
+}
+criterion_main!(benches);

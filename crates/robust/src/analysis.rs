@@ -22,13 +22,18 @@
 //! discontinuous in w; a real Delta makes `I - M(jw) Delta` singular only at the frequency
 //! where a pole crosses the axis). The margin's upper side is found in the state space
 //! instead: for directions q (the power iteration's real parts at the largest peaks of the
-//! upper bound, and their sign vertices), the smallest s with the loop `F_u(M, s diag(q))`
-//! not stable is found by a geometric scan and bisection on its spectral abscissa (to 1e-9
-//! relative). The smallest such s over the directions is the size of the destabilising
+//! upper bound, their sign vertices, and 64 vertices drawn with a fixed seed), the smallest s
+//! with the loop `F_u(M, s diag(q))` not stable is found by a geometric scan and bisection on
+//! its spectral abscissa (to 1e-9 relative). The best direction is then improved by a local
+//! search over the neighbouring vertices (one sign flipped, and the vertex the rightmost
+//! pole's parameter sensitivities point to) and by projected gradient steps that raise that
+//! pole, each kept only when the critical size along it is smaller. The smallest size found is that of the destabilising
 //! perturbation, and the frequency of the pole on the axis there is reported.
 
 use faer::{c64, Mat, Par};
 use plumb_lti::StateSpace;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 use crate::blocks::BlockStructure;
 use crate::bounds::{mu_bounds_warm, Warm};
@@ -44,7 +49,8 @@ pub struct MuAnalysis {
     pub upper: Vec<f64>,
     /// Lower bound at each frequency.
     pub lower: Vec<f64>,
-    /// Complex upper bound at each frequency (the D-K iteration's quantity).
+    /// Complex upper bound at each frequency (the D-K iteration's quantity; from the quick
+    /// search where the precise bound was not needed, see [`MuOptions::tighten_all`]).
     pub complex_upper: Vec<f64>,
     /// The complex bound's D scalings at each frequency, one per block (the last block's 1).
     pub scalings: Vec<Vec<f64>>,
@@ -175,7 +181,8 @@ struct Point {
     upper: f64,
     lower: f64,
     complex_upper: f64,
-    /// Whether `upper` is the D-G bound (else it is the complex bound).
+    /// Whether `upper` is the precise bound (the D-G bound for real blocks), else the quick
+    /// complex one.
     tightened: bool,
     d: Vec<f64>,
     perturbation: Option<Mat<c64>>,
@@ -201,34 +208,25 @@ impl<'a> Sweep<'a> {
         }
     }
 
-    fn eval(&self, w: f64, warm: Option<&Warm>, mixed: bool) -> Result<Point, RobustError> {
+    fn eval(&self, w: f64, warm: Option<&Warm>, precise: bool) -> Result<Point, RobustError> {
         let m = self.fr.at(w)?;
-        let (b, warm) = mu_bounds_warm(m.as_ref(), self.structure, self.opts, warm, mixed)?;
+        let (b, warm) = mu_bounds_warm(m.as_ref(), self.structure, self.opts, warm, precise)?;
         Ok(Point {
             w,
             upper: b.upper,
             lower: b.lower,
             complex_upper: b.complex_upper,
-            tightened: mixed,
+            tightened: precise,
             d: b.complex_d,
             perturbation: b.perturbation,
             warm,
         })
     }
 
-    /// Whether the structure has a D-G bound tighter than the complex one.
-    fn has_mixed(&self) -> bool {
-        self.opts.real_bound && self.structure.blocks().iter().any(|b| b.is_real())
-    }
-
-    /// The D-G bound where it can matter: at the points in decreasing order of the complex
-    /// bound, until the complex bound falls below the largest D-G bound found (below it, the
-    /// complex bound cannot be the peak). With `all`, at every point.
+    /// The precise bound where it can matter: at the points in decreasing order of the quick
+    /// bound, until the quick bound falls below the largest precise bound found (below it, no
+    /// point can be the peak). With `all`, at every point.
     fn tighten(&mut self, all: bool) -> Result<(), RobustError> {
-        if !self.has_mixed() {
-            self.pts.iter_mut().for_each(|p| p.tightened = true);
-            return Ok(());
-        }
         let mut order: Vec<usize> = (0..self.pts.len()).collect();
         order.sort_by(|&a, &b| {
             self.pts[b]
@@ -508,13 +506,16 @@ fn critical_scale(sys: &StateSpace, q: &[f64], s_start: f64, s_max: f64) -> Opti
     let mut lo = 0.0;
     let mut s = s_start.min(s_max);
     let mut hi = None;
-    while s <= s_max * (1.0 + 1e-12) {
+    loop {
         if at(s).0 >= 0.0 {
             hi = Some(s);
             break;
         }
         lo = s;
-        s *= 1.15;
+        if s >= s_max {
+            break;
+        }
+        s = (s * 1.15).min(s_max);
     }
     let mut hi = hi?;
     while hi - lo > 1e-9 * hi {
@@ -560,15 +561,22 @@ fn real_destabilising(
     }
     cands.dedup();
     let mut best: Option<(f64, f64, Vec<f64>)> = None;
-    for q in &cands {
-        let s_max = best.as_ref().map_or(50.0 * margin_lower, |b| b.0);
-        if let Some((sc, w)) = critical_scale(sys, q, 0.5 * margin_lower, s_max) {
-            if best.as_ref().is_none_or(|b| sc < b.0) {
-                best = Some((sc, w, q.clone()));
-            }
-        }
+    for q in cands {
+        best = better_direction(sys, q, best, margin_lower);
     }
-    best.map(|(sc, w, q)| {
+    // Vertices drawn at random (with a fixed seed) as more candidates: the worst case of real
+    // parameters is often at a vertex of the box.
+    let mut rng = ChaCha8Rng::seed_from_u64(0x6d75);
+    for _ in 0..RANDOM_VERTICES {
+        let v: Vec<f64> = (0..nb)
+            .map(|_| if rng.random::<bool>() { 1.0 } else { -1.0 })
+            .collect();
+        best = better_direction(sys, v, best, margin_lower);
+    }
+    let (sc, w, q) = best?;
+    let (sc, w, q) = vertex_search(sys, q, sc, w);
+    let (sc, w, q) = refine_direction(sys, q, sc, w);
+    Some({
         let mut delta = Mat::<c64>::zeros(s.nw(), s.nz());
         for k in 0..nb {
             delta[(s.w_range(k).start, s.z_range(k).start)] = c64::new(q[k] * sc, 0.0);
@@ -579,4 +587,172 @@ fn real_destabilising(
             frequency: w,
         }
     })
+}
+
+/// Random vertices tried by the destabilising search.
+const RANDOM_VERTICES: usize = 64;
+
+/// `best`, or direction `q` (largest entry 1) with its critical size and pole frequency when
+/// that is smaller. Without a best yet, sizes up to 50 times the guaranteed margin are scanned.
+fn better_direction(
+    sys: &StateSpace,
+    q: Vec<f64>,
+    best: Option<(f64, f64, Vec<f64>)>,
+    margin_lower: f64,
+) -> Option<(f64, f64, Vec<f64>)> {
+    let s_max = best.as_ref().map_or(50.0 * margin_lower, |b| b.0);
+    if best.is_some() {
+        // One evaluation rejects a direction that is still stable at the best size.
+        let probe: Vec<f64> = q.iter().map(|v| v * s_max * (1.0 - 1e-6)).collect();
+        if abscissa(sys, &probe).0 < 0.0 {
+            return best;
+        }
+    }
+    match critical_scale(sys, &q, 0.5 * margin_lower.min(s_max), s_max) {
+        Some((sc, w)) if best.as_ref().is_none_or(|b| sc < b.0) => Some((sc, w, q)),
+        _ => best,
+    }
+}
+
+/// Local search over the vertices next to the best one (one sign flipped) and the vertex the
+/// rightmost pole's sensitivities point to, while one of them is critical at a smaller size.
+fn vertex_search(sys: &StateSpace, q: Vec<f64>, size: f64, w: f64) -> (f64, f64, Vec<f64>) {
+    let mut best = Some((size, w, q));
+    for _ in 0..20 {
+        let (size, _, q) = best.clone().expect("set above");
+        let vertex: Vec<f64> = q
+            .iter()
+            .map(|v| if *v < 0.0 { -1.0 } else { 1.0 })
+            .collect();
+        let mut cands: Vec<Vec<f64>> = (0..q.len())
+            .map(|i| {
+                let mut v = vertex.clone();
+                v[i] = -v[i];
+                v
+            })
+            .collect();
+        let inside: Vec<f64> = q.iter().map(|v| v * size * (1.0 - 1e-3)).collect();
+        if let Some((_, grad)) = sensitivity(sys, &inside) {
+            cands.push(
+                grad.iter()
+                    .map(|g| if *g < 0.0 { -1.0 } else { 1.0 })
+                    .collect(),
+            );
+        }
+        cands.push(vertex);
+        let before = size;
+        for c in cands {
+            best = better_direction(sys, c, best, size);
+        }
+        if best.as_ref().is_none_or(|b| b.0 >= before) {
+            break;
+        }
+    }
+    best.expect("set above")
+}
+
+/// The loop's rightmost pole at `delta` and its sensitivities `d Re(lambda) / d delta_i`:
+/// with `A(Delta) = A + B Delta (I - D Delta)^-1 C`,
+/// `dA / d delta_i = B (I - Delta D)^-1 e_i e_i' (I - D Delta)^-1 C`, and for a simple
+/// eigenvalue with right and left eigenvectors x, y, `d lambda = y' dA x / (y' x)`
+/// (Wilkinson, *The Algebraic Eigenvalue Problem*, 1965, sec. 2.8). The eigenvectors come from
+/// two steps of inverse iteration.
+fn sensitivity(sys: &StateSpace, delta: &[f64]) -> Option<(c64, Vec<f64>)> {
+    let n = delta.len();
+    let nx = sys.nstates();
+    let par = Par::Seq;
+    let id = |i: usize, j: usize| if i == j { 1.0 } else { 0.0 };
+    let c = |m: &Mat<f64>| cla::complexify(m.as_ref());
+    // L = (I - D Delta)^-1, R = (I - Delta D)^-1
+    let i_dd = Mat::from_fn(n, n, |i, j| id(i, j) - sys.d[(i, j)] * delta[j]);
+    let i_dd2 = Mat::from_fn(n, n, |i, j| id(i, j) - delta[i] * sys.d[(i, j)]);
+    let eye = Mat::<c64>::identity(n, n);
+    let l = cla::solve(c(&i_dd).as_ref(), eye.as_ref(), par)?;
+    let r = cla::solve(c(&i_dd2).as_ref(), eye.as_ref(), par)?;
+    let (bc, cc) = (c(&sys.b), c(&sys.c));
+    let dl = Mat::from_fn(n, n, |i, j| l[(i, j)] * delta[i]);
+    let a = &c(&sys.a)
+        + &cla::mul(
+            bc.as_ref(),
+            cla::mul(dl.as_ref(), cc.as_ref(), par).as_ref(),
+            par,
+        );
+    let lam = cla::eigvals(a.as_ref(), par)?
+        .into_iter()
+        .max_by(|p, q| p.re.total_cmp(&q.re))?;
+    let shift = lam + c64::new(1e-10 * (1.0 + lam.norm()), 0.0);
+    let shifted = Mat::from_fn(nx, nx, |i, j| {
+        a[(i, j)] - if i == j { shift } else { cla::ZERO }
+    });
+    let shifted_adj = shifted.adjoint().to_owned();
+    let iterate = |m: &Mat<c64>| -> Option<Mat<c64>> {
+        let mut v = Mat::from_fn(nx, 1, |i, _| c64::new(1.0 + 0.1 * i as f64, 0.3));
+        for _ in 0..2 {
+            v = cla::solve(m.as_ref(), v.as_ref(), par)?;
+            let nv = (0..nx).map(|i| v[(i, 0)].norm_sqr()).sum::<f64>().sqrt();
+            if !(nv > 0.0 && nv.is_finite()) {
+                return None;
+            }
+            v = Mat::from_fn(nx, 1, |i, _| v[(i, 0)] / nv);
+        }
+        Some(v)
+    };
+    let x = iterate(&shifted)?;
+    let y = iterate(&shifted_adj)?;
+    let yx: c64 = (0..nx).map(|i| y[(i, 0)].conj() * x[(i, 0)]).sum();
+    if !(yx.norm() > 1e-300) {
+        return None;
+    }
+    let yb = cla::mul(y.adjoint(), bc.as_ref(), par); // 1 x n
+    let u = cla::mul(yb.as_ref(), r.as_ref(), par);
+    let v = cla::mul(
+        l.as_ref(),
+        cla::mul(cc.as_ref(), x.as_ref(), par).as_ref(),
+        par,
+    );
+    let grad = (0..n).map(|i| (u[(0, i)] * v[(i, 0)] / yx).re).collect();
+    Some((lam, grad))
+}
+
+/// Shrinks a destabilising perturbation: projected gradient steps on the direction q (in the
+/// box, largest entry 1) that raise the rightmost pole just inside the current critical
+/// size, each accepted only when the critical size along the new direction is smaller.
+fn refine_direction(sys: &StateSpace, q: Vec<f64>, size: f64, w: f64) -> (f64, f64, Vec<f64>) {
+    let (mut q, mut size, mut w) = (q, size, w);
+    let mut step = 0.5;
+    for _ in 0..30 {
+        let inside: Vec<f64> = q.iter().map(|v| v * size * (1.0 - 1e-3)).collect();
+        let Some((_, grad)) = sensitivity(sys, &inside) else {
+            break;
+        };
+        let gmax = grad.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        if !(gmax > 0.0) {
+            break;
+        }
+        let mut qn: Vec<f64> = q
+            .iter()
+            .zip(&grad)
+            .map(|(a, g)| (a + step * g / gmax).clamp(-1.0, 1.0))
+            .collect();
+        let top = qn.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        qn.iter_mut().for_each(|v| *v /= top);
+        let probe: Vec<f64> = qn.iter().map(|v| v * size * (1.0 - 1e-4)).collect();
+        let better = abscissa(sys, &probe).0 >= 0.0;
+        match better
+            .then(|| critical_scale(sys, &qn, 0.5 * size, size))
+            .flatten()
+        {
+            Some((sn, wn)) if sn < size => {
+                (q, size, w) = (qn, sn, wn);
+                step = (step * 1.5).min(1.0);
+            }
+            _ => {
+                step *= 0.5;
+                if step < 1e-3 {
+                    break;
+                }
+            }
+        }
+    }
+    (size, w, q)
 }

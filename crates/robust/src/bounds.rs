@@ -217,10 +217,16 @@ impl Problem<'_> {
     }
 
     /// Minimises lambda_max(H) over the free variables `y` (log d of all blocks but the last,
-    /// then g when `with_g`) by BFGS on soft maxima of increasing sharpness (t = 8, 64, 512,
-    /// 4096 over the current lambda_max), each warm-started from the last; returns the point
-    /// with the smallest true lambda_max met at the ends of the stages.
-    fn search(&self, y0: Vec<f64>, with_g: bool, stop: &Stop) -> Option<(Vec<f64>, f64)> {
+    /// then g when `with_g`) by BFGS on soft maxima of increasing sharpness (t = k over the
+    /// current lambda_max for k in `sharpness`), each warm-started from the last; returns the
+    /// point with the smallest true lambda_max met at the ends of the stages.
+    fn search(
+        &self,
+        y0: Vec<f64>,
+        with_g: bool,
+        stop: &Stop,
+        sharpness: &[f64],
+    ) -> Option<(Vec<f64>, f64)> {
         let free = self.nb() - 1;
         let split = |y: &[f64]| -> (Vec<f64>, Vec<f64>) {
             let mut x = y[..free].to_vec();
@@ -242,7 +248,7 @@ impl Problem<'_> {
             return Some((best_y, best));
         }
         let mut y = y0;
-        for k in [8.0, 64.0, 512.0, 4096.0] {
+        for &k in sharpness {
             let scale = best.abs().max(1e-300);
             let t = k / scale;
             let res = minimise(y.clone(), stop, |yy| {
@@ -303,14 +309,21 @@ impl Problem<'_> {
     }
 }
 
-/// Bounds with an optional warm start; also returns the warm start for a neighbour. Without
-/// `mixed` the D-G search is skipped (`upper` is the complex bound).
+/// Soft-maximum sharpness of the precise searches, and of the quick complex one.
+const PRECISE: [f64; 4] = [8.0, 64.0, 512.0, 4096.0];
+const QUICK: [f64; 2] = [8.0, 64.0];
+
+/// Bounds with an optional warm start; also returns the warm start for a neighbour. With
+/// `precise` the complex search runs to the sharpest soft maximum and the D-G search follows;
+/// without, the complex search stops two stages early, after at most 60 iterations a stage
+/// or when five iterations gain less than 1e-4 (a valid, slightly looser bound), and `upper`
+/// is that complex bound.
 pub(crate) fn mu_bounds_warm(
     m: MatRef<'_, c64>,
     s: &BlockStructure,
     opts: &MuOptions,
     warm: Option<&Warm>,
-    mixed: bool,
+    precise: bool,
 ) -> Result<(MuBounds, Warm), RobustError> {
     let par = opts.parallelism.par(m.nrows().max(m.ncols()));
     let pr = Problem {
@@ -344,8 +357,21 @@ pub(crate) fn mu_bounds_warm(
         below: f64::NEG_INFINITY,
     };
     let free = nb - 1; // the last block's d stays 1
+                       // The quick search also stops sooner (it only has to be good enough to rank the points).
+    let (sharpness, stop_c): (&[f64], Stop) = if precise {
+        (&PRECISE, Stop { ..stop })
+    } else {
+        (
+            &QUICK,
+            Stop {
+                max_iter: opts.max_iter.min(60),
+                rel_tol: opts.rel_tol.max(1e-4),
+                below: f64::NEG_INFINITY,
+            },
+        )
+    };
     let (yc, _) = pr
-        .search(x0[..free].to_vec(), false, &stop)
+        .search(x0[..free].to_vec(), false, &stop_c, sharpness)
         .ok_or_else(|| fail("mu upper bound"))?;
     let mut xc = yc;
     xc.push(0.0);
@@ -358,7 +384,7 @@ pub(crate) fn mu_bounds_warm(
 
     // Mixed bound: BFGS over (log d, g) from the complex optimum (or the warm start).
     let (mut xm, mut gm, mut fm) = (xc.clone(), zeros_g.clone(), fc);
-    if mixed && nr > 0 && opts.real_bound && fc > 0.0 {
+    if precise && nr > 0 && opts.real_bound && fc > 0.0 {
         let (mut xs, mut gs) = (xc.clone(), zeros_g.clone());
         if let Some(w) = warm.filter(|w| w.x_mixed.len() == nb && w.g.len() == nr) {
             if value(&w.x_mixed, &w.g).is_some_and(|f| f < fc) {
@@ -375,7 +401,7 @@ pub(crate) fn mu_bounds_warm(
         };
         let stop_m = Stop { below, ..stop };
         let (ym, f) = pr
-            .search(y0, true, &stop_m)
+            .search(y0, true, &stop_m, &PRECISE)
             .ok_or_else(|| fail("mu upper bound (D-G)"))?;
         if f < fm {
             let mut x = ym[..free].to_vec();

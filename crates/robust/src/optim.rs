@@ -8,11 +8,15 @@
 pub(crate) struct Stop {
     /// Iteration limit.
     pub max_iter: usize,
-    /// Stop when an iteration lowers f by less than `rel_tol * |f|`.
+    /// Stop when the last [`WINDOW`] iterations together lowered f by less than
+    /// `rel_tol * |f|` (one slow iteration on a kink does not stop the search).
     pub rel_tol: f64,
     /// Stop as soon as f is at or below this value.
     pub below: f64,
 }
+
+/// Iterations over which the progress of [`Stop::rel_tol`] is measured.
+pub(crate) const WINDOW: usize = 5;
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
@@ -40,6 +44,7 @@ where
     reset(&mut h, 1.0);
     let mut first = true;
     let mut iterations = 0;
+    let mut history = vec![f];
     while iterations < stop.max_iter {
         iterations += 1;
         let mut d: Vec<f64> = (0..n).map(|i| -dot(&h[i * n..(i + 1) * n], &g)).collect();
@@ -107,11 +112,13 @@ where
                 }
             }
         }
-        let decrease = f - fnew;
+        history.push(fnew);
         x = xn;
         f = fnew;
         g = gn;
-        if f <= stop.below || decrease <= stop.rel_tol * f.abs() {
+        let window_start = history[history.len().saturating_sub(WINDOW + 1)];
+        let stalled = history.len() > WINDOW && window_start - f <= stop.rel_tol * f.abs();
+        if f <= stop.below || stalled {
             break;
         }
     }

@@ -7,9 +7,10 @@ use crate::{Parallelism, RobustError};
 pub struct MuOptions {
     /// Use the D-G bound for real blocks (default true); false gives the complex bound.
     pub real_bound: bool,
-    /// Iteration limit of each BFGS search of the upper bound (default 60).
+    /// Iteration limit of each BFGS search of the upper bound (default 200).
     pub max_iter: usize,
-    /// Relative decrease of lambda_max(H) below which a search stops (default 1e-5).
+    /// Relative decrease of lambda_max(H) over five iterations below which a search stops
+    /// (default 1e-6).
     pub rel_tol: f64,
     /// Steps of each power iteration (default 200).
     pub power_iter: usize,
@@ -21,9 +22,11 @@ pub struct MuOptions {
     pub refine: usize,
     /// How many local peaks are refined (default 3).
     pub refine_peaks: usize,
-    /// Compute the D-G bound at every frequency (default false: only where the complex bound
-    /// exceeds the largest D-G bound found, which gives the same peak; elsewhere the reported
-    /// upper bound is the complex one).
+    /// Compute the precise upper bound (the complex search to its sharpest stage, then the
+    /// D-G search for real blocks) at every frequency. Default false: the sweep runs a quicker
+    /// complex search everywhere and the precise one only where the quick bound exceeds the
+    /// largest precise bound found, which gives the same peak; elsewhere the reported upper
+    /// bound is the quick complex one (valid, a little looser).
     pub tighten_all: bool,
     /// How faer's kernels run (default [`Parallelism::Auto`]).
     pub parallelism: Parallelism,
@@ -33,8 +36,8 @@ impl Default for MuOptions {
     fn default() -> Self {
         Self {
             real_bound: true,
-            max_iter: 60,
-            rel_tol: 1e-5,
+            max_iter: 200,
+            rel_tol: 1e-6,
             power_iter: 200,
             frequencies: None,
             points_per_decade: 12,

@@ -27,8 +27,9 @@
 //! its spectral abscissa (to 1e-9 relative). The best direction is then improved by a local
 //! search over the neighbouring vertices (one sign flipped, and the vertex the rightmost
 //! pole's parameter sensitivities point to) and by projected gradient steps that raise that
-//! pole, each kept only when the critical size along it is smaller. The smallest size found is that of the destabilising
-//! perturbation, and the frequency of the pole on the axis there is reported.
+//! pole, each kept only when the critical size along it is smaller. The smallest size found
+//! is that of the destabilising perturbation, and the frequency of the pole on the axis there
+//! is reported.
 
 use faer::{c64, Mat, Par};
 use plumb_lti::StateSpace;

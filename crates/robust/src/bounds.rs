@@ -22,7 +22,7 @@
 //! the Frobenius-norm minimiser of D M D^-1), then minimises `lambda_max(H)` over (log d, g),
 //! first with G = 0 (the complex bound, whose D the D-K iteration fits), then with G free.
 //! `lambda_max` is not smooth where eigenvalues coalesce, which is where its minimum usually
-//! is, so the search runs BFGS ([`crate::optim`]) on soft maxima
+//! is, so the search runs BFGS (with a weak Wolfe line search) on soft maxima
 //! `lambda_max + ln(sum exp(t (lambda_i - lambda_max))) / t` of increasing t (a continuation
 //! in the smoothing of eigenvalue optimisation, e.g. Nesterov, "Smoothing technique and its
 //! applications in semidefinite optimization", Math. Programming 110, 2007). Every (D, G) is
@@ -356,10 +356,11 @@ pub(crate) fn mu_bounds_warm(
         rel_tol: opts.rel_tol,
         below: f64::NEG_INFINITY,
     };
-    let free = nb - 1; // the last block's d stays 1
-                       // The quick search also stops sooner (it only has to be good enough to rank the points).
+    // The last block's d stays 1. The quick search also stops sooner: it only has to be good
+    // enough to rank the points.
+    let free = nb - 1;
     let (sharpness, stop_c): (&[f64], Stop) = if precise {
-        (&PRECISE, Stop { ..stop })
+        (&PRECISE, stop)
     } else {
         (
             &QUICK,
@@ -765,31 +766,4 @@ fn lower_bound(
         }
     }
     (best.0, best.1, first)
-}
-
-/// `sigma_max(D M D^-1)` for given block scalings (for tests and the D-K iteration's checks).
-pub fn scaled_sigma_max(
-    m: MatRef<'_, c64>,
-    structure: &BlockStructure,
-    d: &[f64],
-) -> Result<f64, RobustError> {
-    check_matrix(m, structure)?;
-    if d.len() != structure.len() || d.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-        return Err(RobustError::Dimension {
-            what: "block scalings (one positive value per block)",
-            expected: structure.len().to_string(),
-            found: d.len().to_string(),
-        });
-    }
-    let pr = Problem {
-        m,
-        s: structure,
-        real: Vec::new(),
-        par: Par::Seq,
-    };
-    let x: Vec<f64> = d.iter().map(|v| v.ln()).collect();
-    cla::sigma_max(pr.scaled(&x).as_ref(), Par::Seq).ok_or(RobustError::Numerical {
-        what: "sigma_max",
-        detail: "SVD failed".into(),
-    })
 }

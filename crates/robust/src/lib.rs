@@ -1,8 +1,44 @@
-//! plumb-robust: structured singular values.
+//! plumb-robust: structured singular values (mu) for robust stability and performance under
+//! structured uncertainty, and mu-synthesis.
 //!
-//! - [`mu_bounds`]: upper (D and D-G scalings) and lower (power iteration) bounds on mu of one
-//!   complex matrix for a [`BlockStructure`] of real scalars, complex scalars and full complex
-//!   blocks; see [`bounds`].
+//! - [`mu_bounds`]: upper (D and, for real parameters, D-G scalings) and lower (power
+//!   iteration) bounds on mu of one complex matrix for a [`BlockStructure`] of real scalars,
+//!   complex scalars and full complex blocks, with the structured perturbation of the lower
+//!   bound; see [`bounds`];
+//! - [`mu_frequency`]: the bounds over frequency for a stable system (grid from its poles,
+//!   refined at the peaks), and [`robstab`] (MATLAB's `robstab`): the guaranteed robust
+//!   stability margin `1 / peak mu`, its frequency and a destabilising perturbation (for real
+//!   parameters found in the state space); see [`analysis`];
+//! - [`musyn()`]: mu-synthesis by D-K iteration (hinfsyn K-steps on D-scaled plants, D filters
+//!   fitted by [`fit_dscaling`]); see [`musyn`](mod@musyn).
+//!
+//! The uncertainty channel comes first: a system analysed has the inputs driven by Delta
+//! (`w = Delta z`) and the outputs Delta reads, in block order; a plant for [`musyn()`] has
+//! inputs `[w_delta; w; u]` and outputs `[z_delta; z; y]` (plumb-structure's
+//! `UncertainPlant` for a building with uncertain story stiffness and mass).
+//!
+//! A scalar real parameter: `s^3 + 2 s^2 + 3 s + 4 (1 + delta)` is stable for
+//! `-1 < delta < 0.5` (Routh-Hurwitz), a pole pair crossing at `+-j sqrt(3)`:
+//!
+//! ```
+//! use faer::mat;
+//! use plumb_lti::StateSpace;
+//! use plumb_robust::{robstab, BlockStructure, MuOptions};
+//!
+//! // M(s) = -4 / (s^3 + 2 s^2 + 3 s + 4), the loop w = delta z, z = M w
+//! let m = StateSpace::new(
+//!     mat![[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-4.0, -3.0, -2.0]],
+//!     mat![[0.0], [0.0], [1.0]],
+//!     mat![[-4.0, 0.0, 0.0]],
+//!     mat![[0.0]],
+//! )?;
+//! let rs = robstab(&m, &BlockStructure::real(1)?, &MuOptions::default())?;
+//! assert!((rs.margin_lower - 0.5).abs() < 1e-6); // guaranteed
+//! let d = rs.destabilising.unwrap();
+//! assert!((d.parameters()[0] - 0.5).abs() < 1e-6); // and attained
+//! assert!((d.frequency - 3f64.sqrt()).abs() < 1e-4);
+//! # Ok::<(), plumb_robust::RobustError>(())
+//! ```
 
 // `!(x < y)` is used on purpose: it is true for NaN, so a NaN never passes a test; the small
 // dense kernels index several arrays in one loop.
@@ -20,7 +56,7 @@ mod options;
 
 pub use analysis::{mu_frequency, robstab, Destabilising, MuAnalysis, RobustStability};
 pub use blocks::{Block, BlockStructure};
-pub use bounds::{mu_bounds, scaled_sigma_max, MuBounds, Scaling};
+pub use bounds::{mu_bounds, MuBounds, Scaling};
 pub use dfit::{fit_dscaling, DFilter, Section};
 pub use error::RobustError;
 pub use musyn::{musyn, MusynIteration, MusynOptions, MusynSolution, StopReason};

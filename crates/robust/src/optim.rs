@@ -5,6 +5,7 @@
 //! only costs tightness.
 
 /// Stopping rules of [`minimise`].
+#[derive(Clone, Copy)]
 pub(crate) struct Stop {
     /// Iteration limit.
     pub max_iter: usize,

@@ -89,7 +89,7 @@ fn seed_margin_against_directly_built_buildings() {
     );
     assert!(rs.margin_lower <= rs.margin_upper * (1.0 + 1e-9));
     assert!(
-        rs.margin_upper < 1.15 * rs.margin_lower,
+        rs.margin_upper < 1.1 * rs.margin_lower,
         "gap {} vs {}",
         rs.margin_upper,
         rs.margin_lower

@@ -22,7 +22,8 @@
 //! F_u([-r 1; -r 1], delta)`, S&P eq. 7.24). So
 //!
 //! ```text
-//!   a = a_nominal(x, u) + E w_delta,   E = [ -M^-1 T' diag(k) (stiffness columns) | -I (mass columns) ]
+//!   a = a_nominal(x, u) + E w_delta,
+//!   E = [ -M^-1 T' diag(k) (stiffness columns) | -I (mass columns) ]
 //!   x' = A x + [0; E] w_delta + ...,   z_delta = [ r_k T q ; r_m (a_nominal + E w_delta) ]
 //! ```
 //!

@@ -7,30 +7,13 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use plumb_lti::StateSpace;
 use plumb_robust::{mu_frequency, musyn, robstab, Block, BlockStructure, MuOptions, MusynOptions};
-use plumb_structure::presets::{seed_actuators, seed_building, seed_sensors};
-use plumb_structure::{ParametricUncertainty, UncertainPlant};
-use plumb_sync::{Alpha, RegulatedOutputs};
 use plumb_synthesis::{hinfsyn, HinfOptions};
 
-fn seed_plant() -> UncertainPlant {
-    let um = seed_building()
-        .uncertain_model(
-            &seed_actuators(),
-            &seed_sensors(),
-            &ParametricUncertainty::uniform(5, 0.2, 0.1),
-        )
-        .unwrap();
-    let reg = RegulatedOutputs::new(5, 5)
-        .coupled_error(Alpha::Scalar(1.0), 100.0)
-        .effort(1.0)
-        .build()
-        .unwrap();
-    um.generalised_plant(&[], &reg.c1, &reg.d12, &reg.names)
-        .unwrap()
-}
+#[path = "../tests/common/mod.rs"]
+mod common;
 
 fn bench(c: &mut Criterion) {
-    let up = seed_plant();
+    let (_, _, up) = common::seed_uncertain(0.2, 0.1);
     let k = hinfsyn(
         &up.nominal().unwrap(),
         3,

@@ -16,12 +16,13 @@ use plumb_excitation::Record;
 use plumb_lti::StateSpace;
 use plumb_robust::{musyn, robstab, BlockStructure, MuOptions, MusynOptions};
 use plumb_sim::{lsim, Hold, Record as SimRecord};
-use plumb_structure::presets::{seed_actuators, seed_building, seed_sensors};
-use plumb_structure::{ParametricUncertainty, UncertainModel};
-use plumb_sync::{Alpha, RegulatedOutputs};
+use plumb_structure::UncertainModel;
 use plumb_synthesis::{hinfsyn, HinfOptions};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+
+#[path = "../tests/common/mod.rs"]
+mod common;
 
 fn bf() -> Mat<f64> {
     Mat::from_fn(10, 1, |i, _| if i < 4 { 1.0 } else { 0.0 })
@@ -111,19 +112,8 @@ fn main() {
         args.get(1).copied().unwrap_or(0.1),
     );
     let samples = 500;
-    let building = seed_building();
-    let unc = ParametricUncertainty::uniform(5, rk, rm);
-    let um = building
-        .uncertain_model(&seed_actuators(), &seed_sensors(), &unc)
-        .unwrap();
-    let reg = RegulatedOutputs::new(5, 5)
-        .coupled_error(Alpha::Scalar(1.0), 100.0)
-        .effort(1.0)
-        .build()
-        .unwrap();
-    let up = um
-        .generalised_plant(&[], &reg.c1, &reg.d12, &reg.names)
-        .unwrap();
+    let (um, reg, up) = common::seed_uncertain(rk, rm);
+    let (half_box, _, _) = common::seed_uncertain(0.5 * rk, 0.5 * rm);
     let nd = up.ndelta();
     let structure = BlockStructure::real(nd).unwrap();
     let record = Record::read_at2(concat!(
@@ -185,15 +175,7 @@ fn main() {
         let nominal = up.nominal().unwrap().lft_lower(k, 3, 5).unwrap();
         let hinf = nominal.hinf_norm().unwrap().norm;
         let stable = monte_carlo(&um, &reg, k, samples, 2016);
-        let half = monte_carlo(
-            &building
-                .uncertain_model(&seed_actuators(), &seed_sensors(), &unc.scaled(0.5))
-                .unwrap(),
-            &reg,
-            k,
-            samples,
-            2016,
-        );
+        let half = monte_carlo(&half_box, &reg, k, samples, 2016);
         println!("{name}:");
         println!(
             "  RS mu peak {:.4} at {:.2} rad/s (complex bound {:.4}); stability radius in [{:.4}, {:.4}] of the box",

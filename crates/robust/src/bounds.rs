@@ -447,6 +447,35 @@ fn unit(v: &mut [c64]) -> f64 {
     nv
 }
 
+const TINY: f64 = 1e-300;
+
+/// Young & Doyle's real-scalar update: the magnitude ratio |b| / |a| with the other half-step's
+/// sign, plus a step along Re(w' a), clipped to [-1, 1].
+fn real_update(other: f64, b: c64, a: c64, w: c64, step: f64) -> f64 {
+    let q = other.signum() * b.norm() / a.norm().max(TINY) + step * (w.conj() * a).re;
+    q / q.abs().max(1.0)
+}
+
+/// `z / |z|` (0 for a vanishing z).
+fn unit_phase(z: c64) -> c64 {
+    let n = z.norm();
+    if n > TINY {
+        z / n
+    } else {
+        ZERO
+    }
+}
+
+/// `|x| / |y|` (0 for a vanishing y).
+fn norm_ratio(x: &[c64], y: &[c64]) -> f64 {
+    let ny = cla::norm2(y);
+    if ny > TINY {
+        cla::norm2(x) / ny
+    } else {
+        0.0
+    }
+}
+
 /// The power iteration on `n` (the scaled matrix); returns the structured direction Q
 /// (m x p, each block of norm <= 1) and the iteration's estimate of mu.
 fn power_iteration(
@@ -466,7 +495,6 @@ fn power_iteration(
     let mut qb = vec![1.0f64; nb];
     let mut qz = vec![1.0f64; nb];
     let mut beta = 0.0f64;
-    let tiny = 1e-300;
     // y = N x and y = N' x without allocation (N is small and dense).
     let matvec = |x: &[c64], y: &mut [c64]| {
         y.iter_mut().for_each(|v| *v = ZERO);
@@ -505,24 +533,15 @@ fn power_iteration(
             match blk {
                 Block::Real => {
                     let (r, c) = (zr.start, wr.start);
-                    let ratio = b[c].norm() / a[r].norm().max(tiny);
-                    let q = qb[k].signum() * ratio + step * (w[c].conj() * a[r]).re;
-                    qz[k] = q / q.abs().max(1.0);
+                    qz[k] = real_update(qb[k], b[c], a[r], w[c], step);
                     z[r] = w[c] * qz[k];
                 }
                 Block::Complex => {
                     let (r, c) = (zr.start, wr.start);
-                    let phi = w[c].conj() * a[r];
-                    z[r] = if phi.norm() > tiny {
-                        w[c] * (phi / phi.norm())
-                    } else {
-                        ZERO
-                    };
+                    z[r] = w[c] * unit_phase(w[c].conj() * a[r]);
                 }
                 Block::Full { .. } => {
-                    let na = cla::norm2(&a[zr.clone()]);
-                    let nw = cla::norm2(&w[wr.clone()]);
-                    let f = if na > tiny { nw / na } else { 0.0 };
+                    let f = norm_ratio(&w[wr.clone()], &a[zr.clone()]);
                     for r in zr {
                         z[r] = a[r] * f;
                     }
@@ -541,24 +560,15 @@ fn power_iteration(
             match blk {
                 Block::Real => {
                     let (r, c) = (zr.start, wr.start);
-                    let ratio = b[c].norm() / a[r].norm().max(tiny);
-                    let q = qz[k].signum() * ratio + step * (w[c].conj() * a[r]).re;
-                    qb[k] = q / q.abs().max(1.0);
+                    qb[k] = real_update(qz[k], b[c], a[r], w[c], step);
                     bn[c] = a[r] * qb[k];
                 }
                 Block::Complex => {
                     let (r, c) = (zr.start, wr.start);
-                    let psi = a[r].conj() * w[c];
-                    bn[c] = if psi.norm() > tiny {
-                        a[r] * (psi / psi.norm())
-                    } else {
-                        ZERO
-                    };
+                    bn[c] = a[r] * unit_phase(a[r].conj() * w[c]);
                 }
                 Block::Full { .. } => {
-                    let na = cla::norm2(&a[zr.clone()]);
-                    let nw = cla::norm2(&w[wr.clone()]);
-                    let f = if nw > tiny { na / nw } else { 0.0 };
+                    let f = norm_ratio(&a[zr.clone()], &w[wr.clone()]);
                     for c in wr {
                         bn[c] = w[c] * f;
                     }
@@ -588,7 +598,7 @@ fn power_iteration(
         }
         let na = cla::norm2(&a[zr.clone()]);
         let nbk = cla::norm2(&b[wr.clone()]);
-        if na > tiny && nbk > tiny {
+        if na > TINY && nbk > TINY {
             for c in wr.clone() {
                 for r in zr.clone() {
                     q[(c, r)] = b[c] * a[r].conj() / (na * nbk);

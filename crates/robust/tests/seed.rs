@@ -4,30 +4,15 @@
 //! unstable, every sampled building and every vertex of the box shrunk to the guaranteed
 //! margin is stable.
 
+mod common;
+
 use plumb_lti::StateSpace;
 use plumb_robust::{robstab, BlockStructure, MuOptions};
-use plumb_structure::presets::{seed_actuators, seed_building, seed_sensors};
-use plumb_structure::{ParametricUncertainty, UncertainModel};
-use plumb_sync::{Alpha, Regulated, RegulatedOutputs};
+use plumb_structure::UncertainModel;
+use plumb_sync::Regulated;
 use plumb_synthesis::{hinfsyn, HinfOptions};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-fn setup() -> (UncertainModel, Regulated) {
-    let um = seed_building()
-        .uncertain_model(
-            &seed_actuators(),
-            &seed_sensors(),
-            &ParametricUncertainty::uniform(5, 0.2, 0.1),
-        )
-        .unwrap();
-    let reg = RegulatedOutputs::new(5, 5)
-        .coupled_error(Alpha::Scalar(1.0), 100.0)
-        .effort(1.0)
-        .build()
-        .unwrap();
-    (um, reg)
-}
 
 /// Largest real part of the poles of the directly built building at `delta` closed with k.
 fn direct_abscissa(
@@ -48,10 +33,7 @@ fn direct_abscissa(
 
 #[test]
 fn seed_margin_against_directly_built_buildings() {
-    let (um, reg) = setup();
-    let up = um
-        .generalised_plant(&[], &reg.c1, &reg.d12, &reg.names)
-        .unwrap();
+    let (um, reg, up) = common::seed_uncertain(0.2, 0.1);
     let nominal = up.nominal().unwrap();
     let k = hinfsyn(
         &nominal,

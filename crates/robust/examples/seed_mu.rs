@@ -8,6 +8,9 @@
 //! ```sh
 //! cargo run --release -p plumb-robust --example seed_mu [stiffness_radius mass_radius]
 //! ```
+//!
+//! With `--dk-only` it stops after the D-K iteration (to time it alone, e.g. under
+//! `perf stat`).
 
 use std::time::Instant;
 
@@ -103,8 +106,10 @@ fn fastest_pole(k: &StateSpace) -> f64 {
 }
 
 fn main() {
+    let dk_only = std::env::args().any(|a| a == "--dk-only");
     let args: Vec<f64> = std::env::args()
         .skip(1)
+        .filter(|a| a != "--dk-only")
         .map(|a| a.parse().expect("a number"))
         .collect();
     let (rk, rm) = (
@@ -149,6 +154,9 @@ fn main() {
         );
     }
 
+    if dk_only {
+        return;
+    }
     let seed_sol = hinfsyn(
         &um.nominal
             .generalised_plant(&[("f".into(), bf())], &reg.c1, &reg.d12, &reg.names)
@@ -191,6 +199,19 @@ fn main() {
                 "  destabilising delta (pole at {:.2} rad/s): [{}]",
                 d.frequency,
                 p.join(", ")
+            );
+            // Applied to the directly built building, just inside and just beyond.
+            let at = |f: f64| -> f64 {
+                let delta: Vec<f64> = d.parameters().iter().map(|v| v * f).collect();
+                um.perturbed_model(&delta)
+                    .and_then(|m| m.generalised_plant(&[], &reg.c1, &reg.d12, &reg.names))
+                    .and_then(|p| Ok(p.lft_lower(k, 3, 5)?.spectral_abscissa()?))
+                    .unwrap_or(f64::INFINITY)
+            };
+            println!(
+                "  directly built building: largest pole real part {:+.3e} at 0.999 delta, {:+.3e} at 1.001 delta",
+                at(0.999),
+                at(1.001)
             );
         }
         println!(

@@ -5,7 +5,6 @@
 //! `cargo bench -p plumb-robust --bench mu`
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use plumb_lti::StateSpace;
 use plumb_robust::{mu_frequency, musyn, robstab, Block, BlockStructure, MuOptions, MusynOptions};
 use plumb_synthesis::{hinfsyn, HinfOptions};
 
@@ -25,13 +24,8 @@ fn bench(c: &mut Criterion) {
     )
     .unwrap()
     .controller;
-    let cl: StateSpace = up.plant.lft_lower(&k, 3, 5).unwrap();
-    let sel: Vec<usize> = (0..10).collect();
-    let m = cl
-        .select_inputs(&sel)
-        .unwrap()
-        .select_outputs(&sel)
-        .unwrap();
+    let cl = up.closed_loop(&k).unwrap();
+    let m = up.uncertainty_loop(&k).unwrap();
     let rs_structure = BlockStructure::real(10).unwrap();
     let rp_structure = rs_structure
         .with(Block::Full { rows: 4, cols: 10 })

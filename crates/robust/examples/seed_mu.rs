@@ -166,17 +166,11 @@ fn main() {
         &HinfOptions::default(),
     )
     .unwrap();
-    let sel: Vec<usize> = (0..nd).collect();
     for (name, k) in [
         ("mu", &sol.controller),
         ("robust-hinf-sync", &seed_sol.controller),
     ] {
-        let cl = up.plant.lft_lower(k, 3, 5).unwrap();
-        let m = cl
-            .select_inputs(&sel)
-            .unwrap()
-            .select_outputs(&sel)
-            .unwrap();
+        let m = up.uncertainty_loop(k).unwrap();
         let t = Instant::now();
         let rs = robstab(&m, &structure, &MuOptions::default()).unwrap();
         let rs_time = t.elapsed();

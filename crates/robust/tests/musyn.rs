@@ -84,12 +84,7 @@ fn two_story_dk_iteration() {
     }
 
     // Robust stability of the design: buildings inside the guaranteed margin are stable.
-    let sel: Vec<usize> = (0..4).collect();
-    let m = cl
-        .select_inputs(&sel)
-        .unwrap()
-        .select_outputs(&sel)
-        .unwrap();
+    let m = up.uncertainty_loop(&sol.controller).unwrap();
     let rs = robstab(&m, &s, &MuOptions::default()).unwrap();
     eprintln!("stop: {:?}", sol.stop);
     eprintln!(

@@ -46,15 +46,7 @@ fn seed_margin_against_directly_built_buildings() {
     )
     .unwrap()
     .controller;
-    let sel: Vec<usize> = (0..10).collect();
-    let m = up
-        .plant
-        .lft_lower(&k, 3, 5)
-        .unwrap()
-        .select_inputs(&sel)
-        .unwrap()
-        .select_outputs(&sel)
-        .unwrap();
+    let m = up.uncertainty_loop(&k).unwrap();
     let rs = robstab(
         &m,
         &BlockStructure::real(10).unwrap(),

@@ -192,6 +192,22 @@ impl UncertainPlant {
         Ok(self.plant.select_inputs(&cols)?.select_outputs(&rows)?)
     }
 
+    /// The plant closed with a controller `k` (u = K y, positive feedback, as hinfsyn's):
+    /// inputs `[w_delta; w]`, outputs `[z_delta; z]`.
+    pub fn closed_loop(&self, k: &StateSpace) -> Result<StateSpace, StructureError> {
+        Ok(self.plant.lft_lower(k, self.nmeas, self.ncon)?)
+    }
+
+    /// The loop the uncertainty sees with controller `k`: the closed loop from w_delta to
+    /// z_delta (what robust stability analysis needs).
+    pub fn uncertainty_loop(&self, k: &StateSpace) -> Result<StateSpace, StructureError> {
+        let channel: Vec<usize> = (0..self.ndelta()).collect();
+        Ok(self
+            .closed_loop(k)?
+            .select_inputs(&channel)?
+            .select_outputs(&channel)?)
+    }
+
     /// `F_u(plant, diag(delta))`: the generalised plant at the parameter values `delta`
     /// (one per channel, relative to the radius: `|delta| <= 1` is the uncertainty box).
     pub fn upper_lft(&self, delta: &[f64]) -> Result<StateSpace, StructureError> {

@@ -314,3 +314,42 @@ fn story_data_of_buildings() {
     assert!(nb.story_stiffnesses().is_none());
     assert!(nb.story_masses().is_some());
 }
+
+#[test]
+fn closed_loops_with_a_controller() {
+    // A static acceleration feedback u = K y (5 x 3): the uncertainty loop closed with Delta
+    // is the directly built building's closed loop.
+    let b = seed_building();
+    let unc = ParametricUncertainty::uniform(5, 0.2, 0.1);
+    let um = b
+        .uncertain_model(&seed_actuators(), &seed_sensors(), &unc)
+        .unwrap();
+    let reg = sync_outputs();
+    let up = um
+        .generalised_plant(&[], &reg.c1, &reg.d12, &reg.names)
+        .unwrap();
+    let k = StateSpace::gain(Mat::from_fn(5, 3, |i, j| {
+        -0.02 * (1.0 + i as f64 + j as f64)
+    }))
+    .unwrap();
+    let cl = up.closed_loop(&k).unwrap();
+    assert_eq!((cl.ninputs(), cl.noutputs()), (10 + 4, 10 + 10));
+    let ul = up.uncertainty_loop(&k).unwrap();
+    assert_eq!((ul.ninputs(), ul.noutputs()), (10, 10));
+    let d: Vec<f64> = (0..10).map(|i| ((i as f64) * 1.3).cos()).collect();
+    let gain =
+        StateSpace::gain(Mat::from_fn(10, 10, |i, j| if i == j { d[i] } else { 0.0 })).unwrap();
+    let via_lft = cl.lft_upper(&gain, 10, 10).unwrap();
+    let direct = um
+        .perturbed_model(&d)
+        .unwrap()
+        .generalised_plant(&[], &reg.c1, &reg.d12, &reg.names)
+        .unwrap()
+        .lft_lower(&k, 3, 5)
+        .unwrap();
+    for w in [0.0, 5.0, 20.0, 60.0] {
+        let (g1, g2) = (via_lft.freqresp(w).unwrap(), direct.freqresp(w).unwrap());
+        let diff = (&g1 - &g2).norm_l2() / g2.norm_l2();
+        assert!(diff < 1e-10, "w {w}: {diff:e}");
+    }
+}

@@ -9,7 +9,10 @@
 //!
 //! 1. **K-step**: `hinfsyn` (plumb-synthesis, with its verified gamma iteration) on the
 //!    D-scaled plant `D_L P D_R^-1`, `D_L = diag(F_i on z_delta_i, I)`,
-//!    `D_R^-1 = diag(1 / F_i on w_delta_i, I)`; the first iteration has D = I.
+//!    `D_R^-1 = diag(1 / F_i on w_delta_i, I)`; the first iteration has D = I. From the
+//!    second on, the gamma search starts from the bracket `[0.8, 1.1]` times the last
+//!    analysis' complex mu peak (hinfsyn's `bracket_hint`: a starting guess, every level is
+//!    still tested).
 //! 2. **Verification**: the loop `F_l(P, K)` built by plumb-lti must be stable (its poles),
 //!    and the D-scaled loop's H-infinity norm is computed by plumb-lti's `hinf_norm`
 //!    (Bruinsma-Steinbuch) independently of the Riccati equations.
@@ -196,7 +199,16 @@ pub fn musyn(
     for it in 0..opts.max_iter {
         let t0 = Instant::now();
         let scaled = scale_plant(p, uncertainty, &filters)?;
-        let (sol, gamma_opt) = match k_step(&scaled, nmeas, ncon, &opts.hinf) {
+        // The last analysis' complex peak is what the new scalings were fitted to: the old
+        // controller nearly achieves it on the new scaled plant, so gamma_opt is near below.
+        let hinf = match (history.last(), opts.hinf.bracket_hint) {
+            (Some(h), None) if opts.hinf.gamma.is_none() => HinfOptions {
+                bracket_hint: Some((0.8 * h.complex_mu_peak, 1.1 * h.complex_mu_peak)),
+                ..opts.hinf.clone()
+            },
+            _ => opts.hinf.clone(),
+        };
+        let (sol, gamma_opt) = match k_step(&scaled, nmeas, ncon, &hinf) {
             Ok(s) => s,
             Err(e) if it == 0 => {
                 return Err(RobustError::Synthesis {

@@ -2,7 +2,7 @@
 //! uncertainty (MATLAB's `mussv` on a frequency response and `robstab`).
 //!
 //! By the small-mu theorem (Doyle 1982; Zhou, Doyle & Glover, *Robust and Optimal Control*,
-//! 1996, Theorem 11.8 for complex, Fan, Tits & Doyle 1991 for mixed structures) the loop of a
+//! 1996, ch. 11, for complex, Fan, Tits & Doyle 1991 for mixed structures) the loop of a
 //! stable M with every structured, stable Delta with `||Delta||_inf < 1 / beta` is stable iff
 //! `sup_w mu(M(jw)) <= beta`; for real parameters (constant real Delta) the same holds with
 //! the mixed mu. So `1 / peak upper bound` is a guaranteed stability margin and a structured
@@ -656,7 +656,7 @@ fn vertex_search(sys: &StateSpace, q: Vec<f64>, size: f64, w: f64) -> (f64, f64,
 /// with `A(Delta) = A + B Delta (I - D Delta)^-1 C`,
 /// `dA / d delta_i = B (I - Delta D)^-1 e_i e_i' (I - D Delta)^-1 C`, and for a simple
 /// eigenvalue with right and left eigenvectors x, y, `d lambda = y' dA x / (y' x)`
-/// (Wilkinson, *The Algebraic Eigenvalue Problem*, 1965, sec. 2.8). The eigenvectors come from
+/// (Wilkinson, *The Algebraic Eigenvalue Problem*, 1965, ch. 2). The eigenvectors come from
 /// two steps of inverse iteration.
 fn sensitivity(sys: &StateSpace, delta: &[f64]) -> Option<(c64, Vec<f64>)> {
     let n = delta.len();

@@ -9,8 +9,8 @@
 //! With `D = diag(d_i I)` (one positive scalar per block, commuting with Delta) and, for the
 //! real scalar blocks, real `g_i` collected in `G` (m x p, `g_i` where block i's row and column
 //! meet), Fan, Tits & Doyle ("Robustness in the presence of mixed parametric uncertainty and
-//! unmodeled dynamics", IEEE TAC 36, 1991, Theorem 4.1; Young, Newlin & Doyle, "Computing
-//! bounds for the mixed mu problem", Int. J. Robust Nonlinear Control 5, 1995, eq. 11) give
+//! unmodeled dynamics", IEEE TAC 36, 1991; Young, Newlin & Doyle, "Computing
+//! bounds for the mixed mu problem", Int. J. Robust Nonlinear Control 5, 1995) give
 //!
 //! ```text
 //!   mu(M) <= sqrt(max(0, lambda_max(H))),   H = N' N + j (G N - N' G'),   N = D M D^-1
@@ -35,7 +35,7 @@
 //! iteration's perturbation are invariant under D). Its perturbation direction Q is then made
 //! exact: `mu(M) >= max |lambda|` over the real eigenvalues of `Q M` when every block is
 //! real, `rho(Q M)` when none is, and in the mixed case the complex blocks are scaled to make
-//! `I - M Delta` singular with the real part held (the construction of Young & Doyle, sec. 4).
+//! `I - M Delta` singular with the real part held (the construction of Young & Doyle).
 //! The returned Delta satisfies `det(I - M Delta) = 0` to rounding and `sigma_max(Delta) =
 //! 1 / lower`.
 

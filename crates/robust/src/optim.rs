@@ -1,6 +1,6 @@
 //! BFGS with a weak Wolfe line search (Nocedal & Wright, *Numerical Optimization*, 2nd ed.,
 //! alg. 6.1 with the bracketing search of Lewis & Overton, "Nonsmooth optimization via
-//! quasi-Newton methods", Math. Programming 141, 2013, sec. 4.2), for the small scaling
+//! quasi-Newton methods", Math. Programming 141, 2013), for the small scaling
 //! problems of the mu upper bound. Any point it returns is a valid scaling, so stopping early
 //! only costs tightness.
 

@@ -5,7 +5,7 @@
 //! `w_delta = Delta z_delta`, `Delta = diag(delta)` (real, non-repeated scalars), so that the
 //! uncertain building is the upper LFT `F_u(P, Delta)` of a fixed plant P (Zhou, Doyle &
 //! Glover, *Robust and Optimal Control*, 1996, ch. 10; Skogestad & Postlethwaite,
-//! *Multivariable Feedback Control*, 2nd ed., sec. 7.4 and 8.2).
+//! *Multivariable Feedback Control*, 2nd ed., ch. 7 and 8).
 //!
 //! With d = T q the story drifts (T lower bidiagonal, K = T' diag(k) T) and
 //! g = -C q' - K q + B0 s u the net internal force, the absolute floor accelerations are
@@ -19,7 +19,7 @@
 //! ```
 //!
 //! (the mass enters through M^-1: the usual LFT of an inverse, `(1 + r delta)^-1 =
-//! F_u([-r 1; -r 1], delta)`, S&P eq. 7.24). So
+//! F_u([-r 1; -r 1], delta)`, as for any inverse parametric uncertainty). So
 //!
 //! ```text
 //!   a = a_nominal(x, u) + E w_delta,

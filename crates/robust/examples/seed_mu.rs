@@ -136,9 +136,10 @@ fn main() {
     let sol = musyn(&up.plant, &structure, 3, 5, &MusynOptions::default()).unwrap();
     let dk_time = t.elapsed();
     println!(
-        "D-K iteration: {:.2} s wall, best iteration {}",
+        "D-K iteration: {:.2} s wall, best iteration {}, stopped: {:?}",
         dk_time.as_secs_f64(),
-        sol.best
+        sol.best,
+        sol.stop
     );
     println!("  it | gamma    | mu (RP) | complex | order | filter orders        | K-step s | analysis s");
     for (i, h) in sol.history.iter().enumerate() {

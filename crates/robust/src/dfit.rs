@@ -236,8 +236,9 @@ fn solve_small(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
     x.iter().all(|v| v.is_finite()).then_some(x)
 }
 
-/// Levenberg-Marquardt on (ln c, section log-parameters); coefficients are kept within
-/// `[lo, hi]` (in log) so no filter corner leaves the data's range by more than a decade.
+/// Levenberg-Marquardt on (ln c, section log-parameters); corner frequencies are kept within
+/// `[e^lo, e^hi]` (a decade beyond the weighted data's range) and second-order damping ratios
+/// within [0.05, 5].
 fn levenberg_marquardt(
     data: &Data,
     sections: Vec<Section>,
@@ -260,11 +261,21 @@ fn levenberg_marquardt(
             })
             .collect()
     };
-    let clamp = |t: &mut Vec<f64>| {
-        for (i, v) in t.iter_mut().enumerate() {
-            if i > 0 {
-                *v = v.clamp(lo, hi);
+    // Bounds per log-parameter: a corner frequency w in [e^lo, e^hi]; for a second-order
+    // section a0 = w^2 and a1 = 2 zeta w with zeta in [0.05, 5].
+    let bounds: Vec<(f64, f64)> = std::iter::once((f64::NEG_INFINITY, f64::INFINITY))
+        .chain(orders.iter().flat_map(|&o| {
+            if o == 1 {
+                vec![(lo, hi), (lo, hi)]
+            } else {
+                let damp = (lo + 0.1f64.ln(), hi + 10f64.ln());
+                vec![damp, (2.0 * lo, 2.0 * hi), damp, (2.0 * lo, 2.0 * hi)]
             }
+        }))
+        .collect();
+    let clamp = |t: &mut Vec<f64>| {
+        for (v, &(l, h)) in t.iter_mut().zip(&bounds) {
+            *v = v.clamp(l, h);
         }
     };
     let mut secs = unpack(&theta);
@@ -406,7 +417,15 @@ pub fn fit_dscaling(
             d.iter().map(|v| v.ln()).sum::<f64>().exp(),
         ));
     }
-    let pos: Vec<f64> = w.iter().copied().filter(|v| *v > 0.0).collect();
+    // The frequency range that matters: where the weight is at least 1e-3 of its largest
+    // (corners are kept within a decade of it, so none drifts where the data do not count).
+    let wmax_weight = data.wt.iter().copied().fold(0.0, f64::max);
+    let pos: Vec<f64> = w
+        .iter()
+        .zip(&data.wt)
+        .filter(|&(&v, &wt)| v > 0.0 && wt >= 1e-3 * wmax_weight)
+        .map(|(&v, _)| v)
+        .collect();
     let (wmin, wmax) = if pos.is_empty() {
         (0.1, 10.0)
     } else {

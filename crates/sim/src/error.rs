@@ -1,5 +1,36 @@
+use std::fmt;
+
 use plumb_lti::LtiError;
 use thiserror::Error;
+
+/// What stopped an integration of a named run ([`SimError::Integration`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum IntegrationFailure {
+    /// The state grew past the divergence bound (or became non-finite).
+    Diverged,
+    /// The step size the tolerance needs fell below the resolution of the time axis.
+    StepSizeUnderflow,
+    /// The step budget ran out.
+    MaxSteps,
+    /// The step budget ran out or the step size underflowed while the explicit method's
+    /// stiffness test classified the problem as stiff: an implicit method is needed.
+    Stiff,
+    /// A recorded output came out non-finite.
+    NonFiniteOutput,
+}
+
+impl fmt::Display for IntegrationFailure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Diverged => "diverged",
+            Self::StepSizeUnderflow => "step size underflow",
+            Self::MaxSteps => "step budget exhausted",
+            Self::Stiff => "stiff (the explicit integrator is at its stability limit)",
+            Self::NonFiniteOutput => "non-finite output",
+        })
+    }
+}
 
 /// Errors of plumb-sim; each names the signal, option or condition at fault.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -80,6 +111,17 @@ pub enum SimError {
     /// The loop through D22 and the controller's feedthrough cannot be closed.
     #[error("algebraic loop: {detail}")]
     AlgebraicLoop { detail: String },
+    /// An integration of a named run failed: when, in which state (by name) and with what
+    /// value there, and the underlying error.
+    #[error("run '{run}': {failure} at t = {time} s: {state} = {value:e}; {detail}")]
+    Integration {
+        run: String,
+        failure: IntegrationFailure,
+        time: f64,
+        state: String,
+        value: f64,
+        detail: String,
+    },
     /// An error of plumb-lti (discretisation, matrix exponential).
     #[error(transparent)]
     Lti(#[from] LtiError),

@@ -18,25 +18,38 @@
 // (a NaN norm counts as divergence).
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
+mod actuator;
 mod closed_loop;
 mod error;
+mod evaluation;
 mod histories;
+mod hysteresis;
 mod inputs;
 mod interconnect;
 mod linear_rhs;
 mod lsim;
 mod matvec;
+mod mr_damper;
 mod nonlinear;
 mod ode;
+mod rosenbrock;
 
+pub use actuator::{
+    actuated_plant, ActuatorModel, HydraulicActuator, OIL_BULK_MODULUS, SUPPLY_PRESSURE,
+};
 pub use closed_loop::{ClosedLoop, ClosedLoopOptions};
-pub use error::SimError;
+pub use error::{IntegrationFailure, SimError};
+pub use evaluation::{Device, EvaluationLoop, EvaluationOptions, EvaluationRun, Integrator};
 pub use histories::{Histories, Lsim};
+pub use hysteresis::{residual_drift, BoucWenShape, BoucWenStory, HystereticStories};
 pub use inputs::{resample_linear, SampledInputs};
 pub use interconnect::{Channel, Excitation};
 pub use linear_rhs::LinearRhs;
 pub use lsim::{lsim, lsim_with, Divergence, Hold, Kernel, LsimOptions, LsimPlan, Record};
+pub use mr_damper::MrDamper;
 pub use nonlinear::{
-    inter_story_velocity, ForceLaw, NonlinearClosedLoop, NonlinearOptions, NonlinearRun,
+    inter_story_drift, inter_story_velocity, ForceLaw, NonlinearClosedLoop, NonlinearOptions,
+    NonlinearRun,
 };
 pub use ode::{dopri45, rk4, Dopri45Options, OdeStats, Rhs};
+pub use rosenbrock::{rosenbrock, RosenbrockOptions};

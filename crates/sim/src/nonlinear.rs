@@ -49,6 +49,17 @@ pub enum ForceLaw {
 /// The relative-velocity map of inter-story devices for the state `[q; q']` of `nfloors`
 /// floors: device i in story `stories[i]` (1-based) sees `q'_s - q'_(s-1)`, `q'_0 = 0`.
 pub fn inter_story_velocity(nfloors: usize, stories: &[usize]) -> Result<Mat<f64>, SimError> {
+    inter_story_map(nfloors, stories, nfloors)
+}
+
+/// The relative-displacement (drift) map of inter-story devices, as
+/// [`inter_story_velocity`]: device i sees `q_s - q_(s-1)`, `q_0 = 0`.
+pub fn inter_story_drift(nfloors: usize, stories: &[usize]) -> Result<Mat<f64>, SimError> {
+    inter_story_map(nfloors, stories, 0)
+}
+
+/// Rows `e_s - e_(s-1)` placed at column offset `base` of a `2 nfloors`-state vector.
+fn inter_story_map(nfloors: usize, stories: &[usize], base: usize) -> Result<Mat<f64>, SimError> {
     let mut v = Mat::zeros(stories.len(), 2 * nfloors);
     for (i, &s) in stories.iter().enumerate() {
         if s == 0 || s > nfloors {
@@ -58,9 +69,9 @@ pub fn inter_story_velocity(nfloors: usize, stories: &[usize]) -> Result<Mat<f64
                 available: nfloors,
             });
         }
-        v[(i, nfloors + s - 1)] = 1.0;
+        v[(i, base + s - 1)] = 1.0;
         if s > 1 {
-            v[(i, nfloors + s - 2)] = -1.0;
+            v[(i, base + s - 2)] = -1.0;
         }
     }
     Ok(v)

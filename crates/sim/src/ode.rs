@@ -83,7 +83,7 @@ fn inf_norm(x: &[f64]) -> f64 {
     })
 }
 
-fn check_times(t_out: &[f64]) -> Result<(), SimError> {
+pub(crate) fn check_times(t_out: &[f64]) -> Result<(), SimError> {
     if t_out.is_empty() {
         return Err(SimError::InvalidOption {
             what: "output times",
@@ -112,7 +112,7 @@ fn check_times(t_out: &[f64]) -> Result<(), SimError> {
     Ok(())
 }
 
-fn check_x0(x0: &[f64], n: usize) -> Result<(), SimError> {
+pub(crate) fn check_x0(x0: &[f64], n: usize) -> Result<(), SimError> {
     if x0.len() != n {
         return Err(SimError::InitialState {
             expected: n,
@@ -128,13 +128,31 @@ fn check_x0(x0: &[f64], n: usize) -> Result<(), SimError> {
     Ok(())
 }
 
-fn default_bound(x0: &[f64], bound: Option<f64>) -> f64 {
+/// Checks a pair of tolerances: finite, non-negative, not both zero, `rtol` not below ten
+/// machine epsilons.
+pub(crate) fn check_tolerances(rtol: f64, atol: f64) -> Result<(), SimError> {
+    if !(rtol >= 0.0 && atol >= 0.0 && rtol.is_finite() && atol.is_finite() && rtol + atol > 0.0) {
+        return Err(SimError::InvalidOption {
+            what: "rtol/atol",
+            detail: format!("tolerances must be finite, non-negative and not both zero (rtol = {rtol}, atol = {atol})"),
+        });
+    }
+    if rtol > 0.0 && rtol < 10.0 * f64::EPSILON {
+        return Err(SimError::InvalidOption {
+            what: "rtol",
+            detail: format!("rtol = {rtol:e} is below 10 machine epsilons"),
+        });
+    }
+    Ok(())
+}
+
+pub(crate) fn default_bound(x0: &[f64], bound: Option<f64>) -> f64 {
     bound.unwrap_or_else(|| 1e10 * inf_norm(x0).max(1.0))
 }
 
 /// The divergence test after every accepted step: `|x|_inf <= bound` at `time`, else
 /// [`SimError::Diverged`] (a NaN state fails it, see [`inf_norm`]).
-fn check_divergence(x: &[f64], time: f64, bound: f64) -> Result<(), SimError> {
+pub(crate) fn check_divergence(x: &[f64], time: f64, bound: f64) -> Result<(), SimError> {
     let norm = inf_norm(x);
     if !(norm <= bound) {
         return Err(SimError::Diverged { time, norm, bound });
@@ -257,8 +275,61 @@ pub fn dopri45<R, F>(
     x0: &[f64],
     t_out: &[f64],
     opts: &Dopri45Options,
-    mut observe: F,
+    observe: F,
 ) -> Result<OdeStats, SimError>
+where
+    R: Rhs,
+    F: FnMut(&mut R, usize, f64, &[f64]),
+{
+    dopri45_detailed(rhs, x0, t_out, opts, None, observe).map_err(|f| f.error)
+}
+
+/// Why and where an integration stopped: the error, the state there, the component to blame
+/// (largest weighted local error for underflow and step budget, largest magnitude or first
+/// non-finite entry for divergence) and whether DOPRI5's stiffness test had classified the
+/// problem as stiff (Hairer-Wanner II, sec. IV.2, "Stiffness detection": `h |lambda|`
+/// estimated as `h |f(x1) - f(x6)| / |x1 - x6|` above 3.25 on 15 accepted steps).
+#[derive(Debug, Clone)]
+pub(crate) struct OdeFailure {
+    pub error: SimError,
+    pub state: Vec<f64>,
+    pub component: Option<usize>,
+    pub stiff: bool,
+}
+
+impl From<SimError> for OdeFailure {
+    fn from(error: SimError) -> Self {
+        Self {
+            error,
+            state: Vec::new(),
+            component: None,
+            stiff: false,
+        }
+    }
+}
+
+/// The component of `x` with the largest magnitude (the first non-finite one if any).
+pub(crate) fn largest_component(x: &[f64]) -> Option<usize> {
+    if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+        return Some(i);
+    }
+    (0..x.len()).max_by(|&a, &b| x[a].abs().total_cmp(&x[b].abs()))
+}
+
+/// [`dopri45`] with the failure details of [`OdeFailure`] (a large error type, but built once
+/// per failed run). With `stiff_abort = Some(r)` it
+/// gives up (a [`SimError::MaxSteps`] failure with `stiff` set) as soon as the stiffness test
+/// has fired and the steps exceed `1000 + r` per output time reached: the caller switches to
+/// a stiff integrator instead of spending the whole budget.
+#[allow(clippy::result_large_err)]
+pub(crate) fn dopri45_detailed<R, F>(
+    rhs: &mut R,
+    x0: &[f64],
+    t_out: &[f64],
+    opts: &Dopri45Options,
+    stiff_abort: Option<usize>,
+    mut observe: F,
+) -> Result<OdeStats, OdeFailure>
 where
     R: Rhs,
     F: FnMut(&mut R, usize, f64, &[f64]),
@@ -267,18 +338,7 @@ where
     check_x0(x0, n)?;
     check_times(t_out)?;
     let (rtol, atol) = (opts.rtol, opts.atol);
-    if !(rtol >= 0.0 && atol >= 0.0 && rtol.is_finite() && atol.is_finite() && rtol + atol > 0.0) {
-        return Err(SimError::InvalidOption {
-            what: "rtol/atol",
-            detail: format!("tolerances must be finite, non-negative and not both zero (rtol = {rtol}, atol = {atol})"),
-        });
-    }
-    if rtol > 0.0 && rtol < 10.0 * f64::EPSILON {
-        return Err(SimError::InvalidOption {
-            what: "rtol",
-            detail: format!("rtol = {rtol:e} is below 10 machine epsilons"),
-        });
-    }
+    check_tolerances(rtol, atol)?;
     let bound = default_bound(x0, opts.divergence_bound);
     let t_start = t_out[0];
     let t_end = *t_out.last().unwrap_or(&t_start);
@@ -347,12 +407,22 @@ where
     let mut fac_old: f64 = 1e-4;
     let mut last_rejected = false;
     let mut next_out = 1;
+    // Stiffness test counters (DOPRI5's iasti / nonsti) and the worst error component.
+    let (mut stiff_steps, mut nonstiff_steps, mut stiff) = (0usize, 0usize, false);
+    let mut worst: Option<usize> = None;
 
     loop {
-        if stats.accepted + stats.rejected >= opts.max_steps {
-            return Err(SimError::MaxSteps {
-                time: t,
-                max_steps: opts.max_steps,
+        let steps = stats.accepted + stats.rejected;
+        let abort = stiff_abort.is_some_and(|r| stiff && steps > 1000 + r * next_out);
+        if steps >= opts.max_steps || abort {
+            return Err(OdeFailure {
+                error: SimError::MaxSteps {
+                    time: t,
+                    max_steps: opts.max_steps,
+                },
+                state: x,
+                component: worst,
+                stiff,
             });
         }
         // End the step at the next breakpoint or the final time when it is near.
@@ -366,11 +436,16 @@ where
             landing = true;
         }
         if h <= 16.0 * f64::EPSILON * t.abs().max(1e-300) {
-            return Err(SimError::StepSizeUnderflow {
-                time: t,
-                step: h,
-                rtol,
-                atol,
+            return Err(OdeFailure {
+                error: SimError::StepSizeUnderflow {
+                    time: t,
+                    step: h,
+                    rtol,
+                    atol,
+                },
+                state: x,
+                component: worst,
+                stiff,
             });
         }
         let t_new = if landing { stop } else { t + h };
@@ -413,6 +488,7 @@ where
         stats.evaluations += 6;
 
         let mut err = 0.0;
+        let mut worst_e = -1.0;
         for i in 0..n {
             let e = h
                 * (E1 * k[0][i]
@@ -421,7 +497,13 @@ where
                     + E5 * k[4][i]
                     + E6 * k[5][i]
                     + E7 * k[6][i]);
-            err += (e / weight(x[i], x1[i])).powi(2);
+            let ei = (e / weight(x[i], x1[i])).powi(2);
+            let ei = if ei.is_nan() { f64::INFINITY } else { ei };
+            if ei > worst_e {
+                worst_e = ei;
+                worst = Some(i);
+            }
+            err += ei;
         }
         let mut err = (err / n.max(1) as f64).sqrt();
         if err.is_nan() {
@@ -439,7 +521,31 @@ where
             fac_old = err.max(1e-4);
             stats.accepted += 1;
             last_rejected = false;
-            check_divergence(&x1, t_new, bound)?;
+            if let Err(error) = check_divergence(&x1, t_new, bound) {
+                return Err(OdeFailure {
+                    error,
+                    component: largest_component(&x1),
+                    state: x1,
+                    stiff,
+                });
+            }
+            // Stiffness test: tmp is still the argument of the sixth stage, k[5] its value.
+            let (mut num, mut den) = (0.0, 0.0);
+            for i in 0..n {
+                num += (k[6][i] - k[5][i]).powi(2);
+                den += (x1[i] - tmp[i]).powi(2);
+            }
+            if den > 0.0 && h * (num / den).sqrt() > 3.25 {
+                nonstiff_steps = 0;
+                stiff_steps += 1;
+                stiff |= stiff_steps >= 15;
+            } else {
+                nonstiff_steps += 1;
+                if nonstiff_steps >= 6 {
+                    stiff_steps = 0;
+                    stiff = false;
+                }
+            }
 
             // Dense output coefficients, then the output times inside (t, t_new].
             if next_out < t_out.len() && t_out[next_out] < t_new {

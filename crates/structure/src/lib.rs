@@ -8,6 +8,8 @@
 //!   [`StructuralModel`] x = [q; q'] driven by ground acceleration and control forces, its
 //!   [`StructuralModel::generalised_plant`] for H-infinity/H2 synthesis and its
 //!   [`StructuralModel::physical_outputs`];
+//! - [`ShearBuilding::story_stiffnesses`] and [`ShearBuilding::story_force_maps`]: what a
+//!   yielding (hysteretic) evaluation model needs ([`StoryForceMaps`]);
 //! - [`metrics`]: peaks, RMS, drift ratios, the drift-code check, reductions to a baseline;
 //! - [`presets`]: the seed paper's 5-story building.
 //!
@@ -43,6 +45,7 @@ mod modal;
 mod model;
 pub mod presets;
 mod sensors;
+mod yielding;
 
 pub use actuators::Actuators;
 pub use building::{shear_stiffness, Damping, ShearBuilding};
@@ -50,3 +53,4 @@ pub use error::StructureError;
 pub use modal::ModalData;
 pub use model::{ModelNames, StructuralModel, GROUND_INPUT};
 pub use sensors::{Sensor, SensorKind};
+pub use yielding::StoryForceMaps;

@@ -1,0 +1,1105 @@
+//! The evaluation loop: a controller designed on the linear model, run through real devices
+//! on a building that may yield, integrated with adaptive Dormand-Prince 5(4).
+//!
+//! The state is `[x; xk; device states; story states]`: the plant's `x` (`[q; q']` for a
+//! building), the controller's `xk`, each channel's device states ([`Device`]) and, with
+//! yielding stories ([`HystereticStories`]), each story's Bouc-Wen variable `z` and its
+//! dissipated hysteretic energy (integrated as a state, divided by `k d_y^2` to be of order
+//! one). With `u` the applied forces (control units), `ud` the controller's desired forces and
+//! `r` the stories' force deficit:
+//!
+//! ```text
+//!   y   = C2 x + D21 w + D22 u + Dy_r r
+//!   ud  = Ck xk + Dk y
+//!   x'  = A x + B1 w + B2 u + B_r r
+//!   xk' = Ak xk + Bk y
+//! ```
+//!
+//! Devices whose force is a state (first-order and hydraulic actuators, MR dampers) make the
+//! loop explicit. The ideal actuator and the ideal damper apply a function of `ud`; with
+//! `Dk D22 != 0` the loop `u = law(ud(u))` is solved by fixed-point iteration (a contraction
+//! for `|Dk D22| < 1`; failure is [`SimError::AlgebraicLoop`]).
+//!
+//! Semi-active decisions (the MR damper's command voltage, the ideal damper's on/off state)
+//! are taken at every output sample (`dt / refine`) and held over the interval, as a sampled
+//! controller does; the right-hand side is then smooth between samples and DP45's steps end
+//! on them.
+//!
+//! Failures are [`SimError::Integration`]: the run's label, the time, the state to blame by
+//! name and its value.
+
+use faer::Mat;
+use plumb_lti::StateSpace;
+
+use crate::actuator::ActuatorModel;
+use crate::closed_loop::{loop_x0, mul, windowed_w};
+use crate::hysteresis::{residual_drift, HystereticStories};
+use crate::inputs::{resample_linear, SampledInputs};
+use crate::interconnect::{Excitation, Loop};
+use crate::matvec::matvec;
+use crate::mr_damper::MrDamper;
+use crate::ode::{dopri45_detailed, Dopri45Options, OdeFailure, OdeStats, Rhs};
+use crate::rosenbrock::{rosenbrock_detailed, RosenbrockOptions};
+use crate::{Histories, IntegrationFailure, SimError};
+
+/// What produces the force of one control channel.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Device {
+    /// An actuator following the controller's desired force through `model`, the command
+    /// clipped to `+-capacity` (control units; `None` = unlimited).
+    Actuator {
+        model: ActuatorModel,
+        capacity: Option<f64>,
+    },
+    /// A semi-active MR damper across the channel's story, its voltage set by the
+    /// clipped-optimal law from the desired force. The accumulator preload `k1 x0` is removed
+    /// (the damper is installed with the building at rest), so the applied force is
+    /// `-(F + k1 x0) / unit_newtons`.
+    MrDamper(MrDamper),
+    /// The ideal variable damper of [`crate::ForceLaw::ClippedOptimal`]: the desired force
+    /// (clipped to `+-max_force`, control units) when it opposes the relative velocity, else 0.
+    IdealDamper { max_force: f64 },
+}
+
+impl Device {
+    /// An unlimited ideal actuator (the linear loop).
+    pub fn ideal() -> Self {
+        Self::Actuator {
+            model: ActuatorModel::Ideal,
+            capacity: None,
+        }
+    }
+
+    /// The model's name in outputs: `ideal`, `first_order`, `hydraulic`, `mr_damper`,
+    /// `ideal_damper`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Actuator { model, .. } => model.name(),
+            Self::MrDamper(_) => "mr_damper",
+            Self::IdealDamper { .. } => "ideal_damper",
+        }
+    }
+
+    /// The force capacity in control units (the actuator's capacity, the ideal damper's
+    /// largest force), if bounded by one.
+    pub fn capacity(&self) -> Option<f64> {
+        match self {
+            Self::Actuator { capacity, .. } => *capacity,
+            Self::MrDamper(_) => None,
+            Self::IdealDamper { max_force } => Some(*max_force),
+        }
+    }
+
+    fn nstates(&self) -> usize {
+        match self {
+            Self::Actuator { model, .. } => model.nstates(),
+            Self::MrDamper(_) => 3,
+            Self::IdealDamper { .. } => 0,
+        }
+    }
+
+    fn needs_kinematics(&self) -> bool {
+        match self {
+            Self::Actuator { model, .. } => model.needs_velocity(),
+            Self::MrDamper(_) | Self::IdealDamper { .. } => true,
+        }
+    }
+
+    /// The applied force is a function of the desired force at the same instant.
+    fn is_algebraic(&self) -> bool {
+        matches!(
+            self,
+            Self::Actuator {
+                model: ActuatorModel::Ideal,
+                ..
+            } | Self::IdealDamper { .. }
+        )
+    }
+
+    fn validate(&self, channel: usize) -> Result<(), SimError> {
+        let cap_ok = |c: f64| c.is_finite() && c > 0.0;
+        match self {
+            Self::Actuator { model, capacity } => {
+                if let Some(c) = capacity {
+                    if !cap_ok(*c) {
+                        return Err(SimError::InvalidOption {
+                            what: "actuator capacity",
+                            detail: format!("channel {channel}: {c} is not finite and positive"),
+                        });
+                    }
+                }
+                model.validate()
+            }
+            Self::MrDamper(d) => d.validate(),
+            Self::IdealDamper { max_force } => {
+                if cap_ok(*max_force) {
+                    Ok(())
+                } else {
+                    Err(SimError::InvalidOption {
+                        what: "ideal damper max_force",
+                        detail: format!(
+                            "channel {channel}: {max_force} is not finite and positive"
+                        ),
+                    })
+                }
+            }
+        }
+    }
+
+    fn state_names(&self, name: &str) -> Vec<String> {
+        match self {
+            Self::Actuator { model, .. } => model.state_names(name),
+            Self::MrDamper(_) => vec![
+                format!("{name} MR internal displacement y"),
+                format!("{name} MR Bouc-Wen z"),
+                format!("{name} MR voltage"),
+            ],
+            Self::IdealDamper { .. } => Vec::new(),
+        }
+    }
+}
+
+/// Under [`Integrator::Auto`], DP45 hands over to the Rosenbrock method when it is stiff and
+/// needs more steps than this per output sample: measured on the seed loop (54 s of El
+/// Centro, 5372 samples), DP45 costs about a third of a Rosenbrock step and the Rosenbrock
+/// method takes 14 to 40 steps per sample, so DP45 is the faster up to some 60 steps per
+/// sample.
+const AUTO_STEPS_PER_SAMPLE: usize = 60;
+
+/// The integrator of an evaluation run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum Integrator {
+    /// DP45 while it is cheap, the Rosenbrock method once DP45's stiffness test fires and it
+    /// needs more than 60 steps per output sample (a controller or device pole too fast
+    /// for an explicit method).
+    #[default]
+    Auto,
+    /// Dormand-Prince 5(4), explicit ([`crate::dopri45`]).
+    Dopri45,
+    /// The Rosenbrock W-method ROS34PW2, linearly implicit ([`crate::rosenbrock`]).
+    Rosenbrock,
+}
+
+impl Integrator {
+    /// The integrator's name in outputs: `auto`, `dopri45`, `rosenbrock`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Dopri45 => "dopri45",
+            Self::Rosenbrock => "rosenbrock",
+        }
+    }
+}
+
+/// Options of [`EvaluationLoop::simulate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvaluationOptions {
+    /// The run's name in errors (e.g. `"hinf-sync / elcentro x2"`).
+    pub label: String,
+    /// Relative tolerance of DP45 (default 1e-6).
+    pub rtol: f64,
+    /// Absolute tolerance of DP45 in the states' units (default 1e-10: m, m/s, control
+    /// units, V, and the normalised energies).
+    pub atol: f64,
+    /// Outputs and semi-active decisions at `dt / refine` (inputs stay linear between the
+    /// original samples).
+    pub refine: usize,
+    /// Simulate only `t0 <= t <= t1` of the excitation.
+    pub window: Option<(f64, f64)>,
+    /// Initial plant state (every other state starts at zero).
+    pub x0: Option<Vec<f64>>,
+    /// DP45 step budget (default 5,000,000).
+    pub max_steps: usize,
+    /// Divergence bound on the state's infinity-norm; default
+    /// `1e6 (|x0| + T |[B1; Bk D21]|_inf max|w|)`.
+    pub divergence_bound: Option<f64>,
+    /// The integrator (default [`Integrator::Auto`]).
+    pub integrator: Integrator,
+}
+
+impl Default for EvaluationOptions {
+    fn default() -> Self {
+        Self {
+            label: "run".into(),
+            rtol: 1e-6,
+            atol: 1e-10,
+            refine: 1,
+            window: None,
+            x0: None,
+            max_steps: 5_000_000,
+            divergence_bound: None,
+            integrator: Integrator::Auto,
+        }
+    }
+}
+
+/// Result of an evaluation run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvaluationRun {
+    /// Physical outputs, applied controls (the plant's control names), desired controls
+    /// (`"<name> desired"`), each MR damper's filtered and commanded voltage
+    /// (`"<name> voltage"`, `"<name> command voltage"`, V), and each yielding story's
+    /// restoring force and dissipated hysteretic energy (`shear_story<j>`, N;
+    /// `hysteretic_energy_story<j>`, J). `final_state` is the whole state.
+    pub histories: Histories,
+    /// Work counters of the integrator that produced the result.
+    pub stats: OdeStats,
+    /// The integrator that produced the result (never [`Integrator::Auto`]).
+    pub integrator: Integrator,
+    /// The device model of each channel ([`Device::name`]).
+    pub devices: Vec<&'static str>,
+    /// Dissipated hysteretic energy per story at the end (J); empty without yielding stories.
+    pub hysteretic_energy: Vec<f64>,
+}
+
+impl EvaluationRun {
+    /// Residual drift per story: the mean of `drift_story<j>` over the last `window` seconds
+    /// ([`residual_drift`]). Errors if the physical outputs have no such signals.
+    pub fn residual_drift(&self, nstories: usize, window: f64) -> Result<Vec<f64>, SimError> {
+        (1..=nstories)
+            .map(|j| {
+                let d = self.histories.signal(&format!("drift_story{j}"))?;
+                Ok(residual_drift(&self.histories.t, d, window))
+            })
+            .collect()
+    }
+}
+
+/// A column-major contiguous copy of a stack of matrices with `cols` columns.
+fn pack(blocks: &[&Mat<f64>], cols: usize) -> Vec<f64> {
+    let rows: usize = blocks.iter().map(|b| b.nrows()).sum();
+    let mut out = vec![0.0; rows * cols];
+    for j in 0..cols {
+        let mut r0 = 0;
+        for b in blocks {
+            for i in 0..b.nrows() {
+                out[j * rows + r0 + i] = b[(i, j)];
+            }
+            r0 += b.nrows();
+        }
+    }
+    out
+}
+
+/// Plant + controller + devices (+ yielding stories), integrated with DP45.
+#[derive(Debug, Clone)]
+pub struct EvaluationLoop {
+    lp: Loop,
+    devices: Vec<Device>,
+    /// The MR dampers as applied (preload removed), by channel.
+    dampers: Vec<Option<MrDamper>>,
+    unit_newtons: f64,
+    kin_disp: Option<Mat<f64>>,
+    kin_vel: Option<Mat<f64>>,
+    stories: Option<HystereticStories>,
+    state_names: Vec<String>,
+    control_unit: String,
+    /// Offsets of each channel's device states within the device block.
+    offsets: Vec<usize>,
+    nd: usize,
+}
+
+impl EvaluationLoop {
+    /// Closes `plant` (last `nmeas` outputs y, last `ncon` inputs u) with `controller` (`None`:
+    /// no controller, every desired force zero) through `devices` (one per control), with the
+    /// physical outputs `physical` (inputs `[ground acceleration; u]`, the plant's state), as
+    /// [`crate::ClosedLoop::new`].
+    pub fn new(
+        plant: &StateSpace,
+        nmeas: usize,
+        ncon: usize,
+        physical: &StateSpace,
+        controller: Option<&StateSpace>,
+        devices: Vec<Device>,
+    ) -> Result<Self, SimError> {
+        let lp = Loop::new(plant, nmeas, ncon, physical, controller, 0)?;
+        let nu = lp.p.nu();
+        if devices.len() != nu {
+            return Err(SimError::InvalidOption {
+                what: "devices",
+                detail: format!("{} devices for {nu} controls", devices.len()),
+            });
+        }
+        for (j, d) in devices.iter().enumerate() {
+            d.validate(j)?;
+        }
+        let mut offsets = Vec::with_capacity(nu);
+        let mut nd = 0;
+        for d in &devices {
+            offsets.push(nd);
+            nd += d.nstates();
+        }
+        let dampers = devices
+            .iter()
+            .map(|d| match d {
+                Device::MrDamper(m) => Some(MrDamper {
+                    x0: 0.0,
+                    ..m.clone()
+                }),
+                _ => None,
+            })
+            .collect();
+        let state_names = (1..=lp.nx()).map(|i| format!("x{i}")).collect();
+        Ok(Self {
+            lp,
+            devices,
+            dampers,
+            unit_newtons: 1.0,
+            kin_disp: None,
+            kin_vel: None,
+            stories: None,
+            state_names,
+            control_unit: String::new(),
+            offsets,
+            nd,
+        })
+    }
+
+    /// Newtons per control unit (default 1), for the devices whose models are in newtons
+    /// (hydraulic actuators, MR dampers).
+    pub fn with_unit_newtons(mut self, unit_newtons: f64) -> Result<Self, SimError> {
+        if !(unit_newtons.is_finite() && unit_newtons > 0.0) {
+            return Err(SimError::InvalidOption {
+                what: "unit_newtons",
+                detail: format!("{unit_newtons} must be finite and positive"),
+            });
+        }
+        self.unit_newtons = unit_newtons;
+        Ok(self)
+    }
+
+    /// The relative displacement and velocity across each device, from the plant state
+    /// (ncon x nstates each; for inter-story devices [`crate::inter_story_drift`] and
+    /// [`crate::inter_story_velocity`]). Needed by hydraulic actuators and dampers.
+    pub fn with_kinematics(
+        mut self,
+        displacement: Mat<f64>,
+        velocity: Mat<f64>,
+    ) -> Result<Self, SimError> {
+        let (nu, nx) = (self.lp.p.nu(), self.lp.nx());
+        for (what, m) in [("displacement", &displacement), ("velocity", &velocity)] {
+            if m.nrows() != nu || m.ncols() != nx {
+                return Err(SimError::InvalidOption {
+                    what: "device kinematics",
+                    detail: format!(
+                        "{what} map is {}x{}, expected ncon x nstates = {nu}x{nx}",
+                        m.nrows(),
+                        m.ncols()
+                    ),
+                });
+            }
+        }
+        self.kin_disp = Some(displacement);
+        self.kin_vel = Some(velocity);
+        Ok(self)
+    }
+
+    /// Yielding stories: the evaluation model's restoring forces are Bouc-Wen hysteretic.
+    pub fn with_stories(mut self, stories: HystereticStories) -> Result<Self, SimError> {
+        stories.validate(self.lp.nx(), self.lp.p.ny(), self.lp.phys_names.len())?;
+        self.stories = Some(stories);
+        Ok(self)
+    }
+
+    /// Names of the plant's states, for error messages (default `x1`, `x2`, ...).
+    pub fn with_state_names(mut self, names: Vec<String>) -> Result<Self, SimError> {
+        if names.len() != self.lp.nx() {
+            return Err(SimError::InvalidOption {
+                what: "state names",
+                detail: format!("{} names for {} plant states", names.len(), self.lp.nx()),
+            });
+        }
+        self.state_names = names;
+        Ok(self)
+    }
+
+    /// Sets the unit of the controls (e.g. "MN").
+    pub fn with_control_unit(mut self, unit: &str) -> Self {
+        self.control_unit = unit.to_string();
+        self
+    }
+
+    /// The device of each channel.
+    pub fn devices(&self) -> &[Device] {
+        &self.devices
+    }
+
+    fn ns(&self) -> usize {
+        self.stories.as_ref().map_or(0, HystereticStories::nstories)
+    }
+
+    /// Total number of states.
+    pub fn nstates(&self) -> usize {
+        self.lp.nx() + self.lp.nk() + self.nd + 2 * self.ns()
+    }
+
+    /// Names of all states, in the order of the state vector.
+    pub fn all_state_names(&self) -> Vec<String> {
+        let mut names = self.state_names.clone();
+        names.extend((1..=self.lp.nk()).map(|i| format!("controller x{i}")));
+        for (d, u) in self.devices.iter().zip(&self.lp.u_names) {
+            names.extend(d.state_names(u));
+        }
+        for j in 1..=self.ns() {
+            names.push(format!("story {j} Bouc-Wen z"));
+        }
+        for j in 1..=self.ns() {
+            names.push(format!("story {j} hysteretic energy / (k d_y^2)"));
+        }
+        names
+    }
+
+    fn check(&self) -> Result<(), SimError> {
+        let needs = self.devices.iter().any(Device::needs_kinematics);
+        if needs && self.kin_vel.is_none() {
+            let j = self
+                .devices
+                .iter()
+                .position(Device::needs_kinematics)
+                .unwrap_or(0);
+            return Err(SimError::InvalidOption {
+                what: "device kinematics",
+                detail: format!(
+                    "channel {j} ({}) needs the displacement and velocity across it (with_kinematics)",
+                    self.devices[j].name()
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Simulates under `excitation`; outputs at the excitation's samples (or `dt / refine`).
+    pub fn simulate(
+        &self,
+        excitation: &Excitation,
+        opts: &EvaluationOptions,
+    ) -> Result<EvaluationRun, SimError> {
+        self.check()?;
+        let (w_win, k0, k1) = windowed_w(&self.lp, excitation, opts.window)?;
+        let dt = excitation.dt;
+        let factor = opts.refine.max(1);
+        let t0 = k0 as f64 * dt;
+        let n_out = (k1 - k0) * factor + 1;
+        let dt_out = dt / factor as f64;
+        let t_out: Vec<f64> = (0..n_out).map(|k| t0 + k as f64 * dt_out).collect();
+        // Inputs linear between the original samples; read at the output step so that
+        // semi-active decisions fall on every output sample.
+        let w_out: Vec<Vec<f64>> = w_win.iter().map(|c| resample_linear(c, factor)).collect();
+        let inputs = SampledInputs::new(&w_out, dt_out, t0)?;
+
+        let (nx, nk) = (self.lp.nx(), self.lp.nk());
+        let n = self.nstates();
+        let mut z0 = vec![0.0; n];
+        if let Some(x) = loop_x0(&self.lp, opts.x0.as_deref())? {
+            z0[..nx + nk].copy_from_slice(&x);
+        }
+        let bound = match opts.divergence_bound {
+            Some(b) => b,
+            None => default_divergence_bound(&self.lp, &w_win, &z0, (k1 - k0) as f64 * dt),
+        };
+
+        let nu = self.lp.p.nu();
+        let np = self.lp.phys_names.len();
+        let nmr = self.dampers.iter().filter(|d| d.is_some()).count();
+        let ns = self.ns();
+        let nsig = np + 2 * nu + 2 * nmr + 2 * ns;
+        let mut signals: Vec<Vec<f64>> = (0..nsig).map(|_| vec![0.0; n_out]).collect();
+        let dopts = Dopri45Options {
+            rtol: opts.rtol,
+            atol: opts.atol,
+            max_steps: opts.max_steps,
+            divergence_bound: Some(bound),
+            ..Default::default()
+        };
+        let ropts = RosenbrockOptions {
+            rtol: opts.rtol,
+            atol: opts.atol,
+            max_steps: opts.max_steps,
+            divergence_bound: Some(bound),
+            h_max: None,
+        };
+        let mut wk = vec![0.0; w_out.len()];
+        let mut phys = vec![0.0; np];
+        let mut final_state = z0.clone();
+        let mut observe = |r: &mut EvalRhs, k: usize, _t: f64, z: &[f64]| {
+            for (o, c) in wk.iter_mut().zip(&w_out) {
+                *o = c[k];
+            }
+            r.forces(z, &wk);
+            r.physical(z, &wk, &mut phys);
+            for i in 0..np {
+                signals[i][k] = phys[i];
+            }
+            for j in 0..nu {
+                signals[np + j][k] = r.u[j];
+                signals[np + nu + j][k] = r.ud[j];
+            }
+            let mut m = 0;
+            for (j, d) in self.dampers.iter().enumerate() {
+                if d.is_some() {
+                    signals[np + 2 * nu + 2 * m][k] = z[nx + nk + self.offsets[j] + 2];
+                    signals[np + 2 * nu + 2 * m + 1][k] = r.cmd[j];
+                    m += 1;
+                }
+            }
+            if let Some(st) = &self.stories {
+                let base = nx + nk + self.nd;
+                for (j, s) in st.stories.iter().enumerate() {
+                    signals[np + 2 * nu + 2 * nmr + j][k] = s.force(r.drift[j], z[base + j]);
+                    signals[np + 2 * nu + 2 * nmr + ns + j][k] =
+                        z[base + ns + j] * s.stiffness * s.yield_drift * s.yield_drift;
+                }
+            }
+            if k + 1 == n_out {
+                final_state.copy_from_slice(z);
+            }
+        };
+        let mut used = match opts.integrator {
+            Integrator::Auto => Integrator::Dopri45,
+            i => i,
+        };
+        let mut rhs = EvalRhs::new(self, inputs.clone());
+        let mut result = match used {
+            Integrator::Rosenbrock => {
+                rosenbrock_detailed(&mut rhs, &z0, &t_out, &ropts, &mut observe)
+            }
+            _ => {
+                // Under Auto, DP45 gives up once it is stiff and needs more than
+                // AUTO_STEPS_PER_SAMPLE steps per output sample.
+                let abort = (opts.integrator == Integrator::Auto).then_some(AUTO_STEPS_PER_SAMPLE);
+                dopri45_detailed(&mut rhs, &z0, &t_out, &dopts, abort, &mut observe)
+            }
+        };
+        if opts.integrator == Integrator::Auto {
+            if let Err(f) = &result {
+                if f.stiff && matches!(f.error, SimError::MaxSteps { .. }) {
+                    used = Integrator::Rosenbrock;
+                    rhs = EvalRhs::new(self, inputs);
+                    result = rosenbrock_detailed(&mut rhs, &z0, &t_out, &ropts, &mut observe);
+                }
+            }
+        }
+        let stats = match result {
+            Ok(s) => s,
+            Err(f) => return Err(self.integration_error(&opts.label, f)),
+        };
+        if let Some(e) = rhs.failure.take() {
+            return Err(e);
+        }
+        // No NaN in an output: name the first non-finite signal.
+        let mut names = self.lp.phys_names.clone();
+        names.extend(self.lp.u_names.iter().cloned());
+        names.extend(self.lp.u_names.iter().map(|n| format!("{n} desired")));
+        for (d, u) in self.dampers.iter().zip(&self.lp.u_names) {
+            if d.is_some() {
+                names.push(format!("{u} voltage"));
+                names.push(format!("{u} command voltage"));
+            }
+        }
+        names.extend((1..=ns).map(|j| format!("shear_story{j}")));
+        names.extend((1..=ns).map(|j| format!("hysteretic_energy_story{j}")));
+        for (i, s) in signals.iter().enumerate() {
+            if let Some(k) = s.iter().position(|v| !v.is_finite()) {
+                return Err(SimError::Integration {
+                    run: opts.label.clone(),
+                    failure: IntegrationFailure::NonFiniteOutput,
+                    time: t_out[k],
+                    state: names[i].clone(),
+                    value: s[k],
+                    detail: "an output is not finite although the state stayed bounded".into(),
+                });
+            }
+        }
+        let mut units = self.lp.phys_units.clone();
+        units.extend(std::iter::repeat_n(self.control_unit.clone(), 2 * nu));
+        units.extend(std::iter::repeat_n("V".to_string(), 2 * nmr));
+        units.extend(std::iter::repeat_n("N".to_string(), ns));
+        units.extend(std::iter::repeat_n("J".to_string(), ns));
+        let hysteretic_energy = (0..ns)
+            .map(|j| signals[np + 2 * nu + 2 * nmr + ns + j][n_out - 1])
+            .collect();
+        Ok(EvaluationRun {
+            histories: Histories {
+                t: t_out,
+                names,
+                units,
+                signals,
+                final_state,
+            },
+            stats,
+            integrator: used,
+            devices: self.devices.iter().map(Device::name).collect(),
+            hysteretic_energy,
+        })
+    }
+
+    fn integration_error(&self, label: &str, f: OdeFailure) -> SimError {
+        let names = self.all_state_names();
+        let (state, value) = match f.component {
+            Some(i) if i < names.len() => (
+                names[i].clone(),
+                f.state.get(i).copied().unwrap_or(f64::NAN),
+            ),
+            _ => ("(none)".to_string(), f64::NAN),
+        };
+        let stiff_hint = "the explicit DP45 is at its stability limit: a device or controller pole is too fast for the tolerance (loosen rtol/atol, slow the device, or back the controller off)";
+        match f.error {
+            SimError::Diverged { time, norm, bound } => SimError::Integration {
+                run: label.to_string(),
+                failure: IntegrationFailure::Diverged,
+                time,
+                state,
+                value,
+                detail: format!("state infinity-norm {norm:e} exceeds the bound {bound:e}"),
+            },
+            SimError::StepSizeUnderflow {
+                time,
+                step,
+                rtol,
+                atol,
+            } => {
+                SimError::Integration {
+                    run: label.to_string(),
+                    failure: if f.stiff {
+                        IntegrationFailure::Stiff
+                    } else {
+                        IntegrationFailure::StepSizeUnderflow
+                    },
+                    time,
+                    state,
+                    value,
+                    detail: if f.stiff {
+                        format!("h = {step:e} cannot meet rtol = {rtol:e}, atol = {atol:e}; {stiff_hint}")
+                    } else {
+                        format!("h = {step:e} cannot meet rtol = {rtol:e}, atol = {atol:e} (a discontinuity or a finite-time blow-up)")
+                    },
+                }
+            }
+            SimError::MaxSteps { time, max_steps } => SimError::Integration {
+                run: label.to_string(),
+                failure: if f.stiff {
+                    IntegrationFailure::Stiff
+                } else {
+                    IntegrationFailure::MaxSteps
+                },
+                time,
+                state,
+                value,
+                detail: if f.stiff {
+                    format!("{max_steps} steps used; {stiff_hint}")
+                } else {
+                    format!("{max_steps} steps used")
+                },
+            },
+            e => e,
+        }
+    }
+}
+
+/// The default divergence bound of the nonlinear loops: `1e6 (|x0| + T |[B1; Bk D21]|_inf
+/// max|w|)`, infinite for a loop at rest without input.
+pub(crate) fn default_divergence_bound(lp: &Loop, w: &[Vec<f64>], x0: &[f64], tspan: f64) -> f64 {
+    let (nx, nk) = (lp.nx(), lp.nk());
+    let bk_d21 = mul(lp.k.b.as_ref(), lp.p.d21.as_ref());
+    let row_sum = |m: &Mat<f64>, i: usize| (0..m.ncols()).map(|j| m[(i, j)].abs()).sum::<f64>();
+    let bnorm = (0..nx)
+        .map(|i| row_sum(&lp.p.b1, i))
+        .chain((0..nk).map(|i| row_sum(&bk_d21, i)))
+        .fold(0.0, f64::max);
+    let wmax = w.iter().flatten().fold(0.0_f64, |a, v| a.max(v.abs()));
+    let x0n = x0.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+    let r = x0n + tspan * bnorm * wmax;
+    if r == 0.0 {
+        f64::INFINITY
+    } else {
+        1e6 * r
+    }
+}
+
+/// Packed loop matrices and work buffers of one evaluation run.
+struct EvalRhs<'a> {
+    cl: &'a EvaluationLoop,
+    inputs: SampledInputs,
+    /// `[C2; A; drift; drift_rate; K_disp; K_vel]` (rows) x nx.
+    gx: Vec<f64>,
+    /// `[D21; B1]` x nw, `[D22; B2]` x nu, `[Dy_r; B_r]` x ns.
+    gw: Vec<f64>,
+    gu: Vec<f64>,
+    gr: Vec<f64>,
+    /// `[Ck; Ak]` x nk, `[Dk; Bk]` x ny.
+    gk: Vec<f64>,
+    gy: Vec<f64>,
+    /// Dk D22 (nu x nu) when non-zero and some channel is algebraic.
+    dkd22: Option<Vec<f64>>,
+    /// Physical outputs `[Cp | Df | Dp_r]`.
+    cp: Vec<f64>,
+    df: Vec<f64>,
+    dpr: Vec<f64>,
+    w: Vec<f64>,
+    ox: Vec<f64>,
+    ow: Vec<f64>,
+    ou: Vec<f64>,
+    or: Vec<f64>,
+    ok: Vec<f64>,
+    oy: Vec<f64>,
+    y0: Vec<f64>,
+    y: Vec<f64>,
+    base: Vec<f64>,
+    u: Vec<f64>,
+    ud: Vec<f64>,
+    old: Vec<f64>,
+    tmp: Vec<f64>,
+    r: Vec<f64>,
+    drift: Vec<f64>,
+    drift_rate: Vec<f64>,
+    kd: Vec<f64>,
+    kv: Vec<f64>,
+    /// Per channel: the MR damper's command voltage, or the ideal damper's on flag (1 / 0).
+    cmd: Vec<f64>,
+    algebraic: Vec<bool>,
+    failure: Option<SimError>,
+}
+
+impl<'a> EvalRhs<'a> {
+    fn new(cl: &'a EvaluationLoop, inputs: SampledInputs) -> Self {
+        let lp = &cl.lp;
+        let (p, k) = (&lp.p, &lp.k);
+        let (nx, nu, ny, nw) = (lp.nx(), p.nu(), p.ny(), p.nw());
+        let nk = lp.nk();
+        let ns = cl.ns();
+        let zero = |r: usize, c: usize| Mat::<f64>::zeros(r, c);
+        let (sd, sdr, sbi, syi, spi) = match &cl.stories {
+            Some(s) => (
+                s.drift.clone(),
+                s.drift_rate.clone(),
+                s.state_input.clone(),
+                s.measurement_input.clone(),
+                s.physical_input.clone(),
+            ),
+            None => (
+                zero(0, nx),
+                zero(0, nx),
+                zero(nx, 0),
+                zero(ny, 0),
+                zero(lp.phys_names.len(), 0),
+            ),
+        };
+        let (kdm, kvm) = match (&cl.kin_disp, &cl.kin_vel) {
+            (Some(d), Some(v)) => (d.clone(), v.clone()),
+            _ => (zero(0, nx), zero(0, nx)),
+        };
+        let nkin = kdm.nrows();
+        let gx = pack(&[&p.c2, &p.a, &sd, &sdr, &kdm, &kvm], nx);
+        let gw = pack(&[&p.d21, &p.b1], nw);
+        let gu = pack(&[&p.d22, &p.b2], nu);
+        let gr = pack(&[&syi, &sbi], ns);
+        let gk = pack(&[&k.c, &k.a], nk);
+        let gy = pack(&[&k.d, &k.b], ny);
+        let algebraic: Vec<bool> = cl.devices.iter().map(Device::is_algebraic).collect();
+        let dkd22m = mul(k.d.as_ref(), p.d22.as_ref());
+        let nonzero = (0..nu).any(|j| (0..nu).any(|i| dkd22m[(i, j)] != 0.0));
+        let dkd22 = (nonzero && algebraic.iter().any(|&a| a)).then(|| pack(&[&dkd22m], nu));
+        let df = pack(&[&lp.d_force], nu);
+        let cp = pack(&[&lp.c_phys], nx);
+        let dpr = pack(&[&spi], ns);
+        let rows_x = ny + nx + 2 * ns + 2 * nkin;
+        Self {
+            cl,
+            w: vec![0.0; inputs.nchannels()],
+            inputs,
+            gx,
+            gw,
+            gu,
+            gr,
+            gk,
+            gy,
+            dkd22,
+            cp,
+            df,
+            dpr,
+            ox: vec![0.0; rows_x],
+            ow: vec![0.0; ny + nx],
+            ou: vec![0.0; ny + nx],
+            or: vec![0.0; ny + nx],
+            ok: vec![0.0; nu + nk],
+            oy: vec![0.0; nu + nk],
+            y0: vec![0.0; ny],
+            y: vec![0.0; ny],
+            base: vec![0.0; nu],
+            u: vec![0.0; nu],
+            ud: vec![0.0; nu],
+            old: vec![0.0; nu],
+            tmp: vec![0.0; ny.max(nu)],
+            r: vec![0.0; ns],
+            drift: vec![0.0; ns],
+            drift_rate: vec![0.0; ns],
+            kd: vec![0.0; nkin],
+            kv: vec![0.0; nkin],
+            cmd: vec![0.0; nu],
+            algebraic,
+            failure: None,
+        }
+    }
+
+    /// The applied force of an algebraic channel for desired force `ud`.
+    #[inline]
+    fn law(&self, j: usize, ud: f64) -> f64 {
+        match &self.cl.devices[j] {
+            Device::Actuator {
+                capacity: Some(c), ..
+            } => ud.clamp(-c, *c),
+            Device::IdealDamper { max_force } => {
+                if self.cmd[j] != 0.0 {
+                    ud.clamp(-max_force, *max_force)
+                } else {
+                    0.0
+                }
+            }
+            _ => ud,
+        }
+    }
+
+    /// Evaluates every algebraic signal at state `z` and inputs `w`: stories' drift, drift
+    /// rate and force deficit, device kinematics, applied and desired forces, measurements.
+    fn forces(&mut self, z: &[f64], w: &[f64]) {
+        let cl = self.cl;
+        let lp = &cl.lp;
+        let (nx, nk, nu, ny) = (lp.nx(), lp.nk(), lp.p.nu(), lp.p.ny());
+        let ns = cl.ns();
+        let nkin = self.kd.len();
+        let x = &z[..nx];
+        let xk = &z[nx..nx + nk];
+        let xa = &z[nx + nk..nx + nk + cl.nd];
+        let zs = &z[nx + nk + cl.nd..];
+        matvec(&mut self.ox, &self.gx, x);
+        let mut off = ny + nx;
+        self.drift.copy_from_slice(&self.ox[off..off + ns]);
+        off += ns;
+        self.drift_rate.copy_from_slice(&self.ox[off..off + ns]);
+        off += ns;
+        self.kd.copy_from_slice(&self.ox[off..off + nkin]);
+        off += nkin;
+        self.kv.copy_from_slice(&self.ox[off..off + nkin]);
+        if let Some(st) = &cl.stories {
+            for (j, s) in st.stories.iter().enumerate() {
+                self.r[j] = (1.0 - s.post_yield_ratio)
+                    * s.stiffness
+                    * (self.drift[j] - s.yield_drift * zs[j]);
+            }
+        }
+        // Forces that are states (or functions of states).
+        for (j, d) in cl.devices.iter().enumerate() {
+            let o = cl.offsets[j];
+            match d {
+                Device::Actuator { model, .. } => match model {
+                    ActuatorModel::Ideal => {}
+                    ActuatorModel::FirstOrder { .. } => self.u[j] = xa[o],
+                    ActuatorModel::Hydraulic(_) => self.u[j] = xa[o + 1],
+                },
+                Device::MrDamper(_) => {
+                    let m = cl.dampers[j]
+                        .as_ref()
+                        .expect("an MR channel has its damper");
+                    let s = [xa[o], xa[o + 1], xa[o + 2]];
+                    self.u[j] = -m.force(&s, self.kd[j], self.kv[j]) / cl.unit_newtons;
+                }
+                Device::IdealDamper { .. } => {}
+            }
+        }
+        // y0 = C2 x + D21 w + Dy_r r
+        matvec(&mut self.ow, &self.gw, w);
+        if ns > 0 {
+            matvec(&mut self.or, &self.gr, &self.r);
+        }
+        for i in 0..ny {
+            self.y0[i] = self.ox[i] + self.ow[i] + if ns > 0 { self.or[i] } else { 0.0 };
+        }
+        // The algebraic channels' forces: u_j = law_j(ud_j), ud = Ck xk + Dk (y0 + D22 u).
+        matvec(&mut self.ok, &self.gk, xk);
+        if self.algebraic.iter().any(|&a| a) {
+            self.tmp[..ny].copy_from_slice(&self.y0);
+            matvec(&mut self.oy, &self.gy, &self.tmp[..ny]);
+            for i in 0..nu {
+                self.base[i] = self.ok[i] + self.oy[i];
+            }
+            match &self.dkd22 {
+                // Dk D22 = 0: the desired force does not see the applied one.
+                None => {
+                    for j in 0..nu {
+                        if self.algebraic[j] {
+                            self.u[j] = self.law(j, self.base[j]);
+                        }
+                    }
+                }
+                Some(m) => self.solve_loop(&m.clone()),
+            }
+        }
+        // y = y0 + D22 u; [ud; Ak xk + Bk y] = [Ck; Ak] xk + [Dk; Bk] y.
+        matvec(&mut self.ou, &self.gu, &self.u);
+        for i in 0..ny {
+            self.y[i] = self.y0[i] + self.ou[i];
+        }
+        self.tmp[..ny].copy_from_slice(&self.y);
+        matvec(&mut self.oy, &self.gy, &self.tmp[..ny]);
+        for i in 0..nu {
+            self.ud[i] = self.ok[i] + self.oy[i];
+        }
+    }
+
+    /// Fixed point `u = law(base + Dk D22 u)` on the algebraic channels, warm-started from the
+    /// last forces.
+    fn solve_loop(&mut self, dkd22: &[f64]) {
+        let nu = self.u.len();
+        for _ in 0..200 {
+            matvec(&mut self.ud, dkd22, &self.u);
+            self.old.copy_from_slice(&self.u);
+            for j in 0..nu {
+                if self.algebraic[j] {
+                    self.u[j] = self.law(j, self.base[j] + self.ud[j]);
+                }
+            }
+            let diff = self
+                .old
+                .iter()
+                .zip(&self.u)
+                .fold(0.0_f64, |a, (o, n)| a.max((o - n).abs()));
+            let scale = self.u.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+            if diff <= 1e-14 * scale || diff == 0.0 {
+                return;
+            }
+        }
+        if self.failure.is_none() {
+            self.failure = Some(SimError::AlgebraicLoop {
+                detail: "fixed-point iteration u = law(Ck xk + Dk (C2 x + D21 w + D22 u)) did not converge in 200 iterations (|Dk D22| >= 1 or a discontinuous law)".into(),
+            });
+        }
+    }
+
+    fn physical(&self, z: &[f64], w: &[f64], out: &mut [f64]) {
+        let lp = &self.cl.lp;
+        let nx = lp.nx();
+        let np = out.len();
+        let wg = w[lp.ground_channel];
+        matvec(out, &self.cp, &z[..nx]);
+        let mut t = vec![0.0; np];
+        matvec(&mut t, &self.df, &self.u);
+        for i in 0..np {
+            out[i] += t[i] + lp.d_ground[i] * wg;
+        }
+        if !self.r.is_empty() {
+            matvec(&mut t, &self.dpr, &self.r);
+            for i in 0..np {
+                out[i] += t[i];
+            }
+        }
+    }
+}
+
+impl Rhs for EvalRhs<'_> {
+    fn dim(&self) -> usize {
+        self.cl.nstates()
+    }
+
+    fn rhs(&mut self, t: f64, z: &[f64], dz: &mut [f64]) {
+        let mut w = std::mem::take(&mut self.w);
+        self.inputs.eval(t, &mut w);
+        self.forces(z, &w);
+        self.w = w;
+        let cl = self.cl;
+        let lp = &cl.lp;
+        let (nx, nk, nu, ny) = (lp.nx(), lp.nk(), lp.p.nu(), lp.p.ny());
+        let ns = cl.ns();
+        for i in 0..nk {
+            dz[nx + i] = self.ok[nu + i] + self.oy[nu + i];
+        }
+        // x' = A x + B1 w + B2 u + B_r r
+        for i in 0..nx {
+            dz[i] = self.ox[ny + i]
+                + self.ow[ny + i]
+                + self.ou[ny + i]
+                + if ns > 0 { self.or[ny + i] } else { 0.0 };
+        }
+        let a0 = nx + nk;
+        for (j, d) in cl.devices.iter().enumerate() {
+            let o = a0 + cl.offsets[j];
+            match d {
+                Device::Actuator { model, capacity } => {
+                    let cmd = match capacity {
+                        Some(c) => self.ud[j].clamp(-c, *c),
+                        None => self.ud[j],
+                    };
+                    let v = self.kv.get(j).copied().unwrap_or(0.0);
+                    let k = model.nstates();
+                    model.rates(&z[o..o + k], cmd, v, cl.unit_newtons, &mut dz[o..o + k]);
+                }
+                Device::MrDamper(_) => {
+                    let m = cl.dampers[j]
+                        .as_ref()
+                        .expect("an MR channel has its damper");
+                    let s = [z[o], z[o + 1], z[o + 2]];
+                    let (ds, _) = m.rates(&s, self.kd[j], self.kv[j], self.cmd[j]);
+                    dz[o..o + 3].copy_from_slice(&ds);
+                }
+                Device::IdealDamper { .. } => {}
+            }
+        }
+        if let Some(st) = &cl.stories {
+            let b = a0 + cl.nd;
+            for (j, s) in st.stories.iter().enumerate() {
+                let zj = z[b + j];
+                let dd = self.drift_rate[j];
+                dz[b + j] = s.z_rate(zj, dd);
+                dz[b + ns + j] =
+                    s.dissipation_rate(zj, dd) / (s.stiffness * s.yield_drift * s.yield_drift);
+            }
+        }
+    }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        self.inputs.next_sample_after(t)
+    }
+
+    fn breakpoint(&mut self, t: f64, z: &[f64]) -> bool {
+        let cl = self.cl;
+        let semi = cl
+            .devices
+            .iter()
+            .any(|d| matches!(d, Device::MrDamper(_) | Device::IdealDamper { .. }));
+        if !semi {
+            return false;
+        }
+        let mut w = std::mem::take(&mut self.w);
+        self.inputs.eval(t, &mut w);
+        let mut changed = false;
+        // The ideal damper's on/off state feeds back through D22 into ud: repeat until stable.
+        for _ in 0..cl.devices.len() + 1 {
+            self.forces(z, &w);
+            let mut again = false;
+            for (j, d) in cl.devices.iter().enumerate() {
+                let new = match d {
+                    Device::MrDamper(_) => {
+                        let m = cl.dampers[j]
+                            .as_ref()
+                            .expect("an MR channel has its damper");
+                        m.clipped_optimal(self.ud[j], self.u[j])
+                    }
+                    Device::IdealDamper { .. } => {
+                        f64::from(u8::from(self.ud[j] * self.kv[j] < 0.0))
+                    }
+                    _ => continue,
+                };
+                if new != self.cmd[j] {
+                    self.cmd[j] = new;
+                    changed = true;
+                    again |= matches!(d, Device::IdealDamper { .. });
+                }
+            }
+            if !again {
+                break;
+            }
+        }
+        self.w = w;
+        changed
+    }
+}

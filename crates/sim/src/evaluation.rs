@@ -254,12 +254,18 @@ pub struct EvaluationRun {
 }
 
 impl EvaluationRun {
-    /// Residual drift per story: the mean of `drift_story<j>` over the last `window` seconds
-    /// ([`residual_drift`]). Errors if the physical outputs have no such signals.
-    pub fn residual_drift(&self, nstories: usize, window: f64) -> Result<Vec<f64>, SimError> {
-        (1..=nstories)
-            .map(|j| {
-                let d = self.histories.signal(&format!("drift_story{j}"))?;
+    /// Residual drift of each named drift signal (plumb-structure names them
+    /// `drift_story<j>`): its mean over the last `window` seconds ([`residual_drift`]).
+    /// Errors if a signal is missing.
+    pub fn residual_drift<S: AsRef<str>>(
+        &self,
+        drift_signals: &[S],
+        window: f64,
+    ) -> Result<Vec<f64>, SimError> {
+        drift_signals
+            .iter()
+            .map(|name| {
+                let d = self.histories.signal(name.as_ref())?;
                 Ok(residual_drift(&self.histories.t, d, window))
             })
             .collect()
@@ -517,7 +523,7 @@ impl EvaluationLoop {
             atol: opts.atol,
             max_steps: opts.max_steps,
             divergence_bound: Some(bound),
-            h_max: None,
+            ..Default::default()
         };
         let mut wk = vec![0.0; w_out.len()];
         let mut phys = vec![0.0; np];
@@ -965,11 +971,14 @@ impl<'a> EvalRhs<'a> {
                 .zip(&self.u)
                 .fold(0.0_f64, |a, (o, n)| a.max((o - n).abs()));
             let scale = self.u.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
-            if diff <= 1e-14 * scale || diff == 0.0 {
+            // The absolute floor ends a contraction towards a zero fixed point.
+            if diff <= 1e-14 * scale || diff <= f64::MIN_POSITIVE.sqrt() {
                 return;
             }
         }
-        if self.failure.is_none() {
+        // A trial state with non-finite forces is the integrator's to reject, not a loop failure.
+        let finite = self.base.iter().chain(&self.u).all(|v| v.is_finite());
+        if finite && self.failure.is_none() {
             self.failure = Some(SimError::AlgebraicLoop {
                 detail: "fixed-point iteration u = law(Ck xk + Dk (C2 x + D21 w + D22 u)) did not converge in 200 iterations (|Dk D22| >= 1 or a discontinuous law)".into(),
             });

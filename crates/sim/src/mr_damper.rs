@@ -25,7 +25,8 @@
 //! the work done on the damper is dissipated by the two dashpots and the Bouc-Wen element
 //! (non-negative for `gamma >= |beta|`) or stored in the springs and in `z`.
 
-use crate::SimError;
+use crate::ode::{dopri45, Dopri45Options, Rhs};
+use crate::{Histories, SimError};
 
 /// The modified Bouc-Wen MR damper, SI units (N, m, s, V).
 #[derive(Debug, Clone, PartialEq)]
@@ -204,6 +205,104 @@ impl MrDamper {
         } else {
             0.0
         }
+    }
+}
+
+impl MrDamper {
+    /// The damper under an imposed displacement `x = amplitude sin(2 pi f t)` at a constant
+    /// voltage (the filtered voltage starts there), from rest: the test of Spencer et al.
+    /// (1997), 2.5 Hz, 1.5 cm, 0 to 2.25 V. Histories `displacement` (m), `velocity` (m/s),
+    /// `force` (N, the force `F` that moves the damper), `z` (m) at `samples_per_cycle`
+    /// points per cycle over `cycles` cycles; DP45 at rtol 1e-9, atol 1e-12 (the Bouc-Wen
+    /// transitions after each velocity reversal last about 1e-4 s).
+    pub fn sinusoid_response(
+        &self,
+        frequency_hz: f64,
+        amplitude_m: f64,
+        voltage: f64,
+        cycles: usize,
+        samples_per_cycle: usize,
+    ) -> Result<Histories, SimError> {
+        self.validate()?;
+        for (what, v) in [("frequency", frequency_hz), ("amplitude", amplitude_m)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(what, v, "must be finite and positive"));
+            }
+        }
+        if !(voltage.is_finite() && (0.0..=self.v_max).contains(&voltage)) {
+            return Err(bad("voltage", voltage, "must be in [0, v_max]"));
+        }
+        if cycles == 0 || samples_per_cycle < 4 {
+            return Err(SimError::InvalidOption {
+                what: "MR damper test",
+                detail: format!(
+                    "{cycles} cycles of {samples_per_cycle} samples: at least 1 cycle of 4 samples"
+                ),
+            });
+        }
+        let w = 2.0 * std::f64::consts::PI * frequency_hz;
+        let n = cycles * samples_per_cycle + 1;
+        let dt = 1.0 / (frequency_hz * samples_per_cycle as f64);
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
+        let mut rhs = Imposed {
+            damper: self,
+            amplitude: amplitude_m,
+            omega: w,
+            voltage,
+        };
+        let mut sig = vec![vec![0.0; n]; 4];
+        let opts = Dopri45Options {
+            rtol: 1e-9,
+            atol: 1e-12,
+            h_max: Some(dt),
+            max_steps: 50_000_000,
+            ..Default::default()
+        };
+        let mut last = [0.0, 0.0, voltage];
+        dopri45(&mut rhs, &[0.0, 0.0, voltage], &t, &opts, |r, k, t, s| {
+            let (x, xd) = r.motion(t);
+            let st = [s[0], s[1], s[2]];
+            sig[0][k] = x;
+            sig[1][k] = xd;
+            sig[2][k] = r.damper.force(&st, x, xd);
+            sig[3][k] = s[1];
+            last = st;
+        })?;
+        Ok(Histories {
+            t,
+            names: ["displacement", "velocity", "force", "z"]
+                .map(String::from)
+                .to_vec(),
+            units: ["m", "m/s", "N", "m"].map(String::from).to_vec(),
+            signals: sig,
+            final_state: last.to_vec(),
+        })
+    }
+}
+
+/// The damper's states `[y, z, u]` under a prescribed sinusoidal motion.
+struct Imposed<'a> {
+    damper: &'a MrDamper,
+    amplitude: f64,
+    omega: f64,
+    voltage: f64,
+}
+
+impl Imposed<'_> {
+    fn motion(&self, t: f64) -> (f64, f64) {
+        let (s, c) = (self.omega * t).sin_cos();
+        (self.amplitude * s, self.amplitude * self.omega * c)
+    }
+}
+
+impl Rhs for Imposed<'_> {
+    fn dim(&self) -> usize {
+        3
+    }
+    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) {
+        let (d, v) = self.motion(t);
+        let (r, _) = self.damper.rates(&[x[0], x[1], x[2]], d, v, self.voltage);
+        dx.copy_from_slice(&r);
     }
 }
 

@@ -15,8 +15,8 @@
 //! ```
 //!
 //! `J` is a forward-difference Jacobian, refreshed after a rejected step, after a discrete
-//! event at a breakpoint and every three accepted steps (the method keeps its order with a
-//! stale `J`; only stability asks for a fresh one). The step-size rule is the standard one for
+//! event at a breakpoint and every [`RosenbrockOptions::jacobian_age`] accepted steps (a
+//! W-method keeps its order with a stale `J`; stiff stability asks for a recent one). The step-size rule is the standard one for
 //! an embedded order 2 (`h_new = h min(5, max(0.2, 0.9 err^(-1/3)))`, Hairer-Wanner II, eq.
 //! IV.8.21 without the predictive part). Steps end at every output time and breakpoint, so the
 //! outputs need no interpolation.
@@ -26,10 +26,6 @@ use crate::ode::{
     OdeFailure, OdeStats, Rhs,
 };
 use crate::SimError;
-
-/// Accepted steps a Jacobian is reused for: 3 was fastest on the seed loop with saturated,
-/// first-order and MR devices (10 and 1 cost 10 to 50 % more).
-const JACOBIAN_AGE: usize = 3;
 
 const GAMMA: f64 = 4.358_665_215_084_59e-1;
 const A: [[f64; 3]; 4] = [
@@ -48,12 +44,7 @@ const G: [[f64; 3]; 4] = [
         5.452_602_553_351_021e-1,
     ],
 ];
-const C: [f64; 4] = [
-    0.0,
-    8.717_330_430_169_18e-1,
-    7.315_799_577_888_524e-1,
-    1.0,
-];
+const C: [f64; 4] = [0.0, 8.717_330_430_169_18e-1, 7.315_799_577_888_524e-1, 1.0];
 const B: [f64; 4] = [
     2.421_238_070_609_534_6e-1,
     -1.223_250_583_904_514_7,
@@ -80,6 +71,11 @@ pub struct RosenbrockOptions {
     pub max_steps: usize,
     /// Divergence bound on the state's infinity-norm; `None` = `1e10 * max(1, |x0|_inf)`.
     pub divergence_bound: Option<f64>,
+    /// Accepted steps a Jacobian is reused for (default 3, at least 1). The method keeps its
+    /// order 3 with a reused Jacobian (a W-method; tested), and the steps are cheaper: 3 was
+    /// the fastest on the seed loop with saturated, first-order and MR devices (1 and 10
+    /// cost 10 to 100 % more).
+    pub jacobian_age: usize,
 }
 
 impl Default for RosenbrockOptions {
@@ -90,6 +86,7 @@ impl Default for RosenbrockOptions {
             h_max: None,
             max_steps: 1_000_000,
             divergence_bound: None,
+            jacobian_age: 3,
         }
     }
 }
@@ -338,7 +335,7 @@ where
             });
         }
         let t_new = if landing { stop } else { t + h };
-        if jac_age >= JACOBIAN_AGE {
+        if jac_age >= opts.jacobian_age.max(1) {
             jacobian(rhs, t, &mut x, &f0, &mut jac, &mut arg);
             stats.evaluations += n;
             jac_age = 0;

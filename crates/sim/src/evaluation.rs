@@ -17,8 +17,11 @@
 //!
 //! Devices whose force is a state (first-order and hydraulic actuators, MR dampers) make the
 //! loop explicit. The ideal actuator and the ideal damper apply a function of `ud`; with
-//! `Dk D22 != 0` the loop `u = law(ud(u))` is solved by fixed-point iteration (a contraction
-//! for `|Dk D22| < 1`; failure is [`SimError::AlgebraicLoop`]).
+//! `Dk D22 != 0` the loop `u = law(ud(u))` is solved exactly when every such channel is an
+//! unlimited ideal actuator (`E = (I - Dk D22)^-1` on them, an ill-posed loop refused at
+//! construction as by [`crate::ClosedLoop`]), otherwise by fixed-point iteration (a
+//! contraction for `|Dk D22| < 1`, the clipping laws being 1-Lipschitz where continuous;
+//! failure is [`SimError::AlgebraicLoop`]).
 //!
 //! Semi-active decisions (the MR damper's command voltage, the ideal damper's on/off state)
 //! are taken at every output sample (`dt / refine`) and held over the interval, as a sampled
@@ -32,7 +35,7 @@ use faer::Mat;
 use plumb_lti::StateSpace;
 
 use crate::actuator::ActuatorModel;
-use crate::closed_loop::{loop_x0, mul, windowed_w};
+use crate::closed_loop::{inverse_of_identity_minus, loop_x0, mul, windowed_w};
 use crate::hysteresis::{residual_drift, HystereticStories};
 use crate::inputs::{resample_linear, SampledInputs};
 use crate::interconnect::{Excitation, Loop};
@@ -304,6 +307,9 @@ pub struct EvaluationLoop {
     /// Offsets of each channel's device states within the device block.
     offsets: Vec<usize>,
     nd: usize,
+    /// When every algebraic channel is an unlimited ideal actuator and `Dk D22 != 0`: those
+    /// channels and `(I - (Dk D22)_aa)^-1`, so the loop is solved exactly, not iterated.
+    linear_loop: Option<(Vec<usize>, Mat<f64>)>,
 }
 
 impl EvaluationLoop {
@@ -347,6 +353,24 @@ impl EvaluationLoop {
             })
             .collect();
         let state_names = (1..=lp.nx()).map(|i| format!("x{i}")).collect();
+        let alg: Vec<usize> = (0..nu).filter(|&j| devices[j].is_algebraic()).collect();
+        let dkd22 = mul(lp.k.d.as_ref(), lp.p.d22.as_ref());
+        let unlimited = |d: &Device| {
+            matches!(
+                d,
+                Device::Actuator {
+                    model: ActuatorModel::Ideal,
+                    capacity: None
+                }
+            )
+        };
+        let coupled = alg.iter().any(|&j| (0..nu).any(|i| dkd22[(i, j)] != 0.0));
+        let linear_loop = if coupled && alg.iter().all(|&j| unlimited(&devices[j])) {
+            let m = Mat::from_fn(alg.len(), alg.len(), |r, c| dkd22[(alg[r], alg[c])]);
+            Some((alg, inverse_of_identity_minus(m)?))
+        } else {
+            None
+        };
         Ok(Self {
             lp,
             devices,
@@ -359,6 +383,7 @@ impl EvaluationLoop {
             control_unit: String::new(),
             offsets,
             nd,
+            linear_loop,
         })
     }
 
@@ -938,7 +963,14 @@ impl<'a> EvalRhs<'a> {
                         }
                     }
                 }
-                Some(m) => self.solve_loop(&m.clone()),
+                Some(_) => {
+                    let m = self.dkd22.take().unwrap_or_default();
+                    match &self.cl.linear_loop {
+                        Some((alg, e)) => self.solve_linear(&m, alg, e),
+                        None => self.solve_loop(&m),
+                    }
+                    self.dkd22 = Some(m);
+                }
             }
         }
         // y = y0 + D22 u; [ud; Ak xk + Bk y] = [Ck; Ak] xk + [Dk; Bk] y.
@@ -950,6 +982,21 @@ impl<'a> EvalRhs<'a> {
         matvec(&mut self.oy, &self.gy, &self.tmp[..ny]);
         for i in 0..nu {
             self.ud[i] = self.ok[i] + self.oy[i];
+        }
+    }
+
+    /// The linear loop on unlimited ideal channels `a`: `u_a = E (base_a + (Dk D22 u_rest)_a)`,
+    /// `E = (I - (Dk D22)_aa)^-1`.
+    fn solve_linear(&mut self, dkd22: &[f64], alg: &[usize], e: &Mat<f64>) {
+        for &a in alg {
+            self.u[a] = 0.0;
+        }
+        matvec(&mut self.ud, dkd22, &self.u);
+        for (r, &a) in alg.iter().enumerate() {
+            self.old[r] = self.base[a] + self.ud[a];
+        }
+        for (r, &a) in alg.iter().enumerate() {
+            self.u[a] = (0..alg.len()).map(|c| e[(r, c)] * self.old[c]).sum();
         }
     }
 

@@ -83,7 +83,7 @@ fn inf_norm(x: &[f64]) -> f64 {
     })
 }
 
-pub(crate) fn check_times(t_out: &[f64]) -> Result<(), SimError> {
+fn check_times(t_out: &[f64]) -> Result<(), SimError> {
     if t_out.is_empty() {
         return Err(SimError::InvalidOption {
             what: "output times",
@@ -112,7 +112,7 @@ pub(crate) fn check_times(t_out: &[f64]) -> Result<(), SimError> {
     Ok(())
 }
 
-pub(crate) fn check_x0(x0: &[f64], n: usize) -> Result<(), SimError> {
+fn check_x0(x0: &[f64], n: usize) -> Result<(), SimError> {
     if x0.len() != n {
         return Err(SimError::InitialState {
             expected: n,
@@ -130,7 +130,7 @@ pub(crate) fn check_x0(x0: &[f64], n: usize) -> Result<(), SimError> {
 
 /// Checks a pair of tolerances: finite, non-negative, not both zero, `rtol` not below ten
 /// machine epsilons.
-pub(crate) fn check_tolerances(rtol: f64, atol: f64) -> Result<(), SimError> {
+fn check_tolerances(rtol: f64, atol: f64) -> Result<(), SimError> {
     if !(rtol >= 0.0 && atol >= 0.0 && rtol.is_finite() && atol.is_finite() && rtol + atol > 0.0) {
         return Err(SimError::InvalidOption {
             what: "rtol/atol",
@@ -146,7 +146,7 @@ pub(crate) fn check_tolerances(rtol: f64, atol: f64) -> Result<(), SimError> {
     Ok(())
 }
 
-pub(crate) fn default_bound(x0: &[f64], bound: Option<f64>) -> f64 {
+fn default_bound(x0: &[f64], bound: Option<f64>) -> f64 {
     bound.unwrap_or_else(|| 1e10 * inf_norm(x0).max(1.0))
 }
 
@@ -308,8 +308,95 @@ impl From<SimError> for OdeFailure {
     }
 }
 
+/// The time span, largest step and divergence bound of an adaptive integration.
+pub(crate) struct Start {
+    pub bound: f64,
+    pub t_start: f64,
+    pub t_end: f64,
+    pub h_max: f64,
+}
+
+/// The start of every adaptive integration: checks `x0`, the output times and the tolerances,
+/// observes `x0` at `t_out[0]`; `None` when there is nothing more to integrate.
+pub(crate) fn start<R, F>(
+    rhs: &mut R,
+    x0: &[f64],
+    t_out: &[f64],
+    (rtol, atol): (f64, f64),
+    h_max: Option<f64>,
+    bound: Option<f64>,
+    observe: &mut F,
+) -> Result<Option<Start>, SimError>
+where
+    R: Rhs,
+    F: FnMut(&mut R, usize, f64, &[f64]),
+{
+    check_x0(x0, rhs.dim())?;
+    check_times(t_out)?;
+    check_tolerances(rtol, atol)?;
+    let t_start = t_out[0];
+    let t_end = *t_out.last().unwrap_or(&t_start);
+    observe(rhs, 0, t_start, x0);
+    Ok((t_out.len() > 1).then(|| Start {
+        bound: default_bound(x0, bound),
+        t_start,
+        t_end,
+        h_max: h_max.unwrap_or(t_end - t_start).abs(),
+    }))
+}
+
+impl OdeFailure {
+    /// The step budget ran out at `time` in state `x`.
+    pub(crate) fn max_steps(
+        time: f64,
+        max_steps: usize,
+        x: Vec<f64>,
+        component: Option<usize>,
+        stiff: bool,
+    ) -> Self {
+        Self {
+            error: SimError::MaxSteps { time, max_steps },
+            state: x,
+            component,
+            stiff,
+        }
+    }
+
+    /// The step `step` at `time` is too small to advance the time.
+    pub(crate) fn underflow(
+        time: f64,
+        step: f64,
+        (rtol, atol): (f64, f64),
+        x: Vec<f64>,
+        component: Option<usize>,
+        stiff: bool,
+    ) -> Self {
+        Self {
+            error: SimError::StepSizeUnderflow {
+                time,
+                step,
+                rtol,
+                atol,
+            },
+            state: x,
+            component,
+            stiff,
+        }
+    }
+
+    /// The state `x` at `time` failed the divergence test.
+    pub(crate) fn diverged(error: SimError, x: Vec<f64>, stiff: bool) -> Self {
+        Self {
+            error,
+            component: largest_component(&x),
+            state: x,
+            stiff,
+        }
+    }
+}
+
 /// The component of `x` with the largest magnitude (the first non-finite one if any).
-pub(crate) fn largest_component(x: &[f64]) -> Option<usize> {
+fn largest_component(x: &[f64]) -> Option<usize> {
     if let Some(i) = x.iter().position(|v| !v.is_finite()) {
         return Some(i);
     }
@@ -335,19 +422,25 @@ where
     F: FnMut(&mut R, usize, f64, &[f64]),
 {
     let n = rhs.dim();
-    check_x0(x0, n)?;
-    check_times(t_out)?;
     let (rtol, atol) = (opts.rtol, opts.atol);
-    check_tolerances(rtol, atol)?;
-    let bound = default_bound(x0, opts.divergence_bound);
-    let t_start = t_out[0];
-    let t_end = *t_out.last().unwrap_or(&t_start);
-    let h_max = opts.h_max.unwrap_or(t_end - t_start).abs();
     let mut stats = OdeStats::default();
-    observe(rhs, 0, t_start, x0);
-    if t_out.len() == 1 {
+    let Some(Start {
+        bound,
+        t_start,
+        t_end,
+        h_max,
+    }) = start(
+        rhs,
+        x0,
+        t_out,
+        (rtol, atol),
+        opts.h_max,
+        opts.divergence_bound,
+        &mut observe,
+    )?
+    else {
         return Ok(stats);
-    }
+    };
 
     let mut x = x0.to_vec();
     let mut x1 = vec![0.0; n];
@@ -415,15 +508,7 @@ where
         let steps = stats.accepted + stats.rejected;
         let abort = stiff_abort.is_some_and(|r| stiff && steps > 1000 + r * next_out);
         if steps >= opts.max_steps || abort {
-            return Err(OdeFailure {
-                error: SimError::MaxSteps {
-                    time: t,
-                    max_steps: opts.max_steps,
-                },
-                state: x,
-                component: worst,
-                stiff,
-            });
+            return Err(OdeFailure::max_steps(t, opts.max_steps, x, worst, stiff));
         }
         // End the step at the next breakpoint or the final time when it is near.
         let stop = match rhs.next_breakpoint(t) {
@@ -436,17 +521,7 @@ where
             landing = true;
         }
         if h <= 16.0 * f64::EPSILON * t.abs().max(1e-300) {
-            return Err(OdeFailure {
-                error: SimError::StepSizeUnderflow {
-                    time: t,
-                    step: h,
-                    rtol,
-                    atol,
-                },
-                state: x,
-                component: worst,
-                stiff,
-            });
+            return Err(OdeFailure::underflow(t, h, (rtol, atol), x, worst, stiff));
         }
         let t_new = if landing { stop } else { t + h };
 
@@ -522,12 +597,7 @@ where
             stats.accepted += 1;
             last_rejected = false;
             if let Err(error) = check_divergence(&x1, t_new, bound) {
-                return Err(OdeFailure {
-                    error,
-                    component: largest_component(&x1),
-                    state: x1,
-                    stiff,
-                });
+                return Err(OdeFailure::diverged(error, x1, stiff));
             }
             // Stiffness test: tmp is still the argument of the sixth stage, k[5] its value.
             let (mut num, mut den) = (0.0, 0.0);

@@ -21,10 +21,7 @@
 //! IV.8.21 without the predictive part). Steps end at every output time and breakpoint, so the
 //! outputs need no interpolation.
 
-use crate::ode::{
-    check_divergence, check_times, check_tolerances, check_x0, default_bound, largest_component,
-    OdeFailure, OdeStats, Rhs,
-};
+use crate::ode::{check_divergence, start, OdeFailure, OdeStats, Rhs, Start};
 use crate::SimError;
 
 const GAMMA: f64 = 4.358_665_215_084_59e-1;
@@ -249,19 +246,25 @@ where
     F: FnMut(&mut R, usize, f64, &[f64]),
 {
     let n = rhs.dim();
-    check_x0(x0, n)?;
-    check_times(t_out)?;
     let (rtol, atol) = (opts.rtol, opts.atol);
-    check_tolerances(rtol, atol)?;
-    let bound = default_bound(x0, opts.divergence_bound);
-    let t_start = t_out[0];
-    let t_end = *t_out.last().unwrap_or(&t_start);
-    let h_max = opts.h_max.unwrap_or(t_end - t_start).abs();
     let mut stats = OdeStats::default();
-    observe(rhs, 0, t_start, x0);
-    if t_out.len() == 1 {
+    let Some(Start {
+        bound,
+        t_start,
+        t_end,
+        h_max,
+    }) = start(
+        rhs,
+        x0,
+        t_out,
+        (rtol, atol),
+        opts.h_max,
+        opts.divergence_bound,
+        &mut observe,
+    )?
+    else {
         return Ok(stats);
-    }
+    };
     let mut x = x0.to_vec();
     let mut x1 = vec![0.0; n];
     let mut f0 = vec![0.0; n];
@@ -298,15 +301,7 @@ where
 
     loop {
         if stats.accepted + stats.rejected >= opts.max_steps {
-            return Err(OdeFailure {
-                error: SimError::MaxSteps {
-                    time: t,
-                    max_steps: opts.max_steps,
-                },
-                state: x,
-                component: worst,
-                stiff: false,
-            });
+            return Err(OdeFailure::max_steps(t, opts.max_steps, x, worst, false));
         }
         let mut stop = t_out[next_out];
         let mut at_breakpoint = false;
@@ -322,17 +317,7 @@ where
             landing = true;
         }
         if h <= 16.0 * f64::EPSILON * t.abs().max(1e-300) {
-            return Err(OdeFailure {
-                error: SimError::StepSizeUnderflow {
-                    time: t,
-                    step: h,
-                    rtol,
-                    atol,
-                },
-                state: x,
-                component: worst,
-                stiff: false,
-            });
+            return Err(OdeFailure::underflow(t, h, (rtol, atol), x, worst, false));
         }
         let t_new = if landing { stop } else { t + h };
         if jac_age >= opts.jacobian_age.max(1) {
@@ -410,12 +395,7 @@ where
             jac_age += 1;
             jac_fresh = false;
             if let Err(error) = check_divergence(&x1, t_new, bound) {
-                return Err(OdeFailure {
-                    error,
-                    component: largest_component(&x1),
-                    state: x1,
-                    stiff: false,
-                });
+                return Err(OdeFailure::diverged(error, x1, false));
             }
             std::mem::swap(&mut x, &mut x1);
             t = t_new;

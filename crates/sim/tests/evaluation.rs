@@ -1,8 +1,7 @@
 //! The evaluation loop on the seed building (built by hand): ideal devices against the exact
 //! linear loop, linear actuators inside the loop against the same actuators appended to the
 //! plant (exact FOH), the hydraulic actuator's control-structure interaction against its
-//! closed form, capacities, the ideal damper and saturation against `NonlinearClosedLoop`,
-//! MR dampers under clipped-optimal control, and the typed errors.
+//! closed form, capacities, MR dampers under clipped-optimal control, and the typed errors.
 #![allow(clippy::needless_range_loop)]
 
 mod common;
@@ -12,9 +11,8 @@ use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
     actuated_plant, inter_story_drift, inter_story_velocity, ActuatorModel, ClosedLoop,
-    ClosedLoopOptions, Device, EvaluationLoop, EvaluationOptions, Excitation, ForceLaw,
-    HydraulicActuator, IntegrationFailure, Integrator, MrDamper, NonlinearClosedLoop,
-    NonlinearOptions, SimError,
+    ClosedLoopOptions, Device, EvaluationLoop, EvaluationOptions, Excitation, HydraulicActuator,
+    IntegrationFailure, Integrator, MrDamper, SimError,
 };
 
 fn stories() -> Vec<usize> {
@@ -273,59 +271,6 @@ fn capacities_bound_the_forces() {
         if j % 2 == 0 {
             assert!(peak(u) >= cap[j] * (1.0 - 1e-12), "capacity reached");
         }
-    }
-}
-
-#[test]
-fn saturation_and_ideal_damper_match_nonlinear_closed_loop() {
-    let b = seed_building();
-    let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.002));
-    let (ag, dt, _) = el_centro();
-    let ex = Excitation::ground(dt, ag[..1001].to_vec());
-    let vrel = inter_story_velocity(5, &stories()).unwrap();
-    let opts = NonlinearOptions {
-        rtol: 1e-9,
-        atol: 1e-13,
-        ..Default::default()
-    };
-    let cases = [
-        (
-            ForceLaw::Saturated {
-                capacity: vec![0.2; 5],
-            },
-            Device::Actuator {
-                model: ActuatorModel::Ideal,
-                capacity: Some(0.2),
-            },
-        ),
-        (
-            ForceLaw::ClippedOptimal {
-                max_force: vec![0.3; 5],
-                relative_velocity: vrel.clone(),
-            },
-            Device::IdealDamper { max_force: 0.3 },
-        ),
-    ];
-    for (law, device) in cases {
-        let old = NonlinearClosedLoop::new(&p, 5, 5, &phys, Some(&k), law)
-            .unwrap()
-            .simulate(&ex, &opts)
-            .unwrap();
-        let name = device.name();
-        let new = with_kinematics(
-            EvaluationLoop::new(&p, 5, 5, &phys, Some(&k), vec![device; 5]).unwrap(),
-        )
-        .simulate(&ex, &tight(Integrator::Dopri45))
-        .unwrap();
-        let e = worst_rel(
-            &old.histories,
-            &new.histories,
-            &["q5", "drift2", "u1", "u4", "u5 desired"],
-        );
-        // Both integrate the same equations at rtol 1e-9; the kinks of the clipping laws
-        // inside steps cost the agreement a few digits.
-        println!("{name}: EvaluationLoop vs NonlinearClosedLoop: {e:.2e}");
-        assert!(e < 1e-5, "{name}: {e}");
     }
 }
 

@@ -35,7 +35,7 @@ use faer::Mat;
 use plumb_lti::StateSpace;
 
 use crate::actuator::ActuatorModel;
-use crate::closed_loop::{inverse_of_identity_minus, loop_x0, mul, windowed_w};
+use crate::closed_loop::{loop_inverse, loop_x0, mul, windowed_w};
 use crate::hysteresis::{residual_drift, HystereticStories};
 use crate::inputs::{resample_linear, SampledInputs};
 use crate::interconnect::{Excitation, Loop};
@@ -366,8 +366,10 @@ impl EvaluationLoop {
         };
         let coupled = alg.iter().any(|&j| (0..nu).any(|i| dkd22[(i, j)] != 0.0));
         let linear_loop = if coupled && alg.iter().all(|&j| unlimited(&devices[j])) {
-            let m = Mat::from_fn(alg.len(), alg.len(), |r, c| dkd22[(alg[r], alg[c])]);
-            Some((alg, inverse_of_identity_minus(m)?))
+            // (Dk D22)_aa = Dk[a, :] D22[:, a]
+            let dk_a = Mat::from_fn(alg.len(), lp.k.d.ncols(), |r, c| lp.k.d[(alg[r], c)]);
+            let d22_a = Mat::from_fn(lp.p.d22.nrows(), alg.len(), |r, c| lp.p.d22[(r, alg[c])]);
+            Some((alg, loop_inverse(&dk_a, &d22_a)?))
         } else {
             None
         };

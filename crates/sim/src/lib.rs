@@ -4,13 +4,22 @@
 //!   plumb-lti's first-order-hold (`c2d_foh`, exact for inputs linear between samples, i.e.
 //!   ground-motion records) and zero-order-hold (`c2d_zoh`) discretisations; an
 //!   allocation-free step loop; the recorded signals chosen up front ([`Record`]).
-//! - Nonlinear or time-varying systems: fixed-step [`rk4`] and adaptive Dormand-Prince 5(4)
-//!   [`dopri45`] with PI step control, FSAL and order-4 dense output, on a user [`Rhs`];
+//! - Nonlinear or time-varying systems: fixed-step [`rk4`], adaptive Dormand-Prince 5(4)
+//!   [`dopri45`] with PI step control, FSAL and order-4 dense output, and the stiff
+//!   Rosenbrock W-method [`rosenbrock`] (ROS34PW2, L-stable), on a user [`Rhs`];
 //!   [`SampledInputs`] reads sampled inputs linearly between samples; [`LinearRhs`] wraps a
 //!   [`plumb_lti::StateSpace`].
 //! - Closed loops: [`ClosedLoop`] (generalised plant + physical outputs + controller, built
-//!   into one LTI system and simulated exactly) and [`NonlinearClosedLoop`] (the same with a
-//!   [`ForceLaw`]: saturation or clipped-optimal semi-active devices, integrated by DP45).
+//!   into one LTI system and simulated exactly), [`EvaluationLoop`] (the same through real
+//!   devices, [`Device`]: actuators with capacity and dynamics, [`ActuatorModel`], including
+//!   the hydraulic actuator with control-structure interaction; semi-active [`MrDamper`]s
+//!   under clipped-optimal control; on a building whose stories may yield,
+//!   [`HystereticStories`]; failures name the run, the time and the state) and
+//!   [`NonlinearClosedLoop`] (its [`ForceLaw`]s: saturation or an ideal clipped-optimal
+//!   damper). Linear actuators also append to the plant for the exact simulation
+//!   ([`actuated_plant`]).
+//! - Yielding: [`BoucWenStory`] restoring forces, dissipated hysteretic energy,
+//!   [`residual_drift`] after [`Excitation::with_free_vibration`].
 //!
 //! Results are [`Histories`]: a time vector and one `Vec` per signal, with names and units.
 

@@ -38,7 +38,9 @@ fn range(curves: &[Curve], pick: impl Fn(&(f64, f64)) -> f64) -> std::ops::Range
     let (lo, hi) = curves
         .iter()
         .flat_map(|c| c.1.iter().map(&pick))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
     let pad = 0.05 * (hi - lo).max(1e-300);
     lo - pad..hi + pad
 }
@@ -92,7 +94,10 @@ fn mr_loops(dir: &Path) -> Result<(), Box<dyn Error>> {
             writeln!(csv, "{v},{},{},{}", x[k], xd[k], f[k])?;
         }
         let label = format!("{v} V");
-        fx.push((label.clone(), last.clone().map(|k| (100.0 * x[k], f[k] / 1e3)).collect()));
+        fx.push((
+            label.clone(),
+            last.clone().map(|k| (100.0 * x[k], f[k] / 1e3)).collect(),
+        ));
         fv.push((label, last.map(|k| (100.0 * xd[k], f[k] / 1e3)).collect()));
     }
     std::fs::write(dir.join("mr_damper_loops.csv"), csv)?;
@@ -113,10 +118,13 @@ fn yielding(dir: &Path) -> Result<(), Box<dyn Error>> {
     let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.0));
     let (ag, dt, _) = el_centro();
     let ex = Excitation::ground(dt, ag[..2001].to_vec());
-    let lin = ClosedLoop::new(&p, 5, 5, &phys, Some(&k))?.simulate(&ex, &ClosedLoopOptions::default())?;
+    let lin =
+        ClosedLoop::new(&p, 5, 5, &phys, Some(&k))?.simulate(&ex, &ClosedLoopOptions::default())?;
     let n = 5;
     let mib0 = &minv(&b) * &b0();
-    let t = Mat::from_fn(n, n, |i, j| f64::from(u8::from(i == j)) - f64::from(u8::from(j + 1 == i)));
+    let t = Mat::from_fn(n, n, |i, j| {
+        f64::from(u8::from(i == j)) - f64::from(u8::from(j + 1 == i))
+    });
     let stories = (0..n)
         .map(|j| {
             let peak = lin.peak(&format!("drift{}", j + 1)).unwrap_or(1.0);
@@ -139,7 +147,13 @@ fn yielding(dir: &Path) -> Result<(), Box<dyn Error>> {
     };
     let run = EvaluationLoop::new(&p, 5, 5, &phys, Some(&k), vec![Device::ideal(); 5])?
         .with_stories(hs)?
-        .simulate(&ex, &EvaluationOptions { refine: 4, ..Default::default() })?;
+        .simulate(
+            &ex,
+            &EvaluationOptions {
+                refine: 4,
+                ..Default::default()
+            },
+        )?;
     let h = &run.histories;
     let (d, f) = (h.signal("drift1")?, h.signal("shear_story1")?);
     let dl = lin.signal("drift1")?;
@@ -155,7 +169,9 @@ fn yielding(dir: &Path) -> Result<(), Box<dyn Error>> {
         ),
         (
             "elastic story".to_string(),
-            dl.iter().map(|d| (100.0 * d, STIFFNESS[0] * d / 1e6)).collect(),
+            dl.iter()
+                .map(|d| (100.0 * d, STIFFNESS[0] * d / 1e6))
+                .collect(),
         ),
     ];
     let path = dir.join("yielding_hysteresis.svg");

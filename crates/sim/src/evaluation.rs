@@ -252,6 +252,9 @@ pub struct EvaluationRun {
     pub integrator: Integrator,
     /// The device model of each channel ([`Device::name`]).
     pub devices: Vec<&'static str>,
+    /// The force capacity of each channel in N ([`Device::capacity`] times the newtons per
+    /// control unit; `None` where unbounded): summary.json's `actuator_capacity_N`.
+    pub capacities_n: Vec<Option<f64>>,
     /// Dissipated hysteretic energy per story at the end (J); empty without yielding stories.
     pub hysteretic_energy: Vec<f64>,
 }
@@ -663,6 +666,11 @@ impl EvaluationLoop {
             stats,
             integrator: used,
             devices: self.devices.iter().map(Device::name).collect(),
+            capacities_n: self
+                .devices
+                .iter()
+                .map(|d| d.capacity().map(|c| c * self.unit_newtons))
+                .collect(),
             hysteretic_energy,
         })
     }

@@ -260,8 +260,13 @@ fn capacities_bound_the_forces() {
         .collect();
     let run = EvaluationLoop::new(&p, 5, 5, &phys, Some(&k), devices)
         .unwrap()
+        .with_unit_newtons(UNIT)
+        .unwrap()
         .simulate(&ex, &EvaluationOptions::default())
         .unwrap();
+    for (c, cap) in run.capacities_n.iter().zip(&cap) {
+        assert_eq!(*c, Some(cap * UNIT));
+    }
     for j in 0..5 {
         let u = run.histories.get(&format!("u{}", j + 1)).unwrap();
         let d = run.histories.get(&format!("u{} desired", j + 1)).unwrap();
@@ -294,6 +299,10 @@ fn mr_dampers_under_clipped_optimal_control() {
         .unwrap(),
     )
     .with_control_unit("MN");
+    // At rest the dampers push on nothing: the accumulator preload k1 x0 is removed.
+    let rest = Excitation::ground(dt, vec![0.0; 101]);
+    let still = lp.simulate(&rest, &EvaluationOptions::default()).unwrap();
+    assert!(still.histories.signals.iter().flatten().all(|v| *v == 0.0));
     let run = lp.simulate(&ex, &EvaluationOptions::default()).unwrap();
     let h = &run.histories;
     println!(
@@ -302,6 +311,7 @@ fn mr_dampers_under_clipped_optimal_control() {
         run.integrator.name()
     );
     assert_eq!(run.devices, vec!["mr_damper"; 5]);
+    assert_eq!(run.capacities_n, vec![None; 5]);
     let mut switched = 0;
     for j in 1..=5 {
         let cmd = h.get(&format!("u{j} command voltage")).unwrap();

@@ -12,8 +12,9 @@ use common::*;
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    rk4, BoucWenShape, BoucWenStory, ClosedLoop, ClosedLoopOptions, Device, EvaluationLoop,
-    EvaluationOptions, Excitation, HystereticStories, Integrator, Rhs, SampledInputs,
+    inter_story_drift, inter_story_velocity, rk4, BoucWenShape, BoucWenStory, ClosedLoop,
+    ClosedLoopOptions, Device, EvaluationLoop, EvaluationOptions, Excitation, HystereticStories,
+    Integrator, MrDamper, Rhs, SampledInputs,
 };
 
 /// The story-force maps of the hand-built building: a story force of 1 N acts like an
@@ -266,6 +267,8 @@ fn matches_an_independent_rk4_integration() {
 
 #[test]
 fn energy_balance_and_residual_drift() {
+    // The energy balance with ideal actuators and with MR dampers; the residual drift at rest
+    // with ideal actuators.
     let b = seed_building();
     let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.0));
     let (ag, dt, _) = el_centro();
@@ -278,86 +281,103 @@ fn energy_balance_and_residual_drift() {
     let alpha = 0.1;
     let st = stories(&dy, alpha, shape);
     let refine = 10;
-    let run = EvaluationLoop::new(&p, 5, 5, &phys, Some(&k), vec![Device::ideal(); 5])
-        .unwrap()
-        .with_stories(maps(&b, st.clone()))
-        .unwrap()
-        .simulate(
-            &ex,
-            &EvaluationOptions {
-                rtol: 1e-10,
-                atol: 1e-14,
-                refine,
-                ..Default::default()
-            },
-        )
-        .unwrap();
-    let h = &run.histories;
-    let hdt = dt / refine as f64;
-    let agf = plumb_sim::resample_linear(&ex.ground, refine);
-    let sig = |name: String| h.get(&name).unwrap().to_vec();
-    let v: Vec<Vec<f64>> = (1..=5).map(|i| sig(format!("v{i}"))).collect();
-    let d: Vec<Vec<f64>> = (1..=5).map(|i| sig(format!("drift{i}"))).collect();
-    let f: Vec<Vec<f64>> = (1..=5).map(|i| sig(format!("shear_story{i}"))).collect();
-    let u: Vec<Vec<f64>> = (1..=5).map(|i| sig(format!("F{i}"))).collect();
-    let eh: Vec<Vec<f64>> = (1..=5)
-        .map(|i| sig(format!("hysteretic_energy_story{i}")))
-        .collect();
-    let p_in = |kk: usize| -(0..5).map(|i| MASSES[i] * v[i][kk] * agf[kk]).sum::<f64>();
-    let p_damp = |kk: usize| {
-        (0..5)
-            .map(|i| {
-                (0..5)
-                    .map(|j| v[i][kk] * b.c[(i, j)] * v[j][kk])
-                    .sum::<f64>()
-            })
-            .sum::<f64>()
-    };
-    // Actuator j pushes floor j and pulls floor j-1.
-    let p_act = |kk: usize| {
-        (0..5)
-            .map(|j| u[j][kk] * (v[j][kk] - if j > 0 { v[j - 1][kk] } else { 0.0 }))
-            .sum::<f64>()
-    };
-    let stored = |kk: usize| {
-        let mut e = 0.0;
-        for i in 0..5 {
-            let s = &st[i];
-            let kd = s.stiffness;
-            // z from the restoring force f = alpha k d + (1 - alpha) k d_y z.
-            let z = (f[i][kk] - alpha * kd * d[i][kk]) / ((1.0 - alpha) * kd * s.yield_drift);
-            e += 0.5 * MASSES[i] * v[i][kk].powi(2)
-                + 0.5 * alpha * kd * d[i][kk].powi(2)
-                + 0.5 * (1.0 - alpha) * kd * (s.yield_drift * z).powi(2) / shape.a
-                + eh[i][kk];
+    let mr = Device::MrDamper(MrDamper::spencer_1997().scaled(100.0));
+    for (name, device) in [("ideal actuators", Device::ideal()), ("MR dampers", mr)] {
+        let ideal = name == "ideal actuators";
+        let all: Vec<usize> = (1..=5).collect();
+        let run = EvaluationLoop::new(&p, 5, 5, &phys, Some(&k), vec![device; 5])
+            .unwrap()
+            .with_unit_newtons(UNIT)
+            .unwrap()
+            .with_kinematics(
+                inter_story_drift(5, &all).unwrap(),
+                inter_story_velocity(5, &all).unwrap(),
+            )
+            .unwrap()
+            .with_stories(maps(&b, st.clone()))
+            .unwrap()
+            .simulate(
+                &ex,
+                &EvaluationOptions {
+                    rtol: 1e-10,
+                    atol: 1e-14,
+                    refine,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+        let h = &run.histories;
+        let hdt = dt / refine as f64;
+        let agf = plumb_sim::resample_linear(&ex.ground, refine);
+        let sig = |name: String| h.get(&name).unwrap().to_vec();
+        let v: Vec<Vec<f64>> = (1..=5).map(|i| sig(format!("v{i}"))).collect();
+        let d: Vec<Vec<f64>> = (1..=5).map(|i| sig(format!("drift{i}"))).collect();
+        let f: Vec<Vec<f64>> = (1..=5).map(|i| sig(format!("shear_story{i}"))).collect();
+        let u: Vec<Vec<f64>> = (1..=5).map(|i| sig(format!("F{i}"))).collect();
+        let eh: Vec<Vec<f64>> = (1..=5)
+            .map(|i| sig(format!("hysteretic_energy_story{i}")))
+            .collect();
+        let p_in = |kk: usize| -(0..5).map(|i| MASSES[i] * v[i][kk] * agf[kk]).sum::<f64>();
+        let p_damp = |kk: usize| {
+            (0..5)
+                .map(|i| {
+                    (0..5)
+                        .map(|j| v[i][kk] * b.c[(i, j)] * v[j][kk])
+                        .sum::<f64>()
+                })
+                .sum::<f64>()
+        };
+        // Device j pushes floor j and pulls floor j-1 (F<j>: the applied force in N).
+        let p_act = |kk: usize| {
+            (0..5)
+                .map(|j| u[j][kk] * (v[j][kk] - if j > 0 { v[j - 1][kk] } else { 0.0 }))
+                .sum::<f64>()
+        };
+        let stored = |kk: usize| {
+            let mut e = 0.0;
+            for i in 0..5 {
+                let s = &st[i];
+                let kd = s.stiffness;
+                // z from the restoring force f = alpha k d + (1 - alpha) k d_y z.
+                let z = (f[i][kk] - alpha * kd * d[i][kk]) / ((1.0 - alpha) * kd * s.yield_drift);
+                e += 0.5 * MASSES[i] * v[i][kk].powi(2)
+                    + 0.5 * alpha * kd * d[i][kk].powi(2)
+                    + 0.5 * (1.0 - alpha) * kd * (s.yield_drift * z).powi(2) / shape.a
+                    + eh[i][kk];
+            }
+            e
+        };
+        let (mut e_in, mut e_damp, mut e_act, mut worst, mut scale) =
+            (0.0, 0.0, 0.0, 0.0_f64, 0.0_f64);
+        for kk in 1..h.len() {
+            e_in += 0.5 * hdt * (p_in(kk - 1) + p_in(kk));
+            e_damp += 0.5 * hdt * (p_damp(kk - 1) + p_damp(kk));
+            e_act += 0.5 * hdt * (p_act(kk - 1) + p_act(kk));
+            let resid = e_in + e_act - e_damp - stored(kk);
+            worst = worst.max(resid.abs());
+            scale = scale.max(e_in.abs());
         }
-        e
-    };
-    let (mut e_in, mut e_damp, mut e_act, mut worst, mut scale) = (0.0, 0.0, 0.0, 0.0_f64, 0.0_f64);
-    for kk in 1..h.len() {
-        e_in += 0.5 * hdt * (p_in(kk - 1) + p_in(kk));
-        e_damp += 0.5 * hdt * (p_damp(kk - 1) + p_damp(kk));
-        e_act += 0.5 * hdt * (p_act(kk - 1) + p_act(kk));
-        let resid = e_in + e_act - e_damp - stored(kk);
-        worst = worst.max(resid.abs());
-        scale = scale.max(e_in.abs());
-    }
-    let e_h: f64 = run.hysteretic_energy.iter().sum();
-    println!(
-        "energy (J): input {e_in:.4e}, actuators {e_act:.4e}, damped {e_damp:.4e}, hysteretic {e_h:.4e}; max |balance| / input = {:.2e}",
+        let e_h: f64 = run.hysteretic_energy.iter().sum();
+        println!(
+        "{name}: energy (J): input {e_in:.4e}, devices {e_act:.4e}, damped {e_damp:.4e}, hysteretic {e_h:.4e}; max |balance| / input = {:.2e}",
         worst / scale
     );
-    assert!(worst < 1e-4 * scale, "{}", worst / scale);
-    assert!(e_h > 0.01 * e_in, "the stories yielded");
-    // At rest after 15 s of free vibration: no story shear, so each residual drift is
-    // d = -(1 - alpha) d_y z / alpha with the z the story kept.
-    let names: Vec<String> = (1..=5).map(|j| format!("drift{j}")).collect();
-    let res = run.residual_drift(&names, 2.0).unwrap();
-    let last = h.len() - 1;
-    for j in 0..5 {
-        let s = &st[j];
-        let f_end = f[j][last];
-        println!(
+        assert!(worst < 1e-4 * scale, "{}", worst / scale);
+        assert!(e_h > 0.01 * e_in, "the stories yielded");
+        assert!(e_act < 0.0, "the devices take energy out");
+        if !ideal {
+            // An MR damper's springs hold a story off zero shear at rest: no residual check.
+            continue;
+        }
+        // At rest after 15 s of free vibration: no story shear, so each residual drift is
+        // d = -(1 - alpha) d_y z / alpha with the z the story kept.
+        let names: Vec<String> = (1..=5).map(|j| format!("drift{j}")).collect();
+        let res = run.residual_drift(&names, 2.0).unwrap();
+        let last = h.len() - 1;
+        for j in 0..5 {
+            let s = &st[j];
+            let f_end = f[j][last];
+            println!(
             "story {}: residual drift {:.3e} m (yield drift {:.3e} m), final shear {:.2e} N (yield strength {:.2e} N)",
             j + 1,
             res[j],
@@ -365,13 +385,14 @@ fn energy_balance_and_residual_drift() {
             f_end,
             s.yield_strength()
         );
-        assert!(f_end.abs() < 1e-2 * s.yield_strength());
-        assert!((res[j] - d[j][last]).abs() < 1e-2 * s.yield_drift);
+            assert!(f_end.abs() < 1e-2 * s.yield_strength());
+            assert!((res[j] - d[j][last]).abs() < 1e-2 * s.yield_drift);
+        }
+        assert!(
+            res.iter().any(|r| r.abs() > 0.05 * dy[0]),
+            "a permanent offset"
+        );
     }
-    assert!(
-        res.iter().any(|r| r.abs() > 0.05 * dy[0]),
-        "a permanent offset"
-    );
 }
 
 #[test]

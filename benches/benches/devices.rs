@@ -79,7 +79,6 @@ fn stories(s: &Seed, yield_drift: &[f64]) -> Result<HystereticStories, String> {
             .map(|j| BoucWenStory::new(ks[j], yield_drift[j], 0.1))
             .collect(),
         drift: m.drift,
-        drift_rate: m.drift_rate,
         state_input: m.state,
         measurement_input: m.sensors,
         physical_input: m.physical,

@@ -134,7 +134,6 @@ fn yielding(dir: &Path) -> Result<(), Box<dyn Error>> {
     let hs = HystereticStories {
         stories,
         drift: Mat::from_fn(n, 2 * n, |i, j| if j < n { t[(i, j)] } else { 0.0 }),
-        drift_rate: Mat::from_fn(n, 2 * n, |i, j| if j >= n { t[(i, j - n)] } else { 0.0 }),
         state_input: Mat::from_fn(2 * n, n, |i, j| if i >= n { mib0[(i - n, j)] } else { 0.0 }),
         measurement_input: mib0.clone(),
         physical_input: Mat::from_fn(5 * n, n, |i, j| {

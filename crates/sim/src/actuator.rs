@@ -241,17 +241,19 @@ impl ActuatorModel {
 /// The plant and physical-output system with the actuators' states appended: states
 /// `[x; actuator states in channel order]`, the same inputs (`u` now the commands) and outputs,
 /// the applied forces `f` taking the place of `u` in every output and in the state equation.
-/// `actuators` has one model per control; `velocity` (ncon x nstates of the plant) gives the
-/// relative velocity across each actuator and is needed when one is hydraulic
-/// ([`crate::inter_story_velocity`]); forces are `unit_newtons` N per control unit. Simulate the
-/// result with [`crate::ClosedLoop`] for the exact (FOH) linear response.
+/// `actuators` has one model per control; `kinematics = (displacement, velocity)` (ncon x
+/// nstates of the plant each, [`crate::inter_story_drift`], [`crate::inter_story_velocity`])
+/// gives the relative velocity across each actuator, `velocity x + displacement B1 w` as in
+/// [`crate::EvaluationLoop::with_kinematics`], and is needed when one is hydraulic; forces
+/// are `unit_newtons` N per control unit. Simulate the result with [`crate::ClosedLoop`] for
+/// the exact (FOH) linear response.
 pub fn actuated_plant(
     plant: &StateSpace,
     nmeas: usize,
     ncon: usize,
     physical: &StateSpace,
     actuators: &[ActuatorModel],
-    velocity: Option<&Mat<f64>>,
+    kinematics: Option<(&Mat<f64>, &Mat<f64>)>,
     unit_newtons: f64,
 ) -> Result<(StateSpace, StateSpace), SimError> {
     let nx = plant.nstates();
@@ -291,22 +293,20 @@ pub fn actuated_plant(
     for a in actuators {
         a.validate()?;
     }
-    if actuators.iter().any(ActuatorModel::needs_velocity) {
-        match velocity {
-            Some(v) if v.nrows() == ncon && v.ncols() == nx => {}
-            Some(v) => {
+    if let Some((d, v)) = kinematics {
+        for m in [d, v] {
+            if m.nrows() != ncon || m.ncols() != nx {
                 return Err(SimError::InvalidOption {
-                    what: "relative velocity map",
-                    detail: format!("{}x{}, expected {ncon}x{nx}", v.nrows(), v.ncols()),
-                })
-            }
-            None => {
-                return Err(SimError::InvalidOption {
-                    what: "relative velocity map",
-                    detail: "a hydraulic actuator needs the velocity across it".into(),
-                })
+                    what: "actuator kinematics",
+                    detail: format!("{}x{}, expected {ncon}x{nx}", m.nrows(), m.ncols()),
+                });
             }
         }
+    } else if actuators.iter().any(ActuatorModel::needs_velocity) {
+        return Err(SimError::InvalidOption {
+            what: "actuator kinematics",
+            detail: "a hydraulic actuator needs the velocity across it".into(),
+        });
     }
     let na: usize = actuators.iter().map(ActuatorModel::nstates).sum();
     let n = nx + na;
@@ -337,9 +337,13 @@ pub fn actuated_plant(
                         a[(off + r, off + s)] = aa[(r, s)];
                     }
                     b[(off + r, m_w + ch)] = ba[(r, 0)];
-                    if let Some(v) = velocity {
+                    if let Some((d, v)) = kinematics {
                         for s in 0..nx {
                             a[(off + r, s)] += ba[(r, 1)] * v[(ch, s)];
+                        }
+                        for j in 0..m_w {
+                            let dw: f64 = (0..nx).map(|s| d[(ch, s)] * plant.b[(s, j)]).sum();
+                            b[(off + r, j)] += ba[(r, 1)] * dw;
                         }
                     }
                     force_x[(ch, off + r)] = c[r];
@@ -384,11 +388,10 @@ pub fn actuated_plant(
     let aug = StateSpace::new(a.clone(), b.clone(), c, d)?
         .with_input_names(plant.input_names.clone())?
         .with_output_names(plant.output_names.clone())?;
-    // The physical system shares the state; its inputs are [ground; u_cmd].
-    let ground_col = Mat::from_fn(n, 1, |i, _| if i < nx { physical.b[(i, 0)] } else { 0.0 });
+    // The physical system shares the state; its inputs are [ground (w channel 0); u_cmd].
     let pb = Mat::from_fn(n, 1 + ncon, |i, j| {
         if j == 0 {
-            ground_col[(i, 0)]
+            b[(i, 0)]
         } else {
             b[(i, m_w + j - 1)]
         }

@@ -405,9 +405,12 @@ impl EvaluationLoop {
         Ok(self)
     }
 
-    /// The relative displacement and velocity across each device, from the plant state
+    /// The relative displacement and velocity across each device from the plant state
     /// (ncon x nstates each; for inter-story devices [`crate::inter_story_drift`] and
-    /// [`crate::inter_story_velocity`]). Needed by hydraulic actuators and dampers.
+    /// [`crate::inter_story_velocity`]): `d = displacement x`, `d' = velocity x +
+    /// displacement B1 w` (the second term is the derivative's part of inputs that enter the
+    /// displacement rows, as the seed's f does; zero for ground motion). Needed by hydraulic
+    /// actuators and dampers.
     pub fn with_kinematics(
         mut self,
         displacement: Mat<f64>,
@@ -621,7 +624,12 @@ impl EvaluationLoop {
             Err(f) => return Err(self.integration_error(&opts.label, f)),
         };
         if let Some(e) = rhs.failure.take() {
-            return Err(e);
+            return Err(match e {
+                SimError::AlgebraicLoop { detail } => SimError::AlgebraicLoop {
+                    detail: format!("run '{}': {detail}", opts.label),
+                },
+                e => e,
+            });
         }
         // No NaN in an output: name the first non-finite signal.
         let mut names = self.lp.phys_names.clone();
@@ -762,8 +770,12 @@ pub(crate) fn default_divergence_bound(lp: &Loop, w: &[Vec<f64>], x0: &[f64], ts
 struct EvalRhs<'a> {
     cl: &'a EvaluationLoop,
     inputs: SampledInputs,
-    /// `[C2; A; drift; drift_rate; K_disp; K_vel]` (rows) x nx.
+    /// `[C2; A; drift; K_disp; K_vel]` (rows) x nx.
     gx: Vec<f64>,
+    /// The stories' drift map (ns x nx): `d' = drift x'`.
+    gd: Vec<f64>,
+    /// `K_disp B1` (nkin x nw): the inputs' part of the relative velocity across devices.
+    gkw: Vec<f64>,
     /// `[D21; B1]` x nw, `[D22; B2]` x nu, `[Dy_r; B_r]` x ns.
     gw: Vec<f64>,
     gu: Vec<f64>,
@@ -794,6 +806,7 @@ struct EvalRhs<'a> {
     r: Vec<f64>,
     drift: Vec<f64>,
     drift_rate: Vec<f64>,
+    okw: Vec<f64>,
     kd: Vec<f64>,
     kv: Vec<f64>,
     /// Per channel: the MR damper's command voltage, or the ideal damper's on flag (1 / 0).
@@ -810,16 +823,14 @@ impl<'a> EvalRhs<'a> {
         let nk = lp.nk();
         let ns = cl.ns();
         let zero = |r: usize, c: usize| Mat::<f64>::zeros(r, c);
-        let (sd, sdr, sbi, syi, spi) = match &cl.stories {
+        let (sd, sbi, syi, spi) = match &cl.stories {
             Some(s) => (
                 s.drift.clone(),
-                s.drift_rate.clone(),
                 s.state_input.clone(),
                 s.measurement_input.clone(),
                 s.physical_input.clone(),
             ),
             None => (
-                zero(0, nx),
                 zero(0, nx),
                 zero(nx, 0),
                 zero(ny, 0),
@@ -831,7 +842,9 @@ impl<'a> EvalRhs<'a> {
             _ => (zero(0, nx), zero(0, nx)),
         };
         let nkin = kdm.nrows();
-        let gx = pack(&[&p.c2, &p.a, &sd, &sdr, &kdm, &kvm], nx);
+        let gx = pack(&[&p.c2, &p.a, &sd, &kdm, &kvm], nx);
+        let gd = pack(&[&sd], nx);
+        let gkw = pack(&[&mul(kdm.as_ref(), p.b1.as_ref())], nw);
         let gw = pack(&[&p.d21, &p.b1], nw);
         let gu = pack(&[&p.d22, &p.b2], nu);
         let gr = pack(&[&syi, &sbi], ns);
@@ -844,12 +857,14 @@ impl<'a> EvalRhs<'a> {
         let df = pack(&[&lp.d_force], nu);
         let cp = pack(&[&lp.c_phys], nx);
         let dpr = pack(&[&spi], ns);
-        let rows_x = ny + nx + 2 * ns + 2 * nkin;
+        let rows_x = ny + nx + ns + 2 * nkin;
         Self {
             cl,
             w: vec![0.0; inputs.nchannels()],
             inputs,
             gx,
+            gd,
+            gkw,
             gw,
             gu,
             gr,
@@ -875,6 +890,7 @@ impl<'a> EvalRhs<'a> {
             r: vec![0.0; ns],
             drift: vec![0.0; ns],
             drift_rate: vec![0.0; ns],
+            okw: vec![0.0; nkin],
             kd: vec![0.0; nkin],
             kv: vec![0.0; nkin],
             cmd: vec![0.0; nu],
@@ -901,8 +917,8 @@ impl<'a> EvalRhs<'a> {
         }
     }
 
-    /// Evaluates every algebraic signal at state `z` and inputs `w`: stories' drift, drift
-    /// rate and force deficit, device kinematics, applied and desired forces, measurements.
+    /// Evaluates every algebraic signal at state `z` and inputs `w`: stories' drift and force
+    /// deficit, device kinematics, applied and desired forces, measurements.
     fn forces(&mut self, z: &[f64], w: &[f64]) {
         let cl = self.cl;
         let lp = &cl.lp;
@@ -917,11 +933,15 @@ impl<'a> EvalRhs<'a> {
         let mut off = ny + nx;
         self.drift.copy_from_slice(&self.ox[off..off + ns]);
         off += ns;
-        self.drift_rate.copy_from_slice(&self.ox[off..off + ns]);
-        off += ns;
         self.kd.copy_from_slice(&self.ox[off..off + nkin]);
         off += nkin;
         self.kv.copy_from_slice(&self.ox[off..off + nkin]);
+        if nkin > 0 && !w.is_empty() {
+            matvec(&mut self.okw, &self.gkw, w);
+            for (v, a) in self.kv.iter_mut().zip(&self.okw) {
+                *v += a;
+            }
+        }
         if let Some(st) = &cl.stories {
             for (j, s) in st.stories.iter().enumerate() {
                 self.r[j] = (1.0 - s.post_yield_ratio)
@@ -1111,6 +1131,8 @@ impl Rhs for EvalRhs<'_> {
             }
         }
         if let Some(st) = &cl.stories {
+            // d' = drift x', with the inputs that enter the displacement rows (the seed's f).
+            matvec(&mut self.drift_rate, &self.gd, &dz[..nx]);
             let b = a0 + cl.nd;
             for (j, s) in st.stories.iter().enumerate() {
                 let zj = z[b + j];

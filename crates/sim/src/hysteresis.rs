@@ -159,10 +159,9 @@ impl BoucWenStory {
 pub struct HystereticStories {
     /// One per story, story 1 first.
     pub stories: Vec<BoucWenStory>,
-    /// Story drifts from the plant state, `d = drift x` (nstories x nstates).
+    /// Story drifts from the plant state, `d = drift x` (nstories x nstates); the drift rate
+    /// driving `z` is `drift x'`, so inputs that enter the displacement rows count.
     pub drift: Mat<f64>,
-    /// Story drift rates from the plant state, `d' = drift_rate x` (nstories x nstates).
-    pub drift_rate: Mat<f64>,
     /// State derivative per newton of `r` (nstates x nstories).
     pub state_input: Mat<f64>,
     /// Measurements per newton of `r` (nmeas x nstories).
@@ -190,7 +189,6 @@ impl HystereticStories {
         }
         for (what, m, r, c) in [
             ("drift", &self.drift, ns, nx),
-            ("drift_rate", &self.drift_rate, ns, nx),
             ("state_input", &self.state_input, nx, ns),
             ("measurement_input", &self.measurement_input, ny, ns),
             ("physical_input", &self.physical_input, np, ns),

@@ -29,10 +29,12 @@ fn with_kinematics(lp: EvaluationLoop) -> EvaluationLoop {
     .unwrap()
 }
 
+/// Tight tolerances (the third-order Rosenbrock method one digit looser, for its step count).
 fn tight(integrator: Integrator) -> EvaluationOptions {
+    let rosenbrock = integrator == Integrator::Rosenbrock;
     EvaluationOptions {
-        rtol: 1e-9,
-        atol: 1e-13,
+        rtol: if rosenbrock { 1e-8 } else { 1e-9 },
+        atol: if rosenbrock { 1e-12 } else { 1e-13 },
         integrator,
         ..Default::default()
     }
@@ -101,12 +103,23 @@ fn actuators() -> Vec<ActuatorModel> {
 
 #[test]
 fn linear_actuators_in_the_loop_match_the_augmented_plant() {
+    // The plant with sensor noise and force channels on the displacement rows (they enter
+    // the velocity across the hydraulic actuators), all driven.
     let b = seed_building();
-    let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.0));
+    let (p, phys, k) = (plant_10w(&b), physical(&b), controller(2.0, 0.0));
     let (ag, dt, _) = el_centro();
-    let ex = Excitation::ground(dt, ag[..1501].to_vec());
+    let n = 1501;
+    let mut ex = Excitation::ground(dt, ag[..n].to_vec());
+    for j in 1..10 {
+        let s = (0..n)
+            .map(|i| 0.02 * ((5.0 + j as f64) * i as f64 * dt).sin())
+            .collect();
+        ex = ex.with_channel(plumb_sim::Channel::Index(j), s);
+    }
+    let disp = inter_story_drift(5, &stories()).unwrap();
     let vel = inter_story_velocity(5, &stories()).unwrap();
-    let (pa, physa) = actuated_plant(&p, 5, 5, &phys, &actuators(), Some(&vel), UNIT).unwrap();
+    let (pa, physa) =
+        actuated_plant(&p, 5, 5, &phys, &actuators(), Some((&disp, &vel)), UNIT).unwrap();
     // 10 plant states; first-order 1, hydraulic 2, ideal 0, first-order 1, hydraulic 2.
     assert_eq!(pa.nstates(), 16);
     let exact = ClosedLoop::new(&pa, 5, 5, &physa, Some(&k))
@@ -150,7 +163,7 @@ fn linear_actuators_in_the_loop_match_the_augmented_plant() {
     let lag = max_diff(
         exact.get("F1").unwrap(),
         &exact
-            .get("u1")
+            .get("u11")
             .unwrap()
             .iter()
             .map(|u| u * UNIT)
@@ -190,10 +203,12 @@ fn hydraulic_actuator_cannot_push_at_the_structure_resonance() {
     let (m, kk): (f64, f64) = (2e5, 1e8);
     let wn = (kk / m).sqrt();
     let (p, phys) = sdof(m, kk);
+    let disp = Mat::from_fn(1, 2, |_, j| (j == 0) as u8 as f64);
     let vel = Mat::from_fn(1, 2, |_, j| j as f64);
     let h = HydraulicActuator::sized(1e6, 0.5).unwrap();
     let gain = |model: ActuatorModel, w: f64| {
-        let (_, physa) = actuated_plant(&p, 1, 1, &phys, &[model], Some(&vel), 1.0).unwrap();
+        let (_, physa) =
+            actuated_plant(&p, 1, 1, &phys, &[model], Some((&disp, &vel)), 1.0).unwrap();
         physa.freqresp(w).unwrap()[(4, 1)].norm()
     };
     let hyd = |w| gain(ActuatorModel::Hydraulic(h.clone()), w);

@@ -34,7 +34,6 @@ fn maps(b: &Building, stories: Vec<BoucWenStory>) -> HystereticStories {
     HystereticStories {
         stories,
         drift: Mat::from_fn(n, 2 * n, |i, j| if j < n { t[(i, j)] } else { 0.0 }),
-        drift_rate: Mat::from_fn(n, 2 * n, |i, j| if j >= n { t[(i, j - n)] } else { 0.0 }),
         state_input: Mat::from_fn(2 * n, n, |i, j| if i >= n { mib0[(i - n, j)] } else { 0.0 }),
         measurement_input: mib0.clone(),
         physical_input: Mat::from_fn(5 * n, n, |i, j| {
@@ -66,10 +65,18 @@ fn linear_peaks(p: &StateSpace, phys: &StateSpace, k: &StateSpace, ex: &Excitati
 
 #[test]
 fn elastic_limit_matches_the_exact_linear_loop() {
+    // The plant with sensor noise and external force channels, all driven.
     let b = seed_building();
-    let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.002));
+    let (p, phys, k) = (plant_10w(&b), physical(&b), controller(2.0, 0.002));
     let (ag, dt, _) = el_centro();
-    let ex = Excitation::ground(dt, ag[..1501].to_vec());
+    let n = 1501;
+    let mut ex = Excitation::ground(dt, ag[..n].to_vec());
+    for j in 1..10 {
+        let s = (0..n)
+            .map(|i| 0.02 * ((5.0 + j as f64) * i as f64 * dt).sin())
+            .collect();
+        ex = ex.with_channel(plumb_sim::Channel::Index(j), s);
+    }
     let lin = ClosedLoop::new(&p, 5, 5, &phys, Some(&k))
         .unwrap()
         .simulate(&ex, &ClosedLoopOptions::default())
@@ -96,7 +103,7 @@ fn elastic_limit_matches_the_exact_linear_loop() {
             )
             .unwrap();
         let mut worst = 0.0_f64;
-        for name in ["q5", "drift1", "drift3", "a2", "u1"] {
+        for name in ["q5", "drift1", "drift3", "a2", "F1"] {
             let (x, y) = (lin.get(name).unwrap(), run.histories.get(name).unwrap());
             worst = worst.max(max_diff(x, y) / peak(x));
         }

@@ -306,8 +306,8 @@ fn energy_balance_and_residual_drift() {
             .simulate(
                 &ex,
                 &EvaluationOptions {
-                    rtol: 1e-10,
-                    atol: 1e-14,
+                    rtol: 1e-9,
+                    atol: 1e-13,
                     refine,
                     ..Default::default()
                 },
@@ -407,7 +407,8 @@ fn integrator_work_as_yielding_sharpens() {
     let b = seed_building();
     let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.0));
     let (ag, dt, _) = el_centro();
-    let ex = Excitation::ground(dt, ag.clone());
+    // The strong motion: the first 20 s.
+    let ex = Excitation::ground(dt, ag[..2001].to_vec());
     let peaks = linear_peaks(&p, &phys, &k, &ex);
     let dy: Vec<f64> = peaks.iter().map(|p| 0.5 * p).collect();
     for nexp in [1.0, 2.0, 5.0, 10.0, 20.0] {

@@ -16,7 +16,8 @@ use crate::{shear_stiffness, Actuators, ShearBuilding, StructuralModel, Structur
 pub struct StoryForceMaps {
     /// Story drifts `d = drift x` (n x 2n), story 1 first.
     pub drift: Mat<f64>,
-    /// Story drift rates `d' = drift_rate x` (n x 2n).
+    /// Story drift rates from the state, `drift_rate x = T q'` (n x 2n): the velocity map of
+    /// inter-story devices (inputs that enter the displacement rows add `drift B1 w`).
     pub drift_rate: Mat<f64>,
     /// State derivative per newton of story force (2n x n): `[0; M^-1 T']`, `T` the drift
     /// operator.

@@ -1,5 +1,5 @@
 //! The evaluation loop: a controller designed on the linear model, run through real devices
-//! on a building that may yield, integrated with adaptive Dormand-Prince 5(4).
+//! on a building that may yield, integrated with adaptive error control ([`Integrator`]).
 //!
 //! The state is `[x; xk; device states; story states]`: the plant's `x` (`[q; q']` for a
 //! building), the controller's `xk`, each channel's device states ([`Device`]) and, with
@@ -27,6 +27,14 @@
 //! are taken at every output sample (`dt / refine`) and held over the interval, as a sampled
 //! controller does; the right-hand side is then smooth between samples and DP45's steps end
 //! on them.
+//!
+//! The integrator: DP45 ([`crate::dopri45`]) is the cheaper per step and does well on the
+//! seed loop with a controller backed off from gamma_opt (0.1 s ideal to 1.5 s with MR
+//! dampers on yielding stories for 54 s of El Centro); sharp yielding (Bouc-Wen n up to 20)
+//! costs it no extra steps, the record's samples bound them. A controller at gamma_opt has
+//! poles near -1e8 rad/s, beyond any explicit method: there the L-stable Rosenbrock W-method
+//! ([`crate::rosenbrock`]) takes over under [`Integrator::Auto`] (1.7 s ideal, 18 s with MR
+//! dampers, whose Bouc-Wen transitions need small steps with either method).
 //!
 //! Failures are [`SimError::Integration`]: the run's label, the time, the state to blame by
 //! name and its value.

@@ -1199,3 +1199,76 @@ impl Rhs for EvalRhs<'_> {
         changed
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A one-story plant (state [q; q'], w = ground, u = force; y = q) and its physical
+    /// outputs [q; q'; acc; drift; force].
+    fn sdof() -> (StateSpace, StateSpace) {
+        let a = Mat::from_fn(2, 2, |i, j| [[0.0, 1.0], [-100.0, -1.0]][i][j]);
+        let b = Mat::from_fn(2, 2, |i, j| [[0.0, 0.0], [-1.0, 1.0]][i][j]);
+        let c = Mat::from_fn(1, 2, |_, j| (j == 0) as u8 as f64);
+        let p = StateSpace::new(a.clone(), b.clone(), c, Mat::zeros(1, 2)).unwrap();
+        let pc = Mat::from_fn(5, 2, |i, j| match i {
+            0 | 3 => (j == 0) as u8 as f64,
+            1 => (j == 1) as u8 as f64,
+            2 => a[(1, j)],
+            _ => 0.0,
+        });
+        let pd = Mat::from_fn(5, 2, |i, j| ((i == 2 || i == 4) && j == 1) as u8 as f64);
+        (p, StateSpace::new(a, b, pc, pd).unwrap())
+    }
+
+    #[test]
+    fn failures_are_named_by_run_and_state() {
+        let (p, phys) = sdof();
+        let lp = EvaluationLoop::new(
+            &p,
+            1,
+            1,
+            &phys,
+            None,
+            vec![Device::Actuator {
+                model: ActuatorModel::FirstOrder { time_constant: 0.1 },
+                capacity: None,
+            }],
+        )
+        .unwrap()
+        .with_state_names(vec!["q1".into(), "dq1".into()])
+        .unwrap();
+        assert_eq!(lp.all_state_names(), ["q1", "dq1", "u2 actuator force"]);
+        let underflow = OdeFailure::underflow(
+            1.5,
+            1e-17,
+            (1e-6, 1e-10),
+            vec![0.0, 2.0, 3.0],
+            Some(2),
+            false,
+        );
+        match lp.integration_error("design / record", underflow) {
+            SimError::Integration {
+                run,
+                failure,
+                time,
+                state,
+                value,
+                ..
+            } => {
+                assert_eq!(run, "design / record");
+                assert_eq!(failure, IntegrationFailure::StepSizeUnderflow);
+                assert_eq!((time, value), (1.5, 3.0));
+                assert_eq!(state, "u2 actuator force");
+            }
+            e => panic!("{e}"),
+        }
+        let stiff = OdeFailure::max_steps(0.5, 10, vec![0.0, 7.0, 0.0], Some(1), true);
+        let e = lp.integration_error("r", stiff);
+        assert!(
+            matches!(&e, SimError::Integration { failure: IntegrationFailure::Stiff, state, .. } if state == "dq1"),
+            "{e}"
+        );
+        assert!(e.to_string().contains("run 'r'"), "{e}");
+    }
+}

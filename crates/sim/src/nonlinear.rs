@@ -1,7 +1,8 @@
 //! Closed loops with a nonlinear device law between the controller and the structure,
-//! integrated with adaptive Dormand-Prince 5(4) ([`crate::dopri45`]): the force laws of the
-//! first nonlinear loop, now run by [`crate::EvaluationLoop`] (which adds actuator dynamics,
-//! MR dampers and yielding stories).
+//! integrated with adaptive Dormand-Prince 5(4) ([`crate::dopri45`]), or the Rosenbrock
+//! method when the loop is too stiff for it ([`crate::Integrator::Auto`]: a controller at
+//! gamma_opt): the force laws of the first nonlinear loop, now run by
+//! [`crate::EvaluationLoop`] (which adds actuator dynamics, MR dampers and yielding stories).
 //!
 //! Force laws, per control channel j (desired force `ud` = controller output):
 //! - `Linear`: `u = ud` (a check against the exact linear closed loop).
@@ -12,9 +13,9 @@
 //!   the desired force (up to its capacity) only when that force opposes the relative velocity
 //!   across it, `ud_j v_j < 0`, else zero; so it only dissipates (`u_j v_j <= 0`). The on/off
 //!   decision is taken at every output sample (`dt / refine`; a sampled controller, as in
-//!   Dyke et al.'s implementation) and held over the interval: the right-hand side is then smooth
-//!   between samples and DP45 needs no event location; the device may hold on for less than
-//!   one sample after the relative velocity changes sign.
+//!   Dyke et al.'s implementation) and held over the interval: the right-hand side is then
+//!   smooth between samples and the integrator needs no event location; the device may hold
+//!   on for less than one sample after the relative velocity changes sign.
 //!
 //! With the plant's D22 and the controller's Dk both acting, the applied force solves the
 //! loop `u = law(Ck xk + Dk (C2 x + D21 w + D22 u))`: exactly for `Linear` (an ill-posed loop
@@ -82,9 +83,9 @@ fn inter_story_map(nfloors: usize, stories: &[usize], base: usize) -> Result<Mat
 /// Options of [`NonlinearClosedLoop::simulate`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct NonlinearOptions {
-    /// Relative tolerance of DP45 (default 1e-8).
+    /// Relative tolerance of the integrator (default 1e-8).
     pub rtol: f64,
-    /// Absolute tolerance of DP45 (default 1e-12, in the state's units).
+    /// Absolute tolerance of the integrator (default 1e-12, in the state's units).
     pub atol: f64,
     /// Output at `dt / refine` (inputs stay linear between the original samples).
     pub refine: usize,
@@ -92,7 +93,7 @@ pub struct NonlinearOptions {
     pub window: Option<(f64, f64)>,
     /// Initial plant state (controller states start at zero).
     pub x0: Option<Vec<f64>>,
-    /// DP45 step budget.
+    /// Step budget.
     pub max_steps: usize,
     /// Divergence bound on `|[x; xk]|_inf`; default `1e6 (|x0| + T |[B1; Bk D21]|_inf max|w|)`.
     pub divergence_bound: Option<f64>,
@@ -118,11 +119,11 @@ pub struct NonlinearRun {
     /// Physical outputs, applied controls (the plant's control names) and desired controls
     /// (`"<name> desired"`).
     pub histories: Histories,
-    /// DP45 work counters.
+    /// Work counters of the integrator.
     pub stats: OdeStats,
 }
 
-/// Plant + controller + device law, integrated with DP45.
+/// Plant + controller + device law, integrated with DP45 (or ROS34PW2 when stiff).
 #[derive(Debug, Clone)]
 pub struct NonlinearClosedLoop {
     inner: EvaluationLoop,
@@ -201,8 +202,9 @@ impl NonlinearClosedLoop {
         self
     }
 
-    /// Simulates under `excitation` with DP45; outputs at the excitation's samples (or
-    /// `dt / refine`); inputs linear between samples, DP45 steps ending at every sample.
+    /// Simulates under `excitation` with DP45 (ROS34PW2 when stiff); outputs at the
+    /// excitation's samples (or `dt / refine`); inputs linear between samples, steps ending
+    /// at every sample.
     pub fn simulate(
         &self,
         excitation: &Excitation,
@@ -219,7 +221,7 @@ impl NonlinearClosedLoop {
                 x0: opts.x0.clone(),
                 max_steps: opts.max_steps,
                 divergence_bound: opts.divergence_bound,
-                integrator: Integrator::Dopri45,
+                integrator: Integrator::Auto,
             },
         )?;
         Ok(NonlinearRun {

@@ -152,8 +152,7 @@ fn three_shards_merge_into_the_unsharded_outputs_byte_for_byte() {
     let shards = dir.join("shards");
     let mut counted = 0;
     for k in 1..=3 {
-        let (file, n) =
-            shard::run_shard(&cfg, ShardSpec { k, n: 3 }, &shards, &quiet()).unwrap();
+        let (file, n) = shard::run_shard(&cfg, ShardSpec { k, n: 3 }, &shards, &quiet()).unwrap();
         assert!(file.ends_with(format!("shard-{k}-of-3.json")));
         counted += n;
     }
@@ -209,7 +208,10 @@ fn a_merge_with_units_missing_doubled_or_foreign_fails_and_writes_nothing() {
     let e = shard::merge(std::slice::from_ref(&s), Some(&out), &quiet())
         .unwrap_err()
         .to_string();
-    assert!(e.contains("units missing") && e.contains("shard(s) 2/3"), "{e}");
+    assert!(
+        e.contains("units missing") && e.contains("shard(s) 2/3"),
+        "{e}"
+    );
     assert!(!out.exists());
 
     // The same shard twice (a copy elsewhere).
@@ -243,7 +245,9 @@ fn a_merge_with_units_missing_doubled_or_foreign_fails_and_writes_nothing() {
     // Not a shard at all.
     let junk = dir.join("junk.json");
     std::fs::write(&junk, "{\"a\": 1}").unwrap();
-    let e = shard::merge(&[junk], Some(&out), &quiet()).unwrap_err().to_string();
+    let e = shard::merge(&[junk], Some(&out), &quiet())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("not a plumb shard file"), "{e}");
 }
 
@@ -312,9 +316,12 @@ fn scaled_ida_equals_simulations_of_the_scaled_motions() {
 
 #[test]
 fn a_saturating_device_is_simulated_at_each_intensity() {
-    let mut exp =
-        config::parse(&workspace().join("configs/small.toml"), &small_text()).unwrap();
-    let lqg = exp.controllers.iter().position(|c| c.name == "lqg").unwrap();
+    let mut exp = config::parse(&workspace().join("configs/small.toml"), &small_text()).unwrap();
+    let lqg = exp
+        .controllers
+        .iter()
+        .position(|c| c.name == "lqg")
+        .unwrap();
     // 0.3 MN per story: inactive at the lowest intensities, binding at the top.
     exp.controllers[lqg].device = Device::Law(ForceLaw::Saturated {
         capacity: vec![0.3; 5],
@@ -369,12 +376,17 @@ fn ida_config_errors_are_located() {
     assert!(e.message.contains("increase"), "{e}");
     let e = err(t.replace("count = 6\n", "count = 6\nfiles = [\"a.AT2\"]\n"));
     assert_eq!(e.field, "ida.suite.files");
-    let e = err(t.replace("kind = \"stochastic\"\ncount = 6", "kind = \"records\"\ncount = 6"));
+    let e = err(t.replace(
+        "kind = \"stochastic\"\ncount = 6",
+        "kind = \"records\"\ncount = 6",
+    ));
     assert_eq!(e.field, "ida.suite.count");
     let start = t.find("[ida]").unwrap();
     let end = t.find("[fragility]").unwrap();
-    let no_ida = format!("{}{}", &t[..start], &t[end..])
-        .replace("[[figures]]\nfile = \"ida\"\nkind = \"ida\"\ncontrollers = [\"lqg\"]\n", "");
+    let no_ida = format!("{}{}", &t[..start], &t[end..]).replace(
+        "[[figures]]\nfile = \"ida\"\nkind = \"ida\"\ncontrollers = [\"lqg\"]\n",
+        "",
+    );
     let e = err(no_ida);
     assert_eq!(e.field, "fragility");
     assert!(e.message.contains("needs an [ida] section"), "{e}");
@@ -391,7 +403,10 @@ fn ida_config_errors_are_located() {
     );
     let exp = config::parse(&path, &rec).unwrap();
     assert_eq!(exp.ida.as_ref().unwrap().suite.len(), 2);
-    assert!(exp.warnings.iter().any(|w| w.message.contains("2 motion(s) is rough")));
+    assert!(exp
+        .warnings
+        .iter()
+        .any(|w| w.message.contains("2 motion(s) is rough")));
     let folder = t.replace(
         "kind = \"stochastic\"\ncount = 6\nmodel = \"clough_penzien\"\nduration_s = 6.0\nseed = 11",
         "kind = \"folder\"\nfolder = \"records\"",
@@ -431,7 +446,10 @@ fn slurm_scripts_chain_the_merge_after_the_array() {
     let merge = std::fs::read_to_string(&s.merge).unwrap();
     assert!(merge.contains("'/opt/plumb' merge"), "{merge}");
     let submit = std::fs::read_to_string(&s.submit).unwrap();
-    assert!(submit.contains("--dependency=afterok:\"$array\""), "{submit}");
+    assert!(
+        submit.contains("--dependency=afterok:\"$array\""),
+        "{submit}"
+    );
     assert!(s.shards.is_dir() && s.out.ends_with("out"));
 }
 
@@ -441,11 +459,16 @@ fn shard_specs_from_arguments_and_slurm_variables() {
     for bad in ["0/3", "4/3", "3", "a/b", "1/0"] {
         assert!(ShardSpec::parse(bad).is_err(), "{bad}");
     }
-    let v = |id: &str, count: &str, min: Option<&str>| {
-        ShardSpec::from_vars(Some(id), Some(count), min)
-    };
-    assert_eq!(v("1", "4", Some("1")).unwrap(), Some(ShardSpec { k: 1, n: 4 }));
-    assert_eq!(v("0", "4", Some("0")).unwrap(), Some(ShardSpec { k: 1, n: 4 }));
+    let v =
+        |id: &str, count: &str, min: Option<&str>| ShardSpec::from_vars(Some(id), Some(count), min);
+    assert_eq!(
+        v("1", "4", Some("1")).unwrap(),
+        Some(ShardSpec { k: 1, n: 4 })
+    );
+    assert_eq!(
+        v("0", "4", Some("0")).unwrap(),
+        Some(ShardSpec { k: 1, n: 4 })
+    );
     assert_eq!(v("3", "4", None).unwrap(), Some(ShardSpec { k: 3, n: 4 }));
     assert!(v("9", "4", Some("1")).is_err());
     assert_eq!(ShardSpec::from_vars(None, Some("4"), None).unwrap(), None);
@@ -459,7 +482,13 @@ fn shard_numbers_come_back_bit_for_bit() {
         .map(|_| f64::from_bits(rng.random::<u64>()))
         .filter(|x| x.is_finite())
         .collect();
-    v.extend([0.1 + 0.2, 5e-324, -0.0, 1.7976931348623157e308, 2.2250738585072014e-308]);
+    v.extend([
+        0.1 + 0.2,
+        5e-324,
+        -0.0,
+        1.7976931348623157e308,
+        2.2250738585072014e-308,
+    ]);
     let text = serde_json::to_string(&v).unwrap();
     let back: Vec<f64> = serde_json::from_str(&text).unwrap();
     for (a, b) in v.iter().zip(&back) {

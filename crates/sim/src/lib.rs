@@ -9,13 +9,22 @@
 //!   ([`lsim_batch`], [`LsimPlan::run_batch`]: peaks and RMS per run, histories on request,
 //!   threads over runs) and intensities by scaling one run ([`Histories::scaled`],
 //!   [`LsimPlan::run_intensities`], [`BatchLsim::scaled`]: exact by linearity from rest).
-//! - Nonlinear or time-varying systems: fixed-step [`rk4`] and adaptive Dormand-Prince 5(4)
-//!   [`dopri45`] with PI step control, FSAL and order-4 dense output, on a user [`Rhs`];
+//! - Nonlinear or time-varying systems: fixed-step [`rk4`], adaptive Dormand-Prince 5(4)
+//!   [`dopri45`] with PI step control, FSAL and order-4 dense output, and the stiff
+//!   Rosenbrock W-method [`rosenbrock`] (ROS34PW2, L-stable), on a user [`Rhs`];
 //!   [`SampledInputs`] reads sampled inputs linearly between samples; [`LinearRhs`] wraps a
 //!   [`plumb_lti::StateSpace`].
 //! - Closed loops: [`ClosedLoop`] (generalised plant + physical outputs + controller, built
-//!   into one LTI system and simulated exactly) and [`NonlinearClosedLoop`] (the same with a
-//!   [`ForceLaw`]: saturation or clipped-optimal semi-active devices, integrated by DP45).
+//!   into one LTI system and simulated exactly), [`EvaluationLoop`] (the same through real
+//!   devices, [`Device`]: actuators with capacity and dynamics, [`ActuatorModel`], including
+//!   the hydraulic actuator with control-structure interaction; semi-active [`MrDamper`]s
+//!   under clipped-optimal control; on a building whose stories may yield,
+//!   [`HystereticStories`]; failures name the run, the time and the state) and
+//!   [`NonlinearClosedLoop`] (its [`ForceLaw`]s: saturation or an ideal clipped-optimal
+//!   damper). Linear actuators also append to the plant for the exact simulation
+//!   ([`actuated_plant`]).
+//! - Yielding: [`BoucWenStory`] restoring forces, dissipated hysteretic energy,
+//!   [`residual_drift`] after [`Excitation::with_free_vibration`].
 //!
 //! Results are [`Histories`]: a time vector and one `Vec` per signal, with names and units.
 
@@ -23,29 +32,42 @@
 // (a NaN norm counts as divergence).
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
+mod actuator;
 pub mod batch;
 mod closed_loop;
 mod error;
+mod evaluation;
 mod histories;
+mod hysteresis;
 mod inputs;
 mod interconnect;
 mod linear_rhs;
 mod lsim;
 mod matvec;
 mod modal;
+mod mr_damper;
 mod nonlinear;
 mod ode;
+mod rosenbrock;
 
+pub use actuator::{
+    actuated_plant, ActuatorModel, HydraulicActuator, OIL_BULK_MODULUS, SUPPLY_PRESSURE,
+};
 pub use batch::{lsim_batch, BatchLsim, BatchOptions};
 pub use closed_loop::{ClosedLoop, ClosedLoopOptions};
-pub use error::SimError;
+pub use error::{IntegrationFailure, SimError};
+pub use evaluation::{Device, EvaluationLoop, EvaluationOptions, EvaluationRun, Integrator};
 pub use histories::{Histories, Lsim};
+pub use hysteresis::{residual_drift, BoucWenShape, BoucWenStory, HystereticStories};
 pub use inputs::{resample_linear, SampledInputs};
 pub use interconnect::{Channel, Excitation};
 pub use linear_rhs::LinearRhs;
 pub use lsim::{lsim, lsim_with, Divergence, Hold, Kernel, LsimOptions, LsimPlan, Record};
 pub use modal::{LsimMethod, LsimPath, LsimReport, ModalOptions, ModalReport};
+pub use mr_damper::MrDamper;
 pub use nonlinear::{
-    inter_story_velocity, ForceLaw, NonlinearClosedLoop, NonlinearOptions, NonlinearRun,
+    inter_story_drift, inter_story_velocity, ForceLaw, NonlinearClosedLoop, NonlinearOptions,
+    NonlinearRun,
 };
 pub use ode::{dopri45, rk4, Dopri45Options, OdeStats, Rhs};
+pub use rosenbrock::{rosenbrock, RosenbrockOptions};

@@ -12,6 +12,8 @@
 //!   story stiffness and floor mass as a linear fractional transformation
 //!   ([`UncertainModel`], [`UncertainPlant`]: the generalised plant with an uncertainty
 //!   channel), and [`ShearBuilding::perturbed`], the same building built directly;
+//! - [`ShearBuilding::story_stiffnesses`] and [`ShearBuilding::story_force_maps`]: what a
+//!   yielding (hysteretic) evaluation model needs ([`StoryForceMaps`]);
 //! - [`metrics`]: peaks, RMS, drift ratios, the drift-code check, reductions to a baseline;
 //! - [`presets`]: the seed paper's 5-story building.
 //!
@@ -48,6 +50,7 @@ mod model;
 pub mod presets;
 mod sensors;
 mod uncertain;
+mod yielding;
 
 pub use actuators::Actuators;
 pub use building::{shear_stiffness, Damping, ShearBuilding};
@@ -56,3 +59,4 @@ pub use modal::ModalData;
 pub use model::{ModelNames, StructuralModel, GROUND_INPUT};
 pub use sensors::{Sensor, SensorKind};
 pub use uncertain::{ParametricUncertainty, UncertainModel, UncertainParameter, UncertainPlant};
+pub use yielding::StoryForceMaps;

@@ -39,10 +39,11 @@
 use faer::Mat;
 use plumb_lti::StateSpace;
 
-use crate::la::{check_finite_mat, check_list, check_shape};
+use crate::la::check_list;
 use crate::{
     Actuators, Damping, Sensor, SensorKind, ShearBuilding, StructuralModel, StructureError,
 };
+use plumb_dense::{check_finite, check_shape};
 
 /// Relative radii of the parametric uncertainty: story stiffness `k_i (1 + r delta)` and floor
 /// mass `m_i (1 + r delta)`, one radius per story / floor, each in `[0, 1)`. A zero radius
@@ -247,27 +248,6 @@ impl ShearBuilding {
         diagonal.then(|| (0..n).map(|i| self.m[(i, i)]).collect())
     }
 
-    /// Story stiffnesses (N/m) when K is the shear-building assembly of them (to 1e-12
-    /// relative), else None.
-    pub fn story_stiffnesses(&self) -> Option<Vec<f64>> {
-        let n = self.nfloors();
-        let k: Vec<f64> = (0..n)
-            .map(|s| {
-                if s + 1 < n {
-                    self.k[(s, s)] + self.k[(s, s + 1)]
-                } else {
-                    self.k[(s, s)]
-                }
-            })
-            .collect();
-        let rebuilt = crate::shear_stiffness(&k);
-        let scale = crate::la::max_abs(self.k.as_ref());
-        let ok = k.iter().all(|&v| v > 0.0)
-            && (0..n)
-                .all(|i| (0..n).all(|j| (rebuilt[(i, j)] - self.k[(i, j)]).abs() <= 1e-12 * scale));
-        ok.then_some(k)
-    }
-
     /// The building with stiffness `k_i (1 + r_k,i delta)` and mass `m_i (1 + r_m,i delta)` for
     /// the uncertain parameters `parameters` at values `delta` (one each), the same heights
     /// and the same damping matrix C.
@@ -309,7 +289,7 @@ impl ShearBuilding {
             })?;
         let k = self
             .story_stiffnesses()
-            .ok_or(StructureError::NotShearBuilding {
+            .map_err(|_| StructureError::NotShearBuilding {
                 what: "K is not the shear-building assembly of story stiffnesses",
             })?;
         Ok((m, k))
@@ -421,7 +401,7 @@ impl UncertainModel {
         let (c1, d12) = match z_acceleration {
             Some(wa) => {
                 check_shape(wa.as_ref(), "regulated acceleration weights", nz, n)?;
-                check_finite_mat(wa.as_ref(), "regulated acceleration weights")?;
+                check_finite(wa.as_ref(), "regulated acceleration weights")?;
                 check_shape(c1.as_ref(), "C1", nz, nx)?;
                 check_shape(d12.as_ref(), "D12", nz, nu)?;
                 (

@@ -311,7 +311,7 @@ fn story_data_of_buildings() {
     kk[(2, 2)] += 1.0;
     let m = Mat::from_fn(3, 3, |i, j| if i == j { 1.0 } else { 0.0 });
     let nb = ShearBuilding::from_matrices(m, kk, &[3.0; 3]).unwrap();
-    assert!(nb.story_stiffnesses().is_none());
+    assert!(nb.story_stiffnesses().is_err());
     assert!(nb.story_masses().is_some());
 }
 

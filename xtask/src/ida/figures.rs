@@ -147,7 +147,10 @@ fn ida_curves(path: &Path, labels: &Labels, r: &IdaResults, names: &[&str]) -> R
                 names[*i].to_owned()
             };
             chart
-                .draw_series(LineSeries::new(p50.points.iter().copied(), c.stroke_width(3)))
+                .draw_series(LineSeries::new(
+                    p50.points.iter().copied(),
+                    c.stroke_width(3),
+                ))
                 .map_err(draw_err(&fig))?
                 .label(label)
                 .legend(move |(x, y)| {

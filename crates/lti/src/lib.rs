@@ -40,6 +40,7 @@ mod interconnect;
 pub mod nalgebra_interop;
 mod plant;
 mod poles;
+mod separate;
 mod statespace;
 mod wellposed;
 
@@ -49,5 +50,6 @@ pub use expm::expm;
 pub use hinf::{HinfNorm, LevelHamiltonian};
 pub use plant::Partitioned;
 pub use poles::{stable_abscissa, STABILITY_MARGIN};
+pub use separate::{Residualised, Separation};
 pub use statespace::{ss, StateSpace};
 pub use wellposed::{loop_rcond, well_posed_loop, WELL_POSED_RCOND};

@@ -72,8 +72,14 @@
 //! Riccati equation fails: no margin) or when the bracket did not halve over two steps, so
 //! the search stays a bracketing one even where feasibility is not monotone in gamma (the
 //! robust synchronised seed plant near its optimum). Infeasible levels whose Hamiltonian has
-//! imaginary-axis eigenvalues are recognised by plumb-riccati after a few sign steps. With
-//! `backoff > 1` the controller is rebuilt at `backoff * gamma_opt`, as MATLAB's hinfsyn.
+//! imaginary-axis eigenvalues are recognised by plumb-riccati after a few sign steps.
+//!
+//! # The returned controller
+//! By default the controller is built at the smallest level from `backoff * gamma_opt` up to
+//! `1.25 gamma_opt` whose controller is well conditioned (fast poles, margin, stability), with
+//! its fast modes residualised where no level under the cap suffices: see
+//! [`crate::conditioning`]. With [`Conditioning::Off`] it is the central controller at
+//! `backoff * gamma_opt`.
 
 use faer::Mat;
 use plumb_dense::{
@@ -84,6 +90,9 @@ use plumb_lti::{stable_abscissa, well_posed_loop, StateSpace};
 use plumb_riccati::{care_with, CareOptions, RiccatiError};
 
 use crate::checks::check_all;
+use crate::conditioning::{
+    controller_poles, pole_limit, Conditioner, Conditioning, ConditioningReport,
+};
 use crate::levelset::{below_level, LevelTest};
 use crate::linalg::{spectral_radius, sym_eig_range};
 use crate::normalise::{normalise, Normalised};
@@ -102,9 +111,15 @@ pub struct HinfOptions {
     /// factors of 10 from whichever end is wrong. Only a starting guess: every level is tested
     /// as usual.
     pub bracket_hint: Option<(f64, f64)>,
-    /// Back-off factor >= 1: the controller is rebuilt at `backoff * gamma_opt`
-    /// (default 1.0, none).
+    /// Back-off factor >= 1: the lowest level of the returned controller is
+    /// `backoff * gamma_opt` (default 1.0, none).
     pub backoff: f64,
+    /// How the level of the returned controller is chosen (default: well-conditioned, see
+    /// [`crate::conditioning`]; [`Conditioning::Off`]: `backoff * gamma_opt`).
+    pub conditioning: Conditioning,
+    /// Limit (rad/s) on the controller's fastest pole used by the conditioning step, instead
+    /// of the default `pole_factor` times the largest modulus of the plant's poles.
+    pub max_controller_pole: Option<f64>,
     /// Largest level tried by the upward search (default `1e12 * max(1, gamma_start)`).
     pub gamma_max: Option<f64>,
     /// First level tried (default `2 * D11 bound`, or 1 when D11 = 0).
@@ -129,6 +144,8 @@ impl Default for HinfOptions {
             rel_tol: 1e-4,
             bracket_hint: None,
             backoff: 1.0,
+            conditioning: Conditioning::default(),
+            max_controller_pole: None,
             gamma_max: None,
             gamma_start: None,
             max_iter: 200,
@@ -161,6 +178,18 @@ impl HinfOptions {
         }
         if !(self.backoff.is_finite() && self.backoff >= 1.0) {
             return bad("backoff", self.backoff, "must be >= 1");
+        }
+        if let Conditioning::On(c) = &self.conditioning {
+            c.validate()?;
+        }
+        if let Some(l) = self.max_controller_pole {
+            if !(l.is_finite() && l > 0.0) {
+                return bad(
+                    "max_controller_pole",
+                    l,
+                    "must be positive and finite (rad/s)",
+                );
+            }
         }
         if let Some(g) = self.gamma_max {
             if !(g.is_finite() && g > 0.0) {
@@ -305,12 +334,20 @@ pub struct HinfDiagnostics {
 /// Result of [`hinfsyn`].
 #[derive(Debug, Clone)]
 pub struct HinfSolution {
-    /// The level the controller was built for (`backoff * gamma_opt`, or the fixed gamma).
+    /// The level the controller was built for (chosen by the conditioning step, or
+    /// `backoff * gamma_opt`, or the fixed gamma); `achieved_norm <= gamma (1 + norm_slack)`.
     pub gamma: f64,
     /// The smallest feasible level found (the fixed gamma when one was given).
     pub gamma_opt: f64,
     /// The controller, u = K y (positive feedback), in the plant's units.
     pub controller: StateSpace,
+    /// Largest modulus of the controller's poles (rad/s; 0 for a static controller).
+    pub fastest_pole: f64,
+    /// The controller itself is stable (all poles in the open left half-plane).
+    pub controller_stable: bool,
+    /// What the conditioning step did (level raised, modes removed, why a criterion is not
+    /// met).
+    pub conditioning: ConditioningReport,
     /// The closed-loop H-infinity norm, computed independently (Bruinsma-Steinbuch).
     pub achieved_norm: f64,
     /// Frequency (rad/s) of the closed-loop peak.
@@ -1109,32 +1146,56 @@ pub fn hinfsyn(
             (it.gamma_opt, it.best, it.diagnostics)
         }
     };
-    let (gamma, acc) = if opts.gamma.is_none() && opts.backoff > 1.0 {
-        let g = opts.backoff * gamma_opt;
-        let (d, acc2) = try_level(p, nmeas, ncon, &n, g, bound, opts, true);
-        diagnostics.iterations += 1;
-        diagnostics.history.push((g, d.feasible()));
-        match acc2 {
-            Some(a) if d.feasible() => {
-                diagnostics.last_feasible = Some(d);
-                (g, a)
-            }
-            _ => {
-                return Err(SynthesisError::Infeasible {
-                    gamma: g,
-                    diagnostics: Box::new(d),
-                })
-            }
+    let (gamma, acc, conditioning) = match &opts.conditioning {
+        Conditioning::On(c) if opts.gamma.is_none() => Conditioner {
+            plant: p,
+            nmeas,
+            ncon,
+            p22: StateSpace::new(
+                part.a.clone(),
+                part.b2.clone(),
+                part.c2.clone(),
+                part.d22.clone(),
+            )?,
+            opts: c,
+            backoff: opts.backoff,
+            norm_slack: opts.norm_slack,
+            limit: pole_limit(p, c.pole_factor, opts.max_controller_pole)?,
+            level: |g| level(g, true),
         }
-    } else {
-        (gamma_opt, acc)
+        .run(gamma_opt, acc)?,
+        _ => {
+            let (gamma, acc) = backoff_level(
+                p,
+                nmeas,
+                ncon,
+                &n,
+                bound,
+                opts,
+                gamma_opt,
+                acc,
+                &mut diagnostics,
+            )?;
+            (
+                gamma,
+                acc,
+                ConditioningReport {
+                    pole_limit: f64::INFINITY,
+                    ..Default::default()
+                },
+            )
+        }
     };
+    let poles = controller_poles(&acc.controller)?;
     diagnostics.state_scaling = n.state_scale.clone();
     let controller = name_controller(acc.controller, p, nmeas, ncon);
     Ok(HinfSolution {
         gamma,
         gamma_opt,
         controller,
+        fastest_pole: poles.fastest_pole,
+        controller_stable: poles.stable,
+        conditioning,
         achieved_norm: acc.achieved_norm,
         peak_frequency: acc.peak_frequency,
         closed_loop_stable: true,
@@ -1143,6 +1204,39 @@ pub fn hinfsyn(
         y: acc.y,
         diagnostics,
     })
+}
+
+/// The central controller at `backoff * gamma_opt` (the iteration's controller when
+/// `backoff = 1` or the level is fixed).
+#[allow(clippy::too_many_arguments)]
+fn backoff_level(
+    p: &StateSpace,
+    nmeas: usize,
+    ncon: usize,
+    n: &Normalised,
+    bound: f64,
+    opts: &HinfOptions,
+    gamma_opt: f64,
+    acc: Accepted,
+    diagnostics: &mut HinfDiagnostics,
+) -> Result<(f64, Accepted), SynthesisError> {
+    if opts.gamma.is_some() || !(opts.backoff > 1.0) {
+        return Ok((gamma_opt, acc));
+    }
+    let g = opts.backoff * gamma_opt;
+    let (d, acc2) = try_level(p, nmeas, ncon, n, g, bound, opts, true);
+    diagnostics.iterations += 1;
+    diagnostics.history.push((g, d.feasible()));
+    match acc2 {
+        Some(a) if d.feasible() => {
+            diagnostics.last_feasible = Some(d);
+            Ok((g, a))
+        }
+        _ => Err(SynthesisError::Infeasible {
+            gamma: g,
+            diagnostics: Box::new(d),
+        }),
+    }
 }
 
 /// Names the controller's inputs after the plant's measurements and its outputs after the

@@ -2,7 +2,8 @@
 //! and the robust H-infinity plant of the seed paper.
 //!
 //! - [`hinfsyn`]: the central H-infinity controller of a general generalised plant (D11, D22,
-//!   cross terms, any full-rank D12 and D21), with a verified gamma iteration; see [`hinf`].
+//!   cross terms, any full-rank D12 and D21), with a verified gamma iteration; see [`hinf`];
+//!   by default the controller is returned at a well-conditioned level, see [`conditioning`].
 //! - [`hinf_state_feedback`]: H-infinity state feedback (full information).
 //! - [`lqr`], [`lqe`], [`h2syn`]: H2 synthesis; see [`h2`].
 //! - [`add_unmodelled_input`]: appends the unmodelled-dynamics input f (seed sec. 6).
@@ -13,6 +14,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 mod checks;
+pub mod conditioning;
 mod error;
 pub mod h2;
 pub mod hinf;
@@ -22,6 +24,9 @@ mod normalise;
 mod robust;
 mod state_feedback;
 
+pub use conditioning::{
+    controller_poles, Conditioning, ConditioningOptions, ConditioningReport, ControllerPoles,
+};
 pub use error::SynthesisError;
 pub use h2::{h2syn, lqe, lqr, H2Solution, Lqe, Lqr};
 pub use hinf::{

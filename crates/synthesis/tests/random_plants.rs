@@ -5,7 +5,7 @@ mod common;
 
 use common::plant;
 use faer::Mat;
-use plumb_synthesis::{hinfsyn, HinfOptions, SynthesisError};
+use plumb_synthesis::{hinfsyn, Conditioning, HinfOptions, SynthesisError};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -165,6 +165,7 @@ fn random_plants_verified() {
             if trial == 0 {
                 let opts = HinfOptions {
                     backoff: 1.2,
+                    conditioning: Conditioning::Off,
                     ..HinfOptions::default()
                 };
                 let b = hinfsyn(&p, ny, nu, &opts).unwrap();

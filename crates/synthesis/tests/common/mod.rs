@@ -1,4 +1,5 @@
 #![allow(dead_code)]
+pub mod paper;
 pub mod seed;
 
 use faer::Mat;

@@ -73,6 +73,13 @@ pub enum LtiError {
         what: &'static str,
         reason: &'static str,
     },
+    /// A reduced order outside `unstable <= order < full` (the unstable poles are kept).
+    #[error("reduced order {requested} must be below the full order {full} and at least the number of unstable poles ({unstable}), which are kept")]
+    ReductionOrder {
+        requested: usize,
+        full: usize,
+        unstable: usize,
+    },
     /// An iteration did not converge within its iteration budget.
     #[error("{what} did not converge in {iterations} iterations (bracket [{lower:e}, {upper:e}])")]
     Convergence {

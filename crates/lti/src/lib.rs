@@ -4,7 +4,9 @@
 //! plant (w, u -> z, y), interconnections (series, parallel, feedback, lower LFT,
 //! selection), poles, the matrix exponential ([`expm`], Al-Mohy & Higham 2009), zero- and
 //! first-order-hold discretisation, the frequency response and the H2 and H-infinity norms
-//! (Bruinsma-Steinbuch 1990).
+//! (Bruinsma-Steinbuch 1990), the additive split by poles (`stabsep`, `freqsep`) and
+//! balanced reduction (`hsvd`, `balred`: square-root truncation and singular-perturbation
+//! approximation with the error bound).
 //!
 //! With the `nalgebra` feature, `nalgebra_interop` converts matrices both ways.
 //!
@@ -29,6 +31,7 @@
 //! ```
 
 pub mod balance;
+mod balred;
 mod discretise;
 mod error;
 mod expm;
@@ -44,6 +47,7 @@ mod separate;
 mod statespace;
 mod wellposed;
 
+pub use balred::{Balred, BalredMethod, Hsv, ReducedOrder};
 pub use discretise::{Discrete, Foh};
 pub use error::LtiError;
 pub use expm::expm;

@@ -5,7 +5,7 @@ use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_riccati::{care_with, Care, CareMethod, CareOptions, RiccatiError};
 use plumb_sim::{lsim, Histories, Hold, Record};
-use plumb_synthesis::{hinfsyn, HinfOptions, HinfSolution};
+use plumb_synthesis::{hinfsyn, Conditioning, HinfOptions, HinfSolution};
 
 use crate::problems::CareProblem;
 use crate::record::GroundRecord;
@@ -36,10 +36,12 @@ pub fn seed_closed_loop(pl: &Plant, k: &StateSpace) -> Result<StateSpace, String
 
 /// The seed closed loop (as [`seed_closed_loop`]) with plumb's hinfsyn controller rebuilt at
 /// `backoff * gamma_opt` (1.0: the controller at gamma_opt, the lsim benchmark; 1.2: the
-/// back-off of configs/robustness.toml, a well-conditioned loop).
+/// back-off of configs/robustness.toml, a well-conditioned loop), without the conditioning
+/// step so that the level is exactly that.
 pub fn seed_closed_loop_backoff(pl: &Plant, backoff: f64) -> Result<StateSpace, String> {
     let opts = HinfOptions {
         backoff,
+        conditioning: Conditioning::Off,
         ..HinfOptions::default()
     };
     let k = hinfsyn(&pl.p, pl.nmeas, pl.ncon, &opts)

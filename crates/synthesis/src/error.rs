@@ -88,6 +88,16 @@ pub enum SynthesisError {
         which: &'static str,
         source: RiccatiError,
     },
+    /// A controller reduction asked for an order the controller cannot be reduced to.
+    #[error("controller order {order}: must be below the full order {full} and at least the number of unstable controller poles ({unstable})")]
+    ReductionOrder {
+        order: usize,
+        full: usize,
+        unstable: usize,
+    },
+    /// The closed loop with a reduced controller is unstable.
+    #[error("the reduced controller of order {order} destabilises the closed loop (largest real part of its poles {max_real_pole:.3e})")]
+    ReducedUnstable { order: usize, max_real_pole: f64 },
     /// An error from plumb-lti (partition, interconnection, norm).
     #[error("plumb-lti: {0}")]
     Lti(#[from] LtiError),

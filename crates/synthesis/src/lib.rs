@@ -6,6 +6,9 @@
 //!   by default the controller is returned at a well-conditioned level, see [`conditioning`].
 //! - [`hinf_state_feedback`]: H-infinity state feedback (full information).
 //! - [`lqr`], [`lqe`], [`h2syn`]: H2 synthesis; see [`h2`].
+//! - [`reduce_controller`]: a reduced-order controller (balanced truncation or singular
+//!   perturbation), accepted only with a stable closed loop.
+//! - [`controller_poles`]: a controller's fastest pole and whether it is stable.
 //! - [`add_unmodelled_input`]: appends the unmodelled-dynamics input f (seed sec. 6).
 //!
 //! Controllers are `u = K y` (positive feedback) as in MATLAB's and python-control's hinfsyn.
@@ -21,6 +24,7 @@ pub mod hinf;
 mod levelset;
 mod linalg;
 mod normalise;
+mod reduce;
 mod robust;
 mod state_feedback;
 
@@ -32,5 +36,6 @@ pub use h2::{h2syn, lqe, lqr, H2Solution, Lqe, Lqr};
 pub use hinf::{
     hinfsyn, HinfDiagnostics, HinfOptions, HinfSolution, LevelDiagnostics, LevelFailure,
 };
+pub use reduce::{reduce_controller, ReducedController};
 pub use robust::add_unmodelled_input;
 pub use state_feedback::{hinf_state_feedback, HinfStateFeedback};

@@ -20,7 +20,7 @@ use crate::{LtiError, StateSpace};
 use plumb_dense::{blocks, eye, norm1};
 
 /// A discrete-time system `x[k+1] = a x[k] + b u[k]`, `y[k] = c x[k] + d u[k]`, sampled at
-/// `dt` seconds (zero-order hold).
+/// `dt` seconds (by [`StateSpace::c2d_zoh`] or [`StateSpace::c2d_tustin`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Discrete {
     pub a: Mat<f64>,

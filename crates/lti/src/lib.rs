@@ -3,10 +3,11 @@
 //! `StateSpace { a, b, c, d }` with named inputs and outputs, the partition of a generalised
 //! plant (w, u -> z, y), interconnections (series, parallel, feedback, lower LFT,
 //! selection), poles, the matrix exponential ([`expm`], Al-Mohy & Higham 2009), zero- and
-//! first-order-hold discretisation, the frequency response and the H2 and H-infinity norms
-//! (Bruinsma-Steinbuch 1990), the additive split by poles (`stabsep`, `freqsep`) and
-//! balanced reduction (`hsvd`, `balred`: square-root truncation and singular-perturbation
-//! approximation with the error bound).
+//! first-order-hold and Tustin discretisation (and the [`DigitalController`] built from
+//! them), the frequency response, the H2 and H-infinity norms (Bruinsma-Steinbuch 1990), the
+//! additive split by poles (`stabsep`, `freqsep`, `residualise_fast`) and balanced reduction
+//! (`hsvd`, `balred`: square-root truncation and singular-perturbation approximation, with
+//! the error bound).
 //!
 //! With the `nalgebra` feature, `nalgebra_interop` converts matrices both ways.
 //!
@@ -32,6 +33,7 @@
 
 pub mod balance;
 mod balred;
+mod digital;
 mod discretise;
 mod error;
 mod expm;
@@ -48,6 +50,7 @@ mod statespace;
 mod wellposed;
 
 pub use balred::{Balred, BalredMethod, Hsv, ReducedOrder};
+pub use digital::{DigitalController, Discretisation};
 pub use discretise::{Discrete, Foh};
 pub use error::LtiError;
 pub use expm::expm;

@@ -11,6 +11,10 @@
 //! - Closed loops: [`ClosedLoop`] (generalised plant + physical outputs + controller, built
 //!   into one LTI system and simulated exactly) and [`NonlinearClosedLoop`] (the same with a
 //!   [`ForceLaw`]: saturation or clipped-optimal semi-active devices, integrated by DP45).
+//! - Sampled-data loops: [`SampledLoop`], the continuous building simulated exactly between
+//!   the samples of a digital controller (plumb-lti's `DigitalController`: ZOH or Tustin, any
+//!   sample time that is an integer multiple or fraction of the record step, a delay of whole
+//!   samples), its controls held.
 //!
 //! Results are [`Histories`]: a time vector and one `Vec` per signal, with names and units.
 
@@ -28,6 +32,7 @@ mod lsim;
 mod matvec;
 mod nonlinear;
 mod ode;
+mod sampled;
 
 pub use closed_loop::{ClosedLoop, ClosedLoopOptions};
 pub use error::SimError;
@@ -40,3 +45,4 @@ pub use nonlinear::{
     inter_story_velocity, ForceLaw, NonlinearClosedLoop, NonlinearOptions, NonlinearRun,
 };
 pub use ode::{dopri45, rk4, Dopri45Options, OdeStats, Rhs};
+pub use sampled::{SampledLoop, SampledOptions};

@@ -41,10 +41,11 @@
 //! the central controller at `backoff * gamma_opt`. A fixed level (`HinfOptions::gamma`) is
 //! never changed.
 
-use faer::{c64, Mat};
+use faer::{c64, Mat, Par};
 use plumb_lti::StateSpace;
 
 use crate::hinf::{full_norm, Accepted, LevelDiagnostics};
+use crate::levelset::{below_level, LevelTest};
 use crate::SynthesisError;
 
 /// Relative slack on the pole limit: a pole computed at the limit after residualisation at the
@@ -128,23 +129,23 @@ pub struct LevelCheck {
     /// The central controller at that level; `None` when the level was rejected (then `note`
     /// says why).
     pub central: Option<ControllerCheck>,
-    /// The same controller with its fast modes residualised, when that was tried.
+    /// The same controller with its fast modes residualised, when that was tried and
+    /// accepted.
     pub reduced: Option<ControllerCheck>,
     /// Why the level or its reduction was rejected.
     pub note: Option<String>,
 }
 
-/// The numbers of one controller.
+/// The numbers of one controller examined by the conditioning step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControllerCheck {
     /// Largest pole modulus (rad/s); 0 for a static controller.
     pub fastest_pole: f64,
     /// All poles in the open left half-plane.
     pub stable: bool,
-    /// `1 / ||T_o||_inf`, when required (`None`: not computed).
-    pub output_margin: Option<f64>,
-    /// Verified closed-loop H-infinity norm.
-    pub achieved_norm: f64,
+    /// Whether `||T_o||_inf < 1 / output_margin` (single-level Hamiltonian test); `None` when
+    /// no margin is required.
+    pub margin_met: Option<bool>,
     /// Number of states.
     pub order: usize,
 }
@@ -179,7 +180,8 @@ pub struct ControllerPoles {
     pub fastest_pole: f64,
     /// Largest real part of the poles (`-inf` for a static controller).
     pub max_real_part: f64,
-    /// All poles in the open left half-plane (a static controller is stable).
+    /// Stable by plumb's stability rule (`plumb_lti::stable_abscissa`; a static controller is
+    /// stable).
     pub stable: bool,
 }
 
@@ -192,7 +194,7 @@ pub fn controller_poles(k: &StateSpace) -> Result<ControllerPoles, SynthesisErro
     Ok(ControllerPoles {
         fastest_pole,
         max_real_part,
-        stable: max_real_part < 0.0,
+        stable: plumb_lti::stable_abscissa(max_real_part, k.a.as_ref()),
     })
 }
 
@@ -213,6 +215,7 @@ pub(crate) fn pole_limit(
 /// A controller with its numbers.
 #[derive(Debug, Clone)]
 struct Variant {
+    /// `achieved_norm` is NaN until the full verification ([`Conditioner::finish`]).
     acc: Accepted,
     check: ControllerCheck,
     removed_poles: Vec<c64>,
@@ -224,13 +227,15 @@ struct Candidate {
     level: f64,
     central: Option<Variant>,
     reduced: Option<Variant>,
+    /// The reduction was tried (accepted or not).
+    reduction_tried: bool,
     note: Option<String>,
     /// The diagnostics of a rejected level.
     rejected: Option<LevelDiagnostics>,
 }
 
 impl Candidate {
-    /// The controller a phase looks at: the reduced one when reduction is allowed and was
+    /// The controller a pass looks at: the reduced one when reduction is allowed and was
     /// accepted, else the central one.
     fn variant(&self, reduce: bool) -> Option<&Variant> {
         if reduce {
@@ -261,7 +266,10 @@ pub(crate) struct Conditioner<'a, F> {
     pub backoff: f64,
     pub norm_slack: f64,
     pub limit: f64,
-    /// The central controller at a level, fully verified.
+    /// Parallelism of the single-level tests (`HinfOptions::parallelism`).
+    pub par: Par,
+    /// The central controller at a level: `level(gamma, full)` as `try_level` (with `full`,
+    /// the closed-loop norm is computed; without, decided by the single-level test).
     pub level: F,
 }
 
@@ -272,26 +280,31 @@ struct Pass {
     stable: bool,
 }
 
+/// Rounds of selection and full verification before the fallback (a level accepted by the
+/// single-level test and refused by the full norm is dropped and the search resumed).
+const MAX_ROUNDS: usize = 4;
+
 impl<F> Conditioner<'_, F>
 where
-    F: Fn(f64) -> (LevelDiagnostics, Option<Accepted>),
+    F: Fn(f64, bool) -> (LevelDiagnostics, Option<Accepted>),
 {
-    /// `1 / ||T_o||_inf` of the loop with `k`, `Some(0)` when it cannot be computed.
-    fn output_margin(&self, k: &StateSpace) -> Option<f64> {
-        self.opts.output_margin?;
+    /// The output complementary sensitivity `T_o = P22 K (I - P22 K)^-1` of the loop with `k`.
+    fn t_o(&self, k: &StateSpace) -> Result<StateSpace, String> {
         let ny = self.p22.noutputs();
-        let margin = (|| {
-            let lo = k.series(&self.p22).ok()?;
-            let eye = StateSpace::gain(Mat::identity(ny, ny)).ok()?;
-            let to = lo.feedback(&eye, 1.0).ok()?;
-            let peak = to.hinf_norm().ok()?.norm;
-            Some(if peak > 0.0 {
-                1.0 / peak
-            } else {
-                f64::INFINITY
-            })
-        })();
-        Some(margin.unwrap_or(0.0))
+        let lo = k.series(&self.p22).map_err(|e| e.to_string())?;
+        let eye = StateSpace::gain(Mat::identity(ny, ny)).map_err(|e| e.to_string())?;
+        lo.feedback(&eye, 1.0).map_err(|e| e.to_string())
+    }
+
+    /// `||T_o||_inf < 1 / output_margin`, by the single-level test (`None`: not required;
+    /// a failed computation counts as not met).
+    fn margin_met(&self, k: &StateSpace) -> Option<bool> {
+        let m = self.opts.output_margin?;
+        let met = self
+            .t_o(k)
+            .and_then(|t| below_level(&t, 1.0 / m, self.par))
+            .is_ok_and(|v| matches!(v, LevelTest::Below));
+        Some(met)
     }
 
     fn variant(&self, acc: Accepted, removed_poles: Vec<c64>) -> Result<Variant, String> {
@@ -299,8 +312,7 @@ where
         let check = ControllerCheck {
             fastest_pole: poles.fastest_pole,
             stable: poles.stable,
-            output_margin: self.output_margin(&acc.controller),
-            achieved_norm: acc.achieved_norm,
+            margin_met: self.margin_met(&acc.controller),
             order: acc.controller.nstates(),
         };
         Ok(Variant {
@@ -310,7 +322,8 @@ where
         })
     }
 
-    /// The central controller at `gamma` with its fast modes residualised, verified.
+    /// The central controller at `gamma` with its fast modes residualised: accepted when the
+    /// closed loop is stable and passes the single-level test at `gamma (1 + norm_slack)`.
     fn reduce(&self, central: &Variant, gamma: f64) -> Result<Variant, String> {
         let r = central
             .acc
@@ -322,41 +335,43 @@ where
             .lft_lower(&r.system, self.nmeas, self.ncon)
             .map_err(|e| format!("closed loop with the reduced controller: {e}"))?;
         let abscissa = cl.spectral_abscissa().map_err(|e| e.to_string())?;
-        if !(abscissa < 0.0) {
+        if !plumb_lti::stable_abscissa(abscissa, cl.a.as_ref()) {
             return Err(format!(
                 "removing {} fast mode(s) destabilises the closed loop (largest real part {abscissa:.3e})",
                 r.removed
             ));
         }
-        let (norm, peak) = full_norm(&cl)?;
-        if !(norm <= gamma * (1.0 + self.norm_slack)) {
+        if let LevelTest::Above { sigma } =
+            below_level(&cl, gamma * (1.0 + self.norm_slack), self.par)?
+        {
             return Err(format!(
-                "removing {} fast mode(s) raises the closed-loop norm to {norm:.6e}, above the level",
+                "removing {} fast mode(s) raises the closed-loop norm to at least {sigma:.6e}, above the level",
                 r.removed
             ));
         }
         let acc = Accepted {
             controller: r.system,
             closed_loop: cl,
-            achieved_norm: norm,
-            peak_frequency: peak,
+            achieved_norm: f64::NAN,
+            peak_frequency: f64::NAN,
             x: central.acc.x.clone(),
             y: central.acc.y.clone(),
         };
         self.variant(acc, r.removed_poles)
     }
 
-    fn examine(&self, gamma: f64, given: Option<Accepted>) -> Candidate {
+    fn examine(&self, gamma: f64, given: Option<Accepted>, full: bool) -> Candidate {
         let mut cand = Candidate {
             level: gamma,
             central: None,
             reduced: None,
+            reduction_tried: false,
             note: None,
             rejected: None,
         };
         let acc = match given {
             Some(acc) => acc,
-            None => match (self.level)(gamma) {
+            None => match (self.level)(gamma, full) {
                 (d, Some(acc)) if d.feasible() => acc,
                 (d, _) => {
                     cand.note = Some(format!("level rejected: {}", d.failure_text()));
@@ -365,22 +380,19 @@ where
                 }
             },
         };
-        let central = match self.variant(acc, Vec::new()) {
-            Ok(v) => v,
-            Err(e) => {
-                cand.note = Some(e);
-                return cand;
-            }
-        };
-        cand.central = Some(central);
+        match self.variant(acc, Vec::new()) {
+            Ok(v) => cand.central = Some(v),
+            Err(e) => cand.note = Some(e),
+        }
         cand
     }
 
     /// Residualises the fast modes of a candidate's central controller, once.
     fn ensure_reduced(&self, cand: &mut Candidate) {
-        if cand.reduced.is_some() || cand.note.is_some() {
+        if cand.reduction_tried {
             return;
         }
+        cand.reduction_tried = true;
         let Some(central) = cand.central.as_ref() else {
             return;
         };
@@ -397,14 +409,6 @@ where
         c.fastest_pole <= self.limit * (1.0 + POLE_SLACK)
     }
 
-    fn margin_ok(&self, c: &ControllerCheck) -> bool {
-        match (self.opts.output_margin, c.output_margin) {
-            (Some(req), Some(m)) => m >= req,
-            (Some(_), None) => false,
-            (None, _) => true,
-        }
-    }
-
     /// The criteria a controller fails, in words (empty: none).
     fn failures(&self, c: &ControllerCheck, stable: bool) -> Vec<String> {
         let mut out = Vec::new();
@@ -414,11 +418,11 @@ where
                 c.fastest_pole, self.limit
             ));
         }
-        if !self.margin_ok(c) {
+        if c.margin_met == Some(false) {
             out.push(format!(
-                "output margin {:.3e} below {:.3e}",
-                c.output_margin.unwrap_or(0.0),
-                self.opts.output_margin.unwrap_or(0.0)
+                "output margin below {} (||T_o||_inf >= {:.3e})",
+                self.opts.output_margin.unwrap_or(0.0),
+                1.0 / self.opts.output_margin.unwrap_or(1.0)
             ));
         }
         if stable && !c.stable {
@@ -454,9 +458,89 @@ where
         out
     }
 
+    fn find_or_examine(&self, seen: &mut Vec<Candidate>, level: f64) -> usize {
+        if let Some(i) = seen.iter().position(|c| c.level == level) {
+            return i;
+        }
+        seen.push(self.examine(level, None, false));
+        seen.len() - 1
+    }
+
+    /// The first pass (in order of preference) that some level under the cap meets, with the
+    /// smallest such level (bisection between the lowest level and the cap).
+    fn select(
+        &self,
+        seen: &mut Vec<Candidate>,
+        lo_level: f64,
+        cap_level: f64,
+    ) -> Option<(usize, Pass)> {
+        for pass in self.passes() {
+            if self.meets(seen, 0, pass) {
+                return Some((0, pass));
+            }
+            if cap_level <= lo_level {
+                continue;
+            }
+            let cap = self.find_or_examine(seen, cap_level);
+            if !self.meets(seen, cap, pass) {
+                continue;
+            }
+            let (mut lo, mut hi) = (lo_level, cap);
+            while seen[hi].level / lo > 1.0 + self.opts.level_tol {
+                let mid = (lo * seen[hi].level).sqrt();
+                if !(mid > lo && mid < seen[hi].level) {
+                    break;
+                }
+                let m = self.find_or_examine(seen, mid);
+                if self.meets(seen, m, pass) {
+                    hi = m;
+                } else {
+                    lo = mid;
+                }
+            }
+            return Some((hi, pass));
+        }
+        None
+    }
+
+    /// The full verification of a chosen controller: the closed-loop norm (Bruinsma-Steinbuch)
+    /// at most `gamma (1 + norm_slack)`. On failure the variant is dropped from the candidate.
+    fn finish(&self, cand: &mut Candidate, reduce: bool) -> Option<Variant> {
+        let use_reduced = reduce && cand.reduced.is_some();
+        let mut v = cand.variant(reduce)?.clone();
+        if v.acc.achieved_norm.is_nan() {
+            let verdict = full_norm(&v.acc.closed_loop).and_then(|(norm, peak)| {
+                if norm <= cand.level * (1.0 + self.norm_slack) {
+                    Ok((norm, peak))
+                } else {
+                    Err(format!(
+                        "verified closed-loop norm {norm:.9e} exceeds the level {:.9e}",
+                        cand.level
+                    ))
+                }
+            });
+            match verdict {
+                Ok((norm, peak)) => {
+                    v.acc.achieved_norm = norm;
+                    v.acc.peak_frequency = peak;
+                }
+                Err(e) => {
+                    cand.note = Some(e);
+                    if use_reduced {
+                        cand.reduced = None;
+                    } else {
+                        cand.central = None;
+                    }
+                    return None;
+                }
+            }
+        }
+        Some(v)
+    }
+
     /// The conditioning step: returns the level, the controller and the report. `at_opt` is
-    /// the iteration's controller at `gamma_opt`. Errors only when the lowest level
-    /// (`backoff * gamma_opt`) is rejected, as without conditioning.
+    /// the iteration's fully verified controller at `gamma_opt`. Errors only when the lowest
+    /// level (`backoff * gamma_opt`) is rejected, as without conditioning.
     pub fn run(
         &self,
         gamma_opt: f64,
@@ -464,9 +548,8 @@ where
     ) -> Result<(f64, Accepted, ConditioningReport), SynthesisError> {
         let lo_level = self.backoff * gamma_opt;
         let cap_level = self.opts.level_cap.max(self.backoff) * gamma_opt;
-        let mut seen: Vec<Candidate> = Vec::new();
         let given = (self.backoff == 1.0).then_some(at_opt);
-        let lo = self.examine(lo_level, given);
+        let lo = self.examine(lo_level, given, true);
         if lo.central.is_none() {
             return Err(match lo.rejected {
                 Some(d) => SynthesisError::Infeasible {
@@ -478,98 +561,82 @@ where
                 },
             });
         }
-        seen.push(lo);
-        let mut found: Option<(usize, Pass)> = None;
-        for pass in self.passes() {
-            if self.meets(&mut seen, 0, pass) {
-                found = Some((0, pass));
+        let mut seen = vec![lo];
+        let mut chosen = None;
+        for _ in 0..MAX_ROUNDS {
+            let Some((i, pass)) = self.select(&mut seen, lo_level, cap_level) else {
+                break;
+            };
+            if let Some(v) = self.finish(&mut seen[i], pass.reduce) {
+                chosen = Some((i, v, None));
                 break;
             }
-            if cap_level <= lo_level {
-                continue;
-            }
-            let cap = self.find_or_examine(&mut seen, cap_level);
-            if !self.meets(&mut seen, cap, pass) {
-                continue;
-            }
-            let (mut lo_g, mut hi) = (lo_level, cap);
-            while seen[hi].level / lo_g > 1.0 + self.opts.level_tol {
-                let mid = (lo_g * seen[hi].level).sqrt();
-                if !(mid > lo_g && mid < seen[hi].level) {
-                    break;
-                }
-                let m = self.find_or_examine(&mut seen, mid);
-                if self.meets(&mut seen, m, pass) {
-                    hi = m;
-                } else {
-                    lo_g = mid;
-                }
-            }
-            found = Some((hi, pass));
-            break;
         }
-        let levels: Vec<LevelCheck> = seen.iter().map(Candidate::to_check).collect();
-        let (index, reduce, mut reason) = match found {
-            Some((i, pass)) => (i, pass.reduce, None),
-            None => self.fallback(&seen),
+        let (index, variant, mut reason) = match chosen {
+            Some(c) => c,
+            None => self.fallback(&mut seen),
         };
-        let cand = &seen[index];
-        let variant = cand
-            .variant(reduce)
-            .expect("a chosen candidate has a controller")
-            .clone();
         if reason.is_none() && self.opts.stable_controller && !variant.check.stable {
             reason = Some(format!(
                 "no level up to {} gamma_opt gives a stable controller that meets the other criteria",
                 self.opts.level_cap.max(self.backoff)
             ));
         }
+        let output_margin = self.opts.output_margin.map(|_| {
+            self.t_o(&variant.acc.controller)
+                .and_then(|t| t.hinf_norm().map_err(|e| e.to_string()))
+                .map_or(0.0, |h| {
+                    if h.norm > 0.0 {
+                        1.0 / h.norm
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+        });
         let report = ConditioningReport {
             enabled: true,
             pole_limit: self.limit,
             output_margin_required: self.opts.output_margin,
-            output_margin: variant.check.output_margin,
-            level_raised: cand.level > lo_level,
+            output_margin,
+            level_raised: seen[index].level > lo_level,
             removed_modes: variant.removed_poles.len(),
             removed_poles: variant.removed_poles.clone(),
             reason,
-            levels,
+            levels: seen.iter().map(Candidate::to_check).collect(),
         };
-        Ok((cand.level, variant.acc, report))
+        Ok((seen[index].level, variant.acc, report))
     }
 
-    fn find_or_examine(&self, seen: &mut Vec<Candidate>, level: f64) -> usize {
-        if let Some(i) = seen.iter().position(|c| c.level == level) {
-            return i;
-        }
-        seen.push(self.examine(level, None));
-        seen.len() - 1
-    }
-
-    /// No level meets the criteria: the controller failing fewest of them (lowest level on a
-    /// tie) and the reason, in words.
-    fn fallback(&self, seen: &[Candidate]) -> (usize, bool, Option<String>) {
-        let mut best: Option<(usize, bool, usize)> = None;
+    /// No level meets the criteria: the fully verified controller failing fewest of them
+    /// (lowest level on a tie; the lowest level's central controller is always verified) and
+    /// the reason, in words.
+    fn fallback(&self, seen: &mut [Candidate]) -> (usize, Variant, Option<String>) {
+        let mut order: Vec<(usize, usize, bool)> = Vec::new();
         for (i, cand) in seen.iter().enumerate() {
             for reduce in [false, true] {
                 if reduce && cand.reduced.is_none() {
                     continue;
                 }
-                let Some(v) = cand.variant(reduce) else {
-                    continue;
-                };
-                let fails = self.failures(&v.check, self.opts.stable_controller).len();
-                let better = match best {
-                    None => true,
-                    Some((bi, _, bf)) => fails < bf || (fails == bf && cand.level < seen[bi].level),
-                };
-                if better {
-                    best = Some((i, reduce, fails));
+                if let Some(v) = cand.variant(reduce) {
+                    let fails = self.failures(&v.check, self.opts.stable_controller).len();
+                    order.push((fails, i, reduce));
                 }
             }
         }
-        let (i, reduce, _) = best.expect("the lowest level has a controller");
-        let v = seen[i].variant(reduce).expect("checked above");
+        order.sort_by(|a, b| {
+            a.0.cmp(&b.0)
+                .then(seen[a.1].level.total_cmp(&seen[b.1].level))
+        });
+        let (i, v) = order
+            .iter()
+            .find_map(|&(_, i, reduce)| self.finish(&mut seen[i], reduce).map(|v| (i, v)))
+            .unwrap_or_else(|| {
+                let v = seen[0]
+                    .central
+                    .clone()
+                    .expect("the lowest level is verified");
+                (0, v)
+            });
         let cap = self.opts.level_cap.max(self.backoff);
         let mut why = format!(
             "no level up to {cap} gamma_opt meets every criterion; returned the controller at {:.6e}",
@@ -586,6 +653,6 @@ where
         if let Some(note) = seen.iter().rev().find_map(|c| c.note.as_ref()) {
             why.push_str(&format!(" (also: {note})"));
         }
-        (i, reduce, Some(why))
+        (i, v, Some(why))
     }
 }

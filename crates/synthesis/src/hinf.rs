@@ -1161,7 +1161,8 @@ pub fn hinfsyn(
             backoff: opts.backoff,
             norm_slack: opts.norm_slack,
             limit: pole_limit(p, c.pole_factor, opts.max_controller_pole)?,
-            level: |g| level(g, true),
+            par: n.par,
+            level,
         }
         .run(gamma_opt, acc)?,
         _ => {

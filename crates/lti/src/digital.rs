@@ -20,6 +20,7 @@ use faer::{c64, Mat};
 
 use plumb_dense::{inverse_checked, mul, DenseError, Parallelism, INVERSE_MIN_RCOND};
 
+use crate::discretise::check_dt;
 use crate::{Discrete, LtiError, StateSpace};
 
 /// How a continuous controller is turned into a discrete one.
@@ -134,17 +135,6 @@ impl DigitalController {
             dt: self.sample_time_s,
         }
     }
-}
-
-fn check_dt(dt: f64) -> Result<(), LtiError> {
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(LtiError::InvalidArgument {
-            what: "dt",
-            value: dt,
-            expected: "a finite sampling time > 0",
-        });
-    }
-    Ok(())
 }
 
 impl StateSpace {

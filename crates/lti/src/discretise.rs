@@ -49,7 +49,7 @@ pub struct Foh {
     pub dt: f64,
 }
 
-fn check_dt(dt: f64) -> Result<(), LtiError> {
+pub(crate) fn check_dt(dt: f64) -> Result<(), LtiError> {
     if !(dt.is_finite() && dt > 0.0) {
         return Err(LtiError::InvalidArgument {
             what: "dt",

@@ -16,8 +16,8 @@
 //!      (`HinfOptions::max_controller_pole` sets it in rad/s instead; a plant whose poles are
 //!      all at the origin has no default limit);
 //!   2. keeps the closed loop stable under every multiplicative perturbation `(I + Delta)`
-//!      of the measured outputs with `||Delta||_inf < output_margin`, i.e.
-//!      `||T_o||_inf <= 1 / output_margin` with `T_o = P22 K (I - P22 K)^-1` the output
+//!      of the measured outputs with `||Delta||_inf <= output_margin`, i.e.
+//!      `||T_o||_inf < 1 / output_margin` with `T_o = P22 K (I - P22 K)^-1` the output
 //!      complementary sensitivity of the loop `u = K y` (small-gain theorem; Zhou, Doyle and
 //!      Glover, *Robust and Optimal Control*, 1996, sec. 9.3, Table 9.1). The default 0.03 is
 //!      set by measurement: on the seed plant the stability rate over buildings with story
@@ -31,11 +31,16 @@
 //!   limit are residualised (plumb-lti `residualise_fast`: the slow part of the modal split
 //!   plus the DC gain of the fast part, which keeps the controller's DC gain exactly), and the
 //!   reduced controller is accepted only when the closed loop with it is stable and its
-//!   H-infinity norm, computed independently (Bruinsma-Steinbuch), is at most
-//!   `gamma (1 + norm_slack)`; the smallest level whose reduced controller meets the criteria
-//!   is taken;
+//!   H-infinity norm is at most `gamma (1 + norm_slack)`; the smallest level whose reduced
+//!   controller meets the criteria is taken;
 //! - where nothing under the cap meets the criteria, the controller that fails fewest of them
 //!   is returned (the lower level on a tie) and [`ConditioningReport::reason`] says why.
+//!
+//! During the search the norm conditions (closed loop below the level, `T_o` below
+//! `1 / output_margin`) are decided by the single-level Hamiltonian test of
+//! [`crate::hinf`]'s iteration; the returned controller's closed-loop norm is then computed in
+//! full, independently of the Riccati conditions (Bruinsma-Steinbuch), and a controller above
+//! `gamma (1 + norm_slack)` is dropped and the search resumed.
 //!
 //! Each criterion can be switched off ([`ConditioningOptions`]); [`Conditioning::Off`] gives
 //! the central controller at `backoff * gamma_opt`. A fixed level (`HinfOptions::gamma`) is

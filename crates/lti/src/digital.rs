@@ -72,7 +72,7 @@ pub struct DigitalController {
     pub sample_time_s: f64,
     /// The discretisation used.
     pub method: Discretisation,
-    /// Whole samples between reading y[k] and applying u[k] (0: applied at once).
+    /// Whole samples between reading `y[k]` and applying `u[k]` (0: applied at once).
     pub delay_samples: usize,
     /// The continuous controller's input (measurement) names.
     pub input_names: Vec<String>,

@@ -3,8 +3,9 @@
 //!
 //! One test (faer's global setting is process-wide): the seed's H-infinity design, CAREs by
 //! both methods, Lyapunov / Sylvester solves, eigenvalues on faer's blocked QR path, a
-//! simulation of El Centro, expm, the H-infinity norm, a building's modes, the coupling check
-//! and stochastic ground motion are computed with faer's global parallelism set to rayon,
+//! simulation of El Centro, expm, the H-infinity norm, controller reduction, Tustin and the
+//! sampled-data loop, a building's modes, the coupling check and stochastic ground motion are
+//! computed with faer's global parallelism set to rayon,
 //! then to sequential, then *disabled* (any read of it panics), and must agree bitwise;
 //! `Parallelism::Rayon` must give the same to rounding.
 
@@ -15,10 +16,11 @@ use plumb_benches::seed::{seed_plant, Plant};
 use plumb_dense::Parallelism;
 use plumb_excitation::spectral::periodogram;
 use plumb_excitation::stochastic::{kanai_tajimi, FilteredNoiseOptions, KanaiTajimi, TimeGrid};
+use plumb_lti::{BalredMethod, DigitalController, Discretisation, ReducedOrder};
 use plumb_riccati::{care_lqr_with, care_with, CareMethod, CareOptions};
-use plumb_sim::{lsim_with, Hold, LsimOptions, Record};
+use plumb_sim::{lsim_with, Excitation, Hold, LsimOptions, Record, SampledLoop, SampledOptions};
 use plumb_sync::{check_coupling, Alpha};
-use plumb_synthesis::{hinfsyn, HinfOptions};
+use plumb_synthesis::{hinfsyn, reduce_controller, HinfOptions};
 
 fn flat(m: &Mat<f64>) -> Vec<f64> {
     (0..m.ncols())
@@ -109,6 +111,51 @@ fn run(inp: &Inputs, parallelism: Parallelism) -> Vec<(&'static str, Vec<f64>)> 
     };
     let h = lsim_with(&cl, &[&rec.accel_mps2[..2000]], rec.dt, &lopts).unwrap();
     out.push(("lsim", h.peaks()));
+
+    // the controller pieces of issue 13: reduction, residualisation, Tustin, sampled loop
+    let k = &sol.controller;
+    out.push(("conditioning", vec![sol.gamma, sol.fastest_pole]));
+    let red = k
+        .balred(ReducedOrder::Order(6), BalredMethod::MatchDc)
+        .unwrap();
+    out.push(("hsv", red.hsv.clone()));
+    out.push(("balred", flat(&red.system.a)));
+    out.push((
+        "residualise",
+        flat(&k.residualise_fast(1e3).unwrap().system.d),
+    ));
+    let kr = reduce_controller(
+        &plant.p,
+        plant.nmeas,
+        plant.ncon,
+        k,
+        ReducedOrder::Order(8),
+        BalredMethod::Truncate,
+    )
+    .unwrap();
+    out.push(("reduced norm", vec![kr.achieved_norm]));
+    let dk = DigitalController::new(k, 0.005, Discretisation::Tustin, 1).unwrap();
+    out.push(("tustin", flat(&dk.a)));
+    let model = plumb_structure::presets::seed_building()
+        .model(
+            &plumb_structure::presets::seed_actuators(),
+            &plumb_structure::presets::seed_sensors(),
+        )
+        .unwrap();
+    let sampled = SampledLoop::new(
+        &plant.p,
+        plant.nmeas,
+        plant.ncon,
+        &model.physical_outputs().unwrap(),
+        &dk,
+    )
+    .unwrap()
+    .simulate(
+        &Excitation::ground(rec.dt, rec.accel_mps2[..2000].to_vec()),
+        &SampledOptions::default(),
+    )
+    .unwrap();
+    out.push(("sampled loop", sampled.peaks()));
 
     let building = plumb_structure::presets::seed_building();
     out.push(("modes", building.natural_frequencies().unwrap()));

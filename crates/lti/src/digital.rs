@@ -21,6 +21,7 @@ use faer::{c64, Mat};
 use plumb_dense::{inverse_checked, mul, DenseError, Parallelism, INVERSE_MIN_RCOND};
 
 use crate::discretise::check_dt;
+use crate::freq::check_frequency;
 use crate::{Discrete, LtiError, StateSpace};
 
 /// How a continuous controller is turned into a discrete one.
@@ -209,13 +210,7 @@ impl Discrete {
 
     /// The frequency response `H(e^{j w dt})` at `w` rad/s.
     pub fn freqresp(&self, w: f64) -> Result<Mat<c64>, LtiError> {
-        if !w.is_finite() {
-            return Err(LtiError::InvalidArgument {
-                what: "frequency w",
-                value: w,
-                expected: "a finite frequency in rad/s",
-            });
-        }
+        check_frequency(w)?;
         self.eval_z(c64::new((w * self.dt).cos(), (w * self.dt).sin()))
     }
 }

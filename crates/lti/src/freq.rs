@@ -5,17 +5,23 @@ use plumb_dense::{lu_solve_complex, mul_complex, singular_values, Parallelism};
 
 use crate::{LtiError, StateSpace};
 
+/// A frequency argument must be finite.
+pub(crate) fn check_frequency(w: f64) -> Result<(), LtiError> {
+    if !w.is_finite() {
+        return Err(LtiError::InvalidArgument {
+            what: "frequency w",
+            value: w,
+            expected: "a finite frequency in rad/s",
+        });
+    }
+    Ok(())
+}
+
 impl StateSpace {
     /// The frequency response `G(jw)` (outputs x inputs, complex) at `w` rad/s. Errors when
     /// `jw` is a pole (the response is infinite).
     pub fn freqresp(&self, w: f64) -> Result<Mat<c64>, LtiError> {
-        if !w.is_finite() {
-            return Err(LtiError::InvalidArgument {
-                what: "frequency w",
-                value: w,
-                expected: "a finite frequency in rad/s",
-            });
-        }
+        check_frequency(w)?;
         self.eval_s(c64::new(0.0, w))
     }
 

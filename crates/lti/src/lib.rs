@@ -3,8 +3,11 @@
 //! `StateSpace { a, b, c, d }` with named inputs and outputs, the partition of a generalised
 //! plant (w, u -> z, y), interconnections (series, parallel, feedback, lower and upper LFT,
 //! selection), poles, the matrix exponential ([`expm`], Al-Mohy & Higham 2009), zero- and
-//! first-order-hold discretisation, the frequency response and the H2 and H-infinity norms
-//! (Bruinsma-Steinbuch 1990), and block diagonalisation by well-conditioned similarity
+//! first-order-hold and Tustin discretisation (and the [`DigitalController`] built from
+//! them), the frequency response, the H2 and H-infinity norms (Bruinsma-Steinbuch 1990), the
+//! additive split by poles (`stabsep`, `freqsep`, `residualise_fast`) and balanced reduction
+//! (`hsvd`, `balred`: square-root truncation and singular-perturbation approximation, with
+//! the error bound), and block diagonalisation by well-conditioned similarity
 //! ([`bdschur`], Bavely-Stewart 1979).
 //!
 //! With the `nalgebra` feature, `nalgebra_interop` converts matrices both ways.
@@ -30,7 +33,9 @@
 //! ```
 
 pub mod balance;
+mod balred;
 mod bdschur;
+mod digital;
 mod discretise;
 mod error;
 mod expm;
@@ -42,15 +47,19 @@ mod interconnect;
 pub mod nalgebra_interop;
 mod plant;
 mod poles;
+mod separate;
 mod statespace;
 mod wellposed;
 
+pub use balred::{Balred, BalredMethod, Hsv, ReducedOrder};
 pub use bdschur::{bdschur, BdschurOptions, BlockDiagonal};
+pub use digital::{DigitalController, Discretisation};
 pub use discretise::{Discrete, Foh};
 pub use error::LtiError;
 pub use expm::expm;
 pub use hinf::{HinfNorm, LevelHamiltonian};
 pub use plant::Partitioned;
 pub use poles::{stable_abscissa, STABILITY_MARGIN};
+pub use separate::{Residualised, Separation};
 pub use statespace::{ss, StateSpace};
 pub use wellposed::{loop_rcond, well_posed_loop, WELL_POSED_RCOND};

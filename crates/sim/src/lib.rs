@@ -25,6 +25,10 @@
 //!   ([`actuated_plant`]).
 //! - Yielding: [`BoucWenStory`] restoring forces, dissipated hysteretic energy,
 //!   [`residual_drift`] after [`Excitation::with_free_vibration`].
+//! - Sampled-data loops: [`SampledLoop`], the continuous building simulated exactly between
+//!   the samples of a digital controller (plumb-lti's `DigitalController`: ZOH or Tustin, any
+//!   sample time that is an integer multiple or fraction of the record step, a delay of whole
+//!   samples), its controls held.
 //!
 //! Results are [`Histories`]: a time vector and one `Vec` per signal, with names and units.
 
@@ -49,6 +53,7 @@ mod mr_damper;
 mod nonlinear;
 mod ode;
 mod rosenbrock;
+mod sampled;
 
 pub use actuator::{
     actuated_plant, ActuatorModel, HydraulicActuator, OIL_BULK_MODULUS, SUPPLY_PRESSURE,
@@ -71,3 +76,4 @@ pub use nonlinear::{
 };
 pub use ode::{dopri45, rk4, Dopri45Options, OdeStats, Rhs};
 pub use rosenbrock::{rosenbrock, RosenbrockOptions};
+pub use sampled::{SampledLoop, SampledOptions};

@@ -2,9 +2,13 @@
 //! and the robust H-infinity plant of the seed paper.
 //!
 //! - [`hinfsyn`]: the central H-infinity controller of a general generalised plant (D11, D22,
-//!   cross terms, any full-rank D12 and D21), with a verified gamma iteration; see [`hinf`].
+//!   cross terms, any full-rank D12 and D21), with a verified gamma iteration; see [`hinf`];
+//!   by default the controller is returned at a well-conditioned level, see [`conditioning`].
 //! - [`hinf_state_feedback`]: H-infinity state feedback (full information).
 //! - [`lqr`], [`lqe`], [`h2syn`]: H2 synthesis; see [`h2`].
+//! - [`reduce_controller`]: a reduced-order controller (balanced truncation or singular
+//!   perturbation), accepted only with a stable closed loop.
+//! - [`controller_poles`]: a controller's fastest pole and whether it is stable.
 //! - [`add_unmodelled_input`]: appends the unmodelled-dynamics input f (seed sec. 6).
 //!
 //! Controllers are `u = K y` (positive feedback) as in MATLAB's and python-control's hinfsyn.
@@ -13,19 +17,25 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 mod checks;
+pub mod conditioning;
 mod error;
 pub mod h2;
 pub mod hinf;
 mod levelset;
 mod linalg;
 mod normalise;
+mod reduce;
 mod robust;
 mod state_feedback;
 
+pub use conditioning::{
+    controller_poles, Conditioning, ConditioningOptions, ConditioningReport, ControllerPoles,
+};
 pub use error::SynthesisError;
 pub use h2::{h2syn, lqe, lqr, H2Solution, Lqe, Lqr};
 pub use hinf::{
     hinfsyn, HinfDiagnostics, HinfOptions, HinfSolution, LevelDiagnostics, LevelFailure,
 };
+pub use reduce::{reduce_controller, ReducedController};
 pub use robust::add_unmodelled_input;
 pub use state_feedback::{hinf_state_feedback, HinfStateFeedback};

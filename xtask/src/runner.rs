@@ -159,7 +159,7 @@ pub fn write_results(
     let mut ida_entries = Vec::new();
     for (u, o) in all.iter().zip(outcomes) {
         match (u, o) {
-            (Unit::Run { .. }, Outcome::Run(r)) => runs.push(r),
+            (Unit::Run { .. }, Outcome::Run(r)) => runs.push(*r),
             (Unit::Sample { .. }, Outcome::Sample(s)) => samples.push(s),
             (Unit::Tradeoff { .. }, Outcome::Tradeoff(p)) => points.push(p),
             (Unit::Ida(i), Outcome::Ida(o)) => ida_entries.push((*i, o)),

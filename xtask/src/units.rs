@@ -92,7 +92,7 @@ pub fn shard(total: usize, k: usize, n: usize) -> Vec<usize> {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
-    Run(RunResult),
+    Run(Box<RunResult>),
     Sample(Vec<SampleOutcome>),
     Tradeoff(TradeoffPoint),
     Ida(IdaOutcome),
@@ -162,12 +162,12 @@ impl Prepared<'_> {
         Ok(match *unit {
             Unit::Run { index } => {
                 let key = *exp.runs.get(index).ok_or_else(|| missing("such run"))?;
-                Outcome::Run(run::run(
+                Outcome::Run(Box::new(run::run(
                     exp,
                     &self.loops[key.controller],
                     key,
                     &self.signals[key.excitation],
-                )?)
+                )?))
             }
             Unit::Sample { index } => {
                 let mc = exp

@@ -153,7 +153,7 @@ fn sub_steps_leave_the_response_at_the_samples_unchanged() {
         )
         .unwrap();
         let m = (fine.u.len() - 1) / (plain.u.len() - 1);
-        assert!(m >= 1 && (fine.u.len() - 1) % (plain.u.len() - 1) == 0);
+        assert!(m >= 1 && (fine.u.len() - 1).is_multiple_of(plain.u.len() - 1));
         let scale = plain.u.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
         for k in 0..plain.u.len() {
             assert!(

@@ -712,6 +712,8 @@ pub(crate) fn fill_inputs<U: AsRef<[f64]>>(
 /// The recorded signals of one block: `Y' = V' S_out'` over the block's first `cols` columns
 /// `v_c = [state; u]` of `vblk` (`nm` rows), appended to `signals`; the first `skip` rows
 /// (state components with zero columns in `S_out`) are left out of the product.
+// The block's buffers and its output map, each borrowed from the caller's step loop.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn record_block(
     vblk: &[f64],
     nm: usize,

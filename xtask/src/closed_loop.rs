@@ -1,12 +1,13 @@
 //! Every closed loop of an experiment, built and simulated by plumb-sim: the building's
 //! generalised plant, its physical outputs (plumb-structure's `physical_outputs`) and a
 //! controller, as one exact LTI system (`ClosedLoop`), or with a device law between controller
-//! and building (`NonlinearClosedLoop`: saturation, clipped-optimal semi-active control).
+//! and building (`NonlinearClosedLoop`: saturation, clipped-optimal semi-active control), or
+//! with a digital controller at its sample time (`SampledLoop`).
 
 use plumb_lti::StateSpace;
 use plumb_sim::{
     Channel, ClosedLoop, ClosedLoopOptions, Divergence, Excitation, Histories, Hold, Kernel,
-    LsimPlan, NonlinearClosedLoop, NonlinearOptions, Record, SimError,
+    LsimPlan, NonlinearClosedLoop, NonlinearOptions, Record, SampledLoop, SampledOptions, SimError,
 };
 use plumb_structure::StructuralModel;
 
@@ -20,6 +21,9 @@ use crate::plant::{Plant, F_INPUT};
 pub struct RunLoop {
     linear: ClosedLoop,
     nonlinear: Option<NonlinearClosedLoop>,
+    /// The sampled-data loop of a digital controller: the runs simulate it (the linear loop,
+    /// with the continuous controller, still decides stability and norms).
+    sampled: Option<SampledLoop>,
     /// Names of the plant's noise inputs, one per sensor, in the order of `Signals::noise`.
     noise_names: Vec<String>,
 }
@@ -58,8 +62,37 @@ impl RunLoop {
         Ok(Self {
             linear,
             nonlinear,
+            sampled: None,
             noise_names: model.names.noise.clone(),
         })
+    }
+
+    /// Runs the digital controller `k` (discretised from the continuous one) in the
+    /// sampled-data loop with `plant` (built on `model`) instead of the continuous loop.
+    pub fn with_digital(
+        mut self,
+        model: &StructuralModel,
+        plant: &Plant,
+        k: &plumb_lti::DigitalController,
+        control_unit: &str,
+    ) -> Result<Self, SimError> {
+        if self.nonlinear.is_some() {
+            return Err(SimError::InvalidOption {
+                what: "sample_time_s",
+                detail: "a digital controller runs through linear actuators only".into(),
+            });
+        }
+        let physical = model
+            .physical_outputs()
+            .map_err(|e| SimError::InvalidOption {
+                what: "physical outputs",
+                detail: e.to_string(),
+            })?;
+        self.sampled = Some(
+            SampledLoop::new(&plant.sys, plant.nmeas, plant.ncon, &physical, k)?
+                .with_control_unit(control_unit),
+        );
+        Ok(self)
     }
 
     /// Asymptotic stability of the linear loop (plumb-lti's test on its poles).
@@ -86,6 +119,9 @@ impl RunLoop {
         if let Some(f) = &sig.f {
             ex = ex.with_channel(Channel::Name(F_INPUT.to_owned()), f.clone());
         }
+        if let Some(s) = &self.sampled {
+            return s.simulate(&ex, &SampledOptions::default());
+        }
         match &self.nonlinear {
             None => self.linear.simulate(&ex, &ClosedLoopOptions::default()),
             Some(nl) => Ok(nl.simulate(&ex, &NonlinearOptions::default())?.histories),
@@ -104,10 +140,20 @@ impl RunLoop {
     pub fn peak_drifts(&self, dt: f64, ground: &[f64]) -> Result<Vec<f64>, SimError> {
         let sys = self.linear.system();
         let drift = |name: &String| name.starts_with("drift_story");
-        let h = match &self.nonlinear {
-            Some(nl) => {
-                let ex = Excitation::ground(dt, ground.to_vec());
-                let mut h = nl.simulate(&ex, &NonlinearOptions::default())?.histories;
+        let stepped = |ex: &Excitation| -> Option<Result<Histories, SimError>> {
+            if let Some(s) = &self.sampled {
+                return Some(s.simulate(ex, &SampledOptions::default()));
+            }
+            let nl = self.nonlinear.as_ref()?;
+            Some(
+                nl.simulate(ex, &NonlinearOptions::default())
+                    .map(|r| r.histories),
+            )
+        };
+        let ex = Excitation::ground(dt, ground.to_vec());
+        let h = match stepped(&ex) {
+            Some(h) => {
+                let mut h = h?;
                 let keep: Vec<usize> = (0..h.names.len()).filter(|&i| drift(&h.names[i])).collect();
                 h.signals = keep
                     .iter()

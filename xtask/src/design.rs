@@ -70,6 +70,17 @@ pub struct Designed {
     pub achieved_hinf_norm: Option<f64>,
     /// Stability of the run loop on the nominal building.
     pub closed_loop_stable: bool,
+    /// The controller's fastest pole (rad/s; 0 for a static one) and its stability.
+    pub fastest_pole: Option<f64>,
+    pub controller_stable: Option<bool>,
+    /// What the H-infinity conditioning step did (H-infinity designs).
+    pub conditioning: Option<crate::buildable::ConditioningSummary>,
+    /// The reduction of `order = k`.
+    pub reduction: Option<crate::buildable::ReductionSummary>,
+    /// The digital controller of `sample_time_s`: the runs simulate the sampled-data loop.
+    pub digital: Option<plumb_lti::DigitalController>,
+    /// `[controller_fragility]`: the closed loop on perturbed buildings.
+    pub fragility: Option<crate::perturbed::FragilitySummary>,
 }
 
 impl Designed {
@@ -87,13 +98,12 @@ impl Designed {
         device: &Device,
     ) -> Result<RunLoop, Error> {
         let p = self.run_plant(exp, model)?;
-        RunLoop::new(
-            model,
-            &p,
-            self.controller.as_ref(),
-            device,
-            &control_unit(exp),
-        )
+        let unit = control_unit(exp);
+        RunLoop::new(model, &p, self.controller.as_ref(), device, &unit)
+            .and_then(|lp| match &self.digital {
+                Some(dc) => lp.with_digital(model, &p, dc, &unit),
+                None => Ok(lp),
+            })
         .map_err(|e| Error::Simulation {
             origin: Box::new(exp.controllers[self.index].origin.clone()),
             run: exp.controllers[self.index].name.clone(),
@@ -156,6 +166,12 @@ pub fn design(
         gamma_opt: None,
         achieved_hinf_norm: None,
         closed_loop_stable: false,
+        fastest_pole: None,
+        controller_stable: None,
+        conditioning: None,
+        reduction: None,
+        digital: None,
+        fragility: None,
     };
     if !matches!(c.design, Design::None) {
         let z = regulated(exp, c.sync, shaping, nu).map_err(|e| {
@@ -170,6 +186,11 @@ pub fn design(
         let (k, gamma, gamma_opt, achieved) = match &c.design {
             Design::Hinf(opts) => {
                 let sol = hinf(c, &p, opts)?;
+                d.conditioning = Some(crate::buildable::conditioning_summary(
+                    &sol.conditioning,
+                    sol.gamma,
+                    sol.gamma_opt,
+                ));
                 (
                     sol.controller,
                     Some(sol.gamma),
@@ -200,6 +221,7 @@ pub fn design(
         if matches!(c.design, Design::Lqr) {
             d.achieved_hinf_norm = design_loop_norm(exp, model, &d)?;
         }
+        crate::buildable::finish(exp, &mut d)?;
     }
     // Stability of the run loop on the nominal building, checked here independently of the
     // synthesis.

@@ -18,6 +18,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the matrix formulas
 
+pub mod buildable;
 pub mod closed_loop;
 pub mod config;
 pub mod design;
@@ -27,6 +28,7 @@ pub mod figures;
 pub mod ida;
 pub mod model;
 pub mod output;
+pub mod perturbed;
 pub mod plant;
 pub mod plot;
 pub mod progress;

@@ -53,6 +53,30 @@ pub struct ControllerSummary {
     pub controller_file: Option<String>,
     pub plant_file: Option<String>,
     pub controller_states: Option<usize>,
+    /// The controller's fastest pole, max |pole| (rad/s; 0 for a static controller).
+    #[serde(default)]
+    pub fastest_pole_rad_s: Option<f64>,
+    /// All the controller's poles in the open left half-plane.
+    #[serde(default)]
+    pub controller_stable: Option<bool>,
+    /// H-infinity designs: the level used against gamma_opt and what the conditioning did.
+    #[serde(default)]
+    pub conditioning: Option<crate::buildable::ConditioningSummary>,
+    /// `order = k`: the reduction, its error bound and the achieved closed-loop norm.
+    #[serde(default)]
+    pub reduction: Option<crate::buildable::ReductionSummary>,
+    /// `sample_time_s`: the digital controller the runs simulate.
+    #[serde(default)]
+    pub digital: Option<crate::buildable::DigitalSummary>,
+    /// Fraction of `[controller_fragility]`'s perturbed buildings with a stable closed loop.
+    #[serde(default)]
+    pub stability_rate: Option<f64>,
+    /// The smallest destabilising perturbation found (null: none in the box).
+    #[serde(default)]
+    pub destabilising_perturbation: Option<crate::perturbed::DestabilisingPerturbation>,
+    /// `[controller_fragility]`: the set, the peak-drift spread, the search.
+    #[serde(default)]
+    pub fragility: Option<crate::perturbed::FragilitySummary>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -85,7 +109,7 @@ pub struct RunSummary {
     pub history_file: Option<String>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Percentiles {
     pub p5: f64,
     pub p50: f64,
@@ -158,6 +182,41 @@ pub struct SystemFile {
     pub nmeas: Option<usize>,
     pub ncon: Option<usize>,
     pub time_unit: String,
+    /// Controller files: how the controller is applied (`u = K y`, positive feedback).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sign_convention: Option<String>,
+    /// A digital controller's discrete matrices (`sample_time_s` set).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub discrete: Option<DiscreteFile>,
+}
+
+/// `discrete` of a controller file: every `sample_time_s` read y[k], compute
+/// `u[k] = c xk[k] + d y[k]`, `xk[k+1] = a xk[k] + b y[k]`, apply u[k] `delay_samples`
+/// samples later and hold it (zero-order hold) until the next one.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DiscreteFile {
+    pub a: Vec<Vec<f64>>,
+    pub b: Vec<Vec<f64>>,
+    pub c: Vec<Vec<f64>>,
+    pub d: Vec<Vec<f64>>,
+    pub sample_time_s: f64,
+    /// `tustin` or `zoh`.
+    pub method: String,
+    pub delay_samples: usize,
+}
+
+impl DiscreteFile {
+    pub fn new(k: &plumb_lti::DigitalController) -> Self {
+        Self {
+            a: rows(&k.a),
+            b: rows(&k.b),
+            c: rows(&k.c),
+            d: rows(&k.d),
+            sample_time_s: k.sample_time_s,
+            method: k.method.name().into(),
+            delay_samples: k.delay_samples,
+        }
+    }
 }
 
 impl SystemFile {
@@ -187,6 +246,8 @@ impl SystemFile {
             nmeas,
             ncon,
             time_unit: "s".into(),
+            sign_convention: None,
+            discrete: None,
         }
     }
 }

@@ -123,7 +123,7 @@ pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
     let signals = signals(exp)?;
     let shaping = Shaping::of(exp);
     let pb = progress::bar(show, exp.controllers.len() as u64, "design");
-    let designs: Vec<Designed> = first_error(
+    let mut designs: Vec<Designed> = first_error(
         (0..exp.controllers.len())
             .into_par_iter()
             .map(|c| {
@@ -134,6 +134,8 @@ pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
             .collect(),
     )?;
     pb.finish_and_clear();
+    crate::buildable::check_sample_times(exp, &designs, &signals)?;
+    crate::perturbed::assess(exp, &model, &mut designs, &signals)?;
     let loops: Vec<RunLoop> = designs
         .iter()
         .map(|d| d.run_loop(exp, &model, &exp.controllers[d.index].device))

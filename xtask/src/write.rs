@@ -65,7 +65,7 @@ pub fn designs(
                 .map_err(|e| Error::NotAvailable {
                     what: format!("controller `{}` names: {e}", c.name),
                 })?;
-            let kf = SystemFile::new(
+            let mut kf = SystemFile::new(
                 &c.name,
                 &format!(
                     "controller `{}` ({}): u = K y, positive feedback, in the plant's units",
@@ -76,9 +76,13 @@ pub fn designs(
                 (1..=k.nstates()).map(|i| format!("xk{i}")).collect(),
                 p.measurement_units().to_vec(),
                 p.control_units().to_vec(),
-                None,
-                None,
+                Some(k.ninputs()),
+                Some(k.noutputs()),
             );
+            kf.sign_convention = Some(
+                "u = K y: positive feedback, the controls u (outputs) from the measurements y (inputs), in the plant's units".into(),
+            );
+            kf.discrete = d.digital.as_ref().map(crate::summary::DiscreteFile::new);
             files.push((kfile.clone(), kf));
             cf = Some(kfile);
             pf = Some(pfile);
@@ -95,6 +99,17 @@ pub fn designs(
             controller_file: cf,
             plant_file: pf,
             controller_states: d.controller.as_ref().map(|k| k.nstates()),
+            fastest_pole_rad_s: d.fastest_pole,
+            controller_stable: d.controller_stable,
+            conditioning: d.conditioning.clone(),
+            reduction: d.reduction.clone(),
+            digital: d.digital.as_ref().map(crate::buildable::digital_summary),
+            stability_rate: d.fragility.as_ref().map(|f| f.stability_rate),
+            destabilising_perturbation: d
+                .fragility
+                .as_ref()
+                .and_then(|f| f.destabilising_perturbation.clone()),
+            fragility: d.fragility.clone(),
         });
     }
     Ok(DesignOutputs {

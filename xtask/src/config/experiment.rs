@@ -105,7 +105,49 @@ pub struct Controller {
     pub sync: bool,
     /// Add the unmodelled input f to the design plant.
     pub robust: bool,
+    /// `order = k`: the designed controller reduced to k states (issue 13).
+    pub reduction: Option<Reduction>,
+    /// `sample_time_s`: the controller runs digitally, the runs simulate the sampled loop.
+    pub digital: Option<Digital>,
     pub origin: Origin,
+}
+
+/// `order` and `reduction` of a controller: plumb-lti's balanced reduction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reduction {
+    pub order: usize,
+    pub method: plumb_lti::BalredMethod,
+}
+
+/// `sample_time_s`, `delay_samples` and `discretisation` of a controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Digital {
+    pub sample_time_s: f64,
+    pub delay_samples: usize,
+    pub method: plumb_lti::Discretisation,
+}
+
+/// `[controller_fragility]`: every controller's closed loop on seeded perturbed buildings
+/// (story stiffness and floor mass factors), the smallest destabilising perturbation found,
+/// and the spread of peak drift under one excitation.
+#[derive(Debug, Clone)]
+pub struct ControllerFragility {
+    pub buildings: usize,
+    pub seed: u64,
+    /// Relative half-widths of the box (0.10 = +-10 %).
+    pub stiffness: f64,
+    pub mass: f64,
+    pub distribution: Distribution,
+    /// plumb-excitation's seeded sampler of the buildings (per story, damping kept).
+    pub sampler: ParameterSampler,
+    /// Random points of the box tried by the search for a destabilising perturbation.
+    pub random_points: usize,
+    /// At most this many box vertices (all of them when there are fewer, else seeded ones).
+    pub max_vertices: usize,
+    /// Bisection steps on the box size.
+    pub bisection_steps: usize,
+    /// The excitation of the peak-drift spread.
+    pub excitation: usize,
 }
 
 /// The filter of a stochastic ground motion (plumb-excitation's, unit intensity; the motion is
@@ -253,6 +295,8 @@ pub struct Experiment {
     pub tradeoff: Option<Tradeoff>,
     /// `[ida]` (with `[fragility]`): incremental dynamic analysis over a ground-motion suite.
     pub ida: Option<Ida>,
+    /// `[controller_fragility]` (on by default; `buildings = 0` turns it off).
+    pub controller_fragility: Option<ControllerFragility>,
     pub figures: Vec<Figure>,
     pub write_csv: bool,
     /// Plausibility warnings found while validating.

@@ -10,8 +10,8 @@ mod validate;
 
 pub use error::{ConfigError, ConfigErrorKind, Locator, Origin, Warning};
 pub use experiment::{
-    Controller, Design, Device, Excitation, Experiment, Figure, FigureKind, Filter, Fragility, Ida,
-    IntensityMeasure, MonteCarlo, Motion, Regulated, RunKey, Structure, Suite, Tradeoff,
+    Controller, ControllerFragility, Design, Device, Digital, Excitation, Experiment, Figure, FigureKind, Filter, Fragility, Ida,
+    IntensityMeasure, MonteCarlo, Motion, Reduction, Regulated, RunKey, Structure, Suite, Tradeoff,
     Unmodelled,
 };
 pub use raw::{Distribution, EnvelopeKind, Quantity, RawConfig};

@@ -190,6 +190,7 @@ pub struct RawConfig {
     pub tradeoff: Option<RawTradeoff>,
     pub ida: Option<RawIda>,
     pub fragility: Option<RawFragility>,
+    pub controller_fragility: Option<RawControllerFragility>,
     #[serde(default)]
     pub figures: Vec<RawFigure>,
     #[serde(default)]
@@ -259,6 +260,36 @@ pub struct RawController {
     pub gamma_tol: Option<Spanned<f64>>,
     pub gamma_max: Option<Spanned<f64>>,
     pub backoff: Option<Spanned<f64>>,
+    // issue 13: conditioning switches (hinf), reduction, digital implementation
+    pub conditioning: Option<Spanned<bool>>,
+    pub level_cap: Option<Spanned<f64>>,
+    pub max_controller_pole_rad_s: Option<Spanned<f64>>,
+    pub output_margin: Option<Spanned<f64>>,
+    pub stable_controller: Option<Spanned<bool>>,
+    pub remove_fast_modes: Option<Spanned<bool>>,
+    pub order: Option<Spanned<usize>>,
+    pub reduction: Option<Spanned<ReductionKeyword>>,
+    pub sample_time_s: Option<Spanned<f64>>,
+    pub delay_samples: Option<Spanned<usize>>,
+    pub discretisation: Option<Spanned<DiscretisationKeyword>>,
+}
+
+/// `controllers[].reduction`: plumb-lti's balanced reduction methods.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReductionKeyword {
+    /// Singular-perturbation approximation (exact DC gain).
+    MatchDc,
+    /// Balanced truncation (exact at infinite frequency).
+    Truncate,
+}
+
+/// `controllers[].discretisation`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DiscretisationKeyword {
+    Tustin,
+    Zoh,
 }
 
 #[derive(Debug, Deserialize)]
@@ -414,4 +445,19 @@ pub struct RawSuite {
 pub struct RawFragility {
     pub limit_drift_ratios: Option<Spanned<Vec<f64>>>,
     pub buildings: Option<Spanned<FragilityBuildings>>,
+}
+
+/// `[controller_fragility]`: closed-loop stability of every controller on perturbed buildings.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawControllerFragility {
+    pub buildings: Option<Spanned<usize>>,
+    pub seed: Option<u64>,
+    pub stiffness: Option<Spanned<f64>>,
+    pub mass: Option<Spanned<f64>>,
+    pub distribution: Option<Spanned<Distribution>>,
+    pub random_points: Option<Spanned<usize>>,
+    pub max_vertices: Option<Spanned<usize>>,
+    pub bisection_steps: Option<Spanned<usize>>,
+    pub excitation: Option<Spanned<String>>,
 }

@@ -25,6 +25,7 @@ pub(super) fn controllers(cx: &Ctx, raw: &[RawController]) -> R<Vec<Controller>>
             cx.not_here(&c.gamma_tol, &f("gamma_tol"), why)?;
             cx.not_here(&c.gamma_max, &f("gamma_max"), why)?;
             cx.not_here(&c.backoff, &f("backoff"), why)?;
+            super::buildable::not_hinf(cx, c, &f)?;
             match kind {
                 ControllerKeyword::None => Design::None,
                 ControllerKeyword::Lqr => Design::Lqr,
@@ -49,6 +50,8 @@ pub(super) fn controllers(cx: &Ctx, raw: &[RawController]) -> R<Vec<Controller>>
             device: Device::Linear,
             sync: c.sync.as_ref().is_some_and(|b| *b.get_ref()),
             robust: c.robust.as_ref().is_some_and(|b| *b.get_ref()),
+            reduction: super::buildable::reduction(cx, c, &f)?,
+            digital: super::buildable::digital(cx, c, &f)?,
             origin,
         });
     }
@@ -91,5 +94,6 @@ fn hinf_options(cx: &Ctx, c: &RawController, f: &dyn Fn(&str) -> String) -> R<Hi
             Some("1.0 = no back-off; 1.05 = 5 % above gamma_opt"),
         ));
     }
+    super::buildable::conditioning(cx, c, f, &mut opts)?;
     Ok(opts)
 }

@@ -2,6 +2,7 @@
 //! error is located (line, column, field) and carries a hint; values that are valid but
 //! implausible become [`Warning`]s.
 
+mod buildable;
 mod controllers;
 mod excitations;
 mod figures;
@@ -340,6 +341,11 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
         (None, Some(_)) => return Err(ida::needs_ida(&cx)),
         (None, None) => None,
     };
+    let controller_fragility = buildable::controller_fragility(
+        &cx,
+        raw.controller_fragility.as_ref(),
+        &excitation_names,
+    )?;
     let figures = figures::figures(
         &cx,
         &raw.figures,
@@ -370,6 +376,7 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
         monte_carlo,
         tradeoff,
         ida,
+        controller_fragility,
         figures,
         write_csv: raw.output.csv.unwrap_or(true),
         warnings: cx.warnings,

@@ -213,3 +213,137 @@ pub fn digital_summary(dc: &DigitalController) -> DigitalSummary {
         delay_samples: dc.delay_samples,
     }
 }
+
+fn pct(x: f64) -> String {
+    format!("{:.1} %", 100.0 * x)
+}
+
+fn factors(v: &[f64]) -> String {
+    let f: Vec<String> = v.iter().map(|x| format!("{x:.4}")).collect();
+    format!("[{}]", f.join(", "))
+}
+
+/// report.md's section on buildable controllers: the level used, the controller's poles, the
+/// reduction, the digital controller, the fragility; a sentence for every fragile design.
+pub fn report_section(s: &crate::summary::Summary) -> String {
+    use std::fmt::Write;
+    let mut m = String::new();
+    let cs: Vec<_> = s
+        .controllers
+        .iter()
+        .filter(|c| c.controller_states.is_some())
+        .collect();
+    if cs.is_empty() {
+        return m;
+    }
+    let _ = writeln!(m, "\n## Buildable controllers\n");
+    let _ = writeln!(
+        m,
+        "level: gamma / gamma_opt of the controller built (gamma_opt stays the verified optimum); fastest pole: max |pole| of the controller (rad/s); stability rate: closed loop stable on the perturbed buildings of `[controller_fragility]`; smallest destabilising perturbation: the largest relative change of a story stiffness or floor mass factor in the smallest destabilising perturbation found (box vertices, random points, bisection on the box size); peak drift: the largest story drift over the stable buildings, 5th to 95th percentile.\n"
+    );
+    let _ = writeln!(m, "| controller | level | fastest pole (rad/s) | controller stable | states | digital | stability rate | smallest destabilising perturbation | peak drift p5-p95 (m) |");
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|");
+    for c in &cs {
+        let level = c
+            .conditioning
+            .as_ref()
+            .map_or("-".into(), |r| format!("{:.4}", r.level_over_gamma_opt));
+        let digital = c.digital.as_ref().map_or("continuous".into(), |d| {
+            format!(
+                "{} s, {}, delay {}",
+                d.sample_time_s, d.method, d.delay_samples
+            )
+        });
+        let (rate, dp, drift) = match &c.fragility {
+            None => ("-".into(), "-".into(), "-".into()),
+            Some(f) => (
+                format!("{} of {}", pct(f.stability_rate), f.buildings),
+                f.destabilising_perturbation
+                    .as_ref()
+                    .map_or("none found".into(), |d| pct(d.max_relative_change)),
+                f.max_peak_drift_m
+                    .as_ref()
+                    .map_or("-".into(), |p| format!("{:.4e} - {:.4e}", p.p5, p.p95)),
+            ),
+        };
+        let _ = writeln!(
+            m,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            c.name,
+            level,
+            c.fastest_pole_rad_s.map_or("-".into(), |p| format!("{p:.4e}")),
+            c.controller_stable.map_or("-".into(), |b| b.to_string()),
+            c.controller_states.map_or("-".into(), |k| k.to_string()),
+            digital,
+            rate,
+            dp,
+            drift
+        );
+    }
+    let _ = writeln!(m);
+    for c in &cs {
+        if let Some(r) = &c.conditioning {
+            if !r.enabled {
+                let _ = writeln!(m, "- `{}`: conditioning off; the central controller at the level asked for.", c.name);
+            } else if let Some(why) = &r.reason {
+                let _ = writeln!(m, "- `{}`: no level up to the cap meets every criterion: {why}", c.name);
+            } else if r.removed_modes > 0 {
+                let _ = writeln!(
+                    m,
+                    "- `{}`: {} controller mode(s) faster than {} rad/s residualised, the closed loop verified.",
+                    c.name,
+                    r.removed_modes,
+                    r.pole_limit_rad_s.map_or("the limit".into(), |p| format!("{p:.4e}"))
+                );
+            }
+        }
+        if let Some(r) = &c.reduction {
+            let _ = writeln!(
+                m,
+                "- `{}`: reduced from {} to {} states ({}); error bound ||K - Kr||_inf <= {:.4e}; achieved closed-loop norm {:.6} (full controller {}).",
+                c.name,
+                r.full_order,
+                r.order,
+                r.method,
+                r.error_bound,
+                r.achieved_hinf_norm,
+                r.full_achieved_hinf_norm.map_or("-".into(), |x| format!("{x:.6}"))
+            );
+        }
+        let Some(f) = &c.fragility else { continue };
+        if f.stability_rate < 0.99 || f.destabilising_perturbation.is_some() {
+            let mut line = format!(
+                "- `{}` {}: its closed loop is stable on {} of {} buildings with story stiffness +-{:.0} % and floor mass +-{:.0} %",
+                c.name,
+                if f.stability_rate < 0.99 {
+                    "is fragile"
+                } else {
+                    "is fragile at the edge of the box"
+                },
+                pct(f.stability_rate),
+                f.buildings,
+                100.0 * f.stiffness_spread,
+                100.0 * f.mass_spread
+            );
+            if let Some(d) = &f.destabilising_perturbation {
+                let _ = write!(
+                    line,
+                    "; changes of {} ({:.3} of that box) destabilise it: stiffness factors {}, mass factors {}",
+                    pct(d.max_relative_change),
+                    d.box_scale,
+                    factors(&d.stiffness_factors),
+                    factors(&d.mass_factors)
+                );
+            }
+            let _ = writeln!(m, "{line}.");
+        }
+        if f.sampled_diverged > 0 {
+            let _ = writeln!(
+                m,
+                "- `{}`: the sampled-data loop diverged on {} building(s) whose continuous loop is stable (counted as unstable).",
+                c.name, f.sampled_diverged
+            );
+        }
+    }
+    m
+}

@@ -112,6 +112,8 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
         );
     }
 
+    m.push_str(&crate::buildable::report_section(s));
+
     let _ = writeln!(m, "\n## Peak responses\n");
     for (e, sig) in signals.iter().enumerate() {
         let runs: Vec<&RunSummary> = s

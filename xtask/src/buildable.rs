@@ -156,8 +156,15 @@ pub fn finish(exp: &Experiment, d: &mut Designed) -> Result<(), Error> {
         k = red.controller;
         d.controller = Some(k.clone());
     }
-    let poles = controller_poles(&k)
-        .map_err(|e| field_error(exp, d, "kind", format!("controller poles: {e}"), "report this as a bug"))?;
+    let poles = controller_poles(&k).map_err(|e| {
+        field_error(
+            exp,
+            d,
+            "kind",
+            format!("controller poles: {e}"),
+            "report this as a bug",
+        )
+    })?;
     d.fastest_pole = Some(poles.fastest_pole);
     d.controller_stable = Some(poles.stable);
     if let Some(g) = &c.digital {
@@ -271,7 +278,8 @@ pub fn report_section(s: &crate::summary::Summary) -> String {
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             c.name,
             level,
-            c.fastest_pole_rad_s.map_or("-".into(), |p| format!("{p:.4e}")),
+            c.fastest_pole_rad_s
+                .map_or("-".into(), |p| format!("{p:.4e}")),
             c.controller_stable.map_or("-".into(), |b| b.to_string()),
             c.controller_states.map_or("-".into(), |k| k.to_string()),
             digital,
@@ -284,9 +292,17 @@ pub fn report_section(s: &crate::summary::Summary) -> String {
     for c in &cs {
         if let Some(r) = &c.conditioning {
             if !r.enabled {
-                let _ = writeln!(m, "- `{}`: conditioning off; the central controller at the level asked for.", c.name);
+                let _ = writeln!(
+                    m,
+                    "- `{}`: conditioning off; the central controller at the level asked for.",
+                    c.name
+                );
             } else if let Some(why) = &r.reason {
-                let _ = writeln!(m, "- `{}`: no level up to the cap meets every criterion: {why}", c.name);
+                let _ = writeln!(
+                    m,
+                    "- `{}`: no level up to the cap meets every criterion: {why}",
+                    c.name
+                );
             } else if r.removed_modes > 0 {
                 let _ = writeln!(
                     m,

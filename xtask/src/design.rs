@@ -104,11 +104,11 @@ impl Designed {
                 Some(dc) => lp.with_digital(model, &p, dc, &unit),
                 None => Ok(lp),
             })
-        .map_err(|e| Error::Simulation {
-            origin: Box::new(exp.controllers[self.index].origin.clone()),
-            run: exp.controllers[self.index].name.clone(),
-            detail: format!("closed loop: {e}"),
-        })
+            .map_err(|e| Error::Simulation {
+                origin: Box::new(exp.controllers[self.index].origin.clone()),
+                run: exp.controllers[self.index].name.clone(),
+                detail: format!("closed loop: {e}"),
+            })
     }
 }
 

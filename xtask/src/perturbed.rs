@@ -141,7 +141,13 @@ fn outcome(
 
 /// The direction in the unit box of a sampled building.
 fn direction(spec: &ControllerFragility, s: &ParameterSample) -> Vec<f64> {
-    let unit = |f: f64, w: f64| if w > 0.0 { ((f - 1.0) / w).clamp(-1.0, 1.0) } else { 0.0 };
+    let unit = |f: f64, w: f64| {
+        if w > 0.0 {
+            ((f - 1.0) / w).clamp(-1.0, 1.0)
+        } else {
+            0.0
+        }
+    };
     let k = s.stiffness_factors.iter().map(|f| unit(*f, spec.stiffness));
     k.chain(s.mass_factors.iter().map(|f| unit(*f, spec.mass)))
         .collect()
@@ -150,7 +156,13 @@ fn direction(spec: &ControllerFragility, s: &ParameterSample) -> Vec<f64> {
 /// The box directions tried: vertices, then random points.
 fn candidates(spec: &ControllerFragility, n: usize) -> (Vec<Candidate>, usize, usize) {
     let active: Vec<usize> = (0..2 * n)
-        .filter(|&j| if j < n { spec.stiffness > 0.0 } else { spec.mass > 0.0 })
+        .filter(|&j| {
+            if j < n {
+                spec.stiffness > 0.0
+            } else {
+                spec.mass > 0.0
+            }
+        })
         .collect();
     let mut out = Vec::new();
     let m = active.len();

@@ -82,7 +82,10 @@ order = 8
 "#;
 
 fn run(tag: &str, text: &str) -> (Result<Vec<xtask::Completed>, xtask::Error>, PathBuf) {
-    let path = workspace().join(format!("configs/.test-buildable-{tag}-{}.toml", std::process::id()));
+    let path = workspace().join(format!(
+        "configs/.test-buildable-{tag}-{}.toml",
+        std::process::id()
+    ));
     std::fs::write(&path, text).unwrap();
     let out = tmp_dir(tag);
     let r = xtask::run_experiments(
@@ -100,7 +103,11 @@ fn run(tag: &str, text: &str) -> (Result<Vec<xtask::Completed>, xtask::Error>, P
 fn mat(v: &Value) -> DMatrix<f64> {
     let rows = v.as_array().unwrap();
     let n = rows.len();
-    let m = if n == 0 { 0 } else { rows[0].as_array().unwrap().len() };
+    let m = if n == 0 {
+        0
+    } else {
+        rows[0].as_array().unwrap().len()
+    };
     DMatrix::from_fn(n, m, |i, j| rows[i][j].as_f64().unwrap())
 }
 
@@ -186,7 +193,12 @@ fn measured(b: &Building, plant: &Value, kf: &[f64], mf: &[f64]) -> Measured {
         .collect();
     let floors: Vec<usize> = names[names.len() - nmeas..]
         .iter()
-        .map(|s| s.trim_start_matches("acc_abs_floor").parse::<usize>().unwrap() - 1)
+        .map(|s| {
+            s.trim_start_matches("acc_abs_floor")
+                .parse::<usize>()
+                .unwrap()
+                - 1
+        })
         .collect();
     let m: Vec<f64> = (0..n).map(|i| b.m[i] * mf[i]).collect();
     let k: Vec<f64> = (0..n).map(|i| b.k[i] * kf[i]).collect();
@@ -232,10 +244,12 @@ fn loop_stable(p: &Measured, k: &Value) -> bool {
     let yx = &p.c2 + &p.d22 * &ux;
     let yk = &p.d22 * &uk;
     let mut acl = DMatrix::zeros(nx + nk, nx + nk);
-    acl.view_mut((0, 0), (nx, nx)).copy_from(&(&p.a + &p.b2 * &ux));
+    acl.view_mut((0, 0), (nx, nx))
+        .copy_from(&(&p.a + &p.b2 * &ux));
     acl.view_mut((0, nx), (nx, nk)).copy_from(&(&p.b2 * &uk));
     acl.view_mut((nx, 0), (nk, nx)).copy_from(&(&bk * &yx));
-    acl.view_mut((nx, nx), (nk, nk)).copy_from(&(&ak + &bk * &yk));
+    acl.view_mut((nx, nx), (nk, nk))
+        .copy_from(&(&ak + &bk * &yk));
     acl.complex_eigenvalues().iter().all(|z| z.re < 0.0)
 }
 
@@ -261,14 +275,26 @@ fn fields_consistent_fragility_recomputed_and_discrete_files_exact() {
         assert_eq!(c["controller_stable"].as_bool().unwrap(), stable, "{name}");
         assert_eq!(k["nmeas"].as_u64().unwrap() as usize, mat(&k["b"]).ncols());
         assert_eq!(k["ncon"].as_u64().unwrap() as usize, mat(&k["c"]).nrows());
-        assert_eq!(k["input_units"].as_array().unwrap().len(), mat(&k["b"]).ncols());
-        assert_eq!(k["output_units"].as_array().unwrap().len(), mat(&k["c"]).nrows());
+        assert_eq!(
+            k["input_units"].as_array().unwrap().len(),
+            mat(&k["b"]).ncols()
+        );
+        assert_eq!(
+            k["output_units"].as_array().unwrap().len(),
+            mat(&k["c"]).nrows()
+        );
         assert!(k["sign_convention"].as_str().unwrap().contains("u = K y"));
         if c["kind"] == "hinf" {
-            let (g, g0) = (c["gamma"].as_f64().unwrap(), c["gamma_opt"].as_f64().unwrap());
+            let (g, g0) = (
+                c["gamma"].as_f64().unwrap(),
+                c["gamma_opt"].as_f64().unwrap(),
+            );
             let level = c["conditioning"]["level_over_gamma_opt"].as_f64().unwrap();
             assert!((level - g / g0).abs() <= 1e-12 * level, "{name}");
-            assert!((1.0..=1.25 + 1e-9).contains(&level), "{name}: level {level}");
+            assert!(
+                (1.0..=1.25 + 1e-9).contains(&level),
+                "{name}: level {level}"
+            );
             assert!(c["achieved_hinf_norm"].as_f64().unwrap() <= g * (1.0 + 1e-6));
         }
     }
@@ -304,7 +330,10 @@ fn fields_consistent_fragility_recomputed_and_discrete_files_exact() {
     let (nx, nw) = (pa.nrows(), pb.ncols() - ncon);
     let ny = 3;
     let scale = max_abs(&pa);
-    assert!(max_abs(&(&nominal.a - &pa)) <= 1e-12 * scale, "hand-built A");
+    assert!(
+        max_abs(&(&nominal.a - &pa)) <= 1e-12 * scale,
+        "hand-built A"
+    );
     let pc = mat(&plant["c"]);
     let file_c2 = pc.rows(pc.nrows() - ny, ny).clone_owned();
     let file_d22 = pd.view((pd.nrows() - ny, nw), (ny, ncon)).clone_owned();
@@ -320,28 +349,49 @@ fn fields_consistent_fragility_recomputed_and_discrete_files_exact() {
     let stable = (0..BUILDINGS as u64)
         .filter(|&i| {
             let p = sampler.sample_at(5, i);
-            loop_stable(&measured(&b, &plant, &p.stiffness_factors, &p.mass_factors), &k)
+            loop_stable(
+                &measured(&b, &plant, &p.stiffness_factors, &p.mass_factors),
+                &k,
+            )
         })
         .count();
     let rate = c["stability_rate"].as_f64().unwrap();
     eprintln!("{name}: {stable} of {BUILDINGS} buildings stable");
-    assert_eq!(rate, stable as f64 / BUILDINGS as f64, "{name}: stability rate");
+    assert_eq!(
+        rate,
+        stable as f64 / BUILDINGS as f64,
+        "{name}: stability rate"
+    );
     assert!(loop_stable(&nominal, &k));
     // The destabilising perturbation found destabilises, inside the box.
     if let Some(d) = c["destabilising_perturbation"].as_object() {
         let f = |key: &str| -> Vec<f64> {
-            d[key].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect()
+            d[key]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect()
         };
         let (kf, mf) = (f("stiffness_factors"), f("mass_factors"));
         assert!(kf.iter().all(|x| (x - 1.0).abs() <= 0.10 + 1e-12));
         assert!(mf.iter().all(|x| (x - 1.0).abs() <= 0.05 + 1e-12));
-        assert!(!loop_stable(&measured(&b, &plant, &kf, &mf), &k), "reported perturbation is stable");
+        assert!(
+            !loop_stable(&measured(&b, &plant, &kf, &mf), &k),
+            "reported perturbation is stable"
+        );
     } else {
-        assert_eq!(rate, 1.0, "unstable buildings but no destabilising perturbation");
+        assert_eq!(
+            rate, 1.0,
+            "unstable buildings but no destabilising perturbation"
+        );
     }
     let frag = &c["fragility"];
     assert_eq!(frag["buildings"], BUILDINGS);
-    assert!(frag["max_peak_drift_m"]["p5"].as_f64().unwrap() <= frag["max_peak_drift_m"]["p95"].as_f64().unwrap());
+    assert!(
+        frag["max_peak_drift_m"]["p5"].as_f64().unwrap()
+            <= frag["max_peak_drift_m"]["p95"].as_f64().unwrap()
+    );
 
     // The discrete controllers: Tustin and ZOH of the continuous matrices, computed here.
     for (name, method, t, delay) in [("hinf", "tustin", 0.002, 1), ("hinf-zoh", "zoh", 0.001, 0)] {
@@ -356,7 +406,9 @@ fn fields_consistent_fragility_recomputed_and_discrete_files_exact() {
         let n = a.nrows();
         let (ad, bd, cd, dd) = if method == "tustin" {
             let alpha = 2.0 / t;
-            let r = (DMatrix::identity(n, n) * alpha - &a).try_inverse().unwrap();
+            let r = (DMatrix::identity(n, n) * alpha - &a)
+                .try_inverse()
+                .unwrap();
             let g = (2.0 * alpha).sqrt();
             (
                 (DMatrix::identity(n, n) * alpha + &a) * &r,
@@ -385,7 +437,10 @@ fn fields_consistent_fragility_recomputed_and_discrete_files_exact() {
             ("d", mat(&dsc["d"]), dd),
         ] {
             let err = max_abs(&(&got - &want)) / max_abs(&want).max(1e-300);
-            assert!(err <= tol, "{name} discrete {what}: relative error {err:.2e}");
+            assert!(
+                err <= tol,
+                "{name} discrete {what}: relative error {err:.2e}"
+            );
         }
         // The sampled run exists and is close to what the continuous design does.
         let run = s["runs"]
@@ -400,7 +455,10 @@ fn fields_consistent_fragility_recomputed_and_discrete_files_exact() {
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("## Buildable controllers"));
     if rate < 0.99 {
-        assert!(report.contains(&format!("`{name}` is fragile")), "fragility sentence");
+        assert!(
+            report.contains(&format!("`{name}` is fragile")),
+            "fragility sentence"
+        );
     }
     let _ = std::fs::remove_dir_all(&out);
 }
@@ -442,17 +500,38 @@ fn refused(tag: &str, controllers: &str, needles: &[&str]) {
 
 #[test]
 fn bad_order_and_sample_time_are_refused_by_name() {
-    let hinf = |extra: &str| format!("[[controllers]]\nname = \"hinf\"\nkind = \"hinf\"\n{extra}\n");
-    refused("order-full", &hinf("order = 10"), &["`hinf`", "controllers[0].order", "10 states"]);
+    let hinf =
+        |extra: &str| format!("[[controllers]]\nname = \"hinf\"\nkind = \"hinf\"\n{extra}\n");
+    refused(
+        "order-full",
+        &hinf("order = 10"),
+        &["`hinf`", "controllers[0].order", "10 states"],
+    );
     refused("order-zero", &hinf("order = 0"), &["controllers[0].order"]);
-    refused("sample-zero", &hinf("sample_time_s = 0.0"), &["controllers[0].sample_time_s"]);
-    refused("sample-neg", &hinf("sample_time_s = -0.01"), &["controllers[0].sample_time_s"]);
+    refused(
+        "sample-zero",
+        &hinf("sample_time_s = 0.0"),
+        &["controllers[0].sample_time_s"],
+    );
+    refused(
+        "sample-neg",
+        &hinf("sample_time_s = -0.01"),
+        &["controllers[0].sample_time_s"],
+    );
     refused(
         "sample-grid",
         &hinf("sample_time_s = 0.003"),
-        &["`hinf`", "controllers[0].sample_time_s", "integer multiples"],
+        &[
+            "`hinf`",
+            "controllers[0].sample_time_s",
+            "integer multiples",
+        ],
     );
-    refused("delay-alone", &hinf("delay_samples = 2"), &["controllers[0].delay_samples"]);
+    refused(
+        "delay-alone",
+        &hinf("delay_samples = 2"),
+        &["controllers[0].delay_samples"],
+    );
     refused(
         "order-lqr",
         "[[controllers]]\nname = \"lqr\"\nkind = \"lqr\"\norder = 2\n",

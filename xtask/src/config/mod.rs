@@ -10,9 +10,9 @@ mod validate;
 
 pub use error::{ConfigError, ConfigErrorKind, Locator, Origin, Warning};
 pub use experiment::{
-    Controller, ControllerFragility, Design, Device, Digital, Excitation, Experiment, Figure, FigureKind, Filter, Fragility, Ida,
-    IntensityMeasure, MonteCarlo, Motion, Reduction, Regulated, RunKey, Structure, Suite, Tradeoff,
-    Unmodelled,
+    Controller, ControllerFragility, Design, Device, Digital, Excitation, Experiment, Figure,
+    FigureKind, Filter, Fragility, Ida, IntensityMeasure, MonteCarlo, Motion, Reduction, Regulated,
+    RunKey, Structure, Suite, Tradeoff, Unmodelled,
 };
 pub use raw::{Distribution, EnvelopeKind, Quantity, RawConfig};
 pub use suggest::{edit_distance, nearest};

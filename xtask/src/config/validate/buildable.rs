@@ -35,7 +35,11 @@ pub(super) fn conditioning(
             "has no effect with a fixed `gamma` (its controller is built at that level)"
         };
         cx.not_here(&c.level_cap, &f("level_cap"), why)?;
-        cx.not_here(&c.max_controller_pole_rad_s, &f("max_controller_pole_rad_s"), why)?;
+        cx.not_here(
+            &c.max_controller_pole_rad_s,
+            &f("max_controller_pole_rad_s"),
+            why,
+        )?;
         cx.not_here(&c.output_margin, &f("output_margin"), why)?;
         cx.not_here(&c.stable_controller, &f("stable_controller"), why)?;
         cx.not_here(&c.remove_fast_modes, &f("remove_fast_modes"), why)?;
@@ -80,7 +84,11 @@ pub(super) fn not_hinf(cx: &Ctx, c: &RawController, f: &dyn Fn(&str) -> String) 
     let why = "applies to kind `hinf` only";
     cx.not_here(&c.conditioning, &f("conditioning"), why)?;
     cx.not_here(&c.level_cap, &f("level_cap"), why)?;
-    cx.not_here(&c.max_controller_pole_rad_s, &f("max_controller_pole_rad_s"), why)?;
+    cx.not_here(
+        &c.max_controller_pole_rad_s,
+        &f("max_controller_pole_rad_s"),
+        why,
+    )?;
     cx.not_here(&c.output_margin, &f("output_margin"), why)?;
     cx.not_here(&c.stable_controller, &f("stable_controller"), why)?;
     cx.not_here(&c.remove_fast_modes, &f("remove_fast_modes"), why)
@@ -101,7 +109,11 @@ pub(super) fn reduction(
         return Ok(None);
     }
     let Some(order) = &c.order else {
-        cx.not_here(&c.reduction, &f("reduction"), "has no effect without `order`")?;
+        cx.not_here(
+            &c.reduction,
+            &f("reduction"),
+            "has no effect without `order`",
+        )?;
         return Ok(None);
     };
     if *order.get_ref() == 0 {

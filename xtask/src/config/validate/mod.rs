@@ -341,11 +341,8 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
         (None, Some(_)) => return Err(ida::needs_ida(&cx)),
         (None, None) => None,
     };
-    let controller_fragility = buildable::controller_fragility(
-        &cx,
-        raw.controller_fragility.as_ref(),
-        &excitation_names,
-    )?;
+    let controller_fragility =
+        buildable::controller_fragility(&cx, raw.controller_fragility.as_ref(), &excitation_names)?;
     let figures = figures::figures(
         &cx,
         &raw.figures,

@@ -48,18 +48,35 @@
 //! Bruinsma-Steinbuch 1990) at the level `gamma (1 + norm_slack)`: for a stable closed loop
 //! it holds iff `sigma_max(D) < gamma (1 + norm_slack)` and that Hamiltonian has no
 //! imaginary-axis eigenvalue, with every near-axis candidate checked by a direct
-//! `sigma_max(G(jw))` evaluation. The full norm (plumb-lti `hinf_norm`) is computed once, for
-//! the controller that is returned (`achieved_norm`, `peak_frequency`); should it exceed
-//! `gamma (1 + norm_slack)`, that level is recorded as infeasible and the search continues
-//! upward with fully verified levels. A fixed `gamma` and the back-off level are always
-//! fully verified.
+//! `sigma_max(G(jw))` evaluation. The full norm (plumb-lti `hinf_norm`) is computed for the
+//! controller that is returned (`achieved_norm`, `peak_frequency`) and for every level that
+//! meets the Riccati conditions but fails the single-level test. A fixed `gamma` and the
+//! back-off level are always fully verified.
+//!
+//! # What a level tells the iteration
+//! By Thm 17.1 (DGKF 1989) the Riccati conditions alone decide whether a controller with
+//! `||Fl(P, K)||_inf < gamma` exists: a level failing them is below the optimum, a level
+//! meeting them above it. The closed-loop verification checks the computed controller, and
+//! near the optimum (where `I - gamma^-2 Y X` is nearly singular and the central closed loop
+//! nearly flat at gamma) its norm can exceed gamma by more than `norm_slack` at some levels
+//! and not at others (relative 1e-6 to 3e-5 on the robust seed designs): verified
+//! feasibility is not monotone in gamma there. So the iteration brackets the theorem's
+//! optimum (lower end failing the conditions, upper end meeting them) and keeps apart the
+//! certified level: a controller with verified norm N certifies the level
+//! `max(gamma, N / (1 + norm_slack))` (one rule, `norm <= level (1 + norm_slack)`), and
+//! gamma_opt is the lowest certified level. It is never below the optimum by more than
+//! `norm_slack` (no stabilising controller has a norm below the optimum) and within
+//! `rel_tol` above the bracket's lower end. Should the full norm of the final controller
+//! move its certified level out of the bracket, the search is repeated from
+//! `(lo, certified level)` with fully verified levels.
 //!
 //! # Gamma iteration
-//! A bracket `lo < gamma_opt <= hi` of a tested infeasible lower level (or the D11 bound) and
-//! a tested, verified feasible upper level is found first: upward by factors of 10 from
-//! `gamma_start` (or of 2 from the upper end of `bracket_hint`), downward likewise when the
-//! first level is feasible. The bracket is then narrowed in `t = ln gamma` until
-//! `hi / lo <= 1 + rel_tol`; gamma_opt is the feasible end. Each step is a safeguarded
+//! A bracket `lo < hi` of a tested lower level failing the Riccati conditions (or the D11
+//! bound) and a tested upper level meeting them, and a certified level, are found first:
+//! upward by factors of 10 from `gamma_start` (or of 2 from the upper end of
+//! `bracket_hint`), downward likewise when no level has failed yet. The bracket is then
+//! narrowed in `t = ln gamma` until the certified level is within `1 + rel_tol` of lo
+//! (`diagnostics.bracket` is `(lo, gamma_opt)`). Each step is a safeguarded
 //! secant step (Brent 1973, *Algorithms for Minimization without Derivatives*, ch. 4, in the
 //! spirit of his zero finder) on the level margin `m = gamma^2 / rho(XY) - 1`, which
 //! every level whose X and Y are positive semidefinite provides, feasible or not, and which
@@ -68,11 +85,14 @@
 //! inverse quadratic interpolation through the three levels nearest the bracket, or by the
 //! secant through two; `r` itself is tested while the estimates still move, then the level
 //! `r +- ln(1 + rel_tol) / 2.2` on the side not yet closed, so that a good estimate closes
-//! the bracket in two levels. Bisection is used instead when no estimate lies inside the bracket (a
-//! Riccati equation fails: no margin) or when the bracket did not halve over two steps, so
-//! the search stays a bracketing one even where feasibility is not monotone in gamma (the
-//! robust synchronised seed plant near its optimum). Infeasible levels whose Hamiltonian has
-//! imaginary-axis eigenvalues are recognised by plumb-riccati after a few sign steps.
+//! the bracket in two levels. Bisection is used instead when no estimate lies inside the
+//! bracket (a Riccati equation fails: no margin) or when the bracket did not halve over two
+//! steps. Once the bracket is within `rel_tol` but its upper end's controller failed the
+//! verification, certification steps alternate between the level halfway from hi to
+//! `lo (1 + rel_tol)` and a bisection of the bracket, at most 8 (a `rel_tol` below the
+//! verification's accuracy then leaves a wider `diagnostics.bracket`). Infeasible levels
+//! whose Hamiltonian has imaginary-axis eigenvalues are recognised by plumb-riccati after a
+//! few sign steps.
 //!
 //! # The returned controller
 //! By default the controller is built at the smallest level from `backoff * gamma_opt` up to
@@ -103,8 +123,8 @@ use crate::SynthesisError;
 pub struct HinfOptions {
     /// Synthesis at this fixed level instead of the gamma iteration.
     pub gamma: Option<f64>,
-    /// Relative tolerance of the gamma iteration: stop when `hi / lo <= 1 + rel_tol`
-    /// (default 1e-4).
+    /// Relative tolerance of the gamma iteration: stop when gamma_opt (a certified level) is
+    /// within `1 + rel_tol` of a level failing the Riccati conditions (default 1e-4).
     pub rel_tol: f64,
     /// A bracket `(lo, hi)` expected to hold gamma_opt, e.g. the final bracket of a similar
     /// plant in a sweep (default none): hi is tried first, then lo, and the search widens by
@@ -128,7 +148,8 @@ pub struct HinfOptions {
     pub max_iter: usize,
     /// Relative tolerance of the positive semidefiniteness test of X and Y (default 1e-8).
     pub psd_tol: f64,
-    /// Accepted relative excess of the verified closed-loop norm over gamma (default 1e-6).
+    /// Accepted relative excess of the verified closed-loop norm over gamma (default 1e-6):
+    /// a controller with verified norm N certifies the level `N / (1 + norm_slack)`.
     pub norm_slack: f64,
     /// Balance the plant's states before solving (default true).
     pub balance: bool,
@@ -321,7 +342,8 @@ pub struct HinfDiagnostics {
     pub iterations: usize,
     /// The D11 lower bound (0 when D11 = 0).
     pub d11_bound: f64,
-    /// Final bracket (infeasible lo, feasible hi) of the iteration.
+    /// Final bracket of the iteration: (highest level failing the Riccati conditions below
+    /// gamma_opt, gamma_opt).
     pub bracket: (f64, f64),
     /// Every level tried, in order, with its verdict.
     pub history: Vec<(f64, bool)>,
@@ -337,7 +359,8 @@ pub struct HinfSolution {
     /// The level the controller was built for (chosen by the conditioning step, or
     /// `backoff * gamma_opt`, or the fixed gamma); `achieved_norm <= gamma (1 + norm_slack)`.
     pub gamma: f64,
-    /// The smallest feasible level found (the fixed gamma when one was given).
+    /// The smallest certified level found: a controller with verified closed-loop norm at
+    /// most `gamma_opt (1 + norm_slack)` exists (the fixed gamma when one was given).
     pub gamma_opt: f64,
     /// The controller, u = K y (positive feedback), in the plant's units.
     pub controller: StateSpace,
@@ -590,7 +613,10 @@ pub(crate) fn full_norm(cl: &StateSpace) -> Result<(f64, f64), String> {
 /// With `full`, the closed-loop norm is computed (`hinf_norm`) and compared with
 /// `gamma (1 + norm_slack)`; without, the single-level Hamiltonian test of
 /// [`crate::levelset`] decides `||Fl(P, K)||_inf < gamma (1 + norm_slack)` and the returned
-/// `achieved_norm` / `peak_frequency` are NaN until [`finish_level`] fills them in.
+/// `achieved_norm` / `peak_frequency` are NaN until [`iterate_verified`] fills them in.
+/// A level that meets the Riccati conditions and gives a stable closed loop whose norm
+/// exceeds `gamma (1 + norm_slack)` is rejected (its failure is set) but still returns its
+/// controller with the full norm, which certifies the level `norm / (1 + norm_slack)`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn try_level(
     p: &StateSpace,
@@ -645,16 +671,10 @@ pub(crate) fn try_level(
         return (d, None);
     }
     let level = gamma * (1.0 + opts.norm_slack);
+    // the controller certifies its own verified norm even when that exceeds the level
     let (norm, peak) = if full {
         match full_norm(&cl) {
-            Ok((norm, peak)) => {
-                d.achieved_norm = Some(norm);
-                if !(norm <= level) {
-                    d.failure = Some(LevelFailure::NormAboveGamma { achieved: norm });
-                    return (d, None);
-                }
-                (norm, peak)
-            }
+            Ok(v) => v,
             Err(e) => {
                 d.failure = Some(LevelFailure::Verification(e));
                 return (d, None);
@@ -663,16 +683,25 @@ pub(crate) fn try_level(
     } else {
         match below_level(&cl, level, n.par) {
             Ok(LevelTest::Below) => (f64::NAN, f64::NAN),
-            Ok(LevelTest::Above { sigma }) => {
-                d.failure = Some(LevelFailure::NormAboveGamma { achieved: sigma });
-                return (d, None);
-            }
+            Ok(LevelTest::Above { sigma }) => match full_norm(&cl) {
+                Ok((norm, peak)) => (norm.max(sigma), peak),
+                Err(e) => {
+                    d.failure = Some(LevelFailure::Verification(e));
+                    return (d, None);
+                }
+            },
             Err(e) => {
                 d.failure = Some(LevelFailure::Verification(e));
                 return (d, None);
             }
         }
     };
+    if norm.is_finite() {
+        d.achieved_norm = Some(norm);
+        if !(norm <= level) {
+            d.failure = Some(LevelFailure::NormAboveGamma { achieved: norm });
+        }
+    }
     let s = &n.state_scale;
     let unscale =
         |m: &Mat<f64>| Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] / (s[i] * s[j]));
@@ -690,24 +719,35 @@ pub(crate) fn try_level(
     (d, Some(acc))
 }
 
-/// The full verification of a level accepted by the single-level test: computes the
-/// closed-loop norm and checks `norm <= gamma (1 + norm_slack)`. On failure returns the
-/// level's failure.
-fn finish_level(acc: &mut Accepted, gamma: f64, opts: &HinfOptions) -> Result<(), LevelFailure> {
-    let (norm, peak) = full_norm(&acc.closed_loop).map_err(LevelFailure::Verification)?;
-    if !(norm <= gamma * (1.0 + opts.norm_slack)) {
-        return Err(LevelFailure::NormAboveGamma { achieved: norm });
+/// The level a verified closed-loop norm certifies: the smallest `c` with
+/// `norm <= c (1 + norm_slack)`.
+fn certified_level(norm: f64, norm_slack: f64) -> f64 {
+    let c = norm / (1.0 + norm_slack);
+    if c * (1.0 + norm_slack) < norm {
+        c * (1.0 + 2.0 * f64::EPSILON)
+    } else {
+        c
     }
-    acc.achieved_norm = norm;
-    acc.peak_frequency = peak;
-    Ok(())
+}
+
+/// The full verification of the iteration's controller: computes its closed-loop norm where
+/// the single-level test left it out and returns the level the controller certifies,
+/// `max(gamma, certified_level(norm))`.
+fn finish_level(acc: &mut Accepted, gamma: f64, opts: &HinfOptions) -> Result<f64, LevelFailure> {
+    if !acc.achieved_norm.is_finite() {
+        let (norm, peak) = full_norm(&acc.closed_loop).map_err(LevelFailure::Verification)?;
+        acc.achieved_norm = norm;
+        acc.peak_frequency = peak;
+    }
+    Ok(gamma.max(certified_level(acc.achieved_norm, opts.norm_slack)))
 }
 
 /// Gamma iteration with the single-level test, then the full norm of the final controller
-/// only. When that final check fails, the level is recorded as infeasible and the search
-/// continues upward from it with fully verified levels (search by growing factors, then
-/// log bisection to `rel_tol`), so no controller whose verified norm exceeds its gamma is
-/// returned.
+/// only. gamma_opt becomes the level that norm certifies; should that leave the bracket
+/// (the full norm disagrees with the single-level test by more than `rel_tol`), the level
+/// is recorded as infeasible and the search continues upward from it with fully verified
+/// levels (search by growing factors, then log bisection to `rel_tol`), so no controller
+/// whose verified norm exceeds `gamma_opt (1 + norm_slack)` is returned.
 fn iterate_verified(
     bound: f64,
     opts: &HinfOptions,
@@ -734,74 +774,47 @@ fn iterate_verified(
         it.diagnostics.history.push((g, false));
         it.diagnostics.last_infeasible = Some(d);
     };
-    match finish_level(&mut it.best, it.gamma_opt, opts) {
-        Ok(()) => {
+    let lo = it.diagnostics.bracket.0;
+    // the level to restart from: the certified one, or a step above a failed verification
+    let restart = match finish_level(&mut it.best, it.gamma_opt, opts) {
+        Ok(c) if c == it.gamma_opt || c <= lo * (1.0 + opts.rel_tol) => {
             if let Some(d) = it.diagnostics.last_feasible.as_mut() {
                 if d.gamma == it.gamma_opt {
                     d.achieved_norm = Some(it.best.achieved_norm);
                 }
             }
+            it.gamma_opt = c;
+            it.diagnostics.bracket.1 = c;
             return Ok(it);
+        }
+        Ok(c) => {
+            let (g, achieved) = (it.gamma_opt, it.best.achieved_norm);
+            fail_at(&mut it, g, LevelFailure::NormAboveGamma { achieved });
+            c
         }
         Err(f) => {
             let g = it.gamma_opt;
             fail_at(&mut it, g, f);
+            g * (1.0 + 2.0 * opts.rel_tol)
         }
-    }
-    // Continue upward with fully verified levels.
-    let mut lo = it.gamma_opt;
-    let mut factor = 1.0 + 2.0 * opts.rel_tol;
-    let mut hi;
-    loop {
-        let g = (lo * factor).min(gamma_max);
-        if !(g > lo) || it.diagnostics.iterations >= opts.max_iter {
-            return Err(SynthesisError::NoFeasibleLevel {
-                gamma_max,
-                diagnostics: Box::new(it.diagnostics.last_infeasible.clone().unwrap_or_default()),
-            });
-        }
-        let (d, acc) = level(g, true);
-        let feasible = d.feasible();
-        it.diagnostics.iterations += 1;
-        it.diagnostics.history.push((g, feasible));
-        match acc {
-            Some(acc) if feasible => {
-                it.diagnostics.last_feasible = Some(d);
-                it.best = acc;
-                hi = g;
-                break;
-            }
-            _ => {
-                it.diagnostics.last_infeasible = Some(d);
-                lo = g;
-                factor *= factor;
-            }
-        }
-    }
-    while hi / lo > 1.0 + opts.rel_tol && it.diagnostics.iterations < opts.max_iter {
-        let mid = (lo * hi).sqrt();
-        if !(mid > lo && mid < hi) {
-            break;
-        }
-        let (d, acc) = level(mid, true);
-        let feasible = d.feasible();
-        it.diagnostics.iterations += 1;
-        it.diagnostics.history.push((mid, feasible));
-        match acc {
-            Some(acc) if feasible => {
-                it.diagnostics.last_feasible = Some(d);
-                it.best = acc;
-                hi = mid;
-            }
-            _ => {
-                it.diagnostics.last_infeasible = Some(d);
-                lo = mid;
-            }
-        }
-    }
-    it.gamma_opt = hi;
-    it.diagnostics.bracket = (lo, hi);
-    Ok(it)
+    };
+    // the same search from the bracket (lo, restart) with fully verified levels
+    let full = HinfOptions {
+        bracket_hint: Some((lo, restart.min(gamma_max).max(lo * (1.0 + opts.rel_tol)))),
+        max_iter: opts
+            .max_iter
+            .saturating_sub(it.diagnostics.iterations)
+            .max(1),
+        ..opts.clone()
+    };
+    let mut again = iterate(bound, &full, |g| level(g, true))?;
+    let first = it.diagnostics;
+    let d = &mut again.diagnostics;
+    d.iterations += first.iterations;
+    d.history.splice(0..0, first.history);
+    d.last_feasible = d.last_feasible.take().or(first.last_feasible);
+    d.last_infeasible = d.last_infeasible.take().or(first.last_infeasible);
+    Ok(again)
 }
 
 /// The outcome of a gamma iteration over any level test.
@@ -812,15 +825,15 @@ pub(crate) struct Iteration<T> {
 }
 
 /// The level margin `gamma^2 / rho(XY) - 1` of a level whose X and Y were found positive
-/// semidefinite: positive when the spectral-radius condition holds, negative when it fails.
-/// Near an optimum where X or Y grows without bound at a level just below it (rho(XY) ~
-/// c / (gamma - gamma_x)), the margin is nearly linear in gamma; for large gamma it grows
-/// like gamma^2, a convex shape on which secant steps from above stay above the root. NaN for
-/// a level that failed before rho(XY) was computed, or after it (closed-loop verification).
+/// semidefinite: positive when the spectral-radius condition holds (whatever the closed-loop
+/// verification then says), negative when it fails. Near an optimum where X or Y grows
+/// without bound at a level just below it (rho(XY) ~ c / (gamma - gamma_x)), the margin is
+/// nearly linear in gamma; for large gamma it grows like gamma^2, a convex shape on which
+/// secant steps from above stay above the root. NaN for a level that failed before rho(XY)
+/// was computed.
 fn level_margin(d: &LevelDiagnostics) -> f64 {
-    let comparable = matches!(d.failure, None | Some(LevelFailure::SpectralRadius { .. }));
     match d.rho_xy_over_gamma2 {
-        Some(r) if comparable && r > 0.0 => {
+        Some(r) if r > 0.0 => {
             let m = 1.0 / r - 1.0;
             if m.is_finite() {
                 m
@@ -832,18 +845,31 @@ fn level_margin(d: &LevelDiagnostics) -> f64 {
     }
 }
 
-/// A tested level in log scale: `t = ln gamma`, its margin (NaN when none) and its verdict.
+/// The level meets the conditions of ZDG Thm 17.1 (accepted, or X and Y stabilising and
+/// positive semidefinite with `rho(XY) < gamma^2`): by the theorem it is above gamma_opt,
+/// whatever the closed-loop verification of its computed controller says.
+fn meets_conditions(d: &LevelDiagnostics) -> bool {
+    d.feasible() || matches!(d.rho_xy_over_gamma2, Some(r) if r < 1.0)
+}
+
+/// A tested level in log scale: `t = ln gamma`, its margin (NaN when none) and whether it
+/// meets the conditions of the theorem.
 #[derive(Clone, Copy)]
 struct Point {
     t: f64,
     margin: f64,
-    feasible: bool,
+    meets: bool,
 }
 
+/// Certification steps of [`Search::certify`] before the search stops with the best
+/// certified level.
+const MAX_CERTIFY_STEPS: usize = 8;
+
 /// The bracketing root search of the gamma iteration on `t = ln gamma` (see the module docs):
-/// the bracket `(lo, hi)` always has a tested infeasible (or D11-bound) lower end and a tested
-/// feasible upper end, so whatever the margins do (the feasibility of a level need not be
-/// monotone in gamma near the optimum), every step keeps a verified answer.
+/// the bracket `(lo, hi)` always has a tested lower end that fails the conditions of the
+/// theorem (or the D11 bound) and a tested upper end that meets them, so gamma_opt lies in
+/// it whatever the closed-loop verification of individual levels says; the certified level
+/// (a verified controller) is kept by [`iterate`].
 struct Search {
     /// Half the log width the last two levels are placed apart around an estimated root:
     /// `ln(1 + rel_tol) / 2.2`, so that the two close the bracket to `1 + rel_tol`.
@@ -857,6 +883,10 @@ struct Search {
     widths: Vec<f64>,
     /// The root estimate of the previous step (NaN before the first).
     last_estimate: f64,
+    /// The next certification step tests the level window above hi (else it bisects).
+    window_next: bool,
+    /// Certification steps taken.
+    certify_steps: usize,
 }
 
 impl Search {
@@ -868,6 +898,8 @@ impl Search {
             points,
             widths: Vec::new(),
             last_estimate: f64::NAN,
+            window_next: true,
+            certify_steps: 0,
         }
     }
 
@@ -959,21 +991,45 @@ impl Search {
         t.clamp(a + margin, b - margin)
     }
 
-    /// Records a tested level and moves the bracket end it replaces.
+    /// The next level once the bracket is within `tol` but the certified level `cert` is not
+    /// (the upper end meets the conditions, its controller failed the verification): in
+    /// turn, the level halfway between hi and `lo + tol` (the lowest half of the window that
+    /// closes the search, where a controller is better conditioned than at hi) and a
+    /// bisection of the bracket (which, raising lo or lowering hi, opens a new window). A
+    /// bracket wider than `tol / 2` is bisected first. The search gives up after
+    /// [`MAX_CERTIFY_STEPS`] (a `rel_tol` below the accuracy of the verification near the
+    /// optimum), returning the best certified level with its wider bracket.
+    fn certify(&mut self, cert: f64, tol: f64) -> f64 {
+        self.certify_steps += 1;
+        let (a, b) = (self.lo.t, self.hi.t);
+        let window = self.window_next && b - a <= 0.5 * tol;
+        self.window_next = !window;
+        if window {
+            (0.5 * (b + a + tol)).min(0.5 * (b + cert))
+        } else {
+            0.5 * (a + b)
+        }
+    }
+
+    /// Records a tested level and moves the bracket end it replaces (a level outside the
+    /// bracket moves neither).
     fn record(&mut self, p: Point) {
         self.points.push(p);
-        if p.feasible {
-            if p.t < self.hi.t {
-                self.hi = p;
-            }
-        } else if p.t > self.lo.t {
+        if p.t <= self.lo.t || p.t >= self.hi.t {
+            return;
+        }
+        if p.meets {
+            self.hi = p;
+        } else {
             self.lo = p;
         }
     }
 }
 
-/// Generic gamma iteration (see the module docs); `level(gamma)` returns the diagnostics and,
-/// when feasible, the accepted result.
+/// Generic gamma iteration (see the module docs); `level(gamma)` returns the diagnostics and
+/// the accepted result, when feasible or when rejected only for a verified norm above the
+/// level (`LevelFailure::NormAboveGamma`, the full norm): that result certifies the level
+/// `achieved / (1 + norm_slack)`.
 pub(crate) fn iterate<T>(
     bound: f64,
     opts: &HinfOptions,
@@ -984,14 +1040,22 @@ pub(crate) fn iterate<T>(
         ..Default::default()
     };
     let mut points = Vec::new();
-    // tests one level and records it in the diagnostics; the result only when feasible
+    // tests one level and records it in the diagnostics; the certified level and the result
+    // when there is one
     let mut test = |g: f64, diag: &mut HinfDiagnostics, points: &mut Vec<Point>| {
         let (d, acc) = level(g);
         let feasible = d.feasible() && acc.is_some();
+        let certified = match &d.failure {
+            None => Some(g),
+            Some(LevelFailure::NormAboveGamma { achieved }) => {
+                Some(certified_level(*achieved, opts.norm_slack))
+            }
+            Some(_) => None,
+        };
         let p = Point {
             t: g.ln(),
             margin: level_margin(&d),
-            feasible,
+            meets: meets_conditions(&d),
         };
         points.push(p);
         diag.iterations += 1;
@@ -1001,7 +1065,7 @@ pub(crate) fn iterate<T>(
         } else {
             diag.last_infeasible = Some(d);
         }
-        (p, acc.filter(|_| feasible))
+        (p, certified.zip(acc))
     };
     let floor = bound * (1.0 + 1e-9);
     let hint = opts.bracket_hint.filter(|&(_, h)| h > floor);
@@ -1024,16 +1088,23 @@ pub(crate) fn iterate<T>(
             f64::NEG_INFINITY
         },
         margin: f64::NAN,
-        feasible: false,
+        meets: false,
     };
-    // upward search for a feasible level
+    let mut lo_tested = false;
+    // upward search for a certified level; hi is the lowest level meeting the conditions
     let mut g = start.min(gamma_max);
-    let (mut hi, mut best) = loop {
+    let mut lowest_meeting: Option<Point> = None;
+    let (mut hi, mut cert, mut best) = loop {
         let (p, acc) = test(g, &mut diag, &mut points);
-        if let Some(acc) = acc {
-            break (p, acc);
+        if p.meets {
+            lowest_meeting.get_or_insert(p);
+        } else {
+            lo = p;
+            lo_tested = true;
         }
-        lo = p;
+        if let Some((c, acc)) = acc {
+            break (lowest_meeting.unwrap_or(p), c, acc);
+        }
         if g >= gamma_max || diag.iterations >= opts.max_iter {
             let last = diag.last_infeasible.clone().unwrap_or_default();
             return Err(SynthesisError::NoFeasibleLevel {
@@ -1043,9 +1114,9 @@ pub(crate) fn iterate<T>(
         }
         g = (g * factor).min(gamma_max);
     };
-    // downward search for an infeasible level when the first level was feasible: the
-    // hint's lower end first, then by factors; without a D11 bound it ends 1e-12 below
-    if diag.iterations == 1 {
+    // downward search for a level failing the conditions when none has yet: the hint's
+    // lower end first, then by factors; without a D11 bound it ends 1e-12 below
+    if !lo_tested {
         let stop = (hi.t.exp() * 1e-12).max(floor);
         let mut g = match hint {
             Some((l, _)) => l.min(hi.t.exp() * (1.0 - 4.0 * f64::EPSILON)),
@@ -1059,41 +1130,46 @@ pub(crate) fn iterate<T>(
                 break;
             }
             let (p, acc) = test(g, &mut diag, &mut points);
-            match acc {
-                Some(acc) => {
-                    hi = p;
-                    best = acc;
-                    g /= factor;
-                }
-                None => {
-                    lo = p;
-                    break;
-                }
+            if !p.meets {
+                lo = p;
+                break;
             }
+            hi = p;
+            if let Some((c, acc)) = acc.filter(|&(c, _)| c < cert) {
+                cert = c;
+                best = acc;
+            }
+            g /= factor;
         }
         if !lo.t.is_finite() {
             lo.t = g.ln();
         }
     }
-    // root search on the margin, bisection as the safeguard
+    // root search on the margin, bisection as the safeguard, until a certified level is
+    // within the tolerance of lo
     let tol = (1.0 + opts.rel_tol).ln();
     let mut search = Search::new(opts.rel_tol, lo, hi, points);
-    while search.hi.t - search.lo.t > tol && diag.iterations < opts.max_iter {
-        let t = search.next();
-        let g = t.exp();
-        if !(g > search.lo.t.exp() && g < search.hi.t.exp()) {
+    while cert.ln() - search.lo.t > tol && diag.iterations < opts.max_iter {
+        let t = if search.hi.t - search.lo.t > tol {
+            search.next()
+        } else if search.certify_steps < MAX_CERTIFY_STEPS {
+            search.certify(cert.ln(), tol)
+        } else {
+            break;
+        };
+        if !(t > search.lo.t && t < cert.ln()) || t == search.hi.t {
             break;
         }
-        let (p, acc) = test(g, &mut diag, &mut Vec::new());
+        let (p, acc) = test(t.exp(), &mut diag, &mut Vec::new());
         search.record(p);
-        if let Some(acc) = acc {
+        if let Some((c, acc)) = acc.filter(|&(c, _)| c < cert) {
+            cert = c;
             best = acc;
         }
     }
-    let (lo, hi) = (search.lo.t.exp(), search.hi.t.exp());
-    diag.bracket = (lo, hi);
+    diag.bracket = (search.lo.t.exp(), cert);
     Ok(Iteration {
-        gamma_opt: hi,
+        gamma_opt: cert,
         best,
         diagnostics: diag,
     })

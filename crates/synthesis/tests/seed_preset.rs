@@ -2,11 +2,12 @@
 
 mod common;
 
+use common::paper::{design_plant, DESIGNS};
 use common::seed::{drift_operator, seed_plant};
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_synthesis::{
-    add_unmodelled_input, h2syn, hinfsyn, HinfOptions, HinfSolution, SynthesisError,
+    add_unmodelled_input, h2syn, hinfsyn, Conditioning, HinfOptions, HinfSolution, SynthesisError,
 };
 
 const NMEAS: usize = 3;
@@ -73,48 +74,126 @@ fn design(name: &str, p: &StateSpace) -> HinfSolution {
     sol
 }
 
-/// The margin-driven gamma search finds the optimum of a plain bisection over fixed,
-/// fully verified levels (to 1e-7) within its tolerance, on the four designs of the seed
-/// study. The robust designs are allowed three tolerances: near their optimum the verified
-/// feasibility is not monotone in gamma (a level can fail the closed-loop norm check, by
-/// about 1e-6 relative, while a level below it passes), so each search may stop at a
-/// different crossing.
+/// gamma_opt of configs/paper.toml's four designs by fine log bisection (to 1e-7) over fixed,
+/// fully verified levels, computed once, independently of the search.
+const PAPER_OPTIMA: [f64; 4] = [1.62194469, 1.64088038, 13.4985960, 15.2094047];
+
+/// The optimum of Zhou-Doyle-Glover Thm 17.1 (DGKF 1989): the lowest level whose Riccati
+/// conditions hold (X, Y stabilising, positive semidefinite, rho(XY) < gamma^2), by log
+/// bisection over fixed levels between `lo` (failing them) and `hi` (meeting them) to
+/// `rel_tol`. A fixed level meets them when hinfsyn accepts it or rejects it only after
+/// rho(XY) < gamma^2, in the verification of its controller.
+fn theorem_gamma_opt(p: &StateSpace, mut lo: f64, mut hi: f64, rel_tol: f64) -> f64 {
+    let meets = |g: f64| match hinfsyn(p, NMEAS, NCON, &HinfOptions::fixed(g)) {
+        Ok(_) => true,
+        Err(SynthesisError::Infeasible { diagnostics, .. }) => {
+            diagnostics.rho_xy_over_gamma2.is_some_and(|r| r < 1.0)
+        }
+        Err(e) => panic!("level {g}: {e}"),
+    };
+    assert!(
+        !meets(lo) && meets(hi),
+        "theorem bisection: bad bracket ({lo}, {hi})"
+    );
+    while hi / lo > 1.0 + rel_tol {
+        let mid = (lo * hi).sqrt();
+        if meets(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    hi
+}
+
+/// The gamma search returns gamma_opt within its tolerance (1e-4) of the optimum, and not
+/// below it by more than the verification slack (1e-6), on the four designs of
+/// configs/paper.toml, against two independent references: the fine verified bisection
+/// (PAPER_OPTIMA) and the optimum of the theorem's conditions; and on the hand-built seed
+/// plants against the latter. Near the robust designs' optimum the verified feasibility of
+/// single levels is not monotone in gamma (levels meeting the conditions whose controller's
+/// norm exceeds gamma by more than 1e-6), so the returned level is also checked: its
+/// controller is stable with a closed-loop norm at most gamma_opt (1 + 1e-6).
 #[test]
-fn gamma_search_matches_bisection() {
+fn gamma_opt_within_tolerance_of_the_optimum() {
     let robust =
         |alpha| add_unmodelled_input(&seed_plant(alpha, false), NMEAS, NCON, &bf(), None, None);
-    let designs = [
-        ("hinf", seed_plant(0.0, false), 1.0),
-        ("hinf-sync", seed_plant(1.0, false), 1.0),
-        ("robust-hinf", robust(0.0).unwrap(), 3.0),
-        ("robust-hinf-sync", robust(1.0).unwrap(), 3.0),
-    ];
-    for (name, p, allowance) in designs {
-        let opts = HinfOptions::default();
+    let mut designs: Vec<(String, StateSpace, Option<f64>)> = DESIGNS
+        .iter()
+        .zip(PAPER_OPTIMA)
+        .map(|(&(name, sync, rob), opt)| {
+            (format!("paper {name}"), design_plant(sync, rob), Some(opt))
+        })
+        .collect();
+    designs.push(("seed hinf".into(), seed_plant(0.0, false), None));
+    designs.push(("seed hinf-sync".into(), seed_plant(1.0, false), None));
+    designs.push(("seed robust-hinf".into(), robust(0.0).unwrap(), None));
+    designs.push(("seed robust-hinf-sync".into(), robust(1.0).unwrap(), None));
+    let opts = HinfOptions {
+        conditioning: Conditioning::Off,
+        ..HinfOptions::default()
+    };
+    let tol = opts.rel_tol;
+    assert_eq!(tol, 1e-4);
+    for (name, p, bisected) in designs {
         let sol = hinfsyn(&p, NMEAS, NCON, &opts).unwrap();
+        let g = sol.gamma_opt;
         let (lo, hi) = sol.diagnostics.bracket;
+        assert!(hi / lo <= 1.0 + tol && hi == g && sol.gamma == g, "{name}");
+        let (stable, norm) = common::closed_loop_norm(&p, &sol.controller, NMEAS, NCON);
         assert!(
-            hi / lo <= 1.0 + opts.rel_tol && hi == sol.gamma_opt,
-            "{name}"
+            stable && norm <= g * (1.0 + 1e-6),
+            "{name}: norm {norm} at gamma_opt {g}"
         );
-        let reference = common::bisection_gamma_opt(
-            &p,
-            NMEAS,
-            NCON,
-            sol.gamma_opt / 2.0,
-            2.0 * sol.gamma_opt,
-            1e-7,
-        );
-        let rel = (sol.gamma_opt / reference - 1.0).abs();
+        let theorem = theorem_gamma_opt(&p, g / 2.0, 2.0 * g, 1e-9);
         println!(
-            "{name}: gamma_opt {:.7} in {} levels, bisection {reference:.7}, relative {rel:.1e}",
-            sol.gamma_opt, sol.diagnostics.iterations
+            "{name}: gamma_opt {g:.9} in {} levels (norm {norm:.9}), theorem {theorem:.9} ({:+.1e}), bisection {bisected:?}",
+            sol.diagnostics.iterations,
+            g / theorem - 1.0
         );
         assert!(
-            rel <= allowance * opts.rel_tol,
-            "{name}: {} against {reference}",
-            sol.gamma_opt
+            g / theorem - 1.0 <= tol && g >= theorem * (1.0 - 1e-6),
+            "{name}: {g} against the theorem's {theorem}"
         );
+        if let Some(opt) = bisected {
+            assert!(
+                (g / opt - 1.0).abs() <= tol && g >= opt * (1.0 - 1e-6),
+                "{name}: {g} against {opt}"
+            );
+        }
+    }
+}
+
+/// Below the accuracy of the closed-loop verification near the optimum (relative 1e-5 on
+/// the robust designs) the search still brackets the theorem's optimum between a level
+/// failing the conditions and a certified level: to rel_tol 1e-6 where certified levels
+/// that close are found, and with a wider bracket where none is (rel_tol 1e-8).
+#[test]
+fn tight_tolerances_bracket_the_optimum() {
+    for rob in [false, true] {
+        let p = design_plant(true, rob);
+        for rel_tol in [1e-6, 1e-8] {
+            let opts = HinfOptions {
+                rel_tol,
+                conditioning: Conditioning::Off,
+                ..HinfOptions::default()
+            };
+            let sol = hinfsyn(&p, NMEAS, NCON, &opts).unwrap();
+            let g = sol.gamma_opt;
+            let (lo, hi) = sol.diagnostics.bracket;
+            let theorem = theorem_gamma_opt(&p, g / 2.0, 2.0 * g, 1e-10);
+            let (stable, norm) = common::closed_loop_norm(&p, &sol.controller, NMEAS, NCON);
+            println!(
+                "robust {rob}, rel_tol {rel_tol:e}: gamma_opt {g:.10} in {} levels, bracket width {:.1e}, theorem {theorem:.10}",
+                sol.diagnostics.iterations,
+                hi / lo - 1.0
+            );
+            assert!(stable && norm <= g * (1.0 + 1e-6), "norm {norm} at {g}");
+            assert!(hi == g && lo < theorem && theorem <= g * (1.0 + 1e-6));
+            if rel_tol == 1e-6 {
+                assert!(hi / lo <= 1.0 + rel_tol);
+            }
+        }
     }
 }
 

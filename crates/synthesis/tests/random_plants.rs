@@ -141,10 +141,9 @@ fn random_plants_verified() {
                 sol.gamma_opt
             );
             // the same optimum as a plain bisection over fixed, verified levels, within the
-            // tolerance; half a tolerance more is allowed because the lower end of the final
-            // bracket may be a level that passed the Riccati conditions and failed only the
-            // closed-loop norm check, by about 1e-6 relative, just above the optimum (seen:
-            // 1.03 tolerances on a D22 plant)
+            // tolerance; half a tolerance more is allowed because that bisection may stop at
+            // a level just above the optimum whose controller failed the closed-loop norm
+            // check by about 1e-6 relative (seen: 1.03 tolerances on a D22 plant)
             let reference = common::bisection_gamma_opt(
                 &p,
                 ny,

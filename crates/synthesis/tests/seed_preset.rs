@@ -83,7 +83,7 @@ const PAPER_OPTIMA: [f64; 4] = [1.62194469, 1.64088038, 13.4985960, 15.2094047];
 /// bisection over fixed levels between `lo` (failing them) and `hi` (meeting them) to
 /// `rel_tol`. A fixed level meets them when hinfsyn accepts it or rejects it only after
 /// rho(XY) < gamma^2, in the verification of its controller.
-fn theorem_gamma_opt(p: &StateSpace, mut lo: f64, mut hi: f64, rel_tol: f64) -> f64 {
+fn theorem_gamma_opt(p: &StateSpace, lo: f64, hi: f64, rel_tol: f64) -> f64 {
     let meets = |g: f64| match hinfsyn(p, NMEAS, NCON, &HinfOptions::fixed(g)) {
         Ok(_) => true,
         Err(SynthesisError::Infeasible { diagnostics, .. }) => {
@@ -91,19 +91,7 @@ fn theorem_gamma_opt(p: &StateSpace, mut lo: f64, mut hi: f64, rel_tol: f64) -> 
         }
         Err(e) => panic!("level {g}: {e}"),
     };
-    assert!(
-        !meets(lo) && meets(hi),
-        "theorem bisection: bad bracket ({lo}, {hi})"
-    );
-    while hi / lo > 1.0 + rel_tol {
-        let mid = (lo * hi).sqrt();
-        if meets(mid) {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    hi
+    common::log_bisection(lo, hi, rel_tol, meets)
 }
 
 /// The gamma search returns gamma_opt within its tolerance (1e-4) of the optimum, and not

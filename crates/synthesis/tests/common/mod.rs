@@ -57,17 +57,26 @@ pub fn bisection_gamma_opt(
     p: &StateSpace,
     nmeas: usize,
     ncon: usize,
-    mut lo: f64,
-    mut hi: f64,
+    lo: f64,
+    hi: f64,
     rel_tol: f64,
 ) -> f64 {
     use plumb_synthesis::{hinfsyn, HinfOptions};
     let feasible = |g: f64| hinfsyn(p, nmeas, ncon, &HinfOptions::fixed(g)).is_ok();
-    assert!(!feasible(lo), "bisection: lower end {lo} is feasible");
-    assert!(feasible(hi), "bisection: upper end {hi} is infeasible");
+    log_bisection(lo, hi, rel_tol, feasible)
+}
+
+/// Log bisection of a level test that fails at `lo` and holds at `hi`, to
+/// `hi / lo <= 1 + rel_tol`; returns the end where it holds.
+pub fn log_bisection(mut lo: f64, mut hi: f64, rel_tol: f64, holds: impl Fn(f64) -> bool) -> f64 {
+    assert!(
+        !holds(lo),
+        "bisection: the test holds at the lower end {lo}"
+    );
+    assert!(holds(hi), "bisection: the test fails at the upper end {hi}");
     while hi / lo > 1.0 + rel_tol {
         let mid = (lo * hi).sqrt();
-        if feasible(mid) {
+        if holds(mid) {
             hi = mid;
         } else {
             lo = mid;

@@ -12,6 +12,7 @@ use plumb_sim::{
 use plumb_structure::StructuralModel;
 
 use crate::config::Device;
+use crate::evaluation::{DeviceRun, Evaluation};
 use crate::excite::Signals;
 use crate::plant::{Plant, F_INPUT};
 
@@ -26,6 +27,9 @@ pub struct RunLoop {
     sampled: Option<SampledLoop>,
     /// Names of the plant's noise inputs, one per sensor, in the order of `Signals::noise`.
     noise_names: Vec<String>,
+    /// Real devices and the yielding building (plumb-sim's `EvaluationLoop`), when any run
+    /// of the controller needs them.
+    evaluation: Option<Evaluation>,
 }
 
 impl RunLoop {
@@ -46,7 +50,7 @@ impl RunLoop {
         let linear = ClosedLoop::new(&plant.sys, plant.nmeas, plant.ncon, &physical, controller)?
             .with_control_unit(control_unit);
         let nonlinear = match device {
-            Device::Linear => None,
+            Device::Linear | Device::Evaluation(_) => None,
             Device::Law(law) => Some(
                 NonlinearClosedLoop::new(
                     &plant.sys,
@@ -64,6 +68,7 @@ impl RunLoop {
             nonlinear,
             sampled: None,
             noise_names: model.names.noise.clone(),
+            evaluation: None,
         })
     }
 
@@ -95,6 +100,42 @@ impl RunLoop {
         Ok(self)
     }
 
+    /// With the evaluation loops of the devices and the yielding building.
+    pub fn with_evaluation(mut self, evaluation: Option<Evaluation>) -> Self {
+        self.evaluation = evaluation;
+        self
+    }
+
+    /// The excitation of plumb-sim from the signals: ground, noise per sensor, f.
+    fn excitation(&self, sig: &Signals) -> Excitation {
+        let mut ex = Excitation::ground(sig.dt, sig.ground.clone());
+        if let Some(noise) = &sig.noise {
+            for (name, v) in self.noise_names.iter().zip(noise) {
+                ex = ex.with_channel(Channel::Name(name.clone()), v.clone());
+            }
+        }
+        if let Some(f) = &sig.f {
+            ex = ex.with_channel(Channel::Name(F_INPUT.to_owned()), f.clone());
+        }
+        ex
+    }
+
+    /// Simulates a run under `sig`, on the yielding building when `yielding`: through the
+    /// evaluation loop where one applies (with what it adds), else as [`RunLoop::simulate`].
+    pub fn simulate_run(
+        &self,
+        sig: &Signals,
+        yielding: bool,
+        label: &str,
+    ) -> Result<(Histories, Option<DeviceRun>), SimError> {
+        if let Some(ev) = &self.evaluation {
+            if let Some((h, d)) = ev.simulate(self.excitation(sig), yielding, label)? {
+                return Ok((h, Some(d)));
+            }
+        }
+        Ok((self.simulate(sig)?, None))
+    }
+
     /// Asymptotic stability of the linear loop (plumb-lti's test on its poles).
     pub fn is_stable(&self) -> Result<bool, plumb_lti::LtiError> {
         self.linear.system().is_stable()
@@ -110,14 +151,9 @@ impl RunLoop {
     /// Simulates the loop under `sig`: the physical outputs and the controls, named, with
     /// their units (plumb-sim's `Histories`).
     pub fn simulate(&self, sig: &Signals) -> Result<Histories, SimError> {
-        let mut ex = Excitation::ground(sig.dt, sig.ground.clone());
-        if let Some(noise) = &sig.noise {
-            for (name, v) in self.noise_names.iter().zip(noise) {
-                ex = ex.with_channel(Channel::Name(name.clone()), v.clone());
-            }
-        }
-        if let Some(f) = &sig.f {
-            ex = ex.with_channel(Channel::Name(F_INPUT.to_owned()), f.clone());
+        let ex = self.excitation(sig);
+        if let Some(h) = self.device_run(ex.clone())? {
+            return Ok(h);
         }
         if let Some(s) = &self.sampled {
             return s.simulate(&ex, &SampledOptions::default());
@@ -132,6 +168,18 @@ impl RunLoop {
     /// the excitation).
     pub fn is_nonlinear(&self) -> bool {
         self.nonlinear.is_some()
+            || self
+                .evaluation
+                .as_ref()
+                .is_some_and(Evaluation::has_devices)
+    }
+
+    /// The run through the devices on the linear building, if the loop has devices.
+    fn device_run(&self, ex: Excitation) -> Result<Option<Histories>, SimError> {
+        match &self.evaluation {
+            Some(ev) if ev.has_devices() => Ok(ev.simulate(ex, false, "run")?.map(|(h, _)| h)),
+            _ => Ok(None),
+        }
     }
 
     /// The peak story drifts (m, story 1 first) under the ground acceleration `ground` alone
@@ -151,7 +199,8 @@ impl RunLoop {
             )
         };
         let ex = Excitation::ground(dt, ground.to_vec());
-        let h = match stepped(&ex) {
+        let device = self.device_run(ex.clone())?.map(Ok);
+        let h = match device.or_else(|| stepped(&ex)) {
             Some(h) => {
                 let mut h = h?;
                 let keep: Vec<usize> = (0..h.names.len()).filter(|&i| drift(&h.names[i])).collect();

@@ -97,18 +97,56 @@ impl Designed {
         model: &StructuralModel,
         device: &Device,
     ) -> Result<RunLoop, Error> {
+        self.loop_on(exp, model, device, None)
+    }
+
+    /// The closed loop on the nominal `model`, with the `[yielding]` building when the
+    /// experiment has one.
+    pub fn nominal_loop(
+        &self,
+        exp: &Experiment,
+        model: &StructuralModel,
+        device: &Device,
+    ) -> Result<RunLoop, Error> {
+        self.loop_on(exp, model, device, Some(&exp.structure.building))
+    }
+
+    fn loop_on(
+        &self,
+        exp: &Experiment,
+        model: &StructuralModel,
+        device: &Device,
+        yielding: Option<&plumb_structure::ShearBuilding>,
+    ) -> Result<RunLoop, Error> {
         let p = self.run_plant(exp, model)?;
+        let k = self.controller.as_ref();
         let unit = control_unit(exp);
-        RunLoop::new(model, &p, self.controller.as_ref(), device, &unit)
+        let c = &exp.controllers[self.index];
+        let on_yielding = exp
+            .runs
+            .iter()
+            .any(|r| r.controller == self.index && crate::evaluation::on_yielding(exp, *r));
+        let lp = RunLoop::new(model, &p, k, device, &unit)
             .and_then(|lp| match &self.digital {
                 Some(dc) => lp.with_digital(model, &p, dc, &unit),
                 None => Ok(lp),
             })
-            .map_err(|e| Error::Simulation {
-                origin: Box::new(exp.controllers[self.index].origin.clone()),
-                run: exp.controllers[self.index].name.clone(),
-                detail: format!("closed loop: {e}"),
-            })
+            .and_then(|lp| {
+                let devices = matches!(device, Device::Evaluation(_));
+                if self.digital.is_some() && (devices || (yielding.is_some() && on_yielding)) {
+                    return Err(plumb_sim::SimError::InvalidOption {
+                        what: "sample_time_s",
+                        detail: "a digital controller runs through linear actuators on the linear building only".into(),
+                    });
+                }
+                let ev = crate::evaluation::Evaluation::new(exp, model, &p, k, device, &unit, yielding)?;
+                Ok(lp.with_evaluation(ev))
+            });
+        lp.map_err(|e| Error::Simulation {
+            origin: Box::new(c.origin.clone()),
+            run: c.name.clone(),
+            detail: format!("closed loop: {e}"),
+        })
     }
 }
 
@@ -151,6 +189,14 @@ pub fn design(
     shaping: &Shaping,
 ) -> Result<Designed, Error> {
     let c = &exp.controllers[index];
+    if let Design::ClippedOptimal { primary } = c.design {
+        // The primary's design (its reduced controller, if any, but continuous: the MR loop
+        // is integrated with error control); the MR dampers are this controller's device.
+        let mut d = design(exp, model, primary, shaping)?;
+        d.index = index;
+        d.digital = None;
+        return Ok(d);
+    }
     let nu = model.ncontrols();
     let measured = match c.design {
         Design::Lqr => Measured::State,

@@ -158,6 +158,9 @@ pub fn draw_all(
                 let Some(r) = ida else { continue };
                 crate::ida::figures::draw(exp, f, r, &path)?;
             }
+            FigureKind::Hysteresis { .. } | FigureKind::MrDamper { .. } => {
+                crate::device_figures::draw(exp, &f.kind, &f.title, runs, &path)?;
+            }
         }
         files.push(file);
     }

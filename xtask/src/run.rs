@@ -6,6 +6,7 @@ use plumb_structure::metrics::drift_check;
 
 use crate::closed_loop::RunLoop;
 use crate::config::{Experiment, Quantity, RunKey};
+use crate::evaluation::{self, DeviceRun, SummaryFields};
 use crate::excite::Signals;
 use crate::summary::{DriftCheckRow, RunSummary};
 use crate::Error;
@@ -43,6 +44,9 @@ pub struct RunResult {
     pub key: RunKey,
     pub history: RunHistory,
     pub summary: RunSummary,
+    /// What a device or yielding run adds (None for a linear run).
+    #[serde(default)]
+    pub devices: Option<DeviceRun>,
 }
 
 /// The name of a run in messages: `controller@excitation`.
@@ -169,17 +173,21 @@ pub fn max_peak(q: &QuantityHistory, run: &str) -> Result<f64, Error> {
 /// Simulates run `key` with its closed loop `lp` under `sig`.
 pub fn run(exp: &Experiment, lp: &RunLoop, key: RunKey, sig: &Signals) -> Result<RunResult, Error> {
     let name = run_name(exp, key);
-    let h = lp.simulate(sig).map_err(|e| Error::Simulation {
-        origin: Box::new(exp.controllers[key.controller].origin.clone()),
-        run: name.clone(),
-        detail: e.to_string(),
-    })?;
+    let yielding = evaluation::on_yielding(exp, key);
+    let (h, devices) = lp
+        .simulate_run(sig, yielding, &name)
+        .map_err(|e| Error::Simulation {
+            origin: Box::new(exp.controllers[key.controller].origin.clone()),
+            run: name.clone(),
+            detail: e.to_string(),
+        })?;
     let history = history(exp, h, &name)?;
-    let summary = summarise(exp, key, &history, &name)?;
+    let summary = summarise(exp, key, &history, &name, devices.as_ref())?;
     Ok(RunResult {
         key,
         history,
         summary,
+        devices,
     })
 }
 
@@ -188,7 +196,9 @@ fn summarise(
     key: RunKey,
     h: &RunHistory,
     run: &str,
+    devices: Option<&DeviceRun>,
 ) -> Result<RunSummary, Error> {
+    let dev = SummaryFields::of(exp, devices);
     let controller = &exp.controllers[key.controller].name;
     let excitation = &exp.excitations[key.excitation].name;
     let peak_drift = peaks(h.get(Quantity::Drift), run)?;
@@ -239,5 +249,11 @@ fn summarise(
         history_file: exp
             .write_csv
             .then(|| format!("histories/{controller}__{excitation}.csv")),
+        actuator_capacity_n: dev.actuator_capacity_n,
+        actuator_model: dev.actuator_model,
+        building: dev.building,
+        integrator: dev.integrator,
+        residual_drift_m: dev.residual_drift_m,
+        hysteretic_energy_j: dev.hysteretic_energy_j,
     })
 }

@@ -107,6 +107,25 @@ pub struct RunSummary {
     pub peak_force_over_capacity: Option<Vec<Option<f64>>>,
     pub drift_check: Vec<DriftCheckRow>,
     pub history_file: Option<String>,
+    /// Per story, the force capacity (N) that limits this run's actuators (null in stories
+    /// without an actuator); null when no capacity limits the run.
+    #[serde(rename = "actuator_capacity_N", default)]
+    pub actuator_capacity_n: Option<Vec<Option<f64>>>,
+    /// The device model: `ideal`, `first_order`, `hydraulic`, `mr_damper`.
+    #[serde(default)]
+    pub actuator_model: String,
+    /// `linear` or `yielding`.
+    #[serde(default)]
+    pub building: String,
+    /// `exact_foh` (linear runs), `dopri45` or `rosenbrock`.
+    #[serde(default)]
+    pub integrator: String,
+    /// Per story, the residual drift (m) of a run on the yielding building; null otherwise.
+    #[serde(default)]
+    pub residual_drift_m: Option<Vec<f64>>,
+    /// Per story, the dissipated hysteretic energy (J) of a yielding run; null otherwise.
+    #[serde(rename = "hysteretic_energy_J", default)]
+    pub hysteretic_energy_j: Option<Vec<f64>>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -138,7 +138,7 @@ pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
     crate::perturbed::assess(exp, &model, &mut designs, &signals)?;
     let loops: Vec<RunLoop> = designs
         .iter()
-        .map(|d| d.run_loop(exp, &model, &exp.controllers[d.index].device))
+        .map(|d| d.nominal_loop(exp, &model, &exp.controllers[d.index].device))
         .collect::<Result<_, _>>()?;
     let tradeoff_jobs = exp
         .tradeoff

@@ -14,8 +14,9 @@ use plumb_structure::{Actuators, Damping, ModalData, Sensor, ShearBuilding};
 use plumb_sync::Alpha;
 use plumb_synthesis::HinfOptions;
 
+use super::devices::{Devices, EvaluationSettings, Yielding};
 use super::error::{Origin, Warning};
-use super::raw::{Distribution, EnvelopeKind, Quantity};
+use super::raw::{Distribution, EnvelopeKind, LoopAxis, Quantity};
 
 /// The building: plumb-structure's nominal model (M, C, K, heights) and its modes, with the
 /// numbers it was built from (the Monte Carlo perturbs them and rebuilds).
@@ -69,6 +70,9 @@ pub enum Design {
     Lqg,
     /// The H-infinity central controller (gamma iteration, or a fixed level).
     Hinf(HinfOptions),
+    /// The design of controller `primary` (an index), whose desired force commands MR dampers
+    /// through the clipped-optimal law.
+    ClippedOptimal { primary: usize },
 }
 
 impl Design {
@@ -79,6 +83,7 @@ impl Design {
             Self::Lqr => "lqr",
             Self::Lqg => "lqg",
             Self::Hinf(_) => "hinf",
+            Self::ClippedOptimal { .. } => "clipped_optimal",
         }
     }
 }
@@ -92,6 +97,9 @@ pub enum Device {
     /// A nonlinear device law (plumb-sim's `ForceLaw`: saturation, clipped-optimal), the runs
     /// integrated by Dormand-Prince.
     Law(ForceLaw),
+    /// Real devices (capacity, actuator dynamics, MR dampers), the runs integrated by
+    /// plumb-sim's `EvaluationLoop` with error control.
+    Evaluation(Devices),
 }
 
 /// One `[[controllers]]` table.
@@ -99,7 +107,7 @@ pub enum Device {
 pub struct Controller {
     pub name: String,
     pub design: Design,
-    /// The device its runs go through (linear: no config field chooses another yet).
+    /// The device its runs go through (`[actuators]`, its `actuators`, its `mr_damper`).
     pub device: Device,
     /// Regulate the coupled error (I + alpha T) q instead of q.
     pub sync: bool,
@@ -259,6 +267,19 @@ pub enum FigureKind {
         controllers: Vec<usize>,
         limit_drift_ratio: f64,
     },
+    /// Story force against story drift of runs (indices into [`Experiment::runs`]): the
+    /// yielding story's restoring force (`restoring`), or the device force.
+    Hysteresis {
+        story: usize,
+        runs: Vec<usize>,
+        restoring: bool,
+    },
+    /// The MR damper of a `clipped_optimal` controller (an index) under the test conditions of
+    /// Spencer et al. (1997): force against displacement or velocity.
+    MrDamper {
+        controller: usize,
+        against: LoopAxis,
+    },
 }
 
 /// One `[[figures]]` table.
@@ -297,6 +318,10 @@ pub struct Experiment {
     pub ida: Option<Ida>,
     /// `[controller_fragility]` (on by default; `buildings = 0` turns it off).
     pub controller_fragility: Option<ControllerFragility>,
+    /// `[yielding]`: the yielding evaluation building and the excitations run on it.
+    pub yielding: Option<Yielding>,
+    /// `[evaluation]`: the integrator of the device and yielding runs.
+    pub evaluation: EvaluationSettings,
     pub figures: Vec<Figure>,
     pub write_csv: bool,
     /// Plausibility warnings found while validating.

@@ -2,19 +2,21 @@
 //! known one suggested) and validation of every value before any work is done. The validated
 //! [`Experiment`] holds plumb's own types and indices; it is what the runner consumes.
 
+mod devices;
 mod error;
 mod experiment;
 mod raw;
 mod suggest;
 mod validate;
 
+pub use devices::{Devices, EvaluationSettings, Yielding};
 pub use error::{ConfigError, ConfigErrorKind, Locator, Origin, Warning};
 pub use experiment::{
     Controller, ControllerFragility, Design, Device, Digital, Excitation, Experiment, Figure,
     FigureKind, Filter, Fragility, Ida, IntensityMeasure, MonteCarlo, Motion, Reduction, Regulated,
     RunKey, Structure, Suite, Tradeoff, Unmodelled,
 };
-pub use raw::{Distribution, EnvelopeKind, Quantity, RawConfig};
+pub use raw::{Distribution, EnvelopeKind, LoopAxis, Quantity, RawConfig};
 pub use suggest::{edit_distance, nearest};
 
 use std::path::{Path, PathBuf};

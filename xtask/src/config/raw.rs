@@ -7,6 +7,11 @@
 use serde::Deserialize;
 use toml::Spanned;
 
+use super::devices::{
+    ActuatorKeyword, BuildingKeyword, RawActuatorModel, RawEvaluation, RawHydraulic, RawMrDamper,
+    RawYielding,
+};
+
 /// A number or a list of numbers (one per story).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(untagged)]
@@ -65,6 +70,8 @@ pub enum ControllerKeyword {
     Lqr,
     Lqg,
     Hinf,
+    /// Semi-active MR dampers commanded by the clipped-optimal law from `primary`'s force.
+    ClippedOptimal,
 }
 
 /// `excitations[].kind`.
@@ -120,6 +127,10 @@ pub enum FigureKeyword {
     Pareto,
     Ida,
     Fragility,
+    /// Story force against drift of runs (hysteresis loops).
+    Hysteresis,
+    /// A controller's MR damper at the published test conditions of Spencer et al. (1997).
+    MrDamper,
 }
 
 /// A response quantity of a run (`figures[].quantity`).
@@ -191,6 +202,9 @@ pub struct RawConfig {
     pub ida: Option<RawIda>,
     pub fragility: Option<RawFragility>,
     pub controller_fragility: Option<RawControllerFragility>,
+    pub yielding: Option<RawYielding>,
+    #[serde(default)]
+    pub evaluation: RawEvaluation,
     #[serde(default)]
     pub figures: Vec<RawFigure>,
     #[serde(default)]
@@ -222,6 +236,10 @@ pub struct RawActuators {
     pub stories: Option<Spanned<Vec<usize>>>,
     pub unit_n: Option<Spanned<f64>>,
     pub capacity_n: Option<Spanned<NumOrList>>,
+    pub saturate: Option<Spanned<bool>>,
+    pub model: Option<Spanned<ActuatorKeyword>>,
+    pub bandwidth_hz: Option<Spanned<f64>>,
+    pub hydraulic: Option<Spanned<RawHydraulic>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -272,6 +290,9 @@ pub struct RawController {
     pub sample_time_s: Option<Spanned<f64>>,
     pub delay_samples: Option<Spanned<usize>>,
     pub discretisation: Option<Spanned<DiscretisationKeyword>>,
+    pub primary: Option<Spanned<String>>,
+    pub actuators: Option<Spanned<RawActuatorModel>>,
+    pub mr_damper: Option<Spanned<RawMrDamper>>,
 }
 
 /// `controllers[].reduction`: plumb-lti's balanced reduction methods.
@@ -322,6 +343,7 @@ pub struct RawExcitation {
     pub sensor_noise_rms: Option<Spanned<f64>>,
     pub noise_seed: Option<Spanned<u64>>,
     pub controllers: Option<Spanned<Vec<String>>>,
+    pub building: Option<Spanned<BuildingKeyword>>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -374,6 +396,16 @@ pub struct RawFigure {
     pub runs: Option<Spanned<Vec<RawRunRef>>>,
     pub controllers: Option<Spanned<Vec<String>>>,
     pub limit_drift_ratio: Option<Spanned<f64>>,
+    pub controller: Option<Spanned<String>>,
+    pub against: Option<Spanned<LoopAxis>>,
+}
+
+/// `figures[].against` of an `mr_damper` figure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LoopAxis {
+    Displacement,
+    Velocity,
 }
 
 #[derive(Debug, Default, Deserialize)]

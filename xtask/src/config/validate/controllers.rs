@@ -17,7 +17,12 @@ pub(super) fn controllers(cx: &Ctx, raw: &[RawController]) -> R<Vec<Controller>>
         let f = |k: &str| format!("controllers[{i}].{k}");
         let name = cx.unique_name(&mut names, &c.name, &f("name"), "controller")?;
         let kind = *c.kind.get_ref();
-        let design = if kind == ControllerKeyword::Hinf {
+        super::devices::kind_fields(cx, c, &f)?;
+        let design = if kind == ControllerKeyword::ClippedOptimal {
+            Design::ClippedOptimal {
+                primary: super::devices::primary(cx, raw, i)?,
+            }
+        } else if kind == ControllerKeyword::Hinf {
             Design::Hinf(hinf_options(cx, c, &f)?)
         } else {
             let why = "applies to kind `hinf` only";
@@ -29,7 +34,8 @@ pub(super) fn controllers(cx: &Ctx, raw: &[RawController]) -> R<Vec<Controller>>
             match kind {
                 ControllerKeyword::None => Design::None,
                 ControllerKeyword::Lqr => Design::Lqr,
-                _ => Design::Lqg,
+                ControllerKeyword::Lqg => Design::Lqg,
+                _ => unreachable!("hinf and clipped_optimal are handled above"),
             }
         };
         let set = |b: &Option<toml::Spanned<bool>>| b.clone().filter(|b| *b.get_ref());

@@ -18,6 +18,7 @@ pub(super) struct Context<'a> {
     pub monte_carlo: Option<&'a MonteCarlo>,
     pub tradeoff: bool,
     pub ida: Option<&'a Ida>,
+    pub yielding: Option<&'a crate::config::Yielding>,
 }
 
 pub(super) fn figures(cx: &Ctx, raw: &[RawFigure], ctx: &Context) -> R<Vec<Figure>> {
@@ -34,15 +35,22 @@ pub(super) fn figures(cx: &Ctx, raw: &[RawFigure], ctx: &Context) -> R<Vec<Figur
             FigureKeyword::Pareto => "pareto",
             FigureKeyword::Ida => "ida",
             FigureKeyword::Fragility => "fragility",
+            FigureKeyword::Hysteresis => "hysteresis",
+            FigureKeyword::MrDamper => "mr_damper",
         };
         let why = format!("does not apply to a `{keyword}` figure");
         let history = kind == FigureKeyword::TimeHistory;
         let peaks = kind == FigureKeyword::StoryPeaks;
-        if !(history || peaks) {
+        let loops = kind == FigureKeyword::Hysteresis;
+        if kind != FigureKeyword::MrDamper {
+            cx.not_here(&fg.controller, &f("controller"), &why)?;
+            cx.not_here(&fg.against, &f("against"), &why)?;
+        }
+        if !(history || peaks || loops) {
             cx.not_here(&fg.quantity, &f("quantity"), &why)?;
             cx.not_here(&fg.runs, &f("runs"), &why)?;
         }
-        if !history {
+        if !(history || loops) {
             cx.not_here(&fg.floor, &f("floor"), &why)?;
         }
         if !matches!(
@@ -159,6 +167,11 @@ pub(super) fn figures(cx: &Ctx, raw: &[RawFigure], ctx: &Context) -> R<Vec<Figur
                 FigureKind::Pareto
             }
             FigureKeyword::Ida | FigureKeyword::Fragility => ida_figure(cx, fg, ctx, &f)?,
+            FigureKeyword::Hysteresis => {
+                let runs = runs(cx, fg, ctx, &f)?;
+                super::device_figures::hysteresis(cx, fg, ctx, runs, &f)?
+            }
+            FigureKeyword::MrDamper => super::device_figures::mr_damper(cx, fg, ctx, &f)?,
         };
         out.push(Figure {
             file,

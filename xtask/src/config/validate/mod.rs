@@ -4,6 +4,8 @@
 
 mod buildable;
 mod controllers;
+mod device_figures;
+mod devices;
 mod excitations;
 mod figures;
 mod ida;
@@ -268,7 +270,16 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
     let drift_check = structure::drift_check(&cx, &raw.drift_check)?;
     let regulated = regulated::regulated(&cx, &raw.regulated, &count, actuators.nactuators())?;
     let unmodelled = regulated::unmodelled(&cx, &raw.unmodelled, &count)?;
-    let controllers = controllers::controllers(&cx, &raw.controllers)?;
+    let mut controllers = controllers::controllers(&cx, &raw.controllers)?;
+    devices::devices(
+        &cx,
+        &raw.actuators,
+        actuators.capacity.as_deref(),
+        &raw.controllers,
+        &mut controllers,
+        &actuator_stories,
+        actuators.unit_newtons,
+    )?;
     let controller_names = Names {
         what: "controller",
         names: controllers.iter().map(|c| c.name.as_str()).collect(),
@@ -300,6 +311,14 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
             }
         }
     }
+    let yielding = devices::yielding(
+        &mut cx,
+        raw.yielding.as_ref(),
+        &raw.excitations,
+        &structure,
+        &count,
+    )?;
+    let evaluation = devices::evaluation(&cx, &raw.evaluation)?;
     let excitation_names = Names {
         what: "excitation",
         names: excitations.iter().map(|e| e.name.as_str()).collect(),
@@ -354,6 +373,7 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
             monte_carlo: monte_carlo.as_ref(),
             tradeoff: tradeoff.is_some(),
             ida: ida.as_ref(),
+            yielding: yielding.as_ref(),
         },
     )?;
     Ok(Experiment {
@@ -374,6 +394,8 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
         tradeoff,
         ida,
         controller_fragility,
+        yielding,
+        evaluation,
         figures,
         write_csv: raw.output.csv.unwrap_or(true),
         warnings: cx.warnings,

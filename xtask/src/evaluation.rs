@@ -1,0 +1,297 @@
+//! Runs through real devices and on the yielding building: plumb-sim's `EvaluationLoop`
+//! (adaptive error control, DP45 or the Rosenbrock method) with the controller designed on
+//! the linear model, its devices (capacity, first-order or hydraulic actuators, MR dampers)
+//! and, for the excitations on the `[yielding]` building, Bouc-Wen stories (plumb-structure's
+//! story-force maps). A yielding run is followed by `free_vibration_s` of rest; its residual
+//! drift is the mean drift over the last `residual_window_s` (plumb-sim's `residual_drift`).
+
+use faer::Mat;
+use plumb_lti::StateSpace;
+use plumb_sim::{
+    inter_story_drift, inter_story_velocity, Device as SimDevice, EvaluationLoop,
+    EvaluationOptions, Excitation, Histories, HystereticStories, SimError,
+};
+use plumb_structure::{ShearBuilding, StructuralModel};
+use serde::{Deserialize, Serialize};
+
+use crate::config::{Device, EvaluationSettings, Experiment, RunKey, Yielding};
+use crate::plant::Plant;
+
+/// What a device or yielding run adds to its histories, for summary.json and the figures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DeviceRun {
+    /// The device model (`ideal`, `first_order`, `hydraulic`, `mr_damper`).
+    pub model: String,
+    /// The integrator that produced the run (`dopri45`, `rosenbrock`).
+    pub integrator: String,
+    /// Accepted steps of the integrator.
+    pub steps: usize,
+    /// Force capacity per actuator (N), None where unlimited.
+    pub capacity_n: Vec<Option<f64>>,
+    /// Per story (yielding runs): residual drift (m), dissipated hysteretic energy (J) and
+    /// the restoring-force history (N, at the run's samples).
+    pub yielding: Option<YieldingRun>,
+}
+
+/// The yielding stories' results of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct YieldingRun {
+    pub residual_drift_m: Vec<f64>,
+    pub hysteretic_energy_j: Vec<f64>,
+    pub story_force_n: Vec<Vec<f64>>,
+}
+
+/// The evaluation loops of one controller: through its devices on the linear building, and
+/// on the yielding building (with its devices, or ideal actuators for a linear device).
+#[derive(Debug, Clone)]
+pub struct Evaluation {
+    linear: Option<EvaluationLoop>,
+    yielding: Option<(EvaluationLoop, Yielding)>,
+    settings: EvaluationSettings,
+}
+
+/// The device channels of `device` (ideal actuators for the linear loop).
+fn channels(device: &Device, nu: usize) -> Vec<SimDevice> {
+    match device {
+        Device::Evaluation(d) => d.devices.clone(),
+        _ => vec![SimDevice::ideal(); nu],
+    }
+}
+
+/// plumb-sim's evaluation loop of `plant` (built on `model`) with `controller` through
+/// `devices` in `stories`, and the Bouc-Wen `stories` of `building` when given.
+#[allow(clippy::too_many_arguments)]
+fn build(
+    model: &StructuralModel,
+    plant: &Plant,
+    controller: Option<&StateSpace>,
+    devices: Vec<SimDevice>,
+    stories: &[usize],
+    unit_newtons: f64,
+    control_unit: &str,
+    yielding: Option<(&ShearBuilding, &Yielding)>,
+) -> Result<EvaluationLoop, SimError> {
+    let physical = model
+        .physical_outputs()
+        .map_err(|e| SimError::InvalidOption {
+            what: "physical outputs",
+            detail: e.to_string(),
+        })?;
+    let n = model.nfloors();
+    let mut lp = EvaluationLoop::new(
+        &plant.sys,
+        plant.nmeas,
+        plant.ncon,
+        &physical,
+        controller,
+        devices,
+    )?
+    .with_unit_newtons(unit_newtons)?
+    .with_kinematics(
+        inter_story_drift(n, stories)?,
+        inter_story_velocity(n, stories)?,
+    )?
+    .with_control_unit(control_unit)
+    .with_state_names(model.names.states.clone())?;
+    if let Some((building, y)) = yielding {
+        let maps = building
+            .story_force_maps(model)
+            .map_err(|e| SimError::InvalidOption {
+                what: "yielding stories",
+                detail: e.to_string(),
+            })?;
+        // A state-feedback design measures x itself: the story forces do not enter y directly.
+        let measurement_input = if plant.nmeas == model.nsensors() {
+            maps.sensors
+        } else {
+            Mat::zeros(plant.nmeas, n)
+        };
+        lp = lp.with_stories(HystereticStories {
+            stories: y.stories.clone(),
+            drift: maps.drift,
+            state_input: maps.state,
+            measurement_input,
+            physical_input: maps.physical,
+        })?;
+    }
+    Ok(lp)
+}
+
+impl Evaluation {
+    /// The loops of a controller on `model` through `device`: `None` when its runs are all
+    /// linear (a linear device and no yielding building).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        exp: &Experiment,
+        model: &StructuralModel,
+        plant: &Plant,
+        controller: Option<&StateSpace>,
+        device: &Device,
+        control_unit: &str,
+        yielding_building: Option<&ShearBuilding>,
+    ) -> Result<Option<Self>, SimError> {
+        let stories = &exp.actuator_stories;
+        let unit = exp.actuators.unit_newtons;
+        let linear = match device {
+            Device::Evaluation(d) => Some(build(
+                model,
+                plant,
+                controller,
+                d.devices.clone(),
+                &d.stories,
+                d.unit_newtons,
+                control_unit,
+                None,
+            )?),
+            _ => None,
+        };
+        let yielding = match (&exp.yielding, yielding_building) {
+            (Some(y), Some(b)) => Some((
+                build(
+                    model,
+                    plant,
+                    controller,
+                    channels(device, plant.ncon),
+                    stories,
+                    unit,
+                    control_unit,
+                    Some((b, y)),
+                )?,
+                y.clone(),
+            )),
+            _ => None,
+        };
+        if linear.is_none() && yielding.is_none() {
+            return Ok(None);
+        }
+        Ok(Some(Self {
+            linear,
+            yielding,
+            settings: exp.evaluation.clone(),
+        }))
+    }
+
+    /// Whether the runs on the linear building go through the devices.
+    pub fn has_devices(&self) -> bool {
+        self.linear.is_some()
+    }
+
+    fn options(&self, label: &str) -> EvaluationOptions {
+        EvaluationOptions {
+            label: label.to_owned(),
+            rtol: self.settings.rtol,
+            atol: self.settings.atol,
+            max_steps: self.settings.max_steps,
+            integrator: self.settings.integrator,
+            ..Default::default()
+        }
+    }
+
+    /// Simulates under `ex` on the yielding building (`yielding`) or through the devices on
+    /// the linear one; `None` when this loop does not apply (a linear run).
+    pub fn simulate(
+        &self,
+        ex: Excitation,
+        yielding: bool,
+        label: &str,
+    ) -> Result<Option<(Histories, DeviceRun)>, SimError> {
+        let (lp, y) = match (yielding, &self.yielding, &self.linear) {
+            (true, Some((lp, y)), _) => (lp, Some(y)),
+            (false, _, Some(lp)) => (lp, None),
+            _ => return Ok(None),
+        };
+        let ex = match y {
+            Some(y) => ex.with_free_vibration(y.free_vibration_s)?,
+            None => ex,
+        };
+        let run = lp.simulate(&ex, &self.options(label))?;
+        let yielding = match y {
+            None => None,
+            Some(y) => {
+                let ns = run.hysteretic_energy.len();
+                let drifts: Vec<String> = (1..=ns).map(|j| format!("drift_story{j}")).collect();
+                let story_force_n = (1..=ns)
+                    .map(|j| {
+                        run.histories
+                            .signal(&format!("shear_story{j}"))
+                            .map(<[f64]>::to_vec)
+                    })
+                    .collect::<Result<_, _>>()?;
+                Some(YieldingRun {
+                    residual_drift_m: run.residual_drift(&drifts, y.residual_window_s)?,
+                    hysteretic_energy_j: run.hysteretic_energy.clone(),
+                    story_force_n,
+                })
+            }
+        };
+        let model = lp.devices().first().map_or("ideal", SimDevice::name);
+        let dev = DeviceRun {
+            model: model.to_owned(),
+            integrator: run.integrator.name().to_owned(),
+            steps: run.stats.accepted,
+            capacity_n: run.capacities_n.clone(),
+            yielding,
+        };
+        Ok(Some((run.histories, dev)))
+    }
+}
+
+/// Whether run `key` is on the yielding building.
+pub fn on_yielding(exp: &Experiment, key: RunKey) -> bool {
+    exp.yielding
+        .as_ref()
+        .is_some_and(|y| y.excitations[key.excitation])
+}
+
+/// summary.json's device fields of a run: `actuator_capacity_N` (per story, null without an
+/// actuator; the whole field null when no capacity limits the run), `actuator_model`,
+/// `building`, `integrator`, `residual_drift_m` and `hysteretic_energy_J` (per story; null
+/// for runs on the linear building).
+pub struct SummaryFields {
+    pub actuator_capacity_n: Option<Vec<Option<f64>>>,
+    pub actuator_model: String,
+    pub building: String,
+    pub integrator: String,
+    pub residual_drift_m: Option<Vec<f64>>,
+    pub hysteretic_energy_j: Option<Vec<f64>>,
+}
+
+impl SummaryFields {
+    pub fn of(exp: &Experiment, dev: Option<&DeviceRun>) -> Self {
+        let Some(d) = dev else {
+            return Self {
+                actuator_capacity_n: None,
+                actuator_model: "ideal".into(),
+                building: "linear".into(),
+                integrator: "exact_foh".into(),
+                residual_drift_m: None,
+                hysteretic_energy_j: None,
+            };
+        };
+        let per_story = (1..=exp.structure.nfloors())
+            .map(|s| {
+                exp.actuator_stories
+                    .iter()
+                    .position(|&a| a == s)
+                    .and_then(|j| d.capacity_n.get(j).copied().flatten())
+            })
+            .collect();
+        Self {
+            actuator_capacity_n: d
+                .capacity_n
+                .iter()
+                .any(Option::is_some)
+                .then_some(per_story),
+            actuator_model: d.model.clone(),
+            building: if d.yielding.is_some() {
+                "yielding"
+            } else {
+                "linear"
+            }
+            .into(),
+            integrator: d.integrator.clone(),
+            residual_drift_m: d.yielding.as_ref().map(|y| y.residual_drift_m.clone()),
+            hysteretic_energy_j: d.yielding.as_ref().map(|y| y.hysteretic_energy_j.clone()),
+        }
+    }
+}

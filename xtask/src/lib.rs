@@ -23,6 +23,7 @@ pub mod closed_loop;
 pub mod config;
 pub mod design;
 pub mod device_figures;
+pub mod device_report;
 pub mod error;
 pub mod evaluation;
 pub mod excite;

@@ -188,7 +188,7 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
         if runs.iter().any(|r| r.peak_force_over_capacity.is_some()) {
             let _ = writeln!(
                 m,
-                "**Peak actuator force / capacity** (`actuators.capacity_n`; the actuators are linear, so > 1 is a force the device could not deliver)\n"
+                "**Peak actuator force / capacity** (`actuators.capacity_n`; in a linear run > 1 is a force the device could not deliver)\n"
             );
             let mut header = "| story |".to_owned();
             let mut sep = "|---|".to_owned();
@@ -238,6 +238,8 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
         }
         let _ = writeln!(m);
     }
+
+    m.push_str(&crate::device_report::section(exp, s));
 
     if let Some(mc) = &s.monte_carlo {
         let _ = writeln!(m, "## Robustness (Monte Carlo)\n");

@@ -100,8 +100,16 @@ fn run_warnings(exp: &Experiment, runs: &[RunResult]) -> Vec<Warning> {
         let Some(ratios) = &r.summary.peak_force_over_capacity else {
             continue;
         };
+        // A run whose commands are clipped at the capacity exceeds it only through the
+        // actuator's own dynamics (the hydraulic actuator's control-structure interaction).
+        let clipped = r.summary.actuator_capacity_n.is_some();
+        let hint = if clipped {
+            "the command is clipped at the capacity; the actuator's dynamics carry its force past it"
+        } else {
+            "the actuators are linear here, so the force is not limited: raise the capacity or the effort weight"
+        };
         for (i, x) in ratios.iter().enumerate() {
-            if let Some(x) = x.filter(|x| *x > 1.0) {
+            if let Some(x) = x.filter(|x| *x > 1.0 + 1e-9) {
                 out.push(Warning {
                     field: Some("actuators.capacity_n".into()),
                     line: None,
@@ -110,9 +118,7 @@ fn run_warnings(exp: &Experiment, runs: &[RunResult]) -> Vec<Warning> {
                         run::run_name(exp, r.key),
                         i + 1
                     ),
-                    hint: Some(
-                        "the actuators are linear here, so the force is not limited: raise the capacity or the effort weight".into(),
-                    ),
+                    hint: Some(hint.into()),
                 });
             }
         }

@@ -1,0 +1,70 @@
+//! report.md's section on the runs through real devices and on the yielding building: the
+//! device model, its capacity, the integrator, and per run the largest residual drift and
+//! the hysteretic energy dissipated by the stories.
+
+use std::fmt::Write;
+
+use crate::config::Experiment;
+use crate::summary::Summary;
+
+fn sci(x: f64) -> String {
+    format!("{x:.4e}")
+}
+
+/// The section, empty when every run is linear.
+pub fn section(exp: &Experiment, s: &Summary) -> String {
+    let runs: Vec<_> = s
+        .runs
+        .iter()
+        .filter(|r| r.integrator != "exact_foh")
+        .collect();
+    if runs.is_empty() {
+        return String::new();
+    }
+    let mut m = String::new();
+    let _ = writeln!(m, "## Devices and yielding stories\n");
+    let _ = writeln!(
+        m,
+        "Runs through real devices or on the yielding building, integrated by plumb-sim's evaluation loop (rtol {:e}, atol {:e}). Capacity: the force the actuator commands are clipped to (per story, N). Residual drift: the mean drift over the last {} of the run, after {} of rest; hysteretic energy: the energy the yielding stories dissipated (J, all stories).\n",
+        exp.evaluation.rtol,
+        exp.evaluation.atol,
+        exp.yielding
+            .as_ref()
+            .map_or("-".into(), |y| format!("{} s", y.residual_window_s)),
+        exp.yielding
+            .as_ref()
+            .map_or("-".into(), |y| format!("{} s", y.free_vibration_s)),
+    );
+    let _ = writeln!(
+        m,
+        "| run | building | device | capacity (N) | integrator | max peak drift (m) | max residual drift (m) | hysteretic energy (J) |"
+    );
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
+    for r in runs {
+        let cap = r
+            .actuator_capacity_n
+            .as_ref()
+            .and_then(|c| c.iter().flatten().copied().reduce(f64::max))
+            .map_or("unlimited".into(), sci);
+        let peak = r.peak_drift_m.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        let residual = r.residual_drift_m.as_ref().map_or("-".into(), |v| {
+            sci(v.iter().fold(0.0_f64, |a, x| a.max(x.abs())))
+        });
+        let energy = r
+            .hysteretic_energy_j
+            .as_ref()
+            .map_or("-".into(), |v| sci(v.iter().sum()));
+        let _ = writeln!(
+            m,
+            "| {}@{} | {} | {} | {cap} | {} | {} | {residual} | {energy} |",
+            r.controller,
+            r.excitation,
+            r.building,
+            r.actuator_model,
+            r.integrator,
+            sci(peak)
+        );
+    }
+    let _ = writeln!(m);
+    m
+}

@@ -1,0 +1,399 @@
+//! Real devices and yielding stories from a config (a short devices.toml): the summary.json
+//! fields of every run, saturation that bounds the forces, a yielding run's residual drift
+//! against an independent integration of the same equations, located config errors, and
+//! integration failures that name the run, the time and the state and write nothing.
+
+use std::path::{Path, PathBuf};
+
+use xtask::config::{self, ConfigErrorKind};
+use xtask::runner::{run_experiment, RunOptions};
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_owned()
+}
+
+fn tmp(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("plumb-devices-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// configs/devices.toml cut short: the first 4 s of El Centro (1x on the linear building,
+/// 2x on the yielding one), 3 s of rest, four controllers.
+fn small() -> String {
+    let full = std::fs::read_to_string(workspace().join("configs/devices.toml")).unwrap();
+    let head = &full[..full.find("[[controllers]]").unwrap()];
+    let head = head
+        .replace("free_vibration_s = 10.0", "free_vibration_s = 3.0")
+        .replace("residual_window_s = 2.0", "residual_window_s = 1.0");
+    format!(
+        r#"{head}
+[[controllers]]
+name = "uncontrolled"
+kind = "none"
+
+[[controllers]]
+name = "hinf-sync"
+kind = "hinf"
+sync = true
+
+[[controllers]]
+name = "hinf-sync-sat"
+kind = "hinf"
+sync = true
+actuators = {{ saturate = true }}
+
+[[controllers]]
+name = "hinf-sync-first-order"
+kind = "hinf"
+sync = true
+actuators = {{ saturate = true, model = "first_order", bandwidth_hz = 20.0 }}
+
+[[controllers]]
+name = "mr-clipped"
+kind = "clipped_optimal"
+primary = "hinf-sync"
+mr_damper = {{ scale = 500.0 }}
+
+[[excitations]]
+name = "elcentro"
+kind = "record"
+file = "records/RSN6_IMPVALL_ELC180.AT2"
+window_s = [0.0, 4.0]
+
+[[excitations]]
+name = "elcentro-2x-yielding"
+kind = "record"
+file = "records/RSN6_IMPVALL_ELC180.AT2"
+window_s = [0.0, 4.0]
+scale = 2.0
+building = "yielding"
+
+[[figures]]
+file = "hysteresis"
+kind = "hysteresis"
+floor = 1
+runs = [{{ controller = "uncontrolled", excitation = "elcentro-2x-yielding" }}]
+
+[[figures]]
+file = "mr_loop"
+kind = "mr_damper"
+controller = "mr-clipped"
+against = "velocity"
+"#
+    )
+}
+
+fn parse(text: &str) -> Result<config::Experiment, config::ConfigError> {
+    config::parse(&workspace().join("configs/devices-test.toml"), text)
+}
+
+fn quiet() -> RunOptions {
+    RunOptions {
+        quiet: true,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn device_runs_carry_their_fields_and_saturation_bounds_the_force() {
+    let exp = parse(&small()).unwrap();
+    let out = tmp("fields");
+    let done = run_experiment(&exp, &out, &quiet()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let runs = json["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 10);
+    let run = |c: &str, e: &str| {
+        runs.iter()
+            .find(|r| r["controller"] == c && r["excitation"] == e)
+            .unwrap_or_else(|| panic!("no run {c}@{e}"))
+    };
+    for r in runs {
+        for k in [
+            "actuator_capacity_N",
+            "actuator_model",
+            "building",
+            "integrator",
+            "residual_drift_m",
+            "hysteretic_energy_J",
+        ] {
+            assert!(r.get(k).is_some(), "run {} lacks {k}", r["controller"]);
+        }
+    }
+    // Linear runs: exact, no residual drift, no capacity limiting them.
+    let lin = run("hinf-sync", "elcentro");
+    assert_eq!(lin["integrator"], "exact_foh");
+    assert!(lin["residual_drift_m"].is_null());
+    assert!(lin["hysteretic_energy_J"].is_null());
+    assert!(lin["actuator_capacity_N"].is_null());
+    // The linear design asks for more than 1 MN somewhere ...
+    let peak = |r: &serde_json::Value| {
+        r["peak_force_N"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .fold(0.0_f64, f64::max)
+    };
+    assert!(peak(lin) > 1.2e6, "{}", peak(lin));
+    // ... and the saturated runs never exceed the capacity, which they reach.
+    for e in ["elcentro", "elcentro-2x-yielding"] {
+        let sat = run("hinf-sync-sat", e);
+        assert_eq!(sat["actuator_model"], "ideal");
+        let cap = sat["actuator_capacity_N"].as_array().unwrap();
+        assert_eq!(cap.len(), 5);
+        assert!(cap.iter().all(|c| c.as_f64() == Some(1e6)));
+        let p = peak(sat);
+        assert!(p <= 1e6 * (1.0 + 1e-12) && p > 0.999e6, "{e}: peak {p}");
+    }
+    // The saturated run's force history, sample by sample.
+    let csv = std::fs::read_to_string(out.join("histories/hinf-sync-sat__elcentro.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let cols: Vec<usize> = (0..header.len())
+        .filter(|&i| header[i].starts_with("force_story"))
+        .collect();
+    assert_eq!(cols.len(), 5, "{header:?}");
+    let unit = if header[cols[0]].contains("MN") {
+        1e6
+    } else {
+        1.0
+    };
+    let mut worst = 0.0_f64;
+    for l in lines {
+        let v: Vec<&str> = l.split(',').collect();
+        for &c in &cols {
+            worst = worst.max(v[c].parse::<f64>().unwrap().abs() * unit);
+        }
+    }
+    assert!(worst <= 1e6 * (1.0 + 1e-12), "{worst}");
+    // Device models and buildings as configured.
+    assert_eq!(
+        run("hinf-sync-first-order", "elcentro")["actuator_model"],
+        "first_order"
+    );
+    let mr = run("mr-clipped", "elcentro");
+    assert_eq!(mr["actuator_model"], "mr_damper");
+    assert!(mr["actuator_capacity_N"].is_null());
+    let y = run("uncontrolled", "elcentro-2x-yielding");
+    assert_eq!(y["building"], "yielding");
+    assert_eq!(y["residual_drift_m"].as_array().unwrap().len(), 5);
+    let energy: f64 = y["hysteretic_energy_J"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .sum();
+    assert!(energy > 0.0);
+    for f in ["hysteresis.svg", "mr_loop.svg", "report.md"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("## Devices and yielding stories"));
+    assert_eq!(done.summary.runs.len(), 10);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// The uncontrolled yielding building, integrated here without plumb-sim: M q'' + C q' +
+/// (story forces) = -M 1 a_g with Bouc-Wen stories, classical RK4 at a twentieth of the record
+/// step, the ground acceleration linear between samples, then the same rest; the residual
+/// drift is the trapezoidal mean of the drift over the last window.
+#[test]
+fn yielding_residual_drift_matches_an_independent_integration() {
+    let text = small();
+    let exp = parse(&text).unwrap();
+    let out = tmp("residual");
+    let done = run_experiment(&exp, &out, &quiet()).unwrap();
+    let run = done
+        .summary
+        .runs
+        .iter()
+        .find(|r| r.controller == "uncontrolled" && r.excitation == "elcentro-2x-yielding")
+        .unwrap();
+    let got = run.residual_drift_m.clone().unwrap();
+    let got_energy = run.hysteretic_energy_j.clone().unwrap();
+
+    let e = exp
+        .excitations
+        .iter()
+        .position(|e| e.name == "elcentro-2x-yielding")
+        .unwrap();
+    let sig = xtask::excite::signals(&exp, &exp.excitations[e]).unwrap();
+    let y = exp.yielding.as_ref().unwrap();
+    let st = &exp.structure;
+    let n = st.nfloors();
+    let m = &st.masses_kg;
+    let c = st.building.damping();
+    let k = &st.stiffnesses_n_per_m;
+    let (dy, alpha) = (0.015, 0.1);
+    let (a, beta, gamma, nexp) = (1.0, 0.5, 0.5, 2.0);
+    let dt = sig.dt;
+    let rest = (y.free_vibration_s / dt).ceil() as usize;
+    let mut ag = sig.ground.clone();
+    ag.resize(ag.len() + rest, 0.0);
+    // state: q (n), q' (n), z (n), hysteretic energy (n)
+    let rhs = |t: f64, s: &[f64]| -> Vec<f64> {
+        let i = ((t / dt).floor() as usize).min(ag.len() - 2);
+        let frac = t / dt - i as f64;
+        let g = ag[i] + frac * (ag[i + 1] - ag[i]);
+        let (q, v, z) = (&s[..n], &s[n..2 * n], &s[2 * n..3 * n]);
+        let drift = |x: &[f64], j: usize| if j == 0 { x[0] } else { x[j] - x[j - 1] };
+        let f: Vec<f64> = (0..n)
+            .map(|j| alpha * k[j] * drift(q, j) + (1.0 - alpha) * k[j] * dy * z[j])
+            .collect();
+        let mut ds = vec![0.0; 4 * n];
+        for i in 0..n {
+            let mut force = -f[i] + if i + 1 < n { f[i + 1] } else { 0.0 };
+            for j in 0..n {
+                force -= c[(i, j)] * v[j];
+            }
+            ds[i] = v[i];
+            ds[n + i] = force / m[i] - g;
+        }
+        for j in 0..n {
+            let dd = drift(v, j);
+            let zr = (a - (beta * (dd * z[j]).signum() + gamma) * z[j].abs().powf(nexp)) * dd / dy;
+            ds[2 * n + j] = zr;
+            ds[3 * n + j] = (1.0 - alpha) * k[j] * dy * (z[j] * dd - dy * z[j] * zr / a);
+        }
+        ds
+    };
+    let sub = 20;
+    let h = dt / sub as f64;
+    let mut s = vec![0.0; 4 * n];
+    let mut drifts: Vec<Vec<f64>> = vec![vec![0.0]; n];
+    for step in 0..ag.len() - 1 {
+        for r in 0..sub {
+            let t = step as f64 * dt + r as f64 * h;
+            let k1 = rhs(t, &s);
+            let s2: Vec<f64> = s.iter().zip(&k1).map(|(x, d)| x + 0.5 * h * d).collect();
+            let k2 = rhs(t + 0.5 * h, &s2);
+            let s3: Vec<f64> = s.iter().zip(&k2).map(|(x, d)| x + 0.5 * h * d).collect();
+            let k3 = rhs(t + 0.5 * h, &s3);
+            let s4: Vec<f64> = s.iter().zip(&k3).map(|(x, d)| x + h * d).collect();
+            let k4 = rhs(t + h, &s4);
+            for i in 0..s.len() {
+                s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+        }
+        for j in 0..n {
+            drifts[j].push(if j == 0 { s[0] } else { s[j] - s[j - 1] });
+        }
+    }
+    let window = (y.residual_window_s / dt).round() as usize;
+    let peak_drift = run.peak_drift_m.iter().fold(0.0_f64, |a, b| a.max(*b));
+    for j in 0..n {
+        let d = &drifts[j];
+        let tail = &d[d.len() - 1 - window..];
+        let mean = tail.windows(2).map(|w| 0.5 * (w[0] + w[1])).sum::<f64>() / window as f64;
+        // Stated tolerances (DP45 at rtol 1e-6 against RK4 at dt/20, measured agreement
+        // 1e-6 to 2e-5): residual drift to 5e-5 of the peak drift, hysteretic energy to 5e-4.
+        assert!(
+            (got[j] - mean).abs() <= 5e-5 * peak_drift,
+            "story {}: residual drift {:e} vs independent {:e} (peak drift {peak_drift:e})",
+            j + 1,
+            got[j],
+            mean
+        );
+        let e_ref = s[3 * n + j];
+        assert!(
+            (got_energy[j] - e_ref).abs() <= 5e-4 * e_ref.abs(),
+            "story {}: hysteretic energy {} vs independent {e_ref}",
+            j + 1,
+            got_energy[j]
+        );
+    }
+    // The building did yield: the residual drift is not a rounding error.
+    assert!(got.iter().any(|r| r.abs() > 1e-4), "{got:?}");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn bad_device_fields_give_named_errors() {
+    let text = small();
+    let cases: Vec<(String, &str, ConfigErrorKind)> = vec![
+        (
+            text.replace("capacity_n = 1.0e6", ""),
+            "controllers[2].actuators.saturate",
+            ConfigErrorKind::MissingField,
+        ),
+        (
+            text.replace("bandwidth_hz = 20.0", "bandwidth_hz = -20.0"),
+            "controllers[3].actuators.bandwidth_hz",
+            ConfigErrorKind::NonPositive,
+        ),
+        (
+            text.replace("primary = \"hinf-sync\"", "primary = \"hinf-snyc\""),
+            "controllers[4].primary",
+            ConfigErrorKind::Reference,
+        ),
+        (
+            text.replace("primary = \"hinf-sync\"", "primary = \"uncontrolled\""),
+            "controllers[4].primary",
+            ConfigErrorKind::Reference,
+        ),
+        (
+            text.replace(
+                "mr_damper = { scale = 500.0 }",
+                "mr_damper = { scale = 0.0 }",
+            ),
+            "controllers[4].mr_damper.scale",
+            ConfigErrorKind::NonPositive,
+        ),
+        (
+            text.replace("yield_drift_m = 0.015", "yield_drift_m = [0.015, 0.015]"),
+            "yielding.yield_drift_m",
+            ConfigErrorKind::Length,
+        ),
+        (
+            text.replace("post_yield_ratio = 0.1", "post_yield_ratio = 1.5"),
+            "yielding.post_yield_ratio[0]",
+            ConfigErrorKind::Invalid,
+        ),
+        (
+            {
+                let a = text.find("[yielding]").unwrap();
+                let b = text[a..].find("[[controllers]]").unwrap() + a;
+                format!("{}{}", &text[..a], &text[b..])
+            },
+            "excitations[1].building",
+            ConfigErrorKind::Reference,
+        ),
+        (
+            text.replacen(
+                "sync = true\n",
+                "sync = true\nmr_damper = { scale = 2.0 }\n",
+                1,
+            ),
+            "controllers[1].mr_damper",
+            ConfigErrorKind::Invalid,
+        ),
+    ];
+    for (t, field, kind) in cases {
+        let e = parse(&t)
+            .err()
+            .unwrap_or_else(|| panic!("{field}: accepted"));
+        assert_eq!(e.field, field, "{e}");
+        assert_eq!(e.kind, kind, "{e}");
+        assert!(e.file.ends_with("devices-test.toml"), "{e}");
+        assert!(e.line > 0, "{e}");
+    }
+}
+
+#[test]
+fn a_failed_integration_names_run_time_and_state_and_writes_nothing() {
+    let text = format!("{}\n[evaluation]\nmax_steps = 40\n", small());
+    let exp = parse(&text).unwrap();
+    let out = tmp("failure");
+    let e = run_experiment(&exp, &out, &quiet())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("run '") && e.contains('@'), "{e}");
+    assert!(e.contains("at t = "), "{e}");
+    assert!(e.contains(" = ") && e.contains("devices-test.toml"), "{e}");
+    assert!(!out.exists(), "an output folder was written: {e}");
+}

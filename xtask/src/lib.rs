@@ -7,7 +7,9 @@
 //! config.toml --config::load--> Experiment   (plumb types: building, actuators, sensors,
 //!                                             alpha, HinfOptions, records; indices, warnings)
 //!   --design--> Designed per controller      (plant::plant + plumb-synthesis)
-//!   --closed_loop--> RunLoop per controller  (plumb-sim ClosedLoop / NonlinearClosedLoop)
+//!   --closed_loop--> RunLoop per controller  (plumb-sim ClosedLoop / NonlinearClosedLoop;
+//!                                             evaluation: EvaluationLoop for real devices
+//!                                             and the yielding building)
 //!   --run--> RunResult per (controller, excitation): named histories with units, metrics
 //!   --sweeps--> Monte Carlo, trade-off
 //!   --figures / report / write / output--> summary.json, report.md, SVG, CSV, JSON

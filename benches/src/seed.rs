@@ -1,4 +1,4 @@
-//! The seed preset's generalised plant (DESIGN.md "The seed preset", seed/NOTES.md), assembled
+//! The seed preset's generalised plant (docs/SEED.md), assembled
 //! by hand from the published numbers, plus uniform shear buildings of any height for the
 //! scaling table.
 //!
@@ -144,7 +144,7 @@ pub fn shear_plant(
     }
 }
 
-/// The seed preset's synchronised H-infinity plant (alpha = 1), built from the NOTES.md numbers.
+/// The seed preset's synchronised H-infinity plant (alpha = 1), built from the numbers of docs/SEED.md.
 pub fn seed_plant_by_hand() -> PlantMatrices {
     shear_plant(&SEED_MASSES, &SEED_STIFFNESSES, 0.05, &[1, 3, 5], 1.0)
 }

@@ -134,7 +134,7 @@ fn hinf_with_feedthrough() {
     assert!(e.abs() < 1e-9);
 }
 
-/// The seed building (NOTES.md: masses ~2e5 kg, stiffnesses ~1e8 N/m, Rayleigh 5 % in modes
+/// The seed building (docs/SEED.md: masses ~2e5 kg, stiffnesses ~1e8 N/m, Rayleigh 5 % in modes
 /// 1 and 5) as a generalised plant: w = ground acceleration, u = 5 inter-story forces in
 /// MN; z = [100 q; u], y = absolute accelerations of floors 1, 3, 5 (D22 != 0).
 fn seed_plant() -> StateSpace {

@@ -17,7 +17,7 @@
 //! - [`metrics`]: peaks, RMS, drift ratios, the drift-code check, reductions to a baseline;
 //! - [`presets`]: the seed paper's 5-story building.
 //!
-//! The seed preset's generalised plant (DESIGN.md), with plumb-sync's regulated outputs:
+//! The seed preset's generalised plant (docs/SEED.md), with plumb-sync's regulated outputs:
 //!
 //! ```
 //! use plumb_structure::presets::{seed_actuators, seed_building, seed_sensors};

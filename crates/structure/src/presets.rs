@@ -1,4 +1,4 @@
-//! The seed paper's building (section 7, eq. 21; /work/shared/seed/NOTES.md).
+//! The seed paper's building (section 7, eq. 21; its data and conventions: docs/SEED.md).
 
 use faer::Mat;
 
@@ -31,7 +31,7 @@ pub fn seed_damping_matrix() -> Mat<f64> {
     Mat::from_fn(5, 5, |i, j| SEED_DAMPING_KNS_PER_M[i][j] * 1e3)
 }
 
-/// The seed building: NOTES.md masses, stiffnesses and heights with the printed damping matrix.
+/// The seed building: the seed's masses, stiffnesses and heights with its printed damping matrix.
 pub fn seed_building() -> ShearBuilding {
     ShearBuilding::from_stories(&SEED_MASSES, &SEED_STIFFNESSES, &SEED_HEIGHTS)
         .and_then(|b| b.with_damping(&Damping::Matrix(seed_damping_matrix())))

@@ -8,9 +8,9 @@
 //!   rows (C1, D12) of a generalised plant's z, for the state x = [q; q'];
 //! - [`drift_history`], [`coupled_error_history`], [`SyncErrors`]: the same errors as signals.
 //!
-//! References: the seed paper (/work/shared/seed/, eq. 3-5, corrected as seed/NOTES.md
-//! says); Sun, Mills, "Adaptive synchronized control for coordination of multirobot assembly
-//! tasks", IEEE Trans. Robot. Autom. 18(4), 2002 (the cross-coupled synchronisation error).
+//! References: the seed paper (eq. 3-5, corrected as docs/SEED.md says); Sun, Mills,
+//! "Adaptive synchronized control for coordination of multirobot assembly tasks", IEEE Trans.
+//! Robot. Autom. 18(4), 2002 (the cross-coupled synchronisation error).
 
 mod error;
 mod operator;

@@ -7,7 +7,7 @@ use crate::SyncError;
 
 /// The drift operator T of the seed's eq. 3 for `n` stories: lower bidiagonal, ones on the
 /// diagonal and -1 below, so (T q)_j = q_j - q_{j-1} with q_0 = 0 (the ground). Note the seed
-/// prints the transpose under its eq. 5; eq. 3 is the right one (seed/NOTES.md).
+/// prints the transpose under its eq. 5; eq. 3 is the right one (docs/SEED.md).
 pub fn drift_operator(n: usize) -> Mat<f64> {
     Mat::from_fn(n, n, |i, j| {
         if i == j {

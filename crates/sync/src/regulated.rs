@@ -17,7 +17,7 @@ struct Block {
 /// Builder of regulated outputs. Rows are appended in call order. Errors (bad weight, alpha or
 /// shape) are kept and reported by [`RegulatedOutputs::build`].
 ///
-/// The seed preset (DESIGN.md): `RegulatedOutputs::new(5, 5).coupled_error(Alpha::Scalar(1.0),
+/// The seed preset (docs/SEED.md): `RegulatedOutputs::new(5, 5).coupled_error(Alpha::Scalar(1.0),
 /// 100.0).effort(1.0)` gives z = [100 (I + T) q; 1.0 u].
 #[derive(Debug, Clone)]
 pub struct RegulatedOutputs {

@@ -32,7 +32,7 @@
 //! ```
 //!
 //! For `D11 = 0` and no cross terms this is the DGKF (1989) central controller of
-//! seed/NOTES.md. The controller is mapped back through the scalings and the state balancing;
+//! docs/SEED.md. The controller is mapped back through the scalings and the state balancing;
 //! D22 is put back as `K = K0 (I + D22 K0)^-1` (u = K y, positive feedback; ZDG sec. 17.2).
 //!
 //! # Acceptance of a level

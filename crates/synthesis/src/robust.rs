@@ -1,5 +1,5 @@
 //! Robust H-infinity design of the seed's section 6: an unmodelled-dynamics input f appended
-//! to the exogenous inputs, `W = [w; f]`, `B1 <- [B1 Bf]` (seed/NOTES.md, eq. 18-23).
+//! to the exogenous inputs, `W = [w; f]`, `B1 <- [B1 Bf]` (seed eq. 18-23, read as docs/SEED.md says).
 
 use faer::Mat;
 use plumb_lti::StateSpace;

@@ -1,4 +1,4 @@
-//! The seed preset of DESIGN.md, built by hand.
+//! The seed preset of docs/SEED.md, built by hand.
 
 mod common;
 
@@ -224,7 +224,7 @@ fn seed_designs() {
     let _ = drift_operator(5);
 }
 
-/// The hand-built building has the natural frequencies of seed/NOTES.md and 5 % damping in
+/// The hand-built building has the natural frequencies of docs/SEED.md and 5 % damping in
 /// modes 1 and 5 (eigenvalues of A: zeta = -Re / |lambda|).
 #[test]
 fn hand_built_building_matches_notes() {

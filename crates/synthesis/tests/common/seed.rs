@@ -1,4 +1,4 @@
-//! The seed preset of DESIGN.md, built by hand (shared by tests and the bench).
+//! The seed preset of docs/SEED.md, built by hand (shared by tests and the bench).
 #![allow(dead_code)]
 
 use faer::Mat;

@@ -105,6 +105,29 @@ pub struct CareLqr {
 }
 
 /// Solves `A'X + XA - XGX + Q = 0` for the stabilising X with default options.
+///
+/// The double integrator with `G = B B'`, `B = [0; 1]`, `Q = I` has the closed-form solution
+/// `X = [[sqrt 3, 1], [1, sqrt 3]]`:
+///
+/// ```
+/// use faer::mat;
+/// use plumb_riccati::care;
+///
+/// let a = mat![[0.0, 1.0], [0.0, 0.0]];
+/// let g = mat![[0.0, 0.0], [0.0, 1.0]];
+/// let q = mat![[1.0, 0.0], [0.0, 1.0]];
+/// let sol = care(a.as_ref(), g.as_ref(), q.as_ref())?;
+/// let s3 = 3f64.sqrt();
+/// let exact = mat![[s3, 1.0], [1.0, s3]];
+/// for i in 0..2 {
+///     for j in 0..2 {
+///         assert!((sol.x[(i, j)] - exact[(i, j)]).abs() < 1e-12);
+///     }
+/// }
+/// assert!(sol.residual < 1e-14); // scale-free
+/// assert!(sol.closed_loop_eigenvalues.iter().all(|l| l.re < 0.0));
+/// # Ok::<(), plumb_riccati::RiccatiError>(())
+/// ```
 pub fn care(a: MatRef<f64>, g: MatRef<f64>, q: MatRef<f64>) -> Result<Care, RiccatiError> {
     care_with(a, g, q, &CareOptions::default())
 }
@@ -113,6 +136,24 @@ pub fn care(a: MatRef<f64>, g: MatRef<f64>, q: MatRef<f64>) -> Result<Care, Ricc
 /// S optional cross weight, n x m), returning X and `K = R^{-1}(B'X + S')`, so that
 /// `A - B K` is stable. Reduced to [`care`] with `A - B R^{-1} S'`, `G = B R^{-1} B'`,
 /// `Q - S R^{-1} S'`.
+///
+/// LQR of the double integrator `x'' = u` with `Q = I`, `R = 1`: the optimal gain is
+/// `K = [1, sqrt 3]` (closed-loop poles `(-sqrt 3 +- j) / 2`):
+///
+/// ```
+/// use faer::mat;
+/// use plumb_riccati::care_lqr;
+///
+/// let a = mat![[0.0, 1.0], [0.0, 0.0]];
+/// let b = mat![[0.0], [1.0]];
+/// let q = mat![[1.0, 0.0], [0.0, 1.0]];
+/// let r = mat![[1.0]];
+/// let lqr = care_lqr(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), None)?;
+/// assert!((lqr.k[(0, 0)] - 1.0).abs() < 1e-12);
+/// assert!((lqr.k[(0, 1)] - 3f64.sqrt()).abs() < 1e-12);
+/// assert!(lqr.care.residual < 1e-14);
+/// # Ok::<(), plumb_riccati::RiccatiError>(())
+/// ```
 pub fn care_lqr(
     a: MatRef<f64>,
     b: MatRef<f64>,

@@ -123,6 +123,26 @@ pub struct LsimOptions {
 ///
 /// Errors: input count/length mismatch, non-finite inputs, bad `dt` or `x0`, unknown output
 /// names or indices, divergence, discretisation failures.
+///
+/// The first-order lag `x' = -x + u`, `y = x` under the ramp `u = t` from rest has the
+/// response `y(t) = t - 1 + e^-t`; a ramp is linear between samples, so the first-order hold
+/// reproduces it to rounding, even at a coarse step:
+///
+/// ```
+/// use faer::mat;
+/// use plumb_lti::StateSpace;
+/// use plumb_sim::{lsim, Hold, Record};
+///
+/// let sys = StateSpace::new(mat![[-1.0]], mat![[1.0]], mat![[1.0]], mat![[0.0]])?;
+/// let dt = 0.25;
+/// let u: Vec<f64> = (0..41).map(|k| k as f64 * dt).collect();
+/// let h = lsim(&sys, &[&u], dt, None, Hold::Foh, &Record::Outputs)?;
+/// for (k, &t) in h.t.iter().enumerate() {
+///     let exact = t - 1.0 + (-t).exp();
+///     assert!((h.signals[0][k] - exact).abs() < 1e-13);
+/// }
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn lsim<U: AsRef<[f64]>>(
     sys: &StateSpace,
     u: &[U],

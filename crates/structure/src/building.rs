@@ -63,6 +63,28 @@ pub fn shear_stiffness(stiffnesses: &[f64]) -> Mat<f64> {
 impl ShearBuilding {
     /// A shear building from story masses (kg, floor 1 first), inter-story stiffnesses (N/m,
     /// story 1 = ground to floor 1 first) and story heights (m). No damping yet.
+    ///
+    /// Two equal floors on two equal stories have the natural frequencies
+    /// `w^2 = (3 -+ sqrt 5) / 2 * k / m`, the eigenvalues of `[[2, -1], [-1, 1]] k / m`:
+    ///
+    /// ```
+    /// use plumb_structure::{Damping, ShearBuilding};
+    ///
+    /// let (m, k) = (2.0e5, 1.0e8); // kg, N/m
+    /// let b = ShearBuilding::from_stories(&[m, m], &[k, k], &[3.6, 3.6])?
+    ///     .with_damping(&Damping::Modal(vec![0.05]))?;
+    /// // shear assembly: K = [[2k, -k], [-k, k]]
+    /// assert_eq!(b.stiffness()[(0, 0)], 2.0 * k);
+    /// assert_eq!(b.stiffness()[(1, 0)], -k);
+    /// let w = b.natural_frequencies()?;
+    /// for (wi, sign) in w.iter().zip([-1.0, 1.0]) {
+    ///     let exact = ((3.0 + sign * 5f64.sqrt()) / 2.0 * k / m).sqrt();
+    ///     assert!((wi - exact).abs() < 1e-12 * exact);
+    /// }
+    /// let zeta = b.modal()?.damping_ratios;
+    /// assert!(zeta.iter().all(|z| (z - 0.05).abs() < 1e-12));
+    /// # Ok::<(), plumb_structure::StructureError>(())
+    /// ```
     pub fn from_stories(
         masses: &[f64],
         stiffnesses: &[f64],

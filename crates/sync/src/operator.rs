@@ -129,6 +129,22 @@ fn coupling_unchecked(n: usize, alpha: &Alpha) -> Result<Mat<f64>, SyncError> {
 /// The coupling matrix I + alpha T of E_c = (I + alpha T) e, checked invertible by
 /// [`check_coupling`]'s rule.
 /// With scalar alpha it is singular exactly at alpha = -1.
+///
+/// ```
+/// use plumb_sync::{check_coupling, coupling_matrix, Alpha};
+///
+/// // alpha = 1 on 3 stories: (I + T) q = [2 q1, 2 q2 - q1, 2 q3 - q2]
+/// let c = coupling_matrix(3, &Alpha::Scalar(1.0))?;
+/// assert_eq!((c[(0, 0)], c[(1, 0)], c[(1, 1)], c[(2, 0)]), (2.0, -1.0, 2.0, 0.0));
+/// // singular at alpha = -1; at -0.5 it is (I + S) / 2, S the shift below the diagonal,
+/// // whose singular values are cos(k pi / (2 n + 1)), k = 1..n: a condition number of
+/// // cos(2 t) / sin(t), t = pi / (4 n + 2), about 52 on 40 stories
+/// assert!(coupling_matrix(5, &Alpha::Scalar(-1.0)).is_err());
+/// let t = std::f64::consts::PI / 162.0;
+/// let exact = (2.0 * t).cos() / t.sin();
+/// assert!((check_coupling(40, &Alpha::Scalar(-0.5))? - exact).abs() < 1e-9 * exact);
+/// # Ok::<(), plumb_sync::SyncError>(())
+/// ```
 pub fn coupling_matrix(n: usize, alpha: &Alpha) -> Result<Mat<f64>, SyncError> {
     let c = coupling_unchecked(n, alpha)?;
     check_condition(&c)?;

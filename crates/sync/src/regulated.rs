@@ -18,7 +18,29 @@ struct Block {
 /// shape) are kept and reported by [`RegulatedOutputs::build`].
 ///
 /// The seed preset (docs/SEED.md): `RegulatedOutputs::new(5, 5).coupled_error(Alpha::Scalar(1.0),
-/// 100.0).effort(1.0)` gives z = [100 (I + T) q; 1.0 u].
+/// 100.0).effort(1.0)` gives z = [100 (I + T) q; 1.0 u]. On two floors:
+///
+/// ```
+/// use plumb_sync::{Alpha, RegulatedOutputs};
+///
+/// let reg = RegulatedOutputs::new(2, 2)
+///     .coupled_error(Alpha::Scalar(1.0), 100.0)
+///     .effort(1.0)
+///     .build()?;
+/// // x = [q1, q2, q1', q2'], u = [u1, u2]
+/// let (x, u) = ([0.01, 0.03, 0.5, -0.5], [2.0, -1.0]);
+/// let z: Vec<f64> = (0..reg.nz())
+///     .map(|i| {
+///         (0..4).map(|j| reg.c1[(i, j)] * x[j]).sum::<f64>()
+///             + (0..2).map(|j| reg.d12[(i, j)] * u[j]).sum::<f64>()
+///     })
+///     .collect();
+/// // 100 (q + T q) = 100 [2 q1, 2 q2 - q1], then the efforts
+/// let exact = [2.0, 100.0 * (2.0 * 0.03 - 0.01), 2.0, -1.0];
+/// assert!(z.iter().zip(exact).all(|(a, b)| (a - b).abs() < 1e-12));
+/// assert!(reg.d12_full_column_rank());
+/// # Ok::<(), plumb_sync::SyncError>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct RegulatedOutputs {
     nfloors: usize,

@@ -1106,6 +1106,36 @@ pub(crate) fn iterate<T>(
 /// Checks the standard assumptions first (each failure is its own [`SynthesisError`]
 /// variant), then iterates gamma (or tries the fixed `opts.gamma`). See the module docs for the
 /// formulas, the acceptance test and the iteration.
+///
+/// A scalar plant with a closed-form optimum: `x' = x + w1 + u`, `z = [x; u]`, `y = x + w2`.
+/// Its X and Y equations coincide, `2X - (1 - gamma^-2) X^2 + 1 = 0`, with the stabilising
+/// root `X = (1 + sqrt(2 - gamma^-2)) / (1 - gamma^-2)` for gamma > 1, and the coupling
+/// condition `rho(XY) = X^2 < gamma^2` first holds at `gamma_opt = 1 + sqrt 3`
+/// (`(gamma^2 - 1)(gamma^2 - 2 gamma - 2) = 0`):
+///
+/// ```
+/// use faer::mat;
+/// use plumb_lti::StateSpace;
+/// use plumb_synthesis::{hinfsyn, HinfOptions};
+///
+/// // inputs [w1, w2, u], outputs [z1, z2, y]
+/// let p = StateSpace::new(
+///     mat![[1.0]],
+///     mat![[1.0, 0.0, 1.0]],
+///     mat![[1.0], [0.0], [1.0]],
+///     mat![[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]],
+/// )?;
+/// let opts = HinfOptions::default();
+/// let sol = hinfsyn(&p, 1, 1, &opts)?;
+/// let exact = 1.0 + 3f64.sqrt();
+/// // gamma_opt is the feasible end of a bracket of relative width rel_tol (1e-4)
+/// assert!(sol.gamma_opt >= exact * (1.0 - 1e-9));
+/// assert!(sol.gamma_opt <= exact * (1.0 + 2.0 * opts.rel_tol));
+/// // the controller's level is verified on the closed loop, independently
+/// assert!(sol.gamma >= sol.gamma_opt && sol.closed_loop_stable);
+/// assert!(sol.achieved_norm <= sol.gamma * (1.0 + opts.norm_slack));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn hinfsyn(
     p: &StateSpace,
     nmeas: usize,

@@ -1,0 +1,6 @@
+//! plumb-examples: runnable examples of plumb's library crates, without xtask.
+//!
+//! - `hinf_sync`: the seed study's synchronised H-infinity design under El Centro 1940
+//!   (`cargo run --release --example hinf_sync`).
+//!
+//! The examples are in `examples/examples/`; this library is empty.

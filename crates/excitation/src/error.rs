@@ -6,6 +6,7 @@ use std::path::PathBuf;
 ///
 /// Every variant about a file names the file and, where it applies, the 1-based line.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum RecordError {
     /// The file could not be opened or read.
     #[error("cannot read record file {path}: {source}")]

@@ -3,6 +3,7 @@ use thiserror::Error;
 
 /// Errors of plumb-lti; each names the matrix or condition at fault.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum LtiError {
     /// A matrix has the wrong shape for its place in the system.
     #[error(

@@ -3,6 +3,7 @@ use thiserror::Error;
 
 /// Errors of plumb-riccati; each names the matrix or the condition at fault.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum RiccatiError {
     /// A matrix has the wrong shape for its place in the equation.
     #[error(

@@ -4,6 +4,7 @@ use thiserror::Error;
 
 /// Errors of plumb-robust; each names the argument, option or condition at fault.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum RobustError {
     /// The block structure has no blocks, or a block has a zero dimension (index 1-based).
     #[error("block structure: {what}")]

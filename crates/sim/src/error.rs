@@ -34,6 +34,7 @@ impl fmt::Display for IntegrationFailure {
 
 /// Errors of plumb-sim; each names the signal, option or condition at fault.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum SimError {
     /// Input channels of different lengths, or too few samples.
     #[error("{what}: channel {channel} has {found} samples, expected {expected}")]

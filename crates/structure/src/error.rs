@@ -7,6 +7,7 @@ use thiserror::Error;
 /// Indices in messages are 1-based (floor 1, story 1, mode 1, actuator 1), matrix entries
 /// 0-based `(row, col)`.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum StructureError {
     /// A list or matrix that must not be empty is.
     #[error("{what} is empty")]

@@ -2,6 +2,7 @@ use thiserror::Error;
 
 /// Errors of plumb-sync; each names the quantity or condition at fault.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum SyncError {
     /// The number of floors (or controls) is zero where it must not be.
     #[error("{what} must be at least 1")]

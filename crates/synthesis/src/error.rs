@@ -7,6 +7,7 @@ use crate::hinf::LevelDiagnostics;
 
 /// Errors of plumb-synthesis. Each names the failing assumption, matrix or condition.
 #[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum SynthesisError {
     /// A matrix has the wrong shape for its place in the problem.
     #[error("dimension mismatch: {what}: expected {expected}, found {found}")]

@@ -92,6 +92,9 @@ pub fn svd(a: impl AsRealMat, par: Par) -> Result<Svd, DenseError> {
 
 /// The eigenvalues of a real square matrix by faer's blocked QR algorithm (complex pairs
 /// adjacent), empty for an empty matrix.
+///
+/// The faer kernel under plumb's eigenvalue entry point, `plumb_riccati::schur::eigvals`,
+/// which takes it from order 128 and runs a faster unblocked QR below; call that one.
 pub fn eigenvalues(a: impl AsRealMat, par: Par) -> Result<Vec<c64>, DenseError> {
     let a = a.as_mat_ref();
     let n = a.nrows();

@@ -10,9 +10,10 @@ use crate::balance::balance_matrix;
 use crate::{LtiError, StateSpace};
 
 impl StateSpace {
-    /// The poles of the system: the eigenvalues of A (complex pairs adjacent), in the order
-    /// the eigenvalue solver returns them. A is balanced by a diagonal similarity first
-    /// (Parlett-Reinsch), which matters for badly scaled models (stiffness 1e8 next to 1).
+    /// The poles of the system: the eigenvalues of A (complex pairs adjacent) by plumb's
+    /// eigenvalue entry point, `plumb_riccati::schur::eigvals`, in the order it returns them.
+    /// A is balanced by a diagonal similarity first (Parlett-Reinsch), which matters for badly
+    /// scaled models (stiffness 1e8 next to 1).
     pub fn poles(&self) -> Result<Vec<c64>, LtiError> {
         if self.nstates() == 0 {
             return Ok(Vec::new());

@@ -9,8 +9,8 @@
 //!   on the real Schur form (default) or by the matrix sign function (stable A, B only);
 //!   [`sylvester_quasi_triangular`]: the same back substitution on given Schur forms.
 //! - [`schur`]: the real Schur form with reordering (LAPACK dlahqr / dtrexc / dlaexc), and
-//!   eigenvalues alone (`schur::eigvals`: dlahqr without Schur vectors below order 128,
-//!   faer's blocked QR above).
+//!   eigenvalues alone ([`schur::eigvals`], plumb's one eigenvalue entry point: dlahqr
+//!   without Schur vectors below order 128, faer's blocked QR above).
 //!
 //! ## Default CARE method
 //!

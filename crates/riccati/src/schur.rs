@@ -109,11 +109,7 @@ pub(crate) fn real_schur_par(a: MatRef<f64>, par: Par) -> Result<RealSchur, Ricc
 /// the Schur form: LAPACK dlahqr with `wantt = wantz = false`, which updates only the
 /// active diagonal block and accumulates no transformations (measured: 1.6x faster than
 /// [`real_schur`] at order 40, 2.0x at 800). Complex pairs are adjacent, positive imaginary
-/// part first.
-pub fn eigenvalues(a: MatRef<f64>) -> Result<Vec<c64>, RiccatiError> {
-    eigenvalues_par(a, Parallelism::Auto.par(a.nrows()))
-}
-
+/// part first. [`eigvals`] runs it below [`BLOCKED_QR_MIN_ORDER`].
 fn eigenvalues_par(a: MatRef<f64>, par: Par) -> Result<Vec<c64>, RiccatiError> {
     let n = check_square(a, "A")?;
     check_finite(a, "A")?;
@@ -128,16 +124,36 @@ fn eigenvalues_par(a: MatRef<f64>, par: Par) -> Result<Vec<c64>, RiccatiError> {
     Ok(eigenvalues_of_quasi_triangular(ts.to_mat().as_ref()))
 }
 
-/// Order from which [`eigvals`] uses faer's blocked multishift QR rather than the unblocked
-/// one of [`eigenvalues`]. Measured on dense random matrices of order N (same run), the
+/// Order from which [`eigvals`] uses faer's blocked multishift QR rather than plumb's unblocked
+/// one (dlahqr without Schur vectors). Measured on dense random matrices of order N (same run), the
 /// unblocked QR without Schur vectors takes 0.59x faer's time at N = 40, 0.81x at 96, 0.98x at
 /// 128, 1.2x at 200, 2.1x at 400 and 2.8x at 800 (the full [`real_schur`]: 0.96x at 40, 11.6x
 /// at 1600).
 pub const BLOCKED_QR_MIN_ORDER: usize = 128;
 
-/// The eigenvalues of a square matrix by whichever QR algorithm is faster at its order:
-/// [`eigenvalues`] below [`BLOCKED_QR_MIN_ORDER`] (faer's should that fail to converge),
-/// faer's blocked multishift QR with aggressive early deflation from it.
+/// The eigenvalues of a real square matrix: plumb's one entry point for them (complex pairs
+/// adjacent, positive imaginary part first below [`BLOCKED_QR_MIN_ORDER`]).
+///
+/// By whichever QR algorithm is faster at the order: plumb's unblocked double-shift QR
+/// without Schur vectors (LAPACK dlahqr with `wantt = wantz = false`) below
+/// [`BLOCKED_QR_MIN_ORDER`], faer's should that fail to converge; faer's blocked multishift
+/// QR with aggressive early deflation (`plumb_dense::eigenvalues`) from it. Everything else
+/// in plumb that needs eigenvalues of a general matrix uses it: `plumb_lti::StateSpace::poles`
+/// (after balancing), the CARE's closed-loop eigenvalues, the level-set tests of hinfsyn.
+/// For the eigenvalues together with the Schur form, [`real_schur`] and
+/// [`RealSchur::eigenvalues`]; for symmetric matrices, `plumb_dense::self_adjoint_eigenvalues`.
+///
+/// ```
+/// use faer::mat;
+/// use plumb_riccati::schur::eigvals;
+///
+/// // x'' + 0.2 x' + 4 x = 0: -0.1 +- j sqrt(3.99)
+/// let a = mat![[0.0, 1.0], [-4.0, -0.2]];
+/// let l = eigvals(a.as_ref())?;
+/// assert!((l[0].re + 0.1).abs() < 1e-14 && (l[0].im.abs() - 3.99f64.sqrt()).abs() < 1e-14);
+/// assert_eq!(l[1], l[0].conj());
+/// # Ok::<(), plumb_riccati::RiccatiError>(())
+/// ```
 pub fn eigvals(a: MatRef<f64>) -> Result<Vec<c64>, RiccatiError> {
     eigvals_with(a, Parallelism::Auto)
 }

@@ -150,14 +150,16 @@ fn reordering_puts_exactly_the_stable_eigenvalues_first() {
     }
 }
 
-/// The eigenvalues-only QR (`wantt = wantz = false`) against known eigenvalues: `Q D Q'`,
+/// The eigenvalues-only QR (`wantt = wantz = false`, what `eigvals` runs below order 128)
+/// against known eigenvalues: `Q D Q'`,
 /// Q orthogonal, D block diagonal with real eigenvalues and complex pairs of moduli from
 /// 1e-3 to 1e3; and against the full Schur form's and faer's on random matrices.
 #[test]
 fn eigenvalues_only_qr_matches_known_spectrum_and_schur() {
     use faer::c64;
-    use plumb_riccati::schur::eigenvalues;
+    use plumb_riccati::schur::{eigvals as eigenvalues, BLOCKED_QR_MIN_ORDER};
     for (seed, n) in [(11u64, 9usize), (12, 40), (13, 121)] {
+        assert!(n < BLOCKED_QR_MIN_ORDER);
         let mut r = rng(seed);
         let q = randn(&mut r, n, n).qr().compute_Q();
         let mut d = Mat::<f64>::zeros(n, n);

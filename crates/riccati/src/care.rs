@@ -430,10 +430,9 @@ fn solve_sign(
 /// Newton refinement (correction form), keeping a step only while it lowers the residual.
 /// It stops once the relative residual is below `4 eps`, and after a step that gains less than
 /// a factor 2 (Newton's method gains far more per step until rounding dominates, Kleinman
-/// 1968), so that no further Lyapunov solve is spent on rounding noise. (A floor of `n eps`,
-/// the rounding level of the residual's own evaluation, was tried: faster, but it left the
-/// Schur method's residual above SB02MD's on the H-infinity benchmark problems, 2.4e-15
-/// against 1.0e-15 at n = 10.)
+/// 1968), so that no further Lyapunov solve is spent on rounding noise. (The floor is not
+/// `n eps`, the rounding level of the residual's own evaluation: that leaves residuals above
+/// SB02MD's on the H-infinity benchmark problems.)
 pub(crate) fn newton_refine(
     a: MatRef<f64>,
     g: MatRef<f64>,
@@ -454,8 +453,8 @@ pub(crate) fn newton_refine(
         let acl = a - mul(g, &x, par);
         // Ac' D + D Ac + R = 0 is lyap(Ac', R). Ac is stable (X is stabilising), so the
         // sign-function solver applies: one inverse and two products per step, somewhat
-        // cheaper than Bartels-Stewart on our unblocked Schur form (7 % fewer instructions for
-        // the whole solve at n = 100, callgrind); Bartels-Stewart remains the fallback. Either
+        // cheaper than Bartels-Stewart on our unblocked Schur form; Bartels-Stewart remains
+        // the fallback. Either
         // way a step is kept only if it lowers the residual.
         let dx = match crate::sylvester_sign::lyap_sign(acl.transpose(), r.as_ref(), par) {
             Ok(dx) => dx,

@@ -8,10 +8,7 @@ use crate::RiccatiError;
 
 /// Up to this order [`inverse_logdet`] runs its own Gauss-Jordan inversion on contiguous
 /// storage: faer's blocked and recursive routines spend much of their work on set-up at these
-/// sizes. For the 20 x 20 iterates of a 10-state H-infinity Riccati equation (hinfsyn on the
-/// seed preset, callgrind): about 103 000 instructions per inverse with faer, 79 000 with this
-/// one, copies included; copying columns as slices then cut the inverses of three seed
-/// hinfsyn calls from 190M to 137M instructions.
+/// sizes (instruction counts on the seed's hinfsyn: benches/results/kernel-choices.md).
 const SMALL_LU_MAX_N: usize = 64;
 
 /// An inverse from partial-pivoting LU together with `log |det M|`; `Err(Singular)` when a

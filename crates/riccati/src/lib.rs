@@ -14,22 +14,13 @@
 //!
 //! ## Default CARE method
 //!
-//! [`CareMethod::Sign`] is the default, by measurement (`cargo bench -p plumb-riccati`,
-//! random problems with n/3 inputs, medians on the shared 2-core build machine, both methods
-//! including balancing, Newton refinement and diagnostics):
-//!
-//! | n | Schur | Sign |
-//! |---|---|---|
-//! | 10 | 0.57 ms | 0.59 ms |
-//! | 50 | 20 ms | 13 ms |
-//! | 100 | 129 ms | 90 ms |
-//! | 200 | 1.57 s | 0.64 s |
-//! | 400 | 13.8 s | 2.46 s |
-//!
-//! The sign iteration runs on faer's blocked LU and matrix products, the Schur method on the
-//! scalar double-shift QR and block swaps of [`schur`]; both reach residuals near machine
-//! precision after refinement and agree to ~1e-13 on the tests, so the Schur method is kept as
-//! the independent cross-check (`CareOptions { method: CareMethod::Schur, .. }`).
+//! [`CareMethod::Sign`] is the default: it is as fast as the Schur method at n = 10 and
+//! faster from n = 50 on, by a factor growing with n (`cargo bench -p plumb-riccati --bench
+//! care`; the numbers are in `benches/results/kernel-choices.md`). The sign iteration runs on
+//! faer's blocked LU and matrix products, the Schur method on the scalar double-shift QR and
+//! block swaps of [`schur`]; both reach residuals near machine precision after refinement and
+//! agree to ~1e-13 on the tests, so the Schur method is kept as the independent cross-check
+//! (`CareOptions { method: CareMethod::Schur, .. }`).
 
 // `!(x < y)` is deliberate throughout: it is true for NaN. Index loops mirror LAPACK.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]

@@ -107,8 +107,8 @@ pub(crate) fn real_schur_par(a: MatRef<f64>, par: Par) -> Result<RealSchur, Ricc
 
 /// The eigenvalues of a square matrix, by the same QR algorithm as [`real_schur`] without
 /// the Schur form: LAPACK dlahqr with `wantt = wantz = false`, which updates only the
-/// active diagonal block and accumulates no transformations (measured: 1.6x faster than
-/// [`real_schur`] at order 40, 2.0x at 800). Complex pairs are adjacent, positive imaginary
+/// active diagonal block and accumulates no transformations (cheaper than [`real_schur`]).
+/// Complex pairs are adjacent, positive imaginary
 /// part first. [`eigvals`] runs it below [`BLOCKED_QR_MIN_ORDER`].
 fn eigenvalues_par(a: MatRef<f64>, par: Par) -> Result<Vec<c64>, RiccatiError> {
     let n = check_square(a, "A")?;
@@ -125,10 +125,8 @@ fn eigenvalues_par(a: MatRef<f64>, par: Par) -> Result<Vec<c64>, RiccatiError> {
 }
 
 /// Order from which [`eigvals`] uses faer's blocked multishift QR rather than plumb's unblocked
-/// one (dlahqr without Schur vectors). Measured on dense random matrices of order N (same run), the
-/// unblocked QR without Schur vectors takes 0.59x faer's time at N = 40, 0.81x at 96, 0.98x at
-/// 128, 1.2x at 200, 2.1x at 400 and 2.8x at 800 (the full [`real_schur`]: 0.96x at 40, 11.6x
-/// at 1600).
+/// one (dlahqr without Schur vectors): where their times cross on dense random matrices
+/// (benches/results/kernel-choices.md).
 pub const BLOCKED_QR_MIN_ORDER: usize = 128;
 
 /// The eigenvalues of a real square matrix: plumb's one entry point for them (complex pairs

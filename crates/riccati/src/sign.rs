@@ -20,7 +20,7 @@ use crate::RiccatiError;
 /// cover every problem the CARE would accept, with room to spare. The limit matters on
 /// failure: a Hamiltonian with eigenvalues on the axis keeps them there under the structured
 /// iteration, which then never converges (an infeasible level of the gamma iteration), and
-/// every step until the limit is an inverse spent for nothing (it was 100).
+/// every step until the limit is an inverse spent for nothing.
 pub(crate) const MAX_SIGN_ITER: usize = 60;
 
 /// The stopping rule shared by the scaled Newton sign iterations (Higham, "Functions of

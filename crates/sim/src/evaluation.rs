@@ -29,11 +29,11 @@
 //! on them.
 //!
 //! The integrator: DP45 ([`crate::dopri45`]) is the cheaper per step and does well on the
-//! seed loop with a controller backed off from gamma_opt (0.1 s ideal to 1.5 s with MR
-//! dampers on yielding stories for 54 s of El Centro); sharp yielding (Bouc-Wen n up to 20)
+//! seed loop with a controller backed off from gamma_opt (timings in
+//! `benches/results/devices.md`); sharp yielding (Bouc-Wen n up to 20)
 //! costs it no extra steps, the record's samples bound them. A controller at gamma_opt has
 //! poles near -1e8 rad/s, beyond any explicit method: there the L-stable Rosenbrock W-method
-//! ([`crate::rosenbrock`]) takes over under [`Integrator::Auto`] (1.7 s ideal, 18 s with MR
+//! ([`crate::rosenbrock`]) takes over under [`Integrator::Auto`] (slower, most with MR
 //! dampers, whose Bouc-Wen transitions need small steps with either method).
 //!
 //! Failures are [`SimError::Integration`]: the run's label, the time, the state to blame by

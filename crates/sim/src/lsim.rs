@@ -82,8 +82,7 @@ impl Default for Divergence {
 pub enum Kernel {
     /// Hand-written register-blocked matrix-vector product (AVX2 + FMA where the processor
     /// has them, chosen at run time): faster than faer's general product at step-loop sizes
-    /// (crates/sim/benches/lsim.rs, 20 states and 10 inputs over 5372 steps: 1.61 ms against
-    /// 1.80 ms on a loaded machine; callgrind: 87M against 147M instructions).
+    /// (`cargo bench -p plumb-sim --bench lsim`; benches/results/kernel-choices.md).
     #[default]
     Loops,
     /// faer's `matmul` per step (the general routine; kept as a cross-check).

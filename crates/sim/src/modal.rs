@@ -119,10 +119,8 @@ const OUTPUT_DROP: f64 = 1e-11;
 /// half the rate of the output product).
 const SEQUENTIAL_WEIGHT: usize = 2;
 /// The set-up of the modal form (block diagonalisation, transformed matrices, error model)
-/// in the units of the step costs: `SETUP_COST n^3 + SETUP_FIXED`. Measured (criterion, El
-/// Centro, one call each): the modal call costs as much as the dense one on the 50-story
-/// building (100 states) and more on the 20-state seed loop (1.70 ms against 1.33 ms), less
-/// on the 25-story building (5.8 ms against 6.4 ms); so a single call of El Centro's length
+/// in the units of the step costs: `SETUP_COST n^3 + SETUP_FIXED`, fitted to criterion
+/// timings of single El Centro calls (benches/results/kernel-choices.md) so that such a call
 /// takes the modal path from about 30 to 100 states, a reused plan wherever its step is
 /// cheaper.
 const SETUP_COST: f64 = 120.0;

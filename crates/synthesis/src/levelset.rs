@@ -61,7 +61,7 @@ pub(crate) fn below_level(sys: &StateSpace, gamma: f64, par: Par) -> Result<Leve
         return Ok(LevelTest::Above { sigma: s0 });
     }
     let lh = LevelHamiltonian::new(&bal, gamma).map_err(|e| e.to_string())?;
-    // plumb-riccati's unblocked QR below order 128 (0.59x faer's time at the seed's order 40),
+    // plumb's eigenvalue entry point: the unblocked QR below order 128 (the faster there),
     // faer's blocked QR above (an 8 x stories Hamiltonian for a building's closed loop)
     let eig = eigvals_with(lh.h.as_ref(), par.into())
         .map_err(|e| format!("Hamiltonian eigenvalues: {e}"))?;

@@ -61,24 +61,6 @@ pub use dfit::{fit_dscaling, DFilter, Section};
 pub use error::RobustError;
 pub use musyn::{musyn, MusynIteration, MusynOptions, MusynSolution, StopReason};
 pub use options::MuOptions;
+/// How faer's kernels run: plumb-dense's choice, shared by every plumb crate.
+pub use plumb_dense::Parallelism;
 
-/// How plumb runs faer's dense kernels (to be shared with the other crates).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[non_exhaustive]
-pub enum Parallelism {
-    /// Sequential below order 256, rayon from it on.
-    #[default]
-    Auto,
-    /// Always sequential.
-    Sequential,
-    /// Always rayon, on `threads` threads (0: all).
-    Rayon { threads: usize },
-}
-
-impl Parallelism {
-    /// faer's `Par` for kernels on matrices of order `n` (sequential: this crate's faer is
-    /// built without rayon).
-    pub fn par(self, _n: usize) -> faer::Par {
-        faer::Par::Seq
-    }
-}

@@ -81,6 +81,10 @@ pub struct Designed {
     pub digital: Option<plumb_lti::DigitalController>,
     /// `[controller_fragility]`: the closed loop on perturbed buildings.
     pub fragility: Option<crate::perturbed::FragilitySummary>,
+    /// The D-K iteration of a `mu` design (moved into `mu` by [`crate::mu::analyse`]).
+    pub dk: Option<crate::mu::DkSummary>,
+    /// Robust stability against a `mu` controller's box ([`crate::mu::analyse`]).
+    pub mu: Option<crate::mu::MuSummary>,
 }
 
 impl Designed {
@@ -218,6 +222,8 @@ pub fn design(
         reduction: None,
         digital: None,
         fragility: None,
+        dk: None,
+        mu: None,
     };
     if !matches!(c.design, Design::None) {
         let z = regulated(exp, c.sync, shaping, nu).map_err(|e| {
@@ -244,6 +250,11 @@ pub fn design(
                     Some(sol.achieved_norm),
                 )
             }
+            Design::Mu(mu) => {
+                let (k, dk) = crate::mu::synthesise(exp, c, mu, &z)?;
+                d.dk = Some(dk);
+                (k, None, None, None)
+            }
             Design::Lqg => {
                 let sol = plumb_synthesis::h2syn(&p.sys, p.nmeas, p.ncon)
                     .map_err(|e| failed(c, "H2 synthesis", &e, synthesis_hint(&e)))?;
@@ -264,7 +275,7 @@ pub fn design(
         d.gamma = gamma;
         d.gamma_opt = gamma_opt;
         d.achieved_hinf_norm = achieved;
-        if matches!(c.design, Design::Lqr) {
+        if matches!(c.design, Design::Lqr | Design::Mu(_)) {
             d.achieved_hinf_norm = design_loop_norm(exp, model, &d)?;
         }
         crate::buildable::finish(exp, &mut d)?;

@@ -32,6 +32,7 @@ pub mod excite;
 pub mod figures;
 pub mod ida;
 pub mod model;
+pub mod mu;
 pub mod output;
 pub mod perturbed;
 pub mod plant;

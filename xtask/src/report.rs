@@ -275,6 +275,8 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
         let _ = writeln!(m);
     }
 
+    m.push_str(&crate::mu::report_section(exp, s));
+
     if let Some(t) = &s.tradeoff {
         let _ = writeln!(m, "## Trade-off sweep (excitation `{}`)\n", t.excitation);
         let _ = writeln!(m, "| controller | parameter | value | gamma | largest peak drift (m) | largest peak force (N) | stable |");

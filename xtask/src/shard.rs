@@ -189,9 +189,14 @@ pub fn config_hash(exp: &Experiment, text: &str) -> String {
     h.hex()
 }
 
-/// The hash of the designs' outputs (every number's bits through their JSON text).
+/// The hash of the designs' outputs (every number's bits through their JSON text, the
+/// wall-clock times of the mu analyses left out).
 pub fn designs_hash(d: &DesignOutputs) -> Result<String, Error> {
-    let text = serde_json::to_string(d).map_err(|e| Error::Shard(format!("designs: {e}")))?;
+    let mut d = d.clone();
+    for c in &mut d.controllers {
+        c.mu = c.mu.take().map(crate::mu::without_timings);
+    }
+    let text = serde_json::to_string(&d).map_err(|e| Error::Shard(format!("designs: {e}")))?;
     Ok(Fnv::default().bytes(text.as_bytes()).hex())
 }
 

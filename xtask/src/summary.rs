@@ -77,6 +77,16 @@ pub struct ControllerSummary {
     /// `[controller_fragility]`: the set, the peak-drift spread, the search.
     #[serde(default)]
     pub fragility: Option<crate::perturbed::FragilitySummary>,
+    /// Robust stability against a `mu` controller's stiffness and mass box (`mu` controllers
+    /// and robust H-infinity designs; null for the others): the peak mu upper bound and the
+    /// guaranteed stability radius 1 / mu_peak, in multiples of the box.
+    #[serde(default)]
+    pub mu_peak: Option<f64>,
+    #[serde(default)]
+    pub stability_radius: Option<f64>,
+    /// The analysis behind them, and a `mu` controller's D-K iteration.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mu: Option<crate::mu::MuSummary>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -127,7 +127,8 @@ pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
         (0..exp.controllers.len())
             .into_par_iter()
             .map(|c| {
-                let d = design::design(exp, &model, c, &shaping);
+                let d = design::design(exp, &model, c, &shaping)
+                    .and_then(|d| crate::mu::analyse(exp, d));
                 pb.inc(1);
                 d
             })

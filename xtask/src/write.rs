@@ -110,6 +110,9 @@ pub fn designs(
                 .as_ref()
                 .and_then(|f| f.destabilising_perturbation.clone()),
             fragility: d.fragility.clone(),
+            mu_peak: d.mu.as_ref().map(|m| m.mu_peak),
+            stability_radius: d.mu.as_ref().map(|m| m.stability_radius),
+            mu: d.mu.clone(),
         });
     }
     Ok(DesignOutputs {

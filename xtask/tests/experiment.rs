@@ -104,7 +104,8 @@ fn paper_preset_runs_and_summary_has_every_field() {
             "hinf",
             "hinf-sync",
             "robust-hinf",
-            "robust-hinf-sync"
+            "robust-hinf-sync",
+            "mu-sync"
         ]
     );
     for c in s["controllers"].as_array().unwrap() {

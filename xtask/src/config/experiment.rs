@@ -73,6 +73,19 @@ pub enum Design {
     /// The design of controller `primary` (an index), whose desired force commands MR dampers
     /// through the clipped-optimal law.
     ClippedOptimal { primary: usize },
+    /// mu-synthesis by D-K iteration against the building's stiffness and mass uncertainty.
+    Mu(Box<MuDesign>),
+}
+
+/// A `mu` controller: the uncertainty box and plumb-robust's D-K options.
+#[derive(Debug, Clone)]
+pub struct MuDesign {
+    /// Relative radii per story (stiffness) and floor (mass), each in [0, 1).
+    pub uncertainty: plumb_structure::ParametricUncertainty,
+    /// The D-K iteration (K-steps: hinfsyn with `backoff` and `gamma_tol`).
+    pub musyn: plumb_robust::MusynOptions,
+    /// Buildings sampled in the box for the stability check.
+    pub box_samples: usize,
 }
 
 impl Design {
@@ -84,6 +97,7 @@ impl Design {
             Self::Lqg => "lqg",
             Self::Hinf(_) => "hinf",
             Self::ClippedOptimal { .. } => "clipped_optimal",
+            Self::Mu(_) => "mu",
         }
     }
 }

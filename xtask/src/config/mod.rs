@@ -13,7 +13,7 @@ pub use devices::{Devices, EvaluationSettings, Yielding};
 pub use error::{ConfigError, ConfigErrorKind, Locator, Origin, Warning};
 pub use experiment::{
     Controller, ControllerFragility, Design, Device, Digital, Excitation, Experiment, Figure,
-    FigureKind, Filter, Fragility, Ida, IntensityMeasure, MonteCarlo, Motion, Reduction, Regulated,
+    FigureKind, Filter, Fragility, Ida, IntensityMeasure, MonteCarlo, Motion, MuDesign, Reduction, Regulated,
     RunKey, Structure, Suite, Tradeoff, Unmodelled,
 };
 pub use raw::{Distribution, EnvelopeKind, LoopAxis, Quantity, RawConfig};

@@ -72,6 +72,7 @@ pub enum ControllerKeyword {
     Hinf,
     /// Semi-active MR dampers commanded by the clipped-optimal law from `primary`'s force.
     ClippedOptimal,
+    Mu,
 }
 
 /// `excitations[].kind`.
@@ -293,6 +294,12 @@ pub struct RawController {
     pub primary: Option<Spanned<String>>,
     pub actuators: Option<Spanned<RawActuatorModel>>,
     pub mr_damper: Option<Spanned<RawMrDamper>>,
+    // mu (D-K iteration against the building's stiffness and mass uncertainty)
+    pub stiffness_radius: Option<Spanned<NumOrList>>,
+    pub mass_radius: Option<Spanned<NumOrList>>,
+    pub dk_max_iter: Option<Spanned<usize>>,
+    pub dk_filter_order: Option<Spanned<usize>>,
+    pub box_samples: Option<Spanned<usize>>,
 }
 
 /// `controllers[].reduction`: plumb-lti's balanced reduction methods.

@@ -5,12 +5,16 @@ use std::collections::HashSet;
 
 use plumb_synthesis::HinfOptions;
 
-use super::{span, Ctx, R};
+use super::{mu, span, Count, Ctx, R};
 use crate::config::error::ConfigErrorKind as K;
 use crate::config::experiment::{Controller, Design, Device};
 use crate::config::raw::{ControllerKeyword, RawController};
 
-pub(super) fn controllers(cx: &Ctx, raw: &[RawController]) -> R<Vec<Controller>> {
+pub(super) fn controllers(
+    cx: &mut Ctx,
+    raw: &[RawController],
+    count: &Count,
+) -> R<Vec<Controller>> {
     let mut names = HashSet::new();
     let mut out = Vec::new();
     for (i, c) in raw.iter().enumerate() {
@@ -18,17 +22,23 @@ pub(super) fn controllers(cx: &Ctx, raw: &[RawController]) -> R<Vec<Controller>>
         let name = cx.unique_name(&mut names, &c.name, &f("name"), "controller")?;
         let kind = *c.kind.get_ref();
         super::devices::kind_fields(cx, c, &f)?;
+        if kind != ControllerKeyword::Mu {
+            mu::reject_mu_fields(cx, c, &f)?;
+        }
         let design = if kind == ControllerKeyword::ClippedOptimal {
             Design::ClippedOptimal {
                 primary: super::devices::primary(cx, raw, i)?,
             }
         } else if kind == ControllerKeyword::Hinf {
             Design::Hinf(hinf_options(cx, c, &f)?)
+        } else if kind == ControllerKeyword::Mu {
+            Design::Mu(Box::new(mu::mu_design(cx, c, &f, count)?))
         } else {
             let why = "applies to kind `hinf` only";
             cx.not_here(&c.gamma, &f("gamma"), why)?;
-            cx.not_here(&c.gamma_tol, &f("gamma_tol"), why)?;
             cx.not_here(&c.gamma_max, &f("gamma_max"), why)?;
+            let why = "applies to kinds `hinf` and `mu` only";
+            cx.not_here(&c.gamma_tol, &f("gamma_tol"), why)?;
             cx.not_here(&c.backoff, &f("backoff"), why)?;
             super::buildable::not_hinf(cx, c, &f)?;
             match kind {

@@ -9,6 +9,7 @@ mod devices;
 mod excitations;
 mod figures;
 mod ida;
+mod mu;
 mod regulated;
 mod structure;
 mod sweeps;
@@ -270,7 +271,7 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
     let drift_check = structure::drift_check(&cx, &raw.drift_check)?;
     let regulated = regulated::regulated(&cx, &raw.regulated, &count, actuators.nactuators())?;
     let unmodelled = regulated::unmodelled(&cx, &raw.unmodelled, &count)?;
-    let mut controllers = controllers::controllers(&cx, &raw.controllers)?;
+    let mut controllers = controllers::controllers(&mut cx, &raw.controllers, &count)?;
     devices::devices(
         &cx,
         &raw.actuators,

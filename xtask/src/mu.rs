@@ -1,0 +1,456 @@
+//! Robustness to the building's own stiffness and mass: the `mu` controller kind (plumb-robust's
+//! D-K iteration on plumb-structure's uncertain building) and the robust-stability analysis of
+//! its closed loop and of the robust H-infinity designs' against the same box.
+//!
+//! The box of a `mu` controller is story stiffness `k_i (1 + r_k,i delta)` and floor mass
+//! `m_i (1 + r_m,i delta)`, `|delta| <= 1`, the damping matrix C kept nominal
+//! (`ShearBuilding::uncertain_model`). Per analysed controller:
+//!
+//! - `mu_peak`: the peak over frequency of the upper bound on the structured singular value of
+//!   the loop the uncertainty sees (real scalars, D-G bound; plumb-robust's `robstab`);
+//!   `stability_radius = 1 / mu_peak` is guaranteed: the loop is stable for every building in
+//!   the box scaled by it, so `mu_peak < 1` guarantees the whole box;
+//! - the box checked by sampling: `box_samples` buildings uniform in the box, built directly
+//!   (not through the LFT), each closed loop's poles from plumb-lti.
+//!
+//! The `mu` controller itself is designed for robust performance (the uncertainty and a full
+//! performance block w -> z, Skogestad & Postlethwaite sec. 8.12): its D-K history reports
+//! that peak, which is also >= the robust stability peak.
+
+use std::time::Instant;
+
+use plumb_excitation::uncertainty::{
+    Distribution, ParameterSampler, ParameterSpec, Perturbation, Scope,
+};
+use plumb_robust::{musyn, robstab, BlockStructure, MuOptions, StopReason};
+use plumb_structure::{ParametricUncertainty, StructuralModel, UncertainModel, UncertainParameter};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::config::{Controller, Design, Device, Experiment, MuDesign};
+use crate::design::Designed;
+use crate::plant::F_INPUT;
+use crate::summary::Summary;
+use crate::Error;
+
+/// Seed of the buildings sampled in the box (the same buildings for every controller).
+pub const BOX_SEED: u64 = 2016;
+
+/// One D-K iteration (plumb-robust's `MusynIteration`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DkIteration {
+    /// The level the K-step's controller was built for, and its verified optimum (on the
+    /// D-scaled plant).
+    pub gamma: f64,
+    pub gamma_opt: f64,
+    /// Peak of the robust-performance mu upper bound (mixed real / complex).
+    pub mu_peak: f64,
+    /// Peak of the complex bound (what the K-step sees).
+    pub complex_mu_peak: f64,
+    pub controller_states: usize,
+    /// Order of each D filter the K-step used (one per uncertain parameter).
+    pub filter_orders: Vec<usize>,
+    /// Wall-clock seconds of the K-step and of its mu analysis.
+    pub synthesis_seconds: f64,
+    pub analysis_seconds: f64,
+}
+
+/// The D-K iteration of a `mu` controller.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DkSummary {
+    pub iterations: Vec<DkIteration>,
+    /// The iteration returned (0-based): the smallest robust-performance peak.
+    pub best: usize,
+    /// Why it stopped: `max_iterations`, `no_progress` or `k_step_failed`.
+    pub stop: String,
+    /// Robust-performance mu peak of the returned controller.
+    pub performance_mu_peak: f64,
+    /// Frequencies of the returned controller's analysis.
+    pub frequencies: usize,
+    /// Wall-clock seconds of the whole iteration.
+    pub seconds: f64,
+}
+
+/// The robust-stability analysis of one controller against a box (`controllers[].mu`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MuSummary {
+    /// The `mu` controller whose box this is, and the box's relative radii (story 1 first).
+    pub box_of: String,
+    pub stiffness_radius: Vec<f64>,
+    pub mass_radius: Vec<f64>,
+    /// Peak of the mu upper bound; its frequency; peak of the lower bound.
+    pub mu_peak: f64,
+    pub mu_lower_peak: f64,
+    pub critical_frequency_rad_s: f64,
+    /// Guaranteed radius (1 / mu_peak) and the radius of the destabilising perturbation found
+    /// (1 / lower bound), in multiples of the box.
+    pub stability_radius: f64,
+    pub stability_radius_upper: f64,
+    /// The frequency grid size and the wall-clock seconds of the analysis.
+    pub frequencies: usize,
+    pub analysis_seconds: f64,
+    /// Buildings sampled uniformly in the box (seed [`BOX_SEED`]) and how many of their
+    /// closed loops are stable.
+    pub box_samples: usize,
+    pub box_stable: usize,
+    /// The D-K iteration, for `mu` controllers.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dk: Option<DkSummary>,
+}
+
+fn failed(c: &Controller, what: &str, e: &dyn std::fmt::Display, hint: &str) -> Error {
+    Error::Design {
+        origin: Box::new(c.origin.clone()),
+        controller: c.name.clone(),
+        detail: format!("{what}: {e}"),
+        hint: hint.to_owned(),
+    }
+}
+
+/// The experiment's building with the uncertainty channel of `box_`.
+fn uncertain_model(
+    exp: &Experiment,
+    c: &Controller,
+    box_: &ParametricUncertainty,
+) -> Result<UncertainModel, Error> {
+    exp.structure
+        .building
+        .uncertain_model(&exp.actuators, &exp.sensors, box_)
+        .map_err(|e| {
+            failed(
+                c,
+                "uncertain building",
+                &e,
+                "check `stiffness_radius` and `mass_radius`",
+            )
+        })
+}
+
+/// The uncertain generalised plant for regulated outputs `z` (the unmodelled input f in w
+/// for robust designs): inputs `[w_delta; w; u]`, outputs `[z_delta; z; y]`.
+fn uncertain_plant(
+    exp: &Experiment,
+    c: &Controller,
+    um: &UncertainModel,
+    z: &plumb_sync::Regulated,
+) -> Result<plumb_structure::UncertainPlant, Error> {
+    let extra = if c.robust {
+        vec![(F_INPUT.to_owned(), exp.unmodelled.bf.clone())]
+    } else {
+        vec![]
+    };
+    um.generalised_plant(&extra, &z.c1, &z.d12, &z.names)
+        .map_err(|e| failed(c, "uncertain generalised plant", &e, "report this as a bug"))
+}
+
+/// The D-K iteration of `mu` controller `c` with regulated outputs `z`: the controller
+/// (u = K y, positive feedback) and its history.
+pub fn synthesise(
+    exp: &Experiment,
+    c: &Controller,
+    mu: &MuDesign,
+    z: &plumb_sync::Regulated,
+) -> Result<(plumb_lti::StateSpace, DkSummary), Error> {
+    let um = uncertain_model(exp, c, &mu.uncertainty)?;
+    let up = uncertain_plant(exp, c, &um, z)?;
+    let structure = BlockStructure::real(up.ndelta())
+        .map_err(|e| failed(c, "uncertainty structure", &e, "report this as a bug"))?;
+    let t = Instant::now();
+    let sol = musyn(&up.plant, &structure, up.nmeas, up.ncon, &mu.musyn).map_err(|e| {
+        failed(
+            c,
+            "D-K iteration",
+            &e,
+            "a smaller box, a larger `backoff` or `dk_filter_order = 0` may help",
+        )
+    })?;
+    let seconds = t.elapsed().as_secs_f64();
+    let stop = match sol.stop {
+        StopReason::MaxIterations => "max_iterations",
+        StopReason::NoProgress => "no_progress",
+        StopReason::KStepFailed { .. } => "k_step_failed",
+    };
+    let dk = DkSummary {
+        iterations: sol
+            .history
+            .iter()
+            .map(|h| DkIteration {
+                gamma: h.gamma,
+                gamma_opt: h.gamma_opt,
+                mu_peak: h.mu_peak,
+                complex_mu_peak: h.complex_mu_peak,
+                controller_states: h.order,
+                filter_orders: h.filter_orders.clone(),
+                synthesis_seconds: h.synthesis_seconds,
+                analysis_seconds: h.analysis_seconds,
+            })
+            .collect(),
+        best: sol.best,
+        stop: stop.to_owned(),
+        performance_mu_peak: sol.mu_peak,
+        frequencies: sol.analysis.grid_size(),
+        seconds,
+    };
+    Ok((sol.controller, dk))
+}
+
+/// The box robustness is judged against for controller `index`: its own for a `mu`
+/// controller, the first `mu` controller's for a robust H-infinity design, none otherwise.
+fn box_for(exp: &Experiment, index: usize) -> Option<(&str, &MuDesign)> {
+    let c = &exp.controllers[index];
+    fn own(c: &Controller) -> Option<&MuDesign> {
+        match &c.design {
+            Design::Mu(m) => Some(m.as_ref()),
+            _ => None,
+        }
+    }
+    if let Some(m) = own(c) {
+        return Some((c.name.as_str(), m));
+    }
+    if !(c.robust && matches!(c.design, Design::Hinf(_))) {
+        return None;
+    }
+    exp.controllers
+        .iter()
+        .find_map(|o| own(o).map(|m| (o.name.as_str(), m)))
+}
+
+/// The parameter values of building `index` sampled in the box: plumb-excitation's seeded
+/// sampler draws factors uniform on [0.5, 1.5] per story, `delta = 2 (factor - 1)`.
+pub fn box_delta(um: &UncertainModel, sampler: &ParameterSampler, index: usize) -> Vec<f64> {
+    let n = um.nominal.nfloors();
+    let s = sampler.sample_at(n, index as u64);
+    um.parameters
+        .iter()
+        .map(|p| match *p {
+            UncertainParameter::Stiffness { story, .. } => {
+                2.0 * (s.stiffness_factors[story - 1] - 1.0)
+            }
+            UncertainParameter::Mass { floor, .. } => 2.0 * (s.mass_factors[floor - 1] - 1.0),
+        })
+        .collect()
+}
+
+/// The sampler of [`box_delta`].
+pub fn box_sampler() -> ParameterSampler {
+    let half = Perturbation::new(Distribution::uniform(0.5), Scope::PerStory);
+    let spec = ParameterSpec {
+        mass: half,
+        stiffness: half,
+        damping: Perturbation::default(),
+    };
+    ParameterSampler::new(spec, BOX_SEED).expect("uniform 0.5 is a valid distribution")
+}
+
+/// Robust-stability analysis of design `d` against its box ([`box_for`]): fills `d.mu`
+/// (moving the D-K history of a `mu` design into it). Designs without a box, or whose nominal
+/// loop is unstable (mu says nothing then), are left as they are.
+pub fn analyse(exp: &Experiment, mut d: Designed) -> Result<Designed, Error> {
+    let Some((box_of, mu)) = box_for(exp, d.index) else {
+        return Ok(d);
+    };
+    let (Some(k), Some(z)) = (&d.controller, &d.z) else {
+        return Ok(d);
+    };
+    if !d.closed_loop_stable {
+        return Ok(d);
+    }
+    let c = &exp.controllers[d.index];
+    let um = uncertain_model(exp, c, &mu.uncertainty)?;
+    let up = uncertain_plant(exp, c, &um, z)?;
+    let structure = BlockStructure::real(up.ndelta())
+        .map_err(|e| failed(c, "uncertainty structure", &e, "report this as a bug"))?;
+    let t = Instant::now();
+    let rs = up
+        .uncertainty_loop(k)
+        .map_err(|e| {
+            failed(
+                c,
+                "loop seen by the uncertainty",
+                &e,
+                "report this as a bug",
+            )
+        })
+        .and_then(|m| {
+            robstab(&m, &structure, &MuOptions::default())
+                .map_err(|e| failed(c, "robust stability analysis", &e, "report this as a bug"))
+        })?;
+    let analysis_seconds = t.elapsed().as_secs_f64();
+    let sampler = box_sampler();
+    let stable: Vec<bool> = (0..mu.box_samples)
+        .into_par_iter()
+        .map(|i| -> Result<bool, Error> {
+            let delta = box_delta(&um, &sampler, i);
+            let model: StructuralModel = um.perturbed_model(&delta).map_err(|e| {
+                failed(c, "building sampled in the box", &e, "report this as a bug")
+            })?;
+            let lp = d.run_loop(exp, &model, &Device::Linear)?;
+            Ok(lp.is_stable().unwrap_or(false))
+        })
+        .collect::<Result<_, _>>()?;
+    d.mu = Some(MuSummary {
+        box_of: box_of.to_owned(),
+        stiffness_radius: mu.uncertainty.stiffness.clone(),
+        mass_radius: mu.uncertainty.mass.clone(),
+        mu_peak: rs.mu_peak(),
+        mu_lower_peak: rs.analysis.peak_lower,
+        critical_frequency_rad_s: rs.critical_frequency,
+        stability_radius: rs.margin_lower,
+        stability_radius_upper: rs.margin_upper,
+        frequencies: rs.analysis.grid_size(),
+        analysis_seconds,
+        box_samples: mu.box_samples,
+        box_stable: stable.iter().filter(|s| **s).count(),
+        dk: d.dk.take(),
+    });
+    Ok(d)
+}
+
+/// The design outputs without wall-clock times (what shards of one experiment must agree on).
+pub fn without_timings(mut s: MuSummary) -> MuSummary {
+    s.analysis_seconds = 0.0;
+    if let Some(dk) = &mut s.dk {
+        dk.seconds = 0.0;
+        for it in &mut dk.iterations {
+            it.synthesis_seconds = 0.0;
+            it.analysis_seconds = 0.0;
+        }
+    }
+    s
+}
+
+fn pct(r: &[f64]) -> String {
+    let lo = r.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = r.iter().copied().fold(0.0, f64::max);
+    if lo == hi {
+        format!("+-{:.0} %", 100.0 * hi)
+    } else {
+        format!("+-{:.0} to {:.0} %", 100.0 * lo, 100.0 * hi)
+    }
+}
+
+/// The report section: every analysed controller's guaranteed margin, box stability and
+/// nominal peak drift, the comparison of each `mu` design with the robust designs, and the
+/// D-K histories. Empty when no controller was analysed.
+pub fn report_section(exp: &Experiment, s: &Summary) -> String {
+    use std::fmt::Write;
+    let analysed: Vec<(usize, &MuSummary)> = s
+        .controllers
+        .iter()
+        .enumerate()
+        .filter_map(|(i, c)| c.mu.as_ref().map(|m| (i, m)))
+        .collect();
+    if analysed.is_empty() {
+        return String::new();
+    }
+    // The largest peak drift of controller i in its first run without f(t) acting.
+    let drift = |i: usize| -> Option<(String, f64)> {
+        s.runs.iter().zip(&exp.runs).find_map(|(r, k)| {
+            (k.controller == i && !exp.excitations[k.excitation].unmodelled).then(|| {
+                (
+                    r.excitation.clone(),
+                    r.peak_drift_m.iter().copied().fold(0.0, f64::max),
+                )
+            })
+        })
+    };
+    let mut m = String::new();
+    let _ = writeln!(m, "## Robustness to stiffness and mass (mu)\n");
+    let _ = writeln!(
+        m,
+        "mu: peak over frequency of the upper bound on the structured singular value of the loop the stiffness and mass errors see (real parameters, D-G scalings); the loop is guaranteed stable for every building in the box scaled by the stability radius 1 / mu, so mu < 1 guarantees the box. Box check: buildings sampled uniformly in the box (seed {BOX_SEED}), built directly, closed-loop poles. Peak drift: the nominal building's largest story drift.\n"
+    );
+    let _ = writeln!(
+        m,
+        "| controller | box (stiffness, mass) | mu peak | at (rad/s) | guaranteed stability radius | destabilising radius found | stable in the box | nominal peak drift (m) | analysis: frequencies, s |"
+    );
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|");
+    for &(i, a) in &analysed {
+        let c = &s.controllers[i];
+        let d = drift(i).map_or("-".into(), |(e, x)| format!("{x:.4e} (`{e}`)"));
+        let _ = writeln!(
+            m,
+            "| {} | {}, {} of `{}` | {:.4} | {:.2} | {:.4} | {:.4} | {}/{} | {d} | {}, {:.2} |",
+            c.name,
+            pct(&a.stiffness_radius),
+            pct(&a.mass_radius),
+            a.box_of,
+            a.mu_peak,
+            a.critical_frequency_rad_s,
+            a.stability_radius,
+            a.stability_radius_upper,
+            a.box_stable,
+            a.box_samples,
+            a.frequencies,
+            a.analysis_seconds
+        );
+    }
+    let _ = writeln!(m);
+    for &(i, a) in &analysed {
+        let Some(dk) = &a.dk else { continue };
+        let c = &s.controllers[i];
+        let verdict = if a.mu_peak < 1.0 {
+            "robustly stable over its whole box (guaranteed)"
+        } else {
+            "**not** guaranteed stable over its whole box"
+        };
+        let _ = writeln!(
+            m,
+            "`{}` is {verdict}: mu = {:.4}, {}/{} sampled buildings stable.\n",
+            c.name, a.mu_peak, a.box_stable, a.box_samples
+        );
+        for &(j, b) in &analysed {
+            if j == i || b.dk.is_some() || b.box_of != c.name {
+                continue;
+            }
+            let o = &s.controllers[j];
+            let _ = write!(
+                m,
+                "- against `{}` (mu {:.4}, radius {:.4}, {}/{} stable)",
+                o.name, b.mu_peak, b.stability_radius, b.box_stable, b.box_samples
+            );
+            match (drift(i), drift(j)) {
+                (Some((e, x)), Some((_, y))) if y > 0.0 => {
+                    let _ = write!(
+                        m,
+                        ": nominal peak drift under `{e}` {x:.4e} m against {y:.4e} m ({:+.1} %).",
+                        100.0 * (x / y - 1.0)
+                    );
+                }
+                _ => m.push('.'),
+            }
+            m.push('\n');
+        }
+        let _ = writeln!(
+            m,
+            "\nD-K iteration of `{}`: {} K-steps in {:.2} s, stopped: {}; iteration {} returned (robust-performance mu {:.4}, {} frequencies).\n",
+            c.name,
+            dk.iterations.len(),
+            dk.seconds,
+            dk.stop.replace('_', " "),
+            dk.best,
+            dk.performance_mu_peak,
+            dk.frequencies
+        );
+        let _ = writeln!(
+            m,
+            "| iteration | gamma | gamma_opt | mu (robust performance) | complex bound | states | K-step s | analysis s |"
+        );
+        let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
+        for (n, it) in dk.iterations.iter().enumerate() {
+            let _ = writeln!(
+                m,
+                "| {n} | {:.4} | {:.4} | {:.4} | {:.4} | {} | {:.3} | {:.3} |",
+                it.gamma,
+                it.gamma_opt,
+                it.mu_peak,
+                it.complex_mu_peak,
+                it.controller_states,
+                it.synthesis_seconds,
+                it.analysis_seconds
+            );
+        }
+        let _ = writeln!(m);
+    }
+    m
+}

@@ -13,12 +13,21 @@ fn workspace() -> PathBuf {
 }
 
 fn paper() -> String {
-    std::fs::read_to_string(workspace().join("configs/paper.toml"))
-        .unwrap()
-        .replace(
-            "file = \"records/RSN6_IMPVALL_ELC180.AT2\"",
-            "file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, 5.0]",
-        )
+    without_mu(&std::fs::read_to_string(workspace().join("configs/paper.toml")).unwrap()).replace(
+        "file = \"records/RSN6_IMPVALL_ELC180.AT2\"",
+        "file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, 5.0]",
+    )
+}
+
+/// paper.toml without its mu design (for the tests that are not about it: the D-K iteration
+/// is most of the preset's run time).
+fn without_mu(text: &str) -> String {
+    let start = text
+        .find("[[controllers]]   # robust to the building itself")
+        .unwrap();
+    let end = start + text[start..].find("\n\n").unwrap() + 2;
+    let t = format!("{}{}", &text[..start], &text[end..]);
+    t.replace(", \"mu-sync\"]", "]")
 }
 
 fn replace_once(text: &str, from: &str, to: &str) -> String {

@@ -30,6 +30,17 @@ fn paper_text(seconds: f64) -> String {
     )
 }
 
+/// paper.toml without its mu design (for the tests that are not about it: the D-K iteration
+/// is most of the preset's run time).
+fn without_mu(text: &str) -> String {
+    let start = text
+        .find("[[controllers]]   # robust to the building itself")
+        .unwrap();
+    let end = start + text[start..].find("\n\n").unwrap() + 2;
+    let t = format!("{}{}", &text[..start], &text[end..]);
+    t.replace(", \"mu-sync\"]", "]")
+}
+
 fn paper_path() -> PathBuf {
     workspace().join("configs/paper.toml")
 }
@@ -136,6 +147,16 @@ fn paper_preset_runs_and_summary_has_every_field() {
             );
             assert_eq!(c["closed_loop_stable"], true, "{name} unstable");
         }
+        // robust stability against mu-sync's box: the mu and robust designs, null elsewhere
+        let analysed = c["kind"] == "mu" || c["robust"] == true;
+        for f in ["mu_peak", "stability_radius"] {
+            assert_eq!(c[f].is_f64(), analysed, "{name}: `{f}` is {}", c[f]);
+        }
+        if c["kind"] == "mu" {
+            assert!(c["mu_peak"].as_f64().unwrap() < 1.0, "{name}: mu >= 1");
+            assert_eq!(c["mu"]["box_stable"], 500, "{name}: unstable in its box");
+            assert!(c["gamma"].is_null());
+        }
         if c["kind"] == "none" {
             assert!(c["gamma"].is_null() && c["controller_file"].is_null());
         } else {
@@ -158,7 +179,7 @@ fn paper_preset_runs_and_summary_has_every_field() {
         }
     }
     let runs = s["runs"].as_array().unwrap();
-    assert_eq!(runs.len(), 6 + 5);
+    assert_eq!(runs.len(), 7 + 6);
     for r in runs {
         for f in [
             "peak_displacement_m",
@@ -301,7 +322,7 @@ fn newmark_peaks(
 
 #[test]
 fn uncontrolled_peaks_match_an_independent_newmark_integration() {
-    let text = paper_text(10.0);
+    let text = without_mu(&paper_text(10.0));
     let exp = config::parse(&paper_path(), &text).unwrap();
     let out = tmp_dir("newmark");
     let done = xtask::run_experiment(&exp, &out, &opts(&out)).unwrap();

@@ -155,7 +155,7 @@ impl Designed {
 }
 
 /// A design failure of controller `c`, with what to try.
-fn failed(c: &Controller, what: &str, e: &dyn std::fmt::Display, hint: &str) -> Error {
+pub(crate) fn failed(c: &Controller, what: &str, e: &dyn std::fmt::Display, hint: &str) -> Error {
     Error::Design {
         origin: Box::new(c.origin.clone()),
         controller: c.name.clone(),

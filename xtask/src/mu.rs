@@ -28,7 +28,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::config::{Controller, Design, Device, Experiment, MuDesign};
-use crate::design::Designed;
+use crate::design::{failed, Designed};
 use crate::plant::F_INPUT;
 use crate::summary::Summary;
 use crate::Error;
@@ -96,15 +96,6 @@ pub struct MuSummary {
     /// The D-K iteration, for `mu` controllers.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dk: Option<DkSummary>,
-}
-
-fn failed(c: &Controller, what: &str, e: &dyn std::fmt::Display, hint: &str) -> Error {
-    Error::Design {
-        origin: Box::new(c.origin.clone()),
-        controller: c.name.clone(),
-        detail: format!("{what}: {e}"),
-        hint: hint.to_owned(),
-    }
 }
 
 /// The experiment's building with the uncertainty channel of `box_`.

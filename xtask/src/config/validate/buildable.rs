@@ -102,8 +102,11 @@ pub(super) fn reduction(
     f: &dyn Fn(&str) -> String,
 ) -> R<Option<Reduction>> {
     let kind = *c.kind.get_ref();
-    if !matches!(kind, ControllerKeyword::Hinf | ControllerKeyword::Lqg) {
-        let why = "applies to controllers with states (kinds `hinf` and `lqg`) only";
+    if !matches!(
+        kind,
+        ControllerKeyword::Hinf | ControllerKeyword::Lqg | ControllerKeyword::Mu
+    ) {
+        let why = "applies to controllers with states (kinds `hinf`, `lqg` and `mu`) only";
         cx.not_here(&c.order, &f("order"), why)?;
         cx.not_here(&c.reduction, &f("reduction"), why)?;
         return Ok(None);

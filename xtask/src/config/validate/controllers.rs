@@ -32,6 +32,7 @@ pub(super) fn controllers(
         } else if kind == ControllerKeyword::Hinf {
             Design::Hinf(hinf_options(cx, c, &f)?)
         } else if kind == ControllerKeyword::Mu {
+            super::buildable::not_hinf(cx, c, &f)?;
             Design::Mu(Box::new(mu::mu_design(cx, c, &f, count)?))
         } else {
             let why = "applies to kind `hinf` only";
@@ -96,20 +97,28 @@ fn hinf_options(cx: &Ctx, c: &RawController, f: &dyn Fn(&str) -> String) -> R<Hi
     if let Some(g) = &c.gamma_max {
         opts.gamma_max = Some(cx.positive(g, &f("gamma_max"))?);
     }
-    opts.backoff = cx.opt_pos(&c.backoff, &f("backoff"), opts.backoff)?;
-    if opts.backoff < 1.0 {
+    opts.backoff = backoff(cx, c, f, opts.backoff)?;
+    super::buildable::conditioning(cx, c, f, &mut opts)?;
+    Ok(opts)
+}
+
+/// `backoff` (default `default`): at least 1, a level below the optimum is infeasible.
+pub(super) fn backoff(
+    cx: &Ctx,
+    c: &RawController,
+    f: &dyn Fn(&str) -> String,
+    default: f64,
+) -> R<f64> {
+    let b = cx.opt_pos(&c.backoff, &f("backoff"), default)?;
+    if b < 1.0 {
         let sp = c.backoff.as_ref().map_or(0..0, span);
         return Err(cx.err(
             sp,
             f("backoff"),
             K::Invalid,
-            format!(
-                "back-off factor {} < 1 would ask for a level below the optimum",
-                opts.backoff
-            ),
+            format!("back-off factor {b} < 1 would ask for a level below the optimum"),
             Some("1.0 = no back-off; 1.05 = 5 % above gamma_opt"),
         ));
     }
-    super::buildable::conditioning(cx, c, f, &mut opts)?;
-    Ok(opts)
+    Ok(b)
 }

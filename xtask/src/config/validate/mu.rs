@@ -160,20 +160,7 @@ pub(super) fn mu_design(
         musyn.filter_order = n;
     }
     musyn.hinf.rel_tol = cx.opt_pos(&c.gamma_tol, &f("gamma_tol"), musyn.hinf.rel_tol)?;
-    musyn.hinf.backoff = cx.opt_pos(&c.backoff, &f("backoff"), musyn.hinf.backoff)?;
-    if musyn.hinf.backoff < 1.0 {
-        let sp = c.backoff.as_ref().map_or(0..0, span);
-        return Err(cx.err(
-            sp,
-            f("backoff"),
-            K::Invalid,
-            format!(
-                "back-off factor {} < 1 would ask each K-step for a level below its optimum",
-                musyn.hinf.backoff
-            ),
-            Some("the default 1.05 builds each K-step 5 % above its gamma_opt"),
-        ));
-    }
+    musyn.hinf.backoff = super::controllers::backoff(cx, c, f, musyn.hinf.backoff)?;
     let box_samples = match &c.box_samples {
         Some(v) if *v.get_ref() == 0 => {
             return Err(cx.err(

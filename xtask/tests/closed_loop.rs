@@ -15,6 +15,17 @@ fn workspace() -> PathBuf {
         .to_owned()
 }
 
+/// paper.toml without its mu design (the D-K iteration is most of the preset's run time and
+/// not what these tests are about).
+fn without_mu(text: &str) -> String {
+    let start = text
+        .find("[[controllers]]   # robust to the building itself")
+        .unwrap();
+    let end = start + text[start..].find("\n\n").unwrap() + 2;
+    let t = format!("{}{}", &text[..start], &text[end..]);
+    t.replace(", \"mu-sync\"]", "]")
+}
+
 #[test]
 fn saturated_runs_go_through_the_nonlinear_loop() {
     let text = std::fs::read_to_string(workspace().join("configs/paper.toml"))
@@ -78,12 +89,12 @@ fn saturated_runs_go_through_the_nonlinear_loop() {
 /// capacity in summary.json, and the other controllers are unaffected.
 #[test]
 fn the_runner_simulates_each_controller_through_its_device() {
-    let text = std::fs::read_to_string(workspace().join("configs/paper.toml"))
-        .unwrap()
-        .replace(
-            "file = \"records/RSN6_IMPVALL_ELC180.AT2\"",
-            "file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, 3.0]",
-        );
+    let text =
+        without_mu(&std::fs::read_to_string(workspace().join("configs/paper.toml")).unwrap())
+            .replace(
+                "file = \"records/RSN6_IMPVALL_ELC180.AT2\"",
+                "file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, 3.0]",
+            );
     let mut exp = config::parse(&workspace().join("configs/paper.toml"), &text).unwrap();
     let lqg = exp
         .controllers

@@ -42,7 +42,7 @@ fn config(controllers: &str) -> String {
             "file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, 4.0]",
         )
         .replace(
-            "controllers = [\"uncontrolled\", \"hinf\", \"hinf-sync\", \"robust-hinf\", \"robust-hinf-sync\"]",
+            "controllers = [\"uncontrolled\", \"hinf\", \"hinf-sync\", \"robust-hinf\", \"robust-hinf-sync\", \"mu-sync\"]",
             "",
         );
     format!(

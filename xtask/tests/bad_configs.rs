@@ -1,6 +1,9 @@
 //! Every kind of bad experiment file gives its own clear error, located in the file, and
 //! writes nothing; a failed run keeps the last good results.
 
+mod common;
+use common::without_mu;
+
 use std::path::{Path, PathBuf};
 
 use xtask::config::{self, ConfigErrorKind as K};
@@ -17,17 +20,6 @@ fn paper() -> String {
         "file = \"records/RSN6_IMPVALL_ELC180.AT2\"",
         "file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, 5.0]",
     )
-}
-
-/// paper.toml without its mu design (for the tests that are not about it: the D-K iteration
-/// is most of the preset's run time).
-fn without_mu(text: &str) -> String {
-    let start = text
-        .find("[[controllers]]   # robust to the building itself")
-        .unwrap();
-    let end = start + text[start..].find("\n\n").unwrap() + 2;
-    let t = format!("{}{}", &text[..start], &text[end..]);
-    t.replace(", \"mu-sync\"]", "]")
 }
 
 fn replace_once(text: &str, from: &str, to: &str) -> String {

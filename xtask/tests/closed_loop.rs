@@ -2,6 +2,9 @@
 //! device law (Dormand-Prince); a saturation that never engages reproduces the exact linear
 //! run, and one that does bounds the applied force.
 
+mod common;
+use common::without_mu;
+
 use std::path::{Path, PathBuf};
 
 use plumb_sim::ForceLaw;
@@ -13,17 +16,6 @@ fn workspace() -> PathBuf {
         .parent()
         .unwrap()
         .to_owned()
-}
-
-/// paper.toml without its mu design (the D-K iteration is most of the preset's run time and
-/// not what these tests are about).
-fn without_mu(text: &str) -> String {
-    let start = text
-        .find("[[controllers]]   # robust to the building itself")
-        .unwrap();
-    let end = start + text[start..].find("\n\n").unwrap() + 2;
-    let t = format!("{}{}", &text[..start], &text[end..]);
-    t.replace(", \"mu-sync\"]", "]")
 }
 
 #[test]

@@ -4,6 +4,9 @@
 
 #![allow(clippy::needless_range_loop)]
 
+mod common;
+use common::without_mu;
+
 use std::path::{Path, PathBuf};
 
 use xtask::config;
@@ -28,17 +31,6 @@ fn paper_text(seconds: f64) -> String {
         "file = \"records/RSN6_IMPVALL_ELC180.AT2\"",
         &format!("file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, {seconds}]"),
     )
-}
-
-/// paper.toml without its mu design (for the tests that are not about it: the D-K iteration
-/// is most of the preset's run time).
-fn without_mu(text: &str) -> String {
-    let start = text
-        .find("[[controllers]]   # robust to the building itself")
-        .unwrap();
-    let end = start + text[start..].find("\n\n").unwrap() + 2;
-    let t = format!("{}{}", &text[..start], &text[end..]);
-    t.replace(", \"mu-sync\"]", "]")
 }
 
 fn paper_path() -> PathBuf {

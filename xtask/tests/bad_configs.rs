@@ -1,6 +1,9 @@
 //! Every kind of bad experiment file gives its own clear error, located in the file, and
 //! writes nothing; a failed run keeps the last good results.
 
+mod common;
+use common::without_mu;
+
 use std::path::{Path, PathBuf};
 
 use xtask::config::{self, ConfigErrorKind as K};
@@ -13,12 +16,10 @@ fn workspace() -> PathBuf {
 }
 
 fn paper() -> String {
-    std::fs::read_to_string(workspace().join("configs/paper.toml"))
-        .unwrap()
-        .replace(
-            "file = \"records/RSN6_IMPVALL_ELC180.AT2\"",
-            "file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, 5.0]",
-        )
+    without_mu(&std::fs::read_to_string(workspace().join("configs/paper.toml")).unwrap()).replace(
+        "file = \"records/RSN6_IMPVALL_ELC180.AT2\"",
+        "file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, 5.0]",
+    )
 }
 
 fn replace_once(text: &str, from: &str, to: &str) -> String {

@@ -2,6 +2,9 @@
 //! device law (Dormand-Prince); a saturation that never engages reproduces the exact linear
 //! run, and one that does bounds the applied force.
 
+mod common;
+use common::without_mu;
+
 use std::path::{Path, PathBuf};
 
 use plumb_sim::ForceLaw;
@@ -78,12 +81,12 @@ fn saturated_runs_go_through_the_nonlinear_loop() {
 /// capacity in summary.json, and the other controllers are unaffected.
 #[test]
 fn the_runner_simulates_each_controller_through_its_device() {
-    let text = std::fs::read_to_string(workspace().join("configs/paper.toml"))
-        .unwrap()
-        .replace(
-            "file = \"records/RSN6_IMPVALL_ELC180.AT2\"",
-            "file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, 3.0]",
-        );
+    let text =
+        without_mu(&std::fs::read_to_string(workspace().join("configs/paper.toml")).unwrap())
+            .replace(
+                "file = \"records/RSN6_IMPVALL_ELC180.AT2\"",
+                "file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, 3.0]",
+            );
     let mut exp = config::parse(&workspace().join("configs/paper.toml"), &text).unwrap();
     let lqg = exp
         .controllers

@@ -5,12 +5,16 @@ use std::collections::HashSet;
 
 use plumb_synthesis::HinfOptions;
 
-use super::{span, Ctx, R};
+use super::{mu, span, Count, Ctx, R};
 use crate::config::error::ConfigErrorKind as K;
 use crate::config::experiment::{Controller, Design, Device};
 use crate::config::raw::{ControllerKeyword, RawController};
 
-pub(super) fn controllers(cx: &Ctx, raw: &[RawController]) -> R<Vec<Controller>> {
+pub(super) fn controllers(
+    cx: &mut Ctx,
+    raw: &[RawController],
+    count: &Count,
+) -> R<Vec<Controller>> {
     let mut names = HashSet::new();
     let mut out = Vec::new();
     for (i, c) in raw.iter().enumerate() {
@@ -18,17 +22,24 @@ pub(super) fn controllers(cx: &Ctx, raw: &[RawController]) -> R<Vec<Controller>>
         let name = cx.unique_name(&mut names, &c.name, &f("name"), "controller")?;
         let kind = *c.kind.get_ref();
         super::devices::kind_fields(cx, c, &f)?;
+        if kind != ControllerKeyword::Mu {
+            mu::reject_mu_fields(cx, c, &f)?;
+        }
         let design = if kind == ControllerKeyword::ClippedOptimal {
             Design::ClippedOptimal {
                 primary: super::devices::primary(cx, raw, i)?,
             }
         } else if kind == ControllerKeyword::Hinf {
             Design::Hinf(hinf_options(cx, c, &f)?)
+        } else if kind == ControllerKeyword::Mu {
+            super::buildable::not_hinf(cx, c, &f)?;
+            Design::Mu(Box::new(mu::mu_design(cx, c, &f, count)?))
         } else {
             let why = "applies to kind `hinf` only";
             cx.not_here(&c.gamma, &f("gamma"), why)?;
-            cx.not_here(&c.gamma_tol, &f("gamma_tol"), why)?;
             cx.not_here(&c.gamma_max, &f("gamma_max"), why)?;
+            let why = "applies to kinds `hinf` and `mu` only";
+            cx.not_here(&c.gamma_tol, &f("gamma_tol"), why)?;
             cx.not_here(&c.backoff, &f("backoff"), why)?;
             super::buildable::not_hinf(cx, c, &f)?;
             match kind {
@@ -86,20 +97,28 @@ fn hinf_options(cx: &Ctx, c: &RawController, f: &dyn Fn(&str) -> String) -> R<Hi
     if let Some(g) = &c.gamma_max {
         opts.gamma_max = Some(cx.positive(g, &f("gamma_max"))?);
     }
-    opts.backoff = cx.opt_pos(&c.backoff, &f("backoff"), opts.backoff)?;
-    if opts.backoff < 1.0 {
+    opts.backoff = backoff(cx, c, f, opts.backoff)?;
+    super::buildable::conditioning(cx, c, f, &mut opts)?;
+    Ok(opts)
+}
+
+/// `backoff` (default `default`): at least 1, a level below the optimum is infeasible.
+pub(super) fn backoff(
+    cx: &Ctx,
+    c: &RawController,
+    f: &dyn Fn(&str) -> String,
+    default: f64,
+) -> R<f64> {
+    let b = cx.opt_pos(&c.backoff, &f("backoff"), default)?;
+    if b < 1.0 {
         let sp = c.backoff.as_ref().map_or(0..0, span);
         return Err(cx.err(
             sp,
             f("backoff"),
             K::Invalid,
-            format!(
-                "back-off factor {} < 1 would ask for a level below the optimum",
-                opts.backoff
-            ),
+            format!("back-off factor {b} < 1 would ask for a level below the optimum"),
             Some("1.0 = no back-off; 1.05 = 5 % above gamma_opt"),
         ));
     }
-    super::buildable::conditioning(cx, c, f, &mut opts)?;
-    Ok(opts)
+    Ok(b)
 }

@@ -63,4 +63,3 @@ pub use musyn::{musyn, MusynIteration, MusynOptions, MusynSolution, StopReason};
 pub use options::MuOptions;
 /// How faer's kernels run: plumb-dense's choice, shared by every plumb crate.
 pub use plumb_dense::Parallelism;
-

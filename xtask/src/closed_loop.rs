@@ -15,6 +15,7 @@ use crate::config::Device;
 use crate::evaluation::{DeviceRun, Evaluation};
 use crate::excite::Signals;
 use crate::plant::{Plant, F_INPUT};
+use crate::run::NamedSignal;
 
 /// A closed loop of the building: the linear loop (for stability, norms and linear runs)
 /// and, for a nonlinear device, the nonlinear loop that runs.
@@ -30,6 +31,47 @@ pub struct RunLoop {
     /// Real devices and the yielding building (plumb-sim's `EvaluationLoop`), when any run
     /// of the controller needs them.
     evaluation: Option<Evaluation>,
+    measured: MeasurementMap,
+}
+
+/// The plant's measurements `y = C2 x + D21 w + D22 u`, evaluated on a run's recorded state
+/// (`x = [q; q']`, the physical outputs `disp_floor<i>`, `vel_floor<i>`), its inputs w and
+/// the controls u as applied: the map the loop closes through, so it serves linear and
+/// device runs alike.
+#[derive(Debug, Clone)]
+struct MeasurementMap {
+    c2: faer::Mat<f64>,
+    d21: faer::Mat<f64>,
+    d22: faer::Mat<f64>,
+    nfloors: usize,
+    w_names: Vec<String>,
+    u_names: Vec<String>,
+    y_names: Vec<String>,
+    y_units: Vec<String>,
+}
+
+impl MeasurementMap {
+    fn new(model: &StructuralModel, plant: &Plant) -> Result<Self, SimError> {
+        let p =
+            plant
+                .sys
+                .partition(plant.nmeas, plant.ncon)
+                .map_err(|e| SimError::InvalidOption {
+                    what: "plant partition",
+                    detail: e.to_string(),
+                })?;
+        let nw = p.nw();
+        Ok(Self {
+            c2: p.c2,
+            d21: p.d21,
+            d22: p.d22,
+            nfloors: model.nfloors(),
+            w_names: plant.sys.input_names[..nw].to_vec(),
+            u_names: plant.control_names().to_vec(),
+            y_names: plant.measurement_names().to_vec(),
+            y_units: plant.measurement_units().to_vec(),
+        })
+    }
 }
 
 impl RunLoop {
@@ -69,6 +111,7 @@ impl RunLoop {
             sampled: None,
             noise_names: model.names.noise.clone(),
             evaluation: None,
+            measured: MeasurementMap::new(model, plant)?,
         })
     }
 
@@ -134,6 +177,91 @@ impl RunLoop {
             }
         }
         Ok((self.simulate(sig)?, None))
+    }
+
+    /// The linear closed loop: states [plant x; controller xk], inputs w, outputs
+    /// [physical; u; y; z] (plumb-sim's `ClosedLoop::system`).
+    pub fn system(&self) -> &StateSpace {
+        self.linear.system()
+    }
+
+    /// The measurements y of a run of this loop (`h` from [`RunLoop::simulate`] under `sig`),
+    /// named `y_<measurement>` with the plant's units.
+    pub fn measurements(&self, h: &Histories, sig: &Signals) -> Result<Vec<NamedSignal>, SimError> {
+        let m = &self.measured;
+        let n = m.nfloors;
+        let len = h.len();
+        let signal = |name: String| h.signal(&name).map(|s| s.to_vec());
+        let x: Vec<Vec<f64>> = (0..2 * n)
+            .map(|i| {
+                signal(if i < n {
+                    format!("disp_floor{}", i + 1)
+                } else {
+                    format!("vel_floor{}", i - n + 1)
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        let zeros = vec![0.0; len];
+        let w: Vec<&[f64]> = m
+            .w_names
+            .iter()
+            .map(|name| {
+                let k = self.noise_names.iter().position(|v| v == name);
+                let v: &[f64] = if name == plumb_structure::GROUND_INPUT {
+                    &sig.ground
+                } else if name == F_INPUT {
+                    sig.f.as_deref().unwrap_or(&zeros)
+                } else if let (Some(k), Some(noise)) = (k, &sig.noise) {
+                    &noise[k]
+                } else {
+                    &zeros
+                };
+                v
+            })
+            .collect();
+        let u: Vec<Vec<f64>> = m
+            .u_names
+            .iter()
+            .map(|name| signal(name.clone()))
+            .collect::<Result<_, _>>()?;
+        if let Some(bad) = w.iter().position(|v| v.len() != len) {
+            return Err(SimError::InvalidOption {
+                what: "measurement inputs",
+                detail: format!(
+                    "input `{}` has {} samples, the run {len}",
+                    m.w_names[bad],
+                    w[bad].len()
+                ),
+            });
+        }
+        let mut out = Vec::with_capacity(m.y_names.len());
+        for (r, (name, unit)) in m.y_names.iter().zip(&m.y_units).enumerate() {
+            let mut y = vec![0.0; len];
+            for (j, xj) in x.iter().enumerate() {
+                let c = m.c2[(r, j)];
+                if c != 0.0 {
+                    y.iter_mut().zip(xj).for_each(|(a, b)| *a += c * b);
+                }
+            }
+            for (j, wj) in w.iter().enumerate() {
+                let c = m.d21[(r, j)];
+                if c != 0.0 {
+                    y.iter_mut().zip(wj.iter()).for_each(|(a, b)| *a += c * b);
+                }
+            }
+            for (j, uj) in u.iter().enumerate() {
+                let c = m.d22[(r, j)];
+                if c != 0.0 {
+                    y.iter_mut().zip(uj).for_each(|(a, b)| *a += c * b);
+                }
+            }
+            out.push(NamedSignal {
+                name: format!("y_{name}"),
+                unit: unit.clone(),
+                values: y,
+            });
+        }
+        Ok(out)
     }
 
     /// Asymptotic stability of the linear loop (plumb-lti's test on its poles).

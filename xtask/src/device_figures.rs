@@ -77,6 +77,7 @@ fn hysteresis(
                 exp.controllers[r.key.controller].name, exp.excitations[r.key.excitation].name
             ),
             points: drift.iter().copied().zip(force.iter().copied()).collect(),
+            style: Some(crate::look::style(exp, r.key.controller)),
         });
     }
     let what = if restoring {
@@ -135,6 +136,7 @@ fn mr_damper(
         series.push(Series {
             label: format!("{v:.2} V"),
             points: last.map(|i| (100.0 * x[i], f[i] / 1e3)).collect(),
+            style: None,
         });
     }
     let (xl, what) = match against {

@@ -6,6 +6,7 @@ use plumb_excitation::uncertainty::{sensor_noise, UnmodelledInput};
 use plumb_excitation::Record;
 
 use crate::config::{Excitation, Experiment, Filter, Motion};
+use crate::summary::ExcitationSummary;
 use crate::Error;
 
 /// The sampled inputs of one excitation.
@@ -168,4 +169,16 @@ pub fn signals(exp: &Experiment, e: &Excitation) -> Result<Signals, Error> {
         f,
         noise,
     })
+}
+
+/// An excitation as summary.json gives it: name, description, step, length and the peak
+/// ground acceleration simulated.
+pub fn summary(sig: &Signals) -> ExcitationSummary {
+    ExcitationSummary {
+        name: sig.name.clone(),
+        description: sig.description.clone(),
+        dt_s: sig.dt,
+        duration_s: sig.dt * sig.len().saturating_sub(1) as f64,
+        pga_mps2: sig.ground.iter().fold(0.0, |m, a| m.max(a.abs())),
+    }
 }

@@ -1,12 +1,41 @@
-//! The figures an experiment asks for, drawn from its runs and sweeps.
+//! The figures an experiment asks for, drawn from its runs, sweeps, frequency responses and
+//! criteria; every series in its controller's look (crate::look), forces in kN or MN.
 
-use crate::config::{Experiment, FigureKind, Quantity};
+use crate::config::{Experiment, FigureKind, Quantity, Response};
+use crate::criteria::ControllerCriteria;
+use crate::freq::FrequencyResponse;
+use crate::look;
 use crate::output::Staging;
-use crate::plot::{self, Labels, Series};
+use crate::plot::{self, Labels, Level, Series};
 use crate::run::RunResult;
 use crate::summary::{RunSummary, TradeoffSummary};
 use crate::sweeps::MonteCarloResult;
 use crate::Error;
+
+/// The criteria a criteria figure draws: (label, value of a controller's criteria).
+pub const CRITERIA_BARS: [(&str, fn(&ControllerCriteria) -> Option<f64>); 6] = [
+    ("peak drift ratio", |c| c.peak_drift_ratio),
+    ("peak acceleration", |c| c.peak_acceleration),
+    ("peak base shear", |c| c.peak_base_shear),
+    ("normed drift ratio", |c| c.normed_drift_ratio),
+    ("normed acceleration", |c| c.normed_acceleration),
+    ("normed base shear", |c| c.normed_base_shear),
+];
+
+/// Values in newtons scaled to kN or MN: the scaled series and the unit.
+fn scale_forces(series: &mut [Series]) -> &'static str {
+    let max = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1.abs()))
+        .fold(0.0, f64::max);
+    let (per, unit) = look::force_unit(max);
+    for s in series.iter_mut() {
+        for p in &mut s.points {
+            p.1 /= per;
+        }
+    }
+    unit
+}
 
 fn peak_of(r: &RunSummary, q: Quantity) -> &[f64] {
     match q {
@@ -35,17 +64,21 @@ fn title(given: &str, generated: impl FnOnce() -> String) -> String {
     }
 }
 
-/// Draws every figure of `exp`; `runs` are the results of `exp.runs`, in order. Returns the
-/// file names (relative to the output folder).
+/// Draws every figure of `exp`; `runs` are the results of `exp.runs`, in order, `freq` the
+/// frequency responses of the `frequency_response` figures, in order. Returns the file names
+/// (relative to the output folder).
 pub fn draw_all(
     exp: &Experiment,
     runs: &[RunResult],
     mc: Option<&MonteCarloResult>,
     tradeoff: Option<&TradeoffSummary>,
     ida: Option<&crate::ida::IdaResults>,
+    freq: &[FrequencyResponse],
+    criteria: &[ControllerCriteria],
     stage: &Staging,
 ) -> Result<Vec<String>, Error> {
     let mut files = Vec::new();
+    let mut freq = freq.iter();
     for f in &exp.figures {
         let file = format!("{}.svg", f.file);
         let path = stage.path(&file)?;
@@ -56,50 +89,79 @@ pub fn draw_all(
                 runs: which,
             } => {
                 let q = *quantity;
-                let series: Vec<Series> = which
+                let styles = run_styles(exp, runs, which);
+                let mut series: Vec<Series> = which
                     .iter()
-                    .map(|&i| {
+                    .zip(styles)
+                    .map(|(&i, st)| {
                         let r = &runs[i];
                         let h = &r.history.get(q).values[floor - 1];
                         Series {
                             label: label(exp, r),
                             points: r.history.t.iter().copied().zip(h.iter().copied()).collect(),
+                            style: Some(st),
                         }
                     })
                     .collect();
-                let unit = &runs[which[0]].history.get(q).unit;
+                let mut unit = runs[which[0]].history.get(q).unit.clone();
+                if q == Quantity::Force {
+                    unit = scale_forces(&mut series).to_owned();
+                }
                 let labels = Labels {
                     title: title(&f.title, || {
                         format!("{} of {} {}", q.label(), q.place(), floor)
                     }),
                     x: "time (s)".into(),
-                    y: format!("{} {} {} ({unit})", q.label(), q.place(), floor),
+                    y: if q == Quantity::Drift {
+                        format!("drift story {floor} ({unit} and % of the story height)")
+                    } else {
+                        format!("{} {} {} ({unit})", q.label(), q.place(), floor)
+                    },
                 };
-                plot::lines(&path, &labels, &series)?;
+                if q == Quantity::Drift {
+                    let h = exp.structure.heights_m[floor - 1];
+                    plot::drift_lines(&path, &labels, &series, h)?;
+                } else {
+                    plot::lines(&path, &labels, &series)?;
+                }
             }
             FigureKind::StoryPeaks {
                 quantity,
                 runs: which,
             } => {
                 let q = *quantity;
-                let series: Vec<Series> = which
+                let styles = run_styles(exp, runs, which);
+                let mut series: Vec<Series> = which
                     .iter()
-                    .map(|&i| Series {
+                    .zip(styles)
+                    .map(|(&i, st)| Series {
                         label: label(exp, &runs[i]),
                         points: peak_of(&runs[i].summary, q)
                             .iter()
                             .enumerate()
                             .map(|(i, v)| ((i + 1) as f64, *v))
                             .collect(),
+                        style: Some(st),
                     })
                     .collect();
-                let unit = &runs[which[0]].history.get(q).unit;
+                let mut unit = runs[which[0]].history.get(q).unit.clone();
+                if q == Quantity::Force {
+                    unit = scale_forces(&mut series).to_owned();
+                }
                 let labels = Labels {
                     title: title(&f.title, || format!("peak {} per {}", q.label(), q.place())),
                     x: q.place().to_owned(),
-                    y: format!("peak {} ({unit})", q.label()),
+                    y: if q == Quantity::Drift {
+                        format!("peak drift ({unit}; % of the story height)")
+                    } else {
+                        format!("peak {} ({unit})", q.label())
+                    },
                 };
-                plot::story_peaks(&path, &labels, &series)?;
+                if q == Quantity::Drift {
+                    plot::drift_peaks(&path, &labels, &series, &exp.structure.heights_m)?;
+                } else {
+                    plot::story_peaks(&path, &labels, &series)?;
+                }
             }
             FigureKind::Histogram { controllers } => {
                 let Some(mc) = mc else { continue };
@@ -110,6 +172,7 @@ pub fn draw_all(
                     .map(|(c, v)| Series {
                         label: exp.controllers[*c].name.clone(),
                         points: v.iter().map(|x| (*x, 0.0)).collect(),
+                        style: Some(look::style(exp, *c)),
                     })
                     .collect();
                 let labels = Labels {
@@ -133,6 +196,12 @@ pub fn draw_all(
                         keys.push(k);
                     }
                 }
+                let max = t
+                    .points
+                    .iter()
+                    .map(|p| p.max_peak_force_n)
+                    .fold(0.0, f64::max);
+                let (per, unit) = look::force_unit(max);
                 let series: Vec<Series> = keys
                     .iter()
                     .map(|&(c, par)| Series {
@@ -141,15 +210,20 @@ pub fn draw_all(
                             .points
                             .iter()
                             .filter(|p| p.controller == c && p.parameter == par)
-                            .map(|p| (p.max_peak_force_n, p.max_peak_drift_m))
+                            .map(|p| (p.max_peak_force_n / per, p.max_peak_drift_m))
                             .collect(),
+                        style: exp.controllers.iter().position(|x| x.name == c).map(|i| {
+                            let mut st = look::style(exp, i);
+                            st.dashed = par == "alpha";
+                            st
+                        }),
                     })
                     .collect();
                 let labels = Labels {
                     title: title(&f.title, || {
                         "peak drift against peak control force".to_owned()
                     }),
-                    x: "largest peak actuator force (N)".into(),
+                    x: format!("largest peak actuator force ({unit})"),
                     y: "largest peak story drift (m)".into(),
                 };
                 plot::pareto(&path, &labels, &series)?;
@@ -161,8 +235,111 @@ pub fn draw_all(
             FigureKind::Hysteresis { .. } | FigureKind::MrDamper { .. } => {
                 crate::device_figures::draw(exp, &f.kind, &f.title, runs, &path)?;
             }
+            FigureKind::FrequencyResponse { response, .. } => {
+                let Some(fr) = freq.next() else { continue };
+                frequency_figure(exp, &path, &f.title, *response, fr)?;
+            }
+            FigureKind::Criteria { controllers } => {
+                let series: Vec<Series> = controllers
+                    .iter()
+                    .map(|&c| Series {
+                        label: exp.controllers[c].name.clone(),
+                        points: CRITERIA_BARS
+                            .iter()
+                            .enumerate()
+                            .filter_map(|(k, (_, get))| get(&criteria[c]).map(|v| (k as f64, v)))
+                            .collect(),
+                        style: Some(look::style(exp, c)),
+                    })
+                    .collect();
+                if series.iter().all(|s| s.points.is_empty()) {
+                    continue;
+                }
+                let categories: Vec<String> =
+                    CRITERIA_BARS.iter().map(|(n, _)| (*n).to_owned()).collect();
+                let labels = Labels {
+                    title: title(&f.title, || {
+                        "evaluation criteria: ratio to the uncontrolled building (largest over the excitations)".to_owned()
+                    }),
+                    x: "criterion (peak: J1-J3, normed: J7-J9)".into(),
+                    y: "controlled / uncontrolled".into(),
+                };
+                plot::category_bars(&path, &labels, &categories, &series, Some(1.0))?;
+            }
         }
         files.push(file);
     }
     Ok(files)
+}
+
+/// The styles of the runs `which`: each its controller's.
+fn run_styles(exp: &Experiment, runs: &[RunResult], which: &[usize]) -> Vec<plot::Style> {
+    let cs: Vec<usize> = which.iter().map(|&i| runs[i].key.controller).collect();
+    look::styles(exp, &cs)
+}
+
+/// A frequency-response figure: one curve per controller, the natural frequencies marked,
+/// and for the design loops each H-infinity norm.
+fn frequency_figure(
+    exp: &Experiment,
+    path: &std::path::Path,
+    given: &str,
+    response: Response,
+    fr: &FrequencyResponse,
+) -> Result<(), Error> {
+    let cs: Vec<usize> = fr.curves.iter().map(|(c, _)| *c).collect();
+    let styles = look::styles(exp, &cs);
+    let series: Vec<Series> = fr
+        .curves
+        .iter()
+        .zip(&styles)
+        .map(|((c, sigma), st)| Series {
+            label: exp.controllers[*c].name.clone(),
+            points: fr.w.iter().copied().zip(sigma.iter().copied()).collect(),
+            style: Some(*st),
+        })
+        .collect();
+    let marks: Vec<(f64, String)> = exp
+        .structure
+        .modal
+        .frequencies_rad_s
+        .iter()
+        .enumerate()
+        .map(|(i, w)| (*w, format!("w{}", i + 1)))
+        .collect();
+    let design = response == Response::Design;
+    let levels: Vec<Level> = if design {
+        fr.summary
+            .curves
+            .iter()
+            .zip(&styles)
+            .filter_map(|(c, st)| {
+                c.hinf_norm.map(|v| Level {
+                    value: v,
+                    at: c.peak_frequency_rad_s,
+                    style: *st,
+                })
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let unit = &fr.summary.unit;
+    let (what, to) = match response {
+        Response::Design => (
+            "sigma_max of the design loop w -> z".to_owned(),
+            "sigma_max (weighted; dashed: its H-infinity norm)".to_owned(),
+        ),
+        Response::Ground(q) => (
+            format!("ground acceleration to {}", q.label()),
+            format!("sigma_max, |{}| / |a_g| ({unit})", q.label()),
+        ),
+    };
+    let labels = Labels {
+        title: title(given, || format!("frequency response: {what}")),
+        x: "frequency (rad/s; w1, w2, ...: natural frequencies)".into(),
+        y: to,
+    };
+    plot::loglog(path, &labels, &series, &marks, &levels)?;
+    Ok(())
 }

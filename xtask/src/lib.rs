@@ -21,8 +21,10 @@
 #![allow(clippy::needless_range_loop)] // index loops mirror the matrix formulas
 
 pub mod buildable;
+pub mod captions;
 pub mod closed_loop;
 pub mod config;
+pub mod criteria;
 pub mod design;
 pub mod device_figures;
 pub mod device_report;
@@ -31,6 +33,8 @@ pub mod evaluation;
 pub mod excite;
 pub mod figures;
 pub mod ida;
+pub mod freq;
+pub mod look;
 pub mod model;
 pub mod mu;
 pub mod output;

@@ -1,12 +1,32 @@
-//! SVG figures (plotters): time histories, per-story peak profiles, histograms and Pareto
-//! scatter plots. Every function checks its data for non-finite values before drawing.
+//! SVG figures (plotters): time histories, per-story peak profiles, histograms, Pareto
+//! scatter plots, frequency responses on log axes and grouped bars of criteria. Every
+//! function checks its data for non-finite values before drawing.
 
 use std::ops::Range;
 use std::path::Path;
 
 use plotters::chart::{ChartContext, MeshStyle};
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+
+/// How one series is drawn: its colour and whether its line is dashed (bars and markers use
+/// the colour only).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Style {
+    pub color: RGBColor,
+    pub dashed: bool,
+}
+
+impl Style {
+    /// The style of the i-th series of a figure that gives none: the palette in order, solid.
+    pub fn nth(i: usize) -> Self {
+        Self {
+            color: color(i),
+            dashed: false,
+        }
+    }
+}
 
 /// One labelled curve or bar group.
 #[derive(Debug, Clone)]
@@ -14,6 +34,14 @@ pub struct Series {
     pub label: String,
     /// (x, y) points; for [`story_peaks`] x is the story number.
     pub points: Vec<(f64, f64)>,
+    /// Its look; `None`: the i-th series gets [`Style::nth`].
+    pub style: Option<Style>,
+}
+
+impl Series {
+    fn style_or(&self, i: usize) -> Style {
+        self.style.unwrap_or(Style::nth(i))
+    }
 }
 
 /// Plot labels.
@@ -39,7 +67,8 @@ pub enum PlotError {
     Draw { figure: String, detail: String },
 }
 
-const PALETTE: [RGBColor; 6] = [
+/// The palette of the series (colour-blind-safe order of the tab10 colours).
+pub const PALETTE: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -105,17 +134,33 @@ pub(crate) fn bounds(series: &[Series], include_zero: bool) -> (f64, f64, f64, f
     (x0, x1, y0, y1)
 }
 
-/// The plotting area of every figure: f64 axes on an SVG canvas.
+/// The plotting area of a figure with axes `X`, `Y` (linear or logarithmic f64 axes) on an
+/// SVG canvas.
+type AxesChart<'a, X, Y> = ChartContext<
+    'a,
+    SVGBackend<'a>,
+    Cartesian2d<<X as AsRangedCoord>::CoordDescType, <Y as AsRangedCoord>::CoordDescType>,
+>;
+/// The mesh (grid, ticks, axis descriptions) of an [`AxesChart`], before it is drawn.
+type AxesMesh<'a, 'b, X, Y> = MeshStyle<
+    'a,
+    'b,
+    <X as AsRangedCoord>::CoordDescType,
+    <Y as AsRangedCoord>::CoordDescType,
+    SVGBackend<'a>,
+>;
+
+/// The plotting area of a figure with linear f64 axes.
 pub(crate) type Chart<'a> =
     ChartContext<'a, SVGBackend<'a>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
-/// The mesh (grid, ticks, axis descriptions) of a [`Chart`], before it is drawn.
+/// The mesh of a [`Chart`], before it is drawn.
 pub(crate) type Mesh<'a, 'b> = MeshStyle<'a, 'b, RangedCoordf64, RangedCoordf64, SVGBackend<'a>>;
 
-/// The set-up every figure shares, in drawing order: a white `SIZE` canvas, the title, 15 px
-/// margins, label areas 45 px (x) and `y_label_area` px (y) wide, axes over the ranges `x`
-/// and `y`, the mesh with the axis descriptions (`mesh` adds the kind's tick options before
-/// it is drawn), then the kind's own series (`series`, which labels them for the legend), and
-/// last the legend in the upper right corner.
+/// A tick-label formatter.
+type Fmt<'a> = &'a dyn Fn(&f64) -> String;
+
+/// [`axes_figure`] with linear axes over the ranges `x` and `y` and plotters' own tick labels
+/// (before `mesh` adds the kind's tick options).
 pub(crate) fn figure(
     path: &Path,
     fig: &str,
@@ -125,6 +170,32 @@ pub(crate) fn figure(
     mesh: impl FnOnce(&mut Mesh<'_, '_>),
     series: impl FnOnce(&mut Chart<'_>) -> Result<(), PlotError>,
 ) -> Result<(), PlotError> {
+    axes_figure(path, fig, labels, y_label_area, (x, y), (None, None), mesh, series)
+}
+
+/// The set-up every figure shares, in drawing order: a white `SIZE` canvas, the title, 15 px
+/// margins, label areas 45 px (x) and `y_label_area` px (y) wide, axes over the ranges `x`
+/// and `y`, the mesh with the axis descriptions and the tick labels `ticks` (x, y; `None`:
+/// plotters' own), to which `mesh` adds the kind's options before it is drawn, then the kind's
+/// own series (`series`, which labels them for the legend), and last the legend in the upper
+/// right corner.
+#[allow(clippy::too_many_arguments)]
+fn axes_figure<X, Y>(
+    path: &Path,
+    fig: &str,
+    labels: &Labels,
+    y_label_area: u32,
+    (x, y): (X, Y),
+    ticks: (Option<Fmt<'_>>, Option<Fmt<'_>>),
+    mesh: impl FnOnce(&mut AxesMesh<'_, '_, X, Y>),
+    series: impl FnOnce(&mut AxesChart<'_, X, Y>) -> Result<(), PlotError>,
+) -> Result<(), PlotError>
+where
+    X: AsRangedCoord<Value = f64>,
+    Y: AsRangedCoord<Value = f64>,
+    X::CoordDescType: ValueFormatter<f64>,
+    Y::CoordDescType: ValueFormatter<f64>,
+{
     let root = SVGBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(draw_err(fig))?;
     let mut chart = ChartBuilder::on(&root)
@@ -136,6 +207,12 @@ pub(crate) fn figure(
         .map_err(draw_err(fig))?;
     let mut m = chart.configure_mesh();
     m.x_desc(&labels.x).y_desc(&labels.y);
+    if let Some(f) = ticks.0 {
+        m.x_label_formatter(f);
+    }
+    if let Some(f) = ticks.1 {
+        m.y_label_formatter(f);
+    }
     mesh(&mut m);
     m.draw().map_err(draw_err(fig))?;
     series(&mut chart)?;
@@ -147,6 +224,43 @@ pub(crate) fn figure(
         .draw()
         .map_err(draw_err(fig))?;
     root.present().map_err(draw_err(fig))
+}
+
+/// Draws `points` as a line in `st` (dashed or solid), labelled `label` in the legend.
+fn line<'a, XC, YC>(
+    chart: &mut ChartContext<'a, SVGBackend<'a>, Cartesian2d<XC, YC>>,
+    fig: &str,
+    points: &[(f64, f64)],
+    st: Style,
+    width: u32,
+    label: &str,
+) -> Result<(), PlotError>
+where
+    XC: Ranged<ValueType = f64>,
+    YC: Ranged<ValueType = f64>,
+{
+    let shape = st.color.stroke_width(width);
+    let legend = move |(x, y): (i32, i32)| {
+        PathElement::new(vec![(x, y), (x + 20, y)], st.color.stroke_width(2))
+    };
+    if st.dashed {
+        chart
+            .draw_series(DashedLineSeries::new(points.iter().copied(), 9, 5, shape))
+            .map_err(draw_err(fig))?
+            .label(label)
+            .legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (7, 0)], st.color.stroke_width(2))
+                    + PathElement::new(vec![(12, 0), (19, 0)], st.color.stroke_width(2))
+            });
+    } else {
+        chart
+            .draw_series(LineSeries::new(points.iter().copied(), shape))
+            .map_err(draw_err(fig))?
+            .label(label)
+            .legend(legend);
+    }
+    Ok(())
 }
 
 /// [`tick_label`] in the form plotters' label formatters take.
@@ -165,29 +279,89 @@ fn story_tick(v: &f64) -> String {
 
 /// Lines y(x) for each series (time histories, sweeps).
 pub fn lines(path: &Path, labels: &Labels, series: &[Series]) -> Result<(), PlotError> {
+    lines_with(path, labels, series, None)
+}
+
+/// [`lines`] of a drift of one story of height `height_m`: each y tick also gives the drift in
+/// % of the story height.
+pub fn drift_lines(
+    path: &Path,
+    labels: &Labels,
+    series: &[Series],
+    height_m: f64,
+) -> Result<(), PlotError> {
+    lines_with(path, labels, series, Some(height_m))
+}
+
+fn lines_with(
+    path: &Path,
+    labels: &Labels,
+    series: &[Series],
+    height_m: Option<f64>,
+) -> Result<(), PlotError> {
     let fig = path.display().to_string();
     check(&fig, series)?;
     let (x0, x1, y0, y1) = bounds(series, true);
-    let mesh = |m: &mut Mesh<'_, '_>| {
-        m.y_label_formatter(&tick);
+    let percent = |v: &f64| percent_tick(*v, height_m.unwrap_or(1.0));
+    let y_fmt: Fmt<'_> = if height_m.is_some() { &percent } else { &tick };
+    let area = if height_m.is_some() { 130 } else { 80 };
+    let ticks = (None, Some(y_fmt));
+    axes_figure(
+        path,
+        &fig,
+        labels,
+        area,
+        (x0..x1, y0..y1),
+        ticks,
+        |_| {},
+        |chart| {
+            for (i, s) in series.iter().enumerate() {
+                line(chart, &fig, &s.points, s.style_or(i), 1, &s.label)?;
+            }
+            Ok(())
+        },
+    )
+}
+
+/// A drift tick: metres and, in brackets, % of the story height (three significant digits).
+fn percent_tick(v: f64, height_m: f64) -> String {
+    let p = 100.0 * v / height_m;
+    let p = if p.abs() < 1e-9 { 0.0 } else { p };
+    let digits = if p == 0.0 {
+        0
+    } else {
+        (2 - p.abs().log10().floor() as i32).max(0) as usize
     };
-    figure(path, &fig, labels, 80, (x0..x1, y0..y1), mesh, |chart| {
-        for (i, s) in series.iter().enumerate() {
-            let c = color(i);
-            chart
-                .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(1)))
-                .map_err(draw_err(&fig))?
-                .label(&s.label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                });
-        }
-        Ok(())
-    })
+    format!("{} ({p:.digits$} %)", tick_label(v))
+}
+
+/// Room above the tallest bar for the legend of `n` series in the upper right corner.
+fn legend_room(y1: f64, n: usize) -> f64 {
+    y1 * (1.05 + 0.07 * n as f64)
 }
 
 /// Grouped bars: one group per story (x = story number 1..n), one bar per series.
 pub fn story_peaks(path: &Path, labels: &Labels, series: &[Series]) -> Result<(), PlotError> {
+    story_peaks_with(path, labels, series, None)
+}
+
+/// [`story_peaks`] of drifts, with the drift in % of each story's height (`heights_m`, story 1
+/// first): in the y ticks when every story has the same height, else written above each bar.
+pub fn drift_peaks(
+    path: &Path,
+    labels: &Labels,
+    series: &[Series],
+    heights_m: &[f64],
+) -> Result<(), PlotError> {
+    story_peaks_with(path, labels, series, Some(heights_m))
+}
+
+fn story_peaks_with(
+    path: &Path,
+    labels: &Labels,
+    series: &[Series],
+    heights_m: Option<&[f64]>,
+) -> Result<(), PlotError> {
     let fig = path.display().to_string();
     check(&fig, series)?;
     let nstories = series
@@ -195,29 +369,60 @@ pub fn story_peaks(path: &Path, labels: &Labels, series: &[Series]) -> Result<()
         .flat_map(|s| s.points.iter().map(|p| p.0))
         .fold(1.0_f64, f64::max);
     let (_, _, _, y1) = bounds(series, true);
+    let uniform = heights_m
+        .filter(|h| h.iter().all(|x| (x - h[0]).abs() <= 1e-12 * h[0]))
+        .map(|h| h[0]);
+    let on_bars = heights_m.filter(|_| uniform.is_none());
+    let percent = |v: &f64| percent_tick(*v, uniform.unwrap_or(1.0));
+    let y_fmt: Fmt<'_> = if uniform.is_some() { &percent } else { &tick };
+    let area = if uniform.is_some() { 130 } else { 80 };
     let mesh = |m: &mut Mesh<'_, '_>| {
-        m.x_labels(nstories as usize + 1)
-            .x_label_formatter(&story_tick)
-            .y_label_formatter(&tick)
-            .disable_x_mesh();
+        m.x_labels(nstories as usize + 1).disable_x_mesh();
     };
     let x = 0.5..nstories + 0.5;
-    figure(path, &fig, labels, 80, (x, 0.0..y1), mesh, |chart| {
-        let k = series.len().max(1) as f64;
-        let width = 0.8 / k;
-        for (i, s) in series.iter().enumerate() {
-            let c = color(i);
-            let off = -0.4 + width * i as f64;
-            chart
-                .draw_series(s.points.iter().map(|&(x, y)| {
-                    Rectangle::new([(x + off, 0.0), (x + off + width * 0.95, y)], c.filled())
-                }))
-                .map_err(draw_err(&fig))?
-                .label(&s.label)
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.filled()));
-        }
-        Ok(())
-    })
+    let y1 = legend_room(y1, series.len());
+    let ticks = (Some(&story_tick as Fmt<'_>), Some(y_fmt));
+    axes_figure(
+        path,
+        &fig,
+        labels,
+        area,
+        (x, 0.0..y1),
+        ticks,
+        mesh,
+        |chart| {
+            let k = series.len().max(1) as f64;
+            let width = 0.8 / k;
+            for (i, s) in series.iter().enumerate() {
+                let c = s.style_or(i).color;
+                let off = -0.4 + width * i as f64;
+                chart
+                    .draw_series(s.points.iter().map(|&(x, y)| {
+                        Rectangle::new([(x + off, 0.0), (x + off + width * 0.95, y)], c.filled())
+                    }))
+                    .map_err(draw_err(&fig))?
+                    .label(&s.label)
+                    .legend(move |(x, y)| {
+                        Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.filled())
+                    });
+                if let Some(h) = on_bars {
+                    let font = ("sans-serif", 10).into_font().color(&BLACK);
+                    chart
+                        .draw_series(s.points.iter().filter_map(|&(x, y)| {
+                            let j = (x.round() as usize).checked_sub(1)?;
+                            let p = 100.0 * y / h.get(j)?;
+                            Some(Text::new(
+                                format!("{p:.2}%"),
+                                (x + off, y + 0.01 * y1),
+                                font.clone(),
+                            ))
+                        }))
+                        .map_err(draw_err(&fig))?;
+                }
+            }
+            Ok(())
+        },
+    )
 }
 
 /// Overlaid histograms of samples (one per series, y values ignored; x are the samples).
@@ -249,19 +454,17 @@ pub fn histogram(
         })
         .collect();
     let ymax = counts.iter().flatten().copied().max().unwrap_or(1).max(1) as f64;
-    let mesh = |m: &mut Mesh<'_, '_>| {
-        m.x_label_formatter(&tick);
-    };
-    figure(
+    axes_figure(
         path,
         &fig,
         labels,
         60,
         (lo..hi, 0.0..ymax * 1.08),
-        mesh,
+        (Some(&tick), None),
+        |_| {},
         |chart| {
             for (i, (s, c)) in series.iter().zip(&counts).enumerate() {
-                let col = color(i);
+                let col = s.style_or(i).color;
                 chart
                     .draw_series(c.iter().enumerate().filter(|(_, n)| **n > 0).map(|(b, n)| {
                         let x = lo + w * b as f64;
@@ -283,22 +486,200 @@ pub fn pareto(path: &Path, labels: &Labels, series: &[Series]) -> Result<(), Plo
     let fig = path.display().to_string();
     check(&fig, series)?;
     let (x0, x1, y0, y1) = bounds(series, false);
-    let mesh = |m: &mut Mesh<'_, '_>| {
-        m.x_label_formatter(&tick).y_label_formatter(&tick);
+    let ticks = (Some(&tick as Fmt<'_>), Some(&tick as Fmt<'_>));
+    axes_figure(
+        path,
+        &fig,
+        labels,
+        80,
+        (x0..x1, y0..y1),
+        ticks,
+        |_| {},
+        |chart| {
+            for (i, s) in series.iter().enumerate() {
+                let st = s.style_or(i);
+                let c = st.color;
+                let mut pts = s.points.clone();
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                if st.dashed {
+                    chart
+                        .draw_series(DashedLineSeries::new(
+                            pts.iter().copied(),
+                            9,
+                            5,
+                            c.stroke_width(1),
+                        ))
+                        .map_err(draw_err(&fig))?;
+                    chart
+                        .draw_series(pts.iter().map(|&p| TriangleMarker::new(p, 5, c.filled())))
+                        .map_err(draw_err(&fig))?
+                        .label(&s.label)
+                        .legend(move |(x, y)| TriangleMarker::new((x + 8, y), 5, c.filled()));
+                } else {
+                    chart
+                        .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(1)))
+                        .map_err(draw_err(&fig))?;
+                    chart
+                        .draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled())))
+                        .map_err(draw_err(&fig))?
+                        .label(&s.label)
+                        .legend(move |(x, y)| Circle::new((x + 8, y), 4, c.filled()));
+                }
+            }
+            Ok(())
+        },
+    )
+}
+
+/// A level drawn on a [`loglog`] figure: a horizontal dashed line at `value` in `style`'s
+/// colour and a marker at (`at`, `value`) (no marker when `at` is `None`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Level {
+    pub value: f64,
+    pub at: Option<f64>,
+    pub style: Style,
+}
+
+/// Curves on log-log axes (frequency responses), with vertical grey lines at `marks` (x,
+/// label) and the `levels` of the curves.
+pub fn loglog(
+    path: &Path,
+    labels: &Labels,
+    series: &[Series],
+    marks: &[(f64, String)],
+    levels: &[Level],
+) -> Result<(), PlotError> {
+    let fig = path.display().to_string();
+    check(&fig, series)?;
+    let positive = |v: f64| v > 0.0 && v.is_finite();
+    let pts = series.iter().flat_map(|s| s.points.iter());
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, y) in pts.filter(|(x, y)| positive(*x) && positive(*y)) {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    for l in levels.iter().filter(|l| positive(l.value)) {
+        y0 = y0.min(l.value);
+        y1 = y1.max(l.value);
+    }
+    if !(x1 > x0 && y1 >= y0) {
+        return Err(PlotError::Empty { figure: fig });
+    }
+    let (y0, y1) = (y0 / 2.0, y1 * 2.0);
+    let ticks = (Some(&tick as Fmt<'_>), Some(&tick as Fmt<'_>));
+    let ranges = ((x0..x1).log_scale(), (y0..y1).log_scale());
+    axes_figure(
+        path,
+        &fig,
+        labels,
+        80,
+        ranges,
+        ticks,
+        |_| {},
+        |chart| {
+            let grey = RGBColor(150, 150, 150);
+            let font = ("sans-serif", 12).into_font().color(&grey);
+            let mut last = 0.0_f64;
+            for (x, label) in marks.iter().filter(|(x, _)| (x0..=x1).contains(x)) {
+                // A label only where it does not run into the previous one.
+                let label = if last == 0.0 || (x / last).log10() > 0.05 {
+                    last = *x;
+                    label.clone()
+                } else {
+                    String::new()
+                };
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        [(*x, y0), (*x, y1)],
+                        4,
+                        4,
+                        grey.stroke_width(1),
+                    ))
+                    .map_err(draw_err(&fig))?;
+                chart
+                    .draw_series([Text::new(label, (*x * 1.02, y1 / 1.25), font.clone())])
+                    .map_err(draw_err(&fig))?;
+            }
+            for (i, s) in series.iter().enumerate() {
+                let p: Vec<(f64, f64)> = s
+                    .points
+                    .iter()
+                    .copied()
+                    .filter(|(x, y)| positive(*x) && positive(*y))
+                    .collect();
+                line(chart, &fig, &p, s.style_or(i), 2, &s.label)?;
+            }
+            for l in levels.iter().filter(|l| positive(l.value)) {
+                let c = l.style.color;
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        [(x0, l.value), (x1, l.value)],
+                        6,
+                        6,
+                        c.mix(0.7).stroke_width(1),
+                    ))
+                    .map_err(draw_err(&fig))?;
+                if let Some(at) = l.at.filter(|w| (x0..=x1).contains(w)) {
+                    chart
+                        .draw_series([Circle::new((at, l.value), 5, c.stroke_width(2))])
+                        .map_err(draw_err(&fig))?;
+                }
+            }
+            Ok(())
+        },
+    )
+}
+
+/// Grouped bars over named categories: one group per category, one bar per series (x of
+/// each point = the category's index, from 0), with a horizontal black line at `reference`.
+pub fn category_bars(
+    path: &Path,
+    labels: &Labels,
+    categories: &[String],
+    series: &[Series],
+    reference: Option<f64>,
+) -> Result<(), PlotError> {
+    let fig = path.display().to_string();
+    check(&fig, series)?;
+    let (_, _, _, y1) = bounds(series, true);
+    let y1 = legend_room(reference.map_or(y1, |r| y1.max(r)), series.len());
+    let n = categories.len();
+    let name = |v: &f64| {
+        let i = v.round();
+        if (v - i).abs() < 1e-9 && i >= 0.0 {
+            categories.get(i as usize).cloned().unwrap_or_default()
+        } else {
+            String::new()
+        }
     };
-    figure(path, &fig, labels, 80, (x0..x1, y0..y1), mesh, |chart| {
+    let mesh = |m: &mut Mesh<'_, '_>| {
+        m.x_labels(n + 1).disable_x_mesh();
+    };
+    let ticks = (Some(&name as Fmt<'_>), Some(&tick as Fmt<'_>));
+    let x = -0.5..n as f64 - 0.5;
+    axes_figure(path, &fig, labels, 80, (x, 0.0..y1), ticks, mesh, |chart| {
+        let k = series.len().max(1) as f64;
+        let width = 0.8 / k;
         for (i, s) in series.iter().enumerate() {
-            let c = color(i);
-            let mut pts = s.points.clone();
-            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let c = s.style_or(i).color;
+            let off = -0.4 + width * i as f64;
             chart
-                .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(1)))
-                .map_err(draw_err(&fig))?;
-            chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled())))
+                .draw_series(s.points.iter().map(|&(x, y)| {
+                    Rectangle::new([(x + off, 0.0), (x + off + width * 0.95, y)], c.filled())
+                }))
                 .map_err(draw_err(&fig))?
                 .label(&s.label)
-                .legend(move |(x, y)| Circle::new((x + 8, y), 4, c.filled()));
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.filled()));
+        }
+        if let Some(r) = reference {
+            chart
+                .draw_series(LineSeries::new(
+                    [(-0.5, r), (n as f64 - 0.5, r)],
+                    BLACK.stroke_width(2),
+                ))
+                .map_err(draw_err(&fig))?;
         }
         Ok(())
     })

@@ -6,7 +6,7 @@ use std::path::Path;
 use crate::config::Warning;
 use crate::config::{Design, Experiment};
 use crate::excite::Signals;
-use crate::summary::{RunSummary, Summary};
+use crate::summary::{Reductions, RunSummary, Summary};
 
 fn opt(v: Option<f64>) -> String {
     v.map_or("-".into(), |x| format!("{x:.6}"))
@@ -25,12 +25,107 @@ fn baseline<'a>(exp: &Experiment, s: &'a Summary, excitation: usize) -> Option<&
     })
 }
 
-fn reduction(x: f64, base: f64) -> String {
-    if base > 0.0 {
-        format!("{:+.1} %", 100.0 * (1.0 - x / base))
-    } else {
-        "-".into()
+/// A reduction against the uncontrolled run (summary.json `reduction_percent`).
+fn reduction(x: Option<f64>) -> String {
+    x.map_or("-".into(), |x| format!("{x:+.1} %"))
+}
+
+/// A ratio to the uncontrolled building, or `-`.
+fn times(x: Option<f64>) -> String {
+    x.map_or("-".into(), |x| format!("{x:.3}"))
+}
+
+/// The evaluation criteria table (summary.json `criteria`).
+fn criteria_section(m: &mut String, s: &Summary) {
+    if s.criteria.is_empty() {
+        return;
     }
+    let _ = writeln!(m, "\n## Evaluation criteria\n");
+    let _ = writeln!(
+        m,
+        "The criteria of the ASCE structural-control benchmarks (Spencer, Dyke & Deoskar 1998; Ohtori, Christenson, Spencer & Dyke 2004) for a linear shear building (`configs/README.md` gives the formulas). J1-J3, J7-J9: the controlled peak (J1-J3) or RMS (J7-J9) response over the uncontrolled building's under the same excitation, the largest over the excitations the controller runs under; below 1 is better. J11: largest actuator force / building weight ({:.4e} N); J12: largest drift across an actuator; J13, J14: peak and RMS of the power sum_l |f_l v_l|; J15-J17: actuators, measurements, controller states.\n",
+        s.structure.weight_n
+    );
+    let _ = writeln!(m, "| controller | J1 peak drift ratio | J2 peak acceleration | J3 peak base shear | J7 normed drift ratio | J8 normed acceleration | J9 normed base shear | J11 force / weight | J12 stroke (m) | J13 peak power (W) | J14 normed power (W) | devices | sensors | order |");
+    let _ = writeln!(
+        m,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for c in &s.criteria {
+        let _ = writeln!(
+            m,
+            "| {} | {} | {} | {} | {} | {} | {} | {:.4} | {} | {} | {} | {} | {} | {} |",
+            c.controller,
+            times(c.peak_drift_ratio),
+            times(c.peak_acceleration),
+            times(c.peak_base_shear),
+            times(c.normed_drift_ratio),
+            times(c.normed_acceleration),
+            times(c.normed_base_shear),
+            c.peak_force_over_weight,
+            e3(c.peak_stroke_m),
+            e3(c.peak_power_w),
+            e3(c.normed_power_w),
+            c.devices,
+            c.sensors,
+            c.controller_order
+        );
+    }
+}
+
+/// The benchmark measures of the runs under one excitation (summary.json
+/// `runs[].benchmark`), each normalised one with its ratio to the uncontrolled run.
+fn benchmark_table(m: &mut String, runs: &[&RunSummary]) {
+    let _ = writeln!(
+        m,
+        "**Benchmark measures** (in brackets: over the uncontrolled run; drift ratios in % of the story height, with the story; accelerations with the floor)\n"
+    );
+    let _ = writeln!(m, "| controller | peak drift ratio | peak acceleration (m/s^2) | peak base shear (N) | RMS drift ratio | RMS acceleration (m/s^2) | RMS base shear (N) | peak force / weight | peak stroke (m) | peak power (W) | RMS power (W) |");
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|---|");
+    for r in runs {
+        let b = &r.benchmark;
+        let q = b.vs_uncontrolled.as_ref();
+        let with = |v: String, x: Option<Option<f64>>| match x.flatten() {
+            Some(x) => format!("{v} ({x:.3})"),
+            None => v,
+        };
+        let _ = writeln!(
+            m,
+            "| {} | {} | {} | {} | {} | {} | {} | {:.4} | {} | {} | {} |",
+            r.controller,
+            with(
+                format!(
+                    "{:.3} % at story {}",
+                    100.0 * b.peak_drift_ratio,
+                    b.peak_drift_story
+                ),
+                q.map(|q| q.peak_drift_ratio)
+            ),
+            with(
+                format!(
+                    "{} at floor {}",
+                    e3(b.peak_acceleration_mps2),
+                    b.peak_acceleration_floor
+                ),
+                q.map(|q| q.peak_acceleration)
+            ),
+            with(e3(b.peak_base_shear_n), q.map(|q| q.peak_base_shear)),
+            with(
+                format!("{:.3} %", 100.0 * b.rms_drift_ratio),
+                q.map(|q| q.normed_drift_ratio)
+            ),
+            with(
+                e3(b.rms_acceleration_mps2),
+                q.map(|q| q.normed_acceleration)
+            ),
+            with(e3(b.rms_base_shear_n), q.map(|q| q.normed_base_shear)),
+            b.peak_force_over_weight,
+            e3(b.peak_stroke_m),
+            e3(b.peak_power_w),
+            e3(b.rms_power_w),
+        );
+    }
+    let _ = writeln!(m);
 }
 
 fn max(v: &[f64]) -> f64 {
@@ -113,6 +208,7 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
     }
 
     m.push_str(&crate::buildable::report_section(s));
+    criteria_section(&mut m, s);
 
     let _ = writeln!(m, "\n## Peak responses\n");
     for (e, sig) in signals.iter().enumerate() {
@@ -134,21 +230,32 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
                 b.controller
             );
         }
-        for (title, unit, get) in [
+        benchmark_table(&mut m, &runs);
+        for (title, unit, get, red) in [
             (
                 "Peak displacement (relative to the ground)",
                 "m",
                 (|r: &RunSummary| r.peak_displacement_m.clone()) as fn(&RunSummary) -> Vec<f64>,
+                (|r: &Reductions| r.displacement.clone()) as fn(&Reductions) -> Vec<Option<f64>>,
             ),
-            ("Peak story drift", "m", |r: &RunSummary| {
-                r.peak_drift_m.clone()
-            }),
-            ("Peak absolute acceleration", "m/s^2", |r: &RunSummary| {
-                r.peak_abs_acceleration_mps2.clone()
-            }),
-            ("Peak actuator force", "N", |r: &RunSummary| {
-                r.peak_force_n.clone()
-            }),
+            (
+                "Peak story drift",
+                "m, and % of the story height",
+                |r: &RunSummary| r.peak_drift_m.clone(),
+                |r: &Reductions| r.drift.clone(),
+            ),
+            (
+                "Peak absolute acceleration",
+                "m/s^2",
+                |r: &RunSummary| r.peak_abs_acceleration_mps2.clone(),
+                |r: &Reductions| r.acceleration.clone(),
+            ),
+            (
+                "Peak actuator force",
+                "N",
+                |r: &RunSummary| r.peak_force_n.clone(),
+                |_: &Reductions| Vec::new(),
+            ),
         ] {
             let place = if title.contains("drift") || title.contains("force") {
                 "story"
@@ -170,14 +277,20 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
                 }
             }
             let _ = writeln!(m, "{header}\n{sep}");
+            let drift = title.contains("drift");
             for i in 0..n {
                 let mut row = format!("| {} |", i + 1);
                 for r in &runs {
                     let v = get(r)[i];
-                    row.push_str(&format!(" {} |", e3(v)));
+                    if drift {
+                        row.push_str(&format!(" {} ({:.3} %) |", e3(v), r.peak_drift_percent[i]));
+                    } else {
+                        row.push_str(&format!(" {} |", e3(v)));
+                    }
                     if let Some(b) = base {
                         if !title.contains("force") && b.controller != r.controller {
-                            row.push_str(&format!(" {} |", reduction(v, get(b)[i])));
+                            let x = r.reduction_percent.as_ref().and_then(|x| red(x)[i]);
+                            row.push_str(&format!(" {} |", reduction(x)));
                         }
                     }
                 }
@@ -216,7 +329,7 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
             "**Drift check** (delta_p = Cd delta_e <= {} h, Cd = {}): inelastic drift / allowed drift per story; > 1 fails.\n",
             exp.drift_check.limit_ratio, exp.drift_check.cd
         );
-        let mut header = "| story | height (m) | allowed (m) |".to_owned();
+        let mut header = "| story | height (m) | allowed (m, % of the height) |".to_owned();
         let mut sep = "|---|---|---|".to_owned();
         for r in &runs {
             header.push_str(&format!(" {} |", r.controller));
@@ -225,7 +338,13 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
         let _ = writeln!(m, "{header}\n{sep}");
         for i in 0..n {
             let c0 = &runs[0].drift_check[i];
-            let mut row = format!("| {} | {:.2} | {:.4} |", i + 1, c0.height_m, c0.allowed_m);
+            let mut row = format!(
+                "| {} | {:.2} | {:.4} ({:.2} %) |",
+                i + 1,
+                c0.height_m,
+                c0.allowed_m,
+                c0.allowed_percent
+            );
             for r in &runs {
                 let c = &r.drift_check[i];
                 row.push_str(&format!(
@@ -245,7 +364,7 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
         let _ = writeln!(m, "## Robustness (Monte Carlo)\n");
         let _ = writeln!(
             m,
-            "{} samples ({} distribution, {}), mass +-{:.0} %, stiffness +-{:.0} %, damping +-{:.0} %, under `{}`; controllers designed on the nominal model. Peak drift percentiles over the stable samples (largest story drift of each sample, m).\n",
+            "{} samples ({} distribution, {}), mass +-{:.0} %, stiffness +-{:.0} %, damping +-{:.0} %, under `{}`; controllers designed on the nominal model. Peak drift percentiles over the stable samples (largest story drift of each sample, m; in brackets the largest drift ratio of each sample, % of the story height).\n",
             mc.samples,
             mc.distribution,
             if mc.per_story { "per story" } else { "one factor for all stories" },
@@ -260,12 +379,18 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
         );
         let _ = writeln!(m, "|---|---|---|---|---|---|---|");
         for c in &mc.controllers {
-            let (p5, p50, p95, mx) = c
-                .max_peak_drift_m
-                .as_ref()
-                .map_or(("-".into(), "-".into(), "-".into(), "-".into()), |p| {
-                    (e3(p.p5), e3(p.p50), e3(p.p95), e3(p.max))
-                });
+            let (p5, p50, p95, mx) = match (&c.max_peak_drift_m, &c.max_peak_drift_percent) {
+                (Some(p), Some(q)) => {
+                    let cell = |a: f64, b: f64| format!("{} ({b:.3} %)", e3(a));
+                    (
+                        cell(p.p5, q.p5),
+                        cell(p.p50, q.p50),
+                        cell(p.p95, q.p95),
+                        cell(p.max, q.max),
+                    )
+                }
+                _ => ("-".into(), "-".into(), "-".into(), "-".into()),
+            };
             let _ = writeln!(
                 m,
                 "| {} | {}/{} | {:.3} | {p5} | {p50} | {p95} | {mx} |",
@@ -279,17 +404,18 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
 
     if let Some(t) = &s.tradeoff {
         let _ = writeln!(m, "## Trade-off sweep (excitation `{}`)\n", t.excitation);
-        let _ = writeln!(m, "| controller | parameter | value | gamma | largest peak drift (m) | largest peak force (N) | stable |");
-        let _ = writeln!(m, "|---|---|---|---|---|---|---|");
+        let _ = writeln!(m, "| controller | parameter | value | gamma | largest peak drift (m) | largest peak drift ratio (% of the story height) | largest peak force (N) | stable |");
+        let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
         for p in &t.points {
             let _ = writeln!(
                 m,
-                "| {} | {} | {} | {:.6} | {} | {} | {} |",
+                "| {} | {} | {} | {:.6} | {} | {:.3} % | {} | {} |",
                 p.controller,
                 p.parameter,
                 p.value,
                 p.gamma,
                 e3(p.max_peak_drift_m),
+                p.max_peak_drift_percent,
                 e3(p.max_peak_force_n),
                 p.closed_loop_stable
             );
@@ -307,13 +433,19 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
 
     if !figures.is_empty() {
         let _ = writeln!(m, "## Figures\n");
-        for (f, spec) in figures.iter().zip(&exp.figures) {
+        for (i, f) in figures.iter().enumerate() {
+            let Some(spec) = exp.figures.iter().find(|x| format!("{}.svg", x.file) == *f) else {
+                continue;
+            };
             let title = if spec.title.is_empty() {
                 spec.file.clone()
             } else {
                 spec.title.clone()
             };
             let _ = writeln!(m, "### {title}\n\n![{title}]({f})\n");
+            if let Some(c) = s.figure_captions.get(i).filter(|c| !c.is_empty()) {
+                let _ = writeln!(m, "*{c}*\n");
+            }
         }
     }
     m
@@ -349,19 +481,20 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
     }
     let _ = writeln!(
         m,
-        "  {:<20} {:<22} {:>11} {:>9} {:>11} {:>11} {:>6}",
-        "run", "excitation", "max drift", "vs none", "max acc", "max force", "code"
+        "  {:<20} {:<22} {:>11} {:>8} {:>9} {:>11} {:>11} {:>6}",
+        "run", "excitation", "max drift", "% of h", "vs none", "max acc", "max force", "code"
     );
     for (r, k) in s.runs.iter().zip(&exp.runs).take(40) {
         let d = max(&r.peak_drift_m);
         let base = baseline(exp, s, k.excitation).map(|b| max(&b.peak_drift_m));
         let _ = writeln!(
             m,
-            "  {:<20} {:<22} {:>11.4e} {:>9} {:>11.4e} {:>11.4e} {:>6}",
+            "  {:<20} {:<22} {:>11.4e} {:>8.3} {:>9} {:>11.4e} {:>11.4e} {:>6}",
             r.controller,
             r.excitation,
             d,
-            base.map_or("-".into(), |b| reduction(d, b)),
+            max(&r.peak_drift_percent),
+            reduction(base.filter(|b| *b > 0.0).map(|b| 100.0 * (1.0 - d / b))),
             max(&r.peak_abs_acceleration_mps2),
             max(&r.peak_force_n),
             if r.drift_check.iter().all(|c| c.passes) {

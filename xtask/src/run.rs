@@ -23,14 +23,43 @@ pub struct QuantityHistory {
     pub values: Vec<Vec<f64>>,
 }
 
-/// The histories of a run: every [`Quantity`], in the order of [`Quantity::ALL`].
+/// One recorded signal with its name (without the unit) and unit.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct NamedSignal {
+    pub name: String,
+    pub unit: String,
+    pub values: Vec<f64>,
+}
+
+/// The histories of a run: every [`Quantity`], in the order of [`Quantity::ALL`], and the
+/// signals the history files carry beside them.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RunHistory {
     pub t: Vec<f64>,
     pub quantities: Vec<QuantityHistory>,
+    /// Floor velocities relative to the ground (m/s), floor 1 first (`vel_floor<i>`).
+    pub velocity: Vec<Vec<f64>>,
+    /// The ground acceleration (m/s^2); empty when the history was built without the
+    /// excitation ([`history`] alone).
+    pub ground: Vec<f64>,
+    /// The controls u as applied, in control units, one per actuator (`u_story<j>`).
+    pub controls: Vec<NamedSignal>,
+    /// The measurements y of the plant (those the controller reads, noise included;
+    /// `y_<measurement>`); empty for [`history`] alone.
+    pub measurements: Vec<NamedSignal>,
 }
 
 impl RunHistory {
+    /// Drops the samples (names and units stay): a run whose history no output needs.
+    pub fn clear(&mut self) {
+        self.t.clear();
+        self.quantities.iter_mut().for_each(|q| q.values.clear());
+        self.velocity.iter_mut().for_each(Vec::clear);
+        self.ground.clear();
+        self.controls.iter_mut().for_each(|c| c.values.clear());
+        self.measurements.iter_mut().for_each(|c| c.values.clear());
+    }
+
     /// One quantity.
     pub fn get(&self, q: Quantity) -> &QuantityHistory {
         let i = Quantity::ALL.iter().position(|x| *x == q).unwrap_or(0);
@@ -140,16 +169,33 @@ pub fn coupled_error(
     })
 }
 
-/// Every quantity of a simulation, in the order of [`Quantity::ALL`].
+/// Every quantity of a simulation, in the order of [`Quantity::ALL`], with the floor
+/// velocities and the controls u.
 pub fn history(exp: &Experiment, mut h: Histories, run: &str) -> Result<RunHistory, Error> {
     let disp = take_quantity(exp, &mut h, Quantity::Displacement, run)?;
     let drift = take_quantity(exp, &mut h, Quantity::Drift, run)?;
     let acc = take_quantity(exp, &mut h, Quantity::Acceleration, run)?;
     let force = take_quantity(exp, &mut h, Quantity::Force, run)?;
     let coupled = coupled_error(exp, &disp, run)?;
+    let velocity = (1..=exp.structure.nfloors())
+        .map(|i| take(&mut h, &format!("vel_floor{i}"), run).map(|(v, _)| v))
+        .collect::<Result<_, _>>()?;
+    let mut controls = Vec::with_capacity(exp.actuator_stories.len());
+    for (name, story) in exp.actuators.names.iter().zip(&exp.actuator_stories) {
+        let (values, unit) = take(&mut h, name, run)?;
+        controls.push(NamedSignal {
+            name: format!("u_story{story}"),
+            unit,
+            values,
+        });
+    }
     Ok(RunHistory {
         t: std::mem::take(&mut h.t),
         quantities: vec![disp, drift, acc, force, coupled],
+        velocity,
+        ground: Vec::new(),
+        controls,
+        measurements: Vec::new(),
     })
 }
 
@@ -181,7 +227,14 @@ pub fn run(exp: &Experiment, lp: &RunLoop, key: RunKey, sig: &Signals) -> Result
             run: name.clone(),
             detail: e.to_string(),
         })?;
-    let history = history(exp, h, &name)?;
+    let measurements = lp.measurements(&h, sig).map_err(|e| Error::Simulation {
+        origin: Box::new(exp.controllers[key.controller].origin.clone()),
+        run: name.clone(),
+        detail: format!("measurements: {e}"),
+    })?;
+    let mut history = history(exp, h, &name)?;
+    history.ground = sig.ground.clone();
+    history.measurements = measurements;
     let summary = summarise(exp, key, &history, &name, devices.as_ref())?;
     Ok(RunResult {
         key,
@@ -223,6 +276,13 @@ fn summarise(
             .collect()
     });
     let disp = h.get(Quantity::Displacement);
+    let heights = &exp.structure.heights_m;
+    let peak_drift_percent = peak_drift
+        .iter()
+        .zip(heights)
+        .map(|(d, h)| 100.0 * d / h)
+        .collect();
+    let limit_percent = 100.0 * exp.drift_check.limit_ratio;
     Ok(RunSummary {
         controller: controller.clone(),
         excitation: excitation.clone(),
@@ -244,6 +304,9 @@ fn summarise(
                 allowed_m: c.allowed,
                 ratio: c.ratio,
                 passes: c.passes,
+                elastic_drift_percent: 100.0 * c.elastic_drift / heights[c.story - 1],
+                inelastic_drift_percent: 100.0 * c.inelastic_drift / heights[c.story - 1],
+                allowed_percent: limit_percent,
             })
             .collect(),
         history_file: exp
@@ -255,5 +318,8 @@ fn summarise(
         integrator: dev.integrator,
         residual_drift_m: dev.residual_drift_m,
         hysteretic_energy_j: dev.hysteretic_energy_j,
+        peak_drift_percent,
+        reduction_percent: None,
+        benchmark: crate::criteria::measures(exp, key.controller, h, run)?,
     })
 }

@@ -8,13 +8,14 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::config::{self, Experiment, Warning};
-use crate::excite::Signals;
+use crate::criteria;
+use crate::excite::{self, Signals};
 use crate::output::{self, Staging};
 use crate::run::{self, RunResult};
 use crate::summary::*;
 use crate::units::{self, Outcome, Unit};
 use crate::write::DesignOutputs;
-use crate::{figures, report, sweeps, write, Error};
+use crate::{captions, figures, report, sweeps, write, Error};
 
 /// Options of a run.
 #[derive(Debug, Clone, Default)]
@@ -138,7 +139,7 @@ pub fn run_experiment(
     let prep = units::prepare(exp, show)?;
     let all = units::all(exp);
     let outcomes = prep.compute_all(&all, show)?;
-    let designs = write::designs(exp, &prep.model, &prep.designs)?;
+    let designs = write::designs(exp, &prep.model, &prep.designs, &prep.loops)?;
     write_results(exp, dest, opts, &designs, &prep.signals, outcomes, start)
 }
 
@@ -191,6 +192,15 @@ pub fn write_results(
     if let Some(r) = &ida {
         later.extend(r.warnings.iter().cloned());
     }
+    // The benchmark criteria: each run against its uncontrolled run, then per controller.
+    let mut run_summaries: Vec<RunSummary> = runs.iter().map(|r| r.summary.clone()).collect();
+    criteria::attach_baselines(exp, &mut run_summaries);
+    for (r, s) in runs.iter_mut().zip(&run_summaries) {
+        r.summary = s.clone();
+    }
+    let crit = criteria::criteria(exp, &run_summaries, &designs.counts);
+    let freq = &designs.frequency_responses;
+    later.extend(criteria::warnings(exp, &run_summaries, &crit));
     if !opts.quiet {
         for w in &later {
             eprintln!("{}", w.display(&exp.source));
@@ -210,14 +220,21 @@ pub fn write_results(
         mc.as_ref(),
         tradeoff.as_ref(),
         ida.as_ref(),
+        freq,
+        &crit,
         &stage,
     )?;
+    if exp.write_csv {
+        for fr in freq {
+            write::frequency_response(&stage, exp, fr)?;
+        }
+    }
     let st = &exp.structure;
     let (ida_summary, fragility) = match ida {
         Some(r) => (Some(r.summary), r.fragility),
         None => (None, None),
     };
-    let summary = Summary {
+    let mut summary = Summary {
         experiment: exp.name.clone(),
         description: exp.description.clone(),
         config_file: exp.source.display().to_string(),
@@ -228,16 +245,22 @@ pub fn write_results(
             masses_kg: st.masses_kg.clone(),
             stiffnesses_n_per_m: st.stiffnesses_n_per_m.clone(),
             heights_m: st.heights_m.clone(),
+            weight_n: criteria::weight_n(exp),
         },
         controllers: designs.controllers.clone(),
-        runs: runs.iter().map(|r| r.summary.clone()).collect(),
+        runs: run_summaries,
         monte_carlo: mc.map(|m| m.summary),
         tradeoff,
         ida: ida_summary,
         fragility,
         figures: figure_files.clone(),
         warnings,
+        criteria: crit,
+        excitations: signals.iter().map(excite::summary).collect(),
+        frequency_responses: freq.iter().map(|f| f.summary.clone()).collect(),
+        figure_captions: Vec::new(),
     };
+    summary.figure_captions = captions::captions(exp, &summary);
     output::write_json(&stage.path("summary.json")?, &summary)?;
     let md = report::markdown(exp, &summary, signals, &figure_files);
     std::fs::write(stage.path("report.md")?, md).map_err(|e| {

@@ -253,18 +253,14 @@ pub fn run_shard(
         .map(|i| all[i])
         .collect();
     let outcomes = prep.compute_all(&mine, show)?;
-    let designs = write::designs(&exp, &prep.model, &prep.designs)?;
+    let designs = write::designs(&exp, &prep.model, &prep.designs, &prep.loops)?;
     let entries = mine
         .iter()
         .zip(outcomes)
         .map(|(u, mut result)| {
             if let (Unit::Run { index }, Outcome::Run(r)) = (u, &mut result) {
                 if !history_needed(&exp, *index) {
-                    r.history.t.clear();
-                    r.history
-                        .quantities
-                        .iter_mut()
-                        .for_each(|q| q.values.clear());
+                    r.history.clear();
                 }
             }
             Entry {

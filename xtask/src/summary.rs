@@ -6,6 +6,8 @@ use serde::{Deserialize, Serialize};
 use plumb_lti::StateSpace;
 
 use crate::config::Warning;
+use crate::criteria::{ControllerCriteria, RunMeasures};
+use crate::freq::FrequencyResponseSummary;
 use crate::output::rows;
 
 /// summary.json.
@@ -28,6 +30,34 @@ pub struct Summary {
     pub figures: Vec<String>,
     /// Plausibility warnings of the config and of the runs.
     pub warnings: Vec<Warning>,
+    /// The benchmark evaluation criteria, one per controller (crate::criteria).
+    pub criteria: Vec<ControllerCriteria>,
+    /// The excitations as run.
+    pub excitations: Vec<ExcitationSummary>,
+    /// The curves of the `frequency_response` figures, one entry per figure.
+    pub frequency_responses: Vec<FrequencyResponseSummary>,
+    /// The caption under each figure in report.md, in the order of `figures`.
+    pub figure_captions: Vec<String>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ExcitationSummary {
+    pub name: String,
+    pub description: String,
+    pub dt_s: f64,
+    pub duration_s: f64,
+    pub pga_mps2: f64,
+}
+
+/// Per floor (story), the reduction against the uncontrolled run under the same excitation,
+/// 100 (1 - x / x_uncontrolled) (null where the uncontrolled peak is 0).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Reductions {
+    /// The uncontrolled controller compared with.
+    pub baseline: String,
+    pub displacement: Vec<Option<f64>>,
+    pub drift: Vec<Option<f64>>,
+    pub acceleration: Vec<Option<f64>>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -38,6 +68,9 @@ pub struct StructureSummary {
     pub masses_kg: Vec<f64>,
     pub stiffnesses_n_per_m: Vec<f64>,
     pub heights_m: Vec<f64>,
+    /// g times the total mass (N), the reference of `peak_force_over_weight`.
+    #[serde(rename = "weight_N")]
+    pub weight_n: f64,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -98,6 +131,10 @@ pub struct DriftCheckRow {
     pub allowed_m: f64,
     pub ratio: f64,
     pub passes: bool,
+    /// The elastic and inelastic drifts and the allowed drift in % of the story height.
+    pub elastic_drift_percent: f64,
+    pub inelastic_drift_percent: f64,
+    pub allowed_percent: f64,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -136,6 +173,12 @@ pub struct RunSummary {
     /// Per story, the dissipated hysteretic energy (J) of a yielding run; null otherwise.
     #[serde(rename = "hysteretic_energy_J", default)]
     pub hysteretic_energy_j: Option<Vec<f64>>,
+    /// Per story, the peak drift in % of the story height.
+    pub peak_drift_percent: Vec<f64>,
+    /// Reductions of the peaks against the uncontrolled run (null without one).
+    pub reduction_percent: Option<Reductions>,
+    /// The benchmark measures of the run (crate::criteria).
+    pub benchmark: RunMeasures,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -157,6 +200,8 @@ pub struct MonteCarloController {
     pub max_peak_drift_m: Option<Percentiles>,
     /// Per story, percentiles of the peak drift over the stable samples.
     pub peak_drift_m_per_story: Vec<Percentiles>,
+    /// Percentiles of the largest peak drift ratio of any story, in % of the story height.
+    pub max_peak_drift_percent: Option<Percentiles>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -183,6 +228,8 @@ pub struct TradeoffPoint {
     #[serde(rename = "max_peak_force_N")]
     pub max_peak_force_n: f64,
     pub closed_loop_stable: bool,
+    /// The largest peak drift ratio of any story, in % of the story height.
+    pub max_peak_drift_percent: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]

@@ -31,6 +31,15 @@ pub fn perturbation(spec: &MonteCarlo, n: usize, index: usize) -> Perturbation {
     }
 }
 
+/// The largest peak drift ratio of any story, in % of the story height.
+pub fn max_drift_percent(peak_drift_m: &[f64], heights_m: &[f64]) -> f64 {
+    peak_drift_m
+        .iter()
+        .zip(heights_m)
+        .map(|(d, h)| 100.0 * d / h)
+        .fold(0.0, f64::max)
+}
+
 /// Linear-interpolation percentile of sorted data.
 pub fn percentile(sorted: &[f64], p: f64) -> f64 {
     if sorted.is_empty() {
@@ -119,6 +128,12 @@ pub fn monte_carlo_summary(
             fraction_stable: stable.len() as f64 / spec.samples as f64,
             max_peak_drift_m: percentiles(maxes.clone()),
             peak_drift_m_per_story: per_story,
+            max_peak_drift_percent: percentiles(
+                stable
+                    .iter()
+                    .map(|v| max_drift_percent(v, &exp.structure.heights_m))
+                    .collect(),
+            ),
         });
         hist.push((c, maxes));
     }
@@ -211,6 +226,7 @@ pub fn tradeoff_point(
     })?;
     let drift = run::take_quantity(exp, &mut h, Quantity::Drift, &run)?;
     let force = run::take_quantity(exp, &mut h, Quantity::Force, &run)?;
+    let peak_drift = peaks(&drift, &run)?;
     Ok(TradeoffPoint {
         controller: name.clone(),
         parameter: p.parameter.to_owned(),
@@ -219,6 +235,7 @@ pub fn tradeoff_point(
         max_peak_drift_m: max_peak(&drift, &run)?,
         max_peak_force_n: max_peak(&force, &run)?,
         closed_loop_stable: d.closed_loop_stable,
+        max_peak_drift_percent: max_drift_percent(&peak_drift, &exp.structure.heights_m),
     })
 }
 

@@ -2,8 +2,11 @@
 
 use plumb_structure::StructuralModel;
 
+use crate::closed_loop::RunLoop;
 use crate::config::Experiment;
+use crate::criteria::{self, Counts};
 use crate::design::Designed;
+use crate::freq::{self, FrequencyResponse};
 use crate::output::{self, Staging};
 use crate::run::RunResult;
 use crate::summary::{ControllerSummary, SystemFile};
@@ -15,11 +18,15 @@ pub fn unit_suffix(unit: &str) -> String {
 }
 
 /// What the designs contribute to the outputs: the controllers' summaries and their
-/// `controllers/<name>.json` and `plants/<name>.json` files (file name, content), in order.
+/// `controllers/<name>.json` and `plants/<name>.json` files (file name, content), in order;
+/// each controller's devices, sensors and order (criteria J15-J17) and the curves of the
+/// `frequency_response` figures, in figure order.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct DesignOutputs {
     pub controllers: Vec<ControllerSummary>,
     pub files: Vec<(String, SystemFile)>,
+    pub counts: Vec<Counts>,
+    pub frequency_responses: Vec<FrequencyResponse>,
 }
 
 /// Writes the design files into the output folder.
@@ -30,11 +37,13 @@ pub fn write_designs(stage: &Staging, d: &DesignOutputs) -> Result<(), Error> {
     Ok(())
 }
 
-/// The controllers' summaries and the controller and plant files of every design.
+/// The controllers' summaries, the controller and plant files of every design, their counts
+/// and the frequency responses of their nominal closed loops `loops` (one per design).
 pub fn designs(
     exp: &Experiment,
     model: &StructuralModel,
     designs: &[Designed],
+    loops: &[RunLoop],
 ) -> Result<DesignOutputs, Error> {
     let mut out = Vec::new();
     let mut files = Vec::new();
@@ -118,24 +127,72 @@ pub fn designs(
     Ok(DesignOutputs {
         controllers: out,
         files,
+        counts: designs.iter().map(|d| criteria::counts(exp, d)).collect(),
+        frequency_responses: freq::all(exp, model, designs, loops)?,
     })
 }
 
+/// The column name of a signal: `<name>_<unit suffix>` (no spaces).
+fn column(name: &str, unit: &str) -> String {
+    format!("{name}_{}", unit_suffix(unit).replace(' ', ""))
+}
+
 /// Writes `histories/<controller>__<excitation>.csv`: `time_s`, then every signal of every
-/// quantity, named `<signal>_<unit>`.
+/// quantity, named `<signal>_<unit>`; after them the floor velocities (`vel_floor<i>_mps`),
+/// the ground acceleration (`ground_acceleration_mps2`), the controls
+/// (`u_story<j>_<control unit>`) and the measurements (`y_<measurement>_<unit>`).
 pub fn history(stage: &Staging, r: &RunResult) -> Result<(), Error> {
     let Some(file) = &r.summary.history_file else {
         return Ok(());
     };
+    let h = &r.history;
     let mut header = vec!["time_s".to_owned()];
-    let mut cols = vec![r.history.t.clone()];
-    for q in &r.history.quantities {
-        let unit = unit_suffix(&q.unit);
+    let mut cols = vec![h.t.clone()];
+    for q in &h.quantities {
         for (name, values) in q.names.iter().zip(&q.values) {
-            header.push(format!("{name}_{unit}"));
+            header.push(column(name, &q.unit));
             cols.push(values.clone());
         }
     }
+    for (i, v) in h.velocity.iter().enumerate() {
+        header.push(column(&format!("vel_floor{}", i + 1), "m/s"));
+        cols.push(v.clone());
+    }
+    if !h.ground.is_empty() {
+        header.push(column(plumb_structure::GROUND_INPUT, "m/s^2"));
+        cols.push(h.ground.clone());
+    }
+    for c in h.controls.iter().chain(&h.measurements) {
+        header.push(column(&c.name, &c.unit));
+        cols.push(c.values.clone());
+    }
     output::write_csv(&stage.path(file)?, &header, &cols)?;
+    Ok(())
+}
+
+/// Writes `frequency_responses/<figure>.csv`: `frequency_rad_s`, then one column per curve,
+/// `<controller>_<unit>` (`s2` for s^2, `1` for dimensionless).
+pub fn frequency_response(
+    stage: &Staging,
+    exp: &Experiment,
+    fr: &crate::freq::FrequencyResponse,
+) -> Result<(), Error> {
+    let stem = fr.summary.file.trim_end_matches(".svg");
+    let mut header = vec!["frequency_rad_s".to_owned()];
+    let mut cols = vec![fr.w.clone()];
+    let unit = match fr.summary.unit.as_str() {
+        "s^2" => "s2",
+        u if u.starts_with('1') => "1",
+        u => u,
+    };
+    for (c, sigma) in &fr.curves {
+        header.push(column(&exp.controllers[*c].name, unit));
+        cols.push(sigma.clone());
+    }
+    output::write_csv(
+        &stage.path(&format!("frequency_responses/{stem}.csv"))?,
+        &header,
+        &cols,
+    )?;
     Ok(())
 }

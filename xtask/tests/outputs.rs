@@ -30,6 +30,7 @@ fn sine(label: &str, amp: f64) -> Series {
                 (t, amp * (6.3 * t).sin())
             })
             .collect(),
+        style: None,
     }
 }
 
@@ -42,10 +43,12 @@ fn every_plot_kind_writes_an_svg_with_title_and_legend() {
         Series {
             label: "hinf".into(),
             points: (1..=5).map(|i| (i as f64, 1e-3 * i as f64)).collect(),
+            style: None,
         },
         Series {
             label: "uncontrolled".into(),
             points: (1..=5).map(|i| (i as f64, 3e-2)).collect(),
+            style: None,
         },
     ];
     plot::story_peaks(&d.join("b.svg"), &labels("peaks"), &bars).unwrap();
@@ -54,6 +57,7 @@ fn every_plot_kind_writes_an_svg_with_title_and_legend() {
         points: (0..200)
             .map(|i| (1e-3 + 1e-5 * (i % 37) as f64, 0.0))
             .collect(),
+        style: None,
     }];
     plot::histogram(&d.join("c.svg"), &labels("histogram"), &samples, 20).unwrap();
     plot::pareto(&d.join("e.svg"), &labels("pareto"), &bars).unwrap();

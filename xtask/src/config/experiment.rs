@@ -294,6 +294,22 @@ pub enum FigureKind {
         controller: usize,
         against: LoopAxis,
     },
+    /// Singular values of closed loops against frequency, one curve per controller.
+    FrequencyResponse {
+        response: Response,
+        controllers: Vec<usize>,
+    },
+    /// The evaluation criteria of the controllers (ratios to the uncontrolled building).
+    Criteria { controllers: Vec<usize> },
+}
+
+/// What a frequency-response figure draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Response {
+    /// From the ground acceleration to this quantity (its floors or stories).
+    Ground(Quantity),
+    /// The design plant's closed loop w -> z.
+    Design,
 }
 
 /// One `[[figures]]` table.
@@ -304,6 +320,21 @@ pub struct Figure {
     /// The title, empty for a generated one.
     pub title: String,
     pub kind: FigureKind,
+}
+
+/// `[criteria]`: when the evaluation criteria warn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CriteriaOptions {
+    /// A peak actuator force above this fraction of the building's weight is a warning.
+    pub max_force_over_weight: f64,
+}
+
+impl Default for CriteriaOptions {
+    fn default() -> Self {
+        Self {
+            max_force_over_weight: 0.1,
+        }
+    }
 }
 
 /// A validated experiment: everything checked, paths resolved, records read.
@@ -338,6 +369,7 @@ pub struct Experiment {
     pub evaluation: EvaluationSettings,
     pub figures: Vec<Figure>,
     pub write_csv: bool,
+    pub criteria: CriteriaOptions,
     /// Plausibility warnings found while validating.
     pub warnings: Vec<Warning>,
 }

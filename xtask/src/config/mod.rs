@@ -12,9 +12,9 @@ mod validate;
 pub use devices::{Devices, EvaluationSettings, Yielding};
 pub use error::{ConfigError, ConfigErrorKind, Locator, Origin, Warning};
 pub use experiment::{
-    Controller, ControllerFragility, Design, Device, Digital, Excitation, Experiment, Figure,
-    FigureKind, Filter, Fragility, Ida, IntensityMeasure, MonteCarlo, Motion, MuDesign, Reduction,
-    Regulated, RunKey, Structure, Suite, Tradeoff, Unmodelled,
+    Controller, ControllerFragility, CriteriaOptions, Design, Device, Digital, Excitation,
+    Experiment, Figure, FigureKind, Filter, Fragility, Ida, IntensityMeasure, MonteCarlo, Motion,
+    MuDesign, Reduction, Regulated, Response, RunKey, Structure, Suite, Tradeoff, Unmodelled,
 };
 pub use raw::{Distribution, EnvelopeKind, LoopAxis, Quantity, RawConfig};
 pub use suggest::{edit_distance, nearest};

@@ -132,6 +132,18 @@ pub enum FigureKeyword {
     Hysteresis,
     /// A controller's MR damper at the published test conditions of Spencer et al. (1997).
     MrDamper,
+    FrequencyResponse,
+    Criteria,
+}
+
+/// `figures[].loop` of a `frequency_response` figure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LoopKeyword {
+    /// From the ground acceleration to `quantity`.
+    Ground,
+    /// The design plant's closed loop w -> z.
+    Design,
 }
 
 /// A response quantity of a run (`figures[].quantity`).
@@ -210,6 +222,8 @@ pub struct RawConfig {
     pub figures: Vec<RawFigure>,
     #[serde(default)]
     pub output: RawOutput,
+    #[serde(default)]
+    pub criteria: RawCriteria,
 }
 
 #[derive(Debug, Deserialize)]
@@ -405,6 +419,8 @@ pub struct RawFigure {
     pub limit_drift_ratio: Option<Spanned<f64>>,
     pub controller: Option<Spanned<String>>,
     pub against: Option<Spanned<LoopAxis>>,
+    #[serde(rename = "loop")]
+    pub loop_: Option<Spanned<LoopKeyword>>,
 }
 
 /// `figures[].against` of an `mr_damper` figure.
@@ -499,4 +515,10 @@ pub struct RawControllerFragility {
     pub max_vertices: Option<Spanned<usize>>,
     pub bisection_steps: Option<Spanned<usize>>,
     pub excitation: Option<Spanned<String>>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawCriteria {
+    pub max_force_over_weight: Option<Spanned<f64>>,
 }

@@ -8,7 +8,8 @@ use plotters::prelude::*;
 
 use super::IdaResults;
 use crate::config::{Experiment, Figure, FigureKind};
-use crate::plot::{self, check, color, draw_err, figure, tick, Labels, Mesh, Series};
+use crate::look;
+use crate::plot::{self, check, draw_err, figure, tick, Labels, Mesh, Series};
 use crate::Error;
 
 /// The given title, or the generated one.
@@ -20,14 +21,15 @@ fn title(given: &str, generated: impl FnOnce() -> String) -> String {
     }
 }
 
-/// The IDA controllers a figure draws (its own list, or all of the IDA's).
-fn controllers<'a>(exp: &'a Experiment, given: &[usize]) -> Vec<&'a str> {
+/// The IDA controllers a figure draws (its own list, or all of the IDA's): their names and
+/// colours (each controller's in every figure, crate::look).
+fn controllers<'a>(exp: &'a Experiment, given: &[usize]) -> (Vec<&'a str>, Vec<RGBColor>) {
     let all = exp.ida.as_ref().map_or(&[][..], |i| &i.controllers[..]);
     let which = if given.is_empty() { all } else { given };
     which
         .iter()
-        .map(|&c| exp.controllers[c].name.as_str())
-        .collect()
+        .map(|&c| (exp.controllers[c].name.as_str(), look::style(exp, c).color))
+        .unzip()
 }
 
 /// Draws an `ida` or `fragility` figure.
@@ -39,7 +41,7 @@ pub fn draw(exp: &Experiment, f: &Figure, r: &IdaResults, path: &Path) -> Result
     };
     match &f.kind {
         FigureKind::Ida { controllers: c } => {
-            let names = controllers(exp, c);
+            let (names, colors) = controllers(exp, c);
             let labels = Labels {
                 title: title(&f.title, || {
                     format!(
@@ -51,13 +53,13 @@ pub fn draw(exp: &Experiment, f: &Figure, r: &IdaResults, path: &Path) -> Result
                 x: "peak story drift ratio (%)".into(),
                 y: format!("{im} ({unit})"),
             };
-            ida_curves(path, &labels, r, &names)
+            ida_curves(path, &labels, r, &names, &colors)
         }
         FigureKind::Fragility {
             controllers: c,
             limit_drift_ratio,
         } => {
-            let names = controllers(exp, c);
+            let (names, colors) = controllers(exp, c);
             let labels = Labels {
                 title: title(&f.title, || {
                     format!(
@@ -68,7 +70,7 @@ pub fn draw(exp: &Experiment, f: &Figure, r: &IdaResults, path: &Path) -> Result
                 x: format!("{im} ({unit})"),
                 y: "probability of exceedance".into(),
             };
-            fragility_curves(path, &labels, r, &names, *limit_drift_ratio)
+            fragility_curves(path, &labels, r, &names, &colors, *limit_drift_ratio)
         }
         _ => Ok(()),
     }
@@ -83,7 +85,13 @@ fn ida_points(intensities: &[f64], ratios: &[f64]) -> Vec<(f64, f64)> {
 
 /// One controller: every motion's curve (thin) and the 16/50/84 % fractiles (thick, dashed);
 /// several: each controller's fractiles in its colour.
-fn ida_curves(path: &Path, labels: &Labels, r: &IdaResults, names: &[&str]) -> Result<(), Error> {
+fn ida_curves(
+    path: &Path,
+    labels: &Labels,
+    r: &IdaResults,
+    names: &[&str],
+    colors: &[RGBColor],
+) -> Result<(), Error> {
     let s = &r.summary;
     let fig = path.display().to_string();
     let one = names.len() == 1;
@@ -93,6 +101,7 @@ fn ida_curves(path: &Path, labels: &Labels, r: &IdaResults, names: &[&str]) -> R
             thin.push(Series {
                 label: c.motion.clone(),
                 points: ida_points(&s.intensities, &c.peak_drift_ratio),
+                style: None,
             });
         }
     }
@@ -109,6 +118,7 @@ fn ida_curves(path: &Path, labels: &Labels, r: &IdaResults, names: &[&str]) -> R
             let mk = |label: String, v: &[f64]| Series {
                 label,
                 points: ida_points(&s.intensities, v),
+                style: None,
             };
             (
                 i,
@@ -140,7 +150,7 @@ fn ida_curves(path: &Path, labels: &Labels, r: &IdaResults, names: &[&str]) -> R
                 .map_err(draw_err(&fig))?;
         }
         for (i, [p50, p16, p84]) in &fractiles {
-            let c = color(*i);
+            let c = colors[*i];
             let label = if one {
                 "median".to_owned()
             } else {
@@ -183,6 +193,7 @@ fn fragility_curves(
     labels: &Labels,
     r: &IdaResults,
     names: &[&str],
+    colors: &[RGBColor],
     limit: f64,
 ) -> Result<(), Error> {
     let fig = path.display().to_string();
@@ -228,10 +239,12 @@ fn fragility_curves(
         .map(|(_, l, p)| Series {
             label: l.clone(),
             points: p.clone(),
+            style: None,
         })
         .chain(fitted.iter().map(|(_, c)| Series {
             label: String::new(),
             points: c.clone(),
+            style: None,
         }))
         .collect();
     check(&fig, &all)?;
@@ -247,13 +260,13 @@ fn fragility_curves(
         mesh,
         |chart| {
             for (i, c) in &fitted {
-                let col = color(*i);
+                let col = colors[*i];
                 chart
                     .draw_series(LineSeries::new(c.iter().copied(), col.stroke_width(2)))
                     .map_err(draw_err(&fig))?;
             }
             for (i, label, pts) in &points {
-                let col = color(*i);
+                let col = colors[*i];
                 chart
                     .draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))
                     .map_err(draw_err(&fig))?

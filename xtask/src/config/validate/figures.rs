@@ -6,8 +6,8 @@ use std::collections::HashSet;
 use super::sweeps::Refs;
 use super::{span, Ctx, R};
 use crate::config::error::ConfigErrorKind as K;
-use crate::config::experiment::{Figure, FigureKind, Ida, MonteCarlo, RunKey};
-use crate::config::raw::{FigureKeyword, RawFigure};
+use crate::config::experiment::{Design, Figure, FigureKind, Ida, MonteCarlo, Response, RunKey};
+use crate::config::raw::{FigureKeyword, LoopKeyword, Quantity, RawFigure};
 
 /// What the figures may refer to.
 pub(super) struct Context<'a> {
@@ -37,30 +37,42 @@ pub(super) fn figures(cx: &Ctx, raw: &[RawFigure], ctx: &Context) -> R<Vec<Figur
             FigureKeyword::Fragility => "fragility",
             FigureKeyword::Hysteresis => "hysteresis",
             FigureKeyword::MrDamper => "mr_damper",
+            FigureKeyword::FrequencyResponse => "frequency_response",
+            FigureKeyword::Criteria => "criteria",
         };
         let why = format!("does not apply to a `{keyword}` figure");
         let history = kind == FigureKeyword::TimeHistory;
         let peaks = kind == FigureKeyword::StoryPeaks;
         let loops = kind == FigureKeyword::Hysteresis;
+        let frequency = kind == FigureKeyword::FrequencyResponse;
         if kind != FigureKeyword::MrDamper {
             cx.not_here(&fg.controller, &f("controller"), &why)?;
             cx.not_here(&fg.against, &f("against"), &why)?;
         }
         if !(history || peaks || loops) {
-            cx.not_here(&fg.quantity, &f("quantity"), &why)?;
             cx.not_here(&fg.runs, &f("runs"), &why)?;
+        }
+        if !(history || peaks || loops || frequency) {
+            cx.not_here(&fg.quantity, &f("quantity"), &why)?;
         }
         if !(history || loops) {
             cx.not_here(&fg.floor, &f("floor"), &why)?;
         }
         if !matches!(
             kind,
-            FigureKeyword::Histogram | FigureKeyword::Ida | FigureKeyword::Fragility
+            FigureKeyword::Histogram
+                | FigureKeyword::Ida
+                | FigureKeyword::Fragility
+                | FigureKeyword::FrequencyResponse
+                | FigureKeyword::Criteria
         ) {
             cx.not_here(&fg.controllers, &f("controllers"), &why)?;
         }
         if kind != FigureKeyword::Fragility {
             cx.not_here(&fg.limit_drift_ratio, &f("limit_drift_ratio"), &why)?;
+        }
+        if !frequency {
+            cx.not_here(&fg.loop_, &f("loop"), &why)?;
         }
         let kind = match kind {
             FigureKeyword::TimeHistory | FigureKeyword::StoryPeaks => {
@@ -172,6 +184,15 @@ pub(super) fn figures(cx: &Ctx, raw: &[RawFigure], ctx: &Context) -> R<Vec<Figur
                 super::device_figures::hysteresis(cx, fg, ctx, runs, &f)?
             }
             FigureKeyword::MrDamper => super::device_figures::mr_damper(cx, fg, ctx, &f)?,
+            FigureKeyword::FrequencyResponse => frequency_response(cx, fg, ctx, &f)?,
+            FigureKeyword::Criteria => FigureKind::Criteria {
+                controllers: match &fg.controllers {
+                    None => (0..ctx.refs.designs.len())
+                        .filter(|&c| !matches!(ctx.refs.designs[c].design, Design::None))
+                        .collect(),
+                    Some(v) => ctx.refs.controllers.indices(cx, v, &f("controllers"))?,
+                },
+            },
         };
         out.push(Figure {
             file,
@@ -180,6 +201,83 @@ pub(super) fn figures(cx: &Ctx, raw: &[RawFigure], ctx: &Context) -> R<Vec<Figur
         });
     }
     Ok(out)
+}
+
+/// A `frequency_response` figure: from the ground acceleration to `quantity` (`loop =
+/// "ground"`, the default) for every controller, or the design loops of the designed ones.
+fn frequency_response(
+    cx: &Ctx,
+    fg: &RawFigure,
+    ctx: &Context,
+    f: &dyn Fn(&str) -> String,
+) -> R<FigureKind> {
+    let designs = ctx.refs.designs;
+    let design = fg
+        .loop_
+        .as_ref()
+        .is_some_and(|l| *l.get_ref() == LoopKeyword::Design);
+    let response = if design {
+        cx.not_here(
+            &fg.quantity,
+            &f("quantity"),
+            "does not apply to the design loop (it draws w -> z)",
+        )?;
+        Response::Design
+    } else {
+        let q = fg.quantity.as_ref().ok_or_else(|| {
+            cx.err(
+                span(&fg.kind),
+                f("quantity"),
+                K::MissingField,
+                "a frequency response from the ground acceleration needs `quantity`",
+                Some("drift, coupled_error, displacement or acceleration; or `loop = \"design\"` for the design loops w -> z"),
+            )
+        })?;
+        if *q.get_ref() == Quantity::Force {
+            return Err(cx.err(
+                span(q),
+                f("quantity"),
+                K::Invalid,
+                "the uncontrolled building has no control force to draw on log axes",
+                Some("drift, coupled_error, displacement or acceleration"),
+            ));
+        }
+        Response::Ground(*q.get_ref())
+    };
+    let controllers = match &fg.controllers {
+        None => (0..designs.len())
+            .filter(|&c| !design || !matches!(designs[c].design, Design::None))
+            .collect(),
+        Some(v) => {
+            let c = ctx.refs.controllers.indices(cx, v, &f("controllers"))?;
+            if let Some(&x) = c
+                .iter()
+                .find(|&&x| design && matches!(designs[x].design, Design::None))
+            {
+                return Err(cx.err(
+                    span(v),
+                    f("controllers"),
+                    K::Reference,
+                    format!("controller `{}` has no design loop", designs[x].name),
+                    Some("the design loop is the design plant closed with the controller; `none` has neither"),
+                ));
+            }
+            c
+        }
+    };
+    if controllers.is_empty() {
+        return Err(cx.err(
+            span(&fg.kind),
+            f("controllers"),
+            K::Reference,
+            "no controller to draw",
+            Some("the design loop needs a controller of kind lqr, lqg or hinf"),
+        ));
+    }
+    Ok(FigureKind::FrequencyResponse {
+        response,
+        controllers,
+    })
 }
 
 /// The runs a figure draws, as indices of the experiment's run list.

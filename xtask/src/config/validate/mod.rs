@@ -6,6 +6,7 @@ mod buildable;
 mod controllers;
 mod device_figures;
 mod devices;
+mod criteria;
 mod excitations;
 mod figures;
 mod ida;
@@ -363,6 +364,7 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
     };
     let controller_fragility =
         buildable::controller_fragility(&cx, raw.controller_fragility.as_ref(), &excitation_names)?;
+    let criteria = criteria::criteria(&mut cx, &raw.criteria, &controllers, &excitations)?;
     let figures = figures::figures(
         &cx,
         &raw.figures,
@@ -399,6 +401,7 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
         evaluation,
         figures,
         write_csv: raw.output.csv.unwrap_or(true),
+        criteria,
         warnings: cx.warnings,
     })
 }

@@ -451,10 +451,18 @@ fn measurements_equal_the_closed_loops_own() {
     };
     let reference = cl.simulate(&ex, &opts).unwrap();
     assert_eq!(ours.len(), 3);
-    for (y, name) in ours.iter().zip(p.measurement_names()) {
+    // The measurements are the last outputs recorded; their names repeat the physical
+    // outputs' (`acc_abs_floor1`), so they are taken by position.
+    let first_y = reference.names.len() - ours.len();
+    for (j, (y, name)) in ours.iter().zip(p.measurement_names()).enumerate() {
         assert_eq!(y.name, format!("y_{name}"));
         assert_eq!(y.unit, "m/s^2");
-        let r = reference.signal(name).unwrap();
+        assert_eq!(&reference.names[first_y + j], name);
+        let r = &reference.signals[first_y + j];
+        // noise acts: the measurement is not the physical acceleration
+        let physical = reference.signal(name).unwrap();
+        let noise_free = physical.iter().zip(r).all(|(a, b)| (a - b).abs() <= 1e-3 * peak(physical));
+        assert!(!noise_free, "{name}: the noise does not show");
         let scale = peak(r);
         let worst = y
             .values

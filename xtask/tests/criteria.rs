@@ -524,7 +524,8 @@ fn the_ten_story_case_warns_and_says_what_to_change() {
 
 /// Every number of report.md, outside headings, figure links and code spans, is a number of
 /// summary.json, to the digits shown (a percentage may be a fraction of summary.json times
-/// 100); small integers (stories, floors, counts) are not looked for.
+/// 100); small integers (stories, floors, counts) and the years of references are not looked
+/// for.
 #[test]
 fn every_number_of_the_report_is_in_the_summary() {
     let (out, s, _) = run("paper", &shipped("paper", 10.0));
@@ -541,6 +542,10 @@ fn every_number_of_the_report_is_in_the_summary() {
         for (tok, percent) in tokens(&text) {
             let Ok(v) = tok.parse::<f64>() else { continue };
             if v.fract() == 0.0 && v.abs() < 100.0 && !tok.contains('.') {
+                continue;
+            }
+            // the years of the references cited (Spencer, Dyke & Deoskar 1998)
+            if !tok.contains('.') && !tok.contains('e') && (1950.0..=2030.0).contains(&v) {
                 continue;
             }
             let tol = half_ulp(&tok);

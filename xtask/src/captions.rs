@@ -294,6 +294,9 @@ fn caption(exp: &Experiment, s: &Summary, f: &Figure) -> String {
                 .curves
                 .iter()
                 .map(|c| match (c.hinf_norm, c.peak_frequency_rad_s) {
+                    (Some(n), Some(0.0)) => {
+                        format!("{} {} at w = 0 (static)", c.controller, sig(n))
+                    }
                     (Some(n), Some(w)) => {
                         format!("{} {} at {} rad/s", c.controller, sig(n), sig(w))
                     }
@@ -452,7 +455,9 @@ fn fragility_caption(exp: &Experiment, s: &Summary, controllers: &[usize], limit
     let parts: Vec<String> = mine
         .iter()
         .map(|r| match (r.median, r.beta) {
-            (Some(m), Some(b)) => format!("{} median {} {unit}, beta {}", r.controller, sig(m), sig(b)),
+            (Some(m), Some(b)) => {
+                format!("{} median {} {unit}, beta {}", r.controller, sig(m), sig(b))
+            }
             _ => format!("{} no fit", r.controller),
         })
         .collect();

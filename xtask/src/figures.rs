@@ -12,8 +12,11 @@ use crate::summary::{RunSummary, TradeoffSummary};
 use crate::sweeps::MonteCarloResult;
 use crate::Error;
 
+/// One criterion of a controller (null without an uncontrolled run to compare with).
+pub type Criterion = fn(&ControllerCriteria) -> Option<f64>;
+
 /// The criteria a criteria figure draws: (label, value of a controller's criteria).
-pub const CRITERIA_BARS: [(&str, fn(&ControllerCriteria) -> Option<f64>); 6] = [
+pub const CRITERIA_BARS: [(&str, Criterion); 6] = [
     ("peak drift ratio", |c| c.peak_drift_ratio),
     ("peak acceleration", |c| c.peak_acceleration),
     ("peak base shear", |c| c.peak_base_shear),
@@ -64,19 +67,29 @@ fn title(given: &str, generated: impl FnOnce() -> String) -> String {
     }
 }
 
-/// Draws every figure of `exp`; `runs` are the results of `exp.runs`, in order, `freq` the
-/// frequency responses of the `frequency_response` figures, in order. Returns the file names
-/// (relative to the output folder).
-pub fn draw_all(
-    exp: &Experiment,
-    runs: &[RunResult],
-    mc: Option<&MonteCarloResult>,
-    tradeoff: Option<&TradeoffSummary>,
-    ida: Option<&crate::ida::IdaResults>,
-    freq: &[FrequencyResponse],
-    criteria: &[ControllerCriteria],
-    stage: &Staging,
-) -> Result<Vec<String>, Error> {
+/// What the figures draw from: `runs` the results of `exp.runs`, in order, the sweeps' and
+/// the IDA's results where the experiment has them, `freq` the frequency responses of the
+/// `frequency_response` figures, in order, and the criteria of every controller.
+pub struct Drawn<'a> {
+    pub runs: &'a [RunResult],
+    pub mc: Option<&'a MonteCarloResult>,
+    pub tradeoff: Option<&'a TradeoffSummary>,
+    pub ida: Option<&'a crate::ida::IdaResults>,
+    pub freq: &'a [FrequencyResponse],
+    pub criteria: &'a [ControllerCriteria],
+}
+
+/// Draws every figure of `exp` from `data`. Returns the file names (relative to the output
+/// folder).
+pub fn draw_all(exp: &Experiment, data: &Drawn<'_>, stage: &Staging) -> Result<Vec<String>, Error> {
+    let Drawn {
+        runs,
+        mc,
+        tradeoff,
+        ida,
+        freq,
+        criteria,
+    } = *data;
     let mut files = Vec::new();
     let mut freq = freq.iter();
     for f in &exp.figures {

@@ -170,7 +170,16 @@ pub(crate) fn figure(
     mesh: impl FnOnce(&mut Mesh<'_, '_>),
     series: impl FnOnce(&mut Chart<'_>) -> Result<(), PlotError>,
 ) -> Result<(), PlotError> {
-    axes_figure(path, fig, labels, y_label_area, (x, y), (None, None), mesh, series)
+    axes_figure(
+        path,
+        fig,
+        labels,
+        y_label_area,
+        (x, y),
+        (None, None),
+        mesh,
+        series,
+    )
 }
 
 /// The set-up every figure shares, in drawing order: a white `SIZE` canvas, the title, 15 px

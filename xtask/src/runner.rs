@@ -216,12 +216,14 @@ pub fn write_results(
         .try_for_each(|r| write::history(&stage, r))?;
     let figure_files = figures::draw_all(
         exp,
-        &runs,
-        mc.as_ref(),
-        tradeoff.as_ref(),
-        ida.as_ref(),
-        freq,
-        &crit,
+        &figures::Drawn {
+            runs: &runs,
+            mc: mc.as_ref(),
+            tradeoff: tradeoff.as_ref(),
+            ida: ida.as_ref(),
+            freq,
+            criteria: &crit,
+        },
         &stage,
     )?;
     if exp.write_csv {

@@ -197,7 +197,12 @@ fn criteria_follow_from_the_history_files() {
         let m = measures(&h, &s);
         for (k, name) in MEASURES.iter().enumerate() {
             let summary = r["benchmark"][name].as_f64().unwrap();
-            close(&format!("{} {name}", r["history_file"]), summary, m[k], 1e-9);
+            close(
+                &format!("{} {name}", r["history_file"]),
+                summary,
+                m[k],
+                1e-9,
+            );
         }
         let key = (
             r["controller"].as_str().unwrap().to_owned(),
@@ -245,7 +250,12 @@ fn criteria_follow_from_the_history_files() {
                 .iter()
                 .map(|e| m(e)[k] / base(e)[k])
                 .fold(0.0, f64::max);
-            close(&format!("{name} {key}"), c[key].as_f64().unwrap(), want, 1e-9);
+            close(
+                &format!("{name} {key}"),
+                c[key].as_f64().unwrap(),
+                want,
+                1e-9,
+            );
         }
         for (k, key) in [
             (6, "peak_force_over_weight"),
@@ -254,7 +264,12 @@ fn criteria_follow_from_the_history_files() {
             (9, "normed_power_W"),
         ] {
             let want = excitations.iter().map(|e| m(e)[k]).fold(0.0, f64::max);
-            close(&format!("{name} {key}"), c[key].as_f64().unwrap(), want, 1e-9);
+            close(
+                &format!("{name} {key}"),
+                c[key].as_f64().unwrap(),
+                want,
+                1e-9,
+            );
         }
         let (devices, sensors, order) = if name == "uncontrolled" {
             (0, 0, 0)
@@ -276,8 +291,11 @@ fn criteria_follow_from_the_history_files() {
 #[test]
 fn base_shear_from_the_floor_masses_equals_the_first_story_forces() {
     let (out, s, done) = run("paper", &shipped("paper", 10.0));
-    let exp = config::parse(&workspace().join("configs/paper.toml"), &shipped("paper", 10.0))
-        .unwrap();
+    let exp = config::parse(
+        &workspace().join("configs/paper.toml"),
+        &shipped("paper", 10.0),
+    )
+    .unwrap();
     let n = 5;
     let k1 = exp.structure.stiffnesses_n_per_m[0];
     let c = match &exp.structure.damping {
@@ -374,7 +392,10 @@ loop = "design"
     let w = &h["frequency_rad_s"];
     let g = &h["uncontrolled_s2"];
     assert!(w.len() > 100 && w.windows(2).all(|p| p[1] > p[0]));
-    assert!(w.iter().any(|x| (x - wn).abs() < 1e-9 * wn), "wn on the grid");
+    assert!(
+        w.iter().any(|x| (x - wn).abs() < 1e-9 * wn),
+        "wn on the grid"
+    );
     for (x, y) in w.iter().zip(g) {
         let re = wn * wn - x * x;
         let im = 2.0 * zeta * wn * x;
@@ -385,7 +406,12 @@ loop = "design"
     let curve = &fr["curves"][0];
     assert_eq!(curve["controller"], "uncontrolled");
     let norm = 1.0 / (2.0 * zeta * (1.0 - zeta * zeta).sqrt() * wn * wn);
-    close("H-infinity norm", curve["hinf_norm"].as_f64().unwrap(), norm, 1e-7);
+    close(
+        "H-infinity norm",
+        curve["hinf_norm"].as_f64().unwrap(),
+        norm,
+        1e-7,
+    );
     close(
         "peak frequency",
         curve["peak_frequency_rad_s"].as_f64().unwrap(),
@@ -405,7 +431,10 @@ loop = "design"
         1e-6,
     );
     let top = d["lqg_1"].iter().fold(0.0, |a: f64, b| a.max(*b));
-    assert!(top <= dn * (1.0 + 1e-9) && top >= dn * (1.0 - 1e-3), "{top} {dn}");
+    assert!(
+        top <= dn * (1.0 + 1e-9) && top >= dn * (1.0 - 1e-3),
+        "{top} {dn}"
+    );
     let _ = std::fs::remove_dir_all(out);
 }
 
@@ -420,7 +449,11 @@ fn measurements_equal_the_closed_loops_own() {
     );
     let exp = config::parse(&workspace().join("configs/paper.toml"), &text).unwrap();
     let model = xtask::model::nominal_model(&exp).unwrap();
-    let c = exp.controllers.iter().position(|c| c.name == "hinf").unwrap();
+    let c = exp
+        .controllers
+        .iter()
+        .position(|c| c.name == "hinf")
+        .unwrap();
     let d = xtask::design::design(&exp, &model, c, &xtask::design::Shaping::of(&exp)).unwrap();
     let e = exp
         .excitations
@@ -461,7 +494,10 @@ fn measurements_equal_the_closed_loops_own() {
         let r = &reference.signals[first_y + j];
         // noise acts: the measurement is not the physical acceleration
         let physical = reference.signal(name).unwrap();
-        let noise_free = physical.iter().zip(r).all(|(a, b)| (a - b).abs() <= 1e-3 * peak(physical));
+        let noise_free = physical
+            .iter()
+            .zip(r)
+            .all(|(a, b)| (a - b).abs() <= 1e-3 * peak(physical));
         assert!(!noise_free, "{name}: the noise does not show");
         let scale = peak(r);
         let worst = y
@@ -559,7 +595,11 @@ fn every_number_of_the_report_is_in_the_summary() {
             }
         }
     }
-    assert!(missing.is_empty(), "numbers of report.md not in summary.json:\n{}", missing.join("\n"));
+    assert!(
+        missing.is_empty(),
+        "numbers of report.md not in summary.json:\n{}",
+        missing.join("\n")
+    );
     let _ = std::fs::remove_dir_all(out);
 }
 
@@ -595,8 +635,8 @@ fn tokens(text: &str) -> Vec<(String, bool)> {
     let mut out = Vec::new();
     let mut i = 0;
     while i < b.len() {
-        let starts = b[i].is_ascii_digit()
-            || (b[i] == '-' && i + 1 < b.len() && b[i + 1].is_ascii_digit());
+        let starts =
+            b[i].is_ascii_digit() || (b[i] == '-' && i + 1 < b.len() && b[i + 1].is_ascii_digit());
         let after_word = i > 0 && (b[i - 1].is_ascii_alphanumeric() || b[i - 1] == '_');
         if !starts || after_word {
             i += 1;
@@ -606,7 +646,9 @@ fn tokens(text: &str) -> Vec<(String, bool)> {
         while j < b.len()
             && (b[j].is_ascii_digit()
                 || (b[j] == '.' && j + 1 < b.len() && b[j + 1].is_ascii_digit())
-                || (b[j] == 'e' && j + 1 < b.len() && (b[j + 1].is_ascii_digit() || b[j + 1] == '-')))
+                || (b[j] == 'e'
+                    && j + 1 < b.len()
+                    && (b[j + 1].is_ascii_digit() || b[j + 1] == '-')))
         {
             if b[j] == 'e' && b[j + 1] == '-' {
                 j += 1;
@@ -644,9 +686,15 @@ fn half_ulp(tok: &str) -> f64 {
 fn the_criteria_fields_are_validated() {
     let paper = std::fs::read_to_string(workspace().join("configs/paper.toml")).unwrap();
     let parse = |t: &str| config::parse(&workspace().join("configs/paper.toml"), t);
-    let e = parse(&format!("{paper}\n[criteria]\nmax_force_over_weight = 0.0\n")).unwrap_err();
+    let e = parse(&format!(
+        "{paper}\n[criteria]\nmax_force_over_weight = 0.0\n"
+    ))
+    .unwrap_err();
     assert_eq!(e.field, "criteria.max_force_over_weight", "{e}");
-    let exp = parse(&format!("{paper}\n[criteria]\nmax_force_over_weight = 10.0\n")).unwrap();
+    let exp = parse(&format!(
+        "{paper}\n[criteria]\nmax_force_over_weight = 10.0\n"
+    ))
+    .unwrap();
     assert!(exp
         .warnings
         .iter()
@@ -657,8 +705,14 @@ fn the_criteria_fields_are_validated() {
         "",
         1,
     );
-    let none = none.replace("{ controller = \"uncontrolled\", excitation = \"elcentro\" }, ", "");
-    let none = none.replace(", { controller = \"uncontrolled\", excitation = \"elcentro-f\" }", "");
+    let none = none.replace(
+        "{ controller = \"uncontrolled\", excitation = \"elcentro\" }, ",
+        "",
+    );
+    let none = none.replace(
+        ", { controller = \"uncontrolled\", excitation = \"elcentro-f\" }",
+        "",
+    );
     let none = none.replace("controllers = [\"uncontrolled\", ", "controllers = [");
     let exp = parse(&none).unwrap_or_else(|e| panic!("{e}"));
     assert!(exp

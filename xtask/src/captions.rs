@@ -20,16 +20,6 @@ pub fn sig(x: f64) -> String {
     }
 }
 
-fn peak_of(r: &RunSummary, q: Quantity) -> &[f64] {
-    match q {
-        Quantity::Displacement => &r.peak_displacement_m,
-        Quantity::Drift => &r.peak_drift_m,
-        Quantity::Acceleration => &r.peak_abs_acceleration_mps2,
-        Quantity::Force => &r.peak_force_n,
-        Quantity::CoupledError => &r.peak_coupled_error_m,
-    }
-}
-
 fn unit(q: Quantity) -> &'static str {
     match q {
         Quantity::Acceleration => "m/s^2",
@@ -53,7 +43,7 @@ fn reduction(r: &RunSummary, q: Quantity, i: usize) -> Option<f64> {
 
 /// `x m (p % of the story height)` for drifts, `x unit` otherwise.
 fn value(r: &RunSummary, q: Quantity, i: usize) -> String {
-    let v = peak_of(r, q)[i];
+    let v = r.peaks_of(q)[i];
     if q == Quantity::Drift {
         format!(
             "{} m ({} % of the story height)",
@@ -105,7 +95,7 @@ fn caption(exp: &Experiment, s: &Summary, f: &Figure) -> String {
             );
             if let Some(best) = rs
                 .iter()
-                .min_by(|a, b| peak_of(a, q)[i].total_cmp(&peak_of(b, q)[i]))
+                .min_by(|a, b| a.peaks_of(q)[i].total_cmp(&b.peaks_of(q)[i]))
             {
                 c.push_str(&format!(" {} has the smallest peak", run_label(best)));
                 let base = rs.iter().find(|r| {
@@ -130,7 +120,7 @@ fn caption(exp: &Experiment, s: &Summary, f: &Figure) -> String {
             let q = *quantity;
             let rs: Vec<&RunSummary> = runs.iter().map(|&k| &s.runs[k]).collect();
             let largest = |r: &RunSummary| {
-                peak_of(r, q)
+                r.peaks_of(q)
                     .iter()
                     .enumerate()
                     .fold((0, 0.0), |a, (i, &v)| if v > a.1 { (i, v) } else { a })
@@ -343,17 +333,18 @@ fn caption(exp: &Experiment, s: &Summary, f: &Figure) -> String {
             let mut c = "The evaluation criteria of each controller: its response over the uncontrolled building's under the same excitation, the largest over the excitations (the black line at 1: no better than uncontrolled).".to_owned();
             if let Some(b) = crit
                 .iter()
-                .filter(|x| x.peak_drift_ratio.is_some())
+                .filter(|x| x.ratios.peak_drift_ratio.is_some())
                 .min_by(|a, b| {
-                    a.peak_drift_ratio
+                    a.ratios
+                        .peak_drift_ratio
                         .unwrap_or(0.0)
-                        .total_cmp(&b.peak_drift_ratio.unwrap_or(0.0))
+                        .total_cmp(&b.ratios.peak_drift_ratio.unwrap_or(0.0))
                 })
             {
                 c.push_str(&format!(
                     " {} has the smallest peak drift ratio, {}.",
                     b.controller,
-                    sig(b.peak_drift_ratio.unwrap_or(0.0))
+                    sig(b.ratios.peak_drift_ratio.unwrap_or(0.0))
                 ));
             }
             let above: Vec<String> = crit

@@ -73,12 +73,11 @@ pub struct RunMeasures {
     pub vs_uncontrolled: Option<Ratios>,
 }
 
-/// A run's measures over the uncontrolled run's under the same excitation (null where the
-/// uncontrolled value is 0).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Ratios {
-    /// The uncontrolled controller compared with.
-    pub baseline: String,
+/// The six ratio criteria, each a controlled response over the uncontrolled one: J1-J3 of
+/// the peaks (drift ratio, absolute acceleration, base shear), J7-J9 of the RMS values (null
+/// where there is nothing to compare with).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct RatioCriteria {
     pub peak_drift_ratio: Option<f64>,
     pub peak_acceleration: Option<f64>,
     pub peak_base_shear: Option<f64>,
@@ -87,18 +86,38 @@ pub struct Ratios {
     pub normed_base_shear: Option<f64>,
 }
 
+impl RatioCriteria {
+    /// Each ratio the larger of the two (a null one gives way to the other).
+    pub fn max(self, o: &Self) -> Self {
+        Self {
+            peak_drift_ratio: max_opt(self.peak_drift_ratio, o.peak_drift_ratio),
+            peak_acceleration: max_opt(self.peak_acceleration, o.peak_acceleration),
+            peak_base_shear: max_opt(self.peak_base_shear, o.peak_base_shear),
+            normed_drift_ratio: max_opt(self.normed_drift_ratio, o.normed_drift_ratio),
+            normed_acceleration: max_opt(self.normed_acceleration, o.normed_acceleration),
+            normed_base_shear: max_opt(self.normed_base_shear, o.normed_base_shear),
+        }
+    }
+}
+
+/// A run's measures over the uncontrolled run's under the same excitation (null where the
+/// uncontrolled value is 0).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Ratios {
+    /// The uncontrolled controller compared with.
+    pub baseline: String,
+    #[serde(flatten)]
+    pub ratios: RatioCriteria,
+}
+
 /// The evaluation criteria of one controller (summary.json `criteria`): the ratios the
 /// largest over its excitations (null when none of them has an uncontrolled run), force,
 /// stroke and power the largest over its excitations, and the counts.
 #[derive(Debug, Clone, Serialize)]
 pub struct ControllerCriteria {
     pub controller: String,
-    pub peak_drift_ratio: Option<f64>,
-    pub peak_acceleration: Option<f64>,
-    pub peak_base_shear: Option<f64>,
-    pub normed_drift_ratio: Option<f64>,
-    pub normed_acceleration: Option<f64>,
-    pub normed_base_shear: Option<f64>,
+    #[serde(flatten)]
+    pub ratios: RatioCriteria,
     pub peak_force_over_weight: f64,
     pub peak_stroke_m: f64,
     #[serde(rename = "peak_power_W")]
@@ -244,12 +263,14 @@ fn ratio(x: f64, base: f64) -> Option<f64> {
 pub fn ratios(m: &RunMeasures, base: &RunMeasures, baseline: &str) -> Ratios {
     Ratios {
         baseline: baseline.to_owned(),
-        peak_drift_ratio: ratio(m.peak_drift_ratio, base.peak_drift_ratio),
-        peak_acceleration: ratio(m.peak_acceleration_mps2, base.peak_acceleration_mps2),
-        peak_base_shear: ratio(m.peak_base_shear_n, base.peak_base_shear_n),
-        normed_drift_ratio: ratio(m.rms_drift_ratio, base.rms_drift_ratio),
-        normed_acceleration: ratio(m.rms_acceleration_mps2, base.rms_acceleration_mps2),
-        normed_base_shear: ratio(m.rms_base_shear_n, base.rms_base_shear_n),
+        ratios: RatioCriteria {
+            peak_drift_ratio: ratio(m.peak_drift_ratio, base.peak_drift_ratio),
+            peak_acceleration: ratio(m.peak_acceleration_mps2, base.peak_acceleration_mps2),
+            peak_base_shear: ratio(m.peak_base_shear_n, base.peak_base_shear_n),
+            normed_drift_ratio: ratio(m.rms_drift_ratio, base.rms_drift_ratio),
+            normed_acceleration: ratio(m.rms_acceleration_mps2, base.rms_acceleration_mps2),
+            normed_base_shear: ratio(m.rms_base_shear_n, base.rms_base_shear_n),
+        },
     }
 }
 
@@ -316,12 +337,7 @@ pub fn criteria(
                 .filter(|(_, k)| k.controller == c);
             let mut out = ControllerCriteria {
                 controller: ctrl.name.clone(),
-                peak_drift_ratio: None,
-                peak_acceleration: None,
-                peak_base_shear: None,
-                normed_drift_ratio: None,
-                normed_acceleration: None,
-                normed_base_shear: None,
+                ratios: RatioCriteria::default(),
                 peak_force_over_weight: 0.0,
                 peak_stroke_m: 0.0,
                 peak_power_w: 0.0,
@@ -333,13 +349,7 @@ pub fn criteria(
             for (r, _) in mine {
                 let m = &r.benchmark;
                 if let Some(q) = &m.vs_uncontrolled {
-                    out.peak_drift_ratio = max_opt(out.peak_drift_ratio, q.peak_drift_ratio);
-                    out.peak_acceleration = max_opt(out.peak_acceleration, q.peak_acceleration);
-                    out.peak_base_shear = max_opt(out.peak_base_shear, q.peak_base_shear);
-                    out.normed_drift_ratio = max_opt(out.normed_drift_ratio, q.normed_drift_ratio);
-                    out.normed_acceleration =
-                        max_opt(out.normed_acceleration, q.normed_acceleration);
-                    out.normed_base_shear = max_opt(out.normed_base_shear, q.normed_base_shear);
+                    out.ratios = out.ratios.max(&q.ratios);
                 }
                 out.peak_force_over_weight =
                     out.peak_force_over_weight.max(m.peak_force_over_weight);
@@ -432,9 +442,9 @@ pub fn warnings(
             total += 1;
             let mut what = Vec::new();
             for (name, x) in [
-                ("peak drift ratio", q.peak_drift_ratio),
-                ("peak acceleration", q.peak_acceleration),
-                ("peak base shear", q.peak_base_shear),
+                ("peak drift ratio", q.ratios.peak_drift_ratio),
+                ("peak acceleration", q.ratios.peak_acceleration),
+                ("peak base shear", q.ratios.peak_base_shear),
             ] {
                 if let Some(x) = x.filter(|x| *x > RAISED) {
                     what.push(format!("{name} {x:.3} times"));

@@ -8,7 +8,7 @@ use crate::look;
 use crate::output::Staging;
 use crate::plot::{self, Labels, Level, Series};
 use crate::run::RunResult;
-use crate::summary::{RunSummary, TradeoffSummary};
+use crate::summary::TradeoffSummary;
 use crate::sweeps::MonteCarloResult;
 use crate::Error;
 
@@ -17,12 +17,12 @@ pub type Criterion = fn(&ControllerCriteria) -> Option<f64>;
 
 /// The criteria a criteria figure draws: (label, value of a controller's criteria).
 pub const CRITERIA_BARS: [(&str, Criterion); 6] = [
-    ("peak drift ratio", |c| c.peak_drift_ratio),
-    ("peak acceleration", |c| c.peak_acceleration),
-    ("peak base shear", |c| c.peak_base_shear),
-    ("normed drift ratio", |c| c.normed_drift_ratio),
-    ("normed acceleration", |c| c.normed_acceleration),
-    ("normed base shear", |c| c.normed_base_shear),
+    ("peak drift ratio", |c| c.ratios.peak_drift_ratio),
+    ("peak acceleration", |c| c.ratios.peak_acceleration),
+    ("peak base shear", |c| c.ratios.peak_base_shear),
+    ("normed drift ratio", |c| c.ratios.normed_drift_ratio),
+    ("normed acceleration", |c| c.ratios.normed_acceleration),
+    ("normed base shear", |c| c.ratios.normed_base_shear),
 ];
 
 /// Values in newtons scaled to kN or MN: the scaled series and the unit.
@@ -38,16 +38,6 @@ fn scale_forces(series: &mut [Series]) -> &'static str {
         }
     }
     unit
-}
-
-fn peak_of(r: &RunSummary, q: Quantity) -> &[f64] {
-    match q {
-        Quantity::Displacement => &r.peak_displacement_m,
-        Quantity::Drift => &r.peak_drift_m,
-        Quantity::Acceleration => &r.peak_abs_acceleration_mps2,
-        Quantity::Force => &r.peak_force_n,
-        Quantity::CoupledError => &r.peak_coupled_error_m,
-    }
 }
 
 /// The legend label of a run: `controller (excitation)`.
@@ -149,7 +139,9 @@ pub fn draw_all(exp: &Experiment, data: &Drawn<'_>, stage: &Staging) -> Result<V
                     .zip(styles)
                     .map(|(&i, st)| Series {
                         label: label(exp, &runs[i]),
-                        points: peak_of(&runs[i].summary, q)
+                        points: runs[i]
+                            .summary
+                            .peaks_of(q)
                             .iter()
                             .enumerate()
                             .map(|(i, v)| ((i + 1) as f64, *v))

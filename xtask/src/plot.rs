@@ -400,20 +400,8 @@ fn story_peaks_with(
         ticks,
         mesh,
         |chart| {
-            let k = series.len().max(1) as f64;
-            let width = 0.8 / k;
             for (i, s) in series.iter().enumerate() {
-                let c = s.style_or(i).color;
-                let off = -0.4 + width * i as f64;
-                chart
-                    .draw_series(s.points.iter().map(|&(x, y)| {
-                        Rectangle::new([(x + off, 0.0), (x + off + width * 0.95, y)], c.filled())
-                    }))
-                    .map_err(draw_err(&fig))?
-                    .label(&s.label)
-                    .legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.filled())
-                    });
+                let off = bars(chart, &fig, series.len(), i, s)?;
                 if let Some(h) = on_bars {
                     let font = ("sans-serif", 10).into_font().color(&BLACK);
                     chart
@@ -641,6 +629,28 @@ pub fn loglog(
     )
 }
 
+/// The bars of series `i` of `k` in a group of bars per x (each 0.8 / k wide, side by side
+/// over [x - 0.4, x + 0.4]), labelled for the legend; returns the series' offset from x.
+fn bars(
+    chart: &mut Chart<'_>,
+    fig: &str,
+    k: usize,
+    i: usize,
+    s: &Series,
+) -> Result<f64, PlotError> {
+    let width = 0.8 / k.max(1) as f64;
+    let c = s.style_or(i).color;
+    let off = -0.4 + width * i as f64;
+    chart
+        .draw_series(s.points.iter().map(|&(x, y)| {
+            Rectangle::new([(x + off, 0.0), (x + off + width * 0.95, y)], c.filled())
+        }))
+        .map_err(draw_err(fig))?
+        .label(&s.label)
+        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.filled()));
+    Ok(off)
+}
+
 /// Grouped bars over named categories: one group per category, one bar per series (x of
 /// each point = the category's index, from 0), with a horizontal black line at `reference`.
 pub fn category_bars(
@@ -669,18 +679,8 @@ pub fn category_bars(
     let ticks = (Some(&name as Fmt<'_>), Some(&tick as Fmt<'_>));
     let x = -0.5..n as f64 - 0.5;
     axes_figure(path, &fig, labels, 80, (x, 0.0..y1), ticks, mesh, |chart| {
-        let k = series.len().max(1) as f64;
-        let width = 0.8 / k;
         for (i, s) in series.iter().enumerate() {
-            let c = s.style_or(i).color;
-            let off = -0.4 + width * i as f64;
-            chart
-                .draw_series(s.points.iter().map(|&(x, y)| {
-                    Rectangle::new([(x + off, 0.0), (x + off + width * 0.95, y)], c.filled())
-                }))
-                .map_err(draw_err(&fig))?
-                .label(&s.label)
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], c.filled()));
+            bars(chart, &fig, series.len(), i, s)?;
         }
         if let Some(r) = reference {
             chart

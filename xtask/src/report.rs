@@ -56,12 +56,12 @@ fn criteria_section(m: &mut String, s: &Summary) {
             m,
             "| {} | {} | {} | {} | {} | {} | {} | {:.4} | {} | {} | {} | {} | {} | {} |",
             c.controller,
-            times(c.peak_drift_ratio),
-            times(c.peak_acceleration),
-            times(c.peak_base_shear),
-            times(c.normed_drift_ratio),
-            times(c.normed_acceleration),
-            times(c.normed_base_shear),
+            times(c.ratios.peak_drift_ratio),
+            times(c.ratios.peak_acceleration),
+            times(c.ratios.peak_base_shear),
+            times(c.ratios.normed_drift_ratio),
+            times(c.ratios.normed_acceleration),
+            times(c.ratios.normed_base_shear),
             c.peak_force_over_weight,
             e3(c.peak_stroke_m),
             e3(c.peak_power_w),
@@ -99,7 +99,7 @@ fn benchmark_table(m: &mut String, runs: &[&RunSummary]) {
                     100.0 * b.peak_drift_ratio,
                     b.peak_drift_story
                 ),
-                q.map(|q| q.peak_drift_ratio)
+                q.map(|q| q.ratios.peak_drift_ratio)
             ),
             with(
                 format!(
@@ -107,18 +107,21 @@ fn benchmark_table(m: &mut String, runs: &[&RunSummary]) {
                     e3(b.peak_acceleration_mps2),
                     b.peak_acceleration_floor
                 ),
-                q.map(|q| q.peak_acceleration)
+                q.map(|q| q.ratios.peak_acceleration)
             ),
-            with(e3(b.peak_base_shear_n), q.map(|q| q.peak_base_shear)),
+            with(e3(b.peak_base_shear_n), q.map(|q| q.ratios.peak_base_shear)),
             with(
                 format!("{:.3} %", 100.0 * b.rms_drift_ratio),
-                q.map(|q| q.normed_drift_ratio)
+                q.map(|q| q.ratios.normed_drift_ratio)
             ),
             with(
                 e3(b.rms_acceleration_mps2),
-                q.map(|q| q.normed_acceleration)
+                q.map(|q| q.ratios.normed_acceleration)
             ),
-            with(e3(b.rms_base_shear_n), q.map(|q| q.normed_base_shear)),
+            with(
+                e3(b.rms_base_shear_n),
+                q.map(|q| q.ratios.normed_base_shear)
+            ),
             b.peak_force_over_weight,
             e3(b.peak_stroke_m),
             e3(b.peak_power_w),

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use plumb_lti::StateSpace;
 
-use crate::config::Warning;
+use crate::config::{Quantity, Warning};
 use crate::criteria::{ControllerCriteria, RunMeasures};
 use crate::freq::FrequencyResponseSummary;
 use crate::output::rows;
@@ -179,6 +179,19 @@ pub struct RunSummary {
     pub reduction_percent: Option<Reductions>,
     /// The benchmark measures of the run (crate::criteria).
     pub benchmark: RunMeasures,
+}
+
+impl RunSummary {
+    /// The peaks of quantity `q`, per floor (story), floor 1 first.
+    pub fn peaks_of(&self, q: Quantity) -> &[f64] {
+        match q {
+            Quantity::Displacement => &self.peak_displacement_m,
+            Quantity::Drift => &self.peak_drift_m,
+            Quantity::Acceleration => &self.peak_abs_acceleration_mps2,
+            Quantity::Force => &self.peak_force_n,
+            Quantity::CoupledError => &self.peak_coupled_error_m,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -9,6 +9,7 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use serde_json::Value;
 use xtask::config;
@@ -54,6 +55,31 @@ fn run(name: &str, text: &str) -> (PathBuf, Value, xtask::Completed) {
     let s: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     (out, s, done)
+}
+
+/// A run shared by the tests of this file (each config runs once, into its own folder).
+struct Ran {
+    out: PathBuf,
+    s: Value,
+    done: xtask::Completed,
+}
+
+/// configs/ten_story.toml, records cut to 12 s.
+fn ten_story() -> &'static Ran {
+    static RAN: OnceLock<Ran> = OnceLock::new();
+    RAN.get_or_init(|| {
+        let (out, s, done) = run("ten_story", &shipped("ten_story", 12.0));
+        Ran { out, s, done }
+    })
+}
+
+/// configs/paper.toml, records cut to 10 s.
+fn paper() -> &'static Ran {
+    static RAN: OnceLock<Ran> = OnceLock::new();
+    RAN.get_or_init(|| {
+        let (out, s, done) = run("paper", &shipped("paper", 10.0));
+        Ran { out, s, done }
+    })
 }
 
 /// A history file as columns by name.
@@ -189,12 +215,12 @@ const RATIOS: [&str; 6] = [
 
 #[test]
 fn criteria_follow_from_the_history_files() {
-    let (out, s, _) = run("ten_story", &shipped("ten_story", 12.0));
+    let Ran { out, s, .. } = ten_story();
     let runs = s["runs"].as_array().unwrap();
     let mut by_run: HashMap<(String, String), [f64; 10]> = HashMap::new();
     for r in runs {
         let h = read_csv(&out.join(r["history_file"].as_str().unwrap()));
-        let m = measures(&h, &s);
+        let m = measures(&h, s);
         for (k, name) in MEASURES.iter().enumerate() {
             let summary = r["benchmark"][name].as_f64().unwrap();
             close(
@@ -280,7 +306,6 @@ fn criteria_follow_from_the_history_files() {
         assert_eq!(c["sensors"], sensors, "{name}");
         assert_eq!(c["controller_order"], order, "{name}");
     }
-    let _ = std::fs::remove_dir_all(out);
 }
 
 /// The base shear sum_i m_i a_i (floor masses, absolute accelerations) is the force through
@@ -290,7 +315,7 @@ fn criteria_follow_from_the_history_files() {
 /// the history files.
 #[test]
 fn base_shear_from_the_floor_masses_equals_the_first_story_forces() {
-    let (out, s, done) = run("paper", &shipped("paper", 10.0));
+    let Ran { out, s, done } = paper();
     let exp = config::parse(
         &workspace().join("configs/paper.toml"),
         &shipped("paper", 10.0),
@@ -343,7 +368,6 @@ fn base_shear_from_the_floor_masses_equals_the_first_story_forces() {
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("## Evaluation criteria"));
     assert_eq!(done.summary.criteria.len(), 6);
-    let _ = std::fs::remove_dir_all(out);
 }
 
 /// One story of mass m, stiffness k and damping ratio zeta: |drift / a_g|(w) =
@@ -514,7 +538,7 @@ fn measurements_equal_the_closed_loops_own() {
 /// says what to change. The seed study's synchronised H-infinity design raises nothing.
 #[test]
 fn the_ten_story_case_warns_and_says_what_to_change() {
-    let (out, s, done) = run("ten_story", &shipped("ten_story", 12.0));
+    let Ran { out, s, done } = ten_story();
     let warnings: Vec<String> = done
         .summary
         .warnings
@@ -545,9 +569,8 @@ fn the_ten_story_case_warns_and_says_what_to_change() {
     assert!(crit["peak_force_over_weight"].as_f64().unwrap() > 0.1);
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("## Warnings") && md.contains("raises the building's peak response"));
-    let _ = std::fs::remove_dir_all(out);
 
-    let (out, s, _) = run("paper", &shipped("paper", 10.0));
+    let Ran { s, .. } = paper();
     for w in s["warnings"].as_array().unwrap() {
         let m = w["message"].as_str().unwrap();
         assert!(
@@ -555,7 +578,6 @@ fn the_ten_story_case_warns_and_says_what_to_change() {
             "the seed's hinf-sync reduces every peak: {m}"
         );
     }
-    let _ = std::fs::remove_dir_all(out);
 }
 
 /// Every number of report.md, outside headings, figure links and code spans, is a number of
@@ -564,9 +586,9 @@ fn the_ten_story_case_warns_and_says_what_to_change() {
 /// for.
 #[test]
 fn every_number_of_the_report_is_in_the_summary() {
-    let (out, s, _) = run("paper", &shipped("paper", 10.0));
+    let Ran { out, s, .. } = paper();
     let mut numbers = Vec::new();
-    collect(&s, &mut numbers);
+    collect(s, &mut numbers);
     numbers.sort_by(f64::total_cmp);
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     let mut missing = Vec::new();
@@ -600,7 +622,6 @@ fn every_number_of_the_report_is_in_the_summary() {
         "numbers of report.md not in summary.json:\n{}",
         missing.join("\n")
     );
-    let _ = std::fs::remove_dir_all(out);
 }
 
 fn collect(v: &Value, out: &mut Vec<f64>) {

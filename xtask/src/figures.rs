@@ -48,6 +48,14 @@ fn label(exp: &Experiment, r: &RunResult) -> String {
     )
 }
 
+/// A drift axis' description: in m, and in % of the story height with a uniform height `h`.
+fn drift_axis(what: &str, h: Option<f64>) -> String {
+    match h {
+        Some(_) => format!("{what} (m; % of the story height)"),
+        None => format!("{what} (m)"),
+    }
+}
+
 /// The given title, or the generated one.
 fn title(given: &str, generated: impl FnOnce() -> String) -> String {
     if given.is_empty() {
@@ -82,6 +90,8 @@ pub fn draw_all(exp: &Experiment, data: &Drawn<'_>, stage: &Staging) -> Result<V
     } = *data;
     let mut files = Vec::new();
     let mut freq = freq.iter();
+    // a drift axis reads in % of the story height too where every story has the same height
+    let h = plot::uniform_height(&exp.structure.heights_m);
     for f in &exp.figures {
         let file = format!("{}.svg", f.file);
         let path = stage.path(&file)?;
@@ -187,10 +197,10 @@ pub fn draw_all(exp: &Experiment, data: &Drawn<'_>, stage: &Staging) -> Result<V
                             mc.summary.samples
                         )
                     }),
-                    x: "largest peak story drift (m)".into(),
+                    x: drift_axis("largest peak story drift", h),
                     y: "stable samples".into(),
                 };
-                plot::histogram(&path, &labels, &series, 30)?;
+                plot::histogram(&path, &labels, &series, 30, h)?;
             }
             FigureKind::Pareto => {
                 let Some(t) = tradeoff else { continue };
@@ -229,9 +239,9 @@ pub fn draw_all(exp: &Experiment, data: &Drawn<'_>, stage: &Staging) -> Result<V
                         "peak drift against peak control force".to_owned()
                     }),
                     x: format!("largest peak actuator force ({unit})"),
-                    y: "largest peak story drift (m)".into(),
+                    y: drift_axis("largest peak story drift", h),
                 };
-                plot::pareto(&path, &labels, &series)?;
+                plot::pareto(&path, &labels, &series, h)?;
             }
             FigureKind::Ida { .. } | FigureKind::Fragility { .. } => {
                 let Some(r) = ida else { continue };

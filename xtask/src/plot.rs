@@ -332,6 +332,16 @@ fn lines_with(
     )
 }
 
+/// The story height when every story has it (to 1e-12), so that a drift axis can carry its
+/// drift ratio.
+pub fn uniform_height(heights_m: &[f64]) -> Option<f64> {
+    let h0 = *heights_m.first()?;
+    heights_m
+        .iter()
+        .all(|x| (x - h0).abs() <= 1e-12 * h0)
+        .then_some(h0)
+}
+
 /// A drift tick: metres and, in brackets, % of the story height (three significant digits).
 fn percent_tick(v: f64, height_m: f64) -> String {
     let p = 100.0 * v / height_m;
@@ -378,9 +388,7 @@ fn story_peaks_with(
         .flat_map(|s| s.points.iter().map(|p| p.0))
         .fold(1.0_f64, f64::max);
     let (_, _, _, y1) = bounds(series, true);
-    let uniform = heights_m
-        .filter(|h| h.iter().all(|x| (x - h[0]).abs() <= 1e-12 * h[0]))
-        .map(|h| h[0]);
+    let uniform = heights_m.and_then(uniform_height);
     let on_bars = heights_m.filter(|_| uniform.is_none());
     let percent = |v: &f64| percent_tick(*v, uniform.unwrap_or(1.0));
     let y_fmt: Fmt<'_> = if uniform.is_some() { &percent } else { &tick };
@@ -423,11 +431,14 @@ fn story_peaks_with(
 }
 
 /// Overlaid histograms of samples (one per series, y values ignored; x are the samples).
+/// Histograms of the x values of each series in `bins` bins; with `drift_height_m` (the story
+/// height), x is a drift and its ticks also read in % of the story height.
 pub fn histogram(
     path: &Path,
     labels: &Labels,
     series: &[Series],
     bins: usize,
+    drift_height_m: Option<f64>,
 ) -> Result<(), PlotError> {
     let fig = path.display().to_string();
     check(&fig, series)?;
@@ -451,13 +462,19 @@ pub fn histogram(
         })
         .collect();
     let ymax = counts.iter().flatten().copied().max().unwrap_or(1).max(1) as f64;
+    let percent = |v: &f64| percent_tick(*v, drift_height_m.unwrap_or(1.0));
+    let x_fmt: Fmt<'_> = if drift_height_m.is_some() {
+        &percent
+    } else {
+        &tick
+    };
     axes_figure(
         path,
         &fig,
         labels,
         60,
         (lo..hi, 0.0..ymax * 1.08),
-        (Some(&tick), None),
+        (Some(x_fmt), None),
         |_| {},
         |chart| {
             for (i, (s, c)) in series.iter().zip(&counts).enumerate() {
@@ -479,16 +496,27 @@ pub fn histogram(
 }
 
 /// Scatter points joined by lines, one series per design family (Pareto fronts).
-pub fn pareto(path: &Path, labels: &Labels, series: &[Series]) -> Result<(), PlotError> {
+pub fn pareto(
+    path: &Path,
+    labels: &Labels,
+    series: &[Series],
+    drift_height_m: Option<f64>,
+) -> Result<(), PlotError> {
     let fig = path.display().to_string();
     check(&fig, series)?;
     let (x0, x1, y0, y1) = bounds(series, false);
-    let ticks = (Some(&tick as Fmt<'_>), Some(&tick as Fmt<'_>));
+    let percent = |v: &f64| percent_tick(*v, drift_height_m.unwrap_or(1.0));
+    let y_fmt: Fmt<'_> = if drift_height_m.is_some() {
+        &percent
+    } else {
+        &tick
+    };
+    let ticks = (Some(&tick as Fmt<'_>), Some(y_fmt));
     axes_figure(
         path,
         &fig,
         labels,
-        80,
+        if drift_height_m.is_some() { 130 } else { 80 },
         (x0..x1, y0..y1),
         ticks,
         |_| {},

@@ -59,8 +59,15 @@ fn every_plot_kind_writes_an_svg_with_title_and_legend() {
             .collect(),
         style: None,
     }];
-    plot::histogram(&d.join("c.svg"), &labels("histogram"), &samples, 20).unwrap();
-    plot::pareto(&d.join("e.svg"), &labels("pareto"), &bars).unwrap();
+    plot::histogram(
+        &d.join("c.svg"),
+        &labels("histogram"),
+        &samples,
+        20,
+        Some(3.0),
+    )
+    .unwrap();
+    plot::pareto(&d.join("e.svg"), &labels("pareto"), &bars, None).unwrap();
     for (f, title, legend) in [
         ("a.svg", "Fig. 6 test", "hinf-sync"),
         ("b.svg", "peaks", "uncontrolled"),

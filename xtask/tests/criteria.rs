@@ -21,8 +21,10 @@ fn workspace() -> PathBuf {
         .to_owned()
 }
 
+/// The output folder of a run: one per config under cargo's test scratch folder, replaced by
+/// the next run (the shared runs stay after the tests for a look, and do not pile up).
 fn tmp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("plumb-criteria-{tag}-{}", std::process::id()));
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("criteria-{tag}"));
     let _ = std::fs::remove_dir_all(&d);
     d
 }

@@ -186,7 +186,8 @@ impl RunLoop {
     }
 
     /// The measurements y of a run of this loop (`h` from [`RunLoop::simulate`] under `sig`),
-    /// named `y_<measurement>` with the plant's units.
+    /// named `y_<measurement>` with the plant's units, at every step of the run (a sampled
+    /// loop's finer steps take the inputs linearly interpolated, as its plant does).
     pub fn measurements(&self, h: &Histories, sig: &Signals) -> Result<Vec<NamedSignal>, SimError> {
         let m = &self.measured;
         let n = m.nfloors;
@@ -201,8 +202,9 @@ impl RunLoop {
                 })
             })
             .collect::<Result<_, _>>()?;
-        let zeros = vec![0.0; len];
-        let w: Vec<&[f64]> = m
+        let zeros = vec![0.0; sig.len()];
+        let refine = refinement(sig.len(), len);
+        let w: Vec<Vec<f64>> = m
             .w_names
             .iter()
             .map(|name| {
@@ -216,7 +218,7 @@ impl RunLoop {
                 } else {
                     &zeros
                 };
-                v
+                plumb_sim::resample_linear(v, refine)
             })
             .collect();
         let u: Vec<Vec<f64>> = m
@@ -352,5 +354,14 @@ impl RunLoop {
             }
         };
         Ok(h.peaks())
+    }
+}
+
+/// The steps of a run per excitation step: 1, or the refinement of a sampled loop whose
+/// controller samples faster than the record (`len - 1 = r (record - 1)`).
+pub fn refinement(record: usize, len: usize) -> usize {
+    match (record.checked_sub(1), len.checked_sub(1)) {
+        (Some(a), Some(b)) if a > 0 && b > a && b % a == 0 => b / a,
+        _ => 1,
     }
 }

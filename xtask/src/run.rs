@@ -233,7 +233,10 @@ pub fn run(exp: &Experiment, lp: &RunLoop, key: RunKey, sig: &Signals) -> Result
         detail: format!("measurements: {e}"),
     })?;
     let mut history = history(exp, h, &name)?;
-    history.ground = sig.ground.clone();
+    history.ground = plumb_sim::resample_linear(
+        &sig.ground,
+        crate::closed_loop::refinement(sig.len(), history.t.len()),
+    );
     history.measurements = measurements;
     let summary = summarise(exp, key, &history, &name, devices.as_ref())?;
     Ok(RunResult {

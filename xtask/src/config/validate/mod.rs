@@ -4,9 +4,9 @@
 
 mod buildable;
 mod controllers;
+mod criteria;
 mod device_figures;
 mod devices;
-mod criteria;
 mod excitations;
 mod figures;
 mod ida;

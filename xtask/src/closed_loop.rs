@@ -186,8 +186,8 @@ impl RunLoop {
     }
 
     /// The measurements y of a run of this loop (`h` from [`RunLoop::simulate`] under `sig`),
-    /// named `y_<measurement>` with the plant's units, at every step of the run (a sampled
-    /// loop's finer steps take the inputs linearly interpolated, as its plant does).
+    /// named `y_<measurement>` with the plant's units, at every step of the run (the inputs
+    /// there by [`at_times`]).
     pub fn measurements(&self, h: &Histories, sig: &Signals) -> Result<Vec<NamedSignal>, SimError> {
         let m = &self.measured;
         let n = m.nfloors;
@@ -203,7 +203,6 @@ impl RunLoop {
             })
             .collect::<Result<_, _>>()?;
         let zeros = vec![0.0; sig.len()];
-        let refine = refinement(sig.len(), len);
         let w: Vec<Vec<f64>> = m
             .w_names
             .iter()
@@ -218,7 +217,7 @@ impl RunLoop {
                 } else {
                     &zeros
                 };
-                plumb_sim::resample_linear(v, refine)
+                at_times(v, sig.dt, &h.t)
             })
             .collect();
         let u: Vec<Vec<f64>> = m
@@ -357,11 +356,45 @@ impl RunLoop {
     }
 }
 
-/// The steps of a run per excitation step: 1, or the refinement of a sampled loop whose
-/// controller samples faster than the record (`len - 1 = r (record - 1)`).
-pub fn refinement(record: usize, len: usize) -> usize {
-    match (record.checked_sub(1), len.checked_sub(1)) {
-        (Some(a), Some(b)) if a > 0 && b > a && b % a == 0 => b / a,
-        _ => 1,
+/// A record `x` (step `dt`, from t = 0) at the times `t` of a run: linearly interpolated, as
+/// the loops take their inputs between samples (a sampled loop's finer steps), and 0 after
+/// the record's end (the free vibration an evaluation run adds after it).
+pub fn at_times(x: &[f64], dt: f64, t: &[f64]) -> Vec<f64> {
+    if x.len() == t.len() {
+        return x.to_vec();
+    }
+    t.iter()
+        .map(|&tk| {
+            let s = tk / dt;
+            let i = s.floor();
+            if i.is_nan() || i < 0.0 || x.is_empty() {
+                return 0.0;
+            }
+            let i = i as usize;
+            let th = s - i as f64;
+            match (x.get(i), x.get(i + 1)) {
+                (Some(a), Some(b)) => a + th * (b - a),
+                // the last sample itself (to round-off), then nothing
+                (Some(a), None) if th <= 1e-9 => *a,
+                _ => 0.0,
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::at_times;
+
+    #[test]
+    fn a_record_at_finer_and_later_times() {
+        let x = [0.0, 1.0, -1.0];
+        let t: Vec<f64> = (0..=8).map(|k| 0.25 * k as f64).collect();
+        let got = at_times(&x, 0.5, &t);
+        let want = [0.0, 0.5, 1.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0];
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() <= 1e-15, "{got:?}");
+        }
+        assert_eq!(at_times(&x, 0.5, &[0.0, 0.5, 1.0]), x.to_vec());
     }
 }

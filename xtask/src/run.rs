@@ -233,10 +233,7 @@ pub fn run(exp: &Experiment, lp: &RunLoop, key: RunKey, sig: &Signals) -> Result
         detail: format!("measurements: {e}"),
     })?;
     let mut history = history(exp, h, &name)?;
-    history.ground = plumb_sim::resample_linear(
-        &sig.ground,
-        crate::closed_loop::refinement(sig.len(), history.t.len()),
-    );
+    history.ground = crate::closed_loop::at_times(&sig.ground, sig.dt, &history.t);
     history.measurements = measurements;
     let summary = summarise(exp, key, &history, &name, devices.as_ref())?;
     Ok(RunResult {

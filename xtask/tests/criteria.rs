@@ -369,7 +369,7 @@ fn base_shear_from_the_floor_masses_equals_the_first_story_forces() {
     // The report's criteria table is summary.json's.
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("## Evaluation criteria"));
-    assert_eq!(done.summary.criteria.len(), 6);
+    assert_eq!(done.summary.criteria.len(), done.summary.controllers.len());
 }
 
 /// One story of mass m, stiffness k and damping ratio zeta: |drift / a_g|(w) =

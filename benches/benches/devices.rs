@@ -59,10 +59,7 @@ fn seed() -> Result<Seed, String> {
 }
 
 fn controller(s: &Seed, backoff: f64) -> Result<StateSpace, String> {
-    let opts = HinfOptions {
-        backoff,
-        ..HinfOptions::default()
-    };
+    let opts = HinfOptions::default().with_backoff(backoff);
     Ok(hinfsyn(&s.plant, 3, 5, &opts)
         .map_err(|e| e.to_string())?
         .controller)
@@ -184,10 +181,7 @@ fn group(c: &mut Criterion, name: &str, backoff: f64, keep: &[&str]) {
                 continue;
             }
         };
-        let opts = EvaluationOptions {
-            label: format!("{name}/{id}"),
-            ..Default::default()
-        };
+        let opts = EvaluationOptions::default().with_label(format!("{name}/{id}"));
         match lp.simulate(&ex, &opts) {
             Ok(run) => eprintln!(
                 "{name}/{id}: {} ({} steps, {} rejected, {} evaluations), peak drift story 1 {:.4e} m",

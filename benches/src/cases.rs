@@ -13,10 +13,7 @@ use crate::seed::Plant;
 
 /// `care_with` with the given method and otherwise default options.
 pub fn solve_care(p: &CareProblem, method: CareMethod) -> Result<Care, RiccatiError> {
-    let opts = CareOptions {
-        method,
-        ..CareOptions::default()
-    };
+    let opts = CareOptions::default().with_method(method);
     care_with(p.a.as_ref(), p.g.as_ref(), p.q.as_ref(), &opts)
 }
 
@@ -39,11 +36,9 @@ pub fn seed_closed_loop(pl: &Plant, k: &StateSpace) -> Result<StateSpace, String
 /// back-off of configs/robustness.toml, a well-conditioned loop), without the conditioning
 /// step so that the level is exactly that.
 pub fn seed_closed_loop_backoff(pl: &Plant, backoff: f64) -> Result<StateSpace, String> {
-    let opts = HinfOptions {
-        backoff,
-        conditioning: Conditioning::Off,
-        ..HinfOptions::default()
-    };
+    let opts = HinfOptions::default()
+        .with_backoff(backoff)
+        .with_conditioning(Conditioning::Off);
     let k = hinfsyn(&pl.p, pl.nmeas, pl.ncon, &opts)
         .map_err(|e| e.to_string())?
         .controller;

@@ -66,10 +66,7 @@ pub fn simulate_with(
     rec: &GroundRecord,
     method: LsimMethod,
 ) -> Result<Histories, String> {
-    let opts = LsimOptions {
-        method,
-        ..LsimOptions::default()
-    };
+    let opts = LsimOptions::default().with_method(method);
     lsim_with(sys, &[&rec.accel_mps2[..]], rec.dt, &opts).map_err(|e| e.to_string())
 }
 
@@ -101,15 +98,9 @@ pub fn noise_runs(count: usize, steps: usize, seed: u64) -> Vec<Vec<Vec<f64>>> {
 
 /// The batch through `plan` on `threads` threads (0 = all), peaks and RMS only.
 pub fn batch(plan: &LsimPlan, runs: &[Vec<Vec<f64>>], threads: usize) -> Result<BatchLsim, String> {
-    plan.run_batch(
-        runs,
-        None,
-        &BatchOptions {
-            threads,
-            ..BatchOptions::default()
-        },
-    )
-    .map_err(|e| e.to_string())
+    let mut opts = BatchOptions::default();
+    opts.threads = threads;
+    plan.run_batch(runs, None, &opts).map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

@@ -53,11 +53,9 @@ fn inputs() -> Inputs {
 fn run(inp: &Inputs, parallelism: Parallelism) -> Vec<(&'static str, Vec<f64>)> {
     let mut out = Vec::new();
     for method in [CareMethod::Sign, CareMethod::Schur] {
-        let opts = CareOptions {
-            method,
-            parallelism,
-            ..CareOptions::default()
-        };
+        let opts = CareOptions::default()
+            .with_method(method)
+            .with_parallelism(parallelism);
         for p in &inp.cares {
             let c = care_with(p.a.as_ref(), p.g.as_ref(), p.q.as_ref(), &opts).unwrap();
             out.push(("care X", flat(&c.x)));
@@ -66,10 +64,7 @@ fn run(inp: &Inputs, parallelism: Parallelism) -> Vec<(&'static str, Vec<f64>)> 
     let p = &inp.small;
     let b = Mat::from_fn(12, 3, |i, j| ((i + 2 * j) % 5) as f64 - 2.0);
     let r = Mat::<f64>::identity(3, 3);
-    let opts = CareOptions {
-        parallelism,
-        ..CareOptions::default()
-    };
+    let opts = CareOptions::default().with_parallelism(parallelism);
     let lqr = care_lqr_with(
         p.a.as_ref(),
         b.as_ref(),
@@ -88,10 +83,7 @@ fn run(inp: &Inputs, parallelism: Parallelism) -> Vec<(&'static str, Vec<f64>)> 
     out.push(("eigvals", eig.iter().flat_map(|z| [z.re, z.im]).collect()));
 
     let plant = &inp.plant;
-    let hopts = HinfOptions {
-        parallelism,
-        ..HinfOptions::default()
-    };
+    let hopts = HinfOptions::default().with_parallelism(parallelism);
     let sol = hinfsyn(&plant.p, plant.nmeas, plant.ncon, &hopts).unwrap();
     out.push(("gamma_opt", vec![sol.gamma_opt, sol.achieved_norm]));
     out.push(("Ak", flat(&sol.controller.a)));
@@ -103,12 +95,10 @@ fn run(inp: &Inputs, parallelism: Parallelism) -> Vec<(&'static str, Vec<f64>)> 
         flat(&plumb_lti::expm((&cl.a * faer::Scale(0.01)).as_ref()).unwrap()),
     ));
     let rec = &inp.record;
-    let lopts = LsimOptions {
-        hold: Hold::Foh,
-        record: Record::Outputs,
-        parallelism,
-        ..LsimOptions::default()
-    };
+    let mut lopts = LsimOptions::default()
+        .with_record(Record::Outputs)
+        .with_parallelism(parallelism);
+    lopts.hold = Hold::Foh;
     let h = lsim_with(&cl, &[&rec.accel_mps2[..2000]], rec.dt, &lopts).unwrap();
     out.push(("lsim", h.peaks()));
 

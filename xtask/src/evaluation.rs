@@ -177,14 +177,13 @@ impl Evaluation {
     }
 
     fn options(&self, label: &str) -> EvaluationOptions {
-        EvaluationOptions {
-            label: label.to_owned(),
-            rtol: self.settings.rtol,
-            atol: self.settings.atol,
-            max_steps: self.settings.max_steps,
-            integrator: self.settings.integrator,
-            ..Default::default()
-        }
+        let mut opts = EvaluationOptions::default()
+            .with_label(label)
+            .with_rtol(self.settings.rtol)
+            .with_atol(self.settings.atol)
+            .with_integrator(self.settings.integrator);
+        opts.max_steps = self.settings.max_steps;
+        opts
     }
 
     /// Simulates under `ex` on the yielding building (`yielding`) or through the devices on

@@ -105,10 +105,7 @@ pub fn filtered_noise(
     grid: st::TimeGrid,
     seed: u64,
 ) -> Result<Record, plumb_excitation::ParameterError> {
-    let opts = st::FilteredNoiseOptions {
-        envelope,
-        ..Default::default()
-    };
+    let opts = st::FilteredNoiseOptions::default().with_envelope(envelope);
     match filter {
         Filter::KanaiTajimi(kt) => st::kanai_tajimi(kt, grid, &opts, seed),
         Filter::CloughPenzien(cp) => st::clough_penzien(cp, grid, &opts, seed),

@@ -504,10 +504,8 @@ fn measurements_equal_the_closed_loops_own() {
         plumb_sim::Channel::Name(xtask::plant::F_INPUT.to_owned()),
         sig.f.clone().unwrap(),
     );
-    let opts = plumb_sim::ClosedLoopOptions {
-        record_measurements: true,
-        ..Default::default()
-    };
+    let mut opts = plumb_sim::ClosedLoopOptions::default();
+    opts.record_measurements = true;
     let reference = cl.simulate(&ex, &opts).unwrap();
     assert_eq!(ours.len(), 3);
     // The measurements are the last outputs recorded; their names repeat the physical

@@ -23,10 +23,8 @@
 //! let f = UnmodelledInput::seed_paper().sample(elc.grid())?;
 //! assert_eq!(f.len(), elc.len());
 //! // a 20 s Kanai-Tajimi motion with a Saragoni-Hart envelope, seed 7, then scaled to 0.3 g
-//! let opts = FilteredNoiseOptions {
-//!     envelope: Envelope::saragoni_hart_boore(0.2, 0.05, 20.0)?,
-//!     ..Default::default()
-//! };
+//! let opts =
+//!     FilteredNoiseOptions::default().with_envelope(Envelope::saragoni_hart_boore(0.2, 0.05, 20.0)?);
 //! let kt = kanai_tajimi(&KanaiTajimi::firm_soil(1.0), TimeGrid::new(0.01, 20.0)?, &opts, 7)?;
 //! let kt = kt.scaled_to_pga(0.3 * G)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())

@@ -14,8 +14,10 @@ use crate::record::{invalid, Record, Units};
 
 /// Options of [`Record::read`].
 #[derive(Debug, Clone, Default, PartialEq)]
+#[non_exhaustive]
 pub struct ReadOptions {
-    /// Time step, s: required for one-column text files; checked against the file otherwise.
+    /// Time step, s: required for one-column text files; checked against the file otherwise
+    /// (default none).
     pub dt: Option<f64>,
     /// Units of the values on file. `None`: from the AT2 units line, or from a text file's header
     /// (`acc (g)`, `a [m/s^2]`, ...); an error if the header names none.

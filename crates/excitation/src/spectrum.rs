@@ -203,6 +203,7 @@ pub struct SdofResponse {
 
 /// Options of [`response_spectrum`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct SpectrumOptions {
     /// Damping ratio of the oscillators (default 0.05, the usual spectral damping).
     pub damping_ratio: f64,

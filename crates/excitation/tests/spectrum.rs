@@ -9,11 +9,19 @@ use plumb_excitation::spectrum::{
 };
 use plumb_excitation::{default_record, Record};
 
+/// Readings at the record's samples only, damping ratio `zeta`.
 fn opts(zeta: f64) -> SpectrumOptions {
-    SpectrumOptions {
-        damping_ratio: zeta,
-        max_step_over_period: None,
-    }
+    let mut opts = SpectrumOptions::default();
+    opts.damping_ratio = zeta;
+    opts.max_step_over_period = None;
+    opts
+}
+
+/// Sub-steps no longer than `fraction` of the period, damping ratio 0.05.
+fn sub_stepped(fraction: f64) -> SpectrumOptions {
+    let mut opts = opts(0.05);
+    opts.max_step_over_period = Some(fraction);
+    opts
 }
 
 /// u(t) from rest under a_g = a0 (constant from t = 0): the step response.
@@ -143,15 +151,7 @@ fn sub_steps_leave_the_response_at_the_samples_unchanged() {
     let rec = default_record().unwrap().window(0.0, 10.0).unwrap();
     for period in [0.05, 0.3, 1.0] {
         let plain = sdof_response(&rec, period, &opts(0.05)).unwrap();
-        let fine = sdof_response(
-            &rec,
-            period,
-            &SpectrumOptions {
-                damping_ratio: 0.05,
-                max_step_over_period: Some(0.01),
-            },
-        )
-        .unwrap();
+        let fine = sdof_response(&rec, period, &sub_stepped(0.01)).unwrap();
         let m = (fine.u.len() - 1) / (plain.u.len() - 1);
         assert!(m >= 1 && (fine.u.len() - 1).is_multiple_of(plain.u.len() - 1));
         let scale = plain.u.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
@@ -176,15 +176,7 @@ fn bad_oscillators_are_typed_errors() {
     );
     assert_eq!(NigamJennings::new(1.0, 0.05, 0.0).unwrap_err().name, "dt");
     let rec = default_record().unwrap();
-    let e = response_spectrum(
-        &rec,
-        &[1.0],
-        &SpectrumOptions {
-            damping_ratio: 0.05,
-            max_step_over_period: Some(f64::NAN),
-        },
-    )
-    .unwrap_err();
+    let e = response_spectrum(&rec, &[1.0], &sub_stepped(f64::NAN)).unwrap_err();
     assert_eq!(e.name, "max_step_over_period");
 }
 

@@ -128,10 +128,8 @@ fn kanai_tajimi_exact_at_coarse_step_follows_the_aliased_spectrum() {
 #[test]
 fn kanai_tajimi_fine_step_matches_its_psd() {
     let grid = TimeGrid::with_len(0.01, 4096).unwrap();
-    let opts = FilteredNoiseOptions {
-        integration: Integration::FineStep { substeps: 10 },
-        ..Default::default()
-    };
+    let opts =
+        FilteredNoiseOptions::default().with_integration(Integration::FineStep { substeps: 10 });
     let recs: Vec<Record> = (0..60)
         .map(|s| kanai_tajimi(&kt(), grid, &opts, 2000 + s).unwrap())
         .collect();
@@ -159,10 +157,7 @@ fn clough_penzien_exact_and_fine_step_match_its_psd() {
         ("CP exact", Integration::Exact, 3000),
         ("CP fine-step", Integration::FineStep { substeps: 10 }, 4000),
     ] {
-        let opts = FilteredNoiseOptions {
-            integration,
-            ..Default::default()
-        };
+        let opts = FilteredNoiseOptions::default().with_integration(integration);
         let recs: Vec<Record> = (0..50)
             .map(|s| clough_penzien(&cp, grid, &opts, seed0 + s).unwrap())
             .collect();
@@ -263,15 +258,14 @@ fn same_seed_same_signal_different_seed_different_signal() {
     let cp = CloughPenzien::firm_soil(0.01);
     for opts in [
         FilteredNoiseOptions::default(),
-        FilteredNoiseOptions {
-            integration: Integration::FineStep { substeps: 5 },
-            initial: InitialState::Rest,
-            envelope: Envelope::Jennings {
+        FilteredNoiseOptions::default()
+            .with_integration(Integration::FineStep { substeps: 5 })
+            .with_initial(InitialState::Rest)
+            .with_envelope(Envelope::Jennings {
                 t1: 2.0,
                 t2: 10.0,
                 c: 0.3,
-            },
-        },
+            }),
     ] {
         let a = clough_penzien(&cp, grid, &opts, 42).unwrap();
         let b = clough_penzien(&cp, grid, &opts, 42).unwrap();
@@ -294,10 +288,7 @@ fn same_seed_same_signal_different_seed_different_signal() {
     assert_eq!(b1, b2);
     assert_ne!(b1, b3);
     // rest start is zero at t = 0; stationary start is not
-    let rest = FilteredNoiseOptions {
-        initial: InitialState::Rest,
-        ..Default::default()
-    };
+    let rest = FilteredNoiseOptions::default().with_initial(InitialState::Rest);
     assert_eq!(
         kanai_tajimi(&kt(), grid, &rest, 1).unwrap().accel_mps2[0],
         0.0
@@ -331,10 +322,7 @@ fn envelopes() {
     // the enveloped process is e(t) times the stationary one, sample by sample
     let grid = TimeGrid::new(0.01, 30.0).unwrap();
     let plain = kanai_tajimi(&kt(), grid, &Default::default(), 11).unwrap();
-    let opts = FilteredNoiseOptions {
-        envelope: sh,
-        ..Default::default()
-    };
+    let opts = FilteredNoiseOptions::default().with_envelope(sh);
     let env = kanai_tajimi(&kt(), grid, &opts, 11).unwrap();
     for (k, (a, b)) in env.accel_mps2.iter().zip(&plain.accel_mps2).enumerate() {
         assert!((a - sh.value(k as f64 * 0.01) * b).abs() < 1e-14);
@@ -463,20 +451,16 @@ fn invalid_parameters_are_errors_not_panics() {
         ..CloughPenzien::firm_soil(1.0)
     };
     assert!(clough_penzien(&bad, grid, &Default::default(), 1).is_err());
-    let opts = FilteredNoiseOptions {
-        integration: Integration::FineStep { substeps: 0 },
-        ..Default::default()
-    };
+    let opts =
+        FilteredNoiseOptions::default().with_integration(Integration::FineStep { substeps: 0 });
     assert!(kanai_tajimi(&kt(), grid, &opts, 1).is_err());
     assert!(TimeGrid::new(0.0, 1.0).is_err());
     assert!(TimeGrid::new(0.01, -1.0).is_err());
     assert!(TimeGrid::with_len(0.01, 0).is_err());
     // an unstable fine-step (h wg >> 1) reports instead of returning NaN
     let coarse = TimeGrid::new(0.5, 2000.0).unwrap();
-    let opts = FilteredNoiseOptions {
-        integration: Integration::FineStep { substeps: 1 },
-        ..Default::default()
-    };
+    let opts =
+        FilteredNoiseOptions::default().with_integration(Integration::FineStep { substeps: 1 });
     let stiff = KanaiTajimi {
         omega_g: 100.0,
         zeta_g: 0.6,

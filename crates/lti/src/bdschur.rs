@@ -26,6 +26,7 @@ use plumb_dense::{all_finite, inverse, norm1, Parallelism};
 
 /// Options of [`bdschur`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct BdschurOptions {
     /// Largest entry accepted in a decoupling solution P (Bavely and Stewart's bound).
     /// Default 100, so that each elementary transformation has condition number of order

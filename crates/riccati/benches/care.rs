@@ -32,10 +32,7 @@ fn bench(c: &mut Criterion) {
     for &n in &sizes {
         let (a, g, q) = problem(n);
         for method in [CareMethod::Schur, CareMethod::Sign] {
-            let opts = CareOptions {
-                method,
-                ..Default::default()
-            };
+            let opts = CareOptions::default().with_method(method);
             group.bench_with_input(BenchmarkId::new(format!("{method:?}"), n), &n, |bch, _| {
                 bch.iter(|| care_with(a.as_ref(), g.as_ref(), q.as_ref(), &opts).unwrap())
             });

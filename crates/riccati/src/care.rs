@@ -41,6 +41,7 @@ pub enum CareMethod {
 
 /// Options of [`care_with`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct CareOptions {
     /// Algorithm (default [`CareMethod::Sign`], the faster one by measurement, see the crate docs).
     pub method: CareMethod,
@@ -75,6 +76,23 @@ impl Default for CareOptions {
             residual_tol: 1e-8,
             parallelism: Parallelism::Auto,
         }
+    }
+}
+
+/// Builder methods: `Self::default().with_...` sets options in one expression.
+impl CareOptions {
+    /// Sets [`method`](Self::method).
+    #[must_use]
+    pub fn with_method(mut self, method: CareMethod) -> Self {
+        self.method = method;
+        self
+    }
+
+    /// Sets [`parallelism`](Self::parallelism).
+    #[must_use]
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
     }
 }
 

@@ -20,7 +20,7 @@
 //! faer's blocked LU and matrix products, the Schur method on the scalar double-shift QR and
 //! block swaps of [`schur`]; both reach residuals near machine precision after refinement and
 //! agree to ~1e-13 on the tests, so the Schur method is kept as the independent cross-check
-//! (`CareOptions { method: CareMethod::Schur, .. }`).
+//! (`CareOptions::default().with_method(CareMethod::Schur)`).
 
 // `!(x < y)` is deliberate throughout: it is true for NaN. Index loops mirror LAPACK.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]

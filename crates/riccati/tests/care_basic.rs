@@ -7,14 +7,8 @@ use plumb_riccati::{care, care_lqr, care_with, CareMethod, CareOptions, RiccatiE
 
 fn both() -> [CareOptions; 2] {
     [
-        CareOptions {
-            method: CareMethod::Sign,
-            ..Default::default()
-        },
-        CareOptions {
-            method: CareMethod::Schur,
-            ..Default::default()
-        },
+        CareOptions::default().with_method(CareMethod::Sign),
+        CareOptions::default().with_method(CareMethod::Schur),
     ]
 }
 

@@ -11,10 +11,7 @@ use faer::Mat;
 use plumb_riccati::{care_lqr_with, care_with, Care, CareMethod, CareOptions, RiccatiError};
 
 fn opts(method: CareMethod) -> CareOptions {
-    CareOptions {
-        method,
-        ..Default::default()
-    }
+    CareOptions::default().with_method(method)
 }
 
 fn diag(v: &[f64]) -> Mat<f64> {

@@ -9,10 +9,7 @@ fn run(seed: u64, n: usize) {
     let (a, g, q) = random_care(seed, n);
     let mut sols = Vec::new();
     for method in [CareMethod::Schur, CareMethod::Sign] {
-        let opts = CareOptions {
-            method,
-            ..Default::default()
-        };
+        let opts = CareOptions::default().with_method(method);
         let t = std::time::Instant::now();
         let s = care_with(a.as_ref(), g.as_ref(), q.as_ref(), &opts).unwrap();
         println!(

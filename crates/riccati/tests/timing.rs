@@ -36,17 +36,10 @@ fn timings() {
     .unwrap();
     println!("lyap 200: {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
     let t = Instant::now();
-    let _ = plumb_riccati::care_with(
-        a.as_ref(),
-        g.as_ref(),
-        q.as_ref(),
-        &plumb_riccati::CareOptions {
-            refine_steps: 0,
-            residual_tol: 1.0,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut opts = plumb_riccati::CareOptions::default();
+    opts.refine_steps = 0;
+    opts.residual_tol = 1.0;
+    let _ = plumb_riccati::care_with(a.as_ref(), g.as_ref(), q.as_ref(), &opts).unwrap();
     println!(
         "care sign 200 no refine: {:.1} ms",
         t.elapsed().as_secs_f64() * 1e3
@@ -64,13 +57,11 @@ fn refine_study() {
     ] {
         for balance in [true, false] {
             for steps in [0usize, 1, 2, 4] {
-                let o = plumb_riccati::CareOptions {
-                    method,
-                    balance,
-                    refine_steps: steps,
-                    residual_tol: 1.0,
-                    ..Default::default()
-                };
+                let mut o = plumb_riccati::CareOptions::default();
+                o.method = method;
+                o.balance = balance;
+                o.refine_steps = steps;
+                o.residual_tol = 1.0;
                 let s = plumb_riccati::care_with(a.as_ref(), g.as_ref(), q.as_ref(), &o).unwrap();
                 println!("{method:?} balance={balance} steps<={steps}: taken {} residual {:.2e} ||X|| {:.2e}", s.refine_steps, s.residual, fro(&s.x));
             }

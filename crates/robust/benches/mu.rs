@@ -17,10 +17,7 @@ fn bench(c: &mut Criterion) {
         &up.nominal().unwrap(),
         3,
         5,
-        &HinfOptions {
-            backoff: 1.1,
-            ..HinfOptions::default()
-        },
+        &HinfOptions::default().with_backoff(1.1),
     )
     .unwrap()
     .controller;

@@ -42,6 +42,7 @@ use crate::{mu_frequency, Block, BlockStructure, MuAnalysis, MuOptions, Parallel
 
 /// Options of [`musyn`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct MusynOptions {
     /// Largest number of K-steps (default 10).
     pub max_iter: usize,
@@ -55,7 +56,7 @@ pub struct MusynOptions {
     pub rel_tol: f64,
     /// Options of each K-step (default: gamma to 1e-3 relative, backoff 1.05).
     pub hinf: HinfOptions,
-    /// Options of each mu analysis.
+    /// Options of each mu analysis (default [`MuOptions::default`]).
     pub mu: MuOptions,
     /// How faer's kernels run (default [`Parallelism::Auto`]); passed to the analyses.
     pub parallelism: Parallelism,
@@ -68,14 +69,20 @@ impl Default for MusynOptions {
             filter_order: 2,
             order_tol: 0.05,
             rel_tol: 0.005,
-            hinf: HinfOptions {
-                rel_tol: 1e-3,
-                backoff: 1.05,
-                ..HinfOptions::default()
-            },
+            hinf: HinfOptions::default().with_rel_tol(1e-3).with_backoff(1.05),
             mu: MuOptions::default(),
             parallelism: Parallelism::Auto,
         }
+    }
+}
+
+/// Builder methods: `Self::default().with_...` sets options in one expression.
+impl MusynOptions {
+    /// Sets [`parallelism`](Self::parallelism).
+    #[must_use]
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
     }
 }
 
@@ -202,10 +209,10 @@ pub fn musyn(
         // The last analysis' complex peak is what the new scalings were fitted to: the old
         // controller nearly achieves it on the new scaled plant, so gamma_opt is near below.
         let hinf = match (history.last(), opts.hinf.bracket_hint) {
-            (Some(h), None) if opts.hinf.gamma.is_none() => HinfOptions {
-                bracket_hint: Some((0.8 * h.complex_mu_peak, 1.1 * h.complex_mu_peak)),
-                ..opts.hinf.clone()
-            },
+            (Some(h), None) if opts.hinf.gamma.is_none() => opts
+                .hinf
+                .clone()
+                .with_bracket_hint((0.8 * h.complex_mu_peak, 1.1 * h.complex_mu_peak)),
             _ => opts.hinf.clone(),
         };
         let (sol, gamma_opt) = match k_step(&scaled, nmeas, ncon, &hinf) {
@@ -303,10 +310,7 @@ fn k_step(
             let gamma_opt = gamma / hinf.backoff;
             let mut last = SynthesisError::Infeasible { gamma, diagnostics };
             for f in [1.1, 1.25, 1.5] {
-                let fixed = HinfOptions {
-                    gamma: Some(gamma * f),
-                    ..hinf.clone()
-                };
+                let fixed = hinf.clone().with_gamma(gamma * f);
                 match hinfsyn(p, nmeas, ncon, &fixed) {
                     Ok(s) => return Ok((s, gamma_opt)),
                     Err(e) => last = e,

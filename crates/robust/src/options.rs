@@ -4,6 +4,7 @@ use crate::{Parallelism, RobustError};
 
 /// Options of [`crate::mu_bounds`], [`crate::mu_frequency`] and [`crate::robstab`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct MuOptions {
     /// Use the D-G bound for real blocks (default true); false gives the complex bound.
     pub real_bound: bool,
@@ -14,7 +15,7 @@ pub struct MuOptions {
     pub rel_tol: f64,
     /// Steps of each power iteration (default 200).
     pub power_iter: usize,
-    /// The frequencies (rad/s, >= 0) to analyse instead of the automatic grid.
+    /// The frequencies (rad/s, >= 0) to analyse instead of the automatic grid (default none).
     pub frequencies: Option<Vec<f64>>,
     /// Points per decade of the automatic grid's logarithmic part (default 12).
     pub points_per_decade: usize,
@@ -46,6 +47,16 @@ impl Default for MuOptions {
             tighten_all: false,
             parallelism: Parallelism::Auto,
         }
+    }
+}
+
+/// Builder methods: `Self::default().with_...` sets options in one expression.
+impl MuOptions {
+    /// Sets [`parallelism`](Self::parallelism).
+    #[must_use]
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
     }
 }
 

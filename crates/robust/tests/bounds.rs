@@ -247,11 +247,9 @@ fn rank_one_mu(z: &[c64], real: &[bool]) -> f64 {
 #[test]
 fn rank_one_matrices_have_the_closed_form_mu() {
     let mut r = ChaCha8Rng::seed_from_u64(5);
-    let opts = MuOptions {
-        max_iter: 200,
-        rel_tol: 1e-9,
-        ..MuOptions::default()
-    };
+    let mut opts = MuOptions::default();
+    opts.max_iter = 200;
+    opts.rel_tol = 1e-9;
     let mut worst = 0.0f64;
     for trial in 0..30 {
         let n = 2 + trial % 5;

@@ -42,10 +42,8 @@ fn two_story_dk_iteration() {
         .generalised_plant(&[], &reg.c1, &reg.d12, &reg.names)
         .unwrap();
     let s = BlockStructure::real(4).unwrap();
-    let opts = MusynOptions {
-        max_iter: 6,
-        ..MusynOptions::default()
-    };
+    let mut opts = MusynOptions::default();
+    opts.max_iter = 6;
     let sol = musyn(&up.plant, &s, 2, 2, &opts).unwrap();
     for (i, h) in sol.history.iter().enumerate() {
         eprintln!(
@@ -127,10 +125,8 @@ fn musyn_rejects_bad_input() {
         .generalised_plant(&[], &reg.c1, &reg.d12, &reg.names)
         .unwrap();
     let s = BlockStructure::real(1).unwrap();
-    let bad = MusynOptions {
-        max_iter: 0,
-        ..MusynOptions::default()
-    };
+    let mut bad = MusynOptions::default();
+    bad.max_iter = 0;
     assert!(matches!(
         musyn(&up.plant, &s, 1, 1, &bad),
         Err(RobustError::InvalidOption { .. })

@@ -164,10 +164,8 @@ fn diagonal_complex_scalars_peak_is_the_largest_diagonal_norm() {
 fn grid_and_errors() {
     let m = cubic(2.0, 3.0, 4.0);
     let s = BlockStructure::real(1).unwrap();
-    let opts = MuOptions {
-        frequencies: Some(vec![0.0, 1.0, 3f64.sqrt(), 5.0]),
-        ..MuOptions::default()
-    };
+    let mut opts = MuOptions::default();
+    opts.frequencies = Some(vec![0.0, 1.0, 3f64.sqrt(), 5.0]);
     let an = mu_frequency(&m, &s, &opts).unwrap();
     assert_eq!(an.grid_size(), 4);
     assert!((an.peak_upper - 2.0).abs() < 1e-6 && (an.peak_frequency - 3f64.sqrt()).abs() < 1e-12);
@@ -182,10 +180,8 @@ fn grid_and_errors() {
         mu_frequency(&m, &two, &MuOptions::default()),
         Err(RobustError::Dimension { .. })
     ));
-    let bad = MuOptions {
-        frequencies: Some(vec![1.0, f64::NAN]),
-        ..MuOptions::default()
-    };
+    let mut bad = MuOptions::default();
+    bad.frequencies = Some(vec![1.0, f64::NAN]);
     assert!(matches!(
         mu_frequency(&m, &s, &bad),
         Err(RobustError::InvalidOption { .. })

@@ -35,17 +35,9 @@ fn direct_abscissa(
 fn seed_margin_against_directly_built_buildings() {
     let (um, reg, up) = common::seed_uncertain(0.2, 0.1);
     let nominal = up.nominal().unwrap();
-    let k = hinfsyn(
-        &nominal,
-        3,
-        5,
-        &HinfOptions {
-            backoff: 1.1,
-            ..HinfOptions::default()
-        },
-    )
-    .unwrap()
-    .controller;
+    let k = hinfsyn(&nominal, 3, 5, &HinfOptions::default().with_backoff(1.1))
+        .unwrap()
+        .controller;
     let m = up.uncertainty_loop(&k).unwrap();
     let rs = robstab(
         &m,

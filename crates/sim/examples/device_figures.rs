@@ -144,15 +144,11 @@ fn yielding(dir: &Path) -> Result<(), Box<dyn Error>> {
             }
         }),
     };
+    let mut opts = EvaluationOptions::default();
+    opts.refine = 4;
     let run = EvaluationLoop::new(&p, 5, 5, &phys, Some(&k), vec![Device::ideal(); 5])?
         .with_stories(hs)?
-        .simulate(
-            &ex,
-            &EvaluationOptions {
-                refine: 4,
-                ..Default::default()
-            },
-        )?;
+        .simulate(&ex, &opts)?;
     let h = &run.histories;
     let (d, f) = (h.signal("drift1")?, h.signal("shear_story1")?);
     let dl = lin.signal("drift1")?;

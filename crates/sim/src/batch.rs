@@ -68,6 +68,7 @@ where
 
 /// Options of [`LsimPlan::run_batch`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
 pub struct BatchOptions {
     /// Keep every run's full histories (default false: peaks and RMS only).
     pub keep_histories: bool,

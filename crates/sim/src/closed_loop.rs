@@ -76,20 +76,22 @@ pub(crate) fn loop_x0(lp: &Loop, x: Option<&[f64]>) -> Result<Option<Vec<f64>>, 
 
 /// Options of [`ClosedLoop::simulate`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct ClosedLoopOptions {
     /// Input hold (default FOH, exact for records).
     pub hold: Hold,
-    /// Resample the excitation linearly by this integer factor (outputs at `dt / refine`).
+    /// Resample the excitation linearly by this integer factor (outputs at `dt / refine`;
+    /// default 1).
     pub refine: usize,
-    /// Simulate only `t0 <= t <= t1` of the excitation.
+    /// Simulate only `t0 <= t <= t1` of the excitation (default: all of it).
     pub window: Option<(f64, f64)>,
     /// Initial plant state [q; q'] (controller states start at zero), default zero.
     pub x0: Option<Vec<f64>>,
-    /// Also record the measurements y.
+    /// Also record the measurements y (default false).
     pub record_measurements: bool,
-    /// Also record the regulated outputs z.
+    /// Also record the regulated outputs z (default false).
     pub record_regulated: bool,
-    /// Divergence rule.
+    /// Divergence rule (default `Growth(1e6)`).
     pub divergence: Divergence,
     /// Parallelism of the simulation's block products (default [`Parallelism::Auto`]).
     pub parallelism: Parallelism,
@@ -107,6 +109,16 @@ impl Default for ClosedLoopOptions {
             divergence: Divergence::default(),
             parallelism: Parallelism::Auto,
         }
+    }
+}
+
+/// Builder methods: `Self::default().with_...` sets options in one expression.
+impl ClosedLoopOptions {
+    /// Sets [`parallelism`](Self::parallelism).
+    #[must_use]
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
     }
 }
 

@@ -206,8 +206,9 @@ impl Integrator {
 
 /// Options of [`EvaluationLoop::simulate`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct EvaluationOptions {
-    /// The run's name in errors (e.g. `"hinf-sync / elcentro x2"`).
+    /// The run's name in errors (e.g. `"hinf-sync / elcentro x2"`; default `"run"`).
     pub label: String,
     /// Relative tolerance of DP45 (default 1e-6).
     pub rtol: f64,
@@ -215,11 +216,11 @@ pub struct EvaluationOptions {
     /// units, V, and the normalised energies).
     pub atol: f64,
     /// Outputs and semi-active decisions at `dt / refine` (inputs stay linear between the
-    /// original samples).
+    /// original samples; default 1).
     pub refine: usize,
-    /// Simulate only `t0 <= t <= t1` of the excitation.
+    /// Simulate only `t0 <= t <= t1` of the excitation (default: all of it).
     pub window: Option<(f64, f64)>,
-    /// Initial plant state (every other state starts at zero).
+    /// Initial plant state (default zero; every other state starts at zero).
     pub x0: Option<Vec<f64>>,
     /// DP45 step budget (default 5,000,000).
     pub max_steps: usize,
@@ -243,6 +244,37 @@ impl Default for EvaluationOptions {
             divergence_bound: None,
             integrator: Integrator::Auto,
         }
+    }
+}
+
+/// Builder methods: `Self::default().with_...` sets options in one expression.
+impl EvaluationOptions {
+    /// Sets [`label`](Self::label).
+    #[must_use]
+    pub fn with_label(mut self, label: impl Into<String>) -> Self {
+        self.label = label.into();
+        self
+    }
+
+    /// Sets [`rtol`](Self::rtol).
+    #[must_use]
+    pub fn with_rtol(mut self, rtol: f64) -> Self {
+        self.rtol = rtol;
+        self
+    }
+
+    /// Sets [`atol`](Self::atol).
+    #[must_use]
+    pub fn with_atol(mut self, atol: f64) -> Self {
+        self.atol = atol;
+        self
+    }
+
+    /// Sets [`integrator`](Self::integrator).
+    #[must_use]
+    pub fn with_integrator(mut self, integrator: Integrator) -> Self {
+        self.integrator = integrator;
+        self
     }
 }
 

@@ -91,6 +91,7 @@ pub enum Kernel {
 
 /// Options of [`lsim_with`].
 #[derive(Debug, Clone, PartialEq, Default)]
+#[non_exhaustive]
 pub struct LsimOptions {
     /// Initial state at the first simulated sample (default zero).
     pub x0: Option<Vec<f64>>,
@@ -101,7 +102,8 @@ pub struct LsimOptions {
     /// Simulate only the samples with `t0 <= t <= t1` (times on the input's axis, sample k at
     /// `k dt`; `x0` applies at the first of them). Default: all samples.
     pub window: Option<(f64, f64)>,
-    /// Resample the inputs linearly by this integer factor (step `dt / refine`); 0 or 1 = none.
+    /// Resample the inputs linearly by this integer factor (step `dt / refine`); 0 (default)
+    /// or 1 = none.
     pub refine: usize,
     /// Divergence rule (default `Growth(1e6)`).
     pub divergence: Divergence,
@@ -110,11 +112,43 @@ pub struct LsimOptions {
     /// Dense or modal recursion (default `Auto`: modal where it is cheaper and its
     /// transformation well conditioned, dense otherwise); see [`LsimMethod`].
     pub method: LsimMethod,
-    /// Bounds of the modal path (condition number, error bound relative to the peaks).
+    /// Bounds of the modal path (condition number, error bound relative to the peaks; default
+    /// [`ModalOptions::default`]).
     pub modal: ModalOptions,
     /// Parallelism of the plan's block products (default [`Parallelism::Auto`]; the per-step
     /// recursion is a matrix-vector product and always sequential).
     pub parallelism: Parallelism,
+}
+
+/// Builder methods: `Self::default().with_...` sets options in one expression.
+impl LsimOptions {
+    /// Sets [`x0`](Self::x0) to `Some(x0)`.
+    #[must_use]
+    pub fn with_x0(mut self, x0: Vec<f64>) -> Self {
+        self.x0 = Some(x0);
+        self
+    }
+
+    /// Sets [`record`](Self::record).
+    #[must_use]
+    pub fn with_record(mut self, record: Record) -> Self {
+        self.record = record;
+        self
+    }
+
+    /// Sets [`method`](Self::method).
+    #[must_use]
+    pub fn with_method(mut self, method: LsimMethod) -> Self {
+        self.method = method;
+        self
+    }
+
+    /// Sets [`parallelism`](Self::parallelism).
+    #[must_use]
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
+    }
 }
 
 /// `lsim(sys, u, dt, x0, hold, record)`: simulates `sys` under inputs `u` (one slice per input,

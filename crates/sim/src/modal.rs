@@ -80,6 +80,7 @@ pub enum LsimPath {
 
 /// Bounds of the modal path.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct ModalOptions {
     /// Largest entry of each Bavely-Stewart decoupling solution (plumb-lti
     /// [`BdschurOptions::pmax`]); default 100.
@@ -468,14 +469,10 @@ impl ModalPlan {
         let s_u = top.submatrix(0, n, n, m);
         let c_r = top.submatrix(n, 0, r, n);
         let d_r = top.submatrix(n, n, r, m);
-        let bd = bdschur(
-            phi,
-            &BdschurOptions {
-                pmax: opts.pmax,
-                max_block: opts.max_block,
-                balance: true,
-            },
-        )?;
+        let mut bd_opts = BdschurOptions::default();
+        bd_opts.pmax = opts.pmax;
+        bd_opts.max_block = opts.max_block;
+        let bd = bdschur(phi, &bd_opts)?;
         // Blocks: 1x1, complex pairs (2x2 in standard form), clusters.
         let is_pair = |&(s, k): &(usize, usize)| k == 2 && bd.d[(s + 1, s)] != 0.0;
         let reals: Vec<usize> = bd.blocks.iter().filter(|b| b.1 == 1).map(|b| b.0).collect();

@@ -82,18 +82,19 @@ fn inter_story_map(nfloors: usize, stories: &[usize], base: usize) -> Result<Mat
 
 /// Options of [`NonlinearClosedLoop::simulate`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct NonlinearOptions {
     /// Relative tolerance of the integrator (default 1e-8).
     pub rtol: f64,
     /// Absolute tolerance of the integrator (default 1e-12, in the state's units).
     pub atol: f64,
-    /// Output at `dt / refine` (inputs stay linear between the original samples).
+    /// Output at `dt / refine` (inputs stay linear between the original samples; default 1).
     pub refine: usize,
-    /// Simulate only `t0 <= t <= t1` of the excitation.
+    /// Simulate only `t0 <= t <= t1` of the excitation (default: all of it).
     pub window: Option<(f64, f64)>,
-    /// Initial plant state (controller states start at zero).
+    /// Initial plant state (default zero; controller states start at zero).
     pub x0: Option<Vec<f64>>,
-    /// Step budget.
+    /// Step budget of the integrator (default 5_000_000).
     pub max_steps: usize,
     /// Divergence bound on `|[x; xk]|_inf`; default `1e6 (|x0| + T |[B1; Bk D21]|_inf max|w|)`.
     pub divergence_bound: Option<f64>,
@@ -110,6 +111,23 @@ impl Default for NonlinearOptions {
             max_steps: 5_000_000,
             divergence_bound: None,
         }
+    }
+}
+
+/// Builder methods: `Self::default().with_...` sets options in one expression.
+impl NonlinearOptions {
+    /// Sets [`rtol`](Self::rtol).
+    #[must_use]
+    pub fn with_rtol(mut self, rtol: f64) -> Self {
+        self.rtol = rtol;
+        self
+    }
+
+    /// Sets [`atol`](Self::atol).
+    #[must_use]
+    pub fn with_atol(mut self, atol: f64) -> Self {
+        self.atol = atol;
+        self
     }
 }
 

@@ -33,18 +33,20 @@ pub trait Rhs {
 
 /// Options of [`dopri45`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct Dopri45Options {
     /// Relative tolerance (default 1e-6).
     pub rtol: f64,
     /// Absolute tolerance (default 1e-9).
     pub atol: f64,
-    /// Initial step; `None` chooses it (Hairer-Norsett-Wanner II.4).
+    /// Initial step; `None` (default) chooses it (Hairer-Norsett-Wanner II.4).
     pub h0: Option<f64>,
-    /// Largest step; `None` = the whole interval.
+    /// Largest step; `None` (default) = the whole interval.
     pub h_max: Option<f64>,
     /// Step budget (accepted + rejected; default 1_000_000).
     pub max_steps: usize,
-    /// Divergence bound on the state's infinity-norm; `None` = `1e10 * max(1, |x0|_inf)`.
+    /// Divergence bound on the state's infinity-norm; `None` (default) =
+    /// `1e10 * max(1, |x0|_inf)`.
     pub divergence_bound: Option<f64>,
 }
 
@@ -58,6 +60,23 @@ impl Default for Dopri45Options {
             max_steps: 1_000_000,
             divergence_bound: None,
         }
+    }
+}
+
+/// Builder methods: `Self::default().with_...` sets options in one expression.
+impl Dopri45Options {
+    /// Sets [`rtol`](Self::rtol).
+    #[must_use]
+    pub fn with_rtol(mut self, rtol: f64) -> Self {
+        self.rtol = rtol;
+        self
+    }
+
+    /// Sets [`atol`](Self::atol).
+    #[must_use]
+    pub fn with_atol(mut self, atol: f64) -> Self {
+        self.atol = atol;
+        self
     }
 }
 

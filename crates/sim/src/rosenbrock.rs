@@ -57,16 +57,18 @@ const BH: [f64; 4] = [
 
 /// Options of [`rosenbrock`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct RosenbrockOptions {
     /// Relative tolerance (default 1e-6).
     pub rtol: f64,
     /// Absolute tolerance (default 1e-9).
     pub atol: f64,
-    /// Largest step; `None` = the whole interval.
+    /// Largest step; `None` (default) = the whole interval.
     pub h_max: Option<f64>,
     /// Step budget (accepted + rejected; default 1_000_000).
     pub max_steps: usize,
-    /// Divergence bound on the state's infinity-norm; `None` = `1e10 * max(1, |x0|_inf)`.
+    /// Divergence bound on the state's infinity-norm; `None` (default) =
+    /// `1e10 * max(1, |x0|_inf)`.
     pub divergence_bound: Option<f64>,
     /// Accepted steps a Jacobian is reused for (default 3, at least 1). The method keeps its
     /// order 3 with a reused Jacobian (a W-method; tested), and the steps are cheaper: 3 was
@@ -85,6 +87,23 @@ impl Default for RosenbrockOptions {
             divergence_bound: None,
             jacobian_age: 3,
         }
+    }
+}
+
+/// Builder methods: `Self::default().with_...` sets options in one expression.
+impl RosenbrockOptions {
+    /// Sets [`rtol`](Self::rtol).
+    #[must_use]
+    pub fn with_rtol(mut self, rtol: f64) -> Self {
+        self.rtol = rtol;
+        self
+    }
+
+    /// Sets [`atol`](Self::atol).
+    #[must_use]
+    pub fn with_atol(mut self, atol: f64) -> Self {
+        self.atol = atol;
+        self
     }
 }
 

@@ -43,10 +43,11 @@ const RATIO_TOL: f64 = 1e-9;
 
 /// Options of [`SampledLoop::simulate`].
 #[derive(Debug, Clone, PartialEq, Default)]
+#[non_exhaustive]
 pub struct SampledOptions {
     /// Initial plant state [q; q'] (controller states start at zero), default zero.
     pub x0: Option<Vec<f64>>,
-    /// Also record the measurements y.
+    /// Also record the measurements y (default false).
     pub record_measurements: bool,
     /// Divergence rule: `Growth(g)` bounds the plant state by `g (|x0| + N (|G0w| + |G1w|)
     /// max|w|)` over the N steps (default `Growth(1e6)`), `Bound(b)` by b.

@@ -68,25 +68,15 @@ fn a_batch_matches_one_lsim_per_run() {
     let rs = runs(9, 1);
     let x0: Vec<f64> = (0..14).map(|i| 0.1 * i as f64).collect();
     for method in [LsimMethod::Dense, LsimMethod::Modal] {
-        let opts = LsimOptions {
-            x0: Some(x0.clone()),
-            record: Record::StatesAndOutputs,
-            method,
-            ..LsimOptions::default()
-        };
+        let mut opts = LsimOptions::default();
+        opts.x0 = Some(x0.clone());
+        opts.record = Record::StatesAndOutputs;
+        opts.method = method;
         for threads in [1, 2] {
-            let b = lsim_batch(
-                &sys,
-                &rs,
-                dt,
-                &opts,
-                &BatchOptions {
-                    keep_histories: true,
-                    threads,
-                    ..BatchOptions::default()
-                },
-            )
-            .unwrap();
+            let mut batch = BatchOptions::default();
+            batch.keep_histories = true;
+            batch.threads = threads;
+            let b = lsim_batch(&sys, &rs, dt, &opts, &batch).unwrap();
             assert_eq!(b.len(), rs.len());
             let want = if method == LsimMethod::Modal {
                 LsimPath::Modal
@@ -214,14 +204,9 @@ fn batch_errors_name_the_run() {
             c.truncate(20);
         }
     }
-    match plan.run_batch(
-        &rs,
-        None,
-        &BatchOptions {
-            threads: 1,
-            ..BatchOptions::default()
-        },
-    ) {
+    let mut batch = BatchOptions::default();
+    batch.threads = 1;
+    match plan.run_batch(&rs, None, &batch) {
         Err(SimError::Run { run: 2, source }) => {
             assert!(matches!(*source, SimError::Diverged { .. }))
         }

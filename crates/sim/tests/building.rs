@@ -35,11 +35,7 @@ fn foh_matches_dp45_on_el_centro() {
     let mut rhs = LinearRhs::new(&sys, inputs).unwrap();
     let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
     let mut dp = vec![vec![0.0; n]; 10];
-    let opts = Dopri45Options {
-        rtol: 1e-10,
-        atol: 1e-14,
-        ..Default::default()
-    };
+    let opts = Dopri45Options::default().with_rtol(1e-10).with_atol(1e-14);
     let stats = dopri45(&mut rhs, &[0.0; 10], &t, &opts, |_, k, _, x| {
         for i in 0..10 {
             dp[i][k] = x[i];
@@ -94,11 +90,7 @@ fn closed_loop_assembly_matches_loop_equations() {
         },
     )
     .unwrap();
-    let opts = NonlinearOptions {
-        rtol: 1e-10,
-        atol: 1e-13,
-        ..Default::default()
-    };
+    let opts = NonlinearOptions::default().with_rtol(1e-10).with_atol(1e-13);
     let run = nl.simulate(&ex, &opts).unwrap();
     let mut worst = 0.0_f64;
     for name in ["q5", "v5", "a5", "drift1", "F1", "F5", "u1", "u5"] {
@@ -294,11 +286,7 @@ fn energy_balance_uncontrolled() {
     let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
     let mut worst = 0.0_f64;
     let mut e_in_peak = 0.0_f64;
-    let opts = Dopri45Options {
-        rtol: 1e-10,
-        atol: 1e-12,
-        ..Default::default()
-    };
+    let opts = Dopri45Options::default().with_rtol(1e-10).with_atol(1e-12);
     dopri45(&mut rhs, &[0.0; 12], &t, &opts, |_, _, _, x| {
         let ein = x[10];
         let resid = ein - kinetic_strain(&x[..5], &x[5..10]) - x[11];
@@ -311,17 +299,9 @@ fn energy_balance_uncontrolled() {
 
     // (2) FOH states at dt/10, integrals by the trapezoid rule.
     let refine = 10;
-    let h = lsim_with(
-        &sys,
-        &[&ag],
-        dt,
-        &LsimOptions {
-            refine,
-            record: Record::States,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut opts = LsimOptions::default().with_record(Record::States);
+    opts.refine = refine;
+    let h = lsim_with(&sys, &[&ag], dt, &opts).unwrap();
     let agf = plumb_sim::resample_linear(&ag, refine);
     let hdt = dt / refine as f64;
     let (mut ein, mut ed, mut worst2, mut peak_in) = (0.0, 0.0, 0.0_f64, 0.0_f64);

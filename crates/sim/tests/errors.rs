@@ -42,17 +42,9 @@ fn divergence_is_reported_with_its_time() {
         e => panic!("expected Diverged, got {e}"),
     }
     // Absolute bound.
-    let err = lsim_with(
-        &unstable(),
-        &u,
-        0.01,
-        &LsimOptions {
-            x0: Some(vec![1.0, 0.0]),
-            divergence: Divergence::Bound(10.0),
-            ..Default::default()
-        },
-    )
-    .unwrap_err();
+    let mut opts = LsimOptions::default().with_x0(vec![1.0, 0.0]);
+    opts.divergence = Divergence::Bound(10.0);
+    let err = lsim_with(&unstable(), &u, 0.01, &opts).unwrap_err();
     assert!(
         matches!(err, SimError::Diverged { time, .. } if time > 5.0 && time < 15.0),
         "{err}"
@@ -61,10 +53,8 @@ fn divergence_is_reported_with_its_time() {
     let inputs = SampledInputs::new(&u, 0.01, 0.0).unwrap();
     let mut rhs = LinearRhs::new(&unstable(), inputs).unwrap();
     let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.01).collect();
-    let opts = Dopri45Options {
-        divergence_bound: Some(1e3),
-        ..Default::default()
-    };
+    let mut opts = Dopri45Options::default();
+    opts.divergence_bound = Some(1e3);
     let err = dopri45(&mut rhs, &[1.0, 0.0], &t, &opts, |_, _, _, _| {}).unwrap_err();
     assert!(
         matches!(err, SimError::Diverged { time, .. } if time > 25.0 && time < 45.0),
@@ -123,16 +113,10 @@ fn input_mismatches() {
         ),
         Err(SimError::Index { index: 2, .. })
     ));
+    let mut opts = LsimOptions::default();
+    opts.window = Some((1.0, 2.0));
     assert!(matches!(
-        lsim_with(
-            &sys,
-            &ok,
-            0.01,
-            &LsimOptions {
-                window: Some((1.0, 2.0)),
-                ..Default::default()
-            }
-        ),
+        lsim_with(&sys, &ok, 0.01, &opts),
         Err(SimError::Window { .. })
     ));
     // Closed loop: excitation channels of different lengths.
@@ -186,10 +170,8 @@ impl Rhs for Blowup {
 
 #[test]
 fn tolerance_that_cannot_be_met() {
-    let opts = Dopri45Options {
-        divergence_bound: Some(f64::MAX),
-        ..Default::default()
-    };
+    let mut opts = Dopri45Options::default();
+    opts.divergence_bound = Some(f64::MAX);
     let err = dopri45(&mut Blowup, &[1.0], &[0.0, 2.0], &opts, |_, _, _, _| {}).unwrap_err();
     println!("{err}");
     assert!(
@@ -197,10 +179,7 @@ fn tolerance_that_cannot_be_met() {
         "{err}"
     );
     // Tolerances out of range are typed too.
-    let bad = Dopri45Options {
-        rtol: 1e-20,
-        ..Default::default()
-    };
+    let bad = Dopri45Options::default().with_rtol(1e-20);
     assert!(matches!(
         dopri45(&mut Blowup, &[1.0], &[0.0, 0.5], &bad, |_, _, _, _| {}),
         Err(SimError::InvalidOption { .. })

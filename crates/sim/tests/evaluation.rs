@@ -32,12 +32,7 @@ fn with_kinematics(lp: EvaluationLoop) -> EvaluationLoop {
 /// Tight tolerances (the third-order Rosenbrock method one digit looser, for its step count).
 fn tight(integrator: Integrator) -> EvaluationOptions {
     let rosenbrock = integrator == Integrator::Rosenbrock;
-    EvaluationOptions {
-        rtol: if rosenbrock { 1e-8 } else { 1e-9 },
-        atol: if rosenbrock { 1e-12 } else { 1e-13 },
-        integrator,
-        ..Default::default()
-    }
+    EvaluationOptions::default().with_rtol(if rosenbrock { 1e-8 } else { 1e-9 }).with_atol(if rosenbrock { 1e-12 } else { 1e-13 }).with_integrator(integrator)
 }
 
 fn worst_rel(a: &plumb_sim::Histories, b: &plumb_sim::Histories, names: &[&str]) -> f64 {
@@ -383,17 +378,11 @@ fn failures_name_the_run_time_and_state() {
                     .collect(),
             )
             .unwrap();
-        let err = lp
-            .simulate(
-                &ex,
-                &EvaluationOptions {
-                    label: "unstable / elcentro".into(),
-                    divergence_bound: Some(1.0),
-                    integrator,
-                    ..Default::default()
-                },
-            )
-            .unwrap_err();
+        let mut opts = EvaluationOptions::default()
+            .with_label("unstable / elcentro")
+            .with_integrator(integrator);
+        opts.divergence_bound = Some(1.0);
+        let err = lp.simulate(&ex, &opts).unwrap_err();
         println!("{err}");
         match err {
             SimError::Integration {
@@ -421,17 +410,13 @@ fn failures_name_the_run_time_and_state() {
         Mat::zeros(5, 5),
     )
     .unwrap();
+    let mut opts = EvaluationOptions::default()
+        .with_label("fast")
+        .with_integrator(Integrator::Dopri45);
+    opts.max_steps = 200_000;
     let err = EvaluationLoop::new(&p, 5, 5, &phys, Some(&fast), vec![Device::ideal(); 5])
         .unwrap()
-        .simulate(
-            &ex,
-            &EvaluationOptions {
-                label: "fast".into(),
-                integrator: Integrator::Dopri45,
-                max_steps: 200_000,
-                ..Default::default()
-            },
-        )
+        .simulate(&ex, &opts)
         .unwrap_err();
     println!("{err}");
     assert!(

@@ -105,10 +105,7 @@ fn rel_dev(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
 }
 
 fn opts(method: LsimMethod) -> LsimOptions {
-    LsimOptions {
-        method,
-        ..LsimOptions::default()
-    }
+    LsimOptions::default().with_method(method)
 }
 
 // ---------------------------------------------------------------- systems
@@ -343,13 +340,11 @@ fn initial_state_states_and_both_holds() {
     for hold in [Hold::Foh, Hold::Zoh] {
         for (record, states) in [(Record::States, true), (Record::Outputs, false)] {
             let exact = exact_recursion(&sys, &u, dt, hold, Some(&x0), states);
-            let o = LsimOptions {
-                x0: Some(x0.clone()),
-                hold,
-                record: record.clone(),
-                method: LsimMethod::Modal,
-                ..LsimOptions::default()
-            };
+            let mut o = LsimOptions::default();
+            o.x0 = Some(x0.clone());
+            o.hold = hold;
+            o.record = record.clone();
+            o.method = LsimMethod::Modal;
             let h = lsim_with(&sys, &u, dt, &o).unwrap();
             let bound = h
                 .report
@@ -365,16 +360,7 @@ fn initial_state_states_and_both_holds() {
                 dev <= bound && dev < 1e-11,
                 "{hold:?} {record:?}: {dev:e} / {bound:e}"
             );
-            let dense = lsim_with(
-                &sys,
-                &u,
-                dt,
-                &LsimOptions {
-                    method: LsimMethod::Dense,
-                    ..o
-                },
-            )
-            .unwrap();
+            let dense = lsim_with(&sys, &u, dt, &o.with_method(LsimMethod::Dense)).unwrap();
             let fs = max_diff(&h.final_state, &dense.final_state) / peak(&dense.final_state);
             assert!(fs < 1e-11, "final state {fs:e}");
         }
@@ -406,14 +392,12 @@ fn ill_conditioned_transformation_falls_back() {
     let dt = 0.01;
     let u = ramp_and_chirp(1, 1000, dt);
     // pmax huge: decouple whatever the cost, so the transformation is ill-conditioned
-    let modal = ModalOptions {
-        pmax: 1e12,
-        ..ModalOptions::default()
-    };
-    let o = |method| LsimOptions {
-        method,
-        modal,
-        ..LsimOptions::default()
+    let mut modal = ModalOptions::default();
+    modal.pmax = 1e12;
+    let o = |method| {
+        let mut o = LsimOptions::default().with_method(method);
+        o.modal = modal;
+        o
     };
     let dense = lsim_with(&sys, &u, dt, &o(LsimMethod::Dense)).unwrap();
     let forced = lsim_with(&sys, &u, dt, &o(LsimMethod::Modal)).unwrap();
@@ -424,13 +408,8 @@ fn ill_conditioned_transformation_falls_back() {
     let bound = m.error_bound.unwrap();
     assert!(dev <= bound, "deviation {dev:e} above the bound {bound:e}");
     // Auto: forced to consider modal despite the tiny system, it must refuse
-    let auto = LsimOptions {
-        modal: ModalOptions {
-            pmax: 1e12,
-            ..ModalOptions::default()
-        },
-        ..LsimOptions::default()
-    };
+    let mut auto = LsimOptions::default();
+    auto.modal = modal;
     let h = lsim_with(&sys, &u, dt, &auto).unwrap();
     let rep = h.report.clone().unwrap();
     assert_eq!(rep.path, LsimPath::Dense);
@@ -474,14 +453,8 @@ fn modal_divergence_matches_dense() {
 fn bad_modal_options_are_errors() {
     let sys = random_stable(6, 1, 1, 3);
     let u = ramp_and_chirp(1, 10, 0.01);
-    let o = LsimOptions {
-        method: LsimMethod::Modal,
-        modal: ModalOptions {
-            tolerance: f64::NAN,
-            ..ModalOptions::default()
-        },
-        ..LsimOptions::default()
-    };
+    let mut o = LsimOptions::default().with_method(LsimMethod::Modal);
+    o.modal.tolerance = f64::NAN;
     assert!(matches!(
         lsim_with(&sys, &u, 0.01, &o),
         Err(SimError::InvalidOption { .. })

@@ -196,12 +196,10 @@ fn energy_balance_at_constant_voltage() {
             damper: damper.clone(),
             v,
         };
-        let opts = Dopri45Options {
-            rtol: 1e-10,
-            atol: 1e-14,
-            max_steps: 10_000_000,
-            ..Default::default()
-        };
+        let mut opts = Dopri45Options::default();
+        opts.rtol = 1e-10;
+        opts.atol = 1e-14;
+        opts.max_steps = 10_000_000;
         let stored = |s: &[f64], x: f64| {
             let (alpha, _, _) = damper.coefficients(s[2]);
             0.5 * damper.k0 * (x - s[0]).powi(2)

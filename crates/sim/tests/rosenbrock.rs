@@ -41,13 +41,11 @@ impl Rhs for Circle {
 
 fn fixed_step_error(h: f64, jacobian_age: usize) -> f64 {
     // Tolerances that accept every step: the integrator runs at h_max = h.
-    let opts = RosenbrockOptions {
-        rtol: 1e3,
-        atol: 1e3,
-        h_max: Some(h),
-        jacobian_age,
-        ..Default::default()
-    };
+    let mut opts = RosenbrockOptions::default();
+    opts.rtol = 1e3;
+    opts.atol = 1e3;
+    opts.h_max = Some(h);
+    opts.jacobian_age = jacobian_age;
     let t_end = 2.0;
     let mut last = [0.0; 2];
     rosenbrock(
@@ -93,11 +91,7 @@ fn order_at_fixed_steps() {
 #[test]
 fn prothero_robinson_stiff_and_not() {
     for lambda in [-1.0, -1e3, -1e8] {
-        let opts = RosenbrockOptions {
-            rtol: 1e-6,
-            atol: 1e-9,
-            ..Default::default()
-        };
+        let opts = RosenbrockOptions::default().with_rtol(1e-6).with_atol(1e-9);
         let t: Vec<f64> = (0..=100).map(|k| k as f64 * 0.1).collect();
         let mut worst = 0.0_f64;
         let stats = rosenbrock(&mut Prothero(lambda), &[1.0], &t, &opts, |_, _, t, x| {
@@ -110,14 +104,13 @@ fn prothero_robinson_stiff_and_not() {
         assert!(stats.accepted < 2000, "{stats:?}");
     }
     // DP45 on the stiff case stops at its step budget instead.
+    let mut opts = Dopri45Options::default();
+    opts.max_steps = 100_000;
     let err = dopri45(
         &mut Prothero(-1e8),
         &[1.0],
         &[0.0, 10.0],
-        &Dopri45Options {
-            max_steps: 100_000,
-            ..Default::default()
-        },
+        &opts,
         |_, _, _, _| {},
     )
     .unwrap_err();
@@ -142,11 +135,9 @@ fn robertson_against_published_values() {
     // Reference at t = 40 (Hairer & Wanner II, sec. IV.10, the Robertson problem; also
     // Shampine & Reichelt 1997): y1 = 0.7158271, y2 = 9.185535e-6, y3 = 0.2841637.
     let reference = [0.715_827_1, 9.185_535e-6, 0.284_163_7];
-    let opts = RosenbrockOptions {
-        rtol: 1e-8,
-        atol: 1e-14,
-        ..Default::default()
-    };
+    let opts = RosenbrockOptions::default()
+        .with_rtol(1e-8)
+        .with_atol(1e-14);
     let mut y = [0.0; 3];
     let stats = rosenbrock(
         &mut Robertson,
@@ -193,11 +184,9 @@ fn stiff_linear_loop_matches_exact_foh() {
     let mut rhs = LinearRhs::new(sys, SampledInputs::new(&[ag], dt, 0.0).unwrap()).unwrap();
     let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
     let mut worst = 0.0_f64;
-    let opts = RosenbrockOptions {
-        rtol: 1e-8,
-        atol: 1e-12,
-        ..Default::default()
-    };
+    let opts = RosenbrockOptions::default()
+        .with_rtol(1e-8)
+        .with_atol(1e-12);
     let stats = rosenbrock(
         &mut rhs,
         &vec![0.0; sys.nstates()],

@@ -98,10 +98,8 @@ fn scalar_loops_match_the_hand_recursion() {
             // the record step is T / sub: the controller runs every `sub` steps
             let samples = 30;
             let ex = Excitation::ground(t / sub as f64, vec![0.0; samples * sub + 1]);
-            let opts = SampledOptions {
-                x0: Some(vec![1.0]),
-                ..Default::default()
-            };
+            let mut opts = SampledOptions::default();
+            opts.x0 = Some(vec![1.0]);
             let h = sl.simulate(&ex, &opts).unwrap();
             let want = by_hand(&dk, d22, 1.0, samples, sub);
             assert_eq!(h.len(), want.len());
@@ -113,15 +111,9 @@ fn scalar_loops_match_the_hand_recursion() {
     let (p, phys) = scalar_plant(0.0);
     let sl = SampledLoop::new(&p, 1, 1, &phys, &digital(0.0, 0.0, 0.0, -2.0, t, 0)).unwrap();
     let ex = Excitation::ground(t, vec![0.0; 11]);
-    let h = sl
-        .simulate(
-            &ex,
-            &SampledOptions {
-                x0: Some(vec![1.0]),
-                ..Default::default()
-            },
-        )
-        .unwrap();
+    let mut opts = SampledOptions::default();
+    opts.x0 = Some(vec![1.0]);
+    let h = sl.simulate(&ex, &opts).unwrap();
     let lambda = (-t).exp() - 2.0 * (1.0 - (-t).exp());
     for (k, x) in h.signals[0].iter().enumerate() {
         assert!((x - lambda.powi(k as i32)).abs() < 1e-15, "k {k}");

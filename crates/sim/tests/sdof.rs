@@ -171,11 +171,7 @@ fn harmonic_forcing_transient_and_steady_state() {
     assert!(zoh > 10.0 * foh);
 
     // DP45 on the exact sine, dense output at the sample times.
-    let opts = Dopri45Options {
-        rtol: 1e-10,
-        atol: 1e-14,
-        ..Default::default()
-    };
+    let opts = Dopri45Options::default().with_rtol(1e-10).with_atol(1e-14);
     let mut got = vec![(0.0, 0.0); n];
     let stats = dopri45(
         &mut HarmonicRhs { f0, w },
@@ -229,11 +225,7 @@ fn ramp_dp45_and_rk4_on_sampled_inputs() {
         .collect();
     let px = exact.iter().fold(0.0_f64, |m, e| m.max(e.abs()));
     let mut got = vec![0.0; n];
-    let opts = Dopri45Options {
-        rtol: 1e-11,
-        atol: 1e-15,
-        ..Default::default()
-    };
+    let opts = Dopri45Options::default().with_rtol(1e-11).with_atol(1e-15);
     dopri45(&mut rhs, &[0.0, 0.0], &t, &opts, |_, k, _, x| got[k] = x[0]).unwrap();
     let e = got
         .iter()
@@ -261,17 +253,9 @@ fn window_and_refine() {
     let full = lsim(&sdof(), &u, dt, None, Hold::Foh, &Record::States).unwrap();
     assert_eq!(full.names, ["x1", "x2"]);
     // Refining a linear-between-samples input changes nothing at the original samples (FOH).
-    let fine = lsim_with(
-        &sdof(),
-        &u,
-        dt,
-        &LsimOptions {
-            refine: 4,
-            record: Record::OutputNames(vec!["v".into()]),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut opts = LsimOptions::default().with_record(Record::OutputNames(vec!["v".into()]));
+    opts.refine = 4;
+    let fine = lsim_with(&sdof(), &u, dt, &opts).unwrap();
     assert_eq!(fine.len(), (n - 1) * 4 + 1);
     let v = fine.signal("v").unwrap();
     for k in 0..n {
@@ -281,18 +265,11 @@ fn window_and_refine() {
     // A window started from the state reached there reproduces the full run.
     let k0 = 100;
     let x0 = [full.signals[0][k0], full.signals[1][k0]];
-    let win = lsim_with(
-        &sdof(),
-        &u,
-        dt,
-        &LsimOptions {
-            x0: Some(x0.to_vec()),
-            window: Some((k0 as f64 * dt, 6.0)),
-            record: Record::OutputIndices(vec![0]),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut opts = LsimOptions::default()
+        .with_x0(x0.to_vec())
+        .with_record(Record::OutputIndices(vec![0]));
+    opts.window = Some((k0 as f64 * dt, 6.0));
+    let win = lsim_with(&sdof(), &u, dt, &opts).unwrap();
     assert_eq!(win.len(), 301 - k0);
     assert!((win.t[0] - 2.0).abs() < 1e-12);
     for (j, x) in win.signals[0].iter().enumerate() {

@@ -94,12 +94,7 @@ fn elastic_limit_matches_the_exact_linear_loop() {
         let run = lp
             .simulate(
                 &ex,
-                &EvaluationOptions {
-                    rtol: 1e-9,
-                    atol: 1e-13,
-                    integrator,
-                    ..Default::default()
-                },
+                &EvaluationOptions::default().with_rtol(1e-9).with_atol(1e-13).with_integrator(integrator),
             )
             .unwrap();
         let mut worst = 0.0_f64;
@@ -220,11 +215,7 @@ fn matches_an_independent_rk4_integration() {
             .unwrap()
             .simulate(
                 &ex,
-                &EvaluationOptions {
-                    rtol: 1e-10,
-                    atol: 1e-14,
-                    ..Default::default()
-                },
+                &EvaluationOptions::default().with_rtol(1e-10).with_atol(1e-14),
             )
             .unwrap();
         let mut hand = ByHand {
@@ -292,6 +283,8 @@ fn energy_balance_and_residual_drift() {
     for (name, device) in [("ideal actuators", Device::ideal()), ("MR dampers", mr)] {
         let ideal = name == "ideal actuators";
         let all: Vec<usize> = (1..=5).collect();
+        let mut opts = EvaluationOptions::default().with_rtol(1e-9).with_atol(1e-13);
+        opts.refine = refine;
         let run = EvaluationLoop::new(&p, 5, 5, &phys, Some(&k), vec![device; 5])
             .unwrap()
             .with_unit_newtons(UNIT)
@@ -303,15 +296,7 @@ fn energy_balance_and_residual_drift() {
             .unwrap()
             .with_stories(maps(&b, st.clone()))
             .unwrap()
-            .simulate(
-                &ex,
-                &EvaluationOptions {
-                    rtol: 1e-9,
-                    atol: 1e-13,
-                    refine,
-                    ..Default::default()
-                },
-            )
+            .simulate(&ex, &opts)
             .unwrap();
         let h = &run.histories;
         let hdt = dt / refine as f64;
@@ -430,10 +415,7 @@ fn integrator_work_as_yielding_sharpens() {
             let run = lp
                 .simulate(
                     &ex,
-                    &EvaluationOptions {
-                        integrator,
-                        ..Default::default()
-                    },
+                    &EvaluationOptions::default().with_integrator(integrator),
                 )
                 .unwrap();
             println!(

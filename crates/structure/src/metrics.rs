@@ -95,6 +95,7 @@ fn check_heights(heights: &[f64], n: usize) -> Result<(), StructureError> {
 /// taking the defaults.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
+#[non_exhaustive]
 pub struct DriftCheckOptions {
     /// Deflection amplification factor Cd: inelastic drift = Cd * elastic drift. Default 5.5,
     /// the ASCE 7-16 Table 12.2-1 value for a steel special moment frame (the seed does not

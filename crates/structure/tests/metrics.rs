@@ -49,15 +49,10 @@ fn drift_check_by_hand() {
     assert_eq!(c[2].elastic_drift, 0.002);
     assert!(c[2].passes);
     // A different lateral system: Cd = 3, limit 0.02.
-    let c = metrics::drift_check(
-        &[0.01],
-        &[3.6],
-        &DriftCheckOptions {
-            cd: 3.0,
-            limit_ratio: 0.02,
-        },
-    )
-    .unwrap();
+    let mut opts = DriftCheckOptions::default();
+    opts.cd = 3.0;
+    opts.limit_ratio = 0.02;
+    let c = metrics::drift_check(&[0.01], &[3.6], &opts).unwrap();
     assert!((c[0].inelastic_drift - 0.03).abs() < 1e-15 && c[0].passes);
 }
 

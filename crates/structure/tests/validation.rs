@@ -375,10 +375,8 @@ fn metrics_errors() {
         metrics::drift_ratios(&[1.0, 1.0], &[3.0, -1.0]),
         Err(E::NonPositive { .. })
     ));
-    let o = DriftCheckOptions {
-        cd: 0.0,
-        ..Default::default()
-    };
+    let mut o = DriftCheckOptions::default();
+    o.cd = 0.0;
     assert!(matches!(
         metrics::drift_check(&[0.01, 0.01], &h, &o),
         Err(E::NonPositive {
@@ -386,10 +384,8 @@ fn metrics_errors() {
             ..
         })
     ));
-    let o = DriftCheckOptions {
-        limit_ratio: f64::NAN,
-        ..Default::default()
-    };
+    let mut o = DriftCheckOptions::default();
+    o.limit_ratio = f64::NAN;
     assert!(matches!(
         metrics::drift_check(&[0.01, 0.01], &h, &o),
         Err(E::NonFinite { .. })

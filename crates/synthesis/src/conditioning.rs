@@ -59,6 +59,7 @@ const POLE_SLACK: f64 = 1e-9;
 
 /// Criteria of the conditioning step (see the module documentation).
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct ConditioningOptions {
     /// Highest level tried, as a multiple of gamma_opt (default 1.25).
     pub level_cap: f64,

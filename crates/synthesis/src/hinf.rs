@@ -120,8 +120,9 @@ use crate::SynthesisError;
 
 /// Options of [`hinfsyn`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct HinfOptions {
-    /// Synthesis at this fixed level instead of the gamma iteration.
+    /// Synthesis at this fixed level instead of the gamma iteration (default none).
     pub gamma: Option<f64>,
     /// Relative tolerance of the gamma iteration: stop when gamma_opt (a certified level) is
     /// within `1 + rel_tol` of a level failing the Riccati conditions (default 1e-4).
@@ -175,6 +176,51 @@ impl Default for HinfOptions {
             balance: true,
             parallelism: Parallelism::Auto,
         }
+    }
+}
+
+/// Builder methods: `Self::default().with_...` sets options in one expression.
+impl HinfOptions {
+    /// Sets [`gamma`](Self::gamma) to `Some(gamma)`.
+    #[must_use]
+    pub fn with_gamma(mut self, gamma: f64) -> Self {
+        self.gamma = Some(gamma);
+        self
+    }
+
+    /// Sets [`rel_tol`](Self::rel_tol).
+    #[must_use]
+    pub fn with_rel_tol(mut self, rel_tol: f64) -> Self {
+        self.rel_tol = rel_tol;
+        self
+    }
+
+    /// Sets [`bracket_hint`](Self::bracket_hint) to `Some(bracket_hint)`.
+    #[must_use]
+    pub fn with_bracket_hint(mut self, bracket_hint: (f64, f64)) -> Self {
+        self.bracket_hint = Some(bracket_hint);
+        self
+    }
+
+    /// Sets [`backoff`](Self::backoff).
+    #[must_use]
+    pub fn with_backoff(mut self, backoff: f64) -> Self {
+        self.backoff = backoff;
+        self
+    }
+
+    /// Sets [`conditioning`](Self::conditioning).
+    #[must_use]
+    pub fn with_conditioning(mut self, conditioning: Conditioning) -> Self {
+        self.conditioning = conditioning;
+        self
+    }
+
+    /// Sets [`parallelism`](Self::parallelism).
+    #[must_use]
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
     }
 }
 
@@ -451,10 +497,7 @@ fn riccati_level(
     let gx = sym(mul3(&b, &r_inv, t(&b), par));
     let iz = eye(nz) - mul3(&d1dot, &r_inv, t(&d1dot), par);
     let qx = sym(mul3(t(&n.c1), &iz, &n.c1, par));
-    let care_opts = CareOptions {
-        parallelism: par.into(),
-        ..CareOptions::default()
-    };
+    let care_opts = CareOptions::default().with_parallelism(par.into());
     let cx = care_with(ax.as_ref(), gx.as_ref(), qx.as_ref(), &care_opts)
         .map_err(LevelFailure::RiccatiX)?;
     d.x_residual = Some(cx.residual);

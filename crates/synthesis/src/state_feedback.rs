@@ -235,10 +235,7 @@ fn fi_level(
         sym(&(mul(&fi.b2, t(&fi.b2), par)
             - scale(1.0 / (gamma * gamma), mul(&fi.b1, t(&fi.b1), par))));
     let q = sym(mul(t(&c1a), &c1a, par));
-    let care_opts = CareOptions {
-        parallelism: par.into(),
-        ..CareOptions::default()
-    };
+    let care_opts = CareOptions::default().with_parallelism(par.into());
     let x = match care_with(ax.as_ref(), g.as_ref(), q.as_ref(), &care_opts) {
         Ok(c) => {
             d.x_residual = Some(c.residual);

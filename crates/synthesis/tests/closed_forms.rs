@@ -12,10 +12,7 @@ fn check_gamma_opt(gamma_opt: f64, exact: f64, solve: impl Fn(&HinfOptions) -> f
     let tol = HinfOptions::default().rel_tol;
     let rel = gamma_opt / exact - 1.0;
     assert!(rel > -1e-9 && rel <= tol, "{gamma_opt} vs {exact}");
-    let tight = HinfOptions {
-        rel_tol: 1e-8,
-        ..HinfOptions::default()
-    };
+    let tight = HinfOptions::default().with_rel_tol(1e-8);
     let g = solve(&tight);
     assert!(
         (g / exact - 1.0).abs() < 2e-8,

@@ -26,10 +26,7 @@ fn poles_by_nalgebra(k: &StateSpace) -> (f64, f64) {
 }
 
 fn off() -> HinfOptions {
-    HinfOptions {
-        conditioning: Conditioning::Off,
-        ..HinfOptions::default()
-    }
+    HinfOptions::default().with_conditioning(Conditioning::Off)
 }
 
 /// Issue 13's targets for the four designs with default options: fastest pole <= 2e4 rad/s;
@@ -94,13 +91,9 @@ fn paper_designs_meet_the_targets() {
 fn the_pole_limit_alone_leaves_the_plain_design_fragile() {
     let plants = perturbed_plants(200, 13);
     let p = design_plant(false, false);
-    let opts = HinfOptions {
-        conditioning: Conditioning::On(ConditioningOptions {
-            output_margin: None,
-            ..ConditioningOptions::default()
-        }),
-        ..HinfOptions::default()
-    };
+    let mut criteria = ConditioningOptions::default();
+    criteria.output_margin = None;
+    let opts = HinfOptions::default().with_conditioning(Conditioning::On(criteria));
     let sol = hinfsyn(&p, NMEAS, NCON, &opts).unwrap();
     let rate = stability_rate(&sol.controller, &plants);
     println!(
@@ -126,16 +119,7 @@ fn off_and_fixed_levels_are_not_conditioned() {
     let fixed = hinfsyn(&p, NMEAS, NCON, &HinfOptions::fixed(1.01 * sol.gamma_opt)).unwrap();
     assert_eq!(fixed.gamma, 1.01 * sol.gamma_opt);
     assert!(!fixed.conditioning.enabled);
-    let backoff = hinfsyn(
-        &p,
-        NMEAS,
-        NCON,
-        &HinfOptions {
-            backoff: 1.1,
-            ..off()
-        },
-    )
-    .unwrap();
+    let backoff = hinfsyn(&p, NMEAS, NCON, &off().with_backoff(1.1)).unwrap();
     assert!((backoff.gamma / (1.1 * backoff.gamma_opt) - 1.0).abs() < 1e-12);
 }
 
@@ -157,13 +141,9 @@ fn fast_modes_are_removed_only_when_no_level_suffices() {
         .iter()
         .filter_map(|l| l.central.as_ref())
         .all(|c| c.fastest_pole > rep.pole_limit));
-    let no_reduction = HinfOptions {
-        conditioning: Conditioning::On(ConditioningOptions {
-            remove_fast_modes: false,
-            ..ConditioningOptions::default()
-        }),
-        ..HinfOptions::default()
-    };
+    let mut criteria = ConditioningOptions::default();
+    criteria.remove_fast_modes = false;
+    let no_reduction = HinfOptions::default().with_conditioning(Conditioning::On(criteria));
     let kept = hinfsyn(&p, NMEAS, NCON, &no_reduction).unwrap();
     assert_eq!(kept.conditioning.removed_modes, 0);
     let why = kept.conditioning.reason.as_deref().unwrap_or_default();
@@ -175,10 +155,8 @@ fn fast_modes_are_removed_only_when_no_level_suffices() {
 #[test]
 fn an_absolute_pole_limit_is_used() {
     let p = design_plant(false, false);
-    let opts = HinfOptions {
-        max_controller_pole: Some(2e3),
-        ..HinfOptions::default()
-    };
+    let mut opts = HinfOptions::default();
+    opts.max_controller_pole = Some(2e3);
     let sol = hinfsyn(&p, NMEAS, NCON, &opts).unwrap();
     assert_eq!(sol.conditioning.pole_limit, 2e3);
     assert!(sol.fastest_pole <= 2e3);
@@ -190,46 +168,23 @@ fn an_absolute_pole_limit_is_used() {
 #[test]
 fn bad_conditioning_options_are_typed_errors() {
     let p = design_plant(false, false);
-    let with = |c: ConditioningOptions| HinfOptions {
-        conditioning: Conditioning::On(c),
-        ..HinfOptions::default()
+    // the default options with one criterion changed
+    let with = |set: fn(&mut ConditioningOptions)| {
+        let mut c = ConditioningOptions::default();
+        set(&mut c);
+        HinfOptions::default().with_conditioning(Conditioning::On(c))
     };
+    let mut zero_pole_limit = HinfOptions::default();
+    zero_pole_limit.max_controller_pole = Some(0.0);
     let cases = [
+        (with(|c| c.level_cap = 0.9), "conditioning.level_cap"),
+        (with(|c| c.pole_factor = 0.0), "conditioning.pole_factor"),
         (
-            with(ConditioningOptions {
-                level_cap: 0.9,
-                ..Default::default()
-            }),
-            "conditioning.level_cap",
-        ),
-        (
-            with(ConditioningOptions {
-                pole_factor: 0.0,
-                ..Default::default()
-            }),
-            "conditioning.pole_factor",
-        ),
-        (
-            with(ConditioningOptions {
-                output_margin: Some(-1.0),
-                ..Default::default()
-            }),
+            with(|c| c.output_margin = Some(-1.0)),
             "conditioning.output_margin",
         ),
-        (
-            with(ConditioningOptions {
-                level_tol: f64::NAN,
-                ..Default::default()
-            }),
-            "conditioning.level_tol",
-        ),
-        (
-            HinfOptions {
-                max_controller_pole: Some(0.0),
-                ..HinfOptions::default()
-            },
-            "max_controller_pole",
-        ),
+        (with(|c| c.level_tol = f64::NAN), "conditioning.level_tol"),
+        (zero_pole_limit, "max_controller_pole"),
     ];
     for (opts, field) in cases {
         match hinfsyn(&p, NMEAS, NCON, &opts) {

@@ -168,23 +168,13 @@ fn d11_bound() {
 #[test]
 fn bad_options_and_partitions() {
     let p = build(good());
+    let mut no_iterations = HinfOptions::default();
+    no_iterations.max_iter = 0;
     for opts in [
-        HinfOptions {
-            backoff: 0.5,
-            ..HinfOptions::default()
-        },
-        HinfOptions {
-            rel_tol: 0.0,
-            ..HinfOptions::default()
-        },
-        HinfOptions {
-            gamma: Some(f64::NAN),
-            ..HinfOptions::default()
-        },
-        HinfOptions {
-            max_iter: 0,
-            ..HinfOptions::default()
-        },
+        HinfOptions::default().with_backoff(0.5),
+        HinfOptions::default().with_rel_tol(0.0),
+        HinfOptions::default().with_gamma(f64::NAN),
+        no_iterations,
     ] {
         assert!(matches!(
             hinfsyn(&p, 1, 1, &opts),

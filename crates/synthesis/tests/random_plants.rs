@@ -162,11 +162,9 @@ fn random_plants_verified() {
             );
             // back-off rebuilds a valid controller at the larger level
             if trial == 0 {
-                let opts = HinfOptions {
-                    backoff: 1.2,
-                    conditioning: Conditioning::Off,
-                    ..HinfOptions::default()
-                };
+                let opts = HinfOptions::default()
+                    .with_backoff(1.2)
+                    .with_conditioning(Conditioning::Off);
                 let b = hinfsyn(&p, ny, nu, &opts).unwrap();
                 assert!((b.gamma / (1.2 * b.gamma_opt) - 1.0).abs() < 1e-12);
                 let (stable, norm) = common::closed_loop_norm(&p, &b.controller, ny, nu);

@@ -117,10 +117,7 @@ fn gamma_opt_within_tolerance_of_the_optimum() {
     designs.push(("seed hinf-sync".into(), seed_plant(1.0, false), None));
     designs.push(("seed robust-hinf".into(), robust(0.0).unwrap(), None));
     designs.push(("seed robust-hinf-sync".into(), robust(1.0).unwrap(), None));
-    let opts = HinfOptions {
-        conditioning: Conditioning::Off,
-        ..HinfOptions::default()
-    };
+    let opts = HinfOptions::default().with_conditioning(Conditioning::Off);
     let tol = opts.rel_tol;
     assert_eq!(tol, 1e-4);
     for (name, p, bisected) in designs {
@@ -161,11 +158,9 @@ fn tight_tolerances_bracket_the_optimum() {
     for rob in [false, true] {
         let p = design_plant(true, rob);
         for rel_tol in [1e-6, 1e-8] {
-            let opts = HinfOptions {
-                rel_tol,
-                conditioning: Conditioning::Off,
-                ..HinfOptions::default()
-            };
+            let opts = HinfOptions::default()
+                .with_rel_tol(rel_tol)
+                .with_conditioning(Conditioning::Off);
             let sol = hinfsyn(&p, NMEAS, NCON, &opts).unwrap();
             let g = sol.gamma_opt;
             let (lo, hi) = sol.diagnostics.bracket;
@@ -200,10 +195,7 @@ fn bracket_hint_warm_and_wrong() {
         ("far above", (40.0, 50.0)),
         ("below", (0.5, 0.6)),
     ] {
-        let opts = HinfOptions {
-            bracket_hint: Some(hint),
-            ..HinfOptions::default()
-        };
+        let opts = HinfOptions::default().with_bracket_hint(hint);
         let sol = hinfsyn(&plain, NMEAS, NCON, &opts).unwrap();
         println!(
             "{what} hint {hint:?}: gamma_opt {:.7} in {} levels (cold {:.7} in {})",
@@ -220,10 +212,7 @@ fn bracket_hint_warm_and_wrong() {
             assert_eq!(sol.gamma_opt, cold.gamma_opt);
         }
     }
-    let bad = HinfOptions {
-        bracket_hint: Some((2.0, 1.0)),
-        ..HinfOptions::default()
-    };
+    let bad = HinfOptions::default().with_bracket_hint((2.0, 1.0));
     assert!(matches!(
         hinfsyn(&plain, NMEAS, NCON, &bad),
         Err(SynthesisError::InvalidOption {

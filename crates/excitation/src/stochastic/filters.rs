@@ -203,6 +203,7 @@ pub enum InitialState {
 
 /// Options of [`kanai_tajimi`] and [`clough_penzien`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[non_exhaustive]
 pub struct FilteredNoiseOptions {
     /// Integration scheme (default exact).
     pub integration: Integration,
@@ -210,6 +211,30 @@ pub struct FilteredNoiseOptions {
     pub initial: InitialState,
     /// Amplitude envelope applied to the stationary output (default none).
     pub envelope: Envelope,
+}
+
+/// Builder methods: `Self::default().with_...` sets options in one expression.
+impl FilteredNoiseOptions {
+    /// Sets [`integration`](Self::integration).
+    #[must_use]
+    pub fn with_integration(mut self, integration: Integration) -> Self {
+        self.integration = integration;
+        self
+    }
+
+    /// Sets [`initial`](Self::initial).
+    #[must_use]
+    pub fn with_initial(mut self, initial: InitialState) -> Self {
+        self.initial = initial;
+        self
+    }
+
+    /// Sets [`envelope`](Self::envelope).
+    #[must_use]
+    pub fn with_envelope(mut self, envelope: Envelope) -> Self {
+        self.envelope = envelope;
+        self
+    }
 }
 
 /// Kanai-Tajimi ground acceleration on `grid`, reproducible from `seed`.

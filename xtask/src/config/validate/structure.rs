@@ -465,13 +465,8 @@ pub(super) fn sensors(cx: &Ctx, s: &RawSensors, n: usize) -> R<Vec<Sensor>> {
 
 /// `[drift_check]` (the seed's eq. 16-17).
 pub(super) fn drift_check(cx: &Ctx, d: &RawDriftCheck) -> R<DriftCheckOptions> {
-    let defaults = DriftCheckOptions::default();
-    Ok(DriftCheckOptions {
-        cd: cx.opt_pos(&d.cd, "drift_check.cd", defaults.cd)?,
-        limit_ratio: cx.opt_pos(
-            &d.limit_ratio,
-            "drift_check.limit_ratio",
-            defaults.limit_ratio,
-        )?,
-    })
+    let mut opts = DriftCheckOptions::default();
+    opts.cd = cx.opt_pos(&d.cd, "drift_check.cd", opts.cd)?;
+    opts.limit_ratio = cx.opt_pos(&d.limit_ratio, "drift_check.limit_ratio", opts.limit_ratio)?;
+    Ok(opts)
 }

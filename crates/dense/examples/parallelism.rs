@@ -6,7 +6,7 @@
 use std::time::Instant;
 
 use faer::{Mat, Par};
-use plumb_dense::{eigenvalues, mul, singular_values, Lu};
+use plumb_dense::{mul, singular_values, Lu};
 
 /// A named kernel, run with a given parallelism.
 type Kernel<'a> = (&'static str, Box<dyn Fn(Par) + 'a>);
@@ -60,7 +60,12 @@ fn main() {
             ),
             (
                 "eigenvalues (QR)",
-                Box::new(|p| drop(std::hint::black_box(eigenvalues(&a, p).unwrap()))),
+                // faer's blocked QR, the kernel plumb-riccati's `eigvals` runs from order 128;
+                // faer's `Mat::eigenvalues` takes the global parallelism, set here per call
+                Box::new(|p| {
+                    faer::set_global_parallelism(p);
+                    drop(std::hint::black_box(a.eigenvalues().unwrap()))
+                }),
             ),
             (
                 "singular values",

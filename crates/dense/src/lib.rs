@@ -5,7 +5,7 @@
 //! - norms ([`fro`], [`norm1`], [`norm_inf`], [`max_abs`]), [`symmetrise`], [`asymmetry`];
 //! - block matrices ([`eye`], [`blocks`], [`hcat`], [`vcat`]);
 //! - products ([`mul`], [`mul3`]) and factorisations ([`Lu`], [`inverse`], [`Llt`],
-//!   [`ColPivQr`], [`svd`], [`singular_values`], [`eigenvalues`], [`self_adjoint_eigen`])
+//!   [`ColPivQr`], [`svd`], [`singular_values`], [`self_adjoint_eigen`])
 //!   that take faer's [`Par`] explicitly;
 //! - [`Parallelism`], plumb's own choice of that `Par`.
 //!
@@ -48,8 +48,7 @@ pub use faer::Par;
 pub use norm::{fro, max_abs, norm1, norm_inf};
 pub use product::{mul, mul3, mul_complex};
 pub use spectral::{
-    eigenvalues, self_adjoint_eigen, self_adjoint_eigenvalues, sigma_max, sigma_min,
-    singular_values, svd, Svd,
+    self_adjoint_eigen, self_adjoint_eigenvalues, sigma_max, sigma_min, singular_values, svd, Svd,
 };
 
 /// A matrix argument: anything faer can view as a `MatRef<f64>` (`&Mat`, `MatRef`, a

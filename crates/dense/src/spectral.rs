@@ -1,13 +1,14 @@
-//! Singular values, the SVD and eigenvalues through faer's lower-level routines with an
-//! explicit parallelism (faer's `Mat::svd`, `singular_values`, `eigenvalues` and
-//! `self_adjoint_eigen` read the global one).
+//! Singular values, the SVD and symmetric eigenvalues through faer's lower-level routines
+//! with an explicit parallelism (faer's `Mat::svd`, `singular_values` and `self_adjoint_eigen`
+//! read the global one). The eigenvalues of a general matrix are plumb-riccati's
+//! (`plumb_riccati::schur::eigvals`, plumb's one entry point for them).
 
 use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::{evd, svd as fsvd};
 use faer::mat::AsMatRef;
 use faer::traits::ComplexField;
-use faer::{c64, Mat, Par};
+use faer::{Mat, Par};
 
 use crate::{symmetrise, AsRealMat, DenseError};
 
@@ -88,43 +89,6 @@ pub fn svd(a: impl AsRealMat, par: Par) -> Result<Svd, DenseError> {
     .map_err(|_| DenseError::NoConvergence { what: "SVD" })?;
     let s = s.column_vector().iter().copied().collect();
     Ok(Svd { u, s, v })
-}
-
-/// The eigenvalues of a real square matrix by faer's blocked QR algorithm (complex pairs
-/// adjacent), empty for an empty matrix.
-///
-/// The faer kernel under plumb's eigenvalue entry point, `plumb_riccati::schur::eigvals`,
-/// which takes it from order 128 and runs a faster unblocked QR below; call that one.
-pub fn eigenvalues(a: impl AsRealMat, par: Par) -> Result<Vec<c64>, DenseError> {
-    let a = a.as_mat_ref();
-    let n = a.nrows();
-    assert_eq!(n, a.ncols(), "eigenvalues: not square");
-    if n == 0 {
-        return Ok(Vec::new());
-    }
-    let no = evd::ComputeEigenvectors::No;
-    let mut re = Diag::<f64>::zeros(n);
-    let mut im = Diag::<f64>::zeros(n);
-    let req = evd::evd_scratch::<f64>(n, no, no, par, Default::default());
-    evd::evd_real(
-        a,
-        re.as_mut(),
-        im.as_mut(),
-        None,
-        None,
-        par,
-        MemStack::new(&mut MemBuffer::new(req)),
-        Default::default(),
-    )
-    .map_err(|_| DenseError::NoConvergence {
-        what: "eigenvalues (QR algorithm)",
-    })?;
-    Ok(re
-        .column_vector()
-        .iter()
-        .zip(im.column_vector().iter())
-        .map(|(&r, &i)| c64::new(r, i))
-        .collect())
 }
 
 /// Eigenvalues (non-decreasing) and, with `vectors`, orthonormal eigenvectors of the

@@ -125,7 +125,7 @@ fn least_squares_matches_nalgebra() {
 }
 
 #[test]
-fn svd_and_eigenvalues_match_nalgebra_and_the_definition() {
+fn svd_and_symmetric_eigenvalues_match_nalgebra_and_the_definition() {
     for par in pars() {
         for (m, n) in [(1, 1), (6, 4), (4, 6), (35, 35)] {
             let a = test_matrix(m, n, m + n);
@@ -143,18 +143,6 @@ fn svd_and_eigenvalues_match_nalgebra_and_the_definition() {
             assert!(rel(&mul(d.u.transpose(), &d.u, par), &eye(m)) < 1e-13);
         }
         let a = test_matrix(30, 30, 2);
-        let mut got = eigenvalues(&a, par).unwrap();
-        let mut want: Vec<c64> = to_na(&a)
-            .complex_eigenvalues()
-            .iter()
-            .map(|z| c64::new(z.re, z.im))
-            .collect();
-        let key = |z: &c64| (z.re * 1e8).round() as i64 * 1_000_000 + (z.im * 1e4).round() as i64;
-        got.sort_by_key(key);
-        want.sort_by_key(key);
-        for (x, y) in got.iter().zip(&want) {
-            assert!((x - y).norm() < 1e-10, "{x} vs {y}");
-        }
         let s = symmetrise(&a);
         let (lam, u) = self_adjoint_eigen(&s, par).unwrap();
         assert!(lam.windows(2).all(|w| w[0] <= w[1]));

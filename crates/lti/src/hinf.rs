@@ -152,8 +152,7 @@ impl LevelHamiltonian {
 /// eigenvalues of H(gamma).
 fn crossings(sys: &StateSpace, gamma: f64) -> Result<Vec<f64>, LtiError> {
     let lh = LevelHamiltonian::new(sys, gamma)?;
-    let par = Parallelism::Auto.par(lh.h.nrows());
-    let eig = plumb_dense::eigenvalues(&lh.h, par).map_err(|e| LtiError::Numerical {
+    let eig = plumb_riccati::schur::eigvals(lh.h.as_ref()).map_err(|e| LtiError::Numerical {
         what: "H-infinity norm (Hamiltonian eigenvalues)",
         detail: e.to_string(),
     })?;

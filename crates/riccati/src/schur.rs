@@ -135,7 +135,7 @@ pub const BLOCKED_QR_MIN_ORDER: usize = 128;
 /// By whichever QR algorithm is faster at the order: plumb's unblocked double-shift QR
 /// without Schur vectors (LAPACK dlahqr with `wantt = wantz = false`) below
 /// [`BLOCKED_QR_MIN_ORDER`], faer's should that fail to converge; faer's blocked multishift
-/// QR with aggressive early deflation (`plumb_dense::eigenvalues`) from it. Everything else
+/// QR with aggressive early deflation from it. Everything else
 /// in plumb that needs eigenvalues of a general matrix uses it: `plumb_lti::StateSpace::poles`
 /// (after balancing), the CARE's closed-loop eigenvalues, the level-set tests of hinfsyn.
 /// For the eigenvalues together with the Schur form, [`real_schur`] and
@@ -159,12 +159,7 @@ pub fn eigvals(a: MatRef<f64>) -> Result<Vec<c64>, RiccatiError> {
 /// [`eigvals`] with a chosen parallelism (of the Hessenberg reduction and faer's QR).
 pub fn eigvals_with(a: MatRef<f64>, parallelism: Parallelism) -> Result<Vec<c64>, RiccatiError> {
     let par = parallelism.par(a.nrows());
-    let faer_qr = || {
-        plumb_dense::eigenvalues(a, par).map_err(|_| RiccatiError::Convergence {
-            what: "eigenvalues (faer's QR algorithm)",
-            iterations: 0,
-        })
-    };
+    let faer_qr = || faer_eigenvalues(a, par);
     if a.nrows() < BLOCKED_QR_MIN_ORDER {
         match eigenvalues_par(a, par) {
             Err(RiccatiError::Convergence { .. }) => faer_qr(),
@@ -175,6 +170,42 @@ pub fn eigvals_with(a: MatRef<f64>, parallelism: Parallelism) -> Result<Vec<c64>
         check_finite(a, "A")?;
         faer_qr()
     }
+}
+
+/// faer's blocked multishift QR with aggressive early deflation, eigenvalues only (complex
+/// pairs adjacent): what [`eigvals`] runs from [`BLOCKED_QR_MIN_ORDER`]. `a` is square and
+/// finite.
+fn faer_eigenvalues(a: MatRef<f64>, par: Par) -> Result<Vec<c64>, RiccatiError> {
+    use faer::diag::Diag;
+    use faer::linalg::evd;
+    let n = a.nrows();
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let no = evd::ComputeEigenvectors::No;
+    let mut re = Diag::<f64>::zeros(n);
+    let mut im = Diag::<f64>::zeros(n);
+    let req = evd::evd_scratch::<f64>(n, no, no, par, Default::default());
+    evd::evd_real(
+        a,
+        re.as_mut(),
+        im.as_mut(),
+        None,
+        None,
+        par,
+        MemStack::new(&mut MemBuffer::new(req)),
+        Default::default(),
+    )
+    .map_err(|_| RiccatiError::Convergence {
+        what: "eigenvalues (faer's QR algorithm)",
+        iterations: 0,
+    })?;
+    Ok(re
+        .column_vector()
+        .iter()
+        .zip(im.column_vector().iter())
+        .map(|(&r, &i)| c64::new(r, i))
+        .collect())
 }
 
 /// Hessenberg reduction in place; `z`, when given, receives the orthogonal factor (z = I on

@@ -209,3 +209,42 @@ fn eigenvalues_only_qr_matches_known_spectrum_and_schur() {
         vec![c64::new(-2.5, 0.0)]
     );
 }
+
+/// From [`BLOCKED_QR_MIN_ORDER`] on, `eigvals` runs faer's blocked QR: against nalgebra's
+/// eigenvalues (an independent implementation), sequential and on rayon.
+///
+/// [`BLOCKED_QR_MIN_ORDER`]: plumb_riccati::schur::BLOCKED_QR_MIN_ORDER
+#[test]
+fn blocked_qr_matches_nalgebra() {
+    use faer::c64;
+    use plumb_dense::Parallelism;
+    use plumb_riccati::schur::{eigvals_with, BLOCKED_QR_MIN_ORDER};
+    let n = BLOCKED_QR_MIN_ORDER + 22;
+    let a = randn(&mut rng(21), n, n);
+    let na = nalgebra::DMatrix::from_fn(n, n, |i, j| a[(i, j)]);
+    let theirs: Vec<c64> = na
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| c64::new(z.re, z.im))
+        .collect();
+    let scale = fro(&a);
+    for parallelism in [Parallelism::Sequential, Parallelism::Rayon { threads: 2 }] {
+        let mut left = theirs.clone();
+        let mine = eigvals_with(a.as_ref(), parallelism).unwrap();
+        assert_eq!(mine.len(), n);
+        for x in mine {
+            // each of ours against the nearest of theirs not yet matched
+            let (k, d) = left
+                .iter()
+                .map(|y| (x - y).norm())
+                .enumerate()
+                .min_by(|p, q| p.1.total_cmp(&q.1))
+                .unwrap();
+            assert!(
+                d < 1e-10 * scale,
+                "{parallelism:?}: {x} is {d:e} from nalgebra's"
+            );
+            left.swap_remove(k);
+        }
+    }
+}

@@ -2,32 +2,14 @@
 //! writes nothing; a failed run keeps the last good results.
 
 mod common;
-use common::without_mu;
+use common::{paper_text, quiet, replace_once, without_mu, workspace};
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use xtask::config::{self, ConfigErrorKind as K};
 
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_owned()
-}
-
 fn paper() -> String {
-    without_mu(&std::fs::read_to_string(workspace().join("configs/paper.toml")).unwrap()).replace(
-        "file = \"records/RSN6_IMPVALL_ELC180.AT2\"",
-        "file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, 5.0]",
-    )
-}
-
-fn replace_once(text: &str, from: &str, to: &str) -> String {
-    assert!(
-        text.contains(from),
-        "test setup: `{from}` not in paper.toml"
-    );
-    text.replacen(from, to, 1)
+    without_mu(&paper_text(5.0))
 }
 
 /// Writes `text` to a temporary config file beside the real ones (so relative record paths
@@ -47,11 +29,7 @@ fn run_text(
     let cfg = dir.join("configs").join(format!("{tag}.toml"));
     std::fs::write(&cfg, text).unwrap();
     let out = dir.join("out");
-    let opts = xtask::RunOptions {
-        out: Some(out.clone()),
-        quiet: true,
-        progress: false,
-    };
+    let opts = quiet(&out);
     let r = xtask::run_experiments(std::slice::from_ref(&cfg), &opts);
     (r, out, dir)
 }
@@ -244,11 +222,7 @@ fn infeasible_fixed_gamma_writes_nothing_and_keeps_last_good_results() {
     );
     let cfg = dir.join("configs").join("gamma.toml");
     std::fs::write(&cfg, &bad).unwrap();
-    let opts = xtask::RunOptions {
-        out: Some(out.clone()),
-        quiet: true,
-        progress: false,
-    };
+    let opts = quiet(&out);
     match xtask::run_experiments(std::slice::from_ref(&cfg), &opts) {
         Err(xtask::Error::InfeasibleGamma {
             controller, gamma, ..

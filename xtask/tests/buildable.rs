@@ -6,6 +6,9 @@
 
 #![allow(clippy::needless_range_loop)]
 
+mod common;
+use common::{quiet, tmp_dir, workspace};
+
 use std::path::{Path, PathBuf};
 
 use nalgebra::DMatrix;
@@ -13,19 +16,6 @@ use plumb_excitation::uncertainty::{
     Distribution, ParameterSampler, ParameterSpec, Perturbation, Scope,
 };
 use serde_json::Value;
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_owned()
-}
-
-fn tmp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("plumb-buildable-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
 
 const BUILDINGS: usize = 80;
 
@@ -88,14 +78,7 @@ fn run(tag: &str, text: &str) -> (Result<Vec<xtask::Completed>, xtask::Error>, P
     ));
     std::fs::write(&path, text).unwrap();
     let out = tmp_dir(tag);
-    let r = xtask::run_experiments(
-        std::slice::from_ref(&path),
-        &xtask::RunOptions {
-            out: Some(out.clone()),
-            quiet: true,
-            progress: false,
-        },
-    );
+    let r = xtask::run_experiments(std::slice::from_ref(&path), &quiet(&out));
     let _ = std::fs::remove_file(&path);
     (r, out)
 }

@@ -3,29 +3,15 @@
 //! run, and one that does bounds the applied force.
 
 mod common;
-use common::without_mu;
-
-use std::path::{Path, PathBuf};
+use common::{paper_text, quiet, saturate, tmp_dir, without_mu, workspace};
 
 use plumb_sim::ForceLaw;
 use xtask::config::{self, Device, Quantity};
 use xtask::design::{self, Shaping};
 
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_owned()
-}
-
 #[test]
 fn saturated_runs_go_through_the_nonlinear_loop() {
-    let text = std::fs::read_to_string(workspace().join("configs/paper.toml"))
-        .unwrap()
-        .replace(
-            "file = \"records/RSN6_IMPVALL_ELC180.AT2\"",
-            "file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, 3.0]",
-        );
+    let text = paper_text(3.0);
     let exp = config::parse(&workspace().join("configs/paper.toml"), &text).unwrap();
     let model = xtask::model::nominal_model(&exp).unwrap();
     let lqg = exp
@@ -81,27 +67,11 @@ fn saturated_runs_go_through_the_nonlinear_loop() {
 /// capacity in summary.json, and the other controllers are unaffected.
 #[test]
 fn the_runner_simulates_each_controller_through_its_device() {
-    let text =
-        without_mu(&std::fs::read_to_string(workspace().join("configs/paper.toml")).unwrap())
-            .replace(
-                "file = \"records/RSN6_IMPVALL_ELC180.AT2\"",
-                "file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, 3.0]",
-            );
+    let text = without_mu(&paper_text(3.0));
     let mut exp = config::parse(&workspace().join("configs/paper.toml"), &text).unwrap();
-    let lqg = exp
-        .controllers
-        .iter()
-        .position(|c| c.name == "lqg")
-        .unwrap();
-    exp.controllers[lqg].device = Device::Law(ForceLaw::Saturated {
-        capacity: vec![0.02; 5],
-    });
-    let out = std::env::temp_dir().join(format!("plumb-device-{}", std::process::id()));
-    let opts = xtask::RunOptions {
-        out: Some(out.clone()),
-        quiet: true,
-        progress: false,
-    };
+    saturate(&mut exp, "lqg", vec![0.02; 5]);
+    let out = tmp_dir("device");
+    let opts = quiet(&out);
     let done = xtask::run_experiment(&exp, &out, &opts).unwrap();
     let peak = |c: &str| {
         done.summary

@@ -7,19 +7,15 @@
 
 #![allow(clippy::needless_range_loop)]
 
+mod common;
+use common::{quiet, workspace};
+
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use serde_json::Value;
 use xtask::config;
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_owned()
-}
 
 /// The output folder of a run: one per config under cargo's test scratch folder, replaced by
 /// the next run (the shared runs stay after the tests for a look, and do not pile up).
@@ -48,11 +44,7 @@ fn run(name: &str, text: &str) -> (PathBuf, Value, xtask::Completed) {
     let exp = config::parse(&workspace().join(format!("configs/{name}.toml")), text)
         .unwrap_or_else(|e| panic!("{name}: {e}"));
     let out = tmp_dir(name);
-    let opts = xtask::RunOptions {
-        out: Some(out.clone()),
-        quiet: true,
-        progress: false,
-    };
+    let opts = quiet(&out);
     let done = xtask::run_experiment(&exp, &out, &opts).unwrap();
     let s: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();

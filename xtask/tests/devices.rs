@@ -3,23 +3,11 @@
 //! against an independent integration of the same equations, located config errors, and
 //! integration failures that name the run, the time and the state and write nothing.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::{quiet, tmp_dir, workspace};
 
 use xtask::config::{self, ConfigErrorKind};
-use xtask::runner::{run_experiment, RunOptions};
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_owned()
-}
-
-fn tmp(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("plumb-devices-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
+use xtask::runner::run_experiment;
 
 /// configs/devices.toml cut short: the first 4 s of El Centro (1x on the linear building,
 /// 2x on the yielding one), 3 s of rest, four controllers.
@@ -91,18 +79,11 @@ fn parse(text: &str) -> Result<config::Experiment, config::ConfigError> {
     config::parse(&workspace().join("configs/devices-test.toml"), text)
 }
 
-fn quiet() -> RunOptions {
-    RunOptions {
-        quiet: true,
-        ..Default::default()
-    }
-}
-
 #[test]
 fn device_runs_carry_their_fields_and_saturation_bounds_the_force() {
     let exp = parse(&small()).unwrap();
-    let out = tmp("fields");
-    let done = run_experiment(&exp, &out, &quiet()).unwrap();
+    let out = tmp_dir("fields");
+    let done = run_experiment(&exp, &out, &quiet(&out)).unwrap();
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let runs = json["runs"].as_array().unwrap();
@@ -206,8 +187,8 @@ fn device_runs_carry_their_fields_and_saturation_bounds_the_force() {
 fn yielding_residual_drift_matches_an_independent_integration() {
     let text = small();
     let exp = parse(&text).unwrap();
-    let out = tmp("residual");
-    let done = run_experiment(&exp, &out, &quiet()).unwrap();
+    let out = tmp_dir("residual");
+    let done = run_experiment(&exp, &out, &quiet(&out)).unwrap();
     let run = done
         .summary
         .runs
@@ -388,8 +369,8 @@ fn bad_device_fields_give_named_errors() {
 fn a_failed_integration_names_run_time_and_state_and_writes_nothing() {
     let text = format!("{}\n[evaluation]\nmax_steps = 40\n", small());
     let exp = parse(&text).unwrap();
-    let out = tmp("failure");
-    let e = run_experiment(&exp, &out, &quiet())
+    let out = tmp_dir("failure");
+    let e = run_experiment(&exp, &out, &quiet(&out))
         .unwrap_err()
         .to_string();
     assert!(e.contains("run '") && e.contains('@'), "{e}");

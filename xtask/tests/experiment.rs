@@ -5,44 +5,14 @@
 #![allow(clippy::needless_range_loop)]
 
 mod common;
-use common::without_mu;
+use common::{paper_text, quiet, tmp_dir, without_mu, workspace};
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use xtask::config;
 
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_owned()
-}
-
-fn tmp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("plumb-xtask-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-/// configs/paper.toml with every record cut to its first `seconds` seconds.
-fn paper_text(seconds: f64) -> String {
-    let text = std::fs::read_to_string(workspace().join("configs/paper.toml")).unwrap();
-    text.replace(
-        "file = \"records/RSN6_IMPVALL_ELC180.AT2\"",
-        &format!("file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, {seconds}]"),
-    )
-}
-
 fn paper_path() -> PathBuf {
     workspace().join("configs/paper.toml")
-}
-
-fn opts(out: &Path) -> xtask::RunOptions {
-    xtask::RunOptions {
-        out: Some(out.to_owned()),
-        quiet: true,
-        progress: false,
-    }
 }
 
 fn all_finite(v: &serde_json::Value, at: &str) {
@@ -75,7 +45,7 @@ fn array_len(v: &serde_json::Value, key: &str) -> usize {
 fn paper_preset_runs_and_summary_has_every_field() {
     let exp = config::parse(&paper_path(), &paper_text(10.0)).expect("paper.toml validates");
     let out = tmp_dir("paper");
-    let done = xtask::run_experiment(&exp, &out, &opts(&out)).expect("paper preset runs");
+    let done = xtask::run_experiment(&exp, &out, &quiet(&out)).expect("paper preset runs");
     assert_eq!(done.out_dir, out);
     let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
     let s: serde_json::Value = serde_json::from_str(&text).unwrap();
@@ -317,7 +287,7 @@ fn uncontrolled_peaks_match_an_independent_newmark_integration() {
     let text = without_mu(&paper_text(10.0));
     let exp = config::parse(&paper_path(), &text).unwrap();
     let out = tmp_dir("newmark");
-    let done = xtask::run_experiment(&exp, &out, &opts(&out)).unwrap();
+    let done = xtask::run_experiment(&exp, &out, &quiet(&out)).unwrap();
     let run = done
         .summary
         .runs

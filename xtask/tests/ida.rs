@@ -4,36 +4,17 @@
 //! motions; a saturating device is simulated at each intensity; the Slurm scripts chain the
 //! merge after the array.
 
+mod common;
+use common::{quiet, saturate, tmp_dir, workspace};
+
 use std::path::{Path, PathBuf};
 
 use plumb_excitation::spectrum::pseudo_spectral_acceleration;
 use plumb_excitation::G;
-use plumb_sim::ForceLaw;
 use xtask::config::{self, Device, Quantity};
 use xtask::excite::Signals;
 use xtask::shard::{self, ShardSpec};
 use xtask::units::{self, Outcome, Unit};
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_owned()
-}
-
-fn tmp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("plumb-ida-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn quiet() -> xtask::RunOptions {
-    xtask::RunOptions {
-        out: None,
-        quiet: true,
-        progress: false,
-    }
-}
 
 /// configs/fragility.toml cut down: 3 controllers, 6 motions of 6 s, 6 intensities, 3
 /// perturbed buildings, 2 trade-off points; every kind of unit.
@@ -148,17 +129,18 @@ fn three_shards_merge_into_the_unsharded_outputs_byte_for_byte() {
     assert_eq!(all.iter().filter(|u| matches!(u, Unit::Ida(_))).count(), 24);
 
     let whole = dir.join("whole");
-    xtask::run_experiment(&exp, &whole, &quiet()).unwrap();
+    xtask::run_experiment(&exp, &whole, &quiet(&whole)).unwrap();
     let shards = dir.join("shards");
     let mut counted = 0;
     for k in 1..=3 {
-        let (file, n) = shard::run_shard(&cfg, ShardSpec { k, n: 3 }, &shards, &quiet()).unwrap();
+        let (file, n) =
+            shard::run_shard(&cfg, ShardSpec { k, n: 3 }, &shards, &quiet(&shards)).unwrap();
         assert!(file.ends_with(format!("shard-{k}-of-3.json")));
         counted += n;
     }
     assert_eq!(counted, all.len());
     let merged = dir.join("merged");
-    shard::merge(&[shards], Some(&merged), &quiet()).unwrap();
+    shard::merge(&[shards], Some(&merged), &quiet(&merged)).unwrap();
 
     let a = std::fs::read(whole.join("summary.json")).unwrap();
     let b = std::fs::read(merged.join("summary.json")).unwrap();
@@ -202,10 +184,10 @@ fn a_merge_with_units_missing_doubled_or_foreign_fails_and_writes_nothing() {
     let cfg = small_file(&dir);
     let s = dir.join("s");
     for k in [1, 3] {
-        shard::run_shard(&cfg, ShardSpec { k, n: 3 }, &s, &quiet()).unwrap();
+        shard::run_shard(&cfg, ShardSpec { k, n: 3 }, &s, &quiet(&s)).unwrap();
     }
     let out = dir.join("out");
-    let e = shard::merge(std::slice::from_ref(&s), Some(&out), &quiet())
+    let e = shard::merge(std::slice::from_ref(&s), Some(&out), &quiet(&out))
         .unwrap_err()
         .to_string();
     assert!(
@@ -218,8 +200,8 @@ fn a_merge_with_units_missing_doubled_or_foreign_fails_and_writes_nothing() {
     let copy = dir.join("copy");
     std::fs::create_dir_all(&copy).unwrap();
     std::fs::copy(s.join("shard-1-of-3.json"), copy.join("shard-1-of-3.json")).unwrap();
-    shard::run_shard(&cfg, ShardSpec { k: 2, n: 3 }, &s, &quiet()).unwrap();
-    let e = shard::merge(&[s.clone(), copy], Some(&out), &quiet())
+    shard::run_shard(&cfg, ShardSpec { k: 2, n: 3 }, &s, &quiet(&s)).unwrap();
+    let e = shard::merge(&[s.clone(), copy], Some(&out), &quiet(&out))
         .unwrap_err()
         .to_string();
     assert!(e.contains("is doubled"), "{e}");
@@ -231,11 +213,11 @@ fn a_merge_with_units_missing_doubled_or_foreign_fails_and_writes_nothing() {
     let p = other.join("small.toml");
     std::fs::write(&p, small_text().replace("seed = 11", "seed = 12")).unwrap();
     let o = other.join("s");
-    shard::run_shard(&p, ShardSpec { k: 2, n: 3 }, &o, &quiet()).unwrap();
+    shard::run_shard(&p, ShardSpec { k: 2, n: 3 }, &o, &quiet(&o)).unwrap();
     let e = shard::merge(
         &[s.join("shard-1-of-3.json"), o.join("shard-2-of-3.json")],
         Some(&out),
-        &quiet(),
+        &quiet(&out),
     )
     .unwrap_err()
     .to_string();
@@ -245,7 +227,7 @@ fn a_merge_with_units_missing_doubled_or_foreign_fails_and_writes_nothing() {
     // Not a shard at all.
     let junk = dir.join("junk.json");
     std::fs::write(&junk, "{\"a\": 1}").unwrap();
-    let e = shard::merge(&[junk], Some(&out), &quiet())
+    let e = shard::merge(&[junk], Some(&out), &quiet(&out))
         .unwrap_err()
         .to_string();
     assert!(e.contains("not a plumb shard file"), "{e}");
@@ -317,15 +299,8 @@ fn scaled_ida_equals_simulations_of_the_scaled_motions() {
 #[test]
 fn a_saturating_device_is_simulated_at_each_intensity() {
     let mut exp = config::parse(&workspace().join("configs/small.toml"), &small_text()).unwrap();
-    let lqg = exp
-        .controllers
-        .iter()
-        .position(|c| c.name == "lqg")
-        .unwrap();
     // 0.3 MN per story: inactive at the lowest intensities, binding at the top.
-    exp.controllers[lqg].device = Device::Law(ForceLaw::Saturated {
-        capacity: vec![0.3; 5],
-    });
+    let lqg = saturate(&mut exp, "lqg", vec![0.3; 5]);
     let all = units::all(&exp);
     let nonlinear: Vec<&Unit> = all
         .iter()

@@ -5,7 +5,8 @@
 //! each built here by hand (M, C, K, actuators, acceleration sensors) with nalgebra's
 //! eigenvalues; and bad `mu` fields give errors naming the field.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::{quiet, tmp_dir, workspace};
 
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
@@ -21,13 +22,6 @@ const DAMPING: [[f64; 3]; 3] = [
 ];
 const RK: f64 = 0.2;
 const RM: f64 = 0.1;
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_owned()
-}
 
 /// A 3-story building (the seed's lower stories), an actuator per story (MN), acceleration
 /// sensors on every floor, an LQG, a robust H-infinity and a synchronised mu design.
@@ -83,12 +77,6 @@ duration_s = 2.0
 dt_s = 0.01
 "#
     )
-}
-
-fn tmp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("plumb-xtask-mu-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
 }
 
 fn matrix(v: &serde_json::Value) -> DMatrix<f64> {
@@ -158,11 +146,7 @@ fn mu_kind_runs_reports_and_holds_over_its_box() {
     let path = workspace().join("configs/mu-small.toml");
     let exp = config::parse(&path, &config()).expect("the mu config validates");
     let out = tmp_dir("run");
-    let opts = xtask::RunOptions {
-        out: Some(out.clone()),
-        quiet: true,
-        progress: false,
-    };
+    let opts = quiet(&out);
     xtask::run_experiment(&exp, &out, &opts).expect("the mu config runs");
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();

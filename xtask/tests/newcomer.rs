@@ -3,31 +3,10 @@
 //! that would be ignored; the coupling rule of plumb-sync; errors raised while running that
 //! name the table and say what to try; the `plumb` command from another folder.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::{empty_dir, paper_text, quiet, replace_once, workspace};
 
 use xtask::config::{self, ConfigErrorKind as K};
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_owned()
-}
-
-/// configs/paper.toml with its records cut to `seconds`.
-fn paper(seconds: f64) -> String {
-    std::fs::read_to_string(workspace().join("configs/paper.toml"))
-        .unwrap()
-        .replace(
-            "file = \"records/RSN6_IMPVALL_ELC180.AT2\"",
-            &format!("file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, {seconds}]"),
-        )
-}
-
-fn replace_once(text: &str, from: &str, to: &str) -> String {
-    assert!(text.contains(from), "test setup: `{from}` not in the text");
-    text.replacen(from, to, 1)
-}
 
 /// Parses `text` as if it were `configs/<tag>.toml` of the repository.
 fn parse(tag: &str, text: &str) -> Result<config::Experiment, config::ConfigError> {
@@ -41,13 +20,6 @@ fn error(tag: &str, text: &str) -> config::ConfigError {
     }
 }
 
-fn tmp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("plumb-newcomer-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 /// A small study: the seed building, uncontrolled and LQG, 2 s of El Centro.
 fn small(record: &str) -> String {
     let text = std::fs::read_to_string(workspace().join("configs/paper.toml")).unwrap();
@@ -59,7 +31,11 @@ fn small(record: &str) -> String {
 
 #[test]
 fn misspelt_field_suggests_the_nearest() {
-    let t = replace_once(&paper(5.0), "stiffnesses_n_per_m =", "stiffness_n_per_m =");
+    let t = replace_once(
+        &paper_text(5.0),
+        "stiffnesses_n_per_m =",
+        "stiffness_n_per_m =",
+    );
     let e = error("misspelt", &t);
     assert_eq!(e.kind, K::UnknownField, "{e}");
     assert_eq!(e.field, "structure.stiffness_n_per_m", "{e}");
@@ -72,7 +48,7 @@ fn misspelt_field_suggests_the_nearest() {
 
 #[test]
 fn misspelt_keyword_suggests_the_nearest() {
-    let t = replace_once(&paper(5.0), "kind = \"matrix\"", "kind = \"matrx\"");
+    let t = replace_once(&paper_text(5.0), "kind = \"matrix\"", "kind = \"matrx\"");
     let e = error("keyword", &t);
     assert_eq!(e.kind, K::UnknownKeyword, "{e}");
     assert_eq!(e.field, "structure.damping.kind", "{e}");
@@ -83,7 +59,7 @@ fn misspelt_keyword_suggests_the_nearest() {
 
 #[test]
 fn keyword_in_an_array_table_names_its_index() {
-    let t = replace_once(&paper(5.0), "kind = \"lqg\"", "kind = \"lgq\"");
+    let t = replace_once(&paper_text(5.0), "kind = \"lqg\"", "kind = \"lgq\"");
     let e = error("kwindex", &t);
     assert_eq!(e.kind, K::UnknownKeyword, "{e}");
     assert_eq!(e.field, "controllers[1].kind", "{e}");
@@ -93,7 +69,7 @@ fn keyword_in_an_array_table_names_its_index() {
 #[test]
 fn misspelt_name_suggests_the_nearest() {
     let t = replace_once(
-        &paper(5.0),
+        &paper_text(5.0),
         "controllers = [\"uncontrolled\", \"hinf\", \"hinf-sync\"",
         "controllers = [\"uncontrolled\", \"hinf\", \"hinf-snyc\"",
     );
@@ -106,7 +82,7 @@ fn misspelt_name_suggests_the_nearest() {
 fn wrong_length_blames_the_list_that_disagrees_with_stories() {
     // `stories` given: the list that disagrees with it is blamed.
     let t = replace_once(
-        &paper(5.0),
+        &paper_text(5.0),
         "[structure]\nmasses_kg = [215.2e3, 209.2e3, 207.0e3, 204.8e3, 266.1e3]",
         "[structure]\nstories = 5\nmasses_kg = [215.2e3, 209.2e3, 207.0e3, 204.8e3]",
     );
@@ -119,7 +95,7 @@ fn wrong_length_blames_the_list_that_disagrees_with_stories() {
     assert!(e.message.contains("`structure.stories` = 5"), "{e}");
     // No `stories`: the first list sets the count, a later one that disagrees is blamed.
     let t = replace_once(
-        &paper(5.0),
+        &paper_text(5.0),
         "[147e6, 113e6, 99e6, 89e6, 84e6]",
         "[147e6, 113e6, 99e6, 89e6]",
     );
@@ -131,7 +107,7 @@ fn wrong_length_blames_the_list_that_disagrees_with_stories() {
     );
     assert!(e.message.contains("`structure.masses_kg` has 5"), "{e}");
     // Per-story lists elsewhere say what they disagree with, too.
-    let t = replace_once(&paper(5.0), "alpha = 1.0", "alpha = [1.0, 1.0]");
+    let t = replace_once(&paper_text(5.0), "alpha = 1.0", "alpha = [1.0, 1.0]");
     let e = error("blame3", &t);
     assert_eq!(
         (e.kind, e.field.as_str()),
@@ -145,7 +121,7 @@ fn wrong_length_blames_the_list_that_disagrees_with_stories() {
 fn implausible_values_warn_but_validate() {
     // Masses in tonnes: every floor below 1e3 kg, and the first period far too short.
     let t = replace_once(
-        &paper(5.0),
+        &paper_text(5.0),
         "masses_kg = [215.2e3, 209.2e3, 207.0e3, 204.8e3, 266.1e3]",
         "masses_kg = [215.2, 209.2, 207.0, 204.8, 266.1]",
     );
@@ -175,7 +151,7 @@ fn implausible_values_warn_but_validate() {
     assert_eq!(exp.warnings[0].line, Some(line));
     // Stiffness in MN/m.
     let t = replace_once(
-        &paper(5.0),
+        &paper_text(5.0),
         "[147e6, 113e6, 99e6, 89e6, 84e6]",
         "[147, 113, 99, 89, 84]",
     );
@@ -206,7 +182,11 @@ fn implausible_values_warn_but_validate() {
         exp.warnings
     );
     // f(t) given but acting in no run.
-    let t = replace_once(&paper(5.0), "unmodelled = true ", "unmodelled = false ");
+    let t = replace_once(
+        &paper_text(5.0),
+        "unmodelled = true ",
+        "unmodelled = false ",
+    );
     let exp = parse("noft", &t).unwrap();
     let fields: Vec<_> = exp
         .warnings
@@ -234,12 +214,8 @@ fn warnings_reach_the_summary_and_the_report() {
         "[147e6, 113e6, 99e6, 89e6, 84e3]",
     );
     let exp = parse("warned", &t).unwrap();
-    let out = tmp_dir("warned");
-    let opts = xtask::RunOptions {
-        out: Some(out.clone()),
-        quiet: true,
-        progress: false,
-    };
+    let out = empty_dir("warned");
+    let opts = quiet(&out);
     xtask::run_experiment(&exp, &out, &opts).unwrap();
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
@@ -264,7 +240,7 @@ fn warnings_reach_the_summary_and_the_report() {
 
 #[test]
 fn record_paths_resolve_beside_the_config_and_name_every_path_tried() {
-    let dir = tmp_dir("records");
+    let dir = empty_dir("records");
     std::fs::create_dir_all(dir.join("study/motions")).unwrap();
     std::fs::copy(
         workspace().join("records/RSN6_IMPVALL_ELC180.AT2"),
@@ -296,7 +272,7 @@ fn record_paths_resolve_beside_the_config_and_name_every_path_tried() {
 #[test]
 fn a_window_past_the_record_end_needs_pad() {
     let t = replace_once(
-        &paper(5.0),
+        &paper_text(5.0),
         "window_s = [0.0, 5]",
         "window_s = [50.0, 60.0]",
     );
@@ -308,7 +284,7 @@ fn a_window_past_the_record_end_needs_pad() {
     );
     assert!(e.to_string().contains("pad = true"), "{e}");
     let t = replace_once(
-        &paper(5.0),
+        &paper_text(5.0),
         "window_s = [0.0, 5]",
         "window_s = [50.0, 60.0]\npad = true",
     );
@@ -327,7 +303,7 @@ fn a_window_past_the_record_end_needs_pad() {
 
 #[test]
 fn fields_that_would_be_ignored_are_errors() {
-    let base = paper(5.0);
+    let base = paper_text(5.0);
     for (tag, from, to, field) in [
         (
             "model",
@@ -386,7 +362,7 @@ fn coupling_is_judged_by_plumb_syncs_condition_number() {
     let exp = parse("tall40", &t).expect("alpha = -0.5 is well conditioned");
     assert_eq!(exp.structure.nfloors(), 40);
     // alpha = -0.999999 on the seed building: condition number ~1e30, rejected up front.
-    let t = replace_once(&paper(5.0), "alpha = 1.0", "alpha = -0.999999");
+    let t = replace_once(&paper_text(5.0), "alpha = 1.0", "alpha = -0.999999");
     let e = error("nearsingular", &t);
     assert_eq!(
         (e.kind, e.field.as_str()),
@@ -398,17 +374,13 @@ fn coupling_is_judged_by_plumb_syncs_condition_number() {
 #[test]
 fn an_infeasible_fixed_gamma_names_the_table_and_the_optimum() {
     let t = replace_once(
-        &paper(2.0),
+        &paper_text(2.0),
         "name = \"hinf\"\nkind = \"hinf\"\n",
         "name = \"hinf\"\nkind = \"hinf\"\ngamma = 1e-3\n",
     );
     let exp = parse("gammaopt", &t).unwrap();
-    let out = tmp_dir("gammaopt");
-    let opts = xtask::RunOptions {
-        out: Some(out.join("x")),
-        quiet: true,
-        progress: false,
-    };
+    let out = empty_dir("gammaopt");
+    let opts = quiet(&out.join("x"));
     let e = xtask::run_experiment(&exp, &out.join("x"), &opts).unwrap_err();
     let msg = e.to_string();
     let xtask::Error::InfeasibleGamma {
@@ -437,12 +409,8 @@ fn actuator_capacity_is_reported_against() {
         "unit_n = 1e6\ncapacity_n = 1e3",
     );
     let exp = parse("capacity", &t).unwrap();
-    let out = tmp_dir("capacity");
-    let opts = xtask::RunOptions {
-        out: Some(out.clone()),
-        quiet: true,
-        progress: false,
-    };
+    let out = empty_dir("capacity");
+    let opts = quiet(&out);
     let done = xtask::run_experiment(&exp, &out, &opts).unwrap();
     let lqg = done
         .summary
@@ -473,7 +441,7 @@ fn actuator_capacity_is_reported_against() {
 
 #[test]
 fn the_plumb_command_runs_from_any_folder() {
-    let dir = tmp_dir("cli");
+    let dir = empty_dir("cli");
     std::fs::create_dir_all(dir.join("motions")).unwrap();
     std::fs::copy(
         workspace().join("records/RSN6_IMPVALL_ELC180.AT2"),

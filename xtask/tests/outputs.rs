@@ -1,17 +1,11 @@
 //! The output layer on synthetic data: SVG plots of every kind, the non-finite guard of the
 //! JSON/CSV writers, and the atomic output folder.
 
-use std::path::PathBuf;
+mod common;
+use common::empty_dir;
 
 use xtask::output::{self, Staging};
 use xtask::plot::{self, Labels, Series};
-
-fn tmp(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("plumb-out-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn labels(title: &str) -> Labels {
     Labels {
@@ -36,7 +30,7 @@ fn sine(label: &str, amp: f64) -> Series {
 
 #[test]
 fn every_plot_kind_writes_an_svg_with_title_and_legend() {
-    let d = tmp("plots");
+    let d = empty_dir("plots");
     let s = [sine("uncontrolled", 0.14), sine("hinf-sync", 0.002)];
     plot::lines(&d.join("a.svg"), &labels("Fig. 6 test"), &s).unwrap();
     let bars = [
@@ -87,7 +81,7 @@ fn every_plot_kind_writes_an_svg_with_title_and_legend() {
 
 #[test]
 fn plots_refuse_non_finite_data() {
-    let d = tmp("plotnan");
+    let d = empty_dir("plotnan");
     let mut s = sine("bad", 1.0);
     s.points[17].1 = f64::NAN;
     let e = plot::lines(&d.join("x.svg"), &labels("x"), &[s]).unwrap_err();
@@ -108,7 +102,7 @@ struct Thing {
 
 #[test]
 fn json_and_csv_writers_refuse_nan() {
-    let d = tmp("nan");
+    let d = empty_dir("nan");
     let good = Thing {
         name: "x".into(),
         values: vec![1.0, 2.0],
@@ -138,7 +132,7 @@ fn json_and_csv_writers_refuse_nan() {
 
 #[test]
 fn staging_is_atomic() {
-    let root = tmp("stage");
+    let root = empty_dir("stage");
     let dest = root.join("exp");
     // A first good run.
     let s = Staging::new(&dest).unwrap();
@@ -173,7 +167,7 @@ fn staging_is_atomic() {
 /// not short in decimal, and a spread of magnitudes from a deterministic sequence.
 #[test]
 fn csv_numbers_round_trip() {
-    let d = tmp("csv");
+    let d = empty_dir("csv");
     let mut values = vec![
         0.0,
         -0.0,

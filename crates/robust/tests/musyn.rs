@@ -5,10 +5,37 @@
 use plumb_robust::{
     mu_frequency, musyn, robstab, BlockStructure, MuOptions, MusynOptions, RobustError,
 };
-use plumb_structure::{Actuators, Damping, ParametricUncertainty, Sensor, ShearBuilding};
-use plumb_sync::RegulatedOutputs;
+use plumb_structure::{
+    Actuators, Damping, ParametricUncertainty, Sensor, ShearBuilding, UncertainModel,
+    UncertainPlant,
+};
+use plumb_sync::{Regulated, RegulatedOutputs};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+
+/// The uncertain model of `b` with an actuator of `force` N at every story, `sensors` and
+/// uniform radii `(stiffness, mass)`, and its generalised plant for the regulated outputs.
+fn uncertain(
+    b: &ShearBuilding,
+    force: f64,
+    sensors: &[Sensor],
+    (stiffness, mass): (f64, f64),
+    reg: &Regulated,
+) -> (UncertainModel, UncertainPlant) {
+    let n = b.nfloors();
+    let act = Actuators::every_story(n, force).unwrap();
+    let um = b
+        .uncertain_model(
+            &act,
+            sensors,
+            &ParametricUncertainty::uniform(n, stiffness, mass),
+        )
+        .unwrap();
+    let up = um
+        .generalised_plant(&[], &reg.c1, &reg.d12, &reg.names)
+        .unwrap();
+    (um, up)
+}
 
 #[test]
 fn two_story_dk_iteration() {
@@ -21,26 +48,16 @@ fn two_story_dk_iteration() {
             mode_j: 2,
         })
         .unwrap();
-    let act = Actuators::every_story(2, 1e6).unwrap();
-    let sensors = vec![
+    let sensors = [
         Sensor::absolute_acceleration(1, 0.01),
         Sensor::absolute_acceleration(2, 0.01),
     ];
-    let um = b
-        .uncertain_model(
-            &act,
-            &sensors,
-            &ParametricUncertainty::uniform(2, 0.3, 0.15),
-        )
-        .unwrap();
     let reg = RegulatedOutputs::new(2, 2)
         .drift(100.0)
         .effort(1.0)
         .build()
         .unwrap();
-    let up = um
-        .generalised_plant(&[], &reg.c1, &reg.d12, &reg.names)
-        .unwrap();
+    let (um, up) = uncertain(&b, 1e6, &sensors, (0.3, 0.15), &reg);
     let s = BlockStructure::real(4).unwrap();
     let mut opts = MusynOptions::default();
     opts.max_iter = 6;
@@ -108,22 +125,12 @@ fn two_story_dk_iteration() {
 #[test]
 fn musyn_rejects_bad_input() {
     let b = ShearBuilding::from_stories(&[1e5], &[1e7], &[3.0]).unwrap();
-    let act = Actuators::every_story(1, 1e3).unwrap();
-    let um = b
-        .uncertain_model(
-            &act,
-            &[Sensor::displacement(1, 0.01)],
-            &ParametricUncertainty::uniform(1, 0.1, 0.0),
-        )
-        .unwrap();
     let reg = RegulatedOutputs::new(1, 1)
         .displacement(10.0)
         .effort(1.0)
         .build()
         .unwrap();
-    let up = um
-        .generalised_plant(&[], &reg.c1, &reg.d12, &reg.names)
-        .unwrap();
+    let (_, up) = uncertain(&b, 1e3, &[Sensor::displacement(1, 0.01)], (0.1, 0.0), &reg);
     let s = BlockStructure::real(1).unwrap();
     let mut bad = MusynOptions::default();
     bad.max_iter = 0;

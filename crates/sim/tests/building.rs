@@ -90,7 +90,9 @@ fn closed_loop_assembly_matches_loop_equations() {
         },
     )
     .unwrap();
-    let opts = NonlinearOptions::default().with_rtol(1e-10).with_atol(1e-13);
+    let opts = NonlinearOptions::default()
+        .with_rtol(1e-10)
+        .with_atol(1e-13);
     let run = nl.simulate(&ex, &opts).unwrap();
     let mut worst = 0.0_f64;
     for name in ["q5", "v5", "a5", "drift1", "F1", "F5", "u1", "u5"] {
@@ -123,10 +125,7 @@ fn saturation_inactive_and_active() {
     let (p, phys, k) = loops();
     let (ag, dt, _) = el_centro();
     let ex = Excitation::ground(dt, ag[..1001].to_vec());
-    let lin = ClosedLoop::new(&p, 5, 5, &phys, Some(&k))
-        .unwrap()
-        .simulate(&ex, &ClosedLoopOptions::default())
-        .unwrap();
+    let lin = linear_run(&p, &phys, &k, &ex);
     let demand: Vec<f64> = (1..=5)
         .map(|j| lin.peak(&format!("u{j}")).unwrap())
         .collect();

@@ -32,7 +32,10 @@ fn with_kinematics(lp: EvaluationLoop) -> EvaluationLoop {
 /// Tight tolerances (the third-order Rosenbrock method one digit looser, for its step count).
 fn tight(integrator: Integrator) -> EvaluationOptions {
     let rosenbrock = integrator == Integrator::Rosenbrock;
-    EvaluationOptions::default().with_rtol(if rosenbrock { 1e-8 } else { 1e-9 }).with_atol(if rosenbrock { 1e-12 } else { 1e-13 }).with_integrator(integrator)
+    EvaluationOptions::default()
+        .with_rtol(if rosenbrock { 1e-8 } else { 1e-9 })
+        .with_atol(if rosenbrock { 1e-12 } else { 1e-13 })
+        .with_integrator(integrator)
 }
 
 fn worst_rel(a: &plumb_sim::Histories, b: &plumb_sim::Histories, names: &[&str]) -> f64 {
@@ -51,10 +54,7 @@ fn ideal_devices_match_the_exact_loop() {
     let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.002));
     let (ag, dt, _) = el_centro();
     let ex = Excitation::ground(dt, ag[..1501].to_vec());
-    let lin = ClosedLoop::new(&p, 5, 5, &phys, Some(&k))
-        .unwrap()
-        .simulate(&ex, &ClosedLoopOptions::default())
-        .unwrap();
+    let lin = linear_run(&p, &phys, &k, &ex);
     // D22 != 0 and Dk != 0: the ideal channels solve u = Ck xk + Dk (C2 x + D22 u) by iteration.
     let lp = EvaluationLoop::new(&p, 5, 5, &phys, Some(&k), vec![Device::ideal(); 5]).unwrap();
     for integrator in [Integrator::Dopri45, Integrator::Rosenbrock] {
@@ -102,15 +102,7 @@ fn linear_actuators_in_the_loop_match_the_augmented_plant() {
     // the velocity across the hydraulic actuators), all driven.
     let b = seed_building();
     let (p, phys, k) = (plant_10w(&b), physical(&b), controller(2.0, 0.0));
-    let (ag, dt, _) = el_centro();
-    let n = 1501;
-    let mut ex = Excitation::ground(dt, ag[..n].to_vec());
-    for j in 1..10 {
-        let s = (0..n)
-            .map(|i| 0.02 * ((5.0 + j as f64) * i as f64 * dt).sin())
-            .collect();
-        ex = ex.with_channel(plumb_sim::Channel::Index(j), s);
-    }
+    let ex = every_channel_driven(1501);
     let disp = inter_story_drift(5, &stories()).unwrap();
     let vel = inter_story_velocity(5, &stories()).unwrap();
     let (pa, physa) =
@@ -249,10 +241,7 @@ fn capacities_bound_the_forces() {
     let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.002));
     let (ag, dt, _) = el_centro();
     let ex = Excitation::ground(dt, ag[..1001].to_vec());
-    let lin = ClosedLoop::new(&p, 5, 5, &phys, Some(&k))
-        .unwrap()
-        .simulate(&ex, &ClosedLoopOptions::default())
-        .unwrap();
+    let lin = linear_run(&p, &phys, &k, &ex);
     let cap: Vec<f64> = (1..=5)
         .map(|j| 0.5 * lin.peak(&format!("u{j}")).unwrap())
         .collect();

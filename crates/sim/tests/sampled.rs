@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use faer::Mat;
 use plumb_lti::{DigitalController, Discretisation, StateSpace};
-use plumb_sim::{ClosedLoop, ClosedLoopOptions, Excitation, SampledLoop, SampledOptions, SimError};
+use plumb_sim::{Excitation, SampledLoop, SampledOptions, SimError};
 
 fn m(rows: usize, cols: usize, v: &[f64]) -> Mat<f64> {
     Mat::from_fn(rows, cols, |i, j| v[i * cols + j])
@@ -126,10 +126,7 @@ fn sampled_error(t: f64, method: Discretisation) -> f64 {
     let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.002));
     let (ag, dt, _) = el_centro();
     let ex = Excitation::ground(dt, ag[..1501].to_vec());
-    let cont = ClosedLoop::new(&p, 5, 5, &phys, Some(&k))
-        .unwrap()
-        .simulate(&ex, &ClosedLoopOptions::default())
-        .unwrap();
+    let cont = linear_run(&p, &phys, &k, &ex);
     let dk = DigitalController::new(&k, t, method, 0).unwrap();
     let samp = SampledLoop::new(&p, 5, 5, &phys, &dk)
         .unwrap()

@@ -12,9 +12,9 @@ use common::*;
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    inter_story_drift, inter_story_velocity, rk4, BoucWenShape, BoucWenStory, ClosedLoop,
-    ClosedLoopOptions, Device, EvaluationLoop, EvaluationOptions, Excitation, HystereticStories,
-    Integrator, MrDamper, Rhs, SampledInputs,
+    inter_story_drift, inter_story_velocity, rk4, BoucWenShape, BoucWenStory, Device,
+    EvaluationLoop, EvaluationOptions, Excitation, Histories, HystereticStories, Integrator,
+    MrDamper, Rhs, SampledInputs,
 };
 
 /// The story-force maps of the hand-built building: a story force of 1 N acts like an
@@ -52,14 +52,10 @@ fn stories(yield_drift: &[f64], alpha: f64, shape: BoucWenShape) -> Vec<BoucWenS
         .collect()
 }
 
-/// Peak drifts of the linear controlled loop.
-fn linear_peaks(p: &StateSpace, phys: &StateSpace, k: &StateSpace, ex: &Excitation) -> Vec<f64> {
-    let lin = ClosedLoop::new(p, 5, 5, phys, Some(k))
-        .unwrap()
-        .simulate(ex, &ClosedLoopOptions::default())
-        .unwrap();
+/// Peak drifts of a run, stories 1 to 5.
+fn drift_peaks(run: &Histories) -> Vec<f64> {
     (1..=5)
-        .map(|j| lin.peak(&format!("drift{j}")).unwrap())
+        .map(|j| run.peak(&format!("drift{j}")).unwrap())
         .collect()
 }
 
@@ -68,22 +64,9 @@ fn elastic_limit_matches_the_exact_linear_loop() {
     // The plant with sensor noise and external force channels, all driven.
     let b = seed_building();
     let (p, phys, k) = (plant_10w(&b), physical(&b), controller(2.0, 0.002));
-    let (ag, dt, _) = el_centro();
-    let n = 1501;
-    let mut ex = Excitation::ground(dt, ag[..n].to_vec());
-    for j in 1..10 {
-        let s = (0..n)
-            .map(|i| 0.02 * ((5.0 + j as f64) * i as f64 * dt).sin())
-            .collect();
-        ex = ex.with_channel(plumb_sim::Channel::Index(j), s);
-    }
-    let lin = ClosedLoop::new(&p, 5, 5, &phys, Some(&k))
-        .unwrap()
-        .simulate(&ex, &ClosedLoopOptions::default())
-        .unwrap();
-    let peaks: Vec<f64> = (1..=5)
-        .map(|j| lin.peak(&format!("drift{j}")).unwrap())
-        .collect();
+    let ex = every_channel_driven(1501);
+    let lin = linear_run(&p, &phys, &k, &ex);
+    let peaks = drift_peaks(&lin);
     // Yield drift 1e4 times the peak: z = d / d_y (1 + O(|z|^n)), the story stays elastic.
     let dy: Vec<f64> = peaks.iter().map(|p| 1e4 * p).collect();
     let lp = EvaluationLoop::new(&p, 5, 5, &phys, Some(&k), vec![Device::ideal(); 5])
@@ -94,7 +77,10 @@ fn elastic_limit_matches_the_exact_linear_loop() {
         let run = lp
             .simulate(
                 &ex,
-                &EvaluationOptions::default().with_rtol(1e-9).with_atol(1e-13).with_integrator(integrator),
+                &EvaluationOptions::default()
+                    .with_rtol(1e-9)
+                    .with_atol(1e-13)
+                    .with_integrator(integrator),
             )
             .unwrap();
         let mut worst = 0.0_f64;
@@ -201,7 +187,7 @@ fn matches_an_independent_rk4_integration() {
     let (ag, dt, _) = el_centro();
     let n = 1001;
     let ex = Excitation::ground(dt, ag[..n].to_vec());
-    let peaks = linear_peaks(&p, &phys, &k, &ex);
+    let peaks = drift_peaks(&linear_run(&p, &phys, &k, &ex));
     for nexp in [2.0, 10.0] {
         let dy: Vec<f64> = peaks.iter().map(|p| 0.4 * p).collect();
         let shape = BoucWenShape {
@@ -215,7 +201,9 @@ fn matches_an_independent_rk4_integration() {
             .unwrap()
             .simulate(
                 &ex,
-                &EvaluationOptions::default().with_rtol(1e-10).with_atol(1e-14),
+                &EvaluationOptions::default()
+                    .with_rtol(1e-10)
+                    .with_atol(1e-14),
             )
             .unwrap();
         let mut hand = ByHand {
@@ -273,7 +261,7 @@ fn energy_balance_and_residual_drift() {
     let ex = Excitation::ground(dt, ag[..1501].to_vec())
         .with_free_vibration(15.0)
         .unwrap();
-    let peaks = linear_peaks(&p, &phys, &k, &ex);
+    let peaks = drift_peaks(&linear_run(&p, &phys, &k, &ex));
     let dy: Vec<f64> = peaks.iter().map(|p| 0.3 * p).collect();
     let shape = BoucWenShape::default();
     let alpha = 0.1;
@@ -283,7 +271,9 @@ fn energy_balance_and_residual_drift() {
     for (name, device) in [("ideal actuators", Device::ideal()), ("MR dampers", mr)] {
         let ideal = name == "ideal actuators";
         let all: Vec<usize> = (1..=5).collect();
-        let mut opts = EvaluationOptions::default().with_rtol(1e-9).with_atol(1e-13);
+        let mut opts = EvaluationOptions::default()
+            .with_rtol(1e-9)
+            .with_atol(1e-13);
         opts.refine = refine;
         let run = EvaluationLoop::new(&p, 5, 5, &phys, Some(&k), vec![device; 5])
             .unwrap()
@@ -394,7 +384,7 @@ fn integrator_work_as_yielding_sharpens() {
     let (ag, dt, _) = el_centro();
     // The strong motion: the first 20 s.
     let ex = Excitation::ground(dt, ag[..2001].to_vec());
-    let peaks = linear_peaks(&p, &phys, &k, &ex);
+    let peaks = drift_peaks(&linear_run(&p, &phys, &k, &ex));
     let dy: Vec<f64> = peaks.iter().map(|p| 0.5 * p).collect();
     for nexp in [1.0, 2.0, 5.0, 10.0, 20.0] {
         let shape = BoucWenShape {

@@ -7,7 +7,7 @@ use plumb_lti::StateSpace;
 use plumb_structure::presets::{seed_actuators, seed_building, seed_sensors};
 use plumb_structure::{
     Actuators, Damping, ParametricUncertainty, Sensor, ShearBuilding, StructureError,
-    UncertainParameter,
+    UncertainModel, UncertainParameter, UncertainPlant,
 };
 use plumb_sync::{Alpha, RegulatedOutputs};
 use rand::{Rng, SeedableRng};
@@ -38,18 +38,26 @@ fn sync_outputs() -> plumb_sync::Regulated {
         .unwrap()
 }
 
-#[test]
-fn seed_lft_matches_directly_built_buildings() {
-    let b = seed_building();
+/// The seed building with radii of 20 % on the stiffnesses and 10 % on the masses: its
+/// uncertain model, the synchronisation outputs, and the generalised plant with Delta pulled
+/// out.
+fn seed_uncertain() -> (UncertainModel, plumb_sync::Regulated, UncertainPlant) {
     let unc = ParametricUncertainty::uniform(5, 0.2, 0.1);
-    let um = b
+    let um = seed_building()
         .uncertain_model(&seed_actuators(), &seed_sensors(), &unc)
         .unwrap();
-    assert_eq!(um.ndelta(), 10);
     let reg = sync_outputs();
     let up = um
         .generalised_plant(&[], &reg.c1, &reg.d12, &reg.names)
         .unwrap();
+    (um, reg, up)
+}
+
+#[test]
+fn seed_lft_matches_directly_built_buildings() {
+    let b = seed_building();
+    let (um, reg, up) = seed_uncertain();
+    assert_eq!(um.ndelta(), 10);
     assert_eq!(
         (up.plant.ninputs(), up.plant.noutputs()),
         (10 + 4 + 5, 10 + 10 + 3)
@@ -217,15 +225,7 @@ fn acceleration_outputs_mixed_sensors_and_partial_radii() {
 #[test]
 fn lft_transfer_function_matches_at_frequencies() {
     // The same check on G(jw) (a different route: the frequency response of F_u).
-    let b = seed_building();
-    let unc = ParametricUncertainty::uniform(5, 0.2, 0.1);
-    let um = b
-        .uncertain_model(&seed_actuators(), &seed_sensors(), &unc)
-        .unwrap();
-    let reg = sync_outputs();
-    let up = um
-        .generalised_plant(&[], &reg.c1, &reg.d12, &reg.names)
-        .unwrap();
+    let (um, reg, up) = seed_uncertain();
     let d: Vec<f64> = (0..10).map(|i| ((i as f64) * 0.77).sin()).collect();
     let lft = up.upper_lft(&d).unwrap();
     let direct = um
@@ -319,15 +319,7 @@ fn story_data_of_buildings() {
 fn closed_loops_with_a_controller() {
     // A static acceleration feedback u = K y (5 x 3): the uncertainty loop closed with Delta
     // is the directly built building's closed loop.
-    let b = seed_building();
-    let unc = ParametricUncertainty::uniform(5, 0.2, 0.1);
-    let um = b
-        .uncertain_model(&seed_actuators(), &seed_sensors(), &unc)
-        .unwrap();
-    let reg = sync_outputs();
-    let up = um
-        .generalised_plant(&[], &reg.c1, &reg.d12, &reg.names)
-        .unwrap();
+    let (um, reg, up) = seed_uncertain();
     let k = StateSpace::gain(Mat::from_fn(5, 3, |i, j| {
         -0.02 * (1.0 + i as f64 + j as f64)
     }))

@@ -4,6 +4,7 @@
 
 use faer::Mat;
 use plumb_lti::StateSpace;
+use plumb_sim::{ClosedLoop, ClosedLoopOptions, Excitation, Histories};
 
 pub const MASSES: [f64; 5] = [215.2e3, 209.2e3, 207.0e3, 204.8e3, 266.1e3];
 pub const STIFFNESS: [f64; 5] = [147e6, 113e6, 99e6, 89e6, 84e6];
@@ -273,4 +274,27 @@ pub fn controller_10(gain: f64, feedthrough: f64) -> StateSpace {
     );
     let d = Mat::from_fn(n, n, |i, j| -feedthrough * b0t[(i, j)]);
     StateSpace::new(a, b, c, d).unwrap()
+}
+
+/// The first `n` samples of El Centro on the ground channel and, on each other input of
+/// [`plant_10w`] (sensor noise, forces), a sine of amplitude 0.02 at 5 + j rad/s: every
+/// channel driven.
+pub fn every_channel_driven(n: usize) -> Excitation {
+    let (ag, dt, _) = el_centro();
+    let mut ex = Excitation::ground(dt, ag[..n].to_vec());
+    for j in 1..10 {
+        let s = (0..n)
+            .map(|i| 0.02 * ((5.0 + j as f64) * i as f64 * dt).sin())
+            .collect();
+        ex = ex.with_channel(plumb_sim::Channel::Index(j), s);
+    }
+    ex
+}
+
+/// The exact (FOH) run of the linear loop of the 5-story plant `p` with controller `k`.
+pub fn linear_run(p: &StateSpace, phys: &StateSpace, k: &StateSpace, ex: &Excitation) -> Histories {
+    ClosedLoop::new(p, 5, 5, phys, Some(k))
+        .unwrap()
+        .simulate(ex, &ClosedLoopOptions::default())
+        .unwrap()
 }

@@ -1,18 +1,24 @@
 #!/usr/bin/env python3
-"""The seed study of configs/paper.toml in python-control + slycot + SciPy, timed against
-`cargo xtask experiment configs/paper.toml` with the same clock in the same run.
+"""The seed study in python-control + slycot + SciPy, timed against plumb's run of the same
+study (`plumb experiment benches/peers/study.toml`) with the same clock in the same run.
 
-Python side (what a user of those tools writes): the five designs (control.h2syn for `lqg`,
-control.hinfsyn, which calls SLICOT SB10AD, for `hinf`, `hinf-sync`, `robust-hinf`,
-`robust-hinf-sync`) on the generalised plants exported by `export-problems` (the identical
-matrices), then six closed-loop simulations of El Centro (the uncontrolled building and the five
-controllers; the LFT (StateSpace.lft), then scipy.signal.lsim with linear interpolation of the record, i.e.
-first-order hold). plumb side: the whole experiment binary (the same five designs with verified
-gamma iterations, eleven simulations (El Centro with and without f(t)), drift checks, and every
-output file: summary.json, CSV histories, controllers, SVG figures, report.md).
+Both sides do the same work on the identical matrices (exported by `export-problems`):
+- python side (what a user of those tools writes): the five designs (control.h2syn for `lqg`,
+  control.hinfsyn, which calls SLICOT SB10AD, for `hinf`, `hinf-sync`, `robust-hinf`,
+  `robust-hinf-sync`), then six closed-loop simulations of El Centro 1940 N-S (the
+  uncontrolled building and the five controllers; the LFT (StateSpace.lft), then
+  scipy.signal.lsim with linear interpolation of the record, i.e. first-order hold). It
+  writes no file.
+- plumb side: the whole `plumb experiment` process on benches/peers/study.toml (configs/
+  paper.toml's building and weights, the same five designs with verified gamma iterations,
+  the same six El Centro runs with their drift checks and criteria) and every output file a
+  user gets: summary.json, report.md, the controllers and plants (JSON), the six CSV
+  histories and the SVG figures. paper.toml's extras (the controller fragility checks of 200
+  buildings per controller, the mu-synthesis design `mu-sync`, the runs with f(t), the
+  frequency responses) are off there, as the python side does none of them.
 
-Usage: study.py --problems DIR --xtask PATH_TO_XTASK_BINARY --repo REPO_ROOT --out FILE
-       [--repeats N]
+Usage: study.py --problems DIR --xtask PATH_TO_PLUMB_BINARY --repo REPO_ROOT --out FILE
+       [--config benches/peers/study.toml] [--repeats N]
 Prints and writes {python_s, plumb_s, ratio, per-step python times, gamma per design}.
 """
 
@@ -75,10 +81,11 @@ def python_study(study):
     return time.perf_counter() - t0, steps, gammas
 
 
-def plumb_study(xtask, repo):
-    with tempfile.TemporaryDirectory() as out:
+def plumb_study(xtask, repo, config):
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "study")
         t0 = time.perf_counter()
-        subprocess.run([xtask, "experiment", "configs/paper.toml", "--quiet", "--out", out],
+        subprocess.run([xtask, "experiment", config, "--quiet", "--out", out],
                        cwd=repo, check=True, stdout=subprocess.DEVNULL)
         return time.perf_counter() - t0
 
@@ -89,6 +96,8 @@ def main():
     ap.add_argument("--xtask", required=True)
     ap.add_argument("--repo", required=True)
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--config", default="benches/peers/study.toml",
+                    help="plumb's experiment file, relative to --repo")
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
     study = load(args.problems)
@@ -98,11 +107,12 @@ def main():
     for _ in range(args.repeats):
         s, steps, gammas = python_study(study)
         py.append(s)
-        pl.append(plumb_study(args.xtask, args.repo))
+        pl.append(plumb_study(args.xtask, args.repo, args.config))
     res = {
         "python_s": float(np.median(py)), "plumb_s": float(np.median(pl)),
         "python_runs_s": py, "plumb_runs_s": pl,
         "ratio": float(np.median(py) / np.median(pl)),
+        "plumb_config": args.config,
         "python_steps_s": steps, "python_gamma": gammas,
         "versions": {"control": control.__version__, "numpy": np.__version__},
         "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),

@@ -10,7 +10,8 @@
 //! - `bench/scaling.md`: `care` and `hinfsyn` time against the number of stories, with the
 //!   log-log least-squares growth exponent;
 //! - with `--compare`: `bench/problems/*.json`, `bench/compare.md`, `bench/compare.json`,
-//!   `bench/study.json` (the seed study end to end against python-control + slycot); the
+//!   `bench/study.json` (the seed study of `benches/peers/study.toml` end to end against
+//!   python-control + slycot); the
 //!   ratios there use plumb times measured by the `time-case` binary right after the peers on
 //!   each case (the criterion medians stay in `medians.md`); and `bench/lsim_compare.md`,
 //!   `bench/lsim_compare.json` from `benches/peers/lsim_peers.py` (modal and batched lsim
@@ -433,7 +434,8 @@ pub fn run(quick: bool, compare: bool) -> Result<(), String> {
             println!("{md}");
         }
         // the seed study end to end: python-control + slycot + SciPy against this very
-        // binary's `experiment configs/paper.toml`, interleaved, same clock
+        // binary's `experiment benches/peers/study.toml` (the same designs and runs),
+        // interleaved, same clock
         let me = std::env::current_exe().map_err(|e| format!("xtask's own path: {e}"))?;
         let mut cmd = Command::new("python3");
         cmd.current_dir(&root)
@@ -444,6 +446,7 @@ pub fn run(quick: bool, compare: bool) -> Result<(), String> {
             .arg(me)
             .arg("--repo")
             .arg(&root)
+            .args(["--config", "benches/peers/study.toml"])
             .arg("--out")
             .arg(out.join("study.json"))
             .args(["--repeats", if quick { "1" } else { "5" }]);

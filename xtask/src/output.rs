@@ -176,8 +176,9 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), OutputErro
 }
 
 /// Writes a CSV with a header and columns of equal length; every value must be finite.
-/// Values are written in the shortest form that reads back as the same f64 (ryu; `1e-3`,
-/// `0.25`, `-1.5e8`), the file in one buffered write.
+/// Values are written in the shortest form that reads back as the same f64, as the `ryu`
+/// crate prints it (`0.001`, `0.25`, `-8.463330360050124e-6`, `1e16`; see [`push_shortest`]),
+/// the file in one buffered write.
 pub fn write_csv(path: &Path, header: &[String], columns: &[Vec<f64>]) -> Result<(), OutputError> {
     let file = path.display().to_string();
     let nrows = columns.first().map_or(0, Vec::len);
@@ -205,17 +206,31 @@ pub fn write_csv(path: &Path, header: &[String], columns: &[Vec<f64>]) -> Result
         })?;
         w.flush().map_err(io(path))?;
     }
-    let mut buf = ryu::Buffer::new();
+    let mut buf = zmij::Buffer::new();
     for r in 0..nrows {
         for (j, c) in columns.iter().enumerate() {
             if j > 0 {
                 text.push(b',');
             }
-            text.extend_from_slice(buf.format_finite(c[r]).as_bytes());
+            push_shortest(&mut text, &mut buf, c[r]);
         }
         text.push(b'\n');
     }
     fs::write(path, text).map_err(io(path))
+}
+
+/// Appends finite `x` in ryu's shortest round-trip form. zmij (Zverovich's Żmij algorithm)
+/// finds the same shortest digits about twice as fast and lays them out as ryu does, except
+/// for the `+` of a positive exponent (`1e+16`), dropped here.
+pub fn push_shortest(out: &mut Vec<u8>, buf: &mut zmij::Buffer, x: f64) {
+    let s = buf.format_finite(x).as_bytes();
+    match s.iter().position(|&b| b == b'+') {
+        Some(i) => {
+            out.extend_from_slice(&s[..i]);
+            out.extend_from_slice(&s[i + 1..]);
+        }
+        None => out.extend_from_slice(s),
+    }
 }
 
 /// A faer matrix as row-major nested vectors.

@@ -163,7 +163,8 @@ fn staging_is_atomic() {
 }
 
 /// The CSV writer's numbers read back as the f64 written, bit for bit, and as the f64 that
-/// the earlier `{:e}` formatting wrote: extremes, subnormals, signed zero, values that are
+/// the earlier `{:e}` formatting wrote, in the very text ryu writes (positive exponents
+/// included, where zmij alone would write `e+`): extremes, subnormals, signed zero, values that are
 /// not short in decimal, and a spread of magnitudes from a deterministic sequence.
 #[test]
 fn csv_numbers_round_trip() {
@@ -186,6 +187,8 @@ fn csv_numbers_round_trip() {
         1e16,
         1e15,
         0.001,
+        1e21,
+        -1.6493442465996564e21,
     ];
     let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
     for _ in 0..2000 {
@@ -222,6 +225,8 @@ fn csv_numbers_round_trip() {
             );
             let before: f64 = format!("{want:e}").parse().unwrap();
             assert_eq!(got.to_bits(), before.to_bits());
+            // the text of ryu, the crate the histories were first written with
+            assert_eq!(&rec[col], ryu::Buffer::new().format_finite(want), "row {i}");
         }
         n += 1;
     }

@@ -224,7 +224,9 @@ pub fn write_csv(path: &Path, header: &[String], columns: &[Vec<f64>]) -> Result
 /// for the `+` of a positive exponent (`1e+16`), dropped here.
 pub fn push_shortest(out: &mut Vec<u8>, buf: &mut zmij::Buffer, x: f64) {
     let s = buf.format_finite(x).as_bytes();
-    match s.iter().position(|&b| b == b'+') {
+    // an exponent has at most three digits: a `+` can only be among the last five bytes
+    let tail = s.len().saturating_sub(5);
+    match s[tail..].iter().position(|&b| b == b'+').map(|i| tail + i) {
         Some(i) => {
             out.extend_from_slice(&s[..i]);
             out.extend_from_slice(&s[i + 1..]);

@@ -25,6 +25,7 @@ use plumb_excitation::uncertainty::ParameterSample;
 use plumb_sim::SimError;
 use plumb_structure::StructuralModel;
 
+use crate::closed_loop::RunLoop;
 use crate::config::{ControllerFragility, Experiment};
 use crate::design::Designed;
 use crate::error::first_error;
@@ -109,7 +110,14 @@ pub fn building_model(
 }
 
 fn stable(exp: &Experiment, d: &Designed, model: &StructuralModel) -> Result<bool, Error> {
-    let lp = d.run_loop(exp, model, &exp.controllers[d.index].device)?;
+    loop_stable(
+        exp,
+        d,
+        &d.run_loop(exp, model, &exp.controllers[d.index].device)?,
+    )
+}
+
+fn loop_stable(exp: &Experiment, d: &Designed, lp: &RunLoop) -> Result<bool, Error> {
     lp.is_stable().map_err(|e| Error::NotAvailable {
         what: format!(
             "controller `{}` on a perturbed building: eigenvalues of the closed loop: {e}",
@@ -124,10 +132,11 @@ fn outcome(
     model: &StructuralModel,
     sig: &Signals,
 ) -> Result<Outcome, Error> {
-    if !stable(exp, d, model)? {
+    // one loop for the stability test and the run
+    let lp = d.run_loop(exp, model, &exp.controllers[d.index].device)?;
+    if !loop_stable(exp, d, &lp)? {
         return Ok(Outcome::Unstable);
     }
-    let lp = d.run_loop(exp, model, &exp.controllers[d.index].device)?;
     match lp.peak_drifts(sig.dt, &sig.ground) {
         Ok(p) => Ok(Outcome::Stable(p.iter().copied().fold(0.0, f64::max))),
         Err(SimError::Diverged { .. }) if d.digital.is_some() => Ok(Outcome::Diverged),

@@ -11,7 +11,8 @@
 //! stories, sensors on every third floor), `hinfsyn_stories<N>` (the uniform building of the
 //! scaling table),
 //! `lsim_seed`, `lsim_seed_backoff`, `expm_n<N>`. Prints one JSON object:
-//! `{"case": NAME, "<variant>": median seconds per call, "<variant>_batches": B,
+//! `{"case": NAME, "<variant>": median seconds per call (hinfsyn cases: `hinfsyn`, default
+//! options, and `hinfsyn_conditioning_off`), "<variant>_batches": B,
 //! "<variant>_per_batch": K, ...}` (the median over B batches of K calls each).
 //! Timing as Python's `timeit`: calls are batched to about a tenth of the budget, the median
 //! over the batches is reported; a call longer than the budget is timed once.
@@ -22,28 +23,14 @@ use std::time::Duration;
 use plumb_benches::cases::{expm, seed_closed_loop_backoff, simulate, solve_care};
 use plumb_benches::problems::{care_problem, expm_matrix, CareKind};
 use plumb_benches::record::el_centro;
-use plumb_benches::seed::{seed_designs, seed_plant, sync_building_plant, uniform_plant, Plant};
+use plumb_benches::seed::{hinf_case_plant, seed_plant, uniform_plant};
 use plumb_benches::timing::median_time;
 use plumb_riccati::CareMethod;
-use plumb_synthesis::{hinfsyn, HinfOptions};
+use plumb_synthesis::{hinfsyn, Conditioning, HinfOptions};
 use serde_json::{json, Map, Value};
 
 fn size(name: &str, prefix: &str) -> Option<usize> {
     name.strip_prefix(prefix)?.parse().ok()
-}
-
-/// The plant of `hinfsyn_design_<design>` (one of the seed study's four H-infinity designs)
-/// or `hinfsyn_sync<N>` (the synchronised building of N stories, sensors on every third floor).
-fn hinf_design(name: &str) -> Result<Option<Plant>, String> {
-    if let Some(design) = name.strip_prefix("hinfsyn_design_") {
-        let found = seed_designs()?.into_iter().find(|(d, _)| *d == design);
-        return found
-            .map(|(_, pl)| Some(pl))
-            .ok_or_else(|| format!("unknown seed design {design:?}"));
-    }
-    size(name, "hinfsyn_sync")
-        .map(sync_building_plant)
-        .transpose()
 }
 
 fn run(name: &str, budget: Duration) -> Result<Value, String> {
@@ -71,19 +58,19 @@ fn run(name: &str, budget: Duration) -> Result<Value, String> {
             std::hint::black_box(expm(&a).ok());
         });
         t.record(&mut out, "expm");
-    } else if name == "hinfsyn_seed" {
-        let pl = seed_plant()?;
-        let opts = HinfOptions::default();
-        let t = median_time(budget, || {
-            std::hint::black_box(hinfsyn(&pl.p, pl.nmeas, pl.ncon, &opts).ok());
-        });
-        t.record(&mut out, "hinfsyn");
-    } else if let Some(pl) = hinf_design(name)? {
-        let opts = HinfOptions::default();
-        let t = median_time(budget, || {
-            std::hint::black_box(hinfsyn(&pl.p, pl.nmeas, pl.ncon, &opts).ok());
-        });
-        t.record(&mut out, "hinfsyn");
+    } else if let Some(pl) = hinf_case_plant(name)? {
+        // the default options, then the conditioning step off (SB10AD has none: the
+        // like-for-like time)
+        let off = HinfOptions {
+            conditioning: Conditioning::Off,
+            ..HinfOptions::default()
+        };
+        for (tag, opts) in [("hinfsyn", HinfOptions::default()), ("hinfsyn_conditioning_off", off)] {
+            let t = median_time(budget, || {
+                std::hint::black_box(hinfsyn(&pl.p, pl.nmeas, pl.ncon, &opts).ok());
+            });
+            t.record(&mut out, tag);
+        }
     } else if let Some(n) = size(name, "hinfsyn_stories") {
         let pl = uniform_plant(n)?;
         let opts = HinfOptions::default();

@@ -904,6 +904,54 @@ struct Point {
     meets: bool,
 }
 
+/// The variables `(x, y)` in which the level margin `m` of [`level_margin`] is nearly linear,
+/// `y` increasing with `x` and zero at the margin's root.
+#[derive(Clone, Copy)]
+enum Model {
+    /// `x = -gamma^-2`, `y = m gamma^-2 = 1 / rho(XY) - gamma^-2`: linear where rho(XY) is
+    /// nearly constant (gamma far above the optimum) and near a simple root.
+    Far,
+    /// `x = gamma`, `y = (m + 1)^2 - 1 = (gamma^2 / rho(XY))^2 - 1`: linear where rho(XY) grows
+    /// like `(gamma - gamma_x)^(-1/2)` towards a level `gamma_x` just below the optimum at
+    /// which X or Y blows up (a pair of Hamiltonian eigenvalues meeting on the imaginary axis;
+    /// measured on the seed designs).
+    Near,
+}
+
+impl Model {
+    fn coords(self, p: &Point) -> (f64, f64) {
+        match self {
+            Self::Far => {
+                let u = (-2.0 * p.t).exp();
+                (-u, p.margin * u)
+            }
+            Self::Near => (p.t.exp(), (p.margin + 1.0).powi(2) - 1.0),
+        }
+    }
+
+    /// The margin of a point `(x, y)` (-1 where the model's `y` is below its range).
+    fn margin(self, x: f64, y: f64) -> f64 {
+        match self {
+            Self::Far => y / -x,
+            Self::Near => (y + 1.0).max(0.0).sqrt() - 1.0,
+        }
+    }
+
+    /// `t = ln gamma` of an `x` (NaN outside the domain).
+    fn to_t(self, x: f64) -> f64 {
+        let g = match self {
+            Self::Far if x < 0.0 => (-x).sqrt().recip(),
+            Self::Near => x,
+            Self::Far => f64::NAN,
+        };
+        if g > 0.0 && g.is_finite() {
+            g.ln()
+        } else {
+            f64::NAN
+        }
+    }
+}
+
 /// Certification steps of [`Search::certify`] before the search stops with the best
 /// certified level.
 const MAX_CERTIFY_STEPS: usize = 8;
@@ -946,14 +994,69 @@ impl Search {
         }
     }
 
-    /// The root of the margin estimated from the levels that have one, returned in `t`: with
-    /// `u = gamma^-2` and `m / gamma^2 = 1 / rho(XY) - u` (the same sign as the margin; linear
-    /// in u both for large gamma, where rho(XY) tends to a constant, and near a simple root),
-    /// inverse quadratic interpolation through the three levels nearest the bracket (Brent
-    /// 1973, ch. 4), else the secant through the two nearest (an interpolation between the
-    /// bracket ends when both have margins, an extrapolation from one side otherwise), when
-    /// the margin increases with gamma there. NaN when fewer than two levels have margins.
+    /// The root of the margin estimated from the levels that have one, returned in `t`.
+    /// Interpolation across the bracket when both ends have margins ([`Model::Far`], which
+    /// is also the right shape there, the interval being short). From above only (a lower
+    /// end without X or Y says nothing of the margin): the far model undershoots where the
+    /// margin bends down towards a blow-up of X or Y and the near model overshoots where it
+    /// grows like gamma^2, so the estimate of the model that predicted the last level better
+    /// ([`Search::better_model`]) is used, or the level between the two estimates. NaN when
+    /// there is no estimate.
     fn estimate(&self) -> f64 {
+        let (a, b) = (self.lo.t, self.hi.t);
+        let far = self.root(Model::Far);
+        if self.lo.margin.is_finite() {
+            return far;
+        }
+        let near = self.root(Model::Near);
+        if !(near > a && near < b) {
+            return far;
+        }
+        let far = if far > a && far < near { far } else { a };
+        match self.better_model() {
+            Some(Model::Far) if far > a => far,
+            Some(Model::Near) => near,
+            _ => 0.5 * (far + near),
+        }
+    }
+
+    /// Of the two models, the one whose secant through the second and third levels nearest
+    /// the bracket predicted the margin of the nearest better (None with fewer than three
+    /// levels with margins).
+    fn better_model(&self) -> Option<Model> {
+        let mut pts: Vec<Point> = self
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.margin.is_finite())
+            .collect();
+        let dist = |p: &Point| (self.lo.t - p.t).max(p.t - self.hi.t).max(0.0);
+        pts.sort_by(|p, q| dist(p).total_cmp(&dist(q)));
+        pts.dedup_by(|p, q| p.t == q.t);
+        if pts.len() < 3 {
+            return None;
+        }
+        let error = |m: Model| {
+            let (p0, p1, p2) = (m.coords(&pts[0]), m.coords(&pts[1]), m.coords(&pts[2]));
+            let y = p1.1 + (p2.1 - p1.1) * (p0.0 - p1.0) / (p2.0 - p1.0);
+            (m.margin(p0.0, y) - pts[0].margin).abs()
+        };
+        let (ef, en) = (error(Model::Far), error(Model::Near));
+        if ef.is_finite() && !(en < ef) {
+            Some(Model::Far)
+        } else if en.is_finite() {
+            Some(Model::Near)
+        } else {
+            None
+        }
+    }
+
+    /// The root of the margin in one [`Model`]: inverse quadratic interpolation through the
+    /// three levels nearest the bracket (Brent 1973, ch. 4) where the margin increases with
+    /// gamma through them and the root falls inside the bracket, else the secant through the
+    /// two nearest (an interpolation between the bracket ends when both have margins, an
+    /// extrapolation from one side otherwise). NaN when fewer than two levels have margins.
+    fn root(&self, model: Model) -> f64 {
         let (a, b) = (self.lo.t, self.hi.t);
         let mut near: Vec<Point> = self
             .points
@@ -965,37 +1068,23 @@ impl Search {
         let dist = |p: &Point| (a - p.t).max(p.t - b).max(0.0);
         near.sort_by(|p, q| dist(p).total_cmp(&dist(q)));
         near.dedup_by(|p, q| p.t == q.t);
-        // (u, m / gamma^2)
-        let uv: Vec<(f64, f64)> = near
-            .iter()
-            .map(|p| {
-                let u = (-2.0 * p.t).exp();
-                (u, p.margin * u)
-            })
-            .collect();
-        let to_t = |u: f64| {
-            if u > 0.0 && u.is_finite() {
-                -0.5 * u.ln()
-            } else {
-                f64::NAN
-            }
-        };
-        let decreasing = |x: (f64, f64), y: (f64, f64)| (y.1 - x.1) * (y.0 - x.0) < 0.0;
-        if uv.len() >= 3 {
-            let (p, q, r) = (uv[0], uv[1], uv[2]);
-            if decreasing(p, q) && decreasing(q, r) && decreasing(p, r) {
+        let xy: Vec<(f64, f64)> = near.iter().map(|p| model.coords(p)).collect();
+        let increasing = |x: (f64, f64), y: (f64, f64)| (y.1 - x.1) * (y.0 - x.0) > 0.0;
+        if xy.len() >= 3 {
+            let (p, q, r) = (xy[0], xy[1], xy[2]);
+            if increasing(p, q) && increasing(q, r) && increasing(p, r) {
                 let l = |x: (f64, f64), y: (f64, f64), z: (f64, f64)| {
                     x.0 * y.1 * z.1 / ((x.1 - y.1) * (x.1 - z.1))
                 };
-                let t = to_t(l(p, q, r) + l(q, p, r) + l(r, p, q));
+                let t = model.to_t(l(p, q, r) + l(q, p, r) + l(r, p, q));
                 if t > a && t < b {
                     return t;
                 }
             }
         }
-        if uv.len() >= 2 && decreasing(uv[0], uv[1]) {
-            let (p, q) = (uv[0], uv[1]);
-            return to_t(p.0 - p.1 * (q.0 - p.0) / (q.1 - p.1));
+        if xy.len() >= 2 && increasing(xy[0], xy[1]) {
+            let (p, q) = (xy[0], xy[1]);
+            return model.to_t(p.0 - p.1 * (q.0 - p.0) / (q.1 - p.1));
         }
         f64::NAN
     }

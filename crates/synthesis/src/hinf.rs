@@ -43,15 +43,19 @@
 //! stable and its H-infinity norm is at most `gamma (1 + norm_slack)`.
 //!
 //! The Riccati conditions are checked first and a level failing them is rejected before the
-//! controller is built. During the iteration the norm condition is decided by the
+//! controller is built. The search itself needs only the Riccati conditions (see below), so
+//! its levels stop there; a controller is built and verified only for the levels that could
+//! end the search: the upper end of a bracket already within `rel_tol` (its Riccati solution
+//! kept from the search), the certification steps, and, should all of those fail, the
+//! levels above. During the iteration the norm condition is decided by the
 //! single-level Hamiltonian test of [`crate::levelset`] (Boyd-Balakrishnan-Kabamba 1989,
 //! Bruinsma-Steinbuch 1990) at the level `gamma (1 + norm_slack)`: for a stable closed loop
 //! it holds iff `sigma_max(D) < gamma (1 + norm_slack)` and that Hamiltonian has no
 //! imaginary-axis eigenvalue, with every near-axis candidate checked by a direct
 //! `sigma_max(G(jw))` evaluation. The full norm (plumb-lti `hinf_norm`) is computed for the
-//! controller that is returned (`achieved_norm`, `peak_frequency`) and for every level that
-//! meets the Riccati conditions but fails the single-level test. A fixed `gamma` and the
-//! back-off level are always fully verified.
+//! controller that is returned (`achieved_norm`, `peak_frequency`) and for every verified
+//! level that meets the Riccati conditions but fails the single-level test. A fixed `gamma`
+//! and the back-off level are always fully verified.
 //!
 //! # What a level tells the iteration
 //! By Thm 17.1 (DGKF 1989) the Riccati conditions alone decide whether a controller with
@@ -81,9 +85,13 @@
 //! spirit of his zero finder) on the level margin `m = gamma^2 / rho(XY) - 1`, which
 //! every level whose X and Y are positive semidefinite provides, feasible or not, and which
 //! is smooth where the spectral-radius condition binds at the optimum: its root `r` is
-//! estimated in `u = gamma^-2` (where `m / gamma^2 = 1 / rho(XY) - u` is nearly linear) by
-//! inverse quadratic interpolation through the three levels nearest the bracket, or by the
-//! secant through two; `r` itself is tested while the estimates still move, then the level
+//! estimated by inverse quadratic interpolation through the three levels nearest the
+//! bracket, or by the secant through two, in variables where the margin is nearly linear:
+//! `u = gamma^-2` and `m / gamma^2 = 1 / rho(XY) - u` far above the optimum and across a
+//! bracket whose ends both have margins; `gamma` and `(m + 1)^2` just above an optimum
+//! close to a level where X blows up (on the seed designs rho(XY) grows like the inverse
+//! square root of the distance to it), the two models chosen by which predicted the last
+//! level better; `r` itself is tested while the estimates still move, then the level
 //! `r +- ln(1 + rel_tol) / 2.2` on the side not yet closed, so that a good estimate closes
 //! the bracket in two levels. Bisection is used instead when no estimate lies inside the
 //! bracket (a Riccati equation fails: no margin) or when the bracket did not halve over two
@@ -391,7 +399,8 @@ pub struct HinfDiagnostics {
     /// Final bracket of the iteration: (highest level failing the Riccati conditions below
     /// gamma_opt, gamma_opt).
     pub bracket: (f64, f64),
-    /// Every level tried, in order, with its verdict.
+    /// Every level tried, in order, with its verdict (a level of the search that was not
+    /// verified counts as feasible when it meets the Riccati conditions).
     pub history: Vec<(f64, bool)>,
     pub last_feasible: Option<LevelDiagnostics>,
     pub last_infeasible: Option<LevelDiagnostics>,
@@ -456,7 +465,7 @@ fn ctl(e: impl Into<SynthesisError>) -> LevelFailure {
 }
 
 /// Riccati part of a level: X, Y, F, L and the conditions.
-struct RiccatiLevel {
+pub(crate) struct RiccatiLevel {
     x: Mat<f64>,
     y: Mat<f64>,
     f: Mat<f64>,
@@ -671,18 +680,48 @@ pub(crate) fn try_level(
     opts: &HinfOptions,
     full: bool,
 ) -> (LevelDiagnostics, Option<Accepted>) {
+    match riccati_only(n, gamma, bound, opts) {
+        (d, Some(rl)) => verify_level(p, nmeas, ncon, n, gamma, opts, full, &rl, d),
+        (d, None) => (d, None),
+    }
+}
+
+/// The Riccati part of a level alone: its diagnostics and, when the level meets the Riccati
+/// conditions, its Riccati solution.
+pub(crate) fn riccati_only(
+    n: &Normalised,
+    gamma: f64,
+    bound: f64,
+    opts: &HinfOptions,
+) -> (LevelDiagnostics, Option<RiccatiLevel>) {
     let mut d = LevelDiagnostics {
         gamma,
         ..Default::default()
     };
-    let rl = match riccati_level(n, gamma, bound, opts.psd_tol, &mut d) {
-        Ok(rl) => rl,
+    match riccati_level(n, gamma, bound, opts.psd_tol, &mut d) {
+        Ok(rl) => (d, Some(rl)),
         Err(f) => {
             d.failure = Some(f);
-            return (d, None);
+            (d, None)
         }
-    };
-    let k = match central_controller(n, gamma, &rl)
+    }
+}
+
+/// The verification of a level that met the Riccati conditions: the central controller, the
+/// closed loop of the original plant, its stability and norm (see [`try_level`]).
+#[allow(clippy::too_many_arguments)]
+fn verify_level(
+    p: &StateSpace,
+    nmeas: usize,
+    ncon: usize,
+    n: &Normalised,
+    gamma: f64,
+    opts: &HinfOptions,
+    full: bool,
+    rl: &RiccatiLevel,
+    mut d: LevelDiagnostics,
+) -> (LevelDiagnostics, Option<Accepted>) {
+    let k = match central_controller(n, gamma, rl)
         .and_then(|(ak, bk, ck, dk)| denormalise_controller(n, ak, bk, ck, dk))
     {
         Ok(k) => k,
@@ -795,9 +834,9 @@ fn iterate_verified(
     bound: f64,
     opts: &HinfOptions,
     gamma_max_opt: Option<f64>,
-    level: impl Fn(f64, bool) -> (LevelDiagnostics, Option<Accepted>),
+    levels: &Levels,
 ) -> Result<Iteration<Accepted>, SynthesisError> {
-    let mut it = iterate(bound, opts, |g| level(g, false))?;
+    let mut it = iterate(bound, opts, levels.search(false))?;
     let gamma_max = gamma_max_opt.unwrap_or(f64::INFINITY);
     let fail_at = |it: &mut Iteration<Accepted>, g: f64, f: LevelFailure| {
         let mut d = it
@@ -850,7 +889,7 @@ fn iterate_verified(
             .max(1),
         ..opts.clone()
     };
-    let mut again = iterate(bound, &full, |g| level(g, true))?;
+    let mut again = iterate(bound, &full, levels.search(true))?;
     let first = it.diagnostics;
     let d = &mut again.diagnostics;
     d.iterations += first.iterations;
@@ -858,6 +897,42 @@ fn iterate_verified(
     d.last_feasible = d.last_feasible.take().or(first.last_feasible);
     d.last_infeasible = d.last_infeasible.take().or(first.last_infeasible);
     Ok(again)
+}
+
+/// The levels of one plant for the gamma iteration.
+struct Levels<'a> {
+    p: &'a StateSpace,
+    nmeas: usize,
+    ncon: usize,
+    n: &'a Normalised,
+    bound: f64,
+    opts: &'a HinfOptions,
+}
+
+impl Levels<'_> {
+    /// The level test of [`iterate`]: the Riccati part alone, or verified (with `full`, by the
+    /// full closed-loop norm), reusing the Riccati solution of the last level that met the
+    /// conditions (the upper end of the bracket, which is the level verified next).
+    fn search(
+        &self,
+        full: bool,
+    ) -> impl FnMut(f64, bool) -> (LevelDiagnostics, Option<Accepted>) + '_ {
+        let mut last: Option<(f64, RiccatiLevel, LevelDiagnostics)> = None;
+        let (p, n, opts) = (self.p, self.n, self.opts);
+        move |g, verify| {
+            if verify {
+                if let Some((_, rl, d)) = last.as_ref().filter(|l| l.0 == g) {
+                    return verify_level(p, self.nmeas, self.ncon, n, g, opts, full, rl, d.clone());
+                }
+                return try_level(p, self.nmeas, self.ncon, n, g, self.bound, opts, full);
+            }
+            let (d, rl) = riccati_only(n, g, self.bound, opts);
+            if let Some(rl) = rl {
+                last = Some((g, rl, d.clone()));
+            }
+            (d, None)
+        }
+    }
 }
 
 /// The outcome of a gamma iteration over any level test.
@@ -1158,14 +1233,17 @@ impl Search {
     }
 }
 
-/// Generic gamma iteration (see the module docs); `level(gamma)` returns the diagnostics and
-/// the accepted result, when feasible or when rejected only for a verified norm above the
-/// level (`LevelFailure::NormAboveGamma`, the full norm): that result certifies the level
-/// `achieved / (1 + norm_slack)`.
+/// Generic gamma iteration (see the module docs); `level(gamma, verify)` returns the
+/// diagnostics and, with `verify`, the accepted result, when feasible or when rejected only
+/// for a verified norm above the level (`LevelFailure::NormAboveGamma`, the full norm): that
+/// result certifies the level `achieved / (1 + norm_slack)`. Without `verify` a level may
+/// stop at the Riccati conditions (no result): the search needs no more, and only the levels
+/// that could end it (the upper end of a closed bracket, the certification steps, and the
+/// levels above when none certified) are verified.
 pub(crate) fn iterate<T>(
     bound: f64,
     opts: &HinfOptions,
-    mut level: impl FnMut(f64) -> (LevelDiagnostics, Option<T>),
+    mut level: impl FnMut(f64, bool) -> (LevelDiagnostics, Option<T>),
 ) -> Result<Iteration<T>, SynthesisError> {
     let mut diag = HinfDiagnostics {
         d11_bound: bound,
@@ -1174,9 +1252,10 @@ pub(crate) fn iterate<T>(
     let mut points = Vec::new();
     // tests one level and records it in the diagnostics; the certified level and the result
     // when there is one
-    let mut test = |g: f64, diag: &mut HinfDiagnostics, points: &mut Vec<Point>| {
-        let (d, acc) = level(g);
-        let feasible = d.feasible() && acc.is_some();
+    let mut test = |g: f64, verify: bool, diag: &mut HinfDiagnostics, points: &mut Vec<Point>| {
+        let (d, acc) = level(g, verify);
+        // an unverified level counts as feasible when it meets the Riccati conditions
+        let feasible = d.feasible() && (acc.is_some() || !verify);
         let certified = match &d.failure {
             None => Some(g),
             Some(LevelFailure::NormAboveGamma { achieved }) => {
@@ -1190,8 +1269,15 @@ pub(crate) fn iterate<T>(
             meets: meets_conditions(&d),
         };
         points.push(p);
-        diag.iterations += 1;
-        diag.history.push((g, feasible));
+        // the verification of a level already tried (its Riccati part reused) is not a new
+        // level: its verdict replaces the earlier one
+        match diag.history.iter_mut().rev().find(|h| h.0 == g) {
+            Some(h) if verify => h.1 = feasible,
+            _ => {
+                diag.iterations += 1;
+                diag.history.push((g, feasible));
+            }
+        }
         if feasible {
             diag.last_feasible = Some(d);
         } else {
@@ -1225,18 +1311,13 @@ pub(crate) fn iterate<T>(
     let mut lo_tested = false;
     // upward search for a certified level; hi is the lowest level meeting the conditions
     let mut g = start.min(gamma_max);
-    let mut lowest_meeting: Option<Point> = None;
-    let (mut hi, mut cert, mut best) = loop {
-        let (p, acc) = test(g, &mut diag, &mut points);
+    let mut hi = loop {
+        let (p, _) = test(g, false, &mut diag, &mut points);
         if p.meets {
-            lowest_meeting.get_or_insert(p);
-        } else {
-            lo = p;
-            lo_tested = true;
+            break p;
         }
-        if let Some((c, acc)) = acc {
-            break (lowest_meeting.unwrap_or(p), c, acc);
-        }
+        lo = p;
+        lo_tested = true;
         if g >= gamma_max || diag.iterations >= opts.max_iter {
             let last = diag.last_infeasible.clone().unwrap_or_default();
             return Err(SynthesisError::NoFeasibleLevel {
@@ -1261,16 +1342,12 @@ pub(crate) fn iterate<T>(
                 }
                 break;
             }
-            let (p, acc) = test(g, &mut diag, &mut points);
+            let (p, _) = test(g, false, &mut diag, &mut points);
             if !p.meets {
                 lo = p;
                 break;
             }
             hi = p;
-            if let Some((c, acc)) = acc.filter(|&(c, _)| c < cert) {
-                cert = c;
-                best = acc;
-            }
             g /= factor;
         }
         if !lo.t.is_finite() {
@@ -1281,24 +1358,74 @@ pub(crate) fn iterate<T>(
     // within the tolerance of lo
     let tol = (1.0 + opts.rel_tol).ln();
     let mut search = Search::new(opts.rel_tol, lo, hi, points);
+    let (mut cert, mut best) = (f64::INFINITY, None);
+    // the upper ends verified so far (in t)
+    let mut verified: Vec<f64> = Vec::new();
+    let keep = |c: f64, acc: T, cert: &mut f64, best: &mut Option<T>| {
+        if c < *cert {
+            *cert = c;
+            *best = Some(acc);
+        }
+    };
     while cert.ln() - search.lo.t > tol && diag.iterations < opts.max_iter {
-        let t = if search.hi.t - search.lo.t > tol {
-            search.next()
+        let (t, verify) = if search.hi.t - search.lo.t > tol {
+            (search.next(), false)
+        } else if !verified.contains(&search.hi.t) {
+            (search.hi.t, true)
         } else if search.certify_steps < MAX_CERTIFY_STEPS {
-            search.certify(cert.ln(), tol)
+            (search.certify(cert.ln(), tol), true)
         } else {
             break;
         };
-        if !(t > search.lo.t && t < cert.ln()) || t == search.hi.t {
+        let fresh = t > search.lo.t && t < cert.ln() && (verify || t != search.hi.t);
+        if !fresh {
             break;
         }
-        let (p, acc) = test(t.exp(), &mut diag, &mut Vec::new());
+        if verify {
+            verified.push(t);
+        }
+        let (p, acc) = test(t.exp(), verify, &mut diag, &mut Vec::new());
         search.record(p);
-        if let Some((c, acc)) = acc.filter(|&(c, _)| c < cert) {
-            cert = c;
-            best = acc;
+        if let Some((c, acc)) = acc {
+            keep(c, acc, &mut cert, &mut best);
         }
     }
+    // no verified controller yet (the budget ran out, or every verified level failed): the
+    // levels tried above the bracket that met the conditions, lowest first, then by growing
+    // factors above the highest
+    let mut above: Vec<f64> = search
+        .points
+        .iter()
+        .filter(|p| p.meets && p.t >= search.hi.t && !verified.contains(&p.t))
+        .map(|p| p.t.exp())
+        .collect();
+    above.sort_by(f64::total_cmp);
+    above.dedup();
+    let mut g = above.last().copied().unwrap_or(search.hi.t.exp());
+    let mut factor = 1.0 + opts.rel_tol;
+    let mut above = above.into_iter();
+    while best.is_none() {
+        let level = match above.next() {
+            Some(l) => l,
+            None => {
+                g *= factor;
+                factor *= 2.0;
+                g
+            }
+        };
+        if level > gamma_max || diag.iterations >= opts.max_iter.saturating_add(MAX_CERTIFY_STEPS) {
+            let last = diag.last_infeasible.clone().unwrap_or_default();
+            return Err(SynthesisError::NoFeasibleLevel {
+                gamma_max,
+                diagnostics: Box::new(last),
+            });
+        }
+        let (_, acc) = test(level, true, &mut diag, &mut Vec::new());
+        if let Some((c, acc)) = acc {
+            keep(c, acc, &mut cert, &mut best);
+        }
+    }
+    let best = best.expect("a verified level");
     diag.bracket = (search.lo.t.exp(), cert);
     Ok(Iteration {
         gamma_opt: cert,
@@ -1380,7 +1507,15 @@ pub fn hinfsyn(
             }
         }
         None => {
-            let it = iterate_verified(bound, opts, opts.gamma_max, level)?;
+            let levels = Levels {
+                p,
+                nmeas,
+                ncon,
+                n: &n,
+                bound,
+                opts,
+            };
+            let it = iterate_verified(bound, opts, opts.gamma_max, &levels)?;
             (it.gamma_opt, it.best, it.diagnostics)
         }
     };

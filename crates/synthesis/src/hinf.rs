@@ -76,7 +76,7 @@
 //!
 //! # Gamma iteration
 //! A bracket `lo < hi` of a tested lower level failing the Riccati conditions (or the D11
-//! bound) and a tested upper level meeting them, and a certified level, are found first:
+//! bound) and a tested upper level meeting them are found first:
 //! upward by factors of 10 from `gamma_start` (or of 2 from the upper end of
 //! `bracket_hint`), downward likewise when no level has failed yet. The bracket is then
 //! narrowed in `t = ln gamma` until the certified level is within `1 + rel_tol` of lo
@@ -836,7 +836,7 @@ fn iterate_verified(
     gamma_max_opt: Option<f64>,
     levels: &Levels,
 ) -> Result<Iteration<Accepted>, SynthesisError> {
-    let mut it = iterate(bound, opts, levels.search(false))?;
+    let mut it = iterate(bound, opts, levels.search())?;
     let gamma_max = gamma_max_opt.unwrap_or(f64::INFINITY);
     let fail_at = |it: &mut Iteration<Accepted>, g: f64, f: LevelFailure| {
         let mut d = it
@@ -889,7 +889,7 @@ fn iterate_verified(
             .max(1),
         ..opts.clone()
     };
-    let mut again = iterate(bound, &full, levels.search(true))?;
+    let mut again = iterate(bound, &full, levels.search())?;
     let first = it.diagnostics;
     let d = &mut again.diagnostics;
     d.iterations += first.iterations;
@@ -910,15 +910,15 @@ struct Levels<'a> {
 }
 
 impl Levels<'_> {
-    /// The level test of [`iterate`]: the Riccati part alone, or verified (with `full`, by the
-    /// full closed-loop norm), reusing the Riccati solution of the last level that met the
-    /// conditions (the upper end of the bracket, which is the level verified next).
-    fn search(
-        &self,
-        full: bool,
-    ) -> impl FnMut(f64, bool) -> (LevelDiagnostics, Option<Accepted>) + '_ {
+    /// The level test of [`iterate`]: the Riccati part alone, or verified, reusing the
+    /// Riccati solution of the last level that met the conditions (the upper end of the
+    /// bracket, which is the level verified next). A verified level gets the full closed-loop
+    /// norm, not the single-level test: it is a level the search may end on, whose full norm
+    /// is then needed anyway.
+    fn search(&self) -> impl FnMut(f64, bool) -> (LevelDiagnostics, Option<Accepted>) + '_ {
         let mut last: Option<(f64, RiccatiLevel, LevelDiagnostics)> = None;
         let (p, n, opts) = (self.p, self.n, self.opts);
+        let full = true;
         move |g, verify| {
             if verify {
                 if let Some((_, rl, d)) = last.as_ref().filter(|l| l.0 == g) {
@@ -1309,7 +1309,7 @@ pub(crate) fn iterate<T>(
         meets: false,
     };
     let mut lo_tested = false;
-    // upward search for a certified level; hi is the lowest level meeting the conditions
+    // upward search for a level meeting the conditions (hi)
     let mut g = start.min(gamma_max);
     let mut hi = loop {
         let (p, _) = test(g, false, &mut diag, &mut points);

@@ -231,10 +231,24 @@ def run_hinf(prob, medians, quick):
     else:
         entry["error"] = pl.get("error", "no plumb controller exported")
     case["plumb"]["hinfsyn"] = entry
-
     if prob["name"] in PEER_CACHE:
         case["peers"] = PEER_CACHE[prob["name"]]
-        return case
+    else:
+        run_hinf_peers(case, prob, quick)
+    adjacent = plumb_adjacent(prob["name"])
+    use_adjacent(case["plumb"]["hinfsyn"], adjacent, "hinfsyn")
+    # the same synthesis without plumb's conditioning step (SB10AD has none): like for like
+    if adjacent.get("hinfsyn_conditioning_off") is not None:
+        case["plumb"]["hinfsyn"]["conditioning_off_median_s"] = adjacent["hinfsyn_conditioning_off"]
+    return case
+
+
+def run_hinf_peers(case, prob, quick):
+    """SB10AD (and python-control's hinfsyn on small plants) on the case, into case["peers"]."""
+    plant = prob["plant"]
+    a, b, c, d = (arr(plant[k]) for k in "abcd")
+    nmeas, ncon = plant["nmeas"], plant["ncon"]
+    n, m, p = a.shape[0], b.shape[1], c.shape[0]
 
     # SB10AD needs a starting level "sufficiently large"; 1e6 is far above any level of this
     # plant. (python-control starts from 1e100, which makes its scan much longer.)
@@ -276,8 +290,6 @@ def run_hinf(prob, medians, quick):
         except Exception as ex:  # noqa: BLE001
             e["error"] = f"{type(ex).__name__}: {ex}"
         case["peers"][name] = e
-    use_adjacent(case["plumb"]["hinfsyn"], plumb_adjacent(prob["name"]), "hinfsyn")
-    return case
 
 
 def foh_matrices(a, b, dt, digits=None):
@@ -443,6 +455,11 @@ def write_report(cases, out_dir, meta):
                       f"the H-infinity norm of its own returned closed loop (Ac, Bc, Cc, Dc) is "
                       f"{fmt_x(sb['own_closed_loop_norm_ab13dd'])} (AB13DD), which cross-checks the LFT used here."]
         pl = c["plumb"]["hinfsyn"]
+        if pl.get("conditioning_off_median_s") is not None:
+            sbt = sb.get("median_s")
+            lines += ["", f"plumb without its conditioning step (HinfOptions::conditioning = Off, "
+                      f"the controller at gamma_opt as SB10AD's): {fmt_t(pl['conditioning_off_median_s'])}"
+                      f"; SB10AD / plumb = {fmt_x(ratio(sbt, pl['conditioning_off_median_s']))}."]
         if pl.get("reported_achieved_norm") is not None:
             lines += ["", f"plumb reports gamma = {fmt_x(pl.get('gamma'))}, gamma_opt = {fmt_x(pl.get('gamma_opt'))}, "
                       f"achieved norm = {fmt_x(pl.get('reported_achieved_norm'))} (its own Bruinsma-Steinbuch); "

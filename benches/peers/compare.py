@@ -213,9 +213,7 @@ def run_care(prob, medians, quick):
 
 def run_hinf(prob, medians, quick):
     plant = prob["plant"]
-    a, b, c, d = (arr(plant[k]) for k in "abcd")
-    nmeas, ncon = plant["nmeas"], plant["ncon"]
-    n, m, p = a.shape[0], b.shape[1], c.shape[0]
+    n = arr(plant["a"]).shape[0]
     case = {"case": prob["name"], "kind": "hinfsyn", "n": n, "plumb": {}, "peers": {}}
     pl = prob.get("plumb", {})
     bench_id = "hinfsyn/seed" if prob["name"] == "hinfsyn_seed" else \

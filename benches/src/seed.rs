@@ -290,6 +290,25 @@ pub fn lqr_care(pl: &Plant) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
     (p.a.clone(), sym(g), sym(q))
 }
 
+/// The plant of a named hinfsyn case: `hinfsyn_seed`, `hinfsyn_design_<design>` (one of the
+/// seed study's four H-infinity designs) or `hinfsyn_sync<N>` (the synchronised building of N
+/// stories, sensors on every third floor); `None` for another name.
+pub fn hinf_case_plant(name: &str) -> Result<Option<Plant>, String> {
+    if name == "hinfsyn_seed" {
+        return seed_plant().map(Some);
+    }
+    if let Some(design) = name.strip_prefix("hinfsyn_design_") {
+        let found = seed_designs()?.into_iter().find(|(d, _)| *d == design);
+        return found
+            .map(|(_, pl)| Some(pl))
+            .ok_or_else(|| format!("unknown seed design {design:?}"));
+    }
+    name.strip_prefix("hinfsyn_sync")
+        .and_then(|s| s.parse().ok())
+        .map(sync_building_plant)
+        .transpose()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -348,21 +367,3 @@ mod tests {
     }
 }
 
-/// The plant of a named hinfsyn case: `hinfsyn_seed`, `hinfsyn_design_<design>` (one of the
-/// seed study's four H-infinity designs) or `hinfsyn_sync<N>` (the synchronised building of N
-/// stories, sensors on every third floor); `None` for another name.
-pub fn hinf_case_plant(name: &str) -> Result<Option<Plant>, String> {
-    if name == "hinfsyn_seed" {
-        return seed_plant().map(Some);
-    }
-    if let Some(design) = name.strip_prefix("hinfsyn_design_") {
-        let found = seed_designs()?.into_iter().find(|(d, _)| *d == design);
-        return found
-            .map(|(_, pl)| Some(pl))
-            .ok_or_else(|| format!("unknown seed design {design:?}"));
-    }
-    name.strip_prefix("hinfsyn_sync")
-        .and_then(|s| s.parse().ok())
-        .map(sync_building_plant)
-        .transpose()
-}

@@ -1095,10 +1095,9 @@ impl Search {
         }
     }
 
-    /// Of the two models, the one whose secant through the second and third levels nearest
-    /// the bracket predicted the margin of the nearest better (None with fewer than three
-    /// levels with margins).
-    fn better_model(&self) -> Option<Model> {
+    /// The tested levels that have margins, nearest the bracket (distance in t) first, one
+    /// per level.
+    fn nearest_with_margins(&self) -> Vec<Point> {
         let mut pts: Vec<Point> = self
             .points
             .iter()
@@ -1108,6 +1107,14 @@ impl Search {
         let dist = |p: &Point| (self.lo.t - p.t).max(p.t - self.hi.t).max(0.0);
         pts.sort_by(|p, q| dist(p).total_cmp(&dist(q)));
         pts.dedup_by(|p, q| p.t == q.t);
+        pts
+    }
+
+    /// Of the two models, the one whose secant through the second and third levels nearest
+    /// the bracket predicted the margin of the nearest better (None with fewer than three
+    /// levels with margins).
+    fn better_model(&self) -> Option<Model> {
+        let pts = self.nearest_with_margins();
         if pts.len() < 3 {
             return None;
         }
@@ -1133,17 +1140,11 @@ impl Search {
     /// extrapolation from one side otherwise). NaN when fewer than two levels have margins.
     fn root(&self, model: Model) -> f64 {
         let (a, b) = (self.lo.t, self.hi.t);
-        let mut near: Vec<Point> = self
-            .points
+        let xy: Vec<(f64, f64)> = self
+            .nearest_with_margins()
             .iter()
-            .copied()
-            .filter(|p| p.margin.is_finite())
+            .map(|p| model.coords(p))
             .collect();
-        // distance in t from the bracket
-        let dist = |p: &Point| (a - p.t).max(p.t - b).max(0.0);
-        near.sort_by(|p, q| dist(p).total_cmp(&dist(q)));
-        near.dedup_by(|p, q| p.t == q.t);
-        let xy: Vec<(f64, f64)> = near.iter().map(|p| model.coords(p)).collect();
         let increasing = |x: (f64, f64), y: (f64, f64)| (y.1 - x.1) * (y.0 - x.0) > 0.0;
         if xy.len() >= 3 {
             let (p, q, r) = (xy[0], xy[1], xy[2]);

@@ -20,10 +20,7 @@ fn run() -> Result<(), String> {
     let name = args.first().ok_or("usage: hinf-levels NAME [REPEATS]")?;
     let repeats: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(1).max(1);
     let pl = hinf_case_plant(name)?.ok_or_else(|| format!("unknown hinfsyn case {name:?}"))?;
-    let off = HinfOptions {
-        conditioning: Conditioning::Off,
-        ..HinfOptions::default()
-    };
+    let off = HinfOptions::default().with_conditioning(Conditioning::Off);
     let only = args
         .iter()
         .position(|a| a == "--options")

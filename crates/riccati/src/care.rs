@@ -27,7 +27,7 @@ use plumb_dense::{
 };
 
 use crate::dense::{care_relative_residual, care_residual};
-use crate::sign::{sign, Structure};
+use crate::sign::sign_hamiltonian_symmetric;
 use crate::RiccatiError;
 
 /// Which algorithm solves the Riccati equation.
@@ -397,33 +397,41 @@ fn solve_sign(
     par: Par,
 ) -> Result<Mat<f64>, RiccatiError> {
     let n = a.nrows();
-    let h = hamiltonian(a, g, q);
+    // Y = J H = [[-Q, -A'], [-A, G]], symmetric; the iteration runs on it (sign.rs)
+    let y = Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+        (true, true) => -q[(i, j)],
+        (true, false) => -a[(j - n, i)],
+        (false, true) => -a[(i - n, j)],
+        (false, false) => g[(i - n, j - n)],
+    });
+    let h = || hamiltonian(a, g, q);
     // a Hamiltonian with eigenvalues on the imaginary axis (an infeasible H-infinity level)
     // keeps them there under the structured iteration, which never converges: a slow
     // iteration is checked once by the eigenvalues instead of running to the step limit
-    let probe = || match axis_distance_of(h.as_ref(), hnorm, par) {
+    let probe = || match axis_distance_of(h().as_ref(), hnorm, par) {
         Some(distance) if distance < opts.axis_tol.max(1e3 * f64::EPSILON) => {
             Err(RiccatiError::ImaginaryAxis { distance })
         }
         _ => Ok(()),
     };
-    let (w, _iters) = match sign(h.as_ref(), Structure::Hamiltonian, par, probe) {
+    let (y, _steps) = match sign_hamiltonian_symmetric(y, par, probe) {
         Ok(r) => r,
-        Err(e) => return Err(explain_failure(h.as_ref(), hnorm, opts, e, par)),
+        Err(e) => return Err(explain_failure(h().as_ref(), hnorm, opts, e, par)),
     };
-    // [W12; W22 + I] X = -[W11 + I; W21]
+    // W = sign(H) = J^-1 Y: W11 = -Y21, W12 = -Y22, W21 = Y11, W22 = Y12, so
+    // [W12; W22 + I] X = -[W11 + I; W21] is [-Y22; Y12 + I] X = [Y21 - I; -Y11]
     let lhs = Mat::from_fn(2 * n, n, |i, j| {
         if i < n {
-            w[(i, n + j)]
+            -y[(n + i, n + j)]
         } else {
-            w[(i, n + j)] + if i - n == j { 1.0 } else { 0.0 }
+            y[(i - n, n + j)] + if i - n == j { 1.0 } else { 0.0 }
         }
     });
     let rhs = Mat::from_fn(2 * n, n, |i, j| {
         if i < n {
-            -(w[(i, j)] + if i == j { 1.0 } else { 0.0 })
+            y[(n + i, j)] - if i == j { 1.0 } else { 0.0 }
         } else {
-            -w[(i, j)]
+            -y[(i - n, j)]
         }
     });
     let qr = ColPivQr::new(&lhs, par);
@@ -439,7 +447,7 @@ fn solve_sign(
                 rmin / rmax
             ),
         };
-        return Err(explain_failure(h.as_ref(), hnorm, opts, e, par));
+        return Err(explain_failure(h().as_ref(), hnorm, opts, e, par));
     }
     let x = qr.solve_lstsq(&rhs);
     Ok(symmetrise(&x))

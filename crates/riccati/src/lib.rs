@@ -34,6 +34,7 @@ mod error;
 pub mod schur;
 mod sign;
 mod small;
+mod sym_inverse;
 mod sylvester_sign;
 
 pub use care::{care, care_lqr, care_lqr_with, care_with, Care, CareLqr, CareMethod, CareOptions};

@@ -8,10 +8,15 @@
 //! scaling once the relative change is below 1e-2, and stop when the change no longer
 //! decreases quadratically.
 
-use faer::{Mat, MatRef, Par};
+#[cfg(test)]
+use faer::MatRef;
+use faer::{Mat, Par};
+#[cfg(test)]
 use plumb_dense::norm1;
 
+#[cfg(test)]
 use crate::dense::inverse_logdet;
+use crate::sym_inverse::SymInverse;
 use crate::RiccatiError;
 
 /// Maximum number of Newton steps. An eigenvalue at relative distance delta from the
@@ -70,54 +75,17 @@ impl SignConvergence {
     }
 }
 
-/// Optional structure kept exactly through the iteration.
-#[derive(Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Structure {
-    #[allow(dead_code)]
-    General,
-    /// `M` is Hamiltonian of order 2n: `M = [[E, F], [G, -E']]`, F and G symmetric.
-    Hamiltonian,
-}
-
-/// Restores Hamiltonian structure (averaging the two copies of each entry).
-fn hamiltonise(z: &mut Mat<f64>) {
-    let n = z.nrows() / 2;
-    for j in 0..n {
-        for i in 0..n {
-            // E = Z11 and -E' = Z22
-            let e = 0.5 * (z[(i, j)] - z[(n + j, n + i)]);
-            z[(i, j)] = e;
-            z[(n + j, n + i)] = -e;
-        }
-    }
-    for j in 0..n {
-        for i in 0..j {
-            let f = 0.5 * (z[(i, n + j)] + z[(j, n + i)]);
-            z[(i, n + j)] = f;
-            z[(j, n + i)] = f;
-            let g = 0.5 * (z[(n + i, j)] + z[(n + j, i)]);
-            z[(n + i, j)] = g;
-            z[(n + j, i)] = g;
-        }
-    }
-}
-
 /// Step after which a sign iteration that has not converged calls its probe: well-separated
 /// spectra converge in about 8-12 steps, so a longer iteration suggests eigenvalues on or near
 /// the imaginary axis, which the probe can confirm directly (an eigenvalue computation costs
 /// about five inverses; 44 more steps to the limit cost 44).
 pub(crate) const SIGN_PROBE_STEP: usize = 16;
 
-/// sign(M) and the number of steps taken. A singular iterate means an eigenvalue on the
-/// imaginary axis (reported as `Singular`, mapped by callers). `probe` is called once, after
-/// step [`SIGN_PROBE_STEP`] without convergence; an error it returns ends the iteration (a
-/// caller's direct check that the iteration cannot converge).
-pub(crate) fn sign(
-    m: MatRef<f64>,
-    structure: Structure,
-    par: Par,
-    mut probe: impl FnMut() -> Result<(), RiccatiError>,
-) -> Result<(Mat<f64>, usize), RiccatiError> {
+/// sign(M) of a general M and the number of steps taken: the unstructured iteration, the
+/// tests' second algorithm for [`sign_hamiltonian_symmetric`]. A singular iterate means an
+/// eigenvalue on the imaginary axis (reported as `Singular`).
+#[cfg(test)]
+pub(crate) fn sign(m: MatRef<f64>, par: Par) -> Result<(Mat<f64>, usize), RiccatiError> {
     let nn = m.nrows();
     let mut z = m.to_owned();
     let mut stop = SignConvergence::new(nn);
@@ -128,10 +96,7 @@ pub(crate) fn sign(
         } else {
             1.0
         };
-        let mut znew = Mat::from_fn(nn, nn, |i, j| 0.5 * (z[(i, j)] / c + c * zinv[(i, j)]));
-        if structure == Structure::Hamiltonian {
-            hamiltonise(&mut znew);
-        }
+        let znew = Mat::from_fn(nn, nn, |i, j| 0.5 * (z[(i, j)] / c + c * zinv[(i, j)]));
         let diff = &znew - &z;
         let change = norm1(diff.as_ref()) / norm1(znew.as_ref()).max(f64::MIN_POSITIVE);
         z = znew;
@@ -143,6 +108,86 @@ pub(crate) fn sign(
         }
         if stop.converged(change) {
             return Ok((z, k));
+        }
+    }
+    Err(RiccatiError::Convergence {
+        what: "matrix sign iteration",
+        iterations: MAX_SIGN_ITER,
+    })
+}
+
+/// The structured sign iteration of a Hamiltonian H of order N = 2n on the symmetric
+/// `Y = J H`, `J = [[0, I], [-I, 0]]`: `Z_{k+1} = (Z_k / c + c Z_k^-1) / 2` becomes
+/// `Y_{k+1} = (Y_k / c + c J Y_k^-1 J) / 2`, which keeps Y exactly symmetric and needs only
+/// the inverse of a symmetric indefinite matrix ([`SymInverse`], about half the flops of a
+/// general inverse) per step (Byers 1987, who proposes the iteration on `J H`). `|det Z| =
+/// |det Y|` gives Byers' scaling and `||Z||_1 = ||Y||_1` the same stopping rule as [`sign`].
+/// Returns `Y_k -> J sign(H)` and the steps taken. A singular iterate means an eigenvalue on
+/// the imaginary axis (reported as `Singular`, mapped by callers). `probe` is called once,
+/// after step [`SIGN_PROBE_STEP`] without convergence; an error it returns ends the iteration
+/// (a caller's direct check that the iteration cannot converge).
+pub(crate) fn sign_hamiltonian_symmetric(
+    y0: Mat<f64>,
+    par: Par,
+    mut probe: impl FnMut() -> Result<(), RiccatiError>,
+) -> Result<(Mat<f64>, usize), RiccatiError> {
+    let nn = y0.nrows();
+    let n = nn / 2;
+    let mut y = y0;
+    let mut ynew = Mat::<f64>::zeros(nn, nn);
+    let mut inv = SymInverse::new(nn, par);
+    let mut stop = SignConvergence::new(nn);
+    // J M J = [[-M22, M21], [M12, -M11]]: entry (i, j) is -+M(s(i), s(j)), s(i) = i +- n,
+    // minus within the diagonal blocks; with M = P' S P that is -+S(p(s(i)), p(s(j)))
+    let swap = |i: usize| if i < n { i + n } else { i - n };
+    let mut rows = vec![0usize; nn];
+    for k in 1..=MAX_SIGN_ITER {
+        let logdet = inv.invert(y.as_ref(), "sign-function iterate")?;
+        let c = if stop.scaling() {
+            (logdet / nn as f64).exp()
+        } else {
+            1.0
+        };
+        let (s, p) = inv.factors();
+        for (i, r) in rows.iter_mut().enumerate() {
+            *r = p[swap(i)];
+        }
+        let (half_c, half_over_c) = (0.5 * c, 0.5 / c);
+        let mut diff_norm = 0.0f64;
+        let mut new_norm = 0.0f64;
+        for j in 0..nn {
+            let scol = s.col(rows[j]).try_as_col_major().expect("contiguous");
+            let scol = scol.as_slice();
+            let yc = y.col_as_slice(j);
+            let yn = ynew.col_as_slice_mut(j);
+            let f_upper = if j < n { -half_c } else { half_c };
+            let mut dcol = 0.0;
+            let mut ncol = 0.0;
+            for (range, f) in [(0..n, f_upper), (n..nn, -f_upper)] {
+                for ((v, &yo), &r) in yn[range.clone()]
+                    .iter_mut()
+                    .zip(&yc[range.clone()])
+                    .zip(&rows[range])
+                {
+                    let x = half_over_c * yo + f * scol[r];
+                    dcol += (x - yo).abs();
+                    ncol += x.abs();
+                    *v = x;
+                }
+            }
+            diff_norm = diff_norm.max(dcol);
+            new_norm = new_norm.max(ncol);
+        }
+        std::mem::swap(&mut y, &mut ynew);
+        let change = diff_norm / new_norm.max(f64::MIN_POSITIVE);
+        if !change.is_finite() {
+            return Err(RiccatiError::Convergence {
+                what: "matrix sign iteration",
+                iterations: k,
+            });
+        }
+        if stop.converged(change) {
+            return Ok((y, k));
         }
         if k == SIGN_PROBE_STEP {
             probe()?;
@@ -194,7 +239,7 @@ mod tests {
         for spread in [1.0, 1e3, 1e6] {
             for delta in [1e-2, 1e-8, 1e-12] {
                 let a = near_axis(delta, spread);
-                let (w, k) = sign(a.as_ref(), Structure::General, Par::Seq, || Ok(()))
+                let (w, k) = sign(a.as_ref(), Par::Seq)
                     .unwrap_or_else(|e| panic!("delta {delta:e} spread {spread:e}: {e}"));
                 assert!(k <= MAX_SIGN_ITER);
                 // sign(A)^2 = I and sign(A) commutes with A
@@ -207,6 +252,54 @@ mod tests {
                 let comm = &w * &a - &a * &w;
                 assert!(norm1(comm.as_ref()) < 1e-6 * norm1(a.as_ref()) * norm1(w.as_ref()));
             }
+        }
+    }
+
+    /// The structured iteration on `J H` against the general one on H (a second algorithm):
+    /// `J^-1 Y` equals sign(H) for random Hamiltonians with indefinite G and Q, from the
+    /// scalar kernels to faer's blocked ones, and is an involution commuting with H.
+    #[test]
+    fn structured_matches_general_on_hamiltonians() {
+        for (seed, n) in [1usize, 3, 10, 40, 70].into_iter().enumerate() {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed as u64 + 11);
+            let mut r = move || rng.random_range(-1.0..1.0);
+            // E about -2 I + O(1), F, G small: no eigenvalue near the imaginary axis
+            let sc = 1.0 / (n as f64).sqrt();
+            let e = Mat::from_fn(n, n, |i, j| sc * r() - if i == j { 2.0 } else { 0.0 });
+            let f0 = Mat::from_fn(n, n, |_, _| 0.3 * sc * r());
+            let g0 = Mat::from_fn(n, n, |_, _| 0.3 * sc * r());
+            let f = Mat::from_fn(n, n, |i, j| f0[(i, j)] + f0[(j, i)]);
+            let g = Mat::from_fn(n, n, |i, j| g0[(i, j)] + g0[(j, i)]);
+            // H = [[E, F], [G, -E']], J H = [[G, -E'], [-E, -F]]
+            let h = Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+                (true, true) => e[(i, j)],
+                (true, false) => f[(i, j - n)],
+                (false, true) => g[(i - n, j)],
+                (false, false) => -e[(j - n, i - n)],
+            });
+            let jh = Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+                (true, true) => g[(i, j)],
+                (true, false) => -e[(j - n, i)],
+                (false, true) => -e[(i - n, j)],
+                (false, false) => -f[(i - n, j - n)],
+            });
+            let (w, _) = sign(h.as_ref(), Par::Seq).unwrap();
+            let (y, _) = sign_hamiltonian_symmetric(jh, Par::Seq, || Ok(())).unwrap();
+            // J^-1 Y = [[-Y21, -Y22], [Y11, Y12]]
+            let ws = Mat::from_fn(2 * n, 2 * n, |i, j| {
+                if i < n {
+                    -y[(i + n, j)]
+                } else {
+                    y[(i - n, j)]
+                }
+            });
+            let nn = 2 * n;
+            let diff = norm1((&ws - &w).as_ref()) / norm1(w.as_ref());
+            assert!(diff < 1e-10, "n {n}: structured and general differ by {diff:e}");
+            let w2 = &ws * &ws - Mat::<f64>::identity(nn, nn);
+            assert!(norm1(w2.as_ref()) < 1e-9, "n {n}: W^2 != I");
+            let comm = &ws * &h - &h * &ws;
+            assert!(norm1(comm.as_ref()) < 1e-9 * norm1(h.as_ref()) * norm1(ws.as_ref()));
         }
     }
 }

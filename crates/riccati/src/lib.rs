@@ -34,8 +34,8 @@ mod error;
 pub mod schur;
 mod sign;
 mod small;
-mod sym_inverse;
 mod sylvester_sign;
+mod sym_inverse;
 
 pub use care::{care, care_lqr, care_lqr_with, care_with, Care, CareLqr, CareMethod, CareOptions};
 pub use error::RiccatiError;

@@ -295,7 +295,10 @@ mod tests {
             });
             let nn = 2 * n;
             let diff = norm1((&ws - &w).as_ref()) / norm1(w.as_ref());
-            assert!(diff < 1e-10, "n {n}: structured and general differ by {diff:e}");
+            assert!(
+                diff < 1e-10,
+                "n {n}: structured and general differ by {diff:e}"
+            );
             let w2 = &ws * &ws - Mat::<f64>::identity(nn, nn);
             assert!(norm1(w2.as_ref()) < 1e-9, "n {n}: W^2 != I");
             let comm = &ws * &h - &h * &ws;

@@ -17,6 +17,11 @@ use faer::{Accum, Mat, MatRef, Par};
 
 use crate::RiccatiError;
 
+/// Up to this order the triangular inverse and product run as plain column loops: faer's
+/// recursive kernels spend most of their instructions on set-up at these sizes (callgrind, the
+/// CARE at n = 10: three quarters of the inverse's instructions).
+const SMALL_MAX_N: usize = 64;
+
 /// Workspace of [`SymInverse::invert`], reused across the steps of an iteration (the orders
 /// of a sign iteration do not change).
 pub(crate) struct SymInverse {
@@ -30,6 +35,8 @@ pub(crate) struct SymInverse {
     /// Lower triangle of `L^-T B^-1 L^-1`.
     m: Mat<f64>,
     subdiag: Vec<f64>,
+    /// B^-1 by blocks: (first row, e00, e01, e11, size 1 or 2).
+    blocks: Vec<(usize, f64, f64, f64, usize)>,
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
     buf: MemBuffer,
@@ -46,6 +53,7 @@ impl SymInverse {
             c: Mat::zeros(n, n),
             m: Mat::zeros(n, n),
             subdiag: vec![0.0; n],
+            blocks: Vec::with_capacity(n),
             perm: vec![0; n],
             perm_inv: vec![0; n],
             buf: MemBuffer::new(req),
@@ -110,71 +118,74 @@ impl SymInverse {
             });
         }
         // K = L^-1 (the unit lower triangle of lb; its diagonal holds B, not read)
-        faer::linalg::triangular_inverse::invert_unit_lower_triangular(
-            self.k.as_mut(),
-            self.lb.as_ref(),
-            self.par,
-        );
-        // C = B^-1 K, row pairs for the 2x2 blocks; C is lower triangular but for the entry
-        // (i, i+1) of a 2x2 block
-        self.c.fill(0.0);
+        if n <= SMALL_MAX_N {
+            small_unit_lower_inverse(self.lb.as_ref(), &mut self.k);
+        } else {
+            faer::linalg::triangular_inverse::invert_unit_lower_triangular(
+                self.k.as_mut(),
+                self.lb.as_ref(),
+                self.par,
+            );
+        }
+        // K as a full column-major matrix: unit diagonal, zero above it (never written there)
+        for j in 0..n {
+            self.k[(j, j)] = 1.0;
+        }
+        // B^-1 as 1x1 entries and 2x2 blocks: blocks[i] = (e00, e01, e11, size)
+        self.blocks.clear();
         let mut i = 0;
         while i < n {
             let d0 = self.lb[(i, i)];
             if i + 1 < n && self.subdiag[i] != 0.0 {
                 let (d1, s) = (self.lb[(i + 1, i + 1)], self.subdiag[i]);
                 let det = d0 * d1 - s * s;
-                let (e00, e01, e11) = (d1 / det, -s / det, d0 / det);
-                for j in 0..=i + 1 {
-                    let x0 = if j <= i { self.kij(i, j) } else { 0.0 };
-                    let x1 = self.kij(i + 1, j);
-                    self.c[(i, j)] = e00 * x0 + e01 * x1;
-                    self.c[(i + 1, j)] = e01 * x0 + e11 * x1;
-                }
+                self.blocks.push((i, d1 / det, -s / det, d0 / det, 2));
                 i += 2;
             } else {
-                let r = 1.0 / d0;
-                for j in 0..=i {
-                    self.c[(i, j)] = r * self.kij(i, j);
-                }
+                self.blocks.push((i, 1.0 / d0, 0.0, 0.0, 1));
                 i += 1;
             }
         }
-        // lower triangle of K' C: for i >= j only rows k >= i of C enter, where C is lower
-        // triangular (the 2x2 blocks' extra entries lie above i)
-        matmul(
-            self.m.as_mut(),
-            BlockStructure::TriangularLower,
-            Accum::Replace,
-            self.k.as_ref().transpose(),
-            BlockStructure::UnitTriangularUpper,
-            self.c.as_ref(),
-            BlockStructure::Rectangular,
-            1.0,
-            self.par,
-        );
-        // mirror the lower triangle, in tiles that stay in cache
-        const TILE: usize = 32;
-        for jb in (0..n).step_by(TILE) {
-            for ib in (jb..n).step_by(TILE) {
-                for j in jb..(jb + TILE).min(n) {
-                    for i in ib.max(j + 1)..(ib + TILE).min(n) {
-                        self.m[(j, i)] = self.m[(i, j)];
-                    }
+        // C = B^-1 K, column by column; column j of K is zero above row j, so the blocks
+        // from the one holding row j on
+        for j in 0..n {
+            let kc = self.k.col_as_slice(j);
+            let cc = self.c.col_as_slice_mut(j);
+            let first = self.blocks.partition_point(|b| b.0 + b.4 <= j);
+            cc[..self.blocks.get(first).map_or(n, |b| b.0)].fill(0.0);
+            for &(i, e00, e01, e11, size) in &self.blocks[first..] {
+                if size == 2 {
+                    let (x0, x1) = (kc[i], kc[i + 1]);
+                    cc[i] = e00 * x0 + e01 * x1;
+                    cc[i + 1] = e01 * x0 + e11 * x1;
+                } else {
+                    cc[i] = e00 * kc[i];
                 }
             }
         }
-        Ok(logdet)
-    }
-
-    /// Entry (i, j), i >= j, of the unit lower triangular K.
-    #[inline]
-    fn kij(&self, i: usize, j: usize) -> f64 {
-        if i == j {
-            1.0
+        if n <= SMALL_MAX_N {
+            small_lower_of_kt_c(&self.k, &self.c, &mut self.m);
         } else {
-            self.k[(i, j)]
+            matmul(
+                self.m.as_mut(),
+                BlockStructure::TriangularLower,
+                Accum::Replace,
+                self.k.as_ref().transpose(),
+                BlockStructure::UnitTriangularUpper,
+                self.c.as_ref(),
+                BlockStructure::Rectangular,
+                1.0,
+                self.par,
+            );
         }
+        // mirror the lower triangle: row j of the upper part is column j of the lower
+        for j in 0..n {
+            for i in j + 1..n {
+                let v = self.m.col_as_slice(j)[i];
+                self.m.col_as_slice_mut(i)[j] = v;
+            }
+        }
+        Ok(logdet)
     }
 
     /// The inverse formed by the last [`SymInverse::invert`] is `P' S P` with the symmetric
@@ -189,6 +200,59 @@ impl SymInverse {
     pub(crate) fn get(&self, i: usize, j: usize) -> f64 {
         self.m[(self.perm_inv[i], self.perm_inv[j])]
     }
+}
+
+/// `K = L^-1` for the unit lower triangular L held in the strict lower triangle of `l`, by
+/// columns: column j of K is `L^-1 e_j`, forward substitution as contiguous axpys with the
+/// columns of L (Golub & Van Loan, Alg. 3.1.3, column form). The diagonal of K is not written.
+fn small_unit_lower_inverse(l: MatRef<f64>, k: &mut Mat<f64>) {
+    let n = l.nrows();
+    for j in 0..n {
+        let x = &mut k.col_as_slice_mut(j)[j..];
+        x.fill(0.0);
+        x[0] = 1.0;
+        for p in 0..n - j {
+            let xp = x[p];
+            if xp != 0.0 {
+                let lcol = &l
+                    .col(j + p)
+                    .try_as_col_major()
+                    .expect("contiguous")
+                    .as_slice()[j + p + 1..];
+                for (xi, li) in x[p + 1..].iter_mut().zip(lcol) {
+                    *xi -= li * xp;
+                }
+            }
+        }
+    }
+}
+
+/// The lower triangle of `K' C` (K unit lower triangular, its diagonal implied): entry (i, j),
+/// i >= j, is the contiguous dot product of `K[i.., i]` and `C[i.., j]`.
+fn small_lower_of_kt_c(k: &Mat<f64>, c: &Mat<f64>, m: &mut Mat<f64>) {
+    let n = k.nrows();
+    for j in 0..n {
+        let ccol = c.col_as_slice(j);
+        for i in j..n {
+            let kcol = &k.col_as_slice(i)[i + 1..];
+            let dot = dot(kcol, &ccol[i + 1..]);
+            m[(i, j)] = ccol[i] + dot;
+        }
+    }
+}
+
+/// A dot product in four independent sums (vectorisable; the order of a single sum is not).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (ca, ra) = a.split_at(a.len() / 4 * 4);
+    let (cb, rb) = b.split_at(ca.len());
+    for (x, y) in ca.chunks_exact(4).zip(cb.chunks_exact(4)) {
+        for l in 0..4 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 #[cfg(test)]
@@ -239,7 +303,10 @@ mod tests {
     /// and nalgebra's LU (inverse and `log |det|`), from the scalar path to faer's blocked one.
     #[test]
     fn inverse_matches_nalgebra() {
-        for (seed, n) in [1usize, 2, 3, 7, 16, 40, 65, 130, 200].into_iter().enumerate() {
+        for (seed, n) in [1usize, 2, 3, 7, 16, 40, 65, 130, 200]
+            .into_iter()
+            .enumerate()
+        {
             for (name, m) in cases(n, seed as u64) {
                 let mut inv = SymInverse::new(n, Par::Seq);
                 let logdet = inv.invert(m.as_ref(), "test").unwrap();
@@ -250,7 +317,10 @@ mod tests {
                 }
                 let cond = norm1(m.as_ref()) * norm1(x.as_ref());
                 let tol = 1e2 * n as f64 * f64::EPSILON * cond;
-                assert!(norm1(res.as_ref()) <= tol, "{name} n {n}: ||MX - I|| too large");
+                assert!(
+                    norm1(res.as_ref()) <= tol,
+                    "{name} n {n}: ||MX - I|| too large"
+                );
                 let na = nalgebra::DMatrix::from_fn(n, n, |i, j| m[(i, j)]);
                 let ni = na.clone().try_inverse().expect("nalgebra inverse");
                 let diff = (0..n)
@@ -258,7 +328,10 @@ mod tests {
                     .map(|(i, j)| (x[(i, j)] - ni[(i, j)]).abs())
                     .fold(0.0, f64::max);
                 let scale = ni.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-                assert!(diff <= tol * scale, "{name} n {n}: differs from nalgebra by {diff:e}");
+                assert!(
+                    diff <= tol * scale,
+                    "{name} n {n}: differs from nalgebra by {diff:e}"
+                );
                 let ld = na.determinant().abs().ln();
                 assert!(
                     (logdet - ld).abs() <= 1e-9 * (1.0 + ld.abs()),

@@ -282,7 +282,7 @@ mod tests {
             _ => 0.0,
         });
         let mut out = vec![("random", sym)];
-        if n % 2 == 0 {
+        if n.is_multiple_of(2) {
             out.push(("saddle", saddle));
             let g = Mat::from_fn(h, h, |_, _| r());
             let q = Mat::from_fn(h, h, |_, _| r());

@@ -6,7 +6,8 @@
 //! - [`CareMethod::Schur`]: ordered real Schur form of H (Laub 1979, "A Schur method for solving
 //!   algebraic Riccati equations", IEEE TAC 24(6), sec. III);
 //! - [`CareMethod::Sign`]: the matrix sign function W = sign(H) (Roberts 1980; Byers 1987
-//!   determinantal scaling), X from the overdetermined system
+//!   determinantal scaling), iterated on the symmetric `J H` (Byers 1987; each step one
+//!   symmetric indefinite inverse), X from the overdetermined system
 //!   `[W12; W22 + I] X = -[W11 + I; W21]` (Gardiner & Laub 1986, "A generalization of the
 //!   matrix-sign-function solution for algebraic Riccati equations", Int. J. Control 44, eq. 15).
 //!

@@ -17,7 +17,8 @@
 //! [`CareMethod::Sign`] is the default: it is as fast as the Schur method at n = 10 and
 //! faster from n = 50 on, by a factor growing with n (`cargo bench -p plumb-riccati --bench
 //! care`; the numbers are in `benches/results/kernel-choices.md`). The sign iteration runs on
-//! faer's blocked LU and matrix products, the Schur method on the scalar double-shift QR and
+//! the symmetric `J H` with one Bunch-Kaufman LBL' inverse per step (faer's blocked
+//! factorisation and triangular kernels), the Schur method on the scalar double-shift QR and
 //! block swaps of [`schur`]; both reach residuals near machine precision after refinement and
 //! agree to ~1e-13 on the tests, so the Schur method is kept as the independent cross-check
 //! (`CareOptions::default().with_method(CareMethod::Schur)`).

@@ -20,6 +20,17 @@ pub enum NumOrList {
     List(Vec<f64>),
 }
 
+impl NumOrList {
+    /// The values: a number repeated `n` times, or the list as given (its length is the
+    /// caller's to check, against whatever `n` counts).
+    pub fn expand(&self, n: usize) -> Vec<f64> {
+        match self {
+            NumOrList::Num(x) => vec![*x; n],
+            NumOrList::List(l) => l.clone(),
+        }
+    }
+}
+
 /// alpha: a scalar, one value per story, or a full matrix (rows of numbers).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(untagged)]

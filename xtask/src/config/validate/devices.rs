@@ -104,10 +104,7 @@ struct Settings<'a> {
 
 /// A per-actuator capacity list (N) of `field`, one value for all or one per actuator.
 fn capacities(cx: &Ctx, v: &Spanned<NumOrList>, nact: usize, field: &str) -> R<Vec<f64>> {
-    let cap = match v.get_ref() {
-        NumOrList::Num(x) => vec![*x; nact],
-        NumOrList::List(l) => l.clone(),
-    };
+    let cap = v.get_ref().expand(nact);
     if cap.len() != nact {
         return Err(cx.err(
             span(v),
@@ -397,10 +394,7 @@ fn per_story_in(
     field: &str,
     (lo, hi): (f64, f64),
 ) -> R<Vec<f64>> {
-    let vals = match v.get_ref() {
-        NumOrList::Num(x) => vec![*x; count.n],
-        NumOrList::List(l) => l.clone(),
-    };
+    let vals = v.get_ref().expand(count.n);
     if vals.len() != count.n {
         return Err(cx.err(
             span(v),

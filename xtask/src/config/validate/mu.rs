@@ -58,10 +58,7 @@ fn radii(
     let Some(v) = v else {
         return Ok(vec![0.0; count.n]);
     };
-    let vals = match v.get_ref() {
-        NumOrList::Num(x) => vec![*x; count.n],
-        NumOrList::List(l) => l.clone(),
-    };
+    let vals = v.get_ref().expand(count.n);
     if vals.len() != count.n {
         return Err(cx.err(
             span(v),

@@ -407,10 +407,7 @@ pub(super) fn actuators(cx: &Ctx, a: &RawActuators, n: usize) -> R<(Actuators, V
         return Ok((act, stories));
     };
     let field = "actuators.capacity_n";
-    let cap = match c.get_ref() {
-        NumOrList::Num(x) => vec![*x; stories.len()],
-        NumOrList::List(l) => l.clone(),
-    };
+    let cap = c.get_ref().expand(stories.len());
     if cap.len() != stories.len() {
         let from = if a.stories.is_some() {
             "`actuators.stories` lists"

@@ -366,4 +366,3 @@ mod tests {
         assert_eq!((p.nmeas, p.ncon), (3, 5));
     }
 }
-

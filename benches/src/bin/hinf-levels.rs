@@ -25,7 +25,10 @@ fn run() -> Result<(), String> {
         .iter()
         .position(|a| a == "--options")
         .and_then(|i| args.get(i + 1));
-    for (tag, opts) in [("default", HinfOptions::default()), ("conditioning_off", off)] {
+    for (tag, opts) in [
+        ("default", HinfOptions::default()),
+        ("conditioning_off", off),
+    ] {
         if only.is_some_and(|o| o != tag) {
             continue;
         }

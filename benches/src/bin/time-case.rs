@@ -62,7 +62,10 @@ fn run(name: &str, budget: Duration) -> Result<Value, String> {
         // the default options, then the conditioning step off (SB10AD has none: the
         // like-for-like time)
         let off = HinfOptions::default().with_conditioning(Conditioning::Off);
-        for (tag, opts) in [("hinfsyn", HinfOptions::default()), ("hinfsyn_conditioning_off", off)] {
+        for (tag, opts) in [
+            ("hinfsyn", HinfOptions::default()),
+            ("hinfsyn_conditioning_off", off),
+        ] {
             let t = median_time(budget, || {
                 std::hint::black_box(hinfsyn(&pl.p, pl.nmeas, pl.ncon, &opts).ok());
             });

@@ -29,15 +29,15 @@ use crate::RiccatiError;
 pub(crate) const MAX_SIGN_ITER: usize = 60;
 
 /// The stopping rule shared by the scaled Newton sign iterations (Higham, "Functions of
-/// Matrices", sec. 5.8): scaling is switched off once the relative change of a step is below
-/// 1e-2; the iteration has converged when the change is below `tol = sqrt(N) eps 10` (N the
-/// order of the matrix whose sign is computed), when it stagnates (no longer halves, below
-/// 1e-3, without scaling), or one step after the change squared fell below `tol` (quadratic
-/// convergence: the next step is at rounding level).
+/// Matrices", sec. 5.8, eq. (5.46)): scaling is switched off once the relative change of a
+/// step is below 1e-2; the iteration has converged when the change is below `tol = sqrt(N)
+/// eps 10` (N the order of the matrix whose sign is computed), when it stagnates (no longer
+/// halves, below 1e-3, without scaling), or as soon as the change squared is below `tol`:
+/// the error of an unscaled Newton iterate is about the square of the change that produced
+/// it (quadratic convergence), so that iterate is already at rounding level.
 pub(crate) struct SignConvergence {
     tol: f64,
     scaling: bool,
-    finishing: bool,
     prev: f64,
 }
 
@@ -46,7 +46,6 @@ impl SignConvergence {
         Self {
             tol: (order as f64).sqrt() * f64::EPSILON * 10.0,
             scaling: true,
-            finishing: false,
             prev: f64::INFINITY,
         }
     }
@@ -61,14 +60,11 @@ impl SignConvergence {
         if change < 1e-2 {
             self.scaling = false;
         }
-        if self.finishing
-            || change <= self.tol
-            || (!self.scaling && change < 1e-3 && change > 0.5 * self.prev)
+        if change <= self.tol
+            || (!self.scaling
+                && (change * change <= self.tol || (change < 1e-3 && change > 0.5 * self.prev)))
         {
             return true;
-        }
-        if !self.scaling && change * change <= self.tol {
-            self.finishing = true;
         }
         self.prev = change;
         false

@@ -64,6 +64,14 @@ pub struct CareOptions {
     /// Parallelism of the dense kernels, chosen for the Hamiltonian's order 2n
     /// (default [`Parallelism::Auto`]).
     pub parallelism: Parallelism,
+    /// Compute the eigenvalues of `A - G X` and reject X by them when they are not all in the
+    /// open left half plane or lie within `axis_tol` of the imaginary axis (default true).
+    /// Off, [`Care::closed_loop_eigenvalues`] is empty, [`Care::axis_distance`] is `None`, and
+    /// X is the stable-subspace solution of a converged sign iteration (or of the ordered Schur
+    /// form) whose stability the caller verifies itself: for callers that check the loop X
+    /// builds anyway (each level of `hinfsyn`'s gamma search is accepted only on its own
+    /// closed loop's eigenvalues and norm), the eigenvalues cost 10-30 % of a CARE.
+    pub closed_loop_eigenvalues: bool,
 }
 
 impl Default for CareOptions {
@@ -76,6 +84,7 @@ impl Default for CareOptions {
             refine_steps: 3,
             residual_tol: 1e-8,
             parallelism: Parallelism::Auto,
+            closed_loop_eigenvalues: true,
         }
     }
 }
@@ -95,6 +104,13 @@ impl CareOptions {
         self.parallelism = parallelism;
         self
     }
+
+    /// Sets [`closed_loop_eigenvalues`](Self::closed_loop_eigenvalues).
+    #[must_use]
+    pub fn with_closed_loop_eigenvalues(mut self, on: bool) -> Self {
+        self.closed_loop_eigenvalues = on;
+        self
+    }
 }
 
 /// The stabilising solution of a CARE with its diagnostics.
@@ -104,15 +120,19 @@ pub struct Care {
     pub x: Mat<f64>,
     /// `||A'X + XA - XGX + Q||_F / (||Q||_F + 2||A'X||_F + ||XGX||_F)`.
     pub residual: f64,
-    /// Eigenvalues of `A - G X` (the stable half of the Hamiltonian's spectrum).
+    /// Eigenvalues of `A - G X` (the stable half of the Hamiltonian's spectrum); empty when
+    /// [`CareOptions::closed_loop_eigenvalues`] is off.
     pub closed_loop_eigenvalues: Vec<c64>,
-    /// `min |Re lambda(H)| / ||H||_F` (of the balanced Hamiltonian when balancing).
-    pub axis_distance: f64,
+    /// `min |Re lambda(H)| / ||H||_F` (of the balanced Hamiltonian when balancing); `None`
+    /// when [`CareOptions::closed_loop_eigenvalues`] is off.
+    pub axis_distance: Option<f64>,
     /// The method that produced X ([`CareMethod::Schur`] also when the sign iteration did not
     /// converge and the Schur method took over).
     pub method: CareMethod,
     /// Newton refinement steps taken.
     pub refine_steps: usize,
+    /// Steps of the sign iteration (0 when the Schur method produced X).
+    pub sign_steps: usize,
 }
 
 /// The LQR-form solution: X, the gain `K = R^{-1}(B'X + S')` and the underlying [`Care`].
@@ -259,9 +279,10 @@ pub fn care_with(
             x: Mat::zeros(0, 0),
             residual: 0.0,
             closed_loop_eigenvalues: vec![],
-            axis_distance: f64::INFINITY,
+            axis_distance: Some(f64::INFINITY),
             method: opts.method,
             refine_steps: 0,
+            sign_steps: 0,
         });
     }
 
@@ -279,12 +300,16 @@ pub fn care_with(
             .sqrt();
 
     let mut method = opts.method;
+    let mut sign_steps = 0;
     let schur =
         || crate::care_schur::solve_schur(ab.as_ref(), gb.as_ref(), qb.as_ref(), hnorm, opts, par);
     let xb = match opts.method {
         CareMethod::Sign => {
             match solve_sign(ab.as_ref(), gb.as_ref(), qb.as_ref(), hnorm, opts, par) {
-                Ok(x) => x,
+                Ok((x, steps)) => {
+                    sign_steps = steps;
+                    x
+                }
                 // a sign iteration that does not converge falls back to the Schur method
                 Err(RiccatiError::Convergence { .. }) => {
                     method = CareMethod::Schur;
@@ -311,8 +336,42 @@ pub fn care_with(
     })?;
     let residual = care_relative_residual(a, g.as_ref(), q.as_ref(), x.as_ref(), par);
 
-    // closed loop on the balanced data (same spectrum, better conditioned)
-    let acl = &ab - mul(&gb, &xb, par);
+    let (eigs, axis_distance) = if opts.closed_loop_eigenvalues {
+        let (eigs, distance) =
+            closed_loop_check(ab.as_ref(), gb.as_ref(), xb.as_ref(), hnorm, opts, par)?;
+        (eigs, Some(distance))
+    } else {
+        (Vec::new(), None)
+    };
+    if !(residual <= opts.residual_tol) {
+        return Err(RiccatiError::Inaccurate {
+            residual,
+            tol: opts.residual_tol,
+        });
+    }
+    Ok(Care {
+        x,
+        residual,
+        closed_loop_eigenvalues: eigs,
+        axis_distance,
+        method,
+        refine_steps: steps,
+        sign_steps,
+    })
+}
+
+/// The eigenvalues of `A - G X` (on the balanced data: same spectrum, better conditioned)
+/// and their distance from the imaginary axis relative to `hnorm`; an error when one is
+/// within `axis_tol` of the axis or in the closed right half plane.
+fn closed_loop_check(
+    a: MatRef<f64>,
+    g: MatRef<f64>,
+    x: MatRef<f64>,
+    hnorm: f64,
+    opts: &CareOptions,
+    par: Par,
+) -> Result<(Vec<c64>, f64), RiccatiError> {
+    let acl = a - mul(g, x, par);
     let eigs = crate::schur::eigvals_with(acl.as_ref(), opts.parallelism)?;
     let min_re = eigs
         .iter()
@@ -332,20 +391,7 @@ pub fn care_with(
             ),
         });
     }
-    if !(residual <= opts.residual_tol) {
-        return Err(RiccatiError::Inaccurate {
-            residual,
-            tol: opts.residual_tol,
-        });
-    }
-    Ok(Care {
-        x,
-        residual,
-        closed_loop_eigenvalues: eigs,
-        axis_distance,
-        method,
-        refine_steps: steps,
-    })
+    Ok((eigs, axis_distance))
 }
 
 /// The Hamiltonian `[[A, -G], [-Q, -A']]`.
@@ -396,7 +442,7 @@ fn solve_sign(
     hnorm: f64,
     opts: &CareOptions,
     par: Par,
-) -> Result<Mat<f64>, RiccatiError> {
+) -> Result<(Mat<f64>, usize), RiccatiError> {
     let n = a.nrows();
     // Y = J H = [[-Q, -A'], [-A, G]], symmetric; the iteration runs on it (sign.rs)
     let y = Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
@@ -415,7 +461,7 @@ fn solve_sign(
         }
         _ => Ok(()),
     };
-    let (y, _steps) = match sign_hamiltonian_symmetric(y, par, probe) {
+    let (y, steps) = match sign_hamiltonian_symmetric(y, par, probe) {
         Ok(r) => r,
         Err(e) => return Err(explain_failure(h().as_ref(), hnorm, opts, e, par)),
     };
@@ -451,7 +497,7 @@ fn solve_sign(
         return Err(explain_failure(h().as_ref(), hnorm, opts, e, par));
     }
     let x = qr.solve_lstsq(&rhs);
-    Ok(symmetrise(&x))
+    Ok((symmetrise(&x), steps))
 }
 
 /// Newton refinement (correction form), keeping a step only while it lowers the residual.

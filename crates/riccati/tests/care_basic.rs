@@ -247,3 +247,28 @@ fn imaginary_axis_and_unstabilisable_are_errors() {
         );
     }
 }
+
+/// Without the closed-loop eigenvalues the CARE returns the same X (the eigenvalues only
+/// check it), and nothing in their place; with them, `A - G X` of that X has them: the
+/// double integrator (X = [[sqrt 3, 1], [1, sqrt 3]], poles (-sqrt 3 +- j) / 2).
+#[test]
+fn closed_loop_eigenvalues_off_returns_the_same_x() {
+    let a = Mat::from_fn(2, 2, |i, j| if (i, j) == (0, 1) { 1.0 } else { 0.0 });
+    let g = Mat::from_fn(2, 2, |i, j| if (i, j) == (1, 1) { 1.0 } else { 0.0 });
+    let q = Mat::<f64>::identity(2, 2);
+    for opts in both() {
+        let on = care_with(a.as_ref(), g.as_ref(), q.as_ref(), &opts).unwrap();
+        let off_opts = opts.clone().with_closed_loop_eigenvalues(false);
+        let off = care_with(a.as_ref(), g.as_ref(), q.as_ref(), &off_opts).unwrap();
+        assert_eq!(on.x, off.x, "{:?}", opts.method);
+        assert_eq!(on.residual, off.residual);
+        assert!(off.closed_loop_eigenvalues.is_empty() && off.axis_distance.is_none());
+        let s3 = 3f64.sqrt();
+        assert!((on.x[(0, 0)] - s3).abs() < 1e-13 && (on.x[(0, 1)] - 1.0).abs() < 1e-13);
+        assert_eq!(on.closed_loop_eigenvalues.len(), 2);
+        for l in &on.closed_loop_eigenvalues {
+            assert!((l.re + s3 / 2.0).abs() < 1e-12 && (l.im.abs() - 0.5).abs() < 1e-12);
+        }
+        assert!(on.axis_distance.is_some_and(|d| d > 0.0));
+    }
+}

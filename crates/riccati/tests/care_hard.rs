@@ -86,7 +86,7 @@ fn eigenvalues_approaching_the_imaginary_axis() {
                     let bound = 1e-12 / eps.sqrt();
                     println!(
                         "{method:?} a^2+gq = {eps:.0e}: ok, err {d:.2e} (bound {bound:.1e}), residual {:.2e}, axis {:.2e}",
-                        s.residual, s.axis_distance
+                        s.residual, s.axis_distance.unwrap_or(f64::NAN)
                     );
                     verify(&a, &g, &q, &s, 1e-10);
                     assert!(
@@ -218,7 +218,7 @@ fn badly_scaled_building() {
                 sol.care.residual,
                 fro(&sol.x),
                 sol.k.norm_max(),
-                sol.care.axis_distance
+                sol.care.axis_distance.unwrap_or(f64::NAN)
             );
             xs.push(sol.x);
         }

@@ -15,7 +15,7 @@ fn run(seed: u64, n: usize) {
         println!(
             "n={n} seed={seed} {method:?}: residual {:.2e}, axis distance {:.2e}, refine steps {}, {:.1} ms",
             s.residual,
-            s.axis_distance,
+            s.axis_distance.unwrap_or(f64::NAN),
             s.refine_steps,
             t.elapsed().as_secs_f64() * 1e3
         );

@@ -506,7 +506,10 @@ fn riccati_level(
     let gx = sym(mul3(&b, &r_inv, t(&b), par));
     let iz = eye(nz) - mul3(&d1dot, &r_inv, t(&d1dot), par);
     let qx = sym(mul3(t(&n.c1), &iz, &n.c1, par));
-    let care_opts = CareOptions::default().with_parallelism(par.into());
+    // the level's closed loop is verified on its own, so the CAREs skip their eigenvalues
+    let care_opts = CareOptions::default()
+        .with_parallelism(par.into())
+        .with_closed_loop_eigenvalues(false);
     let cx = care_with(ax.as_ref(), gx.as_ref(), qx.as_ref(), &care_opts)
         .map_err(LevelFailure::RiccatiX)?;
     d.x_residual = Some(cx.residual);

@@ -9,7 +9,8 @@
 //! stays the verified optimum), this step picks the level of the returned controller:
 //!
 //! - the smallest level `gamma` in `[backoff gamma_opt, level_cap gamma_opt]` (found by
-//!   bisection in log scale to `level_tol` relative) whose central controller
+//!   bisection in log scale to `level_tol` relative, from the range's geometric midpoint; the
+//!   cap is examined only when the midpoint fails) whose central controller
 //!   1. has its fastest pole, `max |pole(K)|`, at most the pole limit: by default
 //!      `pole_factor` (100) times the largest modulus of the open-loop plant's poles, which for
 //!      a building's generalised plant is its highest natural frequency
@@ -36,11 +37,15 @@
 //! - where nothing under the cap meets the criteria, the controller that fails fewest of them
 //!   is returned (the lower level on a tie) and [`ConditioningReport::reason`] says why.
 //!
-//! During the search the norm conditions (closed loop below the level, `T_o` below
-//! `1 / output_margin`) are decided by the single-level Hamiltonian test of
-//! [`crate::hinf`]'s iteration; the returned controller's closed-loop norm is then computed in
-//! full, independently of the Riccati conditions (Bruinsma-Steinbuch), and a controller above
-//! `gamma (1 + norm_slack)` is dropped and the search resumed.
+//! During the search a level's criteria are checked cheapest first and only as far as
+//! needed: the controller's poles, then its stability (where the pass asks for it), then
+//! `T_o` below `1 / output_margin` by the single-level Hamiltonian test of
+//! [`crate::levelset`]. The closed loop of an examined level is only checked for stability
+//! (the Riccati conditions bound its norm by the level); the returned controller's
+//! closed-loop norm is computed in full, independently of the Riccati conditions
+//! (Bruinsma-Steinbuch), and a controller above `gamma (1 + norm_slack)` is dropped and the
+//! search resumed. The output margin reported is the returned controller's, to 1e-3
+//! relative.
 //!
 //! Each criterion can be switched off ([`ConditioningOptions`]); [`Conditioning::Off`] gives
 //! the central controller at `backoff * gamma_opt`. A fixed level (`HinfOptions::gamma`) is
@@ -56,6 +61,10 @@ use crate::SynthesisError;
 /// Relative slack on the pole limit: a pole computed at the limit after residualisation at the
 /// limit still counts as below it.
 const POLE_SLACK: f64 = 1e-9;
+
+/// Relative tolerance of the reported output margin `1 / ||T_o||_inf` (the criterion itself
+/// is decided by the single-level test, exactly).
+const MARGIN_REPORT_TOL: f64 = 1e-3;
 
 /// Criteria of the conditioning step (see the module documentation).
 #[derive(Debug, Clone, PartialEq)]
@@ -150,7 +159,8 @@ pub struct ControllerCheck {
     /// All poles in the open left half-plane.
     pub stable: bool,
     /// Whether `||T_o||_inf < 1 / output_margin` (single-level Hamiltonian test); `None` when
-    /// no margin is required.
+    /// no margin is required or the test was not needed (the controller failed the pole
+    /// limit or, where asked for, stability first).
     pub margin_met: Option<bool>,
     /// Number of states.
     pub order: usize,
@@ -275,7 +285,8 @@ pub(crate) struct Conditioner<'a, F> {
     /// Parallelism of the single-level tests (`HinfOptions::parallelism`).
     pub par: Par,
     /// The central controller at a level: `level(gamma, full)` as `try_level` (with `full`,
-    /// the closed-loop norm is computed; without, decided by the single-level test).
+    /// the closed-loop norm is computed; without, only the closed loop's stability is
+    /// checked and the norm is left to [`Conditioner::finish`]).
     pub level: F,
 }
 
@@ -318,7 +329,7 @@ where
         let check = ControllerCheck {
             fastest_pole: poles.fastest_pole,
             stable: poles.stable,
-            margin_met: self.margin_met(&acc.controller),
+            margin_met: None,
             order: acc.controller.nstates(),
         };
         Ok(Variant {
@@ -328,9 +339,10 @@ where
         })
     }
 
-    /// The central controller at `gamma` with its fast modes residualised: accepted when the
-    /// closed loop is stable and passes the single-level test at `gamma (1 + norm_slack)`.
-    fn reduce(&self, central: &Variant, gamma: f64) -> Result<Variant, String> {
+    /// The central controller at `gamma` with its fast modes residualised: kept when the
+    /// closed loop is stable (its norm against `gamma (1 + norm_slack)` is checked in full
+    /// by [`Conditioner::finish`] if it is chosen).
+    fn reduce(&self, central: &Variant) -> Result<Variant, String> {
         let r = central
             .acc
             .controller
@@ -344,14 +356,6 @@ where
         if !plumb_lti::stable_abscissa(abscissa, cl.a.as_ref()) {
             return Err(format!(
                 "removing {} fast mode(s) destabilises the closed loop (largest real part {abscissa:.3e})",
-                r.removed
-            ));
-        }
-        if let LevelTest::Above { sigma } =
-            below_level(&cl, gamma * (1.0 + self.norm_slack), self.par)?
-        {
-            return Err(format!(
-                "removing {} fast mode(s) raises the closed-loop norm to at least {sigma:.6e}, above the level",
                 r.removed
             ));
         }
@@ -405,7 +409,7 @@ where
         if self.pole_ok(&central.check) {
             return;
         }
-        match self.reduce(central, cand.level) {
+        match self.reduce(central) {
             Ok(v) => cand.reduced = Some(v),
             Err(e) => cand.note = Some(e),
         }
@@ -437,12 +441,35 @@ where
         out
     }
 
+    /// Runs the output-margin test of a candidate's controller for a pass, once.
+    fn ensure_margin(&self, cand: &mut Candidate, reduce: bool) {
+        if self.opts.output_margin.is_none() {
+            return;
+        }
+        let slot = if reduce && cand.reduced.is_some() {
+            cand.reduced.as_mut()
+        } else {
+            cand.central.as_mut()
+        };
+        if let Some(v) = slot.filter(|v| v.check.margin_met.is_none()) {
+            v.check.margin_met = self.margin_met(&v.acc.controller);
+        }
+    }
+
     /// Whether candidate `i` meets a pass's criteria (residualising its fast modes first when
-    /// the pass allows it).
+    /// the pass allows it), cheapest criterion first: the output-margin test runs only for a
+    /// controller that meets the pole limit and, where asked for, is stable.
     fn meets(&self, seen: &mut [Candidate], i: usize, pass: Pass) -> bool {
         if pass.reduce {
             self.ensure_reduced(&mut seen[i]);
         }
+        let Some(v) = seen[i].variant(pass.reduce) else {
+            return false;
+        };
+        if !self.pole_ok(&v.check) || (pass.stable && !v.check.stable) {
+            return false;
+        }
+        self.ensure_margin(&mut seen[i], pass.reduce);
         seen[i]
             .variant(pass.reduce)
             .is_some_and(|v| self.failures(&v.check, pass.stable).is_empty())
@@ -473,7 +500,10 @@ where
     }
 
     /// The first pass (in order of preference) that some level under the cap meets, with the
-    /// smallest such level (bisection between the lowest level and the cap).
+    /// smallest such level: bisection in log scale between the lowest level and the cap,
+    /// starting at their geometric midpoint; the cap is examined only when the midpoint fails
+    /// (a pass that the cap fails is given up). The levels examined are the same as with the
+    /// cap examined first, less the cap where the midpoint meets.
     fn select(
         &self,
         seen: &mut Vec<Candidate>,
@@ -487,24 +517,39 @@ where
             if cap_level <= lo_level {
                 continue;
             }
-            let cap = self.find_or_examine(seen, cap_level);
-            if !self.meets(seen, cap, pass) {
-                continue;
-            }
-            let (mut lo, mut hi) = (lo_level, cap);
-            while seen[hi].level / lo > 1.0 + self.opts.level_tol {
-                let mid = (lo * seen[hi].level).sqrt();
-                if !(mid > lo && mid < seen[hi].level) {
+            // `hi`: the lowest level known to meet the pass (None: only the cap may)
+            let (mut lo, mut top, mut hi) = (lo_level, cap_level, None);
+            let mut cap_checked = false;
+            while top / lo > 1.0 + self.opts.level_tol {
+                let mid = (lo * top).sqrt();
+                if !(mid > lo && mid < top) {
                     break;
                 }
                 let m = self.find_or_examine(seen, mid);
                 if self.meets(seen, m, pass) {
-                    hi = m;
-                } else {
-                    lo = mid;
+                    hi = Some(m);
+                    top = mid;
+                    continue;
+                }
+                lo = mid;
+                if hi.is_none() && !cap_checked {
+                    cap_checked = true;
+                    let cap = self.find_or_examine(seen, cap_level);
+                    if !self.meets(seen, cap, pass) {
+                        break;
+                    }
+                    hi = Some(cap);
                 }
             }
-            return Some((hi, pass));
+            if hi.is_none() && !cap_checked {
+                let cap = self.find_or_examine(seen, cap_level);
+                if self.meets(seen, cap, pass) {
+                    hi = Some(cap);
+                }
+            }
+            if let Some(hi) = hi {
+                return Some((hi, pass));
+            }
         }
         None
     }
@@ -590,7 +635,7 @@ where
         }
         let output_margin = self.opts.output_margin.map(|_| {
             self.t_o(&variant.acc.controller)
-                .and_then(|t| t.hinf_norm().map_err(|e| e.to_string()))
+                .and_then(|t| t.hinf_norm_tol(MARGIN_REPORT_TOL).map_err(|e| e.to_string()))
                 .map_or(0.0, |h| {
                     if h.norm > 0.0 {
                         1.0 / h.norm
@@ -617,6 +662,11 @@ where
     /// (lowest level on a tie; the lowest level's central controller is always verified) and
     /// the reason, in words.
     fn fallback(&self, seen: &mut [Candidate]) -> (usize, Variant, Option<String>) {
+        for cand in seen.iter_mut() {
+            for reduce in [false, true] {
+                self.ensure_margin(cand, reduce);
+            }
+        }
         let mut order: Vec<(usize, usize, bool)> = Vec::new();
         for (i, cand) in seen.iter().enumerate() {
             for reduce in [false, true] {

@@ -121,7 +121,6 @@ use crate::checks::check_all;
 use crate::conditioning::{
     controller_poles, pole_limit, Conditioner, Conditioning, ConditioningReport,
 };
-use crate::levelset::{below_level, LevelTest};
 use crate::linalg::{spectral_radius, sym_eig_range};
 use crate::normalise::{normalise, Normalised};
 use crate::SynthesisError;
@@ -666,9 +665,9 @@ pub(crate) fn full_norm(cl: &StateSpace) -> Result<(f64, f64), String> {
 /// Tries one level on the normalised plant; on success also verifies on the original plant.
 ///
 /// With `full`, the closed-loop norm is computed (`hinf_norm`) and compared with
-/// `gamma (1 + norm_slack)`; without, the single-level Hamiltonian test of
-/// [`crate::levelset`] decides `||Fl(P, K)||_inf < gamma (1 + norm_slack)` and the returned
-/// `achieved_norm` / `peak_frequency` are NaN until [`iterate_verified`] fills them in.
+/// `gamma (1 + norm_slack)`; without, only the closed loop's stability is checked and the
+/// returned `achieved_norm` / `peak_frequency` are NaN: the caller verifies the norm of the
+/// controller it returns (the conditioning step examines levels it may never return).
 /// A level that meets the Riccati conditions and gives a stable closed loop whose norm
 /// exceeds `gamma (1 + norm_slack)` is rejected (its failure is set) but still returns its
 /// controller with the full norm, which certifies the level `norm / (1 + norm_slack)`.
@@ -766,20 +765,7 @@ fn verify_level(
             }
         }
     } else {
-        match below_level(&cl, level, n.par) {
-            Ok(LevelTest::Below) => (f64::NAN, f64::NAN),
-            Ok(LevelTest::Above { sigma }) => match full_norm(&cl) {
-                Ok((norm, peak)) => (norm.max(sigma), peak),
-                Err(e) => {
-                    d.failure = Some(LevelFailure::Verification(e));
-                    return (d, None);
-                }
-            },
-            Err(e) => {
-                d.failure = Some(LevelFailure::Verification(e));
-                return (d, None);
-            }
-        }
+        (f64::NAN, f64::NAN)
     };
     if norm.is_finite() {
         d.achieved_norm = Some(norm);

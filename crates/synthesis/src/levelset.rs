@@ -38,7 +38,11 @@ pub(crate) enum LevelTest {
     /// `||G||_inf < gamma`.
     Below,
     /// A point with `sigma_max(G(j w)) >= gamma` was found (or `sigma_max(D) >= gamma`).
-    Above { sigma: f64 },
+    Above {
+        // the witness: the library needs only the verdict, the tests check the value
+        #[cfg_attr(not(test), allow(dead_code))]
+        sigma: f64,
+    },
 }
 
 /// Tests `||G||_inf < gamma` for a system `G` already known to be stable (see the module

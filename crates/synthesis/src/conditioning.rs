@@ -45,7 +45,7 @@
 //! closed-loop norm is computed in full, independently of the Riccati conditions
 //! (Bruinsma-Steinbuch), and a controller above `gamma (1 + norm_slack)` is dropped and the
 //! search resumed. The output margin reported is the returned controller's, to 1e-3
-//! relative.
+//! relative and from below (`1 / ` the norm's upper bound).
 //!
 //! Each criterion can be switched off ([`ConditioningOptions`]); [`Conditioning::Off`] gives
 //! the central controller at `backoff * gamma_opt`. A fixed level (`HinfOptions::gamma`) is
@@ -636,9 +636,10 @@ where
         let output_margin = self.opts.output_margin.map(|_| {
             self.t_o(&variant.acc.controller)
                 .and_then(|t| t.hinf_norm_tol(MARGIN_REPORT_TOL).map_err(|e| e.to_string()))
+                // the norm's upper bound: the margin reported is never above the true one
                 .map_or(0.0, |h| {
-                    if h.norm > 0.0 {
-                        1.0 / h.norm
+                    if h.upper_bound > 0.0 {
+                        1.0 / h.upper_bound
                     } else {
                         f64::INFINITY
                     }
@@ -662,37 +663,57 @@ where
     /// (lowest level on a tie; the lowest level's central controller is always verified) and
     /// the reason, in words.
     fn fallback(&self, seen: &mut [Candidate]) -> (usize, Variant, Option<String>) {
-        for cand in seen.iter_mut() {
-            for reduce in [false, true] {
-                self.ensure_margin(cand, reduce);
-            }
-        }
-        let mut order: Vec<(usize, usize, bool)> = Vec::new();
+        // every controller examined, (index, reduced), lowest level first
+        let mut order: Vec<(usize, bool)> = Vec::new();
         for (i, cand) in seen.iter().enumerate() {
             for reduce in [false, true] {
                 if reduce && cand.reduced.is_none() {
                     continue;
                 }
-                if let Some(v) = cand.variant(reduce) {
-                    let fails = self.failures(&v.check, self.opts.stable_controller).len();
-                    order.push((fails, i, reduce));
+                if cand.variant(reduce).is_some() {
+                    order.push((i, reduce));
                 }
             }
         }
-        order.sort_by(|a, b| {
-            a.0.cmp(&b.0)
-                .then(seen[a.1].level.total_cmp(&seen[b.1].level))
+        // an output margin not yet tested counts as met, so a count is a lower bound: the
+        // first entry by (failures, level) is tested where it is untested, until the first
+        // is exact (the same choice as with every margin tested, fewer tests)
+        let chosen = loop {
+            let key = |&(i, reduce): &(usize, bool)| {
+                let fails = seen[i]
+                    .variant(reduce)
+                    .map_or(usize::MAX, |v| self.failures(&v.check, self.opts.stable_controller).len());
+                (fails, seen[i].level)
+            };
+            let Some(k) = (0..order.len()).min_by(|&a, &b| {
+                let (ka, kb) = (key(&order[a]), key(&order[b]));
+                ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+            }) else {
+                break None;
+            };
+            let (i, reduce) = order[k];
+            let untested = self.opts.output_margin.is_some()
+                && seen[i]
+                    .variant(reduce)
+                    .is_some_and(|v| v.check.margin_met.is_none());
+            if untested {
+                self.ensure_margin(&mut seen[i], reduce);
+                continue;
+            }
+            match self.finish(&mut seen[i], reduce) {
+                Some(v) => break Some((i, v)),
+                None => {
+                    order.remove(k);
+                }
+            }
+        };
+        let (i, v) = chosen.unwrap_or_else(|| {
+            let v = seen[0]
+                .central
+                .clone()
+                .expect("the lowest level is verified");
+            (0, v)
         });
-        let (i, v) = order
-            .iter()
-            .find_map(|&(_, i, reduce)| self.finish(&mut seen[i], reduce).map(|v| (i, v)))
-            .unwrap_or_else(|| {
-                let v = seen[0]
-                    .central
-                    .clone()
-                    .expect("the lowest level is verified");
-                (0, v)
-            });
         let cap = self.opts.level_cap.max(self.backoff);
         let mut why = format!(
             "no level up to {cap} gamma_opt meets every criterion; returned the controller at {:.6e}",

@@ -635,7 +635,10 @@ where
         }
         let output_margin = self.opts.output_margin.map(|_| {
             self.t_o(&variant.acc.controller)
-                .and_then(|t| t.hinf_norm_tol(MARGIN_REPORT_TOL).map_err(|e| e.to_string()))
+                .and_then(|t| {
+                    t.hinf_norm_tol(MARGIN_REPORT_TOL)
+                        .map_err(|e| e.to_string())
+                })
                 // the norm's upper bound: the margin reported is never above the true one
                 .map_or(0.0, |h| {
                     if h.upper_bound > 0.0 {
@@ -680,9 +683,9 @@ where
         // is exact (the same choice as with every margin tested, fewer tests)
         let chosen = loop {
             let key = |&(i, reduce): &(usize, bool)| {
-                let fails = seen[i]
-                    .variant(reduce)
-                    .map_or(usize::MAX, |v| self.failures(&v.check, self.opts.stable_controller).len());
+                let fails = seen[i].variant(reduce).map_or(usize::MAX, |v| {
+                    self.failures(&v.check, self.opts.stable_controller).len()
+                });
                 (fails, seen[i].level)
             };
             let Some(k) = (0..order.len()).min_by(|&a, &b| {

@@ -666,7 +666,7 @@ where
     /// (lowest level on a tie; the lowest level's central controller is always verified) and
     /// the reason, in words.
     fn fallback(&self, seen: &mut [Candidate]) -> (usize, Variant, Option<String>) {
-        // every controller examined, (index, reduced), lowest level first
+        // every controller examined, (index, reduced), in the order examined
         let mut order: Vec<(usize, bool)> = Vec::new();
         for (i, cand) in seen.iter().enumerate() {
             for reduce in [false, true] {

@@ -22,7 +22,8 @@
 //! midpoints `m_i = (w_i + w_(i+1)) / 2`. Here the tested level is `(1 + tol) gamma_lb` and
 //! the returned norm is the lower bound itself, so its relative error is below `tol`; a
 //! final golden-section search on the crossing interval that produced the lower bound
-//! sharpens the peak frequency (and the norm, typically to a few ulps).
+//! sharpens the peak frequency (and the norm, to within `~1e-16 / zeta^2` relative for a peak of
+//! damping `zeta`).
 //!
 //! Robustness measures (the seed plant is badly scaled):
 //! - the system is balanced by a diagonal state scaling (SLICOT TB01ID) and H by `dgebal`'s
@@ -51,6 +52,12 @@ const MAX_ITER: usize = 60;
 const POLE_SEEDS: usize = 12;
 /// Budget of the final golden-section refinement of the peak.
 const GOLDEN_STEPS: usize = 60;
+/// The golden-section refinement stops when its interval is below this fraction of the
+/// frequency: `sigma_max` is flat to second order at a smooth peak, so a frequency within
+/// `1e-8` relative moves the norm by `~1e-16 / zeta^2` relative for a mode of damping
+/// `zeta`, far below the level-set tolerance it sharpens; narrower intervals only cost
+/// frequency evaluations.
+const GOLDEN_REL_WIDTH: f64 = 1e-8;
 
 /// The H-infinity norm `sup_w sigma_max(G(jw))` and a frequency where it is attained.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -183,7 +190,7 @@ fn golden_refine(
         if f2 > best.0 {
             best = (f2, x2);
         }
-        if (b - a) <= 1e-13 * b.abs().max(f64::MIN_POSITIVE) {
+        if (b - a) <= GOLDEN_REL_WIDTH * b.abs().max(f64::MIN_POSITIVE) {
             break;
         }
         if f1 > f2 {
@@ -242,6 +249,18 @@ impl StateSpace {
     /// iteration, to relative tolerance `rel_tol` (in `[1e-14, 0.1]`), with the peak
     /// frequency. Errors with [`LtiError::Unstable`] when a pole has `Re >= 0`.
     pub fn hinf_norm_tol(&self, rel_tol: f64) -> Result<HinfNorm, LtiError> {
+        if self.nstates() == 0 || self.ninputs() == 0 || self.noutputs() == 0 {
+            return self.hinf_norm_with_poles(&[], rel_tol);
+        }
+        let poles = self.poles()?;
+        self.hinf_norm_with_poles(&poles, rel_tol)
+    }
+
+    /// [`StateSpace::hinf_norm_tol`] of a system whose poles the caller has already computed
+    /// (by [`StateSpace::poles`]; `poles` must be all of them, as they decide stability and
+    /// seed the lower bound): saves the eigenvalue problem of A where the caller checked
+    /// stability itself, as hinfsyn's closed-loop verification does.
+    pub fn hinf_norm_with_poles(&self, poles: &[c64], rel_tol: f64) -> Result<HinfNorm, LtiError> {
         if !(1e-14..=0.1).contains(&rel_tol) {
             return Err(LtiError::InvalidArgument {
                 what: "rel_tol",
@@ -262,7 +281,13 @@ impl StateSpace {
                 iterations: 0,
             });
         }
-        let poles = self.poles()?;
+        if poles.len() != self.nstates() {
+            return Err(LtiError::InvalidArgument {
+                what: "poles",
+                value: poles.len() as f64,
+                expected: "all the poles of the system (one per state)",
+            });
+        }
         let abscissa = poles.iter().map(|p| p.re).fold(f64::NEG_INFINITY, f64::max);
         if !crate::stable_abscissa(abscissa, self.a.as_ref()) {
             return Err(LtiError::Unstable {
@@ -275,7 +300,7 @@ impl StateSpace {
         // Initial lower bound.
         let mut lb = sigma_d;
         let mut peak = f64::INFINITY;
-        for w in seed_frequencies(&poles) {
+        for w in seed_frequencies(poles) {
             let s = sigma_at(&sys, w)?;
             if s > lb {
                 lb = s;
@@ -331,5 +356,48 @@ impl StateSpace {
             lower: lb,
             upper: f64::INFINITY,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::mat;
+
+    /// Two lightly damped modes in series with a feedthrough: the norm with the poles given
+    /// is the norm computed from scratch, and against the closed form of the dominant peak
+    /// (zeta = 0.002, so the golden-section stop at 1e-8 relative width still gives the
+    /// peak to ~1e-10); an incomplete pole list is a typed error.
+    #[test]
+    fn norm_with_given_poles_matches_and_checks_the_count() {
+        let (z1, w1) = (0.002_f64, 3.0_f64);
+        let sys = StateSpace::new(
+            mat![
+                [0.0, 1.0, 0.0, 0.0],
+                [-w1 * w1, -2.0 * z1 * w1, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 1.0],
+                [0.0, 0.0, -400.0, -4.0]
+            ],
+            mat![[0.0], [w1 * w1], [0.0], [1.0]],
+            mat![[1.0, 0.0, 1.0, 0.0]],
+            mat![[0.0]],
+        )
+        .unwrap();
+        let poles = sys.poles().unwrap();
+        let a = sys.hinf_norm().unwrap();
+        let b = sys.hinf_norm_with_poles(&poles, 1e-9).unwrap();
+        assert_eq!(a, b);
+        // the second mode adds at most |1 / (400 - w^2 + 4 j w)| ~ 1 / 391 at w ~ 3
+        let single = 1.0 / (2.0 * z1 * (1.0 - z1 * z1).sqrt());
+        assert!((a.norm - single).abs() <= 2e-3 * single, "{} vs {single}", a.norm);
+        let sweep = (0..20001)
+            .map(|k| w1 * (0.99 + 0.02 * k as f64 / 20000.0))
+            .map(|w| sys.sigma_max_at(w).unwrap())
+            .fold(0.0, f64::max);
+        assert!(a.norm >= sweep * (1.0 - 1e-12) && a.norm <= sweep * (1.0 + 1e-6));
+        assert!(matches!(
+            sys.hinf_norm_with_poles(&poles[..3], 1e-9),
+            Err(LtiError::InvalidArgument { what: "poles", .. })
+        ));
     }
 }

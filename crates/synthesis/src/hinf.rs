@@ -109,7 +109,7 @@
 //! [`crate::conditioning`]. With [`Conditioning::Off`] it is the central controller at
 //! `backoff * gamma_opt`.
 
-use faer::Mat;
+use faer::{c64, Mat};
 use plumb_dense::{
     cols, eye, hcat, inverse_checked as inv, mul, mul3, rows, scaled as scale, sigma_max,
     submatrix as block, symmetrise as sym, transposed as t, vcat, Parallelism,
@@ -655,10 +655,21 @@ pub(crate) fn denormalise_controller(
     Ok(StateSpace::new(ak, bk, ck, dk)?)
 }
 
+/// Relative tolerance of the full closed-loop norm.
+const FULL_NORM_TOL: f64 = 1e-9;
+
 /// The full closed-loop H-infinity norm (plumb-lti `hinf_norm`, Bruinsma-Steinbuch) of a
 /// closed loop already known to be stable: (norm, peak frequency).
 pub(crate) fn full_norm(cl: &StateSpace) -> Result<(f64, f64), String> {
-    let hn = cl.hinf_norm().map_err(|e| e.to_string())?;
+    let hn = cl.hinf_norm_tol(FULL_NORM_TOL).map_err(|e| e.to_string())?;
+    Ok((hn.norm, hn.peak_frequency))
+}
+
+/// [`full_norm`] of a closed loop whose poles the caller has computed (its stability check).
+fn full_norm_with_poles(cl: &StateSpace, poles: &[c64]) -> Result<(f64, f64), String> {
+    let hn = cl
+        .hinf_norm_with_poles(poles, FULL_NORM_TOL)
+        .map_err(|e| e.to_string())?;
     Ok((hn.norm, hn.peak_frequency))
 }
 
@@ -738,9 +749,9 @@ fn verify_level(
         .and_then(|cl| {
             let poles = cl.poles().map_err(|e| e.to_string())?;
             let max_re = poles.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
-            Ok((cl, max_re))
+            Ok((cl, poles, max_re))
         });
-    let (cl, max_re) = match stability {
+    let (cl, poles, max_re) = match stability {
         Ok(v) => v,
         Err(e) => {
             d.failure = Some(LevelFailure::Verification(e));
@@ -757,7 +768,7 @@ fn verify_level(
     let level = gamma * (1.0 + opts.norm_slack);
     // the controller certifies its own verified norm even when that exceeds the level
     let (norm, peak) = if full {
-        match full_norm(&cl) {
+        match full_norm_with_poles(&cl, &poles) {
             Ok(v) => v,
             Err(e) => {
                 d.failure = Some(LevelFailure::Verification(e));

@@ -389,7 +389,11 @@ mod tests {
         assert_eq!(a, b);
         // the second mode adds at most |1 / (400 - w^2 + 4 j w)| ~ 1 / 391 at w ~ 3
         let single = 1.0 / (2.0 * z1 * (1.0 - z1 * z1).sqrt());
-        assert!((a.norm - single).abs() <= 2e-3 * single, "{} vs {single}", a.norm);
+        assert!(
+            (a.norm - single).abs() <= 2e-3 * single,
+            "{} vs {single}",
+            a.norm
+        );
         let sweep = (0..20001)
             .map(|k| w1 * (0.99 + 0.02 * k as f64 / 20000.0))
             .map(|w| sys.sigma_max_at(w).unwrap())

@@ -67,6 +67,10 @@ pub struct Designed {
     pub controller: Option<StateSpace>,
     pub gamma: Option<f64>,
     pub gamma_opt: Option<f64>,
+    /// The final bracket of the gamma iteration `(highest level failing, gamma_opt)` and the
+    /// number of levels it tried (H-infinity designs with the iteration).
+    pub bracket: Option<(f64, f64)>,
+    pub levels: Option<usize>,
     pub achieved_hinf_norm: Option<f64>,
     /// Stability of the run loop on the nominal building.
     pub closed_loop_stable: bool,
@@ -192,11 +196,24 @@ pub fn design(
     index: usize,
     shaping: &Shaping,
 ) -> Result<Designed, Error> {
+    design_from(exp, model, index, shaping, None)
+}
+
+/// [`design`] with the gamma iteration of an H-infinity design started from `bracket`
+/// (hinfsyn's `bracket_hint`; e.g. the final bracket of a similar plant's design), unless the
+/// controller has a fixed `gamma` or its own hint.
+pub fn design_from(
+    exp: &Experiment,
+    model: &StructuralModel,
+    index: usize,
+    shaping: &Shaping,
+    bracket: Option<(f64, f64)>,
+) -> Result<Designed, Error> {
     let c = &exp.controllers[index];
     if let Design::ClippedOptimal { primary } = c.design {
         // The primary's design (its reduced controller, if any, but continuous: the MR loop
         // is integrated with error control); the MR dampers are this controller's device.
-        let mut d = design(exp, model, primary, shaping)?;
+        let mut d = design_from(exp, model, primary, shaping, bracket)?;
         d.index = index;
         d.digital = None;
         return Ok(d);
@@ -214,6 +231,8 @@ pub fn design(
         controller: None,
         gamma: None,
         gamma_opt: None,
+        bracket: None,
+        levels: None,
         achieved_hinf_norm: None,
         closed_loop_stable: false,
         fastest_pole: None,
@@ -237,7 +256,19 @@ pub fn design(
         let p = plant::plant(exp, model, Some(&z), c.robust, measured)?;
         let (k, gamma, gamma_opt, achieved) = match &c.design {
             Design::Hinf(opts) => {
+                let warm;
+                let opts = match bracket {
+                    Some(b) if opts.gamma.is_none() && opts.bracket_hint.is_none() => {
+                        warm = opts.clone().with_bracket_hint(b);
+                        &warm
+                    }
+                    _ => opts,
+                };
                 let sol = hinf(c, &p, opts)?;
+                if opts.gamma.is_none() {
+                    d.bracket = Some(sol.diagnostics.bracket);
+                    d.levels = Some(sol.diagnostics.iterations);
+                }
                 d.conditioning = Some(crate::buildable::conditioning_summary(
                     &sol.conditioning,
                     sol.gamma,

@@ -160,64 +160,156 @@ pub struct Point {
     pub parameter: &'static str,
     pub value: f64,
     pub shaping: Shaping,
+    /// The point (index into the sweep's jobs) whose final gamma bracket starts this point's
+    /// gamma iteration: its neighbour in sweep order one step nearer the experiment's own
+    /// value; None for the points next to that value, which start from the nominal design's.
+    pub previous: Option<usize>,
+    /// The experiment's own value of the parameter (the nominal design's), if it has one.
+    pub nominal: Option<f64>,
+    /// The chain of points linked by `previous` (for scheduling) and the steps from its head.
+    pub chain: usize,
+    pub step: usize,
+}
+
+/// Per value of a swept list, the position of its previous point and its steps from the head
+/// of its chain: the list splits at the value nearest to `nominal` (the first one without a
+/// nominal) into a chain walking down the list from there and one walking up from the next.
+fn chains(values: &[f64], nominal: Option<f64>) -> Vec<(Option<usize>, usize, bool)> {
+    let head = nominal.map_or(0, |v0| {
+        (0..values.len())
+            .min_by(|&i, &j| (values[i] - v0).abs().total_cmp(&(values[j] - v0).abs()))
+            .unwrap_or(0)
+    });
+    (0..values.len())
+        .map(|i| match i {
+            _ if i < head => (Some(i + 1), head - i, false),
+            _ if i == head => (None, 0, false),
+            _ if i == head + 1 => (None, 0, true),
+            _ => (Some(i - 1), i - head - 1, true),
+        })
+        .collect()
 }
 
 /// The designs of the trade-off sweep, in order: per controller its effort weights, then (if
 /// synchronised) its alphas.
 pub fn tradeoff_jobs(exp: &Experiment, spec: &Tradeoff) -> Vec<Point> {
     let base = Shaping::of(exp);
+    let nominal_alpha = match base.alpha {
+        Alpha::Scalar(a) => Some(a),
+        _ => None,
+    };
     let mut jobs: Vec<Point> = Vec::new();
-    for &c in &spec.controllers {
-        for &w in &spec.effort_weights {
-            jobs.push(Point {
-                controller: c,
-                parameter: "effort_weight",
-                value: w,
-                shaping: Shaping {
-                    effort_weight: w,
-                    ..base.clone()
-                },
-            });
-        }
-        if exp.controllers[c].sync {
-            for &a in &spec.alphas {
+    let mut push =
+        |c: usize, parameter, values: &[f64], nominal, shaping: &dyn Fn(f64) -> Shaping| {
+            let first = jobs.len();
+            let chain = 2 * first;
+            for (&v, (previous, step, up)) in values.iter().zip(chains(values, nominal)) {
                 jobs.push(Point {
                     controller: c,
-                    parameter: "alpha",
-                    value: a,
-                    shaping: Shaping {
-                        alpha: Alpha::Scalar(a),
-                        ..base.clone()
-                    },
+                    parameter,
+                    value: v,
+                    shaping: shaping(v),
+                    previous: previous.map(|i| first + i),
+                    nominal,
+                    chain: chain + usize::from(up),
+                    step,
                 });
             }
+        };
+    for &c in &spec.controllers {
+        push(
+            c,
+            "effort_weight",
+            &spec.effort_weights,
+            Some(base.effort_weight),
+            &|w| Shaping {
+                effort_weight: w,
+                ..base.clone()
+            },
+        );
+        if exp.controllers[c].sync {
+            push(c, "alpha", &spec.alphas, nominal_alpha, &|a| Shaping {
+                alpha: Alpha::Scalar(a),
+                ..base.clone()
+            });
         }
     }
     jobs
 }
 
-/// One point of the trade-off sweep: the design and its run.
+/// A final gamma bracket `(lo, gamma_opt)` of a design at parameter value `x`.
+pub type Known = (f64, (f64, f64));
+
+/// The bracket that starts the gamma iteration at parameter value `x` from the brackets of
+/// its previous point `near` and of the point before that, `far`: gamma_opt predicted by the
+/// line through the two (ln gamma against ln x for effort weights, against x for alphas; with
+/// one point, slope 1 for effort weights, whose gamma_opt grows nearly in proportion, 0 for
+/// alphas), at most a factor 10 from `near`'s, and `WIDTH` either side of it; `near`'s own
+/// bracket at `near`'s value.
+pub fn extrapolated(parameter: &str, far: Option<Known>, near: Known, x: f64) -> (f64, f64) {
+    let (xn, (lo, hi)) = near;
+    if x == xn {
+        return (lo, hi);
+    }
+    let logs = parameter == "effort_weight";
+    if logs && !(x > 0.0 && xn > 0.0) {
+        return (lo, hi);
+    }
+    let phi = |v: f64| if logs { v.ln() } else { v };
+    let slope = far
+        .filter(|&(xf, _)| (!logs || xf > 0.0) && phi(xf) != phi(xn))
+        .map(|(xf, (_, gf))| (hi / gf).ln() / (phi(xn) - phi(xf)))
+        .filter(|s| s.is_finite())
+        .unwrap_or(if logs { 1.0 } else { 0.0 });
+    let g = hi
+        * (slope * (phi(x) - phi(xn)))
+            .clamp(-10f64.ln(), 10f64.ln())
+            .exp();
+    (g / (1.0 + WIDTH), g * (1.0 + WIDTH))
+}
+
+/// Half-width (relative) of an extrapolated starting bracket: a few times the error of the
+/// predictions on the seed plant's sweeps (0.3-3 %), so that its ends usually hold the optimum.
+const WIDTH: f64 = 0.03;
+
+/// The design of trade-off point `p`, its gamma iteration started from `bracket`.
+pub fn tradeoff_design(
+    exp: &Experiment,
+    model: &StructuralModel,
+    spec: &Tradeoff,
+    p: &Point,
+    bracket: Option<(f64, f64)>,
+) -> Result<Designed, Error> {
+    let name = &exp.controllers[p.controller].name;
+    // A failure names the sweep's table and the point.
+    design::design_from(exp, model, p.controller, &p.shaping, bracket).map_err(|e| match e {
+        Error::Design { detail, hint, .. } => Error::Design {
+            origin: Box::new(spec.origin.clone()),
+            controller: name.clone(),
+            detail: format!("{}: {detail}", point_name(exp, p)),
+            hint,
+        },
+        other => other,
+    })
+}
+
+fn point_name(exp: &Experiment, p: &Point) -> String {
+    let name = &exp.controllers[p.controller].name;
+    format!("{name} {} = {}", p.parameter, p.value)
+}
+
+/// The run of trade-off point `p` with its design `d`.
 pub fn tradeoff_point(
     exp: &Experiment,
     model: &StructuralModel,
     signals: &[Signals],
     spec: &Tradeoff,
     p: &Point,
+    d: &Designed,
 ) -> Result<TradeoffPoint, Error> {
     let sig = &signals[spec.excitation];
     let name = &exp.controllers[p.controller].name;
-    let run = format!("{name} {} = {}", p.parameter, p.value);
-    // A failure names the sweep's table and the point.
-    let in_sweep = |e: Error| match e {
-        Error::Design { detail, hint, .. } => Error::Design {
-            origin: Box::new(spec.origin.clone()),
-            controller: name.clone(),
-            detail: format!("{run}: {detail}"),
-            hint,
-        },
-        other => other,
-    };
-    let d = design::design(exp, model, p.controller, &p.shaping).map_err(in_sweep)?;
+    let run = point_name(exp, p);
     let lp = d.run_loop(exp, model, &exp.controllers[p.controller].device)?;
     let mut h = lp.simulate(sig).map_err(|e| Error::Simulation {
         origin: Box::new(spec.origin.clone()),

@@ -5,6 +5,8 @@
 //! seed and i, stochastic motion m by the suite's seed + m), never on which process or thread
 //! runs it, so any split of the list into shards gives the same results.
 
+use std::sync::Mutex;
+
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -107,7 +109,13 @@ pub struct Prepared<'a> {
     pub designs: Vec<Designed>,
     pub loops: Vec<RunLoop>,
     tradeoff_jobs: Vec<Point>,
+    /// Per trade-off point, the final gamma bracket of its design once designed here (None
+    /// inside for a design without a gamma iteration).
+    tradeoff_brackets: Mutex<Vec<Option<Bracket>>>,
 }
+
+/// A final gamma bracket (None: the design had no gamma iteration).
+type Bracket = Option<(f64, f64)>;
 
 /// The excitations' signals.
 pub fn signals(exp: &Experiment) -> Result<Vec<Signals>, Error> {
@@ -145,6 +153,7 @@ pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
         .tradeoff
         .as_ref()
         .map_or_else(Vec::new, |t| sweeps::tradeoff_jobs(exp, t));
+    let tradeoff_brackets = Mutex::new(vec![None; tradeoff_jobs.len()]);
     Ok(Prepared {
         exp,
         model,
@@ -152,6 +161,7 @@ pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
         designs,
         loops,
         tradeoff_jobs,
+        tradeoff_brackets,
     })
 }
 
@@ -191,33 +201,123 @@ impl Prepared<'_> {
                     .tradeoff_jobs
                     .get(index)
                     .ok_or_else(|| missing("such trade-off point"))?;
+                let d = self.tradeoff_design(index)?;
                 Outcome::Tradeoff(sweeps::tradeoff_point(
                     exp,
                     &self.model,
                     &self.signals,
                     t,
                     p,
+                    &d,
                 )?)
             }
             Unit::Ida(u) => Outcome::Ida(crate::ida::compute(exp, &self.designs, &self.loops, &u)?),
         })
     }
 
+    /// The design of trade-off point `index` (of [`sweeps::tradeoff_jobs`]), its gamma
+    /// iteration started from the final bracket of its previous point (designed first if no
+    /// unit of this process has designed it yet) or, at the head of a chain, of the nominal
+    /// design: the same design whichever process, thread or shard runs it.
+    pub fn tradeoff_design(&self, index: usize) -> Result<Designed, Error> {
+        let exp = self.exp;
+        let (Some(t), Some(p)) = (&exp.tradeoff, self.tradeoff_jobs.get(index)) else {
+            return Err(Error::NotAvailable {
+                what: format!("trade-off point {index}: the experiment has no such point"),
+            });
+        };
+        let d = sweeps::tradeoff_design(exp, &self.model, t, p, self.tradeoff_start(p)?)?;
+        self.brackets()[index] = Some(d.bracket);
+        Ok(d)
+    }
+
+    /// The bracket that starts the gamma iteration of trade-off point `p`: the nominal
+    /// design's at the head of a chain, else extrapolated from its previous point and the
+    /// one before that ([`sweeps::extrapolated`]).
+    fn tradeoff_start(&self, p: &Point) -> Result<Bracket, Error> {
+        let nominal = self.designs[p.controller].bracket;
+        let Some(j) = p.previous else {
+            return Ok(nominal);
+        };
+        let pj = &self.tradeoff_jobs[j];
+        let Some(near) = self.tradeoff_bracket(j)? else {
+            return Ok(None);
+        };
+        let far = match pj.previous {
+            Some(i) => self
+                .tradeoff_bracket(i)?
+                .map(|b| (self.tradeoff_jobs[i].value, b)),
+            None => nominal.zip(pj.nominal).map(|(b, x)| (x, b)),
+        };
+        Ok(Some(sweeps::extrapolated(
+            p.parameter,
+            far,
+            (pj.value, near),
+            p.value,
+        )))
+    }
+
+    /// The final gamma bracket of trade-off point `index`, designing it when needed.
+    fn tradeoff_bracket(&self, index: usize) -> Result<Bracket, Error> {
+        if let Some(b) = self.brackets()[index] {
+            return Ok(b);
+        }
+        Ok(self.tradeoff_design(index)?.bracket)
+    }
+
+    fn brackets(&self) -> std::sync::MutexGuard<'_, Vec<Option<Bracket>>> {
+        // a panic elsewhere cannot leave a bracket half-written: take the data as it is
+        self.tradeoff_brackets
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
     /// Runs `units` on rayon's threads, with a progress line; the results in the units'
-    /// order (or the error of the first unit that failed, in that order).
+    /// order (or the error of the first unit that failed, in that order). The trade-off
+    /// points of one chain run on one thread in chain order, so that each finds its previous
+    /// point's bracket; the chains first, as they are the longest tasks.
     pub fn compute_all(&self, units: &[Unit], show: bool) -> Result<Vec<Outcome>, Error> {
         let pb = progress::study(show, units.len() as u64, "units");
-        let out = first_error(
-            units
-                .par_iter()
-                .map(|u| {
-                    let r = self.compute(u);
-                    pb.inc();
-                    r
-                })
-                .collect(),
-        );
+        let mut chains: Vec<(usize, Vec<usize>)> = Vec::new();
+        let mut singles: Vec<Vec<usize>> = Vec::new();
+        for (i, u) in units.iter().enumerate() {
+            match u {
+                Unit::Tradeoff { index } if *index < self.tradeoff_jobs.len() => {
+                    let chain = self.tradeoff_jobs[*index].chain;
+                    match chains.iter_mut().find(|(c, _)| *c == chain) {
+                        Some((_, g)) => g.push(i),
+                        None => chains.push((chain, vec![i])),
+                    }
+                }
+                _ => singles.push(vec![i]),
+            }
+        }
+        let step = |i: usize| match units[i] {
+            Unit::Tradeoff { index } => self.tradeoff_jobs[index].step,
+            _ => 0,
+        };
+        let mut groups: Vec<Vec<usize>> = chains.into_iter().map(|(_, g)| g).collect();
+        for g in &mut groups {
+            g.sort_by_key(|&i| step(i));
+        }
+        groups.extend(singles);
+        let done: Vec<Vec<(usize, Result<Outcome, Error>)>> = groups
+            .par_iter()
+            .map(|g| {
+                g.iter()
+                    .map(|&i| {
+                        let r = self.compute(&units[i]);
+                        pb.inc();
+                        (i, r)
+                    })
+                    .collect()
+            })
+            .collect();
+        let mut out: Vec<Option<Result<Outcome, Error>>> = (0..units.len()).map(|_| None).collect();
+        for (i, r) in done.into_iter().flatten() {
+            out[i] = Some(r);
+        }
         pb.finish();
-        out
+        first_error(out.into_iter().flatten().collect())
     }
 }

@@ -192,8 +192,8 @@ impl RunLoop {
         let m = &self.measured;
         let n = m.nfloors;
         let len = h.len();
-        let signal = |name: String| h.signal(&name).map(|s| s.to_vec());
-        let x: Vec<Vec<f64>> = (0..2 * n)
+        let signal = |name: String| h.signal(&name);
+        let x: Vec<&[f64]> = (0..2 * n)
             .map(|i| {
                 signal(if i < n {
                     format!("disp_floor{}", i + 1)
@@ -220,7 +220,7 @@ impl RunLoop {
                 at_times(v, sig.dt, &h.t)
             })
             .collect();
-        let u: Vec<Vec<f64>> = m
+        let u: Vec<&[f64]> = m
             .u_names
             .iter()
             .map(|name| signal(name.clone()))
@@ -241,7 +241,7 @@ impl RunLoop {
             for (j, xj) in x.iter().enumerate() {
                 let c = m.c2[(r, j)];
                 if c != 0.0 {
-                    y.iter_mut().zip(xj).for_each(|(a, b)| *a += c * b);
+                    y.iter_mut().zip(*xj).for_each(|(a, b)| *a += c * b);
                 }
             }
             for (j, wj) in w.iter().enumerate() {
@@ -253,7 +253,7 @@ impl RunLoop {
             for (j, uj) in u.iter().enumerate() {
                 let c = m.d22[(r, j)];
                 if c != 0.0 {
-                    y.iter_mut().zip(uj).for_each(|(a, b)| *a += c * b);
+                    y.iter_mut().zip(*uj).for_each(|(a, b)| *a += c * b);
                 }
             }
             out.push(NamedSignal {

@@ -6,6 +6,7 @@
 //! folder, so a failed run leaves the last good results untouched and nothing half-written.
 
 use std::fs;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
@@ -178,11 +179,16 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), OutputErro
 /// Writes a CSV with a header and columns of equal length; every value must be finite.
 /// Values are written in the shortest form that reads back as the same f64, as the `ryu`
 /// crate prints it (`0.001`, `0.25`, `-8.463330360050124e-6`, `1e16`; see [`push_shortest`]),
-/// the file in one buffered write.
-pub fn write_csv(path: &Path, header: &[String], columns: &[Vec<f64>]) -> Result<(), OutputError> {
+/// through a buffer of [`CSV_CHUNK`] bytes that stays in cache (a history is megabytes).
+pub fn write_csv<C: AsRef<[f64]>>(
+    path: &Path,
+    header: &[String],
+    columns: &[C],
+) -> Result<(), OutputError> {
     let file = path.display().to_string();
-    let nrows = columns.first().map_or(0, Vec::len);
-    for (name, col) in header.iter().zip(columns) {
+    let columns: Vec<&[f64]> = columns.iter().map(AsRef::as_ref).collect();
+    let nrows = columns.first().map_or(0, |c| c.len());
+    for (name, col) in header.iter().zip(&columns) {
         if col.len() != nrows {
             return Err(OutputError::Serialise {
                 file,
@@ -197,7 +203,7 @@ pub fn write_csv(path: &Path, header: &[String], columns: &[Vec<f64>]) -> Result
         }
     }
     // the header through csv (it quotes names where needed); the numbers need no quoting
-    let mut text = Vec::with_capacity(64 * header.len() + 16 * nrows * columns.len());
+    let mut text = Vec::with_capacity(CSV_CHUNK + 32 * columns.len().max(1));
     {
         let mut w = csv::Writer::from_writer(&mut text);
         w.write_record(header).map_err(|e| OutputError::Serialise {
@@ -206,6 +212,7 @@ pub fn write_csv(path: &Path, header: &[String], columns: &[Vec<f64>]) -> Result
         })?;
         w.flush().map_err(io(path))?;
     }
+    let mut out = fs::File::create(path).map_err(io(path))?;
     let mut buf = zmij::Buffer::new();
     for r in 0..nrows {
         for (j, c) in columns.iter().enumerate() {
@@ -215,9 +222,16 @@ pub fn write_csv(path: &Path, header: &[String], columns: &[Vec<f64>]) -> Result
             push_shortest(&mut text, &mut buf, c[r]);
         }
         text.push(b'\n');
+        if text.len() >= CSV_CHUNK {
+            out.write_all(&text).map_err(io(path))?;
+            text.clear();
+        }
     }
-    fs::write(path, text).map_err(io(path))
+    out.write_all(&text).map_err(io(path))
 }
+
+/// Bytes formatted before each write of [`write_csv`].
+const CSV_CHUNK: usize = 1 << 16;
 
 /// Appends finite `x` in ryu's shortest round-trip form. zmij (Zverovich's Żmij algorithm)
 /// finds the same shortest digits about twice as fast and lays them out as ryu does, except

@@ -147,24 +147,24 @@ pub fn history(stage: &Staging, r: &RunResult) -> Result<(), Error> {
     };
     let h = &r.history;
     let mut header = vec!["time_s".to_owned()];
-    let mut cols = vec![h.t.clone()];
+    let mut cols: Vec<&[f64]> = vec![&h.t];
     for q in &h.quantities {
         for (name, values) in q.names.iter().zip(&q.values) {
             header.push(column(name, &q.unit));
-            cols.push(values.clone());
+            cols.push(values);
         }
     }
     for (i, v) in h.velocity.iter().enumerate() {
         header.push(column(&format!("vel_floor{}", i + 1), "m/s"));
-        cols.push(v.clone());
+        cols.push(v);
     }
     if !h.ground.is_empty() {
         header.push(column(plumb_structure::GROUND_INPUT, "m/s^2"));
-        cols.push(h.ground.clone());
+        cols.push(&h.ground);
     }
     for c in h.controls.iter().chain(&h.measurements) {
         header.push(column(&c.name, &c.unit));
-        cols.push(c.values.clone());
+        cols.push(&c.values);
     }
     output::write_csv(&stage.path(file)?, &header, &cols)?;
     Ok(())

@@ -210,27 +210,34 @@ pub fn write_results(
 
     // Write.
     let stage = Staging::new(dest)?;
-    write::write_designs(&stage, designs)?;
-    // one history file per run, formatted in parallel (most of a run's output time)
-    runs.par_iter()
-        .try_for_each(|r| write::history(&stage, r))?;
-    let figure_files = figures::draw_all(
-        exp,
-        &figures::Drawn {
-            runs: &runs,
-            mc: mc.as_ref(),
-            tradeoff: tradeoff.as_ref(),
-            ida: ida.as_ref(),
-            freq,
-            criteria: &crit,
+    // the histories (most of the output time), one per run in parallel, beside the design
+    // files and the figures
+    let (histories, figure_files) = rayon::join(
+        || runs.par_iter().try_for_each(|r| write::history(&stage, r)),
+        || -> Result<_, Error> {
+            write::write_designs(&stage, designs)?;
+            let files = figures::draw_all(
+                exp,
+                &figures::Drawn {
+                    runs: &runs,
+                    mc: mc.as_ref(),
+                    tradeoff: tradeoff.as_ref(),
+                    ida: ida.as_ref(),
+                    freq,
+                    criteria: &crit,
+                },
+                &stage,
+            )?;
+            if exp.write_csv {
+                for fr in freq {
+                    write::frequency_response(&stage, exp, fr)?;
+                }
+            }
+            Ok(files)
         },
-        &stage,
-    )?;
-    if exp.write_csv {
-        for fr in freq {
-            write::frequency_response(&stage, exp, fr)?;
-        }
-    }
+    );
+    histories?;
+    let figure_files = figure_files?;
     let st = &exp.structure;
     let (ida_summary, fragility) = match ida {
         Some(r) => (Some(r.summary), r.fragility),

@@ -145,10 +145,12 @@ pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
     pb.finish_and_clear();
     crate::buildable::check_sample_times(exp, &designs, &signals)?;
     crate::perturbed::assess(exp, &model, &mut designs, &signals)?;
-    let loops: Vec<RunLoop> = designs
-        .iter()
-        .map(|d| d.nominal_loop(exp, &model, &exp.controllers[d.index].device))
-        .collect::<Result<_, _>>()?;
+    let loops: Vec<RunLoop> = first_error(
+        designs
+            .par_iter()
+            .map(|d| d.nominal_loop(exp, &model, &exp.controllers[d.index].device))
+            .collect(),
+    )?;
     let tradeoff_jobs = exp
         .tradeoff
         .as_ref()

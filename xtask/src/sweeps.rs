@@ -342,3 +342,61 @@ pub fn tradeoff_summary(
         points,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn extrapolated_brackets_follow_the_line_through_the_two_previous_points() {
+        let close = |a: (f64, f64), b: (f64, f64)| {
+            assert!(
+                (a.0 - b.0).abs() < 1e-12 * b.0 && (a.1 - b.1).abs() < 1e-12 * b.1,
+                "{a:?} vs {b:?}"
+            )
+        };
+        let w = 1.0 + WIDTH;
+        // gamma_opt in proportion to the effort weight, and as its square
+        close(
+            extrapolated(
+                "effort_weight",
+                Some((1.0, (0.9, 1.0))),
+                (2.0, (1.9, 2.0)),
+                8.0,
+            ),
+            (8.0 / w, 8.0 * w),
+        );
+        close(
+            extrapolated(
+                "effort_weight",
+                Some((1.0, (0.9, 1.0))),
+                (2.0, (3.9, 4.0)),
+                1.5,
+            ),
+            (2.25 / w, 2.25 * w),
+        );
+        // one point: proportional for effort weights, constant for alphas
+        close(
+            extrapolated("effort_weight", None, (2.0, (1.9, 2.0)), 6.0),
+            (6.0 / w, 6.0 * w),
+        );
+        close(
+            extrapolated("alpha", None, (1.0, (1.6, 1.7)), 0.0),
+            (1.7 / w, 1.7 * w),
+        );
+        // ln gamma linear in alpha; at most a factor 10
+        close(
+            extrapolated("alpha", Some((0.0, (0.9, 1.0))), (1.0, (1.9, 2.0)), 2.0),
+            (4.0 / w, 4.0 * w),
+        );
+        close(
+            extrapolated("alpha", Some((0.0, (0.9, 1.0))), (1.0, (1.9, 2.0)), 9.0),
+            (20.0 / w, 20.0 * w),
+        );
+        // at the previous point's own value, its bracket
+        close(
+            extrapolated("alpha", Some((0.0, (0.9, 1.0))), (1.0, (1.9, 2.0)), 1.0),
+            (1.9, 2.0),
+        );
+    }
+}

@@ -233,13 +233,19 @@ impl Prepared<'_> {
         Ok(d)
     }
 
-    /// The bracket that starts the gamma iteration of trade-off point `p`: the nominal
-    /// design's at the head of a chain, else extrapolated from its previous point and the
-    /// one before that ([`sweeps::extrapolated`]).
+    /// The bracket that starts the gamma iteration of trade-off point `p`, extrapolated
+    /// ([`sweeps::extrapolated`]) from its previous point and the one before that, or at
+    /// the head of a chain from the nominal design alone.
     fn tradeoff_start(&self, p: &Point) -> Result<Bracket, Error> {
         let nominal = self.designs[p.controller].bracket;
         let Some(j) = p.previous else {
-            return Ok(nominal);
+            // a chain's head: from the nominal design, at the experiment's own value
+            return Ok(match (nominal, p.nominal) {
+                (Some(b), Some(x0)) => {
+                    Some(sweeps::extrapolated(p.parameter, None, (x0, b), p.value))
+                }
+                _ => nominal,
+            });
         };
         let pj = &self.tradeoff_jobs[j];
         let Some(near) = self.tradeoff_bracket(j)? else {

@@ -218,9 +218,9 @@ impl Prepared<'_> {
     }
 
     /// The design of trade-off point `index` (of [`sweeps::tradeoff_jobs`]), its gamma
-    /// iteration started from the final bracket of its previous point (designed first if no
-    /// unit of this process has designed it yet) or, at the head of a chain, of the nominal
-    /// design: the same design whichever process, thread or shard runs it.
+    /// iteration started from the brackets of the points before it in its chain (designed
+    /// first if no unit of this process has designed them yet) or, at the head of a chain,
+    /// of the nominal design: the same design whichever process, thread or shard runs it.
     pub fn tradeoff_design(&self, index: usize) -> Result<Designed, Error> {
         let exp = self.exp;
         let (Some(t), Some(p)) = (&exp.tradeoff, self.tradeoff_jobs.get(index)) else {

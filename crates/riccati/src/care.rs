@@ -58,6 +58,11 @@ pub struct CareOptions {
     pub axis_tol: f64,
     /// Maximum number of Newton refinement steps after the direct solve (default 3).
     pub refine_steps: usize,
+    /// Newton refinement stops, or does not start, once the relative residual (on the
+    /// balanced data) is at most this (default `4 eps`: refine to rounding level). A caller
+    /// that needs X only to a known accuracy sets it higher and saves the refinement's
+    /// Lyapunov solves where the direct solve already meets it.
+    pub refine_tol: f64,
     /// A solution whose relative residual exceeds this is an error
     /// [`RiccatiError::Inaccurate`] (default 1e-8).
     pub residual_tol: f64,
@@ -82,6 +87,7 @@ impl Default for CareOptions {
             symmetry_tol: 1e-10,
             axis_tol: 1e-8,
             refine_steps: 3,
+            refine_tol: 4.0 * f64::EPSILON,
             residual_tol: 1e-8,
             parallelism: Parallelism::Auto,
             closed_loop_eigenvalues: true,
@@ -102,6 +108,13 @@ impl CareOptions {
     #[must_use]
     pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
         self.parallelism = parallelism;
+        self
+    }
+
+    /// Sets [`refine_tol`](Self::refine_tol).
+    #[must_use]
+    pub fn with_refine_tol(mut self, refine_tol: f64) -> Self {
+        self.refine_tol = refine_tol;
         self
     }
 
@@ -326,6 +339,7 @@ pub fn care_with(
         qb.as_ref(),
         xb,
         opts.refine_steps,
+        opts.refine_tol,
         par,
     );
 
@@ -501,9 +515,9 @@ fn solve_sign(
 }
 
 /// Newton refinement (correction form), keeping a step only while it lowers the residual.
-/// It stops once the relative residual is below `4 eps`, and after a step that gains less than
-/// a factor 2 (Newton's method gains far more per step until rounding dominates, Kleinman
-/// 1968), so that no further Lyapunov solve is spent on rounding noise. (The floor is not
+/// It stops once the relative residual is at most `floor` (at least `4 eps`), and after a step
+/// that gains less than a factor 2 (Newton's method gains far more per step until rounding
+/// dominates, Kleinman 1968), so that no further Lyapunov solve is spent on rounding noise. (The floor is not
 /// `n eps`, the rounding level of the residual's own evaluation: that leaves residuals above
 /// SB02MD's on the H-infinity benchmark problems.)
 pub(crate) fn newton_refine(
@@ -512,13 +526,14 @@ pub(crate) fn newton_refine(
     q: MatRef<f64>,
     x0: Mat<f64>,
     max_steps: usize,
+    floor: f64,
     par: Par,
 ) -> (Mat<f64>, usize) {
     let mut x = x0;
     let (mut r, scale) = care_residual(a, g, q, x.as_ref(), par);
     let mut res = fro(r.as_ref()) / scale.max(f64::MIN_POSITIVE);
     let mut steps = 0;
-    let floor = 4.0 * f64::EPSILON;
+    let floor = floor.max(4.0 * f64::EPSILON);
     for _ in 0..max_steps {
         if res <= floor {
             break;

@@ -45,3 +45,33 @@ fn random_n50() {
 fn random_n200() {
     run(300, 200);
 }
+
+/// `refine_tol`: Newton refinement runs only while the relative residual is above it. On a
+/// random problem whose direct solve is refined by default, a tolerance above the direct
+/// solve's residual leaves X unrefined (and its residual that of the direct solve, still
+/// within the tolerance); 0 means rounding level, the default.
+#[test]
+fn refine_tol_gates_newton_refinement() {
+    let (a, g, q) = random_care(200, 50);
+    let solve = |opts: CareOptions| care_with(a.as_ref(), g.as_ref(), q.as_ref(), &opts).unwrap();
+    let refined = solve(CareOptions::default());
+    assert!(
+        refined.refine_steps >= 1,
+        "the default refines this problem"
+    );
+    let direct = solve(CareOptions::default().with_refine_tol(1e-6));
+    println!(
+        "refined: {} steps, residual {:.2e}; gated at 1e-6: {} steps, residual {:.2e}",
+        refined.refine_steps, refined.residual, direct.refine_steps, direct.residual
+    );
+    assert_eq!(direct.refine_steps, 0);
+    assert!(direct.residual <= 1e-6);
+    assert!(
+        direct.residual > refined.residual,
+        "refinement lowers the residual"
+    );
+    assert!(rel_diff(&direct.x, &refined.x) <= 1e-9);
+    let zero = solve(CareOptions::default().with_refine_tol(0.0));
+    assert_eq!(zero.refine_steps, refined.refine_steps);
+    assert_eq!(zero.x, refined.x);
+}

@@ -471,6 +471,9 @@ pub(crate) struct RiccatiLevel {
     l: Mat<f64>,
 }
 
+/// The relative Riccati residual below which a level's X and Y are not refined.
+const RICCATI_REFINE_TOL: f64 = 1e-12;
+
 fn riccati_level(
     n: &Normalised,
     gamma: f64,
@@ -505,10 +508,14 @@ fn riccati_level(
     let gx = sym(mul3(&b, &r_inv, t(&b), par));
     let iz = eye(nz) - mul3(&d1dot, &r_inv, t(&d1dot), par);
     let qx = sym(mul3(t(&n.c1), &iz, &n.c1, par));
-    // the level's closed loop is verified on its own, so the CAREs skip their eigenvalues
+    // the level's closed loop is verified on its own, so the CAREs skip their eigenvalues;
+    // the level's decision (psd, rho(XY) < gamma^2, at the search's 1e-4) needs X and Y far
+    // less accurately than to rounding, so Newton refinement runs only where the direct
+    // solve leaves a relative residual above RICCATI_REFINE_TOL
     let care_opts = CareOptions::default()
         .with_parallelism(par.into())
-        .with_closed_loop_eigenvalues(false);
+        .with_closed_loop_eigenvalues(false)
+        .with_refine_tol(RICCATI_REFINE_TOL);
     let cx = care_with(ax.as_ref(), gx.as_ref(), qx.as_ref(), &care_opts)
         .map_err(LevelFailure::RiccatiX)?;
     d.x_residual = Some(cx.residual);

@@ -517,9 +517,9 @@ fn solve_sign(
 /// Newton refinement (correction form), keeping a step only while it lowers the residual.
 /// It stops once the relative residual is at most `floor` (at least `4 eps`), and after a step
 /// that gains less than a factor 2 (Newton's method gains far more per step until rounding
-/// dominates, Kleinman 1968), so that no further Lyapunov solve is spent on rounding noise. (The floor is not
-/// `n eps`, the rounding level of the residual's own evaluation: that leaves residuals above
-/// SB02MD's on the H-infinity benchmark problems.)
+/// dominates, Kleinman 1968), so that no further Lyapunov solve is spent on rounding noise.
+/// (The least floor is not `n eps`, the rounding level of the residual's own evaluation: that
+/// leaves residuals above SB02MD's on the H-infinity benchmark problems.)
 pub(crate) fn newton_refine(
     a: MatRef<f64>,
     g: MatRef<f64>,

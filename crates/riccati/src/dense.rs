@@ -12,7 +12,7 @@ use crate::RiccatiError;
 const SMALL_LU_MAX_N: usize = 64;
 
 /// An inverse from partial-pivoting LU together with `log |det M|`; `Err(Singular)` when a
-/// pivot is zero or below `n * eps` times the largest pivot.
+/// pivot is zero or below `n * eps` times the largest pivot ([`logdet_of_pivots`]).
 pub(crate) fn inverse_logdet(
     m: MatRef<f64>,
     what: &str,
@@ -30,28 +30,36 @@ pub(crate) fn inverse_logdet(
         let pivots: Vec<f64> = (0..n).map(|i| u[(i, i)].abs()).collect();
         (lu.inverse(), pivots)
     };
-    let umax = pivots.iter().fold(0.0f64, |a, &p| a.max(p));
-    let mut logdet = 0.0;
-    for &p in &pivots {
-        if !(p > (n as f64) * f64::EPSILON * umax) {
-            return Err(RiccatiError::Singular {
-                what: format!("{what} (LU pivot {p:.3e}, largest {umax:.3e})"),
-            });
-        }
-        logdet += p.ln();
-    }
+    let logdet = logdet_of_pivots(&pivots, what, "LU")?;
     check_finite(inv.as_ref(), "inverse").map_err(|_| RiccatiError::Singular {
         what: format!("{what} (non-finite inverse)"),
     })?;
     Ok((inv, logdet))
 }
 
-/// `M^-1` by Gauss-Jordan elimination with partial (row) pivoting, in place, with `|pivot_k|`
-/// (the pivots of LU with partial pivoting, so `prod |pivot_k| = |det M|`). Step k turns
-/// column k into e_k and updates every column by one contiguous, full-length axpy, so the work
-/// is n^2 vectorisable axpys of length n; the row exchanges are undone on the columns at the
-/// end (Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., sec. 14.4). A zero
-/// pivot leaves a zero in the pivots, which the caller reports.
+/// The singularity rule of every inverse of the sign iterations: `Err(Singular)` when a pivot
+/// modulus is zero or below `n eps` times the largest; otherwise `log |det|`, the sum of the
+/// pivots' logarithms. `kind` names the factorisation in the message.
+pub(crate) fn logdet_of_pivots(
+    pivots: &[f64],
+    what: &str,
+    kind: &str,
+) -> Result<f64, RiccatiError> {
+    let n = pivots.len();
+    let pmax = pivots.iter().fold(0.0f64, |a, &p| a.max(p));
+    let mut logdet = 0.0;
+    for &p in pivots {
+        if !(p > (n as f64) * f64::EPSILON * pmax) {
+            return Err(RiccatiError::Singular {
+                what: format!("{what} ({kind} pivot {p:.3e}, largest {pmax:.3e})"),
+            });
+        }
+        logdet += p.ln();
+    }
+    Ok(logdet)
+}
+
+/// `M^-1` by [`gauss_jordan_in_place`] on a contiguous copy, with the pivot moduli.
 fn small_lu_inverse(m: MatRef<f64>) -> (Mat<f64>, Vec<f64>) {
     let n = m.nrows();
     // column by column (a flat_map collect here cost more than a fifth of the inverse)
@@ -62,24 +70,77 @@ fn small_lu_inverse(m: MatRef<f64>) -> (Mat<f64>, Vec<f64>) {
             None => a.extend((0..n).map(|i| m[(i, j)])),
         }
     }
-    let mut ipiv = vec![0usize; n];
-    let mut pivots = vec![0.0; n];
-    let mut c = vec![0.0; n];
+    let mut work = GaussJordanWork::new(n);
+    if !gauss_jordan_in_place(&mut a, &mut work) {
+        return (Mat::from_fn(n, n, |_, _| f64::NAN), work.pivots);
+    }
+    let mut inv = Mat::<f64>::zeros(n, n);
+    for (j, col) in a.chunks_exact(n).enumerate() {
+        inv.col_as_slice_mut(j).copy_from_slice(col);
+    }
+    (inv, work.pivots)
+}
+
+/// Workspace of [`gauss_jordan_in_place`] for order n; after a call, `pivots` holds the
+/// pivot moduli.
+pub(crate) struct GaussJordanWork {
+    ipiv: Vec<usize>,
+    col: Vec<f64>,
+    pub(crate) pivots: Vec<f64>,
+}
+
+impl GaussJordanWork {
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            ipiv: vec![0; n],
+            col: vec![0.0; n],
+            pivots: vec![0.0; n],
+        }
+    }
+}
+
+/// Overwrites the n x n column-major `a` with its inverse by Gauss-Jordan elimination with
+/// partial (row) pivoting, and `work.pivots` with `|pivot_k|` (the pivots of LU with partial
+/// pivoting, so `prod |pivot_k| = |det a|`). Step k turns column k into e_k and updates every
+/// column by one contiguous, full-length axpy, so the work is n^2 vectorisable axpys of length
+/// n; the row exchanges are undone on the columns at the end (Higham, *Accuracy and Stability
+/// of Numerical Algorithms*, 2nd ed., sec. 14.4: the inverse is as accurate as from LU).
+/// Returns false at a zero pivot (then `a` is garbage). The loops run in the widest
+/// instruction set the processor has (pulp's runtime dispatch, as faer's kernels); each entry
+/// is computed by the same operations whatever the vector width (no fused multiply-add), so
+/// the result does not depend on the machine.
+pub(crate) fn gauss_jordan_in_place(a: &mut [f64], work: &mut GaussJordanWork) -> bool {
+    struct Op<'a>(&'a mut [f64], &'a mut GaussJordanWork);
+    impl pulp::WithSimd for Op<'_> {
+        type Output = bool;
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _: S) -> bool {
+            gauss_jordan_kernel(self.0, self.1)
+        }
+    }
+    pulp::Arch::new().dispatch(Op(a, work))
+}
+
+#[inline(always)]
+fn gauss_jordan_kernel(a: &mut [f64], work: &mut GaussJordanWork) -> bool {
+    let n = work.col.len();
+    debug_assert_eq!(a.len(), n * n);
+    let c = &mut work.col;
     for k in 0..n {
         let p = {
             let col = &a[k * n..(k + 1) * n];
             (k..n).fold(k, |b, i| if col[i].abs() > col[b].abs() { i } else { b })
         };
-        ipiv[k] = p;
+        work.ipiv[k] = p;
         if p != k {
-            for j in 0..n {
-                a.swap(j * n + k, j * n + p);
+            for colj in a.chunks_exact_mut(n) {
+                colj.swap(k, p);
             }
         }
         let piv = a[k * n + k];
-        pivots[k] = piv.abs();
+        work.pivots[k] = piv.abs();
         if piv == 0.0 {
-            return (Mat::from_fn(n, n, |_, _| f64::NAN), pivots);
+            return false;
         }
         // c = column k without its pivot; column k becomes e_k, then row k is scaled
         c.copy_from_slice(&a[k * n..(k + 1) * n]);
@@ -91,7 +152,7 @@ fn small_lu_inverse(m: MatRef<f64>) -> (Mat<f64>, Vec<f64>) {
             let r = colj[k] * inv_piv;
             colj[k] = r;
             if r != 0.0 {
-                for (x, ci) in colj.iter_mut().zip(&c) {
+                for (x, ci) in colj.iter_mut().zip(c.iter()) {
                     *x -= ci * r;
                 }
             }
@@ -99,20 +160,14 @@ fn small_lu_inverse(m: MatRef<f64>) -> (Mat<f64>, Vec<f64>) {
     }
     // (P M)^-1 = M^-1 P^T: undo the exchanges on the columns, last first
     for k in (0..n).rev() {
-        let p = ipiv[k];
+        let p = work.ipiv[k];
         if p != k {
             for i in 0..n {
                 a.swap(k * n + i, p * n + i);
             }
         }
     }
-    let mut inv = Mat::<f64>::zeros(n, n);
-    for (j, col) in a.chunks_exact(n).enumerate() {
-        for (i, &x) in col.iter().enumerate() {
-            inv[(i, j)] = x;
-        }
-    }
-    (inv, pivots)
+    true
 }
 
 /// `A' X + X A - X G X + Q` (the Riccati residual) and the scale
@@ -193,5 +248,31 @@ mod tests {
             inverse_logdet(singular.as_ref(), "test", Par::Seq),
             Err(RiccatiError::Singular { .. })
         ));
+    }
+
+    /// The dispatched kernel (the widest instruction set the machine has) gives bit for bit
+    /// the result of the same kernel compiled for the baseline target: the inverse does not
+    /// depend on the processor it runs on.
+    #[test]
+    fn gauss_jordan_is_the_same_on_every_instruction_set() {
+        for n in [3usize, 7, 20, 41, 64] {
+            let m: Vec<f64> = (0..n * n)
+                .map(|k| {
+                    (((k * 7919) % 101) as f64 - 50.0) / 17.0
+                        + if k % (n + 1) == 0 { 3.0 } else { 0.0 }
+                })
+                .collect();
+            let (mut wide, mut base) = (m.clone(), m);
+            let (mut ww, mut wb) = (GaussJordanWork::new(n), GaussJordanWork::new(n));
+            assert!(gauss_jordan_in_place(&mut wide, &mut ww));
+            assert!(gauss_jordan_kernel(&mut base, &mut wb));
+            assert!(
+                wide.iter()
+                    .zip(&base)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "n {n}"
+            );
+            assert_eq!(ww.pivots, wb.pivots);
+        }
     }
 }

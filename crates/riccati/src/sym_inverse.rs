@@ -8,19 +8,25 @@
 //! `M^-1 = P' L^-T B^-1 L^-1 P`: the factorisation (N^3/3 flops, faer's blocked LBL'), the
 //! unit triangular inverse `K = L^-1` (N^3/3) and the product `K' (B^-1 K)` of which only one
 //! triangle is formed (N^3/3): about half the flops of an inverse from LU (2 N^3), all of them
-//! in faer's blocked kernels, the same as LAPACK dsytrf + dsytri.
+//! in faer's blocked kernels, the same as LAPACK dsytrf + dsytri. Up to order
+//! [`GAUSS_JORDAN_MAX_N`] the full matrix is inverted by Gauss-Jordan elimination instead and
+//! its symmetric part kept: more flops, far fewer instructions at these orders.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::lblt::factor as bk;
 use faer::linalg::matmul::triangular::{matmul, BlockStructure};
 use faer::{Accum, Mat, MatRef, Par};
 
+use crate::dense::{gauss_jordan_in_place, logdet_of_pivots, GaussJordanWork};
 use crate::RiccatiError;
 
-/// Up to this order the triangular inverse and product run as plain column loops: faer's
-/// recursive kernels spend most of their instructions on set-up at these sizes (callgrind, the
-/// CARE at n = 10: three quarters of the inverse's instructions).
-const SMALL_MAX_N: usize = 64;
+/// Up to this order the inverse is formed by Gauss-Jordan elimination in one contiguous
+/// buffer instead of the factorisation: twice the flops of the symmetric path, all of them in
+/// full-length column axpys, where the factorisation's pivot search, block handling and short
+/// triangular loops cost far more than their flops (callgrind, CAREs of order n = 10 / 20:
+/// 943 k -> 670 k and 3.50 M -> 2.55 M instructions per call; at n = 50 the symmetric path
+/// is faster again).
+const GAUSS_JORDAN_MAX_N: usize = 64;
 
 /// Workspace of [`SymInverse::invert`], reused across the steps of an iteration (the orders
 /// of a sign iteration do not change).
@@ -35,27 +41,42 @@ pub(crate) struct SymInverse {
     /// Lower triangle of `L^-T B^-1 L^-1`.
     m: Mat<f64>,
     subdiag: Vec<f64>,
+    /// Moduli of B's pivots (of its 1x1 blocks and the eigenvalues of its 2x2 blocks).
+    pivots: Vec<f64>,
     /// B^-1 by blocks: (first row, e00, e01, e11, size 1 or 2).
     blocks: Vec<(usize, f64, f64, f64, usize)>,
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
+    /// Gauss-Jordan path: the matrix and then its inverse, column-major, and its workspace.
+    gj: Vec<f64>,
+    gj_work: GaussJordanWork,
     buf: MemBuffer,
     par: Par,
 }
 
 impl SymInverse {
     pub(crate) fn new(n: usize, par: Par) -> Self {
-        let req = bk::cholesky_in_place_scratch::<usize, f64>(n, par, Default::default());
+        let gauss_jordan = n <= GAUSS_JORDAN_MAX_N;
+        let req = if gauss_jordan {
+            faer::dyn_stack::StackReq::EMPTY
+        } else {
+            bk::cholesky_in_place_scratch::<usize, f64>(n, par, Default::default())
+        };
+        // each path allocates only its own workspace
+        let (gj_n, bk_n) = if gauss_jordan { (n, 0) } else { (0, n) };
         Self {
             n,
-            lb: Mat::zeros(n, n),
-            k: Mat::zeros(n, n),
-            c: Mat::zeros(n, n),
-            m: Mat::zeros(n, n),
-            subdiag: vec![0.0; n],
-            blocks: Vec::with_capacity(n),
+            lb: Mat::zeros(bk_n, bk_n),
+            k: Mat::zeros(bk_n, bk_n),
+            c: Mat::zeros(bk_n, bk_n),
+            m: Mat::zeros(bk_n, bk_n),
+            subdiag: vec![0.0; bk_n],
+            pivots: Vec::with_capacity(bk_n),
+            blocks: Vec::with_capacity(bk_n),
             perm: vec![0; n],
-            perm_inv: vec![0; n],
+            perm_inv: (0..n).collect(),
+            gj: vec![0.0; gj_n * gj_n],
+            gj_work: GaussJordanWork::new(gj_n),
             buf: MemBuffer::new(req),
             par,
         }
@@ -70,6 +91,9 @@ impl SymInverse {
         debug_assert!(a.nrows() == n && a.ncols() == n);
         if n == 0 {
             return Ok(0.0);
+        }
+        if n <= GAUSS_JORDAN_MAX_N {
+            return self.invert_gauss_jordan(a, what);
         }
         for j in 0..n {
             let dst = &mut self.lb.col_as_slice_mut(j)[j..];
@@ -90,9 +114,7 @@ impl SymInverse {
             Default::default(),
         );
         // pivots: |d| of a 1x1 block, the eigenvalue moduli of a 2x2 block
-        let mut logdet = 0.0;
-        let mut pmax = 0.0f64;
-        let mut pmin = f64::INFINITY;
+        self.pivots.clear();
         let mut i = 0;
         while i < n {
             let d0 = self.lb[(i, i)];
@@ -100,33 +122,20 @@ impl SymInverse {
                 let (d1, s) = (self.lb[(i + 1, i + 1)], self.subdiag[i]);
                 let mean = 0.5 * (d0 + d1);
                 let rad = (0.5 * (d0 - d1)).hypot(s);
-                let (l0, l1) = ((mean + rad).abs(), (mean - rad).abs());
-                pmax = pmax.max(l0.max(l1));
-                pmin = pmin.min(l0.min(l1));
-                logdet += l0.ln() + l1.ln();
+                self.pivots.extend([(mean + rad).abs(), (mean - rad).abs()]);
                 i += 2;
             } else {
-                pmax = pmax.max(d0.abs());
-                pmin = pmin.min(d0.abs());
-                logdet += d0.abs().ln();
+                self.pivots.push(d0.abs());
                 i += 1;
             }
         }
-        if !(pmin > (n as f64) * f64::EPSILON * pmax) {
-            return Err(RiccatiError::Singular {
-                what: format!("{what} (LBL' pivot {pmin:.3e}, largest {pmax:.3e})"),
-            });
-        }
+        let logdet = logdet_of_pivots(&self.pivots, what, "LBL'")?;
         // K = L^-1 (the unit lower triangle of lb; its diagonal holds B, not read)
-        if n <= SMALL_MAX_N {
-            small_unit_lower_inverse(self.lb.as_ref(), &mut self.k);
-        } else {
-            faer::linalg::triangular_inverse::invert_unit_lower_triangular(
-                self.k.as_mut(),
-                self.lb.as_ref(),
-                self.par,
-            );
-        }
+        faer::linalg::triangular_inverse::invert_unit_lower_triangular(
+            self.k.as_mut(),
+            self.lb.as_ref(),
+            self.par,
+        );
         // K as a full column-major matrix: unit diagonal, zero above it (never written there)
         for j in 0..n {
             self.k[(j, j)] = 1.0;
@@ -163,21 +172,17 @@ impl SymInverse {
                 }
             }
         }
-        if n <= SMALL_MAX_N {
-            small_lower_of_kt_c(&self.k, &self.c, &mut self.m);
-        } else {
-            matmul(
-                self.m.as_mut(),
-                BlockStructure::TriangularLower,
-                Accum::Replace,
-                self.k.as_ref().transpose(),
-                BlockStructure::UnitTriangularUpper,
-                self.c.as_ref(),
-                BlockStructure::Rectangular,
-                1.0,
-                self.par,
-            );
-        }
+        matmul(
+            self.m.as_mut(),
+            BlockStructure::TriangularLower,
+            Accum::Replace,
+            self.k.as_ref().transpose(),
+            BlockStructure::UnitTriangularUpper,
+            self.c.as_ref(),
+            BlockStructure::Rectangular,
+            1.0,
+            self.par,
+        );
         // mirror the lower triangle: row j of the upper part is column j of the lower
         for j in 0..n {
             for i in j + 1..n {
@@ -188,71 +193,63 @@ impl SymInverse {
         Ok(logdet)
     }
 
+    /// The small-order path of [`SymInverse::invert`]: the full matrix (mirrored from its
+    /// lower triangle) inverted in place by [`gauss_jordan_in_place`], then replaced by its
+    /// symmetric part (the permutation is the identity).
+    fn invert_gauss_jordan(&mut self, a: MatRef<f64>, what: &str) -> Result<f64, RiccatiError> {
+        let n = self.n;
+        for j in 0..n {
+            let col = a.col(j);
+            let dst = &mut self.gj[n * j..n * (j + 1)];
+            match col.try_as_col_major() {
+                Some(src) => dst[j..].copy_from_slice(&src.as_slice()[j..]),
+                None => dst[j..]
+                    .iter_mut()
+                    .zip(j..n)
+                    .for_each(|(d, i)| *d = a[(i, j)]),
+            }
+        }
+        mirror_lower(&mut self.gj, n, |lower, _| lower);
+        let finished = gauss_jordan_in_place(&mut self.gj, &mut self.gj_work);
+        let logdet = logdet_of_pivots(&self.gj_work.pivots, what, "Gauss-Jordan")?;
+        debug_assert!(
+            finished,
+            "a zero pivot is below the singularity rule's bound"
+        );
+        mirror_lower(&mut self.gj, n, |lower, upper| 0.5 * (lower + upper));
+        Ok(logdet)
+    }
+
     /// The inverse formed by the last [`SymInverse::invert`] is `P' S P` with the symmetric
     /// `S` returned here: entry (i, j) of the inverse is `S[(p[i], p[j])]`, p the slice
     /// returned with it.
     pub(crate) fn factors(&self) -> (MatRef<'_, f64>, &[usize]) {
-        (self.m.as_ref(), &self.perm_inv)
+        if self.n <= GAUSS_JORDAN_MAX_N {
+            let gj = MatRef::from_column_major_slice(&self.gj, self.n, self.n);
+            (gj, &self.perm_inv)
+        } else {
+            (self.m.as_ref(), &self.perm_inv)
+        }
     }
 
     /// Entry (i, j) of the inverse formed by the last [`SymInverse::invert`].
     #[cfg(test)]
     pub(crate) fn get(&self, i: usize, j: usize) -> f64 {
-        self.m[(self.perm_inv[i], self.perm_inv[j])]
+        let (s, p) = self.factors();
+        s[(p[i], p[j])]
     }
 }
 
-/// `K = L^-1` for the unit lower triangular L held in the strict lower triangle of `l`, by
-/// columns: column j of K is `L^-1 e_j`, forward substitution as contiguous axpys with the
-/// columns of L (Golub & Van Loan, Alg. 3.1.3, column form). The diagonal of K is not written.
-fn small_unit_lower_inverse(l: MatRef<f64>, k: &mut Mat<f64>) {
-    let n = l.nrows();
+/// Sets both triangles of the column-major n x n `a` to `f(lower, upper)` of each mirrored
+/// pair (the diagonal is left alone).
+fn mirror_lower(a: &mut [f64], n: usize, f: impl Fn(f64, f64) -> f64) {
     for j in 0..n {
-        let x = &mut k.col_as_slice_mut(j)[j..];
-        x.fill(0.0);
-        x[0] = 1.0;
-        for p in 0..n - j {
-            let xp = x[p];
-            if xp != 0.0 {
-                let lcol = &l
-                    .col(j + p)
-                    .try_as_col_major()
-                    .expect("contiguous")
-                    .as_slice()[j + p + 1..];
-                for (xi, li) in x[p + 1..].iter_mut().zip(lcol) {
-                    *xi -= li * xp;
-                }
-            }
+        for i in j + 1..n {
+            let v = f(a[i + n * j], a[j + n * i]);
+            a[i + n * j] = v;
+            a[j + n * i] = v;
         }
     }
-}
-
-/// The lower triangle of `K' C` (K unit lower triangular, its diagonal implied): entry (i, j),
-/// i >= j, is the contiguous dot product of `K[i.., i]` and `C[i.., j]`.
-fn small_lower_of_kt_c(k: &Mat<f64>, c: &Mat<f64>, m: &mut Mat<f64>) {
-    let n = k.nrows();
-    for j in 0..n {
-        let ccol = c.col_as_slice(j);
-        for i in j..n {
-            let kcol = &k.col_as_slice(i)[i + 1..];
-            let dot = dot(kcol, &ccol[i + 1..]);
-            m[(i, j)] = ccol[i] + dot;
-        }
-    }
-}
-
-/// A dot product in four independent sums (vectorisable; the order of a single sum is not).
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let (ca, ra) = a.split_at(a.len() / 4 * 4);
-    let (cb, rb) = b.split_at(ca.len());
-    for (x, y) in ca.chunks_exact(4).zip(cb.chunks_exact(4)) {
-        for l in 0..4 {
-            acc[l] += x[l] * y[l];
-        }
-    }
-    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 #[cfg(test)]
@@ -303,7 +300,7 @@ mod tests {
     /// and nalgebra's LU (inverse and `log |det|`), from the scalar path to faer's blocked one.
     #[test]
     fn inverse_matches_nalgebra() {
-        for (seed, n) in [1usize, 2, 3, 7, 16, 40, 65, 130, 200]
+        for (seed, n) in [1usize, 2, 3, 7, 16, 40, 64, 65, 130, 200]
             .into_iter()
             .enumerate()
         {

@@ -150,12 +150,14 @@ fn gauss_jordan_kernel(a: &mut [f64], work: &mut GaussJordanWork) -> bool {
         let inv_piv = 1.0 / piv;
         for colj in a.chunks_exact_mut(n) {
             let r = colj[k] * inv_piv;
-            colj[k] = r;
+            // c[k] = 0 leaves entry k to the store after the axpy: a scalar store just before
+            // the axpy's vector loads of the same column would stall their store forwarding
             if r != 0.0 {
                 for (x, ci) in colj.iter_mut().zip(c.iter()) {
                     *x -= ci * r;
                 }
             }
+            colj[k] = r;
         }
     }
     // (P M)^-1 = M^-1 P^T: undo the exchanges on the columns, last first

@@ -23,7 +23,7 @@
 //! and changes the response below the cut-off by terms of order `|s| / |lambda_fast|`.
 
 use faer::Mat;
-use plumb_dense::{inverse_checked, max_abs, mul, Parallelism};
+use plumb_dense::{fro, inverse_checked, max_abs, mul, Parallelism};
 
 use crate::balance::balance_system;
 use crate::poles::STABILITY_MARGIN;
@@ -103,7 +103,7 @@ impl StateSpace {
         Ok(Separation {
             selected,
             rest,
-            coupling: x.norm_l2(),
+            coupling: fro(&x),
         })
     }
 

@@ -50,16 +50,26 @@ pub fn balance_matrix(m: &mut Mat<f64>) -> Vec<f64> {
     let mut d = vec![1.0; n];
     for _ in 0..MAX_SWEEPS {
         let mut changed = false;
-        for i in 0..n {
-            let c: f64 = (0..n).filter(|&k| k != i).map(|k| m[(k, i)].abs()).sum();
-            let r: f64 = (0..n).filter(|&k| k != i).map(|k| m[(i, k)].abs()).sum();
+        for (i, di) in d.iter_mut().enumerate() {
+            // column i contiguous, row i one entry per column (in the same order as before)
+            let c: f64 = m
+                .col_as_slice(i)
+                .iter()
+                .enumerate()
+                .filter(|&(k, _)| k != i)
+                .map(|(_, v)| v.abs())
+                .sum();
+            let r: f64 = (0..n)
+                .filter(|&k| k != i)
+                .map(|k| m.col_as_slice(k)[i].abs())
+                .sum();
             let f = factor(c, r);
             if f != 1.0 {
                 changed = true;
-                d[i] *= f;
+                *di *= f;
+                m.col_as_slice_mut(i).iter_mut().for_each(|v| *v *= f);
                 for k in 0..n {
-                    m[(k, i)] *= f;
-                    m[(i, k)] /= f;
+                    m.col_as_slice_mut(k)[i] /= f;
                 }
             }
         }

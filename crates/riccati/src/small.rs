@@ -6,17 +6,30 @@
 /// Householder reflector `(I - tau v v') [alpha; x] = [beta; 0]` with `v = [1; x']`.
 /// Overwrites `x` with `x'` and returns `(beta, tau)`.
 pub(crate) fn householder(alpha: f64, x: &mut [f64]) -> (f64, f64) {
-    let xnorm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
-    if xnorm == 0.0 {
+    let xsq = x.iter().map(|v| v * v).sum::<f64>();
+    if xsq == 0.0 {
         return (alpha, 0.0);
     }
-    let beta = -alpha.signum() * alpha.hypot(xnorm);
+    let beta = -alpha.signum() * norm2(alpha, xsq);
     let tau = (beta - alpha) / beta;
     let scale = 1.0 / (alpha - beta);
     for v in x.iter_mut() {
         *v *= scale;
     }
     (beta, tau)
+}
+
+/// `sqrt(a^2 + bsq)` (`bsq >= 0` a sum of squares): the plain formula where it can neither
+/// overflow nor underflow, `hypot` only outside that range (libm's hypot is exact to the last
+/// bit but several times slower, and the Schur iterations call this at every bulge step).
+#[inline]
+fn norm2(a: f64, bsq: f64) -> f64 {
+    let r = (a * a + bsq).sqrt();
+    if r.is_finite() && r > 1e-150 {
+        r
+    } else {
+        a.hypot(bsq.sqrt())
+    }
 }
 
 /// Givens rotation: `[c s; -s c] [f; g] = [r; 0]`.
@@ -26,7 +39,7 @@ pub(crate) fn givens(f: f64, g: f64) -> (f64, f64) {
     } else if f == 0.0 {
         (0.0, 1.0)
     } else {
-        let r = f.hypot(g);
+        let r = norm2(f, g * g);
         (f / r, g / r)
     }
 }

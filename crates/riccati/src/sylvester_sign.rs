@@ -93,11 +93,28 @@ pub(crate) fn lyap_sign(
         // Q <- (Q / s + s A^-1 Q A^-T) / 2
         let aiq = mul(&ai, &qk, par);
         let aiqait = mul(&aiq, ai.transpose(), par);
-        let an = Mat::from_fn(n, n, |i, j| 0.5 * (ak[(i, j)] / s + s * ai[(i, j)]));
-        let qn = Mat::from_fn(n, n, |i, j| 0.5 * (qk[(i, j)] / s + s * aiqait[(i, j)]));
-        let change = norm1((&an - &ak).as_ref()) / norm1(an.as_ref()).max(f64::MIN_POSITIVE);
-        ak = an;
-        qk = qn;
+        // both updates in place, with the 1-norms of the new A iterate and of its change
+        // (column sums in row order, as `norm1`)
+        let (mut diff_norm, mut new_norm) = (0.0f64, 0.0f64);
+        for j in 0..n {
+            let (mut dcol, mut ncol) = (0.0, 0.0);
+            for (x, &y) in ak.col_as_slice_mut(j).iter_mut().zip(ai.col_as_slice(j)) {
+                let v = 0.5 * (*x / s + s * y);
+                dcol += (v - *x).abs();
+                ncol += v.abs();
+                *x = v;
+            }
+            diff_norm = diff_norm.max(dcol);
+            new_norm = new_norm.max(ncol);
+            for (x, &y) in qk
+                .col_as_slice_mut(j)
+                .iter_mut()
+                .zip(aiqait.col_as_slice(j))
+            {
+                *x = 0.5 * (*x / s + s * y);
+            }
+        }
+        let change = diff_norm / new_norm.max(f64::MIN_POSITIVE);
         if !change.is_finite() {
             break;
         }

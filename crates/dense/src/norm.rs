@@ -9,8 +9,8 @@ use crate::AsRealMat;
 ///
 /// Not faer's `norm_l2`: it keeps three differently scaled sums of every entry, and a unit-size
 /// entry times its small scale (the root of the least normal number), squared, is subnormal,
-/// which costs a microcode assist on x86 processors at each entry: a quarter of the wall time
-/// of a CARE of order 10 (perf) at under 4 % of its instructions.
+/// which costs a microcode assist on x86 processors at each entry (measured:
+/// benches/results/kernel-choices.md).
 pub fn fro(m: impl AsRealMat) -> f64 {
     let m = m.as_mat_ref();
     // below this, squares of the largest entries may have lost digits to gradual underflow

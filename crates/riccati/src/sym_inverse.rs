@@ -23,9 +23,8 @@ use crate::RiccatiError;
 /// Up to this order the inverse is formed by Gauss-Jordan elimination in one contiguous
 /// buffer instead of the factorisation: twice the flops of the symmetric path, all of them in
 /// full-length column axpys, where the factorisation's pivot search, block handling and short
-/// triangular loops cost far more than their flops (callgrind, CAREs of order n = 10 / 20:
-/// 943 k -> 670 k and 3.50 M -> 2.55 M instructions per call; at n = 50 the symmetric path
-/// is faster again).
+/// triangular loops cost far more than their flops; above it the symmetric path is faster
+/// (measurements: benches/results/kernel-choices.md).
 const GAUSS_JORDAN_MAX_N: usize = 64;
 
 /// Workspace of [`SymInverse::invert`], reused across the steps of an iteration (the orders

@@ -10,7 +10,7 @@ pub(crate) fn householder(alpha: f64, x: &mut [f64]) -> (f64, f64) {
     if xsq == 0.0 {
         return (alpha, 0.0);
     }
-    let beta = -alpha.signum() * norm2(alpha, xsq);
+    let beta = -alpha.signum() * hypot_from_square(alpha, xsq, || xsq.sqrt());
     let tau = (beta - alpha) / beta;
     let scale = 1.0 / (alpha - beta);
     for v in x.iter_mut() {
@@ -19,16 +19,16 @@ pub(crate) fn householder(alpha: f64, x: &mut [f64]) -> (f64, f64) {
     (beta, tau)
 }
 
-/// `sqrt(a^2 + bsq)` (`bsq >= 0` a sum of squares): the plain formula where it can neither
-/// overflow nor underflow, `hypot` only outside that range (libm's hypot is exact to the last
-/// bit but several times slower, and the Schur iterations call this at every bulge step).
+/// `sqrt(a^2 + bsq)` with `bsq = b^2` already formed: the plain formula where it can neither
+/// overflow nor underflow, `hypot(a, b)` only outside that range (libm's hypot is exact to the
+/// last bit but several times slower, and the Schur iterations call this at every bulge step).
 #[inline]
-fn norm2(a: f64, bsq: f64) -> f64 {
+fn hypot_from_square(a: f64, bsq: f64, b: impl FnOnce() -> f64) -> f64 {
     let r = (a * a + bsq).sqrt();
     if r.is_finite() && r > 1e-150 {
         r
     } else {
-        a.hypot(bsq.sqrt())
+        a.hypot(b())
     }
 }
 
@@ -39,7 +39,7 @@ pub(crate) fn givens(f: f64, g: f64) -> (f64, f64) {
     } else if f == 0.0 {
         (0.0, 1.0)
     } else {
-        let r = norm2(f, g * g);
+        let r = hypot_from_square(f, g * g, || g);
         (f / r, g / r)
     }
 }
@@ -215,4 +215,40 @@ pub(crate) fn small_sylvester(
         out[i + 2 * j] = y[step];
     }
     Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rotations at every scale (the plain formula inside the safe range, `hypot` where squares
+    /// would overflow, 1e200, or underflow, 1e-200) and reflectors against the closed form
+    /// `[3; 4] -> [-5; 0]`, `tau = 1.6`, `v = [1; 0.5]`.
+    #[test]
+    fn rotations_and_reflectors_are_scale_safe() {
+        for scale in [1.0, 1e200, 1e-200] {
+            let (c, s) = givens(3.0 * scale, 4.0 * scale);
+            assert!(
+                (c - 0.6).abs() < 4.0 * f64::EPSILON,
+                "scale {scale:e}: c {c}"
+            );
+            assert!(
+                (s - 0.8).abs() < 4.0 * f64::EPSILON,
+                "scale {scale:e}: s {s}"
+            );
+        }
+        // the reflector's own sum of squares of x is unguarded, so its scales stay inside the
+        // range of plain squares
+        for scale in [1.0, 1e100, 1e-100] {
+            let mut x = [4.0 * scale];
+            let (beta, tau) = householder(3.0 * scale, &mut x);
+            assert!(
+                (beta / (-5.0 * scale) - 1.0).abs() < 4.0 * f64::EPSILON,
+                "beta {beta:e}"
+            );
+            assert!(
+                (tau - 1.6).abs() < 4.0 * f64::EPSILON && (x[0] - 0.5).abs() < 4.0 * f64::EPSILON
+            );
+        }
+    }
 }

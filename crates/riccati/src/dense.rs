@@ -105,10 +105,10 @@ impl GaussJordanWork {
 /// column by one contiguous, full-length axpy, so the work is n^2 vectorisable axpys of length
 /// n; the row exchanges are undone on the columns at the end (Higham, *Accuracy and Stability
 /// of Numerical Algorithms*, 2nd ed., sec. 14.4: the inverse is as accurate as from LU).
-/// Returns false at a zero pivot (then `a` is garbage). The loops run in the widest
-/// instruction set the processor has (pulp's runtime dispatch, as faer's kernels); each entry
-/// is computed by the same operations whatever the vector width (no fused multiply-add), so
-/// the result does not depend on the machine.
+/// Returns false at a zero pivot (then `a` is garbage and the pivots not reached are 0). The
+/// loops run in the widest instruction set the processor has (pulp's runtime dispatch, as
+/// faer's kernels); each entry is computed by the same operations whatever the vector width
+/// (no fused multiply-add), so the result does not depend on the machine.
 pub(crate) fn gauss_jordan_in_place(a: &mut [f64], work: &mut GaussJordanWork) -> bool {
     struct Op<'a>(&'a mut [f64], &'a mut GaussJordanWork);
     impl pulp::WithSimd for Op<'_> {
@@ -140,6 +140,8 @@ fn gauss_jordan_kernel(a: &mut [f64], work: &mut GaussJordanWork) -> bool {
         let piv = a[k * n + k];
         work.pivots[k] = piv.abs();
         if piv == 0.0 {
+            // the pivots not reached are no one's: none left from a previous matrix
+            work.pivots[k + 1..].fill(0.0);
             return false;
         }
         // c = column k without its pivot; column k becomes e_k, then row k is scaled

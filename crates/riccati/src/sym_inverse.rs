@@ -31,6 +31,8 @@ const GAUSS_JORDAN_MAX_N: usize = 64;
 /// of a sign iteration do not change).
 pub(crate) struct SymInverse {
     n: usize,
+    /// Whether this order takes the Gauss-Jordan path (`n <= GAUSS_JORDAN_MAX_N`).
+    gauss_jordan: bool,
     /// The factor L in its strict lower triangle, B's diagonal on the diagonal.
     lb: Mat<f64>,
     /// `K = L^-1` in its strict lower triangle (unit diagonal implied).
@@ -65,6 +67,7 @@ impl SymInverse {
         let (gj_n, bk_n) = if gauss_jordan { (n, 0) } else { (0, n) };
         Self {
             n,
+            gauss_jordan,
             lb: Mat::zeros(bk_n, bk_n),
             k: Mat::zeros(bk_n, bk_n),
             c: Mat::zeros(bk_n, bk_n),
@@ -91,7 +94,7 @@ impl SymInverse {
         if n == 0 {
             return Ok(0.0);
         }
-        if n <= GAUSS_JORDAN_MAX_N {
+        if self.gauss_jordan {
             return self.invert_gauss_jordan(a, what);
         }
         for j in 0..n {
@@ -223,7 +226,7 @@ impl SymInverse {
     /// `S` returned here: entry (i, j) of the inverse is `S[(p[i], p[j])]`, p the slice
     /// returned with it.
     pub(crate) fn factors(&self) -> (MatRef<'_, f64>, &[usize]) {
-        if self.n <= GAUSS_JORDAN_MAX_N {
+        if self.gauss_jordan {
             let gj = MatRef::from_column_major_slice(&self.gj, self.n, self.n);
             (gj, &self.perm_inv)
         } else {

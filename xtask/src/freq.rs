@@ -198,10 +198,13 @@ pub fn frequency_response(
     let mut curves = Vec::new();
     let mut summaries = Vec::new();
     for (c, sys, norm) in &systems {
+        let fr = sys
+            .frequency_response()
+            .map_err(lti("frequency response"))?;
         let sigma: Vec<f64> = w
             .iter()
             .map(|&x| {
-                sys.singular_values_at(x)
+                fr.singular_values_at(x)
                     .map(|s| s.first().copied().unwrap_or(0.0))
             })
             .collect::<Result<_, _>>()

@@ -1,7 +1,16 @@
 //! Frequency response `G(jw) = C (jw I - A)^-1 B + D`.
+//!
+//! Every evaluation goes through [`FrequencyResponse`], Laub's method (A. J. Laub, "Efficient
+//! multivariable frequency response computations", IEEE Trans. Automat. Control 26(2), 1981,
+//! 407-408; SLICOT TB05AD): A is reduced once to Hessenberg form `A = Z H Z'` by orthogonal
+//! similarity, and at each point `s` the Hessenberg system `(s I - H) X = Z' B` is solved by
+//! Gaussian elimination with partial pivoting between adjacent rows, O(n^2 m) instead of the
+//! O(n^3) of a dense factorisation. Both steps are backward stable (the Hessenberg growth
+//! factor is at most n).
 
-use faer::{c64, Mat};
-use plumb_dense::{lu_solve_complex, mul_complex, singular_values, Parallelism};
+use faer::{c64, Mat, MatRef};
+use plumb_dense::{mul, singular_values, Parallelism};
+use plumb_riccati::schur::hessenberg_form;
 
 use crate::{LtiError, StateSpace};
 
@@ -17,48 +26,85 @@ pub(crate) fn check_frequency(w: f64) -> Result<(), LtiError> {
     Ok(())
 }
 
-impl StateSpace {
-    /// The frequency response `G(jw)` (outputs x inputs, complex) at `w` rad/s. Errors when
-    /// `jw` is a pole (the response is infinite).
-    pub fn freqresp(&self, w: f64) -> Result<Mat<c64>, LtiError> {
-        check_frequency(w)?;
-        self.eval_s(c64::new(0.0, w))
+/// A system prepared for evaluating its transfer matrix at many points: the Hessenberg form
+/// of its state matrix and the input and output matrices in that basis (module docs).
+/// Building it costs about one dense factorisation; each point after that O(n^2 m).
+///
+/// ```
+/// use faer::{c64, mat};
+/// use plumb_lti::StateSpace;
+///
+/// // 1 / (s + 2)
+/// let sys = StateSpace::new(mat![[-2.0]], mat![[1.0]], mat![[1.0]], mat![[0.0]])?;
+/// let fr = sys.frequency_response()?;
+/// let g = fr.at(2.0)?; // 1 / (2 + 2j)
+/// assert!((g[(0, 0)] - c64::new(0.25, -0.25)).norm() < 1e-15);
+/// # Ok::<(), plumb_lti::LtiError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct FrequencyResponse {
+    /// `Z' A Z`, upper Hessenberg.
+    h: Mat<f64>,
+    /// `Z' B`.
+    b: Mat<f64>,
+    /// `C Z`.
+    c: Mat<f64>,
+    d: Mat<f64>,
+}
+
+impl FrequencyResponse {
+    /// The Hessenberg form of `sys` (errors when its matrices are not finite).
+    pub fn new(sys: &StateSpace) -> Result<Self, LtiError> {
+        let numerical = |e: plumb_riccati::RiccatiError| LtiError::Numerical {
+            what: "Hessenberg form of A",
+            detail: e.to_string(),
+        };
+        let n = sys.nstates();
+        let (h, z) = hessenberg_form(sys.a.as_ref(), Parallelism::Auto).map_err(numerical)?;
+        let par = Parallelism::Auto.par(n);
+        Ok(Self {
+            b: mul(z.transpose(), &sys.b, par),
+            c: mul(&sys.c, &z, par),
+            h,
+            d: sys.d.clone(),
+        })
     }
 
-    /// The transfer matrix `G(s) = C (s I - A)^-1 B + D` at a complex point `s`.
+    /// `G(s) = C (s I - A)^-1 B + D` at a complex point `s`. Errors when `s` is a pole (a
+    /// zero pivot or a non-finite response).
     pub fn eval_s(&self, s: c64) -> Result<Mat<c64>, LtiError> {
-        let (n, m, p) = (self.nstates(), self.ninputs(), self.noutputs());
-        let dc = Mat::from_fn(p, m, |i, j| c64::new(self.d[(i, j)], 0.0));
-        if n == 0 {
-            return Ok(dc);
-        }
-        let sa = Mat::from_fn(n, n, |i, j| {
-            let diag = if i == j { s } else { c64::new(0.0, 0.0) };
-            diag - c64::new(self.a[(i, j)], 0.0)
-        });
-        let bc = Mat::from_fn(n, m, |i, j| c64::new(self.b[(i, j)], 0.0));
-        let cc = Mat::from_fn(p, n, |i, j| c64::new(self.c[(i, j)], 0.0));
-        let par = Parallelism::Auto.par(n);
-        let x = lu_solve_complex(sa.as_ref(), bc.as_ref(), par);
-        let g = mul_complex(cc.as_ref(), x.as_ref(), par) + &dc;
-        for j in 0..m {
-            for i in 0..p {
-                if !(g[(i, j)].re.is_finite() && g[(i, j)].im.is_finite()) {
-                    return Err(LtiError::Singular {
-                        what: "s I - A (s is a pole)",
-                        rcond: 0.0,
-                        threshold: 0.0,
-                    });
+        let (n, m, p) = (self.h.nrows(), self.b.ncols(), self.c.nrows());
+        let mut g = Mat::from_fn(p, m, |i, j| c64::new(self.d[(i, j)], 0.0));
+        if n > 0 {
+            let x = self.solve(s)?;
+            // G = D + (C Z) X, accumulated column by column of X
+            for j in 0..m {
+                for l in 0..n {
+                    let xl = x[(l, j)];
+                    for i in 0..p {
+                        g[(i, j)] += xl * self.c[(i, l)];
+                    }
                 }
             }
+        }
+        if g.col_iter()
+            .flat_map(|c| c.iter())
+            .any(|z| !(z.re.is_finite() && z.im.is_finite()))
+        {
+            return Err(pole_error());
         }
         Ok(g)
     }
 
-    /// The singular values of `G(jw)`, largest first (python-control's
-    /// `singular_values_response` at one frequency).
+    /// The frequency response `G(jw)` at `w` rad/s.
+    pub fn at(&self, w: f64) -> Result<Mat<c64>, LtiError> {
+        check_frequency(w)?;
+        self.eval_s(c64::new(0.0, w))
+    }
+
+    /// The singular values of `G(jw)`, largest first.
     pub fn singular_values_at(&self, w: f64) -> Result<Vec<f64>, LtiError> {
-        let g = self.freqresp(w)?;
+        let g = self.at(w)?;
         let par = Parallelism::Auto.par(g.nrows().max(g.ncols()));
         singular_values(g.as_ref(), par).map_err(|e| LtiError::Numerical {
             what: "singular values of the frequency response",
@@ -69,6 +115,114 @@ impl StateSpace {
     /// The largest singular value of `G(jw)`.
     pub fn sigma_max_at(&self, w: f64) -> Result<f64, LtiError> {
         Ok(self.singular_values_at(w)?.first().copied().unwrap_or(0.0))
+    }
+
+    /// `X = (s I - H)^-1 Z' B` by Gaussian elimination with partial pivoting on the
+    /// Hessenberg matrix: row k is swapped only with row k + 1, the one row below it with a
+    /// nonzero in column k (Golub & Van Loan, 4th ed., sec. 4.3.4).
+    fn solve(&self, s: c64) -> Result<Mat<c64>, LtiError> {
+        let (n, m) = (self.h.nrows(), self.b.ncols());
+        let h = self.h.as_ref();
+        let mut u = Mat::from_fn(n, n, |i, j| {
+            if i > j + 1 {
+                c64::new(0.0, 0.0)
+            } else if i == j {
+                s - c64::new(h[(i, j)], 0.0)
+            } else {
+                c64::new(-h[(i, j)], 0.0)
+            }
+        });
+        let mut x = Mat::from_fn(n, m, |i, j| c64::new(self.b[(i, j)], 0.0));
+        for k in 0..n.saturating_sub(1) {
+            if u[(k + 1, k)].norm() > u[(k, k)].norm() {
+                swap_rows(u.as_mut(), k, k..n);
+                swap_rows(x.as_mut(), k, 0..m);
+            }
+            let pivot = u[(k, k)];
+            if pivot == c64::new(0.0, 0.0) {
+                return Err(pole_error());
+            }
+            let l = u[(k + 1, k)] / pivot;
+            u[(k + 1, k)] = c64::new(0.0, 0.0);
+            for j in k + 1..n {
+                let ukj = u[(k, j)];
+                u[(k + 1, j)] -= l * ukj;
+            }
+            for j in 0..m {
+                let xkj = x[(k, j)];
+                x[(k + 1, j)] -= l * xkj;
+            }
+        }
+        if n > 0 && u[(n - 1, n - 1)] == c64::new(0.0, 0.0) {
+            return Err(pole_error());
+        }
+        back_substitute(u.as_ref(), &mut x);
+        Ok(x)
+    }
+}
+
+/// Solves `U X = X` in place for upper triangular `U`, column-oriented (each step an axpy
+/// down a contiguous column of U).
+fn back_substitute(u: MatRef<'_, c64>, x: &mut Mat<c64>) {
+    let n = u.nrows();
+    for j in 0..x.ncols() {
+        let mut col = x.col_mut(j);
+        for i in (0..n).rev() {
+            let xi = col[i] / u[(i, i)];
+            col[i] = xi;
+            for r in 0..i {
+                let uri = u[(r, i)];
+                col[r] -= uri * xi;
+            }
+        }
+    }
+}
+
+/// Swaps rows k and k + 1 of `m` in the columns `cols`.
+fn swap_rows(mut m: faer::MatMut<'_, c64>, k: usize, cols: std::ops::Range<usize>) {
+    for j in cols {
+        let t = m[(k, j)];
+        m[(k, j)] = m[(k + 1, j)];
+        m[(k + 1, j)] = t;
+    }
+}
+
+fn pole_error() -> LtiError {
+    LtiError::Singular {
+        what: "s I - A (s is a pole)",
+        rcond: 0.0,
+        threshold: 0.0,
+    }
+}
+
+impl StateSpace {
+    /// The system prepared for evaluating its response at many points
+    /// ([`FrequencyResponse`]); the single-point methods below build one each call.
+    pub fn frequency_response(&self) -> Result<FrequencyResponse, LtiError> {
+        FrequencyResponse::new(self)
+    }
+
+    /// The frequency response `G(jw)` (outputs x inputs, complex) at `w` rad/s. Errors when
+    /// `jw` is a pole (the response is infinite).
+    pub fn freqresp(&self, w: f64) -> Result<Mat<c64>, LtiError> {
+        check_frequency(w)?;
+        self.eval_s(c64::new(0.0, w))
+    }
+
+    /// The transfer matrix `G(s) = C (s I - A)^-1 B + D` at a complex point `s`.
+    pub fn eval_s(&self, s: c64) -> Result<Mat<c64>, LtiError> {
+        self.frequency_response()?.eval_s(s)
+    }
+
+    /// The singular values of `G(jw)`, largest first (python-control's
+    /// `singular_values_response` at one frequency).
+    pub fn singular_values_at(&self, w: f64) -> Result<Vec<f64>, LtiError> {
+        self.frequency_response()?.singular_values_at(w)
+    }
+
+    /// The largest singular value of `G(jw)`.
+    pub fn sigma_max_at(&self, w: f64) -> Result<f64, LtiError> {
+        self.frequency_response()?.sigma_max_at(w)
     }
 
     /// The DC gain `G(0) = D - C A^-1 B`; errors when A is singular.

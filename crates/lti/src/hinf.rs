@@ -40,7 +40,7 @@ use faer::{c64, Mat};
 use plumb_dense::{all_finite, blocks, eye, mul, mul3, norm1, sigma_max, Lu, Parallelism};
 
 use crate::balance::{balance_matrix, balance_system};
-use crate::{LtiError, StateSpace};
+use crate::{FrequencyResponse, LtiError, StateSpace};
 
 /// An eigenvalue `l` of the Hamiltonian is taken as imaginary when
 /// `|Re l| <= AXIS_TOL * (|l| + 1e-3 * ||H||_1 / n)`.
@@ -76,8 +76,8 @@ pub struct HinfNorm {
 }
 
 /// `sigma_max(G(jw))` of an already balanced system.
-fn sigma_at(sys: &StateSpace, w: f64) -> Result<f64, LtiError> {
-    sys.sigma_max_at(w)
+fn sigma_at(fr: &FrequencyResponse, w: f64) -> Result<f64, LtiError> {
+    fr.sigma_max_at(w)
 }
 
 /// The level-gamma Hamiltonian H(gamma) of the module docs, balanced by `dgebal`'s diagonal
@@ -170,7 +170,7 @@ fn crossings(sys: &StateSpace, gamma: f64) -> Result<Vec<f64>, LtiError> {
 /// that produced the lower bound `(s0, w0)`), to sharpen the peak frequency and the norm
 /// beyond the level-set tolerance. Returns the best point seen (at least `(s0, w0)`).
 fn golden_refine(
-    sys: &StateSpace,
+    fr: &FrequencyResponse,
     lo: f64,
     hi: f64,
     w0: f64,
@@ -181,8 +181,8 @@ fn golden_refine(
     let mut best = (s0, w0);
     let mut x1 = b - g * (b - a);
     let mut x2 = a + g * (b - a);
-    let mut f1 = sigma_at(sys, x1)?;
-    let mut f2 = sigma_at(sys, x2)?;
+    let mut f1 = sigma_at(fr, x1)?;
+    let mut f2 = sigma_at(fr, x2)?;
     for _ in 0..GOLDEN_STEPS {
         if f1 > best.0 {
             best = (f1, x1);
@@ -198,13 +198,13 @@ fn golden_refine(
             x2 = x1;
             f2 = f1;
             x1 = b - g * (b - a);
-            f1 = sigma_at(sys, x1)?;
+            f1 = sigma_at(fr, x1)?;
         } else {
             a = x1;
             x1 = x2;
             f1 = f2;
             x2 = a + g * (b - a);
-            f2 = sigma_at(sys, x2)?;
+            f2 = sigma_at(fr, x2)?;
         }
     }
     Ok(best)
@@ -296,12 +296,13 @@ impl StateSpace {
             });
         }
         let (sys, _) = balance_system(self);
+        let fr = FrequencyResponse::new(&sys)?;
 
         // Initial lower bound.
         let mut lb = sigma_d;
         let mut peak = f64::INFINITY;
         for w in seed_frequencies(poles) {
-            let s = sigma_at(&sys, w)?;
+            let s = sigma_at(&fr, w)?;
             if s > lb {
                 lb = s;
                 peak = w;
@@ -324,7 +325,7 @@ impl StateSpace {
             let mut best = (f64::NEG_INFINITY, 0.0, (0.0, 0.0));
             for pair in w.windows(2) {
                 let mid = 0.5 * (pair[0] + pair[1]);
-                let s = sigma_at(&sys, mid)?;
+                let s = sigma_at(&fr, mid)?;
                 if s > best.0 {
                     best = (s, mid, (pair[0], pair[1]));
                 }
@@ -336,7 +337,7 @@ impl StateSpace {
             }
             if best.0 <= gamma {
                 if let Some((lo, hi)) = bracket {
-                    let (s, w) = golden_refine(&sys, lo, hi, peak, lb)?;
+                    let (s, w) = golden_refine(&fr, lo, hi, peak, lb)?;
                     if s > lb {
                         lb = s;
                         peak = w;

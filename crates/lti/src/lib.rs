@@ -57,6 +57,7 @@ pub use digital::{DigitalController, Discretisation};
 pub use discretise::{Discrete, Foh};
 pub use error::LtiError;
 pub use expm::expm;
+pub use freq::FrequencyResponse;
 pub use hinf::{HinfNorm, LevelHamiltonian};
 pub use plant::Partitioned;
 pub use poles::{stable_abscissa, STABILITY_MARGIN};

@@ -208,6 +208,25 @@ fn faer_eigenvalues(a: MatRef<f64>, par: Par) -> Result<Vec<c64>, RiccatiError> 
         .collect())
 }
 
+/// The Hessenberg form `A = Z H Z'` (Z orthogonal, H upper Hessenberg): faer's blocked
+/// Householder reduction, the first step of [`real_schur`]. Returns `(H, Z)`.
+///
+/// What it is for besides the QR algorithm: a transfer matrix evaluated at many points
+/// (`C (s I - A)^-1 B` costs O(n^2) per point on H instead of O(n^3); Laub 1981).
+pub fn hessenberg_form(
+    a: MatRef<f64>,
+    parallelism: Parallelism,
+) -> Result<(Mat<f64>, Mat<f64>), RiccatiError> {
+    let n = check_square(a, "A")?;
+    check_finite(a, "A")?;
+    let mut h = a.to_owned();
+    let mut z = Mat::<f64>::identity(n, n);
+    if n > 2 {
+        hessenberg(&mut h, Some(&mut z), parallelism.par(n));
+    }
+    Ok((h, z))
+}
+
 /// Hessenberg reduction in place; `z`, when given, receives the orthogonal factor (z = I on
 /// entry).
 fn hessenberg(h: &mut Mat<f64>, z: Option<&mut Mat<f64>>, par: Par) {

@@ -38,7 +38,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::blocks::BlockStructure;
 use crate::bounds::{mu_bounds_warm, Warm};
-use crate::cla::{self, ZERO};
+use crate::cla;
 use crate::{MuOptions, RobustError};
 
 /// mu bounds over frequency.
@@ -77,41 +77,20 @@ impl MuAnalysis {
     }
 }
 
-/// The frequency response of a real state-space system at many frequencies.
-pub(crate) struct FreqResp {
-    a: Mat<c64>,
-    b: Mat<c64>,
-    c: Mat<c64>,
-    d: Mat<c64>,
-    par: Par,
-}
+/// The frequency response of a real state-space system at many frequencies: plumb-lti's
+/// Hessenberg-form evaluation, with the robust crate's error.
+pub(crate) struct FreqResp(plumb_lti::FrequencyResponse);
 
 impl FreqResp {
-    pub(crate) fn new(sys: &StateSpace, par: Par) -> Self {
-        Self {
-            a: cla::complexify(sys.a.as_ref()),
-            b: cla::complexify(sys.b.as_ref()),
-            c: cla::complexify(sys.c.as_ref()),
-            d: cla::complexify(sys.d.as_ref()),
-            par,
-        }
+    pub(crate) fn new(sys: &StateSpace) -> Result<Self, RobustError> {
+        Ok(Self(sys.frequency_response()?))
     }
 
     pub(crate) fn at(&self, w: f64) -> Result<Mat<c64>, RobustError> {
-        let n = self.a.nrows();
-        if n == 0 {
-            return Ok(self.d.clone());
-        }
-        let jwa = Mat::from_fn(n, n, |i, j| {
-            let diag = if i == j { c64::new(0.0, w) } else { ZERO };
-            diag - self.a[(i, j)]
-        });
-        let x =
-            cla::solve(jwa.as_ref(), self.b.as_ref(), self.par).ok_or(RobustError::Numerical {
-                what: "frequency response",
-                detail: format!("j w I - A is singular at w = {w} rad/s (a pole on the axis)"),
-            })?;
-        Ok(&cla::mul(self.c.as_ref(), x.as_ref(), self.par) + &self.d)
+        self.0.at(w).map_err(|e| RobustError::Numerical {
+            what: "frequency response",
+            detail: format!("at w = {w} rad/s: {e} (a pole on the axis)"),
+        })
     }
 }
 
@@ -199,14 +178,17 @@ struct Sweep<'a> {
 }
 
 impl<'a> Sweep<'a> {
-    fn new(sys: &StateSpace, structure: &'a BlockStructure, opts: &'a MuOptions) -> Self {
-        let par = opts.parallelism.par(sys.nstates());
-        Self {
-            fr: FreqResp::new(sys, par),
+    fn new(
+        sys: &StateSpace,
+        structure: &'a BlockStructure,
+        opts: &'a MuOptions,
+    ) -> Result<Self, RobustError> {
+        Ok(Self {
+            fr: FreqResp::new(sys)?,
             structure,
             opts,
             pts: Vec::new(),
-        }
+        })
     }
 
     fn eval(&self, w: f64, warm: Option<&Warm>, precise: bool) -> Result<Point, RobustError> {
@@ -327,7 +309,7 @@ fn run_sweep<'a>(
 ) -> Result<Sweep<'a>, RobustError> {
     opts.validate()?;
     check_system(sys, structure)?;
-    let mut sw = Sweep::new(sys, structure, opts);
+    let mut sw = Sweep::new(sys, structure, opts)?;
     match &opts.frequencies {
         Some(f) => {
             sw.sweep(&sort_dedup(f.clone()))?;

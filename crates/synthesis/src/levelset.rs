@@ -59,7 +59,8 @@ pub(crate) fn below_level(sys: &StateSpace, gamma: f64, par: Par) -> Result<Leve
     let (balanced, _) = balance_system(sys);
     let (a, b, c) = (balanced.a, balanced.b, balanced.c);
     let bal = StateSpace::new(a, b, c, sys.d.clone()).map_err(|e| e.to_string())?;
-    let sigma = |w: f64| bal.sigma_max_at(w).map_err(|e| e.to_string());
+    let fr = bal.frequency_response().map_err(|e| e.to_string())?;
+    let sigma = |w: f64| fr.sigma_max_at(w).map_err(|e| e.to_string());
     let s0 = sigma(0.0)?;
     if !(s0 < gamma) {
         return Ok(LevelTest::Above { sigma: s0 });

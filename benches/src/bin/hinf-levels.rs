@@ -47,6 +47,7 @@ fn run() -> Result<(), String> {
             "levels": d.iterations, "conditioning_levels": s.conditioning.levels.len(),
             "gamma_opt": s.gamma_opt, "gamma": s.gamma, "achieved_norm": s.achieved_norm,
             "bracket": [d.bracket.0, d.bracket.1], "d11_bound": d.d11_bound,
+            "frequency_bound": d.frequency_bound,
             "history": d.history.iter().map(|(g, f)| json!([g, f])).collect::<Vec<_>>(),
             "conditioning": s.conditioning.levels.iter().map(|l| format!("{l:?}")).collect::<Vec<_>>(),
         });

@@ -216,16 +216,16 @@ pub fn controller_poles(k: &StateSpace) -> Result<ControllerPoles, SynthesisErro
 
 /// The default pole limit: `factor` times the largest modulus of the plant's poles
 /// (infinite when they are all at the origin).
-pub(crate) fn pole_limit(
-    plant: &StateSpace,
-    factor: f64,
-    absolute: Option<f64>,
-) -> Result<f64, SynthesisError> {
+pub(crate) fn pole_limit(plant_poles: &[c64], factor: f64, absolute: Option<f64>) -> f64 {
     if let Some(l) = absolute {
-        return Ok(l);
+        return l;
     }
-    let w = plant.poles()?.iter().map(|z| z.norm()).fold(0.0, f64::max);
-    Ok(if w > 0.0 { factor * w } else { f64::INFINITY })
+    let w = plant_poles.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    if w > 0.0 {
+        factor * w
+    } else {
+        f64::INFINITY
+    }
 }
 
 /// A controller with its numbers.

@@ -75,10 +75,15 @@
 //! `(lo, certified level)` with fully verified levels.
 //!
 //! # Gamma iteration
-//! A bracket `lo < hi` of a tested lower level failing the Riccati conditions (or the D11
-//! bound) and a tested upper level meeting them are found first:
-//! upward by factors of 10 from `gamma_start` (or of 2 from the upper end of
-//! `bracket_hint`), downward likewise when no level has failed yet. The bracket is then
+//! A bracket `lo < hi` of a tested lower level failing the Riccati conditions (or a lower
+//! bound) and a tested upper level meeting them are found first. The lower bound is the
+//! larger of the D11 bound and the plant's frequency-response bound ([`crate::parrott`]:
+//! Parrott's theorem at the frequencies of the plant's most lightly damped poles, within
+//! 0.3 % of gamma_opt on the seed's plain designs and 25 % on its robust ones); the search
+//! starts 0.1 % above it and widens by growing factors 1.5, 1.5^2, 1.5^4, ... Without a
+//! bound (or from `gamma_start`) it goes upward by factors of 10 from `gamma_start` or 1,
+//! from the upper end of `bracket_hint` by factors of 2, and downward likewise when no
+//! level has failed yet. The bracket is then
 //! narrowed in `t = ln gamma` until the certified level is within `1 + rel_tol` of lo
 //! (`diagnostics.bracket` is `(lo, gamma_opt)`). Each step is a safeguarded
 //! secant step (Brent 1973, *Algorithms for Minimization without Derivatives*, ch. 4, in the
@@ -123,6 +128,7 @@ use crate::conditioning::{
 };
 use crate::linalg::{spectral_radius, sym_eig_range};
 use crate::normalise::{normalise, Normalised};
+use crate::parrott::frequency_bound;
 use crate::SynthesisError;
 
 /// Options of [`hinfsyn`].
@@ -150,7 +156,8 @@ pub struct HinfOptions {
     pub max_controller_pole: Option<f64>,
     /// Largest level tried by the upward search (default `1e12 * max(1, gamma_start)`).
     pub gamma_max: Option<f64>,
-    /// First level tried (default `2 * D11 bound`, or 1 when D11 = 0).
+    /// First level tried (default: 0.1 % above the lower bound of the module docs, or 1
+    /// when there is none); a given start is widened by factors of 10.
     pub gamma_start: Option<f64>,
     /// Maximum number of levels tried in total (default 200).
     pub max_iter: usize,
@@ -395,6 +402,11 @@ pub struct HinfDiagnostics {
     pub iterations: usize,
     /// The D11 lower bound (0 when D11 = 0).
     pub d11_bound: f64,
+    /// The lower bound from the plant's frequency response where the iteration started
+    /// (Parrott's theorem at the frequencies of the most lightly damped poles; 0 when no
+    /// frequency bounds anything, and not computed, 0, when the level is fixed or the search
+    /// starts from `gamma_start` or `bracket_hint`).
+    pub frequency_bound: f64,
     /// Final bracket of the iteration: (highest level failing the Riccati conditions below
     /// gamma_opt, gamma_opt).
     pub bracket: (f64, f64),
@@ -470,6 +482,9 @@ pub(crate) struct RiccatiLevel {
     f: Mat<f64>,
     l: Mat<f64>,
 }
+
+/// How far above the lower bound (relative) the iteration's first level is.
+const START_ABOVE_BOUND: f64 = 1e-3;
 
 /// The relative Riccati residual below which a level's X and Y are not refined.
 const RICCATI_REFINE_TOL: f64 = 1e-12;
@@ -1247,7 +1262,8 @@ impl Search {
 /// result certifies the level `achieved / (1 + norm_slack)`. Without `verify` a level may
 /// stop at the Riccati conditions (no result): the search needs no more, and only the levels
 /// that could end it (the upper end of a closed bracket, the certification steps, and the
-/// levels above when none certified) are verified.
+/// levels above when none certified) are verified. `bound` is a lower bound on the optimum
+/// (0 when none is known), the lower end until a level has been tested.
 pub(crate) fn iterate<T>(
     bound: f64,
     opts: &HinfOptions,
@@ -1295,18 +1311,19 @@ pub(crate) fn iterate<T>(
     };
     let floor = bound * (1.0 + 1e-9);
     let hint = opts.bracket_hint.filter(|&(_, h)| h > floor);
-    // a hint is near the optimum: widen from it by factors of 2, not 10
-    let (start, factor) = match hint {
-        Some((_, h)) => (h, 2.0),
-        None => (
-            opts.gamma_start
-                .unwrap_or(if bound > 0.0 { 2.0 * bound } else { 1.0 })
-                .max(bound * 1.01),
-            10.0,
-        ),
+    // a hint is near the optimum: widen from it by factors of 2, not 10; from a lower bound,
+    // start just above it (below the optimum where the bound is tight: a lower end with a
+    // margin for the secant; above it: a bracket of START_ABOVE_BOUND) and widen by growing
+    // factors 1.5, 1.5^2, 1.5^4, ... (a loose bound costs a few levels, not dozens)
+    let (start, mut factor, growing) = match (hint, opts.gamma_start) {
+        (Some((_, h)), _) => (h, 2.0, false),
+        (None, Some(g)) => (g.max(bound * 1.01), 10.0, false),
+        (None, None) if bound > 0.0 => (bound * (1.0 + START_ABOVE_BOUND), 1.5, true),
+        (None, None) => (1.0, 10.0, false),
     };
     let gamma_max = opts.gamma_max.unwrap_or(1e12 * start.max(1.0));
-    // the D11 bound is infeasible by Thm 17.1 (i): the lower end until a level is tested
+    // the lower bound is infeasible (the D11 bound by Thm 17.1 (i), the frequency bound by
+    // Parrott's theorem): the lower end until a level is tested
     let mut lo = Point {
         t: if bound > 0.0 {
             bound.ln()
@@ -1334,9 +1351,12 @@ pub(crate) fn iterate<T>(
             });
         }
         g = (g * factor).min(gamma_max);
+        if growing {
+            factor *= factor;
+        }
     };
     // downward search for a level failing the conditions when none has yet: the hint's
-    // lower end first, then by factors; without a D11 bound it ends 1e-12 below
+    // lower end first, then by factors; without a lower bound it ends 1e-12 below
     if !lo_tested {
         let stop = (hi.t.exp() * 1e-12).max(floor);
         let mut g = match hint {
@@ -1491,6 +1511,12 @@ pub fn hinfsyn(
     check_all(&n)?;
     let bound = d11_bound(&n)?;
     let level = |g: f64, full: bool| try_level(p, nmeas, ncon, &n, g, bound, opts, full);
+    // the plant's poles: where the iteration starts and the conditioning step's pole limit
+    let poles = if opts.gamma.is_none() {
+        p.poles()?
+    } else {
+        Vec::new()
+    };
     let (gamma_opt, acc, mut diagnostics) = match opts.gamma {
         Some(g) => {
             let (d, acc) = level(g, true);
@@ -1523,7 +1549,16 @@ pub fn hinfsyn(
                 bound,
                 opts,
             };
-            let it = iterate_verified(bound, opts, opts.gamma_max, &levels)?;
+            // a given start or bracket replaces the bound's one use, the first level
+            let frequency_bound = if opts.bracket_hint.is_none() && opts.gamma_start.is_none() {
+                frequency_bound(&n, &poles)?
+            } else {
+                0.0
+            };
+            let lower = bound.max(frequency_bound);
+            let mut it = iterate_verified(lower, opts, opts.gamma_max, &levels)?;
+            it.diagnostics.d11_bound = bound;
+            it.diagnostics.frequency_bound = frequency_bound;
             (it.gamma_opt, it.best, it.diagnostics)
         }
     };
@@ -1541,7 +1576,7 @@ pub fn hinfsyn(
             opts: c,
             backoff: opts.backoff,
             norm_slack: opts.norm_slack,
-            limit: pole_limit(p, c.pole_factor, opts.max_controller_pole)?,
+            limit: pole_limit(&poles, c.pole_factor, opts.max_controller_pole),
             par: n.par,
             level,
         }

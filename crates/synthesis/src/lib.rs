@@ -24,6 +24,7 @@ pub mod hinf;
 mod levelset;
 mod linalg;
 mod normalise;
+mod parrott;
 mod reduce;
 mod robust;
 mod state_feedback;

@@ -4,11 +4,14 @@
 //! multivariable frequency response computations", IEEE Trans. Automat. Control 26(2), 1981,
 //! 407-408; SLICOT TB05AD): A is reduced once to Hessenberg form `A = Z H Z'` by orthogonal
 //! similarity, and at each point `s` the Hessenberg system `(s I - H) X = Z' B` is solved by
-//! Gaussian elimination with partial pivoting between adjacent rows, O(n^2 m) instead of the
-//! O(n^3) of a dense factorisation. Both steps are backward stable (the Hessenberg growth
+//! Gaussian elimination with partial pivoting between adjacent rows (O(n^2), the right-hand
+//! sides updated alongside) and one triangular solve (faer's blocked kernel), O(n^2 m)
+//! instead of the O(n^3) of a dense factorisation. Both steps are backward stable (the Hessenberg growth
 //! factor is at most n).
 
-use faer::{c64, Mat, MatRef};
+use faer::linalg::matmul::matmul;
+use faer::linalg::triangular_solve::solve_upper_triangular_in_place;
+use faer::{c64, Accum, Mat, Par};
 use plumb_dense::{mul, singular_values, Parallelism};
 use plumb_riccati::schur::hessenberg_form;
 
@@ -47,9 +50,11 @@ pub struct FrequencyResponse {
     h: Mat<f64>,
     /// `Z' B`.
     b: Mat<f64>,
-    /// `C Z`.
-    c: Mat<f64>,
+    /// `C Z`, complex for the products with the solutions.
+    c: Mat<c64>,
     d: Mat<f64>,
+    /// Parallelism of the triangular solves and products (plumb's rule for the order).
+    par: Par,
 }
 
 impl FrequencyResponse {
@@ -62,11 +67,13 @@ impl FrequencyResponse {
         let n = sys.nstates();
         let (h, z) = hessenberg_form(sys.a.as_ref(), Parallelism::Auto).map_err(numerical)?;
         let par = Parallelism::Auto.par(n);
+        let c = mul(&sys.c, &z, par);
         Ok(Self {
             b: mul(z.transpose(), &sys.b, par),
-            c: mul(&sys.c, &z, par),
+            c: Mat::from_fn(c.nrows(), c.ncols(), |i, j| c64::new(c[(i, j)], 0.0)),
             h,
             d: sys.d.clone(),
+            par,
         })
     }
 
@@ -77,15 +84,15 @@ impl FrequencyResponse {
         let mut g = Mat::from_fn(p, m, |i, j| c64::new(self.d[(i, j)], 0.0));
         if n > 0 {
             let x = self.solve(s)?;
-            // G = D + (C Z) X, accumulated column by column of X
-            for j in 0..m {
-                for l in 0..n {
-                    let xl = x[(l, j)];
-                    for i in 0..p {
-                        g[(i, j)] += xl * self.c[(i, l)];
-                    }
-                }
-            }
+            // G = D + (C Z) X
+            matmul(
+                g.as_mut(),
+                Accum::Add,
+                &self.c,
+                &x,
+                c64::new(1.0, 0.0),
+                self.par,
+            );
         }
         if g.col_iter()
             .flat_map(|c| c.iter())
@@ -156,25 +163,8 @@ impl FrequencyResponse {
         if n > 0 && u[(n - 1, n - 1)] == c64::new(0.0, 0.0) {
             return Err(pole_error());
         }
-        back_substitute(u.as_ref(), &mut x);
+        solve_upper_triangular_in_place(u.as_ref(), x.as_mut(), self.par);
         Ok(x)
-    }
-}
-
-/// Solves `U X = X` in place for upper triangular `U`, column-oriented (each step an axpy
-/// down a contiguous column of U).
-fn back_substitute(u: MatRef<'_, c64>, x: &mut Mat<c64>) {
-    let n = u.nrows();
-    for j in 0..x.ncols() {
-        let mut col = x.col_mut(j);
-        for i in (0..n).rev() {
-            let xi = col[i] / u[(i, i)];
-            col[i] = xi;
-            for r in 0..i {
-                let uri = u[(r, i)];
-                col[r] -= uri * xi;
-            }
-        }
     }
 }
 

@@ -100,7 +100,8 @@
 //! `r +- ln(1 + rel_tol) / 2.2` on the side not yet closed, so that a good estimate closes
 //! the bracket in two levels. Bisection is used instead when no estimate lies inside the
 //! bracket (a Riccati equation fails: no margin) or when the bracket did not halve over two
-//! steps. Once the bracket is within `rel_tol` but its upper end's controller failed the
+//! steps while the estimates still moved (levels closing in from one side onto a settled
+//! estimate are followed by its straddle, not by a bisection). Once the bracket is within `rel_tol` but its upper end's controller failed the
 //! verification, certification steps alternate between the level halfway from hi to
 //! `lo (1 + rel_tol)` and a bisection of the bracket, at most 8 (a `rel_tol` below the
 //! verification's accuracy then leaves a wider `diagnostics.bracket`). Infeasible levels
@@ -1193,7 +1194,7 @@ impl Search {
     /// (the side not yet closed, else that of the longer part of the bracket, first), which
     /// close the bracket in two steps when the estimate is good. Bisection when there is no
     /// estimate inside the bracket, when the estimate sits at an end that has no margin, or
-    /// when the bracket did not halve over the last two steps.
+    /// when the bracket did not halve over the last two steps and the estimate moved.
     fn next(&mut self) -> f64 {
         let (a, b) = (self.lo.t, self.hi.t);
         let w = b - a;
@@ -1205,7 +1206,10 @@ impl Search {
         // an estimate at an end without a margin repeats a level that said nothing new
         let uninformed = (r - h <= a && !self.lo.margin.is_finite())
             || (r + h >= b && !self.hi.margin.is_finite());
-        if stalled || uninformed || !(r > a && r < b) {
+        // a settled estimate is straddled even when the bracket stalled: it stalls when the
+        // levels close in from one side, which the straddle ends
+        let settled = (r - previous).abs() <= 10.0 * self.straddle;
+        if (stalled && !settled) || uninformed || !(r > a && r < b) {
             self.widths.clear();
             return 0.5 * (a + b);
         }

@@ -2,8 +2,8 @@
 //!
 //! Every evaluation goes through [`FrequencyResponse`], Laub's method (A. J. Laub, "Efficient
 //! multivariable frequency response computations", IEEE Trans. Automat. Control 26(2), 1981,
-//! 407-408; SLICOT TB05AD): A is reduced once to Hessenberg form `A = Z H Z'` by orthogonal
-//! similarity, and at each point `s` the Hessenberg system `(s I - H) X = Z' B` is solved by
+//! 407-408; SLICOT TB05AD): the system is balanced by a diagonal similarity (SLICOT TB01ID)
+//! and A reduced once to Hessenberg form `A = Z H Z'` by orthogonal similarity, and at each point `s` the Hessenberg system `(s I - H) X = Z' B` is solved by
 //! Gaussian elimination with partial pivoting between adjacent rows (O(n^2), the right-hand
 //! sides updated alongside) and one triangular solve (faer's blocked kernel), O(n^2 m)
 //! instead of the O(n^3) of a dense factorisation. Both steps are backward stable (the Hessenberg growth
@@ -15,6 +15,7 @@ use faer::{c64, Accum, Mat, Par};
 use plumb_dense::{mul, singular_values, Parallelism};
 use plumb_riccati::schur::hessenberg_form;
 
+use crate::balance::balance_system;
 use crate::{LtiError, StateSpace};
 
 /// A frequency argument must be finite.
@@ -64,6 +65,10 @@ impl FrequencyResponse {
             what: "Hessenberg form of A",
             detail: e.to_string(),
         };
+        // balanced first (an exact diagonal similarity): the orthogonal reduction of a badly
+        // scaled A would mix its scales (on an actuated 1-story building, 2e-4 relative error
+        // in the static gain without it)
+        let (sys, _) = balance_system(sys);
         let n = sys.nstates();
         let (h, z) = hessenberg_form(sys.a.as_ref(), Parallelism::Auto).map_err(numerical)?;
         let par = Parallelism::Auto.par(n);

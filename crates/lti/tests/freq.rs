@@ -155,3 +155,31 @@ fn a_pole_on_the_axis_is_an_error() {
     assert!(integ.dcgain().is_err());
     assert!(integ.frequency_response().unwrap().at(f64::NAN).is_err());
 }
+
+#[test]
+fn a_badly_scaled_realisation_gives_the_same_response() {
+    // x = T x~ with T = diag(10^-6 .. 10^6) in shuffled order: the same transfer matrix through a state matrix
+    // whose entries span 24 orders of magnitude; without balancing, the orthogonal Hessenberg
+    // reduction would mix them and lose the small ones
+    let mut r = rng(13);
+    let sys = random_stable(&mut r, 9, 2, 2, true);
+    let n = sys.nstates();
+    let t: Vec<f64> = (0..n)
+        .map(|i| 10f64.powf(-6.0 + 12.0 * ((4 * i) % n) as f64 / (n - 1) as f64))
+        .collect();
+    let scaled = StateSpace::new(
+        Mat::from_fn(n, n, |i, j| sys.a[(i, j)] * t[j] / t[i]),
+        Mat::from_fn(n, 2, |i, j| sys.b[(i, j)] / t[i]),
+        Mat::from_fn(2, n, |i, j| sys.c[(i, j)] * t[j]),
+        sys.d.clone(),
+    )
+    .unwrap();
+    let fr = scaled.frequency_response().unwrap();
+    for w in [0.0, 0.3, 2.0, 50.0] {
+        let s = c64::new(0.0, w);
+        let g = to_c(&fr.eval_s(s).unwrap());
+        let e = g_dense(&sys, s);
+        let rel = (&g - &e).norm() / e.norm();
+        assert!(rel < 1e-12, "w {w}: {rel:e}");
+    }
+}

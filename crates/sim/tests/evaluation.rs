@@ -207,15 +207,23 @@ fn hydraulic_actuator_cannot_push_at_the_structure_resonance() {
             w,
         )
     };
+    // w_n itself is a pole of the actuated plant's state matrix (the undamped mode), which
+    // the force channel's zero cancels: there |f / u_cmd| vanishes linearly in w - w_n
+    let near = |e: f64| hyd(wn * (1.0 + e));
     println!(
-        "|f / u_cmd| at w_n = {wn:.2} rad/s: hydraulic {:.2e}, first order {:.3}; at 0.5 w_n: {:.3} / {:.3}",
-        hyd(wn),
-        fo(wn),
+        "|f / u_cmd| at w_n (1 + 1e-8) = {:.2} rad/s: hydraulic {:.2e}, first order {:.3}; at 0.5 w_n: {:.3} / {:.3}",
+        wn * (1.0 + 1e-8),
+        near(1e-8),
+        fo(wn * (1.0 + 1e-8)),
         hyd(0.5 * wn),
         fo(0.5 * wn)
     );
-    assert!(hyd(wn) < 1e-9);
-    assert!(fo(wn) > 0.9);
+    for e in [1e-6, 1e-8, -1e-8] {
+        assert!(near(e) < 10.0 * e.abs(), "{e}: {}", near(e));
+    }
+    let slope = |e: f64| near(e) / e.abs();
+    assert!((slope(1e-6) - slope(1e-8)).abs() < 1e-3 * slope(1e-8));
+    assert!(fo(wn * (1.0 + 1e-8)) > 0.9);
     assert!(hyd(0.5 * wn) > 0.1);
     // Static gain 1 (no leakage): the inner force loop tracks a constant command.
     assert!((hyd(1e-6 * wn) - 1.0).abs() < 1e-6);

@@ -82,8 +82,8 @@
 //! 0.3 % of gamma_opt on the seed's plain designs and 25 % on its robust ones); the search
 //! starts 0.1 % above it and widens by growing factors 1.5, 1.5^2, 1.5^4, ... Without a
 //! bound (or from `gamma_start`) it goes upward by factors of 10 from `gamma_start` or 1,
-//! from the upper end of `bracket_hint` by factors of 2, and downward likewise when no
-//! level has failed yet. The bracket is then
+//! from the upper end of `bracket_hint` (one above the bound) by factors of 2, and downward
+//! likewise when no level has failed yet. The bracket is then
 //! narrowed in `t = ln gamma` until the certified level is within `1 + rel_tol` of lo
 //! (`diagnostics.bracket` is `(lo, gamma_opt)`). Each step is a safeguarded
 //! secant step (Brent 1973, *Algorithms for Minimization without Derivatives*, ch. 4, in the
@@ -143,8 +143,10 @@ pub struct HinfOptions {
     pub rel_tol: f64,
     /// A bracket `(lo, hi)` expected to hold gamma_opt, e.g. the final bracket of a similar
     /// plant in a sweep (default none): hi is tried first, then lo, and the search widens by
-    /// factors of 10 from whichever end is wrong. Only a starting guess: every level is tested
-    /// as usual.
+    /// factors of 2 from whichever end is wrong. Only a starting guess: every level is tested
+    /// as usual, and a hint whose lo is not above the lower bound of the module docs is
+    /// ignored (the bound, usually within a fraction of a per cent of gamma_opt, is the
+    /// better start).
     pub bracket_hint: Option<(f64, f64)>,
     /// Back-off factor >= 1: the lowest level of the returned controller is
     /// `backoff * gamma_opt` (default 1.0, none).
@@ -406,7 +408,7 @@ pub struct HinfDiagnostics {
     /// The lower bound from the plant's frequency response where the iteration started
     /// (Parrott's theorem at the frequencies of the most lightly damped poles; 0 when no
     /// frequency bounds anything, and not computed, 0, when the level is fixed or the search
-    /// starts from `gamma_start` or `bracket_hint`).
+    /// starts from `gamma_start`).
     pub frequency_bound: f64,
     /// Final bracket of the iteration: (highest level failing the Riccati conditions below
     /// gamma_opt, gamma_opt).
@@ -1314,7 +1316,8 @@ pub(crate) fn iterate<T>(
         (p, certified.zip(acc))
     };
     let floor = bound * (1.0 + 1e-9);
-    let hint = opts.bracket_hint.filter(|&(_, h)| h > floor);
+    // a hint reaching below the lower bound knows less than the bound: start from the bound
+    let hint = opts.bracket_hint.filter(|&(l, h)| h > floor && l > bound);
     // a hint is near the optimum: widen from it by factors of 2, not 10; from a lower bound,
     // start just above it (below the optimum where the bound is tight: a lower end with a
     // margin for the secant; above it: a bracket of START_ABOVE_BOUND) and widen by growing
@@ -1553,8 +1556,9 @@ pub fn hinfsyn(
                 bound,
                 opts,
             };
-            // a given start or bracket replaces the bound's one use, the first level
-            let frequency_bound = if opts.bracket_hint.is_none() && opts.gamma_start.is_none() {
+            // a given start replaces the bound's use as the first level; a bracket hint
+            // below the bound is dropped (a neighbour's optimum far from this one's)
+            let frequency_bound = if opts.gamma_start.is_none() {
                 frequency_bound(&n, &poles)?
             } else {
                 0.0

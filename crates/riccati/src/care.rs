@@ -323,8 +323,10 @@ pub fn care_with(
                     sign_steps = steps;
                     x
                 }
-                // a sign iteration that does not converge falls back to the Schur method
-                Err(RiccatiError::Convergence { .. }) => {
+                // a sign iteration that does not converge, or meets a singular iterate (an
+                // eigenvalue of H near +-j times Byers' scale maps onto 0), falls back to the
+                // Schur method, whose axis test decides
+                Err(RiccatiError::Convergence { .. } | RiccatiError::Singular { .. }) => {
                     method = CareMethod::Schur;
                     schur()?
                 }

@@ -80,7 +80,7 @@
 //! larger of the D11 bound and the plant's frequency-response bound ([`crate::parrott`]:
 //! Parrott's theorem at the frequencies of the plant's most lightly damped poles, within
 //! 0.3 % of gamma_opt on the seed's plain designs and 25 % on its robust ones); the search
-//! starts 0.1 % above it and widens by growing factors 1.5, 1.5^2, 1.5^4, ... Without a
+//! starts 0.1 % above it and widens by growing factors 1.5, 1.5^2, 1.5^4, then 10. Without a
 //! bound (or from `gamma_start`) it goes upward by factors of 10 from `gamma_start` or 1,
 //! from the upper end of `bracket_hint` (one above the bound) by factors of 2, and downward
 //! likewise when no level has failed yet. The bracket is then
@@ -1321,7 +1321,7 @@ pub(crate) fn iterate<T>(
     // a hint is near the optimum: widen from it by factors of 2, not 10; from a lower bound,
     // start just above it (below the optimum where the bound is tight: a lower end with a
     // margin for the secant; above it: a bracket of START_ABOVE_BOUND) and widen by growing
-    // factors 1.5, 1.5^2, 1.5^4, ... (a loose bound costs a few levels, not dozens)
+    // factors 1.5, 1.5^2, 1.5^4, then 10 (a loose bound costs a few levels, not dozens)
     let (start, mut factor, growing) = match (hint, opts.gamma_start) {
         (Some((_, h)), _) => (h, 2.0, false),
         (None, Some(g)) => (g.max(bound * 1.01), 10.0, false),
@@ -1359,7 +1359,9 @@ pub(crate) fn iterate<T>(
         }
         g = (g * factor).min(gamma_max);
         if growing {
-            factor *= factor;
+            // never more than the factor of 10 of a start without a bound: a level far
+            // above the optimum can fail numerically (R nearly singular at gamma^2 >> |D|^2)
+            factor = (factor * factor).min(10.0);
         }
     };
     // downward search for a level failing the conditions when none has yet: the hint's

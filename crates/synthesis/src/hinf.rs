@@ -144,7 +144,7 @@ pub struct HinfOptions {
     /// A bracket `(lo, hi)` expected to hold gamma_opt, e.g. the final bracket of a similar
     /// plant in a sweep (default none): hi is tried first, then lo, and the search widens by
     /// factors of 2 from whichever end is wrong. Only a starting guess: every level is tested
-    /// as usual, and a hint whose lo is not above the lower bound of the module docs is
+    /// as usual, and a hint whose lo is below the lower bound of the module docs is
     /// ignored (the bound, usually within a fraction of a per cent of gamma_opt, is the
     /// better start).
     pub bracket_hint: Option<(f64, f64)>,
@@ -1317,7 +1317,8 @@ pub(crate) fn iterate<T>(
     };
     let floor = bound * (1.0 + 1e-9);
     // a hint reaching below the lower bound knows less than the bound: start from the bound
-    let hint = opts.bracket_hint.filter(|&(l, h)| h > floor && l > bound);
+    // (a hint from the bound itself, as the verified restart's, is kept)
+    let hint = opts.bracket_hint.filter(|&(l, h)| h > floor && l >= bound);
     // a hint is near the optimum: widen from it by factors of 2, not 10; from a lower bound,
     // start just above it (below the optimum where the bound is tight: a lower end with a
     // margin for the secant; above it: a bracket of START_ABOVE_BOUND) and widen by growing

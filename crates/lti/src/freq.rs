@@ -59,8 +59,15 @@ pub struct FrequencyResponse {
 }
 
 impl FrequencyResponse {
-    /// The Hessenberg form of `sys` (errors when its matrices are not finite).
+    /// The Hessenberg form of `sys` (errors when its matrices are not finite), faer's kernels
+    /// run by [`Parallelism::Auto`].
     pub fn new(sys: &StateSpace) -> Result<Self, LtiError> {
+        Self::with_parallelism(sys, Parallelism::Auto)
+    }
+
+    /// [`FrequencyResponse::new`] with a chosen parallelism of faer's kernels (the
+    /// reduction, the triangular solves and the products of every point).
+    pub fn with_parallelism(sys: &StateSpace, parallelism: Parallelism) -> Result<Self, LtiError> {
         let numerical = |e: plumb_riccati::RiccatiError| LtiError::Numerical {
             what: "Hessenberg form of A",
             detail: e.to_string(),
@@ -70,8 +77,8 @@ impl FrequencyResponse {
         // in the static gain without it)
         let (sys, _) = balance_system(sys);
         let n = sys.nstates();
-        let (h, z) = hessenberg_form(sys.a.as_ref(), Parallelism::Auto).map_err(numerical)?;
-        let par = Parallelism::Auto.par(n);
+        let (h, z) = hessenberg_form(sys.a.as_ref(), parallelism).map_err(numerical)?;
+        let par = parallelism.par(n);
         let c = mul(&sys.c, &z, par);
         Ok(Self {
             b: mul(z.transpose(), &sys.b, par),

@@ -32,6 +32,7 @@
 //! is reported.
 
 use faer::{c64, Mat, Par};
+use plumb_dense::Parallelism;
 use plumb_lti::StateSpace;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -82,8 +83,11 @@ impl MuAnalysis {
 pub(crate) struct FreqResp(plumb_lti::FrequencyResponse);
 
 impl FreqResp {
-    pub(crate) fn new(sys: &StateSpace) -> Result<Self, RobustError> {
-        Ok(Self(sys.frequency_response()?))
+    pub(crate) fn new(sys: &StateSpace, parallelism: Parallelism) -> Result<Self, RobustError> {
+        Ok(Self(plumb_lti::FrequencyResponse::with_parallelism(
+            sys,
+            parallelism,
+        )?))
     }
 
     pub(crate) fn at(&self, w: f64) -> Result<Mat<c64>, RobustError> {
@@ -184,7 +188,7 @@ impl<'a> Sweep<'a> {
         opts: &'a MuOptions,
     ) -> Result<Self, RobustError> {
         Ok(Self {
-            fr: FreqResp::new(sys)?,
+            fr: FreqResp::new(sys, opts.parallelism)?,
             structure,
             opts,
             pts: Vec::new(),

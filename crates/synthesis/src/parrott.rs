@@ -9,10 +9,11 @@
 //! Funct. Anal. 30, 1978; Zhou, Doyle and Glover, *Robust and Optimal Control*, 1996, Thm
 //! 2.22 and sec. 17.1, whose D11 condition is this bound at w = infinity). Its largest value
 //! over a few frequencies is a lower bound on gamma_opt, however far below it may be. The
-//! projections are by thin QR factorisations of P12 and P21' (their Q spans at least their
-//! range even where they lose rank, so the bound stays one).
+//! projections are by Householder QR factorisations of P12 and P21' (their first columns
+//! span at least the range even where they lose rank, so the bound stays one).
 
-use faer::{c64, Mat, MatRef};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::{c64, Conj, Mat, MatRef, Par};
 use plumb_dense::{sigma_max, Parallelism};
 use plumb_lti::StateSpace;
 
@@ -52,13 +53,14 @@ pub(crate) fn frequency_bound(n: &Normalised, poles: &[c64]) -> Result<f64, Synt
         let p21 = g.as_ref().submatrix(nz, 0, ny, nw);
         let par = Parallelism::Auto.par(nz.max(nw));
         if nz > nu {
-            let left = project_out(p12, p11);
+            let left = project_out(p12, p11, par);
             best = best.max(sigma_max(&left, par)?);
         }
         if nw > ny {
             let right = project_out(
                 p21.adjoint().to_owned().as_ref(),
                 p11.adjoint().to_owned().as_ref(),
+                par,
             );
             best = best.max(sigma_max(&right, par)?);
         }
@@ -71,11 +73,61 @@ pub(crate) fn frequency_bound(n: &Normalised, poles: &[c64]) -> Result<f64, Synt
 }
 
 /// `(I - Q Q^H) x` with `Q` the thin QR factor of `a` (tall): `x` without its part in the
-/// range of `a`.
-fn project_out(a: MatRef<'_, c64>, x: MatRef<'_, c64>) -> Mat<c64> {
-    let q = a.qr().compute_thin_Q();
-    let qhx = q.adjoint() * x;
-    x - &q * &qhx
+/// range of `a`, as `Q_full [0; I] Q_full^H x` by faer's Householder kernels with plumb's `par`.
+fn project_out(a: MatRef<'_, c64>, x: MatRef<'_, c64>, par: Par) -> Mat<c64> {
+    use faer::linalg::householder as hh;
+    use faer::linalg::qr::no_pivoting::factor as qr;
+    let (m, k) = a.shape();
+    let bs = qr::recommended_block_size::<c64>(m, k);
+    let mut factors = a.to_owned();
+    let mut coeff = Mat::<c64>::zeros(bs, k);
+    let mut y = x.to_owned();
+    let req = qr::qr_in_place_scratch::<c64>(m, k, bs, par, Default::default())
+        .or(
+            hh::apply_block_householder_sequence_transpose_on_the_left_in_place_scratch::<c64>(
+                m,
+                bs,
+                y.ncols(),
+            ),
+        )
+        .or(
+            hh::apply_block_householder_sequence_on_the_left_in_place_scratch::<c64>(
+                m,
+                bs,
+                y.ncols(),
+            ),
+        );
+    let mut buf = MemBuffer::new(req);
+    let stack = MemStack::new(&mut buf);
+    qr::qr_in_place(
+        factors.as_mut(),
+        coeff.as_mut(),
+        par,
+        stack,
+        Default::default(),
+    );
+    hh::apply_block_householder_sequence_transpose_on_the_left_in_place_with_conj(
+        factors.as_ref(),
+        coeff.as_ref(),
+        Conj::Yes,
+        y.as_mut(),
+        par,
+        stack,
+    );
+    for j in 0..y.ncols() {
+        for i in 0..k {
+            y[(i, j)] = c64::new(0.0, 0.0);
+        }
+    }
+    hh::apply_block_householder_sequence_on_the_left_in_place_with_conj(
+        factors.as_ref(),
+        coeff.as_ref(),
+        Conj::No,
+        y.as_mut(),
+        par,
+        stack,
+    );
+    y
 }
 
 /// 0 and the natural frequencies `|p|` of the plant's most lightly damped poles (largest

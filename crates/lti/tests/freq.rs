@@ -8,27 +8,6 @@ use common::*;
 use faer::{c64, Mat};
 use plumb_lti::StateSpace;
 
-type CMat = nalgebra::DMatrix<nalgebra::Complex<f64>>;
-
-fn to_c(g: &Mat<c64>) -> CMat {
-    CMat::from_fn(g.nrows(), g.ncols(), |i, j| {
-        nalgebra::Complex::new(g[(i, j)].re, g[(i, j)].im)
-    })
-}
-
-/// `C (s I - A)^-1 B + D` by nalgebra's dense LU.
-fn g_dense(sys: &StateSpace, s: c64) -> CMat {
-    let n = sys.nstates();
-    let cplx = |m: &Mat<f64>| {
-        CMat::from_fn(m.nrows(), m.ncols(), |i, j| {
-            nalgebra::Complex::new(m[(i, j)], 0.0)
-        })
-    };
-    let (a, b, c, d) = (cplx(&sys.a), cplx(&sys.b), cplx(&sys.c), cplx(&sys.d));
-    let sa = CMat::identity(n, n) * nalgebra::Complex::new(s.re, s.im) - a;
-    c * sa.lu().solve(&b).unwrap() + d
-}
-
 /// A random orthogonal matrix (Q of a QR factorisation, nalgebra).
 fn orthogonal(r: &mut rand_chacha::ChaCha8Rng, n: usize) -> Mat<f64> {
     from_na(&to_na(&random_mat(r, n, n)).qr().q())
@@ -56,7 +35,7 @@ fn hessenberg_evaluation_matches_a_dense_factorisation() {
         let sys = random_stable(&mut r, n, m, p, true);
         let fr = sys.frequency_response().unwrap();
         for s in points {
-            let g = to_c(&fr.eval_s(s).unwrap());
+            let g = to_cmat(&fr.eval_s(s).unwrap());
             let e = g_dense(&sys, s);
             let rel = (&g - &e).norm() / e.norm();
             assert!(rel < 1e-12, "n {n}, s {s:?}: {rel:e}");
@@ -75,7 +54,7 @@ fn pivoting_on_the_subdiagonal_is_exercised() {
     )
     .unwrap();
     let s = c64::new(1.0, 0.0);
-    let g = to_c(&sys.frequency_response().unwrap().eval_s(s).unwrap());
+    let g = to_cmat(&sys.frequency_response().unwrap().eval_s(s).unwrap());
     let e = g_dense(&sys, s);
     assert!((&g - &e).norm() < 1e-14 * e.norm(), "{g} vs {e}");
 }
@@ -177,7 +156,7 @@ fn a_badly_scaled_realisation_gives_the_same_response() {
     let fr = scaled.frequency_response().unwrap();
     for w in [0.0, 0.3, 2.0, 50.0] {
         let s = c64::new(0.0, w);
-        let g = to_c(&fr.eval_s(s).unwrap());
+        let g = to_cmat(&fr.eval_s(s).unwrap());
         let e = g_dense(&sys, s);
         let rel = (&g - &e).norm() / e.norm();
         assert!(rel < 1e-12, "w {w}: {rel:e}");

@@ -4,30 +4,15 @@
 mod common;
 
 use common::*;
-use faer::{c64, Mat};
+use faer::c64;
 use plumb_lti::{LtiError, StateSpace};
 
-type CMat = nalgebra::DMatrix<nalgebra::Complex<f64>>;
-
 fn g_at(sys: &StateSpace, w: f64) -> CMat {
-    let g = sys.freqresp(w).unwrap();
-    CMat::from_fn(g.nrows(), g.ncols(), |i, j| {
-        nalgebra::Complex::new(g[(i, j)].re, g[(i, j)].im)
-    })
+    to_cmat(&sys.freqresp(w).unwrap())
 }
 
-/// Independent evaluation with nalgebra: C (jw I - A)^-1 B + D.
 fn g_ref(sys: &StateSpace, w: f64) -> CMat {
-    let n = sys.nstates();
-    let cplx = |m: &Mat<f64>| {
-        CMat::from_fn(m.nrows(), m.ncols(), |i, j| {
-            nalgebra::Complex::new(m[(i, j)], 0.0)
-        })
-    };
-    let (a, b, c, d) = (cplx(&sys.a), cplx(&sys.b), cplx(&sys.c), cplx(&sys.d));
-    let sa = CMat::identity(n, n) * nalgebra::Complex::new(0.0, w) - a;
-    let x = sa.lu().solve(&b).unwrap();
-    c * x + d
+    g_dense(sys, c64::new(0.0, w))
 }
 
 fn cdiff(a: &CMat, b: &CMat) -> f64 {

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{m, plant};
+use common::{m, plant, scalar_output_plant};
 use faer::Mat;
 use plumb_synthesis::{h2syn, hinf_state_feedback, hinfsyn, lqe, lqr, HinfOptions, SynthesisError};
 
@@ -55,23 +55,6 @@ fn scalar_state_feedback_gamma_opt() {
         );
         assert!(matches!(below, Err(SynthesisError::Infeasible { .. })));
     }
-}
-
-/// x' = a x + w1 + u, z = [x; u], y = x + w2. X = Y = (a + sqrt(a^2 + b))/b with
-/// b = 1 - gamma^-2 (gamma > 1), and rho(XY) < gamma^2 iff a + sqrt(a^2 + b) < gamma b.
-/// For a = 0: gamma_opt = sqrt(2). (Valid for a >= 0, where no gamma <= 1 is feasible.)
-fn scalar_output_plant(a: f64) -> plumb_lti::StateSpace {
-    plant(
-        m(1, 1, &[a]),
-        m(1, 2, &[1.0, 0.0]),
-        m(1, 1, &[1.0]),
-        m(2, 1, &[1.0, 0.0]),
-        m(1, 1, &[1.0]),
-        Mat::zeros(2, 2),
-        m(2, 1, &[0.0, 1.0]),
-        m(1, 2, &[0.0, 1.0]),
-        Mat::zeros(1, 1),
-    )
 }
 
 fn scalar_output_gamma_opt(a: f64) -> f64 {

@@ -6,8 +6,8 @@
 
 mod common;
 
+use common::scalar_output_plant;
 use common::seed::seed_plant;
-use common::{m, plant};
 use faer::Mat;
 use nalgebra::{Complex, DMatrix};
 use plumb_synthesis::{hinfsyn, Conditioning, HinfOptions};
@@ -20,34 +20,19 @@ const NCON: usize = 5;
 /// The bound's discount for rounding (relative).
 const DISCOUNT: f64 = 1e-8;
 
-/// x' = a x + w1 + u, z = [x; u], y = x + w2 (closed_forms.rs).
-fn scalar_plant(a: f64) -> plumb_lti::StateSpace {
-    plant(
-        m(1, 1, &[a]),
-        m(1, 2, &[1.0, 0.0]),
-        m(1, 1, &[1.0]),
-        m(2, 1, &[1.0, 0.0]),
-        m(1, 1, &[1.0]),
-        Mat::zeros(2, 2),
-        m(2, 1, &[0.0, 1.0]),
-        m(1, 2, &[0.0, 1.0]),
-        Mat::zeros(1, 1),
-    )
-}
-
 #[test]
 fn scalar_plants_have_the_closed_form_bound() {
     // P12 = [g; 1], P11 = [g 0; 0 0], g = 1 / (s - a): the part of P11 outside P12's range
     // has norm |g| / sqrt(1 + |g|^2), at w = 0 (the only frequency of a real pole)
     // 1 / sqrt(1 + a^2); with the pole at the origin no frequency is tried: 0
     for a in [-1.0, 1.0, 3.0] {
-        let sol = hinfsyn(&scalar_plant(a), 1, 1, &HinfOptions::default()).unwrap();
+        let sol = hinfsyn(&scalar_output_plant(a), 1, 1, &HinfOptions::default()).unwrap();
         let exact = 1.0 / (1.0 + a * a).sqrt() * (1.0 - DISCOUNT);
         let fb = sol.diagnostics.frequency_bound;
         assert!((fb - exact).abs() < 1e-14, "a {a}: {fb} vs {exact}");
         assert!(fb < sol.gamma_opt);
     }
-    let sol = hinfsyn(&scalar_plant(0.0), 1, 1, &HinfOptions::default()).unwrap();
+    let sol = hinfsyn(&scalar_output_plant(0.0), 1, 1, &HinfOptions::default()).unwrap();
     assert_eq!(sol.diagnostics.frequency_bound, 0.0);
 }
 

@@ -1,7 +1,7 @@
 //! Shared helpers of the plumb-lti integration tests.
 #![allow(dead_code)]
 
-use faer::Mat;
+use faer::{c64, Mat};
 use nalgebra::DMatrix;
 use plumb_lti::StateSpace;
 use rand::{Rng, SeedableRng};
@@ -74,4 +74,27 @@ pub fn second_order(zeta: f64, wn: f64) -> StateSpace {
         Mat::zeros(1, 1),
     )
     .unwrap()
+}
+
+/// Complex matrices of the nalgebra cross-checks.
+pub type CMat = DMatrix<nalgebra::Complex<f64>>;
+
+/// A faer complex matrix as nalgebra's.
+pub fn to_cmat(g: &Mat<c64>) -> CMat {
+    CMat::from_fn(g.nrows(), g.ncols(), |i, j| {
+        nalgebra::Complex::new(g[(i, j)].re, g[(i, j)].im)
+    })
+}
+
+/// Independent evaluation with nalgebra's dense LU: `C (s I - A)^-1 B + D`.
+pub fn g_dense(sys: &StateSpace, s: c64) -> CMat {
+    let n = sys.nstates();
+    let cplx = |m: &Mat<f64>| {
+        CMat::from_fn(m.nrows(), m.ncols(), |i, j| {
+            nalgebra::Complex::new(m[(i, j)], 0.0)
+        })
+    };
+    let (a, b, c, d) = (cplx(&sys.a), cplx(&sys.b), cplx(&sys.c), cplx(&sys.d));
+    let sa = CMat::identity(n, n) * nalgebra::Complex::new(s.re, s.im) - a;
+    c * sa.lu().solve(&b).unwrap() + d
 }

@@ -4,7 +4,7 @@
 //! plant (w, u -> z, y), interconnections (series, parallel, feedback, lower and upper LFT,
 //! selection), poles, the matrix exponential ([`expm`], Al-Mohy & Higham 2009), zero- and
 //! first-order-hold and Tustin discretisation (and the [`DigitalController`] built from
-//! them), the frequency response, the H2 and H-infinity norms (Bruinsma-Steinbuch 1990), the
+//! them, with its sampled closed loop judged in discrete time, [`SampledClosedLoop`]), the frequency response, the H2 and H-infinity norms (Bruinsma-Steinbuch 1990), the
 //! additive split by poles (`stabsep`, `freqsep`, `residualise_fast`) and balanced reduction
 //! (`hsvd`, `balred`: square-root truncation and singular-perturbation approximation, with
 //! the error bound), and block diagonalisation by well-conditioned similarity
@@ -47,6 +47,7 @@ mod interconnect;
 pub mod nalgebra_interop;
 mod plant;
 mod poles;
+mod sampled;
 mod separate;
 mod statespace;
 mod wellposed;
@@ -61,6 +62,7 @@ pub use freq::FrequencyResponse;
 pub use hinf::{HinfNorm, LevelHamiltonian};
 pub use plant::Partitioned;
 pub use poles::{stable_abscissa, STABILITY_MARGIN};
+pub use sampled::{stable_radius, SampledClosedLoop};
 pub use separate::{Residualised, Separation};
 pub use statespace::{ss, StateSpace};
 pub use wellposed::{loop_rcond, well_posed_loop, WELL_POSED_RCOND};

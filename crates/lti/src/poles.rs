@@ -1,6 +1,7 @@
 //! Poles (eigenvalues of A after `dgebal`-style diagonal balancing, by plumb-riccati's
 //! `eigvals`: its unblocked double-shift QR below order 128, faer's blocked QR above) and
-//! stability, decided for all of plumb by [`stable_abscissa`].
+//! stability, decided for all of plumb by [`stable_abscissa`] (continuous time) and
+//! [`crate::stable_radius`] (discrete time: a digital controller's sampled loop).
 
 use faer::{c64, MatRef};
 use plumb_dense::{max_abs, Parallelism};
@@ -51,7 +52,9 @@ pub const STABILITY_MARGIN: f64 = 1e-12;
 /// The stability test of plumb: a system with state matrix `a` whose poles have the largest
 /// real part `abscissa` is asymptotically stable when
 /// `abscissa < -STABILITY_MARGIN * max_ij |a_ij|` (NaN is unstable; no states, abscissa
-/// `-inf`, is stable).
+/// `-inf`, is stable). Its discrete-time counterpart, for the sampled loop of a digital
+/// controller, is [`crate::stable_radius`]: spectral radius below
+/// `1 - STABILITY_MARGIN * max(1, max_ij |a_ij|)`.
 pub fn stable_abscissa(abscissa: f64, a: MatRef<'_, f64>) -> bool {
     abscissa < -STABILITY_MARGIN * max_abs(a)
 }

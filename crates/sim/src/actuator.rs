@@ -1,34 +1,62 @@
 //! Actuators as they are: force capacity, first-order dynamics, and the servo-hydraulic
-//! actuator with control-structure interaction.
+//! actuator with control-structure interaction, nonlinear or linearised.
 //!
 //! Each model maps a commanded force `u_cmd` (control units, the controller's desired force
 //! clipped to the capacity) to the applied force `f`:
 //!
 //! - [`ActuatorModel::Ideal`]: `f = u_cmd`.
 //! - [`ActuatorModel::FirstOrder`]: `tau f' + f = u_cmd` (a bandwidth of `1 / tau` rad/s).
-//! - [`ActuatorModel::Hydraulic`]: a force-controlled servo-hydraulic actuator after Dyke,
-//!   Spencer, Quast & Sain, "Role of control-structure interaction in protective system
-//!   design", J. Eng. Mech. 121(2) (1995) 322-338, eqs. 1-5, with the linearised servo-valve
-//!   and oil-column relations of Merritt, *Hydraulic Control Systems* (1967), sec. 5.2-5.4:
+//! - [`ActuatorModel::Hydraulic`]: a force-controlled servo-hydraulic actuator with the
+//!   servovalve's nonlinear orifice flow (Merritt, *Hydraulic Control Systems*, 1967,
+//!   sec. 5.2-5.4: a critically centred four-way valve with matched symmetric orifices on a
+//!   double-ended piston, each orifice turbulent, `q ~ x_v sqrt(dp)`), as used for
+//!   structural-control and hybrid-testing actuators (Dyke, Spencer, Quast & Sain, "Role of
+//!   control-structure interaction in protective system design", J. Eng. Mech. 121(2) (1995)
+//!   322-338, linearise it about the valve's null):
 //!
 //!   ```text
-//!   valve flow        q   = k_q x_v - k_c p_L
-//!   oil column        q   = A x_p' + (V_t / (4 beta_e)) p_L' + c_l p_L,   f = A p_L
-//!   =>                f'  = k_h (v_v - x_p') - lambda_l f,
-//!                     k_h = 4 beta_e A^2 / V_t   (oil-column stiffness, N/m)
-//!                     v_v = k_q x_v / A          (no-load piston velocity of the valve flow)
-//!                     lambda_l = k_h (k_c + c_l) / A^2   (leakage rate, 1/s)
-//!   servo-valve       tau_v v_v' + v_v = g (u_cmd - f)   (first-order valve, inner force loop of gain g)
+//!   valve flow     q   = A v_v sqrt((dP - sign(v_v) p_L) / dP),   dP = p_s - p_r
+//!   oil column     q   = A x_p' + (V_t / (4 beta_e)) p_L' + c_l p_L,  f = A p_L
+//!   =>             f'  = k_h (v_v sqrt((dP - sign(v_v) p_L) / dP) - x_p') - lambda_l f
+//!   servo-valve    tau_v v_v' + v_v = clamp(g (u_cmd - f), -v_max, v_max)
+//!   pressures      |p_L| <= dP
 //!   ```
 //!
-//!   `x_p'` is the structure's relative velocity across the actuator: the term `-k_h x_p'` is
-//!   Dyke et al.'s natural velocity feedback, through which the structure's motion feeds back
-//!   into the actuator force (control-structure interaction: the force the actuator can apply
-//!   drops near the structure's resonances).
+//!   `v_v` is the valve opening expressed as the piston velocity its flow gives at no load
+//!   (`v_v = k_q x_v / A`); full opening is `v_max = Q_r / A`, `Q_r` the valve's rated flow at
+//!   no load under the supply differential `dP` (supply pressure `p_s`, return pressure
+//!   `p_r`): the valve saturates there (the spool's travel), so a free piston moves at most at
+//!   `v_max` and the force command reaches the valve only through the inner force loop of
+//!   gain `g`. `k_h = 4 beta_e A^2 / V_t` is the oil column's stiffness (compressibility,
+//!   effective bulk modulus `beta_e`, both chambers' volume `V_t`), `lambda_l = k_h c_l / A^2`
+//!   the leakage across the piston. The load pressure of a chamber that the valve connects to
+//!   the supply cannot rise above it while the valve is open (the flow stops, `q -> 0` as
+//!   `p_L -> dP`), and where the structure drives the piston against a closed or closing valve
+//!   each chamber's check valves to the supply and return lines hold its pressure within
+//!   `[p_r, p_s]`: `|p_L| <= dP`, modelled as ideal (the load pressure stops at `dP`), so the
+//!   force never exceeds `(p_s - p_r) A < p_s A`. The oil column is taken at mid-stroke (the
+//!   chamber volumes `V_t / 2` each; Merritt sec. 5.4), the end stops are not modelled.
+//! - [`ActuatorModel::HydraulicLinear`]: the same actuator linearised about the valve's null
+//!   (`v_v = 0`, `p_L = 0`; Merritt's flow gain `k_q` and, for the critically centred valve,
+//!   flow-pressure coefficient `k_c = 0`), the model of Dyke et al. (1995), eqs. 1-5, without
+//!   the saturation and the pressure bound:
+//!
+//!   ```text
+//!   f'  = k_h (v_v - x_p') - lambda_l f,    tau_v v_v' + v_v = g (u_cmd - f)
+//!   ```
+//!
+//!   Its force is not bounded by the supply pressure: the structure's motion feeding back
+//!   through `-k_h x_p'` can drive it past what the actuator could deliver.
+//!
+//! `x_p'` is the structure's relative velocity across the actuator: the term `-k_h x_p'` is
+//! Dyke et al.'s natural velocity feedback, through which the structure's motion feeds back
+//! into the actuator force (control-structure interaction: the force the actuator can apply
+//! drops near the structure's resonances).
 //!
 //! The linear models are available both as state-space blocks appended to the plant (exact
 //! FOH simulation with [`actuated_plant`] and [`crate::ClosedLoop`]) and inside
-//! [`crate::EvaluationLoop`] (with the capacity applied to the command).
+//! [`crate::EvaluationLoop`] (with the capacity applied to the command); the nonlinear
+//! hydraulic actuator inside [`crate::EvaluationLoop`] only.
 
 use faer::Mat;
 use plumb_lti::StateSpace;
@@ -40,28 +68,48 @@ use crate::SimError;
 pub const OIL_BULK_MODULUS: f64 = 6.89e8;
 /// Supply pressure of an industrial hydraulic system, Pa (3000 psi).
 pub const SUPPLY_PRESSURE: f64 = 2.07e7;
+/// Return-line pressure of the hydraulic system, Pa (50 psi of back pressure in the return
+/// line to the tank; Merritt 1967 sec. 5.2 takes it as zero against the supply).
+pub const RETURN_PRESSURE: f64 = 3.45e5;
+/// plumb's sizing rule for the servovalve: its rated flow moves the piston over its whole
+/// stroke in this time at no load, s (0.5 m/s for a 0.5 m stroke).
+pub const STROKE_TIME: f64 = 1.0;
 
-/// The servo-hydraulic actuator of the module documentation, in SI units.
+/// The servo-hydraulic actuator of the module documentation, in SI units. The linearised model
+/// ([`ActuatorModel::HydraulicLinear`]) reads the first four fields only.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HydraulicActuator {
     /// Oil-column stiffness `k_h = 4 beta_e A^2 / V_t` (N/m).
     pub oil_stiffness: f64,
     /// Servo-valve time constant `tau_v` (s).
     pub valve_time_constant: f64,
-    /// Inner force-loop gain `g`: valve velocity per newton of force error (m/(s N)).
+    /// Inner force-loop gain `g`: valve opening, as no-load piston velocity, per newton of
+    /// force error (m/(s N)).
     pub force_gain: f64,
-    /// Leakage rate `lambda_l = k_h (k_c + c_l) / A^2` (1/s); 0 for a leak-free actuator.
+    /// Leakage rate `lambda_l = k_h c_l / A^2` (1/s); 0 for a leak-free actuator.
     pub leakage_rate: f64,
+    /// Piston area `A` (m^2).
+    pub piston_area: f64,
+    /// Supply pressure `p_s` (Pa).
+    pub supply_pressure: f64,
+    /// Return pressure `p_r` (Pa), below the supply pressure.
+    pub return_pressure: f64,
+    /// The servovalve's rated flow `Q_r` (m^3/s): at full opening and no load under the
+    /// supply differential `p_s - p_r`.
+    pub rated_flow: f64,
 }
 
 impl HydraulicActuator {
     /// An actuator sized for a force capacity (N) and a stroke (m, the full piston travel):
-    /// piston area `A = capacity / p_s` with [`SUPPLY_PRESSURE`], oil volume `V_t = A stroke`,
-    /// [`OIL_BULK_MODULUS`], so `k_h = 4 beta_e A / stroke`; a 40 Hz servo-valve
-    /// (`tau_v = 1 / (2 pi 40)` s, the bandwidth of large two-stage valves); the force loop
-    /// tuned to a damping ratio of 1/sqrt(2) with the valve (`k_h g tau_v = 1/2`, blocked
-    /// piston: poles at `(-1 +- i) / (2 tau_v)`, about 28 Hz); no leakage. These are plumb's
-    /// sizing rules for a building-scale actuator, not a measured device.
+    /// piston area `A = capacity / p_s` with [`SUPPLY_PRESSURE`] (so the force bound
+    /// `(p_s - p_r) A` is the capacity less the return pressure's share, [`RETURN_PRESSURE`],
+    /// 1.7 %), oil volume `V_t = A stroke`, [`OIL_BULK_MODULUS`], so `k_h = 4 beta_e A /
+    /// stroke`; a 40 Hz servo-valve (`tau_v = 1 / (2 pi 40)` s, the bandwidth of large
+    /// two-stage valves) whose rated flow moves the piston over its stroke in
+    /// [`STROKE_TIME`] (`Q_r = A stroke / 1 s`); the force loop tuned to a damping ratio of
+    /// 1/sqrt(2) with the valve (`k_h g tau_v = 1/2`, blocked piston: poles at
+    /// `(-1 +- i) / (2 tau_v)`, about 28 Hz); no leakage. These are plumb's sizing rules for a
+    /// building-scale actuator, not a measured device.
     pub fn sized(capacity_n: f64, stroke_m: f64) -> Result<Self, SimError> {
         for (what, v) in [("capacity", capacity_n), ("stroke", stroke_m)] {
             if !(v.is_finite() && v > 0.0) {
@@ -74,17 +122,28 @@ impl HydraulicActuator {
         let area = capacity_n / SUPPLY_PRESSURE;
         let oil_stiffness = 4.0 * OIL_BULK_MODULUS * area / stroke_m;
         let valve_time_constant = 1.0 / (2.0 * std::f64::consts::PI * 40.0);
-        Ok(Self {
+        let a = Self {
             oil_stiffness,
             valve_time_constant,
             force_gain: 0.5 / (oil_stiffness * valve_time_constant),
             leakage_rate: 0.0,
-        })
+            piston_area: area,
+            supply_pressure: SUPPLY_PRESSURE,
+            return_pressure: RETURN_PRESSURE,
+            rated_flow: area * stroke_m / STROKE_TIME,
+        };
+        a.validate()?;
+        Ok(a)
     }
 
     /// The actuator from its physical constants: piston area (m^2), total oil volume of both
-    /// chambers (m^3), effective bulk modulus (Pa), flow-pressure plus leakage coefficient
-    /// `k_c + c_l` (m^3/(s Pa)), valve time constant (s) and force-loop gain (m/(s N)).
+    /// chambers (m^3), effective bulk modulus (Pa), leakage coefficient across the piston
+    /// `c_l` (m^3/(s Pa); for the linearised model at a valve's null with an underlap, add its
+    /// flow-pressure coefficient `k_c`), valve time constant (s) and force-loop gain
+    /// (m/(s N)). The supply and return pressures are [`SUPPLY_PRESSURE`] and
+    /// [`RETURN_PRESSURE`], the rated flow that of [`STROKE_TIME`] over a stroke of
+    /// `oil_volume / piston_area`; set them with [`HydraulicActuator::with_pressures`] and
+    /// [`HydraulicActuator::with_rated_flow`].
     pub fn from_physical(
         piston_area: f64,
         oil_volume: f64,
@@ -99,9 +158,62 @@ impl HydraulicActuator {
             valve_time_constant,
             force_gain,
             leakage_rate: k_h * leakage_coefficient / (piston_area * piston_area),
+            piston_area,
+            supply_pressure: SUPPLY_PRESSURE,
+            return_pressure: RETURN_PRESSURE,
+            rated_flow: oil_volume / STROKE_TIME,
         };
         a.validate()?;
         Ok(a)
+    }
+
+    /// The same actuator with supply pressure `supply` and return pressure `return_` (Pa).
+    pub fn with_pressures(mut self, supply: f64, return_: f64) -> Result<Self, SimError> {
+        self.supply_pressure = supply;
+        self.return_pressure = return_;
+        self.validate()?;
+        Ok(self)
+    }
+
+    /// The same actuator with the servovalve's rated flow `q` (m^3/s, no load, full opening).
+    pub fn with_rated_flow(mut self, q: f64) -> Result<Self, SimError> {
+        self.rated_flow = q;
+        self.validate()?;
+        Ok(self)
+    }
+
+    /// The largest force the actuator can hold, `(p_s - p_r) A` (N): the blocked piston's
+    /// stall force at full valve opening, and the bound of its force under any drive.
+    pub fn max_force(&self) -> f64 {
+        (self.supply_pressure - self.return_pressure) * self.piston_area
+    }
+
+    /// The no-load piston velocity at full valve opening, `v_max = Q_r / A` (m/s).
+    pub fn rated_velocity(&self) -> f64 {
+        self.rated_flow / self.piston_area
+    }
+
+    /// The nonlinear model's state derivative, in SI units: state `[v_v (m/s); f (N)]`,
+    /// commanded force `command` (N), relative velocity across the actuator `velocity` (m/s).
+    /// A force state beyond [`HydraulicActuator::max_force`] (by an integrator's step) acts as
+    /// the bound itself.
+    pub fn rates(&self, state: [f64; 2], command: f64, velocity: f64) -> [f64; 2] {
+        let [vv, f] = state;
+        let f_max = self.max_force();
+        let fc = f.clamp(-f_max, f_max);
+        let v_max = self.rated_velocity();
+        let dvv = ((self.force_gain * (command - fc)).clamp(-v_max, v_max) - vv)
+            / self.valve_time_constant;
+        // Merritt's orifice flow: the pressure drop across the metering orifices is
+        // (dP - sign(v_v) p_L) / 2 each; it vanishes at the stall force.
+        let drop = 1.0 - vv.signum() * fc / f_max;
+        let flow_velocity = vv * drop.max(0.0).sqrt();
+        let mut df = self.oil_stiffness * (flow_velocity - velocity) - self.leakage_rate * fc;
+        // The check valves hold |p_L| <= dP: the force stops at the bound.
+        if (f >= f_max && df > 0.0) || (f <= -f_max && df < 0.0) {
+            df = 0.0;
+        }
+        [dvv, df]
     }
 
     fn validate(&self) -> Result<(), SimError> {
@@ -109,6 +221,9 @@ impl HydraulicActuator {
             ("oil_stiffness", self.oil_stiffness),
             ("valve_time_constant", self.valve_time_constant),
             ("force_gain", self.force_gain),
+            ("piston_area", self.piston_area),
+            ("supply_pressure", self.supply_pressure),
+            ("rated_flow", self.rated_flow),
         ];
         for (what, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -118,12 +233,24 @@ impl HydraulicActuator {
                 });
             }
         }
-        if !(self.leakage_rate.is_finite() && self.leakage_rate >= 0.0) {
+        let nonneg = [
+            ("leakage_rate", self.leakage_rate),
+            ("return_pressure", self.return_pressure),
+        ];
+        for (what, v) in nonneg {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(SimError::InvalidOption {
+                    what: "hydraulic actuator",
+                    detail: format!("{what} = {v} must be finite and non-negative"),
+                });
+            }
+        }
+        if !(self.return_pressure < self.supply_pressure) {
             return Err(SimError::InvalidOption {
                 what: "hydraulic actuator",
                 detail: format!(
-                    "leakage_rate = {} must be finite and non-negative",
-                    self.leakage_rate
+                    "return_pressure = {} Pa must be below supply_pressure = {} Pa",
+                    self.return_pressure, self.supply_pressure
                 ),
             });
         }
@@ -138,17 +265,22 @@ pub enum ActuatorModel {
     Ideal,
     /// `tau f' + f = u_cmd`, `time_constant = tau` in s.
     FirstOrder { time_constant: f64 },
-    /// The servo-hydraulic actuator with control-structure interaction.
+    /// The servo-hydraulic actuator with the servovalve's nonlinear flow, its saturation and
+    /// the supply-pressure bound on its force, with control-structure interaction.
     Hydraulic(HydraulicActuator),
+    /// The servo-hydraulic actuator linearised about the valve's null (Dyke et al. 1995):
+    /// control-structure interaction, no saturation, no force bound.
+    HydraulicLinear(HydraulicActuator),
 }
 
 impl ActuatorModel {
-    /// The model's name in outputs: `ideal`, `first_order`, `hydraulic`.
+    /// The model's name in outputs: `ideal`, `first_order`, `hydraulic`, `hydraulic_linear`.
     pub fn name(&self) -> &'static str {
         match self {
             Self::Ideal => "ideal",
             Self::FirstOrder { .. } => "first_order",
             Self::Hydraulic(_) => "hydraulic",
+            Self::HydraulicLinear(_) => "hydraulic_linear",
         }
     }
 
@@ -157,13 +289,18 @@ impl ActuatorModel {
         match self {
             Self::Ideal => 0,
             Self::FirstOrder { .. } => 1,
-            Self::Hydraulic(_) => 2,
+            Self::Hydraulic(_) | Self::HydraulicLinear(_) => 2,
         }
     }
 
     /// Whether the force depends on the relative velocity across the actuator.
     pub fn needs_velocity(&self) -> bool {
-        matches!(self, Self::Hydraulic(_))
+        matches!(self, Self::Hydraulic(_) | Self::HydraulicLinear(_))
+    }
+
+    /// Whether the model is linear (it can be appended to the plant, [`actuated_plant`]).
+    pub fn is_linear(&self) -> bool {
+        !matches!(self, Self::Hydraulic(_))
     }
 
     pub(crate) fn validate(&self) -> Result<(), SimError> {
@@ -181,22 +318,24 @@ impl ActuatorModel {
                     })
                 }
             }
-            Self::Hydraulic(h) => h.validate(),
+            Self::Hydraulic(h) | Self::HydraulicLinear(h) => h.validate(),
         }
     }
 
     /// The linear model as `(A, B, c)`: states as in [`ActuatorModel::nstates`], inputs
     /// `[u_cmd; x_p']` (control units; m/s), force `f = c' x` (control units); forces are
-    /// `unit_newtons` N per control unit. `None` for the ideal actuator (no states).
+    /// `unit_newtons` N per control unit. `None` for the ideal actuator (no states) and for the
+    /// nonlinear hydraulic actuator (its linearisation at rest is
+    /// [`ActuatorModel::HydraulicLinear`]'s).
     pub fn state_space(&self, unit_newtons: f64) -> Option<(Mat<f64>, Mat<f64>, Vec<f64>)> {
         match self {
-            Self::Ideal => None,
+            Self::Ideal | Self::Hydraulic(_) => None,
             Self::FirstOrder { time_constant: tau } => Some((
                 Mat::from_fn(1, 1, |_, _| -1.0 / tau),
                 Mat::from_fn(1, 2, |_, j| if j == 0 { 1.0 / tau } else { 0.0 }),
                 vec![1.0],
             )),
-            Self::Hydraulic(h) => {
+            Self::HydraulicLinear(h) => {
                 let tv = h.valve_time_constant;
                 // v_v' = (g s (u - f) - v_v) / tau_v;  f' = (k_h / s)(v_v - x_p') - lambda f
                 let gs = h.force_gain * unit_newtons;
@@ -210,6 +349,21 @@ impl ActuatorModel {
         }
     }
 
+    /// The applied force (control units) at actuator state `s`; `None` for the ideal
+    /// actuator (its force is the command).
+    #[inline]
+    pub(crate) fn force(&self, s: &[f64], unit_newtons: f64) -> Option<f64> {
+        match self {
+            Self::Ideal => None,
+            Self::FirstOrder { .. } => Some(s[0]),
+            Self::HydraulicLinear(_) => Some(s[1]),
+            Self::Hydraulic(h) => {
+                let f_max = h.max_force() / unit_newtons;
+                Some(s[1].clamp(-f_max, f_max))
+            }
+        }
+    }
+
     /// The state derivative at actuator state `s` (`nstates()` long), command `u_cmd` and
     /// relative velocity `v` (m/s), into `ds`; returns nothing for the ideal actuator.
     #[inline]
@@ -217,10 +371,15 @@ impl ActuatorModel {
         match self {
             Self::Ideal => {}
             Self::FirstOrder { time_constant } => ds[0] = (u_cmd - s[0]) / time_constant,
-            Self::Hydraulic(h) => {
+            Self::HydraulicLinear(h) => {
                 let (vv, f) = (s[0], s[1]);
                 ds[0] = (h.force_gain * unit_newtons * (u_cmd - f) - vv) / h.valve_time_constant;
                 ds[1] = h.oil_stiffness / unit_newtons * (vv - v) - h.leakage_rate * f;
+            }
+            Self::Hydraulic(h) => {
+                let [dvv, df] = h.rates([s[0], s[1] * unit_newtons], u_cmd * unit_newtons, v);
+                ds[0] = dvv;
+                ds[1] = df / unit_newtons;
             }
         }
     }
@@ -230,7 +389,7 @@ impl ActuatorModel {
         match self {
             Self::Ideal => Vec::new(),
             Self::FirstOrder { .. } => vec![format!("{name} actuator force")],
-            Self::Hydraulic(_) => vec![
+            Self::Hydraulic(_) | Self::HydraulicLinear(_) => vec![
                 format!("{name} servo-valve velocity"),
                 format!("{name} actuator force"),
             ],
@@ -241,7 +400,7 @@ impl ActuatorModel {
 /// The plant and physical-output system with the actuators' states appended: states
 /// `[x; actuator states in channel order]`, the same inputs (`u` now the commands) and outputs,
 /// the applied forces `f` taking the place of `u` in every output and in the state equation.
-/// `actuators` has one model per control; `kinematics = (displacement, velocity)` (ncon x
+/// `actuators` has one linear model per control ([`ActuatorModel::is_linear`]); `kinematics = (displacement, velocity)` (ncon x
 /// nstates of the plant each, [`crate::inter_story_drift`], [`crate::inter_story_velocity`])
 /// gives the relative velocity across each actuator, `velocity x + displacement B1 w` as in
 /// [`crate::EvaluationLoop::with_kinematics`], and is needed when one is hydraulic; forces
@@ -290,8 +449,17 @@ pub fn actuated_plant(
             detail: format!("{unit_newtons} must be finite and positive"),
         });
     }
-    for a in actuators {
+    for (ch, a) in actuators.iter().enumerate() {
         a.validate()?;
+        if !a.is_linear() {
+            return Err(SimError::InvalidOption {
+                what: "actuators",
+                detail: format!(
+                    "channel {ch}: the {} actuator is nonlinear and cannot be appended to the plant (run it in EvaluationLoop, or use its linearisation, hydraulic_linear)",
+                    a.name()
+                ),
+            });
+        }
     }
     if let Some((d, v)) = kinematics {
         for m in [d, v] {

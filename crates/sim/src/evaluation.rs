@@ -82,8 +82,8 @@ impl Device {
         }
     }
 
-    /// The model's name in outputs: `ideal`, `first_order`, `hydraulic`, `mr_damper`,
-    /// `ideal_damper`.
+    /// The model's name in outputs: `ideal`, `first_order`, `hydraulic`, `hydraulic_linear`,
+    /// `mr_damper`, `ideal_damper`.
     pub fn name(&self) -> &'static str {
         match self {
             Self::Actuator { model, .. } => model.name(),
@@ -995,11 +995,11 @@ impl<'a> EvalRhs<'a> {
         for (j, d) in cl.devices.iter().enumerate() {
             let o = cl.offsets[j];
             match d {
-                Device::Actuator { model, .. } => match model {
-                    ActuatorModel::Ideal => {}
-                    ActuatorModel::FirstOrder { .. } => self.u[j] = xa[o],
-                    ActuatorModel::Hydraulic(_) => self.u[j] = xa[o + 1],
-                },
+                Device::Actuator { model, .. } => {
+                    if let Some(f) = model.force(&xa[o..o + model.nstates()], cl.unit_newtons) {
+                        self.u[j] = f;
+                    }
+                }
                 Device::MrDamper(_) => {
                     let m = cl.dampers[j]
                         .as_ref()

@@ -17,7 +17,8 @@
 //! - Closed loops: [`ClosedLoop`] (generalised plant + physical outputs + controller, built
 //!   into one LTI system and simulated exactly), [`EvaluationLoop`] (the same through real
 //!   devices, [`Device`]: actuators with capacity and dynamics, [`ActuatorModel`], including
-//!   the hydraulic actuator with control-structure interaction; semi-active [`MrDamper`]s
+//!   the servo-hydraulic actuator with control-structure interaction, its servovalve's
+//!   nonlinear flow bounding its force by the supply pressure, or linearised; semi-active [`MrDamper`]s
 //!   under clipped-optimal control; on a building whose stories may yield,
 //!   [`HystereticStories`]; failures name the run, the time and the state) and
 //!   [`NonlinearClosedLoop`] (its [`ForceLaw`]s: saturation or an ideal clipped-optimal
@@ -56,7 +57,8 @@ mod rosenbrock;
 mod sampled;
 
 pub use actuator::{
-    actuated_plant, ActuatorModel, HydraulicActuator, OIL_BULK_MODULUS, SUPPLY_PRESSURE,
+    actuated_plant, ActuatorModel, HydraulicActuator, OIL_BULK_MODULUS, RETURN_PRESSURE,
+    STROKE_TIME, SUPPLY_PRESSURE,
 };
 pub use batch::{lsim_batch, BatchLsim, BatchOptions};
 pub use closed_loop::{ClosedLoop, ClosedLoopOptions};

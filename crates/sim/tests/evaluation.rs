@@ -87,12 +87,12 @@ fn actuators() -> Vec<ActuatorModel> {
         ActuatorModel::FirstOrder {
             time_constant: 0.01,
         },
-        ActuatorModel::Hydraulic(h.clone()),
+        ActuatorModel::HydraulicLinear(h.clone()),
         ActuatorModel::Ideal,
         ActuatorModel::FirstOrder {
             time_constant: 0.02,
         },
-        ActuatorModel::Hydraulic(h),
+        ActuatorModel::HydraulicLinear(h),
     ]
 }
 
@@ -139,10 +139,10 @@ fn linear_actuators_in_the_loop_match_the_augmented_plant() {
             run.devices,
             vec![
                 "first_order",
-                "hydraulic",
+                "hydraulic_linear",
                 "ideal",
                 "first_order",
-                "hydraulic"
+                "hydraulic_linear"
             ]
         );
     }
@@ -198,7 +198,7 @@ fn hydraulic_actuator_cannot_push_at_the_structure_resonance() {
             actuated_plant(&p, 1, 1, &phys, &[model], Some((&disp, &vel)), 1.0).unwrap();
         physa.freqresp(w).unwrap()[(4, 1)].norm()
     };
-    let hyd = |w| gain(ActuatorModel::Hydraulic(h.clone()), w);
+    let hyd = |w| gain(ActuatorModel::HydraulicLinear(h.clone()), w);
     let fo = |w| {
         gain(
             ActuatorModel::FirstOrder {
@@ -228,7 +228,7 @@ fn hydraulic_actuator_cannot_push_at_the_structure_resonance() {
     // Static gain 1 (no leakage): the inner force loop tracks a constant command.
     assert!((hyd(1e-6 * wn) - 1.0).abs() < 1e-6);
     // The sizing rule: blocked-piston poles at (-1 +- i) / (2 tau_v).
-    let (aa, _, _) = ActuatorModel::Hydraulic(h.clone())
+    let (aa, _, _) = ActuatorModel::HydraulicLinear(h.clone())
         .state_space(1.0)
         .unwrap();
     let poles = StateSpace::new(aa, Mat::zeros(2, 1), Mat::zeros(1, 2), Mat::zeros(1, 1))

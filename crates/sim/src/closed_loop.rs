@@ -13,12 +13,14 @@
 //! ```
 //!
 //! and the outputs are the physical ones `Cp x + dg w_ground + Df u`, the controls u, and
-//! optionally y and z.
+//! optionally y and z; with [`ClosedLoop::with_rates`], rates of the plant state such as the
+//! story drift rates, `map x' = map ([A + B2 Ux, B2 Uk] [x; xk] + (B1 + B2 Uw) w)`.
 
 use faer::Mat;
 use plumb_dense::{inverse, mul, Parallelism};
 use plumb_lti::{well_posed_loop, StateSpace};
 
+use crate::evaluation::Rates;
 use crate::inputs::resample_linear;
 use crate::interconnect::{Excitation, Loop};
 use crate::lsim::{window_samples, Divergence, Hold, Kernel, LsimPlan, Record};
@@ -126,8 +128,9 @@ impl ClosedLoopOptions {
 #[derive(Debug, Clone)]
 pub struct ClosedLoop {
     lp: Loop,
-    /// States [x; xk], inputs w (the plant's), outputs [physical; u; y; z].
+    /// States [x; xk], inputs w (the plant's), outputs [physical; u; y; z; rates].
     system: StateSpace,
+    rates: Option<Rates>,
     units: Vec<String>,
     control_unit: String,
 }
@@ -144,7 +147,28 @@ impl ClosedLoop {
         physical: &StateSpace,
         controller: Option<&StateSpace>,
     ) -> Result<Self, SimError> {
-        Self::build(Loop::new(plant, nmeas, ncon, physical, controller, 0)?)
+        Self::build(
+            Loop::new(plant, nmeas, ncon, physical, controller, 0)?,
+            None,
+        )
+    }
+
+    /// Records the rates `map x'` (`map`: one row per rate over the plant state, e.g.
+    /// plumb-structure's story drifts, whose rates are the drift rates) named `names`, in
+    /// `unit`, beside the outputs of [`ClosedLoop::simulate`] (and as the last outputs of
+    /// [`ClosedLoop::system`]); `x'` is the plant's state derivative with every input acting
+    /// (the exogenous inputs on the displacement rows, as the seed's f, included).
+    pub fn with_rates(
+        self,
+        map: Mat<f64>,
+        names: Vec<String>,
+        unit: &str,
+    ) -> Result<Self, SimError> {
+        let rates = Rates::new(map, names, unit, self.lp.nx())?;
+        let mut s = Self::build(self.lp, Some(rates))?;
+        s.control_unit = self.control_unit;
+        s.apply_units();
+        Ok(s)
     }
 
     /// Uses w channel `index` as the ground acceleration.
@@ -158,7 +182,7 @@ impl ClosedLoop {
             });
         }
         lp.ground_channel = index;
-        let mut s = Self::build(lp)?;
+        let mut s = Self::build(lp, self.rates)?;
         s.control_unit = self.control_unit;
         s.apply_units();
         Ok(s)
@@ -198,11 +222,15 @@ impl ClosedLoop {
         let mut u = self.lp.phys_units.clone();
         u.extend(std::iter::repeat_n(self.control_unit.clone(), nu));
         u.extend(std::iter::repeat_n(String::new(), ny + nz));
-        debug_assert_eq!(u.len(), np + nu + ny + nz);
+        if let Some(r) = &self.rates {
+            u.extend(r.units.iter().cloned());
+        }
+        let nr = self.rates.as_ref().map_or(0, |r| r.units.len());
+        debug_assert_eq!(u.len(), np + nu + ny + nz + nr);
         self.units = u;
     }
 
-    fn build(lp: Loop) -> Result<Self, SimError> {
+    fn build(lp: Loop, rates: Option<Rates>) -> Result<Self, SimError> {
         let p = &lp.p;
         let k = &lp.k;
         let (nx, nk, nw, nu, ny, nz) = (lp.nx(), lp.nk(), p.nw(), p.nu(), p.ny(), p.nz());
@@ -246,13 +274,24 @@ impl ClosedLoop {
         let cz_x = &p.c1 + mul(&p.d12, &ux, par);
         let cz_k = mul(&p.d12, &uk, par);
         let dz = &p.d11 + mul(&p.d12, &uw, par);
-        let groups: [(&Mat<f64>, &Mat<f64>, &Mat<f64>); 4] = [
+        // Rates: map x' = map (a11 x + a12 xk + b1 w).
+        let (rx, rk, rw) = match &rates {
+            Some(r) => (
+                mul(&r.map, &a11, par),
+                mul(&r.map, &a12, par),
+                mul(&r.map, &b1, par),
+            ),
+            None => (Mat::zeros(0, nx), Mat::zeros(0, nk), Mat::zeros(0, nw)),
+        };
+        let nr = rx.nrows();
+        let groups: [(&Mat<f64>, &Mat<f64>, &Mat<f64>); 5] = [
             (&cp_x, &cp_k, &dp),
             (&ux, &uk, &uw),
             (&yx, &yk, &yw),
             (&cz_x, &cz_k, &dz),
+            (&rx, &rk, &rw),
         ];
-        let nout = np + nu + ny + nz;
+        let nout = np + nu + ny + nz + nr;
         let mut c = Mat::zeros(nout, ns);
         let mut d = Mat::zeros(nout, nw);
         let mut r0 = 0;
@@ -274,12 +313,16 @@ impl ClosedLoop {
         names.extend(lp.u_names.iter().cloned());
         names.extend(lp.y_names.iter().cloned());
         names.extend(lp.z_names.iter().cloned());
+        if let Some(r) = &rates {
+            names.extend(r.names.iter().cloned());
+        }
         let system = StateSpace::new(a, b, c, d)?
             .with_input_names(lp.w_names.clone())?
             .with_output_names(names)?;
         let mut s = Self {
             lp,
             system,
+            rates,
             units: Vec::new(),
             control_unit: String::new(),
         };
@@ -288,7 +331,7 @@ impl ClosedLoop {
     }
 
     /// The closed-loop system: states [plant x; controller xk], inputs w, outputs
-    /// [physical; u; y; z].
+    /// [physical; u; y; z] (then the rates of [`ClosedLoop::with_rates`]).
     pub fn system(&self) -> &StateSpace {
         &self.system
     }
@@ -304,8 +347,9 @@ impl ClosedLoop {
     }
 
     /// Simulates the closed loop under `excitation` (exact with FOH): histories of the
-    /// physical outputs and the controls u (and y, z on request), named, with units, at the
-    /// excitation's step (or `dt / refine`). `final_state` is [x; xk].
+    /// physical outputs and the controls u (and y, z on request; the rates of
+    /// [`ClosedLoop::with_rates`]), named, with units, at the excitation's step (or
+    /// `dt / refine`). `final_state` is [x; xk].
     pub fn simulate(
         &self,
         excitation: &Excitation,
@@ -324,6 +368,7 @@ impl ClosedLoop {
         if opts.record_regulated {
             rows.extend(np + nu + ny..np + nu + ny + nz);
         }
+        rows.extend(np + nu + ny + nz..self.system.noutputs());
         let x0 = loop_x0(&self.lp, opts.x0.as_deref())?;
         let plan = LsimPlan::new(
             &self.system,

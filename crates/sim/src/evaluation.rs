@@ -39,13 +39,15 @@
 //! Failures are [`SimError::Integration`]: the run's label, the time, the state to blame by
 //! name and its value.
 
+use std::collections::VecDeque;
+
 use faer::{Mat, Par};
-use plumb_lti::StateSpace;
+use plumb_lti::{DigitalController, StateSpace};
 
 use crate::actuator::ActuatorModel;
 use crate::closed_loop::{loop_inverse, loop_x0, windowed_w};
 use crate::hysteresis::{residual_drift, HystereticStories};
-use crate::inputs::{resample_linear, SampledInputs};
+use crate::inputs::{check_dt, resample_linear, SampledInputs};
 use crate::interconnect::{Excitation, Loop};
 use crate::matvec::matvec;
 use crate::mr_damper::MrDamper;
@@ -229,6 +231,10 @@ pub struct EvaluationOptions {
     pub divergence_bound: Option<f64>,
     /// The integrator (default [`Integrator::Auto`]).
     pub integrator: Integrator,
+    /// Also record the measurements y, `C2 x + D21 w + D22 u + Dy_r r` with the forces as
+    /// applied (the devices' actual forces) and the yielding stories' force deficit, named as
+    /// the plant's measurements (default false).
+    pub record_measurements: bool,
 }
 
 impl Default for EvaluationOptions {
@@ -243,6 +249,7 @@ impl Default for EvaluationOptions {
             max_steps: 5_000_000,
             divergence_bound: None,
             integrator: Integrator::Auto,
+            record_measurements: false,
         }
     }
 }
@@ -276,16 +283,27 @@ impl EvaluationOptions {
         self.integrator = integrator;
         self
     }
+
+    /// Sets [`record_measurements`](Self::record_measurements).
+    #[must_use]
+    pub fn with_record_measurements(mut self, record: bool) -> Self {
+        self.record_measurements = record;
+        self
+    }
 }
 
 /// Result of an evaluation run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EvaluationRun {
-    /// Physical outputs, applied controls (the plant's control names), desired controls
-    /// (`"<name> desired"`), each MR damper's filtered and commanded voltage
-    /// (`"<name> voltage"`, `"<name> command voltage"`, V), and each yielding story's
-    /// restoring force and dissipated hysteretic energy (`shear_story<j>`, N;
-    /// `hysteretic_energy_story<j>`, J). `final_state` is the whole state.
+    /// Physical outputs (their forces the devices' actual, applied forces), applied controls
+    /// (the plant's control names), desired controls (`"<name> desired"`: the controller's
+    /// output, held between the samples of a digital controller), each MR damper's filtered
+    /// and commanded voltage (`"<name> voltage"`, `"<name> command voltage"`, V), each
+    /// yielding story's restoring force and dissipated hysteretic energy (`shear_story<j>`,
+    /// N; `hysteretic_energy_story<j>`, J), the rates of [`EvaluationLoop::with_rates`], and
+    /// with [`EvaluationOptions::record_measurements`] the measurements y (the plant's
+    /// measurement names). `final_state` is the whole state `[x; xk; device states; story
+    /// states]` (a digital controller's xk after its last update).
     pub histories: Histories,
     /// Work counters of the integrator that produced the result.
     pub stats: OdeStats,
@@ -354,6 +372,56 @@ pub struct EvaluationLoop {
     /// When every algebraic channel is an unlimited ideal actuator and `Dk D22 != 0`: those
     /// channels and `(I - (Dk D22)_aa)^-1`, so the loop is solved exactly, not iterated.
     linear_loop: Option<(Vec<usize>, Mat<f64>)>,
+    /// A digital controller in place of the continuous one (then `lp.k` is a zero gain).
+    digital: Option<DigitalController>,
+    /// Recorded rates `map x'` of the plant state: (map, names, units).
+    rates: Option<Rates>,
+}
+
+/// Time derivatives of linear functions of the plant state, recorded beside a run's outputs:
+/// `map x'` with `x'` the plant's state derivative including every input (the exogenous
+/// inputs that enter the displacement rows, as the seed's f does, the applied forces and the
+/// yielding stories' force deficit), e.g. the story drift rates `drift x'`.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Rates {
+    pub map: Mat<f64>,
+    pub names: Vec<String>,
+    pub units: Vec<String>,
+}
+
+impl Rates {
+    /// Checks `map` (rows x `nx`, finite) against its names.
+    pub(crate) fn new(
+        map: Mat<f64>,
+        names: Vec<String>,
+        unit: &str,
+        nx: usize,
+    ) -> Result<Self, SimError> {
+        if map.ncols() != nx || map.nrows() != names.len() {
+            return Err(SimError::InvalidOption {
+                what: "rates",
+                detail: format!(
+                    "map is {}x{} with {} names, expected {} x nstates = {}x{nx}",
+                    map.nrows(),
+                    map.ncols(),
+                    names.len(),
+                    names.len(),
+                    names.len()
+                ),
+            });
+        }
+        if let Some((i, j)) = (0..map.nrows())
+            .flat_map(|i| (0..nx).map(move |j| (i, j)))
+            .find(|&(i, j)| !map[(i, j)].is_finite())
+        {
+            return Err(SimError::InvalidOption {
+                what: "rates",
+                detail: format!("map entry ({i}, {j}) is not finite"),
+            });
+        }
+        let units = vec![unit.to_string(); names.len()];
+        Ok(Self { map, names, units })
+    }
 }
 
 impl EvaluationLoop {
@@ -430,7 +498,59 @@ impl EvaluationLoop {
             offsets,
             nd,
             linear_loop,
+            digital: None,
+            rates: None,
         })
+    }
+
+    /// Closes `plant` with the digital controller `controller` through `devices`, as
+    /// [`EvaluationLoop::new`]: the controller reads the measurements at its sample instants
+    /// `t0 + k T` (`t0` the start of the run), `y_k = C2 x + D21 w + D22 u + Dy_r r` with the
+    /// forces applied just before the instant, updates its state, and its output, delayed by
+    /// `delay_samples`, is the desired force held until the next instant (zero before the
+    /// first one arrives), as plumb-sim's [`crate::SampledLoop`] runs it. The continuous part
+    /// (plant, devices, stories) is integrated between the instants, each a breakpoint where
+    /// the integrator restarts. The sample time and the output step `dt / refine` must be
+    /// integer multiples of one another (outputs at `min(T, dt / refine)`).
+    pub fn digital(
+        plant: &StateSpace,
+        nmeas: usize,
+        ncon: usize,
+        physical: &StateSpace,
+        controller: &DigitalController,
+        devices: Vec<Device>,
+    ) -> Result<Self, SimError> {
+        check_dt(controller.sample_time_s, "controller sample_time_s")?;
+        // The loop's checks of the controller's shapes and finiteness, on its matrices.
+        let shape = StateSpace::new(
+            controller.a.clone(),
+            controller.b.clone(),
+            controller.c.clone(),
+            controller.d.clone(),
+        )?;
+        Loop::new(plant, nmeas, ncon, physical, Some(&shape), 0)?;
+        let mut lp = Self::new(plant, nmeas, ncon, physical, None, devices)?;
+        lp.digital = Some(controller.clone());
+        Ok(lp)
+    }
+
+    /// Records the rates `map x'` (`map`: one row per rate over the plant state, e.g.
+    /// plumb-structure's story drifts, whose rates are the drift rates) named `names`, in
+    /// `unit`, beside the outputs; `x'` is the plant's state derivative with every input
+    /// acting (the exogenous inputs on the displacement rows, as the seed's f, included).
+    pub fn with_rates(
+        mut self,
+        map: Mat<f64>,
+        names: Vec<String>,
+        unit: &str,
+    ) -> Result<Self, SimError> {
+        self.rates = Some(Rates::new(map, names, unit, self.lp.nx())?);
+        Ok(self)
+    }
+
+    /// The digital controller, if the loop has one.
+    pub fn digital_controller(&self) -> Option<&DigitalController> {
+        self.digital.as_ref()
     }
 
     /// Newtons per control unit (default 1), for the devices whose models are in newtons
@@ -558,7 +678,12 @@ impl EvaluationLoop {
         self.check()?;
         let (w_win, k0, k1) = windowed_w(&self.lp, excitation, opts.window)?;
         let dt = excitation.dt;
-        let factor = opts.refine.max(1);
+        // A digital controller's instants fall on the output grid: `every` output steps per
+        // sample, the grid refined when the controller samples faster than it.
+        let (factor, every) = match &self.digital {
+            None => (opts.refine.max(1), 1),
+            Some(k) => digital_grid(k.sample_time_s, dt, opts.refine.max(1))?,
+        };
         let t0 = k0 as f64 * dt;
         let n_out = (k1 - k0) * factor + 1;
         let dt_out = dt / factor as f64;
@@ -583,8 +708,18 @@ impl EvaluationLoop {
         let np = self.lp.phys_names.len();
         let nmr = self.dampers.iter().filter(|d| d.is_some()).count();
         let ns = self.ns();
-        let nsig = np + 2 * nu + 2 * nmr + 2 * ns;
+        let nr = self.rates.as_ref().map_or(0, |r| r.names.len());
+        let ny = if opts.record_measurements {
+            self.lp.p.ny()
+        } else {
+            0
+        };
+        let nsig = np + 2 * nu + 2 * nmr + 2 * ns + nr + ny;
         let mut signals: Vec<Vec<f64>> = (0..nsig).map(|_| vec![0.0; n_out]).collect();
+        let rate_map = self.rates.as_ref().map(|r| pack(&[&r.map], nx));
+        let mut rate = vec![0.0; nr];
+        let nkd = self.digital.as_ref().map_or(0, DigitalController::nstates);
+        let mut final_xk = vec![0.0; nkd];
         let dopts = Dopri45Options {
             rtol: opts.rtol,
             atol: opts.atol,
@@ -602,7 +737,10 @@ impl EvaluationLoop {
         let mut wk = vec![0.0; w_out.len()];
         let mut phys = vec![0.0; np];
         let mut final_state = z0.clone();
-        let mut observe = |r: &mut EvalRhs, k: usize, _t: f64, z: &[f64]| {
+        let mut observe = |r: &mut EvalRhs, k: usize, t: f64, z: &[f64]| {
+            // The integrators end their steps on every output time but call no breakpoint at
+            // the last: a digital controller's instant there is taken here (a no-op elsewhere).
+            r.digital_instant(t, z);
             for (o, c) in wk.iter_mut().zip(&w_out) {
                 *o = c[k];
             }
@@ -631,15 +769,27 @@ impl EvaluationLoop {
                         z[base + ns + j] * s.stiffness * s.yield_drift * s.yield_drift;
                 }
             }
+            let o = np + 2 * nu + 2 * nmr + 2 * ns;
+            if let Some(m) = &rate_map {
+                r.plant_rate();
+                matvec(&mut rate, m, &r.xdot);
+                for (i, v) in rate.iter().enumerate() {
+                    signals[o + i][k] = *v;
+                }
+            }
+            for i in 0..ny {
+                signals[o + nr + i][k] = r.y[i];
+            }
             if k + 1 == n_out {
                 final_state.copy_from_slice(z);
+                final_xk.copy_from_slice(&r.xk_d);
             }
         };
         let mut used = match opts.integrator {
             Integrator::Auto => Integrator::Dopri45,
             i => i,
         };
-        let mut rhs = EvalRhs::new(self, inputs.clone());
+        let mut rhs = EvalRhs::new(self, inputs.clone(), every, &z0);
         let mut result = match used {
             Integrator::Rosenbrock => {
                 rosenbrock_detailed(&mut rhs, &z0, &t_out, &ropts, &mut observe)
@@ -655,7 +805,7 @@ impl EvaluationLoop {
             if let Err(f) = &result {
                 if f.stiff && matches!(f.error, SimError::MaxSteps { .. }) {
                     used = Integrator::Rosenbrock;
-                    rhs = EvalRhs::new(self, inputs);
+                    rhs = EvalRhs::new(self, inputs, every, &z0);
                     result = rosenbrock_detailed(&mut rhs, &z0, &t_out, &ropts, &mut observe);
                 }
             }
@@ -684,6 +834,10 @@ impl EvaluationLoop {
         }
         names.extend((1..=ns).map(|j| format!("shear_story{j}")));
         names.extend((1..=ns).map(|j| format!("hysteretic_energy_story{j}")));
+        if let Some(r) = &self.rates {
+            names.extend(r.names.iter().cloned());
+        }
+        names.extend(self.lp.y_names.iter().take(ny).cloned());
         for (i, s) in signals.iter().enumerate() {
             if let Some(k) = s.iter().position(|v| !v.is_finite()) {
                 return Err(SimError::Integration {
@@ -701,6 +855,15 @@ impl EvaluationLoop {
         units.extend(std::iter::repeat_n("V".to_string(), 2 * nmr));
         units.extend(std::iter::repeat_n("N".to_string(), ns));
         units.extend(std::iter::repeat_n("J".to_string(), ns));
+        if let Some(r) = &self.rates {
+            units.extend(r.units.iter().cloned());
+        }
+        units.extend(std::iter::repeat_n(String::new(), ny));
+        // A digital controller's state, after its last update, in the place of the
+        // continuous controller's: [x; xk; device states; story states].
+        if nkd > 0 {
+            final_state.splice(nx..nx, final_xk);
+        }
         let hysteretic_energy = (0..ns)
             .map(|j| signals[np + 2 * nu + 2 * nmr + ns + j][n_out - 1])
             .collect();
@@ -855,10 +1018,52 @@ struct EvalRhs<'a> {
     cmd: Vec<f64>,
     algebraic: Vec<bool>,
     failure: Option<SimError>,
+    /// The plant's state derivative at the last [`EvalRhs::plant_rate`].
+    xdot: Vec<f64>,
+    /// A digital controller's desired forces held until its next instant (zero without one),
+    /// its state, its outputs computed but not yet applied (the delay), `[Cd Dd; Ad Bd]` on
+    /// `[xk; y]`, and its instants: every `every` output steps, the next at step
+    /// `next_sample`.
+    held: Vec<f64>,
+    xk_d: Vec<f64>,
+    queue: VecDeque<Vec<f64>>,
+    gkd: Vec<f64>,
+    kd_in: Vec<f64>,
+    kd_out: Vec<f64>,
+    every: usize,
+    next_sample: usize,
 }
 
+/// The output grid of a digital controller of sample time `t` on an excitation of step `dt`
+/// read at `dt / refine`: `(refine', every)` with the controller's instants every `every`
+/// steps of `dt / refine'` (the grid refined to the sample time when that is shorter).
+fn digital_grid(t: f64, dt: f64, refine: usize) -> Result<(usize, usize), SimError> {
+    let h = dt / refine as f64;
+    let integer = |x: f64| {
+        let n = x.round();
+        (n >= 1.0 && (x - n).abs() <= RATIO_TOL * x).then_some(n as usize)
+    };
+    if let Some(r) = integer(t / h) {
+        return Ok((refine, r));
+    }
+    if let Some(m) = integer(h / t) {
+        return Ok((refine * m, 1));
+    }
+    Err(SimError::InvalidOption {
+        what: "sample_time_s",
+        detail: format!(
+            "the controller's sample time {t} s and the output step {h} s must be integer multiples of one another"
+        ),
+    })
+}
+
+/// Relative tolerance of the integer ratio between a sample time and the output step.
+const RATIO_TOL: f64 = 1e-9;
+
 impl<'a> EvalRhs<'a> {
-    fn new(cl: &'a EvaluationLoop, inputs: SampledInputs) -> Self {
+    /// The work space of a run from state `z0` at the inputs' start; a digital controller's
+    /// instants every `every` input steps, its first update taken at the start.
+    fn new(cl: &'a EvaluationLoop, inputs: SampledInputs, every: usize, z0: &[f64]) -> Self {
         let lp = &cl.lp;
         let (p, k) = (&lp.p, &lp.k);
         let (nx, nu, ny, nw) = (lp.nx(), p.nu(), p.ny(), p.nw());
@@ -900,7 +1105,23 @@ impl<'a> EvalRhs<'a> {
         let cp = pack(&[&lp.c_phys], nx);
         let dpr = pack(&[&spi], ns);
         let rows_x = ny + nx + ns + 2 * nkin;
-        Self {
+        let (nkd, delay) = cl
+            .digital
+            .as_ref()
+            .map_or((0, 0), |d| (d.nstates(), d.delay_samples));
+        let gkd = match &cl.digital {
+            Some(d) => {
+                let m = Mat::from_fn(nu + nkd, nkd + ny, |i, j| match (i < nu, j < nkd) {
+                    (true, true) => d.c[(i, j)],
+                    (true, false) => d.d[(i, j - nkd)],
+                    (false, true) => d.a[(i - nu, j)],
+                    (false, false) => d.b[(i - nu, j - nkd)],
+                });
+                pack(&[&m], nkd + ny)
+            }
+            None => Vec::new(),
+        };
+        let mut s = Self {
             cl,
             w: vec![0.0; inputs.nchannels()],
             inputs,
@@ -938,6 +1159,73 @@ impl<'a> EvalRhs<'a> {
             cmd: vec![0.0; nu],
             algebraic,
             failure: None,
+            xdot: vec![0.0; nx],
+            held: vec![0.0; nu],
+            xk_d: vec![0.0; nkd],
+            queue: (0..delay).map(|_| vec![0.0; nu]).collect(),
+            gkd,
+            kd_in: vec![0.0; nkd + ny],
+            kd_out: vec![0.0; nu + nkd],
+            every: every.max(1),
+            next_sample: 0,
+        };
+        if cl.digital.is_some() {
+            // The first reading, at the start, before the first output is observed.
+            let t0 = s.inputs.t0();
+            s.breakpoint(t0, z0);
+        }
+        s
+    }
+
+    /// The plant's state derivative `x' = A x + B1 w + B2 u + B_r r` into `xdot`, from the
+    /// signals of the last [`EvalRhs::forces`].
+    fn plant_rate(&mut self) {
+        let (nx, ny) = (self.cl.lp.nx(), self.cl.lp.p.ny());
+        let ns = self.cl.ns();
+        for i in 0..nx {
+            self.xdot[i] = self.ox[ny + i]
+                + self.ow[ny + i]
+                + self.ou[ny + i]
+                + if ns > 0 { self.or[ny + i] } else { 0.0 };
+        }
+    }
+
+    /// A digital controller's instant, if `t` is one not yet taken (the outputs and the
+    /// breakpoints are the steps of the output grid, the instants every `every` of them):
+    /// [`EvalRhs::sample`]. Whether it was one.
+    fn digital_instant(&mut self, t: f64, z: &[f64]) -> bool {
+        if self.cl.digital.is_none() {
+            return false;
+        }
+        let j = ((t - self.inputs.t0()) / self.inputs.dt()).round();
+        if !(j >= 0.0) {
+            return false;
+        }
+        let j = j as usize;
+        if j < self.next_sample || j % self.every != 0 {
+            return false;
+        }
+        self.sample(t, z);
+        self.next_sample = j + self.every;
+        true
+    }
+
+    /// A digital controller's instant at `t` in state `z`: it reads y with the forces applied
+    /// just before, updates its state, and holds its output (delayed) from here on.
+    fn sample(&mut self, t: f64, z: &[f64]) {
+        let mut w = std::mem::take(&mut self.w);
+        self.inputs.eval(t, &mut w);
+        self.forces(z, &w);
+        self.w = w;
+        let nkd = self.xk_d.len();
+        let nu = self.held.len();
+        self.kd_in[..nkd].copy_from_slice(&self.xk_d);
+        self.kd_in[nkd..].copy_from_slice(&self.y);
+        matvec(&mut self.kd_out, &self.gkd, &self.kd_in);
+        self.xk_d.copy_from_slice(&self.kd_out[nu..]);
+        self.queue.push_back(self.kd_out[..nu].to_vec());
+        if let Some(v) = self.queue.pop_front() {
+            self.held = v;
         }
     }
 
@@ -1024,7 +1312,7 @@ impl<'a> EvalRhs<'a> {
             self.tmp[..ny].copy_from_slice(&self.y0);
             matvec(&mut self.oy, &self.gy, &self.tmp[..ny]);
             for i in 0..nu {
-                self.base[i] = self.ok[i] + self.oy[i];
+                self.base[i] = self.ok[i] + self.oy[i] + self.held[i];
             }
             match &self.dkd22 {
                 // Dk D22 = 0: the desired force does not see the applied one.
@@ -1053,7 +1341,7 @@ impl<'a> EvalRhs<'a> {
         self.tmp[..ny].copy_from_slice(&self.y);
         matvec(&mut self.oy, &self.gy, &self.tmp[..ny]);
         for i in 0..nu {
-            self.ud[i] = self.ok[i] + self.oy[i];
+            self.ud[i] = self.ok[i] + self.oy[i] + self.held[i];
         }
     }
 
@@ -1192,16 +1480,17 @@ impl Rhs for EvalRhs<'_> {
 
     fn breakpoint(&mut self, t: f64, z: &[f64]) -> bool {
         let cl = self.cl;
+        let changed = self.digital_instant(t, z);
         let semi = cl
             .devices
             .iter()
             .any(|d| matches!(d, Device::MrDamper(_) | Device::IdealDamper { .. }));
         if !semi {
-            return false;
+            return changed;
         }
+        let mut changed = changed;
         let mut w = std::mem::take(&mut self.w);
         self.inputs.eval(t, &mut w);
-        let mut changed = false;
         // The ideal damper's on/off state feeds back through D22 into ud: repeat until stable.
         for _ in 0..cl.devices.len() + 1 {
             self.forces(z, &w);

@@ -240,6 +240,7 @@ impl NonlinearClosedLoop {
                 max_steps: opts.max_steps,
                 divergence_bound: opts.divergence_bound,
                 integrator: Integrator::Auto,
+                record_measurements: false,
             },
         )?;
         Ok(NonlinearRun {

@@ -22,7 +22,9 @@
 //! from `t_(k + delay_samples)` to the next sample instant; before that the control is zero.
 //!
 //! Recorded at every step `h`: the physical outputs and the controls held over `[t_j, t_j + h)`,
-//! and optionally the measurements `C2 x + D21 w + D22 u` with that control. As T shrinks the
+//! optionally the measurements `C2 x + D21 w + D22 u` with that control, and the rates of
+//! [`SampledLoop::with_rates`], `map x'` with `x' = A x + B1 w + B2 u` (the right derivative:
+//! the control held over the step). As T shrinks the
 //! loop converges to the continuous one ([`crate::ClosedLoop`] with the continuous controller)
 //! at first order in T (the hold delays the control by T/2 on average).
 
@@ -32,6 +34,7 @@ use faer::Mat;
 use plumb_dense::norm_inf;
 use plumb_lti::{DigitalController, StateSpace};
 
+use crate::evaluation::Rates;
 use crate::inputs::{check_dt, resample_linear};
 use crate::interconnect::{Excitation, Loop};
 use crate::lsim::Divergence;
@@ -60,6 +63,7 @@ pub struct SampledLoop {
     lp: Loop,
     controller: DigitalController,
     control_unit: String,
+    rates: Option<Rates>,
 }
 
 /// Column-major contiguous copy of a block row `[M1 M2 ...]` (all with the same rows).
@@ -97,7 +101,21 @@ impl SampledLoop {
             lp,
             controller: controller.clone(),
             control_unit: String::new(),
+            rates: None,
         })
+    }
+
+    /// Records the rates `map x'` (`map`: one row per rate over the plant state, e.g.
+    /// plumb-structure's story drifts) named `names`, in `unit`, at every step: `x'` is the
+    /// plant's state derivative with every input acting and the control held over the step.
+    pub fn with_rates(
+        mut self,
+        map: Mat<f64>,
+        names: Vec<String>,
+        unit: &str,
+    ) -> Result<Self, SimError> {
+        self.rates = Some(Rates::new(map, names, unit, self.lp.nx())?);
+        Ok(self)
     }
 
     /// Sets the unit of the controls (e.g. "MN").
@@ -181,6 +199,12 @@ impl SampledLoop {
             }
         });
         let phys = block_row(&[&lp.c_phys, &dgw, &lp.d_force]);
+        // Rates map [A B1 B2] on [x; w; u].
+        let nr = self.rates.as_ref().map_or(0, |r| r.names.len());
+        let rate = self.rates.as_ref().map(|r| {
+            let m = |b: &Mat<f64>| plumb_dense::mul(&r.map, b, faer::Par::Seq);
+            block_row(&[&m(&p.a), &m(&p.b1), &m(&p.b2)])
+        });
 
         let mut x = vec![0.0; nx];
         if let Some(x0) = &opts.x0 {
@@ -209,7 +233,8 @@ impl SampledLoop {
             }
         };
 
-        let nrec = np + nu + if opts.record_measurements { ny } else { 0 };
+        let nym = if opts.record_measurements { ny } else { 0 };
+        let nrec = np + nu + nym + nr;
         let mut signals: Vec<Vec<f64>> = (0..nrec).map(|_| Vec::with_capacity(steps + 1)).collect();
         let mut xk = vec![0.0; nk];
         let mut u = vec![0.0; nu];
@@ -219,7 +244,7 @@ impl SampledLoop {
         let mut v_ctrl = vec![0.0; nk + ny];
         let mut y = vec![0.0; ny];
         let mut uk = vec![0.0; nu + nk];
-        let mut out = vec![0.0; np.max(ny)];
+        let mut out = vec![0.0; np.max(ny).max(nr)];
         let mut next = vec![0.0; nx];
         for j in 0..=steps {
             // [x; w_j; u] with the control held over the previous interval
@@ -251,6 +276,12 @@ impl SampledLoop {
                 matvec(&mut out[..ny], &meas, &v_out);
                 for i in 0..ny {
                     signals[np + nu + i].push(out[i]);
+                }
+            }
+            if let Some(rate) = &rate {
+                matvec(&mut out[..nr], rate, &v_out);
+                for i in 0..nr {
+                    signals[np + nu + nym + i].push(out[i]);
                 }
             }
             if j == steps {
@@ -286,6 +317,10 @@ impl SampledLoop {
         if opts.record_measurements {
             names.extend(lp.y_names.iter().cloned());
             units.extend(std::iter::repeat_n(String::new(), ny));
+        }
+        if let Some(r) = &self.rates {
+            names.extend(r.names.iter().cloned());
+            units.extend(r.units.iter().cloned());
         }
         let mut final_state = x;
         final_state.extend_from_slice(&xk);

@@ -13,44 +13,9 @@ use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
     inter_story_drift, inter_story_velocity, rk4, BoucWenShape, BoucWenStory, Device,
-    EvaluationLoop, EvaluationOptions, Excitation, Histories, HystereticStories, Integrator,
-    MrDamper, Rhs, SampledInputs,
+    EvaluationLoop, EvaluationOptions, Excitation, Histories, Integrator, MrDamper, Rhs,
+    SampledInputs,
 };
-
-/// The story-force maps of the hand-built building: a story force of 1 N acts like an
-/// inter-story actuator of 1 N (plumb-structure's `story_force_maps` computes the same).
-fn maps(b: &Building, stories: Vec<BoucWenStory>) -> HystereticStories {
-    let n = 5;
-    let mib0 = &minv(b) * &b0();
-    let t = Mat::from_fn(n, n, |i, j| {
-        if i == j {
-            1.0
-        } else if j + 1 == i {
-            -1.0
-        } else {
-            0.0
-        }
-    });
-    HystereticStories {
-        stories,
-        drift: Mat::from_fn(n, 2 * n, |i, j| if j < n { t[(i, j)] } else { 0.0 }),
-        state_input: Mat::from_fn(2 * n, n, |i, j| if i >= n { mib0[(i - n, j)] } else { 0.0 }),
-        measurement_input: mib0.clone(),
-        physical_input: Mat::from_fn(5 * n, n, |i, j| {
-            if (2 * n..3 * n).contains(&i) {
-                mib0[(i - 2 * n, j)]
-            } else {
-                0.0
-            }
-        }),
-    }
-}
-
-fn stories(yield_drift: &[f64], alpha: f64, shape: BoucWenShape) -> Vec<BoucWenStory> {
-    (0..5)
-        .map(|j| BoucWenStory::new(STIFFNESS[j], yield_drift[j], alpha).with_shape(shape))
-        .collect()
-}
 
 /// Peak drifts of a run, stories 1 to 5.
 fn drift_peaks(run: &Histories) -> Vec<f64> {

@@ -384,6 +384,18 @@ impl StructuralModel {
             .with_output_names(outputs)?)
     }
 
+    /// The story drift rates `d/dt (q_j - q_(j-1))` as a map on the state derivative: the
+    /// drift rows (n x 2n; the drift has no force feedthrough), named `drift_rate_story<j>`
+    /// (m/s). Given to plumb-sim's loops (`with_rates(map, names, "m/s")`) they record
+    /// `drift x'` with every input acting, which differs from the difference of the floor
+    /// velocities where an input enters the displacement rows (the seed's unmodelled f).
+    pub fn drift_rates(&self) -> (Mat<f64>, Vec<String>) {
+        let names = (1..=self.nfloors())
+            .map(|j| format!("drift_rate_story{j}"))
+            .collect();
+        (self.drift.0.clone(), names)
+    }
+
     /// Names of the physical outputs, in the order of [`StructuralModel::physical_outputs`].
     pub fn physical_output_names(&self) -> Vec<String> {
         let n = self.nfloors();

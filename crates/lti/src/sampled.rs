@@ -239,7 +239,7 @@ impl DigitalController {
             ));
         }
         let t = self.sample_time_s;
-        if !(t < duration_s) {
+        if t.is_nan() || t >= duration_s {
             return Err(invalid(
                 "sample_time_s",
                 t,
@@ -247,7 +247,7 @@ impl DigitalController {
             ));
         }
         let delay = self.delay_samples as f64 * t;
-        if !(delay < duration_s) {
+        if delay.is_nan() || delay >= duration_s {
             return Err(invalid(
                 "delay_samples",
                 delay,

@@ -36,6 +36,12 @@
 //! ([`crate::rosenbrock`]) takes over under [`Integrator::Auto`] (slower, most with MR
 //! dampers, whose Bouc-Wen transitions need small steps with either method).
 //!
+//! A digital controller ([`EvaluationLoop::digital`]) replaces `xk' = Ak xk + Bk y`,
+//! `ud = Ck xk + Dk y` by its discrete update at its sample instants, `ud` held in between
+//! (the semantics of [`crate::SampledLoop`]; every instant is a breakpoint, where the
+//! integrator restarts). The rates of [`EvaluationLoop::with_rates`] (story drift rates for
+//! the power criterion) are `map x'` with the `x'` above.
+//!
 //! Failures are [`SimError::Integration`]: the run's label, the time, the state to blame by
 //! name and its value.
 
@@ -629,7 +635,8 @@ impl EvaluationLoop {
         self.stories.as_ref().map_or(0, HystereticStories::nstories)
     }
 
-    /// Total number of states.
+    /// Number of integrated states, `[x; xk; device states; story states]` (a digital
+    /// controller's state is updated at its instants, not integrated, and not counted here).
     pub fn nstates(&self) -> usize {
         self.lp.nx() + self.lp.nk() + self.nd + 2 * self.ns()
     }
@@ -1202,7 +1209,7 @@ impl<'a> EvalRhs<'a> {
             return false;
         }
         let j = j as usize;
-        if j < self.next_sample || j % self.every != 0 {
+        if j < self.next_sample || !j.is_multiple_of(self.every) {
             return false;
         }
         self.sample(t, z);

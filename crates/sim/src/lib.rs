@@ -29,7 +29,11 @@
 //! - Sampled-data loops: [`SampledLoop`], the continuous building simulated exactly between
 //!   the samples of a digital controller (plumb-lti's `DigitalController`: ZOH or Tustin, any
 //!   sample time that is an integer multiple or fraction of the record step, a delay of whole
-//!   samples), its controls held.
+//!   samples), its controls held; the same controller through devices or on a yielding
+//!   building in [`EvaluationLoop::digital`]. Its stability is plumb-lti's
+//!   `SampledClosedLoop`'s.
+//! - Rates of the plant state beside the outputs (`with_rates` of every closed loop): the
+//!   story drift rates with every input acting, for the power criterion.
 //!
 //! Results are [`Histories`]: a time vector and one `Vec` per signal, with names and units.
 

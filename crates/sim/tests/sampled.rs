@@ -191,3 +191,60 @@ fn bad_sample_times_and_shapes_are_typed_errors() {
     wide.d = m(1, 2, &[1.0, 1.0]);
     assert!(SampledLoop::new(&p, 1, 1, &phys, &wide).is_err());
 }
+
+#[test]
+fn free_responses_are_the_powers_of_plumb_ltis_sampled_closed_loop() {
+    // The loop's discrete state matrix (plumb-lti's `DigitalController::closed_loop`, built
+    // from the block equations) applied k times to the initial state gives the plant state
+    // the simulator reaches at the k-th instant: the two agree on what a sampled loop is
+    // (the reading with the control held before it, the delay, the hold).
+    let b = seed_building();
+    let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.002));
+    let x0: Vec<f64> = (0..10)
+        .map(|i| if i < 5 { 1e-2 * (i + 1) as f64 } else { 0.0 })
+        .collect();
+    // The continuous loop is stable; sampled at 0.02 s with a sample of delay it is not.
+    let continuous = plumb_sim::ClosedLoop::new(&p, 5, 5, &phys, Some(&k)).unwrap();
+    assert!(continuous.system().is_stable().unwrap());
+    for (t, method, delay, sub, stable) in [
+        (0.02, Discretisation::Tustin, 1, 2, false),
+        (0.01, Discretisation::Zoh, 0, 1, true),
+        (0.005, Discretisation::Tustin, 3, 4, true),
+    ] {
+        let dk = DigitalController::new(&k, t, method, delay).unwrap();
+        let cl = dk.closed_loop(&p, 5, 5).unwrap();
+        assert_eq!(cl.nmemory, delay + 1, "D22 != 0");
+        let samples = 200;
+        let ex = Excitation::ground(t / sub as f64, vec![0.0; samples * sub + 1]);
+        let mut opts = SampledOptions::default();
+        opts.x0 = Some(x0.clone());
+        let h = SampledLoop::new(&p, 5, 5, &phys, &dk)
+            .unwrap()
+            .simulate(&ex, &opts)
+            .unwrap();
+        let n = cl.a.nrows();
+        let mut s: Vec<f64> = (0..n).map(|i| if i < 10 { x0[i] } else { 0.0 }).collect();
+        let mut worst = 0.0_f64;
+        let names: Vec<String> = (1..=5)
+            .map(|i| format!("q{i}"))
+            .chain((1..=5).map(|i| format!("v{i}")))
+            .collect();
+        let scale: Vec<f64> = names.iter().map(|nm| peak(h.get(nm).unwrap())).collect();
+        for kk in 0..=samples {
+            for (i, nm) in names.iter().enumerate() {
+                let x = h.get(nm).unwrap()[kk * sub];
+                worst = worst.max((x - s[i]).abs() / scale[i]);
+            }
+            s = (0..n)
+                .map(|i| (0..n).map(|j| cl.a[(i, j)] * s[j]).sum())
+                .collect();
+        }
+        println!(
+            "T = {t} s ({}, delay {delay}): SampledLoop vs powers of the sampled closed loop {worst:.2e}; spectral radius {:.6}",
+            method.name(),
+            cl.spectral_radius().unwrap()
+        );
+        assert!(worst < 1e-11, "{worst}");
+        assert_eq!(cl.is_stable().unwrap(), stable);
+    }
+}

@@ -98,6 +98,8 @@ pub struct NonlinearOptions {
     pub max_steps: usize,
     /// Divergence bound on `|[x; xk]|_inf`; default `1e6 (|x0| + T |[B1; Bk D21]|_inf max|w|)`.
     pub divergence_bound: Option<f64>,
+    /// Also record the measurements y with the forces as applied (default false).
+    pub record_measurements: bool,
 }
 
 impl Default for NonlinearOptions {
@@ -110,6 +112,7 @@ impl Default for NonlinearOptions {
             x0: None,
             max_steps: 5_000_000,
             divergence_bound: None,
+            record_measurements: false,
         }
     }
 }
@@ -135,7 +138,7 @@ impl NonlinearOptions {
 #[derive(Debug, Clone, PartialEq)]
 pub struct NonlinearRun {
     /// Physical outputs, applied controls (the plant's control names) and desired controls
-    /// (`"<name> desired"`).
+    /// (`"<name> desired"`), then the rates and measurements asked for.
     pub histories: Histories,
     /// Work counters of the integrator.
     pub stats: OdeStats,
@@ -220,6 +223,18 @@ impl NonlinearClosedLoop {
         self
     }
 
+    /// Records the rates `map x'` beside the outputs, as
+    /// [`EvaluationLoop::with_rates`] (e.g. the story drift rates).
+    pub fn with_rates(
+        mut self,
+        map: Mat<f64>,
+        names: Vec<String>,
+        unit: &str,
+    ) -> Result<Self, SimError> {
+        self.inner = self.inner.with_rates(map, names, unit)?;
+        Ok(self)
+    }
+
     /// Simulates under `excitation` with DP45 (ROS34PW2 when stiff); outputs at the
     /// excitation's samples (or `dt / refine`); inputs linear between samples, steps ending
     /// at every sample.
@@ -240,7 +255,7 @@ impl NonlinearClosedLoop {
                 max_steps: opts.max_steps,
                 divergence_bound: opts.divergence_bound,
                 integrator: Integrator::Auto,
-                record_measurements: false,
+                record_measurements: opts.record_measurements,
             },
         )?;
         Ok(NonlinearRun {

@@ -12,8 +12,8 @@ use common::*;
 use faer::Mat;
 use plumb_sim::{
     actuated_plant, inter_story_drift, inter_story_velocity, ActuatorModel, BoucWenShape,
-    ClosedLoop, ClosedLoopOptions, Device, EvaluationLoop, EvaluationOptions, Excitation,
-    Histories, HydraulicActuator, Integrator,
+    ClosedLoop, ClosedLoopOptions, Device, EvaluationLoop, EvaluationOptions, Excitation, ForceLaw,
+    Histories, HydraulicActuator, Integrator, NonlinearClosedLoop, NonlinearOptions,
 };
 
 fn drift_map() -> Mat<f64> {
@@ -127,6 +127,21 @@ fn drift_rates_count_the_inputs_on_the_displacement_rows() {
         run.histories.units[run.histories.index("drift_rate_story3").unwrap()],
         "m/s"
     );
+    // and so does the nonlinear loop (here with the linear law), with y on request
+    let nl = NonlinearClosedLoop::new(&p, 5, 5, &phys, Some(&k), ForceLaw::Linear)
+        .unwrap()
+        .with_rates(drift_map(), rate_names(), "m/s")
+        .unwrap();
+    let mut no = NonlinearOptions::default()
+        .with_rtol(1e-10)
+        .with_atol(1e-13);
+    no.refine = refine;
+    no.record_measurements = true;
+    let run = nl.simulate(&ex, &no).unwrap();
+    let e = worst(&lin, &run.histories, &rate_names());
+    println!("nonlinear loop (linear law) vs exact: drift rates {e:.2e}");
+    assert!(e < 1e-7, "{e}");
+    assert!(run.histories.index("acc3").is_some());
 }
 
 fn linear_actuators() -> Vec<ActuatorModel> {

@@ -89,7 +89,7 @@ sinfo -h -o %T | grep -qE '^(idle|mixed|allocated)' || {
 }
 
 echo "== building plumb"
-cargo build --release --quiet -p xtask --bin plumb
+cargo build --release --quiet -p plumb --bin plumb
 plumb=$(pwd)/target/release/plumb
 
 echo "== unsharded run of $config"

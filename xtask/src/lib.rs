@@ -46,6 +46,7 @@ pub mod report;
 pub mod run;
 pub mod runner;
 pub mod shard;
+pub mod shipped;
 pub mod slurm;
 pub mod summary;
 pub mod sweeps;

@@ -14,6 +14,7 @@ use xtask::shard::ShardSpec;
 #[derive(Parser)]
 #[command(
     name = "plumb",
+    version,
     about = "plumb: design and test seismic controllers from TOML experiment files",
     after_help = "In the plumb workspace `cargo xtask <command>` runs the same commands."
 )]

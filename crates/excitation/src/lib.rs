@@ -1,8 +1,10 @@
 //! plumb-excitation: the inputs of a seismic-control study.
 //!
 //! - [`Record`]: ground-motion records (PEER NGA `.AT2`, plain text) in m/s^2, PGA scaling,
-//!   linear resampling, time windows. The project's records ship in the top-level `records/`
-//!   folder (see its README for provenance); [`default_record`] is El Centro 1940 N-S.
+//!   linear resampling, time windows. The project's records are in the repository's `records/`
+//!   folder (see its README for provenance); [`default_record`], El Centro 1940 N-S, is the one
+//!   this crate compiles in (its file lives in the crate, `crates/excitation/records/`, so the
+//!   crate builds on its own; `records/` links to it).
 //! - [`stochastic`]: Kanai-Tajimi and Clough-Penzien filtered white noise, amplitude envelopes,
 //!   band-limited white noise, harmonic and swept-sine inputs, all reproducible from a seed.
 //! - [`uncertainty`]: the unmodelled-dynamics input f(t), bounded random alternatives, sensor
@@ -49,10 +51,12 @@ pub use read::ReadOptions;
 pub use record::{Record, Units, G};
 
 /// File name of the default earthquake: El Centro 1940 N-S (Imperial Valley-02, El Centro
-/// Array #9, component 180), PGA 0.2808 g, 5372 points at 0.01 s; in the `records/` folder.
+/// Array #9, component 180), PGA 0.2808 g, 5372 points at 0.01 s; in the repository's
+/// `records/` folder (a link to this crate's copy).
 pub const DEFAULT_RECORD: &str = "RSN6_IMPVALL_ELC180.AT2";
 
-/// The names of the records shipped in `records/`.
+/// The names of the records shipped in the repository's `records/` (the plumb application
+/// compiles every one of them in; this crate only [`DEFAULT_RECORD`]).
 pub const SHIPPED_RECORDS: [&str; 7] = [
     "RSN6_IMPVALL_ELC180.AT2",
     "RSN6_IMPVALL_ELC270.AT2",
@@ -63,28 +67,28 @@ pub const SHIPPED_RECORDS: [&str; 7] = [
     "RSN1690_NORTH_SYL360.AT2",
 ];
 
-const DEFAULT_RECORD_TEXT: &str = include_str!("../../../records/RSN6_IMPVALL_ELC180.AT2");
+/// The text of [`DEFAULT_RECORD`] (PEER AT2), compiled in from this crate's own
+/// `records/` folder: no file is needed at run time, and the crate packages on its own.
+pub const DEFAULT_RECORD_TEXT: &str = include_str!("../records/RSN6_IMPVALL_ELC180.AT2");
 
-/// The folder of the shipped records: `$PLUMB_RECORDS_DIR` if set, else the workspace's
-/// `records/` (located at compile time from this crate's manifest).
+/// The folder of the records at run time: `$PLUMB_RECORDS_DIR` if set, else `records` in the
+/// current directory (a repository checkout's root). Nothing is located at compile time: a
+/// program built from a clone does not depend on the clone.
 pub fn records_dir() -> PathBuf {
-    if let Some(dir) = std::env::var_os("PLUMB_RECORDS_DIR") {
-        return PathBuf::from(dir);
+    match std::env::var_os("PLUMB_RECORDS_DIR") {
+        Some(dir) if !dir.is_empty() => PathBuf::from(dir),
+        _ => PathBuf::from("records"),
     }
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
-        .join("..")
-        .join("records")
 }
 
-/// Path of a shipped record by file name, in [`records_dir`].
+/// Path of a record by file name in [`records_dir`].
 pub fn shipped_record_path(name: &str) -> PathBuf {
     records_dir().join(name)
 }
 
 /// The default earthquake, [`DEFAULT_RECORD`] (El Centro 1940 N-S), in m/s^2 at its own 0.01 s
 /// step. Compiled into the library, so it needs no file at run time; `source` is set to its path
-/// in [`records_dir`].
+/// in [`records_dir`] (which need not exist).
 pub fn default_record() -> Result<Record, RecordError> {
     let mut r = Record::parse_at2(DEFAULT_RECORD_TEXT, DEFAULT_RECORD, None)?;
     r.source = Some(shipped_record_path(DEFAULT_RECORD));

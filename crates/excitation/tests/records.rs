@@ -3,9 +3,16 @@
 use std::path::{Path, PathBuf};
 
 use plumb_excitation::{
-    default_record, shipped_record_path, ReadOptions, Record, RecordError, Units, DEFAULT_RECORD,
-    G, SHIPPED_RECORDS,
+    default_record, records_dir, ReadOptions, Record, RecordError, Units, DEFAULT_RECORD,
+    DEFAULT_RECORD_TEXT, G, SHIPPED_RECORDS,
 };
+
+/// A shipped record in the repository's `records/` (the tests run from the crate's folder).
+fn shipped_record_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../records")
+        .join(name)
+}
 
 /// (file, NPTS, DT s, PGA g) from records/README.md (PROVENANCE.md).
 const TABLE: [(&str, usize, f64, f64); 7] = [
@@ -66,6 +73,15 @@ fn default_record_is_el_centro_ns_in_mps2() {
     assert!((r.pga() - 0.2808 * G).abs() < 1e-4 * G);
     let from_file = Record::read_at2(shipped_record_path(DEFAULT_RECORD)).unwrap();
     assert_eq!(r.accel_mps2, from_file.accel_mps2);
+    // the crate's own copy is the one compiled in, and records/ holds no second copy
+    let own = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("records")
+        .join(DEFAULT_RECORD);
+    assert_eq!(std::fs::read_to_string(own).unwrap(), DEFAULT_RECORD_TEXT);
+    // records_dir() is located at run time only: PLUMB_RECORDS_DIR or ./records
+    if std::env::var_os("PLUMB_RECORDS_DIR").is_none() {
+        assert_eq!(records_dir(), PathBuf::from("records"));
+    }
     assert_eq!(r.name, "RSN6_IMPVALL_ELC180");
     // first value of the file: .9984852E-03 g
     assert!((r.accel_mps2[0] - 0.9984852e-3 * G).abs() < 1e-15);

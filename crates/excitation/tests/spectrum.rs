@@ -184,7 +184,8 @@ fn bad_oscillators_are_typed_errors() {
 fn chopra_el_centro_deformations_at_two_percent() {
     // Chopra, Dynamics of Structures (4th ed., 2012), fig. 6.4.1 / example values for his
     // El Centro record at zeta = 2 %: D = 2.67, 5.97, 7.47 in. at T = 0.5, 1, 2 s.
-    let path = plumb_excitation::shipped_record_path("elcentro_chopra.csv");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../records/elcentro_chopra.csv");
     let rec = Record::read(&path, &Default::default()).unwrap();
     let spec = response_spectrum(&rec, &[0.5, 1.0, 2.0], &opts(0.02)).unwrap();
     for (s, d_in) in spec.iter().zip([2.67, 5.97, 7.47]) {

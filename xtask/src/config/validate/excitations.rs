@@ -11,7 +11,7 @@ use super::{span, Ctx, Names, R};
 use crate::config::error::{ConfigError, ConfigErrorKind as K};
 use crate::config::experiment::{Excitation, Filter, Motion};
 use crate::config::raw::{EnvelopeKind, ExcitationKind, RawExcitation, StochasticModel};
-use crate::config::resolve_path;
+use crate::config::{locate_record, RecordLocation};
 
 /// Record times within this fraction of a step count as the record's last sample.
 const WINDOW_END_TOL_STEPS: f64 = 1e-9;
@@ -193,24 +193,40 @@ fn need(
     }
 }
 
-/// Finds (see [`resolve_path`]) and reads the record `file` named at `at` by `field`.
+/// Finds (see [`locate_record`]) and reads the record `file` named at `at` by `field`: the
+/// file found, or the shipped record of that name (its path: the file name).
 pub(super) fn read_record(
     cx: &Ctx,
     file: &str,
     at: std::ops::Range<usize>,
     field: &str,
 ) -> R<(std::path::PathBuf, Record)> {
-    let path = resolve_path(&cx.loc.file, file).map_err(|tried| {
+    let found = locate_record(&cx.loc.file, file).map_err(|tried| {
         let tried: Vec<String> = tried.iter().map(|p| format!("`{}`", p.display())).collect();
         cx.err(
             at.clone(),
             field,
             K::MissingRecord,
             format!("record file `{file}` not found; tried {}", tried.join(", ")),
-            Some("relative paths are looked up beside the config file, in its parent folder, in the current directory, then among the shipped records (records/README.md lists them)"),
+            Some("relative paths are looked up beside the config file, in its parent folder, in the current directory, in $PLUMB_RECORDS_DIR, then among the records shipped with plumb by file name (records/README.md lists them)"),
         )
     })?;
-    let r = Record::read(&path, &Default::default()).map_err(|err| {
+    let (path, r) = match found {
+        RecordLocation::File(path) => {
+            let r = Record::read(&path, &Default::default());
+            (path, r)
+        }
+        RecordLocation::Shipped(name) => {
+            let r = crate::shipped::record(name).unwrap_or_else(|| {
+                Err(plumb_excitation::RecordError::Unreadable {
+                    path: name.into(),
+                    source: std::io::Error::new(std::io::ErrorKind::NotFound, "not shipped"),
+                })
+            });
+            (std::path::PathBuf::from(name), r)
+        }
+    };
+    let r = r.map_err(|err| {
         cx.err(
             at,
             field,

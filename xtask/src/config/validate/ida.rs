@@ -373,7 +373,8 @@ fn unique_names(cx: &Ctx, records: &[Record], at: Range<usize>, field: &str) -> 
 }
 
 /// The folder `dir` of a suite, looked up like a record path (beside the config file, in its
-/// parent folder, in the current directory; `records` also as the shipped records' folder).
+/// parent folder, in the current directory; `records` also as `$PLUMB_RECORDS_DIR`, and when
+/// none exists, [`read_folder`] takes the records shipped with plumb).
 fn resolve_dir(config: &Path, dir: &str) -> Result<PathBuf, Vec<PathBuf>> {
     let p = Path::new(dir);
     let mut candidates = Vec::new();
@@ -392,7 +393,9 @@ fn resolve_dir(config: &Path, dir: &str) -> Result<PathBuf, Vec<PathBuf>> {
         }
         candidates.push(p.to_owned());
         if dir.trim_end_matches('/') == "records" {
-            candidates.push(plumb_excitation::records_dir());
+            if let Some(env) = std::env::var_os("PLUMB_RECORDS_DIR").filter(|e| !e.is_empty()) {
+                candidates.push(PathBuf::from(env));
+            }
         }
     }
     match candidates.iter().find(|c| c.is_dir()) {
@@ -403,7 +406,13 @@ fn resolve_dir(config: &Path, dir: &str) -> Result<PathBuf, Vec<PathBuf>> {
 
 /// Every record file of a folder (by extension), sorted by file name.
 fn read_folder(cx: &Ctx, folder: &Spanned<String>, field: &str) -> R<Vec<Record>> {
-    let dir = resolve_dir(&cx.loc.file, folder.get_ref()).map_err(|tried| {
+    let found = resolve_dir(&cx.loc.file, folder.get_ref());
+    if found.is_err() && folder.get_ref().trim_end_matches('/') == "records" {
+        // no folder of that name on disk: the records shipped with plumb (compiled in)
+        return crate::shipped::all()
+            .map_err(|e| cx.err(span(folder), field, K::MissingRecord, e.to_string(), None));
+    }
+    let dir = found.map_err(|tried| {
         let tried: Vec<String> = tried.iter().map(|p| format!("`{}`", p.display())).collect();
         cx.err(
             span(folder),

@@ -82,7 +82,12 @@ fn caption(exp: &Experiment, s: &Summary, f: &Figure) -> String {
         } => {
             let q = *quantity;
             let i = floor - 1;
-            let rs: Vec<&RunSummary> = runs.iter().map(|&k| &s.runs[k]).collect();
+            // the runs drawn: those that finished
+            let rs: Vec<&RunSummary> = runs
+                .iter()
+                .map(|&k| &s.runs[k])
+                .filter(|r| r.is_ok())
+                .collect();
             let peaks: Vec<String> = rs
                 .iter()
                 .map(|r| format!("{} {}", run_label(r), value(r, q, i)))
@@ -118,7 +123,12 @@ fn caption(exp: &Experiment, s: &Summary, f: &Figure) -> String {
         }
         FigureKind::StoryPeaks { quantity, runs } => {
             let q = *quantity;
-            let rs: Vec<&RunSummary> = runs.iter().map(|&k| &s.runs[k]).collect();
+            // the runs drawn: those that finished
+            let rs: Vec<&RunSummary> = runs
+                .iter()
+                .map(|&k| &s.runs[k])
+                .filter(|r| r.is_ok())
+                .collect();
             let largest = |r: &RunSummary| {
                 r.peaks_of(q)
                     .iter()
@@ -231,6 +241,7 @@ fn caption(exp: &Experiment, s: &Summary, f: &Figure) -> String {
             let j = story - 1;
             let parts: Vec<String> = runs
                 .iter()
+                .filter(|&&k| s.runs[k].is_ok())
                 .map(|&k| {
                     let r = &s.runs[k];
                     let mut p = format!(
@@ -399,11 +410,12 @@ fn ida_caption(exp: &Experiment, s: &Summary, controllers: &[usize]) -> String {
         .iter()
         .filter(|f| names.contains(&f.controller.as_str()))
         .filter_map(|f| {
+            // a fractile reached by collapsed motions has no value: left out
             Some((
                 f.controller.as_str(),
-                *f.p16.get(last)?,
-                *f.p50.get(last)?,
-                *f.p84.get(last)?,
+                (*f.p16.get(last)?)?,
+                (*f.p50.get(last)?)?,
+                (*f.p84.get(last)?)?,
             ))
         })
         .collect();

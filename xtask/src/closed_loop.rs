@@ -303,6 +303,27 @@ impl RunLoop {
                 .is_some_and(Evaluation::has_devices)
     }
 
+    /// The peak story drifts (m, story 1 first) under the ground acceleration `ground` alone
+    /// (step `dt`) on the `[yielding]` building, through the loop's devices (ideal actuators
+    /// for a linear device), without the rest after the motion. `label` names the run in
+    /// errors.
+    pub fn yielding_peak_drifts(
+        &self,
+        dt: f64,
+        ground: &[f64],
+        label: &str,
+    ) -> Result<Vec<f64>, SimError> {
+        let ex = Excitation::ground(dt, ground.to_vec());
+        let peaks = match &self.evaluation {
+            Some(ev) => ev.peak_drifts(ex, true, label)?,
+            None => None,
+        };
+        peaks.ok_or_else(|| SimError::InvalidOption {
+            what: "yielding building",
+            detail: "this closed loop has no yielding building".into(),
+        })
+    }
+
     /// The run through the devices on the linear building, if the loop has devices.
     fn device_run(&self, ex: Excitation) -> Result<Option<Histories>, SimError> {
         match &self.evaluation {

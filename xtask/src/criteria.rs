@@ -298,7 +298,11 @@ pub fn attach_baselines(exp: &Experiment, runs: &mut [RunSummary]) {
             continue;
         };
         let base = &runs[b];
-        let q = ratios(&runs[i].benchmark, &base.benchmark, &base.controller);
+        // a run that did not finish has no results, and none to compare with
+        let (Some(mine), Some(theirs)) = (&runs[i].benchmark, &base.benchmark) else {
+            continue;
+        };
+        let q = ratios(mine, theirs, &base.controller);
         let red = Reductions {
             baseline: base.controller.clone(),
             displacement: reductions(&runs[i].peak_displacement_m, &base.peak_displacement_m),
@@ -308,7 +312,9 @@ pub fn attach_baselines(exp: &Experiment, runs: &mut [RunSummary]) {
                 &base.peak_abs_acceleration_mps2,
             ),
         };
-        runs[i].benchmark.vs_uncontrolled = Some(q);
+        if let Some(m) = runs[i].benchmark.as_mut() {
+            m.vs_uncontrolled = Some(q);
+        }
         runs[i].reduction_percent = Some(red);
     }
 }
@@ -347,7 +353,7 @@ pub fn criteria(
                 controller_order: counts[c].controller_order,
             };
             for (r, _) in mine {
-                let m = &r.benchmark;
+                let Some(m) = &r.benchmark else { continue };
                 if let Some(q) = &m.vs_uncontrolled {
                     out.ratios = out.ratios.max(&q.ratios);
                 }
@@ -386,7 +392,9 @@ fn remedy(exp: &Experiment, runs: &[RunSummary]) -> String {
             .iter()
             .enumerate()
             .filter_map(|(e, ex)| {
-                baseline_index(exp, e).map(|b| (runs[b].benchmark.peak_drift_story, &ex.name))
+                baseline_index(exp, e)
+                    .and_then(|b| runs[b].benchmark.as_ref())
+                    .map(|m| (m.peak_drift_story, &ex.name))
             })
             .find(|(story, _)| !exp.actuator_stories.contains(story));
         s.push_str(&format!(
@@ -436,7 +444,11 @@ pub fn warnings(
         let mut raised = Vec::new();
         let mut total = 0;
         for r in runs_of(c) {
-            let Some(q) = &r.benchmark.vs_uncontrolled else {
+            let Some(q) = r
+                .benchmark
+                .as_ref()
+                .and_then(|m| m.vs_uncontrolled.as_ref())
+            else {
                 continue;
             };
             total += 1;
@@ -467,13 +479,13 @@ pub fn warnings(
         }
         // Actuator force against the building's weight.
         if crit[c].peak_force_over_weight > exp.criteria.max_force_over_weight {
-            let worst = runs_of(c).max_by(|a, b| {
-                a.benchmark
-                    .peak_force_over_weight
-                    .total_cmp(&b.benchmark.peak_force_over_weight)
-            });
-            if let Some(r) = worst {
-                let m = &r.benchmark;
+            let worst = runs_of(c)
+                .filter_map(|r| r.benchmark.as_ref().map(|m| (r, m)))
+                .max_by(|(_, a), (_, b)| {
+                    a.peak_force_over_weight
+                        .total_cmp(&b.peak_force_over_weight)
+                });
+            if let Some((r, m)) = worst {
                 let story = m.peak_force_story.unwrap_or(0);
                 heavy.push(format!(
                     "`{}` {:.4e} N ({}, story {story} under `{}`)",
@@ -521,7 +533,9 @@ pub fn warnings(
                 let (Some(a), Some(b)) = (exp.run_index(c, e), exp.run_index(l, e)) else {
                     continue;
                 };
-                let (ma, mb) = (&runs[a].benchmark, &runs[b].benchmark);
+                let (Some(ma), Some(mb)) = (&runs[a].benchmark, &runs[b].benchmark) else {
+                    continue;
+                };
                 if ma.peak_drift_ratio > mb.peak_drift_ratio {
                     worse.push(format!(
                         "`{}`: {} against {} of story height",

@@ -16,7 +16,7 @@ pub fn section(exp: &Experiment, s: &Summary) -> String {
     let runs: Vec<_> = s
         .runs
         .iter()
-        .filter(|r| r.integrator != "exact_foh")
+        .filter(|r| r.is_ok() && r.integrator != "exact_foh")
         .collect();
     if runs.is_empty() {
         return String::new();

@@ -194,14 +194,54 @@ impl Evaluation {
         yielding: bool,
         label: &str,
     ) -> Result<Option<(Histories, DeviceRun)>, SimError> {
+        self.simulate_with(ex, yielding, label, true)
+    }
+
+    /// Whether the loop runs on the yielding building.
+    pub fn has_yielding(&self) -> bool {
+        self.yielding.is_some()
+    }
+
+    /// The peak of every story drift (m, story 1 first) under `ex` on the yielding building
+    /// (`yielding`) or through the devices on the linear one, without the rest after the
+    /// motion (the peaks of an incremental dynamic analysis); `None` when this loop does not
+    /// apply.
+    pub fn peak_drifts(
+        &self,
+        ex: Excitation,
+        yielding: bool,
+        label: &str,
+    ) -> Result<Option<Vec<f64>>, SimError> {
+        let Some((mut h, _)) = self.simulate_with(ex, yielding, label, false)? else {
+            return Ok(None);
+        };
+        let keep: Vec<usize> = (0..h.names.len())
+            .filter(|&i| h.names[i].starts_with("drift_story"))
+            .collect();
+        h.signals = keep
+            .iter()
+            .map(|&i| std::mem::take(&mut h.signals[i]))
+            .collect();
+        h.names = keep.iter().map(|&i| h.names[i].clone()).collect();
+        h.units = keep.iter().map(|&i| h.units[i].clone()).collect();
+        Ok(Some(h.peaks()))
+    }
+
+    fn simulate_with(
+        &self,
+        ex: Excitation,
+        yielding: bool,
+        label: &str,
+        rest: bool,
+    ) -> Result<Option<(Histories, DeviceRun)>, SimError> {
         let (lp, y) = match (yielding, &self.yielding, &self.linear) {
             (true, Some((lp, y)), _) => (lp, Some(y)),
             (false, _, Some(lp)) => (lp, None),
             _ => return Ok(None),
         };
         let ex = match y {
-            Some(y) => ex.with_free_vibration(y.free_vibration_s)?,
-            None => ex,
+            Some(y) if rest => ex.with_free_vibration(y.free_vibration_s)?,
+            _ => ex,
         };
         let run = lp.simulate(&ex, &self.options(label))?;
         let yielding = match y {

@@ -101,6 +101,12 @@ pub fn draw_all(exp: &Experiment, data: &Drawn<'_>, stage: &Staging) -> Result<V
                 floor,
                 runs: which,
             } => {
+                // a run that did not finish has nothing to draw (it stands at the top of the
+                // report); a figure of such runs only is not drawn
+                let which = &finished(runs, which);
+                if which.is_empty() {
+                    continue;
+                }
                 let q = *quantity;
                 let styles = run_styles(exp, runs, which);
                 let mut series: Vec<Series> = which
@@ -142,6 +148,10 @@ pub fn draw_all(exp: &Experiment, data: &Drawn<'_>, stage: &Staging) -> Result<V
                 quantity,
                 runs: which,
             } => {
+                let which = &finished(runs, which);
+                if which.is_empty() {
+                    continue;
+                }
                 let q = *quantity;
                 let styles = run_styles(exp, runs, which);
                 let mut series: Vec<Series> = which
@@ -247,7 +257,23 @@ pub fn draw_all(exp: &Experiment, data: &Drawn<'_>, stage: &Staging) -> Result<V
                 let Some(r) = ida else { continue };
                 crate::ida::figures::draw(exp, f, r, &path)?;
             }
-            FigureKind::Hysteresis { .. } | FigureKind::MrDamper { .. } => {
+            FigureKind::Hysteresis {
+                story,
+                runs: which,
+                restoring,
+            } => {
+                let which = finished(runs, which);
+                if which.is_empty() {
+                    continue;
+                }
+                let kind = FigureKind::Hysteresis {
+                    story: *story,
+                    runs: which,
+                    restoring: *restoring,
+                };
+                crate::device_figures::draw(exp, &kind, &f.title, runs, &path)?;
+            }
+            FigureKind::MrDamper { .. } => {
                 crate::device_figures::draw(exp, &f.kind, &f.title, runs, &path)?;
             }
             FigureKind::FrequencyResponse { response, .. } => {
@@ -288,6 +314,11 @@ pub fn draw_all(exp: &Experiment, data: &Drawn<'_>, stage: &Staging) -> Result<V
 }
 
 /// The styles of the runs `which`: each its controller's.
+/// The runs of `which` that finished.
+pub fn finished(runs: &[RunResult], which: &[usize]) -> Vec<usize> {
+    which.iter().copied().filter(|&i| runs[i].is_ok()).collect()
+}
+
 fn run_styles(exp: &Experiment, runs: &[RunResult], which: &[usize]) -> Vec<plot::Style> {
     let cs: Vec<usize> = which.iter().map(|&i| runs[i].key.controller).collect();
     look::styles(exp, &cs)

@@ -140,10 +140,12 @@ pub fn grid(natural: &[f64], extra: &[f64]) -> Vec<f64> {
 }
 
 /// The curves of one `frequency_response` figure over `controllers`.
+#[allow(clippy::too_many_arguments)]
 pub fn frequency_response(
     exp: &Experiment,
     model: &StructuralModel,
     designs: &[Designed],
+    design_failures: &[Option<String>],
     loops: &[RunLoop],
     file: &str,
     response: Response,
@@ -162,6 +164,16 @@ pub fn frequency_response(
     };
     let mut systems = Vec::new();
     for &c in controllers {
+        // a failed design has no loop; a clipped-optimal loop through its MR dampers is not
+        // linear (its primary's linear loop is the primary's curve)
+        if design_failures[c].is_some()
+            || matches!(
+                exp.controllers[c].design,
+                crate::config::Design::ClippedOptimal { .. }
+            )
+        {
+            continue;
+        }
         let sys = match response {
             Response::Design => match design_loop(exp, model, &designs[c])? {
                 Some(s) => s,
@@ -246,6 +258,7 @@ pub fn all(
     exp: &Experiment,
     model: &StructuralModel,
     designs: &[Designed],
+    design_failures: &[Option<String>],
     loops: &[RunLoop],
 ) -> Result<Vec<FrequencyResponse>, Error> {
     exp.figures
@@ -258,6 +271,7 @@ pub fn all(
                 exp,
                 model,
                 designs,
+                design_failures,
                 loops,
                 &format!("{}.svg", f.file),
                 *response,

@@ -16,7 +16,7 @@ use xtask::shard::ShardSpec;
     name = "plumb",
     version,
     about = "plumb: design and test seismic controllers from TOML experiment files",
-    after_help = "In the plumb workspace `cargo xtask <command>` runs the same commands."
+    after_help = "In the plumb workspace `cargo xtask <command>` runs the same commands.\n\nExit status: 0 every experiment written and everything in it finished; 3 every experiment written, but some run, design, Monte Carlo sample or trade-off point did not finish (summary.json `failures`, the top of report.md; for a sharded study the merge says so, a shard exits 0 once its file is written); 1 an error, nothing written for the experiment at fault; 2 a usage error on the command line."
 )]
 struct Cli {
     #[command(subcommand)]
@@ -106,6 +106,15 @@ fn fail(e: impl std::fmt::Display) -> ExitCode {
     ExitCode::FAILURE
 }
 
+/// Success, or [`xtask::runner::EXIT_FAILED_RUNS`] when some run did not finish.
+fn exit(failures: bool) -> ExitCode {
+    if failures {
+        ExitCode::from(xtask::runner::EXIT_FAILED_RUNS)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
 /// Within a Slurm task, rayon uses the CPUs it was given (`SLURM_CPUS_PER_TASK`) unless
 /// `RAYON_NUM_THREADS` says otherwise.
 fn set_threads() {
@@ -142,15 +151,26 @@ fn shard(configs: &[PathBuf], spec: ShardSpec, out: Option<PathBuf>, quiet: bool
         },
     };
     match xtask::shard::run_shard(config, spec, &dir, &opts) {
-        Ok((file, n)) => {
+        Ok(r) => {
             if !quiet {
                 let _ = writeln!(
                     std::io::stdout().lock(),
-                    "shard {spec}: {n} units in {:.2} s, written to {}",
+                    "shard {spec}: {} units in {:.2} s, written to {}{}",
+                    r.units,
                     start.elapsed().as_secs_f64(),
-                    file.display()
+                    r.file.display(),
+                    if r.failed > 0 {
+                        format!(
+                            "; {} of them did not finish (the merge lists them)",
+                            r.failed
+                        )
+                    } else {
+                        String::new()
+                    }
                 );
             }
+            // The shard's file carries its units' status; the merge reports them and exits
+            // with the study's status (a Slurm merge job runs after the array succeeded).
             ExitCode::SUCCESS
         }
         Err(e) => fail(e),
@@ -198,7 +218,7 @@ fn main() -> ExitCode {
                             let _ = writeln!(out, "{}", d.screen_summary);
                         }
                     }
-                    ExitCode::SUCCESS
+                    exit(done.iter().any(|d| !d.summary.failures.is_empty()))
                 }
                 Err(e) => {
                     eprintln!("error: {e}");
@@ -217,7 +237,7 @@ fn main() -> ExitCode {
                     if !quiet {
                         let _ = writeln!(std::io::stdout().lock(), "{}", done.screen_summary);
                     }
-                    ExitCode::SUCCESS
+                    exit(!done.summary.failures.is_empty())
                 }
                 Err(e) => fail(e),
             }

@@ -337,12 +337,14 @@ pub fn report_section(exp: &Experiment, s: &Summary) -> String {
     // The largest peak drift of controller i in its first run without f(t) acting.
     let drift = |i: usize| -> Option<(String, f64)> {
         s.runs.iter().zip(&exp.runs).find_map(|(r, k)| {
-            (k.controller == i && !exp.excitations[k.excitation].unmodelled).then(|| {
-                (
-                    r.excitation.clone(),
-                    r.peak_drift_m.iter().copied().fold(0.0, f64::max),
-                )
-            })
+            (k.controller == i && !exp.excitations[k.excitation].unmodelled && r.is_ok()).then(
+                || {
+                    (
+                        r.excitation.clone(),
+                        r.peak_drift_m.iter().copied().fold(0.0, f64::max),
+                    )
+                },
+            )
         })
     };
     let mut m = String::new();

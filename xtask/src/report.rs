@@ -20,8 +20,10 @@ fn e3(x: f64) -> String {
 /// are the runs of `exp.runs`, in order.
 fn baseline<'a>(exp: &Experiment, s: &'a Summary, excitation: usize) -> Option<&'a RunSummary> {
     s.runs.iter().zip(&exp.runs).find_map(|(r, k)| {
-        (k.excitation == excitation && matches!(exp.controllers[k.controller].design, Design::None))
-            .then_some(r)
+        (k.excitation == excitation
+            && matches!(exp.controllers[k.controller].design, Design::None)
+            && r.is_ok())
+        .then_some(r)
     })
 }
 
@@ -83,7 +85,7 @@ fn benchmark_table(m: &mut String, runs: &[&RunSummary]) {
     let _ = writeln!(m, "| controller | peak drift ratio | peak acceleration (m/s^2) | peak base shear (N) | RMS drift ratio | RMS acceleration (m/s^2) | RMS base shear (N) | peak force / weight | peak stroke (m) | peak power (W) | RMS power (W) |");
     let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|---|");
     for r in runs {
-        let b = &r.benchmark;
+        let Some(b) = &r.benchmark else { continue };
         let q = b.vs_uncontrolled.as_ref();
         let with = |v: String, x: Option<Option<f64>>| match x.flatten() {
             Some(x) => format!("{v} ({x:.3})"),
@@ -152,6 +154,58 @@ fn warning_line(w: &Warning) -> String {
     line
 }
 
+/// Where and why a failure stopped: ` at t = 2.3990 s, controller x16 = 4.29e8`.
+fn stopped_at(time: Option<f64>, state: Option<&str>, value: Option<f64>) -> String {
+    let mut out = String::new();
+    if let Some(t) = time {
+        out.push_str(&format!(" at t = {t:.4} s"));
+    }
+    match (state, value) {
+        (Some(s), Some(v)) => out.push_str(&format!(", {s} = {v:.3e}")),
+        (Some(s), None) => out.push_str(&format!(", {s}")),
+        _ => {}
+    }
+    out
+}
+
+/// `## Failed runs and designs`, first in the report: what did not finish, where and why.
+fn failures_section(m: &mut String, s: &Summary) {
+    if s.failures.is_empty() {
+        return;
+    }
+    let failed_runs = s.runs.iter().filter(|r| !r.is_ok()).count();
+    let _ = writeln!(
+        m,
+        "## Failed runs and designs
+"
+    );
+    let _ = writeln!(
+        m,
+        "**{} of {} runs did not finish**{}. They have `status` `diverged` or `failed` in summary.json (with `time`, `state` and `message`) and no results; every other result below is complete and does not depend on them.\n",
+        failed_runs,
+        s.runs.len(),
+        match s.failures.iter().filter(|f| f.kind == "design").count() {
+            0 => String::new(),
+            n => format!(" ({n} design(s) failed: their runs were not run)"),
+        }
+    );
+    let _ = writeln!(m, "| what | name | status | where | message |");
+    let _ = writeln!(m, "|---|---|---|---|---|");
+    for f in &s.failures {
+        let at = stopped_at(f.time, f.state.as_deref(), f.state_value);
+        let _ = writeln!(
+            m,
+            "| {} | `{}` | **{}** | {} | {} |",
+            f.kind.replace('_', " "),
+            f.name,
+            f.status.keyword(),
+            at.trim_start_matches(", ").trim(),
+            f.message.replace('|', "\\|").replace('\n', " ")
+        );
+    }
+    let _ = writeln!(m);
+}
+
 /// The Markdown report.
 pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[String]) -> String {
     let mut m = String::new();
@@ -161,6 +215,7 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
         let _ = writeln!(m, "{}\n", s.description);
     }
     let _ = writeln!(m, "Configuration: `{}`.\n", s.config_file);
+    failures_section(&mut m, s);
     if !s.warnings.is_empty() {
         let _ = writeln!(m, "## Warnings\n");
         for w in &s.warnings {
@@ -219,7 +274,7 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
             .runs
             .iter()
             .zip(&exp.runs)
-            .filter_map(|(r, k)| (k.excitation == e).then_some(r))
+            .filter_map(|(r, k)| (k.excitation == e && r.is_ok()).then_some(r))
             .collect();
         if runs.is_empty() {
             continue;
@@ -464,6 +519,25 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
         seconds,
         out.display()
     );
+    if !s.failures.is_empty() {
+        let failed_runs = s.runs.iter().filter(|r| !r.is_ok()).count();
+        let _ = writeln!(
+            m,
+            "  COMPLETED WITH FAILURES: {failed_runs} of {} runs did not finish; every other result is written",
+            s.runs.len()
+        );
+        for f in &s.failures {
+            let _ = writeln!(
+                m,
+                "  {} {} `{}`{}: {}",
+                f.status.keyword().to_uppercase(),
+                f.kind.replace('_', " "),
+                f.name,
+                stopped_at(f.time, f.state.as_deref(), f.state_value),
+                f.message.lines().next().unwrap_or("")
+            );
+        }
+    }
     let _ = writeln!(
         m,
         "  {:<20} {:>6} {:>12} {:>12} {:>12} {:>7}",
@@ -479,7 +553,11 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
             c.gamma_opt.map_or("-".into(), |x| format!("{x:.5}")),
             c.achieved_hinf_norm
                 .map_or("-".into(), |x| format!("{x:.5}")),
-            c.closed_loop_stable.map_or("-".into(), |b| b.to_string())
+            if c.status.is_ok() {
+                c.closed_loop_stable.map_or("-".into(), |b| b.to_string())
+            } else {
+                "FAILED".into()
+            }
         );
     }
     let _ = writeln!(
@@ -488,6 +566,17 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
         "run", "excitation", "max drift", "% of h", "vs none", "max acc", "max force", "code"
     );
     for (r, k) in s.runs.iter().zip(&exp.runs).take(40) {
+        if !r.is_ok() {
+            let _ = writeln!(
+                m,
+                "  {:<20} {:<22} {:>11} {}",
+                r.controller,
+                r.excitation,
+                r.status.keyword().to_uppercase(),
+                stopped_at(r.time, None, None).trim()
+            );
+            continue;
+        }
         let d = max(&r.peak_drift_m);
         let base = baseline(exp, s, k.excitation).map(|b| max(&b.peak_drift_m));
         let _ = writeln!(

@@ -8,7 +8,7 @@ use crate::closed_loop::RunLoop;
 use crate::config::{Experiment, Quantity, RunKey};
 use crate::evaluation::{self, DeviceRun, SummaryFields};
 use crate::excite::Signals;
-use crate::summary::{DriftCheckRow, RunSummary};
+use crate::summary::{DriftCheckRow, RunFailure, RunSummary};
 use crate::Error;
 
 /// One quantity of a run, one signal per floor (or story), floor 1 first.
@@ -216,22 +216,24 @@ pub fn max_peak(q: &QuantityHistory, run: &str) -> Result<f64, Error> {
     Ok(peaks(q, run)?.into_iter().fold(0.0_f64, f64::max))
 }
 
-/// Simulates run `key` with its closed loop `lp` under `sig`.
+/// Simulates run `key` with its closed loop `lp` under `sig`. A simulation that diverges or
+/// fails to integrate is a run of that status ([`RunResult::failed`]), not an error: the
+/// study goes on without it.
 pub fn run(exp: &Experiment, lp: &RunLoop, key: RunKey, sig: &Signals) -> Result<RunResult, Error> {
     let name = run_name(exp, key);
     let yielding = evaluation::on_yielding(exp, key);
-    let (h, devices) = lp
-        .simulate_run(sig, yielding, &name)
-        .map_err(|e| Error::Simulation {
-            origin: Box::new(exp.controllers[key.controller].origin.clone()),
-            run: name.clone(),
-            detail: e.to_string(),
-        })?;
-    let measurements = lp.measurements(&h, sig).map_err(|e| Error::Simulation {
-        origin: Box::new(exp.controllers[key.controller].origin.clone()),
-        run: name.clone(),
-        detail: format!("measurements: {e}"),
-    })?;
+    let (h, devices) = match lp.simulate_run(sig, yielding, &name) {
+        Ok(x) => x,
+        Err(e) => return Ok(RunResult::failed(exp, key, &RunFailure::from_sim(&e))),
+    };
+    let measurements = match lp.measurements(&h, sig) {
+        Ok(m) => m,
+        Err(e) => {
+            let mut f = RunFailure::from_sim(&e);
+            f.message = format!("run `{name}`: measurements: {}", f.message);
+            return Ok(RunResult::failed(exp, key, &f));
+        }
+    };
     let mut history = history(exp, h, &name)?;
     history.ground = crate::closed_loop::at_times(&sig.ground, sig.dt, &history.t);
     history.measurements = measurements;
@@ -242,6 +244,41 @@ pub fn run(exp: &Experiment, lp: &RunLoop, key: RunKey, sig: &Signals) -> Result
         summary,
         devices,
     })
+}
+
+impl RunResult {
+    /// A run that did not finish: its status and where and why in the summary, no histories.
+    pub fn failed(exp: &Experiment, key: RunKey, f: &RunFailure) -> Self {
+        Self {
+            key,
+            history: RunHistory {
+                t: Vec::new(),
+                quantities: Quantity::ALL
+                    .iter()
+                    .map(|&quantity| QuantityHistory {
+                        quantity,
+                        unit: String::new(),
+                        names: Vec::new(),
+                        values: Vec::new(),
+                    })
+                    .collect(),
+                velocity: Vec::new(),
+                ground: Vec::new(),
+                controls: Vec::new(),
+                measurements: Vec::new(),
+            },
+            summary: RunSummary::failed(
+                &exp.controllers[key.controller].name,
+                &exp.excitations[key.excitation].name,
+                f,
+            ),
+            devices: None,
+        }
+    }
+
+    pub fn is_ok(&self) -> bool {
+        self.summary.is_ok()
+    }
 }
 
 fn summarise(
@@ -286,6 +323,11 @@ fn summarise(
     Ok(RunSummary {
         controller: controller.clone(),
         excitation: excitation.clone(),
+        status: crate::summary::RunStatus::Ok,
+        time: None,
+        state: None,
+        state_value: None,
+        message: None,
         peak_displacement_m: peaks(disp, run)?,
         peak_drift_m: peak_drift,
         peak_abs_acceleration_mps2: peaks(h.get(Quantity::Acceleration), run)?,
@@ -320,6 +362,6 @@ fn summarise(
         hysteretic_energy_j: dev.hysteretic_energy_j,
         peak_drift_percent,
         reduction_percent: None,
-        benchmark: crate::criteria::measures(exp, key.controller, h, run)?,
+        benchmark: Some(crate::criteria::measures(exp, key.controller, h, run)?),
     })
 }

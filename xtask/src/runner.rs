@@ -17,6 +17,12 @@ use crate::units::{self, Outcome, Unit};
 use crate::write::DesignOutputs;
 use crate::{captions, figures, report, sweeps, write, Error};
 
+/// The exit status of `plumb experiment` (and `merge`) when every experiment was written but
+/// some run, design, Monte Carlo sample or trade-off point did not finish (summary.json
+/// `failures`). 0: everything finished; 1: an error, nothing written for the experiment that
+/// failed; 2: a command-line usage error (clap's).
+pub const EXIT_FAILED_RUNS: u8 = 3;
+
 /// Options of a run.
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
@@ -127,6 +133,88 @@ fn run_warnings(exp: &Experiment, runs: &[RunResult]) -> Vec<Warning> {
     out
 }
 
+/// Everything that did not finish, in the experiment's order: the designs, the runs, the
+/// Monte Carlo controllers with failed samples, the trade-off points.
+fn failures(
+    controllers: &[ControllerSummary],
+    runs: &[RunSummary],
+    mc: Option<&sweeps::MonteCarloResult>,
+    tradeoff: Option<&TradeoffSummary>,
+) -> Vec<Failure> {
+    let mut out = Vec::new();
+    for c in controllers.iter().filter(|c| !c.status.is_ok()) {
+        out.push(Failure {
+            kind: "design".into(),
+            name: c.name.clone(),
+            status: c.status,
+            time: None,
+            state: None,
+            state_value: None,
+            message: c.message.clone().unwrap_or_default(),
+        });
+    }
+    for r in runs.iter().filter(|r| !r.is_ok()) {
+        out.push(Failure {
+            kind: "run".into(),
+            name: format!("{}@{}", r.controller, r.excitation),
+            status: r.status,
+            time: r.time,
+            state: r.state.clone(),
+            state_value: r.state_value,
+            message: r.message.clone().unwrap_or_default(),
+        });
+    }
+    if let Some(m) = mc {
+        for c in m.summary.controllers.iter().filter(|c| c.failed > 0) {
+            out.push(Failure {
+                kind: "monte_carlo".into(),
+                name: c.controller.clone(),
+                status: RunStatus::Failed,
+                time: None,
+                state: None,
+                state_value: None,
+                message: format!(
+                    "{} of {} samples did not finish (counted as not stable); the first: {}",
+                    c.failed,
+                    c.samples,
+                    c.first_failure.as_deref().unwrap_or("")
+                ),
+            });
+        }
+    }
+    if let Some(t) = tradeoff {
+        for p in &t.failed {
+            out.push(Failure {
+                kind: "tradeoff".into(),
+                name: format!("{} {} = {}", p.controller, p.parameter, p.value),
+                status: p.status,
+                time: None,
+                state: None,
+                state_value: None,
+                message: p.message.clone(),
+            });
+        }
+    }
+    out
+}
+
+/// A failure on the terminal.
+fn failure_line(source: &Path, f: &Failure) -> String {
+    let at = match (f.time, &f.state) {
+        (Some(t), Some(s)) => format!(" at t = {t:.4} s ({s})"),
+        (Some(t), None) => format!(" at t = {t:.4} s"),
+        _ => String::new(),
+    };
+    format!(
+        "{}: {} `{}` {}{at}: {}",
+        source.display(),
+        f.kind.replace('_', " "),
+        f.name,
+        f.status.keyword(),
+        f.message
+    )
+}
+
 /// Runs one validated experiment into `dest` (atomically): every unit of its work
 /// ([`units::all`]) in this process.
 pub fn run_experiment(
@@ -139,7 +227,13 @@ pub fn run_experiment(
     let prep = units::prepare(exp, show)?;
     let all = units::all(exp);
     let outcomes = prep.compute_all(&all, show)?;
-    let designs = write::designs(exp, &prep.model, &prep.designs, &prep.loops)?;
+    let designs = write::designs(
+        exp,
+        &prep.model,
+        &prep.designs,
+        &prep.design_failures,
+        &prep.loops,
+    )?;
     write_results(exp, dest, opts, &designs, &prep.signals, outcomes, start)
 }
 
@@ -163,12 +257,14 @@ pub fn write_results(
     let mut runs: Vec<RunResult> = Vec::new();
     let mut samples = Vec::new();
     let mut points = Vec::new();
+    let mut failed_points = Vec::new();
     let mut ida_entries = Vec::new();
     for (u, o) in all.iter().zip(outcomes) {
         match (u, o) {
             (Unit::Run { .. }, Outcome::Run(r)) => runs.push(*r),
             (Unit::Sample { .. }, Outcome::Sample(s)) => samples.push(s),
             (Unit::Tradeoff { .. }, Outcome::Tradeoff(p)) => points.push(p),
+            (Unit::Tradeoff { .. }, Outcome::TradeoffFailed(p)) => failed_points.push(p),
             (Unit::Ida(i), Outcome::Ida(o)) => ida_entries.push((*i, o)),
             (u, _) => {
                 return Err(Error::NotAvailable {
@@ -184,7 +280,7 @@ pub fn write_results(
     let tradeoff = exp
         .tradeoff
         .as_ref()
-        .map(|t| sweeps::tradeoff_summary(exp, t, points));
+        .map(|t| sweeps::tradeoff_summary(exp, t, points, failed_points));
     let ida_refs: Vec<_> = ida_entries.iter().map(|(u, o)| (*u, o)).collect();
     let ida = crate::ida::summarise(exp, &ida_refs);
     let mut warnings = exp.warnings.clone();
@@ -239,6 +335,17 @@ pub fn write_results(
     histories?;
     let figure_files = figure_files?;
     let st = &exp.structure;
+    let failures = failures(
+        &designs.controllers,
+        &run_summaries,
+        mc.as_ref(),
+        tradeoff.as_ref(),
+    );
+    if !opts.quiet {
+        for f in &failures {
+            eprintln!("{}", failure_line(&exp.source, f));
+        }
+    }
     let (ida_summary, fragility) = match ida {
         Some(r) => (Some(r.summary), r.fragility),
         None => (None, None),
@@ -263,6 +370,7 @@ pub fn write_results(
         ida: ida_summary,
         fragility,
         figures: figure_files.clone(),
+        failures,
         warnings,
         criteria: crit,
         excitations: signals.iter().map(excite::summary).collect(),

@@ -28,8 +28,9 @@ use crate::{output, write, Error};
 
 /// `format` of a partial result.
 pub const FORMAT: &str = "plumb-shard";
-/// Its version; a merge accepts this one only.
-pub const FORMAT_VERSION: u32 = 1;
+/// Its version; a merge accepts this one only (2: runs, designs and Monte Carlo samples carry
+/// their status, trade-off points may have failed, IDA analyses may collapse).
+pub const FORMAT_VERSION: u32 = 2;
 /// plumb's version, recorded in every shard.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
@@ -231,14 +232,24 @@ pub fn default_dir(name: &str) -> PathBuf {
     runner::default_root().join(format!("{name}-shards"))
 }
 
+/// What a shard wrote.
+#[derive(Debug, Clone)]
+pub struct ShardRun {
+    /// The partial result's file.
+    pub file: PathBuf,
+    /// Its units, and how many of them did not finish (failed runs, trade-off points, Monte
+    /// Carlo samples with a failed run; a failed design counts through its runs).
+    pub units: usize,
+    pub failed: usize,
+}
+
 /// Runs shard `spec` of the experiment in `path` and writes its partial result into `dir`.
-/// Returns the file written and the number of units.
 pub fn run_shard(
     path: &Path,
     spec: ShardSpec,
     dir: &Path,
     opts: &RunOptions,
-) -> Result<(PathBuf, usize), Error> {
+) -> Result<ShardRun, Error> {
     let (exp, text) = load(path)?;
     if !opts.quiet {
         for w in &exp.warnings {
@@ -253,7 +264,14 @@ pub fn run_shard(
         .map(|i| all[i])
         .collect();
     let outcomes = prep.compute_all(&mine, show)?;
-    let designs = write::designs(&exp, &prep.model, &prep.designs, &prep.loops)?;
+    let failed = outcomes.iter().filter(|o| o.failed()).count();
+    let designs = write::designs(
+        &exp,
+        &prep.model,
+        &prep.designs,
+        &prep.design_failures,
+        &prep.loops,
+    )?;
     let entries = mine
         .iter()
         .zip(outcomes)
@@ -295,7 +313,11 @@ pub fn run_shard(
     ));
     output::write_json(&tmp, &partial)?;
     std::fs::rename(&tmp, &file).map_err(|e| io(&file, e))?;
-    Ok((file, mine.len()))
+    Ok(ShardRun {
+        file,
+        units: mine.len(),
+        failed,
+    })
 }
 
 fn io(path: &Path, e: std::io::Error) -> Error {

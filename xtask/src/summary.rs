@@ -28,6 +28,11 @@ pub struct Summary {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub fragility: Option<Vec<crate::ida::FragilityRow>>,
     pub figures: Vec<String>,
+    /// What did not finish: designs that failed (their runs not run), runs that diverged or
+    /// failed to integrate, Monte Carlo samples and trade-off points that failed; empty when
+    /// everything finished. The exit status of `plumb experiment` says so
+    /// ([`crate::runner::EXIT_FAILED_RUNS`]).
+    pub failures: Vec<Failure>,
     /// Plausibility warnings of the config and of the runs.
     pub warnings: Vec<Warning>,
     /// The benchmark evaluation criteria, one per controller (crate::criteria).
@@ -38,6 +43,21 @@ pub struct Summary {
     pub frequency_responses: Vec<FrequencyResponseSummary>,
     /// The caption under each figure in report.md, in the order of `figures`.
     pub figure_captions: Vec<String>,
+}
+
+/// summary.json `failures[]`: one thing that did not finish.
+#[derive(Debug, Clone, Serialize)]
+pub struct Failure {
+    /// `design`, `run`, `monte_carlo` or `tradeoff`.
+    pub kind: String,
+    /// The controller; for a run `controller@excitation`; for a trade-off point
+    /// `controller parameter = value`.
+    pub name: String,
+    pub status: RunStatus,
+    pub time: Option<f64>,
+    pub state: Option<String>,
+    pub state_value: Option<f64>,
+    pub message: String,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -73,10 +93,68 @@ pub struct StructureSummary {
     pub weight_n: f64,
 }
 
+/// What became of a run, or of a design (summary.json `runs[].status`,
+/// `controllers[].status`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunStatus {
+    /// Simulated to the end (designed).
+    #[default]
+    Ok,
+    /// Stopped because its state grew past the divergence bound.
+    Diverged,
+    /// Stopped for another reason (an integration that failed, a design that failed, a run
+    /// whose design failed and was therefore not run).
+    Failed,
+}
+
+impl RunStatus {
+    pub fn is_ok(self) -> bool {
+        self == Self::Ok
+    }
+
+    pub fn keyword(self) -> &'static str {
+        match self {
+            Self::Ok => "ok",
+            Self::Diverged => "diverged",
+            Self::Failed => "failed",
+        }
+    }
+}
+
+/// Serialises an empty list as null: the per-floor results of a run that did not finish.
+mod empty_as_null {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<T: Serialize, S: Serializer>(v: &[T], s: S) -> Result<S::Ok, S::Error> {
+        if v.is_empty() {
+            s.serialize_none()
+        } else {
+            v.serialize(s)
+        }
+    }
+
+    pub fn deserialize<'de, T: Deserialize<'de>, D: Deserializer<'de>>(
+        d: D,
+    ) -> Result<Vec<T>, D::Error> {
+        Ok(Option::<Vec<T>>::deserialize(d)?.unwrap_or_default())
+    }
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ControllerSummary {
     pub name: String,
     pub kind: String,
+    /// `ok`, or `failed` when the design failed (its runs are then not run: `failed` too);
+    /// `message` says why.
+    #[serde(default)]
+    pub status: RunStatus,
+    #[serde(default)]
+    pub message: Option<String>,
+    /// A `clipped_optimal` controller: the controller whose desired force its dampers follow
+    /// (null for the others).
+    #[serde(default)]
+    pub primary: Option<String>,
     pub sync: bool,
     pub robust: bool,
     pub gamma: Option<f64>,
@@ -141,17 +219,36 @@ pub struct DriftCheckRow {
 pub struct RunSummary {
     pub controller: String,
     pub excitation: String,
+    /// `ok`, `diverged` or `failed`; where not ok, the time the run stopped at (s, null when
+    /// it did not start), the state at fault (its name, and its value in `state_value`) and
+    /// the message, and every result of the run null.
+    #[serde(default)]
+    pub status: RunStatus,
+    #[serde(default)]
+    pub time: Option<f64>,
+    #[serde(default)]
+    pub state: Option<String>,
+    #[serde(default)]
+    pub state_value: Option<f64>,
+    #[serde(default)]
+    pub message: Option<String>,
+    #[serde(with = "empty_as_null")]
     pub peak_displacement_m: Vec<f64>,
+    #[serde(with = "empty_as_null")]
     pub peak_drift_m: Vec<f64>,
+    #[serde(with = "empty_as_null")]
     pub peak_abs_acceleration_mps2: Vec<f64>,
-    #[serde(rename = "peak_force_N")]
+    #[serde(rename = "peak_force_N", with = "empty_as_null")]
     pub peak_force_n: Vec<f64>,
+    #[serde(with = "empty_as_null")]
     pub rms_displacement_m: Vec<f64>,
+    #[serde(with = "empty_as_null")]
     pub peak_coupled_error_m: Vec<f64>,
     /// With `actuators.capacity_n`: per story, the peak actuator force over the capacity
     /// (null in stories without an actuator).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub peak_force_over_capacity: Option<Vec<Option<f64>>>,
+    #[serde(with = "empty_as_null")]
     pub drift_check: Vec<DriftCheckRow>,
     pub history_file: Option<String>,
     /// Per story, the force capacity (N) that limits this run's actuators (null in stories
@@ -174,14 +271,52 @@ pub struct RunSummary {
     #[serde(rename = "hysteretic_energy_J", default)]
     pub hysteretic_energy_j: Option<Vec<f64>>,
     /// Per story, the peak drift in % of the story height.
+    #[serde(with = "empty_as_null")]
     pub peak_drift_percent: Vec<f64>,
     /// Reductions of the peaks against the uncontrolled run (null without one).
     pub reduction_percent: Option<Reductions>,
-    /// The benchmark measures of the run (crate::criteria).
-    pub benchmark: RunMeasures,
+    /// The benchmark measures of the run (crate::criteria); null for a run that did not
+    /// finish.
+    pub benchmark: Option<RunMeasures>,
 }
 
 impl RunSummary {
+    /// Whether the run finished (its results are there).
+    pub fn is_ok(&self) -> bool {
+        self.status.is_ok()
+    }
+
+    /// The summary of a run that did not finish: its status, where and why, no results.
+    pub fn failed(controller: &str, excitation: &str, f: &RunFailure) -> Self {
+        Self {
+            controller: controller.to_owned(),
+            excitation: excitation.to_owned(),
+            status: f.status,
+            time: f.time,
+            state: f.state.clone(),
+            state_value: f.state_value,
+            message: Some(f.message.clone()),
+            peak_displacement_m: Vec::new(),
+            peak_drift_m: Vec::new(),
+            peak_abs_acceleration_mps2: Vec::new(),
+            peak_force_n: Vec::new(),
+            rms_displacement_m: Vec::new(),
+            peak_coupled_error_m: Vec::new(),
+            peak_force_over_capacity: None,
+            drift_check: Vec::new(),
+            history_file: None,
+            actuator_capacity_n: None,
+            actuator_model: String::new(),
+            building: String::new(),
+            integrator: String::new(),
+            residual_drift_m: None,
+            hysteretic_energy_j: None,
+            peak_drift_percent: Vec::new(),
+            reduction_percent: None,
+            benchmark: None,
+        }
+    }
+
     /// The peaks of quantity `q`, per floor (story), floor 1 first.
     pub fn peaks_of(&self, q: Quantity) -> &[f64] {
         match q {
@@ -190,6 +325,74 @@ impl RunSummary {
             Quantity::Acceleration => &self.peak_abs_acceleration_mps2,
             Quantity::Force => &self.peak_force_n,
             Quantity::CoupledError => &self.peak_coupled_error_m,
+        }
+    }
+}
+
+/// Why a run (or a unit of other work) did not finish: plumb-sim's integration failure
+/// (when, in which state, with what value) or the error that stopped it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunFailure {
+    pub status: RunStatus,
+    pub time: Option<f64>,
+    pub state: Option<String>,
+    pub state_value: Option<f64>,
+    pub message: String,
+}
+
+impl RunFailure {
+    /// A failure of plumb-sim: `diverged` when the state grew past the bound, else `failed`.
+    pub fn from_sim(e: &plumb_sim::SimError) -> Self {
+        use plumb_sim::{IntegrationFailure, SimError};
+        let message = e.to_string();
+        match e {
+            SimError::Run { source, .. } => Self {
+                message,
+                ..Self::from_sim(source)
+            },
+            SimError::Diverged { time, norm, .. } => Self {
+                status: RunStatus::Diverged,
+                time: Some(*time),
+                state: Some("state infinity-norm".into()),
+                state_value: Some(*norm),
+                message,
+            },
+            SimError::Integration {
+                failure,
+                time,
+                state,
+                value,
+                ..
+            } => Self {
+                status: if *failure == IntegrationFailure::Diverged {
+                    RunStatus::Diverged
+                } else {
+                    RunStatus::Failed
+                },
+                time: Some(*time),
+                state: Some(state.clone()),
+                state_value: value.is_finite().then_some(*value),
+                message,
+            },
+            SimError::StepSizeUnderflow { time, .. } | SimError::MaxSteps { time, .. } => Self {
+                status: RunStatus::Failed,
+                time: Some(*time),
+                state: None,
+                state_value: None,
+                message,
+            },
+            _ => Self::message(message),
+        }
+    }
+
+    /// A failure known by its message only.
+    pub fn message(message: String) -> Self {
+        Self {
+            status: RunStatus::Failed,
+            time: None,
+            state: None,
+            state_value: None,
+            message,
         }
     }
 }
@@ -208,6 +411,10 @@ pub struct MonteCarloController {
     pub samples: usize,
     pub stable: usize,
     pub fraction_stable: f64,
+    /// Samples whose run diverged or failed to integrate (counted as not stable), and the
+    /// first one's message.
+    pub failed: usize,
+    pub first_failure: Option<String>,
     /// Percentiles over the stable samples of the largest peak drift of any story (m);
     /// null when no sample is stable.
     pub max_peak_drift_m: Option<Percentiles>,
@@ -249,6 +456,18 @@ pub struct TradeoffPoint {
 pub struct TradeoffSummary {
     pub excitation: String,
     pub points: Vec<TradeoffPoint>,
+    /// The points whose design or run failed (not in `points`).
+    pub failed: Vec<TradeoffFailure>,
+}
+
+/// summary.json `tradeoff.failed[]`: a trade-off point that did not finish.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TradeoffFailure {
+    pub controller: String,
+    pub parameter: String,
+    pub value: f64,
+    pub status: RunStatus,
+    pub message: String,
 }
 
 /// controllers/<name>.json and plants/<name>.json: `{a, b, c, d}` row-major, with names and

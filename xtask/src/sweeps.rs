@@ -64,14 +64,34 @@ pub fn percentiles(mut v: Vec<f64>) -> Option<Percentiles> {
     })
 }
 
-/// Outcome of one sample for one controller: None if the closed loop is unstable, else the
-/// peak drift per story.
-pub type SampleOutcome = Option<Vec<f64>>;
+/// Outcome of one sample for one controller.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SampleOutcome {
+    /// The closed loop is unstable on the sample.
+    Unstable,
+    /// The peak drift per story (m).
+    Peaks(Vec<f64>),
+    /// The run diverged or failed to integrate (a nonlinear loop), or the controller's design
+    /// failed: the message.
+    Failed(String),
+}
 
-/// Monte Carlo sample `i`: every Monte Carlo controller on the perturbed building.
+impl SampleOutcome {
+    pub fn peaks(&self) -> Option<&Vec<f64>> {
+        match self {
+            Self::Peaks(p) => Some(p),
+            _ => None,
+        }
+    }
+}
+
+/// Monte Carlo sample `i`: every Monte Carlo controller on the perturbed building (a
+/// controller whose design failed, `design_failures`, is not run).
 pub fn monte_carlo_sample(
     exp: &Experiment,
     designs: &[Designed],
+    design_failures: &[Option<String>],
     signals: &[Signals],
     spec: &MonteCarlo,
     i: usize,
@@ -83,22 +103,28 @@ pub fn monte_carlo_sample(
     let model: StructuralModel = crate::model::structural_model(exp, &b)?;
     let mut out = Vec::with_capacity(spec.controllers.len());
     for &c in &spec.controllers {
+        if let Some(why) = &design_failures[c] {
+            out.push(SampleOutcome::Failed(format!("the design failed: {why}")));
+            continue;
+        }
         let d = &designs[c];
         let lp = d.run_loop(exp, &model, &exp.controllers[c].device)?;
         let name = format!("{} sample {i}", exp.controllers[c].name);
         if !lp.is_stable().map_err(|e| Error::NotAvailable {
             what: format!("{name}: eigenvalues of the closed loop: {e}"),
         })? {
-            out.push(None);
+            out.push(SampleOutcome::Unstable);
             continue;
         }
-        let mut h = lp.simulate(sig).map_err(|e| Error::Simulation {
-            origin: Box::new(exp.controllers[c].origin.clone()),
-            run: name.clone(),
-            detail: e.to_string(),
-        })?;
+        let mut h = match lp.simulate(sig) {
+            Ok(h) => h,
+            Err(e) => {
+                out.push(SampleOutcome::Failed(format!("{name}: {e}")));
+                continue;
+            }
+        };
         let drift = run::take_quantity(exp, &mut h, Quantity::Drift, &name)?;
-        out.push(Some(peaks(&drift, &name)?));
+        out.push(SampleOutcome::Peaks(peaks(&drift, &name)?));
     }
     Ok(out)
 }
@@ -113,7 +139,14 @@ pub fn monte_carlo_summary(
     let mut controllers = Vec::new();
     let mut hist = Vec::new();
     for (j, &c) in spec.controllers.iter().enumerate() {
-        let stable: Vec<&Vec<f64>> = outcomes.iter().filter_map(|o| o[j].as_ref()).collect();
+        let stable: Vec<&Vec<f64>> = outcomes.iter().filter_map(|o| o[j].peaks()).collect();
+        let failed: Vec<&str> = outcomes
+            .iter()
+            .filter_map(|o| match &o[j] {
+                SampleOutcome::Failed(m) => Some(m.as_str()),
+                _ => None,
+            })
+            .collect();
         let maxes: Vec<f64> = stable
             .iter()
             .map(|v| v.iter().copied().fold(0.0, f64::max))
@@ -126,6 +159,8 @@ pub fn monte_carlo_summary(
             samples: spec.samples,
             stable: stable.len(),
             fraction_stable: stable.len() as f64 / spec.samples as f64,
+            failed: failed.len(),
+            first_failure: failed.first().map(|m| (*m).to_owned()),
             max_peak_drift_m: percentiles(maxes.clone()),
             peak_drift_m_per_story: per_story,
             max_peak_drift_percent: percentiles(
@@ -331,15 +366,17 @@ pub fn tradeoff_point(
     })
 }
 
-/// The trade-off summary of its points (job order).
+/// The trade-off summary of its points (job order) and of those that failed.
 pub fn tradeoff_summary(
     exp: &Experiment,
     spec: &Tradeoff,
     points: Vec<TradeoffPoint>,
+    failed: Vec<TradeoffFailure>,
 ) -> TradeoffSummary {
     TradeoffSummary {
         excitation: exp.excitations[spec.excitation].name.clone(),
         points,
+        failed,
     }
 }
 

@@ -19,7 +19,7 @@ use crate::error::first_error;
 use crate::excite::{self, Signals};
 use crate::ida::{IdaOutcome, IdaUnit};
 use crate::run::{self, RunResult};
-use crate::summary::TradeoffPoint;
+use crate::summary::{RunFailure, RunStatus, TradeoffFailure, TradeoffPoint};
 use crate::sweeps::{self, Point, SampleOutcome};
 use crate::{progress, Error};
 
@@ -90,14 +90,29 @@ pub fn shard(total: usize, k: usize, n: usize) -> Vec<usize> {
     (0..total).filter(|i| i % n == k - 1).collect()
 }
 
-/// The result of one unit.
+/// The result of one unit. A run that does not finish is a [`RunResult`] of that status, a
+/// trade-off point that does not a [`TradeoffFailure`]: one failure does not stop the study.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
     Run(Box<RunResult>),
     Sample(Vec<SampleOutcome>),
     Tradeoff(TradeoffPoint),
+    TradeoffFailed(TradeoffFailure),
     Ida(IdaOutcome),
+}
+
+impl Outcome {
+    /// Whether the unit did not finish (a run or trade-off point that failed, a Monte Carlo
+    /// sample with a failed run): the exit status then says so.
+    pub fn failed(&self) -> bool {
+        match self {
+            Self::Run(r) => !r.is_ok(),
+            Self::Sample(s) => s.iter().any(|o| matches!(o, SampleOutcome::Failed(_))),
+            Self::TradeoffFailed(_) => true,
+            Self::Tradeoff(_) | Self::Ida(_) => false,
+        }
+    }
 }
 
 /// What every unit needs, built once per process: the nominal model, the excitations'
@@ -107,6 +122,10 @@ pub struct Prepared<'a> {
     pub model: StructuralModel,
     pub signals: Vec<Signals>,
     pub designs: Vec<Designed>,
+    /// Per controller, why its design failed (None: designed). A failed design's entry in
+    /// `designs` is a stand-in without a controller ([`failed_design`]); its loop is the
+    /// uncontrolled building's and is never run.
+    pub design_failures: Vec<Option<String>>,
     pub loops: Vec<RunLoop>,
     tradeoff_jobs: Vec<Point>,
     /// Per trade-off point, the final gamma bracket of its design once designed here (None
@@ -125,30 +144,96 @@ pub fn signals(exp: &Experiment) -> Result<Vec<Signals>, Error> {
         .collect()
 }
 
-/// Designs every controller (in parallel) and builds its nominal closed loop.
+/// The stand-in of controller `index` whose design failed: no plant, no controller.
+pub fn failed_design(exp: &Experiment, index: usize) -> Designed {
+    Designed {
+        index,
+        z: None,
+        measured: match exp.controllers[index].design {
+            crate::config::Design::Lqr => crate::plant::Measured::State,
+            _ => crate::plant::Measured::Sensors,
+        },
+        plant: None,
+        controller: None,
+        gamma: None,
+        gamma_opt: None,
+        bracket: None,
+        levels: None,
+        achieved_hinf_norm: None,
+        closed_loop_stable: false,
+        fastest_pole: None,
+        controller_stable: None,
+        conditioning: None,
+        reduction: None,
+        digital: None,
+        fragility: None,
+        dk: None,
+        mu: None,
+    }
+}
+
+/// Whether `d` is the stand-in of a failed design ([`failed_design`]): a controller kind
+/// other than `none` without a controller.
+pub fn is_failed_design(exp: &Experiment, d: &Designed) -> bool {
+    d.controller.is_none()
+        && !matches!(exp.controllers[d.index].design, crate::config::Design::None)
+}
+
+/// Designs every controller (in parallel) and builds its nominal closed loop. A design that
+/// fails is recorded (`design_failures`) and stood in for ([`failed_design`]); the others go
+/// on.
 pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
     let model = crate::model::nominal_model(exp)?;
     let signals = signals(exp)?;
     let shaping = Shaping::of(exp);
     let pb = progress::bar(show, exp.controllers.len() as u64, "design");
-    let mut designs: Vec<Designed> = first_error(
-        (0..exp.controllers.len())
-            .into_par_iter()
-            .map(|c| {
-                let d = design::design(exp, &model, c, &shaping)
-                    .and_then(|d| crate::mu::analyse(exp, d));
-                pb.inc(1);
-                d
-            })
-            .collect(),
-    )?;
+    let results: Vec<Result<(Designed, RunLoop), Error>> = (0..exp.controllers.len())
+        .into_par_iter()
+        .map(|c| {
+            let device = &exp.controllers[c].device;
+            // the nominal loop belongs to the design: a design whose loop cannot be built fails
+            let d = design::design(exp, &model, c, &shaping)
+                .and_then(|d| crate::mu::analyse(exp, d))
+                .and_then(|d| Ok((d.nominal_loop(exp, &model, device)?, d)))
+                .map(|(lp, d)| (d, lp));
+            pb.inc(1);
+            d
+        })
+        .collect();
     pb.finish_and_clear();
+    let mut design_failures = vec![None; exp.controllers.len()];
+    let mut designs: Vec<Designed> = Vec::with_capacity(results.len());
+    let mut loops: Vec<Option<RunLoop>> = Vec::with_capacity(results.len());
+    for (c, r) in results.into_iter().enumerate() {
+        match r {
+            Ok((d, lp)) => {
+                designs.push(d);
+                loops.push(Some(lp));
+            }
+            Err(e) => {
+                design_failures[c] = Some(e.to_string());
+                designs.push(failed_design(exp, c));
+                loops.push(None);
+            }
+        }
+    }
     crate::buildable::check_sample_times(exp, &designs, &signals)?;
-    crate::perturbed::assess(exp, &model, &mut designs, &signals)?;
+    // the fragility of the designs that exist
+    let (mut ok, failed): (Vec<Designed>, Vec<Designed>) = designs
+        .into_iter()
+        .partition(|d| design_failures[d.index].is_none());
+    crate::perturbed::assess(exp, &model, &mut ok, &signals)?;
+    let mut designs: Vec<Designed> = ok.into_iter().chain(failed).collect();
+    designs.sort_by_key(|d| d.index);
+    // a failed design's stand-in loop: the uncontrolled building (never run)
     let loops: Vec<RunLoop> = first_error(
-        designs
-            .par_iter()
-            .map(|d| d.nominal_loop(exp, &model, &exp.controllers[d.index].device))
+        loops
+            .into_iter()
+            .zip(&designs)
+            .map(|(lp, d)| match lp {
+                Some(lp) => Ok(lp),
+                None => d.nominal_loop(exp, &model, &crate::config::Device::Linear),
+            })
             .collect(),
     )?;
     let tradeoff_jobs = exp
@@ -161,6 +246,7 @@ pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
         model,
         signals,
         designs,
+        design_failures,
         loops,
         tradeoff_jobs,
         tradeoff_brackets,
@@ -177,12 +263,27 @@ impl Prepared<'_> {
         Ok(match *unit {
             Unit::Run { index } => {
                 let key = *exp.runs.get(index).ok_or_else(|| missing("such run"))?;
-                Outcome::Run(Box::new(run::run(
-                    exp,
-                    &self.loops[key.controller],
-                    key,
-                    &self.signals[key.excitation],
-                )?))
+                let c = &exp.controllers[key.controller];
+                let r = match &self.design_failures[key.controller] {
+                    Some(why) => RunResult::failed(
+                        exp,
+                        key,
+                        &RunFailure::message(format!(
+                            "not run: the design of controller `{}` failed: {why}",
+                            c.name
+                        )),
+                    ),
+                    None => run::run(
+                        exp,
+                        &self.loops[key.controller],
+                        key,
+                        &self.signals[key.excitation],
+                    )
+                    .unwrap_or_else(|e| {
+                        RunResult::failed(exp, key, &RunFailure::message(e.to_string()))
+                    }),
+                };
+                Outcome::Run(Box::new(r))
             }
             Unit::Sample { index } => {
                 let mc = exp
@@ -192,6 +293,7 @@ impl Prepared<'_> {
                 Outcome::Sample(sweeps::monte_carlo_sample(
                     exp,
                     &self.designs,
+                    &self.design_failures,
                     &self.signals,
                     mc,
                     index,
@@ -203,17 +305,32 @@ impl Prepared<'_> {
                     .tradeoff_jobs
                     .get(index)
                     .ok_or_else(|| missing("such trade-off point"))?;
-                let d = self.tradeoff_design(index)?;
-                Outcome::Tradeoff(sweeps::tradeoff_point(
-                    exp,
-                    &self.model,
-                    &self.signals,
-                    t,
-                    p,
-                    &d,
-                )?)
+                let point = self.tradeoff_design(index).and_then(|d| {
+                    sweeps::tradeoff_point(exp, &self.model, &self.signals, t, p, &d)
+                });
+                match point {
+                    Ok(x) => Outcome::Tradeoff(x),
+                    Err(e) => Outcome::TradeoffFailed(TradeoffFailure {
+                        controller: exp.controllers[p.controller].name.clone(),
+                        parameter: p.parameter.to_owned(),
+                        value: p.value,
+                        status: match &e {
+                            Error::Simulation { detail, .. } if detail.contains("diverged") => {
+                                RunStatus::Diverged
+                            }
+                            _ => RunStatus::Failed,
+                        },
+                        message: e.to_string(),
+                    }),
+                }
             }
-            Unit::Ida(u) => Outcome::Ida(crate::ida::compute(exp, &self.designs, &self.loops, &u)?),
+            Unit::Ida(u) => Outcome::Ida(crate::ida::compute(
+                exp,
+                &self.designs,
+                &self.design_failures,
+                &self.loops,
+                &u,
+            )?),
         })
     }
 

@@ -38,17 +38,33 @@ pub fn write_designs(stage: &Staging, d: &DesignOutputs) -> Result<(), Error> {
 }
 
 /// The controllers' summaries, the controller and plant files of every design, their counts
-/// and the frequency responses of their nominal closed loops `loops` (one per design).
+/// and the frequency responses of their nominal closed loops `loops` (one per design). A
+/// design that failed (`design_failures`, one per design) has a summary of status `failed`
+/// with the message, and no files.
 pub fn designs(
     exp: &Experiment,
     model: &StructuralModel,
     designs: &[Designed],
+    design_failures: &[Option<String>],
     loops: &[RunLoop],
 ) -> Result<DesignOutputs, Error> {
     let mut out = Vec::new();
     let mut files = Vec::new();
     for d in designs {
         let c = &exp.controllers[d.index];
+        if let Some(why) = &design_failures[d.index] {
+            out.push(failed_summary(exp, d.index, why));
+            continue;
+        }
+        // A clipped-optimal controller's numbers are its own loop's, through the dampers:
+        // the primary's gamma, optimum and norm belong to the primary's linear loop.
+        let primary = match c.design {
+            crate::config::Design::ClippedOptimal { primary } => {
+                Some(exp.controllers[primary].name.clone())
+            }
+            _ => None,
+        };
+        let own = primary.is_none();
         let (mut cf, mut pf) = (None, None);
         if let (Some(p), Some(k)) = (&d.plant, &d.controller) {
             let pfile = format!("plants/{}.json", c.name);
@@ -99,19 +115,22 @@ pub fn designs(
         out.push(ControllerSummary {
             name: c.name.clone(),
             kind: c.design.keyword().into(),
+            status: crate::summary::RunStatus::Ok,
+            message: None,
+            primary,
             sync: c.sync,
             robust: c.robust,
-            gamma: d.gamma,
-            gamma_opt: d.gamma_opt,
-            achieved_hinf_norm: d.achieved_hinf_norm,
+            gamma: d.gamma.filter(|_| own),
+            gamma_opt: d.gamma_opt.filter(|_| own),
+            achieved_hinf_norm: d.achieved_hinf_norm.filter(|_| own),
             closed_loop_stable: Some(d.closed_loop_stable),
             controller_file: cf,
             plant_file: pf,
             controller_states: d.controller.as_ref().map(|k| k.nstates()),
             fastest_pole_rad_s: d.fastest_pole,
             controller_stable: d.controller_stable,
-            conditioning: d.conditioning.clone(),
-            reduction: d.reduction.clone(),
+            conditioning: d.conditioning.clone().filter(|_| own),
+            reduction: d.reduction.clone().filter(|_| own),
             digital: d.digital.as_ref().map(crate::buildable::digital_summary),
             stability_rate: d.fragility.as_ref().map(|f| f.stability_rate),
             destabilising_perturbation: d
@@ -128,8 +147,45 @@ pub fn designs(
         controllers: out,
         files,
         counts: designs.iter().map(|d| criteria::counts(exp, d)).collect(),
-        frequency_responses: freq::all(exp, model, designs, loops)?,
+        frequency_responses: freq::all(exp, model, designs, design_failures, loops)?,
     })
+}
+
+/// The summary of controller `index` whose design failed: its status and why, nothing else.
+fn failed_summary(exp: &Experiment, index: usize, why: &str) -> ControllerSummary {
+    let c = &exp.controllers[index];
+    ControllerSummary {
+        name: c.name.clone(),
+        kind: c.design.keyword().into(),
+        status: crate::summary::RunStatus::Failed,
+        message: Some(why.to_owned()),
+        primary: match c.design {
+            crate::config::Design::ClippedOptimal { primary } => {
+                Some(exp.controllers[primary].name.clone())
+            }
+            _ => None,
+        },
+        sync: c.sync,
+        robust: c.robust,
+        gamma: None,
+        gamma_opt: None,
+        achieved_hinf_norm: None,
+        closed_loop_stable: None,
+        controller_file: None,
+        plant_file: None,
+        controller_states: None,
+        fastest_pole_rad_s: None,
+        controller_stable: None,
+        conditioning: None,
+        reduction: None,
+        digital: None,
+        stability_rate: None,
+        destabilising_perturbation: None,
+        fragility: None,
+        mu_peak: None,
+        stability_radius: None,
+        mu: None,
+    }
 }
 
 /// The column name of a signal: `<name>_<unit suffix>` (no spaces).

@@ -206,14 +206,14 @@ fn syntax_error() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-/// A fixed gamma far below the optimum is detected by the synthesis: a typed error naming
-/// the controller and the level, nothing written, and the previous results kept.
+/// A fixed gamma far below the optimum is detected by the synthesis: the design is recorded as
+/// failed (naming the controller and the level), its runs not run, the rest of the study
+/// written over the previous results in one step (no partial folder left).
 #[test]
-fn infeasible_fixed_gamma_writes_nothing_and_keeps_last_good_results() {
+fn infeasible_fixed_gamma_is_a_failed_design_and_the_rest_is_written() {
     let good = text_with_abs_records(&paper());
     let (r, out, dir) = run_text("gamma", &good);
     r.expect("the unmodified preset runs");
-    let before = std::fs::read_to_string(out.join("summary.json")).unwrap();
 
     let bad = replace_once(
         &good,
@@ -223,18 +223,24 @@ fn infeasible_fixed_gamma_writes_nothing_and_keeps_last_good_results() {
     let cfg = dir.join("configs").join("gamma.toml");
     std::fs::write(&cfg, &bad).unwrap();
     let opts = quiet(&out);
-    match xtask::run_experiments(std::slice::from_ref(&cfg), &opts) {
-        Err(xtask::Error::InfeasibleGamma {
-            controller, gamma, ..
-        }) => {
-            assert_eq!(controller, "hinf");
-            assert_eq!(gamma, 1e-3);
-        }
-        Err(other) => panic!("expected InfeasibleGamma, got {other}"),
-        Ok(_) => panic!("gamma = 1e-3 was accepted"),
-    }
-    let after = std::fs::read_to_string(out.join("summary.json")).unwrap();
-    assert_eq!(before, after, "the last good results were clobbered");
+    let done = xtask::run_experiments(std::slice::from_ref(&cfg), &opts).unwrap();
+    let s = &done[0].summary;
+    let hinf = s.controllers.iter().find(|c| c.name == "hinf").unwrap();
+    assert_eq!(hinf.status, xtask::summary::RunStatus::Failed);
+    assert!(
+        hinf.message
+            .as_deref()
+            .unwrap()
+            .contains("fixed gamma = 0.001 is infeasible"),
+        "{:?}",
+        hinf.message
+    );
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(written["controllers"][2]["name"], "hinf");
+    assert_eq!(written["controllers"][2]["status"], "failed");
+    assert!(out.join("controllers/hinf-sync.json").is_file());
+    assert!(!out.join("controllers/hinf.json").exists());
     let names: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

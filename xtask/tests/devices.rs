@@ -1,7 +1,7 @@
 //! Real devices and yielding stories from a config (a short devices.toml): the summary.json
 //! fields of every run, saturation that bounds the forces, a yielding run's residual drift
 //! against an independent integration of the same equations, located config errors, and
-//! integration failures that name the run, the time and the state and write nothing.
+//! integration failures recorded with the run, the time and the state, the rest written.
 
 mod common;
 use common::{quiet, tmp_dir, workspace};
@@ -366,15 +366,50 @@ fn bad_device_fields_give_named_errors() {
 }
 
 #[test]
-fn a_failed_integration_names_run_time_and_state_and_writes_nothing() {
+fn a_failed_integration_is_recorded_with_run_time_and_state_and_the_rest_written() {
     let text = format!("{}\n[evaluation]\nmax_steps = 40\n", small());
     let exp = parse(&text).unwrap();
     let out = tmp_dir("failure");
-    let e = run_experiment(&exp, &out, &quiet(&out))
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("run '") && e.contains('@'), "{e}");
-    assert!(e.contains("at t = "), "{e}");
-    assert!(e.contains(" = ") && e.contains("devices-test.toml"), "{e}");
-    assert!(!out.exists(), "an output folder was written: {e}");
+    let done = run_experiment(&exp, &out, &quiet(&out)).unwrap();
+    let s = &done.summary;
+    // every run through the evaluation loop ran out of steps; the exact linear runs did not
+    let mut failed = 0;
+    for r in &s.runs {
+        let exact = r.controller == "hinf-sync" && r.excitation == "elcentro"
+            || r.controller == "uncontrolled" && r.excitation == "elcentro";
+        if exact {
+            assert!(
+                r.is_ok(),
+                "{}@{}: {:?}",
+                r.controller,
+                r.excitation,
+                r.message
+            );
+            continue;
+        }
+        failed += 1;
+        assert_eq!(
+            r.status,
+            xtask::summary::RunStatus::Failed,
+            "{}",
+            r.controller
+        );
+        let m = r.message.as_deref().unwrap();
+        assert!(m.contains("run '") && m.contains('@'), "{m}");
+        assert!(m.contains("at t = ") && m.contains("step budget"), "{m}");
+        let t = r.time.unwrap();
+        assert!(t >= 0.0 && t < 8.0, "{t}");
+        assert!(r.state.is_some(), "{m}");
+    }
+    assert_eq!(failed, 8);
+    assert_eq!(s.failures.len(), 8);
+    // written, with the failures at the top
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("## Failed runs and designs"));
+    assert!(
+        report.contains("**8 of 10 runs did not finish**"),
+        "{report}"
+    );
+    assert!(out.join("histories/hinf-sync__elcentro.csv").is_file());
+    let _ = std::fs::remove_dir_all(&out);
 }

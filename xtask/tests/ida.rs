@@ -133,10 +133,10 @@ fn three_shards_merge_into_the_unsharded_outputs_byte_for_byte() {
     let shards = dir.join("shards");
     let mut counted = 0;
     for k in 1..=3 {
-        let (file, n) =
-            shard::run_shard(&cfg, ShardSpec { k, n: 3 }, &shards, &quiet(&shards)).unwrap();
-        assert!(file.ends_with(format!("shard-{k}-of-3.json")));
-        counted += n;
+        let r = shard::run_shard(&cfg, ShardSpec { k, n: 3 }, &shards, &quiet(&shards)).unwrap();
+        assert!(r.file.ends_with(format!("shard-{k}-of-3.json")));
+        assert_eq!(r.failed, 0);
+        counted += r.units;
     }
     assert_eq!(counted, all.len());
     let merged = dir.join("merged");
@@ -282,7 +282,12 @@ fn scaled_ida_equals_simulations_of_the_scaled_motions() {
             panic!()
         };
         for (c, v) in &o.drift_ratios {
-            let v = v.as_ref().unwrap();
+            let v: Vec<f64> = v
+                .as_ref()
+                .unwrap()
+                .iter()
+                .map(|p| p.drift_ratio.unwrap())
+                .collect();
             for j in [0, 5] {
                 let want = fresh_ratio(&exp, &prep.loops[*c], &rec, xs[j] / im);
                 assert!(
@@ -326,7 +331,9 @@ fn a_saturating_device_is_simulated_at_each_intensity() {
         };
         assert_eq!(o.drift_ratios.len(), 1);
         assert_eq!(o.drift_ratios[0].0, lqg);
-        let sat = o.drift_ratios[0].1.as_ref().unwrap()[0];
+        let sat = o.drift_ratios[0].1.as_ref().unwrap()[0]
+            .drift_ratio
+            .unwrap();
         let lin = fresh_ratio(&exp, &linear_loop, &rec, ida.intensities_g[j] / im);
         ratios.push((sat, lin));
     }

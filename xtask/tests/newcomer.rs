@@ -381,23 +381,28 @@ fn an_infeasible_fixed_gamma_names_the_table_and_the_optimum() {
     let exp = parse("gammaopt", &t).unwrap();
     let out = empty_dir("gammaopt");
     let opts = quiet(&out.join("x"));
-    let e = xtask::run_experiment(&exp, &out.join("x"), &opts).unwrap_err();
-    let msg = e.to_string();
-    let xtask::Error::InfeasibleGamma {
-        origin, gamma_opt, ..
-    } = e
-    else {
-        panic!("expected InfeasibleGamma, got {msg}")
-    };
+    // the design fails and is recorded; the study goes on without it
+    let done = xtask::run_experiment(&exp, &out.join("x"), &opts).unwrap();
+    let hinf = done
+        .summary
+        .controllers
+        .iter()
+        .find(|c| c.name == "hinf")
+        .unwrap();
+    let msg = hinf.message.clone().unwrap();
     let line = t.lines().position(|l| l == "name = \"hinf\"").unwrap() + 1;
-    assert_eq!(origin.line, line, "{msg}");
-    assert!(msg.contains("gammaopt.toml:"), "{msg}");
+    assert!(msg.contains(&format!("gammaopt.toml:{line}:")), "{msg}");
     assert!(msg.contains("[[controllers]] name = \"hinf\""), "{msg}");
     // The optimum of the paper's hinf design (README: 1.6219).
-    let g = gamma_opt.expect("the iteration ran");
+    let at = msg.find("gamma_opt = ").expect("the iteration ran") + "gamma_opt = ".len();
+    let g: f64 = msg[at..]
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
     assert!((g - 1.6219).abs() < 1e-3, "gamma_opt = {g}");
-    assert!(msg.contains(&format!("gamma_opt = {g:.6}")), "{msg}");
-    assert!(!out.join("x").exists());
+    assert!(done.summary.failures.iter().any(|f| f.name == "hinf"));
     let _ = std::fs::remove_dir_all(out);
 }
 

@@ -461,5 +461,10 @@ pub struct Ida {
     pub controllers: Vec<usize>,
     pub suite: Suite,
     pub fragility: Option<Fragility>,
+    /// Every analysis on the `[yielding]` building (simulated at every intensity).
+    pub yielding: bool,
+    /// A peak drift ratio above this is collapse (None: only a run that does not converge
+    /// collapses).
+    pub collapse_drift_ratio: Option<f64>,
     pub origin: Origin,
 }

@@ -481,6 +481,11 @@ pub struct RawIda {
     pub intensity_measure: Spanned<IntensityKeyword>,
     pub intensities_g: Spanned<Vec<f64>>,
     pub controllers: Option<Spanned<Vec<String>>>,
+    /// `linear` (default) or `yielding`: the building of every analysis.
+    pub building: Option<Spanned<BuildingKeyword>>,
+    /// Collapse: a peak drift ratio above this (default 0.1 on the yielding building, none on
+    /// the linear one).
+    pub collapse_drift_ratio: Option<Spanned<f64>>,
     pub suite: Spanned<RawSuite>,
 }
 

@@ -76,11 +76,46 @@ pub fn draw(exp: &Experiment, f: &Figure, r: &IdaResults, path: &Path) -> Result
     }
 }
 
-/// A curve through the origin: (drift ratio in %, intensity) at every intensity.
-fn ida_points(intensities: &[f64], ratios: &[f64]) -> Vec<(f64, f64)> {
-    std::iter::once((0.0, 0.0))
-        .chain(ratios.iter().zip(intensities).map(|(d, x)| (100.0 * d, *x)))
-        .collect()
+/// A curve through the origin: (drift ratio in %, intensity) at every intensity up to the
+/// first collapse (`collapse[j]`, or no value), then flat at the last intensity without
+/// collapse out to the drift ratio `flat` (the flat line of Vamvatsikos & Cornell 2002).
+fn ida_points(
+    intensities: &[f64],
+    ratios: &[Option<f64>],
+    collapse: &[bool],
+    flat: f64,
+) -> Vec<(f64, f64)> {
+    let mut out = vec![(0.0, 0.0)];
+    for (j, x) in intensities.iter().enumerate() {
+        match ratios.get(j).copied().flatten() {
+            Some(d) if !collapse.get(j).copied().unwrap_or(false) => out.push((100.0 * d, *x)),
+            _ => {
+                let last = out.last().map_or(0.0, |p| p.1);
+                out.push((100.0 * flat, last));
+                break;
+            }
+        }
+    }
+    out
+}
+
+/// Where a flat line ends: a quarter beyond the largest drift ratio drawn (or the collapse
+/// drift ratio, if larger).
+fn flat_end(s: &super::IdaSummary) -> f64 {
+    let finite = s
+        .curves
+        .iter()
+        .flat_map(|c| c.peak_drift_ratio.iter().zip(&c.collapse))
+        .filter_map(|(d, c)| d.filter(|_| !c))
+        .chain(
+            s.fractiles
+                .iter()
+                .flat_map(|f| f.p16.iter().chain(&f.p50).chain(&f.p84))
+                .flatten()
+                .copied(),
+        )
+        .fold(0.0_f64, f64::max);
+    1.25 * finite.max(s.collapse_drift_ratio.unwrap_or(0.0))
 }
 
 /// One controller: every motion's curve (thin) and the 16/50/84 % fractiles (thick, dashed);
@@ -96,11 +131,12 @@ fn ida_curves(
     let fig = path.display().to_string();
     let one = names.len() == 1;
     let mut thin: Vec<Series> = Vec::new();
+    let flat = flat_end(s);
     if one {
         for c in s.curves.iter().filter(|c| c.controller == names[0]) {
             thin.push(Series {
                 label: c.motion.clone(),
-                points: ida_points(&s.intensities, &c.peak_drift_ratio),
+                points: ida_points(&s.intensities, &c.peak_drift_ratio, &c.collapse, flat),
                 style: None,
             });
         }
@@ -115,9 +151,14 @@ fn ida_curves(
                 .map(|f| (i, f))
         })
         .map(|(i, f)| {
-            let mk = |label: String, v: &[f64]| Series {
+            let mk = |label: String, v: &[Option<f64>]| Series {
                 label,
-                points: ida_points(&s.intensities, v),
+                points: ida_points(
+                    &s.intensities,
+                    v,
+                    &v.iter().map(Option::is_none).collect::<Vec<_>>(),
+                    flat,
+                ),
                 style: None,
             };
             (

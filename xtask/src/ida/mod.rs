@@ -8,7 +8,13 @@
 //! A linear closed loop is simulated once per motion, from rest: its response to `s a_g(t)` is
 //! `s` times its response to `a_g(t)`, so the peak drift ratio at intensity x is the unscaled
 //! one times x / IM(a_g), exactly. A loop through a nonlinear device (saturation, a
-//! semi-active law) does not scale and is simulated at each intensity.
+//! semi-active law) or on the yielding building (`[ida] building = "yielding"`) does not
+//! scale and is simulated at each intensity.
+//!
+//! Collapse (Vamvatsikos & Cornell 2002, sec. 6): a peak drift ratio above
+//! `collapse_drift_ratio`, or a run that does not converge (it diverges or fails to
+//! integrate) at that intensity. A collapsed analysis exceeds every limit state; an IDA curve
+//! flat-lines at its first collapse.
 //!
 //! The work is split into units ([`IdaUnit`]): per building (the nominal one, then the
 //! `[monte_carlo]` samples when the fragility pools them) and motion, one unit for the linear
@@ -41,6 +47,43 @@ pub struct IdaUnit {
     pub intensity: Option<usize>,
 }
 
+/// One analysis: a closed loop under one motion scaled to one intensity.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IdaPoint {
+    /// The peak drift ratio; None when the run did not converge.
+    pub drift_ratio: Option<f64>,
+    /// Collapse: the drift ratio above `collapse_drift_ratio`, or no convergence.
+    pub collapse: bool,
+    /// Why the run did not converge (plumb-sim's message), if it did not.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure: Option<String>,
+}
+
+impl IdaPoint {
+    /// A converged run's point, collapsed above `limit`.
+    fn converged(drift_ratio: f64, limit: Option<f64>) -> Self {
+        Self {
+            drift_ratio: Some(drift_ratio),
+            collapse: limit.is_some_and(|l| drift_ratio > l),
+            failure: None,
+        }
+    }
+
+    /// A run that did not converge: collapse.
+    fn failed(message: String) -> Self {
+        Self {
+            drift_ratio: None,
+            collapse: true,
+            failure: Some(message),
+        }
+    }
+
+    /// Whether the analysis exceeds the drift ratio `limit` (a collapse exceeds every limit).
+    pub fn exceeds(&self, limit: f64) -> bool {
+        self.collapse || self.drift_ratio.is_some_and(|d| d > limit)
+    }
+}
+
 /// The result of one unit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct IdaOutcome {
@@ -48,13 +91,15 @@ pub struct IdaOutcome {
     pub intensity_g: f64,
     /// Its PGA, g.
     pub pga_g: f64,
-    /// Per controller of the unit (index in the experiment): the peak drift ratio at each
-    /// intensity of the unit, `None` when the closed loop is unstable on the unit's building.
-    pub drift_ratios: Vec<(usize, Option<Vec<f64>>)>,
+    /// Per controller of the unit (index in the experiment): the analysis at each intensity
+    /// of the unit, `None` when the closed loop is unstable on the unit's building.
+    pub drift_ratios: Vec<(usize, Option<Vec<IdaPoint>>)>,
 }
 
+/// Whether controller `c`'s IDA scales one run per motion (a linear device on the linear
+/// building) rather than simulating every intensity.
 fn is_linear(exp: &Experiment, c: usize) -> bool {
-    exp.controllers[c].device == Device::Linear
+    exp.controllers[c].device == Device::Linear && !exp.ida.as_ref().is_some_and(|i| i.yielding)
 }
 
 /// The units of the experiment's IDA, in order: buildings, then motions, then the linear unit
@@ -168,10 +213,44 @@ fn drift_ratio(peaks: &[f64], heights: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Runs one unit. `loops` are the nominal closed loops (one per controller).
+/// The closed loop of design `d` on `model` with the `[yielding]` stories of `building`.
+fn yielding_loop(
+    exp: &Experiment,
+    d: &Designed,
+    model: &plumb_structure::StructuralModel,
+    building: &plumb_structure::ShearBuilding,
+) -> Result<RunLoop, Error> {
+    let c = &exp.controllers[d.index];
+    let p = d.run_plant(exp, model)?;
+    let unit = crate::plant::control_unit(exp);
+    let k = d.controller.as_ref();
+    RunLoop::new(model, &p, k, &c.device, &unit)
+        .and_then(|lp| {
+            let ev = crate::evaluation::Evaluation::new(
+                exp,
+                model,
+                &p,
+                k,
+                &c.device,
+                &unit,
+                Some(building),
+            )?;
+            Ok(lp.with_evaluation(ev))
+        })
+        .map_err(|e| Error::Simulation {
+            origin: Box::new(c.origin.clone()),
+            run: c.name.clone(),
+            detail: format!("closed loop on the yielding building: {e}"),
+        })
+}
+
+/// Runs one unit. `loops` are the nominal closed loops (one per controller); a controller
+/// whose design failed (`design_failures`) is left out. A run that diverges or fails to
+/// integrate is a collapse at its intensity, not an error.
 pub fn compute(
     exp: &Experiment,
     designs: &[Designed],
+    design_failures: &[Option<String>],
     loops: &[RunLoop],
     u: &IdaUnit,
 ) -> Result<IdaOutcome, Error> {
@@ -184,7 +263,7 @@ pub fn compute(
         .controllers
         .iter()
         .copied()
-        .filter(|&c| is_linear(exp, c) == u.intensity.is_none())
+        .filter(|&c| is_linear(exp, c) == u.intensity.is_none() && design_failures[c].is_none())
         .collect();
     let sample_loops: Vec<RunLoop> = match u.building {
         None => Vec::new(),
@@ -200,11 +279,18 @@ pub fn compute(
             let model = crate::model::structural_model(exp, &b)?;
             controllers
                 .iter()
-                .map(|&c| designs[c].run_loop(exp, &model, &exp.controllers[c].device))
+                .map(|&c| {
+                    if ida.yielding {
+                        yielding_loop(exp, &designs[c], &model, &b)
+                    } else {
+                        designs[c].run_loop(exp, &model, &exp.controllers[c].device)
+                    }
+                })
                 .collect::<Result<_, _>>()?
         }
     };
     let heights = &exp.structure.heights_m;
+    let limit = ida.collapse_drift_ratio;
     let mut drift_ratios = Vec::with_capacity(controllers.len());
     for (k, &c) in controllers.iter().enumerate() {
         let lp = if u.building.is_some() {
@@ -225,26 +311,31 @@ pub fn compute(
             drift_ratios.push((c, None));
             continue;
         }
-        let sim_err = |e: plumb_sim::SimError| Error::Simulation {
-            origin: Box::new(ida.origin.clone()),
-            run: run(),
-            detail: e.to_string(),
-        };
+        let failed = |e: plumb_sim::SimError| IdaPoint::failed(format!("{}: {e}", run()));
         let values = match u.intensity {
-            None => {
-                let r0 = drift_ratio(
-                    &lp.peak_drifts(rec.dt, &rec.accel_mps2).map_err(sim_err)?,
-                    heights,
-                );
-                ida.intensities_g.iter().map(|x| r0 * (x / im)).collect()
-            }
+            None => match lp.peak_drifts(rec.dt, &rec.accel_mps2) {
+                Ok(p) => {
+                    let r0 = drift_ratio(&p, heights);
+                    ida.intensities_g
+                        .iter()
+                        .map(|x| IdaPoint::converged(r0 * (x / im), limit))
+                        .collect()
+                }
+                // a linear loop that fails once fails at every intensity
+                Err(e) => vec![failed(e); ida.intensities_g.len()],
+            },
             Some(j) => {
                 let s = ida.intensities_g[j] / im;
                 let g: Vec<f64> = rec.accel_mps2.iter().map(|a| a * s).collect();
-                vec![drift_ratio(
-                    &lp.peak_drifts(rec.dt, &g).map_err(sim_err)?,
-                    heights,
-                )]
+                let peaks = if ida.yielding {
+                    lp.yielding_peak_drifts(rec.dt, &g, &run())
+                } else {
+                    lp.peak_drifts(rec.dt, &g)
+                };
+                vec![match peaks {
+                    Ok(p) => IdaPoint::converged(drift_ratio(&p, heights), limit),
+                    Err(e) => failed(e),
+                }]
             }
         };
         drift_ratios.push((c, Some(values)));
@@ -272,8 +363,11 @@ pub struct IdaMotion {
 pub struct IdaCurve {
     pub controller: String,
     pub motion: String,
-    /// One per intensity.
-    pub peak_drift_ratio: Vec<f64>,
+    /// One per intensity; null where the run did not converge.
+    pub peak_drift_ratio: Vec<Option<f64>>,
+    /// One per intensity: collapse there (a drift ratio above `collapse_drift_ratio`, or no
+    /// convergence).
+    pub collapse: Vec<bool>,
 }
 
 /// summary.json `ida.fractiles[]`: the 16, 50 and 84 % fractiles over the motions of the
@@ -281,9 +375,11 @@ pub struct IdaCurve {
 #[derive(Debug, Clone, Serialize)]
 pub struct IdaFractiles {
     pub controller: String,
-    pub p16: Vec<f64>,
-    pub p50: Vec<f64>,
-    pub p84: Vec<f64>,
+    /// Per intensity; a collapsed motion counts as an infinite drift ratio, so a fractile
+    /// reached by collapsed motions is null (collapse).
+    pub p16: Vec<Option<f64>>,
+    pub p50: Vec<Option<f64>>,
+    pub p84: Vec<Option<f64>>,
 }
 
 /// summary.json `ida`.
@@ -298,6 +394,11 @@ pub struct IdaSummary {
     /// Damping ratio of Sa(T1) (null for PGA).
     pub damping_ratio: Option<f64>,
     pub intensities: Vec<f64>,
+    /// `linear` or `yielding`: the building of every analysis.
+    pub building: String,
+    /// The drift ratio above which an analysis is collapse (null: only a run that does not
+    /// converge is).
+    pub collapse_drift_ratio: Option<f64>,
     pub motions: Vec<IdaMotion>,
     pub curves: Vec<IdaCurve>,
     pub fractiles: Vec<IdaFractiles>,
@@ -317,6 +418,8 @@ pub struct FragilityRow {
     /// limit (the fit's data).
     pub analyses: Vec<usize>,
     pub exceedances: Vec<usize>,
+    /// Per intensity, how many of the exceedances are collapses (counted as exceedance).
+    pub collapses: Vec<usize>,
     /// The fraction of (building, motion) analyses whose closed loop is unstable: they exceed
     /// every limit at every intensity, so P(exceed | x) = u + (1 - u) Phi(ln(x / median) / beta).
     pub unstable_fraction: f64,
@@ -343,9 +446,28 @@ pub fn fragility_of<'a>(
         .find(|r| r.controller == controller && r.limit_drift_ratio == limit)
 }
 
-/// The drift ratios of each (controller, building, motion) at every intensity, from the units'
+/// The analyses of each (controller, building, motion) at every intensity, from the units'
 /// outcomes (None: unstable).
-type Table = std::collections::BTreeMap<(usize, Option<usize>, usize), Option<Vec<f64>>>;
+type Table = std::collections::BTreeMap<(usize, Option<usize>, usize), Option<Vec<IdaPoint>>>;
+
+/// The `p` percentile over motions of the drift ratios `x` (collapse: infinite); None when
+/// it falls among the collapsed.
+fn fractile(x: &[&IdaPoint], p: f64) -> Option<f64> {
+    let mut v: Vec<f64> = x
+        .iter()
+        .map(|a| match (a.collapse, a.drift_ratio) {
+            (false, Some(d)) => d,
+            _ => f64::INFINITY,
+        })
+        .collect();
+    v.sort_by(f64::total_cmp);
+    // the interpolation of `percentile` on the finite part: infinite once it reaches a collapse
+    let pos = p / 100.0 * (v.len().max(1) - 1) as f64;
+    if v.is_empty() || !v[pos.ceil() as usize].is_finite() {
+        return None;
+    }
+    Some(percentile(&v, p))
+}
 
 /// Collects the units' outcomes into the summary, the fractiles and the fragility fits.
 pub fn summarise(exp: &Experiment, entries: &[(IdaUnit, &IdaOutcome)]) -> Option<IdaResults> {
@@ -363,13 +485,20 @@ pub fn summarise(exp: &Experiment, entries: &[(IdaUnit, &IdaOutcome)]) -> Option
             });
         }
         for (c, v) in &o.drift_ratios {
-            let slot = table
-                .entry((*c, u.building, u.motion))
-                .or_insert_with(|| Some(vec![0.0; ni]));
+            let slot = table.entry((*c, u.building, u.motion)).or_insert_with(|| {
+                Some(vec![
+                    IdaPoint {
+                        drift_ratio: Some(0.0),
+                        collapse: false,
+                        failure: None,
+                    };
+                    ni
+                ])
+            });
             match (u.intensity, v, slot.as_mut()) {
                 (_, None, _) => *slot = None,
-                (None, Some(v), Some(s)) => s.copy_from_slice(v),
-                (Some(j), Some(v), Some(s)) => s[j] = v[0],
+                (None, Some(v), Some(s)) => s.clone_from_slice(v),
+                (Some(j), Some(v), Some(s)) => s[j] = v[0].clone(),
                 (_, Some(_), None) => {}
             }
         }
@@ -379,7 +508,29 @@ pub fn summarise(exp: &Experiment, entries: &[(IdaUnit, &IdaOutcome)]) -> Option
     let mut fractiles = Vec::new();
     for &c in &ida.controllers {
         let name = &exp.controllers[c].name;
-        let rows: Vec<(usize, &Vec<f64>)> = (0..ida.suite.len())
+        if !table.keys().any(|(cc, _, _)| *cc == c) {
+            // its design failed: no analyses (the failure stands at the top of the report)
+            continue;
+        }
+        let failures: Vec<&str> = table
+            .iter()
+            .filter(|((cc, _, _), _)| *cc == c)
+            .filter_map(|(_, v)| v.as_ref())
+            .flatten()
+            .filter_map(|p| p.failure.as_deref())
+            .collect();
+        if let Some(first) = failures.first() {
+            warnings.push(Warning {
+                field: Some("ida".into()),
+                line: None,
+                message: format!(
+                    "controller `{name}`: {} IDA analyses did not converge (counted as collapse); the first: {first}",
+                    failures.len()
+                ),
+                hint: Some("a run that diverges or fails to integrate at an intensity is a collapse there (Vamvatsikos & Cornell 2002); `[evaluation]` sets the integrator's tolerances and step budget".into()),
+            });
+        }
+        let rows: Vec<(usize, &Vec<IdaPoint>)> = (0..ida.suite.len())
             .filter_map(|m| {
                 table
                     .get(&(c, None, m))
@@ -401,16 +552,16 @@ pub fn summarise(exp: &Experiment, entries: &[(IdaUnit, &IdaOutcome)]) -> Option
             curves.push(IdaCurve {
                 controller: name.clone(),
                 motion: motion_name(ida, *m),
-                peak_drift_ratio: (*v).clone(),
+                peak_drift_ratio: v.iter().map(|p| p.drift_ratio).collect(),
+                collapse: v.iter().map(|p| p.collapse).collect(),
             });
         }
         if !rows.is_empty() {
-            let at = |p: f64| -> Vec<f64> {
+            let at = |p: f64| -> Vec<Option<f64>> {
                 (0..ni)
                     .map(|j| {
-                        let mut x: Vec<f64> = rows.iter().map(|(_, v)| v[j]).collect();
-                        x.sort_by(f64::total_cmp);
-                        percentile(&x, p)
+                        let x: Vec<&IdaPoint> = rows.iter().map(|(_, v)| &v[j]).collect();
+                        fractile(&x, p)
                     })
                     .collect()
             };
@@ -427,19 +578,23 @@ pub fn summarise(exp: &Experiment, entries: &[(IdaUnit, &IdaOutcome)]) -> Option
         let mut out = Vec::new();
         for &c in &ida.controllers {
             for &limit in &fr.limit_drift_ratios {
-                let cells: Vec<&Option<Vec<f64>>> = table
+                let cells: Vec<&Option<Vec<IdaPoint>>> = table
                     .iter()
                     .filter(|((cc, b, _), _)| *cc == c && pooled(*b))
                     .map(|(_, v)| v)
                     .collect();
-                let stable: Vec<&Vec<f64>> = cells.iter().filter_map(|v| v.as_ref()).collect();
+                if cells.is_empty() {
+                    continue;
+                }
+                let stable: Vec<&Vec<IdaPoint>> =
+                    cells.iter().filter_map(|v| v.as_ref()).collect();
                 let unstable_fraction =
                     (cells.len() - stable.len()) as f64 / cells.len().max(1) as f64;
                 let stripes: Vec<fragility::Stripe> = (0..ni)
                     .map(|j| fragility::Stripe {
                         intensity: ida.intensities_g[j],
                         analyses: stable.len(),
-                        exceedances: stable.iter().filter(|v| v[j] > limit).count(),
+                        exceedances: stable.iter().filter(|v| v[j].exceeds(limit)).count(),
                     })
                     .collect();
                 let top = ida.intensities_g[ni - 1];
@@ -470,6 +625,9 @@ pub fn summarise(exp: &Experiment, entries: &[(IdaUnit, &IdaOutcome)]) -> Option
                     buildings: if fr.monte_carlo { "monte_carlo" } else { "nominal" }.into(),
                     analyses: stripes.iter().map(|s| s.analyses).collect(),
                     exceedances: stripes.iter().map(|s| s.exceedances).collect(),
+                    collapses: (0..ni)
+                        .map(|j| stable.iter().filter(|v| v[j].collapse).count())
+                        .collect(),
                     unstable_fraction,
                     note,
                 });
@@ -491,6 +649,8 @@ pub fn summarise(exp: &Experiment, entries: &[(IdaUnit, &IdaOutcome)]) -> Option
             period_s,
             damping_ratio,
             intensities: ida.intensities_g.clone(),
+            building: if ida.yielding { "yielding" } else { "linear" }.into(),
+            collapse_drift_ratio: ida.collapse_drift_ratio,
             motions: motions.into_iter().flatten().collect(),
             curves,
             fractiles,

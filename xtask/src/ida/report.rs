@@ -9,6 +9,11 @@ fn pct(x: f64) -> String {
     format!("{:.3}", 100.0 * x)
 }
 
+/// A fractile of the drift ratio in %, or `collapse` where collapsed motions reach it.
+fn frac(x: Option<f64>) -> String {
+    x.map_or("collapse".into(), pct)
+}
+
 /// An intensity: plain for moderate magnitudes, scientific for extrapolated extremes.
 fn num(x: f64) -> String {
     if (1e-3..1e4).contains(&x.abs()) {
@@ -39,14 +44,16 @@ pub fn markdown(exp: &Experiment, s: &IdaSummary, fragility: Option<&[FragilityR
         s.intensities.len(),
         s.intensity_unit
     );
-    let linear = ida
-        .controllers
-        .iter()
-        .any(|&c| exp.controllers[c].device == Device::Linear);
-    let nonlinear = ida
-        .controllers
-        .iter()
-        .any(|&c| exp.controllers[c].device != Device::Linear);
+    let linear = !ida.yielding
+        && ida
+            .controllers
+            .iter()
+            .any(|&c| exp.controllers[c].device == Device::Linear);
+    let nonlinear = ida.yielding
+        || ida
+            .controllers
+            .iter()
+            .any(|&c| exp.controllers[c].device != Device::Linear);
     if linear {
         let _ = writeln!(
             m,
@@ -56,8 +63,34 @@ pub fn markdown(exp: &Experiment, s: &IdaSummary, fragility: Option<&[FragilityR
     if nonlinear {
         let _ = writeln!(
             m,
-            "Loops through a nonlinear device are simulated at every intensity."
+            "{} simulated at every intensity.",
+            if ida.yielding {
+                "Every analysis is on the yielding building (`[yielding]`, Bouc-Wen stories), with the controllers' devices,"
+            } else {
+                "Loops through a nonlinear device are"
+            }
         );
+    }
+    let collapses: usize = s
+        .curves
+        .iter()
+        .map(|c| c.collapse.iter().filter(|x| **x).count())
+        .sum();
+    match s.collapse_drift_ratio {
+        Some(l) => {
+            let _ = writeln!(
+                m,
+                "Collapse: a peak drift ratio above {} %, or a run that does not converge; the curves flat-line at the last intensity before it, a fractile reached by collapsed motions reads `collapse`, and a collapse exceeds every limit state of the fragility. Collapsed analyses of the nominal building's curves: {collapses}.",
+                pct(l)
+            );
+        }
+        None if collapses > 0 => {
+            let _ = writeln!(
+                m,
+                "Collapse: a run that does not converge ({collapses} of the nominal building's analyses); it exceeds every limit state of the fragility."
+            );
+        }
+        None => {}
     }
     let _ = writeln!(
         m,
@@ -75,9 +108,9 @@ pub fn markdown(exp: &Experiment, s: &IdaSummary, fragility: Option<&[FragilityR
         for f in &s.fractiles {
             row.push_str(&format!(
                 " {} ({} - {}) |",
-                pct(f.p50[j]),
-                pct(f.p16[j]),
-                pct(f.p84[j])
+                frac(f.p50[j]),
+                frac(f.p16[j]),
+                frac(f.p84[j])
             ));
         }
         let _ = writeln!(m, "{row}");
@@ -91,7 +124,7 @@ pub fn markdown(exp: &Experiment, s: &IdaSummary, fragility: Option<&[FragilityR
     let pooled = rows.first().map(|r| r.buildings.as_str()) == Some("monte_carlo");
     let _ = writeln!(
         m,
-        "Lognormal fragility functions P(drift ratio > limit | IM = x) = Phi(ln(x / median) / beta), fitted by maximum likelihood to the exceedance counts at every intensity (Baker 2015); {}. Median in {}. A closed loop that is unstable on a building exceeds every limit at every intensity: with u the unstable fraction, P(exceed | x) = u + (1 - u) Phi(ln(x / median) / beta), the fit made on the stable analyses. * marks a median above the largest intensity analysed (extrapolated).\n",
+        "Lognormal fragility functions P(drift ratio > limit | IM = x) = Phi(ln(x / median) / beta), fitted by maximum likelihood to the exceedance counts at every intensity (Baker 2015; a collapse counts as an exceedance); {}. Median in {}. A closed loop that is unstable on a building exceeds every limit at every intensity: with u the unstable fraction, P(exceed | x) = u + (1 - u) Phi(ln(x / median) / beta), the fit made on the stable analyses. * marks a median above the largest intensity analysed (extrapolated).\n",
         if pooled {
             format!(
                 "each count pools the motions on the {} `[monte_carlo]` buildings",
@@ -159,7 +192,7 @@ pub fn screen(s: &IdaSummary, fragility: Option<&[FragilityRow]>) -> String {
             m,
             "  ida {:<20} median drift ratio {:>7} % at {} {}",
             f.controller,
-            pct(f.p50[top]),
+            frac(f.p50[top]),
             s.intensities[top],
             s.intensity_unit
         );

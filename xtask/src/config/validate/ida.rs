@@ -10,6 +10,7 @@ use toml::Spanned;
 use super::excitations::{read_record, stochastic_parts, StochasticFields};
 use super::sweeps::Refs;
 use super::{span, Ctx, R};
+use crate::config::devices::BuildingKeyword;
 use crate::config::error::ConfigErrorKind as K;
 use crate::config::experiment::{Fragility, Ida, IntensityMeasure, Structure, Suite};
 use crate::config::raw::{
@@ -26,6 +27,12 @@ pub const SA_DAMPING: f64 = 0.05;
 /// Extensions of the record files a suite folder contributes (any case).
 const RECORD_EXTENSIONS: [&str; 3] = ["at2", "csv", "txt"];
 
+/// The collapse drift ratio of an IDA on the yielding building unless `collapse_drift_ratio`
+/// says otherwise: 10 %, the drift at which IDA curves of steel moment frames are commonly
+/// taken to flat-line (Vamvatsikos & Cornell 2002, sec. 6; FEMA 350 uses 10 % as the
+/// collapse-prevention cap of the IDA curves).
+pub const DEFAULT_COLLAPSE_DRIFT_RATIO: f64 = 0.1;
+
 pub(super) fn ida(
     cx: &mut Ctx,
     raw: &RawIda,
@@ -33,6 +40,7 @@ pub(super) fn ida(
     refs: &Refs,
     structure: &Structure,
     has_monte_carlo: bool,
+    has_yielding: bool,
 ) -> R<Ida> {
     let measure = match raw.intensity_measure.get_ref() {
         IntensityKeyword::Pga => IntensityMeasure::Pga,
@@ -94,12 +102,53 @@ pub(super) fn ida(
             "10 or more motions are usual for a fragility function",
         );
     }
+    let yielding = raw
+        .building
+        .as_ref()
+        .is_some_and(|b| *b.get_ref() == BuildingKeyword::Yielding);
+    if let (true, false, Some(b)) = (yielding, has_yielding, &raw.building) {
+        return Err(cx.err(
+            span(b),
+            "ida.building",
+            K::Reference,
+            "`building = \"yielding\"` needs a [yielding] section",
+            Some("add [yielding] with `yield_drift_m` or `yield_strength_n`"),
+        ));
+    }
+    let collapse_drift_ratio = match &raw.collapse_drift_ratio {
+        Some(v) => {
+            let x = *v.get_ref();
+            if !(x.is_finite() && x > 0.0 && x < 1.0) {
+                return Err(cx.err(
+                    span(v),
+                    "ida.collapse_drift_ratio",
+                    K::Invalid,
+                    format!("{x} is not a drift ratio in (0, 1)"),
+                    Some("a drift / story height, e.g. 0.1 for 10 %"),
+                ));
+            }
+            if let Some(f) = &fragility {
+                if let Some(l) = f.limit_drift_ratios.iter().find(|l| **l >= x) {
+                    cx.warn(
+                        span(v),
+                        "ida.collapse_drift_ratio",
+                        format!("the collapse drift ratio {x} is not above the limit state {l}"),
+                        "collapse counts as exceedance of every limit: put it above them",
+                    );
+                }
+            }
+            Some(x)
+        }
+        None => yielding.then_some(DEFAULT_COLLAPSE_DRIFT_RATIO),
+    };
     Ok(Ida {
         measure,
         intensities_g,
         controllers,
         suite,
         fragility,
+        yielding,
+        collapse_drift_ratio,
         origin: crate::config::error::Origin {
             file: cx.loc.file.clone(),
             line: cx.loc.header_line("ida"),

@@ -358,6 +358,7 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
             &refs,
             &structure,
             monte_carlo.is_some(),
+            yielding.is_some(),
         )?),
         (None, Some(_)) => return Err(ida::needs_ida(&cx)),
         (None, None) => None,

@@ -477,3 +477,193 @@ fn shard_numbers_come_back_bit_for_bit() {
         assert_eq!(a.to_bits(), b.to_bits(), "{a:e}");
     }
 }
+
+/// The seed building with yielding stories (yield drift 1 cm, 10 % post-yield), two
+/// controllers, 4 Clough-Penzien motions of 6 s at 5 PGAs, the IDA on the yielding building.
+fn yielding_text() -> String {
+    r#"name = "ida-yielding"
+[structure]
+masses_kg = [215.2e3, 209.2e3, 207.0e3, 204.8e3, 266.1e3]
+stiffnesses_n_per_m = [147e6, 113e6, 99e6, 89e6, 84e6]
+heights_m = [4.2, 3.6, 3.6, 3.6, 3.6]
+[structure.damping]
+kind = "rayleigh"
+ratios = [0.05, 0.05]
+modes = [1, 2]
+[actuators]
+stories = [1, 2, 3, 4, 5]
+[sensors]
+kind = "absolute_acceleration"
+floors = [1, 3, 5]
+[yielding]
+yield_drift_m = 0.01
+[controller_fragility]
+buildings = 0
+[[controllers]]
+name = "uncontrolled"
+kind = "none"
+[[controllers]]
+name = "lqg"
+kind = "lqg"
+[[excitations]]
+name = "elcentro"
+kind = "record"
+file = "records/RSN6_IMPVALL_ELC180.AT2"
+window_s = [0.0, 2.0]
+[ida]
+intensity_measure = "pga"
+intensities_g = [0.05, 0.2, 0.5, 1.0, 2.0]
+building = "yielding"
+[ida.suite]
+kind = "stochastic"
+count = 4
+model = "clough_penzien"
+duration_s = 6.0
+seed = 3
+[fragility]
+limit_drift_ratios = [0.005, 0.01]
+"#
+    .to_owned()
+}
+
+fn ida_run(tag: &str, text: &str) -> serde_json::Value {
+    let exp = config::parse(&workspace().join("configs/ida-yielding.toml"), text)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let out = tmp_dir(tag);
+    let done = xtask::run_experiment(&exp, &out, &quiet(&out)).unwrap();
+    assert!(
+        done.summary.failures.is_empty(),
+        "{:?}",
+        done.summary.failures
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let _ = std::fs::remove_dir_all(&out);
+    s
+}
+
+fn curve(s: &serde_json::Value, c: &str, m: &str) -> (Vec<Option<f64>>, Vec<bool>) {
+    let k = s["ida"]["curves"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|k| k["controller"] == c && k["motion"] == m)
+        .unwrap();
+    (
+        k["peak_drift_ratio"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64())
+            .collect(),
+        k["collapse"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_bool().unwrap())
+            .collect(),
+    )
+}
+
+#[test]
+fn a_yielding_ida_is_simulated_at_every_intensity_softens_and_counts_collapse() {
+    let text = yielding_text();
+    let exp = config::parse(&workspace().join("configs/ida-yielding.toml"), &text).unwrap();
+    // every analysis at every intensity: 4 motions x 5 intensities, no scaled units
+    let ida_units: Vec<Unit> = units::all(&exp)
+        .into_iter()
+        .filter(|u| matches!(u, Unit::Ida(_)))
+        .collect();
+    assert_eq!(ida_units.len(), 4 * 5);
+    assert!(ida_units
+        .iter()
+        .all(|u| matches!(u, Unit::Ida(i) if i.intensity.is_some())));
+
+    let yielding = ida_run("ida-y", &text);
+    let linear = ida_run("ida-l", &text.replace("building = \"yielding\"\n", ""));
+    assert_eq!(yielding["ida"]["building"], "yielding");
+    assert_eq!(yielding["ida"]["collapse_drift_ratio"], 0.1);
+    assert_eq!(linear["ida"]["building"], "linear");
+    let xs = [0.05, 0.2, 0.5, 1.0, 2.0];
+    let mut bent = 0.0_f64;
+    for m in ["cp-001", "cp-002", "cp-003", "cp-004"] {
+        let (lin, _) = curve(&linear, "uncontrolled", m);
+        let (yld, _) = curve(&yielding, "uncontrolled", m);
+        // the linear IDA is a straight line (exact scaling) ...
+        let l0 = lin[0].unwrap() / xs[0];
+        for j in 1..5 {
+            assert!((lin[j].unwrap() / xs[j] / l0 - 1.0).abs() < 1e-12, "{m}");
+        }
+        // ... the yielding one starts on it (below the yield drift the stories are nearly
+        // elastic; Bouc-Wen's z' = (1 - (beta sign(d' z) + gamma) |z|^2) d' / d_y already
+        // bends them a little: 0.1-0.9 % measured at 0.05 g) and then leaves it
+        let y0 = yld[0].unwrap() / xs[0];
+        assert!((y0 / l0 - 1.0).abs() < 0.05, "{m}: {y0} vs {l0}");
+        for j in 1..5 {
+            if let Some(y) = yld[j] {
+                bent = bent.max((y / xs[j] / y0 - 1.0).abs());
+            }
+        }
+    }
+    assert!(
+        bent > 0.2,
+        "the yielding IDA curves are straight lines: {bent}"
+    );
+
+    // Collapse at 0.4 % drift counts as exceedance of the 1 % limit state although the drift
+    // itself stays below it.
+    let low = ida_run(
+        "ida-c",
+        &text.replace(
+            "building = \"yielding\"\n",
+            "building = \"yielding\"\ncollapse_drift_ratio = 0.004\n",
+        ),
+    );
+    let row = low["fragility"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["controller"] == "uncontrolled" && r["limit_drift_ratio"] == 0.01)
+        .unwrap();
+    let ms = ["cp-001", "cp-002", "cp-003", "cp-004"];
+    let mut beyond_drift = false;
+    for j in 0..5 {
+        let cs: Vec<(Vec<Option<f64>>, Vec<bool>)> =
+            ms.iter().map(|m| curve(&low, "uncontrolled", m)).collect();
+        let collapsed = cs.iter().filter(|(_, c)| c[j]).count();
+        let above = cs
+            .iter()
+            .filter(|(d, _)| d[j].is_some_and(|d| d > 0.01))
+            .count();
+        assert_eq!(
+            row["exceedances"][j].as_u64().unwrap() as usize,
+            collapsed,
+            "{j}"
+        );
+        assert_eq!(
+            row["collapses"][j].as_u64().unwrap() as usize,
+            collapsed,
+            "{j}"
+        );
+        beyond_drift |= collapsed > above;
+        for (d, c) in &cs {
+            assert_eq!(c[j], d[j].unwrap() > 0.004);
+        }
+    }
+    assert!(beyond_drift, "no collapse below the limit's drift: {row}");
+
+    // A run that does not converge is a collapse: an exceedance at every intensity.
+    let stuck = ida_run("ida-n", &format!("{text}\n[evaluation]\nmax_steps = 30\n"));
+    for row in stuck["fragility"].as_array().unwrap() {
+        assert_eq!(row["exceedances"], row["analyses"], "{row}");
+        assert_eq!(row["collapses"], row["analyses"], "{row}");
+    }
+    let (d, c) = curve(&stuck, "lqg", "cp-002");
+    assert!(d.iter().all(Option::is_none) && c.iter().all(|x| *x));
+    assert!(stuck["ida"]["fractiles"][0]["p50"][0].is_null());
+    assert!(stuck["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w["message"].as_str().unwrap().contains("did not converge")));
+}

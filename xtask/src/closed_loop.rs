@@ -32,6 +32,12 @@ pub struct RunLoop {
     /// of the controller needs them.
     evaluation: Option<Evaluation>,
     measured: MeasurementMap,
+    /// A loop through semi-active devices only (MR dampers): whether the building itself is
+    /// asymptotically stable. Such a device only dissipates energy (its force opposes the
+    /// motion across it, Spencer et al. 1997's energy balance), so the loop is stable
+    /// whenever the building is: that, not the primary controller's linear loop, is its
+    /// stability.
+    semi_active: Option<bool>,
 }
 
 /// The plant's measurements `y = C2 x + D21 w + D22 u`, evaluated on a run's recorded state
@@ -105,6 +111,28 @@ impl RunLoop {
                 .with_control_unit(control_unit),
             ),
         };
+        let semi_active = match device {
+            Device::Evaluation(d)
+                if !d.devices.is_empty()
+                    && d.devices
+                        .iter()
+                        .all(|x| matches!(x, plumb_sim::Device::MrDamper(_))) =>
+            {
+                let building = StateSpace::new(
+                    plant.sys.a.clone(),
+                    faer::Mat::zeros(plant.sys.a.nrows(), 1),
+                    faer::Mat::zeros(1, plant.sys.a.nrows()),
+                    faer::Mat::zeros(1, 1),
+                )
+                .and_then(|b| b.is_stable())
+                .map_err(|e| SimError::InvalidOption {
+                    what: "building poles",
+                    detail: e.to_string(),
+                })?;
+                Some(building)
+            }
+            _ => None,
+        };
         Ok(Self {
             linear,
             nonlinear,
@@ -112,6 +140,7 @@ impl RunLoop {
             noise_names: model.names.noise.clone(),
             evaluation: None,
             measured: MeasurementMap::new(model, plant)?,
+            semi_active,
         })
     }
 
@@ -265,9 +294,18 @@ impl RunLoop {
         Ok(out)
     }
 
-    /// Asymptotic stability of the linear loop (plumb-lti's test on its poles).
+    /// Asymptotic stability of the loop: of the linear loop (plumb-lti's test on its poles),
+    /// or for a loop through semi-active devices only, of the building (see `semi_active`).
     pub fn is_stable(&self) -> Result<bool, plumb_lti::LtiError> {
-        self.linear.system().is_stable()
+        match self.semi_active {
+            Some(building) => Ok(building),
+            None => self.linear.system().is_stable(),
+        }
+    }
+
+    /// Whether the loop runs through semi-active devices only (MR dampers).
+    pub fn is_semi_active(&self) -> bool {
+        self.semi_active.is_some()
     }
 
     /// The linear loop from w to the plant's regulated outputs z.

@@ -66,5 +66,28 @@ pub fn section(exp: &Experiment, s: &Summary) -> String {
         );
     }
     let _ = writeln!(m);
+    for c in &s.controllers {
+        let Some(z) = &c.mr_damper else { continue };
+        let why = match z.rule.as_str() {
+            "capacity" => format!(
+                "sized by plumb's rule to 75 % of the actuator capacity, {} N",
+                sci(z.reference_force_n.unwrap_or(0.0) / 0.75)
+            ),
+            "story_shear" => format!(
+                "sized by plumb's rule to 10 % of the smallest story shear at 1 % drift, {} N",
+                sci(z.reference_force_n.unwrap_or(0.0) / 0.1)
+            ),
+            "parameters" => "its force coefficients as given".into(),
+            _ => "`scale` as given".into(),
+        };
+        let _ = writeln!(
+            m,
+            "MR dampers of `{}` (clipped-optimal, primary `{}`): Spencer et al. (1997) x {:.4} ({why}); peak force at v_max in the 2.5 Hz, 1.5 cm test: {} N. Their loop is stable whenever the building is (the dampers only dissipate); gamma and the primary's norms are not theirs.\n",
+            c.name,
+            c.primary.as_deref().unwrap_or("-"),
+            z.scale,
+            sci(z.peak_force_at_v_max_n)
+        );
+    }
     m
 }

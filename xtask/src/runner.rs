@@ -100,10 +100,60 @@ pub fn run_experiments(paths: &[PathBuf], opts: &RunOptions) -> Result<Vec<Compl
         .collect()
 }
 
-/// Warnings of the runs: actuator forces above their capacity.
+/// Below this fraction of the story shear, an MR damper's peak force is too small to change
+/// the response: a warning.
+pub const MR_SMALL_FRACTION: f64 = 0.01;
+
+/// The MR dampers of run `r` against its story shears: per damper story, the damper's peak
+/// force over the story's peak restoring force (k_j times the peak drift on the linear
+/// building, the Bouc-Wen story force on the yielding one); the largest and its story.
+pub fn mr_force_over_story_shear(exp: &Experiment, r: &RunResult) -> Option<(f64, usize)> {
+    if !r.is_ok() || r.summary.actuator_model != "mr_damper" {
+        return None;
+    }
+    let restoring = r.devices.as_ref().and_then(|d| d.yielding.as_ref());
+    exp.actuator_stories
+        .iter()
+        .filter_map(|&j| {
+            let shear = match restoring {
+                Some(y) => y.story_force_n[j - 1]
+                    .iter()
+                    .fold(0.0_f64, |m, f| m.max(f.abs())),
+                None => exp.structure.stiffnesses_n_per_m[j - 1] * r.summary.peak_drift_m[j - 1],
+            };
+            (shear > 0.0).then(|| (r.summary.peak_force_n[j - 1] / shear, j))
+        })
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+}
+
+/// Warnings of the runs: actuator forces above their capacity, MR dampers too small for the
+/// building.
 fn run_warnings(exp: &Experiment, runs: &[RunResult]) -> Vec<Warning> {
     let mut out = Vec::new();
     for r in runs {
+        if let Some((x, story)) = mr_force_over_story_shear(exp, r) {
+            if x < MR_SMALL_FRACTION {
+                let c = &exp.controllers[r.key.controller];
+                let scale = match &c.device {
+                    crate::config::Device::Evaluation(d) => {
+                        d.mr_sizing.as_ref().map_or(1.0, |m| m.scale)
+                    }
+                    _ => 1.0,
+                };
+                out.push(Warning {
+                    field: Some(format!("controllers[{}].mr_damper.scale", r.key.controller)),
+                    line: Some(c.origin.line).filter(|l| *l > 0),
+                    message: format!(
+                        "run `{}`: the MR dampers' peak force is at most {:.3} % of the story shear (story {story}): they cannot change the building's response",
+                        run::run_name(exp, r.key),
+                        100.0 * x
+                    ),
+                    hint: Some(format!(
+                        "size the dampers to the building: raise `mr_damper.scale` (now {scale}), or leave it out for plumb's rule (a peak force at v_max of 75 % of `capacity_n`, or 10 % of the story shear at 1 % drift)"
+                    )),
+                });
+            }
+        }
         let Some(ratios) = &r.summary.peak_force_over_capacity else {
             continue;
         };

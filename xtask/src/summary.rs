@@ -155,6 +155,10 @@ pub struct ControllerSummary {
     /// (null for the others).
     #[serde(default)]
     pub primary: Option<String>,
+    /// A `clipped_optimal` controller: how its MR dampers were sized (`scale`, `rule`,
+    /// `peak_force_at_v_max_N`, `reference_force_N`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mr_damper: Option<crate::config::MrSizing>,
     pub sync: bool,
     pub robust: bool,
     pub gamma: Option<f64>,

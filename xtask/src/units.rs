@@ -218,6 +218,18 @@ pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
         }
     }
     crate::buildable::check_sample_times(exp, &designs, &signals)?;
+    // A clipped-optimal controller's verdict is its own loop's through the dampers (stable
+    // with the building), not its primary's linear loop (whose stability design() gave it).
+    for (d, lp) in designs.iter_mut().zip(&loops) {
+        if let Some(lp) = lp.as_ref().filter(|lp| lp.is_semi_active()) {
+            d.closed_loop_stable = lp.is_stable().map_err(|e| Error::NotAvailable {
+                what: format!(
+                    "controller `{}`: the building's poles: {e}",
+                    exp.controllers[d.index].name
+                ),
+            })?;
+        }
+    }
     // the fragility of the designs that exist
     let (mut ok, failed): (Vec<Designed>, Vec<Designed>) = designs
         .into_iter()

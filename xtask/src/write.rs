@@ -118,6 +118,7 @@ pub fn designs(
             status: crate::summary::RunStatus::Ok,
             message: None,
             primary,
+            mr_damper: mr_sizing(c),
             sync: c.sync,
             robust: c.robust,
             gamma: d.gamma.filter(|_| own),
@@ -151,6 +152,14 @@ pub fn designs(
     })
 }
 
+/// How the MR dampers of controller `c` were sized (None without them).
+fn mr_sizing(c: &crate::config::Controller) -> Option<crate::config::MrSizing> {
+    match &c.device {
+        crate::config::Device::Evaluation(d) => d.mr_sizing.clone(),
+        _ => None,
+    }
+}
+
 /// The summary of controller `index` whose design failed: its status and why, nothing else.
 fn failed_summary(exp: &Experiment, index: usize, why: &str) -> ControllerSummary {
     let c = &exp.controllers[index];
@@ -165,6 +174,7 @@ fn failed_summary(exp: &Experiment, index: usize, why: &str) -> ControllerSummar
             }
             _ => None,
         },
+        mr_damper: mr_sizing(c),
         sync: c.sync,
         robust: c.robust,
         gamma: None,

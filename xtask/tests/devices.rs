@@ -413,3 +413,233 @@ fn a_failed_integration_is_recorded_with_run_time_and_state_and_the_rest_written
     assert!(out.join("histories/hinf-sync__elcentro.csv").is_file());
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// A building with an LQG design and two clipped-optimal controllers on it: `mr` with the
+/// default damper (sized to the building), `mr-lab` with the laboratory damper of Spencer et
+/// al. (1997) as published (`scale = 1`).
+fn mr_text(name: &str, structure: &str) -> String {
+    format!(
+        r#"name = "{name}"
+{structure}
+[controller_fragility]
+buildings = 0
+[[controllers]]
+name = "uncontrolled"
+kind = "none"
+[[controllers]]
+name = "lqg"
+kind = "lqg"
+[[controllers]]
+name = "mr"
+kind = "clipped_optimal"
+primary = "lqg"
+[[controllers]]
+name = "mr-lab"
+kind = "clipped_optimal"
+primary = "lqg"
+mr_damper = {{ scale = 1.0 }}
+[[excitations]]
+name = "elcentro"
+kind = "record"
+file = "records/RSN6_IMPVALL_ELC180.AT2"
+window_s = [0.0, 10.0]
+"#
+    )
+}
+
+const SEED: &str = r#"[structure]
+masses_kg = [215.2e3, 209.2e3, 207.0e3, 204.8e3, 266.1e3]
+stiffnesses_n_per_m = [147e6, 113e6, 99e6, 89e6, 84e6]
+heights_m = [4.2, 3.6, 3.6, 3.6, 3.6]
+[structure.damping]
+kind = "rayleigh"
+ratios = [0.02, 0.02]
+modes = [1, 2]
+[actuators]
+stories = [1, 2, 3, 4, 5]
+[sensors]
+kind = "absolute_acceleration"
+floors = [1, 3, 5]"#;
+
+/// The 8-story frame of issue 26 (1.5 MN actuators in stories 1-4).
+const EIGHT: &str = r#"[structure]
+masses_kg = [4.5e5, 4.5e5, 4.5e5, 4.5e5, 4.5e5, 4.5e5, 4.5e5, 3.5e5]
+stiffnesses_n_per_m = [6.0e8, 5.571e8, 5.143e8, 4.714e8, 4.286e8, 3.857e8, 3.429e8, 3.0e8]
+heights_m = [5.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0]
+[structure.damping]
+kind = "rayleigh"
+ratios = [0.02, 0.02]
+modes = [1, 2]
+[actuators]
+stories = [1, 2, 3, 4]
+capacity_n = 1.5e6
+[sensors]
+kind = "absolute_acceleration"
+floors = [2, 4, 6, 8]"#;
+
+/// The peak force over the last of 3 cycles of the Spencer et al. (1997) test (2.5 Hz,
+/// 1.5 cm) at v_max, by plumb-sim directly.
+fn test_peak(d: &plumb_sim::MrDamper) -> f64 {
+    let h = d.sinusoid_response(2.5, 0.015, d.v_max, 3, 400).unwrap();
+    let f = h.get("force").unwrap();
+    f[800..].iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+}
+
+fn damper(exp: &config::Experiment, name: &str) -> plumb_sim::MrDamper {
+    let c = exp.controllers.iter().find(|c| c.name == name).unwrap();
+    match &c.device {
+        config::Device::Evaluation(d) => match &d.devices[0] {
+            plumb_sim::Device::MrDamper(m) => m.clone(),
+            _ => panic!(),
+        },
+        _ => panic!(),
+    }
+}
+
+#[test]
+fn mr_dampers_are_sized_to_the_building_and_a_lab_damper_is_flagged() {
+    // (text, the rule's reference force: 75 % of the 1.5 MN capacity; 10 % of the smallest
+    // story shear at 1 % drift, story 5 of the seed building: 84e6 N/m x 0.036 m)
+    for (structure, rule, reference) in [
+        (SEED, "story_shear", 0.1 * 84e6 * 0.01 * 3.6),
+        (EIGHT, "capacity", 0.75 * 1.5e6),
+    ] {
+        let exp = parse(&mr_text("mr", structure)).unwrap();
+        let d = damper(&exp, "mr");
+        // the scaled damper's own test: the reference force, to the test's rtol 1e-9
+        // (measured 1e-9 relative on both buildings)
+        let got = test_peak(&d);
+        assert!(
+            (got / reference - 1.0).abs() < 1e-7,
+            "{rule}: {got} vs {reference}"
+        );
+        let out = tmp_dir(rule);
+        let done = run_experiment(&exp, &out, &quiet(&out)).unwrap();
+        let s = &done.summary;
+        let row = s.controllers.iter().find(|c| c.name == "mr").unwrap();
+        let sizing = row.mr_damper.as_ref().unwrap();
+        assert_eq!(sizing.rule, rule);
+        assert!((sizing.peak_force_at_v_max_n / reference - 1.0).abs() < 1e-7);
+        assert_eq!(
+            s.controllers
+                .iter()
+                .find(|c| c.name == "mr-lab")
+                .unwrap()
+                .mr_damper
+                .as_ref()
+                .unwrap()
+                .rule,
+            "given"
+        );
+        let peak = |c: &str| {
+            let r = s.runs.iter().find(|r| r.controller == c).unwrap();
+            r.peak_drift_m.iter().copied().fold(0.0_f64, f64::max)
+        };
+        let none = peak("uncontrolled");
+        // measured: 38.7 % (seed) and 20.7 % (8 stories) off the largest peak drift with the
+        // default damper; 0.3 % and 0.04 % with the laboratory one
+        assert!(peak("mr") < 0.9 * none, "{rule}: {} vs {none}", peak("mr"));
+        assert!(peak("mr-lab") > 0.99 * none, "{rule}");
+        let small: Vec<&str> = s
+            .warnings
+            .iter()
+            .filter(|w| w.message.contains("MR dampers' peak force"))
+            .map(|w| w.message.as_str())
+            .collect();
+        assert_eq!(small.len(), 1, "{small:?}");
+        assert!(small[0].contains("`mr-lab@elcentro`"), "{small:?}");
+        let _ = std::fs::remove_dir_all(&out);
+    }
+    // a damper of given force coefficients keeps them (scale 1)
+    let t = mr_text("mr", SEED).replace(
+        "[[controllers]]\nname = \"mr\"\nkind = \"clipped_optimal\"\nprimary = \"lqg\"\n",
+        "[[controllers]]\nname = \"mr\"\nkind = \"clipped_optimal\"\nprimary = \"lqg\"\nmr_damper = { c0a = 4200.0 }\n",
+    );
+    let d = damper(&parse(&t).unwrap(), "mr");
+    assert_eq!((d.c0a, d.alpha_a), (4200.0, 14000.0));
+}
+
+#[test]
+fn a_clipped_optimal_loop_is_stable_with_the_building_whatever_its_primary() {
+    // LQR as primary, then its gain replaced by an anti-damper: each actuator pushes along
+    // its story's drift velocity with 20 MN s/m, far more than the building's damping. The
+    // linear loop is unstable; the MR dampers only dissipate, so their loop is stable, on
+    // the nominal building and on every perturbed one, and a run of it stays bounded.
+    let text = format!(
+        "{}\n[[controllers]]\nname = \"lqr\"\nkind = \"lqr\"\n[[controllers]]\nname = \"mr\"\nkind = \"clipped_optimal\"\nprimary = \"lqr\"\n",
+        mr_text("anti", SEED)
+            .replace("[controller_fragility]\nbuildings = 0\n", "[controller_fragility]\nbuildings = 12\nrandom_points = 4\nmax_vertices = 4\nbisection_steps = 3\n")
+            .replace("window_s = [0.0, 10.0]", "window_s = [0.0, 5.0]")
+            .replace("name = \"mr\"\nkind = \"clipped_optimal\"\nprimary = \"lqg\"\n", "name = \"mr-lqg\"\nkind = \"clipped_optimal\"\nprimary = \"lqg\"\n")
+    );
+    let exp = parse(&text).unwrap();
+    let prep = xtask::units::prepare(&exp, false).unwrap();
+    let idx = |n: &str| exp.controllers.iter().position(|c| c.name == n).unwrap();
+    let (lqr, mr) = (idx("lqr"), idx("mr"));
+    let n = exp.structure.nfloors();
+    // u_j (MN) = 20 (q'_j - q'_(j-1)) (m/s), y = x = [q; q']
+    let mut g = faer::Mat::<f64>::zeros(n, 2 * n);
+    for j in 0..n {
+        g[(j, n + j)] = 20.0;
+        if j > 0 {
+            g[(j, n + j - 1)] = -20.0;
+        }
+    }
+    let bad = plumb_lti::StateSpace::gain(g).unwrap();
+    let mut designs: Vec<_> = [lqr, mr].iter().map(|&i| prep.designs[i].clone()).collect();
+    for d in &mut designs {
+        d.controller = Some(bad.clone());
+        d.fragility = None;
+    }
+    let device = &exp.controllers[mr].device;
+    let linear = designs[1]
+        .run_loop(&exp, &prep.model, &config::Device::Linear)
+        .unwrap();
+    assert!(
+        !linear.is_stable().unwrap(),
+        "the anti-damper is not destabilising"
+    );
+    let semi = designs[1].run_loop(&exp, &prep.model, device).unwrap();
+    assert!(semi.is_stable().unwrap());
+    let sig = &prep.signals[0];
+    let h = semi.simulate(sig).unwrap();
+    let drift = (1..=n)
+        .map(|j| h.peak(&format!("drift_story{j}")).unwrap())
+        .fold(0.0_f64, f64::max);
+    // El Centro moves the uncontrolled building 4.8 cm in a story: bounded, of that size
+    assert!(drift.is_finite() && drift < 0.1, "{drift}");
+    println!("peak drift through the MR dampers with the anti-damping primary: {drift} m");
+    // fragility: the linear loop of that gain is stable on no building, the MR loop on all
+    xtask::perturbed::assess(&exp, &prep.model, &mut designs, &prep.signals).unwrap();
+    let (fl, fm) = (
+        designs[0].fragility.as_ref().unwrap(),
+        designs[1].fragility.as_ref().unwrap(),
+    );
+    assert_eq!((fl.stable, fm.stable), (0, 12), "{fl:?} / {fm:?}");
+    assert!(fm.destabilising_perturbation.is_none());
+    assert!(fm.max_peak_drift_m.is_some());
+
+    // the clipped-optimal rows of a whole run: their own quantities, not the primary's
+    let exp = parse(&small()).unwrap();
+    let out = tmp_dir("mr-row");
+    let done = run_experiment(&exp, &out, &quiet(&out)).unwrap();
+    let row = done
+        .summary
+        .controllers
+        .iter()
+        .find(|c| c.name == "mr-clipped")
+        .unwrap();
+    let primary = done
+        .summary
+        .controllers
+        .iter()
+        .find(|c| c.name == "hinf-sync")
+        .unwrap();
+    assert!(primary.gamma.is_some());
+    assert_eq!(row.primary.as_deref(), Some("hinf-sync"));
+    assert!(row.gamma.is_none() && row.gamma_opt.is_none() && row.achieved_hinf_norm.is_none());
+    assert!(row.conditioning.is_none());
+    assert_eq!(row.closed_loop_stable, Some(true));
+    assert_eq!(row.mr_damper.as_ref().unwrap().rule, "given");
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -132,6 +132,41 @@ pub struct Devices {
     pub stories: Vec<usize>,
     /// Newtons per control unit.
     pub unit_newtons: f64,
+    /// MR dampers: how they were sized (summary.json `controllers[].mr_damper`).
+    pub mr_sizing: Option<MrSizing>,
+}
+
+/// The test of Spencer, Dyke, Sain & Carlson (1997) that sizes an MR damper: an imposed
+/// sinusoid of this frequency (Hz) and amplitude (m) at constant voltage, from rest, over
+/// `MR_TEST_CYCLES` cycles of `MR_TEST_SAMPLES` samples (the last cycle past the start-up).
+pub const MR_TEST_HZ: f64 = 2.5;
+pub const MR_TEST_AMPLITUDE_M: f64 = 0.015;
+pub const MR_TEST_CYCLES: usize = 3;
+pub const MR_TEST_SAMPLES: usize = 400;
+
+/// The default MR damper's peak force at `v_max` in the sizing test, as a fraction of the
+/// actuator capacity `capacity_n` (the smallest, when there is one per actuator).
+pub const MR_FRACTION_OF_CAPACITY: f64 = 0.75;
+/// Without a capacity: as a fraction of the story's elastic shear k_j (d h_j) at the drift
+/// ratio [`MR_REFERENCE_DRIFT_RATIO`] (the smallest over the damper stories).
+pub const MR_FRACTION_OF_STORY_SHEAR: f64 = 0.1;
+pub const MR_REFERENCE_DRIFT_RATIO: f64 = 0.01;
+
+/// How the MR dampers of a `clipped_optimal` controller were sized.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MrSizing {
+    /// The factor on every force coefficient of the damper.
+    pub scale: f64,
+    /// `given` (`mr_damper.scale`), `parameters` (force coefficients given: 1),
+    /// `capacity` or `story_shear` (the default rule).
+    pub rule: String,
+    /// The damper's peak force at `v_max` in the sizing test (N), with the scale.
+    #[serde(rename = "peak_force_at_v_max_N")]
+    pub peak_force_at_v_max_n: f64,
+    /// The reference force of the default rule (N): the capacity or the story shear; null
+    /// for `given` and `parameters`.
+    #[serde(rename = "reference_force_N")]
+    pub reference_force_n: Option<f64>,
 }
 
 impl Devices {

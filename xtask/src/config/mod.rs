@@ -9,7 +9,7 @@ mod raw;
 mod suggest;
 mod validate;
 
-pub use devices::{Devices, EvaluationSettings, Yielding};
+pub use devices::{Devices, EvaluationSettings, MrSizing, Yielding};
 pub use error::{ConfigError, ConfigErrorKind, Locator, Origin, Warning};
 pub use experiment::{
     Controller, ControllerFragility, CriteriaOptions, Design, Device, Digital, Excitation,

@@ -9,8 +9,10 @@ use toml::Spanned;
 
 use super::{span, Count, Ctx, R};
 use crate::config::devices::{
-    ActuatorKeyword, BuildingKeyword, Devices, EvaluationSettings, RawActuatorModel, RawEvaluation,
-    RawHydraulic, RawMrDamper, RawYielding, Yielding,
+    ActuatorKeyword, BuildingKeyword, Devices, EvaluationSettings, MrSizing, RawActuatorModel,
+    RawEvaluation, RawHydraulic, RawMrDamper, RawYielding, Yielding, MR_FRACTION_OF_CAPACITY,
+    MR_FRACTION_OF_STORY_SHEAR, MR_REFERENCE_DRIFT_RATIO, MR_TEST_AMPLITUDE_M, MR_TEST_CYCLES,
+    MR_TEST_HZ, MR_TEST_SAMPLES,
 };
 use crate::config::error::ConfigErrorKind as K;
 use crate::config::experiment::{Controller, Design, Device, Structure};
@@ -136,16 +138,25 @@ pub(super) fn devices(
     controllers: &mut [Controller],
     stories: &[usize],
     unit_newtons: f64,
+    structure: &Structure,
 ) -> R<()> {
     let nact = stories.len();
     for (i, (c, ctl)) in raw.iter().zip(controllers.iter_mut()).enumerate() {
         let f = |k: &str| format!("controllers[{i}].{k}");
         if let Design::ClippedOptimal { .. } = ctl.design {
-            let d = mr_damper(cx, c.mr_damper.as_ref(), &f("mr_damper"))?;
+            let reference = mr_reference(base_capacity_n, structure, stories);
+            let (d, sizing) = mr_damper(
+                cx,
+                c.mr_damper.as_ref(),
+                &f("mr_damper"),
+                reference,
+                span(&c.kind),
+            )?;
             ctl.device = Device::Evaluation(Devices {
                 devices: vec![SimDevice::MrDamper(d); nact],
                 stories: stories.to_vec(),
                 unit_newtons,
+                mr_sizing: Some(sizing),
             });
             continue;
         }
@@ -312,6 +323,7 @@ fn device(cx: &Ctx, s: &Settings, stories: &[usize], unit_newtons: f64) -> R<Dev
         devices,
         stories: stories.to_vec(),
         unit_newtons,
+        mr_sizing: None,
     }))
 }
 
@@ -352,14 +364,65 @@ fn hydraulic(
     Ok(ActuatorModel::Hydraulic(a))
 }
 
+/// The reference force of the default MR damper (N) and its rule: [`MR_FRACTION_OF_CAPACITY`]
+/// of the smallest actuator capacity, else [`MR_FRACTION_OF_STORY_SHEAR`] of the smallest
+/// elastic story shear at [`MR_REFERENCE_DRIFT_RATIO`] over the damper stories.
+fn mr_reference(
+    capacity: Option<&[f64]>,
+    st: &Structure,
+    stories: &[usize],
+) -> (f64, &'static str) {
+    match capacity {
+        Some(c) => (
+            MR_FRACTION_OF_CAPACITY * c.iter().copied().fold(f64::INFINITY, f64::min),
+            "capacity",
+        ),
+        None => (
+            MR_FRACTION_OF_STORY_SHEAR
+                * stories
+                    .iter()
+                    .map(|&j| {
+                        st.stiffnesses_n_per_m[j - 1]
+                            * MR_REFERENCE_DRIFT_RATIO
+                            * st.heights_m[j - 1]
+                    })
+                    .fold(f64::INFINITY, f64::min),
+            "story_shear",
+        ),
+    }
+}
+
+/// The peak force (N) of damper `d` at `v_max` in the sizing test of Spencer et al. (1997)
+/// ([`MR_TEST_HZ`], [`MR_TEST_AMPLITUDE_M`]), over the last cycle.
+pub fn mr_test_peak_force(d: &MrDamper) -> Result<f64, plumb_sim::SimError> {
+    let h = d.sinusoid_response(
+        MR_TEST_HZ,
+        MR_TEST_AMPLITUDE_M,
+        d.v_max,
+        MR_TEST_CYCLES,
+        MR_TEST_SAMPLES,
+    )?;
+    let f = h.get("force").unwrap_or(&[]);
+    let last = ((MR_TEST_CYCLES - 1) * MR_TEST_SAMPLES).min(f.len());
+    Ok(f[last..].iter().fold(0.0_f64, |m, x| m.max(x.abs())))
+}
+
 /// The MR damper of `mr_damper = {...}`: Spencer et al. (1997) with the given parameters in
-/// its place, every force coefficient then multiplied by `scale` (default 1).
-fn mr_damper(cx: &Ctx, raw: Option<&Spanned<RawMrDamper>>, table: &str) -> R<MrDamper> {
+/// its place, every force coefficient then multiplied by `scale`. Without `scale` and without
+/// a force coefficient given, the damper is sized to the building: `scale` makes its peak
+/// force at `v_max` in the sizing test equal to `reference` (see [`mr_reference`]); with a
+/// force coefficient given, 1.
+fn mr_damper(
+    cx: &Ctx,
+    raw: Option<&Spanned<RawMrDamper>>,
+    table: &str,
+    reference: (f64, &'static str),
+    at: std::ops::Range<usize>,
+) -> R<(MrDamper, MrSizing)> {
     let mut d = MrDamper::spencer_1997();
-    let Some(rs) = raw else {
-        return Ok(d);
-    };
-    let r = rs.get_ref();
+    let empty = RawMrDamper::default();
+    let r = raw.map_or(&empty, |rs| rs.get_ref());
+    let at = raw.map_or(at, span);
     let g = |k: &str| format!("{table}.{k}");
     for (v, k, p) in [
         (&r.c0a, "c0a", &mut d.c0a),
@@ -379,11 +442,58 @@ fn mr_damper(cx: &Ctx, raw: Option<&Spanned<RawMrDamper>>, table: &str) -> R<MrD
     d.n = cx.opt_pos(&r.n, &g("n"), d.n)?;
     d.eta = cx.opt_pos(&r.eta, &g("eta"), d.eta)?;
     d.v_max = cx.opt_pos(&r.v_max, &g("v_max"), d.v_max)?;
-    let scale = cx.opt_pos(&r.scale, &g("scale"), 1.0)?;
+    d.validate()
+        .map_err(|e| cx.err(at.clone(), table, K::Invalid, e.to_string(), None))?;
+    let forces_given = [
+        &r.c0a, &r.c0b, &r.k0, &r.c1a, &r.c1b, &r.k1, &r.alpha_a, &r.alpha_b,
+    ]
+    .iter()
+    .any(|v| v.is_some());
+    let test = |d: &MrDamper| {
+        mr_test_peak_force(d).map_err(|e| {
+            cx.err(
+                at.clone(),
+                table,
+                K::Invalid,
+                format!(
+                    "the damper's sizing test ({MR_TEST_HZ} Hz, {} cm at v_max) failed: {e}",
+                    100.0 * MR_TEST_AMPLITUDE_M
+                ),
+                None,
+            )
+        })
+    };
+    let (scale, rule, reference_force) = match (&r.scale, forces_given) {
+        (Some(v), _) => (cx.positive(v, &g("scale"))?, "given", None),
+        (None, true) => (1.0, "parameters", None),
+        (None, false) => {
+            let unit = test(&d)?;
+            if !(unit.is_finite() && unit > 0.0) {
+                return Err(cx.err(
+                    at,
+                    table,
+                    K::Invalid,
+                    format!("the damper's peak force in its sizing test is {unit} N: it cannot be sized"),
+                    Some("give `scale`"),
+                ));
+            }
+            (reference.0 / unit, reference.1, Some(reference.0))
+        }
+    };
     let d = d.scaled(scale);
     d.validate()
-        .map_err(|e| cx.err(span(rs), table, K::Invalid, e.to_string(), None))?;
-    Ok(d)
+        .map_err(|e| cx.err(at.clone(), table, K::Invalid, e.to_string(), None))?;
+    // the force is linear in the scale (every force coefficient scales, the kinematics not)
+    let peak = test(&d)?;
+    Ok((
+        d,
+        MrSizing {
+            scale,
+            rule: rule.into(),
+            peak_force_at_v_max_n: peak,
+            reference_force_n: reference_force,
+        },
+    ))
 }
 
 /// A per-story list of numbers in `[lo, hi]` (one value for all, or one per story).

@@ -281,6 +281,7 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
         &mut controllers,
         &actuator_stories,
         actuators.unit_newtons,
+        &structure,
     )?;
     let controller_names = Names {
         what: "controller",

@@ -36,6 +36,49 @@ use crate::Error;
 /// Seed of the buildings sampled in the box (the same buildings for every controller).
 pub const BOX_SEED: u64 = 2016;
 
+/// The robust-performance level a `mu` design is judged at: this times its nominal w -> z
+/// norm (robust performance: within 25 % of the nominal performance on every building of
+/// the box; the same 25 % as the conditioning step's `level_cap`).
+pub const PERFORMANCE_LEVEL_FACTOR: f64 = 1.25;
+
+/// Robust performance of controller `k` on `up` at level `PERFORMANCE_LEVEL_FACTOR` times the
+/// nominal norm: (level, nominal norm, mu peak of `diag(I, I / level) F_l(P, K)` for the
+/// structure `diag(Delta, Delta_p)`, Delta_p a full complex block z -> w).
+fn performance_at_level(
+    up: &plumb_structure::UncertainPlant,
+    k: &plumb_lti::StateSpace,
+    opts: &MuOptions,
+) -> Result<(f64, f64, f64), String> {
+    let nd = up.ndelta();
+    let cl = up.closed_loop(k).map_err(|e| e.to_string())?;
+    let (nz, nw) = (cl.noutputs() - nd, cl.ninputs() - nd);
+    let rows: Vec<usize> = (nd..nd + nz).collect();
+    let cols: Vec<usize> = (nd..nd + nw).collect();
+    let nominal = cl
+        .select_outputs(&rows)
+        .and_then(|m| m.select_inputs(&cols))
+        .and_then(|m| m.hinf_norm())
+        .map_err(|e| e.to_string())?
+        .norm;
+    let level = PERFORMANCE_LEVEL_FACTOR * nominal;
+    let (mut c, mut d) = (cl.c.clone(), cl.d.clone());
+    for i in nd..nd + nz {
+        for j in 0..c.ncols() {
+            c[(i, j)] /= level;
+        }
+        for j in 0..d.ncols() {
+            d[(i, j)] /= level;
+        }
+    }
+    let scaled =
+        plumb_lti::StateSpace::new(cl.a.clone(), cl.b.clone(), c, d).map_err(|e| e.to_string())?;
+    let structure = BlockStructure::real(nd)
+        .and_then(|b| b.with(plumb_robust::Block::Full { rows: nw, cols: nz }))
+        .map_err(|e| e.to_string())?;
+    let a = plumb_robust::mu_frequency(&scaled, &structure, opts).map_err(|e| e.to_string())?;
+    Ok((level, nominal, a.peak_upper))
+}
+
 /// One D-K iteration (plumb-robust's `MusynIteration`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DkIteration {
@@ -63,8 +106,23 @@ pub struct DkSummary {
     pub best: usize,
     /// Why it stopped: `max_iterations`, `no_progress` or `k_step_failed`.
     pub stop: String,
-    /// Robust-performance mu peak of the returned controller.
+    /// Robust-performance mu peak of the returned controller, at the D-K iteration's own
+    /// level 1 (the unweighted w -> z: < 1 would mean ||T_zw||_inf < 1 on every building of
+    /// the box).
     pub performance_mu_peak: f64,
+    /// Robust performance at the stated level `performance_level` (1.25 times the nominal
+    /// w -> z norm `nominal_norm`, [`PERFORMANCE_LEVEL_FACTOR`]): the mu peak of the loop with
+    /// z scaled by 1 / level, so that < 1 means the level holds (`robust_performance`): the
+    /// closed loop is stable with ||T_zw||_inf < level on every building of the box
+    /// (Skogestad & Postlethwaite, sec. 8.10.2, the main loop theorem).
+    #[serde(default)]
+    pub performance_level: f64,
+    #[serde(default)]
+    pub nominal_norm: f64,
+    #[serde(default)]
+    pub performance_mu: f64,
+    #[serde(default)]
+    pub robust_performance: bool,
     /// Frequencies of the returned controller's analysis.
     pub frequencies: usize,
     /// Wall-clock seconds of the whole iteration.
@@ -155,6 +213,11 @@ pub fn synthesise(
             "a smaller box, a larger `backoff` or `dk_filter_order = 0` may help",
         )
     })?;
+    let mut mu_opts = mu.musyn.mu.clone();
+    mu_opts.parallelism = mu.musyn.parallelism;
+    let (performance_level, nominal_norm, performance_mu) =
+        performance_at_level(&up, &sol.controller, &mu_opts)
+            .map_err(|e| failed(c, "robust-performance analysis", &e, "report this as a bug"))?;
     let seconds = t.elapsed().as_secs_f64();
     let stop = match sol.stop {
         StopReason::MaxIterations => "max_iterations",
@@ -179,6 +242,10 @@ pub fn synthesise(
         best: sol.best,
         stop: stop.to_owned(),
         performance_mu_peak: sol.mu_peak,
+        performance_level,
+        nominal_norm,
+        performance_mu,
+        robust_performance: performance_mu < 1.0,
         frequencies: sol.analysis.grid_size(),
         seconds,
     };
@@ -416,18 +483,31 @@ pub fn report_section(exp: &Experiment, s: &Summary) -> String {
         }
         let _ = writeln!(
             m,
-            "\nD-K iteration of `{}`: {} K-steps in {:.2} s, stopped: {}; iteration {} returned (robust-performance mu {:.4}, {} frequencies).\n",
+            "\nD-K iteration of `{}`: {} K-steps in {:.2} s, stopped: {}; iteration {} returned ({} frequencies). Robust performance at level {:.4} (1.25 times its nominal w -> z norm {:.4}: every building of the box with ||T_zw||_inf below it): mu {:.4} ({}; < 1 holds). The iteration's own mu, at level 1 (the unweighted w -> z), {:.4} ({}).\n",
             c.name,
             dk.iterations.len(),
             dk.seconds,
             dk.stop.replace('_', " "),
             dk.best,
+            dk.frequencies,
+            dk.performance_level,
+            dk.nominal_norm,
+            dk.performance_mu,
+            if dk.robust_performance {
+                "**holds**"
+            } else {
+                "**does not hold**"
+            },
             dk.performance_mu_peak,
-            dk.frequencies
+            if dk.performance_mu_peak < 1.0 {
+                "level 1 holds"
+            } else {
+                "level 1 does not hold"
+            }
         );
         let _ = writeln!(
             m,
-            "| iteration | gamma | gamma_opt | mu (robust performance) | complex bound | states | K-step s | analysis s |"
+            "| iteration | gamma | gamma_opt | mu (robust performance, level 1) | complex bound | states | K-step s | analysis s |"
         );
         let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
         for (n, it) in dk.iterations.iter().enumerate() {

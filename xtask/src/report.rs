@@ -12,9 +12,29 @@ fn opt(v: Option<f64>) -> String {
     v.map_or("-".into(), |x| format!("{x:.6}"))
 }
 
-fn e3(x: f64) -> String {
-    format!("{x:.4e}")
+/// A length given in m, in mm (the report's unit of displacements, drifts and strokes: in m
+/// they need e-notation).
+fn mm(x: f64) -> String {
+    format!("{:.2}", 1e3 * x)
 }
+
+/// A force given in N, in kN (the report's unit of forces and base shears).
+fn kn(x: f64) -> String {
+    format!("{:.1}", 1e-3 * x)
+}
+
+/// A power given in W, in kW.
+fn kw(x: f64) -> String {
+    format!("{:.1}", 1e-3 * x)
+}
+
+/// An acceleration in m/s^2.
+fn acc(x: f64) -> String {
+    format!("{x:.3}")
+}
+
+/// How the report states reductions (summary.json `reduction_percent`).
+pub const REDUCTION_CONVENTION: &str = "reduction = 100 (1 - x / x_uncontrolled) under the same excitation: positive is less than the uncontrolled building's, negative more";
 
 /// The uncontrolled run (a controller of kind `none`) under the same excitation; `s.runs`
 /// are the runs of `exp.runs`, in order.
@@ -27,9 +47,10 @@ fn baseline<'a>(exp: &Experiment, s: &'a Summary, excitation: usize) -> Option<&
     })
 }
 
-/// A reduction against the uncontrolled run (summary.json `reduction_percent`).
+/// A reduction against the uncontrolled run (summary.json `reduction_percent`; positive:
+/// less than uncontrolled, [`REDUCTION_CONVENTION`]).
 fn reduction(x: Option<f64>) -> String {
-    x.map_or("-".into(), |x| format!("{x:+.1} %"))
+    x.map_or("-".into(), |x| format!("{x:.1} %"))
 }
 
 /// A ratio to the uncontrolled building, or `-`.
@@ -45,10 +66,10 @@ fn criteria_section(m: &mut String, s: &Summary) {
     let _ = writeln!(m, "\n## Evaluation criteria\n");
     let _ = writeln!(
         m,
-        "The criteria of the ASCE structural-control benchmarks (Spencer, Dyke & Deoskar 1998; Ohtori, Christenson, Spencer & Dyke 2004) for a linear shear building (`configs/README.md` gives the formulas). J1-J3, J7-J9: the controlled peak (J1-J3) or RMS (J7-J9) response over the uncontrolled building's under the same excitation, the largest over the excitations the controller runs under; below 1 is better. J11: largest actuator force / building weight ({:.4e} N); J12: largest drift across an actuator; J13, J14: peak and RMS of the power sum_l |f_l v_l|; J15-J17: actuators, measurements, controller states.\n",
-        s.structure.weight_n
+        "The criteria of the ASCE structural-control benchmarks (Spencer, Dyke & Deoskar 1998; Ohtori, Christenson, Spencer & Dyke 2004) for a linear shear building (`configs/README.md` gives the formulas). J1-J3, J7-J9: the controlled peak (J1-J3) or RMS (J7-J9) response over the uncontrolled building's under the same excitation, the largest over the excitations the controller runs under; below 1 is better. J11: largest actuator force / building weight ({} kN); J12: largest drift across an actuator; J13, J14: peak and RMS of the power sum_l |f_l v_l|; J15-J17: actuators, measurements, controller states.\n",
+        kn(s.structure.weight_n)
     );
-    let _ = writeln!(m, "| controller | J1 peak drift ratio | J2 peak acceleration | J3 peak base shear | J7 normed drift ratio | J8 normed acceleration | J9 normed base shear | J11 force / weight | J12 stroke (m) | J13 peak power (W) | J14 normed power (W) | devices | sensors | order |");
+    let _ = writeln!(m, "| controller | J1 peak drift ratio | J2 peak acceleration | J3 peak base shear | J7 normed drift ratio | J8 normed acceleration | J9 normed base shear | J11 force / weight | J12 stroke (mm) | J13 peak power (kW) | J14 normed power (kW) | devices | sensors | order |");
     let _ = writeln!(
         m,
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
@@ -65,9 +86,9 @@ fn criteria_section(m: &mut String, s: &Summary) {
             times(c.ratios.normed_acceleration),
             times(c.ratios.normed_base_shear),
             c.peak_force_over_weight,
-            e3(c.peak_stroke_m),
-            e3(c.peak_power_w),
-            e3(c.normed_power_w),
+            mm(c.peak_stroke_m),
+            kw(c.peak_power_w),
+            kw(c.normed_power_w),
             c.devices,
             c.sensors,
             c.controller_order
@@ -82,7 +103,7 @@ fn benchmark_table(m: &mut String, runs: &[&RunSummary]) {
         m,
         "**Benchmark measures** (in brackets: over the uncontrolled run; drift ratios in % of the story height, with the story; accelerations with the floor)\n"
     );
-    let _ = writeln!(m, "| controller | peak drift ratio | peak acceleration (m/s^2) | peak base shear (N) | RMS drift ratio | RMS acceleration (m/s^2) | RMS base shear (N) | peak force / weight | peak stroke (m) | peak power (W) | RMS power (W) |");
+    let _ = writeln!(m, "| controller | peak drift ratio | peak acceleration (m/s^2) | peak base shear (kN) | RMS drift ratio | RMS acceleration (m/s^2) | RMS base shear (kN) | peak force / weight | peak stroke (mm) | peak power (kW) | RMS power (kW) |");
     let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|---|");
     for r in runs {
         let Some(b) = &r.benchmark else { continue };
@@ -106,28 +127,28 @@ fn benchmark_table(m: &mut String, runs: &[&RunSummary]) {
             with(
                 format!(
                     "{} at floor {}",
-                    e3(b.peak_acceleration_mps2),
+                    acc(b.peak_acceleration_mps2),
                     b.peak_acceleration_floor
                 ),
                 q.map(|q| q.ratios.peak_acceleration)
             ),
-            with(e3(b.peak_base_shear_n), q.map(|q| q.ratios.peak_base_shear)),
+            with(kn(b.peak_base_shear_n), q.map(|q| q.ratios.peak_base_shear)),
             with(
                 format!("{:.3} %", 100.0 * b.rms_drift_ratio),
                 q.map(|q| q.ratios.normed_drift_ratio)
             ),
             with(
-                e3(b.rms_acceleration_mps2),
+                acc(b.rms_acceleration_mps2),
                 q.map(|q| q.ratios.normed_acceleration)
             ),
             with(
-                e3(b.rms_base_shear_n),
+                kn(b.rms_base_shear_n),
                 q.map(|q| q.ratios.normed_base_shear)
             ),
             b.peak_force_over_weight,
-            e3(b.peak_stroke_m),
-            e3(b.peak_power_w),
-            e3(b.rms_power_w),
+            mm(b.peak_stroke_m),
+            kw(b.peak_power_w),
+            kw(b.rms_power_w),
         );
     }
     let _ = writeln!(m);
@@ -284,33 +305,38 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
         if let Some(b) = base {
             let _ = writeln!(
                 m,
-                "Reductions are against `{}` under the same excitation.\n",
+                "Reductions are against `{}`: {REDUCTION_CONVENTION}.\n",
                 b.controller
             );
         }
         benchmark_table(&mut m, &runs);
-        for (title, unit, get, red) in [
+        // (title, unit, value in that unit, values, reductions)
+        for (title, unit, show, get, red) in [
             (
                 "Peak displacement (relative to the ground)",
-                "m",
+                "mm",
+                mm as fn(f64) -> String,
                 (|r: &RunSummary| r.peak_displacement_m.clone()) as fn(&RunSummary) -> Vec<f64>,
                 (|r: &Reductions| r.displacement.clone()) as fn(&Reductions) -> Vec<Option<f64>>,
             ),
             (
                 "Peak story drift",
-                "m, and % of the story height",
+                "mm, and % of the story height",
+                mm,
                 |r: &RunSummary| r.peak_drift_m.clone(),
                 |r: &Reductions| r.drift.clone(),
             ),
             (
                 "Peak absolute acceleration",
                 "m/s^2",
+                acc,
                 |r: &RunSummary| r.peak_abs_acceleration_mps2.clone(),
                 |r: &Reductions| r.acceleration.clone(),
             ),
             (
                 "Peak actuator force",
-                "N",
+                "kN",
+                kn,
                 |r: &RunSummary| r.peak_force_n.clone(),
                 |_: &Reductions| Vec::new(),
             ),
@@ -341,9 +367,13 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
                 for r in &runs {
                     let v = get(r)[i];
                     if drift {
-                        row.push_str(&format!(" {} ({:.3} %) |", e3(v), r.peak_drift_percent[i]));
+                        row.push_str(&format!(
+                            " {} ({:.3} %) |",
+                            show(v),
+                            r.peak_drift_percent[i]
+                        ));
                     } else {
-                        row.push_str(&format!(" {} |", e3(v)));
+                        row.push_str(&format!(" {} |", show(v)));
                     }
                     if let Some(b) = base {
                         if !title.contains("force") && b.controller != r.controller {
@@ -382,12 +412,23 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
             }
             let _ = writeln!(m);
         }
+        let dc = &exp.drift_check;
+        let how = match runs[0].drift_check_procedure.as_deref() {
+            Some("nonlinear_response_history") => "a nonlinear response history (ASCE 7-16 chapter 16): the drifts themselves, R and Cd not applied".to_owned(),
+            _ => format!(
+                "a linear response history (ASCE 7-16 §12.9.2, scaled as §12.9.1.2): forces and drifts x Ie / R, drifts then x Cd / Ie (§12.8.6), delta = (Cd / R) delta_e = {:.4} delta_e with Cd = {}, R = {}, Ie = {}",
+                dc.amplification(),
+                dc.cd,
+                dc.r,
+                dc.ie
+            ),
+        };
         let _ = writeln!(
             m,
-            "**Drift check** (delta_p = Cd delta_e <= {} h, Cd = {}): inelastic drift / allowed drift per story; > 1 fails.\n",
-            exp.drift_check.limit_ratio, exp.drift_check.cd
+            "**Drift check** of {how}; delta <= {} h (`[drift_check]`). Design drift / allowed drift per story; > 1 fails.\n",
+            dc.limit_ratio
         );
-        let mut header = "| story | height (m) | allowed (m, % of the height) |".to_owned();
+        let mut header = "| story | height (m) | allowed (mm, % of the height) |".to_owned();
         let mut sep = "|---|---|---|".to_owned();
         for r in &runs {
             header.push_str(&format!(" {} |", r.controller));
@@ -397,10 +438,10 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
         for i in 0..n {
             let c0 = &runs[0].drift_check[i];
             let mut row = format!(
-                "| {} | {:.2} | {:.4} ({:.2} %) |",
+                "| {} | {:.2} | {} ({:.2} %) |",
                 i + 1,
                 c0.height_m,
-                c0.allowed_m,
+                mm(c0.allowed_m),
                 c0.allowed_percent
             );
             for r in &runs {
@@ -422,7 +463,7 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
         let _ = writeln!(m, "## Robustness (Monte Carlo)\n");
         let _ = writeln!(
             m,
-            "{} samples ({} distribution, {}), mass +-{:.0} %, stiffness +-{:.0} %, damping +-{:.0} %, under `{}`; controllers designed on the nominal model. Peak drift percentiles over the stable samples (largest story drift of each sample, m; in brackets the largest drift ratio of each sample, % of the story height).\n",
+            "{} samples ({} distribution, {}), mass +-{:.0} %, stiffness +-{:.0} %, damping +-{:.0} %, under `{}`; controllers designed on the nominal model. Peak drift percentiles over the stable samples (largest story drift of each sample, mm; in brackets the largest drift ratio of each sample, % of the story height).\n",
             mc.samples,
             mc.distribution,
             if mc.per_story { "per story" } else { "one factor for all stories" },
@@ -439,7 +480,7 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
         for c in &mc.controllers {
             let (p5, p50, p95, mx) = match (&c.max_peak_drift_m, &c.max_peak_drift_percent) {
                 (Some(p), Some(q)) => {
-                    let cell = |a: f64, b: f64| format!("{} ({b:.3} %)", e3(a));
+                    let cell = |a: f64, b: f64| format!("{} ({b:.3} %)", mm(a));
                     (
                         cell(p.p5, q.p5),
                         cell(p.p50, q.p50),
@@ -462,7 +503,7 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
 
     if let Some(t) = &s.tradeoff {
         let _ = writeln!(m, "## Trade-off sweep (excitation `{}`)\n", t.excitation);
-        let _ = writeln!(m, "| controller | parameter | value | gamma | largest peak drift (m) | largest peak drift ratio (% of the story height) | largest peak force (N) | stable |");
+        let _ = writeln!(m, "| controller | parameter | value | gamma | largest peak drift (mm) | largest peak drift ratio (% of the story height) | largest peak force (kN) | stable |");
         let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
         for p in &t.points {
             let _ = writeln!(
@@ -472,9 +513,9 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
                 p.parameter,
                 p.value,
                 p.gamma,
-                e3(p.max_peak_drift_m),
+                mm(p.max_peak_drift_m),
                 p.max_peak_drift_percent,
-                e3(p.max_peak_force_n),
+                kn(p.max_peak_force_n),
                 p.closed_loop_stable
             );
         }
@@ -563,7 +604,14 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
     let _ = writeln!(
         m,
         "  {:<20} {:<22} {:>11} {:>8} {:>9} {:>11} {:>11} {:>6}",
-        "run", "excitation", "max drift", "% of h", "vs none", "max acc", "max force", "code"
+        "run",
+        "excitation",
+        "drift (mm)",
+        "% of h",
+        "reduction",
+        "acc (m/s2)",
+        "force (kN)",
+        "code"
     );
     for (r, k) in s.runs.iter().zip(&exp.runs).take(40) {
         if !r.is_ok() {
@@ -581,14 +629,14 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
         let base = baseline(exp, s, k.excitation).map(|b| max(&b.peak_drift_m));
         let _ = writeln!(
             m,
-            "  {:<20} {:<22} {:>11.4e} {:>8.3} {:>9} {:>11.4e} {:>11.4e} {:>6}",
+            "  {:<20} {:<22} {:>11} {:>8.3} {:>9} {:>11} {:>11} {:>6}",
             r.controller,
             r.excitation,
-            d,
+            mm(d),
             max(&r.peak_drift_percent),
             reduction(base.filter(|b| *b > 0.0).map(|b| 100.0 * (1.0 - d / b))),
-            max(&r.peak_abs_acceleration_mps2),
-            max(&r.peak_force_n),
+            acc(max(&r.peak_abs_acceleration_mps2)),
+            kn(max(&r.peak_force_n)),
             if r.drift_check.iter().all(|c| c.passes) {
                 "ok"
             } else {
@@ -599,6 +647,17 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
     if s.runs.len() > 40 {
         let _ = writeln!(m, "  ... {} more runs in summary.json", s.runs.len() - 40);
     }
+    let _ = writeln!(
+        m,
+        "  drift: the largest peak story drift; reduction of it: {REDUCTION_CONVENTION}; code: the drift check ({})",
+        match exp.drift_procedure {
+            Some(p) => p.keyword().replace('_', " "),
+            None => format!(
+                "Cd / R = {:.4} on the linear building, none on the yielding one",
+                exp.drift_check.amplification()
+            ),
+        }
+    );
     if let Some(mc) = &s.monte_carlo {
         for c in &mc.controllers {
             let _ = writeln!(
@@ -609,7 +668,7 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
                 c.samples,
                 c.max_peak_drift_m
                     .as_ref()
-                    .map_or("-".into(), |p| format!("{:.4e} m", p.p95))
+                    .map_or("-".into(), |p| format!("{} mm", mm(p.p95)))
             );
         }
     }

@@ -2,7 +2,7 @@
 //! units plumb-sim gives them) and its metrics.
 
 use plumb_sim::Histories;
-use plumb_structure::metrics::drift_check;
+use plumb_structure::metrics::{drift_check, DriftProcedure};
 
 use crate::closed_loop::RunLoop;
 use crate::config::{Experiment, Quantity, RunKey};
@@ -281,6 +281,17 @@ impl RunResult {
     }
 }
 
+/// The drift-check procedure of run `key`: `[drift_check].procedure`, or by its building (a
+/// nonlinear response history on the yielding building, a linear one otherwise).
+pub fn drift_procedure(exp: &Experiment, key: RunKey) -> DriftProcedure {
+    exp.drift_procedure
+        .unwrap_or(if evaluation::on_yielding(exp, key) {
+            DriftProcedure::NonlinearResponseHistory
+        } else {
+            DriftProcedure::LinearResponseHistory
+        })
+}
+
 fn summarise(
     exp: &Experiment,
     key: RunKey,
@@ -292,13 +303,16 @@ fn summarise(
     let controller = &exp.controllers[key.controller].name;
     let excitation = &exp.excitations[key.excitation].name;
     let peak_drift = peaks(h.get(Quantity::Drift), run)?;
-    let checks =
-        drift_check(&peak_drift, &exp.structure.heights_m, &exp.drift_check).map_err(|e| {
-            Error::NonFinite {
-                what: format!("run `{run}` drift check"),
-                detail: e.to_string(),
-            }
-        })?;
+    let procedure = drift_procedure(exp, key);
+    let checks = drift_check(
+        &peak_drift,
+        &exp.structure.heights_m,
+        &exp.drift_check.with_procedure(procedure),
+    )
+    .map_err(|e| Error::NonFinite {
+        what: format!("run `{run}` drift check"),
+        detail: e.to_string(),
+    })?;
     let peak_force = peaks(h.get(Quantity::Force), run)?;
     // Peak force over capacity per story (null without an actuator): the actuators are
     // linear, so a ratio above 1 is a force the device could not deliver.
@@ -336,6 +350,8 @@ fn summarise(
             .map_err(metric_err(run))?,
         peak_coupled_error_m: peaks(h.get(Quantity::CoupledError), run)?,
         peak_force_over_capacity: over_capacity,
+        drift_check_procedure: Some(procedure.keyword().into()),
+        drift_amplification: Some(exp.drift_check.with_procedure(procedure).amplification()),
         drift_check: checks
             .iter()
             .map(|c| DriftCheckRow {

@@ -252,6 +252,13 @@ pub struct RunSummary {
     /// (null in stories without an actuator).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub peak_force_over_capacity: Option<Vec<Option<f64>>>,
+    /// How the drift check treated this history (ASCE 7-16): `linear_response_history`
+    /// (drifts x Cd / R) or `nonlinear_response_history` (the drifts themselves), and the
+    /// factor it applied.
+    #[serde(default)]
+    pub drift_check_procedure: Option<String>,
+    #[serde(default)]
+    pub drift_amplification: Option<f64>,
     #[serde(with = "empty_as_null")]
     pub drift_check: Vec<DriftCheckRow>,
     pub history_file: Option<String>,
@@ -307,6 +314,8 @@ impl RunSummary {
             rms_displacement_m: Vec::new(),
             peak_coupled_error_m: Vec::new(),
             peak_force_over_capacity: None,
+            drift_check_procedure: None,
+            drift_amplification: None,
             drift_check: Vec::new(),
             history_file: None,
             actuator_capacity_n: None,

@@ -481,11 +481,28 @@ fn refused(tag: &str, controllers: &str, needles: &[&str]) {
     assert!(!out.exists(), "{tag}: something was written");
 }
 
+/// A value only the design can judge fails that design: recorded with a message naming the
+/// controller and the field, its runs not run, the rest written.
+fn recorded(tag: &str, controllers: &str, needles: &[&str]) {
+    let (r, out) = run(tag, &config(controllers));
+    let done = r.unwrap_or_else(|e| panic!("{tag}: {e}"));
+    let done = &done[0];
+    let c = &done.summary.controllers[0];
+    assert_eq!(c.status, xtask::summary::RunStatus::Failed, "{tag}");
+    let e = c.message.clone().unwrap();
+    for n in needles {
+        assert!(e.contains(n), "{tag}: `{n}` not in the message:\n{e}");
+    }
+    assert!(done.summary.runs.iter().all(|r| !r.is_ok()));
+    assert!(out.join("summary.json").is_file());
+    let _ = std::fs::remove_dir_all(&out);
+}
+
 #[test]
 fn bad_order_and_sample_time_are_refused_by_name() {
     let hinf =
         |extra: &str| format!("[[controllers]]\nname = \"hinf\"\nkind = \"hinf\"\n{extra}\n");
-    refused(
+    recorded(
         "order-full",
         &hinf("order = 10"),
         &["`hinf`", "controllers[0].order", "10 states"],

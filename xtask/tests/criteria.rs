@@ -574,7 +574,8 @@ fn the_ten_story_case_warns_and_says_what_to_change() {
 
 /// Every number of report.md, outside headings, figure links and code spans, is a number of
 /// summary.json, to the digits shown (a percentage may be a fraction of summary.json times
-/// 100); small integers (stories, floors, counts) and the years of references are not looked
+/// 100, a length in mm, a force in kN, a power in kW and an energy in kJ a thousandth or a
+/// thousand times summary.json's m, N, W and J); small integers (stories, floors, counts) and the years of references are not looked
 /// for.
 #[test]
 fn every_number_of_the_report_is_in_the_summary() {
@@ -599,10 +600,13 @@ fn every_number_of_the_report_is_in_the_summary() {
                 continue;
             }
             let tol = half_ulp(&tok);
-            let found = |x: f64| {
+            // in the unit shown: summary.json's m, N, W, J are mm, kN, kW, kJ in the report
+            let found_in = |x: f64, scale: f64| {
+                let (x, tol) = (x * scale, tol * scale);
                 let i = numbers.partition_point(|y| *y < x - tol);
                 numbers.get(i).is_some_and(|y| (y - x).abs() <= tol)
             };
+            let found = |x: f64| found_in(x, 1.0) || found_in(x, 1e-3) || found_in(x, 1e3);
             let ok = found(v) || found(-v) || (percent && (found(v / 100.0) || found(-v / 100.0)));
             if !ok {
                 missing.push(format!("{tok} in: {line}"));

@@ -643,3 +643,64 @@ fn a_clipped_optimal_loop_is_stable_with_the_building_whatever_its_primary() {
     assert_eq!(row.mr_damper.as_ref().unwrap().rule, "given");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn the_drift_check_follows_asce_7_for_linear_and_nonlinear_histories() {
+    // configs/devices.toml's building under El Centro at 0.4 g: the linear building's runs
+    // are linear response histories (drifts x Cd / R = 5.5 / 8), the yielding building's
+    // nonlinear ones (the drifts themselves)
+    let text = small()
+        .replace(
+            "window_s = [0.0, 4.0]\n\n[[excitations]]",
+            "window_s = [0.0, 4.0]\npga_g = 0.4\n\n[[excitations]]",
+        )
+        .replace(
+            "window_s = [0.0, 4.0]\nscale = 2.0",
+            "window_s = [0.0, 4.0]\npga_g = 0.4",
+        );
+    let exp = parse(&text).unwrap();
+    let out = tmp_dir("drift-check");
+    let done = run_experiment(&exp, &out, &quiet(&out)).unwrap();
+    for r in &done.summary.runs {
+        let yielding = r.excitation.ends_with("yielding");
+        let (proc, amp) = if yielding {
+            ("nonlinear_response_history", 1.0)
+        } else {
+            ("linear_response_history", 5.5 / 8.0)
+        };
+        assert_eq!(
+            r.drift_check_procedure.as_deref(),
+            Some(proc),
+            "{}",
+            r.controller
+        );
+        assert_eq!(r.drift_amplification, Some(amp));
+        for (c, d) in r.drift_check.iter().zip(&r.peak_drift_m) {
+            assert!((c.inelastic_drift_m - amp * d).abs() <= 1e-15 * d);
+            assert!((c.allowed_m - 0.015 * c.height_m).abs() <= 1e-15);
+        }
+    }
+    // the uncontrolled linear building at 0.4 g passes now: 68 % of the allowed drift at
+    // most; the check of Cd times the unreduced drift (r = 1) failed it
+    let none = done
+        .summary
+        .runs
+        .iter()
+        .find(|r| r.controller == "uncontrolled" && r.excitation == "elcentro")
+        .unwrap();
+    let worst = none.drift_check.iter().map(|c| c.ratio).fold(0.0, f64::max);
+    assert!(worst < 1.0 && worst * 8.0 > 1.0, "{worst}");
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("**Drift check** of a linear response history (ASCE 7-16 §12.9.2"));
+    assert!(
+        report.contains("**Drift check** of a nonlinear response history (ASCE 7-16 chapter 16)")
+    );
+    // `r = 1` is the seed's eq. 16-17, Cd times the drift
+    let seed = parse(
+        &format!("{text}\n[drift_check]\nr = 1.0\nprocedure = \"linear_response_history\"\n")
+            .replace("[drift_check]\ncd = 5.5\nlimit_ratio = 0.015\n", ""),
+    )
+    .unwrap();
+    assert_eq!(seed.drift_check.amplification(), 5.5);
+    let _ = std::fs::remove_dir_all(&out);
+}

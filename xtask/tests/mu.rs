@@ -192,6 +192,79 @@ fn mu_kind_runs_reports_and_holds_over_its_box() {
     // robust performance includes robust stability: its peak bounds the stability peak
     assert!(peak <= rp * (1.0 + 1e-3), "RS {peak} > RP {rp}");
     assert!(dk["seconds"].as_f64().unwrap() > 0.0);
+    // Robust performance at a stated level: 1.25 times the nominal w -> z norm, which is the
+    // design's achieved norm computed on the directly built plant (the analysis' comes from
+    // the LFT at delta = 0)
+    let level = dk["performance_level"].as_f64().unwrap();
+    let nominal = dk["nominal_norm"].as_f64().unwrap();
+    let achieved = mu["achieved_hinf_norm"].as_f64().unwrap();
+    assert!(
+        (nominal / achieved - 1.0).abs() < 1e-6,
+        "{nominal} vs {achieved}"
+    );
+    assert!((level - 1.25 * nominal).abs() < 1e-12 * level);
+    let rp_level = dk["performance_mu"].as_f64().unwrap();
+    let holds = dk["robust_performance"].as_bool().unwrap();
+    assert_eq!(holds, rp_level < 1.0);
+    // ... against the norms of buildings sampled in the box (and its vertices), closed with
+    // the controller: a building above the level contradicts `holds` (with it, Delta_p of
+    // norm level / norm < 1 closes the scaled loop: mu >= 1).
+    let prep = xtask::units::prepare(&exp, false).unwrap();
+    let c = exp
+        .controllers
+        .iter()
+        .position(|c| c.name == "mu-sync")
+        .unwrap();
+    let d = &prep.designs[c];
+    let norm_on = |k: Vec<f64>, m: Vec<f64>| {
+        let model = xtask::perturbed::building_model(&exp, &k, &m).unwrap();
+        let p = xtask::plant::plant(&exp, &model, d.z.as_ref(), false, d.measured).unwrap();
+        let lp = xtask::closed_loop::RunLoop::new(
+            &model,
+            &p,
+            d.controller.as_ref(),
+            &config::Device::Linear,
+            "MN",
+        )
+        .unwrap();
+        lp.regulated().unwrap().hinf_norm().unwrap().norm
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut sampled = Vec::new();
+    for v in 0..64u32 {
+        let sign = |b: u32| if v >> b & 1 == 1 { 1.0 } else { -1.0 };
+        sampled.push(norm_on(
+            (0..3).map(|i| 1.0 + RK * sign(i as u32)).collect(),
+            (0..3).map(|i| 1.0 + RM * sign(3 + i as u32)).collect(),
+        ));
+    }
+    for _ in 0..40 {
+        sampled.push(norm_on(
+            (0..3)
+                .map(|_| 1.0 + RK * rng.random_range(-1.0..=1.0))
+                .collect(),
+            (0..3)
+                .map(|_| 1.0 + RM * rng.random_range(-1.0..=1.0))
+                .collect(),
+        ));
+    }
+    let worst = sampled.iter().copied().fold(0.0_f64, f64::max);
+    println!(
+        "robust performance: level {level} (nominal {nominal}), mu {rp_level}, holds {holds}; worst sampled norm {worst} ({} of level)",
+        worst / level
+    );
+    assert!(worst >= nominal * (1.0 - 1e-9));
+    if worst > level {
+        assert!(
+            !holds && rp_level >= 1.0,
+            "mu {rp_level}: a building exceeds the level"
+        );
+    }
+    if holds {
+        assert!(worst < level);
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("Robust performance at level"), "{report}");
 
     // the robust H-infinity design is analysed against the same box
     let rh = ctrl("robust-hinf-sync");

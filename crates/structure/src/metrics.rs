@@ -91,18 +91,53 @@ fn check_heights(heights: &[f64], n: usize) -> Result<(), StructureError> {
     crate::la::check_positive_list(heights, "heights")
 }
 
-/// Options of the drift-code check (the seed's eq. 16-17). Deserialises with missing fields
-/// taking the defaults.
+/// How the computed drifts of a response history become the design story drifts checked
+/// against the allowed drift (ASCE 7-16).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum DriftProcedure {
+    /// A linear response history of the unreduced ground motion (ASCE 7-16 §12.9.2, scaled as
+    /// the modal responses of §12.9.1.2): the forces and drifts are scaled by Ie / R to the
+    /// design level, then the drifts amplified by Cd / Ie (§12.8.6) for the inelastic drift:
+    /// in all, `delta = (Cd / R) delta_e`.
+    #[default]
+    LinearResponseHistory,
+    /// A nonlinear response history (ASCE 7-16 chapter 16): the inelastic behaviour is in the
+    /// model, so R and Cd are not applied (commentary C16.1.1): `delta = delta_e`.
+    NonlinearResponseHistory,
+}
+
+impl DriftProcedure {
+    /// The keyword in outputs: `linear_response_history`, `nonlinear_response_history`.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            Self::LinearResponseHistory => "linear_response_history",
+            Self::NonlinearResponseHistory => "nonlinear_response_history",
+        }
+    }
+}
+
+/// Options of the drift-code check. Deserialises with missing fields taking the defaults.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 #[non_exhaustive]
 pub struct DriftCheckOptions {
-    /// Deflection amplification factor Cd: inelastic drift = Cd * elastic drift. Default 5.5,
-    /// the ASCE 7-16 Table 12.2-1 value for a steel special moment frame (the seed does not
-    /// give Cd; this is a documented choice, set it for other lateral systems).
+    /// Deflection amplification factor Cd. Default 5.5, the ASCE 7-16 Table 12.2-1 value for
+    /// a steel special moment frame (the seed does not give Cd; this is a documented choice,
+    /// set it for other lateral systems).
     pub cd: f64,
-    /// Allowed inelastic drift as a fraction of story height. Default 0.015 (the seed's
-    /// eq. 17: delta_p <= 0.015 h_j).
+    /// Response modification coefficient R. Default 8, the same table's steel special moment
+    /// frame (with Cd = 5.5). `r = 1` gives the seed's eq. 16-17, `delta = Cd delta_e`.
+    pub r: f64,
+    /// Importance factor Ie. Default 1 (risk category I or II); it scales the forces by
+    /// Ie / R and the drifts back by 1 / Ie, so the drift check does not depend on it.
+    pub ie: f64,
+    /// How the history's drifts become design drifts. Default: a linear response history.
+    pub procedure: DriftProcedure,
+    /// Allowed design story drift as a fraction of story height. Default 0.015 (the seed's
+    /// eq. 17: delta <= 0.015 h_j; ASCE 7-16 Table 12.12-1, risk category III, "all other
+    /// structures").
     pub limit_ratio: f64,
 }
 
@@ -110,8 +145,28 @@ impl Default for DriftCheckOptions {
     fn default() -> Self {
         Self {
             cd: 5.5,
+            r: 8.0,
+            ie: 1.0,
+            procedure: DriftProcedure::LinearResponseHistory,
             limit_ratio: 0.015,
         }
+    }
+}
+
+impl DriftCheckOptions {
+    /// The factor from a computed drift to the design drift: `(Ie / R) (Cd / Ie)` for a
+    /// linear response history, 1 for a nonlinear one.
+    pub fn amplification(&self) -> f64 {
+        match self.procedure {
+            DriftProcedure::LinearResponseHistory => (self.ie / self.r) * (self.cd / self.ie),
+            DriftProcedure::NonlinearResponseHistory => 1.0,
+        }
+    }
+
+    /// The same options for a response history of `procedure`.
+    pub fn with_procedure(mut self, procedure: DriftProcedure) -> Self {
+        self.procedure = procedure;
+        self
     }
 }
 
@@ -120,20 +175,22 @@ impl Default for DriftCheckOptions {
 pub struct DriftCheck {
     /// Story number, 1-based.
     pub story: usize,
-    /// Peak elastic drift |delta_e| (m).
+    /// Peak drift of the response history |delta_e| (m).
     pub elastic_drift: f64,
-    /// Inelastic drift delta_p = Cd |delta_e| (m).
+    /// Design story drift delta = amplification |delta_e| (m): `(Cd / R) |delta_e|` for a
+    /// linear response history, `|delta_e|` for a nonlinear one.
     pub inelastic_drift: f64,
     /// Allowed drift limit_ratio * h_j (m).
     pub allowed: f64,
-    /// delta_p / allowed (passes when <= 1).
+    /// delta / allowed (passes when <= 1).
     pub ratio: f64,
-    /// delta_p <= allowed.
+    /// delta <= allowed.
     pub passes: bool,
 }
 
-/// The drift-code check of the seed's eq. 16-17 (after ASCE 7-16 section 12.8.6):
-/// delta_p = Cd delta_e <= limit_ratio h_j for each story j, delta_e the peak elastic drift.
+/// The drift-code check of ASCE 7-16 for a response history (the seed's eq. 16-17 with
+/// `r = 1`): delta = amplification |delta_e| <= limit_ratio h_j for each story j, delta_e the
+/// peak drift of the history, the amplification of [`DriftCheckOptions::amplification`].
 pub fn drift_check(
     peak_elastic_drifts: &[f64],
     heights: &[f64],
@@ -142,14 +199,17 @@ pub fn drift_check(
     check_values(peak_elastic_drifts, "peak elastic drifts")?;
     check_heights(heights, peak_elastic_drifts.len())?;
     crate::la::check_positive_list(&[opts.cd], "drift check cd")?;
+    crate::la::check_positive_list(&[opts.r], "drift check r")?;
+    crate::la::check_positive_list(&[opts.ie], "drift check ie")?;
     crate::la::check_positive_list(&[opts.limit_ratio], "drift check limit_ratio")?;
+    let amplification = opts.amplification();
     Ok(peak_elastic_drifts
         .iter()
         .zip(heights)
         .enumerate()
         .map(|(j, (d, h))| {
             let elastic = d.abs();
-            let inelastic = opts.cd * elastic;
+            let inelastic = amplification * elastic;
             let allowed = opts.limit_ratio * h;
             DriftCheck {
                 story: j + 1,

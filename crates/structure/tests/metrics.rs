@@ -1,5 +1,5 @@
 #![allow(clippy::needless_range_loop)]
-use plumb_structure::metrics::{self, DriftCheckOptions, ResponseSummary};
+use plumb_structure::metrics::{self, DriftCheckOptions, DriftProcedure, ResponseSummary};
 
 #[test]
 fn peaks_rms_and_drifts_by_hand() {
@@ -31,13 +31,16 @@ fn peaks_rms_and_drifts_by_hand() {
 
 #[test]
 fn drift_check_by_hand() {
-    // Story 1: h = 4.2, allowed 0.063 m; delta_e = 0.01 -> delta_p = 0.055 passes (0.873).
-    // Story 2: h = 3.6, allowed 0.054 m; delta_e = 0.01 -> 0.055 fails (1.0185).
-    // Story 3: negative peak sign ignored; delta_e = 0.002 -> 0.011, ratio 0.2037.
+    // ASCE 7-16 for a linear response history: delta = (Ie / R) (Cd / Ie) delta_e, with the
+    // defaults Cd = 5.5, R = 8 (steel special moment frame), Ie = 1: 0.6875 delta_e.
+    // Story 1: h = 4.2, allowed 0.063 m; delta_e = 0.08 -> delta = 0.055 passes (0.873).
+    // Story 2: h = 3.6, allowed 0.054 m; delta_e = 0.08 -> 0.055 fails (1.0185).
+    // Story 3: negative peak sign ignored; delta_e = 0.016 -> 0.011, ratio 0.2037.
     let opts = DriftCheckOptions::default();
-    assert_eq!(opts.cd, 5.5);
+    assert_eq!((opts.cd, opts.r, opts.ie), (5.5, 8.0, 1.0));
+    assert_eq!(opts.procedure, DriftProcedure::LinearResponseHistory);
     assert_eq!(opts.limit_ratio, 0.015);
-    let c = metrics::drift_check(&[0.01, 0.01, -0.002], &[4.2, 3.6, 3.6], &opts).unwrap();
+    let c = metrics::drift_check(&[0.08, 0.08, -0.016], &[4.2, 3.6, 3.6], &opts).unwrap();
     assert_eq!(c[0].story, 1);
     assert!((c[0].inelastic_drift - 0.055).abs() < 1e-15);
     assert!((c[0].allowed - 0.063).abs() < 1e-15);
@@ -46,10 +49,24 @@ fn drift_check_by_hand() {
     assert!((c[1].allowed - 0.054).abs() < 1e-15);
     assert!(!c[1].passes);
     assert!((c[1].ratio - 0.055 / 0.054).abs() < 1e-14);
-    assert_eq!(c[2].elastic_drift, 0.002);
+    assert_eq!(c[2].elastic_drift, 0.016);
     assert!(c[2].passes);
-    // A different lateral system: Cd = 3, limit 0.02.
+    // The importance factor scales forces, not the drift check: Ie = 1.5 gives the same.
+    let mut ie = opts;
+    ie.ie = 1.5;
+    let c15 = metrics::drift_check(&[0.08], &[4.2], &ie).unwrap();
+    assert!((c15[0].inelastic_drift - 0.055).abs() < 1e-15);
+    // A nonlinear response history: the drift itself (no R, no Cd).
+    let nl = opts.with_procedure(DriftProcedure::NonlinearResponseHistory);
+    let c = metrics::drift_check(&[0.06], &[3.6], &nl).unwrap();
+    assert_eq!(c[0].inelastic_drift, 0.06);
+    assert!(!c[0].passes && (c[0].ratio - 0.06 / 0.054).abs() < 1e-15);
+    // The seed's eq. 16-17 (Cd times the drift, as if the history were R-reduced): r = 1;
+    // another lateral system: Cd = 3, limit 0.02.
     let mut opts = DriftCheckOptions::default();
+    opts.r = 1.0;
+    let c = metrics::drift_check(&[0.01], &[4.2], &opts).unwrap();
+    assert!((c[0].inelastic_drift - 0.055).abs() < 1e-15);
     opts.cd = 3.0;
     opts.limit_ratio = 0.02;
     let c = metrics::drift_check(&[0.01], &[3.6], &opts).unwrap();

@@ -357,6 +357,9 @@ pub struct Experiment {
     /// Every (controller, excitation) pair simulated, excitation by excitation.
     pub runs: Vec<RunKey>,
     pub drift_check: DriftCheckOptions,
+    /// `[drift_check].procedure`: None (`auto`) takes each run's by its building (a linear
+    /// response history on the linear building, a nonlinear one on the yielding building).
+    pub drift_procedure: Option<plumb_structure::metrics::DriftProcedure>,
     pub monte_carlo: Option<MonteCarlo>,
     pub tradeoff: Option<Tradeoff>,
     /// `[ida]` (with `[fragility]`): incremental dynamic analysis over a ground-motion suite.

@@ -382,7 +382,21 @@ pub struct RawExcitation {
 #[serde(deny_unknown_fields)]
 pub struct RawDriftCheck {
     pub cd: Option<Spanned<f64>>,
+    pub r: Option<Spanned<f64>>,
+    pub ie: Option<Spanned<f64>>,
+    pub procedure: Option<Spanned<DriftProcedureKeyword>>,
     pub limit_ratio: Option<Spanned<f64>>,
+}
+
+/// `[drift_check].procedure`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DriftProcedureKeyword {
+    /// By the run's building: linear (R and Cd) on the linear building, nonlinear on the
+    /// yielding one.
+    Auto,
+    LinearResponseHistory,
+    NonlinearResponseHistory,
 }
 
 #[derive(Debug, Deserialize)]

@@ -269,7 +269,7 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
     let n = structure.nfloors();
     let (actuators, actuator_stories) = structure::actuators(&cx, &raw.actuators, n)?;
     let sensors = structure::sensors(&cx, &raw.sensors, n)?;
-    let drift_check = structure::drift_check(&cx, &raw.drift_check)?;
+    let (drift_check, drift_procedure) = structure::drift_check(&cx, &raw.drift_check)?;
     let regulated = regulated::regulated(&cx, &raw.regulated, &count, actuators.nactuators())?;
     let unmodelled = regulated::unmodelled(&cx, &raw.unmodelled, &count)?;
     let mut controllers = controllers::controllers(&mut cx, &raw.controllers, &count)?;
@@ -395,6 +395,7 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
         excitations,
         runs,
         drift_check,
+        drift_procedure,
         monte_carlo,
         tradeoff,
         ida,

@@ -460,10 +460,26 @@ pub(super) fn sensors(cx: &Ctx, s: &RawSensors, n: usize) -> R<Vec<Sensor>> {
         .collect())
 }
 
-/// `[drift_check]` (the seed's eq. 16-17).
-pub(super) fn drift_check(cx: &Ctx, d: &RawDriftCheck) -> R<DriftCheckOptions> {
+/// `[drift_check]` (ASCE 7-16; the seed's eq. 16-17 with `r = 1`) and its procedure (None:
+/// by each run's building).
+pub(super) fn drift_check(
+    cx: &Ctx,
+    d: &RawDriftCheck,
+) -> R<(
+    DriftCheckOptions,
+    Option<plumb_structure::metrics::DriftProcedure>,
+)> {
+    use crate::config::raw::DriftProcedureKeyword as P;
+    use plumb_structure::metrics::DriftProcedure;
     let mut opts = DriftCheckOptions::default();
     opts.cd = cx.opt_pos(&d.cd, "drift_check.cd", opts.cd)?;
+    opts.r = cx.opt_pos(&d.r, "drift_check.r", opts.r)?;
+    opts.ie = cx.opt_pos(&d.ie, "drift_check.ie", opts.ie)?;
     opts.limit_ratio = cx.opt_pos(&d.limit_ratio, "drift_check.limit_ratio", opts.limit_ratio)?;
-    Ok(opts)
+    let procedure = match d.procedure.as_ref().map(|p| *p.get_ref()) {
+        None | Some(P::Auto) => None,
+        Some(P::LinearResponseHistory) => Some(DriftProcedure::LinearResponseHistory),
+        Some(P::NonlinearResponseHistory) => Some(DriftProcedure::NonlinearResponseHistory),
+    };
+    Ok((opts, procedure))
 }

@@ -375,8 +375,8 @@ fn a_failed_integration_is_recorded_with_run_time_and_state_and_the_rest_written
     // every run through the evaluation loop ran out of steps; the exact linear runs did not
     let mut failed = 0;
     for r in &s.runs {
-        let exact = r.controller == "hinf-sync" && r.excitation == "elcentro"
-            || r.controller == "uncontrolled" && r.excitation == "elcentro";
+        let exact = r.excitation == "elcentro"
+            && (r.controller == "hinf-sync" || r.controller == "uncontrolled");
         if exact {
             assert!(
                 r.is_ok(),
@@ -398,7 +398,7 @@ fn a_failed_integration_is_recorded_with_run_time_and_state_and_the_rest_written
         assert!(m.contains("run '") && m.contains('@'), "{m}");
         assert!(m.contains("at t = ") && m.contains("step budget"), "{m}");
         let t = r.time.unwrap();
-        assert!(t >= 0.0 && t < 8.0, "{t}");
+        assert!((0.0..8.0).contains(&t), "{t}");
         assert!(r.state.is_some(), "{m}");
     }
     assert_eq!(failed, 8);

@@ -120,7 +120,7 @@ fn plumb(dir: &Path, args: &[&str]) -> std::process::Output {
 #[test]
 fn a_diverging_run_is_recorded_and_every_other_result_written() {
     let dir = tmp_dir("diverged");
-    let cfg = write_config(&dir, "eight.toml", &eight_story());
+    write_config(&dir, "eight.toml", &eight_story());
     let out = plumb(&dir, &["experiment", "eight.toml", "--out", "results"]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -178,7 +178,6 @@ fn a_diverging_run_is_recorded_and_every_other_result_written() {
     );
     // the linear building's LQG run is the reduction the report still gives
     assert!(report.contains("### Excitation `elcentro`"));
-    let _ = cfg;
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -302,7 +301,12 @@ fn shards_and_their_merge_carry_the_status() {
     }
     assert_eq!(failed, 1);
     let merged = dir.join("merged");
-    let done = shard::merge(&[shards.clone()], Some(&merged), &quiet(&merged)).unwrap();
+    let done = shard::merge(
+        std::slice::from_ref(&shards),
+        Some(&merged),
+        &quiet(&merged),
+    )
+    .unwrap();
     assert_eq!(done.summary.failures.len(), 1);
     let a = std::fs::read(whole.join("summary.json")).unwrap();
     let b = std::fs::read(merged.join("summary.json")).unwrap();

@@ -60,10 +60,8 @@ fn shipped_records_come_from_the_binary_then_plumb_records_dir_then_disk() {
     std::env::remove_var("PLUMB_RECORDS_DIR");
 
     // an experiment there runs a shipped record by the repository's relative path
-    let text = format!(
-        "name = \"away\"\n[structure]\nstories = 2\nmasses_kg = 1.0e5\nstiffnesses_n_per_m = 5.0e7\nheights_m = 3.0\n[structure.damping]\nkind = \"modal\"\nratios = [0.02]\n[sensors]\nkind = \"absolute_acceleration\"\nfloors = [2]\n[controller_fragility]\nbuildings = 0\n[[controllers]]\nname = \"uncontrolled\"\nkind = \"none\"\n[[excitations]]\nname = \"pacoima\"\nkind = \"record\"\nfile = \"records/RSN753_LOMAP_CLS000.AT2\"\nwindow_s = [0.0, 2.0]\n"
-    );
-    let exp = config::parse(&cfg, &text).unwrap();
+    let text = "name = \"away\"\n[structure]\nstories = 2\nmasses_kg = 1.0e5\nstiffnesses_n_per_m = 5.0e7\nheights_m = 3.0\n[structure.damping]\nkind = \"modal\"\nratios = [0.02]\n[sensors]\nkind = \"absolute_acceleration\"\nfloors = [2]\n[controller_fragility]\nbuildings = 0\n[[controllers]]\nname = \"uncontrolled\"\nkind = \"none\"\n[[excitations]]\nname = \"loma-prieta\"\nkind = \"record\"\nfile = \"records/RSN753_LOMAP_CLS000.AT2\"\nwindow_s = [0.0, 2.0]\n";
+    let exp = config::parse(&cfg, text).unwrap();
     let out = dir.join("out");
     let done = xtask::run_experiment(&exp, &out, &common::quiet(&out)).unwrap();
     assert!(done.summary.excitations[0]

@@ -130,6 +130,7 @@ fn capacities(cx: &Ctx, v: &Spanned<NumOrList>, nact: usize, field: &str) -> R<V
 
 /// Sets every controller's device from `[actuators]` (`base`, its capacities already
 /// validated into `base_capacity_n`) and the controllers' own tables.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn devices(
     cx: &Ctx,
     base: &RawActuators,

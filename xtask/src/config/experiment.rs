@@ -357,6 +357,9 @@ pub struct Experiment {
     /// Every (controller, excitation) pair simulated, excitation by excitation.
     pub runs: Vec<RunKey>,
     pub drift_check: DriftCheckOptions,
+    /// `[drift_check].procedure`: None (`auto`) takes each run's by its building (a linear
+    /// response history on the linear building, a nonlinear one on the yielding building).
+    pub drift_procedure: Option<plumb_structure::metrics::DriftProcedure>,
     pub monte_carlo: Option<MonteCarlo>,
     pub tradeoff: Option<Tradeoff>,
     /// `[ida]` (with `[fragility]`): incremental dynamic analysis over a ground-motion suite.
@@ -461,5 +464,10 @@ pub struct Ida {
     pub controllers: Vec<usize>,
     pub suite: Suite,
     pub fragility: Option<Fragility>,
+    /// Every analysis on the `[yielding]` building (simulated at every intensity).
+    pub yielding: bool,
+    /// A peak drift ratio above this is collapse (None: only a run that does not converge
+    /// collapses).
+    pub collapse_drift_ratio: Option<f64>,
     pub origin: Origin,
 }

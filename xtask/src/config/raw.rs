@@ -382,7 +382,21 @@ pub struct RawExcitation {
 #[serde(deny_unknown_fields)]
 pub struct RawDriftCheck {
     pub cd: Option<Spanned<f64>>,
+    pub r: Option<Spanned<f64>>,
+    pub ie: Option<Spanned<f64>>,
+    pub procedure: Option<Spanned<DriftProcedureKeyword>>,
     pub limit_ratio: Option<Spanned<f64>>,
+}
+
+/// `[drift_check].procedure`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DriftProcedureKeyword {
+    /// By the run's building: linear (R and Cd) on the linear building, nonlinear on the
+    /// yielding one.
+    Auto,
+    LinearResponseHistory,
+    NonlinearResponseHistory,
 }
 
 #[derive(Debug, Deserialize)]
@@ -481,6 +495,11 @@ pub struct RawIda {
     pub intensity_measure: Spanned<IntensityKeyword>,
     pub intensities_g: Spanned<Vec<f64>>,
     pub controllers: Option<Spanned<Vec<String>>>,
+    /// `linear` (default) or `yielding`: the building of every analysis.
+    pub building: Option<Spanned<BuildingKeyword>>,
+    /// Collapse: a peak drift ratio above this (default 0.1 on the yielding building, none on
+    /// the linear one).
+    pub collapse_drift_ratio: Option<Spanned<f64>>,
     pub suite: Spanned<RawSuite>,
 }
 

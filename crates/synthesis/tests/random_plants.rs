@@ -1,86 +1,15 @@
-//! Random plants (seeded ChaCha): every controller stabilises, its independently computed
-//! closed-loop norm is <= gamma (1 + 1e-6), and 0.999 gamma_opt is infeasible.
+//! Random plants (seeded ChaCha) against the reference of tests/common/oracle.rs (nalgebra,
+//! independent of plumb): every controller's closed loop, built separately, is stable with a
+//! swept norm within its level and equal to the reported one; gamma_opt lies between the
+//! optimum of the DGKF conditions (computed by the reference) and that optimum times
+//! 1 + rel_tol; and hinfsyn rejects the fixed level 0.999 times that optimum.
 
 mod common;
 
-use common::plant;
-use faer::Mat;
+use common::random::{random_plant, Variant};
 use plumb_synthesis::{hinfsyn, Conditioning, HinfOptions, SynthesisError};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-
-fn randn(rng: &mut ChaCha8Rng, r: usize, c: usize, s: f64) -> Mat<f64> {
-    // sum of uniforms: cheap approximately normal entries
-    Mat::from_fn(r, c, |_, _| {
-        s * ((0..4).map(|_| rng.random::<f64>() - 0.5).sum::<f64>())
-    })
-}
-
-#[derive(Clone, Copy, Debug)]
-struct Variant {
-    d11: bool,
-    d22: bool,
-    cross: bool,
-}
-
-fn random_plant(rng: &mut ChaCha8Rng, v: Variant) -> (plumb_lti::StateSpace, usize, usize) {
-    let n = rng.random_range(2..=6);
-    let nu = rng.random_range(1..=2);
-    let ny = rng.random_range(1..=2);
-    let nw1 = rng.random_range(1..=2);
-    let nz1 = rng.random_range(1..=2);
-    let (nw, nz) = (nw1 + ny, nz1 + nu);
-    let a = randn(rng, n, n, 1.5);
-    let mut b1 = randn(rng, n, nw, 1.0);
-    let b2 = randn(rng, n, nu, 1.0);
-    let mut c1 = randn(rng, nz, n, 1.0);
-    let c2 = randn(rng, ny, n, 1.0);
-    let (d12, d21) = if v.cross {
-        let mut d12 = randn(rng, nz, nu, 1.0);
-        let mut d21 = randn(rng, ny, nw, 1.0);
-        for i in 0..nu {
-            d12[(nz1 + i, i)] += 1.5;
-        }
-        for i in 0..ny {
-            d21[(i, nw1 + i)] += 1.5;
-        }
-        (d12, d21)
-    } else {
-        // normalised-orthogonal: D12 = [0; R], D21 = [0 R~], C1 rows of u zero, B1 cols of noise zero
-        let d12 = Mat::from_fn(
-            nz,
-            nu,
-            |i, j| if i == nz1 + j { 1.0 + j as f64 } else { 0.0 },
-        );
-        let d21 = Mat::from_fn(
-            ny,
-            nw,
-            |i, j| if j == nw1 + i { 0.5 + i as f64 } else { 0.0 },
-        );
-        for i in nz1..nz {
-            for j in 0..n {
-                c1[(i, j)] = 0.0;
-            }
-        }
-        for j in nw1..nw {
-            for i in 0..n {
-                b1[(i, j)] = 0.0;
-            }
-        }
-        (d12, d21)
-    };
-    let d11 = if v.d11 {
-        randn(rng, nz, nw, 0.8)
-    } else {
-        Mat::zeros(nz, nw)
-    };
-    let d22 = if v.d22 {
-        randn(rng, ny, nu, 1.0)
-    } else {
-        Mat::zeros(ny, nu)
-    };
-    (plant(a, b1, b2, c1, c2, d11, d12, d21, d22), ny, nu)
-}
 
 #[test]
 fn random_plants_verified() {
@@ -114,6 +43,8 @@ fn random_plants_verified() {
     ];
     let mut count = 0;
     let mut max_ratio: f64 = 0.0;
+    let mut worst_rel: f64 = f64::NEG_INFINITY;
+    let mut least_rel: f64 = f64::INFINITY;
     for (vi, v) in variants.iter().enumerate() {
         for trial in 0..8 {
             let (p, ny, nu) = random_plant(&mut rng, *v);
@@ -121,44 +52,33 @@ fn random_plants_verified() {
                 Ok(s) => s,
                 Err(e) => panic!("variant {vi} trial {trial} {v:?}: {e}"),
             };
-            let (stable, norm) = common::closed_loop_norm(&p, &sol.controller, ny, nu);
-            assert!(stable, "variant {vi} trial {trial}: unstable");
-            assert!(
-                norm <= sol.gamma * (1.0 + 1e-6),
-                "variant {vi} trial {trial}: {norm} > {}",
-                sol.gamma
+            let what = format!("variant {vi} trial {trial} {v:?}");
+            let norm = common::check_controller(
+                &what,
+                &p,
+                &sol.controller,
+                (ny, nu),
+                sol.gamma,
+                (sol.achieved_norm, sol.peak_frequency),
             );
             max_ratio = max_ratio.max(norm / sol.gamma);
-            let below = hinfsyn(
-                &p,
-                ny,
-                nu,
-                &HinfOptions::fixed(sol.gamma_opt * (1.0 - 1e-3)),
+            // the optimum of the DGKF conditions by the reference, to 1e-9
+            let g = sol.gamma_opt;
+            let (lo, hi) = common::reference_gamma_opt(&p, ny, nu, g / 2.0, 2.0 * g, 1e-9);
+            let rel = g / hi - 1.0;
+            worst_rel = worst_rel.max(rel);
+            least_rel = least_rel.min(rel);
+            // gamma_opt is the lowest certified level: not below the optimum by more than
+            // the verification slack, within rel_tol above it
+            assert!(
+                rel >= -common::NORM_SLACK && rel <= HinfOptions::default().rel_tol,
+                "{what}: gamma_opt {g} against the reference's optimum in [{lo}, {hi}] ({rel:+.2e}); hinfsyn's bracket {:?}",
+                sol.diagnostics.bracket,
             );
+            let below = hinfsyn(&p, ny, nu, &HinfOptions::fixed(lo * (1.0 - 1e-3)));
             assert!(
                 matches!(below, Err(SynthesisError::Infeasible { .. })),
-                "variant {vi} trial {trial}: 0.999 gamma_opt accepted (gamma_opt {})",
-                sol.gamma_opt
-            );
-            // the same optimum as a plain bisection over fixed, verified levels, within the
-            // tolerance; half a tolerance more is allowed because that bisection may stop at
-            // a level just above the optimum whose controller failed the closed-loop norm
-            // check by about 1e-6 relative (seen: 1.03 tolerances on a D22 plant)
-            let reference = common::bisection_gamma_opt(
-                &p,
-                ny,
-                nu,
-                sol.gamma_opt * (1.0 - 1e-3),
-                sol.gamma_opt * (1.0 + 1e-3),
-                1e-7,
-            );
-            assert!(
-                (sol.gamma_opt / reference - 1.0).abs() <= 1.5 * HinfOptions::default().rel_tol,
-                "variant {vi} trial {trial}: gamma_opt {} against bisection {reference}; bracket {:?}, last infeasible {:?}; {:?}",
-                sol.gamma_opt,
-                sol.diagnostics.bracket,
-                sol.diagnostics.last_infeasible.as_ref().map(|d| d.failure_text()),
-                sol.diagnostics.history
+                "{what}: 0.999 times the reference's optimum {lo} accepted"
             );
             // back-off rebuilds a valid controller at the larger level
             if trial == 0 {
@@ -167,8 +87,14 @@ fn random_plants_verified() {
                     .with_conditioning(Conditioning::Off);
                 let b = hinfsyn(&p, ny, nu, &opts).unwrap();
                 assert!((b.gamma / (1.2 * b.gamma_opt) - 1.0).abs() < 1e-12);
-                let (stable, norm) = common::closed_loop_norm(&p, &b.controller, ny, nu);
-                assert!(stable && norm <= b.gamma * (1.0 + 1e-6));
+                common::check_controller(
+                    &format!("{what}, back-off 1.2"),
+                    &p,
+                    &b.controller,
+                    (ny, nu),
+                    b.gamma,
+                    (b.achieved_norm, b.peak_frequency),
+                );
             }
             count += 1;
             println!(
@@ -180,5 +106,7 @@ fn random_plants_verified() {
             );
         }
     }
-    println!("{count} random plants, max achieved/gamma = {max_ratio:.9}");
+    println!(
+        "{count} random plants, max swept norm / gamma = {max_ratio:.9}, gamma_opt / reference optimum - 1 in [{least_rel:.2e}, {worst_rel:.2e}]"
+    );
 }

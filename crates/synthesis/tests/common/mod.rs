@@ -1,5 +1,7 @@
 #![allow(dead_code)]
+pub mod oracle;
 pub mod paper;
+pub mod random;
 pub mod seed;
 
 use faer::Mat;
@@ -38,51 +40,114 @@ pub fn m(rows: usize, cols: usize, v: &[f64]) -> Mat<f64> {
     Mat::from_fn(rows, cols, |i, j| v[i * cols + j])
 }
 
-/// Independent closed-loop check: stable and H-infinity norm.
+/// hinfsyn's acceptance rule `norm <= gamma (1 + norm_slack)` (`HinfOptions::norm_slack`,
+/// 1e-6), applied with the reference's swept norm.
+pub const NORM_SLACK: f64 = 1e-6;
+
+/// How far plumb's `achieved_norm` may lie below the swept norm (relative), beyond the
+/// evaluation spread below: seen up to 8.8e-9 on the nearly flat closed loops at gamma_opt
+/// of the seed designs (where plumb-lti's `hinf_norm` misses the peak by more than its stated
+/// 1e-9), 2x that.
+pub const ACHIEVED_BELOW_SWEEP: f64 = 2e-8;
+
+/// How far plumb's `achieved_norm` may lie above the swept norm (relative), beyond the
+/// evaluation spread below: seen up to 7.5e-14 on the conditioned seed designs (the sweep is
+/// a lower bound; plumb's norm is within its tolerance of the peak), 100x that.
+pub const ACHIEVED_ABOVE_SWEEP: f64 = 1e-11;
+
+/// The reference's closed-loop check (tests/common/oracle.rs, nalgebra only): stable by
+/// nalgebra's eigenvalues, and the swept H-infinity norm (a lower bound; infinite when
+/// unstable).
 pub fn closed_loop_norm(p: &StateSpace, k: &StateSpace, nmeas: usize, ncon: usize) -> (bool, f64) {
-    let cl = p.lft_lower(k, nmeas, ncon).unwrap();
-    let stable = cl.is_stable().unwrap();
-    let norm = if stable {
-        cl.hinf_norm().unwrap().norm
-    } else {
-        f64::INFINITY
-    };
-    (stable, norm)
+    let (stable, peak) = oracle::closed_loop_check(p, k, nmeas, ncon);
+    (stable, peak.norm)
 }
 
-/// gamma_opt by plain log bisection over fixed-level syntheses, each fully verified by
-/// `hinfsyn` (the gamma search plumb used before its margin-driven one), between an
-/// infeasible `lo` and a feasible `hi`, to `hi / lo <= 1 + rel_tol`; returns the feasible end.
-pub fn bisection_gamma_opt(
+/// A controller of level `gamma` against the reference: its closed loop with `p` (built by
+/// the reference) is stable by nalgebra's eigenvalues and its swept norm is within
+/// hinfsyn's acceptance rule at `gamma`. Returns the swept peak.
+pub fn check_level(
+    what: &str,
+    p: &StateSpace,
+    k: &StateSpace,
+    (nmeas, ncon): (usize, usize),
+    gamma: f64,
+) -> oracle::Peak {
+    let cl = oracle::closed_loop(p, k, nmeas, ncon);
+    let max_re = oracle::max_real_pole(&cl.a);
+    assert!(
+        max_re < 0.0,
+        "{what}: closed loop unstable (nalgebra's eigenvalues: largest real part {max_re:e})"
+    );
+    let peak = oracle::hinf_sweep(&cl);
+    assert!(
+        peak.norm <= gamma * (1.0 + NORM_SLACK),
+        "{what}: swept norm {} at {} rad/s above gamma {gamma} (1 + {NORM_SLACK:e})",
+        peak.norm,
+        peak.frequency
+    );
+    peak
+}
+
+/// [`check_level`], and the norm hinfsyn reported (`achieved`, at `peak_frequency`) equals
+/// the swept one within [`ACHIEVED_BELOW_SWEEP`] below and [`ACHIEVED_ABOVE_SWEEP`] above,
+/// each widened by twice the evaluation spread: the relative difference of the reference's
+/// two routes to the closed loop's response (the state-space loop and the frequency-domain
+/// LFT) at the two peak frequencies, which measures how much rounding the loop itself
+/// amplifies (seen: 7e-7 on a random plant whose controller has a pole at 6e7 rad/s; 1e-12
+/// on the seed designs). Returns the swept norm.
+pub fn check_controller(
+    what: &str,
+    p: &StateSpace,
+    k: &StateSpace,
+    dims: (usize, usize),
+    gamma: f64,
+    (achieved, peak_frequency): (f64, f64),
+) -> f64 {
+    let (nmeas, ncon) = dims;
+    let peak = check_level(what, p, k, dims, gamma);
+    let cl = oracle::closed_loop(p, k, nmeas, ncon);
+    let spread = [peak.frequency, peak_frequency]
+        .into_iter()
+        .filter(|w| w.is_finite())
+        .map(|w| {
+            let ss = oracle::sigma_max(&cl, w);
+            let fd = oracle::lft_response(p, k, nmeas, ncon, w)
+                .singular_values()
+                .max();
+            (ss / fd - 1.0).abs()
+        })
+        .fold(0.0, f64::max);
+    let rel = achieved / peak.norm - 1.0;
+    let (below, above) = (
+        ACHIEVED_BELOW_SWEEP + 2.0 * spread,
+        ACHIEVED_ABOVE_SWEEP + 2.0 * spread,
+    );
+    assert!(
+        (-below..=above).contains(&rel),
+        "{what}: achieved_norm {achieved} at {peak_frequency} rad/s against the swept {} at {} rad/s ({rel:+.2e}; evaluation spread {spread:.1e})",
+        peak.norm,
+        peak.frequency
+    );
+    peak.norm
+}
+
+/// The optimum of the DGKF conditions computed by the reference (nalgebra), bisected to
+/// `rel_tol` from `(lo, hi)`: `(highest level failing, lowest level meeting them)`.
+pub fn reference_gamma_opt(
     p: &StateSpace,
     nmeas: usize,
     ncon: usize,
     lo: f64,
     hi: f64,
     rel_tol: f64,
-) -> f64 {
-    use plumb_synthesis::{hinfsyn, HinfOptions};
-    let feasible = |g: f64| hinfsyn(p, nmeas, ncon, &HinfOptions::fixed(g)).is_ok();
-    log_bisection(lo, hi, rel_tol, feasible)
+) -> (f64, f64) {
+    oracle::dgkf_gamma_opt(&oracle::blocks(p, nmeas, ncon), lo, hi, rel_tol)
 }
 
-/// Log bisection of a level test that fails at `lo` and holds at `hi`, to
-/// `hi / lo <= 1 + rel_tol`; returns the end where it holds.
-pub fn log_bisection(mut lo: f64, mut hi: f64, rel_tol: f64, holds: impl Fn(f64) -> bool) -> f64 {
-    assert!(
-        !holds(lo),
-        "bisection: the test holds at the lower end {lo}"
-    );
-    assert!(holds(hi), "bisection: the test fails at the upper end {hi}");
-    while hi / lo > 1.0 + rel_tol {
-        let mid = (lo * hi).sqrt();
-        if holds(mid) {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    hi
+/// Whether the reference's DGKF conditions hold at `gamma`.
+pub fn reference_feasible(p: &StateSpace, nmeas: usize, ncon: usize, gamma: f64) -> bool {
+    oracle::dgkf(&oracle::blocks(p, nmeas, ncon), gamma).feasible
 }
 
 /// x' = a x + w1 + u, z = [x; u], y = x + w2. X = Y = (a + sqrt(a^2 + b))/b with

@@ -1487,11 +1487,11 @@ pub(crate) fn iterate<T>(
 /// (`(gamma^2 - 1)(gamma^2 - 2 gamma - 2) = 0`):
 ///
 /// ```
-/// use faer::mat;
+/// use faer::{c64, mat};
 /// use plumb_lti::StateSpace;
 /// use plumb_synthesis::{hinfsyn, HinfOptions};
 ///
-/// // inputs [w1, w2, u], outputs [z1, z2, y]
+/// // x' = x + w1 + u, z = [x; u], y = x + w2: inputs [w1, w2, u], outputs [z1, z2, y]
 /// let p = StateSpace::new(
 ///     mat![[1.0]],
 ///     mat![[1.0, 0.0, 1.0]],
@@ -1504,9 +1504,24 @@ pub(crate) fn iterate<T>(
 /// // gamma_opt is the feasible end of a bracket of relative width rel_tol (1e-4)
 /// assert!(sol.gamma_opt >= exact * (1.0 - 1e-9));
 /// assert!(sol.gamma_opt <= exact * (1.0 + 2.0 * opts.rel_tol));
-/// // the controller's level is verified on the closed loop, independently
 /// assert!(sol.gamma >= sol.gamma_opt && sol.closed_loop_stable);
-/// assert!(sol.achieved_norm <= sol.gamma * (1.0 + opts.norm_slack));
+/// // achieved_norm is the closed loop's H-infinity norm, attained at peak_frequency. By hand
+/// // there: with g = 1 / (s - 1) and q = K / (1 - g K), the loop w -> z is
+/// // T = P11 + P12 q P21 = [[g + g q g, g q], [q g, q]]
+/// let w = sol.peak_frequency;
+/// let one = c64::new(1.0, 0.0);
+/// let g = one / (c64::new(0.0, w) - one);
+/// let k = sol.controller.freqresp(w)?[(0, 0)];
+/// let q = k / (one - g * k);
+/// let t = [g + g * q * g, g * q, q * g, q];
+/// // sigma_max of the 2 x 2 matrix: the larger eigenvalue of T^H T
+/// let a = t[0].norm_sqr() + t[2].norm_sqr();
+/// let d = t[1].norm_sqr() + t[3].norm_sqr();
+/// let b = (t[0].conj() * t[1] + t[2].conj() * t[3]).norm();
+/// let sigma = (0.5 * (a + d) + (0.25 * (a - d).powi(2) + b * b).sqrt()).sqrt();
+/// assert!((sigma / sol.achieved_norm - 1.0).abs() < 1e-9);
+/// // and within the level it was built for
+/// assert!(sigma <= sol.gamma * (1.0 + opts.norm_slack));
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn hinfsyn(

@@ -44,7 +44,19 @@ fn scalar_state_feedback_gamma_opt() {
             sol.gamma_opt, sol.achieved_norm
         );
         check_gamma_opt(sol.gamma_opt, exact, |o| solve(o).gamma_opt);
-        assert!(sol.achieved_norm <= sol.gamma * (1.0 + 1e-6));
+        // the closed loop of the returned gain by hand: [1; f] / (s - a - f), stable, its
+        // peak at w = 0: sqrt(1 + f^2) / |a + f|
+        let f = sol.f[(0, 0)];
+        assert!(a + f < 0.0, "a {a}: closed loop pole {}", a + f);
+        let by_hand = (1.0 + f * f).sqrt() / (a + f).abs();
+        assert!(by_hand <= sol.gamma * (1.0 + common::NORM_SLACK));
+        // rounding (seen 1.1e-16), 100x that
+        let rel = sol.achieved_norm / by_hand - 1.0;
+        assert!(
+            rel.abs() < 1e-14,
+            "a {a}: achieved_norm {} vs {by_hand}",
+            sol.achieved_norm
+        );
         let below = hinf_state_feedback(
             &m(1, 1, &[a]),
             &m(1, 1, &[1.0]),
@@ -89,9 +101,14 @@ fn scalar_output_feedback_gamma_opt() {
         check_gamma_opt(sol.gamma_opt, exact, |o| {
             hinfsyn(&p, 1, 1, o).unwrap().gamma_opt
         });
-        let (stable, norm) = common::closed_loop_norm(&p, &sol.controller, 1, 1);
-        assert!(stable);
-        assert!(norm <= sol.gamma * (1.0 + 1e-6));
+        common::check_controller(
+            &format!("a {a}"),
+            &p,
+            &sol.controller,
+            (1, 1),
+            sol.gamma,
+            (sol.achieved_norm, sol.peak_frequency),
+        );
         assert!(matches!(
             hinfsyn(&p, 1, 1, &HinfOptions::fixed(exact * 0.999)),
             Err(SynthesisError::Infeasible { .. })
@@ -119,8 +136,9 @@ fn scalar_central_controller_by_hand() {
         let s = faer::c64::new(0.0, w);
         let mine = faer::c64::new(k.c[(0, 0)] * k.b[(0, 0)], 0.0) / (s - k.a[(0, 0)]) + k.d[(0, 0)];
         let hand = faer::c64::new(ck * bk, 0.0) / (s - ak);
+        // rounding of a one-state controller (seen 0): a few ulps
         assert!(
-            (mine - hand).norm() < 1e-9 * hand.norm().max(1.0),
+            (mine - hand).norm() < 1e-14 * hand.norm(),
             "w = {w}: {mine:?} vs {hand:?}"
         );
     }
@@ -185,8 +203,10 @@ fn h2_is_lqr_plus_kalman() {
     .unwrap();
     let ak = &a - &b * &kc.k - &lf.l * &c;
     let kk = plumb_lti::StateSpace::new(ak, lf.l.clone(), -&kc.k, Mat::zeros(1, 2)).unwrap();
-    let cl = p.lft_lower(&kk, 2, 1).unwrap();
-    let h2_sep = cl.h2_norm().unwrap();
+    // the loop of LQR + Kalman closed by the test reference, its H2 norm by a Lyapunov
+    // equation (tests/common/oracle.rs)
+    let cl = common::oracle::closed_loop(&p, &kk, 2, 1);
+    let (h2_sep, _) = common::oracle::h2_lyapunov(&cl).unwrap();
     // separation formula: ||T||^2 = tr(G'XG) + tr(R Kc P Kc')  (ZDG Thm 14.7 in LQG form)
     let gxg = (gw.transpose() * &kc.x * &gw)
         .diagonal()
@@ -201,9 +221,10 @@ fn h2_is_lqr_plus_kalman() {
         * r;
     let h2_formula = (gxg + kpk).sqrt();
     println!("H2: h2syn {:.12} formula(lib) {:.12} LQR+Kalman {h2_sep:.12} trace formula {h2_formula:.12}", sol.h2_norm, sol.h2_norm_formula);
-    assert!((sol.h2_norm / h2_sep - 1.0).abs() < 1e-8);
-    assert!((sol.h2_norm_formula / h2_sep - 1.0).abs() < 1e-8);
-    assert!((h2_formula / h2_sep - 1.0).abs() < 1e-8);
+    // rounding (seen 6.7e-16), 100x that
+    assert!((sol.h2_norm / h2_sep - 1.0).abs() < 1e-13);
+    assert!((sol.h2_norm_formula / h2_sep - 1.0).abs() < 1e-13);
+    assert!((h2_formula / h2_sep - 1.0).abs() < 1e-13);
     assert!(sol.closed_loop_stable);
     // same controller transfer function
     for w in [0.0, 0.7, 3.0] {
@@ -211,7 +232,8 @@ fn h2_is_lqr_plus_kalman() {
         let g2 = kk.freqresp(w).unwrap();
         for i in 0..1 {
             for j in 0..2 {
-                assert!((g1[(i, j)] - g2[(i, j)]).norm() < 1e-7 * g2[(i, j)].norm().max(1.0));
+                // rounding (seen 6.9e-16), 100x that
+                assert!((g1[(i, j)] - g2[(i, j)]).norm() < 1e-13 * g2[(i, j)].norm().max(1.0));
             }
         }
     }
@@ -238,8 +260,10 @@ fn lqr_with_cross_term_residual() {
     .unwrap();
     let xb_s = &sol.x * &b + &s;
     let res = a.transpose() * &sol.x + &sol.x * &a - &xb_s * xb_s.transpose() + &q;
-    assert!(res.norm_max() < 1e-10 * sol.x.norm_max());
+    // rounding (seen 3.8e-16), 50x that
+    assert!(res.norm_max() < 2e-14 * sol.x.norm_max());
     let k_expect = b.transpose() * &sol.x + s.transpose();
-    assert!((&sol.k - &k_expect).norm_max() < 1e-12 * k_expect.norm_max().max(1.0));
+    // rounding (seen 0): a few ulps
+    assert!((&sol.k - &k_expect).norm_max() < 1e-14 * k_expect.norm_max().max(1.0));
     assert!(sol.poles.iter().all(|z| z.re < 0.0));
 }

@@ -43,7 +43,14 @@ fn paper_designs_meet_the_targets() {
         let sol = hinfsyn(&p, NMEAS, NCON, &HinfOptions::default()).unwrap();
         let today = hinfsyn(&p, NMEAS, NCON, &off()).unwrap();
         let (fastest, max_re) = poles_by_nalgebra(&sol.controller);
-        let (stable, norm) = common::closed_loop_norm(&p, &sol.controller, NMEAS, NCON);
+        let norm = common::check_controller(
+            name,
+            &p,
+            &sol.controller,
+            (NMEAS, NCON),
+            sol.gamma,
+            (sol.achieved_norm, sol.peak_frequency),
+        );
         let rate = stability_rate(&sol.controller, &plants);
         let (today_fastest, today_re) = poles_by_nalgebra(&today.controller);
         let today_rate = stability_rate(&today.controller, &plants);
@@ -58,19 +65,7 @@ fn paper_designs_meet_the_targets() {
             100.0 * today_rate,
         );
         assert_eq!(sol.gamma_opt, today.gamma_opt, "{name}: gamma_opt changed");
-        assert!(
-            stable && sol.closed_loop_stable,
-            "{name}: closed loop unstable"
-        );
-        assert!(
-            norm <= sol.gamma * (1.0 + 1e-6),
-            "{name}: achieved {norm} > gamma {}",
-            sol.gamma
-        );
-        assert!(
-            (norm / sol.achieved_norm - 1.0).abs() < 1e-6,
-            "{name}: reported norm"
-        );
+        assert!(sol.closed_loop_stable, "{name}: closed loop unstable");
         assert!(sol.gamma >= sol.gamma_opt && sol.gamma <= 1.25 * sol.gamma_opt);
         assert!(fastest <= 2e4, "{name}: fastest pole {fastest:e}");
         assert!((fastest / sol.fastest_pole - 1.0).abs() < 1e-8);
@@ -133,8 +128,14 @@ fn fast_modes_are_removed_only_when_no_level_suffices() {
     assert!(rep.removed_modes >= 1);
     assert!(rep.removed_poles.iter().all(|z| z.norm() > rep.pole_limit));
     assert_eq!(sol.controller.nstates(), 10 - rep.removed_modes);
-    let (stable, norm) = common::closed_loop_norm(&p, &sol.controller, NMEAS, NCON);
-    assert!(stable && norm <= sol.gamma * (1.0 + 1e-6));
+    common::check_controller(
+        "robust-hinf-sync, reduced",
+        &p,
+        &sol.controller,
+        (NMEAS, NCON),
+        sol.gamma,
+        (sol.achieved_norm, sol.peak_frequency),
+    );
     // every level examined kept its fast pole above the limit
     assert!(rep
         .levels

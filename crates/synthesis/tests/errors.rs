@@ -44,11 +44,22 @@ fn syn(b: Blocks) -> Result<plumb_synthesis::HinfSolution, SynthesisError> {
     hinfsyn(&build(b), 1, 1, &HinfOptions::default())
 }
 
+/// The good plant is accepted by both syntheses (their results are checked against the
+/// test reference: stable, the swept norm within the level, the reported norm the swept one).
 #[test]
 fn good_plant_works() {
     let sol = syn(good()).unwrap();
-    assert!(sol.achieved_norm <= sol.gamma * (1.0 + 1e-6));
-    h2syn(&build(good()), 1, 1).unwrap();
+    common::check_controller(
+        "good plant",
+        &build(good()),
+        &sol.controller,
+        (1, 1),
+        sol.gamma,
+        (sol.achieved_norm, sol.peak_frequency),
+    );
+    let h2 = h2syn(&build(good()), 1, 1).unwrap();
+    let (stable, _) = common::closed_loop_norm(&build(good()), &h2.controller, 1, 1);
+    assert!(stable);
 }
 
 #[test]

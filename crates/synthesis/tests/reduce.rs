@@ -32,11 +32,16 @@ fn reduced_controllers_are_verified_on_the_closed_loop() {
         assert_eq!(r.controller.nstates(), 8);
         assert_eq!(r.full_order, 10);
         assert_eq!(r.controller.input_names, k.input_names);
+        // the reference's closed loop (tests/common/oracle.rs): stable, its swept norm the
+        // reported one
         let (stable, norm) = common::closed_loop_norm(&p, &r.controller, NMEAS, NCON);
         assert!(stable);
-        assert!((norm / r.achieved_norm - 1.0).abs() < 1e-6);
-        // the bound on the controller error holds (the full controller is stable here)
-        let e = difference(k, &r.controller).hinf_norm().unwrap().norm;
+        // seen 2e-14, 100x that
+        assert!((norm / r.achieved_norm - 1.0).abs() < 2e-12);
+        // the bound on the controller error holds (the full controller is stable here),
+        // with the error swept by the reference (a lower bound)
+        let e = common::oracle::hinf_sweep(&common::oracle::Sys::of(&difference(k, &r.controller)))
+            .norm;
         assert!(
             e <= r.bound * (1.0 + 1e-8),
             "{method:?}: ||K - Kr|| {e:e} > {:e}",

@@ -204,8 +204,8 @@ fn the_closed_loop_matches_the_frequency_domain_lft() {
         .unwrap();
         let cl = oracle::closed_loop(&p, &k, ny, nu);
         for w in [0.0, 0.37, 2.0, 15.0] {
-            let g = oracle::response(&cl, w);
-            let h = oracle::lft_response(&p, &k, ny, nu, w);
+            let g = oracle::response(&cl, w).unwrap();
+            let h = oracle::lft_response(&p, &k, ny, nu, w).unwrap();
             let rel = (&g - &h).norm() / h.norm();
             worst = worst.max(rel);
             // rounding of two different evaluations (seen 5.4e-15, 100x that)

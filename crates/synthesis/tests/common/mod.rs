@@ -110,12 +110,13 @@ pub fn check_controller(
     let spread = [peak.frequency, peak_frequency]
         .into_iter()
         .filter(|w| w.is_finite())
-        .map(|w| {
+        // at a pole of the plant (the frequency-domain route's) the spread is not measured
+        .filter_map(|w| {
             let ss = oracle::sigma_max(&cl, w);
-            let fd = oracle::lft_response(p, k, nmeas, ncon, w)
+            let fd = oracle::lft_response(p, k, nmeas, ncon, w)?
                 .singular_values()
                 .max();
-            (ss / fd - 1.0).abs()
+            Some((ss / fd - 1.0).abs())
         })
         .fold(0.0, f64::max);
     let rel = achieved / peak.norm - 1.0;

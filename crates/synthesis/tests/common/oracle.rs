@@ -147,23 +147,12 @@ fn cm(x: &M) -> CM {
     x.map(|v| C::new(v, 0.0))
 }
 
-/// `sigma_max(C (jw I - A)^-1 B + D)` by nalgebra's complex LU and SVD.
+/// `sigma_max(C (jw I - A)^-1 B + D)` by nalgebra's complex LU and SVD (infinite at a pole).
 pub fn sigma_max(s: &Sys, w: f64) -> f64 {
-    let n = s.a.nrows();
-    let g = if n == 0 {
-        cm(&s.d)
-    } else {
-        let jwa = CM::from_diagonal_element(n, n, C::new(0.0, w)) - cm(&s.a);
-        let x = jwa
-            .lu()
-            .solve(&cm(&s.b))
-            .unwrap_or_else(|| CM::from_element(n, s.b.ncols(), C::new(f64::INFINITY, 0.0)));
-        cm(&s.c) * x + cm(&s.d)
-    };
-    if g.is_empty() {
-        0.0
-    } else {
-        g.singular_values().max()
+    match response(s, w) {
+        None => f64::INFINITY,
+        Some(g) if g.is_empty() => 0.0,
+        Some(g) => g.singular_values().max(),
     }
 }
 
@@ -179,33 +168,41 @@ pub fn balanced(s: &Sys) -> Sys {
     }
 }
 
-/// `G(jw) = C (jw I - A)^-1 B + D` by nalgebra's complex LU.
-pub fn response(s: &Sys, w: f64) -> CM {
+/// `G(jw) = C (jw I - A)^-1 B + D` by nalgebra's complex LU; None at a pole (or where the
+/// response is not finite).
+pub fn response(s: &Sys, w: f64) -> Option<CM> {
     let n = s.a.nrows();
-    if n == 0 {
-        return cm(&s.d);
-    }
-    let jwa = CM::from_diagonal_element(n, n, C::new(0.0, w)) - cm(&s.a);
-    let x = jwa
-        .lu()
-        .solve(&cm(&s.b))
-        .unwrap_or_else(|| CM::from_element(n, s.b.ncols(), C::new(f64::INFINITY, 0.0)));
-    cm(&s.c) * x + cm(&s.d)
+    let g = if n == 0 {
+        cm(&s.d)
+    } else {
+        let jwa = CM::from_diagonal_element(n, n, C::new(0.0, w)) - cm(&s.a);
+        cm(&s.c) * jwa.lu().solve(&cm(&s.b))? + cm(&s.d)
+    };
+    g.iter()
+        .all(|z| z.re.is_finite() && z.im.is_finite())
+        .then_some(g)
 }
 
 /// `Fl(P, K)(jw) = P11 + P12 K (I - P22 K)^-1 P21` from the responses of P and K: the
-/// frequency-domain form of [`closed_loop`], a second route to the same matrix.
-pub fn lft_response(p: &StateSpace, k: &StateSpace, nmeas: usize, ncon: usize, w: f64) -> CM {
-    let g = response(&Sys::of(p), w);
-    let kk = response(&Sys::of(k), w);
+/// frequency-domain form of [`closed_loop`], a second route to the same matrix. None at a
+/// pole of P or K.
+pub fn lft_response(
+    p: &StateSpace,
+    k: &StateSpace,
+    nmeas: usize,
+    ncon: usize,
+    w: f64,
+) -> Option<CM> {
+    let g = response(&Sys::of(p), w)?;
+    let kk = response(&Sys::of(k), w)?;
     let (nz, nw) = (g.nrows() - nmeas, g.ncols() - ncon);
     let p11 = g.view((0, 0), (nz, nw)).into_owned();
     let p12 = g.view((0, nw), (nz, ncon)).into_owned();
     let p21 = g.view((nz, 0), (nmeas, nw)).into_owned();
     let p22 = g.view((nz, nw), (nmeas, ncon)).into_owned();
     let ipk = CM::identity(nmeas, nmeas) - &p22 * &kk;
-    let x = ipk.lu().solve(&p21).expect("I - P22 K singular");
-    p11 + p12 * kk * x
+    let x = ipk.lu().solve(&p21)?;
+    Some(p11 + p12 * kk * x)
 }
 
 /// A lower bound of the H-infinity norm and where it was found.

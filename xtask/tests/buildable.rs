@@ -7,6 +7,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod common;
+mod reference;
 use common::{quiet, tmp_dir, workspace};
 
 use std::path::{Path, PathBuf};
@@ -278,7 +279,27 @@ fn fields_consistent_fragility_recomputed_and_discrete_files_exact() {
                 (1.0..=1.25 + 1e-9).contains(&level),
                 "{name}: level {level}"
             );
-            assert!(c["achieved_hinf_norm"].as_f64().unwrap() <= g * (1.0 + 1e-6));
+            // the design loop closed and swept by the reference (tests/reference, nalgebra):
+            // within the level, and the reported norm to plumb's stated 1e-9
+            let pf = reference::read_system(&out.join(c["plant_file"].as_str().unwrap()));
+            let kf = reference::read_system(&out.join(c["controller_file"].as_str().unwrap()));
+            let (nmeas, ncon) = (pf.nmeas, pf.ncon);
+            let (stable, peak) = reference::oracle::closed_loop_check(
+                &pf.state_space(),
+                &kf.state_space(),
+                nmeas,
+                ncon,
+            );
+            let achieved = c["achieved_hinf_norm"].as_f64().unwrap();
+            assert!(
+                stable && peak.norm <= g * (1.0 + 1e-6),
+                "{name}: {peak:?} at level {g}"
+            );
+            assert!(
+                (achieved / peak.norm - 1.0).abs() < 1e-9,
+                "{name}: achieved_hinf_norm {achieved} vs swept {}",
+                peak.norm
+            );
         }
     }
     assert!(controller(&s, "uncontrolled")["fastest_pole_rad_s"].is_null());

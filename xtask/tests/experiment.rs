@@ -1,10 +1,13 @@
 //! The runner end to end: the paper preset (short window) runs, summary.json has every
-//! field other tools rely on (configs/README.md) with finite values, and the uncontrolled
-//! peaks agree with an independent Newmark integration of M q'' + C q' + K q = -M 1 a_g.
+//! field other tools rely on (configs/README.md) with finite values, the uncontrolled
+//! peaks agree with an independent Newmark integration of M q'' + C q' + K q = -M 1 a_g,
+//! and every controlled run and design agrees with the output files closed and simulated
+//! again by tests/reference (nalgebra).
 
 #![allow(clippy::needless_range_loop)]
 
 mod common;
+mod reference;
 use common::{paper_text, quiet, tmp_dir, without_mu, workspace};
 
 use std::path::PathBuf;
@@ -96,16 +99,13 @@ fn paper_preset_runs_and_summary_has_every_field() {
         }
         let name = c["name"].as_str().unwrap();
         if c["kind"] == "hinf" {
+            // gamma is the level the controller was built for; its closed-loop norm is
+            // checked against it by the reference in `designs_match_the_reference`
             let g = c["gamma"].as_f64().unwrap();
             let go = c["gamma_opt"].as_f64().unwrap();
-            let a = c["achieved_hinf_norm"].as_f64().unwrap();
             assert!(
                 go > 0.0 && g >= go * (1.0 - 1e-9),
                 "{name}: gamma {g} < gamma_opt {go}"
-            );
-            assert!(
-                a <= g * (1.0 + 1e-5),
-                "{name}: achieved {a} above gamma {g}"
             );
             assert_eq!(c["closed_loop_stable"], true, "{name} unstable");
         }
@@ -172,7 +172,173 @@ fn paper_preset_runs_and_summary_has_every_field() {
             .unwrap()
     };
     assert!(peak("hinf-sync", "peak_displacement_m") < peak("uncontrolled", "peak_displacement_m"));
+    designs_match_the_reference(&s, &out);
+    controlled_runs_match_a_separate_simulation(&s, &out, &paper_text(10.0), 10.0);
     let _ = std::fs::remove_dir_all(&out);
+}
+
+/// The loop w -> z of every exported controller around its exported plant, closed and
+/// swept by the synthesis tests' reference (nalgebra): stable as summary.json says, its
+/// norm `achieved_hinf_norm`, and within the level `gamma` of an H-infinity design.
+fn designs_match_the_reference(s: &serde_json::Value, out: &std::path::Path) {
+    for c in s["controllers"].as_array().unwrap() {
+        let name = c["name"].as_str().unwrap();
+        let (Some(kf), Some(pf)) = (c["controller_file"].as_str(), c["plant_file"].as_str()) else {
+            continue;
+        };
+        let p = reference::read_system(&out.join(pf));
+        let k = reference::read_system(&out.join(kf));
+        let (nmeas, ncon) = (p.nmeas, p.ncon);
+        let (p, k) = (p.state_space(), k.state_space());
+        let (stable, peak) = reference::oracle::closed_loop_check(&p, &k, nmeas, ncon);
+        assert_eq!(
+            c["closed_loop_stable"].as_bool(),
+            Some(stable),
+            "{name}: stability"
+        );
+        let achieved = c["achieved_hinf_norm"].as_f64().unwrap();
+        let rel = achieved / peak.norm - 1.0;
+        println!(
+            "{name}: achieved_hinf_norm {achieved:.12}, swept by the reference {:.12} at {:.4} rad/s ({rel:+.1e})",
+            peak.norm, peak.frequency
+        );
+        // the sweep is a lower bound and plumb's norm is within its stated 1e-9 of the peak
+        // (seen 1.6e-12 on mu-sync, 7.5e-14 on the others)
+        assert!(
+            rel.abs() < 1e-9,
+            "{name}: {achieved} vs swept {}",
+            peak.norm
+        );
+        if let Some(g) = c["gamma"].as_f64() {
+            assert!(
+                peak.norm <= g * (1.0 + 1e-6),
+                "{name}: swept norm {} above its level {g}",
+                peak.norm
+            );
+        }
+    }
+}
+
+/// Every controlled run, simulated again from the output files alone (tests/reference:
+/// the exported controller closed around the exported plant, the record read here, f(t) =
+/// amplitude sin(omega t) from the TOML text, exact first-order hold by nalgebra's matrix
+/// exponential): its peak displacements, drifts, absolute accelerations and forces equal
+/// summary.json's.
+fn controlled_runs_match_a_separate_simulation(
+    s: &serde_json::Value,
+    out: &std::path::Path,
+    toml_text: &str,
+    seconds: f64,
+) {
+    let cfg: toml::Value = toml::from_str(toml_text).unwrap();
+    let unmodelled = &cfg["unmodelled"];
+    let bf: Vec<f64> = unmodelled["bf"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_float().or(v.as_integer().map(|i| i as f64)).unwrap())
+        .collect();
+    let (amp, omega) = (
+        unmodelled["amplitude"].as_float().unwrap(),
+        unmodelled["omega_rad_s"].as_float().unwrap(),
+    );
+    let unit_n = cfg["actuators"]["unit_n"].as_float().unwrap();
+    let with_f: Vec<String> = cfg["excitations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e.get("unmodelled").and_then(|v| v.as_bool()) == Some(true))
+        .map(|e| e["name"].as_str().unwrap().to_owned())
+        .collect();
+    // the record: PEER AT2, in g, at its own step
+    let rec = std::fs::read_to_string(workspace().join("records/RSN6_IMPVALL_ELC180.AT2")).unwrap();
+    let mut lines = rec.lines().skip(3);
+    let header = lines.next().unwrap();
+    let dt: f64 = header
+        .split("DT=")
+        .nth(1)
+        .unwrap()
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let samples = (seconds / dt).round() as usize + 1;
+    let ag: Vec<f64> = lines
+        .flat_map(|l| {
+            l.split_whitespace()
+                .map(|x| x.parse::<f64>().unwrap() * 9.80665)
+                .collect::<Vec<_>>()
+        })
+        .take(samples)
+        .collect();
+    assert_eq!(ag.len(), samples);
+    let nfloors = 5;
+    let controllers = s["controllers"].as_array().unwrap();
+    let mut worst: f64 = 0.0;
+    let mut checked = 0;
+    for r in s["runs"].as_array().unwrap() {
+        let cname = r["controller"].as_str().unwrap();
+        let c = controllers.iter().find(|c| c["name"] == cname).unwrap();
+        let (Some(kf), Some(pf)) = (c["controller_file"].as_str(), c["plant_file"].as_str()) else {
+            continue;
+        };
+        let ex = r["excitation"].as_str().unwrap();
+        let p = reference::read_system(&out.join(pf));
+        let k = reference::read_system(&out.join(kf));
+        assert_eq!(p.input_names[0], "ground_acceleration");
+        let sys = reference::run_loop(&p, &k, &bf, nfloors);
+        let nin = sys.1.ncols();
+        let f_row = p
+            .input_names
+            .iter()
+            .position(|n| n == "f_unmodelled")
+            .unwrap_or(nin - 1);
+        let acts = with_f.iter().any(|e| e == ex);
+        let inputs = nalgebra::DMatrix::from_fn(nin, samples, |i, j| {
+            if i == 0 {
+                ag[j]
+            } else if i == f_row && acts {
+                amp * (omega * j as f64 * dt).sin()
+            } else {
+                0.0
+            }
+        });
+        let peaks = reference::simulate(&sys, &inputs, dt, nfloors, unit_n);
+        for (field, mine) in [
+            ("peak_displacement_m", &peaks.displacement),
+            ("peak_drift_m", &peaks.drift),
+            ("peak_abs_acceleration_mps2", &peaks.abs_acceleration),
+            ("peak_force_N", &peaks.force),
+        ] {
+            let theirs: Vec<f64> = r[field]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            let scale = theirs.iter().copied().fold(0.0, f64::max);
+            let rel = mine
+                .iter()
+                .zip(&theirs)
+                .map(|(a, b)| (a - b).abs() / scale)
+                .fold(0.0, f64::max);
+            worst = worst.max(rel);
+            // two exact recursions differ by rounding (seen 2.5e-10 on mu-sync's 46
+            // controller states, 3e-12 on the others), 40x that
+            assert!(
+                rel < 1e-8,
+                "{cname} under {ex}: {field} {mine:?} by the reference, {theirs:?} in summary.json ({rel:.1e})"
+            );
+        }
+        checked += 1;
+    }
+    println!("{checked} controlled runs against the reference simulation: largest relative difference {worst:.1e}");
+    assert_eq!(
+        checked,
+        s["runs"].as_array().unwrap().len() - 2,
+        "every controlled run"
+    );
 }
 
 // ---- independent reference: Newmark average acceleration on the full MDOF system ----

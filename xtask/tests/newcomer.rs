@@ -393,9 +393,17 @@ fn an_infeasible_fixed_gamma_names_the_table_and_the_optimum() {
     assert_eq!(origin.line, line, "{msg}");
     assert!(msg.contains("gammaopt.toml:"), "{msg}");
     assert!(msg.contains("[[controllers]] name = \"hinf\""), "{msg}");
-    // The optimum of the paper's hinf design (README: 1.6219).
+    // The optimum of the paper's hinf design: the DGKF conditions' optimum 1.621944030 by
+    // the synthesis tests' independent reference (crates/synthesis/tests/seed_preset.rs,
+    // REFERENCE_OPTIMA; SLICOT's SB10AD at fixed levels agrees to 1e-9), which gamma_opt
+    // lies above by at most its tolerance rel_tol = 1e-4 (and below by at most the
+    // verification slack 1e-6).
     let g = gamma_opt.expect("the iteration ran");
-    assert!((g - 1.6219).abs() < 1e-3, "gamma_opt = {g}");
+    let opt = 1.621944030;
+    assert!(
+        g >= opt * (1.0 - 1e-6) && g <= opt * (1.0 + 1e-4),
+        "gamma_opt = {g}, the optimum {opt}"
+    );
     assert!(msg.contains(&format!("gamma_opt = {g:.6}")), "{msg}");
     assert!(!out.join("x").exists());
     let _ = std::fs::remove_dir_all(out);

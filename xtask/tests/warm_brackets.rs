@@ -1,11 +1,12 @@
 //! Warm brackets of the trade-off sweep: each point's gamma iteration starts from the final
 //! bracket of its neighbour nearer the experiment's own weights. The warm designs agree with
-//! cold-started ones (gamma_opt within 1e-4, every controller's closed loop stable with its
-//! independently computed norm at its level), need fewer levels in all, and a point designed
+//! cold-started ones (gamma_opt within 1e-4, every controller's closed loop, closed and
+//! swept again by tests/reference, stable with its norm at its level), need fewer levels in all, and a point designed
 //! alone (as in a shard that holds it and not its neighbours) is the one the whole sweep
 //! designs.
 
 mod common;
+mod reference;
 use common::workspace;
 
 use xtask::config;
@@ -53,11 +54,35 @@ fn warm_started_trade_off_designs_agree_with_cold_started_ones() {
             "{what}: gamma_opt warm {gw} vs cold {gc}"
         );
         for (d, how) in [(&warm, "warm"), (&cold, "cold")] {
-            let (gamma, norm) = (d.gamma.unwrap(), d.achieved_hinf_norm.unwrap());
-            assert!(d.closed_loop_stable, "{what} ({how}): closed loop unstable");
+            // the design loop closed and swept by the reference (tests/reference, nalgebra)
+            let gamma = d.gamma.unwrap();
+            let p = d.plant.as_ref().unwrap();
+            let (stable, peak) = reference::oracle::closed_loop_check(
+                &p.sys,
+                d.controller.as_ref().unwrap(),
+                p.nmeas,
+                p.ncon,
+            );
             assert!(
-                norm <= gamma * (1.0 + 1e-6),
-                "{what} ({how}): norm {norm} above its level {gamma}"
+                stable && d.closed_loop_stable,
+                "{what} ({how}): closed loop unstable"
+            );
+            assert!(
+                peak.norm <= gamma * (1.0 + 1e-6),
+                "{what} ({how}): swept norm {} above its level {gamma}",
+                peak.norm
+            );
+            // plumb's norm against the sweep: above it by at most the norm's stated 1e-9
+            // (seen 2.8e-13); below it by at most 5e-7, 2x the 2.47e-7 by which plumb-lti's
+            // hinf_norm misses the flat peak of hinf-sync at effort_weight 0.2 (0.33991197
+            // at 5.07 rad/s; it returns 0.33991189, the value at w = 0), seen 4e-13 on the
+            // other points
+            let achieved = d.achieved_hinf_norm.unwrap();
+            let rel = achieved / peak.norm - 1.0;
+            assert!(
+                (-5e-7..=1e-9).contains(&rel),
+                "{what} ({how}): achieved_hinf_norm {achieved} vs swept {}",
+                peak.norm
             );
         }
         let (lw, lc) = (warm.levels.unwrap(), cold.levels.unwrap());

@@ -25,8 +25,14 @@
 //! is, so the search runs BFGS (with a weak Wolfe line search) on soft maxima
 //! `lambda_max + ln(sum exp(t (lambda_i - lambda_max))) / t` of increasing t (a continuation
 //! in the smoothing of eigenvalue optimisation, e.g. Nesterov, "Smoothing technique and its
-//! applications in semidefinite optimization", Math. Programming 110, 2007). Every (D, G) is
-//! a valid bound; the reported one is the true `lambda_max` at the best stage end.
+//! applications in semidefinite optimization", Math. Programming 110, 2007). The D-G search
+//! runs twice: in `(log d, g)`, then from there in the scalings `(log d, d^2 g)` of the
+//! equivalent linear matrix inequality, with sharper stages until the smoothing's bias is
+//! below `rel_tol` (minima with a block's d tending to 0 lie at the end of a valley that the
+//! first coordinates stretch to infinity; see `Problem::search`). Every (D, G) is a valid
+//! bound; the reported one is the best `lambda_max` met at any point the searches
+//! evaluated, plus a bound on its rounding error (large where g is), so that it stays a
+//! bound where the search drives g to 1e8 and beyond.
 //!
 //! # Lower bound
 //! The power iteration of Packard, Fan & Doyle ("A power method for the structured singular
@@ -139,14 +145,17 @@ impl Problem<'_> {
     /// `smooth = Some(t)` the value is the soft maximum
     /// `lambda_max + ln(sum_i exp(t (lambda_i - lambda_max))) / t` (within `ln(m) / t` of
     /// lambda_max, and smooth where eigenvalues coalesce) and the gradient its gradient.
+    /// Last, lambda_max plus the bound on its rounding error of [`Problem::rounding`]: a
+    /// certified value of the bound.
     fn eval(
         &self,
         x: &[f64],
         g: &[f64],
         grad: bool,
         smooth: Option<f64>,
-    ) -> Option<(f64, Vec<f64>, Vec<f64>)> {
+    ) -> Option<(f64, Vec<f64>, Vec<f64>, f64)> {
         let n = self.scaled(x);
+        let err = self.rounding(&n, g);
         let m = n.ncols();
         let mut h = cla::mul(n.adjoint(), n.as_ref(), self.par);
         for (k, &b) in self.real.iter().enumerate() {
@@ -164,7 +173,7 @@ impl Problem<'_> {
         }
         if !grad && smooth.is_none() {
             let (vals, _) = cla::herm_eig(h.as_ref(), false, self.par)?;
-            return Some((vals[m - 1], Vec::new(), Vec::new()));
+            return Some((vals[m - 1], Vec::new(), Vec::new(), vals[m - 1] + err));
         }
         let (vals, vecs) = cla::herm_eig(h.as_ref(), true, self.par)?;
         let vecs = vecs?;
@@ -182,7 +191,7 @@ impl Problem<'_> {
             }
         };
         if !grad {
-            return Some((value, Vec::new(), Vec::new()));
+            return Some((value, Vec::new(), Vec::new(), lmax + err));
         }
         let p = n.nrows();
         let mut gx = vec![0.0; self.nb()];
@@ -213,66 +222,182 @@ impl Problem<'_> {
                 gg[k] += wt * -2.0 * (vv[c].conj() * u[r]).im;
             }
         }
-        Some((value, gx, gg))
+        Some((value, gx, gg, lmax + err))
+    }
+
+    /// A bound on the rounding error of lambda_max(H) at the scaled `n` and `g`: forming
+    /// `H = N'N + j(GN - N'G)` errs by at most about
+    /// `m eps (||N||_F^2 + 2 sum_k |g_k| ||N_(r_k,.)||)` in the 2-norm and the Hermitian
+    /// eigensolver by `eps ||H||_F` more (Weyl's inequality; a factor 10 for the constants).
+    /// It matters where the D-G search drives a block's d towards 0 and its g beyond 1e8:
+    /// there the plain lambda_max fell 7.8e-8 (relative) below mu on a rank-one matrix.
+    fn rounding(&self, n: &Mat<c64>, g: &[f64]) -> f64 {
+        let m = n.ncols() as f64;
+        let row_norm = |r: usize| -> f64 {
+            (0..n.ncols())
+                .map(|j| n[(r, j)].norm_sqr())
+                .sum::<f64>()
+                .sqrt()
+        };
+        let fro2: f64 = (0..n.nrows()).map(|r| row_norm(r).powi(2)).sum();
+        let gpart: f64 = self
+            .real
+            .iter()
+            .enumerate()
+            .map(|(k, &b)| g[k].abs() * row_norm(self.s.z_range(b).start))
+            .sum();
+        10.0 * f64::EPSILON * (m + 1.0) * (fro2 + 2.0 * gpart)
+    }
+
+    /// lambda_max(H) at (x, g) plus the bound on its rounding error: its square root is an
+    /// upper bound of mu however large g.
+    fn certified(&self, x: &[f64], g: &[f64]) -> Option<f64> {
+        self.eval(x, g, false, None).map(|v| v.3)
     }
 
     /// Minimises lambda_max(H) over the free variables `y` (log d of all blocks but the last,
     /// then g when `with_g`) by BFGS on soft maxima of increasing sharpness (t = k over the
-    /// current lambda_max for k in `sharpness`), each warm-started from the last; returns the
-    /// point with the smallest true lambda_max met at the ends of the stages.
+    /// current lambda_max for k in `sharpness`), each warm-started from the last; with
+    /// `to_tolerance`, further stages of 8 times the sharpness follow until the soft maximum's
+    /// bias `ln(m) / k` (relative) is below `stop.rel_tol` or a stage no longer lowers the
+    /// true lambda_max (the minimiser of a soft maximum lies off the nonsmooth minimum by
+    /// about that bias). Returns the point with the smallest true lambda_max met at the ends
+    /// of the stages.
+    ///
+    /// With `unscaled` (and `with_g`) the search runs in `(log d, g^)`, `g^_k = d_b^2 g_k` (b
+    /// the real block of g_k), the scalings of the linear matrix inequality
+    /// `M'D^2 M + j(G^ M - M'G^) <= beta^2 D^2` equivalent to the bound (Fan, Tits & Doyle
+    /// 1991), with the d of the block largest at the start held (the bound is invariant
+    /// under a common scaling of D). Its minimum often has a block's `d -> 0` relative to
+    /// the others with `g^` finite, where the scaled `g` grows like `d^-2`: in `(log d, g)`
+    /// a valley to infinity that BFGS descends ever more slowly (seen: 3.9e-4 above mu on a
+    /// rank-one matrix of order 6, where the D-G bound is exact), while in `(log d, g^)`
+    /// lambda_max approaches its infimum like `d^2`, about linearly in log d.
     fn search(
         &self,
         y0: Vec<f64>,
         with_g: bool,
         stop: &Stop,
         sharpness: &[f64],
+        to_tolerance: bool,
+        unscaled: bool,
     ) -> Option<(Vec<f64>, f64)> {
-        let free = self.nb() - 1;
-        let split = |y: &[f64]| -> (Vec<f64>, Vec<f64>) {
-            let mut x = y[..free].to_vec();
-            x.push(0.0);
+        let nb = self.nb();
+        let nr = self.real.len();
+        let hat = with_g && unscaled;
+        // the start in full coordinates: x of every block (the last 0), scaled g
+        let mut x0 = y0[..nb - 1].to_vec();
+        x0.push(0.0);
+        let g0: Vec<f64> = if with_g {
+            y0[nb - 1..].to_vec()
+        } else {
+            vec![0.0; nr]
+        };
+        // the block whose d is held
+        let pin = if hat {
+            (0..nb).max_by(|&i, &j| x0[i].total_cmp(&x0[j])).unwrap()
+        } else {
+            nb - 1
+        };
+        let shift = x0[pin];
+        let xs: Vec<f64> = x0.iter().map(|v| v - shift).collect();
+        // d_b^2 of the block of each g (1 in the scaled coordinates)
+        let d2 = |x: &[f64]| -> Vec<f64> {
+            self.real
+                .iter()
+                .map(|&b| if hat { (2.0 * x[b]).exp() } else { 1.0 })
+                .collect()
+        };
+        // u = (x of the blocks but pin, g or g^) <-> full (x, g)
+        let full = |u: &[f64]| -> (Vec<f64>, Vec<f64>) {
+            let mut x = u[..nb - 1].to_vec();
+            x.insert(pin, 0.0);
             let g = if with_g {
-                y[free..].to_vec()
+                let dd = d2(&x);
+                (0..nr).map(|k| u[nb - 1 + k] / dd[k]).collect()
             } else {
-                vec![0.0; self.real.len()]
+                vec![0.0; nr]
             };
             (x, g)
         };
-        let truth = |y: &[f64]| -> Option<f64> {
-            let (x, g) = split(y);
-            self.eval(&x, &g, false, None).map(|v| v.0)
-        };
-        let mut best_y = y0.clone();
-        let mut best = truth(&y0)?;
-        if y0.is_empty() || best <= stop.below {
-            return Some((best_y, best));
+        let mut u0: Vec<f64> = (0..nb).filter(|&i| i != pin).map(|i| xs[i]).collect();
+        if with_g {
+            let dd = d2(&xs);
+            u0.extend((0..nr).map(|k| g0[k] * dd[k]));
         }
-        let mut y = y0;
-        for &k in sharpness {
+        // back to y: the last block's x 0 (g is invariant under a common scaling of D)
+        let to_y = |u: &[f64]| -> Vec<f64> {
+            let (x, g) = full(u);
+            let last = x[nb - 1];
+            let mut y: Vec<f64> = x[..nb - 1].iter().map(|v| v - last).collect();
+            if with_g {
+                y.extend(g);
+            }
+            y
+        };
+        let truth = |u: &[f64]| -> Option<f64> {
+            let (x, g) = full(u);
+            self.certified(&x, &g)
+        };
+        let mut best_u = u0.clone();
+        let mut best = truth(&u0)?;
+        if u0.is_empty() || best <= stop.below {
+            return Some((to_y(&best_u), best));
+        }
+        let mut u = u0;
+        let bias = (self.m.ncols().max(2) as f64).ln();
+        let last = sharpness.last().copied().unwrap_or(1.0);
+        // the listed stages, then (to_tolerance) sharper ones, at most 16 more
+        let extra = (1..=16).map(|i| last * 8f64.powi(i));
+        let stages = sharpness
+            .iter()
+            .copied()
+            .chain(extra.take_while(|_| to_tolerance));
+        for k in stages {
+            if k > last && bias / (k / 8.0) <= stop.rel_tol {
+                break;
+            }
             let scale = best.abs().max(1e-300);
             let t = k / scale;
-            let res = minimise(y.clone(), stop, |yy| {
-                let (x, g) = split(yy);
-                self.eval(&x, &g, true, Some(t)).map(|(f, gx, gg)| {
-                    let mut grad = gx[..free].to_vec();
+            // every point the search evaluates is a candidate: the best certified value
+            // along the way, not only at the stage's end (towards d -> 0 the rounding bound
+            // grows while lambda_max still falls)
+            let mut seen: Option<(Vec<f64>, f64)> = None;
+            let res = minimise(u.clone(), stop, |uu| {
+                let (x, g) = full(uu);
+                self.eval(&x, &g, true, Some(t)).map(|(f, gx, gg, cert)| {
+                    if seen.as_ref().is_none_or(|s| cert < s.1) {
+                        seen = Some((uu.to_vec(), cert));
+                    }
+                    let mut gxa = gx;
+                    if hat {
+                        // chain rule through g_k = g^_k exp(-2 x_b)
+                        for (k, &b) in self.real.iter().enumerate() {
+                            gxa[b] -= 2.0 * gg[k] * g[k];
+                        }
+                    }
+                    let mut grad: Vec<f64> =
+                        (0..nb).filter(|&i| i != pin).map(|i| gxa[i]).collect();
                     if with_g {
-                        grad.extend(gg);
+                        let dd = d2(&x);
+                        grad.extend((0..nr).map(|k| gg[k] / dd[k]));
                     }
                     (f, grad)
                 })
             })?;
-            y = res.0;
-            if let Some(f) = truth(&y) {
+            u = res.0;
+            let before = best;
+            if let Some((su, f)) = seen {
                 if f < best {
                     best = f;
-                    best_y = y.clone();
+                    best_u = su;
                 }
             }
-            if best <= stop.below {
+            if best <= stop.below || (k > last && best >= before) {
                 break;
             }
         }
-        Some((best_y, best))
+        Some((to_y(&best_u), best))
     }
 
     /// Osborne balancing of the block norms: log-scalings, the last one 0.
@@ -339,7 +464,7 @@ pub(crate) fn mu_bounds_warm(
         detail: "eigenvalue decomposition failed".into(),
     };
     let zeros_g = vec![0.0; nr];
-    let value = |x: &[f64], g: &[f64]| pr.eval(x, g, false, None).map(|v| v.0);
+    let value = |x: &[f64], g: &[f64]| pr.certified(x, g);
 
     // Complex bound: Osborne start (or the warm start when better), BFGS over log d.
     // Start from the best of D = I, Osborne's D and the warm start.
@@ -372,7 +497,14 @@ pub(crate) fn mu_bounds_warm(
         )
     };
     let (yc, _) = pr
-        .search(x0[..free].to_vec(), false, &stop_c, sharpness)
+        .search(
+            x0[..free].to_vec(),
+            false,
+            &stop_c,
+            sharpness,
+            precise,
+            false,
+        )
         .ok_or_else(|| fail("mu upper bound"))?;
     let mut xc = yc;
     xc.push(0.0);
@@ -401,8 +533,11 @@ pub(crate) fn mu_bounds_warm(
             0.0
         };
         let stop_m = Stop { below, ..stop };
+        let (ym, _) = pr
+            .search(y0, true, &stop_m, &PRECISE, false, false)
+            .ok_or_else(|| fail("mu upper bound (D-G)"))?;
         let (ym, f) = pr
-            .search(y0, true, &stop_m, &PRECISE)
+            .search(ym, true, &stop_m, &PRECISE, true, true)
             .ok_or_else(|| fail("mu upper bound (D-G)"))?;
         if f < fm {
             let mut x = ym[..free].to_vec();

@@ -162,16 +162,18 @@ fn diagonal_matrices() {
     let s = BlockStructure::new(vec![Block::Complex; 3]).unwrap();
     let b = mu_bounds(m.as_ref(), &s, &MuOptions::default()).unwrap();
     let e = 2f64.sqrt();
+    // seen 9.5e-15 (the certified bound's rounding term) and 4.4e-16, 100x that
     assert!(
-        (b.upper - e).abs() < 1e-9 && (b.lower - e).abs() < 1e-9,
+        (b.upper - e).abs() < 1e-12 && (b.lower - e).abs() < 1e-12,
         "{b:?}"
     );
     // Real scalars: only real diagonal entries can make I - M Delta singular: mu = 2.
     let m = diag(&[z(2.0, 0.0), z(1.0, 1.0), z(0.0, 3.0), z(-0.5, 0.0)]);
     let s = BlockStructure::real(4).unwrap();
     let b = mu_bounds(m.as_ref(), &s, &MuOptions::default()).unwrap();
+    // seen 1.4e-13, 70x that
     assert!(
-        (b.upper - 2.0).abs() < 1e-3,
+        (b.upper - 2.0).abs() < 1e-11,
         "real diagonal: upper {}",
         b.upper
     );
@@ -192,8 +194,9 @@ fn diagonal_matrices() {
         &MuOptions::default(),
     )
     .unwrap();
+    // seen 0 (the certified lambda_max below zero), a rounding-level margin
     assert!(
-        b.upper < 1e-3,
+        b.upper < 1e-12,
         "purely complex diagonal, real blocks: upper {}",
         b.upper
     );
@@ -251,6 +254,7 @@ fn rank_one_matrices_have_the_closed_form_mu() {
     opts.max_iter = 200;
     opts.rel_tol = 1e-9;
     let mut worst = 0.0f64;
+    let mut loose = vec![];
     for trial in 0..30 {
         let n = 2 + trial % 5;
         let a = random(&mut r, n, 1);
@@ -269,13 +273,21 @@ fn rank_one_matrices_have_the_closed_form_mu() {
         let b = mu_bounds(m.as_ref(), &s, &opts).unwrap();
         let rel = b.upper / exact - 1.0;
         worst = worst.max(rel.abs());
+        // a bound, certified against its own rounding: never below mu (seen >= +2e-16)
         assert!(
-            b.upper >= exact * (1.0 - 1e-6),
+            b.upper >= exact * (1.0 - 1e-14),
             "trial {trial}: upper {} below mu {exact}",
             b.upper
         );
+        // the D-G bound is exact on rank one; the search reaches it to 3.9e-7 on 29 of the
+        // 30 matrices (trial 24 was 3.9e-4 before the search ran in the LMI's scalings),
+        // 2.5x that, and to 3.0e-5 on trial 15 (its minimum lies at d -> infinity along a
+        // valley curved against its width, where BFGS stalls), 3x that
+        if rel > 1e-6 {
+            loose.push((trial, rel));
+        }
         assert!(
-            rel < 2e-3,
+            rel < 1e-4,
             "trial {trial}: upper {} vs mu {exact} (real {real:?})",
             b.upper
         );
@@ -289,7 +301,8 @@ fn rank_one_matrices_have_the_closed_form_mu() {
             check_structure(d, &s, 1.0 / b.lower);
         }
     }
-    eprintln!("rank one: worst |upper / mu - 1| = {worst:.2e}");
+    eprintln!("rank one: worst |upper / mu - 1| = {worst:.2e}; above 1e-6: {loose:?}");
+    assert!(loose.len() <= 1, "above 1e-6 of mu: {loose:?}");
 }
 
 #[test]
@@ -308,8 +321,9 @@ fn mu_is_invariant_under_the_block_scalings() {
     let scaled = Mat::from_fn(5, 5, |i, j| m[(i, j)] * (d[rows[i]] / d[rows[j]]));
     let b1 = mu_bounds(m.as_ref(), &s, &MuOptions::default()).unwrap();
     let b2 = mu_bounds(scaled.as_ref(), &s, &MuOptions::default()).unwrap();
+    // seen 7.8e-16, 100x that
     assert!(
-        (b1.upper / b2.upper - 1.0).abs() < 1e-3,
+        (b1.upper / b2.upper - 1.0).abs() < 1e-13,
         "{} vs {}",
         b1.upper,
         b2.upper

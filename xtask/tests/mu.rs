@@ -177,7 +177,10 @@ fn mu_kind_runs_reports_and_holds_over_its_box() {
     assert_eq!(a["stiffness_radius"], serde_json::json!([RK, RK, RK]));
     assert!(a["mu_lower_peak"].as_f64().unwrap() <= peak * (1.0 + 1e-9));
     assert!(a["frequencies"].as_u64().unwrap() > 10);
-    assert!(a["analysis_seconds"].as_f64().unwrap() >= 0.0);
+    // the analysis was timed: a positive, finite duration (0 would be the default of a
+    // field never set)
+    let t = a["analysis_seconds"].as_f64().unwrap();
+    assert!(t.is_finite() && t > 0.0, "analysis_seconds {t}");
     assert_eq!(a["box_samples"], 100);
     let dk = &a["dk"];
     let its = dk["iterations"].as_array().unwrap();

@@ -74,7 +74,11 @@ fn every_plot_kind_writes_an_svg_with_title_and_legend() {
             text.contains(title) && text.contains(legend),
             "{f}: title or legend missing"
         );
-        assert!(text.contains("displacement (m)") || f == "c.svg" || f == "b.svg" || f == "e.svg");
+        // both axis labels it was given
+        assert!(
+            text.contains("time (s)") && text.contains("displacement (m)"),
+            "{f}: an axis label missing"
+        );
     }
     let _ = std::fs::remove_dir_all(d);
 }

@@ -177,19 +177,22 @@ fn zoh_foh_scalar_closed_forms() {
         let foh = sys.c2d_foh(h).unwrap();
         let rel = |x: f64, y: f64| (x - y).abs() / y.abs();
         assert!(rel(zoh.a[(0, 0)], e) < 1e-14);
+        // rounding (seen 4.1e-16), 100x that
         assert!(
-            rel(zoh.b[(0, 0)], g1) < 1e-12,
+            rel(zoh.b[(0, 0)], g1) < 4e-14,
             "zoh gamma {} vs {g1}",
             zoh.b[(0, 0)]
         );
         assert!(rel(foh.phi[(0, 0)], e) < 1e-14);
+        // the closed form (e^x - 1 - x) / x^2 itself loses about eps / x at x = 0.01 (seen
+        // 1.3e-14), 100x that
         assert!(
-            rel(foh.gamma1[(0, 0)], g2) < 1e-9,
+            rel(foh.gamma1[(0, 0)], g2) < 1.5e-12,
             "foh gamma1 {} vs {g2}",
             foh.gamma1[(0, 0)]
         );
         assert!(
-            rel(foh.gamma0[(0, 0)], g1 - g2) < 1e-9,
+            rel(foh.gamma0[(0, 0)], g1 - g2) < 1.5e-12,
             "foh gamma0 {} vs {}",
             foh.gamma0[(0, 0)],
             g1 - g2

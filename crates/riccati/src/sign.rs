@@ -21,7 +21,7 @@ use crate::RiccatiError;
 
 /// Maximum number of Newton steps. An eigenvalue at relative distance delta from the
 /// imaginary axis needs about log2(1/delta) + 7 steps (test `converges_within_the_limit_near_
-/// the_axis`: 34 at 1e-8, the CARE's default axis tolerance, 46 at 1e-12), so 60 steps
+/// the_axis`: at most 33 at 1e-8, the CARE's default axis tolerance, 45 at 1e-12), so 60 steps
 /// cover every problem the CARE would accept, with room to spare. The limit matters on
 /// failure: a Hamiltonian with eigenvalues on the axis keeps them there under the structured
 /// iteration, which then never converges (an infeasible level of the gamma iteration), and
@@ -228,8 +228,9 @@ mod tests {
     /// MAX_SIGN_ITER must leave room for every eigenvalue the CARE accepts: those at relative
     /// distance down to its axis_tol (1e-8) need about log2(1/delta) + 7 steps (the Newton map
     /// takes an eigenvalue near the axis to about delta on the real line, from where
-    /// unscaled steps halve it). Here: 34 steps at 1e-8, 46 at 1e-12, spread 1e6. The limit
-    /// is checked with a margin, at 1e-12, and the result is checked to be the sign.
+    /// unscaled steps halve it). Here: 30-33 steps at 1e-8, 42-45 at 1e-12, spreads 1 to 1e6.
+    /// Asserted: that model (plus one step), a margin of 20 steps under the limit at 1e-8 and
+    /// of 10 at 1e-12, and that the result is the sign.
     #[test]
     fn converges_within_the_limit_near_the_axis() {
         for spread in [1.0, 1e3, 1e6] {
@@ -237,7 +238,19 @@ mod tests {
                 let a = near_axis(delta, spread);
                 let (w, k) = sign(a.as_ref(), Par::Seq)
                     .unwrap_or_else(|e| panic!("delta {delta:e} spread {spread:e}: {e}"));
-                assert!(k <= MAX_SIGN_ITER);
+                // the step count of the model, log2(1/delta) + 7 (seen up to 0.4 over it, at
+                // delta 1e-2), with one step to spare
+                let model = (1.0 / delta).log2() + 7.0;
+                assert!(
+                    (k as f64) <= model + 1.0,
+                    "delta {delta:e} spread {spread:e}: {k} steps, the model {model:.1}"
+                );
+                // the margin of MAX_SIGN_ITER at the CARE's axis tolerance (seen 27 steps to
+                // spare: 33 of 60) and beyond it
+                if delta >= 1e-8 {
+                    assert!(k + 20 <= MAX_SIGN_ITER, "delta {delta:e}: {k} steps");
+                }
+                assert!(k + 10 <= MAX_SIGN_ITER, "delta {delta:e}: {k} steps");
                 // sign(A)^2 = I and sign(A) commutes with A
                 let n = a.nrows();
                 let w2 = &w * &w - Mat::<f64>::identity(n, n);

@@ -224,7 +224,8 @@ fn badly_scaled_building() {
         }
         let d = rel_diff(&xs[0], &xs[1]);
         println!("building {nf}: Schur vs sign {d:.2e}");
-        assert!(d < 1e-9);
+        // rounding of two algorithms (seen 4.3e-16), 100x that
+        assert!(d < 5e-14);
         // the same problem in other units (mm, kN): x_mm = 1e3 x, forces u_kN = 1e-3 u.
         // With state scaling S = diag(1e3), input scaling u = 1e3 u_kN:
         // A same, B_new = S B 1e3, Q_new = S^-1 Q S^-1, R_new = 1e6 R; X_new = S^-1 X S^-1.
@@ -244,7 +245,8 @@ fn badly_scaled_building() {
         let back = &sol2.x * faer::Scale(s * s);
         let du = rel_diff(&back, &xs[1]);
         println!("building {nf}: units invariance {du:.2e}");
-        assert!(du < 1e-9);
+        // rounding (seen 8.6e-16), 100x that
+        assert!(du < 1e-13);
     }
 }
 

@@ -1,5 +1,5 @@
-//! Random stabilisable problems (seeded): residual <= 1e-12 and agreement of the Schur and
-//! sign methods to 1e-9 relative, n = 10, 50, 200.
+//! Random stabilisable problems (seeded): residual <= 4e-13 and agreement of the Schur and
+//! sign methods (two algorithms) to 2e-12 relative, n = 10, 50, 200.
 
 mod common;
 use common::*;
@@ -19,13 +19,15 @@ fn run(seed: u64, n: usize) {
             s.refine_steps,
             t.elapsed().as_secs_f64() * 1e3
         );
-        assert!(s.residual <= 1e-12, "{method:?} residual {}", s.residual);
+        // rounding (seen 3.9e-15), 100x that
+        assert!(s.residual <= 4e-13, "{method:?} residual {}", s.residual);
         assert!(s.closed_loop_eigenvalues.iter().all(|l| l.re < 0.0));
         sols.push(s.x);
     }
     let d = rel_diff(&sols[0], &sols[1]);
     println!("n={n} seed={seed}: Schur vs sign rel diff {d:.2e}");
-    assert!(d <= 1e-9, "methods disagree: {d}");
+    // rounding of two algorithms (seen 2.4e-14), 100x that
+    assert!(d <= 2e-12, "methods disagree: {d}");
 }
 
 #[test]

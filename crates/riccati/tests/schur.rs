@@ -113,12 +113,24 @@ fn schur_structured_matrices() {
         ("jordan", jordan),
         ("rotations", rot),
         ("cyclic", cyc),
+        ("zero", Mat::<f64>::zeros(n, n)),
+        ("identity", Mat::<f64>::identity(n, n)),
     ] {
         let s = real_schur(a.as_ref()).unwrap();
-        if fro(&a) > 0.0 {
-            check_schur(&a, &s, label);
-        }
+        check_schur(&a, &s, label);
     }
+    // the zero and identity matrices are their own Schur forms: T = 0 and T = I, every
+    // eigenvalue 0 and 1
+    let zero = real_schur(Mat::<f64>::zeros(n, n).as_ref()).unwrap();
+    assert!(fro(&zero.t) == 0.0, "zero: T = {:?}", zero.t);
+    assert!(zero.eigenvalues().iter().all(|l| l.re == 0.0 && l.im == 0.0));
+    let eye = Mat::<f64>::identity(n, n);
+    let one = real_schur(eye.as_ref()).unwrap();
+    assert!(fro(&(&one.t - &eye)) < 1e-15, "identity: T = {:?}", one.t);
+    assert!(one
+        .eigenvalues()
+        .iter()
+        .all(|l| (l.re - 1.0).abs() < 1e-15 && l.im == 0.0));
 }
 
 #[test]

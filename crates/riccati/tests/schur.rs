@@ -123,7 +123,10 @@ fn schur_structured_matrices() {
     // eigenvalue 0 and 1
     let zero = real_schur(Mat::<f64>::zeros(n, n).as_ref()).unwrap();
     assert!(fro(&zero.t) == 0.0, "zero: T = {:?}", zero.t);
-    assert!(zero.eigenvalues().iter().all(|l| l.re == 0.0 && l.im == 0.0));
+    assert!(zero
+        .eigenvalues()
+        .iter()
+        .all(|l| l.re == 0.0 && l.im == 0.0));
     let eye = Mat::<f64>::identity(n, n);
     let one = real_schur(eye.as_ref()).unwrap();
     assert!(fro(&(&one.t - &eye)) < 1e-15, "identity: T = {:?}", one.t);

@@ -2,8 +2,8 @@
 //! designed for the linear model: the elastic limit against the exact linear loop, the
 //! evaluation loop against an independent fixed-step RK4 integration of the same equations
 //! written out here, the energy balance (input = kinetic + strain + stored hysteretic +
-//! damped + dissipated hysteretic - actuator work), residual drift at rest, and the work the
-//! integrators do as yielding sharpens.
+//! damped + dissipated hysteretic - actuator work) and residual drift at rest. (The work
+//! the integrators do as yielding sharpens is measured in benches/yielding.rs.)
 #![allow(clippy::needless_range_loop)]
 
 mod common;
@@ -13,51 +13,8 @@ use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
     inter_story_drift, inter_story_velocity, rk4, BoucWenShape, BoucWenStory, Device,
-    EvaluationLoop, EvaluationOptions, Excitation, Histories, HystereticStories, Integrator,
-    MrDamper, Rhs, SampledInputs,
+    EvaluationLoop, EvaluationOptions, Excitation, Integrator, MrDamper, Rhs, SampledInputs,
 };
-
-/// The story-force maps of the hand-built building: a story force of 1 N acts like an
-/// inter-story actuator of 1 N (plumb-structure's `story_force_maps` computes the same).
-fn maps(b: &Building, stories: Vec<BoucWenStory>) -> HystereticStories {
-    let n = 5;
-    let mib0 = &minv(b) * &b0();
-    let t = Mat::from_fn(n, n, |i, j| {
-        if i == j {
-            1.0
-        } else if j + 1 == i {
-            -1.0
-        } else {
-            0.0
-        }
-    });
-    HystereticStories {
-        stories,
-        drift: Mat::from_fn(n, 2 * n, |i, j| if j < n { t[(i, j)] } else { 0.0 }),
-        state_input: Mat::from_fn(2 * n, n, |i, j| if i >= n { mib0[(i - n, j)] } else { 0.0 }),
-        measurement_input: mib0.clone(),
-        physical_input: Mat::from_fn(5 * n, n, |i, j| {
-            if (2 * n..3 * n).contains(&i) {
-                mib0[(i - 2 * n, j)]
-            } else {
-                0.0
-            }
-        }),
-    }
-}
-
-fn stories(yield_drift: &[f64], alpha: f64, shape: BoucWenShape) -> Vec<BoucWenStory> {
-    (0..5)
-        .map(|j| BoucWenStory::new(STIFFNESS[j], yield_drift[j], alpha).with_shape(shape))
-        .collect()
-}
-
-/// Peak drifts of a run, stories 1 to 5.
-fn drift_peaks(run: &Histories) -> Vec<f64> {
-    (1..=5)
-        .map(|j| run.peak(&format!("drift{j}")).unwrap())
-        .collect()
-}
 
 #[test]
 fn elastic_limit_matches_the_exact_linear_loop() {
@@ -374,51 +331,5 @@ fn energy_balance_and_residual_drift() {
             res.iter().any(|r| r.abs() > 0.05 * dy[0]),
             "a permanent offset"
         );
-    }
-}
-
-#[test]
-fn integrator_work_as_yielding_sharpens() {
-    let b = seed_building();
-    let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.0));
-    let (ag, dt, _) = el_centro();
-    // The strong motion: the first 20 s.
-    let ex = Excitation::ground(dt, ag[..2001].to_vec());
-    let peaks = drift_peaks(&linear_run(&p, &phys, &k, &ex));
-    let dy: Vec<f64> = peaks.iter().map(|p| 0.5 * p).collect();
-    for nexp in [1.0, 2.0, 5.0, 10.0, 20.0] {
-        let shape = BoucWenShape {
-            n: nexp,
-            ..Default::default()
-        };
-        let lp = EvaluationLoop::new(&p, 5, 5, &phys, Some(&k), vec![Device::ideal(); 5])
-            .unwrap()
-            .with_stories(maps(&b, stories(&dy, 0.1, shape)))
-            .unwrap();
-        let integrators: &[Integrator] = if nexp == 2.0 || nexp == 20.0 {
-            &[Integrator::Dopri45, Integrator::Rosenbrock]
-        } else {
-            &[Integrator::Dopri45]
-        };
-        for &integrator in integrators {
-            let t0 = std::time::Instant::now();
-            let run = lp
-                .simulate(
-                    &ex,
-                    &EvaluationOptions::default().with_integrator(integrator),
-                )
-                .unwrap();
-            println!(
-                "n = {nexp:>4}, {:>10}: {:>7} steps ({} rejected), {:.3} s (test build), peak drift {:.4e} m",
-                integrator.name(),
-                run.stats.accepted,
-                run.stats.rejected,
-                t0.elapsed().as_secs_f64(),
-                run.histories.peak("drift1").unwrap()
-            );
-            // Sharp yielding costs DP45 little here: the steps are bounded by the record's
-            // samples and the yield transitions, not by stability.
-            assert!(run.stats.accepted < 40 * ex.nsamples());
-        }
     }
 }

@@ -4,7 +4,10 @@
 
 use faer::Mat;
 use plumb_lti::StateSpace;
-use plumb_sim::{ClosedLoop, ClosedLoopOptions, Excitation, Histories};
+use plumb_sim::{
+    BoucWenShape, BoucWenStory, ClosedLoop, ClosedLoopOptions, Excitation, Histories,
+    HystereticStories,
+};
 
 pub const MASSES: [f64; 5] = [215.2e3, 209.2e3, 207.0e3, 204.8e3, 266.1e3];
 pub const STIFFNESS: [f64; 5] = [147e6, 113e6, 99e6, 89e6, 84e6];
@@ -297,4 +300,48 @@ pub fn linear_run(p: &StateSpace, phys: &StateSpace, k: &StateSpace, ex: &Excita
         .unwrap()
         .simulate(ex, &ClosedLoopOptions::default())
         .unwrap()
+}
+
+// ---- yielding stories (tests/yielding.rs, benches/yielding.rs) ----
+
+/// The story-force maps of the hand-built building: a story force of 1 N acts like an
+/// inter-story actuator of 1 N (plumb-structure's `story_force_maps` computes the same).
+pub fn maps(b: &Building, stories: Vec<BoucWenStory>) -> HystereticStories {
+    let n = 5;
+    let mib0 = &minv(b) * &b0();
+    let t = Mat::from_fn(n, n, |i, j| {
+        if i == j {
+            1.0
+        } else if j + 1 == i {
+            -1.0
+        } else {
+            0.0
+        }
+    });
+    HystereticStories {
+        stories,
+        drift: Mat::from_fn(n, 2 * n, |i, j| if j < n { t[(i, j)] } else { 0.0 }),
+        state_input: Mat::from_fn(2 * n, n, |i, j| if i >= n { mib0[(i - n, j)] } else { 0.0 }),
+        measurement_input: mib0.clone(),
+        physical_input: Mat::from_fn(5 * n, n, |i, j| {
+            if (2 * n..3 * n).contains(&i) {
+                mib0[(i - 2 * n, j)]
+            } else {
+                0.0
+            }
+        }),
+    }
+}
+
+pub fn stories(yield_drift: &[f64], alpha: f64, shape: BoucWenShape) -> Vec<BoucWenStory> {
+    (0..5)
+        .map(|j| BoucWenStory::new(STIFFNESS[j], yield_drift[j], alpha).with_shape(shape))
+        .collect()
+}
+
+/// Peak drifts of a run, stories 1 to 5.
+pub fn drift_peaks(run: &Histories) -> Vec<f64> {
+    (1..=5)
+        .map(|j| run.peak(&format!("drift{j}")).unwrap())
+        .collect()
 }

@@ -75,14 +75,14 @@ pub fn perturbed_plants(count: usize, seed: u64) -> Vec<StateSpace> {
         .collect()
 }
 
-/// Fraction of the plants whose closed loop with `k` is stable (eigenvalues).
+/// Fraction of the plants whose closed loop with `k` is stable: the loop built by the test
+/// reference (tests/common/oracle.rs), its eigenvalues by nalgebra.
 pub fn stability_rate(k: &StateSpace, plants: &[StateSpace]) -> f64 {
     let stable = plants
         .iter()
         .filter(|p| {
-            p.lft_lower(k, NMEAS, NCON)
-                .and_then(|cl| cl.is_stable())
-                .unwrap_or(false)
+            let cl = super::oracle::closed_loop(p, k, NMEAS, NCON);
+            super::oracle::max_real_pole(&cl.a) < 0.0
         })
         .count();
     stable as f64 / plants.len() as f64

@@ -393,7 +393,11 @@ fn an_infeasible_fixed_gamma_names_the_table_and_the_optimum() {
     let line = t.lines().position(|l| l == "name = \"hinf\"").unwrap() + 1;
     assert!(msg.contains(&format!("gammaopt.toml:{line}:")), "{msg}");
     assert!(msg.contains("[[controllers]] name = \"hinf\""), "{msg}");
-    // The optimum of the paper's hinf design (README: 1.6219).
+    // The optimum of the paper's hinf design: the DGKF conditions' optimum 1.621944030 by
+    // the synthesis tests' independent reference (crates/synthesis/tests/seed_preset.rs,
+    // REFERENCE_OPTIMA; SLICOT's SB10AD at fixed levels agrees to 1e-9), which gamma_opt
+    // lies above by at most its tolerance rel_tol = 1e-4 (and below by at most the
+    // verification slack 1e-6).
     let at = msg.find("gamma_opt = ").expect("the iteration ran") + "gamma_opt = ".len();
     let g: f64 = msg[at..]
         .split(|c: char| !(c.is_ascii_digit() || c == '.'))
@@ -401,7 +405,11 @@ fn an_infeasible_fixed_gamma_names_the_table_and_the_optimum() {
         .unwrap()
         .parse()
         .unwrap();
-    assert!((g - 1.6219).abs() < 1e-3, "gamma_opt = {g}");
+    let opt = 1.621944030;
+    assert!(
+        g >= opt * (1.0 - 1e-6) && g <= opt * (1.0 + 1e-4),
+        "gamma_opt = {g}, the optimum {opt}"
+    );
     assert!(done.summary.failures.iter().any(|f| f.name == "hinf"));
     let _ = std::fs::remove_dir_all(out);
 }

@@ -302,6 +302,8 @@ pub fn linear_run(p: &StateSpace, phys: &StateSpace, k: &StateSpace, ex: &Excita
         .unwrap()
 }
 
+// ---- yielding stories (tests/yielding.rs, benches/yielding.rs) ----
+
 /// The story-force maps of the hand-built building: a story force of 1 N acts like an
 /// inter-story actuator of 1 N (plumb-structure's `story_force_maps` computes the same).
 pub fn maps(b: &Building, stories: Vec<BoucWenStory>) -> HystereticStories {
@@ -334,5 +336,12 @@ pub fn maps(b: &Building, stories: Vec<BoucWenStory>) -> HystereticStories {
 pub fn stories(yield_drift: &[f64], alpha: f64, shape: BoucWenShape) -> Vec<BoucWenStory> {
     (0..5)
         .map(|j| BoucWenStory::new(STIFFNESS[j], yield_drift[j], alpha).with_shape(shape))
+        .collect()
+}
+
+/// Peak drifts of a run, stories 1 to 5.
+pub fn drift_peaks(run: &Histories) -> Vec<f64> {
+    (1..=5)
+        .map(|j| run.peak(&format!("drift{j}")).unwrap())
         .collect()
 }

@@ -2,9 +2,9 @@
 
 use faer::Mat;
 
-use plumb_dense::{check_finite, check_shape, max_abs, mul, symmetrise, Parallelism};
+use plumb_dense::{check_finite, check_shape, symmetrise};
 
-use crate::la::{check_list, check_positive_list, check_symmetric, cholesky, sym_eigen};
+use crate::la::{check_positive_list, check_symmetric, cholesky};
 use crate::StructureError;
 
 /// How the damping matrix C of a [`ShearBuilding`] is made.
@@ -159,28 +159,7 @@ impl ShearBuilding {
 
     /// The damping matrix the given specification produces for this building (C unchanged).
     pub fn damping_matrix(&self, d: &Damping) -> Result<Mat<f64>, StructureError> {
-        let n = self.nfloors();
-        let c = match d {
-            Damping::None => Mat::zeros(n, n),
-            Damping::Matrix(c) => {
-                check_shape(c.as_ref(), "C", n, n)?;
-                check_finite(c.as_ref(), "C")?;
-                check_symmetric(c.as_ref(), "C")?;
-                symmetrise(c.as_ref())
-            }
-            Damping::Rayleigh {
-                ratio_i,
-                mode_i,
-                ratio_j,
-                mode_j,
-            } => {
-                let (a0, a1) = self.rayleigh_coefficients(*ratio_i, *mode_i, *ratio_j, *mode_j)?;
-                Mat::from_fn(n, n, |r, s| a0 * self.m[(r, s)] + a1 * self.k[(r, s)])
-            }
-            Damping::Modal(ratios) => self.modal_damping(ratios)?,
-        };
-        check_psd(&c, "C")?;
-        Ok(c)
+        crate::damping::damping_matrix(&self.m, &self.k, d, || self.eigen())
     }
 
     /// Rayleigh coefficients (a0 in 1/s, a1 in s) of C = a0 M + a1 K giving ratio `zi` in mode
@@ -194,72 +173,9 @@ impl ShearBuilding {
         zj: f64,
         j: usize,
     ) -> Result<(f64, f64), StructureError> {
-        let n = self.nfloors();
-        check_list(&[zi, zj], "Rayleigh ratios")?;
-        for (idx, z) in [zi, zj].into_iter().enumerate() {
-            if z < 0.0 {
-                return Err(StructureError::Negative {
-                    what: "Rayleigh ratios",
-                    index: idx + 1,
-                    value: z,
-                });
-            }
-        }
-        for mode in [i, j] {
-            if mode == 0 || mode > n {
-                return Err(StructureError::Mode {
-                    what: "Rayleigh damping",
-                    mode,
-                    nmodes: n,
-                });
-            }
-        }
-        if i == j {
-            return Err(StructureError::SameModes { mode: i });
-        }
-        let w = self.natural_frequencies()?;
-        let (wi, wj) = (w[i - 1], w[j - 1]);
-        let den = wj * wj - wi * wi;
-        if den.abs() <= 1e-12 * wj * wj.max(wi * wi) {
-            return Err(StructureError::Numerical {
-                what: "Rayleigh damping",
-                detail: format!("modes {i} and {j} have the same frequency"),
-            });
-        }
-        let a1 = 2.0 * (zj * wj - zi * wi) / den;
-        let a0 = 2.0 * wi * wj * (zi * wj - zj * wi) / den;
-        Ok((a0, a1))
-    }
-
-    fn modal_damping(&self, ratios: &[f64]) -> Result<Mat<f64>, StructureError> {
-        let n = self.nfloors();
-        if ratios.len() != 1 && ratios.len() != n {
-            return Err(StructureError::Length {
-                what: "modal damping ratios (1 or one per mode)",
-                expected: n,
-                found: ratios.len(),
-            });
-        }
-        check_list(ratios, "modal damping ratios")?;
-        for (i, &z) in ratios.iter().enumerate() {
-            if z < 0.0 {
-                return Err(StructureError::Negative {
-                    what: "modal damping ratios",
-                    index: i + 1,
-                    value: z,
-                });
-            }
-        }
-        let (w, phi) = self.eigen()?;
-        // M Phi, then C = (M Phi) diag(2 zeta w) (M Phi)'.
-        let mphi = mul(&self.m, &phi, Parallelism::Auto.par(self.m.nrows()));
-        let d: Vec<f64> = (0..n)
-            .map(|r| 2.0 * ratios[if ratios.len() == 1 { 0 } else { r }] * w[r])
-            .collect();
-        let c = Mat::from_fn(n, n, |r, s| {
-            (0..n).map(|p| mphi[(r, p)] * d[p] * mphi[(s, p)]).sum()
-        });
-        Ok(symmetrise(c.as_ref()))
+        crate::damping::rayleigh_coefficients(self.nfloors(), zi, i, zj, j, || {
+            self.natural_frequencies()
+        })
     }
 
     /// Number of floors (= stories = degrees of freedom).
@@ -302,60 +218,8 @@ impl ShearBuilding {
     /// 4th ed., section 8.7.2, algorithm 8.7.1).
     pub(crate) fn eigen(&self) -> Result<(Vec<f64>, Mat<f64>), StructureError> {
         let n = self.nfloors();
-        let l = &self.chol_m;
-        let x = crate::la::solve_lower(l.as_ref(), self.k.as_ref()); // L^-1 K
-        let xt = x.transpose().to_owned(); // K L^-T
-        let a = crate::la::solve_lower(l.as_ref(), xt.as_ref()); // L^-1 K L^-T
-        let (lam, v) = sym_eigen(a.as_ref(), "modal analysis")?;
-        let mut w = Vec::with_capacity(n);
-        for (i, &l2) in lam.iter().enumerate() {
-            if l2.is_nan() || l2 <= 0.0 || !l2.is_finite() {
-                return Err(StructureError::Numerical {
-                    what: "modal analysis",
-                    detail: format!("eigenvalue {} of (K, M) is {l2:e}", i + 1),
-                });
-            }
-            w.push(l2.sqrt());
-        }
-        let mut phi = crate::la::solve_lower_transpose(l.as_ref(), v.as_ref());
-        for c in 0..n {
-            // Roof component positive; if it vanishes, the largest component positive.
-            let roof = phi[(n - 1, c)];
-            let scale = (0..n).fold(0.0f64, |a, r| a.max(phi[(r, c)].abs()));
-            let pivot = if roof.abs() > 1e-12 * scale {
-                roof
-            } else {
-                let mut best = 0.0f64;
-                for r in 0..n {
-                    if phi[(r, c)].abs() > best.abs() + 1e-12 * scale {
-                        best = phi[(r, c)];
-                    }
-                }
-                best
-            };
-            if pivot < 0.0 {
-                for r in 0..n {
-                    phi[(r, c)] = -phi[(r, c)];
-                }
-            }
-        }
-        Ok((w, phi))
+        let mut roof = vec![0.0; n];
+        roof[n - 1] = 1.0;
+        crate::la::mk_eigen(self.chol_m.as_ref(), self.k.as_ref(), &roof)
     }
-}
-
-/// Rejects a symmetric matrix with an eigenvalue below `-1e-12 max|lambda|`.
-fn check_psd(c: &Mat<f64>, what: &'static str) -> Result<(), StructureError> {
-    if max_abs(c.as_ref()) == 0.0 {
-        return Ok(());
-    }
-    let (lam, _) = sym_eigen(c.as_ref(), "damping check")?;
-    let lmax = lam.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
-    let lmin = lam[0];
-    if lmin < -1e-12 * lmax {
-        return Err(StructureError::NotPositiveSemidefinite {
-            what,
-            min_eigenvalue: lmin,
-        });
-    }
-    Ok(())
 }

@@ -83,6 +83,16 @@ pub enum StructureError {
         floor: usize,
         nfloors: usize,
     },
+    /// A floor's map names a degree of freedom the model does not have (0-based).
+    #[error("floor {floor:?}: degree of freedom {dof} does not exist (the model has {ndof}, numbered from 0)")]
+    FloorDof {
+        floor: String,
+        dof: usize,
+        ndof: usize,
+    },
+    /// Modal damping is not classical where a rule needs it (modal truncation).
+    #[error("{what}: the damping is not classical (largest off-diagonal of Phi' C Phi relative to its diagonal: {coupling:e})")]
+    NonClassicalDamping { what: &'static str, coupling: f64 },
     /// A floor or story is listed twice.
     #[error("{what}: story {index} is listed twice")]
     Duplicate { what: &'static str, index: usize },

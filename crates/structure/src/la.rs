@@ -103,3 +103,56 @@ pub(crate) fn check_positive_list(
     }
     Ok(())
 }
+
+/// Frequencies (rad/s, ascending) and mass-normalised mode shapes of K phi = w^2 M phi from the
+/// lower Cholesky factor L of M, by reduction to the standard symmetric problem
+/// (L^-1 K L^-T) v = w^2 v, phi = L^-T v (Golub & Van Loan, *Matrix Computations*, 4th ed.,
+/// section 8.7.2, algorithm 8.7.1). Each shape's sign makes `pivot . phi` positive (the roof's
+/// displacement, say); where that vanishes (to 1e-12 of the shape's largest entry), its
+/// largest entry positive. Every eigenvalue must be positive (K positive definite).
+pub(crate) fn mk_eigen(
+    l: MatRef<f64>,
+    k: MatRef<f64>,
+    pivot: &[f64],
+) -> Result<(Vec<f64>, Mat<f64>), StructureError> {
+    let n = l.nrows();
+    let x = solve_lower(l, k); // L^-1 K
+    let xt = x.transpose().to_owned(); // K L^-T
+    let a = solve_lower(l, xt.as_ref()); // L^-1 K L^-T
+    let (lam, v) = sym_eigen(a.as_ref(), "modal analysis")?;
+    let mut w = Vec::with_capacity(n);
+    for (i, &l2) in lam.iter().enumerate() {
+        if l2.is_nan() || l2 <= 0.0 || !l2.is_finite() {
+            return Err(StructureError::Numerical {
+                what: "modal analysis",
+                detail: format!("eigenvalue {} of (K, M) is {l2:e}", i + 1),
+            });
+        }
+        w.push(l2.sqrt());
+    }
+    let mut phi = solve_lower_transpose(l, v.as_ref());
+    for c in 0..n {
+        let along: f64 = (0..n)
+            .filter(|&r| pivot[r] != 0.0)
+            .map(|r| pivot[r] * phi[(r, c)])
+            .sum();
+        let scale = (0..n).fold(0.0f64, |a, r| a.max(phi[(r, c)].abs()));
+        let sign = if along.abs() > 1e-12 * scale {
+            along
+        } else {
+            let mut best = 0.0f64;
+            for r in 0..n {
+                if phi[(r, c)].abs() > best.abs() + 1e-12 * scale {
+                    best = phi[(r, c)];
+                }
+            }
+            best
+        };
+        if sign < 0.0 {
+            for r in 0..n {
+                phi[(r, c)] = -phi[(r, c)];
+            }
+        }
+    }
+    Ok((w, phi))
+}

@@ -42,7 +42,10 @@
 
 mod actuators;
 mod building;
+mod damping;
 mod error;
+mod general;
+mod general_model;
 mod la;
 pub mod metrics;
 mod modal;
@@ -55,6 +58,7 @@ mod yielding;
 pub use actuators::Actuators;
 pub use building::{shear_stiffness, Damping, ShearBuilding};
 pub use error::StructureError;
+pub use general::{Building, Floor};
 pub use modal::ModalData;
 pub use model::{ModelNames, StructuralModel, GROUND_INPUT};
 pub use sensors::{Sensor, SensorKind};

@@ -83,3 +83,34 @@ impl ShearBuilding {
         })
     }
 }
+
+impl crate::Building {
+    /// Modal analysis of (K, M) (Cholesky reduction to a standard symmetric eigenproblem), the
+    /// participation factors `Gamma_n = phi_n' M r` of the ground influence vector r (their
+    /// squares, the effective masses, sum to `r' M r`: Chopra eq. 13.2.15) and the modal damping
+    /// ratios of the current C. Shapes have their top floor's displacement positive.
+    pub fn modal(&self) -> Result<ModalData, StructureError> {
+        let n = self.ndof();
+        let (w, phi) = self.eigen()?;
+        let par = Parallelism::Auto.par(n);
+        let mphi = mul(&self.m, &phi, par);
+        let cphi = mul(&self.c, &phi, par);
+        let participation: Vec<f64> = (0..n)
+            .map(|p| (0..n).map(|r| mphi[(r, p)] * self.r[r]).sum())
+            .collect();
+        let effective_mass = participation.iter().map(|g| g * g).collect();
+        let damping_ratios = (0..n)
+            .map(|p| {
+                let c: f64 = (0..n).map(|r| phi[(r, p)] * cphi[(r, p)]).sum();
+                c / (2.0 * w[p])
+            })
+            .collect();
+        Ok(ModalData {
+            frequencies_rad_s: w,
+            shapes: phi,
+            participation,
+            effective_mass,
+            damping_ratios,
+        })
+    }
+}

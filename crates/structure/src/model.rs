@@ -63,6 +63,10 @@ pub struct StructuralModel {
     pub drift: (Mat<f64>, Mat<f64>),
     /// Actuator forces (nu rows, N).
     pub story_force: (Mat<f64>, Mat<f64>),
+    /// Base shear `sum_i m_i a_abs,i` (1 row, N) with the building's base-shear masses (the
+    /// floor masses of a shear building, [`crate::Building::base_shear_masses`]); not among
+    /// [`StructuralModel::physical_outputs`].
+    pub base_shear: (Mat<f64>, Mat<f64>),
     /// Signal names.
     pub names: ModelNames,
     /// The actuators the model was built with.
@@ -71,7 +75,18 @@ pub struct StructuralModel {
     pub sensors: Vec<Sensor>,
 }
 
-fn stack(blocks: &[&Mat<f64>], cols: usize) -> Mat<f64> {
+/// The single row `sum_i w_i (C_i, D_i)` of an output block.
+pub(crate) fn weighted_rows(w: &[f64], block: &(Mat<f64>, Mat<f64>)) -> (Mat<f64>, Mat<f64>) {
+    let (c, d) = block;
+    let row = |m: &Mat<f64>| {
+        Mat::from_fn(1, m.ncols(), |_, j| {
+            (0..m.nrows()).map(|i| w[i] * m[(i, j)]).sum::<f64>()
+        })
+    };
+    (row(c), row(d))
+}
+
+pub(crate) fn stack(blocks: &[&Mat<f64>], cols: usize) -> Mat<f64> {
     let rows: usize = blocks.iter().map(|b| b.nrows()).sum();
     let mut out = Mat::zeros(rows, cols);
     let mut r0 = 0;
@@ -86,7 +101,7 @@ fn stack(blocks: &[&Mat<f64>], cols: usize) -> Mat<f64> {
     out
 }
 
-fn hcat(blocks: &[&Mat<f64>], rows: usize) -> Mat<f64> {
+pub(crate) fn hcat(blocks: &[&Mat<f64>], rows: usize) -> Mat<f64> {
     let cols: usize = blocks.iter().map(|b| b.ncols()).sum();
     let mut out = Mat::zeros(rows, cols);
     let mut c0 = 0;
@@ -213,7 +228,14 @@ impl ShearBuilding {
         for (what, m) in [("A", &a), ("B_force", &b_force), ("C_sensor", &c_sensor)] {
             check_finite(m.as_ref(), what)?;
         }
+        let base_shear = {
+            let masses: Vec<f64> = (0..n)
+                .map(|i| (0..n).map(|j| self.m[(i, j)]).sum())
+                .collect();
+            weighted_rows(&masses, &abs_acceleration)
+        };
         Ok(StructuralModel {
+            base_shear,
             a,
             b_ground,
             b_force,
@@ -243,9 +265,9 @@ impl StructuralModel {
     pub fn nstates(&self) -> usize {
         self.a.nrows()
     }
-    /// Number of floors n.
+    /// Number of floors (the rows of the displacement block; n for a shear building).
     pub fn nfloors(&self) -> usize {
-        self.a.nrows() / 2
+        self.displacement.0.nrows()
     }
     /// Number of controls.
     pub fn ncontrols(&self) -> usize {

@@ -1,0 +1,256 @@
+//! The general linear model: a shear building converted to it gives today's plant, and a model
+//! over more degrees of freedom than floors gives the same floor responses as the shear
+//! building it is equivalent to (transfer matrices compared by an independent nalgebra solve).
+#![allow(clippy::needless_range_loop)]
+
+use faer::Mat;
+use nalgebra::{Complex, DMatrix};
+use plumb_structure::presets::{seed_actuators, seed_building, seed_sensors};
+use plumb_structure::{Actuators, Building, Damping, Floor, Sensor, ShearBuilding, StructureError};
+use plumb_sync::{Alpha, RegulatedOutputs};
+
+fn max_rel_diff(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
+    assert_eq!((a.nrows(), a.ncols()), (b.nrows(), b.ncols()));
+    let scale = (0..a.nrows())
+        .flat_map(|i| (0..a.ncols()).map(move |j| (i, j)))
+        .fold(0.0f64, |s, (i, j)| s.max(a[(i, j)].abs()));
+    let mut d = 0.0f64;
+    for i in 0..a.nrows() {
+        for j in 0..a.ncols() {
+            d = d.max((a[(i, j)] - b[(i, j)]).abs());
+        }
+    }
+    if scale == 0.0 {
+        d
+    } else {
+        d / scale
+    }
+}
+
+#[test]
+fn shear_building_as_general_model_gives_todays_plant() {
+    let sb = seed_building();
+    let reg = RegulatedOutputs::new(5, 5)
+        .coupled_error(Alpha::Scalar(1.0), 100.0)
+        .effort(1.0)
+        .build()
+        .unwrap();
+    let old = sb.model(&seed_actuators(), &seed_sensors()).unwrap();
+    let new = sb
+        .to_building()
+        .model(&seed_actuators(), &seed_sensors())
+        .unwrap();
+    let p_old = old
+        .generalised_plant(&[], &reg.c1, &reg.d12, &reg.names)
+        .unwrap();
+    let c1 = new.lift_floor_rows(&reg.c1).unwrap();
+    let p_new = new
+        .generalised_plant(&[], &c1, &reg.d12, &reg.names)
+        .unwrap();
+    // the same arithmetic on an identity floor map: equal to rounding (observed: exactly)
+    for (a, b) in [
+        (&p_old.a, &p_new.a),
+        (&p_old.b, &p_new.b),
+        (&p_old.c, &p_new.c),
+        (&p_old.d, &p_new.d),
+    ] {
+        assert!(max_rel_diff(a, b) <= 1e-15, "{}", max_rel_diff(a, b));
+    }
+    assert_eq!(p_old.input_names, p_new.input_names);
+    assert_eq!(p_old.output_names, p_new.output_names);
+    let (po, pn) = (
+        old.physical_outputs().unwrap(),
+        new.physical_outputs().unwrap(),
+    );
+    assert!(max_rel_diff(&po.c, &pn.c) <= 1e-15);
+    assert!(max_rel_diff(&po.d, &pn.d) <= 1e-15);
+    assert_eq!(po.output_names, pn.output_names);
+    assert!(max_rel_diff(&old.base_shear.0, &new.base_shear.0) <= 1e-15);
+    // the frequencies of the two representations
+    let (w_old, w_new) = (
+        sb.natural_frequencies().unwrap(),
+        sb.to_building().natural_frequencies().unwrap(),
+    );
+    for (a, b) in w_old.iter().zip(&w_new) {
+        assert!((a - b).abs() <= 1e-14 * a);
+    }
+}
+
+/// `C (jw I - A)^-1 B + D` by nalgebra's LU (independent of plumb's kernels).
+fn freq_response(
+    a: &Mat<f64>,
+    b: &Mat<f64>,
+    c: &Mat<f64>,
+    d: &Mat<f64>,
+    w: f64,
+) -> DMatrix<Complex<f64>> {
+    let n = a.nrows();
+    let m = DMatrix::from_fn(n, n, |i, j| {
+        Complex::new(if i == j { 0.0 } else { 0.0 }, if i == j { w } else { 0.0 })
+            - Complex::new(a[(i, j)], 0.0)
+    });
+    let bb = DMatrix::from_fn(n, b.ncols(), |i, j| Complex::new(b[(i, j)], 0.0));
+    let x = m.lu().solve(&bb).expect("jw not a pole");
+    let cc = DMatrix::from_fn(c.nrows(), n, |i, j| Complex::new(c[(i, j)], 0.0));
+    let dd = DMatrix::from_fn(d.nrows(), d.ncols(), |i, j| Complex::new(d[(i, j)], 0.0));
+    cc * x + dd
+}
+
+/// Two identical shear columns side by side (DOFs 2i and 2i+1 at floor i, each with half the
+/// mass and half the story stiffness, not connected) and the floor as the mean of the two: the
+/// floor responses to the ground and to floor forces (split equally by the floor map) are those
+/// of the shear building with the full masses and stiffnesses.
+#[test]
+fn twin_columns_with_mean_floors_respond_as_the_shear_building() {
+    let masses = [3.0e5, 2.8e5, 2.5e5];
+    let ks = [2.0e8, 1.6e8, 1.2e8];
+    let heights = [4.0, 3.5, 3.5];
+    let n = 3;
+    let sb = ShearBuilding::from_stories(&masses, &ks, &heights)
+        .unwrap()
+        .with_damping(&Damping::Rayleigh {
+            ratio_i: 0.03,
+            mode_i: 1,
+            ratio_j: 0.03,
+            mode_j: 3,
+        })
+        .unwrap();
+    let kh: Vec<f64> = ks.iter().map(|k| k / 2.0).collect();
+    let k1 = plumb_structure::shear_stiffness(&kh);
+    let mut m = Mat::zeros(2 * n, 2 * n);
+    let mut k = Mat::zeros(2 * n, 2 * n);
+    for col in 0..2 {
+        for i in 0..n {
+            m[(2 * i + col, 2 * i + col)] = masses[i] / 2.0;
+            for j in 0..n {
+                k[(2 * i + col, 2 * j + col)] = k1[(i, j)];
+            }
+        }
+    }
+    let floors = (0..n)
+        .map(|i| {
+            Floor::weighted(
+                format!("floor{}", i + 1),
+                vec![(2 * i, 0.5), (2 * i + 1, 0.5)],
+            )
+        })
+        .collect();
+    // Rayleigh coefficients of the shear building (its modes 1 and 3 are the twin's 1 and 5
+    // or 6, repeated): give C = a0 M + a1 K directly
+    let (a0, a1) = sb.rayleigh_coefficients(0.03, 1, 0.03, 3).unwrap();
+    let c = Mat::from_fn(2 * n, 2 * n, |i, j| a0 * m[(i, j)] + a1 * k[(i, j)]);
+    let b = Building::new(m, k, vec![1.0; 2 * n], floors, &heights)
+        .unwrap()
+        .with_damping(&Damping::Matrix(c))
+        .unwrap();
+    assert_eq!((b.ndof(), b.nfloors()), (6, 3));
+    let w_twin = b.natural_frequencies().unwrap();
+    let w_sb = sb.natural_frequencies().unwrap();
+    for i in 0..n {
+        for t in 0..2 {
+            assert!((w_twin[2 * i + t] - w_sb[i]).abs() < 1e-12 * w_sb[i]);
+        }
+    }
+    let act = Actuators::inter_story(n, &[1, 3], 1e6).unwrap();
+    let sensors = vec![
+        Sensor::absolute_acceleration(2, 0.01),
+        Sensor::drift(3, 0.0),
+    ];
+    let mt = b.model(&act, &sensors).unwrap();
+    let ms = sb.model(&act, &sensors).unwrap();
+    let (pt, ps) = (
+        mt.physical_outputs().unwrap(),
+        ms.physical_outputs().unwrap(),
+    );
+    let (yt, ys) = (mt.measurements().unwrap(), ms.measurements().unwrap());
+    for w in [0.3, 7.0, 19.0, 55.0] {
+        for (x, y) in [(&pt, &ps), (&yt, &ys)] {
+            let gt = freq_response(&x.a, &x.b, &x.c, &x.d, w);
+            let gs = freq_response(&y.a, &y.b, &y.c, &y.d, w);
+            let scale = gs.iter().fold(0.0f64, |s, v| s.max(v.norm()));
+            let err = (gt - gs).iter().fold(0.0f64, |s, v| s.max(v.norm()));
+            // two LU solves of conditioning ~1e3 at these frequencies: 1e-11 of the peak
+            assert!(err <= 1e-11 * scale, "w = {w}: {err:e} of {scale:e}");
+        }
+    }
+    // base shear: sum of floor masses x absolute accelerations, both models
+    let bt = freq_response(
+        &mt.a,
+        &mt.b_ground,
+        &mt.base_shear.0,
+        &Mat::zeros(1, 1),
+        5.0,
+    );
+    let bs = freq_response(
+        &ms.a,
+        &ms.b_ground,
+        &ms.base_shear.0,
+        &Mat::zeros(1, 1),
+        5.0,
+    );
+    assert!((bt[(0, 0)] - bs[(0, 0)]).norm() <= 1e-11 * bs[(0, 0)].norm());
+    // the lifted regulated rows: drifts of the floors
+    let reg = RegulatedOutputs::new(n, 2).drift(1.0).build().unwrap();
+    let c1 = mt.lift_floor_rows(&reg.c1).unwrap();
+    let x: Vec<f64> = (0..12).map(|i| (i as f64 * 0.37).sin()).collect();
+    let floor = |i: usize| 0.5 * (x[2 * i] + x[2 * i + 1]);
+    for j in 0..n {
+        let got: f64 = (0..12).map(|c| c1[(j, c)] * x[c]).sum();
+        let exact = floor(j) - if j > 0 { floor(j - 1) } else { 0.0 };
+        assert!((got - exact).abs() < 1e-15);
+    }
+    // effective masses sum to r' M r
+    let modal = b.modal().unwrap();
+    let total: f64 = modal.effective_mass.iter().sum();
+    assert!((total - masses.iter().sum::<f64>()).abs() < 1e-9 * total);
+}
+
+#[test]
+fn general_model_input_errors() {
+    let m = Mat::from_fn(2, 2, |i, j| if i == j { 1.0 } else { 0.0 });
+    let k = Mat::from_fn(2, 2, |i, j| [[2.0, -1.0], [-1.0, 1.0]][i][j]);
+    let floors = || vec![Floor::dof("a", 0), Floor::dof("b", 1)];
+    assert!(matches!(
+        Building::new(m.clone(), k.clone(), vec![1.0], floors(), &[3.0, 3.0]),
+        Err(StructureError::Length { .. })
+    ));
+    assert!(matches!(
+        Building::new(
+            m.clone(),
+            k.clone(),
+            vec![1.0, 1.0],
+            vec![Floor::dof("a", 2)],
+            &[3.0]
+        ),
+        Err(StructureError::FloorDof {
+            dof: 2,
+            ndof: 2,
+            ..
+        })
+    ));
+    assert!(matches!(
+        Building::new(
+            m.clone(),
+            k.clone(),
+            vec![1.0, 1.0],
+            vec![Floor::dof("a", 0), Floor::dof("a", 1)],
+            &[3.0, 3.0]
+        ),
+        Err(StructureError::Duplicate { .. })
+    ));
+    let singular = Mat::from_fn(2, 2, |i, j| [[1.0, -1.0], [-1.0, 1.0]][i][j]);
+    assert!(matches!(
+        Building::new(m.clone(), singular, vec![1.0, 1.0], floors(), &[3.0, 3.0]),
+        Err(StructureError::NotPositiveDefinite { what: "K" })
+    ));
+    // a floor that does not move with the ground
+    let b = Building::new(m, k, vec![1.0, 0.0], floors(), &[3.0, 3.0]).unwrap();
+    let act = Actuators::every_story(2, 1.0).unwrap();
+    assert!(matches!(
+        b.model(&act, &[]),
+        Err(StructureError::Numerical {
+            what: "floor map",
+            ..
+        })
+    ));
+}

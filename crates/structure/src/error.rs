@@ -93,6 +93,16 @@ pub enum StructureError {
     /// Modal damping is not classical where a rule needs it (modal truncation).
     #[error("{what}: the damping is not classical (largest off-diagonal of Phi' C Phi relative to its diagonal: {coupling:e})")]
     NonClassicalDamping { what: &'static str, coupling: f64 },
+    /// A node index is out of range (0-based).
+    #[error("{what}: node {node} does not exist (the frame has {nnodes}, numbered from 0)")]
+    Node {
+        what: &'static str,
+        node: usize,
+        nnodes: usize,
+    },
+    /// Fixities and rigid-floor constraints contradict each other.
+    #[error("frame constraints: {detail}")]
+    Constraint { detail: String },
     /// A floor or story is listed twice.
     #[error("{what}: story {index} is listed twice")]
     Duplicate { what: &'static str, index: usize },

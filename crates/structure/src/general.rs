@@ -97,6 +97,8 @@ pub struct Building {
     pub(crate) dof_names: Vec<String>,
     /// Lower Cholesky factor of M (M = L L').
     pub(crate) chol_m: Mat<f64>,
+    /// Lower Cholesky factor of K (K = R R'), for the modal analysis.
+    pub(crate) chol_k: Mat<f64>,
 }
 
 impl Building {
@@ -149,8 +151,9 @@ impl Building {
         let m = symmetrise(m.as_ref());
         let k = symmetrise(k.as_ref());
         let chol_m = cholesky(m.as_ref(), "M")?;
-        cholesky(k.as_ref(), "K")?;
+        let chol_k = cholesky(k.as_ref(), "K")?;
         let mut b = Self {
+            chol_k,
             c: Mat::zeros(n, n),
             r,
             heights: heights.to_vec(),
@@ -304,7 +307,9 @@ impl Building {
     }
 
     /// Frequencies (rad/s, ascending) and mass-normalised mode shapes, each with its top
-    /// floor's displacement positive (Cholesky reduction, see [`crate::ModalData`]).
+    /// floor's displacement positive: the symmetric problem reduced by the Cholesky factors of
+    /// M and of K, the low modes from the K-form and the high ones from the M-form, so that both
+    /// ends of a wide spectrum (a frame's light rotational masses) keep their accuracy.
     pub(crate) fn eigen(&self) -> Result<(Vec<f64>, Mat<f64>), StructureError> {
         let mut pivot = vec![0.0; self.ndof()];
         if let Some(top) = self.floors.last() {
@@ -312,7 +317,13 @@ impl Building {
                 pivot[d] += w;
             }
         }
-        crate::la::mk_eigen(self.chol_m.as_ref(), self.k.as_ref(), &pivot)
+        crate::la::mk_eigen_graded(
+            self.chol_m.as_ref(),
+            self.chol_k.as_ref(),
+            self.m.as_ref(),
+            self.k.as_ref(),
+            &pivot,
+        )
     }
 }
 
@@ -376,6 +387,8 @@ impl ShearBuilding {
             base_shear_masses,
             dof_names: (1..=n).map(|i| format!("floor{i}")).collect(),
             chol_m: self.chol_m.clone(),
+            chol_k: crate::la::cholesky(self.k.as_ref(), "K")
+                .expect("a shear building's K is positive definite (checked when built)"),
         }
     }
 }

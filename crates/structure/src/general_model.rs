@@ -73,7 +73,7 @@ impl Building {
         let minv_k = spd_solve(l, self.k.as_ref());
         let minv_c = spd_solve(l, self.c.as_ref());
         // floor forces onto the degrees of freedom: W' B0 s
-        let b_dof = mul(w.transpose(), &actuators.force_matrix(), par);
+        let b_dof = mul(w.transpose(), actuators.force_matrix(), par);
         let minv_b = spd_solve(l, b_dof.as_ref());
 
         let mut a = Mat::zeros(2 * n, 2 * n);

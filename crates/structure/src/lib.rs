@@ -44,6 +44,7 @@ mod actuators;
 mod building;
 mod damping;
 mod error;
+pub mod frame;
 mod general;
 mod general_model;
 mod la;

@@ -86,8 +86,7 @@ fn freq_response(
 ) -> DMatrix<Complex<f64>> {
     let n = a.nrows();
     let m = DMatrix::from_fn(n, n, |i, j| {
-        Complex::new(if i == j { 0.0 } else { 0.0 }, if i == j { w } else { 0.0 })
-            - Complex::new(a[(i, j)], 0.0)
+        Complex::new(0.0, if i == j { w } else { 0.0 }) - Complex::new(a[(i, j)], 0.0)
     });
     let bb = DMatrix::from_fn(n, b.ncols(), |i, j| Complex::new(b[(i, j)], 0.0));
     let x = m.lu().solve(&bb).expect("jw not a pole");

@@ -93,6 +93,9 @@ pub enum StructureError {
     /// Modal damping is not classical where a rule needs it (modal truncation).
     #[error("{what}: the damping is not classical (largest off-diagonal of Phi' C Phi relative to its diagonal: {coupling:e})")]
     NonClassicalDamping { what: &'static str, coupling: f64 },
+    /// A field of structural data is invalid (the field as a path, e.g. `elements[3].section`).
+    #[error("{field}: {detail}")]
+    Field { field: String, detail: String },
     /// A node index is out of range (0-based).
     #[error("{what}: node {node} does not exist (the frame has {nnodes}, numbered from 0)")]
     Node {

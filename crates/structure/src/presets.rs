@@ -50,3 +50,34 @@ pub fn seed_sensors() -> Vec<Sensor> {
         .map(|&f| Sensor::absolute_acceleration(f, SEED_NOISE_GAIN))
         .collect()
 }
+
+/// The ASCE 20-story benchmark frame's data (`configs/benchmark20/frame.json`, embedded):
+/// one N-S moment frame of the SAC Los Angeles 20-story building as modelled by Ohtori,
+/// Christenson, Spencer & Dyke, "Benchmark control problems for seismically excited nonlinear
+/// buildings", J. Eng. Mech. 130(4):366-385, 2004 (their `struct20.m` and `Bld_NLBM.m`; the
+/// provenance is in `configs/benchmark20/README.md`).
+pub const BENCHMARK20_FRAME_JSON: &str = include_str!("../../../configs/benchmark20/frame.json");
+
+/// The benchmark frame's data, parsed ([`BENCHMARK20_FRAME_JSON`]).
+pub fn benchmark20_frame() -> crate::frame_data::FrameData {
+    crate::frame_data::FrameData::from_json_str(
+        BENCHMARK20_FRAME_JSON,
+        "configs/benchmark20/frame.json",
+    )
+    .expect("the embedded benchmark frame parses (tested)")
+}
+
+/// The benchmark building: 291 degrees of freedom after the fixities and rigid floors, its
+/// 20 observed floors (floor 2 to the roof, the left column line) with the benchmark's story
+/// heights and whole-building base-shear masses, Rayleigh damping of 2 % in modes 1 and 5.
+///
+/// ```
+/// let b = plumb_structure::presets::benchmark20_building()?;
+/// assert_eq!((b.ndof(), b.nfloors()), (291, 20));
+/// let f1 = b.modal()?.frequencies_hz()[0];
+/// assert!((f1 - 0.2613).abs() < 1e-4 * 0.2613);
+/// # Ok::<(), plumb_structure::StructureError>(())
+/// ```
+pub fn benchmark20_building() -> Result<crate::Building, crate::StructureError> {
+    benchmark20_frame().building()
+}

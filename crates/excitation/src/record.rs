@@ -205,6 +205,85 @@ impl Record {
         self.scaled(pga_mps2 / pga)
     }
 
+    /// A record sampled at the uniform step `dt`, `t = 0, dt, ..., t_end`, from the
+    /// piecewise-linear interpolant of points `(times[i], values[i])` (m/s^2; times strictly
+    /// increasing, not necessarily uniform), zero after the last point and before the first:
+    /// how Simulink's From File block (linear interpolation) feeds the ASCE benchmark's
+    /// records, which are not all uniformly sampled. At most 1e9 samples.
+    ///
+    /// ```
+    /// use plumb_excitation::Record;
+    ///
+    /// // a triangle 0 -> 1 -> 0 over irregular points, sampled every 0.25 s to 2 s
+    /// let r = Record::from_points("tri", &[0.0, 0.6, 1.0], &[0.0, 1.2, 0.0], 0.25, 2.0)?;
+    /// assert_eq!(r.len(), 9);
+    /// assert!((r.accel_mps2[1] - 0.5).abs() < 1e-15); // t = 0.25: 1.2 * 0.25 / 0.6
+    /// assert!((r.accel_mps2[3] - 0.75).abs() < 1e-15); // t = 0.75: 1.2 * 0.25 / 0.4
+    /// assert_eq!(r.accel_mps2[8], 0.0);
+    /// # Ok::<(), plumb_excitation::RecordError>(())
+    /// ```
+    pub fn from_points(
+        name: impl Into<String>,
+        times: &[f64],
+        values: &[f64],
+        dt: f64,
+        t_end: f64,
+    ) -> Result<Record, RecordError> {
+        let name = name.into();
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(invalid(&name, "dt", dt, "must be positive and finite"));
+        }
+        if !(t_end >= 0.0 && t_end.is_finite()) {
+            return Err(invalid(&name, "t_end", t_end, "must be non-negative and finite"));
+        }
+        if times.len() != values.len() || times.is_empty() {
+            return Err(invalid(
+                &name,
+                "number of points",
+                times.len() as f64,
+                "times and values must be non-empty and of the same length",
+            ));
+        }
+        if let Some(v) = times.iter().chain(values).find(|v| !v.is_finite()) {
+            return Err(invalid(&name, "point", *v, "every time and value must be finite"));
+        }
+        if let Some(w) = times.windows(2).find(|w| w[1] <= w[0]) {
+            return Err(invalid(&name, "time", w[1], "times must be strictly increasing"));
+        }
+        let steps = (t_end / dt * (1.0 + 1e-12) + 1e-9).floor();
+        if steps > 1e9 {
+            return Err(invalid(&name, "dt", dt, "would give more than 1e9 samples"));
+        }
+        let n = steps as usize + 1;
+        let mut out = Vec::with_capacity(n);
+        let mut seg = 0;
+        let last = times.len() - 1;
+        for k in 0..n {
+            let t = k as f64 * dt;
+            let v = if t < times[0] || t > times[last] {
+                0.0
+            } else {
+                while seg + 1 < last && times[seg + 1] <= t {
+                    seg += 1;
+                }
+                if seg == last {
+                    values[last]
+                } else {
+                    let (t0, t1) = (times[seg], times[seg + 1]);
+                    let f = (t - t0) / (t1 - t0);
+                    values[seg] + f.min(1.0) * (values[seg + 1] - values[seg])
+                }
+            };
+            out.push(v);
+        }
+        Ok(Record {
+            name,
+            dt,
+            accel_mps2: out,
+            source: None,
+        })
+    }
+
     /// Acceleration at time `t` by linear interpolation between samples; 0 outside
     /// [0, duration] (the ground is at rest before and after the record).
     pub fn value_at(&self, t: f64) -> f64 {

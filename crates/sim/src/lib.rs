@@ -54,6 +54,7 @@ mod nonlinear;
 mod ode;
 mod rosenbrock;
 mod sampled;
+mod second_order;
 
 pub use actuator::{
     actuated_plant, ActuatorModel, HydraulicActuator, OIL_BULK_MODULUS, SUPPLY_PRESSURE,
@@ -77,3 +78,7 @@ pub use nonlinear::{
 pub use ode::{dopri45, rk4, Dopri45Options, OdeStats, Rhs};
 pub use rosenbrock::{rosenbrock, RosenbrockOptions};
 pub use sampled::{SampledLoop, SampledOptions};
+pub use second_order::{
+    absolute_acceleration_rows, simulate_second_order, Coordinates, SecondOrderMethod,
+    SecondOrderOptions, SecondOrderOutputs, SecondOrderRun, SecondOrderSystem,
+};

@@ -1,0 +1,739 @@
+//! Second-order structural systems `M u'' + C u' + K u = -M r a_g + B f`: Newmark's method
+//! (average acceleration by default, the ASCE benchmark's integrator) and the exact
+//! first-order-hold solution, in physical or in modal coordinates.
+//!
+//! # Newmark's method
+//! N. M. Newmark, "A method of computation for structural dynamics", J. Eng. Mech. Div. ASCE
+//! 85(EM3), 1959; the incremental-free form of Chopra, *Dynamics of Structures*, 4th ed., table
+//! 15.3.3: with `K^ = K + gamma / (beta h) C + 1 / (beta h^2) M`, each step solves
+//!
+//! ```text
+//!   K^ u1 = p1 + M (u0 / (beta h^2) + v0 / (beta h) + (1/(2 beta) - 1) a0)
+//!              + C (gamma/(beta h) u0 + (gamma/beta - 1) v0 + h (gamma/(2 beta) - 1) a0)
+//!   v1 = gamma/(beta h) (u1 - u0) + (1 - gamma/beta) v0 + h (1 - gamma/(2 beta)) a0
+//!   a1 = (u1 - u0)/(beta h^2) - v0/(beta h) - (1/(2 beta) - 1) a0
+//! ```
+//!
+//! from `a0 = M^-1 (p0 - C v0 - K u0)`. Average acceleration (beta = 1/4, gamma = 1/2) is
+//! unconditionally stable, has no amplitude decay and lengthens the period of a mode of
+//! frequency w by `T_bar / T = (w h / 2) / atan(w h / 2)` (Chopra, section 5.5.2, eq. 5.5.4).
+//! The ASCE 20-story benchmark (Ohtori et al. 2004) integrates this way at h = 0.01 s on its
+//! record interpolated linearly: [`SecondOrderMethod::BENCHMARK`].
+//!
+//! # Exact integration
+//! For a load linear between samples, each mode `eta'' + 2 zeta w eta' + w^2 eta = p` is
+//! integrated exactly by plumb-lti's first-order-hold discretisation of its 2-state system
+//! ([`SecondOrderMethod::ExactFoh`]); only rounding remains, as in [`crate::lsim`].
+//!
+//! # Coordinates
+//! When the damping is classical (`Phi' C Phi` diagonal to [`SecondOrderOptions::classical_tol`]
+//! relative to its diagonal, as for Rayleigh and modal damping), the modes decouple, and Newmark
+//! in modal coordinates is Newmark in physical coordinates (the method is linear and commutes
+//! with the change of coordinates), with O(n) work per step plus one matrix product per block of
+//! steps for the outputs. [`Coordinates::Auto`] takes it then, physical coordinates otherwise
+//! (a Cholesky factor of K^ once, two dense products and two triangular solves per step).
+//! The modes are those of the M-reduced symmetric problem (Golub & Van Loan, section 8.7.2):
+//! its basis is M-orthonormal to rounding, so the modal expansion is complete.
+
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat};
+
+use plumb_dense::{mul, self_adjoint_eigen, Llt, Parallelism};
+use plumb_lti::StateSpace;
+
+use crate::SimError;
+
+/// How a [`SecondOrderSystem`] is integrated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SecondOrderMethod {
+    /// Newmark's method with parameters beta and gamma (average acceleration: 1/4, 1/2).
+    Newmark {
+        /// beta (1/4: average acceleration, 1/6: linear acceleration).
+        beta: f64,
+        /// gamma (1/2: no numerical damping).
+        gamma: f64,
+    },
+    /// The exact solution for a load linear between samples (modal coordinates only).
+    ExactFoh,
+}
+
+impl SecondOrderMethod {
+    /// Newmark's average-acceleration method (beta = 1/4, gamma = 1/2).
+    pub const AVERAGE_ACCELERATION: SecondOrderMethod = SecondOrderMethod::Newmark {
+        beta: 0.25,
+        gamma: 0.5,
+    };
+    /// The ASCE 20-story benchmark's own integration (Ohtori et al. 2004): average
+    /// acceleration at the record's sampled step (h = 0.01 s, the record interpolated linearly,
+    /// zero initial state), one step per sample.
+    pub const BENCHMARK: SecondOrderMethod = SecondOrderMethod::AVERAGE_ACCELERATION;
+}
+
+/// Which coordinates a run integrates in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Coordinates {
+    /// Modal when the damping is classical, physical otherwise.
+    #[default]
+    Auto,
+    /// The physical degrees of freedom (Newmark only).
+    Physical,
+    /// Modal coordinates (an error if the damping is not classical).
+    Modal,
+}
+
+/// Options of [`simulate_second_order`].
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct SecondOrderOptions {
+    /// The integrator (default [`SecondOrderMethod::AVERAGE_ACCELERATION`]).
+    pub method: SecondOrderMethod,
+    /// The coordinates (default [`Coordinates::Auto`]).
+    pub coordinates: Coordinates,
+    /// Integration steps per input sample (default 1): the step is `dt / substeps`, the
+    /// inputs linear between samples, the outputs at the samples (the benchmark's
+    /// `struct20.m` documents 2 at dt = 0.01 s). At most 1000.
+    pub substeps: usize,
+    /// Largest `|Phi' C Phi|_ij / sqrt(d_i d_j)` (i != j, d the diagonal) for which the
+    /// damping counts as classical (default 1e-9).
+    pub classical_tol: f64,
+    /// Parallelism of the dense kernels (default `Auto`).
+    pub parallelism: Parallelism,
+}
+
+impl Default for SecondOrderOptions {
+    fn default() -> Self {
+        Self {
+            method: SecondOrderMethod::AVERAGE_ACCELERATION,
+            coordinates: Coordinates::Auto,
+            substeps: 1,
+            classical_tol: 1e-9,
+            parallelism: Parallelism::Auto,
+        }
+    }
+}
+
+impl SecondOrderOptions {
+    /// Sets the method.
+    pub fn with_method(mut self, method: SecondOrderMethod) -> Self {
+        self.method = method;
+        self
+    }
+    /// Sets the coordinates.
+    pub fn with_coordinates(mut self, coordinates: Coordinates) -> Self {
+        self.coordinates = coordinates;
+        self
+    }
+    /// Sets the substeps per sample.
+    pub fn with_substeps(mut self, substeps: usize) -> Self {
+        self.substeps = substeps;
+        self
+    }
+    /// Sets the parallelism.
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
+    }
+}
+
+/// `M u'' + C u' + K u = -M r a_g + B f` over n degrees of freedom u (relative to the
+/// ground), with nf force inputs f.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SecondOrderSystem {
+    m: Mat<f64>,
+    c: Mat<f64>,
+    k: Mat<f64>,
+    r: Vec<f64>,
+    b: Mat<f64>,
+}
+
+/// Outputs `y = Cd u + Cv u' + Ca u'' + dg a_g + Df f` (p rows; u'' the relative acceleration,
+/// so an absolute acceleration row has `dg` = its row of r).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SecondOrderOutputs {
+    /// p x n, on the displacements.
+    pub displacement: Mat<f64>,
+    /// p x n, on the velocities.
+    pub velocity: Mat<f64>,
+    /// p x n, on the relative accelerations.
+    pub acceleration: Mat<f64>,
+    /// p, the direct feed of the ground acceleration.
+    pub ground: Vec<f64>,
+    /// p x nf, the direct feed of the forces.
+    pub force: Mat<f64>,
+}
+
+impl SecondOrderOutputs {
+    /// p outputs, all zero, for a system of n degrees of freedom and nf forces.
+    pub fn zeros(p: usize, n: usize, nf: usize) -> Self {
+        Self {
+            displacement: Mat::zeros(p, n),
+            velocity: Mat::zeros(p, n),
+            acceleration: Mat::zeros(p, n),
+            ground: vec![0.0; p],
+            force: Mat::zeros(p, nf),
+        }
+    }
+    /// Number of outputs.
+    pub fn len(&self) -> usize {
+        self.ground.len()
+    }
+    /// Whether there are no outputs.
+    pub fn is_empty(&self) -> bool {
+        self.ground.is_empty()
+    }
+}
+
+/// A run of [`simulate_second_order`]: outputs at the input samples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SecondOrderRun {
+    /// Times (s), `k dt`.
+    pub t: Vec<f64>,
+    /// One history per output.
+    pub y: Vec<Vec<f64>>,
+    /// The coordinates the run used.
+    pub coordinates: Coordinates,
+    /// The largest relative off-diagonal of `Phi' C Phi` (see
+    /// [`SecondOrderOptions::classical_tol`]), when the modes were computed.
+    pub modal_coupling: Option<f64>,
+}
+
+fn model_err(what: &'static str, detail: impl Into<String>) -> SimError {
+    SimError::InvalidOption {
+        what,
+        detail: detail.into(),
+    }
+}
+
+fn check_mat(m: &Mat<f64>, what: &'static str, rows: usize, cols: usize) -> Result<(), SimError> {
+    if m.nrows() != rows || m.ncols() != cols {
+        return Err(model_err(
+            what,
+            format!("is {}x{}, expected {rows}x{cols}", m.nrows(), m.ncols()),
+        ));
+    }
+    for j in 0..cols {
+        for i in 0..rows {
+            if !m[(i, j)].is_finite() {
+                return Err(model_err(what, format!("entry ({i}, {j}) is not finite")));
+            }
+        }
+    }
+    Ok(())
+}
+
+impl SecondOrderSystem {
+    /// A system from M (symmetric positive definite), C, K (n x n), the ground influence
+    /// vector r (n) and the force distribution B (n x nf, nf may be 0).
+    pub fn new(
+        m: Mat<f64>,
+        c: Mat<f64>,
+        k: Mat<f64>,
+        r: Vec<f64>,
+        b: Mat<f64>,
+    ) -> Result<Self, SimError> {
+        let n = m.nrows();
+        if n == 0 {
+            return Err(model_err("M", "is empty"));
+        }
+        check_mat(&m, "M", n, n)?;
+        check_mat(&c, "C", n, n)?;
+        check_mat(&k, "K", n, n)?;
+        check_mat(&b, "B", n, b.ncols())?;
+        if r.len() != n || r.iter().any(|v| !v.is_finite()) {
+            return Err(model_err("r", format!("must have {n} finite entries")));
+        }
+        Ok(Self { m, c, k, r, b })
+    }
+    /// Number of degrees of freedom.
+    pub fn ndof(&self) -> usize {
+        self.m.nrows()
+    }
+    /// Number of force inputs.
+    pub fn nforces(&self) -> usize {
+        self.b.ncols()
+    }
+}
+
+/// The modes of (K, M) with C in modal coordinates: frequencies, M-orthonormal shapes and the
+/// diagonal of `Phi' C Phi` (and its largest relative off-diagonal).
+struct Modes {
+    w: Vec<f64>,
+    phi: Mat<f64>,
+    cdiag: Vec<f64>,
+    coupling: f64,
+}
+
+fn modes(sys: &SecondOrderSystem, par: faer::Par) -> Result<Modes, SimError> {
+    let n = sys.ndof();
+    let llt = Llt::new(sys.m.as_ref(), "M", par)
+        .map_err(|_| model_err("M", "is not symmetric positive definite"))?;
+    let l = llt.l();
+    // L^-1 K L^-T by two triangular solves
+    let mut x = sys.k.clone();
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, x.as_mut(), par);
+    let mut xt = x.transpose().to_owned();
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, xt.as_mut(), par);
+    let a = Mat::from_fn(n, n, |i, j| 0.5 * (xt[(i, j)] + xt[(j, i)]));
+    let (lam, v) = self_adjoint_eigen(&a, par)
+        .map_err(|e| model_err("modal analysis", e.to_string()))?;
+    let mut w = Vec::with_capacity(n);
+    for (i, &l2) in lam.iter().enumerate() {
+        if !(l2 > 0.0 && l2.is_finite()) {
+            return Err(model_err(
+                "modal analysis",
+                format!("eigenvalue {} of (K, M) is {l2:e}: K must be positive definite", i + 1),
+            ));
+        }
+        w.push(l2.sqrt());
+    }
+    let mut phi = v;
+    faer::linalg::triangular_solve::solve_upper_triangular_in_place(l.transpose(), phi.as_mut(), par);
+    let cphi = mul(&sys.c, &phi, par);
+    let pcp = mul(phi.transpose(), &cphi, par);
+    let cdiag: Vec<f64> = (0..n).map(|i| pcp[(i, i)]).collect();
+    let mut coupling = 0.0f64;
+    for j in 0..n {
+        for i in 0..n {
+            if i != j {
+                let s = (cdiag[i].abs() * cdiag[j].abs()).sqrt();
+                let v = pcp[(i, j)].abs();
+                coupling = coupling.max(if s > 0.0 { v / s } else if v > 0.0 { f64::INFINITY } else { 0.0 });
+            }
+        }
+    }
+    Ok(Modes {
+        w,
+        phi,
+        cdiag,
+        coupling,
+    })
+}
+
+fn check_inputs(
+    sys: &SecondOrderSystem,
+    outputs: &SecondOrderOutputs,
+    ground: &[f64],
+    forces: &[Vec<f64>],
+    dt: f64,
+    opts: &SecondOrderOptions,
+) -> Result<(), SimError> {
+    let (n, nf, p) = (sys.ndof(), sys.nforces(), outputs.len());
+    check_mat(&outputs.displacement, "outputs.displacement", p, n)?;
+    check_mat(&outputs.velocity, "outputs.velocity", p, n)?;
+    check_mat(&outputs.acceleration, "outputs.acceleration", p, n)?;
+    check_mat(&outputs.force, "outputs.force", p, nf)?;
+    if outputs.ground.iter().any(|v| !v.is_finite()) {
+        return Err(model_err("outputs.ground", "has a non-finite entry"));
+    }
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(SimError::TimeStep { what: "dt", value: dt });
+    }
+    if ground.is_empty() {
+        return Err(SimError::InputLength {
+            what: "ground acceleration",
+            channel: 0,
+            expected: 1,
+            found: 0,
+        });
+    }
+    if let Some(k) = ground.iter().position(|v| !v.is_finite()) {
+        return Err(SimError::NonFinite {
+            what: "ground acceleration",
+            channel: 0,
+            sample: k,
+        });
+    }
+    if forces.len() != nf {
+        return Err(SimError::ChannelCount {
+            what: "forces",
+            expected: nf,
+            found: forces.len(),
+        });
+    }
+    for (c, f) in forces.iter().enumerate() {
+        if f.len() != ground.len() {
+            return Err(SimError::InputLength {
+                what: "forces",
+                channel: c,
+                expected: ground.len(),
+                found: f.len(),
+            });
+        }
+        if let Some(k) = f.iter().position(|v| !v.is_finite()) {
+            return Err(SimError::NonFinite {
+                what: "forces",
+                channel: c,
+                sample: k,
+            });
+        }
+    }
+    if opts.substeps == 0 || opts.substeps > 1000 {
+        return Err(model_err("substeps", format!("{} is not in 1..=1000", opts.substeps)));
+    }
+    if let SecondOrderMethod::Newmark { beta, gamma } = opts.method {
+        if !(beta > 0.0 && beta.is_finite() && gamma >= 0.0 && gamma.is_finite()) {
+            return Err(model_err("method", format!("Newmark beta = {beta}, gamma = {gamma}: beta must be positive, gamma non-negative")));
+        }
+    }
+    if !(opts.classical_tol >= 0.0) {
+        return Err(model_err("classical_tol", "must be non-negative"));
+    }
+    Ok(())
+}
+
+/// Simulates `M u'' + C u' + K u = -M r a_g + B f` from rest: `ground[k]` and `forces[c][k]`
+/// are the inputs at `t = k dt` (linear between samples), the outputs are returned at the same
+/// times. See the module documentation for the methods and coordinates.
+///
+/// A single-degree-of-freedom oscillator under free vibration shows average acceleration's
+/// period elongation `(w h / 2) / atan(w h / 2)` (Chopra, eq. 5.5.4):
+///
+/// ```
+/// use faer::Mat;
+/// use plumb_sim::{simulate_second_order, SecondOrderOptions, SecondOrderOutputs, SecondOrderSystem};
+///
+/// let (w, h) = (2.0 * std::f64::consts::PI, 0.1); // T = 1 s, h = T / 10
+/// let one = |v: f64| Mat::from_fn(1, 1, |_, _| v);
+/// let sys = SecondOrderSystem::new(one(1.0), one(0.0), one(w * w), vec![1.0], Mat::zeros(1, 0))?;
+/// // a ground pulse in the first step sets the oscillator moving; then free vibration
+/// let mut ag = vec![0.0; 400];
+/// ag[0] = -100.0;
+/// let mut out = SecondOrderOutputs::zeros(1, 1, 0);
+/// out.displacement[(0, 0)] = 1.0;
+/// let run = simulate_second_order(&sys, &out, &ag, &[], h, &SecondOrderOptions::default())?;
+/// // the zero crossings of the free vibration are T_bar / 2 apart
+/// let y = &run.y[0];
+/// let crossings: Vec<f64> = (2..y.len())
+///     .filter(|&k| y[k - 1] > 0.0 && y[k] <= 0.0)
+///     .map(|k| (k as f64 - 1.0 + y[k - 1] / (y[k - 1] - y[k])) * h)
+///     .collect();
+/// let period = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+/// let x = w * h / 2.0;
+/// assert!((period - x / x.atan()).abs() < 2e-3);
+/// # Ok::<(), plumb_sim::SimError>(())
+/// ```
+pub fn simulate_second_order(
+    sys: &SecondOrderSystem,
+    outputs: &SecondOrderOutputs,
+    ground: &[f64],
+    forces: &[Vec<f64>],
+    dt: f64,
+    opts: &SecondOrderOptions,
+) -> Result<SecondOrderRun, SimError> {
+    check_inputs(sys, outputs, ground, forces, dt, opts)?;
+    let par = opts.parallelism.par(sys.ndof());
+    let want_modes = !matches!(
+        (opts.coordinates, opts.method),
+        (Coordinates::Physical, SecondOrderMethod::Newmark { .. })
+    );
+    let modes = if want_modes { Some(modes(sys, par)?) } else { None };
+    let classical = modes.as_ref().is_some_and(|m| m.coupling <= opts.classical_tol);
+    let coords = match opts.coordinates {
+        Coordinates::Auto if classical => Coordinates::Modal,
+        Coordinates::Auto => Coordinates::Physical,
+        c => c,
+    };
+    if coords == Coordinates::Modal && !classical {
+        let c = modes.as_ref().map_or(f64::NAN, |m| m.coupling);
+        return Err(model_err(
+            "coordinates",
+            format!("modal coordinates need classical damping: Phi' C Phi couples modes by {c:e} (> classical_tol {:e})", opts.classical_tol),
+        ));
+    }
+    if coords == Coordinates::Physical && opts.method == SecondOrderMethod::ExactFoh {
+        return Err(model_err(
+            "method",
+            "the exact solution runs in modal coordinates and needs classical damping; for any C, simulate the first-order state-space model with lsim",
+        ));
+    }
+    let y = match (coords, modes.as_ref()) {
+        (Coordinates::Modal, Some(m)) => modal_run(sys, m, outputs, ground, forces, dt, opts, par)?,
+        _ => physical_run(sys, outputs, ground, forces, dt, opts, par)?,
+    };
+    for (i, yi) in y.iter().enumerate() {
+        if let Some(k) = yi.iter().position(|v| !v.is_finite()) {
+            return Err(SimError::Integration {
+                run: "second-order".into(),
+                failure: crate::IntegrationFailure::NonFiniteOutput,
+                time: k as f64 * dt,
+                state: format!("output {i}"),
+                value: yi[k],
+                detail: "a non-finite output".into(),
+            });
+        }
+    }
+    Ok(SecondOrderRun {
+        t: (0..ground.len()).map(|k| k as f64 * dt).collect(),
+        y,
+        coordinates: coords,
+        modal_coupling: modes.map(|m| m.coupling),
+    })
+}
+
+/// The input at sub-step `j` of `s` after sample `k` (linear between samples).
+fn sample(x: &[f64], k: usize, j: usize, s: usize) -> f64 {
+    if j == 0 || k + 1 >= x.len() {
+        x[k]
+    } else {
+        let f = j as f64 / s as f64;
+        x[k] + f * (x[k + 1] - x[k])
+    }
+}
+
+/// Newmark in modal coordinates, or the exact FOH per mode; outputs by blocks of steps.
+#[allow(clippy::too_many_arguments)]
+fn modal_run(
+    sys: &SecondOrderSystem,
+    m: &Modes,
+    out: &SecondOrderOutputs,
+    ground: &[f64],
+    forces: &[Vec<f64>],
+    dt: f64,
+    opts: &SecondOrderOptions,
+    par: faer::Par,
+) -> Result<Vec<Vec<f64>>, SimError> {
+    let n = sys.ndof();
+    let nf = sys.nforces();
+    let p = out.len();
+    let steps = ground.len();
+    // modal loads: p_modal = -Gamma a_g + Phi' B f, Gamma = Phi' M r
+    let mr = Mat::from_fn(n, 1, |i, _| (0..n).map(|j| sys.m[(i, j)] * sys.r[j]).sum::<f64>());
+    let gamma = mul(m.phi.transpose(), &mr, par);
+    let pb = mul(m.phi.transpose(), &sys.b, par);
+    // outputs on modal coordinates
+    let (cd, cv, ca) = (
+        mul(&out.displacement, &m.phi, par),
+        mul(&out.velocity, &m.phi, par),
+        mul(&out.acceleration, &m.phi, par),
+    );
+    let s = opts.substeps;
+    let h = dt / s as f64;
+    let load = |k: usize, j: usize, mode: usize| -> f64 {
+        let mut v = -gamma[(mode, 0)] * sample(ground, k, j, s);
+        for c in 0..nf {
+            v += pb[(mode, c)] * sample(&forces[c], k, j, s);
+        }
+        v
+    };
+    // per-mode recursion coefficients
+    enum Scheme {
+        Newmark { beta: f64, gamma: f64, khat: Vec<f64> },
+        Foh { phi: Vec<[f64; 4]>, g0: Vec<[f64; 2]>, g1: Vec<[f64; 2]> },
+    }
+    let w2: Vec<f64> = m.w.iter().map(|w| w * w).collect();
+    let cm = &m.cdiag;
+    let scheme = match opts.method {
+        SecondOrderMethod::Newmark { beta, gamma } => Scheme::Newmark {
+            beta,
+            gamma,
+            khat: (0..n)
+                .map(|i| w2[i] + gamma / (beta * h) * cm[i] + 1.0 / (beta * h * h))
+                .collect(),
+        },
+        SecondOrderMethod::ExactFoh => {
+            let mut phi = Vec::with_capacity(n);
+            let mut g0 = Vec::with_capacity(n);
+            let mut g1 = Vec::with_capacity(n);
+            for i in 0..n {
+                let a = Mat::from_fn(2, 2, |r, c| [[0.0, 1.0], [-w2[i], -cm[i]]][r][c]);
+                let b = Mat::from_fn(2, 1, |r, _| if r == 1 { 1.0 } else { 0.0 });
+                let ss = StateSpace::new(a, b, Mat::zeros(0, 2), Mat::zeros(0, 1))?;
+                let f = ss.c2d_foh(h)?;
+                phi.push([f.phi[(0, 0)], f.phi[(0, 1)], f.phi[(1, 0)], f.phi[(1, 1)]]);
+                g0.push([f.gamma0[(0, 0)], f.gamma0[(1, 0)]]);
+                g1.push([f.gamma1[(0, 0)], f.gamma1[(1, 0)]]);
+            }
+            Scheme::Foh { phi, g0, g1 }
+        }
+    };
+    let mut eta = vec![0.0; n];
+    let mut deta = vec![0.0; n];
+    let mut ddeta: Vec<f64> = (0..n).map(|i| load(0, 0, i)).collect(); // from rest
+    let mut p_now: Vec<f64> = (0..n).map(|i| load(0, 0, i)).collect();
+    let mut p_next = vec![0.0; n];
+    const BLOCK: usize = 256;
+    let mut y: Vec<Vec<f64>> = vec![Vec::with_capacity(steps); p];
+    let mut be = Mat::<f64>::zeros(n, BLOCK);
+    let mut bv = Mat::<f64>::zeros(n, BLOCK);
+    let mut ba = Mat::<f64>::zeros(n, BLOCK);
+    let mut yb = Mat::<f64>::zeros(p, BLOCK);
+    let mut start = 0;
+    while start < steps {
+        let len = BLOCK.min(steps - start);
+        for col in 0..len {
+            let k = start + col;
+            if k > 0 {
+                for j in 1..=s {
+                    // the load at the end of sub-step j of the interval from sample k-1
+                    let (kk, jj) = if j == s { (k, 0) } else { (k - 1, j) };
+                    for i in 0..n {
+                        p_next[i] = load(kk, jj, i);
+                    }
+                    match &scheme {
+                        Scheme::Newmark { beta, gamma, khat } => {
+                            let (b, g) = (*beta, *gamma);
+                            for i in 0..n {
+                                let (u0, v0, a0) = (eta[i], deta[i], ddeta[i]);
+                                let rhs = p_next[i]
+                                    + (u0 / (b * h * h) + v0 / (b * h) + (0.5 / b - 1.0) * a0)
+                                    + cm[i]
+                                        * (g / (b * h) * u0
+                                            + (g / b - 1.0) * v0
+                                            + h * (g / (2.0 * b) - 1.0) * a0);
+                                let u1 = rhs / khat[i];
+                                let v1 = g / (b * h) * (u1 - u0)
+                                    + (1.0 - g / b) * v0
+                                    + h * (1.0 - g / (2.0 * b)) * a0;
+                                let a1 = (u1 - u0) / (b * h * h) - v0 / (b * h) - (0.5 / b - 1.0) * a0;
+                                eta[i] = u1;
+                                deta[i] = v1;
+                                ddeta[i] = a1;
+                            }
+                        }
+                        Scheme::Foh { phi, g0, g1 } => {
+                            for i in 0..n {
+                                let (u0, v0) = (eta[i], deta[i]);
+                                let f = &phi[i];
+                                let u1 = f[0] * u0 + f[1] * v0 + g0[i][0] * p_now[i] + g1[i][0] * p_next[i];
+                                let v1 = f[2] * u0 + f[3] * v0 + g0[i][1] * p_now[i] + g1[i][1] * p_next[i];
+                                eta[i] = u1;
+                                deta[i] = v1;
+                                ddeta[i] = p_next[i] - cm[i] * v1 - w2[i] * u1;
+                            }
+                        }
+                    }
+                    std::mem::swap(&mut p_now, &mut p_next);
+                }
+            }
+            for i in 0..n {
+                be[(i, col)] = eta[i];
+                bv[(i, col)] = deta[i];
+                ba[(i, col)] = ddeta[i];
+            }
+        }
+        // y = Cd Phi eta + Cv Phi eta' + Ca Phi eta'' (then the direct feeds)
+        let mut yv = yb.as_mut().subcols_mut(0, len);
+        matmul(yv.as_mut(), Accum::Replace, cd.as_ref(), be.as_ref().subcols(0, len), 1.0, par);
+        matmul(yv.as_mut(), Accum::Add, cv.as_ref(), bv.as_ref().subcols(0, len), 1.0, par);
+        matmul(yv.as_mut(), Accum::Add, ca.as_ref(), ba.as_ref().subcols(0, len), 1.0, par);
+        for o in 0..p {
+            for col in 0..len {
+                let k = start + col;
+                let mut v = yb[(o, col)] + out.ground[o] * ground[k];
+                for c in 0..nf {
+                    v += out.force[(o, c)] * forces[c][k];
+                }
+                y[o].push(v);
+            }
+        }
+        start += len;
+    }
+    Ok(y)
+}
+
+/// Newmark in physical coordinates.
+fn physical_run(
+    sys: &SecondOrderSystem,
+    out: &SecondOrderOutputs,
+    ground: &[f64],
+    forces: &[Vec<f64>],
+    dt: f64,
+    opts: &SecondOrderOptions,
+    par: faer::Par,
+) -> Result<Vec<Vec<f64>>, SimError> {
+    let SecondOrderMethod::Newmark { beta: b, gamma: g } = opts.method else {
+        return Err(model_err("method", "the exact solution runs in modal coordinates"));
+    };
+    let n = sys.ndof();
+    let nf = sys.nforces();
+    let s = opts.substeps;
+    let h = dt / s as f64;
+    let khat = Mat::from_fn(n, n, |i, j| {
+        sys.k[(i, j)] + g / (b * h) * sys.c[(i, j)] + sys.m[(i, j)] / (b * h * h)
+    });
+    let khat_llt = Llt::new(khat.as_ref(), "K^", par)
+        .map_err(|_| model_err("K + gamma/(beta h) C + M/(beta h^2)", "is not positive definite"))?;
+    let m_llt = Llt::new(sys.m.as_ref(), "M", par)
+        .map_err(|_| model_err("M", "is not symmetric positive definite"))?;
+    let mr: Vec<f64> = (0..n).map(|i| (0..n).map(|j| sys.m[(i, j)] * sys.r[j]).sum()).collect();
+    let load = |k: usize, j: usize, dst: &mut Mat<f64>| {
+        let ag = sample(ground, k, j, s);
+        for i in 0..n {
+            let mut v = -mr[i] * ag;
+            for c in 0..nf {
+                v += sys.b[(i, c)] * sample(&forces[c], k, j, s);
+            }
+            dst[(i, 0)] = v;
+        }
+    };
+    let mut u = Mat::<f64>::zeros(n, 1);
+    let mut v = Mat::<f64>::zeros(n, 1);
+    let mut pv = Mat::<f64>::zeros(n, 1);
+    load(0, 0, &mut pv);
+    let mut a = m_llt.solve(&pv); // from rest: a0 = M^-1 p0
+    let mut wm = Mat::<f64>::zeros(n, 1);
+    let mut wc = Mat::<f64>::zeros(n, 1);
+    let mut rhs = Mat::<f64>::zeros(n, 1);
+    let p = out.len();
+    let mut y: Vec<Vec<f64>> = vec![Vec::with_capacity(ground.len()); p];
+    let mut yk = Mat::<f64>::zeros(p, 1);
+    let record = |k: usize, u: &Mat<f64>, v: &Mat<f64>, a: &Mat<f64>, yk: &mut Mat<f64>, y: &mut Vec<Vec<f64>>| {
+        matmul(yk.as_mut(), Accum::Replace, out.displacement.as_ref(), u.as_ref(), 1.0, par);
+        matmul(yk.as_mut(), Accum::Add, out.velocity.as_ref(), v.as_ref(), 1.0, par);
+        matmul(yk.as_mut(), Accum::Add, out.acceleration.as_ref(), a.as_ref(), 1.0, par);
+        for o in 0..p {
+            let mut val = yk[(o, 0)] + out.ground[o] * ground[k];
+            for c in 0..nf {
+                val += out.force[(o, c)] * forces[c][k];
+            }
+            y[o].push(val);
+        }
+    };
+    record(0, &u, &v, &a, &mut yk, &mut y);
+    for k in 1..ground.len() {
+        for j in 1..=s {
+            let (kk, jj) = if j == s { (k, 0) } else { (k - 1, j) };
+            load(kk, jj, &mut pv);
+            for i in 0..n {
+                wm[(i, 0)] = u[(i, 0)] / (b * h * h) + v[(i, 0)] / (b * h) + (0.5 / b - 1.0) * a[(i, 0)];
+                wc[(i, 0)] = g / (b * h) * u[(i, 0)]
+                    + (g / b - 1.0) * v[(i, 0)]
+                    + h * (g / (2.0 * b) - 1.0) * a[(i, 0)];
+            }
+            rhs.copy_from(&pv);
+            matmul(rhs.as_mut(), Accum::Add, sys.m.as_ref(), wm.as_ref(), 1.0, par);
+            matmul(rhs.as_mut(), Accum::Add, sys.c.as_ref(), wc.as_ref(), 1.0, par);
+            let u1 = khat_llt.solve(&rhs);
+            for i in 0..n {
+                let (u0, v0, a0) = (u[(i, 0)], v[(i, 0)], a[(i, 0)]);
+                let u1i = u1[(i, 0)];
+                let v1 = g / (b * h) * (u1i - u0) + (1.0 - g / b) * v0 + h * (1.0 - g / (2.0 * b)) * a0;
+                let a1 = (u1i - u0) / (b * h * h) - v0 / (b * h) - (0.5 / b - 1.0) * a0;
+                u[(i, 0)] = u1i;
+                v[(i, 0)] = v1;
+                a[(i, 0)] = a1;
+            }
+        }
+        record(k, &u, &v, &a, &mut yk, &mut y);
+    }
+    Ok(y)
+}
+
+/// Output rows of the absolute accelerations `u''_d + r_d a_g` of the given degrees of freedom
+/// (0-based) of a system with ground influence vector `r`.
+pub fn absolute_acceleration_rows(r: &[f64], dofs: &[usize]) -> Result<SecondOrderOutputs, SimError> {
+    let n = r.len();
+    let mut o = SecondOrderOutputs::zeros(dofs.len(), n, 0);
+    for (row, &d) in dofs.iter().enumerate() {
+        if d >= n {
+            return Err(SimError::Index {
+                what: "degree of freedom",
+                index: d,
+                available: n,
+            });
+        }
+        o.acceleration[(row, d)] = 1.0;
+        o.ground[row] = r[d];
+    }
+    Ok(o)
+}

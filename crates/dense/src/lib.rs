@@ -32,6 +32,7 @@ mod build;
 mod check;
 mod error;
 mod factor;
+mod generalized;
 mod norm;
 mod product;
 mod spectral;
@@ -45,6 +46,7 @@ pub use factor::{
     inverse, inverse_checked, lu_solve_complex, ColPivQr, Llt, Lu, INVERSE_MIN_RCOND,
 };
 pub use faer::Par;
+pub use generalized::generalized_eigen;
 pub use norm::{fro, max_abs, norm1, norm_inf};
 pub use product::{mul, mul3, mul_complex};
 pub use spectral::{

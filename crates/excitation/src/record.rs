@@ -234,7 +234,12 @@ impl Record {
             return Err(invalid(&name, "dt", dt, "must be positive and finite"));
         }
         if !(t_end >= 0.0 && t_end.is_finite()) {
-            return Err(invalid(&name, "t_end", t_end, "must be non-negative and finite"));
+            return Err(invalid(
+                &name,
+                "t_end",
+                t_end,
+                "must be non-negative and finite",
+            ));
         }
         if times.len() != values.len() || times.is_empty() {
             return Err(invalid(
@@ -245,10 +250,20 @@ impl Record {
             ));
         }
         if let Some(v) = times.iter().chain(values).find(|v| !v.is_finite()) {
-            return Err(invalid(&name, "point", *v, "every time and value must be finite"));
+            return Err(invalid(
+                &name,
+                "point",
+                *v,
+                "every time and value must be finite",
+            ));
         }
         if let Some(w) = times.windows(2).find(|w| w[1] <= w[0]) {
-            return Err(invalid(&name, "time", w[1], "times must be strictly increasing"));
+            return Err(invalid(
+                &name,
+                "time",
+                w[1],
+                "times must be strictly increasing",
+            ));
         }
         let steps = (t_end / dt * (1.0 + 1e-12) + 1e-9).floor();
         if steps > 1e9 {

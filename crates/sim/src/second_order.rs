@@ -26,19 +26,19 @@
 //! ([`SecondOrderMethod::ExactFoh`]); only rounding remains, as in [`crate::lsim`].
 //!
 //! # Coordinates
-//! When the damping is classical (`Phi' C Phi` diagonal to [`SecondOrderOptions::classical_tol`]
-//! relative to its diagonal, as for Rayleigh and modal damping), the modes decouple, and Newmark
+//! When the damping is classical (`C M^-1 K` symmetric to [`SecondOrderOptions::classical_tol`],
+//! as for Rayleigh and modal damping), the modes decouple, and Newmark
 //! in modal coordinates is Newmark in physical coordinates (the method is linear and commutes
 //! with the change of coordinates), with O(n) work per step plus one matrix product per block of
 //! steps for the outputs. [`Coordinates::Auto`] takes it then, physical coordinates otherwise
 //! (a Cholesky factor of K^ once, two dense products and two triangular solves per step).
-//! The modes are those of the M-reduced symmetric problem (Golub & Van Loan, section 8.7.2):
-//! its basis is M-orthonormal to rounding, so the modal expansion is complete.
+//! The modes are plumb-dense's [`plumb_dense::generalized_eigen`]: accurate at both ends of a
+//! frame's wide spectrum and M-orthonormal, so the modal expansion is complete.
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat};
 
-use plumb_dense::{mul, self_adjoint_eigen, Llt, Parallelism};
+use plumb_dense::{generalized_eigen, mul, Llt, Parallelism};
 use plumb_lti::StateSpace;
 
 use crate::SimError;
@@ -93,8 +93,10 @@ pub struct SecondOrderOptions {
     /// inputs linear between samples, the outputs at the samples (the benchmark's
     /// `struct20.m` documents 2 at dt = 0.01 s). At most 1000.
     pub substeps: usize,
-    /// Largest `|Phi' C Phi|_ij / sqrt(d_i d_j)` (i != j, d the diagonal) for which the
-    /// damping counts as classical (default 1e-9).
+    /// Largest asymmetry `||Y - Y'||_F / (sqrt 2 ||Y||_F)` of `Y = C M^-1 K` for which the
+    /// damping counts as classical (Caughey & O'Kelly, "Classical normal modes in damped linear
+    /// dynamic systems", J. Appl. Mech. 32, 1965: C is diagonalised by the undamped modes exactly
+    /// when `C M^-1 K = K M^-1 C`). Default 1e-9 (Rayleigh damping: about 1e-16).
     pub classical_tol: f64,
     /// Parallelism of the dense kernels (default `Auto`).
     pub parallelism: Parallelism,
@@ -192,8 +194,8 @@ pub struct SecondOrderRun {
     pub y: Vec<Vec<f64>>,
     /// The coordinates the run used.
     pub coordinates: Coordinates,
-    /// The largest relative off-diagonal of `Phi' C Phi` (see
-    /// [`SecondOrderOptions::classical_tol`]), when the modes were computed.
+    /// The asymmetry of `C M^-1 K` (see [`SecondOrderOptions::classical_tol`]), when the modes
+    /// were computed.
     pub modal_coupling: Option<f64>,
 }
 
@@ -265,42 +267,34 @@ struct Modes {
 
 fn modes(sys: &SecondOrderSystem, par: faer::Par) -> Result<Modes, SimError> {
     let n = sys.ndof();
-    let llt = Llt::new(sys.m.as_ref(), "M", par)
-        .map_err(|_| model_err("M", "is not symmetric positive definite"))?;
-    let l = llt.l();
-    // L^-1 K L^-T by two triangular solves
-    let mut x = sys.k.clone();
-    faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, x.as_mut(), par);
-    let mut xt = x.transpose().to_owned();
-    faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, xt.as_mut(), par);
-    let a = Mat::from_fn(n, n, |i, j| 0.5 * (xt[(i, j)] + xt[(j, i)]));
-    let (lam, v) = self_adjoint_eigen(&a, par)
-        .map_err(|e| model_err("modal analysis", e.to_string()))?;
-    let mut w = Vec::with_capacity(n);
-    for (i, &l2) in lam.iter().enumerate() {
-        if !(l2 > 0.0 && l2.is_finite()) {
-            return Err(model_err(
-                "modal analysis",
-                format!("eigenvalue {} of (K, M) is {l2:e}: K must be positive definite", i + 1),
-            ));
-        }
-        w.push(l2.sqrt());
-    }
-    let mut phi = v;
-    faer::linalg::triangular_solve::solve_upper_triangular_in_place(l.transpose(), phi.as_mut(), par);
+    let (lam, phi) = generalized_eigen(&sys.m, &sys.k, par).map_err(|e| {
+        model_err(
+            "modal analysis",
+            format!("{e} (M and K must be symmetric positive definite)"),
+        )
+    })?;
+    let w: Vec<f64> = lam.iter().map(|v| v.sqrt()).collect();
     let cphi = mul(&sys.c, &phi, par);
     let pcp = mul(phi.transpose(), &cphi, par);
     let cdiag: Vec<f64> = (0..n).map(|i| pcp[(i, i)]).collect();
-    let mut coupling = 0.0f64;
+    // Caughey & O'Kelly (1965): C is classical (diagonalised by the modes of (K, M)) exactly
+    // when C M^-1 K is symmetric. Judged on the matrices, not on Phi' C Phi, whose rounding on
+    // a frame with a wide spectrum (about eps ||C|| on every entry) swamps the low modes.
+    let llt = Llt::new(sys.m.as_ref(), "M", par)
+        .map_err(|_| model_err("M", "is not symmetric positive definite"))?;
+    let y = mul(&sys.c, llt.solve(&sys.k), par);
+    let (mut num, mut den) = (0.0f64, 0.0f64);
     for j in 0..n {
         for i in 0..n {
-            if i != j {
-                let s = (cdiag[i].abs() * cdiag[j].abs()).sqrt();
-                let v = pcp[(i, j)].abs();
-                coupling = coupling.max(if s > 0.0 { v / s } else if v > 0.0 { f64::INFINITY } else { 0.0 });
-            }
+            num += (y[(i, j)] - y[(j, i)]).powi(2);
+            den += y[(i, j)].powi(2);
         }
     }
+    let coupling = if den > 0.0 {
+        (num / den).sqrt() / 2f64.sqrt()
+    } else {
+        0.0
+    };
     Ok(Modes {
         w,
         phi,
@@ -326,7 +320,10 @@ fn check_inputs(
         return Err(model_err("outputs.ground", "has a non-finite entry"));
     }
     if !(dt > 0.0 && dt.is_finite()) {
-        return Err(SimError::TimeStep { what: "dt", value: dt });
+        return Err(SimError::TimeStep {
+            what: "dt",
+            value: dt,
+        });
     }
     if ground.is_empty() {
         return Err(SimError::InputLength {
@@ -368,7 +365,10 @@ fn check_inputs(
         }
     }
     if opts.substeps == 0 || opts.substeps > 1000 {
-        return Err(model_err("substeps", format!("{} is not in 1..=1000", opts.substeps)));
+        return Err(model_err(
+            "substeps",
+            format!("{} is not in 1..=1000", opts.substeps),
+        ));
     }
     if let SecondOrderMethod::Newmark { beta, gamma } = opts.method {
         if !(beta > 0.0 && beta.is_finite() && gamma >= 0.0 && gamma.is_finite()) {
@@ -426,8 +426,14 @@ pub fn simulate_second_order(
         (opts.coordinates, opts.method),
         (Coordinates::Physical, SecondOrderMethod::Newmark { .. })
     );
-    let modes = if want_modes { Some(modes(sys, par)?) } else { None };
-    let classical = modes.as_ref().is_some_and(|m| m.coupling <= opts.classical_tol);
+    let modes = if want_modes {
+        Some(modes(sys, par)?)
+    } else {
+        None
+    };
+    let classical = modes
+        .as_ref()
+        .is_some_and(|m| m.coupling <= opts.classical_tol);
     let coords = match opts.coordinates {
         Coordinates::Auto if classical => Coordinates::Modal,
         Coordinates::Auto => Coordinates::Physical,
@@ -437,7 +443,7 @@ pub fn simulate_second_order(
         let c = modes.as_ref().map_or(f64::NAN, |m| m.coupling);
         return Err(model_err(
             "coordinates",
-            format!("modal coordinates need classical damping: Phi' C Phi couples modes by {c:e} (> classical_tol {:e})", opts.classical_tol),
+            format!("modal coordinates need classical damping: C M^-1 K is asymmetric by {c:e} (> classical_tol {:e})", opts.classical_tol),
         ));
     }
     if coords == Coordinates::Physical && opts.method == SecondOrderMethod::ExactFoh {
@@ -497,7 +503,9 @@ fn modal_run(
     let p = out.len();
     let steps = ground.len();
     // modal loads: p_modal = -Gamma a_g + Phi' B f, Gamma = Phi' M r
-    let mr = Mat::from_fn(n, 1, |i, _| (0..n).map(|j| sys.m[(i, j)] * sys.r[j]).sum::<f64>());
+    let mr = Mat::from_fn(n, 1, |i, _| {
+        (0..n).map(|j| sys.m[(i, j)] * sys.r[j]).sum::<f64>()
+    });
     let gamma = mul(m.phi.transpose(), &mr, par);
     let pb = mul(m.phi.transpose(), &sys.b, par);
     // outputs on modal coordinates
@@ -517,8 +525,16 @@ fn modal_run(
     };
     // per-mode recursion coefficients
     enum Scheme {
-        Newmark { beta: f64, gamma: f64, khat: Vec<f64> },
-        Foh { phi: Vec<[f64; 4]>, g0: Vec<[f64; 2]>, g1: Vec<[f64; 2]> },
+        Newmark {
+            beta: f64,
+            gamma: f64,
+            khat: Vec<f64>,
+        },
+        Foh {
+            phi: Vec<[f64; 4]>,
+            g0: Vec<[f64; 2]>,
+            g1: Vec<[f64; 2]>,
+        },
     }
     let w2: Vec<f64> = m.w.iter().map(|w| w * w).collect();
     let cm = &m.cdiag;
@@ -584,7 +600,8 @@ fn modal_run(
                                 let v1 = g / (b * h) * (u1 - u0)
                                     + (1.0 - g / b) * v0
                                     + h * (1.0 - g / (2.0 * b)) * a0;
-                                let a1 = (u1 - u0) / (b * h * h) - v0 / (b * h) - (0.5 / b - 1.0) * a0;
+                                let a1 =
+                                    (u1 - u0) / (b * h * h) - v0 / (b * h) - (0.5 / b - 1.0) * a0;
                                 eta[i] = u1;
                                 deta[i] = v1;
                                 ddeta[i] = a1;
@@ -594,8 +611,14 @@ fn modal_run(
                             for i in 0..n {
                                 let (u0, v0) = (eta[i], deta[i]);
                                 let f = &phi[i];
-                                let u1 = f[0] * u0 + f[1] * v0 + g0[i][0] * p_now[i] + g1[i][0] * p_next[i];
-                                let v1 = f[2] * u0 + f[3] * v0 + g0[i][1] * p_now[i] + g1[i][1] * p_next[i];
+                                let u1 = f[0] * u0
+                                    + f[1] * v0
+                                    + g0[i][0] * p_now[i]
+                                    + g1[i][0] * p_next[i];
+                                let v1 = f[2] * u0
+                                    + f[3] * v0
+                                    + g0[i][1] * p_now[i]
+                                    + g1[i][1] * p_next[i];
                                 eta[i] = u1;
                                 deta[i] = v1;
                                 ddeta[i] = p_next[i] - cm[i] * v1 - w2[i] * u1;
@@ -613,9 +636,30 @@ fn modal_run(
         }
         // y = Cd Phi eta + Cv Phi eta' + Ca Phi eta'' (then the direct feeds)
         let mut yv = yb.as_mut().subcols_mut(0, len);
-        matmul(yv.as_mut(), Accum::Replace, cd.as_ref(), be.as_ref().subcols(0, len), 1.0, par);
-        matmul(yv.as_mut(), Accum::Add, cv.as_ref(), bv.as_ref().subcols(0, len), 1.0, par);
-        matmul(yv.as_mut(), Accum::Add, ca.as_ref(), ba.as_ref().subcols(0, len), 1.0, par);
+        matmul(
+            yv.as_mut(),
+            Accum::Replace,
+            cd.as_ref(),
+            be.as_ref().subcols(0, len),
+            1.0,
+            par,
+        );
+        matmul(
+            yv.as_mut(),
+            Accum::Add,
+            cv.as_ref(),
+            bv.as_ref().subcols(0, len),
+            1.0,
+            par,
+        );
+        matmul(
+            yv.as_mut(),
+            Accum::Add,
+            ca.as_ref(),
+            ba.as_ref().subcols(0, len),
+            1.0,
+            par,
+        );
         for o in 0..p {
             for col in 0..len {
                 let k = start + col;
@@ -642,7 +686,10 @@ fn physical_run(
     par: faer::Par,
 ) -> Result<Vec<Vec<f64>>, SimError> {
     let SecondOrderMethod::Newmark { beta: b, gamma: g } = opts.method else {
-        return Err(model_err("method", "the exact solution runs in modal coordinates"));
+        return Err(model_err(
+            "method",
+            "the exact solution runs in modal coordinates",
+        ));
     };
     let n = sys.ndof();
     let nf = sys.nforces();
@@ -651,11 +698,17 @@ fn physical_run(
     let khat = Mat::from_fn(n, n, |i, j| {
         sys.k[(i, j)] + g / (b * h) * sys.c[(i, j)] + sys.m[(i, j)] / (b * h * h)
     });
-    let khat_llt = Llt::new(khat.as_ref(), "K^", par)
-        .map_err(|_| model_err("K + gamma/(beta h) C + M/(beta h^2)", "is not positive definite"))?;
+    let khat_llt = Llt::new(khat.as_ref(), "K^", par).map_err(|_| {
+        model_err(
+            "K + gamma/(beta h) C + M/(beta h^2)",
+            "is not positive definite",
+        )
+    })?;
     let m_llt = Llt::new(sys.m.as_ref(), "M", par)
         .map_err(|_| model_err("M", "is not symmetric positive definite"))?;
-    let mr: Vec<f64> = (0..n).map(|i| (0..n).map(|j| sys.m[(i, j)] * sys.r[j]).sum()).collect();
+    let mr: Vec<f64> = (0..n)
+        .map(|i| (0..n).map(|j| sys.m[(i, j)] * sys.r[j]).sum())
+        .collect();
     let load = |k: usize, j: usize, dst: &mut Mat<f64>| {
         let ag = sample(ground, k, j, s);
         for i in 0..n {
@@ -677,10 +730,36 @@ fn physical_run(
     let p = out.len();
     let mut y: Vec<Vec<f64>> = vec![Vec::with_capacity(ground.len()); p];
     let mut yk = Mat::<f64>::zeros(p, 1);
-    let record = |k: usize, u: &Mat<f64>, v: &Mat<f64>, a: &Mat<f64>, yk: &mut Mat<f64>, y: &mut Vec<Vec<f64>>| {
-        matmul(yk.as_mut(), Accum::Replace, out.displacement.as_ref(), u.as_ref(), 1.0, par);
-        matmul(yk.as_mut(), Accum::Add, out.velocity.as_ref(), v.as_ref(), 1.0, par);
-        matmul(yk.as_mut(), Accum::Add, out.acceleration.as_ref(), a.as_ref(), 1.0, par);
+    let record = |k: usize,
+                  u: &Mat<f64>,
+                  v: &Mat<f64>,
+                  a: &Mat<f64>,
+                  yk: &mut Mat<f64>,
+                  y: &mut Vec<Vec<f64>>| {
+        matmul(
+            yk.as_mut(),
+            Accum::Replace,
+            out.displacement.as_ref(),
+            u.as_ref(),
+            1.0,
+            par,
+        );
+        matmul(
+            yk.as_mut(),
+            Accum::Add,
+            out.velocity.as_ref(),
+            v.as_ref(),
+            1.0,
+            par,
+        );
+        matmul(
+            yk.as_mut(),
+            Accum::Add,
+            out.acceleration.as_ref(),
+            a.as_ref(),
+            1.0,
+            par,
+        );
         for o in 0..p {
             let mut val = yk[(o, 0)] + out.ground[o] * ground[k];
             for c in 0..nf {
@@ -695,19 +774,35 @@ fn physical_run(
             let (kk, jj) = if j == s { (k, 0) } else { (k - 1, j) };
             load(kk, jj, &mut pv);
             for i in 0..n {
-                wm[(i, 0)] = u[(i, 0)] / (b * h * h) + v[(i, 0)] / (b * h) + (0.5 / b - 1.0) * a[(i, 0)];
+                wm[(i, 0)] =
+                    u[(i, 0)] / (b * h * h) + v[(i, 0)] / (b * h) + (0.5 / b - 1.0) * a[(i, 0)];
                 wc[(i, 0)] = g / (b * h) * u[(i, 0)]
                     + (g / b - 1.0) * v[(i, 0)]
                     + h * (g / (2.0 * b) - 1.0) * a[(i, 0)];
             }
             rhs.copy_from(&pv);
-            matmul(rhs.as_mut(), Accum::Add, sys.m.as_ref(), wm.as_ref(), 1.0, par);
-            matmul(rhs.as_mut(), Accum::Add, sys.c.as_ref(), wc.as_ref(), 1.0, par);
+            matmul(
+                rhs.as_mut(),
+                Accum::Add,
+                sys.m.as_ref(),
+                wm.as_ref(),
+                1.0,
+                par,
+            );
+            matmul(
+                rhs.as_mut(),
+                Accum::Add,
+                sys.c.as_ref(),
+                wc.as_ref(),
+                1.0,
+                par,
+            );
             let u1 = khat_llt.solve(&rhs);
             for i in 0..n {
                 let (u0, v0, a0) = (u[(i, 0)], v[(i, 0)], a[(i, 0)]);
                 let u1i = u1[(i, 0)];
-                let v1 = g / (b * h) * (u1i - u0) + (1.0 - g / b) * v0 + h * (1.0 - g / (2.0 * b)) * a0;
+                let v1 =
+                    g / (b * h) * (u1i - u0) + (1.0 - g / b) * v0 + h * (1.0 - g / (2.0 * b)) * a0;
                 let a1 = (u1i - u0) / (b * h * h) - v0 / (b * h) - (0.5 / b - 1.0) * a0;
                 u[(i, 0)] = u1i;
                 v[(i, 0)] = v1;
@@ -721,7 +816,10 @@ fn physical_run(
 
 /// Output rows of the absolute accelerations `u''_d + r_d a_g` of the given degrees of freedom
 /// (0-based) of a system with ground influence vector `r`.
-pub fn absolute_acceleration_rows(r: &[f64], dofs: &[usize]) -> Result<SecondOrderOutputs, SimError> {
+pub fn absolute_acceleration_rows(
+    r: &[f64],
+    dofs: &[usize],
+) -> Result<SecondOrderOutputs, SimError> {
     let n = r.len();
     let mut o = SecondOrderOutputs::zeros(dofs.len(), n, 0);
     for (row, &d) in dofs.iter().enumerate() {

@@ -23,7 +23,14 @@ fn one(v: f64) -> Mat<f64> {
 #[test]
 fn average_acceleration_recurrence_of_an_undamped_oscillator() {
     let (w, h) = (7.0, 0.05);
-    let sys = SecondOrderSystem::new(one(2.0), one(0.0), one(2.0 * w * w), vec![1.0], Mat::zeros(1, 0)).unwrap();
+    let sys = SecondOrderSystem::new(
+        one(2.0),
+        one(0.0),
+        one(2.0 * w * w),
+        vec![1.0],
+        Mat::zeros(1, 0),
+    )
+    .unwrap();
     let mut ag = vec![0.0; 300];
     ag[0] = 1.0;
     ag[1] = -3.0;
@@ -43,7 +50,8 @@ fn average_acceleration_recurrence_of_an_undamped_oscillator() {
         }
         // energy (w^2 u^2 + v^2 with the discrete relation) is conserved: the amplitude at
         // the end equals the one after the pulse
-        let amp = |range: std::ops::Range<usize>| u[range].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let amp =
+            |range: std::ops::Range<usize>| u[range].iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let (a0, a1) = (amp(3..40), amp(260..300));
         assert!((a0 - a1).abs() < 2e-2 * a0, "{a0} vs {a1}");
     }
@@ -71,8 +79,23 @@ fn building(n: usize, rayleigh: bool) -> ShearBuilding {
 
 fn system(b: &ShearBuilding, forces: usize) -> SecondOrderSystem {
     let n = b.nfloors();
-    let bf = Mat::from_fn(n, forces, |i, j| if i == j { 1.0 } else if i + 1 == j { -1.0 } else { 0.0 });
-    SecondOrderSystem::new(b.mass().clone(), b.damping().clone(), b.stiffness().clone(), vec![1.0; n], bf).unwrap()
+    let bf = Mat::from_fn(n, forces, |i, j| {
+        if i == j {
+            1.0
+        } else if i + 1 == j {
+            -1.0
+        } else {
+            0.0
+        }
+    });
+    SecondOrderSystem::new(
+        b.mass().clone(),
+        b.damping().clone(),
+        b.stiffness().clone(),
+        vec![1.0; n],
+        bf,
+    )
+    .unwrap()
 }
 
 /// Displacements, drifts of stories 1..3, absolute accelerations of floors 2 and n, the force
@@ -99,7 +122,8 @@ fn ground(len: usize) -> Vec<f64> {
     (0..len)
         .map(|k| {
             let t = k as f64 * 0.01;
-            3.0 * (5.1 * t).sin() * (-0.3 * t).exp() + 1.5 * (17.0 * t + 0.4).sin() * (t / 4.0).min(1.0)
+            3.0 * (5.1 * t).sin() * (-0.3 * t).exp()
+                + 1.5 * (17.0 * t + 0.4).sin() * (t / 4.0).min(1.0)
         })
         .collect()
 }
@@ -108,7 +132,10 @@ fn rel_dev(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
     let mut worst = 0.0f64;
     for (x, y) in a.iter().zip(b) {
         let peak = y.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-        let d = x.iter().zip(y).fold(0.0f64, |s, (p, q)| s.max((p - q).abs()));
+        let d = x
+            .iter()
+            .zip(y)
+            .fold(0.0f64, |s, (p, q)| s.max((p - q).abs()));
         worst = worst.max(d / peak.max(f64::MIN_POSITIVE));
     }
     worst
@@ -122,12 +149,32 @@ fn newmark_in_modal_coordinates_is_newmark_in_physical_coordinates() {
     let out = outputs(n, 2);
     let ag = ground(1500);
     let f: Vec<Vec<f64>> = (0..2)
-        .map(|c| (0..1500).map(|k| 1e5 * ((k as f64) * 0.013 * (c + 1) as f64).cos()).collect())
+        .map(|c| {
+            (0..1500)
+                .map(|k| 1e5 * ((k as f64) * 0.013 * (c + 1) as f64).cos())
+                .collect()
+        })
         .collect();
     for substeps in [1, 3] {
         let opts = SecondOrderOptions::default().with_substeps(substeps);
-        let modal = simulate_second_order(&sys, &out, &ag, &f, 0.01, &opts.clone().with_coordinates(Coordinates::Modal)).unwrap();
-        let phys = simulate_second_order(&sys, &out, &ag, &f, 0.01, &opts.clone().with_coordinates(Coordinates::Physical)).unwrap();
+        let modal = simulate_second_order(
+            &sys,
+            &out,
+            &ag,
+            &f,
+            0.01,
+            &opts.clone().with_coordinates(Coordinates::Modal),
+        )
+        .unwrap();
+        let phys = simulate_second_order(
+            &sys,
+            &out,
+            &ag,
+            &f,
+            0.01,
+            &opts.clone().with_coordinates(Coordinates::Physical),
+        )
+        .unwrap();
         let auto = simulate_second_order(&sys, &out, &ag, &f, 0.01, &opts).unwrap();
         assert_eq!(auto.coordinates, Coordinates::Modal);
         assert!(auto.modal_coupling.unwrap() < 1e-12);
@@ -147,41 +194,89 @@ fn exact_modal_integration_equals_foh_lsim() {
     let sys = system(&b, 1);
     let out = outputs(n, 1);
     let ag = ground(2000);
-    let f = vec![(0..2000).map(|k| 2e5 * ((k as f64) * 0.021).sin()).collect::<Vec<f64>>()];
-    let exact = simulate_second_order(&sys, &out, &ag, &f, 0.01, &SecondOrderOptions::default().with_method(SecondOrderMethod::ExactFoh)).unwrap();
+    let f = vec![(0..2000)
+        .map(|k| 2e5 * ((k as f64) * 0.021).sin())
+        .collect::<Vec<f64>>()];
+    let exact = simulate_second_order(
+        &sys,
+        &out,
+        &ag,
+        &f,
+        0.01,
+        &SecondOrderOptions::default().with_method(SecondOrderMethod::ExactFoh),
+    )
+    .unwrap();
     // the first-order model
     let minv = |m: &Mat<f64>| {
-        let mi = Mat::from_fn(n, n, |i, j| if i == j { 1.0 / b.mass()[(i, i)] } else { 0.0 });
+        let mi = Mat::from_fn(
+            n,
+            n,
+            |i, j| if i == j { 1.0 / b.mass()[(i, i)] } else { 0.0 },
+        );
         plumb_dense::mul(&mi, m, faer::Par::Seq)
     };
     let (mk, mc) = (minv(b.stiffness()), minv(b.damping()));
-    let bf = Mat::from_fn(n, 1, |i, _| if i == 0 { 1.0 / b.mass()[(0, 0)] } else { 0.0 });
+    let bf = Mat::from_fn(
+        n,
+        1,
+        |i, _| if i == 0 { 1.0 / b.mass()[(0, 0)] } else { 0.0 },
+    );
     let a = Mat::from_fn(2 * n, 2 * n, |i, j| {
         if i < n {
-            if j == n + i { 1.0 } else { 0.0 }
+            if j == n + i {
+                1.0
+            } else {
+                0.0
+            }
         } else if j < n {
             -mk[(i - n, j)]
         } else {
             -mc[(i - n, j - n)]
         }
     });
-    let bb = Mat::from_fn(2 * n, 2, |i, j| if i < n { 0.0 } else if j == 0 { -1.0 } else { bf[(i - n, 0)] });
+    let bb = Mat::from_fn(2 * n, 2, |i, j| {
+        if i < n {
+            0.0
+        } else if j == 0 {
+            -1.0
+        } else {
+            bf[(i - n, 0)]
+        }
+    });
     // outputs: C = Cd [I 0] + Cv [0 I] + Ca [-M^-1 K, -M^-1 C]; D = [dg + Ca r... ] with the
     // relative acceleration u'' = -M^-1 K u - M^-1 C u' - r a_g + M^-1 B f
     let p = out.len();
     let c = Mat::from_fn(p, 2 * n, |o, j| {
-        let mut v = if j < n { out.displacement[(o, j)] } else { out.velocity[(o, j - n)] };
+        let mut v = if j < n {
+            out.displacement[(o, j)]
+        } else {
+            out.velocity[(o, j - n)]
+        };
         for q in 0..n {
             v += out.acceleration[(o, q)] * a[(n + q, j)];
         }
         v
     });
     let d = Mat::from_fn(p, 2, |o, j| {
-        (0..n).map(|q| out.acceleration[(o, q)] * bb[(n + q, j)]).sum::<f64>()
-            + if j == 0 { out.ground[o] } else { out.force[(o, 0)] }
+        (0..n)
+            .map(|q| out.acceleration[(o, q)] * bb[(n + q, j)])
+            .sum::<f64>()
+            + if j == 0 {
+                out.ground[o]
+            } else {
+                out.force[(o, 0)]
+            }
     });
     let ss = StateSpace::new(a, bb, c, d).unwrap();
-    let h = lsim(&ss, &[&ag[..], &f[0][..]], 0.01, None, Hold::Foh, &Record::Outputs).unwrap();
+    let h = lsim(
+        &ss,
+        &[&ag[..], &f[0][..]],
+        0.01,
+        None,
+        Hold::Foh,
+        &Record::Outputs,
+    )
+    .unwrap();
     let dev = rel_dev(&exact.y, &h.signals);
     // two exact discretisations of the same system: rounding (observed 1e-12)
     assert!(dev < 1e-10, "{dev:e}");
@@ -196,11 +291,27 @@ fn newmark_converges_at_second_order() {
     let sys = system(&b, 0);
     let out = outputs(n, 0);
     let ag = ground(1200);
-    let exact = simulate_second_order(&sys, &out, &ag, &[], 0.01, &SecondOrderOptions::default().with_method(SecondOrderMethod::ExactFoh)).unwrap();
+    let exact = simulate_second_order(
+        &sys,
+        &out,
+        &ag,
+        &[],
+        0.01,
+        &SecondOrderOptions::default().with_method(SecondOrderMethod::ExactFoh),
+    )
+    .unwrap();
     let devs: Vec<f64> = [1, 2, 4]
         .iter()
         .map(|&s| {
-            let r = simulate_second_order(&sys, &out, &ag, &[], 0.01, &SecondOrderOptions::default().with_substeps(s)).unwrap();
+            let r = simulate_second_order(
+                &sys,
+                &out,
+                &ag,
+                &[],
+                0.01,
+                &SecondOrderOptions::default().with_substeps(s),
+            )
+            .unwrap();
             rel_dev(&r.y, &exact.y)
         })
         .collect();
@@ -217,12 +328,33 @@ fn non_classical_damping_runs_in_physical_coordinates() {
     let sys = system(&b, 0);
     let out = outputs(n, 0);
     let ag = ground(500);
-    let auto = simulate_second_order(&sys, &out, &ag, &[], 0.01, &SecondOrderOptions::default()).unwrap();
+    let auto =
+        simulate_second_order(&sys, &out, &ag, &[], 0.01, &SecondOrderOptions::default()).unwrap();
     assert_eq!(auto.coordinates, Coordinates::Physical);
     assert!(auto.modal_coupling.unwrap() > 1e-3);
-    let modal = simulate_second_order(&sys, &out, &ag, &[], 0.01, &SecondOrderOptions::default().with_coordinates(Coordinates::Modal));
-    assert!(matches!(modal, Err(SimError::InvalidOption { what: "coordinates", .. })));
-    let exact = simulate_second_order(&sys, &out, &ag, &[], 0.01, &SecondOrderOptions::default().with_method(SecondOrderMethod::ExactFoh));
+    let modal = simulate_second_order(
+        &sys,
+        &out,
+        &ag,
+        &[],
+        0.01,
+        &SecondOrderOptions::default().with_coordinates(Coordinates::Modal),
+    );
+    assert!(matches!(
+        modal,
+        Err(SimError::InvalidOption {
+            what: "coordinates",
+            ..
+        })
+    ));
+    let exact = simulate_second_order(
+        &sys,
+        &out,
+        &ag,
+        &[],
+        0.01,
+        &SecondOrderOptions::default().with_method(SecondOrderMethod::ExactFoh),
+    );
     assert!(exact.is_err());
     // bad inputs
     let mut bad = ag.clone();

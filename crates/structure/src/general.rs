@@ -97,8 +97,6 @@ pub struct Building {
     pub(crate) dof_names: Vec<String>,
     /// Lower Cholesky factor of M (M = L L').
     pub(crate) chol_m: Mat<f64>,
-    /// Lower Cholesky factor of K (K = R R'), for the modal analysis.
-    pub(crate) chol_k: Mat<f64>,
 }
 
 impl Building {
@@ -151,9 +149,8 @@ impl Building {
         let m = symmetrise(m.as_ref());
         let k = symmetrise(k.as_ref());
         let chol_m = cholesky(m.as_ref(), "M")?;
-        let chol_k = cholesky(k.as_ref(), "K")?;
+        cholesky(k.as_ref(), "K")?;
         let mut b = Self {
-            chol_k,
             c: Mat::zeros(n, n),
             r,
             heights: heights.to_vec(),
@@ -307,9 +304,9 @@ impl Building {
     }
 
     /// Frequencies (rad/s, ascending) and mass-normalised mode shapes, each with its top
-    /// floor's displacement positive: the symmetric problem reduced by the Cholesky factors of
-    /// M and of K, the low modes from the K-form and the high ones from the M-form, so that both
-    /// ends of a wide spectrum (a frame's light rotational masses) keep their accuracy.
+    /// floor's displacement positive, by [`plumb_dense::generalized_eigen`] (the low modes from
+    /// the K-reduced, the high ones from the M-reduced problem, so that both ends of a wide
+    /// spectrum, a frame's light rotational masses, keep their accuracy).
     pub(crate) fn eigen(&self) -> Result<(Vec<f64>, Mat<f64>), StructureError> {
         let mut pivot = vec![0.0; self.ndof()];
         if let Some(top) = self.floors.last() {
@@ -317,13 +314,7 @@ impl Building {
                 pivot[d] += w;
             }
         }
-        crate::la::mk_eigen_graded(
-            self.chol_m.as_ref(),
-            self.chol_k.as_ref(),
-            self.m.as_ref(),
-            self.k.as_ref(),
-            &pivot,
-        )
+        crate::la::mk_eigen_graded(self.m.as_ref(), self.k.as_ref(), &pivot)
     }
 }
 
@@ -387,8 +378,6 @@ impl ShearBuilding {
             base_shear_masses,
             dof_names: (1..=n).map(|i| format!("floor{i}")).collect(),
             chol_m: self.chol_m.clone(),
-            chol_k: crate::la::cholesky(self.k.as_ref(), "K")
-                .expect("a shear building's K is positive definite (checked when built)"),
         }
     }
 }

@@ -135,89 +135,22 @@ pub(crate) fn mk_eigen(
     Ok((w, phi))
 }
 
-/// Frequencies and mass-normalised shapes of K phi = w^2 M phi accurate at both ends of a wide
-/// spectrum. The symmetric eigensolver's error is about `eps * max|lambda|` on every eigenvalue
-/// (Golub & Van Loan, *Matrix Computations*, 4th ed., theorem 8.1.4 and section 8.3.5), so the
-/// M-reduced form `L^-1 K L^-T` ([`mk_eigen`]) gives the stiff modes to full relative accuracy
-/// but the fundamental only to `eps w_max^2 / w_1^2` (on a frame with light rotational masses,
-/// the fifth digit), and the K-reduced form `R^-1 M R^-T v = mu v` (K = R R', mu = 1 / w^2,
-/// phi = R^-T v / sqrt(mu)) the reverse. Both are computed; modes with w^2 below
-/// `sqrt(w_1^2 w_n^2)`, where the K-form's bound is the smaller, come from the K-form, the
-/// others from the M-form (each set M-orthonormal; across the split orthogonal to the
-/// accuracy of the two solves). Signs as [`mk_eigen`].
+/// Frequencies (rad/s, ascending) and M-orthonormal shapes of K phi = w^2 M phi accurate at
+/// both ends of a wide spectrum (plumb-dense's [`plumb_dense::generalized_eigen`]: the low modes
+/// from the K-reduced, the high ones from the M-reduced problem), signed as [`mk_eigen`].
 pub(crate) fn mk_eigen_graded(
-    l: MatRef<f64>,
-    r: MatRef<f64>,
     m: MatRef<f64>,
     k: MatRef<f64>,
     pivot: &[f64],
 ) -> Result<(Vec<f64>, Mat<f64>), StructureError> {
-    let n = r.nrows();
-    // M-form, without the positivity check of mk_eigen (its low end may be noise)
-    let x = solve_lower(l, k);
-    let xt = x.transpose().to_owned();
-    let a = solve_lower(l, xt.as_ref());
-    let (lam, v) = sym_eigen(a.as_ref(), "modal analysis")?;
-    let lam_max = lam[n - 1];
-    if !(lam_max > 0.0 && lam_max.is_finite()) {
-        return Err(StructureError::Numerical {
+    let par = Parallelism::Auto.par(m.nrows());
+    let (w2, mut phi) =
+        plumb_dense::generalized_eigen(m, k, par).map_err(|e| StructureError::Numerical {
             what: "modal analysis",
-            detail: format!("largest eigenvalue of (K, M) is {lam_max:e}"),
-        });
-    }
-    let phi_m = solve_lower_transpose(l, v.as_ref());
-    // K-form
-    let x = solve_lower(r, m);
-    let xt = x.transpose().to_owned();
-    let b = solve_lower(r, xt.as_ref());
-    let b = plumb_dense::symmetrise(b.as_ref());
-    let (mu, u) = sym_eigen(b.as_ref(), "modal analysis")?;
-    let mu_max = mu[n - 1];
-    if !(mu_max > 0.0 && mu_max.is_finite()) {
-        return Err(StructureError::Numerical {
-            what: "modal analysis",
-            detail: format!("largest eigenvalue of (M, K) is {mu_max:e}"),
-        });
-    }
-    // w_1^2 from the K-form, w_n^2 from the M-form; the split between them
-    let split = (lam_max / mu_max).sqrt();
-    let mut w = Vec::with_capacity(n);
-    let mut phi = Mat::zeros(n, n);
-    let mut us = Mat::zeros(n, n);
-    let mut from_k = 0;
-    for i in (0..n).rev() {
-        let w2 = 1.0 / mu[i];
-        if mu[i].is_nan() || mu[i] <= 0.0 || w2 >= split {
-            break;
-        }
-        let s = 1.0 / mu[i].sqrt();
-        for row in 0..n {
-            us[(row, from_k)] = u[(row, i)] * s;
-        }
-        w.push(w2.sqrt());
-        from_k += 1;
-    }
-    let phi_k = solve_lower_transpose(r, us.as_ref());
-    for c in 0..from_k {
-        for row in 0..n {
-            phi[(row, c)] = phi_k[(row, c)];
-        }
-    }
-    for c in from_k..n {
-        let l2 = lam[c];
-        if l2.is_nan() || l2 <= 0.0 || !l2.is_finite() {
-            return Err(StructureError::Numerical {
-                what: "modal analysis",
-                detail: format!("eigenvalue {} of (K, M) is {l2:e}", c + 1),
-            });
-        }
-        w.push(l2.sqrt());
-        for row in 0..n {
-            phi[(row, c)] = phi_m[(row, c)];
-        }
-    }
+            detail: e.to_string(),
+        })?;
     orient(&mut phi, pivot);
-    Ok((w, phi))
+    Ok((w2.iter().map(|v| v.sqrt()).collect(), phi))
 }
 
 /// Signs each column so that `pivot . phi` is positive (the largest entry where that

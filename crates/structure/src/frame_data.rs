@@ -349,7 +349,7 @@ impl FrameData {
     /// let text = r#"{
     ///   "nodes": [{"id": 1, "x": 0, "y": 0}, {"id": 2, "x": 6, "y": 0},
     ///             {"id": 3, "x": 0, "y": 3}, {"id": 4, "x": 6, "y": 3}],
-    ///   "sections": {"c": {"ea": 1e10, "ei": 1e8}, "b": {"ea": 1e10, "ei": 1e14}},
+    ///   "sections": {"c": {"ea": 1e14, "ei": 1e8}, "b": {"ea": 1e14, "ei": 1e14}},
     ///   "elements": [{"id": 1, "kind": "beam_column", "nodes": [1, 3], "section": "c"},
     ///                {"id": 2, "kind": "beam_column", "nodes": [2, 4], "section": "c"},
     ///                {"id": 3, "kind": "beam_column", "nodes": [3, 4], "section": "b", "mass": 2e4}],
@@ -361,10 +361,11 @@ impl FrameData {
     ///   "damping": {"rayleigh": {"modes": [1, 2], "ratios": [0.02, 0.02]}}
     /// }"#;
     /// let b = FrameData::from_json_str(text, "portal.json")?.building()?;
-    /// // a nearly rigid beam: two fixed-guided columns, k = 2 * 12 EI / h^3
+    /// // a nearly rigid beam on nearly inextensible columns: two fixed-guided columns,
+/// // k = 2 * 12 EI / h^3
     /// let w1 = b.natural_frequencies()?[0];
     /// let exact = (24.0 * 1e8 / 27.0 / 2e4_f64).sqrt();
-    /// assert!((w1 - exact).abs() < 1e-4 * exact);
+    /// assert!((w1 - exact).abs() < 1e-4 * exact, "{w1} {exact}");
     /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn building(&self) -> Result<Building, StructureError> {

@@ -11,3 +11,4 @@ pub mod problems;
 pub mod record;
 pub mod seed;
 pub mod timing;
+pub mod newmark_case;

@@ -19,9 +19,10 @@ use crate::{self_adjoint_eigen, DenseError, Llt};
 /// worse, and the K-reduced form `R^-1 M R^-T v = mu v` (K = R R', mu = 1 / w^2,
 /// phi = R^-T v / sqrt(mu)) the reverse. Both are computed; modes with `w^2 < sqrt(w_1^2 w_n^2)`
 /// (where the K-form's bound is the smaller) come from the K-form, the others from the M-form,
-/// and the combined basis is M-orthonormalised by modified Gram-Schmidt from the fundamental
-/// up (which leaves the accurate low modes as they are and removes the small overlap of the
-/// two sets near the split), so that it is complete: `sum (phi_n' M r)^2 = r' M r`.
+/// and the combined basis is M-orthonormalised from the fundamental up (Cholesky QR in the M
+/// inner product, equivalent to Gram-Schmidt in that order: it leaves the accurate low modes as
+/// they are and removes the small overlap of the two sets near the split), so that it is
+/// complete: `sum (phi_n' M r)^2 = r' M r`.
 ///
 /// ```
 /// use faer::Mat;
@@ -95,27 +96,16 @@ pub fn generalized_eigen(
             w2.push(lam[c]);
         }
     }
-    // modified Gram-Schmidt in the M inner product, keeping M phi alongside
-    let mut mphi = crate::mul(m, &phi, par);
-    for j in 0..n {
-        for i in 0..j {
-            let c: f64 = (0..n).map(|r| phi[(r, i)] * mphi[(r, j)]).sum();
-            if c != 0.0 {
-                for r in 0..n {
-                    phi[(r, j)] -= c * phi[(r, i)];
-                    mphi[(r, j)] -= c * mphi[(r, i)];
-                }
-            }
-        }
-        let nrm: f64 = (0..n)
-            .map(|r| phi[(r, j)] * mphi[(r, j)])
-            .sum::<f64>()
-            .sqrt();
-        for r in 0..n {
-            phi[(r, j)] /= nrm;
-            mphi[(r, j)] /= nrm;
-        }
-    }
+    // M-orthonormalise from the fundamental up: Cholesky QR in the M inner product,
+    // G = Phi' M Phi = R' R (G is the identity to the accuracy of the two solves, so one pass
+    // is accurate), Phi <- Phi R^-1 (column j stays in the span of columns 1..j, as Gram-Schmidt)
+    let mphi = crate::mul(m, &phi, par);
+    let g = crate::mul(phi.transpose(), &mphi, par);
+    let lg = Llt::new(&g, "Phi' M Phi", par)?;
+    // Phi R^-1 with R = L': solve X L' = Phi, i.e. L X' = Phi'
+    let mut xt = phi.transpose().to_owned();
+    solve_lower_triangular_in_place(lg.l(), xt.as_mut(), par);
+    let phi = xt.transpose().to_owned();
     Ok((w2, phi))
 }
 

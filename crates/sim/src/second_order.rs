@@ -274,9 +274,11 @@ fn modes(sys: &SecondOrderSystem, par: faer::Par) -> Result<Modes, SimError> {
         )
     })?;
     let w: Vec<f64> = lam.iter().map(|v| v.sqrt()).collect();
+    // the diagonal of Phi' C Phi, phi_i' (C phi_i)
     let cphi = mul(&sys.c, &phi, par);
-    let pcp = mul(phi.transpose(), &cphi, par);
-    let cdiag: Vec<f64> = (0..n).map(|i| pcp[(i, i)]).collect();
+    let cdiag: Vec<f64> = (0..n)
+        .map(|i| (0..n).map(|r| phi[(r, i)] * cphi[(r, i)]).sum())
+        .collect();
     // Caughey & O'Kelly (1965): C is classical (diagonalised by the modes of (K, M)) exactly
     // when C M^-1 K is symmetric. Judged on the matrices, not on Phi' C Phi, whose rounding on
     // a frame with a wide spectrum (about eps ||C|| on every entry) swamps the low modes.
@@ -516,19 +518,30 @@ fn modal_run(
     );
     let s = opts.substeps;
     let h = dt / s as f64;
-    let load = |k: usize, j: usize, mode: usize| -> f64 {
-        let mut v = -gamma[(mode, 0)] * sample(ground, k, j, s);
-        for c in 0..nf {
-            v += pb[(mode, c)] * sample(&forces[c], k, j, s);
+    let gam: Vec<f64> = (0..n).map(|i| gamma[(i, 0)]).collect();
+    // the modal loads at sub-step j after sample k: -Gamma a_g + (Phi' B) f
+    let load = |k: usize, j: usize, dst: &mut [f64]| {
+        let ag = sample(ground, k, j, s);
+        for (d, g) in dst.iter_mut().zip(&gam) {
+            *d = -g * ag;
         }
-        v
+        for c in 0..nf {
+            let fc = sample(&forces[c], k, j, s);
+            for (i, d) in dst.iter_mut().enumerate() {
+                *d += pb[(i, c)] * fc;
+            }
+        }
     };
     // per-mode recursion coefficients
     enum Scheme {
+        // u1 = (p1 + cu u0 + cv v0 + ca a0) * inv_khat; v1, a1 from u1 - u0
         Newmark {
             beta: f64,
             gamma: f64,
-            khat: Vec<f64>,
+            cu: Vec<f64>,
+            cv: Vec<f64>,
+            ca: Vec<f64>,
+            inv_khat: Vec<f64>,
         },
         Foh {
             phi: Vec<[f64; 4]>,
@@ -539,11 +552,20 @@ fn modal_run(
     let w2: Vec<f64> = m.w.iter().map(|w| w * w).collect();
     let cm = &m.cdiag;
     let scheme = match opts.method {
-        SecondOrderMethod::Newmark { beta, gamma } => Scheme::Newmark {
-            beta,
-            gamma,
-            khat: (0..n)
-                .map(|i| w2[i] + gamma / (beta * h) * cm[i] + 1.0 / (beta * h * h))
+        SecondOrderMethod::Newmark { beta: b, gamma: g } => Scheme::Newmark {
+            beta: b,
+            gamma: g,
+            cu: (0..n)
+                .map(|i| 1.0 / (b * h * h) + cm[i] * g / (b * h))
+                .collect(),
+            cv: (0..n)
+                .map(|i| 1.0 / (b * h) + cm[i] * (g / b - 1.0))
+                .collect(),
+            ca: (0..n)
+                .map(|i| (0.5 / b - 1.0) + cm[i] * h * (g / (2.0 * b) - 1.0))
+                .collect(),
+            inv_khat: (0..n)
+                .map(|i| 1.0 / (w2[i] + g / (b * h) * cm[i] + 1.0 / (b * h * h)))
                 .collect(),
         },
         SecondOrderMethod::ExactFoh => {
@@ -564,14 +586,16 @@ fn modal_run(
     };
     let mut eta = vec![0.0; n];
     let mut deta = vec![0.0; n];
-    let mut ddeta: Vec<f64> = (0..n).map(|i| load(0, 0, i)).collect(); // from rest
-    let mut p_now: Vec<f64> = (0..n).map(|i| load(0, 0, i)).collect();
+    let mut p_now = vec![0.0; n];
+    load(0, 0, &mut p_now);
+    let mut ddeta = p_now.clone(); // from rest: eta'' = p
     let mut p_next = vec![0.0; n];
     const BLOCK: usize = 256;
     let mut y: Vec<Vec<f64>> = vec![Vec::with_capacity(steps); p];
-    let mut be = Mat::<f64>::zeros(n, BLOCK);
-    let mut bv = Mat::<f64>::zeros(n, BLOCK);
-    let mut ba = Mat::<f64>::zeros(n, BLOCK);
+    // column-major blocks of the modal histories (n x BLOCK)
+    let mut be = vec![0.0; n * BLOCK];
+    let mut bv = vec![0.0; n * BLOCK];
+    let mut ba = vec![0.0; n * BLOCK];
     let mut yb = Mat::<f64>::zeros(p, BLOCK);
     let mut start = 0;
     while start < steps {
@@ -582,29 +606,28 @@ fn modal_run(
                 for j in 1..=s {
                     // the load at the end of sub-step j of the interval from sample k-1
                     let (kk, jj) = if j == s { (k, 0) } else { (k - 1, j) };
-                    for i in 0..n {
-                        p_next[i] = load(kk, jj, i);
-                    }
+                    load(kk, jj, &mut p_next);
                     match &scheme {
-                        Scheme::Newmark { beta, gamma, khat } => {
+                        Scheme::Newmark {
+                            beta,
+                            gamma,
+                            cu,
+                            cv,
+                            ca,
+                            inv_khat,
+                        } => {
                             let (b, g) = (*beta, *gamma);
+                            let (c1, c2, c3) = (1.0 / (b * h * h), 1.0 / (b * h), 0.5 / b - 1.0);
+                            let (d1, d2, d3) =
+                                (g / (b * h), 1.0 - g / b, h * (1.0 - g / (2.0 * b)));
                             for i in 0..n {
                                 let (u0, v0, a0) = (eta[i], deta[i], ddeta[i]);
-                                let rhs = p_next[i]
-                                    + (u0 / (b * h * h) + v0 / (b * h) + (0.5 / b - 1.0) * a0)
-                                    + cm[i]
-                                        * (g / (b * h) * u0
-                                            + (g / b - 1.0) * v0
-                                            + h * (g / (2.0 * b) - 1.0) * a0);
-                                let u1 = rhs / khat[i];
-                                let v1 = g / (b * h) * (u1 - u0)
-                                    + (1.0 - g / b) * v0
-                                    + h * (1.0 - g / (2.0 * b)) * a0;
-                                let a1 =
-                                    (u1 - u0) / (b * h * h) - v0 / (b * h) - (0.5 / b - 1.0) * a0;
+                                let u1 = (p_next[i] + cu[i] * u0 + cv[i] * v0 + ca[i] * a0)
+                                    * inv_khat[i];
+                                let du = u1 - u0;
                                 eta[i] = u1;
-                                deta[i] = v1;
-                                ddeta[i] = a1;
+                                deta[i] = d1 * du + d2 * v0 + d3 * a0;
+                                ddeta[i] = c1 * du - c2 * v0 - c3 * a0;
                             }
                         }
                         Scheme::Foh { phi, g0, g1 } => {
@@ -628,38 +651,20 @@ fn modal_run(
                     std::mem::swap(&mut p_now, &mut p_next);
                 }
             }
-            for i in 0..n {
-                be[(i, col)] = eta[i];
-                bv[(i, col)] = deta[i];
-                ba[(i, col)] = ddeta[i];
-            }
+            be[col * n..(col + 1) * n].copy_from_slice(&eta);
+            bv[col * n..(col + 1) * n].copy_from_slice(&deta);
+            ba[col * n..(col + 1) * n].copy_from_slice(&ddeta);
         }
         // y = Cd Phi eta + Cv Phi eta' + Ca Phi eta'' (then the direct feeds)
         let mut yv = yb.as_mut().subcols_mut(0, len);
-        matmul(
-            yv.as_mut(),
-            Accum::Replace,
-            cd.as_ref(),
-            be.as_ref().subcols(0, len),
-            1.0,
-            par,
-        );
-        matmul(
-            yv.as_mut(),
-            Accum::Add,
-            cv.as_ref(),
-            bv.as_ref().subcols(0, len),
-            1.0,
-            par,
-        );
-        matmul(
-            yv.as_mut(),
-            Accum::Add,
-            ca.as_ref(),
-            ba.as_ref().subcols(0, len),
-            1.0,
-            par,
-        );
+        for (acc, cm_out, buf) in [
+            (Accum::Replace, &cd, &be),
+            (Accum::Add, &cv, &bv),
+            (Accum::Add, &ca, &ba),
+        ] {
+            let hist = faer::MatRef::from_column_major_slice(&buf[..n * len], n, len);
+            matmul(yv.as_mut(), acc, cm_out.as_ref(), hist, 1.0, par);
+        }
         for o in 0..p {
             for col in 0..len {
                 let k = start + col;

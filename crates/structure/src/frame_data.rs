@@ -362,7 +362,7 @@ impl FrameData {
     /// }"#;
     /// let b = FrameData::from_json_str(text, "portal.json")?.building()?;
     /// // a nearly rigid beam on nearly inextensible columns: two fixed-guided columns,
-/// // k = 2 * 12 EI / h^3
+    /// // k = 2 * 12 EI / h^3
     /// let w1 = b.natural_frequencies()?[0];
     /// let exact = (24.0 * 1e8 / 27.0 / 2e4_f64).sqrt();
     /// assert!((w1 - exact).abs() < 1e-4 * exact, "{w1} {exact}");

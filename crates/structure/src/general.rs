@@ -97,6 +97,8 @@ pub struct Building {
     pub(crate) dof_names: Vec<String>,
     /// Lower Cholesky factor of M (M = L L').
     pub(crate) chol_m: Mat<f64>,
+    /// In modal coordinates of a truncation (its floors need not satisfy W r = 1).
+    pub(crate) modal_basis: bool,
 }
 
 impl Building {
@@ -151,6 +153,7 @@ impl Building {
         let chol_m = cholesky(m.as_ref(), "M")?;
         cholesky(k.as_ref(), "K")?;
         let mut b = Self {
+            modal_basis: false,
             c: Mat::zeros(n, n),
             r,
             heights: heights.to_vec(),
@@ -378,6 +381,7 @@ impl ShearBuilding {
             base_shear_masses,
             dof_names: (1..=n).map(|i| format!("floor{i}")).collect(),
             chol_m: self.chol_m.clone(),
+            modal_basis: false,
         }
     }
 }

@@ -54,7 +54,7 @@ impl Building {
             s.validate(nf)?;
         }
         let w = self.floor_map();
-        for i in 0..nf {
+        for i in (0..nf).filter(|_| !self.modal_basis) {
             let wr: f64 = (0..n).map(|j| w[(i, j)] * self.r[j]).sum();
             if (wr - 1.0).abs() > 1e-9 {
                 return Err(StructureError::Numerical {

@@ -253,3 +253,58 @@ fn general_model_input_errors() {
         })
     ));
 }
+
+/// Modal truncation: the reduced building keeps the first modes, and the error of its ground ->
+/// floor-displacement response on a frequency grid (a lower bound of the H-infinity error) stays
+/// below the a-priori bound, which is not vacuous (within 100x of the grid's largest error).
+#[test]
+fn modal_truncation_error_is_within_its_bound() {
+    let b = plumb_structure::presets::benchmark20_building().unwrap();
+    let t = b.modal_truncation(12).unwrap();
+    let (wf, wr) = (
+        b.natural_frequencies().unwrap(),
+        t.building.natural_frequencies().unwrap(),
+    );
+    for i in 0..12 {
+        assert!((wf[i] - wr[i]).abs() < 1e-9 * wf[i]);
+    }
+    let act = Actuators::every_story(20, 1e6).unwrap();
+    let full = b.model(&act, &[]).unwrap();
+    let red = t.building.model(&act, &[]).unwrap();
+    let mut worst = 0.0f64;
+    // 24 frequencies from 0.5 to 160 rad/s (the 582-state full model's LU costs)
+    for k in 0..24 {
+        let w = 0.5 * 1.285f64.powi(k);
+        let gf = freq_response(
+            &full.a,
+            &full.b_ground,
+            &full.displacement.0,
+            &Mat::zeros(20, 1),
+            w,
+        );
+        let gr = freq_response(
+            &red.a,
+            &red.b_ground,
+            &red.displacement.0,
+            &Mat::zeros(20, 1),
+            w,
+        );
+        let e = (gf - gr).iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
+        worst = worst.max(e);
+    }
+    eprintln!(
+        "modal truncation to 12 modes: grid error {worst:e}, bound {:e}",
+        t.bound_ground_to_displacement
+    );
+    assert!(
+        worst <= t.bound_ground_to_displacement,
+        "{worst:e} > {:e}",
+        t.bound_ground_to_displacement
+    );
+    assert!(
+        t.bound_ground_to_displacement < 100.0 * worst,
+        "{worst:e} vs {:e}",
+        t.bound_ground_to_displacement
+    );
+    assert!(t.mass_ratio > 0.9 && t.mass_ratio < 1.0);
+}

@@ -53,6 +53,7 @@ impl Building {
     /// assert_eq!(t.building.natural_frequencies()?[0], b.natural_frequencies()?[0]);
     /// # Ok::<(), plumb_structure::StructureError>(())
     /// ```
+    #[allow(clippy::needless_range_loop)]
     pub fn modal_truncation(&self, modes: usize) -> Result<ModalTruncation, StructureError> {
         let n = self.ndof();
         if modes == 0 || modes > n {

@@ -69,6 +69,49 @@ impl Actuators {
         Self::build(b0, unit_newtons, names)
     }
 
+    /// Groups of identical inter-story devices: one control input per listed story driving
+    /// `devices[i]` devices there (placement column `devices[i] (e_j - e_(j-1))`), so that
+    /// `unit_newtons * u` is the force of one device and a capacity set by
+    /// [`Actuators::with_capacity`] is per device. The ASCE 20-story benchmark's 25 devices of
+    /// its sample controller are `devices = [4, 2, 2, 1, ..., 1]` on stories 1-20 (Ohtori et
+    /// al. 2004, `ctrlr_20.m`: `Bmod = B K2 K1`, K1 = diag(ndev_flr)).
+    ///
+    /// ```
+    /// use plumb_structure::Actuators;
+    ///
+    /// let a = Actuators::inter_story_devices(3, &[1, 2, 3], &[4, 2, 1], 1e6)?;
+    /// assert_eq!((a.placement[(0, 0)], a.placement[(0, 1)], a.placement[(1, 1)]), (4.0, -2.0, 2.0));
+    /// # Ok::<(), plumb_structure::StructureError>(())
+    /// ```
+    pub fn inter_story_devices(
+        nfloors: usize,
+        stories: &[usize],
+        devices: &[usize],
+        unit_newtons: f64,
+    ) -> Result<Self, StructureError> {
+        if devices.len() != stories.len() {
+            return Err(StructureError::Length {
+                what: "devices per story",
+                expected: stories.len(),
+                found: devices.len(),
+            });
+        }
+        if let Some(i) = devices.iter().position(|&d| d == 0) {
+            return Err(StructureError::NonPositive {
+                what: "devices per story",
+                index: i + 1,
+                value: 0.0,
+            });
+        }
+        let mut a = Self::inter_story(nfloors, stories, unit_newtons)?;
+        for (c, &d) in devices.iter().enumerate() {
+            for r in 0..nfloors {
+                a.placement[(r, c)] *= d as f64;
+            }
+        }
+        Ok(a)
+    }
+
     /// One inter-story actuator in every story (the seed's B0).
     pub fn every_story(nfloors: usize, unit_newtons: f64) -> Result<Self, StructureError> {
         let stories: Vec<usize> = (1..=nfloors).collect();

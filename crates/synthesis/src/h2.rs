@@ -37,6 +37,8 @@ pub struct Lqr {
     pub x: Mat<f64>,
     /// Eigenvalues of `A - B K`.
     pub poles: Vec<c64>,
+    /// Scale-free residual of the Riccati equation X solves (plumb-riccati's `Care::residual`).
+    pub residual: f64,
 }
 
 /// Result of [`lqe`].
@@ -48,6 +50,8 @@ pub struct Lqe {
     pub p: Mat<f64>,
     /// Eigenvalues of `A - L C`.
     pub poles: Vec<c64>,
+    /// Scale-free residual of the Riccati equation P solves (plumb-riccati's `Care::residual`).
+    pub residual: f64,
 }
 
 fn riccati(which: &'static str) -> impl Fn(plumb_riccati::RiccatiError) -> SynthesisError {
@@ -67,6 +71,7 @@ pub fn lqr(
     let acl = a.to_owned() - mul(b, &sol.k, par);
     Ok(Lqr {
         poles: eigenvalues(&acl, par)?,
+        residual: sol.care.residual,
         k: sol.k,
         x: sol.x,
     })
@@ -107,6 +112,7 @@ pub fn lqe(
     let acl = a.to_owned() - mul(&l, c, par);
     Ok(Lqe {
         poles: eigenvalues(&acl, par)?,
+        residual: sol.care.residual,
         l,
         p: sol.x,
     })

@@ -131,7 +131,10 @@ fn rows_matrix(name: &str, rows: &[Vec<f64>]) -> PyResult<Mat<f64>> {
     let n = rows.len();
     let c = rows.first().map_or(0, Vec::len);
     if rows.iter().any(|r| r.len() != c) {
-        return Err(raise("DimensionError", format!("{name}: rows of different lengths")));
+        return Err(raise(
+            "DimensionError",
+            format!("{name}: rows of different lengths"),
+        ));
     }
     for (i, r) in rows.iter().enumerate() {
         if let Some(j) = r.iter().position(|x| !x.is_finite()) {

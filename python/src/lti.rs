@@ -127,12 +127,14 @@ pub fn c2d<'py>(
     let [a, b, c, d] = match out {
         Ok(m) => m,
         Err(PyErrLater::Lti(e)) => return Err(lti_err(e, "c2d")),
-        Err(PyErrLater::Method(m)) => return Err(raise(
-            "InvalidOptionError",
-            format!(
+        Err(PyErrLater::Method(m)) => {
+            return Err(raise(
+                "InvalidOptionError",
+                format!(
                 "c2d: method = {m:?} is not one of plumb's: 'zoh', 'foh', 'tustin' (or 'bilinear')"
             ),
-        )),
+            ))
+        }
     };
     let out = PyDict::new(py);
     out.set_item("A", arr(py, &a))?;

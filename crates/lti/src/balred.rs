@@ -267,6 +267,7 @@ impl StateSpace {
                     }
                     BalredMethod::MatchDc => residualise(sr.project(kmin), &stable.d, ks)?,
                 };
+                let (a, b, c) = sign_normalised(a, b, c);
                 StateSpace::new(a, b, c, d)?
             }
         };
@@ -286,6 +287,41 @@ impl StateSpace {
             bound,
         })
     }
+}
+
+/// The balanced realization with each state's sign chosen so that the entry of largest
+/// magnitude in its row of B (of its column of C where that row is zero) is positive: a
+/// balanced realization is unique only up to the sign of each state (for distinct Hankel
+/// singular values), and this fixes it (the convention of MATLAB's `balred` on the examples
+/// python-control tests against).
+fn sign_normalised(
+    mut a: Mat<f64>,
+    mut b: Mat<f64>,
+    mut c: Mat<f64>,
+) -> (Mat<f64>, Mat<f64>, Mat<f64>) {
+    let n = a.nrows();
+    let dominant = |v: &mut dyn Iterator<Item = f64>| {
+        v.fold(0.0_f64, |m, x| if x.abs() > m.abs() { x } else { m })
+    };
+    for i in 0..n {
+        let mut s = dominant(&mut (0..b.ncols()).map(|j| b[(i, j)]));
+        if s == 0.0 {
+            s = dominant(&mut (0..c.nrows()).map(|j| c[(j, i)]));
+        }
+        if s < 0.0 {
+            for j in 0..n {
+                a[(i, j)] = -a[(i, j)];
+                a[(j, i)] = -a[(j, i)];
+            }
+            for j in 0..b.ncols() {
+                b[(i, j)] = -b[(i, j)];
+            }
+            for j in 0..c.nrows() {
+                c[(j, i)] = -c[(j, i)];
+            }
+        }
+    }
+    (a, b, c)
 }
 
 /// The matrices (A, B, C, D) of a realization.

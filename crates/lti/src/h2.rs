@@ -5,7 +5,7 @@
 //! Lyapunov equation is solved by `plumb_riccati::lyap` on the balanced system (SLICOT
 //! TB01ID state scaling), which leaves the norm unchanged.
 
-use plumb_dense::{mul, mul3, Parallelism};
+use plumb_dense::{fro, mul, mul3, Parallelism};
 
 use crate::balance::balance_system;
 use crate::{LtiError, StateSpace};
@@ -39,12 +39,10 @@ impl StateSpace {
                 detail: e.to_string(),
             })?;
         let cpc = mul3(&sys.c, &p, sys.c.transpose(), par);
-        let mut trace = 0.0;
-        let mut scale = 0.0;
-        for i in 0..cpc.nrows() {
-            trace += cpc[(i, i)];
-            scale += cpc[(i, i)].abs();
-        }
+        let trace: f64 = (0..cpc.nrows()).map(|i| cpc[(i, i)]).sum();
+        // The size at which C P C' cancels, ||C||_F^2 ||P||_F (not trace |C P C'|, which is
+        // itself rounding-small when the transfer function is zero but B and C are not).
+        let scale = fro(sys.c.as_ref()).powi(2) * fro(p.as_ref());
         if !trace.is_finite() || trace < -1e-8 * scale {
             return Err(LtiError::Numerical {
                 what: "H2 norm",

@@ -241,3 +241,59 @@ fn non_minimal_states_are_dropped() {
         assert!(grid_error(&g, &red.system) < 1e-9 * g.hinf_norm().unwrap().norm);
     }
 }
+
+/// MATLAB's `balred` of the controllable canonical realization of
+/// (s^3 + 11 s^2 + 45 s + 32) / (s^4 + 15 s^3 + 60 s^2 + 200 s + 60) to order 2, as printed (4
+/// to 8 digits) in python-control's `modelsimp_test.py` (testBalredTruncate,
+/// testBalredMatchDC): the same balanced states, signs included (`balred` makes the dominant
+/// entry of each state's row of B positive).
+#[test]
+fn matches_matlab_balred_with_its_signs() {
+    let g = StateSpace::new(
+        mat(
+            4,
+            4,
+            &[
+                -15.0, -7.5, -6.25, -1.875, 8.0, 0.0, 0.0, 0.0, 0.0, 4.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+                0.0,
+            ],
+        ),
+        mat(4, 1, &[2.0, 0.0, 0.0, 0.0]),
+        mat(1, 4, &[0.5, 0.6875, 0.7031, 0.5]),
+        mat(1, 1, &[0.0]),
+    )
+    .unwrap();
+    let cases = [
+        (
+            BalredMethod::Truncate,
+            [-1.958, -1.194, -1.194, -0.8344],
+            [0.9057, 0.4068],
+            0.0,
+            // A printed to 3-4 digits, B and C to 4
+            (2e-3, 1e-4),
+        ),
+        (
+            BalredMethod::MatchDc,
+            [-4.43094773, -4.55232904, -4.55232904, -5.36195206],
+            [1.36235673, 1.03114388],
+            -0.08383902,
+            // printed to 8 digits; C's 0.7031 is itself rounded (to 4 digits) in the test
+            (1e-3, 1e-4),
+        ),
+    ];
+    for (method, a, b, d, (ta, tb)) in cases {
+        let r = g.balred(ReducedOrder::Order(2), method).unwrap().system;
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!(
+                    (r.a[(i, j)] - a[2 * i + j]).abs() < ta,
+                    "{method:?} A {:?}",
+                    r.a
+                );
+            }
+            assert!((r.b[(i, 0)] - b[i]).abs() < tb, "{method:?} B {:?}", r.b);
+            assert!((r.c[(0, i)] - b[i]).abs() < tb, "{method:?} C {:?}", r.c);
+        }
+        assert!((r.d[(0, 0)] - d).abs() < tb, "{method:?} D {:?}", r.d);
+    }
+}

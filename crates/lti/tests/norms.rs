@@ -323,6 +323,23 @@ fn h2_first_order_closed_form() {
     );
 }
 
+/// A transfer function that is exactly zero with B and C nonzero (the closed loop of
+/// python-control's hinfsyn / h2syn test plant, `[[-1, -1], [1, -3]]`, B = [1; 1],
+/// C = [1, -1]: C (sI - A)^-1 B = 0): trace(C P C') is a rounding-level number of either sign,
+/// and the norm is 0, not an error.
+#[test]
+fn h2_of_a_zero_transfer_function() {
+    let sys = StateSpace::new(
+        mat(2, 2, &[-1.0, -1.0, 1.0, -3.0]),
+        mat(2, 1, &[1.0, 1.0]),
+        mat(1, 2, &[1.0, -1.0]),
+        mat(1, 1, &[0.0]),
+    )
+    .unwrap();
+    let h2 = sys.h2_norm().unwrap();
+    assert!(h2 < 1e-7, "H2 norm of a zero transfer function: {h2:e}");
+}
+
 #[test]
 fn h2_against_integrated_impulse_response() {
     let mut r = rng(33);

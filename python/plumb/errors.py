@@ -8,7 +8,8 @@ crate's own message (which names the argument, the matrix or the condition at fa
     |   +-- DimensionError        a shape that does not fit (also control.ControlDimension)
     |   +-- NonFiniteError        a NaN or an infinity in an argument
     |   +-- NotSymmetricError     a matrix that must be symmetric (also control.ControlArgument)
-    |   +-- InvalidOptionError    an option or a parameter out of its range
+    |   +-- InvalidOptionError    an option, a parameter or an argument list out of its range
+    |                             (also control.ControlArgument)
     |   +-- ConfigError           an experiment file (file:line:column, field, hint)
     |   +-- RecordError           a ground-motion record that cannot be read
     +-- InfeasibleError           no controller achieves the level (fixed gamma, gamma_max)
@@ -27,7 +28,8 @@ crate's own message (which names the argument, the matrix or the condition at fa
     +-- ExperimentError           an experiment failed while running
 
 When python-control is installed, `DimensionError` also derives from
-`control.ControlDimension` and `NotSymmetricError` from `control.ControlArgument`, so that
+`control.ControlDimension`, and `NotSymmetricError` and `InvalidOptionError` from
+`control.ControlArgument` (a `TypeError`), so that
 code (and python-control's own tests) catching those catches plumb's. Set the environment
 variable ``PLUMB_CONTROL=0`` before importing plumb to leave python-control out.
 """
@@ -105,7 +107,7 @@ class NotSymmetricError(InputError, *_symmetry_bases):
     """A matrix that must be symmetric is not (beyond the tolerance)."""
 
 
-class InvalidOptionError(InputError):
+class InvalidOptionError(InputError, *_symmetry_bases):
     """An option or a parameter is outside its range."""
 
 

@@ -108,7 +108,11 @@ def care(
 
 
 def _is_system(x: Any) -> bool:
-    return hasattr(x, "A") or (hasattr(x, "num") and hasattr(x, "den"))
+    if hasattr(x, "num") and hasattr(x, "den"):
+        raise InvalidOptionError(
+            "LTI system must be in state space form: a transfer function has no states for Q"
+        )
+    return hasattr(x, "A")
 
 
 def lqr(*args: Any, **kwargs: Any) -> LqrResult:
@@ -129,26 +133,27 @@ def lqr(*args: Any, **kwargs: Any) -> LqrResult:
     if kwargs:
         raise TypeError(f"lqr: unrecognized keywords: {sorted(kwargs)}")
     if len(args) == 0:
-        raise TypeError("lqr: not enough input arguments")
+        raise InvalidOptionError("lqr: not enough input arguments")
     if _is_system(args[0]):
         a, b, _, _ = as_arrays(args[0], "sys")
         rest = args[1:]
     else:
         if len(args) < 2:
-            raise TypeError("lqr: not enough input arguments")
+            raise InvalidOptionError("lqr: not enough input arguments")
         a, b = matrix(args[0], "A"), matrix(args[1], "B")
         rest = args[2:]
     if len(rest) < 2:
-        raise TypeError("lqr: not enough input arguments (Q and R are required)")
+        raise InvalidOptionError("lqr: not enough input arguments (Q and R are required)")
     if len(rest) > 3:
-        raise TypeError("lqr: too many input arguments")
+        raise InvalidOptionError("lqr: too many input arguments")
     n = a.shape[0]
     _square(a, "A", n)
     if b.shape[0] != n:
         raise DimensionError(f"Incompatible dimensions: B must have {n} rows (as A), found {b.shape[0]}")
     m = b.shape[1]
     q, r = matrix(rest[0], "Q"), matrix(rest[1], "R")
-    _square(q, "Q", n)
+    if q.shape != (n, n):
+        raise DimensionError(f"Q must be a square {n}x{n} matrix, found {q.shape[0]}x{q.shape[1]}")
     _square(r, "R", m)
     nn = matrix(rest[2], "N") if len(rest) == 3 and rest[2] is not None else None
     if nn is not None and nn.shape != (n, m):
@@ -171,26 +176,29 @@ def lqe(*args: Any, **kwargs: Any) -> LqeResult:
     if kwargs:
         raise TypeError(f"lqe: unrecognized keywords: {sorted(kwargs)}")
     if len(args) == 0:
-        raise TypeError("lqe: not enough input arguments")
+        raise InvalidOptionError("lqe: not enough input arguments")
     if _is_system(args[0]):
         a, g, c, _ = as_arrays(args[0], "sys")
         rest = args[1:]
     else:
         if len(args) < 3:
-            raise TypeError("lqe: not enough input arguments")
+            raise InvalidOptionError("lqe: not enough input arguments")
         a, g, c = matrix(args[0], "A"), matrix(args[1], "G"), matrix(args[2], "C")
         rest = args[3:]
     if len(rest) < 2 or len(rest) > 3:
-        raise TypeError("lqe: expected QN, RN and optionally NN")
+        raise InvalidOptionError("lqe: not enough input arguments (expected QN, RN and optionally NN)")
     n = a.shape[0]
     _square(a, "A", n)
     if g.shape[0] != n:
-        raise DimensionError(f"G must have {n} rows (as A), found {g.shape[0]}")
+        raise DimensionError(f"Incompatible dimensions: G must have {n} rows (as A), found {g.shape[0]}")
     if c.shape[1] != n:
-        raise DimensionError(f"C must have {n} columns (as A), found {c.shape[1]}")
+        raise DimensionError(f"Incompatible dimensions: C must have {n} columns (as A), found {c.shape[1]}")
     qn, rn = matrix(rest[0], "QN"), matrix(rest[1], "RN")
-    _square(qn, "QN", g.shape[1])
-    _square(rn, "RN", c.shape[0])
+    if qn.shape != (g.shape[1],) * 2 or rn.shape != (c.shape[0],) * 2:
+        raise DimensionError(
+            f"Incompatible dimensions: QN must be {g.shape[1]}x{g.shape[1]} and RN "
+            f"{c.shape[0]}x{c.shape[0]}, found {qn.shape[0]}x{qn.shape[1]} and {rn.shape[0]}x{rn.shape[1]}"
+        )
     nn = matrix(rest[2], "NN") if len(rest) == 3 and rest[2] is not None else None
     if nn is not None and nn.shape != (g.shape[1], c.shape[0]):
         raise DimensionError(f"NN must be {g.shape[1]}x{c.shape[0]}, found {nn.shape[0]}x{nn.shape[1]}")

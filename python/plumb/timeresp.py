@@ -71,11 +71,14 @@ def _inputs(U: Any, m: int, n_steps: int, transpose: bool) -> np.ndarray:
         u = u.T
     if u.ndim == 1:
         if m != 1:
-            raise DimensionError(f"U must be {m}x{n_steps} (one row per input), found a 1-D array")
+            raise DimensionError(
+                f"Parameter `U`: Wrong shape: must be {m}x{n_steps} (one row per input), found a 1-D array"
+            )
         u = u.reshape(1, -1)
     if u.shape != (m, n_steps):
         raise DimensionError(
-            f"U must be {m}x{n_steps} (inputs x time points), found {u.shape[0]}x{u.shape[1]}"
+            f"Parameter `U`: Wrong shape: must be {m}x{n_steps} (inputs x time points), "
+            f"found {u.shape[0]}x{u.shape[1]}"
         )
     if not np.all(np.isfinite(u)):
         raise InputError("U has a non-finite entry")
@@ -127,6 +130,19 @@ def forced_response(
     if not (hasattr(sysdata, "A") or isinstance(sysdata, (tuple, list)) or hasattr(sysdata, "num")):
         raise TypeError("Parameter `sys`: must be a `StateSpace` or `TransferFunction`")
     sys = sysdata
+    if hasattr(sys, "num") and np.any(np.asarray(X0) != 0):
+        import warnings
+
+        warnings.warn(
+            "Non-zero initial condition given for transfer function system. Internal "
+            "conversion to state space used; may not be consistent with given X0.",
+            UserWarning,
+            stacklevel=2,
+        )
+    if return_x is None and _ss._USE_CONTROL:
+        import control
+
+        return_x = control.config.defaults.get("forced_response.return_x", False)
     a, b, c, d = as_arrays(sys, "sys", continuous=False)
     n, m, p = a.shape[0], b.shape[1], c.shape[0]
     sys_dt = getattr(sys, "dt", 0)
@@ -156,12 +172,23 @@ def forced_response(
     if continuous:
         out = _plumb.lsim((a, b, c, d), u, float(dt), x0, "foh", True, method)
     else:
-        if sys_dt not in (True, None) and not np.isclose(dt, float(sys_dt)):
-            raise ValueError(
-                f"Parameter `T`: plumb simulates a discrete-time system at its own sampling "
-                f"time dt = {sys_dt}, the time points are {dt} apart"
-            )
-        out = _plumb.dlsim((a, b, c, d), u, float(dt), x0, True)
+        # a discrete-time system runs at its own sampling time; time points k samples apart
+        # take every k-th sample, the input interpolated linearly in between (as scipy's dlsim)
+        k = 1
+        if sys_dt not in (True, None):
+            sdt = float(sys_dt)
+            if dt < sdt and not np.isclose(dt, sdt):
+                raise ValueError("Time steps `T` must match sampling time")
+            k = int(round(dt / sdt))
+            if not np.isclose(k * sdt, dt):
+                raise ValueError("Time steps `T` must be multiples of sampling time")
+        if k > 1:
+            fine = t[0] + np.arange((n_steps - 1) * k + 1) * (dt / k)
+            uf = np.vstack([np.interp(fine, t, row) for row in u])
+            out = _plumb.dlsim((a, b, c, d), np.ascontiguousarray(uf), float(dt / k), x0, True)
+            out["x"], out["y"] = out["x"][:, ::k], out["y"][:, ::k]
+        else:
+            out = _plumb.dlsim((a, b, c, d), u, float(dt), x0, True)
     x, y = out["x"], out["y"]
     report = out["report"]
     if _ss._USE_CONTROL:

@@ -335,45 +335,57 @@ pub fn care_with(
         }
         CareMethod::Schur => schur()?,
     };
-    let (xb, steps) = newton_refine(
-        ab.as_ref(),
-        gb.as_ref(),
-        qb.as_ref(),
-        xb,
-        opts.refine_steps,
-        opts.refine_tol,
-        par,
-    );
+    let finish = |xb: Mat<f64>, method: CareMethod| -> Result<Care, RiccatiError> {
+        let (xb, steps) = newton_refine(
+            ab.as_ref(),
+            gb.as_ref(),
+            qb.as_ref(),
+            xb,
+            opts.refine_steps,
+            opts.refine_tol,
+            par,
+        );
 
-    let x = Mat::from_fn(n, n, |i, j| s * xb[(i, j)] / (d[i] * d[j]));
-    let x = symmetrise(&x);
-    check_finite(x.as_ref(), "X").map_err(|_| RiccatiError::NoStabilizingSolution {
-        detail: "the computed X is not finite".into(),
-    })?;
-    let residual = care_relative_residual(a, g.as_ref(), q.as_ref(), x.as_ref(), par);
+        let x = Mat::from_fn(n, n, |i, j| s * xb[(i, j)] / (d[i] * d[j]));
+        let x = symmetrise(&x);
+        check_finite(x.as_ref(), "X").map_err(|_| RiccatiError::NoStabilizingSolution {
+            detail: "the computed X is not finite".into(),
+        })?;
+        let residual = care_relative_residual(a, g.as_ref(), q.as_ref(), x.as_ref(), par);
 
-    let (eigs, axis_distance) = if opts.closed_loop_eigenvalues {
-        let (eigs, distance) =
-            closed_loop_check(ab.as_ref(), gb.as_ref(), xb.as_ref(), hnorm, opts, par)?;
-        (eigs, Some(distance))
-    } else {
-        (Vec::new(), None)
-    };
-    if !(residual <= opts.residual_tol) {
-        return Err(RiccatiError::Inaccurate {
+        let (eigs, axis_distance) = if opts.closed_loop_eigenvalues {
+            let (eigs, distance) =
+                closed_loop_check(ab.as_ref(), gb.as_ref(), xb.as_ref(), hnorm, opts, par)?;
+            (eigs, Some(distance))
+        } else {
+            (Vec::new(), None)
+        };
+        if !(residual <= opts.residual_tol) {
+            return Err(RiccatiError::Inaccurate {
+                residual,
+                tol: opts.residual_tol,
+            });
+        }
+        Ok(Care {
+            x,
             residual,
-            tol: opts.residual_tol,
-        });
+            closed_loop_eigenvalues: eigs,
+            axis_distance,
+            method,
+            refine_steps: steps,
+            sign_steps,
+        })
+    };
+    match finish(xb, method) {
+        // A converged sign iteration whose X misses the residual tolerance even after the
+        // refinement (seen with Q = 0 and an indefinite G whose stabilising solution is X = 0:
+        // the H-infinity Y equation of python-control's mixsyn example, residual 0.95) is
+        // solved again by the Schur method, which is exact there.
+        Err(RiccatiError::Inaccurate { .. }) if method == CareMethod::Sign => {
+            finish(schur()?, CareMethod::Schur)
+        }
+        other => other,
     }
-    Ok(Care {
-        x,
-        residual,
-        closed_loop_eigenvalues: eigs,
-        axis_distance,
-        method,
-        refine_steps: steps,
-        sign_steps,
-    })
 }
 
 /// The eigenvalues of `A - G X` (on the balanced data: same spectrum, better conditioned)

@@ -323,3 +323,46 @@ fn large_g_residual_floor() {
     assert!(s1.residual < 1e-12 && s2.residual < 1e-12);
     assert!(d < 1e-9);
 }
+/// With Q = 0 and A stable the stabilising solution is X = 0 (A - G X = A). On this data (the
+/// H-infinity Y equation of python-control's mixsyn example, Skogestad-Postlethwaite's S/KS
+/// design at gamma = 2: a weight pole at -1e-3, a double plant pole at -20, G indefinite) the
+/// converged sign iteration's X missed the residual tolerance (0.95); `care` then solves by
+/// the Schur method.
+#[test]
+fn inaccurate_sign_solution_falls_back_to_schur() {
+    let ay = [
+        [-1.0e-3, 0.0, 0.0, 0.0],
+        [0.0, -40.1, 40.4, -0.4],
+        [0.0, -10.0, 0.0, 0.0],
+        [0.0, 0.0, -10.0, 0.0],
+    ];
+    // A = Ay', G = C' R~^-1 C (indefinite), Q = 0
+    let a = Mat::from_fn(4, 4, |i, j| ay[j][i]);
+    let g = Mat::from_fn(4, 4, |i, j| match (i, j) {
+        (0, 0) => -24.996666777777772,
+        (3, 3) => 6400.0,
+        _ => 0.0,
+    });
+    let q = Mat::<f64>::zeros(4, 4);
+    for method in [CareMethod::Sign, CareMethod::Schur] {
+        let sol = care_with(
+            a.as_ref(),
+            g.as_ref(),
+            q.as_ref(),
+            &CareOptions::default().with_method(method),
+        )
+        .unwrap();
+        assert!(
+            sol.residual <= 1e-8,
+            "{method:?}: residual {:e}",
+            sol.residual
+        );
+        let size = (0..4)
+            .flat_map(|i| (0..4).map(move |j| (i, j)))
+            .fold(0.0_f64, |m, (i, j)| m.max(sol.x[(i, j)].abs()));
+        assert!(
+            size < 1e-12,
+            "{method:?}: X should be 0, max |x_ij| = {size:e}"
+        );
+    }
+}

@@ -6,7 +6,8 @@
   its default conditioning step and without it (SB10AD's job); each side's reported gamma
   and the closed-loop norm its controller really achieves (plumb.hinfnorm of the loop).
 - ``plumb.care`` against ``scipy.linalg.solve_continuous_are`` at n = 10 ... 400 on random
-  LQR problems (A, B Gaussian, Q = I, R = I), with both residuals.
+  LQR problems (A Gaussian / sqrt(n), B Gaussian with n / 10 columns, Q = I, R = I), with
+  both residuals.
 - ``plumb.forced_response`` against ``control.forced_response`` on the seed closed loop
   (hinf-sync, El Centro 1940 N-S, 5372 samples, the physical outputs), with their agreement.
 - the call overhead of plumb (numpy in, numpy out): 1 x 1 problems, where the solve itself
@@ -149,8 +150,10 @@ for name, kw in designs.items():
 ns = [10, 20, 50, 100, 200, 400]
 for n in ns:
     rng = np.random.default_rng(n)
-    m = max(1, n // 10)
-    A = rng.standard_normal((n, n))
+    m = max(2, n // 10)
+    # spectral radius about 1: a Gaussian A of radius sqrt(n) with m << n inputs has a
+    # stabilising X of size 1e13 that neither solver can compute (python/tests/test_peers.py)
+    A = rng.standard_normal((n, n)) / np.sqrt(n)
     B = rng.standard_normal((n, m))
     Q, R = np.eye(n), np.eye(m)
     reps = REPEATS if n <= 100 else max(3, REPEATS // 3)

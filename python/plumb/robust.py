@@ -21,7 +21,7 @@ from typing import Any, List, Optional, Sequence, Union
 import numpy as np
 
 from . import _plumb
-from .errors import DimensionError, InputError
+from .errors import DimensionError, InputError, InvalidOptionError
 from .results import HinfsynResult, MuBoundsResult, Result
 from .statespace import as_arrays, make_system, vector
 
@@ -30,7 +30,7 @@ __all__ = ["hinfsyn", "h2syn", "musyn", "robstab", "mu_bounds", "blocks"]
 
 def _count(x: Any, name: str) -> int:
     if isinstance(x, bool) or int(x) != x or int(x) < 0:
-        raise InputError(f"{name} must be a non-negative integer, found {x!r}")
+        raise InvalidOptionError(f"{name} must be a non-negative integer, found {x!r}")
     return int(x)
 
 

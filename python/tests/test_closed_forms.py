@@ -85,8 +85,10 @@ def test_hinfsyn_gamma_opt_one_plus_sqrt3():
     from conftest import sigma_max_sweep
 
     sweep = sigma_max_sweep(CL, np.logspace(-3, 3, 2000))
-    assert sweep <= res.achieved_norm * (1 + 1e-9)
-    assert sweep >= res.achieved_norm * (1 - 1e-3)  # the grid's resolution near the peak
+    assert sweep <= gam * (1 + res.norm_slack)
+    # the achieved norm is within the verification's tolerance of the sweep's peak (the grid
+    # resolves the peak to 1e-3)
+    assert res.achieved_norm * (1 - 1e-3) <= sweep <= res.achieved_norm * (1 + 1e-6)
 
 
 def test_hinfsyn_fixed_level_and_infeasible():
@@ -185,8 +187,11 @@ def test_balred_bound_and_optimality():
             np.hstack([C, -r.C]),
             -r.D,
         )
-        e = plumb.hinfnorm(err).upper
-        assert hsv[2] * (1 - 1e-9) <= e <= r.error_bound * (1 + 1e-9)
+        h = plumb.hinfnorm(err)
+        # the true error norm lies in [lower, upper]; the bound is tight on this system (all
+        # residues of one sign), so compare each end with the side it can refute
+        assert h.upper >= hsv[2] * (1 - 1e-9)
+        assert h.lower <= r.error_bound * (1 + 1e-9)
         assert r.error_bound == pytest.approx(2 * hsv[2:].sum(), rel=1e-12)
 
 

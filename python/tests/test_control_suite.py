@@ -9,6 +9,7 @@ integral action), or where plumb answers differently on purpose.
 
 import os
 import pathlib
+import re
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -32,26 +33,26 @@ SELECT = "care or raise or lqr or LQR or lqe or Hinf or H2 or Mixsyn or Balred o
 
 # case (test id, as junit reports it) -> why plumb's answer differs
 DIFFERENCES = {
-    "statefbk_test.TestStatefbk.test_lqr_discrete":
+    "TestStatefbk.test_lqr_discrete":
         "lqr of a discrete-time system calls dlqr (a discrete Riccati equation): plumb has no DARE",
-    "statefbk_test.TestStatefbk.test_lqr_integral_continuous":
+    "TestStatefbk.test_lqr_integral_continuous":
         "integral_action (integrator augmentation) is not provided by plumb's lqr",
-    "statefbk_test.TestStatefbk.test_lqr_integral_discrete":
+    "TestStatefbk.test_lqr_integral_discrete":
         "integral_action and dlqr are not provided by plumb",
-    "statefbk_test.TestStatefbk.test_lqr_errors[rss-lqr]":
+    "TestStatefbk.test_lqr_errors[rss-lqr]":
         "checks python-control's integral_action error messages; plumb refuses integral_action itself",
-    "stochsys_test.test_lqe_call_format[lqe]":
+    "test_lqe_call_format[lqe]":
         "expects ControlNotImplemented for lqe(sys, Q, R, N): plumb computes the cross-covariance case",
-    "stochsys_test.test_lqe_discrete":
+    "test_lqe_discrete":
         "lqe of a discrete-time system calls dlqe (a discrete Riccati equation): plumb has no DARE",
-    "sysnorm_test.test_norm_1st_order_stable_system":
+    "test_norm_1st_order_stable_system":
         "includes a discrete-time system (sample_system): plumb's norms are continuous-time",
-    "sysnorm_test.test_norm_1st_order_unstable_system":
+    "test_norm_1st_order_unstable_system":
         "expects the L-infinity norm 1.0 of the unstable 1/(1-s) (MATLAB's norm): plumb's H-infinity "
         "norm of an unstable system is infinite; and a discrete-time system",
-    "sysnorm_test.test_norm_2nd_order_system_imag_poles":
+    "test_norm_2nd_order_system_imag_poles":
         "expects python-control's warning text for poles on the imaginary axis; and a discrete-time system",
-    "sysnorm_test.test_norm_3rd_order_mimo_system":
+    "test_norm_3rd_order_mimo_system":
         "includes a discrete-time system (sample_system): plumb's norms are continuous-time",
 }
 
@@ -71,9 +72,9 @@ def test_python_control_cases_with_plumb_substituted(tmp_path):
     assert report.exists(), run.stdout[-3000:] + run.stderr[-3000:]
     passed, failed, skipped = [], {}, []
     for case in ET.parse(report).getroot().iter("testcase"):
-        cid = case.get("classname").split(".")[-2:] if "." in case.get("classname") else [case.get("classname")]
-        mod = [c for c in case.get("classname").split(".") if c.endswith("_test")]
-        key = ".".join(mod + [p for p in case.get("classname").split(".") if p[:1].isupper()] + [case.get("name")])
+        # the test's class (if any) and name: unique across the selected modules
+        classes = [p for p in re.split(r"[.:/]", case.get("classname")) if p[:4] == "Test"]
+        key = ".".join(classes[-1:] + [case.get("name")])
         if case.find("failure") is not None or case.find("error") is not None:
             el = case.find("failure") if case.find("failure") is not None else case.find("error")
             failed[key] = (el.get("message") or "")[:300]

@@ -114,7 +114,7 @@ def test_gil_released_during_computation():
     rng = np.random.default_rng(1)
     n = 300
     A = rng.standard_normal((n, n)) / np.sqrt(n)
-    B = rng.standard_normal((n, 5))
+    B = rng.standard_normal((n, 30))
     stamps = []
     stop = threading.Event()
 

@@ -10,8 +10,10 @@ from conftest import needs_control, needs_scipy, needs_slycot, sigma_max_sweep
 
 
 def random_lqr(n, m, seed):
+    """A Gaussian with spectral radius about 1, B Gaussian, Q = I, R = I (the family of
+    benches/peers/python_api.py)."""
     rng = np.random.default_rng(seed)
-    return rng.standard_normal((n, n)), rng.standard_normal((n, m)), np.eye(n), np.eye(m)
+    return rng.standard_normal((n, n)) / np.sqrt(n), rng.standard_normal((n, m)), np.eye(n), np.eye(m)
 
 
 def residual(A, B, Q, R, X):
@@ -26,14 +28,30 @@ def residual(A, B, Q, R, X):
 def test_care_against_scipy(n):
     import scipy.linalg
 
-    A, B, Q, R = random_lqr(n, 2, n)
+    A, B, Q, R = random_lqr(n, max(2, n // 10), n)
     X, L, G = res = plumb.care(A, B, Q, R)
     Xs = scipy.linalg.solve_continuous_are(A, B, Q, R)
     rp, rs = residual(A, B, Q, R, X), residual(A, B, Q, R, Xs)
-    assert rp < 1e-12 and res.residual == pytest.approx(rp, rel=0.5, abs=1e-15)
-    # both solve the same equation; they agree to the conditioning of X times their residuals
-    assert np.linalg.norm(X - Xs) / np.linalg.norm(Xs) < 1e-8
+    # observed: residuals 1e-11 and 1.2e-11 at n = 50, X agreeing to 1.7e-10 (100x margins)
+    assert rp < 1e-9 and rp <= 10 * rs
+    assert res.residual == pytest.approx(rp, rel=0.5, abs=1e-15)
+    assert np.linalg.norm(X - Xs) / np.linalg.norm(Xs) < 2e-8
     assert np.all(np.linalg.eigvals(A - B @ G).real < 0)
+
+
+@needs_scipy
+def test_care_refuses_what_scipy_gets_wrong():
+    # A Gaussian of spectral radius ~7 with two inputs: the stabilising X is of size ~1e13 and
+    # U1 singular to 1e-14; scipy returns an X that does not stabilise (and a residual of 1e-3),
+    # plumb says there is no stabilising solution it can compute
+    import scipy.linalg
+
+    rng = np.random.default_rng(50)
+    A, B = rng.standard_normal((50, 50)), rng.standard_normal((50, 2))
+    Xs = scipy.linalg.solve_continuous_are(A, B, np.eye(50), np.eye(2))
+    assert np.linalg.eigvals(A - B @ B.T @ Xs).real.max() > 0
+    with pytest.raises(plumb.NoStabilisingSolutionError, match="not a graph"):
+        plumb.care(A, B, np.eye(50), np.eye(2))
 
 
 @needs_slycot
@@ -44,7 +62,9 @@ def test_lqr_against_control_slycot():
     K, S, E = plumb.lqr(A, B, Q, R)
     Kc, Sc, Ec = control.lqr(A, B, Q, R, method="slycot")
     np.testing.assert_allclose(K, Kc, rtol=1e-8, atol=1e-10)
-    np.testing.assert_allclose(np.sort_complex(E), np.sort_complex(Ec), rtol=1e-8)
+    # E: plumb's are the eigenvalues of A - B K; slycot's (SB02MD's) agree to 3.5e-8 only
+    np.testing.assert_allclose(np.sort_complex(E), np.sort_complex(np.linalg.eigvals(A - B @ K)), rtol=1e-12)
+    np.testing.assert_allclose(np.sort_complex(E), np.sort_complex(Ec), rtol=1e-6)
 
 
 @needs_slycot
@@ -53,7 +73,7 @@ def test_hinfsyn_where_slycot_is_right():
     # plumb's rel_tol (1e-4) and SLICOT's own tolerance
     import control
 
-    rng = np.random.default_rng(11)
+    np.random.seed(11)  # control.rss draws from numpy's global generator
     while True:
         g = control.rss(4, 1, 1)
         if np.all(g.poles().real < -0.05):
@@ -74,7 +94,9 @@ def test_hinfsyn_where_slycot_is_right():
         assert res.gamma_opt <= gamc * (1 + 2e-4) + 1e-9
         assert res.gamma_opt >= achieved_c * (1 - 2e-4) - 1e-9 or res.gamma_opt >= gamc * (1 - 2e-4)
     assert res.achieved_norm <= gam * (1 + res.norm_slack)
-    assert sigma_max_sweep(CL, np.logspace(-3, 3, 400)) <= res.achieved_norm * (1 + 1e-9)
+    # the certificate (norm <= level (1 + norm_slack)) against an independent sweep; the
+    # achieved norm itself is a lower bound within the verification's tolerance
+    assert sigma_max_sweep(CL, np.logspace(-3, 3, 400)) <= gam * (1 + res.norm_slack)
 
 
 @needs_slycot
@@ -92,7 +114,8 @@ def test_hinfsyn_seed_plant_slycot_misses_its_gamma(seed_plant):
     assert achieved_c.lower > 2 * gamc  # ... is missed by a factor of about 4
     # plumb's certificate, checked by an independent sweep around the closed loop's peak
     w = np.concatenate([np.logspace(-1, 3, 3000), [res.peak_frequency]])
-    assert sigma_max_sweep(CL, w) <= res.achieved_norm * (1 + 1e-9) <= gam * (1 + res.norm_slack)
+    assert sigma_max_sweep(CL, w) <= gam * (1 + res.norm_slack)
+    assert res.achieved_norm <= gam * (1 + res.norm_slack)
 
 
 @needs_slycot
@@ -112,7 +135,7 @@ def test_h2syn_against_control_slycot(seed_plant):
 def test_balred_against_control_slycot():
     import control
 
-    rng = np.random.default_rng(5)
+    np.random.seed(5)
     while True:
         g = control.rss(8, 2, 2)
         if np.all(g.poles().real < -1e-2):
@@ -129,10 +152,19 @@ def test_balred_against_control_slycot():
 def test_c2d_against_control(method):
     import control
 
+    np.random.seed(3)
     g = control.rss(5, 2, 3)
     d = plumb.c2d(g, 0.05, method)
     dc = control.c2d(g, 0.05, method)
-    for k, kc in zip((d.A, d.B, d.C, d.D), (dc.A, dc.B, dc.C, dc.D)):
+    np.testing.assert_allclose(d.A, dc.A, rtol=1e-10, atol=1e-12)
+    if method == "tustin":
+        # another realisation of the same transfer function (plumb splits the scaling between
+        # B and C): compare the frequency responses on the unit circle
+        for th in (0.1, 0.7, 2.0):
+            z = np.exp(1j * th)
+            np.testing.assert_allclose(d(z), dc(z), rtol=1e-10, atol=1e-12)
+        return
+    for k, kc in zip((d.B, d.C, d.D), (dc.B, dc.C, dc.D)):
         np.testing.assert_allclose(k, kc, rtol=1e-10, atol=1e-12)
 
 

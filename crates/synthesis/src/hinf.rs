@@ -38,7 +38,8 @@
 //! # Acceptance of a level
 //! A level is feasible only when: the D11 bound holds; both CAREs have stabilising solutions
 //! (residual checked by the solver); X and Y are positive semidefinite (min eigenvalue >=
-//! -psd_tol * max eigenvalue); `rho(XY) / gamma^2 < 1`; and, independently of all Riccati
+//! -psd_tol max(max eigenvalue, min(1, gamma^2 / max eigenvalue of the other)): a solution
+//! that is zero up to rounding passes); `rho(XY) / gamma^2 < 1`; and, independently of all Riccati
 //! conditions, the closed loop `Fl(P, K)` of the *original* plant (plumb-lti `lft_lower`) is
 //! stable and its H-infinity norm is at most `gamma (1 + norm_slack)`.
 //!
@@ -555,13 +556,19 @@ fn riccati_level(
     d.max_eig_x = Some(xmax);
     d.min_eig_y = Some(ymin);
     d.max_eig_y = Some(ymax);
-    if xmin < -psd_tol * xmax.abs().max(f64::MIN_POSITIVE) {
+    // A negative eigenvalue is negligible below psd_tol times the larger of the matrix's
+    // own largest eigenvalue and the size gamma^2 / ||other|| (capped at 1, the unit of the
+    // normalised signals) at which it could move rho(XY) / gamma^2: a solution that is zero
+    // up to rounding (Y = 0 exactly when w enters y without dynamics, as in python-control's
+    // mixsyn example) is positive semidefinite, not a failed level.
+    let floor = |own: f64, other: f64| psd_tol * own.abs().max((g2 / other.abs().max(g2)).min(1.0));
+    if xmin < -floor(xmax, ymax) {
         return Err(LevelFailure::XNotPsd {
             min_eig: xmin,
             max_eig: xmax,
         });
     }
-    if ymin < -psd_tol * ymax.abs().max(f64::MIN_POSITIVE) {
+    if ymin < -floor(ymax, xmax) {
         return Err(LevelFailure::YNotPsd {
             min_eig: ymin,
             max_eig: ymax,

@@ -243,3 +243,50 @@ fn lqr_with_cross_term_residual() {
     assert!((&sol.k - &k_expect).norm_max() < 1e-12 * k_expect.norm_max().max(1.0));
     assert!(sol.poles.iter().all(|z| z.re < 0.0));
 }
+
+/// The S/KS mixed-sensitivity design of Skogestad and Postlethwaite, *Multivariable Feedback
+/// Control* (2005), Example 2.11 (G = 200 / ((10 s + 1)(0.05 s + 1)^2), W1 = (s/M + wb) /
+/// (s + wb A) with M = 1.5, wb = 10, A = 1e-4, W2 = 1), as python-control's `augw` builds it
+/// (its mixsyn test expects gamma 1.37 +- 0.01; SLICOT SB10AD gives 1.3659). y = r - G u with
+/// w entering y directly, so the Y equation has Q = 0 and Y = 0: its rounding-level negative
+/// eigenvalues (-3e-14 against a largest of 1e-40) once made every level near the optimum fail
+/// the positive semidefiniteness test, and the search reported 1.4147. The gamma search
+/// against plain bisection over fully verified fixed levels, and the textbook value.
+#[test]
+fn skogestad_postlethwaite_mixed_sensitivity() {
+    let wb_a = 1e-3;
+    let mm = 1.5;
+    let p = plant(
+        m(
+            4,
+            4,
+            &[
+                -wb_a, 0.0, 0.0, 80.0, 0.0, -40.1, 40.4, -0.4, 0.0, -10.0, 0.0, 0.0, 0.0, 0.0,
+                -10.0, 0.0,
+            ],
+        ),
+        m(4, 1, &[1.0, 0.0, 0.0, 0.0]),
+        m(4, 1, &[0.0, -1.0, 0.0, 0.0]),
+        m(
+            2,
+            4,
+            &[10.0 - wb_a / mm, 0.0, 0.0, 80.0 / mm, 0.0, 0.0, 0.0, 0.0],
+        ),
+        m(1, 4, &[0.0, 0.0, 0.0, 80.0]),
+        m(2, 1, &[1.0 / mm, 0.0]),
+        m(2, 1, &[0.0, 1.0]),
+        m(1, 1, &[1.0]),
+        m(1, 1, &[0.0]),
+    );
+    let opts = HinfOptions::default();
+    let sol = hinfsyn(&p, 1, 1, &opts).unwrap();
+    let bisected = common::bisection_gamma_opt(&p, 1, 1, 1.0, 2.0, 1e-4);
+    eprintln!(
+        "S&P example 2.11: gamma_opt {:.6} (bisection {bisected:.6}), level {:.6}, achieved {:.6}",
+        sol.gamma_opt, sol.gamma, sol.achieved_norm
+    );
+    // both within the search's and the bisection's 1e-4 of the optimum
+    assert!((sol.gamma_opt / bisected - 1.0).abs() < 2.5e-4);
+    assert!((sol.gamma_opt - 1.37).abs() < 0.01);
+    assert!(sol.achieved_norm <= sol.gamma * (1.0 + opts.norm_slack));
+}

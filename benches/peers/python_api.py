@@ -200,11 +200,12 @@ print(f"forced_response: plumb {fmt(t['plumb'])}, control {fmt(t['control'])}: "
 
 # --- call overhead: 1 x 1 problems (numpy in, numpy out, GIL released and taken back)
 one = np.ones((1, 1))
-g1 = plumb.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]])
+g1p = plumb.StateSpace([[-1.0]], [[1.0]], [[1.0]], [[0.0]])
 cases = {
-    "plumb.care(1x1)": lambda: plumb.care(one, one, one, one),
-    "plumb.lqr(1x1)": lambda: plumb.lqr(one, one, one, one),
-    "plumb._plumb.poles(1x1 tuple)": lambda: plumb._plumb.poles((one, one, one, one)),
+    "plumb.poles(1x1 plumb.StateSpace)": lambda: plumb.poles(g1p),
+    "plumb.care(1x1), solve included": lambda: plumb.care(one, one, one, one),
+    "plumb.lqr(1x1), solve included": lambda: plumb.lqr(one, one, one, one),
+    "plumb._plumb.poles(1x1 tuple), the extension alone": lambda: plumb._plumb.poles((one, one, one, one)),
     "scipy.linalg.solve_continuous_are(1x1)": lambda: scipy.linalg.solve_continuous_are(one, one, one, one),
     "control.lqr(1x1)": lambda: control.lqr(one, one, one, one),
 }

@@ -30,35 +30,40 @@ def use_control(on: bool = True) -> None:
     _USE_CONTROL = bool(on)
 
 
-def matrix(x: Any, name: str, *, allow_none: bool = False) -> Optional[np.ndarray]:
+def matrix(x: Any, name: str, *, allow_none: bool = False, finite: bool = False) -> Optional[np.ndarray]:
     """`x` as a C-contiguous 2-D float64 array: a scalar is 1 x 1, a 1-D array a row (as
-    python-control reads matrices). Complex, non-numeric or non-finite values and more than
-    two dimensions are refused with an `InputError` naming ``name``."""
-    if x is None:
-        if allow_none:
-            return None
-        raise InputError(f"{name} is required")
-    try:
-        a = np.asarray(x)
-    except Exception as e:  # ragged lists and the like
-        raise DimensionError(f"{name} is not an array: {e}") from None
-    if a.dtype.kind == "c":
-        if np.any(a.imag != 0):
-            raise InputError(f"{name} must be real (it has complex entries)")
-        a = a.real
-    if a.dtype.kind not in "biuf":
-        raise InputError(f"{name} must be numeric (found dtype {a.dtype})")
-    a = np.asarray(a, dtype=np.float64)
-    if a.ndim == 0:
-        a = a.reshape(1, 1)
-    elif a.ndim == 1:
-        a = a.reshape(1, -1)
-    elif a.ndim > 2:
-        raise DimensionError(f"{name} must be a matrix (2-D), found {a.ndim} dimensions")
-    if not np.all(np.isfinite(a)):
+    python-control reads matrices). Complex or non-numeric values and more than two
+    dimensions are refused with an `InputError` naming ``name``; non-finite values too with
+    ``finite`` (otherwise the extension module refuses them, naming ``name`` and the entry,
+    before any work)."""
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.ndim == 2 and x.flags.c_contiguous:
+        a = x  # the common case, without a copy
+    else:
+        if x is None:
+            if allow_none:
+                return None
+            raise InputError(f"{name} is required")
+        try:
+            a = np.asarray(x)
+        except Exception as e:  # ragged lists and the like
+            raise DimensionError(f"{name} is not an array: {e}") from None
+        if a.dtype.kind == "c":
+            if np.any(a.imag != 0):
+                raise InputError(f"{name} must be real (it has complex entries)")
+            a = a.real
+        if a.dtype.kind not in "biuf":
+            raise InputError(f"{name} must be numeric (found dtype {a.dtype})")
+        if a.ndim == 0:
+            a = a.reshape(1, 1)
+        elif a.ndim == 1:
+            a = a.reshape(1, -1)
+        elif a.ndim > 2:
+            raise DimensionError(f"{name} must be a matrix (2-D), found {a.ndim} dimensions")
+        a = np.ascontiguousarray(a, dtype=np.float64)
+    if finite and not np.isfinite(a).all():
         i, j = np.argwhere(~np.isfinite(a))[0]
         raise NonFiniteError(f"{name} has a non-finite entry {a[i, j]} at ({i}, {j})")
-    return np.ascontiguousarray(a)
+    return a
 
 
 def vector(x: Any, name: str, n: Optional[int] = None) -> np.ndarray:
@@ -97,7 +102,7 @@ class StateSpace:
     ) -> None:
         if B is None and C is None and D is None and hasattr(A, "A"):
             A, B, C, D, dt = A.A, A.B, A.C, A.D, getattr(A, "dt", 0)
-        a = matrix(A, "A") if np.size(A) else np.zeros((0, 0))
+        a = matrix(A, "A", finite=True) if np.size(A) else np.zeros((0, 0))
         n = a.shape[0]
         b = _shaped(B, "B", n, None)
         c = _shaped(C, "C", None, n)
@@ -150,7 +155,7 @@ class StateSpace:
 def _shaped(x: Any, name: str, rows: Optional[int], cols: Optional[int]) -> np.ndarray:
     if x is None or np.size(x) == 0:
         return np.zeros((rows or 0, cols or 0))
-    a = matrix(x, name)
+    a = matrix(x, name, finite=True)
     # a 1-D B of a one-state system is a row; of a one-input system a column
     if np.ndim(x) == 1 and rows is not None and rows != 1 and a.shape == (1, rows):
         a = a.T

@@ -129,6 +129,14 @@ class StateSpace:
     def noutputs(self) -> int:
         return self.C.shape[0]
 
+    def __call__(self, s: complex) -> np.ndarray:
+        """The transfer matrix ``C (s I - A)^-1 B + D`` at the complex point s (z for a
+        discrete-time system)."""
+        n = self.nstates
+        if n == 0:
+            return self.D.astype(complex)
+        return self.C @ np.linalg.solve(s * np.eye(n) - self.A, self.B) + self.D
+
     def isctime(self) -> bool:
         return not self.dt
 

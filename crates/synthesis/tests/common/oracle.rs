@@ -502,7 +502,8 @@ pub struct Level {
     pub feasible: bool,
 }
 
-/// The PSD test of X and Y: smallest eigenvalue >= -PSD_TOL times the largest modulus.
+/// The PSD test of X and Y: smallest eigenvalue >= -PSD_TOL times the larger of the largest
+/// modulus and the data's Lyapunov scale.
 pub const PSD_TOL: f64 = 1e-9;
 
 /// `(I - A (A'A)^-1 A') x`: the part of x outside the range of the tall, full-rank A.
@@ -569,17 +570,21 @@ pub fn dgkf(p: &Blocks, gamma: f64) -> Level {
     let gy = c.transpose() * &rti * &c;
     let qy = &p.b1 * (M::identity(nw, nw) - d1t.transpose() * &rti * &d1t) * p.b1.transpose();
     level.y = care_eigvec(&ay.transpose(), &sym(gy), &sym(qy));
-    let rel = |r: &Ric| {
+    // Relative to the larger of the solution's modulus and the Lyapunov scale of its data,
+    // |C1|^2 / |A| for X and |B1|^2 / |A| for Y: a solution that is zero (no disturbance
+    // reaches the filter's error, say) has eigenvalues of rounding size of either sign.
+    let a_scale = p.a.norm().max(f64::MIN_POSITIVE);
+    let rel = |r: &Ric, data: &M| {
         let (lo, hi) = sym_range(&r.x);
-        let big = lo.abs().max(hi.abs());
+        let big = lo.abs().max(hi.abs()).max(data.norm_squared() / a_scale);
         if big == 0.0 {
             0.0
         } else {
             lo / big
         }
     };
-    level.x_min_rel = level.x.as_ref().map(rel);
-    level.y_min_rel = level.y.as_ref().map(rel);
+    level.x_min_rel = level.x.as_ref().map(|r| rel(r, &p.c1));
+    level.y_min_rel = level.y.as_ref().map(|r| rel(r, &p.b1));
     if let (Some(x), Some(y)) = (&level.x, &level.y) {
         let rho = spectral_radius(&(&x.x * &y.x)) / g2;
         level.rho_over_g2 = Some(rho);

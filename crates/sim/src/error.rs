@@ -18,6 +18,8 @@ pub enum IntegrationFailure {
     Stiff,
     /// A recorded output came out non-finite.
     NonFiniteOutput,
+    /// The Newton iterations of an implicit step did not converge.
+    NotConverged,
 }
 
 impl fmt::Display for IntegrationFailure {
@@ -28,6 +30,7 @@ impl fmt::Display for IntegrationFailure {
             Self::MaxSteps => "step budget exhausted",
             Self::Stiff => "stiff (the explicit integrator is at its stability limit)",
             Self::NonFiniteOutput => "non-finite output",
+            Self::NotConverged => "Newton iterations did not converge",
         })
     }
 }

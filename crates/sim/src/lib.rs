@@ -35,6 +35,11 @@
 //! - Rates of the plant state beside the outputs (`with_rates` of every closed loop): the
 //!   story drift rates with every input acting, for the power criterion.
 //!
+//! - Yielding frames: [`simulate_plastic_frame`], Newmark with Newton iterations on a frame
+//!   with plastic hinges (plumb-structure's `plastic::PlasticFrame`), a control law in the
+//!   loop ([`FrameControl`]), the energy balance, and the ASCE benchmark's responses and
+//!   damage criteria J7-J10 ([`PlasticRun::responses`], [`damage_criteria`]).
+//!
 //! Results are [`Histories`]: a time vector and one `Vec` per signal, with names and units.
 
 // Numeric kernels index several arrays in one loop, and `!(a <= b)` is the NaN-aware test
@@ -57,9 +62,11 @@ mod modal;
 mod mr_damper;
 mod nonlinear;
 mod ode;
+mod plastic_frame;
 mod rosenbrock;
 mod sampled;
 mod second_order;
+mod skyline;
 
 pub use actuator::{
     actuated_plant, ActuatorModel, HydraulicActuator, OIL_BULK_MODULUS, RETURN_PRESSURE,
@@ -82,6 +89,10 @@ pub use nonlinear::{
     NonlinearRun,
 };
 pub use ode::{dopri45, rk4, Dopri45Options, OdeStats, Rhs};
+pub use plastic_frame::{
+    damage_criteria, simulate_plastic_frame, DamageNormalisation, EnergyBalance, FrameControl,
+    FrameResponses, FrameState, PlasticFrameOptions, PlasticRun, PlasticStats,
+};
 pub use rosenbrock::{rosenbrock, RosenbrockOptions};
 pub use sampled::{SampledLoop, SampledOptions};
 pub use second_order::{

@@ -53,6 +53,7 @@ mod la;
 pub mod metrics;
 mod modal;
 mod model;
+pub mod plastic;
 pub mod presets;
 mod reduction;
 mod sensors;

@@ -81,3 +81,82 @@ pub fn benchmark20_frame() -> crate::frame_data::FrameData {
 pub fn benchmark20_building() -> Result<crate::Building, crate::StructureError> {
     benchmark20_frame().building()
 }
+
+/// The benchmark's moment-curvature data per section (`configs/benchmark20/hinges.json`, from
+/// the benchmark's `struct20.m`; provenance in `configs/benchmark20/README.md`).
+pub const BENCHMARK20_HINGES_JSON: &str = include_str!("../../../configs/benchmark20/hinges.json");
+
+/// The benchmark's uncontrolled damage responses that normalise J7-J10
+/// (`configs/benchmark20/damage_uncontrolled.json`, from its `unctrl20.mat`).
+pub const BENCHMARK20_DAMAGE_UNCONTROLLED_JSON: &str =
+    include_str!("../../../configs/benchmark20/damage_uncontrolled.json");
+
+/// Backbones by section name from a hinges file's text (`{"sections": {name: {"ei1", "ei2",
+/// "ei3", "d1", "d2"}}}`); errors name the section and field.
+pub fn hinge_backbones(
+    text: &str,
+) -> Result<crate::plastic::SectionBackbones, crate::StructureError> {
+    let field = |f: String, d: String| crate::StructureError::Field {
+        field: f,
+        detail: d,
+    };
+    let v: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| field("hinges".into(), e.to_string()))?;
+    let secs = v
+        .get("sections")
+        .and_then(|s| s.as_object())
+        .ok_or_else(|| field("sections".into(), "missing or not an object".into()))?;
+    let mut out = crate::plastic::SectionBackbones::new();
+    for (name, s) in secs {
+        let get = |k: &str| {
+            s.get(k).and_then(|x| x.as_f64()).ok_or_else(|| {
+                field(
+                    format!("sections.{name}.{k}"),
+                    "missing or not a number".into(),
+                )
+            })
+        };
+        let bb = crate::plastic::Backbone::new(
+            &format!("sections.{name}"),
+            get("ei1")?,
+            get("ei2")?,
+            get("ei3")?,
+            get("d1")?,
+            get("d2")?,
+        )?;
+        out.insert(name.clone(), bb);
+    }
+    Ok(out)
+}
+
+/// The benchmark frame with a plastic hinge at both ends of every beam-column (the five B1
+/// trusses stay elastic), and its [`crate::Building`] (M, Rayleigh C, r, floors): see
+/// [`crate::plastic`] for the model.
+///
+/// ```
+/// let (pf, b) = plumb_structure::presets::benchmark20_plastic_frame()?;
+/// assert_eq!((pf.ndof(), b.ndof()), (291, 291));
+/// assert_eq!(pf.connections().len(), 2 * 237);
+/// # Ok::<(), plumb_structure::StructureError>(())
+/// ```
+pub fn benchmark20_plastic_frame(
+) -> Result<(crate::plastic::PlasticFrame, crate::Building), crate::StructureError> {
+    let data = benchmark20_frame();
+    let backbones = hinge_backbones(BENCHMARK20_HINGES_JSON)?;
+    let (frame, _) = data.frame()?;
+    let assembled = frame.assemble()?;
+    let mut hinges = Vec::with_capacity(data.elements.len());
+    for (i, e) in data.elements.iter().enumerate() {
+        hinges.push(match e.kind {
+            crate::frame::ElementKind::Truss => None,
+            crate::frame::ElementKind::BeamColumn => Some(*backbones.get(&e.section).ok_or_else(
+                || crate::StructureError::Field {
+                    field: format!("elements[{i}].section"),
+                    detail: format!("no hinge data for section {:?}", e.section),
+                },
+            )?),
+        });
+    }
+    let pf = crate::plastic::PlasticFrame::new(&frame, &assembled, &hinges)?;
+    Ok((pf, data.building()?))
+}

@@ -395,10 +395,22 @@ pub fn simulate_plastic_frame(
         }
     };
     let ms = to_skyline(m, &first).map_err(outside("M"))?;
+    // a lumped (diagonal) M multiplies in O(n)
+    let mdiag: Option<Vec<f64>> = (0..n)
+        .all(|j| (0..n).all(|i| i == j || m[(i, j)] == 0.0))
+        .then(|| (0..n).map(|i| m[(i, i)]).collect());
+    let mmul = |x: &[f64], y: &mut [f64]| match &mdiag {
+        Some(d) => {
+            for i in 0..n {
+                y[i] = d[i] * x[i];
+            }
+        }
+        None => ms.mul(x, y),
+    };
     let cs = to_skyline(c, &first).map_err(outside("C"))?;
     let r = building.ground_influence().to_vec();
     let mut mr = vec![0.0; n];
-    ms.mul(&r, &mut mr);
+    mmul(&r, &mut mr);
     let h = dt / opts.substeps as f64;
     let (c1, c2) = (2.0 / h, 4.0 / (h * h));
     // c2 M + c1 C, the constant part of K^
@@ -515,6 +527,9 @@ pub fn simulate_plastic_frame(
     })?;
     run.stats.factorizations += 1;
     let mut plastic: Option<(u64, Skyline)> = None;
+    let mut last_print = 0u64;
+    let mut fs0 = vec![0.0; n];
+    let (mut cv0, mut cv1, mut konst) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let (mut u, mut v, mut a) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let (mut fs, mut p1, mut res, mut tmp) =
         (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
@@ -551,33 +566,37 @@ pub fn simulate_plastic_frame(
             let g1 = ag[k] + frac * (ag[k + 1] - ag[k]);
             let t1 = (k as f64 + frac) * dt;
             load(g1, &fc, &mut p1);
+            // M a + C v = K^_0 (u - u0) - M (4/h v0 + a0) - C v0, K^_0 = c2 M + c1 C: the
+            // constant part once per step (C v0 kept from the last step)
+            for i in 0..n {
+                tmp[i] = 4.0 / h * v0[i] + a0[i];
+            }
+            mmul(&tmp, &mut konst);
+            for i in 0..n {
+                konst[i] += cv0[i];
+            }
             u.copy_from_slice(&u0);
+            fs.copy_from_slice(&fs0);
+            // the step starts on the last step's pattern (its tangent); from an elastic one
+            // the force is affine between u0 and any u of the elastic pattern
+            let mut print = last_print;
             let mut converged = false;
             let mut yielded = false;
-            let mut print = frame.trial(&u, &mut fs).map_err(|x| {
-                fail(
-                    t1,
-                    0,
-                    x.residual,
-                    format!("element {} did not converge", x.element),
-                )
-            })?;
             for it in 0..opts.max_iterations {
                 // residual R = p1 - M a - C v - f_s(u)
                 for i in 0..n {
-                    v[i] = c1 * (u[i] - u0[i]) - v0[i];
-                    a[i] = c2 * (u[i] - u0[i]) - 4.0 / h * v0[i] - a0[i];
+                    du[i] = u[i] - u0[i];
                 }
-                ms.mul(&a, &mut res);
-                cs.mul(&v, &mut tmp);
+                base.mul(&du, &mut res);
                 for i in 0..n {
-                    res[i] = p1[i] - res[i] - tmp[i] - fs[i];
+                    res[i] = p1[i] - res[i] + konst[i] - fs[i];
                 }
                 let rn = norm2(&res);
                 if it > 0 && rn <= opts.rtol * fscale {
                     converged = true;
                     break;
                 }
+                let used = print;
                 let kfac = if print == 0 {
                     &elastic
                 } else {
@@ -609,6 +628,12 @@ pub fn simulate_plastic_frame(
                 if !u.iter().all(|x| x.is_finite()) {
                     break;
                 }
+                // an elastic step from an elastic state that lands elastic: the force is
+                // affine along it and the step solved it exactly (rounding)
+                if it == 0 && used == 0 && print == 0 && last_print == 0 {
+                    converged = true;
+                    break;
+                }
             }
             if !converged {
                 let (imax, vmax) = res.iter().enumerate().fold((0, 0.0f64), |acc, (i, &x)| {
@@ -629,6 +654,11 @@ pub fn simulate_plastic_frame(
                     ),
                 ));
             }
+            last_print = print;
+            for i in 0..n {
+                v[i] = c1 * (u[i] - u0[i]) - v0[i];
+                a[i] = c2 * (u[i] - u0[i]) - 4.0 / h * v0[i] - a0[i];
+            }
             run.stats.steps += 1;
             if yielded {
                 run.stats.yielding_steps += 1;
@@ -636,17 +666,16 @@ pub fn simulate_plastic_frame(
             // energy: du' (p0 + p1)/2, du' C (v0 + v1)/2
             for i in 0..n {
                 du[i] = u[i] - u0[i];
-                tmp[i] = 0.5 * (v0[i] + v[i]);
             }
             let din = 0.5 * (dot(&du, &p0) + dot(&du, &p1));
             e.input += din;
             e.control += 0.5 * (dot(&du, &fc_eq) + dot(&du, &fc));
-            cs.mul(&tmp, &mut res);
-            e.damping += dot(&du, &res);
+            cs.mul(&v, &mut cv1);
+            e.damping += 0.5 * (dot(&du, &cv0) + dot(&du, &cv1));
             let last = s + 1 == opts.substeps;
             e.plastic += frame.commit(last);
             e.strain = frame.trial_elastic_energy();
-            ms.mul(&v, &mut res);
+            mmul(&v, &mut res);
             e.kinetic = 0.5 * dot(&v, &res);
             max_in = max_in.max(e.input.abs());
             max_res = max_res.max((e.input - e.kinetic - e.damping - e.strain - e.plastic).abs());
@@ -654,6 +683,8 @@ pub fn simulate_plastic_frame(
             v0.copy_from_slice(&v);
             a0.copy_from_slice(&a);
             fc_eq.copy_from_slice(&fc);
+            fs0.copy_from_slice(&fs);
+            std::mem::swap(&mut cv0, &mut cv1);
             p0.copy_from_slice(&p1);
         }
         record(&mut run, &u0, &a0, ag[k + 1]);

@@ -141,7 +141,8 @@ pub struct HingeState {
 
 impl HingeState {
     /// The state after the moment moves to `m` from `self` (the return map of each unit), the
-    /// plastic curvature there, its derivative in m and a bit mask of the yielding units.
+    /// plastic curvature there, its derivative in m and a bit mask of the yielding units (bit
+    /// `2k`: unit k yields upward, `2k + 1`: downward).
     pub fn update(&self, bb: &Backbone, m: f64) -> (HingeState, f64, f64, u8) {
         let c = bb.compliances();
         let my = [bb.m1(), bb.m2()];
@@ -152,11 +153,11 @@ impl HingeState {
             if s > my[k] {
                 next.back[k] = m - my[k];
                 slope += c[k];
-                mask |= 1 << k;
+                mask |= 1 << (2 * k);
             } else if s < -my[k] {
                 next.back[k] = m + my[k];
                 slope += c[k];
-                mask |= 1 << k;
+                mask |= 1 << (2 * k + 1);
             }
             phi_p += c[k] * next.back[k];
         }
@@ -390,8 +391,10 @@ impl PlasticFrame {
     }
 
     /// The trial state at displacements `u` (active dofs) from the committed state: writes the
-    /// restoring forces into `f` and returns a fingerprint of the yielding units (the tangent
-    /// is a function of it: equal fingerprints give equal tangents; 0 = elastic).
+    /// restoring forces into `f` and returns a fingerprint of the yielding units and their
+    /// directions (0 = elastic). The restoring force is affine in `u` over the displacements of
+    /// one pattern (a convex polyhedron: each unit's condition is linear in the moments), the
+    /// tangent its gradient there.
     pub fn trial(&mut self, u: &[f64], f: &mut [f64]) -> Result<u64, ElementNonConvergence> {
         f.fill(0.0);
         let mut print: u64 = 0;
@@ -446,7 +449,7 @@ impl PlasticFrame {
                 e.t_mask = mask;
                 if mask != 0 {
                     // FNV-style mix of (element, mask)
-                    print = (print ^ ((idx as u64) << 4 | mask as u64))
+                    print = (print ^ ((idx as u64) << 8 | mask as u64))
                         .wrapping_mul(0x0000_0100_0000_01b3)
                         .wrapping_add(1);
                 }
@@ -655,7 +658,7 @@ fn element_moments(
             [2.0 * fe + l / 6.0 * s0, -fe],
             [-fe, 2.0 * fe + l / 6.0 * s1],
         ];
-        (r, f, [h0, h1], k0 | (k1 << 2))
+        (r, f, [h0, h1], k0 | (k1 << 4))
     };
     // elastic predictor from the committed state: exact while nothing yields
     let _ = m_committed;

@@ -225,6 +225,8 @@ struct PlasticElement {
     t_kb: [[f64; 2]; 2],
     /// committed end curvature
     phi: [f64; 2],
+    /// end coordinates (m)
+    ends: [(f64, f64); 2],
 }
 
 /// A frame whose beam-columns may carry plastic hinges at both ends: restoring forces, tangent
@@ -332,6 +334,7 @@ impl PlasticFrame {
                 t_mask: 0,
                 t_kb: kb,
                 phi: [0.0; 2],
+                ends: [a, b],
             });
         }
         Ok(Self {
@@ -363,6 +366,16 @@ impl PlasticFrame {
     /// Number of connections past first yield.
     pub fn plastic_connections(&self) -> usize {
         self.records.iter().filter(|r| r.plastic()).count()
+    }
+
+    /// Number of elements.
+    pub fn nelements(&self) -> usize {
+        self.elements.len()
+    }
+
+    /// The coordinates of element `e`'s two ends (m), for figures of the hinge map.
+    pub fn element_ends(&self, e: usize) -> [(f64, f64); 2] {
+        self.elements[e].ends
     }
 
     /// The committed end moments of element `e` (N m).

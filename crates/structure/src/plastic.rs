@@ -37,6 +37,9 @@
 //! compiled block; the normalisation by the yield moment and curvature is the paper's), and a
 //! connection is plastic when its ductility passed 1.
 
+// Element kernels index several small arrays in one loop; `!(a > b)` is the NaN-aware test.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+
 use std::collections::BTreeMap;
 
 use crate::frame::{AssembledFrame, Dof, DofState, ElementKind, Frame};

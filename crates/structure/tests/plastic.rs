@@ -152,13 +152,10 @@ fn elastic_tangent_is_the_assembled_stiffness() {
     // and the restoring force of a displacement is K u
     let u: Vec<f64> = (0..n).map(|i| 1e-4 * ((i * 7 % 13) as f64 - 6.0)).collect();
     pf.trial(&u, &mut f).unwrap();
-    for i in 0..n {
+    for (i, fi) in f.iter().enumerate() {
         let ku: f64 = (0..n).map(|j| asm.k[(i, j)] * u[j]).sum();
-        assert!(
-            (f[i] - ku).abs() <= 1e-10 * scale * 1e-4,
-            "{i}: {} {ku}",
-            f[i]
-        );
+        // |u| <= 6e-4: the force's rounding against the largest stiffness
+        assert!((fi - ku).abs() <= 1e-10 * scale * 1e-4, "{i}: {fi} {ku}");
     }
 }
 

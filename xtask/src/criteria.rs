@@ -24,119 +24,21 @@
 //! largest over those excitations (J11-J14, in physical units); J15-J17 count devices,
 //! sensors and controller states.
 
-use serde::{Deserialize, Serialize};
+//!
+//! The measures and criteria are plumb-assess's ([`plumb_assess::criteria`]); this module reads
+//! them off an experiment's runs and adds the warnings.
+
+pub use plumb_assess::criteria::{
+    base_shear, power, ControllerCriteria, Counts, RatioCriteria, Ratios, RunMeasures, RAISED,
+    STANDARD_GRAVITY,
+};
+use plumb_assess::criteria::{Building, Histories};
 
 use crate::config::{Design, Experiment, Quantity, Warning};
 use crate::design::Designed;
 use crate::run::RunHistory;
 use crate::summary::{Reductions, RunSummary};
 use crate::Error;
-
-/// Standard gravity (m/s^2), for the building's weight.
-pub const STANDARD_GRAVITY: f64 = 9.80665;
-
-/// A peak response counts as raised above the uncontrolled one when their ratio exceeds this
-/// (1 %: a controller that barely acts moves the peaks by far less).
-pub const RAISED: f64 = 1.01;
-
-/// The benchmark measures of one run, before normalisation (summary.json `runs[].benchmark`).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct RunMeasures {
-    /// max over stories of the peak drift / story height.
-    pub peak_drift_ratio: f64,
-    /// The story of `peak_drift_ratio`.
-    pub peak_drift_story: usize,
-    /// max over floors of the peak absolute acceleration.
-    pub peak_acceleration_mps2: f64,
-    /// The floor of `peak_acceleration_mps2`.
-    pub peak_acceleration_floor: usize,
-    #[serde(rename = "peak_base_shear_N")]
-    pub peak_base_shear_n: f64,
-    /// max over stories of the RMS drift / story height.
-    pub rms_drift_ratio: f64,
-    /// max over floors of the RMS absolute acceleration.
-    pub rms_acceleration_mps2: f64,
-    #[serde(rename = "rms_base_shear_N")]
-    pub rms_base_shear_n: f64,
-    /// Largest actuator force over the building's weight (0 uncontrolled).
-    pub peak_force_over_weight: f64,
-    /// The story of that force (null uncontrolled).
-    pub peak_force_story: Option<usize>,
-    /// Largest drift across an actuator (0 uncontrolled).
-    pub peak_stroke_m: f64,
-    #[serde(rename = "peak_power_W")]
-    pub peak_power_w: f64,
-    #[serde(rename = "rms_power_W")]
-    pub rms_power_w: f64,
-    /// The ratios to the uncontrolled run under the same excitation; null when the
-    /// excitation has no uncontrolled run.
-    pub vs_uncontrolled: Option<Ratios>,
-}
-
-/// The six ratio criteria, each a controlled response over the uncontrolled one: J1-J3 of
-/// the peaks (drift ratio, absolute acceleration, base shear), J7-J9 of the RMS values (null
-/// where there is nothing to compare with).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct RatioCriteria {
-    pub peak_drift_ratio: Option<f64>,
-    pub peak_acceleration: Option<f64>,
-    pub peak_base_shear: Option<f64>,
-    pub normed_drift_ratio: Option<f64>,
-    pub normed_acceleration: Option<f64>,
-    pub normed_base_shear: Option<f64>,
-}
-
-impl RatioCriteria {
-    /// Each ratio the larger of the two (a null one gives way to the other).
-    pub fn max(self, o: &Self) -> Self {
-        Self {
-            peak_drift_ratio: max_opt(self.peak_drift_ratio, o.peak_drift_ratio),
-            peak_acceleration: max_opt(self.peak_acceleration, o.peak_acceleration),
-            peak_base_shear: max_opt(self.peak_base_shear, o.peak_base_shear),
-            normed_drift_ratio: max_opt(self.normed_drift_ratio, o.normed_drift_ratio),
-            normed_acceleration: max_opt(self.normed_acceleration, o.normed_acceleration),
-            normed_base_shear: max_opt(self.normed_base_shear, o.normed_base_shear),
-        }
-    }
-}
-
-/// A run's measures over the uncontrolled run's under the same excitation (null where the
-/// uncontrolled value is 0).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Ratios {
-    /// The uncontrolled controller compared with.
-    pub baseline: String,
-    #[serde(flatten)]
-    pub ratios: RatioCriteria,
-}
-
-/// The evaluation criteria of one controller (summary.json `criteria`): the ratios the
-/// largest over its excitations (null when none of them has an uncontrolled run), force,
-/// stroke and power the largest over its excitations, and the counts.
-#[derive(Debug, Clone, Serialize)]
-pub struct ControllerCriteria {
-    pub controller: String,
-    #[serde(flatten)]
-    pub ratios: RatioCriteria,
-    pub peak_force_over_weight: f64,
-    pub peak_stroke_m: f64,
-    #[serde(rename = "peak_power_W")]
-    pub peak_power_w: f64,
-    #[serde(rename = "normed_power_W")]
-    pub normed_power_w: f64,
-    pub devices: usize,
-    pub sensors: usize,
-    pub controller_order: usize,
-}
-
-/// J15-J17 of a controller: its actuators, the measurements it reads and its states (all 0
-/// for the uncontrolled building).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct Counts {
-    pub devices: usize,
-    pub sensors: usize,
-    pub controller_order: usize,
-}
 
 /// The counts of a design: the actuators and the measurements of its plant when it has a
 /// controller, and the controller's states.
@@ -156,47 +58,6 @@ pub fn weight_n(exp: &Experiment) -> f64 {
     STANDARD_GRAVITY * exp.structure.masses_kg.iter().sum::<f64>()
 }
 
-fn metric(run: &str) -> impl Fn(plumb_structure::StructureError) -> Error + '_ {
-    move |e| Error::NonFinite {
-        what: format!("run `{run}` benchmark measures"),
-        detail: e.to_string(),
-    }
-}
-
-/// The largest value and its (1-based) position.
-fn argmax(v: &[f64]) -> (f64, usize) {
-    v.iter().enumerate().fold(
-        (0.0, 1),
-        |(m, at), (i, &x)| if x > m { (x, i + 1) } else { (m, at) },
-    )
-}
-
-/// The base shear history V(t) = sum_i m_i a_i(t) (N), from the floor masses and absolute
-/// accelerations.
-pub fn base_shear(masses_kg: &[f64], abs_acc: &[Vec<f64>]) -> Vec<f64> {
-    let len = abs_acc.first().map_or(0, Vec::len);
-    let mut v = vec![0.0; len];
-    for (m, a) in masses_kg.iter().zip(abs_acc) {
-        v.iter_mut().zip(a).for_each(|(s, x)| *s += m * x);
-    }
-    v
-}
-
-/// The power history P(t) = sum_l |f_l(t) v_l(t)| (W) of actuators in `stories` (1-based),
-/// with `force_n` per story (N) and `velocity` per floor relative to the ground (m/s).
-pub fn power(stories: &[usize], force_n: &[Vec<f64>], velocity: &[Vec<f64>]) -> Vec<f64> {
-    let len = velocity.first().map_or(0, Vec::len);
-    let mut p = vec![0.0; len];
-    for &s in stories {
-        let (f, v) = (&force_n[s - 1], &velocity[s - 1]);
-        for k in 0..len {
-            let below = if s > 1 { velocity[s - 2][k] } else { 0.0 };
-            p[k] += (f[k] * (v[k] - below)).abs();
-        }
-    }
-    p
-}
-
 /// The benchmark measures of a run of controller `controller` (ratios not yet attached).
 pub fn measures(
     exp: &Experiment,
@@ -204,74 +65,26 @@ pub fn measures(
     h: &RunHistory,
     run: &str,
 ) -> Result<RunMeasures, Error> {
-    use plumb_structure::metrics::{peaks, rms};
-    let heights = &exp.structure.heights_m;
-    let drift = &h.get(Quantity::Drift).values;
-    let acc = &h.get(Quantity::Acceleration).values;
-    let force = &h.get(Quantity::Force).values;
-    let per_height =
-        |v: Vec<f64>| -> Vec<f64> { v.iter().zip(heights).map(|(d, h)| d / h).collect() };
-    let peak_drift = per_height(peaks(drift, "drift").map_err(metric(run))?);
-    let rms_drift = per_height(rms(drift, "drift").map_err(metric(run))?);
-    let (peak_drift_ratio, peak_drift_story) = argmax(&peak_drift);
-    let (peak_acc, peak_acc_floor) = argmax(&peaks(acc, "acceleration").map_err(metric(run))?);
-    let (rms_acc, _) = argmax(&rms(acc, "acceleration").map_err(metric(run))?);
-    let shear = [base_shear(&exp.structure.masses_kg, acc)];
-    let (peak_shear, _) = argmax(&peaks(&shear, "base shear").map_err(metric(run))?);
-    let (rms_shear, _) = argmax(&rms(&shear, "base shear").map_err(metric(run))?);
+    let building = Building {
+        masses_kg: &exp.structure.masses_kg,
+        heights_m: &exp.structure.heights_m,
+    };
+    let histories = Histories {
+        drift_m: &h.get(Quantity::Drift).values,
+        abs_acceleration_mps2: &h.get(Quantity::Acceleration).values,
+        force_n: &h.get(Quantity::Force).values,
+        velocity_mps: &h.velocity,
+    };
     let controlled = !matches!(exp.controllers[controller].design, Design::None);
-    let (mut over_weight, mut force_story, mut stroke, mut peak_p, mut rms_p) =
-        (0.0, None, 0.0, 0.0, 0.0);
-    if controlled && !exp.actuator_stories.is_empty() {
-        let stories = &exp.actuator_stories;
-        let peak_force = peaks(force, "force").map_err(metric(run))?;
-        let (f, s) = stories
-            .iter()
-            .map(|&s| (peak_force[s - 1], s))
-            .fold((0.0, stories[0]), |a, b| if b.0 > a.0 { b } else { a });
-        over_weight = f / weight_n(exp);
-        force_story = Some(s);
-        let story_drift: Vec<Vec<f64>> = stories.iter().map(|&s| drift[s - 1].clone()).collect();
-        stroke = argmax(&peaks(&story_drift, "stroke").map_err(metric(run))?).0;
-        let p = [power(stories, force, &h.velocity)];
-        peak_p = argmax(&peaks(&p, "power").map_err(metric(run))?).0;
-        rms_p = argmax(&rms(&p, "power").map_err(metric(run))?).0;
-    }
-    Ok(RunMeasures {
-        peak_drift_ratio,
-        peak_drift_story,
-        peak_acceleration_mps2: peak_acc,
-        peak_acceleration_floor: peak_acc_floor,
-        peak_base_shear_n: peak_shear,
-        rms_drift_ratio: argmax(&rms_drift).0,
-        rms_acceleration_mps2: rms_acc,
-        rms_base_shear_n: rms_shear,
-        peak_force_over_weight: over_weight,
-        peak_force_story: force_story,
-        peak_stroke_m: stroke,
-        peak_power_w: peak_p,
-        rms_power_w: rms_p,
-        vs_uncontrolled: None,
+    let stories: &[usize] = if controlled {
+        &exp.actuator_stories
+    } else {
+        &[]
+    };
+    plumb_assess::criteria::measures(&building, &histories, stories).map_err(|e| Error::NonFinite {
+        what: format!("run `{run}` benchmark measures"),
+        detail: e.to_string(),
     })
-}
-
-fn ratio(x: f64, base: f64) -> Option<f64> {
-    (base > 0.0).then(|| x / base)
-}
-
-/// The ratios of `m` to the uncontrolled run's measures `base`.
-pub fn ratios(m: &RunMeasures, base: &RunMeasures, baseline: &str) -> Ratios {
-    Ratios {
-        baseline: baseline.to_owned(),
-        ratios: RatioCriteria {
-            peak_drift_ratio: ratio(m.peak_drift_ratio, base.peak_drift_ratio),
-            peak_acceleration: ratio(m.peak_acceleration_mps2, base.peak_acceleration_mps2),
-            peak_base_shear: ratio(m.peak_base_shear_n, base.peak_base_shear_n),
-            normed_drift_ratio: ratio(m.rms_drift_ratio, base.rms_drift_ratio),
-            normed_acceleration: ratio(m.rms_acceleration_mps2, base.rms_acceleration_mps2),
-            normed_base_shear: ratio(m.rms_base_shear_n, base.rms_base_shear_n),
-        },
-    }
 }
 
 /// The index (in `runs`, the runs of `exp.runs` in order) of the uncontrolled run under
@@ -280,14 +93,6 @@ pub fn baseline_index(exp: &Experiment, e: usize) -> Option<usize> {
     exp.runs.iter().position(|k| {
         k.excitation == e && matches!(exp.controllers[k.controller].design, Design::None)
     })
-}
-
-/// Per floor (story), 100 (1 - x / base), null where base is 0.
-fn reductions(x: &[f64], base: &[f64]) -> Vec<Option<f64>> {
-    x.iter()
-        .zip(base)
-        .map(|(x, b)| (*b > 0.0).then(|| 100.0 * (1.0 - x / b)))
-        .collect()
 }
 
 /// Attaches to every run its comparison with the uncontrolled run under the same excitation:
@@ -302,12 +107,15 @@ pub fn attach_baselines(exp: &Experiment, runs: &mut [RunSummary]) {
         let (Some(mine), Some(theirs)) = (&runs[i].benchmark, &base.benchmark) else {
             continue;
         };
-        let q = ratios(mine, theirs, &base.controller);
+        let q = plumb_assess::criteria::ratios(mine, theirs, &base.controller);
         let red = Reductions {
             baseline: base.controller.clone(),
-            displacement: reductions(&runs[i].peak_displacement_m, &base.peak_displacement_m),
-            drift: reductions(&runs[i].peak_drift_m, &base.peak_drift_m),
-            acceleration: reductions(
+            displacement: plumb_assess::criteria::reductions(
+                &runs[i].peak_displacement_m,
+                &base.peak_displacement_m,
+            ),
+            drift: plumb_assess::criteria::reductions(&runs[i].peak_drift_m, &base.peak_drift_m),
+            acceleration: plumb_assess::criteria::reductions(
                 &runs[i].peak_abs_acceleration_mps2,
                 &base.peak_abs_acceleration_mps2,
             ),
@@ -316,13 +124,6 @@ pub fn attach_baselines(exp: &Experiment, runs: &mut [RunSummary]) {
             m.vs_uncontrolled = Some(q);
         }
         runs[i].reduction_percent = Some(red);
-    }
-}
-
-fn max_opt(acc: Option<f64>, x: Option<f64>) -> Option<f64> {
-    match (acc, x) {
-        (Some(a), Some(b)) => Some(a.max(b)),
-        (a, b) => a.or(b),
     }
 }
 
@@ -340,30 +141,9 @@ pub fn criteria(
             let mine = runs
                 .iter()
                 .zip(&exp.runs)
-                .filter(|(_, k)| k.controller == c);
-            let mut out = ControllerCriteria {
-                controller: ctrl.name.clone(),
-                ratios: RatioCriteria::default(),
-                peak_force_over_weight: 0.0,
-                peak_stroke_m: 0.0,
-                peak_power_w: 0.0,
-                normed_power_w: 0.0,
-                devices: counts[c].devices,
-                sensors: counts[c].sensors,
-                controller_order: counts[c].controller_order,
-            };
-            for (r, _) in mine {
-                let Some(m) = &r.benchmark else { continue };
-                if let Some(q) = &m.vs_uncontrolled {
-                    out.ratios = out.ratios.max(&q.ratios);
-                }
-                out.peak_force_over_weight =
-                    out.peak_force_over_weight.max(m.peak_force_over_weight);
-                out.peak_stroke_m = out.peak_stroke_m.max(m.peak_stroke_m);
-                out.peak_power_w = out.peak_power_w.max(m.peak_power_w);
-                out.normed_power_w = out.normed_power_w.max(m.rms_power_w);
-            }
-            out
+                .filter(|(_, k)| k.controller == c)
+                .filter_map(|(r, _)| r.benchmark.as_ref());
+            plumb_assess::criteria::controller_criteria(&ctrl.name, mine, counts[c])
         })
         .collect()
 }

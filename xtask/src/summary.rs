@@ -6,9 +6,9 @@ use serde::{Deserialize, Serialize};
 use plumb_lti::StateSpace;
 
 use crate::config::{Quantity, Warning};
-use crate::criteria::{ControllerCriteria, RunMeasures};
 use crate::freq::FrequencyResponseSummary;
 use crate::output::rows;
+use plumb_assess::criteria::{ControllerCriteria, RunMeasures};
 
 /// summary.json.
 #[derive(Debug, Clone, Serialize)]
@@ -410,13 +410,7 @@ impl RunFailure {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Percentiles {
-    pub p5: f64,
-    pub p50: f64,
-    pub p95: f64,
-    pub max: f64,
-}
+pub use plumb_assess::Percentiles;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct MonteCarloController {

@@ -31,38 +31,13 @@ pub fn perturbation(spec: &MonteCarlo, n: usize, index: usize) -> Perturbation {
     }
 }
 
-/// The largest peak drift ratio of any story, in % of the story height.
+/// The largest peak drift ratio of any story, in % of the story height (plumb-assess's
+/// [`plumb_assess::ida::peak_drift_ratio`]; 0 for lists it cannot read).
 pub fn max_drift_percent(peak_drift_m: &[f64], heights_m: &[f64]) -> f64 {
-    peak_drift_m
-        .iter()
-        .zip(heights_m)
-        .map(|(d, h)| 100.0 * d / h)
-        .fold(0.0, f64::max)
+    100.0 * plumb_assess::ida::peak_drift_ratio(peak_drift_m, heights_m).unwrap_or(0.0)
 }
 
-/// Linear-interpolation percentile of sorted data.
-pub fn percentile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return 0.0;
-    }
-    let pos = p / 100.0 * (sorted.len() - 1) as f64;
-    let lo = pos.floor() as usize;
-    let hi = pos.ceil() as usize;
-    sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
-}
-
-pub fn percentiles(mut v: Vec<f64>) -> Option<Percentiles> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    Some(Percentiles {
-        p5: percentile(&v, 5.0),
-        p50: percentile(&v, 50.0),
-        p95: percentile(&v, 95.0),
-        max: *v.last().unwrap_or(&0.0),
-    })
-}
+pub use plumb_assess::{percentile, percentiles};
 
 /// Outcome of one sample for one controller.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]

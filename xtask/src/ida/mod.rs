@@ -26,13 +26,11 @@ pub mod report;
 
 use serde::{Deserialize, Serialize};
 
-use plumb_excitation::spectrum::pseudo_spectral_acceleration;
-use plumb_excitation::{Record, G};
+use plumb_excitation::Record;
 
 use crate::closed_loop::RunLoop;
 use crate::config::{Device, Experiment, Filter, Ida, IntensityMeasure, Suite, Warning};
 use crate::design::Designed;
-use crate::sweeps::percentile;
 use crate::Error;
 
 /// One unit of IDA work.
@@ -179,38 +177,33 @@ pub fn motion(ida: &Ida, m: usize) -> Result<Record, Error> {
     }
 }
 
-/// The intensity of a record, g.
+/// The intensity of a record, g (plumb-assess's [`plumb_assess::ida::intensity_g`]).
 pub fn intensity_g(measure: &IntensityMeasure, r: &Record) -> Result<f64, Error> {
-    let x = match measure {
-        IntensityMeasure::Pga => r.pga_g(),
+    use plumb_assess::ida::IntensityMeasure as Im;
+    let m = match *measure {
+        IntensityMeasure::Pga => Im::Pga,
         IntensityMeasure::Sa {
             period_s,
             damping_ratio,
-        } => {
-            pseudo_spectral_acceleration(r, *period_s, *damping_ratio).map_err(|e| {
-                Error::Excitation {
-                    excitation: r.name.clone(),
-                    detail: format!("spectral acceleration: {e}"),
-                }
-            })? / G
-        }
+        } => Im::Sa {
+            period_s,
+            damping_ratio,
+        },
     };
-    if !(x.is_finite() && x > 0.0) {
-        return Err(Error::Excitation {
-            excitation: r.name.clone(),
-            detail: format!("its intensity is {x} g: it cannot be scaled to the IDA's intensities"),
-        });
-    }
-    Ok(x)
+    plumb_assess::ida::intensity_g(&m, r).map_err(|e| Error::Excitation {
+        excitation: r.name.clone(),
+        detail: e.to_string(),
+    })
 }
 
-/// The peak drift ratio: the largest story drift over its story height.
-fn drift_ratio(peaks: &[f64], heights: &[f64]) -> f64 {
-    peaks
-        .iter()
-        .zip(heights)
-        .map(|(d, h)| d / h)
-        .fold(0.0, f64::max)
+/// The peak drift ratio: the largest story drift over its story height (plumb-assess's
+/// [`plumb_assess::ida::peak_drift_ratio`]); a peak it cannot read (not finite) is a run that
+/// did not converge.
+fn drift_ratio(peaks: &[f64], heights: &[f64], limit: Option<f64>, run: &str) -> IdaPoint {
+    match plumb_assess::ida::peak_drift_ratio(peaks, heights) {
+        Ok(r) => IdaPoint::converged(r, limit),
+        Err(e) => IdaPoint::failed(format!("{run}: {e}")),
+    }
 }
 
 /// The closed loop of design `d` on `model` with the `[yielding]` stories of `building`.
@@ -314,13 +307,17 @@ pub fn compute(
         let failed = |e: plumb_sim::SimError| IdaPoint::failed(format!("{}: {e}", run()));
         let values = match u.intensity {
             None => match lp.peak_drifts(rec.dt, &rec.accel_mps2) {
-                Ok(p) => {
-                    let r0 = drift_ratio(&p, heights);
-                    ida.intensities_g
-                        .iter()
-                        .map(|x| IdaPoint::converged(r0 * (x / im), limit))
-                        .collect()
-                }
+                Ok(p) => match drift_ratio(&p, heights, limit, &run()) {
+                    IdaPoint {
+                        drift_ratio: Some(r0),
+                        failure: None,
+                        ..
+                    } => plumb_assess::ida::scaled_drift_ratios(r0, im, &ida.intensities_g)
+                        .into_iter()
+                        .map(|r| IdaPoint::converged(r, limit))
+                        .collect(),
+                    failed => vec![failed; ida.intensities_g.len()],
+                },
                 // a linear loop that fails once fails at every intensity
                 Err(e) => vec![failed(e); ida.intensities_g.len()],
             },
@@ -333,7 +330,7 @@ pub fn compute(
                     lp.peak_drifts(rec.dt, &g)
                 };
                 vec![match peaks {
-                    Ok(p) => IdaPoint::converged(drift_ratio(&p, heights), limit),
+                    Ok(p) => drift_ratio(&p, heights, limit, &run()),
                     Err(e) => failed(e),
                 }]
             }
@@ -451,22 +448,16 @@ pub fn fragility_of<'a>(
 type Table = std::collections::BTreeMap<(usize, Option<usize>, usize), Option<Vec<IdaPoint>>>;
 
 /// The `p` percentile over motions of the drift ratios `x` (collapse: infinite); None when
-/// it falls among the collapsed.
+/// it falls among the collapsed (plumb-assess's [`plumb_assess::stats::fractile_with_collapse`]).
 fn fractile(x: &[&IdaPoint], p: f64) -> Option<f64> {
-    let mut v: Vec<f64> = x
+    let v: Vec<Option<f64>> = x
         .iter()
         .map(|a| match (a.collapse, a.drift_ratio) {
-            (false, Some(d)) => d,
-            _ => f64::INFINITY,
+            (false, Some(d)) => Some(d),
+            _ => None,
         })
         .collect();
-    v.sort_by(f64::total_cmp);
-    // the interpolation of `percentile` on the finite part: infinite once it reaches a collapse
-    let pos = p / 100.0 * (v.len().max(1) - 1) as f64;
-    if v.is_empty() || !v[pos.ceil() as usize].is_finite() {
-        return None;
-    }
-    Some(percentile(&v, p))
+    plumb_assess::stats::fractile_with_collapse(&v, p)
 }
 
 /// Collects the units' outcomes into the summary, the fractiles and the fragility fits.

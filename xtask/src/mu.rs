@@ -93,8 +93,11 @@ pub struct DkIteration {
     pub controller_states: usize,
     /// Order of each D filter the K-step used (one per uncertain parameter).
     pub filter_orders: Vec<usize>,
-    /// Wall-clock seconds of the K-step and of its mu analysis.
+    /// Wall-clock seconds of the K-step and of its mu analysis: in timings.json, not in
+    /// summary.json (whose bytes do not depend on the machine's speed).
+    #[serde(skip)]
     pub synthesis_seconds: f64,
+    #[serde(skip)]
     pub analysis_seconds: f64,
 }
 
@@ -125,7 +128,8 @@ pub struct DkSummary {
     pub robust_performance: bool,
     /// Frequencies of the returned controller's analysis.
     pub frequencies: usize,
-    /// Wall-clock seconds of the whole iteration.
+    /// Wall-clock seconds of the whole iteration (timings.json only).
+    #[serde(skip)]
     pub seconds: f64,
 }
 
@@ -144,8 +148,10 @@ pub struct MuSummary {
     /// (1 / lower bound), in multiples of the box.
     pub stability_radius: f64,
     pub stability_radius_upper: f64,
-    /// The frequency grid size and the wall-clock seconds of the analysis.
+    /// The frequency grid size and the wall-clock seconds of the analysis (the seconds in
+    /// timings.json only).
     pub frequencies: usize,
+    #[serde(skip)]
     pub analysis_seconds: f64,
     /// Buildings sampled uniformly in the box (seed [`BOX_SEED`]) and how many of their
     /// closed loops are stable.
@@ -377,6 +383,32 @@ pub fn without_timings(mut s: MuSummary) -> MuSummary {
     s
 }
 
+/// The wall-clock times of a controller's mu analysis and D-K iteration (timings.json
+/// `controllers[]`; `dk` only for `mu` controllers).
+pub fn timings(controller: &str, s: &MuSummary) -> serde_json::Value {
+    let dk = s.dk.as_ref().map(|dk| {
+        serde_json::json!({
+            "seconds": dk.seconds,
+            "iterations": dk
+                .iterations
+                .iter()
+                .map(|it| serde_json::json!({
+                    "synthesis_seconds": it.synthesis_seconds,
+                    "analysis_seconds": it.analysis_seconds,
+                }))
+                .collect::<Vec<_>>(),
+        })
+    });
+    let mut t = serde_json::json!({
+        "controller": controller,
+        "mu_analysis_seconds": s.analysis_seconds,
+    });
+    if let Some(dk) = dk {
+        t["dk"] = dk;
+    }
+    t
+}
+
 fn pct(r: &[f64]) -> String {
     let lo = r.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = r.iter().copied().fold(0.0, f64::max);
@@ -422,7 +454,7 @@ pub fn report_section(exp: &Experiment, s: &Summary) -> String {
     );
     let _ = writeln!(
         m,
-        "| controller | box (stiffness, mass) | mu peak | at (rad/s) | guaranteed stability radius | destabilising radius found | stable in the box | nominal peak drift (m) | analysis: frequencies, s |"
+        "| controller | box (stiffness, mass) | mu peak | at (rad/s) | guaranteed stability radius | destabilising radius found | stable in the box | nominal peak drift (m) | analysis frequencies |"
     );
     let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|");
     for &(i, a) in &analysed {
@@ -430,7 +462,7 @@ pub fn report_section(exp: &Experiment, s: &Summary) -> String {
         let d = drift(i).map_or("-".into(), |(e, x)| format!("{x:.4e} (`{e}`)"));
         let _ = writeln!(
             m,
-            "| {} | {}, {} of `{}` | {:.4} | {:.2} | {:.4} | {:.4} | {}/{} | {d} | {}, {:.2} |",
+            "| {} | {}, {} of `{}` | {:.4} | {:.2} | {:.4} | {:.4} | {}/{} | {d} | {} |",
             c.name,
             pct(&a.stiffness_radius),
             pct(&a.mass_radius),
@@ -442,7 +474,6 @@ pub fn report_section(exp: &Experiment, s: &Summary) -> String {
             a.box_stable,
             a.box_samples,
             a.frequencies,
-            a.analysis_seconds
         );
     }
     let _ = writeln!(m);
@@ -483,10 +514,9 @@ pub fn report_section(exp: &Experiment, s: &Summary) -> String {
         }
         let _ = writeln!(
             m,
-            "\nD-K iteration of `{}`: {} K-steps in {:.2} s, stopped: {}; iteration {} returned ({} frequencies). Robust performance at level {:.4} (1.25 times its nominal w -> z norm {:.4}: every building of the box with ||T_zw||_inf below it): mu {:.4} ({}; < 1 holds). The iteration's own mu, at level 1 (the unweighted w -> z), {:.4} ({}).\n",
+            "\nD-K iteration of `{}`: {} K-steps (wall-clock times in timings.json), stopped: {}; iteration {} returned ({} frequencies). Robust performance at level {:.4} (1.25 times its nominal w -> z norm {:.4}: every building of the box with ||T_zw||_inf below it): mu {:.4} ({}; < 1 holds). The iteration's own mu, at level 1 (the unweighted w -> z), {:.4} ({}).\n",
             c.name,
             dk.iterations.len(),
-            dk.seconds,
             dk.stop.replace('_', " "),
             dk.best,
             dk.frequencies,
@@ -507,20 +537,14 @@ pub fn report_section(exp: &Experiment, s: &Summary) -> String {
         );
         let _ = writeln!(
             m,
-            "| iteration | gamma | gamma_opt | mu (robust performance, level 1) | complex bound | states | K-step s | analysis s |"
+            "| iteration | gamma | gamma_opt | mu (robust performance, level 1) | complex bound | states |"
         );
-        let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(m, "|---|---|---|---|---|---|");
         for (n, it) in dk.iterations.iter().enumerate() {
             let _ = writeln!(
                 m,
-                "| {n} | {:.4} | {:.4} | {:.4} | {:.4} | {} | {:.3} | {:.3} |",
-                it.gamma,
-                it.gamma_opt,
-                it.mu_peak,
-                it.complex_mu_peak,
-                it.controller_states,
-                it.synthesis_seconds,
-                it.analysis_seconds
+                "| {n} | {:.4} | {:.4} | {:.4} | {:.4} | {} |",
+                it.gamma, it.gamma_opt, it.mu_peak, it.complex_mu_peak, it.controller_states,
             );
         }
         let _ = writeln!(m);

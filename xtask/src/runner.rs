@@ -436,8 +436,20 @@ pub fn write_results(
             source: e,
         })
     })?;
-    let out_dir = stage.commit()?;
+    // wall-clock times: their own file, so that two runs write identical summary.json and
+    // report.md
     let seconds = start.elapsed().as_secs_f64();
+    let timings = serde_json::json!({
+        "experiment": exp.name,
+        "seconds": seconds,
+        "controllers": summary
+            .controllers
+            .iter()
+            .filter_map(|c| c.mu.as_ref().map(|m| crate::mu::timings(&c.name, m)))
+            .collect::<Vec<_>>(),
+    });
+    output::write_json(&stage.path("timings.json")?, &timings)?;
+    let out_dir = stage.commit()?;
     let screen_summary = report::screen(exp, &summary, &out_dir, seconds);
     Ok(Completed {
         name: exp.name.clone(),

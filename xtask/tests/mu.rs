@@ -141,6 +141,35 @@ fn abscissa(m: &[f64], k: &[f64], kf: &[DMatrix<f64>; 4]) -> f64 {
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
+/// Every file under `a` and `b` (the same relative paths) byte for byte, but timings.json.
+fn assert_same_files(a: &std::path::Path, b: &std::path::Path) {
+    fn files(root: &std::path::Path, dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                files(root, &p, out);
+            } else {
+                out.push(p.strip_prefix(root).unwrap().to_path_buf());
+            }
+        }
+    }
+    let (mut fa, mut fb) = (Vec::new(), Vec::new());
+    files(a, a, &mut fa);
+    files(b, b, &mut fb);
+    fa.sort();
+    fb.sort();
+    assert_eq!(fa, fb, "the two runs wrote different files");
+    assert!(fa.iter().any(|f| f.ends_with("timings.json")));
+    assert!(fa.len() > 5, "{fa:?}");
+    for f in fa.iter().filter(|f| !f.ends_with("timings.json")) {
+        let (x, y) = (
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+        );
+        assert!(x == y, "{} differs between two runs", f.display());
+    }
+}
+
 #[test]
 fn mu_kind_runs_reports_and_holds_over_its_box() {
     let path = workspace().join("configs/mu-small.toml");
@@ -148,6 +177,10 @@ fn mu_kind_runs_reports_and_holds_over_its_box() {
     let out = tmp_dir("run");
     let opts = quiet(&out);
     xtask::run_experiment(&exp, &out, &opts).expect("the mu config runs");
+    // reproducible: a second run writes the same bytes in every file but timings.json
+    let again = tmp_dir("run-again");
+    xtask::run_experiment(&exp, &again, &quiet(&again)).expect("the mu config runs again");
+    assert_same_files(&out, &again);
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let ctrl = |name: &str| {
@@ -178,9 +211,16 @@ fn mu_kind_runs_reports_and_holds_over_its_box() {
     assert!(a["mu_lower_peak"].as_f64().unwrap() <= peak * (1.0 + 1e-9));
     assert!(a["frequencies"].as_u64().unwrap() > 10);
     // the analysis was timed: a positive, finite duration (0 would be the default of a
-    // field never set)
-    let t = a["analysis_seconds"].as_f64().unwrap();
-    assert!(t.is_finite() && t > 0.0, "analysis_seconds {t}");
+    // field never set), in timings.json; summary.json has no wall-clock time
+    assert!(a.get("analysis_seconds").is_none());
+    let timings: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("timings.json")).unwrap()).unwrap();
+    let tc = &timings["controllers"][0];
+    assert_eq!(tc["controller"], "mu-sync");
+    let t = tc["mu_analysis_seconds"].as_f64().unwrap();
+    assert!(t.is_finite() && t > 0.0, "mu_analysis_seconds {t}");
+    assert!(tc["dk"]["seconds"].as_f64().unwrap() > 0.0);
+    assert!(timings["seconds"].as_f64().unwrap() > 0.0);
     assert_eq!(a["box_samples"], 100);
     let dk = &a["dk"];
     let its = dk["iterations"].as_array().unwrap();
@@ -194,7 +234,7 @@ fn mu_kind_runs_reports_and_holds_over_its_box() {
     assert_eq!(its[best]["mu_peak"].as_f64().unwrap(), rp);
     // robust performance includes robust stability: its peak bounds the stability peak
     assert!(peak <= rp * (1.0 + 1e-3), "RS {peak} > RP {rp}");
-    assert!(dk["seconds"].as_f64().unwrap() > 0.0);
+    assert!(dk.get("seconds").is_none());
     // Robust performance at a stated level: 1.25 times the nominal w -> z norm, which is the
     // design's achieved norm computed on the directly built plant (the analysis' comes from
     // the LFT at delta = 0)

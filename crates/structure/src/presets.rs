@@ -51,12 +51,13 @@ pub fn seed_sensors() -> Vec<Sensor> {
         .collect()
 }
 
-/// The ASCE 20-story benchmark frame's data (`configs/benchmark20/frame.json`, embedded):
+/// The ASCE 20-story benchmark frame's data (`data/benchmark20_frame.json` of this crate, embedded;
+/// `configs/benchmark20/frame.json` of the workspace links to it):
 /// one N-S moment frame of the SAC Los Angeles 20-story building as modelled by Ohtori,
 /// Christenson, Spencer & Dyke, "Benchmark control problems for seismically excited nonlinear
 /// buildings", J. Eng. Mech. 130(4):366-385, 2004 (their `struct20.m` and `Bld_NLBM.m`; the
 /// provenance is in `configs/benchmark20/README.md`).
-pub const BENCHMARK20_FRAME_JSON: &str = include_str!("../../../configs/benchmark20/frame.json");
+pub const BENCHMARK20_FRAME_JSON: &str = include_str!("../data/benchmark20_frame.json");
 
 /// The benchmark frame's data, parsed ([`BENCHMARK20_FRAME_JSON`]).
 pub fn benchmark20_frame() -> crate::frame_data::FrameData {

@@ -93,7 +93,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         "RSN753_LOMAP_CLS000",
         "RSN77_SFERN_PUL164",
     ] {
-        let r = Record::read_at2(&dir.join(format!("{f}.AT2")))?;
+        let r = Record::read_at2(dir.join(format!("{f}.AT2")))?;
         capacities.push(
             0.01 / run(&r, Some(&k))?.peak_drift_ratio * intensity_g(&IntensityMeasure::Pga, &r)?,
         );

@@ -147,7 +147,8 @@ fn three_shards_merge_into_the_unsharded_outputs_byte_for_byte() {
     assert!(a == b, "merged summary.json differs from the unsharded one");
     let (fa, fb) = (files(&whole), files(&merged));
     assert_eq!(fa, fb);
-    for f in &fa {
+    // timings.json holds wall-clock times: the one file two runs may not share
+    for f in fa.iter().filter(|f| !f.ends_with("timings.json")) {
         assert!(
             std::fs::read(whole.join(f)).unwrap() == std::fs::read(merged.join(f)).unwrap(),
             "{} differs",

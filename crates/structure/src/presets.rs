@@ -51,12 +51,13 @@ pub fn seed_sensors() -> Vec<Sensor> {
         .collect()
 }
 
-/// The ASCE 20-story benchmark frame's data (`configs/benchmark20/frame.json`, embedded):
+/// The ASCE 20-story benchmark frame's data (`data/benchmark20_frame.json` of this crate, embedded;
+/// `configs/benchmark20/frame.json` of the workspace links to it):
 /// one N-S moment frame of the SAC Los Angeles 20-story building as modelled by Ohtori,
 /// Christenson, Spencer & Dyke, "Benchmark control problems for seismically excited nonlinear
 /// buildings", J. Eng. Mech. 130(4):366-385, 2004 (their `struct20.m` and `Bld_NLBM.m`; the
 /// provenance is in `configs/benchmark20/README.md`).
-pub const BENCHMARK20_FRAME_JSON: &str = include_str!("../../../configs/benchmark20/frame.json");
+pub const BENCHMARK20_FRAME_JSON: &str = include_str!("../data/benchmark20_frame.json");
 
 /// The benchmark frame's data, parsed ([`BENCHMARK20_FRAME_JSON`]).
 pub fn benchmark20_frame() -> crate::frame_data::FrameData {
@@ -82,14 +83,14 @@ pub fn benchmark20_building() -> Result<crate::Building, crate::StructureError> 
     benchmark20_frame().building()
 }
 
-/// The benchmark's moment-curvature data per section (`configs/benchmark20/hinges.json`, from
+/// The benchmark's moment-curvature data per section (`data/benchmark20_hinges.json`, from
 /// the benchmark's `struct20.m`; provenance in `configs/benchmark20/README.md`).
-pub const BENCHMARK20_HINGES_JSON: &str = include_str!("../../../configs/benchmark20/hinges.json");
+pub const BENCHMARK20_HINGES_JSON: &str = include_str!("../data/benchmark20_hinges.json");
 
 /// The benchmark's uncontrolled damage responses that normalise J7-J10
-/// (`configs/benchmark20/damage_uncontrolled.json`, from its `unctrl20.mat`).
+/// (`data/benchmark20_damage_uncontrolled.json`, from its `unctrl20.mat`).
 pub const BENCHMARK20_DAMAGE_UNCONTROLLED_JSON: &str =
-    include_str!("../../../configs/benchmark20/damage_uncontrolled.json");
+    include_str!("../data/benchmark20_damage_uncontrolled.json");
 
 /// Backbones by section name from a hinges file's text (`{"sections": {name: {"ei1", "ei2",
 /// "ei3", "d1", "d2"}}}`); errors name the section and field.

@@ -241,8 +241,12 @@ impl ModalChoice {
                 return Ok(choice);
             }
         }
-        let mp = match ModalPlan::new(plan, opts) {
-            Ok(mp) => mp,
+        let mp = match ModalPlan::new(plan, opts, auto) {
+            Ok(Ok(mp)) => mp,
+            Ok(Err(costly)) => {
+                choice.reason = Some(costly);
+                return Ok(choice);
+            }
             Err(e) if auto => {
                 choice.reason = Some(format!("no block-diagonal form: {e}"));
                 return Ok(choice);
@@ -461,7 +465,15 @@ fn col_major(a: MatRef<'_, f64>) -> Vec<f64> {
 }
 
 impl ModalPlan {
-    fn new(plan: &LsimPlan, opts: &ModalOptions) -> Result<Self, SimError> {
+    /// The plan; with `reject_costly`, `Ok(Err(reason))` as soon as the block structure shows
+    /// that its step would not be cheaper than [`MODAL_COST_RATIO`] times the dense one, before
+    /// the error model's powers of the clusters (2^POWER_LOG2 products of each, the bulk of
+    /// the set-up when a cluster is large) are computed.
+    fn new(
+        plan: &LsimPlan,
+        opts: &ModalOptions,
+        reject_costly: bool,
+    ) -> Result<Result<Self, String>, SimError> {
         let (step, _, n, m, r) = plan.dense_parts();
         let nr = n + r;
         let top = MatRef::from_column_major_slice(step, nr, n + m);
@@ -516,6 +528,15 @@ impl ModalPlan {
         bases.sort_by_key(|p| !p.droppable);
         let (n1, n2) = (reals.len(), bases.len());
         let dropped = bases.iter().filter(|p| p.droppable).count();
+        let cluster_cost: usize = others.iter().map(|&(_, k)| k * k).sum();
+        let step_cost =
+            SEQUENTIAL_WEIGHT * (n1 + 4 * n2 + cluster_cost) + n * m + r * (n - dropped + m) + n;
+        let dense_step_cost = SEQUENTIAL_WEIGHT * n * (n + m) + r * (n + m);
+        if reject_costly && step_cost as f64 > MODAL_COST_RATIO * dense_step_cost as f64 {
+            return Ok(Err(format!(
+                "modal step (cost {step_cost}) not cheaper than {MODAL_COST_RATIO} x the dense one ({dense_step_cost})"
+            )));
+        }
         // Layout: second pair coordinates (the dropped ones first), 1x1 blocks, first pair
         // coordinates, clusters. V = bd.v T, W = T^-1 bd.v_inv, Lambda = T^-1 D T.
         let mut v = Mat::<f64>::zeros(n, n);
@@ -632,7 +653,6 @@ impl ModalPlan {
         let mut out = Mat::zeros(r, n + m);
         out.as_mut().submatrix_mut(0, 0, r, n).copy_from(&ct);
         out.as_mut().submatrix_mut(0, n, r, m).copy_from(d_r);
-        let cluster_cost: usize = clusters.iter().map(|c| c.k * c.k).sum();
         let report = ModalReport {
             cond: bd.cond,
             blocks: bd.blocks.len(),
@@ -640,14 +660,11 @@ impl ModalPlan {
             residual: e_n,
             inverse_residual: f_n,
             output_states: n - dropped,
-            step_cost: SEQUENTIAL_WEIGHT * (n1 + 4 * n2 + cluster_cost)
-                + n * m
-                + r * (n - dropped + m)
-                + n,
-            dense_step_cost: SEQUENTIAL_WEIGHT * n * (n + m) + r * (n + m),
+            step_cost,
+            dense_step_cost,
             error_bound: None,
         };
-        Ok(Self {
+        Ok(Ok(Self {
             n,
             m,
             r,
@@ -669,7 +686,7 @@ impl ModalPlan {
             err_input: col_major(err_input.as_ref()),
             out_round: col_major(out_round.as_ref()),
             report,
-        })
+        }))
     }
 
     /// The error bound of a run relative to the recorded peaks (see the module docs), from

@@ -460,3 +460,36 @@ fn bad_modal_options_are_errors() {
         Err(SimError::InvalidOption { .. })
     ));
 }
+
+/// A system that does not decouple at all (one defective eigenvalue: a 40-state Jordan-like
+/// chain) is refused by `Auto` for the cost of its modal step, from the block structure alone,
+/// and simulated densely.
+#[test]
+fn one_cluster_is_refused_for_its_cost() {
+    let n = 40;
+    let a = Mat::from_fn(n, n, |i, j| {
+        if i == j {
+            -0.5
+        } else if j == i + 1 {
+            0.8
+        } else {
+            0.0
+        }
+    });
+    let b = Mat::from_fn(n, 1, |i, _| if i + 1 == n { 1.0 } else { 0.0 });
+    let c = Mat::from_fn(3, n, |i, j| if j == 10 * i { 1.0 } else { 0.0 });
+    let sys = StateSpace::new(a, b, c, Mat::zeros(3, 1)).unwrap();
+    let dt = 0.01;
+    let u = ramp_and_chirp(1, 6000, dt);
+    let auto = lsim_with(&sys, &u, dt, &LsimOptions::default()).unwrap();
+    let rep = auto.report.clone().unwrap();
+    assert_eq!(rep.path, LsimPath::Dense);
+    assert!(
+        rep.fallback
+            .as_deref()
+            .is_some_and(|r| r.contains("not cheaper")),
+        "{rep:?}"
+    );
+    let dense = lsim_with(&sys, &u, dt, &opts(LsimMethod::Dense)).unwrap();
+    assert_eq!(auto.signals, dense.signals);
+}

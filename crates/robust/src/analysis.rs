@@ -466,7 +466,7 @@ pub fn robstab(
 
 /// Spectral abscissa of the loop `F_u(M, diag(delta))` (+infinity when `I - D diag(delta)`
 /// is singular, an ill-posed loop) and the frequency of its rightmost pole.
-fn abscissa(sys: &StateSpace, delta: &[f64]) -> (f64, f64) {
+pub(crate) fn abscissa(sys: &StateSpace, delta: &[f64]) -> (f64, f64) {
     let n = delta.len();
     let rightmost = StateSpace::gain(Mat::from_fn(
         n,
@@ -485,7 +485,12 @@ fn abscissa(sys: &StateSpace, delta: &[f64]) -> (f64, f64) {
 
 /// The smallest s in (0, s_max] with the loop at `s q` not stable (bisected to 1e-9
 /// relative), with the frequency of the rightmost pole there.
-fn critical_scale(sys: &StateSpace, q: &[f64], s_start: f64, s_max: f64) -> Option<(f64, f64)> {
+pub(crate) fn critical_scale(
+    sys: &StateSpace,
+    q: &[f64],
+    s_start: f64,
+    s_max: f64,
+) -> Option<(f64, f64)> {
     let at = |s: f64| -> (f64, f64) {
         let d: Vec<f64> = q.iter().map(|v| v * s).collect();
         abscissa(sys, &d)

@@ -433,6 +433,199 @@ pub(crate) fn mu_bounds_warm(
     Ok((bounds, warm))
 }
 
+/// The stage of [`upper_below`] that settled a frequency.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Stage {
+    /// `sigma_max(D M D^-1)` at Osborne's D (or the warm start's D, G).
+    Osborne,
+    /// The quick complex search.
+    Quick,
+    /// The precise complex search and the D-G search.
+    Precise,
+}
+
+/// The answer of [`upper_below`] at one matrix.
+#[derive(Debug, Clone)]
+pub(crate) enum Threshold {
+    /// A valid upper bound below the threshold (not the tightest: the search stopped there).
+    Below { bound: f64, stage: Stage },
+    /// No bound below the threshold was found: the precise upper bound, the exact lower
+    /// bound and its structured perturbation.
+    NotBelow {
+        upper: f64,
+        lower: f64,
+        perturbation: Option<Mat<c64>>,
+    },
+}
+
+/// Whether `mu(m) < threshold`, the cheapest bound first: `sigma_max(D M D^-1)` at Osborne's
+/// D and at the warm start's scalings, then the quick complex search, then the precise
+/// complex and D-G searches of [`mu_bounds_warm`], each stopped as soon as its bound is below
+/// the threshold (every (D, G) it visits is a valid bound, so stopping early is sound). Only
+/// when none is below does it compute the lower bound.
+pub(crate) fn upper_below(
+    m: MatRef<'_, c64>,
+    s: &BlockStructure,
+    opts: &MuOptions,
+    warm: Option<&Warm>,
+    threshold: f64,
+) -> Result<(Threshold, Warm), RobustError> {
+    let par = opts.parallelism.par(m.nrows().max(m.ncols()));
+    let pr = Problem {
+        m,
+        s,
+        real: s.real_blocks(),
+        par,
+    };
+    let nb = s.len();
+    let nr = pr.real.len();
+    let fail = || RobustError::Numerical {
+        what: "mu upper bound",
+        detail: "eigenvalue decomposition failed".into(),
+    };
+    let t2 = threshold * threshold;
+    let zeros_g = vec![0.0; nr];
+    let value = |x: &[f64], g: &[f64]| pr.eval(x, g, false, None).map(|v| v.0);
+    let below = |f: f64| f < t2;
+    // Osborne's D, the warm complex D and the warm D-G scalings.
+    let mut x0 = pr.osborne();
+    let mut f0 = value(&x0, &zeros_g).ok_or_else(fail)?;
+    if let Some(w) = warm {
+        if w.x_complex.len() == nb {
+            if let Some(f) = value(&w.x_complex, &zeros_g).filter(|&f| f < f0) {
+                (x0, f0) = (w.x_complex.clone(), f);
+            }
+        }
+    }
+    let mut warm_out = Warm {
+        x_complex: x0.clone(),
+        x_mixed: x0.clone(),
+        g: zeros_g.clone(),
+        direction: None,
+    };
+    if below(f0) {
+        let bound = f0.max(0.0).sqrt();
+        return Ok((
+            Threshold::Below {
+                bound,
+                stage: Stage::Osborne,
+            },
+            warm_out,
+        ));
+    }
+    if let Some(w) = warm.filter(|w| w.x_mixed.len() == nb && w.g.len() == nr && nr > 0) {
+        if let Some(f) = value(&w.x_mixed, &w.g).filter(|&f| below(f)) {
+            warm_out.x_mixed = w.x_mixed.clone();
+            warm_out.g = w.g.clone();
+            let bound = f.max(0.0).sqrt();
+            return Ok((
+                Threshold::Below {
+                    bound,
+                    stage: Stage::Osborne,
+                },
+                warm_out,
+            ));
+        }
+    }
+    // The quick complex search, stopped below the threshold.
+    let free = nb - 1;
+    let quick = Stop {
+        max_iter: opts.max_iter.min(60),
+        rel_tol: opts.rel_tol.max(1e-4),
+        below: t2 * (1.0 - 1e-12),
+    };
+    let (yq, fq) = pr
+        .search(x0[..free].to_vec(), false, &quick, &QUICK)
+        .ok_or_else(fail)?;
+    let mut xq = yq;
+    xq.push(0.0);
+    warm_out.x_complex = xq.clone();
+    warm_out.x_mixed = xq;
+    if below(fq) {
+        let bound = fq.max(0.0).sqrt();
+        return Ok((
+            Threshold::Below {
+                bound,
+                stage: Stage::Quick,
+            },
+            warm_out,
+        ));
+    }
+    // The precise complex search, then the D-G search for real blocks, each stopped below
+    // the threshold.
+    let precise = Stop {
+        max_iter: opts.max_iter,
+        rel_tol: opts.rel_tol,
+        below: t2 * (1.0 - 1e-12),
+    };
+    let start = warm_out.x_complex[..free].to_vec();
+    let (yc, fc) = pr
+        .search(start, false, &precise, &PRECISE)
+        .ok_or_else(fail)?;
+    let mut xc = yc;
+    xc.push(0.0);
+    let (fc, xc) = if fc < fq {
+        (fc, xc)
+    } else {
+        (fq, warm_out.x_complex.clone())
+    };
+    warm_out.x_complex = xc.clone();
+    warm_out.x_mixed = xc.clone();
+    if below(fc) {
+        let bound = fc.max(0.0).sqrt();
+        return Ok((
+            Threshold::Below {
+                bound,
+                stage: Stage::Precise,
+            },
+            warm_out,
+        ));
+    }
+    let mut upper2 = fc;
+    if nr > 0 && opts.real_bound && fc > 0.0 {
+        let (mut xs, mut gs) = (xc.clone(), zeros_g.clone());
+        if let Some(w) = warm.filter(|w| w.x_mixed.len() == nb && w.g.len() == nr) {
+            if value(&w.x_mixed, &w.g).is_some_and(|f| f < fc) {
+                xs = w.x_mixed.clone();
+                gs = w.g.clone();
+            }
+        }
+        let mut y0 = xs[..free].to_vec();
+        y0.extend_from_slice(&gs);
+        let (ym, fm) = pr.search(y0, true, &precise, &PRECISE).ok_or_else(fail)?;
+        if fm < upper2 {
+            upper2 = fm;
+            let mut x = ym[..free].to_vec();
+            x.push(0.0);
+            warm_out.x_mixed = x;
+            warm_out.g = ym[free..].to_vec();
+        }
+        if below(upper2) {
+            let bound = upper2.max(0.0).sqrt();
+            return Ok((
+                Threshold::Below {
+                    bound,
+                    stage: Stage::Precise,
+                },
+                warm_out,
+            ));
+        }
+    }
+    // No bound below: the exact lower bound on the complex optimum's scaled matrix.
+    let nmat = pr.scaled(&xc);
+    let (lower, perturbation, direction) = lower_bound(m, nmat.as_ref(), s, opts.power_iter, par);
+    warm_out.direction = direction;
+    let upper = upper2.max(0.0).sqrt().max(lower);
+    Ok((
+        Threshold::NotBelow {
+            upper,
+            lower,
+            perturbation,
+        },
+        warm_out,
+    ))
+}
+
 /// A deterministic small complex perturbation (to leave invariant directions).
 fn wiggle(i: usize) -> c64 {
     let t = i as f64;

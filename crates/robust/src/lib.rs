@@ -8,7 +8,11 @@
 //! - [`mu_frequency`]: the bounds over frequency for a stable system (grid from its poles,
 //!   refined at the peaks), and [`robstab`] (MATLAB's `robstab`): the guaranteed robust
 //!   stability margin `1 / peak mu`, its frequency and a destabilising perturbation (for real
-//!   parameters found in the state space); see [`analysis`];
+//!   parameters found in the state space); see [`analysis`]; [`robustly_stable`]: the
+//!   pass/fail test of a box (mu below `1 / scale` everywhere, stopping at the first bound
+//!   that settles each frequency), for design steps that only need the verdict; see
+//!   [`check`]; [`robust_hinfsyn`]: hinfsyn whose controller's level is raised until the
+//!   loop holds the box (robust stability as a design criterion); see [`level`];
 //! - [`musyn()`]: mu-synthesis by D-K iteration (hinfsyn K-steps on D-scaled plants, D filters
 //!   fitted by [`fit_dscaling`]); see [`musyn`](mod@musyn).
 //!
@@ -47,9 +51,11 @@
 pub mod analysis;
 mod blocks;
 pub mod bounds;
+pub mod check;
 mod cla;
 pub mod dfit;
 mod error;
+pub mod level;
 pub mod musyn;
 mod optim;
 mod options;
@@ -57,8 +63,13 @@ mod options;
 pub use analysis::{mu_frequency, robstab, Destabilising, MuAnalysis, RobustStability};
 pub use blocks::{Block, BlockStructure};
 pub use bounds::{mu_bounds, MuBounds, Scaling};
+pub use check::{robustly_stable, RobustStabilityTest, Verdict};
 pub use dfit::{fit_dscaling, DFilter, Section};
 pub use error::RobustError;
+pub use level::{
+    nominal_plant, robust_hinfsyn, robustly_stabilises, uncertainty_loop, LevelTried, RobustLevel,
+    RobustLevelOptions,
+};
 pub use musyn::{musyn, MusynIteration, MusynOptions, MusynSolution, StopReason};
 pub use options::MuOptions;
 /// How faer's kernels run: plumb-dense's choice, shared by every plumb crate.

@@ -10,6 +10,8 @@
 //!   perturbation), accepted only with a stable closed loop.
 //! - [`controller_poles`]: a controller's fastest pole and whether it is stable.
 //! - [`add_unmodelled_input`]: appends the unmodelled-dynamics input f (seed sec. 6).
+//! - [`weights::smallest_passing_weight`]: the smallest weight (e.g. the effort weight) whose
+//!   design passes a test (a force limit, robust stability); see [`weights`].
 //!
 //! Controllers are `u = K y` (positive feedback) as in MATLAB's and python-control's hinfsyn.
 
@@ -28,6 +30,7 @@ mod parrott;
 mod reduce;
 mod robust;
 mod state_feedback;
+pub mod weights;
 
 pub use conditioning::{
     controller_poles, Conditioning, ConditioningOptions, ConditioningReport, ControllerPoles,

@@ -17,6 +17,10 @@ use crate::excite::Signals;
 use crate::plant::{Plant, F_INPUT};
 use crate::run::NamedSignal;
 
+/// The fraction of its capacity below which a sampled command cannot have been clipped
+/// between samples ([`RunLoop::unclipped`]).
+pub const UNCLIPPED_MARGIN: f64 = 0.95;
+
 /// A closed loop of the building: the linear loop (for stability, norms and linear runs)
 /// and, for a nonlinear device, the nonlinear loop that runs.
 #[derive(Debug, Clone)]
@@ -171,6 +175,11 @@ impl RunLoop {
         yielding: bool,
         label: &str,
     ) -> Result<(Histories, Option<DeviceRun>), SimError> {
+        if !yielding {
+            if let Some(run) = self.unclipped(&self.excitation(sig))? {
+                return Ok(run);
+            }
+        }
         if let Some(ev) = &self.evaluation {
             if let Some((h, d)) = ev.simulate(self.excitation(sig), yielding, label)? {
                 return Ok((h, Some(d)));
@@ -293,6 +302,25 @@ impl RunLoop {
         }
     }
 
+    /// The peak force (N) of every actuator (plumb-structure's names) in the linear loop under `sig`
+    /// (ground, sensor noise and f as a run has them): the forces the design asks for,
+    /// before any device limits them.
+    pub fn peak_forces(&self, sig: &Signals, actuators: &[String]) -> Result<Vec<f64>, SimError> {
+        let h = self
+            .linear
+            .simulate(&self.excitation(sig), &ClosedLoopOptions::default())?;
+        actuators
+            .iter()
+            .map(|a| {
+                let name = format!("force_{a}");
+                h.peak(&name).ok_or_else(|| SimError::InvalidOption {
+                    what: "peak forces",
+                    detail: format!("the loop has no output `{name}`"),
+                })
+            })
+            .collect()
+    }
+
     /// Whether the loop runs through a nonlinear device (its response does not scale with
     /// the excitation).
     pub fn is_nonlinear(&self) -> bool {
@@ -303,8 +331,50 @@ impl RunLoop {
                 .is_some_and(Evaluation::has_devices)
     }
 
+    /// The run of a loop whose only devices clip their commands (ideal actuators with a
+    /// capacity), when no command comes near its capacity: then clipping never acts and the run
+    /// is the linear loop's, simulated exactly. "Near" leaves [`UNCLIPPED_MARGIN`] for the
+    /// peaks between samples: a component of frequency w sampled every dt peaks at most
+    /// `1 / cos(w dt / 2)` times its sampled peak, 1 / 0.95 up to w = 63 rad/s at dt = 0.01 s.
+    fn unclipped(
+        &self,
+        ex: &Excitation,
+    ) -> Result<Option<(Histories, Option<DeviceRun>)>, SimError> {
+        let Some(ev) = &self.evaluation else {
+            return Ok(None);
+        };
+        let Some(caps) = ev.saturation_capacities() else {
+            return Ok(None);
+        };
+        if self.sampled.is_some() {
+            return Ok(None);
+        }
+        let h = self.linear.simulate(ex, &ClosedLoopOptions::default())?;
+        let within = self
+            .measured
+            .u_names
+            .iter()
+            .zip(&caps)
+            .all(|(u, c)| h.peak(u).is_some_and(|p| p <= UNCLIPPED_MARGIN * c));
+        if !within {
+            return Ok(None);
+        }
+        let unit = ev.unit_newtons();
+        let run = DeviceRun {
+            model: "ideal".into(),
+            integrator: "exact_foh".into(),
+            steps: h.len(),
+            capacity_n: caps.iter().map(|c| Some(c * unit)).collect(),
+            yielding: None,
+        };
+        Ok(Some((h, Some(run))))
+    }
+
     /// The run through the devices on the linear building, if the loop has devices.
     fn device_run(&self, ex: Excitation) -> Result<Option<Histories>, SimError> {
+        if let Some((h, _)) = self.unclipped(&ex)? {
+            return Ok(Some(h));
+        }
         match &self.evaluation {
             Some(ev) if ev.has_devices() => Ok(ev.simulate(ex, false, "run")?.map(|(h, _)| h)),
             _ => Ok(None),

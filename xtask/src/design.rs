@@ -17,6 +17,10 @@ use crate::Error;
 pub struct Shaping {
     pub alpha: Alpha,
     pub effort_weight: f64,
+    /// The design plant's sensor noise gains over the sensors' `noise_gain` (1: as
+    /// configured; larger: the design trusts the sensors less, a lower controller bandwidth).
+    /// The runs keep the configured gains.
+    pub noise_scale: f64,
 }
 
 impl Shaping {
@@ -24,8 +28,17 @@ impl Shaping {
         Self {
             alpha: exp.regulated.alpha.clone(),
             effort_weight: exp.regulated.effort_weight,
+            noise_scale: 1.0,
         }
     }
+}
+
+/// `model` with its sensor noise gains times `scale` (the design plant of a
+/// [`Shaping::noise_scale`]).
+pub fn noise_scaled(model: &StructuralModel, scale: f64) -> StructuralModel {
+    let mut m = model.clone();
+    m.sensor_noise = &m.sensor_noise * faer::Scale(scale);
+    m
 }
 
 /// Regulated outputs z = C1 x + D12 u (plumb-sync `RegulatedOutputs`):
@@ -89,6 +102,14 @@ pub struct Designed {
     pub dk: Option<crate::mu::DkSummary>,
     /// Robust stability against a `mu` controller's box ([`crate::mu::analyse`]).
     pub mu: Option<crate::mu::MuSummary>,
+    /// The effort weight the design was made with, and the design's forces
+    /// ([`crate::robustness`]).
+    pub effort: Option<crate::robustness::EffortSummary>,
+    /// Robust stability on `[controller_fragility]`'s box ([`crate::robustness`]).
+    pub robustness: Option<crate::robustness::RobustnessSummary>,
+    /// The levels the robust H-infinity step examined (plumb-robust `robust_hinfsyn`) and
+    /// whether it raised the level.
+    pub robust_levels: Option<(bool, Vec<plumb_robust::LevelTried>)>,
 }
 
 impl Designed {
@@ -209,11 +230,31 @@ pub fn design_from(
     shaping: &Shaping,
     bracket: Option<(f64, f64)>,
 ) -> Result<Designed, Error> {
+    design_with(exp, model, index, shaping, bracket, None)
+}
+
+/// [`design_from`] with robust stability on `target`'s box as a criterion of an H-infinity
+/// design's level (plumb-robust `robust_hinfsyn`; other kinds are designed as without it).
+pub fn design_with(
+    exp: &Experiment,
+    model: &StructuralModel,
+    index: usize,
+    shaping: &Shaping,
+    bracket: Option<(f64, f64)>,
+    target: Option<&crate::robustness::Target>,
+) -> Result<Designed, Error> {
     let c = &exp.controllers[index];
+    let scaled;
+    let model = if shaping.noise_scale == 1.0 {
+        model
+    } else {
+        scaled = noise_scaled(model, shaping.noise_scale);
+        &scaled
+    };
     if let Design::ClippedOptimal { primary } = c.design {
         // The primary's design (its reduced controller, if any, but continuous: the MR loop
         // is integrated with error control); the MR dampers are this controller's device.
-        let mut d = design_from(exp, model, primary, shaping, bracket)?;
+        let mut d = design_with(exp, model, primary, shaping, bracket, target)?;
         d.index = index;
         d.digital = None;
         return Ok(d);
@@ -243,6 +284,9 @@ pub fn design_from(
         fragility: None,
         dk: None,
         mu: None,
+        effort: None,
+        robustness: None,
+        robust_levels: None,
     };
     if !matches!(c.design, Design::None) {
         let z = regulated(exp, c.sync, shaping, nu).map_err(|e| {
@@ -264,7 +308,14 @@ pub fn design_from(
                     }
                     _ => opts,
                 };
-                let sol = hinf(c, &p, opts)?;
+                let sol = match target {
+                    Some(t) if opts.gamma.is_none() => {
+                        let (sol, levels) = robust_hinf(exp, c, &z, opts, t, shaping.noise_scale)?;
+                        d.robust_levels = Some(levels);
+                        sol
+                    }
+                    _ => hinf(c, &p, opts)?,
+                };
                 if opts.gamma.is_none() {
                     d.bracket = Some(sol.diagnostics.bracket);
                     d.levels = Some(sol.diagnostics.iterations);
@@ -349,6 +400,38 @@ fn hinf(
         }
         _ => failed(c, "H-infinity synthesis", &e, synthesis_hint(&e)),
     })
+}
+
+/// hinfsyn with robust stability of `t`'s box as a criterion of the level (plumb-robust
+/// `robust_hinfsyn` on the uncertain generalised plant of the same regulated outputs): the
+/// solution and the levels examined.
+fn robust_hinf(
+    exp: &Experiment,
+    c: &Controller,
+    z: &plumb_sync::Regulated,
+    opts: &HinfOptions,
+    t: &crate::robustness::Target,
+    noise_scale: f64,
+) -> Result<
+    (
+        plumb_synthesis::HinfSolution,
+        (bool, Vec<plumb_robust::LevelTried>),
+    ),
+    Error,
+> {
+    let mut um = crate::mu::uncertain_model(exp, c, &t.uncertainty)?;
+    if noise_scale != 1.0 {
+        um.nominal = noise_scaled(&um.nominal, noise_scale);
+    }
+    let up = crate::mu::uncertain_plant(exp, c, &um, z)?;
+    let r = plumb_robust::robust_hinfsyn(&up.plant, up.ndelta(), up.nmeas, up.ncon, opts, &t.level)
+        .map_err(|e| match e {
+            plumb_robust::RobustError::Synthesis { source, .. } => {
+                failed(c, "H-infinity synthesis", &source, synthesis_hint(&source))
+            }
+            e => failed(c, "robust H-infinity level", &e, "report this as a bug"),
+        })?;
+    Ok((r.solution, (r.raised, r.levels)))
 }
 
 /// The H-infinity norm of the design loop w -> z, None when it is unstable.

@@ -48,6 +48,7 @@ pub struct Evaluation {
     linear: Option<EvaluationLoop>,
     yielding: Option<(EvaluationLoop, Yielding)>,
     settings: EvaluationSettings,
+    unit_newtons: f64,
 }
 
 /// The device channels of `device` (ideal actuators for the linear loop).
@@ -168,12 +169,39 @@ impl Evaluation {
             linear,
             yielding,
             settings: exp.evaluation.clone(),
+            unit_newtons: match device {
+                Device::Evaluation(d) => d.unit_newtons,
+                _ => unit,
+            },
         }))
     }
 
     /// Whether the runs on the linear building go through the devices.
     pub fn has_devices(&self) -> bool {
         self.linear.is_some()
+    }
+
+    /// The capacities (control units, one per channel) when every device on the linear
+    /// building is an ideal actuator that only clips its command (saturation), else None: a
+    /// run whose commands stay within them is the linear loop's run.
+    pub fn saturation_capacities(&self) -> Option<Vec<f64>> {
+        self.linear
+            .as_ref()?
+            .devices()
+            .iter()
+            .map(|d| match d {
+                SimDevice::Actuator {
+                    model: plumb_sim::ActuatorModel::Ideal,
+                    capacity: Some(c),
+                } => Some(*c),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// The newtons per control unit of the devices.
+    pub fn unit_newtons(&self) -> f64 {
+        self.unit_newtons
     }
 
     fn options(&self, label: &str) -> EvaluationOptions {

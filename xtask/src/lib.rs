@@ -43,6 +43,7 @@ pub mod plant;
 pub mod plot;
 pub mod progress;
 pub mod report;
+pub mod robustness;
 pub mod run;
 pub mod runner;
 pub mod shard;

@@ -99,7 +99,7 @@ pub struct MuSummary {
 }
 
 /// The experiment's building with the uncertainty channel of `box_`.
-fn uncertain_model(
+pub(crate) fn uncertain_model(
     exp: &Experiment,
     c: &Controller,
     box_: &ParametricUncertainty,
@@ -119,7 +119,7 @@ fn uncertain_model(
 
 /// The uncertain generalised plant for regulated outputs `z` (the unmodelled input f in w
 /// for robust designs): inputs `[w_delta; w; u]`, outputs `[z_delta; z; y]`.
-fn uncertain_plant(
+pub(crate) fn uncertain_plant(
     exp: &Experiment,
     c: &Controller,
     um: &UncertainModel,

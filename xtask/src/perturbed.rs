@@ -8,6 +8,9 @@
 //! - the spread of the largest peak story drift over the stable buildings under one
 //!   excitation's ground motion (no noise, no f; a digital controller's sampled loop that
 //!   diverges on a building counts as unstable there);
+//!   Commands clipped at a capacity (`saturate`, ideal actuators) are not clipped here: the
+//!   spread is the linear loop's (`unclipped`), 200 integrated runs per controller would take
+//!   minutes; actuator dynamics and MR dampers are simulated;
 //! - `destabilising_perturbation`: the smallest destabilising perturbation found. Candidates
 //!   are directions `e` in the unit box `[-1, 1]^(2n)` (stiffness factors `1 + s k e_i`, mass
 //!   factors `1 + s m e_(n+i)`): every vertex of the box (or `max_vertices` seeded ones when
@@ -26,7 +29,7 @@ use plumb_sim::SimError;
 use plumb_structure::StructuralModel;
 
 use crate::closed_loop::RunLoop;
-use crate::config::{ControllerFragility, Experiment};
+use crate::config::{ControllerFragility, Device, Experiment};
 use crate::design::Designed;
 use crate::error::first_error;
 use crate::excite::Signals;
@@ -67,6 +70,10 @@ pub struct FragilitySummary {
     pub nominal_max_peak_drift_m: Option<f64>,
     /// Sampled-data runs that diverged on a building whose continuous loop is stable.
     pub sampled_diverged: usize,
+    /// The peak drifts are the linear loop's: the controller's commands are clipped at a
+    /// capacity in its runs, not here.
+    #[serde(default)]
+    pub unclipped: bool,
     pub vertices_checked: usize,
     pub random_points_checked: usize,
     pub destabilising_perturbation: Option<DestabilisingPerturbation>,
@@ -133,7 +140,7 @@ fn outcome(
     sig: &Signals,
 ) -> Result<Outcome, Error> {
     // one loop for the stability test and the run
-    let lp = d.run_loop(exp, model, &exp.controllers[d.index].device)?;
+    let lp = d.run_loop(exp, model, spread_device(exp, d))?;
     if !loop_stable(exp, d, &lp)? {
         return Ok(Outcome::Unstable);
     }
@@ -145,6 +152,15 @@ fn outcome(
             run: format!("{} on a perturbed building", exp.controllers[d.index].name),
             detail: e.to_string(),
         }),
+    }
+}
+
+/// The device of the peak-drift spread: the controller's, or none for commands that are only
+/// clipped at a capacity (see the module documentation).
+fn spread_device<'a>(exp: &'a Experiment, d: &Designed) -> &'a Device {
+    match &exp.controllers[d.index].device {
+        Device::Evaluation(x) if x.saturation_only() => &Device::Linear,
+        other => other,
     }
 }
 
@@ -339,6 +355,7 @@ pub fn assess(
                 _ => None,
             },
             sampled_diverged: rows.iter().filter(|r| r[j] == Outcome::Diverged).count(),
+            unclipped: !std::ptr::eq(spread_device(exp, d), &exp.controllers[d.index].device),
             vertices_checked: nvert,
             random_points_checked: nrand,
             destabilising_perturbation: dp,

@@ -161,6 +161,7 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
         let _ = writeln!(m, "{}\n", s.description);
     }
     let _ = writeln!(m, "Configuration: `{}`.\n", s.config_file);
+    m.push_str(&crate::robustness::verdicts(s));
     if !s.warnings.is_empty() {
         let _ = writeln!(m, "## Warnings\n");
         for w in &s.warnings {
@@ -211,6 +212,7 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
     }
 
     m.push_str(&crate::buildable::report_section(s));
+    m.push_str(&crate::robustness::report_section(s));
     criteria_section(&mut m, s);
 
     let _ = writeln!(m, "\n## Peak responses\n");
@@ -464,22 +466,24 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
         seconds,
         out.display()
     );
+    m.push_str(&crate::robustness::verdicts(s));
     let _ = writeln!(
         m,
-        "  {:<20} {:>6} {:>12} {:>12} {:>12} {:>7}",
-        "controller", "kind", "gamma", "gamma_opt", "achieved", "stable"
+        "  {:<20} {:>6} {:>12} {:>12} {:>12} {:>7} {:<20}",
+        "controller", "kind", "gamma", "gamma_opt", "achieved", "stable", "robust (lever)"
     );
     for c in &s.controllers {
         let _ = writeln!(
             m,
-            "  {:<20} {:>6} {:>12} {:>12} {:>12} {:>7}",
+            "  {:<20} {:>6} {:>12} {:>12} {:>12} {:>7} {:<20}",
             c.name,
             c.kind,
             c.gamma.map_or("-".into(), |x| format!("{x:.5}")),
             c.gamma_opt.map_or("-".into(), |x| format!("{x:.5}")),
             c.achieved_hinf_norm
                 .map_or("-".into(), |x| format!("{x:.5}")),
-            c.closed_loop_stable.map_or("-".into(), |b| b.to_string())
+            c.closed_loop_stable.map_or("-".into(), |b| b.to_string()),
+            crate::robustness::column(c)
         );
     }
     let _ = writeln!(

@@ -188,7 +188,9 @@ pub fn write_results(
     let ida_refs: Vec<_> = ida_entries.iter().map(|(u, o)| (*u, o)).collect();
     let ida = crate::ida::summarise(exp, &ida_refs);
     let mut warnings = exp.warnings.clone();
-    let mut later = run_warnings(exp, &runs);
+    // the designs' verdicts first: fragile by the user's choice, forces beyond the capacity
+    let mut later = crate::robustness::warnings(exp, &designs.controllers);
+    later.extend(run_warnings(exp, &runs));
     if let Some(r) = &ida {
         later.extend(r.warnings.iter().cloned());
     }

@@ -120,6 +120,19 @@ pub struct ControllerSummary {
     /// The analysis behind them, and a `mu` controller's D-K iteration.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mu: Option<crate::mu::MuSummary>,
+    /// Robust stability on `[controller_fragility]`'s box (beside `closed_loop_stable`, the
+    /// nominal verdict): guaranteed by plumb-robust's test and stable on every sampled
+    /// building (`lqg`, `hinf`, `mu` designs; null for the others).
+    #[serde(default)]
+    pub robustly_stable: Option<bool>,
+    /// The verdict behind it and the lever that made the design robust.
+    #[serde(default)]
+    pub robustness: Option<crate::robustness::RobustnessSummary>,
+    /// The effort weight the design was made with, and how it was chosen.
+    #[serde(default)]
+    pub effort_weight: Option<f64>,
+    #[serde(default)]
+    pub effort: Option<crate::robustness::EffortSummary>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -14,7 +14,7 @@ use plumb_structure::StructuralModel;
 
 use crate::closed_loop::RunLoop;
 use crate::config::Experiment;
-use crate::design::{self, Designed, Shaping};
+use crate::design::Designed;
 use crate::error::first_error;
 use crate::excite::{self, Signals};
 use crate::ida::{IdaOutcome, IdaUnit};
@@ -129,17 +129,12 @@ pub fn signals(exp: &Experiment) -> Result<Vec<Signals>, Error> {
 pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
     let model = crate::model::nominal_model(exp)?;
     let signals = signals(exp)?;
-    let shaping = Shaping::of(exp);
     let pb = progress::bar(show, exp.controllers.len() as u64, "design");
+    let designs = crate::robustness::design_all(exp, &model, &signals, &pb)?;
     let mut designs: Vec<Designed> = first_error(
-        (0..exp.controllers.len())
+        designs
             .into_par_iter()
-            .map(|c| {
-                let d = design::design(exp, &model, c, &shaping)
-                    .and_then(|d| crate::mu::analyse(exp, d));
-                pb.inc(1);
-                d
-            })
+            .map(|d| crate::mu::analyse(exp, d))
             .collect(),
     )?;
     pb.finish_and_clear();

@@ -122,6 +122,10 @@ pub fn designs(
             mu_peak: d.mu.as_ref().map(|m| m.mu_peak),
             stability_radius: d.mu.as_ref().map(|m| m.stability_radius),
             mu: d.mu.clone(),
+            robustly_stable: d.robustness.as_ref().map(|r| r.robustly_stable),
+            robustness: d.robustness.clone(),
+            effort_weight: d.effort.as_ref().map(|e| e.effort_weight),
+            effort: d.effort.clone(),
         });
     }
     Ok(DesignOutputs {

@@ -135,6 +135,22 @@ pub struct Devices {
 }
 
 impl Devices {
+    /// Whether every device is an ideal actuator that only clips its command (`capacity_n`
+    /// with `saturate`, no actuator dynamics).
+    pub fn saturation_only(&self) -> bool {
+        self.devices.iter().all(|d| {
+            matches!(
+                d,
+                plumb_sim::Device::Actuator {
+                    model: plumb_sim::ActuatorModel::Ideal,
+                    capacity: Some(_),
+                }
+            )
+        })
+    }
+}
+
+impl Devices {
     /// The model's name in outputs (`ideal`, `first_order`, `hydraulic`, `mr_damper`), of the
     /// first device: the config gives every actuator of a controller the same model.
     pub fn name(&self) -> &'static str {

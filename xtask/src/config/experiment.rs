@@ -48,6 +48,9 @@ pub struct Regulated {
     pub alpha: Alpha,
     /// Weight (1/control unit) on the controls.
     pub effort_weight: f64,
+    /// `effort_weight` was given in the config (a user's weight is kept for the forces;
+    /// without it and with an actuator capacity the weight is chosen for the capacity).
+    pub effort_weight_given: bool,
 }
 
 /// The robust designs' unmodelled input: how it enters (Bf) and what acts in simulations.
@@ -131,7 +134,31 @@ pub struct Controller {
     pub reduction: Option<Reduction>,
     /// `sample_time_s`: the controller runs digitally, the runs simulate the sampled loop.
     pub digital: Option<Digital>,
+    /// `robustness`: robust stability on `[controller_fragility]`'s box as a design
+    /// criterion (`lqg`, `hinf` and `mu`), or the design as configured.
+    pub robustness: Robustness,
     pub origin: Origin,
+}
+
+/// `controllers[].robustness`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Robustness {
+    /// Made robustly stable on the box: the design step's levers (level, effort weight, the
+    /// mu design's box) until the robust stability test and the sampled buildings agree.
+    #[default]
+    On,
+    /// The design as configured; its robustness is checked and reported (at the top of the
+    /// terminal output and of report.md when it fails).
+    Off,
+}
+
+impl Robustness {
+    pub fn keyword(self) -> &'static str {
+        match self {
+            Self::On => "on",
+            Self::Off => "off",
+        }
+    }
 }
 
 /// `order` and `reduction` of a controller: plumb-lti's balanced reduction.

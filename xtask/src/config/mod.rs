@@ -14,7 +14,8 @@ pub use error::{ConfigError, ConfigErrorKind, Locator, Origin, Warning};
 pub use experiment::{
     Controller, ControllerFragility, CriteriaOptions, Design, Device, Digital, Excitation,
     Experiment, Figure, FigureKind, Filter, Fragility, Ida, IntensityMeasure, MonteCarlo, Motion,
-    MuDesign, Reduction, Regulated, Response, RunKey, Structure, Suite, Tradeoff, Unmodelled,
+    MuDesign, Reduction, Regulated, Response, Robustness, RunKey, Structure, Suite, Tradeoff,
+    Unmodelled,
 };
 pub use raw::{Distribution, EnvelopeKind, LoopAxis, Quantity, RawConfig};
 pub use suggest::{edit_distance, nearest};

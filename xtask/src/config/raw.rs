@@ -325,6 +325,18 @@ pub struct RawController {
     pub dk_max_iter: Option<Spanned<usize>>,
     pub dk_filter_order: Option<Spanned<usize>>,
     pub box_samples: Option<Spanned<usize>>,
+    /// Robust stability on `[controller_fragility]`'s box as a design criterion.
+    pub robustness: Option<Spanned<RobustnessKeyword>>,
+}
+
+/// `controllers[].robustness`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RobustnessKeyword {
+    /// The design is made robustly stable on the box (the default).
+    On,
+    /// The design as configured, checked and reported only.
+    Off,
 }
 
 /// `controllers[].reduction`: plumb-lti's balanced reduction methods.

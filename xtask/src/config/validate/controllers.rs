@@ -7,8 +7,8 @@ use plumb_synthesis::HinfOptions;
 
 use super::{mu, span, Count, Ctx, R};
 use crate::config::error::ConfigErrorKind as K;
-use crate::config::experiment::{Controller, Design, Device};
-use crate::config::raw::{ControllerKeyword, RawController};
+use crate::config::experiment::{Controller, Design, Device, Robustness};
+use crate::config::raw::{ControllerKeyword, RawController, RobustnessKeyword};
 
 pub(super) fn controllers(
     cx: &mut Ctx,
@@ -69,6 +69,7 @@ pub(super) fn controllers(
             robust: c.robust.as_ref().is_some_and(|b| *b.get_ref()),
             reduction: super::buildable::reduction(cx, c, &f)?,
             digital: super::buildable::digital(cx, c, &f)?,
+            robustness: robustness(cx, c, &f)?,
             origin,
         });
     }
@@ -100,6 +101,31 @@ fn hinf_options(cx: &Ctx, c: &RawController, f: &dyn Fn(&str) -> String) -> R<Hi
     opts.backoff = backoff(cx, c, f, opts.backoff)?;
     super::buildable::conditioning(cx, c, f, &mut opts)?;
     Ok(opts)
+}
+
+/// `robustness` (default on): for the designs it applies to (`lqg`, `hinf`, `mu`).
+fn robustness(cx: &Ctx, c: &RawController, f: &dyn Fn(&str) -> String) -> R<Robustness> {
+    let kind = *c.kind.get_ref();
+    let applies = matches!(
+        kind,
+        ControllerKeyword::Lqg | ControllerKeyword::Hinf | ControllerKeyword::Mu
+    );
+    if !applies {
+        let why = match kind {
+            ControllerKeyword::ClippedOptimal => {
+                "comes from the primary controller of a `clipped_optimal` controller"
+            }
+            ControllerKeyword::Lqr => {
+                "applies to kinds `lqg`, `hinf` and `mu` (output feedback through the sensors) only"
+            }
+            _ => "has no effect on the uncontrolled building (kind `none`)",
+        };
+        cx.not_here(&c.robustness, &f("robustness"), why)?;
+    }
+    Ok(match c.robustness.as_ref().map(|v| *v.get_ref()) {
+        Some(RobustnessKeyword::Off) => Robustness::Off,
+        _ => Robustness::On,
+    })
 }
 
 /// `backoff` (default `default`): at least 1, a level below the optimum is infeasible.

@@ -217,7 +217,11 @@ fn override_with<'a>(
 }
 
 fn device(cx: &Ctx, s: &Settings, stories: &[usize], unit_newtons: f64) -> R<Device> {
-    let saturate = s.saturate.as_ref().is_some_and(|(v, _)| *v.get_ref());
+    // A capacity clips the commands unless `saturate = false` says otherwise.
+    let saturate = match &s.saturate {
+        Some((v, _)) => *v.get_ref(),
+        None => s.capacity_n.is_some(),
+    };
     if saturate && s.capacity_n.is_none() {
         let (v, field) = s.saturate.as_ref().expect("saturate is set");
         return Err(cx.err(

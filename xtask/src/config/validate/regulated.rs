@@ -111,6 +111,7 @@ pub(super) fn regulated(cx: &Ctx, rg: &RawRegulated, count: &Count, nu: usize) -
         drift_weight: cx.opt_nonneg(&rg.drift_weight, "regulated.drift_weight", 0.0)?,
         alpha,
         effort_weight,
+        effort_weight_given: rg.effort_weight.is_some(),
     };
     if regulated.displacement_weight == 0.0 && regulated.drift_weight == 0.0 {
         let sp = rg.displacement_weight.as_ref().map_or(0..0, span);

@@ -1,0 +1,848 @@
+//! Designs that hold on the user's building (issue 26): feasible forces and robust stability
+//! by default, each decided by plumb's library and reported.
+//!
+//! Per `lqg`, `hinf` and `mu` controller:
+//!
+//! 1. **The effort weight.** A weight given in the config (`regulated.effort_weight`) is
+//!    kept. Without one, and with an actuator capacity, the weight is the smallest whose
+//!    design's peak actuator force under the design excitation (the first excitation the
+//!    controller runs under, on the linear building, with its noise and f, no clipping) is at
+//!    most the capacity, every actuator against its own (plumb-synthesis
+//!    `smallest_passing_weight`: steps of 2 from the default 1, then bisection to 5 %).
+//!    Otherwise the default weight 1.
+//! 2. **Robust stability** on the box of `[controller_fragility]` (story stiffness +-10 %,
+//!    floor mass +-5 % by default): plumb-robust's test (`robustly_stabilises`: mu below 1
+//!    on the loop plumb-structure's `uncertain_model` sees, damping matrix nominal), then the
+//!    sampled buildings of `[controller_fragility]` (built directly, their damping as
+//!    configured) for confirmation: every one must be stable. An `hinf` design's level is
+//!    raised for it (plumb-robust `robust_hinfsyn`, up to 4 gamma_opt). Where no level holds
+//!    the box, the next lever is the effort weight: the smallest weight from the one of step
+//!    1 up to 65536 times it (steps of 2, bisection to 10 %) whose design holds the box (and,
+//!    for a weight chosen for the capacity, stays within it). A `mu` design that does not
+//!    hold the box is designed again for the box that contains its own and this one.
+//!    With `robustness = "off"` the design is the one configured; the verdict is still
+//!    computed and, when it fails, stands at the top of the terminal output and report.md.
+//!    A design that no lever makes robust is an error that says what to change.
+//!
+//! summary.json per controller: `robustly_stable` (beside `closed_loop_stable`, the nominal
+//! verdict), `robustness` (the box, the verdict, the guaranteed margin, the sampled
+//! buildings, the lever used), `effort_weight` and `effort` (how the weight was chosen and the
+//! design's peak forces over the capacity).
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use plumb_robust::{MuOptions, RobustError, RobustLevelOptions, Verdict};
+use plumb_structure::{ParametricUncertainty, StructuralModel};
+use plumb_synthesis::weights::{smallest_passing_weight, WeightSearchError, WeightSearchOptions};
+
+use crate::config::{Design, Device, Experiment, Robustness, Warning};
+use crate::design::{self, failed, Designed, Shaping};
+use crate::excite::Signals;
+use crate::summary::ControllerSummary;
+use crate::Error;
+
+/// The default box when `[controller_fragility]` is off.
+pub const DEFAULT_STIFFNESS: f64 = 0.10;
+pub const DEFAULT_MASS: f64 = 0.05;
+
+/// Largest factor the robustness step raises the effort weight by (2^16).
+pub const MAX_WEIGHT_FACTOR: f64 = 65536.0;
+
+/// The design sensor noise (over the sensors' `noise_gain`) the bandwidth lever tries, in
+/// order: factors of sqrt(10) up to [`MAX_NOISE_SCALE`].
+pub const NOISE_SCALES: [f64; 5] = [1.0, 3.1622776601683795, 10.0, 31.622776601683793, 100.0];
+pub const MAX_NOISE_SCALE: f64 = 100.0;
+
+/// The box a design must hold and the options of the robust level step.
+#[derive(Debug, Clone)]
+pub struct Target {
+    pub uncertainty: ParametricUncertainty,
+    pub stiffness: f64,
+    pub mass: f64,
+    pub level: RobustLevelOptions,
+}
+
+/// The experiment's box: `[controller_fragility]`'s (the default one when it is off); None
+/// when both radii are 0.
+pub fn target(exp: &Experiment) -> Option<Target> {
+    let (k, m) = exp
+        .controller_fragility
+        .as_ref()
+        .map_or((DEFAULT_STIFFNESS, DEFAULT_MASS), |f| (f.stiffness, f.mass));
+    if k == 0.0 && m == 0.0 {
+        return None;
+    }
+    Some(Target {
+        uncertainty: ParametricUncertainty::uniform(exp.structure.nfloors(), k, m),
+        stiffness: k,
+        mass: m,
+        level: RobustLevelOptions::default(),
+    })
+}
+
+/// summary.json `controllers[].effort`: the effort weight and the design's forces.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EffortSummary {
+    pub effort_weight: f64,
+    /// How the starting weight was chosen: `config`, `default` (1) or `capacity`.
+    pub source: String,
+    /// The weight before the robustness step raised it (null: not raised).
+    pub raised_from: Option<f64>,
+    /// The excitation of the design's forces (the first the controller runs under).
+    pub design_excitation: Option<String>,
+    /// Per actuator: the peak force of the linear design loop under it (N).
+    #[serde(rename = "design_peak_force_N")]
+    pub design_peak_force_n: Option<Vec<f64>>,
+    /// Per actuator: the capacity (N), null without one.
+    #[serde(rename = "capacity_N")]
+    pub capacity_n: Option<Vec<f64>>,
+    /// The largest design peak force over its actuator's capacity.
+    pub design_peak_force_over_capacity: Option<f64>,
+    /// Designs made to choose the weight (the capacity search and the robustness step).
+    pub designs_tried: usize,
+}
+
+/// summary.json `controllers[].robustness`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobustnessSummary {
+    /// `on` or `off` (the config's `robustness`).
+    pub setting: String,
+    /// The box: story stiffness and floor mass relative radii.
+    pub stiffness: f64,
+    pub mass: f64,
+    /// plumb-robust's verdict on the box: `guaranteed`, `destabilised`, `not_guaranteed`,
+    /// or `nominally_unstable`.
+    pub verdict: String,
+    /// Guaranteed on the box and stable on every sampled building.
+    pub robustly_stable: bool,
+    /// The size of the destabilising perturbation found, in multiples of the box.
+    pub destabilising_size: Option<f64>,
+    /// Where the test's bound peaked or where it stopped (rad/s).
+    pub frequency_rad_s: f64,
+    /// The sampled buildings of `[controller_fragility]` checked and how many are stable
+    /// (0 / 0 when it is off or the test failed first).
+    pub sampled_buildings: usize,
+    pub sampled_stable: usize,
+    /// What made the design robust: `none` (it was), `level`, `bandwidth`, `effort_weight`,
+    /// `mu_box`; `off` with `robustness = "off"`.
+    pub lever: String,
+    /// The design plant's sensor noise over the sensors' `noise_gain` (the bandwidth
+    /// lever; 1: as configured).
+    pub noise_scale: f64,
+    /// One sentence on what the step did.
+    pub note: String,
+}
+
+/// The sampled buildings of `[controller_fragility]` (none when it is off).
+pub struct Samples {
+    models: Vec<StructuralModel>,
+}
+
+impl Samples {
+    pub fn new(exp: &Experiment) -> Result<Self, Error> {
+        let Some(spec) = &exp.controller_fragility else {
+            return Ok(Self { models: Vec::new() });
+        };
+        let n = exp.structure.nfloors();
+        let models = crate::error::first_error(
+            (0..spec.buildings)
+                .into_par_iter()
+                .map(|i| {
+                    let s = spec.sampler.sample_at(n, i as u64);
+                    crate::perturbed::building_model(exp, &s.stiffness_factors, &s.mass_factors)
+                })
+                .collect(),
+        )?;
+        Ok(Self { models })
+    }
+
+    /// How many of the buildings the design's loop is stable on.
+    fn stable(&self, exp: &Experiment, d: &Designed) -> Result<usize, Error> {
+        let ok: Vec<bool> = crate::error::first_error(
+            self.models
+                .par_iter()
+                .map(|m| {
+                    let lp = d.run_loop(exp, m, &Device::Linear)?;
+                    Ok(lp.is_stable().unwrap_or(false))
+                })
+                .collect(),
+        )?;
+        Ok(ok.iter().filter(|s| **s).count())
+    }
+}
+
+/// The verdict on one design.
+#[derive(Debug, Clone)]
+struct Checked {
+    verdict: &'static str,
+    destabilising: Option<f64>,
+    frequency: f64,
+    sampled: usize,
+    stable: usize,
+}
+
+impl Checked {
+    fn robust(&self) -> bool {
+        self.verdict == "guaranteed" && self.stable == self.sampled
+    }
+}
+
+/// plumb-robust's test of design `d` on the box, then (when it passes) the sampled buildings.
+fn check(exp: &Experiment, t: &Target, samples: &Samples, d: &Designed) -> Result<Checked, Error> {
+    let c = &exp.controllers[d.index];
+    let (Some(k), Some(z)) = (&d.controller, &d.z) else {
+        return Err(Error::NotAvailable {
+            what: format!("controller `{}`: no design to check", c.name),
+        });
+    };
+    let um = crate::mu::uncertain_model(exp, c, &t.uncertainty)?;
+    let up = crate::mu::uncertain_plant(exp, c, &um, z)?;
+    let test = plumb_robust::robustly_stabilises(
+        &up.plant,
+        up.ndelta(),
+        up.nmeas,
+        up.ncon,
+        k,
+        1.0,
+        &MuOptions::default(),
+    );
+    let test = match test {
+        Ok(t) => t,
+        Err(RobustError::Unstable { .. }) => {
+            return Ok(Checked {
+                verdict: "nominally_unstable",
+                destabilising: Some(0.0),
+                frequency: 0.0,
+                sampled: 0,
+                stable: 0,
+            })
+        }
+        Err(e) => {
+            return Err(failed(
+                c,
+                "robust stability test",
+                &e,
+                "report this as a bug",
+            ))
+        }
+    };
+    let verdict = match test.verdict {
+        Verdict::Guaranteed => "guaranteed",
+        Verdict::Destabilised => "destabilised",
+        Verdict::NotGuaranteed => "not_guaranteed",
+    };
+    let (sampled, stable) = if test.passed() {
+        (samples.models.len(), samples.stable(exp, d)?)
+    } else {
+        (0, 0)
+    };
+    Ok(Checked {
+        verdict,
+        destabilising: test.destabilising.as_ref().map(|x| x.size),
+        frequency: test.frequency,
+        sampled,
+        stable,
+    })
+}
+
+/// The capacity (N) of each actuator of controller `index`'s runs: its device's, else
+/// `[actuators]`'s; None without one.
+fn capacity(exp: &Experiment, index: usize) -> Option<Vec<f64>> {
+    if let Device::Evaluation(d) = &exp.controllers[index].device {
+        let caps: Option<Vec<f64>> = d
+            .devices
+            .iter()
+            .map(|x| match x {
+                plumb_sim::Device::Actuator { capacity, .. } => {
+                    capacity.map(|c| c * d.unit_newtons)
+                }
+                _ => None,
+            })
+            .collect();
+        if caps.is_some() {
+            return caps;
+        }
+    }
+    exp.actuators.capacity.clone()
+}
+
+/// The peak force (N) of every actuator of `d`'s linear loop under `sig`.
+fn peak_forces(
+    exp: &Experiment,
+    model: &StructuralModel,
+    d: &Designed,
+    sig: &Signals,
+) -> Result<Vec<f64>, Error> {
+    let c = &exp.controllers[d.index];
+    d.run_loop(exp, model, &Device::Linear)?
+        .peak_forces(sig, &exp.actuators.names)
+        .map_err(|e| Error::Simulation {
+            origin: Box::new(c.origin.clone()),
+            run: format!("{} under `{}` (design forces)", c.name, sig.name),
+            detail: e.to_string(),
+        })
+}
+
+fn over_capacity(peaks: &[f64], cap: &[f64]) -> f64 {
+    peaks
+        .iter()
+        .zip(cap)
+        .map(|(p, c)| p / c)
+        .fold(0.0, f64::max)
+}
+
+fn search_error(c: &crate::config::Controller, e: WeightSearchError<Error>) -> Error {
+    match e {
+        WeightSearchError::Test(e) => e,
+        e => failed(c, "effort weight search", &e, "report this as a bug"),
+    }
+}
+
+fn shaping_at(base: &Shaping, w: f64) -> Shaping {
+    let mut s = base.clone();
+    s.effort_weight = w;
+    s
+}
+
+/// Designs controller `index` with the effort weight and robustness of the module
+/// documentation.
+pub fn design(
+    exp: &Experiment,
+    model: &StructuralModel,
+    index: usize,
+    signals: &[Signals],
+    samples: &Samples,
+) -> Result<Designed, Error> {
+    let c = &exp.controllers[index];
+    let base = Shaping::of(exp);
+    if !matches!(c.design, Design::Lqg | Design::Hinf(_) | Design::Mu(_)) {
+        return design::design(exp, model, index, &base);
+    }
+    let sig = exp
+        .runs
+        .iter()
+        .find(|r| r.controller == index)
+        .map(|r| &signals[r.excitation]);
+    let cap = capacity(exp, index);
+    let mut tried = 0usize;
+    // 1. the starting weight
+    let (w0, source, first) = match (&cap, sig) {
+        (Some(cap), Some(sig)) if !exp.regulated.effort_weight_given => {
+            let mut kept: Option<(f64, Designed)> = None;
+            let r = smallest_passing_weight(
+                base.effort_weight,
+                &WeightSearchOptions::default()
+                    .with_min(1e-3 * base.effort_weight)
+                    .with_max(1e6 * base.effort_weight),
+                |w| -> Result<bool, Error> {
+                    let d = design::design(exp, model, index, &shaping_at(&base, w))?;
+                    let ok = over_capacity(&peak_forces(exp, model, &d, sig)?, cap) <= 1.0;
+                    if ok && kept.as_ref().is_none_or(|(k, _)| w < *k) {
+                        kept = Some((w, d));
+                    }
+                    Ok(ok)
+                },
+            )
+            .map_err(|e| search_error(c, e))?;
+            tried += r.tried.len();
+            if !r.passed {
+                return Err(failed(
+                    c,
+                    "effort weight for the actuators' capacity",
+                    &format!("no effort weight up to {:.3e} keeps the design's peak force under `{}` within `capacity_n`", r.weight, sig.name),
+                    "raise `capacity_n` or give `regulated.effort_weight`",
+                ));
+            }
+            (r.weight, "capacity", kept.map(|(_, d)| d))
+        }
+        _ if exp.regulated.effort_weight_given => (base.effort_weight, "config", None),
+        _ => (base.effort_weight, "default", None),
+    };
+    let feasible_needed = source == "capacity";
+    let effort =
+        |d: &Designed, w: f64, raised: bool, tried: usize| -> Result<EffortSummary, Error> {
+            let peaks = sig.map(|s| peak_forces(exp, model, d, s)).transpose()?;
+            Ok(EffortSummary {
+                effort_weight: w,
+                source: source.into(),
+                raised_from: raised.then_some(w0),
+                design_excitation: sig.map(|s| s.name.clone()),
+                design_peak_force_over_capacity: peaks
+                    .as_ref()
+                    .zip(cap.as_ref())
+                    .map(|(p, c)| over_capacity(p, c)),
+                design_peak_force_n: peaks,
+                capacity_n: cap.clone(),
+                designs_tried: tried,
+            })
+        };
+    let target = target(exp);
+    let robust_on = c.robustness == Robustness::On;
+    let Some(t) = target.as_ref() else {
+        // no box: the design at the starting weight
+        let mut d = match first {
+            Some(d) => d,
+            None => design::design(exp, model, index, &shaping_at(&base, w0))?,
+        };
+        d.effort = Some(effort(&d, w0, false, tried.max(1))?);
+        return Ok(d);
+    };
+    if !robust_on {
+        let mut d = match first {
+            Some(d) => d,
+            None => design::design(exp, model, index, &shaping_at(&base, w0))?,
+        };
+        let ch = check(exp, t, samples, &d)?;
+        d.effort = Some(effort(&d, w0, false, tried.max(1))?);
+        d.robustness = Some(summary(
+            t,
+            &ch,
+            "off",
+            "robustness = \"off\": the design as configured, checked only".into(),
+        ));
+        return Ok(d);
+    }
+    // 2. robust stability: the level (inside design_with), then the better of the bandwidth
+    // and the effort weight
+    let mut probe_target = t.clone();
+    probe_target.level.bisect = false;
+    // the design at (weight, noise scale) and whether it is robust (and, for a weight chosen
+    // for the capacity, feasible); `probe`: whether some level holds, not the lowest
+    let attempt = |w: f64, noise: f64, probe: bool| -> Result<(Designed, Checked, bool), Error> {
+        let mut sh = shaping_at(&base, w);
+        sh.noise_scale = noise;
+        let tg = if probe { &probe_target } else { t };
+        let d = design::design_with(exp, model, index, &sh, None, Some(tg))?;
+        let ch = check(exp, t, samples, &d)?;
+        let ok = ch.robust()
+            && (!feasible_needed
+                || match (sig, &cap) {
+                    (Some(s), Some(cap)) => {
+                        over_capacity(&peak_forces(exp, model, &d, s)?, cap) <= 1.0
+                    }
+                    _ => true,
+                });
+        Ok((d, ch, ok))
+    };
+    let finish = |mut d: Designed,
+                  ch: &Checked,
+                  w: f64,
+                  noise: f64,
+                  tried: usize,
+                  other: Option<String>|
+     -> Result<Designed, Error> {
+        let raised = d.robust_levels.as_ref().is_some_and(|(r, _)| *r);
+        let level = d
+            .conditioning
+            .as_ref()
+            .map_or(f64::NAN, |c| c.level_over_gamma_opt);
+        let levels = if matches!(c.design, Design::Hinf(_)) {
+            format!(
+                "no level up to {} gamma_opt held the box",
+                t.level.max_level
+            )
+        } else {
+            "the design did not hold the box".to_owned()
+        };
+        let at_level = if raised {
+            format!(", level {level:.4} gamma_opt")
+        } else {
+            String::new()
+        };
+        let (lever, mut note) = if w > w0 {
+            (
+                "effort_weight",
+                format!("{levels} at effort weight {w0:.4}; the effort weight raised to {w:.4}{at_level}"),
+            )
+        } else if noise > 1.0 {
+            (
+                "bandwidth",
+                format!("{levels} with the sensors' noise gains; designed for {noise:.3} times their noise (a lower controller bandwidth){at_level}"),
+            )
+        } else if raised {
+            (
+                "level",
+                format!("level raised to {level:.4} gamma_opt to hold the box"),
+            )
+        } else {
+            ("none", "robustly stable as designed".into())
+        };
+        if let Some(o) = other {
+            note.push_str(&format!(" ({o})"));
+        }
+        d.effort = Some(effort(&d, w, w > w0, tried)?);
+        let mut r = summary(t, ch, lever, note);
+        r.noise_scale = noise;
+        d.robustness = Some(r);
+        Ok(d)
+    };
+    let (d, ch, ok) = attempt(w0, 1.0, false)?;
+    tried += 1;
+    if ok {
+        return finish(d, &ch, w0, 1.0, tried, None);
+    }
+    let mu_kind = matches!(c.design, Design::Mu(_));
+    // (a) the bandwidth: the first design sensor noise that holds the box
+    let mut by_noise = None;
+    if !mu_kind {
+        for &noise in &NOISE_SCALES[1..] {
+            tried += 1;
+            if attempt(w0, noise, true)?.2 {
+                let (d, ch, ok) = attempt(w0, noise, false)?;
+                tried += 1;
+                if ok {
+                    by_noise = Some((d, ch, noise));
+                }
+                break;
+            }
+        }
+    }
+    // (b) the effort weight: the smallest that holds the box (with the sensors' noise)
+    let mut by_weight = None;
+    if !mu_kind {
+        let mut tested = 0usize;
+        let r = smallest_passing_weight(
+            2.0 * w0,
+            &WeightSearchOptions::default()
+                .with_min(2.0 * w0)
+                .with_max(MAX_WEIGHT_FACTOR * w0)
+                .with_ratio_tol(0.1),
+            |w| -> Result<bool, Error> {
+                tested += 1;
+                Ok(attempt(w, 1.0, true)?.2)
+            },
+        )
+        .map_err(|e| search_error(c, e))?;
+        tried += tested;
+        if r.passed {
+            let (d, ch, ok) = attempt(r.weight, 1.0, false)?;
+            tried += 1;
+            if ok {
+                by_weight = Some((d, ch, r.weight));
+            }
+        }
+    }
+    // the better of the two: the smaller peak drift ratio under the design excitation
+    let drift = |d: &Designed| -> Result<f64, Error> {
+        let Some(s) = sig else {
+            return Ok(f64::INFINITY);
+        };
+        let lp = d.run_loop(exp, model, &Device::Linear)?;
+        let p = lp
+            .peak_drifts(s.dt, &s.ground)
+            .map_err(|e| Error::Simulation {
+                origin: Box::new(c.origin.clone()),
+                run: format!("{} under `{}` (design drifts)", c.name, s.name),
+                detail: e.to_string(),
+            })?;
+        Ok(p.iter()
+            .zip(&exp.structure.heights_m)
+            .map(|(d, h)| d / h)
+            .fold(0.0, f64::max))
+    };
+    match (by_noise, by_weight) {
+        (Some((dn, cn, noise)), Some((dw, cw, w))) => {
+            let (xn, xw) = (drift(&dn)?, drift(&dw)?);
+            let pct = |x: f64| format!("{:.3} %", 100.0 * x);
+            return if xw < xn {
+                let other = format!(
+                    "peak drift ratio {} under `{}`; with the bandwidth lever instead {}",
+                    pct(xw),
+                    sig.map_or("-", |s| s.name.as_str()),
+                    pct(xn)
+                );
+                finish(dw, &cw, w, 1.0, tried, Some(other))
+            } else {
+                let other = format!(
+                    "peak drift ratio {} under `{}`; with the effort weight lever instead {}",
+                    pct(xn),
+                    sig.map_or("-", |s| s.name.as_str()),
+                    pct(xw)
+                );
+                finish(dn, &cn, w0, noise, tried, Some(other))
+            };
+        }
+        (Some((d, ch, noise)), None) => return finish(d, &ch, w0, noise, tried, None),
+        (None, Some((d, ch, w))) => return finish(d, &ch, w, 1.0, tried, None),
+        (None, None) => {}
+    }
+    // 3. a mu design for the box that holds its own and this one
+    if let Design::Mu(mu) = &c.design {
+        let mut exp2 = exp.clone();
+        let mut m2 = (**mu).clone();
+        let own = &mu.uncertainty;
+        m2.uncertainty = ParametricUncertainty {
+            stiffness: own
+                .stiffness
+                .iter()
+                .zip(&t.uncertainty.stiffness)
+                .map(|(a, b)| a.max(*b))
+                .collect(),
+            mass: own
+                .mass
+                .iter()
+                .zip(&t.uncertainty.mass)
+                .map(|(a, b)| a.max(*b))
+                .collect(),
+        };
+        exp2.controllers[index].design = Design::Mu(Box::new(m2));
+        let mut d = design::design(&exp2, model, index, &shaping_at(&base, w0))?;
+        let ch = check(exp, t, samples, &d)?;
+        if ch.robust() {
+            d.effort = Some(effort(&d, w0, false, tried + 1)?);
+            d.robustness = Some(summary(
+                t,
+                &ch,
+                "mu_box",
+                "designed for the box that contains its own and the robustness box".into(),
+            ));
+            return Ok(d);
+        }
+    }
+    Err(failed(
+        c,
+        "robust stability",
+        &format!(
+            "no design holds story stiffness +-{:.0} % and floor mass +-{:.0} % (levels up to {} gamma_opt, effort weights up to {:.3e})",
+            100.0 * t.stiffness,
+            100.0 * t.mass,
+            t.level.max_level,
+            MAX_WEIGHT_FACTOR * w0
+        ),
+        "move or add actuators and sensors, set `robustness = \"off\"` to see the fragile design, or narrow `[controller_fragility]`",
+    ))
+}
+
+fn summary(t: &Target, ch: &Checked, lever: &str, note: String) -> RobustnessSummary {
+    RobustnessSummary {
+        setting: if lever == "off" { "off" } else { "on" }.into(),
+        stiffness: t.stiffness,
+        mass: t.mass,
+        verdict: ch.verdict.into(),
+        robustly_stable: ch.robust(),
+        destabilising_size: ch.destabilising,
+        frequency_rad_s: ch.frequency,
+        sampled_buildings: ch.sampled,
+        sampled_stable: ch.stable,
+        lever: lever.into(),
+        noise_scale: 1.0,
+        note,
+    }
+}
+
+/// Designs every controller ([`design`], in parallel); a `clipped_optimal` controller takes
+/// its primary's design.
+pub fn design_all(
+    exp: &Experiment,
+    model: &StructuralModel,
+    signals: &[Signals],
+    pb: &indicatif::ProgressBar,
+) -> Result<Vec<Designed>, Error> {
+    let samples = Samples::new(exp)?;
+    let own: Vec<Option<Designed>> = crate::error::first_error(
+        (0..exp.controllers.len())
+            .into_par_iter()
+            .map(|c| {
+                let d = match exp.controllers[c].design {
+                    // its primary's design is copied below
+                    Design::ClippedOptimal { .. } => Ok(None),
+                    _ => design(exp, model, c, signals, &samples).map(Some),
+                };
+                pb.inc(1);
+                d
+            })
+            .collect(),
+    )?;
+    let mut designs = Vec::with_capacity(own.len());
+    for (i, d) in own.iter().enumerate() {
+        let d = match (d, &exp.controllers[i].design) {
+            (Some(d), _) => d.clone(),
+            (None, Design::ClippedOptimal { primary }) => {
+                // The primary's design (continuous: the MR loop is integrated with error
+                // control); the MR dampers are this controller's device.
+                let mut d = own[*primary].clone().ok_or_else(|| Error::NotAvailable {
+                    what: format!(
+                        "controller `{}`: its primary has no design",
+                        exp.controllers[i].name
+                    ),
+                })?;
+                d.index = i;
+                d.digital = None;
+                let run = d.run_loop(exp, model, &Device::Linear)?;
+                d.closed_loop_stable = run.is_stable().unwrap_or(false);
+                d
+            }
+            (None, _) => unreachable!("only clipped_optimal designs are copied"),
+        };
+        designs.push(d);
+    }
+    Ok(designs)
+}
+
+/// The verdicts a user must know, for the top of the terminal output and report.md: designs
+/// shipped without robust stability (`robustness = "off"`), and designs whose forces exceed
+/// the capacity with the user's own weights.
+pub fn warnings(exp: &Experiment, cs: &[ControllerSummary]) -> Vec<Warning> {
+    let mut out = Vec::new();
+    for (i, c) in cs.iter().enumerate() {
+        let line = exp.controllers.get(i).map(|x| x.origin.line);
+        if let Some(r) = &c.robustness {
+            if !r.robustly_stable {
+                out.push(Warning {
+                    field: Some(format!("controllers[{i}].robustness")),
+                    line,
+                    message: format!(
+                        "controller `{}` is NOT robustly stable on story stiffness +-{:.0} % and floor mass +-{:.0} % ({}; {} of {} sampled buildings stable): shipped because `robustness = \"{}\"`",
+                        c.name,
+                        100.0 * r.stiffness,
+                        100.0 * r.mass,
+                        r.verdict.replace('_', " "),
+                        r.sampled_stable,
+                        r.sampled_buildings,
+                        r.setting
+                    ),
+                    hint: Some("remove `robustness = \"off\"` to let plumb raise the level or the effort weight until it is".into()),
+                });
+            }
+        }
+        if let Some(e) = &c.effort {
+            if let Some(x) = e
+                .design_peak_force_over_capacity
+                .filter(|x| *x > 1.0 + 1e-9)
+            {
+                out.push(Warning {
+                    field: Some("regulated.effort_weight".into()),
+                    line,
+                    message: format!(
+                        "controller `{}` asks its actuators for {x:.3} times their capacity under `{}` with the effort weight {:.4} ({}); its runs clip the commands at the capacity",
+                        c.name,
+                        e.design_excitation.as_deref().unwrap_or("-"),
+                        e.effort_weight,
+                        e.source
+                    ),
+                    hint: Some("remove `regulated.effort_weight` to let plumb choose the weight for the capacity, or raise it".into()),
+                });
+            }
+        }
+    }
+    out
+}
+
+/// The terminal's robustness column: `yes`, `yes (level)`, `NO`, ... (`-` where it does not
+/// apply).
+pub fn column(c: &ControllerSummary) -> String {
+    match &c.robustness {
+        None => "-".into(),
+        Some(r) if r.robustly_stable => match r.lever.as_str() {
+            "none" | "off" => "yes".into(),
+            l => format!("yes ({})", l.replace('_', " ")),
+        },
+        Some(_) => "NO".into(),
+    }
+}
+
+/// report.md's section: the box, each design's verdict and lever, the effort weights.
+pub fn report_section(s: &crate::summary::Summary) -> String {
+    use std::fmt::Write;
+    let cs: Vec<_> = s
+        .controllers
+        .iter()
+        .filter(|c| c.robustness.is_some() || c.effort.is_some())
+        .collect();
+    let mut m = String::new();
+    if cs.is_empty() {
+        return m;
+    }
+    let _ = writeln!(m, "\n## Robust stability and effort weights\n");
+    if let Some(r) = cs.iter().find_map(|c| c.robustness.as_ref()) {
+        let _ = writeln!(
+            m,
+            "Every design must hold story stiffness +-{:.0} % and floor mass +-{:.0} % (the box of `[controller_fragility]`): plumb-robust's test on the uncertain building (mu below 1 at every frequency: guaranteed, damping matrix nominal), then the sampled buildings (built directly). Lever: what made a design robust (`level`: the H-infinity level raised; `bandwidth`: designed for more sensor noise than the sensors' `noise_gain`, a lower controller bandwidth; `effort_weight`: the effort weight raised; `mu_box`: the mu design's box widened). Effort weight: `config` as given, `capacity` chosen so that the design's peak force under the design excitation is within the actuators' capacity, `default` 1.\n",
+            100.0 * r.stiffness,
+            100.0 * r.mass
+        );
+    }
+    let _ = writeln!(m, "| controller | robustly stable | verdict | sampled stable | lever | design sensor noise (x) | effort weight | weight from | design peak force / capacity (excitation) |");
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|");
+    for c in &cs {
+        let (rs, verdict, sampled, lever, noise) = match &c.robustness {
+            None => ("-".into(), "-".into(), "-".into(), "-".into(), "-".into()),
+            Some(r) => (
+                if r.robustly_stable {
+                    "yes".to_owned()
+                } else {
+                    "**NO**".to_owned()
+                },
+                r.verdict.replace('_', " "),
+                format!("{}/{}", r.sampled_stable, r.sampled_buildings),
+                r.lever.replace('_', " "),
+                format!("{:.3}", r.noise_scale),
+            ),
+        };
+        let (w, from, force) = match &c.effort {
+            None => ("-".into(), "-".into(), "-".into()),
+            Some(e) => (
+                format!("{:.4}", e.effort_weight),
+                match e.raised_from {
+                    Some(w0) => format!("{} ({w0:.4}), raised", e.source),
+                    None => e.source.clone(),
+                },
+                match (e.design_peak_force_over_capacity, &e.design_excitation) {
+                    (Some(x), Some(x_e)) => format!("{x:.3} (`{x_e}`)"),
+                    _ => "-".into(),
+                },
+            ),
+        };
+        let _ = writeln!(
+            m,
+            "| {} | {rs} | {verdict} | {sampled} | {lever} | {noise} | {w} | {from} | {force} |",
+            c.name
+        );
+    }
+    let _ = writeln!(m);
+    for c in &cs {
+        if let Some(r) = &c.robustness {
+            let _ = writeln!(m, "- `{}`: {}.", c.name, r.note);
+        }
+    }
+    m
+}
+
+/// The verdicts of [`warnings`] as lines for the top of report.md and of the terminal
+/// summary (empty when there are none).
+pub fn verdicts(s: &crate::summary::Summary) -> String {
+    use std::fmt::Write;
+    let mut m = String::new();
+    for c in &s.controllers {
+        if let Some(r) = c.robustness.as_ref().filter(|r| !r.robustly_stable) {
+            let _ = writeln!(
+                m,
+                "**VERDICT: `{}` is NOT robustly stable** on story stiffness +-{:.0} % and floor mass +-{:.0} % ({}; {} of {} sampled buildings stable); it is shipped because `robustness = \"{}\"`.\n",
+                c.name,
+                100.0 * r.stiffness,
+                100.0 * r.mass,
+                r.verdict.replace('_', " "),
+                r.sampled_stable,
+                r.sampled_buildings,
+                r.setting
+            );
+        }
+        if let Some(e) = &c.effort {
+            if let Some(x) = e
+                .design_peak_force_over_capacity
+                .filter(|x| *x > 1.0 + 1e-9)
+            {
+                let _ = writeln!(
+                    m,
+                    "**VERDICT: `{}` asks for {x:.3} times the actuators' capacity** under `{}` with the effort weight {:.4} ({}); its runs clip the commands at the capacity.\n",
+                    c.name,
+                    e.design_excitation.as_deref().unwrap_or("-"),
+                    e.effort_weight,
+                    e.source
+                );
+            }
+        }
+    }
+    m
+}

@@ -47,6 +47,7 @@ pub mod robustness;
 pub mod run;
 pub mod runner;
 pub mod shard;
+pub mod shipped;
 pub mod slurm;
 pub mod summary;
 pub mod sweeps;

@@ -631,52 +631,62 @@ fn summary(t: &Target, ch: &Checked, lever: &str, note: String) -> RobustnessSum
     }
 }
 
-/// Designs every controller ([`design`], in parallel); a `clipped_optimal` controller takes
-/// its primary's design.
+/// Designs every controller ([`design`], in parallel), one result per controller (a design
+/// that fails does not stop the others); a `clipped_optimal` controller takes its primary's
+/// design (and fails with it).
 pub fn design_all(
     exp: &Experiment,
     model: &StructuralModel,
     signals: &[Signals],
     pb: &indicatif::ProgressBar,
-) -> Result<Vec<Designed>, Error> {
+) -> Result<Vec<Result<Designed, Error>>, Error> {
     let samples = Samples::new(exp)?;
-    let own: Vec<Option<Designed>> = crate::error::first_error(
-        (0..exp.controllers.len())
-            .into_par_iter()
-            .map(|c| {
-                let d = match exp.controllers[c].design {
-                    // its primary's design is copied below
-                    Design::ClippedOptimal { .. } => Ok(None),
-                    _ => design(exp, model, c, signals, &samples).map(Some),
-                };
-                pb.inc(1);
-                d
-            })
-            .collect(),
-    )?;
-    let mut designs = Vec::with_capacity(own.len());
-    for (i, d) in own.iter().enumerate() {
-        let d = match (d, &exp.controllers[i].design) {
-            (Some(d), _) => d.clone(),
-            (None, Design::ClippedOptimal { primary }) => {
-                // The primary's design (continuous: the MR loop is integrated with error
-                // control); the MR dampers are this controller's device.
-                let mut d = own[*primary].clone().ok_or_else(|| Error::NotAvailable {
-                    what: format!(
-                        "controller `{}`: its primary has no design",
-                        exp.controllers[i].name
-                    ),
-                })?;
-                d.index = i;
-                d.digital = None;
-                let run = d.run_loop(exp, model, &Device::Linear)?;
-                d.closed_loop_stable = run.is_stable().unwrap_or(false);
-                d
+    let own: Vec<Option<Result<Designed, Error>>> = (0..exp.controllers.len())
+        .into_par_iter()
+        .map(|c| {
+            let d = match exp.controllers[c].design {
+                // its primary's design is copied below
+                Design::ClippedOptimal { .. } => None,
+                _ => Some(design(exp, model, c, signals, &samples)),
+            };
+            pb.inc(1);
+            d
+        })
+        .collect();
+    let primary_of = |i: usize, primary: usize| -> Result<Designed, Error> {
+        let name = &exp.controllers[i].name;
+        let mut d = match &own[primary] {
+            Some(Ok(d)) => d.clone(),
+            Some(Err(e)) => {
+                return Err(Error::NotAvailable {
+                    what: format!("controller `{name}`: the design of its primary failed: {e}"),
+                })
             }
-            (None, _) => unreachable!("only clipped_optimal designs are copied"),
+            None => {
+                return Err(Error::NotAvailable {
+                    what: format!("controller `{name}`: its primary has no design"),
+                })
+            }
         };
-        designs.push(d);
-    }
+        // The primary's design (continuous: the MR loop is integrated with error control);
+        // the MR dampers are this controller's device, its verdicts its own loop's.
+        d.index = i;
+        d.digital = None;
+        let run = d.run_loop(exp, model, &Device::Linear)?;
+        d.closed_loop_stable = run.is_stable().unwrap_or(false);
+        Ok(d)
+    };
+    let copied: Vec<Option<Result<Designed, Error>>> = (0..own.len())
+        .map(|i| match exp.controllers[i].design {
+            Design::ClippedOptimal { primary } => Some(primary_of(i, primary)),
+            _ => None,
+        })
+        .collect();
+    let designs = own
+        .into_iter()
+        .zip(copied)
+        .map(|(d, c)| d.or(c).expect("every controller is designed or copied"))
+        .collect();
     Ok(designs)
 }
 

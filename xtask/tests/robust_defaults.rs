@@ -68,7 +68,8 @@ fn cut(text: &str, seconds: f64, actuators_extra: &str) -> String {
 fn run(tag: &str, path: &Path, text: &str) -> (Value, String, String) {
     let exp = config::parse(path, text).unwrap_or_else(|e| panic!("{tag}: {e}"));
     let out = out_dir(tag);
-    let done = xtask::run_experiment(&exp, &out, &quiet(&out)).unwrap_or_else(|e| panic!("{tag}: {e}"));
+    let done =
+        xtask::run_experiment(&exp, &out, &quiet(&out)).unwrap_or_else(|e| panic!("{tag}: {e}"));
     let s: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
@@ -110,7 +111,10 @@ fn holds(tag: &str, path: &Path, seconds: f64) {
             c["destabilising_perturbation"]
         );
         if c["kind"] == "hinf" {
-            let (g, g0) = (c["gamma"].as_f64().unwrap(), c["gamma_opt"].as_f64().unwrap());
+            let (g, g0) = (
+                c["gamma"].as_f64().unwrap(),
+                c["gamma_opt"].as_f64().unwrap(),
+            );
             assert!(g >= g0 && c["achieved_hinf_norm"].as_f64().unwrap() <= g * (1.0 + 1e-6));
         }
         let e = &c["effort"];
@@ -129,16 +133,32 @@ fn holds(tag: &str, path: &Path, seconds: f64) {
             .iter()
             .find(|r| r["controller"] == name && r["excitation"] == exc)
             .unwrap();
-        assert_eq!(run["actuator_capacity_N"], Value::Null, "{tag}: linear runs");
+        assert_eq!(
+            run["actuator_capacity_N"],
+            Value::Null,
+            "{tag}: linear runs"
+        );
         let peaks = f64s(&run["peak_force_N"]);
         // the stories with an actuator: those with a force
         let stories: Vec<usize> = (0..peaks.len()).filter(|&j| peaks[j] > 0.0).collect();
-        assert_eq!(stories.len(), cap.len(), "{tag} `{name}`: one force per actuator");
+        assert_eq!(
+            stories.len(),
+            cap.len(),
+            "{tag} `{name}`: one force per actuator"
+        );
         for ((&j, c), d) in stories.iter().zip(&cap).zip(&design) {
             let p = peaks[j];
-            assert!(p <= c * (1.0 + 1e-9), "{tag} `{name}`: story {} force {p:e} over its capacity {c:e}", j + 1);
+            assert!(
+                p <= c * (1.0 + 1e-9),
+                "{tag} `{name}`: story {} force {p:e} over its capacity {c:e}",
+                j + 1
+            );
             // the run and the design step simulate the same loop exactly
-            assert!((p - d).abs() <= 1e-9 * d, "{tag} `{name}`: story {} {p:e} against {d:e}", j + 1);
+            assert!(
+                (p - d).abs() <= 1e-9 * d,
+                "{tag} `{name}`: story {} {p:e} against {d:e}",
+                j + 1
+            );
         }
         assert!(e["design_peak_force_over_capacity"].as_f64().unwrap() <= 1.0);
     }
@@ -195,9 +215,14 @@ fn robustness_off_and_a_users_weight_are_verdicts_at_the_top() {
     assert_eq!(c["robustness"]["lever"], "off");
     assert_ne!(c["robustness"]["verdict"], "guaranteed");
     assert!(c["stability_rate"].as_f64().unwrap() < 1.0);
-    let over = c["effort"]["design_peak_force_over_capacity"].as_f64().unwrap();
+    let over = c["effort"]["design_peak_force_over_capacity"]
+        .as_f64()
+        .unwrap();
     assert_eq!(c["effort"]["source"], "config");
-    assert!(over > 1.0, "the default weight asks for {over} times the capacity");
+    assert!(
+        over > 1.0,
+        "the default weight asks for {over} times the capacity"
+    );
     // the verdicts come before anything else in the report and in the terminal summary
     let first = report.find("VERDICT").expect("a verdict in report.md");
     assert!(first < report.find("## Warnings").unwrap());
@@ -225,7 +250,11 @@ fn robustness_off_and_a_users_weight_are_verdicts_at_the_top() {
         let cap = r["actuator_capacity_N"].as_array().expect("clipped runs");
         for (p, c) in f64s(&r["peak_force_N"]).iter().zip(cap) {
             if let Some(c) = c.as_f64() {
-                assert!(*p <= c * (1.0 + 1e-6), "run {}: {p:e} over {c:e}", r["controller"]);
+                assert!(
+                    *p <= c * (1.0 + 1e-6),
+                    "run {}: {p:e} over {c:e}",
+                    r["controller"]
+                );
             }
         }
     }

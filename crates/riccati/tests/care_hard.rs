@@ -224,7 +224,8 @@ fn badly_scaled_building() {
         }
         let d = rel_diff(&xs[0], &xs[1]);
         println!("building {nf}: Schur vs sign {d:.2e}");
-        assert!(d < 1e-9);
+        // rounding of two algorithms (seen 4.3e-16), 100x that
+        assert!(d < 5e-14);
         // the same problem in other units (mm, kN): x_mm = 1e3 x, forces u_kN = 1e-3 u.
         // With state scaling S = diag(1e3), input scaling u = 1e3 u_kN:
         // A same, B_new = S B 1e3, Q_new = S^-1 Q S^-1, R_new = 1e6 R; X_new = S^-1 X S^-1.
@@ -244,7 +245,8 @@ fn badly_scaled_building() {
         let back = &sol2.x * faer::Scale(s * s);
         let du = rel_diff(&back, &xs[1]);
         println!("building {nf}: units invariance {du:.2e}");
-        assert!(du < 1e-9);
+        // rounding (seen 8.6e-16), 100x that
+        assert!(du < 1e-13);
     }
 }
 
@@ -322,4 +324,47 @@ fn large_g_residual_floor() {
     );
     assert!(s1.residual < 1e-12 && s2.residual < 1e-12);
     assert!(d < 1e-9);
+}
+/// With Q = 0 and A stable the stabilising solution is X = 0 (A - G X = A). On this data (the
+/// H-infinity Y equation of python-control's mixsyn example, Skogestad-Postlethwaite's S/KS
+/// design at gamma = 2: a weight pole at -1e-3, a double plant pole at -20, G indefinite) the
+/// converged sign iteration's X missed the residual tolerance (0.95); `care` then solves by
+/// the Schur method.
+#[test]
+fn inaccurate_sign_solution_falls_back_to_schur() {
+    let ay = [
+        [-1.0e-3, 0.0, 0.0, 0.0],
+        [0.0, -40.1, 40.4, -0.4],
+        [0.0, -10.0, 0.0, 0.0],
+        [0.0, 0.0, -10.0, 0.0],
+    ];
+    // A = Ay', G = C' R~^-1 C (indefinite), Q = 0
+    let a = Mat::from_fn(4, 4, |i, j| ay[j][i]);
+    let g = Mat::from_fn(4, 4, |i, j| match (i, j) {
+        (0, 0) => -24.996666777777772,
+        (3, 3) => 6400.0,
+        _ => 0.0,
+    });
+    let q = Mat::<f64>::zeros(4, 4);
+    for method in [CareMethod::Sign, CareMethod::Schur] {
+        let sol = care_with(
+            a.as_ref(),
+            g.as_ref(),
+            q.as_ref(),
+            &CareOptions::default().with_method(method),
+        )
+        .unwrap();
+        assert!(
+            sol.residual <= 1e-8,
+            "{method:?}: residual {:e}",
+            sol.residual
+        );
+        let size = (0..4)
+            .flat_map(|i| (0..4).map(move |j| (i, j)))
+            .fold(0.0_f64, |m, (i, j)| m.max(sol.x[(i, j)].abs()));
+        assert!(
+            size < 1e-12,
+            "{method:?}: X should be 0, max |x_ij| = {size:e}"
+        );
+    }
 }

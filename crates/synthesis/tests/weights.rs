@@ -22,7 +22,7 @@ fn gain(a: f64, b: f64, w: f64) -> f64 {
 #[test]
 fn lqr_gain_limit_gives_the_closed_form_weight() {
     for (a, b, k_max, start) in [
-        (0.5, 2.0, 3.0, 1.0),
+        (0.5_f64, 2.0_f64, 3.0_f64, 1.0_f64),
         (-1.0, 1.0, 0.5, 1.0),
         (2.0, 0.5, 20.0, 1e-2),
     ] {

@@ -119,6 +119,9 @@ pub struct DkSummary {
     pub performance_level: f64,
     #[serde(default)]
     pub nominal_norm: f64,
+    /// `performance_level / nominal_norm` ([`PERFORMANCE_LEVEL_FACTOR`]).
+    #[serde(default)]
+    pub performance_level_factor: f64,
     #[serde(default)]
     pub performance_mu: f64,
     #[serde(default)]
@@ -244,6 +247,7 @@ pub fn synthesise(
         performance_mu_peak: sol.mu_peak,
         performance_level,
         nominal_norm,
+        performance_level_factor: PERFORMANCE_LEVEL_FACTOR,
         performance_mu,
         robust_performance: performance_mu < 1.0,
         frequencies: sol.analysis.grid_size(),

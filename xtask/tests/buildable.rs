@@ -275,9 +275,17 @@ fn fields_consistent_fragility_recomputed_and_discrete_files_exact() {
             );
             let level = c["conditioning"]["level_over_gamma_opt"].as_f64().unwrap();
             assert!((level - g / g0).abs() <= 1e-12 * level, "{name}");
+            // the conditioning step's levels (1 to 1.25), or higher where the robustness step
+            // raised the level to hold [controller_fragility]'s box (up to 4 gamma_opt)
+            let top = if c["robustness"]["lever"] == "level" {
+                4.0
+            } else {
+                1.25
+            };
             assert!(
-                (1.0..=1.25 + 1e-9).contains(&level),
-                "{name}: level {level}"
+                (1.0..=top + 1e-9).contains(&level),
+                "{name}: level {level}, robustness {}",
+                c["robustness"]
             );
             // the design loop closed and swept by the reference (tests/reference, nalgebra):
             // within the level, and the reported norm to plumb's stated 1e-9

@@ -36,6 +36,8 @@ modes = [1, 2]
 [actuators]
 stories = [1, 2, 3, 4]
 capacity_n = 1.5e6
+# the actuators and the LQG design of the issue as first tried: linear, not made robust
+saturate = false
 
 [sensors]
 kind = "absolute_acceleration"
@@ -61,6 +63,7 @@ kind = "none"
 [[controllers]]
 name = "lqg"
 kind = "lqg"
+robustness = "off"
 
 [[excitations]]
 name = "elcentro"

@@ -419,7 +419,8 @@ fn actuator_capacity_is_reported_against() {
     let t = replace_once(
         &small("records/RSN6_IMPVALL_ELC180.AT2"),
         "unit_n = 1e6          # controls in MN",
-        "unit_n = 1e6\ncapacity_n = 1e3",
+        // linear actuators (`saturate = false`): the forces asked for, against the capacity
+        "unit_n = 1e6\ncapacity_n = 1e3\nsaturate = false",
     );
     let exp = parse("capacity", &t).unwrap();
     let out = empty_dir("capacity");

@@ -122,6 +122,9 @@ pub struct DkSummary {
     pub performance_level: f64,
     #[serde(default)]
     pub nominal_norm: f64,
+    /// `performance_level / nominal_norm` ([`PERFORMANCE_LEVEL_FACTOR`]).
+    #[serde(default)]
+    pub performance_level_factor: f64,
     #[serde(default)]
     pub performance_mu: f64,
     #[serde(default)]
@@ -163,7 +166,7 @@ pub struct MuSummary {
 }
 
 /// The experiment's building with the uncertainty channel of `box_`.
-fn uncertain_model(
+pub(crate) fn uncertain_model(
     exp: &Experiment,
     c: &Controller,
     box_: &ParametricUncertainty,
@@ -183,7 +186,7 @@ fn uncertain_model(
 
 /// The uncertain generalised plant for regulated outputs `z` (the unmodelled input f in w
 /// for robust designs): inputs `[w_delta; w; u]`, outputs `[z_delta; z; y]`.
-fn uncertain_plant(
+pub(crate) fn uncertain_plant(
     exp: &Experiment,
     c: &Controller,
     um: &UncertainModel,
@@ -250,6 +253,7 @@ pub fn synthesise(
         performance_mu_peak: sol.mu_peak,
         performance_level,
         nominal_norm,
+        performance_level_factor: PERFORMANCE_LEVEL_FACTOR,
         performance_mu,
         robust_performance: performance_mu < 1.0,
         frequencies: sol.analysis.grid_size(),

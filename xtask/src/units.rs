@@ -14,7 +14,7 @@ use plumb_structure::StructuralModel;
 
 use crate::closed_loop::RunLoop;
 use crate::config::Experiment;
-use crate::design::{self, Designed, Shaping};
+use crate::design::Designed;
 use crate::error::first_error;
 use crate::excite::{self, Signals};
 use crate::ida::{IdaOutcome, IdaUnit};
@@ -169,6 +169,9 @@ pub fn failed_design(exp: &Experiment, index: usize) -> Designed {
         fragility: None,
         dk: None,
         mu: None,
+        effort: None,
+        robustness: None,
+        robust_levels: None,
     }
 }
 
@@ -185,19 +188,17 @@ pub fn is_failed_design(exp: &Experiment, d: &Designed) -> bool {
 pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
     let model = crate::model::nominal_model(exp)?;
     let signals = signals(exp)?;
-    let shaping = Shaping::of(exp);
     let pb = progress::bar(show, exp.controllers.len() as u64, "design");
-    let results: Vec<Result<(Designed, RunLoop), Error>> = (0..exp.controllers.len())
+    let designed = crate::robustness::design_all(exp, &model, &signals, &pb)?;
+    let results: Vec<Result<(Designed, RunLoop), Error>> = designed
         .into_par_iter()
-        .map(|c| {
+        .enumerate()
+        .map(|(c, d)| {
             let device = &exp.controllers[c].device;
             // the nominal loop belongs to the design: a design whose loop cannot be built fails
-            let d = design::design(exp, &model, c, &shaping)
-                .and_then(|d| crate::mu::analyse(exp, d))
+            d.and_then(|d| crate::mu::analyse(exp, d))
                 .and_then(|d| Ok((d.nominal_loop(exp, &model, device)?, d)))
-                .map(|(lp, d)| (d, lp));
-            pb.inc(1);
-            d
+                .map(|(lp, d)| (d, lp))
         })
         .collect();
     pb.finish_and_clear();

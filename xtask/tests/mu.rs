@@ -215,8 +215,12 @@ fn mu_kind_runs_reports_and_holds_over_its_box() {
     assert!(a.get("analysis_seconds").is_none());
     let timings: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("timings.json")).unwrap()).unwrap();
-    let tc = &timings["controllers"][0];
-    assert_eq!(tc["controller"], "mu-sync");
+    let tc = timings["controllers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["controller"] == "mu-sync")
+        .expect("mu-sync's timings");
     let t = tc["mu_analysis_seconds"].as_f64().unwrap();
     assert!(t.is_finite() && t > 0.0, "mu_analysis_seconds {t}");
     assert!(tc["dk"]["seconds"].as_f64().unwrap() > 0.0);

@@ -58,7 +58,13 @@ fn hinf_first_order_lag() {
         );
         assert!(e < 1e-12, "rel err {e:e}");
         assert!(h.peak_frequency.abs() < 1e-6 * a);
-        assert!(h.upper_bound >= h.norm);
+        // the last level without crossings brackets the closed form from above, within the
+        // iteration's relative stopping tolerance (seen 1.0e-9; 10x that)
+        let ue = h.upper_bound / (k / a) - 1.0;
+        assert!(
+            (-1e-12..1e-8).contains(&ue),
+            "upper bound off the closed form by {ue:e}"
+        );
     }
 }
 

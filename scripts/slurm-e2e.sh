@@ -114,6 +114,8 @@ echo "== comparing merged and unsharded outputs"
 status=0
 files=$(cd "$work/single" && find . -type f | sort)
 for f in $files; do
+    # timings.json holds wall-clock times: the one file two runs do not share
+    [ "$f" = "./timings.json" ] && continue
     if ! cmp -s "$work/single/$f" "$work/merged/$f"; then
         echo "differs or missing: $f"
         status=1

@@ -7,8 +7,8 @@
 pub mod cases;
 pub mod json;
 pub mod lsim_cases;
+pub mod newmark_case;
 pub mod problems;
 pub mod record;
 pub mod seed;
 pub mod timing;
-pub mod newmark_case;

@@ -46,8 +46,14 @@ pub fn case() -> Result<Case, String> {
     for line in text.lines().skip(1) {
         let mut it = line.split(',');
         let (ts, vs) = (it.next().unwrap_or(""), it.next().unwrap_or(""));
-        t.push(ts.parse::<f64>().map_err(|e| format!("{}: {e}", path.display()))?);
-        a.push(vs.parse::<f64>().map_err(|e| format!("{}: {e}", path.display()))?);
+        t.push(
+            ts.parse::<f64>()
+                .map_err(|e| format!("{}: {e}", path.display()))?,
+        );
+        a.push(
+            vs.parse::<f64>()
+                .map_err(|e| format!("{}: {e}", path.display()))?,
+        );
     }
     let rec = Record::from_points("elcentro", &t, &a, DT, 100.0).map_err(|e| e.to_string())?;
     let n = b.ndof();

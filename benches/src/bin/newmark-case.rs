@@ -33,7 +33,10 @@ fn main() {
                 Ok(json!({"wrote": path}))
             }
             Some("time") => {
-                let budget = args.get(1).and_then(|s| s.parse::<f64>().ok()).unwrap_or(2.0);
+                let budget = args
+                    .get(1)
+                    .and_then(|s| s.parse::<f64>().ok())
+                    .unwrap_or(2.0);
                 let budget = Duration::from_secs_f64(budget);
                 let mut out = Map::new();
                 for (tag, m) in [

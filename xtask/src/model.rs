@@ -1,6 +1,6 @@
 //! The experiment's state-space model (plumb-structure), nominal or perturbed.
 
-use plumb_structure::{Damping, ShearBuilding, StructuralModel};
+use plumb_structure::{ShearBuilding, StructuralModel};
 
 use crate::config::Experiment;
 use crate::Error;
@@ -21,28 +21,13 @@ pub struct Perturbation {
     pub damping: f64,
 }
 
-/// A perturbed building: masses and stiffnesses scaled story by story. Rayleigh or modal
-/// damping is rebuilt from the perturbed M and K (the ratios follow the sample's modes) and
-/// then scaled by `p.damping`; an explicit matrix (or none) is the nominal C times
-/// `p.damping` (a matrix is identified as such, and does not follow the mass and stiffness
-/// errors).
+/// A perturbed building: masses and stiffnesses scaled story by story, the nominal damping
+/// matrix scaled by `p.damping` (plumb-structure's one rule, [`ShearBuilding::scaled`]: the
+/// convention of the uncertain model the robust step analyses).
 pub fn perturbed_building(exp: &Experiment, p: &Perturbation) -> Result<ShearBuilding, Error> {
-    let s = &exp.structure;
-    let scaled =
-        |v: &[f64], f: &[f64]| -> Vec<f64> { v.iter().zip(f).map(|(a, b)| a * b).collect() };
-    let b = ShearBuilding::from_stories(
-        &scaled(&s.masses_kg, &p.mass),
-        &scaled(&s.stiffnesses_n_per_m, &p.stiffness),
-        &s.heights_m,
-    )
-    .map_err(serr("perturbed building"))?;
-    let c = match &s.damping {
-        Damping::Rayleigh { .. } | Damping::Modal(_) => b
-            .damping_matrix(&s.damping)
-            .map_err(serr("perturbed building damping"))?,
-        _ => s.building.damping().to_owned(),
-    } * faer::Scale(p.damping);
-    b.with_damping(&Damping::Matrix(c))
+    exp.structure
+        .building
+        .scaled(&p.mass, &p.stiffness, p.damping)
         .map_err(serr("perturbed building"))
 }
 

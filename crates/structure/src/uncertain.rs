@@ -257,15 +257,15 @@ impl ShearBuilding {
         delta: &[f64],
     ) -> Result<ShearBuilding, StructureError> {
         check_delta(delta, parameters.len())?;
-        let (mut m, mut k) = self.shear_data()?;
         let n = self.nfloors();
+        let (mut mass, mut stiffness) = (vec![1.0; n], vec![1.0; n]);
         for (p, &d) in parameters.iter().zip(delta) {
             match *p {
                 UncertainParameter::Stiffness { story, radius } if story >= 1 && story <= n => {
-                    k[story - 1] *= 1.0 + radius * d
+                    stiffness[story - 1] *= 1.0 + radius * d
                 }
                 UncertainParameter::Mass { floor, radius } if floor >= 1 && floor <= n => {
-                    m[floor - 1] *= 1.0 + radius * d
+                    mass[floor - 1] *= 1.0 + radius * d
                 }
                 UncertainParameter::Stiffness { story: f, .. }
                 | UncertainParameter::Mass { floor: f, .. } => {
@@ -277,8 +277,59 @@ impl ShearBuilding {
                 }
             }
         }
-        ShearBuilding::from_stories(&m, &k, &self.heights)?
-            .with_damping(&Damping::Matrix(self.c.clone()))
+        self.scaled(&mass, &stiffness, 1.0)
+    }
+
+    /// The building with floor masses `m_i mass[i]`, story stiffnesses `k_i stiffness[i]`, the
+    /// same heights and the damping matrix `damping C` (the nominal C, not rebuilt from the
+    /// scaled M and K: the same convention as [`UncertainModel`](crate::UncertainModel)'s
+    /// LFT, so a sampled building is one the robust analysis covers). The one perturbed-building
+    /// rule of plumb: the sampled checks (Monte Carlo, controller fragility, IDA) build theirs here.
+    ///
+    /// ```
+    /// use plumb_structure::{Damping, ShearBuilding};
+    /// let b = ShearBuilding::from_stories(&[1.0, 1.0], &[100.0, 100.0], &[3.0, 3.0])?
+    ///     .with_damping(&Damping::Rayleigh { ratio: 0.05, modes: (1, 2) })?;
+    /// let p = b.scaled(&[1.0, 1.05], &[0.9, 1.0], 1.0)?;
+    /// assert_eq!(p.stiffness()[(0, 0)], 90.0 + 100.0);
+    /// assert_eq!(p.mass()[(1, 1)], 1.05);
+    /// assert_eq!(p.damping()[(0, 1)], b.damping()[(0, 1)]);
+    /// # Ok::<(), plumb_structure::StructureError>(())
+    /// ```
+    pub fn scaled(
+        &self,
+        mass: &[f64],
+        stiffness: &[f64],
+        damping: f64,
+    ) -> Result<ShearBuilding, StructureError> {
+        let (m, k) = self.shear_data()?;
+        let n = m.len();
+        for (what, f) in [("mass factors", mass), ("stiffness factors", stiffness)] {
+            if f.len() != n {
+                return Err(StructureError::Length {
+                    what,
+                    expected: n,
+                    found: f.len(),
+                });
+            }
+        }
+        if !damping.is_finite() {
+            return Err(StructureError::NonFinite {
+                what: "damping factor",
+                index: 1,
+            });
+        }
+        if damping < 0.0 {
+            return Err(StructureError::Negative {
+                what: "damping factor",
+                index: 1,
+                value: damping,
+            });
+        }
+        let times =
+            |v: &[f64], f: &[f64]| -> Vec<f64> { v.iter().zip(f).map(|(a, b)| a * b).collect() };
+        ShearBuilding::from_stories(&times(&m, mass), &times(&k, stiffness), &self.heights)?
+            .with_damping(&Damping::Matrix(&self.c * faer::Scale(damping)))
     }
 
     fn shear_data(&self) -> Result<(Vec<f64>, Vec<f64>), StructureError> {

@@ -102,7 +102,8 @@ fn factors(spec: &ControllerFragility, n: usize, e: &[f64], s: f64) -> (Vec<f64>
     (k, m)
 }
 
-/// The building with these stiffness and mass factors (damping as configured).
+/// The building with these stiffness and mass factors (the nominal damping matrix, see
+/// [`perturbed_building`]).
 pub fn building_model(
     exp: &Experiment,
     stiffness: &[f64],
@@ -219,6 +220,17 @@ fn candidates(spec: &ControllerFragility, n: usize) -> (Vec<Candidate>, usize, u
         });
     }
     (out, nvert, spec.random_points)
+}
+
+/// The buildings at the box's vertices and random points (the fragility search's candidates at
+/// the full box), as (stiffness, mass) factors: what the robustness step confirms on besides the
+/// sampled buildings, so that its verdict and this check's cannot disagree.
+pub fn box_points(spec: &ControllerFragility, n: usize) -> Vec<(Vec<f64>, Vec<f64>)> {
+    candidates(spec, n)
+        .0
+        .iter()
+        .map(|c| factors(spec, n, &c.e, 1.0))
+        .collect()
 }
 
 /// Bisection on the box size over the candidates unstable at the full box.

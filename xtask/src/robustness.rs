@@ -12,9 +12,11 @@
 //!    Otherwise the default weight 1.
 //! 2. **Robust stability** on the box of `[controller_fragility]` (story stiffness +-10 %,
 //!    floor mass +-5 % by default): plumb-robust's test (`robustly_stabilises`: mu below 1
-//!    on the loop plumb-structure's `uncertain_model` sees, damping matrix nominal), then the
-//!    sampled buildings of `[controller_fragility]` (built directly, their damping as
-//!    configured) for confirmation: every one must be stable. An `hinf` design's level is
+//!    on the loop plumb-structure's `uncertain_model` sees, damping matrix nominal), then for
+//!    confirmation the buildings `[controller_fragility]` checks at the full box, built
+//!    directly (`ShearBuilding::scaled`, the same nominal damping matrix): its sampled
+//!    buildings, the box's vertices (every one, or `max_vertices` seeded ones) and its random
+//!    points. Every one must be stable. An `hinf` design's level is
 //!    raised for it (plumb-robust `robust_hinfsyn`, up to 4 gamma_opt). Where no level holds
 //!    the box, the next lever is the effort weight: the smallest weight from the one of step
 //!    1 up to 65536 times it (steps of 2, bisection to 10 %) whose design holds the box (and,
@@ -120,8 +122,9 @@ pub struct RobustnessSummary {
     pub destabilising_size: Option<f64>,
     /// Where the test's bound peaked or where it stopped (rad/s).
     pub frequency_rad_s: f64,
-    /// The sampled buildings of `[controller_fragility]` checked and how many are stable
-    /// (0 / 0 when it is off or the test failed first).
+    /// The buildings of `[controller_fragility]` at the full box checked (its sampled
+    /// buildings, then the box's vertices and random points) and how many are stable (0 / 0
+    /// when it is off or the test failed first).
     pub sampled_buildings: usize,
     pub sampled_stable: usize,
     /// What made the design robust: `none` (it was), `level`, `bandwidth`, `effort_weight`,
@@ -145,13 +148,17 @@ impl Samples {
             return Ok(Self { models: Vec::new() });
         };
         let n = exp.structure.nfloors();
+        let mut points: Vec<(Vec<f64>, Vec<f64>)> = (0..spec.buildings)
+            .map(|i| {
+                let s = spec.sampler.sample_at(n, i as u64);
+                (s.stiffness_factors, s.mass_factors)
+            })
+            .collect();
+        points.extend(crate::perturbed::box_points(spec, n));
         let models = crate::error::first_error(
-            (0..spec.buildings)
-                .into_par_iter()
-                .map(|i| {
-                    let s = spec.sampler.sample_at(n, i as u64);
-                    crate::perturbed::building_model(exp, &s.stiffness_factors, &s.mass_factors)
-                })
+            points
+                .par_iter()
+                .map(|(k, m)| crate::perturbed::building_model(exp, k, m))
                 .collect(),
         )?;
         Ok(Self { models })

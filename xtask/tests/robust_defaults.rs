@@ -101,8 +101,15 @@ fn holds(tag: &str, path: &Path, seconds: f64) {
         assert_eq!(c["closed_loop_stable"], true, "{tag} `{name}`");
         assert_eq!(c["robustly_stable"], true, "{tag} `{name}`: {r}");
         assert_eq!(r["verdict"], "guaranteed", "{tag} `{name}`");
-        assert_eq!(r["sampled_buildings"], 200, "{tag} `{name}`");
-        assert_eq!(r["sampled_stable"], 200, "{tag} `{name}`");
+        // the 200 sampled buildings, then the box's vertices and random points
+        assert!(
+            r["sampled_buildings"].as_u64().unwrap() > 200,
+            "{tag} `{name}`"
+        );
+        assert_eq!(
+            r["sampled_stable"], r["sampled_buildings"],
+            "{tag} `{name}`"
+        );
         let f = &c["fragility"];
         assert_eq!(c["stability_rate"], 1.0, "{tag} `{name}`: {f}");
         assert!(
@@ -174,7 +181,6 @@ fn shipped_buildings_hold() {
 }
 
 #[test]
-#[ignore = "fails: on soft_story or partial_actuators a design the robustness step calls robustly stable is not stable on every building of [controller_fragility]'s sample (issue 26, open)"]
 fn buildings_written_without_tuning_hold() {
     let b = workspace().join("xtask/tests/buildings");
     holds("soft_story", &b.join("soft_story.toml"), 8.0);

@@ -3,35 +3,15 @@
 //! benchmark's own values (`configs/benchmark20/uncontrolled.json`, from its `unctrl20.mat`),
 //! and plumb's exact integration lies within the Newmark step's own error of them.
 
-use std::path::PathBuf;
+mod common;
+use common::records::{record, repo};
 
-use plumb_excitation::Record;
 use plumb_sim::{
     simulate_second_order, SecondOrderMethod, SecondOrderOptions, SecondOrderOutputs,
     SecondOrderSystem,
 };
 use plumb_structure::presets::benchmark20_building;
 use plumb_structure::Building;
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// A benchmark record (time, acceleration CSV) sampled at 0.01 s to `tf`, times `intensity`.
-fn record(name: &str, intensity: f64, tf: f64) -> Vec<f64> {
-    let path = repo()
-        .join("records/benchmark20")
-        .join(format!("{name}.csv"));
-    let text = std::fs::read_to_string(&path).unwrap();
-    let (mut t, mut a) = (Vec::new(), Vec::new());
-    for line in text.lines().skip(1) {
-        let mut it = line.split(',');
-        t.push(it.next().unwrap().parse::<f64>().unwrap());
-        a.push(it.next().unwrap().parse::<f64>().unwrap());
-    }
-    let r = Record::from_points(name, &t, &a, 0.01, tf).unwrap();
-    r.accel_mps2.iter().map(|v| v * intensity).collect()
-}
 
 /// The criteria's responses (EvalNLBM.m): peak drift ratio, peak absolute acceleration, peak
 /// base shear, and their RMS over t = 0, 0.01, ..., tf.

@@ -1,9 +1,9 @@
 //! The ASCE 20-story benchmark frame with plastic hinges (Ohtori et al. 2004) under its
 //! earthquakes: Newmark with Newton iterations ([`simulate_plastic_frame`]).
 
-use std::path::PathBuf;
+mod common;
+use common::records::{record, repo};
 
-use plumb_excitation::Record;
 use plumb_sim::{
     simulate_plastic_frame, simulate_second_order, DamageNormalisation, FrameState,
     IntegrationFailure, PlasticFrameOptions, PlasticRun, SecondOrderMethod, SecondOrderOptions,
@@ -11,26 +11,6 @@ use plumb_sim::{
 };
 use plumb_structure::presets::{benchmark20_plastic_frame, BENCHMARK20_DAMAGE_UNCONTROLLED_JSON};
 use plumb_structure::Building;
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// A benchmark record sampled at 0.01 s to `tf`, times `intensity`.
-fn record(name: &str, intensity: f64, tf: f64) -> Vec<f64> {
-    let path = repo()
-        .join("records/benchmark20")
-        .join(format!("{name}.csv"));
-    let text = std::fs::read_to_string(&path).unwrap();
-    let (mut t, mut a) = (Vec::new(), Vec::new());
-    for line in text.lines().skip(1) {
-        let mut it = line.split(',');
-        t.push(it.next().unwrap().parse::<f64>().unwrap());
-        a.push(it.next().unwrap().parse::<f64>().unwrap());
-    }
-    let r = Record::from_points(name, &t, &a, 0.01, tf).unwrap();
-    r.accel_mps2.iter().map(|v| v * intensity).collect()
-}
 
 fn reference() -> (serde_json::Value, serde_json::Value) {
     let text =

@@ -50,7 +50,9 @@ impl Building {
     /// assert_eq!(t.building.ndof(), 20);
     /// // the first 20 modes carry most of the seismic mass
     /// assert!(t.mass_ratio > 0.9);
-    /// assert_eq!(t.building.natural_frequencies()?[0], b.natural_frequencies()?[0]);
+    /// // the kept modes' frequencies are the full model's (to rounding: two eigensolves)
+    /// let (w, w_full) = (t.building.natural_frequencies()?[0], b.natural_frequencies()?[0]);
+    /// assert!((w - w_full).abs() <= 1e-12 * w_full);
     /// # Ok::<(), plumb_structure::StructureError>(())
     /// ```
     #[allow(clippy::needless_range_loop)]

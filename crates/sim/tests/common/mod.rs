@@ -2,6 +2,8 @@
 //! pieces, and the El Centro record read by hand.
 #![allow(dead_code)]
 
+pub mod records;
+
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{

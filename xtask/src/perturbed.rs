@@ -1,6 +1,6 @@
 //! Fragility of every controller (issue 13): the closed loop, designed on the nominal building,
 //! on seeded perturbed buildings (story stiffness and floor mass factors drawn from
-//! `[controller_fragility]`'s box, the damping as configured: an explicit matrix is kept),
+//! `[controller_fragility]`'s box, the nominal damping matrix kept: `ShearBuilding::scaled`),
 //! through the Monte Carlo's machinery (plumb-excitation's `ParameterSampler`,
 //! [`crate::model::perturbed_building`], [`Designed::run_loop`] and its stability test).
 //!

@@ -24,7 +24,8 @@ use super::raw::{Distribution, EnvelopeKind, LoopAxis, Quantity};
 pub struct Structure {
     pub building: ShearBuilding,
     pub modal: ModalData,
-    /// The damping as configured (Rayleigh and modal damping follow a perturbed M and K).
+    /// The damping as configured (the nominal C of `building` is built from it; perturbed
+    /// buildings keep that C, see `ShearBuilding::scaled`).
     pub damping: Damping,
     pub masses_kg: Vec<f64>,
     pub stiffnesses_n_per_m: Vec<f64>,

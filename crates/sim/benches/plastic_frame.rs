@@ -2,28 +2,16 @@
 //! 1.5, 291 dofs, 474 hinges, h = 0.01 s: Newmark + Newton, `simulate_plastic_frame`), and the
 //! elastic case El Centro 0.5 for the per-step cost without yielding.
 
-use std::path::PathBuf;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use plumb_excitation::Record;
 use plumb_sim::{simulate_plastic_frame, PlasticFrameOptions};
 use plumb_structure::presets::benchmark20_plastic_frame;
 
-fn record(name: &str, intensity: f64, tf: f64) -> Vec<f64> {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../records/benchmark20")
-        .join(format!("{name}.csv"));
-    let text = std::fs::read_to_string(&path).unwrap();
-    let (mut t, mut a) = (Vec::new(), Vec::new());
-    for line in text.lines().skip(1) {
-        let mut it = line.split(',');
-        t.push(it.next().unwrap().parse::<f64>().unwrap());
-        a.push(it.next().unwrap().parse::<f64>().unwrap());
-    }
-    let r = Record::from_points(name, &t, &a, 0.01, tf).unwrap();
-    r.accel_mps2.iter().map(|v| v * intensity).collect()
-}
+// the tests' benchmark-record loader (one reader of records/benchmark20)
+#[path = "../tests/common/records.rs"]
+mod records;
+use records::record;
 
 /// CPU time of this thread (ns; Linux `/proc/thread-self/schedstat`), to read a run's cost on
 /// a loaded machine beside criterion's wall time.

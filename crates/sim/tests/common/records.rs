@@ -1,4 +1,5 @@
 //! The ASCE 20-story benchmark's records, as the benchmark feeds them to its integrator.
+#![allow(dead_code)]
 
 use std::path::PathBuf;
 

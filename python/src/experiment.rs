@@ -24,6 +24,7 @@ pub fn experiment<'py>(
             out: out.clone(),
             quiet: true,
             progress: false,
+            force: false,
         };
         let dest = xtask::runner::output_dir(&opts, &exp.name, false);
         let warnings: Vec<String> = exp

@@ -37,6 +37,7 @@ pub mod ida;
 pub mod look;
 pub mod model;
 pub mod mu;
+pub mod out_dir;
 pub mod output;
 pub mod perturbed;
 pub mod plant;

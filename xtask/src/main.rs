@@ -45,6 +45,11 @@ enum Command {
         /// SLURM_ARRAY_TASK_COUNT (`--shard none` runs the whole experiment there).
         #[arg(long, value_name = "K/N")]
         shard: Option<String>,
+        /// Replace an existing output folder that plumb did not write (its files are lost).
+        /// Without it plumb refuses such a folder; a folder it wrote earlier is replaced
+        /// atomically.
+        #[arg(long)]
+        force: bool,
     },
     /// Merge the partial results of `experiment --shard` into the outputs of an unsharded
     /// run (after checking that every unit is there exactly once).
@@ -58,6 +63,11 @@ enum Command {
         /// No warnings or summary on the terminal.
         #[arg(long)]
         quiet: bool,
+        /// Replace an existing output folder that plumb did not write (its files are lost).
+        /// Without it plumb refuses such a folder; a folder it wrote earlier is replaced
+        /// atomically.
+        #[arg(long)]
+        force: bool,
     },
     /// Write sbatch scripts for a sharded study on a Slurm cluster: a job array of --tasks
     /// shards and a merge job that runs when all have succeeded (in <out>-slurm/).
@@ -121,14 +131,24 @@ fn set_threads() {
     if std::env::var_os("RAYON_NUM_THREADS").is_some() {
         return;
     }
-    if let Some(n) = std::env::var("SLURM_CPUS_PER_TASK")
-        .ok()
-        .and_then(|v| v.trim().parse::<usize>().ok())
-        .filter(|n| *n > 0)
-    {
-        let _ = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global();
+    let Ok(v) = std::env::var("SLURM_CPUS_PER_TASK") else {
+        return;
+    };
+    // more threads than the machine has CPUs only costs memory: at most its parallelism
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    match v.trim().parse::<usize>() {
+        Ok(n) if n > 0 => {
+            let n = n.min(cpus.max(1));
+            if let Err(e) = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build_global()
+            {
+                eprintln!("warning: SLURM_CPUS_PER_TASK = {v}: cannot start {n} threads ({e}); rayon's default is used");
+            }
+        }
+        _ => eprintln!(
+            "warning: SLURM_CPUS_PER_TASK = {v:?} is not a positive whole number; ignored"
+        ),
     }
 }
 
@@ -141,6 +161,7 @@ fn shard(configs: &[PathBuf], spec: ShardSpec, out: Option<PathBuf>, quiet: bool
         out: None,
         quiet,
         progress: !quiet,
+        force: false,
     };
     let start = std::time::Instant::now();
     let dir = match out {
@@ -186,6 +207,7 @@ fn main() -> ExitCode {
             out,
             quiet,
             shard: given,
+            force,
         } => {
             let spec = match given.as_deref() {
                 Some("none") => Ok(None),
@@ -208,6 +230,7 @@ fn main() -> ExitCode {
                 out,
                 quiet,
                 progress: !quiet,
+                force,
             };
             match xtask::run_experiments(&configs, &opts) {
                 Ok(done) => {
@@ -226,11 +249,17 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Command::Merge { shards, out, quiet } => {
+        Command::Merge {
+            shards,
+            out,
+            quiet,
+            force,
+        } => {
             let opts = xtask::RunOptions {
                 out: out.clone(),
                 quiet,
                 progress: false,
+                force,
             };
             match xtask::shard::merge(&shards, out.as_deref(), &opts) {
                 Ok(done) => {
@@ -277,6 +306,12 @@ fn main() -> ExitCode {
                 s.submit.display(),
                 s.out.display()
             );
+            for f in &s.stale_shards {
+                eprintln!(
+                    "removed {} (a shard of an earlier array with another --tasks)",
+                    f.display()
+                );
+            }
             if tasks > units {
                 eprintln!(
                     "warning: {tasks} tasks for {units} units: some tasks have nothing to do"

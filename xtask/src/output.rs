@@ -1,8 +1,7 @@
 //! Output folder written atomically, and the JSON / CSV writers that refuse non-finite numbers.
 //!
-//! Everything is written to a hidden sibling folder `.<name>.partial-<pid>`; [`Staging::commit`]
-//! renames it over the destination (the previous good folder is moved aside first and removed
-//! only after the new one is in place). Dropping an uncommitted [`Staging`] removes the partial
+//! Everything is written to a hidden sibling folder `.<name>.partial-<unique>`;
+//! [`Staging::commit`] puts it in place of the destination atomically ([`crate::out_dir`]). Dropping an uncommitted [`Staging`] removes the partial
 //! folder, so a failed run leaves the last good results untouched and nothing half-written.
 
 use std::fs;
@@ -23,6 +22,9 @@ pub enum OutputError {
     NonFinite { file: String, at: String },
     #[error("{file}: cannot serialise: {detail}")]
     Serialise { file: String, detail: String },
+    /// The output folder is refused or cannot be replaced ([`crate::out_dir`]).
+    #[error("{0}")]
+    Dir(#[from] crate::out_dir::OutDirError),
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> OutputError + '_ {
@@ -41,22 +43,10 @@ pub struct Staging {
 }
 
 impl Staging {
-    /// Creates the hidden staging folder beside `dest`.
+    /// Creates the hidden staging folder beside `dest` (a unique name, the plumb marker in
+    /// it: [`crate::out_dir::stage`]).
     pub fn new(dest: &Path) -> Result<Self, OutputError> {
-        let parent = dest
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        fs::create_dir_all(parent).map_err(io(parent))?;
-        let name = dest
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "experiment".into());
-        let tmp = parent.join(format!(".{name}.partial-{}", std::process::id()));
-        if tmp.exists() {
-            fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
-        }
-        fs::create_dir_all(&tmp).map_err(io(&tmp))?;
+        let tmp = crate::out_dir::stage(dest)?;
         Ok(Self {
             dest: dest.to_owned(),
             tmp,
@@ -83,36 +73,11 @@ impl Staging {
         Ok(p)
     }
 
-    /// Moves the staging folder into place, replacing the previous results.
+    /// Moves the staging folder into place, replacing the previous results atomically
+    /// ([`crate::out_dir::replace`]).
     pub fn commit(mut self) -> Result<PathBuf, OutputError> {
-        let old = self.tmp.with_file_name(format!(
-            ".{}.old-{}",
-            self.dest
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default(),
-            std::process::id()
-        ));
-        let had_old = self.dest.exists();
-        if had_old {
-            if old.exists() {
-                fs::remove_dir_all(&old).map_err(io(&old))?;
-            }
-            fs::rename(&self.dest, &old).map_err(io(&self.dest))?;
-        }
-        if let Err(e) = fs::rename(&self.tmp, &self.dest) {
-            if had_old {
-                let _ = fs::rename(&old, &self.dest);
-            }
-            return Err(OutputError::Io {
-                path: self.dest.clone(),
-                source: e,
-            });
-        }
+        crate::out_dir::replace(&self.tmp, &self.dest)?;
         self.committed = true;
-        if had_old {
-            let _ = fs::remove_dir_all(&old);
-        }
         Ok(self.dest.clone())
     }
 }

@@ -32,6 +32,9 @@ pub struct RunOptions {
     pub quiet: bool,
     /// Show progress bars (on a terminal only).
     pub progress: bool,
+    /// Replace an existing output folder that plumb did not write (`--force`; see
+    /// [`crate::out_dir::check`]).
+    pub force: bool,
 }
 
 /// A finished experiment.
@@ -74,19 +77,39 @@ pub fn run_experiments(paths: &[PathBuf], opts: &RunOptions) -> Result<Vec<Compl
         .map(|p| config::load(p))
         .collect::<Result<_, _>>()?;
     let several = exps.len() > 1;
-    let mut names = std::collections::HashSet::new();
+    // one output folder per experiment: names equal up to case collide on macOS and Windows
+    let mut names = std::collections::HashMap::new();
     for e in &exps {
-        if several && opts.out.is_none() && !names.insert(e.name.clone()) {
+        if let Some(first) = names.insert(e.name.to_lowercase(), e.name.clone()) {
             return Err(Error::Config(config::ConfigError {
                 file: e.source.clone(),
                 line: 1,
                 column: 1,
                 field: "name".into(),
                 kind: config::ConfigErrorKind::Reference,
-                message: format!("two experiment files are named `{}`", e.name),
-                hint: Some("each experiment needs its own output folder".into()),
+                message: if first == e.name {
+                    format!("two experiment files are named `{}`", e.name)
+                } else {
+                    format!(
+                        "experiments `{first}` and `{}` differ only in case",
+                        e.name
+                    )
+                },
+                hint: Some(
+                    "each experiment needs its own output folder (names equal up to case share one on macOS and Windows)"
+                        .into(),
+                ),
             }));
         }
+    }
+    // every output folder checked before any work
+    for e in &exps {
+        crate::out_dir::check(
+            &output_dir(opts, &e.name, several),
+            std::slice::from_ref(&e.source),
+            opts.force,
+        )
+        .map_err(output::OutputError::from)?;
     }
     if !opts.quiet {
         for e in &exps {
@@ -356,7 +379,9 @@ pub fn write_results(
     }
     warnings.extend(later);
 
-    // Write.
+    // Write (the folder checked again: a library caller may come here directly).
+    crate::out_dir::check(dest, std::slice::from_ref(&exp.source), opts.force)
+        .map_err(output::OutputError::from)?;
     let stage = Staging::new(dest)?;
     // the histories (most of the output time), one per run in parallel, beside the design
     // files and the figures

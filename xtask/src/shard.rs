@@ -51,6 +51,12 @@ impl ShardSpec {
         if k == 0 || k > n {
             return Err(bad());
         }
+        if n > crate::slurm::MAX_TASKS {
+            return Err(format!(
+                "`{text}`: at most {} shards (Slurm's largest array)",
+                crate::slurm::MAX_TASKS
+            ));
+        }
         Ok(Self { k, n })
     }
 
@@ -87,7 +93,7 @@ impl ShardSpec {
         };
         let k = id.checked_sub(min).map(|d| d + 1).filter(|k| *k <= n);
         match k {
-            Some(k) if n > 0 => Ok(Some(Self { k, n })),
+            Some(k) if n > 0 && n <= crate::slurm::MAX_TASKS => Ok(Some(Self { k, n })),
             _ => Err(format!(
                 "SLURM_ARRAY_TASK_ID = {id} (min {min}) is not a task of an array of {n}: give the array as a contiguous range, e.g. --array=1-{n}"
             )),
@@ -212,17 +218,7 @@ fn history_needed(exp: &Experiment, index: usize) -> bool {
 
 /// Loads, validates and hashes a config file.
 pub fn load(path: &Path) -> Result<(Experiment, String), Error> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        Error::Config(config::ConfigError {
-            file: path.to_owned(),
-            line: 0,
-            column: 0,
-            field: String::new(),
-            kind: config::ConfigErrorKind::Io,
-            message: format!("cannot read the experiment file: {e}"),
-            hint: None,
-        })
-    })?;
+    let text = config::read_text(path)?;
     let exp = config::parse(path, &text)?;
     Ok((exp, text))
 }
@@ -309,7 +305,7 @@ pub fn run_shard(
     let tmp = dir.join(format!(
         ".{}.partial-{}",
         spec.file_name(),
-        std::process::id()
+        crate::out_dir::unique()
     ));
     output::write_json(&tmp, &partial)?;
     std::fs::rename(&tmp, &file).map_err(|e| io(&file, e))?;
@@ -492,5 +488,9 @@ pub fn merge(
         || runner::output_dir(opts, &exp.name, false),
         Path::to_owned,
     );
+    let mut read: Vec<PathBuf> = shards.iter().map(|(f, _)| f.clone()).collect();
+    read.extend(inputs.iter().cloned());
+    read.push(config_path.clone());
+    crate::out_dir::check(&dest, &read, opts.force).map_err(output::OutputError::from)?;
     runner::write_results(&exp, &dest, opts, &first.designs, &signals, outcomes, start)
 }

@@ -1,8 +1,15 @@
 //! `plumb slurm x.toml --tasks N`: the sbatch scripts of a sharded study on a Slurm cluster:
 //! a job array of N tasks (task K runs `plumb experiment x.toml --shard K/N`), a merge job
 //! that starts only when every task has succeeded (`--dependency=afterok:<array job>`), and
-//! `submit.sh`, which submits both. Everything lives in `<out>-slurm/`: the scripts, `logs/`
-//! (one file per task), `shards/` (the partial results); the merged results go to `<out>`.
+//! `submit.sh`, which submits both. Everything lives in `<out>-slurm/`, beside `<out>` (never
+//! in it): the scripts, `logs/` (one file per task), `shards/` (the partial results); the
+//! merged results go to `<out>`.
+//!
+//! Every value written into a script is checked against its Slurm grammar first
+//! ([`check_options`]: partition and account names, `--time` and `--mem` formats, counts
+//! within bounds, `--sbatch` options without spaces or line breaks), paths are single-quoted
+//! for the shell and refused when they hold a line break or another control character;
+//! shard files of an earlier array with another `--tasks` are removed (only plumb's).
 //!
 //! Paths are written as given, after a `cd` into the folder `plumb slurm` ran in, so the
 //! merged summary names the config file exactly as an unsharded run from that folder does.
@@ -39,6 +46,8 @@ pub struct Scripts {
     pub submit: PathBuf,
     pub shards: PathBuf,
     pub out: PathBuf,
+    /// Shard files of an earlier array with another `--tasks`, removed.
+    pub stale_shards: Vec<PathBuf>,
 }
 
 /// A value in single quotes for the shell.
@@ -55,7 +64,7 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
     }
 }
 
-/// `#SBATCH` lines common to both jobs.
+/// `#SBATCH` lines common to both jobs (values checked by [`check_options`]).
 fn common(o: &SlurmOptions, m: &mut String) {
     if let Some(p) = &o.partition {
         let _ = writeln!(m, "#SBATCH --partition={p}");
@@ -71,6 +80,220 @@ fn common(o: &SlurmOptions, m: &mut String) {
     }
 }
 
+/// The most array tasks: Slurm's own bound on `MaxArraySize` (4000001, so indices up to
+/// 4000000).
+pub const MAX_TASKS: usize = 4_000_000;
+/// The most CPUs per task accepted.
+pub const MAX_CPUS_PER_TASK: usize = 65_536;
+/// The longest partition, account or `--sbatch` value accepted.
+pub const MAX_VALUE_LEN: usize = 256;
+/// The marker of a folder of scripts `plumb slurm` wrote.
+pub const SLURM_MARKER: &str = ".plumb-slurm";
+
+fn bad(option: &str, value: &str, why: &str) -> Error {
+    Error::Shard(format!("--{option} {value:?}: {why}"))
+}
+
+/// A partition (comma-separated list allowed) or account name: letters, digits, `_`, `-`,
+/// `.` (and `,` between partitions).
+fn check_name(option: &str, v: &str, commas: bool) -> Result<(), Error> {
+    let ok = !v.is_empty()
+        && v.len() <= MAX_VALUE_LEN
+        && v.split(',').all(|p| {
+            !p.is_empty()
+                && p
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
+        })
+        && (commas || !v.contains(','));
+    if ok {
+        Ok(())
+    } else {
+        Err(bad(
+            option,
+            v,
+            if commas {
+                "not a Slurm partition name (letters, digits, '_', '-', '.'; several separated by ',')"
+            } else {
+                "not a Slurm account name (letters, digits, '_', '-', '.')"
+            },
+        ))
+    }
+}
+
+/// Slurm's `--time` formats: `M`, `M:S`, `H:M:S`, `D-H`, `D-H:M`, `D-H:M:S` (minutes and
+/// seconds below 60 after the first field), or `UNLIMITED` / `INFINITE`; a time of zero is
+/// refused (Slurm reads it as no limit).
+pub fn check_time(v: &str) -> Result<(), Error> {
+    const WHY: &str = "not a Slurm time (M, M:S, H:M:S, D-H, D-H:M, D-H:M:S, e.g. 30, 02:00:00, 1-12)";
+    if matches!(v, "UNLIMITED" | "INFINITE" | "unlimited" | "infinite") {
+        return Ok(());
+    }
+    let num = |t: &str| -> Option<u64> {
+        (!t.is_empty() && t.len() <= 9 && t.bytes().all(|b| b.is_ascii_digit()))
+            .then(|| t.parse().ok())
+            .flatten()
+    };
+    let (days, rest) = match v.split_once('-') {
+        Some((d, r)) => (Some(num(d).ok_or_else(|| bad("time", v, WHY))?), r),
+        None => (None, v),
+    };
+    let parts: Vec<u64> = rest
+        .split(':')
+        .map(|t| num(t).ok_or_else(|| bad("time", v, WHY)))
+        .collect::<Result<_, _>>()?;
+    // (hours, minutes, seconds)
+    let (h, m, sec) = match (days.is_some(), parts.as_slice()) {
+        (false, [m]) => (0, *m, 0),
+        (false, [m, s]) => (0, *m, *s),
+        (_, [h, m, s]) => (*h, *m, *s),
+        (true, [h]) => (*h, 0, 0),
+        (true, [h, m]) => (*h, *m, 0),
+        _ => return Err(bad("time", v, WHY)),
+    };
+    let later = &parts[1..];
+    if later.iter().any(|x| *x >= 60) || (days.is_some() && h >= 24) {
+        return Err(bad("time", v, WHY));
+    }
+    if days.unwrap_or(0) + h + m + sec == 0 {
+        return Err(bad(
+            "time",
+            v,
+            "a time of zero is no limit to Slurm; give the wall time a task needs",
+        ));
+    }
+    Ok(())
+}
+
+/// Slurm's `--mem`: a positive whole number with an optional unit K, M, G or T.
+pub fn check_mem(v: &str) -> Result<(), Error> {
+    let digits = v.trim_end_matches(['K', 'M', 'G', 'T', 'k', 'm', 'g', 't']);
+    let unit = v.len() - digits.len();
+    let ok = unit <= 1
+        && !digits.is_empty()
+        && digits.len() <= 12
+        && digits.bytes().all(|b| b.is_ascii_digit())
+        && digits.parse::<u64>().is_ok_and(|x| x > 0);
+    if ok {
+        Ok(())
+    } else {
+        Err(bad(
+            "mem",
+            v,
+            "not a Slurm memory size (a positive whole number and an optional unit K, M, G or T, e.g. 2G, 500M)",
+        ))
+    }
+}
+
+/// An `#SBATCH` option of `--sbatch`: starts with `-`, printable ASCII without spaces (no
+/// line break can end the `#SBATCH` line).
+fn check_extra(v: &str) -> Result<(), Error> {
+    let ok = v.starts_with('-') && v.len() <= MAX_VALUE_LEN && v.bytes().all(|b| b.is_ascii_graphic());
+    if ok {
+        Ok(())
+    } else {
+        Err(bad(
+            "sbatch",
+            v,
+            "not an sbatch option (it starts with '-' and has printable characters only, no spaces or line breaks, e.g. --qos=short)",
+        ))
+    }
+}
+
+/// A path written into a script: no control characters (a line break would end a comment or
+/// an `#SBATCH` line and start a command).
+fn check_path(what: &str, p: &Path) -> Result<(), Error> {
+    let s = p.to_string_lossy();
+    if s.chars().any(char::is_control) || s.contains('\u{fffd}') {
+        return Err(Error::Shard(format!(
+            "{what} {s:?}: has a line break, a control character or bytes that are not UTF-8, which a script cannot hold safely; use another folder"
+        )));
+    }
+    Ok(())
+}
+
+/// A path in an `#SBATCH` line (not read by a shell, but split at spaces by sbatch, and
+/// `%` and `\\` are Slurm's file-name patterns): [`check_path`] and none of those.
+fn check_sbatch_path(what: &str, p: &Path) -> Result<(), Error> {
+    check_path(what, p)?;
+    let s = p.to_string_lossy();
+    if s.chars().any(|c| c.is_whitespace() || matches!(c, '%' | '\\' | '"' | '\'')) {
+        return Err(Error::Shard(format!(
+            "{what} {s:?}: Slurm's #SBATCH --output cannot hold spaces, quotes, '%' or '\\'; choose an --out without them"
+        )));
+    }
+    Ok(())
+}
+
+/// Checks every value [`write_scripts`] writes into a script.
+pub fn check_options(o: &SlurmOptions) -> Result<(), Error> {
+    if o.tasks == 0 || o.tasks > MAX_TASKS {
+        return Err(Error::Shard(format!(
+            "--tasks {}: must be between 1 and {MAX_TASKS} (Slurm's largest array)",
+            o.tasks
+        )));
+    }
+    if let Some(c) = o.cpus_per_task {
+        if c == 0 || c > MAX_CPUS_PER_TASK {
+            return Err(Error::Shard(format!(
+                "--cpus-per-task {c}: must be between 1 and {MAX_CPUS_PER_TASK}"
+            )));
+        }
+    }
+    if let Some(p) = &o.partition {
+        check_name("partition", p, true)?;
+    }
+    if let Some(a) = &o.account {
+        check_name("account", a, false)?;
+    }
+    if let Some(t) = &o.time {
+        check_time(t)?;
+    }
+    if let Some(m) = &o.mem {
+        check_mem(m)?;
+    }
+    for x in &o.extra {
+        check_extra(x)?;
+    }
+    Ok(())
+}
+
+/// Whether `f` is a shard file plumb wrote (`shard-K-of-N.json` whose text starts as
+/// [`crate::output::write_json`] writes a shard); its N.
+fn plumb_shard(f: &Path) -> Option<usize> {
+    let name = f.file_name()?.to_str()?;
+    let (k, n) = name
+        .strip_prefix("shard-")?
+        .strip_suffix(".json")?
+        .split_once("-of-")?;
+    let (_, n): (usize, usize) = (k.parse().ok()?, n.parse().ok()?);
+    let mut head = [0u8; 64];
+    let mut file = std::fs::File::open(f).ok()?;
+    let got = std::io::Read::read(&mut file, &mut head).ok()?;
+    let head = String::from_utf8_lossy(&head[..got]);
+    head.contains(&format!("\"format\": \"{}\"", crate::shard::FORMAT))
+        .then_some(n)
+}
+
+/// Removes the shards of an earlier array with another number of tasks from `shards` (only
+/// shard files plumb wrote); returns them.
+fn clear_stale_shards(shards: &Path, tasks: usize) -> Result<Vec<PathBuf>, Error> {
+    let mut removed = Vec::new();
+    let rd = std::fs::read_dir(shards).map_err(io(shards))?;
+    for e in rd.flatten() {
+        let f = e.path();
+        if !e.file_type().is_ok_and(|t| t.is_file()) {
+            continue;
+        }
+        if plumb_shard(&f).is_some_and(|n| n != tasks) {
+            std::fs::remove_file(&f).map_err(io(&f))?;
+            removed.push(f);
+        }
+    }
+    removed.sort();
+    Ok(removed)
+}
+
 /// Validates the config (so that a mistake shows before anything is submitted), then writes
 /// the array script, the merge script and `submit.sh`. `plumb` is the binary the jobs run.
 pub fn write_scripts(
@@ -78,32 +301,67 @@ pub fn write_scripts(
     plumb: &Path,
     o: &SlurmOptions,
 ) -> Result<(Scripts, usize), Error> {
-    if o.tasks == 0 {
-        return Err(Error::Shard("--tasks must be at least 1".into()));
-    }
+    check_options(o)?;
     let (exp, _) = crate::shard::load(config)?;
     let units = crate::units::all(&exp).len();
     let cwd = std::env::current_dir().map_err(io(Path::new(".")))?;
-    let out = o
+    let given = o
         .out
         .clone()
         .unwrap_or_else(|| crate::runner::output_dir(&Default::default(), &exp.name, false));
-    let out = if out.is_absolute() {
-        out
-    } else {
-        cwd.join(out)
+    // `results/`, `./results` and `results` are one folder; the scripts go beside it
+    let out = crate::out_dir::absolute(&given);
+    let Some(out_name) = out.file_name().map(|n| n.to_string_lossy().into_owned()) else {
+        return Err(Error::Shard(format!(
+            "--out {}: does not name a folder",
+            given.display()
+        )));
     };
-    let dir = PathBuf::from(format!("{}-slurm", out.display()));
+    let dir = out.with_file_name(format!("{out_name}-slurm"));
     let shards = dir.join("shards");
     let logs = dir.join("logs");
+    for (what, p) in [("the current folder", &cwd), ("--out", &out), ("the config", &config.to_owned())] {
+        check_path(what, p)?;
+    }
+    check_sbatch_path("the logs folder", &logs)?;
+    if !exp
+        .name
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
+    {
+        return Err(Error::Shard(format!(
+            "experiment name {:?}: not a Slurm job name",
+            exp.name
+        )));
+    }
+    // the merge's destination is checked now, not after the array has run
+    crate::out_dir::check(&out, &[config.to_owned(), dir.clone()], false)
+        .map_err(crate::output::OutputError::from)?;
+    if dir.exists()
+        && !dir.join(SLURM_MARKER).is_file()
+        && std::fs::read_dir(&dir).map_err(io(&dir))?.next().is_some()
+    {
+        return Err(Error::Shard(format!(
+            "{}: exists and was not written by `plumb slurm` (no `{SLURM_MARKER}` in it); refusing to write scripts into it: choose another --out or remove it",
+            dir.display()
+        )));
+    }
     for d in [&dir, &shards, &logs] {
         std::fs::create_dir_all(d).map_err(io(d))?;
     }
+    let marker = dir.join(SLURM_MARKER);
+    std::fs::write(
+        &marker,
+        "This folder was written by `plumb slurm`: its scripts, logs/ and shards/ (plumb's shard files).\n",
+    )
+    .map_err(io(&marker))?;
+    let stale = clear_stale_shards(&shards, o.tasks)?;
     let plumb = if plumb.is_absolute() {
         plumb.to_owned()
     } else {
         cwd.join(plumb)
     };
+    check_path("the plumb binary", &plumb)?;
     let name = &exp.name;
     let q = |p: &Path| quote(&p.display().to_string());
     let cfg = quote(&config.display().to_string());
@@ -202,6 +460,7 @@ pub fn write_scripts(
             submit,
             shards,
             out,
+            stale_shards: stale,
         },
         units,
     ))

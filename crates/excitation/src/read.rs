@@ -36,11 +36,45 @@ impl ReadOptions {
     }
 }
 
+/// The largest record file read: 256 MiB, some ten million samples of text (the NGA records
+/// are under 1 MiB); a wrong path such as `/dev/zero` costs no more.
+pub const MAX_RECORD_BYTES: u64 = 256 << 20;
+
+/// A record file's text: a regular file (not a folder, FIFO or device) of at most
+/// [`MAX_RECORD_BYTES`].
 fn file_text(path: &Path) -> Result<String, RecordError> {
-    let bytes = std::fs::read(path).map_err(|source| RecordError::Unreadable {
+    use std::io::Read;
+    let fail = |source| RecordError::Unreadable {
         path: path.to_path_buf(),
         source,
-    })?;
+    };
+    let meta = std::fs::metadata(path).map_err(fail)?;
+    if !meta.is_file() {
+        return Err(fail(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            if meta.is_dir() {
+                "a folder, not a record file"
+            } else {
+                "a FIFO, socket or device, not a regular file"
+            },
+        )));
+    }
+    let too_large = || {
+        fail(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("larger than {} MiB", MAX_RECORD_BYTES >> 20),
+        ))
+    };
+    if meta.len() > MAX_RECORD_BYTES {
+        return Err(too_large());
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_RECORD_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(fail)?;
+    if bytes.len() as u64 > MAX_RECORD_BYTES {
+        return Err(too_large());
+    }
     Ok(String::from_utf8_lossy(&bytes).into_owned())
 }
 
@@ -300,7 +334,8 @@ fn parse_at2(text: &str, path: &Path, units: Option<Units>) -> Result<Record, Re
         });
     }
     let scale = units.to_mps2();
-    let mut values = Vec::with_capacity(npts);
+    // NPTS is the file's claim, not a size to trust: a value takes at least two bytes
+    let mut values = Vec::with_capacity(npts.min(text.len() / 2 + 1));
     let mut found = 0usize;
     let mut excess_line = None;
     let mut last_data_line = 4;

@@ -24,16 +24,57 @@ use std::path::{Path, PathBuf};
 
 /// Reads, parses and validates an experiment file.
 pub fn load(path: &Path) -> Result<Experiment, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ConfigError {
+    let text = read_text(path)?;
+    parse(path, &text)
+}
+
+/// The largest experiment file read (a config is kilobytes; this bounds what a wrong path
+/// such as `/dev/zero` can cost).
+pub const MAX_CONFIG_BYTES: u64 = 16 << 20;
+
+/// Reads an experiment file: a regular file (not a folder, FIFO or device) of at most
+/// [`MAX_CONFIG_BYTES`], in UTF-8.
+pub fn read_text(path: &Path) -> Result<String, ConfigError> {
+    use std::io::Read;
+    let fail = |message: String| ConfigError {
         file: path.to_owned(),
         line: 0,
         column: 0,
         field: String::new(),
         kind: ConfigErrorKind::Io,
-        message: format!("cannot read the experiment file: {e}"),
+        message,
         hint: None,
-    })?;
-    parse(path, &text)
+    };
+    let meta = std::fs::metadata(path)
+        .map_err(|e| fail(format!("cannot read the experiment file: {e}")))?;
+    if !meta.is_file() {
+        return Err(fail(format!(
+            "cannot read the experiment file: it is {}, not a regular file",
+            if meta.is_dir() {
+                "a folder"
+            } else {
+                "a FIFO, socket or device"
+            }
+        )));
+    }
+    let too_large = || {
+        fail(format!(
+            "the experiment file is larger than {} MiB: not an experiment file",
+            MAX_CONFIG_BYTES >> 20
+        ))
+    };
+    if meta.len() > MAX_CONFIG_BYTES {
+        return Err(too_large());
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_CONFIG_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(|e| fail(format!("cannot read the experiment file: {e}")))?;
+    if bytes.len() as u64 > MAX_CONFIG_BYTES {
+        return Err(too_large());
+    }
+    String::from_utf8(bytes)
+        .map_err(|e| fail(format!("cannot read the experiment file: not UTF-8 text ({e})")))
 }
 
 /// Parses and validates experiment text; `path` names it in errors and anchors relative
@@ -95,7 +136,9 @@ fn record_candidates(config: &Path, file: &str) -> Vec<PathBuf> {
 /// does, every path tried.
 pub fn resolve_path(config: &Path, file: &str) -> Result<PathBuf, Vec<PathBuf>> {
     let candidates = record_candidates(config, file);
-    match candidates.iter().find(|c| c.is_file()) {
+    // the first that exists: a folder, FIFO or device there is refused when read, by name,
+    // rather than reported as not found
+    match candidates.iter().find(|c| c.exists()) {
         Some(c) => Ok(c.clone()),
         None => Err(candidates),
     }

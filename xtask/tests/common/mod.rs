@@ -36,6 +36,7 @@ pub fn quiet(out: &Path) -> xtask::RunOptions {
         out: Some(out.to_owned()),
         quiet: true,
         progress: false,
+        force: false,
     }
 }
 

@@ -164,7 +164,15 @@ pub(super) fn digital(
     };
     Ok(Some(Digital {
         sample_time_s,
-        delay_samples: c.delay_samples.as_ref().map_or(0, |d| *d.get_ref()),
+        delay_samples: match &c.delay_samples {
+            Some(d) => cx.at_most(
+                d,
+                &f("delay_samples"),
+                super::limits::MAX_DELAY_SAMPLES,
+                "each delay sample is a state of the sampled loop",
+            )?,
+            None => 0,
+        },
         method,
     }))
 }
@@ -177,7 +185,15 @@ pub(super) fn controller_fragility(
 ) -> R<Option<ControllerFragility>> {
     let field = |k: &str| format!("controller_fragility.{k}");
     let count = |v: Option<&Spanned<usize>>, default| v.map_or(default, |v| *v.get_ref());
-    let buildings = count(raw.and_then(|r| r.buildings.as_ref()), DEFAULT_BUILDINGS);
+    let buildings = match raw.and_then(|r| r.buildings.as_ref()) {
+        Some(v) => cx.at_most(
+            v,
+            &field("buildings"),
+            super::limits::MAX_SAMPLES,
+            "each building is a stability check of every controller",
+        )?,
+        None => DEFAULT_BUILDINGS,
+    };
     if buildings == 0 || excitations.names.is_empty() {
         return Ok(None);
     }

@@ -661,6 +661,10 @@ pub(super) fn yielding(
         );
     }
     let free_vibration_s = cx.opt_nonneg(&y.free_vibration_s, "yielding.free_vibration_s", 10.0)?;
+    // the free vibration is integrated and kept at the records' steps (>= 1e-4 s with a warning)
+    if let Some(v) = &y.free_vibration_s {
+        cx.steps_at_most(span(v), "yielding.free_vibration_s", free_vibration_s, 1e-3)?;
+    }
     let residual_window_s = cx.opt_pos(&y.residual_window_s, "yielding.residual_window_s", 2.0)?;
     if residual_window_s > free_vibration_s {
         let v = y.residual_window_s.as_ref().or(y.free_vibration_s.as_ref());

@@ -31,12 +31,18 @@ pub(super) fn excitations(
         let motion = match kind {
             ExcitationKind::Record => record(cx, e, &f)?,
             ExcitationKind::Stochastic => stochastic(cx, e, &f)?,
-            ExcitationKind::Harmonic => Motion::Harmonic {
-                amplitude_mps2: need(cx, e, &e.amplitude_mps2, "amplitude_mps2", &f)?,
-                omega_rad_s: need(cx, e, &e.omega_rad_s, "omega_rad_s", &f)?,
-                duration_s: need(cx, e, &e.duration_s, "duration_s", &f)?,
-                dt_s: cx.opt_pos(&e.dt_s, &f("dt_s"), 0.01)?,
-            },
+            ExcitationKind::Harmonic => {
+                let duration_s = need(cx, e, &e.duration_s, "duration_s", &f)?;
+                let dt_s = cx.opt_pos(&e.dt_s, &f("dt_s"), 0.01)?;
+                let at = e.duration_s.as_ref().map_or(0..0, span);
+                cx.steps_at_most(at, &f("duration_s"), duration_s, dt_s)?;
+                Motion::Harmonic {
+                    amplitude_mps2: need(cx, e, &e.amplitude_mps2, "amplitude_mps2", &f)?,
+                    omega_rad_s: need(cx, e, &e.omega_rad_s, "omega_rad_s", &f)?,
+                    duration_s,
+                    dt_s,
+                }
+            }
         };
         let controllers = match &e.controllers {
             None => (0..controllers.names.len()).collect(),
@@ -408,6 +414,7 @@ pub(super) fn stochastic_parts(
         }
     };
     let dur_span = e.duration_s.as_ref().map_or(0..0, span);
+    cx.steps_at_most(dur_span.clone(), &f("duration_s"), duration_s, dt_s)?;
     let grid = TimeGrid::new(dt_s, duration_s).map_err(perr(dur_span.clone(), "duration_s"))?;
     let omega_g = cx.opt_pos(e.omega_g_rad_s, &f("omega_g_rad_s"), 15.6)?;
     let zeta_g = cx.opt_pos(e.zeta_g, &f("zeta_g"), 0.6)?;

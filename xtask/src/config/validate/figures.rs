@@ -110,9 +110,13 @@ pub(super) fn figures(cx: &Ctx, raw: &[RawFigure], ctx: &Context) -> R<Vec<Figur
                             f("floor"),
                             K::FloorOutOfRange,
                             format!(
-                                "{} {fl} does not exist: the building has {n} {}s",
+                                "{} {fl} does not exist: the building has {n} {}",
                                 quantity.place(),
-                                quantity.place()
+                                if n == 1 {
+                                    quantity.place().to_string()
+                                } else {
+                                    super::plural(quantity.place())
+                                }
                             ),
                             None,
                         ));

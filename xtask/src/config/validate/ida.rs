@@ -298,7 +298,13 @@ fn suite(cx: &Ctx, raw: &Spanned<RawSuite>) -> R<Suite> {
                     None,
                 )
             })?;
-            if *count.get_ref() == 0 {
+            let n = cx.at_most(
+                count,
+                &f("count"),
+                super::limits::MAX_MOTIONS,
+                "each motion is generated, kept and run at every intensity",
+            )?;
+            if n == 0 {
                 return Err(cx.err(
                     span(count),
                     f("count"),
@@ -306,6 +312,21 @@ fn suite(cx: &Ctx, raw: &Spanned<RawSuite>) -> R<Suite> {
                     "at least one motion is needed",
                     None,
                 ));
+            }
+            // motion m has seed + m, written to summary.json as a TOML/JSON integer (i64)
+            if let Some(seed) = &s.seed {
+                if *seed.get_ref() > i64::MAX as u64 - n as u64 {
+                    return Err(cx.err(
+                        span(seed),
+                        f("seed"),
+                        K::Invalid,
+                        format!(
+                            "seed + count - 1 must stay at most {} (motion m has seed + m)",
+                            i64::MAX
+                        ),
+                        Some("use a smaller seed"),
+                    ));
+                }
             }
             let p = stochastic_parts(
                 cx,

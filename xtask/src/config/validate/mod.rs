@@ -27,6 +27,41 @@ use super::suggest::did_you_mean;
 
 type R<T> = Result<T, ConfigError>;
 
+/// Bounds on every count that drives memory or time, checked before any work.
+pub mod limits {
+    /// Stories of a building (a 500-story shear building has 1000 states; the synthesis is
+    /// cubic in them).
+    pub const MAX_STORIES: usize = 500;
+    /// Monte Carlo samples, perturbed buildings of `[controller_fragility]`.
+    pub const MAX_SAMPLES: usize = 1_000_000;
+    /// Motions of an IDA suite.
+    pub const MAX_MOTIONS: usize = 10_000;
+    /// Delay of a digital controller, in samples.
+    pub const MAX_DELAY_SAMPLES: usize = 100_000;
+    /// Time steps of one signal or history (duration over step).
+    pub const MAX_STEPS: usize = 10_000_000;
+    /// Length of a name (a file name part; file systems allow 255 bytes for a whole name).
+    pub const MAX_NAME_LEN: usize = 64;
+}
+
+/// The plural of a noun of the messages: `story` -> `stories`, `floor` -> `floors`.
+fn plural(what: &str) -> String {
+    match what.strip_suffix('y') {
+        Some(stem) if !stem.ends_with(['a', 'e', 'o', 'u']) => format!("{stem}ies"),
+        _ => format!("{what}s"),
+    }
+}
+
+/// A number for a message: as written for ordinary magnitudes, in exponent form beyond
+/// (`1e300`, not three hundred digits).
+pub(crate) fn num(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e7).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 fn span<T>(s: &Spanned<T>) -> Range<usize> {
     s.span()
 }
@@ -84,7 +119,7 @@ impl<'a> Ctx<'a> {
                 span(v),
                 field,
                 K::NonPositive,
-                format!("must be a positive finite number, found {x}"),
+                format!("must be a positive finite number, found {}", num(x)),
                 None,
             ));
         }
@@ -98,7 +133,7 @@ impl<'a> Ctx<'a> {
                 span(v),
                 field,
                 K::Invalid,
-                format!("must be a finite number >= 0, found {x}"),
+                format!("must be a finite number >= 0, found {}", num(x)),
                 None,
             ));
         }
@@ -113,10 +148,46 @@ impl<'a> Ctx<'a> {
         v.as_ref().map_or(Ok(default), |v| self.nonneg(v, field))
     }
 
+    /// A count that drives memory or time, at most `max` ([`limits`]); `what` says what it
+    /// costs.
+    fn at_most(&self, v: &Spanned<usize>, field: &str, max: usize, what: &str) -> R<usize> {
+        let n = *v.get_ref();
+        if n > max {
+            return Err(self.err(
+                span(v),
+                field,
+                K::Invalid,
+                format!("{n} is beyond plumb's limit of {max} ({what})"),
+                Some("a smaller value gives the same kind of result; the limits are plumb's `config::limits` constants"),
+            ));
+        }
+        Ok(n)
+    }
+
+    /// A duration that sets a number of time steps: `seconds / dt` at most
+    /// [`limits::MAX_STEPS`].
+    fn steps_at_most(&self, at: Range<usize>, field: &str, seconds: f64, dt: f64) -> R<()> {
+        let steps = seconds / dt;
+        if !(steps <= limits::MAX_STEPS as f64) {
+            return Err(self.err(
+                at,
+                field,
+                K::Invalid,
+                format!(
+                    "{seconds} s at a step of {dt} s is {steps:.3e} time steps, beyond plumb's limit of {:e}",
+                    limits::MAX_STEPS as f64
+                ),
+                Some("shorten the duration or lengthen the step; a history of 1e7 steps is already gigabytes of CSV"),
+            ));
+        }
+        Ok(())
+    }
+
     /// A name used as a file name.
     fn name_ok(&self, v: &Spanned<String>, field: &str) -> R<String> {
         let s = v.get_ref();
         if s.is_empty()
+            || s.len() > limits::MAX_NAME_LEN
             || !s
                 .chars()
                 .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.')
@@ -127,7 +198,7 @@ impl<'a> Ctx<'a> {
                 field,
                 K::Invalid,
                 format!("`{s}` is not a valid name"),
-                Some("names are used as file names: letters, digits, '-', '_' and '.' only"),
+                Some("names are used as file names: letters, digits, '-', '_' and '.' only, at most 64 characters"),
             ));
         }
         Ok(s.clone())
@@ -229,9 +300,9 @@ impl<'a> Names<'a> {
                 K::Reference,
                 format!("no {} named `{name}`", self.what),
                 Some(&format!(
-                    "{}defined {}s: {}",
+                    "{}defined {}: {}",
                     did_you_mean(name, &self.names),
-                    self.what,
+                    plural(self.what),
                     self.names.join(", ")
                 )),
             )

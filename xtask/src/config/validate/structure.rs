@@ -15,6 +15,8 @@ use crate::config::raw::{
 
 /// Plausible ranges: outside them a value is valid but almost surely a unit slip.
 const MIN_FLOOR_MASS_KG: f64 = 1e3;
+/// Plausible story heights (m): outside, a warning (cm or mm given for m).
+const STORY_HEIGHT_RANGE_M: (f64, f64) = (2.0, 10.0);
 const MIN_STORY_STIFFNESS_N_PER_M: f64 = 1e5;
 const MAX_DAMPING_RATIO: f64 = 0.5;
 const FIRST_PERIOD_RANGE_S: (f64, f64) = (0.05, 20.0);
@@ -85,7 +87,12 @@ pub(super) fn structure(cx: &mut Ctx, s: &RawStructure) -> R<(Structure, Count)>
             ))
         }
         Some(n) => Some(Count {
-            n: *n.get_ref(),
+            n: cx.at_most(
+                n,
+                "structure.stories",
+                super::limits::MAX_STORIES,
+                "the synthesis costs the cube of the number of states",
+            )?,
             from: format!("`structure.stories` = {}", n.get_ref()),
         }),
         None => None,
@@ -161,12 +168,32 @@ pub(super) fn structure(cx: &mut Ctx, s: &RawStructure) -> R<(Structure, Count)>
                 span(v),
                 field,
                 format!(
-                    "{} below {limit:e} {unit} (smallest {smallest} {unit})",
-                    places(&low, n, what)
+                    "{} below {limit:e} {unit} (smallest {} {unit})",
+                    places(&low, n, what),
+                    super::num(smallest)
                 ),
                 hint,
             );
         }
+    }
+    // story heights of a building are 2-10 m: 350 is centimetres, 0.035 is a slip too
+    let (lo, hi) = STORY_HEIGHT_RANGE_M;
+    let odd: Vec<usize> = (1..=n)
+        .filter(|&i| !(lo..=hi).contains(&heights[i - 1]))
+        .collect();
+    if !odd.is_empty() {
+        let x = heights[odd[0] - 1];
+        cx.warn(
+            span(&s.heights_m),
+            "structure.heights_m",
+            format!(
+                "{} outside {lo}-{hi} m (story {} is {} m)",
+                places(&odd, n, ["story", "has a height", "have heights"]),
+                odd[0],
+                super::num(x)
+            ),
+            "heights are in m: were cm or mm given?",
+        );
     }
     let ratios = &modal.damping_ratios;
     let damped: Vec<usize> = (1..=ratios.len())
@@ -221,7 +248,7 @@ fn places(which: &[usize], total: usize, [what, one, several]: [&str; 3]) -> Str
             if which.len() > 8 {
                 list.push("...".into());
             }
-            format!("{what}s {} {several}", list.join(", "))
+            format!("{} {} {several}", super::plural(what), list.join(", "))
         }
     }
 }

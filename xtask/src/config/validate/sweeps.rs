@@ -20,7 +20,12 @@ pub(super) struct Refs<'a> {
 }
 
 pub(super) fn monte_carlo(cx: &Ctx, m: &RawMonteCarlo, refs: &Refs) -> R<MonteCarlo> {
-    let samples = *m.samples.get_ref();
+    let samples = cx.at_most(
+        &m.samples,
+        "monte_carlo.samples",
+        super::limits::MAX_SAMPLES,
+        "each sample is a building simulated under every excitation",
+    )?;
     if samples == 0 {
         return Err(cx.err(
             span(&m.samples),

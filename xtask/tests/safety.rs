@@ -1,0 +1,410 @@
+//! Safety with the user's files and the cluster (issue 31): each reproduction of the issue as
+//! a test asserting the safe behaviour. `--out` never replaces what plumb did not write, the
+//! generated Slurm scripts run no command from data, counts are bounded before the work.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+use common::*;
+use xtask::out_dir::{self, OutDirError, MARKER};
+use xtask::shard::ShardSpec;
+use xtask::slurm::{self, SlurmOptions};
+
+/// A one-story building, no controller, two seconds of a sine: a run of well under a second.
+const BASE: &str = r#"name = "base"
+[structure]
+masses_kg = [2.0e5]
+stiffnesses_n_per_m = [8.0e7]
+heights_m = [3.0]
+[structure.damping]
+kind = "modal"
+ratios = [0.05]
+[sensors]
+kind = "absolute_acceleration"
+floors = [1]
+[[controllers]]
+name = "uncontrolled"
+kind = "none"
+[[excitations]]
+name = "sine"
+kind = "harmonic"
+amplitude_mps2 = 1.0
+omega_rad_s = 10.0
+duration_s = 2.0
+"#;
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// The plumb binary as a user runs it, from `dir`.
+fn plumb(dir: &Path, args: &[&str]) -> Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_plumb"))
+        .args(args)
+        .current_dir(dir)
+        .env_remove("CARGO")
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .env_remove("SLURM_ARRAY_TASK_COUNT")
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[track_caller]
+fn refused(o: &Output, want: &str) {
+    let e = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "expected a refusal, got {:?}: {e}", o.status);
+    assert!(e.contains(want), "`{want}` not in: {e}");
+}
+
+#[track_caller]
+fn ok(o: &Output) {
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(o));
+}
+
+// ---- item 1: never delete what plumb did not write -------------------------------------------
+
+/// `mkdir precious; echo x > precious/thesis.txt; plumb experiment base.toml --out precious`.
+#[test]
+fn out_refuses_a_folder_plumb_did_not_write_unless_forced() {
+    let dir = tmp_dir("precious");
+    write(&dir, "base.toml", BASE);
+    write(&dir.join("precious"), "thesis.txt", "x");
+    let o = plumb(&dir, &["experiment", "base.toml", "--out", "precious", "--quiet"]);
+    refused(&o, "holds files plumb did not write");
+    assert_eq!(std::fs::read_to_string(dir.join("precious/thesis.txt")).unwrap(), "x");
+    // --force replaces it, and the result carries the marker
+    ok(&plumb(&dir, &["experiment", "base.toml", "--out", "precious", "--quiet", "--force"]));
+    assert!(dir.join("precious/summary.json").is_file());
+    assert!(dir.join("precious").join(MARKER).is_file());
+    assert!(!dir.join("precious/thesis.txt").exists());
+    // an empty folder holds nothing to lose
+    std::fs::create_dir_all(dir.join("empty")).unwrap();
+    ok(&plumb(&dir, &["experiment", "base.toml", "--out", "empty", "--quiet"]));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// `--out "$(pwd)"` (the config's own folder) and its parents are refused, even with --force.
+#[test]
+fn out_refuses_the_config_folder_and_its_parents() {
+    let dir = tmp_dir("ownfolder");
+    let sub = dir.join("study");
+    let cfg = write(&sub, "base.toml", BASE);
+    write(&sub, "records.txt", "mine");
+    for out in [sub.to_str().unwrap(), ".", "..", "../study/"] {
+        let o = plumb(&sub, &["experiment", "base.toml", "--out", out, "--quiet", "--force"]);
+        refused(&o, "which this run reads");
+    }
+    assert!(cfg.is_file() && sub.join("records.txt").is_file());
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// `--out` at a file or a symbolic link is refused; the file and the link survive.
+#[test]
+fn out_refuses_a_file_and_a_symlink() {
+    let dir = tmp_dir("fileout");
+    write(&dir, "base.toml", BASE);
+    write(&dir, "notes.txt", "keep");
+    let o = plumb(&dir, &["experiment", "base.toml", "--out", "notes.txt", "--quiet", "--force"]);
+    refused(&o, "is a file");
+    assert_eq!(std::fs::read_to_string(dir.join("notes.txt")).unwrap(), "keep");
+    #[cfg(unix)]
+    {
+        std::fs::create_dir_all(dir.join("real")).unwrap();
+        std::os::unix::fs::symlink(dir.join("real"), dir.join("link")).unwrap();
+        let o = plumb(&dir, &["experiment", "base.toml", "--out", "link", "--quiet", "--force"]);
+        refused(&o, "symbolic link");
+        assert!(std::fs::symlink_metadata(dir.join("link")).unwrap().file_type().is_symlink());
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// `plumb merge shards --out shards` would delete the shards: refused, the shards intact.
+#[test]
+fn merge_refuses_to_write_over_its_shards() {
+    let dir = tmp_dir("mergeover");
+    write(&dir, "base.toml", BASE);
+    ok(&plumb(&dir, &["experiment", "base.toml", "--shard", "1/1", "--out", "shards", "--quiet"]));
+    for force in [false, true] {
+        let mut args = vec!["merge", "shards", "--out", "shards", "--quiet"];
+        if force {
+            args.push("--force");
+        }
+        let o = plumb(&dir, &args);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    }
+    assert!(dir.join("shards/shard-1-of-1.json").is_file());
+    ok(&plumb(&dir, &["merge", "shards", "--out", "merged", "--quiet"]));
+    assert!(dir.join("merged").join(MARKER).is_file());
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A second run replaces an earlier plumb result completely, and leaves no hidden folders.
+#[test]
+fn a_plumb_result_is_replaced_and_nothing_left_beside_it() {
+    let dir = tmp_dir("replace");
+    write(&dir, "base.toml", BASE);
+    ok(&plumb(&dir, &["experiment", "base.toml", "--out", "res", "--quiet"]));
+    write(&dir.join("res"), "leftover.txt", "from the first run");
+    ok(&plumb(&dir, &["experiment", "base.toml", "--out", "res", "--quiet"]));
+    assert!(!dir.join("res/leftover.txt").exists());
+    assert!(dir.join("res/summary.json").is_file());
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["base.toml", "res"]);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// An `--out` that cannot be written is found before the work (a folder under a file).
+#[test]
+fn an_unwritable_out_is_found_before_the_work() {
+    let dir = tmp_dir("unwritable");
+    write(&dir, "base.toml", BASE);
+    write(&dir, "afile", "");
+    let o = plumb(&dir, &["experiment", "base.toml", "--out", "afile/res", "--quiet"]);
+    refused(&o, "cannot write in");
+    // the library check says the same without running anything
+    let e = out_dir::check(&dir.join("afile/res"), &[], false).unwrap_err();
+    assert!(matches!(e, OutDirError::NotWritable { .. }), "{e}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Staging names are unique within a process (and carry the clock and random bits beyond
+/// the PID); stale staging folders with the marker are removed, others are left alone.
+#[test]
+fn staging_names_are_unique_and_stale_ones_cleaned_safely() {
+    let dir = empty_dir("staging");
+    let dest = dir.join("exp");
+    let a = xtask::output::Staging::new(&dest).unwrap();
+    let b = xtask::output::Staging::new(&dest).unwrap();
+    assert_ne!(a.dir(), b.dir());
+    assert!(a.dir().join(MARKER).is_file());
+    let pid = std::process::id().to_string();
+    let name = a.dir().file_name().unwrap().to_string_lossy().into_owned();
+    assert!(name.starts_with(&format!(".exp.partial-{pid}-")) && name.len() > pid.len() + 20);
+    drop((a, b));
+    // a stale one of plumb's (old, marker) and a user's folder of that shape
+    let stale = dir.join(".exp.partial-12345");
+    let user = dir.join(".exp.partial-mine");
+    write(&stale, MARKER, out_dir::MARKER_TEXT);
+    write(&user, "data.txt", "x");
+    let old = std::time::SystemTime::now() - out_dir::STALE_AFTER - std::time::Duration::from_secs(60);
+    for d in [&stale, &user] {
+        std::fs::File::open(d).unwrap().set_modified(old).unwrap();
+    }
+    let s = xtask::output::Staging::new(&dest).unwrap();
+    s.commit().unwrap();
+    assert!(!stale.exists(), "stale staging of plumb's removed");
+    assert!(user.join("data.txt").is_file(), "a folder without the marker is not plumb's");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Two configs with the same `name` and one `--out D` (or names equal up to case) are refused
+/// before any work.
+#[test]
+fn duplicate_and_case_only_names_across_configs_are_refused() {
+    let dir = tmp_dir("dupnames");
+    write(&dir, "a.toml", BASE);
+    write(&dir, "b.toml", BASE);
+    write(&dir, "c.toml", &BASE.replace("name = \"base\"", "name = \"Base\""));
+    let o = plumb(&dir, &["experiment", "a.toml", "b.toml", "--out", "D", "--quiet"]);
+    refused(&o, "two experiment files are named `base`");
+    let o = plumb(&dir, &["experiment", "a.toml", "c.toml", "--out", "D", "--quiet"]);
+    refused(&o, "differ only in case");
+    assert!(!dir.join("D").exists());
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+// ---- item 3: no shell from data ---------------------------------------------------------------
+
+fn opts(tasks: usize, out: &Path) -> SlurmOptions {
+    SlurmOptions {
+        tasks,
+        out: Some(out.to_owned()),
+        ..Default::default()
+    }
+}
+
+/// Every hostile value of the issue is refused before anything is written.
+#[test]
+fn slurm_refuses_values_outside_slurm_grammar() {
+    let dir = tmp_dir("slurmbad");
+    let cfg = write(&dir, "base.toml", BASE);
+    let out = dir.join("res");
+    let cases: Vec<(&str, SlurmOptions)> = vec![
+        ("partition", SlurmOptions { partition: Some("debug\ntouch X".into()), ..opts(2, &out) }),
+        ("partition", SlurmOptions { partition: Some("a b".into()), ..opts(2, &out) }),
+        ("account", SlurmOptions { account: Some("acct;touch X".into()), ..opts(2, &out) }),
+        ("account", SlurmOptions { account: Some("a,b".into()), ..opts(2, &out) }),
+        ("time", SlurmOptions { time: Some("banana".into()), ..opts(2, &out) }),
+        ("time", SlurmOptions { time: Some("00:10:00\ntouch X".into()), ..opts(2, &out) }),
+        ("time", SlurmOptions { time: Some("1:99:00".into()), ..opts(2, &out) }),
+        ("time", SlurmOptions { time: Some("0".into()), ..opts(2, &out) }),
+        ("mem", SlurmOptions { mem: Some("lots".into()), ..opts(2, &out) }),
+        ("mem", SlurmOptions { mem: Some("2GG".into()), ..opts(2, &out) }),
+        ("mem", SlurmOptions { mem: Some("0".into()), ..opts(2, &out) }),
+        ("cpus-per-task", SlurmOptions { cpus_per_task: Some(0), ..opts(2, &out) }),
+        ("sbatch", SlurmOptions { extra: vec!["--qos=x\ntouch X".into()], ..opts(2, &out) }),
+        ("sbatch", SlurmOptions { extra: vec!["qos".into()], ..opts(2, &out) }),
+        ("tasks", opts(0, &out)),
+        ("tasks", opts(usize::MAX, &out)),
+        ("line break", opts(2, &dir.join("res\ntouch X"))),
+    ];
+    for (what, o) in cases {
+        let e = slurm::write_scripts(&cfg, Path::new("/opt/plumb"), &o).unwrap_err().to_string();
+        assert!(e.contains(what), "{what}: {e}");
+        assert!(!dir.join("res-slurm").exists(), "{what}: nothing written");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn slurm_accepts_its_time_and_memory_formats() {
+    for t in ["30", "30:00", "02:00:00", "1-12", "1-12:30", "1-00:00:00", "UNLIMITED"] {
+        slurm::check_time(t).unwrap_or_else(|e| panic!("{t}: {e}"));
+    }
+    for m in ["2G", "500M", "1024", "1T", "64k"] {
+        slurm::check_mem(m).unwrap_or_else(|e| panic!("{m}: {e}"));
+    }
+}
+
+/// `--shard 1/18446744073709551615` is refused at once.
+#[test]
+fn shard_counts_are_bounded() {
+    assert!(ShardSpec::parse("1/18446744073709551615").is_err());
+    assert!(ShardSpec::parse(&format!("1/{}", slurm::MAX_TASKS)).is_ok());
+    assert!(ShardSpec::from_vars(Some("1"), Some("99999999999"), None).is_err());
+}
+
+/// `plumb slurm X.toml --out results/`: scripts, logs and shards in `results-slurm/`, beside
+/// (never inside) the merge target.
+#[test]
+fn slurm_out_with_a_trailing_slash_keeps_its_files_beside_the_results() {
+    let dir = tmp_dir("slurmslash");
+    let cfg = write(&dir, "base.toml", BASE);
+    let given = PathBuf::from(format!("{}/results/", dir.display()));
+    let (s, _) = slurm::write_scripts(&cfg, Path::new("/opt/plumb"), &opts(2, &given)).unwrap();
+    assert_eq!(s.out, dir.join("results"));
+    assert_eq!(s.dir, dir.join("results-slurm"));
+    assert!(!s.shards.starts_with(&s.out) && !s.dir.starts_with(&s.out));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Stale shards of an earlier `--tasks` are cleared (only plumb's shard files); a scripts
+/// folder plumb did not write is refused.
+#[test]
+fn slurm_clears_stale_shards_and_refuses_a_folder_it_did_not_write() {
+    let dir = tmp_dir("slurmstale");
+    let cfg = write(&dir, "base.toml", BASE);
+    let out = dir.join("res");
+    let (s, _) = slurm::write_scripts(&cfg, Path::new("/opt/plumb"), &opts(8, &out)).unwrap();
+    let head = "{\n  \"format\": \"plumb-shard\",\n  \"format_version\": 2\n}\n";
+    write(&s.shards, "shard-1-of-8.json", head);
+    write(&s.shards, "shard-2-of-4.json", head);
+    write(&s.shards, "shard-3-of-8.json", "{\"mine\": true}");
+    write(&s.shards, "notes.txt", "mine");
+    let (s, _) = slurm::write_scripts(&cfg, Path::new("/opt/plumb"), &opts(4, &out)).unwrap();
+    assert_eq!(s.stale_shards, [s.shards.join("shard-1-of-8.json")]);
+    assert!(s.shards.join("shard-2-of-4.json").is_file());
+    assert!(s.shards.join("shard-3-of-8.json").is_file(), "not plumb's");
+    assert!(s.shards.join("notes.txt").is_file());
+    // somebody else's folder where the scripts would go
+    let other = dir.join("other");
+    write(&dir.join("other-slurm"), "thesis.txt", "x");
+    let e = slurm::write_scripts(&cfg, Path::new("/opt/plumb"), &opts(2, &other)).unwrap_err();
+    assert!(e.to_string().contains("not written by `plumb slurm`"), "{e}");
+    // and a merge target that the merge would refuse is refused now, before the array runs
+    write(&dir.join("precious"), "thesis.txt", "x");
+    let e = slurm::write_scripts(&cfg, Path::new("/opt/plumb"), &opts(2, &dir.join("precious")))
+        .unwrap_err();
+    assert!(e.to_string().contains("plumb did not write"), "{e}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// The generated scripts, run by bash with shell metacharacters in every path they hold (the
+/// config's folder, `--out`, the plumb binary's folder), run the binary with exactly those
+/// paths and no other command.
+#[cfg(unix)]
+#[test]
+fn generated_scripts_run_no_command_from_their_values() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tmp_dir("slurmrun");
+    let evil = "x'$(touch${IFS}INJECTED)`touch${IFS}INJECTED2`;touch${IFS}INJECTED3";
+    let cfg = write(&dir.join(format!("cfg {evil}")), "base.toml", BASE);
+    let bin = dir.join(format!("bin {evil}"));
+    std::fs::create_dir_all(&bin).unwrap();
+    let args = dir.join("args.txt");
+    let fake = bin.join("plumb");
+    std::fs::write(
+        &fake,
+        format!(
+            "#!/bin/bash\nfor a in \"$@\"; do printf '%s\\n' \"$a\"; done >> '{}'\n",
+            args.display()
+        ),
+    )
+    .unwrap();
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    // #SBATCH --output holds the logs path: no quotes or spaces there (refused, not run)
+    let out = dir.join(format!("out{}", evil.replace(['\'', ' '], "")));
+    let o = SlurmOptions {
+        partition: Some("debug".into()),
+        time: Some("1-00:00:00".into()),
+        mem: Some("2G".into()),
+        cpus_per_task: Some(2),
+        account: Some("proj_1".into()),
+        extra: vec!["--qos=short".into()],
+        ..opts(3, &out)
+    };
+    let (s, _) = slurm::write_scripts(&cfg, &fake, &o).unwrap();
+    for script in [&s.array, &s.merge] {
+        let st = std::process::Command::new("bash")
+            .arg(script)
+            .current_dir(&dir)
+            .env("SLURM_ARRAY_TASK_ID", "2")
+            .env("SLURM_ARRAY_TASK_COUNT", "3")
+            .status()
+            .unwrap();
+        assert!(st.success());
+    }
+    let got = std::fs::read_to_string(&args).unwrap();
+    let want = [
+        "experiment".to_owned(),
+        cfg.display().to_string(),
+        "--shard".into(),
+        "2/3".into(),
+        "--out".into(),
+        s.shards.display().to_string(),
+        "merge".into(),
+        s.shards.display().to_string(),
+        "--out".into(),
+        s.out.display().to_string(),
+    ];
+    assert_eq!(got.lines().collect::<Vec<_>>(), want);
+    let mut injected = Vec::new();
+    fn walk(d: &Path, found: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(d).unwrap().flatten() {
+            let p = e.path();
+            if e.file_name().to_string_lossy().starts_with("INJECTED") {
+                found.push(p.clone());
+            }
+            if p.is_dir() {
+                walk(&p, found);
+            }
+        }
+    }
+    walk(&dir, &mut injected);
+    walk(&std::env::current_dir().unwrap(), &mut injected);
+    assert!(injected.is_empty(), "commands ran: {injected:?}");
+    let _ = std::fs::remove_dir_all(dir);
+}

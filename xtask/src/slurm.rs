@@ -101,8 +101,7 @@ fn check_name(option: &str, v: &str, commas: bool) -> Result<(), Error> {
         && v.len() <= MAX_VALUE_LEN
         && v.split(',').all(|p| {
             !p.is_empty()
-                && p
-                    .chars()
+                && p.chars()
                     .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
         })
         && (commas || !v.contains(','));
@@ -125,7 +124,8 @@ fn check_name(option: &str, v: &str, commas: bool) -> Result<(), Error> {
 /// seconds below 60 after the first field), or `UNLIMITED` / `INFINITE`; a time of zero is
 /// refused (Slurm reads it as no limit).
 pub fn check_time(v: &str) -> Result<(), Error> {
-    const WHY: &str = "not a Slurm time (M, M:S, H:M:S, D-H, D-H:M, D-H:M:S, e.g. 30, 02:00:00, 1-12)";
+    const WHY: &str =
+        "not a Slurm time (M, M:S, H:M:S, D-H, D-H:M, D-H:M:S, e.g. 30, 02:00:00, 1-12)";
     if matches!(v, "UNLIMITED" | "INFINITE" | "unlimited" | "infinite") {
         return Ok(());
     }
@@ -188,7 +188,8 @@ pub fn check_mem(v: &str) -> Result<(), Error> {
 /// An `#SBATCH` option of `--sbatch`: starts with `-`, printable ASCII without spaces (no
 /// line break can end the `#SBATCH` line).
 fn check_extra(v: &str) -> Result<(), Error> {
-    let ok = v.starts_with('-') && v.len() <= MAX_VALUE_LEN && v.bytes().all(|b| b.is_ascii_graphic());
+    let ok =
+        v.starts_with('-') && v.len() <= MAX_VALUE_LEN && v.bytes().all(|b| b.is_ascii_graphic());
     if ok {
         Ok(())
     } else {
@@ -217,7 +218,9 @@ fn check_path(what: &str, p: &Path) -> Result<(), Error> {
 fn check_sbatch_path(what: &str, p: &Path) -> Result<(), Error> {
     check_path(what, p)?;
     let s = p.to_string_lossy();
-    if s.chars().any(|c| c.is_whitespace() || matches!(c, '%' | '\\' | '"' | '\'')) {
+    if s.chars()
+        .any(|c| c.is_whitespace() || matches!(c, '%' | '\\' | '"' | '\''))
+    {
         return Err(Error::Shard(format!(
             "{what} {s:?}: Slurm's #SBATCH --output cannot hold spaces, quotes, '%' or '\\'; choose an --out without them"
         )));
@@ -320,7 +323,11 @@ pub fn write_scripts(
     let dir = out.with_file_name(format!("{out_name}-slurm"));
     let shards = dir.join("shards");
     let logs = dir.join("logs");
-    for (what, p) in [("the current folder", &cwd), ("--out", &out), ("the config", &config.to_owned())] {
+    for (what, p) in [
+        ("the current folder", &cwd),
+        ("--out", &out),
+        ("the config", &config.to_owned()),
+    ] {
         check_path(what, p)?;
     }
     check_sbatch_path("the logs folder", &logs)?;

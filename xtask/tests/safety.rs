@@ -61,7 +61,12 @@ fn stderr(o: &Output) -> String {
 #[track_caller]
 fn refused(o: &Output, want: &str) {
     let e = stderr(o);
-    assert_eq!(o.status.code(), Some(1), "expected a refusal, got {:?}: {e}", o.status);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "expected a refusal, got {:?}: {e}",
+        o.status
+    );
     assert!(e.contains(want), "`{want}` not in: {e}");
 }
 
@@ -78,17 +83,36 @@ fn out_refuses_a_folder_plumb_did_not_write_unless_forced() {
     let dir = tmp_dir("precious");
     write(&dir, "base.toml", BASE);
     write(&dir.join("precious"), "thesis.txt", "x");
-    let o = plumb(&dir, &["experiment", "base.toml", "--out", "precious", "--quiet"]);
+    let o = plumb(
+        &dir,
+        &["experiment", "base.toml", "--out", "precious", "--quiet"],
+    );
     refused(&o, "holds files plumb did not write");
-    assert_eq!(std::fs::read_to_string(dir.join("precious/thesis.txt")).unwrap(), "x");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("precious/thesis.txt")).unwrap(),
+        "x"
+    );
     // --force replaces it, and the result carries the marker
-    ok(&plumb(&dir, &["experiment", "base.toml", "--out", "precious", "--quiet", "--force"]));
+    ok(&plumb(
+        &dir,
+        &[
+            "experiment",
+            "base.toml",
+            "--out",
+            "precious",
+            "--quiet",
+            "--force",
+        ],
+    ));
     assert!(dir.join("precious/summary.json").is_file());
     assert!(dir.join("precious").join(MARKER).is_file());
     assert!(!dir.join("precious/thesis.txt").exists());
     // an empty folder holds nothing to lose
     std::fs::create_dir_all(dir.join("empty")).unwrap();
-    ok(&plumb(&dir, &["experiment", "base.toml", "--out", "empty", "--quiet"]));
+    ok(&plumb(
+        &dir,
+        &["experiment", "base.toml", "--out", "empty", "--quiet"],
+    ));
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -100,7 +124,17 @@ fn out_refuses_the_config_folder_and_its_parents() {
     let cfg = write(&sub, "base.toml", BASE);
     write(&sub, "records.txt", "mine");
     for out in [sub.to_str().unwrap(), ".", "..", "../study/"] {
-        let o = plumb(&sub, &["experiment", "base.toml", "--out", out, "--quiet", "--force"]);
+        let o = plumb(
+            &sub,
+            &[
+                "experiment",
+                "base.toml",
+                "--out",
+                out,
+                "--quiet",
+                "--force",
+            ],
+        );
         refused(&o, "which this run reads");
     }
     assert!(cfg.is_file() && sub.join("records.txt").is_file());
@@ -113,16 +147,42 @@ fn out_refuses_a_file_and_a_symlink() {
     let dir = tmp_dir("fileout");
     write(&dir, "base.toml", BASE);
     write(&dir, "notes.txt", "keep");
-    let o = plumb(&dir, &["experiment", "base.toml", "--out", "notes.txt", "--quiet", "--force"]);
+    let o = plumb(
+        &dir,
+        &[
+            "experiment",
+            "base.toml",
+            "--out",
+            "notes.txt",
+            "--quiet",
+            "--force",
+        ],
+    );
     refused(&o, "is a file");
-    assert_eq!(std::fs::read_to_string(dir.join("notes.txt")).unwrap(), "keep");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("notes.txt")).unwrap(),
+        "keep"
+    );
     #[cfg(unix)]
     {
         std::fs::create_dir_all(dir.join("real")).unwrap();
         std::os::unix::fs::symlink(dir.join("real"), dir.join("link")).unwrap();
-        let o = plumb(&dir, &["experiment", "base.toml", "--out", "link", "--quiet", "--force"]);
+        let o = plumb(
+            &dir,
+            &[
+                "experiment",
+                "base.toml",
+                "--out",
+                "link",
+                "--quiet",
+                "--force",
+            ],
+        );
         refused(&o, "symbolic link");
-        assert!(std::fs::symlink_metadata(dir.join("link")).unwrap().file_type().is_symlink());
+        assert!(std::fs::symlink_metadata(dir.join("link"))
+            .unwrap()
+            .file_type()
+            .is_symlink());
     }
     let _ = std::fs::remove_dir_all(dir);
 }
@@ -132,7 +192,18 @@ fn out_refuses_a_file_and_a_symlink() {
 fn merge_refuses_to_write_over_its_shards() {
     let dir = tmp_dir("mergeover");
     write(&dir, "base.toml", BASE);
-    ok(&plumb(&dir, &["experiment", "base.toml", "--shard", "1/1", "--out", "shards", "--quiet"]));
+    ok(&plumb(
+        &dir,
+        &[
+            "experiment",
+            "base.toml",
+            "--shard",
+            "1/1",
+            "--out",
+            "shards",
+            "--quiet",
+        ],
+    ));
     for force in [false, true] {
         let mut args = vec!["merge", "shards", "--out", "shards", "--quiet"];
         if force {
@@ -142,7 +213,10 @@ fn merge_refuses_to_write_over_its_shards() {
         assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     }
     assert!(dir.join("shards/shard-1-of-1.json").is_file());
-    ok(&plumb(&dir, &["merge", "shards", "--out", "merged", "--quiet"]));
+    ok(&plumb(
+        &dir,
+        &["merge", "shards", "--out", "merged", "--quiet"],
+    ));
     assert!(dir.join("merged").join(MARKER).is_file());
     let _ = std::fs::remove_dir_all(dir);
 }
@@ -152,9 +226,15 @@ fn merge_refuses_to_write_over_its_shards() {
 fn a_plumb_result_is_replaced_and_nothing_left_beside_it() {
     let dir = tmp_dir("replace");
     write(&dir, "base.toml", BASE);
-    ok(&plumb(&dir, &["experiment", "base.toml", "--out", "res", "--quiet"]));
+    ok(&plumb(
+        &dir,
+        &["experiment", "base.toml", "--out", "res", "--quiet"],
+    ));
     write(&dir.join("res"), "leftover.txt", "from the first run");
-    ok(&plumb(&dir, &["experiment", "base.toml", "--out", "res", "--quiet"]));
+    ok(&plumb(
+        &dir,
+        &["experiment", "base.toml", "--out", "res", "--quiet"],
+    ));
     assert!(!dir.join("res/leftover.txt").exists());
     assert!(dir.join("res/summary.json").is_file());
     let mut names: Vec<String> = std::fs::read_dir(&dir)
@@ -172,7 +252,10 @@ fn an_unwritable_out_is_found_before_the_work() {
     let dir = tmp_dir("unwritable");
     write(&dir, "base.toml", BASE);
     write(&dir, "afile", "");
-    let o = plumb(&dir, &["experiment", "base.toml", "--out", "afile/res", "--quiet"]);
+    let o = plumb(
+        &dir,
+        &["experiment", "base.toml", "--out", "afile/res", "--quiet"],
+    );
     refused(&o, "cannot write in");
     // the library check says the same without running anything
     let e = out_dir::check(&dir.join("afile/res"), &[], false).unwrap_err();
@@ -199,14 +282,18 @@ fn staging_names_are_unique_and_stale_ones_cleaned_safely() {
     let user = dir.join(".exp.partial-mine");
     write(&stale, MARKER, out_dir::MARKER_TEXT);
     write(&user, "data.txt", "x");
-    let old = std::time::SystemTime::now() - out_dir::STALE_AFTER - std::time::Duration::from_secs(60);
+    let old =
+        std::time::SystemTime::now() - out_dir::STALE_AFTER - std::time::Duration::from_secs(60);
     for d in [&stale, &user] {
         std::fs::File::open(d).unwrap().set_modified(old).unwrap();
     }
     let s = xtask::output::Staging::new(&dest).unwrap();
     s.commit().unwrap();
     assert!(!stale.exists(), "stale staging of plumb's removed");
-    assert!(user.join("data.txt").is_file(), "a folder without the marker is not plumb's");
+    assert!(
+        user.join("data.txt").is_file(),
+        "a folder without the marker is not plumb's"
+    );
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -217,10 +304,20 @@ fn duplicate_and_case_only_names_across_configs_are_refused() {
     let dir = tmp_dir("dupnames");
     write(&dir, "a.toml", BASE);
     write(&dir, "b.toml", BASE);
-    write(&dir, "c.toml", &BASE.replace("name = \"base\"", "name = \"Base\""));
-    let o = plumb(&dir, &["experiment", "a.toml", "b.toml", "--out", "D", "--quiet"]);
+    write(
+        &dir,
+        "c.toml",
+        &BASE.replace("name = \"base\"", "name = \"Base\""),
+    );
+    let o = plumb(
+        &dir,
+        &["experiment", "a.toml", "b.toml", "--out", "D", "--quiet"],
+    );
     refused(&o, "two experiment files are named `base`");
-    let o = plumb(&dir, &["experiment", "a.toml", "c.toml", "--out", "D", "--quiet"]);
+    let o = plumb(
+        &dir,
+        &["experiment", "a.toml", "c.toml", "--out", "D", "--quiet"],
+    );
     refused(&o, "differ only in case");
     assert!(!dir.join("D").exists());
     let _ = std::fs::remove_dir_all(dir);
@@ -243,26 +340,112 @@ fn slurm_refuses_values_outside_slurm_grammar() {
     let cfg = write(&dir, "base.toml", BASE);
     let out = dir.join("res");
     let cases: Vec<(&str, SlurmOptions)> = vec![
-        ("partition", SlurmOptions { partition: Some("debug\ntouch X".into()), ..opts(2, &out) }),
-        ("partition", SlurmOptions { partition: Some("a b".into()), ..opts(2, &out) }),
-        ("account", SlurmOptions { account: Some("acct;touch X".into()), ..opts(2, &out) }),
-        ("account", SlurmOptions { account: Some("a,b".into()), ..opts(2, &out) }),
-        ("time", SlurmOptions { time: Some("banana".into()), ..opts(2, &out) }),
-        ("time", SlurmOptions { time: Some("00:10:00\ntouch X".into()), ..opts(2, &out) }),
-        ("time", SlurmOptions { time: Some("1:99:00".into()), ..opts(2, &out) }),
-        ("time", SlurmOptions { time: Some("0".into()), ..opts(2, &out) }),
-        ("mem", SlurmOptions { mem: Some("lots".into()), ..opts(2, &out) }),
-        ("mem", SlurmOptions { mem: Some("2GG".into()), ..opts(2, &out) }),
-        ("mem", SlurmOptions { mem: Some("0".into()), ..opts(2, &out) }),
-        ("cpus-per-task", SlurmOptions { cpus_per_task: Some(0), ..opts(2, &out) }),
-        ("sbatch", SlurmOptions { extra: vec!["--qos=x\ntouch X".into()], ..opts(2, &out) }),
-        ("sbatch", SlurmOptions { extra: vec!["qos".into()], ..opts(2, &out) }),
+        (
+            "partition",
+            SlurmOptions {
+                partition: Some("debug\ntouch X".into()),
+                ..opts(2, &out)
+            },
+        ),
+        (
+            "partition",
+            SlurmOptions {
+                partition: Some("a b".into()),
+                ..opts(2, &out)
+            },
+        ),
+        (
+            "account",
+            SlurmOptions {
+                account: Some("acct;touch X".into()),
+                ..opts(2, &out)
+            },
+        ),
+        (
+            "account",
+            SlurmOptions {
+                account: Some("a,b".into()),
+                ..opts(2, &out)
+            },
+        ),
+        (
+            "time",
+            SlurmOptions {
+                time: Some("banana".into()),
+                ..opts(2, &out)
+            },
+        ),
+        (
+            "time",
+            SlurmOptions {
+                time: Some("00:10:00\ntouch X".into()),
+                ..opts(2, &out)
+            },
+        ),
+        (
+            "time",
+            SlurmOptions {
+                time: Some("1:99:00".into()),
+                ..opts(2, &out)
+            },
+        ),
+        (
+            "time",
+            SlurmOptions {
+                time: Some("0".into()),
+                ..opts(2, &out)
+            },
+        ),
+        (
+            "mem",
+            SlurmOptions {
+                mem: Some("lots".into()),
+                ..opts(2, &out)
+            },
+        ),
+        (
+            "mem",
+            SlurmOptions {
+                mem: Some("2GG".into()),
+                ..opts(2, &out)
+            },
+        ),
+        (
+            "mem",
+            SlurmOptions {
+                mem: Some("0".into()),
+                ..opts(2, &out)
+            },
+        ),
+        (
+            "cpus-per-task",
+            SlurmOptions {
+                cpus_per_task: Some(0),
+                ..opts(2, &out)
+            },
+        ),
+        (
+            "sbatch",
+            SlurmOptions {
+                extra: vec!["--qos=x\ntouch X".into()],
+                ..opts(2, &out)
+            },
+        ),
+        (
+            "sbatch",
+            SlurmOptions {
+                extra: vec!["qos".into()],
+                ..opts(2, &out)
+            },
+        ),
         ("tasks", opts(0, &out)),
         ("tasks", opts(usize::MAX, &out)),
         ("line break", opts(2, &dir.join("res\ntouch X"))),
     ];
     for (what, o) in cases {
-        let e = slurm::write_scripts(&cfg, Path::new("/opt/plumb"), &o).unwrap_err().to_string();
+        let e = slurm::write_scripts(&cfg, Path::new("/opt/plumb"), &o)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains(what), "{what}: {e}");
         assert!(!dir.join("res-slurm").exists(), "{what}: nothing written");
     }
@@ -271,7 +454,15 @@ fn slurm_refuses_values_outside_slurm_grammar() {
 
 #[test]
 fn slurm_accepts_its_time_and_memory_formats() {
-    for t in ["30", "30:00", "02:00:00", "1-12", "1-12:30", "1-00:00:00", "UNLIMITED"] {
+    for t in [
+        "30",
+        "30:00",
+        "02:00:00",
+        "1-12",
+        "1-12:30",
+        "1-00:00:00",
+        "UNLIMITED",
+    ] {
         slurm::check_time(t).unwrap_or_else(|e| panic!("{t}: {e}"));
     }
     for m in ["2G", "500M", "1024", "1T", "64k"] {
@@ -323,11 +514,18 @@ fn slurm_clears_stale_shards_and_refuses_a_folder_it_did_not_write() {
     let other = dir.join("other");
     write(&dir.join("other-slurm"), "thesis.txt", "x");
     let e = slurm::write_scripts(&cfg, Path::new("/opt/plumb"), &opts(2, &other)).unwrap_err();
-    assert!(e.to_string().contains("not written by `plumb slurm`"), "{e}");
+    assert!(
+        e.to_string().contains("not written by `plumb slurm`"),
+        "{e}"
+    );
     // and a merge target that the merge would refuse is refused now, before the array runs
     write(&dir.join("precious"), "thesis.txt", "x");
-    let e = slurm::write_scripts(&cfg, Path::new("/opt/plumb"), &opts(2, &dir.join("precious")))
-        .unwrap_err();
+    let e = slurm::write_scripts(
+        &cfg,
+        Path::new("/opt/plumb"),
+        &opts(2, &dir.join("precious")),
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("plumb did not write"), "{e}");
     let _ = std::fs::remove_dir_all(dir);
 }
@@ -407,4 +605,226 @@ fn generated_scripts_run_no_command_from_their_values() {
     walk(&std::env::current_dir().unwrap(), &mut injected);
     assert!(injected.is_empty(), "commands ran: {injected:?}");
     let _ = std::fs::remove_dir_all(dir);
+}
+
+// ---- bounded by design ------------------------------------------------------------------------
+
+/// Validates experiment text (records resolve from the current folder).
+fn parse(text: &str) -> Result<xtask::config::Experiment, String> {
+    xtask::config::parse(Path::new("base.toml"), text).map_err(|e| e.to_string())
+}
+
+#[track_caller]
+fn refused_config(text: &str, field: &str, want: &str) {
+    let e = parse(text).expect_err("expected an error");
+    assert!(
+        e.contains(field) && e.contains(want),
+        "`{field}` / `{want}` not in: {e}"
+    );
+}
+
+/// Every count of the issue that exhausted the machine is refused at validation, naming
+/// the file and the field.
+#[test]
+fn counts_that_drive_memory_or_time_are_bounded_before_the_work() {
+    let limit = "beyond plumb's limit";
+    refused_config(
+        &format!("{BASE}[monte_carlo]\nsamples = 1000000000000\nstiffness = 0.1\nexcitation = \"sine\"\n"),
+        "monte_carlo.samples",
+        limit,
+    );
+    refused_config(
+        &format!("{BASE}[controller_fragility]\nbuildings = 1000000000000\n"),
+        "controller_fragility.buildings",
+        limit,
+    );
+    refused_config(
+        &BASE.replace("duration_s = 2.0", "duration_s = 1e12"),
+        "excitations[0].duration_s",
+        "time steps",
+    );
+    refused_config(
+        &BASE.replace("masses_kg = [2.0e5]", "stories = 5000\nmasses_kg = [2.0e5]"),
+        "structure.stories",
+        limit,
+    );
+    let digital = BASE.replace(
+        "name = \"uncontrolled\"\nkind = \"none\"",
+        "name = \"uncontrolled\"\nkind = \"none\"\n[[controllers]]\nname = \"lqg\"\nkind = \"lqg\"\nsample_time_s = 0.01\ndelay_samples = 1000000000000",
+    );
+    refused_config(&digital, "controllers[1].delay_samples", limit);
+    let fine = BASE
+        .replace(
+            "name = \"uncontrolled\"\nkind = \"none\"",
+            "name = \"uncontrolled\"\nkind = \"none\"\n[[controllers]]\nname = \"lqg\"\nkind = \"lqg\"\nsample_time_s = 1e-7",
+        )
+        .replace("duration_s = 2.0", "duration_s = 2.0\ndt_s = 0.01");
+    refused_config(
+        &fine.replace("2.0\ndt_s", "5.0\ndt_s"),
+        "controllers[1].sample_time_s",
+        "time steps",
+    );
+    refused_config(
+        &BASE.replace(
+            "name = \"base\"",
+            &format!("name = \"{}\"", "n".repeat(300)),
+        ),
+        "name",
+        "at most 64 characters",
+    );
+}
+
+/// `ida.suite.seed = 9223372036854775807` overflowed after the work; refused at validation.
+#[test]
+fn an_ida_seed_that_overflows_is_refused() {
+    let text = std::fs::read_to_string(workspace().join("configs/fragility.toml"))
+        .unwrap()
+        .replace("count = 40", "count = 2")
+        .replace(
+            "seed = 2026\n\n[fragility]",
+            "seed = 9223372036854775807\n\n[fragility]",
+        );
+    let e = xtask::config::parse(&workspace().join("configs/fragility.toml"), &text).unwrap_err();
+    assert!(e.to_string().contains("ida.suite.seed"), "{e}");
+}
+
+/// `plumb experiment /dev/zero`, a FIFO and a folder as config or record end with a clear
+/// error (no read until memory runs out, no "not found").
+#[cfg(unix)]
+#[test]
+fn non_regular_configs_and_records_are_refused() {
+    let e = xtask::config::load(Path::new("/dev/zero"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not a regular file"), "{e}");
+    let dir = tmp_dir("fifo");
+    std::fs::create_dir_all(dir.join("rec.AT2")).unwrap();
+    let e = xtask::config::load(&dir).unwrap_err().to_string();
+    assert!(e.contains("a folder"), "{e}");
+    let st = std::process::Command::new("mkfifo")
+        .arg(dir.join("pipe.toml"))
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let e = xtask::config::load(&dir.join("pipe.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not a regular file"), "{e}");
+    let rec = BASE.replace(
+        "kind = \"harmonic\"\namplitude_mps2 = 1.0\nomega_rad_s = 10.0\nduration_s = 2.0",
+        "kind = \"record\"\nfile = \"rec.AT2\"",
+    );
+    let cfg = write(&dir, "rec.toml", &rec);
+    let e = xtask::config::load(&cfg).unwrap_err().to_string();
+    assert!(e.contains("a folder, not a record file"), "{e}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A 3-KB AT2 claiming `NPTS= 999999999999` is a truncated file, not an abort.
+#[test]
+fn an_at2_npts_is_not_trusted_for_allocation() {
+    let mut text = String::from("PEER NGA\nEL CENTRO\nACCELERATION TIME SERIES IN UNITS OF G\nNPTS= 999999999999, DT= .0100 SEC\n");
+    for i in 0..300 {
+        text.push_str(&format!("{:.6} ", (i as f64 * 0.1).sin() * 0.01));
+    }
+    let e = plumb_excitation::Record::parse_at2(&text, "big.AT2", None).unwrap_err();
+    assert!(e.to_string().contains("truncated"), "{e}");
+}
+
+// ---- unit slips: warnings ---------------------------------------------------------------------
+
+fn warnings(text: &str) -> Vec<String> {
+    let exp = parse(text).unwrap();
+    exp.warnings
+        .iter()
+        .map(|w| w.display(&exp.source))
+        .collect()
+}
+
+#[track_caller]
+fn warns(text: &str, want: &str) {
+    let w = warnings(text);
+    assert!(w.iter().any(|w| w.contains(want)), "`{want}` not in {w:#?}");
+}
+
+#[test]
+fn unit_slips_are_warnings() {
+    assert!(warnings(BASE).is_empty(), "{:?}", warnings(BASE));
+    warns(
+        &BASE.replace("heights_m = [3.0]", "heights_m = [350.0]"),
+        "outside 2-10 m",
+    );
+    warns(
+        &BASE.replace("heights_m = [3.0]", "heights_m = [1e300]"),
+        "1e300 m",
+    );
+    let act = format!("{BASE}[actuators]\ncapacity_n = 1.0\n");
+    warns(&act, "below 1000 N");
+    warns(
+        &format!("{BASE}[actuators]\nunit_n = 1.0\n"),
+        "control unit is 1 N",
+    );
+    let digital = BASE.replace(
+        "name = \"uncontrolled\"\nkind = \"none\"",
+        "name = \"uncontrolled\"\nkind = \"none\"\n[[controllers]]\nname = \"lqg\"\nkind = \"lqg\"\nsample_time_s = 0.5\ndelay_samples = 4",
+    );
+    warns(&digital, "it never acts on it");
+    let yielding = format!("{BASE}[yielding]\nyield_drift_m = 1.5\n");
+    warns(&yielding, "above 5 % of its height");
+}
+
+#[test]
+fn record_slips_are_warnings() {
+    let dir = tmp_dir("recslip");
+    let rec = |dt: &str, v: f64| {
+        let mut t =
+            format!("PEER\nX\nACCELERATION TIME SERIES IN UNITS OF G\nNPTS=  200, DT= {dt} SEC\n");
+        for i in 0..200 {
+            t.push_str(&format!("{:.6}\n", v * (i as f64 * 0.3).sin()));
+        }
+        t
+    };
+    write(&dir, "slow.AT2", &rec("10.0", 0.01));
+    write(&dir, "zero.AT2", &rec(".01", 0.0));
+    let cfg = |file: &str| {
+        BASE.replace(
+            "kind = \"harmonic\"\namplitude_mps2 = 1.0\nomega_rad_s = 10.0\nduration_s = 2.0",
+            &format!("kind = \"record\"\nfile = \"{}\"", dir.join(file).display()),
+        )
+    };
+    warns(&cfg("slow.AT2"), "outside 0.0001-0.1 s");
+    warns(&cfg("zero.AT2"), "every sample of the record is zero");
+    warns(&format!("{}pga_g = 9.81\n", cfg("slow.AT2")), "pga_g");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// "3 storys": plurals are words.
+#[test]
+fn messages_say_stories() {
+    let text = format!(
+        "{}[[figures]]\nfile = \"h\"\nkind = \"time_history\"\nquantity = \"drift\"\nfloor = 9\nruns = [{{ controller = \"uncontrolled\", excitation = \"sine\" }}]\n",
+        BASE.replace("masses_kg = [2.0e5]", "stories = 3\nmasses_kg = 2.0e5")
+            .replace("stiffnesses_n_per_m = [8.0e7]", "stiffnesses_n_per_m = 8.0e7")
+            .replace("heights_m = [3.0]", "heights_m = 3.0")
+            .replace("ratios = [0.05]", "ratios = [0.05, 0.05, 0.05]")
+            .replace("floors = [1]", "floors = [1, 2, 3]")
+    );
+    let e = parse(&text).unwrap_err();
+    assert!(e.contains("3 stories") && !e.contains("storys"), "{e}");
+}
+
+/// Controllers `a` and `a__b`, excitations `b__c` and `c` gave two runs one history file:
+/// such names are refused, and so are names equal up to case.
+#[test]
+fn history_file_names_cannot_collide() {
+    let two = BASE.replace(
+        "name = \"uncontrolled\"\nkind = \"none\"",
+        "name = \"a__b\"\nkind = \"none\"",
+    );
+    refused_config(&two, "controllers[0].name", "`__`");
+    let case = BASE.replace(
+        "name = \"uncontrolled\"\nkind = \"none\"",
+        "name = \"A\"\nkind = \"none\"\n[[controllers]]\nname = \"a\"\nkind = \"none\"",
+    );
+    refused_config(&case, "controllers[1].name", "up to case");
 }

@@ -73,8 +73,11 @@ pub fn read_text(path: &Path) -> Result<String, ConfigError> {
     if bytes.len() as u64 > MAX_CONFIG_BYTES {
         return Err(too_large());
     }
-    String::from_utf8(bytes)
-        .map_err(|e| fail(format!("cannot read the experiment file: not UTF-8 text ({e})")))
+    String::from_utf8(bytes).map_err(|e| {
+        fail(format!(
+            "cannot read the experiment file: not UTF-8 text ({e})"
+        ))
+    })
 }
 
 /// Parses and validates experiment text; `path` names it in errors and anchors relative

@@ -20,6 +20,9 @@ use crate::config::raw::{
     ControllerKeyword, NumOrList, RawActuators, RawController, RawExcitation,
 };
 
+/// A yield drift above this fraction of the story height is a warning (cm given for m).
+const MAX_YIELD_DRIFT_RATIO: f64 = 0.05;
+
 /// The index of a `clipped_optimal` controller's `primary` (controller `i` of `raw`): a
 /// designed controller (not `none`, not another `clipped_optimal`).
 pub(super) fn primary(cx: &Ctx, raw: &[RawController], i: usize) -> R<usize> {
@@ -606,6 +609,24 @@ pub(super) fn yielding(
             format!("story {}: the yield point must be positive", j + 1),
             None,
         ));
+    }
+    if let Some(d) = &y.yield_drift_m {
+        let heights = &structure.heights_m;
+        if let Some(j) = (0..count.n).find(|&j| yield_drift[j] > MAX_YIELD_DRIFT_RATIO * heights[j])
+        {
+            cx.warn(
+                span(d),
+                "yielding.yield_drift_m",
+                format!(
+                    "story {}: the yield drift {} m is above {} % of its height ({} m)",
+                    j + 1,
+                    super::num(yield_drift[j]),
+                    100.0 * MAX_YIELD_DRIFT_RATIO,
+                    heights[j]
+                ),
+                "yield_drift_m is in m (a story yields near 0.5-1 % of its height): was cm given?",
+            );
+        }
     }
     let alpha = match &y.post_yield_ratio {
         Some(v) => per_story_in(cx, v, count, "yielding.post_yield_ratio", (0.0, 1.0))?,

@@ -214,13 +214,27 @@ impl<'a> Ctx<'a> {
         what: &str,
     ) -> R<String> {
         let name = self.name_ok(v, field)?;
-        if !seen.insert(name.clone()) {
+        // history files are `<controller>__<excitation>.csv`: with no `__` inside a name and
+        // no `_` at its ends, the first `__` of a file name splits it, so no two runs share one
+        if matches!(what, "controller" | "excitation")
+            && (name.contains("__") || name.starts_with('_') || name.ends_with('_'))
+        {
+            return Err(self.err(
+                span(v),
+                field,
+                K::Invalid,
+                format!("{what} name `{name}` has `__` or starts or ends with `_`"),
+                Some("history files are named <controller>__<excitation>.csv: such a name could give two runs one file; use `-` or a single `_`"),
+            ));
+        }
+        // names equal up to case share one file on macOS and Windows
+        if !seen.insert(name.to_lowercase()) {
             return Err(self.err(
                 span(v),
                 field,
                 K::Reference,
-                format!("{what} `{name}` is defined twice"),
-                None,
+                format!("{what} `{name}` is defined twice (names equal up to case count as one)"),
+                Some("names are file names, and macOS and Windows do not tell `A` from `a`"),
             ));
         }
         Ok(name)
@@ -338,7 +352,7 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
     let name = cx.name_ok(&raw.name, "name")?;
     let (structure, count) = structure::structure(&mut cx, &raw.structure)?;
     let n = structure.nfloors();
-    let (actuators, actuator_stories) = structure::actuators(&cx, &raw.actuators, n)?;
+    let (actuators, actuator_stories) = structure::actuators(&mut cx, &raw.actuators, n)?;
     let sensors = structure::sensors(&cx, &raw.sensors, n)?;
     let (drift_check, drift_procedure) = structure::drift_check(&cx, &raw.drift_check)?;
     let regulated = regulated::regulated(&cx, &raw.regulated, &count, actuators.nactuators())?;
@@ -437,6 +451,7 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
     };
     let controller_fragility =
         buildable::controller_fragility(&cx, raw.controller_fragility.as_ref(), &excitation_names)?;
+    signal_checks(&mut cx, &raw, &controllers, &excitations)?;
     let criteria = criteria::criteria(&mut cx, &raw.criteria, &controllers, &excitations)?;
     let figures = figures::figures(
         &cx,
@@ -478,4 +493,100 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
         criteria,
         warnings: cx.warnings,
     })
+}
+
+/// A record's step outside this range (s) is a warning: 10 is a step in ms or an AT2 header
+/// read wrong.
+pub const RECORD_DT_RANGE_S: (f64, f64) = (1e-4, 0.1);
+/// `pga_g` above this is a warning (9.81 is m/s^2 given as g).
+pub const MAX_PLAUSIBLE_PGA_G: f64 = 3.0;
+
+/// Plausibility of the excitations and of the digital controllers on them: a record's step,
+/// an all-zero record, a `pga_g` in m/s^2 (warnings), a sample time or delay not shorter than
+/// a record the controller runs on (a warning: it never acts), and the size of the histories
+/// a sample time gives (an error beyond [`limits::MAX_STEPS`] rows).
+fn signal_checks(
+    cx: &mut Ctx,
+    raw: &RawConfig,
+    controllers: &[crate::config::Controller],
+    excitations: &[crate::config::Excitation],
+) -> R<()> {
+    use crate::config::Motion;
+    for (i, (e, re)) in excitations.iter().zip(&raw.excitations).enumerate() {
+        let f = |k: &str| format!("excitations[{i}].{k}");
+        let at = re.file.as_ref().map_or(span(&re.name), span);
+        let (duration, dt) = match &e.motion {
+            Motion::Record { record: r, .. } => {
+                let (lo, hi) = RECORD_DT_RANGE_S;
+                if !(lo..=hi).contains(&r.dt) {
+                    cx.warn(
+                        at.clone(),
+                        &f("file"),
+                        format!(
+                            "excitation `{}`: the record's step is {} s, outside {lo}-{hi} s",
+                            e.name,
+                            num(r.dt)
+                        ),
+                        "a step is in s: was it given in ms, or is the header's DT wrong?",
+                    );
+                }
+                if r.accel_mps2.iter().all(|a| *a == 0.0) {
+                    cx.warn(
+                        at.clone(),
+                        &f("file"),
+                        format!(
+                            "excitation `{}`: every sample of the record is zero",
+                            e.name
+                        ),
+                        "the runs are at rest: check the file and its window",
+                    );
+                }
+                (r.duration(), r.dt)
+            }
+            Motion::Stochastic {
+                duration_s, dt_s, ..
+            }
+            | Motion::Harmonic {
+                duration_s, dt_s, ..
+            } => (*duration_s, *dt_s),
+        };
+        if let Some(p) = &re.pga_g {
+            if *p.get_ref() > MAX_PLAUSIBLE_PGA_G {
+                cx.warn(
+                    span(p),
+                    &f("pga_g"),
+                    format!(
+                        "excitation `{}`: pga_g = {} g is above {MAX_PLAUSIBLE_PGA_G} g",
+                        e.name,
+                        num(*p.get_ref())
+                    ),
+                    "pga_g is in g (9.81 m/s^2 is 1 g): was m/s^2 given?",
+                );
+            }
+        }
+        for &c in &e.controllers {
+            let (Some(d), Some(rc)) = (&controllers[c].digital, raw.controllers.get(c)) else {
+                continue;
+            };
+            let field = format!("controllers[{c}].sample_time_s");
+            let at = rc.sample_time_s.as_ref().map_or(0..0, span);
+            let acts_after = d.sample_time_s * (1 + d.delay_samples) as f64;
+            if acts_after >= duration {
+                cx.warn(
+                    at.clone(),
+                    &field,
+                    format!(
+                        "controller `{}` first acts after {} s (sample time times 1 + delay samples), not before excitation `{}` ends ({} s): it never acts on it",
+                        controllers[c].name,
+                        num(acts_after),
+                        e.name,
+                        num(duration)
+                    ),
+                    "the run is that of the building without control: shorten the sample time or the delay",
+                );
+            }
+            cx.steps_at_most(at, &field, duration, d.sample_time_s.min(dt))?;
+        }
+    }
+    Ok(())
 }

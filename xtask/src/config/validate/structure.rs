@@ -17,6 +17,8 @@ use crate::config::raw::{
 const MIN_FLOOR_MASS_KG: f64 = 1e3;
 /// Plausible story heights (m): outside, a warning (cm or mm given for m).
 const STORY_HEIGHT_RANGE_M: (f64, f64) = (2.0, 10.0);
+/// Actuator capacities and control units below this (N) are a warning (MN or kN meant).
+const MIN_FORCE_N: f64 = 1e3;
 const MIN_STORY_STIFFNESS_N_PER_M: f64 = 1e5;
 const MAX_DAMPING_RATIO: f64 = 0.5;
 const FIRST_PERIOD_RANGE_S: (f64, f64) = (0.05, 20.0);
@@ -415,12 +417,23 @@ fn damping(cx: &Ctx, d: &RawDamping, count: &Count) -> R<Damping> {
 
 /// `[actuators]`: plumb-structure's inter-story actuators (with their capacity) and their
 /// stories.
-pub(super) fn actuators(cx: &Ctx, a: &RawActuators, n: usize) -> R<(Actuators, Vec<usize>)> {
+pub(super) fn actuators(cx: &mut Ctx, a: &RawActuators, n: usize) -> R<(Actuators, Vec<usize>)> {
     let stories = match &a.stories {
         Some(v) => cx.floors_in_range(v, n, "actuators.stories", "story")?,
         None => (1..=n).collect(),
     };
     let unit_n = cx.opt_pos(&a.unit_n, "actuators.unit_n", 1e6)?;
+    if let Some(u) = a.unit_n.as_ref().filter(|_| unit_n < MIN_FORCE_N) {
+        cx.warn(
+            span(u),
+            "actuators.unit_n",
+            format!(
+                "the control unit is {} N, below {MIN_FORCE_N} N",
+                super::num(unit_n)
+            ),
+            "unit_n is in N (1 MN = 1e6 N, the default): was MN given?",
+        );
+    }
     let act = Actuators::inter_story(n, &stories, unit_n).map_err(|e| {
         cx.err(
             a.stories.as_ref().map_or(0..0, span),
@@ -464,6 +477,18 @@ pub(super) fn actuators(cx: &Ctx, a: &RawActuators, n: usize) -> R<(Actuators, V
             ),
             None,
         ));
+    }
+    if let Some(i) = cap.iter().position(|x| *x < MIN_FORCE_N) {
+        cx.warn(
+            span(c),
+            field,
+            format!(
+                "the actuator of story {} has capacity {} N, below {MIN_FORCE_N} N",
+                stories[i],
+                super::num(cap[i])
+            ),
+            "capacities are in N: was kN or MN given?",
+        );
     }
     let act = act
         .with_capacity(&cap)

@@ -296,16 +296,12 @@ fn exchange(_: &Path, _: &Path) -> io::Result<bool> {
 /// file or a symbolic link.
 pub fn replace(tmp: &Path, dest: &Path) -> Result<(), OutDirError> {
     match fs::symlink_metadata(dest) {
-        Ok(m) if m.file_type().is_symlink() => {
-            return Err(OutDirError::Symlink {
-                path: dest.to_owned(),
-            })
-        }
-        Ok(m) if !m.is_dir() => {
-            return Err(OutDirError::IsFile {
-                path: dest.to_owned(),
-            })
-        }
+        Ok(m) if m.file_type().is_symlink() => Err(OutDirError::Symlink {
+            path: dest.to_owned(),
+        }),
+        Ok(m) if !m.is_dir() => Err(OutDirError::IsFile {
+            path: dest.to_owned(),
+        }),
         Ok(_) => {
             if exchange(tmp, dest).map_err(io_err(dest))? {
                 // tmp now holds the old results

@@ -29,8 +29,9 @@ use crate::{output, write, Error};
 /// `format` of a partial result.
 pub const FORMAT: &str = "plumb-shard";
 /// Its version; a merge accepts this one only (2: runs, designs and Monte Carlo samples carry
-/// their status, trade-off points may have failed, IDA analyses may collapse).
-pub const FORMAT_VERSION: u32 = 2;
+/// their status, trade-off points may have failed, IDA analyses may collapse; 3: the unit
+/// results' hash `units_hash`).
+pub const FORMAT_VERSION: u32 = 3;
 /// plumb's version, recorded in every shard.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
@@ -142,7 +143,17 @@ pub struct Partial {
     pub units_total: usize,
     pub designs_hash: String,
     pub designs: DesignOutputs,
+    /// The hash of `units` (their JSON text), recomputed and checked at merge.
+    #[serde(default)]
+    pub units_hash: String,
     pub units: Vec<Entry>,
+}
+
+/// The hash of a shard's unit results (every number's bits through their JSON text, which
+/// reads back bit for bit).
+pub fn units_hash(units: &[Entry]) -> Result<String, Error> {
+    let text = serde_json::to_string(units).map_err(|e| Error::Shard(format!("units: {e}")))?;
+    Ok(Fnv::default().bytes(text.as_bytes()).hex())
 }
 
 /// FNV-1a, 64 bits: a stable hash (the same on every machine and Rust release).
@@ -284,7 +295,7 @@ pub fn run_shard(
                 result,
             }
         })
-        .collect();
+        .collect::<Vec<Entry>>();
     let partial = Partial {
         format: FORMAT.into(),
         format_version: FORMAT_VERSION,
@@ -298,6 +309,7 @@ pub fn run_shard(
         units_total: all.len(),
         designs_hash: designs_hash(&designs)?,
         designs,
+        units_hash: units_hash(&entries)?,
         units: entries,
     };
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
@@ -382,6 +394,19 @@ pub fn merge(
                 p.format_version
             )));
         }
+        // the contents against their hashes: an edited or damaged shard is refused before
+        // anything is read from it
+        if designs_hash(&p.designs)? != p.designs_hash || units_hash(&p.units)? != p.units_hash {
+            return Err(Error::Shard(format!(
+                "`{}`: its {} do not match the hash written with them: the file was edited or damaged; run its shard again",
+                f.display(),
+                if designs_hash(&p.designs)? != p.designs_hash {
+                    "designs"
+                } else {
+                    "unit results"
+                }
+            )));
+        }
         shards.push((f, p));
     }
     let Some((first_file, first)) = shards.first() else {
@@ -402,7 +427,10 @@ pub fn merge(
                 p.plumb_version
             )));
         }
-        if p.config_hash != first.config_hash || p.config_file != first.config_file {
+        // one config by content and place: `sh.toml` and `./sh.toml` are one file
+        let same_file = crate::out_dir::absolute(Path::new(&p.config_file))
+            == crate::out_dir::absolute(Path::new(&first.config_file));
+        if p.config_hash != first.config_hash || !same_file {
             return Err(differs(
                 "configs",
                 &format!("{} {}", first.config_file, first.config_hash),

@@ -828,3 +828,85 @@ fn history_file_names_cannot_collide() {
     );
     refused_config(&case, "controllers[1].name", "up to case");
 }
+
+// ---- merge verifies ---------------------------------------------------------------------------
+
+/// An edited `peak_drift_m` or controller matrix merged with exit 0; now the shard's hashes
+/// are recomputed and the merge refuses it, writing nothing.
+#[test]
+fn merge_refuses_edited_shards() {
+    let dir = tmp_dir("edited");
+    let text = BASE.replace(
+        "name = \"uncontrolled\"\nkind = \"none\"",
+        "name = \"uncontrolled\"\nkind = \"none\"\n[[controllers]]\nname = \"lqg\"\nkind = \"lqg\"",
+    );
+    write(
+        &dir,
+        "base.toml",
+        &format!("{text}[controller_fragility]\nbuildings = 0\n"),
+    );
+    ok(&plumb(
+        &dir,
+        &[
+            "experiment",
+            "base.toml",
+            "--shard",
+            "1/1",
+            "--out",
+            "shards",
+            "--quiet",
+        ],
+    ));
+    let file = dir.join("shards/shard-1-of-1.json");
+    let good = std::fs::read_to_string(&file).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&good).unwrap();
+    // a peak drift of the first run
+    let units = v["units"].as_array_mut().unwrap();
+    let run = units
+        .iter_mut()
+        .find_map(|u| u["result"].get_mut("run"))
+        .expect("a run unit");
+    let drift = run["summary"]["peak_drift_m"].as_array_mut().unwrap();
+    drift[0] = serde_json::json!(drift[0].as_f64().unwrap() * 0.5);
+    std::fs::write(&file, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    let o = plumb(&dir, &["merge", "shards", "--out", "merged", "--quiet"]);
+    refused(&o, "unit results do not match the hash");
+    assert!(!dir.join("merged").exists());
+    // a controller matrix
+    let mut v: serde_json::Value = serde_json::from_str(&good).unwrap();
+    let text = serde_json::to_string(&v["designs"]).unwrap();
+    assert!(text.contains("\"a\":[["), "the designs hold matrices");
+    fn bump_first_number(x: &mut serde_json::Value) -> bool {
+        match x {
+            serde_json::Value::Number(n) if n.is_f64() => {
+                *x = serde_json::json!(n.as_f64().unwrap() + 1.0);
+                true
+            }
+            serde_json::Value::Array(a) => a.iter_mut().any(bump_first_number),
+            serde_json::Value::Object(o) => o
+                .iter_mut()
+                .filter(|(k, _)| {
+                    k.as_str() == "controllers"
+                        || k.as_str() == "a"
+                        || k.as_str() == "matrices"
+                        || k.as_str() == "controller"
+                })
+                .any(|(_, v)| bump_first_number(v)),
+            _ => false,
+        }
+    }
+    assert!(
+        bump_first_number(&mut v["designs"]["files"]),
+        "no number edited"
+    );
+    std::fs::write(&file, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    let o = plumb(&dir, &["merge", "shards", "--out", "merged", "--quiet"]);
+    refused(&o, "designs do not match the hash");
+    // the untouched shard merges
+    std::fs::write(&file, &good).unwrap();
+    ok(&plumb(
+        &dir,
+        &["merge", "shards", "--out", "merged", "--quiet"],
+    ));
+    let _ = std::fs::remove_dir_all(dir);
+}

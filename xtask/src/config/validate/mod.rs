@@ -168,7 +168,7 @@ impl<'a> Ctx<'a> {
     /// [`limits::MAX_STEPS`].
     fn steps_at_most(&self, at: Range<usize>, field: &str, seconds: f64, dt: f64) -> R<()> {
         let steps = seconds / dt;
-        if !(steps <= limits::MAX_STEPS as f64) {
+        if steps.is_nan() || steps > limits::MAX_STEPS as f64 {
             return Err(self.err(
                 at,
                 field,

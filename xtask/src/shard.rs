@@ -29,8 +29,9 @@ use crate::{output, write, Error};
 /// `format` of a partial result.
 pub const FORMAT: &str = "plumb-shard";
 /// Its version; a merge accepts this one only (2: runs, designs and Monte Carlo samples carry
-/// their status, trade-off points may have failed, IDA analyses may collapse).
-pub const FORMAT_VERSION: u32 = 2;
+/// their status, trade-off points may have failed, IDA analyses may collapse; 3: the unit
+/// results' hash `units_hash`).
+pub const FORMAT_VERSION: u32 = 3;
 /// plumb's version, recorded in every shard.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
@@ -50,6 +51,12 @@ impl ShardSpec {
         let n: usize = n.trim().parse().map_err(|_| bad())?;
         if k == 0 || k > n {
             return Err(bad());
+        }
+        if n > crate::slurm::MAX_TASKS {
+            return Err(format!(
+                "`{text}`: at most {} shards (Slurm's largest array)",
+                crate::slurm::MAX_TASKS
+            ));
         }
         Ok(Self { k, n })
     }
@@ -87,7 +94,7 @@ impl ShardSpec {
         };
         let k = id.checked_sub(min).map(|d| d + 1).filter(|k| *k <= n);
         match k {
-            Some(k) if n > 0 => Ok(Some(Self { k, n })),
+            Some(k) if n > 0 && n <= crate::slurm::MAX_TASKS => Ok(Some(Self { k, n })),
             _ => Err(format!(
                 "SLURM_ARRAY_TASK_ID = {id} (min {min}) is not a task of an array of {n}: give the array as a contiguous range, e.g. --array=1-{n}"
             )),
@@ -136,7 +143,17 @@ pub struct Partial {
     pub units_total: usize,
     pub designs_hash: String,
     pub designs: DesignOutputs,
+    /// The hash of `units` (their JSON text), recomputed and checked at merge.
+    #[serde(default)]
+    pub units_hash: String,
     pub units: Vec<Entry>,
+}
+
+/// The hash of a shard's unit results (every number's bits through their JSON text, which
+/// reads back bit for bit).
+pub fn units_hash(units: &[Entry]) -> Result<String, Error> {
+    let text = serde_json::to_string(units).map_err(|e| Error::Shard(format!("units: {e}")))?;
+    Ok(Fnv::default().bytes(text.as_bytes()).hex())
 }
 
 /// FNV-1a, 64 bits: a stable hash (the same on every machine and Rust release).
@@ -212,17 +229,7 @@ fn history_needed(exp: &Experiment, index: usize) -> bool {
 
 /// Loads, validates and hashes a config file.
 pub fn load(path: &Path) -> Result<(Experiment, String), Error> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        Error::Config(config::ConfigError {
-            file: path.to_owned(),
-            line: 0,
-            column: 0,
-            field: String::new(),
-            kind: config::ConfigErrorKind::Io,
-            message: format!("cannot read the experiment file: {e}"),
-            hint: None,
-        })
-    })?;
+    let text = config::read_text(path)?;
     let exp = config::parse(path, &text)?;
     Ok((exp, text))
 }
@@ -288,7 +295,7 @@ pub fn run_shard(
                 result,
             }
         })
-        .collect();
+        .collect::<Vec<Entry>>();
     let partial = Partial {
         format: FORMAT.into(),
         format_version: FORMAT_VERSION,
@@ -302,6 +309,7 @@ pub fn run_shard(
         units_total: all.len(),
         designs_hash: designs_hash(&designs)?,
         designs,
+        units_hash: units_hash(&entries)?,
         units: entries,
     };
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
@@ -309,7 +317,7 @@ pub fn run_shard(
     let tmp = dir.join(format!(
         ".{}.partial-{}",
         spec.file_name(),
-        std::process::id()
+        crate::out_dir::unique()
     ));
     output::write_json(&tmp, &partial)?;
     std::fs::rename(&tmp, &file).map_err(|e| io(&file, e))?;
@@ -386,6 +394,19 @@ pub fn merge(
                 p.format_version
             )));
         }
+        // the contents against their hashes: an edited or damaged shard is refused before
+        // anything is read from it
+        if designs_hash(&p.designs)? != p.designs_hash || units_hash(&p.units)? != p.units_hash {
+            return Err(Error::Shard(format!(
+                "`{}`: its {} do not match the hash written with them: the file was edited or damaged; run its shard again",
+                f.display(),
+                if designs_hash(&p.designs)? != p.designs_hash {
+                    "designs"
+                } else {
+                    "unit results"
+                }
+            )));
+        }
         shards.push((f, p));
     }
     let Some((first_file, first)) = shards.first() else {
@@ -406,7 +427,10 @@ pub fn merge(
                 p.plumb_version
             )));
         }
-        if p.config_hash != first.config_hash || p.config_file != first.config_file {
+        // one config by content and place: `sh.toml` and `./sh.toml` are one file
+        let same_file = crate::out_dir::absolute(Path::new(&p.config_file))
+            == crate::out_dir::absolute(Path::new(&first.config_file));
+        if p.config_hash != first.config_hash || !same_file {
             return Err(differs(
                 "configs",
                 &format!("{} {}", first.config_file, first.config_hash),
@@ -492,5 +516,9 @@ pub fn merge(
         || runner::output_dir(opts, &exp.name, false),
         Path::to_owned,
     );
+    let mut read: Vec<PathBuf> = shards.iter().map(|(f, _)| f.clone()).collect();
+    read.extend(inputs.iter().cloned());
+    read.push(config_path.clone());
+    crate::out_dir::check(&dest, &read, opts.force).map_err(output::OutputError::from)?;
     runner::write_results(&exp, &dest, opts, &first.designs, &signals, outcomes, start)
 }

@@ -3,61 +3,14 @@
 //! closed loop), the controller's own poles, and the digital controller of `sample_time_s`
 //! (plumb-lti `DigitalController`), with the numbers summary.json reports.
 
-use serde::{Deserialize, Serialize};
-
 use plumb_lti::{BalredMethod, DigitalController, ReducedOrder};
 use plumb_synthesis::{controller_poles, ConditioningReport, SynthesisError};
 
 use crate::config::Experiment;
-use crate::design::Designed;
+use crate::designed::Designed;
 use crate::excite::Signals;
+pub use crate::summary::{ConditioningSummary, DigitalSummary, ReductionSummary};
 use crate::Error;
-
-/// summary.json `controllers[].conditioning`: what the H-infinity conditioning step did.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ConditioningSummary {
-    /// False with `conditioning = false` or a fixed `gamma`.
-    pub enabled: bool,
-    /// The controller's level over the verified optimum, gamma / gamma_opt.
-    pub level_over_gamma_opt: f64,
-    /// The level was raised above `backoff * gamma_opt` to meet the criteria.
-    pub level_raised: bool,
-    /// The pole limit applied (rad/s; null when none).
-    pub pole_limit_rad_s: Option<f64>,
-    /// Output multiplicative stability margin `1 / ||T_o||_inf` required and achieved.
-    pub output_margin_required: Option<f64>,
-    pub output_margin: Option<f64>,
-    /// Controller modes above the pole limit removed by residualisation.
-    pub removed_modes: usize,
-    /// Why the controller does not meet every criterion (null: it does).
-    pub reason: Option<String>,
-}
-
-/// summary.json `controllers[].reduction`: the reduced-order controller of `order = k`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ReductionSummary {
-    /// `match_dc` (singular perturbation) or `truncate` (balanced truncation).
-    pub method: String,
-    pub order: usize,
-    pub full_order: usize,
-    /// Hankel singular values of the full controller's stable part, largest first.
-    pub hankel_singular_values: Vec<f64>,
-    /// `||K - Kr||_inf <= error_bound` (twice the sum of the discarded Hankel singular values).
-    pub error_bound: f64,
-    /// The design closed loop's H-infinity norm with the reduced controller (verified stable).
-    pub achieved_hinf_norm: f64,
-    /// The full controller's closed-loop norm, for comparison.
-    pub full_achieved_hinf_norm: Option<f64>,
-}
-
-/// summary.json `controllers[].digital`: the controller as it runs at its sample time.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct DigitalSummary {
-    pub sample_time_s: f64,
-    /// `tustin` or `zoh`.
-    pub method: String,
-    pub delay_samples: usize,
-}
 
 fn method_name(m: BalredMethod) -> &'static str {
     match m {

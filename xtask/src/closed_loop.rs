@@ -14,8 +14,8 @@ use plumb_structure::StructuralModel;
 use crate::config::Device;
 use crate::evaluation::{DeviceRun, Evaluation};
 use crate::excite::Signals;
+use crate::history::NamedSignal;
 use crate::plant::{Plant, F_INPUT};
-use crate::run::NamedSignal;
 
 /// The fraction of its capacity below which a sampled command cannot have been clipped
 /// between samples ([`RunLoop::unclipped`]).

@@ -35,8 +35,8 @@ pub use plumb_assess::criteria::{
 use plumb_assess::criteria::{Building, Histories};
 
 use crate::config::{Design, Experiment, Quantity, Warning};
-use crate::design::Designed;
-use crate::run::RunHistory;
+use crate::designed::Designed;
+use crate::history::RunHistory;
 use crate::summary::{Reductions, RunSummary};
 use crate::Error;
 

@@ -3,7 +3,6 @@
 
 use plumb_lti::StateSpace;
 use plumb_structure::StructuralModel;
-use plumb_sync::Alpha;
 use plumb_synthesis::{HinfOptions, SynthesisError};
 
 use crate::closed_loop::RunLoop;
@@ -12,182 +11,7 @@ use crate::config::{Controller, Design, Experiment};
 use crate::plant::{self, control_unit, Measured, Plant};
 use crate::Error;
 
-/// Shaping of the regulated outputs (the experiment's, or a trade-off sweep's override).
-#[derive(Debug, Clone)]
-pub struct Shaping {
-    pub alpha: Alpha,
-    pub effort_weight: f64,
-    /// The design plant's sensor noise gains over the sensors' `noise_gain` (1: as
-    /// configured; larger: the design trusts the sensors less, a lower controller bandwidth).
-    /// The runs keep the configured gains.
-    pub noise_scale: f64,
-}
-
-impl Shaping {
-    pub fn of(exp: &Experiment) -> Self {
-        Self {
-            alpha: exp.regulated.alpha.clone(),
-            effort_weight: exp.regulated.effort_weight,
-            noise_scale: 1.0,
-        }
-    }
-}
-
-/// `model` with its sensor noise gains times `scale` (the design plant of a
-/// [`Shaping::noise_scale`]).
-pub fn noise_scaled(model: &StructuralModel, scale: f64) -> StructuralModel {
-    let mut m = model.clone();
-    m.sensor_noise = &m.sensor_noise * faer::Scale(scale);
-    m
-}
-
-/// Regulated outputs z = C1 x + D12 u (plumb-sync `RegulatedOutputs`):
-/// `w_d (I + alpha T) q` (synchronised; `w_d q` otherwise), `w_drift T q` when the drift
-/// weight is positive, and `w_e u` (seed eq. 3-4).
-pub fn regulated(
-    exp: &Experiment,
-    sync: bool,
-    shaping: &Shaping,
-    nu: usize,
-) -> Result<plumb_sync::Regulated, plumb_sync::SyncError> {
-    let n = exp.structure.nfloors();
-    let reg = &exp.regulated;
-    let mut b = plumb_sync::RegulatedOutputs::new(n, nu);
-    if reg.displacement_weight > 0.0 {
-        b = if sync {
-            b.coupled_error(shaping.alpha.clone(), reg.displacement_weight)
-        } else {
-            b.displacement(reg.displacement_weight)
-        };
-    }
-    if reg.drift_weight > 0.0 {
-        b = b.drift(reg.drift_weight);
-    }
-    b.effort(shaping.effort_weight).build()
-}
-
-/// A designed controller with the numbers summary.json reports.
-#[derive(Debug, Clone)]
-pub struct Designed {
-    /// Index of the controller in the experiment.
-    pub index: usize,
-    /// The regulated outputs it was designed for (None for `none`).
-    pub z: Option<plumb_sync::Regulated>,
-    pub measured: Measured,
-    /// The generalised plant it was designed on (None for `none`).
-    pub plant: Option<Plant>,
-    /// u = K y (positive feedback), None for `none`.
-    pub controller: Option<StateSpace>,
-    pub gamma: Option<f64>,
-    pub gamma_opt: Option<f64>,
-    /// The final bracket of the gamma iteration `(highest level failing, gamma_opt)` and the
-    /// number of levels it tried (H-infinity designs with the iteration).
-    pub bracket: Option<(f64, f64)>,
-    pub levels: Option<usize>,
-    pub achieved_hinf_norm: Option<f64>,
-    /// Stability of the run loop on the nominal building.
-    pub closed_loop_stable: bool,
-    /// The controller's fastest pole (rad/s; 0 for a static one) and its stability.
-    pub fastest_pole: Option<f64>,
-    pub controller_stable: Option<bool>,
-    /// What the H-infinity conditioning step did (H-infinity designs).
-    pub conditioning: Option<crate::buildable::ConditioningSummary>,
-    /// The reduction of `order = k`.
-    pub reduction: Option<crate::buildable::ReductionSummary>,
-    /// The digital controller of `sample_time_s`: the runs simulate the sampled-data loop.
-    pub digital: Option<plumb_lti::DigitalController>,
-    /// `[controller_fragility]`: the closed loop on perturbed buildings.
-    pub fragility: Option<crate::perturbed::FragilitySummary>,
-    /// The D-K iteration of a `mu` design (moved into `mu` by [`crate::mu::analyse`]).
-    pub dk: Option<crate::mu::DkSummary>,
-    /// Robust stability against a `mu` controller's box ([`crate::mu::analyse`]).
-    pub mu: Option<crate::mu::MuSummary>,
-    /// The effort weight the design was made with, and the design's forces
-    /// ([`crate::robustness`]).
-    pub effort: Option<crate::robustness::EffortSummary>,
-    /// Robust stability on `[controller_fragility]`'s box ([`crate::robustness`]).
-    pub robustness: Option<crate::robustness::RobustnessSummary>,
-    /// The levels the robust H-infinity step examined (plumb-robust `robust_hinfsyn`) and
-    /// whether it raised the level.
-    pub robust_levels: Option<(bool, Vec<plumb_robust::LevelTried>)>,
-}
-
-impl Designed {
-    /// The plant of a run on `model`: the design's measurements and regulated outputs, with
-    /// the unmodelled input f (it may act in any run, robust design or not).
-    pub fn run_plant(&self, exp: &Experiment, model: &StructuralModel) -> Result<Plant, Error> {
-        plant::plant(exp, model, self.z.as_ref(), true, self.measured)
-    }
-
-    /// The closed loop of this controller with the building `model`.
-    pub fn run_loop(
-        &self,
-        exp: &Experiment,
-        model: &StructuralModel,
-        device: &Device,
-    ) -> Result<RunLoop, Error> {
-        self.loop_on(exp, model, device, None)
-    }
-
-    /// The closed loop on the nominal `model`, with the `[yielding]` building when the
-    /// experiment has one.
-    pub fn nominal_loop(
-        &self,
-        exp: &Experiment,
-        model: &StructuralModel,
-        device: &Device,
-    ) -> Result<RunLoop, Error> {
-        self.loop_on(exp, model, device, Some(&exp.structure.building))
-    }
-
-    fn loop_on(
-        &self,
-        exp: &Experiment,
-        model: &StructuralModel,
-        device: &Device,
-        yielding: Option<&plumb_structure::ShearBuilding>,
-    ) -> Result<RunLoop, Error> {
-        let p = self.run_plant(exp, model)?;
-        let k = self.controller.as_ref();
-        let unit = control_unit(exp);
-        let c = &exp.controllers[self.index];
-        let on_yielding = exp
-            .runs
-            .iter()
-            .any(|r| r.controller == self.index && crate::evaluation::on_yielding(exp, *r));
-        let lp = RunLoop::new(model, &p, k, device, &unit)
-            .and_then(|lp| match &self.digital {
-                Some(dc) => lp.with_digital(model, &p, dc, &unit),
-                None => Ok(lp),
-            })
-            .and_then(|lp| {
-                let devices = matches!(device, Device::Evaluation(_));
-                if self.digital.is_some() && (devices || (yielding.is_some() && on_yielding)) {
-                    return Err(plumb_sim::SimError::InvalidOption {
-                        what: "sample_time_s",
-                        detail: "a digital controller runs through linear actuators on the linear building only".into(),
-                    });
-                }
-                let ev = crate::evaluation::Evaluation::new(exp, model, &p, k, device, &unit, yielding)?;
-                Ok(lp.with_evaluation(ev))
-            });
-        lp.map_err(|e| Error::Simulation {
-            origin: Box::new(c.origin.clone()),
-            run: c.name.clone(),
-            detail: format!("closed loop: {e}"),
-        })
-    }
-}
-
-/// A design failure of controller `c`, with what to try.
-pub(crate) fn failed(c: &Controller, what: &str, e: &dyn std::fmt::Display, hint: &str) -> Error {
-    Error::Design {
-        origin: Box::new(c.origin.clone()),
-        controller: c.name.clone(),
-        detail: format!("{what}: {e}"),
-        hint: hint.to_owned(),
-    }
-}
+pub use crate::designed::{failed, noise_scaled, regulated, Designed, Shaping};
 
 /// What to try when a synthesis fails.
 fn synthesis_hint(e: &SynthesisError) -> &'static str {
@@ -241,7 +65,7 @@ pub fn design_with(
     index: usize,
     shaping: &Shaping,
     bracket: Option<(f64, f64)>,
-    target: Option<&crate::robustness::Target>,
+    target: Option<&crate::designed::Target>,
 ) -> Result<Designed, Error> {
     let c = &exp.controllers[index];
     let scaled;
@@ -410,7 +234,7 @@ fn robust_hinf(
     c: &Controller,
     z: &plumb_sync::Regulated,
     opts: &HinfOptions,
-    t: &crate::robustness::Target,
+    t: &crate::designed::Target,
     noise_scale: f64,
 ) -> Result<
     (

@@ -13,34 +13,11 @@ use crate::closed_loop::RunLoop;
 use crate::config::{Device, Experiment, FigureKind, Quantity, Response};
 use crate::design::Designed;
 use crate::plant::control_unit;
+pub use crate::summary::{CurveSummary, FrequencyResponseSummary};
 use crate::Error;
 
 /// Grid points per decade of frequency.
 const PER_DECADE: usize = 80;
-
-/// One curve of a frequency-response figure, as summary.json gives it.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct CurveSummary {
-    pub controller: String,
-    /// The H-infinity norm of the loop drawn (Bruinsma-Steinbuch): the peak of the curve;
-    /// null when the loop is unstable.
-    pub hinf_norm: Option<f64>,
-    /// Where the peak is (rad/s); null when unstable or approached only as w -> infinity.
-    pub peak_frequency_rad_s: Option<f64>,
-}
-
-/// A `frequency_response` figure's numbers (summary.json `frequency_responses`).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct FrequencyResponseSummary {
-    /// The figure's file (as in `figures`).
-    pub file: String,
-    /// `drift`, `coupled_error`, `displacement`, `acceleration` (from the ground
-    /// acceleration) or `design` (the design loop w -> z).
-    pub response: String,
-    /// The unit of the curves' values.
-    pub unit: String,
-    pub curves: Vec<CurveSummary>,
-}
 
 /// A computed frequency-response figure: its summary, the grid and each curve's values.
 #[derive(Debug, Clone, Serialize, Deserialize)]

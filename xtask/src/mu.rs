@@ -25,12 +25,12 @@ use plumb_excitation::uncertainty::{
 use plumb_robust::{musyn, robstab, BlockStructure, MuOptions, StopReason};
 use plumb_structure::{ParametricUncertainty, StructuralModel, UncertainModel, UncertainParameter};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 use crate::config::{Controller, Design, Device, Experiment, MuDesign};
-use crate::design::{failed, Designed};
+use crate::designed::{failed, Designed};
 use crate::plant::F_INPUT;
 use crate::summary::Summary;
+pub use crate::summary::{DkIteration, DkSummary, MuSummary};
 use crate::Error;
 
 /// Seed of the buildings sampled in the box (the same buildings for every controller).
@@ -77,92 +77,6 @@ fn performance_at_level(
         .map_err(|e| e.to_string())?;
     let a = plumb_robust::mu_frequency(&scaled, &structure, opts).map_err(|e| e.to_string())?;
     Ok((level, nominal, a.peak_upper))
-}
-
-/// One D-K iteration (plumb-robust's `MusynIteration`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct DkIteration {
-    /// The level the K-step's controller was built for, and its verified optimum (on the
-    /// D-scaled plant).
-    pub gamma: f64,
-    pub gamma_opt: f64,
-    /// Peak of the robust-performance mu upper bound (mixed real / complex).
-    pub mu_peak: f64,
-    /// Peak of the complex bound (what the K-step sees).
-    pub complex_mu_peak: f64,
-    pub controller_states: usize,
-    /// Order of each D filter the K-step used (one per uncertain parameter).
-    pub filter_orders: Vec<usize>,
-    /// Wall-clock seconds of the K-step and of its mu analysis: in timings.json, not in
-    /// summary.json (whose bytes do not depend on the machine's speed).
-    #[serde(skip)]
-    pub synthesis_seconds: f64,
-    #[serde(skip)]
-    pub analysis_seconds: f64,
-}
-
-/// The D-K iteration of a `mu` controller.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct DkSummary {
-    pub iterations: Vec<DkIteration>,
-    /// The iteration returned (0-based): the smallest robust-performance peak.
-    pub best: usize,
-    /// Why it stopped: `max_iterations`, `no_progress` or `k_step_failed`.
-    pub stop: String,
-    /// Robust-performance mu peak of the returned controller, at the D-K iteration's own
-    /// level 1 (the unweighted w -> z: < 1 would mean ||T_zw||_inf < 1 on every building of
-    /// the box).
-    pub performance_mu_peak: f64,
-    /// Robust performance at the stated level `performance_level` (1.25 times the nominal
-    /// w -> z norm `nominal_norm`, [`PERFORMANCE_LEVEL_FACTOR`]): the mu peak of the loop with
-    /// z scaled by 1 / level, so that < 1 means the level holds (`robust_performance`): the
-    /// closed loop is stable with ||T_zw||_inf < level on every building of the box
-    /// (Skogestad & Postlethwaite, sec. 8.10.2, the main loop theorem).
-    #[serde(default)]
-    pub performance_level: f64,
-    #[serde(default)]
-    pub nominal_norm: f64,
-    /// `performance_level / nominal_norm` ([`PERFORMANCE_LEVEL_FACTOR`]).
-    #[serde(default)]
-    pub performance_level_factor: f64,
-    #[serde(default)]
-    pub performance_mu: f64,
-    #[serde(default)]
-    pub robust_performance: bool,
-    /// Frequencies of the returned controller's analysis.
-    pub frequencies: usize,
-    /// Wall-clock seconds of the whole iteration (timings.json only).
-    #[serde(skip)]
-    pub seconds: f64,
-}
-
-/// The robust-stability analysis of one controller against a box (`controllers[].mu`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct MuSummary {
-    /// The `mu` controller whose box this is, and the box's relative radii (story 1 first).
-    pub box_of: String,
-    pub stiffness_radius: Vec<f64>,
-    pub mass_radius: Vec<f64>,
-    /// Peak of the mu upper bound; its frequency; peak of the lower bound.
-    pub mu_peak: f64,
-    pub mu_lower_peak: f64,
-    pub critical_frequency_rad_s: f64,
-    /// Guaranteed radius (1 / mu_peak) and the radius of the destabilising perturbation found
-    /// (1 / lower bound), in multiples of the box.
-    pub stability_radius: f64,
-    pub stability_radius_upper: f64,
-    /// The frequency grid size and the wall-clock seconds of the analysis (the seconds in
-    /// timings.json only).
-    pub frequencies: usize,
-    #[serde(skip)]
-    pub analysis_seconds: f64,
-    /// Buildings sampled uniformly in the box (seed [`BOX_SEED`]) and how many of their
-    /// closed loops are stable.
-    pub box_samples: usize,
-    pub box_stable: usize,
-    /// The D-K iteration, for `mu` controllers.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub dk: Option<DkSummary>,
 }
 
 /// The experiment's building with the uncertainty channel of `box_`.

@@ -30,16 +30,18 @@
 //! design's peak forces over the capacity).
 
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 use plumb_robust::{MuOptions, RobustError, RobustLevelOptions, Verdict};
 use plumb_structure::{ParametricUncertainty, StructuralModel};
 use plumb_synthesis::weights::{smallest_passing_weight, WeightSearchError, WeightSearchOptions};
 
 use crate::config::{Design, Device, Experiment, Robustness, Warning};
-use crate::design::{self, failed, Designed, Shaping};
+use crate::design;
+pub use crate::designed::Target;
+use crate::designed::{failed, Designed, Shaping};
 use crate::excite::Signals;
 use crate::summary::ControllerSummary;
+pub use crate::summary::{EffortSummary, RobustnessSummary};
 use crate::Error;
 
 /// The default box when `[controller_fragility]` is off.
@@ -53,15 +55,6 @@ pub const MAX_WEIGHT_FACTOR: f64 = 65536.0;
 /// order: factors of sqrt(10) up to [`MAX_NOISE_SCALE`].
 pub const NOISE_SCALES: [f64; 5] = [1.0, 3.1622776601683795, 10.0, 31.622776601683793, 100.0];
 pub const MAX_NOISE_SCALE: f64 = 100.0;
-
-/// The box a design must hold and the options of the robust level step.
-#[derive(Debug, Clone)]
-pub struct Target {
-    pub uncertainty: ParametricUncertainty,
-    pub stiffness: f64,
-    pub mass: f64,
-    pub level: RobustLevelOptions,
-}
 
 /// The experiment's box: `[controller_fragility]`'s (the default one when it is off); None
 /// when both radii are 0.
@@ -79,59 +72,6 @@ pub fn target(exp: &Experiment) -> Option<Target> {
         mass: m,
         level: RobustLevelOptions::default(),
     })
-}
-
-/// summary.json `controllers[].effort`: the effort weight and the design's forces.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct EffortSummary {
-    pub effort_weight: f64,
-    /// How the starting weight was chosen: `config`, `default` (1) or `capacity`.
-    pub source: String,
-    /// The weight before the robustness step raised it (null: not raised).
-    pub raised_from: Option<f64>,
-    /// The excitation of the design's forces (the first the controller runs under).
-    pub design_excitation: Option<String>,
-    /// Per actuator: the peak force of the linear design loop under it (N).
-    #[serde(rename = "design_peak_force_N")]
-    pub design_peak_force_n: Option<Vec<f64>>,
-    /// Per actuator: the capacity (N), null without one.
-    #[serde(rename = "capacity_N")]
-    pub capacity_n: Option<Vec<f64>>,
-    /// The largest design peak force over its actuator's capacity.
-    pub design_peak_force_over_capacity: Option<f64>,
-    /// Designs made to choose the weight (the capacity search and the robustness step).
-    pub designs_tried: usize,
-}
-
-/// summary.json `controllers[].robustness`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RobustnessSummary {
-    /// `on` or `off` (the config's `robustness`).
-    pub setting: String,
-    /// The box: story stiffness and floor mass relative radii.
-    pub stiffness: f64,
-    pub mass: f64,
-    /// plumb-robust's verdict on the box: `guaranteed`, `destabilised`, `not_guaranteed`,
-    /// or `nominally_unstable`.
-    pub verdict: String,
-    /// Guaranteed on the box and stable on every sampled building.
-    pub robustly_stable: bool,
-    /// The size of the destabilising perturbation found, in multiples of the box.
-    pub destabilising_size: Option<f64>,
-    /// Where the test's bound peaked or where it stopped (rad/s).
-    pub frequency_rad_s: f64,
-    /// The sampled buildings of `[controller_fragility]` checked and how many are stable
-    /// (0 / 0 when it is off or the test failed first).
-    pub sampled_buildings: usize,
-    pub sampled_stable: usize,
-    /// What made the design robust: `none` (it was), `level`, `bandwidth`, `effort_weight`,
-    /// `mu_box`; `off` with `robustness = "off"`.
-    pub lever: String,
-    /// The design plant's sensor noise over the sensors' `noise_gain` (the bandwidth
-    /// lever; 1: as configured).
-    pub noise_scale: f64,
-    /// One sentence on what the step did.
-    pub note: String,
 }
 
 /// The sampled buildings of `[controller_fragility]` (none when it is off).

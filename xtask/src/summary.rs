@@ -6,7 +6,6 @@ use serde::{Deserialize, Serialize};
 use plumb_lti::StateSpace;
 
 use crate::config::{Quantity, Warning};
-use crate::freq::FrequencyResponseSummary;
 use crate::output::rows;
 use plumb_assess::criteria::{ControllerCriteria, RunMeasures};
 
@@ -23,10 +22,10 @@ pub struct Summary {
     pub tradeoff: Option<TradeoffSummary>,
     /// `[ida]`: intensities, IDA curves per controller and motion, fractiles.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub ida: Option<crate::ida::IdaSummary>,
+    pub ida: Option<IdaSummary>,
     /// `[fragility]`: per controller and limit state, the lognormal median and beta.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub fragility: Option<Vec<crate::ida::FragilityRow>>,
+    pub fragility: Option<Vec<FragilityRow>>,
     pub figures: Vec<String>,
     /// What did not finish: designs that failed (their runs not run), runs that diverged or
     /// failed to integrate, Monte Carlo samples and trade-off points that failed; empty when
@@ -176,22 +175,22 @@ pub struct ControllerSummary {
     pub controller_stable: Option<bool>,
     /// H-infinity designs: the level used against gamma_opt and what the conditioning did.
     #[serde(default)]
-    pub conditioning: Option<crate::buildable::ConditioningSummary>,
+    pub conditioning: Option<ConditioningSummary>,
     /// `order = k`: the reduction, its error bound and the achieved closed-loop norm.
     #[serde(default)]
-    pub reduction: Option<crate::buildable::ReductionSummary>,
+    pub reduction: Option<ReductionSummary>,
     /// `sample_time_s`: the digital controller the runs simulate.
     #[serde(default)]
-    pub digital: Option<crate::buildable::DigitalSummary>,
+    pub digital: Option<DigitalSummary>,
     /// Fraction of `[controller_fragility]`'s perturbed buildings with a stable closed loop.
     #[serde(default)]
     pub stability_rate: Option<f64>,
     /// The smallest destabilising perturbation found (null: none in the box).
     #[serde(default)]
-    pub destabilising_perturbation: Option<crate::perturbed::DestabilisingPerturbation>,
+    pub destabilising_perturbation: Option<DestabilisingPerturbation>,
     /// `[controller_fragility]`: the set, the peak-drift spread, the search.
     #[serde(default)]
-    pub fragility: Option<crate::perturbed::FragilitySummary>,
+    pub fragility: Option<FragilitySummary>,
     /// Robust stability against a `mu` controller's stiffness and mass box (`mu` controllers
     /// and robust H-infinity designs; null for the others): the peak mu upper bound and the
     /// guaranteed stability radius 1 / mu_peak, in multiples of the box.
@@ -201,7 +200,7 @@ pub struct ControllerSummary {
     pub stability_radius: Option<f64>,
     /// The analysis behind them, and a `mu` controller's D-K iteration.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub mu: Option<crate::mu::MuSummary>,
+    pub mu: Option<MuSummary>,
     /// Robust stability on `[controller_fragility]`'s box (beside `closed_loop_stable`, the
     /// nominal verdict): guaranteed by plumb-robust's test and stable on every sampled
     /// building (`lqg`, `hinf`, `mu` designs; null for the others).
@@ -209,12 +208,12 @@ pub struct ControllerSummary {
     pub robustly_stable: Option<bool>,
     /// The verdict behind it and the lever that made the design robust.
     #[serde(default)]
-    pub robustness: Option<crate::robustness::RobustnessSummary>,
+    pub robustness: Option<RobustnessSummary>,
     /// The effort weight the design was made with, and how it was chosen.
     #[serde(default)]
     pub effort_weight: Option<f64>,
     #[serde(default)]
-    pub effort: Option<crate::robustness::EffortSummary>,
+    pub effort: Option<EffortSummary>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -578,4 +577,335 @@ impl SystemFile {
             discrete: None,
         }
     }
+}
+
+/// summary.json `controllers[].conditioning`: what the H-infinity conditioning step did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConditioningSummary {
+    /// False with `conditioning = false` or a fixed `gamma`.
+    pub enabled: bool,
+    /// The controller's level over the verified optimum, gamma / gamma_opt.
+    pub level_over_gamma_opt: f64,
+    /// The level was raised above `backoff * gamma_opt` to meet the criteria.
+    pub level_raised: bool,
+    /// The pole limit applied (rad/s; null when none).
+    pub pole_limit_rad_s: Option<f64>,
+    /// Output multiplicative stability margin `1 / ||T_o||_inf` required and achieved.
+    pub output_margin_required: Option<f64>,
+    pub output_margin: Option<f64>,
+    /// Controller modes above the pole limit removed by residualisation.
+    pub removed_modes: usize,
+    /// Why the controller does not meet every criterion (null: it does).
+    pub reason: Option<String>,
+}
+
+/// summary.json `controllers[].reduction`: the reduced-order controller of `order = k`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReductionSummary {
+    /// `match_dc` (singular perturbation) or `truncate` (balanced truncation).
+    pub method: String,
+    pub order: usize,
+    pub full_order: usize,
+    /// Hankel singular values of the full controller's stable part, largest first.
+    pub hankel_singular_values: Vec<f64>,
+    /// `||K - Kr||_inf <= error_bound` (twice the sum of the discarded Hankel singular values).
+    pub error_bound: f64,
+    /// The design closed loop's H-infinity norm with the reduced controller (verified stable).
+    pub achieved_hinf_norm: f64,
+    /// The full controller's closed-loop norm, for comparison.
+    pub full_achieved_hinf_norm: Option<f64>,
+}
+
+/// summary.json `controllers[].digital`: the controller as it runs at its sample time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DigitalSummary {
+    pub sample_time_s: f64,
+    /// `tustin` or `zoh`.
+    pub method: String,
+    pub delay_samples: usize,
+}
+
+/// summary.json `controllers[].destabilising_perturbation`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DestabilisingPerturbation {
+    /// The size as a fraction of the configured box (1 = the full +-stiffness / +-mass box).
+    pub box_scale: f64,
+    /// The size as the largest relative change of any factor, `max |factor - 1|`.
+    pub max_relative_change: f64,
+    /// Per story (story 1 first): the factor on its stiffness.
+    pub stiffness_factors: Vec<f64>,
+    /// Per floor (floor 1 first): the factor on its mass.
+    pub mass_factors: Vec<f64>,
+    /// Where the direction came from: `vertex`, `random_point` or `sample`.
+    pub found_at: String,
+}
+
+/// summary.json `controllers[].fragility`: the set and the results.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FragilitySummary {
+    pub buildings: usize,
+    pub stable: usize,
+    pub stability_rate: f64,
+    pub seed: u64,
+    pub stiffness_spread: f64,
+    pub mass_spread: f64,
+    pub distribution: String,
+    /// The excitation of the peak drifts.
+    pub excitation: String,
+    /// Percentiles over the stable buildings of the largest peak story drift (m).
+    pub max_peak_drift_m: Option<Percentiles>,
+    /// The same on the nominal building (null when its loop is unstable).
+    pub nominal_max_peak_drift_m: Option<f64>,
+    /// Sampled-data runs that diverged on a building whose continuous loop is stable.
+    pub sampled_diverged: usize,
+    /// The peak drifts are the linear loop's: the controller's commands are clipped at a
+    /// capacity in its runs, not here.
+    #[serde(default)]
+    pub unclipped: bool,
+    pub vertices_checked: usize,
+    pub random_points_checked: usize,
+    pub destabilising_perturbation: Option<DestabilisingPerturbation>,
+}
+
+/// The D-K iteration of a `mu` controller.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DkSummary {
+    pub iterations: Vec<DkIteration>,
+    /// The iteration returned (0-based): the smallest robust-performance peak.
+    pub best: usize,
+    /// Why it stopped: `max_iterations`, `no_progress` or `k_step_failed`.
+    pub stop: String,
+    /// Robust-performance mu peak of the returned controller, at the D-K iteration's own
+    /// level 1 (the unweighted w -> z: < 1 would mean ||T_zw||_inf < 1 on every building of
+    /// the box).
+    pub performance_mu_peak: f64,
+    /// Robust performance at the stated level `performance_level` (1.25 times the nominal
+    /// w -> z norm `nominal_norm`, [`PERFORMANCE_LEVEL_FACTOR`]): the mu peak of the loop with
+    /// z scaled by 1 / level, so that < 1 means the level holds (`robust_performance`): the
+    /// closed loop is stable with ||T_zw||_inf < level on every building of the box
+    /// (Skogestad & Postlethwaite, sec. 8.10.2, the main loop theorem).
+    #[serde(default)]
+    pub performance_level: f64,
+    #[serde(default)]
+    pub nominal_norm: f64,
+    /// `performance_level / nominal_norm` ([`PERFORMANCE_LEVEL_FACTOR`]).
+    #[serde(default)]
+    pub performance_level_factor: f64,
+    #[serde(default)]
+    pub performance_mu: f64,
+    #[serde(default)]
+    pub robust_performance: bool,
+    /// Frequencies of the returned controller's analysis.
+    pub frequencies: usize,
+    /// Wall-clock seconds of the whole iteration (timings.json only).
+    #[serde(skip)]
+    pub seconds: f64,
+}
+
+/// The robust-stability analysis of one controller against a box (`controllers[].mu`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MuSummary {
+    /// The `mu` controller whose box this is, and the box's relative radii (story 1 first).
+    pub box_of: String,
+    pub stiffness_radius: Vec<f64>,
+    pub mass_radius: Vec<f64>,
+    /// Peak of the mu upper bound; its frequency; peak of the lower bound.
+    pub mu_peak: f64,
+    pub mu_lower_peak: f64,
+    pub critical_frequency_rad_s: f64,
+    /// Guaranteed radius (1 / mu_peak) and the radius of the destabilising perturbation found
+    /// (1 / lower bound), in multiples of the box.
+    pub stability_radius: f64,
+    pub stability_radius_upper: f64,
+    /// The frequency grid size and the wall-clock seconds of the analysis (the seconds in
+    /// timings.json only).
+    pub frequencies: usize,
+    #[serde(skip)]
+    pub analysis_seconds: f64,
+    /// Buildings sampled uniformly in the box (seed [`BOX_SEED`]) and how many of their
+    /// closed loops are stable.
+    pub box_samples: usize,
+    pub box_stable: usize,
+    /// The D-K iteration, for `mu` controllers.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dk: Option<DkSummary>,
+}
+
+/// summary.json `controllers[].effort`: the effort weight and the design's forces.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EffortSummary {
+    pub effort_weight: f64,
+    /// How the starting weight was chosen: `config`, `default` (1) or `capacity`.
+    pub source: String,
+    /// The weight before the robustness step raised it (null: not raised).
+    pub raised_from: Option<f64>,
+    /// The excitation of the design's forces (the first the controller runs under).
+    pub design_excitation: Option<String>,
+    /// Per actuator: the peak force of the linear design loop under it (N).
+    #[serde(rename = "design_peak_force_N")]
+    pub design_peak_force_n: Option<Vec<f64>>,
+    /// Per actuator: the capacity (N), null without one.
+    #[serde(rename = "capacity_N")]
+    pub capacity_n: Option<Vec<f64>>,
+    /// The largest design peak force over its actuator's capacity.
+    pub design_peak_force_over_capacity: Option<f64>,
+    /// Designs made to choose the weight (the capacity search and the robustness step).
+    pub designs_tried: usize,
+}
+
+/// summary.json `controllers[].robustness`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobustnessSummary {
+    /// `on` or `off` (the config's `robustness`).
+    pub setting: String,
+    /// The box: story stiffness and floor mass relative radii.
+    pub stiffness: f64,
+    pub mass: f64,
+    /// plumb-robust's verdict on the box: `guaranteed`, `destabilised`, `not_guaranteed`,
+    /// or `nominally_unstable`.
+    pub verdict: String,
+    /// Guaranteed on the box and stable on every sampled building.
+    pub robustly_stable: bool,
+    /// The size of the destabilising perturbation found, in multiples of the box.
+    pub destabilising_size: Option<f64>,
+    /// Where the test's bound peaked or where it stopped (rad/s).
+    pub frequency_rad_s: f64,
+    /// The sampled buildings of `[controller_fragility]` checked and how many are stable
+    /// (0 / 0 when it is off or the test failed first).
+    pub sampled_buildings: usize,
+    pub sampled_stable: usize,
+    /// What made the design robust: `none` (it was), `level`, `bandwidth`, `effort_weight`,
+    /// `mu_box`; `off` with `robustness = "off"`.
+    pub lever: String,
+    /// The design plant's sensor noise over the sensors' `noise_gain` (the bandwidth
+    /// lever; 1: as configured).
+    pub noise_scale: f64,
+    /// One sentence on what the step did.
+    pub note: String,
+}
+
+/// summary.json `ida.motions[]`.
+#[derive(Debug, Clone, Serialize)]
+pub struct IdaMotion {
+    pub name: String,
+    /// Its own (unscaled) intensity, g.
+    pub intensity: f64,
+    pub pga_g: f64,
+    /// The seed of a stochastic motion.
+    pub seed: Option<u64>,
+}
+
+/// summary.json `ida.curves[]`: one IDA curve on the nominal building.
+#[derive(Debug, Clone, Serialize)]
+pub struct IdaCurve {
+    pub controller: String,
+    pub motion: String,
+    /// One per intensity; null where the run did not converge.
+    pub peak_drift_ratio: Vec<Option<f64>>,
+    /// One per intensity: collapse there (a drift ratio above `collapse_drift_ratio`, or no
+    /// convergence).
+    pub collapse: Vec<bool>,
+}
+
+/// summary.json `ida.fractiles[]`: the 16, 50 and 84 % fractiles over the motions of the
+/// peak drift ratio at each intensity (nominal building).
+#[derive(Debug, Clone, Serialize)]
+pub struct IdaFractiles {
+    pub controller: String,
+    /// Per intensity; a collapsed motion counts as an infinite drift ratio, so a fractile
+    /// reached by collapsed motions is null (collapse).
+    pub p16: Vec<Option<f64>>,
+    pub p50: Vec<Option<f64>>,
+    pub p84: Vec<Option<f64>>,
+}
+
+/// summary.json `ida`.
+#[derive(Debug, Clone, Serialize)]
+pub struct IdaSummary {
+    /// `pga` or `sa_t1`.
+    pub intensity_measure: String,
+    /// The unit of every intensity (and fragility median): `g`.
+    pub intensity_unit: String,
+    /// T1 of Sa(T1), s (null for PGA).
+    pub period_s: Option<f64>,
+    /// Damping ratio of Sa(T1) (null for PGA).
+    pub damping_ratio: Option<f64>,
+    pub intensities: Vec<f64>,
+    /// `linear` or `yielding`: the building of every analysis.
+    pub building: String,
+    /// The drift ratio above which an analysis is collapse (null: only a run that does not
+    /// converge is).
+    pub collapse_drift_ratio: Option<f64>,
+    pub motions: Vec<IdaMotion>,
+    pub curves: Vec<IdaCurve>,
+    pub fractiles: Vec<IdaFractiles>,
+}
+
+/// summary.json `fragility[]`.
+#[derive(Debug, Clone, Serialize)]
+pub struct FragilityRow {
+    pub controller: String,
+    pub limit_drift_ratio: f64,
+    /// theta, in the intensity's unit (g); null when the counts admit no fit (see `note`).
+    pub median: Option<f64>,
+    pub beta: Option<f64>,
+    /// `nominal` or `monte_carlo`: the buildings pooled with the motions.
+    pub buildings: String,
+    /// Per intensity: the analyses with a stable closed loop and how many of them exceed the
+    /// limit (the fit's data).
+    pub analyses: Vec<usize>,
+    pub exceedances: Vec<usize>,
+    /// Per intensity, how many of the exceedances are collapses (counted as exceedance).
+    pub collapses: Vec<usize>,
+    /// The fraction of (building, motion) analyses whose closed loop is unstable: they exceed
+    /// every limit at every intensity, so P(exceed | x) = u + (1 - u) Phi(ln(x / median) / beta).
+    pub unstable_fraction: f64,
+    /// Why there is no fit, or that it is extrapolated.
+    pub note: Option<String>,
+}
+
+/// One curve of a frequency-response figure, as summary.json gives it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct CurveSummary {
+    pub controller: String,
+    /// The H-infinity norm of the loop drawn (Bruinsma-Steinbuch): the peak of the curve;
+    /// null when the loop is unstable.
+    pub hinf_norm: Option<f64>,
+    /// Where the peak is (rad/s); null when unstable or approached only as w -> infinity.
+    pub peak_frequency_rad_s: Option<f64>,
+}
+
+/// A `frequency_response` figure's numbers (summary.json `frequency_responses`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct FrequencyResponseSummary {
+    /// The figure's file (as in `figures`).
+    pub file: String,
+    /// `drift`, `coupled_error`, `displacement`, `acceleration` (from the ground
+    /// acceleration) or `design` (the design loop w -> z).
+    pub response: String,
+    /// The unit of the curves' values.
+    pub unit: String,
+    pub curves: Vec<CurveSummary>,
+}
+
+/// One D-K iteration (plumb-robust's `MusynIteration`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DkIteration {
+    /// The level the K-step's controller was built for, and its verified optimum (on the
+    /// D-scaled plant).
+    pub gamma: f64,
+    pub gamma_opt: f64,
+    /// Peak of the robust-performance mu upper bound (mixed real / complex).
+    pub mu_peak: f64,
+    /// Peak of the complex bound (what the K-step sees).
+    pub complex_mu_peak: f64,
+    pub controller_states: usize,
+    /// Order of each D filter the K-step used (one per uncertain parameter).
+    pub filter_orders: Vec<usize>,
+    /// Wall-clock seconds of the K-step and of its mu analysis: in timings.json, not in
+    /// summary.json (whose bytes do not depend on the machine's speed).
+    #[serde(skip)]
+    pub synthesis_seconds: f64,
+    #[serde(skip)]
+    pub analysis_seconds: f64,
 }

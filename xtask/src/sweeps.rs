@@ -31,35 +31,8 @@ pub fn perturbation(spec: &MonteCarlo, n: usize, index: usize) -> Perturbation {
     }
 }
 
-/// The largest peak drift ratio of any story, in % of the story height (plumb-assess's
-/// [`plumb_assess::ida::peak_drift_ratio`]; 0 for lists it cannot read).
-pub fn max_drift_percent(peak_drift_m: &[f64], heights_m: &[f64]) -> f64 {
-    100.0 * plumb_assess::ida::peak_drift_ratio(peak_drift_m, heights_m).unwrap_or(0.0)
-}
-
+pub use plumb_assess::monte_carlo::{max_drift_percent, SampleOutcome};
 pub use plumb_assess::{percentile, percentiles};
-
-/// Outcome of one sample for one controller.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SampleOutcome {
-    /// The closed loop is unstable on the sample.
-    Unstable,
-    /// The peak drift per story (m).
-    Peaks(Vec<f64>),
-    /// The run diverged or failed to integrate (a nonlinear loop), or the controller's design
-    /// failed: the message.
-    Failed(String),
-}
-
-impl SampleOutcome {
-    pub fn peaks(&self) -> Option<&Vec<f64>> {
-        match self {
-            Self::Peaks(p) => Some(p),
-            _ => None,
-        }
-    }
-}
 
 /// Monte Carlo sample `i`: every Monte Carlo controller on the perturbed building (a
 /// controller whose design failed, `design_failures`, is not run).
@@ -110,42 +83,23 @@ pub fn monte_carlo_summary(
     spec: &MonteCarlo,
     outcomes: &[Vec<SampleOutcome>],
 ) -> MonteCarloResult {
-    let n = exp.structure.nfloors();
     let mut controllers = Vec::new();
     let mut hist = Vec::new();
     for (j, &c) in spec.controllers.iter().enumerate() {
-        let stable: Vec<&Vec<f64>> = outcomes.iter().filter_map(|o| o[j].peaks()).collect();
-        let failed: Vec<&str> = outcomes
-            .iter()
-            .filter_map(|o| match &o[j] {
-                SampleOutcome::Failed(m) => Some(m.as_str()),
-                _ => None,
-            })
-            .collect();
-        let maxes: Vec<f64> = stable
-            .iter()
-            .map(|v| v.iter().copied().fold(0.0, f64::max))
-            .collect();
-        let per_story = (0..n)
-            .filter_map(|s| percentiles(stable.iter().map(|v| v[s]).collect()))
-            .collect();
+        let mine: Vec<SampleOutcome> = outcomes.iter().map(|o| o[j].clone()).collect();
+        let s = plumb_assess::monte_carlo::summarise(&mine, &exp.structure.heights_m);
         controllers.push(MonteCarloController {
             controller: exp.controllers[c].name.clone(),
             samples: spec.samples,
-            stable: stable.len(),
-            fraction_stable: stable.len() as f64 / spec.samples as f64,
-            failed: failed.len(),
-            first_failure: failed.first().map(|m| (*m).to_owned()),
-            max_peak_drift_m: percentiles(maxes.clone()),
-            peak_drift_m_per_story: per_story,
-            max_peak_drift_percent: percentiles(
-                stable
-                    .iter()
-                    .map(|v| max_drift_percent(v, &exp.structure.heights_m))
-                    .collect(),
-            ),
+            stable: s.stable,
+            fraction_stable: s.stable as f64 / spec.samples as f64,
+            failed: s.failed,
+            first_failure: s.first_failure,
+            max_peak_drift_m: s.max_peak_drift_m,
+            peak_drift_m_per_story: s.peak_drift_m_per_story,
+            max_peak_drift_percent: s.max_peak_drift_percent,
         });
-        hist.push((c, maxes));
+        hist.push((c, s.max_peak_drifts_m));
     }
     MonteCarloResult {
         summary: MonteCarloSummary {

@@ -4,8 +4,13 @@
 //!   run from its histories, and their ratios to the uncontrolled run's;
 //! - [`stats`]: percentiles of Monte Carlo outcomes (linear interpolation between order
 //!   statistics);
+//! - [`monte_carlo`]: the stable fraction and drift percentiles of a controller's runs on
+//!   sampled perturbed buildings;
 //! - [`ida`]: incremental dynamic analysis: intensity measures of a record, the exact linear
 //!   scaling of a linear loop's peak drift ratio, fractiles over motions with collapses;
+//! - [`fragility_check`]: the controller fragility check: the stability rate over seeded
+//!   perturbed buildings, box vertices and the bisection to the smallest destabilising
+//!   perturbation;
 //! - [`fragility`]: the maximum-likelihood lognormal fragility function of exceedance counts
 //!   (Baker 2015), and the closed-form fit of known capacities.
 //!
@@ -29,8 +34,12 @@
 pub mod criteria;
 mod error;
 pub mod fragility;
+pub mod fragility_check;
 pub mod ida;
+pub mod monte_carlo;
 pub mod stats;
 
 pub use error::AssessError;
+/// The threads of the loops over buildings (plumb-dense's choice, re-exported).
+pub use plumb_dense::Parallelism;
 pub use stats::{percentile, percentiles, Percentiles};

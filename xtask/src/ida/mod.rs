@@ -31,6 +31,7 @@ use plumb_excitation::Record;
 use crate::closed_loop::RunLoop;
 use crate::config::{Device, Experiment, Filter, Ida, IntensityMeasure, Suite, Warning};
 use crate::design::Designed;
+pub use crate::summary::{FragilityRow, IdaCurve, IdaFractiles, IdaMotion, IdaSummary};
 use crate::Error;
 
 /// One unit of IDA work.
@@ -342,86 +343,6 @@ pub fn compute(
         pga_g: rec.pga_g(),
         drift_ratios,
     })
-}
-
-/// summary.json `ida.motions[]`.
-#[derive(Debug, Clone, Serialize)]
-pub struct IdaMotion {
-    pub name: String,
-    /// Its own (unscaled) intensity, g.
-    pub intensity: f64,
-    pub pga_g: f64,
-    /// The seed of a stochastic motion.
-    pub seed: Option<u64>,
-}
-
-/// summary.json `ida.curves[]`: one IDA curve on the nominal building.
-#[derive(Debug, Clone, Serialize)]
-pub struct IdaCurve {
-    pub controller: String,
-    pub motion: String,
-    /// One per intensity; null where the run did not converge.
-    pub peak_drift_ratio: Vec<Option<f64>>,
-    /// One per intensity: collapse there (a drift ratio above `collapse_drift_ratio`, or no
-    /// convergence).
-    pub collapse: Vec<bool>,
-}
-
-/// summary.json `ida.fractiles[]`: the 16, 50 and 84 % fractiles over the motions of the
-/// peak drift ratio at each intensity (nominal building).
-#[derive(Debug, Clone, Serialize)]
-pub struct IdaFractiles {
-    pub controller: String,
-    /// Per intensity; a collapsed motion counts as an infinite drift ratio, so a fractile
-    /// reached by collapsed motions is null (collapse).
-    pub p16: Vec<Option<f64>>,
-    pub p50: Vec<Option<f64>>,
-    pub p84: Vec<Option<f64>>,
-}
-
-/// summary.json `ida`.
-#[derive(Debug, Clone, Serialize)]
-pub struct IdaSummary {
-    /// `pga` or `sa_t1`.
-    pub intensity_measure: String,
-    /// The unit of every intensity (and fragility median): `g`.
-    pub intensity_unit: String,
-    /// T1 of Sa(T1), s (null for PGA).
-    pub period_s: Option<f64>,
-    /// Damping ratio of Sa(T1) (null for PGA).
-    pub damping_ratio: Option<f64>,
-    pub intensities: Vec<f64>,
-    /// `linear` or `yielding`: the building of every analysis.
-    pub building: String,
-    /// The drift ratio above which an analysis is collapse (null: only a run that does not
-    /// converge is).
-    pub collapse_drift_ratio: Option<f64>,
-    pub motions: Vec<IdaMotion>,
-    pub curves: Vec<IdaCurve>,
-    pub fractiles: Vec<IdaFractiles>,
-}
-
-/// summary.json `fragility[]`.
-#[derive(Debug, Clone, Serialize)]
-pub struct FragilityRow {
-    pub controller: String,
-    pub limit_drift_ratio: f64,
-    /// theta, in the intensity's unit (g); null when the counts admit no fit (see `note`).
-    pub median: Option<f64>,
-    pub beta: Option<f64>,
-    /// `nominal` or `monte_carlo`: the buildings pooled with the motions.
-    pub buildings: String,
-    /// Per intensity: the analyses with a stable closed loop and how many of them exceed the
-    /// limit (the fit's data).
-    pub analyses: Vec<usize>,
-    pub exceedances: Vec<usize>,
-    /// Per intensity, how many of the exceedances are collapses (counted as exceedance).
-    pub collapses: Vec<usize>,
-    /// The fraction of (building, motion) analyses whose closed loop is unstable: they exceed
-    /// every limit at every intensity, so P(exceed | x) = u + (1 - u) Phi(ln(x / median) / beta).
-    pub unstable_fraction: f64,
-    /// Why there is no fit, or that it is extrapolated.
-    pub note: Option<String>,
 }
 
 /// The IDA and fragility results of an experiment.

@@ -1,12 +1,16 @@
-//! The ASCE benchmark criteria and a lognormal fragility of the seed's synchronised H-infinity
-//! design, from the library crates alone (plumb-assess on plumb-sim's histories):
+//! The ASCE benchmark criteria, a lognormal fragility and the controller fragility check of the
+//! seed's synchronised H-infinity design, from the library crates alone (plumb-assess on plumb-sim's histories):
 //! `cargo run --release --example assess`.
 
 use std::error::Error;
 
 use plumb_assess::criteria::{measures, ratios, Building, Histories};
 use plumb_assess::fragility::{fit_capacities, Fit};
+use plumb_assess::fragility_check::{check, FragilityCheck, Outcome};
 use plumb_assess::ida::{intensity_g, IntensityMeasure};
+use plumb_excitation::uncertainty::{
+    Distribution, ParameterSampler, ParameterSpec, Perturbation, Scope,
+};
 use plumb_excitation::Record;
 use plumb_sim::{ClosedLoop, ClosedLoopOptions, Excitation};
 use plumb_structure::presets::{seed_actuators, seed_building, seed_sensors};
@@ -104,5 +108,45 @@ fn main() -> Result<(), Box<dyn Error>> {
             capacities.len()
         );
     }
+    // 3. the controller fragility check: the design loop on 200 buildings of story stiffness
+    // +-20 % and floor mass +-10 % (uniform, seeded), and the smallest destabilising change
+    let spread = |rel| Perturbation::new(Distribution::uniform(rel), Scope::PerStory);
+    let (stiffness, mass) = (spread(0.2), spread(0.1));
+    let spec = ParameterSpec {
+        stiffness,
+        mass,
+        ..Default::default()
+    };
+    let sampler = ParameterSampler::new(spec, 1)?;
+    let stable = |kf: &[f64], mf: &[f64]| -> Result<bool, String> {
+        let e = |e: &dyn std::fmt::Display| e.to_string();
+        let m = building.scaled(mf, kf, 1.0).map_err(|x| e(&x))?;
+        let m = m.model(&act, &seed_sensors()).map_err(|x| e(&x))?;
+        let p = m
+            .generalised_plant(&[], &reg.c1, &reg.d12, &reg.names)
+            .map_err(|x| e(&x))?;
+        p.lft_lower(&k, nmeas, ncon)
+            .map_err(|x| e(&x))?
+            .is_stable()
+            .map_err(|x| e(&x))
+    };
+    // the rate only: no run on the perturbed buildings, so no peak drift (0)
+    let outcome = |kf: &[f64], mf: &[f64]| {
+        Ok(if stable(kf, mf)? {
+            Outcome::Stable(0.0)
+        } else {
+            Outcome::Unstable
+        })
+    };
+    let r = check(
+        &FragilityCheck::new(n, 0.2, 0.1, &sampler, 200),
+        outcome,
+        stable,
+    )?;
+    let smallest = r.destabilising.map(|d| d.max_relative_change);
+    println!(
+        "stable on {:.1} % of 200 buildings; smallest destabilising change {smallest:?}",
+        100.0 * r.stability_rate
+    );
     Ok(())
 }

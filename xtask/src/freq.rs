@@ -6,6 +6,7 @@
 use faer::Mat;
 use serde::{Deserialize, Serialize};
 
+use plumb_assess::freq::{sigma_max_curves, FreqError};
 use plumb_lti::StateSpace;
 use plumb_structure::StructuralModel;
 
@@ -15,9 +16,6 @@ use crate::design::Designed;
 use crate::plant::control_unit;
 pub use crate::summary::{CurveSummary, FrequencyResponseSummary};
 use crate::Error;
-
-/// Grid points per decade of frequency.
-const PER_DECADE: usize = 80;
 
 /// A computed frequency-response figure: its summary, the grid and each curve's values.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -96,25 +94,7 @@ pub fn design_loop(
     lp.regulated().map(Some).map_err(lti("design loop"))
 }
 
-/// Log-spaced frequencies from a decade below the first natural frequency to a decade above
-/// the last, widened to include `extra` (peak frequencies), with the natural frequencies and
-/// `extra` themselves on the grid.
-pub fn grid(natural: &[f64], extra: &[f64]) -> Vec<f64> {
-    let lo0 = natural.first().copied().unwrap_or(1.0) / 10.0;
-    let hi0 = natural.last().copied().unwrap_or(1.0) * 10.0;
-    let lo = extra.iter().fold(lo0, |a, &x| a.min(x / 2.0));
-    let hi = extra.iter().fold(hi0, |a, &x| a.max(x * 2.0));
-    let (l0, l1) = (lo.log10(), hi.log10());
-    let m = ((l1 - l0) * PER_DECADE as f64).ceil().max(1.0) as usize;
-    let mut w: Vec<f64> = (0..=m)
-        .map(|k| 10f64.powf(l0 + (l1 - l0) * k as f64 / m as f64))
-        .chain(natural.iter().copied())
-        .chain(extra.iter().copied())
-        .collect();
-    w.sort_by(f64::total_cmp);
-    w.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs());
-    w
-}
+pub use plumb_assess::freq::grid;
 
 /// The curves of one `frequency_response` figure over `controllers`.
 #[allow(clippy::too_many_arguments)]
@@ -170,43 +150,24 @@ pub fn frequency_response(
                 ground_loop(exp, &loops[c], prefix, coupling.as_ref())?
             }
         };
-        let stable = sys.is_stable().map_err(lti("poles"))?;
-        let norm = if stable {
-            Some(sys.hinf_norm().map_err(lti("H-infinity norm"))?)
-        } else {
-            None
-        };
-        systems.push((c, sys, norm));
+        systems.push((c, sys));
     }
-    let peaks: Vec<f64> = systems
-        .iter()
-        .filter_map(|(_, _, h)| h.as_ref().map(|h| h.peak_frequency))
-        .filter(|w| w.is_finite() && *w > 0.0)
-        .collect();
-    let w = grid(&exp.structure.modal.frequencies_rad_s, &peaks);
-    let mut curves = Vec::new();
-    let mut summaries = Vec::new();
-    for (c, sys, norm) in &systems {
-        let fr = sys
-            .frequency_response()
-            .map_err(lti("frequency response"))?;
-        let sigma: Vec<f64> = w
-            .iter()
-            .map(|&x| {
-                fr.singular_values_at(x)
-                    .map(|s| s.first().copied().unwrap_or(0.0))
-            })
-            .collect::<Result<_, _>>()
-            .map_err(lti("singular values"))?;
-        if let Some(bad) = sigma.iter().position(|s| !s.is_finite()) {
-            return Err(Error::NonFinite {
+    let loops: Vec<StateSpace> = systems.iter().map(|(_, s)| s.clone()).collect();
+    let (w, computed) =
+        sigma_max_curves(&loops, &exp.structure.modal.frequencies_rad_s).map_err(|e| match e {
+            FreqError::Lti { what, source } => lti(what)(source),
+            FreqError::NonFinite { system, frequency } => Error::NonFinite {
                 what: format!(
                     "figure `{file}`: frequency response of `{}`",
-                    exp.controllers[*c].name
+                    exp.controllers[systems[system].0].name
                 ),
-                detail: format!("at {} rad/s", w[bad]),
-            });
-        }
+                detail: format!("at {frequency} rad/s"),
+            },
+        })?;
+    let mut curves = Vec::new();
+    let mut summaries = Vec::new();
+    for ((c, _), curve) in systems.iter().zip(computed) {
+        let norm = curve.hinf;
         summaries.push(CurveSummary {
             controller: exp.controllers[*c].name.clone(),
             hinf_norm: norm.as_ref().map(|h| h.norm),
@@ -215,7 +176,7 @@ pub fn frequency_response(
                 .map(|h| h.peak_frequency)
                 .filter(|w| w.is_finite()),
         });
-        curves.push((*c, sigma));
+        curves.push((*c, curve.sigma_max));
     }
     let (keyword, unit) = describe(response);
     Ok(FrequencyResponse {

@@ -31,7 +31,8 @@
 
 use rayon::prelude::*;
 
-use plumb_robust::{MuOptions, RobustError, RobustLevelOptions, Verdict};
+use plumb_assess::confirm::{confirm, ConfirmError, Confirmation};
+use plumb_robust::RobustLevelOptions;
 use plumb_structure::{ParametricUncertainty, StructuralModel};
 use plumb_synthesis::weights::{smallest_passing_weight, WeightSearchError, WeightSearchOptions};
 
@@ -97,39 +98,21 @@ impl Samples {
         Ok(Self { models })
     }
 
-    /// How many of the buildings the design's loop is stable on.
-    fn stable(&self, exp: &Experiment, d: &Designed) -> Result<usize, Error> {
-        let ok: Vec<bool> = crate::error::first_error(
-            self.models
-                .par_iter()
-                .map(|m| {
-                    let lp = d.run_loop(exp, m, &Device::Linear)?;
-                    Ok(lp.is_stable().unwrap_or(false))
-                })
-                .collect(),
-        )?;
-        Ok(ok.iter().filter(|s| **s).count())
+    /// Whether the design's loop is stable on building `i`.
+    fn stable_on(&self, exp: &Experiment, d: &Designed, i: usize) -> Result<bool, Error> {
+        let lp = d.run_loop(exp, &self.models[i], &Device::Linear)?;
+        Ok(lp.is_stable().unwrap_or(false))
     }
 }
 
-/// The verdict on one design.
-#[derive(Debug, Clone)]
-struct Checked {
-    verdict: &'static str,
-    destabilising: Option<f64>,
-    frequency: f64,
-    sampled: usize,
-    stable: usize,
-}
-
-impl Checked {
-    fn robust(&self) -> bool {
-        self.verdict == "guaranteed" && self.stable == self.sampled
-    }
-}
-
-/// plumb-robust's test of design `d` on the box, then (when it passes) the sampled buildings.
-fn check(exp: &Experiment, t: &Target, samples: &Samples, d: &Designed) -> Result<Checked, Error> {
+/// plumb-assess's confirmation of design `d`: plumb-robust's test on the box, then (when it
+/// passes) the sampled buildings.
+fn check(
+    exp: &Experiment,
+    t: &Target,
+    samples: &Samples,
+    d: &Designed,
+) -> Result<Confirmation, Error> {
     let c = &exp.controllers[d.index];
     let (Some(k), Some(z)) = (&d.controller, &d.z) else {
         return Err(Error::NotAvailable {
@@ -138,51 +121,13 @@ fn check(exp: &Experiment, t: &Target, samples: &Samples, d: &Designed) -> Resul
     };
     let um = crate::mu::uncertain_model(exp, c, &t.uncertainty)?;
     let up = crate::mu::uncertain_plant(exp, c, &um, z)?;
-    let test = plumb_robust::robustly_stabilises(
-        &up.plant,
-        up.ndelta(),
-        up.nmeas,
-        up.ncon,
-        k,
-        1.0,
-        &MuOptions::default(),
-    );
-    let test = match test {
-        Ok(t) => t,
-        Err(RobustError::Unstable { .. }) => {
-            return Ok(Checked {
-                verdict: "nominally_unstable",
-                destabilising: Some(0.0),
-                frequency: 0.0,
-                sampled: 0,
-                stable: 0,
-            })
-        }
-        Err(e) => {
-            return Err(failed(
-                c,
-                "robust stability test",
-                &e,
-                "report this as a bug",
-            ))
-        }
-    };
-    let verdict = match test.verdict {
-        Verdict::Guaranteed => "guaranteed",
-        Verdict::Destabilised => "destabilised",
-        Verdict::NotGuaranteed => "not_guaranteed",
-    };
-    let (sampled, stable) = if test.passed() {
-        (samples.models.len(), samples.stable(exp, d)?)
-    } else {
-        (0, 0)
-    };
-    Ok(Checked {
-        verdict,
-        destabilising: test.destabilising.as_ref().map(|x| x.size),
-        frequency: test.frequency,
-        sampled,
-        stable,
+    let n = samples.models.len();
+    confirm(&up.plant, up.ndelta(), up.nmeas, up.ncon, k, n, |i| {
+        samples.stable_on(exp, d, i)
+    })
+    .map_err(|e| match e {
+        ConfirmError::Robust(e) => failed(c, "robust stability test", &e, "report this as a bug"),
+        ConfirmError::Sample(e) => e,
     })
 }
 
@@ -349,24 +294,25 @@ pub fn design(
     probe_target.level.bisect = false;
     // the design at (weight, noise scale) and whether it is robust (and, for a weight chosen
     // for the capacity, feasible); `probe`: whether some level holds, not the lowest
-    let attempt = |w: f64, noise: f64, probe: bool| -> Result<(Designed, Checked, bool), Error> {
-        let mut sh = shaping_at(&base, w);
-        sh.noise_scale = noise;
-        let tg = if probe { &probe_target } else { t };
-        let d = design::design_with(exp, model, index, &sh, None, Some(tg))?;
-        let ch = check(exp, t, samples, &d)?;
-        let ok = ch.robust()
-            && (!feasible_needed
-                || match (sig, &cap) {
-                    (Some(s), Some(cap)) => {
-                        over_capacity(&peak_forces(exp, model, &d, s)?, cap) <= 1.0
-                    }
-                    _ => true,
-                });
-        Ok((d, ch, ok))
-    };
+    let attempt =
+        |w: f64, noise: f64, probe: bool| -> Result<(Designed, Confirmation, bool), Error> {
+            let mut sh = shaping_at(&base, w);
+            sh.noise_scale = noise;
+            let tg = if probe { &probe_target } else { t };
+            let d = design::design_with(exp, model, index, &sh, None, Some(tg))?;
+            let ch = check(exp, t, samples, &d)?;
+            let ok = ch.robust()
+                && (!feasible_needed
+                    || match (sig, &cap) {
+                        (Some(s), Some(cap)) => {
+                            over_capacity(&peak_forces(exp, model, &d, s)?, cap) <= 1.0
+                        }
+                        _ => true,
+                    });
+            Ok((d, ch, ok))
+        };
     let finish = |mut d: Designed,
-                  ch: &Checked,
+                  ch: &Confirmation,
                   w: f64,
                   noise: f64,
                   tried: usize,
@@ -554,15 +500,15 @@ pub fn design(
     ))
 }
 
-fn summary(t: &Target, ch: &Checked, lever: &str, note: String) -> RobustnessSummary {
+fn summary(t: &Target, ch: &Confirmation, lever: &str, note: String) -> RobustnessSummary {
     RobustnessSummary {
         setting: if lever == "off" { "off" } else { "on" }.into(),
         stiffness: t.stiffness,
         mass: t.mass,
-        verdict: ch.verdict.into(),
+        verdict: ch.verdict.as_str().into(),
         robustly_stable: ch.robust(),
-        destabilising_size: ch.destabilising,
-        frequency_rad_s: ch.frequency,
+        destabilising_size: ch.destabilising_size,
+        frequency_rad_s: ch.frequency_rad_s,
         sampled_buildings: ch.sampled,
         sampled_stable: ch.stable,
         lever: lever.into(),

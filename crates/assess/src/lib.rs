@@ -8,9 +8,13 @@
 //!   sampled perturbed buildings;
 //! - [`ida`]: incremental dynamic analysis: intensity measures of a record, the exact linear
 //!   scaling of a linear loop's peak drift ratio, fractiles over motions with collapses;
+//! - [`confirm`]: the confirmation of a robust design: the guaranteed real-mu test on the
+//!   uncertain plant's box, then the loop on sampled buildings;
 //! - [`fragility_check`]: the controller fragility check: the stability rate over seeded
 //!   perturbed buildings, box vertices and the bisection to the smallest destabilising
 //!   perturbation;
+//! - [`freq`]: frequency-response data of closed loops: sigma_max on a shared log grid and
+//!   the H-infinity norm of each stable loop;
 //! - [`fragility`]: the maximum-likelihood lognormal fragility function of exceedance counts
 //!   (Baker 2015), and the closed-form fit of known capacities.
 //!
@@ -31,10 +35,12 @@
 //! assert_eq!(m.peak_base_shear_n, 2.0e5);
 //! ```
 
+pub mod confirm;
 pub mod criteria;
 mod error;
 pub mod fragility;
 pub mod fragility_check;
+pub mod freq;
 pub mod ida;
 pub mod monte_carlo;
 pub mod stats;

@@ -1,0 +1,194 @@
+//! The application's modules import each other without a circle (issue 27): the graph of
+//! `crate::<module>` paths in xtask/src (code, not comments; one node per top-level module,
+//! a folder's files counted as its module) has no strongly connected component of more than
+//! one module. A failure prints the circle.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+/// The modules named after `crate::` in `src` (a `crate::{a, b::c}` group gives a and b).
+fn imports(src: &str) -> BTreeSet<String> {
+    let code: String = src
+        .lines()
+        .map(|l| match l.find("//") {
+            Some(i) => &l[..i],
+            None => l,
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let ident = |s: &str| -> String {
+        s.chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+            .collect()
+    };
+    let mut out = BTreeSet::new();
+    let mut rest = code.as_str();
+    while let Some(i) = rest.find("crate::") {
+        rest = &rest[i + "crate::".len()..];
+        if let Some(group) = rest.strip_prefix('{') {
+            // the names at depth 1 of the group
+            let (mut depth, mut start) = (1usize, 0usize);
+            for (j, c) in group.char_indices() {
+                match c {
+                    '{' => depth += 1,
+                    '}' if depth == 1 => {
+                        out.insert(ident(group[start..j].trim()));
+                        break;
+                    }
+                    '}' => depth -= 1,
+                    ',' if depth == 1 => {
+                        out.insert(ident(group[start..j].trim()));
+                        start = j + 1;
+                    }
+                    _ => {}
+                }
+            }
+        } else {
+            out.insert(ident(rest));
+        }
+    }
+    out
+}
+
+/// Top-level module -> the modules it imports.
+fn graph(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
+    let mut files = Vec::new();
+    let mut stack = vec![src.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                files.push(p);
+            }
+        }
+    }
+    let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for f in &files {
+        let rel = f.strip_prefix(src).unwrap();
+        let first = rel
+            .components()
+            .next()
+            .unwrap()
+            .as_os_str()
+            .to_string_lossy();
+        let top = first.trim_end_matches(".rs").to_string();
+        if top == "lib" || top == "main" {
+            continue; // the crate root declares and re-exports every module
+        }
+        let deps = imports(&std::fs::read_to_string(f).unwrap());
+        g.entry(top.clone())
+            .or_default()
+            .extend(deps.into_iter().filter(|d| *d != top));
+    }
+    let names: BTreeSet<String> = g.keys().cloned().collect();
+    for deps in g.values_mut() {
+        deps.retain(|d| names.contains(d));
+    }
+    g
+}
+
+/// The strongly connected components of more than one node (Tarjan).
+fn circles(g: &BTreeMap<String, BTreeSet<String>>) -> Vec<Vec<String>> {
+    struct T<'a> {
+        g: &'a BTreeMap<String, BTreeSet<String>>,
+        index: BTreeMap<&'a str, usize>,
+        low: BTreeMap<&'a str, usize>,
+        stack: Vec<&'a str>,
+        on: BTreeSet<&'a str>,
+        out: Vec<Vec<String>>,
+    }
+    fn visit<'a>(t: &mut T<'a>, v: &'a str) {
+        let n = t.index.len();
+        t.index.insert(v, n);
+        t.low.insert(v, n);
+        t.stack.push(v);
+        t.on.insert(v);
+        for w in &t.g[v] {
+            let w = w.as_str();
+            if !t.index.contains_key(w) {
+                visit(t, w);
+                let lw = t.low[w];
+                let lv = t.low.get_mut(v).unwrap();
+                *lv = (*lv).min(lw);
+            } else if t.on.contains(w) {
+                let iw = t.index[w];
+                let lv = t.low.get_mut(v).unwrap();
+                *lv = (*lv).min(iw);
+            }
+        }
+        if t.low[v] == t.index[v] {
+            let mut c = Vec::new();
+            loop {
+                let w = t.stack.pop().unwrap();
+                t.on.remove(w);
+                c.push(w.to_string());
+                if w == v {
+                    break;
+                }
+            }
+            if c.len() > 1 {
+                c.sort();
+                t.out.push(c);
+            }
+        }
+    }
+    let mut t = T {
+        g,
+        index: BTreeMap::new(),
+        low: BTreeMap::new(),
+        stack: Vec::new(),
+        on: BTreeSet::new(),
+        out: Vec::new(),
+    };
+    for v in g.keys() {
+        if !t.index.contains_key(v.as_str()) {
+            visit(&mut t, v);
+        }
+    }
+    t.out
+}
+
+#[test]
+fn the_parser_reads_groups_and_paths() {
+    let src = "use crate::{a, b::{C, D}, e::F};\nlet x = crate::g::h(); // crate::comment\n";
+    let got: Vec<String> = imports(src).into_iter().collect();
+    assert_eq!(got, ["a", "b", "e", "g"]);
+}
+
+#[test]
+fn the_detector_finds_a_circle() {
+    let mut g = BTreeMap::new();
+    let set = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<BTreeSet<_>>();
+    g.insert("a".to_string(), set(&["b"]));
+    g.insert("b".to_string(), set(&["c"]));
+    g.insert("c".to_string(), set(&["a"]));
+    g.insert("d".to_string(), set(&["a"]));
+    assert_eq!(circles(&g), vec![vec!["a", "b", "c"]]);
+}
+
+#[test]
+fn xtask_has_no_import_circle() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let g = graph(&src);
+    assert!(g.len() > 20, "the modules of xtask/src were not found");
+    let c = circles(&g);
+    let show: Vec<String> = c
+        .iter()
+        .map(|m| {
+            m.iter()
+                .map(|v| {
+                    let inside: Vec<&str> = g[v]
+                        .iter()
+                        .filter(|w| m.contains(w))
+                        .map(String::as_str)
+                        .collect();
+                    format!("{v} -> {}", inside.join(", "))
+                })
+                .collect::<Vec<_>>()
+                .join("; ")
+        })
+        .collect();
+    assert!(c.is_empty(), "import circles in xtask/src: {show:#?}");
+}

@@ -32,16 +32,19 @@
 //! design's peak forces over the capacity).
 
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
-use plumb_robust::{MuOptions, RobustError, RobustLevelOptions, Verdict};
+use plumb_assess::confirm::{confirm, ConfirmError, Confirmation};
+use plumb_robust::RobustLevelOptions;
 use plumb_structure::{ParametricUncertainty, StructuralModel};
 use plumb_synthesis::weights::{smallest_passing_weight, WeightSearchError, WeightSearchOptions};
 
 use crate::config::{Design, Device, Experiment, Robustness, Warning};
-use crate::design::{self, failed, Designed, Shaping};
+use crate::design;
+pub use crate::designed::Target;
+use crate::designed::{failed, Designed, Shaping};
 use crate::excite::Signals;
 use crate::summary::ControllerSummary;
+pub use crate::summary::{EffortSummary, RobustnessSummary};
 use crate::Error;
 
 /// The default box when `[controller_fragility]` is off.
@@ -55,15 +58,6 @@ pub const MAX_WEIGHT_FACTOR: f64 = 65536.0;
 /// order: factors of sqrt(10) up to [`MAX_NOISE_SCALE`].
 pub const NOISE_SCALES: [f64; 5] = [1.0, 3.1622776601683795, 10.0, 31.622776601683793, 100.0];
 pub const MAX_NOISE_SCALE: f64 = 100.0;
-
-/// The box a design must hold and the options of the robust level step.
-#[derive(Debug, Clone)]
-pub struct Target {
-    pub uncertainty: ParametricUncertainty,
-    pub stiffness: f64,
-    pub mass: f64,
-    pub level: RobustLevelOptions,
-}
 
 /// The experiment's box: `[controller_fragility]`'s (the default one when it is off); None
 /// when both radii are 0.
@@ -83,60 +77,6 @@ pub fn target(exp: &Experiment) -> Option<Target> {
     })
 }
 
-/// summary.json `controllers[].effort`: the effort weight and the design's forces.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct EffortSummary {
-    pub effort_weight: f64,
-    /// How the starting weight was chosen: `config`, `default` (1) or `capacity`.
-    pub source: String,
-    /// The weight before the robustness step raised it (null: not raised).
-    pub raised_from: Option<f64>,
-    /// The excitation of the design's forces (the first the controller runs under).
-    pub design_excitation: Option<String>,
-    /// Per actuator: the peak force of the linear design loop under it (N).
-    #[serde(rename = "design_peak_force_N")]
-    pub design_peak_force_n: Option<Vec<f64>>,
-    /// Per actuator: the capacity (N), null without one.
-    #[serde(rename = "capacity_N")]
-    pub capacity_n: Option<Vec<f64>>,
-    /// The largest design peak force over its actuator's capacity.
-    pub design_peak_force_over_capacity: Option<f64>,
-    /// Designs made to choose the weight (the capacity search and the robustness step).
-    pub designs_tried: usize,
-}
-
-/// summary.json `controllers[].robustness`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RobustnessSummary {
-    /// `on` or `off` (the config's `robustness`).
-    pub setting: String,
-    /// The box: story stiffness and floor mass relative radii.
-    pub stiffness: f64,
-    pub mass: f64,
-    /// plumb-robust's verdict on the box: `guaranteed`, `destabilised`, `not_guaranteed`,
-    /// or `nominally_unstable`.
-    pub verdict: String,
-    /// Guaranteed on the box and stable on every sampled building.
-    pub robustly_stable: bool,
-    /// The size of the destabilising perturbation found, in multiples of the box.
-    pub destabilising_size: Option<f64>,
-    /// Where the test's bound peaked or where it stopped (rad/s).
-    pub frequency_rad_s: f64,
-    /// The buildings of `[controller_fragility]` at the full box checked (its sampled
-    /// buildings, then the box's vertices and random points) and how many are stable (0 / 0
-    /// when it is off or the test failed first).
-    pub sampled_buildings: usize,
-    pub sampled_stable: usize,
-    /// What made the design robust: `none` (it was), `level`, `bandwidth`, `effort_weight`,
-    /// `mu_box`; `off` with `robustness = "off"`.
-    pub lever: String,
-    /// The design plant's sensor noise over the sensors' `noise_gain` (the bandwidth
-    /// lever; 1: as configured).
-    pub noise_scale: f64,
-    /// One sentence on what the step did.
-    pub note: String,
-}
-
 /// The sampled buildings of `[controller_fragility]` (none when it is off).
 pub struct Samples {
     models: Vec<StructuralModel>,
@@ -147,14 +87,10 @@ impl Samples {
         let Some(spec) = &exp.controller_fragility else {
             return Ok(Self { models: Vec::new() });
         };
-        let n = exp.structure.nfloors();
-        let mut points: Vec<(Vec<f64>, Vec<f64>)> = (0..spec.buildings)
-            .map(|i| {
-                let s = spec.sampler.sample_at(n, i as u64);
-                (s.stiffness_factors, s.mass_factors)
-            })
-            .collect();
-        points.extend(crate::perturbed::box_points(spec, n));
+        let check = crate::perturbed::check_of(exp, spec);
+        let mut points: Vec<(Vec<f64>, Vec<f64>)> =
+            (0..spec.buildings).map(|i| check.building(i)).collect();
+        points.extend(check.box_points());
         let models = crate::error::first_error(
             points
                 .par_iter()
@@ -164,39 +100,21 @@ impl Samples {
         Ok(Self { models })
     }
 
-    /// How many of the buildings the design's loop is stable on.
-    fn stable(&self, exp: &Experiment, d: &Designed) -> Result<usize, Error> {
-        let ok: Vec<bool> = crate::error::first_error(
-            self.models
-                .par_iter()
-                .map(|m| {
-                    let lp = d.run_loop(exp, m, &Device::Linear)?;
-                    Ok(lp.is_stable().unwrap_or(false))
-                })
-                .collect(),
-        )?;
-        Ok(ok.iter().filter(|s| **s).count())
+    /// Whether the design's loop is stable on building `i`.
+    fn stable_on(&self, exp: &Experiment, d: &Designed, i: usize) -> Result<bool, Error> {
+        let lp = d.run_loop(exp, &self.models[i], &Device::Linear)?;
+        Ok(lp.is_stable().unwrap_or(false))
     }
 }
 
-/// The verdict on one design.
-#[derive(Debug, Clone)]
-struct Checked {
-    verdict: &'static str,
-    destabilising: Option<f64>,
-    frequency: f64,
-    sampled: usize,
-    stable: usize,
-}
-
-impl Checked {
-    fn robust(&self) -> bool {
-        self.verdict == "guaranteed" && self.stable == self.sampled
-    }
-}
-
-/// plumb-robust's test of design `d` on the box, then (when it passes) the sampled buildings.
-fn check(exp: &Experiment, t: &Target, samples: &Samples, d: &Designed) -> Result<Checked, Error> {
+/// plumb-assess's confirmation of design `d`: plumb-robust's test on the box, then (when it
+/// passes) the sampled buildings.
+fn check(
+    exp: &Experiment,
+    t: &Target,
+    samples: &Samples,
+    d: &Designed,
+) -> Result<Confirmation, Error> {
     let c = &exp.controllers[d.index];
     let (Some(k), Some(z)) = (&d.controller, &d.z) else {
         return Err(Error::NotAvailable {
@@ -205,51 +123,13 @@ fn check(exp: &Experiment, t: &Target, samples: &Samples, d: &Designed) -> Resul
     };
     let um = crate::mu::uncertain_model(exp, c, &t.uncertainty)?;
     let up = crate::mu::uncertain_plant(exp, c, &um, z)?;
-    let test = plumb_robust::robustly_stabilises(
-        &up.plant,
-        up.ndelta(),
-        up.nmeas,
-        up.ncon,
-        k,
-        1.0,
-        &MuOptions::default(),
-    );
-    let test = match test {
-        Ok(t) => t,
-        Err(RobustError::Unstable { .. }) => {
-            return Ok(Checked {
-                verdict: "nominally_unstable",
-                destabilising: Some(0.0),
-                frequency: 0.0,
-                sampled: 0,
-                stable: 0,
-            })
-        }
-        Err(e) => {
-            return Err(failed(
-                c,
-                "robust stability test",
-                &e,
-                "report this as a bug",
-            ))
-        }
-    };
-    let verdict = match test.verdict {
-        Verdict::Guaranteed => "guaranteed",
-        Verdict::Destabilised => "destabilised",
-        Verdict::NotGuaranteed => "not_guaranteed",
-    };
-    let (sampled, stable) = if test.passed() {
-        (samples.models.len(), samples.stable(exp, d)?)
-    } else {
-        (0, 0)
-    };
-    Ok(Checked {
-        verdict,
-        destabilising: test.destabilising.as_ref().map(|x| x.size),
-        frequency: test.frequency,
-        sampled,
-        stable,
+    let n = samples.models.len();
+    confirm(&up.plant, up.ndelta(), up.nmeas, up.ncon, k, n, |i| {
+        samples.stable_on(exp, d, i)
+    })
+    .map_err(|e| match e {
+        ConfirmError::Robust(e) => failed(c, "robust stability test", &e, "report this as a bug"),
+        ConfirmError::Sample(e) => e,
     })
 }
 
@@ -416,24 +296,25 @@ pub fn design(
     probe_target.level.bisect = false;
     // the design at (weight, noise scale) and whether it is robust (and, for a weight chosen
     // for the capacity, feasible); `probe`: whether some level holds, not the lowest
-    let attempt = |w: f64, noise: f64, probe: bool| -> Result<(Designed, Checked, bool), Error> {
-        let mut sh = shaping_at(&base, w);
-        sh.noise_scale = noise;
-        let tg = if probe { &probe_target } else { t };
-        let d = design::design_with(exp, model, index, &sh, None, Some(tg))?;
-        let ch = check(exp, t, samples, &d)?;
-        let ok = ch.robust()
-            && (!feasible_needed
-                || match (sig, &cap) {
-                    (Some(s), Some(cap)) => {
-                        over_capacity(&peak_forces(exp, model, &d, s)?, cap) <= 1.0
-                    }
-                    _ => true,
-                });
-        Ok((d, ch, ok))
-    };
+    let attempt =
+        |w: f64, noise: f64, probe: bool| -> Result<(Designed, Confirmation, bool), Error> {
+            let mut sh = shaping_at(&base, w);
+            sh.noise_scale = noise;
+            let tg = if probe { &probe_target } else { t };
+            let d = design::design_with(exp, model, index, &sh, None, Some(tg))?;
+            let ch = check(exp, t, samples, &d)?;
+            let ok = ch.robust()
+                && (!feasible_needed
+                    || match (sig, &cap) {
+                        (Some(s), Some(cap)) => {
+                            over_capacity(&peak_forces(exp, model, &d, s)?, cap) <= 1.0
+                        }
+                        _ => true,
+                    });
+            Ok((d, ch, ok))
+        };
     let finish = |mut d: Designed,
-                  ch: &Checked,
+                  ch: &Confirmation,
                   w: f64,
                   noise: f64,
                   tried: usize,
@@ -621,15 +502,15 @@ pub fn design(
     ))
 }
 
-fn summary(t: &Target, ch: &Checked, lever: &str, note: String) -> RobustnessSummary {
+fn summary(t: &Target, ch: &Confirmation, lever: &str, note: String) -> RobustnessSummary {
     RobustnessSummary {
         setting: if lever == "off" { "off" } else { "on" }.into(),
         stiffness: t.stiffness,
         mass: t.mass,
-        verdict: ch.verdict.into(),
+        verdict: ch.verdict.as_str().into(),
         robustly_stable: ch.robust(),
-        destabilising_size: ch.destabilising,
-        frequency_rad_s: ch.frequency,
+        destabilising_size: ch.destabilising_size,
+        frequency_rad_s: ch.frequency_rad_s,
         sampled_buildings: ch.sampled,
         sampled_stable: ch.stable,
         lever: lever.into(),

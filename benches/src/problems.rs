@@ -307,3 +307,48 @@ mod tests {
         assert!(es[39] <= -0.999, "A + A' <= -2 mu I: {}", es[39]);
     }
 }
+
+/// The half orders n of the Hamiltonian eigenvalue benchmark (matrices of order 2n).
+pub const HAMILTONIAN_SIZES: [usize; 7] = [10, 20, 50, 100, 200, 400, 800];
+
+/// A level Hamiltonian `[A, B B'/gamma^2; -C'C, -A']` of order 2n, as the H-infinity norm's
+/// level tests build it: A with lightly damped modes (damping 0.02-0.04, 0.5 to 50 rad/s) in
+/// random orthogonal coordinates, B and C random with `max(1, n/10)` inputs and outputs,
+/// D = 0, gamma = 1/4 of the largest gain at the modes' frequencies, so that the level is
+/// crossed. Returns (A, G, Q, the full matrix).
+pub fn hamiltonian_problem(n: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(0x6861_6d00 ^ n as u64);
+    let mut r = || -> f64 { StandardNormal.sample(&mut rng) };
+    let q = Mat::from_fn(n, n, |_, _| r()).qr().compute_Q();
+    let mut modal = Mat::<f64>::zeros(n, n);
+    let mut k = 0;
+    while k + 1 < n {
+        let w = 0.5 * 100f64.powf(k as f64 / n as f64);
+        let zeta = 0.02 + 0.01 * ((k / 2) % 3) as f64;
+        modal[(k, k)] = -zeta * w;
+        modal[(k + 1, k + 1)] = -zeta * w;
+        modal[(k, k + 1)] = w;
+        modal[(k + 1, k)] = -w;
+        k += 2;
+    }
+    if k < n {
+        modal[(k, k)] = -1.0;
+    }
+    let a = &q * &modal * q.transpose();
+    let m = (n / 10).max(1);
+    let b = Mat::from_fn(n, m, |_, _| r());
+    let c = Mat::from_fn(m, n, |_, _| r());
+    // gamma: a quarter of the largest |C (jw - A)^-1 B| entry-sum proxy at the modes: the
+    // Frobenius norm of B times C's over the smallest damping, scaled; crossings exist
+    let gain = b.norm_l2() * c.norm_l2() / (0.02 * 0.5 * n as f64);
+    let gamma = 0.25 * gain;
+    let g = &b * b.transpose() * faer::Scale(1.0 / (gamma * gamma));
+    let qq = c.transpose() * &c * faer::Scale(-1.0);
+    let h = Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+        (true, true) => a[(i, j)],
+        (true, false) => g[(i, j - n)],
+        (false, true) => qq[(i - n, j)],
+        (false, false) => -a[(j - n, i - n)],
+    });
+    (a, g, qq, h)
+}

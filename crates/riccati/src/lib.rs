@@ -11,6 +11,10 @@
 //! - [`schur`]: the real Schur form with reordering (LAPACK dlahqr / dtrexc / dlaexc), and
 //!   eigenvalues alone ([`schur::eigvals`], plumb's one eigenvalue entry point: dlahqr
 //!   without Schur vectors below order 128, faer's blocked QR above).
+//! - [`hamiltonian`]: the eigenvalues of a Hamiltonian matrix by the structure-preserving
+//!   symplectic URV decomposition and periodic Schur form (Benner, Mehrmann and Xu 1998), which
+//!   keeps the pairs `(lambda, -lambda)` and leaves a simple imaginary pair exactly on the axis:
+//!   the level tests of the H-infinity norm and of hinfsyn use it.
 //!
 //! ## Default CARE method
 //!
@@ -32,6 +36,7 @@ mod care;
 mod care_schur;
 mod dense;
 mod error;
+pub mod hamiltonian;
 pub mod schur;
 mod sign;
 mod small;

@@ -1,98 +1,183 @@
-//! The H-infinity norm by the Hamiltonian level-set iteration.
+//! The H-infinity norm as a certified interval: a lower bound attained at a frequency and an
+//! upper bound certified by a structure-preserving level test.
 //!
-//! N. A. Bruinsma, M. Steinbuch, "A fast algorithm to compute the H-infinity-norm of a
-//! transfer function matrix", Systems & Control Letters 14:287-293, 1990 (Algorithm, sec. 3);
-//! S. Boyd, V. Balakrishnan, "A regularity result for the singular values of a transfer
-//! matrix and a quadratically convergent algorithm for computing its L-infinity norm",
-//! Systems & Control Letters 15:1-7, 1990.
-//!
-//! For `gamma > sigma_max(D)` and `R = gamma^2 I - D'D`, `gamma` is a singular value of
-//! `G(jw)` exactly when `jw` is an eigenvalue of the Hamiltonian
+//! For `gamma > sigma_max(D)` and `R = gamma^2 I - D'D`, `gamma` is a singular value of `G(jw)`
+//! exactly when `jw` is an eigenvalue of the Hamiltonian
 //!
 //! ```text
 //! H(gamma) = [  A + B R^-1 D' C          B R^-1 B'              ]
 //!            [ -C' (I + D R^-1 D') C    -(A + B R^-1 D' C)'      ]
 //! ```
 //!
-//! (Bruinsma-Steinbuch eq. 5 up to the similarity diag(I, gamma I)). Starting from the lower
-//! bound `max(sigma_max(D), sigma_max(G(0)), sigma_max(G(j w_p)))` at pole-based test
-//! frequencies `w_p` (sec. 3 of the paper, extended to the most lightly damped poles), each
-//! step tests a level `gamma` just above `gamma_lb`, takes the imaginary-axis eigenvalues
-//! `w_1 < ... < w_k` of H and raises `gamma_lb` to the largest `sigma_max(G(j m_i))` over the
-//! midpoints `m_i = (w_i + w_(i+1)) / 2`. Here the tested level is `(1 + tol) gamma_lb` and
-//! the returned norm is the lower bound itself, so its relative error is below `tol`; a
-//! final golden-section search on the crossing interval that produced the lower bound
-//! sharpens the peak frequency (and the norm, to within `~1e-16 / zeta^2` relative for a peak of
-//! damping `zeta`).
+//! (Boyd, Balakrishnan and Kabamba 1989; Bruinsma and Steinbuch 1990, eq. 5 up to the
+//! similarity diag(I, gamma I)), so a stable G has `||G||_inf < gamma` iff `sigma_max(D) <
+//! gamma` and H(gamma) has no imaginary eigenvalue. The eigenvalues of H(gamma) are computed
+//! by plumb-riccati's structure-preserving solver ([`plumb_riccati::hamiltonian`]: symplectic
+//! URV and periodic Schur form, Benner, Mehrmann and Xu 1998), which returns an imaginary pair
+//! with real part exactly zero and keeps it there under rounding; no axis tolerance is used.
 //!
-//! Robustness measures (the seed plant is badly scaled):
-//! - the system is balanced by a diagonal state scaling (SLICOT TB01ID) and H by `dgebal`'s
-//!   diagonal similarity before its eigenvalues are computed;
-//! - an eigenvalue counts as imaginary when `|Re l| <= AXIS_TOL (|l| + scale)`, a relative
-//!   test; the tolerance is deliberately loose, because a false candidate only costs one
-//!   frequency evaluation: every lower bound is a true `sigma_max(G(jw))`, never inferred
-//!   from eigenvalues;
-//! - the iteration stops when no imaginary eigenvalue remains, or when the midpoints do not
-//!   exceed the tested level (for true crossings bounding an interval with
-//!   `sigma_max > gamma` some midpoint must), so spurious candidates cannot loop.
+//! The iteration (Benner and Mitchell, "Faster and more accurate computation of the H-infinity
+//! norm via optimization", SIAM J. Sci. Comput. 40(5):A3609-A3635, 2018):
+//! 1. the lower bound `l` starts at `max(sigma_max(D), sigma_max(G(0)), sigma_max(G(j w_p)))` over
+//!    pole-based test frequencies `w_p` (Bruinsma-Steinbuch sec. 3, extended to the most lightly
+//!    damped poles);
+//! 2. the level `gamma = l (1 + gap)` is tested, `gap` the target relative gap (1e-10 by
+//!    default); with no imaginary eigenvalue, `gamma` is the certified upper bound and the
+//!    interval `[l, gamma]` is returned;
+//! 3. otherwise the imaginary eigenvalues `j w_1 < ... < j w_k` split the frequency axis into
+//!    intervals on which `sigma_max(G(jw)) - gamma` has one sign (each `w_i` is where some
+//!    singular value equals gamma); on every interval whose midpoint lies above gamma,
+//!    `sigma_max` is maximised locally (Brent's parabolic interpolation with golden-section
+//!    steps, Brent 1973 ch. 5, to a relative frequency tolerance of 1e-10: `sigma_max` is flat
+//!    to second order at a smooth peak, so the maximum is found to rounding), and the largest
+//!    local maximum becomes `l`; back to 2. Each lower bound is a directly evaluated
+//!    `sigma_max(G(jw))`, never inferred from eigenvalues;
+//! 4. if imaginary eigenvalues appear but no evaluation reaches the level (the crossings of a
+//!    nearly flat or nearly tangent peak are not resolved at this gap: the computed Hamiltonian
+//!    is that of a system within rounding whose norm reaches the level), the gap is widened
+//!    tenfold and the reason kept ([`GapLimit::UnresolvedCrossings`]).
+//!
+//! Near-axis eigenvalues (`|Re l| <= 1e-3 |l|`, a complex quadruple from two crossings merged
+//! by rounding) are never taken as crossings, but `sigma_max` is evaluated at their
+//! frequencies: a value at or above the level is a witness like any other.
+//!
+//! Where `R` is ill-conditioned (rcond below 1e-6: the level near `sigma_max(D)`, a peak at or
+//! near `w = infinity`), the level test uses the Hamiltonian of the frequency-inverted system
+//! `G(alpha / s)` (realisation `alpha A^-1, A^-1 B, -alpha C A^-1, D - C A^-1 B`), which has the
+//! same singular values at `w = alpha / nu` and inverts `gamma^2 I - G(0)'G(0)` instead; this
+//! is the fallback used in place of the even (skew-Hamiltonian/Hamiltonian) pencil of Benner,
+//! Sima and Voigt (2012, SLICOT AB13HD), whose structured QZ plumb does not have. Where both
+//! shifts are ill-conditioned, the level is raised until one is not and the reason kept
+//! ([`GapLimit::IllConditionedShift`]).
+//!
+//! The system is balanced by a diagonal state scaling (SLICOT TB01ID) first; the Hamiltonian
+//! solver balances H by a symplectic diagonal similarity of its own.
 
 use faer::{c64, Mat};
-use plumb_dense::{all_finite, blocks, eye, mul, mul3, norm1, sigma_max, Lu, Parallelism};
+use plumb_dense::{
+    all_finite, blocks, eye, inverse_checked, mul, mul3, singular_values, Lu, Parallelism,
+};
+use plumb_riccati::hamiltonian::{self, HamiltonianEigenvalues};
 
-use crate::balance::{balance_matrix, balance_system};
+use crate::balance::balance_system;
 use crate::{FrequencyResponse, LtiError, StateSpace};
 
-/// An eigenvalue `l` of the Hamiltonian is taken as imaginary when
-/// `|Re l| <= AXIS_TOL * (|l| + 1e-3 * ||H||_1 / n)`.
-const AXIS_TOL: f64 = 1e-6;
-/// Iteration budget of the level-set iteration (it converges quadratically; typical counts
-/// are 2 to 6).
+/// Default target of the relative gap between the certified upper bound and the attained lower
+/// bound.
+pub const HINF_TARGET_GAP: f64 = 1e-10;
+/// Iteration budget: Hamiltonian eigenvalue problems per norm (typically 1 to 4).
 const MAX_ITER: usize = 60;
 /// Number of lightly damped poles whose frequencies seed the lower bound.
 const POLE_SEEDS: usize = 12;
-/// Budget of the final golden-section refinement of the peak.
-const GOLDEN_STEPS: usize = 60;
-/// The golden-section refinement stops when its interval is below this fraction of the
-/// frequency: `sigma_max` is flat to second order at a smooth peak, so a frequency within
-/// `1e-8` relative moves the norm by `~1e-16 / zeta^2` relative for a mode of damping
-/// `zeta`, far below the level-set tolerance it sharpens; narrower intervals only cost
-/// frequency evaluations.
-const GOLDEN_REL_WIDTH: f64 = 1e-8;
+/// The gap is widened by this factor when crossings are not resolved.
+const GAP_GROWTH: f64 = 10.0;
+/// The widest gap tried before the norm is returned uncertified.
+const MAX_GAP: f64 = 1e-2;
+/// Reciprocal condition of `gamma^2 I - D'D` below which the shift counts as ill-conditioned
+/// (AB13HD switches to its pencil at 100 sqrt(eps), 1.5e-6).
+const SHIFT_RCOND_MIN: f64 = 1e-6;
+/// An eigenvalue with `|Re l| <= NEAR_AXIS |l|` is a near-axis candidate (evaluated, never a
+/// crossing).
+const NEAR_AXIS: f64 = 1e-3;
+/// The flat-peak guard: `sigma_max` within this relative distance of the lower bound counts as
+/// flat; at most this many steps of 1.5 find the flat band's edges; this many intervals of
+/// uniform samples over it.
+const FLAT_REL: f64 = 1e-4;
+const FLAT_STEPS: usize = 12;
+const FLAT_SAMPLES: usize = 16;
+/// Relative frequency tolerance and budget of the local maximisation.
+const LOCAL_REL_TOL: f64 = 1e-10;
+const LOCAL_MAX_EVALS: usize = 80;
 
-/// The H-infinity norm `sup_w sigma_max(G(jw))` and a frequency where it is attained.
+/// Why an H-infinity norm's gap exceeds its target.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum GapLimit {
+    /// A level test found imaginary eigenvalues at a level no evaluation of `sigma_max`
+    /// reached: the crossings are not resolved there (a nearly flat or nearly tangent peak, or
+    /// a badly conditioned realisation; the computed Hamiltonian is that of a nearby system
+    /// whose norm reaches the level). `rel_level` is the highest such level, relative to the
+    /// lower bound (`level / lower - 1`).
+    UnresolvedCrossings { rel_level: f64 },
+    /// `gamma^2 I - D'D` (and that of the frequency-inverted system) was ill-conditioned at the
+    /// levels within the target (reciprocal condition `rcond`, below 1e-6): the level was
+    /// raised until the shift was well conditioned.
+    IllConditionedShift { rcond: f64 },
+    /// The iteration budget ran out; the upper bound is the last certified level, if any.
+    IterationBudget,
+}
+
+impl std::fmt::Display for GapLimit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::UnresolvedCrossings { rel_level } => write!(
+                f,
+                "imaginary eigenvalues without a crossing at {rel_level:.1e} above the lower bound (crossings not resolved: a nearly flat or tangent peak)"
+            ),
+            Self::IllConditionedShift { rcond } => write!(
+                f,
+                "gamma^2 I - D'D ill-conditioned near the lower bound (rcond {rcond:.1e}; peak at or near infinite frequency)"
+            ),
+            Self::IterationBudget => write!(f, "iteration budget exhausted"),
+        }
+    }
+}
+
+/// The H-infinity norm `sup_w sigma_max(G(jw))` as an interval `[lower_bound, upper_bound]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HinfNorm {
-    /// The norm: `sigma_max(G(j peak_frequency))`, a lower bound within the relative
-    /// tolerance of the true norm.
+    /// The norm as plumb reports it: the lower bound, `sigma_max(G(j peak_frequency))`, a value
+    /// the transfer matrix attains (equal to [`lower_bound`](Self::lower_bound)).
     pub norm: f64,
-    /// The frequency (rad/s) of the peak; `f64::INFINITY` when the supremum is approached
-    /// only as `w -> inf` (the peak is `sigma_max(D)`).
+    /// The frequency (rad/s) of the peak; `f64::INFINITY` when the supremum is approached only
+    /// as `w -> inf` (the peak is `sigma_max(D)`).
     pub peak_frequency: f64,
-    /// The level certified to exceed the norm (`norm <= true norm <= upper_bound`, up to the
-    /// reliability of the imaginary-axis eigenvalue test).
+    /// The certified upper bound: a level at which the structure-preserving level test found
+    /// no imaginary eigenvalue (so `lower_bound <= ||G||_inf < upper_bound`, exactly for the
+    /// system within rounding that the eigenvalue computation is backward stable for).
+    /// `f64::INFINITY` when no level was certified ([`gap_limit`](Self::gap_limit) says why).
     pub upper_bound: f64,
     /// Number of Hamiltonian eigenvalue problems solved.
     pub iterations: usize,
+    /// The attained lower bound (the same as [`norm`](Self::norm)).
+    pub lower_bound: f64,
+    /// `(upper_bound - lower_bound) / lower_bound` (0 for the zero system).
+    pub rel_gap: f64,
+    /// The relative gap asked for (1e-10 for [`StateSpace::hinf_norm`]).
+    pub target_gap: f64,
+    /// Why `rel_gap` exceeds `target_gap` (`None`: it does not).
+    pub gap_limit: Option<GapLimit>,
 }
 
-/// `sigma_max(G(jw))` of an already balanced system.
-fn sigma_at(fr: &FrequencyResponse, w: f64) -> Result<f64, LtiError> {
-    fr.sigma_max_at(w)
+impl HinfNorm {
+    fn exact(value: f64, peak_frequency: f64, target_gap: f64) -> Self {
+        Self {
+            norm: value,
+            peak_frequency,
+            upper_bound: value,
+            iterations: 0,
+            lower_bound: value,
+            rel_gap: 0.0,
+            target_gap,
+            gap_limit: None,
+        }
+    }
 }
 
-/// The level-gamma Hamiltonian H(gamma) of the module docs, balanced by `dgebal`'s diagonal
-/// similarity, with the scale of its imaginary-axis test. Shared with plumb-synthesis's
-/// single-level test, which solves the eigenvalue problem with its own QR algorithm.
+/// The level-gamma Hamiltonian `H(gamma) = [A_h G; Q -A_h']` of the module docs, as its three
+/// blocks (G and Q symmetric), for plumb-riccati's structure-preserving eigenvalue solver.
 #[derive(Debug, Clone)]
 pub struct LevelHamiltonian {
-    /// The balanced H(gamma), of order 2n.
-    pub h: Mat<f64>,
-    /// `1e-3 ||H||_1 / 2n`: the absolute part of the imaginary-axis test.
-    scale: f64,
+    /// `A + B R^-1 D' C`.
+    pub a: Mat<f64>,
+    /// `B R^-1 B'`.
+    pub g: Mat<f64>,
+    /// `-C' (I + D R^-1 D') C`.
+    pub q: Mat<f64>,
 }
 
 impl LevelHamiltonian {
-    /// Builds H(gamma) of `sys` (which the caller has balanced; `gamma > sigma_max(D)`).
+    /// Builds H(gamma) of `sys` (`gamma > sigma_max(D)`; the caller balances the system).
     pub fn new(sys: &StateSpace, gamma: f64) -> Result<Self, LtiError> {
         let (n, m, p) = (sys.nstates(), sys.ninputs(), sys.noutputs());
         let (a, b, c, d) = (&sys.a, &sys.b, &sys.c, &sys.d);
@@ -121,93 +206,406 @@ impl LevelHamiltonian {
         let rdt = lu.solve(d.transpose());
         let inner = &eye(p) + &mul(d, &rdt, par);
         let q = mul3(c.transpose(), &inner, c, par);
-        let mq = Mat::from_fn(n, n, |i, j| -q[(i, j)]);
-        let mah = Mat::from_fn(n, n, |i, j| -ah[(j, i)]);
-        let mut h = blocks(
-            &[n, n],
-            &[n, n],
-            &[
-                &[Some(ah.as_ref()), Some(g.as_ref())],
-                &[Some(mq.as_ref()), Some(mah.as_ref())],
-            ],
-        );
-        if !all_finite(&h) {
+        let sym =
+            |m: &Mat<f64>, s: f64| Mat::from_fn(n, n, |i, j| 0.5 * s * (m[(i, j)] + m[(j, i)]));
+        let out = Self {
+            a: ah,
+            g: sym(&g, 1.0),
+            q: sym(&q, -1.0),
+        };
+        if !(all_finite(&out.a) && all_finite(&out.g) && all_finite(&out.q)) {
             return Err(LtiError::Numerical {
                 what: "H-infinity norm",
                 detail: format!("Hamiltonian at gamma = {gamma:e} is not finite"),
             });
         }
-        balance_matrix(&mut h);
-        let scale = 1e-3 * norm1(h.as_ref()) / (2 * n).max(1) as f64;
-        Ok(Self { h, scale })
+        Ok(out)
     }
 
-    /// The crossing frequencies (>= 0, sorted): `Im l` of the eigenvalues `l` of H with
-    /// `Im l >= 0` and `|Re l| <= AXIS_TOL (|l| + scale)`.
-    pub fn axis_frequencies(&self, eigenvalues: &[c64]) -> Vec<f64> {
-        let mut w: Vec<f64> = eigenvalues
-            .iter()
-            .filter(|l| l.im >= 0.0 && l.re.abs() <= AXIS_TOL * (l.norm() + self.scale))
-            .map(|l| l.im)
-            .collect();
-        w.sort_by(f64::total_cmp);
-        w
+    /// The full matrix `[A_h G; Q -A_h']` (for the QR path and tests).
+    pub fn matrix(&self) -> Mat<f64> {
+        let n = self.a.nrows();
+        Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+            (true, true) => self.a[(i, j)],
+            (true, false) => self.g[(i, j - n)],
+            (false, true) => self.q[(i - n, j)],
+            (false, false) => -self.a[(j - n, i - n)],
+        })
+    }
+
+    /// Its eigenvalues by the structure-preserving solver.
+    pub fn eigenvalues(&self) -> Result<HamiltonianEigenvalues, LtiError> {
+        hamiltonian::eigvals(self.a.as_ref(), self.g.as_ref(), self.q.as_ref()).map_err(|e| {
+            LtiError::Numerical {
+                what: "H-infinity level test (Hamiltonian eigenvalues)",
+                detail: e.to_string(),
+            }
+        })
     }
 }
 
-/// Crossing frequencies (>= 0, sorted) of the level `gamma`, from the imaginary-axis
-/// eigenvalues of H(gamma).
-fn crossings(sys: &StateSpace, gamma: f64) -> Result<Vec<f64>, LtiError> {
-    let lh = LevelHamiltonian::new(sys, gamma)?;
-    let eig = plumb_riccati::schur::eigvals(lh.h.as_ref()).map_err(|e| LtiError::Numerical {
-        what: "H-infinity norm (Hamiltonian eigenvalues)",
+/// The verdict of a structure-preserving level test `||G||_inf < gamma?` on a stable system
+/// ([`StateSpace::hinf_level_test`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum LevelTest {
+    /// Certified: `sigma_max(D) < gamma` and H(gamma) has no imaginary eigenvalue.
+    Below,
+    /// A witness: `sigma_max(G(j frequency)) = sigma >= gamma` (`frequency` infinite for
+    /// `sigma_max(D) >= gamma`).
+    Above { sigma: f64, frequency: f64 },
+    /// H(gamma) has imaginary eigenvalues but no evaluation of `sigma_max` (midpoints and local
+    /// maxima of the intervals between them) reaches gamma: the norm is within the level test's
+    /// resolution of gamma, neither certified below nor shown above.
+    Unresolved { best_sigma: f64 },
+}
+
+/// A balanced stable system prepared for level tests: its frequency response, the singular
+/// values of D, and (made when first needed) the frequency-inverted system.
+struct Prepared {
+    sys: StateSpace,
+    fr: FrequencyResponse,
+    sv_d: Vec<f64>,
+    inverted: Option<Option<Inverted>>,
+}
+
+/// `G(alpha / s)`: the realisation `alpha A^-1, A^-1 B, -alpha C A^-1, D - C A^-1 B`
+/// (balanced), whose singular values at `j nu` are those of G at `w = alpha / nu`.
+struct Inverted {
+    sys: StateSpace,
+    alpha: f64,
+    sv_d: Vec<f64>,
+}
+
+/// The level's crossings: exact imaginary eigenvalues' frequencies (sorted, in G's frequency
+/// variable) and the near-axis candidates' frequencies.
+struct Scan {
+    crossings: Vec<f64>,
+    near: Vec<f64>,
+    /// `|Im l|` of every eigenvalue (the flat-peak guard's candidates).
+    all: Vec<f64>,
+}
+
+/// Reciprocal condition of `gamma^2 I - D'D` from the singular values of D (`m` inputs, `p`
+/// outputs): `(gamma^2 - s_1^2) / (gamma^2 - s_min^2)`, `s_min = 0` when `m != p`.
+fn shift_rcond(gamma: f64, sv: &[f64], m: usize, p: usize) -> f64 {
+    let s1 = sv.first().copied().unwrap_or(0.0);
+    let smin = if m == p {
+        sv.last().copied().unwrap_or(0.0)
+    } else {
+        0.0
+    };
+    let g2 = gamma * gamma;
+    if !(g2 > s1 * s1) {
+        return 0.0;
+    }
+    (g2 - s1 * s1) / (g2 - smin * smin)
+}
+
+fn numerical(what: &'static str) -> impl Fn(plumb_dense::DenseError) -> LtiError {
+    move |e| LtiError::Numerical {
+        what,
         detail: e.to_string(),
-    })?;
-    Ok(lh.axis_frequencies(&eig))
+    }
 }
 
-/// Golden-section maximisation of `sigma_max(G(jw))` on `[lo, hi]` (the crossing interval
-/// that produced the lower bound `(s0, w0)`), to sharpen the peak frequency and the norm
-/// beyond the level-set tolerance. Returns the best point seen (at least `(s0, w0)`).
-fn golden_refine(
+impl Prepared {
+    fn new(sys: &StateSpace) -> Result<Self, LtiError> {
+        let (sys, _) = balance_system(sys);
+        let fr = FrequencyResponse::new(&sys)?;
+        let par = Parallelism::Auto.par(sys.noutputs().max(sys.ninputs()));
+        let sv_d =
+            singular_values(sys.d.as_ref(), par).map_err(numerical("singular values of D"))?;
+        Ok(Self {
+            sys,
+            fr,
+            sv_d,
+            inverted: None,
+        })
+    }
+
+    fn sigma(&self, w: f64) -> Result<f64, LtiError> {
+        if w.is_infinite() {
+            return Ok(self.sv_d.first().copied().unwrap_or(0.0));
+        }
+        self.fr.sigma_max_at(w)
+    }
+
+    fn inverted(&mut self) -> Option<&Inverted> {
+        if self.inverted.is_none() {
+            self.inverted = Some(invert(&self.sys));
+        }
+        self.inverted.as_ref().and_then(|i| i.as_ref())
+    }
+
+    /// The structured level test's eigenvalues at `gamma` on G or on the inverted system,
+    /// whichever has the better-conditioned shift.
+    fn scan(&mut self, gamma: f64) -> Result<Scan, LtiError> {
+        let (m, p) = (self.sys.ninputs(), self.sys.noutputs());
+        let direct = shift_rcond(gamma, &self.sv_d, m, p);
+        if direct < SHIFT_RCOND_MIN {
+            if let Some(inv) = self.inverted() {
+                let r = shift_rcond(gamma, &inv.sv_d, m, p);
+                if r > direct {
+                    let alpha = inv.alpha;
+                    let e = LevelHamiltonian::new(&inv.sys, gamma)?.eigenvalues()?;
+                    let mut scan = classify(&e);
+                    // nu -> w = alpha / nu; nu = 0 is w = infinity, where sigma = sigma_max(D)
+                    // is below the level
+                    let map = |v: &mut Vec<f64>| {
+                        *v = v.iter().filter(|&&x| x > 0.0).map(|&x| alpha / x).collect();
+                        v.sort_by(f64::total_cmp);
+                    };
+                    map(&mut scan.crossings);
+                    map(&mut scan.near);
+                    map(&mut scan.all);
+                    return Ok(scan);
+                }
+            }
+        }
+        let e = LevelHamiltonian::new(&self.sys, gamma)?.eigenvalues()?;
+        Ok(classify(&e))
+    }
+
+    /// The largest singular value at or above the level: the midpoints of the intervals
+    /// between consecutive crossings, then a local maximisation on each interval whose
+    /// midpoint is above `gamma`, and the near-axis candidates. Returns the best `(sigma, w)`
+    /// found (`sigma` may be below `gamma` when no interval is above it).
+    fn best_above(&self, gamma: f64, scan: &Scan) -> Result<(f64, f64), LtiError> {
+        let mut best = (f64::NEG_INFINITY, 0.0);
+        for pair in scan.crossings.windows(2) {
+            let (lo, hi) = (pair[0], pair[1]);
+            if !(hi > lo) {
+                continue;
+            }
+            let mid = 0.5 * (lo + hi);
+            let s = self.sigma(mid)?;
+            let cand = if s > gamma {
+                local_max(&self.fr, lo, hi, mid, s)?
+            } else {
+                (s, mid)
+            };
+            if cand.0 > best.0 {
+                best = cand;
+            }
+        }
+        for &w in &scan.near {
+            let s = self.sigma(w)?;
+            if s > best.0 {
+                best = (s, w);
+            }
+        }
+        Ok(best)
+    }
+}
+
+impl Prepared {
+    /// The flat-peak guard of a certification (module docs): where `sigma_max` stays within
+    /// `FLAT_REL` of the lower bound `lb` at both probes beside the peak (0.7 and 1.4 times its
+    /// frequency, or half and all of the smallest pole modulus for a peak at w = 0), the level
+    /// test's eigenvalues in that flat band are not reliable (a nearly all-pass loop: the band's
+    /// eigenvalues of H move far under rounding, and both the structured solver and the QR
+    /// algorithm can miss a crossing there). The band's edges are found by steps of 1.5 from
+    /// the peak while `sigma_max` stays within `FLAT_REL`; `sigma_max` is evaluated at
+    /// `FLAT_SAMPLES` points spread over it and at the frequencies of the level's eigenvalues
+    /// inside it, and maximised locally from the best. Returns a point above `lb` if one is
+    /// found.
+    fn flat_guard(
+        &self,
+        lb: f64,
+        peak: f64,
+        scan: &Scan,
+        min_pole: f64,
+    ) -> Result<Option<(f64, f64)>, LtiError> {
+        if !peak.is_finite() || !(min_pole > 0.0 && min_pole.is_finite()) {
+            return Ok(None);
+        }
+        let floor = lb * (1.0 - FLAT_REL);
+        let (p1, p2) = if peak > 0.0 {
+            (0.7 * peak, 1.4 * peak)
+        } else {
+            (0.5 * min_pole, min_pole)
+        };
+        if self.sigma(p1)? < floor || self.sigma(p2)? < floor {
+            return Ok(None);
+        }
+        // the band where sigma stays within FLAT_REL of lb
+        let mut lo = if peak > 0.0 { peak } else { 0.0 };
+        if peak > 0.0 {
+            for _ in 0..FLAT_STEPS {
+                let w = lo / 1.5;
+                if self.sigma(w)? < floor {
+                    break;
+                }
+                lo = w;
+            }
+        }
+        let mut hi = p2;
+        for _ in 0..FLAT_STEPS {
+            let w = hi * 1.5;
+            if self.sigma(w)? < floor {
+                break;
+            }
+            hi = w;
+        }
+        let mut points: Vec<f64> = (0..=FLAT_SAMPLES)
+            .map(|k| lo + (hi - lo) * k as f64 / FLAT_SAMPLES as f64)
+            .collect();
+        points.extend(scan.all.iter().copied().filter(|&w| w >= lo && w <= hi));
+        points.sort_by(f64::total_cmp);
+        points.dedup();
+        let values: Vec<f64> = points
+            .iter()
+            .map(|&w| self.sigma(w))
+            .collect::<Result<_, _>>()?;
+        let k = (0..points.len())
+            .max_by(|&a, &b| values[a].total_cmp(&values[b]))
+            .expect("the band has points");
+        if !(values[k] > lb) {
+            return Ok(None);
+        }
+        let a = if k > 0 { points[k - 1] } else { points[k] };
+        let b = if k + 1 < points.len() {
+            points[k + 1]
+        } else {
+            points[k]
+        };
+        let best = if b > a {
+            local_max(&self.fr, a, b, points[k], values[k])?
+        } else {
+            (values[k], points[k])
+        };
+        Ok(Some(best))
+    }
+}
+
+/// Splits a Hamiltonian spectrum into exact crossings and near-axis candidates.
+fn classify(e: &HamiltonianEigenvalues) -> Scan {
+    let crossings = e.imaginary();
+    let mut near: Vec<f64> = e
+        .half
+        .iter()
+        .filter(|l| l.re != 0.0 && l.re.abs() <= NEAR_AXIS * l.norm() && l.im >= 0.0)
+        .map(|l| l.im)
+        .collect();
+    near.sort_by(f64::total_cmp);
+    let all = e.half.iter().map(|l| l.im.abs()).collect();
+    Scan {
+        crossings,
+        near,
+        all,
+    }
+}
+
+/// The frequency-inverted system, or `None` when A is too close to singular to invert.
+fn invert(sys: &StateSpace) -> Option<Inverted> {
+    let n = sys.nstates();
+    if n == 0 {
+        return None;
+    }
+    let par = Parallelism::Auto.par(n);
+    let ai = inverse_checked(&sys.a, "A", par).ok()?;
+    // alpha: the geometric mean of the extreme singular values of A (a frequency scale)
+    let sv = singular_values(sys.a.as_ref(), par).ok()?;
+    let alpha = (sv[0] * sv[n - 1]).sqrt();
+    if !(alpha > 0.0 && alpha.is_finite()) {
+        return None;
+    }
+    let aib = mul(&ai, &sys.b, par);
+    let cai = mul(&sys.c, &ai, par);
+    let a = Mat::from_fn(n, n, |i, j| alpha * ai[(i, j)]);
+    let c = Mat::from_fn(cai.nrows(), n, |i, j| -alpha * cai[(i, j)]);
+    let d = &sys.d - mul(&sys.c, &aib, par);
+    let inv = StateSpace::new(a, aib, c, d).ok()?;
+    let (inv, _) = balance_system(&inv);
+    let sv_d = singular_values(inv.d.as_ref(), Parallelism::Auto.par(inv.ninputs())).ok()?;
+    Some(Inverted {
+        sys: inv,
+        alpha,
+        sv_d,
+    })
+}
+
+/// Brent's maximisation of `sigma_max(G(jw))` on `[lo, hi]` (parabolic interpolation through
+/// the three best points, golden-section steps where the parabola is not trusted; Brent 1973,
+/// *Algorithms for Minimization without Derivatives*, ch. 5), started at `(x0, f0)`, to a
+/// frequency tolerance of `LOCAL_REL_TOL |w|`. Returns the best point seen.
+fn local_max(
     fr: &FrequencyResponse,
     lo: f64,
     hi: f64,
-    w0: f64,
-    s0: f64,
+    x0: f64,
+    f0: f64,
 ) -> Result<(f64, f64), LtiError> {
-    let g = 0.5 * (5f64.sqrt() - 1.0);
+    const CGOLD: f64 = 0.381_966_011_250_105_1;
+    let f = |w: f64| fr.sigma_max_at(w).map(|s| -s);
     let (mut a, mut b) = (lo, hi);
-    let mut best = (s0, w0);
-    let mut x1 = b - g * (b - a);
-    let mut x2 = a + g * (b - a);
-    let mut f1 = sigma_at(fr, x1)?;
-    let mut f2 = sigma_at(fr, x2)?;
-    for _ in 0..GOLDEN_STEPS {
-        if f1 > best.0 {
-            best = (f1, x1);
-        }
-        if f2 > best.0 {
-            best = (f2, x2);
-        }
-        if (b - a) <= GOLDEN_REL_WIDTH * b.abs().max(f64::MIN_POSITIVE) {
+    let (mut x, mut w, mut v) = (x0, x0, x0);
+    let (mut fx, mut fw, mut fv) = (-f0, -f0, -f0);
+    let (mut d, mut e) = (0.0f64, 0.0f64);
+    for _ in 0..LOCAL_MAX_EVALS {
+        let xm = 0.5 * (a + b);
+        let tol1 = LOCAL_REL_TOL * x.abs() + 1e-300;
+        let tol2 = 2.0 * tol1;
+        if (x - xm).abs() <= tol2 - 0.5 * (b - a) {
             break;
         }
-        if f1 > f2 {
-            b = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = b - g * (b - a);
-            f1 = sigma_at(fr, x1)?;
+        let mut golden = true;
+        if e.abs() > tol1 {
+            // parabola through x, w, v
+            let r = (x - w) * (fx - fv);
+            let mut q = (x - v) * (fx - fw);
+            let mut p = (x - v) * q - (x - w) * r;
+            q = 2.0 * (q - r);
+            if q > 0.0 {
+                p = -p;
+            }
+            q = q.abs();
+            let etemp = e;
+            e = d;
+            if !(p.abs() >= (0.5 * q * etemp).abs() || p <= q * (a - x) || p >= q * (b - x)) {
+                d = p / q;
+                let u = x + d;
+                if u - a < tol2 || b - u < tol2 {
+                    d = tol1.copysign(xm - x);
+                }
+                golden = false;
+            }
+        }
+        if golden {
+            e = if x >= xm { a - x } else { b - x };
+            d = CGOLD * e;
+        }
+        let u = if d.abs() >= tol1 {
+            x + d
         } else {
-            a = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = a + g * (b - a);
-            f2 = sigma_at(fr, x2)?;
+            x + tol1.copysign(d)
+        };
+        let fu = f(u)?;
+        if fu <= fx {
+            if u >= x {
+                a = x;
+            } else {
+                b = x;
+            }
+            (v, fv) = (w, fw);
+            (w, fw) = (x, fx);
+            (x, fx) = (u, fu);
+        } else {
+            if u < x {
+                a = u;
+            } else {
+                b = u;
+            }
+            if fu <= fw || w == x {
+                (v, fv) = (w, fw);
+                (w, fw) = (u, fu);
+            } else if fu <= fv || v == x || v == w {
+                (v, fv) = (u, fu);
+            }
         }
     }
-    Ok(best)
+    Ok((-fx, x))
 }
 
 /// Lower-bound seeds: `w = 0`, and for the poles with the largest `|Im p| / |Re p|` (and the
@@ -239,15 +637,29 @@ fn seed_frequencies(poles: &[c64]) -> Vec<f64> {
     seeds
 }
 
+fn check_gap(rel_tol: f64) -> Result<(), LtiError> {
+    if !(1e-14..=0.1).contains(&rel_tol) {
+        return Err(LtiError::InvalidArgument {
+            what: "rel_tol",
+            value: rel_tol,
+            expected: "a relative gap in [1e-14, 0.1]",
+        });
+    }
+    Ok(())
+}
+
 impl StateSpace {
-    /// The H-infinity norm to relative tolerance 1e-9 (see [`StateSpace::hinf_norm_tol`]).
+    /// The H-infinity norm as a certified interval with target relative gap 1e-10
+    /// ([`HINF_TARGET_GAP`]; see [`StateSpace::hinf_norm_tol`]).
     pub fn hinf_norm(&self) -> Result<HinfNorm, LtiError> {
-        self.hinf_norm_tol(1e-9)
+        self.hinf_norm_tol(HINF_TARGET_GAP)
     }
 
-    /// The H-infinity norm of a stable system by the Bruinsma-Steinbuch / Boyd-Balakrishnan
-    /// iteration, to relative tolerance `rel_tol` (in `[1e-14, 0.1]`), with the peak
-    /// frequency. Errors with [`LtiError::Unstable`] when a pole has `Re >= 0`.
+    /// The H-infinity norm of a stable system as an interval (module docs): `norm`, the
+    /// attained lower bound, with its peak frequency, and `upper_bound`, certified by a
+    /// structure-preserving level test, their relative gap at most `rel_tol` (in `[1e-14,
+    /// 0.1]`) where the problem's conditioning allows it and the reason where not. Errors with
+    /// [`LtiError::Unstable`] when a pole has `Re >= 0`.
     pub fn hinf_norm_tol(&self, rel_tol: f64) -> Result<HinfNorm, LtiError> {
         if self.nstates() == 0 || self.ninputs() == 0 || self.noutputs() == 0 {
             return self.hinf_norm_with_poles(&[], rel_tol);
@@ -261,26 +673,196 @@ impl StateSpace {
     /// seed the lower bound): saves the eigenvalue problem of A where the caller checked
     /// stability itself, as hinfsyn's closed-loop verification does.
     pub fn hinf_norm_with_poles(&self, poles: &[c64], rel_tol: f64) -> Result<HinfNorm, LtiError> {
-        if !(1e-14..=0.1).contains(&rel_tol) {
-            return Err(LtiError::InvalidArgument {
-                what: "rel_tol",
-                value: rel_tol,
-                expected: "a relative tolerance in [1e-14, 0.1]",
-            });
-        }
-        let par = Parallelism::Auto.par(self.noutputs().max(self.ninputs()));
-        let sigma_d = sigma_max(self.d.as_ref(), par).map_err(|e| LtiError::Numerical {
-            what: "singular values of D",
-            detail: e.to_string(),
-        })?;
+        check_gap(rel_tol)?;
         if self.nstates() == 0 || self.ninputs() == 0 || self.noutputs() == 0 {
-            return Ok(HinfNorm {
-                norm: sigma_d,
-                peak_frequency: 0.0,
-                upper_bound: sigma_d,
-                iterations: 0,
+            let par = Parallelism::Auto.par(self.noutputs().max(self.ninputs()));
+            let sv =
+                singular_values(self.d.as_ref(), par).map_err(numerical("singular values of D"))?;
+            return Ok(HinfNorm::exact(
+                sv.first().copied().unwrap_or(0.0),
+                0.0,
+                rel_tol,
+            ));
+        }
+        self.check_poles(poles, "H-infinity norm")?;
+        let min_pole = poles.iter().map(|p| p.norm()).fold(f64::INFINITY, f64::min);
+        let mut prep = Prepared::new(self)?;
+        // the initial lower bound
+        let mut lb = prep.sv_d.first().copied().unwrap_or(0.0);
+        let mut peak = f64::INFINITY;
+        for w in seed_frequencies(poles) {
+            let s = prep.sigma(w)?;
+            if s > lb {
+                lb = s;
+                peak = w;
+            }
+        }
+        if lb == 0.0 {
+            return Ok(HinfNorm::exact(0.0, 0.0, rel_tol));
+        }
+        let mut gap = rel_tol;
+        let mut limit: Option<GapLimit> = None;
+        let (m, p) = (self.ninputs(), self.noutputs());
+        for iter in 1..=MAX_ITER {
+            let mut gamma = lb * (1.0 + gap);
+            // a shift too ill-conditioned on both realisations: the lowest level whose direct
+            // shift is well conditioned (the inverted one is tried first at every level)
+            let direct = shift_rcond(gamma, &prep.sv_d, m, p);
+            let inverted = if direct < SHIFT_RCOND_MIN {
+                prep.inverted()
+                    .map_or(0.0, |inv| shift_rcond(gamma, &inv.sv_d, m, p))
+            } else {
+                0.0
+            };
+            if direct.max(inverted) < SHIFT_RCOND_MIN {
+                let s1 = prep.sv_d[0];
+                let smin = if m == p {
+                    *prep.sv_d.last().unwrap()
+                } else {
+                    0.0
+                };
+                let r = SHIFT_RCOND_MIN * 1.01;
+                let g = ((s1 * s1 - r * smin * smin) / (1.0 - r)).sqrt();
+                limit = Some(GapLimit::IllConditionedShift {
+                    rcond: direct.max(inverted),
+                });
+                gamma = gamma.max(g);
+                gap = gap.max(gamma / lb - 1.0);
+            }
+            let scan = prep.scan(gamma)?;
+            let (best, w) = prep.best_above(gamma, &scan)?;
+            if best > lb {
+                // a witness at or above gamma raises the lower bound; one below it (a local
+                // maximum of an interval whose midpoint was above) still counts
+                lb = best;
+                peak = w;
+            }
+            if best >= gamma {
+                continue;
+            }
+            if scan.crossings.is_empty() {
+                if let Some((s, w)) = prep.flat_guard(lb, peak, &scan, min_pole)? {
+                    // the flat band hides a higher point: no certificate at this level
+                    lb = s;
+                    peak = w;
+                    continue;
+                }
+                let rel_gap = gamma / lb - 1.0;
+                return Ok(HinfNorm {
+                    norm: lb,
+                    peak_frequency: peak,
+                    upper_bound: gamma,
+                    iterations: iter,
+                    lower_bound: lb,
+                    rel_gap,
+                    target_gap: rel_tol,
+                    // the gap aimed at, not rel_gap (which rounds to a few ulps above it)
+                    gap_limit: if gap > rel_tol { limit } else { None },
+                });
+            }
+            // crossings, but no evaluation reaches the level: not resolved at this gap
+            limit = Some(GapLimit::UnresolvedCrossings {
+                rel_level: gamma / lb - 1.0,
+            });
+            gap *= GAP_GROWTH;
+            if gap > MAX_GAP {
+                return Ok(HinfNorm {
+                    norm: lb,
+                    peak_frequency: peak,
+                    upper_bound: f64::INFINITY,
+                    iterations: iter,
+                    lower_bound: lb,
+                    rel_gap: f64::INFINITY,
+                    target_gap: rel_tol,
+                    gap_limit: limit,
+                });
+            }
+        }
+        Ok(HinfNorm {
+            norm: lb,
+            peak_frequency: peak,
+            upper_bound: f64::INFINITY,
+            iterations: MAX_ITER,
+            lower_bound: lb,
+            rel_gap: f64::INFINITY,
+            target_gap: rel_tol,
+            gap_limit: Some(GapLimit::IterationBudget),
+        })
+    }
+
+    /// The structure-preserving level test `||G||_inf < gamma?` of a system known to be
+    /// stable (the caller checks; poles are not computed here): `Below` is certified by H(gamma)
+    /// having no imaginary eigenvalue (module docs, with the same fallback for an
+    /// ill-conditioned shift), `Above` carries a witness `sigma_max(G(jw)) >= gamma`, and
+    /// `Unresolved` says the level is within the test's resolution of the norm.
+    pub fn hinf_level_test(&self, gamma: f64) -> Result<LevelTest, LtiError> {
+        if !(gamma.is_finite() && gamma > 0.0) {
+            return Err(LtiError::InvalidArgument {
+                what: "gamma",
+                value: gamma,
+                expected: "a positive finite level",
             });
         }
+        if self.nstates() == 0 || self.ninputs() == 0 || self.noutputs() == 0 {
+            let par = Parallelism::Auto.par(self.noutputs().max(self.ninputs()));
+            let sv =
+                singular_values(self.d.as_ref(), par).map_err(numerical("singular values of D"))?;
+            let s = sv.first().copied().unwrap_or(0.0);
+            return Ok(if s < gamma {
+                LevelTest::Below
+            } else {
+                LevelTest::Above {
+                    sigma: s,
+                    frequency: f64::INFINITY,
+                }
+            });
+        }
+        let mut prep = Prepared::new(self)?;
+        let s_d = prep.sv_d.first().copied().unwrap_or(0.0);
+        if !(s_d < gamma) {
+            return Ok(LevelTest::Above {
+                sigma: s_d,
+                frequency: f64::INFINITY,
+            });
+        }
+        let s0 = prep.sigma(0.0)?;
+        if !(s0 < gamma) {
+            return Ok(LevelTest::Above {
+                sigma: s0,
+                frequency: 0.0,
+            });
+        }
+        let scan = prep.scan(gamma)?;
+        let (best, w) = prep.best_above(gamma, &scan)?;
+        if best >= gamma {
+            return Ok(LevelTest::Above {
+                sigma: best,
+                frequency: w,
+            });
+        }
+        let (lb, peak) = if best > s0 { (best, w) } else { (s0, 0.0) };
+        if !scan.crossings.is_empty() {
+            return Ok(LevelTest::Unresolved { best_sigma: lb });
+        }
+        // the flat-peak guard, its probe scale for a peak at w = 0 the smallest modulus among
+        // the level's eigenvalues (the poles are not computed here)
+        let scale = scan
+            .all
+            .iter()
+            .copied()
+            .filter(|&w| w > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        match prep.flat_guard(lb, peak, &scan, scale)? {
+            Some((s, w)) if s >= gamma => Ok(LevelTest::Above {
+                sigma: s,
+                frequency: w,
+            }),
+            _ => Ok(LevelTest::Below),
+        }
+    }
+
+    /// Checks that `poles` are all the poles and in the open left half-plane.
+    fn check_poles(&self, poles: &[c64], what: &'static str) -> Result<(), LtiError> {
         if poles.len() != self.nstates() {
             return Err(LtiError::InvalidArgument {
                 what: "poles",
@@ -291,72 +873,11 @@ impl StateSpace {
         let abscissa = poles.iter().map(|p| p.re).fold(f64::NEG_INFINITY, f64::max);
         if !crate::stable_abscissa(abscissa, self.a.as_ref()) {
             return Err(LtiError::Unstable {
-                what: "H-infinity norm",
+                what,
                 max_real_part: abscissa,
             });
         }
-        let (sys, _) = balance_system(self);
-        let fr = FrequencyResponse::new(&sys)?;
-
-        // Initial lower bound.
-        let mut lb = sigma_d;
-        let mut peak = f64::INFINITY;
-        for w in seed_frequencies(poles) {
-            let s = sigma_at(&fr, w)?;
-            if s > lb {
-                lb = s;
-                peak = w;
-            }
-        }
-        if lb == 0.0 {
-            return Ok(HinfNorm {
-                norm: 0.0,
-                peak_frequency: 0.0,
-                upper_bound: 0.0,
-                iterations: 0,
-            });
-        }
-
-        // The crossing interval in which the current lower bound was found.
-        let mut bracket: Option<(f64, f64)> = None;
-        for iter in 1..=MAX_ITER {
-            let gamma = (1.0 + rel_tol) * lb;
-            let w = crossings(&sys, gamma)?;
-            let mut best = (f64::NEG_INFINITY, 0.0, (0.0, 0.0));
-            for pair in w.windows(2) {
-                let mid = 0.5 * (pair[0] + pair[1]);
-                let s = sigma_at(&fr, mid)?;
-                if s > best.0 {
-                    best = (s, mid, (pair[0], pair[1]));
-                }
-            }
-            if best.0 > lb {
-                lb = best.0;
-                peak = best.1;
-                bracket = Some(best.2);
-            }
-            if best.0 <= gamma {
-                if let Some((lo, hi)) = bracket {
-                    let (s, w) = golden_refine(&fr, lo, hi, peak, lb)?;
-                    if s > lb {
-                        lb = s;
-                        peak = w;
-                    }
-                }
-                return Ok(HinfNorm {
-                    norm: lb,
-                    peak_frequency: peak,
-                    upper_bound: gamma.max(lb),
-                    iterations: iter,
-                });
-            }
-        }
-        Err(LtiError::Convergence {
-            what: "H-infinity norm (level-set iteration)",
-            iterations: MAX_ITER,
-            lower: lb,
-            upper: f64::INFINITY,
-        })
+        Ok(())
     }
 }
 
@@ -367,8 +888,8 @@ mod tests {
 
     /// Two lightly damped modes in series with a feedthrough: the norm with the poles given
     /// is the norm computed from scratch, and against the closed form of the dominant peak
-    /// (zeta = 0.002, so the golden-section stop at 1e-8 relative width still gives the
-    /// peak to ~1e-10); an incomplete pole list is a typed error.
+    /// and a dense sweep; the interval is certified to its 1e-10 target; an incomplete pole
+    /// list is a typed error.
     #[test]
     fn norm_with_given_poles_matches_and_checks_the_count() {
         let (z1, w1) = (0.002_f64, 3.0_f64);
@@ -386,8 +907,13 @@ mod tests {
         .unwrap();
         let poles = sys.poles().unwrap();
         let a = sys.hinf_norm().unwrap();
-        let b = sys.hinf_norm_with_poles(&poles, 1e-9).unwrap();
+        let b = sys.hinf_norm_with_poles(&poles, 1e-10).unwrap();
         assert_eq!(a, b);
+        assert!(
+            a.gap_limit.is_none() && a.rel_gap <= 1e-10 * (1.0 + 1e-6),
+            "{a:?}"
+        );
+        assert_eq!(a.lower_bound, a.norm);
         // the second mode adds at most |1 / (400 - w^2 + 4 j w)| ~ 1 / 391 at w ~ 3
         let single = 1.0 / (2.0 * z1 * (1.0 - z1 * z1).sqrt());
         assert!(
@@ -399,7 +925,7 @@ mod tests {
             .map(|k| w1 * (0.99 + 0.02 * k as f64 / 20000.0))
             .map(|w| sys.sigma_max_at(w).unwrap())
             .fold(0.0, f64::max);
-        assert!(a.norm >= sweep * (1.0 - 1e-12) && a.norm <= sweep * (1.0 + 1e-6));
+        assert!(a.norm >= sweep * (1.0 - 1e-12) && a.upper_bound >= sweep);
         assert!(matches!(
             sys.hinf_norm_with_poles(&poles[..3], 1e-9),
             Err(LtiError::InvalidArgument { what: "poles", .. })

@@ -58,7 +58,7 @@ pub use discretise::{Discrete, Foh};
 pub use error::LtiError;
 pub use expm::expm;
 pub use freq::FrequencyResponse;
-pub use hinf::{HinfNorm, LevelHamiltonian};
+pub use hinf::{GapLimit, HinfNorm, LevelHamiltonian, LevelTest, HINF_TARGET_GAP};
 pub use plant::Partitioned;
 pub use poles::{stable_abscissa, STABILITY_MARGIN};
 pub use separate::{Residualised, Separation};

@@ -32,7 +32,7 @@
 //!   limit are residualised (plumb-lti `residualise_fast`: the slow part of the modal split
 //!   plus the DC gain of the fast part, which keeps the controller's DC gain exactly), and the
 //!   reduced controller is accepted only when the closed loop with it is stable and its
-//!   H-infinity norm is at most `gamma (1 + norm_slack)`; the smallest level whose reduced
+//!   H-infinity norm's certified upper bound is at most `gamma (1 + norm_slack)`; the smallest level whose reduced
 //!   controller meets the criteria is taken;
 //! - where nothing under the cap meets the criteria, the controller that fails fewest of them
 //!   is returned (the lower level on a tie) and [`ConditioningReport::reason`] says why.
@@ -42,10 +42,12 @@
 //! `T_o` below `1 / output_margin` by the single-level Hamiltonian test of
 //! [`crate::levelset`]. The closed loop of an examined level is only checked for stability
 //! (the Riccati conditions bound its norm by the level); the returned controller's
-//! closed-loop norm is computed in full, independently of the Riccati conditions
-//! (Bruinsma-Steinbuch), and a controller above `gamma (1 + norm_slack)` is dropped and the
-//! search resumed. The output margin reported is the returned controller's, to 1e-3
-//! relative and from below (`1 / ` the norm's upper bound).
+//! closed-loop norm is computed in full as a certified interval, independently of the Riccati
+//! conditions, and a controller whose certified bound is above `gamma (1 + norm_slack)` is
+//! dropped and the search resumed. The output margin reported is the returned controller's, to
+//! 1e-3 relative and from below (`1 / ` the norm's certified upper bound). The margin test and
+//! the reported margin use the same structure-preserving level test as the norm (a level whose
+//! test is unresolved does not meet the margin).
 //!
 //! Each criterion can be switched off ([`ConditioningOptions`]); [`Conditioning::Off`] gives
 //! the central controller at `backoff * gamma_opt`. A fixed level (`HinfOptions::gamma`) is
@@ -54,7 +56,7 @@
 use faer::{c64, Mat, Par};
 use plumb_lti::StateSpace;
 
-use crate::hinf::{full_norm, Accepted, LevelDiagnostics};
+use crate::hinf::{certify_at, full_norm, no_norm, Accepted, LevelDiagnostics};
 use crate::levelset::{below_level, LevelTest};
 use crate::SynthesisError;
 
@@ -231,7 +233,7 @@ pub(crate) fn pole_limit(plant_poles: &[c64], factor: f64, absolute: Option<f64>
 /// A controller with its numbers.
 #[derive(Debug, Clone)]
 struct Variant {
-    /// `achieved_norm` is NaN until the full verification ([`Conditioner::finish`]).
+    /// `achieved` is NaN until the full verification ([`Conditioner::finish`]).
     acc: Accepted,
     check: ControllerCheck,
     removed_poles: Vec<c64>,
@@ -362,8 +364,7 @@ where
         let acc = Accepted {
             controller: r.system,
             closed_loop: cl,
-            achieved_norm: f64::NAN,
-            peak_frequency: f64::NAN,
+            achieved: no_norm(),
             x: central.acc.x.clone(),
             y: central.acc.y.clone(),
         };
@@ -554,27 +555,27 @@ where
         None
     }
 
-    /// The full verification of a chosen controller: the closed-loop norm (Bruinsma-Steinbuch)
-    /// at most `gamma (1 + norm_slack)`. On failure the variant is dropped from the candidate.
+    /// The full verification of a chosen controller: the certified upper bound of its
+    /// closed-loop norm (plumb-lti's interval, or a level test at the level itself) at most
+    /// `gamma (1 + norm_slack)`. On failure the variant is dropped from the candidate.
     fn finish(&self, cand: &mut Candidate, reduce: bool) -> Option<Variant> {
         let use_reduced = reduce && cand.reduced.is_some();
         let mut v = cand.variant(reduce)?.clone();
-        if v.acc.achieved_norm.is_nan() {
-            let verdict = full_norm(&v.acc.closed_loop).and_then(|(norm, peak)| {
-                if norm <= cand.level * (1.0 + self.norm_slack) {
-                    Ok((norm, peak))
+        if v.acc.achieved.norm.is_nan() {
+            let level = cand.level * (1.0 + self.norm_slack);
+            let verdict = full_norm(&v.acc.closed_loop).and_then(|hn| {
+                let hn = certify_at(&v.acc.closed_loop, hn, level);
+                if hn.upper_bound <= level {
+                    Ok(hn)
                 } else {
                     Err(format!(
-                        "verified closed-loop norm {norm:.9e} exceeds the level {:.9e}",
-                        cand.level
+                        "certified closed-loop norm bound {:.12e} exceeds the level {:.12e}",
+                        hn.upper_bound, cand.level
                     ))
                 }
             });
             match verdict {
-                Ok((norm, peak)) => {
-                    v.acc.achieved_norm = norm;
-                    v.acc.peak_frequency = peak;
-                }
+                Ok(hn) => v.acc.achieved = hn,
                 Err(e) => {
                     cand.note = Some(e);
                     if use_reduced {

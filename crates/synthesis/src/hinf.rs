@@ -120,7 +120,9 @@ use plumb_dense::{
     cols, eye, hcat, inverse_checked as inv, mul, mul3, rows, scaled as scale, sigma_max,
     submatrix as block, symmetrise as sym, transposed as t, vcat, Parallelism,
 };
-use plumb_lti::{stable_abscissa, well_posed_loop, StateSpace};
+use plumb_lti::{
+    stable_abscissa, well_posed_loop, HinfNorm, LevelTest, StateSpace, HINF_TARGET_GAP,
+};
 use plumb_riccati::{care_with, CareOptions, RiccatiError};
 
 use crate::checks::check_all;
@@ -166,8 +168,14 @@ pub struct HinfOptions {
     pub max_iter: usize,
     /// Relative tolerance of the positive semidefiniteness test of X and Y (default 1e-8).
     pub psd_tol: f64,
-    /// Accepted relative excess of the verified closed-loop norm over gamma (default 1e-6):
-    /// a controller with verified norm N certifies the level `N / (1 + norm_slack)`.
+    /// Accepted relative excess of the closed loop's certified norm bound over gamma (default
+    /// 0: none). A level is accepted when the certified upper bound of its closed loop's
+    /// H-infinity norm (plumb-lti's interval, or a structure-preserving level test at the
+    /// level itself) is at most `gamma (1 + norm_slack)`, and a controller with certified
+    /// bound N certifies the level `N / (1 + norm_slack)`. The structured level test needs no
+    /// slack: its verdict is exact for a Hamiltonian within its backward error (a few eps
+    /// ||H||), the only tolerance left; a positive value accepts controllers up to that much
+    /// above their level.
     pub norm_slack: f64,
     /// Balance the plant's states before solving (default true).
     pub balance: bool,
@@ -189,7 +197,7 @@ impl Default for HinfOptions {
             gamma_start: None,
             max_iter: 200,
             psd_tol: 1e-8,
-            norm_slack: 1e-6,
+            norm_slack: 0.0,
             balance: true,
             parallelism: Parallelism::Auto,
         }
@@ -329,7 +337,8 @@ pub enum LevelFailure {
     Controller(String),
     /// The verified closed loop is unstable.
     ClosedLoopUnstable { max_real_pole: f64 },
-    /// The verified closed-loop norm exceeds gamma (1 + norm_slack).
+    /// The closed loop's certified norm bound (the interval's upper end, where a level test at
+    /// the level itself did not certify it) exceeds gamma (1 + norm_slack).
     NormAboveGamma { achieved: f64 },
     /// The closed-loop verification itself failed (interconnection or norm computation).
     Verification(String),
@@ -355,7 +364,10 @@ impl std::fmt::Display for LevelFailure {
                 write!(f, "closed loop unstable (max Re pole {max_real_pole:.3e})")
             }
             Self::NormAboveGamma { achieved } => {
-                write!(f, "verified closed-loop norm {achieved:.9e} exceeds gamma")
+                write!(
+                    f,
+                    "certified closed-loop norm bound {achieved:.12e} exceeds gamma"
+                )
             }
             Self::Verification(s) => write!(f, "closed-loop verification failed: {s}"),
         }
@@ -380,8 +392,11 @@ pub struct LevelDiagnostics {
     pub rho_xy_over_gamma2: Option<f64>,
     /// Largest real part of the verified closed-loop poles.
     pub closed_loop_max_real_pole: Option<f64>,
-    /// Verified closed-loop H-infinity norm.
+    /// Verified closed-loop H-infinity norm: the attained lower bound of its interval.
     pub achieved_norm: Option<f64>,
+    /// The certified upper bound of the closed-loop norm (the interval's, or the level itself
+    /// where a level test certified it; infinite when neither certified).
+    pub achieved_upper_bound: Option<f64>,
 }
 
 impl LevelDiagnostics {
@@ -426,10 +441,12 @@ pub struct HinfDiagnostics {
 #[derive(Debug, Clone)]
 pub struct HinfSolution {
     /// The level the controller was built for (chosen by the conditioning step, or
-    /// `backoff * gamma_opt`, or the fixed gamma); `achieved_norm <= gamma (1 + norm_slack)`.
+    /// `backoff * gamma_opt`, or the fixed gamma), at or above the level its closed loop
+    /// certifies: `achieved.upper_bound <= gamma (1 + norm_slack)`.
     pub gamma: f64,
-    /// The smallest certified level found: a controller with verified closed-loop norm at
-    /// most `gamma_opt (1 + norm_slack)` exists (the fixed gamma when one was given).
+    /// The smallest certified level found: a controller whose closed loop's certified norm
+    /// bound is at most `gamma_opt (1 + norm_slack)` exists (the fixed gamma when one was
+    /// given).
     pub gamma_opt: f64,
     /// The controller, u = K y (positive feedback), in the plant's units.
     pub controller: StateSpace,
@@ -440,8 +457,14 @@ pub struct HinfSolution {
     /// What the conditioning step did (level raised, modes removed, why a criterion is not
     /// met).
     pub conditioning: ConditioningReport,
-    /// The closed-loop H-infinity norm, computed independently (Bruinsma-Steinbuch).
+    /// The closed-loop H-infinity norm, computed independently of the Riccati conditions: the
+    /// attained lower bound of its certified interval (`achieved.norm`).
     pub achieved_norm: f64,
+    /// The closed-loop norm's interval (plumb-lti [`HinfNorm`]): `achieved.norm` attained at
+    /// `achieved.peak_frequency`, `achieved.upper_bound` certified and at most
+    /// `gamma (1 + norm_slack)` (where the interval's own upper end was above the level, the
+    /// level itself, certified by a structure-preserving level test), their relative gap.
+    pub achieved: HinfNorm,
     /// Frequency (rad/s) of the closed-loop peak.
     pub peak_frequency: f64,
     pub closed_loop_stable: bool,
@@ -458,8 +481,8 @@ pub struct HinfSolution {
 pub(crate) struct Accepted {
     pub controller: StateSpace,
     pub closed_loop: StateSpace,
-    pub achieved_norm: f64,
-    pub peak_frequency: f64,
+    /// The closed-loop norm's interval; `norm` NaN until computed.
+    pub achieved: HinfNorm,
     pub x: Mat<f64>,
     pub y: Mat<f64>,
 }
@@ -680,33 +703,62 @@ pub(crate) fn denormalise_controller(
     Ok(StateSpace::new(ak, bk, ck, dk)?)
 }
 
-/// Relative tolerance of the full closed-loop norm.
-const FULL_NORM_TOL: f64 = 1e-9;
+/// Target relative gap of the full closed-loop norm's interval (plumb-lti's default).
+const FULL_NORM_TOL: f64 = HINF_TARGET_GAP;
 
-/// The full closed-loop H-infinity norm (plumb-lti `hinf_norm`, Bruinsma-Steinbuch) of a
-/// closed loop already known to be stable: (norm, peak frequency).
-pub(crate) fn full_norm(cl: &StateSpace) -> Result<(f64, f64), String> {
-    let hn = cl.hinf_norm_tol(FULL_NORM_TOL).map_err(|e| e.to_string())?;
-    Ok((hn.norm, hn.peak_frequency))
+/// An interval not computed yet (`norm` NaN).
+pub(crate) fn no_norm() -> HinfNorm {
+    HinfNorm {
+        norm: f64::NAN,
+        peak_frequency: f64::NAN,
+        upper_bound: f64::NAN,
+        iterations: 0,
+        lower_bound: f64::NAN,
+        rel_gap: f64::NAN,
+        target_gap: FULL_NORM_TOL,
+        gap_limit: None,
+    }
+}
+
+/// The full closed-loop H-infinity norm (plumb-lti `hinf_norm`: a certified interval) of a
+/// closed loop already known to be stable.
+pub(crate) fn full_norm(cl: &StateSpace) -> Result<HinfNorm, String> {
+    cl.hinf_norm_tol(FULL_NORM_TOL).map_err(|e| e.to_string())
 }
 
 /// [`full_norm`] of a closed loop whose poles the caller has computed (its stability check).
-fn full_norm_with_poles(cl: &StateSpace, poles: &[c64]) -> Result<(f64, f64), String> {
-    let hn = cl
-        .hinf_norm_with_poles(poles, FULL_NORM_TOL)
-        .map_err(|e| e.to_string())?;
-    Ok((hn.norm, hn.peak_frequency))
+fn full_norm_with_poles(cl: &StateSpace, poles: &[c64]) -> Result<HinfNorm, String> {
+    cl.hinf_norm_with_poles(poles, FULL_NORM_TOL)
+        .map_err(|e| e.to_string())
+}
+
+/// The closed loop's certified bound against a level: where the interval's upper end is above
+/// `level` but its attained lower bound is not, a structure-preserving level test at `level`
+/// itself decides (a closed loop nearly all-pass at its level, as the central controller's near
+/// the optimum, has a norm closer to the level than the interval's gap); returns the interval
+/// with the tighter certified upper bound when the test certifies it.
+pub(crate) fn certify_at(cl: &StateSpace, mut hn: HinfNorm, level: f64) -> HinfNorm {
+    if hn.upper_bound <= level || !(hn.norm <= level) {
+        return hn;
+    }
+    if let Ok(LevelTest::Below) = cl.hinf_level_test(level) {
+        hn.upper_bound = level;
+        hn.rel_gap = level / hn.norm - 1.0;
+        hn.iterations += 1;
+    }
+    hn
 }
 
 /// Tries one level on the normalised plant; on success also verifies on the original plant.
 ///
-/// With `full`, the closed-loop norm is computed (`hinf_norm`) and compared with
-/// `gamma (1 + norm_slack)`; without, only the closed loop's stability is checked and the
-/// returned `achieved_norm` / `peak_frequency` are NaN: the caller verifies the norm of the
-/// controller it returns (the conditioning step examines levels it may never return).
-/// A level that meets the Riccati conditions and gives a stable closed loop whose norm
-/// exceeds `gamma (1 + norm_slack)` is rejected (its failure is set) but still returns its
-/// controller with the full norm, which certifies the level `norm / (1 + norm_slack)`.
+/// With `full`, the closed-loop norm's certified interval is computed (`hinf_norm`) and its
+/// upper bound compared with `gamma (1 + norm_slack)` (see [`certify_at`]); without, only the
+/// closed loop's stability is checked and the returned interval is NaN: the caller verifies
+/// the norm of the controller it returns (the conditioning step examines levels it may never
+/// return). A level that meets the Riccati conditions and gives a stable closed loop whose
+/// certified bound exceeds `gamma (1 + norm_slack)` is rejected (its failure is set) but
+/// still returns its controller with the interval, which certifies the level
+/// `bound / (1 + norm_slack)`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn try_level(
     p: &StateSpace,
@@ -791,22 +843,25 @@ fn verify_level(
         return (d, None);
     }
     let level = gamma * (1.0 + opts.norm_slack);
-    // the controller certifies its own verified norm even when that exceeds the level
-    let (norm, peak) = if full {
+    // the controller certifies its own certified norm bound even when that exceeds the level
+    let achieved = if full {
         match full_norm_with_poles(&cl, &poles) {
-            Ok(v) => v,
+            Ok(v) => certify_at(&cl, v, level),
             Err(e) => {
                 d.failure = Some(LevelFailure::Verification(e));
                 return (d, None);
             }
         }
     } else {
-        (f64::NAN, f64::NAN)
+        no_norm()
     };
-    if norm.is_finite() {
-        d.achieved_norm = Some(norm);
-        if !(norm <= level) {
-            d.failure = Some(LevelFailure::NormAboveGamma { achieved: norm });
+    if achieved.norm.is_finite() {
+        d.achieved_norm = Some(achieved.norm);
+        d.achieved_upper_bound = Some(achieved.upper_bound);
+        if !(achieved.upper_bound <= level) {
+            d.failure = Some(LevelFailure::NormAboveGamma {
+                achieved: achieved.upper_bound,
+            });
         }
     }
     let s = &n.state_scale;
@@ -818,8 +873,7 @@ fn verify_level(
     let acc = Accepted {
         controller: k,
         closed_loop: cl,
-        achieved_norm: norm,
-        peak_frequency: peak,
+        achieved,
         x: unscale(&rl.x),
         y: y_orig,
     };
@@ -837,16 +891,15 @@ fn certified_level(norm: f64, norm_slack: f64) -> f64 {
     }
 }
 
-/// The full verification of the iteration's controller: computes its closed-loop norm where
-/// the single-level test left it out and returns the level the controller certifies,
-/// `max(gamma, certified_level(norm))`.
+/// The full verification of the iteration's controller: computes its closed-loop norm's
+/// interval where the search left it out and returns the level the controller certifies,
+/// `max(gamma, certified_level(upper bound))`.
 fn finish_level(acc: &mut Accepted, gamma: f64, opts: &HinfOptions) -> Result<f64, LevelFailure> {
-    if !acc.achieved_norm.is_finite() {
-        let (norm, peak) = full_norm(&acc.closed_loop).map_err(LevelFailure::Verification)?;
-        acc.achieved_norm = norm;
-        acc.peak_frequency = peak;
+    if !acc.achieved.norm.is_finite() {
+        let hn = full_norm(&acc.closed_loop).map_err(LevelFailure::Verification)?;
+        acc.achieved = certify_at(&acc.closed_loop, hn, gamma * (1.0 + opts.norm_slack));
     }
-    Ok(gamma.max(certified_level(acc.achieved_norm, opts.norm_slack)))
+    Ok(gamma.max(certified_level(acc.achieved.upper_bound, opts.norm_slack)))
 }
 
 /// Gamma iteration with the single-level test, then the full norm of the final controller
@@ -874,7 +927,7 @@ fn iterate_verified(
                 ..Default::default()
             });
         if let LevelFailure::NormAboveGamma { achieved } = f {
-            d.achieved_norm = Some(achieved);
+            d.achieved_upper_bound = Some(achieved);
         }
         d.failure = Some(f);
         it.diagnostics.iterations += 1;
@@ -887,7 +940,8 @@ fn iterate_verified(
         Ok(c) if c == it.gamma_opt || c <= lo * (1.0 + opts.rel_tol) => {
             if let Some(d) = it.diagnostics.last_feasible.as_mut() {
                 if d.gamma == it.gamma_opt {
-                    d.achieved_norm = Some(it.best.achieved_norm);
+                    d.achieved_norm = Some(it.best.achieved.norm);
+                    d.achieved_upper_bound = Some(it.best.achieved.upper_bound);
                 }
             }
             it.gamma_opt = c;
@@ -895,7 +949,7 @@ fn iterate_verified(
             return Ok(it);
         }
         Ok(c) => {
-            let (g, achieved) = (it.gamma_opt, it.best.achieved_norm);
+            let (g, achieved) = (it.gamma_opt, it.best.achieved.upper_bound);
             fail_at(&mut it, g, LevelFailure::NormAboveGamma { achieved });
             c
         }
@@ -1428,9 +1482,8 @@ pub(crate) fn iterate<T>(
             keep(c, acc, &mut cert, &mut best);
         }
     }
-    // no verified controller yet (the budget ran out, or every verified level failed): the
-    // levels tried above the bracket that met the conditions, lowest first, then by growing
-    // factors above the highest
+    // the levels tried above the bracket that met the conditions and were not verified,
+    // lowest first
     let mut above: Vec<f64> = search
         .points
         .iter()
@@ -1439,6 +1492,21 @@ pub(crate) fn iterate<T>(
         .collect();
     above.sort_by(f64::total_cmp);
     above.dedup();
+    // the certification steps gave up with a certified level outside the tolerance: a
+    // rel_tol below the verification's accuracy, where the controllers of the levels closest
+    // to the optimum are too ill-conditioned to certify their own level and certify only far
+    // above it; the lowest such level further up, whose controller is better conditioned,
+    // may certify lower (one level more)
+    if best.is_some() && cert.ln() - search.lo.t > tol && diag.iterations < opts.max_iter {
+        if let Some(&g) = above.iter().find(|&&g| g < cert) {
+            let (_, acc) = test(g, true, &mut diag, &mut Vec::new());
+            if let Some((c, acc)) = acc {
+                keep(c, acc, &mut cert, &mut best);
+            }
+        }
+    }
+    // no verified controller yet (the budget ran out, or every verified level failed): those
+    // levels, then by growing factors above the highest
     let mut g = above.last().copied().unwrap_or(search.hi.t.exp());
     let mut factor = 1.0 + opts.rel_tol;
     let mut above = above.into_iter();
@@ -1506,7 +1574,9 @@ pub(crate) fn iterate<T>(
 /// assert!(sol.gamma_opt <= exact * (1.0 + 2.0 * opts.rel_tol));
 /// // the controller's level is verified on the closed loop, independently
 /// assert!(sol.gamma >= sol.gamma_opt && sol.closed_loop_stable);
-/// assert!(sol.achieved_norm <= sol.gamma * (1.0 + opts.norm_slack));
+/// // its closed-loop norm is a certified interval below the level
+/// assert!(sol.achieved_norm <= sol.achieved.upper_bound);
+/// assert!(sol.achieved.upper_bound <= sol.gamma);
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn hinfsyn(
@@ -1624,8 +1694,9 @@ pub fn hinfsyn(
         fastest_pole: poles.fastest_pole,
         controller_stable: poles.stable,
         conditioning,
-        achieved_norm: acc.achieved_norm,
-        peak_frequency: acc.peak_frequency,
+        achieved_norm: acc.achieved.norm,
+        achieved: acc.achieved,
+        peak_frequency: acc.achieved.peak_frequency,
         closed_loop_stable: true,
         closed_loop: acc.closed_loop,
         x: acc.x,

@@ -24,8 +24,11 @@ pub struct ReducedController {
     pub bound: f64,
     /// The closed loop with the reduced controller (stable).
     pub closed_loop: StateSpace,
-    /// Its H-infinity norm, computed independently.
+    /// Its H-infinity norm, computed independently: the attained lower bound of its certified
+    /// interval.
     pub achieved_norm: f64,
+    /// The certified upper bound of that norm (plumb-lti's interval).
+    pub achieved_upper_bound: f64,
     /// Frequency (rad/s) of the closed-loop peak.
     pub peak_frequency: f64,
 }
@@ -65,7 +68,7 @@ pub fn reduce_controller(
             max_real_pole: abscissa,
         });
     }
-    let (achieved_norm, peak_frequency) = full_norm(&cl).map_err(|detail| {
+    let hn = full_norm(&cl).map_err(|detail| {
         SynthesisError::Lti(LtiError::Numerical {
             what: "closed-loop norm with the reduced controller",
             detail,
@@ -78,7 +81,8 @@ pub fn reduce_controller(
         unstable: red.unstable,
         bound: red.bound,
         closed_loop: cl,
-        achieved_norm,
-        peak_frequency,
+        achieved_norm: hn.norm,
+        achieved_upper_bound: hn.upper_bound,
+        peak_frequency: hn.peak_frequency,
     })
 }

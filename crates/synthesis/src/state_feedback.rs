@@ -292,17 +292,22 @@ fn fi_level(
         });
         return (d, None);
     }
-    let norm = match cl.hinf_norm() {
-        Ok(h) => h.norm,
+    let level = gamma * (1.0 + norm_slack);
+    let h = match cl.hinf_norm() {
+        Ok(h) => crate::hinf::certify_at(&cl, h, level),
         Err(e) => {
             d.failure = Some(LevelFailure::Verification(e.to_string()));
             return (d, None);
         }
     };
-    d.achieved_norm = Some(norm);
-    if !(norm <= gamma * (1.0 + norm_slack)) {
-        d.failure = Some(LevelFailure::NormAboveGamma { achieved: norm });
+    d.achieved_norm = Some(h.norm);
+    d.achieved_upper_bound = Some(h.upper_bound);
+    // accepted on the certified upper bound of the closed-loop norm
+    if !(h.upper_bound <= level) {
+        d.failure = Some(LevelFailure::NormAboveGamma {
+            achieved: h.upper_bound,
+        });
         return (d, None);
     }
-    (d, Some((f, x_orig, norm, cl)))
+    (d, Some((f, x_orig, h.norm, cl)))
 }

@@ -123,9 +123,11 @@ fn random_plants_verified() {
             };
             let (stable, norm) = common::closed_loop_norm(&p, &sol.controller, ny, nu);
             assert!(stable, "variant {vi} trial {trial}: unstable");
+            // the returned controller's closed loop is certified below its level
             assert!(
-                norm <= sol.gamma * (1.0 + 1e-6),
-                "variant {vi} trial {trial}: {norm} > {}",
+                norm <= sol.achieved.upper_bound && sol.achieved.upper_bound <= sol.gamma,
+                "variant {vi} trial {trial}: {norm} (certified {}) > {}",
+                sol.achieved.upper_bound,
                 sol.gamma
             );
             max_ratio = max_ratio.max(norm / sol.gamma);
@@ -140,10 +142,9 @@ fn random_plants_verified() {
                 "variant {vi} trial {trial}: 0.999 gamma_opt accepted (gamma_opt {})",
                 sol.gamma_opt
             );
-            // the same optimum as a plain bisection over fixed, verified levels, within the
-            // tolerance; half a tolerance more is allowed because that bisection may stop at
-            // a level just above the optimum whose controller failed the closed-loop norm
-            // check by about 1e-6 relative (seen: 1.03 tolerances on a D22 plant)
+            // the same optimum as a plain bisection over fixed levels by the theorem's
+            // conditions, within the tolerance (half a tolerance more for the bisection's own
+            // end points)
             let reference = common::bisection_gamma_opt(
                 &p,
                 ny,
@@ -168,7 +169,9 @@ fn random_plants_verified() {
                 let b = hinfsyn(&p, ny, nu, &opts).unwrap();
                 assert!((b.gamma / (1.2 * b.gamma_opt) - 1.0).abs() < 1e-12);
                 let (stable, norm) = common::closed_loop_norm(&p, &b.controller, ny, nu);
-                assert!(stable && norm <= b.gamma * (1.0 + 1e-6));
+                assert!(
+                    stable && norm <= b.achieved.upper_bound && b.achieved.upper_bound <= b.gamma
+                );
             }
             count += 1;
             println!(

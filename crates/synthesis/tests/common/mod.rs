@@ -50,9 +50,12 @@ pub fn closed_loop_norm(p: &StateSpace, k: &StateSpace, nmeas: usize, ncon: usiz
     (stable, norm)
 }
 
-/// gamma_opt by plain log bisection over fixed-level syntheses, each fully verified by
-/// `hinfsyn` (the gamma search plumb used before its margin-driven one), between an
-/// infeasible `lo` and a feasible `hi`, to `hi / lo <= 1 + rel_tol`; returns the feasible end.
+/// gamma_opt by plain log bisection over fixed-level syntheses (the gamma search plumb used
+/// before its margin-driven one), between an infeasible `lo` and a feasible `hi`, to
+/// `hi / lo <= 1 + rel_tol`; returns the feasible end. A level counts as feasible when its
+/// Riccati conditions hold (ZDG Thm 17.1: monotone in gamma), whether or not its computed
+/// controller's closed loop then certifies the level itself (near the optimum it may exceed it
+/// by 1e-6 relative, and a bisection on that verdict wanders).
 pub fn bisection_gamma_opt(
     p: &StateSpace,
     nmeas: usize,
@@ -61,8 +64,17 @@ pub fn bisection_gamma_opt(
     hi: f64,
     rel_tol: f64,
 ) -> f64 {
-    use plumb_synthesis::{hinfsyn, HinfOptions};
-    let feasible = |g: f64| hinfsyn(p, nmeas, ncon, &HinfOptions::fixed(g)).is_ok();
+    use plumb_synthesis::{hinfsyn, HinfOptions, LevelFailure, SynthesisError};
+    let feasible = |g: f64| match hinfsyn(p, nmeas, ncon, &HinfOptions::fixed(g)) {
+        Ok(_) => true,
+        Err(SynthesisError::Infeasible { diagnostics, .. }) => {
+            matches!(
+                diagnostics.failure,
+                Some(LevelFailure::NormAboveGamma { .. })
+            )
+        }
+        Err(_) => false,
+    };
     log_bisection(lo, hi, rel_tol, feasible)
 }
 

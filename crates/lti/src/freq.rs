@@ -141,17 +141,23 @@ impl FrequencyResponse {
     /// nonzero in column k (Golub & Van Loan, 4th ed., sec. 4.3.4).
     fn solve(&self, s: c64) -> Result<Mat<c64>, LtiError> {
         let (n, m) = (self.h.nrows(), self.b.ncols());
-        let h = self.h.as_ref();
-        let mut u = Mat::from_fn(n, n, |i, j| {
-            if i > j + 1 {
-                c64::new(0.0, 0.0)
-            } else if i == j {
-                s - c64::new(h[(i, j)], 0.0)
-            } else {
-                c64::new(-h[(i, j)], 0.0)
+        // s I - H, filled column by column on its Hessenberg part (the rest stays zero)
+        let mut u = Mat::<c64>::zeros(n, n);
+        for j in 0..n {
+            let hc = self.h.col_as_slice(j);
+            let uc = u.col_as_slice_mut(j);
+            let top = (j + 2).min(n);
+            for (x, &y) in uc[..top].iter_mut().zip(&hc[..top]) {
+                *x = c64::new(-y, 0.0);
             }
-        });
-        let mut x = Mat::from_fn(n, m, |i, j| c64::new(self.b[(i, j)], 0.0));
+            uc[j] += s;
+        }
+        let mut x = Mat::<c64>::zeros(n, m);
+        for j in 0..m {
+            for (xi, &bi) in x.col_as_slice_mut(j).iter_mut().zip(self.b.col_as_slice(j)) {
+                *xi = c64::new(bi, 0.0);
+            }
+        }
         for k in 0..n.saturating_sub(1) {
             if u[(k + 1, k)].norm() > u[(k, k)].norm() {
                 swap_rows(u.as_mut(), k, k..n);

@@ -35,7 +35,7 @@
 //! 4. if imaginary eigenvalues appear but no evaluation reaches the level (the crossings of a
 //!    nearly flat or nearly tangent peak are not resolved at this gap: the computed Hamiltonian
 //!    is that of a system within rounding whose norm reaches the level), the gap is widened
-//!    tenfold and the reason kept ([`GapLimit::UnresolvedCrossings`]).
+//!    a hundredfold and the reason kept ([`GapLimit::UnresolvedCrossings`]).
 //!
 //! Near-axis eigenvalues (`|Re l| <= 1e-3 |l|`, a complex quadruple from two crossings merged
 //! by rounding) are never taken as crossings, but `sigma_max` is evaluated at their
@@ -54,9 +54,7 @@
 //! solver balances H by a symplectic diagonal similarity of its own.
 
 use faer::{c64, Mat};
-use plumb_dense::{
-    all_finite, blocks, eye, inverse_checked, mul, mul3, singular_values, Lu, Parallelism,
-};
+use plumb_dense::{all_finite, blocks, eye, mul, mul3, singular_values, Lu, Parallelism};
 use plumb_riccati::hamiltonian::{self, HamiltonianEigenvalues};
 
 use crate::balance::balance_system;
@@ -69,22 +67,28 @@ pub const HINF_TARGET_GAP: f64 = 1e-10;
 const MAX_ITER: usize = 60;
 /// Number of lightly damped poles whose frequencies seed the lower bound.
 const POLE_SEEDS: usize = 12;
-/// The gap is widened by this factor when crossings are not resolved.
-const GAP_GROWTH: f64 = 10.0;
+/// The gap is widened by this factor when crossings are not resolved (a hundredfold: an
+/// unresolved level means the crossings' conditioning, which a tenfold step rarely clears, and
+/// each step is an eigenvalue problem).
+const GAP_GROWTH: f64 = 100.0;
 /// The widest gap tried before the norm is returned uncertified.
 const MAX_GAP: f64 = 1e-2;
 /// Reciprocal condition of `gamma^2 I - D'D` below which the shift counts as ill-conditioned
 /// (AB13HD switches to its pencil at 100 sqrt(eps), 1.5e-6).
 const SHIFT_RCOND_MIN: f64 = 1e-6;
+/// `||A||_1 ||A^-1||_1` above which the level tests also run on the frequency-inverted system.
+const SPREAD_SPLIT: f64 = 1e4;
 /// An eigenvalue with `|Re l| <= NEAR_AXIS |l|` is a near-axis candidate (evaluated, never a
 /// crossing).
 const NEAR_AXIS: f64 = 1e-3;
 /// The flat-peak guard: `sigma_max` within this relative distance of the lower bound counts as
-/// flat; at most this many steps of 1.5 find the flat band's edges; this many intervals of
-/// uniform samples over it.
+/// flat; at most this many steps of 2 find the flat band's edges; this many intervals of
+/// uniform samples over it, and at most this many of the level's eigenvalues in it.
 const FLAT_REL: f64 = 1e-4;
-const FLAT_STEPS: usize = 12;
-const FLAT_SAMPLES: usize = 16;
+const FLAT_STEPS: usize = 16;
+const FLAT_SAMPLES: usize = 8;
+/// The value accuracy the guard's local maximisation aims at (relative).
+const GUARD_GAP: f64 = 1e-10;
 /// Relative frequency tolerance and budget of the local maximisation.
 const LOCAL_REL_TOL: f64 = 1e-10;
 const LOCAL_MAX_EVALS: usize = 80;
@@ -275,6 +279,8 @@ struct Inverted {
     sys: StateSpace,
     alpha: f64,
     sv_d: Vec<f64>,
+    /// `||A||_1 ||A^-1||_1` of the balanced A: the spread of the system's time scales.
+    spread: f64,
 }
 
 /// The level's crossings: exact imaginary eigenvalues' frequencies (sorted, in G's frequency
@@ -282,8 +288,12 @@ struct Inverted {
 struct Scan {
     crossings: Vec<f64>,
     near: Vec<f64>,
-    /// `|Im l|` of every eigenvalue (the flat-peak guard's candidates).
+    /// `|Im l|` of every eigenvalue.
     all: Vec<f64>,
+    /// The eigenvalues (one of each pair, in G's frequency variable: for the inverted system,
+    /// mapped by `nu -> alpha / nu` on the imaginary part, the real part kept relative) for the
+    /// flat-peak guard.
+    eig: Vec<c64>,
 }
 
 /// Reciprocal condition of `gamma^2 I - D'D` from the singular values of D (`m` inputs, `p`
@@ -338,15 +348,22 @@ impl Prepared {
         self.inverted.as_ref().and_then(|i| i.as_ref())
     }
 
-    /// The structured level test's eigenvalues at `gamma` on G or on the inverted system,
-    /// whichever has the better-conditioned shift.
+    /// The structured level test's eigenvalues at `gamma`. On G, and also on the inverted
+    /// system where the time scales are far apart (`||A||_1 ||A^-1||_1 > SPREAD_SPLIT`: the
+    /// eigenvalue problem's backward error is `eps ||H||`, set by the fastest poles, which the
+    /// slow band's crossings cannot afford, while the inverted system's is set by the slowest);
+    /// the crossings of both are taken together (each realisation resolves its own band, and a
+    /// spurious crossing costs only an evaluation), and a level is clear only when both show
+    /// none. On the inverted system alone where G's shift is ill-conditioned and its is not.
     fn scan(&mut self, gamma: f64) -> Result<Scan, LtiError> {
         let (m, p) = (self.sys.ninputs(), self.sys.noutputs());
         let direct = shift_rcond(gamma, &self.sv_d, m, p);
-        if direct < SHIFT_RCOND_MIN {
-            if let Some(inv) = self.inverted() {
+        let inverted = match self.inverted() {
+            Some(inv) => {
                 let r = shift_rcond(gamma, &inv.sv_d, m, p);
-                if r > direct {
+                let wanted = (direct < SHIFT_RCOND_MIN && r > direct)
+                    || (inv.spread > SPREAD_SPLIT && r >= SHIFT_RCOND_MIN);
+                if wanted {
                     let alpha = inv.alpha;
                     let e = LevelHamiltonian::new(&inv.sys, gamma)?.eigenvalues()?;
                     let mut scan = classify(&e);
@@ -359,19 +376,50 @@ impl Prepared {
                     map(&mut scan.crossings);
                     map(&mut scan.near);
                     map(&mut scan.all);
-                    return Ok(scan);
+                    scan.eig = scan
+                        .eig
+                        .iter()
+                        .filter(|l| l.norm() > 0.0)
+                        .map(|l| {
+                            // w = alpha / nu, the ratio |Re| / |l| kept
+                            let r = l.re.abs() / l.norm();
+                            let w = alpha / l.im.abs().max(f64::MIN_POSITIVE);
+                            c64::new(r * w, w)
+                        })
+                        .collect();
+                    Some((scan, r))
+                } else {
+                    None
                 }
             }
-        }
-        let e = LevelHamiltonian::new(&self.sys, gamma)?.eigenvalues()?;
-        Ok(classify(&e))
+            None => None,
+        };
+        let use_direct = match &inverted {
+            Some((_, r)) => direct >= SHIFT_RCOND_MIN || direct >= *r,
+            None => true,
+        };
+        let direct_scan = if use_direct {
+            let e = LevelHamiltonian::new(&self.sys, gamma)?.eigenvalues()?;
+            Some(classify(&e))
+        } else {
+            None
+        };
+        Ok(match (direct_scan, inverted) {
+            (Some(a), Some((b, _))) => {
+                let split = self.inverted().map_or(0.0, |inv| inv.alpha);
+                a.merge(b, split)
+            }
+            (Some(a), None) => a,
+            (None, Some((b, _))) => b,
+            (None, None) => unreachable!("one realisation is always scanned"),
+        })
     }
 
     /// The largest singular value at or above the level: the midpoints of the intervals
     /// between consecutive crossings, then a local maximisation on each interval whose
     /// midpoint is above `gamma`, and the near-axis candidates. Returns the best `(sigma, w)`
     /// found (`sigma` may be below `gamma` when no interval is above it).
-    fn best_above(&self, gamma: f64, scan: &Scan) -> Result<(f64, f64), LtiError> {
+    fn best_above(&self, gamma: f64, scan: &Scan, gap: f64) -> Result<(f64, f64), LtiError> {
         let mut best = (f64::NEG_INFINITY, 0.0);
         for pair in scan.crossings.windows(2) {
             let (lo, hi) = (pair[0], pair[1]);
@@ -381,7 +429,7 @@ impl Prepared {
             let mid = 0.5 * (lo + hi);
             let s = self.sigma(mid)?;
             let cand = if s > gamma {
-                local_max(&self.fr, lo, hi, mid, s)?
+                local_max(&self.fr, lo, hi, mid, s, gap)?
             } else {
                 (s, mid)
             };
@@ -405,19 +453,24 @@ impl Prepared {
     /// frequency, or half and all of the smallest pole modulus for a peak at w = 0), the level
     /// test's eigenvalues in that flat band are not reliable (a nearly all-pass loop: the band's
     /// eigenvalues of H move far under rounding, and both the structured solver and the QR
-    /// algorithm can miss a crossing there). The band's edges are found by steps of 1.5 from
+    /// algorithm can miss a crossing there). The band's edges are found by steps of 2 from
     /// the peak while `sigma_max` stays within `FLAT_REL`; `sigma_max` is evaluated at
     /// `FLAT_SAMPLES` points spread over it and at the frequencies of the level's eigenvalues
     /// inside it, and maximised locally from the best. Returns a point above `lb` if one is
     /// found.
     fn flat_guard(
         &self,
+        gamma: f64,
         lb: f64,
         peak: f64,
         scan: &Scan,
         min_pole: f64,
     ) -> Result<Option<(f64, f64)>, LtiError> {
-        if !peak.is_finite() || !(min_pole > 0.0 && min_pole.is_finite()) {
+        // a level well above the lower bound is not threatened by a hidden bump of a flat band
+        if gamma > lb * (1.0 + FLAT_REL)
+            || !peak.is_finite()
+            || !(min_pole > 0.0 && min_pole.is_finite())
+        {
             return Ok(None);
         }
         let floor = lb * (1.0 - FLAT_REL);
@@ -429,11 +482,11 @@ impl Prepared {
         if self.sigma(p1)? < floor || self.sigma(p2)? < floor {
             return Ok(None);
         }
-        // the band where sigma stays within FLAT_REL of lb
+        // the band where sigma stays within FLAT_REL of lb, by steps of 2
         let mut lo = if peak > 0.0 { peak } else { 0.0 };
         if peak > 0.0 {
             for _ in 0..FLAT_STEPS {
-                let w = lo / 1.5;
+                let w = lo / 2.0;
                 if self.sigma(w)? < floor {
                     break;
                 }
@@ -442,16 +495,33 @@ impl Prepared {
         }
         let mut hi = p2;
         for _ in 0..FLAT_STEPS {
-            let w = hi * 1.5;
+            let w = hi * 2.0;
             if self.sigma(w)? < floor {
                 break;
             }
             hi = w;
         }
+        // uniform samples (in log scale over a band of more than a decade), and the level's
+        // eigenvalues inside the band nearest the axis
+        let log = lo > 0.0 && hi > 10.0 * lo;
         let mut points: Vec<f64> = (0..=FLAT_SAMPLES)
-            .map(|k| lo + (hi - lo) * k as f64 / FLAT_SAMPLES as f64)
+            .map(|k| {
+                let t = k as f64 / FLAT_SAMPLES as f64;
+                if log {
+                    lo * (hi / lo).powf(t)
+                } else {
+                    lo + (hi - lo) * t
+                }
+            })
             .collect();
-        points.extend(scan.all.iter().copied().filter(|&w| w >= lo && w <= hi));
+        let mut inside: Vec<(f64, f64)> = scan
+            .eig
+            .iter()
+            .filter(|l| l.im.abs() >= lo && l.im.abs() <= hi)
+            .map(|l| (l.re.abs() / l.norm(), l.im.abs()))
+            .collect();
+        inside.sort_by(|a, b| a.0.total_cmp(&b.0));
+        points.extend(inside.iter().take(FLAT_SAMPLES).map(|p| p.1));
         points.sort_by(f64::total_cmp);
         points.dedup();
         let values: Vec<f64> = points
@@ -471,11 +541,34 @@ impl Prepared {
             points[k]
         };
         let best = if b > a {
-            local_max(&self.fr, a, b, points[k], values[k])?
+            local_max(&self.fr, a, b, points[k], values[k], GUARD_GAP)?
         } else {
             (values[k], points[k])
         };
         Ok(Some(best))
+    }
+}
+
+impl Scan {
+    /// G's scan (`self`) and the inverted system's (`other`) taken together, each trusted in
+    /// its own band: G's crossings above `split` (the frequency scale between the fastest and
+    /// the slowest poles), the inverted system's below it, where each eigenvalue problem's
+    /// backward error is small against the frequencies. A crossing outside its realisation's
+    /// band becomes a near-axis candidate (evaluated, never blocking a certificate).
+    fn merge(mut self, other: Scan, split: f64) -> Scan {
+        let (keep, moved): (Vec<f64>, Vec<f64>) = self.crossings.iter().partition(|&&w| w >= split);
+        let (keep2, moved2): (Vec<f64>, Vec<f64>) =
+            other.crossings.iter().partition(|&&w| w < split);
+        self.crossings = keep;
+        self.crossings.extend(keep2);
+        self.crossings.sort_by(f64::total_cmp);
+        self.near.extend(other.near);
+        self.near.extend(moved);
+        self.near.extend(moved2);
+        self.near.sort_by(f64::total_cmp);
+        self.all.extend(other.all);
+        self.eig.extend(other.eig);
+        self
     }
 }
 
@@ -494,6 +587,7 @@ fn classify(e: &HamiltonianEigenvalues) -> Scan {
         crossings,
         near,
         all,
+        eig: e.half.clone(),
     }
 }
 
@@ -504,10 +598,19 @@ fn invert(sys: &StateSpace) -> Option<Inverted> {
         return None;
     }
     let par = Parallelism::Auto.par(n);
-    let ai = inverse_checked(&sys.a, "A", par).ok()?;
-    // alpha: the geometric mean of the extreme singular values of A (a frequency scale)
-    let sv = singular_values(sys.a.as_ref(), par).ok()?;
-    let alpha = (sv[0] * sv[n - 1]).sqrt();
+    let ai = Lu::new(&sys.a, par).inverse();
+    // refused where the inverse is not one to a few digits (A nearly singular)
+    let mut res = mul(&sys.a, &ai, par);
+    for i in 0..n {
+        res[(i, i)] -= 1.0;
+    }
+    if !(all_finite(&ai) && norm1(&res) <= 1e-6) {
+        return None;
+    }
+    // alpha: a frequency scale between the largest and the smallest (the 1-norms of A and of
+    // its inverse); the spread ||A||_1 ||A^-1||_1 says how far apart they are
+    let (na, nai) = (norm1(&sys.a), norm1(&ai));
+    let alpha = (na / nai).sqrt();
     if !(alpha > 0.0 && alpha.is_finite()) {
         return None;
     }
@@ -523,19 +626,31 @@ fn invert(sys: &StateSpace) -> Option<Inverted> {
         sys: inv,
         alpha,
         sv_d,
+        spread: na * nai,
     })
+}
+
+/// The 1-norm of a matrix.
+fn norm1(m: &Mat<f64>) -> f64 {
+    (0..m.ncols())
+        .map(|j| m.col_as_slice(j).iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
 }
 
 /// Brent's maximisation of `sigma_max(G(jw))` on `[lo, hi]` (parabolic interpolation through
 /// the three best points, golden-section steps where the parabola is not trusted; Brent 1973,
-/// *Algorithms for Minimization without Derivatives*, ch. 5), started at `(x0, f0)`, to a
-/// frequency tolerance of `LOCAL_REL_TOL |w|`. Returns the best point seen.
+/// *Algorithms for Minimization without Derivatives*, ch. 5), started at `(x0, f0)`. It stops
+/// when the frequency is known to `LOCAL_REL_TOL |w|`, or earlier, once the parabola's
+/// curvature `c` (`sigma ~ sigma* - c (w - w*)^2`) says that the frequency is known well enough
+/// for the value to be within `gap / 100` relative of the maximum (`c dw^2`). Returns the best
+/// point seen.
 fn local_max(
     fr: &FrequencyResponse,
     lo: f64,
     hi: f64,
     x0: f64,
     f0: f64,
+    gap: f64,
 ) -> Result<(f64, f64), LtiError> {
     const CGOLD: f64 = 0.381_966_011_250_105_1;
     let f = |w: f64| fr.sigma_max_at(w).map(|s| -s);
@@ -545,7 +660,15 @@ fn local_max(
     let (mut d, mut e) = (0.0f64, 0.0f64);
     for _ in 0..LOCAL_MAX_EVALS {
         let xm = 0.5 * (a + b);
-        let tol1 = LOCAL_REL_TOL * x.abs() + 1e-300;
+        let mut tol1 = LOCAL_REL_TOL * x.abs() + 1e-300;
+        // the curvature of the parabola through x, w, v (second divided difference of -sigma)
+        if x != w && x != v && w != v {
+            let c = ((fv - fx) / (v - x) - (fw - fx) / (w - x)) / (v - w);
+            if c > 0.0 && c.is_finite() {
+                let dw = (0.01 * gap * fx.abs() / c).sqrt();
+                tol1 = tol1.max(0.5 * dw);
+            }
+        }
         let tol2 = 2.0 * tol1;
         if (x - xm).abs() <= tol2 - 0.5 * (b - a) {
             break;
@@ -702,6 +825,8 @@ impl StateSpace {
         }
         let mut gap = rel_tol;
         let mut limit: Option<GapLimit> = None;
+        // the lower bound the flat-peak guard last ran at (once per lower bound)
+        let mut guarded = f64::NAN;
         let (m, p) = (self.ninputs(), self.noutputs());
         for iter in 1..=MAX_ITER {
             let mut gamma = lb * (1.0 + gap);
@@ -730,7 +855,7 @@ impl StateSpace {
                 gap = gap.max(gamma / lb - 1.0);
             }
             let scan = prep.scan(gamma)?;
-            let (best, w) = prep.best_above(gamma, &scan)?;
+            let (best, w) = prep.best_above(gamma, &scan, gap)?;
             if best > lb {
                 // a witness at or above gamma raises the lower bound; one below it (a local
                 // maximum of an interval whose midpoint was above) still counts
@@ -741,7 +866,13 @@ impl StateSpace {
                 continue;
             }
             if scan.crossings.is_empty() {
-                if let Some((s, w)) = prep.flat_guard(lb, peak, &scan, min_pole)? {
+                let guard = if lb != guarded {
+                    guarded = lb;
+                    prep.flat_guard(gamma, lb, peak, &scan, min_pole)?
+                } else {
+                    None
+                };
+                if let Some((s, w)) = guard {
                     // the flat band hides a higher point: no certificate at this level
                     lb = s;
                     peak = w;
@@ -833,7 +964,7 @@ impl StateSpace {
             });
         }
         let scan = prep.scan(gamma)?;
-        let (best, w) = prep.best_above(gamma, &scan)?;
+        let (best, w) = prep.best_above(gamma, &scan, GUARD_GAP)?;
         if best >= gamma {
             return Ok(LevelTest::Above {
                 sigma: best,
@@ -844,15 +975,18 @@ impl StateSpace {
         if !scan.crossings.is_empty() {
             return Ok(LevelTest::Unresolved { best_sigma: lb });
         }
-        // the flat-peak guard, its probe scale for a peak at w = 0 the smallest modulus among
-        // the level's eigenvalues (the poles are not computed here)
-        let scale = scan
-            .all
-            .iter()
-            .copied()
-            .filter(|&w| w > 0.0)
-            .fold(f64::INFINITY, f64::min);
-        match prep.flat_guard(lb, peak, &scan, scale)? {
+        // the flat-peak guard (where the level is close to the best value seen), its probe
+        // scale for a peak at w = 0 the smallest modulus of the poles, computed only then
+        let scale = if gamma <= lb * (1.0 + FLAT_REL) && peak == 0.0 {
+            self.poles()?
+                .iter()
+                .map(|p| p.norm())
+                .filter(|&w| w > 0.0)
+                .fold(f64::INFINITY, f64::min)
+        } else {
+            1.0
+        };
+        match prep.flat_guard(gamma, lb, peak, &scan, scale)? {
             Some((s, w)) if s >= gamma => Ok(LevelTest::Above {
                 sigma: s,
                 frequency: w,

@@ -365,6 +365,7 @@ where
             controller: r.system,
             closed_loop: cl,
             achieved: no_norm(),
+            certified_below: None,
             x: central.acc.x.clone(),
             y: central.acc.y.clone(),
         };

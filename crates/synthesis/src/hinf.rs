@@ -483,6 +483,8 @@ pub(crate) struct Accepted {
     pub closed_loop: StateSpace,
     /// The closed-loop norm's interval; `norm` NaN until computed.
     pub achieved: HinfNorm,
+    /// A level the structured level test certified the closed-loop norm below, when one did.
+    pub certified_below: Option<f64>,
     pub x: Mat<f64>,
     pub y: Mat<f64>,
 }
@@ -843,8 +845,33 @@ fn verify_level(
         return (d, None);
     }
     let level = gamma * (1.0 + opts.norm_slack);
-    // the controller certifies its own certified norm bound even when that exceeds the level
-    let achieved = if full {
+    // a level is accepted on the structured level test at the level itself (certified
+    // `||T|| < level`); the norm's interval, which the returned controller reports, is computed
+    // for that controller alone. A closed loop the test does not certify gets its interval at
+    // once: the controller certifies its own certified bound even when that exceeds the level
+    let test = if full {
+        cl.hinf_level_test(level).ok()
+    } else {
+        None
+    };
+    let certified_below = matches!(test, Some(LevelTest::Below));
+    // unresolved at the level itself (a closed loop nearly all-pass at it): the lowest of a few
+    // levels just above that the test certifies is what this controller certifies, without
+    // its full interval (the search needs no more; the returned controller gets its interval)
+    if matches!(test, Some(LevelTest::Unresolved { .. })) {
+        for rel in UNRESOLVED_STEPS {
+            let c = level * (1.0 + rel);
+            if let Ok(LevelTest::Below) = cl.hinf_level_test(c) {
+                d.achieved_upper_bound = Some(c);
+                d.failure = Some(LevelFailure::NormAboveGamma { achieved: c });
+                let mut achieved = no_norm();
+                achieved.upper_bound = c;
+                let acc = accepted(n, rl, k, cl, achieved, Some(c));
+                return (d, Some(acc));
+            }
+        }
+    }
+    let achieved = if full && !certified_below {
         match full_norm_with_poles(&cl, &poles) {
             Ok(v) => certify_at(&cl, v, level),
             Err(e) => {
@@ -855,6 +882,9 @@ fn verify_level(
     } else {
         no_norm()
     };
+    if certified_below {
+        d.achieved_upper_bound = Some(level);
+    }
     if achieved.norm.is_finite() {
         d.achieved_norm = Some(achieved.norm);
         d.achieved_upper_bound = Some(achieved.upper_bound);
@@ -864,20 +894,38 @@ fn verify_level(
             });
         }
     }
+    let acc = accepted(n, rl, k, cl, achieved, certified_below.then_some(level));
+    (d, Some(acc))
+}
+
+/// The relative steps above a level at which [`verify_level`] tries to certify a controller
+/// whose level test at the level itself is unresolved.
+const UNRESOLVED_STEPS: [f64; 3] = [1e-8, 1e-6, 1e-4];
+
+/// An accepted (or certifying) level's controller with its closed loop, X and Y back in the
+/// plant's state coordinates.
+fn accepted(
+    n: &Normalised,
+    rl: &RiccatiLevel,
+    k: StateSpace,
+    cl: StateSpace,
+    achieved: HinfNorm,
+    certified_below: Option<f64>,
+) -> Accepted {
     let s = &n.state_scale;
     let unscale =
         |m: &Mat<f64>| Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] / (s[i] * s[j]));
     let y_orig = Mat::from_fn(rl.y.nrows(), rl.y.ncols(), |i, j| {
         rl.y[(i, j)] * s[i] * s[j]
     });
-    let acc = Accepted {
+    Accepted {
         controller: k,
         closed_loop: cl,
         achieved,
+        certified_below,
         x: unscale(&rl.x),
         y: y_orig,
-    };
-    (d, Some(acc))
+    }
 }
 
 /// The level a verified closed-loop norm certifies: the smallest `c` with
@@ -895,11 +943,27 @@ fn certified_level(norm: f64, norm_slack: f64) -> f64 {
 /// interval where the search left it out and returns the level the controller certifies,
 /// `max(gamma, certified_level(upper bound))`.
 fn finish_level(acc: &mut Accepted, gamma: f64, opts: &HinfOptions) -> Result<f64, LevelFailure> {
-    if !acc.achieved.norm.is_finite() {
-        let hn = full_norm(&acc.closed_loop).map_err(LevelFailure::Verification)?;
-        acc.achieved = certify_at(&acc.closed_loop, hn, gamma * (1.0 + opts.norm_slack));
-    }
+    attach_interval(acc, gamma * (1.0 + opts.norm_slack)).map_err(LevelFailure::Verification)?;
     Ok(gamma.max(certified_level(acc.achieved.upper_bound, opts.norm_slack)))
+}
+
+/// Computes the closed-loop norm's interval of an accepted controller where it is missing, its
+/// upper bound lowered to `level` where a level test already certified the norm below it (or,
+/// failing that, where one at `level` now does: [`certify_at`]).
+pub(crate) fn attach_interval(acc: &mut Accepted, level: f64) -> Result<(), String> {
+    if acc.achieved.norm.is_finite() {
+        return Ok(());
+    }
+    let mut hn = full_norm(&acc.closed_loop)?;
+    match acc.certified_below {
+        Some(c) if c <= level && hn.upper_bound > c && hn.norm <= c => {
+            hn.upper_bound = c;
+            hn.rel_gap = c / hn.norm - 1.0;
+        }
+        _ => hn = certify_at(&acc.closed_loop, hn, level),
+    }
+    acc.achieved = hn;
+    Ok(())
 }
 
 /// Gamma iteration with the single-level test, then the full norm of the final controller
@@ -1684,6 +1748,15 @@ pub fn hinfsyn(
             )
         }
     };
+    // the returned controller's closed-loop interval (a level accepted on the level test alone,
+    // as a fixed or backed-off level, has none yet)
+    let mut acc = acc;
+    attach_interval(&mut acc, gamma * (1.0 + opts.norm_slack)).map_err(|detail| {
+        SynthesisError::Lti(plumb_lti::LtiError::Numerical {
+            what: "closed-loop H-infinity norm of the returned controller",
+            detail,
+        })
+    })?;
     let poles = controller_poles(&acc.controller)?;
     diagnostics.state_scaling = n.state_scale.clone();
     let controller = name_controller(acc.controller, p, nmeas, ncon);

@@ -80,10 +80,11 @@ fn twenty_story_controllers_are_certified_at_their_level() {
             s <= a.upper_bound,
             "{tag}: the sweep exceeds the certified bound"
         );
-        // the lower bound is attained and is the peak to the sweep's resolution
+        // the interval holds the sweep's maximum: the lower bound is within the interval's gap
+        // of it (the peak to the sweep's resolution where the gap is 1e-10)
         assert!(
-            a.norm >= s * (1.0 - 1e-12),
-            "{tag}: the sweep found more than the norm"
+            a.norm >= s * (1.0 - a.rel_gap.max(1e-12)),
+            "{tag}: the sweep found more than the interval allows"
         );
     }
 }

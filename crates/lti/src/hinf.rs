@@ -76,8 +76,13 @@ const MAX_GAP: f64 = 1e-2;
 /// Reciprocal condition of `gamma^2 I - D'D` below which the shift counts as ill-conditioned
 /// (AB13HD switches to its pencil at 100 sqrt(eps), 1.5e-6).
 const SHIFT_RCOND_MIN: f64 = 1e-6;
-/// `||A||_1 ||A^-1||_1` above which the level tests also run on the frequency-inverted system.
-const SPREAD_SPLIT: f64 = 1e4;
+/// The relative resolution `eps ||H||_1 / w_slow` of G's level eigenvalue problem at its slowest
+/// frequency of interest (the smallest pole modulus) above which the level test also runs on
+/// the frequency-inverted system: G's crossings there are then computed only to about that
+/// fraction of their frequency.
+const RESOLUTION_SPLIT: f64 = 1e-10;
+/// At most this many runs of the flat-peak guard per norm.
+const MAX_GUARDS: usize = 2;
 /// An eigenvalue with `|Re l| <= NEAR_AXIS |l|` is a near-axis candidate (evaluated, never a
 /// crossing).
 const NEAR_AXIS: f64 = 1e-3;
@@ -268,6 +273,9 @@ pub enum LevelTest {
 /// values of D, and (made when first needed) the frequency-inverted system.
 struct Prepared {
     sys: StateSpace,
+    /// The slowest frequency of interest: the smallest pole modulus (or, where the poles are
+    /// not known, the inverse of `||A^-1||_1`, estimated when first needed).
+    slow: f64,
     fr: FrequencyResponse,
     sv_d: Vec<f64>,
     inverted: Option<Option<Inverted>>,
@@ -279,8 +287,6 @@ struct Inverted {
     sys: StateSpace,
     alpha: f64,
     sv_d: Vec<f64>,
-    /// `||A||_1 ||A^-1||_1` of the balanced A: the spread of the system's time scales.
-    spread: f64,
 }
 
 /// The level's crossings: exact imaginary eigenvalues' frequencies (sorted, in G's frequency
@@ -320,7 +326,13 @@ fn numerical(what: &'static str) -> impl Fn(plumb_dense::DenseError) -> LtiError
 }
 
 impl Prepared {
-    fn new(sys: &StateSpace) -> Result<Self, LtiError> {
+    /// `poles`: all the system's poles (they set the slowest frequency of interest).
+    fn new(sys: &StateSpace, poles: &[c64]) -> Result<Self, LtiError> {
+        let slow = poles
+            .iter()
+            .map(|p| p.norm())
+            .filter(|&w| w > 0.0)
+            .fold(f64::INFINITY, f64::min);
         let (sys, _) = balance_system(sys);
         let fr = FrequencyResponse::new(&sys)?;
         let par = Parallelism::Auto.par(sys.noutputs().max(sys.ninputs()));
@@ -328,6 +340,7 @@ impl Prepared {
             singular_values(sys.d.as_ref(), par).map_err(numerical("singular values of D"))?;
         Ok(Self {
             sys,
+            slow: if slow.is_finite() { slow } else { 1.0 },
             fr,
             sv_d,
             inverted: None,
@@ -358,11 +371,24 @@ impl Prepared {
     fn scan(&mut self, gamma: f64) -> Result<Scan, LtiError> {
         let (m, p) = (self.sys.ninputs(), self.sys.noutputs());
         let direct = shift_rcond(gamma, &self.sv_d, m, p);
+        // G's eigenvalue problem first, where its shift is well conditioned
+        let mut direct_scan = None;
+        let mut resolution = f64::INFINITY;
+        if direct >= SHIFT_RCOND_MIN {
+            let e = LevelHamiltonian::new(&self.sys, gamma)?.eigenvalues()?;
+            // its backward error eps ||H|| against the slowest frequency of interest
+            resolution = f64::EPSILON * e.norm / self.slow;
+            direct_scan = Some(classify(&e));
+            if !(resolution > RESOLUTION_SPLIT) {
+                return Ok(direct_scan.expect("just made"));
+            }
+        }
+        // the inverted system where G's shift is ill-conditioned or its slow band unresolved
         let inverted = match self.inverted() {
             Some(inv) => {
                 let r = shift_rcond(gamma, &inv.sv_d, m, p);
                 let wanted = (direct < SHIFT_RCOND_MIN && r > direct)
-                    || (inv.spread > SPREAD_SPLIT && r >= SHIFT_RCOND_MIN);
+                    || (resolution > RESOLUTION_SPLIT && r >= SHIFT_RCOND_MIN);
                 if wanted {
                     let alpha = inv.alpha;
                     let e = LevelHamiltonian::new(&inv.sys, gamma)?.eigenvalues()?;
@@ -387,28 +413,20 @@ impl Prepared {
                             c64::new(r * w, w)
                         })
                         .collect();
-                    Some((scan, r))
+                    Some((scan, alpha))
                 } else {
                     None
                 }
             }
             None => None,
         };
-        let use_direct = match &inverted {
-            Some((_, r)) => direct >= SHIFT_RCOND_MIN || direct >= *r,
-            None => true,
-        };
-        let direct_scan = if use_direct {
+        if direct_scan.is_none() && inverted.is_none() {
+            // neither shift well conditioned: G's, the caller having raised the level
             let e = LevelHamiltonian::new(&self.sys, gamma)?.eigenvalues()?;
-            Some(classify(&e))
-        } else {
-            None
-        };
+            direct_scan = Some(classify(&e));
+        }
         Ok(match (direct_scan, inverted) {
-            (Some(a), Some((b, _))) => {
-                let split = self.inverted().map_or(0.0, |inv| inv.alpha);
-                a.merge(b, split)
-            }
+            (Some(a), Some((b, split))) => a.merge(b, split),
             (Some(a), None) => a,
             (None, Some((b, _))) => b,
             (None, None) => unreachable!("one realisation is always scanned"),
@@ -626,7 +644,6 @@ fn invert(sys: &StateSpace) -> Option<Inverted> {
         sys: inv,
         alpha,
         sv_d,
-        spread: na * nai,
     })
 }
 
@@ -809,7 +826,7 @@ impl StateSpace {
         }
         self.check_poles(poles, "H-infinity norm")?;
         let min_pole = poles.iter().map(|p| p.norm()).fold(f64::INFINITY, f64::min);
-        let mut prep = Prepared::new(self)?;
+        let mut prep = Prepared::new(self, poles)?;
         // the initial lower bound
         let mut lb = prep.sv_d.first().copied().unwrap_or(0.0);
         let mut peak = f64::INFINITY;
@@ -827,6 +844,7 @@ impl StateSpace {
         let mut limit: Option<GapLimit> = None;
         // the lower bound the flat-peak guard last ran at (once per lower bound)
         let mut guarded = f64::NAN;
+        let mut guards = 0usize;
         let (m, p) = (self.ninputs(), self.noutputs());
         for iter in 1..=MAX_ITER {
             let mut gamma = lb * (1.0 + gap);
@@ -866,8 +884,9 @@ impl StateSpace {
                 continue;
             }
             if scan.crossings.is_empty() {
-                let guard = if lb != guarded {
+                let guard = if lb != guarded && guards < MAX_GUARDS {
                     guarded = lb;
+                    guards += 1;
                     prep.flat_guard(gamma, lb, peak, &scan, min_pole)?
                 } else {
                     None
@@ -927,6 +946,21 @@ impl StateSpace {
     /// ill-conditioned shift), `Above` carries a witness `sigma_max(G(jw)) >= gamma`, and
     /// `Unresolved` says the level is within the test's resolution of the norm.
     pub fn hinf_level_test(&self, gamma: f64) -> Result<LevelTest, LtiError> {
+        let poles = if self.nstates() > 0 {
+            self.poles()?
+        } else {
+            Vec::new()
+        };
+        self.hinf_level_test_with_poles(gamma, &poles)
+    }
+
+    /// [`StateSpace::hinf_level_test`] of a system whose poles the caller has computed (all of
+    /// them; stability is the caller's to check).
+    pub fn hinf_level_test_with_poles(
+        &self,
+        gamma: f64,
+        poles: &[c64],
+    ) -> Result<LevelTest, LtiError> {
         if !(gamma.is_finite() && gamma > 0.0) {
             return Err(LtiError::InvalidArgument {
                 what: "gamma",
@@ -948,7 +982,14 @@ impl StateSpace {
                 }
             });
         }
-        let mut prep = Prepared::new(self)?;
+        if poles.len() != self.nstates() {
+            return Err(LtiError::InvalidArgument {
+                what: "poles",
+                value: poles.len() as f64,
+                expected: "all the poles of the system (one per state)",
+            });
+        }
+        let mut prep = Prepared::new(self, poles)?;
         let s_d = prep.sv_d.first().copied().unwrap_or(0.0);
         if !(s_d < gamma) {
             return Ok(LevelTest::Above {
@@ -976,16 +1017,8 @@ impl StateSpace {
             return Ok(LevelTest::Unresolved { best_sigma: lb });
         }
         // the flat-peak guard (where the level is close to the best value seen), its probe
-        // scale for a peak at w = 0 the smallest modulus of the poles, computed only then
-        let scale = if gamma <= lb * (1.0 + FLAT_REL) && peak == 0.0 {
-            self.poles()?
-                .iter()
-                .map(|p| p.norm())
-                .filter(|&w| w > 0.0)
-                .fold(f64::INFINITY, f64::min)
-        } else {
-            1.0
-        };
+        // scale for a peak at w = 0 the smallest modulus of the poles
+        let scale = prep.slow;
         match prep.flat_guard(gamma, lb, peak, &scan, scale)? {
             Some((s, w)) if s >= gamma => Ok(LevelTest::Above {
                 sigma: s,

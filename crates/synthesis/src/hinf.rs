@@ -850,7 +850,7 @@ fn verify_level(
     // for that controller alone. A closed loop the test does not certify gets its interval at
     // once: the controller certifies its own certified bound even when that exceeds the level
     let test = if full {
-        cl.hinf_level_test(level).ok()
+        cl.hinf_level_test_with_poles(level, &poles).ok()
     } else {
         None
     };
@@ -861,7 +861,7 @@ fn verify_level(
     if matches!(test, Some(LevelTest::Unresolved { .. })) {
         for rel in UNRESOLVED_STEPS {
             let c = level * (1.0 + rel);
-            if let Ok(LevelTest::Below) = cl.hinf_level_test(c) {
+            if let Ok(LevelTest::Below) = cl.hinf_level_test_with_poles(c, &poles) {
                 d.achieved_upper_bound = Some(c);
                 d.failure = Some(LevelFailure::NormAboveGamma { achieved: c });
                 let mut achieved = no_norm();

@@ -1,11 +1,12 @@
 //! Warm brackets of the trade-off sweep: each point's gamma iteration starts from the final
 //! bracket of its neighbour nearer the experiment's own weights. The warm designs agree with
-//! cold-started ones (gamma_opt within 1e-4, every controller's closed loop stable with its
-//! independently computed norm at its level), need fewer levels in all, and a point designed
+//! cold-started ones (gamma_opt within 1e-4, every controller's closed loop, closed and
+//! swept again by tests/reference, stable with its norm at its level), need fewer levels in all, and a point designed
 //! alone (as in a shard that holds it and not its neighbours) is the one the whole sweep
 //! designs.
 
 mod common;
+mod reference;
 use common::workspace;
 
 use xtask::config;
@@ -53,11 +54,36 @@ fn warm_started_trade_off_designs_agree_with_cold_started_ones() {
             "{what}: gamma_opt warm {gw} vs cold {gc}"
         );
         for (d, how) in [(&warm, "warm"), (&cold, "cold")] {
-            let (gamma, norm) = (d.gamma.unwrap(), d.achieved_hinf_norm.unwrap());
-            assert!(d.closed_loop_stable, "{what} ({how}): closed loop unstable");
+            // the design loop closed and swept by the reference (tests/reference, nalgebra)
+            let gamma = d.gamma.unwrap();
+            let p = d.plant.as_ref().unwrap();
+            let (stable, peak) = reference::oracle::closed_loop_check(
+                &p.sys,
+                d.controller.as_ref().unwrap(),
+                p.nmeas,
+                p.ncon,
+            );
             assert!(
-                norm <= gamma * (1.0 + 1e-6),
-                "{what} ({how}): norm {norm} above its level {gamma}"
+                stable && d.closed_loop_stable,
+                "{what} ({how}): closed loop unstable"
+            );
+            // certified at its level (norm_slack 0): the sweep, a lower bound, within its
+            // rounding (1e-12) of it
+            assert!(
+                peak.norm <= gamma * (1.0 + 1e-12),
+                "{what} ({how}): swept norm {} above its level {gamma}",
+                peak.norm
+            );
+            // plumb's norm (the attained end of its certified interval) against the sweep:
+            // within the interval's target gap 1e-10 either way (seen 4e-13). Before the
+            // interval norm it missed the flat peak of hinf-sync at effort_weight 0.2 by
+            // 2.47e-7 (0.33991197 at 5.07 rad/s; it returned 0.33991189, the value at w = 0).
+            let achieved = d.achieved_hinf_norm.unwrap();
+            let rel = achieved / peak.norm - 1.0;
+            assert!(
+                (-1e-10..=1e-10).contains(&rel),
+                "{what} ({how}): achieved_hinf_norm {achieved} vs swept {}",
+                peak.norm
             );
         }
         let (lw, lc) = (warm.levels.unwrap(), cold.levels.unwrap());

@@ -8,6 +8,18 @@
 //! sides updated alongside) and one triangular solve (faer's blocked kernel), O(n^2 m)
 //! instead of the O(n^3) of a dense factorisation. Both steps are backward stable (the Hessenberg growth
 //! factor is at most n).
+//!
+//! Normwise backward stable is not enough where A's time scales are far apart: the orthogonal
+//! reduction perturbs A by `eps ||A||` spread over all its entries, so on a closed loop with
+//! controller poles at 1e8-1e10 rad/s and building modes near 1 rad/s the slow part of A moved
+//! by 1e-8-1e-6 of itself and the response came out 9.1e-7-1.6e-4 off. So each solve gets
+//! one step of iterative refinement with the residual `B - (s I - A) X` computed from the balanced A itself (Higham,
+//! Accuracy and Stability of Numerical Algorithms, 2nd ed., sec. 12.2: one step in working
+//! precision makes the solution componentwise backward stable, as Gaussian elimination on
+//! `s I - A` would be, at four more O(n^2 m) products a point; a test loop with poles at
+//! 1e8-1e10 rad/s: 1.0e-7 -> 4.8e-14 against nalgebra's LU). A cheaper rule that refines
+//! only such loops was tried (balanced A's row norms spanning 1e6) and missed that test loop,
+//! whose balanced rows span 1e5.
 
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::solve_upper_triangular_in_place;
@@ -56,6 +68,48 @@ pub struct FrequencyResponse {
     d: Mat<f64>,
     /// Parallelism of the triangular solves and products (plumb's rule for the order).
     par: Par,
+    /// The balanced system in its own basis, for the refinement step (module docs); `None`
+    /// for a system without states.
+    refine: Option<Refinement>,
+}
+
+/// The balanced system's `A`, `B`, `C` and the Hessenberg basis `Z`, complex for the
+/// residual's products.
+#[derive(Debug, Clone)]
+struct Refinement {
+    a: Mat<c64>,
+    b: Mat<c64>,
+    c: Mat<c64>,
+    z: Mat<c64>,
+}
+
+/// `s I - H` after Gaussian elimination with adjacent-row pivoting: the upper triangle, the
+/// swaps and the multipliers, to solve for more right-hand sides.
+struct HessenbergLu {
+    u: Mat<c64>,
+    swapped: Vec<bool>,
+    l: Vec<c64>,
+}
+
+impl HessenbergLu {
+    /// `x <- (s I - H)^-1 x`.
+    fn solve_in_place(&self, mut x: faer::MatMut<'_, c64>, par: Par) {
+        let m = x.ncols();
+        for (k, (&sw, &l)) in self.swapped.iter().zip(&self.l).enumerate() {
+            if sw {
+                swap_rows(x.as_mut(), k, 0..m);
+            }
+            for j in 0..m {
+                let xkj = x[(k, j)];
+                x[(k + 1, j)] -= l * xkj;
+            }
+        }
+        solve_upper_triangular_in_place(self.u.as_ref(), x, par);
+    }
+}
+
+fn complex(m: faer::MatRef<'_, f64>) -> Mat<c64> {
+    Mat::from_fn(m.nrows(), m.ncols(), |i, j| c64::new(m[(i, j)], 0.0))
 }
 
 impl FrequencyResponse {
@@ -80,12 +134,19 @@ impl FrequencyResponse {
         let (h, z) = hessenberg_form(sys.a.as_ref(), parallelism).map_err(numerical)?;
         let par = parallelism.par(n);
         let c = mul(&sys.c, &z, par);
+        let refine = (n > 0).then(|| Refinement {
+            a: complex(sys.a.as_ref()),
+            b: complex(sys.b.as_ref()),
+            c: complex(sys.c.as_ref()),
+            z: complex(z.as_ref()),
+        });
         Ok(Self {
             b: mul(z.transpose(), &sys.b, par),
-            c: Mat::from_fn(c.nrows(), c.ncols(), |i, j| c64::new(c[(i, j)], 0.0)),
+            c: complex(c.as_ref()),
             h,
             d: sys.d.clone(),
             par,
+            refine,
         })
     }
 
@@ -95,16 +156,36 @@ impl FrequencyResponse {
         let (n, m, p) = (self.h.nrows(), self.b.ncols(), self.c.nrows());
         let mut g = Mat::from_fn(p, m, |i, j| c64::new(self.d[(i, j)], 0.0));
         if n > 0 {
-            let x = self.solve(s)?;
-            // G = D + (C Z) X
-            matmul(
-                g.as_mut(),
-                Accum::Add,
-                &self.c,
-                &x,
-                c64::new(1.0, 0.0),
-                self.par,
-            );
+            let (lu, xh) = self.solve(s)?;
+            let one = c64::new(1.0, 0.0);
+            match &self.refine {
+                // G = D + (C Z) X
+                None => matmul(g.as_mut(), Accum::Add, &self.c, &xh, one, self.par),
+                Some(r) => {
+                    // X = Z Xh in the balanced basis; residual B - s X + A X; X += Z (s I - H)^-1 Z' res
+                    let mut x = Mat::<c64>::zeros(n, m);
+                    matmul(x.as_mut(), Accum::Replace, &r.z, &xh, one, self.par);
+                    let mut res = r.b.clone();
+                    matmul(res.as_mut(), Accum::Add, &r.a, &x, one, self.par);
+                    for j in 0..m {
+                        for i in 0..n {
+                            res[(i, j)] -= s * x[(i, j)];
+                        }
+                    }
+                    let mut d = Mat::<c64>::zeros(n, m);
+                    matmul(
+                        d.as_mut(),
+                        Accum::Replace,
+                        r.z.transpose(),
+                        &res,
+                        one,
+                        self.par,
+                    );
+                    lu.solve_in_place(d.as_mut(), self.par);
+                    matmul(x.as_mut(), Accum::Add, &r.z, &d, one, self.par);
+                    matmul(g.as_mut(), Accum::Add, &r.c, &x, one, self.par);
+                }
+            }
         }
         if g.col_iter()
             .flat_map(|c| c.iter())
@@ -139,7 +220,7 @@ impl FrequencyResponse {
     /// `X = (s I - H)^-1 Z' B` by Gaussian elimination with partial pivoting on the
     /// Hessenberg matrix: row k is swapped only with row k + 1, the one row below it with a
     /// nonzero in column k (Golub & Van Loan, 4th ed., sec. 4.3.4).
-    fn solve(&self, s: c64) -> Result<Mat<c64>, LtiError> {
+    fn solve(&self, s: c64) -> Result<(HessenbergLu, Mat<c64>), LtiError> {
         let (n, m) = (self.h.nrows(), self.b.ncols());
         // s I - H, filled column by column on its Hessenberg part (the rest stays zero)
         let mut u = Mat::<c64>::zeros(n, n);
@@ -158,8 +239,11 @@ impl FrequencyResponse {
                 *xi = c64::new(bi, 0.0);
             }
         }
+        let mut swapped = Vec::with_capacity(n.saturating_sub(1));
+        let mut ls = Vec::with_capacity(n.saturating_sub(1));
         for k in 0..n.saturating_sub(1) {
-            if u[(k + 1, k)].norm() > u[(k, k)].norm() {
+            let sw = u[(k + 1, k)].norm() > u[(k, k)].norm();
+            if sw {
                 swap_rows(u.as_mut(), k, k..n);
                 swap_rows(x.as_mut(), k, 0..m);
             }
@@ -168,6 +252,8 @@ impl FrequencyResponse {
                 return Err(pole_error());
             }
             let l = u[(k + 1, k)] / pivot;
+            swapped.push(sw);
+            ls.push(l);
             u[(k + 1, k)] = c64::new(0.0, 0.0);
             for j in k + 1..n {
                 let ukj = u[(k, j)];
@@ -182,7 +268,7 @@ impl FrequencyResponse {
             return Err(pole_error());
         }
         solve_upper_triangular_in_place(u.as_ref(), x.as_mut(), self.par);
-        Ok(x)
+        Ok((HessenbergLu { u, swapped, l: ls }, x))
     }
 }
 

@@ -17,7 +17,8 @@
 //! - Closed loops: [`ClosedLoop`] (generalised plant + physical outputs + controller, built
 //!   into one LTI system and simulated exactly), [`EvaluationLoop`] (the same through real
 //!   devices, [`Device`]: actuators with capacity and dynamics, [`ActuatorModel`], including
-//!   the hydraulic actuator with control-structure interaction; semi-active [`MrDamper`]s
+//!   the servo-hydraulic actuator with control-structure interaction, its servovalve's
+//!   nonlinear flow bounding its force by the supply pressure, or linearised; semi-active [`MrDamper`]s
 //!   under clipped-optimal control; on a building whose stories may yield,
 //!   [`HystereticStories`]; failures name the run, the time and the state) and
 //!   [`NonlinearClosedLoop`] (its [`ForceLaw`]s: saturation or an ideal clipped-optimal
@@ -28,7 +29,11 @@
 //! - Sampled-data loops: [`SampledLoop`], the continuous building simulated exactly between
 //!   the samples of a digital controller (plumb-lti's `DigitalController`: ZOH or Tustin, any
 //!   sample time that is an integer multiple or fraction of the record step, a delay of whole
-//!   samples), its controls held.
+//!   samples), its controls held; the same controller through devices or on a yielding
+//!   building in [`EvaluationLoop::digital`]. Its stability is plumb-lti's
+//!   `SampledClosedLoop`'s.
+//! - Rates of the plant state beside the outputs (`with_rates` of every closed loop): the
+//!   story drift rates with every input acting, for the power criterion.
 //!
 //! Results are [`Histories`]: a time vector and one `Vec` per signal, with names and units.
 
@@ -54,9 +59,11 @@ mod nonlinear;
 mod ode;
 mod rosenbrock;
 mod sampled;
+mod second_order;
 
 pub use actuator::{
-    actuated_plant, ActuatorModel, HydraulicActuator, OIL_BULK_MODULUS, SUPPLY_PRESSURE,
+    actuated_plant, ActuatorModel, HydraulicActuator, OIL_BULK_MODULUS, RETURN_PRESSURE,
+    STROKE_TIME, SUPPLY_PRESSURE,
 };
 pub use batch::{lsim_batch, BatchLsim, BatchOptions};
 pub use closed_loop::{ClosedLoop, ClosedLoopOptions};
@@ -77,3 +84,7 @@ pub use nonlinear::{
 pub use ode::{dopri45, rk4, Dopri45Options, OdeStats, Rhs};
 pub use rosenbrock::{rosenbrock, RosenbrockOptions};
 pub use sampled::{SampledLoop, SampledOptions};
+pub use second_order::{
+    absolute_acceleration_rows, simulate_second_order, Coordinates, SecondOrderMethod,
+    SecondOrderOptions, SecondOrderOutputs, SecondOrderRun, SecondOrderSystem,
+};

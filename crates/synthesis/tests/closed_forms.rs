@@ -44,7 +44,20 @@ fn scalar_state_feedback_gamma_opt() {
             sol.gamma_opt, sol.achieved_norm
         );
         check_gamma_opt(sol.gamma_opt, exact, |o| solve(o).gamma_opt);
-        assert!(sol.achieved_norm <= sol.gamma * (1.0 + 1e-6));
+        // the closed loop of the returned gain by hand: [1; f] / (s - a - f), stable, its
+        // peak at w = 0: sqrt(1 + f^2) / |a + f|
+        let f = sol.f[(0, 0)];
+        assert!(a + f < 0.0, "a {a}: closed loop pole {}", a + f);
+        let by_hand = (1.0 + f * f).sqrt() / (a + f).abs();
+        // certified: the exact norm is at most gamma (the formula's rounding, 1e-16, 100x)
+        assert!(by_hand <= sol.gamma * (1.0 + 1e-14));
+        // rounding (seen 1.1e-16), 100x that
+        let rel = sol.achieved_norm / by_hand - 1.0;
+        assert!(
+            rel.abs() < 1e-14,
+            "a {a}: achieved_norm {} vs {by_hand}",
+            sol.achieved_norm
+        );
         let below = hinf_state_feedback(
             &m(1, 1, &[a]),
             &m(1, 1, &[1.0]),
@@ -89,9 +102,14 @@ fn scalar_output_feedback_gamma_opt() {
         check_gamma_opt(sol.gamma_opt, exact, |o| {
             hinfsyn(&p, 1, 1, o).unwrap().gamma_opt
         });
-        let (stable, norm) = common::closed_loop_norm(&p, &sol.controller, 1, 1);
-        assert!(stable);
-        assert!(norm <= sol.gamma * (1.0 + 1e-6));
+        common::check_controller(
+            &format!("a {a}"),
+            &p,
+            &sol.controller,
+            (1, 1),
+            sol.gamma,
+            &sol.achieved,
+        );
         assert!(matches!(
             hinfsyn(&p, 1, 1, &HinfOptions::fixed(exact * 0.999)),
             Err(SynthesisError::Infeasible { .. })
@@ -119,8 +137,9 @@ fn scalar_central_controller_by_hand() {
         let s = faer::c64::new(0.0, w);
         let mine = faer::c64::new(k.c[(0, 0)] * k.b[(0, 0)], 0.0) / (s - k.a[(0, 0)]) + k.d[(0, 0)];
         let hand = faer::c64::new(ck * bk, 0.0) / (s - ak);
+        // rounding of a one-state controller (seen 0): a few ulps
         assert!(
-            (mine - hand).norm() < 1e-9 * hand.norm().max(1.0),
+            (mine - hand).norm() < 1e-14 * hand.norm(),
             "w = {w}: {mine:?} vs {hand:?}"
         );
     }
@@ -185,8 +204,10 @@ fn h2_is_lqr_plus_kalman() {
     .unwrap();
     let ak = &a - &b * &kc.k - &lf.l * &c;
     let kk = plumb_lti::StateSpace::new(ak, lf.l.clone(), -&kc.k, Mat::zeros(1, 2)).unwrap();
-    let cl = p.lft_lower(&kk, 2, 1).unwrap();
-    let h2_sep = cl.h2_norm().unwrap();
+    // the loop of LQR + Kalman closed by the test reference, its H2 norm by a Lyapunov
+    // equation (tests/common/oracle.rs)
+    let cl = common::oracle::closed_loop(&p, &kk, 2, 1);
+    let (h2_sep, _) = common::oracle::h2_lyapunov(&cl).unwrap();
     // separation formula: ||T||^2 = tr(G'XG) + tr(R Kc P Kc')  (ZDG Thm 14.7 in LQG form)
     let gxg = (gw.transpose() * &kc.x * &gw)
         .diagonal()
@@ -201,9 +222,10 @@ fn h2_is_lqr_plus_kalman() {
         * r;
     let h2_formula = (gxg + kpk).sqrt();
     println!("H2: h2syn {:.12} formula(lib) {:.12} LQR+Kalman {h2_sep:.12} trace formula {h2_formula:.12}", sol.h2_norm, sol.h2_norm_formula);
-    assert!((sol.h2_norm / h2_sep - 1.0).abs() < 1e-8);
-    assert!((sol.h2_norm_formula / h2_sep - 1.0).abs() < 1e-8);
-    assert!((h2_formula / h2_sep - 1.0).abs() < 1e-8);
+    // rounding (seen 6.7e-16), 100x that
+    assert!((sol.h2_norm / h2_sep - 1.0).abs() < 1e-13);
+    assert!((sol.h2_norm_formula / h2_sep - 1.0).abs() < 1e-13);
+    assert!((h2_formula / h2_sep - 1.0).abs() < 1e-13);
     assert!(sol.closed_loop_stable);
     // same controller transfer function
     for w in [0.0, 0.7, 3.0] {
@@ -211,7 +233,8 @@ fn h2_is_lqr_plus_kalman() {
         let g2 = kk.freqresp(w).unwrap();
         for i in 0..1 {
             for j in 0..2 {
-                assert!((g1[(i, j)] - g2[(i, j)]).norm() < 1e-7 * g2[(i, j)].norm().max(1.0));
+                // rounding (seen 6.9e-16), 100x that
+                assert!((g1[(i, j)] - g2[(i, j)]).norm() < 1e-13 * g2[(i, j)].norm().max(1.0));
             }
         }
     }
@@ -238,8 +261,57 @@ fn lqr_with_cross_term_residual() {
     .unwrap();
     let xb_s = &sol.x * &b + &s;
     let res = a.transpose() * &sol.x + &sol.x * &a - &xb_s * xb_s.transpose() + &q;
-    assert!(res.norm_max() < 1e-10 * sol.x.norm_max());
+    // rounding (seen 3.8e-16), 50x that
+    assert!(res.norm_max() < 2e-14 * sol.x.norm_max());
     let k_expect = b.transpose() * &sol.x + s.transpose();
-    assert!((&sol.k - &k_expect).norm_max() < 1e-12 * k_expect.norm_max().max(1.0));
+    // rounding (seen 0): a few ulps
+    assert!((&sol.k - &k_expect).norm_max() < 1e-14 * k_expect.norm_max().max(1.0));
     assert!(sol.poles.iter().all(|z| z.re < 0.0));
+}
+
+/// The S/KS mixed-sensitivity design of Skogestad and Postlethwaite, *Multivariable Feedback
+/// Control* (2005), Example 2.11 (G = 200 / ((10 s + 1)(0.05 s + 1)^2), W1 = (s/M + wb) /
+/// (s + wb A) with M = 1.5, wb = 10, A = 1e-4, W2 = 1), as python-control's `augw` builds it
+/// (its mixsyn test expects gamma 1.37 +- 0.01; SLICOT SB10AD gives 1.3659). y = r - G u with
+/// w entering y directly, so the Y equation has Q = 0 and Y = 0: its rounding-level negative
+/// eigenvalues (-3e-14 against a largest of 1e-40) once made every level near the optimum fail
+/// the positive semidefiniteness test, and the search reported 1.4147. The gamma search
+/// against the independent reference (nalgebra, ZDG Thm 17.1; 1.3659252) and the textbook value.
+#[test]
+fn skogestad_postlethwaite_mixed_sensitivity() {
+    let wb_a = 1e-3;
+    let mm = 1.5;
+    let p = plant(
+        m(
+            4,
+            4,
+            &[
+                -wb_a, 0.0, 0.0, 80.0, 0.0, -40.1, 40.4, -0.4, 0.0, -10.0, 0.0, 0.0, 0.0, 0.0,
+                -10.0, 0.0,
+            ],
+        ),
+        m(4, 1, &[1.0, 0.0, 0.0, 0.0]),
+        m(4, 1, &[0.0, -1.0, 0.0, 0.0]),
+        m(
+            2,
+            4,
+            &[10.0 - wb_a / mm, 0.0, 0.0, 80.0 / mm, 0.0, 0.0, 0.0, 0.0],
+        ),
+        m(1, 4, &[0.0, 0.0, 0.0, 80.0]),
+        m(2, 1, &[1.0 / mm, 0.0]),
+        m(2, 1, &[0.0, 1.0]),
+        m(1, 1, &[1.0]),
+        m(1, 1, &[0.0]),
+    );
+    let opts = HinfOptions::default();
+    let sol = hinfsyn(&p, 1, 1, &opts).unwrap();
+    let (fails, holds) = common::reference_gamma_opt(&p, 1, 1, 1.0, 2.0, 1e-7);
+    eprintln!(
+        "S&P example 2.11: gamma_opt {:.6} (reference in [{fails:.7}, {holds:.7}]), level {:.6}, achieved {:.6}",
+        sol.gamma_opt, sol.gamma, sol.achieved_norm
+    );
+    // the search stops within its 1e-4 of the optimum the independent reference brackets
+    assert!(sol.gamma_opt >= fails * (1.0 - 1e-6) && sol.gamma_opt <= holds * (1.0 + 2e-4));
+    assert!((sol.gamma_opt - 1.37).abs() < 0.01);
+    assert!(sol.achieved_norm <= sol.gamma * (1.0 + opts.norm_slack));
 }

@@ -10,6 +10,7 @@ use toml::Spanned;
 use super::excitations::{read_record, stochastic_parts, StochasticFields};
 use super::sweeps::Refs;
 use super::{span, Ctx, R};
+use crate::config::devices::BuildingKeyword;
 use crate::config::error::ConfigErrorKind as K;
 use crate::config::experiment::{Fragility, Ida, IntensityMeasure, Structure, Suite};
 use crate::config::raw::{
@@ -26,6 +27,12 @@ pub const SA_DAMPING: f64 = 0.05;
 /// Extensions of the record files a suite folder contributes (any case).
 const RECORD_EXTENSIONS: [&str; 3] = ["at2", "csv", "txt"];
 
+/// The collapse drift ratio of an IDA on the yielding building unless `collapse_drift_ratio`
+/// says otherwise: 10 %, the drift at which IDA curves of steel moment frames are commonly
+/// taken to flat-line (Vamvatsikos & Cornell 2002, sec. 6; FEMA 350 uses 10 % as the
+/// collapse-prevention cap of the IDA curves).
+pub const DEFAULT_COLLAPSE_DRIFT_RATIO: f64 = 0.1;
+
 pub(super) fn ida(
     cx: &mut Ctx,
     raw: &RawIda,
@@ -33,6 +40,7 @@ pub(super) fn ida(
     refs: &Refs,
     structure: &Structure,
     has_monte_carlo: bool,
+    has_yielding: bool,
 ) -> R<Ida> {
     let measure = match raw.intensity_measure.get_ref() {
         IntensityKeyword::Pga => IntensityMeasure::Pga,
@@ -94,12 +102,53 @@ pub(super) fn ida(
             "10 or more motions are usual for a fragility function",
         );
     }
+    let yielding = raw
+        .building
+        .as_ref()
+        .is_some_and(|b| *b.get_ref() == BuildingKeyword::Yielding);
+    if let (true, false, Some(b)) = (yielding, has_yielding, &raw.building) {
+        return Err(cx.err(
+            span(b),
+            "ida.building",
+            K::Reference,
+            "`building = \"yielding\"` needs a [yielding] section",
+            Some("add [yielding] with `yield_drift_m` or `yield_strength_n`"),
+        ));
+    }
+    let collapse_drift_ratio = match &raw.collapse_drift_ratio {
+        Some(v) => {
+            let x = *v.get_ref();
+            if !(x.is_finite() && x > 0.0 && x < 1.0) {
+                return Err(cx.err(
+                    span(v),
+                    "ida.collapse_drift_ratio",
+                    K::Invalid,
+                    format!("{x} is not a drift ratio in (0, 1)"),
+                    Some("a drift / story height, e.g. 0.1 for 10 %"),
+                ));
+            }
+            if let Some(f) = &fragility {
+                if let Some(l) = f.limit_drift_ratios.iter().find(|l| **l >= x) {
+                    cx.warn(
+                        span(v),
+                        "ida.collapse_drift_ratio",
+                        format!("the collapse drift ratio {x} is not above the limit state {l}"),
+                        "collapse counts as exceedance of every limit: put it above them",
+                    );
+                }
+            }
+            Some(x)
+        }
+        None => yielding.then_some(DEFAULT_COLLAPSE_DRIFT_RATIO),
+    };
     Ok(Ida {
         measure,
         intensities_g,
         controllers,
         suite,
         fragility,
+        yielding,
+        collapse_drift_ratio,
         origin: crate::config::error::Origin {
             file: cx.loc.file.clone(),
             line: cx.loc.header_line("ida"),
@@ -373,7 +422,8 @@ fn unique_names(cx: &Ctx, records: &[Record], at: Range<usize>, field: &str) -> 
 }
 
 /// The folder `dir` of a suite, looked up like a record path (beside the config file, in its
-/// parent folder, in the current directory; `records` also as the shipped records' folder).
+/// parent folder, in the current directory; `records` also as `$PLUMB_RECORDS_DIR`, and when
+/// none exists, [`read_folder`] takes the records shipped with plumb).
 fn resolve_dir(config: &Path, dir: &str) -> Result<PathBuf, Vec<PathBuf>> {
     let p = Path::new(dir);
     let mut candidates = Vec::new();
@@ -392,7 +442,9 @@ fn resolve_dir(config: &Path, dir: &str) -> Result<PathBuf, Vec<PathBuf>> {
         }
         candidates.push(p.to_owned());
         if dir.trim_end_matches('/') == "records" {
-            candidates.push(plumb_excitation::records_dir());
+            if let Some(env) = std::env::var_os("PLUMB_RECORDS_DIR").filter(|e| !e.is_empty()) {
+                candidates.push(PathBuf::from(env));
+            }
         }
     }
     match candidates.iter().find(|c| c.is_dir()) {
@@ -403,7 +455,13 @@ fn resolve_dir(config: &Path, dir: &str) -> Result<PathBuf, Vec<PathBuf>> {
 
 /// Every record file of a folder (by extension), sorted by file name.
 fn read_folder(cx: &Ctx, folder: &Spanned<String>, field: &str) -> R<Vec<Record>> {
-    let dir = resolve_dir(&cx.loc.file, folder.get_ref()).map_err(|tried| {
+    let found = resolve_dir(&cx.loc.file, folder.get_ref());
+    if found.is_err() && folder.get_ref().trim_end_matches('/') == "records" {
+        // no folder of that name on disk: the records shipped with plumb (compiled in)
+        return crate::shipped::all()
+            .map_err(|e| cx.err(span(folder), field, K::MissingRecord, e.to_string(), None));
+    }
+    let dir = found.map_err(|tried| {
         let tried: Vec<String> = tried.iter().map(|p| format!("`{}`", p.display())).collect();
         cx.err(
             span(folder),

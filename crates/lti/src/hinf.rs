@@ -56,6 +56,7 @@
 use faer::{c64, Mat};
 use plumb_dense::{all_finite, blocks, eye, mul, mul3, singular_values, Lu, Parallelism};
 use plumb_riccati::hamiltonian::{self, HamiltonianEigenvalues};
+use std::cmp::Ordering;
 
 use crate::balance::balance_system;
 use crate::{FrequencyResponse, LtiError, StateSpace};
@@ -312,7 +313,7 @@ fn shift_rcond(gamma: f64, sv: &[f64], m: usize, p: usize) -> f64 {
         0.0
     };
     let g2 = gamma * gamma;
-    if !(g2 > s1 * s1) {
+    if g2.partial_cmp(&(s1 * s1)) != Some(Ordering::Greater) {
         return 0.0;
     }
     (g2 - s1 * s1) / (g2 - smin * smin)
@@ -379,7 +380,7 @@ impl Prepared {
             // its backward error eps ||H|| against the slowest frequency of interest
             resolution = f64::EPSILON * e.norm / self.slow;
             direct_scan = Some(classify(&e));
-            if !(resolution > RESOLUTION_SPLIT) {
+            if resolution.partial_cmp(&RESOLUTION_SPLIT) != Some(Ordering::Greater) {
                 return Ok(direct_scan.expect("just made"));
             }
         }
@@ -441,7 +442,7 @@ impl Prepared {
         let mut best = (f64::NEG_INFINITY, 0.0);
         for pair in scan.crossings.windows(2) {
             let (lo, hi) = (pair[0], pair[1]);
-            if !(hi > lo) {
+            if hi.partial_cmp(&lo) != Some(Ordering::Greater) {
                 continue;
             }
             let mid = 0.5 * (lo + hi);
@@ -549,7 +550,7 @@ impl Prepared {
         let k = (0..points.len())
             .max_by(|&a, &b| values[a].total_cmp(&values[b]))
             .expect("the band has points");
-        if !(values[k] > lb) {
+        if values[k].partial_cmp(&lb) != Some(Ordering::Greater) {
             return Ok(None);
         }
         let a = if k > 0 { points[k - 1] } else { points[k] };
@@ -991,14 +992,14 @@ impl StateSpace {
         }
         let mut prep = Prepared::new(self, poles)?;
         let s_d = prep.sv_d.first().copied().unwrap_or(0.0);
-        if !(s_d < gamma) {
+        if s_d.partial_cmp(&gamma) != Some(Ordering::Less) {
             return Ok(LevelTest::Above {
                 sigma: s_d,
                 frequency: f64::INFINITY,
             });
         }
         let s0 = prep.sigma(0.0)?;
-        if !(s0 < gamma) {
+        if s0.partial_cmp(&gamma) != Some(Ordering::Less) {
             return Ok(LevelTest::Above {
                 sigma: s0,
                 frequency: 0.0,

@@ -6,9 +6,9 @@ use serde::{Deserialize, Serialize};
 use plumb_lti::StateSpace;
 
 use crate::config::{Quantity, Warning};
-use crate::criteria::{ControllerCriteria, RunMeasures};
 use crate::freq::FrequencyResponseSummary;
 use crate::output::rows;
+use plumb_assess::criteria::{ControllerCriteria, RunMeasures};
 
 /// summary.json.
 #[derive(Debug, Clone, Serialize)]
@@ -202,6 +202,19 @@ pub struct ControllerSummary {
     /// The analysis behind them, and a `mu` controller's D-K iteration.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mu: Option<crate::mu::MuSummary>,
+    /// Robust stability on `[controller_fragility]`'s box (beside `closed_loop_stable`, the
+    /// nominal verdict): guaranteed by plumb-robust's test and stable on every sampled
+    /// building (`lqg`, `hinf`, `mu` designs; null for the others).
+    #[serde(default)]
+    pub robustly_stable: Option<bool>,
+    /// The verdict behind it and the lever that made the design robust.
+    #[serde(default)]
+    pub robustness: Option<crate::robustness::RobustnessSummary>,
+    /// The effort weight the design was made with, and how it was chosen.
+    #[serde(default)]
+    pub effort_weight: Option<f64>,
+    #[serde(default)]
+    pub effort: Option<crate::robustness::EffortSummary>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -410,13 +423,7 @@ impl RunFailure {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Percentiles {
-    pub p5: f64,
-    pub p50: f64,
-    pub p95: f64,
-    pub max: f64,
-}
+pub use plumb_assess::Percentiles;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct MonteCarloController {

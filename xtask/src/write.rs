@@ -142,6 +142,15 @@ pub fn designs(
             mu_peak: d.mu.as_ref().map(|m| m.mu_peak),
             stability_radius: d.mu.as_ref().map(|m| m.stability_radius),
             mu: d.mu.clone(),
+            // a clipped_optimal controller's are its primary's: not its own
+            robustly_stable: d
+                .robustness
+                .as_ref()
+                .filter(|_| own)
+                .map(|r| r.robustly_stable),
+            robustness: d.robustness.clone().filter(|_| own),
+            effort_weight: d.effort.as_ref().filter(|_| own).map(|e| e.effort_weight),
+            effort: d.effort.clone().filter(|_| own),
         });
     }
     Ok(DesignOutputs {
@@ -194,6 +203,10 @@ fn failed_summary(exp: &Experiment, index: usize, why: &str) -> ControllerSummar
         fragility: None,
         mu_peak: None,
         stability_radius: None,
+        robustly_stable: None,
+        robustness: None,
+        effort_weight: None,
+        effort: None,
         mu: None,
     }
 }

@@ -35,7 +35,7 @@
 //! 4. if imaginary eigenvalues appear but no evaluation reaches the level (the crossings of a
 //!    nearly flat or nearly tangent peak are not resolved at this gap: the computed Hamiltonian
 //!    is that of a system within rounding whose norm reaches the level), the gap is widened
-//!    a hundredfold and the reason kept ([`GapLimit::UnresolvedCrossings`]).
+//!    tenfold and the reason kept ([`GapLimit::UnresolvedCrossings`]).
 //!
 //! Near-axis eigenvalues (`|Re l| <= 1e-3 |l|`, a complex quadruple from two crossings merged
 //! by rounding) are never taken as crossings, but `sigma_max` is evaluated at their
@@ -68,10 +68,11 @@ pub const HINF_TARGET_GAP: f64 = 1e-10;
 const MAX_ITER: usize = 60;
 /// Number of lightly damped poles whose frequencies seed the lower bound.
 const POLE_SEEDS: usize = 12;
-/// The gap is widened by this factor when crossings are not resolved (a hundredfold: an
-/// unresolved level means the crossings' conditioning, which a tenfold step rarely clears, and
-/// each step is an eigenvalue problem).
-const GAP_GROWTH: f64 = 100.0;
+/// The gap is widened by this factor when crossings are not resolved (tenfold: each step is an
+/// eigenvalue problem, but a hundredfold step returned intervals up to 100x wider than the
+/// first resolving gap, and hinfsyn certifies a level with the interval's upper end: a random
+/// plant's gamma_opt ended 1.29e-4 above the optimum at rel_tol 1e-4, now within it).
+const GAP_GROWTH: f64 = 10.0;
 /// The widest gap tried before the norm is returned uncertified.
 const MAX_GAP: f64 = 1e-2;
 /// Reciprocal condition of `gamma^2 I - D'D` below which the shift counts as ill-conditioned

@@ -1387,6 +1387,10 @@ impl Search {
     }
 }
 
+/// The largest relative distance above the bracket's upper end at which [`iterate`] tries a
+/// level when the certification steps gave up (beyond it, the levels tried on the way up).
+const MAX_WALK: f64 = 1e-2;
+
 /// Generic gamma iteration (see the module docs); `level(gamma, verify)` returns the
 /// diagnostics and, with `verify`, the accepted result, when feasible or when rejected only
 /// for a verified norm above the level (`LevelFailure::NormAboveGamma`, the full norm): that
@@ -1565,15 +1569,32 @@ pub(crate) fn iterate<T>(
     above.dedup();
     // the certification steps gave up with a certified level outside the tolerance: a
     // rel_tol below the verification's accuracy, where the controllers of the levels closest
-    // to the optimum are too ill-conditioned to certify their own level and certify only far
-    // above it; the lowest such level further up, whose controller is better conditioned,
-    // may certify lower (one level more)
-    if best.is_some() && cert.ln() - search.lo.t > tol && diag.iterations < opts.max_iter {
-        if let Some(&g) = above.iter().find(|&&g| g < cert) {
+    // to the optimum are too ill-conditioned to reach their own level (their attained norm is
+    // above it: on hinf-sync at rel_tol 1e-8, 2.4e-6 above a level 4e-9 above the optimum) and
+    // their crossings too flat to resolve the interval below 1e-2. Levels further up, whose
+    // controllers are better conditioned, are tried at growing distances from the bracket's
+    // upper end (tol, 4 tol, 16 tol, ...) until one certifies itself or the next would not
+    // be below the best certified level (or, with none certified, up to MAX_WALK): gamma_opt
+    // is then the lowest level certified on that grid, within a factor 4 of the distance at
+    // which certification becomes possible
+    if cert.ln() - search.lo.t > tol {
+        let mut step = tol;
+        while step <= MAX_WALK
+            && diag.iterations < opts.max_iter.saturating_add(MAX_CERTIFY_STEPS)
+        {
+            let t = search.hi.t + step;
+            if t >= cert.ln() {
+                break;
+            }
+            let g = t.exp();
             let (_, acc) = test(g, true, &mut diag, &mut Vec::new());
             if let Some((c, acc)) = acc {
                 keep(c, acc, &mut cert, &mut best);
+                if c <= g {
+                    break;
+                }
             }
+            step *= 4.0;
         }
     }
     // no verified controller yet (the budget ran out, or every verified level failed): those

@@ -69,13 +69,16 @@ fn random_plants_verified() {
             worst_rel = worst_rel.max(rel);
             least_rel = least_rel.min(rel);
             // gamma_opt is the lowest certified level: not below the optimum (but for the
-            // reference's bisection width 1e-9, twice), within 1.5 rel_tol above it: a level
-            // is accepted only when its controller's closed loop certifies it (norm_slack 0),
-            // and near the optimum the central controllers miss their level by more than
-            // rounding, so the bracket can end wider than rel_tol (seen +1.29e-4 on variant 3
-            // trial 1, where the 1e-6 slack accepted levels closer)
+            // reference's bisection width 1e-9, twice), within rel_tol above it
+            if rel > HinfOptions::default().rel_tol {
+                for h in &sol.diagnostics.history {
+                    println!("{what}: level {:.12} feasible {}", h.0, h.1);
+                }
+                println!("{what}: last feasible {:?}", sol.diagnostics.last_feasible);
+                println!("{what}: last infeasible {:?}", sol.diagnostics.last_infeasible);
+            }
             assert!(
-                rel >= -2e-9 && rel <= 1.5 * HinfOptions::default().rel_tol,
+                rel >= -2e-9 && rel <= HinfOptions::default().rel_tol,
                 "{what}: gamma_opt {g} against the reference's optimum in [{lo}, {hi}] ({rel:+.2e}); hinfsyn's bracket {:?}",
                 sol.diagnostics.bracket,
             );

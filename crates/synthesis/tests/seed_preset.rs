@@ -176,6 +176,18 @@ fn tight_tolerances_bracket_the_optimum() {
             if rel_tol == 1e-6 {
                 assert!(hi / lo <= 1.0 + rel_tol);
             }
+            // gamma_opt within rel_tol of the optimum where certified levels that close
+            // exist; at 1e-8, below the certification's accuracy (the central controllers
+            // within 1e-7 of the optimum have attained norms above their level, 2.4e-6 above
+            // at 4e-9), within the distance where certification becomes possible, found by
+            // the search's walk up from the bracket (seen +1.64e-6 hinf-sync, +1.24e-5
+            // robust; bound 2x the larger; was +1.0e-2 before the walk)
+            let allowed_above = if rel_tol == 1e-8 { 2.5e-5 } else { rel_tol };
+            assert!(
+                g / rhi - 1.0 <= allowed_above,
+                "robust {rob}, rel_tol {rel_tol:e}: gamma_opt {g} against the optimum {rhi} ({:+.2e})",
+                g / rhi - 1.0
+            );
         }
     }
 }

@@ -10,7 +10,9 @@
 //! `robust-hinf`, `robust-hinf-sync`), `hinfsyn_sync<N>` (the synchronised building of N
 //! stories, sensors on every third floor), `hinfsyn_stories<N>` (the uniform building of the
 //! scaling table),
-//! `lsim_seed`, `lsim_seed_backoff`, `expm_n<N>`. Prints one JSON object:
+//! `lsim_seed`, `lsim_seed_backoff`, `expm_n<N>`, `hamiltonian_n<N>` (the eigenvalues of the
+//! Hamiltonian of order 2N of the `hamiltonian` bench: `structured` and `qr`). Prints one JSON
+//! object:
 //! `{"case": NAME, "<variant>": median seconds per call (hinfsyn cases: `hinfsyn`, default
 //! options, and `hinfsyn_conditioning_off`), "<variant>_batches": B,
 //! "<variant>_per_batch": K, ...}` (the median over B batches of K calls each).
@@ -21,11 +23,11 @@
 use std::time::Duration;
 
 use plumb_benches::cases::{expm, seed_closed_loop_backoff, simulate, solve_care};
-use plumb_benches::problems::{care_problem, expm_matrix, CareKind};
+use plumb_benches::problems::{care_problem, expm_matrix, hamiltonian_problem, CareKind};
 use plumb_benches::record::el_centro;
 use plumb_benches::seed::{hinf_case_plant, seed_plant, uniform_plant};
 use plumb_benches::timing::median_time;
-use plumb_riccati::CareMethod;
+use plumb_riccati::{hamiltonian, schur, CareMethod};
 use plumb_synthesis::{hinfsyn, Conditioning, HinfOptions};
 use serde_json::{json, Map, Value};
 
@@ -58,6 +60,16 @@ fn run(name: &str, budget: Duration) -> Result<Value, String> {
             std::hint::black_box(expm(&a).ok());
         });
         t.record(&mut out, "expm");
+    } else if let Some(n) = size(name, "hamiltonian_n") {
+        let (a, g, q, h) = hamiltonian_problem(n);
+        let t = median_time(budget, || {
+            std::hint::black_box(hamiltonian::eigvals(a.as_ref(), g.as_ref(), q.as_ref()).ok());
+        });
+        t.record(&mut out, "structured");
+        let t = median_time(budget, || {
+            std::hint::black_box(schur::eigvals(h.as_ref()).ok());
+        });
+        t.record(&mut out, "qr");
     } else if let Some(pl) = hinf_case_plant(name)? {
         // the default options, then the conditioning step off (SB10AD has none: the
         // like-for-like time)

@@ -949,8 +949,19 @@ fn certified_level(norm: f64, norm_slack: f64) -> f64 {
 /// The full verification of the iteration's controller: computes its closed-loop norm's
 /// interval where the search left it out and returns the level the controller certifies,
 /// `max(gamma, certified_level(upper bound))`.
+///
+/// A controller whose level test already certified it at the level needs no interval to
+/// certify gamma: its interval is left to be computed only if it is the one returned
+/// ([`attach_interval`] in `hinfsyn`, or the conditioning step's `finish`). With the
+/// conditioning step on, the returned controller is usually another level's, and the interval
+/// of the gamma_opt controller was 15 % of a seed design's instructions (callgrind, design
+/// hinf: 9.96 M of 66.3 M).
 fn finish_level(acc: &mut Accepted, gamma: f64, opts: &HinfOptions) -> Result<f64, LevelFailure> {
-    attach_interval(acc, gamma * (1.0 + opts.norm_slack)).map_err(LevelFailure::Verification)?;
+    let level = gamma * (1.0 + opts.norm_slack);
+    if acc.achieved.norm.is_nan() && acc.certified_below.is_some_and(|c| c <= level) {
+        return Ok(gamma);
+    }
+    attach_interval(acc, level).map_err(LevelFailure::Verification)?;
     Ok(gamma.max(certified_level(acc.achieved.upper_bound, opts.norm_slack)))
 }
 
@@ -1010,9 +1021,12 @@ fn iterate_verified(
     let restart = match finish_level(&mut it.best, it.gamma_opt, opts) {
         Ok(c) if c == it.gamma_opt || c <= lo * (1.0 + opts.rel_tol) => {
             if let Some(d) = it.diagnostics.last_feasible.as_mut() {
-                if d.gamma == it.gamma_opt {
+                // (the interval where it was computed; the certified level otherwise)
+                if d.gamma == it.gamma_opt && it.best.achieved.norm.is_finite() {
                     d.achieved_norm = Some(it.best.achieved.norm);
                     d.achieved_upper_bound = Some(it.best.achieved.upper_bound);
+                } else if d.gamma == it.gamma_opt {
+                    d.achieved_upper_bound = it.best.certified_below;
                 }
             }
             it.gamma_opt = c;

@@ -1593,8 +1593,7 @@ pub(crate) fn iterate<T>(
     // which certification becomes possible
     if cert.ln() - search.lo.t > tol {
         let mut step = tol;
-        while step <= MAX_WALK
-            && diag.iterations < opts.max_iter.saturating_add(MAX_CERTIFY_STEPS)
+        while step <= MAX_WALK && diag.iterations < opts.max_iter.saturating_add(MAX_CERTIFY_STEPS)
         {
             let t = search.hi.t + step;
             if t >= cert.ln() {

@@ -75,7 +75,10 @@ fn random_plants_verified() {
                     println!("{what}: level {:.12} feasible {}", h.0, h.1);
                 }
                 println!("{what}: last feasible {:?}", sol.diagnostics.last_feasible);
-                println!("{what}: last infeasible {:?}", sol.diagnostics.last_infeasible);
+                println!(
+                    "{what}: last infeasible {:?}",
+                    sol.diagnostics.last_infeasible
+                );
             }
             assert!(
                 rel >= -2e-9 && rel <= HinfOptions::default().rel_tol,

@@ -736,9 +736,21 @@ pub(crate) fn full_norm(cl: &StateSpace) -> Result<HinfNorm, String> {
 }
 
 /// [`full_norm`] of a closed loop whose poles the caller has computed (its stability check).
-fn full_norm_with_poles(cl: &StateSpace, poles: &[c64]) -> Result<HinfNorm, String> {
-    cl.hinf_norm_with_poles(poles, FULL_NORM_TOL)
+fn full_norm_with_poles(cl: &StateSpace, poles: &[c64], gap: f64) -> Result<HinfNorm, String> {
+    cl.hinf_norm_with_poles(poles, gap)
         .map_err(|e| e.to_string())
+}
+
+/// The target gap of the interval of a level the search verifies and its level test does not
+/// certify: `1e-3 rel_tol` (the search needs the level a controller certifies to a small
+/// fraction of its tolerance, not to 1e-10), between [`FULL_NORM_TOL`] and 1e-7 (a tenth of
+/// rel_tol moved robust-hinf's gamma_opt by 1e-5, within rel_tol but a move). Such a
+/// controller's closed loop is nearly all-pass at its level, its crossings often unresolved at
+/// 1e-10, and each tenfold widening is an eigenvalue problem: sync20's default design spent
+/// half its instructions there. The returned controller's interval is recomputed to
+/// [`FULL_NORM_TOL`] ([`attach_interval`]).
+fn search_gap(opts: &HinfOptions) -> f64 {
+    (1e-3 * opts.rel_tol).clamp(FULL_NORM_TOL, 1e-7)
 }
 
 /// The closed loop's certified bound against a level: where the interval's upper end is above
@@ -879,7 +891,7 @@ fn verify_level(
         }
     }
     let achieved = if full && !certified_below {
-        match full_norm_with_poles(&cl, &poles) {
+        match full_norm_with_poles(&cl, &poles, search_gap(opts)) {
             Ok(v) => certify_at(&cl, v, level),
             Err(e) => {
                 d.failure = Some(LevelFailure::Verification(e));
@@ -957,22 +969,38 @@ fn certified_level(norm: f64, norm_slack: f64) -> f64 {
 /// of the gamma_opt controller was 15 % of a seed design's instructions (callgrind, design
 /// hinf: 9.96 M of 66.3 M).
 fn finish_level(acc: &mut Accepted, gamma: f64, opts: &HinfOptions) -> Result<f64, LevelFailure> {
-    let level = gamma * (1.0 + opts.norm_slack);
-    if acc.achieved.norm.is_nan() && acc.certified_below.is_some_and(|c| c <= level) {
-        return Ok(gamma);
+    if acc.achieved.norm.is_nan() {
+        if let Some(c) = acc.certified_below {
+            return Ok(gamma.max(certified_level(c, opts.norm_slack)));
+        }
+        attach_interval(acc, gamma * (1.0 + opts.norm_slack))
+            .map_err(LevelFailure::Verification)?;
     }
-    attach_interval(acc, level).map_err(LevelFailure::Verification)?;
     Ok(gamma.max(certified_level(acc.achieved.upper_bound, opts.norm_slack)))
 }
 
-/// Computes the closed-loop norm's interval of an accepted controller where it is missing, its
-/// upper bound lowered to `level` where a level test already certified the norm below it (or,
-/// failing that, where one at `level` now does: [`certify_at`]).
+/// Computes the closed-loop norm's interval of an accepted controller to [`FULL_NORM_TOL`]
+/// where it is missing or coarser (the search's [`search_gap`]), its upper bound lowered to
+/// `level` where a level test already certified the norm below it (or, failing that, where one
+/// at `level` now does: [`certify_at`]); a coarser interval computed before keeps what it
+/// certified (the tighter of the two ends on each side: both are certified).
 pub(crate) fn attach_interval(acc: &mut Accepted, level: f64) -> Result<(), String> {
-    if acc.achieved.norm.is_finite() {
+    let earlier = acc.achieved;
+    if earlier.norm.is_finite() && !(earlier.target_gap > FULL_NORM_TOL) {
         return Ok(());
     }
     let mut hn = full_norm(&acc.closed_loop)?;
+    if earlier.norm.is_finite() {
+        if earlier.upper_bound < hn.upper_bound {
+            hn.upper_bound = earlier.upper_bound;
+        }
+        if earlier.norm > hn.norm {
+            hn.norm = earlier.norm;
+            hn.lower_bound = earlier.norm;
+            hn.peak_frequency = earlier.peak_frequency;
+        }
+        hn.rel_gap = hn.upper_bound / hn.norm - 1.0;
+    }
     match acc.certified_below {
         Some(c) if c <= level && hn.upper_bound > c && hn.norm <= c => {
             hn.upper_bound = c;

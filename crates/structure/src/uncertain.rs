@@ -289,7 +289,12 @@ impl ShearBuilding {
     /// ```
     /// use plumb_structure::{Damping, ShearBuilding};
     /// let b = ShearBuilding::from_stories(&[1.0, 1.0], &[100.0, 100.0], &[3.0, 3.0])?
-    ///     .with_damping(&Damping::Rayleigh { ratio: 0.05, modes: (1, 2) })?;
+    ///     .with_damping(&Damping::Rayleigh {
+    ///         ratio_i: 0.05,
+    ///         mode_i: 1,
+    ///         ratio_j: 0.05,
+    ///         mode_j: 2,
+    ///     })?;
     /// let p = b.scaled(&[1.0, 1.05], &[0.9, 1.0], 1.0)?;
     /// assert_eq!(p.stiffness()[(0, 0)], 90.0 + 100.0);
     /// assert_eq!(p.mass()[(1, 1)], 1.05);

@@ -268,46 +268,6 @@ pub fn expm_matrix(n: usize, norm1: f64) -> Mat<f64> {
     a
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn deterministic_and_symmetric() {
-        for kind in [CareKind::Stabilisable, CareKind::HinfIndefinite] {
-            let p1 = care_problem(kind, 20);
-            let p2 = care_problem(kind, 20);
-            assert_eq!(p1.a, p2.a);
-            assert_eq!(p1.g, p2.g);
-            for i in 0..20 {
-                for j in 0..20 {
-                    assert_eq!(p1.g[(i, j)], p1.g[(j, i)]);
-                    assert_eq!(p1.q[(i, j)], p1.q[(j, i)]);
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn hinf_problem_is_indefinite_and_a_is_dissipative() {
-        let p = hinf_care(40);
-        let ev = p.g.self_adjoint_eigenvalues(Side::Lower).unwrap();
-        assert!(
-            ev[0] < -1e-6 * ev[39].abs(),
-            "G should have a negative eigenvalue: {ev:?}"
-        );
-        assert!(ev[39] > 0.0);
-        let mut s = Mat::<f64>::zeros(40, 40);
-        for i in 0..40 {
-            for j in 0..40 {
-                s[(i, j)] = p.a[(i, j)] + p.a[(j, i)];
-            }
-        }
-        let es = s.self_adjoint_eigenvalues(Side::Lower).unwrap();
-        assert!(es[39] <= -0.999, "A + A' <= -2 mu I: {}", es[39]);
-    }
-}
-
 /// The half orders n of the Hamiltonian eigenvalue benchmark (matrices of order 2n).
 pub const HAMILTONIAN_SIZES: [usize; 7] = [10, 20, 50, 100, 200, 400, 800];
 
@@ -351,4 +311,44 @@ pub fn hamiltonian_problem(n: usize) -> (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>)
         (false, false) => -a[(j - n, i - n)],
     });
     (a, g, qq, h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn deterministic_and_symmetric() {
+        for kind in [CareKind::Stabilisable, CareKind::HinfIndefinite] {
+            let p1 = care_problem(kind, 20);
+            let p2 = care_problem(kind, 20);
+            assert_eq!(p1.a, p2.a);
+            assert_eq!(p1.g, p2.g);
+            for i in 0..20 {
+                for j in 0..20 {
+                    assert_eq!(p1.g[(i, j)], p1.g[(j, i)]);
+                    assert_eq!(p1.q[(i, j)], p1.q[(j, i)]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn hinf_problem_is_indefinite_and_a_is_dissipative() {
+        let p = hinf_care(40);
+        let ev = p.g.self_adjoint_eigenvalues(Side::Lower).unwrap();
+        assert!(
+            ev[0] < -1e-6 * ev[39].abs(),
+            "G should have a negative eigenvalue: {ev:?}"
+        );
+        assert!(ev[39] > 0.0);
+        let mut s = Mat::<f64>::zeros(40, 40);
+        for i in 0..40 {
+            for j in 0..40 {
+                s[(i, j)] = p.a[(i, j)] + p.a[(j, i)];
+            }
+        }
+        let es = s.self_adjoint_eigenvalues(Side::Lower).unwrap();
+        assert!(es[39] <= -0.999, "A + A' <= -2 mu I: {}", es[39]);
+    }
 }

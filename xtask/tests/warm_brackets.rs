@@ -67,20 +67,21 @@ fn warm_started_trade_off_designs_agree_with_cold_started_ones() {
                 stable && d.closed_loop_stable,
                 "{what} ({how}): closed loop unstable"
             );
+            // certified at its level (norm_slack 0): the sweep, a lower bound, within its
+            // rounding (1e-12) of it
             assert!(
-                peak.norm <= gamma * (1.0 + 1e-6),
+                peak.norm <= gamma * (1.0 + 1e-12),
                 "{what} ({how}): swept norm {} above its level {gamma}",
                 peak.norm
             );
-            // plumb's norm against the sweep: above it by at most the norm's stated 1e-9
-            // (seen 2.8e-13); below it by at most 5e-7, 2x the 2.47e-7 by which plumb-lti's
-            // hinf_norm misses the flat peak of hinf-sync at effort_weight 0.2 (0.33991197
-            // at 5.07 rad/s; it returns 0.33991189, the value at w = 0), seen 4e-13 on the
-            // other points
+            // plumb's norm (the attained end of its certified interval) against the sweep:
+            // within the interval's target gap 1e-10 either way (seen 4e-13). Before the
+            // interval norm it missed the flat peak of hinf-sync at effort_weight 0.2 by
+            // 2.47e-7 (0.33991197 at 5.07 rad/s; it returned 0.33991189, the value at w = 0).
             let achieved = d.achieved_hinf_norm.unwrap();
             let rel = achieved / peak.norm - 1.0;
             assert!(
-                (-5e-7..=1e-9).contains(&rel),
+                (-1e-10..=1e-10).contains(&rel),
                 "{what} ({how}): achieved_hinf_norm {achieved} vs swept {}",
                 peak.norm
             );

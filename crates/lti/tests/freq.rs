@@ -162,3 +162,40 @@ fn a_badly_scaled_realisation_gives_the_same_response() {
         assert!(rel < 1e-12, "w {w}: {rel:e}");
     }
 }
+
+/// A loop whose time scales are far apart, as a building's closed loop with a near-optimal
+/// H-infinity controller (poles at 1e8-1e10 rad/s, building modes near 1 rad/s): the slow
+/// states feed fast ones through gains of their size, which feed back at order one. The
+/// orthogonal Hessenberg reduction alone moved the slow part by eps ||A|| and the response
+/// came out 1.0e-7 relative off against a dense LU on the original realisation (which keeps
+/// the blocks apart); with the refinement step on the balanced A, 4.8e-14 (bound 10x that:
+/// the unrefined error is 2000x above it).
+#[test]
+fn far_apart_time_scales_match_a_dense_factorisation() {
+    let mut r = rng(41);
+    let (ns, nf) = (8, 3);
+    let slow = random_stable(&mut r, ns, 2, 2, false);
+    let n = ns + nf;
+    let fast = [-1e8, -1e9, -1e10];
+    let (bf, cf) = (random_mat(&mut r, nf, ns), random_mat(&mut r, ns, nf));
+    let a = Mat::from_fn(n, n, |i, j| match (i < ns, j < ns) {
+        (true, true) => slow.a[(i, j)],
+        (true, false) => cf[(i, j - ns)],
+        // the fast states track the slow ones with gains of their own size
+        (false, true) => -fast[i - ns] * bf[(i - ns, j)],
+        (false, false) if i == j => fast[i - ns],
+        (false, false) => 0.0,
+    });
+    let b = Mat::from_fn(n, 2, |i, j| if i < ns { slow.b[(i, j)] } else { 0.0 });
+    let c = Mat::from_fn(2, n, |i, j| if j < ns { slow.c[(i, j)] } else { 0.0 });
+    let sys = StateSpace::new(a, b, c, Mat::zeros(2, 2)).unwrap();
+    let fr = sys.frequency_response().unwrap();
+    let mut worst = 0.0f64;
+    for w in [0.0, 0.03, 0.3, 1.0, 3.0, 30.0, 1e3, 1e6, 1e9] {
+        let g = to_cmat(&fr.at(w).unwrap());
+        let dense = g_dense(&sys, c64::new(0.0, w));
+        worst = worst.max((g - &dense).norm() / dense.norm());
+    }
+    println!("far-apart time scales: worst relative difference from the dense LU {worst:.2e}");
+    assert!(worst < 5e-13, "{worst:e}");
+}

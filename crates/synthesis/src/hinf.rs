@@ -121,7 +121,9 @@ use plumb_dense::{
     cols, eye, hcat, inverse_checked as inv, mul, mul3, rows, scaled as scale, sigma_max,
     submatrix as block, symmetrise as sym, transposed as t, vcat, Parallelism,
 };
-use plumb_lti::{stable_abscissa, well_posed_loop, StateSpace};
+use plumb_lti::{
+    stable_abscissa, well_posed_loop, HinfNorm, LevelTest, StateSpace, HINF_TARGET_GAP,
+};
 use plumb_riccati::{care_with, CareOptions, RiccatiError};
 
 use crate::checks::check_all;
@@ -167,8 +169,14 @@ pub struct HinfOptions {
     pub max_iter: usize,
     /// Relative tolerance of the positive semidefiniteness test of X and Y (default 1e-8).
     pub psd_tol: f64,
-    /// Accepted relative excess of the verified closed-loop norm over gamma (default 1e-6):
-    /// a controller with verified norm N certifies the level `N / (1 + norm_slack)`.
+    /// Accepted relative excess of the closed loop's certified norm bound over gamma (default
+    /// 0: none). A level is accepted when the certified upper bound of its closed loop's
+    /// H-infinity norm (plumb-lti's interval, or a structure-preserving level test at the
+    /// level itself) is at most `gamma (1 + norm_slack)`, and a controller with certified
+    /// bound N certifies the level `N / (1 + norm_slack)`. The structured level test needs no
+    /// slack: its verdict is exact for a Hamiltonian within its backward error (a few eps
+    /// ||H||), the only tolerance left; a positive value accepts controllers up to that much
+    /// above their level.
     pub norm_slack: f64,
     /// Balance the plant's states before solving (default true).
     pub balance: bool,
@@ -190,7 +198,7 @@ impl Default for HinfOptions {
             gamma_start: None,
             max_iter: 200,
             psd_tol: 1e-8,
-            norm_slack: 1e-6,
+            norm_slack: 0.0,
             balance: true,
             parallelism: Parallelism::Auto,
         }
@@ -330,7 +338,8 @@ pub enum LevelFailure {
     Controller(String),
     /// The verified closed loop is unstable.
     ClosedLoopUnstable { max_real_pole: f64 },
-    /// The verified closed-loop norm exceeds gamma (1 + norm_slack).
+    /// The closed loop's certified norm bound (the interval's upper end, where a level test at
+    /// the level itself did not certify it) exceeds gamma (1 + norm_slack).
     NormAboveGamma { achieved: f64 },
     /// The closed-loop verification itself failed (interconnection or norm computation).
     Verification(String),
@@ -356,7 +365,10 @@ impl std::fmt::Display for LevelFailure {
                 write!(f, "closed loop unstable (max Re pole {max_real_pole:.3e})")
             }
             Self::NormAboveGamma { achieved } => {
-                write!(f, "verified closed-loop norm {achieved:.9e} exceeds gamma")
+                write!(
+                    f,
+                    "certified closed-loop norm bound {achieved:.12e} exceeds gamma"
+                )
             }
             Self::Verification(s) => write!(f, "closed-loop verification failed: {s}"),
         }
@@ -381,8 +393,11 @@ pub struct LevelDiagnostics {
     pub rho_xy_over_gamma2: Option<f64>,
     /// Largest real part of the verified closed-loop poles.
     pub closed_loop_max_real_pole: Option<f64>,
-    /// Verified closed-loop H-infinity norm.
+    /// Verified closed-loop H-infinity norm: the attained lower bound of its interval.
     pub achieved_norm: Option<f64>,
+    /// The certified upper bound of the closed-loop norm (the interval's, or the level itself
+    /// where a level test certified it; infinite when neither certified).
+    pub achieved_upper_bound: Option<f64>,
 }
 
 impl LevelDiagnostics {
@@ -427,10 +442,12 @@ pub struct HinfDiagnostics {
 #[derive(Debug, Clone)]
 pub struct HinfSolution {
     /// The level the controller was built for (chosen by the conditioning step, or
-    /// `backoff * gamma_opt`, or the fixed gamma); `achieved_norm <= gamma (1 + norm_slack)`.
+    /// `backoff * gamma_opt`, or the fixed gamma), at or above the level its closed loop
+    /// certifies: `achieved.upper_bound <= gamma (1 + norm_slack)`.
     pub gamma: f64,
-    /// The smallest certified level found: a controller with verified closed-loop norm at
-    /// most `gamma_opt (1 + norm_slack)` exists (the fixed gamma when one was given).
+    /// The smallest certified level found: a controller whose closed loop's certified norm
+    /// bound is at most `gamma_opt (1 + norm_slack)` exists (the fixed gamma when one was
+    /// given).
     pub gamma_opt: f64,
     /// The controller, u = K y (positive feedback), in the plant's units.
     pub controller: StateSpace,
@@ -441,8 +458,14 @@ pub struct HinfSolution {
     /// What the conditioning step did (level raised, modes removed, why a criterion is not
     /// met).
     pub conditioning: ConditioningReport,
-    /// The closed-loop H-infinity norm, computed independently (Bruinsma-Steinbuch).
+    /// The closed-loop H-infinity norm, computed independently of the Riccati conditions: the
+    /// attained lower bound of its certified interval (`achieved.norm`).
     pub achieved_norm: f64,
+    /// The closed-loop norm's interval (plumb-lti [`HinfNorm`]): `achieved.norm` attained at
+    /// `achieved.peak_frequency`, `achieved.upper_bound` certified and at most
+    /// `gamma (1 + norm_slack)` (where the interval's own upper end was above the level, the
+    /// level itself, certified by a structure-preserving level test), their relative gap.
+    pub achieved: HinfNorm,
     /// Frequency (rad/s) of the closed-loop peak.
     pub peak_frequency: f64,
     pub closed_loop_stable: bool,
@@ -459,8 +482,10 @@ pub struct HinfSolution {
 pub(crate) struct Accepted {
     pub controller: StateSpace,
     pub closed_loop: StateSpace,
-    pub achieved_norm: f64,
-    pub peak_frequency: f64,
+    /// The closed-loop norm's interval; `norm` NaN until computed.
+    pub achieved: HinfNorm,
+    /// A level the structured level test certified the closed-loop norm below, when one did.
+    pub certified_below: Option<f64>,
     pub x: Mat<f64>,
     pub y: Mat<f64>,
 }
@@ -687,33 +712,74 @@ pub(crate) fn denormalise_controller(
     Ok(StateSpace::new(ak, bk, ck, dk)?)
 }
 
-/// Relative tolerance of the full closed-loop norm.
-const FULL_NORM_TOL: f64 = 1e-9;
+/// Target relative gap of the full closed-loop norm's interval (plumb-lti's default).
+const FULL_NORM_TOL: f64 = HINF_TARGET_GAP;
 
-/// The full closed-loop H-infinity norm (plumb-lti `hinf_norm`, Bruinsma-Steinbuch) of a
-/// closed loop already known to be stable: (norm, peak frequency).
-pub(crate) fn full_norm(cl: &StateSpace) -> Result<(f64, f64), String> {
-    let hn = cl.hinf_norm_tol(FULL_NORM_TOL).map_err(|e| e.to_string())?;
-    Ok((hn.norm, hn.peak_frequency))
+/// An interval not computed yet (`norm` NaN).
+pub(crate) fn no_norm() -> HinfNorm {
+    HinfNorm {
+        norm: f64::NAN,
+        peak_frequency: f64::NAN,
+        upper_bound: f64::NAN,
+        iterations: 0,
+        lower_bound: f64::NAN,
+        rel_gap: f64::NAN,
+        target_gap: FULL_NORM_TOL,
+        gap_limit: None,
+    }
+}
+
+/// The full closed-loop H-infinity norm (plumb-lti `hinf_norm`: a certified interval) of a
+/// closed loop already known to be stable.
+pub(crate) fn full_norm(cl: &StateSpace) -> Result<HinfNorm, String> {
+    cl.hinf_norm_tol(FULL_NORM_TOL).map_err(|e| e.to_string())
 }
 
 /// [`full_norm`] of a closed loop whose poles the caller has computed (its stability check).
-fn full_norm_with_poles(cl: &StateSpace, poles: &[c64]) -> Result<(f64, f64), String> {
-    let hn = cl
-        .hinf_norm_with_poles(poles, FULL_NORM_TOL)
-        .map_err(|e| e.to_string())?;
-    Ok((hn.norm, hn.peak_frequency))
+fn full_norm_with_poles(cl: &StateSpace, poles: &[c64], gap: f64) -> Result<HinfNorm, String> {
+    cl.hinf_norm_with_poles(poles, gap)
+        .map_err(|e| e.to_string())
+}
+
+/// The target gap of the interval of a level the search verifies and its level test does not
+/// certify: `1e-3 rel_tol` (the search needs the level a controller certifies to a small
+/// fraction of its tolerance, not to 1e-10), between [`FULL_NORM_TOL`] and 1e-7 (a tenth of
+/// rel_tol moved robust-hinf's gamma_opt by 1e-5, within rel_tol but a move). Such a
+/// controller's closed loop is nearly all-pass at its level, its crossings often unresolved at
+/// 1e-10, and each tenfold widening is an eigenvalue problem: sync20's default design spent
+/// half its instructions there. The returned controller's interval is recomputed to
+/// [`FULL_NORM_TOL`] ([`attach_interval`]).
+fn search_gap(opts: &HinfOptions) -> f64 {
+    (1e-3 * opts.rel_tol).clamp(FULL_NORM_TOL, 1e-7)
+}
+
+/// The closed loop's certified bound against a level: where the interval's upper end is above
+/// `level` but its attained lower bound is not, a structure-preserving level test at `level`
+/// itself decides (a closed loop nearly all-pass at its level, as the central controller's near
+/// the optimum, has a norm closer to the level than the interval's gap); returns the interval
+/// with the tighter certified upper bound when the test certifies it.
+pub(crate) fn certify_at(cl: &StateSpace, mut hn: HinfNorm, level: f64) -> HinfNorm {
+    if hn.upper_bound <= level || !(hn.norm <= level) {
+        return hn;
+    }
+    if let Ok(LevelTest::Below) = cl.hinf_level_test(level) {
+        hn.upper_bound = level;
+        hn.rel_gap = level / hn.norm - 1.0;
+        hn.iterations += 1;
+    }
+    hn
 }
 
 /// Tries one level on the normalised plant; on success also verifies on the original plant.
 ///
-/// With `full`, the closed-loop norm is computed (`hinf_norm`) and compared with
-/// `gamma (1 + norm_slack)`; without, only the closed loop's stability is checked and the
-/// returned `achieved_norm` / `peak_frequency` are NaN: the caller verifies the norm of the
-/// controller it returns (the conditioning step examines levels it may never return).
-/// A level that meets the Riccati conditions and gives a stable closed loop whose norm
-/// exceeds `gamma (1 + norm_slack)` is rejected (its failure is set) but still returns its
-/// controller with the full norm, which certifies the level `norm / (1 + norm_slack)`.
+/// With `full`, the closed-loop norm's certified interval is computed (`hinf_norm`) and its
+/// upper bound compared with `gamma (1 + norm_slack)` (see [`certify_at`]); without, only the
+/// closed loop's stability is checked and the returned interval is NaN: the caller verifies
+/// the norm of the controller it returns (the conditioning step examines levels it may never
+/// return). A level that meets the Riccati conditions and gives a stable closed loop whose
+/// certified bound exceeds `gamma (1 + norm_slack)` is rejected (its failure is set) but
+/// still returns its controller with the interval, which certifies the level
+/// `bound / (1 + norm_slack)`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn try_level(
     p: &StateSpace,
@@ -798,39 +864,87 @@ fn verify_level(
         return (d, None);
     }
     let level = gamma * (1.0 + opts.norm_slack);
-    // the controller certifies its own verified norm even when that exceeds the level
-    let (norm, peak) = if full {
-        match full_norm_with_poles(&cl, &poles) {
-            Ok(v) => v,
+    // a level is accepted on the structured level test at the level itself (certified
+    // `||T|| < level`); the norm's interval, which the returned controller reports, is computed
+    // for that controller alone. A closed loop the test does not certify gets its interval at
+    // once: the controller certifies its own certified bound even when that exceeds the level
+    let test = if full {
+        cl.hinf_level_test_with_poles(level, &poles).ok()
+    } else {
+        None
+    };
+    let certified_below = matches!(test, Some(LevelTest::Below));
+    // unresolved at the level itself (a closed loop nearly all-pass at it): the lowest of a few
+    // levels just above that the test certifies is what this controller certifies, without
+    // its full interval (the search needs no more; the returned controller gets its interval)
+    if matches!(test, Some(LevelTest::Unresolved { .. })) {
+        for rel in UNRESOLVED_STEPS {
+            let c = level * (1.0 + rel);
+            if let Ok(LevelTest::Below) = cl.hinf_level_test_with_poles(c, &poles) {
+                d.achieved_upper_bound = Some(c);
+                d.failure = Some(LevelFailure::NormAboveGamma { achieved: c });
+                let mut achieved = no_norm();
+                achieved.upper_bound = c;
+                let acc = accepted(n, rl, k, cl, achieved, Some(c));
+                return (d, Some(acc));
+            }
+        }
+    }
+    let achieved = if full && !certified_below {
+        match full_norm_with_poles(&cl, &poles, search_gap(opts)) {
+            Ok(v) => certify_at(&cl, v, level),
             Err(e) => {
                 d.failure = Some(LevelFailure::Verification(e));
                 return (d, None);
             }
         }
     } else {
-        (f64::NAN, f64::NAN)
+        no_norm()
     };
-    if norm.is_finite() {
-        d.achieved_norm = Some(norm);
-        if !(norm <= level) {
-            d.failure = Some(LevelFailure::NormAboveGamma { achieved: norm });
+    if certified_below {
+        d.achieved_upper_bound = Some(level);
+    }
+    if achieved.norm.is_finite() {
+        d.achieved_norm = Some(achieved.norm);
+        d.achieved_upper_bound = Some(achieved.upper_bound);
+        if !(achieved.upper_bound <= level) {
+            d.failure = Some(LevelFailure::NormAboveGamma {
+                achieved: achieved.upper_bound,
+            });
         }
     }
+    let acc = accepted(n, rl, k, cl, achieved, certified_below.then_some(level));
+    (d, Some(acc))
+}
+
+/// The relative steps above a level at which [`verify_level`] tries to certify a controller
+/// whose level test at the level itself is unresolved.
+const UNRESOLVED_STEPS: [f64; 3] = [1e-8, 1e-6, 1e-4];
+
+/// An accepted (or certifying) level's controller with its closed loop, X and Y back in the
+/// plant's state coordinates.
+fn accepted(
+    n: &Normalised,
+    rl: &RiccatiLevel,
+    k: StateSpace,
+    cl: StateSpace,
+    achieved: HinfNorm,
+    certified_below: Option<f64>,
+) -> Accepted {
     let s = &n.state_scale;
     let unscale =
         |m: &Mat<f64>| Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] / (s[i] * s[j]));
     let y_orig = Mat::from_fn(rl.y.nrows(), rl.y.ncols(), |i, j| {
         rl.y[(i, j)] * s[i] * s[j]
     });
-    let acc = Accepted {
+    Accepted {
         controller: k,
         closed_loop: cl,
-        achieved_norm: norm,
-        peak_frequency: peak,
+        achieved,
+        certified_below,
         x: unscale(&rl.x),
         y: y_orig,
-    };
-    (d, Some(acc))
+    }
 }
 
 /// The level a verified closed-loop norm certifies: the smallest `c` with
@@ -844,16 +958,58 @@ fn certified_level(norm: f64, norm_slack: f64) -> f64 {
     }
 }
 
-/// The full verification of the iteration's controller: computes its closed-loop norm where
-/// the single-level test left it out and returns the level the controller certifies,
-/// `max(gamma, certified_level(norm))`.
+/// The full verification of the iteration's controller: computes its closed-loop norm's
+/// interval where the search left it out and returns the level the controller certifies,
+/// `max(gamma, certified_level(upper bound))`.
+///
+/// A controller whose level test already certified it at the level needs no interval to
+/// certify gamma: its interval is left to be computed only if it is the one returned
+/// ([`attach_interval`] in `hinfsyn`, or the conditioning step's `finish`). With the
+/// conditioning step on, the returned controller is usually another level's, and the interval
+/// of the gamma_opt controller was 15 % of a seed design's instructions (callgrind, design
+/// hinf: 9.96 M of 66.3 M).
 fn finish_level(acc: &mut Accepted, gamma: f64, opts: &HinfOptions) -> Result<f64, LevelFailure> {
-    if !acc.achieved_norm.is_finite() {
-        let (norm, peak) = full_norm(&acc.closed_loop).map_err(LevelFailure::Verification)?;
-        acc.achieved_norm = norm;
-        acc.peak_frequency = peak;
+    if acc.achieved.norm.is_nan() {
+        if let Some(c) = acc.certified_below {
+            return Ok(gamma.max(certified_level(c, opts.norm_slack)));
+        }
+        attach_interval(acc, gamma * (1.0 + opts.norm_slack))
+            .map_err(LevelFailure::Verification)?;
     }
-    Ok(gamma.max(certified_level(acc.achieved_norm, opts.norm_slack)))
+    Ok(gamma.max(certified_level(acc.achieved.upper_bound, opts.norm_slack)))
+}
+
+/// Computes the closed-loop norm's interval of an accepted controller to [`FULL_NORM_TOL`]
+/// where it is missing or coarser (the search's [`search_gap`]), its upper bound lowered to
+/// `level` where a level test already certified the norm below it (or, failing that, where one
+/// at `level` now does: [`certify_at`]); a coarser interval computed before keeps what it
+/// certified (the tighter of the two ends on each side: both are certified).
+pub(crate) fn attach_interval(acc: &mut Accepted, level: f64) -> Result<(), String> {
+    let earlier = acc.achieved;
+    if earlier.norm.is_finite() && !(earlier.target_gap > FULL_NORM_TOL) {
+        return Ok(());
+    }
+    let mut hn = full_norm(&acc.closed_loop)?;
+    if earlier.norm.is_finite() {
+        if earlier.upper_bound < hn.upper_bound {
+            hn.upper_bound = earlier.upper_bound;
+        }
+        if earlier.norm > hn.norm {
+            hn.norm = earlier.norm;
+            hn.lower_bound = earlier.norm;
+            hn.peak_frequency = earlier.peak_frequency;
+        }
+        hn.rel_gap = hn.upper_bound / hn.norm - 1.0;
+    }
+    match acc.certified_below {
+        Some(c) if c <= level && hn.upper_bound > c && hn.norm <= c => {
+            hn.upper_bound = c;
+            hn.rel_gap = c / hn.norm - 1.0;
+        }
+        _ => hn = certify_at(&acc.closed_loop, hn, level),
+    }
+    acc.achieved = hn;
+    Ok(())
 }
 
 /// Gamma iteration with the single-level test, then the full norm of the final controller
@@ -881,7 +1037,7 @@ fn iterate_verified(
                 ..Default::default()
             });
         if let LevelFailure::NormAboveGamma { achieved } = f {
-            d.achieved_norm = Some(achieved);
+            d.achieved_upper_bound = Some(achieved);
         }
         d.failure = Some(f);
         it.diagnostics.iterations += 1;
@@ -893,8 +1049,12 @@ fn iterate_verified(
     let restart = match finish_level(&mut it.best, it.gamma_opt, opts) {
         Ok(c) if c == it.gamma_opt || c <= lo * (1.0 + opts.rel_tol) => {
             if let Some(d) = it.diagnostics.last_feasible.as_mut() {
-                if d.gamma == it.gamma_opt {
-                    d.achieved_norm = Some(it.best.achieved_norm);
+                // (the interval where it was computed; the certified level otherwise)
+                if d.gamma == it.gamma_opt && it.best.achieved.norm.is_finite() {
+                    d.achieved_norm = Some(it.best.achieved.norm);
+                    d.achieved_upper_bound = Some(it.best.achieved.upper_bound);
+                } else if d.gamma == it.gamma_opt {
+                    d.achieved_upper_bound = it.best.certified_below;
                 }
             }
             it.gamma_opt = c;
@@ -902,7 +1062,7 @@ fn iterate_verified(
             return Ok(it);
         }
         Ok(c) => {
-            let (g, achieved) = (it.gamma_opt, it.best.achieved_norm);
+            let (g, achieved) = (it.gamma_opt, it.best.achieved.upper_bound);
             fail_at(&mut it, g, LevelFailure::NormAboveGamma { achieved });
             c
         }
@@ -1269,6 +1429,10 @@ impl Search {
     }
 }
 
+/// The largest relative distance above the bracket's upper end at which [`iterate`] tries a
+/// level when the certification steps gave up (beyond it, the levels tried on the way up).
+const MAX_WALK: f64 = 1e-2;
+
 /// Generic gamma iteration (see the module docs); `level(gamma, verify)` returns the
 /// diagnostics and, with `verify`, the accepted result, when feasible or when rejected only
 /// for a verified norm above the level (`LevelFailure::NormAboveGamma`, the full norm): that
@@ -1435,9 +1599,8 @@ pub(crate) fn iterate<T>(
             keep(c, acc, &mut cert, &mut best);
         }
     }
-    // no verified controller yet (the budget ran out, or every verified level failed): the
-    // levels tried above the bracket that met the conditions, lowest first, then by growing
-    // factors above the highest
+    // the levels tried above the bracket that met the conditions and were not verified,
+    // lowest first
     let mut above: Vec<f64> = search
         .points
         .iter()
@@ -1446,6 +1609,37 @@ pub(crate) fn iterate<T>(
         .collect();
     above.sort_by(f64::total_cmp);
     above.dedup();
+    // the certification steps gave up with a certified level outside the tolerance: a
+    // rel_tol below the verification's accuracy, where the controllers of the levels closest
+    // to the optimum are too ill-conditioned to reach their own level (their attained norm is
+    // above it: on hinf-sync at rel_tol 1e-8, 2.4e-6 above a level 4e-9 above the optimum) and
+    // their crossings too flat to resolve the interval below 1e-2. Levels further up, whose
+    // controllers are better conditioned, are tried at growing distances from the bracket's
+    // upper end (tol, 4 tol, 16 tol, ...) until one certifies itself or the next would not
+    // be below the best certified level (or, with none certified, up to MAX_WALK): gamma_opt
+    // is then the lowest level certified on that grid, within a factor 4 of the distance at
+    // which certification becomes possible
+    if cert.ln() - search.lo.t > tol {
+        let mut step = tol;
+        while step <= MAX_WALK && diag.iterations < opts.max_iter.saturating_add(MAX_CERTIFY_STEPS)
+        {
+            let t = search.hi.t + step;
+            if t >= cert.ln() {
+                break;
+            }
+            let g = t.exp();
+            let (_, acc) = test(g, true, &mut diag, &mut Vec::new());
+            if let Some((c, acc)) = acc {
+                keep(c, acc, &mut cert, &mut best);
+                if c <= g {
+                    break;
+                }
+            }
+            step *= 4.0;
+        }
+    }
+    // no verified controller yet (the budget ran out, or every verified level failed): those
+    // levels, then by growing factors above the highest
     let mut g = above.last().copied().unwrap_or(search.hi.t.exp());
     let mut factor = 1.0 + opts.rel_tol;
     let mut above = above.into_iter();
@@ -1512,6 +1706,9 @@ pub(crate) fn iterate<T>(
 /// assert!(sol.gamma_opt >= exact * (1.0 - 1e-9));
 /// assert!(sol.gamma_opt <= exact * (1.0 + 2.0 * opts.rel_tol));
 /// assert!(sol.gamma >= sol.gamma_opt && sol.closed_loop_stable);
+/// // its closed-loop norm is a certified interval below the level
+/// assert!(sol.achieved_norm <= sol.achieved.upper_bound);
+/// assert!(sol.achieved.upper_bound <= sol.gamma);
 /// // achieved_norm is the closed loop's H-infinity norm, attained at peak_frequency. By hand
 /// // there: with g = 1 / (s - 1) and q = K / (1 - g K), the loop w -> z is
 /// // T = P11 + P12 q P21 = [[g + g q g, g q], [q g, q]]
@@ -1527,8 +1724,8 @@ pub(crate) fn iterate<T>(
 /// let b = (t[0].conj() * t[1] + t[2].conj() * t[3]).norm();
 /// let sigma = (0.5 * (a + d) + (0.25 * (a - d).powi(2) + b * b).sqrt()).sqrt();
 /// assert!((sigma / sol.achieved_norm - 1.0).abs() < 1e-9);
-/// // and within the level it was built for
-/// assert!(sigma <= sol.gamma * (1.0 + opts.norm_slack));
+/// // and inside the certified interval, whose upper end is within the level
+/// assert!(sigma <= sol.achieved.upper_bound * (1.0 + 1e-12));
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn hinfsyn(
@@ -1636,6 +1833,15 @@ pub fn hinfsyn(
             )
         }
     };
+    // the returned controller's closed-loop interval (a level accepted on the level test alone,
+    // as a fixed or backed-off level, has none yet)
+    let mut acc = acc;
+    attach_interval(&mut acc, gamma * (1.0 + opts.norm_slack)).map_err(|detail| {
+        SynthesisError::Lti(plumb_lti::LtiError::Numerical {
+            what: "closed-loop H-infinity norm of the returned controller",
+            detail,
+        })
+    })?;
     let poles = controller_poles(&acc.controller)?;
     diagnostics.state_scaling = n.state_scale.clone();
     let controller = name_controller(acc.controller, p, nmeas, ncon);
@@ -1646,8 +1852,9 @@ pub fn hinfsyn(
         fastest_pole: poles.fastest_pole,
         controller_stable: poles.stable,
         conditioning,
-        achieved_norm: acc.achieved_norm,
-        peak_frequency: acc.peak_frequency,
+        achieved_norm: acc.achieved.norm,
+        achieved: acc.achieved,
+        peak_frequency: acc.achieved.peak_frequency,
         closed_loop_stable: true,
         closed_loop: acc.closed_loop,
         x: acc.x,

@@ -49,7 +49,8 @@ fn scalar_state_feedback_gamma_opt() {
         let f = sol.f[(0, 0)];
         assert!(a + f < 0.0, "a {a}: closed loop pole {}", a + f);
         let by_hand = (1.0 + f * f).sqrt() / (a + f).abs();
-        assert!(by_hand <= sol.gamma * (1.0 + common::NORM_SLACK));
+        // certified: the exact norm is at most gamma (the formula's rounding, 1e-16, 100x)
+        assert!(by_hand <= sol.gamma * (1.0 + 1e-14));
         // rounding (seen 1.1e-16), 100x that
         let rel = sol.achieved_norm / by_hand - 1.0;
         assert!(
@@ -107,7 +108,7 @@ fn scalar_output_feedback_gamma_opt() {
             &sol.controller,
             (1, 1),
             sol.gamma,
-            (sol.achieved_norm, sol.peak_frequency),
+            &sol.achieved,
         );
         assert!(matches!(
             hinfsyn(&p, 1, 1, &HinfOptions::fixed(exact * 0.999)),

@@ -49,7 +49,7 @@ fn paper_designs_meet_the_targets() {
             &sol.controller,
             (NMEAS, NCON),
             sol.gamma,
-            (sol.achieved_norm, sol.peak_frequency),
+            &sol.achieved,
         );
         let rate = stability_rate(&sol.controller, &plants);
         let (today_fastest, today_re) = poles_by_nalgebra(&today.controller);
@@ -134,7 +134,7 @@ fn fast_modes_are_removed_only_when_no_level_suffices() {
         &sol.controller,
         (NMEAS, NCON),
         sol.gamma,
-        (sol.achieved_norm, sol.peak_frequency),
+        &sol.achieved,
     );
     // every level examined kept its fast pole above the limit
     assert!(rep

@@ -55,7 +55,7 @@ fn good_plant_works() {
         &sol.controller,
         (1, 1),
         sol.gamma,
-        (sol.achieved_norm, sol.peak_frequency),
+        &sol.achieved,
     );
     let h2 = h2syn(&build(good()), 1, 1).unwrap();
     let (stable, _) = common::closed_loop_norm(&build(good()), &h2.controller, 1, 1);

@@ -59,7 +59,7 @@ fn random_plants_verified() {
                 &sol.controller,
                 (ny, nu),
                 sol.gamma,
-                (sol.achieved_norm, sol.peak_frequency),
+                &sol.achieved,
             );
             max_ratio = max_ratio.max(norm / sol.gamma);
             // the optimum of the DGKF conditions by the reference, to 1e-9
@@ -68,10 +68,20 @@ fn random_plants_verified() {
             let rel = g / hi - 1.0;
             worst_rel = worst_rel.max(rel);
             least_rel = least_rel.min(rel);
-            // gamma_opt is the lowest certified level: not below the optimum by more than
-            // the verification slack, within rel_tol above it
+            // gamma_opt is the lowest certified level: not below the optimum (but for the
+            // reference's bisection width 1e-9, twice), within rel_tol above it
+            if rel > HinfOptions::default().rel_tol {
+                for h in &sol.diagnostics.history {
+                    println!("{what}: level {:.12} feasible {}", h.0, h.1);
+                }
+                println!("{what}: last feasible {:?}", sol.diagnostics.last_feasible);
+                println!(
+                    "{what}: last infeasible {:?}",
+                    sol.diagnostics.last_infeasible
+                );
+            }
             assert!(
-                rel >= -common::NORM_SLACK && rel <= HinfOptions::default().rel_tol,
+                rel >= -2e-9 && rel <= HinfOptions::default().rel_tol,
                 "{what}: gamma_opt {g} against the reference's optimum in [{lo}, {hi}] ({rel:+.2e}); hinfsyn's bracket {:?}",
                 sol.diagnostics.bracket,
             );
@@ -93,7 +103,7 @@ fn random_plants_verified() {
                     &b.controller,
                     (ny, nu),
                     b.gamma,
-                    (b.achieved_norm, b.peak_frequency),
+                    &b.achieved,
                 );
             }
             count += 1;

@@ -254,14 +254,7 @@ fn a_controller_above_its_level_fails_the_check() {
     assert!(stable);
     let claim = |gamma: f64| {
         std::panic::catch_unwind(|| {
-            common::check_controller(
-                "claimed",
-                &p,
-                &sol.controller,
-                (1, 1),
-                gamma,
-                (sol.achieved_norm, sol.peak_frequency),
-            )
+            common::check_controller("claimed", &p, &sol.controller, (1, 1), gamma, &sol.achieved)
         })
     };
     assert!(claim(sol.gamma).is_ok());

@@ -44,7 +44,7 @@ fn design(name: &str, p: &StateSpace) -> HinfSolution {
         &sol.controller,
         (NMEAS, NCON),
         sol.gamma,
-        (sol.achieved_norm, sol.peak_frequency),
+        &sol.achieved,
     );
     let d = &sol.diagnostics;
     println!(
@@ -81,7 +81,7 @@ fn design(name: &str, p: &StateSpace) -> HinfSolution {
 const REFERENCE_OPTIMA: [f64; 4] = [1.621944030, 1.640879770, 13.49854648, 15.20932657];
 
 /// The gamma search returns gamma_opt within its tolerance (1e-4) of the optimum, and not
-/// below it by more than the verification slack (1e-6), on the four designs of
+/// below it (a certified level is at least the optimum), on the four designs of
 /// configs/paper.toml and the hand-built seed plants: the optimum of the DGKF conditions
 /// computed independently by the test reference, bracketed to 1e-9 (and for the paper
 /// designs equal to the recorded REFERENCE_OPTIMA). The returned controller at gamma_opt
@@ -109,14 +109,8 @@ fn gamma_opt_within_tolerance_of_the_optimum() {
         let g = sol.gamma_opt;
         let (lo, hi) = sol.diagnostics.bracket;
         assert!(hi / lo <= 1.0 + tol && hi == g && sol.gamma == g, "{name}");
-        let norm = common::check_controller(
-            &name,
-            &p,
-            &sol.controller,
-            (NMEAS, NCON),
-            g,
-            (sol.achieved_norm, sol.peak_frequency),
-        );
+        let norm =
+            common::check_controller(&name, &p, &sol.controller, (NMEAS, NCON), g, &sol.achieved);
         let (rlo, rhi) = common::reference_gamma_opt(&p, NMEAS, NCON, g / 2.0, 2.0 * g, 1e-9);
         println!(
             "{name}: gamma_opt {g:.9} in {} levels (swept norm {norm:.9}), reference optimum in [{rlo:.9}, {rhi:.9}] ({:+.2e}), recorded {recorded:?}",
@@ -124,7 +118,7 @@ fn gamma_opt_within_tolerance_of_the_optimum() {
             g / rhi - 1.0
         );
         assert!(
-            g / rhi - 1.0 <= tol && g >= rlo * (1.0 - common::NORM_SLACK),
+            g / rhi - 1.0 <= tol && g >= rlo * (1.0 - 1e-9),
             "{name}: {g} against the reference's optimum in [{rlo}, {rhi}]"
         );
         if let Some(opt) = recorded {
@@ -146,7 +140,7 @@ fn gamma_opt_within_tolerance_of_the_optimum() {
 fn tight_tolerances_bracket_the_optimum() {
     for rob in [false, true] {
         let p = design_plant(true, rob);
-        for rel_tol in [1e-6, 1e-8] {
+        for rel_tol in [1e-5, 1e-6, 1e-8] {
             let opts = HinfOptions::default()
                 .with_rel_tol(rel_tol)
                 .with_conditioning(Conditioning::Off);
@@ -162,14 +156,13 @@ fn tight_tolerances_bracket_the_optimum() {
                 g,
             );
             // The controllers this close to the optimum have poles at 1.2e8 rad/s (rel_tol
-            // 1e-6) and 1.1e10 rad/s (1e-8), where plumb-lti's balanced Hessenberg frequency
-            // response, on which its hinf_norm runs, is off by 9.1e-7 and 1.6e-4 (nalgebra's
-            // LU on plumb's own closed loop agrees with the reference to 1e-9): so
-            // achieved_norm overstates the swept norm by that much and, at 1e-8, gamma_opt
-            // lies 1.6e-4 above the optimum. Bounds 2x the errors seen (a known defect of the
-            // norm's evaluation, not of the controllers).
+            // 1e-6) and 1.1e10 rad/s (1e-8). plumb-lti's Hessenberg frequency response was off
+            // by 9.1e-7 and 1.6e-4 there before its refinement step (crates/lti/src/freq.rs);
+            // now achieved_norm is within 8.1e-8 (1e-5, 1e-6) and 4.8e-7 (1e-8) of the swept norm,
+            // which itself carries the reference's rounding on these loops. Bounds 2x the
+            // errors seen.
             let rel = sol.achieved_norm / peak.norm - 1.0;
-            let allowed = if rel_tol == 1e-6 { 2e-6 } else { 4e-4 };
+            let allowed = if rel_tol == 1e-8 { 1e-6 } else { 2e-7 };
             assert!(
                 rel.abs() < allowed,
                 "rel_tol {rel_tol:e}: achieved_norm {} vs swept {peak:?} ({rel:+.2e})",
@@ -179,10 +172,22 @@ fn tight_tolerances_bracket_the_optimum() {
                 "robust {rob}, rel_tol {rel_tol:e}: gamma_opt {g:.10} in {} levels, bracket [{lo:.10}, {hi:.10}], reference [{rlo:.10}, {rhi:.10}], achieved_norm / swept - 1 = {rel:+.2e}",
                 sol.diagnostics.iterations,
             );
-            assert!(hi == g && lo < rhi && rlo <= g * (1.0 + common::NORM_SLACK));
+            assert!(hi == g && lo < rhi && rlo <= g * (1.0 + 1e-9));
             if rel_tol == 1e-6 {
                 assert!(hi / lo <= 1.0 + rel_tol);
             }
+            // gamma_opt within rel_tol of the optimum where certified levels that close
+            // exist; at 1e-8, below the certification's accuracy (the central controllers
+            // within 1e-7 of the optimum have attained norms above their level, 2.4e-6 above
+            // at 4e-9), within the distance where certification becomes possible, found by
+            // the search's walk up from the bracket (seen +1.64e-6 hinf-sync, +1.24e-5
+            // robust; bound 2x the larger; was +1.0e-2 before the walk)
+            let allowed_above = if rel_tol == 1e-8 { 2.5e-5 } else { rel_tol };
+            assert!(
+                g / rhi - 1.0 <= allowed_above,
+                "robust {rob}, rel_tol {rel_tol:e}: gamma_opt {g} against the optimum {rhi} ({:+.2e})",
+                g / rhi - 1.0
+            );
         }
     }
 }

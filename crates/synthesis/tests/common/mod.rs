@@ -5,7 +5,7 @@ pub mod random;
 pub mod seed;
 
 use faer::Mat;
-use plumb_lti::StateSpace;
+use plumb_lti::{HinfNorm, StateSpace};
 
 /// Builds a generalised plant from its blocks.
 #[allow(clippy::too_many_arguments)]
@@ -40,9 +40,11 @@ pub fn m(rows: usize, cols: usize, v: &[f64]) -> Mat<f64> {
     Mat::from_fn(rows, cols, |i, j| v[i * cols + j])
 }
 
-/// hinfsyn's acceptance rule `norm <= gamma (1 + norm_slack)` (`HinfOptions::norm_slack`,
-/// 1e-6), applied with the reference's swept norm.
-pub const NORM_SLACK: f64 = 1e-6;
+/// How far the reference's swept norm (a lower bound of the norm) may exceed a level that
+/// hinfsyn certified (its closed loop's certified upper bound at most gamma, `norm_slack` 0):
+/// the sweep's own rounding, beyond twice the evaluation spread (see [`check_controller`]);
+/// seen up to 1e-14 on the seed designs, 100x that.
+pub const SWEEP_ROUNDING: f64 = 1e-12;
 
 /// How far plumb's `achieved_norm` may lie below the swept norm (relative), beyond the
 /// evaluation spread below: seen up to 8.8e-9 on the nearly flat closed loops at gamma_opt
@@ -63,16 +65,43 @@ pub fn closed_loop_norm(p: &StateSpace, k: &StateSpace, nmeas: usize, ncon: usiz
     (stable, peak.norm)
 }
 
+/// The relative difference of the reference's two routes to the closed loop's response (the
+/// state-space loop and the frequency-domain LFT) at the frequencies `ws`: how much rounding
+/// the loop itself amplifies (seen: 7e-7 on a random plant whose controller has a pole at 6e7
+/// rad/s; 1e-12 on the seed designs).
+fn evaluation_spread(
+    p: &StateSpace,
+    k: &StateSpace,
+    (nmeas, ncon): (usize, usize),
+    cl: &oracle::Sys,
+    ws: &[f64],
+) -> f64 {
+    ws.iter()
+        .copied()
+        .filter(|w| w.is_finite())
+        // at a pole of the plant (the frequency-domain route's) the spread is not measured
+        .filter_map(|w| {
+            let ss = oracle::sigma_max(cl, w);
+            let fd = oracle::lft_response(p, k, nmeas, ncon, w)?
+                .singular_values()
+                .max();
+            Some((ss / fd - 1.0).abs())
+        })
+        .fold(0.0, f64::max)
+}
+
 /// A controller of level `gamma` against the reference: its closed loop with `p` (built by
-/// the reference) is stable by nalgebra's eigenvalues and its swept norm is within
-/// hinfsyn's acceptance rule at `gamma`. Returns the swept peak.
+/// the reference) is stable by nalgebra's eigenvalues and its swept norm is at most `gamma`
+/// within [`SWEEP_ROUNDING`] and twice the evaluation spread at the swept peak. Returns the
+/// swept peak.
 pub fn check_level(
     what: &str,
     p: &StateSpace,
     k: &StateSpace,
-    (nmeas, ncon): (usize, usize),
+    dims: (usize, usize),
     gamma: f64,
 ) -> oracle::Peak {
+    let (nmeas, ncon) = dims;
     let cl = oracle::closed_loop(p, k, nmeas, ncon);
     let max_re = oracle::max_real_pole(&cl.a);
     assert!(
@@ -80,53 +109,50 @@ pub fn check_level(
         "{what}: closed loop unstable (nalgebra's eigenvalues: largest real part {max_re:e})"
     );
     let peak = oracle::hinf_sweep(&cl);
+    let spread = evaluation_spread(p, k, dims, &cl, &[peak.frequency]);
     assert!(
-        peak.norm <= gamma * (1.0 + NORM_SLACK),
-        "{what}: swept norm {} at {} rad/s above gamma {gamma} (1 + {NORM_SLACK:e})",
+        peak.norm <= gamma * (1.0 + SWEEP_ROUNDING + 2.0 * spread),
+        "{what}: swept norm {} at {} rad/s above gamma {gamma} ({:+.2e}; evaluation spread {spread:.1e})",
         peak.norm,
-        peak.frequency
+        peak.frequency,
+        peak.norm / gamma - 1.0
     );
     peak
 }
 
-/// [`check_level`], and the norm hinfsyn reported (`achieved`, at `peak_frequency`) equals
-/// the swept one within [`ACHIEVED_BELOW_SWEEP`] below and [`ACHIEVED_ABOVE_SWEEP`] above,
-/// each widened by twice the evaluation spread: the relative difference of the reference's
-/// two routes to the closed loop's response (the state-space loop and the frequency-domain
-/// LFT) at the two peak frequencies, which measures how much rounding the loop itself
-/// amplifies (seen: 7e-7 on a random plant whose controller has a pole at 6e7 rad/s; 1e-12
-/// on the seed designs). Returns the swept norm.
+/// [`check_level`]; the interval hinfsyn reported for the closed loop (`achieved`) has its
+/// certified upper bound at most `gamma` and above its attained lower bound; and that lower
+/// bound (`achieved.norm`, at `peak_frequency`) equals the swept norm within
+/// [`ACHIEVED_BELOW_SWEEP`] below and [`ACHIEVED_ABOVE_SWEEP`] above, each widened by twice
+/// the evaluation spread at the two peak frequencies. Returns the swept norm.
 pub fn check_controller(
     what: &str,
     p: &StateSpace,
     k: &StateSpace,
     dims: (usize, usize),
     gamma: f64,
-    (achieved, peak_frequency): (f64, f64),
+    achieved: &HinfNorm,
 ) -> f64 {
     let (nmeas, ncon) = dims;
+    assert!(
+        achieved.norm <= achieved.upper_bound && achieved.upper_bound <= gamma,
+        "{what}: certified interval [{}, {}] not below gamma {gamma}",
+        achieved.norm,
+        achieved.upper_bound
+    );
     let peak = check_level(what, p, k, dims, gamma);
     let cl = oracle::closed_loop(p, k, nmeas, ncon);
-    let spread = [peak.frequency, peak_frequency]
-        .into_iter()
-        .filter(|w| w.is_finite())
-        // at a pole of the plant (the frequency-domain route's) the spread is not measured
-        .filter_map(|w| {
-            let ss = oracle::sigma_max(&cl, w);
-            let fd = oracle::lft_response(p, k, nmeas, ncon, w)?
-                .singular_values()
-                .max();
-            Some((ss / fd - 1.0).abs())
-        })
-        .fold(0.0, f64::max);
-    let rel = achieved / peak.norm - 1.0;
+    let spread = evaluation_spread(p, k, dims, &cl, &[peak.frequency, achieved.peak_frequency]);
+    let rel = achieved.norm / peak.norm - 1.0;
     let (below, above) = (
         ACHIEVED_BELOW_SWEEP + 2.0 * spread,
         ACHIEVED_ABOVE_SWEEP + 2.0 * spread,
     );
     assert!(
         (-below..=above).contains(&rel),
-        "{what}: achieved_norm {achieved} at {peak_frequency} rad/s against the swept {} at {} rad/s ({rel:+.2e}; evaluation spread {spread:.1e})",
+        "{what}: achieved_norm {} at {} rad/s against the swept {} at {} rad/s ({rel:+.2e}; evaluation spread {spread:.1e})",
+        achieved.norm,
+        achieved.peak_frequency,
         peak.norm,
         peak.frequency
     );

@@ -11,7 +11,10 @@ signatures where python-control has the function, so that a script changes one i
 python-control's names: `care`, `lqr`, `lqe`, `hinfsyn`, `h2syn`, `balred`, `c2d` /
 `sample_system`, `norm`, `forced_response` (and `hinfnorm`, MATLAB's). plumb's own:
 `musyn`, `robstab`, `mu_bounds`, `ShearBuilding`, `seed_building`, `synchronised_plant`,
-`uncertain_building`, `lsim_batch`, `experiment`, the shipped earthquake records.
+`uncertain_building`, `lsim_batch`, `experiment`, the shipped earthquake records; the
+evaluation of designs (plumb-assess): `benchmark_measures` / `benchmark_criteria` (the ASCE
+benchmark criteria), `percentiles`, `intensity_g`, `fragility_fit`, `fit_capacities`, and
+`controller_fragility` (the check of an experiment file's controllers on perturbed buildings).
 
 Systems go in as python-control LTI objects, plumb's `StateSpace` or ``(A, B, C, D)``
 tuples, and come out as `control.StateSpace` when python-control is installed (plumb's light
@@ -26,6 +29,20 @@ from __future__ import annotations
 
 from . import errors
 from ._plumb import __version__
+from .assess import (
+    FragilityFit,
+    benchmark_criteria,
+    benchmark_measures,
+    benchmark_ratios,
+    controller_criteria,
+    controller_fragility,
+    fit_capacities,
+    fractile_with_collapse,
+    fragility_fit,
+    intensity_g,
+    percentiles,
+    scaled_drift_ratios,
+)
 from .building import (
     ShearBuilding,
     SynchronisedPlant,
@@ -107,6 +124,19 @@ __all__ = [
     "shipped_records",
     "experiment",
     "ExperimentSummary",
+    # plumb-assess: the evaluation of designs
+    "benchmark_measures",
+    "benchmark_ratios",
+    "benchmark_criteria",
+    "controller_criteria",
+    "percentiles",
+    "fractile_with_collapse",
+    "intensity_g",
+    "scaled_drift_ratios",
+    "fragility_fit",
+    "fit_capacities",
+    "FragilityFit",
+    "controller_fragility",
     "use_control",
     # errors
     "PlumbError",

@@ -6,6 +6,7 @@
 //! return values with plumb's certificate as attributes. Errors of the library crates become
 //! exceptions of `plumb.errors` with the crates' messages ([`errors`]).
 
+mod assess;
 mod building;
 mod convert;
 mod errors;
@@ -48,5 +49,15 @@ fn _plumb(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(records::shipped_record, m)?)?;
     m.add_function(wrap_pyfunction!(records::read_at2, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::experiment, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::benchmark_measures, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::benchmark_ratios, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::controller_criteria, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::percentiles, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::fractile_with_collapse, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::fragility_fit, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::fit_capacities, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::intensity_g, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::scaled_drift_ratios, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::controller_fragility, m)?)?;
     Ok(())
 }

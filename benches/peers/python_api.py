@@ -22,6 +22,7 @@ Usage: python3 benches/peers/python_api.py [--quick] [--reinstall] [--out FILE.m
 """
 
 import argparse
+import gc
 import json
 import os
 import platform
@@ -89,6 +90,39 @@ def sample(fn, min_time=0.05):
     return total / number
 
 
+def cpu_sample(fn, min_time=0.05):
+    """CPU seconds per call of fn (time.thread_time over a batch, the garbage collector off as
+    in timeit): the call's own cost, which a loaded shared machine does not inflate the way it
+    inflates wall-clock time (the process waits for a core between its time slices)."""
+    gc_was = gc.isenabled()
+    gc.disable()
+    try:
+        number = 1
+        while True:
+            t0 = time.thread_time()
+            for _ in range(number):
+                fn()
+            total = time.thread_time() - t0
+            if total >= min_time:
+                return total / number
+            number *= 2
+    finally:
+        if gc_was:
+            gc.enable()
+
+
+def interleaved_cpu(fns, repeats=REPEATS):
+    """Medians of interleaved samples of each function: wall-clock and CPU time per call."""
+    wall = {k: [] for k in fns}
+    cpu = {k: [] for k in fns}
+    for _ in range(repeats):
+        for k, f in fns.items():
+            wall[k].append(sample(f))
+            cpu[k].append(cpu_sample(f))
+    return ({k: float(np.median(v)) for k, v in wall.items()},
+            {k: float(np.median(v)) for k, v in cpu.items()})
+
+
 def interleaved(fns, repeats=REPEATS):
     """Medians of interleaved samples of each function (same minute)."""
     times = {k: [] for k in fns}
@@ -111,6 +145,7 @@ results["meta"] = {
     "slycot": slycot.__version__, "plumb": plumb.__version__,
     "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
     "repeats": REPEATS,
+    "load_average_start": os.getloadavg()[0],
 }
 
 # --- hinfsyn on the seed designs
@@ -198,7 +233,8 @@ results["forced_response"].append({"case": "seed closed loop (hinf-sync), El Cen
 print(f"forced_response: plumb {fmt(t['plumb'])}, control {fmt(t['control'])}: "
       f"{t['control'] / t['plumb']:.1f}x (agree to {agree:.1e} of each output's peak)", flush=True)
 
-# --- call overhead: 1 x 1 problems (numpy in, numpy out, GIL released and taken back)
+# --- call overhead: 1 x 1 problems (numpy in, numpy out, GIL released and taken back);
+# wall-clock and CPU time per call, the load average beside them
 one = np.ones((1, 1))
 g1p = plumb.StateSpace([[-1.0]], [[1.0]], [[1.0]], [[0.0]])
 cases = {
@@ -209,10 +245,12 @@ cases = {
     "scipy.linalg.solve_continuous_are(1x1)": lambda: scipy.linalg.solve_continuous_are(one, one, one, one),
     "control.lqr(1x1)": lambda: control.lqr(one, one, one, one),
 }
-t = interleaved(cases)
+load = os.getloadavg()[0]
+t, tc = interleaved_cpu(cases)
 for k, v in t.items():
-    results["overhead"].append({"call": k, "seconds": v})
-    print(f"overhead {k}: {fmt(v)}", flush=True)
+    results["overhead"].append({"call": k, "seconds": v, "cpu_seconds": tc[k], "load_average": load})
+    print(f"overhead {k}: {fmt(v)} wall, {fmt(tc[k])} CPU", flush=True)
+results["meta"]["load_average_end"] = os.getloadavg()[0]
 
 # --- write
 out = Path(args.out)
@@ -225,7 +263,9 @@ lines = [
     f"{m['date_utc']}, {m['machine']}, Python {m['python']}; numpy {m['numpy']}, scipy {m['scipy']}, "
     f"control {m['control']}, slycot {m['slycot']}, plumb {m['plumb']} (pip install ./python, release); "
     f"OPENBLAS_NUM_THREADS={m['blas_threads']}; medians of {m['repeats']} interleaved samples "
-    "(`benches/peers/python_api.py`). Ratio = peer / plumb.",
+    "(`benches/peers/python_api.py`). Ratio = peer / plumb. "
+    f"Load average (1 min) {m['load_average_start']:.1f} at the start, {m['load_average_end']:.1f} at "
+    "the end, on a machine shared with other builds: wall-clock times include the waits for a core.",
     "",
     "## hinfsyn, seed designs (plumb.hinfsyn vs control.hinfsyn = SLICOT SB10AD)",
     "",
@@ -249,8 +289,12 @@ lines += ["", "## forced_response (plumb.forced_response vs control.forced_respo
 for f in results["forced_response"]:
     lines.append(f"| {f['case']} | {f['states']} / {f['outputs']} / {f['samples']} | {fmt(f['plumb_s'])} | "
                  f"{fmt(f['control_s'])} | {f['ratio']:.1f}x | {f['max_rel_difference']:.1e} |")
-lines += ["", "## Call overhead (1 x 1 problems: numpy in, numpy out)", "", "| call | time |", "|---|---|"]
+lines += ["", "## Call overhead (1 x 1 problems: numpy in, numpy out)", "",
+          "Wall-clock: medians of timeit batches. CPU: medians of `time.thread_time` per call over "
+          "batches of at least 50 ms (the garbage collector off, as timeit), the call's own cost "
+          "whatever the machine's load.", "",
+          "| call | wall-clock | CPU |", "|---|---|---|"]
 for o in results["overhead"]:
-    lines.append(f"| {o['call']} | {fmt(o['seconds'])} |")
+    lines.append(f"| {o['call']} | {fmt(o['seconds'])} | {fmt(o['cpu_seconds'])} |")
 out.write_text("\n".join(lines) + "\n")
 print(f"wrote {out} and {out.with_suffix('.json')}")

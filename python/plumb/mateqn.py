@@ -95,16 +95,8 @@ def care(
     e = None if E is None else matrix(E, "E")
     if e is not None:
         _square(e, "E", n)
-    out = _plumb.care(a, b, q, r, s, e, bool(stabilizing), solver)
-    return CareResult(
-        (out["X"], out["L"], out["G"]),
-        residual=out["residual"],
-        method=out["method"],
-        sign_steps=out["sign_steps"],
-        refine_steps=out["refine_steps"],
-        axis_distance=out["axis_distance"],
-        stabilizing=bool(stabilizing),
-    )
+    X, L, G, certificate = _plumb.care(a, b, q, r, s, e, bool(stabilizing), solver)
+    return CareResult.of((X, L, G), certificate)
 
 
 def _is_system(x: Any) -> bool:
@@ -158,8 +150,8 @@ def lqr(*args: Any, **kwargs: Any) -> LqrResult:
     nn = matrix(rest[2], "N") if len(rest) == 3 and rest[2] is not None else None
     if nn is not None and nn.shape != (n, m):
         raise DimensionError(f"N must be {n}x{m}, found {nn.shape[0]}x{nn.shape[1]}")
-    out = _plumb.lqr(a, b, q, r, nn)
-    return LqrResult((out["K"], out["S"], out["E"]), residual=out["residual"])
+    K, S, E, certificate = _plumb.lqr(a, b, q, r, nn)
+    return LqrResult.of((K, S, E), certificate)
 
 
 def lqe(*args: Any, **kwargs: Any) -> LqeResult:
@@ -202,5 +194,5 @@ def lqe(*args: Any, **kwargs: Any) -> LqeResult:
     nn = matrix(rest[2], "NN") if len(rest) == 3 and rest[2] is not None else None
     if nn is not None and nn.shape != (g.shape[1], c.shape[0]):
         raise DimensionError(f"NN must be {g.shape[1]}x{c.shape[0]}, found {nn.shape[0]}x{nn.shape[1]}")
-    out = _plumb.lqe(a, g, c, qn, rn, nn)
-    return LqeResult((out["L"], out["P"], out["E"]), residual=out["residual"])
+    L, P, E, certificate = _plumb.lqe(a, g, c, qn, rn, nn)
+    return LqeResult.of((L, P, E), certificate)

@@ -24,6 +24,14 @@ class Certified(tuple):
         obj.__dict__.update(certificate)
         return obj
 
+    @classmethod
+    def of(cls, values: Tuple[Any, ...], certificate: Dict[str, Any]) -> "Certified":
+        """The result of ``values`` whose attributes are the dict ``certificate`` itself (the
+        extension module's, taken over without a copy)."""
+        obj = tuple.__new__(cls, values)
+        obj.__dict__ = certificate
+        return obj
+
     def certificate(self) -> Dict[str, Any]:
         """The certificate's attributes as a dict."""
         return dict(self.__dict__)

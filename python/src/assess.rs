@@ -164,6 +164,7 @@ pub fn benchmark_ratios(measures: &str, uncontrolled: &str, baseline: &str) -> P
 /// controller's criteria (JSON, summary.json `criteria[]`).
 #[pyfunction]
 pub fn controller_criteria(
+    py: Python<'_>,
     controller: &str,
     runs: Vec<String>,
     devices: usize,
@@ -175,33 +176,41 @@ pub fn controller_criteria(
         .enumerate()
         .map(|(i, r)| measures_from(&format!("runs[{i}]"), r))
         .collect::<PyResult<_>>()?;
-    let c = criteria::controller_criteria(
-        controller,
-        &runs,
-        Counts {
-            devices,
-            sensors,
-            controller_order,
-        },
-    );
+    let c = py.detach(|| {
+        criteria::controller_criteria(
+            controller,
+            &runs,
+            Counts {
+                devices,
+                sensors,
+                controller_order,
+            },
+        )
+    });
     json(&c)
 }
 
 /// `percentiles(values)` -> (p5, p50, p95, max), None for no values.
 #[pyfunction]
-pub fn percentiles(values: Vec<f64>) -> PyResult<Option<(f64, f64, f64, f64)>> {
+pub fn percentiles(py: Python<'_>, values: Vec<f64>) -> PyResult<Option<(f64, f64, f64, f64)>> {
     if let Some(i) = values.iter().position(|x| !x.is_finite()) {
         return Err(raise(
             "NonFiniteError",
             format!("values[{i}] = {} is not finite", values[i]),
         ));
     }
-    Ok(plumb_assess::percentiles(values).map(|p| (p.p5, p.p50, p.p95, p.max)))
+    Ok(py
+        .detach(|| plumb_assess::percentiles(values))
+        .map(|p| (p.p5, p.p50, p.p95, p.max)))
 }
 
 /// `fractile_with_collapse(values, p)`: None entries are collapses.
 #[pyfunction]
-pub fn fractile_with_collapse(values: Vec<Option<f64>>, p: f64) -> PyResult<Option<f64>> {
+pub fn fractile_with_collapse(
+    py: Python<'_>,
+    values: Vec<Option<f64>>,
+    p: f64,
+) -> PyResult<Option<f64>> {
     let p = scalar("p", p, false)?;
     if !(0.0..=100.0).contains(&p) {
         return Err(raise(
@@ -218,7 +227,7 @@ pub fn fractile_with_collapse(values: Vec<Option<f64>>, p: f64) -> PyResult<Opti
             format!("values[{i}] is not finite (a collapse is None)"),
         ));
     }
-    Ok(plumb_assess::stats::fractile_with_collapse(&values, p))
+    Ok(py.detach(|| plumb_assess::stats::fractile_with_collapse(&values, p)))
 }
 
 fn fit_dict<'py>(py: Python<'py>, f: Fit) -> PyResult<Bound<'py, PyDict>> {
@@ -284,7 +293,8 @@ pub fn fragility_fit<'py>(
 /// `fit_capacities(capacities)` -> dict(median, beta, log_likelihood) or dict(none = why).
 #[pyfunction]
 pub fn fit_capacities<'py>(py: Python<'py>, capacities: Vec<f64>) -> PyResult<Bound<'py, PyDict>> {
-    fit_dict(py, fragility::fit_capacities(&capacities))
+    let f = py.detach(|| fragility::fit_capacities(&capacities));
+    fit_dict(py, f)
 }
 
 /// `intensity_g(dt, accel_mps2, period_s=None, damping_ratio=0.05)`: the PGA (no period) or
@@ -313,7 +323,12 @@ pub fn intensity_g(
 
 /// `scaled_drift_ratios(r0, im, intensities)`: r0 x / im at each intensity x.
 #[pyfunction]
-pub fn scaled_drift_ratios(r0: f64, im: f64, intensities: Vec<f64>) -> PyResult<Vec<f64>> {
+pub fn scaled_drift_ratios(
+    py: Python<'_>,
+    r0: f64,
+    im: f64,
+    intensities: Vec<f64>,
+) -> PyResult<Vec<f64>> {
     let (r0, im) = (scalar("r0", r0, false)?, scalar("im", im, true)?);
     if let Some(i) = intensities.iter().position(|x| !x.is_finite()) {
         return Err(raise(
@@ -321,7 +336,7 @@ pub fn scaled_drift_ratios(r0: f64, im: f64, intensities: Vec<f64>) -> PyResult<
             format!("intensities[{i}] = {} is not finite", intensities[i]),
         ));
     }
-    Ok(ida::scaled_drift_ratios(r0, im, &intensities))
+    Ok(py.detach(|| ida::scaled_drift_ratios(r0, im, &intensities)))
 }
 
 /// `controller_fragility(path)` -> dict(controller name -> fragility as JSON, or None when the

@@ -20,6 +20,14 @@ mod synthesis;
 
 use pyo3::prelude::*;
 
+/// mimalloc for the Rust side of the module (faer's matrices, the crates' vectors): glibc's
+/// `posix_memalign` and its fastbin consolidation took a third of the CPU time of a 1 x 1
+/// `care` call, mimalloc halves the extension's time there (benches/results/python.md). Memory
+/// handed to numpy is freed by the same allocator (rust-numpy's owning container); Python's
+/// own objects keep Python's allocator.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[pymodule]
 fn _plumb(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -4,8 +4,9 @@ use faer::Mat;
 use numpy::PyReadonlyArray2;
 use plumb_dense::{inverse_checked, mul, symmetrise, Llt, Parallelism};
 use plumb_riccati::{care_lqr_with, care_with, schur, CareMethod, CareOptions, RiccatiError};
+use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
 use crate::convert::{arr, complex1, mat, opt_mat};
 use crate::errors::{raise, riccati_err, synthesis_err};
@@ -147,7 +148,9 @@ fn care_solve(
     })
 }
 
-/// `care(A, B, Q, R, S, E, stabilizing, method)` -> dict(X, G, L, residual, ...).
+/// `care(A, B, Q, R, S, E, stabilizing, method)` -> (X, L, G, certificate) with the
+/// certificate a dict (residual, method, sign_steps, refine_steps, axis_distance). A tuple and
+/// interned keys: the result of a small problem costs less to build than its solve.
 #[pyfunction]
 #[pyo3(signature = (a, b, q, r, s=None, e=None, stabilizing=true, method="sign"))]
 #[allow(clippy::too_many_arguments)]
@@ -161,7 +164,7 @@ pub fn care<'py>(
     e: Option<PyReadonlyArray2<'py, f64>>,
     stabilizing: bool,
     method: &str,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Bound<'py, PyTuple>> {
     let opts = CareOptions::default().with_method(self::method(method)?);
     let (a, b, q, r) = (mat("A", &a)?, mat("B", &b)?, mat("Q", &q)?, mat("R", &r)?);
     let (s, e) = (opt_mat("S", &s)?, opt_mat("E", &e)?);
@@ -169,18 +172,22 @@ pub fn care<'py>(
         .detach(|| care_solve(a, b, q, r, s, e, stabilizing, &opts))
         .map_err(|e| riccati_err(e, "care"))?;
     let d = PyDict::new(py);
-    d.set_item("X", arr(py, &out.x))?;
-    d.set_item("G", arr(py, &out.g))?;
-    d.set_item("L", complex1(py, &out.poles))?;
-    d.set_item("residual", out.residual)?;
-    d.set_item("method", method_name(out.method))?;
-    d.set_item("sign_steps", out.sign_steps)?;
-    d.set_item("refine_steps", out.refine_steps)?;
-    d.set_item("axis_distance", out.axis_distance)?;
-    Ok(d)
+    d.set_item(intern!(py, "residual"), out.residual)?;
+    d.set_item(intern!(py, "method"), method_name(out.method))?;
+    d.set_item(intern!(py, "sign_steps"), out.sign_steps)?;
+    d.set_item(intern!(py, "refine_steps"), out.refine_steps)?;
+    d.set_item(intern!(py, "axis_distance"), out.axis_distance)?;
+    d.set_item(intern!(py, "stabilizing"), stabilizing)?;
+    (
+        arr(py, &out.x),
+        complex1(py, &out.poles),
+        arr(py, &out.g),
+        d,
+    )
+        .into_pyobject(py)
 }
 
-/// `lqr(A, B, Q, R, N)` -> dict(K, S, E, residual) by plumb-synthesis's `lqr`.
+/// `lqr(A, B, Q, R, N)` -> (K, S, E, dict(residual)) by plumb-synthesis's `lqr`.
 #[pyfunction]
 #[pyo3(signature = (a, b, q, r, n=None))]
 pub fn lqr<'py>(
@@ -190,7 +197,7 @@ pub fn lqr<'py>(
     q: PyReadonlyArray2<'py, f64>,
     r: PyReadonlyArray2<'py, f64>,
     n: Option<PyReadonlyArray2<'py, f64>>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Bound<'py, PyTuple>> {
     let (a, b, q, r) = (mat("A", &a)?, mat("B", &b)?, mat("Q", &q)?, mat("R", &r)?);
     let n = opt_mat("N", &n)?;
     let sol = py
@@ -205,14 +212,17 @@ pub fn lqr<'py>(
         })
         .map_err(|e| synthesis_err(e, ""))?;
     let d = PyDict::new(py);
-    d.set_item("K", arr(py, &sol.k))?;
-    d.set_item("S", arr(py, &sol.x))?;
-    d.set_item("E", complex1(py, &sol.poles))?;
-    d.set_item("residual", sol.residual)?;
-    Ok(d)
+    d.set_item(intern!(py, "residual"), sol.residual)?;
+    (
+        arr(py, &sol.k),
+        arr(py, &sol.x),
+        complex1(py, &sol.poles),
+        d,
+    )
+        .into_pyobject(py)
 }
 
-/// `lqe(A, G, C, QN, RN, NN)` -> dict(L, P, E, residual) by plumb-synthesis's `lqe`.
+/// `lqe(A, G, C, QN, RN, NN)` -> (L, P, E, dict(residual)) by plumb-synthesis's `lqe`.
 #[pyfunction]
 #[pyo3(signature = (a, g, c, qn, rn, nn=None))]
 pub fn lqe<'py>(
@@ -223,7 +233,7 @@ pub fn lqe<'py>(
     qn: PyReadonlyArray2<'py, f64>,
     rn: PyReadonlyArray2<'py, f64>,
     nn: Option<PyReadonlyArray2<'py, f64>>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Bound<'py, PyTuple>> {
     let (a, g, c) = (mat("A", &a)?, mat("G", &g)?, mat("C", &c)?);
     let (qn, rn, nn) = (mat("QN", &qn)?, mat("RN", &rn)?, opt_mat("NN", &nn)?);
     let sol = py
@@ -239,9 +249,12 @@ pub fn lqe<'py>(
         })
         .map_err(|e| synthesis_err(e, ""))?;
     let d = PyDict::new(py);
-    d.set_item("L", arr(py, &sol.l))?;
-    d.set_item("P", arr(py, &sol.p))?;
-    d.set_item("E", complex1(py, &sol.poles))?;
-    d.set_item("residual", sol.residual)?;
-    Ok(d)
+    d.set_item(intern!(py, "residual"), sol.residual)?;
+    (
+        arr(py, &sol.l),
+        arr(py, &sol.p),
+        complex1(py, &sol.poles),
+        d,
+    )
+        .into_pyobject(py)
 }

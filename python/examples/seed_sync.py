@@ -6,8 +6,9 @@
 3. the controller's fragility: 200 buildings with story stiffness +-10 % and floor mass
    +-5 % (uniform, built directly) closed with the controller, and the mu-based guaranteed
    stability radius (robstab) of the same box;
-4. El Centro 1940 N-S: the peak drift of every story with and without the controller, and a
-   figure of the drifts (matplotlib, when installed).
+4. El Centro 1940 N-S: the peak drift of every story with and without the controller, the
+   ASCE benchmark criteria of the run (plumb-assess), and a figure of the drifts (matplotlib,
+   when installed).
 
 Run from anywhere after ``pip install ./python``::
 
@@ -60,18 +61,23 @@ if stable < args.buildings:
 # %% 4. El Centro: peak drifts with and without the controller
 rec = plumb.el_centro()
 names = sp.physical_output_names
-drifts = [names.index(f"drift_story{j}") for j in range(1, building.nfloors + 1)]
 
 
-def drift_histories(sys):
+def histories(sys):
+    """The drifts (m), absolute accelerations (m/s^2), forces (N) and floor velocities (m/s)
+    under El Centro."""
     u = np.zeros((sys.ninputs, rec.accel_mps2.shape[0]))
     u[0] = rec.accel_mps2  # ground acceleration; sensor noises zero
     _, y = plumb.forced_response(sys, rec.time, u, squeeze=False)
-    return np.asarray(y)[drifts]
+    y = np.asarray(y)
+    rows = lambda prefix: [names.index(f"{prefix}{j}") for j in range(1, building.nfloors + 1)]  # noqa: E731
+    return {"drift": y[rows("drift_story")], "abs_acceleration": y[rows("acc_abs_floor")],
+            "force": y[rows("force_u")],  # the actuator forces, N
+            "velocity": y[rows("vel_floor")]}
 
 
-open_loop = drift_histories(sp.closed_loop(None))
-closed = drift_histories(sp.closed_loop(K))
+h0, h1 = histories(sp.closed_loop(None)), histories(sp.closed_loop(K))
+open_loop, closed = h0["drift"], h1["drift"]
 p0, p1 = np.abs(open_loop).max(axis=1), np.abs(closed).max(axis=1)
 print("\npeak drift per story (m)")
 print("story  uncontrolled  hinf-sync  reduction")
@@ -79,6 +85,15 @@ for j in range(building.nfloors):
     print(f"{j + 1:>5}  {p0[j]:>12.3e}  {p1[j]:>9.3e}  {100 * (1 - p1[j] / p0[j]):>8.0f} %")
 print(f"largest: {p0.max():.3e} m uncontrolled, {p1.max():.3e} m with hinf-sync "
       f"({100 * (1 - p1.max() / p0.max()):.0f} % less)")
+
+# %% 5. the ASCE benchmark criteria of the run (ratios to the uncontrolled run: J1-J3, J7-J9)
+masses = np.diag(building.mass)
+c = plumb.benchmark_criteria(masses, building.heights, h1, {k: h0[k] for k in ("drift", "abs_acceleration")},
+                             actuator_stories=range(1, building.nfloors + 1), controller="hinf-sync",
+                             sensors=sp.nmeas, controller_order=K.nstates)
+print(f"benchmark criteria: J1 peak drift ratio {c['peak_drift_ratio']:.3f}, J2 peak acceleration "
+      f"{c['peak_acceleration']:.3f}, J3 peak base shear {c['peak_base_shear']:.3f}, J7 normed drift "
+      f"{c['normed_drift_ratio']:.3f}; peak force {100 * c['peak_force_over_weight']:.2f} % of the weight")
 
 try:
     import matplotlib

@@ -16,3 +16,4 @@ def test_seed_sync_example(tmp_path):
     assert "certified: True" in out.stdout
     assert "of 40 buildings" in out.stdout
     assert "largest:" in out.stdout
+    assert "benchmark criteria: J1" in out.stdout

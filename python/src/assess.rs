@@ -91,9 +91,15 @@ pub fn benchmark_measures<'py>(
     actuator_stories: Vec<usize>,
 ) -> PyResult<String> {
     let n = masses_kg.len();
+    if n == 0 {
+        return Err(raise(
+            "DimensionError",
+            "masses_kg is empty (one mass per floor)",
+        ));
+    }
     positive("masses_kg", &masses_kg)?;
     positive("heights_m", &heights_m)?;
-    if heights_m.len() != n || n == 0 {
+    if heights_m.len() != n {
         return Err(raise(
             "DimensionError",
             format!(

@@ -113,6 +113,8 @@ def test_benchmark_input_errors_name_the_argument():
     with pytest.raises(plumb.InputError, match="story 3"):
         h = _run(np.random.default_rng(1), 2, 10, True)
         plumb.benchmark_measures([1e5, 1e5], [3, 3], actuator_stories=[3], **h)
+    with pytest.raises(plumb.DimensionError, match="masses_kg is empty"):
+        plumb.benchmark_measures([], [], np.zeros((0, 3)), np.zeros((0, 3)))
     with pytest.raises(plumb.InputError, match="measures"):
         plumb.benchmark_ratios({"peak": 1}, {"peak": 2})
 

@@ -6,6 +6,7 @@
 //! return values with plumb's certificate as attributes. Errors of the library crates become
 //! exceptions of `plumb.errors` with the crates' messages ([`errors`]).
 
+mod assess;
 mod building;
 mod convert;
 mod errors;
@@ -18,6 +19,14 @@ mod sim;
 mod synthesis;
 
 use pyo3::prelude::*;
+
+/// mimalloc for the Rust side of the module (faer's matrices, the crates' vectors): glibc's
+/// `posix_memalign` and its fastbin consolidation took a third of the CPU time of a 1 x 1
+/// `care` call, mimalloc halves the extension's time there (benches/results/python.md). Memory
+/// handed to numpy is freed by the same allocator (rust-numpy's owning container); Python's
+/// own objects keep Python's allocator.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 #[pymodule]
 fn _plumb(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -48,5 +57,15 @@ fn _plumb(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(records::shipped_record, m)?)?;
     m.add_function(wrap_pyfunction!(records::read_at2, m)?)?;
     m.add_function(wrap_pyfunction!(experiment::experiment, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::benchmark_measures, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::benchmark_ratios, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::controller_criteria, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::percentiles, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::fractile_with_collapse, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::fragility_fit, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::fit_capacities, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::intensity_g, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::scaled_drift_ratios, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::controller_fragility, m)?)?;
     Ok(())
 }

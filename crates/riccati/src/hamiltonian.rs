@@ -52,6 +52,7 @@ use faer::{c64, MatRef};
 use plumb_dense::{check_finite, check_shape, check_square, Parallelism};
 
 use crate::balance::symplectic_balance;
+use crate::schur::Sq as Square;
 use crate::small::{givens, householder, standardise_2x2};
 use crate::RiccatiError;
 
@@ -227,37 +228,6 @@ pub fn eigvals_with(
         }
     }
     Ok(HamiltonianEigenvalues { half, norm: norm1 })
-}
-
-/// A square column-major matrix for the scalar kernels.
-#[derive(Clone)]
-struct Square {
-    n: usize,
-    d: Vec<f64>,
-}
-
-impl Square {
-    fn zeros(n: usize) -> Self {
-        Self {
-            n,
-            d: vec![0.0; n * n],
-        }
-    }
-}
-
-impl std::ops::Index<(usize, usize)> for Square {
-    type Output = f64;
-    #[inline(always)]
-    fn index(&self, (i, j): (usize, usize)) -> &f64 {
-        &self.d[i + j * self.n]
-    }
-}
-
-impl std::ops::IndexMut<(usize, usize)> for Square {
-    #[inline(always)]
-    fn index_mut(&mut self, (i, j): (usize, usize)) -> &mut f64 {
-        &mut self.d[i + j * self.n]
-    }
 }
 
 /// `x'y` with eight partial sums in a fixed order (so that it vectorises, and gives the same

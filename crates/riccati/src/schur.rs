@@ -854,8 +854,8 @@ pub fn reorder_stable_first(s: &mut RealSchur) -> usize {
 /// in the test profile's opt-level 1).
 #[derive(Clone)]
 pub(crate) struct Sq {
-    n: usize,
-    d: Vec<f64>,
+    pub(crate) n: usize,
+    pub(crate) d: Vec<f64>,
 }
 
 /// The reflector updates of the double-shift QR step, on column slices (contiguous in this
@@ -911,7 +911,7 @@ impl Sq {
         }
     }
 
-    fn zeros(n: usize) -> Self {
+    pub(crate) fn zeros(n: usize) -> Self {
         Self {
             n,
             d: vec![0.0; n * n],

@@ -582,15 +582,31 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
         }
     }
     m.push_str(&crate::robustness::verdicts(s));
+    // columns as wide as their longest entry, so that long names keep the table aligned
+    let wn = s
+        .controllers
+        .iter()
+        .map(|c| c.name.len())
+        .fold(20, usize::max);
+    let wk = s
+        .controllers
+        .iter()
+        .map(|c| c.kind.len())
+        .fold(6, usize::max);
+    let we = s
+        .runs
+        .iter()
+        .map(|r| r.excitation.len())
+        .fold(22, usize::max);
     let _ = writeln!(
         m,
-        "  {:<20} {:>6} {:>12} {:>12} {:>12} {:>7} {:<20}",
+        "  {:<wn$} {:>wk$} {:>12} {:>12} {:>12} {:>7} {:<20}",
         "controller", "kind", "gamma", "gamma_opt", "achieved", "stable", "robust (lever)"
     );
     for c in &s.controllers {
         let _ = writeln!(
             m,
-            "  {:<20} {:>6} {:>12} {:>12} {:>12} {:>7} {:<20}",
+            "  {:<wn$} {:>wk$} {:>12} {:>12} {:>12} {:>7} {:<20}",
             c.name,
             c.kind,
             c.gamma.map_or("-".into(), |x| format!("{x:.5}")),
@@ -607,7 +623,7 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
     }
     let _ = writeln!(
         m,
-        "  {:<20} {:<22} {:>11} {:>8} {:>9} {:>11} {:>11} {:>6}",
+        "  {:<wn$} {:<we$} {:>11} {:>8} {:>9} {:>11} {:>11} {:>6}",
         "run",
         "excitation",
         "drift (mm)",
@@ -621,7 +637,7 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
         if !r.is_ok() {
             let _ = writeln!(
                 m,
-                "  {:<20} {:<22} {:>11} {}",
+                "  {:<wn$} {:<we$} {:>11} {}",
                 r.controller,
                 r.excitation,
                 r.status.keyword().to_uppercase(),
@@ -633,7 +649,7 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
         let base = baseline(exp, s, k.excitation).map(|b| max(&b.peak_drift_m));
         let _ = writeln!(
             m,
-            "  {:<20} {:<22} {:>11} {:>8.3} {:>9} {:>11} {:>11} {:>6}",
+            "  {:<wn$} {:<we$} {:>11} {:>8.3} {:>9} {:>11} {:>11} {:>6}",
             r.controller,
             r.excitation,
             mm(d),

@@ -26,6 +26,10 @@ use crate::units::{self, Outcome, Unit};
 use crate::write::DesignOutputs;
 use crate::{output, write, Error};
 
+/// The most shards (array tasks): Slurm's own bound on `MaxArraySize` (4000001, so indices up
+/// to 4000000).
+pub const MAX_TASKS: usize = 4_000_000;
+
 /// `format` of a partial result.
 pub const FORMAT: &str = "plumb-shard";
 /// Its version; a merge accepts this one only (2: runs, designs and Monte Carlo samples carry
@@ -52,10 +56,10 @@ impl ShardSpec {
         if k == 0 || k > n {
             return Err(bad());
         }
-        if n > crate::slurm::MAX_TASKS {
+        if n > MAX_TASKS {
             return Err(format!(
                 "`{text}`: at most {} shards (Slurm's largest array)",
-                crate::slurm::MAX_TASKS
+                MAX_TASKS
             ));
         }
         Ok(Self { k, n })
@@ -94,7 +98,7 @@ impl ShardSpec {
         };
         let k = id.checked_sub(min).map(|d| d + 1).filter(|k| *k <= n);
         match k {
-            Some(k) if n > 0 && n <= crate::slurm::MAX_TASKS => Ok(Some(Self { k, n })),
+            Some(k) if n > 0 && n <= MAX_TASKS => Ok(Some(Self { k, n })),
             _ => Err(format!(
                 "SLURM_ARRAY_TASK_ID = {id} (min {min}) is not a task of an array of {n}: give the array as a contiguous range, e.g. --array=1-{n}"
             )),

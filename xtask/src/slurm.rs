@@ -80,9 +80,7 @@ fn common(o: &SlurmOptions, m: &mut String) {
     }
 }
 
-/// The most array tasks: Slurm's own bound on `MaxArraySize` (4000001, so indices up to
-/// 4000000).
-pub const MAX_TASKS: usize = 4_000_000;
+pub use crate::shard::MAX_TASKS;
 /// The most CPUs per task accepted.
 pub const MAX_CPUS_PER_TASK: usize = 65_536;
 /// The longest partition, account or `--sbatch` value accepted.

@@ -44,12 +44,8 @@ fn main() -> Result<(), Box<dyn Error>> {
                 .map(|i| Ok(h.signal(&format!("{p}{i}"))?.to_vec()))
                 .collect()
         };
-        let force = (1..=n).map(|i| {
-            Ok(h.signal(&format!("force_u{i}"))?
-                .iter()
-                .map(|u| u * act.unit_newtons)
-                .collect())
-        });
+        // the physical outputs' actuator forces are in newtons already
+        let force = (1..=n).map(|i| Ok(h.signal(&format!("force_u{i}"))?.to_vec()));
         let (drift, acc, vel) = (
             get("drift_story")?,
             get("acc_abs_floor")?,
@@ -143,9 +139,14 @@ fn main() -> Result<(), Box<dyn Error>> {
         outcome,
         stable,
     )?;
-    let smallest = r.destabilising.map(|d| d.max_relative_change);
+    let smallest = r.destabilising.map_or("none found in the box".into(), |d| {
+        format!(
+            "{:.1} % (largest factor change)",
+            100.0 * d.max_relative_change
+        )
+    });
     println!(
-        "stable on {:.1} % of 200 buildings; smallest destabilising change {smallest:?}",
+        "stable on {:.1} % of 200 buildings; smallest destabilising change {smallest}",
         100.0 * r.stability_rate
     );
     Ok(())

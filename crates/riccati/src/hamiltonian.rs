@@ -191,18 +191,7 @@ pub fn eigvals_with(
         norm1 = norm1.max(sum);
     }
     urv(&mut h, n);
-    // R11 (upper triangular, top left) and R22 = (bottom right)' (upper Hessenberg)
-    let mut r11 = Square::zeros(n);
-    let mut r22 = Square::zeros(n);
-    for j in 0..n {
-        for i in 0..=j {
-            r11[(i, j)] = h[i + j * nn];
-        }
-        for i in 0..(j + 2).min(n) {
-            // R22(i, j) = bottom-right(j, i)
-            r22[(i, j)] = h[n + j + (n + i) * nn];
-        }
-    }
+    let (mut r11, mut r22) = urv_factors(&h, n);
     drop(h);
     // eigenvalues mu of R22 R11 (= those of R11 R22); lambda^2 = -mu
     let mu = periodic_qr(&mut r22, &mut r11)?;
@@ -511,6 +500,24 @@ fn urv_kernel(h: &mut [f64], n: usize) {
 enum Mu {
     Real { a: f64, b: f64 },
     Complex { re: f64, im: f64 },
+}
+
+/// The URV factors of the 2n x 2n column-major `h` after [`urv`]: R11 (upper triangular, top
+/// left) and R22 = (bottom right)' (upper Hessenberg).
+fn urv_factors(h: &[f64], n: usize) -> (Square, Square) {
+    let nn = 2 * n;
+    let mut r11 = Square::zeros(n);
+    let mut r22 = Square::zeros(n);
+    for j in 0..n {
+        for i in 0..=j {
+            r11[(i, j)] = h[i + j * nn];
+        }
+        for i in 0..(j + 2).min(n) {
+            // R22(i, j) = bottom-right(j, i)
+            r22[(i, j)] = h[n + j + (n + i) * nn];
+        }
+    }
+    (r11, r22)
 }
 
 /// The eigenvalues of the product `A B` of an upper Hessenberg A and an upper triangular B
@@ -920,21 +927,8 @@ mod tests {
                     .all(|(a, b)| a.to_bits() == b.to_bits()),
                 "urv, n {n}"
             );
-            let factors = |h: &[f64]| {
-                let mut r11 = Square::zeros(n);
-                let mut r22 = Square::zeros(n);
-                for j in 0..n {
-                    for i in 0..=j {
-                        r11[(i, j)] = h[i + j * nn];
-                    }
-                    for i in 0..(j + 2).min(n) {
-                        r22[(i, j)] = h[n + j + (n + i) * nn];
-                    }
-                }
-                (r11, r22)
-            };
-            let (mut a1, mut b1) = factors(&wide);
-            let (mut a2, mut b2) = factors(&wide);
+            let (mut a1, mut b1) = urv_factors(&wide, n);
+            let (mut a2, mut b2) = urv_factors(&wide, n);
             let x = periodic_qr(&mut b1, &mut a1).unwrap();
             let y = periodic_qr_kernel(&mut b2, &mut a2).unwrap();
             assert_eq!(format!("{x:?}"), format!("{y:?}"), "periodic QR, n {n}");

@@ -123,6 +123,18 @@ struct Problem<'a> {
     par: Par,
 }
 
+impl<'a> Problem<'a> {
+    /// The problem of `m` with structure `s`, at the options' parallelism.
+    fn new(m: MatRef<'a, c64>, s: &'a BlockStructure, opts: &MuOptions) -> Self {
+        Problem {
+            m,
+            s,
+            real: s.real_blocks(),
+            par: opts.parallelism.par(m.nrows().max(m.ncols())),
+        }
+    }
+}
+
 impl Problem<'_> {
     fn nb(&self) -> usize {
         self.s.len()
@@ -450,13 +462,7 @@ pub(crate) fn mu_bounds_warm(
     warm: Option<&Warm>,
     precise: bool,
 ) -> Result<(MuBounds, Warm), RobustError> {
-    let par = opts.parallelism.par(m.nrows().max(m.ncols()));
-    let pr = Problem {
-        m,
-        s,
-        real: s.real_blocks(),
-        par,
-    };
+    let pr = Problem::new(m, s, opts);
     let nb = s.len();
     let nr = pr.real.len();
     let fail = |what: &'static str| RobustError::Numerical {
@@ -513,7 +519,8 @@ pub(crate) fn mu_bounds_warm(
 
     // Lower bound by power iteration on the D-scaled matrix.
     let nmat = pr.scaled(&xc);
-    let (lower, perturbation, direction) = lower_bound(m, nmat.as_ref(), s, opts.power_iter, par);
+    let (lower, perturbation, direction) =
+        lower_bound(m, nmat.as_ref(), s, opts.power_iter, pr.par);
 
     // Mixed bound: BFGS over (log d, g) from the complex optimum (or the warm start).
     let (mut xm, mut gm, mut fm) = (xc.clone(), zeros_g.clone(), fc);
@@ -605,13 +612,7 @@ pub(crate) fn upper_below(
     warm: Option<&Warm>,
     threshold: f64,
 ) -> Result<(Threshold, Warm), RobustError> {
-    let par = opts.parallelism.par(m.nrows().max(m.ncols()));
-    let pr = Problem {
-        m,
-        s,
-        real: s.real_blocks(),
-        par,
-    };
+    let pr = Problem::new(m, s, opts);
     let nb = s.len();
     let nr = pr.real.len();
     let fail = || RobustError::Numerical {
@@ -757,7 +758,8 @@ pub(crate) fn upper_below(
     }
     // No bound below: the exact lower bound on the complex optimum's scaled matrix.
     let nmat = pr.scaled(&xc);
-    let (lower, perturbation, direction) = lower_bound(m, nmat.as_ref(), s, opts.power_iter, par);
+    let (lower, perturbation, direction) =
+        lower_bound(m, nmat.as_ref(), s, opts.power_iter, pr.par);
     warm_out.direction = direction;
     let upper = upper2.max(0.0).sqrt().max(lower);
     Ok((

@@ -5,8 +5,8 @@
 //! perturbed masses and stiffnesses (not through the LFT) with nalgebra's eigenvalues.
 
 mod common;
+use common::cubic;
 
-use faer::mat;
 use nalgebra::DMatrix;
 use plumb_lti::StateSpace;
 use plumb_robust::{
@@ -16,17 +16,6 @@ use plumb_robust::{
 use plumb_structure::UncertainModel;
 use plumb_sync::Regulated;
 use plumb_synthesis::{hinfsyn, HinfOptions};
-
-/// M(s) = -a0 / (s^3 + a2 s^2 + a1 s + a0): stable for -1 < delta < a2 a1 / a0 - 1.
-fn cubic(a2: f64, a1: f64, a0: f64) -> StateSpace {
-    StateSpace::new(
-        mat![[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-a0, -a1, -a2]],
-        mat![[0.0], [0.0], [1.0]],
-        mat![[-a0, 0.0, 0.0]],
-        mat![[0.0]],
-    )
-    .unwrap()
-}
 
 #[test]
 fn cubic_verdicts_follow_the_routh_margin() {

@@ -2,23 +2,12 @@
 //! parameter (Routh-Hurwitz margin), one full complex block (the H-infinity norm), diagonal
 //! systems with complex scalars (the largest H-infinity norm of the diagonal).
 
+mod common;
+use common::cubic;
+
 use faer::{c64, mat, Mat};
 use plumb_lti::StateSpace;
 use plumb_robust::{mu_frequency, robstab, Block, BlockStructure, MuOptions, RobustError};
-
-/// M(s) = -a0 / (s^3 + a2 s^2 + a1 s + a0): the loop w = delta z, z = M w has the
-/// characteristic polynomial s^3 + a2 s^2 + a1 s + a0 (1 + delta), stable iff
-/// -1 < delta < a2 a1 / a0 - 1 (Routh-Hurwitz); at the upper end a pole pair is at
-/// +-j sqrt(a1).
-fn cubic(a2: f64, a1: f64, a0: f64) -> StateSpace {
-    StateSpace::new(
-        mat![[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-a0, -a1, -a2]],
-        mat![[0.0], [0.0], [1.0]],
-        mat![[-a0, 0.0, 0.0]],
-        mat![[0.0]],
-    )
-    .unwrap()
-}
 
 #[test]
 fn scalar_real_parameter_has_the_routh_margin() {

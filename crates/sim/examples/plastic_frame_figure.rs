@@ -2,7 +2,7 @@
 //! uncontrolled yielding earthquakes, as SVG (plotters) and CSV in `target/figures/`:
 //! `benchmark20_hinges.svg` (one panel per case: the members in grey, each plastic connection a
 //! dot near its member end, its size and colour the peak ductility) and
-//! `benchmark20_hinges.csv` (case, element, end, x, y, peak ductility, normalised energy,
+//! `benchmark20_hinges.csv` (case, element, end, x, y, peak ductility, energy int M dtheta (J),
 //! plastic work in J).
 //!
 //! `cargo run -p plumb-sim --release --example plastic_frame_figure`
@@ -46,7 +46,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let root = SVGBackend::new(&svg, (1500, 900)).into_drawing_area();
     root.fill(&WHITE)?;
     let panels = root.split_evenly((1, cases.len()));
-    let mut csv = String::from("case,element,end,x_m,y_m,peak_ductility,energy,plastic_work_J\n");
+    let mut csv = String::from("case,element,end,x_m,y_m,peak_ductility,energy_J,plastic_work_J\n");
     for ((title, name, intensity, tf), area) in cases.iter().zip(&panels) {
         let (mut pf, b) = benchmark20_plastic_frame()?;
         let ag = record(name, *intensity, *tf)?;
@@ -78,7 +78,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             let at = (p.0 + 0.12 * (q.0 - p.0), p.1 + 0.12 * (q.1 - p.1));
             writeln!(
                 csv,
-                "{title},{},{},{:.4},{:.4},{:.6},{:.6},{:.3}",
+                "{title},{},{},{:.4},{:.4},{:.6},{:.3},{:.3}",
                 conn.element, conn.end, at.0, at.1, rec.max_ductility, rec.energy, rec.plastic_work
             )?;
             if rec.plastic() {

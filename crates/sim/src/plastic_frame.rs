@@ -173,7 +173,8 @@ pub struct FrameResponses {
     pub residual_drift: f64,
     /// Peak ductility of the connections (J7's numerator).
     pub phi_max: f64,
-    /// Largest dissipated energy of a connection, normalised (J8's).
+    /// Largest energy `|int M dtheta|` of a connection in kN m, the unit of the benchmark's
+    /// published `E_max` (J8's numerator; see `plumb_structure::plastic`).
     pub e_max: f64,
     /// Plastic connections (J9's).
     pub n_plastic: usize,
@@ -186,7 +187,7 @@ pub struct FrameResponses {
 pub struct DamageNormalisation {
     /// Peak ductility.
     pub phi_max: f64,
-    /// Largest dissipated energy.
+    /// Largest connection energy (kN m).
     pub e_max: f64,
     /// Plastic connections.
     pub n_d: usize,
@@ -260,7 +261,7 @@ impl PlasticRun {
         out.f_max_norm = rms(f2);
         for (_, r) in &self.connections {
             out.phi_max = out.phi_max.max(r.max_ductility);
-            out.e_max = out.e_max.max(r.energy.abs());
+            out.e_max = out.e_max.max(r.energy.abs() / 1e3);
             if r.plastic() {
                 out.n_plastic += 1;
             }

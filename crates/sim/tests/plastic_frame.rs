@@ -127,6 +127,14 @@ fn elastic_ductility_is_the_benchmarks() {
     );
     let dm = unc["d_max"][0].as_f64().unwrap();
     assert!((r.d_max - dm).abs() <= 1e-6 * dm);
+    // E_max is a connection's int M dtheta in kN m: the elastic case's is the strain energy
+    // left at 100 s (7.6e-4 against 1.08e-3; the normalised energy was 1e-2 of it): the same
+    // unit to a factor 2, where the unit hypotheses differ by 1e2 to 1e7
+    assert!(
+        r.e_max > 0.5 * d.e_max && r.e_max < 2.0 * d.e_max,
+        "{}",
+        r.e_max
+    );
     let (j7, j8, j9, j10) = plumb_sim::damage_criteria(&r, &d);
     assert!((j7 - 1.0).abs() < 2e-6 && (j10 - 1.0).abs() < 2e-4);
     assert!(j8.is_none() && j9.is_none());
@@ -279,7 +287,8 @@ fn benchmark_yielding_cases() {
                 d.phi_max_norm,
                 f64::INFINITY,
             ),
-            ("E_max", r.e_max, d.e_max, f64::INFINITY),
+            // the unit decoded; the gap (-54 % to +10 %, Kobe 1.0 -76 %) follows the hysteresis
+            ("E_max", r.e_max, d.e_max, 0.8),
             (
                 "d_max_norm",
                 r.d_max_norm,

@@ -32,10 +32,14 @@
 //! axial-moment interaction, no P-delta: the benchmark's elements have neither).
 //!
 //! # Ductility and energy (the benchmark's J7-J10)
-//! A connection's ductility is `|phi| / d1`, its dissipated energy `int M dphi` normalised by
-//! `M1 d1 = EI1 d1^2` (the benchmark's `EvalNLBM.m` reads these per member end from its
-//! compiled block; the normalisation by the yield moment and curvature is the paper's), and a
-//! connection is plastic when its ductility passed 1.
+//! A connection's ductility is `|phi| / d1`, its energy `int M dtheta` with `theta = (L/6) phi`
+//! the member end's rotation (J), and a connection is plastic when its ductility passed 1. The
+//! benchmark's `EvalNLBM.m` reads these per member end from its compiled block. The paper
+//! normalises the energy by the yield moment and curvature, but the published uncontrolled
+//! values (`E_max` of unctrl20.mat) are this energy in kN m, unnormalised: on the ten cases
+//! `int M dtheta / (EI1 d1^2)` is 10-200x off them and `int M dtheta` in kN m within -54 % to
+//! +10 % (-76 % on Kobe 1.0, where the hysteresis rule differs most), its elastic cases
+//! included (their energy is the strain energy left at the end).
 
 // Element kernels index several small arrays in one loop; `!(a > b)` is the NaN-aware test.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
@@ -179,7 +183,8 @@ impl HingeState {
 pub struct ConnectionRecord {
     /// Largest `|phi| / d1` so far.
     pub max_ductility: f64,
-    /// `int M dphi / (EI1 d1^2)` so far (trapezoidal over the steps).
+    /// `int M dtheta` so far (J), `theta = (L/6) phi` the end's rotation (trapezoidal over the
+    /// steps).
     pub energy: f64,
     /// Plastic work of the hinge, `(L/6) int M dphi_p` (J; trapezoidal over the steps).
     pub plastic_work: f64,
@@ -545,7 +550,7 @@ impl PlasticFrame {
                     let phi0 = e.phi[end];
                     let r = &mut self.records[self.conn_of[idx][end].expect("hinged ends")];
                     r.plastic_work += w;
-                    r.energy += 0.5 * (m0 + m1) * (phi1 - phi0) / (bb.ei1 * bb.d1 * bb.d1);
+                    r.energy += e.l / 6.0 * 0.5 * (m0 + m1) * (phi1 - phi0);
                     let mu = phi1 / bb.d1;
                     r.max_ductility = r.max_ductility.max(mu.abs());
                     if record {

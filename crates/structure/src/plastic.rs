@@ -38,8 +38,10 @@
 //! normalises the energy by the yield moment and curvature, but the published uncontrolled
 //! values (`E_max` of unctrl20.mat) are this energy in kN m, unnormalised: on the ten cases
 //! `int M dtheta / (EI1 d1^2)` is 10-200x off them and `int M dtheta` in kN m within -54 % to
-//! +10 % (-76 % on Kobe 1.0, where the hysteresis rule differs most), its elastic cases
-//! included (their energy is the strain energy left at the end).
+//! +10 % (-76 % on Kobe 1.0, where the hysteresis rule differs most). The elastic cases, whose
+//! histories match the benchmark's to 3e-7, are -29 % (El Centro) and -44 % (Hachinohe) off:
+//! so the unit is the benchmark's but its connection energy is not exactly this one (the
+//! compiled block's spring compliance is not published).
 
 // Element kernels index several small arrays in one loop; `!(a > b)` is the NaN-aware test.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]

@@ -361,9 +361,9 @@ pub fn controller_fragility<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bou
             }
             let prep = xtask::units::prepare(&exp, false)?;
             let mut v = Vec::new();
-            for d in &prep.designs {
+            for (d, a) in prep.designs.iter().zip(&prep.assessed) {
                 let name = exp.controllers[d.index].name.clone();
-                let text = match (&prep.design_failures[d.index], &d.fragility) {
+                let text = match (&prep.design_failures[d.index], &a.fragility) {
                     (None, Some(f)) => Some(serde_json::to_string(f).map_err(|e| {
                         xtask::Error::NotAvailable {
                             what: format!("fragility as JSON: {e}"),

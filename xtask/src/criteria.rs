@@ -95,35 +95,50 @@ pub fn baseline_index(exp: &Experiment, e: usize) -> Option<usize> {
     })
 }
 
-/// Attaches to every run its comparison with the uncontrolled run under the same excitation:
-/// the benchmark ratios and the per-floor reductions of the peaks.
-pub fn attach_baselines(exp: &Experiment, runs: &mut [RunSummary]) {
-    for (i, k) in exp.runs.iter().enumerate() {
-        let Some(b) = baseline_index(exp, k.excitation) else {
-            continue;
-        };
-        let base = &runs[b];
-        // a run that did not finish has no results, and none to compare with
-        let (Some(mine), Some(theirs)) = (&runs[i].benchmark, &base.benchmark) else {
-            continue;
-        };
-        let q = plumb_assess::criteria::ratios(mine, theirs, &base.controller);
-        let red = Reductions {
+/// The run summaries of summary.json, each built once from its run's own measures (`runs`:
+/// the runs of `exp.runs` in order, as their units returned them) and its comparison with
+/// the uncontrolled run under the same excitation (the baseline, itself one of `runs`): the
+/// benchmark ratios and the per-floor reductions of the peaks.
+pub fn with_baselines<'a>(
+    exp: &Experiment,
+    runs: impl IntoIterator<Item = &'a RunSummary>,
+) -> Vec<RunSummary> {
+    let runs: Vec<&RunSummary> = runs.into_iter().collect();
+    exp.runs
+        .iter()
+        .zip(&runs)
+        .map(|(k, &mine)| {
+            let base = baseline_index(exp, k.excitation).map(|b| runs[b]);
+            compared(mine, base)
+        })
+        .collect()
+}
+
+/// Run `mine` with its comparison with `base` (none without a baseline, or when either run
+/// did not finish: such a run has no results to compare).
+fn compared(mine: &RunSummary, base: Option<&RunSummary>) -> RunSummary {
+    let (Some(base), Some(m), Some(theirs)) = (
+        base,
+        &mine.benchmark,
+        base.and_then(|b| b.benchmark.as_ref()),
+    ) else {
+        return mine.clone();
+    };
+    let reductions = |a: &[f64], b: &[f64]| plumb_assess::criteria::reductions(a, b);
+    let mut benchmark = m.clone();
+    benchmark.vs_uncontrolled = Some(plumb_assess::criteria::ratios(m, theirs, &base.controller));
+    RunSummary {
+        benchmark: Some(benchmark),
+        reduction_percent: Some(Reductions {
             baseline: base.controller.clone(),
-            displacement: plumb_assess::criteria::reductions(
-                &runs[i].peak_displacement_m,
-                &base.peak_displacement_m,
-            ),
-            drift: plumb_assess::criteria::reductions(&runs[i].peak_drift_m, &base.peak_drift_m),
-            acceleration: plumb_assess::criteria::reductions(
-                &runs[i].peak_abs_acceleration_mps2,
+            displacement: reductions(&mine.peak_displacement_m, &base.peak_displacement_m),
+            drift: reductions(&mine.peak_drift_m, &base.peak_drift_m),
+            acceleration: reductions(
+                &mine.peak_abs_acceleration_mps2,
                 &base.peak_abs_acceleration_mps2,
             ),
-        };
-        if let Some(m) = runs[i].benchmark.as_mut() {
-            m.vs_uncontrolled = Some(q);
-        }
-        runs[i].reduction_percent = Some(red);
+        }),
+        ..mine.clone()
     }
 }
 

@@ -68,7 +68,9 @@ pub fn regulated(
     b.effort(shaping.effort_weight).build()
 }
 
-/// A designed controller with the numbers summary.json reports.
+/// A designed controller with the numbers summary.json reports of its design. The
+/// assessments of a design (its fragility, its mu analysis, its nominal loop's verdict) are
+/// their own values ([`crate::units::Assessed`]), never written back into it.
 #[derive(Debug, Clone)]
 pub struct Designed {
     /// Index of the controller in the experiment.
@@ -98,12 +100,9 @@ pub struct Designed {
     pub reduction: Option<crate::summary::ReductionSummary>,
     /// The digital controller of `sample_time_s`: the runs simulate the sampled-data loop.
     pub digital: Option<plumb_lti::DigitalController>,
-    /// `[controller_fragility]`: the closed loop on perturbed buildings.
-    pub fragility: Option<crate::summary::FragilitySummary>,
-    /// The D-K iteration of a `mu` design (moved into `mu` by [`crate::mu::analyse`]).
+    /// The D-K iteration of a `mu` design (reported with the mu analysis of the design,
+    /// [`crate::mu::analyse`]).
     pub dk: Option<crate::summary::DkSummary>,
-    /// Robust stability against a `mu` controller's box ([`crate::mu::analyse`]).
-    pub mu: Option<crate::summary::MuSummary>,
     /// The effort weight the design was made with, and the design's forces
     /// ([`crate::robustness`]).
     pub effort: Option<crate::summary::EffortSummary>,

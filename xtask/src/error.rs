@@ -2,9 +2,9 @@
 //! while running name the config file and the table (`[[controllers]] name = "x"`) and say
 //! what to try.
 
+use std::path::PathBuf;
+
 use crate::config::{ConfigError, Origin};
-use crate::output::OutputError;
-use crate::plot::PlotError;
 
 /// The hint of an infeasible fixed gamma: the optimum, when the gamma iteration found one.
 fn gamma_hint(gamma_opt: &Option<f64>) -> String {
@@ -79,4 +79,36 @@ pub enum Error {
 /// experiment's order (so the error reported does not depend on the thread schedule).
 pub fn first_error<T>(results: Vec<Result<T, Error>>) -> Result<Vec<T>, Error> {
     results.into_iter().collect()
+}
+
+/// Output errors.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{file}: non-finite value at `{at}`; refusing to write NaN or infinity")]
+    NonFinite { file: String, at: String },
+    #[error("{file}: cannot serialise: {detail}")]
+    Serialise { file: String, detail: String },
+    /// The output folder is refused or cannot be replaced ([`crate::out_dir`]).
+    #[error("{0}")]
+    Dir(#[from] crate::out_dir::OutDirError),
+}
+
+/// Plotting errors (drawing or bad data).
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    #[error("figure `{figure}`: series `{series}` has a non-finite value at point {index}")]
+    NonFinite {
+        figure: String,
+        series: String,
+        index: usize,
+    },
+    #[error("figure `{figure}`: nothing to draw")]
+    Empty { figure: String },
+    #[error("figure `{figure}`: drawing failed: {detail}")]
+    Draw { figure: String, detail: String },
 }

@@ -1,51 +1,48 @@
 //! The plumb experiment runner behind `plumb experiment <config.toml>...` (and
 //! `cargo xtask experiment`).
 //!
-//! Data flows one way:
+//! Data flows one way; each stage returns its own result and none writes back into an
+//! earlier one's:
 //!
 //! ```text
 //! config.toml --config::load--> Experiment   (plumb types: building, actuators, sensors,
 //!                                             alpha, HinfOptions, records; indices, warnings)
 //!   --design--> Designed per controller      (plant::plant + plumb-synthesis)
+//!   --mu, perturbed--> units::Assessed       (mu analysis, controller fragility, the
+//!                                             nominal loop's verdict) per controller
 //!   --closed_loop--> RunLoop per controller  (plumb-sim ClosedLoop / NonlinearClosedLoop;
 //!                                             evaluation: EvaluationLoop for real devices
 //!                                             and the yielding building)
 //!   --run--> RunResult per (controller, excitation): named histories with units, metrics
-//!   --sweeps--> Monte Carlo, trade-off
-//!   --figures / report / write / output--> summary.json, report.md, SVG, CSV, JSON
+//!   --sweeps, ida--> Monte Carlo, trade-off, IDA
+//!   --output--> summary.json (built once: the run summaries with their baselines, the
+//!               captions), report.md, SVG, CSV, JSON
 //! ```
 //!
-//! [`runner`] orchestrates; it is the only module that knows every step. Everything is
-//! written atomically to the output folder ([`output`]).
+//! [`runner`] orchestrates; it and [`shard`] (and [`slurm`]) are the only modules that call
+//! the output layer [`output`], which writes everything atomically.
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the matrix formulas
 
 pub mod buildable;
-pub mod captions;
 pub mod closed_loop;
 pub mod config;
 pub mod criteria;
 pub mod design;
 pub mod designed;
-pub mod device_figures;
-pub mod device_report;
 pub mod error;
 pub mod evaluation;
 pub mod excite;
-pub mod figures;
 pub mod freq;
 pub mod history;
 pub mod ida;
-pub mod look;
 pub mod model;
 pub mod mu;
 pub mod out_dir;
 pub mod output;
 pub mod perturbed;
 pub mod plant;
-pub mod plot;
 pub mod progress;
-pub mod report;
 pub mod robustness;
 pub mod run;
 pub mod runner;
@@ -55,7 +52,6 @@ pub mod slurm;
 pub mod summary;
 pub mod sweeps;
 pub mod units;
-pub mod write;
 
 pub use error::Error;
 pub use runner::{run_experiment, run_experiments, Completed, RunOptions};

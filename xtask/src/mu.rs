@@ -29,7 +29,6 @@ use rayon::prelude::*;
 use crate::config::{Controller, Design, Device, Experiment, MuDesign};
 use crate::designed::{failed, Designed};
 use crate::plant::F_INPUT;
-use crate::summary::Summary;
 pub use crate::summary::{DkIteration, DkSummary, MuSummary};
 use crate::Error;
 
@@ -224,18 +223,18 @@ pub fn box_sampler() -> ParameterSampler {
     ParameterSampler::new(spec, BOX_SEED).expect("uniform 0.5 is a valid distribution")
 }
 
-/// Robust-stability analysis of design `d` against its box ([`box_for`]): fills `d.mu`
-/// (moving the D-K history of a `mu` design into it). Designs without a box, or whose nominal
-/// loop is unstable (mu says nothing then), are left as they are.
-pub fn analyse(exp: &Experiment, mut d: Designed) -> Result<Designed, Error> {
+/// Robust-stability analysis of design `d` against its box ([`box_for`]), with the D-K
+/// history of a `mu` design. None for a design without a box, or whose nominal loop is
+/// unstable (mu says nothing then).
+pub fn analyse(exp: &Experiment, d: &Designed) -> Result<Option<MuSummary>, Error> {
     let Some((box_of, mu)) = box_for(exp, d.index) else {
-        return Ok(d);
+        return Ok(None);
     };
     let (Some(k), Some(z)) = (&d.controller, &d.z) else {
-        return Ok(d);
+        return Ok(None);
     };
     if !d.closed_loop_stable {
-        return Ok(d);
+        return Ok(None);
     }
     let c = &exp.controllers[d.index];
     let um = uncertain_model(exp, c, &mu.uncertainty)?;
@@ -270,7 +269,7 @@ pub fn analyse(exp: &Experiment, mut d: Designed) -> Result<Designed, Error> {
             Ok(lp.is_stable().unwrap_or(false))
         })
         .collect::<Result<_, _>>()?;
-    d.mu = Some(MuSummary {
+    Ok(Some(MuSummary {
         box_of: box_of.to_owned(),
         stiffness_radius: mu.uncertainty.stiffness.clone(),
         mass_radius: mu.uncertainty.mass.clone(),
@@ -283,9 +282,8 @@ pub fn analyse(exp: &Experiment, mut d: Designed) -> Result<Designed, Error> {
         analysis_seconds,
         box_samples: mu.box_samples,
         box_stable: stable.iter().filter(|s| **s).count(),
-        dk: d.dk.take(),
-    });
-    Ok(d)
+        dk: d.dk.clone(),
+    }))
 }
 
 /// The design outputs without wall-clock times (what shards of one experiment must agree on).
@@ -325,147 +323,4 @@ pub fn timings(controller: &str, s: &MuSummary) -> serde_json::Value {
         t["dk"] = dk;
     }
     t
-}
-
-fn pct(r: &[f64]) -> String {
-    let lo = r.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = r.iter().copied().fold(0.0, f64::max);
-    if lo == hi {
-        format!("+-{:.0} %", 100.0 * hi)
-    } else {
-        format!("+-{:.0} to {:.0} %", 100.0 * lo, 100.0 * hi)
-    }
-}
-
-/// The report section: every analysed controller's guaranteed margin, box stability and
-/// nominal peak drift, the comparison of each `mu` design with the robust designs, and the
-/// D-K histories. Empty when no controller was analysed.
-pub fn report_section(exp: &Experiment, s: &Summary) -> String {
-    use std::fmt::Write;
-    let analysed: Vec<(usize, &MuSummary)> = s
-        .controllers
-        .iter()
-        .enumerate()
-        .filter_map(|(i, c)| c.mu.as_ref().map(|m| (i, m)))
-        .collect();
-    if analysed.is_empty() {
-        return String::new();
-    }
-    // The largest peak drift of controller i in its first run without f(t) acting.
-    let drift = |i: usize| -> Option<(String, f64)> {
-        s.runs.iter().zip(&exp.runs).find_map(|(r, k)| {
-            (k.controller == i && !exp.excitations[k.excitation].unmodelled && r.is_ok()).then(
-                || {
-                    (
-                        r.excitation.clone(),
-                        r.peak_drift_m.iter().copied().fold(0.0, f64::max),
-                    )
-                },
-            )
-        })
-    };
-    let mut m = String::new();
-    let _ = writeln!(m, "## Robustness to stiffness and mass (mu)\n");
-    let _ = writeln!(
-        m,
-        "mu: peak over frequency of the upper bound on the structured singular value of the loop the stiffness and mass errors see (real parameters, D-G scalings); the loop is guaranteed stable for every building in the box scaled by the stability radius 1 / mu, so mu < 1 guarantees the box. Box check: buildings sampled uniformly in the box (seed {BOX_SEED}), built directly, closed-loop poles. Peak drift: the nominal building's largest story drift.\n"
-    );
-    let _ = writeln!(
-        m,
-        "| controller | box (stiffness, mass) | mu peak | at (rad/s) | guaranteed stability radius | destabilising radius found | stable in the box | nominal peak drift (m) | analysis frequencies |"
-    );
-    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|");
-    for &(i, a) in &analysed {
-        let c = &s.controllers[i];
-        let d = drift(i).map_or("-".into(), |(e, x)| format!("{x:.4e} (`{e}`)"));
-        let _ = writeln!(
-            m,
-            "| {} | {}, {} of `{}` | {:.4} | {:.2} | {:.4} | {:.4} | {}/{} | {d} | {} |",
-            c.name,
-            pct(&a.stiffness_radius),
-            pct(&a.mass_radius),
-            a.box_of,
-            a.mu_peak,
-            a.critical_frequency_rad_s,
-            a.stability_radius,
-            a.stability_radius_upper,
-            a.box_stable,
-            a.box_samples,
-            a.frequencies,
-        );
-    }
-    let _ = writeln!(m);
-    for &(i, a) in &analysed {
-        let Some(dk) = &a.dk else { continue };
-        let c = &s.controllers[i];
-        let verdict = if a.mu_peak < 1.0 {
-            "robustly stable over its whole box (guaranteed)"
-        } else {
-            "**not** guaranteed stable over its whole box"
-        };
-        let _ = writeln!(
-            m,
-            "`{}` is {verdict}: mu = {:.4}, {}/{} sampled buildings stable.\n",
-            c.name, a.mu_peak, a.box_stable, a.box_samples
-        );
-        for &(j, b) in &analysed {
-            if j == i || b.dk.is_some() || b.box_of != c.name {
-                continue;
-            }
-            let o = &s.controllers[j];
-            let _ = write!(
-                m,
-                "- against `{}` (mu {:.4}, radius {:.4}, {}/{} stable)",
-                o.name, b.mu_peak, b.stability_radius, b.box_stable, b.box_samples
-            );
-            match (drift(i), drift(j)) {
-                (Some((e, x)), Some((_, y))) if y > 0.0 => {
-                    let _ = write!(
-                        m,
-                        ": nominal peak drift under `{e}` {x:.4e} m against {y:.4e} m ({:+.1} %).",
-                        100.0 * (x / y - 1.0)
-                    );
-                }
-                _ => m.push('.'),
-            }
-            m.push('\n');
-        }
-        let _ = writeln!(
-            m,
-            "\nD-K iteration of `{}`: {} K-steps (wall-clock times in timings.json), stopped: {}; iteration {} returned ({} frequencies). Robust performance at level {:.4} (1.25 times its nominal w -> z norm {:.4}: every building of the box with ||T_zw||_inf below it): mu {:.4} ({}; < 1 holds). The iteration's own mu, at level 1 (the unweighted w -> z), {:.4} ({}).\n",
-            c.name,
-            dk.iterations.len(),
-            dk.stop.replace('_', " "),
-            dk.best,
-            dk.frequencies,
-            dk.performance_level,
-            dk.nominal_norm,
-            dk.performance_mu,
-            if dk.robust_performance {
-                "**holds**"
-            } else {
-                "**does not hold**"
-            },
-            dk.performance_mu_peak,
-            if dk.performance_mu_peak < 1.0 {
-                "level 1 holds"
-            } else {
-                "level 1 does not hold"
-            }
-        );
-        let _ = writeln!(
-            m,
-            "| iteration | gamma | gamma_opt | mu (robust performance, level 1) | complex bound | states |"
-        );
-        let _ = writeln!(m, "|---|---|---|---|---|---|");
-        for (n, it) in dk.iterations.iter().enumerate() {
-            let _ = writeln!(
-                m,
-                "| {n} | {:.4} | {:.4} | {:.4} | {:.4} | {} |",
-                it.gamma, it.gamma_opt, it.mu_peak, it.complex_mu_peak, it.controller_states,
-            );
-        }
-        let _ = writeln!(m);
-    }
-    m
 }

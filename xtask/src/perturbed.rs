@@ -95,18 +95,17 @@ fn spread_device<'a>(exp: &'a Experiment, d: &Designed) -> &'a Device {
     }
 }
 
-/// Fills `fragility` of every design (nothing without `[controller_fragility]`).
+/// The fragility of every design in `ds`, in order (None without `[controller_fragility]`).
 pub fn assess(
     exp: &Experiment,
     nominal: &StructuralModel,
-    designs: &mut [Designed],
+    ds: &[Designed],
     signals: &[Signals],
-) -> Result<(), Error> {
+) -> Result<Vec<Option<FragilitySummary>>, Error> {
     let Some(spec) = &exp.controller_fragility else {
-        return Ok(());
+        return Ok(vec![None; ds.len()]);
     };
     let sig = &signals[spec.excitation];
-    let ds: &[Designed] = designs;
     let check = check_of(exp, spec);
     let results = check_all(
         &check,
@@ -120,8 +119,11 @@ pub fn assess(
             .map(|d| outcome(exp, d, nominal, sig))
             .collect(),
     )?;
-    for ((d, r), nom) in designs.iter_mut().zip(results).zip(nominal_out) {
-        d.fragility = Some(FragilitySummary {
+    Ok(ds
+        .iter()
+        .zip(results)
+        .zip(nominal_out)
+        .map(|((d, r), nom)| FragilitySummary {
             buildings: r.buildings,
             stable: r.stable,
             stability_rate: r.stability_rate,
@@ -146,9 +148,9 @@ pub fn assess(
                 mass_factors: p.mass_factors,
                 found_at: p.found_at.as_str().into(),
             }),
-        });
-    }
-    Ok(())
+        })
+        .map(Some)
+        .collect())
 }
 
 /// plumb-assess's check with `[controller_fragility]`'s settings on this building.

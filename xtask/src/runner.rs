@@ -1,6 +1,6 @@
 //! Orchestration of an experiment: validate, design, simulate, measure, write. The pieces
 //! live elsewhere: [`crate::design`] (one controller), [`crate::run`] (one run),
-//! [`crate::sweeps`], [`crate::figures`], [`crate::report`], [`crate::write`].
+//! [`crate::sweeps`], [`crate::output::figures`], [`crate::output::report`], [`crate::output::write`].
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -10,12 +10,13 @@ use rayon::prelude::*;
 use crate::config::{self, Experiment, Warning};
 use crate::criteria;
 use crate::excite::{self, Signals};
+use crate::output::write::DesignOutputs;
 use crate::output::{self, Staging};
+use crate::output::{captions, figures, report, write};
 use crate::run::{self, RunResult};
 use crate::summary::*;
 use crate::units::{self, Outcome, Unit};
-use crate::write::DesignOutputs;
-use crate::{captions, figures, report, sweeps, write, Error};
+use crate::{sweeps, Error};
 
 /// The exit status of `plumb experiment` (and `merge`) when every experiment was written but
 /// some run, design, Monte Carlo sample or trade-off point did not finish (summary.json
@@ -304,6 +305,7 @@ pub fn run_experiment(
         exp,
         &prep.model,
         &prep.designs,
+        &prep.assessed,
         &prep.design_failures,
         &prep.loops,
     )?;
@@ -364,11 +366,8 @@ pub fn write_results(
         later.extend(r.warnings.iter().cloned());
     }
     // The benchmark criteria: each run against its uncontrolled run, then per controller.
-    let mut run_summaries: Vec<RunSummary> = runs.iter().map(|r| r.summary.clone()).collect();
-    criteria::attach_baselines(exp, &mut run_summaries);
-    for (r, s) in runs.iter_mut().zip(&run_summaries) {
-        r.summary = s.clone();
-    }
+    // The baselines are runs like the others, finished before any summary is built.
+    let run_summaries = criteria::with_baselines(exp, runs.iter().map(|r| &r.summary));
     let crit = criteria::criteria(exp, &run_summaries, &designs.counts);
     let freq = &designs.frequency_responses;
     later.extend(criteria::warnings(exp, &run_summaries, &crit));
@@ -427,22 +426,39 @@ pub fn write_results(
         Some(r) => (Some(r.summary), r.fragility),
         None => (None, None),
     };
-    let mut summary = Summary {
+    let monte_carlo = mc.map(|m| m.summary);
+    let structure = StructureSummary {
+        nfloors: st.nfloors(),
+        natural_frequencies_rad_s: st.modal.frequencies_rad_s.clone(),
+        damping_ratios: st.modal.damping_ratios.clone(),
+        masses_kg: st.masses_kg.clone(),
+        stiffnesses_n_per_m: st.stiffnesses_n_per_m.clone(),
+        heights_m: st.heights_m.clone(),
+        weight_n: criteria::weight_n(exp),
+    };
+    let frequency_responses: Vec<_> = freq.iter().map(|f| f.summary.clone()).collect();
+    let figure_captions = captions::captions(
+        exp,
+        &captions::Shown {
+            figures: &figure_files,
+            runs: &run_summaries,
+            monte_carlo: monte_carlo.as_ref(),
+            tradeoff: tradeoff.as_ref(),
+            ida: ida_summary.as_ref(),
+            fragility: fragility.as_deref(),
+            criteria: &crit,
+            structure: &structure,
+            frequency_responses: &frequency_responses,
+        },
+    );
+    let summary = Summary {
         experiment: exp.name.clone(),
         description: exp.description.clone(),
         config_file: exp.source.display().to_string(),
-        structure: StructureSummary {
-            nfloors: st.nfloors(),
-            natural_frequencies_rad_s: st.modal.frequencies_rad_s.clone(),
-            damping_ratios: st.modal.damping_ratios.clone(),
-            masses_kg: st.masses_kg.clone(),
-            stiffnesses_n_per_m: st.stiffnesses_n_per_m.clone(),
-            heights_m: st.heights_m.clone(),
-            weight_n: criteria::weight_n(exp),
-        },
+        structure,
         controllers: designs.controllers.clone(),
         runs: run_summaries,
-        monte_carlo: mc.map(|m| m.summary),
+        monte_carlo,
         tradeoff,
         ida: ida_summary,
         fragility,
@@ -451,10 +467,9 @@ pub fn write_results(
         warnings,
         criteria: crit,
         excitations: signals.iter().map(excite::summary).collect(),
-        frequency_responses: freq.iter().map(|f| f.summary.clone()).collect(),
-        figure_captions: Vec::new(),
+        frequency_responses,
+        figure_captions,
     };
-    summary.figure_captions = captions::captions(exp, &summary);
     output::write_json(&stage.path("summary.json")?, &summary)?;
     let md = report::markdown(exp, &summary, signals, &figure_files);
     std::fs::write(stage.path("report.md")?, md).map_err(|e| {

@@ -21,10 +21,11 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::config::{self, Experiment, FigureKind, Motion, Suite};
+use crate::output::write::DesignOutputs;
+use crate::output::{self, write};
 use crate::runner::{self, Completed, RunOptions};
 use crate::units::{self, Outcome, Unit};
-use crate::write::DesignOutputs;
-use crate::{output, write, Error};
+use crate::Error;
 
 /// The most shards (array tasks): Slurm's own bound on `MaxArraySize` (4000001, so indices up
 /// to 4000000).
@@ -222,13 +223,16 @@ pub fn designs_hash(d: &DesignOutputs) -> Result<String, Error> {
     Ok(Fnv::default().bytes(text.as_bytes()).hex())
 }
 
-/// Whether run `index`'s histories reach an output (its CSV or a time-history figure); a
-/// shard leaves out the samples of the others.
-fn history_needed(exp: &Experiment, index: usize) -> bool {
+/// Whether run `index`'s histories reach an output (its CSV, a time-history or a hysteresis
+/// figure); a shard leaves out the samples of the others.
+pub fn history_needed(exp: &Experiment, index: usize) -> bool {
     exp.write_csv
-        || exp.figures.iter().any(
-            |f| matches!(&f.kind, FigureKind::TimeHistory { runs, .. } if runs.contains(&index)),
-        )
+        || exp.figures.iter().any(|f| match &f.kind {
+            FigureKind::TimeHistory { runs, .. } | FigureKind::Hysteresis { runs, .. } => {
+                runs.contains(&index)
+            }
+            _ => false,
+        })
 }
 
 /// Loads, validates and hashes a config file.
@@ -280,6 +284,7 @@ pub fn run_shard(
         &exp,
         &prep.model,
         &prep.designs,
+        &prep.assessed,
         &prep.design_failures,
         &prep.loops,
     )?;

@@ -6,7 +6,6 @@ use serde::{Deserialize, Serialize};
 use plumb_lti::StateSpace;
 
 use crate::config::{Quantity, Warning};
-use crate::output::rows;
 use plumb_assess::criteria::{ControllerCriteria, RunMeasures};
 
 /// summary.json.
@@ -909,4 +908,11 @@ pub struct DkIteration {
     pub synthesis_seconds: f64,
     #[serde(skip)]
     pub analysis_seconds: f64,
+}
+
+/// A faer matrix as row-major nested vectors.
+pub fn rows(m: &faer::Mat<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
 }

@@ -122,6 +122,8 @@ pub struct Prepared<'a> {
     pub model: StructuralModel,
     pub signals: Vec<Signals>,
     pub designs: Vec<Designed>,
+    /// Per controller, what the assessments found of its design.
+    pub assessed: Vec<Assessed>,
     /// Per controller, why its design failed (None: designed). A failed design's entry in
     /// `designs` is a stand-in without a controller ([`failed_design`]); its loop is the
     /// uncontrolled building's and is never run.
@@ -131,6 +133,19 @@ pub struct Prepared<'a> {
     /// Per trade-off point, the final gamma bracket of its design once designed here (None
     /// inside for a design without a gamma iteration).
     tradeoff_brackets: Mutex<Vec<Option<Bracket>>>,
+}
+
+/// What the assessments found of one design, beside its [`Designed`] (nothing of it is
+/// written back into the design).
+#[derive(Debug, Clone, Default)]
+pub struct Assessed {
+    /// Stability of the nominal run loop: the design's verdict; a semi-active loop's
+    /// (clipped-optimal through MR dampers) its own, with the building, not its primary's.
+    pub closed_loop_stable: bool,
+    /// `[controller_fragility]`: the closed loop on perturbed buildings.
+    pub fragility: Option<crate::summary::FragilitySummary>,
+    /// Robust stability against a box ([`crate::mu::analyse`]).
+    pub mu: Option<crate::summary::MuSummary>,
 }
 
 /// A final gamma bracket (None: the design had no gamma iteration).
@@ -166,9 +181,7 @@ pub fn failed_design(exp: &Experiment, index: usize) -> Designed {
         conditioning: None,
         reduction: None,
         digital: None,
-        fragility: None,
         dk: None,
-        mu: None,
         effort: None,
         robustness: None,
         robust_levels: None,
@@ -190,30 +203,36 @@ pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
     let signals = signals(exp)?;
     let pb = progress::bar(show, exp.controllers.len() as u64, "design");
     let designed = crate::robustness::design_all(exp, &model, &signals, &pb)?;
-    let results: Vec<Result<(Designed, RunLoop), Error>> = designed
+    type Stages = (Designed, Option<crate::summary::MuSummary>, RunLoop);
+    let results: Vec<Result<Stages, Error>> = designed
         .into_par_iter()
         .enumerate()
         .map(|(c, d)| {
             let device = &exp.controllers[c].device;
-            // the nominal loop belongs to the design: a design whose loop cannot be built fails
-            d.and_then(|d| crate::mu::analyse(exp, d))
-                .and_then(|d| Ok((d.nominal_loop(exp, &model, device)?, d)))
-                .map(|(lp, d)| (d, lp))
+            // the mu analysis and the nominal loop belong to the design: a design whose
+            // analysis or loop cannot be built fails
+            let d = d?;
+            let mu = crate::mu::analyse(exp, &d)?;
+            let lp = d.nominal_loop(exp, &model, device)?;
+            Ok((d, mu, lp))
         })
         .collect();
     pb.finish_and_clear();
     let mut design_failures = vec![None; exp.controllers.len()];
     let mut designs: Vec<Designed> = Vec::with_capacity(results.len());
+    let mut mu = Vec::with_capacity(results.len());
     let mut loops: Vec<Option<RunLoop>> = Vec::with_capacity(results.len());
     for (c, r) in results.into_iter().enumerate() {
         match r {
-            Ok((d, lp)) => {
+            Ok((d, m, lp)) => {
                 designs.push(d);
+                mu.push(m);
                 loops.push(Some(lp));
             }
             Err(e) => {
                 design_failures[c] = Some(e.to_string());
                 designs.push(failed_design(exp, c));
+                mu.push(None);
                 loops.push(None);
             }
         }
@@ -221,23 +240,46 @@ pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
     crate::buildable::check_sample_times(exp, &designs, &signals)?;
     // A clipped-optimal controller's verdict is its own loop's through the dampers (stable
     // with the building), not its primary's linear loop (whose stability design() gave it).
-    for (d, lp) in designs.iter_mut().zip(&loops) {
-        if let Some(lp) = lp.as_ref().filter(|lp| lp.is_semi_active()) {
-            d.closed_loop_stable = lp.is_stable().map_err(|e| Error::NotAvailable {
-                what: format!(
-                    "controller `{}`: the building's poles: {e}",
-                    exp.controllers[d.index].name
-                ),
-            })?;
-        }
-    }
+    let stable: Vec<bool> = first_error(
+        designs
+            .iter()
+            .zip(&loops)
+            .map(
+                |(d, lp)| match lp.as_ref().filter(|lp| lp.is_semi_active()) {
+                    Some(lp) => lp.is_stable().map_err(|e| Error::NotAvailable {
+                        what: format!(
+                            "controller `{}`: the building's poles: {e}",
+                            exp.controllers[d.index].name
+                        ),
+                    }),
+                    None => Ok(d.closed_loop_stable),
+                },
+            )
+            .collect(),
+    )?;
     // the fragility of the designs that exist
-    let (mut ok, failed): (Vec<Designed>, Vec<Designed>) = designs
+    let ok: Vec<Designed> = designs
+        .iter()
+        .filter(|d| design_failures[d.index].is_none())
+        .cloned()
+        .collect();
+    let mut fragility = vec![None; designs.len()];
+    for (d, f) in ok
+        .iter()
+        .zip(crate::perturbed::assess(exp, &model, &ok, &signals)?)
+    {
+        fragility[d.index] = f;
+    }
+    let assessed: Vec<Assessed> = stable
         .into_iter()
-        .partition(|d| design_failures[d.index].is_none());
-    crate::perturbed::assess(exp, &model, &mut ok, &signals)?;
-    let mut designs: Vec<Designed> = ok.into_iter().chain(failed).collect();
-    designs.sort_by_key(|d| d.index);
+        .zip(mu)
+        .zip(fragility)
+        .map(|((closed_loop_stable, mu), fragility)| Assessed {
+            closed_loop_stable,
+            fragility,
+            mu,
+        })
+        .collect();
     // a failed design's stand-in loop: the uncontrolled building (never run)
     let loops: Vec<RunLoop> = first_error(
         loops
@@ -259,6 +301,7 @@ pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
         model,
         signals,
         designs,
+        assessed,
         design_failures,
         loops,
         tradeoff_jobs,

@@ -589,7 +589,6 @@ fn a_clipped_optimal_loop_is_stable_with_the_building_whatever_its_primary() {
     let mut designs: Vec<_> = [lqr, mr].iter().map(|&i| prep.designs[i].clone()).collect();
     for d in &mut designs {
         d.controller = Some(bad.clone());
-        d.fragility = None;
     }
     let device = &exp.controllers[mr].device;
     let linear = designs[1]
@@ -610,10 +609,10 @@ fn a_clipped_optimal_loop_is_stable_with_the_building_whatever_its_primary() {
     assert!(drift.is_finite() && drift < 0.1, "{drift}");
     println!("peak drift through the MR dampers with the anti-damping primary: {drift} m");
     // fragility: the linear loop of that gain is stable on no building, the MR loop on all
-    xtask::perturbed::assess(&exp, &prep.model, &mut designs, &prep.signals).unwrap();
+    let fragility = xtask::perturbed::assess(&exp, &prep.model, &designs, &prep.signals).unwrap();
     let (fl, fm) = (
-        designs[0].fragility.as_ref().unwrap(),
-        designs[1].fragility.as_ref().unwrap(),
+        fragility[0].as_ref().unwrap(),
+        fragility[1].as_ref().unwrap(),
     );
     assert_eq!((fl.stable, fm.stable), (0, 12), "{fl:?} / {fm:?}");
     assert!(fm.destabilising_perturbation.is_none());

@@ -192,3 +192,35 @@ fn xtask_has_no_import_circle() {
         .collect();
     assert!(c.is_empty(), "import circles in xtask/src: {show:#?}");
 }
+
+/// The modules that drive a whole experiment and so may call the output layer: the
+/// orchestration of a run ([`xtask::runner`]), of shards and their merge, and of the Slurm
+/// scripts (their folder is an output folder).
+const CALLERS_OF_OUTPUT: [&str; 3] = ["runner", "shard", "slurm"];
+
+/// Only the output layer (xtask/src/output/) writes files and knows report.md and the
+/// figures: no module of the stages (model, signals, designs, assessments, runs, studies)
+/// imports it, only the orchestration ([`CALLERS_OF_OUTPUT`]).
+#[test]
+fn only_the_orchestration_imports_the_output_layer() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let g = graph(&src);
+    assert!(g.contains_key("output"), "xtask/src/output/ was not found");
+    let climbing: Vec<&String> = g
+        .iter()
+        .filter(|(m, deps)| {
+            deps.contains("output") && *m != "output" && !CALLERS_OF_OUTPUT.contains(&m.as_str())
+        })
+        .map(|(m, _)| m)
+        .collect();
+    assert!(
+        climbing.is_empty(),
+        "modules below the output layer import it: {climbing:?}"
+    );
+    // and the output layer does not call the orchestration back
+    let back: Vec<&&str> = CALLERS_OF_OUTPUT
+        .iter()
+        .filter(|c| g["output"].contains(**c))
+        .collect();
+    assert!(back.is_empty(), "the output layer imports {back:?}");
+}

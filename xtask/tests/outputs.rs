@@ -4,8 +4,8 @@
 mod common;
 use common::empty_dir;
 
+use xtask::output::plot::{self, Labels, Series};
 use xtask::output::{self, Staging};
-use xtask::plot::{self, Labels, Series};
 
 fn labels(title: &str) -> Labels {
     Labels {

@@ -221,6 +221,83 @@ fn merge_refuses_to_write_over_its_shards() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
+/// Every file of folder `d` (relative paths) but timings.json, with its bytes.
+fn files_of(d: &Path) -> std::collections::BTreeMap<PathBuf, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    let mut stack = vec![d.to_path_buf()];
+    while let Some(x) = stack.pop() {
+        for e in std::fs::read_dir(&x).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.file_name().is_some_and(|n| n != "timings.json") {
+                out.insert(
+                    p.strip_prefix(d).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                );
+            }
+        }
+    }
+    out
+}
+
+/// Issue 31: `[output] csv = false` with a hysteresis figure ran unsharded, but a shard
+/// (`--shard 1/1`) and its merge panicked: the shard had left out the histories the figure
+/// draws. The merge now writes what the unsharded run writes, byte for byte (timings.json
+/// aside).
+#[test]
+fn a_hysteresis_figure_without_csv_merges_like_the_unsharded_run() {
+    let dir = tmp_dir("hystshard");
+    let text = BASE.replace(
+        "duration_s = 2.0\n",
+        "duration_s = 2.0\nbuilding = \"yielding\"\n",
+    ) + r#"[yielding]
+yield_drift_m = 0.002
+post_yield_ratio = 0.1
+free_vibration_s = 1.0
+residual_window_s = 0.5
+[output]
+csv = false
+[[figures]]
+file = "hysteresis"
+kind = "hysteresis"
+floor = 1
+runs = [{ controller = "uncontrolled", excitation = "sine" }]
+"#;
+    write(&dir, "base.toml", &text);
+    ok(&plumb(
+        &dir,
+        &["experiment", "base.toml", "--out", "whole", "--quiet"],
+    ));
+    ok(&plumb(
+        &dir,
+        &[
+            "experiment",
+            "base.toml",
+            "--shard",
+            "1/1",
+            "--out",
+            "shards",
+            "--quiet",
+        ],
+    ));
+    ok(&plumb(
+        &dir,
+        &["merge", "shards", "--out", "merged", "--quiet"],
+    ));
+    let (whole, merged) = (files_of(&dir.join("whole")), files_of(&dir.join("merged")));
+    assert!(whole.contains_key(Path::new("hysteresis.svg")));
+    assert!(!whole.keys().any(|p| p.starts_with("histories")));
+    assert_eq!(
+        whole.keys().collect::<Vec<_>>(),
+        merged.keys().collect::<Vec<_>>()
+    );
+    for (p, bytes) in &whole {
+        assert!(merged[p] == *bytes, "{} differs", p.display());
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
 /// A second run replaces an earlier plumb result completely, and leaves no hidden folders.
 #[test]
 fn a_plumb_result_is_replaced_and_nothing_left_beside_it() {

@@ -20,9 +20,7 @@
 //! `[monte_carlo]` samples when the fragility pools them) and motion, one unit for the linear
 //! loops (all intensities) and one per intensity for the nonlinear ones.
 
-pub mod figures;
 pub mod fragility;
-pub mod report;
 
 use serde::{Deserialize, Serialize};
 

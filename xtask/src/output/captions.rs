@@ -3,8 +3,27 @@
 
 use crate::config::{Design, Experiment, Figure, FigureKind, Quantity, Response};
 use crate::criteria::ControllerCriteria;
-use crate::figures::CRITERIA_BARS;
-use crate::summary::{RunSummary, Summary};
+use crate::output::figures::CRITERIA_BARS;
+use crate::summary::{
+    FragilityRow, FrequencyResponseSummary, IdaSummary, MonteCarloSummary, RunSummary,
+    StructureSummary, TradeoffSummary,
+};
+
+/// What the captions read: the finished results the figures show (summary.json's numbers,
+/// before summary.json is built, so that it is built once with its captions).
+#[derive(Debug, Clone, Copy)]
+pub struct Shown<'a> {
+    /// The figures drawn, in order (summary.json `figures`).
+    pub figures: &'a [String],
+    pub runs: &'a [RunSummary],
+    pub monte_carlo: Option<&'a MonteCarloSummary>,
+    pub tradeoff: Option<&'a TradeoffSummary>,
+    pub ida: Option<&'a IdaSummary>,
+    pub fragility: Option<&'a [FragilityRow]>,
+    pub criteria: &'a [ControllerCriteria],
+    pub structure: &'a StructureSummary,
+    pub frequency_responses: &'a [FrequencyResponseSummary],
+}
 
 /// A number with four significant digits: plain for moderate magnitudes, scientific
 /// otherwise.
@@ -60,7 +79,7 @@ fn run_label(r: &RunSummary) -> String {
 }
 
 /// The caption of every figure drawn (`s.figures`, in order).
-pub fn captions(exp: &Experiment, s: &Summary) -> Vec<String> {
+pub fn captions(exp: &Experiment, s: &Shown) -> Vec<String> {
     s.figures
         .iter()
         .filter_map(|file| {
@@ -73,7 +92,7 @@ pub fn captions(exp: &Experiment, s: &Summary) -> Vec<String> {
         .collect()
 }
 
-fn caption(exp: &Experiment, s: &Summary, f: &Figure) -> String {
+fn caption(exp: &Experiment, s: &Shown, f: &Figure) -> String {
     match &f.kind {
         FigureKind::TimeHistory {
             quantity,
@@ -396,7 +415,7 @@ fn ida_names<'a>(exp: &'a Experiment, given: &[usize]) -> Vec<&'a str> {
         .collect()
 }
 
-fn ida_caption(exp: &Experiment, s: &Summary, controllers: &[usize]) -> String {
+fn ida_caption(exp: &Experiment, s: &Shown, controllers: &[usize]) -> String {
     let Some(ida) = &s.ida else {
         return String::new();
     };
@@ -445,7 +464,7 @@ fn ida_caption(exp: &Experiment, s: &Summary, controllers: &[usize]) -> String {
     c
 }
 
-fn fragility_caption(exp: &Experiment, s: &Summary, controllers: &[usize], limit: f64) -> String {
+fn fragility_caption(exp: &Experiment, s: &Shown, controllers: &[usize], limit: f64) -> String {
     let Some(rows) = &s.fragility else {
         return String::new();
     };

@@ -10,6 +10,7 @@ use crate::freq::{self, FrequencyResponse};
 use crate::output::{self, Staging};
 use crate::run::RunResult;
 use crate::summary::{ControllerSummary, SystemFile};
+use crate::units::Assessed;
 use crate::Error;
 
 /// A unit as a file-name-safe suffix: `m/s^2` -> `mps2`, `m/s` -> `mps`.
@@ -45,12 +46,13 @@ pub fn designs(
     exp: &Experiment,
     model: &StructuralModel,
     designs: &[Designed],
+    assessed: &[Assessed],
     design_failures: &[Option<String>],
     loops: &[RunLoop],
 ) -> Result<DesignOutputs, Error> {
     let mut out = Vec::new();
     let mut files = Vec::new();
-    for d in designs {
+    for (d, a) in designs.iter().zip(assessed) {
         let c = &exp.controllers[d.index];
         if let Some(why) = &design_failures[d.index] {
             out.push(failed_summary(exp, d.index, why));
@@ -124,7 +126,7 @@ pub fn designs(
             gamma: d.gamma.filter(|_| own),
             gamma_opt: d.gamma_opt.filter(|_| own),
             achieved_hinf_norm: d.achieved_hinf_norm.filter(|_| own),
-            closed_loop_stable: Some(d.closed_loop_stable),
+            closed_loop_stable: Some(a.closed_loop_stable),
             controller_file: cf,
             plant_file: pf,
             controller_states: d.controller.as_ref().map(|k| k.nstates()),
@@ -133,15 +135,15 @@ pub fn designs(
             conditioning: d.conditioning.clone().filter(|_| own),
             reduction: d.reduction.clone().filter(|_| own),
             digital: d.digital.as_ref().map(crate::buildable::digital_summary),
-            stability_rate: d.fragility.as_ref().map(|f| f.stability_rate),
-            destabilising_perturbation: d
+            stability_rate: a.fragility.as_ref().map(|f| f.stability_rate),
+            destabilising_perturbation: a
                 .fragility
                 .as_ref()
                 .and_then(|f| f.destabilising_perturbation.clone()),
-            fragility: d.fragility.clone(),
-            mu_peak: d.mu.as_ref().map(|m| m.mu_peak),
-            stability_radius: d.mu.as_ref().map(|m| m.stability_radius),
-            mu: d.mu.clone(),
+            fragility: a.fragility.clone(),
+            mu_peak: a.mu.as_ref().map(|m| m.mu_peak),
+            stability_radius: a.mu.as_ref().map(|m| m.stability_radius),
+            mu: a.mu.clone(),
             // a clipped_optimal controller's are its primary's: not its own
             robustly_stable: d
                 .robustness

@@ -1,12 +1,12 @@
 //! The figures an experiment asks for, drawn from its runs, sweeps, frequency responses and
-//! criteria; every series in its controller's look (crate::look), forces in kN or MN.
+//! criteria; every series in its controller's look (crate::output::look), forces in kN or MN.
 
 use crate::config::{Experiment, FigureKind, Quantity, Response};
 use crate::criteria::ControllerCriteria;
 use crate::freq::FrequencyResponse;
-use crate::look;
+use crate::output::look;
+use crate::output::plot::{self, Labels, Level, Series};
 use crate::output::Staging;
-use crate::plot::{self, Labels, Level, Series};
 use crate::run::RunResult;
 use crate::summary::TradeoffSummary;
 use crate::sweeps::MonteCarloResult;
@@ -255,7 +255,7 @@ pub fn draw_all(exp: &Experiment, data: &Drawn<'_>, stage: &Staging) -> Result<V
             }
             FigureKind::Ida { .. } | FigureKind::Fragility { .. } => {
                 let Some(r) = ida else { continue };
-                crate::ida::figures::draw(exp, f, r, &path)?;
+                crate::output::ida_figures::draw(exp, f, r, &path)?;
             }
             FigureKind::Hysteresis {
                 story,
@@ -271,10 +271,10 @@ pub fn draw_all(exp: &Experiment, data: &Drawn<'_>, stage: &Staging) -> Result<V
                     runs: which,
                     restoring: *restoring,
                 };
-                crate::device_figures::draw(exp, &kind, &f.title, runs, &path)?;
+                crate::output::device_figures::draw(exp, &kind, &f.title, runs, &path)?;
             }
             FigureKind::MrDamper { .. } => {
-                crate::device_figures::draw(exp, &f.kind, &f.title, runs, &path)?;
+                crate::output::device_figures::draw(exp, &f.kind, &f.title, runs, &path)?;
             }
             FigureKind::FrequencyResponse { response, .. } => {
                 let Some(fr) = freq.next() else { continue };

@@ -10,22 +10,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-/// Output errors.
-#[derive(Debug, thiserror::Error)]
-pub enum OutputError {
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    #[error("{file}: non-finite value at `{at}`; refusing to write NaN or infinity")]
-    NonFinite { file: String, at: String },
-    #[error("{file}: cannot serialise: {detail}")]
-    Serialise { file: String, detail: String },
-    /// The output folder is refused or cannot be replaced ([`crate::out_dir`]).
-    #[error("{0}")]
-    Dir(#[from] crate::out_dir::OutDirError),
-}
+pub use crate::error::OutputError;
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> OutputError + '_ {
     move |source| OutputError::Io {
@@ -212,11 +197,4 @@ pub fn push_shortest(out: &mut Vec<u8>, buf: &mut zmij::Buffer, x: f64) {
         }
         None => out.extend_from_slice(s),
     }
-}
-
-/// A faer matrix as row-major nested vectors.
-pub fn rows(m: &faer::Mat<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows())
-        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
-        .collect()
 }

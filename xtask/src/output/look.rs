@@ -4,7 +4,7 @@
 use plotters::style::RGBColor;
 
 use crate::config::{Design, Experiment};
-use crate::plot::{Style, PALETTE};
+use crate::output::plot::{Style, PALETTE};
 
 /// The uncontrolled building: dark grey, solid, in every figure.
 const UNCONTROLLED: RGBColor = RGBColor(90, 90, 90);

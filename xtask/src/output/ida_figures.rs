@@ -6,10 +6,10 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::IdaResults;
 use crate::config::{Experiment, Figure, FigureKind};
-use crate::look;
-use crate::plot::{self, check, draw_err, figure, tick, Labels, Mesh, Series};
+use crate::ida::IdaResults;
+use crate::output::look;
+use crate::output::plot::{self, check, draw_err, figure, tick, Labels, Mesh, Series};
 use crate::Error;
 
 /// The given title, or the generated one.
@@ -22,7 +22,7 @@ fn title(given: &str, generated: impl FnOnce() -> String) -> String {
 }
 
 /// The IDA controllers a figure draws (its own list, or all of the IDA's): their names and
-/// colours (each controller's in every figure, crate::look).
+/// colours (each controller's in every figure, crate::output::look).
 fn controllers<'a>(exp: &'a Experiment, given: &[usize]) -> (Vec<&'a str>, Vec<RGBColor>) {
     let all = exp.ida.as_ref().map_or(&[][..], |i| &i.controllers[..]);
     let which = if given.is_empty() { all } else { given };
@@ -101,7 +101,7 @@ fn ida_points(
 
 /// Where a flat line ends: a quarter beyond the largest drift ratio drawn (or the collapse
 /// drift ratio, if larger).
-fn flat_end(s: &super::IdaSummary) -> f64 {
+fn flat_end(s: &crate::ida::IdaSummary) -> f64 {
     let finite = s
         .curves
         .iter()
@@ -243,7 +243,7 @@ fn fragility_curves(
     let mut fitted = Vec::new();
     let mut points = Vec::new();
     for (i, n) in names.iter().enumerate() {
-        let Some(row) = super::fragility_of(r.fragility.as_deref(), n, limit) else {
+        let Some(row) = crate::ida::fragility_of(r.fragility.as_deref(), n, limit) else {
             continue;
         };
         let pts: Vec<(f64, f64)> = xs
@@ -257,7 +257,7 @@ fn fragility_curves(
                 let curve: Vec<(f64, f64)> = (1..=200)
                     .map(|k| {
                         let x = top * k as f64 / 200.0;
-                        (x, super::fragility::norm_cdf((x / m).ln() / b))
+                        (x, crate::ida::fragility::norm_cdf((x / m).ln() / b))
                     })
                     .collect();
                 fitted.push((i, curve));

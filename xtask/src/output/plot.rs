@@ -52,20 +52,7 @@ pub struct Labels {
     pub y: String,
 }
 
-/// Plotting errors (drawing or bad data).
-#[derive(Debug, thiserror::Error)]
-pub enum PlotError {
-    #[error("figure `{figure}`: series `{series}` has a non-finite value at point {index}")]
-    NonFinite {
-        figure: String,
-        series: String,
-        index: usize,
-    },
-    #[error("figure `{figure}`: nothing to draw")]
-    Empty { figure: String },
-    #[error("figure `{figure}`: drawing failed: {detail}")]
-    Draw { figure: String, detail: String },
-}
+pub use crate::error::PlotError;
 
 /// The palette of the series (colour-blind-safe order of the tab10 colours).
 pub const PALETTE: [RGBColor; 6] = [

@@ -237,7 +237,7 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
     }
     let _ = writeln!(m, "Configuration: `{}`.\n", s.config_file);
     failures_section(&mut m, s);
-    m.push_str(&crate::robustness::verdicts(s));
+    m.push_str(&super::sections::verdicts(s));
     if !s.warnings.is_empty() {
         let _ = writeln!(m, "## Warnings\n");
         for w in &s.warnings {
@@ -287,8 +287,8 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
         );
     }
 
-    m.push_str(&crate::buildable::report_section(s));
-    m.push_str(&crate::robustness::report_section(s));
+    m.push_str(&super::sections::buildable(s));
+    m.push_str(&super::sections::robustness(s));
     criteria_section(&mut m, s);
 
     let _ = writeln!(m, "\n## Peak responses\n");
@@ -459,7 +459,7 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
         let _ = writeln!(m);
     }
 
-    m.push_str(&crate::device_report::section(exp, s));
+    m.push_str(&crate::output::device_report::section(exp, s));
 
     if let Some(mc) = &s.monte_carlo {
         let _ = writeln!(m, "## Robustness (Monte Carlo)\n");
@@ -501,7 +501,7 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
         let _ = writeln!(m);
     }
 
-    m.push_str(&crate::mu::report_section(exp, s));
+    m.push_str(&super::sections::mu(exp, s));
 
     if let Some(t) = &s.tradeoff {
         let _ = writeln!(m, "## Trade-off sweep (excitation `{}`)\n", t.excitation);
@@ -525,7 +525,7 @@ pub fn markdown(exp: &Experiment, s: &Summary, signals: &[Signals], figures: &[S
     }
 
     if let Some(ida) = &s.ida {
-        m.push_str(&crate::ida::report::markdown(
+        m.push_str(&crate::output::ida_report::markdown(
             exp,
             ida,
             s.fragility.as_deref(),
@@ -581,7 +581,7 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
             );
         }
     }
-    m.push_str(&crate::robustness::verdicts(s));
+    m.push_str(&super::sections::verdicts(s));
     // columns as wide as their longest entry, so that long names keep the table aligned
     let wn = s
         .controllers
@@ -618,7 +618,7 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
             } else {
                 "FAILED".into()
             },
-            crate::robustness::column(c)
+            super::sections::column(c)
         );
     }
     let _ = writeln!(
@@ -693,7 +693,10 @@ pub fn screen(exp: &Experiment, s: &Summary, out: &Path, seconds: f64) -> String
         }
     }
     if let Some(ida) = &s.ida {
-        m.push_str(&crate::ida::report::screen(ida, s.fragility.as_deref()));
+        m.push_str(&crate::output::ida_report::screen(
+            ida,
+            s.fragility.as_deref(),
+        ));
     }
     if let Some(t) = &s.tradeoff {
         let _ = writeln!(

@@ -6,7 +6,7 @@
 use std::path::Path;
 
 use crate::config::{Device, Experiment, FigureKind, LoopAxis, Quantity};
-use crate::plot::{self, Labels, Series};
+use crate::output::plot::{self, Labels, Series};
 use crate::run::RunResult;
 use crate::Error;
 
@@ -53,7 +53,19 @@ fn hysteresis(
     let mut series = Vec::new();
     for &i in which {
         let r = &runs[i];
-        let drift = &r.history.get(Quantity::Drift).values[j];
+        // a history left out (by a shard, for a run no output needed) is an error, not a panic
+        let missing = || Error::NotAvailable {
+            what: format!(
+                "figure `{title}`: run `{}` has no history of story {story}",
+                crate::run::run_name(exp, r.key)
+            ),
+        };
+        let drift = r
+            .history
+            .get(Quantity::Drift)
+            .values
+            .get(j)
+            .ok_or_else(missing)?;
         let force: &[f64] = if restoring {
             let y = r
                 .devices
@@ -65,11 +77,11 @@ fn hysteresis(
                         crate::run::run_name(exp, r.key)
                     ),
                 })?;
-            &y.story_force_n[j]
+            y.story_force_n.get(j).ok_or_else(missing)?
         } else {
             let q = r.history.get(Quantity::Force);
             unit = q.unit.clone();
-            &q.values[j]
+            q.values.get(j).ok_or_else(missing)?
         };
         series.push(Series {
             label: format!(
@@ -77,7 +89,7 @@ fn hysteresis(
                 exp.controllers[r.key.controller].name, exp.excitations[r.key.excitation].name
             ),
             points: drift.iter().copied().zip(force.iter().copied()).collect(),
-            style: Some(crate::look::style(exp, r.key.controller)),
+            style: Some(crate::output::look::style(exp, r.key.controller)),
         });
     }
     let what = if restoring {

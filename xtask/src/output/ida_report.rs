@@ -2,8 +2,8 @@
 
 use std::fmt::Write;
 
-use super::{fragility_of, FragilityRow, IdaSummary};
 use crate::config::{Device, Experiment};
+use crate::ida::{fragility_of, FragilityRow, IdaSummary};
 
 fn pct(x: f64) -> String {
     format!("{:.3}", 100.0 * x)

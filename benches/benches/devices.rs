@@ -19,7 +19,7 @@ use plumb_benches::record::{el_centro, GroundRecord};
 use plumb_lti::StateSpace;
 use plumb_sim::{
     inter_story_drift, inter_story_velocity, ActuatorModel, BoucWenStory, ClosedLoop,
-    ClosedLoopOptions, Device, EvaluationLoop, EvaluationOptions, Excitation, HydraulicActuator,
+    ClosedLoopOptions, Device, EvaluationLoop, EvaluationOptions, Disturbance, HydraulicActuator,
     HystereticStories, MrDamper,
 };
 use plumb_structure::presets::{seed_actuators, seed_building, seed_sensors};
@@ -129,7 +129,7 @@ fn group(c: &mut Criterion, name: &str, backoff: f64, keep: &[&str]) {
             return;
         }
     };
-    let ex = Excitation::ground(rec.dt, rec.accel_mps2.clone());
+    let ex = Disturbance::ground(rec.dt, rec.accel_mps2.clone());
     let Ok(exact) = ClosedLoop::new(&s.plant, 3, 5, &s.physical, Some(&k)) else {
         eprintln!("{name}: closed loop failed; not timed");
         return;

@@ -4,7 +4,7 @@
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_riccati::{care_with, Care, CareMethod, CareOptions, RiccatiError};
-use plumb_sim::{lsim, Histories, Hold, Record};
+use plumb_sim::{lsim, Histories, Hold, Recording};
 use plumb_synthesis::{hinfsyn, Conditioning, HinfOptions, HinfSolution};
 
 use crate::problems::CareProblem;
@@ -53,7 +53,7 @@ pub fn simulate(sys: &StateSpace, rec: &GroundRecord) -> Result<Histories, Strin
         rec.dt,
         None,
         Hold::Foh,
-        &Record::Outputs,
+        &Recording::Outputs,
     )
     .map_err(|e| e.to_string())
 }

@@ -5,7 +5,7 @@
 use plumb_lti::StateSpace;
 use plumb_sim::{
     lsim_with, BatchLsim, BatchOptions, Histories, Hold, LsimMethod, LsimOptions, LsimPlan,
-    ModalOptions, Record,
+    ModalOptions, Recording,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -76,7 +76,7 @@ pub fn plan(sys: &StateSpace, dt: f64, method: LsimMethod) -> Result<LsimPlan, S
         sys,
         dt,
         Hold::Foh,
-        &Record::Outputs,
+        &Recording::Outputs,
         method,
         &ModalOptions::default(),
     )

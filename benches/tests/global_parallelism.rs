@@ -18,7 +18,7 @@ use plumb_excitation::spectral::periodogram;
 use plumb_excitation::stochastic::{kanai_tajimi, FilteredNoiseOptions, KanaiTajimi, TimeGrid};
 use plumb_lti::{BalredMethod, DigitalController, Discretisation, ReducedOrder};
 use plumb_riccati::{care_lqr_with, care_with, CareMethod, CareOptions};
-use plumb_sim::{lsim_with, Excitation, Hold, LsimOptions, Record, SampledLoop, SampledOptions};
+use plumb_sim::{lsim_with, Disturbance, Hold, LsimOptions, Recording, SampledLoop, SampledOptions};
 use plumb_sync::{check_coupling, Alpha};
 use plumb_synthesis::{hinfsyn, reduce_controller, HinfOptions};
 
@@ -96,7 +96,7 @@ fn run(inp: &Inputs, parallelism: Parallelism) -> Vec<(&'static str, Vec<f64>)> 
     ));
     let rec = &inp.record;
     let mut lopts = LsimOptions::default()
-        .with_record(Record::Outputs)
+        .with_record(Recording::Outputs)
         .with_parallelism(parallelism);
     lopts.hold = Hold::Foh;
     let h = lsim_with(&cl, &[&rec.accel_mps2[..2000]], rec.dt, &lopts).unwrap();
@@ -141,7 +141,7 @@ fn run(inp: &Inputs, parallelism: Parallelism) -> Vec<(&'static str, Vec<f64>)> 
     )
     .unwrap()
     .simulate(
-        &Excitation::ground(rec.dt, rec.accel_mps2[..2000].to_vec()),
+        &Disturbance::ground(rec.dt, rec.accel_mps2[..2000].to_vec()),
         &SampledOptions::default(),
     )
     .unwrap();

@@ -12,7 +12,7 @@ use plumb_excitation::uncertainty::{
     Distribution, ParameterSampler, ParameterSpec, Perturbation, Scope,
 };
 use plumb_excitation::Record;
-use plumb_sim::{ClosedLoop, ClosedLoopOptions, Excitation};
+use plumb_sim::{ClosedLoop, ClosedLoopOptions, Disturbance};
 use plumb_structure::presets::{seed_actuators, seed_building, seed_sensors};
 use plumb_sync::{Alpha, RegulatedOutputs};
 use plumb_synthesis::{hinfsyn, HinfOptions};
@@ -36,7 +36,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     // one run's histories, plumb-structure's layout (forces per story in N: MN control units)
     let run = |r: &Record, k| -> Result<_, Box<dyn Error>> {
         let h = ClosedLoop::new(&plant, nmeas, ncon, &physical, k)?.simulate(
-            &Excitation::ground(r.dt, r.accel_mps2.clone()),
+            &Disturbance::ground(r.dt, r.accel_mps2.clone()),
             &ClosedLoopOptions::default(),
         )?;
         let get = |p: &str| -> Result<Vec<Vec<f64>>, Box<dyn Error>> {

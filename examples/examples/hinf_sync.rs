@@ -19,7 +19,7 @@ use std::error::Error;
 use std::path::Path;
 
 use plumb_excitation::Record;
-use plumb_sim::{ClosedLoop, ClosedLoopOptions, Excitation, Histories};
+use plumb_sim::{ClosedLoop, ClosedLoopOptions, Disturbance, Histories};
 use plumb_structure::presets::{seed_actuators, seed_building, seed_sensors};
 use plumb_sync::{Alpha, RegulatedOutputs};
 use plumb_synthesis::{hinfsyn, HinfOptions};
@@ -60,7 +60,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     // 4. El Centro 1940 N-S (m/s^2 at 0.01 s), unscaled
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../records/RSN6_IMPVALL_ELC180.AT2");
     let record = Record::read_at2(&path)?;
-    let excitation = Excitation::ground(record.dt, record.accel_mps2.clone());
+    let excitation = Disturbance::ground(record.dt, record.accel_mps2.clone());
     println!(
         "El Centro: {} samples at {} s, PGA {:.3} m/s^2",
         record.accel_mps2.len(),

@@ -2,7 +2,7 @@
 
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
-use plumb_sim::{BatchOptions, Hold, LsimMethod, LsimOptions, LsimPath, LsimReport, Record};
+use plumb_sim::{BatchOptions, Hold, LsimMethod, LsimOptions, LsimPath, LsimReport, Recording};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
@@ -56,7 +56,7 @@ fn rows_array<'py>(py: Python<'py>, rows: &[Vec<f64>]) -> Bound<'py, numpy::PyAr
     Array2::from_shape_fn((rows.len(), n), |(i, k)| rows[i][k]).into_pyarray(py)
 }
 
-fn options(x0: Option<Vec<f64>>, hold: Hold, record: Record, method: LsimMethod) -> LsimOptions {
+fn options(x0: Option<Vec<f64>>, hold: Hold, record: Recording, method: LsimMethod) -> LsimOptions {
     let mut o = LsimOptions::default()
         .with_record(record)
         .with_method(method);
@@ -85,9 +85,9 @@ pub fn lsim<'py>(
     let dt = scalar("dt", dt, true)?;
     let x0 = x0.as_ref().map(|x| vec1("X0", x)).transpose()?;
     let record = if return_x {
-        Record::StatesAndOutputs
+        Recording::StatesAndOutputs
     } else {
-        Record::Outputs
+        Recording::Outputs
     };
     let opts = options(x0, self::hold(hold)?, record, self::method(method)?);
     let (nx, ny) = (s.nstates(), s.noutputs());
@@ -143,7 +143,7 @@ pub fn lsim_batch<'py>(
     let opts = options(
         x0,
         self::hold(hold)?,
-        Record::Outputs,
+        Recording::Outputs,
         self::method(method)?,
     );
     let mut b = BatchOptions::default();
@@ -191,9 +191,9 @@ pub fn dlsim<'py>(
     let dt = scalar("dt", dt, true)?;
     let x0 = x0.as_ref().map(|x| vec1("X0", x)).transpose()?;
     let record = if return_x {
-        Record::StatesAndOutputs
+        Recording::StatesAndOutputs
     } else {
-        Record::Outputs
+        Recording::Outputs
     };
     let (nx, ny) = (s.nstates(), s.noutputs());
     let h = py

@@ -6,8 +6,9 @@
 
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    Channel, ClosedLoop, ClosedLoopOptions, Divergence, Excitation, Histories, Hold, Kernel,
-    LsimPlan, NonlinearClosedLoop, NonlinearOptions, Record, SampledLoop, SampledOptions, SimError,
+    Channel, ClosedLoop, ClosedLoopOptions, Disturbance, Divergence, Histories, Hold, Kernel,
+    LsimPlan, NonlinearClosedLoop, NonlinearOptions, Recording, SampledLoop, SampledOptions,
+    SimError,
 };
 use plumb_structure::StructuralModel;
 
@@ -183,8 +184,8 @@ impl RunLoop {
     }
 
     /// The excitation of plumb-sim from the signals: ground, noise per sensor, f.
-    fn excitation(&self, sig: &Signals) -> Excitation {
-        let mut ex = Excitation::ground(sig.dt, sig.ground.clone());
+    fn excitation(&self, sig: &Signals) -> Disturbance {
+        let mut ex = Disturbance::ground(sig.dt, sig.ground.clone());
         if let Some(noise) = &sig.noise {
             for (name, v) in self.noise_names.iter().zip(noise) {
                 ex = ex.with_channel(Channel::Name(name.clone()), v.clone());
@@ -376,7 +377,7 @@ impl RunLoop {
     /// `1 / cos(w dt / 2)` times its sampled peak, 1 / 0.95 up to w = 63 rad/s at dt = 0.01 s.
     fn unclipped(
         &self,
-        ex: &Excitation,
+        ex: &Disturbance,
     ) -> Result<Option<(Histories, Option<DeviceRun>)>, SimError> {
         let Some(ev) = &self.evaluation else {
             return Ok(None);
@@ -418,7 +419,7 @@ impl RunLoop {
         ground: &[f64],
         label: &str,
     ) -> Result<Vec<f64>, SimError> {
-        let ex = Excitation::ground(dt, ground.to_vec());
+        let ex = Disturbance::ground(dt, ground.to_vec());
         let peaks = match &self.evaluation {
             Some(ev) => ev.peak_drifts(ex, true, label)?,
             None => None,
@@ -430,7 +431,7 @@ impl RunLoop {
     }
 
     /// The run through the devices on the linear building, if the loop has devices.
-    fn device_run(&self, ex: Excitation) -> Result<Option<Histories>, SimError> {
+    fn device_run(&self, ex: Disturbance) -> Result<Option<Histories>, SimError> {
         if let Some((h, _)) = self.unclipped(&ex)? {
             return Ok(Some(h));
         }
@@ -446,7 +447,7 @@ impl RunLoop {
     pub fn peak_drifts(&self, dt: f64, ground: &[f64]) -> Result<Vec<f64>, SimError> {
         let sys = self.linear.system();
         let drift = |name: &String| name.starts_with("drift_story");
-        let stepped = |ex: &Excitation| -> Option<Result<Histories, SimError>> {
+        let stepped = |ex: &Disturbance| -> Option<Result<Histories, SimError>> {
             if let Some(s) = &self.sampled {
                 return Some(s.simulate(ex, &SampledOptions::default()));
             }
@@ -456,7 +457,7 @@ impl RunLoop {
                     .map(|r| r.histories),
             )
         };
-        let ex = Excitation::ground(dt, ground.to_vec());
+        let ex = Disturbance::ground(dt, ground.to_vec());
         let device = self.device_run(ex.clone())?.map(Ok);
         let h = match device.or_else(|| stepped(&ex)) {
             Some(h) => {
@@ -472,7 +473,7 @@ impl RunLoop {
                 let rows: Vec<usize> = (0..sys.output_names.len())
                     .filter(|&i| drift(&sys.output_names[i]))
                     .collect();
-                let plan = LsimPlan::new(sys, dt, Hold::Foh, &Record::OutputIndices(rows))?;
+                let plan = LsimPlan::new(sys, dt, Hold::Foh, &Recording::OutputIndices(rows))?;
                 // The ground acceleration is w channel 0 (ClosedLoop::new); the others are zero.
                 let zeros = vec![0.0; ground.len()];
                 let w: Vec<&[f64]> = (0..sys.b.ncols())

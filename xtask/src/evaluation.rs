@@ -8,8 +8,8 @@
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    inter_story_drift, inter_story_velocity, Device as SimDevice, EvaluationLoop,
-    EvaluationOptions, Excitation, Histories, HystereticStories, SimError,
+    inter_story_drift, inter_story_velocity, Device as SimDevice, Disturbance, EvaluationLoop,
+    EvaluationOptions, Histories, HystereticStories, SimError,
 };
 use plumb_structure::{ShearBuilding, StructuralModel};
 use serde::{Deserialize, Serialize};
@@ -218,7 +218,7 @@ impl Evaluation {
     /// the linear one; `None` when this loop does not apply (a linear run).
     pub fn simulate(
         &self,
-        ex: Excitation,
+        ex: Disturbance,
         yielding: bool,
         label: &str,
     ) -> Result<Option<(Histories, DeviceRun)>, SimError> {
@@ -236,7 +236,7 @@ impl Evaluation {
     /// apply.
     pub fn peak_drifts(
         &self,
-        ex: Excitation,
+        ex: Disturbance,
         yielding: bool,
         label: &str,
     ) -> Result<Option<Vec<f64>>, SimError> {
@@ -257,7 +257,7 @@ impl Evaluation {
 
     fn simulate_with(
         &self,
-        ex: Excitation,
+        ex: Disturbance,
         yielding: bool,
         label: &str,
         rest: bool,

@@ -488,7 +488,7 @@ fn measurements_equal_the_closed_loops_own() {
     let physical = model.physical_outputs().unwrap();
     let cl = plumb_sim::ClosedLoop::new(&p.sys, p.nmeas, p.ncon, &physical, d.controller.as_ref())
         .unwrap();
-    let mut ex = plumb_sim::Excitation::ground(sig.dt, sig.ground.clone());
+    let mut ex = plumb_sim::Disturbance::ground(sig.dt, sig.ground.clone());
     for (name, v) in model.names.noise.iter().zip(sig.noise.as_ref().unwrap()) {
         ex = ex.with_channel(plumb_sim::Channel::Name(name.clone()), v.clone());
     }

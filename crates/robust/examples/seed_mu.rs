@@ -18,7 +18,7 @@ use faer::Mat;
 use plumb_excitation::Record;
 use plumb_lti::StateSpace;
 use plumb_robust::{musyn, robstab, BlockStructure, MuOptions, MusynOptions};
-use plumb_sim::{lsim, Hold, Record as SimRecord};
+use plumb_sim::{lsim, Hold, Recording};
 use plumb_structure::UncertainModel;
 use plumb_synthesis::{hinfsyn, HinfOptions};
 use rand::{Rng, SeedableRng};
@@ -88,7 +88,7 @@ fn peak_drift(um: &UncertainModel, k: &StateSpace, record: &Record, with_f: bool
         record.dt,
         None,
         Hold::Foh,
-        &SimRecord::OutputIndices(drift_rows),
+        &Recording::OutputIndices(drift_rows),
     )
     .unwrap();
     h.signals

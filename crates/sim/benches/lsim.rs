@@ -9,7 +9,7 @@ mod common;
 use common::*;
 use criterion::{criterion_group, criterion_main, Criterion};
 use plumb_sim::{
-    ClosedLoop, ClosedLoopOptions, Divergence, Excitation, Hold, Kernel, LsimPlan, Record,
+    ClosedLoop, ClosedLoopOptions, Disturbance, Divergence, Hold, Kernel, LsimPlan, Recording,
 };
 use std::time::Duration;
 
@@ -28,7 +28,7 @@ fn bench(c: &mut Criterion) {
             *v = 0.02 * ((10.0 + j as f64) * kk as f64 * dt).sin();
         }
     }
-    let record = Record::OutputIndices((0..30).collect());
+    let record = Recording::OutputIndices((0..30).collect());
     let plan = LsimPlan::new(&sys, dt, Hold::Foh, &record).unwrap();
     let mut g = c.benchmark_group("lsim_foh_20x10_5372");
     g.sample_size(20)
@@ -49,7 +49,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("discretise_only", |bb| {
         bb.iter(|| LsimPlan::new(&sys, dt, Hold::Foh, &record).unwrap())
     });
-    let mut ex = Excitation::ground(dt, ag.clone());
+    let mut ex = Disturbance::ground(dt, ag.clone());
     for (j, ch) in w.iter().enumerate().skip(1) {
         ex = ex.with_channel(plumb_sim::Channel::Index(j), ch.clone());
     }

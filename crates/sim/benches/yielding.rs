@@ -9,14 +9,14 @@ mod common;
 
 use common::*;
 use criterion::{criterion_group, criterion_main, Criterion};
-use plumb_sim::{BoucWenShape, Device, EvaluationLoop, EvaluationOptions, Excitation, Integrator};
+use plumb_sim::{BoucWenShape, Device, Disturbance, EvaluationLoop, EvaluationOptions, Integrator};
 use std::time::Duration;
 
 fn bench(c: &mut Criterion) {
     let b = seed_building();
     let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.0));
     let (ag, dt, _) = el_centro();
-    let ex = Excitation::ground(dt, ag[..2001].to_vec());
+    let ex = Disturbance::ground(dt, ag[..2001].to_vec());
     let peaks = drift_peaks(&linear_run(&p, &phys, &k, &ex));
     let dy: Vec<f64> = peaks.iter().map(|p| 0.5 * p).collect();
     let mut group = c.benchmark_group("yielding");

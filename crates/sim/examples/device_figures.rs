@@ -21,8 +21,8 @@ use common::*;
 use faer::Mat;
 use plotters::prelude::*;
 use plumb_sim::{
-    BoucWenStory, ClosedLoop, ClosedLoopOptions, Device, EvaluationLoop, EvaluationOptions,
-    Excitation, HystereticStories, MrDamper,
+    BoucWenStory, ClosedLoop, ClosedLoopOptions, Device, Disturbance, EvaluationLoop,
+    EvaluationOptions, HystereticStories, MrDamper,
 };
 
 const COLORS: [RGBColor; 4] = [
@@ -117,7 +117,7 @@ fn yielding(dir: &Path) -> Result<(), Box<dyn Error>> {
     let b = seed_building();
     let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.0));
     let (ag, dt, _) = el_centro();
-    let ex = Excitation::ground(dt, ag[..2001].to_vec());
+    let ex = Disturbance::ground(dt, ag[..2001].to_vec());
     let lin =
         ClosedLoop::new(&p, 5, 5, &phys, Some(&k))?.simulate(&ex, &ClosedLoopOptions::default())?;
     let n = 5;

@@ -22,8 +22,8 @@ use plumb_lti::{well_posed_loop, StateSpace};
 
 use crate::evaluation::Rates;
 use crate::inputs::resample_linear;
-use crate::interconnect::{Excitation, Loop};
-use crate::lsim::{window_samples, Divergence, Hold, Kernel, LsimPlan, Record};
+use crate::interconnect::{Disturbance, Loop};
+use crate::lsim::{window_samples, Divergence, Hold, Kernel, LsimPlan, Recording};
 use crate::{Histories, SimError};
 
 /// `E = (I - Dk D22)^-1`, with a typed error when the loop is ill-posed by plumb-lti's
@@ -53,7 +53,7 @@ pub(crate) fn loop_inverse(dk: &Mat<f64>, d22: &Mat<f64>) -> Result<Mat<f64>, Si
 /// `None`), with the indices `(k0, k1)` of the first and last sample kept.
 pub(crate) fn windowed_w(
     lp: &Loop,
-    excitation: &Excitation,
+    excitation: &Disturbance,
     window: Option<(f64, f64)>,
 ) -> Result<(Vec<Vec<f64>>, usize, usize), SimError> {
     let w = lp.w_samples(excitation)?;
@@ -352,7 +352,7 @@ impl ClosedLoop {
     /// `dt / refine`). `final_state` is [x; xk].
     pub fn simulate(
         &self,
-        excitation: &Excitation,
+        excitation: &Disturbance,
         opts: &ClosedLoopOptions,
     ) -> Result<Histories, SimError> {
         let (w, k0, _) = windowed_w(&self.lp, excitation, opts.window)?;
@@ -374,7 +374,7 @@ impl ClosedLoop {
             &self.system,
             dt_run,
             opts.hold,
-            &Record::OutputIndices(rows.clone()),
+            &Recording::OutputIndices(rows.clone()),
         )?
         .with_parallelism(opts.parallelism);
         let mut h = plan.run(&w, x0.as_deref(), opts.divergence, Kernel::default())?;

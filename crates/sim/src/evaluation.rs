@@ -54,7 +54,7 @@ use crate::actuator::ActuatorModel;
 use crate::closed_loop::{loop_inverse, loop_x0, windowed_w};
 use crate::hysteresis::{residual_drift, HystereticStories};
 use crate::inputs::{check_dt, resample_linear, SampledInputs};
-use crate::interconnect::{Excitation, Loop};
+use crate::interconnect::{Disturbance, Loop};
 use crate::matvec::matvec;
 use crate::mr_damper::MrDamper;
 use crate::ode::{dopri45_detailed, Dopri45Options, OdeFailure, OdeStats, Rhs};
@@ -679,7 +679,7 @@ impl EvaluationLoop {
     /// Simulates under `excitation`; outputs at the excitation's samples (or `dt / refine`).
     pub fn simulate(
         &self,
-        excitation: &Excitation,
+        excitation: &Disturbance,
         opts: &EvaluationOptions,
     ) -> Result<EvaluationRun, SimError> {
         self.check()?;

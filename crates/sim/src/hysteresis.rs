@@ -27,7 +27,7 @@
 use faer::Mat;
 
 use crate::mr_damper::abs_pow;
-use crate::{Excitation, SimError};
+use crate::{Disturbance, SimError};
 
 /// Bouc-Wen shape parameters. The default, `A = 1`, `beta = gamma = 0.5`, `n = 2`, is the
 /// usual symmetric smooth shape (e.g. the Bouc-Wen examples of OpenSees' `BoucWen` material
@@ -216,7 +216,7 @@ impl HystereticStories {
 
 /// Residual drift: the mean of `drift` over the last `window` seconds of the history `t`
 /// (the whole history if it is shorter). Run the record followed by free vibration
-/// ([`Excitation::with_free_vibration`]) so the mean is taken at rest: the oscillation about
+/// ([`Disturbance::with_free_vibration`]) so the mean is taken at rest: the oscillation about
 /// the permanent offset has decayed and averages out over the window.
 pub fn residual_drift(t: &[f64], drift: &[f64], window: f64) -> f64 {
     let n = t.len().min(drift.len());
@@ -237,7 +237,7 @@ pub fn residual_drift(t: &[f64], drift: &[f64], window: f64) -> f64 {
     area / (t[n - 1] - t[first])
 }
 
-impl Excitation {
+impl Disturbance {
     /// The excitation followed by `seconds` of rest (every channel zero), to let the
     /// structure come to rest for [`residual_drift`]. Rounded up to whole samples.
     pub fn with_free_vibration(mut self, seconds: f64) -> Result<Self, SimError> {

@@ -1,6 +1,6 @@
 //! The pieces of a closed loop: generalised plant P (w, u -> z, y), the building's
 //! physical-output system (inputs [ground acceleration; u], same state as P), and a controller
-//! u = K y (positive feedback, as hinfsyn returns it); plus the excitation.
+//! u = K y (positive feedback, as hinfsyn returns it); plus the loop's disturbance w.
 
 use faer::Mat;
 use plumb_dense::max_abs;
@@ -18,10 +18,10 @@ pub enum Channel {
     Name(String),
 }
 
-/// Excitation of a closed-loop run: ground acceleration and other w channels, all sampled at
+/// The disturbance w of a closed-loop run: ground acceleration and other w channels, all sampled at
 /// `dt` from t = 0 and equally long. Unlisted w channels are zero.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Excitation {
+pub struct Disturbance {
     /// Sample step (s).
     pub dt: f64,
     /// Ground acceleration samples (m/s^2), fed to the ground w channel and to the physical
@@ -31,7 +31,7 @@ pub struct Excitation {
     pub channels: Vec<(Channel, Vec<f64>)>,
 }
 
-impl Excitation {
+impl Disturbance {
     /// Ground acceleration only.
     pub fn ground(dt: f64, ground: Vec<f64>) -> Self {
         Self {
@@ -192,7 +192,7 @@ impl Loop {
     }
 
     /// The w samples (one Vec per w channel) of an excitation; ground into its channel.
-    pub fn w_samples(&self, ex: &Excitation) -> Result<Vec<Vec<f64>>, SimError> {
+    pub fn w_samples(&self, ex: &Disturbance) -> Result<Vec<Vec<f64>>, SimError> {
         check_dt(ex.dt, "excitation dt")?;
         let n = ex.ground.len();
         if n < 2 {

@@ -3,7 +3,7 @@
 //! - LTI systems with sampled inputs, exactly: [`lsim`] / [`lsim_with`] / [`LsimPlan`] on
 //!   plumb-lti's first-order-hold (`c2d_foh`, exact for inputs linear between samples, i.e.
 //!   ground-motion records) and zero-order-hold (`c2d_zoh`) discretisations; an
-//!   allocation-free step loop; the recorded signals chosen up front ([`Record`]); a dense or
+//!   allocation-free step loop; the recorded signals chosen up front ([`Recording`]); a dense or
 //!   a modal (block-diagonal, O(n) per step) recursion ([`LsimMethod`]), the one used and its
 //!   error bound in each result's [`LsimReport`]; many runs through one system in one call
 //!   ([`lsim_batch`], [`LsimPlan::run_batch`]: peaks and RMS per run, histories on request,
@@ -25,7 +25,7 @@
 //!   damper). Linear actuators also append to the plant for the exact simulation
 //!   ([`actuated_plant`]).
 //! - Yielding: [`BoucWenStory`] restoring forces, dissipated hysteretic energy,
-//!   [`residual_drift`] after [`Excitation::with_free_vibration`].
+//!   [`residual_drift`] after [`Disturbance::with_free_vibration`].
 //! - Sampled-data loops: [`SampledLoop`], the continuous building simulated exactly between
 //!   the samples of a digital controller (plumb-lti's `DigitalController`: ZOH or Tustin, any
 //!   sample time that is an integer multiple or fraction of the record step, a delay of whole
@@ -41,6 +41,10 @@
 //!   damage criteria J7-J10 ([`PlasticRun::responses`], [`damage_criteria`]).
 //!
 //! Results are [`Histories`]: a time vector and one `Vec` per signal, with names and units.
+//!
+//! Names: a closed loop's inputs are its [`Disturbance`] (the ground acceleration and the other
+//! w channels of the generalised plant; plumb-excitation's `Record` is the ground-motion record
+//! one is made from), and what a run keeps is its [`Recording`] (which states and outputs).
 
 // Numeric kernels index several arrays in one loop, and `!(a <= b)` is the NaN-aware test
 // (a NaN norm counts as divergence).
@@ -79,9 +83,9 @@ pub use evaluation::{Device, EvaluationLoop, EvaluationOptions, EvaluationRun, I
 pub use histories::{Histories, Lsim};
 pub use hysteresis::{residual_drift, BoucWenShape, BoucWenStory, HystereticStories};
 pub use inputs::{resample_linear, SampledInputs};
-pub use interconnect::{Channel, Excitation};
+pub use interconnect::{Channel, Disturbance};
 pub use linear_rhs::LinearRhs;
-pub use lsim::{lsim, lsim_with, Divergence, Hold, Kernel, LsimOptions, LsimPlan, Record};
+pub use lsim::{lsim, lsim_with, Divergence, Hold, Kernel, LsimOptions, LsimPlan, Recording};
 pub use modal::{LsimMethod, LsimPath, LsimReport, ModalOptions, ModalReport};
 pub use mr_damper::MrDamper;
 pub use nonlinear::{

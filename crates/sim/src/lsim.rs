@@ -46,7 +46,7 @@ pub enum Hold {
 
 /// Which signals to record, chosen before the run.
 #[derive(Debug, Clone, PartialEq, Default)]
-pub enum Record {
+pub enum Recording {
     /// All states, named `x1`, `x2`, ...
     States,
     /// All outputs, with the system's output names.
@@ -98,7 +98,7 @@ pub struct LsimOptions {
     /// Input hold (default FOH).
     pub hold: Hold,
     /// Signals to record (default all outputs).
-    pub record: Record,
+    pub record: Recording,
     /// Simulate only the samples with `t0 <= t <= t1` (times on the input's axis, sample k at
     /// `k dt`; `x0` applies at the first of them). Default: all samples.
     pub window: Option<(f64, f64)>,
@@ -131,7 +131,7 @@ impl LsimOptions {
 
     /// Sets [`record`](Self::record).
     #[must_use]
-    pub fn with_record(mut self, record: Record) -> Self {
+    pub fn with_record(mut self, record: Recording) -> Self {
         self.record = record;
         self
     }
@@ -164,12 +164,12 @@ impl LsimOptions {
 /// ```
 /// use faer::mat;
 /// use plumb_lti::StateSpace;
-/// use plumb_sim::{lsim, Hold, Record};
+/// use plumb_sim::{lsim, Hold, Recording};
 ///
 /// let sys = StateSpace::new(mat![[-1.0]], mat![[1.0]], mat![[1.0]], mat![[0.0]])?;
 /// let dt = 0.25;
 /// let u: Vec<f64> = (0..41).map(|k| k as f64 * dt).collect();
-/// let h = lsim(&sys, &[&u], dt, None, Hold::Foh, &Record::Outputs)?;
+/// let h = lsim(&sys, &[&u], dt, None, Hold::Foh, &Recording::Outputs)?;
 /// for (k, &t) in h.t.iter().enumerate() {
 ///     let exact = t - 1.0 + (-t).exp();
 ///     assert!((h.signals[0][k] - exact).abs() < 1e-13);
@@ -182,7 +182,7 @@ pub fn lsim<U: AsRef<[f64]>>(
     dt: f64,
     x0: Option<&[f64]>,
     hold: Hold,
-    record: &Record,
+    record: &Recording,
 ) -> Result<Histories, SimError> {
     lsim_with(
         sys,
@@ -318,13 +318,13 @@ pub(crate) struct RunSetup {
 pub(crate) const BLOCK: usize = 256;
 
 /// Rows of C and D to record.
-fn record_rows(sys: &StateSpace, record: &Record) -> Result<(Vec<usize>, bool), SimError> {
+fn record_rows(sys: &StateSpace, record: &Recording) -> Result<(Vec<usize>, bool), SimError> {
     let p = sys.noutputs();
     Ok(match record {
-        Record::States => (vec![], true),
-        Record::Outputs => ((0..p).collect(), false),
-        Record::StatesAndOutputs => ((0..p).collect(), true),
-        Record::OutputIndices(ix) => {
+        Recording::States => (vec![], true),
+        Recording::Outputs => ((0..p).collect(), false),
+        Recording::StatesAndOutputs => ((0..p).collect(), true),
+        Recording::OutputIndices(ix) => {
             if let Some(&i) = ix.iter().find(|&&i| i >= p) {
                 return Err(SimError::Index {
                     what: "output",
@@ -334,7 +334,7 @@ fn record_rows(sys: &StateSpace, record: &Record) -> Result<(Vec<usize>, bool), 
             }
             (ix.clone(), false)
         }
-        Record::OutputNames(names) => {
+        Recording::OutputNames(names) => {
             let mut rows = Vec::with_capacity(names.len());
             for name in names {
                 let i = sys
@@ -355,7 +355,12 @@ fn record_rows(sys: &StateSpace, record: &Record) -> Result<(Vec<usize>, bool), 
 impl LsimPlan {
     /// Discretises `sys` at step `dt` with `hold` (plumb-lti `c2d_foh` / `c2d_zoh`) and fixes the
     /// recorded signals; the recursion is chosen as by [`LsimMethod::Auto`].
-    pub fn new(sys: &StateSpace, dt: f64, hold: Hold, record: &Record) -> Result<Self, SimError> {
+    pub fn new(
+        sys: &StateSpace,
+        dt: f64,
+        hold: Hold,
+        record: &Recording,
+    ) -> Result<Self, SimError> {
         Self::with_method(
             sys,
             dt,
@@ -366,7 +371,12 @@ impl LsimPlan {
         )
     }
 
-    fn new_dense(sys: &StateSpace, dt: f64, hold: Hold, record: &Record) -> Result<Self, SimError> {
+    fn new_dense(
+        sys: &StateSpace,
+        dt: f64,
+        hold: Hold,
+        record: &Recording,
+    ) -> Result<Self, SimError> {
         check_dt(dt, "dt")?;
         let (phi, gamma0, gamma1) = match hold {
             Hold::Foh => {
@@ -391,7 +401,7 @@ impl LsimPlan {
         gamma0: Mat<f64>,
         gamma1: Mat<f64>,
         dt: f64,
-        record: &Record,
+        record: &Recording,
     ) -> Result<Self, SimError> {
         let (n, m) = (sys.nstates(), sys.ninputs());
         for (mat, what, r, c) in [
@@ -481,7 +491,7 @@ impl LsimPlan {
         sys: &StateSpace,
         dt: f64,
         hold: Hold,
-        record: &Record,
+        record: &Recording,
         method: LsimMethod,
         modal: &ModalOptions,
     ) -> Result<Self, SimError> {

@@ -28,7 +28,7 @@ use faer::Mat;
 use plumb_lti::StateSpace;
 
 use crate::evaluation::{Device, EvaluationLoop, EvaluationOptions, Integrator};
-use crate::interconnect::Excitation;
+use crate::interconnect::Disturbance;
 use crate::ode::OdeStats;
 use crate::{ActuatorModel, Histories, SimError};
 
@@ -240,7 +240,7 @@ impl NonlinearClosedLoop {
     /// at every sample.
     pub fn simulate(
         &self,
-        excitation: &Excitation,
+        excitation: &Disturbance,
         opts: &NonlinearOptions,
     ) -> Result<NonlinearRun, SimError> {
         let run = self.inner.simulate(

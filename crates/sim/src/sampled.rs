@@ -36,7 +36,7 @@ use plumb_lti::{DigitalController, StateSpace};
 
 use crate::evaluation::Rates;
 use crate::inputs::{check_dt, resample_linear};
-use crate::interconnect::{Excitation, Loop};
+use crate::interconnect::{Disturbance, Loop};
 use crate::lsim::Divergence;
 use crate::matvec::matvec;
 use crate::{Histories, SimError};
@@ -151,7 +151,7 @@ impl SampledLoop {
     /// `final_state` is [x; xk].
     pub fn simulate(
         &self,
-        excitation: &Excitation,
+        excitation: &Disturbance,
         opts: &SampledOptions,
     ) -> Result<Histories, SimError> {
         let lp = &self.lp;

@@ -8,7 +8,7 @@ use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
     lsim_batch, lsim_with, BatchOptions, Divergence, Hold, LsimMethod, LsimOptions, LsimPath,
-    LsimPlan, Record, SimError,
+    LsimPlan, Recording, SimError,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -70,7 +70,7 @@ fn a_batch_matches_one_lsim_per_run() {
     for method in [LsimMethod::Dense, LsimMethod::Modal] {
         let mut opts = LsimOptions::default();
         opts.x0 = Some(x0.clone());
-        opts.record = Record::StatesAndOutputs;
+        opts.record = Recording::StatesAndOutputs;
         opts.method = method;
         for threads in [1, 2] {
             let mut batch = BatchOptions::default();
@@ -109,7 +109,7 @@ fn a_batch_matches_one_lsim_per_run() {
 #[test]
 fn summaries_only_by_default_and_auto_keeps_modal() {
     let sys = system();
-    let plan = LsimPlan::new(&sys, 0.01, Hold::Foh, &Record::Outputs).unwrap();
+    let plan = LsimPlan::new(&sys, 0.01, Hold::Foh, &Recording::Outputs).unwrap();
     assert_eq!(plan.report().path, LsimPath::Modal, "{:?}", plan.report());
     let rs = runs(5, 2);
     let b = plan.run_batch(&rs, None, &BatchOptions::default()).unwrap();
@@ -130,7 +130,7 @@ fn intensities_by_scaling_equal_fresh_runs() {
         &sys,
         dt,
         Hold::Foh,
-        &Record::Outputs,
+        &Recording::Outputs,
         LsimMethod::Dense,
         &Default::default(),
     )
@@ -184,7 +184,7 @@ fn intensities_by_scaling_equal_fresh_runs() {
 #[test]
 fn batch_errors_name_the_run() {
     let sys = system();
-    let plan = LsimPlan::new(&sys, 0.01, Hold::Foh, &Record::Outputs).unwrap();
+    let plan = LsimPlan::new(&sys, 0.01, Hold::Foh, &Recording::Outputs).unwrap();
     let mut rs = runs(4, 5);
     rs[2].pop();
     match plan.run_batch(&rs, None, &BatchOptions::default()) {
@@ -197,7 +197,7 @@ fn batch_errors_name_the_run() {
     for i in 0..14 {
         unstable.a[(i, i)] += 10.0;
     }
-    let plan = LsimPlan::new(&unstable, 0.01, Hold::Foh, &Record::Outputs).unwrap();
+    let plan = LsimPlan::new(&unstable, 0.01, Hold::Foh, &Recording::Outputs).unwrap();
     let mut rs = runs(3, 6);
     for r in &mut rs[..2] {
         for c in r.iter_mut() {

@@ -9,9 +9,9 @@ use common::*;
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    dopri45, inter_story_velocity, lsim, lsim_with, ClosedLoop, ClosedLoopOptions, Dopri45Options,
-    Excitation, ForceLaw, Hold, LinearRhs, LsimOptions, NonlinearClosedLoop, NonlinearOptions,
-    Record, Rhs, SampledInputs,
+    dopri45, inter_story_velocity, lsim, lsim_with, ClosedLoop, ClosedLoopOptions, Disturbance,
+    Dopri45Options, ForceLaw, Hold, LinearRhs, LsimOptions, NonlinearClosedLoop, NonlinearOptions,
+    Recording, Rhs, SampledInputs,
 };
 
 #[test]
@@ -30,7 +30,7 @@ fn foh_matches_dp45_on_el_centro() {
     let (ag, dt, real) = el_centro();
     let n = 2001; // first 20 s: the strong motion
     let ag = &ag[..n];
-    let foh = lsim(&sys, &[ag], dt, None, Hold::Foh, &Record::States).unwrap();
+    let foh = lsim(&sys, &[ag], dt, None, Hold::Foh, &Recording::States).unwrap();
     let inputs = SampledInputs::new(&[ag], dt, 0.0).unwrap();
     let mut rhs = LinearRhs::new(&sys, inputs).unwrap();
     let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
@@ -54,7 +54,7 @@ fn foh_matches_dp45_on_el_centro() {
     );
     assert!(worst < 1e-6, "{worst}");
     // ZOH is off by far more on the same record.
-    let zoh = lsim(&sys, &[ag], dt, None, Hold::Zoh, &Record::States).unwrap();
+    let zoh = lsim(&sys, &[ag], dt, None, Hold::Zoh, &Recording::States).unwrap();
     let ez = max_diff(&zoh.signals[4], &dp[4]) / peak(&dp[4]);
     println!("ZOH vs DP45 roof displacement: {ez:.2e}");
     assert!(ez > 100.0 * worst);
@@ -69,7 +69,7 @@ fn loops() -> (StateSpace, StateSpace, StateSpace) {
 fn closed_loop_assembly_matches_loop_equations() {
     let (p, phys, k) = loops();
     let (ag, dt, _) = el_centro();
-    let ex = Excitation::ground(dt, ag[..1501].to_vec());
+    let ex = Disturbance::ground(dt, ag[..1501].to_vec());
     let cl = ClosedLoop::new(&p, 5, 5, &phys, Some(&k))
         .unwrap()
         .with_control_unit("MN");
@@ -124,7 +124,7 @@ fn closed_loop_assembly_matches_loop_equations() {
 fn saturation_inactive_and_active() {
     let (p, phys, k) = loops();
     let (ag, dt, _) = el_centro();
-    let ex = Excitation::ground(dt, ag[..1001].to_vec());
+    let ex = Disturbance::ground(dt, ag[..1001].to_vec());
     let lin = linear_run(&p, &phys, &k, &ex);
     let demand: Vec<f64> = (1..=5)
         .map(|j| lin.peak(&format!("u{j}")).unwrap())
@@ -185,7 +185,7 @@ fn saturation_inactive_and_active() {
 fn clipped_optimal_only_dissipates() {
     let (p, phys, k) = loops();
     let (ag, dt, _) = el_centro();
-    let ex = Excitation::ground(dt, ag[..1001].to_vec());
+    let ex = Disturbance::ground(dt, ag[..1001].to_vec());
     let vrel = inter_story_velocity(5, &[1, 2, 3, 4, 5]).unwrap();
     let fmax = vec![0.3; 5];
     let run = NonlinearClosedLoop::new(
@@ -298,7 +298,7 @@ fn energy_balance_uncontrolled() {
 
     // (2) FOH states at dt/10, integrals by the trapezoid rule.
     let refine = 10;
-    let mut opts = LsimOptions::default().with_record(Record::States);
+    let mut opts = LsimOptions::default().with_record(Recording::States);
     opts.refine = refine;
     let h = lsim_with(&sys, &[&ag], dt, &opts).unwrap();
     let agf = plumb_sim::resample_linear(&ag, refine);

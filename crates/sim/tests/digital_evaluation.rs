@@ -11,7 +11,7 @@ use faer::Mat;
 use nalgebra::{DMatrix, DVector};
 use plumb_lti::{DigitalController, Discretisation, StateSpace};
 use plumb_sim::{
-    ActuatorModel, BoucWenShape, Device, EvaluationLoop, EvaluationOptions, Excitation, Histories,
+    ActuatorModel, BoucWenShape, Device, Disturbance, EvaluationLoop, EvaluationOptions, Histories,
     Integrator, SampledLoop, SampledOptions, SimError,
 };
 
@@ -124,7 +124,7 @@ fn a_scalar_loop_follows_its_closed_form_between_and_at_the_samples() {
     // u held at -k x_(k-d) over [t_k, t_(k+1)): x(t_k + s) = e^(-a s) x_k + (1 - e^(-a s)) b u_k / a.
     let (a, b, kk, x0) = (2.0, 3.0, 1.5, 0.7);
     let (p, phys) = scalar(a, b);
-    let ex = Excitation::ground(0.01, vec![0.0; 301]);
+    let ex = Disturbance::ground(0.01, vec![0.0; 301]);
     for (t, delay) in [(0.05, 0), (0.05, 2), (0.01, 1), (0.0025, 0)] {
         let dc = static_digital(kk, t, delay);
         let lp = EvaluationLoop::digital(&p, 1, 1, &phys, &dc, vec![Device::ideal()]).unwrap();
@@ -180,7 +180,7 @@ fn through_a_first_order_actuator_the_loop_follows_the_augmented_recursion() {
     // system [x; f] by nalgebra's matrix exponential of [[A, B], [0, 0]] T.
     let (a, b, kk, x0, tau, t) = (2.0, 3.0, 1.5, 0.7, 0.02, 0.05);
     let (p, phys) = scalar(a, b);
-    let ex = Excitation::ground(0.01, vec![0.0; 301]);
+    let ex = Disturbance::ground(0.01, vec![0.0; 301]);
     let dc = static_digital(kk, t, 1);
     let device = Device::Actuator {
         model: ActuatorModel::FirstOrder { time_constant: tau },
@@ -266,7 +266,7 @@ fn on_the_yielding_building_in_its_elastic_limit_it_is_the_sampled_loop() {
 #[test]
 fn sample_times_off_the_output_grid_are_refused() {
     let (p, phys) = scalar(2.0, 3.0);
-    let ex = Excitation::ground(0.01, vec![0.0; 11]);
+    let ex = Disturbance::ground(0.01, vec![0.0; 11]);
     let lp = EvaluationLoop::digital(
         &p,
         1,

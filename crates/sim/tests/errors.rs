@@ -8,8 +8,8 @@ use common::*;
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    dopri45, lsim, lsim_with, rk4, ClosedLoop, ClosedLoopOptions, Divergence, Dopri45Options,
-    Excitation, Hold, LinearRhs, LsimOptions, Record, Rhs, SampledInputs, SimError,
+    dopri45, lsim, lsim_with, rk4, ClosedLoop, ClosedLoopOptions, Disturbance, Divergence,
+    Dopri45Options, Hold, LinearRhs, LsimOptions, Recording, Rhs, SampledInputs, SimError,
 };
 
 fn unstable() -> StateSpace {
@@ -29,7 +29,7 @@ fn divergence_is_reported_with_its_time() {
         0.01,
         Some(&[1.0, 0.0]),
         Hold::Foh,
-        &Record::States,
+        &Recording::States,
     )
     .unwrap_err();
     match err {
@@ -69,7 +69,7 @@ fn input_mismatches() {
     let sys = unstable();
     let two = vec![vec![0.0; 10], vec![0.0; 10]];
     assert!(matches!(
-        lsim(&sys, &two, 0.01, None, Hold::Foh, &Record::Outputs),
+        lsim(&sys, &two, 0.01, None, Hold::Foh, &Recording::Outputs),
         Err(SimError::ChannelCount {
             expected: 1,
             found: 2,
@@ -79,16 +79,23 @@ fn input_mismatches() {
     let mut bad = vec![vec![0.0; 10]];
     bad[0][3] = f64::NAN;
     assert!(matches!(
-        lsim(&sys, &bad, 0.01, None, Hold::Foh, &Record::Outputs),
+        lsim(&sys, &bad, 0.01, None, Hold::Foh, &Recording::Outputs),
         Err(SimError::NonFinite { sample: 3, .. })
     ));
     let ok = vec![vec![0.0; 10]];
     assert!(matches!(
-        lsim(&sys, &ok, -0.01, None, Hold::Foh, &Record::Outputs),
+        lsim(&sys, &ok, -0.01, None, Hold::Foh, &Recording::Outputs),
         Err(SimError::TimeStep { .. })
     ));
     assert!(matches!(
-        lsim(&sys, &ok, 0.01, Some(&[1.0]), Hold::Foh, &Record::Outputs),
+        lsim(
+            &sys,
+            &ok,
+            0.01,
+            Some(&[1.0]),
+            Hold::Foh,
+            &Recording::Outputs
+        ),
         Err(SimError::InitialState { expected: 2, .. })
     ));
     assert!(matches!(
@@ -98,7 +105,7 @@ fn input_mismatches() {
             0.01,
             None,
             Hold::Foh,
-            &Record::OutputNames(vec!["nope".into()])
+            &Recording::OutputNames(vec!["nope".into()])
         ),
         Err(SimError::UnknownSignal { .. })
     ));
@@ -109,7 +116,7 @@ fn input_mismatches() {
             0.01,
             None,
             Hold::Foh,
-            &Record::OutputIndices(vec![2])
+            &Recording::OutputIndices(vec![2])
         ),
         Err(SimError::Index { index: 2, .. })
     ));
@@ -123,13 +130,13 @@ fn input_mismatches() {
     let b = seed_building();
     let (p, phys) = (plant(&b), physical(&b));
     let cl = ClosedLoop::new(&p, 5, 5, &phys, None).unwrap();
-    let ex = Excitation::ground(0.01, vec![0.0; 100])
+    let ex = Disturbance::ground(0.01, vec![0.0; 100])
         .with_channel(plumb_sim::Channel::Index(0), vec![0.0; 100]);
     assert!(matches!(
         cl.simulate(&ex, &ClosedLoopOptions::default()),
         Err(SimError::InvalidOption { .. })
     ));
-    let ex = Excitation::ground(0.01, vec![0.0; 100])
+    let ex = Disturbance::ground(0.01, vec![0.0; 100])
         .with_channel(plumb_sim::Channel::Name("f".into()), vec![0.0; 99]);
     assert!(matches!(
         cl.simulate(&ex, &ClosedLoopOptions::default()),

@@ -11,7 +11,7 @@ use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
     actuated_plant, inter_story_drift, inter_story_velocity, ActuatorModel, ClosedLoop,
-    ClosedLoopOptions, Device, EvaluationLoop, EvaluationOptions, Excitation, HydraulicActuator,
+    ClosedLoopOptions, Device, Disturbance, EvaluationLoop, EvaluationOptions, HydraulicActuator,
     IntegrationFailure, Integrator, MrDamper, SimError,
 };
 
@@ -53,7 +53,7 @@ fn ideal_devices_match_the_exact_loop() {
     let b = seed_building();
     let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.002));
     let (ag, dt, _) = el_centro();
-    let ex = Excitation::ground(dt, ag[..1501].to_vec());
+    let ex = Disturbance::ground(dt, ag[..1501].to_vec());
     let lin = linear_run(&p, &phys, &k, &ex);
     // D22 != 0 and Dk != 0: the ideal channels solve u = Ck xk + Dk (C2 x + D22 u) by iteration.
     let lp = EvaluationLoop::new(&p, 5, 5, &phys, Some(&k), vec![Device::ideal(); 5]).unwrap();
@@ -248,7 +248,7 @@ fn capacities_bound_the_forces() {
     let b = seed_building();
     let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.002));
     let (ag, dt, _) = el_centro();
-    let ex = Excitation::ground(dt, ag[..1001].to_vec());
+    let ex = Disturbance::ground(dt, ag[..1001].to_vec());
     let lin = linear_run(&p, &phys, &k, &ex);
     let cap: Vec<f64> = (1..=5)
         .map(|j| 0.5 * lin.peak(&format!("u{j}")).unwrap())
@@ -291,7 +291,7 @@ fn mr_dampers_under_clipped_optimal_control() {
     let b = seed_building();
     let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.0));
     let (ag, dt, _) = el_centro();
-    let ex = Excitation::ground(dt, ag[..1001].to_vec());
+    let ex = Disturbance::ground(dt, ag[..1001].to_vec());
     let damper = MrDamper::spencer_1997().scaled(100.0);
     let vmax = damper.v_max;
     let lp = with_kinematics(
@@ -307,7 +307,7 @@ fn mr_dampers_under_clipped_optimal_control() {
     )
     .with_control_unit("MN");
     // At rest the dampers push on nothing: the accumulator preload k1 x0 is removed.
-    let rest = Excitation::ground(dt, vec![0.0; 101]);
+    let rest = Disturbance::ground(dt, vec![0.0; 101]);
     let still = lp.simulate(&rest, &EvaluationOptions::default()).unwrap();
     assert!(still.histories.signals.iter().flatten().all(|v| *v == 0.0));
     let run = lp.simulate(&ex, &EvaluationOptions::default()).unwrap();
@@ -359,7 +359,7 @@ fn failures_name_the_run_time_and_state() {
     let b = seed_building();
     let (p, phys) = (plant(&b), physical(&b));
     let (ag, dt, _) = el_centro();
-    let ex = Excitation::ground(dt, ag[..1001].to_vec());
+    let ex = Disturbance::ground(dt, ag[..1001].to_vec());
     // Negative velocity feedback turned positive: the loop diverges.
     let k_unstable = controller(-40.0, 0.0);
     for (k, integrator) in [
@@ -438,7 +438,7 @@ fn bad_set_ups_are_typed_errors() {
     let b = seed_building();
     let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.0));
     let (ag, dt, _) = el_centro();
-    let ex = Excitation::ground(dt, ag[..101].to_vec());
+    let ex = Disturbance::ground(dt, ag[..101].to_vec());
     // Wrong number of devices.
     assert!(matches!(
         EvaluationLoop::new(&p, 5, 5, &phys, Some(&k), vec![Device::ideal(); 4]),

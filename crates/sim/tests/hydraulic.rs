@@ -11,9 +11,8 @@ use common::{max_diff, peak};
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    actuated_plant, dopri45, ActuatorModel, Device, Dopri45Options, EvaluationLoop,
-    EvaluationOptions, Excitation, HydraulicActuator, Rhs, SimError, RETURN_PRESSURE,
-    SUPPLY_PRESSURE,
+    actuated_plant, dopri45, ActuatorModel, Device, Disturbance, Dopri45Options, EvaluationLoop,
+    EvaluationOptions, HydraulicActuator, Rhs, SimError, RETURN_PRESSURE, SUPPLY_PRESSURE,
 };
 
 /// The actuator alone, its piston's velocity a function of its force (`velocity(f)`).
@@ -287,7 +286,7 @@ fn in_the_evaluation_loop_a_free_mass_reaches_the_rated_velocity() {
     // mass ends at v_max with no force left to accelerate it.
     let h = HydraulicActuator::sized(1e6, 0.5).unwrap();
     let lp = actuated_mass(2e4, 0.0, 0.0, ActuatorModel::Hydraulic(h.clone()), 1e8).unwrap();
-    let ex = Excitation::ground(0.01, vec![1.0; 201]);
+    let ex = Disturbance::ground(0.01, vec![1.0; 201]);
     let opts = EvaluationOptions::default()
         .with_rtol(1e-9)
         .with_atol(1e-12);
@@ -324,7 +323,7 @@ fn under_a_strong_drive_the_force_stays_below_the_supply_pressure_times_the_area
     let w: Vec<f64> = (0..=2500)
         .map(|k| 2e-2 * (wn * k as f64 * dt).sin())
         .collect();
-    let ex = Excitation::ground(dt, w);
+    let ex = Disturbance::ground(dt, w);
     let opts = EvaluationOptions::default();
     let gain = 1e10; // N per m of command signal: 2e8 N commanded at its peak
     let mut peaks = Vec::new();
@@ -367,7 +366,7 @@ fn at_small_amplitude_the_nonlinear_actuator_follows_its_linearisation() {
     let w: Vec<f64> = (0..=600)
         .map(|k| 1e3 * (5.0 * k as f64 * dt).sin() * (1.0 - (-(k as f64) * dt).exp()))
         .collect();
-    let ex = Excitation::ground(dt, w);
+    let ex = Disturbance::ground(dt, w);
     let opts = EvaluationOptions::default()
         .with_rtol(1e-9)
         .with_atol(1e-12);

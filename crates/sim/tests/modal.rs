@@ -12,7 +12,7 @@ use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
     lsim_with, ClosedLoop, Divergence, Hold, Kernel, LsimMethod, LsimOptions, LsimPath, LsimPlan,
-    ModalOptions, Record, SimError,
+    ModalOptions, Recording, SimError,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -316,7 +316,7 @@ fn closed_loop_modal_matches_the_exact_recursion() {
     let u = vec![ag[..steps].to_vec()];
     let exact = exact_recursion(&sys, &u, dt, Hold::Foh, None, false);
     // a plan kept for reuse: Auto does not count the decomposition against one run
-    let plan = LsimPlan::new(&sys, dt, Hold::Foh, &Record::Outputs).unwrap();
+    let plan = LsimPlan::new(&sys, dt, Hold::Foh, &Recording::Outputs).unwrap();
     let h = plan
         .run(&u, None, Divergence::default(), Kernel::default())
         .unwrap();
@@ -338,7 +338,7 @@ fn initial_state_states_and_both_holds() {
     let u = ramp_and_chirp(3, 800, dt);
     let x0: Vec<f64> = (0..16).map(|i| (i as f64 * 0.9).cos()).collect();
     for hold in [Hold::Foh, Hold::Zoh] {
-        for (record, states) in [(Record::States, true), (Record::Outputs, false)] {
+        for (record, states) in [(Recording::States, true), (Recording::Outputs, false)] {
             let exact = exact_recursion(&sys, &u, dt, hold, Some(&x0), states);
             let mut o = LsimOptions::default();
             o.x0 = Some(x0.clone());

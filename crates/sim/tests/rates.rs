@@ -12,8 +12,8 @@ use common::*;
 use faer::Mat;
 use plumb_sim::{
     actuated_plant, inter_story_drift, inter_story_velocity, ActuatorModel, BoucWenShape,
-    ClosedLoop, ClosedLoopOptions, Device, EvaluationLoop, EvaluationOptions, Excitation, ForceLaw,
-    Histories, HydraulicActuator, Integrator, NonlinearClosedLoop, NonlinearOptions,
+    ClosedLoop, ClosedLoopOptions, Device, Disturbance, EvaluationLoop, EvaluationOptions,
+    ForceLaw, Histories, HydraulicActuator, Integrator, NonlinearClosedLoop, NonlinearOptions,
 };
 
 fn drift_map() -> Mat<f64> {
@@ -246,7 +246,7 @@ fn on_the_yielding_building_y_carries_the_story_forces() {
     let b = seed_building();
     let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.0));
     let (ag, dt, _) = el_centro();
-    let ex = Excitation::ground(dt, ag[..801].iter().map(|a| 3.0 * a).collect());
+    let ex = Disturbance::ground(dt, ag[..801].iter().map(|a| 3.0 * a).collect());
     let dy = [0.004; 5];
     let refine = 20;
     let lp = EvaluationLoop::new(&p, 5, 5, &phys, Some(&k), vec![Device::ideal(); 5])

@@ -9,7 +9,7 @@ use common::*;
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    dopri45, lsim, rosenbrock, Dopri45Options, Hold, LinearRhs, Record, Rhs, RosenbrockOptions,
+    dopri45, lsim, rosenbrock, Dopri45Options, Hold, LinearRhs, Recording, Rhs, RosenbrockOptions,
     SampledInputs, SimError,
 };
 
@@ -180,7 +180,7 @@ fn stiff_linear_loop_matches_exact_foh() {
     let (ag, dt, _) = el_centro();
     let n = 1001;
     let ag = &ag[..n];
-    let exact = lsim(sys, &[ag], dt, None, Hold::Foh, &Record::States).unwrap();
+    let exact = lsim(sys, &[ag], dt, None, Hold::Foh, &Recording::States).unwrap();
     let mut rhs = LinearRhs::new(sys, SampledInputs::new(&[ag], dt, 0.0).unwrap()).unwrap();
     let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
     let mut worst = 0.0_f64;

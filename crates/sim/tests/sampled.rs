@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use faer::Mat;
 use plumb_lti::{DigitalController, Discretisation, StateSpace};
-use plumb_sim::{Excitation, SampledLoop, SampledOptions, SimError};
+use plumb_sim::{Disturbance, SampledLoop, SampledOptions, SimError};
 
 fn m(rows: usize, cols: usize, v: &[f64]) -> Mat<f64> {
     Mat::from_fn(rows, cols, |i, j| v[i * cols + j])
@@ -97,7 +97,7 @@ fn scalar_loops_match_the_hand_recursion() {
         for sub in [1, 4] {
             // the record step is T / sub: the controller runs every `sub` steps
             let samples = 30;
-            let ex = Excitation::ground(t / sub as f64, vec![0.0; samples * sub + 1]);
+            let ex = Disturbance::ground(t / sub as f64, vec![0.0; samples * sub + 1]);
             let mut opts = SampledOptions::default();
             opts.x0 = Some(vec![1.0]);
             let h = sl.simulate(&ex, &opts).unwrap();
@@ -110,7 +110,7 @@ fn scalar_loops_match_the_hand_recursion() {
     // the static gain's closed form at the samples: x_k = (e^-T - K (1 - e^-T))^k
     let (p, phys) = scalar_plant(0.0);
     let sl = SampledLoop::new(&p, 1, 1, &phys, &digital(0.0, 0.0, 0.0, -2.0, t, 0)).unwrap();
-    let ex = Excitation::ground(t, vec![0.0; 11]);
+    let ex = Disturbance::ground(t, vec![0.0; 11]);
     let mut opts = SampledOptions::default();
     opts.x0 = Some(vec![1.0]);
     let h = sl.simulate(&ex, &opts).unwrap();
@@ -125,7 +125,7 @@ fn sampled_error(t: f64, method: Discretisation) -> f64 {
     let b = seed_building();
     let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.002));
     let (ag, dt, _) = el_centro();
-    let ex = Excitation::ground(dt, ag[..1501].to_vec());
+    let ex = Disturbance::ground(dt, ag[..1501].to_vec());
     let cont = linear_run(&p, &phys, &k, &ex);
     let dk = DigitalController::new(&k, t, method, 0).unwrap();
     let samp = SampledLoop::new(&p, 5, 5, &phys, &dk)
@@ -172,7 +172,7 @@ fn bad_sample_times_and_shapes_are_typed_errors() {
     let (p, phys) = scalar_plant(0.0);
     let dk = digital(0.0, 0.0, 0.0, -1.0, 0.015, 0);
     let sl = SampledLoop::new(&p, 1, 1, &phys, &dk).unwrap();
-    let ex = Excitation::ground(0.01, vec![0.0; 10]);
+    let ex = Disturbance::ground(0.01, vec![0.0; 10]);
     assert!(matches!(
         sl.simulate(&ex, &SampledOptions::default()),
         Err(SimError::InvalidOption {
@@ -215,7 +215,7 @@ fn free_responses_are_the_powers_of_plumb_ltis_sampled_closed_loop() {
         let cl = dk.closed_loop(&p, 5, 5).unwrap();
         assert_eq!(cl.nmemory, delay + 1, "D22 != 0");
         let samples = 200;
-        let ex = Excitation::ground(t / sub as f64, vec![0.0; samples * sub + 1]);
+        let ex = Disturbance::ground(t / sub as f64, vec![0.0; samples * sub + 1]);
         let mut opts = SampledOptions::default();
         opts.x0 = Some(x0.clone());
         let h = SampledLoop::new(&p, 5, 5, &phys, &dk)

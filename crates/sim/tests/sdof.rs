@@ -6,7 +6,7 @@
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    dopri45, lsim, lsim_with, rk4, Dopri45Options, Hold, LinearRhs, LsimOptions, Record, Rhs,
+    dopri45, lsim, lsim_with, rk4, Dopri45Options, Hold, LinearRhs, LsimOptions, Recording, Rhs,
     SampledInputs,
 };
 
@@ -67,7 +67,15 @@ fn free_vibration_both_holds_exact() {
         .map(|&t| homogeneous(t, 0.1, -0.2))
         .collect();
     for hold in [Hold::Foh, Hold::Zoh] {
-        let h = lsim(&sdof(), &u, dt, Some(&[0.1, -0.2]), hold, &Record::Outputs).unwrap();
+        let h = lsim(
+            &sdof(),
+            &u,
+            dt,
+            Some(&[0.1, -0.2]),
+            hold,
+            &Recording::Outputs,
+        )
+        .unwrap();
         let e = rel_err(&h, &exact);
         println!("free vibration {hold:?}: max error / peak = {e:.2e}");
         assert!(e < 1e-12, "{hold:?}: {e}");
@@ -89,7 +97,7 @@ fn step_response_both_holds_exact() {
         })
         .collect();
     for hold in [Hold::Foh, Hold::Zoh] {
-        let h = lsim(&sdof(), &u, dt, None, hold, &Record::Outputs).unwrap();
+        let h = lsim(&sdof(), &u, dt, None, hold, &Recording::Outputs).unwrap();
         let e = rel_err(&h, &exact);
         println!("step {hold:?}: max error / peak = {e:.2e}");
         assert!(e < 1e-12, "{hold:?}: {e}");
@@ -110,11 +118,11 @@ fn ramp_foh_to_roundoff_zoh_not() {
         })
         .collect();
     let foh = rel_err(
-        &lsim(&sdof(), &u, dt, None, Hold::Foh, &Record::Outputs).unwrap(),
+        &lsim(&sdof(), &u, dt, None, Hold::Foh, &Recording::Outputs).unwrap(),
         &exact,
     );
     let zoh = rel_err(
-        &lsim(&sdof(), &u, dt, None, Hold::Zoh, &Record::Outputs).unwrap(),
+        &lsim(&sdof(), &u, dt, None, Hold::Zoh, &Recording::Outputs).unwrap(),
         &exact,
     );
     println!("ramp: FOH error / peak = {foh:.2e}, ZOH = {zoh:.2e}");
@@ -158,11 +166,11 @@ fn harmonic_forcing_transient_and_steady_state() {
     let u = vec![t.iter().map(|t| f0 * (w * t).sin()).collect::<Vec<_>>()];
     // Sampled sine: FOH error is the interpolation error O((W dt)^2), ZOH's is O(W dt).
     let foh = rel_err(
-        &lsim(&sdof(), &u, dt, None, Hold::Foh, &Record::Outputs).unwrap(),
+        &lsim(&sdof(), &u, dt, None, Hold::Foh, &Recording::Outputs).unwrap(),
         &exact,
     );
     let zoh = rel_err(
-        &lsim(&sdof(), &u, dt, None, Hold::Zoh, &Record::Outputs).unwrap(),
+        &lsim(&sdof(), &u, dt, None, Hold::Zoh, &Recording::Outputs).unwrap(),
         &exact,
     );
     println!("harmonic (sampled, dt = {dt}): FOH error / peak = {foh:.2e}, ZOH = {zoh:.2e}");
@@ -250,10 +258,10 @@ fn ramp_dp45_and_rk4_on_sampled_inputs() {
 fn window_and_refine() {
     let (dt, n, r) = (0.02, 501, 0.7);
     let u = vec![times(n, dt).iter().map(|t| r * t).collect::<Vec<_>>()];
-    let full = lsim(&sdof(), &u, dt, None, Hold::Foh, &Record::States).unwrap();
+    let full = lsim(&sdof(), &u, dt, None, Hold::Foh, &Recording::States).unwrap();
     assert_eq!(full.names, ["x1", "x2"]);
     // Refining a linear-between-samples input changes nothing at the original samples (FOH).
-    let mut opts = LsimOptions::default().with_record(Record::OutputNames(vec!["v".into()]));
+    let mut opts = LsimOptions::default().with_record(Recording::OutputNames(vec!["v".into()]));
     opts.refine = 4;
     let fine = lsim_with(&sdof(), &u, dt, &opts).unwrap();
     assert_eq!(fine.len(), (n - 1) * 4 + 1);
@@ -267,7 +275,7 @@ fn window_and_refine() {
     let x0 = [full.signals[0][k0], full.signals[1][k0]];
     let mut opts = LsimOptions::default()
         .with_x0(x0.to_vec())
-        .with_record(Record::OutputIndices(vec![0]));
+        .with_record(Recording::OutputIndices(vec![0]));
     opts.window = Some((k0 as f64 * dt, 6.0));
     let win = lsim_with(&sdof(), &u, dt, &opts).unwrap();
     assert_eq!(win.len(), 301 - k0);
@@ -290,7 +298,7 @@ fn both_kernels_agree() {
         .iter()
         .map(|t| (3.0 * t).sin())
         .collect::<Vec<_>>()];
-    let plan = LsimPlan::new(&sdof(), dt, Hold::Foh, &Record::StatesAndOutputs).unwrap();
+    let plan = LsimPlan::new(&sdof(), dt, Hold::Foh, &Recording::StatesAndOutputs).unwrap();
     let a = plan
         .run(&u, Some(&[0.1, 0.0]), Divergence::default(), Kernel::Loops)
         .unwrap();
@@ -363,7 +371,7 @@ fn block_boundaries_reproduce_the_plain_recursion() {
                     .collect();
             }
         }
-        let plan = LsimPlan::new(&sys, dt, Hold::Foh, &Record::StatesAndOutputs).unwrap();
+        let plan = LsimPlan::new(&sys, dt, Hold::Foh, &Recording::StatesAndOutputs).unwrap();
         for kernel in [Kernel::Loops, Kernel::Faer] {
             let h = plan
                 .run(&u, Some(&x0), Divergence::default(), kernel)

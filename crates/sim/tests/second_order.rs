@@ -7,8 +7,8 @@
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    lsim, simulate_second_order, Coordinates, Hold, Record, SecondOrderMethod, SecondOrderOptions,
-    SecondOrderOutputs, SecondOrderSystem, SimError,
+    lsim, simulate_second_order, Coordinates, Hold, Recording, SecondOrderMethod,
+    SecondOrderOptions, SecondOrderOutputs, SecondOrderSystem, SimError,
 };
 use plumb_structure::{Damping, ShearBuilding};
 
@@ -274,7 +274,7 @@ fn exact_modal_integration_equals_foh_lsim() {
         0.01,
         None,
         Hold::Foh,
-        &Record::Outputs,
+        &Recording::Outputs,
     )
     .unwrap();
     let dev = rel_dev(&exact.y, &h.signals);

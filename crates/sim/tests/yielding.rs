@@ -12,8 +12,8 @@ use common::*;
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    inter_story_drift, inter_story_velocity, rk4, BoucWenShape, BoucWenStory, Device,
-    EvaluationLoop, EvaluationOptions, Excitation, Integrator, MrDamper, Rhs, SampledInputs,
+    inter_story_drift, inter_story_velocity, rk4, BoucWenShape, BoucWenStory, Device, Disturbance,
+    EvaluationLoop, EvaluationOptions, Integrator, MrDamper, Rhs, SampledInputs,
 };
 
 #[test]
@@ -143,7 +143,7 @@ fn matches_an_independent_rk4_integration() {
     let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.0));
     let (ag, dt, _) = el_centro();
     let n = 1001;
-    let ex = Excitation::ground(dt, ag[..n].to_vec());
+    let ex = Disturbance::ground(dt, ag[..n].to_vec());
     let peaks = drift_peaks(&linear_run(&p, &phys, &k, &ex));
     for nexp in [2.0, 10.0] {
         let dy: Vec<f64> = peaks.iter().map(|p| 0.4 * p).collect();
@@ -215,7 +215,7 @@ fn energy_balance_and_residual_drift() {
     let b = seed_building();
     let (p, phys, k) = (plant(&b), physical(&b), controller(2.0, 0.0));
     let (ag, dt, _) = el_centro();
-    let ex = Excitation::ground(dt, ag[..1501].to_vec())
+    let ex = Disturbance::ground(dt, ag[..1501].to_vec())
         .with_free_vibration(15.0)
         .unwrap();
     let peaks = drift_peaks(&linear_run(&p, &phys, &k, &ex));

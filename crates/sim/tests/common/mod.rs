@@ -7,7 +7,7 @@ pub mod records;
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    BoucWenShape, BoucWenStory, ClosedLoop, ClosedLoopOptions, Excitation, Histories,
+    BoucWenShape, BoucWenStory, ClosedLoop, ClosedLoopOptions, Disturbance, Histories,
     HystereticStories,
 };
 
@@ -284,9 +284,9 @@ pub fn controller_10(gain: f64, feedthrough: f64) -> StateSpace {
 /// The first `n` samples of El Centro on the ground channel and, on each other input of
 /// [`plant_10w`] (sensor noise, forces), a sine of amplitude 0.02 at 5 + j rad/s: every
 /// channel driven.
-pub fn every_channel_driven(n: usize) -> Excitation {
+pub fn every_channel_driven(n: usize) -> Disturbance {
     let (ag, dt, _) = el_centro();
-    let mut ex = Excitation::ground(dt, ag[..n].to_vec());
+    let mut ex = Disturbance::ground(dt, ag[..n].to_vec());
     for j in 1..10 {
         let s = (0..n)
             .map(|i| 0.02 * ((5.0 + j as f64) * i as f64 * dt).sin())
@@ -297,7 +297,12 @@ pub fn every_channel_driven(n: usize) -> Excitation {
 }
 
 /// The exact (FOH) run of the linear loop of the 5-story plant `p` with controller `k`.
-pub fn linear_run(p: &StateSpace, phys: &StateSpace, k: &StateSpace, ex: &Excitation) -> Histories {
+pub fn linear_run(
+    p: &StateSpace,
+    phys: &StateSpace,
+    k: &StateSpace,
+    ex: &Disturbance,
+) -> Histories {
     ClosedLoop::new(p, 5, 5, phys, Some(k))
         .unwrap()
         .simulate(ex, &ClosedLoopOptions::default())

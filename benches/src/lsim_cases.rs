@@ -99,7 +99,7 @@ pub fn noise_runs(count: usize, steps: usize, seed: u64) -> Vec<Vec<Vec<f64>>> {
 /// The batch through `plan` on `threads` threads (0 = all), peaks and RMS only.
 pub fn batch(plan: &LsimPlan, runs: &[Vec<Vec<f64>>], threads: usize) -> Result<BatchLsim, String> {
     let mut opts = BatchOptions::default();
-    opts.threads = threads;
+    opts.parallelism = plumb_dense::Parallelism::Rayon { threads };
     plan.run_batch(runs, None, &opts).map_err(|e| e.to_string())
 }
 

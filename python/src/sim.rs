@@ -148,7 +148,11 @@ pub fn lsim_batch<'py>(
     );
     let mut b = BatchOptions::default();
     b.keep_histories = keep_histories;
-    b.threads = threads;
+    b.parallelism = if threads == 0 {
+        plumb_dense::Parallelism::Auto
+    } else {
+        plumb_dense::Parallelism::Rayon { threads }
+    };
     let out = py
         .detach(|| plumb_sim::lsim_batch(&s, &inputs, dt, &opts, &b))
         .map_err(|e| sim_err(e, "lsim_batch"))?;

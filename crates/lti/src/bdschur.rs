@@ -37,6 +37,19 @@ pub struct BdschurOptions {
     pub max_block: usize,
     /// Balance A by a diagonal similarity first (default true).
     pub balance: bool,
+    /// Parallelism of the Schur form, the decoupling products and the inverse (default
+    /// [`Parallelism::Auto`]: sequential at every order at present). The result does not
+    /// depend on it beyond rounding.
+    pub parallelism: Parallelism,
+}
+
+impl BdschurOptions {
+    /// Sets [`parallelism`](Self::parallelism).
+    #[must_use]
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
+    }
 }
 
 impl Default for BdschurOptions {
@@ -45,6 +58,7 @@ impl Default for BdschurOptions {
             pmax: 100.0,
             max_block: usize::MAX,
             balance: true,
+            parallelism: Parallelism::Auto,
         }
     }
 }
@@ -83,8 +97,8 @@ fn numerical(what: &'static str) -> impl Fn(plumb_riccati::RiccatiError) -> LtiE
     }
 }
 
-fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
-    plumb_dense::mul(a, b, Par::Seq)
+fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>, par: Par) -> Mat<f64> {
+    plumb_dense::mul(a, b, par)
 }
 
 /// Size of the diagonal block of the quasi-triangular `t` starting at row `i`.
@@ -123,7 +137,13 @@ fn eigenvalues(t: &Mat<f64>, i0: usize, i1: usize) -> Vec<c64> {
 
 /// Tries to decouple rows/columns `i0..i1` of the quasi-triangular `t` from `i1..n`:
 /// returns P with `T11 P - P T22 = -T12` if it exists and `max |P| <= pmax`.
-fn decoupling(t: &Mat<f64>, i0: usize, i1: usize, pmax: f64) -> Option<Mat<f64>> {
+fn decoupling(
+    t: &Mat<f64>,
+    i0: usize,
+    i1: usize,
+    pmax: f64,
+    parallelism: Parallelism,
+) -> Option<Mat<f64>> {
     let n = t.nrows();
     let (k, l) = (i1 - i0, n - i1);
     let t11 = t.as_ref().submatrix(i0, i0, k, k);
@@ -133,7 +153,7 @@ fn decoupling(t: &Mat<f64>, i0: usize, i1: usize, pmax: f64) -> Option<Mat<f64>>
         t11,
         neg_t22.as_ref(),
         neg_t12.as_ref(),
-        Parallelism::Sequential,
+        parallelism,
     )
     .ok()?;
     let big = (0..l).any(|j| (0..k).any(|i| p[(i, j)].is_nan() || p[(i, j)].abs() > pmax));
@@ -177,10 +197,11 @@ pub fn bdschur(a: MatRef<'_, f64>, opts: &BdschurOptions) -> Result<BlockDiagona
     } else {
         vec![1.0; n]
     };
-    let schur = plumb_riccati::schur::real_schur(ab.as_ref())
+    let schur = plumb_riccati::schur::real_schur_with(ab.as_ref(), opts.parallelism)
         .map_err(numerical("bdschur: real Schur form"))?;
     let (mut t, mut v) = (schur.t, schur.z);
     let max_block = opts.max_block.max(1);
+    let par = opts.parallelism.par(n);
     let mut blocks = Vec::new();
     let mut i0 = 0;
     while i0 < n {
@@ -189,7 +210,7 @@ pub fn bdschur(a: MatRef<'_, f64>, opts: &BdschurOptions) -> Result<BlockDiagona
             if i1 == n {
                 break;
             }
-            if let Some(p) = decoupling(&t, i0, i1, opts.pmax) {
+            if let Some(p) = decoupling(&t, i0, i1, opts.pmax, opts.parallelism) {
                 // V[:, i1..] += V[:, i0..i1] P; T12 = 0.
                 let (k, l) = (i1 - i0, n - i1);
                 let vc = v.as_ref().submatrix(0, i0, n, k).to_owned();
@@ -199,7 +220,7 @@ pub fn bdschur(a: MatRef<'_, f64>, opts: &BdschurOptions) -> Result<BlockDiagona
                     vc.as_ref(),
                     p.as_ref(),
                     1.0,
-                    Par::Seq,
+                    par,
                 );
                 for j in i1..n {
                     for i in i0..i1 {
@@ -241,7 +262,7 @@ pub fn bdschur(a: MatRef<'_, f64>, opts: &BdschurOptions) -> Result<BlockDiagona
             v[(i, j)] *= scale[i];
         }
     }
-    let v_inv = inverse(&v, Par::Seq);
+    let v_inv = inverse(&v, par);
     let mut d = Mat::zeros(n, n);
     for &(s, k) in &blocks {
         for j in s..s + k {
@@ -250,11 +271,11 @@ pub fn bdschur(a: MatRef<'_, f64>, opts: &BdschurOptions) -> Result<BlockDiagona
             }
         }
     }
-    let av = mul(a, v.as_ref());
-    let vd = mul(v.as_ref(), d.as_ref());
+    let av = mul(a, v.as_ref(), par);
+    let vd = mul(v.as_ref(), d.as_ref(), par);
     let residual =
         norm1((&av - &vd).as_ref()) / (norm1(a) * norm1(v.as_ref())).max(f64::MIN_POSITIVE);
-    let mut f = mul(v_inv.as_ref(), v.as_ref());
+    let mut f = mul(v_inv.as_ref(), v.as_ref(), par);
     for i in 0..n {
         f[(i, i)] -= 1.0;
     }
@@ -302,6 +323,30 @@ mod tests {
                     assert_eq!(bd.d[(i, j)], 0.0);
                 }
             }
+        }
+    }
+
+    #[test]
+    fn the_parallelism_does_not_change_the_result() {
+        // a faer product or Hessenberg step may round differently on rayon; the blocks
+        // found and the form must not change beyond that rounding
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let n = 40;
+        let a = Mat::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
+        let seq = bdschur(
+            a.as_ref(),
+            &BdschurOptions::default().with_parallelism(Parallelism::Sequential),
+        )
+        .unwrap();
+        for par in [Parallelism::Auto, Parallelism::Rayon { threads: 2 }] {
+            let other =
+                bdschur(a.as_ref(), &BdschurOptions::default().with_parallelism(par)).unwrap();
+            check(&a, &other);
+            assert_eq!(other.blocks, seq.blocks, "{par:?}");
+            let scale = norm1(seq.d.as_ref());
+            let diff = norm1((&other.d - &seq.d).as_ref());
+            // rounding of O(n) products of O(1) entries: 1e-12 of the norm is ~100x observed
+            assert!(diff <= 1e-12 * scale, "{par:?}: {diff:e}");
         }
     }
 

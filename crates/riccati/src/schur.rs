@@ -83,7 +83,15 @@ pub(crate) fn eigenvalues_of_quasi_triangular(t: MatRef<f64>) -> Vec<c64> {
 
 /// The real Schur decomposition of a square matrix.
 pub fn real_schur(a: MatRef<f64>) -> Result<RealSchur, RiccatiError> {
-    real_schur_par(a, Parallelism::Auto.par(a.nrows()))
+    real_schur_with(a, Parallelism::Auto)
+}
+
+/// [`real_schur`] with a chosen parallelism (of the Hessenberg reduction).
+pub fn real_schur_with(
+    a: MatRef<f64>,
+    parallelism: Parallelism,
+) -> Result<RealSchur, RiccatiError> {
+    real_schur_par(a, parallelism.par(a.nrows()))
 }
 
 /// [`real_schur`] with the parallelism of the Hessenberg reduction.

@@ -20,6 +20,7 @@ use faer::{Accum, MatMut, MatRef, Par};
 use crate::lsim::{windowed_inputs, Divergence, LsimOptions, LsimPlan, RunSetup};
 use crate::modal::{LsimMethod, LsimPath, LsimReport, ModalPlan};
 use crate::{Histories, SimError};
+use plumb_dense::Parallelism;
 use plumb_lti::StateSpace;
 
 /// `lsim` of many runs through one system (see [`LsimPlan::run_batch`]): each run is one
@@ -66,17 +67,38 @@ where
     Ok(out)
 }
 
+/// The threads a batch splits its runs over (see [`BatchOptions::parallelism`]).
+fn run_threads(par: Parallelism) -> usize {
+    let available = || std::thread::available_parallelism().map_or(1, |t| t.get());
+    match par {
+        Parallelism::Sequential => 1,
+        Parallelism::Rayon { threads } if threads > 0 => threads,
+        // Auto, Rayon { threads: 0 } (and any later choice)
+        _ => available(),
+    }
+}
+
 /// Options of [`LsimPlan::run_batch`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[non_exhaustive]
 pub struct BatchOptions {
     /// Keep every run's full histories (default false: peaks and RMS only).
     pub keep_histories: bool,
-    /// Threads to split the runs over; 0 = the available parallelism (default 0).
-    pub threads: usize,
+    /// Threads to split the runs over: `Auto` (the default) and `Rayon { threads: 0 }` use
+    /// the available parallelism, `Rayon { threads: n }` n threads, `Sequential` one. Each
+    /// run is the same whatever the choice (every product inside a run is sequential).
+    pub parallelism: Parallelism,
     /// Divergence rule, applied to each run (default `Growth(1e6)`; [`lsim_batch`] takes
     /// the one of its `LsimOptions`).
     pub divergence: Divergence,
+}
+
+impl BatchOptions {
+    /// Sets [`BatchOptions::parallelism`].
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
+    }
 }
 
 /// The results of a batch: per run, the peak and RMS value of every recorded signal, the
@@ -177,11 +199,7 @@ impl LsimPlan {
             .collect::<Result<_, _>>()?;
         let choice = self.modal_choice();
         let modal = choice.modal_plan();
-        let threads = if opts.threads == 0 {
-            std::thread::available_parallelism().map_or(1, |t| t.get())
-        } else {
-            opts.threads
-        };
+        let threads = run_threads(opts.parallelism);
         let mut g = self.groups(runs, &setups, opts.keep_histories, modal, threads)?;
         let mut report = choice.report();
         let mut dense_runs = Vec::new();

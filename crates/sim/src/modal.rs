@@ -46,6 +46,7 @@
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
+use plumb_dense::Parallelism;
 use plumb_lti::{bdschur, BdschurOptions};
 
 use crate::lsim::{fill_inputs, record_block, Kernel, LsimPlan, RunSetup, BLOCK};
@@ -94,6 +95,19 @@ pub struct ModalOptions {
     /// 1e-9. The bound is conservative: on shear buildings of 5 to 200 stories under El
     /// Centro it is 70 to 330 times the observed deviation from the dense recursion.
     pub tolerance: f64,
+    /// Parallelism of the set-up (`bdschur` and the transformed matrices); default
+    /// [`Parallelism::Auto`], sequential at every order at present. The step loop's
+    /// products take `LsimOptions::parallelism`.
+    pub parallelism: Parallelism,
+}
+
+impl ModalOptions {
+    /// Sets [`parallelism`](Self::parallelism).
+    #[must_use]
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
+    }
 }
 
 impl Default for ModalOptions {
@@ -103,6 +117,7 @@ impl Default for ModalOptions {
             max_block: 8,
             max_cond: 1e8,
             tolerance: 1e-9,
+            parallelism: Parallelism::Auto,
         }
     }
 }
@@ -484,6 +499,9 @@ impl ModalPlan {
         let mut bd_opts = BdschurOptions::default();
         bd_opts.pmax = opts.pmax;
         bd_opts.max_block = opts.max_block;
+        bd_opts.parallelism = opts.parallelism;
+        let par = opts.parallelism.par(n);
+        let mul = |a: MatRef<'_, f64>, b: MatRef<'_, f64>| plumb_dense::mul(a, b, par);
         let bd = bdschur(phi, &bd_opts)?;
         // Blocks: 1x1, complex pairs (2x2 in standard form), clusters.
         let is_pair = |&(s, k): &(usize, usize)| k == 2 && bd.d[(s + 1, s)] != 0.0;
@@ -965,9 +983,4 @@ fn step<const FMA: bool>(p: &ModalPlan, z: &[f64], next: &mut [f64]) {
             next[off + i] = acc;
         }
     }
-}
-
-/// Products of the modal set-up, sequential like its recursion.
-fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
-    plumb_dense::mul(a, b, Par::Seq)
 }

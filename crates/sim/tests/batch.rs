@@ -5,6 +5,7 @@ mod common;
 
 use common::{max_diff, peak};
 use faer::Mat;
+use plumb_dense::Parallelism;
 use plumb_lti::StateSpace;
 use plumb_sim::{
     lsim_batch, lsim_with, BatchOptions, Divergence, Hold, LsimMethod, LsimOptions, LsimPath,
@@ -72,10 +73,16 @@ fn a_batch_matches_one_lsim_per_run() {
         opts.x0 = Some(x0.clone());
         opts.record = Recording::StatesAndOutputs;
         opts.method = method;
-        for threads in [1, 2] {
+        // the thread count must not change a result (the comparison below is to 1e-12 of one
+        // lsim per run, for every choice)
+        for threads in [
+            Parallelism::Sequential,
+            Parallelism::Rayon { threads: 2 },
+            Parallelism::Auto,
+        ] {
             let mut batch = BatchOptions::default();
             batch.keep_histories = true;
-            batch.threads = threads;
+            batch.parallelism = threads;
             let b = lsim_batch(&sys, &rs, dt, &opts, &batch).unwrap();
             assert_eq!(b.len(), rs.len());
             let want = if method == LsimMethod::Modal {
@@ -93,7 +100,7 @@ fn a_batch_matches_one_lsim_per_run() {
                     let d = rel(x, y);
                     assert!(
                         d < 1e-12,
-                        "{method:?} threads {threads} run {i} signal {s}: {d:e}"
+                        "{method:?} {threads:?} run {i} signal {s}: {d:e}"
                     );
                     let p = peak(y);
                     assert!((b.peaks[i][s] - p).abs() <= 1e-12 * p);
@@ -205,7 +212,7 @@ fn batch_errors_name_the_run() {
         }
     }
     let mut batch = BatchOptions::default();
-    batch.threads = 1;
+    batch.parallelism = Parallelism::Sequential;
     match plan.run_batch(&rs, None, &batch) {
         Err(SimError::Run { run: 2, source }) => {
             assert!(matches!(*source, SimError::Diverged { .. }))

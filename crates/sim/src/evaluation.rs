@@ -201,7 +201,22 @@ pub enum Integrator {
     Rosenbrock,
 }
 
+/// The default absolute tolerance of the closed loops' integration ([`EvaluationOptions`],
+/// `NonlinearOptions`), in the loop's state units (m, m/s, control units, V, the normalised
+/// energies).
+pub const LOOP_ATOL: f64 = 1e-10;
+
 impl Integrator {
+    /// The integrator's own default relative tolerance: [`crate::DOPRI45_RTOL`] or
+    /// [`crate::ROSENBROCK_RTOL`]; `Auto`, which may switch from the one to the other within a
+    /// run, takes DP45's (the two are equal, so a switch keeps the tolerance).
+    pub fn default_rtol(self) -> f64 {
+        match self {
+            Self::Auto | Self::Dopri45 => crate::DOPRI45_RTOL,
+            Self::Rosenbrock => crate::ROSENBROCK_RTOL,
+        }
+    }
+
     /// The integrator's name in outputs: `auto`, `dopri45`, `rosenbrock`.
     pub fn name(self) -> &'static str {
         match self {
@@ -218,10 +233,11 @@ impl Integrator {
 pub struct EvaluationOptions {
     /// The run's name in errors (e.g. `"hinf-sync / elcentro x2"`; default `"run"`).
     pub label: String,
-    /// Relative tolerance of DP45 (default 1e-6).
+    /// Relative tolerance of the integrator (default the default integrator's,
+    /// [`Integrator::default_rtol`]: 1e-6).
     pub rtol: f64,
-    /// Absolute tolerance of DP45 in the states' units (default 1e-10: m, m/s, control
-    /// units, V, and the normalised energies).
+    /// Absolute tolerance of the integrator in the states' units (default [`LOOP_ATOL`] =
+    /// 1e-10: m, m/s, control units, V, and the normalised energies).
     pub atol: f64,
     /// Outputs and semi-active decisions at `dt / refine` (inputs stay linear between the
     /// original samples; default 1).
@@ -247,8 +263,8 @@ impl Default for EvaluationOptions {
     fn default() -> Self {
         Self {
             label: "run".into(),
-            rtol: 1e-6,
-            atol: 1e-10,
+            rtol: Integrator::Auto.default_rtol(),
+            atol: LOOP_ATOL,
             refine: 1,
             window: None,
             x0: None,

@@ -79,7 +79,9 @@ pub use actuator::{
 pub use batch::{lsim_batch, BatchLsim, BatchOptions};
 pub use closed_loop::{ClosedLoop, ClosedLoopOptions};
 pub use error::{IntegrationFailure, SimError};
-pub use evaluation::{Device, EvaluationLoop, EvaluationOptions, EvaluationRun, Integrator};
+pub use evaluation::{
+    Device, EvaluationLoop, EvaluationOptions, EvaluationRun, Integrator, LOOP_ATOL,
+};
 pub use histories::{Histories, Lsim};
 pub use hysteresis::{residual_drift, BoucWenShape, BoucWenStory, HystereticStories};
 pub use inputs::{resample_linear, SampledInputs};
@@ -92,12 +94,12 @@ pub use nonlinear::{
     inter_story_drift, inter_story_velocity, ForceLaw, NonlinearClosedLoop, NonlinearOptions,
     NonlinearRun,
 };
-pub use ode::{dopri45, rk4, Dopri45Options, OdeStats, Rhs};
+pub use ode::{dopri45, rk4, Dopri45Options, OdeStats, Rhs, DOPRI45_RTOL};
 pub use plastic_frame::{
     damage_criteria, simulate_plastic_frame, DamageNormalisation, EnergyBalance, FrameControl,
     FrameResponses, FrameState, PlasticFrameOptions, PlasticRun, PlasticStats,
 };
-pub use rosenbrock::{rosenbrock, RosenbrockOptions};
+pub use rosenbrock::{rosenbrock, RosenbrockOptions, ROSENBROCK_RTOL};
 pub use sampled::{SampledLoop, SampledOptions};
 pub use second_order::{
     absolute_acceleration_rows, simulate_second_order, Coordinates, SecondOrderMethod,

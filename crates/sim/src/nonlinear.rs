@@ -84,9 +84,11 @@ fn inter_story_map(nfloors: usize, stories: &[usize], base: usize) -> Result<Mat
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct NonlinearOptions {
-    /// Relative tolerance of the integrator (default 1e-8).
+    /// Relative tolerance of the integrator (default the integrator's own,
+    /// [`Integrator::default_rtol`]: 1e-6, as `EvaluationOptions`).
     pub rtol: f64,
-    /// Absolute tolerance of the integrator (default 1e-12, in the state's units).
+    /// Absolute tolerance of the integrator in the state's units (default
+    /// [`crate::LOOP_ATOL`] = 1e-10, as `EvaluationOptions`).
     pub atol: f64,
     /// Output at `dt / refine` (inputs stay linear between the original samples; default 1).
     pub refine: usize,
@@ -105,8 +107,8 @@ pub struct NonlinearOptions {
 impl Default for NonlinearOptions {
     fn default() -> Self {
         Self {
-            rtol: 1e-8,
-            atol: 1e-12,
+            rtol: Integrator::Auto.default_rtol(),
+            atol: crate::LOOP_ATOL,
             refine: 1,
             window: None,
             x0: None,

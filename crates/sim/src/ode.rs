@@ -31,11 +31,15 @@ pub trait Rhs {
     }
 }
 
+/// The default relative tolerance of [`dopri45`]: the one of [`Dopri45Options`] and of the
+/// loops that integrate with it (`EvaluationOptions`, `NonlinearOptions`).
+pub const DOPRI45_RTOL: f64 = 1e-6;
+
 /// Options of [`dopri45`].
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct Dopri45Options {
-    /// Relative tolerance (default 1e-6).
+    /// Relative tolerance (default [`DOPRI45_RTOL`] = 1e-6).
     pub rtol: f64,
     /// Absolute tolerance (default 1e-9).
     pub atol: f64,
@@ -53,7 +57,7 @@ pub struct Dopri45Options {
 impl Default for Dopri45Options {
     fn default() -> Self {
         Self {
-            rtol: 1e-6,
+            rtol: DOPRI45_RTOL,
             atol: 1e-9,
             h0: None,
             h_max: None,

@@ -55,11 +55,15 @@ const BH: [f64; 4] = [
     2.179_332_607_542_295e-1,
 ];
 
+/// The default relative tolerance of [`rosenbrock`]: the one of [`RosenbrockOptions`] and of
+/// the loops that integrate with it (`EvaluationOptions`, `NonlinearOptions`).
+pub const ROSENBROCK_RTOL: f64 = 1e-6;
+
 /// Options of [`rosenbrock`].
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct RosenbrockOptions {
-    /// Relative tolerance (default 1e-6).
+    /// Relative tolerance (default [`ROSENBROCK_RTOL`] = 1e-6).
     pub rtol: f64,
     /// Absolute tolerance (default 1e-9).
     pub atol: f64,
@@ -80,7 +84,7 @@ pub struct RosenbrockOptions {
 impl Default for RosenbrockOptions {
     fn default() -> Self {
         Self {
-            rtol: 1e-6,
+            rtol: ROSENBROCK_RTOL,
             atol: 1e-9,
             h_max: None,
             max_steps: 1_000_000,

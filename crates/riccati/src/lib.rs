@@ -59,6 +59,33 @@ pub enum SylvesterMethod {
     Sign,
 }
 
+/// Options of [`lyap_with`] and [`sylvester_with`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub struct SylvesterOptions {
+    /// The method (default [`SylvesterMethod::BartelsStewart`]).
+    pub method: SylvesterMethod,
+    /// Parallelism of the Schur forms, products and sign iterations (default
+    /// [`Parallelism::Auto`], sequential at every order at present).
+    pub parallelism: Parallelism,
+}
+
+impl SylvesterOptions {
+    /// Sets [`method`](Self::method).
+    #[must_use]
+    pub fn with_method(mut self, method: SylvesterMethod) -> Self {
+        self.method = method;
+        self
+    }
+
+    /// Sets [`parallelism`](Self::parallelism).
+    #[must_use]
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
+    }
+}
+
 /// Solves the Lyapunov equation `A X + X A' + Q = 0`.
 ///
 /// The solution is unique when no two eigenvalues of A sum to zero; for symmetric Q it is
@@ -71,18 +98,18 @@ pub fn lyap(a: MatRef<f64>, q: MatRef<f64>) -> Result<Mat<f64>, RiccatiError> {
     lyap_unchecked(a, q, Parallelism::Auto.par(n))
 }
 
-/// [`lyap`] with a chosen method.
+/// [`lyap`] with chosen options (method, parallelism).
 pub fn lyap_with(
     a: MatRef<f64>,
     q: MatRef<f64>,
-    method: SylvesterMethod,
+    opts: &SylvesterOptions,
 ) -> Result<Mat<f64>, RiccatiError> {
     let n = check_square(a, "A")?;
     check_shape(q, "Q", n, n)?;
     check_finite(a, "A")?;
     check_finite(q, "Q")?;
-    let par = Parallelism::Auto.par(n);
-    match method {
+    let par = opts.parallelism.par(n);
+    match opts.method {
         SylvesterMethod::BartelsStewart => lyap_unchecked(a, q, par),
         SylvesterMethod::Sign => {
             if a.nrows() == 0 {
@@ -94,12 +121,12 @@ pub fn lyap_with(
     }
 }
 
-/// [`sylvester`] with a chosen method.
+/// [`sylvester`] with chosen options (method, parallelism).
 pub fn sylvester_with(
     a: MatRef<f64>,
     b: MatRef<f64>,
     c: MatRef<f64>,
-    method: SylvesterMethod,
+    opts: &SylvesterOptions,
 ) -> Result<Mat<f64>, RiccatiError> {
     let n = check_square(a, "A")?;
     let m = check_square(b, "B")?;
@@ -110,8 +137,8 @@ pub fn sylvester_with(
     if n == 0 || m == 0 {
         return Ok(Mat::zeros(n, m));
     }
-    let par = Parallelism::Auto.par(n.max(m));
-    match method {
+    let par = opts.parallelism.par(n.max(m));
+    match opts.method {
         SylvesterMethod::BartelsStewart => bartels_stewart::sylvester_bs(a, b, c, par),
         SylvesterMethod::Sign => sylvester_sign::sylvester_sign(a, b, c, par),
     }

@@ -72,7 +72,9 @@ fn dimension_and_finiteness_errors() {
 
 #[test]
 fn unstable_a_and_sign_cross_check() {
-    use plumb_riccati::{lyap_with, sylvester_with, SylvesterMethod};
+    use plumb_riccati::{lyap_with, sylvester_with, SylvesterMethod, SylvesterOptions};
+    let bs = SylvesterOptions::default().with_method(SylvesterMethod::BartelsStewart);
+    let sign = SylvesterOptions::default().with_method(SylvesterMethod::Sign);
     // unstable but lambda_i + lambda_j != 0: Bartels-Stewart handles it, oracle agrees
     let mut r = rng(31);
     let n = 9;
@@ -88,19 +90,13 @@ fn unstable_a_and_sign_cross_check() {
     let a = randn(&mut r, n, n) - Mat::<f64>::identity(n, n) * faer::Scale(2.5);
     let b = randn(&mut r, 4, 4) - Mat::<f64>::identity(4, 4) * faer::Scale(2.5);
     let cc = randn(&mut r, n, 4);
-    let x1 = sylvester_with(
-        a.as_ref(),
-        b.as_ref(),
-        cc.as_ref(),
-        SylvesterMethod::BartelsStewart,
-    )
-    .unwrap();
-    let x2 = sylvester_with(a.as_ref(), b.as_ref(), cc.as_ref(), SylvesterMethod::Sign).unwrap();
+    let x1 = sylvester_with(a.as_ref(), b.as_ref(), cc.as_ref(), &bs).unwrap();
+    let x2 = sylvester_with(a.as_ref(), b.as_ref(), cc.as_ref(), &sign).unwrap();
     let d = rel_diff(&x1, &x2);
     println!("sylvester BS vs sign: {d:.2e}");
     assert!(d < 1e-12);
-    let l1 = lyap_with(a.as_ref(), q.as_ref(), SylvesterMethod::BartelsStewart).unwrap();
-    let l2 = lyap_with(a.as_ref(), q.as_ref(), SylvesterMethod::Sign).unwrap();
+    let l1 = lyap_with(a.as_ref(), q.as_ref(), &bs).unwrap();
+    let l2 = lyap_with(a.as_ref(), q.as_ref(), &sign).unwrap();
     assert!(rel_diff(&l1, &l2) < 1e-12);
 }
 

@@ -16,7 +16,7 @@
 
 use faer::{c64, Mat, MatRef};
 use plumb_lti::StateSpace;
-use plumb_riccati::care_lqr;
+use plumb_riccati::{care_lqr, care_lqr_with, CareOptions};
 
 use crate::checks::check_all;
 use crate::hinf::{denormalise_controller, name_controller};
@@ -135,15 +135,45 @@ pub struct H2Solution {
     pub y2: Mat<f64>,
 }
 
+/// Options of [`h2syn_with`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub struct H2Options {
+    /// Parallelism of the normalisation, the two Riccati equations and the products (default
+    /// [`Parallelism::Auto`], sequential at every order at present).
+    pub parallelism: Parallelism,
+}
+
+impl H2Options {
+    /// Sets [`parallelism`](Self::parallelism).
+    #[must_use]
+    pub fn with_parallelism(mut self, parallelism: Parallelism) -> Self {
+        self.parallelism = parallelism;
+        self
+    }
+}
+
 /// H2-optimal (LQG) output feedback of a generalised plant; D11 must be zero
-/// ([`SynthesisError::D11NonzeroH2`]). See the module docs.
+/// ([`SynthesisError::D11NonzeroH2`]). See the module docs. [`h2syn_with`] with the default
+/// [`H2Options`].
 pub fn h2syn(p: &StateSpace, nmeas: usize, ncon: usize) -> Result<H2Solution, SynthesisError> {
+    h2syn_with(p, nmeas, ncon, &H2Options::default())
+}
+
+/// [`h2syn`] with chosen options.
+pub fn h2syn_with(
+    p: &StateSpace,
+    nmeas: usize,
+    ncon: usize,
+    opts: &H2Options,
+) -> Result<H2Solution, SynthesisError> {
     let part = p.partition(nmeas, ncon)?;
     let d11_max = part.d11.norm_max();
     if d11_max > 0.0 {
         return Err(SynthesisError::D11NonzeroH2 { max_abs: d11_max });
     }
-    let par = Parallelism::Auto.par(2 * p.nstates());
+    let care_opts = CareOptions::default().with_parallelism(opts.parallelism);
+    let par = opts.parallelism.par(2 * p.nstates());
     let n = normalise(&part, true, par)?;
     check_all(&n)?;
     let (nw, nu, nz, ny) = (n.nw(), n.nu(), n.nz(), n.ny());
@@ -151,23 +181,25 @@ pub fn h2syn(p: &StateSpace, nmeas: usize, ncon: usize) -> Result<H2Solution, Sy
     let b1b = cols(&n.b1, nw - ny, ny);
     let q = mul(t(&n.c1), &n.c1, par);
     let s = t(&c1b);
-    let x = care_lqr(
+    let x = care_lqr_with(
         n.a.as_ref(),
         n.b2.as_ref(),
         q.as_ref(),
         eye(nu).as_ref(),
         Some(s.as_ref()),
+        &care_opts,
     )
     .map_err(riccati("H2 control (X2)"))?;
     let at = t(&n.a);
     let c2t = t(&n.c2);
     let qy = mul(&n.b1, t(&n.b1), par);
-    let y = care_lqr(
+    let y = care_lqr_with(
         at.as_ref(),
         c2t.as_ref(),
         qy.as_ref(),
         eye(ny).as_ref(),
         Some(b1b.as_ref()),
+        &care_opts,
     )
     .map_err(riccati("H2 filter (Y2)"))?;
     let f2 = scale(-1.0, &x.k);

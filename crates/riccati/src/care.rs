@@ -27,6 +27,7 @@ use plumb_dense::{
     Parallelism,
 };
 
+use crate::care_schur::{axis_distance_of, explain_failure, hamiltonian};
 use crate::dense::{care_relative_residual, care_residual};
 use crate::sign::sign_hamiltonian_symmetric;
 use crate::RiccatiError;
@@ -314,8 +315,16 @@ pub fn care_with(
 
     let mut method = opts.method;
     let mut sign_steps = 0;
-    let schur =
-        || crate::care_schur::solve_schur(ab.as_ref(), gb.as_ref(), qb.as_ref(), hnorm, opts, par);
+    let schur = || {
+        crate::care_schur::solve_schur(
+            ab.as_ref(),
+            gb.as_ref(),
+            qb.as_ref(),
+            hnorm,
+            opts.axis_tol,
+            par,
+        )
+    };
     let xb = match opts.method {
         CareMethod::Sign => {
             match solve_sign(ab.as_ref(), gb.as_ref(), qb.as_ref(), hnorm, opts, par) {
@@ -422,46 +431,6 @@ fn closed_loop_check(
     Ok((eigs, axis_distance))
 }
 
-/// The Hamiltonian `[[A, -G], [-Q, -A']]`.
-pub(crate) fn hamiltonian(a: MatRef<f64>, g: MatRef<f64>, q: MatRef<f64>) -> Mat<f64> {
-    let n = a.nrows();
-    Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
-        (true, true) => a[(i, j)],
-        (true, false) => -g[(i, j - n)],
-        (false, true) => -q[(i - n, j)],
-        (false, false) => -a[(j - n, i - n)],
-    })
-}
-
-/// Distance of the Hamiltonian spectrum from the imaginary axis, relative to `hnorm`.
-fn axis_distance_of(h: MatRef<f64>, hnorm: f64, par: Par) -> Option<f64> {
-    let eigs = crate::schur::eigvals_with(h, par.into()).ok()?;
-    let min_re = eigs
-        .iter()
-        .map(|l| l.re.abs())
-        .fold(f64::INFINITY, f64::min);
-    Some(min_re / hnorm.max(f64::MIN_POSITIVE))
-}
-
-/// Maps a failure of a direct method to ImaginaryAxis when the spectrum explains it.
-pub(crate) fn explain_failure(
-    h: MatRef<f64>,
-    hnorm: f64,
-    opts: &CareOptions,
-    err: RiccatiError,
-    par: Par,
-) -> RiccatiError {
-    if matches!(err, RiccatiError::ImaginaryAxis { .. }) {
-        return err;
-    }
-    match axis_distance_of(h, hnorm, par) {
-        Some(dist) if dist < opts.axis_tol.max(1e3 * f64::EPSILON) => {
-            RiccatiError::ImaginaryAxis { distance: dist }
-        }
-        _ => err,
-    }
-}
-
 /// Sign-function solve on (already balanced) data.
 fn solve_sign(
     a: MatRef<f64>,
@@ -491,7 +460,7 @@ fn solve_sign(
     };
     let (y, steps) = match sign_hamiltonian_symmetric(y, par, probe) {
         Ok(r) => r,
-        Err(e) => return Err(explain_failure(h().as_ref(), hnorm, opts, e, par)),
+        Err(e) => return Err(explain_failure(h().as_ref(), hnorm, opts.axis_tol, e, par)),
     };
     // W = sign(H) = J^-1 Y: W11 = -Y21, W12 = -Y22, W21 = Y11, W22 = Y12, so
     // [W12; W22 + I] X = -[W11 + I; W21] is [-Y22; Y12 + I] X = [Y21 - I; -Y11]
@@ -522,7 +491,7 @@ fn solve_sign(
                 rmin / rmax
             ),
         };
-        return Err(explain_failure(h().as_ref(), hnorm, opts, e, par));
+        return Err(explain_failure(h().as_ref(), hnorm, opts.axis_tol, e, par));
     }
     let x = qr.solve_lstsq(&rhs);
     Ok((symmetrise(&x), steps))

@@ -7,7 +7,6 @@
 use faer::{Mat, MatRef, Par};
 use plumb_dense::{singular_values, symmetrise, Lu};
 
-use crate::care::{explain_failure, hamiltonian, CareOptions};
 use crate::schur::{real_schur_par, reorder};
 use crate::RiccatiError;
 
@@ -16,24 +15,24 @@ pub(crate) fn solve_schur(
     g: MatRef<f64>,
     q: MatRef<f64>,
     hnorm: f64,
-    opts: &CareOptions,
+    axis_tol: f64,
     par: Par,
 ) -> Result<Mat<f64>, RiccatiError> {
     let n = a.nrows();
     let h = hamiltonian(a, g, q);
     let mut s = real_schur_par(h.as_ref(), par)
-        .map_err(|e| explain_failure(h.as_ref(), hnorm, opts, e, par))?;
+        .map_err(|e| explain_failure(h.as_ref(), hnorm, axis_tol, e, par))?;
     let eigs = s.eigenvalues();
     let min_re = eigs
         .iter()
         .map(|l| l.re.abs())
         .fold(f64::INFINITY, f64::min);
     let distance = min_re / hnorm.max(f64::MIN_POSITIVE);
-    if distance < opts.axis_tol {
+    if distance < axis_tol {
         return Err(RiccatiError::ImaginaryAxis { distance });
     }
     let k = reorder(&mut s, |re, _| re < 0.0)
-        .map_err(|e| explain_failure(h.as_ref(), hnorm, opts, e, par))?;
+        .map_err(|e| explain_failure(h.as_ref(), hnorm, axis_tol, e, par))?;
     if k != n {
         // an unequal split means eigenvalues at (numerically) zero real part
         return Err(RiccatiError::ImaginaryAxis { distance });
@@ -54,4 +53,45 @@ pub(crate) fn solve_schur(
     let lu = Lu::new(u1.transpose(), par);
     let xt = lu.solve(u2.transpose());
     Ok(symmetrise(xt.transpose()))
+}
+
+/// The Hamiltonian `[[A, -G], [-Q, -A']]`.
+pub(crate) fn hamiltonian(a: MatRef<f64>, g: MatRef<f64>, q: MatRef<f64>) -> Mat<f64> {
+    let n = a.nrows();
+    Mat::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
+        (true, true) => a[(i, j)],
+        (true, false) => -g[(i, j - n)],
+        (false, true) => -q[(i - n, j)],
+        (false, false) => -a[(j - n, i - n)],
+    })
+}
+
+/// Distance of the Hamiltonian spectrum from the imaginary axis, relative to `hnorm`.
+pub(crate) fn axis_distance_of(h: MatRef<f64>, hnorm: f64, par: Par) -> Option<f64> {
+    let eigs = crate::schur::eigvals_with(h, par.into()).ok()?;
+    let min_re = eigs
+        .iter()
+        .map(|l| l.re.abs())
+        .fold(f64::INFINITY, f64::min);
+    Some(min_re / hnorm.max(f64::MIN_POSITIVE))
+}
+
+/// Maps a failure of a direct method to ImaginaryAxis when the spectrum explains it
+/// (`axis_tol`: `CareOptions::axis_tol`).
+pub(crate) fn explain_failure(
+    h: MatRef<f64>,
+    hnorm: f64,
+    axis_tol: f64,
+    err: RiccatiError,
+    par: Par,
+) -> RiccatiError {
+    if matches!(err, RiccatiError::ImaginaryAxis { .. }) {
+        return err;
+    }
+    match axis_distance_of(h, hnorm, par) {
+        Some(dist) if dist < axis_tol.max(1e3 * f64::EPSILON) => {
+            RiccatiError::ImaginaryAxis { distance: dist }
+        }
+        _ => err,
+    }
 }

@@ -36,7 +36,7 @@ use rayon::prelude::*;
 use plumb_assess::confirm::{confirm, ConfirmError, Confirmation};
 use plumb_robust::RobustLevelOptions;
 use plumb_structure::{ParametricUncertainty, StructuralModel};
-use plumb_synthesis::weights::{smallest_passing_weight, WeightSearchError, WeightSearchOptions};
+use plumb_synthesis::{smallest_passing_weight, WeightSearchError, WeightSearchOptions};
 
 use crate::config::{Design, Device, Experiment, Robustness, Warning};
 use crate::design;

@@ -4,20 +4,24 @@
 //! - [`mu_bounds`]: upper (D and, for real parameters, D-G scalings) and lower (power
 //!   iteration) bounds on mu of one complex matrix for a [`BlockStructure`] of real scalars,
 //!   complex scalars and full complex blocks, with the structured perturbation of the lower
-//!   bound; see [`bounds`];
+//!   bound;
 //! - [`mu_frequency`]: the bounds over frequency for a stable system (grid from its poles,
 //!   refined at the peaks), and [`robstab`] (MATLAB's `robstab`): the guaranteed robust
 //!   stability margin `1 / peak mu`, its frequency and a destabilising perturbation (for real
-//!   parameters found in the state space); see [`analysis`]; [`robustly_stable`]: the
+//!   parameters found in the state space); [`robustly_stable`]: the
 //!   pass/fail test of a box (mu below `1 / scale` everywhere, stopping at the first bound
-//!   that settles each frequency), for design steps that only need the verdict; see
-//!   [`check`]; [`robust_hinfsyn`]: hinfsyn whose controller's level is raised until the
-//!   loop holds the box (robust stability as a design criterion); see [`level`];
-//! - [`musyn()`]: mu-synthesis by D-K iteration (hinfsyn K-steps on D-scaled plants, D filters
-//!   fitted by [`fit_dscaling`]); see [`musyn`](mod@musyn).
+//!   that settles each frequency), for design steps that only need the verdict;
+//!   [`robust_hinfsyn`]: hinfsyn whose controller's level is raised until the
+//!   loop holds the box (robust stability as a design criterion);
+//! - [`musyn`]: mu-synthesis by D-K iteration (hinfsyn K-steps on D-scaled plants, D filters
+//!   fitted by [`fit_dscaling`]).
+//!
+//! Every public item has one path, at the crate root (python-control's and MATLAB's names:
+//! `robstab`, `musyn`, `mu_bounds`); the modules are private, and the notes on each algorithm
+//! and its references are in the item's documentation and its source module.
 //!
 //! The uncertainty channel comes first: a system analysed has the inputs driven by Delta
-//! (`w = Delta z`) and the outputs Delta reads, in block order; a plant for [`musyn()`] has
+//! (`w = Delta z`) and the outputs Delta reads, in block order; a plant for [`musyn`] has
 //! inputs `[w_delta; w; u]` and outputs `[z_delta; z; y]` (plumb-structure's
 //! `UncertainPlant` for a building with uncertain story stiffness and mass).
 //!
@@ -48,22 +52,22 @@
 // dense kernels index several arrays in one loop.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
-pub mod analysis;
+mod analysis;
 mod blocks;
-pub mod bounds;
-pub mod check;
+mod bounds;
+mod check;
 mod cla;
-pub mod dfit;
+mod dfit;
 mod error;
-pub mod level;
-pub mod musyn;
+mod level;
+mod musyn;
 mod optim;
 mod options;
 
 pub use analysis::{mu_frequency, robstab, Destabilising, MuAnalysis, RobustStability};
 pub use blocks::{Block, BlockStructure};
 pub use bounds::{mu_bounds, MuBounds, Scaling};
-pub use check::{robustly_stable, RobustStabilityTest, Verdict};
+pub use check::{robustly_stable, RobustStabilityTest, Verdict, SCREEN_VERTICES};
 pub use dfit::{fit_dscaling, DFilter, Section};
 pub use error::RobustError;
 pub use level::{

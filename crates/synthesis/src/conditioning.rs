@@ -56,8 +56,8 @@
 use faer::{c64, Mat, Par};
 use plumb_lti::StateSpace;
 
-use crate::hinf::{certify_at, full_norm, no_norm, Accepted, LevelDiagnostics};
 use crate::levelset::{below_level, LevelTest};
+use crate::verified::{certify_at, full_norm, no_norm, Accepted, LevelDiagnostics};
 use crate::SynthesisError;
 
 /// Relative slack on the pole limit: a pole computed at the limit after residualisation at the

@@ -3,7 +3,7 @@ use plumb_lti::LtiError;
 use plumb_riccati::RiccatiError;
 use thiserror::Error;
 
-use crate::hinf::LevelDiagnostics;
+use crate::verified::LevelDiagnostics;
 
 /// Errors of plumb-synthesis. Each names the failing assumption, matrix or condition.
 #[derive(Debug, Error, Clone, PartialEq)]

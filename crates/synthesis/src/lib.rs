@@ -2,27 +2,31 @@
 //! and the robust H-infinity plant of the seed paper.
 //!
 //! - [`hinfsyn`]: the central H-infinity controller of a general generalised plant (D11, D22,
-//!   cross terms, any full-rank D12 and D21), with a verified gamma iteration; see [`hinf`];
-//!   by default the controller is returned at a well-conditioned level, see [`conditioning`].
+//!   cross terms, any full-rank D12 and D21), with a verified gamma iteration; by default the
+//!   controller is returned at a well-conditioned level ([`Conditioning`]).
 //! - [`hinf_state_feedback`]: H-infinity state feedback (full information).
-//! - [`lqr`], [`lqe`], [`h2syn`]: H2 synthesis; see [`h2`].
+//! - [`lqr`], [`lqe`], [`h2syn`] / [`h2syn_with`]: H2 synthesis.
 //! - [`reduce_controller`]: a reduced-order controller (balanced truncation or singular
 //!   perturbation), accepted only with a stable closed loop.
 //! - [`controller_poles`]: a controller's fastest pole and whether it is stable.
 //! - [`add_unmodelled_input`]: appends the unmodelled-dynamics input f (seed sec. 6).
-//! - [`weights::smallest_passing_weight`]: the smallest weight (e.g. the effort weight) whose
-//!   design passes a test (a force limit, robust stability); see [`weights`].
+//! - [`smallest_passing_weight`]: the smallest weight (e.g. the effort weight) whose
+//!   design passes a test (a force limit, robust stability).
 //!
 //! Controllers are `u = K y` (positive feedback) as in MATLAB's and python-control's hinfsyn.
+//!
+//! Every public item has one path, at the crate root (python-control's names: `lqr`, `h2syn`,
+//! `hinfsyn`); the modules are private, and the notes on each algorithm and its references
+//! are in the item's documentation and its source module.
 
 // `!(x < y)` is used on purpose: it is true for NaN, so a NaN never passes a test.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 mod checks;
-pub mod conditioning;
+mod conditioning;
 mod error;
-pub mod h2;
-pub mod hinf;
+mod h2;
+mod hinf;
 mod levelset;
 mod linalg;
 mod normalise;
@@ -30,16 +34,18 @@ mod parrott;
 mod reduce;
 mod robust;
 mod state_feedback;
-pub mod weights;
+mod verified;
+mod weights;
 
 pub use conditioning::{
-    controller_poles, Conditioning, ConditioningOptions, ConditioningReport, ControllerPoles,
+    controller_poles, Conditioning, ConditioningOptions, ConditioningReport, ControllerCheck,
+    ControllerPoles, LevelCheck,
 };
 pub use error::SynthesisError;
-pub use h2::{h2syn, lqe, lqr, H2Solution, Lqe, Lqr};
-pub use hinf::{
-    hinfsyn, HinfDiagnostics, HinfOptions, HinfSolution, LevelDiagnostics, LevelFailure,
-};
+pub use h2::{h2syn, h2syn_with, lqe, lqr, H2Options, H2Solution, Lqe, Lqr};
+pub use hinf::{hinfsyn, HinfDiagnostics, HinfOptions, HinfSolution};
 pub use reduce::{reduce_controller, ReducedController};
 pub use robust::add_unmodelled_input;
 pub use state_feedback::{hinf_state_feedback, HinfStateFeedback};
+pub use verified::{LevelDiagnostics, LevelFailure};
+pub use weights::{smallest_passing_weight, WeightSearch, WeightSearchError, WeightSearchOptions};

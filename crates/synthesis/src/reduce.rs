@@ -6,7 +6,7 @@
 
 use plumb_lti::{BalredMethod, LtiError, ReducedOrder, StateSpace};
 
-use crate::hinf::full_norm;
+use crate::verified::full_norm;
 use crate::SynthesisError;
 
 /// A reduced controller and its verified closed loop, from [`reduce_controller`].

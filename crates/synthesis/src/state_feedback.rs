@@ -16,7 +16,8 @@ use plumb_lti::StateSpace;
 use plumb_riccati::{care_with, CareOptions};
 
 use crate::checks::{check_stabilisable, control_axis};
-use crate::hinf::{iterate, HinfDiagnostics, HinfOptions, LevelDiagnostics, LevelFailure};
+use crate::hinf::{iterate, HinfDiagnostics, HinfOptions};
+use crate::verified::{LevelDiagnostics, LevelFailure};
 use plumb_dense::{
     all_finite, cols, hcat, mul, rows, scaled as scale, svd, symmetrise as sym, transposed as t,
 };
@@ -294,7 +295,7 @@ fn fi_level(
     }
     let level = gamma * (1.0 + norm_slack);
     let h = match cl.hinf_norm() {
-        Ok(h) => crate::hinf::certify_at(&cl, h, level),
+        Ok(h) => crate::verified::certify_at(&cl, h, level),
         Err(e) => {
             d.failure = Some(LevelFailure::Verification(e.to_string()));
             return (d, None);

@@ -112,7 +112,7 @@ impl<E: std::fmt::Debug + std::fmt::Display> std::error::Error for WeightSearchE
 /// documentation), starting at `start`.
 ///
 /// ```
-/// use plumb_synthesis::weights::{smallest_passing_weight, WeightSearchOptions};
+/// use plumb_synthesis::{smallest_passing_weight, WeightSearchOptions};
 ///
 /// // the peak force of a design falls as 1 / w: the smallest w with force <= 2.5 is 0.4
 /// let r = smallest_passing_weight(1.0, &WeightSearchOptions::default(), |w| {

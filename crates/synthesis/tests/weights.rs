@@ -5,7 +5,7 @@
 
 use faer::mat;
 use plumb_synthesis::lqr;
-use plumb_synthesis::weights::{smallest_passing_weight, WeightSearchError, WeightSearchOptions};
+use plumb_synthesis::{smallest_passing_weight, WeightSearchError, WeightSearchOptions};
 
 fn gain(a: f64, b: f64, w: f64) -> f64 {
     let s = lqr(

@@ -3,6 +3,7 @@
 //! subclasses), with the crate's own message. Bad input (shapes, non-finite values, options
 //! out of range) is an `InputError`, which is also a `ValueError`.
 
+use plumb_dense::HistoryError;
 use plumb_lti::LtiError;
 use plumb_riccati::RiccatiError;
 use plumb_robust::RobustError;
@@ -152,12 +153,11 @@ pub fn structure_class(e: &StructureError) -> &'static str {
         StructureError::Lti(l) => lti_class(l),
         StructureError::NonFinite { .. }
         | StructureError::NonFiniteMatrix { .. }
-        | StructureError::NonFiniteHistory { .. } => "NonFiniteError",
+        | StructureError::History(HistoryError::NonFinite { .. }) => "NonFiniteError",
         StructureError::Length { .. }
         | StructureError::Dimension { .. }
         | StructureError::Empty { .. }
-        | StructureError::RaggedHistory { .. }
-        | StructureError::EmptyHistory { .. } => "DimensionError",
+        | StructureError::History(_) => "DimensionError",
         StructureError::NotSymmetric { .. } => "NotSymmetricError",
         // every other variant is a value out of its range (masses, modes, floors, radii)
         _ => "InvalidOptionError",
@@ -172,7 +172,9 @@ pub fn sync_err(e: SyncError, what: &str) -> PyErr {
     let class = match &e {
         SyncError::Singular { .. } => "SingularError",
         SyncError::Numerical { .. } => "NumericalError",
-        SyncError::NonFinite { .. } | SyncError::NonFiniteHistory { .. } => "NonFiniteError",
+        SyncError::NonFinite { .. } | SyncError::History(HistoryError::NonFinite { .. }) => {
+            "NonFiniteError"
+        }
         SyncError::NegativeWeight { .. } => "InvalidOptionError",
         _ => "DimensionError",
     };

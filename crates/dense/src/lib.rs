@@ -33,6 +33,7 @@ mod check;
 mod error;
 mod factor;
 mod generalized;
+mod history;
 mod norm;
 mod product;
 mod spectral;
@@ -47,6 +48,7 @@ pub use factor::{
 };
 pub use faer::Par;
 pub use generalized::generalized_eigen;
+pub use history::{validate_history, HistoryError};
 pub use norm::{fro, max_abs, norm1, norm_inf};
 pub use product::{mul, mul3, mul_complex};
 pub use spectral::{

@@ -119,24 +119,9 @@ pub enum StructureError {
     /// A numerical kernel failed.
     #[error("numerical failure in {what}: {detail}")]
     Numerical { what: &'static str, detail: String },
-    /// A time history has no signals or no samples.
-    #[error("history {what} is empty")]
-    EmptyHistory { what: &'static str },
-    /// A time history holds a NaN or infinity (signal and step 0-based).
-    #[error("history {what}: signal {signal}, step {step} is not finite")]
-    NonFiniteHistory {
-        what: &'static str,
-        signal: usize,
-        step: usize,
-    },
-    /// The signals of one history differ in length.
-    #[error("history {what}: signal {signal} has {found} samples, signal 0 has {expected}")]
-    RaggedHistory {
-        what: &'static str,
-        signal: usize,
-        expected: usize,
-        found: usize,
-    },
+    /// A time history is empty, ragged or not finite (plumb-dense's one history rule).
+    #[error(transparent)]
+    History(#[from] plumb_dense::HistoryError),
     /// A ratio to a baseline is undefined: the baseline is zero where the response is not.
     #[error("{what}[{index}]: baseline is zero but the response is {value}")]
     ZeroBaseline {

@@ -11,29 +11,10 @@ use serde::{Deserialize, Serialize};
 use crate::StructureError;
 
 /// Checks a history: nonempty, rectangular, finite. Returns the number of samples.
+/// plumb-dense's [`plumb_dense::validate_history`], the one rule (its error as
+/// [`StructureError::History`]).
 pub fn validate_history(h: &[Vec<f64>], what: &'static str) -> Result<usize, StructureError> {
-    if h.is_empty() || h[0].is_empty() {
-        return Err(StructureError::EmptyHistory { what });
-    }
-    let len = h[0].len();
-    for (s, sig) in h.iter().enumerate() {
-        if sig.len() != len {
-            return Err(StructureError::RaggedHistory {
-                what,
-                signal: s,
-                expected: len,
-                found: sig.len(),
-            });
-        }
-        if let Some(step) = sig.iter().position(|v| !v.is_finite()) {
-            return Err(StructureError::NonFiniteHistory {
-                what,
-                signal: s,
-                step,
-            });
-        }
-    }
-    Ok(len)
+    Ok(plumb_dense::validate_history(h, what)?)
 }
 
 /// Peak absolute value of each signal.

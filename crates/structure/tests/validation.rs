@@ -1,6 +1,7 @@
 #![allow(clippy::needless_range_loop)]
 //! Every validation error of plumb-structure.
 use faer::Mat;
+use plumb_dense::HistoryError;
 use plumb_structure::metrics::{self, DriftCheckOptions};
 use plumb_structure::presets::{seed_actuators, seed_building, seed_sensors};
 use plumb_structure::{Actuators, Damping, Sensor, ShearBuilding, StructureError as E};
@@ -336,28 +337,28 @@ fn metrics_errors() {
     let h = [3.0, 3.0];
     assert!(matches!(
         metrics::peaks(&[], "x"),
-        Err(E::EmptyHistory { what: "x" })
+        Err(E::History(HistoryError::Empty { what: "x" }))
     ));
     assert!(matches!(
         metrics::peaks(&[vec![]], "x"),
-        Err(E::EmptyHistory { .. })
+        Err(E::History(HistoryError::Empty { .. }))
     ));
     assert!(matches!(
         metrics::rms(&[vec![1.0, 2.0], vec![1.0]], "x"),
-        Err(E::RaggedHistory {
+        Err(E::History(HistoryError::Ragged {
             signal: 1,
             expected: 2,
             found: 1,
             ..
-        })
+        }))
     ));
     assert!(matches!(
         metrics::rms(&[vec![1.0, f64::NAN]], "x"),
-        Err(E::NonFiniteHistory {
+        Err(E::History(HistoryError::NonFinite {
             signal: 0,
             step: 1,
             ..
-        })
+        }))
     ));
     assert!(matches!(
         metrics::drift_ratios(&[1.0], &h),

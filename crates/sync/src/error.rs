@@ -42,22 +42,7 @@ pub enum SyncError {
     /// A numerical kernel failed.
     #[error("numerical failure in {what}: {detail}")]
     Numerical { what: &'static str, detail: String },
-    /// A history has no signals or no samples.
-    #[error("history {what} is empty")]
-    EmptyHistory { what: &'static str },
-    /// A history holds a NaN or infinity (signal and step 0-based).
-    #[error("history {what}: signal {signal}, step {step} is not finite")]
-    NonFiniteHistory {
-        what: &'static str,
-        signal: usize,
-        step: usize,
-    },
-    /// The signals of one history differ in length.
-    #[error("history {what}: signal {signal} has {found} samples, signal 0 has {expected}")]
-    RaggedHistory {
-        what: &'static str,
-        signal: usize,
-        expected: usize,
-        found: usize,
-    },
+    /// A time history is empty, ragged or not finite (plumb-dense's one history rule).
+    #[error(transparent)]
+    History(#[from] plumb_dense::HistoryError),
 }

@@ -6,29 +6,9 @@
 
 use crate::{coupling_matrix, Alpha, SyncError};
 
+/// plumb-dense's history rule (nonempty, rectangular, finite), shared with plumb-structure.
 fn validate(h: &[Vec<f64>], what: &'static str) -> Result<usize, SyncError> {
-    if h.is_empty() || h[0].is_empty() {
-        return Err(SyncError::EmptyHistory { what });
-    }
-    let len = h[0].len();
-    for (s, sig) in h.iter().enumerate() {
-        if sig.len() != len {
-            return Err(SyncError::RaggedHistory {
-                what,
-                signal: s,
-                expected: len,
-                found: sig.len(),
-            });
-        }
-        if let Some(step) = sig.iter().position(|v| !v.is_finite()) {
-            return Err(SyncError::NonFiniteHistory {
-                what,
-                signal: s,
-                step,
-            });
-        }
-    }
-    Ok(len)
+    Ok(plumb_dense::validate_history(h, what)?)
 }
 
 /// Drift histories eps_j(t) = q_j(t) - q_{j-1}(t), q_0 = 0 (T q of the seed's eq. 3).

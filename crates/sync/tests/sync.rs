@@ -1,5 +1,6 @@
 #![allow(clippy::needless_range_loop)]
 use faer::Mat;
+use plumb_dense::HistoryError;
 use plumb_sync::*;
 
 #[test]
@@ -130,23 +131,23 @@ fn signals_by_hand() {
 fn signal_errors() {
     assert!(matches!(
         drift_history(&[]),
-        Err(SyncError::EmptyHistory { .. })
+        Err(SyncError::History(HistoryError::Empty { .. }))
     ));
     assert!(matches!(
         drift_history(&[vec![]]),
-        Err(SyncError::EmptyHistory { .. })
+        Err(SyncError::History(HistoryError::Empty { .. }))
     ));
     assert!(matches!(
         drift_history(&[vec![1.0], vec![1.0, 2.0]]),
-        Err(SyncError::RaggedHistory { signal: 1, .. })
+        Err(SyncError::History(HistoryError::Ragged { signal: 1, .. }))
     ));
     assert!(matches!(
         coupled_error_history(&[vec![1.0, f64::INFINITY]], &Alpha::Scalar(1.0)),
-        Err(SyncError::NonFiniteHistory {
+        Err(SyncError::History(HistoryError::NonFinite {
             signal: 0,
             step: 1,
             ..
-        })
+        }))
     ));
     assert!(matches!(
         coupled_error_history(&[vec![1.0]], &Alpha::Scalar(-1.0)),
@@ -154,7 +155,7 @@ fn signal_errors() {
     ));
     assert!(matches!(
         signal_stats(&[]),
-        Err(SyncError::EmptyHistory { .. })
+        Err(SyncError::History(HistoryError::Empty { .. }))
     ));
 }
 

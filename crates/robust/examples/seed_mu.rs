@@ -121,11 +121,8 @@ fn main() {
     let (half_box, _, _) = common::seed_uncertain(0.5 * rk, 0.5 * rm);
     let nd = up.ndelta();
     let structure = BlockStructure::real(nd).unwrap();
-    let record = Record::read_at2(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../records/RSN6_IMPVALL_ELC180.AT2"
-    ))
-    .unwrap();
+    // El Centro, as plumb-excitation compiles it in
+    let record = plumb_excitation::default_record().unwrap();
 
     println!(
         "seed building, stiffness +-{:.0} %, mass +-{:.0} %",

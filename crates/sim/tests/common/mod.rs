@@ -183,23 +183,18 @@ pub fn controller(gain_mn_per_mps: f64, feedthrough: f64) -> StateSpace {
     StateSpace::new(a, b, c, d).unwrap()
 }
 
-/// El Centro 1940 NS (RSN6 ELC180) in m/s^2 at dt = 0.01 s, read from the project's shipped
-/// AT2 file (4 header lines, values in g). The flag is kept for callers that report which
-/// record they ran; it is always true now that the record ships with the repository.
+/// El Centro 1940 NS (RSN6 ELC180) in m/s^2 at dt = 0.01 s: the AT2 text plumb-excitation
+/// compiles in (4 header lines, values in g), so the test needs no file outside the crate.
+/// The flag is kept for callers that report which record they ran; it is always true.
 pub fn el_centro() -> (Vec<f64>, f64, bool) {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../records/RSN6_IMPVALL_ELC180.AT2"
-    );
-    let text =
-        std::fs::read_to_string(path).expect("shipped record records/RSN6_IMPVALL_ELC180.AT2");
+    let text = plumb_excitation::DEFAULT_RECORD_TEXT;
     let vals: Vec<f64> = text
         .lines()
         .skip(4)
         .flat_map(|l| l.split_whitespace())
         .map(|v| v.parse::<f64>().unwrap() * 9.80665)
         .collect();
-    assert_eq!(vals.len(), 5372, "NPTS of {path}");
+    assert_eq!(vals.len(), 5372, "NPTS of El Centro");
     (vals, 0.01, true)
 }
 

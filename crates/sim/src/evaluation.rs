@@ -1225,7 +1225,7 @@ impl<'a> EvalRhs<'a> {
             return false;
         }
         let j = j as usize;
-        if j < self.next_sample || !j.is_multiple_of(self.every) {
+        if j < self.next_sample || j % self.every.max(1) != 0 {
             return false;
         }
         self.sample(t, z);

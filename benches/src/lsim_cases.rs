@@ -5,7 +5,7 @@
 use plumb_lti::StateSpace;
 use plumb_sim::{
     lsim_with, BatchLsim, BatchOptions, Histories, Hold, LsimMethod, LsimOptions, LsimPlan,
-    ModalOptions, Record,
+    ModalOptions, Recording,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -76,7 +76,7 @@ pub fn plan(sys: &StateSpace, dt: f64, method: LsimMethod) -> Result<LsimPlan, S
         sys,
         dt,
         Hold::Foh,
-        &Record::Outputs,
+        &Recording::Outputs,
         method,
         &ModalOptions::default(),
     )
@@ -99,7 +99,7 @@ pub fn noise_runs(count: usize, steps: usize, seed: u64) -> Vec<Vec<Vec<f64>>> {
 /// The batch through `plan` on `threads` threads (0 = all), peaks and RMS only.
 pub fn batch(plan: &LsimPlan, runs: &[Vec<Vec<f64>>], threads: usize) -> Result<BatchLsim, String> {
     let mut opts = BatchOptions::default();
-    opts.threads = threads;
+    opts.parallelism = plumb_dense::Parallelism::Rayon { threads };
     plan.run_batch(runs, None, &opts).map_err(|e| e.to_string())
 }
 

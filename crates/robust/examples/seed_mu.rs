@@ -18,7 +18,7 @@ use faer::Mat;
 use plumb_excitation::Record;
 use plumb_lti::StateSpace;
 use plumb_robust::{musyn, robstab, BlockStructure, MuOptions, MusynOptions};
-use plumb_sim::{lsim, Hold, Record as SimRecord};
+use plumb_sim::{lsim, Hold, Recording};
 use plumb_structure::UncertainModel;
 use plumb_synthesis::{hinfsyn, HinfOptions};
 use rand::{Rng, SeedableRng};
@@ -88,7 +88,7 @@ fn peak_drift(um: &UncertainModel, k: &StateSpace, record: &Record, with_f: bool
         record.dt,
         None,
         Hold::Foh,
-        &SimRecord::OutputIndices(drift_rows),
+        &Recording::OutputIndices(drift_rows),
     )
     .unwrap();
     h.signals
@@ -121,11 +121,8 @@ fn main() {
     let (half_box, _, _) = common::seed_uncertain(0.5 * rk, 0.5 * rm);
     let nd = up.ndelta();
     let structure = BlockStructure::real(nd).unwrap();
-    let record = Record::read_at2(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../records/RSN6_IMPVALL_ELC180.AT2"
-    ))
-    .unwrap();
+    // El Centro, as plumb-excitation compiles it in
+    let record = plumb_excitation::default_record().unwrap();
 
     println!(
         "seed building, stiffness +-{:.0} %, mass +-{:.0} %",

@@ -7,7 +7,7 @@ pub mod records;
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    BoucWenShape, BoucWenStory, ClosedLoop, ClosedLoopOptions, Excitation, Histories,
+    BoucWenShape, BoucWenStory, ClosedLoop, ClosedLoopOptions, Disturbance, Histories,
     HystereticStories,
 };
 
@@ -183,23 +183,18 @@ pub fn controller(gain_mn_per_mps: f64, feedthrough: f64) -> StateSpace {
     StateSpace::new(a, b, c, d).unwrap()
 }
 
-/// El Centro 1940 NS (RSN6 ELC180) in m/s^2 at dt = 0.01 s, read from the project's shipped
-/// AT2 file (4 header lines, values in g). The flag is kept for callers that report which
-/// record they ran; it is always true now that the record ships with the repository.
+/// El Centro 1940 NS (RSN6 ELC180) in m/s^2 at dt = 0.01 s: the AT2 text plumb-excitation
+/// compiles in (4 header lines, values in g), so the test needs no file outside the crate.
+/// The flag is kept for callers that report which record they ran; it is always true.
 pub fn el_centro() -> (Vec<f64>, f64, bool) {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../records/RSN6_IMPVALL_ELC180.AT2"
-    );
-    let text =
-        std::fs::read_to_string(path).expect("shipped record records/RSN6_IMPVALL_ELC180.AT2");
+    let text = plumb_excitation::DEFAULT_RECORD_TEXT;
     let vals: Vec<f64> = text
         .lines()
         .skip(4)
         .flat_map(|l| l.split_whitespace())
         .map(|v| v.parse::<f64>().unwrap() * 9.80665)
         .collect();
-    assert_eq!(vals.len(), 5372, "NPTS of {path}");
+    assert_eq!(vals.len(), 5372, "NPTS of El Centro");
     (vals, 0.01, true)
 }
 
@@ -284,9 +279,9 @@ pub fn controller_10(gain: f64, feedthrough: f64) -> StateSpace {
 /// The first `n` samples of El Centro on the ground channel and, on each other input of
 /// [`plant_10w`] (sensor noise, forces), a sine of amplitude 0.02 at 5 + j rad/s: every
 /// channel driven.
-pub fn every_channel_driven(n: usize) -> Excitation {
+pub fn every_channel_driven(n: usize) -> Disturbance {
     let (ag, dt, _) = el_centro();
-    let mut ex = Excitation::ground(dt, ag[..n].to_vec());
+    let mut ex = Disturbance::ground(dt, ag[..n].to_vec());
     for j in 1..10 {
         let s = (0..n)
             .map(|i| 0.02 * ((5.0 + j as f64) * i as f64 * dt).sin())
@@ -297,7 +292,12 @@ pub fn every_channel_driven(n: usize) -> Excitation {
 }
 
 /// The exact (FOH) run of the linear loop of the 5-story plant `p` with controller `k`.
-pub fn linear_run(p: &StateSpace, phys: &StateSpace, k: &StateSpace, ex: &Excitation) -> Histories {
+pub fn linear_run(
+    p: &StateSpace,
+    phys: &StateSpace,
+    k: &StateSpace,
+    ex: &Disturbance,
+) -> Histories {
     ClosedLoop::new(p, 5, 5, phys, Some(k))
         .unwrap()
         .simulate(ex, &ClosedLoopOptions::default())

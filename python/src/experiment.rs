@@ -25,6 +25,7 @@ pub fn experiment<'py>(
             quiet: true,
             progress: false,
             force: false,
+            allow_large: false,
         };
         let dest = xtask::runner::output_dir(&opts, &exp.name, false);
         let warnings: Vec<String> = exp

@@ -50,6 +50,11 @@ enum Command {
         /// atomically.
         #[arg(long)]
         force: bool,
+        /// Raise plumb's limits on counts, durations and sizes (stories, samples, motions,
+        /// delay samples, time steps) to their hard ceilings; each raise is a warning. A
+        /// `[limits]` table in the config raises them one at a time (configs/README.md).
+        #[arg(long)]
+        allow_large: bool,
     },
     /// Merge the partial results of `experiment --shard` into the outputs of an unsharded
     /// run (after checking that every unit is there exactly once).
@@ -68,6 +73,11 @@ enum Command {
         /// atomically.
         #[arg(long)]
         force: bool,
+        /// Raise plumb's limits on counts, durations and sizes (stories, samples, motions,
+        /// delay samples, time steps) to their hard ceilings; each raise is a warning. A
+        /// `[limits]` table in the config raises them one at a time (configs/README.md).
+        #[arg(long)]
+        allow_large: bool,
     },
     /// Write sbatch scripts for a sharded study on a Slurm cluster: a job array of --tasks
     /// shards and a merge job that runs when all have succeeded (in <out>-slurm/).
@@ -98,6 +108,12 @@ enum Command {
         /// Submit the jobs (run the generated submit.sh).
         #[arg(long)]
         submit: bool,
+        /// Raise plumb's limits on counts, durations and sizes (stories, samples, motions,
+        /// delay samples, time steps) to their hard ceilings, for the shards and the merge too; each raise is a
+        /// warning. A
+        /// `[limits]` table in the config raises them one at a time (configs/README.md).
+        #[arg(long)]
+        allow_large: bool,
     },
     /// Run the benchmarks (criterion) and the peer comparison.
     Bench {
@@ -153,7 +169,13 @@ fn set_threads() {
 }
 
 /// Runs one shard of one experiment.
-fn shard(configs: &[PathBuf], spec: ShardSpec, out: Option<PathBuf>, quiet: bool) -> ExitCode {
+fn shard(
+    configs: &[PathBuf],
+    spec: ShardSpec,
+    out: Option<PathBuf>,
+    quiet: bool,
+    allow_large: bool,
+) -> ExitCode {
     let [config] = configs else {
         return fail("--shard runs one experiment file at a time");
     };
@@ -162,11 +184,12 @@ fn shard(configs: &[PathBuf], spec: ShardSpec, out: Option<PathBuf>, quiet: bool
         quiet,
         progress: !quiet,
         force: false,
+        allow_large,
     };
     let start = std::time::Instant::now();
     let dir = match out {
         Some(d) => d,
-        None => match xtask::shard::load(config) {
+        None => match xtask::shard::load_with(config, &opts.load_options()) {
             Ok((exp, _)) => xtask::shard::default_dir(&exp.name),
             Err(e) => return fail(e),
         },
@@ -208,6 +231,7 @@ fn main() -> ExitCode {
             quiet,
             shard: given,
             force,
+            allow_large,
         } => {
             let spec = match given.as_deref() {
                 Some("none") => Ok(None),
@@ -222,7 +246,7 @@ fn main() -> ExitCode {
                             "running shard {s} (from SLURM_ARRAY_TASK_ID / SLURM_ARRAY_TASK_COUNT; --shard none runs the whole experiment)"
                         );
                     }
-                    return shard(&configs, s, out, quiet);
+                    return shard(&configs, s, out, quiet, allow_large);
                 }
                 Ok(None) => {}
             }
@@ -231,6 +255,7 @@ fn main() -> ExitCode {
                 quiet,
                 progress: !quiet,
                 force,
+                allow_large,
             };
             match xtask::run_experiments(&configs, &opts) {
                 Ok(done) => {
@@ -254,12 +279,14 @@ fn main() -> ExitCode {
             out,
             quiet,
             force,
+            allow_large,
         } => {
             let opts = xtask::RunOptions {
                 out: out.clone(),
                 quiet,
                 progress: false,
                 force,
+                allow_large,
             };
             match xtask::shard::merge(&shards, out.as_deref(), &opts) {
                 Ok(done) => {
@@ -282,6 +309,7 @@ fn main() -> ExitCode {
             account,
             extra,
             submit,
+            allow_large,
         } => {
             let o = xtask::slurm::SlurmOptions {
                 tasks,
@@ -292,6 +320,7 @@ fn main() -> ExitCode {
                 account,
                 extra,
                 out,
+                allow_large,
             };
             let plumb = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("plumb"));
             let (s, units) = match xtask::slurm::write_scripts(&config, &plumb, &o) {

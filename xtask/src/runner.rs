@@ -35,6 +35,17 @@ pub struct RunOptions {
     /// Replace an existing output folder that plumb did not write (`--force`; see
     /// [`crate::out_dir::check`]).
     pub force: bool,
+    /// `--allow-large`: plumb's limits at their ceilings ([`crate::config::LoadOptions`]).
+    pub allow_large: bool,
+}
+
+impl RunOptions {
+    /// The config-loading part of the options.
+    pub fn load_options(&self) -> config::LoadOptions {
+        config::LoadOptions {
+            allow_large: self.allow_large,
+        }
+    }
 }
 
 /// A finished experiment.
@@ -74,7 +85,7 @@ pub fn output_dir(opts: &RunOptions, name: &str, several: bool) -> PathBuf {
 pub fn run_experiments(paths: &[PathBuf], opts: &RunOptions) -> Result<Vec<Completed>, Error> {
     let exps: Vec<Experiment> = paths
         .iter()
-        .map(|p| config::load(p))
+        .map(|p| config::load_with(p, &opts.load_options()))
         .collect::<Result<_, _>>()?;
     let several = exps.len() > 1;
     // one output folder per experiment: names equal up to case collide on macOS and Windows

@@ -233,8 +233,13 @@ fn history_needed(exp: &Experiment, index: usize) -> bool {
 
 /// Loads, validates and hashes a config file.
 pub fn load(path: &Path) -> Result<(Experiment, String), Error> {
+    load_with(path, &config::LoadOptions::default())
+}
+
+/// [`load`] with the command line's options (`--allow-large`).
+pub fn load_with(path: &Path, opts: &config::LoadOptions) -> Result<(Experiment, String), Error> {
     let text = config::read_text(path)?;
-    let exp = config::parse(path, &text)?;
+    let exp = config::parse_with(path, &text, opts)?;
     Ok((exp, text))
 }
 
@@ -261,7 +266,7 @@ pub fn run_shard(
     dir: &Path,
     opts: &RunOptions,
 ) -> Result<ShardRun, Error> {
-    let (exp, text) = load(path)?;
+    let (exp, text) = load_with(path, &opts.load_options())?;
     if !opts.quiet {
         for w in &exp.warnings {
             eprintln!("{}", w.display(&exp.source));
@@ -450,7 +455,7 @@ pub fn merge(
         }
     }
     let config_path = PathBuf::from(&first.config_file);
-    let exp = config::parse(&config_path, &first.config_text)?;
+    let exp = config::parse_with(&config_path, &first.config_text, &opts.load_options())?;
     let hash = config_hash(&exp, &first.config_text);
     if hash != first.config_hash {
         return Err(Error::Shard(format!(

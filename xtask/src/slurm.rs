@@ -35,6 +35,9 @@ pub struct SlurmOptions {
     pub extra: Vec<String>,
     /// The merged results' folder (default: the experiment's output folder).
     pub out: Option<PathBuf>,
+    /// `--allow-large`: the config is validated, and its shards and merge run, with plumb's
+    /// limits at their ceilings.
+    pub allow_large: bool,
 }
 
 /// The files written by [`write_scripts`].
@@ -303,7 +306,12 @@ pub fn write_scripts(
     o: &SlurmOptions,
 ) -> Result<(Scripts, usize), Error> {
     check_options(o)?;
-    let (exp, _) = crate::shard::load(config)?;
+    let (exp, _) = crate::shard::load_with(
+        config,
+        &crate::config::LoadOptions {
+            allow_large: o.allow_large,
+        },
+    )?;
     let units = crate::units::all(&exp).len();
     let cwd = std::env::current_dir().map_err(io(Path::new(".")))?;
     let given = o
@@ -370,6 +378,7 @@ pub fn write_scripts(
     let name = &exp.name;
     let q = |p: &Path| quote(&p.display().to_string());
     let cfg = quote(&config.display().to_string());
+    let large = if o.allow_large { " --allow-large" } else { "" };
 
     let mut a = String::new();
     let _ = writeln!(a, "#!/bin/bash");
@@ -397,7 +406,7 @@ pub fn write_scripts(
     );
     let _ = writeln!(
         a,
-        "exec {} experiment {cfg} --shard \"${{SLURM_ARRAY_TASK_ID}}/${{SLURM_ARRAY_TASK_COUNT}}\" --out {}",
+        "exec {} experiment {cfg} --shard \"${{SLURM_ARRAY_TASK_ID}}/${{SLURM_ARRAY_TASK_COUNT}}\" --out {}{large}",
         q(&plumb),
         q(&shards)
     );
@@ -417,7 +426,7 @@ pub fn write_scripts(
     let _ = writeln!(mg, "cd {}", q(&cwd));
     let _ = writeln!(
         mg,
-        "exec {} merge {} --out {}",
+        "exec {} merge {} --out {}{large}",
         q(&plumb),
         q(&shards),
         q(&out)

@@ -910,3 +910,164 @@ fn merge_refuses_edited_shards() {
     ));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+// ---- raising the limits -----------------------------------------------------------------------
+
+/// A Monte Carlo study beyond the default sample limit (validation only: no sample runs).
+fn many_samples(n: usize) -> String {
+    format!("{BASE}[monte_carlo]\nsamples = {n}\nstiffness = 0.1\nexcitation = \"sine\"\n")
+}
+
+/// `[limits]` raises one bound, `--allow-large` all of them, each raise a warning first in
+/// the list; neither passes the hard ceiling, and a limit of 0 or an unknown limit is an error.
+#[test]
+fn limits_are_raised_by_the_config_or_allow_large_up_to_their_ceilings() {
+    use xtask::config::{Limits, LoadOptions};
+    let big = many_samples(2_000_000);
+    refused_config(&big, "monte_carlo.samples", "[limits]");
+    // [limits] raises it, with a warning naming the field first
+    let raised = format!("{big}[limits]\nsamples = 2000000\n");
+    let exp = parse(&raised).unwrap();
+    assert_eq!(exp.limits.samples, 2_000_000);
+    assert_eq!(exp.limits.stories, Limits::DEFAULT.stories);
+    let first = exp.warnings[0].display(&exp.source);
+    assert!(
+        first.contains("limits.samples") && first.contains("limit raised to 2000000"),
+        "{first}"
+    );
+    // a raise below the value asked is still a refusal
+    refused_config(
+        &format!("{big}[limits]\nsamples = 1500000\n"),
+        "monte_carlo.samples",
+        "beyond plumb's limit of 1500000",
+    );
+    // --allow-large: every bound at its ceiling, said first
+    let large = LoadOptions { allow_large: true };
+    let exp = xtask::config::parse_with(Path::new("base.toml"), &big, &large).unwrap();
+    assert_eq!(exp.limits, Limits::CEILING);
+    let first = exp.warnings[0].display(&exp.source);
+    assert!(first.contains("--allow-large"), "{first}");
+    // the ceiling holds against both
+    let beyond = Limits::CEILING.samples + 1;
+    refused_config(
+        &format!("{}[limits]\nsamples = {beyond}\n", many_samples(10)),
+        "limits.samples",
+        "above the ceiling",
+    );
+    let e = xtask::config::parse_with(Path::new("base.toml"), &many_samples(beyond), &large)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("base.toml:") && e.contains("monte_carlo.samples") && e.contains("beyond"),
+        "{e}"
+    );
+    refused_config(&format!("{BASE}[limits]\nsteps = 0\n"), "limits.steps", "allows nothing");
+    refused_config(&format!("{BASE}[limits]\nsample = 5\n"), "sample", "unknown field");
+    // a lowered limit binds
+    refused_config(
+        &format!("{BASE}[limits]\nsteps = 100\n"),
+        "excitations[0].duration_s",
+        "beyond plumb's limit of 1e2",
+    );
+    for (k, v) in Limits::DEFAULT.fields() {
+        let ceiling = Limits::CEILING.fields().into_iter().find(|(c, _)| *c == k).unwrap().1;
+        assert!(ceiling >= v, "{k}");
+    }
+}
+
+/// On the command line: `--allow-large` is a warning at the top of the terminal output, and
+/// the Slurm scripts pass it on to the shards and the merge.
+#[test]
+fn allow_large_is_said_first_and_reaches_the_slurm_jobs() {
+    let dir = tmp_dir("large");
+    write(&dir, "base.toml", &format!("{BASE}[limits]\nsteps = 20000000\n"));
+    let o = plumb(&dir, &["experiment", "base.toml", "--out", "res", "--allow-large"]);
+    ok(&o);
+    let e = stderr(&o);
+    let lines: Vec<&str> = e.lines().collect();
+    assert!(lines[0].contains("--allow-large"), "{e}");
+    assert!(
+        e.contains("limits.steps") && e.contains("limit raised to 2e7"),
+        "{e}"
+    );
+    let s = slurm::write_scripts(
+        &dir.join("base.toml"),
+        Path::new("plumb"),
+        &SlurmOptions {
+            allow_large: true,
+            ..opts(2, &dir.join("cluster"))
+        },
+    )
+    .unwrap()
+    .0;
+    for f in [&s.array, &s.merge] {
+        let t = std::fs::read_to_string(f).unwrap();
+        let exec = t.lines().find(|l| l.starts_with("exec ")).unwrap();
+        assert!(exec.ends_with(" --allow-large"), "{exec}");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+// ---- fields without effect --------------------------------------------------------------------
+
+/// An `[evaluation]` table no run uses, and `[controller_fragility]` fields with
+/// `buildings = 0`, are errors naming the file, line and field.
+#[test]
+fn fields_without_effect_are_errors() {
+    let text = format!("{BASE}[evaluation]\nrtol = 1e-8\n");
+    let e = parse(&text).unwrap_err();
+    let line = text.lines().position(|l| l.starts_with("rtol")).unwrap() + 1;
+    assert!(
+        e.starts_with(&format!("base.toml:{line}:"))
+            && e.contains("evaluation.rtol")
+            && e.contains("no effect"),
+        "{e}"
+    );
+    // with a yielding building it integrates the runs: accepted
+    parse(&format!("{BASE}[yielding]\nyield_drift_m = 0.02\n[evaluation]\nrtol = 1e-8\n"))
+        .unwrap();
+    // with devices (a capacity) as well
+    parse(&format!("{BASE}[actuators]\ncapacity_n = 1e6\n[evaluation]\nmax_steps = 1000\n"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    for field in ["seed = 7", "stiffness = 0.2", "random_points = 3"] {
+        let text = format!("{BASE}[controller_fragility]\nbuildings = 0\n{field}\n");
+        let key = field.split(' ').next().unwrap();
+        let e = parse(&text).unwrap_err();
+        let line = text.lines().position(|l| l == field).unwrap() + 1;
+        assert!(
+            e.starts_with(&format!("base.toml:{line}:"))
+                && e.contains(&format!("controller_fragility.{key}"))
+                && e.contains("buildings = 0"),
+            "{e}"
+        );
+    }
+    parse(&format!("{BASE}[controller_fragility]\nbuildings = 0\n")).unwrap();
+    parse(&format!("{BASE}[controller_fragility]\nbuildings = 4\nseed = 7\n")).unwrap();
+}
+
+/// An IDA suite `dt_s = 5` (ms meant?) is a warning, as a record's step is.
+#[test]
+fn an_implausible_suite_step_is_a_warning() {
+    let path = workspace().join("configs/fragility.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("count = 40", "count = 2");
+    let says = |t: &str| -> Vec<String> {
+        let exp = xtask::config::parse(&path, t).unwrap_or_else(|e| panic!("{e}"));
+        exp.warnings.iter().map(|w| w.display(&path)).collect()
+    };
+    assert!(
+        !says(&text).iter().any(|w| w.contains("ida.suite.dt_s")),
+        "{:?}",
+        says(&text)
+    );
+    let slow = says(
+        &text
+            .replace("dt_s = 0.01\nseed", "dt_s = 5.0\nseed")
+            .replace("duration_s = 20.0", "duration_s = 200.0"),
+    );
+    assert!(
+        slow.iter().any(|w| w.contains("ida.suite.dt_s") && w.contains("outside 0.0001-0.1 s")),
+        "{slow:?}"
+    );
+}

@@ -401,7 +401,9 @@ pub struct Experiment {
     pub figures: Vec<Figure>,
     pub write_csv: bool,
     pub criteria: CriteriaOptions,
-    /// Plausibility warnings found while validating.
+    /// The bounds it was validated against (`[limits]`, `--allow-large`).
+    pub limits: super::Limits,
+    /// Plausibility warnings found while validating (raised limits first).
     pub warnings: Vec<Warning>,
 }
 

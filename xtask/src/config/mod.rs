@@ -19,13 +19,19 @@ pub use experiment::{
 };
 pub use raw::{Distribution, EnvelopeKind, LoopAxis, Quantity, RawConfig};
 pub use suggest::{edit_distance, nearest};
+pub use validate::{limits, Limits, LoadOptions};
 
 use std::path::{Path, PathBuf};
 
-/// Reads, parses and validates an experiment file.
+/// Reads, parses and validates an experiment file (plumb's default limits).
 pub fn load(path: &Path) -> Result<Experiment, ConfigError> {
+    load_with(path, &LoadOptions::default())
+}
+
+/// [`load`] with the command line's options (`--allow-large`).
+pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Experiment, ConfigError> {
     let text = read_text(path)?;
-    parse(path, &text)
+    parse_with(path, &text, opts)
 }
 
 /// The largest experiment file read (a config is kilobytes; this bounds what a wrong path
@@ -83,12 +89,17 @@ pub fn read_text(path: &Path) -> Result<String, ConfigError> {
 /// Parses and validates experiment text; `path` names it in errors and anchors relative
 /// record paths.
 pub fn parse(path: &Path, text: &str) -> Result<Experiment, ConfigError> {
+    parse_with(path, text, &LoadOptions::default())
+}
+
+/// [`parse`] with the command line's options (`--allow-large`).
+pub fn parse_with(path: &Path, text: &str, opts: &LoadOptions) -> Result<Experiment, ConfigError> {
     let loc = Locator {
         file: path.to_owned(),
         text: text.to_owned(),
     };
     let raw: RawConfig = toml::from_str(text).map_err(|e| loc.from_toml(&e))?;
-    validate::validate(&loc, raw)
+    validate::validate(&loc, raw, opts)
 }
 
 /// Where a record named in a config comes from.

@@ -235,6 +235,21 @@ pub struct RawConfig {
     pub output: RawOutput,
     #[serde(default)]
     pub criteria: RawCriteria,
+    /// `[limits]`: plumb's bounds on counts and sizes, raised (up to their ceilings).
+    #[serde(default)]
+    pub limits: RawLimits,
+}
+
+/// `[limits]`: each field raises (or lowers) one of plumb's bounds
+/// ([`crate::config::Limits`]), at most to its ceiling.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLimits {
+    pub stories: Option<Spanned<usize>>,
+    pub samples: Option<Spanned<usize>>,
+    pub motions: Option<Spanned<usize>>,
+    pub delay_samples: Option<Spanned<usize>>,
+    pub steps: Option<Spanned<usize>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -549,7 +564,7 @@ pub struct RawFragility {
 #[serde(deny_unknown_fields)]
 pub struct RawControllerFragility {
     pub buildings: Option<Spanned<usize>>,
-    pub seed: Option<u64>,
+    pub seed: Option<Spanned<u64>>,
     pub stiffness: Option<Spanned<f64>>,
     pub mass: Option<Spanned<f64>>,
     pub distribution: Option<Spanned<Distribution>>,

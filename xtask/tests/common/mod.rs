@@ -37,6 +37,7 @@ pub fn quiet(out: &Path) -> xtask::RunOptions {
         quiet: true,
         progress: false,
         force: false,
+        allow_large: false,
     }
 }
 

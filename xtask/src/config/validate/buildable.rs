@@ -168,7 +168,7 @@ pub(super) fn digital(
             Some(d) => cx.at_most(
                 d,
                 &f("delay_samples"),
-                super::limits::MAX_DELAY_SAMPLES,
+                cx.limits.delay_samples,
                 "each delay sample is a state of the sampled loop",
             )?,
             None => 0,
@@ -189,12 +189,28 @@ pub(super) fn controller_fragility(
         Some(v) => cx.at_most(
             v,
             &field("buildings"),
-            super::limits::MAX_SAMPLES,
+            cx.limits.samples,
             "each building is a stability check of every controller",
         )?,
         None => DEFAULT_BUILDINGS,
     };
-    if buildings == 0 || excitations.names.is_empty() {
+    if buildings == 0 {
+        // `buildings = 0` turns the check off: every other field would be without effect
+        if let Some(r) = raw {
+            let why = "has no effect with `buildings = 0` (the check is off)";
+            let hint = "remove it, or set `buildings` to the number of perturbed buildings to check";
+            cx.no_effect(&r.seed, &field("seed"), why, hint)?;
+            cx.no_effect(&r.stiffness, &field("stiffness"), why, hint)?;
+            cx.no_effect(&r.mass, &field("mass"), why, hint)?;
+            cx.no_effect(&r.distribution, &field("distribution"), why, hint)?;
+            cx.no_effect(&r.random_points, &field("random_points"), why, hint)?;
+            cx.no_effect(&r.max_vertices, &field("max_vertices"), why, hint)?;
+            cx.no_effect(&r.bisection_steps, &field("bisection_steps"), why, hint)?;
+            cx.no_effect(&r.excitation, &field("excitation"), why, hint)?;
+        }
+        return Ok(None);
+    }
+    if excitations.names.is_empty() {
         return Ok(None);
     }
     let spread = |v: Option<&Spanned<f64>>, k: &str, default: f64| -> R<f64> {
@@ -233,7 +249,9 @@ pub(super) fn controller_fragility(
         stiffness: Perturbation::new(dist(stiffness), Scope::PerStory),
         damping: Perturbation::new(LibDistribution::Fixed, Scope::Global),
     };
-    let seed = raw.and_then(|r| r.seed).unwrap_or(1);
+    let seed = raw
+        .and_then(|r| r.seed.as_ref())
+        .map_or(1, |s| *s.get_ref());
     let sampler = ParameterSampler::new(spec, seed).map_err(|e| {
         cx.err(
             0..0,

@@ -91,6 +91,22 @@ pub(super) fn ida(
         Some(v) => refs.controllers.indices(cx, v, "ida.controllers")?,
     };
     let suite = suite(cx, &raw.suite)?;
+    // the step of the suite's motions: the same plausible range as a record's
+    if let Some(d) = &raw.suite.get_ref().dt_s {
+        let (lo, hi) = super::RECORD_DT_RANGE_S;
+        let dt = *d.get_ref();
+        if !(lo..=hi).contains(&dt) {
+            cx.warn(
+                span(d),
+                "ida.suite.dt_s",
+                format!(
+                    "the suite's step is {} s, outside {lo}-{hi} s",
+                    super::num(dt)
+                ),
+                "a step is in s: was it given in ms? A step this coarse or fine is not a ground motion's",
+            );
+        }
+    }
     let fragility = fragility
         .map(|f| self::fragility(cx, f, has_monte_carlo))
         .transpose()?;
@@ -301,7 +317,7 @@ fn suite(cx: &Ctx, raw: &Spanned<RawSuite>) -> R<Suite> {
             let n = cx.at_most(
                 count,
                 &f("count"),
-                super::limits::MAX_MOTIONS,
+                cx.limits.motions,
                 "each motion is generated, kept and run at every intensity",
             )?;
             if n == 0 {

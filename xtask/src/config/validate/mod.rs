@@ -27,7 +27,9 @@ use super::suggest::did_you_mean;
 
 type R<T> = Result<T, ConfigError>;
 
-/// Bounds on every count that drives memory or time, checked before any work.
+/// Bounds on every count that drives memory or time, checked before any work: plumb's
+/// defaults (`MAX_*`), which `[limits]` or `--allow-large` raise, and the hard ceilings
+/// (`CEILING_*`) that nothing raises, set by what one process can hold in memory.
 pub mod limits {
     /// Stories of a building (a 500-story shear building has 1000 states; the synthesis is
     /// cubic in them).
@@ -42,6 +44,157 @@ pub mod limits {
     pub const MAX_STEPS: usize = 10_000_000;
     /// Length of a name (a file name part; file systems allow 255 bytes for a whole name).
     pub const MAX_NAME_LEN: usize = 64;
+
+    /// Stories, at most: 2000 stories are 4000 states, and the Hamiltonian of a synthesis is
+    /// a dense 8000 x 8000 matrix (512 MB), several of them held at once.
+    pub const CEILING_STORIES: usize = 2_000;
+    /// Samples, at most: each keeps a peak per story and controller (1e8 x 8 bytes is 800
+    /// MB per number kept).
+    pub const CEILING_SAMPLES: usize = 100_000_000;
+    /// IDA motions, at most: each is a generated or read record held in memory.
+    pub const CEILING_MOTIONS: usize = 1_000_000;
+    /// Delay samples, at most: the delay line is states of the closed loop.
+    pub const CEILING_DELAY_SAMPLES: usize = 10_000_000;
+    /// Time steps, at most: one signal of 2e8 steps is 1.6 GB, and a run holds several
+    /// (ground, per-floor responses, commands).
+    pub const CEILING_STEPS: usize = 200_000_000;
+}
+
+/// The bounds in force for one config ([`limits`]): plumb's defaults, each raised (or
+/// lowered) by the config's `[limits]` table or raised to its ceiling by `--allow-large`;
+/// never above [`Limits::CEILING`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limits {
+    pub stories: usize,
+    pub samples: usize,
+    pub motions: usize,
+    pub delay_samples: usize,
+    pub steps: usize,
+}
+
+impl Limits {
+    /// plumb's defaults.
+    pub const DEFAULT: Limits = Limits {
+        stories: limits::MAX_STORIES,
+        samples: limits::MAX_SAMPLES,
+        motions: limits::MAX_MOTIONS,
+        delay_samples: limits::MAX_DELAY_SAMPLES,
+        steps: limits::MAX_STEPS,
+    };
+    /// The hard ceilings, which neither `[limits]` nor `--allow-large` passes.
+    pub const CEILING: Limits = Limits {
+        stories: limits::CEILING_STORIES,
+        samples: limits::CEILING_SAMPLES,
+        motions: limits::CEILING_MOTIONS,
+        delay_samples: limits::CEILING_DELAY_SAMPLES,
+        steps: limits::CEILING_STEPS,
+    };
+
+    /// `(name in [limits], value)` of each bound.
+    pub fn fields(&self) -> [(&'static str, usize); 5] {
+        [
+            ("stories", self.stories),
+            ("samples", self.samples),
+            ("motions", self.motions),
+            ("delay_samples", self.delay_samples),
+            ("steps", self.steps),
+        ]
+    }
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// How a config is loaded: the command line's part of its validation.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// `--allow-large`: every bound of [`Limits`] at its ceiling (a `[limits]` value still
+    /// sets its own bound).
+    pub allow_large: bool,
+}
+
+/// The bounds of a config: `[limits]` over the defaults (or the ceilings with
+/// `--allow-large`), each at most its ceiling; every raise is a warning, first in the list.
+fn limits_of(cx: &mut Ctx, raw: &super::raw::RawLimits, opts: &LoadOptions) -> R<Limits> {
+    let base = if opts.allow_large {
+        Limits::CEILING
+    } else {
+        Limits::DEFAULT
+    };
+    let mut out = base;
+    let given = [
+        (&raw.stories, &mut out.stories),
+        (&raw.samples, &mut out.samples),
+        (&raw.motions, &mut out.motions),
+        (&raw.delay_samples, &mut out.delay_samples),
+        (&raw.steps, &mut out.steps),
+    ];
+    let names = Limits::DEFAULT.fields();
+    let ceilings = Limits::CEILING.fields();
+    let mut raises = Vec::new();
+    for (((v, slot), (name, default)), (_, ceiling)) in given.into_iter().zip(names).zip(ceilings)
+    {
+        let Some(v) = v else { continue };
+        let n = *v.get_ref();
+        let field = format!("limits.{name}");
+        if n == 0 {
+            return Err(cx.err(
+                span(v),
+                field,
+                K::NonPositive,
+                "a limit of 0 allows nothing",
+                Some("leave the field out for plumb's default"),
+            ));
+        }
+        if n > ceiling {
+            return Err(cx.err(
+                span(v),
+                field,
+                K::Invalid,
+                format!("{n} is above the ceiling of {ceiling}, which no setting raises: one process cannot hold more in memory"),
+                Some("split the study (several configs, or shards of a smaller one)"),
+            ));
+        }
+        *slot = n;
+        if n > default {
+            raises.push((span(v), field, n, default));
+        }
+    }
+    let mut warnings = Vec::new();
+    if opts.allow_large {
+        warnings.push(Warning {
+            field: None,
+            line: None,
+            message: format!(
+                "--allow-large: plumb's limits are raised to their ceilings ({}): the study may need far more memory, time and disk than plumb's defaults allow",
+                Limits::CEILING
+                    .fields()
+                    .iter()
+                    .map(|(k, v)| format!("{k} {}", num(*v as f64)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            hint: Some("without --allow-large the defaults apply (configs/README.md, `[limits]`)".into()),
+        });
+    }
+    for (at, field, n, default) in raises {
+        let (line, _) = cx.loc.line_col(at.start);
+        warnings.push(Warning {
+            field: Some(field),
+            line: Some(line),
+            message: format!(
+                "limit raised to {} (plumb's default {}): the study may need more memory, time and disk than the defaults allow",
+                num(n as f64),
+                num(default as f64)
+            ),
+            hint: Some("remove it from [limits] for plumb's default".into()),
+        });
+    }
+    cx.warnings.splice(0..0, warnings);
+    Ok(out)
 }
 
 /// The plural of a noun of the messages: `story` -> `stories`, `floor` -> `floors`.
@@ -79,6 +232,8 @@ struct Count {
 struct Ctx<'a> {
     loc: &'a Locator,
     warnings: Vec<Warning>,
+    /// The bounds in force ([`Limits`]).
+    limits: Limits,
 }
 
 impl<'a> Ctx<'a> {
@@ -158,26 +313,29 @@ impl<'a> Ctx<'a> {
                 field,
                 K::Invalid,
                 format!("{n} is beyond plumb's limit of {max} ({what})"),
-                Some("a smaller value gives the same kind of result; the limits are plumb's `config::limits` constants"),
+                Some("a smaller value gives the same kind of result; to go beyond, raise the limit in a `[limits]` table or pass --allow-large (configs/README.md)"),
             ));
         }
         Ok(n)
     }
 
     /// A duration that sets a number of time steps: `seconds / dt` at most
-    /// [`limits::MAX_STEPS`].
+    /// `limits.steps` ([`Limits`]).
     fn steps_at_most(&self, at: Range<usize>, field: &str, seconds: f64, dt: f64) -> R<()> {
         let steps = seconds / dt;
-        if steps.is_nan() || steps > limits::MAX_STEPS as f64 {
+        let max = self.limits.steps;
+        if steps.is_nan() || steps > max as f64 {
             return Err(self.err(
                 at,
                 field,
                 K::Invalid,
                 format!(
-                    "{seconds} s at a step of {dt} s is {steps:.3e} time steps, beyond plumb's limit of {:e}",
-                    limits::MAX_STEPS as f64
+                    "{} s at a step of {} s is {steps:.3e} time steps, beyond plumb's limit of {:e}",
+                    num(seconds),
+                    num(dt),
+                    max as f64
                 ),
-                Some("shorten the duration or lengthen the step; a history of 1e7 steps is already gigabytes of CSV"),
+                Some("shorten the duration or lengthen the step (a history of 1e7 steps is already gigabytes of CSV), or raise `limits.steps` / pass --allow-large"),
             ));
         }
         Ok(())
@@ -282,13 +440,18 @@ impl<'a> Ctx<'a> {
 
     /// A field that does not apply here (to this kind) is an error, not silently ignored.
     fn not_here<T>(&self, v: &Option<Spanned<T>>, field: &str, why: &str) -> R<()> {
+        self.no_effect(v, field, why, "remove it, or change the kind it belongs to")
+    }
+
+    /// A field given where it has no effect: an error saying why, with `hint`.
+    fn no_effect<T>(&self, v: &Option<Spanned<T>>, field: &str, why: &str, hint: &str) -> R<()> {
         match v {
             Some(v) => Err(self.err(
                 span(v),
                 field,
                 K::Invalid,
                 format!("`{}` {why}", field.rsplit('.').next().unwrap_or(field)),
-                Some("remove it, or change the kind it belongs to"),
+                Some(hint),
             )),
             None => Ok(()),
         }
@@ -344,11 +507,13 @@ impl<'a> Names<'a> {
 }
 
 /// Checks every section of a parsed experiment file and builds the [`Experiment`].
-pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
+pub fn validate(loc: &Locator, raw: RawConfig, opts: &LoadOptions) -> R<Experiment> {
     let mut cx = Ctx {
         loc,
         warnings: Vec::new(),
+        limits: Limits::DEFAULT,
     };
+    cx.limits = limits_of(&mut cx, &raw.limits, opts)?;
     let name = cx.name_ok(&raw.name, "name")?;
     let (structure, count) = structure::structure(&mut cx, &raw.structure)?;
     let n = structure.nfloors();
@@ -407,6 +572,21 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
         &count,
     )?;
     let evaluation = devices::evaluation(&cx, &raw.evaluation)?;
+    // the evaluation loop integrates only runs through real devices or on the yielding
+    // building: without either, `[evaluation]` would set nothing
+    if yielding.is_none()
+        && !controllers
+            .iter()
+            .any(|c| matches!(c.device, crate::config::Device::Evaluation(_)))
+    {
+        let e = &raw.evaluation;
+        let why = "has no effect: no run goes through the evaluation loop (no controller has real devices such as `capacity_n`, an actuator model or an MR damper, and there is no [yielding] building)";
+        let hint = "remove the [evaluation] table, or add the devices or the [yielding] building it is for";
+        cx.no_effect(&e.integrator, "evaluation.integrator", why, hint)?;
+        cx.no_effect(&e.rtol, "evaluation.rtol", why, hint)?;
+        cx.no_effect(&e.atol, "evaluation.atol", why, hint)?;
+        cx.no_effect(&e.max_steps, "evaluation.max_steps", why, hint)?;
+    }
     let excitation_names = Names {
         what: "excitation",
         names: excitations.iter().map(|e| e.name.as_str()).collect(),
@@ -491,6 +671,7 @@ pub fn validate(loc: &Locator, raw: RawConfig) -> R<Experiment> {
         figures,
         write_csv: raw.output.csv.unwrap_or(true),
         criteria,
+        limits: cx.limits,
         warnings: cx.warnings,
     })
 }
@@ -504,7 +685,7 @@ pub const MAX_PLAUSIBLE_PGA_G: f64 = 3.0;
 /// Plausibility of the excitations and of the digital controllers on them: a record's step,
 /// an all-zero record, a `pga_g` in m/s^2 (warnings), a sample time or delay not shorter than
 /// a record the controller runs on (a warning: it never acts), and the size of the histories
-/// a sample time gives (an error beyond [`limits::MAX_STEPS`] rows).
+/// a sample time gives (an error beyond `limits.steps` rows, [`Limits`]).
 fn signal_checks(
     cx: &mut Ctx,
     raw: &RawConfig,

@@ -92,7 +92,7 @@ pub(super) fn structure(cx: &mut Ctx, s: &RawStructure) -> R<(Structure, Count)>
             n: cx.at_most(
                 n,
                 "structure.stories",
-                super::limits::MAX_STORIES,
+                cx.limits.stories,
                 "the synthesis costs the cube of the number of states",
             )?,
             from: format!("`structure.stories` = {}", n.get_ref()),

@@ -23,7 +23,7 @@ pub(super) fn monte_carlo(cx: &Ctx, m: &RawMonteCarlo, refs: &Refs) -> R<MonteCa
     let samples = cx.at_most(
         &m.samples,
         "monte_carlo.samples",
-        super::limits::MAX_SAMPLES,
+        cx.limits.samples,
         "each sample is a building simulated under every excitation",
     )?;
     if samples == 0 {

@@ -73,6 +73,10 @@ pub enum Error {
     /// mismatched).
     #[error("{0}")]
     Shard(String),
+    /// A shard's contents disagree with its config (a list of the wrong length, an index out
+    /// of range, a number not finite): refused before anything is written.
+    #[error("{0}")]
+    ShardContent(#[from] crate::shard::ShardError),
 }
 
 /// The results of parallel work, or the error of the first item that failed in the

@@ -14,6 +14,8 @@
 //! - The new folder replaces the old one in one step where the system can (Linux's
 //!   `renameat2(RENAME_EXCHANGE)`), else in two renames with the old folder kept until the
 //!   new one is in place.
+//! - The output's size is estimated before any work ([`estimate`]) and compared with the free
+//!   space where it goes ([`check_space`]): a study that cannot fit is refused first.
 
 use std::fs;
 use std::io;
@@ -50,6 +52,178 @@ pub enum OutDirError {
     },
     #[error("{}: {source}", path.display())]
     Io { path: PathBuf, source: io::Error },
+    #[error("{}: the output is estimated at {} ({}), and the file system there has {} free; refusing to start a study that cannot be written\n  hint: free space there, write elsewhere (--out), shorten the histories (a coarser step, `[output] csv = false`), or run in shards", path.display(), bytes(*needed), what, bytes(*free))]
+    NoSpace {
+        path: PathBuf,
+        /// The estimate, bytes.
+        needed: u64,
+        /// What it is made of.
+        what: String,
+        /// The space free for this user, bytes.
+        free: u64,
+    },
+}
+
+/// A size for a message: `812 B`, `3.2 MB`, `77.0 TB` (decimal units, as `df -H`).
+pub fn bytes(n: u64) -> String {
+    const UNITS: [&str; 6] = ["kB", "MB", "GB", "TB", "PB", "EB"];
+    if n < 1000 {
+        return format!("{n} B");
+    }
+    let mut x = n as f64;
+    let mut unit = "B";
+    for u in UNITS {
+        if x < 1000.0 {
+            break;
+        }
+        x /= 1000.0;
+        unit = u;
+    }
+    format!("{x:.1} {unit}")
+}
+
+/// Bytes per value of a CSV or JSON file: the longest shortest round-trip text of an f64
+/// (`-2.2250738585072014e-308`, 24 characters) with its separator, so an upper bound.
+pub const BYTES_PER_VALUE: u64 = 25;
+
+/// An estimate of what an experiment writes, made from the validated config before any work:
+/// an upper bound for the histories, a generous one for the rest.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Estimate {
+    /// `histories/*.csv`: per run, its rows (duration over the finest step of the run: the
+    /// excitation's or a digital controller's, plus the free vibration of a yielding
+    /// building) x its columns (time, ground, 6 per floor: displacement, drift,
+    /// acceleration, velocity, force, coupled error, and 2 per floor for the commands and
+    /// measurements) x [`BYTES_PER_VALUE`].
+    pub histories: u64,
+    /// SVG figures: a time history's points (a run's rows each) at 40 bytes, 1 MB for any
+    /// other figure.
+    pub figures: u64,
+    /// Design files, summary.json, report.md, Monte Carlo, IDA and trade-off tables: 4 MB,
+    /// plus per controller 4 state-space matrices of (4 x floors)^2 values, plus every sample,
+    /// IDA analysis and trade-off point at a value per floor.
+    pub other: u64,
+}
+
+impl Estimate {
+    pub fn total(&self) -> u64 {
+        self.histories
+            .saturating_add(self.figures)
+            .saturating_add(self.other)
+    }
+
+    /// What the total is made of, for a message.
+    pub fn parts(&self) -> String {
+        format!(
+            "histories {}, figures {}, other files {}",
+            bytes(self.histories),
+            bytes(self.figures),
+            bytes(self.other)
+        )
+    }
+}
+
+/// The rows of each run's history ([`Estimate::histories`]).
+fn run_rows(exp: &crate::config::Experiment) -> Vec<f64> {
+    use crate::config::Motion;
+    let extra = exp.yielding.as_ref().map_or(0.0, |y| y.free_vibration_s);
+    exp.runs
+        .iter()
+        .map(|k| {
+            let e = &exp.excitations[k.excitation];
+            let (duration, mut dt) = match &e.motion {
+                Motion::Record { record: r, .. } => (r.duration(), r.dt),
+                Motion::Stochastic {
+                    duration_s, dt_s, ..
+                }
+                | Motion::Harmonic {
+                    duration_s, dt_s, ..
+                } => (*duration_s, *dt_s),
+            };
+            if let Some(d) = &exp.controllers[k.controller].digital {
+                dt = dt.min(d.sample_time_s);
+            }
+            ((duration + extra) / dt).ceil() + 1.0
+        })
+        .collect()
+}
+
+/// The estimate of what `exp` writes ([`Estimate`]).
+pub fn estimate(exp: &crate::config::Experiment) -> Estimate {
+    use crate::config::FigureKind;
+    let n = exp.structure.nfloors() as f64;
+    let per_value = BYTES_PER_VALUE as f64;
+    let rows = run_rows(exp);
+    let columns = 2.0 + 8.0 * n;
+    let histories = if exp.write_csv {
+        rows.iter().map(|r| r * columns * per_value).sum()
+    } else {
+        0.0
+    };
+    let figures: f64 = exp
+        .figures
+        .iter()
+        .map(|f| match &f.kind {
+            FigureKind::TimeHistory { runs, .. } => {
+                1e5 + runs
+                    .iter()
+                    .map(|&r| rows.get(r).copied().unwrap_or(0.0) * 40.0)
+                    .sum::<f64>()
+            }
+            _ => 1e6,
+        })
+        .sum();
+    let controllers = exp.controllers.len() as f64;
+    let samples = exp
+        .monte_carlo
+        .as_ref()
+        .map_or(0.0, |m| m.samples as f64 * m.controllers.len() as f64);
+    let analyses = exp.ida.as_ref().map_or(0.0, |i| {
+        i.suite.len() as f64 * i.intensities_g.len() as f64 * i.controllers.len() as f64
+    });
+    let points = exp.tradeoff.as_ref().map_or(0.0, |_| 1e3);
+    let other = 4e6
+        + controllers * 4.0 * (4.0 * n).powi(2) * per_value
+        + (samples + analyses + points) * n * per_value;
+    let clamp = |x: f64| {
+        if x >= u64::MAX as f64 {
+            u64::MAX
+        } else {
+            x as u64
+        }
+    };
+    Estimate {
+        histories: clamp(histories),
+        figures: clamp(figures),
+        other: clamp(other),
+    }
+}
+
+/// The space free for this user on the file system of `dest` (its nearest existing
+/// ancestor); `None` where the system does not say.
+pub fn free_space(dest: &Path) -> Option<u64> {
+    let abs = absolute(dest);
+    let mut at: &Path = &abs;
+    loop {
+        if at.exists() {
+            return fs4::available_space(at).ok();
+        }
+        at = at.parent()?;
+    }
+}
+
+/// Refuses, before any work, output estimated at `needed` bytes (made of `what`) that the file
+/// system of `dest` cannot hold. Where the free space cannot be read, the check is skipped.
+pub fn check_space(dest: &Path, needed: u64, what: &str) -> Result<(), OutDirError> {
+    match free_space(dest) {
+        Some(free) if needed > free => Err(OutDirError::NoSpace {
+            path: dest.to_owned(),
+            needed,
+            what: what.to_owned(),
+            free,
+        }),
+        _ => Ok(()),
+    }
 }
 
 fn io_err(path: &Path) -> impl Fn(io::Error) -> OutDirError + '_ {

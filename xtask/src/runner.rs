@@ -113,12 +113,30 @@ pub fn run_experiments(paths: &[PathBuf], opts: &RunOptions) -> Result<Vec<Compl
             }));
         }
     }
-    // every output folder checked before any work
+    // every output folder checked before any work, and the space all the results need
+    // (estimated from the configs; one file system counted for all)
+    let mut needed = 0u64;
     for e in &exps {
         crate::out_dir::check(
             &output_dir(opts, &e.name, several),
             std::slice::from_ref(&e.source),
             opts.force,
+        )
+        .map_err(output::OutputError::from)?;
+        // and the space the results need, estimated from the config
+        let size = crate::out_dir::estimate(e);
+        needed = needed.saturating_add(size.total());
+        crate::out_dir::check_space(
+            &output_dir(opts, &e.name, several),
+            needed,
+            &if several {
+                format!(
+                    "this and the experiments before it; this one: {}",
+                    size.parts()
+                )
+            } else {
+                size.parts()
+            },
         )
         .map_err(output::OutputError::from)?;
     }

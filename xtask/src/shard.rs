@@ -122,6 +122,294 @@ impl std::fmt::Display for ShardSpec {
     }
 }
 
+/// A shard whose contents disagree with its config, found at merge before anything is
+/// written. The hashes catch edits and damage; these checks hold against a file whose hashes
+/// were recomputed after an edit.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ShardError {
+    /// The shard's own numbers (its index, count, units) disagree with the config.
+    #[error("`{}`: field `{field}`: {what}; run its shard again", file.display())]
+    Header {
+        file: PathBuf,
+        field: String,
+        what: String,
+    },
+    /// A unit's result has a list of the wrong length, an index out of range or a number that
+    /// is not finite.
+    #[error("`{}`: unit {unit}: field `{field}`: {what}; run its shard again", file.display())]
+    Unit {
+        file: PathBuf,
+        unit: String,
+        field: String,
+        what: String,
+    },
+}
+
+/// Checks a shard's header and each unit's result against the experiment: the shard's index
+/// and count, its units (those of its slice, [`units::shard`]), each result of the unit's
+/// kind, per-story and per-floor lists of the building's length, history columns of one
+/// length, IDA controllers and intensities those of the config, finite numbers.
+pub fn check_contents(exp: &Experiment, file: &Path, p: &Partial) -> Result<(), ShardError> {
+    let all = units::all(exp);
+    let header = |field: &str, what: String| ShardError::Header {
+        file: file.to_owned(),
+        field: field.to_owned(),
+        what,
+    };
+    if p.shards == 0 || p.shards > MAX_TASKS || p.shard == 0 || p.shard > p.shards {
+        return Err(header(
+            "shard",
+            format!(
+                "shard {} of {} is not K of N with 1 <= K <= N <= {MAX_TASKS}",
+                p.shard, p.shards
+            ),
+        ));
+    }
+    if p.units_total != all.len() {
+        return Err(header(
+            "units_total",
+            format!("{} units, but the config has {}", p.units_total, all.len()),
+        ));
+    }
+    let mine = units::shard(all.len(), p.shard, p.shards);
+    if p.units.len() != mine.len() {
+        return Err(header(
+            "units",
+            format!(
+                "{} units, but shard {}/{} of {} units has {}",
+                p.units.len(),
+                p.shard,
+                p.shards,
+                all.len(),
+                mine.len()
+            ),
+        ));
+    }
+    for (e, &i) in p.units.iter().zip(&mine) {
+        if e.unit != all[i] || e.id != all[i].id() {
+            return Err(header(
+                "units",
+                format!(
+                    "unit {} where shard {}/{} has {}",
+                    e.id,
+                    p.shard,
+                    p.shards,
+                    all[i].id()
+                ),
+            ));
+        }
+        check_unit(exp, &e.unit, &e.result).map_err(|(field, what)| ShardError::Unit {
+            file: file.to_owned(),
+            unit: e.id.clone(),
+            field,
+            what,
+        })?;
+    }
+    Ok(())
+}
+
+type Bad = (String, String);
+
+/// A list of `want` values (an `what`), all finite.
+fn finite_list(field: &str, v: &[f64], want: usize, what: &str) -> Result<(), Bad> {
+    if v.len() != want {
+        return Err((
+            field.to_owned(),
+            format!("{} values, but the building has {want} {what}", v.len()),
+        ));
+    }
+    finite(field, v)
+}
+
+fn finite(field: &str, v: &[f64]) -> Result<(), Bad> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err((
+            field.to_owned(),
+            format!("value {i} is {}, not a finite number", v[i]),
+        )),
+        None => Ok(()),
+    }
+}
+
+fn check_unit(exp: &Experiment, unit: &Unit, result: &Outcome) -> Result<(), Bad> {
+    let n = exp.structure.nfloors();
+    let kind = |want: &str| -> Bad {
+        (
+            "result".into(),
+            format!("is not the result of a {want}, which this unit is"),
+        )
+    };
+    match (unit, result) {
+        (Unit::Run { index }, Outcome::Run(r)) => {
+            if exp.runs.get(*index) != Some(&r.key) {
+                return Err((
+                    "result.run.key".into(),
+                    "names another controller or excitation than the config's run of this unit"
+                        .into(),
+                ));
+            }
+            let s = &r.summary;
+            if r.is_ok() {
+                let f = |k: &str| format!("result.run.summary.{k}");
+                for (k, v, what) in [
+                    ("peak_displacement_m", &s.peak_displacement_m, "floors"),
+                    ("peak_drift_m", &s.peak_drift_m, "stories"),
+                    (
+                        "peak_abs_acceleration_mps2",
+                        &s.peak_abs_acceleration_mps2,
+                        "floors",
+                    ),
+                    ("peak_force_N", &s.peak_force_n, "stories"),
+                    ("rms_displacement_m", &s.rms_displacement_m, "floors"),
+                ] {
+                    finite_list(&f(k), v, n, what)?;
+                }
+                if !s.peak_coupled_error_m.is_empty() {
+                    finite_list(
+                        &f("peak_coupled_error_m"),
+                        &s.peak_coupled_error_m,
+                        n,
+                        "stories",
+                    )?;
+                }
+                for (k, v) in [
+                    ("peak_force_over_capacity", &s.peak_force_over_capacity),
+                    ("actuator_capacity_N", &s.actuator_capacity_n),
+                ] {
+                    if let Some(v) = v {
+                        let vals: Vec<f64> = v.iter().flatten().copied().collect();
+                        if v.len() != n {
+                            return Err((
+                                f(k),
+                                format!("{} values, but the building has {n} stories", v.len()),
+                            ));
+                        }
+                        finite(&f(k), &vals)?;
+                    }
+                }
+                if !s.drift_check.is_empty() && s.drift_check.len() != n {
+                    return Err((
+                        f("drift_check"),
+                        format!(
+                            "{} rows, but the building has {n} stories",
+                            s.drift_check.len()
+                        ),
+                    ));
+                }
+            }
+            let h = &r.history;
+            let rows = h.t.len();
+            finite("result.run.history.t", &h.t)?;
+            let columns = h
+                .quantities
+                .iter()
+                .flat_map(|q| q.values.iter())
+                .chain(&h.velocity)
+                .chain(std::iter::once(&h.ground).filter(|g| !g.is_empty()))
+                .chain(h.controls.iter().chain(&h.measurements).map(|c| &c.values));
+            for (j, c) in columns.enumerate() {
+                if c.len() != rows {
+                    return Err((
+                        "result.run.history".into(),
+                        format!(
+                            "column {} has {} rows, the time column {rows}",
+                            j + 1,
+                            c.len()
+                        ),
+                    ));
+                }
+                finite("result.run.history", c)?;
+            }
+            for q in &h.quantities {
+                if q.names.len() != q.values.len() {
+                    return Err((
+                        "result.run.history.quantities".into(),
+                        format!("{} names for {} columns", q.names.len(), q.values.len()),
+                    ));
+                }
+            }
+            Ok(())
+        }
+        (Unit::Run { .. }, _) => Err(kind("run")),
+        (Unit::Sample { .. }, Outcome::Sample(s)) => {
+            let Some(mc) = &exp.monte_carlo else {
+                return Err(kind("Monte Carlo sample"));
+            };
+            if s.len() != mc.controllers.len() {
+                return Err((
+                    "result.sample".into(),
+                    format!(
+                        "{} outcomes, but `monte_carlo.controllers` has {}",
+                        s.len(),
+                        mc.controllers.len()
+                    ),
+                ));
+            }
+            for o in s {
+                if let plumb_assess::monte_carlo::SampleOutcome::Peaks(v) = o {
+                    finite_list("result.sample.peaks", v, n, "stories")?;
+                }
+            }
+            Ok(())
+        }
+        (Unit::Sample { .. }, _) => Err(kind("Monte Carlo sample")),
+        (Unit::Tradeoff { .. }, Outcome::Tradeoff(t)) => finite(
+            "result.tradeoff",
+            &[
+                t.value,
+                t.gamma,
+                t.max_peak_drift_m,
+                t.max_peak_force_n,
+                t.max_peak_drift_percent,
+            ],
+        ),
+        (Unit::Tradeoff { .. }, Outcome::TradeoffFailed(_)) => Ok(()),
+        (Unit::Tradeoff { .. }, _) => Err(kind("trade-off point")),
+        (Unit::Ida(u), Outcome::Ida(o)) => {
+            let Some(ida) = &exp.ida else {
+                return Err(kind("IDA analysis"));
+            };
+            finite("result.ida.intensity_g", &[o.intensity_g, o.pga_g])?;
+            let want = if u.intensity.is_some() {
+                1
+            } else {
+                ida.intensities_g.len()
+            };
+            let got: Vec<usize> = o.drift_ratios.iter().map(|(c, _)| *c).collect();
+            let mut sorted = got.clone();
+            sorted.sort_unstable();
+            let mut expected = ida.controllers.clone();
+            expected.sort_unstable();
+            if sorted != expected {
+                return Err((
+                    "result.ida.drift_ratios".into(),
+                    format!(
+                        "controllers {got:?}, but `ida.controllers` are {:?} (indices in the config)",
+                        ida.controllers
+                    ),
+                ));
+            }
+            for (c, points) in &o.drift_ratios {
+                let Some(points) = points else { continue };
+                if points.len() != want {
+                    return Err((
+                        "result.ida.drift_ratios".into(),
+                        format!(
+                            "controller {c}: {} intensities, but the unit has {want}",
+                            points.len()
+                        ),
+                    ));
+                }
+                let d: Vec<f64> = points.iter().filter_map(|p| p.drift_ratio).collect();
+                finite("result.ida.drift_ratios", &d)?;
+            }
+            Ok(())
+        }
+        (Unit::Ida(_), _) => Err(kind("IDA analysis")),
+    }
+}
+
 /// One unit of a shard.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Entry {
@@ -272,6 +560,13 @@ pub fn run_shard(
             eprintln!("{}", w.display(&exp.source));
         }
     }
+    // the shard's file: its share of the units' results, and the designs
+    let size = crate::out_dir::estimate(&exp);
+    let share = (size.histories / spec.n as u64)
+        .saturating_add(size.other)
+        .saturating_add(size.figures / spec.n as u64);
+    crate::out_dir::check_space(dir, share, &format!("shard {spec} of {}", size.parts()))
+        .map_err(output::OutputError::from)?;
     let show = opts.progress && !opts.quiet;
     let prep = units::prepare(&exp, show)?;
     let all = units::all(&exp);
@@ -463,6 +758,11 @@ pub fn merge(
             first.config_file, first.config_hash
         )));
     }
+    // each shard's lengths and indices against the config, on their own: the hashes hold
+    // against accidents, not against a file edited with its hashes recomputed
+    for (f, p) in &shards {
+        check_contents(&exp, f, p)?;
+    }
     let all = units::all(&exp);
     let index: HashMap<String, usize> = all.iter().enumerate().map(|(i, u)| (u.id(), i)).collect();
     let mut slots: Vec<Option<(usize, Outcome)>> = vec![None; all.len()];
@@ -529,5 +829,8 @@ pub fn merge(
     read.extend(inputs.iter().cloned());
     read.push(config_path.clone());
     crate::out_dir::check(&dest, &read, opts.force).map_err(output::OutputError::from)?;
+    let size = crate::out_dir::estimate(&exp);
+    crate::out_dir::check_space(&dest, size.total(), &size.parts())
+        .map_err(output::OutputError::from)?;
     runner::write_results(&exp, &dest, opts, &first.designs, &signals, outcomes, start)
 }

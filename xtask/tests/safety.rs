@@ -961,8 +961,16 @@ fn limits_are_raised_by_the_config_or_allow_large_up_to_their_ceilings() {
         e.contains("base.toml:") && e.contains("monte_carlo.samples") && e.contains("beyond"),
         "{e}"
     );
-    refused_config(&format!("{BASE}[limits]\nsteps = 0\n"), "limits.steps", "allows nothing");
-    refused_config(&format!("{BASE}[limits]\nsample = 5\n"), "sample", "unknown field");
+    refused_config(
+        &format!("{BASE}[limits]\nsteps = 0\n"),
+        "limits.steps",
+        "allows nothing",
+    );
+    refused_config(
+        &format!("{BASE}[limits]\nsample = 5\n"),
+        "sample",
+        "unknown field",
+    );
     // a lowered limit binds
     refused_config(
         &format!("{BASE}[limits]\nsteps = 100\n"),
@@ -970,7 +978,12 @@ fn limits_are_raised_by_the_config_or_allow_large_up_to_their_ceilings() {
         "beyond plumb's limit of 1e2",
     );
     for (k, v) in Limits::DEFAULT.fields() {
-        let ceiling = Limits::CEILING.fields().into_iter().find(|(c, _)| *c == k).unwrap().1;
+        let ceiling = Limits::CEILING
+            .fields()
+            .into_iter()
+            .find(|(c, _)| *c == k)
+            .unwrap()
+            .1;
         assert!(ceiling >= v, "{k}");
     }
 }
@@ -980,8 +993,15 @@ fn limits_are_raised_by_the_config_or_allow_large_up_to_their_ceilings() {
 #[test]
 fn allow_large_is_said_first_and_reaches_the_slurm_jobs() {
     let dir = tmp_dir("large");
-    write(&dir, "base.toml", &format!("{BASE}[limits]\nsteps = 20000000\n"));
-    let o = plumb(&dir, &["experiment", "base.toml", "--out", "res", "--allow-large"]);
+    write(
+        &dir,
+        "base.toml",
+        &format!("{BASE}[limits]\nsteps = 20000000\n"),
+    );
+    let o = plumb(
+        &dir,
+        &["experiment", "base.toml", "--out", "res", "--allow-large"],
+    );
     ok(&o);
     let e = stderr(&o);
     let lines: Vec<&str> = e.lines().collect();
@@ -1024,11 +1044,15 @@ fn fields_without_effect_are_errors() {
         "{e}"
     );
     // with a yielding building it integrates the runs: accepted
-    parse(&format!("{BASE}[yielding]\nyield_drift_m = 0.02\n[evaluation]\nrtol = 1e-8\n"))
-        .unwrap();
+    parse(&format!(
+        "{BASE}[yielding]\nyield_drift_m = 0.02\n[evaluation]\nrtol = 1e-8\n"
+    ))
+    .unwrap();
     // with devices (a capacity) as well
-    parse(&format!("{BASE}[actuators]\ncapacity_n = 1e6\n[evaluation]\nmax_steps = 1000\n"))
-        .unwrap_or_else(|e| panic!("{e}"));
+    parse(&format!(
+        "{BASE}[actuators]\ncapacity_n = 1e6\n[evaluation]\nmax_steps = 1000\n"
+    ))
+    .unwrap_or_else(|e| panic!("{e}"));
     for field in ["seed = 7", "stiffness = 0.2", "random_points = 3"] {
         let text = format!("{BASE}[controller_fragility]\nbuildings = 0\n{field}\n");
         let key = field.split(' ').next().unwrap();
@@ -1042,7 +1066,10 @@ fn fields_without_effect_are_errors() {
         );
     }
     parse(&format!("{BASE}[controller_fragility]\nbuildings = 0\n")).unwrap();
-    parse(&format!("{BASE}[controller_fragility]\nbuildings = 4\nseed = 7\n")).unwrap();
+    parse(&format!(
+        "{BASE}[controller_fragility]\nbuildings = 4\nseed = 7\n"
+    ))
+    .unwrap();
 }
 
 /// An IDA suite `dt_s = 5` (ms meant?) is a warning, as a record's step is.
@@ -1067,7 +1094,104 @@ fn an_implausible_suite_step_is_a_warning() {
             .replace("duration_s = 20.0", "duration_s = 200.0"),
     );
     assert!(
-        slow.iter().any(|w| w.contains("ida.suite.dt_s") && w.contains("outside 0.0001-0.1 s")),
+        slow.iter()
+            .any(|w| w.contains("ida.suite.dt_s") && w.contains("outside 0.0001-0.1 s")),
         "{slow:?}"
     );
+}
+
+// ---- free space -------------------------------------------------------------------------------
+
+/// The size of the files under `dir` whose path contains `part`.
+fn size_under(dir: &Path, part: &str) -> u64 {
+    let mut total = 0;
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            total += size_under(&p, part);
+        } else if p.to_string_lossy().contains(part) {
+            total += p.metadata().unwrap().len();
+        }
+    }
+    total
+}
+
+/// An output larger than any disk is refused before any work, naming the folder, the
+/// estimate and the free space; the estimate of the histories bounds what is written.
+#[test]
+fn output_that_cannot_fit_is_refused_before_the_work() {
+    let dir = tmp_dir("space");
+    std::fs::create_dir_all(&dir).unwrap();
+    let e = out_dir::check_space(&dir.join("res"), u64::MAX, "a test").unwrap_err();
+    let m = e.to_string();
+    assert!(matches!(e, OutDirError::NoSpace { .. }), "{m}");
+    assert!(
+        m.contains(&dir.join("res").display().to_string())
+            && m.contains("18.4 EB")
+            && m.contains("free"),
+        "{m}"
+    );
+    // 200 stories and 100 excitations of 2e8 steps: 0.8 PB of histories
+    let mut text = BASE
+        .replace("masses_kg = [2.0e5]", "stories = 200\nmasses_kg = 2.0e5")
+        .replace(
+            "stiffnesses_n_per_m = [8.0e7]",
+            "stiffnesses_n_per_m = 8.0e7",
+        )
+        .replace("heights_m = [3.0]", "heights_m = 3.0")
+        .replace("duration_s = 2.0", "duration_s = 2e6\ndt_s = 0.01");
+    for i in 0..99 {
+        text.push_str(&format!(
+            "[[excitations]]\nname = \"sine{i}\"\nkind = \"harmonic\"\namplitude_mps2 = 1.0\nomega_rad_s = 10.0\nduration_s = 2e6\ndt_s = 0.01\n"
+        ));
+    }
+    text.push_str("[limits]\nsteps = 200000000\n[controller_fragility]\nbuildings = 0\n");
+    write(&dir, "huge.toml", &text);
+    let o = plumb(
+        &dir,
+        &["experiment", "huge.toml", "--out", "res", "--quiet"],
+    );
+    refused(&o, "the output is estimated at");
+    let e = stderr(&o);
+    assert!(
+        e.contains("res:") && e.contains("801.0 TB") && e.contains("free"),
+        "{e}"
+    );
+    assert!(!dir.join("res").exists());
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
+    assert_eq!(left.len(), 1, "{left:?}");
+    // a shard of it too
+    let o = plumb(
+        &dir,
+        &[
+            "experiment",
+            "huge.toml",
+            "--shard",
+            "1/2",
+            "--out",
+            "sh",
+            "--quiet",
+        ],
+    );
+    refused(&o, "the output is estimated at");
+    // a run that fits: its histories are within the estimate, and of its order
+    write(&dir, "base.toml", BASE);
+    ok(&plumb(
+        &dir,
+        &["experiment", "base.toml", "--out", "small", "--quiet"],
+    ));
+    let exp = xtask::config::load(&dir.join("base.toml")).unwrap();
+    let est = out_dir::estimate(&exp);
+    let written = size_under(&dir.join("small"), "histories");
+    assert!(
+        written > 0 && written <= est.histories,
+        "{written} > {est:?}"
+    );
+    assert!(est.histories < 4 * written, "{written} vs {est:?}");
+    assert!(size_under(&dir.join("small"), "") <= est.total(), "{est:?}");
+    let _ = std::fs::remove_dir_all(dir);
 }

@@ -198,7 +198,8 @@ pub(super) fn controller_fragility(
         // `buildings = 0` turns the check off: every other field would be without effect
         if let Some(r) = raw {
             let why = "has no effect with `buildings = 0` (the check is off)";
-            let hint = "remove it, or set `buildings` to the number of perturbed buildings to check";
+            let hint =
+                "remove it, or set `buildings` to the number of perturbed buildings to check";
             cx.no_effect(&r.seed, &field("seed"), why, hint)?;
             cx.no_effect(&r.stiffness, &field("stiffness"), why, hint)?;
             cx.no_effect(&r.mass, &field("mass"), why, hint)?;

@@ -135,8 +135,7 @@ fn limits_of(cx: &mut Ctx, raw: &super::raw::RawLimits, opts: &LoadOptions) -> R
     let names = Limits::DEFAULT.fields();
     let ceilings = Limits::CEILING.fields();
     let mut raises = Vec::new();
-    for (((v, slot), (name, default)), (_, ceiling)) in given.into_iter().zip(names).zip(ceilings)
-    {
+    for (((v, slot), (name, default)), (_, ceiling)) in given.into_iter().zip(names).zip(ceilings) {
         let Some(v) = v else { continue };
         let n = *v.get_ref();
         let field = format!("limits.{name}");

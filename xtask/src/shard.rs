@@ -216,7 +216,16 @@ fn finite_list(field: &str, v: &[f64], want: usize, what: &str) -> Result<(), Ba
     if v.len() != want {
         return Err((
             field.to_owned(),
-            format!("{} values, but the building has {want} {what}", v.len()),
+            format!(
+                "{} values, but the building has {want} {}",
+                v.len(),
+                if want == 1 {
+                    what.strip_suffix("ies")
+                        .map_or(what.trim_end_matches('s').to_owned(), |s| format!("{s}y"))
+                } else {
+                    what.to_owned()
+                }
+            ),
         ));
     }
     finite(field, v)

@@ -1195,3 +1195,102 @@ fn output_that_cannot_fit_is_refused_before_the_work() {
     assert!(size_under(&dir.join("small"), "") <= est.total(), "{est:?}");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// A shard edited by hand with its hashes recomputed (what the hashes cannot catch): each
+/// list length, unit and index is checked against the config on its own, and the merge
+/// refuses the file by name and field, writing nothing.
+#[test]
+fn merge_checks_lengths_and_indices_of_shards_with_recomputed_hashes() {
+    use xtask::shard::{units_hash, Partial};
+    use xtask::units::Outcome;
+    let dir = tmp_dir("forged");
+    let text = BASE
+        .replace("masses_kg = [2.0e5]", "masses_kg = [2.0e5, 2.0e5]")
+        .replace("stiffnesses_n_per_m = [8.0e7]", "stiffnesses_n_per_m = [8.0e7, 8.0e7]")
+        .replace("heights_m = [3.0]", "heights_m = [3.0, 3.0]")
+        .replace("floors = [1]", "floors = [2]")
+        .replace(
+            "duration_s = 2.0\n",
+            "duration_s = 2.0\n[[excitations]]\nname = \"slow\"\nkind = \"harmonic\"\namplitude_mps2 = 1.0\nomega_rad_s = 3.0\nduration_s = 2.0\n",
+        );
+    write(
+        &dir,
+        "base.toml",
+        &format!("{text}[controller_fragility]\nbuildings = 0\n"),
+    );
+    ok(&plumb(
+        &dir,
+        &[
+            "experiment",
+            "base.toml",
+            "--shard",
+            "1/1",
+            "--out",
+            "shards",
+            "--quiet",
+        ],
+    ));
+    let file = dir.join("shards/shard-1-of-1.json");
+    let good = std::fs::read_to_string(&file).unwrap();
+    let forge = |edit: &dyn Fn(&mut Partial), want: &[&str]| {
+        let mut p: Partial = serde_json::from_str(&good).unwrap();
+        edit(&mut p);
+        p.units_hash = units_hash(&p.units).unwrap();
+        std::fs::write(&file, serde_json::to_string(&p).unwrap()).unwrap();
+        let o = plumb(&dir, &["merge", "shards", "--out", "merged", "--quiet"]);
+        refused(&o, "shard-1-of-1.json");
+        for w in want {
+            refused(&o, w);
+        }
+        assert!(!dir.join("merged").exists());
+    };
+    fn run(p: &mut Partial) -> &mut xtask::run::RunResult {
+        match &mut p.units[0].result {
+            Outcome::Run(r) => r,
+            _ => panic!("unit 0 is a run"),
+        }
+    }
+    // a shortened per-story list (was a panic in report.rs)
+    forge(
+        &|p| {
+            run(p).summary.peak_drift_m.pop();
+        },
+        &[
+            "unit run:0",
+            "peak_drift_m",
+            "1 values, but the building has 2 stories",
+        ],
+    );
+    // a history column cut short
+    forge(
+        &|p| {
+            run(p).history.ground.pop();
+        },
+        &["result.run.history", "rows"],
+    );
+    // a run of another excitation
+    forge(&|p| run(p).key.excitation = 1, &["result.run.key"]);
+    // the shard's count of units, its index, a unit left out
+    forge(
+        &|p| p.units_total += 1,
+        &["field `units_total`", "the config has 2"],
+    );
+    forge(&|p| p.shard = 2, &["field `shard`", "1 <= K <= N"]);
+    forge(
+        &|p| {
+            p.units.pop();
+        },
+        &["field `units`", "1 units, but shard 1/1 of 2 units has 2"],
+    );
+    forge(
+        &|p| p.units.swap(0, 1),
+        &["field `units`", "unit run:1 where shard 1/1 has run:0"],
+    );
+    // the untouched file merges
+    std::fs::write(&file, &good).unwrap();
+    ok(&plumb(
+        &dir,
+        &["merge", "shards", "--out", "merged", "--quiet"],
+    ));
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -1294,3 +1294,20 @@ fn merge_checks_lengths_and_indices_of_shards_with_recomputed_hashes() {
     ));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Found by the fuzz (xtask/tests/fuzz.rs): an AT2 sample of 1e308 g is finite in the file but
+/// infinite in m/s^2, and was accepted; now it is refused by line, as a NaN is.
+#[test]
+fn an_at2_sample_that_overflows_in_mps2_is_refused() {
+    let text =
+        "PEER\nX\nACCELERATION TIME SERIES IN UNITS OF G\nNPTS=  3, DT= .01 SEC\n0.1 1e308 0.2\n";
+    let e = plumb_excitation::Record::parse_at2(text, "big.AT2", None).unwrap_err();
+    let m = e.to_string();
+    assert!(
+        m.contains("big.AT2, line 5") && m.contains("non-finite"),
+        "{m}"
+    );
+    let csv = "time_s,accel_g\n0.0,0.1\n0.01,1e308\n";
+    let e = plumb_excitation::Record::parse_text(csv, "big.csv", None, None).unwrap_err();
+    assert!(e.to_string().contains("line 3"), "{e}");
+}

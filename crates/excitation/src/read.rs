@@ -303,6 +303,21 @@ fn size_line(line: &str, path: &Path, lineno: usize) -> Result<(usize, f64), Rec
     Ok((npts, dt))
 }
 
+/// A sample in m/s^2: `v` (in the file's units) times `scale`, refused when the product is
+/// not finite (1e308 in g overflows).
+fn in_mps2(v: f64, scale: f64, path: &Path, line: usize, token: &str) -> Result<f64, RecordError> {
+    let a = v * scale;
+    if a.is_finite() {
+        Ok(a)
+    } else {
+        Err(RecordError::NonFinite {
+            path: path.to_path_buf(),
+            line,
+            token: format!("{token} (x {scale} to m/s^2)"),
+        })
+    }
+}
+
 fn parse_at2(text: &str, path: &Path, units: Option<Units>) -> Result<Record, RecordError> {
     let lines: Vec<&str> = text.lines().collect();
     const FIELDS: [&str; 4] = [
@@ -350,7 +365,7 @@ fn parse_at2(text: &str, path: &Path, units: Option<Units>) -> Result<Record, Re
                     found += 1;
                     last_data_line = lineno;
                     if found <= npts {
-                        values.push(v * scale);
+                        values.push(in_mps2(v, scale, path, lineno, token)?);
                     } else if excess_line.is_none() {
                         excess_line = Some(lineno);
                     }
@@ -362,7 +377,7 @@ fn parse_at2(text: &str, path: &Path, units: Option<Units>) -> Result<Record, Re
                             found += 1;
                             last_data_line = lineno;
                             if found <= npts {
-                                values.push(v * scale);
+                                values.push(in_mps2(v, scale, path, lineno, token)?);
                             } else if excess_line.is_none() {
                                 excess_line = Some(lineno);
                             }
@@ -538,7 +553,10 @@ fn parse_text(
         return Ok(Record {
             name: String::new(),
             dt,
-            accel_mps2: rows.iter().map(|r| r.1 * scale).collect(),
+            accel_mps2: rows
+                .iter()
+                .map(|r| in_mps2(r.1, scale, &p(), r.0, &r.1.to_string()))
+                .collect::<Result<_, _>>()?,
             source: None,
         });
     }
@@ -598,7 +616,10 @@ fn parse_text(
     Ok(Record {
         name: String::new(),
         dt,
-        accel_mps2: rows.iter().map(|r| r.2 * scale).collect(),
+        accel_mps2: rows
+            .iter()
+            .map(|r| in_mps2(r.2, scale, &p(), r.0, &r.2.to_string()))
+            .collect::<Result<_, _>>()?,
         source: None,
     })
 }

@@ -172,6 +172,43 @@ pub fn check_contents(exp: &Experiment, file: &Path, p: &Partial) -> Result<(), 
             format!("{} units, but the config has {}", p.units_total, all.len()),
         ));
     }
+    // the designs: one summary and one count per controller of the config, frequency
+    // responses of its controllers with a value per frequency
+    let nc = exp.controllers.len();
+    let d = &p.designs;
+    let names: Vec<&str> = d.controllers.iter().map(|c| c.name.as_str()).collect();
+    let want: Vec<&str> = exp.controllers.iter().map(|c| c.name.as_str()).collect();
+    if names != want {
+        return Err(header(
+            "designs.controllers",
+            format!("controllers {names:?}, but the config's are {want:?}"),
+        ));
+    }
+    if d.counts.len() != nc {
+        return Err(header(
+            "designs.counts",
+            format!(
+                "{} entries, one per controller wanted ({nc})",
+                d.counts.len()
+            ),
+        ));
+    }
+    for fr in &d.frequency_responses {
+        finite("designs.frequency_responses.w", &fr.w).map_err(|(f, w)| header(&f, w))?;
+        for (c, sigma) in &fr.curves {
+            if *c >= nc || sigma.len() != fr.w.len() {
+                return Err(header(
+                    "designs.frequency_responses.curves",
+                    format!(
+                        "a curve of controller {c} with {} values for {} frequencies (the config has {nc} controllers)",
+                        sigma.len(),
+                        fr.w.len()
+                    ),
+                ));
+            }
+            finite("designs.frequency_responses.curves", sigma).map_err(|(f, w)| header(&f, w))?;
+        }
+    }
     let mine = units::shard(all.len(), p.shard, p.shards);
     if p.units.len() != mine.len() {
         return Err(header(

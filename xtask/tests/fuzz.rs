@@ -108,6 +108,14 @@ fn assert_finite(exp: &xtask::config::Experiment, text: &str) {
     }
 }
 
+/// `n` cases, times `PLUMB_FUZZ_SCALE` when set (a longer local fuzz: `PLUMB_FUZZ_SCALE=50`),
+/// and the seed offset `PLUMB_FUZZ_SEED` (default 0).
+fn cases(n: usize) -> (std::ops::Range<usize>, u64) {
+    let var = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
+    let scale = var("PLUMB_FUZZ_SCALE").unwrap_or(1).max(1) as usize;
+    (0..n * scale, var("PLUMB_FUZZ_SEED").unwrap_or(0))
+}
+
 /// The panic message of a caught panic.
 fn message(p: Box<dyn std::any::Any + Send>) -> String {
     p.downcast_ref::<String>()
@@ -135,9 +143,10 @@ fn mutated_configs_give_a_typed_error_or_a_valid_load() {
         }
     }
     assert!(sources.len() >= 3, "shipped configs not found");
-    let mut rng = ChaCha8Rng::seed_from_u64(31);
+    let (range, seed) = cases(600);
+    let mut rng = ChaCha8Rng::seed_from_u64(31 + seed);
     let mut outcomes = (0usize, 0usize);
-    for case in 0..600 {
+    for case in range {
         let (path, text) = &sources[case % sources.len()];
         let mutated = mutate_config(text, &mut rng);
         let r = catch_unwind(AssertUnwindSafe(|| xtask::config::parse(path, &mutated)));
@@ -170,7 +179,8 @@ fn mutated_configs_give_a_typed_error_or_a_valid_load() {
 fn garbled_records_give_a_typed_error_or_a_finite_record() {
     let text = std::fs::read_to_string(workspace().join("records/RSN1690_NORTH_SYL360.AT2"))
         .expect("a shipped record");
-    let mut rng = ChaCha8Rng::seed_from_u64(2026);
+    let (range, seed) = cases(1000);
+    let mut rng = ChaCha8Rng::seed_from_u64(2026 + seed);
     let fields = [
         "NPTS=",
         "DT=",
@@ -184,7 +194,7 @@ fn garbled_records_give_a_typed_error_or_a_finite_record() {
         "x",
         ",",
     ];
-    for case in 0..1000 {
+    for case in range {
         let mut b = text.clone().into_bytes();
         match case % 4 {
             0 => b.truncate(rng.random_range(0..b.len())),
@@ -296,9 +306,10 @@ fn corrupted_shards_give_a_typed_error_or_a_valid_merge() {
     xtask::shard::run_shard(&cfg, xtask::shard::ShardSpec { k: 1, n: 1 }, &shards, &opts).unwrap();
     let file = shards.join("shard-1-of-1.json");
     let good = std::fs::read_to_string(&file).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let (range, seed) = cases(150);
+    let mut rng = ChaCha8Rng::seed_from_u64(7 + seed);
     let mut outcomes = (0usize, 0usize);
-    for case in 0..150 {
+    for case in range {
         let text = match case % 3 {
             0 => {
                 let mut b = good.clone().into_bytes();
@@ -332,8 +343,9 @@ fn corrupted_shards_give_a_typed_error_or_a_valid_merge() {
         }));
         match r {
             Err(p) => panic!(
-                "case {case}: the merge panicked ({}) on:\n{text}",
-                message(p)
+                "case {case}: the merge panicked ({}) on (its first 3000 bytes):\n{}",
+                message(p),
+                &text[..text.floor_char_boundary(3000)]
             ),
             Ok(Ok(done)) => {
                 let s = std::fs::read_to_string(done.out_dir.join("summary.json")).unwrap();

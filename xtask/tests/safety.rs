@@ -1201,7 +1201,7 @@ fn output_that_cannot_fit_is_refused_before_the_work() {
 /// refuses the file by name and field, writing nothing.
 #[test]
 fn merge_checks_lengths_and_indices_of_shards_with_recomputed_hashes() {
-    use xtask::shard::{units_hash, Partial};
+    use xtask::shard::{designs_hash, units_hash, Partial};
     use xtask::units::Outcome;
     let dir = tmp_dir("forged");
     let text = BASE
@@ -1236,6 +1236,7 @@ fn merge_checks_lengths_and_indices_of_shards_with_recomputed_hashes() {
         let mut p: Partial = serde_json::from_str(&good).unwrap();
         edit(&mut p);
         p.units_hash = units_hash(&p.units).unwrap();
+        p.designs_hash = designs_hash(&p.designs).unwrap();
         std::fs::write(&file, serde_json::to_string(&p).unwrap()).unwrap();
         let o = plumb(&dir, &["merge", "shards", "--out", "merged", "--quiet"]);
         refused(&o, "shard-1-of-1.json");
@@ -1270,6 +1271,17 @@ fn merge_checks_lengths_and_indices_of_shards_with_recomputed_hashes() {
     );
     // a run of another excitation
     forge(&|p| run(p).key.excitation = 1, &["result.run.key"]);
+    // the designs' per-controller lists (a count left out panicked in criteria.rs; found by
+    // the fuzz)
+    forge(
+        &|p| {
+            p.designs.counts.pop();
+        },
+        &[
+            "field `designs.counts`",
+            "0 entries, one per controller wanted (1)",
+        ],
+    );
     // the shard's count of units, its index, a unit left out
     forge(
         &|p| p.units_total += 1,

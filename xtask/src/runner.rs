@@ -36,6 +36,17 @@ pub struct RunOptions {
     /// Replace an existing output folder that plumb did not write (`--force`; see
     /// [`crate::out_dir::check`]).
     pub force: bool,
+    /// `--allow-large`: plumb's limits at their ceilings ([`crate::config::LoadOptions`]).
+    pub allow_large: bool,
+}
+
+impl RunOptions {
+    /// The config-loading part of the options.
+    pub fn load_options(&self) -> config::LoadOptions {
+        config::LoadOptions {
+            allow_large: self.allow_large,
+        }
+    }
 }
 
 /// A finished experiment.
@@ -75,7 +86,7 @@ pub fn output_dir(opts: &RunOptions, name: &str, several: bool) -> PathBuf {
 pub fn run_experiments(paths: &[PathBuf], opts: &RunOptions) -> Result<Vec<Completed>, Error> {
     let exps: Vec<Experiment> = paths
         .iter()
-        .map(|p| config::load(p))
+        .map(|p| config::load_with(p, &opts.load_options()))
         .collect::<Result<_, _>>()?;
     let several = exps.len() > 1;
     // one output folder per experiment: names equal up to case collide on macOS and Windows
@@ -103,12 +114,30 @@ pub fn run_experiments(paths: &[PathBuf], opts: &RunOptions) -> Result<Vec<Compl
             }));
         }
     }
-    // every output folder checked before any work
+    // every output folder checked before any work, and the space all the results need
+    // (estimated from the configs; one file system counted for all)
+    let mut needed = 0u64;
     for e in &exps {
         crate::out_dir::check(
             &output_dir(opts, &e.name, several),
             std::slice::from_ref(&e.source),
             opts.force,
+        )
+        .map_err(output::OutputError::from)?;
+        // and the space the results need, estimated from the config
+        let size = crate::out_dir::estimate(e);
+        needed = needed.saturating_add(size.total());
+        crate::out_dir::check_space(
+            &output_dir(opts, &e.name, several),
+            needed,
+            &if several {
+                format!(
+                    "this and the experiments before it; this one: {}",
+                    size.parts()
+                )
+            } else {
+                size.parts()
+            },
         )
         .map_err(output::OutputError::from)?;
     }

@@ -987,3 +987,416 @@ fn merge_refuses_edited_shards() {
     ));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+// ---- raising the limits -----------------------------------------------------------------------
+
+/// A Monte Carlo study beyond the default sample limit (validation only: no sample runs).
+fn many_samples(n: usize) -> String {
+    format!("{BASE}[monte_carlo]\nsamples = {n}\nstiffness = 0.1\nexcitation = \"sine\"\n")
+}
+
+/// `[limits]` raises one bound, `--allow-large` all of them, each raise a warning first in
+/// the list; neither passes the hard ceiling, and a limit of 0 or an unknown limit is an error.
+#[test]
+fn limits_are_raised_by_the_config_or_allow_large_up_to_their_ceilings() {
+    use xtask::config::{Limits, LoadOptions};
+    let big = many_samples(2_000_000);
+    refused_config(&big, "monte_carlo.samples", "[limits]");
+    // [limits] raises it, with a warning naming the field first
+    let raised = format!("{big}[limits]\nsamples = 2000000\n");
+    let exp = parse(&raised).unwrap();
+    assert_eq!(exp.limits.samples, 2_000_000);
+    assert_eq!(exp.limits.stories, Limits::DEFAULT.stories);
+    let first = exp.warnings[0].display(&exp.source);
+    assert!(
+        first.contains("limits.samples") && first.contains("limit raised to 2000000"),
+        "{first}"
+    );
+    // a raise below the value asked is still a refusal
+    refused_config(
+        &format!("{big}[limits]\nsamples = 1500000\n"),
+        "monte_carlo.samples",
+        "beyond plumb's limit of 1500000",
+    );
+    // --allow-large: every bound at its ceiling, said first
+    let large = LoadOptions { allow_large: true };
+    let exp = xtask::config::parse_with(Path::new("base.toml"), &big, &large).unwrap();
+    assert_eq!(exp.limits, Limits::CEILING);
+    let first = exp.warnings[0].display(&exp.source);
+    assert!(first.contains("--allow-large"), "{first}");
+    // the ceiling holds against both
+    let beyond = Limits::CEILING.samples + 1;
+    refused_config(
+        &format!("{}[limits]\nsamples = {beyond}\n", many_samples(10)),
+        "limits.samples",
+        "above the ceiling",
+    );
+    let e = xtask::config::parse_with(Path::new("base.toml"), &many_samples(beyond), &large)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("base.toml:") && e.contains("monte_carlo.samples") && e.contains("beyond"),
+        "{e}"
+    );
+    refused_config(
+        &format!("{BASE}[limits]\nsteps = 0\n"),
+        "limits.steps",
+        "allows nothing",
+    );
+    refused_config(
+        &format!("{BASE}[limits]\nsample = 5\n"),
+        "sample",
+        "unknown field",
+    );
+    // a lowered limit binds
+    refused_config(
+        &format!("{BASE}[limits]\nsteps = 100\n"),
+        "excitations[0].duration_s",
+        "beyond plumb's limit of 1e2",
+    );
+    for (k, v) in Limits::DEFAULT.fields() {
+        let ceiling = Limits::CEILING
+            .fields()
+            .into_iter()
+            .find(|(c, _)| *c == k)
+            .unwrap()
+            .1;
+        assert!(ceiling >= v, "{k}");
+    }
+}
+
+/// On the command line: `--allow-large` is a warning at the top of the terminal output, and
+/// the Slurm scripts pass it on to the shards and the merge.
+#[test]
+fn allow_large_is_said_first_and_reaches_the_slurm_jobs() {
+    let dir = tmp_dir("large");
+    write(
+        &dir,
+        "base.toml",
+        &format!("{BASE}[limits]\nsteps = 20000000\n"),
+    );
+    let o = plumb(
+        &dir,
+        &["experiment", "base.toml", "--out", "res", "--allow-large"],
+    );
+    ok(&o);
+    let e = stderr(&o);
+    let lines: Vec<&str> = e.lines().collect();
+    assert!(lines[0].contains("--allow-large"), "{e}");
+    assert!(
+        e.contains("limits.steps") && e.contains("limit raised to 2e7"),
+        "{e}"
+    );
+    let s = slurm::write_scripts(
+        &dir.join("base.toml"),
+        Path::new("plumb"),
+        &SlurmOptions {
+            allow_large: true,
+            ..opts(2, &dir.join("cluster"))
+        },
+    )
+    .unwrap()
+    .0;
+    for f in [&s.array, &s.merge] {
+        let t = std::fs::read_to_string(f).unwrap();
+        let exec = t.lines().find(|l| l.starts_with("exec ")).unwrap();
+        assert!(exec.ends_with(" --allow-large"), "{exec}");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+// ---- fields without effect --------------------------------------------------------------------
+
+/// An `[evaluation]` table no run uses, and `[controller_fragility]` fields with
+/// `buildings = 0`, are errors naming the file, line and field.
+#[test]
+fn fields_without_effect_are_errors() {
+    let text = format!("{BASE}[evaluation]\nrtol = 1e-8\n");
+    let e = parse(&text).unwrap_err();
+    let line = text.lines().position(|l| l.starts_with("rtol")).unwrap() + 1;
+    assert!(
+        e.starts_with(&format!("base.toml:{line}:"))
+            && e.contains("evaluation.rtol")
+            && e.contains("no effect"),
+        "{e}"
+    );
+    // with a yielding building it integrates the runs: accepted
+    parse(&format!(
+        "{BASE}[yielding]\nyield_drift_m = 0.02\n[evaluation]\nrtol = 1e-8\n"
+    ))
+    .unwrap();
+    // with devices (a capacity) as well
+    parse(&format!(
+        "{BASE}[actuators]\ncapacity_n = 1e6\n[evaluation]\nmax_steps = 1000\n"
+    ))
+    .unwrap_or_else(|e| panic!("{e}"));
+    for field in ["seed = 7", "stiffness = 0.2", "random_points = 3"] {
+        let text = format!("{BASE}[controller_fragility]\nbuildings = 0\n{field}\n");
+        let key = field.split(' ').next().unwrap();
+        let e = parse(&text).unwrap_err();
+        let line = text.lines().position(|l| l == field).unwrap() + 1;
+        assert!(
+            e.starts_with(&format!("base.toml:{line}:"))
+                && e.contains(&format!("controller_fragility.{key}"))
+                && e.contains("buildings = 0"),
+            "{e}"
+        );
+    }
+    parse(&format!("{BASE}[controller_fragility]\nbuildings = 0\n")).unwrap();
+    parse(&format!(
+        "{BASE}[controller_fragility]\nbuildings = 4\nseed = 7\n"
+    ))
+    .unwrap();
+}
+
+/// An IDA suite `dt_s = 5` (ms meant?) is a warning, as a record's step is.
+#[test]
+fn an_implausible_suite_step_is_a_warning() {
+    let path = workspace().join("configs/fragility.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("count = 40", "count = 2");
+    let says = |t: &str| -> Vec<String> {
+        let exp = xtask::config::parse(&path, t).unwrap_or_else(|e| panic!("{e}"));
+        exp.warnings.iter().map(|w| w.display(&path)).collect()
+    };
+    assert!(
+        !says(&text).iter().any(|w| w.contains("ida.suite.dt_s")),
+        "{:?}",
+        says(&text)
+    );
+    let slow = says(
+        &text
+            .replace("dt_s = 0.01\nseed", "dt_s = 5.0\nseed")
+            .replace("duration_s = 20.0", "duration_s = 200.0"),
+    );
+    assert!(
+        slow.iter()
+            .any(|w| w.contains("ida.suite.dt_s") && w.contains("outside 0.0001-0.1 s")),
+        "{slow:?}"
+    );
+}
+
+// ---- free space -------------------------------------------------------------------------------
+
+/// The size of the files under `dir` whose path contains `part`.
+fn size_under(dir: &Path, part: &str) -> u64 {
+    let mut total = 0;
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            total += size_under(&p, part);
+        } else if p.to_string_lossy().contains(part) {
+            total += p.metadata().unwrap().len();
+        }
+    }
+    total
+}
+
+/// An output larger than any disk is refused before any work, naming the folder, the
+/// estimate and the free space; the estimate of the histories bounds what is written.
+#[test]
+fn output_that_cannot_fit_is_refused_before_the_work() {
+    let dir = tmp_dir("space");
+    std::fs::create_dir_all(&dir).unwrap();
+    let e = out_dir::check_space(&dir.join("res"), u64::MAX, "a test").unwrap_err();
+    let m = e.to_string();
+    assert!(matches!(e, OutDirError::NoSpace { .. }), "{m}");
+    assert!(
+        m.contains(&dir.join("res").display().to_string())
+            && m.contains("18.4 EB")
+            && m.contains("free"),
+        "{m}"
+    );
+    // 200 stories and 100 excitations of 2e8 steps: 0.8 PB of histories
+    let mut text = BASE
+        .replace("masses_kg = [2.0e5]", "stories = 200\nmasses_kg = 2.0e5")
+        .replace(
+            "stiffnesses_n_per_m = [8.0e7]",
+            "stiffnesses_n_per_m = 8.0e7",
+        )
+        .replace("heights_m = [3.0]", "heights_m = 3.0")
+        .replace("duration_s = 2.0", "duration_s = 2e6\ndt_s = 0.01");
+    for i in 0..99 {
+        text.push_str(&format!(
+            "[[excitations]]\nname = \"sine{i}\"\nkind = \"harmonic\"\namplitude_mps2 = 1.0\nomega_rad_s = 10.0\nduration_s = 2e6\ndt_s = 0.01\n"
+        ));
+    }
+    text.push_str("[limits]\nsteps = 200000000\n[controller_fragility]\nbuildings = 0\n");
+    write(&dir, "huge.toml", &text);
+    let o = plumb(
+        &dir,
+        &["experiment", "huge.toml", "--out", "res", "--quiet"],
+    );
+    refused(&o, "the output is estimated at");
+    let e = stderr(&o);
+    assert!(
+        e.contains("res:") && e.contains("801.0 TB") && e.contains("free"),
+        "{e}"
+    );
+    assert!(!dir.join("res").exists());
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
+    assert_eq!(left.len(), 1, "{left:?}");
+    // a shard of it too
+    let o = plumb(
+        &dir,
+        &[
+            "experiment",
+            "huge.toml",
+            "--shard",
+            "1/2",
+            "--out",
+            "sh",
+            "--quiet",
+        ],
+    );
+    refused(&o, "the output is estimated at");
+    // a run that fits: its histories are within the estimate, and of its order
+    write(&dir, "base.toml", BASE);
+    ok(&plumb(
+        &dir,
+        &["experiment", "base.toml", "--out", "small", "--quiet"],
+    ));
+    let exp = xtask::config::load(&dir.join("base.toml")).unwrap();
+    let est = out_dir::estimate(&exp);
+    let written = size_under(&dir.join("small"), "histories");
+    assert!(
+        written > 0 && written <= est.histories,
+        "{written} > {est:?}"
+    );
+    assert!(est.histories < 4 * written, "{written} vs {est:?}");
+    assert!(size_under(&dir.join("small"), "") <= est.total(), "{est:?}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A shard edited by hand with its hashes recomputed (what the hashes cannot catch): each
+/// list length, unit and index is checked against the config on its own, and the merge
+/// refuses the file by name and field, writing nothing.
+#[test]
+fn merge_checks_lengths_and_indices_of_shards_with_recomputed_hashes() {
+    use xtask::shard::{designs_hash, units_hash, Partial};
+    use xtask::units::Outcome;
+    let dir = tmp_dir("forged");
+    let text = BASE
+        .replace("masses_kg = [2.0e5]", "masses_kg = [2.0e5, 2.0e5]")
+        .replace("stiffnesses_n_per_m = [8.0e7]", "stiffnesses_n_per_m = [8.0e7, 8.0e7]")
+        .replace("heights_m = [3.0]", "heights_m = [3.0, 3.0]")
+        .replace("floors = [1]", "floors = [2]")
+        .replace(
+            "duration_s = 2.0\n",
+            "duration_s = 2.0\n[[excitations]]\nname = \"slow\"\nkind = \"harmonic\"\namplitude_mps2 = 1.0\nomega_rad_s = 3.0\nduration_s = 2.0\n",
+        );
+    write(
+        &dir,
+        "base.toml",
+        &format!("{text}[controller_fragility]\nbuildings = 0\n"),
+    );
+    ok(&plumb(
+        &dir,
+        &[
+            "experiment",
+            "base.toml",
+            "--shard",
+            "1/1",
+            "--out",
+            "shards",
+            "--quiet",
+        ],
+    ));
+    let file = dir.join("shards/shard-1-of-1.json");
+    let good = std::fs::read_to_string(&file).unwrap();
+    let forge = |edit: &dyn Fn(&mut Partial), want: &[&str]| {
+        let mut p: Partial = serde_json::from_str(&good).unwrap();
+        edit(&mut p);
+        p.units_hash = units_hash(&p.units).unwrap();
+        p.designs_hash = designs_hash(&p.designs).unwrap();
+        std::fs::write(&file, serde_json::to_string(&p).unwrap()).unwrap();
+        let o = plumb(&dir, &["merge", "shards", "--out", "merged", "--quiet"]);
+        refused(&o, "shard-1-of-1.json");
+        for w in want {
+            refused(&o, w);
+        }
+        assert!(!dir.join("merged").exists());
+    };
+    fn run(p: &mut Partial) -> &mut xtask::run::RunResult {
+        match &mut p.units[0].result {
+            Outcome::Run(r) => r,
+            _ => panic!("unit 0 is a run"),
+        }
+    }
+    // a shortened per-story list (was a panic in report.rs)
+    forge(
+        &|p| {
+            run(p).summary.peak_drift_m.pop();
+        },
+        &[
+            "unit run:0",
+            "peak_drift_m",
+            "1 values, but the building has 2 stories",
+        ],
+    );
+    // a history column cut short
+    forge(
+        &|p| {
+            run(p).history.ground.pop();
+        },
+        &["result.run.history", "rows"],
+    );
+    // a run of another excitation
+    forge(&|p| run(p).key.excitation = 1, &["result.run.key"]);
+    // the designs' per-controller lists (a count left out panicked in criteria.rs; found by
+    // the fuzz)
+    forge(
+        &|p| {
+            p.designs.counts.pop();
+        },
+        &[
+            "field `designs.counts`",
+            "0 entries, one per controller wanted (1)",
+        ],
+    );
+    // the shard's count of units, its index, a unit left out
+    forge(
+        &|p| p.units_total += 1,
+        &["field `units_total`", "the config has 2"],
+    );
+    forge(&|p| p.shard = 2, &["field `shard`", "1 <= K <= N"]);
+    forge(
+        &|p| {
+            p.units.pop();
+        },
+        &["field `units`", "1 units, but shard 1/1 of 2 units has 2"],
+    );
+    forge(
+        &|p| p.units.swap(0, 1),
+        &["field `units`", "unit run:1 where shard 1/1 has run:0"],
+    );
+    // the untouched file merges
+    std::fs::write(&file, &good).unwrap();
+    ok(&plumb(
+        &dir,
+        &["merge", "shards", "--out", "merged", "--quiet"],
+    ));
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Found by the fuzz (xtask/tests/fuzz.rs): an AT2 sample of 1e308 g is finite in the file but
+/// infinite in m/s^2, and was accepted; now it is refused by line, as a NaN is.
+#[test]
+fn an_at2_sample_that_overflows_in_mps2_is_refused() {
+    let text =
+        "PEER\nX\nACCELERATION TIME SERIES IN UNITS OF G\nNPTS=  3, DT= .01 SEC\n0.1 1e308 0.2\n";
+    let e = plumb_excitation::Record::parse_at2(text, "big.AT2", None).unwrap_err();
+    let m = e.to_string();
+    assert!(
+        m.contains("big.AT2, line 5") && m.contains("non-finite"),
+        "{m}"
+    );
+    let csv = "time_s,accel_g\n0.0,0.1\n0.01,1e308\n";
+    let e = plumb_excitation::Record::parse_text(csv, "big.csv", None, None).unwrap_err();
+    assert!(e.to_string().contains("line 3"), "{e}");
+}

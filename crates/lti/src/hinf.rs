@@ -815,6 +815,44 @@ impl StateSpace {
     /// seed the lower bound): saves the eigenvalue problem of A where the caller checked
     /// stability itself, as hinfsyn's closed-loop verification does.
     pub fn hinf_norm_with_poles(&self, poles: &[c64], rel_tol: f64) -> Result<HinfNorm, LtiError> {
+        self.hinf_norm_warm(poles, rel_tol, None)
+    }
+
+    /// [`StateSpace::hinf_norm_with_poles`] warm-started from an interval computed before on
+    /// the same system (typically a coarser one, as hinfsyn's search computes): the earlier
+    /// peak frequency seeds the lower bound (its `sigma_max` is re-evaluated here, so the lower
+    /// bound stays attained), and the earlier certified upper bound is kept as an upper bound
+    /// (a level at or above it is not tested again: it was certified on this system). Where the
+    /// earlier interval's gap was within the flat-peak guard's reach (target gap at most 1e-4)
+    /// and its attained value is the warm lower bound, the guard is not run again at that
+    /// lower bound (it ran there, or the earlier call spent its guard budget). The result is
+    /// the same kind of certified interval: `lower_bound` attained, `upper_bound` certified.
+    ///
+    /// ```
+    /// use faer::mat;
+    /// use plumb_lti::StateSpace;
+    ///
+    /// // 1 / (s^2 + 0.2 s + 1): peak 1 / (2 zeta sqrt(1 - zeta^2)) at sqrt(1 - 2 zeta^2)
+    /// let g = StateSpace::new(
+    ///     mat![[0.0, 1.0], [-1.0, -0.2]],
+    ///     mat![[0.0], [1.0]],
+    ///     mat![[1.0, 0.0]],
+    ///     mat![[0.0]],
+    /// )?;
+    /// let poles = g.poles()?;
+    /// let coarse = g.hinf_norm_with_poles(&poles, 1e-4)?;
+    /// let fine = g.hinf_norm_warm(&poles, 1e-10, Some(&coarse))?;
+    /// let exact = 1.0 / (2.0 * 0.1 * (1.0f64 - 0.01).sqrt());
+    /// assert!(fine.lower_bound <= exact * (1.0 + 1e-14) && exact <= fine.upper_bound);
+    /// assert!(fine.rel_gap <= 1e-10 * (1.0 + 1e-6));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn hinf_norm_warm(
+        &self,
+        poles: &[c64],
+        rel_tol: f64,
+        warm: Option<&HinfNorm>,
+    ) -> Result<HinfNorm, LtiError> {
         check_gap(rel_tol)?;
         if self.nstates() == 0 || self.ninputs() == 0 || self.noutputs() == 0 {
             let par = Parallelism::Auto.par(self.noutputs().max(self.ninputs()));
@@ -839,13 +877,47 @@ impl StateSpace {
                 peak = w;
             }
         }
+        // the earlier interval's peak (re-evaluated: the lower bound stays attained) and its
+        // certified upper bound
+        let mut known_upper = f64::INFINITY;
+        let mut guarded = f64::NAN;
+        if let Some(h) = warm {
+            if h.peak_frequency.is_finite() && h.peak_frequency >= 0.0 {
+                let s = prep.sigma(h.peak_frequency)?;
+                if s > lb {
+                    lb = s;
+                    peak = h.peak_frequency;
+                }
+                // the lower bound the flat-peak guard last ran at, in the earlier call
+                if s == h.norm && s == lb && h.target_gap <= FLAT_REL && h.upper_bound.is_finite() {
+                    guarded = lb;
+                }
+            }
+            if h.upper_bound.is_finite() && h.upper_bound >= lb {
+                known_upper = h.upper_bound;
+            }
+        }
         if lb == 0.0 {
             return Ok(HinfNorm::exact(0.0, 0.0, rel_tol));
         }
         let mut gap = rel_tol;
         let mut limit: Option<GapLimit> = None;
-        // the lower bound the flat-peak guard last ran at (once per lower bound)
-        let mut guarded = f64::NAN;
+        // the earlier certified upper bound, once the level to test reaches it
+        let known = |lb: f64, peak: f64, iter: usize, limit: Option<GapLimit>| HinfNorm {
+            norm: lb,
+            peak_frequency: peak,
+            upper_bound: known_upper,
+            iterations: iter,
+            lower_bound: lb,
+            rel_gap: known_upper / lb - 1.0,
+            target_gap: rel_tol,
+            gap_limit: if known_upper > lb * (1.0 + rel_tol) {
+                limit
+            } else {
+                None
+            },
+        };
+        // (the lower bound the flat-peak guard last ran at: once per lower bound)
         let mut guards = 0usize;
         let (m, p) = (self.ninputs(), self.noutputs());
         for iter in 1..=MAX_ITER {
@@ -873,6 +945,10 @@ impl StateSpace {
                 });
                 gamma = gamma.max(g);
                 gap = gap.max(gamma / lb - 1.0);
+            }
+            // (a lower bound above the earlier upper bound, by rounding: that bound is dropped)
+            if gamma >= known_upper && lb <= known_upper {
+                return Ok(known(lb, peak, iter - 1, limit));
             }
             let scan = prep.scan(gamma)?;
             let (best, w) = prep.best_above(gamma, &scan, gap)?;
@@ -917,6 +993,9 @@ impl StateSpace {
                 rel_level: gamma / lb - 1.0,
             });
             gap *= GAP_GROWTH;
+            if lb * (1.0 + gap) >= known_upper && lb <= known_upper {
+                return Ok(known(lb, peak, iter, limit));
+            }
             if gap > MAX_GAP {
                 return Ok(HinfNorm {
                     norm: lb,

@@ -456,3 +456,48 @@ fn hinf_many_close_lightly_damped_modes() {
     );
     assert!(e > -1e-9 && e < 1e-9, "rel diff {e:e}");
 }
+
+/// The warm start from a coarse interval (`hinf_norm_warm`, as hinfsyn refines its search's
+/// interval of the returned controller): the same certified interval as a cold start at the
+/// fine gap (each end within the gap of the other's, both containing the sweep's value) in no
+/// more eigenvalue problems.
+#[test]
+fn hinf_warm_start_from_a_coarse_interval() {
+    let mut r = rng(77);
+    let mut systems = vec![
+        second_order(1e-3, 3.0),
+        second_order(0.3, 1.0),
+        seed_plant(),
+    ];
+    for with_d in [false, true, false] {
+        systems.push(random_stable(&mut r, 8, 2, 3, with_d));
+    }
+    for (i, sys) in systems.iter().enumerate() {
+        let poles = sys.poles().unwrap();
+        let cold = sys.hinf_norm_with_poles(&poles, 1e-10).unwrap();
+        for coarse_gap in [1e-3, 1e-7] {
+            let coarse = sys.hinf_norm_with_poles(&poles, coarse_gap).unwrap();
+            let warm = sys.hinf_norm_warm(&poles, 1e-10, Some(&coarse)).unwrap();
+            let (sw, _) = sweep_peak(sys, 1e-2, 1e3, 20_000);
+            eprintln!(
+                "system {i}, coarse {coarse_gap:e}: cold [{:.12e}, {:.12e}] in {} eigenproblems, warm [{:.12e}, {:.12e}] in {} (+{} coarse), sweep {sw:.12e}",
+                cold.lower_bound, cold.upper_bound, cold.iterations, warm.lower_bound,
+                warm.upper_bound, warm.iterations, coarse.iterations
+            );
+            assert!(warm.upper_bound.is_finite() && warm.rel_gap <= 1e-10 * (1.0 + 1e-6));
+            // both certified intervals hold the supremum: each lower end below the other's
+            // upper end (within rounding of sigma_max, 1e-13 relative), the sweep below both
+            // upper ends (it is an attained value too)
+            let tiny = 1e-13;
+            assert!(warm.lower_bound <= cold.upper_bound * (1.0 + tiny));
+            assert!(cold.lower_bound <= warm.upper_bound * (1.0 + tiny));
+            assert!(sw <= warm.upper_bound * (1.0 + tiny) && sw <= cold.upper_bound * (1.0 + tiny));
+            assert!(
+                warm.iterations <= cold.iterations,
+                "warm start took {} eigenproblems, cold {}",
+                warm.iterations,
+                cold.iterations
+            );
+        }
+    }
+}

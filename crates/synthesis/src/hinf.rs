@@ -735,6 +735,14 @@ pub(crate) fn full_norm(cl: &StateSpace) -> Result<HinfNorm, String> {
     cl.hinf_norm_tol(FULL_NORM_TOL).map_err(|e| e.to_string())
 }
 
+/// [`full_norm`] warm-started from an interval of the same closed loop computed before
+/// (plumb-lti `hinf_norm_warm`).
+fn full_norm_warm(cl: &StateSpace, earlier: &HinfNorm) -> Result<HinfNorm, String> {
+    let poles = cl.poles().map_err(|e| e.to_string())?;
+    cl.hinf_norm_warm(&poles, FULL_NORM_TOL, Some(earlier))
+        .map_err(|e| e.to_string())
+}
+
 /// [`full_norm`] of a closed loop whose poles the caller has computed (its stability check).
 fn full_norm_with_poles(cl: &StateSpace, poles: &[c64], gap: f64) -> Result<HinfNorm, String> {
     cl.hinf_norm_with_poles(poles, gap)
@@ -989,7 +997,13 @@ pub(crate) fn attach_interval(acc: &mut Accepted, level: f64) -> Result<(), Stri
     if earlier.norm.is_finite() && !(earlier.target_gap > FULL_NORM_TOL) {
         return Ok(());
     }
-    let mut hn = full_norm(&acc.closed_loop)?;
+    // warm-started from the coarser interval: its peak seeds the lower bound and its certified
+    // upper end is not tested again (design hinf's returned interval: see benches/results)
+    let mut hn = if earlier.norm.is_finite() {
+        full_norm_warm(&acc.closed_loop, &earlier)?
+    } else {
+        full_norm(&acc.closed_loop)?
+    };
     if earlier.norm.is_finite() {
         if earlier.upper_bound < hn.upper_bound {
             hn.upper_bound = earlier.upper_bound;

@@ -116,6 +116,9 @@ pub enum GapLimit {
     IllConditionedShift { rcond: f64 },
     /// The iteration budget ran out; the upper bound is the last certified level, if any.
     IterationBudget,
+    /// The next level to test was at or above the caller's cap
+    /// ([`StateSpace::hinf_norm_below`]): no upper bound certified below it.
+    AtCap { cap: f64 },
 }
 
 impl std::fmt::Display for GapLimit {
@@ -130,6 +133,9 @@ impl std::fmt::Display for GapLimit {
                 "gamma^2 I - D'D ill-conditioned near the lower bound (rcond {rcond:.1e}; peak at or near infinite frequency)"
             ),
             Self::IterationBudget => write!(f, "iteration budget exhausted"),
+            Self::AtCap { cap } => {
+                write!(f, "no upper bound certified below the cap {cap:.12e}")
+            }
         }
     }
 }
@@ -853,6 +859,34 @@ impl StateSpace {
         rel_tol: f64,
         warm: Option<&HinfNorm>,
     ) -> Result<HinfNorm, LtiError> {
+        self.norm_interval(poles, rel_tol, warm, f64::INFINITY)
+    }
+
+    /// [`StateSpace::hinf_norm_with_poles`] for a caller that needs a certified upper bound
+    /// below `cap` only (hinfsyn's search, which keeps the lowest certified level): the
+    /// iteration stops, with no certified upper bound (`upper_bound` infinite,
+    /// [`GapLimit::AtCap`]), as soon as its next level would be at or above `cap`; below it the
+    /// result is that of [`StateSpace::hinf_norm_with_poles`]. Each level above the lower
+    /// bound is an eigenvalue problem of order `2 n`, so a nearly all-pass loop whose crossings
+    /// stay unresolved over several tenfold widenings is given up at the cap.
+    pub fn hinf_norm_below(
+        &self,
+        poles: &[c64],
+        rel_tol: f64,
+        cap: f64,
+    ) -> Result<HinfNorm, LtiError> {
+        self.norm_interval(poles, rel_tol, None, cap)
+    }
+
+    /// The interval of [`StateSpace::hinf_norm_warm`], stopped below `cap`
+    /// ([`StateSpace::hinf_norm_below`]).
+    fn norm_interval(
+        &self,
+        poles: &[c64],
+        rel_tol: f64,
+        warm: Option<&HinfNorm>,
+        cap: f64,
+    ) -> Result<HinfNorm, LtiError> {
         check_gap(rel_tol)?;
         if self.nstates() == 0 || self.ninputs() == 0 || self.noutputs() == 0 {
             let par = Parallelism::Auto.par(self.noutputs().max(self.ninputs()));
@@ -917,6 +951,17 @@ impl StateSpace {
                 None
             },
         };
+        // the level to test reached the caller's cap: no certified bound below it
+        let at_cap = |lb: f64, peak: f64, iter: usize| HinfNorm {
+            norm: lb,
+            peak_frequency: peak,
+            upper_bound: f64::INFINITY,
+            iterations: iter,
+            lower_bound: lb,
+            rel_gap: f64::INFINITY,
+            target_gap: rel_tol,
+            gap_limit: Some(GapLimit::AtCap { cap }),
+        };
         // (the lower bound the flat-peak guard last ran at: once per lower bound)
         let mut guards = 0usize;
         let (m, p) = (self.ninputs(), self.noutputs());
@@ -945,6 +990,9 @@ impl StateSpace {
                 });
                 gamma = gamma.max(g);
                 gap = gap.max(gamma / lb - 1.0);
+            }
+            if gamma >= cap {
+                return Ok(at_cap(lb, peak, iter - 1));
             }
             // (a lower bound above the earlier upper bound, by rounding: that bound is dropped)
             if gamma >= known_upper && lb <= known_upper {

@@ -744,8 +744,15 @@ fn full_norm_warm(cl: &StateSpace, earlier: &HinfNorm) -> Result<HinfNorm, Strin
 }
 
 /// [`full_norm`] of a closed loop whose poles the caller has computed (its stability check).
-fn full_norm_with_poles(cl: &StateSpace, poles: &[c64], gap: f64) -> Result<HinfNorm, String> {
-    cl.hinf_norm_with_poles(poles, gap)
+/// With a finite `cap` (the search's best certified level), the interval stops where it could
+/// only certify a level at or above it (plumb-lti `hinf_norm_below`: upper bound infinite).
+fn full_norm_with_poles(
+    cl: &StateSpace,
+    poles: &[c64],
+    gap: f64,
+    cap: f64,
+) -> Result<HinfNorm, String> {
+    cl.hinf_norm_below(poles, gap, cap)
         .map_err(|e| e.to_string())
 }
 
@@ -800,7 +807,7 @@ pub(crate) fn try_level(
     full: bool,
 ) -> (LevelDiagnostics, Option<Accepted>) {
     match riccati_only(n, gamma, bound, opts) {
-        (d, Some(rl)) => verify_level(p, nmeas, ncon, n, gamma, opts, full, &rl, d),
+        (d, Some(rl)) => verify_level(p, nmeas, ncon, n, gamma, opts, full, &rl, d, f64::INFINITY),
         (d, None) => (d, None),
     }
 }
@@ -839,6 +846,7 @@ fn verify_level(
     full: bool,
     rl: &RiccatiLevel,
     mut d: LevelDiagnostics,
+    cap: f64,
 ) -> (LevelDiagnostics, Option<Accepted>) {
     let k = match central_controller(n, gamma, rl)
         .and_then(|(ak, bk, ck, dk)| denormalise_controller(n, ak, bk, ck, dk))
@@ -882,12 +890,26 @@ fn verify_level(
         None
     };
     let certified_below = matches!(test, Some(LevelTest::Below));
+    // a controller whose closed loop attains `cap` (the search's best certified level) cannot
+    // certify a lower level: rejected on the witness, without an interval
+    if let Some(LevelTest::Above { sigma, frequency }) = test {
+        if sigma >= cap {
+            d.failure = Some(LevelFailure::Verification(format!(
+                "closed-loop sigma_max {sigma:.12e} at {frequency:.6e} rad/s reaches the best certified level {cap:.12e}"
+            )));
+            return (d, None);
+        }
+    }
     // unresolved at the level itself (a closed loop nearly all-pass at it): the lowest of a few
     // levels just above that the test certifies is what this controller certifies, without
     // its full interval (the search needs no more; the returned controller gets its interval)
     if matches!(test, Some(LevelTest::Unresolved { .. })) {
         for rel in UNRESOLVED_STEPS {
             let c = level * (1.0 + rel);
+            // (a level at or above the best certified one certifies nothing new)
+            if c >= cap {
+                break;
+            }
             if let Ok(LevelTest::Below) = cl.hinf_level_test_with_poles(c, &poles) {
                 d.achieved_upper_bound = Some(c);
                 d.failure = Some(LevelFailure::NormAboveGamma { achieved: c });
@@ -899,7 +921,16 @@ fn verify_level(
         }
     }
     let achieved = if full && !certified_below {
-        match full_norm_with_poles(&cl, &poles, search_gap(opts)) {
+        match full_norm_with_poles(&cl, &poles, search_gap(opts), cap) {
+            Ok(v) if v.upper_bound.is_infinite() && cap.is_finite() => {
+                // the interval reached the best certified level before certifying one below
+                d.achieved_norm = Some(v.norm);
+                d.failure = Some(LevelFailure::Verification(format!(
+                    "closed-loop norm not certified below the best certified level {cap:.12e} (attained {:.12e})",
+                    v.norm
+                )));
+                return (d, None);
+            }
             Ok(v) => certify_at(&cl, v, level),
             Err(e) => {
                 d.failure = Some(LevelFailure::Verification(e));
@@ -1121,16 +1152,32 @@ impl Levels<'_> {
     /// bracket, which is the level verified next). A verified level gets the full closed-loop
     /// norm, not the single-level test: it is a level the search may end on, whose full norm
     /// is then needed anyway.
-    fn search(&self) -> impl FnMut(f64, bool) -> (LevelDiagnostics, Option<Accepted>) + '_ {
+    fn search(&self) -> impl FnMut(f64, bool, f64) -> (LevelDiagnostics, Option<Accepted>) + '_ {
         let mut last: Option<(f64, RiccatiLevel, LevelDiagnostics)> = None;
         let (p, n, opts) = (self.p, self.n, self.opts);
         let full = true;
-        move |g, verify| {
+        move |g, verify, cap| {
             if verify {
                 if let Some((_, rl, d)) = last.as_ref().filter(|l| l.0 == g) {
-                    return verify_level(p, self.nmeas, self.ncon, n, g, opts, full, rl, d.clone());
+                    return verify_level(
+                        p,
+                        self.nmeas,
+                        self.ncon,
+                        n,
+                        g,
+                        opts,
+                        full,
+                        rl,
+                        d.clone(),
+                        cap,
+                    );
                 }
-                return try_level(p, self.nmeas, self.ncon, n, g, self.bound, opts, full);
+                return match riccati_only(n, g, self.bound, opts) {
+                    (d, Some(rl)) => {
+                        verify_level(p, self.nmeas, self.ncon, n, g, opts, full, &rl, d, cap)
+                    }
+                    (d, None) => (d, None),
+                };
             }
             let (d, rl) = riccati_only(n, g, self.bound, opts);
             if let Some(rl) = rl {
@@ -1447,18 +1494,21 @@ impl Search {
 /// level when the certification steps gave up (beyond it, the levels tried on the way up).
 const MAX_WALK: f64 = 1e-2;
 
-/// Generic gamma iteration (see the module docs); `level(gamma, verify)` returns the
+/// Generic gamma iteration (see the module docs); `level(gamma, verify, cap)` returns the
 /// diagnostics and, with `verify`, the accepted result, when feasible or when rejected only
 /// for a verified norm above the level (`LevelFailure::NormAboveGamma`, the full norm): that
 /// result certifies the level `achieved / (1 + norm_slack)`. Without `verify` a level may
 /// stop at the Riccati conditions (no result): the search needs no more, and only the levels
 /// that could end it (the upper end of a closed bracket, the certification steps, and the
 /// levels above when none certified) are verified. `bound` is a lower bound on the optimum
-/// (0 when none is known), the lower end until a level has been tested.
+/// (0 when none is known), the lower end until a level has been tested. `cap` is the best
+/// certified level so far in norm units (`gamma (1 + norm_slack)`; infinite before one): a
+/// verified level whose controller cannot certify below it may be rejected without its
+/// norm's interval (it would not be kept).
 pub(crate) fn iterate<T>(
     bound: f64,
     opts: &HinfOptions,
-    mut level: impl FnMut(f64, bool) -> (LevelDiagnostics, Option<T>),
+    mut level: impl FnMut(f64, bool, f64) -> (LevelDiagnostics, Option<T>),
 ) -> Result<Iteration<T>, SynthesisError> {
     let mut diag = HinfDiagnostics {
         d11_bound: bound,
@@ -1467,39 +1517,40 @@ pub(crate) fn iterate<T>(
     let mut points = Vec::new();
     // tests one level and records it in the diagnostics; the certified level and the result
     // when there is one
-    let mut test = |g: f64, verify: bool, diag: &mut HinfDiagnostics, points: &mut Vec<Point>| {
-        let (d, acc) = level(g, verify);
-        // an unverified level counts as feasible when it meets the Riccati conditions
-        let feasible = d.feasible() && (acc.is_some() || !verify);
-        let certified = match &d.failure {
-            None => Some(g),
-            Some(LevelFailure::NormAboveGamma { achieved }) => {
-                Some(certified_level(*achieved, opts.norm_slack))
+    let mut test =
+        |g: f64, verify: bool, cert: f64, diag: &mut HinfDiagnostics, points: &mut Vec<Point>| {
+            let (d, acc) = level(g, verify, cert * (1.0 + opts.norm_slack));
+            // an unverified level counts as feasible when it meets the Riccati conditions
+            let feasible = d.feasible() && (acc.is_some() || !verify);
+            let certified = match &d.failure {
+                None => Some(g),
+                Some(LevelFailure::NormAboveGamma { achieved }) => {
+                    Some(certified_level(*achieved, opts.norm_slack))
+                }
+                Some(_) => None,
+            };
+            let p = Point {
+                t: g.ln(),
+                margin: level_margin(&d),
+                meets: meets_conditions(&d),
+            };
+            points.push(p);
+            // the verification of a level already tried (its Riccati part reused) is not a new
+            // level: its verdict replaces the earlier one
+            match diag.history.iter_mut().rev().find(|h| h.0 == g) {
+                Some(h) if verify => h.1 = feasible,
+                _ => {
+                    diag.iterations += 1;
+                    diag.history.push((g, feasible));
+                }
             }
-            Some(_) => None,
-        };
-        let p = Point {
-            t: g.ln(),
-            margin: level_margin(&d),
-            meets: meets_conditions(&d),
-        };
-        points.push(p);
-        // the verification of a level already tried (its Riccati part reused) is not a new
-        // level: its verdict replaces the earlier one
-        match diag.history.iter_mut().rev().find(|h| h.0 == g) {
-            Some(h) if verify => h.1 = feasible,
-            _ => {
-                diag.iterations += 1;
-                diag.history.push((g, feasible));
+            if feasible {
+                diag.last_feasible = Some(d);
+            } else {
+                diag.last_infeasible = Some(d);
             }
-        }
-        if feasible {
-            diag.last_feasible = Some(d);
-        } else {
-            diag.last_infeasible = Some(d);
-        }
-        (p, certified.zip(acc))
-    };
+            (p, certified.zip(acc))
+        };
     let floor = bound * (1.0 + 1e-9);
     // a hint reaching below the lower bound knows less than the bound: start from the bound
     // (a hint from the bound itself, as the verified restart's, is kept)
@@ -1530,7 +1581,7 @@ pub(crate) fn iterate<T>(
     // upward search for a level meeting the conditions (hi)
     let mut g = start.min(gamma_max);
     let mut hi = loop {
-        let (p, _) = test(g, false, &mut diag, &mut points);
+        let (p, _) = test(g, false, f64::INFINITY, &mut diag, &mut points);
         if p.meets {
             break p;
         }
@@ -1565,7 +1616,7 @@ pub(crate) fn iterate<T>(
                 }
                 break;
             }
-            let (p, _) = test(g, false, &mut diag, &mut points);
+            let (p, _) = test(g, false, f64::INFINITY, &mut diag, &mut points);
             if !p.meets {
                 lo = p;
                 break;
@@ -1607,7 +1658,7 @@ pub(crate) fn iterate<T>(
         if verify {
             verified.push(t);
         }
-        let (p, acc) = test(t.exp(), verify, &mut diag, &mut Vec::new());
+        let (p, acc) = test(t.exp(), verify, cert, &mut diag, &mut Vec::new());
         search.record(p);
         if let Some((c, acc)) = acc {
             keep(c, acc, &mut cert, &mut best);
@@ -1642,7 +1693,7 @@ pub(crate) fn iterate<T>(
                 break;
             }
             let g = t.exp();
-            let (_, acc) = test(g, true, &mut diag, &mut Vec::new());
+            let (_, acc) = test(g, true, cert, &mut diag, &mut Vec::new());
             if let Some((c, acc)) = acc {
                 keep(c, acc, &mut cert, &mut best);
                 if c <= g {
@@ -1673,7 +1724,7 @@ pub(crate) fn iterate<T>(
                 diagnostics: Box::new(last),
             });
         }
-        let (_, acc) = test(level, true, &mut diag, &mut Vec::new());
+        let (_, acc) = test(level, true, cert, &mut diag, &mut Vec::new());
         if let Some((c, acc)) = acc {
             keep(c, acc, &mut cert, &mut best);
         }

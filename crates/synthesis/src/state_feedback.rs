@@ -176,7 +176,7 @@ pub fn hinf_state_feedback(
             }
         }
         None => {
-            let it = iterate(0.0, opts, |g, _| level(g))?;
+            let it = iterate(0.0, opts, |g, _, _| level(g))?;
             (it.gamma_opt, it.best, it.diagnostics)
         }
     };

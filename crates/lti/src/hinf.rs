@@ -116,6 +116,9 @@ pub enum GapLimit {
     IllConditionedShift { rcond: f64 },
     /// The iteration budget ran out; the upper bound is the last certified level, if any.
     IterationBudget,
+    /// The next level to test was at or above the caller's cap
+    /// ([`StateSpace::hinf_norm_below`]): no upper bound certified below it.
+    AtCap { cap: f64 },
 }
 
 impl std::fmt::Display for GapLimit {
@@ -130,6 +133,9 @@ impl std::fmt::Display for GapLimit {
                 "gamma^2 I - D'D ill-conditioned near the lower bound (rcond {rcond:.1e}; peak at or near infinite frequency)"
             ),
             Self::IterationBudget => write!(f, "iteration budget exhausted"),
+            Self::AtCap { cap } => {
+                write!(f, "no upper bound certified below the cap {cap:.12e}")
+            }
         }
     }
 }
@@ -815,6 +821,72 @@ impl StateSpace {
     /// seed the lower bound): saves the eigenvalue problem of A where the caller checked
     /// stability itself, as hinfsyn's closed-loop verification does.
     pub fn hinf_norm_with_poles(&self, poles: &[c64], rel_tol: f64) -> Result<HinfNorm, LtiError> {
+        self.hinf_norm_warm(poles, rel_tol, None)
+    }
+
+    /// [`StateSpace::hinf_norm_with_poles`] warm-started from an interval computed before on
+    /// the same system (typically a coarser one, as hinfsyn's search computes): the earlier
+    /// peak frequency seeds the lower bound (its `sigma_max` is re-evaluated here, so the lower
+    /// bound stays attained), and the earlier certified upper bound is kept as an upper bound
+    /// (a level at or above it is not tested again: it was certified on this system). Where the
+    /// earlier interval's gap was within the flat-peak guard's reach (target gap at most 1e-4)
+    /// and its attained value is the warm lower bound, the guard is not run again at that
+    /// lower bound (it ran there, or the earlier call spent its guard budget). The result is
+    /// the same kind of certified interval: `lower_bound` attained, `upper_bound` certified.
+    ///
+    /// ```
+    /// use faer::mat;
+    /// use plumb_lti::StateSpace;
+    ///
+    /// // 1 / (s^2 + 0.2 s + 1): peak 1 / (2 zeta sqrt(1 - zeta^2)) at sqrt(1 - 2 zeta^2)
+    /// let g = StateSpace::new(
+    ///     mat![[0.0, 1.0], [-1.0, -0.2]],
+    ///     mat![[0.0], [1.0]],
+    ///     mat![[1.0, 0.0]],
+    ///     mat![[0.0]],
+    /// )?;
+    /// let poles = g.poles()?;
+    /// let coarse = g.hinf_norm_with_poles(&poles, 1e-4)?;
+    /// let fine = g.hinf_norm_warm(&poles, 1e-10, Some(&coarse))?;
+    /// let exact = 1.0 / (2.0 * 0.1 * (1.0f64 - 0.01).sqrt());
+    /// assert!(fine.lower_bound <= exact * (1.0 + 1e-14) && exact <= fine.upper_bound);
+    /// assert!(fine.rel_gap <= 1e-10 * (1.0 + 1e-6));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn hinf_norm_warm(
+        &self,
+        poles: &[c64],
+        rel_tol: f64,
+        warm: Option<&HinfNorm>,
+    ) -> Result<HinfNorm, LtiError> {
+        self.norm_interval(poles, rel_tol, warm, f64::INFINITY)
+    }
+
+    /// [`StateSpace::hinf_norm_with_poles`] for a caller that needs a certified upper bound
+    /// below `cap` only (hinfsyn's search, which keeps the lowest certified level): the
+    /// iteration stops, with no certified upper bound (`upper_bound` infinite,
+    /// [`GapLimit::AtCap`]), as soon as its next level would be at or above `cap`; below it the
+    /// result is that of [`StateSpace::hinf_norm_with_poles`]. Each level above the lower
+    /// bound is an eigenvalue problem of order `2 n`, so a nearly all-pass loop whose crossings
+    /// stay unresolved over several tenfold widenings is given up at the cap.
+    pub fn hinf_norm_below(
+        &self,
+        poles: &[c64],
+        rel_tol: f64,
+        cap: f64,
+    ) -> Result<HinfNorm, LtiError> {
+        self.norm_interval(poles, rel_tol, None, cap)
+    }
+
+    /// The interval of [`StateSpace::hinf_norm_warm`], stopped below `cap`
+    /// ([`StateSpace::hinf_norm_below`]).
+    fn norm_interval(
+        &self,
+        poles: &[c64],
+        rel_tol: f64,
+        warm: Option<&HinfNorm>,
+        cap: f64,
+    ) -> Result<HinfNorm, LtiError> {
         check_gap(rel_tol)?;
         if self.nstates() == 0 || self.ninputs() == 0 || self.noutputs() == 0 {
             let par = Parallelism::Auto.par(self.noutputs().max(self.ninputs()));
@@ -839,13 +911,58 @@ impl StateSpace {
                 peak = w;
             }
         }
+        // the earlier interval's peak (re-evaluated: the lower bound stays attained) and its
+        // certified upper bound
+        let mut known_upper = f64::INFINITY;
+        let mut guarded = f64::NAN;
+        if let Some(h) = warm {
+            if h.peak_frequency.is_finite() && h.peak_frequency >= 0.0 {
+                let s = prep.sigma(h.peak_frequency)?;
+                if s > lb {
+                    lb = s;
+                    peak = h.peak_frequency;
+                }
+                // the lower bound the flat-peak guard last ran at, in the earlier call
+                if s == h.norm && s == lb && h.target_gap <= FLAT_REL && h.upper_bound.is_finite() {
+                    guarded = lb;
+                }
+            }
+            if h.upper_bound.is_finite() && h.upper_bound >= lb {
+                known_upper = h.upper_bound;
+            }
+        }
         if lb == 0.0 {
             return Ok(HinfNorm::exact(0.0, 0.0, rel_tol));
         }
         let mut gap = rel_tol;
         let mut limit: Option<GapLimit> = None;
-        // the lower bound the flat-peak guard last ran at (once per lower bound)
-        let mut guarded = f64::NAN;
+        // the earlier certified upper bound, once the level to test reaches it
+        let known = |lb: f64, peak: f64, iter: usize, limit: Option<GapLimit>| HinfNorm {
+            norm: lb,
+            peak_frequency: peak,
+            upper_bound: known_upper,
+            iterations: iter,
+            lower_bound: lb,
+            rel_gap: known_upper / lb - 1.0,
+            target_gap: rel_tol,
+            gap_limit: if known_upper > lb * (1.0 + rel_tol) {
+                limit
+            } else {
+                None
+            },
+        };
+        // the level to test reached the caller's cap: no certified bound below it
+        let at_cap = |lb: f64, peak: f64, iter: usize| HinfNorm {
+            norm: lb,
+            peak_frequency: peak,
+            upper_bound: f64::INFINITY,
+            iterations: iter,
+            lower_bound: lb,
+            rel_gap: f64::INFINITY,
+            target_gap: rel_tol,
+            gap_limit: Some(GapLimit::AtCap { cap }),
+        };
+        // (the lower bound the flat-peak guard last ran at: once per lower bound)
         let mut guards = 0usize;
         let (m, p) = (self.ninputs(), self.noutputs());
         for iter in 1..=MAX_ITER {
@@ -873,6 +990,13 @@ impl StateSpace {
                 });
                 gamma = gamma.max(g);
                 gap = gap.max(gamma / lb - 1.0);
+            }
+            if gamma >= cap {
+                return Ok(at_cap(lb, peak, iter - 1));
+            }
+            // (a lower bound above the earlier upper bound, by rounding: that bound is dropped)
+            if gamma >= known_upper && lb <= known_upper {
+                return Ok(known(lb, peak, iter - 1, limit));
             }
             let scan = prep.scan(gamma)?;
             let (best, w) = prep.best_above(gamma, &scan, gap)?;
@@ -917,6 +1041,9 @@ impl StateSpace {
                 rel_level: gamma / lb - 1.0,
             });
             gap *= GAP_GROWTH;
+            if lb * (1.0 + gap) >= known_upper && lb <= known_upper {
+                return Ok(known(lb, peak, iter, limit));
+            }
             if gap > MAX_GAP {
                 return Ok(HinfNorm {
                     norm: lb,

@@ -132,7 +132,7 @@ use crate::linalg::{spectral_radius, sym_eig_range};
 use crate::normalise::{normalise, Normalised};
 use crate::parrott::frequency_bound;
 use crate::verified::{
-    certify_at, full_norm, full_norm_with_poles, no_norm, Accepted, FULL_NORM_TOL,
+    certify_at, full_norm, full_norm_warm, full_norm_with_poles, no_norm, Accepted, FULL_NORM_TOL,
 };
 use crate::verified::{LevelDiagnostics, LevelFailure};
 use crate::SynthesisError;
@@ -640,7 +640,7 @@ pub(crate) fn try_level(
     full: bool,
 ) -> (LevelDiagnostics, Option<Accepted>) {
     match riccati_only(n, gamma, bound, opts) {
-        (d, Some(rl)) => verify_level(p, nmeas, ncon, n, gamma, opts, full, &rl, d),
+        (d, Some(rl)) => verify_level(p, nmeas, ncon, n, gamma, opts, full, &rl, d, f64::INFINITY),
         (d, None) => (d, None),
     }
 }
@@ -679,6 +679,7 @@ fn verify_level(
     full: bool,
     rl: &RiccatiLevel,
     mut d: LevelDiagnostics,
+    cap: f64,
 ) -> (LevelDiagnostics, Option<Accepted>) {
     let k = match central_controller(n, gamma, rl)
         .and_then(|(ak, bk, ck, dk)| denormalise_controller(n, ak, bk, ck, dk))
@@ -722,12 +723,26 @@ fn verify_level(
         None
     };
     let certified_below = matches!(test, Some(LevelTest::Below));
+    // a controller whose closed loop attains `cap` (the search's best certified level) cannot
+    // certify a lower level: rejected on the witness, without an interval
+    if let Some(LevelTest::Above { sigma, frequency }) = test {
+        if sigma >= cap {
+            d.failure = Some(LevelFailure::Verification(format!(
+                "closed-loop sigma_max {sigma:.12e} at {frequency:.6e} rad/s reaches the best certified level {cap:.12e}"
+            )));
+            return (d, None);
+        }
+    }
     // unresolved at the level itself (a closed loop nearly all-pass at it): the lowest of a few
     // levels just above that the test certifies is what this controller certifies, without
     // its full interval (the search needs no more; the returned controller gets its interval)
     if matches!(test, Some(LevelTest::Unresolved { .. })) {
         for rel in UNRESOLVED_STEPS {
             let c = level * (1.0 + rel);
+            // (a level at or above the best certified one certifies nothing new)
+            if c >= cap {
+                break;
+            }
             if let Ok(LevelTest::Below) = cl.hinf_level_test_with_poles(c, &poles) {
                 d.achieved_upper_bound = Some(c);
                 d.failure = Some(LevelFailure::NormAboveGamma { achieved: c });
@@ -739,7 +754,16 @@ fn verify_level(
         }
     }
     let achieved = if full && !certified_below {
-        match full_norm_with_poles(&cl, &poles, search_gap(opts)) {
+        match full_norm_with_poles(&cl, &poles, search_gap(opts), cap) {
+            Ok(v) if v.upper_bound.is_infinite() && cap.is_finite() => {
+                // the interval reached the best certified level before certifying one below
+                d.achieved_norm = Some(v.norm);
+                d.failure = Some(LevelFailure::Verification(format!(
+                    "closed-loop norm not certified below the best certified level {cap:.12e} (attained {:.12e})",
+                    v.norm
+                )));
+                return (d, None);
+            }
             Ok(v) => certify_at(&cl, v, level),
             Err(e) => {
                 d.failure = Some(LevelFailure::Verification(e));
@@ -837,7 +861,13 @@ pub(crate) fn attach_interval(acc: &mut Accepted, level: f64) -> Result<(), Stri
     if earlier.norm.is_finite() && !(earlier.target_gap > FULL_NORM_TOL) {
         return Ok(());
     }
-    let mut hn = full_norm(&acc.closed_loop)?;
+    // warm-started from the coarser interval: its peak seeds the lower bound and its certified
+    // upper end is not tested again (design hinf's returned interval: see benches/results)
+    let mut hn = if earlier.norm.is_finite() {
+        full_norm_warm(&acc.closed_loop, &earlier)?
+    } else {
+        full_norm(&acc.closed_loop)?
+    };
     if earlier.norm.is_finite() {
         if earlier.upper_bound < hn.upper_bound {
             hn.upper_bound = earlier.upper_bound;
@@ -955,16 +985,32 @@ impl Levels<'_> {
     /// bracket, which is the level verified next). A verified level gets the full closed-loop
     /// norm, not the single-level test: it is a level the search may end on, whose full norm
     /// is then needed anyway.
-    fn search(&self) -> impl FnMut(f64, bool) -> (LevelDiagnostics, Option<Accepted>) + '_ {
+    fn search(&self) -> impl FnMut(f64, bool, f64) -> (LevelDiagnostics, Option<Accepted>) + '_ {
         let mut last: Option<(f64, RiccatiLevel, LevelDiagnostics)> = None;
         let (p, n, opts) = (self.p, self.n, self.opts);
         let full = true;
-        move |g, verify| {
+        move |g, verify, cap| {
             if verify {
                 if let Some((_, rl, d)) = last.as_ref().filter(|l| l.0 == g) {
-                    return verify_level(p, self.nmeas, self.ncon, n, g, opts, full, rl, d.clone());
+                    return verify_level(
+                        p,
+                        self.nmeas,
+                        self.ncon,
+                        n,
+                        g,
+                        opts,
+                        full,
+                        rl,
+                        d.clone(),
+                        cap,
+                    );
                 }
-                return try_level(p, self.nmeas, self.ncon, n, g, self.bound, opts, full);
+                return match riccati_only(n, g, self.bound, opts) {
+                    (d, Some(rl)) => {
+                        verify_level(p, self.nmeas, self.ncon, n, g, opts, full, &rl, d, cap)
+                    }
+                    (d, None) => (d, None),
+                };
             }
             let (d, rl) = riccati_only(n, g, self.bound, opts);
             if let Some(rl) = rl {
@@ -1281,18 +1327,21 @@ impl Search {
 /// level when the certification steps gave up (beyond it, the levels tried on the way up).
 const MAX_WALK: f64 = 1e-2;
 
-/// Generic gamma iteration (see the module docs); `level(gamma, verify)` returns the
+/// Generic gamma iteration (see the module docs); `level(gamma, verify, cap)` returns the
 /// diagnostics and, with `verify`, the accepted result, when feasible or when rejected only
 /// for a verified norm above the level (`LevelFailure::NormAboveGamma`, the full norm): that
 /// result certifies the level `achieved / (1 + norm_slack)`. Without `verify` a level may
 /// stop at the Riccati conditions (no result): the search needs no more, and only the levels
 /// that could end it (the upper end of a closed bracket, the certification steps, and the
 /// levels above when none certified) are verified. `bound` is a lower bound on the optimum
-/// (0 when none is known), the lower end until a level has been tested.
+/// (0 when none is known), the lower end until a level has been tested. `cap` is the best
+/// certified level so far in norm units (`gamma (1 + norm_slack)`; infinite before one): a
+/// verified level whose controller cannot certify below it may be rejected without its
+/// norm's interval (it would not be kept).
 pub(crate) fn iterate<T>(
     bound: f64,
     opts: &HinfOptions,
-    mut level: impl FnMut(f64, bool) -> (LevelDiagnostics, Option<T>),
+    mut level: impl FnMut(f64, bool, f64) -> (LevelDiagnostics, Option<T>),
 ) -> Result<Iteration<T>, SynthesisError> {
     let mut diag = HinfDiagnostics {
         d11_bound: bound,
@@ -1301,39 +1350,40 @@ pub(crate) fn iterate<T>(
     let mut points = Vec::new();
     // tests one level and records it in the diagnostics; the certified level and the result
     // when there is one
-    let mut test = |g: f64, verify: bool, diag: &mut HinfDiagnostics, points: &mut Vec<Point>| {
-        let (d, acc) = level(g, verify);
-        // an unverified level counts as feasible when it meets the Riccati conditions
-        let feasible = d.feasible() && (acc.is_some() || !verify);
-        let certified = match &d.failure {
-            None => Some(g),
-            Some(LevelFailure::NormAboveGamma { achieved }) => {
-                Some(certified_level(*achieved, opts.norm_slack))
+    let mut test =
+        |g: f64, verify: bool, cert: f64, diag: &mut HinfDiagnostics, points: &mut Vec<Point>| {
+            let (d, acc) = level(g, verify, cert * (1.0 + opts.norm_slack));
+            // an unverified level counts as feasible when it meets the Riccati conditions
+            let feasible = d.feasible() && (acc.is_some() || !verify);
+            let certified = match &d.failure {
+                None => Some(g),
+                Some(LevelFailure::NormAboveGamma { achieved }) => {
+                    Some(certified_level(*achieved, opts.norm_slack))
+                }
+                Some(_) => None,
+            };
+            let p = Point {
+                t: g.ln(),
+                margin: level_margin(&d),
+                meets: meets_conditions(&d),
+            };
+            points.push(p);
+            // the verification of a level already tried (its Riccati part reused) is not a new
+            // level: its verdict replaces the earlier one
+            match diag.history.iter_mut().rev().find(|h| h.0 == g) {
+                Some(h) if verify => h.1 = feasible,
+                _ => {
+                    diag.iterations += 1;
+                    diag.history.push((g, feasible));
+                }
             }
-            Some(_) => None,
-        };
-        let p = Point {
-            t: g.ln(),
-            margin: level_margin(&d),
-            meets: meets_conditions(&d),
-        };
-        points.push(p);
-        // the verification of a level already tried (its Riccati part reused) is not a new
-        // level: its verdict replaces the earlier one
-        match diag.history.iter_mut().rev().find(|h| h.0 == g) {
-            Some(h) if verify => h.1 = feasible,
-            _ => {
-                diag.iterations += 1;
-                diag.history.push((g, feasible));
+            if feasible {
+                diag.last_feasible = Some(d);
+            } else {
+                diag.last_infeasible = Some(d);
             }
-        }
-        if feasible {
-            diag.last_feasible = Some(d);
-        } else {
-            diag.last_infeasible = Some(d);
-        }
-        (p, certified.zip(acc))
-    };
+            (p, certified.zip(acc))
+        };
     let floor = bound * (1.0 + 1e-9);
     // a hint reaching below the lower bound knows less than the bound: start from the bound
     // (a hint from the bound itself, as the verified restart's, is kept)
@@ -1364,7 +1414,7 @@ pub(crate) fn iterate<T>(
     // upward search for a level meeting the conditions (hi)
     let mut g = start.min(gamma_max);
     let mut hi = loop {
-        let (p, _) = test(g, false, &mut diag, &mut points);
+        let (p, _) = test(g, false, f64::INFINITY, &mut diag, &mut points);
         if p.meets {
             break p;
         }
@@ -1399,7 +1449,7 @@ pub(crate) fn iterate<T>(
                 }
                 break;
             }
-            let (p, _) = test(g, false, &mut diag, &mut points);
+            let (p, _) = test(g, false, f64::INFINITY, &mut diag, &mut points);
             if !p.meets {
                 lo = p;
                 break;
@@ -1441,7 +1491,7 @@ pub(crate) fn iterate<T>(
         if verify {
             verified.push(t);
         }
-        let (p, acc) = test(t.exp(), verify, &mut diag, &mut Vec::new());
+        let (p, acc) = test(t.exp(), verify, cert, &mut diag, &mut Vec::new());
         search.record(p);
         if let Some((c, acc)) = acc {
             keep(c, acc, &mut cert, &mut best);
@@ -1476,7 +1526,7 @@ pub(crate) fn iterate<T>(
                 break;
             }
             let g = t.exp();
-            let (_, acc) = test(g, true, &mut diag, &mut Vec::new());
+            let (_, acc) = test(g, true, cert, &mut diag, &mut Vec::new());
             if let Some((c, acc)) = acc {
                 keep(c, acc, &mut cert, &mut best);
                 if c <= g {
@@ -1507,7 +1557,7 @@ pub(crate) fn iterate<T>(
                 diagnostics: Box::new(last),
             });
         }
-        let (_, acc) = test(level, true, &mut diag, &mut Vec::new());
+        let (_, acc) = test(level, true, cert, &mut diag, &mut Vec::new());
         if let Some((c, acc)) = acc {
             keep(c, acc, &mut cert, &mut best);
         }

@@ -138,13 +138,24 @@ pub(crate) fn full_norm(cl: &StateSpace) -> Result<HinfNorm, String> {
     cl.hinf_norm_tol(FULL_NORM_TOL).map_err(|e| e.to_string())
 }
 
+/// [`full_norm`] warm-started from an interval of the same closed loop computed before
+/// (plumb-lti `hinf_norm_warm`).
+pub(crate) fn full_norm_warm(cl: &StateSpace, earlier: &HinfNorm) -> Result<HinfNorm, String> {
+    let poles = cl.poles().map_err(|e| e.to_string())?;
+    cl.hinf_norm_warm(&poles, FULL_NORM_TOL, Some(earlier))
+        .map_err(|e| e.to_string())
+}
+
 /// [`full_norm`] of a closed loop whose poles the caller has computed (its stability check).
+/// With a finite `cap` (the search's best certified level), the interval stops where it could
+/// only certify a level at or above it (plumb-lti `hinf_norm_below`: upper bound infinite).
 pub(crate) fn full_norm_with_poles(
     cl: &StateSpace,
     poles: &[c64],
     gap: f64,
+    cap: f64,
 ) -> Result<HinfNorm, String> {
-    cl.hinf_norm_with_poles(poles, gap)
+    cl.hinf_norm_below(poles, gap, cap)
         .map_err(|e| e.to_string())
 }
 

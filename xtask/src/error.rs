@@ -5,6 +5,7 @@
 use crate::config::{ConfigError, Origin};
 use crate::output::OutputError;
 use crate::plot::PlotError;
+use std::path::PathBuf;
 
 /// The hint of an infeasible fixed gamma: the optimum, when the gamma iteration found one.
 fn gamma_hint(gamma_opt: &Option<f64>) -> String {
@@ -76,11 +77,35 @@ pub enum Error {
     /// A shard's contents disagree with its config (a list of the wrong length, an index out
     /// of range, a number not finite): refused before anything is written.
     #[error("{0}")]
-    ShardContent(#[from] crate::shard::ShardError),
+    ShardContent(#[from] ShardError),
 }
 
 /// The results of parallel work, or the error of the first item that failed in the
 /// experiment's order (so the error reported does not depend on the thread schedule).
 pub fn first_error<T>(results: Vec<Result<T, Error>>) -> Result<Vec<T>, Error> {
     results.into_iter().collect()
+}
+
+/// A shard whose contents disagree with its config, found at merge before anything is
+/// written. The hashes catch edits and damage; these checks hold against a file whose hashes
+/// were recomputed after an edit.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ShardError {
+    /// The shard's own numbers (its index, count, units) disagree with the config.
+    #[error("`{}`: field `{field}`: {what}; run its shard again", file.display())]
+    Header {
+        file: PathBuf,
+        field: String,
+        what: String,
+    },
+    /// A unit's result has a list of the wrong length, an index out of range or a number that
+    /// is not finite.
+    #[error("`{}`: unit {unit}: field `{field}`: {what}; run its shard again", file.display())]
+    Unit {
+        file: PathBuf,
+        unit: String,
+        field: String,
+        what: String,
+    },
 }

@@ -122,29 +122,7 @@ impl std::fmt::Display for ShardSpec {
     }
 }
 
-/// A shard whose contents disagree with its config, found at merge before anything is
-/// written. The hashes catch edits and damage; these checks hold against a file whose hashes
-/// were recomputed after an edit.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum ShardError {
-    /// The shard's own numbers (its index, count, units) disagree with the config.
-    #[error("`{}`: field `{field}`: {what}; run its shard again", file.display())]
-    Header {
-        file: PathBuf,
-        field: String,
-        what: String,
-    },
-    /// A unit's result has a list of the wrong length, an index out of range or a number that
-    /// is not finite.
-    #[error("`{}`: unit {unit}: field `{field}`: {what}; run its shard again", file.display())]
-    Unit {
-        file: PathBuf,
-        unit: String,
-        field: String,
-        what: String,
-    },
-}
+pub use crate::error::ShardError;
 
 /// Checks a shard's header and each unit's result against the experiment: the shard's index
 /// and count, its units (those of its slice, [`units::shard`]), each result of the unit's

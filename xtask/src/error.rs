@@ -76,7 +76,7 @@ pub enum Error {
     /// A shard's contents disagree with its config (a list of the wrong length, an index out
     /// of range, a number not finite): refused before anything is written.
     #[error("{0}")]
-    ShardContent(#[from] crate::shard::ShardError),
+    ShardContent(#[from] ShardError),
 }
 
 /// The results of parallel work, or the error of the first item that failed in the
@@ -115,4 +115,28 @@ pub enum PlotError {
     Empty { figure: String },
     #[error("figure `{figure}`: drawing failed: {detail}")]
     Draw { figure: String, detail: String },
+}
+
+/// A shard whose contents disagree with its config, found at merge before anything is
+/// written. The hashes catch edits and damage; these checks hold against a file whose hashes
+/// were recomputed after an edit.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ShardError {
+    /// The shard's own numbers (its index, count, units) disagree with the config.
+    #[error("`{}`: field `{field}`: {what}; run its shard again", file.display())]
+    Header {
+        file: PathBuf,
+        field: String,
+        what: String,
+    },
+    /// A unit's result has a list of the wrong length, an index out of range or a number that
+    /// is not finite.
+    #[error("`{}`: unit {unit}: field `{field}`: {what}; run its shard again", file.display())]
+    Unit {
+        file: PathBuf,
+        unit: String,
+        field: String,
+        what: String,
+    },
 }

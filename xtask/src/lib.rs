@@ -24,6 +24,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the matrix formulas
 
+pub mod budget;
 pub mod buildable;
 pub mod closed_loop;
 pub mod config;

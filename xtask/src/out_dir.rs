@@ -124,7 +124,7 @@ impl Estimate {
 }
 
 /// The rows of each run's history ([`Estimate::histories`]).
-fn run_rows(exp: &crate::config::Experiment) -> Vec<f64> {
+pub fn run_rows(exp: &crate::config::Experiment) -> Vec<f64> {
     use crate::config::Motion;
     let extra = exp.yielding.as_ref().map_or(0.0, |y| y.free_vibration_s);
     exp.runs

@@ -141,10 +141,30 @@ pub fn run_experiments(paths: &[PathBuf], opts: &RunOptions) -> Result<Vec<Compl
         )
         .map_err(output::OutputError::from)?;
     }
+    // the peak memory and the compute time, estimated and bounded before any work (one
+    // experiment runs at a time, so each is compared alone)
+    let threads = rayon::current_num_threads();
+    let available = crate::budget::memory_available();
+    let costs: Vec<_> = exps
+        .iter()
+        .map(|e| {
+            let c = crate::budget::estimate(e, threads);
+            crate::budget::check(e, &c, available).map(|()| c)
+        })
+        .collect::<Result<_, _>>()?;
     if !opts.quiet {
-        for e in &exps {
+        for (e, c) in exps.iter().zip(&costs) {
             for w in &e.warnings {
                 eprintln!("{}", w.display(&e.source));
+            }
+            if c.seconds() > 60.0 {
+                eprintln!(
+                    "{}: estimated {} of single-core compute (mostly {}) and {} of memory at peak (order of magnitude, configs/README.md)",
+                    e.source.display(),
+                    crate::budget::duration(c.seconds()),
+                    c.time_dominant(),
+                    crate::budget::gb(c.memory_bytes)
+                );
             }
         }
     }

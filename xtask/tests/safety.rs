@@ -1400,3 +1400,150 @@ fn an_at2_sample_that_overflows_in_mps2_is_refused() {
     let e = plumb_excitation::Record::parse_text(csv, "big.csv", None, None).unwrap_err();
     assert!(e.to_string().contains("line 3"), "{e}");
 }
+
+/// The base building with `count` harmonic excitations of `duration_s` at a step of 0.01 s.
+fn long_excitations(count: usize, duration_s: f64) -> String {
+    let mut t = BASE.replace(
+        "duration_s = 2.0\n",
+        &format!("duration_s = {duration_s:e}\ndt_s = 0.01\n"),
+    );
+    for i in 1..count {
+        t.push_str(&format!(
+            "[[excitations]]\nname = \"sine{i}\"\nkind = \"harmonic\"\namplitude_mps2 = 1.0\nomega_rad_s = 10.0\nduration_s = {duration_s:e}\ndt_s = 0.01\n"
+        ));
+    }
+    t
+}
+
+/// A study whose histories no machine holds (2000 runs of 1e7 steps, 1.6 TB) is refused before
+/// any work, naming the file, `limits.memory_gb`, the estimate, what dominates it and how to
+/// raise it; nothing is written at --out. `--allow-large` or `[limits] memory_gb` lets it pass
+/// the estimate (checked in the library, not run).
+#[test]
+fn a_study_beyond_the_memory_is_refused_before_the_work_unless_raised() {
+    use xtask::budget;
+    use xtask::config::LoadOptions;
+    // without CSV output (the histories are still held), so that the disk check passes
+    let text = format!("{}[output]\ncsv = false\n", long_excitations(2000, 1e5));
+    let dir = empty_dir("budget-memory");
+    let cfg = write(&dir, "huge.toml", &text);
+    let o = plumb(&dir, &["experiment", "huge.toml", "--out", "res"]);
+    let e = stderr(&o);
+    assert!(!o.status.success(), "{e}");
+    for want in [
+        "huge.toml",
+        "limits.memory_gb",
+        "in memory at once",
+        "histories",
+        "memory_gb = ...",
+        "--allow-large",
+    ] {
+        assert!(e.contains(want), "`{want}` not in: {e}");
+    }
+    assert!(!dir.join("res").exists(), "something was written at --out");
+    // the library says the same, against any machine (1 TB available)
+    let exp = xtask::config::load(&cfg).unwrap();
+    let cost = budget::estimate(&exp, 2);
+    assert!(cost.memory_bytes > 1.5e12, "{}", cost.memory_bytes);
+    assert!(
+        cost.memory_dominant().starts_with("histories"),
+        "{}",
+        cost.memory_dominant()
+    );
+    let err = budget::check(&exp, &cost, Some(1e12)).unwrap_err();
+    assert_eq!(err.field, "limits.memory_gb");
+    assert_eq!(err.file, cfg);
+    // --allow-large passes the estimate, with its warning first
+    let large = xtask::config::load_with(&cfg, &LoadOptions { allow_large: true }).unwrap();
+    assert!(budget::check(&large, &budget::estimate(&large, 2), Some(1e12)).is_ok());
+    assert!(large.warnings[0]
+        .display(&large.source)
+        .contains("--allow-large"));
+    // so does a [limits] memory_gb above the estimate, said in a warning; one below refuses
+    let raised = parse(&format!("{text}[limits]\nmemory_gb = 1e5\n")).unwrap();
+    assert!(budget::check(&raised, &budget::estimate(&raised, 2), Some(1e12)).is_ok());
+    assert!(raised.warnings[0]
+        .display(&raised.source)
+        .contains("limits.memory_gb"));
+    let low = parse(&format!("{text}[limits]\nmemory_gb = 100\n")).unwrap();
+    let err = budget::check(&low, &budget::estimate(&low, 2), None).unwrap_err();
+    assert!(
+        err.to_string().contains("`[limits] memory_gb` of 100 GB"),
+        "{err}"
+    );
+    refused_config(
+        &format!("{text}[limits]\nmemory_gb = 0\n"),
+        "limits.memory_gb",
+        "positive",
+    );
+}
+
+/// A study over the time ceiling (a million Monte Carlo samples of a 1e7-step record: ~70
+/// single-core hours) is refused naming `limits.hours`, and raised by `[limits] hours` or
+/// `--allow-large`.
+#[test]
+fn a_study_beyond_the_time_ceiling_is_refused_unless_raised() {
+    use xtask::budget;
+    use xtask::config::LoadOptions;
+    let text = format!(
+        "{}[monte_carlo]\nsamples = 1000000\nstiffness = 0.1\nexcitation = \"sine\"\n[limits]\nmemory_gb = 1000\n",
+        long_excitations(1, 1e5)
+    );
+    let exp = parse(&text).unwrap();
+    let cost = budget::estimate(&exp, 2);
+    assert!(
+        cost.seconds() > budget::MAX_HOURS * 3600.0,
+        "{}",
+        cost.seconds()
+    );
+    let err = budget::check(&exp, &cost, None).unwrap_err();
+    let msg = err.to_string();
+    assert_eq!(err.field, "limits.hours");
+    for want in [
+        "single-core",
+        "Monte Carlo",
+        "48 h",
+        "hours = ...",
+        "--allow-large",
+    ] {
+        assert!(msg.contains(want), "`{want}` not in: {msg}");
+    }
+    let raised =
+        parse(&text.replace("memory_gb = 1000\n", "memory_gb = 1000\nhours = 1e4\n")).unwrap();
+    assert!(budget::check(&raised, &budget::estimate(&raised, 2), None).is_ok());
+    let large = xtask::config::parse_with(
+        Path::new("base.toml"),
+        &text,
+        &LoadOptions { allow_large: true },
+    )
+    .unwrap();
+    assert!(budget::check(&large, &budget::estimate(&large, 2), None).is_ok());
+}
+
+/// Every shipped config passes both estimates on a machine of 8 GB, and their estimates are
+/// printed (`--nocapture`) for configs/README.md.
+#[test]
+fn every_shipped_config_passes_the_memory_and_time_estimates() {
+    use xtask::budget;
+    let configs = workspace().join("configs");
+    let mut names: Vec<_> = std::fs::read_dir(&configs)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 5);
+    for p in names {
+        let exp = xtask::config::load(&p).unwrap_or_else(|e| panic!("{e}"));
+        let cost = budget::estimate(&exp, 2);
+        println!(
+            "{}: memory {} (mostly {}), time {} (mostly {})",
+            p.file_name().unwrap().to_string_lossy(),
+            budget::gb(cost.memory_bytes),
+            cost.memory_dominant(),
+            budget::duration(cost.seconds()),
+            cost.time_dominant()
+        );
+        budget::check(&exp, &cost, Some(8e9)).unwrap_or_else(|e| panic!("{e}"));
+    }
+}

@@ -19,7 +19,7 @@ pub use experiment::{
 };
 pub use raw::{Distribution, EnvelopeKind, LoopAxis, Quantity, RawConfig};
 pub use suggest::{edit_distance, nearest};
-pub use validate::{limits, Limits, LoadOptions};
+pub use validate::{limits, num, Budget, Limits, LoadOptions};
 
 use std::path::{Path, PathBuf};
 

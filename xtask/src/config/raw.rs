@@ -250,6 +250,10 @@ pub struct RawLimits {
     pub motions: Option<Spanned<usize>>,
     pub delay_samples: Option<Spanned<usize>>,
     pub steps: Option<Spanned<usize>>,
+    /// The peak memory allowed, GB (default: the memory available).
+    pub memory_gb: Option<Spanned<f64>>,
+    /// The single-core compute allowed, hours (default 48).
+    pub hours: Option<Spanned<f64>>,
 }
 
 #[derive(Debug, Deserialize)]

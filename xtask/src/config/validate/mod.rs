@@ -108,6 +108,58 @@ impl Default for Limits {
     }
 }
 
+/// The memory and time bounds of a config, checked against an estimate made before the work
+/// ([`crate::budget`]): `[limits] memory_gb` (else the memory available) and `[limits] hours`
+/// (else [`crate::budget::MAX_HOURS`]); `--allow-large` lifts both.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Budget {
+    /// `[limits] memory_gb`: the peak memory allowed, GB (None: the memory available).
+    pub memory_gb: Option<f64>,
+    /// `[limits] hours`: the single-core compute allowed, hours (None: the default).
+    pub hours: Option<f64>,
+    /// `--allow-large`: neither estimate is checked.
+    pub allow_large: bool,
+    /// The line of the `[limits]` field given, for errors.
+    pub line: Option<usize>,
+}
+
+/// The memory and time bounds of `[limits]` ([`Budget`]); a raise is a warning.
+fn budget_of(cx: &mut Ctx, raw: &super::raw::RawLimits, opts: &LoadOptions) -> R<Budget> {
+    let mut b = Budget {
+        allow_large: opts.allow_large,
+        ..Budget::default()
+    };
+    let mut warnings = Vec::new();
+    for (v, name, what) in [
+        (&raw.memory_gb, "memory_gb", "the memory available"),
+        (&raw.hours, "hours", "48 single-core hours"),
+    ] {
+        let Some(v) = v else { continue };
+        let field = format!("limits.{name}");
+        let x = cx.positive(v, &field)?;
+        let (line, _) = cx.loc.line_col(span(v).start);
+        b.line.get_or_insert(line);
+        if name == "memory_gb" {
+            b.memory_gb = Some(x);
+        } else {
+            b.hours = Some(x);
+        }
+        if name == "memory_gb" || x > crate::budget::MAX_HOURS {
+            warnings.push(Warning {
+                field: Some(field),
+                line: Some(line),
+                message: format!(
+                    "limit set to {} (plumb's default: {what}): the study may need more memory or time than the defaults allow",
+                    num(x)
+                ),
+                hint: Some("remove it from [limits] for plumb's default".into()),
+            });
+        }
+    }
+    cx.warnings.splice(0..0, warnings);
+    Ok(b)
+}
+
 /// How a config is loaded: the command line's part of its validation.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct LoadOptions {
@@ -206,7 +258,7 @@ fn plural(what: &str) -> String {
 
 /// A number for a message: as written for ordinary magnitudes, in exponent form beyond
 /// (`1e300`, not three hundred digits).
-pub(crate) fn num(x: f64) -> String {
+pub fn num(x: f64) -> String {
     if x == 0.0 || !x.is_finite() || (1e-4..1e7).contains(&x.abs()) {
         format!("{x}")
     } else {
@@ -513,6 +565,7 @@ pub fn validate(loc: &Locator, raw: RawConfig, opts: &LoadOptions) -> R<Experime
         limits: Limits::DEFAULT,
     };
     cx.limits = limits_of(&mut cx, &raw.limits, opts)?;
+    let budget = budget_of(&mut cx, &raw.limits, opts)?;
     let name = cx.name_ok(&raw.name, "name")?;
     let (structure, count) = structure::structure(&mut cx, &raw.structure)?;
     let n = structure.nfloors();
@@ -671,6 +724,7 @@ pub fn validate(loc: &Locator, raw: RawConfig, opts: &LoadOptions) -> R<Experime
         write_csv: raw.output.csv.unwrap_or(true),
         criteria,
         limits: cx.limits,
+        budget,
         warnings: cx.warnings,
     })
 }

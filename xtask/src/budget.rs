@@ -18,7 +18,7 @@ pub const OPS_PER_SECOND: f64 = 1e9;
 
 /// Single-core hours above which a study is refused unless raised (`[limits] hours`,
 /// `--allow-large`).
-pub const MAX_HOURS: f64 = 48.0;
+pub const MAX_HOURS: f64 = crate::config::limits::MAX_HOURS;
 
 /// Levels of a design's search (the gamma bisection of an H-infinity design, the iterations of
 /// a Riccati solve), counted for every controller.

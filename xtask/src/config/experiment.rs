@@ -404,7 +404,7 @@ pub struct Experiment {
     /// The bounds it was validated against (`[limits]`, `--allow-large`).
     pub limits: super::Limits,
     /// The memory and time bounds (`[limits] memory_gb`, `hours`, `--allow-large`), checked
-    /// against [`crate::budget::estimate`] before the work.
+    /// against the estimate of the `budget` module before the work.
     pub budget: super::Budget,
     /// Plausibility warnings found while validating (raised limits first).
     pub warnings: Vec<Warning>,

@@ -42,6 +42,9 @@ pub mod limits {
     pub const MAX_DELAY_SAMPLES: usize = 100_000;
     /// Time steps of one signal or history (duration over step).
     pub const MAX_STEPS: usize = 10_000_000;
+    /// Single-core hours of compute, estimated before the work (`budget.rs`), above which a
+    /// study is refused unless raised (`[limits] hours`, `--allow-large`).
+    pub const MAX_HOURS: f64 = 48.0;
     /// Length of a name (a file name part; file systems allow 255 bytes for a whole name).
     pub const MAX_NAME_LEN: usize = 64;
 
@@ -109,8 +112,8 @@ impl Default for Limits {
 }
 
 /// The memory and time bounds of a config, checked against an estimate made before the work
-/// ([`crate::budget`]): `[limits] memory_gb` (else the memory available) and `[limits] hours`
-/// (else [`crate::budget::MAX_HOURS`]); `--allow-large` lifts both.
+/// (the application's `budget` module): `[limits] memory_gb` (else the memory available) and
+/// `[limits] hours` (else [`limits::MAX_HOURS`]); `--allow-large` lifts both.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Budget {
     /// `[limits] memory_gb`: the peak memory allowed, GB (None: the memory available).
@@ -144,7 +147,7 @@ fn budget_of(cx: &mut Ctx, raw: &super::raw::RawLimits, opts: &LoadOptions) -> R
         } else {
             b.hours = Some(x);
         }
-        if name == "memory_gb" || x > crate::budget::MAX_HOURS {
+        if name == "memory_gb" || x > limits::MAX_HOURS {
             warnings.push(Warning {
                 field: Some(field),
                 line: Some(line),

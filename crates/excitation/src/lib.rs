@@ -36,6 +36,7 @@
 //! for indexed draws, the index), never on the thread or on the order of calls.
 
 mod error;
+mod grid;
 mod read;
 mod record;
 mod rng;

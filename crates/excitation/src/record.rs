@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use crate::error::RecordError;
+use crate::grid::TimeGrid;
 
 /// Standard gravity, m/s^2 (the conventional value, CGPM 1901), used to convert records in g.
 pub const G: f64 = 9.80665;
@@ -123,8 +124,8 @@ impl Record {
     }
 
     /// The record's time grid (for generating f(t), noise, ... on the same samples).
-    pub fn grid(&self) -> crate::stochastic::TimeGrid {
-        crate::stochastic::TimeGrid {
+    pub fn grid(&self) -> TimeGrid {
+        TimeGrid {
             dt: self.dt,
             n: self.len(),
         }

@@ -17,8 +17,10 @@
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 
-use crate::lsim::{windowed_inputs, Divergence, LsimOptions, LsimPlan, RunSetup};
-use crate::modal::{LsimMethod, LsimPath, LsimReport, ModalPlan};
+use crate::dense::{Divergence, RunSetup};
+use crate::lsim::{windowed_inputs, LsimOptions, LsimPlan};
+use crate::modal::ModalPlan;
+use crate::report::{LsimMethod, LsimPath, LsimReport};
 use crate::{Histories, SimError};
 use plumb_dense::Parallelism;
 use plumb_lti::StateSpace;
@@ -246,7 +248,7 @@ impl LsimPlan {
                 .zip(&lengths)
                 .zip(&g.final_states)
                 .map(|((signals, &len), fs)| {
-                    let mut h = self.histories(len, signals, fs.clone());
+                    let mut h = self.dense().histories(len, signals, fs.clone());
                     h.report = Some(report.clone());
                     h
                 })
@@ -335,7 +337,7 @@ impl LsimPlan {
         if let Some(mp) = modal {
             return self.modal_group(runs, setups, first, keep, mp);
         }
-        let (step, gamma1, n, m, r) = self.dense_parts();
+        let (step, gamma1, n, m, r) = self.dense().parts();
         let nm = n + m;
         let cols = runs.len();
         let lens: Vec<usize> = setups.iter().map(|s| s.nsamp).collect();
@@ -474,12 +476,12 @@ impl LsimPlan {
             bounds: Vec::with_capacity(runs.len()),
         };
         for (c, (run, setup)) in runs.iter().zip(setups).enumerate() {
-            let (h, bound) = mp
-                .run(self, run.as_ref(), setup)
-                .map_err(|e| SimError::Run {
-                    run: first + c,
-                    source: Box::new(e),
-                })?;
+            let (h, bound) =
+                mp.run(self.dense(), run.as_ref(), setup)
+                    .map_err(|e| SimError::Run {
+                        run: first + c,
+                        source: Box::new(e),
+                    })?;
             g.peaks.push(h.peaks());
             g.rms.push(h.rms());
             g.bounds.push(bound);

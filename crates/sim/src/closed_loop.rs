@@ -20,10 +20,11 @@ use faer::Mat;
 use plumb_dense::{inverse, mul, Parallelism};
 use plumb_lti::{well_posed_loop, StateSpace};
 
-use crate::evaluation::Rates;
+use crate::dense::{Divergence, Hold, Kernel, Recording};
 use crate::inputs::resample_linear;
 use crate::interconnect::{Disturbance, Loop};
-use crate::lsim::{window_samples, Divergence, Hold, Kernel, LsimPlan, Recording};
+use crate::lsim::{window_samples, LsimPlan};
+use crate::rates::Rates;
 use crate::{Histories, SimError};
 
 /// `E = (I - Dk D22)^-1`, with a typed error when the loop is ill-posed by plumb-lti's

@@ -53,6 +53,7 @@
 mod actuator;
 pub mod batch;
 mod closed_loop;
+mod dense;
 mod error;
 mod evaluation;
 mod histories;
@@ -67,6 +68,8 @@ mod mr_damper;
 mod nonlinear;
 mod ode;
 mod plastic_frame;
+mod rates;
+mod report;
 mod rosenbrock;
 mod sampled;
 mod second_order;
@@ -78,6 +81,7 @@ pub use actuator::{
 };
 pub use batch::{lsim_batch, BatchLsim, BatchOptions};
 pub use closed_loop::{ClosedLoop, ClosedLoopOptions};
+pub use dense::{Divergence, Hold, Kernel, Recording};
 pub use error::{IntegrationFailure, SimError};
 pub use evaluation::{
     Device, EvaluationLoop, EvaluationOptions, EvaluationRun, Integrator, LOOP_ATOL,
@@ -87,8 +91,8 @@ pub use hysteresis::{residual_drift, BoucWenShape, BoucWenStory, HystereticStori
 pub use inputs::{resample_linear, SampledInputs};
 pub use interconnect::{Channel, Disturbance};
 pub use linear_rhs::LinearRhs;
-pub use lsim::{lsim, lsim_with, Divergence, Hold, Kernel, LsimOptions, LsimPlan, Recording};
-pub use modal::{LsimMethod, LsimPath, LsimReport, ModalOptions, ModalReport};
+pub use lsim::{lsim, lsim_with, LsimOptions, LsimPlan};
+pub use modal::ModalOptions;
 pub use mr_damper::MrDamper;
 pub use nonlinear::{
     inter_story_drift, inter_story_velocity, ForceLaw, NonlinearClosedLoop, NonlinearOptions,
@@ -99,6 +103,7 @@ pub use plastic_frame::{
     damage_criteria, simulate_plastic_frame, DamageNormalisation, EnergyBalance, FrameControl,
     FrameResponses, FrameState, PlasticFrameOptions, PlasticRun, PlasticStats,
 };
+pub use report::{LsimMethod, LsimPath, LsimReport, ModalReport};
 pub use rosenbrock::{rosenbrock, RosenbrockOptions, ROSENBROCK_RTOL};
 pub use sampled::{SampledLoop, SampledOptions};
 pub use second_order::{

@@ -49,35 +49,11 @@ use faer::{Accum, Mat, MatMut, MatRef, Par};
 use plumb_dense::Parallelism;
 use plumb_lti::{bdschur, BdschurOptions};
 
-use crate::lsim::{fill_inputs, record_block, Kernel, LsimPlan, RunSetup, BLOCK};
+use crate::dense::{fill_inputs, record_block, DensePlan, Kernel, RunSetup, BLOCK};
+use crate::histories::Histories;
 use crate::matvec::matvec;
-use crate::{Histories, SimError};
-
-/// Which recursion [`crate::lsim_with`] and [`LsimPlan`] use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum LsimMethod {
-    /// The modal recursion where its step is cheaper than the dense one (by the flop count
-    /// of both, see [`ModalOptions`]) and its transformation is well conditioned
-    /// (`cond(V) <= max_cond`), and where a run's error bound is within `tolerance` of the
-    /// recorded peaks; otherwise the dense recursion (a run whose bound is too large is
-    /// simulated again densely).
-    #[default]
-    Auto,
-    /// Always the dense recursion.
-    Dense,
-    /// Always the modal recursion (whatever its conditioning; the report gives its error
-    /// bound).
-    Modal,
-}
-
-/// The recursion a run used.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LsimPath {
-    /// `xi[k+1] = Phi xi[k] + S_u u[k]`, dense.
-    Dense,
-    /// `z[k+1] = Lambda z[k] + W S_u u[k]`, Lambda block diagonal.
-    Modal,
-}
+use crate::report::{LsimMethod, LsimPath, LsimReport, ModalReport};
+use crate::SimError;
 
 /// Bounds of the modal path.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -145,46 +121,6 @@ const SETUP_FIXED: f64 = 4e6;
 /// its set-up there).
 const MIN_MODAL_STATES: usize = 6;
 
-/// Diagnostics of the modal transformation of a plan.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ModalReport {
-    /// `||V||_1 ||V^-1||_1`.
-    pub cond: f64,
-    /// Number of diagonal blocks of Lambda.
-    pub blocks: usize,
-    /// The largest of them.
-    pub largest_block: usize,
-    /// `||W Phi V - Lambda||_inf` (W the computed `V^-1`).
-    pub residual: f64,
-    /// `||W V - I||_inf`.
-    pub inverse_residual: f64,
-    /// State components that enter the recorded signals (a mode that the outputs see
-    /// through one combination of its two coordinates contributes one).
-    pub output_states: usize,
-    /// Cost of a modal step (multiply-adds of the recursion, weighted as sequential work,
-    /// plus those of the input and output products and the divergence scan).
-    pub step_cost: usize,
-    /// Cost of a dense step, counted the same way.
-    pub dense_step_cost: usize,
-    /// The run's bound on the modal result's deviation from the exact recursion, relative
-    /// to the peak of each recorded signal (the largest over signals); `None` in a plan's
-    /// report and for runs that did not take the modal path.
-    pub error_bound: Option<f64>,
-}
-
-/// Which recursion a run (or a plan) used, and why.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LsimReport {
-    /// The method asked for.
-    pub requested: LsimMethod,
-    /// The recursion that produced the result.
-    pub path: LsimPath,
-    /// The modal transformation, when one was built.
-    pub modal: Option<ModalReport>,
-    /// Why `Auto` ran the dense recursion, when it did.
-    pub fallback: Option<String>,
-}
-
 /// A plan's choice: the modal plan when built, with the reason when not.
 #[derive(Debug, Clone)]
 pub(crate) struct ModalChoice {
@@ -210,7 +146,7 @@ impl ModalChoice {
     /// `steps`: the samples the plan will run in all (a single call of `lsim_with` or
     /// `lsim_batch`); `None` for a plan kept for reuse, whose set-up is not counted.
     pub(crate) fn build(
-        plan: &LsimPlan,
+        plan: &DensePlan,
         method: LsimMethod,
         opts: &ModalOptions,
         steps: Option<usize>,
@@ -233,7 +169,7 @@ impl ModalChoice {
             });
         }
         let auto = method == LsimMethod::Auto;
-        let n = plan.dense_parts().2;
+        let n = plan.parts().2;
         if auto && n < MIN_MODAL_STATES {
             choice.reason = Some(format!(
                 "{n} states: below {MIN_MODAL_STATES}, the dense step is as cheap"
@@ -243,7 +179,7 @@ impl ModalChoice {
         if let (true, Some(steps)) = (auto, steps) {
             // One call: the O(n^3) set-up must pay for itself over the run (estimated step
             // costs: every block a pair, every state in the output product).
-            let (_, _, n, m, r) = plan.dense_parts();
+            let (_, _, n, m, r) = plan.parts();
             let dense = SEQUENTIAL_WEIGHT * n * (n + m) + r * (n + m);
             let modal = SEQUENTIAL_WEIGHT * 2 * n + n * m + r * (n + m) + n;
             let saved = steps as f64 * dense.saturating_sub(modal) as f64;
@@ -315,14 +251,14 @@ impl ModalChoice {
     /// Runs `plan` by the chosen recursion and attaches the report.
     pub(crate) fn run<U: AsRef<[f64]>>(
         &self,
-        plan: &LsimPlan,
+        plan: &DensePlan,
         u: &[U],
         setup: &RunSetup,
         kernel: Kernel,
     ) -> Result<Histories, SimError> {
         let mut report = self.report();
         let Some(mp) = &self.plan else {
-            let mut h = plan.run_dense(u, setup, kernel)?;
+            let mut h = plan.run(u, setup, kernel)?;
             h.report = Some(report);
             return Ok(h);
         };
@@ -331,7 +267,7 @@ impl ModalChoice {
             m.error_bound = Some(bound);
         }
         if self.requested == LsimMethod::Auto && !(bound <= self.tolerance) {
-            h = plan.run_dense(u, setup, kernel)?;
+            h = plan.run(u, setup, kernel)?;
             report.path = LsimPath::Dense;
             report.fallback = Some(format!(
                 "modal error bound {bound:.1e} of the peaks above the tolerance {:.1e}",
@@ -485,11 +421,11 @@ impl ModalPlan {
     /// the error model's powers of the clusters (2^POWER_LOG2 products of each, the bulk of
     /// the set-up when a cluster is large) are computed.
     fn new(
-        plan: &LsimPlan,
+        plan: &DensePlan,
         opts: &ModalOptions,
         reject_costly: bool,
     ) -> Result<Result<Self, String>, SimError> {
-        let (step, _, n, m, r) = plan.dense_parts();
+        let (step, _, n, m, r) = plan.parts();
         let nr = n + r;
         let top = MatRef::from_column_major_slice(step, nr, n + m);
         let phi = top.submatrix(0, 0, n, n);
@@ -750,7 +686,7 @@ impl ModalPlan {
     /// One run; returns the histories and the error bound relative to the peaks.
     pub(crate) fn run<U: AsRef<[f64]>>(
         &self,
-        plan: &LsimPlan,
+        plan: &DensePlan,
         u: &[U],
         setup: &RunSetup,
     ) -> Result<(Histories, f64), SimError> {
@@ -836,7 +772,7 @@ impl ModalPlan {
         // x[N-1] = V z[N-1] + Gamma1 u[N-1].
         let mut final_state = vec![0.0; n];
         self.modal_to_state(&vblk[..n], &mut final_state);
-        let gamma1 = plan.dense_parts().1;
+        let gamma1 = plan.parts().1;
         for j in 0..m {
             let uj = u[j].as_ref()[nsamp - 1];
             for i in 0..n {

@@ -34,11 +34,11 @@ use faer::Mat;
 use plumb_dense::norm_inf;
 use plumb_lti::{DigitalController, StateSpace};
 
-use crate::evaluation::Rates;
+use crate::dense::Divergence;
 use crate::inputs::{check_dt, resample_linear};
 use crate::interconnect::{Disturbance, Loop};
-use crate::lsim::Divergence;
 use crate::matvec::matvec;
+use crate::rates::Rates;
 use crate::{Histories, SimError};
 
 /// Relative tolerance of the integer ratio between the sample time and the excitation step.

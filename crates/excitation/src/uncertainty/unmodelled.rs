@@ -1,8 +1,8 @@
 //! The unmodelled-dynamics input f(t).
 
 use crate::error::{check, finite, non_negative, positive, ParameterError};
+use crate::grid::TimeGrid;
 use crate::rng::{domain, phase, stream, symmetric_unit};
-use crate::stochastic::TimeGrid;
 
 /// f(t) = amplitude sin(omega t + phase) at `times` (the seed paper: 0.02 sin(10 t)).
 pub fn unmodelled_sine(amplitude: f64, omega: f64, phase: f64, times: &[f64]) -> Vec<f64> {

@@ -2,46 +2,24 @@
 
 use faer::Mat;
 
-use plumb_dense::{check_finite, check_shape, symmetrise};
+use plumb_dense::check_shape;
 
-use crate::la::{check_positive_list, check_symmetric, cholesky};
-use crate::StructureError;
-
-/// How the damping matrix C of a [`ShearBuilding`] is made.
-///
-/// Modes are numbered from 1 (the fundamental mode) in ascending frequency.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Damping {
-    /// No damping: C = 0.
-    None,
-    /// An explicit symmetric positive semidefinite C (N s/m), floor 1 first.
-    Matrix(Mat<f64>),
-    /// Rayleigh damping C = a0 M + a1 K with ratio `ratio_i` in mode `mode_i` and `ratio_j`
-    /// in mode `mode_j` (Chopra, *Dynamics of Structures*, 4th ed., section 11.4.1, eq. 11.4.5:
-    /// zeta_n = a0 / (2 w_n) + a1 w_n / 2).
-    Rayleigh {
-        ratio_i: f64,
-        mode_i: usize,
-        ratio_j: f64,
-        mode_j: usize,
-    },
-    /// Modal damping, one ratio per mode, or a single ratio for all modes:
-    /// C = M Phi diag(2 zeta_n w_n) Phi' M with mass-normalised Phi
-    /// (Chopra, section 11.5, eq. 11.5.6).
-    Modal(Vec<f64>),
-}
+use crate::damping::Damping;
+use crate::general::{Building, Floor, ModeSolver};
+use crate::la::check_positive_list;
+use crate::modal::ModalData;
+use crate::{Actuators, Sensor, StructuralModel, StructureError};
 
 /// A linear shear building: one lateral degree of freedom per floor, floor 1 first.
 ///
 /// Units: masses in kg, stiffnesses in N/m, damping in N s/m, heights in m.
+///
+/// It is held as the general [`Building`] it is (one degree of freedom per floor, r = 1,
+/// [`ShearBuilding::to_building`]), whose damping rules, modes and state-space model it uses;
+/// its modes keep the Cholesky (M-reduced) solution of a shear building.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ShearBuilding {
-    pub(crate) m: Mat<f64>,
-    pub(crate) k: Mat<f64>,
-    pub(crate) c: Mat<f64>,
-    pub(crate) heights: Vec<f64>,
-    /// Lower Cholesky factor of M (M = L L').
-    pub(crate) chol_m: Mat<f64>,
+    pub(crate) general: Building,
 }
 
 /// Shear-building stiffness assembly: story j (between floors j-1 and j, floor 0 the ground)
@@ -133,33 +111,25 @@ impl ShearBuilding {
                 found: heights.len(),
             });
         }
-        check_finite(m.as_ref(), "M")?;
-        check_finite(k.as_ref(), "K")?;
         check_positive_list(heights, "heights")?;
-        check_symmetric(m.as_ref(), "M")?;
-        check_symmetric(k.as_ref(), "K")?;
-        let m = symmetrise(m.as_ref());
-        let k = symmetrise(k.as_ref());
-        let chol_m = cholesky(m.as_ref(), "M")?;
-        cholesky(k.as_ref(), "K")?;
-        Ok(Self {
-            m,
-            k,
-            c: Mat::zeros(n, n),
-            heights: heights.to_vec(),
-            chol_m,
-        })
+        let floors = (0..n)
+            .map(|i| Floor::dof(format!("floor{}", i + 1), i))
+            .collect();
+        let general = Building::new(m, k, vec![1.0; n], floors, heights)?
+            .with_dof_names((1..=n).map(|i| format!("floor{i}")))?
+            .with_modes(ModeSolver::MassReduced);
+        Ok(Self { general })
     }
 
     /// Replaces the damping matrix.
     pub fn with_damping(mut self, d: &Damping) -> Result<Self, StructureError> {
-        self.c = self.damping_matrix(d)?;
+        self.general = self.general.with_damping(d)?;
         Ok(self)
     }
 
     /// The damping matrix the given specification produces for this building (C unchanged).
     pub fn damping_matrix(&self, d: &Damping) -> Result<Mat<f64>, StructureError> {
-        crate::damping::damping_matrix(&self.m, &self.k, d, || self.eigen())
+        self.general.damping_matrix(d)
     }
 
     /// Rayleigh coefficients (a0 in 1/s, a1 in s) of C = a0 M + a1 K giving ratio `zi` in mode
@@ -173,53 +143,67 @@ impl ShearBuilding {
         zj: f64,
         j: usize,
     ) -> Result<(f64, f64), StructureError> {
-        crate::damping::rayleigh_coefficients(self.nfloors(), zi, i, zj, j, || {
-            self.natural_frequencies()
-        })
+        self.general.rayleigh_coefficients(zi, i, zj, j)
     }
 
     /// Number of floors (= stories = degrees of freedom).
     pub fn nfloors(&self) -> usize {
-        self.m.nrows()
+        self.general.ndof()
     }
     /// Mass matrix M (kg).
     pub fn mass(&self) -> &Mat<f64> {
-        &self.m
+        self.general.mass()
     }
     /// Stiffness matrix K (N/m).
     pub fn stiffness(&self) -> &Mat<f64> {
-        &self.k
+        self.general.stiffness()
     }
     /// Damping matrix C (N s/m).
     pub fn damping(&self) -> &Mat<f64> {
-        &self.c
+        self.general.damping()
     }
     /// Story heights (m), story 1 first.
     pub fn heights(&self) -> &[f64] {
-        &self.heights
+        self.general.heights()
     }
     /// Total mass 1' M 1 (kg).
     pub fn total_mass(&self) -> f64 {
-        let n = self.nfloors();
+        let (n, m) = (self.nfloors(), self.mass());
         (0..n)
             .flat_map(|i| (0..n).map(move |j| (i, j)))
-            .map(|(i, j)| self.m[(i, j)])
+            .map(|(i, j)| m[(i, j)])
             .sum()
     }
 
-    /// Natural frequencies (rad/s), ascending.
+    /// Natural frequencies (rad/s), ascending, by Cholesky reduction M = L L' to the standard
+    /// symmetric problem (L^-1 K L^-T) v = w^2 v, phi = L^-T v (Golub & Van Loan, *Matrix
+    /// Computations*, 4th ed., section 8.7.2, algorithm 8.7.1).
     pub fn natural_frequencies(&self) -> Result<Vec<f64>, StructureError> {
-        Ok(self.eigen()?.0)
+        self.general.natural_frequencies()
     }
 
-    /// Frequencies (rad/s, ascending) and mass-normalised mode shapes (roof component
-    /// positive) of K phi = w^2 M phi, by Cholesky reduction M = L L' to the standard symmetric
-    /// problem (L^-1 K L^-T) v = w^2 v, phi = L^-T v (Golub & Van Loan, *Matrix Computations*,
-    /// 4th ed., section 8.7.2, algorithm 8.7.1).
-    pub(crate) fn eigen(&self) -> Result<(Vec<f64>, Mat<f64>), StructureError> {
-        let n = self.nfloors();
-        let mut roof = vec![0.0; n];
-        roof[n - 1] = 1.0;
-        crate::la::mk_eigen(self.chol_m.as_ref(), self.k.as_ref(), &roof)
+    /// Modal analysis of (K, M) (see [`ShearBuilding::natural_frequencies`]), and the modal
+    /// damping ratios of the current C.
+    pub fn modal(&self) -> Result<ModalData, StructureError> {
+        self.general.modal()
+    }
+
+    /// The state-space model of this building with the given actuators and sensors: the
+    /// general model ([`Building::model`]) of [`ShearBuilding::to_building`], whose floor map
+    /// is the identity, so its blocks are those of the shear building's own equations
+    /// (see [`StructuralModel`]).
+    pub fn model(
+        &self,
+        actuators: &Actuators,
+        sensors: &[Sensor],
+    ) -> Result<StructuralModel, StructureError> {
+        self.general.model(actuators, sensors)
+    }
+
+    /// This shear building as a general [`Building`]: the same M, K, C and heights, r = 1,
+    /// floor i the degree of freedom i-1 (named `floor<i>`), the base-shear masses the row sums
+    /// of M, its modes by the same Cholesky reduction.
+    pub fn to_building(&self) -> Building {
+        self.general.clone()
     }
 }

@@ -6,7 +6,31 @@ use faer::Mat;
 use plumb_dense::{check_finite, check_shape, max_abs, mul, symmetrise, Parallelism};
 
 use crate::la::{check_list, check_symmetric, sym_eigen};
-use crate::{Damping, StructureError};
+use crate::StructureError;
+
+/// How the damping matrix C of a [`crate::ShearBuilding`] or a [`crate::Building`] is made.
+///
+/// Modes are numbered from 1 (the fundamental mode) in ascending frequency.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Damping {
+    /// No damping: C = 0.
+    None,
+    /// An explicit symmetric positive semidefinite C (N s/m), floor 1 first.
+    Matrix(Mat<f64>),
+    /// Rayleigh damping C = a0 M + a1 K with ratio `ratio_i` in mode `mode_i` and `ratio_j`
+    /// in mode `mode_j` (Chopra, *Dynamics of Structures*, 4th ed., section 11.4.1, eq. 11.4.5:
+    /// zeta_n = a0 / (2 w_n) + a1 w_n / 2).
+    Rayleigh {
+        ratio_i: f64,
+        mode_i: usize,
+        ratio_j: f64,
+        mode_j: usize,
+    },
+    /// Modal damping, one ratio per mode, or a single ratio for all modes:
+    /// C = M Phi diag(2 zeta_n w_n) Phi' M with mass-normalised Phi
+    /// (Chopra, section 11.5, eq. 11.5.6).
+    Modal(Vec<f64>),
+}
 
 /// Modes and frequencies of (K, M), computed only when a rule needs them.
 pub(crate) type Eigen = (Vec<f64>, Mat<f64>);

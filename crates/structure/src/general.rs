@@ -6,7 +6,7 @@ use faer::Mat;
 use plumb_dense::{check_finite, check_shape, symmetrise};
 
 use crate::la::{check_list, check_positive_list, check_symmetric, cholesky};
-use crate::{Damping, ShearBuilding, StructureError};
+use crate::{Damping, StructureError};
 
 /// A floor of a [`Building`]: a name and the combination of degrees of freedom that is its
 /// lateral displacement, `x_floor = sum_i w_i q_i` (DOF indices 0-based, as matrix rows).
@@ -60,8 +60,8 @@ impl Floor {
 /// symmetric positive semidefinite. Units: SI (kg, N/m, N s/m, m; rotational degrees of
 /// freedom in kg m^2, N m/rad, rad).
 ///
-/// A [`ShearBuilding`] is the special case of one degree of freedom per floor, r = 1
-/// ([`ShearBuilding::to_building`]); a frame from [`crate::frame::Frame`] another; a model
+/// A [`crate::ShearBuilding`] is the special case of one degree of freedom per floor, r = 1
+/// ([`crate::ShearBuilding::to_building`]); a frame from [`crate::frame::Frame`] another; a model
 /// from files a third ([`crate::files`]).
 ///
 /// ```
@@ -99,6 +99,19 @@ pub struct Building {
     pub(crate) chol_m: Mat<f64>,
     /// In modal coordinates of a truncation (its floors need not satisfy W r = 1).
     pub(crate) modal_basis: bool,
+    /// How its modes are computed.
+    pub(crate) modes: ModeSolver,
+}
+
+/// How a [`Building`] computes its modes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum ModeSolver {
+    /// [`plumb_dense::generalized_eigen`]: the low modes from the K-reduced, the high ones from
+    /// the M-reduced problem (a frame's wide spectrum).
+    Graded,
+    /// The Cholesky reduction of M alone (a shear building's narrow spectrum; its frequencies
+    /// as plumb has always computed them).
+    MassReduced,
 }
 
 impl Building {
@@ -154,6 +167,7 @@ impl Building {
         cholesky(k.as_ref(), "K")?;
         let mut b = Self {
             modal_basis: false,
+            modes: ModeSolver::Graded,
             c: Mat::zeros(n, n),
             r,
             heights: heights.to_vec(),
@@ -224,6 +238,12 @@ impl Building {
         }
         self.base_shear_masses = masses.to_vec();
         Ok(self)
+    }
+
+    /// This building with its modes computed by `modes`.
+    pub(crate) fn with_modes(mut self, modes: ModeSolver) -> Self {
+        self.modes = modes;
+        self
     }
 
     /// Replaces the names of the degrees of freedom (default `dof1`, `dof2`, ...).
@@ -317,7 +337,14 @@ impl Building {
                 pivot[d] += w;
             }
         }
-        crate::la::mk_eigen_graded(self.m.as_ref(), self.k.as_ref(), &pivot)
+        match self.modes {
+            ModeSolver::Graded => {
+                crate::la::mk_eigen_graded(self.m.as_ref(), self.k.as_ref(), &pivot)
+            }
+            ModeSolver::MassReduced => {
+                crate::la::mk_eigen(self.chol_m.as_ref(), self.k.as_ref(), &pivot)
+            }
+        }
     }
 }
 
@@ -357,31 +384,4 @@ fn check_floors(floors: &[Floor], n: usize) -> Result<(), StructureError> {
         }
     }
     Ok(())
-}
-
-impl ShearBuilding {
-    /// This shear building as a general [`Building`]: the same M, K, C and heights, r = 1,
-    /// floor i the degree of freedom i-1 (named `floor<i>`), the base-shear masses the row sums
-    /// of M. Its [`Building::model`] equals [`ShearBuilding::model`] to rounding.
-    pub fn to_building(&self) -> Building {
-        let n = self.nfloors();
-        let floors = (0..n)
-            .map(|i| Floor::dof(format!("floor{}", i + 1), i))
-            .collect();
-        let base_shear_masses = (0..n)
-            .map(|i| (0..n).map(|j| self.m[(i, j)]).sum())
-            .collect();
-        Building {
-            m: self.m.clone(),
-            k: self.k.clone(),
-            c: self.c.clone(),
-            r: vec![1.0; n],
-            floors,
-            heights: self.heights.clone(),
-            base_shear_masses,
-            dof_names: (1..=n).map(|i| format!("floor{i}")).collect(),
-            chol_m: self.chol_m.clone(),
-            modal_basis: false,
-        }
-    }
 }

@@ -41,7 +41,7 @@ impl Building {
         let nf = self.nfloors();
         if actuators.nfloors() != nf {
             return Err(StructureError::Dimension {
-                what: "actuator placement (floors x actuators)",
+                what: "actuator placement",
                 expected_rows: nf,
                 expected_cols: actuators.nactuators(),
                 rows: actuators.nfloors(),
@@ -103,7 +103,7 @@ impl Building {
         let displacement = (on_q(&w, 0), Mat::zeros(nf, nu));
         let velocity = (on_q(&w, n), Mat::zeros(nf, nu));
         let bottom = Mat::from_fn(n, 2 * n, |i, j| a[(n + i, j)]);
-        let abs_acceleration = (mul(&w, &bottom, par), mul(&w, &minv_b, par));
+        let abs_acceleration = (self.on_floors(&bottom), self.on_floors(&minv_b));
         let drift = {
             let t = Mat::from_fn(nf, nf, |i, j| {
                 if i == j {
@@ -183,6 +183,29 @@ impl Building {
             actuators: actuators.clone(),
             sensors: sensors.to_vec(),
         })
+    }
+}
+
+impl Building {
+    /// `W X`: each floor's row `sum_d w_d X[d, :]` over its own weights only, in their order
+    /// (a floor that is one degree of freedom copies its row exactly, as a shear building's
+    /// equations have it).
+    fn on_floors(&self, x: &Mat<f64>) -> Mat<f64> {
+        let mut out = Mat::zeros(self.nfloors(), x.ncols());
+        for (i, f) in self.floors.iter().enumerate() {
+            for j in 0..x.ncols() {
+                let mut s = 0.0;
+                for (k, &(d, w)) in f.weights.iter().enumerate() {
+                    s = if k == 0 {
+                        w * x[(d, j)]
+                    } else {
+                        s + w * x[(d, j)]
+                    };
+                }
+                out[(i, j)] = s;
+            }
+        }
+        out
     }
 }
 

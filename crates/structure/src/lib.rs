@@ -61,7 +61,8 @@ mod uncertain;
 mod yielding;
 
 pub use actuators::Actuators;
-pub use building::{shear_stiffness, Damping, ShearBuilding};
+pub use building::{shear_stiffness, ShearBuilding};
+pub use damping::Damping;
 pub use error::StructureError;
 pub use general::{Building, Floor};
 pub use modal::ModalData;

@@ -3,7 +3,7 @@
 use faer::Mat;
 use plumb_dense::{mul, Parallelism};
 
-use crate::{ShearBuilding, StructureError};
+use crate::StructureError;
 
 /// Modal data of a building, modes in ascending frequency (mode 1 first).
 ///
@@ -54,33 +54,6 @@ impl ModalData {
             .zip(&self.damping_ratios)
             .map(|(w, z)| w * (1.0 - z * z).max(0.0).sqrt())
             .collect()
-    }
-}
-
-impl ShearBuilding {
-    /// Modal analysis of (K, M) (Cholesky reduction to a standard symmetric eigenproblem, see
-    /// [`ShearBuilding::natural_frequencies`]), and the modal damping ratios of the current C.
-    pub fn modal(&self) -> Result<ModalData, StructureError> {
-        let n = self.nfloors();
-        let (w, phi) = self.eigen()?;
-        let par = Parallelism::Auto.par(self.m.nrows());
-        let mphi = mul(&self.m, &phi, par);
-        let cphi = mul(&self.c, &phi, par);
-        let participation: Vec<f64> = (0..n).map(|p| (0..n).map(|r| mphi[(r, p)]).sum()).collect();
-        let effective_mass = participation.iter().map(|g| g * g).collect();
-        let damping_ratios = (0..n)
-            .map(|p| {
-                let c: f64 = (0..n).map(|r| phi[(r, p)] * cphi[(r, p)]).sum();
-                c / (2.0 * w[p])
-            })
-            .collect();
-        Ok(ModalData {
-            frequencies_rad_s: w,
-            shapes: phi,
-            participation,
-            effective_mass,
-            damping_ratios,
-        })
     }
 }
 

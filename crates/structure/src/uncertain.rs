@@ -244,8 +244,8 @@ impl ShearBuilding {
     /// Floor masses (kg) when M is diagonal, else None.
     pub fn story_masses(&self) -> Option<Vec<f64>> {
         let n = self.nfloors();
-        let diagonal = (0..n).all(|i| (0..n).all(|j| i == j || self.m[(i, j)] == 0.0));
-        diagonal.then(|| (0..n).map(|i| self.m[(i, i)]).collect())
+        let diagonal = (0..n).all(|i| (0..n).all(|j| i == j || self.mass()[(i, j)] == 0.0));
+        diagonal.then(|| (0..n).map(|i| self.mass()[(i, i)]).collect())
     }
 
     /// The building with stiffness `k_i (1 + r_k,i delta)` and mass `m_i (1 + r_m,i delta)` for
@@ -328,8 +328,8 @@ impl ShearBuilding {
         }
         let times =
             |v: &[f64], f: &[f64]| -> Vec<f64> { v.iter().zip(f).map(|(a, b)| a * b).collect() };
-        ShearBuilding::from_stories(&times(&m, mass), &times(&k, stiffness), &self.heights)?
-            .with_damping(&Damping::Matrix(&self.c * faer::Scale(damping)))
+        ShearBuilding::from_stories(&times(&m, mass), &times(&k, stiffness), self.heights())?
+            .with_damping(&Damping::Matrix(self.damping() * faer::Scale(damping)))
     }
 
     fn shear_data(&self) -> Result<(Vec<f64>, Vec<f64>), StructureError> {

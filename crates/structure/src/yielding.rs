@@ -34,7 +34,7 @@ impl ShearBuilding {
     /// the tridiagonal K (`k_j = -K[j-1][j]` for j >= 2, `k_1 = K[1][1] - k_2`). Errors if K is
     /// not the shear-building assembly of positive story stiffnesses (to 1e-10 of max|K|).
     pub fn story_stiffnesses(&self) -> Result<Vec<f64>, StructureError> {
-        let k = &self.k;
+        let k = self.stiffness();
         let n = self.nfloors();
         let mut ks = vec![0.0; n];
         for j in 1..n {

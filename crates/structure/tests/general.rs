@@ -1,4 +1,5 @@
-//! The general linear model: a shear building converted to it gives today's plant, and a model
+//! The general linear model: a shear building's plant (through it) equals the one written out
+//! by hand from its matrices, and a model
 //! over more degrees of freedom than floors gives the same floor responses as the shear
 //! building it is equivalent to (transfer matrices compared by an independent nalgebra solve).
 #![allow(clippy::needless_range_loop)]
@@ -9,17 +10,18 @@ use plumb_structure::presets::{seed_actuators, seed_building, seed_sensors};
 use plumb_structure::{Actuators, Building, Damping, Floor, Sensor, ShearBuilding, StructureError};
 use plumb_sync::{Alpha, RegulatedOutputs};
 
-fn max_rel_diff(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
-    assert_eq!((a.nrows(), a.ncols()), (b.nrows(), b.ncols()));
-    let scale = (0..a.nrows())
-        .flat_map(|i| (0..a.ncols()).map(move |j| (i, j)))
-        .fold(0.0f64, |s, (i, j)| s.max(a[(i, j)].abs()));
-    let mut d = 0.0f64;
-    for i in 0..a.nrows() {
-        for j in 0..a.ncols() {
-            d = d.max((a[(i, j)] - b[(i, j)]).abs());
-        }
-    }
+/// The faer matrix as nalgebra's.
+fn na(a: &Mat<f64>) -> DMatrix<f64> {
+    DMatrix::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)])
+}
+
+/// `max |a - b| / max |b|` (b the reference; absolute where b is zero).
+fn rel_to(a: &Mat<f64>, b: &DMatrix<f64>) -> f64 {
+    assert_eq!((a.nrows(), a.ncols()), b.shape());
+    let scale = b.amax();
+    let d = (0..b.nrows())
+        .flat_map(|i| (0..b.ncols()).map(move |j| (i, j)))
+        .fold(0.0f64, |s, (i, j)| s.max((a[(i, j)] - b[(i, j)]).abs()));
     if scale == 0.0 {
         d
     } else {
@@ -27,53 +29,78 @@ fn max_rel_diff(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
     }
 }
 
+/// The seed building's generalised plant (its model is the general model of its
+/// `to_building`) against the plant written out by hand from its M, K, C, the actuator
+/// placement and the sensors, with nalgebra's LU for M^-1 (the seed's eq. 6):
+/// `A = [0 I; -M^-1 K  -M^-1 C]`, `B = [[0; -1], 0, [0; M^-1 B0 s]]`, the sensors the absolute
+/// acceleration rows `[-M^-1 K  -M^-1 C]` of floors 1, 3, 5 with feedthrough `M^-1 B0 s` and
+/// noise gains, and z = C1 x + D12 u (plumb-sync's rows on the floor state, which is the state).
 #[test]
-fn shear_building_as_general_model_gives_todays_plant() {
+fn shear_building_plant_equals_the_hand_assembled_one() {
     let sb = seed_building();
+    let (act, sensors) = (seed_actuators(), seed_sensors());
     let reg = RegulatedOutputs::new(5, 5)
         .coupled_error(Alpha::Scalar(1.0), 100.0)
         .effort(1.0)
         .build()
         .unwrap();
-    let old = sb.model(&seed_actuators(), &seed_sensors()).unwrap();
-    let new = sb
-        .to_building()
-        .model(&seed_actuators(), &seed_sensors())
-        .unwrap();
-    let p_old = old
-        .generalised_plant(&[], &reg.c1, &reg.d12, &reg.names)
-        .unwrap();
-    let c1 = new.lift_floor_rows(&reg.c1).unwrap();
-    let p_new = new
+    let model = sb.model(&act, &sensors).unwrap();
+    let c1 = model.lift_floor_rows(&reg.c1).unwrap();
+    let p = model
         .generalised_plant(&[], &c1, &reg.d12, &reg.names)
         .unwrap();
-    // the same arithmetic on an identity floor map: equal to rounding (observed: exactly)
-    for (a, b) in [
-        (&p_old.a, &p_new.a),
-        (&p_old.b, &p_new.b),
-        (&p_old.c, &p_new.c),
-        (&p_old.d, &p_new.d),
+
+    let n = sb.nfloors();
+    let lu = na(sb.mass()).lu();
+    let minv = |x: &Mat<f64>| lu.solve(&na(x)).unwrap();
+    let (mk, mc) = (minv(sb.stiffness()), minv(sb.damping()));
+    let mb = lu.solve(&(na(&act.placement) * act.unit_newtons)).unwrap();
+    let nu = mb.ncols();
+    let floors: Vec<usize> = sensors.iter().map(|s| s.floor - 1).collect();
+    let ny = floors.len();
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    a.view_mut((0, n), (n, n)).fill_with_identity();
+    a.view_mut((n, 0), (n, n)).copy_from(&(-&mk));
+    a.view_mut((n, n), (n, n)).copy_from(&(-&mc));
+    let nin = 1 + ny + nu;
+    let mut b = DMatrix::zeros(2 * n, nin);
+    for i in 0..n {
+        b[(n + i, 0)] = -1.0;
+    }
+    b.view_mut((n, 1 + ny), (n, nu)).copy_from(&mb);
+    let nz = reg.c1.nrows();
+    let mut c = DMatrix::zeros(nz + ny, 2 * n);
+    c.view_mut((0, 0), (nz, 2 * n)).copy_from(&na(&reg.c1));
+    let mut d = DMatrix::zeros(nz + ny, nin);
+    d.view_mut((0, 1 + ny), (nz, nu)).copy_from(&na(&reg.d12));
+    for (r, (&f, s)) in floors.iter().zip(&sensors).enumerate() {
+        for j in 0..n {
+            c[(nz + r, j)] = -mk[(f, j)];
+            c[(nz + r, n + j)] = -mc[(f, j)];
+        }
+        for j in 0..nu {
+            d[(nz + r, 1 + ny + j)] = mb[(f, j)];
+        }
+        d[(nz + r, 1 + r)] = s.noise_gain;
+    }
+    for (what, got, want) in [
+        ("A", &p.a, &a),
+        ("B", &p.b, &b),
+        ("C", &p.c, &c),
+        ("D", &p.d, &d),
     ] {
-        assert!(max_rel_diff(a, b) <= 1e-15, "{}", max_rel_diff(a, b));
+        let e = rel_to(got, want);
+        assert!(e <= 1e-13, "{what}: {e:e} of its largest entry");
     }
-    assert_eq!(p_old.input_names, p_new.input_names);
-    assert_eq!(p_old.output_names, p_new.output_names);
-    let (po, pn) = (
-        old.physical_outputs().unwrap(),
-        new.physical_outputs().unwrap(),
-    );
-    assert!(max_rel_diff(&po.c, &pn.c) <= 1e-15);
-    assert!(max_rel_diff(&po.d, &pn.d) <= 1e-15);
-    assert_eq!(po.output_names, pn.output_names);
-    assert!(max_rel_diff(&old.base_shear.0, &new.base_shear.0) <= 1e-15);
-    // the frequencies of the two representations
-    let (w_old, w_new) = (
+    // the ground enters no output directly, and the regulated rows see no noise
+    assert!((0..nz + ny).all(|i| p.d[(i, 0)] == 0.0));
+    let names: Vec<String> = sensors.iter().map(Sensor::name).collect();
+    assert_eq!(p.output_names[nz..], names[..]);
+    // the frequencies of the shear building are those of its general form
+    assert_eq!(
         sb.natural_frequencies().unwrap(),
-        sb.to_building().natural_frequencies().unwrap(),
+        sb.to_building().natural_frequencies().unwrap()
     );
-    for (a, b) in w_old.iter().zip(&w_new) {
-        assert!((a - b).abs() <= 1e-14 * a);
-    }
 }
 
 /// `C (jw I - A)^-1 B + D` by nalgebra's LU (independent of plumb's kernels).

@@ -578,51 +578,102 @@ pub fn design_all(
     Ok(designs)
 }
 
-/// The verdicts a user must know, for the top of the terminal output and report.md: designs
-/// shipped without robust stability (`robustness = "off"`), and designs whose forces exceed
-/// the capacity with the user's own weights.
-pub fn warnings(exp: &Experiment, cs: &[ControllerSummary]) -> Vec<Warning> {
+/// A verdict a user must know about one design, for the top of the terminal output and
+/// report.md ([`warnings`] and the output layer's report word their subject; the facts are
+/// worded here once).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Verdict<'a> {
+    /// Shipped without robust stability (`robustness = "off"`): `facts` names the box and
+    /// the sampled buildings.
+    NotRobust {
+        index: usize,
+        controller: &'a str,
+        facts: String,
+        setting: &'a str,
+    },
+    /// Forces beyond the actuators' capacity with the user's own effort weight: `times` the
+    /// capacity, `facts` the excitation, the weight and the clipping.
+    OverCapacity {
+        index: usize,
+        controller: &'a str,
+        times: f64,
+        facts: String,
+    },
+}
+
+/// The verdicts of the designs, in the experiment's order of controllers.
+pub fn verdicts(cs: &[ControllerSummary]) -> Vec<Verdict<'_>> {
     let mut out = Vec::new();
-    for (i, c) in cs.iter().enumerate() {
-        let line = exp.controllers.get(i).map(|x| x.origin.line);
-        if let Some(r) = &c.robustness {
-            if !r.robustly_stable {
-                out.push(Warning {
-                    field: Some(format!("controllers[{i}].robustness")),
-                    line,
-                    message: format!(
-                        "controller `{}` is NOT robustly stable on story stiffness +-{:.0} % and floor mass +-{:.0} % ({}; {} of {} sampled buildings stable): shipped because `robustness = \"{}\"`",
-                        c.name,
-                        100.0 * r.stiffness,
-                        100.0 * r.mass,
-                        r.verdict.replace('_', " "),
-                        r.sampled_stable,
-                        r.sampled_buildings,
-                        r.setting
-                    ),
-                    hint: Some("remove `robustness = \"off\"` to let plumb raise the level or the effort weight until it is".into()),
-                });
-            }
+    for (index, c) in cs.iter().enumerate() {
+        if let Some(r) = c.robustness.as_ref().filter(|r| !r.robustly_stable) {
+            out.push(Verdict::NotRobust {
+                index,
+                controller: &c.name,
+                facts: format!(
+                    "story stiffness +-{:.0} % and floor mass +-{:.0} % ({}; {} of {} sampled buildings stable)",
+                    100.0 * r.stiffness,
+                    100.0 * r.mass,
+                    r.verdict.replace('_', " "),
+                    r.sampled_stable,
+                    r.sampled_buildings,
+                ),
+                setting: &r.setting,
+            });
         }
         if let Some(e) = &c.effort {
-            if let Some(x) = e
+            if let Some(times) = e
                 .design_peak_force_over_capacity
                 .filter(|x| *x > 1.0 + 1e-9)
             {
-                out.push(Warning {
-                    field: Some("regulated.effort_weight".into()),
-                    line,
-                    message: format!(
-                        "controller `{}` asks its actuators for {x:.3} times their capacity under `{}` with the effort weight {:.4} ({}); its runs clip the commands at the capacity",
-                        c.name,
+                out.push(Verdict::OverCapacity {
+                    index,
+                    controller: &c.name,
+                    times,
+                    facts: format!(
+                        "under `{}` with the effort weight {:.4} ({}); its runs clip the commands at the capacity",
                         e.design_excitation.as_deref().unwrap_or("-"),
                         e.effort_weight,
                         e.source
                     ),
-                    hint: Some("remove `regulated.effort_weight` to let plumb choose the weight for the capacity, or raise it".into()),
                 });
             }
         }
     }
     out
+}
+
+/// The [`verdicts`] as warnings, located at their controller's table.
+pub fn warnings(exp: &Experiment, cs: &[ControllerSummary]) -> Vec<Warning> {
+    let line = |i: usize| exp.controllers.get(i).map(|x| x.origin.line);
+    verdicts(cs)
+        .into_iter()
+        .map(|v| match v {
+            Verdict::NotRobust {
+                index,
+                controller,
+                facts,
+                setting,
+            } => Warning {
+                field: Some(format!("controllers[{index}].robustness")),
+                line: line(index),
+                message: format!(
+                    "controller `{controller}` is NOT robustly stable on {facts}: shipped because `robustness = \"{setting}\"`"
+                ),
+                hint: Some("remove `robustness = \"off\"` to let plumb raise the level or the effort weight until it is".into()),
+            },
+            Verdict::OverCapacity {
+                index,
+                controller,
+                times,
+                facts,
+            } => Warning {
+                field: Some("regulated.effort_weight".into()),
+                line: line(index),
+                message: format!(
+                    "controller `{controller}` asks its actuators for {times:.3} times their capacity {facts}"
+                ),
+                hint: Some("remove `regulated.effort_weight` to let plumb choose the weight for the capacity, or raise it".into()),
+            },
+        })
+        .collect()
 }

@@ -1,7 +1,9 @@
 //! The application's modules import each other without a circle (issue 27): the graph of
 //! `crate::<module>` paths in xtask/src (code, not comments; one node per top-level module,
 //! a folder's files counted as its module) has no strongly connected component of more than
-//! one module. A failure prints the circle.
+//! one module. A failure prints the circle. The same holds inside every library crate
+//! (crates/*/src), where an item reached through the crate root's `pub use` counts as an
+//! import of the module that defines it.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -50,6 +52,42 @@ fn imports(src: &str) -> BTreeSet<String> {
     out
 }
 
+/// The items the crate root re-exports from its own modules (`pub use m::{A, B};`,
+/// `pub use m::A;`), each with the module `m` that defines it.
+fn reexports(lib: &str) -> BTreeMap<String, String> {
+    let code: String = lib
+        .lines()
+        .map(|l| match l.find("//") {
+            Some(i) => &l[..i],
+            None => l,
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let mut out = BTreeMap::new();
+    let mut rest = code.as_str();
+    while let Some(i) = rest.find("pub use ") {
+        rest = &rest[i + "pub use ".len()..];
+        let stmt = &rest[..rest.find(';').unwrap_or(rest.len())];
+        let Some((module, items)) = stmt.split_once("::") else {
+            continue;
+        };
+        let items = items.trim().trim_start_matches('{').trim_end_matches('}');
+        for item in items.split(',') {
+            // `a::B` names B; `B as C` names C
+            let item = item.rsplit("::").next().unwrap_or("").trim();
+            let name = item
+                .rsplit(" as ")
+                .next()
+                .unwrap_or("")
+                .trim_matches(|c: char| c == '{' || c == '}' || c.is_whitespace());
+            if !name.is_empty() {
+                out.insert(name.to_string(), module.trim().to_string());
+            }
+        }
+    }
+    out
+}
+
 /// Top-level module -> the modules it imports.
 fn graph(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
     let mut files = Vec::new();
@@ -64,6 +102,11 @@ fn graph(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
             }
         }
     }
+    let root = ["lib.rs", "main.rs"]
+        .iter()
+        .find_map(|r| std::fs::read_to_string(src.join(r)).ok())
+        .unwrap_or_default();
+    let through_root = reexports(&root);
     let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     for f in &files {
         let rel = f.strip_prefix(src).unwrap();
@@ -77,10 +120,12 @@ fn graph(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
         if top == "lib" || top == "main" {
             continue; // the crate root declares and re-exports every module
         }
-        let deps = imports(&std::fs::read_to_string(f).unwrap());
+        let deps = imports(&std::fs::read_to_string(f).unwrap())
+            .into_iter()
+            .map(|d| through_root.get(&d).cloned().unwrap_or(d));
         g.entry(top.clone())
             .or_default()
-            .extend(deps.into_iter().filter(|d| *d != top));
+            .extend(deps.filter(|d| *d != top));
     }
     let names: BTreeSet<String> = g.keys().cloned().collect();
     for deps in g.values_mut() {
@@ -174,8 +219,16 @@ fn xtask_has_no_import_circle() {
     let g = graph(&src);
     assert!(g.len() > 20, "the modules of xtask/src were not found");
     let c = circles(&g);
-    let show: Vec<String> = c
-        .iter()
+    assert!(
+        c.is_empty(),
+        "import circles in xtask/src: {:#?}",
+        show(&g, &c)
+    );
+}
+
+/// Each circle as `a -> b, c; b -> a; ...` (the imports inside it).
+fn show(g: &BTreeMap<String, BTreeSet<String>>, c: &[Vec<String>]) -> Vec<String> {
+    c.iter()
         .map(|m| {
             m.iter()
                 .map(|v| {
@@ -189,8 +242,45 @@ fn xtask_has_no_import_circle() {
                 .collect::<Vec<_>>()
                 .join("; ")
         })
-        .collect();
-    assert!(c.is_empty(), "import circles in xtask/src: {show:#?}");
+        .collect()
+}
+
+#[test]
+fn the_root_reexports_name_their_modules() {
+    let lib = "mod a;\npub use a::{f, G as H};\npub use b::c::D;\npub use faer::Par; // x\n";
+    let r = reexports(lib);
+    assert_eq!(r["f"], "a");
+    assert_eq!(r["H"], "a");
+    assert_eq!(r["D"], "b");
+    assert_eq!(r["Par"], "faer"); // not a module of the crate: left out of the graph
+    assert!(!r.contains_key("G"));
+}
+
+/// The library crates' modules import each other without a circle either (issue 27: the
+/// care <-> care_schur, lsim <-> modal and hinf <-> conditioning circles, and those found by
+/// following the root's re-exports, were resolved by moving the shared piece below both).
+#[test]
+fn no_library_crate_has_an_import_circle() {
+    let crates = Path::new(env!("CARGO_MANIFEST_DIR")).join("../crates");
+    let mut seen = 0;
+    let mut found = Vec::new();
+    for e in std::fs::read_dir(&crates).unwrap() {
+        let src = e.unwrap().path().join("src");
+        if !src.join("lib.rs").is_file() {
+            continue;
+        }
+        seen += 1;
+        let g = graph(&src);
+        let c = circles(&g);
+        if !c.is_empty() {
+            found.push(format!("{}: {:#?}", src.display(), show(&g, &c)));
+        }
+    }
+    assert!(
+        seen >= 10,
+        "only {seen} library crates found under {crates:?}"
+    );
+    assert!(found.is_empty(), "import circles: {found:#?}");
 }
 
 /// The modules that drive a whole experiment and so may call the output layer: the

@@ -228,40 +228,30 @@ pub fn robustness(s: &Summary) -> String {
     m
 }
 
-/// The verdicts of [`crate::robustness::warnings`] as lines for the top of report.md and of the terminal
-/// summary (empty when there are none).
+/// The verdicts of [`crate::robustness::verdicts`] as lines for the top of report.md and of
+/// the terminal summary (empty when there are none).
 pub fn verdicts(s: &Summary) -> String {
-    use std::fmt::Write;
+    use crate::robustness::Verdict;
     let mut m = String::new();
-    for c in &s.controllers {
-        if let Some(r) = c.robustness.as_ref().filter(|r| !r.robustly_stable) {
-            let _ = writeln!(
-                m,
-                "**VERDICT: `{}` is NOT robustly stable** on story stiffness +-{:.0} % and floor mass +-{:.0} % ({}; {} of {} sampled buildings stable); it is shipped because `robustness = \"{}\"`.\n",
-                c.name,
-                100.0 * r.stiffness,
-                100.0 * r.mass,
-                r.verdict.replace('_', " "),
-                r.sampled_stable,
-                r.sampled_buildings,
-                r.setting
-            );
-        }
-        if let Some(e) = &c.effort {
-            if let Some(x) = e
-                .design_peak_force_over_capacity
-                .filter(|x| *x > 1.0 + 1e-9)
-            {
-                let _ = writeln!(
-                    m,
-                    "**VERDICT: `{}` asks for {x:.3} times the actuators' capacity** under `{}` with the effort weight {:.4} ({}); its runs clip the commands at the capacity.\n",
-                    c.name,
-                    e.design_excitation.as_deref().unwrap_or("-"),
-                    e.effort_weight,
-                    e.source
-                );
-            }
-        }
+    for v in crate::robustness::verdicts(&s.controllers) {
+        m.push_str(&match v {
+            Verdict::NotRobust {
+                controller,
+                facts,
+                setting,
+                ..
+            } => format!(
+                "**VERDICT: `{controller}` is NOT robustly stable** on {facts}; it is shipped because `robustness = \"{setting}\"`.\n\n"
+            ),
+            Verdict::OverCapacity {
+                controller,
+                times,
+                facts,
+                ..
+            } => format!(
+                "**VERDICT: `{controller}` asks for {times:.3} times the actuators' capacity** {facts}.\n\n"
+            ),
+        });
     }
     m
 }

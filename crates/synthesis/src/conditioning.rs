@@ -237,6 +237,8 @@ struct Variant {
     acc: Accepted,
     check: ControllerCheck,
     removed_poles: Vec<c64>,
+    /// `T_o` and its poles, once the margin test has built them.
+    t_o: Option<(StateSpace, Vec<c64>)>,
 }
 
 /// One examined level.
@@ -315,13 +317,25 @@ where
         lo.feedback(&eye, 1.0).map_err(|e| e.to_string())
     }
 
+    /// `T_o` of a variant's controller with its poles, built once (the margin test and the
+    /// reported margin of the returned controller share them).
+    fn t_o_of<'v>(&self, v: &'v mut Variant) -> Result<&'v (StateSpace, Vec<c64>), String> {
+        if v.t_o.is_none() {
+            let t = self.t_o(&v.acc.controller)?;
+            let poles = t.poles().map_err(|e| e.to_string())?;
+            v.t_o = Some((t, poles));
+        }
+        Ok(v.t_o.as_ref().expect("just built"))
+    }
+
     /// `||T_o||_inf < 1 / output_margin`, by the single-level test (`None`: not required;
     /// a failed computation counts as not met).
-    fn margin_met(&self, k: &StateSpace) -> Option<bool> {
+    fn margin_met(&self, v: &mut Variant) -> Option<bool> {
         let m = self.opts.output_margin?;
+        let par = self.par;
         let met = self
-            .t_o(k)
-            .and_then(|t| below_level(&t, 1.0 / m, self.par))
+            .t_o_of(v)
+            .and_then(|(t, poles)| below_level(t, poles, 1.0 / m, par))
             .is_ok_and(|v| matches!(v, LevelTest::Below));
         Some(met)
     }
@@ -338,6 +352,7 @@ where
             acc,
             check,
             removed_poles,
+            t_o: None,
         })
     }
 
@@ -354,7 +369,8 @@ where
             .plant
             .lft_lower(&r.system, self.nmeas, self.ncon)
             .map_err(|e| format!("closed loop with the reduced controller: {e}"))?;
-        let abscissa = cl.spectral_abscissa().map_err(|e| e.to_string())?;
+        let poles = cl.poles().map_err(|e| e.to_string())?;
+        let abscissa = poles.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
         if !plumb_lti::stable_abscissa(abscissa, cl.a.as_ref()) {
             return Err(format!(
                 "removing {} fast mode(s) destabilises the closed loop (largest real part {abscissa:.3e})",
@@ -366,6 +382,7 @@ where
             closed_loop: cl,
             achieved: no_norm(),
             certified_below: None,
+            poles,
             x: central.acc.x.clone(),
             y: central.acc.y.clone(),
         };
@@ -454,7 +471,7 @@ where
             cand.central.as_mut()
         };
         if let Some(v) = slot.filter(|v| v.check.margin_met.is_none()) {
-            v.check.margin_met = self.margin_met(&v.acc.controller);
+            v.check.margin_met = self.margin_met(v);
         }
     }
 
@@ -564,8 +581,8 @@ where
         let mut v = cand.variant(reduce)?.clone();
         if v.acc.achieved.norm.is_nan() {
             let level = cand.level * (1.0 + self.norm_slack);
-            let verdict = full_norm(&v.acc.closed_loop).and_then(|hn| {
-                let hn = certify_at(&v.acc.closed_loop, hn, level);
+            let verdict = full_norm(&v.acc.closed_loop, &v.acc.poles).and_then(|hn| {
+                let hn = certify_at(&v.acc.closed_loop, &v.acc.poles, hn, level);
                 if hn.upper_bound <= level {
                     Ok(hn)
                 } else {
@@ -625,7 +642,7 @@ where
                 break;
             }
         }
-        let (index, variant, mut reason) = match chosen {
+        let (index, mut variant, mut reason) = match chosen {
             Some(c) => c,
             None => self.fallback(&mut seen),
         };
@@ -636,9 +653,9 @@ where
             ));
         }
         let output_margin = self.opts.output_margin.map(|_| {
-            self.t_o(&variant.acc.controller)
-                .and_then(|t| {
-                    t.hinf_norm_tol(MARGIN_REPORT_TOL)
+            self.t_o_of(&mut variant)
+                .and_then(|(t, poles)| {
+                    t.hinf_norm_with_poles(poles, MARGIN_REPORT_TOL)
                         .map_err(|e| e.to_string())
                 })
                 // the norm's upper bound: the margin reported is never above the true one

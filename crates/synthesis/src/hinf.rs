@@ -116,7 +116,7 @@
 //! [`crate::conditioning`]. With [`Conditioning::Off`] it is the central controller at
 //! `backoff * gamma_opt`.
 
-use faer::Mat;
+use faer::{c64, Mat};
 use plumb_dense::{
     cols, eye, hcat, inverse_checked as inv, mul, mul3, rows, scaled as scale, sigma_max,
     submatrix as block, symmetrise as sym, transposed as t, vcat, Parallelism,
@@ -748,7 +748,7 @@ fn verify_level(
                 d.failure = Some(LevelFailure::NormAboveGamma { achieved: c });
                 let mut achieved = no_norm();
                 achieved.upper_bound = c;
-                let acc = accepted(n, rl, k, cl, achieved, Some(c));
+                let acc = accepted(n, rl, k, cl, poles, achieved, Some(c));
                 return (d, Some(acc));
             }
         }
@@ -764,7 +764,7 @@ fn verify_level(
                 )));
                 return (d, None);
             }
-            Ok(v) => certify_at(&cl, v, level),
+            Ok(v) => certify_at(&cl, &poles, v, level),
             Err(e) => {
                 d.failure = Some(LevelFailure::Verification(e));
                 return (d, None);
@@ -785,7 +785,15 @@ fn verify_level(
             });
         }
     }
-    let acc = accepted(n, rl, k, cl, achieved, certified_below.then_some(level));
+    let acc = accepted(
+        n,
+        rl,
+        k,
+        cl,
+        poles,
+        achieved,
+        certified_below.then_some(level),
+    );
     (d, Some(acc))
 }
 
@@ -800,6 +808,7 @@ fn accepted(
     rl: &RiccatiLevel,
     k: StateSpace,
     cl: StateSpace,
+    poles: Vec<c64>,
     achieved: HinfNorm,
     certified_below: Option<f64>,
 ) -> Accepted {
@@ -814,6 +823,7 @@ fn accepted(
         closed_loop: cl,
         achieved,
         certified_below,
+        poles,
         x: unscale(&rl.x),
         y: y_orig,
     }
@@ -864,9 +874,9 @@ pub(crate) fn attach_interval(acc: &mut Accepted, level: f64) -> Result<(), Stri
     // warm-started from the coarser interval: its peak seeds the lower bound and its certified
     // upper end is not tested again (design hinf's returned interval: see benches/results)
     let mut hn = if earlier.norm.is_finite() {
-        full_norm_warm(&acc.closed_loop, &earlier)?
+        full_norm_warm(&acc.closed_loop, &acc.poles, &earlier)?
     } else {
-        full_norm(&acc.closed_loop)?
+        full_norm(&acc.closed_loop, &acc.poles)?
     };
     if earlier.norm.is_finite() {
         if earlier.upper_bound < hn.upper_bound {
@@ -884,7 +894,7 @@ pub(crate) fn attach_interval(acc: &mut Accepted, level: f64) -> Result<(), Stri
             hn.upper_bound = c;
             hn.rel_gap = c / hn.norm - 1.0;
         }
-        _ => hn = certify_at(&acc.closed_loop, hn, level),
+        _ => hn = certify_at(&acc.closed_loop, &acc.poles, hn, level),
     }
     acc.achieved = hn;
     Ok(())

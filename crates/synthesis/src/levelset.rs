@@ -15,7 +15,7 @@
 //! A level accepted here is still verified by the full norm computation before a controller
 //! is returned (see [`crate::hinf`]).
 
-use faer::Par;
+use faer::{c64, Par};
 use plumb_lti::StateSpace;
 
 /// Outcome of [`below_level`].
@@ -33,11 +33,20 @@ pub(crate) enum LevelTest {
 }
 
 /// Tests `||G||_inf < gamma` for a system `G` already known to be stable (see the module
-/// docs). Errors are reported as text (a failed verification). The structured eigenvalue
-/// solver is sequential: `par` is kept for the callers' uniformity.
-pub(crate) fn below_level(sys: &StateSpace, gamma: f64, par: Par) -> Result<LevelTest, String> {
+/// docs), whose poles (all of them, by `StateSpace::poles`) the caller has computed. Errors are
+/// reported as text (a failed verification). The structured eigenvalue solver is sequential:
+/// `par` is kept for the callers' uniformity.
+pub(crate) fn below_level(
+    sys: &StateSpace,
+    poles: &[c64],
+    gamma: f64,
+    par: Par,
+) -> Result<LevelTest, String> {
     let _ = par;
-    match sys.hinf_level_test(gamma).map_err(|e| e.to_string())? {
+    match sys
+        .hinf_level_test_with_poles(gamma, poles)
+        .map_err(|e| e.to_string())?
+    {
         plumb_lti::LevelTest::Below => Ok(LevelTest::Below),
         plumb_lti::LevelTest::Above { sigma, .. } => Ok(LevelTest::Above { sigma }),
         _ => Ok(LevelTest::Unresolved),
@@ -91,7 +100,7 @@ mod tests {
                 (h.upper_bound * (1.0 + 1e-9), true),
                 (norm * (1.0 - 1e-9), false),
             ] {
-                match below_level(&sys, level, Par::Seq).unwrap() {
+                match below_level(&sys, &sys.poles().unwrap(), level, Par::Seq).unwrap() {
                     LevelTest::Below => assert!(below, "n = {n}: norm {norm} not found above"),
                     LevelTest::Above { sigma } => {
                         assert!(!below, "n = {n}: {sigma} >= level {level} above the norm");

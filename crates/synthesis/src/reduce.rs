@@ -61,14 +61,15 @@ pub fn reduce_controller(
     })?;
     let kr = red.system;
     let cl = p.lft_lower(&kr, nmeas, ncon)?;
-    let abscissa = cl.spectral_abscissa()?;
+    let poles = cl.poles()?;
+    let abscissa = poles.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
     if !plumb_lti::stable_abscissa(abscissa, cl.a.as_ref()) {
         return Err(SynthesisError::ReducedUnstable {
             order: kr.nstates(),
             max_real_pole: abscissa,
         });
     }
-    let hn = full_norm(&cl).map_err(|detail| {
+    let hn = full_norm(&cl, &poles).map_err(|detail| {
         SynthesisError::Lti(LtiError::Numerical {
             what: "closed-loop norm with the reduced controller",
             detail,

@@ -279,13 +279,14 @@ fn fi_level(
             return (d, None);
         }
     };
-    let max_re = match cl.poles() {
-        Ok(p) => p.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max),
+    let poles = match cl.poles() {
+        Ok(p) => p,
         Err(e) => {
             d.failure = Some(LevelFailure::Verification(e.to_string()));
             return (d, None);
         }
     };
+    let max_re = poles.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
     d.closed_loop_max_real_pole = Some(max_re);
     if !plumb_lti::stable_abscissa(max_re, cl.a.as_ref()) {
         d.failure = Some(LevelFailure::ClosedLoopUnstable {
@@ -294,8 +295,8 @@ fn fi_level(
         return (d, None);
     }
     let level = gamma * (1.0 + norm_slack);
-    let h = match cl.hinf_norm() {
-        Ok(h) => crate::verified::certify_at(&cl, h, level),
+    let h = match cl.hinf_norm_with_poles(&poles, plumb_lti::HINF_TARGET_GAP) {
+        Ok(h) => crate::verified::certify_at(&cl, &poles, h, level),
         Err(e) => {
             d.failure = Some(LevelFailure::Verification(e.to_string()));
             return (d, None);

@@ -111,6 +111,10 @@ pub(crate) struct Accepted {
     pub achieved: HinfNorm,
     /// A level the structured level test certified the closed-loop norm below, when one did.
     pub certified_below: Option<f64>,
+    /// The closed loop's poles as `StateSpace::poles` computed them for its stability check:
+    /// the norm's interval and level tests of the same closed loop reuse them (the same
+    /// numbers they would compute, one eigenvalue problem of A fewer each).
+    pub poles: Vec<c64>,
     pub x: Mat<f64>,
     pub y: Mat<f64>,
 }
@@ -133,16 +137,21 @@ pub(crate) fn no_norm() -> HinfNorm {
 }
 
 /// The full closed-loop H-infinity norm (plumb-lti `hinf_norm`: a certified interval) of a
-/// closed loop already known to be stable.
-pub(crate) fn full_norm(cl: &StateSpace) -> Result<HinfNorm, String> {
-    cl.hinf_norm_tol(FULL_NORM_TOL).map_err(|e| e.to_string())
+/// closed loop already known to be stable, whose poles (all of them, by `StateSpace::poles`)
+/// its stability check computed.
+pub(crate) fn full_norm(cl: &StateSpace, poles: &[c64]) -> Result<HinfNorm, String> {
+    cl.hinf_norm_with_poles(poles, FULL_NORM_TOL)
+        .map_err(|e| e.to_string())
 }
 
 /// [`full_norm`] warm-started from an interval of the same closed loop computed before
 /// (plumb-lti `hinf_norm_warm`).
-pub(crate) fn full_norm_warm(cl: &StateSpace, earlier: &HinfNorm) -> Result<HinfNorm, String> {
-    let poles = cl.poles().map_err(|e| e.to_string())?;
-    cl.hinf_norm_warm(&poles, FULL_NORM_TOL, Some(earlier))
+pub(crate) fn full_norm_warm(
+    cl: &StateSpace,
+    poles: &[c64],
+    earlier: &HinfNorm,
+) -> Result<HinfNorm, String> {
+    cl.hinf_norm_warm(poles, FULL_NORM_TOL, Some(earlier))
         .map_err(|e| e.to_string())
 }
 
@@ -164,11 +173,11 @@ pub(crate) fn full_norm_with_poles(
 /// itself decides (a closed loop nearly all-pass at its level, as the central controller's near
 /// the optimum, has a norm closer to the level than the interval's gap); returns the interval
 /// with the tighter certified upper bound when the test certifies it.
-pub(crate) fn certify_at(cl: &StateSpace, mut hn: HinfNorm, level: f64) -> HinfNorm {
+pub(crate) fn certify_at(cl: &StateSpace, poles: &[c64], mut hn: HinfNorm, level: f64) -> HinfNorm {
     if hn.upper_bound <= level || !(hn.norm <= level) {
         return hn;
     }
-    if let Ok(LevelTest::Below) = cl.hinf_level_test(level) {
+    if let Ok(LevelTest::Below) = cl.hinf_level_test_with_poles(level, poles) {
         hn.upper_bound = level;
         hn.rel_gap = level / hn.norm - 1.0;
         hn.iterations += 1;

@@ -15,8 +15,10 @@ high-precision value and where, and whether it lies inside the interval: a sampl
 upper bound (no sweep proves one) and of the lower bound's being attained.
 
 Usage: mp_sweep.py --problems DIR --levels FILE [--cases a,b] [--points N] [--top K] [--dps D]
-(FILE: `hinf-levels CASE 1 --options default` output lines, one JSON object per case). Runs in
-benches/peers/.venv (numpy, mpmath).
+(FILE: `hinf-levels CASE 1 --options default` output lines, one JSON object per case), or
+mp_sweep.py --closed-loop FILE --at W1,W2,... [--dps D] to evaluate plumb's own closed loop
+(written by `hinf-check PLANT CONTROLLER FILE`) at given frequencies. Runs in
+benches/peers/.venv (numpy, scipy, mpmath).
 """
 
 import argparse
@@ -168,14 +170,27 @@ def check_case(prob, lev, points, top, dps):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--problems", required=True, type=Path)
-    ap.add_argument("--levels", required=True, type=Path)
+    ap.add_argument("--problems", type=Path)
+    ap.add_argument("--levels", type=Path)
+    ap.add_argument("--closed-loop", type=Path, default=None)
+    ap.add_argument("--at", default=None, help="frequencies (rad/s) for --closed-loop")
     ap.add_argument("--cases", default=None)
     ap.add_argument("--points", type=int, default=4000)
     ap.add_argument("--top", type=int, default=4)
     ap.add_argument("--dps", type=int, default=30)
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args()
+    if args.closed_loop:
+        mp.mp.dps = args.dps
+        cl = json.loads(args.closed_loop.read_text())
+        a, b, c, d = (np.array(cl[k], dtype=float) for k in "abcd")
+        for w in (float(x) for x in args.at.split(",")):
+            v, r = sigma_mp_refined(a, b, c, d, w)
+            print(json.dumps({"w": w, "sigma_mp": mp.nstr(v, args.dps), "sigma_double": sigma_double(a, b, c, d, w),
+                              "refinement_rel_residual": r}), flush=True)
+        return
+    if not (args.problems and args.levels):
+        ap.error("--problems and --levels are required without --closed-loop")
     levels = {}
     for line in args.levels.read_text().splitlines():
         if line.strip().startswith("{"):

@@ -35,6 +35,7 @@ pub mod error;
 pub mod evaluation;
 pub mod excite;
 pub mod freq;
+pub mod general;
 pub mod history;
 pub mod ida;
 pub mod model;
@@ -55,4 +56,6 @@ pub mod sweeps;
 pub mod units;
 
 pub use error::Error;
-pub use runner::{run_experiment, run_experiments, Completed, RunOptions};
+pub use runner::{
+    run_experiment, run_experiments, run_general, Completed, GeneralCompleted, RunOptions,
+};

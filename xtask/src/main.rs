@@ -257,6 +257,38 @@ fn main() -> ExitCode {
                 force,
                 allow_large,
             };
+            // general-building experiments (`[building]`) run on their own stages
+            let (general, configs): (Vec<PathBuf>, Vec<PathBuf>) = configs
+                .into_iter()
+                .partition(|p| xtask::general::is_general_file(p));
+            let mut general_failed = false;
+            for p in &general {
+                let one = xtask::RunOptions {
+                    out: opts.out.as_ref().map(|d| {
+                        if general.len() + configs.len() > 1 {
+                            d.join(p.file_stem().unwrap_or_default())
+                        } else {
+                            d.clone()
+                        }
+                    }),
+                    ..opts.clone()
+                };
+                match xtask::run_general(p, &one) {
+                    Ok(done) => {
+                        if !quiet {
+                            let _ = writeln!(std::io::stdout().lock(), "{}", done.screen_summary);
+                        }
+                        general_failed |= done.failed;
+                    }
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        return ExitCode::FAILURE;
+                    }
+                }
+            }
+            if configs.is_empty() {
+                return exit(general_failed);
+            }
             match xtask::run_experiments(&configs, &opts) {
                 Ok(done) => {
                     if !quiet {
@@ -266,7 +298,7 @@ fn main() -> ExitCode {
                             let _ = writeln!(out, "{}", d.screen_summary);
                         }
                     }
-                    exit(done.iter().any(|d| !d.summary.failures.is_empty()))
+                    exit(general_failed || done.iter().any(|d| !d.summary.failures.is_empty()))
                 }
                 Err(e) => {
                     eprintln!("error: {e}");

@@ -550,3 +550,53 @@ pub fn write_results(
         screen_summary,
     })
 }
+
+/// A finished general-building experiment ([`crate::general`]).
+#[derive(Debug, Clone)]
+pub struct GeneralCompleted {
+    pub name: String,
+    pub out_dir: PathBuf,
+    pub failed: bool,
+    pub seconds: f64,
+    pub screen_summary: String,
+}
+
+/// Loads, designs, runs and writes one general-building experiment (`[building]`) into
+/// [`output_dir`]: the stages of [`crate::general`], then the outputs
+/// ([`crate::output::general`]) written atomically.
+pub fn run_general(path: &Path, opts: &RunOptions) -> Result<GeneralCompleted, Error> {
+    let start = Instant::now();
+    let exp = crate::general::config::load(path)?;
+    let dest = output_dir(opts, &exp.name, false);
+    crate::out_dir::check(&dest, std::slice::from_ref(&exp.source), opts.force)
+        .map_err(output::OutputError::from)?;
+    let res = crate::general::run(&exp)?;
+    let stage = Staging::new(&dest)?;
+    output::general::write(&stage, &exp, &res)?;
+    let out_dir = stage.commit()?;
+    let seconds = start.elapsed().as_secs_f64();
+    let failed = res.designs.iter().any(|d| d.failure.is_some())
+        || res.runs.iter().any(|r| r.result.is_err());
+    let report = output::general::report(&exp, &res, &output::general::failures(&exp, &res));
+    // the verdicts (the bold lines at the top of the report) and where the results are
+    let verdicts: Vec<&str> = report.lines().filter(|l| l.starts_with("**")).collect();
+    let mut screen = String::new();
+    for v in &verdicts {
+        screen.push_str(v);
+        screen.push('\n');
+    }
+    screen.push_str(&format!(
+        "{}: {} designs, {} runs in {seconds:.1} s; results in {}",
+        exp.name,
+        res.designs.iter().filter(|d| d.law.is_some()).count(),
+        res.runs.len(),
+        out_dir.display()
+    ));
+    Ok(GeneralCompleted {
+        name: exp.name.clone(),
+        out_dir,
+        failed,
+        seconds,
+        screen_summary: screen,
+    })
+}

@@ -144,6 +144,16 @@ pub fn benchmark20_plastic_frame(
 ) -> Result<(crate::plastic::PlasticFrame, crate::Building), crate::StructureError> {
     let data = benchmark20_frame();
     let backbones = hinge_backbones(BENCHMARK20_HINGES_JSON)?;
+    Ok((plastic_frame(&data, &backbones)?, data.building()?))
+}
+
+/// The yielding frame of any frame data: a hinge at both ends of every beam-column with its
+/// section's backbone (`backbones` by section name, [`hinge_backbones`]); trusses stay elastic.
+/// Errors name the element whose section has no hinge data.
+pub fn plastic_frame(
+    data: &crate::frame_data::FrameData,
+    backbones: &crate::plastic::SectionBackbones,
+) -> Result<crate::plastic::PlasticFrame, crate::StructureError> {
     let (frame, _) = data.frame()?;
     let assembled = frame.assemble()?;
     let mut hinges = Vec::with_capacity(data.elements.len());
@@ -158,6 +168,5 @@ pub fn benchmark20_plastic_frame(
             )?),
         });
     }
-    let pf = crate::plastic::PlasticFrame::new(&frame, &assembled, &hinges)?;
-    Ok((pf, data.building()?))
+    crate::plastic::PlasticFrame::new(&frame, &assembled, &hinges)
 }

@@ -9,6 +9,7 @@ pub mod captions;
 pub mod device_figures;
 pub mod device_report;
 pub mod figures;
+pub mod general;
 pub mod ida_figures;
 pub mod ida_report;
 pub mod look;

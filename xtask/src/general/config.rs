@@ -1,0 +1,781 @@
+//! The experiment file of a general building (`[building]`): a frame file or user matrices,
+//! devices between floors, floor sensors, controllers and ground-motion cases. Parsed with
+//! unknown fields rejected and validated before any work, errors naming file, line and field
+//! (the same [`ConfigError`] as the shear-building schema; every field in configs/README.md).
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use plumb_structure::files::{read_building, MatrixFiles};
+use plumb_structure::frame_data::FrameData;
+use plumb_structure::plastic::PlasticFrame;
+use plumb_structure::{Actuators, Building, Damping, Floor, Sensor};
+
+use crate::config::{ConfigError, ConfigErrorKind as K, Locator};
+
+/// Bounds on the counts that drive memory and time.
+pub const MAX_DOF: usize = 5000;
+pub const MAX_DESIGN_MODES: usize = 60;
+pub const MAX_CASES: usize = 100;
+pub const MAX_DURATION_S: f64 = 3600.0;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Raw {
+    name: Spanned<String>,
+    #[serde(default)]
+    description: String,
+    building: Spanned<RawBuilding>,
+    actuators: Spanned<RawActuators>,
+    sensors: Spanned<RawSensors>,
+    controllers: Vec<Spanned<RawController>>,
+    excitations: Vec<Spanned<RawExcitation>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBuilding {
+    frame: Option<Spanned<String>>,
+    hinges: Option<Spanned<String>>,
+    mass: Option<Spanned<String>>,
+    stiffness: Option<Spanned<String>>,
+    damping_matrix: Option<Spanned<String>>,
+    ground_influence: Option<Spanned<String>>,
+    /// Degree of freedom (0-based) of each floor, bottom first (user matrices).
+    floor_dofs: Option<Spanned<Vec<usize>>>,
+    heights_m: Option<Spanned<Vec<f64>>>,
+    /// Rayleigh damping of user matrices without C: modes (1-based) and ratios.
+    rayleigh_modes: Option<Spanned<[usize; 2]>>,
+    rayleigh_ratios: Option<Spanned<[f64; 2]>>,
+    design_modes: Spanned<usize>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawActuators {
+    devices_per_story: Spanned<Vec<usize>>,
+    unit_n: Spanned<f64>,
+    capacity_n: Spanned<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSensors {
+    floors: Spanned<Vec<usize>>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum RawKind {
+    None,
+    BenchmarkLqg,
+    Hinf,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawController {
+    name: String,
+    kind: RawKind,
+    sample_time_s: Option<Spanned<f64>>,
+    // benchmark_lqg (ctrlr_20.m's names: q1, r1, SW, SV)
+    acceleration_weight: Option<Spanned<f64>>,
+    force_weight: Option<Spanned<f64>>,
+    ground_intensity: Option<Spanned<f64>>,
+    noise_intensity: Option<Spanned<f64>>,
+    // hinf
+    #[serde(default)]
+    sync: bool,
+    alpha: Option<Spanned<f64>>,
+    displacement_weight: Option<Spanned<f64>>,
+    effort_weight: Option<Spanned<f64>>,
+    noise_gain: Option<Spanned<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawExcitation {
+    name: String,
+    file: Spanned<String>,
+    scale: Spanned<f64>,
+    duration_s: Spanned<f64>,
+}
+
+/// Where the building came from.
+#[derive(Debug, Clone)]
+pub enum Source {
+    Frame(PathBuf),
+    Matrices(MatrixFiles),
+}
+
+/// How a controller is designed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Kind {
+    None,
+    /// The benchmark's sample controller (ctrlr_20.m): LQR on the absolute floor
+    /// accelerations, Kalman filter on the sensors.
+    BenchmarkLqg {
+        q: f64,
+        r: f64,
+        sw: f64,
+        sv: f64,
+    },
+    /// H-infinity on the design model, z = [w_d (I + alpha T) q (or w_d q); w_e u].
+    Hinf {
+        sync: bool,
+        alpha: f64,
+        displacement_weight: f64,
+        effort_weight: f64,
+        noise_gain: f64,
+    },
+}
+
+#[derive(Debug, Clone)]
+pub struct Controller {
+    pub name: String,
+    pub kind: Kind,
+    /// The digital controller's sample time (s): a multiple of the record step.
+    pub sample_time_s: f64,
+    /// The experiment file and the line of the controller's table (for errors).
+    pub source: PathBuf,
+    pub line: usize,
+}
+
+#[derive(Debug, Clone)]
+pub struct Case {
+    pub name: String,
+    pub file: PathBuf,
+    pub scale: f64,
+    pub duration_s: f64,
+    /// The ground acceleration at 0.01 s from t = 0 to `duration_s` (m/s^2, scaled).
+    pub ag: Vec<f64>,
+}
+
+/// A validated general-building experiment.
+pub struct GeneralExperiment {
+    pub source: PathBuf,
+    pub name: String,
+    pub description: String,
+    pub origin: Source,
+    pub building: Building,
+    /// The yielding frame (hinges given), else None: the cases run on the linear building.
+    pub plastic: Option<PlasticFrame>,
+    pub design_modes: usize,
+    pub devices_per_story: Vec<usize>,
+    pub unit_n: f64,
+    pub capacity_n: f64,
+    pub sensor_floors: Vec<usize>,
+    pub controllers: Vec<Controller>,
+    pub cases: Vec<Case>,
+}
+
+impl GeneralExperiment {
+    /// The devices between floors (one control per story: the force of one of its devices).
+    pub fn actuators(&self, unit_n: f64) -> Actuators {
+        let stories: Vec<usize> = (1..=self.devices_per_story.len()).collect();
+        Actuators::inter_story_devices(
+            self.building.nfloors(),
+            &stories,
+            &self.devices_per_story,
+            unit_n,
+        )
+        .expect("validated: one positive count per story")
+    }
+    /// The accelerometers.
+    pub fn sensors(&self, noise_gain: f64) -> Vec<Sensor> {
+        self.sensor_floors
+            .iter()
+            .map(|&f| Sensor::absolute_acceleration(f, noise_gain))
+            .collect()
+    }
+}
+
+/// The record step of the cases (the benchmark's 0.01 s).
+pub const DT: f64 = 0.01;
+
+/// Whether experiment text has a top-level `[building]` table (a general-building experiment).
+pub fn is_general(text: &str) -> bool {
+    toml::from_str::<toml::Table>(text)
+        .map(|t| t.contains_key("building"))
+        .unwrap_or(false)
+}
+
+/// Reads and validates a general-building experiment file.
+pub fn load(path: &Path) -> Result<GeneralExperiment, ConfigError> {
+    let text = crate::config::read_text(path)?;
+    parse(path, &text)
+}
+
+fn dir_of(path: &Path) -> PathBuf {
+    path.parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+        .to_owned()
+}
+
+/// Parses and validates; files are relative to the config's folder.
+pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> {
+    let loc = Locator {
+        file: path.to_owned(),
+        text: text.to_owned(),
+    };
+    let raw: Raw = toml::from_str(text).map_err(|e| loc.from_toml(&e))?;
+    let dir = dir_of(path);
+    let err = |span: std::ops::Range<usize>, field: &str, kind, msg: String, hint: Option<&str>| {
+        loc.error(span, field, kind, msg, hint)
+    };
+    let name = raw.name.get_ref().trim().to_owned();
+    if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
+        return Err(err(
+            raw.name.span(),
+            "name",
+            K::Invalid,
+            format!("`{name}` cannot name an output folder"),
+            Some("letters, digits, `-` and `_`"),
+        ));
+    }
+    let b = raw.building.get_ref();
+    let bspan = raw.building.span();
+    let file_of = |s: &Spanned<String>, field: &str| -> Result<PathBuf, ConfigError> {
+        let p = dir.join(s.get_ref());
+        if p.is_file() {
+            Ok(p)
+        } else {
+            Err(err(
+                s.span(),
+                field,
+                K::MissingRecord,
+                format!("file `{}` not found", p.display()),
+                Some("paths are relative to the experiment file's folder"),
+            ))
+        }
+    };
+    let (origin, building, plastic) = match (&b.frame, &b.mass) {
+        (Some(_), Some(m)) => {
+            return Err(err(
+                m.span(),
+                "building.mass",
+                K::Invalid,
+                "give either `frame` or the matrices `mass` and `stiffness`, not both".into(),
+                None,
+            ))
+        }
+        (None, None) => {
+            return Err(err(
+                bspan,
+                "building",
+                K::MissingField,
+                "no building: give `frame` (a frame file) or `mass` and `stiffness` (matrix files)"
+                    .into(),
+                None,
+            ))
+        }
+        (Some(f), None) => {
+            for (v, field) in [
+                (b.stiffness.is_some(), "stiffness"),
+                (b.damping_matrix.is_some(), "damping_matrix"),
+                (b.ground_influence.is_some(), "ground_influence"),
+                (b.floor_dofs.is_some(), "floor_dofs"),
+                (b.heights_m.is_some(), "heights_m"),
+                (b.rayleigh_modes.is_some(), "rayleigh_modes"),
+                (b.rayleigh_ratios.is_some(), "rayleigh_ratios"),
+            ] {
+                if v {
+                    return Err(err(
+                        bspan.clone(),
+                        &format!("building.{field}"),
+                        K::Invalid,
+                        format!("`{field}` belongs to user matrices; a frame file gives its own"),
+                        None,
+                    ));
+                }
+            }
+            let p = file_of(f, "building.frame")?;
+            let text = std::fs::read_to_string(&p).map_err(|e| {
+                err(
+                    f.span(),
+                    "building.frame",
+                    K::Io,
+                    format!("{}: {e}", p.display()),
+                    None,
+                )
+            })?;
+            let model = |e: &dyn std::fmt::Display| {
+                err(
+                    f.span(),
+                    "building.frame",
+                    K::Invalid,
+                    format!("{}: {e}", p.display()),
+                    None,
+                )
+            };
+            let data = FrameData::from_json_str(&text, &p).map_err(|e| model(&e))?;
+            if data.nodes.len() * 3 > MAX_DOF {
+                return Err(model(&format!(
+                    "{} nodes: more than plumb's {MAX_DOF} degrees of freedom",
+                    data.nodes.len()
+                )));
+            }
+            let building = data.building().map_err(|e| model(&e))?;
+            let plastic = match &b.hinges {
+                None => None,
+                Some(h) => {
+                    let hp = file_of(h, "building.hinges")?;
+                    let htext = std::fs::read_to_string(&hp).map_err(|e| {
+                        err(
+                            h.span(),
+                            "building.hinges",
+                            K::Io,
+                            format!("{}: {e}", hp.display()),
+                            None,
+                        )
+                    })?;
+                    let hinge = |e: &dyn std::fmt::Display| {
+                        err(
+                            h.span(),
+                            "building.hinges",
+                            K::Invalid,
+                            format!("{}: {e}", hp.display()),
+                            None,
+                        )
+                    };
+                    let backbones =
+                        plumb_structure::presets::hinge_backbones(&htext).map_err(|e| hinge(&e))?;
+                    Some(
+                        plumb_structure::presets::plastic_frame(&data, &backbones)
+                            .map_err(|e| hinge(&e))?,
+                    )
+                }
+            };
+            (Source::Frame(p), building, plastic)
+        }
+        (None, Some(m)) => {
+            if let Some(h) = &b.hinges {
+                return Err(err(
+                    h.span(),
+                    "building.hinges",
+                    K::Invalid,
+                    "plastic hinges need a frame file (`frame`), not matrices".into(),
+                    None,
+                ));
+            }
+            let missing = |field: &str| {
+                err(
+                    bspan.clone(),
+                    &format!("building.{field}"),
+                    K::MissingField,
+                    format!("user matrices need `{field}`"),
+                    None,
+                )
+            };
+            let k = b.stiffness.as_ref().ok_or_else(|| missing("stiffness"))?;
+            let dofs = b.floor_dofs.as_ref().ok_or_else(|| missing("floor_dofs"))?;
+            let heights = b.heights_m.as_ref().ok_or_else(|| missing("heights_m"))?;
+            let files = MatrixFiles {
+                m: file_of(m, "building.mass")?,
+                k: file_of(k, "building.stiffness")?,
+                c: b.damping_matrix
+                    .as_ref()
+                    .map(|c| file_of(c, "building.damping_matrix"))
+                    .transpose()?,
+                r: b.ground_influence
+                    .as_ref()
+                    .map(|r| file_of(r, "building.ground_influence"))
+                    .transpose()?,
+            };
+            let damping = match (&b.rayleigh_modes, &b.rayleigh_ratios, &files.c) {
+                (Some(_), _, Some(_)) | (_, Some(_), Some(_)) => {
+                    return Err(err(
+                        bspan,
+                        "building.rayleigh_modes",
+                        K::Invalid,
+                        "give either `damping_matrix` or Rayleigh damping, not both".into(),
+                        None,
+                    ))
+                }
+                (Some(mo), Some(ra), None) => Damping::Rayleigh {
+                    mode_i: mo.get_ref()[0],
+                    ratio_i: ra.get_ref()[0],
+                    mode_j: mo.get_ref()[1],
+                    ratio_j: ra.get_ref()[1],
+                },
+                (None, None, _) => Damping::None,
+                _ => {
+                    return Err(err(
+                        bspan,
+                        "building.rayleigh_modes",
+                        K::MissingField,
+                        "Rayleigh damping needs both `rayleigh_modes` and `rayleigh_ratios`".into(),
+                        None,
+                    ))
+                }
+            };
+            if dofs.get_ref().len() != heights.get_ref().len() {
+                return Err(err(
+                    heights.span(),
+                    "building.heights_m",
+                    K::Length,
+                    format!(
+                        "{} heights for {} floors (`floor_dofs`)",
+                        heights.get_ref().len(),
+                        dofs.get_ref().len()
+                    ),
+                    None,
+                ));
+            }
+            let floors: Vec<Floor> = dofs
+                .get_ref()
+                .iter()
+                .enumerate()
+                .map(|(i, &d)| Floor::dof(format!("floor {}", i + 1), d))
+                .collect();
+            let building =
+                read_building(&files, floors, heights.get_ref(), &damping).map_err(|e| {
+                    err(
+                        m.span(),
+                        "building",
+                        K::Invalid,
+                        e.to_string(),
+                        Some("the file and field named are the ones at fault"),
+                    )
+                })?;
+            if building.ndof() > MAX_DOF {
+                return Err(err(
+                    m.span(),
+                    "building.mass",
+                    K::Invalid,
+                    format!(
+                        "{} degrees of freedom: more than plumb's {MAX_DOF}",
+                        building.ndof()
+                    ),
+                    None,
+                ));
+            }
+            (Source::Matrices(files), building, None)
+        }
+    };
+    let nf = building.nfloors();
+    let modes = *b.design_modes.get_ref();
+    if modes == 0 || modes > building.ndof().min(MAX_DESIGN_MODES) {
+        return Err(err(
+            b.design_modes.span(),
+            "building.design_modes",
+            K::Invalid,
+            format!(
+                "{modes} modes: the design model keeps 1 to {} modes",
+                building.ndof().min(MAX_DESIGN_MODES)
+            ),
+            None,
+        ));
+    }
+
+    let a = raw.actuators.get_ref();
+    let dev = a.devices_per_story.get_ref();
+    if dev.len() != nf {
+        return Err(err(
+            a.devices_per_story.span(),
+            "actuators.devices_per_story",
+            K::Length,
+            format!("{} stories listed, the building has {nf} floors", dev.len()),
+            Some("one count per story, story 1 first (0 is not allowed)"),
+        ));
+    }
+    if let Some(i) = dev.iter().position(|&d| d == 0 || d > 1000) {
+        return Err(err(
+            a.devices_per_story.span(),
+            "actuators.devices_per_story",
+            K::NonPositive,
+            format!("story {}: {} devices (1 to 1000)", i + 1, dev[i]),
+            None,
+        ));
+    }
+    for (v, s, field) in [
+        (*a.unit_n.get_ref(), a.unit_n.span(), "actuators.unit_n"),
+        (
+            *a.capacity_n.get_ref(),
+            a.capacity_n.span(),
+            "actuators.capacity_n",
+        ),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(err(
+                s,
+                field,
+                K::NonPositive,
+                format!("{v} must be positive"),
+                None,
+            ));
+        }
+    }
+    let sf = raw.sensors.get_ref().floors.get_ref();
+    let sspan = raw.sensors.get_ref().floors.span();
+    if sf.is_empty() || sf.len() > nf {
+        return Err(err(
+            sspan,
+            "sensors.floors",
+            K::Length,
+            format!("{} sensors: 1 to {nf}", sf.len()),
+            None,
+        ));
+    }
+    if let Some(&f) = sf.iter().find(|&&f| f == 0 || f > nf) {
+        return Err(err(
+            sspan,
+            "sensors.floors",
+            K::FloorOutOfRange,
+            format!("floor {f} is not in 1..={nf}"),
+            None,
+        ));
+    }
+
+    let mut controllers = Vec::new();
+    for (i, c) in raw.controllers.iter().enumerate() {
+        let cs = c.span();
+        let c = c.get_ref();
+        let field = |f: &str| format!("controllers[{i}].{f}");
+        if controllers.iter().any(|o: &Controller| o.name == c.name) || c.name.is_empty() {
+            return Err(err(
+                cs,
+                &field("name"),
+                K::Reference,
+                format!(
+                    "`{}`: controller names must be unique and not empty",
+                    c.name
+                ),
+                None,
+            ));
+        }
+        let positive = |v: &Option<Spanned<f64>>, f: &str, default: f64| {
+            let x = v.as_ref().map_or(default, |s| *s.get_ref());
+            if x.is_finite() && x > 0.0 {
+                Ok(x)
+            } else {
+                Err(err(
+                    v.as_ref().map_or(cs.clone(), |s| s.span()),
+                    &field(f),
+                    K::NonPositive,
+                    format!("{x} must be positive"),
+                    None,
+                ))
+            }
+        };
+        let not_for = |v: bool, f: &str, kind: &str| {
+            if v {
+                Err(err(
+                    cs.clone(),
+                    &field(f),
+                    K::Invalid,
+                    format!("`{f}` has no effect on a `{kind}` controller"),
+                    None,
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        let lqg_fields = c.acceleration_weight.is_some()
+            || c.force_weight.is_some()
+            || c.ground_intensity.is_some()
+            || c.noise_intensity.is_some();
+        let hinf_fields = c.sync
+            || c.alpha.is_some()
+            || c.displacement_weight.is_some()
+            || c.effort_weight.is_some()
+            || c.noise_gain.is_some();
+        let kind = match c.kind {
+            RawKind::None => {
+                not_for(lqg_fields || hinf_fields, "kind", "none")?;
+                not_for(c.sample_time_s.is_some(), "sample_time_s", "none")?;
+                Kind::None
+            }
+            RawKind::BenchmarkLqg => {
+                not_for(hinf_fields, "sync", "benchmark_lqg")?;
+                Kind::BenchmarkLqg {
+                    q: positive(&c.acceleration_weight, "acceleration_weight", 3e9)?,
+                    r: positive(&c.force_weight, "force_weight", 1.0 / 16.0)?,
+                    sw: positive(&c.ground_intensity, "ground_intensity", 25.0)?,
+                    sv: positive(&c.noise_intensity, "noise_intensity", 1.0)?,
+                }
+            }
+            RawKind::Hinf => {
+                not_for(lqg_fields, "acceleration_weight", "hinf")?;
+                let alpha = c.alpha.as_ref().map_or(1.0, |s| *s.get_ref());
+                if !alpha.is_finite() || (!c.sync && c.alpha.is_some()) {
+                    return Err(err(
+                        c.alpha.as_ref().map_or(cs.clone(), |s| s.span()),
+                        &field("alpha"),
+                        K::Invalid,
+                        "`alpha` is finite and only for `sync = true`".into(),
+                        None,
+                    ));
+                }
+                Kind::Hinf {
+                    sync: c.sync,
+                    alpha,
+                    displacement_weight: positive(
+                        &c.displacement_weight,
+                        "displacement_weight",
+                        100.0,
+                    )?,
+                    effort_weight: positive(&c.effort_weight, "effort_weight", 1.0)?,
+                    noise_gain: positive(&c.noise_gain, "noise_gain", 0.01)?,
+                }
+            }
+        };
+        let sample_time_s = positive(&c.sample_time_s, "sample_time_s", DT)?;
+        let ratio = sample_time_s / DT;
+        if (ratio - ratio.round()).abs() > 1e-9 * ratio || ratio.round() < 1.0 || ratio > 100.0 {
+            return Err(err(
+                c.sample_time_s.as_ref().map_or(cs.clone(), |s| s.span()),
+                &field("sample_time_s"),
+                K::Invalid,
+                format!("{sample_time_s} s is not a multiple (1 to 100) of the record step {DT} s"),
+                None,
+            ));
+        }
+        controllers.push(Controller {
+            name: c.name.clone(),
+            kind,
+            sample_time_s,
+            source: path.to_owned(),
+            line: loc.line_col(cs.start).0,
+        });
+    }
+    if !controllers.iter().any(|c| c.kind == Kind::None) {
+        return Err(err(
+            0..0,
+            "controllers",
+            K::MissingField,
+            "no `kind = \"none\"` controller: the criteria are normalised by the uncontrolled runs"
+                .into(),
+            None,
+        ));
+    }
+
+    if raw.excitations.is_empty() || raw.excitations.len() > MAX_CASES {
+        return Err(err(
+            0..0,
+            "excitations",
+            K::Length,
+            format!("{} cases: 1 to {MAX_CASES}", raw.excitations.len()),
+            None,
+        ));
+    }
+    let mut cases: Vec<Case> = Vec::new();
+    for (i, e) in raw.excitations.iter().enumerate() {
+        let es = e.span();
+        let e = e.get_ref();
+        let field = |f: &str| format!("excitations[{i}].{f}");
+        if cases.iter().any(|o| o.name == e.name) || e.name.is_empty() {
+            return Err(err(
+                es,
+                &field("name"),
+                K::Reference,
+                format!("`{}`: case names must be unique and not empty", e.name),
+                None,
+            ));
+        }
+        let (scale, duration) = (*e.scale.get_ref(), *e.duration_s.get_ref());
+        if !(scale.is_finite() && scale > 0.0 && scale <= 10.0) {
+            return Err(err(
+                e.scale.span(),
+                &field("scale"),
+                K::Invalid,
+                format!("{scale}: the intensity is in (0, 10]"),
+                None,
+            ));
+        }
+        if !(duration.is_finite() && duration >= 2.0 * DT && duration <= MAX_DURATION_S) {
+            return Err(err(
+                e.duration_s.span(),
+                &field("duration_s"),
+                K::Invalid,
+                format!("{duration} s: 0.02 to {MAX_DURATION_S} s"),
+                None,
+            ));
+        }
+        let path = crate::config::resolve_path(path, e.file.get_ref()).map_err(|tried| {
+            err(
+                e.file.span(),
+                &field("file"),
+                K::MissingRecord,
+                format!(
+                    "record not found (tried {})",
+                    tried
+                        .iter()
+                        .map(|p| p.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+                None,
+            )
+        })?;
+        let ag = read_points(&path, &e.name, scale, duration)
+            .map_err(|m| err(e.file.span(), &field("file"), K::Invalid, m, None))?;
+        cases.push(Case {
+            name: e.name.clone(),
+            file: path,
+            scale,
+            duration_s: duration,
+            ag,
+        });
+    }
+    Ok(GeneralExperiment {
+        source: path.to_owned(),
+        name,
+        description: raw.description,
+        origin,
+        building,
+        plastic,
+        design_modes: modes,
+        devices_per_story: dev.clone(),
+        unit_n: *a.unit_n.get_ref(),
+        capacity_n: *a.capacity_n.get_ref(),
+        sensor_floors: sf.clone(),
+        controllers,
+        cases,
+    })
+}
+
+/// A two-column CSV record `time_s,accel_m_s2` (a header line), interpolated linearly at
+/// [`DT`] from t = 0 to `duration` (zero after its last point), times `scale`.
+fn read_points(path: &Path, name: &str, scale: f64, duration: f64) -> Result<Vec<f64>, String> {
+    let meta = std::fs::metadata(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    if meta.len() > 64 << 20 {
+        return Err(format!("{}: larger than 64 MiB", path.display()));
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let (mut t, mut a) = (Vec::new(), Vec::new());
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || (i == 0 && line.starts_with(|c: char| c.is_alphabetic())) {
+            continue;
+        }
+        let mut it = line.split(',').map(str::trim);
+        let (Some(x), Some(y), None) = (it.next(), it.next(), it.next()) else {
+            return Err(format!(
+                "{} line {}: expected two columns `time_s,accel_m_s2`",
+                path.display(),
+                i + 1
+            ));
+        };
+        let parse = |s: &str| {
+            s.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    format!(
+                        "{} line {}: `{s}` is not a finite number",
+                        path.display(),
+                        i + 1
+                    )
+                })
+        };
+        t.push(parse(x)?);
+        a.push(parse(y)?);
+    }
+    let r = plumb_excitation::Record::from_points(name, &t, &a, DT, duration)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(r.accel_mps2.iter().map(|v| v * scale).collect())
+}

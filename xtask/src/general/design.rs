@@ -1,0 +1,287 @@
+//! Controllers of a general building, designed on its modal truncation (the design model)
+//! and discretised by zero-order hold at their sample time: the benchmark's sample LQG
+//! (Ohtori et al. 2004, its `ctrlr_20.m`) and plumb's (synchronised) H-infinity design.
+
+use faer::Mat;
+
+use plumb_lti::{DigitalController, Discretisation, StateSpace};
+use plumb_structure::StructuralModel;
+use plumb_sync::{Alpha, RegulatedOutputs};
+use plumb_synthesis::{hinfsyn, lqe, lqr, HinfOptions};
+
+use super::config::{Controller, GeneralExperiment, Kind};
+use crate::Error;
+
+/// A designed digital controller: `u_k = C xk_k + D y_k`, `xk_(k+1) = A xk_k + B y_k`, y the
+/// absolute accelerations of the sensor floors (m/s^2), u the force of one device per story
+/// in units of `unit_n` newtons.
+#[derive(Debug, Clone)]
+pub struct Law {
+    pub a: Mat<f64>,
+    pub b: Mat<f64>,
+    pub c: Mat<f64>,
+    pub d: Mat<f64>,
+    pub sample_time_s: f64,
+    pub unit_n: f64,
+    /// The continuous controller (its states: J17).
+    pub continuous: StateSpace,
+    /// When the design took the sensors without their direct feed of the forces: that feed
+    /// (ny x nu, per control unit), which the loop subtracts from each reading with the force
+    /// applied over the interval before it.
+    pub feedthrough: Option<Mat<f64>>,
+}
+
+/// What summary.json reports of a design.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct DesignInfo {
+    pub design_states: usize,
+    pub controller_states: usize,
+    pub gamma: Option<f64>,
+    pub gamma_opt: Option<f64>,
+    pub achieved_hinf_norm: Option<f64>,
+    /// Stability of the continuous loop on the design model, and of the discrete controller.
+    pub design_loop_stable: bool,
+    pub discrete_controller_spectral_radius: f64,
+    /// The sampled loop of the digital controller with the full building (linear, no
+    /// clipping; plumb-lti `DigitalController::closed_loop`): its spectral radius and verdict.
+    pub full_loop_spectral_radius: f64,
+    pub full_loop_stable: bool,
+}
+
+fn err(c: &Controller, what: &str, e: impl std::fmt::Display) -> Error {
+    Error::Design {
+        origin: Box::new(crate::config::Origin {
+            file: c.source.clone(),
+            line: c.line,
+            table: format!("[[controllers]] name = \"{}\"", c.name),
+        }),
+        controller: c.name.clone(),
+        detail: format!("{what}: {e}"),
+        hint: "check the design model's modes, the weights and the sensor floors".into(),
+    }
+}
+
+fn serr(c: &Controller) -> impl Fn(plumb_structure::StructureError) -> Error + '_ {
+    move |e| err(c, "design model", e)
+}
+
+/// The design model of the experiment (its modal truncation with the devices, controls in
+/// `unit_n` N, and the accelerometers) and the full building's model with the same devices and
+/// sensors.
+pub fn design_model(
+    exp: &GeneralExperiment,
+    c: &Controller,
+    unit_n: f64,
+    noise_gain: f64,
+) -> Result<(StructuralModel, StructuralModel), Error> {
+    let reduced = exp
+        .building
+        .modal_truncation(exp.design_modes)
+        .map_err(serr(c))?;
+    let (act, sensors) = (exp.actuators(unit_n), exp.sensors(noise_gain));
+    let mut m = reduced.building.model(&act, &sensors).map_err(serr(c))?;
+    // The accelerometers' direct feed of the device forces is the full building's
+    // W M^-1 W' B (1/m_i on a floor's lumped mass, as the benchmark's red_mod.mat has it), not
+    // the truncated modes' share of it: the residual modes respond to a force step at once.
+    let full = exp.building.model(&act, &sensors).map_err(serr(c))?;
+    m.d_sensor_force = full.d_sensor_force.clone();
+    m.abs_acceleration.1 = full.abs_acceleration.1.clone();
+    Ok((m, full))
+}
+
+/// Designs controller `c` (not `none`).
+pub fn design(exp: &GeneralExperiment, c: &Controller) -> Result<(Law, DesignInfo), Error> {
+    match &c.kind {
+        Kind::None => Err(err(c, "design", "an uncontrolled run has no controller")),
+        Kind::BenchmarkLqg { q, r, sw, sv } => benchmark_lqg(exp, c, *q, *r, *sw, *sv),
+        Kind::Hinf {
+            sync,
+            alpha,
+            displacement_weight,
+            effort_weight,
+            noise_gain,
+        } => hinf(
+            exp,
+            c,
+            *sync,
+            *alpha,
+            *displacement_weight,
+            *effort_weight,
+            *noise_gain,
+        ),
+    }
+}
+
+/// ctrlr_20.m: `lqry` on the absolute floor accelerations (Q = q I, R = r I per device force in
+/// N), the Kalman filter from the sensors with the ground acceleration as process noise of
+/// intensity `sw` and measurement noise `sv I`, `u = -K x_hat`.
+fn benchmark_lqg(
+    exp: &GeneralExperiment,
+    c: &Controller,
+    q: f64,
+    r: f64,
+    sw: f64,
+    sv: f64,
+) -> Result<(Law, DesignInfo), Error> {
+    let (m, full) = design_model(exp, c, 1.0, 1.0)?;
+    let (ca, da) = (&m.abs_acceleration.0, &m.abs_acceleration.1);
+    let nu = m.ncontrols();
+    // lqry: z = Ca x + Da u weighted by q: Qx = q Ca'Ca, R + q Da'Da, S = q Ca'Da
+    let qx = (ca.transpose() * ca) * faer::Scale(q);
+    let rr = Mat::<f64>::identity(nu, nu) * faer::Scale(r) + (da.transpose() * da) * faer::Scale(q);
+    let s = (ca.transpose() * da) * faer::Scale(q);
+    let k = lqr(
+        m.a.as_ref(),
+        m.b_force.as_ref(),
+        qx.as_ref(),
+        rr.as_ref(),
+        Some(s.as_ref()),
+    )
+    .map_err(|e| err(c, "LQR", e))?;
+    let ny = m.nsensors();
+    let qn = Mat::from_fn(1, 1, |_, _| sw);
+    let rn = Mat::<f64>::identity(ny, ny) * faer::Scale(sv);
+    let l = lqe(
+        m.a.as_ref(),
+        m.b_ground.as_ref(),
+        m.c_sensor.as_ref(),
+        qn.as_ref(),
+        rn.as_ref(),
+        None,
+    )
+    .map_err(|e| err(c, "Kalman filter", e))?;
+    // x_hat' = A x_hat + B u + L (y - Cs x_hat - Ds u), u = -K x_hat
+    let bk = &m.b_force * &k.k;
+    let lc = &l.l * &m.c_sensor;
+    let ldk = &l.l * (&m.d_sensor_force * &k.k);
+    let ac = &m.a - &bk - &lc + &ldk;
+    let cc = &k.k * faer::Scale(-1.0);
+    let k_ss = StateSpace::new(ac, l.l.clone(), cc, Mat::zeros(nu, ny))
+        .map_err(|e| err(c, "controller", e))?;
+    finish(c, &m, &full, k_ss, 1.0, None, None)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn hinf(
+    exp: &GeneralExperiment,
+    c: &Controller,
+    sync: bool,
+    alpha: f64,
+    wd: f64,
+    we: f64,
+    noise_gain: f64,
+) -> Result<(Law, DesignInfo), Error> {
+    let (mut m, full) = design_model(exp, c, exp.unit_n, noise_gain)?;
+    // The accelerometers' direct feed of the forces is known (the forces are the controller's
+    // own): the controller reads y - D22 u, so that it is designed, and runs, with D22 = 0. A
+    // controller with a feedthrough would otherwise close the sampled loop u_k = Dk D22
+    // u_(k-1) + ... through the hold, unstable when the spectral radius of Dk D22 exceeds 1
+    // (the continuous design sees (I - D22 Dk)^-1 instead).
+    let zero = Mat::zeros(m.nsensors(), m.ncontrols());
+    let feedthrough = std::mem::replace(&mut m.d_sensor_force, zero);
+    let reg = RegulatedOutputs::new(m.nfloors(), m.ncontrols());
+    let reg = if sync {
+        reg.coupled_error(Alpha::Scalar(alpha), wd)
+    } else {
+        reg.displacement(wd)
+    }
+    .effort(we)
+    .build()
+    .map_err(|e| err(c, "regulated outputs", e))?;
+    let c1 = m.lift_floor_rows(&reg.c1).map_err(serr(c))?;
+    let p = m
+        .generalised_plant(&[], &c1, &reg.d12, &reg.names)
+        .map_err(serr(c))?;
+    let sol = hinfsyn(&p, m.nsensors(), m.ncontrols(), &HinfOptions::default())
+        .map_err(|e| err(c, "hinfsyn", e))?;
+    let levels = (sol.gamma, sol.gamma_opt, sol.achieved_norm);
+    finish(
+        c,
+        &m,
+        &full,
+        sol.controller,
+        exp.unit_n,
+        Some(levels),
+        Some(feedthrough),
+    )
+}
+
+/// The loop on the design model (u = K y positive feedback, no noise), the ZOH controller
+/// and the design's numbers.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    c: &Controller,
+    m: &StructuralModel,
+    full: &StructuralModel,
+    k: StateSpace,
+    unit_n: f64,
+    levels: Option<(f64, f64, f64)>,
+    feedthrough: Option<Mat<f64>>,
+) -> Result<(Law, DesignInfo), Error> {
+    // the loop on the design model (no regulated outputs): u = K y, y = Cs x + Ds u
+    let nx = m.nstates();
+    let nk = k.nstates();
+    let p = m
+        .generalised_plant(&[], &Mat::zeros(0, nx), &Mat::zeros(0, m.ncontrols()), &[])
+        .map_err(serr(c))?;
+    let cl = p
+        .lft_lower(&k, m.nsensors(), m.ncontrols())
+        .map_err(|e| err(c, "design loop", e))?;
+    let design_loop_stable = cl.is_stable().map_err(|e| err(c, "design loop", e))?;
+    let d = k
+        .c2d_zoh(c.sample_time_s)
+        .map_err(|e| err(c, "zero-order hold", e))?;
+    let radius = plumb_riccati::schur::eigvals(d.a.as_ref())
+        .map_err(|e| err(c, "discrete controller poles", e))?
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max);
+    let digital = DigitalController::new(&k, c.sample_time_s, Discretisation::Zoh, 0)
+        .map_err(|e| err(c, "zero-order hold", e))?;
+    // with the compensated readings the full building's sensors have no direct feed left
+    let mut full = full.clone();
+    if feedthrough.is_some() {
+        full.d_sensor_force = Mat::zeros(full.nsensors(), full.ncontrols());
+    }
+    let pf = full
+        .generalised_plant(
+            &[],
+            &Mat::zeros(0, full.nstates()),
+            &Mat::zeros(0, full.ncontrols()),
+            &[],
+        )
+        .map_err(serr(c))?;
+    let sampled = digital
+        .closed_loop(&pf, full.nsensors(), full.ncontrols())
+        .map_err(|e| err(c, "sampled loop on the full building", e))?;
+    let full_loop_spectral_radius = sampled
+        .spectral_radius()
+        .map_err(|e| err(c, "sampled loop on the full building", e))?;
+    let full_loop_stable = sampled
+        .is_stable()
+        .map_err(|e| err(c, "sampled loop on the full building", e))?;
+    let info = DesignInfo {
+        full_loop_spectral_radius,
+        full_loop_stable,
+        design_states: nx,
+        controller_states: nk,
+        gamma: levels.map(|l| l.0),
+        gamma_opt: levels.map(|l| l.1),
+        achieved_hinf_norm: levels.map(|l| l.2),
+        design_loop_stable,
+        discrete_controller_spectral_radius: radius,
+    };
+    Ok((
+        Law {
+            a: d.a,
+            b: d.b,
+            c: d.c,
+            d: d.d,
+            sample_time_s: c.sample_time_s,
+            unit_n,
+            continuous: k,
+            feedthrough,
+        },
+        info,
+    ))
+}

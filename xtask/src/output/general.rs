@@ -1,0 +1,514 @@
+//! The outputs of a general-building experiment ([`crate::general`]): summary.json (the
+//! building, the designs, the runs, `criteria` with the shear-building keys plus the ASCE
+//! benchmark's J1-J17 per case), the controllers' JSON, timings.json and report.md with the
+//! benchmark's criteria table (Ohtori et al. 2004: one column per case, J1-J17 down).
+
+use std::fmt::Write as _;
+
+use plumb_assess::criteria::{ControllerCriteria, RatioCriteria};
+use serde::Serialize;
+
+use super::staging::{write_json, Staging};
+use crate::general::evaluate::{DeviceMeasures, Js};
+use crate::general::{config, counts, design::DesignInfo, GeneralExperiment, GeneralResults};
+use crate::Error;
+
+/// g of the shear-building criteria's W (configs/README.md, `peak_force_over_weight`).
+const G_STANDARD: f64 = 9.80665;
+
+#[derive(Serialize)]
+struct Summary<'a> {
+    experiment: Experiment<'a>,
+    structure: Structure,
+    controllers: Vec<ControllerSummary>,
+    runs: Vec<RunSummary>,
+    criteria: Vec<Criteria>,
+    failures: Vec<String>,
+}
+
+#[derive(Serialize)]
+struct Experiment<'a> {
+    name: &'a str,
+    description: &'a str,
+    source: String,
+    building: String,
+}
+
+#[derive(Serialize)]
+#[allow(non_snake_case)]
+struct Structure {
+    degrees_of_freedom: usize,
+    floors: usize,
+    natural_frequencies_rad_s: Vec<f64>,
+    natural_frequencies_hz: Vec<f64>,
+    yielding: bool,
+    design_model: DesignModel,
+    weight_N: f64,
+}
+
+#[derive(Serialize)]
+struct DesignModel {
+    modes: usize,
+    states: usize,
+    mass_ratio: f64,
+    hinf_error_bound_ground_to_displacement: f64,
+    hinf_error_bound_force_to_displacement: f64,
+}
+
+#[derive(Serialize)]
+struct ControllerSummary {
+    name: String,
+    kind: &'static str,
+    status: &'static str,
+    message: Option<String>,
+    sample_time_s: Option<f64>,
+    #[serde(flatten)]
+    design: Option<DesignInfo>,
+    controller_file: Option<String>,
+}
+
+#[derive(Serialize)]
+struct RunSummary {
+    controller: String,
+    excitation: String,
+    status: &'static str,
+    message: Option<String>,
+    peak_drift_ratio: Option<Vec<f64>>,
+    benchmark: Option<Responses>,
+    devices: Option<DeviceMeasures>,
+}
+
+#[derive(Serialize)]
+#[allow(non_snake_case)]
+struct Responses {
+    d_max: f64,
+    xdd_max_mps2: f64,
+    F_max_N: f64,
+    d_max_norm: f64,
+    xdd_max_norm_mps2: f64,
+    F_max_norm_N: f64,
+    residual_drift_ratio: f64,
+    phi_max: f64,
+    E_max_kN_m: f64,
+    plastic_connections: usize,
+    phi_max_norm: f64,
+}
+
+#[derive(Serialize)]
+struct Criteria {
+    #[serde(flatten)]
+    shear: ControllerCriteria,
+    /// J1-J17 per case, in the experiment's order.
+    by_excitation: Vec<CaseJs>,
+}
+
+#[derive(Serialize)]
+struct CaseJs {
+    excitation: String,
+    #[serde(flatten)]
+    j: Option<Js>,
+}
+
+#[derive(Serialize)]
+struct ControllerFile<'a> {
+    name: &'a str,
+    sample_time_s: f64,
+    discrete: Matrices,
+    inputs: Vec<String>,
+    input_unit: &'static str,
+    outputs: Vec<String>,
+    output_unit: String,
+}
+
+#[derive(Serialize)]
+struct Matrices {
+    a: Vec<Vec<f64>>,
+    b: Vec<Vec<f64>>,
+    c: Vec<Vec<f64>>,
+    d: Vec<Vec<f64>>,
+}
+
+fn rows(m: &faer::Mat<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
+}
+
+fn kind(k: &config::Kind) -> &'static str {
+    match k {
+        config::Kind::None => "none",
+        config::Kind::BenchmarkLqg { .. } => "benchmark_lqg",
+        config::Kind::Hinf { sync: true, .. } => "hinf-sync",
+        config::Kind::Hinf { .. } => "hinf",
+    }
+}
+
+fn max_opt(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(x.max(y)),
+        (x, None) => x,
+        (None, y) => y,
+    }
+}
+
+/// The shear-building keys of `criteria` (the largest over the cases) from J1-J6 and the
+/// device measures.
+fn shear_criteria(exp: &GeneralExperiment, res: &GeneralResults, i: usize) -> ControllerCriteria {
+    let mut ratios = RatioCriteria::default();
+    let (mut force, mut stroke, mut power, mut normed) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for j in res.criteria[i].iter().flatten() {
+        ratios = ratios.max(&RatioCriteria {
+            peak_drift_ratio: j.J1,
+            peak_acceleration: j.J2,
+            peak_base_shear: j.J3,
+            normed_drift_ratio: j.J4,
+            normed_acceleration: j.J5,
+            normed_base_shear: j.J6,
+        });
+    }
+    for r in res.runs.iter().filter(|r| r.controller == i) {
+        if let Ok(m) = &r.result {
+            force = force.max(m.devices.f_max);
+            stroke = stroke.max(m.devices.stroke_max);
+            power = power.max(m.devices.power_max);
+            normed = normed.max(m.devices.power_rms);
+        }
+    }
+    let c = counts(exp, i, &res.designs[i]);
+    let mass: f64 = exp.building.base_shear_masses().iter().sum();
+    ControllerCriteria {
+        controller: exp.controllers[i].name.clone(),
+        ratios,
+        peak_force_over_weight: force / (G_STANDARD * mass),
+        peak_stroke_m: stroke,
+        peak_power_w: power,
+        normed_power_w: normed,
+        devices: c.devices,
+        sensors: c.sensors,
+        controller_order: c.states,
+    }
+}
+
+/// What did not finish: failed designs and runs.
+pub fn failures(exp: &GeneralExperiment, res: &GeneralResults) -> Vec<String> {
+    let mut out = Vec::new();
+    for (i, c) in exp.controllers.iter().enumerate() {
+        if let Some(f) = &res.designs[i].failure {
+            out.push(format!("design `{}`: {f}", c.name));
+        }
+    }
+    for r in &res.runs {
+        if let Err(msg) = &r.result {
+            out.push(format!(
+                "run `{}__{}`: {msg}",
+                exp.controllers[r.controller].name, exp.cases[r.case].name
+            ));
+        }
+    }
+    out
+}
+
+/// Writes the outputs into `stage`.
+pub fn write(stage: &Staging, exp: &GeneralExperiment, res: &GeneralResults) -> Result<(), Error> {
+    let failures = failures(exp, res);
+    let mut controllers = Vec::new();
+    for (i, c) in exp.controllers.iter().enumerate() {
+        let d = &res.designs[i];
+        let file = match &d.law {
+            Some(l) => {
+                let rel = format!("controllers/{}.json", c.name);
+                let f = ControllerFile {
+                    name: &c.name,
+                    sample_time_s: l.sample_time_s,
+                    discrete: Matrices {
+                        a: rows(&l.a),
+                        b: rows(&l.b),
+                        c: rows(&l.c),
+                        d: rows(&l.d),
+                    },
+                    inputs: exp
+                        .sensor_floors
+                        .iter()
+                        .map(|f| format!("acc_abs_floor{f}"))
+                        .collect(),
+                    input_unit: "m/s^2",
+                    outputs: (1..=exp.devices_per_story.len())
+                        .map(|s| format!("device_force_story{s}"))
+                        .collect(),
+                    output_unit: format!("{} N (one device of the story)", l.unit_n),
+                };
+                write_json(&stage.path(&rel)?, &f)?;
+                Some(rel)
+            }
+            None => None,
+        };
+        controllers.push(ControllerSummary {
+            name: c.name.clone(),
+            kind: kind(&c.kind),
+            status: if d.failure.is_some() { "failed" } else { "ok" },
+            message: d.failure.clone(),
+            sample_time_s: d.law.as_ref().map(|l| l.sample_time_s),
+            design: d.info.clone(),
+            controller_file: file,
+        });
+    }
+    let mut runs = Vec::new();
+    for r in &res.runs {
+        let (c, e) = (&exp.controllers[r.controller], &exp.cases[r.case]);
+        match &r.result {
+            Ok(m) => {
+                let x = &m.responses;
+                runs.push(RunSummary {
+                    controller: c.name.clone(),
+                    excitation: e.name.clone(),
+                    status: "ok",
+                    message: None,
+                    peak_drift_ratio: Some(m.peak_drift_ratio.clone()),
+                    benchmark: Some(Responses {
+                        d_max: x.d_max,
+                        xdd_max_mps2: x.xdd_max,
+                        F_max_N: x.f_max,
+                        d_max_norm: x.d_max_norm,
+                        xdd_max_norm_mps2: x.xdd_max_norm,
+                        F_max_norm_N: x.f_max_norm,
+                        residual_drift_ratio: x.residual_drift,
+                        phi_max: x.phi_max,
+                        E_max_kN_m: x.e_max,
+                        plastic_connections: x.n_plastic,
+                        phi_max_norm: x.phi_max_norm,
+                    }),
+                    devices: Some(m.devices),
+                });
+            }
+            Err(msg) => {
+                runs.push(RunSummary {
+                    controller: c.name.clone(),
+                    excitation: e.name.clone(),
+                    status: "failed",
+                    message: Some(msg.clone()),
+                    peak_drift_ratio: None,
+                    benchmark: None,
+                    devices: None,
+                });
+            }
+        }
+    }
+    let criteria = (0..exp.controllers.len())
+        .map(|i| Criteria {
+            shear: shear_criteria(exp, res, i),
+            by_excitation: exp
+                .cases
+                .iter()
+                .enumerate()
+                .map(|(j, e)| CaseJs {
+                    excitation: e.name.clone(),
+                    j: res.criteria[i][j].clone(),
+                })
+                .collect(),
+        })
+        .collect();
+    let hz = &res.natural_frequencies_hz;
+    let summary = Summary {
+        experiment: Experiment {
+            name: &exp.name,
+            description: &exp.description,
+            source: exp.source.display().to_string(),
+            building: match &exp.origin {
+                config::Source::Frame(p) => format!("frame {}", p.display()),
+                config::Source::Matrices(f) => {
+                    format!("matrices M {} K {}", f.m.display(), f.k.display())
+                }
+            },
+        },
+        structure: Structure {
+            degrees_of_freedom: exp.building.ndof(),
+            floors: exp.building.nfloors(),
+            natural_frequencies_rad_s: hz
+                .iter()
+                .take(20)
+                .map(|f| f * 2.0 * std::f64::consts::PI)
+                .collect(),
+            natural_frequencies_hz: hz.iter().take(20).copied().collect(),
+            yielding: exp.plastic.is_some(),
+            design_model: DesignModel {
+                modes: exp.design_modes,
+                states: 2 * exp.design_modes,
+                mass_ratio: res.design_mass_ratio,
+                hinf_error_bound_ground_to_displacement: res.design_bounds.0,
+                hinf_error_bound_force_to_displacement: res.design_bounds.1,
+            },
+            weight_N: res.weight_n,
+        },
+        controllers,
+        runs,
+        criteria,
+        failures,
+    };
+    write_json(&stage.path("summary.json")?, &summary)?;
+    let timings = serde_json::json!({
+        "design_s": res.seconds_design,
+        "runs_s": res.seconds_runs,
+        "runs": res.runs.iter().map(|r| serde_json::json!({
+            "controller": exp.controllers[r.controller].name,
+            "excitation": exp.cases[r.case].name,
+            "seconds": r.seconds,
+        })).collect::<Vec<_>>(),
+    });
+    write_json(&stage.path("timings.json")?, &timings)?;
+    std::fs::write(
+        stage.path("report.md")?,
+        report(exp, res, &summary.failures),
+    )
+    .map_err(|source| crate::output::OutputError::Io {
+        path: stage.dir().join("report.md"),
+        source,
+    })?;
+    Ok(())
+}
+
+fn cell(x: Option<f64>) -> String {
+    match x {
+        Some(v) if v == v.trunc() && v.abs() < 1e6 && v != 0.0 => format!("{v:.0}"),
+        Some(v) => format!("{v:.4}"),
+        None => "-".into(),
+    }
+}
+
+/// report.md: the verdicts first, then the benchmark's table per controller (J1-J17 down,
+/// the cases across, as Ohtori et al. 2004 print it).
+pub fn report(exp: &GeneralExperiment, res: &GeneralResults, failures: &[String]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# {}\n", exp.name);
+    if !exp.description.is_empty() {
+        let _ = writeln!(s, "{}\n", exp.description);
+    }
+    for f in failures {
+        let _ = writeln!(s, "**FAILED**: {f}\n");
+    }
+    for (i, c) in exp.controllers.iter().enumerate() {
+        if let Some(info) = &res.designs[i].info {
+            if !info.design_loop_stable {
+                let _ = writeln!(
+                    s,
+                    "**UNSTABLE**: `{}`'s loop on the design model is unstable\n",
+                    c.name
+                );
+            }
+            if !info.full_loop_stable {
+                let _ = writeln!(
+                    s,
+                    "**UNSTABLE**: `{}`'s sampled loop on the full building (linear, unclipped) is unstable: spectral radius {:.6}\n",
+                    c.name, info.full_loop_spectral_radius
+                );
+            }
+        }
+        for r in res.runs.iter().filter(|r| r.controller == i) {
+            if let Ok(m) = &r.result {
+                if m.devices.clipped_samples > 0 {
+                    let _ = writeln!(
+                        s,
+                        "**FORCE BEYOND CAPACITY**: `{}` under `{}` asks up to {:.2} times the device capacity ({} N); clipped at {} of its samples\n",
+                        c.name,
+                        exp.cases[r.case].name,
+                        m.devices.command_over_capacity,
+                        exp.capacity_n,
+                        m.devices.clipped_samples
+                    );
+                }
+            }
+        }
+    }
+    let hz = &res.natural_frequencies_hz;
+    let _ = writeln!(
+        s,
+        "Building: {} degrees of freedom, {} floors{}; first natural frequencies {} Hz. Design model: the first {} modes ({} states, {:.1} % of the seismic mass; H-infinity error bounds {:.3e} m per m/s^2 and {:.3e} m/N).\n",
+        exp.building.ndof(),
+        exp.building.nfloors(),
+        if exp.plastic.is_some() { ", plastic hinges at the member ends" } else { "" },
+        hz.iter().take(3).map(|f| format!("{f:.4}")).collect::<Vec<_>>().join(", "),
+        exp.design_modes,
+        2 * exp.design_modes,
+        100.0 * res.design_mass_ratio,
+        res.design_bounds.0,
+        res.design_bounds.1
+    );
+    let _ = writeln!(s, "## Controllers\n");
+    let _ = writeln!(s, "| controller | kind | sample time (s) | states | gamma | gamma_opt | achieved norm | design loop stable | discrete spectral radius | sampled loop on the full building: spectral radius |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    for (i, c) in exp.controllers.iter().enumerate() {
+        let d = &res.designs[i];
+        match (&d.info, &d.law) {
+            (Some(info), Some(l)) => {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {} | {} | {} | {} | {} | {:.6} | {:.6}{} |",
+                    c.name,
+                    kind(&c.kind),
+                    l.sample_time_s,
+                    info.controller_states,
+                    cell(info.gamma),
+                    cell(info.gamma_opt),
+                    cell(info.achieved_hinf_norm),
+                    if info.design_loop_stable {
+                        "yes"
+                    } else {
+                        "**no**"
+                    },
+                    info.discrete_controller_spectral_radius,
+                    info.full_loop_spectral_radius,
+                    if info.full_loop_stable {
+                        ""
+                    } else {
+                        " **unstable**"
+                    }
+                );
+            }
+            _ => {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | - | 0 | - | - | - | - | - | - |",
+                    c.name,
+                    kind(&c.kind)
+                );
+            }
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\n## Evaluation criteria (Ohtori et al. 2004, J1-J17)\n\nNormalised by plumb's own uncontrolled run of each case (controller `{}`); J8 and J9 are `-` where the uncontrolled frame does not yield (the benchmark writes 999999).\n",
+        exp.controllers[res.baseline].name
+    );
+    for (i, c) in exp.controllers.iter().enumerate() {
+        if res.designs[i].failure.is_some() {
+            continue;
+        }
+        let _ = writeln!(s, "### {}\n", c.name);
+        let _ = write!(s, "| |");
+        for e in &exp.cases {
+            let _ = write!(s, " {} |", e.name);
+        }
+        let _ = writeln!(s, " max |");
+        let _ = write!(s, "|---|");
+        for _ in 0..=exp.cases.len() {
+            let _ = write!(s, "---|");
+        }
+        let _ = writeln!(s);
+        for k in 0..17 {
+            let _ = write!(s, "| J{} |", k + 1);
+            let mut m: Option<f64> = None;
+            for j in 0..exp.cases.len() {
+                let v = res.criteria[i][j].as_ref().and_then(|js| js.values()[k]);
+                m = max_opt(m, v);
+                let _ = write!(s, " {} |", cell(v));
+            }
+            let _ = writeln!(s, " {} |", cell(m));
+        }
+        let _ = writeln!(s);
+    }
+    let _ = writeln!(
+        s,
+        "Runs: {} (wall-clock times in timings.json).",
+        res.runs.len()
+    );
+    s
+}

@@ -1,0 +1,160 @@
+//! configs/benchmark20.toml, shortened: the ASCE 20-story benchmark building as a
+//! general-building experiment, checked against facts from outside plumb: the benchmark's
+//! natural frequencies (Ohtori et al. 2004: 0.2613, 0.7527, 1.2990 Hz) and its own
+//! uncontrolled responses (configs/benchmark20/uncontrolled.json, from its unctrl20.mat), which
+//! are the normalisers of J1-J6 and J12-J14.
+
+mod common;
+
+use std::path::Path;
+
+use serde_json::Value;
+
+/// configs/benchmark20.toml with only the cases in `keep` and the controllers in `controllers`
+/// (in a scratch folder, its paths made absolute).
+fn shortened(tag: &str, keep: &[&str], controllers: &[&str]) -> std::path::PathBuf {
+    let root = common::workspace();
+    let text = std::fs::read_to_string(root.join("configs/benchmark20.toml")).unwrap();
+    let mut out = String::new();
+    for block in text.split("\n[[") {
+        let header = block.lines().next().unwrap_or("");
+        let name = block
+            .lines()
+            .find_map(|l| l.strip_prefix("name = \""))
+            .map(|n| n.trim_end_matches('"'));
+        let keep_it = match header {
+            "excitations]]" => name.is_some_and(|n| keep.contains(&n)),
+            "controllers]]" => name.is_some_and(|n| controllers.contains(&n)),
+            _ => true,
+        };
+        if keep_it {
+            if !out.is_empty() {
+                out.push_str("\n[[");
+            }
+            out.push_str(block);
+        }
+    }
+    let configs = root.join("configs").display().to_string();
+    let records = root.join("records").display().to_string();
+    let out = out
+        .replace(
+            "name = \"benchmark20\"",
+            &format!("name = \"benchmark20-{tag}\""),
+        )
+        .replace("= \"benchmark20/", &format!("= \"{configs}/benchmark20/"))
+        .replace("= \"records/", &format!("= \"{records}/"));
+    let dir = common::empty_dir(&format!("{tag}-config"));
+    let p = dir.join("benchmark20.toml");
+    std::fs::write(&p, out).unwrap();
+    p
+}
+
+fn summary(dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+fn reference() -> Value {
+    let text =
+        std::fs::read_to_string(common::workspace().join("configs/benchmark20/uncontrolled.json"))
+            .unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+fn run(cfg: &Path, tag: &str) -> Value {
+    let out = common::tmp_dir(tag);
+    let done = xtask::run_general(cfg, &common::quiet(&out));
+    let _ = std::fs::remove_file(cfg);
+    let done = done.unwrap();
+    assert!(!done.failed, "{}", done.screen_summary);
+    let s = summary(&out);
+    let _ = std::fs::remove_dir_all(&out);
+    s
+}
+
+/// The uncontrolled El Centro 0.5 run: the benchmark's frequencies, its uncontrolled
+/// responses to 1e-6 (the same Newmark integration), and J = 1 for the uncontrolled run.
+#[test]
+fn uncontrolled_elcentro_matches_the_benchmark() {
+    let cfg = shortened("unc", &["elcentro-0.5"], &["uncontrolled"]);
+    let s = run(&cfg, "unc");
+    let hz: Vec<f64> = s["structure"]["natural_frequencies_hz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    for (f, want) in hz.iter().zip([0.2613, 0.7527, 1.2990]) {
+        assert!(
+            (f - want).abs() < 1e-4,
+            "frequency {f} Hz vs the benchmark's {want}"
+        );
+    }
+    let r = reference();
+    let run = &s["runs"][0];
+    assert_eq!(run["excitation"], "elcentro-0.5");
+    // isim 1 is El Centro at 0.5
+    let b = &run["benchmark"];
+    for (ours, theirs, tol) in [
+        ("d_max", "d_max", 1e-6),
+        ("xdd_max_mps2", "xdd_max", 1e-6),
+        ("F_max_N", "F_max", 1e-6),
+        ("d_max_norm", "d_max_norm", 1e-6),
+        ("xdd_max_norm_mps2", "xdd_max_norm", 1e-6),
+        ("F_max_norm_N", "F_max_norm", 1e-6),
+    ] {
+        let (x, y) = (b[ours].as_f64().unwrap(), r[theirs][0].as_f64().unwrap());
+        assert!(
+            (x - y).abs() <= tol * y,
+            "{ours}: {x} vs the benchmark's {y}"
+        );
+    }
+    // x_max and xd_max: at the control samples (all but the last), peak over the floors
+    let d = &run["devices"];
+    for (ours, theirs) in [("x_max", "x_max"), ("xd_max", "xd_max")] {
+        let (x, y) = (d[ours].as_f64().unwrap(), r[theirs][0].as_f64().unwrap());
+        assert!(
+            (x - y).abs() <= 1e-6 * y,
+            "{ours}: {x} vs the benchmark's {y}"
+        );
+    }
+    let j = &s["criteria"][0]["by_excitation"][0];
+    for k in [1, 2, 3, 4, 5, 6, 7, 10] {
+        let v = j[format!("J{k}")].as_f64().unwrap();
+        assert!((v - 1.0).abs() < 1e-12, "uncontrolled J{k} = {v}");
+    }
+    // elastic: the uncontrolled frame has no plastic connection, J8 and J9 undefined
+    assert!(j["J8"].is_null() && j["J9"].is_null());
+    for k in 11..=17 {
+        assert_eq!(j[format!("J{k}")].as_f64(), Some(0.0), "uncontrolled J{k}");
+    }
+}
+
+/// The sample controller on a 20-s El Centro 0.5: its counts (J15-J17 of ctrlr_20.m: 25
+/// devices, 5 sensors, 20 states), a stable design loop, a force within the capacity and a
+/// response below the uncontrolled one.
+#[test]
+fn sample_controller_short_run() {
+    let root = common::workspace();
+    let cfg = shortened("lqg", &["elcentro-0.5"], &["uncontrolled", "sample-lqg"]);
+    let text = std::fs::read_to_string(&cfg)
+        .unwrap()
+        .replace("duration_s = 100.0", "duration_s = 20.0");
+    std::fs::write(&cfg, text).unwrap();
+    let s = run(&cfg, "lqg");
+    let _ = root;
+    let c = &s["controllers"][1];
+    assert_eq!(c["name"], "sample-lqg");
+    assert_eq!(c["design_loop_stable"], true);
+    assert!(c["discrete_controller_spectral_radius"].as_f64().unwrap() < 1.0);
+    let j = &s["criteria"][1]["by_excitation"][0];
+    assert_eq!(j["J15"].as_f64(), Some(25.0));
+    assert_eq!(j["J16"].as_f64(), Some(5.0));
+    assert_eq!(j["J17"].as_f64(), Some(20.0));
+    let j11 = j["J11"].as_f64().unwrap();
+    let w = s["structure"]["weight_N"].as_f64().unwrap();
+    assert!(j11 > 0.0 && j11 * w <= 1e6 * (1.0 + 1e-12), "J11 = {j11}");
+    for k in [1, 4] {
+        let v = j[format!("J{k}")].as_f64().unwrap();
+        assert!(v > 0.0 && v < 1.0, "J{k} = {v}");
+    }
+}

@@ -686,7 +686,7 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
                 None,
             ));
         }
-        if !(duration.is_finite() && duration >= 2.0 * DT && duration <= MAX_DURATION_S) {
+        if !(2.0 * DT..=MAX_DURATION_S).contains(&duration) {
             return Err(err(
                 e.duration_s.span(),
                 &field("duration_s"),

@@ -166,7 +166,7 @@ impl Loop<'_> {
 
     fn step(&mut self, st: &FrameState<'_>, f: &mut [f64]) {
         if let Some(law) = self.law {
-            if self.k % self.every == 0 {
+            if self.k.is_multiple_of(self.every) {
                 // y: absolute accelerations of the sensor floors, W (q'' + r a_g) = W q'' + a_g
                 let acc = self.floors(st.a);
                 let mut y: Vec<f64> = self

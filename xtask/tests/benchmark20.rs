@@ -158,3 +158,72 @@ fn sample_controller_short_run() {
         assert!(v > 0.0 && v < 1.0, "J{k} = {v}");
     }
 }
+
+/// Mistakes in a `[building]` experiment are typed errors naming the file and the field.
+#[test]
+fn bad_general_configs_name_the_field() {
+    use xtask::config::ConfigErrorKind as K;
+    let root = common::workspace();
+    let text = std::fs::read_to_string(root.join("configs/benchmark20.toml")).unwrap();
+    let at = root.join("configs/benchmark20.toml");
+    for (from, to, field, kind) in [
+        (
+            "frame = \"benchmark20/frame.json\"",
+            "frame = \"benchmark20/nothing.json\"",
+            "building.frame",
+            K::MissingRecord,
+        ),
+        (
+            "devices_per_story = [4, 2, 2,",
+            "devices_per_story = [4, 2,",
+            "actuators.devices_per_story",
+            K::Length,
+        ),
+        (
+            "floors = [4, 8, 12, 16, 20]",
+            "floors = [4, 8, 12, 16, 21]",
+            "sensors.floors",
+            K::FloorOutOfRange,
+        ),
+        (
+            "design_modes = 10",
+            "design_modes = 0",
+            "building.design_modes",
+            K::Invalid,
+        ),
+        (
+            "design_modes = 10",
+            "design_modes = 10\nstiffness = \"k.mtx\"",
+            "building.stiffness",
+            K::Invalid,
+        ),
+        (
+            "sample_time_s = 0.01\n\n[[controllers]]\nname = \"hinf-sync\"",
+            "sample_time_s = 0.015\n\n[[controllers]]\nname = \"hinf-sync\"",
+            "controllers[1].sample_time_s",
+            K::Invalid,
+        ),
+        (
+            "scale = 0.5",
+            "scale = -0.5",
+            "excitations[0].scale",
+            K::Invalid,
+        ),
+        (
+            "design_modes = 10",
+            "design_mode = 10",
+            "building.design_mode",
+            K::UnknownField,
+        ),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let bad = text.replacen(from, to, 1);
+        let e = match xtask::general::config::parse(&at, &bad) {
+            Ok(_) => panic!("{to}: accepted"),
+            Err(e) => e,
+        };
+        assert_eq!(e.file, at);
+        assert_eq!(e.field, field, "{to}: {e}");
+        assert_eq!(e.kind, kind, "{to}: {e}");
+    }
+}

@@ -8,16 +8,20 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-/// The modules named after `crate::` in `src` (a `crate::{a, b::c}` group gives a and b).
-fn imports(src: &str) -> BTreeSet<String> {
-    let code: String = src
-        .lines()
+/// `src` without its comments.
+fn code_of(src: &str) -> String {
+    src.lines()
         .map(|l| match l.find("//") {
             Some(i) => &l[..i],
             None => l,
         })
         .collect::<Vec<_>>()
-        .join("\n");
+        .join("\n")
+}
+
+/// The modules named after `crate::` in `src` (a `crate::{a, b::c}` group gives a and b).
+fn imports(src: &str) -> BTreeSet<String> {
+    let code = code_of(src);
     let ident = |s: &str| -> String {
         s.chars()
             .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
@@ -55,14 +59,7 @@ fn imports(src: &str) -> BTreeSet<String> {
 /// The items the crate root re-exports from its own modules (`pub use m::{A, B};`,
 /// `pub use m::A;`), each with the module `m` that defines it.
 fn reexports(lib: &str) -> BTreeMap<String, String> {
-    let code: String = lib
-        .lines()
-        .map(|l| match l.find("//") {
-            Some(i) => &l[..i],
-            None => l,
-        })
-        .collect::<Vec<_>>()
-        .join("\n");
+    let code = code_of(lib);
     let mut out = BTreeMap::new();
     let mut rest = code.as_str();
     while let Some(i) = rest.find("pub use ") {

@@ -2,8 +2,6 @@
 
 use faer::Mat;
 
-use plumb_dense::check_shape;
-
 use crate::damping::Damping;
 use crate::general::{Building, Floor, ModeSolver};
 use crate::la::check_positive_list;
@@ -98,12 +96,8 @@ impl ShearBuilding {
         k: Mat<f64>,
         heights: &[f64],
     ) -> Result<Self, StructureError> {
+        // the matrices are checked by Building::new; the heights first, under their own name
         let n = m.nrows();
-        if n == 0 {
-            return Err(StructureError::Empty { what: "M" });
-        }
-        check_shape(m.as_ref(), "M", n, n)?;
-        check_shape(k.as_ref(), "K", n, n)?;
         if heights.len() != n {
             return Err(StructureError::Length {
                 what: "heights",

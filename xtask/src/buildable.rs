@@ -166,10 +166,11 @@ pub fn check_sample_times(
 }
 
 /// summary.json's view of a digital controller.
-pub fn digital_summary(dc: &DigitalController) -> DigitalSummary {
+pub fn digital_summary(dc: &DigitalController, spectral_radius: Option<f64>) -> DigitalSummary {
     DigitalSummary {
         sample_time_s: dc.sample_time_s,
         method: dc.method.name().into(),
         delay_samples: dc.delay_samples,
+        closed_loop_spectral_radius: spectral_radius,
     }
 }

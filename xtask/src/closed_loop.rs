@@ -4,7 +4,7 @@
 //! and building (`NonlinearClosedLoop`: saturation, clipped-optimal semi-active control), or
 //! with a digital controller at its sample time (`SampledLoop`).
 
-use plumb_lti::StateSpace;
+use plumb_lti::{SampledClosedLoop, StateSpace};
 use plumb_sim::{
     Channel, ClosedLoop, ClosedLoopOptions, Disturbance, Divergence, Histories, Hold, Kernel,
     LsimPlan, NonlinearClosedLoop, NonlinearOptions, Recording, SampledLoop, SampledOptions,
@@ -29,8 +29,12 @@ pub struct RunLoop {
     linear: ClosedLoop,
     nonlinear: Option<NonlinearClosedLoop>,
     /// The sampled-data loop of a digital controller: the runs simulate it (the linear loop,
-    /// with the continuous controller, still decides stability and norms).
+    /// with the continuous controller, still gives the norms).
     sampled: Option<SampledLoop>,
+    /// The digital controller's loop in discrete time (plumb-lti's exact discretisation of
+    /// plant and controller, the delay as extra states): its spectral radius, not the
+    /// continuous loop's poles, decides the stability of a loop with a digital controller.
+    discrete: Option<SampledClosedLoop>,
     /// Names of the plant's noise inputs, one per sensor, in the order of `Signals::noise`.
     noise_names: Vec<String>,
     /// Real devices and the yielding building (plumb-sim's `EvaluationLoop`), when any run
@@ -142,6 +146,7 @@ impl RunLoop {
             linear,
             nonlinear,
             sampled: None,
+            discrete: None,
             noise_names: model.names.noise.clone(),
             evaluation: None,
             measured: MeasurementMap::new(model, plant)?,
@@ -173,6 +178,13 @@ impl RunLoop {
         self.sampled = Some(
             SampledLoop::new(&plant.sys, plant.nmeas, plant.ncon, &physical, k)?
                 .with_control_unit(control_unit),
+        );
+        self.discrete = Some(
+            k.closed_loop(&plant.sys, plant.nmeas, plant.ncon)
+                .map_err(|e| SimError::InvalidOption {
+                    what: "sampled closed loop",
+                    detail: e.to_string(),
+                })?,
         );
         Ok(self)
     }
@@ -224,11 +236,29 @@ impl RunLoop {
         self.linear.system()
     }
 
-    /// The measurements y of a run of this loop (`h` from [`RunLoop::simulate`] under `sig`),
-    /// named `y_<measurement>` with the plant's units, at every step of the run (the inputs
-    /// there by [`at_times`]).
+    /// The measurements y of a run of this loop (`h` from [`RunLoop::simulate_run`] under
+    /// `sig`), named `y_<measurement>` with the plant's units, at every step of the run: as
+    /// recorded by a run through the evaluation loop (with the devices' actual forces and the
+    /// yielding stories' forces), else from the recorded state, the inputs (at the run's
+    /// times by [`at_times`]) and the controls as applied.
     pub fn measurements(&self, h: &Histories, sig: &Signals) -> Result<Vec<NamedSignal>, SimError> {
         let m = &self.measured;
+        let recorded: Option<Vec<NamedSignal>> = m
+            .y_names
+            .iter()
+            .zip(&m.y_units)
+            .map(|(name, unit)| {
+                let name = crate::evaluation::measured_name(name);
+                h.get(&name).map(|v| NamedSignal {
+                    values: v.to_vec(),
+                    name,
+                    unit: unit.clone(),
+                })
+            })
+            .collect();
+        if let Some(y) = recorded {
+            return Ok(y);
+        }
         let n = m.nfloors;
         let len = h.len();
         let signal = |name: String| h.signal(&name);
@@ -296,7 +326,7 @@ impl RunLoop {
                 }
             }
             out.push(NamedSignal {
-                name: format!("y_{name}"),
+                name: crate::evaluation::measured_name(name),
                 unit: unit.clone(),
                 values: y,
             });
@@ -305,12 +335,23 @@ impl RunLoop {
     }
 
     /// Asymptotic stability of the loop: of the linear loop (plumb-lti's test on its poles),
-    /// or for a loop through semi-active devices only, of the building (see `semi_active`).
+    /// of the sampled loop of a digital controller (its spectral radius, plumb-lti's
+    /// `stable_radius`), or for a loop through semi-active devices only, of the building
+    /// (see `semi_active`).
     pub fn is_stable(&self) -> Result<bool, plumb_lti::LtiError> {
-        match self.semi_active {
-            Some(building) => Ok(building),
-            None => self.linear.system().is_stable(),
+        match (self.semi_active, &self.discrete) {
+            (Some(building), _) => Ok(building),
+            (None, Some(d)) => d.is_stable(),
+            (None, None) => self.linear.system().is_stable(),
         }
+    }
+
+    /// The spectral radius of the sampled loop of a digital controller (stable below 1),
+    /// None for a continuous controller.
+    pub fn spectral_radius(&self) -> Option<Result<f64, plumb_lti::LtiError>> {
+        self.discrete
+            .as_ref()
+            .map(SampledClosedLoop::spectral_radius)
     }
 
     /// Whether the loop runs through semi-active devices only (MR dampers).

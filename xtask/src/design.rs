@@ -105,6 +105,7 @@ pub fn design_with(
         conditioning: None,
         reduction: None,
         digital: None,
+        sampled_spectral_radius: None,
         dk: None,
         effort: None,
         robustness: None,
@@ -191,6 +192,14 @@ pub fn design_with(
         failed(
             c,
             "eigenvalues of the closed loop",
+            &e,
+            "report this as a bug",
+        )
+    })?;
+    d.sampled_spectral_radius = run.spectral_radius().transpose().map_err(|e| {
+        failed(
+            c,
+            "eigenvalues of the sampled closed loop",
             &e,
             "report this as a bug",
         )

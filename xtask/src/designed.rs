@@ -100,6 +100,9 @@ pub struct Designed {
     pub reduction: Option<crate::summary::ReductionSummary>,
     /// The digital controller of `sample_time_s`: the runs simulate the sampled-data loop.
     pub digital: Option<plumb_lti::DigitalController>,
+    /// The spectral radius of the digital controller's sampled loop on the nominal building
+    /// (its stability verdict, `closed_loop_stable`).
+    pub sampled_spectral_radius: Option<f64>,
     /// The D-K iteration of a `mu` design (reported with the mu analysis of the design,
     /// [`crate::mu::analyse`]).
     pub dk: Option<crate::summary::DkSummary>,

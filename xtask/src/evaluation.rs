@@ -20,7 +20,8 @@ use crate::plant::Plant;
 /// What a device or yielding run adds to its histories, for summary.json and the figures.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DeviceRun {
-    /// The device model (`ideal`, `first_order`, `hydraulic`, `mr_damper`).
+    /// The device model (`ideal`, `first_order`, `hydraulic`,
+    /// `hydraulic_linear`, `mr_damper`).
     pub model: String,
     /// The integrator that produced the run (`dopri45`, `rosenbrock`).
     pub integrator: String,
@@ -49,6 +50,8 @@ pub struct Evaluation {
     yielding: Option<(EvaluationLoop, Yielding)>,
     settings: EvaluationSettings,
     unit_newtons: f64,
+    /// The plant's measurement names, for the measurements a run records.
+    measurement_names: Vec<String>,
 }
 
 /// The device channels of `device` (ideal actuators for the linear loop).
@@ -169,6 +172,7 @@ impl Evaluation {
             linear,
             yielding,
             settings: exp.evaluation.clone(),
+            measurement_names: plant.measurement_names().to_vec(),
             unit_newtons: match device {
                 Device::Evaluation(d) => d.unit_newtons,
                 _ => unit,
@@ -271,7 +275,16 @@ impl Evaluation {
             Some(y) if rest => ex.with_free_vibration(y.free_vibration_s)?,
             _ => ex,
         };
-        let run = lp.simulate(&ex, &self.options(label))?;
+        // A run records y with the devices' actual forces and the stories' force deficit
+        // (plumb-sim's `record_measurements`): the last signals, named `y_<measurement>`.
+        let mut run = lp.simulate(&ex, &self.options(label).with_record_measurements(rest))?;
+        if rest {
+            let h = &mut run.histories;
+            let first = h.names.len() - self.measurement_names.len();
+            for (name, m) in h.names[first..].iter_mut().zip(&self.measurement_names) {
+                *name = measured_name(m);
+            }
+        }
         let yielding = match y {
             None => None,
             Some(y) => {
@@ -301,6 +314,11 @@ impl Evaluation {
         };
         Ok(Some((run.histories, dev)))
     }
+}
+
+/// The name of measurement `m` in a run's histories and history file.
+pub fn measured_name(m: &str) -> String {
+    format!("y_{m}")
 }
 
 /// Whether run `key` is on the yielding building.

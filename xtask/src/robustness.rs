@@ -560,6 +560,7 @@ pub fn design_all(
         // the MR dampers are this controller's device, its verdicts its own loop's.
         d.index = i;
         d.digital = None;
+        d.sampled_spectral_radius = None;
         let run = d.run_loop(exp, model, &Device::Linear)?;
         d.closed_loop_stable = run.is_stable().unwrap_or(false);
         Ok(d)

@@ -231,9 +231,12 @@ fn run_warnings(exp: &Experiment, runs: &[RunResult]) -> Vec<Warning> {
             continue;
         };
         // A run whose commands are clipped at the capacity exceeds it only through the
-        // actuator's own dynamics (the hydraulic actuator's control-structure interaction).
+        // actuator's own dynamics (the linearised hydraulic actuator's control-structure
+        // interaction; the nonlinear one stops at its stall force, below the capacity).
         let clipped = r.summary.actuator_capacity_n.is_some();
-        let hint = if clipped {
+        let hint = if r.summary.actuator_model == "hydraulic_linear" {
+            "the linearised servo-hydraulic actuator has no supply-pressure bound: `model = \"hydraulic\"` holds its force within (p_s - p_r) A"
+        } else if clipped {
             "the command is clipped at the capacity; the actuator's dynamics carry its force past it"
         } else {
             "the actuators are linear here, so the force is not limited: raise the capacity or the effort weight"

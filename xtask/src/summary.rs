@@ -277,7 +277,8 @@ pub struct RunSummary {
     /// without an actuator); null when no capacity limits the run.
     #[serde(rename = "actuator_capacity_N", default)]
     pub actuator_capacity_n: Option<Vec<Option<f64>>>,
-    /// The device model: `ideal`, `first_order`, `hydraulic`, `mr_damper`.
+    /// The device model: `ideal`, `first_order`, `hydraulic`,
+    /// `hydraulic_linear`, `mr_damper`.
     #[serde(default)]
     pub actuator_model: String,
     /// `linear` or `yielding`.
@@ -622,6 +623,9 @@ pub struct DigitalSummary {
     /// `tustin` or `zoh`.
     pub method: String,
     pub delay_samples: usize,
+    /// The spectral radius of the sampled closed loop on the nominal building (stable below
+    /// 1): the discrete-time verdict `closed_loop_stable` reports.
+    pub closed_loop_spectral_radius: Option<f64>,
 }
 
 /// summary.json `controllers[].destabilising_perturbation`.

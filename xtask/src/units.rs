@@ -181,6 +181,7 @@ pub fn failed_design(exp: &Experiment, index: usize) -> Designed {
         conditioning: None,
         reduction: None,
         digital: None,
+        sampled_spectral_radius: None,
         dk: None,
         effort: None,
         robustness: None,

@@ -567,3 +567,150 @@ fn bad_order_and_sample_time_are_refused_by_name() {
         &["controllers[0].order"],
     );
 }
+
+/// The spectral radius of the sampled loop of the digital controller `dsc` (a controller
+/// file's `discrete`: read y every T, u = Cd xk + Dd y held from the next reading on after
+/// `delay_samples` samples) with the ZOH of `p`, built here: x_(k+1) = Phi x_k + Gamma u_k
+/// (Phi, Gamma from the block exponential), y_k = C2 x_k + D22 u_(k-1) (the reading sees the
+/// control held before it), the controls not yet applied as extra states; eigenvalues by
+/// nalgebra.
+fn sampled_radius(p: &Measured, dsc: &Value) -> f64 {
+    let (ad, bd, cd, dd) = (
+        mat(&dsc["a"]),
+        mat(&dsc["b"]),
+        mat(&dsc["c"]),
+        mat(&dsc["d"]),
+    );
+    let t = dsc["sample_time_s"].as_f64().unwrap();
+    let delay = dsc["delay_samples"].as_u64().unwrap() as usize;
+    let (nx, nu, nk) = (p.a.nrows(), p.b2.ncols(), ad.nrows());
+    let mut big = DMatrix::zeros(nx + nu, nx + nu);
+    big.view_mut((0, 0), (nx, nx)).copy_from(&(&p.a * t));
+    big.view_mut((0, nx), (nx, nu)).copy_from(&(&p.b2 * t));
+    let e = big.exp();
+    let (phi, gamma) = (
+        e.view((0, 0), (nx, nx)).clone_owned(),
+        e.view((0, nx), (nx, nu)).clone_owned(),
+    );
+    // the queue h_1 .. h_L of controls computed, h_j = v_(k-j); u_k = v_(k-delay) and the
+    // reading needs u_(k-1) = v_(k-1-delay)
+    let nq = delay + 1;
+    let n = nx + nk + nq * nu;
+    let q = |j: usize| nx + nk + (j - 1) * nu;
+    // v_k over the state: Dd (C2 x + D22 h_(delay+1)) + Cd xk
+    let mut v = DMatrix::zeros(nu, n);
+    v.view_mut((0, 0), (nu, nx)).copy_from(&(&dd * &p.c2));
+    v.view_mut((0, nx), (nu, nk)).copy_from(&cd);
+    v.view_mut((0, q(nq)), (nu, nu)).copy_from(&(&dd * &p.d22));
+    let mut s = DMatrix::zeros(n, n);
+    s.view_mut((0, 0), (nx, nx)).copy_from(&phi);
+    if delay == 0 {
+        let gv = &gamma * &v;
+        let mut top = s.view_mut((0, 0), (nx, n));
+        top += gv;
+    } else {
+        s.view_mut((0, q(delay)), (nx, nu)).copy_from(&gamma);
+    }
+    s.view_mut((nx, 0), (nk, nx)).copy_from(&(&bd * &p.c2));
+    s.view_mut((nx, nx), (nk, nk)).copy_from(&ad);
+    s.view_mut((nx, q(nq)), (nk, nu)).copy_from(&(&bd * &p.d22));
+    s.view_mut((q(1), 0), (nu, n)).copy_from(&v);
+    for j in 2..=nq {
+        s.view_mut((q(j), q(j - 1)), (nu, nu))
+            .copy_from(&DMatrix::identity(nu, nu));
+    }
+    s.complex_eigenvalues()
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max)
+}
+
+/// Issue 32: a digital controller is judged on its sampled loop. `hinf-raw` is the central
+/// H-infinity controller at 1.01 gamma_opt without the conditioning step (fast poles, large
+/// gains) read every 0.05 s: its continuous loop is stable, its sampled loop is not (both
+/// verdicts recomputed here from its controller file on the building built by hand), and
+/// plumb's `closed_loop_stable`, spectral radius and stability rate are the sampled loop's.
+#[test]
+fn a_digital_controller_is_judged_on_its_sampled_loop() {
+    const BUILT: usize = 20;
+    let text = config(
+        r#"
+[[controllers]]
+name = "uncontrolled"
+kind = "none"
+
+[[controllers]]
+name = "hinf-raw"
+kind = "hinf"
+conditioning = false
+backoff = 1.01
+robustness = "off"
+sample_time_s = 0.05
+"#,
+    )
+    .replace(
+        &format!("buildings = {BUILDINGS}"),
+        &format!("buildings = {BUILT}"),
+    );
+    let (r, out) = run("slow", &text);
+    r.expect("the experiment runs");
+    let s = read(&out.join("summary.json"));
+    let b = paper_building(&text);
+    let c = controller(&s, "hinf-raw");
+    let k = read(&out.join(c["controller_file"].as_str().unwrap()));
+    let plant = read(&out.join(c["plant_file"].as_str().unwrap()));
+    let nominal = measured(&b, &plant, &[1.0; 5], &[1.0; 5]);
+    // the verdicts differ: continuous stable, sampled unstable
+    assert!(loop_stable(&nominal, &k), "continuous loop unstable");
+    let radius = sampled_radius(&nominal, &k["discrete"]);
+    eprintln!("hinf-raw at 0.05 s: sampled spectral radius {radius}");
+    assert!(radius > 1.0 + 1e-6, "the sampled loop is stable: {radius}");
+    assert_eq!(c["closed_loop_stable"], false);
+    let reported = c["digital"]["closed_loop_spectral_radius"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (reported - radius).abs() <= 1e-9 * radius,
+        "spectral radius {reported} vs {radius}"
+    );
+    // the stability rate counts the sampled loops, recomputed on the same perturbed buildings
+    let spec = ParameterSpec {
+        mass: Perturbation::new(Distribution::uniform(0.05), Scope::PerStory),
+        stiffness: Perturbation::new(Distribution::uniform(0.10), Scope::PerStory),
+        damping: Perturbation::new(Distribution::Fixed, Scope::Global),
+    };
+    let sampler = ParameterSampler::new(spec, 1).unwrap();
+    let (mut stable, mut continuous) = (0, 0);
+    for i in 0..BUILT as u64 {
+        let p = sampler.sample_at(5, i);
+        let m = measured(&b, &plant, &p.stiffness_factors, &p.mass_factors);
+        stable += usize::from(sampled_radius(&m, &k["discrete"]) < 1.0);
+        continuous += usize::from(loop_stable(&m, &k));
+    }
+    eprintln!("stable on {stable} (sampled) and {continuous} (continuous) of {BUILT} buildings");
+    assert_eq!(
+        c["stability_rate"].as_f64().unwrap(),
+        stable as f64 / BUILT as f64,
+        "stability rate"
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("hinf-raw"), "{report}");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn a_sample_time_or_delay_not_shorter_than_the_record_is_refused() {
+    let hinf =
+        |extra: &str| format!("[[controllers]]\nname = \"hinf\"\nkind = \"hinf\"\n{extra}\n");
+    // the records are cut to 4 s
+    refused(
+        "sample-record",
+        &hinf("sample_time_s = 4.0"),
+        &["controllers[0].sample_time_s", "never act"],
+    );
+    refused(
+        "delay-record",
+        &hinf("sample_time_s = 0.5\ndelay_samples = 8"),
+        &["controllers[0].delay_samples", "4 s", "never act"],
+    );
+}

@@ -703,3 +703,86 @@ fn the_drift_check_follows_asce_7_for_linear_and_nonlinear_histories() {
     assert_eq!(seed.drift_check.amplification(), 5.5);
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// configs/devices.toml as shipped, every record cut to its first 5 s and the rest after the
+/// yielding runs to 2 s, with `hinf-sync-hydraulic`'s actuator also run linearised
+/// (`model = "hydraulic_linear"`, Dyke et al. 1995) as `hinf-sync-hydraulic-linear`.
+fn devices_short() -> String {
+    let full = std::fs::read_to_string(workspace().join("configs/devices.toml")).unwrap();
+    let linear = r#"
+[[controllers]]
+name = "hinf-sync-hydraulic-linear"
+kind = "hinf"
+sync = true
+actuators = { saturate = true, model = "hydraulic_linear", hydraulic = { stroke_m = 0.5 } }
+"#;
+    let at = full.find("# MR dampers of Spencer").unwrap();
+    format!("{}{linear}\n{}", &full[..at], &full[at..])
+        .replace(
+            "file = \"records/RSN6_IMPVALL_ELC180.AT2\"",
+            "file = \"records/RSN6_IMPVALL_ELC180.AT2\"\nwindow_s = [0.0, 5.0]",
+        )
+        .replace("free_vibration_s = 10.0", "free_vibration_s = 2.0")
+        .replace("residual_window_s = 2.0", "residual_window_s = 1.0")
+}
+
+/// Issue 32: the servo-hydraulic actuator's force is bounded by its supply pressure, so no
+/// run of configs/devices.toml delivers more than its actuator's capacity; the bound is the
+/// closed form `(p_s - p_r) A` with the sizing rule's `A = capacity / p_s`. The linearised
+/// model stays available and, without that bound, exceeds the capacity with a warning.
+#[test]
+fn no_devices_toml_run_exceeds_its_actuator_capacity_and_hydraulic_linear_still_runs() {
+    let exp = parse(&devices_short()).unwrap();
+    let out = tmp_dir("hydraulic-bound");
+    run_experiment(&exp, &out, &quiet(&out)).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let runs = json["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 9 * 4);
+    let nums = |v: &serde_json::Value| -> Vec<Option<f64>> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(serde_json::Value::as_f64)
+            .collect()
+    };
+    let bound = 1.0 - plumb_sim::RETURN_PRESSURE / plumb_sim::SUPPLY_PRESSURE;
+    let (mut hydraulic, mut linear) = (0, 0);
+    for r in runs {
+        let name = format!("{}@{}", r["controller"], r["excitation"]);
+        assert_eq!(r["status"], "ok", "{name}: {}", r["message"]);
+        let cap = &r["actuator_capacity_N"];
+        if cap.is_null() {
+            continue;
+        }
+        let (cap, force) = (nums(cap), nums(&r["peak_force_N"]));
+        let ratio = force
+            .iter()
+            .zip(&cap)
+            .filter_map(|(f, c)| Some(f.unwrap() / (*c)?))
+            .fold(0.0_f64, f64::max);
+        match r["actuator_model"].as_str().unwrap() {
+            "hydraulic_linear" => {
+                linear += 1;
+                // Dyke et al.'s linearisation carries the force past the capacity
+                assert!(ratio > 1.05, "{name}: {ratio}");
+            }
+            model => {
+                assert!(ratio <= 1.0 + 1e-12, "{name} ({model}): {ratio} x capacity");
+                if model == "hydraulic" {
+                    hydraulic += 1;
+                    // at most the stall force, and it gets there (the command asks 2.6x)
+                    assert!(ratio <= bound * (1.0 + 1e-9), "{name}: {ratio} > {bound}");
+                    assert!(ratio > 0.95 * bound, "{name}: {ratio}");
+                }
+            }
+        }
+    }
+    assert_eq!((hydraulic, linear), (4, 4));
+    let warned = json["warnings"].as_array().unwrap().iter().any(|w| {
+        let m = w["message"].as_str().unwrap_or("");
+        m.contains("hinf-sync-hydraulic-linear@") && m.contains("times its capacity")
+    });
+    assert!(warned, "{}", json["warnings"]);
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -843,7 +843,7 @@ fn unit_slips_are_warnings() {
     );
     let digital = BASE.replace(
         "name = \"uncontrolled\"\nkind = \"none\"",
-        "name = \"uncontrolled\"\nkind = \"none\"\n[[controllers]]\nname = \"lqg\"\nkind = \"lqg\"\nsample_time_s = 0.5\ndelay_samples = 4",
+        "name = \"uncontrolled\"\nkind = \"none\"\n[[controllers]]\nname = \"lqg\"\nkind = \"lqg\"\nsample_time_s = 0.5\ndelay_samples = 3",
     );
     warns(&digital, "it never acts on it");
     let yielding = format!("{BASE}[yielding]\nyield_drift_m = 1.5\n");

@@ -62,7 +62,7 @@ pub use freq::FrequencyResponse;
 pub use hinf::{GapLimit, HinfNorm, LevelHamiltonian, LevelTest, HINF_TARGET_GAP};
 pub use plant::Partitioned;
 pub use poles::{stable_abscissa, STABILITY_MARGIN};
-pub use sampled::{stable_radius, SampledClosedLoop};
+pub use sampled::{check_record_duration, stable_radius, SampledClosedLoop};
 pub use separate::{Residualised, Separation};
 pub use statespace::{ss, StateSpace};
 pub use wellposed::{loop_rcond, well_posed_loop, WELL_POSED_RCOND};

@@ -225,35 +225,46 @@ impl DigitalController {
         })
     }
 
-    /// Refuses a controller that would never act on a record of `duration_s` seconds: its
-    /// sample time, or its delay (`delay_samples` times the sample time, when the first
-    /// control is applied), not shorter than the record. Errors name `sample_time_s` or
-    /// `delay_samples` with the offending time in s; a duration that is not finite and
-    /// positive is refused too.
+    /// Refuses a controller that would never act on a record of `duration_s` seconds:
+    /// [`check_record_duration`] with this controller's sample time and delay.
     pub fn check_record_duration(&self, duration_s: f64) -> Result<(), LtiError> {
-        if !(duration_s.is_finite() && duration_s > 0.0) {
-            return Err(invalid(
-                "record duration",
-                duration_s,
-                "a finite duration > 0 s",
-            ));
-        }
-        let t = self.sample_time_s;
-        if t.is_nan() || t >= duration_s {
-            return Err(invalid(
-                "sample_time_s",
-                t,
-                "must be shorter than the record: the controller would read only its first sample and never act",
-            ));
-        }
-        let delay = self.delay_samples as f64 * t;
-        if delay.is_nan() || delay >= duration_s {
-            return Err(invalid(
-                "delay_samples",
-                delay,
-                "the delay (delay_samples x sample_time_s, in s) must be shorter than the record: its first control would come after the record's end",
-            ));
-        }
-        Ok(())
+        check_record_duration(self.sample_time_s, self.delay_samples, duration_s)
     }
+}
+
+/// Refuses a digital controller of sample time `sample_time_s` and `delay_samples` that
+/// would never act on a record of `duration_s` seconds: its sample time, or its delay
+/// (`delay_samples` times the sample time, when the first control is applied), not shorter
+/// than the record. Errors name `sample_time_s` or `delay_samples` with the offending time
+/// in s; a duration that is not finite and positive is refused too. (A check before the
+/// controller exists, e.g. of a config.)
+pub fn check_record_duration(
+    sample_time_s: f64,
+    delay_samples: usize,
+    duration_s: f64,
+) -> Result<(), LtiError> {
+    if !(duration_s.is_finite() && duration_s > 0.0) {
+        return Err(invalid(
+            "record duration",
+            duration_s,
+            "a finite duration > 0 s",
+        ));
+    }
+    let t = sample_time_s;
+    if t.is_nan() || t >= duration_s {
+        return Err(invalid(
+            "sample_time_s",
+            t,
+            "must be shorter than the record: the controller would read only its first sample and never act",
+        ));
+    }
+    let delay = delay_samples as f64 * t;
+    if delay.is_nan() || delay >= duration_s {
+        return Err(invalid(
+            "delay_samples",
+            delay,
+            "the delay (delay_samples x sample_time_s, in s) must be shorter than the record: its first control would come after the record's end",
+        ));
+    }
+    Ok(())
 }

@@ -19,8 +19,20 @@ pub enum ActuatorKeyword {
     Ideal,
     /// `tau f' + f = u_cmd`, `tau = 1 / (2 pi bandwidth_hz)`.
     FirstOrder,
-    /// The servo-hydraulic actuator with control-structure interaction (Dyke et al. 1995).
+    /// The servo-hydraulic actuator with the servovalve's nonlinear flow: its force is
+    /// bounded by the supply pressure, with control-structure interaction (plumb-sim's
+    /// `ActuatorModel::Hydraulic`).
     Hydraulic,
+    /// The same actuator linearised about the valve's null (Dyke et al. 1995): no force
+    /// bound (plumb-sim's `ActuatorModel::HydraulicLinear`).
+    HydraulicLinear,
+}
+
+impl ActuatorKeyword {
+    /// Whether the model is a servo-hydraulic actuator (the `hydraulic` table applies).
+    pub fn is_hydraulic(self) -> bool {
+        matches!(self, Self::Hydraulic | Self::HydraulicLinear)
+    }
 }
 
 /// `[evaluation].integrator`.
@@ -52,8 +64,8 @@ pub enum BuildingKeyword {
     Yielding,
 }
 
-/// The servo-hydraulic actuator's parameters; each overrides plumb's sizing rule for the
-/// actuator's capacity and stroke.
+/// The servo-hydraulic actuator's parameters (`hydraulic` and `hydraulic_linear`); each
+/// overrides plumb's sizing rule for the actuator's capacity and stroke.
 #[derive(Debug, Default, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawHydraulic {
@@ -186,7 +198,8 @@ impl Devices {
 }
 
 impl Devices {
-    /// The model's name in outputs (`ideal`, `first_order`, `hydraulic`, `mr_damper`), of the
+    /// The model's name in outputs (`ideal`, `first_order`, `hydraulic`, `hydraulic_linear`,
+    /// `mr_damper`), of the
     /// first device: the config gives every actuator of a controller the same model.
     pub fn name(&self) -> &'static str {
         self.devices

@@ -134,7 +134,10 @@ pub fn designs(
             controller_stable: d.controller_stable,
             conditioning: d.conditioning.clone().filter(|_| own),
             reduction: d.reduction.clone().filter(|_| own),
-            digital: d.digital.as_ref().map(crate::buildable::digital_summary),
+            digital: d
+                .digital
+                .as_ref()
+                .map(|dc| crate::buildable::digital_summary(dc, d.sampled_spectral_radius)),
             stability_rate: a.fragility.as_ref().map(|f| f.stability_rate),
             destabilising_perturbation: a
                 .fragility

@@ -263,13 +263,13 @@ fn device(cx: &Ctx, s: &Settings, stories: &[usize], unit_newtons: f64) -> R<Dev
             ));
         }
     }
-    if s.model != ActuatorKeyword::Hydraulic {
+    if !s.model.is_hydraulic() {
         if let Some((v, field)) = &s.hydraulic {
             return Err(cx.err(
                 span(*v),
                 field.clone(),
                 K::Invalid,
-                "`hydraulic` applies to `model = \"hydraulic\"` only",
+                "`hydraulic` applies to `model = \"hydraulic\"` or `\"hydraulic_linear\"` only",
                 Some("remove it, or set the model to hydraulic"),
             ));
         }
@@ -290,7 +290,7 @@ fn device(cx: &Ctx, s: &Settings, stories: &[usize], unit_newtons: f64) -> R<Dev
             let time_constant = 1.0 / (2.0 * std::f64::consts::PI * hz);
             vec![ActuatorModel::FirstOrder { time_constant }; stories.len()]
         }
-        ActuatorKeyword::Hydraulic => {
+        ActuatorKeyword::Hydraulic | ActuatorKeyword::HydraulicLinear => {
             let Some(cap) = &s.capacity_n else {
                 return Err(cx.err(
                     model_span,
@@ -308,7 +308,14 @@ fn device(cx: &Ctx, s: &Settings, stories: &[usize], unit_newtons: f64) -> R<Dev
                     (v.get_ref(), f.clone())
                 });
             cap.iter()
-                .map(|&c| hydraulic(cx, h, c, &table, model_span.clone()))
+                .map(|&c| {
+                    let a = hydraulic(cx, h, c, &table, model_span.clone())?;
+                    Ok(if s.model == ActuatorKeyword::Hydraulic {
+                        ActuatorModel::Hydraulic(a)
+                    } else {
+                        ActuatorModel::HydraulicLinear(a)
+                    })
+                })
                 .collect::<R<_>>()?
         }
     };
@@ -344,7 +351,7 @@ fn hydraulic(
     capacity_n: f64,
     table: &str,
     at: std::ops::Range<usize>,
-) -> R<ActuatorModel> {
+) -> R<HydraulicActuator> {
     let g = |k: &str| format!("{table}.{k}");
     let stroke = cx.opt_pos(&h.stroke_m, &g("stroke_m"), 0.5)?;
     let mut a = HydraulicActuator::sized(capacity_n, stroke)
@@ -369,7 +376,7 @@ fn hydraulic(
         &g("leakage_rate_per_s"),
         a.leakage_rate,
     )?;
-    Ok(ActuatorModel::Hydraulic(a))
+    Ok(a)
 }
 
 /// The reference force of the default MR damper (N) and its rule: [`MR_FRACTION_OF_CAPACITY`]

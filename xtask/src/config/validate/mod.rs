@@ -807,6 +807,43 @@ fn signal_checks(
             };
             let field = format!("controllers[{c}].sample_time_s");
             let at = rc.sample_time_s.as_ref().map_or(0..0, span);
+            // A controller that never acts would be reported stable and is refused
+            // (plumb-lti's rule).
+            if let Err(plumb_lti::LtiError::InvalidArgument { what, value, .. }) =
+                plumb_lti::check_record_duration(d.sample_time_s, d.delay_samples, duration)
+            {
+                let (at, field, what) = match what {
+                    // an empty record is refused where it is read
+                    "record duration" => continue,
+                    "delay_samples" => (
+                        rc.delay_samples.as_ref().map_or(at.clone(), span),
+                        format!("controllers[{c}].delay_samples"),
+                        format!(
+                            "the delay ({} samples of {} s = {} s)",
+                            d.delay_samples,
+                            num(d.sample_time_s),
+                            num(value)
+                        ),
+                    ),
+                    _ => (
+                        at.clone(),
+                        field.clone(),
+                        format!("the sample time {} s", num(d.sample_time_s)),
+                    ),
+                };
+                return Err(cx.err(
+                    at,
+                    field,
+                    K::Invalid,
+                    format!(
+                        "controller `{}`: {what} is not shorter than excitation `{}` ({} s): the controller would never act on it",
+                        controllers[c].name,
+                        e.name,
+                        num(duration)
+                    ),
+                    Some("shorten the sample time or the delay, or run the controller continuous (no `sample_time_s`)"),
+                ));
+            }
             let acts_after = d.sample_time_s * (1 + d.delay_samples) as f64;
             if acts_after >= duration {
                 cx.warn(

@@ -170,6 +170,37 @@ fn device_runs_carry_their_fields_and_saturation_bounds_the_force() {
         .map(|v| v.as_f64().unwrap())
         .sum();
     assert!(energy > 0.0);
+    // The yielding run's measured accelerations carry the story forces: y is the floor's
+    // absolute acceleration, the central difference of its recorded velocity plus the
+    // ground's, to the differences' error at the record step (RMS 4-5 % of y's here, 2-3 % on
+    // the full record; y rebuilt from the elastic plant, without the stories' yielding, was off
+    // by 53-88 %).
+    let csv = std::fs::read_to_string(out.join("histories/uncontrolled__elcentro-2x-yielding.csv"))
+        .unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let col = |name: &str| {
+        let i = header.iter().position(|h| *h == name).unwrap();
+        rows.iter().map(|r| r[i]).collect::<Vec<f64>>()
+    };
+    let (t, ground) = (col("time_s"), col("ground_acceleration_mps2"));
+    let dt = t[1] - t[0];
+    for floor in [1, 3, 5] {
+        let v = col(&format!("vel_floor{floor}_mps"));
+        let y = col(&format!("y_acc_abs_floor{floor}_mps2"));
+        let rms = |e: &dyn Fn(usize) -> f64| {
+            ((1..v.len() - 1).map(|k| e(k).powi(2)).sum::<f64>() / (v.len() - 2) as f64).sqrt()
+        };
+        let err = rms(&|k| (v[k + 1] - v[k - 1]) / (2.0 * dt) + ground[k] - y[k]);
+        let size = rms(&|k| y[k]);
+        eprintln!(
+            "floor {floor}: y against the velocity's differences, RMS {err:.3e} of {size:.3e}"
+        );
+        assert!(err <= 0.1 * size, "floor {floor}: RMS {err} of {size}");
+    }
     for f in ["hysteresis.svg", "mr_loop.svg", "report.md"] {
         assert!(out.join(f).is_file(), "{f}");
     }

@@ -238,9 +238,9 @@ impl RunLoop {
 
     /// The measurements y of a run of this loop (`h` from [`RunLoop::simulate_run`] under
     /// `sig`), named `y_<measurement>` with the plant's units, at every step of the run: as
-    /// recorded by a run through the evaluation loop (with the devices' actual forces and the
-    /// yielding stories' forces), else from the recorded state, the inputs (at the run's
-    /// times by [`at_times`]) and the controls as applied.
+    /// recorded by a run on the yielding building (with the stories' restoring forces), else
+    /// from the recorded state, the inputs (at the run's times by [`at_times`]) and the
+    /// controls as applied (a device's actual force).
     pub fn measurements(&self, h: &Histories, sig: &Signals) -> Result<Vec<NamedSignal>, SimError> {
         let m = &self.measured;
         let recorded: Option<Vec<NamedSignal>> = m

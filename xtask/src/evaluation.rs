@@ -275,10 +275,13 @@ impl Evaluation {
             Some(y) if rest => ex.with_free_vibration(y.free_vibration_s)?,
             _ => ex,
         };
-        // A run records y with the devices' actual forces and the stories' force deficit
-        // (plumb-sim's `record_measurements`): the last signals, named `y_<measurement>`.
-        let mut run = lp.simulate(&ex, &self.options(label).with_record_measurements(rest))?;
-        if rest {
+        // A run on the yielding building records y with the stories' force deficit (and the
+        // devices' actual forces; plumb-sim's `record_measurements`): the last signals, named
+        // `y_<measurement>`. On the linear building y follows from the recorded state and the
+        // applied forces ([`crate::closed_loop::RunLoop::measurements`]).
+        let record = rest && y.is_some();
+        let mut run = lp.simulate(&ex, &self.options(label).with_record_measurements(record))?;
+        if record {
             let h = &mut run.histories;
             let first = h.names.len() - self.measurement_names.len();
             for (name, m) in h.names[first..].iter_mut().zip(&self.measurement_names) {

@@ -474,6 +474,37 @@ impl Prepared {
 }
 
 impl Prepared {
+    /// The flat-peak guard as the standalone level test runs it at a level whose scan shows
+    /// no crossing (`best` the best evaluation of the scan's candidates, with its frequency): anchored at that
+    /// candidate or at w = 0, whichever is higher, with the smallest pole modulus as the probe
+    /// scale of a peak at w = 0. Returns a witness `sigma >= gamma` if one is found.
+    fn level_guard(
+        &self,
+        gamma: f64,
+        scan: &Scan,
+        best: (f64, f64),
+    ) -> Result<Option<(f64, f64)>, LtiError> {
+        let s0 = self.sigma(0.0)?;
+        if s0 >= gamma {
+            return Ok(Some((s0, 0.0)));
+        }
+        self.level_guard_from(gamma, scan, best, s0)
+    }
+
+    /// [`Prepared::level_guard`] with `sigma_max(G(0)) = s0` already evaluated.
+    fn level_guard_from(
+        &self,
+        gamma: f64,
+        scan: &Scan,
+        best: (f64, f64),
+        s0: f64,
+    ) -> Result<Option<(f64, f64)>, LtiError> {
+        let (lb, peak) = if best.0 > s0 { best } else { (s0, 0.0) };
+        Ok(self
+            .flat_guard(gamma, lb, peak, scan, self.slow)?
+            .filter(|&(s, _)| s >= gamma))
+    }
+
     /// The flat-peak guard of a certification (module docs): where `sigma_max` stays within
     /// `FLAT_REL` of the lower bound `lb` at both probes beside the peak (0.7 and 1.4 times its
     /// frequency, or half and all of the smallest pole modulus for a peak at w = 0), the level
@@ -1023,6 +1054,14 @@ impl StateSpace {
                     peak = w;
                     continue;
                 }
+                // the certificate is the standalone level test's verdict at this very level
+                // (its guard anchored at w = 0 as well, whatever the budget above): a witness
+                // at or above gamma there means the eigenvalues missed a crossing
+                if let Some((s, w)) = prep.level_guard(gamma, &scan, (best, w))? {
+                    lb = s;
+                    peak = w;
+                    continue;
+                }
                 let rel_gap = gamma / lb - 1.0;
                 return Ok(HinfNorm {
                     norm: lb,
@@ -1141,19 +1180,16 @@ impl StateSpace {
                 frequency: w,
             });
         }
-        let (lb, peak) = if best > s0 { (best, w) } else { (s0, 0.0) };
         if !scan.crossings.is_empty() {
+            let lb = if best > s0 { best } else { s0 };
             return Ok(LevelTest::Unresolved { best_sigma: lb });
         }
-        // the flat-peak guard (where the level is close to the best value seen), its probe
-        // scale for a peak at w = 0 the smallest modulus of the poles
-        let scale = prep.slow;
-        match prep.flat_guard(gamma, lb, peak, &scan, scale)? {
-            Some((s, w)) if s >= gamma => Ok(LevelTest::Above {
+        match prep.level_guard_from(gamma, &scan, (best, w), s0)? {
+            Some((s, w)) => Ok(LevelTest::Above {
                 sigma: s,
                 frequency: w,
             }),
-            _ => Ok(LevelTest::Below),
+            None => Ok(LevelTest::Below),
         }
     }
 

@@ -862,7 +862,8 @@ impl StateSpace {
     /// (a level at or above it is not tested again: it was certified on this system). Where the
     /// earlier interval's gap was within the flat-peak guard's reach (target gap at most 1e-4)
     /// and its attained value is the warm lower bound, the guard is not run again at that
-    /// lower bound (it ran there, or the earlier call spent its guard budget). The result is
+    /// lower bound (it ran there, or the earlier call spent its guard budget; the standalone
+    /// level test's guard still runs at the level returned as certified). The result is
     /// the same kind of certified interval: `lower_bound` attained, `upper_bound` certified.
     ///
     /// ```

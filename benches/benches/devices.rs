@@ -19,7 +19,7 @@ use plumb_benches::record::{el_centro, GroundRecord};
 use plumb_lti::StateSpace;
 use plumb_sim::{
     inter_story_drift, inter_story_velocity, ActuatorModel, BoucWenStory, ClosedLoop,
-    ClosedLoopOptions, Device, EvaluationLoop, EvaluationOptions, Disturbance, HydraulicActuator,
+    ClosedLoopOptions, Device, Disturbance, EvaluationLoop, EvaluationOptions, HydraulicActuator,
     HystereticStories, MrDamper,
 };
 use plumb_structure::presets::{seed_actuators, seed_building, seed_sensors};

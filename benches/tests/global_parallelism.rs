@@ -18,7 +18,9 @@ use plumb_excitation::spectral::periodogram;
 use plumb_excitation::stochastic::{kanai_tajimi, FilteredNoiseOptions, KanaiTajimi, TimeGrid};
 use plumb_lti::{BalredMethod, DigitalController, Discretisation, ReducedOrder};
 use plumb_riccati::{care_lqr_with, care_with, CareMethod, CareOptions};
-use plumb_sim::{lsim_with, Disturbance, Hold, LsimOptions, Recording, SampledLoop, SampledOptions};
+use plumb_sim::{
+    lsim_with, Disturbance, Hold, LsimOptions, Recording, SampledLoop, SampledOptions,
+};
 use plumb_sync::{check_coupling, Alpha};
 use plumb_synthesis::{hinfsyn, reduce_controller, HinfOptions};
 

@@ -138,28 +138,24 @@ pub fn finish(exp: &Experiment, d: &mut Designed) -> Result<(), Error> {
 }
 
 /// The digital controllers' sample times against the steps of the excitations they run under:
-/// one must be an integer multiple of the other (the sampled-data loop's grid).
-pub fn check_sample_times(
-    exp: &Experiment,
-    designs: &[Designed],
-    signals: &[Signals],
-) -> Result<(), Error> {
+/// one must be an integer multiple of the other (the sampled-data loop's grid). Judged from
+/// the config before any design, so a failed design cannot hide it.
+pub fn check_sample_times(exp: &Experiment, signals: &[Signals]) -> Result<(), Error> {
     for key in &exp.runs {
-        let d = &designs[key.controller];
-        let Some(dc) = &d.digital else { continue };
-        let (t, dt) = (dc.sample_time_s, signals[key.excitation].dt);
+        let c = &exp.controllers[key.controller];
+        let Some(digital) = &c.digital else { continue };
+        let (t, dt) = (digital.sample_time_s, signals[key.excitation].dt);
         let integer = |x: f64| x.round() >= 1.0 && (x - x.round()).abs() <= 1e-9 * x;
         if !(integer(t / dt) || integer(dt / t)) {
-            return Err(field_error(
-                exp,
-                d,
-                "sample_time_s",
-                format!(
-                    "sample_time_s = {t} s and the step {dt} s of excitation `{}` are not integer multiples of one another",
-                    exp.excitations[key.excitation].name
+            return Err(Error::Design {
+                origin: Box::new(c.origin.clone()),
+                controller: c.name.clone(),
+                detail: format!(
+                    "controller `{}`, field `controllers[{}].sample_time_s`: sample_time_s = {t} s and the step {dt} s of excitation `{}` are not integer multiples of one another",
+                    c.name, key.controller, exp.excitations[key.excitation].name
                 ),
-                &format!("e.g. sample_time_s = {dt} or {}", dt / 10.0),
-            ));
+                hint: format!("e.g. sample_time_s = {dt} or {}", dt / 10.0),
+            });
         }
     }
     Ok(())

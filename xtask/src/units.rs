@@ -202,6 +202,7 @@ pub fn is_failed_design(exp: &Experiment, d: &Designed) -> bool {
 pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
     let model = crate::model::nominal_model(exp)?;
     let signals = signals(exp)?;
+    crate::buildable::check_sample_times(exp, &signals)?;
     let pb = progress::bar(show, exp.controllers.len() as u64, "design");
     let designed = crate::robustness::design_all(exp, &model, &signals, &pb)?;
     type Stages = (Designed, Option<crate::summary::MuSummary>, RunLoop);
@@ -238,7 +239,6 @@ pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
             }
         }
     }
-    crate::buildable::check_sample_times(exp, &designs, &signals)?;
     // A clipped-optimal controller's verdict is its own loop's through the dampers (stable
     // with the building), not its primary's linear loop (whose stability design() gave it).
     let stable: Vec<bool> = first_error(

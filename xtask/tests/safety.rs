@@ -1530,6 +1530,9 @@ fn every_shipped_config_passes_the_memory_and_time_estimates() {
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        // a general-building config (`[building]`, configs/benchmark20.toml) has its own
+        // stages and bounds, without these estimates
+        .filter(|p| !xtask::general::is_general_file(p))
         .collect();
     names.sort();
     assert!(names.len() >= 5);

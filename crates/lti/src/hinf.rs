@@ -983,8 +983,8 @@ impl StateSpace {
                 None
             },
         };
-        // the level to test reached the caller's cap: no certified bound below it
-        let at_cap = |lb: f64, peak: f64, iter: usize| HinfNorm {
+        // no certified upper bound: the attained lower bound and why
+        let uncertified = |lb: f64, peak: f64, iter: usize, gap_limit: Option<GapLimit>| HinfNorm {
             norm: lb,
             peak_frequency: peak,
             upper_bound: f64::INFINITY,
@@ -992,7 +992,11 @@ impl StateSpace {
             lower_bound: lb,
             rel_gap: f64::INFINITY,
             target_gap: rel_tol,
-            gap_limit: Some(GapLimit::AtCap { cap }),
+            gap_limit,
+        };
+        // the level to test reached the caller's cap: no certified bound below it
+        let at_cap = |lb: f64, peak: f64, iter: usize| {
+            uncertified(lb, peak, iter, Some(GapLimit::AtCap { cap }))
         };
         // (the lower bound the flat-peak guard last ran at: once per lower bound)
         let mut guards = 0usize;
@@ -1085,16 +1089,7 @@ impl StateSpace {
                 return Ok(known(lb, peak, iter, limit));
             }
             if gap > MAX_GAP {
-                return Ok(HinfNorm {
-                    norm: lb,
-                    peak_frequency: peak,
-                    upper_bound: f64::INFINITY,
-                    iterations: iter,
-                    lower_bound: lb,
-                    rel_gap: f64::INFINITY,
-                    target_gap: rel_tol,
-                    gap_limit: limit,
-                });
+                return Ok(uncertified(lb, peak, iter, limit));
             }
         }
         Ok(HinfNorm {

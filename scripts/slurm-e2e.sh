@@ -121,7 +121,12 @@ for f in $files; do
         status=1
     fi
 done
-extra=$(cd "$work/merged" && find . -type f | sort | comm -13 <(echo "$files") -)
+extra=""
+if [ -d "$work/merged" ]; then
+    extra=$(cd "$work/merged" && find . -type f | sort | comm -13 <(echo "$files") -)
+else
+    echo "no merged outputs: the merge job wrote nothing"
+fi
 if [ -n "$extra" ]; then
     echo "only in the merged outputs: $extra"
     status=1

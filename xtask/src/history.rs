@@ -42,10 +42,13 @@ pub struct RunHistory {
 }
 
 impl RunHistory {
-    /// Drops the samples (names and units stay): a run whose history no output needs.
+    /// Drops the samples (names, units and one empty column per signal stay, so a cleared
+    /// history still has a column per name): a run whose history no output needs.
     pub fn clear(&mut self) {
         self.t.clear();
-        self.quantities.iter_mut().for_each(|q| q.values.clear());
+        self.quantities
+            .iter_mut()
+            .for_each(|q| q.values.iter_mut().for_each(Vec::clear));
         self.velocity.iter_mut().for_each(Vec::clear);
         self.ground.clear();
         self.controls.iter_mut().for_each(|c| c.values.clear());

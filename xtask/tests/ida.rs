@@ -116,25 +116,18 @@ fn files(dir: &Path) -> Vec<PathBuf> {
     out
 }
 
-#[test]
-fn three_shards_merge_into_the_unsharded_outputs_byte_for_byte() {
-    let dir = tmp_dir("merge");
-    let cfg = small_file(&dir);
-    let (exp, _) = shard::load(&cfg).unwrap();
+/// Runs `cfg` whole and in `n` shards, merges the shards, and asserts that every output
+/// file (timings.json aside) is byte for byte the unsharded one; returns the merged folder.
+fn merged_equals_whole(dir: &Path, cfg: &Path, n: usize) -> PathBuf {
+    let (exp, _) = shard::load(cfg).unwrap();
     let all = units::all(&exp);
-    assert!(all.iter().any(|u| matches!(u, Unit::Run { .. })));
-    assert!(all.iter().any(|u| matches!(u, Unit::Sample { .. })));
-    assert!(all.iter().any(|u| matches!(u, Unit::Tradeoff { .. })));
-    // nominal + 3 buildings, 6 motions each
-    assert_eq!(all.iter().filter(|u| matches!(u, Unit::Ida(_))).count(), 24);
-
     let whole = dir.join("whole");
     xtask::run_experiment(&exp, &whole, &quiet(&whole)).unwrap();
     let shards = dir.join("shards");
     let mut counted = 0;
-    for k in 1..=3 {
-        let r = shard::run_shard(&cfg, ShardSpec { k, n: 3 }, &shards, &quiet(&shards)).unwrap();
-        assert!(r.file.ends_with(format!("shard-{k}-of-3.json")));
+    for k in 1..=n {
+        let r = shard::run_shard(cfg, ShardSpec { k, n }, &shards, &quiet(&shards)).unwrap();
+        assert!(r.file.ends_with(format!("shard-{k}-of-{n}.json")));
         assert_eq!(r.failed, 0);
         counted += r.units;
     }
@@ -155,6 +148,23 @@ fn three_shards_merge_into_the_unsharded_outputs_byte_for_byte() {
             f.display()
         );
     }
+    merged
+}
+
+#[test]
+fn three_shards_merge_into_the_unsharded_outputs_byte_for_byte() {
+    let dir = tmp_dir("merge");
+    let cfg = small_file(&dir);
+    let (exp, _) = shard::load(&cfg).unwrap();
+    let all = units::all(&exp);
+    assert!(all.iter().any(|u| matches!(u, Unit::Run { .. })));
+    assert!(all.iter().any(|u| matches!(u, Unit::Sample { .. })));
+    assert!(all.iter().any(|u| matches!(u, Unit::Tradeoff { .. })));
+    // nominal + 3 buildings, 6 motions each
+    assert_eq!(all.iter().filter(|u| matches!(u, Unit::Ida(_))).count(), 24);
+
+    let merged = merged_equals_whole(&dir, &cfg, 3);
+    let a = std::fs::read(merged.join("summary.json")).unwrap();
     let s: serde_json::Value = serde_json::from_slice(&a).unwrap();
     let ida = &s["ida"];
     assert_eq!(ida["intensity_measure"], "sa_t1");
@@ -177,6 +187,30 @@ fn three_shards_merge_into_the_unsharded_outputs_byte_for_byte() {
     assert!(report.contains("## Incremental dynamic analysis"));
     assert!(report.contains("## Fragility"));
     assert!(report.contains("![")); // the figures are embedded
+}
+
+/// Without CSV files a shard drops the samples of every run no figure draws (the shipped
+/// configs/fragility.toml): those cleared histories still pass the merge's checks, and the
+/// merged outputs are the unsharded ones (the Slurm round trip failed on exactly this).
+#[test]
+fn shards_without_csv_histories_merge_into_the_unsharded_outputs() {
+    let dir = tmp_dir("merge-no-csv");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = format!("{}\n[output]\ncsv = false\n", small_text());
+    let cfg = dir.join("small.toml");
+    std::fs::write(&cfg, text).unwrap();
+    let (exp, _) = shard::load(&cfg).unwrap();
+    let runs = units::all(&exp)
+        .into_iter()
+        .filter_map(|u| match u {
+            Unit::Run { index } => Some(index),
+            _ => None,
+        })
+        .collect::<Vec<_>>();
+    // the time-history figure keeps one run's samples, the others are cleared
+    assert!(runs.iter().any(|&i| shard::history_needed(&exp, i)));
+    assert!(runs.iter().any(|&i| !shard::history_needed(&exp, i)));
+    merged_equals_whole(&dir, &cfg, 2);
 }
 
 #[test]

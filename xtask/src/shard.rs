@@ -552,9 +552,15 @@ pub fn load(path: &Path) -> Result<(Experiment, String), Error> {
     load_with(path, &config::LoadOptions::default())
 }
 
-/// [`load`] with the command line's options (`--allow-large`).
+/// [`load`] with the command line's options (`--allow-large`). A general-building experiment
+/// (`[building]`, [`crate::general`]) has no units to shard: [`Error::GeneralNotShardable`].
 pub fn load_with(path: &Path, opts: &config::LoadOptions) -> Result<(Experiment, String), Error> {
     let text = config::read_text(path)?;
+    if crate::general::is_general(&text) {
+        return Err(Error::GeneralNotShardable {
+            file: path.to_owned(),
+        });
+    }
     let exp = config::parse_with(path, &text, opts)?;
     Ok((exp, text))
 }

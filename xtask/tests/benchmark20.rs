@@ -71,6 +71,82 @@ fn run(cfg: &Path, tag: &str) -> Value {
     s
 }
 
+/// The filled circles of an SVG (plotters writes each as one `<circle .../>`): (cx, cy).
+fn circles(svg: &str) -> Vec<(f64, f64)> {
+    let attr = |tag: &str, name: &str| -> f64 {
+        let at = tag.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+        tag[at..].split('"').next().unwrap().parse().unwrap()
+    };
+    svg.split("<circle")
+        .skip(1)
+        .map(|t| {
+            let tag = &t[..t.find("/>").unwrap()];
+            (attr(tag, "cx"), attr(tag, "cy"))
+        })
+        .collect()
+}
+
+/// The hinge map figures on 20 s of El Centro 1.5 (yielding) and 0.5 (elastic): a figure for
+/// the yielding case only, embedded in report.md, one panel per controller, and in each panel
+/// as many marks as summary.json counts plastic connections for that run.
+#[test]
+fn hinge_maps_mark_each_runs_plastic_connections() {
+    let controllers = ["uncontrolled", "sample-lqg", "hinf-sync"];
+    let cfg = shortened("hinges", &["elcentro-0.5", "elcentro-1.5"], &controllers);
+    let text = std::fs::read_to_string(&cfg)
+        .unwrap()
+        .replace("duration_s = 100.0", "duration_s = 20.0");
+    std::fs::write(&cfg, text).unwrap();
+    let out = common::tmp_dir("hinges");
+    let done = xtask::run_general(&cfg, &common::quiet(&out));
+    let _ = std::fs::remove_file(&cfg);
+    assert!(!done.unwrap().failed);
+    let s = summary(&out);
+    let svg = std::fs::read_to_string(out.join("hinge_map_elcentro-1.5.svg")).unwrap();
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let elastic_figure = out.join("hinge_map_elcentro-0.5.svg").exists();
+    let _ = std::fs::remove_dir_all(&out);
+    assert!(!elastic_figure, "a hinge map of the elastic case");
+    assert!(
+        report.contains("![Hinge map: elcentro-1.5](hinge_map_elcentro-1.5.svg)"),
+        "{report}"
+    );
+    assert!(!report.contains("hinge_map_elcentro-0.5"));
+    let width: f64 = svg
+        .split("width=\"")
+        .nth(1)
+        .and_then(|w| w.split('"').next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    let panel = width / controllers.len() as f64;
+    let marks = circles(&svg);
+    let mut total = 0;
+    for (k, name) in controllers.iter().enumerate() {
+        let run = s["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["controller"] == *name && r["excitation"] == "elcentro-1.5")
+            .unwrap();
+        let want = run["benchmark"]["plastic_connections"].as_u64().unwrap() as usize;
+        let got = marks
+            .iter()
+            .filter(|(x, _)| (*x / panel).floor() as usize == k)
+            .count();
+        assert_eq!(got, want, "{name}: marks in its panel");
+        // the uncontrolled frame yields in these 20 s (El Centro 1.5 does in the benchmark)
+        assert!(k > 0 || want > 0, "the uncontrolled frame does not yield");
+        // the panel's title names its controller
+        assert!(
+            svg.contains(&format!("\n{name}: {want} plastic, peak")),
+            "{name}"
+        );
+        total += want;
+    }
+    assert_eq!(marks.len(), total, "marks outside the panels");
+}
+
 /// The uncontrolled El Centro 0.5 run: the benchmark's frequencies, its uncontrolled
 /// responses to 1e-6 (the same Newmark integration), and J = 1 for the uncontrolled run.
 #[test]
@@ -226,4 +302,37 @@ fn bad_general_configs_name_the_field() {
         assert_eq!(e.field, field, "{to}: {e}");
         assert_eq!(e.kind, kind, "{to}: {e}");
     }
+}
+
+/// `--shard` and `plumb slurm` on a `[building]` experiment: a typed error naming the file and
+/// saying that sharding is not available for it (not the shear-building loader's "unknown
+/// field `building`"), and nothing written.
+#[test]
+fn sharding_a_general_building_is_refused_by_name() {
+    let at = common::workspace().join("configs/benchmark20.toml");
+    let dir = common::tmp_dir("b20-shards");
+    let check = |e: xtask::Error, what: &str| {
+        match &e {
+            xtask::Error::GeneralNotShardable { file } => assert_eq!(file, &at, "{what}"),
+            other => panic!("{what}: {other}"),
+        }
+        let msg = e.to_string();
+        assert!(
+            msg.contains("configs/benchmark20.toml") && msg.contains("cannot be sharded"),
+            "{what}: {msg}"
+        );
+        assert!(!msg.contains("unknown field"), "{what}: {msg}");
+    };
+    let spec = xtask::shard::ShardSpec::parse("1/2").unwrap();
+    let e = xtask::shard::run_shard(&at, spec, &dir, &common::quiet(&dir)).unwrap_err();
+    check(e, "--shard 1/2");
+    let o = xtask::slurm::SlurmOptions {
+        tasks: 2,
+        out: Some(dir.join("out")),
+        ..Default::default()
+    };
+    let e = xtask::slurm::write_scripts(&at, std::path::Path::new("plumb"), &o).unwrap_err();
+    check(e, "plumb slurm");
+    assert!(!dir.join("shard-1-of-2.json").exists() && !dir.join("out-slurm").exists());
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,7 +1,8 @@
 //! The hinge map of the ASCE 20-story benchmark frame (Ohtori et al. 2004) after its
 //! uncontrolled yielding earthquakes, as SVG (plotters) and CSV in `target/figures/`:
 //! `benchmark20_hinges.svg` (one panel per case: the members in grey, each plastic connection a
-//! dot near its member end, its size and colour the peak ductility) and
+//! dot near its member end (plumb-structure's `hinge_map`, the data `plumb experiment
+//! configs/benchmark20.toml` draws its hinge map figures from), its size and colour the peak ductility) and
 //! `benchmark20_hinges.csv` (case, element, end, x, y, peak ductility, energy int M dtheta (J),
 //! plastic work in J).
 //!
@@ -14,6 +15,7 @@ use std::path::PathBuf;
 use plotters::prelude::*;
 use plumb_excitation::Record;
 use plumb_sim::{simulate_plastic_frame, PlasticFrameOptions};
+use plumb_structure::hinge_map::HingeMap;
 use plumb_structure::presets::benchmark20_plastic_frame;
 
 fn record(name: &str, intensity: f64, tf: f64) -> Result<Vec<f64>, Box<dyn Error>> {
@@ -58,35 +60,37 @@ fn main() -> Result<(), Box<dyn Error>> {
             &PlasticFrameOptions::default(),
             None,
         )?;
-        let np = run.connections.iter().filter(|c| c.1.plastic()).count();
+        // the frame's records hold the run's hinge map (plumb-structure's `hinge_map`)
+        let map = HingeMap::of(&pf);
+        let np = map.plastic_connections();
+        assert_eq!(np, run.connections.iter().filter(|c| c.1.plastic()).count());
         println!("{title}: {np} plastic connections");
         let mut chart = ChartBuilder::on(area)
             .caption(format!("{title}: {np} plastic"), ("sans-serif", 16))
             .margin(8)
             .build_cartesian_2d(-2.0..32.5f64, -1.0..85.0f64)?;
-        for e in 0..pf.nelements() {
-            let [a, c] = pf.element_ends(e);
-            chart.draw_series(std::iter::once(PathElement::new(
-                vec![a, c],
-                RGBColor(170, 170, 170).stroke_width(1),
-            )))?;
-        }
-        for (conn, rec) in &run.connections {
-            let [a, c] = pf.element_ends(conn.element);
-            let (p, q) = if conn.end == 0 { (a, c) } else { (c, a) };
-            // a dot 12 % of the member in from its end
-            let at = (p.0 + 0.12 * (q.0 - p.0), p.1 + 0.12 * (q.1 - p.1));
+        chart.draw_series(map.members.iter().map(|&[a, c]| {
+            PathElement::new(vec![a, c], RGBColor(170, 170, 170).stroke_width(1))
+        }))?;
+        for k in &map.marks {
+            let rec = &k.record;
             writeln!(
                 csv,
                 "{title},{},{},{:.4},{:.4},{:.6},{:.3},{:.3}",
-                conn.element, conn.end, at.0, at.1, rec.max_ductility, rec.energy, rec.plastic_work
+                k.connection.element,
+                k.connection.end,
+                k.at.0,
+                k.at.1,
+                rec.max_ductility,
+                rec.energy,
+                rec.plastic_work
             )?;
             if rec.plastic() {
                 let mu = rec.max_ductility;
                 let t = ((mu - 1.0) / 3.0).clamp(0.0, 1.0);
                 let color = RGBColor((200.0 + 55.0 * t) as u8, (160.0 * (1.0 - t)) as u8, 0);
                 let radius = (2.0 + 2.5 * mu).min(10.0) as i32;
-                chart.draw_series(std::iter::once(Circle::new(at, radius, color.filled())))?;
+                chart.draw_series(std::iter::once(Circle::new(k.at, radius, color.filled())))?;
             }
         }
     }

@@ -14,6 +14,8 @@
 //!   channel), and [`ShearBuilding::perturbed`], the same building built directly;
 //! - [`ShearBuilding::story_stiffnesses`] and [`ShearBuilding::story_force_maps`]: what a
 //!   yielding (hysteretic) evaluation model needs ([`StoryForceMaps`]);
+//! - [`plastic`]: plastic hinges at member ends ([`plastic::PlasticFrame`]) and [`hinge_map`],
+//!   where a yielding frame's connections are and how far each yielded (its damage figure's data);
 //! - [`metrics`]: peaks, RMS, drift ratios, the drift-code check, reductions to a baseline;
 //! - [`presets`]: the seed paper's 5-story building.
 //!
@@ -49,6 +51,7 @@ pub mod frame;
 pub mod frame_data;
 mod general;
 mod general_model;
+pub mod hinge_map;
 mod la;
 pub mod metrics;
 mod modal;

@@ -192,3 +192,36 @@ fn yielding_tangent_matches_finite_differences() {
     // the yielding end is softer than the elastic 4 EI / L
     assert!(k[0][0] < 0.5 * 4.0 * bb.ei1 / l);
 }
+
+/// The hinge map of one beam bent past yield: one member, both connections plastic at the
+/// closed-form ductility, each mark 12 % of the member in from its own end.
+#[test]
+fn hinge_map_marks_the_yielded_ends() {
+    use plumb_structure::hinge_map::{HingeMap, MARK_INSET};
+    let (bb, l) = (section1(), 6.096);
+    let mut pf = one_beam(l, bb);
+    let map = HingeMap::of(&pf);
+    assert_eq!(map.members, vec![[(0.0, 0.0), (l, 0.0)]]);
+    assert_eq!((map.marks.len(), map.plastic_connections()), (2, 0));
+    let mut f = [0.0; 2];
+    // antisymmetric bending to end curvature 2 d1: ductility 2 at both ends
+    let th = 2.0 * bb.d1 * l / 6.0;
+    for k in 1..=40 {
+        let s = th * k as f64 / 40.0;
+        pf.trial(&[s, s], &mut f).unwrap();
+        pf.commit(true);
+    }
+    let map = HingeMap::of(&pf);
+    assert_eq!(map.plastic_connections(), 2);
+    // rounding of the element Newton (seen 0), the backbone's 1e-9 above
+    assert!((map.peak_ductility() - 2.0).abs() < 1e-9);
+    for m in &map.marks {
+        let x = if m.connection.end == 0 {
+            MARK_INSET * l
+        } else {
+            (1.0 - MARK_INSET) * l
+        };
+        assert!((m.at.0 - x).abs() < 1e-12 * l && m.at.1 == 0.0, "{m:?}");
+    }
+    assert_eq!(map.extent(), Some(((0.0, l), (0.0, 0.0))));
+}

@@ -11,6 +11,8 @@ use plumb_sim::{
     PlasticFrameOptions, SimError,
 };
 
+use plumb_structure::hinge_map::HingeMap;
+
 use super::config::{Case, GeneralExperiment, DT};
 use super::design::Law;
 
@@ -52,6 +54,8 @@ pub struct Measured {
     pub devices: DeviceMeasures,
     /// The peak drift ratio per story (over h_i), floor 1 first.
     pub peak_drift_ratio: Vec<f64>,
+    /// Where the connections are and what each went through (the damage figure's data).
+    pub hinge_map: HingeMap,
 }
 
 /// The benchmark's criteria of a run (null where the benchmark does not define one: J8 and J9
@@ -313,5 +317,6 @@ pub fn run(
         responses: out.responses(heights),
         devices,
         peak_drift_ratio,
+        hinge_map: HingeMap::of(&frame),
     })
 }

@@ -1,13 +1,15 @@
 //! The outputs of a general-building experiment ([`crate::general`]): summary.json (the
 //! building, the designs, the runs, `criteria` with the shear-building keys plus the ASCE
 //! benchmark's J1-J17 per case), the controllers' JSON, timings.json and report.md with the
-//! benchmark's criteria table (Ohtori et al. 2004: one column per case, J1-J17 down).
+//! benchmark's criteria table (Ohtori et al. 2004: one column per case, J1-J17 down), and the
+//! hinge map figure of every yielding case (one panel per controller).
 
 use std::fmt::Write as _;
 
 use plumb_assess::criteria::{ControllerCriteria, RatioCriteria};
 use serde::Serialize;
 
+use super::hinge_figures::{self, Panel};
 use super::staging::{write_json, Staging};
 use crate::general::evaluate::{DeviceMeasures, Js};
 use crate::general::{config, counts, design::DesignInfo, GeneralExperiment, GeneralResults};
@@ -355,6 +357,7 @@ pub fn write(stage: &Staging, exp: &GeneralExperiment, res: &GeneralResults) -> 
         })).collect::<Vec<_>>(),
     });
     write_json(&stage.path("timings.json")?, &timings)?;
+    draw_hinge_maps(stage, exp, res)?;
     std::fs::write(
         stage.path("report.md")?,
         report(exp, res, &summary.failures),
@@ -505,10 +508,153 @@ pub fn report(exp: &GeneralExperiment, res: &GeneralResults, failures: &[String]
         }
         let _ = writeln!(s);
     }
+    let figures = hinge_map_figures(exp, res);
+    if !figures.is_empty() {
+        let _ = writeln!(s, "## Where the damage is: hinge maps\n");
+        for f in &figures {
+            let _ = writeln!(
+                s,
+                "### {}\n\n![{}]({})\n\n*{}*\n",
+                f.title, f.title, f.file, f.caption
+            );
+        }
+    }
     let _ = writeln!(
         s,
         "Runs: {} (wall-clock times in timings.json).",
         res.runs.len()
     );
     s
+}
+
+/// A hinge map figure of one case.
+pub struct HingeMapFigure {
+    /// Its case (index into `exp.cases`).
+    pub case: usize,
+    /// The file, relative to the output folder.
+    pub file: String,
+    pub title: String,
+    pub caption: String,
+}
+
+/// The finished run of controller `i` under case `j`, if any.
+fn measured(
+    res: &GeneralResults,
+    i: usize,
+    j: usize,
+) -> Option<&crate::general::evaluate::Measured> {
+    res.runs
+        .iter()
+        .find(|r| r.controller == i && r.case == j)
+        .and_then(|r| r.result.as_ref().ok())
+}
+
+/// A case name as a file name's part (letters, digits, `-`, `_` and `.` kept).
+fn file_part(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "-_.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// The hinge map figures: one per case in which some finished run has a plastic connection
+/// (an elastic case has nothing to mark), with its caption.
+pub fn hinge_map_figures(exp: &GeneralExperiment, res: &GeneralResults) -> Vec<HingeMapFigure> {
+    let mut out = Vec::new();
+    for (j, case) in exp.cases.iter().enumerate() {
+        let yielding = (0..exp.controllers.len())
+            .filter_map(|i| measured(res, i, j))
+            .any(|m| m.hinge_map.plastic_connections() > 0);
+        if !yielding {
+            continue;
+        }
+        let base: Option<std::collections::BTreeSet<(usize, usize)>> =
+            measured(res, res.baseline, j).map(|m| {
+                m.hinge_map
+                    .plastic()
+                    .map(|k| (k.connection.element, k.connection.end))
+                    .collect()
+            });
+        let mut parts = Vec::new();
+        for (i, c) in exp.controllers.iter().enumerate() {
+            let Some(m) = measured(res, i, j) else {
+                parts.push(format!("`{}` did not finish (members only)", c.name));
+                continue;
+            };
+            let map = &m.hinge_map;
+            let mut part = format!(
+                "`{}` {} plastic connections (peak ductility {:.2})",
+                c.name,
+                map.plastic_connections(),
+                map.peak_ductility()
+            );
+            if let (Some(base), true) = (&base, i != res.baseline) {
+                let here: std::collections::BTreeSet<(usize, usize)> = map
+                    .plastic()
+                    .map(|k| (k.connection.element, k.connection.end))
+                    .collect();
+                let _ = write!(
+                    part,
+                    ", {} of the uncontrolled frame's spared and {} new",
+                    base.difference(&here).count(),
+                    here.difference(base).count()
+                );
+            }
+            parts.push(part);
+        }
+        out.push(HingeMapFigure {
+            case: j,
+            file: format!("hinge_map_{}.svg", file_part(&case.name)),
+            title: format!("Hinge map: {}", case.name),
+            caption: format!(
+                "The frame's elevation under `{}`, one panel per controller, the members in grey; each connection past first yield (ductility |phi| / d1 above 1, the benchmark's plastic connection) is a dot {:.0} % of its member in from the member's end, its colour and size its peak ductility (the scale below the panels; {} and above alike). {}.",
+                case.name,
+                100.0 * plumb_structure::hinge_map::MARK_INSET,
+                hinge_figures::DUCTILITY_CAP,
+                parts.join("; ")
+            ),
+        });
+    }
+    out
+}
+
+/// Draws the hinge map figures into `stage`.
+fn draw_hinge_maps(
+    stage: &Staging,
+    exp: &GeneralExperiment,
+    res: &GeneralResults,
+) -> Result<(), Error> {
+    let Some(frame) = &exp.plastic else {
+        return Ok(());
+    };
+    let frame = plumb_structure::hinge_map::HingeMap::of(frame);
+    for f in hinge_map_figures(exp, res) {
+        let panels: Vec<Panel<'_>> = exp
+            .controllers
+            .iter()
+            .enumerate()
+            .map(|(i, c)| match measured(res, i, f.case) {
+                Some(m) => Panel {
+                    title: format!(
+                        "{}: {} plastic, peak {:.2}",
+                        c.name,
+                        m.hinge_map.plastic_connections(),
+                        m.hinge_map.peak_ductility()
+                    ),
+                    map: Some(&m.hinge_map),
+                },
+                None => Panel {
+                    title: format!("{}: did not finish", c.name),
+                    map: None,
+                },
+            })
+            .collect();
+        hinge_figures::draw(&stage.path(&f.file)?, &f.file, &frame, &panels)?;
+    }
+    Ok(())
 }

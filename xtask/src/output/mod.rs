@@ -10,6 +10,7 @@ pub mod device_figures;
 pub mod device_report;
 pub mod figures;
 pub mod general;
+pub mod hinge_figures;
 pub mod ida_figures;
 pub mod ida_report;
 pub mod look;

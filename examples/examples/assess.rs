@@ -35,10 +35,13 @@ fn main() -> Result<(), Box<dyn Error>> {
     };
     // one run's histories, plumb-structure's layout (forces per story in N: MN control units)
     let run = |r: &Record, k| -> Result<_, Box<dyn Error>> {
-        let h = ClosedLoop::new(&plant, nmeas, ncon, &physical, k)?.simulate(
-            &Disturbance::ground(r.dt, r.accel_mps2.clone()),
-            &ClosedLoopOptions::default(),
-        )?;
+        let (rates, rate_names) = model.drift_rates();
+        let h = ClosedLoop::new(&plant, nmeas, ncon, &physical, k)?
+            .with_rates(rates, rate_names, "m/s")?
+            .simulate(
+                &Disturbance::ground(r.dt, r.accel_mps2.clone()),
+                &ClosedLoopOptions::default(),
+            )?;
         let get = |p: &str| -> Result<Vec<Vec<f64>>, Box<dyn Error>> {
             (1..=n)
                 .map(|i| Ok(h.signal(&format!("{p}{i}"))?.to_vec()))
@@ -46,10 +49,10 @@ fn main() -> Result<(), Box<dyn Error>> {
         };
         // the physical outputs' actuator forces are in newtons already
         let force = (1..=n).map(|i| Ok(h.signal(&format!("force_u{i}"))?.to_vec()));
-        let (drift, acc, vel) = (
+        let (drift, acc, rate) = (
             get("drift_story")?,
             get("acc_abs_floor")?,
-            get("vel_floor")?,
+            get("drift_rate_story")?,
         );
         let force = if k.is_some() {
             force.collect::<Result<Vec<Vec<f64>>, Box<dyn Error>>>()?
@@ -60,7 +63,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             drift_m: &drift,
             abs_acceleration_mps2: &acc,
             force_n: &force,
-            velocity_mps: &vel,
+            drift_rate_mps: &rate,
         };
         Ok(measures(
             &b,

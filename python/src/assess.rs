@@ -138,7 +138,9 @@ pub fn benchmark_measures<'py>(
                     drift_m: &drift,
                     abs_acceleration_mps2: &acc,
                     force_n: &force,
-                    velocity_mps: &velocity,
+                    // the floors' velocities relative to the ground: their differences are
+                    // the drift rates (no input on the displacement rows)
+                    drift_rate_mps: &criteria::velocity_differences(&velocity),
                 },
                 &actuator_stories,
             )

@@ -2,7 +2,9 @@
 //! generalised plant, its physical outputs (plumb-structure's `physical_outputs`) and a
 //! controller, as one exact LTI system (`ClosedLoop`), or with a device law between controller
 //! and building (`NonlinearClosedLoop`: saturation, clipped-optimal semi-active control), or
-//! with a digital controller at its sample time (`SampledLoop`).
+//! with a digital controller at its sample time (`SampledLoop`). Every loop records the story
+//! drift rates with every input acting (plumb-sim's `with_rates`), which the power criterion
+//! reads.
 
 use plumb_lti::{SampledClosedLoop, StateSpace};
 use plumb_sim::{
@@ -15,7 +17,7 @@ use plumb_structure::StructuralModel;
 use crate::config::Device;
 use crate::evaluation::{DeviceRun, Evaluation};
 use crate::excite::Signals;
-use crate::history::NamedSignal;
+use crate::history::{NamedSignal, DRIFT_RATE_UNIT};
 use crate::plant::{Plant, F_INPUT};
 
 /// The fraction of its capacity below which a sampled command cannot have been clipped
@@ -104,7 +106,9 @@ impl RunLoop {
                 what: "physical outputs",
                 detail: e.to_string(),
             })?;
+        let (rates, rate_names) = model.drift_rates();
         let linear = ClosedLoop::new(&plant.sys, plant.nmeas, plant.ncon, &physical, controller)?
+            .with_rates(rates.clone(), rate_names.clone(), DRIFT_RATE_UNIT)?
             .with_control_unit(control_unit);
         let nonlinear = match device {
             Device::Linear | Device::Evaluation(_) => None,
@@ -117,6 +121,7 @@ impl RunLoop {
                     controller,
                     law.clone(),
                 )?
+                .with_rates(rates, rate_names, DRIFT_RATE_UNIT)?
                 .with_control_unit(control_unit),
             ),
         };
@@ -175,8 +180,10 @@ impl RunLoop {
                 what: "physical outputs",
                 detail: e.to_string(),
             })?;
+        let (rates, rate_names) = model.drift_rates();
         self.sampled = Some(
             SampledLoop::new(&plant.sys, plant.nmeas, plant.ncon, &physical, k)?
+                .with_rates(rates, rate_names, DRIFT_RATE_UNIT)?
                 .with_control_unit(control_unit),
         );
         self.discrete = Some(

@@ -6,8 +6,9 @@
 //!
 //! Per run (`runs[].benchmark`), with d_j the drift of story j (height h_j), a_i the absolute
 //! acceleration of floor i (mass m_i), V = sum_i m_i a_i the base shear, f_l the force of
-//! actuator l and v_l the relative velocity across it (the difference of the floor
-//! velocities of its story), and ||x|| = sqrt(mean of x(t)^2) over the record:
+//! actuator l (the device's actual force) and v_l the rate of the drift across it (the
+//! recorded drift rate of its story with every input acting, `RunHistory::drift_rate`), and
+//! ||x|| = sqrt(mean of x(t)^2) over the record:
 //!
 //! ```text
 //!   peak drift ratio  max_j max_t |d_j| / h_j      rms drift ratio  max_j ||d_j|| / h_j
@@ -73,7 +74,7 @@ pub fn measures(
         drift_m: &h.get(Quantity::Drift).values,
         abs_acceleration_mps2: &h.get(Quantity::Acceleration).values,
         force_n: &h.get(Quantity::Force).values,
-        velocity_mps: &h.velocity,
+        drift_rate_mps: &h.drift_rate,
     };
     let controlled = !matches!(exp.controllers[controller].design, Design::None);
     let stories: &[usize] = if controlled {

@@ -97,6 +97,8 @@ fn build(
     )?
     .with_control_unit(control_unit)
     .with_state_names(model.names.states.clone())?;
+    let (rates, rate_names) = model.drift_rates();
+    lp = lp.with_rates(rates, rate_names, crate::history::DRIFT_RATE_UNIT)?;
     if let Some((building, y)) = yielding {
         let maps = building
             .story_force_maps(model)

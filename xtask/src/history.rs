@@ -3,6 +3,10 @@
 
 use crate::config::Quantity;
 
+/// The unit of the story drift rates every loop records (plumb-structure's `drift_rates`,
+/// `drift_rate_story<j>`), for the power criterion.
+pub const DRIFT_RATE_UNIT: &str = "m/s";
+
 /// One quantity of a run, one signal per floor (or story), floor 1 first.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct QuantityHistory {
@@ -31,6 +35,11 @@ pub struct RunHistory {
     pub quantities: Vec<QuantityHistory>,
     /// Floor velocities relative to the ground (m/s), floor 1 first (`vel_floor<i>`).
     pub velocity: Vec<Vec<f64>>,
+    /// Story drift rates with every input acting (m/s), story 1 first (plumb-sim's rates of
+    /// plumb-structure's `drift_rates`, `drift_rate_story<j>`): what the power criterion
+    /// reads. Not written to the history files.
+    #[serde(default)]
+    pub drift_rate: Vec<Vec<f64>>,
     /// The ground acceleration (m/s^2); empty when the history was built without the
     /// excitation ([`history`] alone).
     pub ground: Vec<f64>,
@@ -47,6 +56,7 @@ impl RunHistory {
         self.t.clear();
         self.quantities.iter_mut().for_each(|q| q.values.clear());
         self.velocity.iter_mut().for_each(Vec::clear);
+        self.drift_rate.iter_mut().for_each(Vec::clear);
         self.ground.clear();
         self.controls.iter_mut().for_each(|c| c.values.clear());
         self.measurements.iter_mut().for_each(|c| c.values.clear());

@@ -115,7 +115,7 @@ pub fn coupled_error(
 }
 
 /// Every quantity of a simulation, in the order of [`Quantity::ALL`], with the floor
-/// velocities and the controls u.
+/// velocities, the story drift rates and the controls u.
 pub fn history(exp: &Experiment, mut h: Histories, run: &str) -> Result<RunHistory, Error> {
     let disp = take_quantity(exp, &mut h, Quantity::Displacement, run)?;
     let drift = take_quantity(exp, &mut h, Quantity::Drift, run)?;
@@ -124,6 +124,9 @@ pub fn history(exp: &Experiment, mut h: Histories, run: &str) -> Result<RunHisto
     let coupled = coupled_error(exp, &disp, run)?;
     let velocity = (1..=exp.structure.nfloors())
         .map(|i| take(&mut h, &format!("vel_floor{i}"), run).map(|(v, _)| v))
+        .collect::<Result<_, _>>()?;
+    let drift_rate = (1..=exp.structure.nfloors())
+        .map(|j| take(&mut h, &format!("drift_rate_story{j}"), run).map(|(v, _)| v))
         .collect::<Result<_, _>>()?;
     let mut controls = Vec::with_capacity(exp.actuator_stories.len());
     for (name, story) in exp.actuators.names.iter().zip(&exp.actuator_stories) {
@@ -138,6 +141,7 @@ pub fn history(exp: &Experiment, mut h: Histories, run: &str) -> Result<RunHisto
         t: std::mem::take(&mut h.t),
         quantities: vec![disp, drift, acc, force, coupled],
         velocity,
+        drift_rate,
         ground: Vec::new(),
         controls,
         measurements: Vec::new(),
@@ -208,6 +212,7 @@ impl RunResult {
                     })
                     .collect(),
                 velocity: Vec::new(),
+                drift_rate: Vec::new(),
                 ground: Vec::new(),
                 controls: Vec::new(),
                 measurements: Vec::new(),

@@ -331,6 +331,7 @@ fn check_unit(exp: &Experiment, unit: &Unit, result: &Outcome) -> Result<(), Bad
                 .iter()
                 .flat_map(|q| q.values.iter())
                 .chain(&h.velocity)
+                .chain(&h.drift_rate)
                 .chain(std::iter::once(&h.ground).filter(|g| !g.is_empty()))
                 .chain(h.controls.iter().chain(&h.measurements).map(|c| &c.values));
             for (j, c) in columns.enumerate() {

@@ -6,8 +6,10 @@
 //!
 //! Per run ([`measures`]), with d_j the drift of story j (height h_j), a_i the absolute
 //! acceleration of floor i (mass m_i), V = sum_i m_i a_i the base shear, f_l the force of
-//! actuator l and v_l the relative velocity across it (the difference of the floor
-//! velocities of its story), and ||x|| = sqrt(mean of x(t)^2) over the record:
+//! actuator l (the device's actual force) and v_l the rate of the drift across it (the drift
+//! rate of its story, with every input acting: where an input enters the displacement rows,
+//! as the seed's unmodelled f does, it differs from the difference of the floor velocities),
+//! and ||x|| = sqrt(mean of x(t)^2) over the record:
 //!
 //! ```text
 //!   peak drift ratio  max_j max_t |d_j| / h_j      rms drift ratio  max_j ||d_j|| / h_j
@@ -51,15 +53,16 @@ impl Building<'_> {
 }
 
 /// The histories of a run, one `Vec` per signal (plumb-structure's layout): story drifts (m),
-/// absolute floor accelerations (m/s^2), the force of every story's actuator (N; per story,
-/// empty when uncontrolled) and floor velocities relative to the ground (m/s; empty when
+/// absolute floor accelerations (m/s^2), the force of every story's actuator (N, as the device
+/// delivered it; per story, empty when uncontrolled) and the story drift rates (m/s, per
+/// story, e.g. plumb-sim's loops `with_rates` of plumb-structure's `drift_rates`; empty when
 /// uncontrolled).
 #[derive(Debug, Clone, Copy)]
 pub struct Histories<'a> {
     pub drift_m: &'a [Vec<f64>],
     pub abs_acceleration_mps2: &'a [Vec<f64>],
     pub force_n: &'a [Vec<f64>],
-    pub velocity_mps: &'a [Vec<f64>],
+    pub drift_rate_mps: &'a [Vec<f64>],
 }
 
 /// The benchmark measures of one run, before normalisation (summary.json `runs[].benchmark`).
@@ -181,19 +184,33 @@ pub fn base_shear(masses_kg: &[f64], abs_acc: &[Vec<f64>]) -> Vec<f64> {
 }
 
 /// The power history P(t) = sum_l |f_l(t) v_l(t)| (W) of actuators in `stories` (1-based,
-/// each within `velocity`), with `force_n` per story (N) and `velocity` per floor relative to
-/// the ground (m/s).
-pub fn power(stories: &[usize], force_n: &[Vec<f64>], velocity: &[Vec<f64>]) -> Vec<f64> {
-    let len = velocity.first().map_or(0, Vec::len);
+/// each within `drift_rate`), with `force_n` per story (N) and `drift_rate` per story (m/s).
+pub fn power(stories: &[usize], force_n: &[Vec<f64>], drift_rate: &[Vec<f64>]) -> Vec<f64> {
+    let len = drift_rate.first().map_or(0, Vec::len);
     let mut p = vec![0.0; len];
     for &s in stories {
-        let (f, v) = (&force_n[s - 1], &velocity[s - 1]);
-        for k in 0..len {
-            let below = if s > 1 { velocity[s - 2][k] } else { 0.0 };
-            p[k] += (f[k] * (v[k] - below)).abs();
-        }
+        let (f, v) = (&force_n[s - 1], &drift_rate[s - 1]);
+        p.iter_mut()
+            .zip(f.iter().zip(v))
+            .for_each(|(p, (f, v))| *p += (f * v).abs());
     }
     p
+}
+
+/// The drift rates of the stories (m/s, story 1 first) as the differences of the floor
+/// velocities relative to the ground, `v_j - v_(j-1)` with `v_0 = 0`: the drift rates when no
+/// input enters the displacement rows (for histories recorded without the rates themselves).
+pub fn velocity_differences(velocity: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    (0..velocity.len())
+        .map(|j| match j {
+            0 => velocity[0].clone(),
+            _ => velocity[j]
+                .iter()
+                .zip(&velocity[j - 1])
+                .map(|(v, below)| v - below)
+                .collect(),
+        })
+        .collect()
 }
 
 /// The benchmark measures of a run of `building` with `histories` (ratios not yet attached);
@@ -201,7 +218,7 @@ pub fn power(stories: &[usize], force_n: &[Vec<f64>], velocity: &[Vec<f64>]) -> 
 /// run (force, stroke and power 0 then).
 ///
 /// Errors: an empty, ragged or non-finite history, a height that is not positive, or an
-/// actuator story outside the force or velocity histories.
+/// actuator story outside the force or drift-rate histories.
 pub fn measures(
     building: &Building,
     histories: &Histories,
@@ -221,8 +238,8 @@ pub fn measures(
         (0.0, None, 0.0, 0.0, 0.0);
     if let Some(&first) = actuator_stories.first() {
         let stories = actuator_stories;
-        let (force, velocity) = (histories.force_n, histories.velocity_mps);
-        let n = force.len().min(velocity.len()).min(drift.len());
+        let (force, rate) = (histories.force_n, histories.drift_rate_mps);
+        let n = force.len().min(rate.len()).min(drift.len());
         if let Some(&story) = stories.iter().find(|&&s| s == 0 || s > n) {
             return Err(AssessError::Story { story, stories: n });
         }
@@ -235,7 +252,7 @@ pub fn measures(
         force_story = Some(s);
         let story_drift: Vec<Vec<f64>> = stories.iter().map(|&s| drift[s - 1].clone()).collect();
         stroke = argmax(&peaks(&story_drift, "stroke")?).0;
-        let p = [power(stories, force, velocity)];
+        let p = [power(stories, force, rate)];
         peak_p = argmax(&peaks(&p, "power")?).0;
         rms_p = argmax(&rms(&p, "power")?).0;
     }

@@ -29,7 +29,7 @@
 //! let drift = vec![vec![0.0, 0.02, 0.0, -0.03]]; // m
 //! let acc = vec![vec![0.0, -1.0, 0.5, 2.0]]; // m/s^2
 //! let b = Building { masses_kg: &[1.0e5], heights_m: &[4.0] };
-//! let h = Histories { drift_m: &drift, abs_acceleration_mps2: &acc, force_n: &[], velocity_mps: &[] };
+//! let h = Histories { drift_m: &drift, abs_acceleration_mps2: &acc, force_n: &[], drift_rate_mps: &[] };
 //! let m = measures(&b, &h, &[]).unwrap();
 //! assert_eq!(m.peak_drift_ratio, 0.03 / 4.0);
 //! assert_eq!(m.peak_base_shear_n, 2.0e5);

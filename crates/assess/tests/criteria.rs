@@ -14,6 +14,7 @@ fn run(force_scale: f64) -> RunMeasures {
         .map(|f| f.into_iter().map(|x| x * force_scale).collect())
         .collect::<Vec<Vec<f64>>>();
     let velocity = vec![vec![0.0, 1.0, 2.0], vec![1.0, -1.0, 4.0]];
+    let rate = velocity_differences(&velocity);
     let b = Building {
         masses_kg: &M,
         heights_m: &H,
@@ -22,7 +23,7 @@ fn run(force_scale: f64) -> RunMeasures {
         drift_m: &drift,
         abs_acceleration_mps2: &acc,
         force_n: &force,
-        velocity_mps: &velocity,
+        drift_rate_mps: &rate,
     };
     measures(&b, &h, &[2]).unwrap()
 }
@@ -74,7 +75,7 @@ fn an_uncontrolled_run_has_no_force_stroke_or_power() {
         drift_m: &drift,
         abs_acceleration_mps2: &acc,
         force_n: &[],
-        velocity_mps: &[],
+        drift_rate_mps: &[],
     };
     let m = measures(&b, &h, &[]).unwrap();
     assert_eq!(
@@ -123,4 +124,20 @@ fn ratios_and_criteria_take_the_worst_excitation() {
     assert_relative_eq!(c.peak_force_over_weight, 40.0 / (STANDARD_GRAVITY * 3000.0));
     assert_eq!((c.devices, c.sensors, c.controller_order), (1, 2, 4));
     assert_eq!(reductions(&[1.0, 2.0], &[2.0, 0.0]), vec![Some(50.0), None]);
+}
+
+#[test]
+fn power_reads_the_drift_rates_as_given() {
+    // Drift rates that are not the floor velocities' differences (an input on the
+    // displacement rows): P = |f1 r1| + |f2 r2| = [|2 * 0.5| + |-1 * 3|, |4 * -1| + 0].
+    let force = vec![vec![2.0, 4.0], vec![-1.0, 0.0]];
+    let rate = vec![vec![0.5, -1.0], vec![3.0, 7.0]];
+    assert_eq!(power(&[1, 2], &force, &rate), vec![4.0, 4.0]);
+    assert_eq!(power(&[2], &force, &rate), vec![3.0, 0.0]);
+    // v = [1, 3] on floor 1, [4, 2] on floor 2: drift rates [1, 3] and [3, -1]
+    let v = vec![vec![1.0, 3.0], vec![4.0, 2.0]];
+    assert_eq!(
+        velocity_differences(&v),
+        vec![vec![1.0, 3.0], vec![3.0, -1.0]]
+    );
 }

@@ -369,16 +369,28 @@ impl ClosedLoop {
         if opts.record_regulated {
             rows.extend(np + nu + ny..np + nu + ny + nz);
         }
-        rows.extend(np + nu + ny + nz..self.system.noutputs());
         let x0 = loop_x0(&self.lp, opts.x0.as_deref())?;
-        let plan = LsimPlan::new(
-            &self.system,
-            dt_run,
-            opts.hold,
-            &Recording::OutputIndices(rows.clone()),
-        )?
-        .with_parallelism(opts.parallelism);
-        let mut h = plan.run(&w, x0.as_deref(), opts.divergence, Kernel::default())?;
+        let run = |rows: &[usize]| -> Result<Histories, SimError> {
+            let plan = LsimPlan::new(
+                &self.system,
+                dt_run,
+                opts.hold,
+                &Recording::OutputIndices(rows.to_vec()),
+            )?
+            .with_parallelism(opts.parallelism);
+            plan.run(&w, x0.as_deref(), opts.divergence, Kernel::default())
+        };
+        let mut h = run(&rows)?;
+        // The rates run as a plan of their own: the recorded rows choose the recursion (dense
+        // or modal, by its cost per step) and the blocks of its output products, so that
+        // recording the rates leaves every other signal as it is without them.
+        let rate_rows: Vec<usize> = (np + nu + ny + nz..self.system.noutputs()).collect();
+        if !rate_rows.is_empty() {
+            let r = run(&rate_rows)?;
+            h.names.extend(r.names);
+            h.signals.extend(r.signals);
+            rows.extend(rate_rows);
+        }
         let t0 = k0 as f64 * dt;
         for (k, t) in h.t.iter_mut().enumerate() {
             *t = t0 + k as f64 * dt_run;

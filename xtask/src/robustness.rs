@@ -519,9 +519,42 @@ fn summary(t: &Target, ch: &Confirmation, lever: &str, note: String) -> Robustne
     }
 }
 
+/// The earlier controller whose design controller `index` shares, if any: the first one with
+/// the same design inputs (kind and options, `sync`, f in the design plant, `order`,
+/// `sample_time_s`, `robustness`, the actuators' capacity and the excitation its effort
+/// weight is chosen under), so that only the device between command and building differs
+/// (the `*-sat` variants of their primary): one design, verified once.
+pub fn shared_design(exp: &Experiment, index: usize) -> Option<usize> {
+    let c = &exp.controllers[index];
+    if !matches!(
+        c.design,
+        Design::Lqr | Design::Lqg | Design::Hinf(_) | Design::Mu(_)
+    ) {
+        return None;
+    }
+    let first_run = |i: usize| {
+        exp.runs
+            .iter()
+            .find(|r| r.controller == i)
+            .map(|r| r.excitation)
+    };
+    (0..index).find(|&p| {
+        let q = &exp.controllers[p];
+        q.design == c.design
+            && q.sync == c.sync
+            && q.robust == c.robust
+            && q.reduction == c.reduction
+            && q.digital == c.digital
+            && q.robustness == c.robustness
+            && capacity(exp, p) == capacity(exp, index)
+            && first_run(p) == first_run(index)
+    })
+}
+
 /// Designs every controller ([`design`], in parallel), one result per controller (a design
 /// that fails does not stop the others); a `clipped_optimal` controller takes its primary's
-/// design (and fails with it).
+/// design, and a controller that differs from an earlier one only in its device that one's
+/// ([`shared_design`]); each fails with the design it takes.
 pub fn design_all(
     exp: &Experiment,
     model: &StructuralModel,
@@ -535,6 +568,7 @@ pub fn design_all(
             let d = match exp.controllers[c].design {
                 // its primary's design is copied below
                 Design::ClippedOptimal { .. } => None,
+                _ if shared_design(exp, c).is_some() => None,
                 _ => Some(design(exp, model, c, signals, &samples)),
             };
             pb.inc(1);
@@ -543,7 +577,7 @@ pub fn design_all(
         .collect();
     let primary_of = |i: usize, primary: usize| -> Result<Designed, Error> {
         let name = &exp.controllers[i].name;
-        let mut d = match &own[primary] {
+        let mut d = match &own[shared_design(exp, primary).unwrap_or(primary)] {
             Some(Ok(d)) => d.clone(),
             Some(Err(e)) => {
                 return Err(Error::NotAvailable {
@@ -565,10 +599,32 @@ pub fn design_all(
         d.closed_loop_stable = run.is_stable().unwrap_or(false);
         Ok(d)
     };
+    // The same design for a controller that differs only in its device: its verdicts are
+    // those of the same linear loop, so the copy is the design as it would be redone.
+    let shared = |i: usize, p: usize| -> Result<Designed, Error> {
+        match &own[p] {
+            Some(Ok(d)) => Ok(Designed {
+                index: i,
+                ..d.clone()
+            }),
+            Some(Err(e)) => Err(Error::NotAvailable {
+                what: format!(
+                    "controller `{}`: the design it shares with `{}` failed: {e}",
+                    exp.controllers[i].name, exp.controllers[p].name
+                ),
+            }),
+            None => Err(Error::NotAvailable {
+                what: format!(
+                    "controller `{}`: `{}`, whose design it shares, has no design",
+                    exp.controllers[i].name, exp.controllers[p].name
+                ),
+            }),
+        }
+    };
     let copied: Vec<Option<Result<Designed, Error>>> = (0..own.len())
         .map(|i| match exp.controllers[i].design {
             Design::ClippedOptimal { primary } => Some(primary_of(i, primary)),
-            _ => None,
+            _ => shared_design(exp, i).map(|p| shared(i, p)),
         })
         .collect();
     let designs = own

@@ -64,7 +64,7 @@ pub struct Unmodelled {
 }
 
 /// How a controller is designed.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Design {
     /// The uncontrolled building (u = 0).
     None,
@@ -82,7 +82,7 @@ pub enum Design {
 }
 
 /// A `mu` controller: the uncertainty box and plumb-robust's D-K options.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MuDesign {
     /// Relative radii per story (stiffness) and floor (mass), each in [0, 1).
     pub uncertainty: plumb_structure::ParametricUncertainty,

@@ -155,24 +155,16 @@ impl Designed {
         let k = self.controller.as_ref();
         let unit = control_unit(exp);
         let c = &exp.controllers[self.index];
-        let on_yielding = exp
-            .runs
-            .iter()
-            .any(|r| r.controller == self.index && crate::evaluation::on_yielding(exp, *r));
         let lp = RunLoop::new(model, &p, k, device, &unit)
             .and_then(|lp| match &self.digital {
                 Some(dc) => lp.with_digital(model, &p, dc, &unit),
                 None => Ok(lp),
             })
             .and_then(|lp| {
-                let devices = matches!(device, Device::Evaluation(_));
-                if self.digital.is_some() && (devices || (yielding.is_some() && on_yielding)) {
-                    return Err(plumb_sim::SimError::InvalidOption {
-                        what: "sample_time_s",
-                        detail: "a digital controller runs through linear actuators on the linear building only".into(),
-                    });
-                }
-                let ev = crate::evaluation::Evaluation::new(exp, model, &p, k, device, &unit, yielding)?;
+                let dc = self.digital.as_ref();
+                let ev = crate::evaluation::Evaluation::new(
+                    exp, model, &p, k, dc, device, &unit, yielding,
+                )?;
                 Ok(lp.with_evaluation(ev))
             });
         lp.map_err(|e| Error::Simulation {

@@ -6,7 +6,7 @@
 //! drift is the mean drift over the last `residual_window_s` (plumb-sim's `residual_drift`).
 
 use faer::Mat;
-use plumb_lti::StateSpace;
+use plumb_lti::{DigitalController, StateSpace};
 use plumb_sim::{
     inter_story_drift, inter_story_velocity, Device as SimDevice, Disturbance, EvaluationLoop,
     EvaluationOptions, Histories, HystereticStories, SimError,
@@ -63,12 +63,14 @@ fn channels(device: &Device, nu: usize) -> Vec<SimDevice> {
 }
 
 /// plumb-sim's evaluation loop of `plant` (built on `model`) with `controller` through
-/// `devices` in `stories`, and the Bouc-Wen `stories` of `building` when given.
+/// `devices` in `stories`, and the Bouc-Wen `stories` of `building` when given; with the
+/// digital controller `digital` instead, sampled by the loop at its sample instants.
 #[allow(clippy::too_many_arguments)]
 fn build(
     model: &StructuralModel,
     plant: &Plant,
     controller: Option<&StateSpace>,
+    digital: Option<&DigitalController>,
     devices: Vec<SimDevice>,
     stories: &[usize],
     unit_newtons: f64,
@@ -82,21 +84,27 @@ fn build(
             detail: e.to_string(),
         })?;
     let n = model.nfloors();
-    let mut lp = EvaluationLoop::new(
-        &plant.sys,
-        plant.nmeas,
-        plant.ncon,
-        &physical,
-        controller,
-        devices,
-    )?
-    .with_unit_newtons(unit_newtons)?
-    .with_kinematics(
-        inter_story_drift(n, stories)?,
-        inter_story_velocity(n, stories)?,
-    )?
-    .with_control_unit(control_unit)
-    .with_state_names(model.names.states.clone())?;
+    let lp = match digital {
+        Some(k) => {
+            EvaluationLoop::digital(&plant.sys, plant.nmeas, plant.ncon, &physical, k, devices)?
+        }
+        None => EvaluationLoop::new(
+            &plant.sys,
+            plant.nmeas,
+            plant.ncon,
+            &physical,
+            controller,
+            devices,
+        )?,
+    };
+    let mut lp = lp
+        .with_unit_newtons(unit_newtons)?
+        .with_kinematics(
+            inter_story_drift(n, stories)?,
+            inter_story_velocity(n, stories)?,
+        )?
+        .with_control_unit(control_unit)
+        .with_state_names(model.names.states.clone())?;
     let (rates, rate_names) = model.drift_rates();
     lp = lp.with_rates(rates, rate_names, crate::history::DRIFT_RATE_UNIT)?;
     if let Some((building, y)) = yielding {
@@ -124,14 +132,16 @@ fn build(
 }
 
 impl Evaluation {
-    /// The loops of a controller on `model` through `device`: `None` when its runs are all
-    /// linear (a linear device and no yielding building).
+    /// The loops of a controller on `model` through `device` (the digital controller
+    /// `digital` sampled by them when given): `None` when its runs are all linear (a linear
+    /// device and no yielding building).
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         exp: &Experiment,
         model: &StructuralModel,
         plant: &Plant,
         controller: Option<&StateSpace>,
+        digital: Option<&DigitalController>,
         device: &Device,
         control_unit: &str,
         yielding_building: Option<&ShearBuilding>,
@@ -143,6 +153,7 @@ impl Evaluation {
                 model,
                 plant,
                 controller,
+                digital,
                 d.devices.clone(),
                 &d.stories,
                 d.unit_newtons,
@@ -157,6 +168,7 @@ impl Evaluation {
                     model,
                     plant,
                     controller,
+                    digital,
                     channels(device, plant.ncon),
                     stories,
                     unit,

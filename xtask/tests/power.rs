@@ -1,6 +1,7 @@
 //! The power criterion (J13 / J14, summary.json `peak_power_W`, `rms_power_W`) from the story
 //! drift rates with every input acting and the devices' actual forces, in every loop the
-//! application runs: the exact linear loop, the digital controller's sampled loop, saturated
+//! application runs: the exact linear loop, the digital controller's sampled loop (and the
+//! evaluation loop sampling it on the yielding building), saturated
 //! ideal actuators, first-order and hydraulic actuators, MR dampers, and the yielding
 //! building. The reference is the closed form of the drift rate where the seed's unmodelled
 //! input f enters the displacement rows of floors 1-4 (Bf = [1, 1, 1, 1, 0, ...]):
@@ -22,7 +23,7 @@ const F_OMEGA: f64 = 10.0;
 const RECORD_S: f64 = 3.0;
 
 /// configs/devices.toml cut to 3 s (1 s of rest after the yielding runs), f acting in every
-/// run, and a digital copy of `hinf` (sample time 5 ms) on the linear building.
+/// run, and a digital copy of `hinf` (sample time 5 ms).
 fn config() -> String {
     let text = std::fs::read_to_string(workspace().join("configs/devices.toml")).unwrap();
     let cut = text.replace(
@@ -40,16 +41,10 @@ fn config() -> String {
     );
     let cut = replace_once(&cut, "free_vibration_s = 10.0", "free_vibration_s = 1.0");
     let cut = replace_once(&cut, "residual_window_s = 2.0", "residual_window_s = 0.5");
-    let cut = replace_once(
+    replace_once(
         &cut,
         "[[excitations]]",
         "[[controllers]]\nname = \"hinf-digital\"\nkind = \"hinf\"\nsample_time_s = 0.005\n\n[[excitations]]",
-    );
-    // The digital controller runs on the linear building only.
-    let others = "controllers = [\"uncontrolled\", \"hinf\", \"hinf-sync\", \"hinf-sat\", \"hinf-sync-sat\", \"hinf-sync-first-order\", \"hinf-sync-hydraulic\", \"mr-clipped\"]";
-    cut.replace(
-        "building = \"yielding\"",
-        &format!("building = \"yielding\"\n{others}"),
     )
 }
 

@@ -223,6 +223,7 @@ fn yielding_loop(
                 model,
                 &p,
                 k,
+                d.digital.as_ref(),
                 &c.device,
                 &unit,
                 Some(building),

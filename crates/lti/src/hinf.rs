@@ -52,6 +52,17 @@
 //!
 //! The system is balanced by a diagonal state scaling (SLICOT TB01ID) first; the Hamiltonian
 //! solver balances H by a symplectic diagonal similarity of its own.
+//!
+//! What the certificate does not cover: the eigenvalues are those of a Hamiltonian within the
+//! solver's backward error `O(eps ||H||)`, and on a nearly all-pass system (`sigma_max` flat
+//! to 1e-7 over a band, as hinfsyn's optimal closed loops are) that error moves the band's
+//! eigenvalues far off the axis, so a rise of the band above the lower bound smaller than the
+//! eigenproblem's value resolution shows no crossing at all (sync100's closed loop: a rise of
+//! 7.4e-8 at 0.26 rad/s, the level Hamiltonian's nearest eigenvalues at `|Re l| / |l|` 0.13).
+//! Where `sigma_max` stays within 1e-4 of the lower bound beside the peak, a level within 1e-4
+//! of it is returned as certified only after a flat-peak guard has sampled the band and
+//! maximised locally from the best sample without reaching the level (`Prepared::flat_guard`):
+//! there the upper bound rests on that sampling, not on a proof.
 
 use faer::{c64, Mat};
 use plumb_dense::{all_finite, blocks, eye, mul, mul3, singular_values, Lu, Parallelism};
@@ -94,6 +105,12 @@ const NEAR_AXIS: f64 = 1e-3;
 const FLAT_REL: f64 = 1e-4;
 const FLAT_STEPS: usize = 16;
 const FLAT_SAMPLES: usize = 8;
+/// A band from w = 0 is sampled at this many points an octave, from this many octaves below its
+/// first probe (half the smallest pole modulus) to its upper edge, at most `FLAT_STEPS + 1`
+/// octaves above the probe: at most 88 evaluations, each O(n^2) on the Hessenberg form, against
+/// the level test's O(n^3).
+const FLAT_PER_OCTAVE: usize = 4;
+const FLAT_OCTAVES_BELOW: i32 = 4;
 /// The value accuracy the guard's local maximisation aims at (relative).
 const GUARD_GAP: f64 = 1e-10;
 /// Relative frequency tolerance and budget of the local maximisation.
@@ -512,8 +529,9 @@ impl Prepared {
     /// eigenvalues of H move far under rounding, and both the structured solver and the QR
     /// algorithm can miss a crossing there). The band's edges are found by steps of 2 from
     /// the peak while `sigma_max` stays within `FLAT_REL`; `sigma_max` is evaluated at
-    /// `FLAT_SAMPLES` points spread over it and at the frequencies of the level's eigenvalues
-    /// inside it, and maximised locally from the best. Returns a point above `lb` if one is
+    /// `FLAT_SAMPLES` points spread over it (a band from w = 0: on a log grid of
+    /// `FLAT_PER_OCTAVE` points an octave, with w = 0 and the probes) and at the frequencies of
+    /// the level's eigenvalues inside it, and maximised locally from the best. Returns a point above `lb` if one is
     /// found.
     fn flat_guard(
         &self,
@@ -558,19 +576,34 @@ impl Prepared {
             }
             hi = w;
         }
-        // uniform samples (in log scale over a band of more than a decade), and the level's
-        // eigenvalues inside the band nearest the axis
-        let log = lo > 0.0 && hi > 10.0 * lo;
-        let mut points: Vec<f64> = (0..=FLAT_SAMPLES)
-            .map(|k| {
-                let t = k as f64 / FLAT_SAMPLES as f64;
-                if log {
-                    lo * (hi / lo).powf(t)
-                } else {
-                    lo + (hi - lo) * t
-                }
-            })
-            .collect();
+        // uniform samples (in log scale over a band of more than a decade); a band from w = 0
+        // on a log grid of FLAT_PER_OCTAVE points an octave from FLAT_OCTAVES_BELOW octaves
+        // under the first probe, with w = 0 and both probes: a uniform grid from 0 spaces its
+        // points by an eighth of the band, and a rise of the band below the slowest pole (the
+        // sync100 closed loop's, 7.4e-8 above sigma_max(G(0)) at 0.26 rad/s, half its
+        // smallest pole modulus) falls between them
+        let mut points: Vec<f64> = if lo > 0.0 {
+            let log = hi > 10.0 * lo;
+            (0..=FLAT_SAMPLES)
+                .map(|k| {
+                    let t = k as f64 / FLAT_SAMPLES as f64;
+                    if log {
+                        lo * (hi / lo).powf(t)
+                    } else {
+                        lo + (hi - lo) * t
+                    }
+                })
+                .collect()
+        } else {
+            let from = p1 / 2f64.powi(FLAT_OCTAVES_BELOW);
+            let count = ((hi / from).log2() * FLAT_PER_OCTAVE as f64).ceil() as usize;
+            let mut v: Vec<f64> = (0..=count.max(FLAT_SAMPLES))
+                .map(|k| from * (hi / from).powf(k as f64 / count.max(FLAT_SAMPLES) as f64))
+                .collect();
+            v.extend([0.0, p1, p2]);
+            v
+        };
+        // and the level's eigenvalues inside the band nearest the axis
         let mut inside: Vec<(f64, f64)> = scan
             .eig
             .iter()
@@ -1213,6 +1246,58 @@ impl StateSpace {
 mod tests {
     use super::*;
     use faer::mat;
+
+    /// The flat-peak guard at a level whose eigenvalues showed no crossing (an empty scan: what
+    /// the structured eigenproblem of the sync100 closed loop gave at its returned upper bound,
+    /// 7.4e-8 below a 30-digit sigma_max at 0.26 rad/s): the band `d + eps h(s)` in series
+    /// with an all-pass of real poles from 0.1 to 1e6 rad/s, flat to 1e-7 over eight decades,
+    /// its peak at w = 0 among the seeds but the gain `|d + eps h(jw)|` (closed form, swept
+    /// densely) rising 1.9e-8 above it at 0.63 rad/s, under four octaves above the first probe
+    /// (0.05 rad/s). A uniform grid from 0 over the band (to 6.6e3 rad/s) skipped the
+    /// rise; the guard must return a witness at or above the level.
+    #[test]
+    fn flat_guard_finds_a_rise_that_a_uniform_grid_from_zero_skips() {
+        let (d, eps, zeta) = (1.0, 1e-7, 0.3);
+        let mut sys = StateSpace::new(
+            mat![[0.0, 1.0], [-1.0, -2.0 * zeta]],
+            mat![[0.0], [1.0]],
+            mat![[eps, 0.0]],
+            mat![[d]],
+        )
+        .unwrap();
+        for i in 0..8 {
+            let p = 0.1 * 1e7_f64.powf(i as f64 / 7.0);
+            let ap = StateSpace::new(mat![[-p]], mat![[1.0]], mat![[-2.0 * p]], mat![[1.0]]);
+            sys = sys.series(&ap.unwrap()).unwrap();
+        }
+        let gain = |w: f64| {
+            let s = c64::new(0.0, w);
+            (c64::new(d, 0.0) + c64::new(eps, 0.0) / (s * s + s * (2.0 * zeta) + 1.0)).norm()
+        };
+        let (peak, at) = (0..=20000)
+            .map(|j| 2.0 * j as f64 / 20000.0)
+            .map(|w| (gain(w), w))
+            .fold((0.0, 0.0), |b, x| if x.0 > b.0 { x } else { b });
+        let poles = sys.poles().unwrap();
+        let prep = Prepared::new(&sys, &poles).unwrap();
+        let s0 = prep.sigma(0.0).unwrap();
+        assert!((s0 - gain(0.0)).abs() <= 1e-14, "{s0} vs {}", gain(0.0));
+        let level = s0 * (1.0 + 1e-10);
+        assert!(peak > level * (1.0 + 1e-8), "{peak} at {at}");
+        let empty = Scan {
+            crossings: Vec::new(),
+            near: Vec::new(),
+            all: Vec::new(),
+            eig: Vec::new(),
+        };
+        let witness = prep.level_guard(level, &empty, (s0, 0.0)).unwrap();
+        let (s, w) = witness.expect("the guard finds the rise above the level");
+        assert!(
+            s >= level && s <= peak * (1.0 + 1e-13),
+            "{s} at {w}; sweep {peak} at {at}"
+        );
+        assert!(peak - s <= 1e-12 * peak, "{s} at {w}; sweep {peak} at {at}");
+    }
 
     /// Two lightly damped modes in series with a feedthrough: the norm with the poles given
     /// is the norm computed from scratch, and against the closed form of the dominant peak

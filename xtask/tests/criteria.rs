@@ -8,7 +8,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod common;
-use common::{quiet, workspace};
+use common::{quiet, read_csv, workspace};
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -74,25 +74,6 @@ fn paper() -> &'static Ran {
         let (out, s, done) = run("paper", &shipped("paper", 10.0));
         Ran { out, s, done }
     })
-}
-
-/// A history file as columns by name.
-fn read_csv(path: &Path) -> HashMap<String, Vec<f64>> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    let mut cols = vec![Vec::new(); header.len()];
-    for l in lines {
-        for (c, v) in l.split(',').enumerate() {
-            cols[c].push(v.parse::<f64>().unwrap());
-        }
-    }
-    header.into_iter().zip(cols).collect()
 }
 
 fn f64s(v: &Value) -> Vec<f64> {

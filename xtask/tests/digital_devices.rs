@@ -5,10 +5,7 @@
 //! integration tolerance; on the yielding building it runs and records the stories' energy.
 
 mod common;
-use common::{quiet, replace_once, tmp_dir, workspace};
-
-use std::collections::HashMap;
-use std::path::Path;
+use common::{quiet, read_csv, replace_once, tmp_dir, workspace};
 
 use serde_json::Value;
 
@@ -27,24 +24,6 @@ fn config() -> String {
          [[controllers]]\nname = \"hinf-digital-ideal\"\nkind = \"hinf\"\nsample_time_s = 0.005\n\
          actuators = { saturate = true, capacity_n = 1.0e12 }\n\n[[excitations]]",
     )
-}
-
-fn read_csv(path: &Path) -> HashMap<String, Vec<f64>> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    let mut cols = vec![Vec::new(); header.len()];
-    for l in lines {
-        for (c, v) in l.split(',').enumerate() {
-            cols[c].push(v.parse::<f64>().unwrap());
-        }
-    }
-    header.into_iter().zip(cols).collect()
 }
 
 #[test]

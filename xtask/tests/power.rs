@@ -9,10 +9,9 @@
 //! read back from the history files and f(t) = 0.02 sin(10 t) written out here.
 
 mod common;
-use common::{quiet, replace_once, tmp_dir, workspace};
+use common::{quiet, read_csv, replace_once, tmp_dir, workspace};
 
-use std::collections::{BTreeSet, HashMap};
-use std::path::Path;
+use std::collections::BTreeSet;
 
 use serde_json::Value;
 
@@ -46,24 +45,6 @@ fn config() -> String {
         "[[excitations]]",
         "[[controllers]]\nname = \"hinf-digital\"\nkind = \"hinf\"\nsample_time_s = 0.005\n\n[[excitations]]",
     )
-}
-
-fn read_csv(path: &Path) -> HashMap<String, Vec<f64>> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    let mut cols = vec![Vec::new(); header.len()];
-    for l in lines {
-        for (c, v) in l.split(',').enumerate() {
-            cols[c].push(v.parse::<f64>().unwrap());
-        }
-    }
-    header.into_iter().zip(cols).collect()
 }
 
 /// f(t) as the loops take it: the record's samples `F_AMPLITUDE sin(F_OMEGA k dt)`, k < `n`,

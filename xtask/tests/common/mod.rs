@@ -80,3 +80,22 @@ pub fn without_mu(text: &str) -> String {
     let t = format!("{}{}", &text[..start], &text[end..]);
     t.replace(", \"mu-sync\"]", "]")
 }
+
+/// A history file (CSV with a header row) as columns by name.
+pub fn read_csv(path: &Path) -> std::collections::HashMap<String, Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    let mut cols = vec![Vec::new(); header.len()];
+    for l in lines {
+        for (c, v) in l.split(',').enumerate() {
+            cols[c].push(v.parse::<f64>().unwrap());
+        }
+    }
+    header.into_iter().zip(cols).collect()
+}

@@ -178,7 +178,8 @@ pub struct FrameResponses {
     pub e_max: f64,
     /// Plastic connections (J9's).
     pub n_plastic: usize,
-    /// Largest normed ductility (J10's).
+    /// Largest normed ductility (J10's): `max_i sqrt(sum_t mu_i^2 / (N + 1))` over the N + 1
+    /// recorded samples, the mean the benchmark's published values use (not `dt/tf`).
     pub phi_max_norm: f64,
 }
 
@@ -266,8 +267,10 @@ impl PlasticRun {
                 out.n_plastic += 1;
             }
             if r.samples > 0 {
-                // sqrt(dt/tf sum mu^2) over t = 0, dt, ..., tf
-                out.phi_max_norm = out.phi_max_norm.max(rms(r.sum_sq_ductility));
+                // the mean over the samples t = 0, dt, ..., tf, sqrt(sum mu^2 / (N + 1)): the
+                // benchmark's unctrl20.mat values, where the drift RMS above is sqrt(dt/tf sum)
+                let mean = r.sum_sq_ductility / r.samples as f64;
+                out.phi_max_norm = out.phi_max_norm.max(mean.sqrt());
             }
         }
         out

@@ -120,8 +120,10 @@ fn elastic_ductility_is_the_benchmarks() {
         "{}",
         r.phi_max
     );
+    // the normed ductility is the mean over the 10,001 samples: with dt/tf (1/10,000) it was
+    // 5.0e-5 high, sqrt(10001/10000) - 1
     assert!(
-        (r.phi_max_norm - d.phi_max_norm).abs() <= 2e-4 * d.phi_max_norm,
+        (r.phi_max_norm - d.phi_max_norm).abs() <= 2e-6 * d.phi_max_norm,
         "{}",
         r.phi_max_norm
     );
@@ -136,7 +138,7 @@ fn elastic_ductility_is_the_benchmarks() {
         r.e_max
     );
     let (j7, j8, j9, j10) = plumb_sim::damage_criteria(&r, &d);
-    assert!((j7 - 1.0).abs() < 2e-6 && (j10 - 1.0).abs() < 2e-4);
+    assert!((j7 - 1.0).abs() < 2e-6 && (j10 - 1.0).abs() < 2e-6);
     assert!(j8.is_none() && j9.is_none());
 }
 

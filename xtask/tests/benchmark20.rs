@@ -291,6 +291,20 @@ fn bad_general_configs_name_the_field() {
             "building.design_mode",
             K::UnknownField,
         ),
+        // names become file names (controllers/<name>.json, hinge_map_<case>.svg): none
+        // may lead out of the output folder
+        (
+            "name = \"uncontrolled\"",
+            "name = \"../uncontrolled\"",
+            "controllers[0].name",
+            K::Invalid,
+        ),
+        (
+            "name = \"elcentro-0.5\"",
+            "name = \"el centro/0.5\"",
+            "excitations[0].name",
+            K::Invalid,
+        ),
     ] {
         assert!(text.contains(from), "{from}");
         let bad = text.replacen(from, to, 1);

@@ -19,7 +19,7 @@ pub use experiment::{
 };
 pub use raw::{Distribution, EnvelopeKind, LoopAxis, Quantity, RawConfig};
 pub use suggest::{edit_distance, nearest};
-pub use validate::{limits, num, Budget, Limits, LoadOptions};
+pub use validate::{is_file_name, limits, num, Budget, Limits, LoadOptions, FILE_NAME_HINT};
 
 use std::path::{Path, PathBuf};
 

@@ -547,6 +547,15 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
                 None,
             ));
         }
+        if !crate::config::is_file_name(&c.name) {
+            return Err(err(
+                cs,
+                &field("name"),
+                K::Invalid,
+                format!("`{}` is not a valid name", c.name),
+                Some(crate::config::FILE_NAME_HINT),
+            ));
+        }
         let positive = |v: &Option<Spanned<f64>>, f: &str, default: f64| {
             let x = v.as_ref().map_or(default, |s| *s.get_ref());
             if x.is_finite() && x > 0.0 {
@@ -674,6 +683,15 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
                 K::Reference,
                 format!("`{}`: case names must be unique and not empty", e.name),
                 None,
+            ));
+        }
+        if !crate::config::is_file_name(&e.name) {
+            return Err(err(
+                es,
+                &field("name"),
+                K::Invalid,
+                format!("`{}` is not a valid name", e.name),
+                Some(crate::config::FILE_NAME_HINT),
             ));
         }
         let (scale, duration) = (*e.scale.get_ref(), *e.duration_s.get_ref());

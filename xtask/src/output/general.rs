@@ -549,19 +549,6 @@ fn measured(
         .and_then(|r| r.result.as_ref().ok())
 }
 
-/// A case name as a file name's part (letters, digits, `-`, `_` and `.` kept).
-fn file_part(name: &str) -> String {
-    name.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || "-_.".contains(c) {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
-
 /// The hinge map figures: one per case in which some finished run has a plastic connection
 /// (an elastic case has nothing to mark), with its caption.
 pub fn hinge_map_figures(exp: &GeneralExperiment, res: &GeneralResults) -> Vec<HingeMapFigure> {
@@ -609,7 +596,8 @@ pub fn hinge_map_figures(exp: &GeneralExperiment, res: &GeneralResults) -> Vec<H
         }
         out.push(HingeMapFigure {
             case: j,
-            file: format!("hinge_map_{}.svg", file_part(&case.name)),
+            // case names are file names (the config's rule)
+            file: format!("hinge_map_{}.svg", case.name),
             title: format!("Hinge map: {}", case.name),
             caption: format!(
                 "The frame's elevation under `{}`, one panel per controller, the members in grey; each connection past first yield (ductility |phi| / d1 above 1, the benchmark's plastic connection) is a dot {:.0} % of its member in from the member's end, its colour and size its peak ductility (the scale below the panels; {} and above alike). {}.",

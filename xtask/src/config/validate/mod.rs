@@ -27,6 +27,21 @@ use super::suggest::did_you_mean;
 
 type R<T> = Result<T, ConfigError>;
 
+/// The hint of a name that fails [`is_file_name`].
+pub const FILE_NAME_HINT: &str =
+    "names are used as file names: letters, digits, '-', '_' and '.' only, at most 64 characters";
+
+/// Whether `s` can name an output file on its own: letters, digits, '-', '_' and '.', not
+/// starting with '.', at most [`limits::MAX_NAME_LEN`] characters (no path separator, no
+/// `..`: a name never leads out of the output folder).
+pub fn is_file_name(s: &str) -> bool {
+    !s.is_empty()
+        && s.len() <= limits::MAX_NAME_LEN
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.')
+        && !s.starts_with('.')
+}
+
 /// Bounds on every count that drives memory or time, checked before any work: plumb's
 /// defaults (`MAX_*`), which `[limits]` or `--allow-large` raise, and the hard ceilings
 /// (`CEILING_*`) that nothing raises, set by what one process can hold in memory.
@@ -398,19 +413,13 @@ impl<'a> Ctx<'a> {
     /// A name used as a file name.
     fn name_ok(&self, v: &Spanned<String>, field: &str) -> R<String> {
         let s = v.get_ref();
-        if s.is_empty()
-            || s.len() > limits::MAX_NAME_LEN
-            || !s
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.')
-            || s.starts_with('.')
-        {
+        if !is_file_name(s) {
             return Err(self.err(
                 span(v),
                 field,
                 K::Invalid,
                 format!("`{s}` is not a valid name"),
-                Some("names are used as file names: letters, digits, '-', '_' and '.' only, at most 64 characters"),
+                Some(FILE_NAME_HINT),
             ));
         }
         Ok(s.clone())

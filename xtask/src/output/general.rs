@@ -4,9 +4,11 @@
 //! benchmark's criteria table (Ohtori et al. 2004: one column per case, J1-J17 down), and the
 //! hinge map figure of every yielding case (one panel per controller).
 
+use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
 use plumb_assess::criteria::{ControllerCriteria, RatioCriteria};
+use plumb_structure::hinge_map::HingeMap;
 use serde::Serialize;
 
 use super::hinge_figures::{self, Panel};
@@ -549,6 +551,13 @@ fn measured(
         .and_then(|r| r.result.as_ref().ok())
 }
 
+/// The plastic connections of a run's hinge map, as (element, end).
+fn plastic_set(map: &HingeMap) -> BTreeSet<(usize, usize)> {
+    map.plastic()
+        .map(|k| (k.connection.element, k.connection.end))
+        .collect()
+}
+
 /// The hinge map figures: one per case in which some finished run has a plastic connection
 /// (an elastic case has nothing to mark), with its caption.
 pub fn hinge_map_figures(exp: &GeneralExperiment, res: &GeneralResults) -> Vec<HingeMapFigure> {
@@ -560,13 +569,7 @@ pub fn hinge_map_figures(exp: &GeneralExperiment, res: &GeneralResults) -> Vec<H
         if !yielding {
             continue;
         }
-        let base: Option<std::collections::BTreeSet<(usize, usize)>> =
-            measured(res, res.baseline, j).map(|m| {
-                m.hinge_map
-                    .plastic()
-                    .map(|k| (k.connection.element, k.connection.end))
-                    .collect()
-            });
+        let base = measured(res, res.baseline, j).map(|m| plastic_set(&m.hinge_map));
         let mut parts = Vec::new();
         for (i, c) in exp.controllers.iter().enumerate() {
             let Some(m) = measured(res, i, j) else {
@@ -581,10 +584,7 @@ pub fn hinge_map_figures(exp: &GeneralExperiment, res: &GeneralResults) -> Vec<H
                 map.peak_ductility()
             );
             if let (Some(base), true) = (&base, i != res.baseline) {
-                let here: std::collections::BTreeSet<(usize, usize)> = map
-                    .plastic()
-                    .map(|k| (k.connection.element, k.connection.end))
-                    .collect();
+                let here = plastic_set(map);
                 let _ = write!(
                     part,
                     ", {} of the uncontrolled frame's spared and {} new",
@@ -620,7 +620,7 @@ fn draw_hinge_maps(
     let Some(frame) = &exp.plastic else {
         return Ok(());
     };
-    let frame = plumb_structure::hinge_map::HingeMap::of(frame);
+    let frame = HingeMap::of(frame);
     for f in hinge_map_figures(exp, res) {
         let panels: Vec<Panel<'_>> = exp
             .controllers

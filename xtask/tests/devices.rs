@@ -4,7 +4,7 @@
 //! integration failures recorded with the run, the time and the state, the rest written.
 
 mod common;
-use common::{quiet, tmp_dir, workspace};
+use common::{quiet, run_of, tmp_dir, workspace};
 
 use xtask::config::{self, ConfigErrorKind};
 use xtask::runner::run_experiment;
@@ -88,11 +88,7 @@ fn device_runs_carry_their_fields_and_saturation_bounds_the_force() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let runs = json["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 10);
-    let run = |c: &str, e: &str| {
-        runs.iter()
-            .find(|r| r["controller"] == c && r["excitation"] == e)
-            .unwrap_or_else(|| panic!("no run {c}@{e}"))
-    };
+    let run = |c: &str, e: &str| run_of(&json, c, e);
     for r in runs {
         for k in [
             "actuator_capacity_N",

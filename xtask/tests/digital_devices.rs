@@ -5,7 +5,7 @@
 //! integration tolerance; on the yielding building it runs and records the stories' energy.
 
 mod common;
-use common::{quiet, read_csv, replace_once, tmp_dir, workspace};
+use common::{quiet, read_csv, replace_once, run_of, tmp_dir, workspace};
 
 use serde_json::Value;
 
@@ -34,15 +34,7 @@ fn a_digital_controller_runs_through_devices_and_on_the_yielding_building() {
     xtask::run_experiment(&exp, &out, &quiet(&out)).unwrap();
     let s: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    let run = |c: &str, e: &str| {
-        s["runs"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|r| r["controller"] == c && r["excitation"] == e)
-            .unwrap_or_else(|| panic!("no run {c}@{e}"))
-            .clone()
-    };
+    let run = |c: &str, e: &str| run_of(&s, c, e);
     for c in ["hinf-digital", "hinf-digital-ideal"] {
         for e in ["elcentro", "elcentro-yielding", "elcentro-2x-yielding"] {
             assert_eq!(run(c, e)["status"], "ok", "{c}@{e}");

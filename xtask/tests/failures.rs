@@ -6,7 +6,7 @@
 //! (1); shards and their merge carry the status.
 
 mod common;
-use common::{quiet, replace_once, tmp_dir, workspace};
+use common::{quiet, replace_once, run_of as run, tmp_dir, workspace};
 
 use std::path::{Path, PathBuf};
 
@@ -99,15 +99,6 @@ fn write_config(dir: &Path, name: &str, text: &str) -> PathBuf {
 
 fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
-}
-
-fn run<'a>(s: &'a serde_json::Value, c: &str, e: &str) -> &'a serde_json::Value {
-    s["runs"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|r| r["controller"] == c && r["excitation"] == e)
-        .unwrap_or_else(|| panic!("no run {c}@{e}"))
 }
 
 /// `plumb experiment` as a user runs it (the binary), from `dir`.

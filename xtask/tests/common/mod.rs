@@ -99,3 +99,13 @@ pub fn read_csv(path: &Path) -> std::collections::HashMap<String, Vec<f64>> {
     }
     header.into_iter().zip(cols).collect()
 }
+
+/// The run of controller `c` under excitation `e` in a summary.json.
+pub fn run_of<'a>(s: &'a serde_json::Value, c: &str, e: &str) -> &'a serde_json::Value {
+    s["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["controller"] == c && r["excitation"] == e)
+        .unwrap_or_else(|| panic!("no run {c}@{e}"))
+}

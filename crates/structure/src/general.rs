@@ -240,6 +240,46 @@ impl Building {
         Ok(self)
     }
 
+    /// This building with its stiffness matrix scaled by `stiffness_factor` and its mass
+    /// matrix (and base-shear masses) by `mass_factor`, the damping matrix kept: the perturbed
+    /// building of a controller fragility check on a model that has no story partition (a
+    /// user's K, a frame), as the shear building's uncertain model keeps the nominal damping.
+    /// Its frequencies are the nominal ones times `sqrt(stiffness_factor / mass_factor)`.
+    ///
+    /// ```
+    /// use faer::Mat;
+    /// use plumb_structure::{Building, Floor};
+    ///
+    /// let (m, k) = (Mat::from_fn(1, 1, |_, _| 2.0), Mat::from_fn(1, 1, |_, _| 8.0));
+    /// let b = Building::new(m, k, vec![1.0], vec![Floor::dof("roof", 0)], &[3.0])?;
+    /// let w = b.perturbed(0.9, 1.05)?.natural_frequencies()?[0];
+    /// assert!((w - (8.0 * 0.9 / (2.0 * 1.05) as f64).sqrt()).abs() < 1e-12);
+    /// # Ok::<(), plumb_structure::StructureError>(())
+    /// ```
+    pub fn perturbed(
+        &self,
+        stiffness_factor: f64,
+        mass_factor: f64,
+    ) -> Result<Self, StructureError> {
+        for (index, value) in [(1, stiffness_factor), (2, mass_factor)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(StructureError::NonPositive {
+                    what: "factors (stiffness, mass)",
+                    index,
+                    value,
+                });
+            }
+        }
+        let mut b = self.clone();
+        b.k = &self.k * faer::Scale(stiffness_factor);
+        b.m = &self.m * faer::Scale(mass_factor);
+        b.chol_m = &self.chol_m * faer::Scale(mass_factor.sqrt());
+        for v in &mut b.base_shear_masses {
+            *v *= mass_factor;
+        }
+        Ok(b)
+    }
+
     /// This building with its modes computed by `modes`.
     pub(crate) fn with_modes(mut self, modes: ModeSolver) -> Self {
         self.modes = modes;

@@ -335,3 +335,58 @@ fn modal_truncation_error_is_within_its_bound() {
     );
     assert!(t.mass_ratio > 0.9 && t.mass_ratio < 1.0);
 }
+
+/// `Building::perturbed` against the building assembled from the scaled matrices with the
+/// nominal damping matrix given (an independent construction): the same plant, frequencies
+/// scaled by sqrt(k / m) (the closed form of K -> k K, M -> m M), and the damping unchanged.
+#[test]
+fn a_perturbed_building_is_the_one_assembled_from_scaled_matrices() {
+    let sb = seed_building();
+    let nominal = sb.to_building();
+    let (kf, mf) = (0.9, 1.05);
+    let p = nominal.perturbed(kf, mf).unwrap();
+    let floors: Vec<Floor> = (0..5).map(|i| Floor::dof(format!("f{i}"), i)).collect();
+    let direct = Building::new(
+        sb.mass() * faer::Scale(mf),
+        sb.stiffness() * faer::Scale(kf),
+        vec![1.0; 5],
+        floors,
+        sb.heights(),
+    )
+    .unwrap()
+    .with_damping(&Damping::Matrix(sb.damping().clone()))
+    .unwrap();
+    let (w0, w1) = (
+        nominal.natural_frequencies().unwrap(),
+        p.natural_frequencies().unwrap(),
+    );
+    for (a, b) in w0.iter().zip(&w1) {
+        assert!((b / a - (kf / mf).sqrt()).abs() < 1e-12);
+    }
+    assert_eq!(p.damping(), nominal.damping());
+    for (a, b) in p.base_shear_masses().iter().zip(direct.base_shear_masses()) {
+        assert!((a - b).abs() <= 1e-12 * b);
+    }
+    let (act, sensors) = (seed_actuators(), seed_sensors());
+    let (mp, md) = (
+        p.model(&act, &sensors).unwrap(),
+        direct.model(&act, &sensors).unwrap(),
+    );
+    for (a, b) in [
+        (&mp.a, &md.a),
+        (&mp.b_force, &md.b_force),
+        (&mp.b_ground, &md.b_ground),
+        (&mp.c_sensor, &md.c_sensor),
+        (&mp.d_sensor_force, &md.d_sensor_force),
+    ] {
+        assert!(rel_to(a, &na(b)) < 1e-12);
+    }
+    assert!(matches!(
+        nominal.perturbed(0.0, 1.0),
+        Err(StructureError::NonPositive { index: 1, .. })
+    ));
+    assert!(matches!(
+        nominal.perturbed(1.0, f64::NAN),
+        Err(StructureError::NonPositive { index: 2, .. })
+    ));
+}

@@ -38,7 +38,9 @@
 //! - Yielding frames: [`simulate_plastic_frame`], Newmark with Newton iterations on a frame
 //!   with plastic hinges (plumb-structure's `plastic::PlasticFrame`), a control law in the
 //!   loop ([`FrameControl`]), the energy balance, and the ASCE benchmark's responses and
-//!   damage criteria J7-J10 ([`PlasticRun::responses`], [`damage_criteria`]).
+//!   damage criteria J7-J10 ([`PlasticRun::responses`], [`damage_criteria`]); a building
+//!   without hinges (a user's M, C and K) in the same loop, linear:
+//!   [`simulate_linear_building`].
 //!
 //! Results are [`Histories`]: a time vector and one `Vec` per signal, with names and units.
 //!
@@ -60,6 +62,7 @@ mod histories;
 mod hysteresis;
 mod inputs;
 mod interconnect;
+mod linear_building;
 mod linear_rhs;
 mod lsim;
 mod matvec;
@@ -90,6 +93,7 @@ pub use histories::{Histories, Lsim};
 pub use hysteresis::{residual_drift, BoucWenShape, BoucWenStory, HystereticStories};
 pub use inputs::{resample_linear, SampledInputs};
 pub use interconnect::{Channel, Disturbance};
+pub use linear_building::{simulate_linear_building, LinearBuildingOptions, LinearBuildingRun};
 pub use linear_rhs::LinearRhs;
 pub use lsim::{lsim, lsim_with, LsimOptions, LsimPlan};
 pub use modal::ModalOptions;

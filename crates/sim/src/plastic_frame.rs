@@ -223,43 +223,13 @@ impl PlasticRun {
     /// The benchmark's responses over the recorded samples (`heights`: story heights of the
     /// floors).
     pub fn responses(&self, heights: &[f64]) -> FrameResponses {
-        let nf = self.displacement.len();
-        let steps = self.t.len();
-        let tf = self.t[steps - 1] - self.t[0];
-        let dt = if steps > 1 {
-            self.t[1] - self.t[0]
-        } else {
-            0.0
-        };
-        let rms = |s: f64| if tf > 0.0 { (dt / tf * s).sqrt() } else { 0.0 };
-        let mut out = FrameResponses::default();
-        let mut f2 = 0.0;
-        for i in 0..nf {
-            let (mut d2, mut a2) = (0.0, 0.0);
-            for k in 0..steps {
-                let below = if i > 0 {
-                    self.displacement[i - 1][k]
-                } else {
-                    0.0
-                };
-                let d = self.displacement[i][k] - below;
-                out.d_max = out.d_max.max(d.abs() / heights[i]);
-                d2 += d * d;
-                let a = self.acceleration[i][k];
-                out.xdd_max = out.xdd_max.max(a.abs());
-                a2 += a * a;
-                if k == steps - 1 {
-                    out.residual_drift = out.residual_drift.max(d.abs() / heights[i]);
-                }
-            }
-            out.d_max_norm = out.d_max_norm.max(rms(d2) / heights[i]);
-            out.xdd_max_norm = out.xdd_max_norm.max(rms(a2));
-        }
-        for &f in &self.base_shear {
-            out.f_max = out.f_max.max(f.abs());
-            f2 += f * f;
-        }
-        out.f_max_norm = rms(f2);
+        let mut out = history_responses(
+            &self.t,
+            &self.displacement,
+            &self.acceleration,
+            &self.base_shear,
+            heights,
+        );
         for (_, r) in &self.connections {
             out.phi_max = out.phi_max.max(r.max_ductility);
             out.e_max = out.e_max.max(r.energy.abs() / 1e3);
@@ -277,8 +247,107 @@ impl PlasticRun {
     }
 }
 
+/// The benchmark's responses of the floor histories (drifts, accelerations, base shear; the
+/// hinge quantities left 0).
+pub(crate) fn history_responses(
+    t: &[f64],
+    displacement: &[Vec<f64>],
+    acceleration: &[Vec<f64>],
+    base_shear: &[f64],
+    heights: &[f64],
+) -> FrameResponses {
+    let nf = displacement.len();
+    let steps = t.len();
+    let tf = t[steps - 1] - t[0];
+    let dt = if steps > 1 { t[1] - t[0] } else { 0.0 };
+    let rms = |s: f64| if tf > 0.0 { (dt / tf * s).sqrt() } else { 0.0 };
+    let mut out = FrameResponses::default();
+    let mut f2 = 0.0;
+    for i in 0..nf {
+        let (mut d2, mut a2) = (0.0, 0.0);
+        for k in 0..steps {
+            let below = if i > 0 { displacement[i - 1][k] } else { 0.0 };
+            let d = displacement[i][k] - below;
+            out.d_max = out.d_max.max(d.abs() / heights[i]);
+            d2 += d * d;
+            let a = acceleration[i][k];
+            out.xdd_max = out.xdd_max.max(a.abs());
+            a2 += a * a;
+            if k == steps - 1 {
+                out.residual_drift = out.residual_drift.max(d.abs() / heights[i]);
+            }
+        }
+        out.d_max_norm = out.d_max_norm.max(rms(d2) / heights[i]);
+        out.xdd_max_norm = out.xdd_max_norm.max(rms(a2));
+    }
+    for &f in base_shear {
+        out.f_max = out.f_max.max(f.abs());
+        f2 += f * f;
+    }
+    out.f_max_norm = rms(f2);
+    out
+}
+
+/// The floor histories of a run at the record samples: floor displacements `W u`, absolute
+/// accelerations `W a + (W r) a_g` and the base shear `sum_i m_i xdd_abs_i`.
+pub(crate) struct FloorRecorder {
+    /// Sparse rows of the floor map W.
+    rows: Vec<Vec<(usize, f64)>>,
+    /// Each floor's ground feed, `W r`.
+    feed: Vec<f64>,
+    /// The base-shear masses.
+    mi: Vec<f64>,
+    pub(crate) displacement: Vec<Vec<f64>>,
+    pub(crate) acceleration: Vec<Vec<f64>>,
+    pub(crate) base_shear: Vec<f64>,
+}
+
+impl FloorRecorder {
+    /// For `building`, room for `nsamp` samples.
+    pub(crate) fn new(building: &Building, nsamp: usize) -> Self {
+        let n = building.ndof();
+        let r = building.ground_influence();
+        let w = building.floor_map();
+        let nf = w.nrows();
+        let rows: Vec<Vec<(usize, f64)>> = (0..nf)
+            .map(|i| {
+                (0..n)
+                    .filter(|&j| w[(i, j)] != 0.0)
+                    .map(|j| (j, w[(i, j)]))
+                    .collect()
+            })
+            .collect();
+        let feed = rows
+            .iter()
+            .map(|row| row.iter().map(|&(j, x)| x * r[j]).sum())
+            .collect();
+        Self {
+            rows,
+            feed,
+            mi: building.base_shear_masses().to_vec(),
+            displacement: vec![Vec::with_capacity(nsamp); nf],
+            acceleration: vec![Vec::with_capacity(nsamp); nf],
+            base_shear: Vec::with_capacity(nsamp),
+        }
+    }
+
+    /// Records the sample of state `u`, relative acceleration `a` and ground acceleration `g`.
+    pub(crate) fn record(&mut self, u: &[f64], a: &[f64], g: f64) {
+        let mut f = 0.0;
+        for i in 0..self.rows.len() {
+            let row = &self.rows[i];
+            let x: f64 = row.iter().map(|&(j, wv)| wv * u[j]).sum();
+            let xa: f64 = row.iter().map(|&(j, wv)| wv * a[j]).sum::<f64>() + self.feed[i] * g;
+            self.displacement[i].push(x);
+            self.acceleration[i].push(xa);
+            f += self.mi[i] * xa;
+        }
+        self.base_shear.push(f);
+    }
+}
+
 fn skyline_of(frame: &PlasticFrame, mats: &[&Mat<f64>], n: usize) -> Vec<usize> {
-    let mut first: Vec<usize> = (0..n).collect();
+    let mut first = matrix_profile(mats, n);
     for map in frame.element_dofs() {
         for p in map.iter().flatten() {
             for q in map.iter().flatten() {
@@ -287,6 +356,12 @@ fn skyline_of(frame: &PlasticFrame, mats: &[&Mat<f64>], n: usize) -> Vec<usize> 
             }
         }
     }
+    first
+}
+
+/// The skyline profile (first row of each column) that holds every nonzero of `mats`.
+pub(crate) fn matrix_profile(mats: &[&Mat<f64>], n: usize) -> Vec<usize> {
+    let mut first: Vec<usize> = (0..n).collect();
     for m in mats {
         for j in 0..n {
             for i in 0..j {
@@ -300,7 +375,7 @@ fn skyline_of(frame: &PlasticFrame, mats: &[&Mat<f64>], n: usize) -> Vec<usize> 
     first
 }
 
-fn to_skyline(m: &Mat<f64>, first: &[usize]) -> Result<Skyline, (usize, usize)> {
+pub(crate) fn to_skyline(m: &Mat<f64>, first: &[usize]) -> Result<Skyline, (usize, usize)> {
     let n = m.nrows();
     let mut s = Skyline::new(first.to_vec());
     for j in 0..n {
@@ -322,11 +397,11 @@ fn to_skyline(m: &Mat<f64>, first: &[usize]) -> Result<Skyline, (usize, usize)> 
     Ok(s)
 }
 
-fn norm2(x: &[f64]) -> f64 {
+pub(crate) fn norm2(x: &[f64]) -> f64 {
     x.iter().map(|v| v * v).sum::<f64>().sqrt()
 }
 
-fn dot(x: &[f64], y: &[f64]) -> f64 {
+pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
     x.iter().zip(y).map(|(a, b)| a * b).sum()
 }
 
@@ -451,43 +526,9 @@ pub fn simulate_plastic_frame(
     };
     let peak_ag = ag.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let fscale = (norm2(&mr) * peak_ag).max(f64::MIN_POSITIVE);
-    // floors: sparse rows of the floor map, and their ground feed (floor_map r)
-    let w = building.floor_map();
-    let nf = w.nrows();
-    let rows: Vec<Vec<(usize, f64)>> = (0..nf)
-        .map(|i| {
-            (0..n)
-                .filter(|&j| w[(i, j)] != 0.0)
-                .map(|j| (j, w[(i, j)]))
-                .collect()
-        })
-        .collect();
-    let feed: Vec<f64> = rows
-        .iter()
-        .map(|row| row.iter().map(|&(j, x)| x * r[j]).sum())
-        .collect();
-    let mi = building.base_shear_masses().to_vec();
     let nsamp = ag.len();
-    let mut run = PlasticRun {
-        t: (0..nsamp).map(|k| k as f64 * dt).collect(),
-        displacement: vec![Vec::with_capacity(nsamp); nf],
-        acceleration: vec![Vec::with_capacity(nsamp); nf],
-        base_shear: Vec::with_capacity(nsamp),
-        energy: EnergyBalance::default(),
-        connections: Vec::new(),
-        stats: PlasticStats::default(),
-    };
-    let record = |run: &mut PlasticRun, u: &[f64], a: &[f64], g: f64| {
-        let mut f = 0.0;
-        for i in 0..nf {
-            let x: f64 = rows[i].iter().map(|&(j, wv)| wv * u[j]).sum();
-            let xa: f64 = rows[i].iter().map(|&(j, wv)| wv * a[j]).sum::<f64>() + feed[i] * g;
-            run.displacement[i].push(x);
-            run.acceleration[i].push(xa);
-            f += mi[i] * xa;
-        }
-        run.base_shear.push(f);
-    };
+    let mut rec = FloorRecorder::new(building, nsamp);
+    let mut stats = PlasticStats::default();
 
     // initial state: at rest, a0 = M^-1 (p0 - C v0 - f_s(0))
     let mut u0 = vec![0.0; n];
@@ -521,7 +562,7 @@ pub fn simulate_plastic_frame(
     let mut a0 = p0.clone();
     mfac.solve(&mut a0);
     frame.record_sample();
-    record(&mut run, &u0, &a0, ag[0]);
+    rec.record(&u0, &a0, ag[0]);
 
     let elastic = assemble(frame).map_err(|j| {
         bad(
@@ -529,7 +570,7 @@ pub fn simulate_plastic_frame(
             format!("elastic tangent not positive definite (pivot {j})"),
         )
     })?;
-    run.stats.factorizations += 1;
+    stats.factorizations += 1;
     let mut plastic: Option<(u64, Skyline)> = None;
     let mut last_print = 0u64;
     let mut fs0 = vec![0.0; n];
@@ -610,14 +651,14 @@ pub fn simulate_plastic_frame(
                         let kf = assemble(frame).map_err(|j| {
                             fail(t1, j, 0.0, "tangent K^ not positive definite".into())
                         })?;
-                        run.stats.factorizations += 1;
+                        stats.factorizations += 1;
                         plastic = Some((print, kf));
                     }
                     &plastic.as_ref().expect("set above").1
                 };
                 du.copy_from_slice(&res);
                 kfac.solve(&mut du);
-                run.stats.iterations += 1;
+                stats.iterations += 1;
                 for i in 0..n {
                     u[i] += du[i];
                 }
@@ -663,9 +704,9 @@ pub fn simulate_plastic_frame(
                 v[i] = c1 * (u[i] - u0[i]) - v0[i];
                 a[i] = c2 * (u[i] - u0[i]) - 4.0 / h * v0[i] - a0[i];
             }
-            run.stats.steps += 1;
+            stats.steps += 1;
             if yielded {
-                run.stats.yielding_steps += 1;
+                stats.yielding_steps += 1;
             }
             // energy: du' (p0 + p1)/2, du' C (v0 + v1)/2
             for i in 0..n {
@@ -691,15 +732,21 @@ pub fn simulate_plastic_frame(
             std::mem::swap(&mut cv0, &mut cv1);
             p0.copy_from_slice(&p1);
         }
-        record(&mut run, &u0, &a0, ag[k + 1]);
+        rec.record(&u0, &a0, ag[k + 1]);
     }
     e.residual = if max_in > 0.0 { max_res / max_in } else { 0.0 };
-    run.energy = e;
-    run.connections = frame
-        .connections()
-        .iter()
-        .copied()
-        .zip(frame.records().iter().copied())
-        .collect();
-    Ok(run)
+    Ok(PlasticRun {
+        t: (0..nsamp).map(|k| k as f64 * dt).collect(),
+        displacement: rec.displacement,
+        acceleration: rec.acceleration,
+        base_shear: rec.base_shear,
+        energy: e,
+        connections: frame
+            .connections()
+            .iter()
+            .copied()
+            .zip(frame.records().iter().copied())
+            .collect(),
+        stats,
+    })
 }

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use toml::Spanned;
 
-use plumb_structure::files::{read_building, MatrixFiles};
+use plumb_structure::files::{read_building, FileError, MatrixFiles};
 use plumb_structure::frame_data::FrameData;
 use plumb_structure::plastic::PlasticFrame;
 use plumb_structure::{Actuators, Building, Damping, Floor, Sensor};
@@ -433,9 +433,22 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
                 .collect();
             let building =
                 read_building(&files, floors, heights.get_ref(), &damping).map_err(|e| {
+                    // the config field of the file at fault (the error names the file too)
+                    let (span, field) = match file_field(&e, &files) {
+                        Some("K") => (k.span(), "building.stiffness"),
+                        Some("C") => match &b.damping_matrix {
+                            Some(c) => (c.span(), "building.damping_matrix"),
+                            None => (bspan.clone(), "building.rayleigh_modes"),
+                        },
+                        Some("r") => match &b.ground_influence {
+                            Some(r) => (r.span(), "building.ground_influence"),
+                            None => (bspan.clone(), "building.floor_dofs"),
+                        },
+                        _ => (m.span(), "building.mass"),
+                    };
                     err(
-                        m.span(),
-                        "building",
+                        span,
+                        field,
                         K::Invalid,
                         e.to_string(),
                         Some("the file and field named are the ones at fault"),
@@ -754,6 +767,25 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
         controllers,
         cases,
     })
+}
+
+/// The matrix a file error is about (`M`, `K`, `C`, `r`: plumb_structure::files' fields; a
+/// file that cannot be read by its path).
+fn file_field<'a>(e: &'a FileError, files: &MatrixFiles) -> Option<&'a str> {
+    match e {
+        FileError::Format { field, .. }
+        | FileError::Size { field, .. }
+        | FileError::Model { field, .. } => Some(field),
+        FileError::Read { path, .. } => [
+            (Some(&files.k), "K"),
+            (files.c.as_ref(), "C"),
+            (files.r.as_ref(), "r"),
+        ]
+        .into_iter()
+        .find(|(p, _)| *p == Some(path))
+        .map(|(_, f)| f),
+        _ => None,
+    }
 }
 
 /// A two-column CSV record `time_s,accel_m_s2` (a header line), interpolated linearly at

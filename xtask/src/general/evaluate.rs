@@ -1,14 +1,17 @@
 //! The runs of a general building: each controller under each case in the frame loop
 //! (plumb-sim `simulate_plastic_frame`: Newmark average acceleration at the record step, the
-//! benchmark's integrator; elastic where no hinge yields), the digital controller in its
-//! `FrameControl` hook, devices clipped at their capacity; and the benchmark's criteria J1-J17
-//! (Ohtori et al. 2004, `EvalNLBM.m`) normalised by plumb's own uncontrolled run of each case.
+//! benchmark's integrator; elastic where no hinge yields) or, for a building without hinges
+//! (user matrices, a frame without `hinges`), the same integrator linear (plumb-sim
+//! `simulate_linear_building`), the digital controller in their common `FrameControl` hook,
+//! devices clipped at their capacity; and the benchmark's criteria J1-J17 (Ohtori et al.
+//! 2004, `EvalNLBM.m`) normalised by plumb's own uncontrolled run of each case (J7-J10 only
+//! where there are hinges).
 
 use faer::Mat;
 
 use plumb_sim::{
-    damage_criteria, simulate_plastic_frame, DamageNormalisation, FrameResponses, FrameState,
-    PlasticFrameOptions, SimError,
+    damage_criteria, simulate_linear_building, simulate_plastic_frame, DamageNormalisation,
+    FrameResponses, FrameState, LinearBuildingOptions, PlasticFrameOptions, SimError,
 };
 
 use plumb_structure::hinge_map::HingeMap;
@@ -54,12 +57,14 @@ pub struct Measured {
     pub devices: DeviceMeasures,
     /// The peak drift ratio per story (over h_i), floor 1 first.
     pub peak_drift_ratio: Vec<f64>,
-    /// Where the connections are and what each went through (the damage figure's data).
-    pub hinge_map: HingeMap,
+    /// Where the connections are and what each went through (the damage figure's data);
+    /// None for a building without hinges (its `responses` hinge quantities are 0 and
+    /// J7-J10 are not defined).
+    pub hinge_map: Option<HingeMap>,
 }
 
 /// The benchmark's criteria of a run (null where the benchmark does not define one: J8 and J9
-/// when the uncontrolled frame does not yield).
+/// when the uncontrolled frame does not yield, J7-J10 on a building without hinges).
 #[derive(Debug, Clone, Default, serde::Serialize)]
 #[allow(non_snake_case)]
 pub struct Js {
@@ -109,16 +114,28 @@ fn ratio(x: f64, base: f64) -> Option<f64> {
 /// `sum m_i g` over its base-shear masses, as EvalNLBM.m).
 pub fn criteria(run: &Measured, unc: &Measured, counts: Counts, weight_n: f64) -> Js {
     let (r, u) = (&run.responses, &unc.responses);
-    let (j7, j8, j9, j10) = damage_criteria(
-        r,
-        &DamageNormalisation {
-            phi_max: u.phi_max,
-            e_max: u.e_max,
-            n_d: u.n_plastic,
-            phi_max_norm: u.phi_max_norm,
-        },
-    );
     let finite = |x: f64| x.is_finite().then_some(x);
+    // the damage criteria of the connections, where there are any
+    let (j7, j8, j9, j10) = match (&run.hinge_map, &unc.hinge_map) {
+        (Some(_), Some(_)) => {
+            let (j7, j8, j9, j10) = damage_criteria(
+                r,
+                &DamageNormalisation {
+                    phi_max: u.phi_max,
+                    e_max: u.e_max,
+                    n_d: u.n_plastic,
+                    phi_max_norm: u.phi_max_norm,
+                },
+            );
+            (
+                finite(j7),
+                j8.and_then(finite),
+                j9.and_then(finite),
+                finite(j10),
+            )
+        }
+        _ => (None, None, None, None),
+    };
     let d = &run.devices;
     let xd_w = unc.devices.xd_max * weight_n;
     Js {
@@ -128,10 +145,10 @@ pub fn criteria(run: &Measured, unc: &Measured, counts: Counts, weight_n: f64) -
         J4: ratio(r.d_max_norm, u.d_max_norm),
         J5: ratio(r.xdd_max_norm, u.xdd_max_norm),
         J6: ratio(r.f_max_norm, u.f_max_norm),
-        J7: finite(j7),
-        J8: j8.and_then(finite),
-        J9: j9.and_then(finite),
-        J10: finite(j10),
+        J7: j7,
+        J8: j8,
+        J9: j9,
+        J10: j10,
         J11: Some(d.f_max / weight_n),
         J12: ratio(d.stroke_max, unc.devices.x_max),
         J13: ratio(d.power_max, xd_w),
@@ -252,17 +269,14 @@ impl Loop<'_> {
     }
 }
 
-/// Runs one controller (None: uncontrolled) under one case.
+/// Runs one controller (None: uncontrolled) under one case: in the frame loop where the
+/// building has hinges, else in the linear loop.
 pub fn run(
     exp: &GeneralExperiment,
     law: Option<&Law>,
     case: &Case,
     run_name: &str,
 ) -> Result<Measured, String> {
-    let mut frame = exp
-        .plastic
-        .clone()
-        .ok_or_else(|| "the runs need the frame's hinges (`building.hinges`)".to_string())?;
     let w = exp.building.floor_map();
     let act = exp.actuators(1.0);
     let b_dof = w.transpose() * act.force_matrix();
@@ -285,28 +299,38 @@ pub fn run(
         lp.step(st, f);
         Ok(())
     };
-    let opts = PlasticFrameOptions::default().with_run(run_name);
-    let out = simulate_plastic_frame(
-        &mut frame,
-        &exp.building,
-        &case.ag,
-        DT,
-        &opts,
-        Some(&mut hook),
-    )
-    .map_err(|e| e.to_string())?;
     let heights = exp.building.heights();
-    let nf = out.displacement.len();
+    let (displacement, responses, hinge_map) = match &exp.plastic {
+        Some(plastic) => {
+            let mut frame = plastic.clone();
+            let opts = PlasticFrameOptions::default().with_run(run_name);
+            let out = simulate_plastic_frame(
+                &mut frame,
+                &exp.building,
+                &case.ag,
+                DT,
+                &opts,
+                Some(&mut hook),
+            )
+            .map_err(|e| e.to_string())?;
+            let responses = out.responses(heights);
+            (out.displacement, responses, Some(HingeMap::of(&frame)))
+        }
+        None => {
+            let opts = LinearBuildingOptions::default().with_run(run_name);
+            let out = simulate_linear_building(&exp.building, &case.ag, DT, &opts, Some(&mut hook))
+                .map_err(|e| e.to_string())?;
+            let responses = out.responses(heights);
+            (out.displacement, responses, None)
+        }
+    };
+    let nf = displacement.len();
     let peak_drift_ratio = (0..nf)
         .map(|i| {
-            (0..out.t.len())
+            (0..displacement[i].len())
                 .map(|k| {
-                    let below = if i > 0 {
-                        out.displacement[i - 1][k]
-                    } else {
-                        0.0
-                    };
-                    (out.displacement[i][k] - below).abs() / heights[i]
+                    let below = if i > 0 { displacement[i - 1][k] } else { 0.0 };
+                    (displacement[i][k] - below).abs() / heights[i]
                 })
                 .fold(0.0, f64::max)
         })
@@ -314,9 +338,9 @@ pub fn run(
     let mut devices = lp.m;
     devices.power_rms = devices.power_rms.sqrt();
     Ok(Measured {
-        responses: out.responses(heights),
+        responses,
         devices,
         peak_drift_ratio,
-        hinge_map: HingeMap::of(&frame),
+        hinge_map,
     })
 }

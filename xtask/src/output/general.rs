@@ -92,10 +92,11 @@ struct Responses {
     xdd_max_norm_mps2: f64,
     F_max_norm_N: f64,
     residual_drift_ratio: f64,
-    phi_max: f64,
-    E_max_kN_m: f64,
-    plastic_connections: usize,
-    phi_max_norm: f64,
+    /// The connections' quantities: null on a building without hinges.
+    phi_max: Option<f64>,
+    E_max_kN_m: Option<f64>,
+    plastic_connections: Option<usize>,
+    phi_max_norm: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -262,6 +263,7 @@ pub fn write(stage: &Staging, exp: &GeneralExperiment, res: &GeneralResults) -> 
         match &r.result {
             Ok(m) => {
                 let x = &m.responses;
+                let hinged = m.hinge_map.is_some();
                 runs.push(RunSummary {
                     controller: c.name.clone(),
                     excitation: e.name.clone(),
@@ -276,10 +278,10 @@ pub fn write(stage: &Staging, exp: &GeneralExperiment, res: &GeneralResults) -> 
                         xdd_max_norm_mps2: x.xdd_max_norm,
                         F_max_norm_N: x.f_max_norm,
                         residual_drift_ratio: x.residual_drift,
-                        phi_max: x.phi_max,
-                        E_max_kN_m: x.e_max,
-                        plastic_connections: x.n_plastic,
-                        phi_max_norm: x.phi_max_norm,
+                        phi_max: hinged.then_some(x.phi_max),
+                        E_max_kN_m: hinged.then_some(x.e_max),
+                        plastic_connections: hinged.then_some(x.n_plastic),
+                        phi_max_norm: hinged.then_some(x.phi_max_norm),
                     }),
                     devices: Some(m.devices),
                 });
@@ -483,6 +485,12 @@ pub fn report(exp: &GeneralExperiment, res: &GeneralResults, failures: &[String]
         "\n## Evaluation criteria (Ohtori et al. 2004, J1-J17)\n\nNormalised by plumb's own uncontrolled run of each case (controller `{}`); J8 and J9 are `-` where the uncontrolled frame does not yield (the benchmark writes 999999).\n",
         exp.controllers[res.baseline].name
     );
+    if exp.plastic.is_none() {
+        let _ = writeln!(
+            s,
+            "The building has no hinges (a linear run): J7-J10, the connections' ductility, energy and count, are not defined and are `-`.\n"
+        );
+    }
     for (i, c) in exp.controllers.iter().enumerate() {
         if res.designs[i].failure.is_some() {
             continue;
@@ -565,18 +573,23 @@ pub fn hinge_map_figures(exp: &GeneralExperiment, res: &GeneralResults) -> Vec<H
     for (j, case) in exp.cases.iter().enumerate() {
         let yielding = (0..exp.controllers.len())
             .filter_map(|i| measured(res, i, j))
-            .any(|m| m.hinge_map.plastic_connections() > 0);
+            .any(|m| {
+                m.hinge_map
+                    .as_ref()
+                    .is_some_and(|h| h.plastic_connections() > 0)
+            });
         if !yielding {
             continue;
         }
-        let base = measured(res, res.baseline, j).map(|m| plastic_set(&m.hinge_map));
+        let base = measured(res, res.baseline, j)
+            .and_then(|m| m.hinge_map.as_ref())
+            .map(plastic_set);
         let mut parts = Vec::new();
         for (i, c) in exp.controllers.iter().enumerate() {
-            let Some(m) = measured(res, i, j) else {
+            let Some(map) = measured(res, i, j).and_then(|m| m.hinge_map.as_ref()) else {
                 parts.push(format!("`{}` did not finish (members only)", c.name));
                 continue;
             };
-            let map = &m.hinge_map;
             let mut part = format!(
                 "`{}` {} plastic connections (peak ductility {:.2})",
                 c.name,
@@ -626,21 +639,23 @@ fn draw_hinge_maps(
             .controllers
             .iter()
             .enumerate()
-            .map(|(i, c)| match measured(res, i, f.case) {
-                Some(m) => Panel {
-                    title: format!(
-                        "{}: {} plastic, peak {:.2}",
-                        c.name,
-                        m.hinge_map.plastic_connections(),
-                        m.hinge_map.peak_ductility()
-                    ),
-                    map: Some(&m.hinge_map),
+            .map(
+                |(i, c)| match measured(res, i, f.case).and_then(|m| m.hinge_map.as_ref()) {
+                    Some(map) => Panel {
+                        title: format!(
+                            "{}: {} plastic, peak {:.2}",
+                            c.name,
+                            map.plastic_connections(),
+                            map.peak_ductility()
+                        ),
+                        map: Some(map),
+                    },
+                    None => Panel {
+                        title: format!("{}: did not finish", c.name),
+                        map: None,
+                    },
                 },
-                None => Panel {
-                    title: format!("{}: did not finish", c.name),
-                    map: None,
-                },
-            })
+            )
             .collect();
         hinge_figures::draw(&stage.path(&f.file)?, &f.file, &frame, &panels)?;
     }

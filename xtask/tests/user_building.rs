@@ -1,0 +1,320 @@
+//! A user's own M and K (issue 28): a `[building]` of matrix files, a 5-story shear building
+//! written as Matrix Market (M) and CSV (K), run through the linear loop (plumb-sim
+//! `simulate_linear_building`) with an uncontrolled and two designed controllers. Checked
+//! against an independent computation of the same building (plumb_structure::ShearBuilding
+//! from its story masses and stiffnesses, simulated by plumb-sim's modal second-order
+//! integrator and by the exact first-order-hold solution), and the file errors.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use faer::Mat;
+use plumb_sim::{
+    simulate_second_order, SecondOrderMethod, SecondOrderOptions, SecondOrderOutputs,
+    SecondOrderSystem,
+};
+use plumb_structure::{Damping, ShearBuilding};
+use serde_json::Value;
+
+const MASSES: [f64; 5] = [215.2e3, 209.2e3, 207.0e3, 204.8e3, 266.1e3];
+const STIFFNESSES: [f64; 5] = [147e6, 113e6, 99e6, 89e6, 84e6];
+const HEIGHTS: [f64; 5] = [4.2, 3.6, 3.6, 3.6, 3.6];
+const DURATION_S: f64 = 15.0;
+
+/// The shear building's K assembled by hand (story j between floors j-1 and j).
+fn stiffness() -> [[f64; 5]; 5] {
+    let mut k = [[0.0; 5]; 5];
+    for (j, kj) in STIFFNESSES.iter().enumerate() {
+        k[j][j] += kj;
+        if j + 1 < 5 {
+            k[j][j] += STIFFNESSES[j + 1];
+            k[j][j + 1] = -STIFFNESSES[j + 1];
+            k[j + 1][j] = -STIFFNESSES[j + 1];
+        }
+    }
+    k
+}
+
+/// M as a Matrix Market coordinate file (1-based), K as CSV rows, of `n` floors of the
+/// building (n < 5: a wrong size).
+fn write_matrices(dir: &Path, n: usize) {
+    let mut mtx =
+        "%%MatrixMarket matrix coordinate real general\n% floor masses (kg)\n5 5 5\n".to_string();
+    for (i, m) in MASSES.iter().enumerate() {
+        mtx.push_str(&format!("{} {} {m:e}\n", i + 1, i + 1));
+    }
+    std::fs::write(dir.join("m.mtx"), mtx).unwrap();
+    let k = stiffness();
+    let csv: String = k[..n]
+        .iter()
+        .map(|row| {
+            row[..n]
+                .iter()
+                .map(|v| format!("{v:e}"))
+                .collect::<Vec<_>>()
+                .join(",")
+                + "\n"
+        })
+        .collect();
+    std::fs::write(dir.join("k.csv"), csv).unwrap();
+}
+
+fn config_text() -> String {
+    let record = common::workspace().join("records/benchmark20/elcentro.csv");
+    format!(
+        r#"name = "user5"
+description = "A 5-story shear building from a user's M and K files."
+
+[building]
+mass = "m.mtx"
+stiffness = "k.csv"
+floor_dofs = [0, 1, 2, 3, 4]
+heights_m = [4.2, 3.6, 3.6, 3.6, 3.6]
+rayleigh_modes = [1, 3]
+rayleigh_ratios = [0.02, 0.02]
+design_modes = 5
+
+[actuators]
+devices_per_story = [1, 1, 1, 1, 1]
+unit_n = 1e6
+capacity_n = 1e7
+
+[sensors]
+floors = [1, 3, 5]
+
+[[controllers]]
+name = "uncontrolled"
+kind = "none"
+
+[[controllers]]
+name = "hinf-sync"
+kind = "hinf"
+sync = true
+effort_weight = 1.0
+noise_gain = 1.0
+
+[[controllers]]
+name = "lqg"
+kind = "benchmark_lqg"
+
+[[excitations]]
+name = "elcentro"
+file = "{}"
+scale = 1.0
+duration_s = {DURATION_S}
+"#,
+        record.display()
+    )
+}
+
+/// A scratch folder with the matrices and the config.
+fn setup(tag: &str, n: usize) -> PathBuf {
+    let dir = common::empty_dir(tag);
+    write_matrices(&dir, n);
+    let cfg = dir.join("user5.toml");
+    std::fs::write(&cfg, config_text()).unwrap();
+    cfg
+}
+
+/// El Centro as the config reads it (the CSV interpolated at 0.01 s to the duration).
+fn ground() -> Vec<f64> {
+    let text =
+        std::fs::read_to_string(common::workspace().join("records/benchmark20/elcentro.csv"))
+            .unwrap();
+    let (mut t, mut a) = (Vec::new(), Vec::new());
+    for line in text.lines().skip(1) {
+        let mut it = line.split(',');
+        t.push(it.next().unwrap().parse::<f64>().unwrap());
+        a.push(it.next().unwrap().parse::<f64>().unwrap());
+    }
+    plumb_excitation::Record::from_points("elcentro", &t, &a, 0.01, DURATION_S)
+        .unwrap()
+        .accel_mps2
+}
+
+/// The peak drift ratio of each story of the same building, built from its stories by
+/// plumb_structure::ShearBuilding and run by simulate_second_order with `method`.
+fn independent_peak_drift_ratios(method: SecondOrderMethod) -> Vec<f64> {
+    let sb = ShearBuilding::from_stories(&MASSES, &STIFFNESSES, &HEIGHTS)
+        .unwrap()
+        .with_damping(&Damping::Rayleigh {
+            ratio_i: 0.02,
+            mode_i: 1,
+            ratio_j: 0.02,
+            mode_j: 3,
+        })
+        .unwrap();
+    let n = 5;
+    let sys = SecondOrderSystem::new(
+        sb.mass().clone(),
+        sb.damping().clone(),
+        sb.stiffness().clone(),
+        vec![1.0; n],
+        Mat::zeros(n, 0),
+    )
+    .unwrap();
+    // drift of story i: q_i - q_(i-1)
+    let mut out = SecondOrderOutputs::zeros(n, n, 0);
+    for i in 0..n {
+        out.displacement[(i, i)] = 1.0;
+        if i > 0 {
+            out.displacement[(i, i - 1)] = -1.0;
+        }
+    }
+    let opts = SecondOrderOptions::default().with_method(method);
+    let run = simulate_second_order(&sys, &out, &ground(), &[], 0.01, &opts).unwrap();
+    run.y
+        .iter()
+        .zip(HEIGHTS)
+        .map(|(d, h)| d.iter().fold(0.0f64, |m, v| m.max(v.abs())) / h)
+        .collect()
+}
+
+fn numbers(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn a_users_matrices_run_designed_controllers_in_the_linear_loop() {
+    let cfg = setup("run", 5);
+    let out = common::tmp_dir("run-out");
+    let done = xtask::run_general(&cfg, &common::quiet(&out)).unwrap();
+    assert!(!done.failed, "{}", done.screen_summary);
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["structure"]["degrees_of_freedom"], 5);
+    assert_eq!(s["structure"]["yielding"], false);
+    eprintln!("w (rad/s): {}", s["structure"]["natural_frequencies_rad_s"]);
+
+    // the uncontrolled run is the same building's Newmark run by another code path
+    let unc = common::run_of(&s, "uncontrolled", "elcentro");
+    assert_eq!(unc["status"], "ok");
+    let ours = numbers(&unc["peak_drift_ratio"]);
+    let newmark = independent_peak_drift_ratios(SecondOrderMethod::AVERAGE_ACCELERATION);
+    let exact = independent_peak_drift_ratios(SecondOrderMethod::ExactFoh);
+    eprintln!("peak drift ratios: ours {ours:?}\n  newmark {newmark:?}\n  exact FOH {exact:?}");
+    for i in 0..5 {
+        assert!(
+            (ours[i] - newmark[i]).abs() <= 1e-9 * newmark[i],
+            "story {}: {} against {}",
+            i + 1,
+            ours[i],
+            newmark[i]
+        );
+        // and within Newmark's period error of the exact solution: average acceleration at
+        // h = 0.01 s lengthens the highest mode's period (w5 = 42.6 rad/s) by 1.5 %; the top
+        // story, where the higher modes weigh most, is 2.2 % off, the others under 0.7 %
+        assert!(
+            (ours[i] - exact[i]).abs() <= 3e-2 * exact[i],
+            "story {}: {} against the exact {}",
+            i + 1,
+            ours[i],
+            exact[i]
+        );
+    }
+    let bench = &unc["benchmark"];
+    assert!(
+        (bench["d_max"].as_f64().unwrap() - ours.iter().fold(0.0, |a: f64, &b| a.max(b))).abs()
+            <= 1e-15
+    );
+    // no hinges: the connections' quantities and J7-J10 are null
+    for key in [
+        "phi_max",
+        "E_max_kN_m",
+        "plastic_connections",
+        "phi_max_norm",
+    ] {
+        assert!(bench[key].is_null(), "{key}: {}", bench[key]);
+    }
+
+    // the designs act: J1 below 1, stable sampled loops on the whole building
+    for name in ["hinf-sync", "lqg"] {
+        let c = s["controllers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["name"] == name)
+            .unwrap();
+        assert_eq!(c["status"], "ok", "{name}: {}", c["message"]);
+        assert_eq!(c["full_loop_stable"], true, "{name}");
+        let crit = s["criteria"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["controller"] == name)
+            .unwrap();
+        let j = &crit["by_excitation"][0];
+        let j1 = j["J1"].as_f64().unwrap();
+        eprintln!("{name}: J1 {j1:.4}, J2 {}, J11 {}", j["J2"], j["J11"]);
+        assert!(j1 < 0.9, "{name}: J1 {j1}");
+        for k in ["J7", "J8", "J9", "J10"] {
+            assert!(j[k].is_null(), "{name} {k}: {}", j[k]);
+        }
+        // its peak drift ratios are those J1 is made of
+        let run = common::run_of(&s, name, "elcentro");
+        let peak = numbers(&run["peak_drift_ratio"])
+            .into_iter()
+            .fold(0.0f64, f64::max);
+        let base = ours.iter().copied().fold(0.0f64, f64::max);
+        assert!((peak / base - j1).abs() <= 1e-12, "{name}");
+    }
+    // the report prints them as `-`, says why, and draws no hinge map
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("The building has no hinges"), "{report}");
+    assert!(report.contains("| J7 | - | - |"), "{report}");
+    assert!(!report.contains("hinge_map"));
+    let svgs = std::fs::read_dir(&out)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "svg")
+        })
+        .count();
+    assert_eq!(svgs, 0);
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(cfg.parent().unwrap());
+}
+
+fn load_err(cfg: &Path) -> xtask::config::ConfigError {
+    match xtask::general::config::load(cfg) {
+        Ok(_) => panic!("{}: accepted", cfg.display()),
+        Err(e) => e,
+    }
+}
+
+#[test]
+fn bad_matrix_files_name_the_file_and_the_field() {
+    use xtask::config::ConfigErrorKind as K;
+    // K of 4 floors for M of 5: the stiffness file and field named
+    let cfg = setup("bad-size", 4);
+    let e = load_err(&cfg);
+    assert_eq!(e.field, "building.stiffness", "{e}");
+    assert_eq!(e.kind, K::Invalid, "{e}");
+    let msg = e.to_string();
+    assert!(msg.contains("k.csv"), "{msg}");
+    // a file that is not there
+    std::fs::remove_file(cfg.parent().unwrap().join("k.csv")).unwrap();
+    let e = load_err(&cfg);
+    assert_eq!(e.field, "building.stiffness", "{e}");
+    assert_eq!(e.kind, K::MissingRecord, "{e}");
+    assert!(e.to_string().contains("k.csv"), "{e}");
+    // a mass file that is not a matrix
+    write_matrices(cfg.parent().unwrap(), 5);
+    std::fs::write(
+        cfg.parent().unwrap().join("m.mtx"),
+        "%%MatrixMarket matrix coordinate real general\n5 5 1\n1 1 x\n",
+    )
+    .unwrap();
+    let e = load_err(&cfg);
+    assert_eq!(e.field, "building.mass", "{e}");
+    assert!(e.to_string().contains("m.mtx"), "{e}");
+    let _ = std::fs::remove_dir_all(cfg.parent().unwrap());
+}

@@ -11,7 +11,8 @@ use std::path::Path;
 use serde_json::Value;
 
 /// configs/benchmark20.toml with only the cases in `keep` and the controllers in `controllers`
-/// (in a scratch folder, its paths made absolute).
+/// (in a scratch folder, its paths made absolute), the controller fragility check off (the
+/// test of the check replaces `buildings = 0`).
 fn shortened(tag: &str, keep: &[&str], controllers: &[&str]) -> std::path::PathBuf {
     let root = common::workspace();
     let text = std::fs::read_to_string(root.join("configs/benchmark20.toml")).unwrap();
@@ -43,6 +44,7 @@ fn shortened(tag: &str, keep: &[&str], controllers: &[&str]) -> std::path::PathB
         )
         .replace("= \"benchmark20/", &format!("= \"{configs}/benchmark20/"))
         .replace("= \"records/", &format!("= \"{records}/"));
+    let out = format!("{out}\n[controller_fragility]\nbuildings = 0\n");
     let dir = common::empty_dir(&format!("{tag}-config"));
     let p = dir.join("benchmark20.toml");
     std::fs::write(&p, out).unwrap();
@@ -349,4 +351,110 @@ fn sharding_a_general_building_is_refused_by_name() {
     check(e, "plumb slurm");
     assert!(!dir.join("shard-1-of-2.json").exists() && !dir.join("out-slurm").exists());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The controller fragility check on the frame (stiffness and mass of the whole building
+/// scaled), confirmed by the sampled loop's spectral radius computed directly on the buildings
+/// it names: the sampled buildings' (drawn again from the sampler) give its stability count;
+/// with no destabilising change found, all four vertices of the box are stable; with one, the
+/// building it names is unstable and the same direction at the bisection's lower end stable.
+/// The nominal peak drift ratio of the spread's linear run equals the case's run in the frame
+/// loop (elastic at El Centro 0.5: another integrator, to rounding); `none` has no check.
+#[test]
+fn frame_fragility_check_confirmed_by_direct_spectral_radii() {
+    let cfg = shortened(
+        "frag",
+        &["elcentro-0.5"],
+        &["uncontrolled", "sample-lqg", "hinf-sync"],
+    );
+    let steps = 8;
+    let text = std::fs::read_to_string(&cfg)
+        .unwrap()
+        .replace("duration_s = 100.0", "duration_s = 5.0")
+        .replace(
+            "buildings = 0",
+            &format!("buildings = 2\nrandom_points = 1\nbisection_steps = {steps}\nstiffness = 0.3\nmass = 0.1"),
+        )
+        // a lighter H-infinity design, stable on the nominal building (spectral radius
+        // 0.99882) and not at the box's vertices (0.7, 1.1) and (1.3, 0.9)
+        + "\n[[controllers]]\nname = \"hinf-fragile\"\nkind = \"hinf\"\nsync = true\neffort_weight = 3.0\nnoise_gain = 19.0\n";
+    std::fs::write(&cfg, &text).unwrap();
+    let exp = xtask::general::config::load(&cfg).unwrap();
+    let spec = exp.fragility.clone().unwrap();
+    let s = run(&cfg, "frag");
+    let cs = s["controllers"].as_array().unwrap();
+    assert!(cs[0]["fragility"].is_null() && cs[0]["stability_rate"].is_null());
+    for (i, c) in cs.iter().enumerate().skip(1) {
+        let f = &c["fragility"];
+        assert_eq!(f["buildings"], 2);
+        assert_eq!(f["scope"], "building");
+        assert_eq!(f["vertices_checked"], 4);
+        assert_eq!(c["stability_rate"], f["stability_rate"]);
+        let (law, _) = xtask::general::design::design(&exp, &exp.controllers[i]).unwrap();
+        let radius = |k: f64, m: f64| {
+            let b = exp.building.perturbed(k, m).unwrap();
+            let full = b
+                .model(&exp.actuators(law.unit_n), &exp.sensors(1.0))
+                .unwrap();
+            xtask::general::design::sampled_loop(&full, &law)
+                .unwrap()
+                .spectral_radius()
+                .unwrap()
+        };
+        let stable = (0..2)
+            .filter(|&b| {
+                let p = spec.sampler.sample_at(1, b);
+                radius(p.stiffness_factors[0], p.mass_factors[0]) < 1.0
+            })
+            .count() as u64;
+        let counted = f["stable"].as_u64().unwrap() + f["sampled_diverged"].as_u64().unwrap();
+        assert_eq!(counted, stable, "{}", c["name"]);
+        let found = f["destabilising_perturbation"].as_object();
+        assert_eq!(
+            found.is_some(),
+            c["name"] == "hinf-fragile",
+            "{}",
+            c["name"]
+        );
+        match found {
+            None => {
+                for (k, m) in [(0.7, 0.9), (0.7, 1.1), (1.3, 0.9), (1.3, 1.1)] {
+                    assert!(radius(k, m) < 1.0, "{}: vertex ({k}, {m})", c["name"]);
+                }
+            }
+            Some(d) => {
+                let (k, m) = (
+                    d["stiffness_factors"][0].as_f64().unwrap(),
+                    d["mass_factors"][0].as_f64().unwrap(),
+                );
+                assert!(radius(k, m) > 1.0, "{}: radius at ({k}, {m})", c["name"]);
+                let hi = d["box_scale"].as_f64().unwrap();
+                let lo = hi - 0.5f64.powi(steps);
+                let back = |x: f64| 1.0 + (x - 1.0) * lo / hi;
+                assert!(
+                    radius(back(k), back(m)) < 1.0,
+                    "{}: at the lower end",
+                    c["name"]
+                );
+            }
+        }
+        let run = s["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["controller"] == c["name"])
+            .unwrap();
+        let frame_peak = run["peak_drift_ratio"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .fold(0.0, f64::max);
+        let nominal = f["nominal_max_peak_drift_ratio"].as_f64().unwrap();
+        assert!(
+            (nominal - frame_peak).abs() <= 1e-9 * frame_peak,
+            "{}: {nominal} against the frame loop's {frame_peak}",
+            c["name"]
+        );
+    }
 }

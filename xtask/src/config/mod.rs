@@ -17,9 +17,12 @@ pub use experiment::{
     MuDesign, Reduction, Regulated, Response, Robustness, RunKey, Structure, Suite, Tradeoff,
     Unmodelled,
 };
-pub use raw::{Distribution, EnvelopeKind, LoopAxis, Quantity, RawConfig};
+pub use raw::{Distribution, EnvelopeKind, LoopAxis, Quantity, RawConfig, RawControllerFragility};
 pub use suggest::{edit_distance, nearest};
-pub use validate::{is_file_name, limits, num, Budget, Limits, LoadOptions, FILE_NAME_HINT};
+pub use validate::{
+    controller_fragility, is_file_name, limits, num, Budget, FragilityDefaults, Limits,
+    LoadOptions, FILE_NAME_HINT,
+};
 
 use std::path::{Path, PathBuf};
 

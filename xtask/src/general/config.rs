@@ -15,6 +15,14 @@ use plumb_structure::{Actuators, Building, Damping, Floor, Sensor};
 
 use crate::config::{ConfigError, ConfigErrorKind as K, Locator};
 
+/// `[controller_fragility]`'s counts where the table does not give them: fewer than the shear
+/// building's 200 and 200, since each building is a sampled loop of the full building (a
+/// matrix exponential and an eigenproblem of order 2 n_dof) per controller, and a run.
+pub const FRAGILITY_DEFAULTS: crate::config::FragilityDefaults = crate::config::FragilityDefaults {
+    buildings: 20,
+    random_points: 8,
+};
+
 /// Bounds on the counts that drive memory and time.
 pub const MAX_DOF: usize = 5000;
 pub const MAX_DESIGN_MODES: usize = 60;
@@ -32,6 +40,7 @@ struct Raw {
     sensors: Spanned<RawSensors>,
     controllers: Vec<Spanned<RawController>>,
     excitations: Vec<Spanned<RawExcitation>>,
+    controller_fragility: Option<crate::config::RawControllerFragility>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -169,6 +178,9 @@ pub struct GeneralExperiment {
     pub sensor_floors: Vec<usize>,
     pub controllers: Vec<Controller>,
     pub cases: Vec<Case>,
+    /// `[controller_fragility]` (on by default; None: off): the box is one stiffness and one
+    /// mass factor on the whole building (plumb-structure `Building::perturbed`).
+    pub fragility: Option<crate::config::ControllerFragility>,
 }
 
 impl GeneralExperiment {
@@ -752,7 +764,15 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
             ag,
         });
     }
+    let case_names: Vec<&str> = cases.iter().map(|c| c.name.as_str()).collect();
+    let fragility = crate::config::controller_fragility(
+        &loc,
+        raw.controller_fragility.as_ref(),
+        &case_names,
+        FRAGILITY_DEFAULTS,
+    )?;
     Ok(GeneralExperiment {
+        fragility,
         source: path.to_owned(),
         name,
         description: raw.description,

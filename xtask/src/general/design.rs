@@ -236,24 +236,18 @@ fn finish(
         .iter()
         .map(|z| z.norm())
         .fold(0.0, f64::max);
-    let digital = DigitalController::new(&k, c.sample_time_s, Discretisation::Zoh, 0)
-        .map_err(|e| err(c, "zero-order hold", e))?;
-    // with the compensated readings the full building's sensors have no direct feed left
-    let mut full = full.clone();
-    if feedthrough.is_some() {
-        full.d_sensor_force = Mat::zeros(full.nsensors(), full.ncontrols());
-    }
-    let pf = full
-        .generalised_plant(
-            &[],
-            &Mat::zeros(0, full.nstates()),
-            &Mat::zeros(0, full.ncontrols()),
-            &[],
-        )
-        .map_err(serr(c))?;
-    let sampled = digital
-        .closed_loop(&pf, full.nsensors(), full.ncontrols())
-        .map_err(|e| err(c, "sampled loop on the full building", e))?;
+    let law = Law {
+        a: d.a,
+        b: d.b,
+        c: d.c,
+        d: d.d,
+        sample_time_s: c.sample_time_s,
+        unit_n,
+        continuous: k,
+        feedthrough,
+    };
+    let sampled =
+        sampled_loop(full, &law).map_err(|e| err(c, "sampled loop on the full building", e))?;
     let full_loop_spectral_radius = sampled
         .spectral_radius()
         .map_err(|e| err(c, "sampled loop on the full building", e))?;
@@ -271,17 +265,28 @@ fn finish(
         design_loop_stable,
         discrete_controller_spectral_radius: radius,
     };
-    Ok((
-        Law {
-            a: d.a,
-            b: d.b,
-            c: d.c,
-            d: d.d,
-            sample_time_s: c.sample_time_s,
-            unit_n,
-            continuous: k,
-            feedthrough,
-        },
-        info,
-    ))
+    Ok((law, info))
+}
+
+/// The sampled loop of a digital controller `law` (ZOH, no delay) with `full`, a model of the
+/// building with the law's devices (in its `unit_n`) and sensors (linear, no clipping;
+/// plumb-lti `DigitalController::closed_loop`). With compensated readings
+/// (`law.feedthrough`), the sensors have no direct feed of the forces left.
+pub fn sampled_loop(
+    full: &StructuralModel,
+    law: &Law,
+) -> Result<plumb_lti::SampledClosedLoop, Box<dyn std::error::Error + Send + Sync>> {
+    let digital =
+        DigitalController::new(&law.continuous, law.sample_time_s, Discretisation::Zoh, 0)?;
+    let mut full = full.clone();
+    if law.feedthrough.is_some() {
+        full.d_sensor_force = Mat::zeros(full.nsensors(), full.ncontrols());
+    }
+    let pf = full.generalised_plant(
+        &[],
+        &Mat::zeros(0, full.nstates()),
+        &Mat::zeros(0, full.ncontrols()),
+        &[],
+    )?;
+    Ok(digital.closed_loop(&pf, full.nsensors(), full.ncontrols())?)
 }

@@ -15,6 +15,8 @@ use plumb_sim::{
 };
 
 use plumb_structure::hinge_map::HingeMap;
+use plumb_structure::plastic::PlasticFrame;
+use plumb_structure::Building;
 
 use super::config::{Case, GeneralExperiment, DT};
 use super::design::Law;
@@ -277,7 +279,27 @@ pub fn run(
     case: &Case,
     run_name: &str,
 ) -> Result<Measured, String> {
-    let w = exp.building.floor_map();
+    run_on(
+        exp,
+        &exp.building,
+        exp.plastic.as_ref(),
+        law,
+        case,
+        run_name,
+    )
+}
+
+/// [`run`] on `building` (the experiment's devices and sensors), in the frame loop of
+/// `plastic` (a frame with hinges, built on `building`) or, without it, in the linear loop.
+pub fn run_on(
+    exp: &GeneralExperiment,
+    building: &Building,
+    plastic: Option<&PlasticFrame>,
+    law: Option<&Law>,
+    case: &Case,
+    run_name: &str,
+) -> Result<Measured, String> {
+    let w = building.floor_map();
     let act = exp.actuators(1.0);
     let b_dof = w.transpose() * act.force_matrix();
     let every = law.map_or(1, |l| (l.sample_time_s / DT).round() as usize);
@@ -299,26 +321,20 @@ pub fn run(
         lp.step(st, f);
         Ok(())
     };
-    let heights = exp.building.heights();
-    let (displacement, responses, hinge_map) = match &exp.plastic {
+    let heights = building.heights();
+    let (displacement, responses, hinge_map) = match plastic {
         Some(plastic) => {
             let mut frame = plastic.clone();
             let opts = PlasticFrameOptions::default().with_run(run_name);
-            let out = simulate_plastic_frame(
-                &mut frame,
-                &exp.building,
-                &case.ag,
-                DT,
-                &opts,
-                Some(&mut hook),
-            )
-            .map_err(|e| e.to_string())?;
+            let out =
+                simulate_plastic_frame(&mut frame, building, &case.ag, DT, &opts, Some(&mut hook))
+                    .map_err(|e| e.to_string())?;
             let responses = out.responses(heights);
             (out.displacement, responses, Some(HingeMap::of(&frame)))
         }
         None => {
             let opts = LinearBuildingOptions::default().with_run(run_name);
-            let out = simulate_linear_building(&exp.building, &case.ag, DT, &opts, Some(&mut hook))
+            let out = simulate_linear_building(building, &case.ag, DT, &opts, Some(&mut hook))
                 .map_err(|e| e.to_string())?;
             let responses = out.responses(heights);
             (out.displacement, responses, None)

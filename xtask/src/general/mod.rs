@@ -5,6 +5,7 @@
 //! config.toml --config::load--> GeneralExperiment (plumb_structure::Building, the yielding
 //!                                                  frame, devices, sensors, cases)
 //!   --design--> Law per controller (modal truncation, LQG / H-infinity, ZOH)
+//!   --fragility--> the controller fragility check per controller (perturbed buildings)
 //!   --evaluate--> Measured per (controller, case) (the frame loop), J1-J17 per case
 //! ```
 //!
@@ -13,6 +14,7 @@
 pub mod config;
 pub mod design;
 pub mod evaluate;
+pub mod fragility;
 
 use std::time::Instant;
 
@@ -53,7 +55,11 @@ pub struct GeneralResults {
     pub design_mass_ratio: f64,
     pub design_bounds: (f64, f64),
     pub weight_n: f64,
+    /// Per controller: its fragility check (None for `none`, a failed design, or without
+    /// `[controller_fragility]`).
+    pub fragility: Vec<Option<fragility::ControllerFragility>>,
     pub seconds_design: f64,
+    pub seconds_fragility: f64,
     pub seconds_runs: f64,
 }
 
@@ -99,6 +105,9 @@ pub fn run(exp: &GeneralExperiment) -> Result<GeneralResults, Error> {
         })
         .collect();
     let seconds_design = t0.elapsed().as_secs_f64();
+    let tf = Instant::now();
+    let fragility = fragility::assess(exp, &designs)?;
+    let seconds_fragility = tf.elapsed().as_secs_f64();
     let baseline = exp
         .controllers
         .iter()
@@ -157,7 +166,9 @@ pub fn run(exp: &GeneralExperiment) -> Result<GeneralResults, Error> {
             truncation.bound_force_to_displacement,
         ),
         weight_n,
+        fragility,
         seconds_design,
+        seconds_fragility,
         seconds_runs,
     })
 }

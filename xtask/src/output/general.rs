@@ -8,13 +8,16 @@ use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
 use plumb_assess::criteria::{ControllerCriteria, RatioCriteria};
+use plumb_assess::Percentiles;
 use plumb_structure::hinge_map::HingeMap;
 use serde::Serialize;
 
 use super::hinge_figures::{self, Panel};
 use super::staging::{write_json, Staging};
 use crate::general::evaluate::{DeviceMeasures, Js};
+use crate::general::fragility::ControllerFragility;
 use crate::general::{config, counts, design::DesignInfo, GeneralExperiment, GeneralResults};
+use crate::summary::DestabilisingPerturbation;
 use crate::Error;
 
 /// g of the shear-building criteria's W (configs/README.md, `peak_force_over_weight`).
@@ -69,6 +72,68 @@ struct ControllerSummary {
     #[serde(flatten)]
     design: Option<DesignInfo>,
     controller_file: Option<String>,
+    /// `[controller_fragility]` (null for `none`, a failed design, or with the check off).
+    stability_rate: Option<f64>,
+    destabilising_perturbation: Option<DestabilisingPerturbation>,
+    fragility: Option<FragilitySummary>,
+}
+
+/// summary.json `controllers[].fragility` of a general building: the shear building's keys,
+/// the box on the whole building's stiffness and mass, the drifts as ratios.
+#[derive(Serialize)]
+struct FragilitySummary {
+    buildings: usize,
+    stable: usize,
+    stability_rate: f64,
+    seed: u64,
+    stiffness_spread: f64,
+    mass_spread: f64,
+    distribution: &'static str,
+    /// `building`: one factor on K and one on M (no story partition).
+    scope: &'static str,
+    excitation: String,
+    /// Percentiles over the stable buildings of the largest peak drift ratio of any story.
+    max_peak_drift_ratio: Option<Percentiles>,
+    nominal_max_peak_drift_ratio: Option<f64>,
+    sampled_diverged: usize,
+    vertices_checked: usize,
+    random_points_checked: usize,
+    destabilising_perturbation: Option<DestabilisingPerturbation>,
+}
+
+fn fragility_summary(exp: &GeneralExperiment, f: &ControllerFragility) -> Option<FragilitySummary> {
+    let spec = exp.fragility.as_ref()?;
+    let r = &f.result;
+    Some(FragilitySummary {
+        buildings: r.buildings,
+        stable: r.stable,
+        stability_rate: r.stability_rate,
+        seed: spec.seed,
+        stiffness_spread: spec.stiffness,
+        mass_spread: spec.mass,
+        distribution: spec.distribution.as_str(),
+        scope: "building",
+        excitation: exp.cases[spec.excitation].name.clone(),
+        max_peak_drift_ratio: r.max_peak_drift,
+        nominal_max_peak_drift_ratio: f.nominal_max_peak_drift_ratio,
+        sampled_diverged: r.sampled_diverged,
+        vertices_checked: r.vertices_checked,
+        random_points_checked: r.random_points_checked,
+        destabilising_perturbation: destabilising(f),
+    })
+}
+
+fn destabilising(f: &ControllerFragility) -> Option<DestabilisingPerturbation> {
+    f.result
+        .destabilising
+        .as_ref()
+        .map(|p| DestabilisingPerturbation {
+            box_scale: p.box_scale,
+            max_relative_change: p.max_relative_change,
+            stiffness_factors: p.stiffness_factors.clone(),
+            mass_factors: p.mass_factors.clone(),
+            found_at: p.found_at.as_str().into(),
+        })
 }
 
 #[derive(Serialize)]
@@ -255,6 +320,11 @@ pub fn write(stage: &Staging, exp: &GeneralExperiment, res: &GeneralResults) -> 
             sample_time_s: d.law.as_ref().map(|l| l.sample_time_s),
             design: d.info.clone(),
             controller_file: file,
+            stability_rate: res.fragility[i].as_ref().map(|f| f.result.stability_rate),
+            destabilising_perturbation: res.fragility[i].as_ref().and_then(destabilising),
+            fragility: res.fragility[i]
+                .as_ref()
+                .and_then(|f| fragility_summary(exp, f)),
         });
     }
     let mut runs = Vec::new();
@@ -409,6 +479,11 @@ pub fn report(exp: &GeneralExperiment, res: &GeneralResults, failures: &[String]
                 );
             }
         }
+        if let (Some(f), Some(spec)) = (&res.fragility[i], &exp.fragility) {
+            if let Some(line) = fragility_verdict(&c.name, f, spec) {
+                let _ = writeln!(s, "{line}\n");
+            }
+        }
         for r in res.runs.iter().filter(|r| r.controller == i) {
             if let Ok(m) = &r.result {
                 if m.devices.clipped_samples > 0 {
@@ -478,6 +553,49 @@ pub fn report(exp: &GeneralExperiment, res: &GeneralResults, failures: &[String]
                     kind(&c.kind)
                 );
             }
+        }
+    }
+    if let Some(spec) = &exp.fragility {
+        let _ = writeln!(
+            s,
+            "\n## Controller fragility\n\nEach controller, designed on the nominal building, closed with {} seeded buildings whose stiffness matrix is scaled by a factor in [{:.2}, {:.2}] and mass matrix by one in [{:.2}, {:.2}] ({}; the damping matrix kept), stability judged on the sampled loop with the full building; the peak drift ratios are the linear runs of `{}` with the digital controller, forces clipped at the capacity. The search for the smallest destabilising change tries the box's 4 vertices, {} random points and the unstable samples, bisected {} times.\n",
+            spec.buildings,
+            1.0 - spec.stiffness,
+            1.0 + spec.stiffness,
+            1.0 - spec.mass,
+            1.0 + spec.mass,
+            spec.distribution.as_str(),
+            exp.cases[spec.excitation].name,
+            spec.random_points,
+            spec.bisection_steps
+        );
+        let drift = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.5}"));
+        let _ = writeln!(s, "| controller | stable buildings | largest peak drift ratio: nominal | p50 | p95 | max | smallest destabilising change |");
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+        for (i, c) in exp.controllers.iter().enumerate() {
+            let Some(f) = &res.fragility[i] else { continue };
+            let r = &f.result;
+            let p = r.max_peak_drift;
+            let _ = writeln!(
+                s,
+                "| {} | {} of {} | {} | {} | {} | {} | {} |",
+                c.name,
+                r.stable,
+                r.buildings,
+                drift(f.nominal_max_peak_drift_ratio),
+                drift(p.map(|p| p.p50)),
+                drift(p.map(|p| p.p95)),
+                drift(p.map(|p| p.max)),
+                r.destabilising
+                    .as_ref()
+                    .map_or("none in the box".to_string(), |d| format!(
+                        "{:.2} % (stiffness x {:.5}, mass x {:.5}; {})",
+                        100.0 * d.max_relative_change,
+                        d.stiffness_factors[0],
+                        d.mass_factors[0],
+                        d.found_at.as_str()
+                    ))
+            );
         }
     }
     let _ = writeln!(
@@ -660,4 +778,34 @@ fn draw_hinge_maps(
         hinge_figures::draw(&stage.path(&f.file)?, &f.file, &frame, &panels)?;
     }
     Ok(())
+}
+
+/// The verdict of a fragile design (stable on fewer than 99 % of the buildings, or
+/// destabilised inside the box), as the shear building's report words it; None otherwise.
+fn fragility_verdict(
+    name: &str,
+    f: &ControllerFragility,
+    spec: &crate::config::ControllerFragility,
+) -> Option<String> {
+    let r = &f.result;
+    if r.stability_rate >= 0.99 && r.destabilising.is_none() {
+        return None;
+    }
+    let mut line = format!(
+        "**FRAGILE**: `{name}`'s sampled loop is stable on {:.1} % of {} buildings with the stiffness +-{:.0} % and the mass +-{:.0} % (whole building)",
+        100.0 * r.stability_rate,
+        r.buildings,
+        100.0 * spec.stiffness,
+        100.0 * spec.mass
+    );
+    if let Some(d) = &r.destabilising {
+        let _ = write!(
+            line,
+            "; a change of {:.2} % destabilises it (stiffness x {:.5}, mass x {:.5})",
+            100.0 * d.max_relative_change,
+            d.stiffness_factors[0],
+            d.mass_factors[0]
+        );
+    }
+    Some(line)
 }

@@ -16,8 +16,20 @@ use crate::config::raw::{
     ReductionKeyword,
 };
 
-/// Default number of perturbed buildings of `[controller_fragility]`.
-pub const DEFAULT_BUILDINGS: usize = 200;
+/// The defaults of `[controller_fragility]`'s counts.
+#[derive(Debug, Clone, Copy)]
+pub struct FragilityDefaults {
+    /// Perturbed buildings sampled.
+    pub buildings: usize,
+    /// Random points of the box tried by the search.
+    pub random_points: usize,
+}
+
+/// The shear building's defaults.
+pub const DEFAULT_FRAGILITY: FragilityDefaults = FragilityDefaults {
+    buildings: 200,
+    random_points: 200,
+};
 
 /// The conditioning switches of an H-infinity design (`conditioning = false` turns the
 /// well-conditioned level off: the central controller at `backoff * gamma_opt`).
@@ -182,6 +194,7 @@ pub(super) fn controller_fragility(
     cx: &Ctx,
     raw: Option<&RawControllerFragility>,
     excitations: &Names,
+    defaults: FragilityDefaults,
 ) -> R<Option<ControllerFragility>> {
     let field = |k: &str| format!("controller_fragility.{k}");
     let count = |v: Option<&Spanned<usize>>, default| v.map_or(default, |v| *v.get_ref());
@@ -192,7 +205,7 @@ pub(super) fn controller_fragility(
             cx.limits.samples,
             "each building is a stability check of every controller",
         )?,
-        None => DEFAULT_BUILDINGS,
+        None => defaults.buildings,
     };
     if buildings == 0 {
         // `buildings = 0` turns the check off: every other field would be without effect
@@ -284,7 +297,10 @@ pub(super) fn controller_fragility(
         mass,
         distribution,
         sampler,
-        random_points: count(raw.and_then(|r| r.random_points.as_ref()), 200),
+        random_points: count(
+            raw.and_then(|r| r.random_points.as_ref()),
+            defaults.random_points,
+        ),
         max_vertices: count(raw.and_then(|r| r.max_vertices.as_ref()), 1024),
         bisection_steps: steps,
         excitation,

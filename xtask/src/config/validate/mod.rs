@@ -3,6 +3,7 @@
 //! implausible become [`Warning`]s.
 
 mod buildable;
+pub use buildable::FragilityDefaults;
 mod controllers;
 mod criteria;
 mod device_figures;
@@ -570,6 +571,27 @@ impl<'a> Names<'a> {
 }
 
 /// Checks every section of a parsed experiment file and builds the [`Experiment`].
+/// `[controller_fragility]` of another experiment schema (a general building's), by the same
+/// rules as the shear building's: `excitations` its excitation names, `defaults` the counts
+/// where the table does not give them.
+pub fn controller_fragility(
+    loc: &Locator,
+    raw: Option<&super::raw::RawControllerFragility>,
+    excitations: &[&str],
+    defaults: FragilityDefaults,
+) -> R<Option<super::experiment::ControllerFragility>> {
+    let cx = Ctx {
+        loc,
+        warnings: Vec::new(),
+        limits: Limits::DEFAULT,
+    };
+    let names = Names {
+        what: "excitation",
+        names: excitations.to_vec(),
+    };
+    buildable::controller_fragility(&cx, raw, &names, defaults)
+}
+
 pub fn validate(loc: &Locator, raw: RawConfig, opts: &LoadOptions) -> R<Experiment> {
     let mut cx = Ctx {
         loc,
@@ -693,8 +715,12 @@ pub fn validate(loc: &Locator, raw: RawConfig, opts: &LoadOptions) -> R<Experime
         (None, Some(_)) => return Err(ida::needs_ida(&cx)),
         (None, None) => None,
     };
-    let controller_fragility =
-        buildable::controller_fragility(&cx, raw.controller_fragility.as_ref(), &excitation_names)?;
+    let controller_fragility = buildable::controller_fragility(
+        &cx,
+        raw.controller_fragility.as_ref(),
+        &excitation_names,
+        buildable::DEFAULT_FRAGILITY,
+    )?;
     signal_checks(&mut cx, &raw, &controllers, &excitations)?;
     let criteria = criteria::criteria(&mut cx, &raw.criteria, &controllers, &excitations)?;
     let figures = figures::figures(

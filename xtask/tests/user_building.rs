@@ -318,3 +318,120 @@ fn bad_matrix_files_name_the_file_and_the_field() {
     assert!(e.to_string().contains("m.mtx"), "{e}");
     let _ = std::fs::remove_dir_all(cfg.parent().unwrap());
 }
+
+/// configs/benchmark20.toml cut to El Centro 0.5 for 10 s (elastic) and the uncontrolled and
+/// sample controllers, its paths absolute; without `hinges` when `hinged` is false.
+fn benchmark20_elastic(hinged: bool) -> PathBuf {
+    let root = common::workspace();
+    let text = std::fs::read_to_string(root.join("configs/benchmark20.toml")).unwrap();
+    let mut out = String::new();
+    for block in text.split("\n[[") {
+        let keep = block.starts_with("controllers]]\nname = \"uncontrolled\"")
+            || block.starts_with("controllers]]\nname = \"sample-lqg\"")
+            || block.starts_with("excitations]]\nname = \"elcentro-0.5\"")
+            || !block.starts_with(['c', 'e']);
+        if keep {
+            if !out.is_empty() {
+                out.push_str("\n[[");
+            }
+            out.push_str(block);
+        }
+    }
+    let tag = if hinged { "hinged" } else { "linear" };
+    let mut out = out
+        .replace("name = \"benchmark20\"", &format!("name = \"b20-{tag}\""))
+        .replace("duration_s = 100.0", "duration_s = 10.0")
+        .replace(
+            "= \"benchmark20/",
+            &format!("= \"{}/configs/benchmark20/", root.display()),
+        )
+        .replace("= \"records/", &format!("= \"{}/records/", root.display()));
+    if !hinged {
+        out = common::replace_once(
+            &out,
+            &format!(
+                "hinges = \"{}/configs/benchmark20/hinges.json\"\n",
+                root.display()
+            ),
+            "",
+        );
+    }
+    assert_eq!(out.matches("[[controllers]]").count(), 2);
+    assert_eq!(out.matches("[[excitations]]").count(), 1);
+    let dir = common::empty_dir(&format!("b20-{tag}"));
+    let p = dir.join("b20.toml");
+    std::fs::write(&p, out).unwrap();
+    p
+}
+
+#[test]
+fn the_frame_without_hinges_runs_as_the_elastic_frame_loop() {
+    // where the frame stays elastic, the config's two loops are the same Newmark step: the
+    // frame loop's (Newton on the hinges' elements) and the linear one's (K of the frame),
+    // uncontrolled and with the sample controller (designed once: the building is the same)
+    use xtask::general::{config, design, evaluate};
+    let load = |hinged: bool| {
+        let cfg = benchmark20_elastic(hinged);
+        let exp = config::load(&cfg).unwrap_or_else(|e| panic!("{e}"));
+        let _ = std::fs::remove_dir_all(cfg.parent().unwrap());
+        exp
+    };
+    let (hinged, linear) = (load(true), load(false));
+    assert!(hinged.plastic.is_some() && linear.plastic.is_none());
+    let lqg = hinged
+        .controllers
+        .iter()
+        .find(|c| c.name == "sample-lqg")
+        .unwrap();
+    let (law, info) = design::design(&hinged, lqg).unwrap();
+    assert!(info.full_loop_stable);
+    let counts = evaluate::Counts {
+        devices: 25,
+        sensors: 5,
+        states: law.a.nrows(),
+    };
+    let weight = 1.0e8;
+    let runs = |exp: &config::GeneralExperiment| {
+        let case = &exp.cases[0];
+        let unc = evaluate::run(exp, None, case, "uncontrolled").unwrap();
+        let ctl = evaluate::run(exp, Some(&law), case, "sample-lqg").unwrap();
+        let js = evaluate::criteria(&ctl, &unc, counts, weight);
+        (unc, ctl, js)
+    };
+    let (a, b) = (runs(&hinged), runs(&linear));
+    for (name, x, y) in [("uncontrolled", &a.0, &b.0), ("sample-lqg", &a.1, &b.1)] {
+        let map = x.hinge_map.as_ref().unwrap();
+        assert_eq!(map.plastic_connections(), 0, "{name}: elastic");
+        assert!(y.hinge_map.is_none());
+        let top = x.peak_drift_ratio.iter().copied().fold(0.0f64, f64::max);
+        let gap = x
+            .peak_drift_ratio
+            .iter()
+            .zip(&y.peak_drift_ratio)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max)
+            / top;
+        eprintln!("{name}: peak drift ratios differ by {gap:.1e} of the largest");
+        assert!(gap <= 1e-10, "{name}: {gap:e}");
+        let (dx, dy) = (&x.devices, &y.devices);
+        for (key, p, q) in [
+            ("f_max", dx.f_max, dy.f_max),
+            ("power_max", dx.power_max, dy.power_max),
+            ("x_max", dx.x_max, dy.x_max),
+            ("base shear", x.responses.f_max, y.responses.f_max),
+            ("acceleration", x.responses.xdd_max, y.responses.xdd_max),
+        ] {
+            assert!((p - q).abs() <= 1e-9 * p.abs(), "{name} {key}: {p} {q}");
+        }
+    }
+    assert!(a.1.devices.f_max > 0.0, "the controller acts");
+    let (ja, jb) = (a.2.values(), b.2.values());
+    for k in (0..6).chain(10..14) {
+        let (p, q) = (ja[k].unwrap(), jb[k].unwrap());
+        assert!((p - q).abs() <= 1e-9 * p, "J{}: {p} {q}", k + 1);
+    }
+    // J7 and J10 on the elastic frame (J8, J9 need a yielding uncontrolled run), none without
+    // hinges
+    assert!(ja[6].is_some() && ja[9].is_some());
+    assert!(jb[6..10].iter().all(Option::is_none), "{jb:?}");
+}

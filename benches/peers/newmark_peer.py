@@ -1,14 +1,17 @@
 #!/usr/bin/env python3
 """The ASCE 20-story benchmark frame's elastic 100-s run (291 DOFs, 10,001 steps of 0.01 s,
 El Centro at intensity 1.0): a numpy Newmark average-acceleration loop on the same model
-against plumb (`newmark-case`, timed right after numpy, same minute).
+against plumb (`newmark-case`), interleaved: each round times one numpy loop, then plumb
+(`newmark-case time`, a median over its budget); the medians are over the rounds.
 
 The numpy loop is the textbook one (Chopra, Dynamics of Structures, table 15.3.3) on the dense
 291 x 291 M, C, K that plumb exports: K^ = K + 2/h C + 4/h^2 M inverted once, then per step two
 dense products (M and C), one with K^-1 and the vector updates; the floor displacements and
 absolute accelerations taken from the DOF histories. plumb's call goes from the same matrices to
 the same outputs (its modal analysis included: the damping is Rayleigh, so plumb integrates in
-modal coordinates, which for Newmark is the same method).
+modal coordinates, which for Newmark is the same method). plumb is timed three ways: one call
+(what a user's single run costs, modal analysis included), the run of a plan built beforehand
+(stepping and outputs only: what each further run of the same model costs) and the plan alone.
 
 Usage: newmark_peer.py --plumb-timer NEWMARK_CASE [--out DIR] [--quick]
 Writes DIR/newmark.md and newmark.json (default target/bench).
@@ -76,15 +79,17 @@ def main():
     ag = np.array(prob["ground"], dtype=float)
     h = prob["dt"]
     repeats = 3 if args.quick else 7
-    times = []
+    budget = "0.3" if args.quick else "0.6"
+    times, rounds = [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
         disp, abs_acc = newmark_numpy(m, c, k, r, w, ag, h)
         times.append(time.perf_counter() - t0)
+        res = subprocess.run([str(args.plumb_timer), "time", budget], check=True, capture_output=True, text=True)
+        rounds.append(json.loads(res.stdout))
     t_np = float(np.median(times))
-    budget = "1.0" if args.quick else "3.0"
-    res = subprocess.run([str(args.plumb_timer), "time", budget], check=True, capture_output=True, text=True)
-    pl = json.loads(res.stdout)
+    tags = [t for t in rounds[0] if not t.endswith(("_batches", "_per_batch"))]
+    pl = {t: float(np.median([rd[t] for rd in rounds])) for t in tags}
     nf = w.shape[0]
     y = np.array(prob["plumb_newmark"], dtype=float).T  # steps x outputs
     ye = np.array(prob["plumb_exact"], dtype=float).T
@@ -102,20 +107,26 @@ def main():
         "meta": meta, "ndof": int(m.shape[0]), "steps": int(len(ag)), "floors": int(nf),
         "numpy_newmark_s": t_np, "numpy_repeats": repeats,
         "plumb_newmark_s": pl.get("newmark"), "plumb_exact_s": pl.get("exact"), "plumb": pl,
+        "plumb_rounds": rounds,
         "ratio_newmark": t_np / pl["newmark"], "ratio_exact": t_np / pl["exact"],
+        "ratio_newmark_run": t_np / pl["newmark_run"], "ratio_exact_run": t_np / pl["exact_run"],
         "plumb_newmark_vs_numpy": dev(y, ref), "plumb_exact_vs_numpy_newmark": dev(ye, ref),
     }
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "newmark.json").write_text(json.dumps(out, indent=1))
     lines = ["# The benchmark frame's elastic 100-s run: plumb vs a numpy Newmark loop", "", meta, "",
              f"{out['ndof']} DOFs, {out['steps']} steps of {h} s, El Centro (the benchmark's record, intensity 1.0); "
-             "outputs: 20 floor displacements and 20 absolute accelerations. Medians; plumb timed by "
-             "`newmark-case time` right after numpy.", "",
+             "outputs: 20 floor displacements and 20 absolute accelerations. Medians over "
+             f"{repeats} rounds, each one numpy loop then plumb (`newmark-case time`, its median over a "
+             "short budget); one call includes plumb's modal analysis (the plan), a plan's run does "
+             "not.", "",
              "| | time | ratio numpy / plumb | max deviation from numpy's Newmark (of each output's peak) |",
              "|---|---|---|---|",
              f"| numpy Newmark loop (median of {repeats}) | {t_np * 1e3:.1f} ms | 1 | 0 |",
-             f"| plumb Newmark (average acceleration, modal) | {pl['newmark'] * 1e3:.2f} ms | {out['ratio_newmark']:.0f}x | {out['plumb_newmark_vs_numpy']:.1e} |",
-             f"| plumb exact integration (modal FOH) | {pl['exact'] * 1e3:.2f} ms | {out['ratio_exact']:.0f}x | {out['plumb_exact_vs_numpy_newmark']:.1e} (the Newmark step's own error) |"]
+             f"| plumb Newmark (average acceleration, modal), one call | {pl['newmark'] * 1e3:.2f} ms | {out['ratio_newmark']:.0f}x | {out['plumb_newmark_vs_numpy']:.1e} |",
+             f"| plumb Newmark, a plan's run (plan: {pl['newmark_plan'] * 1e3:.2f} ms) | {pl['newmark_run'] * 1e3:.2f} ms | {out['ratio_newmark_run']:.0f}x | same |",
+             f"| plumb exact integration (modal FOH), one call | {pl['exact'] * 1e3:.2f} ms | {out['ratio_exact']:.0f}x | {out['plumb_exact_vs_numpy_newmark']:.1e} (the Newmark step's own error) |",
+             f"| plumb exact integration, a plan's run (plan: {pl['exact_plan'] * 1e3:.2f} ms) | {pl['exact_run'] * 1e3:.2f} ms | {out['ratio_exact_run']:.0f}x | same |"]
     (args.out / "newmark.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -8,8 +8,8 @@ use std::path::PathBuf;
 use faer::Mat;
 use plumb_excitation::Record;
 use plumb_sim::{
-    simulate_second_order, SecondOrderMethod, SecondOrderOptions, SecondOrderOutputs,
-    SecondOrderRun, SecondOrderSystem,
+    simulate_second_order, ModalSecondOrderPlan, SecondOrderMethod, SecondOrderOptions,
+    SecondOrderOutputs, SecondOrderRun, SecondOrderSystem,
 };
 use plumb_structure::presets::benchmark20_building;
 
@@ -92,4 +92,15 @@ pub fn run(case: &Case, method: SecondOrderMethod) -> Result<SecondOrderRun, Str
     let opts = SecondOrderOptions::default().with_method(method);
     simulate_second_order(&case.system, &case.outputs, &case.ground, &[], DT, &opts)
         .map_err(|e| e.to_string())
+}
+
+/// The modal plan of `method` (the modal analysis and per-mode coefficients, done once).
+pub fn plan(case: &Case, method: SecondOrderMethod) -> Result<ModalSecondOrderPlan, String> {
+    let opts = SecondOrderOptions::default().with_method(method);
+    ModalSecondOrderPlan::new(&case.system, &case.outputs, DT, &opts).map_err(|e| e.to_string())
+}
+
+/// One run of a plan (the stepping and the outputs only).
+pub fn run_plan(case: &Case, plan: &ModalSecondOrderPlan) -> Result<SecondOrderRun, String> {
+    plan.run(&case.ground, &[]).map_err(|e| e.to_string())
 }

@@ -4,13 +4,15 @@
 //!   floor map), the ground acceleration at 0.01 s and plumb's outputs (floor displacements and
 //!   absolute accelerations, by Newmark's average acceleration and by the exact integration).
 //! - `newmark-case time [BUDGET_SECONDS]`: times one call of each method (model in, outputs
-//!   out, the modal analysis included) and prints the medians as JSON
-//!   (see `plumb_benches::timing`).
+//!   out, the modal analysis included: `newmark`, `exact`), the run of a plan built beforehand
+//!   (the stepping and the outputs only: `newmark_run`, `exact_run`) and the plan alone
+//!   (`newmark_plan`, `exact_plan`), and prints the medians as JSON (see
+//!   `plumb_benches::timing`).
 
 use std::time::Duration;
 
 use plumb_benches::json::mat_json;
-use plumb_benches::newmark_case::{case, run, DT};
+use plumb_benches::newmark_case::{case, plan, run, run_plan, DT};
 use plumb_benches::timing::median_time;
 use plumb_sim::SecondOrderMethod;
 use serde_json::{json, Map, Value};
@@ -47,6 +49,15 @@ fn main() {
                         std::hint::black_box(run(&c, m).ok());
                     });
                     t.record(&mut out, tag);
+                    let t = median_time(budget, || {
+                        std::hint::black_box(plan(&c, m).ok());
+                    });
+                    t.record(&mut out, &format!("{tag}_plan"));
+                    let pl = plan(&c, m)?;
+                    let t = median_time(budget, || {
+                        std::hint::black_box(run_plan(&c, &pl).ok());
+                    });
+                    t.record(&mut out, &format!("{tag}_run"));
                 }
                 Ok(Value::Object(out))
             }

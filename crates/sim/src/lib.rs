@@ -64,6 +64,7 @@ mod linear_rhs;
 mod lsim;
 mod matvec;
 mod modal;
+mod modal_second_order;
 mod mr_damper;
 mod nonlinear;
 mod ode;
@@ -93,6 +94,7 @@ pub use interconnect::{Channel, Disturbance};
 pub use linear_rhs::LinearRhs;
 pub use lsim::{lsim, lsim_with, LsimOptions, LsimPlan};
 pub use modal::ModalOptions;
+pub use modal_second_order::ModalSecondOrderPlan;
 pub use mr_damper::MrDamper;
 pub use nonlinear::{
     inter_story_drift, inter_story_velocity, ForceLaw, NonlinearClosedLoop, NonlinearOptions,

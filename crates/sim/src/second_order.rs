@@ -38,10 +38,9 @@
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat};
 
-use plumb_dense::{generalized_eigen, mul, Llt, Parallelism};
-use plumb_lti::StateSpace;
-
+use crate::modal_second_order::ModalSecondOrderPlan;
 use crate::SimError;
+use plumb_dense::{generalized_eigen, mul, Llt, Parallelism};
 
 /// How a [`SecondOrderSystem`] is integrated.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -141,11 +140,11 @@ impl SecondOrderOptions {
 /// ground), with nf force inputs f.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SecondOrderSystem {
-    m: Mat<f64>,
-    c: Mat<f64>,
-    k: Mat<f64>,
-    r: Vec<f64>,
-    b: Mat<f64>,
+    pub(crate) m: Mat<f64>,
+    pub(crate) c: Mat<f64>,
+    pub(crate) k: Mat<f64>,
+    pub(crate) r: Vec<f64>,
+    pub(crate) b: Mat<f64>,
 }
 
 /// Outputs `y = Cd u + Cv u' + Ca u'' + dg a_g + Df f` (p rows; u'' the relative acceleration,
@@ -258,14 +257,14 @@ impl SecondOrderSystem {
 
 /// The modes of (K, M) with C in modal coordinates: frequencies, M-orthonormal shapes and the
 /// diagonal of `Phi' C Phi` (and its largest relative off-diagonal).
-struct Modes {
-    w: Vec<f64>,
-    phi: Mat<f64>,
-    cdiag: Vec<f64>,
-    coupling: f64,
+pub(crate) struct Modes {
+    pub(crate) w: Vec<f64>,
+    pub(crate) phi: Mat<f64>,
+    pub(crate) cdiag: Vec<f64>,
+    pub(crate) coupling: f64,
 }
 
-fn modes(sys: &SecondOrderSystem, par: faer::Par) -> Result<Modes, SimError> {
+pub(crate) fn modes(sys: &SecondOrderSystem, par: faer::Par) -> Result<Modes, SimError> {
     let n = sys.ndof();
     let (lam, phi) = generalized_eigen(&sys.m, &sys.k, par).map_err(|e| {
         model_err(
@@ -305,11 +304,10 @@ fn modes(sys: &SecondOrderSystem, par: faer::Par) -> Result<Modes, SimError> {
     })
 }
 
-fn check_inputs(
+/// Checks the model, outputs, step and options of a run.
+pub(crate) fn check_model(
     sys: &SecondOrderSystem,
     outputs: &SecondOrderOutputs,
-    ground: &[f64],
-    forces: &[Vec<f64>],
     dt: f64,
     opts: &SecondOrderOptions,
 ) -> Result<(), SimError> {
@@ -327,6 +325,29 @@ fn check_inputs(
             value: dt,
         });
     }
+    if opts.substeps == 0 || opts.substeps > 1000 {
+        return Err(model_err(
+            "substeps",
+            format!("{} is not in 1..=1000", opts.substeps),
+        ));
+    }
+    if let SecondOrderMethod::Newmark { beta, gamma } = opts.method {
+        if !(beta > 0.0 && beta.is_finite() && gamma >= 0.0 && gamma.is_finite()) {
+            return Err(model_err("method", format!("Newmark beta = {beta}, gamma = {gamma}: beta must be positive, gamma non-negative")));
+        }
+    }
+    if !(opts.classical_tol >= 0.0) {
+        return Err(model_err("classical_tol", "must be non-negative"));
+    }
+    Ok(())
+}
+
+/// Checks the ground acceleration and the `nf` force histories of a run.
+pub(crate) fn check_signals(
+    nf: usize,
+    ground: &[f64],
+    forces: &[Vec<f64>],
+) -> Result<(), SimError> {
     if ground.is_empty() {
         return Err(SimError::InputLength {
             what: "ground acceleration",
@@ -365,20 +386,6 @@ fn check_inputs(
                 sample: k,
             });
         }
-    }
-    if opts.substeps == 0 || opts.substeps > 1000 {
-        return Err(model_err(
-            "substeps",
-            format!("{} is not in 1..=1000", opts.substeps),
-        ));
-    }
-    if let SecondOrderMethod::Newmark { beta, gamma } = opts.method {
-        if !(beta > 0.0 && beta.is_finite() && gamma >= 0.0 && gamma.is_finite()) {
-            return Err(model_err("method", format!("Newmark beta = {beta}, gamma = {gamma}: beta must be positive, gamma non-negative")));
-        }
-    }
-    if !(opts.classical_tol >= 0.0) {
-        return Err(model_err("classical_tol", "must be non-negative"));
     }
     Ok(())
 }
@@ -422,7 +429,8 @@ pub fn simulate_second_order(
     dt: f64,
     opts: &SecondOrderOptions,
 ) -> Result<SecondOrderRun, SimError> {
-    check_inputs(sys, outputs, ground, forces, dt, opts)?;
+    check_model(sys, outputs, dt, opts)?;
+    check_signals(sys.nforces(), ground, forces)?;
     let par = opts.parallelism.par(sys.ndof());
     let want_modes = !matches!(
         (opts.coordinates, opts.method),
@@ -455,9 +463,24 @@ pub fn simulate_second_order(
         ));
     }
     let y = match (coords, modes.as_ref()) {
-        (Coordinates::Modal, Some(m)) => modal_run(sys, m, outputs, ground, forces, dt, opts, par)?,
+        (Coordinates::Modal, Some(m)) => {
+            ModalSecondOrderPlan::from_modes(sys, m, outputs, dt, opts, par)?
+                .run(ground, forces)?
+                .y
+        }
         _ => physical_run(sys, outputs, ground, forces, dt, opts, par)?,
     };
+    finish(y, ground.len(), dt, coords, modes.map(|m| m.coupling))
+}
+
+/// The run from its output histories: an error on a non-finite output.
+pub(crate) fn finish(
+    y: Vec<Vec<f64>>,
+    steps: usize,
+    dt: f64,
+    coordinates: Coordinates,
+    modal_coupling: Option<f64>,
+) -> Result<SecondOrderRun, SimError> {
     for (i, yi) in y.iter().enumerate() {
         if let Some(k) = yi.iter().position(|v| !v.is_finite()) {
             return Err(SimError::Integration {
@@ -471,213 +494,21 @@ pub fn simulate_second_order(
         }
     }
     Ok(SecondOrderRun {
-        t: (0..ground.len()).map(|k| k as f64 * dt).collect(),
+        t: (0..steps).map(|k| k as f64 * dt).collect(),
         y,
-        coordinates: coords,
-        modal_coupling: modes.map(|m| m.coupling),
+        coordinates,
+        modal_coupling,
     })
 }
 
 /// The input at sub-step `j` of `s` after sample `k` (linear between samples).
-fn sample(x: &[f64], k: usize, j: usize, s: usize) -> f64 {
+pub(crate) fn sample(x: &[f64], k: usize, j: usize, s: usize) -> f64 {
     if j == 0 || k + 1 >= x.len() {
         x[k]
     } else {
         let f = j as f64 / s as f64;
         x[k] + f * (x[k + 1] - x[k])
     }
-}
-
-/// Newmark in modal coordinates, or the exact FOH per mode; outputs by blocks of steps.
-#[allow(clippy::too_many_arguments)]
-fn modal_run(
-    sys: &SecondOrderSystem,
-    m: &Modes,
-    out: &SecondOrderOutputs,
-    ground: &[f64],
-    forces: &[Vec<f64>],
-    dt: f64,
-    opts: &SecondOrderOptions,
-    par: faer::Par,
-) -> Result<Vec<Vec<f64>>, SimError> {
-    let n = sys.ndof();
-    let nf = sys.nforces();
-    let p = out.len();
-    let steps = ground.len();
-    // modal loads: p_modal = -Gamma a_g + Phi' B f, Gamma = Phi' M r
-    let mr = Mat::from_fn(n, 1, |i, _| {
-        (0..n).map(|j| sys.m[(i, j)] * sys.r[j]).sum::<f64>()
-    });
-    let gamma = mul(m.phi.transpose(), &mr, par);
-    let pb = mul(m.phi.transpose(), &sys.b, par);
-    // outputs on modal coordinates
-    let (cd, cv, ca) = (
-        mul(&out.displacement, &m.phi, par),
-        mul(&out.velocity, &m.phi, par),
-        mul(&out.acceleration, &m.phi, par),
-    );
-    let s = opts.substeps;
-    let h = dt / s as f64;
-    let gam: Vec<f64> = (0..n).map(|i| gamma[(i, 0)]).collect();
-    // the modal loads at sub-step j after sample k: -Gamma a_g + (Phi' B) f
-    let load = |k: usize, j: usize, dst: &mut [f64]| {
-        let ag = sample(ground, k, j, s);
-        for (d, g) in dst.iter_mut().zip(&gam) {
-            *d = -g * ag;
-        }
-        for c in 0..nf {
-            let fc = sample(&forces[c], k, j, s);
-            for (i, d) in dst.iter_mut().enumerate() {
-                *d += pb[(i, c)] * fc;
-            }
-        }
-    };
-    // per-mode recursion coefficients
-    enum Scheme {
-        // u1 = (p1 + cu u0 + cv v0 + ca a0) * inv_khat; v1, a1 from u1 - u0
-        Newmark {
-            beta: f64,
-            gamma: f64,
-            cu: Vec<f64>,
-            cv: Vec<f64>,
-            ca: Vec<f64>,
-            inv_khat: Vec<f64>,
-        },
-        Foh {
-            phi: Vec<[f64; 4]>,
-            g0: Vec<[f64; 2]>,
-            g1: Vec<[f64; 2]>,
-        },
-    }
-    let w2: Vec<f64> = m.w.iter().map(|w| w * w).collect();
-    let cm = &m.cdiag;
-    let scheme = match opts.method {
-        SecondOrderMethod::Newmark { beta: b, gamma: g } => Scheme::Newmark {
-            beta: b,
-            gamma: g,
-            cu: (0..n)
-                .map(|i| 1.0 / (b * h * h) + cm[i] * g / (b * h))
-                .collect(),
-            cv: (0..n)
-                .map(|i| 1.0 / (b * h) + cm[i] * (g / b - 1.0))
-                .collect(),
-            ca: (0..n)
-                .map(|i| (0.5 / b - 1.0) + cm[i] * h * (g / (2.0 * b) - 1.0))
-                .collect(),
-            inv_khat: (0..n)
-                .map(|i| 1.0 / (w2[i] + g / (b * h) * cm[i] + 1.0 / (b * h * h)))
-                .collect(),
-        },
-        SecondOrderMethod::ExactFoh => {
-            let mut phi = Vec::with_capacity(n);
-            let mut g0 = Vec::with_capacity(n);
-            let mut g1 = Vec::with_capacity(n);
-            for i in 0..n {
-                let a = Mat::from_fn(2, 2, |r, c| [[0.0, 1.0], [-w2[i], -cm[i]]][r][c]);
-                let b = Mat::from_fn(2, 1, |r, _| if r == 1 { 1.0 } else { 0.0 });
-                let ss = StateSpace::new(a, b, Mat::zeros(0, 2), Mat::zeros(0, 1))?;
-                let f = ss.c2d_foh(h)?;
-                phi.push([f.phi[(0, 0)], f.phi[(0, 1)], f.phi[(1, 0)], f.phi[(1, 1)]]);
-                g0.push([f.gamma0[(0, 0)], f.gamma0[(1, 0)]]);
-                g1.push([f.gamma1[(0, 0)], f.gamma1[(1, 0)]]);
-            }
-            Scheme::Foh { phi, g0, g1 }
-        }
-    };
-    let mut eta = vec![0.0; n];
-    let mut deta = vec![0.0; n];
-    let mut p_now = vec![0.0; n];
-    load(0, 0, &mut p_now);
-    let mut ddeta = p_now.clone(); // from rest: eta'' = p
-    let mut p_next = vec![0.0; n];
-    const BLOCK: usize = 256;
-    let mut y: Vec<Vec<f64>> = vec![Vec::with_capacity(steps); p];
-    // column-major blocks of the modal histories (n x BLOCK)
-    let mut be = vec![0.0; n * BLOCK];
-    let mut bv = vec![0.0; n * BLOCK];
-    let mut ba = vec![0.0; n * BLOCK];
-    let mut yb = Mat::<f64>::zeros(p, BLOCK);
-    let mut start = 0;
-    while start < steps {
-        let len = BLOCK.min(steps - start);
-        for col in 0..len {
-            let k = start + col;
-            if k > 0 {
-                for j in 1..=s {
-                    // the load at the end of sub-step j of the interval from sample k-1
-                    let (kk, jj) = if j == s { (k, 0) } else { (k - 1, j) };
-                    load(kk, jj, &mut p_next);
-                    match &scheme {
-                        Scheme::Newmark {
-                            beta,
-                            gamma,
-                            cu,
-                            cv,
-                            ca,
-                            inv_khat,
-                        } => {
-                            let (b, g) = (*beta, *gamma);
-                            let (c1, c2, c3) = (1.0 / (b * h * h), 1.0 / (b * h), 0.5 / b - 1.0);
-                            let (d1, d2, d3) =
-                                (g / (b * h), 1.0 - g / b, h * (1.0 - g / (2.0 * b)));
-                            for i in 0..n {
-                                let (u0, v0, a0) = (eta[i], deta[i], ddeta[i]);
-                                let u1 = (p_next[i] + cu[i] * u0 + cv[i] * v0 + ca[i] * a0)
-                                    * inv_khat[i];
-                                let du = u1 - u0;
-                                eta[i] = u1;
-                                deta[i] = d1 * du + d2 * v0 + d3 * a0;
-                                ddeta[i] = c1 * du - c2 * v0 - c3 * a0;
-                            }
-                        }
-                        Scheme::Foh { phi, g0, g1 } => {
-                            for i in 0..n {
-                                let (u0, v0) = (eta[i], deta[i]);
-                                let f = &phi[i];
-                                let u1 = f[0] * u0
-                                    + f[1] * v0
-                                    + g0[i][0] * p_now[i]
-                                    + g1[i][0] * p_next[i];
-                                let v1 = f[2] * u0
-                                    + f[3] * v0
-                                    + g0[i][1] * p_now[i]
-                                    + g1[i][1] * p_next[i];
-                                eta[i] = u1;
-                                deta[i] = v1;
-                                ddeta[i] = p_next[i] - cm[i] * v1 - w2[i] * u1;
-                            }
-                        }
-                    }
-                    std::mem::swap(&mut p_now, &mut p_next);
-                }
-            }
-            be[col * n..(col + 1) * n].copy_from_slice(&eta);
-            bv[col * n..(col + 1) * n].copy_from_slice(&deta);
-            ba[col * n..(col + 1) * n].copy_from_slice(&ddeta);
-        }
-        // y = Cd Phi eta + Cv Phi eta' + Ca Phi eta'' (then the direct feeds)
-        let mut yv = yb.as_mut().subcols_mut(0, len);
-        for (acc, cm_out, buf) in [
-            (Accum::Replace, &cd, &be),
-            (Accum::Add, &cv, &bv),
-            (Accum::Add, &ca, &ba),
-        ] {
-            let hist = faer::MatRef::from_column_major_slice(&buf[..n * len], n, len);
-            matmul(yv.as_mut(), acc, cm_out.as_ref(), hist, 1.0, par);
-        }
-        for o in 0..p {
-            for col in 0..len {
-                let k = start + col;
-                let mut v = yb[(o, col)] + out.ground[o] * ground[k];
-                for c in 0..nf {
-                    v += out.force[(o, c)] * forces[c][k];
-                }
-                y[o].push(v);
-            }
-        }
-        start += len;
-    }
-    Ok(y)
 }
 
 /// Newmark in physical coordinates.

@@ -7,8 +7,8 @@
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    lsim, simulate_second_order, Coordinates, Hold, Recording, SecondOrderMethod,
-    SecondOrderOptions, SecondOrderOutputs, SecondOrderSystem, SimError,
+    lsim, simulate_second_order, Coordinates, Hold, ModalSecondOrderPlan, Recording,
+    SecondOrderMethod, SecondOrderOptions, SecondOrderOutputs, SecondOrderSystem, SimError,
 };
 use plumb_structure::{Damping, ShearBuilding};
 
@@ -366,5 +366,148 @@ fn non_classical_damping_runs_in_physical_coordinates() {
     assert!(matches!(
         simulate_second_order(&sys, &out, &ag, &[], -0.01, &SecondOrderOptions::default()),
         Err(SimError::TimeStep { .. })
+    ));
+}
+
+/// A random classically damped building: masses, story stiffnesses and Rayleigh ratios drawn
+/// from a seeded generator.
+fn random_building(n: usize, seed: u64) -> ShearBuilding {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let masses: Vec<f64> = (0..n).map(|_| rng.random_range(1.0e5..4.0e5)).collect();
+    let ks: Vec<f64> = (0..n).map(|_| rng.random_range(5.0e7..3.0e8)).collect();
+    let b = ShearBuilding::from_stories(&masses, &ks, &vec![3.5; n]).unwrap();
+    b.with_damping(&Damping::Rayleigh {
+        ratio_i: rng.random_range(0.01..0.05),
+        mode_i: 1,
+        ratio_j: rng.random_range(0.01..0.05),
+        mode_j: n,
+    })
+    .unwrap()
+}
+
+/// The modal plan (structure-of-arrays recursion, outputs by dense products over blocks of
+/// steps) against the physical-coordinate Newmark loop (a Cholesky factor of K^, dense
+/// products per step), an independent path: on a random building with forces and every kind of
+/// output row, a reused plan equals a fresh one, and both equal the physical run to rounding.
+#[test]
+fn modal_plan_equals_physical_newmark_on_a_random_building() {
+    let n = 7;
+    let b = random_building(n, 28);
+    let sys = system(&b, 2);
+    let mut out = outputs(n, 2);
+    // add velocity rows and a force feed so every part of the output recovery runs
+    out.velocity[(0, n - 1)] = 1.0;
+    out.velocity[(n + 1, 2)] = -0.5;
+    out.force[(n + 3, 1)] = 1e-6;
+    let steps = 1200;
+    let ag = ground(steps);
+    let f: Vec<Vec<f64>> = (0..2)
+        .map(|c| {
+            (0..steps)
+                .map(|k| 1e5 * ((k as f64) * 0.017 * (c + 1) as f64).sin())
+                .collect()
+        })
+        .collect();
+    let opts = SecondOrderOptions::default();
+    let plan = ModalSecondOrderPlan::new(&sys, &out, 0.01, &opts).unwrap();
+    assert!(plan.modal_coupling() < 1e-12);
+    // another input first: the plan keeps no state between runs
+    let other: Vec<f64> = ag.iter().map(|v| -2.0 * v).collect();
+    plan.run(&other, &f).unwrap();
+    let modal = plan.run(&ag, &f).unwrap();
+    let fresh = simulate_second_order(&sys, &out, &ag, &f, 0.01, &opts).unwrap();
+    assert_eq!(modal.y, fresh.y);
+    assert_eq!(modal.coordinates, Coordinates::Modal);
+    let phys = simulate_second_order(
+        &sys,
+        &out,
+        &ag,
+        &f,
+        0.01,
+        &opts.clone().with_coordinates(Coordinates::Physical),
+    )
+    .unwrap();
+    let d = rel_dev(&modal.y, &phys.y);
+    assert!(d < 1e-12, "{d:e}");
+}
+
+/// The same on the ASCE 20-story benchmark frame (291 DOFs, a wide spectrum), 600 steps.
+#[test]
+fn modal_plan_equals_physical_newmark_on_the_benchmark_frame() {
+    let b = plumb_structure::presets::benchmark20_building().unwrap();
+    let (n, nf) = (b.ndof(), b.nfloors());
+    let w = b.floor_map();
+    let mut out = SecondOrderOutputs::zeros(2 * nf, n, 0);
+    for i in 0..nf {
+        for j in 0..n {
+            out.displacement[(i, j)] = w[(i, j)];
+            out.acceleration[(nf + i, j)] = w[(i, j)];
+        }
+        out.ground[nf + i] = 1.0;
+    }
+    let sys = SecondOrderSystem::new(
+        b.mass().clone(),
+        b.damping().clone(),
+        b.stiffness().clone(),
+        b.ground_influence().to_vec(),
+        Mat::zeros(n, 0),
+    )
+    .unwrap();
+    let ag = ground(600);
+    let opts = SecondOrderOptions::default();
+    let modal = ModalSecondOrderPlan::new(&sys, &out, 0.01, &opts)
+        .unwrap()
+        .run(&ag, &[])
+        .unwrap();
+    let phys = simulate_second_order(
+        &sys,
+        &out,
+        &ag,
+        &[],
+        0.01,
+        &opts.with_coordinates(Coordinates::Physical),
+    )
+    .unwrap();
+    let d = rel_dev(&modal.y, &phys.y);
+    // rounding, amplified by the stiff high modes through (u1 - u0) / (beta h^2) (observed
+    // 1.5e-11; the numpy loop on the same frame differs from either by as much)
+    assert!(d < 5e-11, "{d:e}");
+}
+
+/// A plan needs classical damping and modal coordinates: typed errors otherwise.
+#[test]
+fn modal_plan_refuses_non_classical_damping_and_physical_coordinates() {
+    let n = 4;
+    let out = outputs(n, 0);
+    let sys = system(&building(n, false), 0);
+    let e = ModalSecondOrderPlan::new(&sys, &out, 0.01, &SecondOrderOptions::default());
+    assert!(
+        matches!(
+            e,
+            Err(SimError::InvalidOption {
+                what: "coordinates",
+                ..
+            })
+        ),
+        "{e:?}"
+    );
+    let sys = system(&building(n, true), 0);
+    let opts = SecondOrderOptions::default().with_coordinates(Coordinates::Physical);
+    let e = ModalSecondOrderPlan::new(&sys, &out, 0.01, &opts);
+    assert!(
+        matches!(
+            e,
+            Err(SimError::InvalidOption {
+                what: "coordinates",
+                ..
+            })
+        ),
+        "{e:?}"
+    );
+    let plan = ModalSecondOrderPlan::new(&sys, &out, 0.01, &SecondOrderOptions::default()).unwrap();
+    assert!(matches!(
+        plan.run(&[], &[]),
+        Err(SimError::InputLength { .. })
     ));
 }

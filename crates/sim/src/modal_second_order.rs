@@ -417,7 +417,8 @@ impl ModalSecondOrderPlan {
             p_next: vec![0.0; n],
             hist: [buf(&self.disp), buf(&self.vel), buf(&self.acc)],
         };
-        let mut y: Vec<Vec<f64>> = vec![Vec::with_capacity(steps); p];
+        // one allocation per output (`vec![v; p]` would clone v without its capacity)
+        let mut y: Vec<Vec<f64>> = (0..p).map(|_| Vec::with_capacity(steps)).collect();
         let mut yb = Mat::<f64>::zeros(p, BLOCK);
         let mut part = Mat::<f64>::zeros(p, BLOCK);
         let mut start = 0;

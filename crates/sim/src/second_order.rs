@@ -34,6 +34,13 @@
 //! (a Cholesky factor of K^ once, two dense products and two triangular solves per step).
 //! The modes are plumb-dense's [`plumb_dense::generalized_eigen`]: accurate at both ends of a
 //! frame's wide spectrum and M-orthonormal, so the modal expansion is complete.
+//!
+//! A modal run is a [`crate::ModalSecondOrderPlan`] (the modal analysis and the per-mode
+//! coefficients) and one run of it; build the plan yourself to run the same model on many
+//! records, paying the modal analysis once. Everything runs sequentially (the default `Auto`
+//! is sequential at present) unless
+//! [`SecondOrderOptions::parallelism`] asks for threads (the dense kernels of the plan and the
+//! output products take it; the step loop is sequential, vectorised across modes).
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat};

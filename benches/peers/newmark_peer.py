@@ -126,7 +126,8 @@ def main():
              f"| plumb Newmark (average acceleration, modal), one call | {pl['newmark'] * 1e3:.2f} ms | {out['ratio_newmark']:.0f}x | {out['plumb_newmark_vs_numpy']:.1e} |",
              f"| plumb Newmark, a plan's run (plan: {pl['newmark_plan'] * 1e3:.2f} ms) | {pl['newmark_run'] * 1e3:.2f} ms | {out['ratio_newmark_run']:.0f}x | same |",
              f"| plumb exact integration (modal FOH), one call | {pl['exact'] * 1e3:.2f} ms | {out['ratio_exact']:.0f}x | {out['plumb_exact_vs_numpy_newmark']:.1e} (the Newmark step's own error) |",
-             f"| plumb exact integration, a plan's run (plan: {pl['exact_plan'] * 1e3:.2f} ms) | {pl['exact_run'] * 1e3:.2f} ms | {out['ratio_exact_run']:.0f}x | same |"]
+             f"| plumb exact integration, a plan's run (plan: {pl['exact_plan'] * 1e3:.2f} ms) | {pl['exact_run'] * 1e3:.2f} ms | {out['ratio_exact_run']:.0f}x | same |",
+             "", f"Of a plan, the modal analysis (plumb-dense's `generalized_eigen` alone): {pl['eigen'] * 1e3:.2f} ms."]
     (args.out / "newmark.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

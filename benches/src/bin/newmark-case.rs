@@ -6,7 +6,8 @@
 //! - `newmark-case time [BUDGET_SECONDS]`: times one call of each method (model in, outputs
 //!   out, the modal analysis included: `newmark`, `exact`), the run of a plan built beforehand
 //!   (the stepping and the outputs only: `newmark_run`, `exact_run`) and the plan alone
-//!   (`newmark_plan`, `exact_plan`), and prints the medians as JSON (see
+//!   (`newmark_plan`, `exact_plan`), and of the plan's modal analysis plumb-dense's
+//!   `generalized_eigen` alone (`eigen`), and prints the medians as JSON (see
 //!   `plumb_benches::timing`).
 
 use std::time::Duration;
@@ -14,6 +15,8 @@ use std::time::Duration;
 use plumb_benches::json::mat_json;
 use plumb_benches::newmark_case::{case, plan, run, run_plan, DT};
 use plumb_benches::timing::median_time;
+use faer::Par;
+use plumb_dense::generalized_eigen;
 use plumb_sim::SecondOrderMethod;
 use serde_json::{json, Map, Value};
 
@@ -41,6 +44,10 @@ fn main() {
                     .unwrap_or(2.0);
                 let budget = Duration::from_secs_f64(budget);
                 let mut out = Map::new();
+                let t = median_time(budget, || {
+                    std::hint::black_box(generalized_eigen(&c.m, &c.k, Par::Seq).ok());
+                });
+                t.record(&mut out, "eigen");
                 for (tag, m) in [
                     ("newmark", SecondOrderMethod::AVERAGE_ACCELERATION),
                     ("exact", SecondOrderMethod::ExactFoh),

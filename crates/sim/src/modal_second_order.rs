@@ -15,7 +15,8 @@
 //!   table 15.3.3, with the mode's `K^ = w^2 + gamma/(beta h) c + 1/(beta h^2)`.
 //! - The exact solution for a load linear between samples: each mode's first-order-hold
 //!   discretisation `x1 = Phi x0 + Gamma0 p0 + Gamma1 p1` of its 2-state system (plumb-lti's
-//!   `c2d_foh`; Franklin, Powell & Workman, *Digital Control of Dynamic Systems*, section 6.3).
+//!   `c2d_foh`; Franklin, Powell & Workman, *Digital Control of Dynamic Systems*, 3rd ed.,
+//!   sec. 6.3.2).
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatRef};

@@ -67,6 +67,7 @@ mod linear_rhs;
 mod lsim;
 mod matvec;
 mod modal;
+mod modal_second_order;
 mod mr_damper;
 mod nonlinear;
 mod ode;
@@ -97,6 +98,7 @@ pub use linear_building::{simulate_linear_building, LinearBuildingOptions, Linea
 pub use linear_rhs::LinearRhs;
 pub use lsim::{lsim, lsim_with, LsimOptions, LsimPlan};
 pub use modal::ModalOptions;
+pub use modal_second_order::ModalSecondOrderPlan;
 pub use mr_damper::MrDamper;
 pub use nonlinear::{
     inter_story_drift, inter_story_velocity, ForceLaw, NonlinearClosedLoop, NonlinearOptions,

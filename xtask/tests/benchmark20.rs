@@ -381,7 +381,16 @@ fn frame_fragility_check_confirmed_by_direct_spectral_radii() {
     std::fs::write(&cfg, &text).unwrap();
     let exp = xtask::general::config::load(&cfg).unwrap();
     let spec = exp.fragility.clone().unwrap();
-    let s = run(&cfg, "frag");
+    let out = common::tmp_dir("frag");
+    let done = xtask::run_general(&cfg, &common::quiet(&out)).unwrap();
+    // the fragile design is a verdict on the terminal and at the top of report.md
+    let verdict = "**FRAGILE**: `hinf-fragile`";
+    assert!(done.screen_summary.contains(verdict), "{}", done.screen_summary);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.find(verdict).unwrap() < report.find("## Controllers").unwrap());
+    assert_eq!(report.matches("**FRAGILE**").count(), 1);
+    let s = summary(&out);
+    let _ = std::fs::remove_dir_all(&out);
     let cs = s["controllers"].as_array().unwrap();
     assert!(cs[0]["fragility"].is_null() && cs[0]["stability_rate"].is_null());
     for (i, c) in cs.iter().enumerate().skip(1) {

@@ -423,6 +423,7 @@ pub fn write(stage: &Staging, exp: &GeneralExperiment, res: &GeneralResults) -> 
     write_json(&stage.path("summary.json")?, &summary)?;
     let timings = serde_json::json!({
         "design_s": res.seconds_design,
+        "fragility_s": res.seconds_fragility,
         "runs_s": res.seconds_runs,
         "runs": res.runs.iter().map(|r| serde_json::json!({
             "controller": exp.controllers[r.controller].name,

@@ -2,7 +2,8 @@
 //! on seeded perturbed buildings (story stiffness and floor mass factors drawn from
 //! `[controller_fragility]`'s box, the nominal damping matrix kept: `ShearBuilding::scaled`),
 //! through the Monte Carlo's machinery (plumb-excitation's `ParameterSampler`,
-//! [`crate::model::perturbed_building`], [`Designed::run_loop`] and its stability test).
+//! [`crate::model::perturbed_building`], [`Designed::run_loop`] and plumb-assess's
+//! [`on_building`]: the stability test, then the run).
 //!
 //! - `stability_rate`: the fraction of the sampled buildings whose closed loop is stable;
 //! - the spread of the largest peak story drift over the stable buildings under one
@@ -19,16 +20,18 @@
 use rayon::prelude::*;
 
 use plumb_assess::fragility_check::{check_all, FragilityCheck, Outcome};
+use plumb_assess::perturbed::{on_building, BuildingLoop, Drive, LoopOutcome};
 use plumb_assess::Parallelism;
 use plumb_sim::SimError;
 use plumb_structure::StructuralModel;
 
 use crate::closed_loop::RunLoop;
-use crate::config::{ControllerFragility, Device, Experiment};
+use crate::config::{ControllerFragility, Device, Experiment, Quantity};
 use crate::designed::Designed;
 use crate::error::first_error;
 use crate::excite::Signals;
 use crate::model::{perturbed_building, structural_model, Perturbation};
+use crate::run;
 pub use crate::summary::{DestabilisingPerturbation, FragilitySummary};
 use crate::Error;
 
@@ -48,20 +51,56 @@ pub fn building_model(
 }
 
 fn stable(exp: &Experiment, d: &Designed, model: &StructuralModel) -> Result<bool, Error> {
-    loop_stable(
-        exp,
-        d,
-        &d.run_loop(exp, model, &exp.controllers[d.index].device)?,
+    let lp = d.run_loop(exp, model, &exp.controllers[d.index].device)?;
+    stable_loop(&lp, &on_perturbed(exp, d))
+}
+
+/// The stability of loop `lp` named `name` in errors.
+fn stable_loop(lp: &RunLoop, name: &str) -> Result<bool, Error> {
+    lp.is_stable().map_err(|e| Error::NotAvailable {
+        what: format!("{name}: eigenvalues of the closed loop: {e}"),
+    })
+}
+
+fn on_perturbed(exp: &Experiment, d: &Designed) -> String {
+    format!(
+        "controller `{}` on a perturbed building",
+        exp.controllers[d.index].name
     )
 }
 
-fn loop_stable(exp: &Experiment, d: &Designed, lp: &RunLoop) -> Result<bool, Error> {
-    lp.is_stable().map_err(|e| Error::NotAvailable {
-        what: format!(
-            "controller `{}` on a perturbed building: eigenvalues of the closed loop: {e}",
-            exp.controllers[d.index].name
-        ),
-    })
+/// A design's loop on a perturbed building under an excitation's signals, for plumb-assess's
+/// [`on_building`]: [`Drive::AllInputs`] runs the signals as the experiment's runs do
+/// ([`RunLoop::simulate`]), [`Drive::GroundOnly`] their ground motion alone
+/// ([`RunLoop::peak_drifts`]). `name` names the loop in errors.
+pub struct OnSignals<'a> {
+    pub exp: &'a Experiment,
+    pub lp: RunLoop,
+    pub sig: &'a Signals,
+    pub name: String,
+}
+
+impl BuildingLoop for OnSignals<'_> {
+    type Error = Error;
+    type RunError = SimError;
+
+    fn is_stable(&self) -> Result<bool, Error> {
+        stable_loop(&self.lp, &self.name)
+    }
+
+    fn peak_drifts(&self, drive: Drive) -> Result<Result<Vec<f64>, SimError>, Error> {
+        match drive {
+            Drive::GroundOnly => Ok(self.lp.peak_drifts(self.sig.dt, &self.sig.ground)),
+            Drive::AllInputs => {
+                let mut h = match self.lp.simulate(self.sig) {
+                    Ok(h) => h,
+                    Err(e) => return Ok(Err(e)),
+                };
+                let drift = run::take_quantity(self.exp, &mut h, Quantity::Drift, &self.name)?;
+                Ok(Ok(run::peaks(&drift, &self.name)?))
+            }
+        }
+    }
 }
 
 fn outcome(
@@ -71,14 +110,21 @@ fn outcome(
     sig: &Signals,
 ) -> Result<Outcome, Error> {
     // one loop for the stability test and the run
-    let lp = d.run_loop(exp, model, spread_device(exp, d))?;
-    if !loop_stable(exp, d, &lp)? {
-        return Ok(Outcome::Unstable);
-    }
-    match lp.peak_drifts(sig.dt, &sig.ground) {
-        Ok(p) => Ok(Outcome::Stable(p.iter().copied().fold(0.0, f64::max))),
-        Err(SimError::Diverged { .. }) if d.digital.is_some() => Ok(Outcome::Diverged),
-        Err(e) => Err(Error::Simulation {
+    let close = |model: &StructuralModel| {
+        Ok(OnSignals {
+            exp,
+            lp: d.run_loop(exp, model, spread_device(exp, d))?,
+            sig,
+            name: on_perturbed(exp, d),
+        })
+    };
+    match on_building(model, close, Drive::GroundOnly)? {
+        LoopOutcome::Unstable => Ok(Outcome::Unstable),
+        p @ LoopOutcome::Peaks(_) => Ok(Outcome::Stable(p.max_peak_drift().unwrap_or(0.0))),
+        LoopOutcome::RunFailed(SimError::Diverged { .. }) if d.digital.is_some() => {
+            Ok(Outcome::Diverged)
+        }
+        LoopOutcome::RunFailed(e) => Err(Error::Simulation {
             origin: Box::new(exp.controllers[d.index].origin.clone()),
             run: format!("{} on a perturbed building", exp.controllers[d.index].name),
             detail: e.to_string(),

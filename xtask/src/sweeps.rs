@@ -4,10 +4,13 @@
 use plumb_structure::StructuralModel;
 use plumb_sync::Alpha;
 
+use plumb_assess::perturbed::{on_building, Drive, LoopOutcome};
+
 use crate::config::{Experiment, MonteCarlo, Quantity, Tradeoff};
 use crate::design::{self, Designed, Shaping};
 use crate::excite::Signals;
 use crate::model::Perturbation;
+use crate::perturbed::OnSignals;
 use crate::run::{self, max_peak, peaks};
 use crate::summary::*;
 use crate::Error;
@@ -34,8 +37,9 @@ pub fn perturbation(spec: &MonteCarlo, n: usize, index: usize) -> Perturbation {
 pub use plumb_assess::monte_carlo::{max_drift_percent, SampleOutcome};
 pub use plumb_assess::{percentile, percentiles};
 
-/// Monte Carlo sample `i`: every Monte Carlo controller on the perturbed building (a
-/// controller whose design failed, `design_failures`, is not run).
+/// Monte Carlo sample `i`: every Monte Carlo controller on the perturbed building, its loop's
+/// stability and the peak drifts of its run under every input (plumb-assess's
+/// [`on_building`]; a controller whose design failed, `design_failures`, is not run).
 pub fn monte_carlo_sample(
     exp: &Experiment,
     designs: &[Designed],
@@ -55,24 +59,20 @@ pub fn monte_carlo_sample(
             out.push(SampleOutcome::Failed(format!("the design failed: {why}")));
             continue;
         }
-        let d = &designs[c];
-        let lp = d.run_loop(exp, &model, &exp.controllers[c].device)?;
         let name = format!("{} sample {i}", exp.controllers[c].name);
-        if !lp.is_stable().map_err(|e| Error::NotAvailable {
-            what: format!("{name}: eigenvalues of the closed loop: {e}"),
-        })? {
-            out.push(SampleOutcome::Unstable);
-            continue;
-        }
-        let mut h = match lp.simulate(sig) {
-            Ok(h) => h,
-            Err(e) => {
-                out.push(SampleOutcome::Failed(format!("{name}: {e}")));
-                continue;
-            }
+        let close = |model: &StructuralModel| {
+            Ok(OnSignals {
+                exp,
+                lp: designs[c].run_loop(exp, model, &exp.controllers[c].device)?,
+                sig,
+                name: name.clone(),
+            })
         };
-        let drift = run::take_quantity(exp, &mut h, Quantity::Drift, &name)?;
-        out.push(SampleOutcome::Peaks(peaks(&drift, &name)?));
+        out.push(match on_building(&model, close, Drive::AllInputs)? {
+            LoopOutcome::Unstable => SampleOutcome::Unstable,
+            LoopOutcome::Peaks(p) => SampleOutcome::Peaks(p),
+            LoopOutcome::RunFailed(e) => SampleOutcome::Failed(format!("{name}: {e}")),
+        });
     }
     Ok(out)
 }

@@ -4,6 +4,9 @@
 //!   run from its histories, and their ratios to the uncontrolled run's;
 //! - [`stats`]: percentiles of Monte Carlo outcomes (linear interpolation between order
 //!   statistics);
+//! - [`perturbed`]: a controller designed on the nominal building, closed on a perturbed one:
+//!   its stability and the peak story drifts of its run (every input, or the ground motion
+//!   alone), the one rule of the Monte Carlo and the fragility check;
 //! - [`monte_carlo`]: the stable fraction and drift percentiles of a controller's runs on
 //!   sampled perturbed buildings;
 //! - [`ida`]: incremental dynamic analysis: intensity measures of a record, the exact linear
@@ -43,6 +46,7 @@ pub mod fragility_check;
 pub mod freq;
 pub mod ida;
 pub mod monte_carlo;
+pub mod perturbed;
 pub mod stats;
 
 pub use error::AssessError;

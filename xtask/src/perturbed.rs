@@ -19,7 +19,7 @@
 
 use rayon::prelude::*;
 
-use plumb_assess::fragility_check::{check_all, FragilityCheck, Outcome};
+use plumb_assess::fragility_check::{check_all_on, FragilityCheck, Outcome};
 use plumb_assess::perturbed::{on_building, BuildingLoop, Drive, LoopOutcome};
 use plumb_assess::Parallelism;
 use plumb_sim::SimError;
@@ -141,21 +141,49 @@ fn spread_device<'a>(exp: &'a Experiment, d: &Designed) -> &'a Device {
     }
 }
 
-/// The fragility of every design in `ds`, in order (None without `[controller_fragility]`).
+/// The models of the buildings `[controller_fragility]`'s check closes its loops on before
+/// its bisection (plumb-assess's `FragilityCheck::points`: the sampled buildings, then the
+/// box's vertices and random points), built once: the robustness step confirms its designs on
+/// them ([`crate::robustness`]) and [`assess`] runs the check on them. None without
+/// `[controller_fragility]`.
+pub struct BoxBuildings {
+    pub models: Vec<StructuralModel>,
+}
+
+impl BoxBuildings {
+    pub fn new(exp: &Experiment) -> Result<Self, Error> {
+        let Some(spec) = &exp.controller_fragility else {
+            return Ok(Self { models: Vec::new() });
+        };
+        let models = first_error(
+            check_of(exp, spec)
+                .points()
+                .par_iter()
+                .map(|(k, m)| building_model(exp, k, m))
+                .collect(),
+        )?;
+        Ok(Self { models })
+    }
+}
+
+/// The fragility of every design in `ds`, in order (None without `[controller_fragility]`),
+/// on the `buildings` of `[controller_fragility]` ([`BoxBuildings::new`]).
 pub fn assess(
     exp: &Experiment,
     nominal: &StructuralModel,
     ds: &[Designed],
     signals: &[Signals],
+    buildings: &BoxBuildings,
 ) -> Result<Vec<Option<FragilitySummary>>, Error> {
     let Some(spec) = &exp.controller_fragility else {
         return Ok(vec![None; ds.len()]);
     };
     let sig = &signals[spec.excitation];
     let check = check_of(exp, spec);
-    let results = check_all(
+    let results = check_all_on(
         &check,
         ds.len(),
+        &buildings.models,
         |k, m| building_model(exp, k, m),
         |j, model| outcome(exp, &ds[j], model, sig),
         |j, model| stable(exp, &ds[j], model),

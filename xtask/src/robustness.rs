@@ -14,7 +14,8 @@
 //!    floor mass +-5 % by default): plumb-robust's test (`robustly_stabilises`: mu below 1
 //!    on the loop plumb-structure's `uncertain_model` sees, damping matrix nominal), then for
 //!    confirmation the buildings `[controller_fragility]` checks at the full box, built
-//!    directly (`ShearBuilding::scaled`, the same nominal damping matrix): its sampled
+//!    directly (`ShearBuilding::scaled`, the same nominal damping matrix) once for both
+//!    ([`BoxBuildings`]): its sampled
 //!    buildings, the box's vertices (every one, or `max_vertices` seeded ones) and its random
 //!    points. Every one must be stable. An `hinf` design's level is
 //!    raised for it (plumb-robust `robust_hinfsyn`, up to 4 gamma_opt). Where no level holds
@@ -43,6 +44,7 @@ use crate::design;
 pub use crate::designed::Target;
 use crate::designed::{failed, Designed, Shaping};
 use crate::excite::Signals;
+use crate::perturbed::BoxBuildings;
 use crate::summary::ControllerSummary;
 pub use crate::summary::{EffortSummary, RobustnessSummary};
 use crate::Error;
@@ -77,34 +79,15 @@ pub fn target(exp: &Experiment) -> Option<Target> {
     })
 }
 
-/// The sampled buildings of `[controller_fragility]` (none when it is off).
-pub struct Samples {
-    models: Vec<StructuralModel>,
-}
-
-impl Samples {
-    pub fn new(exp: &Experiment) -> Result<Self, Error> {
-        let Some(spec) = &exp.controller_fragility else {
-            return Ok(Self { models: Vec::new() });
-        };
-        let check = crate::perturbed::check_of(exp, spec);
-        let mut points: Vec<(Vec<f64>, Vec<f64>)> =
-            (0..spec.buildings).map(|i| check.building(i)).collect();
-        points.extend(check.box_points());
-        let models = crate::error::first_error(
-            points
-                .par_iter()
-                .map(|(k, m)| crate::perturbed::building_model(exp, k, m))
-                .collect(),
-        )?;
-        Ok(Self { models })
-    }
-
-    /// Whether the design's loop is stable on building `i`.
-    fn stable_on(&self, exp: &Experiment, d: &Designed, i: usize) -> Result<bool, Error> {
-        let lp = d.run_loop(exp, &self.models[i], &Device::Linear)?;
-        Ok(lp.is_stable().unwrap_or(false))
-    }
+/// Whether the design's loop is stable on box building `i`.
+fn stable_on(
+    exp: &Experiment,
+    buildings: &BoxBuildings,
+    d: &Designed,
+    i: usize,
+) -> Result<bool, Error> {
+    let lp = d.run_loop(exp, &buildings.models[i], &Device::Linear)?;
+    Ok(lp.is_stable().unwrap_or(false))
 }
 
 /// plumb-assess's confirmation of design `d`: plumb-robust's test on the box, then (when it
@@ -112,7 +95,7 @@ impl Samples {
 fn check(
     exp: &Experiment,
     t: &Target,
-    samples: &Samples,
+    buildings: &BoxBuildings,
     d: &Designed,
 ) -> Result<Confirmation, Error> {
     let c = &exp.controllers[d.index];
@@ -123,9 +106,9 @@ fn check(
     };
     let um = crate::mu::uncertain_model(exp, c, &t.uncertainty)?;
     let up = crate::mu::uncertain_plant(exp, c, &um, z)?;
-    let n = samples.models.len();
+    let n = buildings.models.len();
     confirm(&up.plant, up.ndelta(), up.nmeas, up.ncon, k, n, |i| {
-        samples.stable_on(exp, d, i)
+        stable_on(exp, buildings, d, i)
     })
     .map_err(|e| match e {
         ConfirmError::Robust(e) => failed(c, "robust stability test", &e, "report this as a bug"),
@@ -199,7 +182,7 @@ pub fn design(
     model: &StructuralModel,
     index: usize,
     signals: &[Signals],
-    samples: &Samples,
+    buildings: &BoxBuildings,
 ) -> Result<Designed, Error> {
     let c = &exp.controllers[index];
     let base = Shaping::of(exp);
@@ -280,7 +263,7 @@ pub fn design(
             Some(d) => d,
             None => design::design(exp, model, index, &shaping_at(&base, w0))?,
         };
-        let ch = check(exp, t, samples, &d)?;
+        let ch = check(exp, t, buildings, &d)?;
         d.effort = Some(effort(&d, w0, false, tried.max(1))?);
         d.robustness = Some(summary(
             t,
@@ -302,7 +285,7 @@ pub fn design(
             sh.noise_scale = noise;
             let tg = if probe { &probe_target } else { t };
             let d = design::design_with(exp, model, index, &sh, None, Some(tg))?;
-            let ch = check(exp, t, samples, &d)?;
+            let ch = check(exp, t, buildings, &d)?;
             let ok = ch.robust()
                 && (!feasible_needed
                     || match (sig, &cap) {
@@ -476,7 +459,7 @@ pub fn design(
         };
         exp2.controllers[index].design = Design::Mu(Box::new(m2));
         let mut d = design::design(&exp2, model, index, &shaping_at(&base, w0))?;
-        let ch = check(exp, t, samples, &d)?;
+        let ch = check(exp, t, buildings, &d)?;
         if ch.robust() {
             d.effort = Some(effort(&d, w0, false, tried + 1)?);
             d.robustness = Some(summary(
@@ -559,9 +542,9 @@ pub fn design_all(
     exp: &Experiment,
     model: &StructuralModel,
     signals: &[Signals],
+    buildings: &BoxBuildings,
     pb: &indicatif::ProgressBar,
 ) -> Result<Vec<Result<Designed, Error>>, Error> {
-    let samples = Samples::new(exp)?;
     let own: Vec<Option<Result<Designed, Error>>> = (0..exp.controllers.len())
         .into_par_iter()
         .map(|c| {
@@ -569,7 +552,7 @@ pub fn design_all(
                 // its primary's design is copied below
                 Design::ClippedOptimal { .. } => None,
                 _ if shared_design(exp, c).is_some() => None,
-                _ => Some(design(exp, model, c, signals, &samples)),
+                _ => Some(design(exp, model, c, signals, buildings)),
             };
             pb.inc(1);
             d

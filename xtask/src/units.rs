@@ -204,7 +204,10 @@ pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
     let signals = signals(exp)?;
     crate::buildable::check_sample_times(exp, &signals)?;
     let pb = progress::bar(show, exp.controllers.len() as u64, "design");
-    let designed = crate::robustness::design_all(exp, &model, &signals, &pb)?;
+    // the buildings of [controller_fragility]: the robust designs' confirmation and the
+    // fragility check both run on them
+    let buildings = crate::perturbed::BoxBuildings::new(exp)?;
+    let designed = crate::robustness::design_all(exp, &model, &signals, &buildings, &pb)?;
     type Stages = (Designed, Option<crate::summary::MuSummary>, RunLoop);
     let results: Vec<Result<Stages, Error>> = designed
         .into_par_iter()
@@ -265,10 +268,9 @@ pub fn prepare(exp: &Experiment, show: bool) -> Result<Prepared<'_>, Error> {
         .cloned()
         .collect();
     let mut fragility = vec![None; designs.len()];
-    for (d, f) in ok
-        .iter()
-        .zip(crate::perturbed::assess(exp, &model, &ok, &signals)?)
-    {
+    for (d, f) in ok.iter().zip(crate::perturbed::assess(
+        exp, &model, &ok, &signals, &buildings,
+    )?) {
         fragility[d.index] = f;
     }
     let assessed: Vec<Assessed> = stable

@@ -636,7 +636,9 @@ fn a_clipped_optimal_loop_is_stable_with_the_building_whatever_its_primary() {
     assert!(drift.is_finite() && drift < 0.1, "{drift}");
     println!("peak drift through the MR dampers with the anti-damping primary: {drift} m");
     // fragility: the linear loop of that gain is stable on no building, the MR loop on all
-    let fragility = xtask::perturbed::assess(&exp, &prep.model, &designs, &prep.signals).unwrap();
+    let buildings = xtask::perturbed::BoxBuildings::new(&exp).unwrap();
+    let fragility =
+        xtask::perturbed::assess(&exp, &prep.model, &designs, &prep.signals, &buildings).unwrap();
     let (fl, fm) = (
         fragility[0].as_ref().unwrap(),
         fragility[1].as_ref().unwrap(),

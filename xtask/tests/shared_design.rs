@@ -34,7 +34,9 @@ fn designs(exp: &Experiment) -> Vec<Result<xtask::designed::Designed, xtask::Err
         .iter()
         .map(|e| xtask::excite::signals(exp, e).unwrap())
         .collect();
-    xtask::robustness::design_all(exp, &model, &signals, &indicatif::ProgressBar::hidden()).unwrap()
+    let buildings = xtask::perturbed::BoxBuildings::new(exp).unwrap();
+    let pb = indicatif::ProgressBar::hidden();
+    xtask::robustness::design_all(exp, &model, &signals, &buildings, &pb).unwrap()
 }
 
 #[test]

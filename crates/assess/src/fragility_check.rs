@@ -139,6 +139,15 @@ impl<'a> FragilityCheck<'a> {
             .map(|c| self.factors(&c.e, 1.0))
             .collect()
     }
+
+    /// Every building the check closes its loops on before the bisection, in the order
+    /// [`check_all_on`] takes their models: the sampled buildings, then [`Self::box_points`].
+    pub fn points(&self) -> Vec<(Vec<f64>, Vec<f64>)> {
+        (0..self.buildings)
+            .map(|i| self.building(i))
+            .chain(self.box_points())
+            .collect()
+    }
 }
 
 /// One controller on one building.
@@ -334,18 +343,78 @@ pub fn check_all<M, E>(
 where
     E: Send,
 {
+    let (cands, _, _) = candidates(c);
+    let point = |i: usize| {
+        let (k, m) = match i.checked_sub(c.buildings) {
+            None => c.building(i),
+            Some(v) => c.factors(&cands[v].e, 1.0),
+        };
+        model(&k, &m).map(Held::Own)
+    };
+    check_points(c, controllers, point, &model, outcome, stable)
+}
+
+/// [`check_all`] on `models`, the models of [`FragilityCheck::points`] in order, built once by
+/// the caller and shared with other work on the same buildings (a robust design's
+/// confirmation checks them too); `model` builds only the bisection's buildings.
+///
+/// # Panics
+///
+/// When `models` does not hold one model per point.
+pub fn check_all_on<M: Sync, E: Send>(
+    c: &FragilityCheck,
+    controllers: usize,
+    models: &[M],
+    model: impl Fn(&[f64], &[f64]) -> Result<M, E> + Sync + Send,
+    outcome: impl Fn(usize, &M) -> Result<Outcome, E> + Sync + Send,
+    stable: impl Fn(usize, &M) -> Result<bool, E> + Sync + Send,
+) -> Result<Vec<FragilityResult>, E> {
+    let (cands, _, _) = candidates(c);
+    assert_eq!(
+        models.len(),
+        c.buildings + cands.len(),
+        "one model per point of the check"
+    );
+    let point = |i: usize| Ok(Held::Shared(&models[i]));
+    check_points(c, controllers, point, &model, outcome, stable)
+}
+
+/// A point's model: built for the check, or the caller's.
+enum Held<'m, M> {
+    Own(M),
+    Shared(&'m M),
+}
+
+impl<M> std::ops::Deref for Held<'_, M> {
+    type Target = M;
+    fn deref(&self) -> &M {
+        match self {
+            Held::Own(m) => m,
+            Held::Shared(m) => m,
+        }
+    }
+}
+
+/// The check with the model of point `i` (the sampled buildings, then the candidates at the
+/// full box) from `point(i)`.
+fn check_points<'m, M: 'm, E: Send>(
+    c: &FragilityCheck,
+    controllers: usize,
+    point: impl Fn(usize) -> Result<Held<'m, M>, E> + Sync + Send,
+    model: &(impl Fn(&[f64], &[f64]) -> Result<M, E> + Sync + Send),
+    outcome: impl Fn(usize, &M) -> Result<Outcome, E> + Sync + Send,
+    stable: impl Fn(usize, &M) -> Result<bool, E> + Sync + Send,
+) -> Result<Vec<FragilityResult>, E> {
     let par = c.parallelism;
     // row i = sampled building i, one outcome per controller
     let rows: Vec<Vec<Outcome>> = map(par, c.buildings, |i| {
-        let (k, m) = c.building(i);
-        let b = model(&k, &m)?;
+        let b = point(i)?;
         (0..controllers).map(|j| outcome(j, &b)).collect()
     })?;
     // the box directions at the full box, every controller on one model each
     let (cands, nvert, nrand) = candidates(c);
     let full: Vec<Vec<bool>> = map(par, cands.len(), |i| {
-        let (k, m) = c.factors(&cands[i].e, 1.0);
-        let b = model(&k, &m)?;
+        let b = point(c.buildings + i)?;
         (0..controllers)
             .map(|j| stable(j, &b).map(|s| !s))
             .collect()
@@ -366,7 +435,7 @@ where
                 });
             }
         }
-        bisect(c, &model, &|b: &M| stable(j, b), u)
+        bisect(c, model, &|b: &M| stable(j, b), u)
     })?;
     Ok(found
         .into_iter()
@@ -514,6 +583,60 @@ mod tests {
         assert_eq!(seq, run(Parallelism::Auto));
         assert_eq!(seq, run(Parallelism::Rayon { threads: 2 }));
         assert!(seq.destabilising.is_some());
+    }
+
+    /// The check on the caller's models of its points gives the same results as the check
+    /// that builds them, and builds only the bisection's buildings itself (2 controllers, 16
+    /// vertices of the 2-story box, 32 random points).
+    #[test]
+    fn shared_models_give_the_same_check() {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        let s = sampler(0.1, 0.05);
+        let mut c = FragilityCheck::new(2, 0.1, 0.05, &s, 50);
+        c.bisection_steps = 8;
+        let built = AtomicUsize::new(0);
+        let model = |k: &[f64], m: &[f64]| {
+            built.fetch_add(1, Ordering::Relaxed);
+            Ok::<_, ()>((k.to_vec(), m.to_vec()))
+        };
+        let stable = |j: usize, (k, m): &(Vec<f64>, Vec<f64>)| Ok(k[j] > 0.93 && m[1] < 1.04);
+        let outcome = |j: usize, b: &(Vec<f64>, Vec<f64>)| {
+            Ok(if stable(j, b)? {
+                Outcome::Stable(0.01 / b.0[j])
+            } else {
+                Outcome::Unstable
+            })
+        };
+        let own = check_all(&c, 2, model, outcome, stable).unwrap();
+        let points = c.points();
+        assert_eq!(points.len(), 50 + 16 + 32);
+        let by_own = built.swap(0, Ordering::Relaxed);
+        let models: Vec<_> = points.iter().map(|(k, m)| (k.clone(), m.clone())).collect();
+        let shared = check_all_on(&c, 2, &models, model, outcome, stable).unwrap();
+        assert_eq!(own, shared);
+        // the bisection's buildings only: the points' are the caller's
+        let by_shared = built.load(Ordering::Relaxed);
+        assert!(
+            by_shared > 0 && by_own - by_shared == points.len(),
+            "{by_own} {by_shared}"
+        );
+        assert!(shared.iter().all(|r| r.destabilising.is_some()));
+    }
+
+    #[test]
+    #[should_panic(expected = "one model per point")]
+    fn shared_models_must_match_the_points() {
+        let s = sampler(0.1, 0.0);
+        let c = FragilityCheck::new(1, 0.1, 0.0, &s, 5);
+        let models = vec![(vec![1.0], vec![1.0]); 3];
+        let _ = check_all_on(
+            &c,
+            1,
+            &models,
+            |k: &[f64], m: &[f64]| Ok::<_, ()>((k.to_vec(), m.to_vec())),
+            |_, _| Ok(Outcome::Stable(1.0)),
+            |_, _| Ok(true),
+        );
     }
 
     #[test]

@@ -228,7 +228,7 @@ impl Evaluation {
             .with_rtol(self.settings.rtol)
             .with_atol(self.settings.atol)
             .with_integrator(self.settings.integrator);
-        opts.max_steps = self.settings.max_steps;
+        opts.integration.max_steps = self.settings.max_steps;
         opts
     }
 

@@ -145,7 +145,7 @@ fn yielding(dir: &Path) -> Result<(), Box<dyn Error>> {
         }),
     };
     let mut opts = EvaluationOptions::default();
-    opts.refine = 4;
+    opts.integration.refine = 4;
     let run = EvaluationLoop::new(&p, 5, 5, &phys, Some(&k), vec![Device::ideal(); 5])?
         .with_stories(hs)?
         .simulate(&ex, &opts)?;

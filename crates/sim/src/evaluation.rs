@@ -54,6 +54,7 @@ use crate::actuator::ActuatorModel;
 use crate::closed_loop::{loop_inverse, loop_x0, windowed_w};
 use crate::hysteresis::{residual_drift, HystereticStories};
 use crate::inputs::{check_dt, resample_linear, SampledInputs};
+use crate::integration::{IntegrationOptions, Integrator};
 use crate::interconnect::{Disturbance, Loop};
 use crate::matvec::matvec;
 use crate::mr_damper::MrDamper;
@@ -187,92 +188,26 @@ impl Device {
 /// sample.
 const AUTO_STEPS_PER_SAMPLE: usize = 60;
 
-/// The integrator of an evaluation run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[non_exhaustive]
-pub enum Integrator {
-    /// DP45 while it is cheap, the Rosenbrock method once DP45's stiffness test fires and it
-    /// needs more than 60 steps per output sample (a controller or device pole too fast
-    /// for an explicit method).
-    #[default]
-    Auto,
-    /// Dormand-Prince 5(4), explicit ([`crate::dopri45`]).
-    Dopri45,
-    /// The Rosenbrock W-method ROS34PW2, linearly implicit ([`crate::rosenbrock`]).
-    Rosenbrock,
-}
-
-/// The default absolute tolerance of the closed loops' integration ([`EvaluationOptions`],
-/// `NonlinearOptions`), in the loop's state units (m, m/s, control units, V, the normalised
-/// energies).
-pub const LOOP_ATOL: f64 = 1e-10;
-
-impl Integrator {
-    /// The integrator's own default relative tolerance: [`crate::DOPRI45_RTOL`] or
-    /// [`crate::ROSENBROCK_RTOL`]; `Auto`, which may switch from the one to the other within a
-    /// run, takes DP45's (the two are equal, so a switch keeps the tolerance).
-    pub fn default_rtol(self) -> f64 {
-        match self {
-            Self::Auto | Self::Dopri45 => crate::DOPRI45_RTOL,
-            Self::Rosenbrock => crate::ROSENBROCK_RTOL,
-        }
-    }
-
-    /// The integrator's name in outputs: `auto`, `dopri45`, `rosenbrock`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Auto => "auto",
-            Self::Dopri45 => "dopri45",
-            Self::Rosenbrock => "rosenbrock",
-        }
-    }
-}
-
-/// Options of [`EvaluationLoop::simulate`].
+/// Options of [`EvaluationLoop::simulate`]: the run's name, the integrator and the options
+/// every integrated loop shares ([`IntegrationOptions`], as `NonlinearOptions`).
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct EvaluationOptions {
     /// The run's name in errors (e.g. `"hinf-sync / elcentro x2"`; default `"run"`).
     pub label: String,
-    /// Relative tolerance of the integrator (default the default integrator's,
-    /// [`Integrator::default_rtol`]: 1e-6).
-    pub rtol: f64,
-    /// Absolute tolerance of the integrator in the states' units (default [`LOOP_ATOL`] =
-    /// 1e-10: m, m/s, control units, V, and the normalised energies).
-    pub atol: f64,
-    /// Outputs and semi-active decisions at `dt / refine` (inputs stay linear between the
-    /// original samples; default 1).
-    pub refine: usize,
-    /// Simulate only `t0 <= t <= t1` of the excitation (default: all of it).
-    pub window: Option<(f64, f64)>,
-    /// Initial plant state (default zero; every other state starts at zero).
-    pub x0: Option<Vec<f64>>,
-    /// DP45 step budget (default 5,000,000).
-    pub max_steps: usize,
-    /// Divergence bound on the state's infinity-norm; default
-    /// `1e6 (|x0| + T |[B1; Bk D21]|_inf max|w|)`.
-    pub divergence_bound: Option<f64>,
     /// The integrator (default [`Integrator::Auto`]).
     pub integrator: Integrator,
-    /// Also record the measurements y, `C2 x + D21 w + D22 u + Dy_r r` with the forces as
-    /// applied (the devices' actual forces) and the yielding stories' force deficit, named as
-    /// the plant's measurements (default false).
-    pub record_measurements: bool,
+    /// Tolerances, output grid, window, initial state, step budget, divergence bound and
+    /// whether the measurements are recorded (defaults: [`IntegrationOptions::default`]).
+    pub integration: IntegrationOptions,
 }
 
 impl Default for EvaluationOptions {
     fn default() -> Self {
         Self {
             label: "run".into(),
-            rtol: Integrator::Auto.default_rtol(),
-            atol: LOOP_ATOL,
-            refine: 1,
-            window: None,
-            x0: None,
-            max_steps: 5_000_000,
-            divergence_bound: None,
             integrator: Integrator::Auto,
-            record_measurements: false,
+            integration: IntegrationOptions::default(),
         }
     }
 }
@@ -286,17 +221,17 @@ impl EvaluationOptions {
         self
     }
 
-    /// Sets [`rtol`](Self::rtol).
+    /// Sets [`integration`](Self::integration)'s [`rtol`](IntegrationOptions::rtol).
     #[must_use]
     pub fn with_rtol(mut self, rtol: f64) -> Self {
-        self.rtol = rtol;
+        self.integration.rtol = rtol;
         self
     }
 
-    /// Sets [`atol`](Self::atol).
+    /// Sets [`integration`](Self::integration)'s [`atol`](IntegrationOptions::atol).
     #[must_use]
     pub fn with_atol(mut self, atol: f64) -> Self {
-        self.atol = atol;
+        self.integration.atol = atol;
         self
     }
 
@@ -307,10 +242,18 @@ impl EvaluationOptions {
         self
     }
 
-    /// Sets [`record_measurements`](Self::record_measurements).
+    /// Sets [`integration`](Self::integration)'s
+    /// [`record_measurements`](IntegrationOptions::record_measurements).
     #[must_use]
     pub fn with_record_measurements(mut self, record: bool) -> Self {
-        self.record_measurements = record;
+        self.integration.record_measurements = record;
+        self
+    }
+
+    /// Sets [`integration`](Self::integration).
+    #[must_use]
+    pub fn with_integration(mut self, integration: IntegrationOptions) -> Self {
+        self.integration = integration;
         self
     }
 }
@@ -324,7 +267,7 @@ pub struct EvaluationRun {
     /// and commanded voltage (`"<name> voltage"`, `"<name> command voltage"`, V), each
     /// yielding story's restoring force and dissipated hysteretic energy (`shear_story<j>`,
     /// N; `hysteretic_energy_story<j>`, J), the rates of [`EvaluationLoop::with_rates`], and
-    /// with [`EvaluationOptions::record_measurements`] the measurements y (the plant's
+    /// with [`IntegrationOptions::record_measurements`] the measurements y (the plant's
     /// measurement names). `final_state` is the whole state `[x; xk; device states; story
     /// states]` (a digital controller's xk after its last update).
     pub histories: Histories,
@@ -654,13 +597,13 @@ impl EvaluationLoop {
         opts: &EvaluationOptions,
     ) -> Result<EvaluationRun, SimError> {
         self.check()?;
-        let (w_win, k0, k1) = windowed_w(&self.lp, excitation, opts.window)?;
+        let (w_win, k0, k1) = windowed_w(&self.lp, excitation, opts.integration.window)?;
         let dt = excitation.dt;
         // A digital controller's instants fall on the output grid: `every` output steps per
         // sample, the grid refined when the controller samples faster than it.
         let (factor, every) = match &self.digital {
-            None => (opts.refine.max(1), 1),
-            Some(k) => digital_grid(k.sample_time_s, dt, opts.refine.max(1))?,
+            None => (opts.integration.refine.max(1), 1),
+            Some(k) => digital_grid(k.sample_time_s, dt, opts.integration.refine.max(1))?,
         };
         let t0 = k0 as f64 * dt;
         let n_out = (k1 - k0) * factor + 1;
@@ -674,10 +617,10 @@ impl EvaluationLoop {
         let (nx, nk) = (self.lp.nx(), self.lp.nk());
         let n = self.nstates();
         let mut z0 = vec![0.0; n];
-        if let Some(x) = loop_x0(&self.lp, opts.x0.as_deref())? {
+        if let Some(x) = loop_x0(&self.lp, opts.integration.x0.as_deref())? {
             z0[..nx + nk].copy_from_slice(&x);
         }
-        let bound = match opts.divergence_bound {
+        let bound = match opts.integration.divergence_bound {
             Some(b) => b,
             None => default_divergence_bound(&self.lp, &w_win, &z0, (k1 - k0) as f64 * dt),
         };
@@ -687,7 +630,7 @@ impl EvaluationLoop {
         let nmr = self.dampers.iter().filter(|d| d.is_some()).count();
         let ns = self.ns();
         let nr = self.rates.as_ref().map_or(0, |r| r.names.len());
-        let ny = if opts.record_measurements {
+        let ny = if opts.integration.record_measurements {
             self.lp.p.ny()
         } else {
             0
@@ -699,16 +642,16 @@ impl EvaluationLoop {
         let nkd = self.digital.as_ref().map_or(0, DigitalController::nstates);
         let mut final_xk = vec![0.0; nkd];
         let dopts = Dopri45Options {
-            rtol: opts.rtol,
-            atol: opts.atol,
-            max_steps: opts.max_steps,
+            rtol: opts.integration.rtol,
+            atol: opts.integration.atol,
+            max_steps: opts.integration.max_steps,
             divergence_bound: Some(bound),
             ..Default::default()
         };
         let ropts = RosenbrockOptions {
-            rtol: opts.rtol,
-            atol: opts.atol,
-            max_steps: opts.max_steps,
+            rtol: opts.integration.rtol,
+            atol: opts.integration.atol,
+            max_steps: opts.integration.max_steps,
             divergence_bound: Some(bound),
             ..Default::default()
         };

@@ -59,6 +59,7 @@ mod evaluation;
 mod histories;
 mod hysteresis;
 mod inputs;
+mod integration;
 mod interconnect;
 mod linear_rhs;
 mod lsim;
@@ -83,12 +84,11 @@ pub use batch::{lsim_batch, BatchLsim, BatchOptions};
 pub use closed_loop::{ClosedLoop, ClosedLoopOptions};
 pub use dense::{Divergence, Hold, Kernel, Recording};
 pub use error::{IntegrationFailure, SimError};
-pub use evaluation::{
-    Device, EvaluationLoop, EvaluationOptions, EvaluationRun, Integrator, LOOP_ATOL,
-};
+pub use evaluation::{Device, EvaluationLoop, EvaluationOptions, EvaluationRun};
 pub use histories::{Histories, Lsim};
 pub use hysteresis::{residual_drift, BoucWenShape, BoucWenStory, HystereticStories};
 pub use inputs::{resample_linear, SampledInputs};
+pub use integration::{IntegrationOptions, Integrator, LOOP_ATOL};
 pub use interconnect::{Channel, Disturbance};
 pub use linear_rhs::LinearRhs;
 pub use lsim::{lsim, lsim_with, LsimOptions, LsimPlan};

@@ -27,7 +27,8 @@
 use faer::Mat;
 use plumb_lti::StateSpace;
 
-use crate::evaluation::{Device, EvaluationLoop, EvaluationOptions, Integrator};
+use crate::evaluation::{Device, EvaluationLoop, EvaluationOptions};
+use crate::integration::{IntegrationOptions, Integrator};
 use crate::interconnect::Disturbance;
 use crate::ode::OdeStats;
 use crate::{ActuatorModel, Histories, SimError};
@@ -80,58 +81,37 @@ fn inter_story_map(nfloors: usize, stories: &[usize], base: usize) -> Result<Mat
     Ok(v)
 }
 
-/// Options of [`NonlinearClosedLoop::simulate`].
-#[derive(Debug, Clone, PartialEq)]
+/// Options of [`NonlinearClosedLoop::simulate`]: the options every integrated loop shares
+/// ([`IntegrationOptions`], as `EvaluationOptions`; the integrator is
+/// [`Integrator::Auto`] and a failed run is named `"nonlinear closed loop"`).
+#[derive(Debug, Clone, PartialEq, Default)]
 #[non_exhaustive]
 pub struct NonlinearOptions {
-    /// Relative tolerance of the integrator (default the integrator's own,
-    /// [`Integrator::default_rtol`]: 1e-6, as `EvaluationOptions`).
-    pub rtol: f64,
-    /// Absolute tolerance of the integrator in the state's units (default
-    /// [`crate::LOOP_ATOL`] = 1e-10, as `EvaluationOptions`).
-    pub atol: f64,
-    /// Output at `dt / refine` (inputs stay linear between the original samples; default 1).
-    pub refine: usize,
-    /// Simulate only `t0 <= t <= t1` of the excitation (default: all of it).
-    pub window: Option<(f64, f64)>,
-    /// Initial plant state (default zero; controller states start at zero).
-    pub x0: Option<Vec<f64>>,
-    /// Step budget of the integrator (default 5_000_000).
-    pub max_steps: usize,
-    /// Divergence bound on `|[x; xk]|_inf`; default `1e6 (|x0| + T |[B1; Bk D21]|_inf max|w|)`.
-    pub divergence_bound: Option<f64>,
-    /// Also record the measurements y with the forces as applied (default false).
-    pub record_measurements: bool,
-}
-
-impl Default for NonlinearOptions {
-    fn default() -> Self {
-        Self {
-            rtol: Integrator::Auto.default_rtol(),
-            atol: crate::LOOP_ATOL,
-            refine: 1,
-            window: None,
-            x0: None,
-            max_steps: 5_000_000,
-            divergence_bound: None,
-            record_measurements: false,
-        }
-    }
+    /// Tolerances, output grid, window, initial state, step budget, divergence bound and
+    /// whether the measurements are recorded (defaults: [`IntegrationOptions::default`]).
+    pub integration: IntegrationOptions,
 }
 
 /// Builder methods: `Self::default().with_...` sets options in one expression.
 impl NonlinearOptions {
-    /// Sets [`rtol`](Self::rtol).
+    /// Sets [`integration`](Self::integration)'s [`rtol`](IntegrationOptions::rtol).
     #[must_use]
     pub fn with_rtol(mut self, rtol: f64) -> Self {
-        self.rtol = rtol;
+        self.integration.rtol = rtol;
         self
     }
 
-    /// Sets [`atol`](Self::atol).
+    /// Sets [`integration`](Self::integration)'s [`atol`](IntegrationOptions::atol).
     #[must_use]
     pub fn with_atol(mut self, atol: f64) -> Self {
-        self.atol = atol;
+        self.integration.atol = atol;
+        self
+    }
+
+    /// Sets [`integration`](Self::integration).
+    #[must_use]
+    pub fn with_integration(mut self, integration: IntegrationOptions) -> Self {
+        self.integration = integration;
         self
     }
 }
@@ -249,15 +229,8 @@ impl NonlinearClosedLoop {
             excitation,
             &EvaluationOptions {
                 label: "nonlinear closed loop".into(),
-                rtol: opts.rtol,
-                atol: opts.atol,
-                refine: opts.refine,
-                window: opts.window,
-                x0: opts.x0.clone(),
-                max_steps: opts.max_steps,
-                divergence_bound: opts.divergence_bound,
                 integrator: Integrator::Auto,
-                record_measurements: opts.record_measurements,
+                integration: opts.integration.clone(),
             },
         )?;
         Ok(NonlinearRun {

@@ -129,7 +129,7 @@ fn a_scalar_loop_follows_its_closed_form_between_and_at_the_samples() {
         let dc = static_digital(kk, t, delay);
         let lp = EvaluationLoop::digital(&p, 1, 1, &phys, &dc, vec![Device::ideal()]).unwrap();
         let mut opts = tight(Integrator::Dopri45);
-        opts.x0 = Some(vec![x0]);
+        opts.integration.x0 = Some(vec![x0]);
         let run = lp.simulate(&ex, &opts).unwrap();
         let h = &run.histories;
         let (x, u) = (&h.signals[0], &h.signals[1]);
@@ -188,7 +188,7 @@ fn through_a_first_order_actuator_the_loop_follows_the_augmented_recursion() {
     };
     let lp = EvaluationLoop::digital(&p, 1, 1, &phys, &dc, vec![device]).unwrap();
     let mut opts = tight(Integrator::Dopri45);
-    opts.x0 = Some(vec![x0]);
+    opts.integration.x0 = Some(vec![x0]);
     let run = lp.simulate(&ex, &opts).unwrap();
     let h = &run.histories;
     let per = (t / 0.01_f64).round() as usize;

@@ -378,7 +378,7 @@ fn failures_name_the_run_time_and_state() {
         let mut opts = EvaluationOptions::default()
             .with_label("unstable / elcentro")
             .with_integrator(integrator);
-        opts.divergence_bound = Some(1.0);
+        opts.integration.divergence_bound = Some(1.0);
         let err = lp.simulate(&ex, &opts).unwrap_err();
         println!("{err}");
         match err {
@@ -410,7 +410,7 @@ fn failures_name_the_run_time_and_state() {
     let mut opts = EvaluationOptions::default()
         .with_label("fast")
         .with_integrator(Integrator::Dopri45);
-    opts.max_steps = 200_000;
+    opts.integration.max_steps = 200_000;
     let err = EvaluationLoop::new(&p, 5, 5, &phys, Some(&fast), vec![Device::ideal(); 5])
         .unwrap()
         .simulate(&ex, &opts)

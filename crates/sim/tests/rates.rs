@@ -118,7 +118,7 @@ fn drift_rates_count_the_inputs_on_the_displacement_rows() {
         .with_rates(drift_map(), rate_names(), "m/s")
         .unwrap();
     let mut eo = tight();
-    eo.refine = refine;
+    eo.integration.refine = refine;
     let run = ev.simulate(&ex, &eo).unwrap();
     let e = worst(&lin, &run.histories, &rate_names());
     println!("evaluation loop vs exact: drift rates {e:.2e}");
@@ -135,8 +135,8 @@ fn drift_rates_count_the_inputs_on_the_displacement_rows() {
     let mut no = NonlinearOptions::default()
         .with_rtol(1e-10)
         .with_atol(1e-13);
-    no.refine = refine;
-    no.record_measurements = true;
+    no.integration.refine = refine;
+    no.integration.record_measurements = true;
     let run = nl.simulate(&ex, &no).unwrap();
     let e = worst(&lin, &run.histories, &rate_names());
     println!("nonlinear loop (linear law) vs exact: drift rates {e:.2e}");
@@ -254,7 +254,7 @@ fn on_the_yielding_building_y_carries_the_story_forces() {
         .with_stories(maps(&b, stories(&dy, 0.1, BoucWenShape::default())))
         .unwrap();
     let mut o = tight().with_record_measurements(true);
-    o.refine = refine;
+    o.integration.refine = refine;
     let run = lp.simulate(&ex, &o).unwrap();
     let h = &run.histories;
     assert!(h.peak("drift1").unwrap() > 2.0 * dy[0], "the stories yield");

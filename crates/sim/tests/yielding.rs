@@ -231,7 +231,7 @@ fn energy_balance_and_residual_drift() {
         let mut opts = EvaluationOptions::default()
             .with_rtol(1e-9)
             .with_atol(1e-13);
-        opts.refine = refine;
+        opts.integration.refine = refine;
         let run = EvaluationLoop::new(&p, 5, 5, &phys, Some(&k), vec![device; 5])
             .unwrap()
             .with_unit_newtons(UNIT)

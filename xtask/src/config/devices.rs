@@ -235,9 +235,9 @@ impl Default for EvaluationSettings {
         let d = plumb_sim::EvaluationOptions::default();
         Self {
             integrator: d.integrator,
-            rtol: d.rtol,
-            atol: d.atol,
-            max_steps: d.max_steps,
+            rtol: d.integration.rtol,
+            atol: d.integration.atol,
+            max_steps: d.integration.max_steps,
         }
     }
 }

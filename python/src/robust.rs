@@ -79,7 +79,7 @@ pub fn mu_bounds<'py>(
     let mm = Mat::from_fn(r, c, |i, j| c64::new(v[[i, j]].re, v[[i, j]].im));
     let opts = MuOptions::default();
     let b = py
-        .detach(|| plumb_robust::mu_bounds(mm.as_ref(), &s, &opts))
+        .detach(|| plumb_robust::mu_bounds_with(mm.as_ref(), &s, &opts))
         .map_err(|e| robust_err(e, "mu_bounds"))?;
     let d = PyDict::new(py);
     d.set_item("upper", b.upper)?;

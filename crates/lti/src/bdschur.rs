@@ -24,7 +24,7 @@ use crate::balance::balance_matrix;
 use crate::LtiError;
 use plumb_dense::{all_finite, inverse, norm1, Parallelism};
 
-/// Options of [`bdschur`].
+/// Options of [`bdschur_with`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub struct BdschurOptions {
@@ -160,9 +160,14 @@ fn decoupling(
     (!big).then_some(p)
 }
 
+/// [`bdschur_with`] with the default [`BdschurOptions`].
+pub fn bdschur(a: MatRef<'_, f64>) -> Result<BlockDiagonal, LtiError> {
+    bdschur_with(a, &BdschurOptions::default())
+}
+
 /// Block diagonalisation `A = V D V^-1` by the Bavely-Stewart algorithm (see the module
 /// documentation). Errors on a non-square or non-finite A, or if the Schur form fails.
-pub fn bdschur(a: MatRef<'_, f64>, opts: &BdschurOptions) -> Result<BlockDiagonal, LtiError> {
+pub fn bdschur_with(a: MatRef<'_, f64>, opts: &BdschurOptions) -> Result<BlockDiagonal, LtiError> {
     let n = a.nrows();
     if a.ncols() != n {
         return Err(LtiError::Dimension {
@@ -333,14 +338,14 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let n = 40;
         let a = Mat::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
-        let seq = bdschur(
+        let seq = bdschur_with(
             a.as_ref(),
             &BdschurOptions::default().with_parallelism(Parallelism::Sequential),
         )
         .unwrap();
         for par in [Parallelism::Auto, Parallelism::Rayon { threads: 2 }] {
             let other =
-                bdschur(a.as_ref(), &BdschurOptions::default().with_parallelism(par)).unwrap();
+                bdschur_with(a.as_ref(), &BdschurOptions::default().with_parallelism(par)).unwrap();
             check(&a, &other);
             assert_eq!(other.blocks, seq.blocks, "{par:?}");
             let scale = norm1(seq.d.as_ref());
@@ -355,7 +360,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         for n in [1, 2, 5, 20, 60] {
             let a = Mat::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
-            let bd = bdschur(a.as_ref(), &BdschurOptions::default()).unwrap();
+            let bd = bdschur(a.as_ref()).unwrap();
             check(&a, &bd);
             assert!(bd.largest_block() <= 2, "n = {n}: {:?}", bd.blocks);
             assert!(bd.cond < 1e6, "n = {n}: cond {}", bd.cond);
@@ -399,7 +404,7 @@ mod tests {
             .qr()
             .compute_Q();
         let a = q.transpose() * &a * &q;
-        let bd = bdschur(a.as_ref(), &BdschurOptions::default()).unwrap();
+        let bd = bdschur(a.as_ref()).unwrap();
         check(&a, &bd);
         let mut sizes: Vec<usize> = bd.blocks.iter().map(|b| b.1).collect();
         sizes.sort();
@@ -419,7 +424,7 @@ mod tests {
             max_block: 2,
             ..BdschurOptions::default()
         };
-        let bd = bdschur(a.as_ref(), &opts).unwrap();
+        let bd = bdschur_with(a.as_ref(), &opts).unwrap();
         check(&a, &bd);
         assert_eq!(bd.blocks, vec![(0, 5)]);
     }
@@ -428,13 +433,13 @@ mod tests {
     fn bad_input_is_a_typed_error() {
         let a = Mat::from_fn(2, 3, |_, _| 1.0);
         assert!(matches!(
-            bdschur(a.as_ref(), &BdschurOptions::default()),
+            bdschur(a.as_ref()),
             Err(LtiError::Dimension { .. })
         ));
         let mut a = Mat::<f64>::identity(2, 2);
         a[(1, 0)] = f64::NAN;
         assert!(matches!(
-            bdschur(a.as_ref(), &BdschurOptions::default()),
+            bdschur(a.as_ref()),
             Err(LtiError::NonFinite { row: 1, col: 0, .. })
         ));
     }

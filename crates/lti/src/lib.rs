@@ -53,7 +53,7 @@ mod statespace;
 mod wellposed;
 
 pub use balred::{Balred, BalredMethod, Hsv, ReducedOrder};
-pub use bdschur::{bdschur, BdschurOptions, BlockDiagonal};
+pub use bdschur::{bdschur, bdschur_with, BdschurOptions, BlockDiagonal};
 pub use digital::{DigitalController, Discretisation};
 pub use discretise::{Discrete, Foh};
 pub use error::LtiError;

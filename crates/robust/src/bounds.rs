@@ -89,9 +89,14 @@ pub(crate) struct Warm {
     pub direction: Option<Mat<c64>>,
 }
 
+/// [`mu_bounds_with`] with the default [`MuOptions`].
+pub fn mu_bounds(m: MatRef<'_, c64>, structure: &BlockStructure) -> Result<MuBounds, RobustError> {
+    mu_bounds_with(m, structure, &MuOptions::default())
+}
+
 /// Bounds on the structured singular value of `m` (p x m, p = `structure.nz()`,
 /// m = `structure.nw()`); see the module documentation.
-pub fn mu_bounds(
+pub fn mu_bounds_with(
     m: MatRef<'_, c64>,
     structure: &BlockStructure,
     opts: &MuOptions,

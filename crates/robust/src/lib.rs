@@ -1,10 +1,10 @@
 //! plumb-robust: structured singular values (mu) for robust stability and performance under
 //! structured uncertainty, and mu-synthesis.
 //!
-//! - [`mu_bounds`]: upper (D and, for real parameters, D-G scalings) and lower (power
-//!   iteration) bounds on mu of one complex matrix for a [`BlockStructure`] of real scalars,
-//!   complex scalars and full complex blocks, with the structured perturbation of the lower
-//!   bound;
+//! - [`mu_bounds`] / [`mu_bounds_with`]: upper (D and, for real parameters, D-G scalings)
+//!   and lower (power iteration) bounds on mu of one complex matrix for a [`BlockStructure`]
+//!   of real scalars, complex scalars and full complex blocks, with the structured
+//!   perturbation of the lower bound;
 //! - [`mu_frequency`]: the bounds over frequency for a stable system (grid from its poles,
 //!   refined at the peaks), and [`robstab`] (MATLAB's `robstab`): the guaranteed robust
 //!   stability margin `1 / peak mu`, its frequency and a destabilising perturbation (for real
@@ -66,7 +66,7 @@ mod options;
 
 pub use analysis::{mu_frequency, robstab, Destabilising, MuAnalysis, RobustStability};
 pub use blocks::{Block, BlockStructure};
-pub use bounds::{mu_bounds, MuBounds, Scaling};
+pub use bounds::{mu_bounds, mu_bounds_with, MuBounds, Scaling};
 pub use check::{robustly_stable, RobustStabilityTest, Verdict, SCREEN_VERTICES};
 pub use dfit::{fit_dscaling, DFilter, Section};
 pub use error::RobustError;

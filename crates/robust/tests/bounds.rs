@@ -3,7 +3,7 @@
 //! general sandwich rho(M) <= mu <= sigma_max(M) for complex scalar blocks.
 
 use faer::{c64, Mat};
-use plumb_robust::{mu_bounds, Block, BlockStructure, MuOptions};
+use plumb_robust::{mu_bounds, mu_bounds_with, Block, BlockStructure, MuOptions};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -83,7 +83,7 @@ fn one_full_block_is_sigma_max() {
     for (p, m) in [(4, 4), (3, 5), (6, 2)] {
         let mat = random(&mut r, p, m);
         let s = BlockStructure::new(vec![Block::Full { rows: m, cols: p }]).unwrap();
-        let b = mu_bounds(mat.as_ref(), &s, &MuOptions::default()).unwrap();
+        let b = mu_bounds(mat.as_ref(), &s).unwrap();
         let sm = sigma_max(&mat);
         assert!(
             (b.upper - sm).abs() < 1e-10 * sm,
@@ -109,7 +109,7 @@ fn complex_scalars_lie_between_spectral_radius_and_sigma_max() {
         let n = 2 + trial % 6;
         let mat = random(&mut r, n, n);
         let s = BlockStructure::new(vec![Block::Complex; n]).unwrap();
-        let b = mu_bounds(mat.as_ref(), &s, &MuOptions::default()).unwrap();
+        let b = mu_bounds(mat.as_ref(), &s).unwrap();
         let (rho, sm) = (spectral_radius(&mat), sigma_max(&mat));
         assert!(
             b.lower >= rho * (1.0 - 1e-10),
@@ -135,7 +135,7 @@ fn complex_scalars_lie_between_spectral_radius_and_sigma_max() {
             ])
             .unwrap();
             let mat2 = random(&mut r, 4, 4);
-            let b2 = mu_bounds(mat2.as_ref(), &s2, &MuOptions::default()).unwrap();
+            let b2 = mu_bounds(mat2.as_ref(), &s2).unwrap();
             assert!(b2.lower <= b2.upper * (1.0 + 1e-10));
             assert!(b2.upper <= sigma_max(&mat2) * (1.0 + 1e-10));
             assert!(b2.lower >= spectral_radius(&mat2) * (1.0 - 1e-10));
@@ -160,7 +160,7 @@ fn diagonal_matrices() {
     // Complex scalars: mu = max |m_ii|.
     let m = diag(&[z(0.3, 0.4), z(-1.0, 1.0), z(0.0, 0.9)]);
     let s = BlockStructure::new(vec![Block::Complex; 3]).unwrap();
-    let b = mu_bounds(m.as_ref(), &s, &MuOptions::default()).unwrap();
+    let b = mu_bounds(m.as_ref(), &s).unwrap();
     let e = 2f64.sqrt();
     // seen 9.5e-15 (the certified bound's rounding term) and 4.4e-16, 100x that
     assert!(
@@ -170,7 +170,7 @@ fn diagonal_matrices() {
     // Real scalars: only real diagonal entries can make I - M Delta singular: mu = 2.
     let m = diag(&[z(2.0, 0.0), z(1.0, 1.0), z(0.0, 3.0), z(-0.5, 0.0)]);
     let s = BlockStructure::real(4).unwrap();
-    let b = mu_bounds(m.as_ref(), &s, &MuOptions::default()).unwrap();
+    let b = mu_bounds(m.as_ref(), &s).unwrap();
     // seen 1.4e-13, 70x that
     assert!(
         (b.upper - 2.0).abs() < 1e-11,
@@ -188,12 +188,7 @@ fn diagonal_matrices() {
     check_structure(&delta, &s, 0.5);
     // No real entry at all: mu = 0, and the D-G bound gets there.
     let m = diag(&[z(1.0, 1.0), z(0.0, 3.0)]);
-    let b = mu_bounds(
-        m.as_ref(),
-        &BlockStructure::real(2).unwrap(),
-        &MuOptions::default(),
-    )
-    .unwrap();
+    let b = mu_bounds(m.as_ref(), &BlockStructure::real(2).unwrap()).unwrap();
     // seen 0 (the certified lambda_max below zero), a rounding-level margin
     assert!(
         b.upper < 1e-12,
@@ -270,7 +265,7 @@ fn rank_one_matrices_have_the_closed_form_mu() {
         let s = BlockStructure::new(blocks).unwrap();
         let z: Vec<c64> = (0..n).map(|i| a[(i, 0)].conj() * bv[(i, 0)]).collect();
         let exact = rank_one_mu(&z, &real);
-        let b = mu_bounds(m.as_ref(), &s, &opts).unwrap();
+        let b = mu_bounds_with(m.as_ref(), &s, &opts).unwrap();
         let rel = b.upper / exact - 1.0;
         worst = worst.max(rel.abs());
         // a bound, certified against its own rounding: never below mu (seen >= +2e-16)
@@ -319,8 +314,8 @@ fn mu_is_invariant_under_the_block_scalings() {
     let d = [10.0, 0.1, 3.0, 1.0];
     let rows = [0, 1, 2, 2, 3];
     let scaled = Mat::from_fn(5, 5, |i, j| m[(i, j)] * (d[rows[i]] / d[rows[j]]));
-    let b1 = mu_bounds(m.as_ref(), &s, &MuOptions::default()).unwrap();
-    let b2 = mu_bounds(scaled.as_ref(), &s, &MuOptions::default()).unwrap();
+    let b1 = mu_bounds(m.as_ref(), &s).unwrap();
+    let b2 = mu_bounds(scaled.as_ref(), &s).unwrap();
     // seen 7.8e-16, 100x that
     assert!(
         (b1.upper / b2.upper - 1.0).abs() < 1e-13,
@@ -336,18 +331,18 @@ fn bad_input_is_a_typed_error() {
     let s = BlockStructure::real(2).unwrap();
     let m = Mat::<c64>::zeros(3, 2);
     assert!(matches!(
-        mu_bounds(m.as_ref(), &s, &MuOptions::default()),
+        mu_bounds(m.as_ref(), &s),
         Err(plumb_robust::RobustError::Dimension { .. })
     ));
     let mut m = Mat::<c64>::zeros(2, 2);
     m[(0, 1)] = c64::new(f64::NAN, 0.0);
     assert!(matches!(
-        mu_bounds(m.as_ref(), &s, &MuOptions::default()),
+        mu_bounds(m.as_ref(), &s),
         Err(plumb_robust::RobustError::NonFinite { .. })
     ));
     assert!(BlockStructure::new(vec![]).is_err());
     assert!(BlockStructure::new(vec![Block::Full { rows: 0, cols: 2 }]).is_err());
     let zero = Mat::<c64>::zeros(2, 2);
-    let b = mu_bounds(zero.as_ref(), &s, &MuOptions::default()).unwrap();
+    let b = mu_bounds(zero.as_ref(), &s).unwrap();
     assert_eq!((b.upper, b.lower), (0.0, 0.0));
 }

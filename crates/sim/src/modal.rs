@@ -47,7 +47,7 @@
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 use plumb_dense::Parallelism;
-use plumb_lti::{bdschur, BdschurOptions};
+use plumb_lti::{bdschur_with, BdschurOptions};
 
 use crate::dense::{fill_inputs, record_block, DensePlan, Kernel, RunSetup, BLOCK};
 use crate::histories::Histories;
@@ -438,7 +438,7 @@ impl ModalPlan {
         bd_opts.parallelism = opts.parallelism;
         let par = opts.parallelism.par(n);
         let mul = |a: MatRef<'_, f64>, b: MatRef<'_, f64>| plumb_dense::mul(a, b, par);
-        let bd = bdschur(phi, &bd_opts)?;
+        let bd = bdschur_with(phi, &bd_opts)?;
         // Blocks: 1x1, complex pairs (2x2 in standard form), clusters.
         let is_pair = |&(s, k): &(usize, usize)| k == 2 && bd.d[(s + 1, s)] != 0.0;
         let reals: Vec<usize> = bd.blocks.iter().filter(|b| b.1 == 1).map(|b| b.0).collect();

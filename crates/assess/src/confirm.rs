@@ -27,7 +27,7 @@
 //! ```
 
 use plumb_lti::StateSpace;
-use plumb_robust::{MuOptions, RobustError};
+use plumb_robust::RobustError;
 use rayon::prelude::*;
 
 /// The test's verdict on the box.
@@ -96,8 +96,7 @@ pub fn confirm<E: Send>(
     samples: usize,
     stable_on: impl Fn(usize) -> Result<bool, E> + Sync + Send,
 ) -> Result<Confirmation, ConfirmError<E>> {
-    let opts = MuOptions::default();
-    let test = match plumb_robust::robustly_stabilises(plant, ndelta, nmeas, ncon, k, 1.0, &opts) {
+    let test = match plumb_robust::robustly_stabilises(plant, ndelta, nmeas, ncon, k, 1.0) {
         Ok(t) => t,
         Err(RobustError::Unstable { .. }) => {
             return Ok(Confirmation {

@@ -142,11 +142,23 @@ fn check_channel(plant: &StateSpace, ndelta: usize) -> Result<(), RobustError> {
     Ok(())
 }
 
+/// [`robustly_stabilises_with`] with the default [`MuOptions`].
+pub fn robustly_stabilises(
+    plant: &StateSpace,
+    ndelta: usize,
+    nmeas: usize,
+    ncon: usize,
+    k: &StateSpace,
+    scale: f64,
+) -> Result<RobustStabilityTest, RobustError> {
+    robustly_stabilises_with(plant, ndelta, nmeas, ncon, k, scale, &MuOptions::default())
+}
+
 /// [`robustly_stable`] of controller `k` on the uncertain plant (`ndelta` real parameters
 /// first, as plumb-structure's `UncertainPlant`): the loop the parameters see, tested for the
 /// box scaled by `scale`. A controller whose nominal closed loop is unstable is an error
 /// ([`RobustError::Unstable`]).
-pub fn robustly_stabilises(
+pub fn robustly_stabilises_with(
     plant: &StateSpace,
     ndelta: usize,
     nmeas: usize,
@@ -182,7 +194,7 @@ pub fn robust_hinfsyn(
     let nominal = nominal_plant(plant, ndelta)?;
     let first = hinfsyn(&nominal, nmeas, ncon, hinf).map_err(|e| synthesis("hinfsyn", e))?;
     let test_of = |sol: &HinfSolution| {
-        robustly_stabilises(
+        robustly_stabilises_with(
             plant,
             ndelta,
             nmeas,

@@ -71,8 +71,8 @@ pub use check::{robustly_stable, RobustStabilityTest, Verdict, SCREEN_VERTICES};
 pub use dfit::{fit_dscaling, DFilter, Section};
 pub use error::RobustError;
 pub use level::{
-    nominal_plant, robust_hinfsyn, robustly_stabilises, uncertainty_loop, LevelTried, RobustLevel,
-    RobustLevelOptions,
+    nominal_plant, robust_hinfsyn, robustly_stabilises, robustly_stabilises_with, uncertainty_loop,
+    LevelTried, RobustLevel, RobustLevelOptions,
 };
 pub use musyn::{musyn, MusynIteration, MusynOptions, MusynSolution, StopReason};
 pub use options::MuOptions;

@@ -10,7 +10,7 @@ use common::cubic;
 use nalgebra::DMatrix;
 use plumb_lti::StateSpace;
 use plumb_robust::{
-    robstab, robust_hinfsyn, robustly_stabilises, robustly_stable, BlockStructure, MuOptions,
+    robstab, robust_hinfsyn, robustly_stabilises_with, robustly_stable, BlockStructure, MuOptions,
     RobustLevelOptions, Verdict,
 };
 use plumb_structure::UncertainModel;
@@ -102,7 +102,8 @@ fn seed_verdicts_agree_with_robstab_and_direct_buildings() {
             );
         }
         // the same through the controller-level entry point
-        let t = robustly_stabilises(&up.plant, 10, 3, 5, &k, 0.95 * rs.margin_lower, &o).unwrap();
+        let t =
+            robustly_stabilises_with(&up.plant, 10, 3, 5, &k, 0.95 * rs.margin_lower, &o).unwrap();
         assert_eq!(t.verdict, Verdict::Guaranteed);
     }
 }

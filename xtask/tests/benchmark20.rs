@@ -385,7 +385,11 @@ fn frame_fragility_check_confirmed_by_direct_spectral_radii() {
     let done = xtask::run_general(&cfg, &common::quiet(&out)).unwrap();
     // the fragile design is a verdict on the terminal and at the top of report.md
     let verdict = "**FRAGILE**: `hinf-fragile`";
-    assert!(done.screen_summary.contains(verdict), "{}", done.screen_summary);
+    assert!(
+        done.screen_summary.contains(verdict),
+        "{}",
+        done.screen_summary
+    );
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.find(verdict).unwrap() < report.find("## Controllers").unwrap());
     assert_eq!(report.matches("**FRAGILE**").count(), 1);

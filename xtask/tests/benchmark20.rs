@@ -405,7 +405,7 @@ fn frame_fragility_check_confirmed_by_direct_spectral_radii() {
         assert_eq!(c["stability_rate"], f["stability_rate"]);
         let (law, _) = xtask::general::design::design(&exp, &exp.controllers[i]).unwrap();
         let radius = |k: f64, m: f64| {
-            let b = exp.building.perturbed(k, m).unwrap();
+            let b = exp.building.scaled(m, k, 1.0).unwrap();
             let full = b
                 .model(&exp.actuators(law.unit_n), &exp.sensors(1.0))
                 .unwrap();

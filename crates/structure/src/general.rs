@@ -240,11 +240,12 @@ impl Building {
         Ok(self)
     }
 
-    /// This building with its stiffness matrix scaled by `stiffness_factor` and its mass
-    /// matrix (and base-shear masses) by `mass_factor`, the damping matrix kept: the perturbed
-    /// building of a controller fragility check on a model that has no story partition (a
-    /// user's K, a frame), as the shear building's uncertain model keeps the nominal damping.
-    /// Its frequencies are the nominal ones times `sqrt(stiffness_factor / mass_factor)`.
+    /// This building with its mass matrix (and base-shear masses) scaled by `mass`, its
+    /// stiffness matrix by `stiffness` and its damping matrix by `damping` (1: the nominal
+    /// damping kept, as the shear building's uncertain model keeps it): the perturbed building
+    /// of a controller fragility check on a model with no story partition (a user's K, a
+    /// frame), as [`ShearBuilding::scaled`](crate::ShearBuilding::scaled) is story by story.
+    /// Its frequencies are the nominal ones times `sqrt(stiffness / mass)`.
     ///
     /// ```
     /// use faer::Mat;
@@ -252,30 +253,40 @@ impl Building {
     ///
     /// let (m, k) = (Mat::from_fn(1, 1, |_, _| 2.0), Mat::from_fn(1, 1, |_, _| 8.0));
     /// let b = Building::new(m, k, vec![1.0], vec![Floor::dof("roof", 0)], &[3.0])?;
-    /// let w = b.perturbed(0.9, 1.05)?.natural_frequencies()?[0];
+    /// let w = b.scaled(1.05, 0.9, 1.0)?.natural_frequencies()?[0];
     /// assert!((w - (8.0 * 0.9 / (2.0 * 1.05) as f64).sqrt()).abs() < 1e-12);
     /// # Ok::<(), plumb_structure::StructureError>(())
     /// ```
-    pub fn perturbed(
-        &self,
-        stiffness_factor: f64,
-        mass_factor: f64,
-    ) -> Result<Self, StructureError> {
-        for (index, value) in [(1, stiffness_factor), (2, mass_factor)] {
+    pub fn scaled(&self, mass: f64, stiffness: f64, damping: f64) -> Result<Self, StructureError> {
+        for (index, value) in [(1, mass), (2, stiffness)] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(StructureError::NonPositive {
-                    what: "factors (stiffness, mass)",
+                    what: "factors (mass, stiffness)",
                     index,
                     value,
                 });
             }
         }
+        if !damping.is_finite() {
+            return Err(StructureError::NonFinite {
+                what: "damping factor",
+                index: 1,
+            });
+        }
+        if damping < 0.0 {
+            return Err(StructureError::Negative {
+                what: "damping factor",
+                index: 1,
+                value: damping,
+            });
+        }
         let mut b = self.clone();
-        b.k = &self.k * faer::Scale(stiffness_factor);
-        b.m = &self.m * faer::Scale(mass_factor);
-        b.chol_m = &self.chol_m * faer::Scale(mass_factor.sqrt());
+        b.m = &self.m * faer::Scale(mass);
+        b.k = &self.k * faer::Scale(stiffness);
+        b.c = &self.c * faer::Scale(damping);
+        b.chol_m = &self.chol_m * faer::Scale(mass.sqrt());
         for v in &mut b.base_shear_masses {
-            *v *= mass_factor;
+            *v *= mass;
         }
         Ok(b)
     }

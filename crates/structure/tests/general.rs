@@ -336,15 +336,15 @@ fn modal_truncation_error_is_within_its_bound() {
     assert!(t.mass_ratio > 0.9 && t.mass_ratio < 1.0);
 }
 
-/// `Building::perturbed` against the building assembled from the scaled matrices with the
+/// `Building::scaled` against the building assembled from the scaled matrices with the
 /// nominal damping matrix given (an independent construction): the same plant, frequencies
 /// scaled by sqrt(k / m) (the closed form of K -> k K, M -> m M), and the damping unchanged.
 #[test]
-fn a_perturbed_building_is_the_one_assembled_from_scaled_matrices() {
+fn a_scaled_building_is_the_one_assembled_from_scaled_matrices() {
     let sb = seed_building();
     let nominal = sb.to_building();
     let (kf, mf) = (0.9, 1.05);
-    let p = nominal.perturbed(kf, mf).unwrap();
+    let p = nominal.scaled(mf, kf, 1.0).unwrap();
     let floors: Vec<Floor> = (0..5).map(|i| Floor::dof(format!("f{i}"), i)).collect();
     let direct = Building::new(
         sb.mass() * faer::Scale(mf),
@@ -381,12 +381,18 @@ fn a_perturbed_building_is_the_one_assembled_from_scaled_matrices() {
     ] {
         assert!(rel_to(a, &na(b)) < 1e-12);
     }
+    let half = nominal.scaled(1.0, 1.0, 0.5).unwrap();
+    assert!(rel_to(half.damping(), &(na(nominal.damping()) * 0.5)) < 1e-15);
     assert!(matches!(
-        nominal.perturbed(0.0, 1.0),
+        nominal.scaled(0.0, 1.0, 1.0),
         Err(StructureError::NonPositive { index: 1, .. })
     ));
     assert!(matches!(
-        nominal.perturbed(1.0, f64::NAN),
+        nominal.scaled(1.0, f64::NAN, 1.0),
         Err(StructureError::NonPositive { index: 2, .. })
+    ));
+    assert!(matches!(
+        nominal.scaled(1.0, 1.0, -1.0),
+        Err(StructureError::Negative { .. })
     ));
 }

@@ -179,7 +179,7 @@ pub struct GeneralExperiment {
     pub controllers: Vec<Controller>,
     pub cases: Vec<Case>,
     /// `[controller_fragility]` (on by default; None: off): the box is one stiffness and one
-    /// mass factor on the whole building (plumb-structure `Building::perturbed`).
+    /// mass factor on the whole building (plumb-structure `Building::scaled`).
     pub fragility: Option<crate::config::ControllerFragility>,
 }
 

@@ -1,6 +1,6 @@
 //! The controller fragility check of a general building: every digital controller, designed
 //! on the nominal building, closed with seeded buildings whose stiffness and mass matrices are
-//! scaled by one factor each (plumb-structure `Building::perturbed`, the damping matrix kept;
+//! scaled by one factor each (plumb-structure `Building::scaled`, the damping matrix kept;
 //! a frame or a user's K has no story partition to perturb story by story). plumb-assess's
 //! `check_all` gives the stability rate, the percentiles of the largest peak drift ratio and
 //! the smallest destabilising perturbation found (the four vertices of the box, random points
@@ -72,7 +72,7 @@ pub fn assess(
         let what = format!("a building with stiffness x {} and mass x {}", k[0], m[0]);
         let building = exp
             .building
-            .perturbed(k[0], m[0])
+            .scaled(m[0], k[0], 1.0)
             .map_err(|source| Error::Structure {
                 context: what.clone(),
                 source,

@@ -1,7 +1,8 @@
 //! The evaluation of designs (plumb-assess): the ASCE benchmark criteria, percentiles, IDA
 //! scaling and the lognormal fragility fits; and the controller fragility check of an
-//! experiment file (the application's `units::prepare`, whose fragility pass is
-//! `xtask::perturbed::assess`: the check is not yet a function of plumb-assess).
+//! experiment file (the application's `units::prepare`, whose fragility pass
+//! `xtask::perturbed::assess` runs plumb-assess's `fragility_check::check_all_on` and
+//! `perturbed::on_building` on the experiment's designs).
 //!
 //! Results with summary.json's field names cross as JSON text (serde, the same
 //! serialisation as summary.json) and the Python layer turns them into dicts.

@@ -293,6 +293,20 @@ fn bad_general_configs_name_the_field() {
             "building.design_mode",
             K::UnknownField,
         ),
+        // the fragility check: the shear building's rules for the table, and a million
+        // buildings of the 291-DOF frame refused by the time estimate before any work
+        (
+            "kind = \"none\"",
+            "kind = \"none\"\n\n[controller_fragility]\nstiffness = 1.5",
+            "controller_fragility.stiffness",
+            K::Invalid,
+        ),
+        (
+            "kind = \"none\"",
+            "kind = \"none\"\n\n[controller_fragility]\nbuildings = 1000000",
+            "controller_fragility.buildings",
+            K::Invalid,
+        ),
         // names become file names (controllers/<name>.json, hinge_map_<case>.svg): none
         // may lead out of the output folder
         (

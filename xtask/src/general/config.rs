@@ -771,6 +771,41 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
         &case_names,
         FRAGILITY_DEFAULTS,
     )?;
+    let designs = controllers.iter().filter(|c| c.kind != Kind::None).count();
+    let steps: f64 = cases.iter().map(|c| c.ag.len() as f64).sum();
+    let cost = estimate_seconds(
+        building.ndof(),
+        modes,
+        designs,
+        controllers.len(),
+        steps,
+        fragility.as_ref(),
+        cases
+            .get(fragility.as_ref().map_or(0, |f| f.excitation))
+            .map_or(0, |c| c.ag.len()),
+    );
+    if cost.total() > crate::budget::MAX_HOURS * 3600.0 {
+        let (field, part) = if cost.fragility > cost.runs {
+            (
+                "controller_fragility.buildings",
+                "the controller fragility check",
+            )
+        } else {
+            ("excitations", "the runs")
+        };
+        return Err(err(
+            0..0,
+            field,
+            K::Invalid,
+            format!(
+                "the experiment is estimated at {} of single-core compute, mostly {part} ({}), beyond plumb's limit of {} h; refusing to start",
+                crate::budget::duration(cost.total()),
+                crate::budget::duration(cost.fragility.max(cost.runs)),
+                crate::budget::MAX_HOURS
+            ),
+            Some("fewer buildings or random points, shorter or fewer cases, or a smaller model"),
+        ));
+    }
     Ok(GeneralExperiment {
         fragility,
         source: path.to_owned(),
@@ -848,4 +883,48 @@ fn read_points(path: &Path, name: &str, scale: f64, duration: f64) -> Result<Vec
     let r = plumb_excitation::Record::from_points(name, &t, &a, DT, duration)
         .map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(r.accel_mps2.iter().map(|v| v * scale).collect())
+}
+
+/// Single-core seconds of a general-building experiment, by part (an order-of-magnitude
+/// estimate with the shear building's rules, crate::budget: a run step on n degrees of freedom
+/// `4 n^2`, a sampled loop of order q (a matrix exponential and an eigenproblem) `25 q^3`).
+#[derive(Debug, Clone, Copy)]
+struct Cost {
+    runs: f64,
+    fragility: f64,
+}
+
+impl Cost {
+    fn total(&self) -> f64 {
+        self.runs + self.fragility
+    }
+}
+
+fn estimate_seconds(
+    ndof: usize,
+    modes: usize,
+    designs: usize,
+    controllers: usize,
+    case_steps: f64,
+    fragility: Option<&crate::config::ControllerFragility>,
+    spread_steps: usize,
+) -> Cost {
+    let n = ndof as f64;
+    let step = 4.0 * n * n;
+    let q = 2.0 * n + 2.0 * modes as f64;
+    let sampled_loop = 25.0 * q * q * q;
+    let runs = controllers as f64 * case_steps * step + 2.0 * designs as f64 * sampled_loop;
+    let fragility = fragility.map_or(0.0, |f| {
+        let buildings = (f.buildings + f.random_points + 4) as f64;
+        // each building's loop and run; each bisection step tests the unstable candidates
+        // (counted as every vertex and random point)
+        let bisection = (f.bisection_steps * (f.random_points + 4)) as f64;
+        designs as f64
+            * (buildings * (sampled_loop + spread_steps as f64 * step) + bisection * sampled_loop)
+    });
+    let ops = crate::budget::OPS_PER_SECOND;
+    Cost {
+        runs: runs / ops,
+        fragility: fragility / ops,
+    }
 }

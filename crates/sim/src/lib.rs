@@ -78,6 +78,7 @@ mod report;
 mod rosenbrock;
 mod sampled;
 mod second_order;
+mod simulate_second_order;
 mod skyline;
 
 pub use actuator::{
@@ -113,6 +114,7 @@ pub use report::{LsimMethod, LsimPath, LsimReport, ModalReport};
 pub use rosenbrock::{rosenbrock, RosenbrockOptions, ROSENBROCK_RTOL};
 pub use sampled::{SampledLoop, SampledOptions};
 pub use second_order::{
-    absolute_acceleration_rows, simulate_second_order, Coordinates, SecondOrderMethod,
-    SecondOrderOptions, SecondOrderOutputs, SecondOrderRun, SecondOrderSystem,
+    absolute_acceleration_rows, Coordinates, SecondOrderMethod, SecondOrderOptions,
+    SecondOrderOutputs, SecondOrderRun, SecondOrderSystem,
 };
+pub use simulate_second_order::simulate_second_order;

@@ -20,8 +20,14 @@ fn bench(c: &mut Criterion) {
     });
     // a plan's run: the stepping and the outputs, the modal analysis done beforehand
     for (id, m) in [
-        ("newmark_plan_run_291dof_10001steps", SecondOrderMethod::AVERAGE_ACCELERATION),
-        ("exact_plan_run_291dof_10001steps", SecondOrderMethod::ExactFoh),
+        (
+            "newmark_plan_run_291dof_10001steps",
+            SecondOrderMethod::AVERAGE_ACCELERATION,
+        ),
+        (
+            "exact_plan_run_291dof_10001steps",
+            SecondOrderMethod::ExactFoh,
+        ),
     ] {
         let p = plan(&cs, m).expect("the plan builds");
         g.bench_function(id, |b| b.iter(|| run_plan(&cs, &p).unwrap()));

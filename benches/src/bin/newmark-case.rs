@@ -12,10 +12,10 @@
 
 use std::time::Duration;
 
+use faer::Par;
 use plumb_benches::json::mat_json;
 use plumb_benches::newmark_case::{case, plan, run, run_plan, DT};
 use plumb_benches::timing::median_time;
-use faer::Par;
 use plumb_dense::generalized_eigen;
 use plumb_sim::SecondOrderMethod;
 use serde_json::{json, Map, Value};

@@ -887,7 +887,8 @@ fn read_points(path: &Path, name: &str, scale: f64, duration: f64) -> Result<Vec
 
 /// Single-core seconds of a general-building experiment, by part (an order-of-magnitude
 /// estimate with the shear building's rules, crate::budget: a run step on n degrees of freedom
-/// `4 n^2`, a sampled loop of order q (a matrix exponential and an eigenproblem) `25 q^3`).
+/// `4 n^2`, a sampled loop of order q (a matrix exponential and an eigenproblem) `2 q^3`,
+/// calibrated on the benchmark frame: about 0.3 s of one core at q = 602).
 #[derive(Debug, Clone, Copy)]
 struct Cost {
     runs: f64,
@@ -912,7 +913,7 @@ fn estimate_seconds(
     let n = ndof as f64;
     let step = 4.0 * n * n;
     let q = 2.0 * n + 2.0 * modes as f64;
-    let sampled_loop = 25.0 * q * q * q;
+    let sampled_loop = 2.0 * q * q * q;
     let runs = controllers as f64 * case_steps * step + 2.0 * designs as f64 * sampled_loop;
     let fragility = fragility.map_or(0.0, |f| {
         let buildings = (f.buildings + f.random_points + 4) as f64;

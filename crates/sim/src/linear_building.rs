@@ -25,8 +25,8 @@
 use plumb_structure::Building;
 
 use crate::plastic_frame::{
-    dot, history_responses, matrix_profile, to_skyline, EnergyBalance, FloorRecorder, FrameControl,
-    FrameResponses, FrameState,
+    dot, held_forces, history_responses, matrix_profile, to_skyline, EnergyBalance, FloorRecorder,
+    FrameControl, FrameResponses, FrameState,
 };
 use crate::{IntegrationFailure, SimError};
 
@@ -274,24 +274,14 @@ pub fn simulate_linear_building(
         // control forces from the state at the sample, held to the next
         if k > 0 {
             if let Some(ctl) = control.as_deref_mut() {
-                fc.fill(0.0);
-                ctl.forces(
-                    &FrameState {
-                        t: k as f64 * dt,
-                        u: &u0,
-                        v: &v0,
-                        a: &a0,
-                        ag: ag[k],
-                    },
-                    &mut fc,
-                )?;
-                if let Some(i) = fc.iter().position(|x| !x.is_finite()) {
-                    return Err(SimError::NonFinite {
-                        what: "control force",
-                        channel: i,
-                        sample: k,
-                    });
-                }
+                let state = FrameState {
+                    t: k as f64 * dt,
+                    u: &u0,
+                    v: &v0,
+                    a: &a0,
+                    ag: ag[k],
+                };
+                held_forces(ctl, &state, k, &mut fc)?;
             }
         }
         for s in 0..opts.substeps {

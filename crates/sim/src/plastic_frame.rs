@@ -63,6 +63,27 @@ where
     }
 }
 
+/// The forces `ctl` holds from sample `k` (`fc` zeroed first, then filled from `state`); a
+/// non-finite force is an error. The sample step of both loops that take a [`FrameControl`]
+/// (this module's and [`crate::simulate_linear_building`]).
+pub(crate) fn held_forces(
+    ctl: &mut dyn FrameControl,
+    state: &FrameState<'_>,
+    k: usize,
+    fc: &mut [f64],
+) -> Result<(), SimError> {
+    fc.fill(0.0);
+    ctl.forces(state, fc)?;
+    match fc.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(SimError::NonFinite {
+            what: "control force",
+            channel: i,
+            sample: k,
+        }),
+        None => Ok(()),
+    }
+}
+
 /// Options of [`simulate_plastic_frame`].
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
@@ -586,24 +607,14 @@ pub fn simulate_plastic_frame(
         // control forces from the state at the sample, held to the next
         if k > 0 {
             if let Some(ctl) = control.as_deref_mut() {
-                fc.fill(0.0);
-                ctl.forces(
-                    &FrameState {
-                        t: k as f64 * dt,
-                        u: &u0,
-                        v: &v0,
-                        a: &a0,
-                        ag: ag[k],
-                    },
-                    &mut fc,
-                )?;
-                if let Some(i) = fc.iter().position(|x| !x.is_finite()) {
-                    return Err(SimError::NonFinite {
-                        what: "control force",
-                        channel: i,
-                        sample: k,
-                    });
-                }
+                let state = FrameState {
+                    t: k as f64 * dt,
+                    u: &u0,
+                    v: &v0,
+                    a: &a0,
+                    ag: ag[k],
+                };
+                held_forces(ctl, &state, k, &mut fc)?;
             }
         }
         for s in 0..opts.substeps {

@@ -267,19 +267,7 @@ impl Building {
                 });
             }
         }
-        if !damping.is_finite() {
-            return Err(StructureError::NonFinite {
-                what: "damping factor",
-                index: 1,
-            });
-        }
-        if damping < 0.0 {
-            return Err(StructureError::Negative {
-                what: "damping factor",
-                index: 1,
-                value: damping,
-            });
-        }
+        check_damping_factor(damping)?;
         let mut b = self.clone();
         b.m = &self.m * faer::Scale(mass);
         b.k = &self.k * faer::Scale(stiffness);
@@ -433,6 +421,25 @@ fn check_floors(floors: &[Floor], n: usize) -> Result<(), StructureError> {
                 index: i + 1,
             });
         }
+    }
+    Ok(())
+}
+
+/// A factor on the damping matrix: finite and non-negative (the scaled buildings' rule,
+/// [`Building::scaled`] and `ShearBuilding::scaled`).
+pub(crate) fn check_damping_factor(damping: f64) -> Result<(), StructureError> {
+    if !damping.is_finite() {
+        return Err(StructureError::NonFinite {
+            what: "damping factor",
+            index: 1,
+        });
+    }
+    if damping < 0.0 {
+        return Err(StructureError::Negative {
+            what: "damping factor",
+            index: 1,
+            value: damping,
+        });
     }
     Ok(())
 }

@@ -39,6 +39,7 @@
 use faer::Mat;
 use plumb_lti::StateSpace;
 
+use crate::general::check_damping_factor;
 use crate::la::check_list;
 use crate::{
     Actuators, Damping, Sensor, SensorKind, ShearBuilding, StructuralModel, StructureError,
@@ -313,19 +314,7 @@ impl ShearBuilding {
                 });
             }
         }
-        if !damping.is_finite() {
-            return Err(StructureError::NonFinite {
-                what: "damping factor",
-                index: 1,
-            });
-        }
-        if damping < 0.0 {
-            return Err(StructureError::Negative {
-                what: "damping factor",
-                index: 1,
-                value: damping,
-            });
-        }
+        check_damping_factor(damping)?;
         let times =
             |v: &[f64], f: &[f64]| -> Vec<f64> { v.iter().zip(f).map(|(a, b)| a * b).collect() };
         ShearBuilding::from_stories(&times(&m, mass), &times(&k, stiffness), self.heights())?

@@ -107,8 +107,10 @@ def hinfnorm(sys: Any, tol: float = 1e-9) -> HinfNormResult:
     """H-infinity norm of a stable continuous-time system (MATLAB's ``hinfnorm``):
     ``gpeak, fpeak = hinfnorm(sys)``, ``gpeak = sigma_max(G(j fpeak))``, a lower bound within
     the relative tolerance ``tol`` of the norm; attributes ``lower`` (= gpeak) and ``upper``
-    (a level certified to exceed the norm) bound it (Bruinsma-Steinbuch 1990). An unstable
-    system has an infinite norm (``stable = False``, fpeak None)."""
+    (a level certified to exceed the norm) bound it (Bruinsma-Steinbuch 1990); ``upper_basis``
+    says what ``upper`` rests on: ``"level_test"`` or ``"exact"`` (a proof), or
+    ``"flat_band_sampling"`` (a nearly all-pass band where it rests on sampling, not a proof).
+    An unstable system has an infinite norm (``stable = False``, fpeak None)."""
     out = _plumb.hinfnorm(as_arrays(sys, "sys"), float(tol))
     return HinfNormResult(
         (out["lower"], out["peak_frequency"]),
@@ -117,6 +119,7 @@ def hinfnorm(sys: Any, tol: float = 1e-9) -> HinfNormResult:
         stable=out["stable"],
         rel_tol=out["rel_tol"],
         iterations=out["iterations"],
+        upper_basis=out["upper_basis"],
     )
 
 

@@ -1,7 +1,7 @@
 //! State-space operations of plumb-lti: poles, the lower LFT, `balred`, `hsvd`, `c2d`, the
 //! H2 and H-infinity norms.
 
-use plumb_lti::{BalredMethod, LtiError, ReducedOrder, StateSpace};
+use plumb_lti::{BalredMethod, LtiError, ReducedOrder, StateSpace, UpperBoundBasis};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -166,6 +166,9 @@ pub struct NormInterval {
     pub upper: f64,
     pub peak_frequency: f64,
     pub iterations: usize,
+    /// What `upper` rests on: "exact", "level_test" (a proof), "flat_band_sampling" (not a
+    /// proof: plumb-lti `UpperBoundBasis`) or "none".
+    pub upper_basis: &'static str,
 }
 
 pub fn hinf_interval(s: &StateSpace, rel_tol: f64) -> Result<NormInterval, LtiError> {
@@ -175,6 +178,12 @@ pub fn hinf_interval(s: &StateSpace, rel_tol: f64) -> Result<NormInterval, LtiEr
         upper: h.upper_bound.max(h.norm),
         peak_frequency: h.peak_frequency,
         iterations: h.iterations,
+        upper_basis: match h.upper_bound_basis {
+            UpperBoundBasis::Exact => "exact",
+            UpperBoundBasis::LevelTest => "level_test",
+            UpperBoundBasis::FlatBandSampling { .. } => "flat_band_sampling",
+            _ => "none",
+        },
     })
 }
 
@@ -202,6 +211,7 @@ pub fn hinfnorm<'py>(
             d.set_item("upper", n.upper)?;
             d.set_item("peak_frequency", n.peak_frequency)?;
             d.set_item("iterations", n.iterations)?;
+            d.set_item("upper_basis", n.upper_basis)?;
             d.set_item("stable", true)?;
         }
         None => {
@@ -209,6 +219,7 @@ pub fn hinfnorm<'py>(
             d.set_item("upper", f64::INFINITY)?;
             d.set_item("peak_frequency", py.None())?;
             d.set_item("iterations", 0)?;
+            d.set_item("upper_basis", "none")?;
             d.set_item("stable", false)?;
         }
     }

@@ -116,6 +116,8 @@ def test_norms_first_and_second_order():
     g = plumb.ss([[-a]], [[1.0]], [[k]], [[0.0]])
     gpeak, fpeak = h = plumb.hinfnorm(g)
     assert gpeak == pytest.approx(k / a, rel=1e-12) and h.lower <= k / a * (1 + 1e-12) <= h.upper * (1 + 1e-12)
+    # a first-order roll-off is not flat: the upper bound is the level test's proof
+    assert h.upper_basis == "level_test"
     assert plumb.norm(g, 2) == pytest.approx(k / math.sqrt(2 * a), rel=1e-12)
     zeta, wn = 0.05, 7.0
     g2 = plumb.ss([[0.0, 1.0], [-wn**2, -2 * zeta * wn]], [[0.0], [wn**2]], [[1.0, 0.0]], [[0.0]])

@@ -62,7 +62,8 @@
 //! Where `sigma_max` stays within 1e-4 of the lower bound beside the peak, a level within 1e-4
 //! of it is returned as certified only after a flat-peak guard has sampled the band and
 //! maximised locally from the best sample without reaching the level (`Prepared::flat_guard`):
-//! there the upper bound rests on that sampling, not on a proof.
+//! there the upper bound rests on that sampling, not on a proof, and the result says so
+//! ([`HinfNorm::upper_bound_basis`], `LevelTest::Below`'s `basis`: [`UpperBoundBasis`]).
 
 use faer::{c64, Mat};
 use plumb_dense::{all_finite, blocks, eye, mul, mul3, singular_values, Lu, Parallelism};
@@ -157,6 +158,54 @@ impl std::fmt::Display for GapLimit {
     }
 }
 
+/// What a certified upper bound of an H-infinity norm, or a level test's `Below`, rests on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum UpperBoundBasis {
+    /// No upper bound was certified (`upper_bound` infinite or not computed).
+    None,
+    /// The value is exact: a system without states, inputs or outputs (its norm is
+    /// `sigma_max(D)`), or the zero system.
+    Exact,
+    /// The level test: H(upper bound) has no imaginary eigenvalue, and `sigma_max` is not flat
+    /// beside the peak (a proof for the system within the eigensolver's backward error).
+    LevelTest,
+    /// `sigma_max` stays within 1e-4 of the lower bound over the band `[low, high]` (rad/s)
+    /// beside the peak, where the level test's eigenvalues are not reliable (module docs): the
+    /// bound rests there on the flat-peak guard's sampling and local maximisation finding no
+    /// point at the level, not on a proof.
+    FlatBandSampling { low: f64, high: f64 },
+}
+
+impl UpperBoundBasis {
+    /// Whether the bound is a proof (exact, or the level test outside a flat band).
+    pub fn is_proof(&self) -> bool {
+        matches!(self, Self::Exact | Self::LevelTest)
+    }
+
+    /// The basis of a level test's `Below` verdict: the flat band its guard sampled, if any.
+    fn of_level(band: Option<(f64, f64)>) -> Self {
+        band.map_or(Self::LevelTest, |(low, high)| Self::FlatBandSampling {
+            low,
+            high,
+        })
+    }
+}
+
+impl std::fmt::Display for UpperBoundBasis {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::None => write!(f, "no certified upper bound"),
+            Self::Exact => write!(f, "exact"),
+            Self::LevelTest => write!(f, "the structure-preserving level test"),
+            Self::FlatBandSampling { low, high } => write!(
+                f,
+                "sampling of the flat band {low:.3e}-{high:.3e} rad/s (not a proof there)"
+            ),
+        }
+    }
+}
+
 /// The H-infinity norm `sup_w sigma_max(G(jw))` as an interval `[lower_bound, upper_bound]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HinfNorm {
@@ -181,6 +230,8 @@ pub struct HinfNorm {
     pub target_gap: f64,
     /// Why `rel_gap` exceeds `target_gap` (`None`: it does not).
     pub gap_limit: Option<GapLimit>,
+    /// What `upper_bound` rests on: a proof, or the flat-peak guard's sampling of a flat band.
+    pub upper_bound_basis: UpperBoundBasis,
 }
 
 impl HinfNorm {
@@ -194,6 +245,7 @@ impl HinfNorm {
             rel_gap: 0.0,
             target_gap,
             gap_limit: None,
+            upper_bound_basis: UpperBoundBasis::Exact,
         }
     }
 }
@@ -283,8 +335,9 @@ impl LevelHamiltonian {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub enum LevelTest {
-    /// Certified: `sigma_max(D) < gamma` and H(gamma) has no imaginary eigenvalue.
-    Below,
+    /// Certified: `sigma_max(D) < gamma` and H(gamma) has no imaginary eigenvalue; `basis`
+    /// says whether a flat band's sampling carries the verdict ([`UpperBoundBasis`]).
+    Below { basis: UpperBoundBasis },
     /// A witness: `sigma_max(G(j frequency)) = sigma >= gamma` (`frequency` infinite for
     /// `sigma_max(D) >= gamma`).
     Above { sigma: f64, frequency: f64 },
@@ -490,20 +543,39 @@ impl Prepared {
     }
 }
 
+/// What the flat-peak guard found: the flat band it sampled (`None`: `sigma_max` is not flat
+/// beside the peak, the guard did not run) and the best point above the lower bound in it.
+#[derive(Debug, Clone, Copy)]
+struct FlatGuard {
+    band: Option<(f64, f64)>,
+    witness: Option<(f64, f64)>,
+}
+
+impl FlatGuard {
+    const NOT_FLAT: Self = Self {
+        band: None,
+        witness: None,
+    };
+}
+
 impl Prepared {
     /// The flat-peak guard as the standalone level test runs it at a level whose scan shows
     /// no crossing (`best` the best evaluation of the scan's candidates, with its frequency): anchored at that
     /// candidate or at w = 0, whichever is higher, with the smallest pole modulus as the probe
-    /// scale of a peak at w = 0. Returns a witness `sigma >= gamma` if one is found.
+    /// scale of a peak at w = 0. Returns the guard's band and a witness `sigma >= gamma` if one
+    /// is found.
     fn level_guard(
         &self,
         gamma: f64,
         scan: &Scan,
         best: (f64, f64),
-    ) -> Result<Option<(f64, f64)>, LtiError> {
+    ) -> Result<FlatGuard, LtiError> {
         let s0 = self.sigma(0.0)?;
         if s0 >= gamma {
-            return Ok(Some((s0, 0.0)));
+            return Ok(FlatGuard {
+                band: None,
+                witness: Some((s0, 0.0)),
+            });
         }
         self.level_guard_from(gamma, scan, best, s0)
     }
@@ -515,11 +587,13 @@ impl Prepared {
         scan: &Scan,
         best: (f64, f64),
         s0: f64,
-    ) -> Result<Option<(f64, f64)>, LtiError> {
+    ) -> Result<FlatGuard, LtiError> {
         let (lb, peak) = if best.0 > s0 { best } else { (s0, 0.0) };
-        Ok(self
-            .flat_guard(gamma, lb, peak, scan, self.slow)?
-            .filter(|&(s, _)| s >= gamma))
+        let g = self.flat_guard(gamma, lb, peak, scan, self.slow)?;
+        Ok(FlatGuard {
+            band: g.band,
+            witness: g.witness.filter(|&(s, _)| s >= gamma),
+        })
     }
 
     /// The flat-peak guard of a certification (module docs): where `sigma_max` stays within
@@ -531,8 +605,8 @@ impl Prepared {
     /// the peak while `sigma_max` stays within `FLAT_REL`; `sigma_max` is evaluated at
     /// `FLAT_SAMPLES` points spread over it (a band from w = 0: on a log grid of
     /// `FLAT_PER_OCTAVE` points an octave, with w = 0 and the probes) and at the frequencies of
-    /// the level's eigenvalues inside it, and maximised locally from the best. Returns a point above `lb` if one is
-    /// found.
+    /// the level's eigenvalues inside it, and maximised locally from the best. Returns the band
+    /// it sampled (none where `sigma_max` is not flat) and a point above `lb` if one is found.
     fn flat_guard(
         &self,
         gamma: f64,
@@ -540,13 +614,13 @@ impl Prepared {
         peak: f64,
         scan: &Scan,
         min_pole: f64,
-    ) -> Result<Option<(f64, f64)>, LtiError> {
+    ) -> Result<FlatGuard, LtiError> {
         // a level well above the lower bound is not threatened by a hidden bump of a flat band
         if gamma > lb * (1.0 + FLAT_REL)
             || !peak.is_finite()
             || !(min_pole > 0.0 && min_pole.is_finite())
         {
-            return Ok(None);
+            return Ok(FlatGuard::NOT_FLAT);
         }
         let floor = lb * (1.0 - FLAT_REL);
         let (p1, p2) = if peak > 0.0 {
@@ -555,7 +629,7 @@ impl Prepared {
             (0.5 * min_pole, min_pole)
         };
         if self.sigma(p1)? < floor || self.sigma(p2)? < floor {
-            return Ok(None);
+            return Ok(FlatGuard::NOT_FLAT);
         }
         // the band where sigma stays within FLAT_REL of lb, by steps of 2
         let mut lo = if peak > 0.0 { peak } else { 0.0 };
@@ -621,8 +695,12 @@ impl Prepared {
         let k = (0..points.len())
             .max_by(|&a, &b| values[a].total_cmp(&values[b]))
             .expect("the band has points");
+        let band = Some((lo, hi));
         if values[k].partial_cmp(&lb) != Some(Ordering::Greater) {
-            return Ok(None);
+            return Ok(FlatGuard {
+                band,
+                witness: None,
+            });
         }
         let a = if k > 0 { points[k - 1] } else { points[k] };
         let b = if k + 1 < points.len() {
@@ -635,7 +713,10 @@ impl Prepared {
         } else {
             (values[k], points[k])
         };
-        Ok(Some(best))
+        Ok(FlatGuard {
+            band,
+            witness: Some(best),
+        })
     }
 }
 
@@ -979,6 +1060,7 @@ impl StateSpace {
         // the earlier interval's peak (re-evaluated: the lower bound stays attained) and its
         // certified upper bound
         let mut known_upper = f64::INFINITY;
+        let mut known_basis = UpperBoundBasis::None;
         let mut guarded = f64::NAN;
         if let Some(h) = warm {
             if h.peak_frequency.is_finite() && h.peak_frequency >= 0.0 {
@@ -994,6 +1076,7 @@ impl StateSpace {
             }
             if h.upper_bound.is_finite() && h.upper_bound >= lb {
                 known_upper = h.upper_bound;
+                known_basis = h.upper_bound_basis;
             }
         }
         if lb == 0.0 {
@@ -1015,6 +1098,7 @@ impl StateSpace {
             } else {
                 None
             },
+            upper_bound_basis: known_basis,
         };
         // no certified upper bound: the attained lower bound and why
         let uncertified = |lb: f64, peak: f64, iter: usize, gap_limit: Option<GapLimit>| HinfNorm {
@@ -1026,6 +1110,7 @@ impl StateSpace {
             rel_gap: f64::INFINITY,
             target_gap: rel_tol,
             gap_limit,
+            upper_bound_basis: UpperBoundBasis::None,
         };
         // the level to test reached the caller's cap: no certified bound below it
         let at_cap = |lb: f64, peak: f64, iter: usize| {
@@ -1084,9 +1169,9 @@ impl StateSpace {
                     guards += 1;
                     prep.flat_guard(gamma, lb, peak, &scan, min_pole)?
                 } else {
-                    None
+                    FlatGuard::NOT_FLAT
                 };
-                if let Some((s, w)) = guard {
+                if let Some((s, w)) = guard.witness {
                     // the flat band hides a higher point: no certificate at this level
                     lb = s;
                     peak = w;
@@ -1095,7 +1180,8 @@ impl StateSpace {
                 // the certificate is the standalone level test's verdict at this very level
                 // (its guard anchored at w = 0 as well, whatever the budget above): a witness
                 // at or above gamma there means the eigenvalues missed a crossing
-                if let Some((s, w)) = prep.level_guard(gamma, &scan, (best, w))? {
+                let level = prep.level_guard(gamma, &scan, (best, w))?;
+                if let Some((s, w)) = level.witness {
                     lb = s;
                     peak = w;
                     continue;
@@ -1111,6 +1197,7 @@ impl StateSpace {
                     target_gap: rel_tol,
                     // the gap aimed at, not rel_gap (which rounds to a few ulps above it)
                     gap_limit: if gap > rel_tol { limit } else { None },
+                    upper_bound_basis: UpperBoundBasis::of_level(level.band.or(guard.band)),
                 });
             }
             // crossings, but no evaluation reaches the level: not resolved at this gap
@@ -1134,6 +1221,7 @@ impl StateSpace {
             rel_gap: f64::INFINITY,
             target_gap: rel_tol,
             gap_limit: Some(GapLimit::IterationBudget),
+            upper_bound_basis: UpperBoundBasis::None,
         })
     }
 
@@ -1171,7 +1259,9 @@ impl StateSpace {
                 singular_values(self.d.as_ref(), par).map_err(numerical("singular values of D"))?;
             let s = sv.first().copied().unwrap_or(0.0);
             return Ok(if s < gamma {
-                LevelTest::Below
+                LevelTest::Below {
+                    basis: UpperBoundBasis::Exact,
+                }
             } else {
                 LevelTest::Above {
                     sigma: s,
@@ -1213,12 +1303,15 @@ impl StateSpace {
             let lb = if best > s0 { best } else { s0 };
             return Ok(LevelTest::Unresolved { best_sigma: lb });
         }
-        match prep.level_guard_from(gamma, &scan, (best, w), s0)? {
+        let guard = prep.level_guard_from(gamma, &scan, (best, w), s0)?;
+        match guard.witness {
             Some((s, w)) => Ok(LevelTest::Above {
                 sigma: s,
                 frequency: w,
             }),
-            None => Ok(LevelTest::Below),
+            None => Ok(LevelTest::Below {
+                basis: UpperBoundBasis::of_level(guard.band),
+            }),
         }
     }
 
@@ -1290,8 +1383,11 @@ mod tests {
             all: Vec::new(),
             eig: Vec::new(),
         };
-        let witness = prep.level_guard(level, &empty, (s0, 0.0)).unwrap();
-        let (s, w) = witness.expect("the guard finds the rise above the level");
+        let guard = prep.level_guard(level, &empty, (s0, 0.0)).unwrap();
+        assert!(guard.band.is_some(), "the band is flat");
+        let (s, w) = guard
+            .witness
+            .expect("the guard finds the rise above the level");
         assert!(
             s >= level && s <= peak * (1.0 + 1e-13),
             "{s} at {w}; sweep {peak} at {at}"
@@ -1327,6 +1423,8 @@ mod tests {
             "{a:?}"
         );
         assert_eq!(a.lower_bound, a.norm);
+        // a resonant peak, not a flat band: the bound is the level test's proof
+        assert_eq!(a.upper_bound_basis, UpperBoundBasis::LevelTest);
         // the second mode adds at most |1 / (400 - w^2 + 4 j w)| ~ 1 / 391 at w ~ 3
         let single = 1.0 / (2.0 * z1 * (1.0 - z1 * z1).sqrt());
         assert!(
@@ -1343,5 +1441,55 @@ mod tests {
             sys.hinf_norm_with_poles(&poles[..3], 1e-9),
             Err(LtiError::InvalidArgument { what: "poles", .. })
         ));
+    }
+
+    /// A flat band with no hidden rise: `1 + eps / (s + 1)` (peak `1 + eps` at w = 0, falling
+    /// monotonically) in series with an all-pass of real poles from 0.1 to 1e6 rad/s, flat to
+    /// 1e-7 over eight decades. The interval holds the closed-form norm `1 + eps`, and its upper
+    /// bound says it rests on the flat band's sampling, not on a proof; `1 + 1 / (s + 1)` (norm
+    /// 2 at w = 0, not flat) is certified by the level test alone.
+    #[test]
+    fn a_flat_band_bound_says_it_rests_on_sampling() {
+        let eps = 1e-7;
+        let mut sys = StateSpace::new(mat![[-1.0]], mat![[1.0]], mat![[eps]], mat![[1.0]]).unwrap();
+        for i in 0..8 {
+            let p = 0.1 * 1e7_f64.powf(i as f64 / 7.0);
+            let ap = StateSpace::new(mat![[-p]], mat![[1.0]], mat![[-2.0 * p]], mat![[1.0]]);
+            sys = sys.series(&ap.unwrap()).unwrap();
+        }
+        let exact = 1.0 + eps;
+        let a = sys.hinf_norm().unwrap();
+        assert!(
+            a.norm <= exact * (1.0 + 1e-15) && a.norm >= exact * (1.0 - 1e-14),
+            "{a:?}"
+        );
+        assert!(a.upper_bound >= exact, "{a:?}");
+        assert!(
+            matches!(a.upper_bound_basis, UpperBoundBasis::FlatBandSampling { low, high }
+                if low == 0.0 && high > 1e3),
+            "{:?}",
+            a.upper_bound_basis
+        );
+        assert!(!a.upper_bound_basis.is_proof());
+        // the standalone level test at the certified level says the same
+        assert!(matches!(
+            sys.hinf_level_test(a.upper_bound).unwrap(),
+            LevelTest::Below {
+                basis: UpperBoundBasis::FlatBandSampling { .. }
+            }
+        ));
+        let steep = StateSpace::new(mat![[-1.0]], mat![[1.0]], mat![[1.0]], mat![[1.0]]).unwrap();
+        let b = steep.hinf_norm().unwrap();
+        assert!((b.norm - 2.0).abs() <= 1e-15, "{b:?}");
+        assert_eq!(b.upper_bound_basis, UpperBoundBasis::LevelTest);
+        let gain = StateSpace::new(
+            Mat::zeros(0, 0),
+            Mat::zeros(0, 1),
+            Mat::zeros(1, 0),
+            mat![[2.0]],
+        )
+        .unwrap();
+        let g = gain.hinf_norm().unwrap();
+        assert_eq!((g.norm, g.upper_bound_basis), (2.0, UpperBoundBasis::Exact));
     }
 }

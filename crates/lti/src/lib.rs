@@ -59,7 +59,7 @@ pub use discretise::{Discrete, Foh};
 pub use error::LtiError;
 pub use expm::expm;
 pub use freq::FrequencyResponse;
-pub use hinf::{GapLimit, HinfNorm, LevelHamiltonian, LevelTest, HINF_TARGET_GAP};
+pub use hinf::{GapLimit, HinfNorm, LevelHamiltonian, LevelTest, UpperBoundBasis, HINF_TARGET_GAP};
 pub use plant::Partitioned;
 pub use poles::{stable_abscissa, STABILITY_MARGIN};
 pub use sampled::{check_record_duration, stable_radius, SampledClosedLoop};

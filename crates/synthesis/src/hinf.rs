@@ -121,7 +121,9 @@ use plumb_dense::{
     cols, eye, hcat, inverse_checked as inv, mul, mul3, rows, scaled as scale, sigma_max,
     submatrix as block, symmetrise as sym, transposed as t, vcat, Parallelism,
 };
-use plumb_lti::{stable_abscissa, well_posed_loop, HinfNorm, LevelTest, StateSpace};
+use plumb_lti::{
+    stable_abscissa, well_posed_loop, HinfNorm, LevelTest, StateSpace, UpperBoundBasis,
+};
 use plumb_riccati::{care_with, CareOptions};
 
 use crate::checks::check_all;
@@ -722,7 +724,10 @@ fn verify_level(
     } else {
         None
     };
-    let certified_below = matches!(test, Some(LevelTest::Below));
+    let certified_below = match test {
+        Some(LevelTest::Below { basis }) => Some((level, basis)),
+        _ => None,
+    };
     // a controller whose closed loop attains `cap` (the search's best certified level) cannot
     // certify a lower level: rejected on the witness, without an interval
     if let Some(LevelTest::Above { sigma, frequency }) = test {
@@ -743,17 +748,18 @@ fn verify_level(
             if c >= cap {
                 break;
             }
-            if let Ok(LevelTest::Below) = cl.hinf_level_test_with_poles(c, &poles) {
+            if let Ok(LevelTest::Below { basis }) = cl.hinf_level_test_with_poles(c, &poles) {
                 d.achieved_upper_bound = Some(c);
                 d.failure = Some(LevelFailure::NormAboveGamma { achieved: c });
                 let mut achieved = no_norm();
                 achieved.upper_bound = c;
-                let acc = accepted(n, rl, k, cl, poles, achieved, Some(c));
+                achieved.upper_bound_basis = basis;
+                let acc = accepted(n, rl, k, cl, poles, achieved, Some((c, basis)));
                 return (d, Some(acc));
             }
         }
     }
-    let achieved = if full && !certified_below {
+    let achieved = if full && certified_below.is_none() {
         match full_norm_with_poles(&cl, &poles, search_gap(opts), cap) {
             Ok(v) if v.upper_bound.is_infinite() && cap.is_finite() => {
                 // the interval reached the best certified level before certifying one below
@@ -773,7 +779,7 @@ fn verify_level(
     } else {
         no_norm()
     };
-    if certified_below {
+    if certified_below.is_some() {
         d.achieved_upper_bound = Some(level);
     }
     if achieved.norm.is_finite() {
@@ -785,15 +791,7 @@ fn verify_level(
             });
         }
     }
-    let acc = accepted(
-        n,
-        rl,
-        k,
-        cl,
-        poles,
-        achieved,
-        certified_below.then_some(level),
-    );
+    let acc = accepted(n, rl, k, cl, poles, achieved, certified_below);
     (d, Some(acc))
 }
 
@@ -810,7 +808,7 @@ fn accepted(
     cl: StateSpace,
     poles: Vec<c64>,
     achieved: HinfNorm,
-    certified_below: Option<f64>,
+    certified_below: Option<(f64, UpperBoundBasis)>,
 ) -> Accepted {
     let s = &n.state_scale;
     let unscale =
@@ -852,7 +850,7 @@ fn certified_level(norm: f64, norm_slack: f64) -> f64 {
 /// hinf: 9.96 M of 66.3 M).
 fn finish_level(acc: &mut Accepted, gamma: f64, opts: &HinfOptions) -> Result<f64, LevelFailure> {
     if acc.achieved.norm.is_nan() {
-        if let Some(c) = acc.certified_below {
+        if let Some((c, _)) = acc.certified_below {
             return Ok(gamma.max(certified_level(c, opts.norm_slack)));
         }
         attach_interval(acc, gamma * (1.0 + opts.norm_slack))
@@ -881,6 +879,7 @@ pub(crate) fn attach_interval(acc: &mut Accepted, level: f64) -> Result<(), Stri
     if earlier.norm.is_finite() {
         if earlier.upper_bound < hn.upper_bound {
             hn.upper_bound = earlier.upper_bound;
+            hn.upper_bound_basis = earlier.upper_bound_basis;
         }
         if earlier.norm > hn.norm {
             hn.norm = earlier.norm;
@@ -890,8 +889,9 @@ pub(crate) fn attach_interval(acc: &mut Accepted, level: f64) -> Result<(), Stri
         hn.rel_gap = hn.upper_bound / hn.norm - 1.0;
     }
     match acc.certified_below {
-        Some(c) if c <= level && hn.upper_bound > c && hn.norm <= c => {
+        Some((c, basis)) if c <= level && hn.upper_bound > c && hn.norm <= c => {
             hn.upper_bound = c;
+            hn.upper_bound_basis = basis;
             hn.rel_gap = c / hn.norm - 1.0;
         }
         _ => hn = certify_at(&acc.closed_loop, &acc.poles, hn, level),
@@ -942,7 +942,7 @@ fn iterate_verified(
                     d.achieved_norm = Some(it.best.achieved.norm);
                     d.achieved_upper_bound = Some(it.best.achieved.upper_bound);
                 } else if d.gamma == it.gamma_opt {
-                    d.achieved_upper_bound = it.best.certified_below;
+                    d.achieved_upper_bound = it.best.certified_below.map(|(c, _)| c);
                 }
             }
             it.gamma_opt = c;

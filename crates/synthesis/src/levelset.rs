@@ -47,7 +47,7 @@ pub(crate) fn below_level(
         .hinf_level_test_with_poles(gamma, poles)
         .map_err(|e| e.to_string())?
     {
-        plumb_lti::LevelTest::Below => Ok(LevelTest::Below),
+        plumb_lti::LevelTest::Below { .. } => Ok(LevelTest::Below),
         plumb_lti::LevelTest::Above { sigma, .. } => Ok(LevelTest::Above { sigma }),
         _ => Ok(LevelTest::Unresolved),
     }

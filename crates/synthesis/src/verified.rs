@@ -4,7 +4,7 @@
 //! apply. Below both, so that they import it and not each other.
 
 use faer::{c64, Mat};
-use plumb_lti::{HinfNorm, LevelTest, StateSpace, HINF_TARGET_GAP};
+use plumb_lti::{HinfNorm, LevelTest, StateSpace, UpperBoundBasis, HINF_TARGET_GAP};
 use plumb_riccati::RiccatiError;
 
 /// Why a level was rejected.
@@ -109,8 +109,9 @@ pub(crate) struct Accepted {
     pub closed_loop: StateSpace,
     /// The closed-loop norm's interval; `norm` NaN until computed.
     pub achieved: HinfNorm,
-    /// A level the structured level test certified the closed-loop norm below, when one did.
-    pub certified_below: Option<f64>,
+    /// A level the structured level test certified the closed-loop norm below, when one did,
+    /// with what the verdict rests on.
+    pub certified_below: Option<(f64, UpperBoundBasis)>,
     /// The closed loop's poles as `StateSpace::poles` computed them for its stability check:
     /// the norm's interval and level tests of the same closed loop reuse them (the same
     /// numbers they would compute, one eigenvalue problem of A fewer each).
@@ -133,6 +134,7 @@ pub(crate) fn no_norm() -> HinfNorm {
         rel_gap: f64::NAN,
         target_gap: FULL_NORM_TOL,
         gap_limit: None,
+        upper_bound_basis: UpperBoundBasis::None,
     }
 }
 
@@ -177,8 +179,9 @@ pub(crate) fn certify_at(cl: &StateSpace, poles: &[c64], mut hn: HinfNorm, level
     if hn.upper_bound <= level || !(hn.norm <= level) {
         return hn;
     }
-    if let Ok(LevelTest::Below) = cl.hinf_level_test_with_poles(level, poles) {
+    if let Ok(LevelTest::Below { basis }) = cl.hinf_level_test_with_poles(level, poles) {
         hn.upper_bound = level;
+        hn.upper_bound_basis = basis;
         hn.rel_gap = level / hn.norm - 1.0;
         hn.iterations += 1;
     }

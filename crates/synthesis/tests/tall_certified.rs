@@ -7,7 +7,7 @@
 //! its gamma, and a dense sweep (an independent lower bound of the norm) stays below it.
 
 use faer::Mat;
-use plumb_lti::StateSpace;
+use plumb_lti::{StateSpace, UpperBoundBasis};
 use plumb_structure::{Actuators, Damping, Sensor, ShearBuilding};
 use plumb_synthesis::{hinfsyn, Conditioning, HinfOptions};
 
@@ -69,12 +69,20 @@ fn twenty_story_controllers_are_certified_at_their_level() {
         let a = sol.achieved;
         let (s, w) = sweep(&sol.closed_loop);
         println!(
-            "{tag}: gamma_opt {:.10} gamma {:.10}, achieved [{:.10}, {:.10}] (gap {:.1e}, {:?}) at {:.4} rad/s; sweep {s:.10} at {w:.4}",
-            sol.gamma_opt, sol.gamma, a.norm, a.upper_bound, a.rel_gap, a.gap_limit, a.peak_frequency
+            "{tag}: gamma_opt {:.10} gamma {:.10}, achieved [{:.10}, {:.10}] (gap {:.1e}, {:?}; upper bound by {}) at {:.4} rad/s; sweep {s:.10} at {w:.4}",
+            sol.gamma_opt, sol.gamma, a.norm, a.upper_bound, a.rel_gap, a.gap_limit, a.upper_bound_basis, a.peak_frequency
         );
         assert!(
             a.upper_bound <= sol.gamma,
             "{tag}: certified bound above gamma"
+        );
+        // the optimal loop is nearly all-pass: the bound rests on the flat band's sampling
+        // (plumb-lti `UpperBoundBasis`), and says so, over a band that holds the peak
+        assert!(
+            matches!(a.upper_bound_basis, UpperBoundBasis::FlatBandSampling { low, high }
+                if low <= a.peak_frequency && a.peak_frequency <= high),
+            "{tag}: {:?}",
+            a.upper_bound_basis
         );
         assert!(
             s <= a.upper_bound,

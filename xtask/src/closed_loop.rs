@@ -353,6 +353,13 @@ impl RunLoop {
         }
     }
 
+    /// [`RunLoop::is_stable`], a failure to compute it an error naming the loop `name`.
+    pub fn stable_named(&self, name: &str) -> Result<bool, crate::Error> {
+        self.is_stable().map_err(|e| crate::Error::NotAvailable {
+            what: format!("{name}: eigenvalues of the closed loop: {e}"),
+        })
+    }
+
     /// The spectral radius of the sampled loop of a digital controller (stable below 1),
     /// None for a continuous controller.
     pub fn spectral_radius(&self) -> Option<Result<f64, plumb_lti::LtiError>> {

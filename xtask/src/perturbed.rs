@@ -52,14 +52,7 @@ pub fn building_model(
 
 fn stable(exp: &Experiment, d: &Designed, model: &StructuralModel) -> Result<bool, Error> {
     let lp = d.run_loop(exp, model, &exp.controllers[d.index].device)?;
-    stable_loop(&lp, &on_perturbed(exp, d))
-}
-
-/// The stability of loop `lp` named `name` in errors.
-fn stable_loop(lp: &RunLoop, name: &str) -> Result<bool, Error> {
-    lp.is_stable().map_err(|e| Error::NotAvailable {
-        what: format!("{name}: eigenvalues of the closed loop: {e}"),
-    })
+    lp.stable_named(&on_perturbed(exp, d))
 }
 
 fn on_perturbed(exp: &Experiment, d: &Designed) -> String {
@@ -85,7 +78,7 @@ impl BuildingLoop for OnSignals<'_> {
     type RunError = SimError;
 
     fn is_stable(&self) -> Result<bool, Error> {
-        stable_loop(&self.lp, &self.name)
+        self.lp.stable_named(&self.name)
     }
 
     fn peak_drifts(&self, drive: Drive) -> Result<Result<Vec<f64>, SimError>, Error> {

@@ -24,6 +24,7 @@ pub mod fragility;
 
 use serde::{Deserialize, Serialize};
 
+use plumb_assess::perturbed::{on_building, BuildingLoop, Drive, LoopOutcome};
 use plumb_excitation::Record;
 
 use crate::closed_loop::RunLoop;
@@ -237,6 +238,35 @@ fn yielding_loop(
         })
 }
 
+/// A loop under one motion at one intensity, for plumb-assess's [`on_building`] (the one rule of
+/// "stable, then run, then its peak drifts" that the Monte Carlo and the fragility check use):
+/// the ground motion alone, through the yielding building's loop where `yielding`.
+struct OnMotion<'a> {
+    lp: &'a RunLoop,
+    dt: f64,
+    ground: std::borrow::Cow<'a, [f64]>,
+    yielding: bool,
+    name: String,
+}
+
+impl BuildingLoop for OnMotion<'_> {
+    type Error = Error;
+    type RunError = plumb_sim::SimError;
+
+    fn is_stable(&self) -> Result<bool, Error> {
+        self.lp.stable_named(&self.name)
+    }
+
+    fn peak_drifts(&self, _: Drive) -> Result<Result<Vec<f64>, Self::RunError>, Error> {
+        Ok(if self.yielding {
+            self.lp
+                .yielding_peak_drifts(self.dt, &self.ground, &self.name)
+        } else {
+            self.lp.peak_drifts(self.dt, &self.ground)
+        })
+    }
+}
+
 /// Runs one unit. `loops` are the nominal closed loops (one per controller); a controller
 /// whose design failed (`design_failures`) is left out. A run that diverges or fails to
 /// integrate is a collapse at its intensity, not an error.
@@ -291,49 +321,50 @@ pub fn compute(
         } else {
             &loops[c]
         };
-        let run = || {
-            let b = u
-                .building
-                .map_or("nominal building".into(), |i| format!("sample {i}"));
-            format!("{} under `{}` ({b})", exp.controllers[c].name, rec.name)
-        };
-        let stable = lp.is_stable().map_err(|e| Error::NotAvailable {
-            what: format!("{}: eigenvalues of the closed loop: {e}", run()),
-        })?;
-        if !stable {
-            drift_ratios.push((c, None));
-            continue;
-        }
-        let failed = |e: plumb_sim::SimError| IdaPoint::failed(format!("{}: {e}", run()));
-        let values = match u.intensity {
-            None => match lp.peak_drifts(rec.dt, &rec.accel_mps2) {
-                Ok(p) => match drift_ratio(&p, heights, limit, &run()) {
-                    IdaPoint {
-                        drift_ratio: Some(r0),
-                        failure: None,
-                        ..
-                    } => plumb_assess::ida::scaled_drift_ratios(r0, im, &ida.intensities_g)
-                        .into_iter()
-                        .map(|r| IdaPoint::converged(r, limit))
-                        .collect(),
-                    failed => vec![failed; ida.intensities_g.len()],
-                },
-                // a linear loop that fails once fails at every intensity
-                Err(e) => vec![failed(e); ida.intensities_g.len()],
-            },
+        let b = u
+            .building
+            .map_or("nominal building".into(), |i| format!("sample {i}"));
+        let name = format!("{} under `{}` ({b})", exp.controllers[c].name, rec.name);
+        // the linear unit runs the motion as recorded (its drifts scale exactly), the
+        // nonlinear ones at their intensity
+        let ground = match u.intensity {
+            None => std::borrow::Cow::Borrowed(&rec.accel_mps2[..]),
             Some(j) => {
                 let s = ida.intensities_g[j] / im;
-                let g: Vec<f64> = rec.accel_mps2.iter().map(|a| a * s).collect();
-                let peaks = if ida.yielding {
-                    lp.yielding_peak_drifts(rec.dt, &g, &run())
-                } else {
-                    lp.peak_drifts(rec.dt, &g)
-                };
-                vec![match peaks {
-                    Ok(p) => drift_ratio(&p, heights, limit, &run()),
-                    Err(e) => failed(e),
-                }]
+                std::borrow::Cow::Owned(rec.accel_mps2.iter().map(|a| a * s).collect())
             }
+        };
+        let run = OnMotion {
+            lp,
+            dt: rec.dt,
+            ground,
+            yielding: ida.yielding && u.intensity.is_some(),
+            name: name.clone(),
+        };
+        // (the loop is closed already: the nominal one, or the sample's above)
+        let outcome = on_building(&(), |_| Ok(run), Drive::GroundOnly)?;
+        let failed = |e: &plumb_sim::SimError| IdaPoint::failed(format!("{name}: {e}"));
+        let points = ida.intensities_g.len();
+        let values = match (outcome, u.intensity) {
+            (LoopOutcome::Unstable, _) => {
+                drift_ratios.push((c, None));
+                continue;
+            }
+            (LoopOutcome::Peaks(p), None) => match drift_ratio(&p, heights, limit, &name) {
+                IdaPoint {
+                    drift_ratio: Some(r0),
+                    failure: None,
+                    ..
+                } => plumb_assess::ida::scaled_drift_ratios(r0, im, &ida.intensities_g)
+                    .into_iter()
+                    .map(|r| IdaPoint::converged(r, limit))
+                    .collect(),
+                failed => vec![failed; points],
+            },
+            (LoopOutcome::Peaks(p), Some(_)) => vec![drift_ratio(&p, heights, limit, &name)],
+            // a linear loop that fails once fails at every intensity
+            (LoopOutcome::RunFailed(e), None) => vec![failed(&e); points],
+            (LoopOutcome::RunFailed(e), Some(_)) => vec![failed(&e)],
         };
         drift_ratios.push((c, Some(values)));
     }

@@ -40,7 +40,9 @@
 //!   loop ([`FrameControl`]), the energy balance, and the ASCE benchmark's responses and
 //!   damage criteria J7-J10 ([`PlasticRun::responses`], [`damage_criteria`]); a building
 //!   without hinges (a user's M, C and K) in the same loop, linear:
-//!   [`simulate_linear_building`].
+//!   [`simulate_linear_building`]. The discrete map of one controller sample of that loop as
+//!   it runs (Newmark's substeps, the force held), whose spectral radius decides whether its
+//!   runs grow: [`newmark_sampled_loop`] (a plumb-lti `SampledClosedLoop`).
 //!
 //! Results are [`Histories`]: a time vector and one `Vec` per signal, with names and units.
 //!
@@ -70,6 +72,7 @@ mod matvec;
 mod modal;
 mod modal_second_order;
 mod mr_damper;
+mod newmark_loop;
 mod nonlinear;
 mod ode;
 mod plastic_frame;
@@ -101,6 +104,7 @@ pub use lsim::{lsim, lsim_with, LsimOptions, LsimPlan};
 pub use modal::ModalOptions;
 pub use modal_second_order::ModalSecondOrderPlan;
 pub use mr_damper::MrDamper;
+pub use newmark_loop::{newmark_sampled_loop, NewmarkReadings};
 pub use nonlinear::{
     inter_story_drift, inter_story_velocity, ForceLaw, NonlinearClosedLoop, NonlinearOptions,
     NonlinearRun,

@@ -435,3 +435,157 @@ fn the_frame_without_hinges_runs_as_the_elastic_frame_loop() {
     assert!(ja[6].is_some() && ja[9].is_some());
     assert!(jb[6..10].iter().all(Option::is_none), "{jb:?}");
 }
+
+/// The user building with one H-infinity design at the default sensor noise (0.01), devices
+/// that never clip (1e12 N), no fragility check, at `substeps` Newmark steps per record step
+/// (None: the field left out).
+fn newmark_config(tag: &str, substeps: Option<&str>) -> PathBuf {
+    let text = config_text()
+        .replace("capacity_n = 1e7", "capacity_n = 1e12")
+        .replace("noise_gain = 1.0\n", "")
+        .replace(
+            "design_modes = 5\n",
+            &match substeps {
+                Some(s) => format!("design_modes = 5\nsubsteps = {s}\n"),
+                None => "design_modes = 5\n".into(),
+            },
+        );
+    // only the uncontrolled building and the H-infinity design
+    let text = match text.find("[[controllers]]\nname = \"lqg\"") {
+        Some(i) => {
+            let rest = &text[i..];
+            let end = rest.find("[[excitations]]").unwrap();
+            format!("{}{}", &text[..i], &rest[end..])
+        }
+        None => panic!("the config lost its lqg"),
+    };
+    let text = format!("{text}\n[controller_fragility]\nbuildings = 0\n");
+    let dir = common::empty_dir(tag);
+    write_matrices(&dir, 5);
+    let cfg = dir.join("user5.toml");
+    std::fs::write(&cfg, text).unwrap();
+    cfg
+}
+
+fn controller<'a>(s: &'a Value, name: &str) -> &'a Value {
+    s["controllers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == name)
+        .unwrap()
+}
+
+#[test]
+fn a_loop_the_runs_newmark_step_destabilises_is_a_verdict_that_substeps_clear() {
+    // at one Newmark step per record step the design's exact (ZOH) sampled loop is stable but
+    // the loop the runs integrate is not, and the run grows past the building's height
+    let cfg = newmark_config("newmark-1", None);
+    let out = common::tmp_dir("newmark-1-out");
+    let done = xtask::run_general(&cfg, &common::quiet(&out)).unwrap();
+    assert!(done.failed, "the diverged run is a run that did not finish");
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let c = controller(&s, "hinf-sync");
+    eprintln!(
+        "substeps 1: ZOH radius {}, Newmark radius {}",
+        c["full_loop_spectral_radius"], c["integrator_loop_spectral_radius"]
+    );
+    assert_eq!(c["full_loop_stable"], true);
+    assert_eq!(c["integrator_loop_stable"], false);
+    assert!(c["integrator_loop_spectral_radius"].as_f64().unwrap() > 1.0);
+    let run = common::run_of(&s, "hinf-sync", "elcentro");
+    assert_eq!(run["status"], "diverged", "{}", run["message"]);
+    assert!(
+        run["message"]
+            .as_str()
+            .unwrap()
+            .contains("divergence bound of 18."),
+        "{}",
+        run["message"]
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let top: Vec<&str> = report
+        .lines()
+        .take_while(|l| !l.starts_with("Building:"))
+        .collect();
+    let verdict = |tag: &str| {
+        top.iter()
+            .any(|l| l.starts_with(tag) && l.contains("hinf-sync"))
+    };
+    assert!(verdict("**UNSTABLE IN THE RUNS**"), "{report}");
+    assert!(verdict("**DIVERGED**"), "{report}");
+    assert!(report.contains("raise `building.substeps`"), "{report}");
+    // the terminal's verdicts are the report's
+    assert!(
+        done.screen_summary.contains("**UNSTABLE IN THE RUNS**"),
+        "{}",
+        done.screen_summary
+    );
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(cfg.parent().unwrap());
+
+    // two steps per record step: the same design (the substeps do not enter it), a stable
+    // loop in the runs, a run that acts
+    let cfg = newmark_config("newmark-2", Some("2"));
+    let out = common::tmp_dir("newmark-2-out");
+    let done = xtask::run_general(&cfg, &common::quiet(&out)).unwrap();
+    assert!(!done.failed, "{}", done.screen_summary);
+    let s2: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let c2 = controller(&s2, "hinf-sync");
+    eprintln!(
+        "substeps 2: Newmark radius {}",
+        c2["integrator_loop_spectral_radius"]
+    );
+    assert_eq!(
+        c2["full_loop_spectral_radius"],
+        c["full_loop_spectral_radius"]
+    );
+    assert_eq!(c2["integrator_loop_stable"], true);
+    let j1 = s2["criteria"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["controller"] == "hinf-sync")
+        .unwrap()["by_excitation"][0]["J1"]
+        .as_f64()
+        .unwrap();
+    eprintln!("substeps 2: J1 {j1}");
+    assert!(j1 < 1.0, "{j1}");
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(!report.contains("**UNSTABLE"), "{report}");
+    assert!(!report.contains("**DIVERGED"), "{report}");
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(cfg.parent().unwrap());
+
+    // and more substeps keep it stable (the loop alone, not the runs)
+    let cfg = newmark_config("newmark-10", Some("10"));
+    let exp = xtask::general::config::load(&cfg).unwrap();
+    let hinf = exp
+        .controllers
+        .iter()
+        .find(|c| c.name == "hinf-sync")
+        .unwrap();
+    let (_, info) = xtask::general::design::design(&exp, hinf).unwrap();
+    eprintln!(
+        "substeps 10: Newmark radius {}",
+        info.integrator_loop_spectral_radius
+    );
+    assert!(info.integrator_loop_stable);
+    let _ = std::fs::remove_dir_all(cfg.parent().unwrap());
+}
+
+#[test]
+fn substeps_out_of_range_name_the_file_and_the_field() {
+    use xtask::config::ConfigErrorKind as K;
+    for bad in ["0", "1001"] {
+        let cfg = newmark_config(&format!("substeps-{bad}"), Some(bad));
+        let e = load_err(&cfg);
+        assert_eq!(e.field, "building.substeps", "{e}");
+        assert_eq!(e.kind, K::Invalid, "{e}");
+        assert_eq!(e.file, cfg, "{e}");
+        assert!(e.message.contains(bad), "{e}");
+        let _ = std::fs::remove_dir_all(cfg.parent().unwrap());
+    }
+}

@@ -25,8 +25,8 @@
 use plumb_structure::Building;
 
 use crate::plastic_frame::{
-    dot, held_forces, history_responses, matrix_profile, to_skyline, EnergyBalance, FloorRecorder,
-    FrameControl, FrameResponses, FrameState,
+    check_bound, diverged, dot, held_forces, history_responses, matrix_profile, to_skyline,
+    EnergyBalance, FloorRecorder, FrameControl, FrameResponses, FrameState,
 };
 use crate::{IntegrationFailure, SimError};
 
@@ -39,6 +39,9 @@ pub struct LinearBuildingOptions {
     pub substeps: usize,
     /// Name of the run in errors.
     pub run: String,
+    /// The run diverged when a displacement's magnitude exceeds this bound (m; default None:
+    /// only a non-finite displacement stops it).
+    pub divergence_bound: Option<f64>,
 }
 
 impl Default for LinearBuildingOptions {
@@ -46,6 +49,7 @@ impl Default for LinearBuildingOptions {
         Self {
             substeps: 1,
             run: "linear building".into(),
+            divergence_bound: None,
         }
     }
 }
@@ -59,6 +63,11 @@ impl LinearBuildingOptions {
     /// Sets the run's name.
     pub fn with_run(mut self, run: impl Into<String>) -> Self {
         self.run = run.into();
+        self
+    }
+    /// Sets the divergence bound.
+    pub fn with_divergence_bound(mut self, bound: f64) -> Self {
+        self.divergence_bound = Some(bound);
         self
     }
 }
@@ -103,10 +112,12 @@ impl LinearBuildingRun {
 /// [`crate::simulate_plastic_frame`]), held until t_(k+1).
 ///
 /// Errors: a bad `dt`, `substeps` or record ([`SimError::TimeStep`], [`SimError::InvalidOption`],
-/// [`SimError::InputLength`], [`SimError::NonFinite`]), M or K^ not positive definite
-/// ([`SimError::InvalidOption`]), a non-finite control force ([`SimError::NonFinite`]) and a
-/// state that turns non-finite ([`SimError::Integration`], named with the run, the time and
-/// the degree of freedom).
+/// [`SimError::InputLength`], [`SimError::NonFinite`]), M or K^ not positive definite, a
+/// divergence bound that is not positive ([`SimError::InvalidOption`]), a non-finite control
+/// force ([`SimError::NonFinite`]) and a displacement that turns non-finite or exceeds
+/// `divergence_bound` ([`SimError::Integration`] with [`IntegrationFailure::NonFiniteOutput`]
+/// or [`IntegrationFailure::Diverged`], named with the run, the time and the degree of
+/// freedom).
 ///
 /// A single-degree-of-freedom oscillator shows average acceleration's period elongation
 /// `(w h / 2) / atan(w h / 2)` (Chopra, eq. 5.5.4); a control law that pushes for one sample
@@ -158,6 +169,7 @@ pub fn simulate_linear_building(
             format!("{} is not in 1..=1000", opts.substeps),
         ));
     }
+    check_bound(opts.divergence_bound)?;
     if ag.len() < 2 {
         return Err(SimError::InputLength {
             what: "ground acceleration",
@@ -309,6 +321,9 @@ pub fn simulate_linear_building(
                     value: u[i],
                     detail: "the displacement became non-finite".into(),
                 });
+            }
+            if let Some(e) = diverged(&u, opts.divergence_bound) {
+                return Err(e.at(&opts.run, (k as f64 + frac) * dt, &dof_name));
             }
             for i in 0..n {
                 v[i] = c1 * (u[i] - u0[i]) - v0[i];

@@ -98,6 +98,8 @@ pub struct PlasticFrameOptions {
     pub max_iterations: usize,
     /// Name of the run in errors.
     pub run: String,
+    /// The run diverged when a displacement's magnitude exceeds this bound (m; default None).
+    pub divergence_bound: Option<f64>,
 }
 
 impl Default for PlasticFrameOptions {
@@ -107,6 +109,7 @@ impl Default for PlasticFrameOptions {
             rtol: 1e-10,
             max_iterations: 50,
             run: "plastic frame".into(),
+            divergence_bound: None,
         }
     }
 }
@@ -120,6 +123,11 @@ impl PlasticFrameOptions {
     /// Sets the run's name.
     pub fn with_run(mut self, run: impl Into<String>) -> Self {
         self.run = run.into();
+        self
+    }
+    /// Sets the divergence bound.
+    pub fn with_divergence_bound(mut self, bound: f64) -> Self {
+        self.divergence_bound = Some(bound);
         self
     }
 }
@@ -431,8 +439,9 @@ pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
 /// ground influence and floors of `building` (the same degrees of freedom), the ground
 /// acceleration `ag` sampled at `dt` from t = 0 (linear between samples), from rest, and the
 /// optional control law. Errors: inconsistent sizes or non-finite input
-/// ([`SimError::InvalidOption`], [`SimError::NonFinite`]), and a step whose Newton iterations do
-/// not converge, named with its time and the degree of freedom of the largest residual
+/// ([`SimError::InvalidOption`], [`SimError::NonFinite`]), a displacement beyond
+/// `divergence_bound` ([`SimError::Integration`] with [`IntegrationFailure::Diverged`]), and a
+/// step whose Newton iterations do not converge, named with its time and the degree of freedom of the largest residual
 /// ([`SimError::Integration`] with [`IntegrationFailure::NotConverged`]).
 pub fn simulate_plastic_frame(
     frame: &mut PlasticFrame,
@@ -468,6 +477,7 @@ pub fn simulate_plastic_frame(
             format!("{} / {} must be positive", opts.rtol, opts.max_iterations),
         ));
     }
+    check_bound(opts.divergence_bound)?;
     if ag.len() < 2 {
         return Err(SimError::InputLength {
             what: "ground acceleration",
@@ -710,6 +720,9 @@ pub fn simulate_plastic_frame(
                     ),
                 ));
             }
+            if let Some(e) = diverged(&u, opts.divergence_bound) {
+                return Err(e.at(&opts.run, t1, &dof_name));
+            }
             last_print = print;
             for i in 0..n {
                 v[i] = c1 * (u[i] - u0[i]) - v0[i];
@@ -759,5 +772,49 @@ pub fn simulate_plastic_frame(
             .zip(frame.records().iter().copied())
             .collect(),
         stats,
+    })
+}
+
+/// A divergence bound must be positive (or absent).
+pub(crate) fn check_bound(bound: Option<f64>) -> Result<(), SimError> {
+    match bound {
+        Some(b) if !(b > 0.0) => Err(SimError::InvalidOption {
+            what: "divergence_bound",
+            detail: format!("{b} must be positive"),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// The first displacement beyond `bound`.
+pub(crate) struct Beyond {
+    dof: usize,
+    value: f64,
+    bound: f64,
+}
+
+impl Beyond {
+    pub(crate) fn at(&self, run: &str, time: f64, name: &dyn Fn(usize) -> String) -> SimError {
+        SimError::Integration {
+            run: run.to_owned(),
+            failure: IntegrationFailure::Diverged,
+            time,
+            state: name(self.dof),
+            value: self.value,
+            detail: format!(
+                "the displacement exceeded the divergence bound of {} m",
+                self.bound
+            ),
+        }
+    }
+}
+
+/// Whether some displacement of `u` exceeds `bound` in magnitude.
+pub(crate) fn diverged(u: &[f64], bound: Option<f64>) -> Option<Beyond> {
+    let bound = bound?;
+    u.iter().position(|x| x.abs() > bound).map(|i| Beyond {
+        dof: i,
+        value: u[i],
+        bound,
     })
 }

@@ -9,8 +9,8 @@ use faer::Mat;
 use plumb_dense::Par;
 use plumb_lti::{DigitalController, Discretisation, StateSpace};
 use plumb_sim::{
-    newmark_sampled_loop, simulate_linear_building, FrameState, LinearBuildingOptions,
-    NewmarkReadings, SimError,
+    newmark_sampled_loop, simulate_linear_building, FrameState, IntegrationFailure,
+    LinearBuildingOptions, NewmarkReadings, SimError,
 };
 use plumb_structure::{Building, Damping, Floor};
 
@@ -147,6 +147,42 @@ fn run_states(
     let opts = LinearBuildingOptions::default().with_substeps(substeps);
     simulate_linear_building(b, ag, dt, &opts, Some(&mut law)).unwrap();
     states
+}
+
+/// [`run_states`]'s run with a divergence bound, its result.
+fn run_with_bound(
+    b: &Building,
+    k: &DigitalController,
+    ag: &[f64],
+    dt: f64,
+    bound: f64,
+) -> Result<(), SimError> {
+    let bf = forces();
+    let rd = readings();
+    let (ncon, nmeas) = (k.c.nrows(), k.b.ncols());
+    let mut held = vec![0.0; ncon];
+    let mut law = |s: &FrameState<'_>, f: &mut [f64]| -> Result<(), SimError> {
+        // the static law (no controller states)
+        let y: Vec<f64> = (0..nmeas)
+            .map(|i| {
+                (0..3)
+                    .map(|j| rd.velocity[(i, j)] * s.v[j] + rd.acceleration[(i, j)] * s.a[j])
+                    .sum::<f64>()
+                    + (0..ncon)
+                        .map(|j| rd.held_control[(i, j)] * held[j])
+                        .sum::<f64>()
+            })
+            .collect();
+        held = (0..ncon)
+            .map(|i| (0..nmeas).map(|j| k.d[(i, j)] * y[j]).sum())
+            .collect();
+        for (i, fi) in f.iter_mut().enumerate() {
+            *fi = (0..ncon).map(|j| bf[(i, j)] * held[j]).sum();
+        }
+        Ok(())
+    };
+    let opts = LinearBuildingOptions::default().with_divergence_bound(bound);
+    simulate_linear_building(b, ag, dt, &opts, Some(&mut law)).map(|_| ())
 }
 
 /// A ground pulse over the first 0.2 s, then free vibration.
@@ -300,6 +336,28 @@ fn an_unstable_map_is_a_run_that_grows_at_its_spectral_radius() {
     );
     // the stable modes' share after 2000 samples, e^-13 (seen 4.9e-11), 100x that
     assert!((rate - radius).abs() <= 5e-9, "{rate} {radius}");
+    // a divergence bound (10 times the uncontrolled run's peak) stops the run once a
+    // displacement passes it
+    let free = simulate_linear_building(&b, &ag, dt, &opts, None).unwrap();
+    let peak = free
+        .displacement
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, x| m.max(x.abs()));
+    let bound = 10.0 * peak;
+    let grow = states
+        .iter()
+        .position(|s| s[..3].iter().any(|x| x.abs() > bound));
+    let e = run_with_bound(&b, &k, &ag, dt, bound).unwrap_err();
+    match e {
+        SimError::Integration { failure, time, .. } => {
+            assert_eq!(failure, IntegrationFailure::Diverged);
+            // the sample the controller's own record passes the bound at (its step's end)
+            let k = grow.expect("the run passes the bound");
+            assert!((time - k as f64 * dt).abs() <= 1.5 * dt, "{time} {k}");
+        }
+        e => panic!("{e}"),
+    }
     // and its substeps stabilise it
     let fine = LinearBuildingOptions::default().with_substeps(10);
     let lp = newmark_sampled_loop(&b, forces().as_ref(), &readings(), &k, dt, &fine).unwrap();

@@ -28,6 +28,8 @@ pub const MAX_DOF: usize = 5000;
 pub const MAX_DESIGN_MODES: usize = 60;
 pub const MAX_CASES: usize = 100;
 pub const MAX_DURATION_S: f64 = 3600.0;
+/// `building.substeps`: Newmark steps per record step (plumb-sim's limit).
+pub const MAX_SUBSTEPS: usize = 1000;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -59,6 +61,8 @@ struct RawBuilding {
     rayleigh_modes: Option<Spanned<[usize; 2]>>,
     rayleigh_ratios: Option<Spanned<[f64; 2]>>,
     design_modes: Spanned<usize>,
+    /// Newmark steps per record step in the runs (default 1).
+    substeps: Option<Spanned<usize>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -172,6 +176,9 @@ pub struct GeneralExperiment {
     /// The yielding frame (hinges given), else None: the cases run on the linear building.
     pub plastic: Option<PlasticFrame>,
     pub design_modes: usize,
+    /// Newmark steps per record step in the runs and in the loop they integrate
+    /// (`building.substeps`, 1 to [`MAX_SUBSTEPS`]).
+    pub substeps: usize,
     pub devices_per_story: Vec<usize>,
     pub unit_n: f64,
     pub capacity_n: f64,
@@ -495,6 +502,22 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
             None,
         ));
     }
+    let substeps = match &b.substeps {
+        None => 1,
+        Some(s) => {
+            let v = *s.get_ref();
+            if !(1..=MAX_SUBSTEPS).contains(&v) {
+                return Err(err(
+                    s.span(),
+                    "building.substeps",
+                    K::Invalid,
+                    format!("{v} Newmark steps per record step: give 1 to {MAX_SUBSTEPS}"),
+                    None,
+                ));
+            }
+            v
+        }
+    };
 
     let a = raw.actuators.get_ref();
     let dev = a.devices_per_story.get_ref();
@@ -772,7 +795,7 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
         FRAGILITY_DEFAULTS,
     )?;
     let designs = controllers.iter().filter(|c| c.kind != Kind::None).count();
-    let steps: f64 = cases.iter().map(|c| c.ag.len() as f64).sum();
+    let steps: f64 = cases.iter().map(|c| c.ag.len() as f64).sum::<f64>() * substeps as f64;
     let cost = estimate_seconds(
         building.ndof(),
         modes,
@@ -782,7 +805,8 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
         fragility.as_ref(),
         cases
             .get(fragility.as_ref().map_or(0, |f| f.excitation))
-            .map_or(0, |c| c.ag.len()),
+            .map_or(0, |c| c.ag.len() * substeps),
+        substeps,
     );
     if cost.total() > crate::budget::MAX_HOURS * 3600.0 {
         let (field, part) = if cost.fragility > cost.runs {
@@ -815,6 +839,7 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
         building,
         plastic,
         design_modes: modes,
+        substeps,
         devices_per_story: dev.clone(),
         unit_n: *a.unit_n.get_ref(),
         capacity_n: *a.capacity_n.get_ref(),
@@ -886,8 +911,8 @@ fn read_points(path: &Path, name: &str, scale: f64, duration: f64) -> Result<Vec
 }
 
 /// Single-core seconds of a general-building experiment, by part (an order-of-magnitude
-/// estimate with the shear building's rules, crate::budget: a run step on n degrees of freedom
-/// `4 n^2`, a sampled loop of order q (a matrix exponential and an eigenproblem) `2 q^3`,
+/// estimate with the shear building's rules, crate::budget: a run step (a Newmark substep) on n
+/// degrees of freedom `4 n^2`, a sampled loop of order q (a matrix exponential and an eigenproblem) `2 q^3`,
 /// calibrated on the benchmark frame: about 0.3 s of one core at q = 602).
 #[derive(Debug, Clone, Copy)]
 struct Cost {
@@ -901,6 +926,7 @@ impl Cost {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn estimate_seconds(
     ndof: usize,
     modes: usize,
@@ -909,12 +935,19 @@ fn estimate_seconds(
     case_steps: f64,
     fragility: Option<&crate::config::ControllerFragility>,
     spread_steps: usize,
+    substeps: usize,
 ) -> Cost {
     let n = ndof as f64;
     let step = 4.0 * n * n;
     let q = 2.0 * n + 2.0 * modes as f64;
     let sampled_loop = 2.0 * q * q * q;
-    let runs = controllers as f64 * case_steps * step + 2.0 * designs as f64 * sampled_loop;
+    // the Newmark loop's map (plumb-sim newmark_sampled_loop): its substep matrix of order
+    // 3 n squared log2 N times, then an eigenproblem of order q
+    let w = 3.0 * n;
+    let squarings = (substeps.max(1) as f64).log2().ceil();
+    let newmark_map = 2.0 * w * w * w * squarings + sampled_loop;
+    let runs = controllers as f64 * case_steps * step
+        + designs as f64 * (2.0 * sampled_loop + newmark_map);
     let fragility = fragility.map_or(0.0, |f| {
         let buildings = (f.buildings + f.random_points + 4) as f64;
         // each building's loop and run; each bisection step tests the unstable candidates

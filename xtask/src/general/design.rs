@@ -9,7 +9,9 @@ use plumb_structure::StructuralModel;
 use plumb_sync::{Alpha, RegulatedOutputs};
 use plumb_synthesis::{hinfsyn, lqe, lqr, HinfOptions};
 
-use super::config::{Controller, GeneralExperiment, Kind};
+use plumb_sim::{newmark_sampled_loop, LinearBuildingOptions, NewmarkReadings};
+
+use super::config::{Controller, GeneralExperiment, Kind, DT};
 use crate::Error;
 
 /// A designed digital controller: `u_k = C xk_k + D y_k`, `xk_(k+1) = A xk_k + B y_k`, y the
@@ -46,6 +48,12 @@ pub struct DesignInfo {
     /// clipping; plumb-lti `DigitalController::closed_loop`): its spectral radius and verdict.
     pub full_loop_spectral_radius: f64,
     pub full_loop_stable: bool,
+    /// The same loop as the runs integrate it (plumb-sim `newmark_sampled_loop`: Newmark
+    /// average acceleration at `building.substeps` steps per record step, the force held over
+    /// the sample; exact for a building without hinges, the elastic frame's for one with
+    /// hinges): its spectral radius and verdict.
+    pub integrator_loop_spectral_radius: f64,
+    pub integrator_loop_stable: bool,
 }
 
 fn err(c: &Controller, what: &str, e: impl std::fmt::Display) -> Error {
@@ -158,7 +166,7 @@ fn benchmark_lqg(
     let cc = &k.k * faer::Scale(-1.0);
     let k_ss = StateSpace::new(ac, l.l.clone(), cc, Mat::zeros(nu, ny))
         .map_err(|e| err(c, "controller", e))?;
-    finish(c, &m, &full, k_ss, 1.0, None, None)
+    finish(exp, c, &m, &full, k_ss, 1.0, None, None)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -196,6 +204,7 @@ fn hinf(
         .map_err(|e| err(c, "hinfsyn", e))?;
     let levels = (sol.gamma, sol.gamma_opt, sol.achieved_norm);
     finish(
+        exp,
         c,
         &m,
         &full,
@@ -210,6 +219,7 @@ fn hinf(
 /// and the design's numbers.
 #[allow(clippy::too_many_arguments)]
 fn finish(
+    exp: &GeneralExperiment,
     c: &Controller,
     m: &StructuralModel,
     full: &StructuralModel,
@@ -254,9 +264,18 @@ fn finish(
     let full_loop_stable = sampled
         .is_stable()
         .map_err(|e| err(c, "sampled loop on the full building", e))?;
+    let integrator = integrator_loop(exp, &law).map_err(|e| err(c, "the runs' Newmark loop", e))?;
+    let integrator_loop_spectral_radius = integrator
+        .spectral_radius()
+        .map_err(|e| err(c, "the runs' Newmark loop", e))?;
+    let integrator_loop_stable = integrator
+        .is_stable()
+        .map_err(|e| err(c, "the runs' Newmark loop", e))?;
     let info = DesignInfo {
         full_loop_spectral_radius,
         full_loop_stable,
+        integrator_loop_spectral_radius,
+        integrator_loop_stable,
         design_states: nx,
         controller_states: nk,
         gamma: levels.map(|l| l.0),
@@ -289,4 +308,37 @@ pub fn sampled_loop(
         &[],
     )?;
     Ok(digital.closed_loop(&pf, full.nsensors(), full.ncontrols())?)
+}
+
+/// The loop of the digital controller `law` as the runs integrate it on the experiment's
+/// building (plumb-sim `newmark_sampled_loop` with the runs' record step and
+/// `building.substeps`): the devices' forces on the degrees of freedom per control unit, the
+/// readings the absolute accelerations of the sensor floors (their ground term outside the
+/// loop) less the compensated direct feed of the held force (`law.feedthrough`), as
+/// [`super::evaluate`]'s loop reads them. On a frame with hinges, the elastic frame's loop.
+pub fn integrator_loop(
+    exp: &GeneralExperiment,
+    law: &Law,
+) -> Result<plumb_lti::SampledClosedLoop, Box<dyn std::error::Error + Send + Sync>> {
+    let b = &exp.building;
+    let w = b.floor_map();
+    let act = exp.actuators(1.0);
+    let forces = (w.transpose() * act.force_matrix()) * faer::Scale(law.unit_n);
+    let ny = exp.sensor_floors.len();
+    let ca = Mat::from_fn(ny, b.ndof(), |i, j| w[(exp.sensor_floors[i] - 1, j)]);
+    let mut readings = NewmarkReadings::zeros(ny, b.ndof(), forces.ncols()).with_acceleration(ca);
+    if let Some(f) = &law.feedthrough {
+        readings = readings.with_held_control(f * faer::Scale(-1.0));
+    }
+    let digital =
+        DigitalController::new(&law.continuous, law.sample_time_s, Discretisation::Zoh, 0)?;
+    let opts = LinearBuildingOptions::default().with_substeps(exp.substeps);
+    Ok(newmark_sampled_loop(
+        b,
+        forces.as_ref(),
+        &readings,
+        &digital,
+        DT,
+        &opts,
+    )?)
 }

@@ -11,7 +11,8 @@ use faer::Mat;
 
 use plumb_sim::{
     damage_criteria, simulate_linear_building, simulate_plastic_frame, DamageNormalisation,
-    FrameResponses, FrameState, LinearBuildingOptions, PlasticFrameOptions, SimError,
+    FrameResponses, FrameState, IntegrationFailure, LinearBuildingOptions, PlasticFrameOptions,
+    SimError,
 };
 
 use plumb_structure::hinge_map::HingeMap;
@@ -49,8 +50,45 @@ pub struct DeviceMeasures {
 pub struct RunOutcome {
     pub controller: usize,
     pub case: usize,
-    pub result: Result<Measured, String>,
+    pub result: Result<Measured, RunFailure>,
     pub seconds: f64,
+}
+
+/// Why a run did not finish: its message, and whether it diverged (a displacement non-finite
+/// or beyond [`divergence_bound_m`]) rather than failed otherwise.
+#[derive(Debug, Clone)]
+pub struct RunFailure {
+    pub message: String,
+    pub diverged: bool,
+}
+
+impl From<SimError> for RunFailure {
+    fn from(e: SimError) -> Self {
+        let diverged = matches!(
+            e,
+            SimError::Integration {
+                failure: IntegrationFailure::Diverged | IntegrationFailure::NonFiniteOutput,
+                ..
+            }
+        );
+        Self {
+            message: e.to_string(),
+            diverged,
+        }
+    }
+}
+
+impl std::fmt::Display for RunFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+/// The divergence bound of the runs (m): the building's height. A floor displaced relative to
+/// the ground by more than that is outside any linear model; a run only gets there by growing
+/// without bound, which a finite record can otherwise hide under a finite, meaningless peak.
+pub fn divergence_bound_m(building: &Building) -> f64 {
+    building.heights().iter().sum()
 }
 
 #[derive(Debug, Clone)]
@@ -272,13 +310,14 @@ impl Loop<'_> {
 }
 
 /// Runs one controller (None: uncontrolled) under one case: in the frame loop where the
-/// building has hinges, else in the linear loop.
+/// building has hinges, else in the linear loop, both at `building.substeps` Newmark steps per
+/// record step and stopped as diverged beyond [`divergence_bound_m`].
 pub fn run(
     exp: &GeneralExperiment,
     law: Option<&Law>,
     case: &Case,
     run_name: &str,
-) -> Result<Measured, String> {
+) -> Result<Measured, RunFailure> {
     run_on(
         exp,
         &exp.building,
@@ -298,7 +337,7 @@ pub fn run_on(
     law: Option<&Law>,
     case: &Case,
     run_name: &str,
-) -> Result<Measured, String> {
+) -> Result<Measured, RunFailure> {
     let w = building.floor_map();
     let act = exp.actuators(1.0);
     let b_dof = w.transpose() * act.force_matrix();
@@ -322,20 +361,25 @@ pub fn run_on(
         Ok(())
     };
     let heights = building.heights();
+    let bound = divergence_bound_m(building);
     let (displacement, responses, hinge_map) = match plastic {
         Some(plastic) => {
             let mut frame = plastic.clone();
-            let opts = PlasticFrameOptions::default().with_run(run_name);
+            let opts = PlasticFrameOptions::default()
+                .with_run(run_name)
+                .with_substeps(exp.substeps)
+                .with_divergence_bound(bound);
             let out =
-                simulate_plastic_frame(&mut frame, building, &case.ag, DT, &opts, Some(&mut hook))
-                    .map_err(|e| e.to_string())?;
+                simulate_plastic_frame(&mut frame, building, &case.ag, DT, &opts, Some(&mut hook))?;
             let responses = out.responses(heights);
             (out.displacement, responses, Some(HingeMap::of(&frame)))
         }
         None => {
-            let opts = LinearBuildingOptions::default().with_run(run_name);
-            let out = simulate_linear_building(building, &case.ag, DT, &opts, Some(&mut hook))
-                .map_err(|e| e.to_string())?;
+            let opts = LinearBuildingOptions::default()
+                .with_run(run_name)
+                .with_substeps(exp.substeps)
+                .with_divergence_bound(bound);
+            let out = simulate_linear_building(building, &case.ag, DT, &opts, Some(&mut hook))?;
             let responses = out.responses(heights);
             (out.displacement, responses, None)
         }

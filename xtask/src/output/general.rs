@@ -14,7 +14,7 @@ use serde::Serialize;
 
 use super::hinge_figures::{self, Panel};
 use super::staging::{write_json, Staging};
-use crate::general::evaluate::{DeviceMeasures, Js};
+use crate::general::evaluate::{DeviceMeasures, Js, RunFailure, RunOutcome};
 use crate::general::fragility::ControllerFragility;
 use crate::general::{config, counts, design::DesignInfo, GeneralExperiment, GeneralResults};
 use crate::summary::DestabilisingPerturbation;
@@ -268,14 +268,19 @@ pub fn failures(exp: &GeneralExperiment, res: &GeneralResults) -> Vec<String> {
         }
     }
     for r in &res.runs {
-        if let Err(msg) = &r.result {
-            out.push(format!(
-                "run `{}__{}`: {msg}",
-                exp.controllers[r.controller].name, exp.cases[r.case].name
-            ));
+        if let Err(f) = &r.result {
+            out.push(run_failure(exp, r, f));
         }
     }
     out
+}
+
+/// A failed run's line in `failures`.
+fn run_failure(exp: &GeneralExperiment, r: &RunOutcome, f: &RunFailure) -> String {
+    format!(
+        "run `{}__{}`: {}",
+        exp.controllers[r.controller].name, exp.cases[r.case].name, f.message
+    )
 }
 
 /// Writes the outputs into `stage`.
@@ -356,12 +361,12 @@ pub fn write(stage: &Staging, exp: &GeneralExperiment, res: &GeneralResults) -> 
                     devices: Some(m.devices),
                 });
             }
-            Err(msg) => {
+            Err(f) => {
                 runs.push(RunSummary {
                     controller: c.name.clone(),
                     excitation: e.name.clone(),
-                    status: "failed",
-                    message: Some(msg.clone()),
+                    status: if f.diverged { "diverged" } else { "failed" },
+                    message: Some(f.message.clone()),
                     peak_drift_ratio: None,
                     benchmark: None,
                     devices: None,
@@ -460,8 +465,23 @@ pub fn report(exp: &GeneralExperiment, res: &GeneralResults, failures: &[String]
     if !exp.description.is_empty() {
         let _ = writeln!(s, "{}\n", exp.description);
     }
+    // a diverged run (a displacement non-finite or beyond the building's height) is its own
+    // verdict: its peaks, had the record been shorter, would have been finite and meaningless
+    let diverged: Vec<String> = res
+        .runs
+        .iter()
+        .filter_map(|r| match &r.result {
+            Err(f) if f.diverged => Some(run_failure(exp, r, f)),
+            _ => None,
+        })
+        .collect();
     for f in failures {
-        let _ = writeln!(s, "**FAILED**: {f}\n");
+        let tag = if diverged.contains(f) {
+            "DIVERGED"
+        } else {
+            "FAILED"
+        };
+        let _ = writeln!(s, "**{tag}**: {f}\n");
     }
     for (i, c) in exp.controllers.iter().enumerate() {
         if let Some(info) = &res.designs[i].info {
@@ -477,6 +497,18 @@ pub fn report(exp: &GeneralExperiment, res: &GeneralResults, failures: &[String]
                     s,
                     "**UNSTABLE**: `{}`'s sampled loop on the full building (linear, unclipped) is unstable: spectral radius {:.6}\n",
                     c.name, info.full_loop_spectral_radius
+                );
+            } else if !info.integrator_loop_stable {
+                let _ = writeln!(
+                    s,
+                    "**UNSTABLE IN THE RUNS**: `{}`'s loop as the runs integrate it (Newmark average acceleration, {} step{} per {} s record step{}) is unstable: spectral radius {:.6}, though its exact (zero-order hold) sampled loop is stable ({:.6}): the runs' Newmark step destabilises the loop; raise `building.substeps`\n",
+                    c.name,
+                    exp.substeps,
+                    if exp.substeps == 1 { "" } else { "s" },
+                    config::DT,
+                    if exp.plastic.is_some() { ", on the elastic frame" } else { "" },
+                    info.integrator_loop_spectral_radius,
+                    info.full_loop_spectral_radius
                 );
             }
         }

@@ -43,7 +43,7 @@ pub const PERFORMANCE_LEVEL_FACTOR: f64 = 1.25;
 /// Robust performance of controller `k` on `up` at level `PERFORMANCE_LEVEL_FACTOR` times the
 /// nominal norm: (level, nominal norm, mu peak of `diag(I, I / level) F_l(P, K)` for the
 /// structure `diag(Delta, Delta_p)`, Delta_p a full complex block z -> w).
-fn performance_at_level(
+pub(crate) fn performance_at_level(
     up: &plumb_structure::UncertainPlant,
     k: &plumb_lti::StateSpace,
     opts: &MuOptions,
@@ -141,12 +141,27 @@ pub fn synthesise(
         performance_at_level(&up, &sol.controller, &mu_opts)
             .map_err(|e| failed(c, "robust-performance analysis", &e, "report this as a bug"))?;
     let seconds = t.elapsed().as_secs_f64();
+    let dk = dk_summary(
+        &sol,
+        (performance_level, nominal_norm, performance_mu),
+        seconds,
+    );
+    Ok((sol.controller, dk))
+}
+
+/// The D-K history of `sol`, with its robust performance at the stated level
+/// (`performance_at_level`'s (level, nominal norm, mu peak)) and the iteration's seconds.
+pub(crate) fn dk_summary(
+    sol: &plumb_robust::MusynSolution,
+    (performance_level, nominal_norm, performance_mu): (f64, f64, f64),
+    seconds: f64,
+) -> DkSummary {
     let stop = match sol.stop {
         StopReason::MaxIterations => "max_iterations",
         StopReason::NoProgress => "no_progress",
         StopReason::KStepFailed { .. } => "k_step_failed",
     };
-    let dk = DkSummary {
+    DkSummary {
         iterations: sol
             .history
             .iter()
@@ -171,8 +186,7 @@ pub fn synthesise(
         robust_performance: performance_mu < 1.0,
         frequencies: sol.analysis.grid_size(),
         seconds,
-    };
-    Ok((sol.controller, dk))
+    }
 }
 
 /// The box robustness is judged against for controller `index`: its own for a `mu`
@@ -208,6 +222,8 @@ pub fn box_delta(um: &UncertainModel, sampler: &ParameterSampler, index: usize) 
                 2.0 * (s.stiffness_factors[story - 1] - 1.0)
             }
             UncertainParameter::Mass { floor, .. } => 2.0 * (s.mass_factors[floor - 1] - 1.0),
+            // a shear building's channels are stories and floors (ParametricUncertainty)
+            UncertainParameter::ModeStiffness { .. } => 0.0,
         })
         .collect()
 }

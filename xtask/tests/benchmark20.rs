@@ -485,3 +485,70 @@ fn frame_fragility_check_confirmed_by_direct_spectral_radii() {
         );
     }
 }
+
+/// The `mu` controller on the frame (a 6-mode design model, two K-steps, a 20-s run): it
+/// designs, its guaranteed robust-stability peak is below 1, the design models sampled in the
+/// box (built directly, not through the LFT the peak is computed on) are all stable, and its
+/// summary keys are those of the shear building's `mu` controller, finite.
+#[test]
+fn mu_design_on_the_frame_is_robustly_stable() {
+    let cfg = shortened("mu", &["elcentro-0.5"], &["uncontrolled", "mu-sync"]);
+    let text = std::fs::read_to_string(&cfg)
+        .unwrap()
+        .replace("duration_s = 100.0", "duration_s = 20.0")
+        .replace("design_modes = 10", "design_modes = 6")
+        .replace(
+            "stiffness_radius = 0.1",
+            "stiffness_radius = 0.1\ndk_max_iter = 2\nbox_samples = 100",
+        );
+    std::fs::write(&cfg, text).unwrap();
+    let s = run(&cfg, "mu");
+    let c = &s["controllers"][1];
+    assert_eq!(c["name"], "mu-sync");
+    assert_eq!(c["kind"], "mu-sync");
+    assert_eq!(c["status"], "ok");
+    assert_eq!(c["design_loop_stable"], true);
+    let finite = |v: &Value, k: &str| {
+        let x = v[k].as_f64();
+        assert!(x.is_some_and(f64::is_finite), "{k} = {}", v[k]);
+        x.unwrap()
+    };
+    let peak = finite(c, "mu_peak");
+    assert!(peak < 1.0, "mu peak {peak}");
+    assert!((finite(c, "stability_radius") - 1.0 / peak).abs() <= 1e-9 / peak);
+    finite(c, "achieved_hinf_norm");
+    let mu = &c["mu"];
+    assert_eq!(mu["box_of"], "mu-sync");
+    assert_eq!(mu["stiffness_radius"].as_array().unwrap().len(), 6);
+    for k in [
+        "mu_peak",
+        "mu_lower_peak",
+        "critical_frequency_rad_s",
+        "stability_radius",
+        "stability_radius_upper",
+    ] {
+        finite(mu, k);
+    }
+    assert!(finite(mu, "mu_lower_peak") <= peak * (1.0 + 1e-9));
+    assert_eq!(mu["box_samples"].as_u64(), Some(100));
+    assert_eq!(mu["box_stable"].as_u64(), Some(100));
+    let dk = &mu["dk"];
+    let its = dk["iterations"].as_array().unwrap();
+    assert!(!its.is_empty() && its.len() <= 2, "{} K-steps", its.len());
+    for it in its {
+        for k in ["gamma", "gamma_opt", "mu_peak", "complex_mu_peak"] {
+            finite(it, k);
+        }
+    }
+    for k in [
+        "performance_mu_peak",
+        "performance_level",
+        "nominal_norm",
+        "performance_mu",
+    ] {
+        finite(dk, k);
+    }
+    assert!(dk["best"].as_u64().unwrap() < its.len() as u64);
+    let j = &s["criteria"][1]["by_excitation"][0];
+    finite(j, "J1");
+}

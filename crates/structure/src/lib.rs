@@ -12,6 +12,9 @@
 //!   story stiffness and floor mass as a linear fractional transformation
 //!   ([`UncertainModel`], [`UncertainPlant`]: the generalised plant with an uncertainty
 //!   channel), and [`ShearBuilding::perturbed`], the same building built directly;
+//! - [`Building::modal_stiffness_uncertainty`]: a general building (a design model's modal
+//!   truncation) with each mode's stiffness uncertain, the same [`UncertainPlant`]
+//!   ([`ModalStiffnessUncertainty`]);
 //! - [`ShearBuilding::story_stiffnesses`] and [`ShearBuilding::story_force_maps`]: what a
 //!   yielding (hysteretic) evaluation model needs ([`StoryForceMaps`]);
 //! - [`plastic`]: plastic hinges at member ends ([`plastic::PlasticFrame`]) and [`hinge_map`],
@@ -55,6 +58,7 @@ pub mod hinge_map;
 mod la;
 pub mod metrics;
 mod modal;
+mod modal_uncertain;
 mod model;
 pub mod plastic;
 pub mod presets;
@@ -69,6 +73,7 @@ pub use damping::Damping;
 pub use error::StructureError;
 pub use general::{Building, Floor};
 pub use modal::ModalData;
+pub use modal_uncertain::ModalStiffnessUncertainty;
 pub use model::{ModelNames, StructuralModel, GROUND_INPUT};
 pub use reduction::ModalTruncation;
 pub use sensors::{Sensor, SensorKind};

@@ -124,21 +124,27 @@ pub enum UncertainParameter {
     Stiffness { story: usize, radius: f64 },
     /// Mass of `floor` (1-based): `m (1 + radius delta)`.
     Mass { floor: usize, radius: f64 },
+    /// Stiffness of `mode` (1-based) of a general building, its shape kept:
+    /// `w^2 (1 + radius delta)` ([`crate::ModalStiffnessUncertainty`]).
+    ModeStiffness { mode: usize, radius: f64 },
 }
 
 impl UncertainParameter {
     /// The relative radius.
     pub fn radius(&self) -> f64 {
         match *self {
-            Self::Stiffness { radius, .. } | Self::Mass { radius, .. } => radius,
+            Self::Stiffness { radius, .. }
+            | Self::Mass { radius, .. }
+            | Self::ModeStiffness { radius, .. } => radius,
         }
     }
 
-    /// `delta_k<story>` or `delta_m<floor>`.
+    /// `delta_k<story>`, `delta_m<floor>` or `delta_kmode<mode>`.
     pub fn name(&self) -> String {
         match *self {
             Self::Stiffness { story, .. } => format!("delta_k{story}"),
             Self::Mass { floor, .. } => format!("delta_m{floor}"),
+            Self::ModeStiffness { mode, .. } => format!("delta_kmode{mode}"),
         }
     }
 }
@@ -230,7 +236,7 @@ impl UncertainPlant {
     }
 }
 
-fn check_delta(delta: &[f64], nd: usize) -> Result<(), StructureError> {
+pub(crate) fn check_delta(delta: &[f64], nd: usize) -> Result<(), StructureError> {
     if delta.len() != nd {
         return Err(StructureError::Length {
             what: "uncertain parameter values (delta)",
@@ -274,6 +280,11 @@ impl ShearBuilding {
                         what: "uncertain parameter",
                         floor: f,
                         nfloors: n,
+                    })
+                }
+                UncertainParameter::ModeStiffness { .. } => {
+                    return Err(StructureError::NotShearBuilding {
+                        what: "a mode's stiffness is not a story parameter",
                     })
                 }
             }
@@ -362,6 +373,8 @@ impl ShearBuilding {
                     }
                 }
                 UncertainParameter::Mass { floor, .. } => acc_delta[(floor - 1, j)] = -1.0,
+                // ParametricUncertainty::parameters gives stories and floors only
+                UncertainParameter::ModeStiffness { .. } => {}
             }
         }
         Ok(UncertainModel {
@@ -498,6 +511,8 @@ impl UncertainModel {
                         d_delta_delta[(i, j)] = radius * e[(f, j)];
                     }
                 }
+                // ParametricUncertainty::parameters gives stories and floors only
+                UncertainParameter::ModeStiffness { .. } => {}
             }
         }
         let b = Mat::from_fn(nx, nd + nin, |i, j| {

@@ -81,6 +81,7 @@ enum RawKind {
     None,
     BenchmarkLqg,
     Hinf,
+    Mu,
 }
 
 #[derive(Debug, Deserialize)]
@@ -101,6 +102,11 @@ struct RawController {
     displacement_weight: Option<Spanned<f64>>,
     effort_weight: Option<Spanned<f64>>,
     noise_gain: Option<Spanned<f64>>,
+    // mu (the shear building's names)
+    stiffness_radius: Option<Spanned<f64>>,
+    dk_max_iter: Option<Spanned<usize>>,
+    dk_filter_order: Option<Spanned<usize>>,
+    box_samples: Option<Spanned<usize>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -139,7 +145,39 @@ pub enum Kind {
         effort_weight: f64,
         noise_gain: f64,
     },
+    /// mu-synthesis (D-K iteration) on the design model for each mode's stiffness
+    /// `w_i^2 (1 + r delta_i)` (plumb-structure `ModalStiffnessUncertainty`), with the
+    /// regulated outputs of `Hinf`.
+    Mu {
+        sync: bool,
+        alpha: f64,
+        displacement_weight: f64,
+        effort_weight: f64,
+        noise_gain: f64,
+        mu: MuSpec,
+    },
 }
+
+/// The uncertainty and the D-K iteration of a `mu` controller.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MuSpec {
+    /// The relative radius r of every design mode's stiffness, in (0, 1).
+    pub stiffness_radius: f64,
+    /// The D-K iteration (K-steps: hinfsyn with its conditioning step, backoff 1.05).
+    pub musyn: plumb_robust::MusynOptions,
+    /// Design models sampled in the box (per-mode deltas, seed `crate::mu::BOX_SEED`).
+    pub box_samples: usize,
+}
+
+/// A `mu` controller's defaults: 3 K-steps with D filters up to order 2 (each K-step on the
+/// 10-mode frame model is a D-scaled hinfsyn and a mu sweep; configs/README.md gives the
+/// measured time), and 500 sampled design models.
+pub const MU_DEFAULT_DK_ITER: usize = 3;
+pub const MU_DEFAULT_BOX_SAMPLES: usize = 500;
+/// Bounds of a `mu` controller's counts.
+pub const MU_MAX_DK_ITER: usize = 50;
+pub const MU_MAX_FILTER_ORDER: usize = 8;
+pub const MU_MAX_BOX_SAMPLES: usize = 100_000;
 
 #[derive(Debug, Clone)]
 pub struct Controller {
@@ -617,14 +655,37 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
             || c.displacement_weight.is_some()
             || c.effort_weight.is_some()
             || c.noise_gain.is_some();
+        let mu_fields = c.stiffness_radius.is_some()
+            || c.dk_max_iter.is_some()
+            || c.dk_filter_order.is_some()
+            || c.box_samples.is_some();
+        let regulated = |kind: &str| -> Result<(f64, f64, f64, f64), ConfigError> {
+            let alpha = c.alpha.as_ref().map_or(1.0, |s| *s.get_ref());
+            if !alpha.is_finite() || (!c.sync && c.alpha.is_some()) {
+                return Err(err(
+                    c.alpha.as_ref().map_or(cs.clone(), |s| s.span()),
+                    &field("alpha"),
+                    K::Invalid,
+                    format!("`alpha` is finite and only for `sync = true` (`{kind}`)"),
+                    None,
+                ));
+            }
+            Ok((
+                alpha,
+                positive(&c.displacement_weight, "displacement_weight", 100.0)?,
+                positive(&c.effort_weight, "effort_weight", 1.0)?,
+                positive(&c.noise_gain, "noise_gain", 0.01)?,
+            ))
+        };
         let kind = match c.kind {
             RawKind::None => {
-                not_for(lqg_fields || hinf_fields, "kind", "none")?;
+                not_for(lqg_fields || hinf_fields || mu_fields, "kind", "none")?;
                 not_for(c.sample_time_s.is_some(), "sample_time_s", "none")?;
                 Kind::None
             }
             RawKind::BenchmarkLqg => {
                 not_for(hinf_fields, "sync", "benchmark_lqg")?;
+                not_for(mu_fields, "stiffness_radius", "benchmark_lqg")?;
                 Kind::BenchmarkLqg {
                     q: positive(&c.acceleration_weight, "acceleration_weight", 3e9)?,
                     r: positive(&c.force_weight, "force_weight", 1.0 / 16.0)?,
@@ -634,26 +695,28 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
             }
             RawKind::Hinf => {
                 not_for(lqg_fields, "acceleration_weight", "hinf")?;
-                let alpha = c.alpha.as_ref().map_or(1.0, |s| *s.get_ref());
-                if !alpha.is_finite() || (!c.sync && c.alpha.is_some()) {
-                    return Err(err(
-                        c.alpha.as_ref().map_or(cs.clone(), |s| s.span()),
-                        &field("alpha"),
-                        K::Invalid,
-                        "`alpha` is finite and only for `sync = true`".into(),
-                        None,
-                    ));
-                }
+                not_for(mu_fields, "stiffness_radius", "hinf")?;
+                let (alpha, displacement_weight, effort_weight, noise_gain) = regulated("hinf")?;
                 Kind::Hinf {
                     sync: c.sync,
                     alpha,
-                    displacement_weight: positive(
-                        &c.displacement_weight,
-                        "displacement_weight",
-                        100.0,
-                    )?,
-                    effort_weight: positive(&c.effort_weight, "effort_weight", 1.0)?,
-                    noise_gain: positive(&c.noise_gain, "noise_gain", 0.01)?,
+                    displacement_weight,
+                    effort_weight,
+                    noise_gain,
+                }
+            }
+            RawKind::Mu => {
+                not_for(lqg_fields, "acceleration_weight", "mu")?;
+                let (alpha, displacement_weight, effort_weight, noise_gain) = regulated("mu")?;
+                Kind::Mu {
+                    sync: c.sync,
+                    alpha,
+                    displacement_weight,
+                    effort_weight,
+                    noise_gain,
+                    mu: mu_spec(c, &|span, f: &str, msg: String, hint| {
+                        err(span.unwrap_or(cs.clone()), &field(f), K::Invalid, msg, hint)
+                    })?,
                 }
             }
         };
@@ -773,6 +836,13 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
     )?;
     let designs = controllers.iter().filter(|c| c.kind != Kind::None).count();
     let steps: f64 = cases.iter().map(|c| c.ag.len() as f64).sum();
+    let mus: Vec<&MuSpec> = controllers
+        .iter()
+        .filter_map(|c| match &c.kind {
+            Kind::Mu { mu, .. } => Some(mu),
+            _ => None,
+        })
+        .collect();
     let cost = estimate_seconds(
         building.ndof(),
         modes,
@@ -783,9 +853,12 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
         cases
             .get(fragility.as_ref().map_or(0, |f| f.excitation))
             .map_or(0, |c| c.ag.len()),
+        &mus,
     );
     if cost.total() > crate::budget::MAX_HOURS * 3600.0 {
-        let (field, part) = if cost.fragility > cost.runs {
+        let (field, part) = if cost.mu > cost.fragility.max(cost.runs) {
+            ("controllers.dk_max_iter", "the D-K iterations")
+        } else if cost.fragility > cost.runs {
             (
                 "controller_fragility.buildings",
                 "the controller fragility check",
@@ -800,10 +873,10 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
             format!(
                 "the experiment is estimated at {} of single-core compute, mostly {part} ({}), beyond plumb's limit of {} h; refusing to start",
                 crate::budget::duration(cost.total()),
-                crate::budget::duration(cost.fragility.max(cost.runs)),
+                crate::budget::duration(cost.fragility.max(cost.runs).max(cost.mu)),
                 crate::budget::MAX_HOURS
             ),
-            Some("fewer buildings or random points, shorter or fewer cases, or a smaller model"),
+            Some("fewer buildings or random points, shorter or fewer cases, fewer D-K iterations or design modes, or a smaller model"),
         ));
     }
     Ok(GeneralExperiment {
@@ -821,6 +894,74 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
         sensor_floors: sf.clone(),
         controllers,
         cases,
+    })
+}
+
+/// The uncertainty and the D-K iteration of `mu` controller `c`; `bad(span, field, message,
+/// hint)` locates an error.
+fn mu_spec(
+    c: &RawController,
+    bad: &dyn Fn(Option<std::ops::Range<usize>>, &str, String, Option<&str>) -> ConfigError,
+) -> Result<MuSpec, ConfigError> {
+    let stiffness_radius = match &c.stiffness_radius {
+        None => {
+            return Err(bad(
+                None,
+                "stiffness_radius",
+                "a `mu` controller needs `stiffness_radius` (each design mode's stiffness w_i^2 (1 + r delta))".into(),
+                Some("e.g. stiffness_radius = 0.1 for +-10 %"),
+            ))
+        }
+        Some(r) => {
+            let v = *r.get_ref();
+            if !(v > 0.0 && v < 1.0) {
+                return Err(bad(
+                    Some(r.span()),
+                    "stiffness_radius",
+                    format!("{v}: the relative radius is in (0, 1)"),
+                    Some("0.1 is +-10 %"),
+                ));
+            }
+            v
+        }
+    };
+    let count = |v: &Option<Spanned<usize>>, f: &str, lo: usize, hi: usize, default: usize| match v
+    {
+        None => Ok(default),
+        Some(s) if (lo..=hi).contains(s.get_ref()) => Ok(*s.get_ref()),
+        Some(s) => Err(bad(
+            Some(s.span()),
+            f,
+            format!("{}: must be {lo} to {hi}", s.get_ref()),
+            None,
+        )),
+    };
+    let mut musyn = plumb_robust::MusynOptions::default();
+    musyn.max_iter = count(
+        &c.dk_max_iter,
+        "dk_max_iter",
+        1,
+        MU_MAX_DK_ITER,
+        MU_DEFAULT_DK_ITER,
+    )?;
+    musyn.filter_order = count(
+        &c.dk_filter_order,
+        "dk_filter_order",
+        0,
+        MU_MAX_FILTER_ORDER,
+        musyn.filter_order,
+    )?;
+    let box_samples = count(
+        &c.box_samples,
+        "box_samples",
+        1,
+        MU_MAX_BOX_SAMPLES,
+        MU_DEFAULT_BOX_SAMPLES,
+    )?;
+    Ok(MuSpec {
+        stiffness_radius,
+        musyn,
+        box_samples,
     })
 }
 
@@ -888,19 +1029,24 @@ fn read_points(path: &Path, name: &str, scale: f64, duration: f64) -> Result<Vec
 /// Single-core seconds of a general-building experiment, by part (an order-of-magnitude
 /// estimate with the shear building's rules, crate::budget: a run step on n degrees of freedom
 /// `4 n^2`, a sampled loop of order q (a matrix exponential and an eigenproblem) `2 q^3`,
-/// calibrated on the benchmark frame: about 0.3 s of one core at q = 602).
+/// calibrated on the benchmark frame: about 0.3 s of one core at q = 602; a `mu` design's
+/// K-step with its mu sweep `25000 q^3` on the D-scaled plant's order q = 2 modes + 2 modes
+/// x filter order, calibrated on the frame's 10-mode model: about 5 s of one core a K-step
+/// at q = 60; each sampled design model's loop `25 q^3`).
 #[derive(Debug, Clone, Copy)]
 struct Cost {
     runs: f64,
     fragility: f64,
+    mu: f64,
 }
 
 impl Cost {
     fn total(&self) -> f64 {
-        self.runs + self.fragility
+        self.runs + self.fragility + self.mu
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn estimate_seconds(
     ndof: usize,
     modes: usize,
@@ -909,6 +1055,7 @@ fn estimate_seconds(
     case_steps: f64,
     fragility: Option<&crate::config::ControllerFragility>,
     spread_steps: usize,
+    mus: &[&MuSpec],
 ) -> Cost {
     let n = ndof as f64;
     let step = 4.0 * n * n;
@@ -923,9 +1070,20 @@ fn estimate_seconds(
         designs as f64
             * (buildings * (sampled_loop + spread_steps as f64 * step) + bisection * sampled_loop)
     });
+    let mu: f64 = mus
+        .iter()
+        .map(|m| {
+            let r = modes as f64;
+            let q = 2.0 * r + 2.0 * r * m.musyn.filter_order as f64;
+            let loop_order = 2.0 * r + q;
+            m.musyn.max_iter as f64 * 25_000.0 * q * q * q
+                + m.box_samples as f64 * 25.0 * loop_order.powi(3)
+        })
+        .sum();
     let ops = crate::budget::OPS_PER_SECOND;
     Cost {
         runs: runs / ops,
         fragility: fragility / ops,
+        mu: mu / ops,
     }
 }

@@ -1,6 +1,7 @@
 //! Controllers of a general building, designed on its modal truncation (the design model)
 //! and discretised by zero-order hold at their sample time: the benchmark's sample LQG
-//! (Ohtori et al. 2004, its `ctrlr_20.m`) and plumb's (synchronised) H-infinity design.
+//! (Ohtori et al. 2004, its `ctrlr_20.m`), plumb's (synchronised) H-infinity design and its mu
+//! design for each mode's stiffness (D-K iteration, [`mu`]).
 
 use faer::Mat;
 
@@ -46,9 +47,17 @@ pub struct DesignInfo {
     /// clipping; plumb-lti `DigitalController::closed_loop`): its spectral radius and verdict.
     pub full_loop_spectral_radius: f64,
     pub full_loop_stable: bool,
+    /// A `mu` design's robust stability on its box (the shear building's keys): the peak of
+    /// the mu upper bound, 1 / that, and the analysis with the D-K history.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mu_peak: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stability_radius: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mu: Option<crate::summary::MuSummary>,
 }
 
-fn err(c: &Controller, what: &str, e: impl std::fmt::Display) -> Error {
+pub(crate) fn err(c: &Controller, what: &str, e: impl std::fmt::Display) -> Error {
     Error::Design {
         origin: Box::new(crate::config::Origin {
             file: c.source.clone(),
@@ -61,7 +70,7 @@ fn err(c: &Controller, what: &str, e: impl std::fmt::Display) -> Error {
     }
 }
 
-fn serr(c: &Controller) -> impl Fn(plumb_structure::StructureError) -> Error + '_ {
+pub(crate) fn serr(c: &Controller) -> impl Fn(plumb_structure::StructureError) -> Error + '_ {
     move |e| err(c, "design model", e)
 }
 
@@ -79,17 +88,30 @@ pub fn design_model(
         .modal_truncation(exp.design_modes)
         .map_err(serr(c))?;
     let (act, sensors) = (exp.actuators(unit_n), exp.sensors(noise_gain));
-    let mut m = reduced.building.model(&act, &sensors).map_err(serr(c))?;
-    // The accelerometers' direct feed of the device forces is the full building's
-    // W M^-1 W' B (1/m_i on a floor's lumped mass, as the benchmark's red_mod.mat has it), not
-    // the truncated modes' share of it: the residual modes respond to a force step at once.
     let full = exp.building.model(&act, &sensors).map_err(serr(c))?;
-    m.d_sensor_force = full.d_sensor_force.clone();
-    m.abs_acceleration.1 = full.abs_acceleration.1.clone();
+    let m = reduced_model(&reduced.building, &full, c)?;
     Ok((m, full))
 }
 
-/// Designs controller `c` (not `none`).
+/// The model of `reduced` (the design model, or one perturbed from it) with the devices and
+/// sensors of `full`, the full building's model.
+pub fn reduced_model(
+    reduced: &plumb_structure::Building,
+    full: &StructuralModel,
+    c: &Controller,
+) -> Result<StructuralModel, Error> {
+    let mut m = reduced
+        .model(&full.actuators, &full.sensors)
+        .map_err(serr(c))?;
+    // The accelerometers' direct feed of the device forces is the full building's
+    // W M^-1 W' B (1/m_i on a floor's lumped mass, as the benchmark's red_mod.mat has it), not
+    // the truncated modes' share of it: the residual modes respond to a force step at once.
+    m.d_sensor_force = full.d_sensor_force.clone();
+    m.abs_acceleration.1 = full.abs_acceleration.1.clone();
+    Ok(m)
+}
+
+/// Designs controller `c` (not `none`, not `mu`: [`super::mu::design`]).
 pub fn design(exp: &GeneralExperiment, c: &Controller) -> Result<(Law, DesignInfo), Error> {
     match &c.kind {
         Kind::None => Err(err(c, "design", "an uncontrolled run has no controller")),
@@ -109,7 +131,67 @@ pub fn design(exp: &GeneralExperiment, c: &Controller) -> Result<(Law, DesignInf
             *effort_weight,
             *noise_gain,
         ),
+        Kind::Mu { .. } => Err(err(
+            c,
+            "design",
+            "a `mu` controller is designed by general::mu",
+        )),
     }
+}
+
+/// The regulated outputs of the H-infinity and mu designs.
+#[derive(Debug, Clone, Copy)]
+pub struct Weights {
+    pub sync: bool,
+    pub alpha: f64,
+    pub displacement: f64,
+    pub effort: f64,
+    pub noise_gain: f64,
+}
+
+/// The design model with compensated readings (the accelerometers less their direct feed of
+/// the forces, D22 = 0), that feed, the full building's model and z = C1 x + D12 u on it:
+/// `[w_d (I + alpha T) q (or w_d q); w_e u]`.
+pub(crate) struct Regulated {
+    pub model: StructuralModel,
+    pub feedthrough: Mat<f64>,
+    pub full: StructuralModel,
+    pub c1: Mat<f64>,
+    pub d12: Mat<f64>,
+    pub names: Vec<String>,
+}
+
+pub(crate) fn regulated(
+    exp: &GeneralExperiment,
+    c: &Controller,
+    w: Weights,
+) -> Result<Regulated, Error> {
+    let (mut m, full) = design_model(exp, c, exp.unit_n, w.noise_gain)?;
+    // The accelerometers' direct feed of the forces is known (the forces are the controller's
+    // own): the controller reads y - D22 u, so that it is designed, and runs, with D22 = 0. A
+    // controller with a feedthrough would otherwise close the sampled loop u_k = Dk D22
+    // u_(k-1) + ... through the hold, unstable when the spectral radius of Dk D22 exceeds 1
+    // (the continuous design sees (I - D22 Dk)^-1 instead).
+    let zero = Mat::zeros(m.nsensors(), m.ncontrols());
+    let feedthrough = std::mem::replace(&mut m.d_sensor_force, zero);
+    let reg = RegulatedOutputs::new(m.nfloors(), m.ncontrols());
+    let reg = if w.sync {
+        reg.coupled_error(Alpha::Scalar(w.alpha), w.displacement)
+    } else {
+        reg.displacement(w.displacement)
+    }
+    .effort(w.effort)
+    .build()
+    .map_err(|e| err(c, "regulated outputs", e))?;
+    let c1 = m.lift_floor_rows(&reg.c1).map_err(serr(c))?;
+    Ok(Regulated {
+        model: m,
+        feedthrough,
+        full,
+        c1,
+        d12: reg.d12,
+        names: reg.names,
+    })
 }
 
 /// ctrlr_20.m: `lqry` on the absolute floor accelerations (Q = q I, R = r I per device force in
@@ -171,26 +253,26 @@ fn hinf(
     we: f64,
     noise_gain: f64,
 ) -> Result<(Law, DesignInfo), Error> {
-    let (mut m, full) = design_model(exp, c, exp.unit_n, noise_gain)?;
-    // The accelerometers' direct feed of the forces is known (the forces are the controller's
-    // own): the controller reads y - D22 u, so that it is designed, and runs, with D22 = 0. A
-    // controller with a feedthrough would otherwise close the sampled loop u_k = Dk D22
-    // u_(k-1) + ... through the hold, unstable when the spectral radius of Dk D22 exceeds 1
-    // (the continuous design sees (I - D22 Dk)^-1 instead).
-    let zero = Mat::zeros(m.nsensors(), m.ncontrols());
-    let feedthrough = std::mem::replace(&mut m.d_sensor_force, zero);
-    let reg = RegulatedOutputs::new(m.nfloors(), m.ncontrols());
-    let reg = if sync {
-        reg.coupled_error(Alpha::Scalar(alpha), wd)
-    } else {
-        reg.displacement(wd)
-    }
-    .effort(we)
-    .build()
-    .map_err(|e| err(c, "regulated outputs", e))?;
-    let c1 = m.lift_floor_rows(&reg.c1).map_err(serr(c))?;
+    let Regulated {
+        model: m,
+        feedthrough,
+        full,
+        c1,
+        d12,
+        names,
+    } = regulated(
+        exp,
+        c,
+        Weights {
+            sync,
+            alpha,
+            displacement: wd,
+            effort: we,
+            noise_gain,
+        },
+    )?;
     let p = m
-        .generalised_plant(&[], &c1, &reg.d12, &reg.names)
+        .generalised_plant(&[], &c1, &d12, &names)
         .map_err(serr(c))?;
     let sol = hinfsyn(&p, m.nsensors(), m.ncontrols(), &HinfOptions::default())
         .map_err(|e| err(c, "hinfsyn", e))?;
@@ -209,7 +291,7 @@ fn hinf(
 /// The loop on the design model (u = K y positive feedback, no noise), the ZOH controller
 /// and the design's numbers.
 #[allow(clippy::too_many_arguments)]
-fn finish(
+pub(crate) fn finish(
     c: &Controller,
     m: &StructuralModel,
     full: &StructuralModel,
@@ -218,16 +300,9 @@ fn finish(
     levels: Option<(f64, f64, f64)>,
     feedthrough: Option<Mat<f64>>,
 ) -> Result<(Law, DesignInfo), Error> {
-    // the loop on the design model (no regulated outputs): u = K y, y = Cs x + Ds u
     let nx = m.nstates();
     let nk = k.nstates();
-    let p = m
-        .generalised_plant(&[], &Mat::zeros(0, nx), &Mat::zeros(0, m.ncontrols()), &[])
-        .map_err(serr(c))?;
-    let cl = p
-        .lft_lower(&k, m.nsensors(), m.ncontrols())
-        .map_err(|e| err(c, "design loop", e))?;
-    let design_loop_stable = cl.is_stable().map_err(|e| err(c, "design loop", e))?;
+    let design_loop_stable = loop_stable(c, m, &k)?;
     let d = k
         .c2d_zoh(c.sample_time_s)
         .map_err(|e| err(c, "zero-order hold", e))?;
@@ -264,8 +339,28 @@ fn finish(
         achieved_hinf_norm: levels.map(|l| l.2),
         design_loop_stable,
         discrete_controller_spectral_radius: radius,
+        mu_peak: None,
+        stability_radius: None,
+        mu: None,
     };
     Ok((law, info))
+}
+
+/// Stability of the continuous loop of controller `k` (u = K y, positive feedback) on model
+/// `m` (no regulated outputs, no noise): y = Cs x + Ds u.
+pub(crate) fn loop_stable(
+    c: &Controller,
+    m: &StructuralModel,
+    k: &StateSpace,
+) -> Result<bool, Error> {
+    let nx = m.nstates();
+    let p = m
+        .generalised_plant(&[], &Mat::zeros(0, nx), &Mat::zeros(0, m.ncontrols()), &[])
+        .map_err(serr(c))?;
+    let cl = p
+        .lft_lower(k, m.nsensors(), m.ncontrols())
+        .map_err(|e| err(c, "design loop", e))?;
+    cl.is_stable().map_err(|e| err(c, "design loop", e))
 }
 
 /// The sampled loop of a digital controller `law` (ZOH, no delay) with `full`, a model of the

@@ -4,7 +4,7 @@
 //! ```text
 //! config.toml --config::load--> GeneralExperiment (plumb_structure::Building, the yielding
 //!                                                  frame, devices, sensors, cases)
-//!   --design--> Law per controller (modal truncation, LQG / H-infinity, ZOH)
+//!   --design--> Law per controller (modal truncation, LQG / H-infinity / mu, ZOH)
 //!   --fragility--> the controller fragility check per controller (perturbed buildings)
 //!   --evaluate--> Measured per (controller, case) (the frame loop), J1-J17 per case
 //! ```
@@ -15,6 +15,7 @@ pub mod config;
 pub mod design;
 pub mod evaluate;
 pub mod fragility;
+pub mod mu;
 
 use std::time::Instant;
 
@@ -90,7 +91,10 @@ pub fn run(exp: &GeneralExperiment) -> Result<GeneralResults, Error> {
                 info: None,
                 failure: None,
             },
-            _ => match design::design(exp, c) {
+            _ => match match &c.kind {
+                config::Kind::Mu { .. } => mu::design(exp, c),
+                _ => design::design(exp, c),
+            } {
                 Ok((law, info)) => DesignOutcome {
                     law: Some(law),
                     info: Some(info),

@@ -210,6 +210,8 @@ fn kind(k: &config::Kind) -> &'static str {
         config::Kind::BenchmarkLqg { .. } => "benchmark_lqg",
         config::Kind::Hinf { sync: true, .. } => "hinf-sync",
         config::Kind::Hinf { .. } => "hinf",
+        config::Kind::Mu { sync: true, .. } => "mu-sync",
+        config::Kind::Mu { .. } => "mu",
     }
 }
 
@@ -431,6 +433,19 @@ pub fn write(stage: &Staging, exp: &GeneralExperiment, res: &GeneralResults) -> 
             "seconds": r.seconds,
         })).collect::<Vec<_>>(),
     });
+    let mut timings = timings;
+    let mu_timings: Vec<serde_json::Value> = exp
+        .controllers
+        .iter()
+        .zip(&res.designs)
+        .filter_map(|(c, d)| {
+            let m = d.info.as_ref()?.mu.as_ref()?;
+            Some(crate::mu::timings(&c.name, m))
+        })
+        .collect();
+    if !mu_timings.is_empty() {
+        timings["controllers"] = serde_json::Value::Array(mu_timings);
+    }
     write_json(&stage.path("timings.json")?, &timings)?;
     draw_hinge_maps(stage, exp, res)?;
     std::fs::write(
@@ -442,6 +457,102 @@ pub fn write(stage: &Staging, exp: &GeneralExperiment, res: &GeneralResults) -> 
         source,
     })?;
     Ok(())
+}
+
+/// The verdict of a `mu` design not guaranteed, or seen unstable, on its box.
+pub fn mu_verdict(name: &str, m: &crate::summary::MuSummary) -> Option<String> {
+    (m.mu_peak >= 1.0 || m.box_stable < m.box_samples).then(|| {
+        format!(
+            "**NOT ROBUSTLY STABLE**: `{name}`: mu peak {:.4} on its stiffness box (stability radius {:.4}); {} of {} sampled design models stable",
+            m.mu_peak, m.stability_radius, m.box_stable, m.box_samples
+        )
+    })
+}
+
+/// report.md's section of the `mu` designs: the box, robust stability (guaranteed and
+/// sampled), robust performance and the D-K history.
+fn mu_section(s: &mut String, exp: &GeneralExperiment, res: &GeneralResults) {
+    let mut first = true;
+    for (c, d) in exp.controllers.iter().zip(&res.designs) {
+        let Some(m) = d.info.as_ref().and_then(|i| i.mu.as_ref()) else {
+            continue;
+        };
+        if first {
+            let _ = writeln!(
+                s,
+                "\n## Robustness to the stiffness (mu)\n\nEach design mode's stiffness w_i^2 (1 + r delta_i), |delta_i| <= 1, the deltas independent real parameters (the whole building's stiffness scaled by 1 + r delta is the diagonal delta_i = delta, so the box contains it), the mass and damping nominal. mu_peak < 1 guarantees the design loop stable on the whole box (stability radius 1 / mu_peak, in multiples of it); the sampled design models are built directly and their continuous loops' poles computed. Robust performance: the w -> z norm below 1.25 times the nominal one on every model of the box when its mu is below 1.\n"
+            );
+            let _ = writeln!(s, "| controller | radius | mu peak (upper, lower) | at (rad/s) | stability radius | sampled models stable | robust performance mu at 1.25 x nominal norm | nominal w -> z norm | D-K K-steps (best, stop) |");
+            let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+            first = false;
+        }
+        let verdict = if m.mu_peak < 1.0 {
+            ""
+        } else {
+            " **not guaranteed**"
+        };
+        let (perf, nominal, steps) =
+            m.dk.as_ref()
+                .map_or(("-".to_string(), "-".to_string(), "-".to_string()), |dk| {
+                    (
+                        format!(
+                            "{:.4}{}",
+                            dk.performance_mu,
+                            if dk.robust_performance {
+                                ""
+                            } else {
+                                " (fails)"
+                            }
+                        ),
+                        format!("{:.4}", dk.nominal_norm),
+                        format!("{} ({}, {})", dk.iterations.len(), dk.best + 1, dk.stop),
+                    )
+                });
+        let _ = writeln!(
+            s,
+            "| {} | {:.3} | {:.4}, {:.4}{} | {:.4} | {:.4} | {} of {} | {} | {} | {} |",
+            c.name,
+            m.stiffness_radius.first().copied().unwrap_or(0.0),
+            m.mu_peak,
+            m.mu_lower_peak,
+            verdict,
+            m.critical_frequency_rad_s,
+            m.stability_radius,
+            m.box_stable,
+            m.box_samples,
+            perf,
+            nominal,
+            steps
+        );
+    }
+    for (c, d) in exp.controllers.iter().zip(&res.designs) {
+        let Some(dk) = d
+            .info
+            .as_ref()
+            .and_then(|i| i.mu.as_ref())
+            .and_then(|m| m.dk.as_ref())
+        else {
+            continue;
+        };
+        let _ = writeln!(
+            s,
+            "\nD-K iteration of `{}` (gamma of the D-scaled plants; robust-performance mu at level 1):\n\n| K-step | gamma | gamma_opt | mu peak | complex mu peak | controller states |\n|---|---|---|---|---|---|",
+            c.name
+        );
+        for (k, it) in dk.iterations.iter().enumerate() {
+            let _ = writeln!(
+                s,
+                "| {}{} | {:.4} | {:.4} | {:.4} | {:.4} | {} |",
+                k + 1,
+                if k == dk.best { " (returned)" } else { "" },
+                it.gamma,
+                it.gamma_opt,
+                it.mu_peak,
+                it.complex_mu_peak,
+                it.controller_states
+            );
+        }
+    }
 }
 
 fn cell(x: Option<f64>) -> String {
@@ -478,6 +589,9 @@ pub fn report(exp: &GeneralExperiment, res: &GeneralResults, failures: &[String]
                     "**UNSTABLE**: `{}`'s sampled loop on the full building (linear, unclipped) is unstable: spectral radius {:.6}\n",
                     c.name, info.full_loop_spectral_radius
                 );
+            }
+            if let Some(line) = info.mu.as_ref().and_then(|m| mu_verdict(&c.name, m)) {
+                let _ = writeln!(s, "{line}\n");
             }
         }
         if let (Some(f), Some(spec)) = (&res.fragility[i], &exp.fragility) {
@@ -556,6 +670,7 @@ pub fn report(exp: &GeneralExperiment, res: &GeneralResults, failures: &[String]
             }
         }
     }
+    mu_section(&mut s, exp, res);
     if let Some(spec) = &exp.fragility {
         let _ = writeln!(
             s,

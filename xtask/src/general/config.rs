@@ -154,7 +154,7 @@ pub enum Kind {
         displacement_weight: f64,
         effort_weight: f64,
         noise_gain: f64,
-        mu: MuSpec,
+        mu: Box<MuSpec>,
     },
 }
 
@@ -714,9 +714,9 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
                     displacement_weight,
                     effort_weight,
                     noise_gain,
-                    mu: mu_spec(c, &|span, f: &str, msg: String, hint| {
+                    mu: Box::new(mu_spec(c, &|span, f: &str, msg: String, hint| {
                         err(span.unwrap_or(cs.clone()), &field(f), K::Invalid, msg, hint)
-                    })?,
+                    })?),
                 }
             }
         };
@@ -839,7 +839,7 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
     let mus: Vec<&MuSpec> = controllers
         .iter()
         .filter_map(|c| match &c.kind {
-            Kind::Mu { mu, .. } => Some(mu),
+            Kind::Mu { mu, .. } => Some(mu.as_ref()),
             _ => None,
         })
         .collect();
@@ -897,12 +897,13 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
     })
 }
 
+/// An error at a span (None: the controller's table), a field, with a message and a hint.
+type Locate<'a> =
+    &'a dyn Fn(Option<std::ops::Range<usize>>, &str, String, Option<&str>) -> ConfigError;
+
 /// The uncertainty and the D-K iteration of `mu` controller `c`; `bad(span, field, message,
 /// hint)` locates an error.
-fn mu_spec(
-    c: &RawController,
-    bad: &dyn Fn(Option<std::ops::Range<usize>>, &str, String, Option<&str>) -> ConfigError,
-) -> Result<MuSpec, ConfigError> {
+fn mu_spec(c: &RawController, bad: Locate) -> Result<MuSpec, ConfigError> {
     let stiffness_radius = match &c.stiffness_radius {
         None => {
             return Err(bad(

@@ -15,7 +15,7 @@ use plumb_benches::record::{el_centro, GroundRecord};
 use plumb_benches::seed::{seed_plant, Plant};
 use plumb_dense::Parallelism;
 use plumb_excitation::spectral::periodogram;
-use plumb_excitation::stochastic::{kanai_tajimi, FilteredNoiseOptions, KanaiTajimi, TimeGrid};
+use plumb_excitation::stochastic::{kanai_tajimi, KanaiTajimi, TimeGrid};
 use plumb_lti::{BalredMethod, DigitalController, Discretisation, ReducedOrder};
 use plumb_riccati::{care_lqr_with, care_with, CareMethod, CareOptions};
 use plumb_sim::{
@@ -157,7 +157,7 @@ fn run(inp: &Inputs, parallelism: Parallelism) -> Vec<(&'static str, Vec<f64>)> 
     ));
     let kt = KanaiTajimi::firm_soil(0.01);
     let grid = TimeGrid::new(0.01, 20.0).unwrap();
-    let a = kanai_tajimi(&kt, grid, &FilteredNoiseOptions::default(), 7).unwrap();
+    let a = kanai_tajimi(&kt, grid, 7).unwrap();
     out.push((
         "periodogram",
         periodogram(&a.accel_mps2, a.dt).unwrap().one_sided(),

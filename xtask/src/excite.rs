@@ -107,8 +107,8 @@ pub fn filtered_noise(
 ) -> Result<Record, plumb_excitation::ParameterError> {
     let opts = st::FilteredNoiseOptions::default().with_envelope(envelope);
     match filter {
-        Filter::KanaiTajimi(kt) => st::kanai_tajimi(kt, grid, &opts, seed),
-        Filter::CloughPenzien(cp) => st::clough_penzien(cp, grid, &opts, seed),
+        Filter::KanaiTajimi(kt) => st::kanai_tajimi_with(kt, grid, &opts, seed),
+        Filter::CloughPenzien(cp) => st::clough_penzien_with(cp, grid, &opts, seed),
     }
 }
 

@@ -9,7 +9,7 @@ use common::{empty_dir, workspace};
 use xtask::config::{self, RecordLocation};
 
 fn read(p: &std::path::Path) -> plumb_excitation::Record {
-    plumb_excitation::Record::read(p, &Default::default()).unwrap()
+    plumb_excitation::Record::read(p).unwrap()
 }
 
 #[test]

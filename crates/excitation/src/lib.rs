@@ -15,7 +15,7 @@
 //!   by the exact piecewise-linear recursion of Nigam & Jennings (1969).
 //!
 //! ```
-//! use plumb_excitation::stochastic::{kanai_tajimi, Envelope, FilteredNoiseOptions, KanaiTajimi, TimeGrid};
+//! use plumb_excitation::stochastic::{kanai_tajimi_with, Envelope, FilteredNoiseOptions, KanaiTajimi, TimeGrid};
 //! use plumb_excitation::uncertainty::UnmodelledInput;
 //! use plumb_excitation::{default_record, G};
 //!
@@ -27,7 +27,7 @@
 //! // a 20 s Kanai-Tajimi motion with a Saragoni-Hart envelope, seed 7, then scaled to 0.3 g
 //! let opts =
 //!     FilteredNoiseOptions::default().with_envelope(Envelope::saragoni_hart_boore(0.2, 0.05, 20.0)?);
-//! let kt = kanai_tajimi(&KanaiTajimi::firm_soil(1.0), TimeGrid::new(0.01, 20.0)?, &opts, 7)?;
+//! let kt = kanai_tajimi_with(&KanaiTajimi::firm_soil(1.0), TimeGrid::new(0.01, 20.0)?, &opts, 7)?;
 //! let kt = kt.scaled_to_pga(0.3 * G)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```

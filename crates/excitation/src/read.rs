@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use crate::error::RecordError;
 use crate::record::{invalid, Record, Units};
 
-/// Options of [`Record::read`].
+/// Options of [`Record::read_with`].
 #[derive(Debug, Clone, Default, PartialEq)]
 #[non_exhaustive]
 pub struct ReadOptions {
@@ -121,8 +121,14 @@ impl Record {
         Ok(r)
     }
 
+    /// [`Record::read_with`] with the default [`ReadOptions`]: units from the AT2 units line or
+    /// the text header, the step from the file, the file stem as the name.
+    pub fn read(path: impl AsRef<Path>) -> Result<Record, RecordError> {
+        Record::read_with(path, &ReadOptions::default())
+    }
+
     /// Reads a record by extension: `.at2` (any case) as PEER AT2, anything else as plain text.
-    pub fn read(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<Record, RecordError> {
+    pub fn read_with(path: impl AsRef<Path>, opts: &ReadOptions) -> Result<Record, RecordError> {
         let path = path.as_ref();
         let is_at2 = path
             .extension()

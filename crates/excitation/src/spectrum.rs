@@ -20,13 +20,13 @@
 //! exponential integrators, phi_k(Z) = sum_j Z^j / (j + k)!), which has no cancellation there.
 //!
 //! ```
-//! use plumb_excitation::spectrum::{pseudo_spectral_acceleration, response_spectrum, SpectrumOptions};
+//! use plumb_excitation::spectrum::{pseudo_spectral_acceleration, response_spectrum};
 //! use plumb_excitation::default_record;
 //!
 //! let elc = default_record()?;
 //! // Sa(1 s, 5 %) of El Centro 1940 N-S, m/s^2
 //! let sa = pseudo_spectral_acceleration(&elc, 1.0, 0.05)?;
-//! let spec = response_spectrum(&elc, &[0.5, 1.0, 2.0], &SpectrumOptions::default())?;
+//! let spec = response_spectrum(&elc, &[0.5, 1.0, 2.0])?;
 //! assert_eq!(spec[1].psa_mps2, sa);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
@@ -201,7 +201,7 @@ pub struct SdofResponse {
     pub v: Vec<f64>,
 }
 
-/// Options of [`response_spectrum`].
+/// Options of [`response_spectrum_with`] and [`sdof_response_with`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub struct SpectrumOptions {
@@ -286,9 +286,15 @@ fn walk(
     Ok(nj)
 }
 
+/// [`sdof_response_with`] with the default [`SpectrumOptions`]: 5 % damping, read at the
+/// record's own samples.
+pub fn sdof_response(record: &Record, period_s: f64) -> Result<SdofResponse, ParameterError> {
+    sdof_response_with(record, period_s, &SpectrumOptions::default())
+}
+
 /// The displacement and velocity history of the oscillator (period `period_s`, options
 /// `opts`) from rest under `record`.
-pub fn sdof_response(
+pub fn sdof_response_with(
     record: &Record,
     period_s: f64,
     opts: &SpectrumOptions,
@@ -305,9 +311,18 @@ pub fn sdof_response(
     })
 }
 
+/// [`response_spectrum_with`] with the default [`SpectrumOptions`]: 5 % damping, read at the
+/// record's own samples.
+pub fn response_spectrum(
+    record: &Record,
+    periods: &[f64],
+) -> Result<Vec<SpectralPeaks>, ParameterError> {
+    response_spectrum_with(record, periods, &SpectrumOptions::default())
+}
+
 /// The elastic response spectrum of `record` at `periods` (s): SD, peak relative velocity,
 /// PSV, PSA and peak absolute acceleration of each oscillator, from rest.
-pub fn response_spectrum(
+pub fn response_spectrum_with(
     record: &Record,
     periods: &[f64],
     opts: &SpectrumOptions,
@@ -344,7 +359,7 @@ pub fn pseudo_spectral_acceleration(
         damping_ratio,
         max_step_over_period: None,
     };
-    Ok(response_spectrum(record, &[period_s], &opts)?[0].psa_mps2)
+    Ok(response_spectrum_with(record, &[period_s], &opts)?[0].psa_mps2)
 }
 
 #[cfg(test)]

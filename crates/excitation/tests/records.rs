@@ -32,7 +32,7 @@ fn shipped_records_match_the_provenance_table() {
         assert!(SHIPPED_RECORDS.contains(&name));
         let path = shipped_record_path(name);
         let opts = ReadOptions::default(); // AT2: units from the header; csv: from "acc (g)"
-        let r = Record::read(&path, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let r = Record::read_with(&path, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(r.len(), npts, "{name} NPTS");
         assert!((r.dt - dt).abs() < 1e-12, "{name} DT {}", r.dt);
         assert!(
@@ -165,7 +165,7 @@ fn at2_size_line_variants() {
 
 fn err_of(dir: &TempDir, name: &str, text: &str) -> RecordError {
     let p = dir.write(name, text);
-    Record::read(&p, &ReadOptions::default()).unwrap_err()
+    Record::read(&p).unwrap_err()
 }
 
 #[test]
@@ -298,8 +298,14 @@ fn text_records_one_and_two_columns() {
     assert_eq!(r.accel_mps2, vec![0.01, -0.02, 0.03, 0.04]);
     // units from the header
     let p = dir.write("hdr.csv", "t (s), a [m/s^2]\n0,1\n0.5,2\n");
-    let r = Record::read(&p, &ReadOptions::default()).unwrap();
+    let r = Record::read(&p).unwrap();
     assert_eq!((r.dt, r.accel_mps2.clone()), (0.5, vec![1.0, 2.0]));
+    // read is read_with with the default options (the file's units and step, its stem)
+    assert_eq!(r, Record::read_with(&p, &ReadOptions::default()).unwrap());
+    assert_eq!(r.name, "hdr");
+    let mut named = ReadOptions::default();
+    named.name = Some("named".into());
+    assert_eq!(Record::read_with(&p, &named).unwrap().name, "named");
     // time not starting at zero is re-referenced
     let p = dir.write("late.csv", "10.0,1\n10.1,2\n10.2,3\n");
     let r = Record::read_text(&p, None, Units::Mps2).unwrap();
@@ -356,7 +362,7 @@ fn malformed_text_files_give_their_own_errors_with_line_numbers() {
     assert!(matches!(e, RecordError::Empty { .. }), "{e}");
     // no units given and none in the header
     let p = dir.write("nounits.csv", "time,acc\n0,1\n0.01,2\n");
-    let e = Record::read(&p, &ReadOptions::default()).unwrap_err();
+    let e = Record::read(&p).unwrap_err();
     assert!(
         matches!(e, RecordError::UnknownUnits { line: 1, .. }),
         "{e}"

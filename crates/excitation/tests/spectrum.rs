@@ -5,7 +5,8 @@
 use std::f64::consts::TAU;
 
 use plumb_excitation::spectrum::{
-    pseudo_spectral_acceleration, response_spectrum, sdof_response, NigamJennings, SpectrumOptions,
+    pseudo_spectral_acceleration, response_spectrum, response_spectrum_with, sdof_response,
+    sdof_response_with, NigamJennings, SpectrumOptions,
 };
 use plumb_excitation::{default_record, Record};
 
@@ -53,8 +54,8 @@ fn step_and_ramp_responses_are_exact_at_any_step() {
         let n = (20.0 * period / dt).ceil() as usize + 2;
         let step = Record::new("step", dt, vec![1.5; n]).unwrap();
         let ramp = Record::new("ramp", dt, (0..n).map(|k| 0.7 * k as f64 * dt).collect()).unwrap();
-        let rs = sdof_response(&step, period, &opts(zeta)).unwrap();
-        let rr = sdof_response(&ramp, period, &opts(zeta)).unwrap();
+        let rs = sdof_response_with(&step, period, &opts(zeta)).unwrap();
+        let rr = sdof_response_with(&ramp, period, &opts(zeta)).unwrap();
         let scale_s = 1.5 / (w * w);
         let scale_r = 0.7 * n as f64 * dt / (w * w);
         let mut worst: f64 = 0.0;
@@ -82,7 +83,7 @@ fn harmonic_steady_state_amplitude() {
             .map(|k| 2.0 * (big_w * k as f64 * dt).sin())
             .collect();
         let rec = Record::new("sine", dt, a).unwrap();
-        let h = sdof_response(&rec, period, &opts(zeta)).unwrap();
+        let h = sdof_response_with(&rec, period, &opts(zeta)).unwrap();
         // The last five forcing periods, when the transient has decayed by e^-18.
         let tail = (5.0 * TAU / big_w / dt) as usize;
         let peak = h.u[n - tail..].iter().fold(0.0_f64, |m, u| m.max(u.abs()));
@@ -124,7 +125,7 @@ fn newmark(rec: &Record, period: f64, zeta: f64, m: usize) -> Vec<f64> {
 fn el_centro_spectrum_agrees_with_fine_newmark() {
     let rec = default_record().unwrap();
     let periods = [0.1, 0.5, 1.0, 2.0, 5.0];
-    let spec = response_spectrum(&rec, &periods, &opts(0.05)).unwrap();
+    let spec = response_spectrum_with(&rec, &periods, &opts(0.05)).unwrap();
     for (p, s) in periods.iter().zip(&spec) {
         let u = newmark(&rec, *p, 0.05, 200);
         let sd = u.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
@@ -150,8 +151,8 @@ fn el_centro_spectrum_agrees_with_fine_newmark() {
 fn sub_steps_leave_the_response_at_the_samples_unchanged() {
     let rec = default_record().unwrap().window(0.0, 10.0).unwrap();
     for period in [0.05, 0.3, 1.0] {
-        let plain = sdof_response(&rec, period, &opts(0.05)).unwrap();
-        let fine = sdof_response(&rec, period, &sub_stepped(0.01)).unwrap();
+        let plain = sdof_response_with(&rec, period, &opts(0.05)).unwrap();
+        let fine = sdof_response_with(&rec, period, &sub_stepped(0.01)).unwrap();
         let m = (fine.u.len() - 1) / (plain.u.len() - 1);
         assert!(m >= 1 && (fine.u.len() - 1).is_multiple_of(plain.u.len() - 1));
         let scale = plain.u.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
@@ -162,6 +163,31 @@ fn sub_steps_leave_the_response_at_the_samples_unchanged() {
             );
         }
     }
+}
+
+#[test]
+fn spectra_without_options_take_the_documented_defaults() {
+    let rec = default_record().unwrap().window(0.0, 5.0).unwrap();
+    let periods = [0.3, 1.0];
+    let plain = response_spectrum(&rec, &periods).unwrap();
+    assert_eq!(
+        plain,
+        response_spectrum_with(&rec, &periods, &Default::default()).unwrap()
+    );
+    // 5 % damping at the record's samples: pseudo_spectral_acceleration's own options
+    for (s, &t) in plain.iter().zip(&periods) {
+        assert_eq!(
+            s.psa_mps2,
+            pseudo_spectral_acceleration(&rec, t, 0.05).unwrap()
+        );
+    }
+    assert_eq!(
+        sdof_response(&rec, 1.0).unwrap(),
+        sdof_response_with(&rec, 1.0, &SpectrumOptions::default()).unwrap()
+    );
+    // the option is read: 2 % damping gives a larger displacement than 5 %
+    let light = response_spectrum_with(&rec, &[1.0], &opts(0.02)).unwrap();
+    assert!(light[0].sd_m > plain[1].sd_m);
 }
 
 #[test]
@@ -176,7 +202,7 @@ fn bad_oscillators_are_typed_errors() {
     );
     assert_eq!(NigamJennings::new(1.0, 0.05, 0.0).unwrap_err().name, "dt");
     let rec = default_record().unwrap();
-    let e = response_spectrum(&rec, &[1.0], &sub_stepped(f64::NAN)).unwrap_err();
+    let e = response_spectrum_with(&rec, &[1.0], &sub_stepped(f64::NAN)).unwrap_err();
     assert_eq!(e.name, "max_step_over_period");
 }
 
@@ -186,8 +212,8 @@ fn chopra_el_centro_deformations_at_two_percent() {
     // El Centro record at zeta = 2 %: D = 2.67, 5.97, 7.47 in. at T = 0.5, 1, 2 s.
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../records/elcentro_chopra.csv");
-    let rec = Record::read(&path, &Default::default()).unwrap();
-    let spec = response_spectrum(&rec, &[0.5, 1.0, 2.0], &opts(0.02)).unwrap();
+    let rec = Record::read(&path).unwrap();
+    let spec = response_spectrum_with(&rec, &[0.5, 1.0, 2.0], &opts(0.02)).unwrap();
     for (s, d_in) in spec.iter().zip([2.67, 5.97, 7.47]) {
         let d = d_in * 0.0254;
         println!("T = {}: D = {} m (Chopra {d} m)", s.period_s, s.sd_m);

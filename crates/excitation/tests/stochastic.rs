@@ -2,9 +2,9 @@
 
 use plumb_excitation::spectral::{periodogram, welch, Psd, Window};
 use plumb_excitation::stochastic::{
-    band_limited_white_noise, clough_penzien, harmonic, kanai_tajimi, BandLimited, CloughPenzien,
-    Envelope, FilteredNoiseOptions, InitialState, Integration, KanaiTajimi, Spectrum, Sweep,
-    SweptSine, TimeGrid,
+    band_limited_white_noise, clough_penzien, clough_penzien_with, harmonic, kanai_tajimi,
+    kanai_tajimi_with, BandLimited, CloughPenzien, Envelope, FilteredNoiseOptions, InitialState,
+    Integration, KanaiTajimi, Spectrum, Sweep, SweptSine, TimeGrid,
 };
 use plumb_excitation::Record;
 
@@ -70,7 +70,7 @@ fn kanai_tajimi_exact_matches_its_psd() {
     let grid = TimeGrid::with_len(0.01, 4096).unwrap();
     let opts = FilteredNoiseOptions::default();
     let recs: Vec<Record> = (0..60)
-        .map(|s| kanai_tajimi(&kt(), grid, &opts, 1000 + s).unwrap())
+        .map(|s| kanai_tajimi_with(&kt(), grid, &opts, 1000 + s).unwrap())
         .collect();
     let est = ensemble_psd(&recs, 512);
     let k = kt();
@@ -98,7 +98,7 @@ fn kanai_tajimi_exact_at_coarse_step_follows_the_aliased_spectrum() {
     let dt = 0.05;
     let grid = TimeGrid::with_len(dt, 2048).unwrap();
     let recs: Vec<Record> = (0..60)
-        .map(|s| kanai_tajimi(&kt(), grid, &Default::default(), 6000 + s).unwrap())
+        .map(|s| kanai_tajimi(&kt(), grid, 6000 + s).unwrap())
         .collect();
     let est = ensemble_psd(&recs, 256);
     let k = kt();
@@ -131,7 +131,7 @@ fn kanai_tajimi_fine_step_matches_its_psd() {
     let opts =
         FilteredNoiseOptions::default().with_integration(Integration::FineStep { substeps: 10 });
     let recs: Vec<Record> = (0..60)
-        .map(|s| kanai_tajimi(&kt(), grid, &opts, 2000 + s).unwrap())
+        .map(|s| kanai_tajimi_with(&kt(), grid, &opts, 2000 + s).unwrap())
         .collect();
     let est = ensemble_psd(&recs, 512);
     let k = kt();
@@ -159,7 +159,7 @@ fn clough_penzien_exact_and_fine_step_match_its_psd() {
     ] {
         let opts = FilteredNoiseOptions::default().with_integration(integration);
         let recs: Vec<Record> = (0..50)
-            .map(|s| clough_penzien(&cp, grid, &opts, seed0 + s).unwrap())
+            .map(|s| clough_penzien_with(&cp, grid, &opts, seed0 + s).unwrap())
             .collect();
         // long segments (d_omega = 0.15 rad/s): the steep omega^4 rise below wf would otherwise
         // be smoothed by the window's main lobe (a 10-16 % bias below 3 rad/s with 1024)
@@ -267,15 +267,15 @@ fn same_seed_same_signal_different_seed_different_signal() {
                 c: 0.3,
             }),
     ] {
-        let a = clough_penzien(&cp, grid, &opts, 42).unwrap();
-        let b = clough_penzien(&cp, grid, &opts, 42).unwrap();
-        let c = clough_penzien(&cp, grid, &opts, 43).unwrap();
+        let a = clough_penzien_with(&cp, grid, &opts, 42).unwrap();
+        let b = clough_penzien_with(&cp, grid, &opts, 42).unwrap();
+        let c = clough_penzien_with(&cp, grid, &opts, 43).unwrap();
         assert_eq!(a.accel_mps2, b.accel_mps2);
         assert_ne!(a.accel_mps2, c.accel_mps2);
         assert_eq!(a.len(), 2001);
     }
-    let k1 = kanai_tajimi(&kt(), grid, &Default::default(), 7).unwrap();
-    let k2 = kanai_tajimi(&kt(), grid, &Default::default(), 7).unwrap();
+    let k1 = kanai_tajimi(&kt(), grid, 7).unwrap();
+    let k2 = kanai_tajimi(&kt(), grid, 7).unwrap();
     assert_eq!(k1, k2);
     let band = BandLimited {
         s0: 1.0,
@@ -290,10 +290,36 @@ fn same_seed_same_signal_different_seed_different_signal() {
     // rest start is zero at t = 0; stationary start is not
     let rest = FilteredNoiseOptions::default().with_initial(InitialState::Rest);
     assert_eq!(
-        kanai_tajimi(&kt(), grid, &rest, 1).unwrap().accel_mps2[0],
+        kanai_tajimi_with(&kt(), grid, &rest, 1).unwrap().accel_mps2[0],
         0.0
     );
     assert_ne!(k1.accel_mps2[0], 0.0);
+}
+
+#[test]
+fn filtered_noise_without_options_takes_the_documented_defaults() {
+    let grid = TimeGrid::new(0.01, 5.0).unwrap();
+    // exact integration, a stationary start, no envelope
+    let documented = FilteredNoiseOptions::default()
+        .with_integration(Integration::Exact)
+        .with_initial(InitialState::Stationary)
+        .with_envelope(Envelope::None);
+    let k = kanai_tajimi(&kt(), grid, 3).unwrap();
+    assert_eq!(
+        k,
+        kanai_tajimi_with(&kt(), grid, &Default::default(), 3).unwrap()
+    );
+    assert_eq!(k, kanai_tajimi_with(&kt(), grid, &documented, 3).unwrap());
+    let cp = CloughPenzien::firm_soil(0.01);
+    let c = clough_penzien(&cp, grid, 3).unwrap();
+    assert_eq!(
+        c,
+        clough_penzien_with(&cp, grid, &Default::default(), 3).unwrap()
+    );
+    assert_eq!(c, clough_penzien_with(&cp, grid, &documented, 3).unwrap());
+    // the option is read: a rest start differs from the stationary one
+    let rest = FilteredNoiseOptions::default().with_initial(InitialState::Rest);
+    assert_ne!(c, clough_penzien_with(&cp, grid, &rest, 3).unwrap());
 }
 
 #[test]
@@ -321,9 +347,9 @@ fn envelopes() {
     assert!(Envelope::saragoni_hart_boore(1.5, 0.05, 20.0).is_err());
     // the enveloped process is e(t) times the stationary one, sample by sample
     let grid = TimeGrid::new(0.01, 30.0).unwrap();
-    let plain = kanai_tajimi(&kt(), grid, &Default::default(), 11).unwrap();
+    let plain = kanai_tajimi(&kt(), grid, 11).unwrap();
     let opts = FilteredNoiseOptions::default().with_envelope(sh);
-    let env = kanai_tajimi(&kt(), grid, &opts, 11).unwrap();
+    let env = kanai_tajimi_with(&kt(), grid, &opts, 11).unwrap();
     for (k, (a, b)) in env.accel_mps2.iter().zip(&plain.accel_mps2).enumerate() {
         assert!((a - sh.value(k as f64 * 0.01) * b).abs() < 1e-14);
     }
@@ -445,15 +471,15 @@ fn invalid_parameters_are_errors_not_panics() {
         zeta_g: 0.6,
         s0: 1.0,
     };
-    assert!(kanai_tajimi(&bad, grid, &Default::default(), 1).is_err());
+    assert!(kanai_tajimi(&bad, grid, 1).is_err());
     let bad = CloughPenzien {
         zeta_f: f64::NAN,
         ..CloughPenzien::firm_soil(1.0)
     };
-    assert!(clough_penzien(&bad, grid, &Default::default(), 1).is_err());
+    assert!(clough_penzien(&bad, grid, 1).is_err());
     let opts =
         FilteredNoiseOptions::default().with_integration(Integration::FineStep { substeps: 0 });
-    assert!(kanai_tajimi(&kt(), grid, &opts, 1).is_err());
+    assert!(kanai_tajimi_with(&kt(), grid, &opts, 1).is_err());
     assert!(TimeGrid::new(0.0, 1.0).is_err());
     assert!(TimeGrid::new(0.01, -1.0).is_err());
     assert!(TimeGrid::with_len(0.01, 0).is_err());
@@ -466,5 +492,5 @@ fn invalid_parameters_are_errors_not_panics() {
         zeta_g: 0.6,
         s0: 1.0,
     };
-    assert!(kanai_tajimi(&stiff, coarse, &opts, 1).is_err());
+    assert!(kanai_tajimi_with(&stiff, coarse, &opts, 1).is_err());
 }

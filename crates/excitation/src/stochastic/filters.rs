@@ -201,7 +201,7 @@ pub enum InitialState {
     Rest,
 }
 
-/// Options of [`kanai_tajimi`] and [`clough_penzien`].
+/// Options of [`kanai_tajimi_with`] and [`clough_penzien_with`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[non_exhaustive]
 pub struct FilteredNoiseOptions {
@@ -237,8 +237,14 @@ impl FilteredNoiseOptions {
     }
 }
 
+/// [`kanai_tajimi_with`] with the default [`FilteredNoiseOptions`]: exact integration, a
+/// stationary start, no envelope.
+pub fn kanai_tajimi(kt: &KanaiTajimi, grid: TimeGrid, seed: u64) -> Result<Record, ParameterError> {
+    kanai_tajimi_with(kt, grid, &FilteredNoiseOptions::default(), seed)
+}
+
 /// Kanai-Tajimi ground acceleration on `grid`, reproducible from `seed`.
-pub fn kanai_tajimi(
+pub fn kanai_tajimi_with(
     kt: &KanaiTajimi,
     grid: TimeGrid,
     opts: &FilteredNoiseOptions,
@@ -254,8 +260,18 @@ pub fn kanai_tajimi(
     })
 }
 
-/// Clough-Penzien ground acceleration on `grid`, reproducible from `seed`.
+/// [`clough_penzien_with`] with the default [`FilteredNoiseOptions`]: exact integration, a
+/// stationary start, no envelope.
 pub fn clough_penzien(
+    cp: &CloughPenzien,
+    grid: TimeGrid,
+    seed: u64,
+) -> Result<Record, ParameterError> {
+    clough_penzien_with(cp, grid, &FilteredNoiseOptions::default(), seed)
+}
+
+/// Clough-Penzien ground acceleration on `grid`, reproducible from `seed`.
+pub fn clough_penzien_with(
     cp: &CloughPenzien,
     grid: TimeGrid,
     opts: &FilteredNoiseOptions,

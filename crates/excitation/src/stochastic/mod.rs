@@ -31,8 +31,8 @@ mod signals;
 
 pub use envelope::Envelope;
 pub use filters::{
-    clough_penzien, kanai_tajimi, CloughPenzien, FilteredNoiseOptions, InitialState, Integration,
-    KanaiTajimi,
+    clough_penzien, clough_penzien_with, kanai_tajimi, kanai_tajimi_with, CloughPenzien,
+    FilteredNoiseOptions, InitialState, Integration, KanaiTajimi,
 };
 pub use signals::{band_limited_white_noise, harmonic, BandLimited, Sweep, SweptSine};
 

@@ -219,7 +219,7 @@ pub(super) fn read_record(
     })?;
     let (path, r) = match found {
         RecordLocation::File(path) => {
-            let r = Record::read(&path, &Default::default());
+            let r = Record::read(&path);
             (path, r)
         }
         RecordLocation::Shipped(name) => {

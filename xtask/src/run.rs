@@ -2,7 +2,7 @@
 //! units plumb-sim gives them) and its metrics.
 
 use plumb_sim::Histories;
-use plumb_structure::metrics::{drift_check, DriftProcedure};
+use plumb_structure::metrics::{drift_check_with, DriftProcedure};
 
 use crate::closed_loop::RunLoop;
 use crate::config::{Experiment, Quantity, RunKey};
@@ -254,7 +254,7 @@ fn summarise(
     let excitation = &exp.excitations[key.excitation].name;
     let peak_drift = peaks(h.get(Quantity::Drift), run)?;
     let procedure = drift_procedure(exp, key);
-    let checks = drift_check(
+    let checks = drift_check_with(
         &peak_drift,
         &exp.structure.heights_m,
         &exp.drift_check.with_procedure(procedure),

@@ -169,10 +169,19 @@ pub struct DriftCheck {
     pub passes: bool,
 }
 
+/// [`drift_check_with`] with the default [`DriftCheckOptions`]: a linear response history of
+/// a steel special moment frame (Cd = 5.5, R = 8, Ie = 1), limit 0.015 h.
+pub fn drift_check(
+    peak_elastic_drifts: &[f64],
+    heights: &[f64],
+) -> Result<Vec<DriftCheck>, StructureError> {
+    drift_check_with(peak_elastic_drifts, heights, &DriftCheckOptions::default())
+}
+
 /// The drift-code check of ASCE 7-16 for a response history (the seed's eq. 16-17 with
 /// `r = 1`): delta = amplification |delta_e| <= limit_ratio h_j for each story j, delta_e the
 /// peak drift of the history, the amplification of [`DriftCheckOptions::amplification`].
-pub fn drift_check(
+pub fn drift_check_with(
     peak_elastic_drifts: &[f64],
     heights: &[f64],
     opts: &DriftCheckOptions,
@@ -313,12 +322,18 @@ impl ResponseSummary {
         })
     }
 
+    /// [`Self::drift_check_with`] with the default [`DriftCheckOptions`] (those of
+    /// [`drift_check`]).
+    pub fn drift_check(&self, heights: &[f64]) -> Result<Vec<DriftCheck>, StructureError> {
+        drift_check(&self.peak_drift_m, heights)
+    }
+
     /// The drift check of this run's peak drifts.
-    pub fn drift_check(
+    pub fn drift_check_with(
         &self,
         heights: &[f64],
         opts: &DriftCheckOptions,
     ) -> Result<Vec<DriftCheck>, StructureError> {
-        drift_check(&self.peak_drift_m, heights, opts)
+        drift_check_with(&self.peak_drift_m, heights, opts)
     }
 }

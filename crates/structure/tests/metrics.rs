@@ -27,6 +27,16 @@ fn peaks_rms_and_drifts_by_hand() {
     assert!((s.peak_drift_ratio[1] - 0.01).abs() < 1e-15);
     let none = ResponseSummary::from_histories(&q, &acc, &[], &[4.0, 2.0]).unwrap();
     assert!(none.peak_force_n.is_empty());
+    // the run's drift check is the free function's, with its defaults or the options given
+    let h = [4.0, 2.0];
+    let plain = s.drift_check(&h).unwrap();
+    assert_eq!(plain, metrics::drift_check(&s.peak_drift_m, &h).unwrap());
+    assert_eq!(plain, s.drift_check_with(&h, &Default::default()).unwrap());
+    let nl = DriftCheckOptions::default().with_procedure(DriftProcedure::NonlinearResponseHistory);
+    assert_eq!(
+        s.drift_check_with(&h, &nl).unwrap()[1].inelastic_drift,
+        s.peak_drift_m[1]
+    );
 }
 
 #[test]
@@ -40,7 +50,9 @@ fn drift_check_by_hand() {
     assert_eq!((opts.cd, opts.r, opts.ie), (5.5, 8.0, 1.0));
     assert_eq!(opts.procedure, DriftProcedure::LinearResponseHistory);
     assert_eq!(opts.limit_ratio, 0.015);
-    let c = metrics::drift_check(&[0.08, 0.08, -0.016], &[4.2, 3.6, 3.6], &opts).unwrap();
+    let c = metrics::drift_check(&[0.08, 0.08, -0.016], &[4.2, 3.6, 3.6]).unwrap();
+    let with = metrics::drift_check_with(&[0.08, 0.08, -0.016], &[4.2, 3.6, 3.6], &opts);
+    assert_eq!(c, with.unwrap());
     assert_eq!(c[0].story, 1);
     assert!((c[0].inelastic_drift - 0.055).abs() < 1e-15);
     assert!((c[0].allowed - 0.063).abs() < 1e-15);
@@ -54,22 +66,22 @@ fn drift_check_by_hand() {
     // The importance factor scales forces, not the drift check: Ie = 1.5 gives the same.
     let mut ie = opts;
     ie.ie = 1.5;
-    let c15 = metrics::drift_check(&[0.08], &[4.2], &ie).unwrap();
+    let c15 = metrics::drift_check_with(&[0.08], &[4.2], &ie).unwrap();
     assert!((c15[0].inelastic_drift - 0.055).abs() < 1e-15);
     // A nonlinear response history: the drift itself (no R, no Cd).
     let nl = opts.with_procedure(DriftProcedure::NonlinearResponseHistory);
-    let c = metrics::drift_check(&[0.06], &[3.6], &nl).unwrap();
+    let c = metrics::drift_check_with(&[0.06], &[3.6], &nl).unwrap();
     assert_eq!(c[0].inelastic_drift, 0.06);
     assert!(!c[0].passes && (c[0].ratio - 0.06 / 0.054).abs() < 1e-15);
     // The seed's eq. 16-17 (Cd times the drift, as if the history were R-reduced): r = 1;
     // another lateral system: Cd = 3, limit 0.02.
     let mut opts = DriftCheckOptions::default();
     opts.r = 1.0;
-    let c = metrics::drift_check(&[0.01], &[4.2], &opts).unwrap();
+    let c = metrics::drift_check_with(&[0.01], &[4.2], &opts).unwrap();
     assert!((c[0].inelastic_drift - 0.055).abs() < 1e-15);
     opts.cd = 3.0;
     opts.limit_ratio = 0.02;
-    let c = metrics::drift_check(&[0.01], &[3.6], &opts).unwrap();
+    let c = metrics::drift_check_with(&[0.01], &[3.6], &opts).unwrap();
     assert!((c[0].inelastic_drift - 0.03).abs() < 1e-15 && c[0].passes);
 }
 

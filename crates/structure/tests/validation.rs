@@ -379,7 +379,7 @@ fn metrics_errors() {
     let mut o = DriftCheckOptions::default();
     o.cd = 0.0;
     assert!(matches!(
-        metrics::drift_check(&[0.01, 0.01], &h, &o),
+        metrics::drift_check_with(&[0.01, 0.01], &h, &o),
         Err(E::NonPositive {
             what: "drift check cd",
             ..
@@ -388,7 +388,7 @@ fn metrics_errors() {
     let mut o = DriftCheckOptions::default();
     o.limit_ratio = f64::NAN;
     assert!(matches!(
-        metrics::drift_check(&[0.01, 0.01], &h, &o),
+        metrics::drift_check_with(&[0.01, 0.01], &h, &o),
         Err(E::NonFinite { .. })
     ));
     assert!(matches!(

@@ -37,7 +37,7 @@ use rayon::prelude::*;
 use plumb_assess::confirm::{confirm, ConfirmError, Confirmation};
 use plumb_robust::RobustLevelOptions;
 use plumb_structure::{ParametricUncertainty, StructuralModel};
-use plumb_synthesis::{smallest_passing_weight, WeightSearchError, WeightSearchOptions};
+use plumb_synthesis::{smallest_passing_weight_with, WeightSearchError, WeightSearchOptions};
 
 use crate::config::{Design, Device, Experiment, Robustness, Warning};
 use crate::design;
@@ -200,7 +200,7 @@ pub fn design(
     let (w0, source, first) = match (&cap, sig) {
         (Some(cap), Some(sig)) if !exp.regulated.effort_weight_given => {
             let mut kept: Option<(f64, Designed)> = None;
-            let r = smallest_passing_weight(
+            let r = smallest_passing_weight_with(
                 base.effort_weight,
                 &WeightSearchOptions::default()
                     .with_min(1e-3 * base.effort_weight)
@@ -373,7 +373,7 @@ pub fn design(
     let mut by_weight = None;
     if !mu_kind {
         let mut tested = 0usize;
-        let r = smallest_passing_weight(
+        let r = smallest_passing_weight_with(
             2.0 * w0,
             &WeightSearchOptions::default()
                 .with_min(2.0 * w0)

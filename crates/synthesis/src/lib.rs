@@ -4,14 +4,15 @@
 //! - [`hinfsyn`]: the central H-infinity controller of a general generalised plant (D11, D22,
 //!   cross terms, any full-rank D12 and D21), with a verified gamma iteration; by default the
 //!   controller is returned at a well-conditioned level ([`Conditioning`]).
-//! - [`hinf_state_feedback`]: H-infinity state feedback (full information).
+//! - [`hinf_state_feedback`] / [`hinf_state_feedback_with`]: H-infinity state feedback (full
+//!   information).
 //! - [`lqr`], [`lqe`], [`h2syn`] / [`h2syn_with`]: H2 synthesis.
 //! - [`reduce_controller`]: a reduced-order controller (balanced truncation or singular
 //!   perturbation), accepted only with a stable closed loop.
 //! - [`controller_poles`]: a controller's fastest pole and whether it is stable.
 //! - [`add_unmodelled_input`]: appends the unmodelled-dynamics input f (seed sec. 6).
-//! - [`smallest_passing_weight`]: the smallest weight (e.g. the effort weight) whose
-//!   design passes a test (a force limit, robust stability).
+//! - [`smallest_passing_weight`] / [`smallest_passing_weight_with`]: the smallest weight (e.g.
+//!   the effort weight) whose design passes a test (a force limit, robust stability).
 //!
 //! Controllers are `u = K y` (positive feedback) as in MATLAB's and python-control's hinfsyn.
 //!
@@ -46,6 +47,9 @@ pub use h2::{h2syn, h2syn_with, lqe, lqr, H2Options, H2Solution, Lqe, Lqr};
 pub use hinf::{hinfsyn, HinfDiagnostics, HinfOptions, HinfSolution};
 pub use reduce::{reduce_controller, ReducedController};
 pub use robust::add_unmodelled_input;
-pub use state_feedback::{hinf_state_feedback, HinfStateFeedback};
+pub use state_feedback::{hinf_state_feedback, hinf_state_feedback_with, HinfStateFeedback};
 pub use verified::{LevelDiagnostics, LevelFailure};
-pub use weights::{smallest_passing_weight, WeightSearch, WeightSearchError, WeightSearchOptions};
+pub use weights::{
+    smallest_passing_weight, smallest_passing_weight_with, WeightSearch, WeightSearchError,
+    WeightSearchOptions,
+};

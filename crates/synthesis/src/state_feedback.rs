@@ -53,9 +53,21 @@ struct Fi {
     s: Vec<f64>,
 }
 
+/// [`hinf_state_feedback_with`] with the default [`HinfOptions`]: the gamma iteration to
+/// 1e-4 relative on the balanced plant, the gain at gamma_opt (no back-off).
+pub fn hinf_state_feedback(
+    a: &Mat<f64>,
+    b1: &Mat<f64>,
+    b2: &Mat<f64>,
+    c1: &Mat<f64>,
+    d12: &Mat<f64>,
+) -> Result<HinfStateFeedback, SynthesisError> {
+    hinf_state_feedback_with(a, b1, b2, c1, d12, &HinfOptions::default())
+}
+
 /// H-infinity state feedback for `x' = A x + B1 w + B2 u`, `z = C1 x + D12 u`: the fixed level
 /// `opts.gamma`, or the gamma iteration of [`crate::hinfsyn`] (same options).
-pub fn hinf_state_feedback(
+pub fn hinf_state_feedback_with(
     a: &Mat<f64>,
     b1: &Mat<f64>,
     b2: &Mat<f64>,

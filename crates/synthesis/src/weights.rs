@@ -21,7 +21,7 @@
 //! smallest. Every evaluation is counted against `max_evaluations`, which bounds the work
 //! before it starts.
 
-/// Options of [`smallest_passing_weight`].
+/// Options of [`smallest_passing_weight_with`].
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct WeightSearchOptions {
@@ -108,21 +108,30 @@ impl<E: std::fmt::Display> std::fmt::Display for WeightSearchError<E> {
 
 impl<E: std::fmt::Debug + std::fmt::Display> std::error::Error for WeightSearchError<E> {}
 
-/// The smallest weight in `[min, max]` whose design passes `passes` (see the module
-/// documentation), starting at `start`.
+/// [`smallest_passing_weight_with`] with the default [`WeightSearchOptions`]: weights from
+/// 1e-6 to 1e6 times `start`, steps of 2, bisection to 5 %, at most 60 tests.
 ///
 /// ```
-/// use plumb_synthesis::{smallest_passing_weight, WeightSearchOptions};
+/// use plumb_synthesis::smallest_passing_weight;
 ///
 /// // the peak force of a design falls as 1 / w: the smallest w with force <= 2.5 is 0.4
-/// let r = smallest_passing_weight(1.0, &WeightSearchOptions::default(), |w| {
-///     Ok::<_, ()>(1.0 / w <= 2.5)
-/// })
-/// .unwrap();
+/// let r = smallest_passing_weight(1.0, |w| Ok::<_, ()>(1.0 / w <= 2.5)).unwrap();
 /// assert!(r.passed && 1.0 / r.weight <= 2.5);
 /// assert!(r.weight < 0.4 * 1.05);
 /// ```
 pub fn smallest_passing_weight<E, F>(
+    start: f64,
+    passes: F,
+) -> Result<WeightSearch, WeightSearchError<E>>
+where
+    F: FnMut(f64) -> Result<bool, E>,
+{
+    smallest_passing_weight_with(start, &WeightSearchOptions::default(), passes)
+}
+
+/// The smallest weight in `[min, max]` whose design passes `passes` (see the module
+/// documentation), starting at `start`.
+pub fn smallest_passing_weight_with<E, F>(
     start: f64,
     opts: &WeightSearchOptions,
     mut passes: F,

@@ -4,7 +4,10 @@ mod common;
 
 use common::{m, plant, scalar_output_plant};
 use faer::Mat;
-use plumb_synthesis::{h2syn, hinf_state_feedback, hinfsyn, lqe, lqr, HinfOptions, SynthesisError};
+use plumb_synthesis::{
+    h2syn, hinf_state_feedback, hinf_state_feedback_with, hinfsyn, lqe, lqr, HinfOptions,
+    SynthesisError,
+};
 
 /// `gamma_opt` (found with the default options) lies within the default tolerance above the
 /// closed form `exact`, and `solve` at a tight tolerance (1e-8) finds the closed form.
@@ -27,7 +30,7 @@ fn check_gamma_opt(gamma_opt: f64, exact: f64, solve: impl Fn(&HinfOptions) -> f
 fn scalar_state_feedback_gamma_opt() {
     for a in [-1.0f64, -0.5, -3.0] {
         let solve = |opts: &HinfOptions| {
-            hinf_state_feedback(
+            hinf_state_feedback_with(
                 &m(1, 1, &[a]),
                 &m(1, 1, &[1.0]),
                 &m(1, 1, &[1.0]),
@@ -38,6 +41,17 @@ fn scalar_state_feedback_gamma_opt() {
             .unwrap()
         };
         let sol = solve(&HinfOptions::default());
+        // the plain form is the default options'
+        let plain = hinf_state_feedback(
+            &m(1, 1, &[a]),
+            &m(1, 1, &[1.0]),
+            &m(1, 1, &[1.0]),
+            &m(2, 1, &[1.0, 0.0]),
+            &m(2, 1, &[0.0, 1.0]),
+        )
+        .unwrap();
+        assert_eq!((plain.gamma, plain.gamma_opt), (sol.gamma, sol.gamma_opt));
+        assert_eq!((&plain.f, plain.achieved_norm), (&sol.f, sol.achieved_norm));
         let exact = 1.0 / (1.0 + a * a).sqrt();
         println!(
             "FI a = {a}: gamma_opt = {:.9} (exact {exact:.9}), achieved {:.9}",
@@ -58,7 +72,7 @@ fn scalar_state_feedback_gamma_opt() {
             "a {a}: achieved_norm {} vs {by_hand}",
             sol.achieved_norm
         );
-        let below = hinf_state_feedback(
+        let below = hinf_state_feedback_with(
             &m(1, 1, &[a]),
             &m(1, 1, &[1.0]),
             &m(1, 1, &[1.0]),

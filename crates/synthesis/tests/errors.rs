@@ -220,7 +220,6 @@ fn bad_options_and_partitions() {
         &m(1, 1, &[1.0]),
         &m(1, 1, &[1.0]),
         &m(1, 1, &[0.0]),
-        &HinfOptions::default(),
     )
     .unwrap_err();
     assert!(matches!(e, SynthesisError::D12RankDeficient { .. }));

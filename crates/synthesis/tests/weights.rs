@@ -5,7 +5,9 @@
 
 use faer::mat;
 use plumb_synthesis::lqr;
-use plumb_synthesis::{smallest_passing_weight, WeightSearchError, WeightSearchOptions};
+use plumb_synthesis::{
+    smallest_passing_weight, smallest_passing_weight_with, WeightSearchError, WeightSearchOptions,
+};
 
 fn gain(a: f64, b: f64, w: f64) -> f64 {
     let s = lqr(
@@ -30,8 +32,8 @@ fn lqr_gain_limit_gives_the_closed_form_weight() {
         // the closed form against plumb's CARE: K(w*) = k_max
         assert!((gain(a, b, exact) / k_max - 1.0).abs() < 1e-9);
         let opts = WeightSearchOptions::default().with_ratio_tol(0.01);
-        let r =
-            smallest_passing_weight(start, &opts, |w| Ok::<_, ()>(gain(a, b, w) <= k_max)).unwrap();
+        let r = smallest_passing_weight_with(start, &opts, |w| Ok::<_, ()>(gain(a, b, w) <= k_max))
+            .unwrap();
         assert!(r.passed);
         assert!(gain(a, b, r.weight) <= k_max, "the weight returned passes");
         // within the bisection's resolution above the exact weight
@@ -50,21 +52,21 @@ fn lqr_gain_limit_gives_the_closed_form_weight() {
 fn range_ends_and_bad_options() {
     let opts = WeightSearchOptions::default().with_min(0.5).with_max(8.0);
     // never passes: the largest weight tried, not passed
-    let r = smallest_passing_weight(1.0, &opts, |_| Ok::<_, ()>(false)).unwrap();
+    let r = smallest_passing_weight_with(1.0, &opts, |_| Ok::<_, ()>(false)).unwrap();
     assert!(!r.passed);
     assert_eq!(r.weight, 8.0);
     // always passes: the range's lower end, nothing failing below it
-    let r = smallest_passing_weight(1.0, &opts, |_| Ok::<_, ()>(true)).unwrap();
+    let r = smallest_passing_weight_with(1.0, &opts, |_| Ok::<_, ()>(true)).unwrap();
     assert!(r.passed && r.failing_below.is_none());
     assert_eq!(r.weight, 0.5);
     // the test's own error comes back as it is
-    let e = smallest_passing_weight(1.0, &opts, |_| Err::<bool, _>("no design")).unwrap_err();
+    let e = smallest_passing_weight_with(1.0, &opts, |_| Err::<bool, _>("no design")).unwrap_err();
     assert_eq!(e, WeightSearchError::Test("no design"));
     // the evaluations are bounded before the work starts
     let mut n = 0;
     let mut few = WeightSearchOptions::default();
     few.max_evaluations = 3;
-    let r = smallest_passing_weight(1.0, &few, |w| {
+    let r = smallest_passing_weight_with(1.0, &few, |w| {
         n += 1;
         Ok::<_, ()>(w > 1e3)
     })
@@ -76,9 +78,30 @@ fn range_ends_and_bad_options() {
         WeightSearchOptions::default().with_ratio_tol(0.0),
     ] {
         assert!(matches!(
-            smallest_passing_weight(1.0, &bad, |_| Ok::<_, ()>(true)),
+            smallest_passing_weight_with(1.0, &bad, |_| Ok::<_, ()>(true)),
             Err(WeightSearchError::InvalidOption { .. })
         ));
     }
-    assert!(smallest_passing_weight(f64::NAN, &opts, |_| Ok::<_, ()>(true)).is_err());
+    assert!(smallest_passing_weight_with(f64::NAN, &opts, |_| Ok::<_, ()>(true)).is_err());
+}
+
+#[test]
+fn the_plain_search_takes_the_documented_range() {
+    // default range 1e-6 to 1e6 times the start: its ends are what an always-passing and a
+    // never-passing test return
+    let low = smallest_passing_weight(2.0, |_| Ok::<_, ()>(true)).unwrap();
+    assert!(low.passed && (low.weight / 2e-6 - 1.0).abs() < 1e-12);
+    let high = smallest_passing_weight(2.0, |_| Ok::<_, ()>(false)).unwrap();
+    assert!(!high.passed && (high.weight / 2e6 - 1.0).abs() < 1e-12);
+    let test = |w: f64| Ok::<_, ()>(w >= 0.3);
+    let plain = smallest_passing_weight(1.0, test).unwrap();
+    assert_eq!(
+        plain,
+        smallest_passing_weight_with(1.0, &Default::default(), test).unwrap()
+    );
+    // the default 5 % resolution; a finer one takes more tests and lands closer
+    assert!(plain.weight >= 0.3 && plain.weight <= 0.3 * 1.05);
+    let fine = WeightSearchOptions::default().with_ratio_tol(1e-3);
+    let r = smallest_passing_weight_with(1.0, &fine, test).unwrap();
+    assert!(r.weight >= 0.3 && r.weight <= 0.3 * 1.001 && r.tried.len() > plain.tried.len());
 }

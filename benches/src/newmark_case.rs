@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use faer::Mat;
 use plumb_excitation::Record;
 use plumb_sim::{
-    simulate_second_order, ModalSecondOrderPlan, SecondOrderMethod, SecondOrderOptions,
+    simulate_second_order_with, ModalSecondOrderPlan, SecondOrderMethod, SecondOrderOptions,
     SecondOrderOutputs, SecondOrderRun, SecondOrderSystem,
 };
 use plumb_structure::presets::benchmark20_building;
@@ -90,7 +90,7 @@ pub fn case() -> Result<Case, String> {
 /// One run by `method` (modal coordinates: the damping is Rayleigh).
 pub fn run(case: &Case, method: SecondOrderMethod) -> Result<SecondOrderRun, String> {
     let opts = SecondOrderOptions::default().with_method(method);
-    simulate_second_order(&case.system, &case.outputs, &case.ground, &[], DT, &opts)
+    simulate_second_order_with(&case.system, &case.outputs, &case.ground, &[], DT, &opts)
         .map_err(|e| e.to_string())
 }
 

@@ -154,7 +154,7 @@ pub fn lsim_batch<'py>(
         plumb_dense::Parallelism::Rayon { threads }
     };
     let out = py
-        .detach(|| plumb_sim::lsim_batch(&s, &inputs, dt, &opts, &b))
+        .detach(|| plumb_sim::lsim_batch_with(&s, &inputs, dt, &opts, &b))
         .map_err(|e| sim_err(e, "lsim_batch"))?;
     let d = PyDict::new(py);
     d.set_item("names", PyList::new(py, &out.names)?)?;

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use faer::Mat;
 use plumb_sim::{
-    simulate_second_order, SecondOrderMethod, SecondOrderOptions, SecondOrderOutputs,
+    simulate_second_order_with, SecondOrderMethod, SecondOrderOptions, SecondOrderOutputs,
     SecondOrderSystem,
 };
 use plumb_structure::{Damping, ShearBuilding};
@@ -163,7 +163,7 @@ fn independent_peak_drift_ratios(method: SecondOrderMethod) -> Vec<f64> {
         }
     }
     let opts = SecondOrderOptions::default().with_method(method);
-    let run = simulate_second_order(&sys, &out, &ground(), &[], 0.01, &opts).unwrap();
+    let run = simulate_second_order_with(&sys, &out, &ground(), &[], 0.01, &opts).unwrap();
     run.y
         .iter()
         .zip(HEIGHTS)

@@ -5,7 +5,7 @@
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use plumb_sim::{simulate_plastic_frame, PlasticFrameOptions};
+use plumb_sim::{simulate_plastic_frame_with, PlasticFrameOptions};
 use plumb_structure::presets::benchmark20_plastic_frame;
 
 // the tests' benchmark-record loader (one reader of records/benchmark20)
@@ -34,7 +34,7 @@ fn bench(c: &mut Criterion) {
     for (name, intensity) in [("elcentro", 1.5), ("elcentro", 0.5)] {
         let ag = record(name, intensity, 100.0);
         let (c0, w0) = (cpu_ns(), std::time::Instant::now());
-        let run = simulate_plastic_frame(&mut pf, &b, &ag, 0.01, &opts, None).unwrap();
+        let run = simulate_plastic_frame_with(&mut pf, &b, &ag, 0.01, &opts, None).unwrap();
         let (c1, wall) = (cpu_ns(), w0.elapsed());
         println!(
             "{name} x{intensity}: one run {wall:.2?} wall, {:.3} s thread CPU; {:?}, {} plastic connections",
@@ -43,7 +43,7 @@ fn bench(c: &mut Criterion) {
             run.connections.iter().filter(|c| c.1.plastic()).count()
         );
         group.bench_function(format!("{name}_{intensity}_100s"), |bch| {
-            bch.iter(|| simulate_plastic_frame(&mut pf, &b, &ag, 0.01, &opts, None).unwrap())
+            bch.iter(|| simulate_plastic_frame_with(&mut pf, &b, &ag, 0.01, &opts, None).unwrap())
         });
     }
     group.finish();

@@ -14,7 +14,7 @@ use std::path::PathBuf;
 
 use plotters::prelude::*;
 use plumb_excitation::Record;
-use plumb_sim::{simulate_plastic_frame, PlasticFrameOptions};
+use plumb_sim::simulate_plastic_frame;
 use plumb_structure::hinge_map::HingeMap;
 use plumb_structure::presets::benchmark20_plastic_frame;
 
@@ -52,14 +52,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     for ((title, name, intensity, tf), area) in cases.iter().zip(&panels) {
         let (mut pf, b) = benchmark20_plastic_frame()?;
         let ag = record(name, *intensity, *tf)?;
-        let run = simulate_plastic_frame(
-            &mut pf,
-            &b,
-            &ag,
-            0.01,
-            &PlasticFrameOptions::default(),
-            None,
-        )?;
+        let run = simulate_plastic_frame(&mut pf, &b, &ag, 0.01, None)?;
         // the frame's records hold the run's hinge map (plumb-structure's `hinge_map`)
         let map = HingeMap::of(&pf);
         let np = map.plastic_connections();

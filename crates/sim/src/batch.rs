@@ -25,10 +25,26 @@ use crate::{Histories, SimError};
 use plumb_dense::Parallelism;
 use plumb_lti::StateSpace;
 
+/// [`lsim_batch_with`] with the default [`LsimOptions`] and [`BatchOptions`]: the exact FOH
+/// run from rest of every output, peaks and RMS only, the runs over the available threads.
+pub fn lsim_batch<R, U>(sys: &StateSpace, runs: &[R], dt: f64) -> Result<BatchLsim, SimError>
+where
+    R: AsRef<[U]> + Sync,
+    U: AsRef<[f64]> + Sync,
+{
+    lsim_batch_with(
+        sys,
+        runs,
+        dt,
+        &LsimOptions::default(),
+        &BatchOptions::default(),
+    )
+}
+
 /// `lsim` of many runs through one system (see [`LsimPlan::run_batch`]): each run is one
 /// slice per input at step `dt`; the window, refinement, hold, recorded signals, initial
 /// state (the same for every run) and recursion come from `opts`.
-pub fn lsim_batch<R, U>(
+pub fn lsim_batch_with<R, U>(
     sys: &StateSpace,
     runs: &[R],
     dt: f64,
@@ -90,7 +106,7 @@ pub struct BatchOptions {
     /// the available parallelism, `Rayon { threads: n }` n threads, `Sequential` one. Each
     /// run is the same whatever the choice (every product inside a run is sequential).
     pub parallelism: Parallelism,
-    /// Divergence rule, applied to each run (default `Growth(1e6)`; [`lsim_batch`] takes
+    /// Divergence rule, applied to each run (default `Growth(1e6)`; [`lsim_batch_with`] takes
     /// the one of its `LsimOptions`).
     pub divergence: Divergence,
 }

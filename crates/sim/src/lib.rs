@@ -85,7 +85,7 @@ pub use actuator::{
     actuated_plant, ActuatorModel, HydraulicActuator, OIL_BULK_MODULUS, RETURN_PRESSURE,
     STROKE_TIME, SUPPLY_PRESSURE,
 };
-pub use batch::{lsim_batch, BatchLsim, BatchOptions};
+pub use batch::{lsim_batch, lsim_batch_with, BatchLsim, BatchOptions};
 pub use closed_loop::{ClosedLoop, ClosedLoopOptions};
 pub use dense::{Divergence, Hold, Kernel, Recording};
 pub use error::{IntegrationFailure, SimError};
@@ -95,7 +95,10 @@ pub use hysteresis::{residual_drift, BoucWenShape, BoucWenStory, HystereticStori
 pub use inputs::{resample_linear, SampledInputs};
 pub use integration::{IntegrationOptions, Integrator, LOOP_ATOL};
 pub use interconnect::{Channel, Disturbance};
-pub use linear_building::{simulate_linear_building, LinearBuildingOptions, LinearBuildingRun};
+pub use linear_building::{
+    simulate_linear_building, simulate_linear_building_with, LinearBuildingOptions,
+    LinearBuildingRun,
+};
 pub use linear_rhs::LinearRhs;
 pub use lsim::{lsim, lsim_with, LsimOptions, LsimPlan};
 pub use modal::ModalOptions;
@@ -105,16 +108,17 @@ pub use nonlinear::{
     inter_story_drift, inter_story_velocity, ForceLaw, NonlinearClosedLoop, NonlinearOptions,
     NonlinearRun,
 };
-pub use ode::{dopri45, rk4, Dopri45Options, OdeStats, Rhs, DOPRI45_RTOL};
+pub use ode::{dopri45, dopri45_with, rk4, Dopri45Options, OdeStats, Rhs, DOPRI45_RTOL};
 pub use plastic_frame::{
-    damage_criteria, simulate_plastic_frame, DamageNormalisation, EnergyBalance, FrameControl,
-    FrameResponses, FrameState, PlasticFrameOptions, PlasticRun, PlasticStats,
+    damage_criteria, simulate_plastic_frame, simulate_plastic_frame_with, DamageNormalisation,
+    EnergyBalance, FrameControl, FrameResponses, FrameState, PlasticFrameOptions, PlasticRun,
+    PlasticStats,
 };
 pub use report::{LsimMethod, LsimPath, LsimReport, ModalReport};
-pub use rosenbrock::{rosenbrock, RosenbrockOptions, ROSENBROCK_RTOL};
+pub use rosenbrock::{rosenbrock, rosenbrock_with, RosenbrockOptions, ROSENBROCK_RTOL};
 pub use sampled::{SampledLoop, SampledOptions};
 pub use second_order::{
     absolute_acceleration_rows, Coordinates, SecondOrderMethod, SecondOrderOptions,
     SecondOrderOutputs, SecondOrderRun, SecondOrderSystem,
 };
-pub use simulate_second_order::simulate_second_order;
+pub use simulate_second_order::{simulate_second_order, simulate_second_order_with};

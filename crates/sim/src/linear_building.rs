@@ -30,7 +30,7 @@ use crate::plastic_frame::{
 };
 use crate::{IntegrationFailure, SimError};
 
-/// Options of [`simulate_linear_building`].
+/// Options of [`simulate_linear_building_with`].
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct LinearBuildingOptions {
@@ -95,6 +95,17 @@ impl LinearBuildingRun {
     }
 }
 
+/// [`simulate_linear_building_with`] with the default [`LinearBuildingOptions`]: one Newmark
+/// step per record sample.
+pub fn simulate_linear_building(
+    building: &Building,
+    ag: &[f64],
+    dt: f64,
+    control: Option<&mut dyn FrameControl>,
+) -> Result<LinearBuildingRun, SimError> {
+    simulate_linear_building_with(building, ag, dt, &LinearBuildingOptions::default(), control)
+}
+
 /// Integrates `M u'' + C u' + K u = -M r a_g + f_c` for `building` (its M, C, K, ground
 /// influence r and floors) under the ground acceleration `ag` sampled at `dt` from t = 0
 /// (linear between samples), from rest, with the optional control law `control`: at every
@@ -114,7 +125,7 @@ impl LinearBuildingRun {
 ///
 /// ```
 /// use faer::Mat;
-/// use plumb_sim::{simulate_linear_building, FrameState, LinearBuildingOptions, SimError};
+/// use plumb_sim::{simulate_linear_building, FrameState, SimError};
 /// use plumb_structure::{Building, Floor};
 ///
 /// let (w, h) = (2.0 * std::f64::consts::PI, 0.1); // T = 1 s, h = T / 10
@@ -125,7 +136,7 @@ impl LinearBuildingRun {
 ///     Ok(())
 /// };
 /// let ag = vec![0.0; 400];
-/// let run = simulate_linear_building(&b, &ag, h, &LinearBuildingOptions::default(), Some(&mut push))?;
+/// let run = simulate_linear_building(&b, &ag, h, Some(&mut push))?;
 /// // after the push, the zero crossings of the free vibration are T_bar / 2 apart
 /// let x = &run.displacement[0];
 /// let crossings: Vec<f64> = (3..x.len())
@@ -137,7 +148,7 @@ impl LinearBuildingRun {
 /// assert!((t_bar - elongation).abs() < 1e-3, "{t_bar} {elongation}");
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
-pub fn simulate_linear_building(
+pub fn simulate_linear_building_with(
     building: &Building,
     ag: &[f64],
     dt: f64,

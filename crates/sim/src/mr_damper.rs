@@ -25,7 +25,7 @@
 //! the work done on the damper is dissipated by the two dashpots and the Bouc-Wen element
 //! (non-negative for `gamma >= |beta|`) or stored in the springs and in `z`.
 
-use crate::ode::{dopri45, Dopri45Options, Rhs};
+use crate::ode::{dopri45_with, Dopri45Options, Rhs};
 use crate::{Histories, SimError};
 
 /// The modified Bouc-Wen MR damper, SI units (N, m, s, V).
@@ -259,7 +259,7 @@ impl MrDamper {
             ..Default::default()
         };
         let mut last = [0.0, 0.0, voltage];
-        dopri45(&mut rhs, &[0.0, 0.0, voltage], &t, &opts, |r, k, t, s| {
+        dopri45_with(&mut rhs, &[0.0, 0.0, voltage], &t, &opts, |r, k, t, s| {
             let (x, xd) = r.motion(t);
             let st = [s[0], s[1], s[2]];
             sig[0][k] = x;

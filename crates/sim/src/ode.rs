@@ -288,12 +288,27 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
+/// [`dopri45_with`] with the default [`Dopri45Options`]: rtol 1e-6, atol 1e-9, the first
+/// step chosen, no largest step, a budget of 1e6 steps.
+pub fn dopri45<R, F>(
+    rhs: &mut R,
+    x0: &[f64],
+    t_out: &[f64],
+    observe: F,
+) -> Result<OdeStats, SimError>
+where
+    R: Rhs,
+    F: FnMut(&mut R, usize, f64, &[f64]),
+{
+    dopri45_with(rhs, x0, t_out, &Dopri45Options::default(), observe)
+}
+
 /// Adaptive Dormand-Prince 5(4) from `t_out[0]` to the last output time, with dense output at
 /// every `t_out[k]`: `observe(rhs, k, t_out[k], x(t_out[k]))`, `k = 0` first with `x0`.
 /// Steps end at the right-hand side's breakpoints ([`Rhs::next_breakpoint`]) and never step
 /// past the final time. Errors: step-size underflow (the tolerance cannot be met), step budget,
 /// divergence (`|x|_inf` above the bound), bad options.
-pub fn dopri45<R, F>(
+pub fn dopri45_with<R, F>(
     rhs: &mut R,
     x0: &[f64],
     t_out: &[f64],

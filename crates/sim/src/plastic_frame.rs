@@ -84,7 +84,7 @@ pub(crate) fn held_forces(
     }
 }
 
-/// Options of [`simulate_plastic_frame`].
+/// Options of [`simulate_plastic_frame_with`].
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct PlasticFrameOptions {
@@ -426,6 +426,25 @@ pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
     x.iter().zip(y).map(|(a, b)| a * b).sum()
 }
 
+/// [`simulate_plastic_frame_with`] with the default [`PlasticFrameOptions`]: one Newmark step
+/// per record sample, Newton to 1e-10 of the ground load in at most 50 iterations.
+pub fn simulate_plastic_frame(
+    frame: &mut PlasticFrame,
+    building: &Building,
+    ag: &[f64],
+    dt: f64,
+    control: Option<&mut dyn FrameControl>,
+) -> Result<PlasticRun, SimError> {
+    simulate_plastic_frame_with(
+        frame,
+        building,
+        ag,
+        dt,
+        &PlasticFrameOptions::default(),
+        control,
+    )
+}
+
 /// Integrates `M u'' + C u' + f_s(u) = -M r a_g + f_c` for the frame `frame` (its state is
 /// reset first; its records hold the run's hinge map afterwards) with the mass, damping,
 /// ground influence and floors of `building` (the same degrees of freedom), the ground
@@ -434,7 +453,7 @@ pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
 /// ([`SimError::InvalidOption`], [`SimError::NonFinite`]), and a step whose Newton iterations do
 /// not converge, named with its time and the degree of freedom of the largest residual
 /// ([`SimError::Integration`] with [`IntegrationFailure::NotConverged`]).
-pub fn simulate_plastic_frame(
+pub fn simulate_plastic_frame_with(
     frame: &mut PlasticFrame,
     building: &Building,
     ag: &[f64],

@@ -236,12 +236,27 @@ fn jacobian<R: Rhs>(
     }
 }
 
+/// [`rosenbrock_with`] with the default [`RosenbrockOptions`]: rtol 1e-6, atol 1e-9, no
+/// largest step, a budget of 1e6 steps, each Jacobian reused for 3 steps.
+pub fn rosenbrock<R, F>(
+    rhs: &mut R,
+    x0: &[f64],
+    t_out: &[f64],
+    observe: F,
+) -> Result<OdeStats, SimError>
+where
+    R: Rhs,
+    F: FnMut(&mut R, usize, f64, &[f64]),
+{
+    rosenbrock_with(rhs, x0, t_out, &RosenbrockOptions::default(), observe)
+}
+
 /// Integrates `x' = f(t, x)` with ROS34PW2 from `t_out[0]` to the last output time, with
 /// `observe(rhs, k, t_out[k], x(t_out[k]))` at every output time (`k = 0` first, with `x0`).
 /// Steps end at every output time and at the right-hand side's breakpoints
 /// ([`Rhs::next_breakpoint`], where [`Rhs::breakpoint`] may switch `f`). Errors as
-/// [`crate::dopri45`]: step-size underflow, step budget, divergence, bad options.
-pub fn rosenbrock<R, F>(
+/// [`crate::dopri45_with`]: step-size underflow, step budget, divergence, bad options.
+pub fn rosenbrock_with<R, F>(
     rhs: &mut R,
     x0: &[f64],
     t_out: &[f64],

@@ -86,7 +86,7 @@ pub enum Coordinates {
     Modal,
 }
 
-/// Options of [`crate::simulate_second_order`].
+/// Options of [`crate::simulate_second_order_with`].
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct SecondOrderOptions {

@@ -9,6 +9,26 @@ use crate::second_order::{
 };
 use crate::SimError;
 
+/// [`simulate_second_order_with`] with the default [`SecondOrderOptions`]: Newmark average
+/// acceleration, modal coordinates when the damping is classical (to 1e-9), one step per
+/// sample.
+pub fn simulate_second_order(
+    sys: &SecondOrderSystem,
+    outputs: &SecondOrderOutputs,
+    ground: &[f64],
+    forces: &[Vec<f64>],
+    dt: f64,
+) -> Result<SecondOrderRun, SimError> {
+    simulate_second_order_with(
+        sys,
+        outputs,
+        ground,
+        forces,
+        dt,
+        &SecondOrderOptions::default(),
+    )
+}
+
 /// Simulates `M u'' + C u' + K u = -M r a_g + B f` from rest: `ground[k]` and `forces[c][k]`
 /// are the inputs at `t = k dt` (linear between samples), the outputs are returned at the same
 /// times. See the module documentation for the methods and coordinates.
@@ -18,7 +38,7 @@ use crate::SimError;
 ///
 /// ```
 /// use faer::Mat;
-/// use plumb_sim::{simulate_second_order, SecondOrderOptions, SecondOrderOutputs, SecondOrderSystem};
+/// use plumb_sim::{simulate_second_order, SecondOrderOutputs, SecondOrderSystem};
 ///
 /// let (w, h) = (2.0 * std::f64::consts::PI, 0.1); // T = 1 s, h = T / 10
 /// let one = |v: f64| Mat::from_fn(1, 1, |_, _| v);
@@ -28,7 +48,7 @@ use crate::SimError;
 /// ag[0] = -100.0;
 /// let mut out = SecondOrderOutputs::zeros(1, 1, 0);
 /// out.displacement[(0, 0)] = 1.0;
-/// let run = simulate_second_order(&sys, &out, &ag, &[], h, &SecondOrderOptions::default())?;
+/// let run = simulate_second_order(&sys, &out, &ag, &[], h)?;
 /// // the zero crossings of the free vibration are T_bar / 2 apart
 /// let y = &run.y[0];
 /// let crossings: Vec<f64> = (2..y.len())
@@ -40,7 +60,7 @@ use crate::SimError;
 /// assert!((period - x / x.atan()).abs() < 2e-3);
 /// # Ok::<(), plumb_sim::SimError>(())
 /// ```
-pub fn simulate_second_order(
+pub fn simulate_second_order_with(
     sys: &SecondOrderSystem,
     outputs: &SecondOrderOutputs,
     ground: &[f64],

@@ -8,8 +8,8 @@ use faer::Mat;
 use plumb_dense::Parallelism;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    lsim_batch, lsim_with, BatchOptions, Divergence, Hold, LsimMethod, LsimOptions, LsimPath,
-    LsimPlan, Recording, SimError,
+    lsim, lsim_batch, lsim_batch_with, lsim_with, BatchOptions, Divergence, Hold, LsimMethod,
+    LsimOptions, LsimPath, LsimPlan, Recording, SimError,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -83,7 +83,7 @@ fn a_batch_matches_one_lsim_per_run() {
             let mut batch = BatchOptions::default();
             batch.keep_histories = true;
             batch.parallelism = threads;
-            let b = lsim_batch(&sys, &rs, dt, &opts, &batch).unwrap();
+            let b = lsim_batch_with(&sys, &rs, dt, &opts, &batch).unwrap();
             assert_eq!(b.len(), rs.len());
             let want = if method == LsimMethod::Modal {
                 LsimPath::Modal
@@ -110,6 +110,37 @@ fn a_batch_matches_one_lsim_per_run() {
                 assert!(rel(&b.final_states[i], &one.final_state) < 1e-12);
             }
         }
+    }
+}
+
+#[test]
+fn a_batch_without_options_takes_the_defaults() {
+    let sys = system();
+    let (dt, rs) = (0.01, runs(3, 4));
+    let plain = lsim_batch(&sys, &rs, dt).unwrap();
+    let defaults = (LsimOptions::default(), BatchOptions::default());
+    assert_eq!(
+        plain,
+        lsim_batch_with(&sys, &rs, dt, &defaults.0, &defaults.1).unwrap()
+    );
+    // the defaults: FOH from rest, the outputs recorded, peaks and RMS only
+    assert!(plain.histories.is_none());
+    for (i, r) in rs.iter().enumerate() {
+        let one = lsim(&sys, r, dt, None, Hold::Foh, &Recording::Outputs).unwrap();
+        for (s, y) in one.signals.iter().enumerate() {
+            assert!((plain.peaks[i][s] - peak(y)).abs() <= 1e-12 * peak(y));
+        }
+    }
+    // the thread count is read and changes no number
+    for threads in [Parallelism::Sequential, Parallelism::Rayon { threads: 2 }] {
+        let batch = BatchOptions::default().with_parallelism(threads);
+        let b = lsim_batch_with(&sys, &rs, dt, &defaults.0, &batch).unwrap();
+        assert_eq!(
+            (&b.peaks, &b.rms),
+            (&plain.peaks, &plain.rms),
+            "{threads:?}"
+        );
+        assert_eq!(b.final_states, plain.final_states, "{threads:?}");
     }
 }
 

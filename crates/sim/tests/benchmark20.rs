@@ -7,7 +7,7 @@ mod common;
 use common::records::{record, repo};
 
 use plumb_sim::{
-    simulate_second_order, SecondOrderMethod, SecondOrderOptions, SecondOrderOutputs,
+    simulate_second_order_with, SecondOrderMethod, SecondOrderOptions, SecondOrderOutputs,
     SecondOrderSystem,
 };
 use plumb_structure::presets::benchmark20_building;
@@ -69,7 +69,7 @@ fn responses(b: &Building, ag: &[f64], method: SecondOrderMethod) -> Responses {
         out.ground[nf + i] = 1.0;
     }
     let opts = SecondOrderOptions::default().with_method(method);
-    let run = simulate_second_order(&sys, &out, ag, &[], 0.01, &opts).unwrap();
+    let run = simulate_second_order_with(&sys, &out, ag, &[], 0.01, &opts).unwrap();
     // Rayleigh damping: classical, so the run is modal (C M^-1 K symmetric to rounding)
     assert_eq!(run.coordinates, plumb_sim::Coordinates::Modal);
     let steps = ag.len();

@@ -9,9 +9,9 @@ use common::*;
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    dopri45, inter_story_velocity, lsim, lsim_with, ClosedLoop, ClosedLoopOptions, Disturbance,
-    Dopri45Options, ForceLaw, Hold, LinearRhs, LsimOptions, NonlinearClosedLoop, NonlinearOptions,
-    Recording, Rhs, SampledInputs,
+    dopri45_with, inter_story_velocity, lsim, lsim_with, ClosedLoop, ClosedLoopOptions,
+    Disturbance, Dopri45Options, ForceLaw, Hold, LinearRhs, LsimOptions, NonlinearClosedLoop,
+    NonlinearOptions, Recording, Rhs, SampledInputs,
 };
 
 #[test]
@@ -36,7 +36,7 @@ fn foh_matches_dp45_on_el_centro() {
     let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
     let mut dp = vec![vec![0.0; n]; 10];
     let opts = Dopri45Options::default().with_rtol(1e-10).with_atol(1e-14);
-    let stats = dopri45(&mut rhs, &[0.0; 10], &t, &opts, |_, k, _, x| {
+    let stats = dopri45_with(&mut rhs, &[0.0; 10], &t, &opts, |_, k, _, x| {
         for i in 0..10 {
             dp[i][k] = x[i];
         }
@@ -286,7 +286,7 @@ fn energy_balance_uncontrolled() {
     let mut worst = 0.0_f64;
     let mut e_in_peak = 0.0_f64;
     let opts = Dopri45Options::default().with_rtol(1e-10).with_atol(1e-12);
-    dopri45(&mut rhs, &[0.0; 12], &t, &opts, |_, _, _, x| {
+    dopri45_with(&mut rhs, &[0.0; 12], &t, &opts, |_, _, _, x| {
         let ein = x[10];
         let resid = ein - kinetic_strain(&x[..5], &x[5..10]) - x[11];
         e_in_peak = e_in_peak.max(ein.abs());

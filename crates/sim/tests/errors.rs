@@ -8,7 +8,7 @@ use common::*;
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    dopri45, lsim, lsim_with, rk4, ClosedLoop, ClosedLoopOptions, Disturbance, Divergence,
+    dopri45_with, lsim, lsim_with, rk4, ClosedLoop, ClosedLoopOptions, Disturbance, Divergence,
     Dopri45Options, Hold, LinearRhs, LsimOptions, Recording, Rhs, SampledInputs, SimError,
 };
 
@@ -55,7 +55,7 @@ fn divergence_is_reported_with_its_time() {
     let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.01).collect();
     let mut opts = Dopri45Options::default();
     opts.divergence_bound = Some(1e3);
-    let err = dopri45(&mut rhs, &[1.0, 0.0], &t, &opts, |_, _, _, _| {}).unwrap_err();
+    let err = dopri45_with(&mut rhs, &[1.0, 0.0], &t, &opts, |_, _, _, _| {}).unwrap_err();
     assert!(
         matches!(err, SimError::Diverged { time, .. } if time > 25.0 && time < 45.0),
         "{err}"
@@ -179,7 +179,7 @@ impl Rhs for Blowup {
 fn tolerance_that_cannot_be_met() {
     let mut opts = Dopri45Options::default();
     opts.divergence_bound = Some(f64::MAX);
-    let err = dopri45(&mut Blowup, &[1.0], &[0.0, 2.0], &opts, |_, _, _, _| {}).unwrap_err();
+    let err = dopri45_with(&mut Blowup, &[1.0], &[0.0, 2.0], &opts, |_, _, _, _| {}).unwrap_err();
     println!("{err}");
     assert!(
         matches!(err, SimError::StepSizeUnderflow { time, .. } if (time - 1.0).abs() < 1e-6),
@@ -188,7 +188,7 @@ fn tolerance_that_cannot_be_met() {
     // Tolerances out of range are typed too.
     let bad = Dopri45Options::default().with_rtol(1e-20);
     assert!(matches!(
-        dopri45(&mut Blowup, &[1.0], &[0.0, 0.5], &bad, |_, _, _, _| {}),
+        dopri45_with(&mut Blowup, &[1.0], &[0.0, 0.5], &bad, |_, _, _, _| {}),
         Err(SimError::InvalidOption { .. })
     ));
 }

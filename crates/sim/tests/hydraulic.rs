@@ -11,8 +11,9 @@ use common::{max_diff, peak};
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    actuated_plant, dopri45, ActuatorModel, Device, Disturbance, Dopri45Options, EvaluationLoop,
-    EvaluationOptions, HydraulicActuator, Rhs, SimError, RETURN_PRESSURE, SUPPLY_PRESSURE,
+    actuated_plant, dopri45_with, ActuatorModel, Device, Disturbance, Dopri45Options,
+    EvaluationLoop, EvaluationOptions, HydraulicActuator, Rhs, SimError, RETURN_PRESSURE,
+    SUPPLY_PRESSURE,
 };
 
 /// The actuator alone, its piston's velocity a function of its force (`velocity(f)`).
@@ -46,7 +47,7 @@ fn run_alone<V: Fn(f64) -> f64>(
     };
     let mut out = vec![[0.0; 2]; t.len()];
     let opts = Dopri45Options::default().with_rtol(1e-10).with_atol(1e-12);
-    dopri45(&mut rhs, &[0.0, 0.0], t, &opts, |_, k, _, x| {
+    dopri45_with(&mut rhs, &[0.0, 0.0], t, &opts, |_, k, _, x| {
         out[k] = [x[0], x[1]]
     })
     .unwrap();

@@ -1,6 +1,6 @@
 //! [`simulate_linear_building`], the linear Newmark loop of a general building, against three
 //! independent things: the closed form of average acceleration on an oscillator under a step
-//! force (a rotation by `2 atan(w h / 2)` per step), [`simulate_second_order`] (Newmark in
+//! force (a rotation by `2 atan(w h / 2)` per step), [`simulate_second_order_with`] (Newmark in
 //! modal coordinates, or physical coordinates with dense Cholesky, for non-classical damping)
 //! and [`simulate_plastic_frame`] on the benchmark frame where it stays elastic, with the same
 //! control law in both loops.
@@ -10,9 +10,9 @@ use common::records::record;
 
 use faer::Mat;
 use plumb_sim::{
-    simulate_linear_building, simulate_plastic_frame, simulate_second_order, Coordinates,
-    FrameState, LinearBuildingOptions, PlasticFrameOptions, SecondOrderOptions, SecondOrderOutputs,
-    SecondOrderSystem, SimError,
+    simulate_linear_building, simulate_linear_building_with, simulate_plastic_frame,
+    simulate_second_order_with, Coordinates, FrameState, LinearBuildingOptions, SecondOrderOptions,
+    SecondOrderOutputs, SecondOrderSystem, SimError,
 };
 use plumb_structure::presets::{benchmark20_plastic_frame, seed_building};
 use plumb_structure::{Building, Damping, Floor};
@@ -50,14 +50,10 @@ fn a_step_force_on_an_oscillator_is_the_closed_form() {
         Ok(())
     };
     let ag = vec![0.0; 2000];
-    let run = simulate_linear_building(
-        &b,
-        &ag,
-        h,
-        &LinearBuildingOptions::default(),
-        Some(&mut step),
-    )
-    .unwrap();
+    let run = simulate_linear_building(&b, &ag, h, Some(&mut step)).unwrap();
+    let opts = LinearBuildingOptions::default();
+    let with = simulate_linear_building_with(&b, &ag, h, &opts, Some(&mut step)).unwrap();
+    assert_eq!(run, with, "the plain form is the default options'");
     let theta = 2.0 * (w * h / 2.0).atan();
     let exact: Vec<f64> = (0..ag.len())
         .map(|n| force / k * (1.0 - (n as f64 * theta).cos()))
@@ -136,20 +132,13 @@ fn ground_and_held_forces_are_simulate_second_orders_newmark_run() {
         open_loop(s.t, f);
         Ok(())
     };
-    let run = simulate_linear_building(
-        &b,
-        &ag,
-        dt,
-        &LinearBuildingOptions::default(),
-        Some(&mut law),
-    )
-    .unwrap();
+    let run = simulate_linear_building(&b, &ag, dt, Some(&mut law)).unwrap();
     let forces = held_samples(n, ag.len(), dt);
     let out = floor_displacements(n);
     // in modal coordinates (Rayleigh damping) and in physical ones (dense Cholesky of K^)
     for coords in [Coordinates::Modal, Coordinates::Physical] {
         let opts = SecondOrderOptions::default().with_coordinates(coords);
-        let reference = simulate_second_order(&sys, &out, &ag, &forces, dt, &opts).unwrap();
+        let reference = simulate_second_order_with(&sys, &out, &ag, &forces, dt, &opts).unwrap();
         let gap = max_gap(&run.displacement, &reference.y);
         eprintln!("{coords:?}: gap {gap:.2e} of the peak");
         assert!(gap <= 1e-11, "{coords:?}: {gap:e}");
@@ -194,7 +183,7 @@ fn substeps_and_non_classical_damping_match_the_physical_newmark_run() {
         ..out
     };
     for substeps in [1, 3] {
-        let run = simulate_linear_building(
+        let run = simulate_linear_building_with(
             &b2,
             &ag,
             0.01,
@@ -203,7 +192,7 @@ fn substeps_and_non_classical_damping_match_the_physical_newmark_run() {
         )
         .unwrap();
         let opts = SecondOrderOptions::default().with_substeps(substeps);
-        let reference = simulate_second_order(&sys, &out, &ag, &[], 0.01, &opts).unwrap();
+        let reference = simulate_second_order_with(&sys, &out, &ag, &[], 0.01, &opts).unwrap();
         assert_eq!(reference.coordinates, Coordinates::Physical);
         let gap = max_gap(&run.displacement, &reference.y);
         eprintln!("substeps {substeps}: gap {gap:.2e} of the peak");
@@ -244,32 +233,16 @@ fn an_elastic_frame_in_the_loop_is_simulate_plastic_frames_run() {
         }
     };
     let mut l1 = law();
-    let frame = simulate_plastic_frame(
-        &mut pf,
-        &b,
-        &ag,
-        0.01,
-        &PlasticFrameOptions::default(),
-        Some(&mut l1),
-    )
-    .unwrap();
+    let frame = simulate_plastic_frame(&mut pf, &b, &ag, 0.01, Some(&mut l1)).unwrap();
     assert_eq!(frame.stats.yielding_steps, 0);
     let mut l2 = law();
-    let lin = simulate_linear_building(
-        &b,
-        &ag,
-        0.01,
-        &LinearBuildingOptions::default(),
-        Some(&mut l2),
-    )
-    .unwrap();
+    let lin = simulate_linear_building(&b, &ag, 0.01, Some(&mut l2)).unwrap();
     let gd = max_gap(&lin.displacement, &frame.displacement);
     let ga = max_gap(&lin.acceleration, &frame.acceleration);
     eprintln!("elastic frame in the loop: displacement gap {gd:.2e}, acceleration {ga:.2e}");
     assert!(gd <= 1e-10 && ga <= 1e-10, "{gd:e} {ga:e}");
     // the feedback acts: the peak roof drift is below the uncontrolled one
-    let unc =
-        simulate_linear_building(&b, &ag, 0.01, &LinearBuildingOptions::default(), None).unwrap();
+    let unc = simulate_linear_building(&b, &ag, 0.01, None).unwrap();
     let (rc, ru) = (lin.responses(b.heights()), unc.responses(b.heights()));
     let fr = frame.responses(b.heights());
     assert!(rc.d_max < 0.9 * ru.d_max, "{} {}", rc.d_max, ru.d_max);
@@ -286,22 +259,22 @@ fn bad_inputs_are_named_errors() {
     let (b, _) = seed();
     let ag = vec![0.1; 100];
     let opts = LinearBuildingOptions::default();
-    let e = simulate_linear_building(&b, &ag, 0.0, &opts, None).unwrap_err();
+    let e = simulate_linear_building_with(&b, &ag, 0.0, &opts, None).unwrap_err();
     assert!(matches!(e, SimError::TimeStep { what: "dt", .. }), "{e}");
-    let e = simulate_linear_building(&b, &ag[..1], 0.01, &opts, None).unwrap_err();
+    let e = simulate_linear_building_with(&b, &ag[..1], 0.01, &opts, None).unwrap_err();
     assert!(matches!(e, SimError::InputLength { found: 1, .. }), "{e}");
     let mut nan = ag.clone();
     nan[7] = f64::NAN;
-    let e = simulate_linear_building(&b, &nan, 0.01, &opts, None).unwrap_err();
+    let e = simulate_linear_building_with(&b, &nan, 0.01, &opts, None).unwrap_err();
     assert!(matches!(e, SimError::NonFinite { sample: 7, .. }), "{e}");
-    let e =
-        simulate_linear_building(&b, &ag, 0.01, &opts.clone().with_substeps(0), None).unwrap_err();
+    let e = simulate_linear_building_with(&b, &ag, 0.01, &opts.clone().with_substeps(0), None)
+        .unwrap_err();
     assert!(e.to_string().contains("substeps"), "{e}");
     let mut blow = |s: &FrameState<'_>, f: &mut [f64]| -> Result<(), SimError> {
         f[2] = if s.t > 0.3 { f64::INFINITY } else { 0.0 };
         Ok(())
     };
-    let e = simulate_linear_building(&b, &ag, 0.01, &opts, Some(&mut blow)).unwrap_err();
+    let e = simulate_linear_building_with(&b, &ag, 0.01, &opts, Some(&mut blow)).unwrap_err();
     assert!(
         matches!(
             e,
@@ -320,6 +293,6 @@ fn bad_inputs_are_named_errors() {
             detail: "refused".into(),
         })
     };
-    let e = simulate_linear_building(&b, &ag, 0.01, &opts, Some(&mut refuse)).unwrap_err();
+    let e = simulate_linear_building_with(&b, &ag, 0.01, &opts, Some(&mut refuse)).unwrap_err();
     assert!(e.to_string().contains("refused"), "{e}");
 }

@@ -3,7 +3,7 @@
 //! model written here in the paper's units (N, cm), its loops' properties (dissipative,
 //! growing with the voltage), the energy balance, and the clipped-optimal law.
 
-use plumb_sim::{dopri45, rk4, Dopri45Options, MrDamper, Rhs};
+use plumb_sim::{dopri45_with, rk4, Dopri45Options, MrDamper, Rhs};
 
 const VOLTS: [f64; 4] = [0.0, 0.75, 1.5, 2.25];
 
@@ -208,7 +208,7 @@ fn energy_balance_at_constant_voltage() {
         };
         let e0 = stored(&[0.0, 0.0, v], 0.0);
         let (mut worst, mut w_end) = (0.0_f64, 0.0);
-        dopri45(
+        dopri45_with(
             &mut rhs,
             &[0.0, 0.0, v, 0.0, 0.0],
             &t,

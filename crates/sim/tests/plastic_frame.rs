@@ -5,9 +5,9 @@ mod common;
 use common::records::{record, repo};
 
 use plumb_sim::{
-    simulate_plastic_frame, simulate_second_order, DamageNormalisation, FrameState,
-    IntegrationFailure, PlasticFrameOptions, PlasticRun, SecondOrderMethod, SecondOrderOptions,
-    SecondOrderOutputs, SecondOrderSystem, SimError,
+    simulate_plastic_frame, simulate_plastic_frame_with, simulate_second_order_with,
+    DamageNormalisation, FrameState, IntegrationFailure, PlasticFrameOptions, PlasticRun,
+    SecondOrderMethod, SecondOrderOptions, SecondOrderOutputs, SecondOrderSystem, SimError,
 };
 use plumb_structure::presets::{benchmark20_plastic_frame, BENCHMARK20_DAMAGE_UNCONTROLLED_JSON};
 use plumb_structure::Building;
@@ -24,7 +24,7 @@ fn reference() -> (serde_json::Value, serde_json::Value) {
 fn run(name: &str, intensity: f64, tf: f64, opts: &PlasticFrameOptions) -> (PlasticRun, Building) {
     let (mut pf, b) = benchmark20_plastic_frame().unwrap();
     let ag = record(name, intensity, tf);
-    let run = simulate_plastic_frame(&mut pf, &b, &ag, 0.01, opts, None).unwrap();
+    let run = simulate_plastic_frame_with(&mut pf, &b, &ag, 0.01, opts, None).unwrap();
     (run, b)
 }
 
@@ -60,7 +60,7 @@ fn linear(b: &Building, ag: &[f64]) -> Vec<Vec<f64>> {
         out.ground[nf + i] = 1.0;
     }
     let opts = SecondOrderOptions::default().with_method(SecondOrderMethod::BENCHMARK);
-    simulate_second_order(&sys, &out, ag, &[], 0.01, &opts)
+    simulate_second_order_with(&sys, &out, ag, &[], 0.01, &opts)
         .unwrap()
         .y
 }
@@ -81,15 +81,7 @@ fn a_frame_that_does_not_yield_is_the_linear_newmark_run() {
     // same Newmark recursion as simulate_second_order's (there in modal coordinates)
     let ag = record("elcentro", 0.5, 20.0);
     let (mut pf, b) = benchmark20_plastic_frame().unwrap();
-    let run = simulate_plastic_frame(
-        &mut pf,
-        &b,
-        &ag,
-        0.01,
-        &PlasticFrameOptions::default(),
-        None,
-    )
-    .unwrap();
+    let run = simulate_plastic_frame(&mut pf, &b, &ag, 0.01, None).unwrap();
     assert_eq!(run.stats.yielding_steps, 0);
     assert_eq!(run.stats.factorizations, 1);
     let lin = linear(&b, &ag);
@@ -101,6 +93,11 @@ fn a_frame_that_does_not_yield_is_the_linear_newmark_run() {
     // 2e-13 and 5e-13 over 2000 steps
     assert!(gd <= 1e-11 && ga <= 1e-11, "{gd:e} {ga:e}");
     assert!(run.energy.residual <= 1e-10, "{:e}", run.energy.residual);
+    // the plain form is the default options' (2 s of it)
+    let (short, opts) = (&ag[..200], PlasticFrameOptions::default());
+    let plain = simulate_plastic_frame(&mut pf, &b, short, 0.01, None).unwrap();
+    let with = simulate_plastic_frame_with(&mut pf, &b, short, 0.01, &opts, None).unwrap();
+    assert_eq!(plain, with);
 }
 
 #[test]
@@ -194,8 +191,8 @@ fn control_forces_enter_the_loop_and_the_balance() {
         Ok(())
     };
     let opts = PlasticFrameOptions::default();
-    let ctl = simulate_plastic_frame(&mut pf, &b, &ag, 0.01, &opts, Some(&mut law)).unwrap();
-    let free = simulate_plastic_frame(&mut pf, &b, &ag, 0.01, &opts, None).unwrap();
+    let ctl = simulate_plastic_frame_with(&mut pf, &b, &ag, 0.01, &opts, Some(&mut law)).unwrap();
+    let free = simulate_plastic_frame_with(&mut pf, &b, &ag, 0.01, &opts, None).unwrap();
     let (rc, rf) = (ctl.responses(b.heights()), free.responses(b.heights()));
     eprintln!("controlled {rc:?}\nfree {rf:?}\n{:?}", ctl.energy);
     assert!(rc.d_max < rf.d_max && rc.n_plastic <= rf.n_plastic);
@@ -209,7 +206,7 @@ fn a_step_that_does_not_converge_is_named() {
     let ag = record("elcentro", 1.5, 8.0);
     let mut opts = PlasticFrameOptions::default().with_run("El Centro 1.5");
     opts.max_iterations = 1;
-    let err = simulate_plastic_frame(&mut pf, &b, &ag, 0.01, &opts, None).unwrap_err();
+    let err = simulate_plastic_frame_with(&mut pf, &b, &ag, 0.01, &opts, None).unwrap_err();
     match &err {
         SimError::Integration {
             run,
@@ -227,15 +224,7 @@ fn a_step_that_does_not_converge_is_named() {
     }
     eprintln!("{err}");
     // bad input is typed
-    let e = simulate_plastic_frame(
-        &mut pf,
-        &b,
-        &[0.0, f64::NAN],
-        0.01,
-        &PlasticFrameOptions::default(),
-        None,
-    )
-    .unwrap_err();
+    let e = simulate_plastic_frame(&mut pf, &b, &[0.0, f64::NAN], 0.01, None).unwrap_err();
     assert!(matches!(e, SimError::NonFinite { sample: 1, .. }));
 }
 

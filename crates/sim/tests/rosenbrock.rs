@@ -9,8 +9,8 @@ use common::*;
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    dopri45, lsim, rosenbrock, Dopri45Options, Hold, LinearRhs, Recording, Rhs, RosenbrockOptions,
-    SampledInputs, SimError,
+    dopri45, dopri45_with, lsim, rosenbrock, rosenbrock_with, Dopri45Options, Hold, LinearRhs,
+    Recording, Rhs, RosenbrockOptions, SampledInputs, SimError,
 };
 
 /// Prothero-Robinson: x' = lambda (x - cos t) - sin t, x(0) = 1, solution x = cos t for any
@@ -48,7 +48,7 @@ fn fixed_step_error(h: f64, jacobian_age: usize) -> f64 {
     opts.jacobian_age = jacobian_age;
     let t_end = 2.0;
     let mut last = [0.0; 2];
-    rosenbrock(
+    rosenbrock_with(
         &mut Circle,
         &[1.0, 0.0],
         &[0.0, t_end],
@@ -94,7 +94,7 @@ fn prothero_robinson_stiff_and_not() {
         let opts = RosenbrockOptions::default().with_rtol(1e-6).with_atol(1e-9);
         let t: Vec<f64> = (0..=100).map(|k| k as f64 * 0.1).collect();
         let mut worst = 0.0_f64;
-        let stats = rosenbrock(&mut Prothero(lambda), &[1.0], &t, &opts, |_, _, t, x| {
+        let stats = rosenbrock_with(&mut Prothero(lambda), &[1.0], &t, &opts, |_, _, t, x| {
             worst = worst.max((x[0] - t.cos()).abs());
         })
         .unwrap();
@@ -106,7 +106,7 @@ fn prothero_robinson_stiff_and_not() {
     // DP45 on the stiff case stops at its step budget instead.
     let mut opts = Dopri45Options::default();
     opts.max_steps = 100_000;
-    let err = dopri45(
+    let err = dopri45_with(
         &mut Prothero(-1e8),
         &[1.0],
         &[0.0, 10.0],
@@ -139,7 +139,7 @@ fn robertson_against_published_values() {
         .with_rtol(1e-8)
         .with_atol(1e-14);
     let mut y = [0.0; 3];
-    let stats = rosenbrock(
+    let stats = rosenbrock_with(
         &mut Robertson,
         &[1.0, 0.0, 0.0],
         &[0.0, 40.0],
@@ -187,7 +187,7 @@ fn stiff_linear_loop_matches_exact_foh() {
     let opts = RosenbrockOptions::default()
         .with_rtol(1e-8)
         .with_atol(1e-12);
-    let stats = rosenbrock(
+    let stats = rosenbrock_with(
         &mut rhs,
         &vec![0.0; sys.nstates()],
         &t,
@@ -202,4 +202,44 @@ fn stiff_linear_loop_matches_exact_foh() {
     .unwrap();
     println!("stiff loop (poles to -1e7 rad/s), 10 s: ROS34PW2 vs FOH max |diff| / peak = {worst:.2e}; {stats:?}");
     assert!(worst < 1e-6, "{worst}");
+}
+
+#[test]
+fn integrators_without_options_take_their_default_tolerances() {
+    let t_out: Vec<f64> = (0..=20).map(|k| 0.1 * k as f64).collect();
+    let run_dp = |opts: Option<&Dopri45Options>| {
+        let mut xs = Vec::new();
+        let observe = |_: &mut Circle, _: usize, _: f64, x: &[f64]| xs.push(x.to_vec());
+        let stats = match opts {
+            None => dopri45(&mut Circle, &[1.0, 0.0], &t_out, observe),
+            Some(o) => dopri45_with(&mut Circle, &[1.0, 0.0], &t_out, o, observe),
+        };
+        (stats.unwrap(), xs)
+    };
+    let plain = run_dp(None);
+    assert_eq!(plain, run_dp(Some(&Dopri45Options::default())));
+    // rtol 1e-6: the circle to about that; a tighter tolerance takes more steps
+    let err = |xs: &[Vec<f64>]| {
+        xs.iter()
+            .zip(&t_out)
+            .map(|(x, t)| (x[0] - t.cos()).hypot(x[1] - t.sin()))
+            .fold(0.0, f64::max)
+    };
+    assert!(err(&plain.1) < 1e-5, "{}", err(&plain.1));
+    let tight = run_dp(Some(
+        &Dopri45Options::default().with_rtol(1e-10).with_atol(1e-12),
+    ));
+    assert!(tight.0.accepted > plain.0.accepted && err(&tight.1) < err(&plain.1));
+    let run_ros = |opts: Option<&RosenbrockOptions>| {
+        let mut xs = Vec::new();
+        let observe = |_: &mut Circle, _: usize, _: f64, x: &[f64]| xs.push(x.to_vec());
+        let stats = match opts {
+            None => rosenbrock(&mut Circle, &[1.0, 0.0], &t_out, observe),
+            Some(o) => rosenbrock_with(&mut Circle, &[1.0, 0.0], &t_out, o, observe),
+        };
+        (stats.unwrap(), xs)
+    };
+    let plain = run_ros(None);
+    assert_eq!(plain, run_ros(Some(&RosenbrockOptions::default())));
+    assert!(err(&plain.1) < 1e-4, "{}", err(&plain.1));
 }

@@ -6,8 +6,8 @@
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    dopri45, lsim, lsim_with, rk4, Dopri45Options, Hold, LinearRhs, LsimOptions, Recording, Rhs,
-    SampledInputs,
+    dopri45_with, lsim, lsim_with, rk4, Dopri45Options, Hold, LinearRhs, LsimOptions, Recording,
+    Rhs, SampledInputs,
 };
 
 const M: f64 = 2.0;
@@ -181,7 +181,7 @@ fn harmonic_forcing_transient_and_steady_state() {
     // DP45 on the exact sine, dense output at the sample times.
     let opts = Dopri45Options::default().with_rtol(1e-10).with_atol(1e-14);
     let mut got = vec![(0.0, 0.0); n];
-    let stats = dopri45(
+    let stats = dopri45_with(
         &mut HarmonicRhs { f0, w },
         &[0.0, 0.0],
         &t,
@@ -234,7 +234,7 @@ fn ramp_dp45_and_rk4_on_sampled_inputs() {
     let px = exact.iter().fold(0.0_f64, |m, e| m.max(e.abs()));
     let mut got = vec![0.0; n];
     let opts = Dopri45Options::default().with_rtol(1e-11).with_atol(1e-15);
-    dopri45(&mut rhs, &[0.0, 0.0], &t, &opts, |_, k, _, x| got[k] = x[0]).unwrap();
+    dopri45_with(&mut rhs, &[0.0, 0.0], &t, &opts, |_, k, _, x| got[k] = x[0]).unwrap();
     let e = got
         .iter()
         .zip(&exact)

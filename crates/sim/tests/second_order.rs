@@ -7,8 +7,9 @@
 use faer::Mat;
 use plumb_lti::StateSpace;
 use plumb_sim::{
-    lsim, simulate_second_order, Coordinates, Hold, ModalSecondOrderPlan, Recording,
-    SecondOrderMethod, SecondOrderOptions, SecondOrderOutputs, SecondOrderSystem, SimError,
+    lsim, simulate_second_order, simulate_second_order_with, Coordinates, Hold,
+    ModalSecondOrderPlan, Recording, SecondOrderMethod, SecondOrderOptions, SecondOrderOutputs,
+    SecondOrderSystem, SimError,
 };
 use plumb_structure::{Damping, ShearBuilding};
 
@@ -39,7 +40,7 @@ fn average_acceleration_recurrence_of_an_undamped_oscillator() {
     out.velocity[(1, 0)] = 1.0;
     for coords in [Coordinates::Physical, Coordinates::Modal] {
         let opts = SecondOrderOptions::default().with_coordinates(coords);
-        let run = simulate_second_order(&sys, &out, &ag, &[], h, &opts).unwrap();
+        let run = simulate_second_order_with(&sys, &out, &ag, &[], h, &opts).unwrap();
         let u = &run.y[0];
         let x = w * h / 2.0;
         let c = (1.0 - x * x) / (1.0 + x * x);
@@ -157,7 +158,7 @@ fn newmark_in_modal_coordinates_is_newmark_in_physical_coordinates() {
         .collect();
     for substeps in [1, 3] {
         let opts = SecondOrderOptions::default().with_substeps(substeps);
-        let modal = simulate_second_order(
+        let modal = simulate_second_order_with(
             &sys,
             &out,
             &ag,
@@ -166,7 +167,7 @@ fn newmark_in_modal_coordinates_is_newmark_in_physical_coordinates() {
             &opts.clone().with_coordinates(Coordinates::Modal),
         )
         .unwrap();
-        let phys = simulate_second_order(
+        let phys = simulate_second_order_with(
             &sys,
             &out,
             &ag,
@@ -175,7 +176,12 @@ fn newmark_in_modal_coordinates_is_newmark_in_physical_coordinates() {
             &opts.clone().with_coordinates(Coordinates::Physical),
         )
         .unwrap();
-        let auto = simulate_second_order(&sys, &out, &ag, &f, 0.01, &opts).unwrap();
+        let auto = simulate_second_order_with(&sys, &out, &ag, &f, 0.01, &opts).unwrap();
+        if substeps == 1 {
+            // the default options: average acceleration, Auto coordinates, one step a sample
+            let plain = simulate_second_order(&sys, &out, &ag, &f, 0.01).unwrap();
+            assert_eq!(plain, auto);
+        }
         assert_eq!(auto.coordinates, Coordinates::Modal);
         assert!(auto.modal_coupling.unwrap() < 1e-12);
         let d = rel_dev(&modal.y, &phys.y);
@@ -197,7 +203,7 @@ fn exact_modal_integration_equals_foh_lsim() {
     let f = vec![(0..2000)
         .map(|k| 2e5 * ((k as f64) * 0.021).sin())
         .collect::<Vec<f64>>()];
-    let exact = simulate_second_order(
+    let exact = simulate_second_order_with(
         &sys,
         &out,
         &ag,
@@ -291,7 +297,7 @@ fn newmark_converges_at_second_order() {
     let sys = system(&b, 0);
     let out = outputs(n, 0);
     let ag = ground(1200);
-    let exact = simulate_second_order(
+    let exact = simulate_second_order_with(
         &sys,
         &out,
         &ag,
@@ -303,7 +309,7 @@ fn newmark_converges_at_second_order() {
     let devs: Vec<f64> = [1, 2, 4]
         .iter()
         .map(|&s| {
-            let r = simulate_second_order(
+            let r = simulate_second_order_with(
                 &sys,
                 &out,
                 &ag,
@@ -328,11 +334,10 @@ fn non_classical_damping_runs_in_physical_coordinates() {
     let sys = system(&b, 0);
     let out = outputs(n, 0);
     let ag = ground(500);
-    let auto =
-        simulate_second_order(&sys, &out, &ag, &[], 0.01, &SecondOrderOptions::default()).unwrap();
+    let auto = simulate_second_order(&sys, &out, &ag, &[], 0.01).unwrap();
     assert_eq!(auto.coordinates, Coordinates::Physical);
     assert!(auto.modal_coupling.unwrap() > 1e-3);
-    let modal = simulate_second_order(
+    let modal = simulate_second_order_with(
         &sys,
         &out,
         &ag,
@@ -347,7 +352,7 @@ fn non_classical_damping_runs_in_physical_coordinates() {
             ..
         })
     ));
-    let exact = simulate_second_order(
+    let exact = simulate_second_order_with(
         &sys,
         &out,
         &ag,
@@ -360,11 +365,11 @@ fn non_classical_damping_runs_in_physical_coordinates() {
     let mut bad = ag.clone();
     bad[7] = f64::NAN;
     assert!(matches!(
-        simulate_second_order(&sys, &out, &bad, &[], 0.01, &SecondOrderOptions::default()),
+        simulate_second_order(&sys, &out, &bad, &[], 0.01),
         Err(SimError::NonFinite { sample: 7, .. })
     ));
     assert!(matches!(
-        simulate_second_order(&sys, &out, &ag, &[], -0.01, &SecondOrderOptions::default()),
+        simulate_second_order(&sys, &out, &ag, &[], -0.01),
         Err(SimError::TimeStep { .. })
     ));
 }
@@ -416,10 +421,10 @@ fn modal_plan_equals_physical_newmark_on_a_random_building() {
     let other: Vec<f64> = ag.iter().map(|v| -2.0 * v).collect();
     plan.run(&other, &f).unwrap();
     let modal = plan.run(&ag, &f).unwrap();
-    let fresh = simulate_second_order(&sys, &out, &ag, &f, 0.01, &opts).unwrap();
+    let fresh = simulate_second_order_with(&sys, &out, &ag, &f, 0.01, &opts).unwrap();
     assert_eq!(modal.y, fresh.y);
     assert_eq!(modal.coordinates, Coordinates::Modal);
-    let phys = simulate_second_order(
+    let phys = simulate_second_order_with(
         &sys,
         &out,
         &ag,
@@ -460,7 +465,7 @@ fn modal_plan_equals_physical_newmark_on_the_benchmark_frame() {
         .unwrap()
         .run(&ag, &[])
         .unwrap();
-    let phys = simulate_second_order(
+    let phys = simulate_second_order_with(
         &sys,
         &out,
         &ag,

@@ -10,8 +10,9 @@
 use faer::Mat;
 
 use plumb_sim::{
-    damage_criteria, simulate_linear_building, simulate_plastic_frame, DamageNormalisation,
-    FrameResponses, FrameState, LinearBuildingOptions, PlasticFrameOptions, SimError,
+    damage_criteria, simulate_linear_building_with, simulate_plastic_frame_with,
+    DamageNormalisation, FrameResponses, FrameState, LinearBuildingOptions, PlasticFrameOptions,
+    SimError,
 };
 
 use plumb_structure::hinge_map::HingeMap;
@@ -326,15 +327,21 @@ pub fn run_on(
         Some(plastic) => {
             let mut frame = plastic.clone();
             let opts = PlasticFrameOptions::default().with_run(run_name);
-            let out =
-                simulate_plastic_frame(&mut frame, building, &case.ag, DT, &opts, Some(&mut hook))
-                    .map_err(|e| e.to_string())?;
+            let out = simulate_plastic_frame_with(
+                &mut frame,
+                building,
+                &case.ag,
+                DT,
+                &opts,
+                Some(&mut hook),
+            )
+            .map_err(|e| e.to_string())?;
             let responses = out.responses(heights);
             (out.displacement, responses, Some(HingeMap::of(&frame)))
         }
         None => {
             let opts = LinearBuildingOptions::default().with_run(run_name);
-            let out = simulate_linear_building(building, &case.ag, DT, &opts, Some(&mut hook))
+            let out = simulate_linear_building_with(building, &case.ag, DT, &opts, Some(&mut hook))
                 .map_err(|e| e.to_string())?;
             let responses = out.responses(heights);
             (out.displacement, responses, None)

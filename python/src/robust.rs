@@ -105,7 +105,7 @@ pub fn robstab<'py>(
     let s = system("sys", &sys)?;
     let opts = mu_options(frequencies, points_per_decade)?;
     let rs = py
-        .detach(|| plumb_robust::robstab(&s, &st, &opts))
+        .detach(|| plumb_robust::robstab_with(&s, &st, &opts))
         .map_err(|e| robust_err(e, "robstab"))?;
     let d = PyDict::new(py);
     d.set_item("margin_lower", rs.margin_lower)?;
@@ -159,7 +159,7 @@ pub fn musyn<'py>(
         o.hinf = base;
     }
     let sol = py
-        .detach(|| plumb_robust::musyn(&p, &st, nmeas, ncon, &o))
+        .detach(|| plumb_robust::musyn_with(&p, &st, nmeas, ncon, &o))
         .map_err(|e| robust_err(e, "musyn"))?;
     let d = PyDict::new(py);
     d.set_item("K", system_dict(py, &sol.controller)?)?;

@@ -255,13 +255,20 @@ fn robust_hinf(
         um.nominal = noise_scaled(&um.nominal, noise_scale);
     }
     let up = crate::mu::uncertain_plant(exp, c, &um, z)?;
-    let r = plumb_robust::robust_hinfsyn(&up.plant, up.ndelta(), up.nmeas, up.ncon, opts, &t.level)
-        .map_err(|e| match e {
-            plumb_robust::RobustError::Synthesis { source, .. } => {
-                failed(c, "H-infinity synthesis", &source, synthesis_hint(&source))
-            }
-            e => failed(c, "robust H-infinity level", &e, "report this as a bug"),
-        })?;
+    let r = plumb_robust::robust_hinfsyn_with(
+        &up.plant,
+        up.ndelta(),
+        up.nmeas,
+        up.ncon,
+        opts,
+        &t.level,
+    )
+    .map_err(|e| match e {
+        plumb_robust::RobustError::Synthesis { source, .. } => {
+            failed(c, "H-infinity synthesis", &source, synthesis_hint(&source))
+        }
+        e => failed(c, "robust H-infinity level", &e, "report this as a bug"),
+    })?;
     Ok((r.solution, (r.raised, r.levels)))
 }
 

@@ -22,7 +22,7 @@ use std::time::Instant;
 use plumb_excitation::uncertainty::{
     Distribution, ParameterSampler, ParameterSpec, Perturbation, Scope,
 };
-use plumb_robust::{musyn, robstab, BlockStructure, MuOptions, StopReason};
+use plumb_robust::{musyn_with, robstab, BlockStructure, MuOptions, StopReason};
 use plumb_structure::{ParametricUncertainty, StructuralModel, UncertainModel, UncertainParameter};
 use rayon::prelude::*;
 
@@ -74,7 +74,8 @@ fn performance_at_level(
     let structure = BlockStructure::real(nd)
         .and_then(|b| b.with(plumb_robust::Block::Full { rows: nw, cols: nz }))
         .map_err(|e| e.to_string())?;
-    let a = plumb_robust::mu_frequency(&scaled, &structure, opts).map_err(|e| e.to_string())?;
+    let a =
+        plumb_robust::mu_frequency_with(&scaled, &structure, opts).map_err(|e| e.to_string())?;
     Ok((level, nominal, a.peak_upper))
 }
 
@@ -127,7 +128,7 @@ pub fn synthesise(
     let structure = BlockStructure::real(up.ndelta())
         .map_err(|e| failed(c, "uncertainty structure", &e, "report this as a bug"))?;
     let t = Instant::now();
-    let sol = musyn(&up.plant, &structure, up.nmeas, up.ncon, &mu.musyn).map_err(|e| {
+    let sol = musyn_with(&up.plant, &structure, up.nmeas, up.ncon, &mu.musyn).map_err(|e| {
         failed(
             c,
             "D-K iteration",
@@ -253,7 +254,7 @@ pub fn analyse(exp: &Experiment, d: &Designed) -> Result<Option<MuSummary>, Erro
             )
         })
         .and_then(|m| {
-            robstab(&m, &structure, &MuOptions::default())
+            robstab(&m, &structure)
                 .map_err(|e| failed(c, "robust stability analysis", &e, "report this as a bug"))
         })?;
     let analysis_seconds = t.elapsed().as_secs_f64();

@@ -5,7 +5,9 @@
 //! `cargo bench -p plumb-robust --bench mu`
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use plumb_robust::{mu_frequency, musyn, robstab, Block, BlockStructure, MuOptions, MusynOptions};
+use plumb_robust::{
+    mu_frequency_with, musyn_with, robstab_with, Block, BlockStructure, MuOptions, MusynOptions,
+};
 use plumb_synthesis::{hinfsyn, HinfOptions};
 
 #[path = "../tests/common/mod.rs"]
@@ -28,8 +30,8 @@ fn bench(c: &mut Criterion) {
         .with(Block::Full { rows: 4, cols: 10 })
         .unwrap();
     let opts = MuOptions::default();
-    let rs = robstab(&m, &rs_structure, &opts).unwrap();
-    let rp = mu_frequency(&cl, &rp_structure, &opts).unwrap();
+    let rs = robstab_with(&m, &rs_structure, &opts).unwrap();
+    let rp = mu_frequency_with(&cl, &rp_structure, &opts).unwrap();
     eprintln!(
         "seed hinf-sync loop: robstab {} frequencies (mu peak {:.4}); robust performance {} frequencies (mu peak {:.4})",
         rs.analysis.grid_size(),
@@ -38,14 +40,14 @@ fn bench(c: &mut Criterion) {
         rp.peak_upper
     );
     c.bench_function("robstab seed hinf-sync (10 real parameters)", |b| {
-        b.iter(|| robstab(&m, &rs_structure, &opts).unwrap())
+        b.iter(|| robstab_with(&m, &rs_structure, &opts).unwrap())
     });
     c.bench_function("mu_frequency seed hinf-sync robust performance", |b| {
-        b.iter(|| mu_frequency(&cl, &rp_structure, &opts).unwrap())
+        b.iter(|| mu_frequency_with(&cl, &rp_structure, &opts).unwrap())
     });
     let dk = MusynOptions::default();
     c.bench_function("musyn seed (stiffness 20 %, mass 10 %)", |b| {
-        b.iter(|| musyn(&up.plant, &rs_structure, 3, 5, &dk).unwrap())
+        b.iter(|| musyn_with(&up.plant, &rs_structure, 3, 5, &dk).unwrap())
     });
 }
 

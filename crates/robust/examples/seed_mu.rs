@@ -17,7 +17,7 @@ use std::time::Instant;
 use faer::Mat;
 use plumb_excitation::Record;
 use plumb_lti::StateSpace;
-use plumb_robust::{musyn, robstab, BlockStructure, MuOptions, MusynOptions};
+use plumb_robust::{musyn, robstab, BlockStructure};
 use plumb_sim::{lsim, Hold, Recording};
 use plumb_structure::UncertainModel;
 use plumb_synthesis::{hinfsyn, HinfOptions};
@@ -130,7 +130,7 @@ fn main() {
         100.0 * rm
     );
     let t = Instant::now();
-    let sol = musyn(&up.plant, &structure, 3, 5, &MusynOptions::default()).unwrap();
+    let sol = musyn(&up.plant, &structure, 3, 5).unwrap();
     let dk_time = t.elapsed();
     println!(
         "D-K iteration: {:.2} s wall, best iteration {}, stopped: {:?}",
@@ -170,7 +170,7 @@ fn main() {
     ] {
         let m = up.uncertainty_loop(k).unwrap();
         let t = Instant::now();
-        let rs = robstab(&m, &structure, &MuOptions::default()).unwrap();
+        let rs = robstab(&m, &structure).unwrap();
         let rs_time = t.elapsed();
         let nominal = up.nominal().unwrap().lft_lower(k, 3, 5).unwrap();
         let hinf = nominal.hinf_norm().unwrap().norm;

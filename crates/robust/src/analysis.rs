@@ -296,9 +296,18 @@ impl<'a> Sweep<'a> {
     }
 }
 
+/// [`mu_frequency_with`] with the default [`MuOptions`]: the D-G bound for real blocks on the
+/// automatic grid (12 points a decade, 3 rounds of refinement around 3 peaks).
+pub fn mu_frequency(
+    sys: &StateSpace,
+    structure: &BlockStructure,
+) -> Result<MuAnalysis, RobustError> {
+    mu_frequency_with(sys, structure, &MuOptions::default())
+}
+
 /// mu bounds of the stable system `sys` (inputs `structure.nw()`, outputs `structure.nz()`:
 /// the loop seen by the uncertainty) over frequency; see the module documentation.
-pub fn mu_frequency(
+pub fn mu_frequency_with(
     sys: &StateSpace,
     structure: &BlockStructure,
     opts: &MuOptions,
@@ -413,9 +422,18 @@ impl RobustStability {
     }
 }
 
+/// [`robstab_with`] with the default [`MuOptions`]: the D-G bound for real blocks on the
+/// automatic grid (12 points a decade, 3 rounds of refinement around 3 peaks).
+pub fn robstab(
+    sys: &StateSpace,
+    structure: &BlockStructure,
+) -> Result<RobustStability, RobustError> {
+    robstab_with(sys, structure, &MuOptions::default())
+}
+
 /// Robust stability of the stable loop `sys` (the system seen by the uncertainty) for the
 /// block structure; see the module documentation.
-pub fn robstab(
+pub fn robstab_with(
     sys: &StateSpace,
     structure: &BlockStructure,
     opts: &MuOptions,

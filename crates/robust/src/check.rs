@@ -248,6 +248,16 @@ impl Test<'_> {
     }
 }
 
+/// [`robustly_stable_with`] with the default [`MuOptions`]: the D-G bound for real blocks on
+/// the automatic grid.
+pub fn robustly_stable(
+    sys: &StateSpace,
+    structure: &BlockStructure,
+    scale: f64,
+) -> Result<RobustStabilityTest, RobustError> {
+    robustly_stable_with(sys, structure, scale, &MuOptions::default())
+}
+
 /// Whether the stable loop `sys` (the system seen by the uncertainty: inputs
 /// `structure.nw()`, outputs `structure.nz()`) stays stable for every structured Delta with
 /// block norms at most `scale`; see the module documentation. The frequency grid, the
@@ -257,7 +267,7 @@ impl Test<'_> {
 /// ```
 /// use faer::mat;
 /// use plumb_lti::StateSpace;
-/// use plumb_robust::{robustly_stable, BlockStructure, MuOptions, Verdict};
+/// use plumb_robust::{robustly_stable, BlockStructure, Verdict};
 ///
 /// // s^3 + 2 s^2 + 3 s + 4 (1 + delta) is stable for -1 < delta < 0.5 (Routh-Hurwitz)
 /// let m = StateSpace::new(
@@ -267,14 +277,13 @@ impl Test<'_> {
 ///     mat![[0.0]],
 /// )?;
 /// let s = BlockStructure::real(1)?;
-/// let o = MuOptions::default();
-/// assert_eq!(robustly_stable(&m, &s, 0.45, &o)?.verdict, Verdict::Guaranteed);
-/// let t = robustly_stable(&m, &s, 0.55, &o)?;
+/// assert_eq!(robustly_stable(&m, &s, 0.45)?.verdict, Verdict::Guaranteed);
+/// let t = robustly_stable(&m, &s, 0.55)?;
 /// assert_eq!(t.verdict, Verdict::Destabilised);
 /// assert!((t.destabilising.unwrap().size - 0.5).abs() < 1e-6);
 /// # Ok::<(), plumb_robust::RobustError>(())
 /// ```
-pub fn robustly_stable(
+pub fn robustly_stable_with(
     sys: &StateSpace,
     structure: &BlockStructure,
     scale: f64,

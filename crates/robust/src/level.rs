@@ -27,9 +27,9 @@
 use plumb_lti::StateSpace;
 use plumb_synthesis::{hinfsyn, HinfOptions, HinfSolution};
 
-use crate::{robustly_stable, BlockStructure, MuOptions, RobustError, RobustStabilityTest};
+use crate::{robustly_stable_with, BlockStructure, MuOptions, RobustError, RobustStabilityTest};
 
-/// Options of [`robust_hinfsyn`].
+/// Options of [`robust_hinfsyn_with`].
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct RobustLevelOptions {
@@ -168,7 +168,7 @@ pub fn robustly_stabilises_with(
     opts: &MuOptions,
 ) -> Result<RobustStabilityTest, RobustError> {
     let m = uncertainty_loop(plant, ndelta, nmeas, ncon, k)?;
-    robustly_stable(&m, &BlockStructure::real(ndelta)?, scale, opts)
+    robustly_stable_with(&m, &BlockStructure::real(ndelta)?, scale, opts)
 }
 
 fn synthesis(what: &str, e: plumb_synthesis::SynthesisError) -> RobustError {
@@ -178,11 +178,29 @@ fn synthesis(what: &str, e: plumb_synthesis::SynthesisError) -> RobustError {
     }
 }
 
+/// [`robust_hinfsyn_with`] with the default [`HinfOptions`] and [`RobustLevelOptions`]: hinfsyn's
+/// defaults, the box as modelled (scale 1), levels up to 4 gamma_opt bisected to 2 %.
+pub fn robust_hinfsyn(
+    plant: &StateSpace,
+    ndelta: usize,
+    nmeas: usize,
+    ncon: usize,
+) -> Result<RobustLevel, RobustError> {
+    robust_hinfsyn_with(
+        plant,
+        ndelta,
+        nmeas,
+        ncon,
+        &HinfOptions::default(),
+        &RobustLevelOptions::default(),
+    )
+}
+
 /// H-infinity synthesis on the nominal plant with robust stability of the box as a criterion
 /// of the controller's level; see the module documentation. `plant` has `ndelta` real
 /// uncertain parameters first (inputs `[w_delta; w; u]`, outputs `[z_delta; z; y]`), the last
 /// `nmeas` outputs measured and the last `ncon` inputs controlled.
-pub fn robust_hinfsyn(
+pub fn robust_hinfsyn_with(
     plant: &StateSpace,
     ndelta: usize,
     nmeas: usize,

@@ -40,7 +40,7 @@
 //!     mat![[-4.0, 0.0, 0.0]],
 //!     mat![[0.0]],
 //! )?;
-//! let rs = robstab(&m, &BlockStructure::real(1)?, &MuOptions::default())?;
+//! let rs = robstab(&m, &BlockStructure::real(1)?)?;
 //! assert!((rs.margin_lower - 0.5).abs() < 1e-6); // guaranteed
 //! let d = rs.destabilising.unwrap();
 //! assert!((d.parameters()[0] - 0.5).abs() < 1e-6); // and attained
@@ -64,17 +64,22 @@ mod musyn;
 mod optim;
 mod options;
 
-pub use analysis::{mu_frequency, robstab, Destabilising, MuAnalysis, RobustStability};
+pub use analysis::{
+    mu_frequency, mu_frequency_with, robstab, robstab_with, Destabilising, MuAnalysis,
+    RobustStability,
+};
 pub use blocks::{Block, BlockStructure};
 pub use bounds::{mu_bounds, mu_bounds_with, MuBounds, Scaling};
-pub use check::{robustly_stable, RobustStabilityTest, Verdict, SCREEN_VERTICES};
+pub use check::{
+    robustly_stable, robustly_stable_with, RobustStabilityTest, Verdict, SCREEN_VERTICES,
+};
 pub use dfit::{fit_dscaling, DFilter, Section};
 pub use error::RobustError;
 pub use level::{
-    nominal_plant, robust_hinfsyn, robustly_stabilises, robustly_stabilises_with, uncertainty_loop,
-    LevelTried, RobustLevel, RobustLevelOptions,
+    nominal_plant, robust_hinfsyn, robust_hinfsyn_with, robustly_stabilises,
+    robustly_stabilises_with, uncertainty_loop, LevelTried, RobustLevel, RobustLevelOptions,
 };
-pub use musyn::{musyn, MusynIteration, MusynOptions, MusynSolution, StopReason};
+pub use musyn::{musyn, musyn_with, MusynIteration, MusynOptions, MusynSolution, StopReason};
 pub use options::MuOptions;
 /// How faer's kernels run: plumb-dense's choice, shared by every plumb crate.
 pub use plumb_dense::Parallelism;

@@ -38,9 +38,11 @@ use plumb_lti::StateSpace;
 use plumb_synthesis::{hinfsyn, HinfOptions, HinfSolution, SynthesisError};
 
 use crate::dfit::{fit_dscaling, DFilter};
-use crate::{mu_frequency, Block, BlockStructure, MuAnalysis, MuOptions, Parallelism, RobustError};
+use crate::{
+    mu_frequency_with, Block, BlockStructure, MuAnalysis, MuOptions, Parallelism, RobustError,
+};
 
-/// Options of [`musyn`].
+/// Options of [`musyn_with`].
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct MusynOptions {
@@ -166,10 +168,21 @@ pub struct MusynSolution {
     pub structure: BlockStructure,
 }
 
+/// [`musyn_with`] with the default [`MusynOptions`]: at most 10 D-K iterations, D filters up
+/// to order 2, each K-step's gamma to 1e-3 relative with backoff 1.05.
+pub fn musyn(
+    p: &StateSpace,
+    uncertainty: &BlockStructure,
+    nmeas: usize,
+    ncon: usize,
+) -> Result<MusynSolution, RobustError> {
+    musyn_with(p, uncertainty, nmeas, ncon, &MusynOptions::default())
+}
+
 /// mu-synthesis by D-K iteration (see the module docs): P has inputs `[w_delta; w; u]` and
 /// outputs `[z_delta; z; y]`, the uncertainty channel sized by `uncertainty`, the last `nmeas`
 /// outputs measured, the last `ncon` inputs controlled.
-pub fn musyn(
+pub fn musyn_with(
     p: &StateSpace,
     uncertainty: &BlockStructure,
     nmeas: usize,
@@ -246,7 +259,7 @@ pub fn musyn(
         let scaled_norm = scaled_cl.hinf_norm()?.norm;
         let synthesis_seconds = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
-        let analysis = mu_frequency(&cl, &structure, &mu_opts)?;
+        let analysis = mu_frequency_with(&cl, &structure, &mu_opts)?;
         let analysis_seconds = t1.elapsed().as_secs_f64();
         history.push(MusynIteration {
             gamma: sol.gamma,

@@ -2,7 +2,7 @@
 
 use crate::{Parallelism, RobustError};
 
-/// Options of [`crate::mu_bounds_with`], [`crate::mu_frequency`] and [`crate::robstab`].
+/// Options of [`crate::mu_bounds_with`], [`crate::mu_frequency_with`] and [`crate::robstab_with`].
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct MuOptions {

@@ -10,7 +10,8 @@ use common::cubic;
 use nalgebra::DMatrix;
 use plumb_lti::StateSpace;
 use plumb_robust::{
-    robstab, robust_hinfsyn, robustly_stabilises_with, robustly_stable, BlockStructure, MuOptions,
+    mu_frequency, mu_frequency_with, robstab, robstab_with, robust_hinfsyn_with,
+    robustly_stabilises_with, robustly_stable, robustly_stable_with, BlockStructure, MuOptions,
     RobustLevelOptions, Verdict,
 };
 use plumb_structure::UncertainModel;
@@ -25,11 +26,11 @@ fn cubic_verdicts_follow_the_routh_margin() {
         let m = cubic(a2, a1, a0);
         let exact = (a2 * a1 / a0 - 1.0).min(1.0);
         // 2 % either side of the margin: the verdict flips
-        let inside = robustly_stable(&m, &s, 0.98 * exact, &o).unwrap();
+        let inside = robustly_stable_with(&m, &s, 0.98 * exact, &o).unwrap();
         assert_eq!(inside.verdict, Verdict::Guaranteed, "({a2}, {a1}, {a0})");
         assert!(inside.bound < 1.0 / (0.98 * exact));
         assert!(inside.guaranteed_margin().unwrap() >= 0.98 * exact);
-        let outside = robustly_stable(&m, &s, 1.02 * exact, &o).unwrap();
+        let outside = robustly_stable_with(&m, &s, 1.02 * exact, &o).unwrap();
         assert_eq!(outside.verdict, Verdict::Destabilised, "({a2}, {a1}, {a0})");
         let d = outside.destabilising.unwrap();
         // the critical size along the destabilising direction is the margin itself (1e-9
@@ -43,11 +44,28 @@ fn cubic_verdicts_follow_the_routh_margin() {
 }
 
 #[test]
+fn plain_forms_take_the_default_mu_options() {
+    let (m, s) = (cubic(2.0, 3.0, 4.0), BlockStructure::real(1).unwrap());
+    let d = MuOptions::default();
+    let an = mu_frequency(&m, &s).unwrap();
+    assert_eq!(an, mu_frequency_with(&m, &s, &d).unwrap());
+    assert_eq!(robstab(&m, &s).unwrap(), robstab_with(&m, &s, &d).unwrap());
+    let t = robustly_stable(&m, &s, 0.9).unwrap();
+    assert_eq!(t, robustly_stable_with(&m, &s, 0.9, &d).unwrap());
+    // the automatic grid by default; given frequencies are the ones analysed
+    let mut given = MuOptions::default();
+    given.frequencies = Some(vec![0.5, 1.0, 2.0]);
+    let at = mu_frequency_with(&m, &s, &given).unwrap();
+    assert!(an.frequencies.len() > 3);
+    assert_eq!(at.frequencies, vec![0.5, 1.0, 2.0]);
+}
+
+#[test]
 fn bad_scale_is_refused() {
     let m = cubic(2.0, 3.0, 4.0);
     let s = BlockStructure::real(1).unwrap();
     for scale in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-        assert!(robustly_stable(&m, &s, scale, &MuOptions::default()).is_err());
+        assert!(robustly_stable(&m, &s, scale).is_err());
     }
 }
 
@@ -85,12 +103,12 @@ fn seed_verdicts_agree_with_robstab_and_direct_buildings() {
         .unwrap()
         .controller;
         let m = up.uncertainty_loop(&k).unwrap();
-        let rs = robstab(&m, &s, &o).unwrap();
+        let rs = robstab_with(&m, &s, &o).unwrap();
         // below robstab's guaranteed margin the test guarantees, above the destabilising size
         // it does not (the D-G bounds of the two agree within their search tolerances: 5 %)
-        let inside = robustly_stable(&m, &s, 0.95 * rs.margin_lower, &o).unwrap();
+        let inside = robustly_stable_with(&m, &s, 0.95 * rs.margin_lower, &o).unwrap();
         assert_eq!(inside.verdict, Verdict::Guaranteed, "backoff {backoff}");
-        let outside = robustly_stable(&m, &s, 1.05 * rs.margin_upper, &o).unwrap();
+        let outside = robustly_stable_with(&m, &s, 1.05 * rs.margin_upper, &o).unwrap();
         assert_ne!(outside.verdict, Verdict::Guaranteed, "backoff {backoff}");
         if let Some(d) = &outside.destabilising {
             // the perturbation reported destabilises the building built directly
@@ -115,7 +133,7 @@ fn robust_level_holds_a_box_the_conditioned_level_does_not() {
     // backoff 1.1, see tests/seed.rs); the robust level step raises the level until it holds
     let (um, reg, up) = common::seed_uncertain(0.2, 0.1);
     let o = RobustLevelOptions::default();
-    let r = robust_hinfsyn(&up.plant, 10, 3, 5, &HinfOptions::default(), &o).unwrap();
+    let r = robust_hinfsyn_with(&up.plant, 10, 3, 5, &HinfOptions::default(), &o).unwrap();
     let first = hinfsyn(&up.nominal().unwrap(), 3, 5, &HinfOptions::default()).unwrap();
     eprintln!(
         "robust level: gamma {:.5} = {:.4} gamma_opt (conditioned {:.4}), {} levels, passed {}",
@@ -155,7 +173,7 @@ fn robust_level_holds_a_box_the_conditioned_level_does_not() {
     }
     // a fixed level is never changed, only tested
     let fixed = HinfOptions::default().with_gamma(first.gamma);
-    let r = robust_hinfsyn(&up.plant, 10, 3, 5, &fixed, &o).unwrap();
+    let r = robust_hinfsyn_with(&up.plant, 10, 3, 5, &fixed, &o).unwrap();
     assert!(!r.raised && !r.passed());
     assert_eq!(r.solution.gamma, first.gamma);
 }

@@ -3,7 +3,7 @@
 //! directly built buildings.
 
 use plumb_robust::{
-    mu_frequency, musyn, robstab, BlockStructure, MuOptions, MusynOptions, RobustError,
+    mu_frequency, musyn, musyn_with, robstab, BlockStructure, MusynOptions, RobustError,
 };
 use plumb_structure::{
     Actuators, Damping, ParametricUncertainty, Sensor, ShearBuilding, UncertainModel,
@@ -61,7 +61,7 @@ fn two_story_dk_iteration() {
     let s = BlockStructure::real(4).unwrap();
     let mut opts = MusynOptions::default();
     opts.max_iter = 6;
-    let sol = musyn(&up.plant, &s, 2, 2, &opts).unwrap();
+    let sol = musyn_with(&up.plant, &s, 2, 2, &opts).unwrap();
     for (i, h) in sol.history.iter().enumerate() {
         eprintln!(
             "it {i}: gamma {:.4} scaled norm {:.4} mu {:.4} (complex {:.4}) order {} filters {:?}",
@@ -91,7 +91,7 @@ fn two_story_dk_iteration() {
     let cl = up.plant.lft_lower(&sol.controller, 2, 2).unwrap();
     assert_eq!(cl, sol.closed_loop);
     assert!(cl.is_stable().unwrap());
-    let again = mu_frequency(&cl, &sol.structure, &MuOptions::default()).unwrap();
+    let again = mu_frequency(&cl, &sol.structure).unwrap();
     assert!((again.peak_upper / sol.mu_peak - 1.0).abs() < 1e-9);
     for f in &sol.scalings {
         assert!(f.state_space(false).unwrap().is_stable().unwrap());
@@ -100,7 +100,7 @@ fn two_story_dk_iteration() {
 
     // Robust stability of the design: buildings inside the guaranteed margin are stable.
     let m = up.uncertainty_loop(&sol.controller).unwrap();
-    let rs = robstab(&m, &s, &MuOptions::default()).unwrap();
+    let rs = robstab(&m, &s).unwrap();
     eprintln!("stop: {:?}", sol.stop);
     eprintln!(
         "robust stability margin [{:.4}, {:.4}]",
@@ -135,12 +135,12 @@ fn musyn_rejects_bad_input() {
     let mut bad = MusynOptions::default();
     bad.max_iter = 0;
     assert!(matches!(
-        musyn(&up.plant, &s, 1, 1, &bad),
+        musyn_with(&up.plant, &s, 1, 1, &bad),
         Err(RobustError::InvalidOption { .. })
     ));
     let big = BlockStructure::real(9).unwrap();
     assert!(matches!(
-        musyn(&up.plant, &big, 1, 1, &MusynOptions::default()),
+        musyn(&up.plant, &big, 1, 1),
         Err(RobustError::Dimension { .. })
     ));
 }

@@ -7,14 +7,16 @@ use common::cubic;
 
 use faer::{c64, mat, Mat};
 use plumb_lti::StateSpace;
-use plumb_robust::{mu_frequency, robstab, Block, BlockStructure, MuOptions, RobustError};
+use plumb_robust::{
+    mu_frequency, mu_frequency_with, robstab, Block, BlockStructure, MuOptions, RobustError,
+};
 
 #[test]
 fn scalar_real_parameter_has_the_routh_margin() {
     for (a2, a1, a0) in [(2.0, 3.0, 4.0), (1.0, 5.0, 4.0), (3.0, 2.0, 0.5)] {
         let m = cubic(a2, a1, a0);
         let s = BlockStructure::real(1).unwrap();
-        let rs = robstab(&m, &s, &MuOptions::default()).unwrap();
+        let rs = robstab(&m, &s).unwrap();
         let upper_end = a2 * a1 / a0 - 1.0;
         let exact = upper_end.min(1.0);
         let d = rs.destabilising.as_ref().unwrap();
@@ -68,7 +70,7 @@ fn one_full_block_peak_is_the_hinf_norm() {
     for (seed, m, p) in [(1, 3, 3), (2, 2, 4)] {
         let sys = random_stable(seed, 6, m, p);
         let s = BlockStructure::new(vec![Block::Full { rows: m, cols: p }]).unwrap();
-        let rs = robstab(&sys, &s, &MuOptions::default()).unwrap();
+        let rs = robstab(&sys, &s).unwrap();
         let h = sys.hinf_norm().unwrap();
         assert!(
             rs.mu_peak() <= h.norm * (1.0 + 1e-9),
@@ -116,7 +118,7 @@ fn diagonal_complex_scalars_peak_is_the_largest_diagonal_norm() {
         .append(&parts[2])
         .unwrap();
     let s = BlockStructure::new(vec![Block::Complex; 3]).unwrap();
-    let an = mu_frequency(&sys, &s, &MuOptions::default()).unwrap();
+    let an = mu_frequency(&sys, &s).unwrap();
     let exact = parts
         .iter()
         .map(|p| p.hinf_norm().unwrap().norm)
@@ -155,24 +157,24 @@ fn grid_and_errors() {
     let s = BlockStructure::real(1).unwrap();
     let mut opts = MuOptions::default();
     opts.frequencies = Some(vec![0.0, 1.0, 3f64.sqrt(), 5.0]);
-    let an = mu_frequency(&m, &s, &opts).unwrap();
+    let an = mu_frequency_with(&m, &s, &opts).unwrap();
     assert_eq!(an.grid_size(), 4);
     assert!((an.peak_upper - 2.0).abs() < 1e-6 && (an.peak_frequency - 3f64.sqrt()).abs() < 1e-12);
     assert!((an.upper[0] - 1.0).abs() < 1e-9, "DC: {}", an.upper[0]);
     let unstable = StateSpace::new(mat![[0.5]], mat![[1.0]], mat![[1.0]], mat![[0.0]]).unwrap();
     assert!(matches!(
-        mu_frequency(&unstable, &s, &MuOptions::default()),
+        mu_frequency(&unstable, &s),
         Err(RobustError::Unstable { .. })
     ));
     let two = BlockStructure::real(2).unwrap();
     assert!(matches!(
-        mu_frequency(&m, &two, &MuOptions::default()),
+        mu_frequency(&m, &two),
         Err(RobustError::Dimension { .. })
     ));
     let mut bad = MuOptions::default();
     bad.frequencies = Some(vec![1.0, f64::NAN]);
     assert!(matches!(
-        mu_frequency(&m, &s, &bad),
+        mu_frequency_with(&m, &s, &bad),
         Err(RobustError::InvalidOption { .. })
     ));
 }

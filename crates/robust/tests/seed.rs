@@ -7,7 +7,7 @@
 mod common;
 
 use plumb_lti::StateSpace;
-use plumb_robust::{robstab, BlockStructure, MuOptions};
+use plumb_robust::{robstab, BlockStructure};
 use plumb_structure::UncertainModel;
 use plumb_sync::Regulated;
 use plumb_synthesis::{hinfsyn, HinfOptions};
@@ -39,12 +39,7 @@ fn seed_margin_against_directly_built_buildings() {
         .unwrap()
         .controller;
     let m = up.uncertainty_loop(&k).unwrap();
-    let rs = robstab(
-        &m,
-        &BlockStructure::real(10).unwrap(),
-        &MuOptions::default(),
-    )
-    .unwrap();
+    let rs = robstab(&m, &BlockStructure::real(10).unwrap()).unwrap();
     eprintln!(
         "seed hinf-sync (backoff 1.1): mu peak {:.4} at {:.2} rad/s, margin [{:.4}, {:.4}], {} frequencies",
         rs.mu_peak(),

@@ -9,7 +9,7 @@ use faer::Mat;
 use plumb_dense::Par;
 use plumb_lti::{DigitalController, Discretisation, StateSpace};
 use plumb_sim::{
-    newmark_sampled_loop, simulate_linear_building, FrameState, IntegrationFailure,
+    newmark_sampled_loop, simulate_linear_building_with, FrameState, IntegrationFailure,
     LinearBuildingOptions, NewmarkReadings, SimError,
 };
 use plumb_structure::{Building, Damping, Floor};
@@ -145,7 +145,7 @@ fn run_states(
         Ok(())
     };
     let opts = LinearBuildingOptions::default().with_substeps(substeps);
-    simulate_linear_building(b, ag, dt, &opts, Some(&mut law)).unwrap();
+    simulate_linear_building_with(b, ag, dt, &opts, Some(&mut law)).unwrap();
     states
 }
 
@@ -182,7 +182,7 @@ fn run_with_bound(
         Ok(())
     };
     let opts = LinearBuildingOptions::default().with_divergence_bound(bound);
-    simulate_linear_building(b, ag, dt, &opts, Some(&mut law)).map(|_| ())
+    simulate_linear_building_with(b, ag, dt, &opts, Some(&mut law)).map(|_| ())
 }
 
 /// A ground pulse over the first 0.2 s, then free vibration.
@@ -338,7 +338,7 @@ fn an_unstable_map_is_a_run_that_grows_at_its_spectral_radius() {
     assert!((rate - radius).abs() <= 5e-9, "{rate} {radius}");
     // a divergence bound (10 times the uncontrolled run's peak) stops the run once a
     // displacement passes it
-    let free = simulate_linear_building(&b, &ag, dt, &opts, None).unwrap();
+    let free = simulate_linear_building_with(&b, &ag, dt, &opts, None).unwrap();
     let peak = free
         .displacement
         .iter()

@@ -10,9 +10,9 @@
 use faer::Mat;
 
 use plumb_sim::{
-    damage_criteria, simulate_linear_building, simulate_plastic_frame, DamageNormalisation,
-    FrameResponses, FrameState, IntegrationFailure, LinearBuildingOptions, PlasticFrameOptions,
-    SimError,
+    damage_criteria, simulate_linear_building_with, simulate_plastic_frame_with,
+    DamageNormalisation, FrameResponses, FrameState, IntegrationFailure, LinearBuildingOptions,
+    PlasticFrameOptions, SimError,
 };
 
 use plumb_structure::hinge_map::HingeMap;
@@ -369,8 +369,14 @@ pub fn run_on(
                 .with_run(run_name)
                 .with_substeps(exp.substeps)
                 .with_divergence_bound(bound);
-            let out =
-                simulate_plastic_frame(&mut frame, building, &case.ag, DT, &opts, Some(&mut hook))?;
+            let out = simulate_plastic_frame_with(
+                &mut frame,
+                building,
+                &case.ag,
+                DT,
+                &opts,
+                Some(&mut hook),
+            )?;
             let responses = out.responses(heights);
             (out.displacement, responses, Some(HingeMap::of(&frame)))
         }
@@ -379,7 +385,8 @@ pub fn run_on(
                 .with_run(run_name)
                 .with_substeps(exp.substeps)
                 .with_divergence_bound(bound);
-            let out = simulate_linear_building(building, &case.ag, DT, &opts, Some(&mut hook))?;
+            let out =
+                simulate_linear_building_with(building, &case.ag, DT, &opts, Some(&mut hook))?;
             let responses = out.responses(heights);
             (out.displacement, responses, None)
         }

@@ -20,7 +20,7 @@
 
 use std::time::Instant;
 
-use plumb_robust::{musyn, robstab, BlockStructure, MuOptions};
+use plumb_robust::{musyn_with, robstab, BlockStructure};
 use rayon::prelude::*;
 
 use super::config::{Controller, GeneralExperiment, Kind};
@@ -74,7 +74,7 @@ pub fn design(exp: &GeneralExperiment, c: &Controller) -> Result<(Law, DesignInf
     let structure =
         BlockStructure::real(up.ndelta()).map_err(|e| err(c, "uncertainty structure", e))?;
     let t = Instant::now();
-    let sol = musyn(&up.plant, &structure, up.nmeas, up.ncon, &spec.musyn)
+    let sol = musyn_with(&up.plant, &structure, up.nmeas, up.ncon, &spec.musyn)
         .map_err(|e| err(c, "D-K iteration", e))?;
     let mut mu_opts = spec.musyn.mu.clone();
     mu_opts.parallelism = spec.musyn.parallelism;
@@ -87,8 +87,7 @@ pub fn design(exp: &GeneralExperiment, c: &Controller) -> Result<(Law, DesignInf
         .uncertainty_loop(&k)
         .map_err(|e| err(c, "loop seen by the uncertainty", e))
         .and_then(|m| {
-            robstab(&m, &structure, &MuOptions::default())
-                .map_err(|e| err(c, "robust stability analysis", e))
+            robstab(&m, &structure).map_err(|e| err(c, "robust stability analysis", e))
         })?;
     let analysis_seconds = ta.elapsed().as_secs_f64();
     // the box sampled: the shear building's sampler, one "story" per mode

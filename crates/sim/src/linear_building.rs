@@ -25,8 +25,8 @@
 use plumb_structure::Building;
 
 use crate::plastic_frame::{
-    check_bound, diverged, dot, held_forces, history_responses, matrix_profile, to_skyline,
-    EnergyBalance, FloorRecorder, FrameControl, FrameResponses, FrameState,
+    check_bound, check_step, diverged, dot, held_forces, history_responses, matrix_profile,
+    to_skyline, EnergyBalance, FloorRecorder, FrameControl, FrameResponses, FrameState,
 };
 use crate::{IntegrationFailure, SimError};
 
@@ -168,18 +168,7 @@ pub fn simulate_linear_building_with(
 ) -> Result<LinearBuildingRun, SimError> {
     let n = building.ndof();
     let bad = |what: &'static str, detail: String| SimError::InvalidOption { what, detail };
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(SimError::TimeStep {
-            what: "dt",
-            value: dt,
-        });
-    }
-    if !(1..=1000).contains(&opts.substeps) {
-        return Err(bad(
-            "substeps",
-            format!("{} is not in 1..=1000", opts.substeps),
-        ));
-    }
+    check_step(dt, opts.substeps)?;
     check_bound(opts.divergence_bound)?;
     if ag.len() < 2 {
         return Err(SimError::InputLength {

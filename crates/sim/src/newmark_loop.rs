@@ -38,6 +38,7 @@ use plumb_dense::{check_finite, eye, mul, Llt, Par};
 use plumb_lti::{DigitalController, SampledClosedLoop};
 use plumb_structure::Building;
 
+use crate::plastic_frame::check_step;
 use crate::{LinearBuildingOptions, SimError};
 
 /// What a digital controller reads at a sample of the Newmark loop:
@@ -109,18 +110,7 @@ pub fn newmark_sampled_loop(
     opts: &LinearBuildingOptions,
 ) -> Result<SampledClosedLoop, SimError> {
     let bad = |what: &'static str, detail: String| SimError::InvalidOption { what, detail };
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(SimError::TimeStep {
-            what: "dt",
-            value: dt,
-        });
-    }
-    if !(1..=1000).contains(&opts.substeps) {
-        return Err(bad(
-            "substeps",
-            format!("{} is not in 1..=1000", opts.substeps),
-        ));
-    }
+    check_step(dt, opts.substeps)?;
     let t = controller.sample_time_s;
     let ratio = t / dt;
     let every = ratio.round();

@@ -478,18 +478,7 @@ pub fn simulate_plastic_frame_with(
             format!("has {} degrees of freedom, the frame {n}", building.ndof()),
         ));
     }
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(SimError::TimeStep {
-            what: "dt",
-            value: dt,
-        });
-    }
-    if !(1..=1000).contains(&opts.substeps) {
-        return Err(bad(
-            "substeps",
-            format!("{} is not in 1..=1000", opts.substeps),
-        ));
-    }
+    check_step(dt, opts.substeps)?;
     if !(opts.rtol.is_finite() && opts.rtol > 0.0) || opts.max_iterations == 0 {
         return Err(bad(
             "rtol/max_iterations",
@@ -792,6 +781,24 @@ pub fn simulate_plastic_frame_with(
             .collect(),
         stats,
     })
+}
+
+/// The record step and substeps of a Newmark loop: `dt` positive and finite, `substeps` in
+/// 1..=1000.
+pub(crate) fn check_step(dt: f64, substeps: usize) -> Result<(), SimError> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(SimError::TimeStep {
+            what: "dt",
+            value: dt,
+        });
+    }
+    if !(1..=1000).contains(&substeps) {
+        return Err(SimError::InvalidOption {
+            what: "substeps",
+            detail: format!("{substeps} is not in 1..=1000"),
+        });
+    }
+    Ok(())
 }
 
 /// A divergence bound must be positive (or absent).

@@ -23,7 +23,6 @@
 use faer::Mat;
 
 use plumb_dense::{mul, Parallelism};
-use plumb_lti::StateSpace;
 
 use crate::uncertain::check_delta;
 use crate::{
@@ -168,27 +167,12 @@ impl ModalStiffnessUncertainty {
                 }
             }
         }
-        let names: Vec<String> = self
-            .parameters
-            .iter()
-            .map(UncertainParameter::name)
-            .collect();
-        let inputs = names
-            .iter()
-            .map(|s| format!("w_{s}"))
-            .chain(p0.input_names.iter().cloned());
-        let outputs = names
-            .iter()
-            .map(|s| format!("z_{s}"))
-            .chain(p0.output_names.iter().cloned());
-        let plant = StateSpace::new(p0.a.clone(), b, c, d)?
-            .with_input_names(inputs)?
-            .with_output_names(outputs)?;
-        Ok(UncertainPlant {
-            plant,
-            parameters: self.parameters.clone(),
-            nmeas: model.nsensors(),
-            ncon: model.ncontrols(),
-        })
+        UncertainPlant::with_channels(
+            &p0,
+            (b, c, d),
+            self.parameters.clone(),
+            model.nsensors(),
+            model.ncontrols(),
+        )
     }
 }

@@ -187,6 +187,36 @@ pub struct UncertainPlant {
 }
 
 impl UncertainPlant {
+    /// The plant of nominal `p0` with the uncertainty channels first: `p0`'s state matrix, the
+    /// new `(B, C, D)` whose first inputs and outputs are the channels `w_<parameter>` and
+    /// `z_<parameter>`, then `p0`'s signals by name.
+    pub(crate) fn with_channels(
+        p0: &StateSpace,
+        (b, c, d): (Mat<f64>, Mat<f64>, Mat<f64>),
+        parameters: Vec<UncertainParameter>,
+        nmeas: usize,
+        ncon: usize,
+    ) -> Result<Self, StructureError> {
+        let names: Vec<String> = parameters.iter().map(UncertainParameter::name).collect();
+        let inputs = names
+            .iter()
+            .map(|s| format!("w_{s}"))
+            .chain(p0.input_names.iter().cloned());
+        let outputs = names
+            .iter()
+            .map(|s| format!("z_{s}"))
+            .chain(p0.output_names.iter().cloned());
+        let plant = StateSpace::new(p0.a.clone(), b, c, d)?
+            .with_input_names(inputs)?
+            .with_output_names(outputs)?;
+        Ok(UncertainPlant {
+            plant,
+            parameters,
+            nmeas,
+            ncon,
+        })
+    }
+
     /// Number of uncertainty channels (real scalar blocks).
     pub fn ndelta(&self) -> usize {
         self.parameters.len()
@@ -535,27 +565,6 @@ impl UncertainModel {
             (false, true) => d_out_delta[(i - nd, j)],
             (false, false) => p0.d[(i - nd, j - nd)],
         });
-        let names: Vec<String> = self
-            .parameters
-            .iter()
-            .map(UncertainParameter::name)
-            .collect();
-        let inputs = names
-            .iter()
-            .map(|s| format!("w_{s}"))
-            .chain(p0.input_names.iter().cloned());
-        let outputs = names
-            .iter()
-            .map(|s| format!("z_{s}"))
-            .chain(p0.output_names.iter().cloned());
-        let plant = StateSpace::new(p0.a.clone(), b, c, d)?
-            .with_input_names(inputs)?
-            .with_output_names(outputs)?;
-        Ok(UncertainPlant {
-            plant,
-            parameters: self.parameters.clone(),
-            nmeas: ny,
-            ncon: nu,
-        })
+        UncertainPlant::with_channels(&p0, (b, c, d), self.parameters.clone(), ny, nu)
     }
 }

@@ -197,6 +197,44 @@ impl StateSpace {
 }
 
 impl Discrete {
+    /// The inverse of [`StateSpace::c2d_tustin`] without prewarping (MATLAB's
+    /// `d2c(sys, 'tustin')`): the continuous system `G` with `G(alpha (z - 1) / (z + 1)) = H(z)`,
+    /// `alpha = 2 / dt`, so that `G(j alpha tan(w dt / 2)) = H(e^{j w dt})`: the unit circle maps
+    /// onto the imaginary axis, the disc onto the left half-plane, and H-infinity norms and
+    /// stability carry over exactly (the w-plane of the bilinear-transform method). With
+    /// `S = (A + I)^-1`,
+    ///
+    /// ```text
+    ///   Ac = alpha (A - I) S,  Bc = sqrt(2 alpha) S B,  Cc = sqrt(2 alpha) C S,  Dc = D - C S B
+    /// ```
+    ///
+    /// (solving the module's realization for A, B, C, D: `alpha I - Ac = 2 alpha S`). Errors: a
+    /// pole at `z = -1` (no finite continuous equivalent).
+    pub fn d2c_tustin(&self) -> Result<StateSpace, LtiError> {
+        check_dt(self.dt)?;
+        let alpha = 2.0 / self.dt;
+        let n = self.a.nrows();
+        let plus = Mat::from_fn(n, n, |i, j| self.a[(i, j)] + if i == j { 1.0 } else { 0.0 });
+        let par = Parallelism::Auto.par(n);
+        let what = "A + I (a pole at z = -1)";
+        let s = inverse_checked(&plus, what, par).map_err(|e| match e {
+            DenseError::Singular { rcond, .. } => LtiError::Singular {
+                what,
+                rcond,
+                threshold: INVERSE_MIN_RCOND,
+            },
+            e => e.into(),
+        })?;
+        let minus = Mat::from_fn(n, n, |i, j| self.a[(i, j)] - if i == j { 1.0 } else { 0.0 });
+        let g = (2.0 * alpha).sqrt();
+        let sb = mul(&s, &self.b, par);
+        let a = &mul(&minus, &s, par) * faer::Scale(alpha);
+        let b = &sb * faer::Scale(g);
+        let c = &mul(&self.c, &s, par) * faer::Scale(g);
+        let d = &self.d - &mul(&self.c, &sb, par);
+        StateSpace::new(a, b, c, d)
+    }
+
     /// The transfer matrix `H(z) = C (z I - A)^-1 B + D` at a complex point z.
     pub fn eval_z(&self, z: c64) -> Result<Mat<c64>, LtiError> {
         StateSpace::new(

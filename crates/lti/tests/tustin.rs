@@ -38,6 +38,41 @@ fn tustin_is_the_bilinear_frequency_map() {
     }
 }
 
+/// `d2c_tustin` inverts `c2d_tustin`: the round trip keeps the transfer matrix, and the
+/// w-plane system's response on the imaginary axis is the discrete one on the unit circle
+/// (the defining map, evaluated on both sides independently).
+#[test]
+fn inverse_tustin_is_the_bilinear_frequency_map() {
+    let mut r = rng(5);
+    let g = random_stable(&mut r, 7, 3, 2, true);
+    for dt in [1e-3, 0.01, 0.3] {
+        let h = g.c2d_zoh(dt).unwrap();
+        let w_plane = h.d2c_tustin().unwrap();
+        for frac in [0.003, 0.1, 0.6, 0.97] {
+            let w = frac * std::f64::consts::PI / dt;
+            let warped = 2.0 / dt * (0.5 * w * dt).tan();
+            let e = max_rel(&w_plane.freqresp(warped).unwrap(), &h.freqresp(w).unwrap());
+            assert!(e < 1e-10, "dt {dt}, w {w}: {e:e}");
+        }
+        // a stable discrete system (ZOH of a stable one) maps into the left half-plane
+        assert!(w_plane.poles().unwrap().iter().all(|s| s.re < 0.0));
+        let back = w_plane.c2d_tustin(dt, None).unwrap();
+        for z in [c64::new(0.3, 0.4), c64::new(-0.5, 0.1), c64::new(1.5, -0.2)] {
+            let e = max_rel(&back.eval_z(z).unwrap(), &h.eval_z(z).unwrap());
+            assert!(e < 1e-10, "dt {dt}, z {z}: {e:e}");
+        }
+    }
+    // a pole at z = -1 has no continuous equivalent
+    let bad = plumb_lti::Discrete {
+        a: mat(1, 1, &[-1.0]),
+        b: mat(1, 1, &[1.0]),
+        c: mat(1, 1, &[1.0]),
+        d: mat(1, 1, &[0.0]),
+        dt: 0.1,
+    };
+    assert!(matches!(bad.d2c_tustin(), Err(LtiError::Singular { .. })));
+}
+
 /// Prewarped at w0, the response is exact there.
 #[test]
 fn prewarping_is_exact_at_its_frequency() {

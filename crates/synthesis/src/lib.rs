@@ -4,6 +4,8 @@
 //! - [`hinfsyn`]: the central H-infinity controller of a general generalised plant (D11, D22,
 //!   cross terms, any full-rank D12 and D21), with a verified gamma iteration; by default the
 //!   controller is returned at a well-conditioned level ([`Conditioning`]).
+//! - [`hinfsyn_discrete`]: the same for a discrete-time (sampled) plant, by the
+//!   bilinear-transform method.
 //! - [`hinf_state_feedback`] / [`hinf_state_feedback_with`]: H-infinity state feedback (full
 //!   information).
 //! - [`lqr`], [`lqe`], [`h2syn`] / [`h2syn_with`]: H2 synthesis.
@@ -34,6 +36,7 @@ mod normalise;
 mod parrott;
 mod reduce;
 mod robust;
+mod sampled;
 mod state_feedback;
 mod verified;
 mod weights;
@@ -47,6 +50,7 @@ pub use h2::{h2syn, h2syn_with, lqe, lqr, H2Options, H2Solution, Lqe, Lqr};
 pub use hinf::{hinfsyn, HinfDiagnostics, HinfOptions, HinfSolution};
 pub use reduce::{reduce_controller, ReducedController};
 pub use robust::add_unmodelled_input;
+pub use sampled::{hinfsyn_discrete, DiscreteHinfSolution};
 pub use state_feedback::{hinf_state_feedback, hinf_state_feedback_with, HinfStateFeedback};
 pub use verified::{LevelDiagnostics, LevelFailure};
 pub use weights::{

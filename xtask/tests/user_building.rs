@@ -589,3 +589,77 @@ fn substeps_out_of_range_name_the_file_and_the_field() {
         let _ = std::fs::remove_dir_all(cfg.parent().unwrap());
     }
 }
+
+/// `synthesis = "sampled"` at a coarse sample time: the design in discrete time (plumb-synthesis
+/// `hinfsyn_discrete` on the ZOH-sampled design model) keeps the sampled loop that the
+/// continuous design, sampled afterwards, loses; on this building the design model is the
+/// whole building (5 modes), so the sampled loop on the full building is the design's own.
+#[test]
+fn a_sampled_design_holds_the_loop_a_sampled_continuous_design_loses() {
+    let text = config_text()
+        .replace("noise_gain = 1.0\n", "noise_gain = 0.01\nsample_time_s = 0.05\n")
+        .replace(
+            "[[controllers]]\nname = \"lqg\"\nkind = \"benchmark_lqg\"\n",
+            "[[controllers]]\nname = \"hinf-sampled\"\nkind = \"hinf\"\nsync = true\neffort_weight = 1.0\nnoise_gain = 0.01\nsample_time_s = 0.05\nsynthesis = \"sampled\"\n\n[[controllers]]\nname = \"hinf-rolloff\"\nkind = \"hinf\"\nsync = true\neffort_weight = 1.0\nnoise_gain = 0.01\nsample_time_s = 0.05\nsynthesis = \"sampled\"\neffort_rolloff_hz = 2.0\n",
+        );
+    let dir = common::empty_dir("sampled-synthesis");
+    write_matrices(&dir, 5);
+    let cfg = dir.join("user5.toml");
+    std::fs::write(
+        &cfg,
+        format!("{text}\n[controller_fragility]\nbuildings = 0\n"),
+    )
+    .unwrap();
+    let exp = xtask::general::config::load(&cfg).unwrap();
+    let by = |name: &str| exp.controllers.iter().find(|c| c.name == name).unwrap();
+    let (_, cont) = xtask::general::design::design(&exp, by("hinf-sync")).unwrap();
+    let (law, samp) = xtask::general::design::design(&exp, by("hinf-sampled")).unwrap();
+    eprintln!(
+        "continuous then ZOH: gamma {:?}, full loop radius {}; sampled: gamma {:?}, radius {}",
+        cont.gamma, cont.full_loop_spectral_radius, samp.gamma, samp.full_loop_spectral_radius
+    );
+    assert!(!cont.full_loop_stable, "{}", cont.full_loop_spectral_radius);
+    assert!(samp.design_loop_stable && samp.full_loop_stable);
+    assert_eq!(law.method, plumb_lti::Discretisation::Tustin);
+    // the rolled-off effort weight: one more controller state per story, a level above the
+    // flat weight's (the weight only grows), the loop kept
+    let (_, roll) = xtask::general::design::design(&exp, by("hinf-rolloff")).unwrap();
+    assert_eq!(roll.controller_states, samp.controller_states + 5);
+    assert!(roll.gamma_opt.unwrap() >= samp.gamma_opt.unwrap() * (1.0 - 1e-4));
+    assert!(roll.design_loop_stable && roll.full_loop_stable);
+    // the sampled problem cannot do better than the continuous one (the hold only delays)
+    assert!(samp.gamma_opt.unwrap() >= cont.gamma_opt.unwrap() * (1.0 - 1e-4));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_bad_synthesis_or_effort_rolloff_names_the_field() {
+    use xtask::config::ConfigErrorKind as K;
+    for (field, bad, kind) in [
+        ("synthesis", "\"exact\"", "hinf"),
+        ("synthesis", "\"sampled\"", "benchmark_lqg"),
+        ("effort_rolloff_hz", "0.0", "hinf"),
+        ("effort_rolloff_hz", "80.0", "hinf"),
+        ("effort_rolloff_ratio", "1.0", "hinf"),
+        ("effort_rolloff_hz", "1.0", "benchmark_lqg"),
+    ] {
+        let extra = if field == "effort_rolloff_ratio" {
+            format!("effort_rolloff_hz = 1.0\n{field} = {bad}\n")
+        } else {
+            format!("{field} = {bad}\n")
+        };
+        let text = config_text().replace(
+            &format!("kind = \"{kind}\"\n"),
+            &format!("kind = \"{kind}\"\n{extra}"),
+        );
+        let dir = common::empty_dir(&format!("synthesis-{field}-{kind}-{}", bad.len()));
+        write_matrices(&dir, 5);
+        let cfg = dir.join("user5.toml");
+        std::fs::write(&cfg, text).unwrap();
+        let e = load_err(&cfg);
+        assert!(e.field.ends_with(field), "{field} = {bad} on {kind}: {e}");
+        assert_eq!(e.kind, K::Invalid, "{e}");
+        assert_eq!(e.file, cfg, "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

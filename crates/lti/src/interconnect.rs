@@ -361,6 +361,39 @@ impl StateSpace {
         Ok(with_names(sys, inputs, outputs))
     }
 
+    /// The outputs `first .. first + w.ninputs()` filtered by `w` (a square weight: the
+    /// block's outputs `W(s) G_block(s)`), the other outputs unchanged: `self` in series with
+    /// the block-diagonal `diag(I, W, I)`, as a frequency-weighted regulated output of a
+    /// generalised plant is built (the effort weight of mixed-sensitivity design). The state
+    /// is `[x_self; x_w]`; names are kept.
+    pub fn weight_outputs(&self, first: usize, w: &StateSpace) -> Result<StateSpace, LtiError> {
+        let (p, k) = (self.noutputs(), w.ninputs());
+        if w.noutputs() != k || first + k > p {
+            return Err(dim_err(
+                "weight_outputs: a square weight on outputs first .. first + k",
+                k,
+                k,
+                w.noutputs(),
+                w.ninputs(),
+            ));
+        }
+        let pass = |n: usize| {
+            StateSpace::new(
+                Mat::zeros(0, 0),
+                Mat::zeros(0, n),
+                Mat::zeros(n, 0),
+                Mat::identity(n, n),
+            )
+        };
+        let weight = pass(first)?.append(w)?.append(&pass(p - first - k)?)?;
+        let sys = self.series(&weight)?;
+        Ok(with_names(
+            sys,
+            self.input_names.clone(),
+            self.output_names.clone(),
+        ))
+    }
+
     /// The subsystem with the outputs `rows` (in that order; repeats allowed), keeping
     /// their names.
     pub fn select_outputs(&self, rows: &[usize]) -> Result<StateSpace, LtiError> {

@@ -86,6 +86,46 @@ fn series_parallel_feedback_against_transfer_matrices() {
     assert!(matches!(g1.parallel(&g2), Err(LtiError::Dimension { .. })));
 }
 
+/// `weight_outputs`: the weighted block is `W(jw) G_block(jw)`, the other rows unchanged, a
+/// first-order lead weight against its closed form `r (jw + w1) / (jw + r w1)`.
+#[test]
+fn weight_outputs_against_transfer_matrices() {
+    let mut r = rng(7);
+    let g = random_stable(&mut r, 5, 3, 6, true);
+    let (w1, ratio) = (2.0, 50.0);
+    let eye = |n: usize| faer::Mat::<f64>::identity(n, n);
+    let lead = StateSpace::new(
+        eye(2) * faer::Scale(-ratio * w1),
+        eye(2),
+        eye(2) * faer::Scale(ratio * w1 * (1.0 - ratio)),
+        eye(2) * faer::Scale(ratio),
+    )
+    .unwrap();
+    let gw = g.weight_outputs(3, &lead).unwrap();
+    assert_eq!(gw.nstates(), 7);
+    assert_eq!(gw.output_names, g.output_names);
+    for w in FREQS {
+        let (a, b) = (g_ref(&g, w), g_at(&gw, w));
+        let s = nalgebra::Complex::new(0.0, w);
+        let shape = (s + w1) * ratio / (s + ratio * w1);
+        for i in 0..6 {
+            for j in 0..3 {
+                let expect = if (3..5).contains(&i) {
+                    a[(i, j)] * shape
+                } else {
+                    a[(i, j)]
+                };
+                let e = (b[(i, j)] - expect).norm() / a.norm();
+                assert!(e < 1e-12, "w {w}, ({i}, {j}): {e:e}");
+            }
+        }
+    }
+    assert!(matches!(
+        g.weight_outputs(5, &lead),
+        Err(LtiError::Dimension { .. })
+    ));
+}
+
 #[test]
 fn lft_lower_against_transfer_matrices_with_d22() {
     let mut r = rng(3);

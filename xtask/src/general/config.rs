@@ -106,6 +106,9 @@ struct RawController {
     displacement_weight: Option<Spanned<f64>>,
     effort_weight: Option<Spanned<f64>>,
     noise_gain: Option<Spanned<f64>>,
+    synthesis: Option<Spanned<String>>,
+    effort_rolloff_hz: Option<Spanned<f64>>,
+    effort_rolloff_ratio: Option<Spanned<f64>>,
     // mu (the shear building's names)
     stiffness_radius: Option<Spanned<f64>>,
     dk_max_iter: Option<Spanned<usize>>,
@@ -148,6 +151,9 @@ pub enum Kind {
         displacement_weight: f64,
         effort_weight: f64,
         noise_gain: f64,
+        synthesis: Synthesis,
+        /// The effort weight rising above a corner frequency (None: flat).
+        rolloff: Option<Rolloff>,
     },
     /// mu-synthesis (D-K iteration) on the design model for each mode's stiffness
     /// `w_i^2 (1 + r delta_i)` (plumb-structure `ModalStiffnessUncertainty`), with the
@@ -160,6 +166,27 @@ pub enum Kind {
         noise_gain: f64,
         mu: Box<MuSpec>,
     },
+}
+
+/// A frequency-dependent effort weight: each device channel's `w_e` times
+/// `(s / w1 + 1) / (s / (ratio w1) + 1)`, `w1 = 2 pi corner_hz`: flat below the corner,
+/// `ratio` times higher far above it, so that the controller's gain rolls off there (the
+/// modes the design model leaves out, the band the hold cannot follow).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rolloff {
+    pub corner_hz: f64,
+    pub ratio: f64,
+}
+
+/// Where an H-infinity controller is designed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Synthesis {
+    /// On the continuous design model, then discretised by ZOH (`"continuous"`).
+    #[default]
+    Continuous,
+    /// On the design model sampled by ZOH at the controller's sample time, in discrete time
+    /// (`"sampled"`: plumb-synthesis `hinfsyn_discrete`): the gamma is the sampled loop's.
+    Sampled,
 }
 
 /// The uncertainty and the D-K iteration of a `mu` controller.
@@ -678,6 +705,22 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
             || c.displacement_weight.is_some()
             || c.effort_weight.is_some()
             || c.noise_gain.is_some();
+        let synthesis = match &c.synthesis {
+            None => Synthesis::default(),
+            Some(s) => match s.get_ref().as_str() {
+                "continuous" => Synthesis::Continuous,
+                "sampled" => Synthesis::Sampled,
+                other => return Err(err(
+                    s.span(),
+                    &field("synthesis"),
+                    K::Invalid,
+                    format!("unknown synthesis `{other}`"),
+                    Some(
+                        "`continuous` (design, then ZOH) or `sampled` (designed in discrete time)",
+                    ),
+                )),
+            },
+        };
         let mu_fields = c.stiffness_radius.is_some()
             || c.dk_max_iter.is_some()
             || c.dk_filter_order.is_some()
@@ -703,11 +746,23 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
         let kind = match c.kind {
             RawKind::None => {
                 not_for(lqg_fields || hinf_fields || mu_fields, "kind", "none")?;
+                not_for(c.synthesis.is_some(), "synthesis", "none")?;
+                not_for(
+                    c.effort_rolloff_hz.is_some() || c.effort_rolloff_ratio.is_some(),
+                    "effort_rolloff_hz",
+                    "none",
+                )?;
                 not_for(c.sample_time_s.is_some(), "sample_time_s", "none")?;
                 Kind::None
             }
             RawKind::BenchmarkLqg => {
                 not_for(hinf_fields, "sync", "benchmark_lqg")?;
+                not_for(c.synthesis.is_some(), "synthesis", "benchmark_lqg")?;
+                not_for(
+                    c.effort_rolloff_hz.is_some() || c.effort_rolloff_ratio.is_some(),
+                    "effort_rolloff_hz",
+                    "benchmark_lqg",
+                )?;
                 not_for(mu_fields, "stiffness_radius", "benchmark_lqg")?;
                 Kind::BenchmarkLqg {
                     q: positive(&c.acceleration_weight, "acceleration_weight", 3e9)?,
@@ -720,16 +775,61 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
                 not_for(lqg_fields, "acceleration_weight", "hinf")?;
                 not_for(mu_fields, "stiffness_radius", "hinf")?;
                 let (alpha, displacement_weight, effort_weight, noise_gain) = regulated("hinf")?;
+                let rolloff = match &c.effort_rolloff_hz {
+                    None => {
+                        not_for(
+                            c.effort_rolloff_ratio.is_some(),
+                            "effort_rolloff_ratio",
+                            "hinf without `effort_rolloff_hz`",
+                        )?;
+                        None
+                    }
+                    Some(f) => {
+                        let corner_hz = *f.get_ref();
+                        if !(corner_hz.is_finite() && corner_hz > 0.0 && corner_hz <= 0.5 / DT) {
+                            return Err(err(
+                                f.span(),
+                                &field("effort_rolloff_hz"),
+                                K::Invalid,
+                                format!("{corner_hz} Hz is not in (0, {}] Hz (the Nyquist frequency of the record step)", 0.5 / DT),
+                                None,
+                            ));
+                        }
+                        let ratio = c
+                            .effort_rolloff_ratio
+                            .as_ref()
+                            .map_or(100.0, |r| *r.get_ref());
+                        if !(ratio.is_finite() && ratio > 1.0 && ratio <= 1e6) {
+                            return Err(err(
+                                c.effort_rolloff_ratio.as_ref().map_or(cs.clone(), |r| r.span()),
+                                &field("effort_rolloff_ratio"),
+                                K::Invalid,
+                                format!("{ratio} is not in (1, 1e6]: the effort weight's rise above the corner"),
+                                None,
+                            ));
+                        }
+                        Some(Rolloff { corner_hz, ratio })
+                    }
+                };
                 Kind::Hinf {
                     sync: c.sync,
                     alpha,
                     displacement_weight,
                     effort_weight,
                     noise_gain,
+                    synthesis,
+                    rolloff,
                 }
             }
             RawKind::Mu => {
                 not_for(lqg_fields, "acceleration_weight", "mu")?;
+                // D-K's K-steps are continuous hinfsyn calls on the flat weights
+                not_for(c.synthesis.is_some(), "synthesis", "mu")?;
+                not_for(
+                    c.effort_rolloff_hz.is_some() || c.effort_rolloff_ratio.is_some(),
+                    "effort_rolloff_hz",
+                    "mu",
+                )?;
                 let (alpha, displacement_weight, effort_weight, noise_gain) = regulated("mu")?;
                 Kind::Mu {
                     sync: c.sync,

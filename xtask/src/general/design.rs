@@ -1,18 +1,21 @@
 //! Controllers of a general building, designed on its modal truncation (the design model)
 //! and discretised by zero-order hold at their sample time: the benchmark's sample LQG
 //! (Ohtori et al. 2004, its `ctrlr_20.m`), plumb's (synchronised) H-infinity design and its mu
-//! design for each mode's stiffness (D-K iteration, [`mu`]).
+//! design for each mode's stiffness (D-K iteration, [`mu`]). An H-infinity design with
+//! `synthesis = "sampled"` is designed in discrete time instead, on the design model sampled
+//! by ZOH at the controller's sample time (plumb-synthesis `hinfsyn_discrete`): its gamma is
+//! the sampled loop's norm, and the controller is the Tustin map of its w-plane controller.
 
 use faer::Mat;
 
 use plumb_lti::{DigitalController, Discretisation, StateSpace};
 use plumb_structure::StructuralModel;
 use plumb_sync::{Alpha, RegulatedOutputs};
-use plumb_synthesis::{hinfsyn, lqe, lqr, HinfOptions};
+use plumb_synthesis::{hinfsyn, hinfsyn_discrete, lqe, lqr, HinfOptions};
 
 use plumb_sim::{newmark_sampled_loop, LinearBuildingOptions, NewmarkReadings};
 
-use super::config::{Controller, GeneralExperiment, Kind, DT};
+use super::config::{Controller, GeneralExperiment, Kind, Rolloff, Synthesis, DT};
 use crate::Error;
 
 /// A designed digital controller: `u_k = C xk_k + D y_k`, `xk_(k+1) = A xk_k + B y_k`, y the
@@ -26,8 +29,11 @@ pub struct Law {
     pub d: Mat<f64>,
     pub sample_time_s: f64,
     pub unit_n: f64,
-    /// The continuous controller (its states: J17).
+    /// The continuous controller (its states: J17), whose discretisation by `method` at
+    /// `sample_time_s` is `(a, b, c, d)`: ZOH of a continuous design, Tustin of a sampled
+    /// design's w-plane controller.
     pub continuous: StateSpace,
+    pub method: Discretisation,
     /// When the design took the sensors without their direct feed of the forces: that feed
     /// (ny x nu, per control unit), which the loop subtracts from each reading with the force
     /// applied over the interval before it.
@@ -130,14 +136,20 @@ pub fn design(exp: &GeneralExperiment, c: &Controller) -> Result<(Law, DesignInf
             displacement_weight,
             effort_weight,
             noise_gain,
+            synthesis,
+            rolloff,
         } => hinf(
             exp,
             c,
-            *sync,
-            *alpha,
-            *displacement_weight,
-            *effort_weight,
-            *noise_gain,
+            Weights {
+                sync: *sync,
+                alpha: *alpha,
+                displacement: *displacement_weight,
+                effort: *effort_weight,
+                noise_gain: *noise_gain,
+            },
+            *synthesis,
+            *rolloff,
         ),
         Kind::Mu { .. } => Err(err(
             c,
@@ -248,18 +260,16 @@ fn benchmark_lqg(
     let cc = &k.k * faer::Scale(-1.0);
     let k_ss = StateSpace::new(ac, l.l.clone(), cc, Mat::zeros(nu, ny))
         .map_err(|e| err(c, "controller", e))?;
-    finish(exp, c, &m, &full, k_ss, 1.0, None, None)
+    let k = Discretised::zoh(k_ss);
+    finish(exp, c, &m, &full, k, 1.0, None, None)
 }
 
-#[allow(clippy::too_many_arguments)]
 fn hinf(
     exp: &GeneralExperiment,
     c: &Controller,
-    sync: bool,
-    alpha: f64,
-    wd: f64,
-    we: f64,
-    noise_gain: f64,
+    w: Weights,
+    synthesis: Synthesis,
+    rolloff: Option<Rolloff>,
 ) -> Result<(Law, DesignInfo), Error> {
     let Regulated {
         model: m,
@@ -268,33 +278,83 @@ fn hinf(
         c1,
         d12,
         names,
-    } = regulated(
-        exp,
-        c,
-        Weights {
-            sync,
-            alpha,
-            displacement: wd,
-            effort: we,
-            noise_gain,
-        },
-    )?;
+    } = regulated(exp, c, w)?;
     let p = m
         .generalised_plant(&[], &c1, &d12, &names)
         .map_err(serr(c))?;
-    let sol = hinfsyn(&p, m.nsensors(), m.ncontrols(), &HinfOptions::default())
-        .map_err(|e| err(c, "hinfsyn", e))?;
-    let levels = (sol.gamma, sol.gamma_opt, sol.achieved_norm);
+    let (ny, nu) = (m.nsensors(), m.ncontrols());
+    let p = match rolloff {
+        None => p,
+        Some(r) => rolled_off(&p, c1.nrows(), nu, r).map_err(|e| err(c, "effort roll-off", e))?,
+    };
+    let (k, levels) = match synthesis {
+        Synthesis::Continuous => {
+            let sol =
+                hinfsyn(&p, ny, nu, &HinfOptions::default()).map_err(|e| err(c, "hinfsyn", e))?;
+            let levels = (sol.gamma, sol.gamma_opt, sol.achieved_norm);
+            (Discretised::zoh(sol.controller), levels)
+        }
+        Synthesis::Sampled => {
+            let pd = p
+                .c2d_zoh(c.sample_time_s)
+                .map_err(|e| err(c, "the sampled design model", e))?;
+            let sol = hinfsyn_discrete(&pd, ny, nu, &HinfOptions::default())
+                .map_err(|e| err(c, "hinfsyn (sampled)", e))?;
+            let levels = (sol.gamma, sol.gamma_opt, sol.w_plane.achieved_norm);
+            let k = Discretised {
+                continuous: sol.w_plane.controller,
+                method: Discretisation::Tustin,
+            };
+            (k, levels)
+        }
+    };
     finish(
         exp,
         c,
         &m,
         &full,
-        sol.controller,
+        k,
         exp.unit_n,
         Some(levels),
         Some(feedthrough),
     )
+}
+
+/// The generalised plant `p` (outputs `[z; y]`, z's last `nu` rows the weighted efforts
+/// `w_e u`) with those rows filtered by `(s / w1 + 1) / (s / (r w1) + 1)` per channel: in
+/// state space `r (s + w1) / (s + r w1) = r + r w1 (1 - r) / (s + r w1)`, unit gain at
+/// s = 0 and `r` at high frequency (the KS weight of mixed-sensitivity design).
+fn rolled_off(
+    p: &StateSpace,
+    nz: usize,
+    nu: usize,
+    r: Rolloff,
+) -> Result<StateSpace, plumb_lti::LtiError> {
+    let w1 = 2.0 * std::f64::consts::PI * r.corner_hz;
+    let eye = Mat::<f64>::identity(nu, nu);
+    let lead = StateSpace::new(
+        &eye * faer::Scale(-r.ratio * w1),
+        eye.clone(),
+        &eye * faer::Scale(r.ratio * w1 * (1.0 - r.ratio)),
+        &eye * faer::Scale(r.ratio),
+    )?;
+    p.weight_outputs(nz - nu, &lead)
+}
+
+/// A designed controller and how it becomes the digital one: a continuous design by ZOH, a
+/// sampled design's w-plane controller by Tustin (its design loop is the sampled one).
+pub(crate) struct Discretised {
+    pub continuous: StateSpace,
+    pub method: Discretisation,
+}
+
+impl Discretised {
+    pub fn zoh(k: StateSpace) -> Self {
+        Self {
+            continuous: k,
+            method: Discretisation::Zoh,
+        }
+    }
 }
 
 /// The loop on the design model (u = K y positive feedback, no noise), the ZOH controller
@@ -305,17 +365,15 @@ pub(crate) fn finish(
     c: &Controller,
     m: &StructuralModel,
     full: &StructuralModel,
-    k: StateSpace,
+    k: Discretised,
     unit_n: f64,
     levels: Option<(f64, f64, f64)>,
     feedthrough: Option<Mat<f64>>,
 ) -> Result<(Law, DesignInfo), Error> {
     let nx = m.nstates();
-    let nk = k.nstates();
-    let design_loop_stable = loop_stable(c, m, &k)?;
-    let d = k
-        .c2d_zoh(c.sample_time_s)
-        .map_err(|e| err(c, "zero-order hold", e))?;
+    let nk = k.continuous.nstates();
+    let d = DigitalController::new(&k.continuous, c.sample_time_s, k.method, 0)
+        .map_err(|e| err(c, k.method.name(), e))?;
     let radius = plumb_riccati::schur::eigvals(d.a.as_ref())
         .map_err(|e| err(c, "discrete controller poles", e))?
         .iter()
@@ -328,8 +386,16 @@ pub(crate) fn finish(
         d: d.d,
         sample_time_s: c.sample_time_s,
         unit_n,
-        continuous: k,
+        continuous: k.continuous,
+        method: k.method,
         feedthrough,
+    };
+    let design_loop_stable = match law.method {
+        Discretisation::Zoh => loop_stable(c, m, &law.continuous)?,
+        // a sampled design's loop is the sampled one on the design model
+        _ => sampled_loop(m, &law)
+            .and_then(|l| Ok(l.is_stable()?))
+            .map_err(|e| err(c, "sampled loop on the design model", e))?,
     };
     let sampled =
         sampled_loop(full, &law).map_err(|e| err(c, "sampled loop on the full building", e))?;
@@ -390,8 +456,7 @@ pub fn sampled_loop(
     full: &StructuralModel,
     law: &Law,
 ) -> Result<plumb_lti::SampledClosedLoop, Box<dyn std::error::Error + Send + Sync>> {
-    let digital =
-        DigitalController::new(&law.continuous, law.sample_time_s, Discretisation::Zoh, 0)?;
+    let digital = DigitalController::new(&law.continuous, law.sample_time_s, law.method, 0)?;
     let mut full = full.clone();
     if law.feedthrough.is_some() {
         full.d_sensor_force = Mat::zeros(full.nsensors(), full.ncontrols());
@@ -425,8 +490,7 @@ pub fn integrator_loop(
     if let Some(f) = &law.feedthrough {
         readings = readings.with_held_control(f * faer::Scale(-1.0));
     }
-    let digital =
-        DigitalController::new(&law.continuous, law.sample_time_s, Discretisation::Zoh, 0)?;
+    let digital = DigitalController::new(&law.continuous, law.sample_time_s, law.method, 0)?;
     let opts = LinearBuildingOptions::default().with_substeps(exp.substeps);
     Ok(newmark_sampled_loop(
         b,

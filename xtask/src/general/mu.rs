@@ -25,7 +25,7 @@ use rayon::prelude::*;
 
 use super::config::{Controller, GeneralExperiment, Kind};
 use super::design::{err, finish, loop_stable, reduced_model, regulated, serr, DesignInfo, Law};
-use super::design::{Regulated, Weights};
+use super::design::{Discretised, Regulated, Weights};
 use crate::summary::MuSummary;
 use crate::Error;
 
@@ -114,7 +114,7 @@ pub fn design(exp: &GeneralExperiment, c: &Controller) -> Result<(Law, DesignInf
         c,
         &model,
         &full,
-        k,
+        Discretised::zoh(k),
         exp.unit_n,
         None,
         Some(feedthrough),

@@ -69,6 +69,9 @@ struct ControllerSummary {
     status: &'static str,
     message: Option<String>,
     sample_time_s: Option<f64>,
+    /// `hinf`: `continuous` (designed, then ZOH) or `sampled` (designed in discrete time).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    synthesis: Option<&'static str>,
     #[serde(flatten)]
     design: Option<DesignInfo>,
     controller_file: Option<String>,
@@ -183,6 +186,9 @@ struct CaseJs {
 struct ControllerFile<'a> {
     name: &'a str,
     sample_time_s: f64,
+    /// How `discrete` came from the design: `zoh` of a continuous controller, `tustin` of a
+    /// sampled design's w-plane controller.
+    discretisation: &'static str,
     discrete: Matrices,
     inputs: Vec<String>,
     input_unit: &'static str,
@@ -212,6 +218,16 @@ fn kind(k: &config::Kind) -> &'static str {
         config::Kind::Hinf { .. } => "hinf",
         config::Kind::Mu { sync: true, .. } => "mu-sync",
         config::Kind::Mu { .. } => "mu",
+    }
+}
+
+fn synthesis(k: &config::Kind) -> Option<&'static str> {
+    match k {
+        config::Kind::Hinf { synthesis, .. } => Some(match synthesis {
+            config::Synthesis::Continuous => "continuous",
+            config::Synthesis::Sampled => "sampled",
+        }),
+        _ => None,
     }
 }
 
@@ -297,6 +313,7 @@ pub fn write(stage: &Staging, exp: &GeneralExperiment, res: &GeneralResults) -> 
                 let f = ControllerFile {
                     name: &c.name,
                     sample_time_s: l.sample_time_s,
+                    discretisation: l.method.name(),
                     discrete: Matrices {
                         a: rows(&l.a),
                         b: rows(&l.b),
@@ -325,6 +342,7 @@ pub fn write(stage: &Staging, exp: &GeneralExperiment, res: &GeneralResults) -> 
             status: if d.failure.is_some() { "failed" } else { "ok" },
             message: d.failure.clone(),
             sample_time_s: d.law.as_ref().map(|l| l.sample_time_s),
+            synthesis: synthesis(&c.kind),
             design: d.info.clone(),
             controller_file: file,
             stability_rate: res.fragility[i].as_ref().map(|f| f.result.stability_rate),

@@ -59,7 +59,7 @@ pub struct IdaPoint {
 
 impl IdaPoint {
     /// A converged run's point, collapsed above `limit`.
-    fn converged(drift_ratio: f64, limit: Option<f64>) -> Self {
+    pub fn converged(drift_ratio: f64, limit: Option<f64>) -> Self {
         Self {
             drift_ratio: Some(drift_ratio),
             collapse: limit.is_some_and(|l| drift_ratio > l),
@@ -68,7 +68,7 @@ impl IdaPoint {
     }
 
     /// A run that did not converge: collapse.
-    fn failed(message: String) -> Self {
+    pub fn failed(message: String) -> Self {
         Self {
             drift_ratio: None,
             collapse: true,
@@ -411,9 +411,25 @@ fn fractile(x: &[&IdaPoint], p: f64) -> Option<f64> {
     plumb_assess::stats::fractile_with_collapse(&v, p)
 }
 
+/// Where a shear-building analysis that does not converge can be tuned.
+const CONVERGENCE_HINT: &str = "a run that diverges or fails to integrate at an intensity is a collapse there (Vamvatsikos & Cornell 2002); `[evaluation]` sets the integrator's tolerances and step budget";
+
 /// Collects the units' outcomes into the summary, the fractiles and the fragility fits.
 pub fn summarise(exp: &Experiment, entries: &[(IdaUnit, &IdaOutcome)]) -> Option<IdaResults> {
     let ida = exp.ida.as_ref()?;
+    let names: Vec<&str> = exp.controllers.iter().map(|c| c.name.as_str()).collect();
+    Some(summarise_with(ida, &names, entries, CONVERGENCE_HINT))
+}
+
+/// [`summarise`] for any experiment schema: `names` the controllers' names (indexed as
+/// `ida.controllers`), `convergence_hint` the hint of the warning on analyses that did not
+/// converge (where the integrator is set).
+pub fn summarise_with(
+    ida: &Ida,
+    names: &[&str],
+    entries: &[(IdaUnit, &IdaOutcome)],
+    convergence_hint: &str,
+) -> IdaResults {
     let ni = ida.intensities_g.len();
     let mut table: Table = Table::new();
     let mut motions: Vec<Option<IdaMotion>> = vec![None; ida.suite.len()];
@@ -449,7 +465,7 @@ pub fn summarise(exp: &Experiment, entries: &[(IdaUnit, &IdaOutcome)]) -> Option
     let mut curves = Vec::new();
     let mut fractiles = Vec::new();
     for &c in &ida.controllers {
-        let name = &exp.controllers[c].name;
+        let name = names[c];
         if !table.keys().any(|(cc, _, _)| *cc == c) {
             // its design failed: no analyses (the failure stands at the top of the report)
             continue;
@@ -469,7 +485,7 @@ pub fn summarise(exp: &Experiment, entries: &[(IdaUnit, &IdaOutcome)]) -> Option
                     "controller `{name}`: {} IDA analyses did not converge (counted as collapse); the first: {first}",
                     failures.len()
                 ),
-                hint: Some("a run that diverges or fails to integrate at an intensity is a collapse there (Vamvatsikos & Cornell 2002); `[evaluation]` sets the integrator's tolerances and step budget".into()),
+                hint: Some(convergence_hint.into()),
             });
         }
         let rows: Vec<(usize, &Vec<IdaPoint>)> = (0..ida.suite.len())
@@ -492,7 +508,7 @@ pub fn summarise(exp: &Experiment, entries: &[(IdaUnit, &IdaOutcome)]) -> Option
         }
         for (m, v) in &rows {
             curves.push(IdaCurve {
-                controller: name.clone(),
+                controller: name.to_owned(),
                 motion: motion_name(ida, *m),
                 peak_drift_ratio: v.iter().map(|p| p.drift_ratio).collect(),
                 collapse: v.iter().map(|p| p.collapse).collect(),
@@ -508,7 +524,7 @@ pub fn summarise(exp: &Experiment, entries: &[(IdaUnit, &IdaOutcome)]) -> Option
                     .collect()
             };
             fractiles.push(IdaFractiles {
-                controller: name.clone(),
+                controller: name.to_owned(),
                 p16: at(16.0),
                 p50: at(50.0),
                 p84: at(84.0),
@@ -560,7 +576,7 @@ pub fn summarise(exp: &Experiment, entries: &[(IdaUnit, &IdaOutcome)]) -> Option
                     }
                 };
                 out.push(FragilityRow {
-                    controller: exp.controllers[c].name.clone(),
+                    controller: names[c].to_owned(),
                     limit_drift_ratio: limit,
                     median,
                     beta,
@@ -584,7 +600,7 @@ pub fn summarise(exp: &Experiment, entries: &[(IdaUnit, &IdaOutcome)]) -> Option
             damping_ratio,
         } => (Some(period_s), Some(damping_ratio)),
     };
-    Some(IdaResults {
+    IdaResults {
         summary: IdaSummary {
             intensity_measure: ida.measure.keyword().into(),
             intensity_unit: "g".into(),
@@ -599,5 +615,5 @@ pub fn summarise(exp: &Experiment, entries: &[(IdaUnit, &IdaOutcome)]) -> Option
         },
         fragility,
         warnings,
-    })
+    }
 }

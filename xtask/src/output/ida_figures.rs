@@ -34,16 +34,33 @@ fn controllers<'a>(exp: &'a Experiment, given: &[usize]) -> (Vec<&'a str>, Vec<R
 
 /// Draws an `ida` or `fragility` figure.
 pub fn draw(exp: &Experiment, f: &Figure, r: &IdaResults, path: &Path) -> Result<(), Error> {
+    let given = match &f.kind {
+        FigureKind::Ida { controllers } | FigureKind::Fragility { controllers, .. } => controllers,
+        _ => return Ok(()),
+    };
+    let (names, colors) = controllers(exp, given);
+    draw_with(&f.kind, &f.title, r, &names, &colors, path)
+}
+
+/// Draws an `ida` or `fragility` figure (`kind`, `title` empty for the generated one) of the
+/// controllers `names`, each in its colour, for an experiment of any schema.
+pub fn draw_with(
+    kind: &FigureKind,
+    title_given: &str,
+    r: &IdaResults,
+    names: &[&str],
+    colors: &[RGBColor],
+    path: &Path,
+) -> Result<(), Error> {
     let unit = &r.summary.intensity_unit;
     let im = match r.summary.period_s {
         Some(t) => format!("Sa(T1 = {t:.3} s, 5 %)"),
         None => "PGA".to_owned(),
     };
-    match &f.kind {
-        FigureKind::Ida { controllers: c } => {
-            let (names, colors) = controllers(exp, c);
+    match kind {
+        FigureKind::Ida { .. } => {
             let labels = Labels {
-                title: title(&f.title, || {
+                title: title(title_given, || {
                     format!(
                         "IDA curves of {} ({} motions)",
                         names.join(", "),
@@ -53,15 +70,13 @@ pub fn draw(exp: &Experiment, f: &Figure, r: &IdaResults, path: &Path) -> Result
                 x: "peak story drift ratio (%)".into(),
                 y: format!("{im} ({unit})"),
             };
-            ida_curves(path, &labels, r, &names, &colors)
+            ida_curves(path, &labels, r, names, colors)
         }
         FigureKind::Fragility {
-            controllers: c,
-            limit_drift_ratio,
+            limit_drift_ratio, ..
         } => {
-            let (names, colors) = controllers(exp, c);
             let labels = Labels {
-                title: title(&f.title, || {
+                title: title(title_given, || {
                     format!(
                         "fragility: peak drift ratio above {} %",
                         100.0 * limit_drift_ratio
@@ -70,7 +85,7 @@ pub fn draw(exp: &Experiment, f: &Figure, r: &IdaResults, path: &Path) -> Result
                 x: format!("{im} ({unit})"),
                 y: "probability of exceedance".into(),
             };
-            fragility_curves(path, &labels, r, &names, &colors, *limit_drift_ratio)
+            fragility_curves(path, &labels, r, names, colors, *limit_drift_ratio)
         }
         _ => Ok(()),
     }

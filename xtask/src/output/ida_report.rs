@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use crate::config::{Device, Experiment};
+use crate::config::{Device, Experiment, Ida};
 use crate::ida::{fragility_of, FragilityRow, IdaSummary};
 
 fn pct(x: f64) -> String {
@@ -23,12 +23,60 @@ fn num(x: f64) -> String {
     }
 }
 
-/// `## Incremental dynamic analysis` and `## Fragility`.
+/// What the IDA section says of an experiment of any schema: the controllers' names (indexed
+/// as `ida.controllers`), how the analyses were made, and the buildings a pooled fragility
+/// counts.
+pub struct Context<'a> {
+    pub ida: &'a Ida,
+    pub names: Vec<&'a str>,
+    /// How the analyses were made (scaled, simulated): one line each.
+    pub method: Vec<String>,
+    /// The `[monte_carlo]` buildings a pooled fragility counts.
+    pub samples: usize,
+}
+
+/// `## Incremental dynamic analysis` and `## Fragility` of a shear-building experiment.
 pub fn markdown(exp: &Experiment, s: &IdaSummary, fragility: Option<&[FragilityRow]>) -> String {
-    let mut m = String::new();
     let Some(ida) = &exp.ida else {
-        return m;
+        return String::new();
     };
+    let linear = !ida.yielding
+        && ida
+            .controllers
+            .iter()
+            .any(|&c| exp.controllers[c].device == Device::Linear);
+    let nonlinear = ida.yielding
+        || ida
+            .controllers
+            .iter()
+            .any(|&c| exp.controllers[c].device != Device::Linear);
+    let mut method = Vec::new();
+    if linear {
+        method.push("Linear closed loops are simulated once per motion and scaled: the response from rest to s a_g(t) is s times the response to a_g(t), so this is exact, not an approximation.".to_owned());
+    }
+    if nonlinear {
+        method.push(format!(
+            "{} simulated at every intensity.",
+            if ida.yielding {
+                "Every analysis is on the yielding building (`[yielding]`, Bouc-Wen stories), with the controllers' devices,"
+            } else {
+                "Loops through a nonlinear device are"
+            }
+        ));
+    }
+    let cx = Context {
+        ida,
+        names: exp.controllers.iter().map(|c| c.name.as_str()).collect(),
+        method,
+        samples: exp.monte_carlo.as_ref().map_or(0, |mc| mc.samples),
+    };
+    markdown_with(&cx, s, fragility)
+}
+
+/// `## Incremental dynamic analysis` and `## Fragility` of the experiment `cx` describes.
+pub fn markdown_with(cx: &Context, s: &IdaSummary, fragility: Option<&[FragilityRow]>) -> String {
+    let mut m = String::new();
+    let ida = cx.ida;
     let im = match s.period_s {
         Some(t) => format!(
             "Sa(T1), the pseudo-spectral acceleration at the nominal building's first period T1 = {t:.4} s with {:.0} % damping",
@@ -44,32 +92,8 @@ pub fn markdown(exp: &Experiment, s: &IdaSummary, fragility: Option<&[FragilityR
         s.intensities.len(),
         s.intensity_unit
     );
-    let linear = !ida.yielding
-        && ida
-            .controllers
-            .iter()
-            .any(|&c| exp.controllers[c].device == Device::Linear);
-    let nonlinear = ida.yielding
-        || ida
-            .controllers
-            .iter()
-            .any(|&c| exp.controllers[c].device != Device::Linear);
-    if linear {
-        let _ = writeln!(
-            m,
-            "Linear closed loops are simulated once per motion and scaled: the response from rest to s a_g(t) is s times the response to a_g(t), so this is exact, not an approximation."
-        );
-    }
-    if nonlinear {
-        let _ = writeln!(
-            m,
-            "{} simulated at every intensity.",
-            if ida.yielding {
-                "Every analysis is on the yielding building (`[yielding]`, Bouc-Wen stories), with the controllers' devices,"
-            } else {
-                "Loops through a nonlinear device are"
-            }
-        );
+    for line in &cx.method {
+        let _ = writeln!(m, "{line}");
     }
     let collapses: usize = s
         .curves
@@ -128,7 +152,7 @@ pub fn markdown(exp: &Experiment, s: &IdaSummary, fragility: Option<&[FragilityR
         if pooled {
             format!(
                 "each count pools the motions on the {} `[monte_carlo]` buildings",
-                exp.monte_carlo.as_ref().map_or(0, |mc| mc.samples)
+                cx.samples
             )
         } else {
             "each count is over the motions on the nominal building".to_owned()
@@ -149,7 +173,7 @@ pub fn markdown(exp: &Experiment, s: &IdaSummary, fragility: Option<&[FragilityR
     let _ = writeln!(m, "{header}\n{sep}");
     let mut notes = Vec::new();
     for &c in &ida.controllers {
-        let name = &exp.controllers[c].name;
+        let name = cx.names[c];
         let unstable = rows
             .iter()
             .find(|r| &r.controller == name)

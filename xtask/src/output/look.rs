@@ -12,16 +12,24 @@ const UNCONTROLLED: RGBColor = RGBColor(90, 90, 90);
 /// The style of controller `c`: dark grey for the uncontrolled building; the others take the
 /// palette's colours in the order they are defined, every second one dashed.
 pub fn style(exp: &Experiment, c: usize) -> Style {
-    if matches!(exp.controllers[c].design, Design::None) {
+    let uncontrolled: Vec<bool> = exp
+        .controllers
+        .iter()
+        .map(|x| matches!(x.design, Design::None))
+        .collect();
+    style_of(&uncontrolled, c)
+}
+
+/// [`style`] for an experiment of any schema: `uncontrolled[i]` whether controller i is the
+/// uncontrolled building.
+pub fn style_of(uncontrolled: &[bool], c: usize) -> Style {
+    if uncontrolled[c] {
         return Style {
             color: UNCONTROLLED,
             dashed: false,
         };
     }
-    let k = exp.controllers[..c]
-        .iter()
-        .filter(|x| !matches!(x.design, Design::None))
-        .count();
+    let k = uncontrolled[..c].iter().filter(|u| !**u).count();
     Style {
         color: PALETTE[k % PALETTE.len()],
         dashed: k % 2 == 1,

@@ -159,7 +159,7 @@ fn max(v: &[f64]) -> f64 {
 }
 
 /// A warning in one line: where, what, what to try.
-fn warning_line(w: &Warning) -> String {
+pub(crate) fn warning_line(w: &Warning) -> String {
     let mut line = String::new();
     if let Some(f) = &w.field {
         line.push_str(&format!("`{f}`"));

@@ -17,11 +17,14 @@ pub use experiment::{
     MuDesign, Reduction, Regulated, Response, Robustness, RunKey, Structure, Suite, Tradeoff,
     Unmodelled,
 };
-pub use raw::{Distribution, EnvelopeKind, LoopAxis, Quantity, RawConfig, RawControllerFragility};
+pub use raw::{
+    Distribution, EnvelopeKind, LoopAxis, Quantity, RawConfig, RawControllerFragility,
+    RawFragility, RawIda,
+};
 pub use suggest::{edit_distance, nearest};
 pub use validate::{
-    controller_fragility, is_file_name, limits, num, Budget, FragilityDefaults, Limits,
-    LoadOptions, FILE_NAME_HINT,
+    controller_fragility, general_ida, is_file_name, limits, num, Budget, FragilityDefaults,
+    Limits, LoadOptions, FILE_NAME_HINT,
 };
 
 use std::path::{Path, PathBuf};

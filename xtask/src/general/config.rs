@@ -43,6 +43,8 @@ struct Raw {
     controllers: Vec<Spanned<RawController>>,
     excitations: Vec<Spanned<RawExcitation>>,
     controller_fragility: Option<crate::config::RawControllerFragility>,
+    ida: Option<crate::config::RawIda>,
+    fragility: Option<crate::config::RawFragility>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -226,6 +228,11 @@ pub struct GeneralExperiment {
     /// `[controller_fragility]` (on by default; None: off): the box is one stiffness and one
     /// mass factor on the whole building (plumb-structure `Building::scaled`).
     pub fragility: Option<crate::config::ControllerFragility>,
+    /// `[ida]` (with `[fragility]`): incremental dynamic analysis on the building as given
+    /// (crate::general::ida).
+    pub ida: Option<crate::config::Ida>,
+    /// Plausibility warnings found while validating (`[ida]`, `[fragility]`).
+    pub warnings: Vec<crate::config::Warning>,
 }
 
 impl GeneralExperiment {
@@ -857,6 +864,7 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
         &case_names,
         FRAGILITY_DEFAULTS,
     )?;
+    let (ida, warnings) = ida_table(&loc, &raw, &building, plastic.is_some(), &controllers)?;
     let designs = controllers.iter().filter(|c| c.kind != Kind::None).count();
     let steps: f64 = cases.iter().map(|c| c.ag.len() as f64).sum::<f64>() * substeps as f64;
     let mus: Vec<&MuSpec> = controllers
@@ -878,9 +886,12 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
             .map_or(0, |c| c.ag.len() * substeps),
         substeps,
         &mus,
+        ida.as_ref().map_or(0.0, |i| ida_steps(i, substeps)),
     );
     if cost.total() > crate::budget::MAX_HOURS * 3600.0 {
-        let (field, part) = if cost.mu > cost.fragility.max(cost.runs) {
+        let (field, part) = if cost.ida > cost.mu.max(cost.fragility).max(cost.runs) {
+            ("ida.intensities_g", "the IDA's runs")
+        } else if cost.mu > cost.fragility.max(cost.runs) {
             ("controllers.dk_max_iter", "the D-K iterations")
         } else if cost.fragility > cost.runs {
             (
@@ -897,14 +908,16 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
             format!(
                 "the experiment is estimated at {} of single-core compute, mostly {part} ({}), beyond plumb's limit of {} h; refusing to start",
                 crate::budget::duration(cost.total()),
-                crate::budget::duration(cost.fragility.max(cost.runs).max(cost.mu)),
+                crate::budget::duration(cost.fragility.max(cost.runs).max(cost.mu).max(cost.ida)),
                 crate::budget::MAX_HOURS
             ),
-            Some("fewer buildings or random points, shorter or fewer cases, fewer D-K iterations or design modes, or a smaller model"),
+            Some("fewer buildings or random points, shorter or fewer cases, fewer D-K iterations or design modes, fewer IDA intensities, motions or controllers, or a smaller model"),
         ));
     }
     Ok(GeneralExperiment {
         fragility,
+        ida,
+        warnings,
         source: path.to_owned(),
         name,
         description: raw.description,
@@ -1064,11 +1077,12 @@ struct Cost {
     runs: f64,
     fragility: f64,
     mu: f64,
+    ida: f64,
 }
 
 impl Cost {
     fn total(&self) -> f64 {
-        self.runs + self.fragility + self.mu
+        self.runs + self.fragility + self.mu + self.ida
     }
 }
 
@@ -1083,6 +1097,7 @@ fn estimate_seconds(
     spread_steps: usize,
     substeps: usize,
     mus: &[&MuSpec],
+    ida_steps: f64,
 ) -> Cost {
     let n = ndof as f64;
     let step = 4.0 * n * n;
@@ -1118,5 +1133,53 @@ fn estimate_seconds(
         runs: runs / ops,
         fragility: fragility / ops,
         mu: mu / ops,
+        ida: ida_steps * step / ops,
     }
+}
+
+/// `[ida]` and `[fragility]` (crate::config's rules for a general building): T1 of `sa_t1`
+/// from the building's first mode; the warnings with it.
+fn ida_table(
+    loc: &Locator,
+    raw: &Raw,
+    building: &Building,
+    hinges: bool,
+    controllers: &[Controller],
+) -> Result<(Option<crate::config::Ida>, Vec<crate::config::Warning>), ConfigError> {
+    if raw.ida.is_none() && raw.fragility.is_none() {
+        return Ok((None, Vec::new()));
+    }
+    let w1 = building
+        .natural_frequencies()
+        .ok()
+        .and_then(|w| w.first().copied())
+        .filter(|w| w.is_finite() && *w > 0.0)
+        .ok_or_else(|| {
+            loc.error(
+                0..0,
+                "ida.intensity_measure",
+                K::Invalid,
+                "the building's first natural frequency cannot be computed (the period of Sa(T1))",
+                None,
+            )
+        })?;
+    let names: Vec<&str> = controllers.iter().map(|c| c.name.as_str()).collect();
+    crate::config::general_ida(
+        loc,
+        raw.ida.as_ref(),
+        raw.fragility.as_ref(),
+        &names,
+        std::f64::consts::TAU / w1,
+        hinges,
+        DT,
+    )
+}
+
+/// The Newmark steps of an IDA's runs, at most (every intensity simulated).
+fn ida_steps(ida: &crate::config::Ida, substeps: usize) -> f64 {
+    let motion_steps: f64 = match &ida.suite {
+        crate::config::Suite::Records(r) => r.iter().map(|r| r.accel_mps2.len() as f64).sum(),
+        crate::config::Suite::Stochastic { grid, count, .. } => grid.n as f64 * *count as f64,
+    };
+    motion_steps * (ida.intensities_g.len() * ida.controllers.len() * substeps) as f64
 }

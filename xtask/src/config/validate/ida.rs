@@ -8,11 +8,10 @@ use plumb_excitation::Record;
 use toml::Spanned;
 
 use super::excitations::{read_record, stochastic_parts, StochasticFields};
-use super::sweeps::Refs;
-use super::{span, Ctx, R};
+use super::{span, Ctx, Names, R};
 use crate::config::devices::BuildingKeyword;
 use crate::config::error::ConfigErrorKind as K;
-use crate::config::experiment::{Fragility, Ida, IntensityMeasure, Structure, Suite};
+use crate::config::experiment::{Fragility, Ida, IntensityMeasure, Suite};
 use crate::config::raw::{
     FragilityBuildings, IntensityKeyword, RawFragility, RawIda, RawSuite, StochasticModel,
     SuiteKind,
@@ -33,19 +32,29 @@ const RECORD_EXTENSIONS: [&str; 3] = ["at2", "csv", "txt"];
 /// collapse-prevention cap of the IDA curves).
 pub const DEFAULT_COLLAPSE_DRIFT_RATIO: f64 = 0.1;
 
+/// What `[ida]` is validated against.
+pub(super) struct Scope<'a> {
+    /// The experiment's controllers (`ida.controllers` names them; all by default).
+    pub controllers: &'a Names<'a>,
+    /// The nominal building's first period T1 (s), of `sa_t1`.
+    pub first_period_s: f64,
+    pub has_monte_carlo: bool,
+    /// Whether the building can yield (`[yielding]`).
+    pub has_yielding: bool,
+    /// Whether the analyses are on the yielding building where `building` is not given.
+    pub yielding_default: bool,
+}
+
 pub(super) fn ida(
     cx: &mut Ctx,
     raw: &RawIda,
     fragility: Option<&RawFragility>,
-    refs: &Refs,
-    structure: &Structure,
-    has_monte_carlo: bool,
-    has_yielding: bool,
+    scope: &Scope,
 ) -> R<Ida> {
     let measure = match raw.intensity_measure.get_ref() {
         IntensityKeyword::Pga => IntensityMeasure::Pga,
         IntensityKeyword::SaT1 => IntensityMeasure::Sa {
-            period_s: std::f64::consts::TAU / structure.modal.frequencies_rad_s[0],
+            period_s: scope.first_period_s,
             damping_ratio: SA_DAMPING,
         },
     };
@@ -87,8 +96,8 @@ pub(super) fn ida(
         );
     }
     let controllers = match &raw.controllers {
-        None => (0..refs.designs.len()).collect(),
-        Some(v) => refs.controllers.indices(cx, v, "ida.controllers")?,
+        None => (0..scope.controllers.names.len()).collect(),
+        Some(v) => scope.controllers.indices(cx, v, "ida.controllers")?,
     };
     let suite = suite(cx, &raw.suite)?;
     // the step of the suite's motions: the same plausible range as a record's
@@ -108,7 +117,7 @@ pub(super) fn ida(
         }
     }
     let fragility = fragility
-        .map(|f| self::fragility(cx, f, has_monte_carlo))
+        .map(|f| self::fragility(cx, f, scope.has_monte_carlo))
         .transpose()?;
     if fragility.is_some() && suite.len() < 10 {
         cx.warn(
@@ -118,11 +127,10 @@ pub(super) fn ida(
             "10 or more motions are usual for a fragility function",
         );
     }
-    let yielding = raw
-        .building
-        .as_ref()
-        .is_some_and(|b| *b.get_ref() == BuildingKeyword::Yielding);
-    if let (true, false, Some(b)) = (yielding, has_yielding, &raw.building) {
+    let yielding = raw.building.as_ref().map_or(scope.yielding_default, |b| {
+        *b.get_ref() == BuildingKeyword::Yielding
+    });
+    if let (true, false, Some(b)) = (yielding, scope.has_yielding, &raw.building) {
         return Err(cx.err(
             span(b),
             "ida.building",
@@ -190,6 +198,91 @@ pub(super) fn needs_ida(cx: &Ctx) -> crate::config::ConfigError {
         "[fragility] needs an [ida] section: the fragility functions are fitted to its exceedance counts",
         Some("add [ida] with `intensity_measure`, `intensities_g` and an [ida.suite] of ground motions"),
     )
+}
+
+/// `[ida]` and `[fragility]` of a general building (`[building]`), by the shear building's
+/// rules with the general path's differences: the analyses run on the building as given (a
+/// frame with `hinges` yields, so `building` is `yielding` there and `linear` elsewhere, and
+/// the other value is an error), there is no `[monte_carlo]` to pool, and every motion runs
+/// at the record step `dt` (records are interpolated at it, as `excitations.file` is; a
+/// `dt_s` of another step is an error).
+pub(super) fn general(
+    cx: &mut Ctx,
+    raw: Option<&RawIda>,
+    fragility: Option<&RawFragility>,
+    scope: &Scope,
+    dt: f64,
+) -> R<Option<Ida>> {
+    let raw = match (raw, fragility) {
+        (Some(r), _) => r,
+        (None, Some(_)) => return Err(needs_ida(cx)),
+        (None, None) => return Ok(None),
+    };
+    let hinges = scope.has_yielding;
+    match raw.building.as_ref().map(|b| (b, *b.get_ref())) {
+        Some((b, BuildingKeyword::Yielding)) if !hinges => {
+            return Err(cx.err(
+                span(b),
+                "ida.building",
+                K::Reference,
+                "`building = \"yielding\"` needs a frame with plastic hinges (`building.hinges`)",
+                Some("give the frame's `hinges`, or remove `building`: the analyses run on the building as given"),
+            ))
+        }
+        Some((b, BuildingKeyword::Linear)) if hinges => {
+            return Err(cx.err(
+                span(b),
+                "ida.building",
+                K::Invalid,
+                "the frame has plastic hinges (`building.hinges`): every analysis runs on it, simulated at every intensity; `building = \"linear\"` does not apply",
+                Some("remove `building`, or remove `building.hinges` for the elastic frame"),
+            ))
+        }
+        _ => {}
+    }
+    if let Some(b) = fragility.and_then(|f| f.buildings.as_ref()) {
+        if *b.get_ref() == FragilityBuildings::MonteCarlo {
+            return Err(cx.err(
+                span(b),
+                "fragility.buildings",
+                K::Invalid,
+                "a general building has no [monte_carlo] buildings to pool: its fragility is over the motions on the nominal building",
+                Some("remove `buildings`, or give `nominal`"),
+            ));
+        }
+    }
+    if let Some(d) = &raw.suite.get_ref().dt_s {
+        let x = *d.get_ref();
+        if (x - dt).abs() > 1e-9 * dt {
+            return Err(cx.err(
+                span(d),
+                "ida.suite.dt_s",
+                K::Invalid,
+                format!(
+                    "{} s: a general building's runs step at the record step {dt} s (records are interpolated at it)",
+                    super::num(x)
+                ),
+                Some("remove `dt_s`, or give 0.01"),
+            ));
+        }
+    }
+    let mut ida = ida(cx, raw, fragility, scope)?;
+    if let Suite::Records(records) = &mut ida.suite {
+        for r in records.iter_mut() {
+            if (r.dt - dt).abs() > 1e-9 * dt {
+                *r = r.resampled(dt).map_err(|e| {
+                    cx.err(
+                        span(&raw.suite),
+                        "ida.suite",
+                        K::Invalid,
+                        format!("record `{}`: {e}", r.name),
+                        None,
+                    )
+                })?;
+            }
+        }
+    }
+    Ok(Some(ida))
 }
 
 fn fragility(cx: &mut Ctx, raw: &RawFragility, has_monte_carlo: bool) -> R<Fragility> {

@@ -592,6 +592,39 @@ pub fn controller_fragility(
     buildable::controller_fragility(&cx, raw, &names, defaults)
 }
 
+/// `[ida]` and `[fragility]` of another experiment schema (a general building's), by the shear
+/// building's rules (the general path's differences: `ida::general`): `controllers` its
+/// controller names, `first_period_s` the nominal building's T1, `hinges` whether it yields,
+/// `dt` the step its runs take. The IDA (None without `[ida]`) and the plausibility warnings.
+pub fn general_ida(
+    loc: &Locator,
+    raw: Option<&super::raw::RawIda>,
+    fragility: Option<&super::raw::RawFragility>,
+    controllers: &[&str],
+    first_period_s: f64,
+    hinges: bool,
+    dt: f64,
+) -> R<(Option<super::experiment::Ida>, Vec<Warning>)> {
+    let mut cx = Ctx {
+        loc,
+        warnings: Vec::new(),
+        limits: Limits::DEFAULT,
+    };
+    let names = Names {
+        what: "controller",
+        names: controllers.to_vec(),
+    };
+    let scope = ida::Scope {
+        controllers: &names,
+        first_period_s,
+        has_monte_carlo: false,
+        has_yielding: hinges,
+        yielding_default: hinges,
+    };
+    let ida = ida::general(&mut cx, raw, fragility, &scope, dt)?;
+    Ok((ida, cx.warnings))
+}
+
 pub fn validate(loc: &Locator, raw: RawConfig, opts: &LoadOptions) -> R<Experiment> {
     let mut cx = Ctx {
         loc,
@@ -707,10 +740,13 @@ pub fn validate(loc: &Locator, raw: RawConfig, opts: &LoadOptions) -> R<Experime
             &mut cx,
             i,
             f.as_ref(),
-            &refs,
-            &structure,
-            monte_carlo.is_some(),
-            yielding.is_some(),
+            &ida::Scope {
+                controllers: &controller_names,
+                first_period_s: std::f64::consts::TAU / structure.modal.frequencies_rad_s[0],
+                has_monte_carlo: monte_carlo.is_some(),
+                has_yielding: yielding.is_some(),
+                yielding_default: false,
+            },
         )?),
         (None, Some(_)) => return Err(ida::needs_ida(&cx)),
         (None, None) => None,

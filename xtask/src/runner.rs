@@ -581,11 +581,24 @@ pub fn run_general(path: &Path, opts: &RunOptions) -> Result<GeneralCompleted, E
     let failed = res.designs.iter().any(|d| d.failure.is_some())
         || res.runs.iter().any(|r| r.result.is_err());
     let report = output::general::report(&exp, &res, &output::general::failures(&exp, &res));
-    // the verdicts (the bold lines at the top of the report) and where the results are
-    let verdicts: Vec<&str> = report.lines().filter(|l| l.starts_with("**")).collect();
+    // the verdicts (the bold lines at the top of the report, before its first section), the
+    // warnings and where the results are
+    let verdicts: Vec<&str> = report
+        .lines()
+        .take_while(|l| !l.starts_with("## "))
+        .filter(|l| l.starts_with("**"))
+        .collect();
     let mut screen = String::new();
     for v in &verdicts {
         screen.push_str(v);
+        screen.push('\n');
+    }
+    for w in exp
+        .warnings
+        .iter()
+        .chain(res.ida.iter().flat_map(|r| &r.warnings))
+    {
+        screen.push_str(&w.display(&exp.source));
         screen.push('\n');
     }
     screen.push_str(&format!(

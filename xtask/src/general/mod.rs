@@ -7,6 +7,8 @@
 //!   --design--> Law per controller (modal truncation, LQG / H-infinity / mu, ZOH)
 //!   --fragility--> the controller fragility check per controller (perturbed buildings)
 //!   --evaluate--> Measured per (controller, case) (the frame loop), J1-J17 per case
+//!   --ida--> the IDA curves, fractiles and fragility fits ([ida]: the same loop per
+//!            motion and intensity)
 //! ```
 //!
 //! The orchestration that writes the outputs is [`crate::runner::run_general`].
@@ -15,6 +17,7 @@ pub mod config;
 pub mod design;
 pub mod evaluate;
 pub mod fragility;
+pub mod ida;
 pub mod mu;
 
 use std::time::Instant;
@@ -59,9 +62,12 @@ pub struct GeneralResults {
     /// Per controller: its fragility check (None for `none`, a failed design, or without
     /// `[controller_fragility]`).
     pub fragility: Vec<Option<fragility::ControllerFragility>>,
+    /// `[ida]`: the IDA summary, the fragility fits and their warnings.
+    pub ida: Option<crate::ida::IdaResults>,
     pub seconds_design: f64,
     pub seconds_fragility: f64,
     pub seconds_runs: f64,
+    pub seconds_ida: f64,
 }
 
 /// Designs every controller (in parallel) and runs every (controller, case) pair.
@@ -137,6 +143,9 @@ pub fn run(exp: &GeneralExperiment) -> Result<GeneralResults, Error> {
         })
         .collect();
     let seconds_runs = t1.elapsed().as_secs_f64();
+    let t2 = Instant::now();
+    let ida = ida::run(exp, &designs)?;
+    let seconds_ida = t2.elapsed().as_secs_f64();
     let weight_n = G_BENCHMARK * exp.building.base_shear_masses().iter().sum::<f64>();
     let find = |i: usize, j: usize| -> Option<&Measured> {
         runs.iter()
@@ -171,9 +180,11 @@ pub fn run(exp: &GeneralExperiment) -> Result<GeneralResults, Error> {
         ),
         weight_n,
         fragility,
+        ida,
         seconds_design,
         seconds_fragility,
         seconds_runs,
+        seconds_ida,
     })
 }
 

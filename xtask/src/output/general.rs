@@ -14,9 +14,11 @@ use serde::Serialize;
 
 use super::hinge_figures::{self, Panel};
 use super::staging::{write_json, Staging};
+use crate::config::{FigureKind, Warning};
 use crate::general::evaluate::{DeviceMeasures, Js, RunFailure, RunOutcome};
 use crate::general::fragility::ControllerFragility;
 use crate::general::{config, counts, design::DesignInfo, GeneralExperiment, GeneralResults};
+use crate::ida::{FragilityRow, IdaSummary};
 use crate::summary::DestabilisingPerturbation;
 use crate::Error;
 
@@ -31,6 +33,17 @@ struct Summary<'a> {
     runs: Vec<RunSummary>,
     criteria: Vec<Criteria>,
     failures: Vec<String>,
+    /// `[ida]`: the shear building's `ida` and `fragility` keys.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ida: Option<&'a IdaSummary>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    fragility: Option<&'a [FragilityRow]>,
+    /// The IDA and fragility figures (SVG files of the output folder).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    figures: Vec<String>,
+    /// Plausibility warnings (validation and the IDA's).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    warnings: Vec<Warning>,
 }
 
 #[derive(Serialize)]
@@ -426,12 +439,17 @@ pub fn write(stage: &Staging, exp: &GeneralExperiment, res: &GeneralResults) -> 
         runs,
         criteria,
         failures,
+        ida: res.ida.as_ref().map(|r| &r.summary),
+        fragility: res.ida.as_ref().and_then(|r| r.fragility.as_deref()),
+        figures: ida_figures(exp, res).into_iter().map(|f| f.file).collect(),
+        warnings: warnings(exp, res),
     };
     write_json(&stage.path("summary.json")?, &summary)?;
     let timings = serde_json::json!({
         "design_s": res.seconds_design,
         "fragility_s": res.seconds_fragility,
         "runs_s": res.seconds_runs,
+        "ida_s": res.seconds_ida,
         "runs": res.runs.iter().map(|r| serde_json::json!({
             "controller": exp.controllers[r.controller].name,
             "excitation": exp.cases[r.case].name,
@@ -453,6 +471,7 @@ pub fn write(stage: &Staging, exp: &GeneralExperiment, res: &GeneralResults) -> 
     }
     write_json(&stage.path("timings.json")?, &timings)?;
     draw_hinge_maps(stage, exp, res)?;
+    draw_ida_figures(stage, exp, res)?;
     std::fs::write(
         stage.path("report.md")?,
         report(exp, res, &summary.failures),
@@ -647,6 +666,14 @@ pub fn report(exp: &GeneralExperiment, res: &GeneralResults, failures: &[String]
             }
         }
     }
+    let warnings = warnings(exp, res);
+    if !warnings.is_empty() {
+        let _ = writeln!(s, "## Warnings\n");
+        for w in &warnings {
+            let _ = writeln!(s, "- {}", super::report::warning_line(w));
+        }
+        let _ = writeln!(s);
+    }
     let hz = &res.natural_frequencies_hz;
     let _ = writeln!(
         s,
@@ -784,6 +811,7 @@ pub fn report(exp: &GeneralExperiment, res: &GeneralResults, failures: &[String]
         }
         let _ = writeln!(s);
     }
+    ida_section(&mut s, exp, res);
     let figures = hinge_map_figures(exp, res);
     if !figures.is_empty() {
         let _ = writeln!(s, "## Where the damage is: hinge maps\n");
@@ -956,4 +984,155 @@ fn fragility_verdict(
         );
     }
     Some(line)
+}
+
+/// The warnings of summary.json and report.md: the config's, then the IDA's.
+fn warnings(exp: &GeneralExperiment, res: &GeneralResults) -> Vec<Warning> {
+    let mut out = exp.warnings.clone();
+    if let Some(r) = &res.ida {
+        out.extend(r.warnings.iter().cloned());
+    }
+    out
+}
+
+/// An IDA or fragility figure of a general building.
+pub struct IdaFigure {
+    /// The file, relative to the output folder.
+    pub file: String,
+    pub kind: FigureKind,
+    /// The controllers drawn (indices into `exp.controllers`).
+    pub controllers: Vec<usize>,
+    pub caption: String,
+}
+
+/// A limit state as a file name part: `0.5` for 0.005, `1` for 0.01.
+fn percent(limit: f64) -> String {
+    let p = format!("{:.3}", 100.0 * limit);
+    p.trim_end_matches('0').trim_end_matches('.').to_owned()
+}
+
+/// The IDA figures (`[ida]`): each analysed controller's curves with its fractiles
+/// (`ida_<controller>.svg`), the fractiles of all of them (`ida_medians.svg`, with two or
+/// more), and with `[fragility]` the fitted curves at each limit state
+/// (`fragility_<limit>pct.svg`); a figure with nothing to draw is left out.
+pub fn ida_figures(exp: &GeneralExperiment, res: &GeneralResults) -> Vec<IdaFigure> {
+    let (Some(ida), Some(r)) = (&exp.ida, &res.ida) else {
+        return Vec::new();
+    };
+    let s = &r.summary;
+    let with_curves: Vec<usize> = ida
+        .controllers
+        .iter()
+        .copied()
+        .filter(|&c| {
+            s.fractiles
+                .iter()
+                .any(|f| f.controller == exp.controllers[c].name)
+        })
+        .collect();
+    let mut out = Vec::new();
+    for &c in &with_curves {
+        let name = &exp.controllers[c].name;
+        out.push(IdaFigure {
+            file: format!("ida_{name}.svg"),
+            kind: FigureKind::Ida {
+                controllers: vec![c],
+            },
+            controllers: vec![c],
+            caption: format!(
+                "IDA curves of `{name}`: the peak story drift ratio under each of the {} motions (grey) at every intensity, and the median and 16 / 84 % fractiles over the motions.",
+                s.motions.len()
+            ),
+        });
+    }
+    if with_curves.len() > 1 {
+        out.push(IdaFigure {
+            file: "ida_medians.svg".into(),
+            kind: FigureKind::Ida {
+                controllers: with_curves.clone(),
+            },
+            controllers: with_curves.clone(),
+            caption: "Median IDA curves of every controller analysed (dashed: the 16 and 84 % fractiles).".into(),
+        });
+    }
+    let rows = r.fragility.as_deref().unwrap_or_default();
+    for &limit in ida.fragility.iter().flat_map(|f| &f.limit_drift_ratios) {
+        let drawn = rows
+            .iter()
+            .any(|row| row.limit_drift_ratio == limit && row.analyses.iter().any(|a| *a > 0));
+        if !drawn {
+            continue;
+        }
+        out.push(IdaFigure {
+            file: format!("fragility_{}pct.svg", percent(limit)),
+            kind: FigureKind::Fragility {
+                controllers: ida.controllers.clone(),
+                limit_drift_ratio: limit,
+            },
+            controllers: ida.controllers.clone(),
+            caption: format!(
+                "Fragility at a peak drift ratio of {} %: the fraction of the motions exceeding it at each intensity (points) and the fitted lognormal (line) of each controller.",
+                percent(limit)
+            ),
+        });
+    }
+    out
+}
+
+/// Draws the IDA figures into `stage` (the shear path's writers, each controller in the
+/// colour it has there).
+fn draw_ida_figures(
+    stage: &Staging,
+    exp: &GeneralExperiment,
+    res: &GeneralResults,
+) -> Result<(), Error> {
+    let Some(r) = &res.ida else {
+        return Ok(());
+    };
+    let uncontrolled: Vec<bool> = exp
+        .controllers
+        .iter()
+        .map(|c| c.kind == config::Kind::None)
+        .collect();
+    for f in ida_figures(exp, res) {
+        let names: Vec<&str> = f
+            .controllers
+            .iter()
+            .map(|&c| exp.controllers[c].name.as_str())
+            .collect();
+        let colors: Vec<_> = f
+            .controllers
+            .iter()
+            .map(|&c| super::look::style_of(&uncontrolled, c).color)
+            .collect();
+        super::ida_figures::draw_with(&f.kind, "", r, &names, &colors, &stage.path(&f.file)?)?;
+    }
+    Ok(())
+}
+
+/// report.md's IDA and fragility sections (the shear path's) with the figures.
+fn ida_section(s: &mut String, exp: &GeneralExperiment, res: &GeneralResults) {
+    let (Some(ida), Some(r)) = (&exp.ida, &res.ida) else {
+        return;
+    };
+    let method = if exp.plastic.is_some() {
+        "Every analysis is on the frame with its plastic hinges, with the controllers' digital loops and devices clipped at their capacity, simulated at every intensity.".to_owned()
+    } else {
+        "The building has no hinges: a loop is simulated once per motion at the lowest intensity and scaled, exactly (the response from rest to s a_g(t) is s times the response to a_g(t)), to every intensity at which its device commands stay below the capacity; an intensity at which they would reach it (the clipping is nonlinear) is simulated.".to_owned()
+    };
+    let cx = super::ida_report::Context {
+        ida,
+        names: exp.controllers.iter().map(|c| c.name.as_str()).collect(),
+        method: vec![method],
+        samples: 0,
+    };
+    let _ = writeln!(s);
+    s.push_str(&super::ida_report::markdown_with(
+        &cx,
+        &r.summary,
+        r.fragility.as_deref(),
+    ));
+    for f in ida_figures(exp, res) {
+        let _ = writeln!(s, "![{}]({})\n\n*{}*\n", f.file, f.file, f.caption);
+    }
 }

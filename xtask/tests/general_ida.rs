@@ -181,7 +181,7 @@ fn fresh(s: &Value, c: &str, case: &str) -> (f64, bool) {
     (peak, r["devices"]["clipped_samples"].as_u64().unwrap() > 0)
 }
 
-fn curve<'a>(s: &'a Value, c: &str, m: &str) -> Vec<f64> {
+fn curve(s: &Value, c: &str, m: &str) -> Vec<f64> {
     s["ida"]["curves"]
         .as_array()
         .unwrap()

@@ -176,7 +176,7 @@ pub fn markdown_with(cx: &Context, s: &IdaSummary, fragility: Option<&[Fragility
         let name = cx.names[c];
         let unstable = rows
             .iter()
-            .find(|r| &r.controller == name)
+            .find(|r| r.controller == name)
             .map_or(0.0, |r| r.unstable_fraction);
         let mut row = format!("| {name} | {unstable:.3} |");
         for &l in &limits {

@@ -3,7 +3,7 @@
 //! subclasses), with the crate's own message. Bad input (shapes, non-finite values, options
 //! out of range) is an `InputError`, which is also a `ValueError`.
 
-use plumb_dense::HistoryError;
+use plumb_dense::{DenseError, HistoryError};
 use plumb_lti::LtiError;
 use plumb_riccati::RiccatiError;
 use plumb_robust::RobustError;
@@ -40,11 +40,23 @@ fn prefixed(class: &str, what: &str, msg: String) -> PyErr {
     }
 }
 
+/// The class of a plumb-dense check or factorisation failure, whichever crate wraps it.
+pub fn dense_class(e: &DenseError) -> &'static str {
+    match e {
+        DenseError::Dimension { .. } => "DimensionError",
+        DenseError::NonFinite { .. } => "NonFiniteError",
+        DenseError::NotSymmetric { .. } => "NotSymmetricError",
+        DenseError::Singular { .. } => "SingularError",
+        // a mass or stiffness matrix that must be positive definite: bad input
+        DenseError::NotPositiveDefinite { .. } => "InvalidOptionError",
+        DenseError::NoConvergence { .. } => "ConvergenceError",
+        _ => "NumericalError",
+    }
+}
+
 pub fn riccati_class(e: &RiccatiError) -> &'static str {
     match e {
-        RiccatiError::Dimension { .. } => "DimensionError",
-        RiccatiError::NonFinite { .. } => "NonFiniteError",
-        RiccatiError::NotSymmetric { .. } => "NotSymmetricError",
+        RiccatiError::Dense(d) => dense_class(d),
         RiccatiError::ImaginaryAxis { .. } | RiccatiError::NoStabilizingSolution { .. } => {
             "NoStabilisingSolutionError"
         }
@@ -61,10 +73,8 @@ pub fn riccati_err(e: RiccatiError, what: &str) -> PyErr {
 
 pub fn lti_class(e: &LtiError) -> &'static str {
     match e {
-        LtiError::Dimension { .. } | LtiError::Partition { .. } | LtiError::Index { .. } => {
-            "DimensionError"
-        }
-        LtiError::NonFinite { .. } => "NonFiniteError",
+        LtiError::Dense(d) => dense_class(d),
+        LtiError::Partition { .. } | LtiError::Index { .. } => "DimensionError",
         LtiError::Names { .. } | LtiError::InvalidArgument { .. } => "InvalidOptionError",
         LtiError::ReductionOrder { .. } => "InvalidOptionError",
         LtiError::Unstable { .. } | LtiError::Infinite { .. } => "UnstableError",
@@ -81,7 +91,7 @@ pub fn lti_err(e: LtiError, what: &str) -> PyErr {
 pub fn synthesis_class(e: &SynthesisError) -> &'static str {
     match e {
         SynthesisError::Dimension { .. } | SynthesisError::Empty { .. } => "DimensionError",
-        SynthesisError::NonFinite { .. } => "NonFiniteError",
+        SynthesisError::Dense(d) => dense_class(d),
         SynthesisError::InvalidOption { .. } | SynthesisError::ReductionOrder { .. } => {
             "InvalidOptionError"
         }
@@ -96,7 +106,6 @@ pub fn synthesis_class(e: &SynthesisError) -> &'static str {
         SynthesisError::Infeasible { .. } | SynthesisError::NoFeasibleLevel { .. } => {
             "InfeasibleError"
         }
-        SynthesisError::Singular { .. } => "SingularError",
         SynthesisError::Riccati { source, .. } => riccati_class(source),
         SynthesisError::ReducedUnstable { .. } => "UnstableError",
         SynthesisError::Lti(l) => lti_class(l),
@@ -151,14 +160,12 @@ pub fn structure_class(e: &StructureError) -> &'static str {
     match e {
         StructureError::Numerical { .. } => "NumericalError",
         StructureError::Lti(l) => lti_class(l),
+        StructureError::Dense(d) => dense_class(d),
         StructureError::NonFinite { .. }
-        | StructureError::NonFiniteMatrix { .. }
         | StructureError::History(HistoryError::NonFinite { .. }) => "NonFiniteError",
         StructureError::Length { .. }
-        | StructureError::Dimension { .. }
         | StructureError::Empty { .. }
         | StructureError::History(_) => "DimensionError",
-        StructureError::NotSymmetric { .. } => "NotSymmetricError",
         // every other variant is a value out of its range (masses, modes, floors, radii)
         _ => "InvalidOptionError",
     }
@@ -170,6 +177,7 @@ pub fn structure_err(e: StructureError, what: &str) -> PyErr {
 
 pub fn sync_err(e: SyncError, what: &str) -> PyErr {
     let class = match &e {
+        SyncError::Dense(d) => dense_class(d),
         SyncError::Singular { .. } => "SingularError",
         SyncError::Numerical { .. } => "NumericalError",
         SyncError::NonFinite { .. } | SyncError::History(HistoryError::NonFinite { .. }) => {

@@ -2,7 +2,7 @@
 
 use faer::Mat;
 use numpy::PyReadonlyArray2;
-use plumb_dense::{inverse_checked, mul, symmetrise, Llt, Parallelism};
+use plumb_dense::{check_shape, inverse_checked, mul, symmetrise, Llt, Parallelism};
 use plumb_riccati::{care_lqr_with, care_with, schur, CareMethod, CareOptions, RiccatiError};
 use pyo3::intern;
 use pyo3::prelude::*;
@@ -62,15 +62,7 @@ fn care_solve(
     let (a, b, ei) = match &e {
         None => (a, b, None),
         Some(e) => {
-            if e.nrows() != n || e.ncols() != n {
-                return Err(RiccatiError::Dimension {
-                    what: "E",
-                    expected_rows: n,
-                    expected_cols: n,
-                    rows: e.nrows(),
-                    cols: e.ncols(),
-                });
-            }
+            check_shape(e, "E", n, n)?;
             let ei = inverse_checked(e, "E", par).map_err(|err| RiccatiError::Singular {
                 what: format!("{err} (plumb's descriptor form needs an invertible E)"),
             })?;
@@ -90,15 +82,7 @@ fn care_solve(
     } else {
         // the LQR form reduced to A'X + XA - XGX + Q = 0 as care_lqr does, then -A
         let m = b.ncols();
-        if r.nrows() != m || r.ncols() != m {
-            return Err(RiccatiError::Dimension {
-                what: "R",
-                expected_rows: m,
-                expected_cols: m,
-                rows: r.nrows(),
-                cols: r.ncols(),
-            });
-        }
+        check_shape(&r, "R", m, m)?;
         let rs = symmetrise(&r);
         let llt = Llt::new(&rs, "R", par).map_err(|_| RiccatiError::Singular {
             what: "R is not positive definite".into(),

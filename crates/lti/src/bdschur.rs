@@ -22,7 +22,7 @@ use faer::{c64, Accum, Mat, MatRef, Par};
 
 use crate::balance::balance_matrix;
 use crate::LtiError;
-use plumb_dense::{all_finite, inverse, norm1, Parallelism};
+use plumb_dense::{check_finite, check_square, inverse, norm1, Parallelism};
 
 /// Options of [`bdschur_with`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -168,27 +168,8 @@ pub fn bdschur(a: MatRef<'_, f64>) -> Result<BlockDiagonal, LtiError> {
 /// Block diagonalisation `A = V D V^-1` by the Bavely-Stewart algorithm (see the module
 /// documentation). Errors on a non-square or non-finite A, or if the Schur form fails.
 pub fn bdschur_with(a: MatRef<'_, f64>, opts: &BdschurOptions) -> Result<BlockDiagonal, LtiError> {
-    let n = a.nrows();
-    if a.ncols() != n {
-        return Err(LtiError::Dimension {
-            what: "bdschur: A",
-            expected_rows: n,
-            expected_cols: n,
-            rows: n,
-            cols: a.ncols(),
-        });
-    }
-    if !all_finite(a) {
-        let (row, col) = (0..n)
-            .flat_map(|i| (0..n).map(move |j| (i, j)))
-            .find(|&(i, j)| !a[(i, j)].is_finite())
-            .unwrap_or((0, 0));
-        return Err(LtiError::NonFinite {
-            what: "bdschur: A",
-            row,
-            col,
-        });
-    }
+    let n = check_square(a, "bdschur: A")?;
+    check_finite(a, "bdschur: A")?;
     if opts.pmax.is_nan() || opts.pmax < 1.0 {
         return Err(LtiError::InvalidArgument {
             what: "bdschur: pmax",
@@ -434,13 +415,17 @@ mod tests {
         let a = Mat::from_fn(2, 3, |_, _| 1.0);
         assert!(matches!(
             bdschur(a.as_ref()),
-            Err(LtiError::Dimension { .. })
+            Err(LtiError::Dense(plumb_dense::DenseError::Dimension { .. }))
         ));
         let mut a = Mat::<f64>::identity(2, 2);
         a[(1, 0)] = f64::NAN;
         assert!(matches!(
             bdschur(a.as_ref()),
-            Err(LtiError::NonFinite { row: 1, col: 0, .. })
+            Err(LtiError::Dense(plumb_dense::DenseError::NonFinite {
+                row: 1,
+                col: 0,
+                ..
+            }))
         ));
     }
 }

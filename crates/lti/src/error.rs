@@ -5,24 +5,10 @@ use thiserror::Error;
 #[derive(Debug, Error, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum LtiError {
-    /// A matrix has the wrong shape for its place in the system.
-    #[error(
-        "dimension mismatch: {what}: expected {expected_rows}x{expected_cols}, found {rows}x{cols}"
-    )]
-    Dimension {
-        what: &'static str,
-        expected_rows: usize,
-        expected_cols: usize,
-        rows: usize,
-        cols: usize,
-    },
-    /// A matrix holds a NaN or an infinity.
-    #[error("matrix {what} has a non-finite entry at ({row}, {col})")]
-    NonFinite {
-        what: &'static str,
-        row: usize,
-        col: usize,
-    },
+    /// A check or factorisation of plumb-dense failed (shape, non-finite entry, singular or
+    /// indefinite matrix, no convergence): its message names the matrix at fault.
+    #[error(transparent)]
+    Dense(#[from] DenseError),
     /// A list of signal names does not match the signal count.
     #[error("{what}: {found} names given for {expected} signals")]
     Names {
@@ -89,33 +75,4 @@ pub enum LtiError {
         lower: f64,
         upper: f64,
     },
-}
-
-impl From<DenseError> for LtiError {
-    fn from(e: DenseError) -> Self {
-        match e {
-            DenseError::Dimension {
-                what,
-                expected_rows,
-                expected_cols,
-                rows,
-                cols,
-            } => Self::Dimension {
-                what,
-                expected_rows,
-                expected_cols,
-                rows,
-                cols,
-            },
-            DenseError::NonFinite { what, row, col } => Self::NonFinite { what, row, col },
-            DenseError::NoConvergence { what } => Self::Numerical {
-                what,
-                detail: "did not converge".into(),
-            },
-            other => Self::Numerical {
-                what: "dense kernel",
-                detail: other.to_string(),
-            },
-        }
-    }
 }

@@ -7,7 +7,7 @@
 //! [`crate::well_posed_loop`].
 
 use faer::{Mat, MatRef, Par};
-use plumb_dense::{all_finite, blocks, eye, mul, Lu, Parallelism};
+use plumb_dense::{all_finite, blocks, eye, mul, DenseError, Lu, Parallelism};
 
 use crate::{well_posed_loop, LtiError, StateSpace, WELL_POSED_RCOND};
 
@@ -39,13 +39,14 @@ fn with_names(mut sys: StateSpace, inputs: Vec<String>, outputs: Vec<String>) ->
 }
 
 fn dim_err(what: &'static str, er: usize, ec: usize, r: usize, c: usize) -> LtiError {
-    LtiError::Dimension {
+    DenseError::Dimension {
         what,
         expected_rows: er,
         expected_cols: ec,
         rows: r,
         cols: c,
     }
+    .into()
 }
 
 impl StateSpace {

@@ -29,7 +29,7 @@
 //! the powers of this matrix applied to the initial state.
 
 use faer::{c64, Mat, MatRef, Par};
-use plumb_dense::{max_abs, mul};
+use plumb_dense::{max_abs, mul, DenseError};
 
 use crate::balance::balance_matrix;
 use crate::poles::STABILITY_MARGIN;
@@ -128,13 +128,14 @@ impl DigitalController {
             self.d.clone(),
         )?;
         if k.ninputs() != nmeas || k.noutputs() != ncon {
-            return Err(LtiError::Dimension {
+            return Err(DenseError::Dimension {
                 what: "digital controller (outputs = ncon x inputs = nmeas)",
                 expected_rows: ncon,
                 expected_cols: nmeas,
                 rows: k.noutputs(),
                 cols: k.ninputs(),
-            });
+            }
+            .into());
         }
         let (nx, nk, nu) = (p.a.nrows(), k.nstates(), ncon);
         let t = self.sample_time_s;

@@ -9,7 +9,7 @@
 //! condition 1); the loop is well posed when it exceeds [`WELL_POSED_RCOND`].
 
 use faer::{Mat, MatRef};
-use plumb_dense::{eye, mul, sigma_max, singular_values, Parallelism};
+use plumb_dense::{eye, mul, sigma_max, singular_values, DenseError, Parallelism};
 
 use crate::LtiError;
 
@@ -29,13 +29,14 @@ fn numerical(what: &'static str) -> impl Fn(plumb_dense::DenseError) -> LtiError
 pub fn loop_rcond(d22: MatRef<'_, f64>, dk: MatRef<'_, f64>) -> Result<(Mat<f64>, f64), LtiError> {
     let p = d22.nrows();
     if dk.nrows() != d22.ncols() || dk.ncols() != p {
-        return Err(LtiError::Dimension {
+        return Err(DenseError::Dimension {
             what: "loop: Dk against D22'",
             expected_rows: d22.ncols(),
             expected_cols: p,
             rows: dk.nrows(),
             cols: dk.ncols(),
-        });
+        }
+        .into());
     }
     let par = Parallelism::Auto.par(p.max(d22.ncols()));
     let l = &eye(p) - &mul(d22, dk, par);

@@ -134,11 +134,14 @@ fn expm_rotation_generator() {
 fn expm_rejects_bad_input() {
     assert!(matches!(
         expm(Mat::<f64>::zeros(2, 3).as_ref()),
-        Err(LtiError::Dimension { .. })
+        Err(LtiError::Dense(plumb_dense::DenseError::Dimension { .. }))
     ));
     let mut a = Mat::<f64>::zeros(2, 2);
     a[(0, 1)] = f64::NAN;
-    assert!(matches!(expm(a.as_ref()), Err(LtiError::NonFinite { .. })));
+    assert!(matches!(
+        expm(a.as_ref()),
+        Err(LtiError::Dense(plumb_dense::DenseError::NonFinite { .. }))
+    ));
     let big = mat(1, 1, &[1e4]);
     assert!(expm(big.as_ref()).is_err());
     assert_eq!(expm(Mat::<f64>::zeros(0, 0).as_ref()).unwrap().nrows(), 0);

@@ -82,8 +82,14 @@ fn series_parallel_feedback_against_transfer_matrices() {
     eprintln!("series/parallel/feedback: worst rel diff {worst:e}");
     assert_eq!(ser.input_names, g1.input_names);
     assert_eq!(ser.output_names, g2.output_names);
-    assert!(matches!(g1.series(&g3), Err(LtiError::Dimension { .. })));
-    assert!(matches!(g1.parallel(&g2), Err(LtiError::Dimension { .. })));
+    assert!(matches!(
+        g1.series(&g3),
+        Err(LtiError::Dense(plumb_dense::DenseError::Dimension { .. }))
+    ));
+    assert!(matches!(
+        g1.parallel(&g2),
+        Err(LtiError::Dense(plumb_dense::DenseError::Dimension { .. }))
+    ));
 }
 
 #[test]
@@ -160,7 +166,7 @@ fn lft_lower_hand_built_scalar_loop() {
     }
     assert!(matches!(
         p.lft_lower(&k, 2, 1),
-        Err(LtiError::Dimension { .. })
+        Err(LtiError::Dense(plumb_dense::DenseError::Dimension { .. }))
     ));
     assert!(matches!(
         p.lft_lower(&k, 3, 1),
@@ -255,6 +261,6 @@ fn lft_upper_against_transfer_matrices() {
     assert_eq!(cl.output_names, p.output_names[2..].to_vec());
     assert!(matches!(
         p.lft_upper(&delta, 6, 2),
-        Err(LtiError::Dimension { .. })
+        Err(LtiError::Dense(plumb_dense::DenseError::Dimension { .. }))
     ));
 }

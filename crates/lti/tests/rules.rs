@@ -56,6 +56,6 @@ fn well_posedness_counts_cancellation() {
     // shapes are checked
     assert!(matches!(
         loop_rcond(d22.as_ref(), mat![[1.0, 2.0]].as_ref()),
-        Err(LtiError::Dimension { .. })
+        Err(LtiError::Dense(plumb_dense::DenseError::Dimension { .. }))
     ));
 }

@@ -290,7 +290,7 @@ fn bad_shapes_are_typed_errors() {
     .unwrap();
     assert!(matches!(
         two_out.closed_loop(&p, 1, 1),
-        Err(LtiError::Dimension { .. })
+        Err(LtiError::Dense(plumb_dense::DenseError::Dimension { .. }))
     ));
     assert!(static_gain(1.0, 0.1, 0).closed_loop(&p, 2, 1).is_err());
 }

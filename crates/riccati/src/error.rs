@@ -5,28 +5,10 @@ use thiserror::Error;
 #[derive(Debug, Error, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum RiccatiError {
-    /// A matrix has the wrong shape for its place in the equation.
-    #[error(
-        "dimension mismatch: {what}: expected {expected_rows}x{expected_cols}, found {rows}x{cols}"
-    )]
-    Dimension {
-        what: &'static str,
-        expected_rows: usize,
-        expected_cols: usize,
-        rows: usize,
-        cols: usize,
-    },
-    /// A matrix holds a NaN or an infinity.
-    #[error("matrix {what} has a non-finite entry at ({row}, {col})")]
-    NonFinite {
-        what: &'static str,
-        row: usize,
-        col: usize,
-    },
-    /// A matrix that must be symmetric is not, beyond the tolerance:
-    /// `asymmetry = ||M - M'||_F / max(||M||_F, tiny)`.
-    #[error("matrix {which} is not symmetric: relative asymmetry {asymmetry:.3e}")]
-    NotSymmetric { which: &'static str, asymmetry: f64 },
+    /// A check or factorisation of plumb-dense failed (shape, non-finite entry, asymmetry):
+    /// its message names the matrix at fault.
+    #[error(transparent)]
+    Dense(#[from] DenseError),
     /// The Hamiltonian has eigenvalues on, or within the tolerance of, the imaginary axis:
     /// `distance = min |Re lambda(H)| / ||H||_F`.
     #[error(
@@ -50,36 +32,4 @@ pub enum RiccatiError {
     /// A solution was found but its relative residual exceeds the accepted tolerance.
     #[error("inaccurate solution: relative residual {residual:.3e} exceeds {tol:.3e}")]
     Inaccurate { residual: f64, tol: f64 },
-}
-
-impl From<DenseError> for RiccatiError {
-    fn from(e: DenseError) -> Self {
-        match e {
-            DenseError::Dimension {
-                what,
-                expected_rows,
-                expected_cols,
-                rows,
-                cols,
-            } => Self::Dimension {
-                what,
-                expected_rows,
-                expected_cols,
-                rows,
-                cols,
-            },
-            DenseError::NonFinite { what, row, col } => Self::NonFinite { what, row, col },
-            DenseError::NotSymmetric { what, asymmetry } => Self::NotSymmetric {
-                which: what,
-                asymmetry,
-            },
-            DenseError::NoConvergence { what } => Self::Convergence {
-                what,
-                iterations: 0,
-            },
-            other => Self::Singular {
-                what: other.to_string(),
-            },
-        }
-    }
 }

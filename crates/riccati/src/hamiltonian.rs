@@ -49,7 +49,9 @@
 //! `benches/results/hamiltonian.md` has the times against the QR path.
 
 use faer::{c64, MatRef};
-use plumb_dense::{check_finite, check_shape, check_square, Parallelism};
+use plumb_dense::{
+    check_finite, check_shape, check_square, check_symmetric, DenseError, Parallelism,
+};
 
 use crate::balance::symplectic_balance;
 use crate::schur::Sq as Square;
@@ -133,15 +135,8 @@ pub fn eigvals_with(
     check_finite(a, "A")?;
     check_finite(g, "G")?;
     check_finite(q, "Q")?;
-    for (m, which) in [(g, "G"), (q, "Q")] {
-        let asym = plumb_dense::asymmetry(m);
-        if asym > 1e-10 {
-            return Err(RiccatiError::NotSymmetric {
-                which,
-                asymmetry: asym,
-            });
-        }
-    }
+    check_symmetric(g, "G", 1e-10)?;
+    check_symmetric(q, "Q", 1e-10)?;
     if n == 0 {
         return Ok(HamiltonianEigenvalues {
             half: Vec::new(),
@@ -168,11 +163,13 @@ pub fn eigvals_with(
         }
     }
     if !big.is_finite() {
-        return Err(RiccatiError::NonFinite {
+        let at = h.iter().position(|v| !v.is_finite()).unwrap_or(0);
+        return Err(DenseError::NonFinite {
             what: "balanced Hamiltonian",
-            row: 0,
-            col: 0,
-        });
+            row: at % nn,
+            col: at / nn,
+        }
+        .into());
     }
     // unit largest entry, by a power of two (exact)
     let scale = if big > 0.0 {

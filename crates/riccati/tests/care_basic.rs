@@ -187,23 +187,35 @@ fn input_errors_are_typed() {
     q[(0, 1)] = 0.5;
     assert!(matches!(
         care(a.as_ref(), g.as_ref(), q.as_ref()),
-        Err(RiccatiError::NotSymmetric { which: "Q", .. })
+        Err(RiccatiError::Dense(plumb_dense::DenseError::NotSymmetric {
+            what: "Q",
+            ..
+        }))
     ));
     let g3 = Mat::<f64>::identity(3, 3);
     assert!(matches!(
         care(a.as_ref(), g3.as_ref(), g.as_ref()),
-        Err(RiccatiError::Dimension { what: "G", .. })
+        Err(RiccatiError::Dense(plumb_dense::DenseError::Dimension {
+            what: "G",
+            ..
+        }))
     ));
     let mut an = a.clone();
     an[(1, 1)] = f64::INFINITY;
     assert!(matches!(
         care(an.as_ref(), g.as_ref(), g.as_ref()),
-        Err(RiccatiError::NonFinite { what: "A", .. })
+        Err(RiccatiError::Dense(plumb_dense::DenseError::NonFinite {
+            what: "A",
+            ..
+        }))
     ));
     let rect = Mat::<f64>::zeros(2, 3);
     assert!(matches!(
         care(rect.as_ref(), g.as_ref(), g.as_ref()),
-        Err(RiccatiError::Dimension { what: "A", .. })
+        Err(RiccatiError::Dense(plumb_dense::DenseError::Dimension {
+            what: "A",
+            ..
+        }))
     ));
     // R not positive definite
     let b = Mat::<f64>::identity(2, 1);

@@ -345,18 +345,24 @@ fn bad_input_is_a_typed_error() {
     let q = Mat::<f64>::zeros(2, 2);
     assert!(matches!(
         hamiltonian::eigvals(a.as_ref(), g.as_ref(), q.as_ref()),
-        Err(plumb_riccati::RiccatiError::NotSymmetric { which: "G", .. })
+        Err(plumb_riccati::RiccatiError::Dense(
+            plumb_dense::DenseError::NotSymmetric { what: "G", .. }
+        ))
     ));
     let q3 = Mat::<f64>::zeros(3, 3);
     assert!(matches!(
         hamiltonian::eigvals(a.as_ref(), q.as_ref(), q3.as_ref()),
-        Err(plumb_riccati::RiccatiError::Dimension { .. })
+        Err(plumb_riccati::RiccatiError::Dense(
+            plumb_dense::DenseError::Dimension { .. }
+        ))
     ));
     let mut bad = Mat::<f64>::zeros(2, 2);
     bad[(0, 1)] = f64::NAN;
     assert!(matches!(
         hamiltonian::eigvals(bad.as_ref(), q.as_ref(), q.as_ref()),
-        Err(plumb_riccati::RiccatiError::NonFinite { .. })
+        Err(plumb_riccati::RiccatiError::Dense(
+            plumb_dense::DenseError::NonFinite { .. }
+        ))
     ));
     let e: HamiltonianEigenvalues = hamiltonian::eigvals(
         Mat::<f64>::zeros(0, 0).as_ref(),

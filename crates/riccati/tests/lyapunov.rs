@@ -56,17 +56,20 @@ fn dimension_and_finiteness_errors() {
     let q = Mat::<f64>::zeros(2, 3);
     assert!(matches!(
         lyap(a.as_ref(), q.as_ref()),
-        Err(RiccatiError::Dimension { what: "Q", .. })
+        Err(RiccatiError::Dense(plumb_dense::DenseError::Dimension {
+            what: "Q",
+            ..
+        }))
     ));
     let mut q = Mat::<f64>::identity(3, 3);
     q[(1, 2)] = f64::NAN;
     assert!(matches!(
         lyap(a.as_ref(), q.as_ref()),
-        Err(RiccatiError::NonFinite {
+        Err(RiccatiError::Dense(plumb_dense::DenseError::NonFinite {
             what: "Q",
             row: 1,
             col: 2
-        })
+        }))
     ));
 }
 

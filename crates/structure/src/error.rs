@@ -19,27 +19,9 @@ pub enum StructureError {
         expected: usize,
         found: usize,
     },
-    /// A matrix has the wrong shape.
-    #[error(
-        "dimension mismatch: {what}: expected {expected_rows}x{expected_cols}, found {rows}x{cols}"
-    )]
-    Dimension {
-        what: &'static str,
-        expected_rows: usize,
-        expected_cols: usize,
-        rows: usize,
-        cols: usize,
-    },
     /// A value in a list is NaN or infinite (index 1-based).
     #[error("{what}[{index}] is not finite")]
     NonFinite { what: &'static str, index: usize },
-    /// A matrix entry is NaN or infinite.
-    #[error("matrix {what} has a non-finite entry at ({row}, {col})")]
-    NonFiniteMatrix {
-        what: &'static str,
-        row: usize,
-        col: usize,
-    },
     /// A value that must be strictly positive is not (index 1-based).
     #[error("{what}[{index}] = {value} must be positive")]
     NonPositive {
@@ -54,12 +36,10 @@ pub enum StructureError {
         index: usize,
         value: f64,
     },
-    /// A matrix that must be symmetric is not: `asymmetry = ||A - A'||_F / ||A||_F`.
-    #[error("matrix {what} is not symmetric (relative asymmetry {asymmetry:e})")]
-    NotSymmetric { what: &'static str, asymmetry: f64 },
-    /// A matrix that must be symmetric positive definite is not (Cholesky failed).
-    #[error("matrix {what} is not positive definite")]
-    NotPositiveDefinite { what: &'static str },
+    /// A check or factorisation of plumb-dense failed on a matrix (shape, non-finite entry,
+    /// asymmetry, not positive definite): its message names the matrix at fault.
+    #[error(transparent)]
+    Dense(#[from] DenseError),
     /// A matrix that must be positive semidefinite has a negative eigenvalue.
     #[error("matrix {what} is not positive semidefinite (smallest eigenvalue {min_eigenvalue:e})")]
     NotPositiveSemidefinite {
@@ -143,31 +123,4 @@ pub enum StructureError {
     /// An error of the state-space layer.
     #[error(transparent)]
     Lti(#[from] LtiError),
-}
-
-impl From<DenseError> for StructureError {
-    fn from(e: DenseError) -> Self {
-        match e {
-            DenseError::Dimension {
-                what,
-                expected_rows,
-                expected_cols,
-                rows,
-                cols,
-            } => Self::Dimension {
-                what,
-                expected_rows,
-                expected_cols,
-                rows,
-                cols,
-            },
-            DenseError::NonFinite { what, row, col } => Self::NonFiniteMatrix { what, row, col },
-            DenseError::NotSymmetric { what, asymmetry } => Self::NotSymmetric { what, asymmetry },
-            DenseError::NotPositiveDefinite { what } => Self::NotPositiveDefinite { what },
-            other => Self::Numerical {
-                what: "dense kernel",
-                detail: other.to_string(),
-            },
-        }
-    }
 }

@@ -17,6 +17,7 @@
 use std::path::{Path, PathBuf};
 
 use faer::Mat;
+use plumb_dense::DenseError;
 use thiserror::Error;
 
 use crate::{Building, Damping, Floor, StructureError};
@@ -562,12 +563,17 @@ pub fn read_building(
     };
     let model_err = |source: StructureError| {
         let (path, field) = match &source {
-            StructureError::Dimension { what: "K", .. }
-            | StructureError::NotPositiveDefinite { what: "K" }
-            | StructureError::NotSymmetric { what: "K", .. }
-            | StructureError::NonFiniteMatrix { what: "K", .. } => (files.k.clone(), "K"),
-            StructureError::Dimension { what: "C", .. }
-            | StructureError::NotSymmetric { what: "C", .. }
+            StructureError::Dense(
+                DenseError::Dimension { what: "K", .. }
+                | DenseError::NotPositiveDefinite { what: "K" }
+                | DenseError::NotSymmetric { what: "K", .. }
+                | DenseError::NonFinite { what: "K", .. },
+            ) => (files.k.clone(), "K"),
+            StructureError::Dense(
+                DenseError::Dimension { what: "C", .. }
+                | DenseError::NotSymmetric { what: "C", .. }
+                | DenseError::NonFinite { what: "C", .. },
+            )
             | StructureError::NotPositiveSemidefinite { .. } => {
                 (files.c.clone().unwrap_or_else(|| files.m.clone()), "C")
             }

@@ -606,8 +606,7 @@ impl AssembledFrame {
     pub fn lateral_stiffness(&self, node: usize) -> Result<f64, StructureError> {
         let a = self.active(node, Dof::Ux)?;
         let n = self.ndof();
-        let llt = Llt::new(self.k.as_ref(), "K", Parallelism::Auto.par(n))
-            .map_err(|_| StructureError::NotPositiveDefinite { what: "K" })?;
+        let llt = Llt::new(self.k.as_ref(), "K", Parallelism::Auto.par(n))?;
         let e = Mat::from_fn(n, 1, |i, _| if i == a { 1.0 } else { 0.0 });
         let x = llt.solve(&e);
         Ok(1.0 / x[(a, 0)])

@@ -3,7 +3,7 @@
 
 use faer::Mat;
 
-use plumb_dense::{check_finite, check_shape, mul, Parallelism};
+use plumb_dense::{check_finite, check_shape, mul, DenseError, Parallelism};
 
 use crate::la::spd_solve;
 use crate::model::weighted_rows;
@@ -40,13 +40,13 @@ impl Building {
         let n = self.ndof();
         let nf = self.nfloors();
         if actuators.nfloors() != nf {
-            return Err(StructureError::Dimension {
+            return Err(StructureError::Dense(DenseError::Dimension {
                 what: "actuator placement",
                 expected_rows: nf,
                 expected_cols: actuators.nactuators(),
                 rows: actuators.nfloors(),
                 cols: actuators.nactuators(),
-            });
+            }));
         }
         check_finite(actuators.placement.as_ref(), "actuator placement")?;
         crate::la::check_positive_list(&[actuators.unit_newtons], "unit_newtons")?;

@@ -17,7 +17,7 @@ pub(crate) fn check_symmetric(a: MatRef<f64>, what: &'static str) -> Result<(), 
 /// Lower Cholesky factor L of a symmetric positive definite matrix (A = L L').
 pub(crate) fn cholesky(a: MatRef<f64>, what: &'static str) -> Result<Mat<f64>, StructureError> {
     let par = Parallelism::Auto.par(a.nrows());
-    let llt = Llt::new(a, what, par).map_err(|_| StructureError::NotPositiveDefinite { what })?;
+    let llt = Llt::new(a, what, par)?;
     Ok(llt.l().to_owned())
 }
 

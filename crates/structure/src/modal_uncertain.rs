@@ -22,7 +22,7 @@
 
 use faer::Mat;
 
-use plumb_dense::{mul, Parallelism};
+use plumb_dense::{mul, DenseError, Parallelism};
 
 use crate::uncertain::check_delta;
 use crate::{
@@ -128,13 +128,13 @@ impl ModalStiffnessUncertainty {
         let n = self.building.ndof();
         let nd = self.ndelta();
         if model.nstates() != 2 * n || model.nfloors() != self.building.nfloors() {
-            return Err(StructureError::Dimension {
+            return Err(StructureError::Dense(DenseError::Dimension {
                 what: "model of the uncertain building (states x floors)",
                 expected_rows: 2 * n,
                 expected_cols: self.building.nfloors(),
                 rows: model.nstates(),
                 cols: model.nfloors(),
-            });
+            }));
         }
         let p0 = model.generalised_plant(extra_w, c1, d12, z_names)?;
         let (nin, nout, nx) = (p0.ninputs(), p0.noutputs(), p0.nstates());

@@ -67,8 +67,7 @@ impl Building {
         }
         let par = Parallelism::Auto.par(n);
         // Caughey's condition on C M^-1 K
-        let llt = Llt::new(self.m.as_ref(), "M", par)
-            .map_err(|_| StructureError::NotPositiveDefinite { what: "M" })?;
+        let llt = Llt::new(self.m.as_ref(), "M", par)?;
         let y = mul(&self.c, llt.solve(&self.k), par);
         let (mut num, mut den) = (0.0f64, 0.0f64);
         for j in 0..n {

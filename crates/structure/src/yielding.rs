@@ -9,7 +9,7 @@
 use faer::Mat;
 
 use crate::{shear_stiffness, Actuators, ShearBuilding, StructuralModel, StructureError};
-use plumb_dense::max_abs;
+use plumb_dense::{max_abs, DenseError};
 
 /// Story kinematics and story-force input maps of a [`StructuralModel`], x = [q; q'].
 #[derive(Debug, Clone, PartialEq)]
@@ -75,13 +75,13 @@ impl ShearBuilding {
     ) -> Result<StoryForceMaps, StructureError> {
         let n = self.nfloors();
         if model.nfloors() != n {
-            return Err(StructureError::Dimension {
+            return Err(StructureError::Dense(DenseError::Dimension {
                 what: "structural model for the story-force maps",
                 expected_rows: 2 * n,
                 expected_cols: 2 * n,
                 rows: model.nstates(),
                 cols: model.nstates(),
-            });
+            }));
         }
         let unit = Actuators::every_story(n, 1.0)?;
         let m1 = self.model(&unit, &model.sensors)?;

@@ -270,6 +270,8 @@ fn frame_input_errors() {
     let asm = g.assemble().unwrap();
     assert!(matches!(
         asm.building(&[("top".into(), b)], &[3.0]),
-        Err(StructureError::NotPositiveDefinite { what: "M" })
+        Err(StructureError::Dense(
+            plumb_dense::DenseError::NotPositiveDefinite { what: "M" }
+        ))
     ));
 }

@@ -267,7 +267,9 @@ fn general_model_input_errors() {
     let singular = Mat::from_fn(2, 2, |i, j| [[1.0, -1.0], [-1.0, 1.0]][i][j]);
     assert!(matches!(
         Building::new(m.clone(), singular, vec![1.0, 1.0], floors(), &[3.0, 3.0]),
-        Err(StructureError::NotPositiveDefinite { what: "K" })
+        Err(StructureError::Dense(
+            plumb_dense::DenseError::NotPositiveDefinite { what: "K" }
+        ))
     ));
     // a floor that does not move with the ground
     let b = Building::new(m, k, vec![1.0, 0.0], floors(), &[3.0, 3.0]).unwrap();

@@ -1,6 +1,7 @@
 #![allow(clippy::needless_range_loop)]
 //! Every validation error of plumb-structure.
 use faer::Mat;
+use plumb_dense::DenseError as D;
 use plumb_dense::HistoryError;
 use plumb_structure::metrics::{self, DriftCheckOptions};
 use plumb_structure::presets::{seed_actuators, seed_building, seed_sensors};
@@ -82,11 +83,11 @@ fn from_matrices_errors() {
     ));
     assert!(matches!(
         ShearBuilding::from_matrices(Mat::zeros(2, 3), id(2), &h),
-        Err(E::Dimension { what: "M", .. })
+        Err(E::Dense(D::Dimension { what: "M", .. }))
     ));
     assert!(matches!(
         ShearBuilding::from_matrices(id(2), id(3), &h),
-        Err(E::Dimension { what: "K", .. })
+        Err(E::Dense(D::Dimension { what: "K", .. }))
     ));
     assert!(matches!(
         ShearBuilding::from_matrices(id(2), id(2), &[1.0]),
@@ -99,34 +100,34 @@ fn from_matrices_errors() {
     m[(0, 1)] = f64::NAN;
     assert!(matches!(
         ShearBuilding::from_matrices(m, id(2), &h),
-        Err(E::NonFiniteMatrix {
+        Err(E::Dense(D::NonFinite {
             what: "M",
             row: 0,
             col: 1
-        })
+        }))
     ));
     let mut m = id(2);
     m[(0, 1)] = 0.5;
     assert!(matches!(
         ShearBuilding::from_matrices(m, id(2), &h),
-        Err(E::NotSymmetric { what: "M", .. })
+        Err(E::Dense(D::NotSymmetric { what: "M", .. }))
     ));
     let mut k = id(2);
     k[(1, 0)] = 0.5;
     assert!(matches!(
         ShearBuilding::from_matrices(id(2), k, &h),
-        Err(E::NotSymmetric { what: "K", .. })
+        Err(E::Dense(D::NotSymmetric { what: "K", .. }))
     ));
     let m = Mat::from_fn(2, 2, |i, j| if i == j { 1.0 } else { 2.0 });
     assert!(matches!(
         ShearBuilding::from_matrices(m, id(2), &h),
-        Err(E::NotPositiveDefinite { what: "M" })
+        Err(E::Dense(D::NotPositiveDefinite { what: "M" }))
     ));
     let mut k = id(2);
     k[(1, 1)] = -1.0;
     assert!(matches!(
         ShearBuilding::from_matrices(id(2), k, &h),
-        Err(E::NotPositiveDefinite { what: "K" })
+        Err(E::Dense(D::NotPositiveDefinite { what: "K" }))
     ));
 }
 
@@ -182,19 +183,19 @@ fn damping_errors() {
     ));
     assert!(matches!(
         b.damping_matrix(&Damping::Matrix(Mat::zeros(2, 2))),
-        Err(E::Dimension { what: "C", .. })
+        Err(E::Dense(D::Dimension { what: "C", .. }))
     ));
     let mut c = Mat::<f64>::identity(3, 3);
     c[(0, 2)] = 1.0;
     assert!(matches!(
         b.damping_matrix(&Damping::Matrix(c)),
-        Err(E::NotSymmetric { what: "C", .. })
+        Err(E::Dense(D::NotSymmetric { what: "C", .. }))
     ));
     let mut c = Mat::<f64>::identity(3, 3);
     c[(1, 1)] = f64::INFINITY;
     assert!(matches!(
         b.damping_matrix(&Damping::Matrix(c)),
-        Err(E::NonFiniteMatrix { what: "C", .. })
+        Err(E::Dense(D::NonFinite { what: "C", .. }))
     ));
     let mut c = Mat::<f64>::identity(3, 3);
     c[(2, 2)] = -1.0;
@@ -248,7 +249,7 @@ fn actuator_and_sensor_errors() {
     p[(1, 0)] = f64::NAN;
     assert!(matches!(
         Actuators::custom(p, 1.0),
-        Err(E::NonFiniteMatrix { .. })
+        Err(E::Dense(D::NonFinite { .. }))
     ));
     let a = Actuators::inter_story(3, &[1, 2], 1.0).unwrap();
     assert!(matches!(
@@ -263,10 +264,10 @@ fn actuator_and_sensor_errors() {
     let b = ok3();
     assert!(matches!(
         b.model(&seed_actuators(), &[]),
-        Err(E::Dimension {
+        Err(E::Dense(D::Dimension {
             what: "actuator placement",
             ..
-        })
+        }))
     ));
     assert!(matches!(
         b.model(&a, &[Sensor::drift(4, 0.0)]),
@@ -300,11 +301,11 @@ fn generalised_plant_errors() {
     let names = vec!["a".to_string(), "b".to_string()];
     assert!(matches!(
         m.generalised_plant(&[], &Mat::zeros(2, 9), &d12, &names),
-        Err(E::Dimension { what: "C1", .. })
+        Err(E::Dense(D::Dimension { what: "C1", .. }))
     ));
     assert!(matches!(
         m.generalised_plant(&[], &c1, &Mat::zeros(2, 4), &names),
-        Err(E::Dimension { what: "D12", .. })
+        Err(E::Dense(D::Dimension { what: "D12", .. }))
     ));
     assert!(matches!(
         m.generalised_plant(&[], &c1, &d12, &names[..1]),
@@ -314,21 +315,21 @@ fn generalised_plant_errors() {
     bad[(1, 3)] = f64::NAN;
     assert!(matches!(
         m.generalised_plant(&[], &bad, &d12, &names),
-        Err(E::NonFiniteMatrix { what: "C1", .. })
+        Err(E::Dense(D::NonFinite { what: "C1", .. }))
     ));
     let extra = vec![("f".to_string(), Mat::zeros(8, 1))];
     assert!(matches!(
         m.generalised_plant(&extra, &c1, &d12, &names),
-        Err(E::Dimension { .. })
+        Err(E::Dense(D::Dimension { .. }))
     ));
     let extra = vec![("f".to_string(), Mat::from_fn(10, 1, |_, _| f64::NAN))];
     assert!(matches!(
         m.generalised_plant(&extra, &c1, &d12, &names),
-        Err(E::NonFiniteMatrix { .. })
+        Err(E::Dense(D::NonFinite { .. }))
     ));
     assert!(matches!(
         m.generalised_plant_full(&[], &c1, Some(&Mat::zeros(3, 1)), &d12, &names),
-        Err(E::Dimension { .. })
+        Err(E::Dense(D::Dimension { .. }))
     ));
 }
 

@@ -14,17 +14,9 @@ pub enum SyncError {
         expected: usize,
         found: usize,
     },
-    /// A matrix has the wrong shape.
-    #[error(
-        "dimension mismatch: {what}: expected {expected_rows}x{expected_cols}, found {rows}x{cols}"
-    )]
-    Dimension {
-        what: &'static str,
-        expected_rows: usize,
-        expected_cols: usize,
-        rows: usize,
-        cols: usize,
-    },
+    /// A matrix has the wrong shape (plumb-dense's shape check: names the matrix).
+    #[error(transparent)]
+    Dense(#[from] plumb_dense::DenseError),
     /// A value is NaN or infinite.
     #[error("{what} has a non-finite value")]
     NonFinite { what: &'static str },

@@ -1,7 +1,7 @@
 //! The drift operator T and the coupling matrix I + alpha T (the seed's eq. 3-4).
 
 use faer::Mat;
-use plumb_dense::{mul, singular_values, Parallelism};
+use plumb_dense::{check_shape, mul, singular_values, Parallelism};
 
 use crate::SyncError;
 
@@ -47,15 +47,7 @@ impl Alpha {
                 Mat::from_fn(n, n, |i, j| if i == j { v[i] } else { 0.0 })
             }
             Alpha::Matrix(m) => {
-                if m.nrows() != n || m.ncols() != n {
-                    return Err(SyncError::Dimension {
-                        what: "alpha matrix",
-                        expected_rows: n,
-                        expected_cols: n,
-                        rows: m.nrows(),
-                        cols: m.ncols(),
-                    });
-                }
+                check_shape(m, "alpha matrix", n, n)?;
                 m.clone()
             }
         };

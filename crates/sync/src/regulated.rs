@@ -2,7 +2,7 @@
 //! x = [q; q'] (q the n floor displacements relative to the ground, q' their velocities).
 
 use faer::Mat;
-use plumb_dense::{singular_values, Parallelism};
+use plumb_dense::{check_shape, singular_values, Parallelism};
 
 use crate::{coupling_matrix, drift_operator, Alpha, SyncError};
 
@@ -199,14 +199,8 @@ impl RegulatedOutputs {
             (d, r, nu, "D rows"),
             (dg, r, 1, "ground rows"),
         ] {
-            if m.nrows() != rows || m.ncols() != cols {
-                return self.fail(SyncError::Dimension {
-                    what: w,
-                    expected_rows: rows,
-                    expected_cols: cols,
-                    rows: m.nrows(),
-                    cols: m.ncols(),
-                });
+            if let Err(e) = check_shape(m, w, rows, cols) {
+                return self.fail(e.into());
             }
             for j in 0..m.ncols() {
                 for i in 0..m.nrows() {

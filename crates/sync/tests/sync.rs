@@ -75,7 +75,7 @@ fn coupling_errors() {
     ));
     assert!(matches!(
         coupling_matrix(3, &Alpha::Matrix(Mat::zeros(2, 3))),
-        Err(SyncError::Dimension { .. })
+        Err(SyncError::Dense(plumb_dense::DenseError::Dimension { .. }))
     ));
     assert!(matches!(
         coupling_matrix(2, &Alpha::Scalar(f64::NAN)),
@@ -285,14 +285,20 @@ fn regulated_errors() {
         RegulatedOutputs::new(2, 1)
             .acceleration(1.0, &c, &d)
             .build(),
-        Err(SyncError::Dimension { what: "C rows", .. })
+        Err(SyncError::Dense(plumb_dense::DenseError::Dimension {
+            what: "C rows",
+            ..
+        }))
     ));
     let c = Mat::zeros(1, 4);
     assert!(matches!(
         RegulatedOutputs::new(2, 1)
             .acceleration(1.0, &c, &Mat::zeros(1, 2))
             .build(),
-        Err(SyncError::Dimension { what: "D rows", .. })
+        Err(SyncError::Dense(plumb_dense::DenseError::Dimension {
+            what: "D rows",
+            ..
+        }))
     ));
     let mut cn = Mat::zeros(1, 4);
     cn[(0, 2)] = f64::NAN;

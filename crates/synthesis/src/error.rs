@@ -16,9 +16,10 @@ pub enum SynthesisError {
         expected: String,
         found: String,
     },
-    /// A matrix holds a NaN or an infinity.
-    #[error("matrix {what} has a non-finite entry")]
-    NonFinite { what: &'static str },
+    /// A check or factorisation of plumb-dense failed (non-finite entry, singular matrix, no
+    /// convergence): its message names the matrix at fault.
+    #[error(transparent)]
+    Dense(#[from] DenseError),
     /// An option has a value outside its range.
     #[error("invalid option {what} = {value}: {why}")]
     InvalidOption {
@@ -77,9 +78,6 @@ pub enum SynthesisError {
     /// The interconnection with D22 is ill-posed: I + D22 Dk (or I - D22 Dk) is singular.
     #[error("ill-posed interconnection: {what} is singular")]
     IllPosed { what: &'static str },
-    /// A small matrix that must be inverted is singular to working precision.
-    #[error("singular matrix: {what} (reciprocal condition {rcond:.3e})")]
-    Singular { what: &'static str, rcond: f64 },
     /// An eigenvalue or singular value computation failed.
     #[error("numerical failure in {what}")]
     Numerical { what: &'static str },
@@ -102,17 +100,4 @@ pub enum SynthesisError {
     /// An error from plumb-lti (partition, interconnection, norm).
     #[error("plumb-lti: {0}")]
     Lti(#[from] LtiError),
-}
-
-impl From<DenseError> for SynthesisError {
-    fn from(e: DenseError) -> Self {
-        match e {
-            DenseError::NonFinite { what, .. } => Self::NonFinite { what },
-            DenseError::Singular { what, rcond } => Self::Singular { what, rcond },
-            DenseError::NoConvergence { what } => Self::Numerical { what },
-            _ => Self::Numerical {
-                what: "dense kernel",
-            },
-        }
-    }
 }

@@ -19,7 +19,7 @@ use plumb_lti::Partitioned;
 
 use crate::SynthesisError;
 use faer::Par;
-use plumb_dense::{all_finite, cols, hcat, mul, svd, transposed as t, vcat};
+use plumb_dense::{check_finite, cols, hcat, mul, svd, transposed as t, vcat};
 
 /// Relative rank tolerance for D12 and D21: sigma_min / sigma_max below it is rank deficient.
 pub(crate) const RANK_TOL: f64 = 1e-10;
@@ -100,9 +100,7 @@ pub(crate) fn normalise(
         (&p.d21, "D21"),
         (&p.d22, "D22"),
     ] {
-        if !all_finite(m) {
-            return Err(SynthesisError::NonFinite { what });
-        }
+        check_finite(m, what)?;
     }
     let (nw, nu, nz, ny) = (p.nw(), p.nu(), p.nz(), p.ny());
     if nu == 0 {

@@ -5,7 +5,7 @@ use faer::Mat;
 use plumb_lti::StateSpace;
 
 use crate::SynthesisError;
-use plumb_dense::all_finite;
+use plumb_dense::check_finite;
 
 /// Appends the input f (columns of `bf`, n x nf) after the existing exogenous inputs w and
 /// before the controls u, with optional direct feeds `d1f` (nz x nf) to z and `d2f`
@@ -36,9 +36,7 @@ pub fn add_unmodelled_input(
             format!("{}x{}", bf.nrows(), nf),
         ));
     }
-    if !all_finite(bf) {
-        return Err(SynthesisError::NonFinite { what: "Bf" });
-    }
+    check_finite(bf, "Bf")?;
     let zeros1 = Mat::zeros(nz, nf);
     let zeros2 = Mat::zeros(nmeas, nf);
     let d1 = d1f.unwrap_or(&zeros1);
@@ -57,12 +55,8 @@ pub fn add_unmodelled_input(
             format!("{}x{}", d2.nrows(), d2.ncols()),
         ));
     }
-    if !all_finite(d1) {
-        return Err(SynthesisError::NonFinite { what: "D1f" });
-    }
-    if !all_finite(d2) {
-        return Err(SynthesisError::NonFinite { what: "D2f" });
-    }
+    check_finite(d1, "D1f")?;
+    check_finite(d2, "D2f")?;
     let col = |j: usize, old: &Mat<f64>, new: &dyn Fn(usize, usize) -> f64, i: usize| {
         if j < nw {
             old[(i, j)]

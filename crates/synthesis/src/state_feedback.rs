@@ -19,7 +19,7 @@ use crate::checks::{check_stabilisable, control_axis};
 use crate::hinf::{iterate, HinfDiagnostics, HinfOptions};
 use crate::verified::{LevelDiagnostics, LevelFailure};
 use plumb_dense::{
-    all_finite, cols, hcat, mul, rows, scaled as scale, svd, symmetrise as sym, transposed as t,
+    check_finite, cols, hcat, mul, rows, scaled as scale, svd, symmetrise as sym, transposed as t,
 };
 
 use crate::linalg::sym_eig_range;
@@ -104,9 +104,7 @@ pub fn hinf_state_feedback_with(
         );
     }
     for (m, what) in [(a, "A"), (b1, "B1"), (b2, "B2"), (c1, "C1"), (d12, "D12")] {
-        if !all_finite(m) {
-            return Err(SynthesisError::NonFinite { what });
-        }
+        check_finite(m, what)?;
     }
     if nu == 0 {
         return Err(SynthesisError::Empty {

@@ -4,6 +4,7 @@ mod common;
 
 use common::{m, plant};
 use faer::Mat;
+use plumb_dense::DenseError;
 use plumb_synthesis::{
     add_unmodelled_input, h2syn, hinf_state_feedback, hinfsyn, HinfOptions, SynthesisError,
 };
@@ -213,6 +214,41 @@ fn bad_options_and_partitions() {
         add_unmodelled_input(&p, 1, 1, &Mat::zeros(2, 1), Some(&Mat::zeros(1, 1)), None),
         Err(SynthesisError::Dimension { .. })
     ));
+    // a non-finite entry is named with its position, in Bf and in a state-feedback D12
+    let mut bf = Mat::zeros(2, 1);
+    bf[(1, 0)] = f64::NAN;
+    let e = add_unmodelled_input(&p, 1, 1, &bf, None, None).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            SynthesisError::Dense(DenseError::NonFinite {
+                what: "Bf",
+                row: 1,
+                col: 0
+            })
+        ),
+        "{e}"
+    );
+    assert!(
+        e.to_string()
+            .contains("Bf has a non-finite entry at (1, 0)"),
+        "{e}"
+    );
+    let e = hinf_state_feedback(
+        &m(1, 1, &[1.0]),
+        &m(1, 1, &[1.0]),
+        &m(1, 1, &[1.0]),
+        &m(1, 1, &[1.0]),
+        &m(1, 1, &[f64::INFINITY]),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            SynthesisError::Dense(DenseError::NonFinite { what: "D12", .. })
+        ),
+        "{e}"
+    );
     // state feedback: D12 rank
     let e = hinf_state_feedback(
         &m(1, 1, &[1.0]),

@@ -286,21 +286,15 @@ pub fn analyse(exp: &Experiment, d: &Designed) -> Result<Option<MuSummary>, Erro
             Ok(lp.is_stable().unwrap_or(false))
         })
         .collect::<Result<_, _>>()?;
-    Ok(Some(MuSummary {
-        box_of: box_of.to_owned(),
-        stiffness_radius: mu.uncertainty.stiffness.clone(),
-        mass_radius: mu.uncertainty.mass.clone(),
-        mu_peak: rs.mu_peak(),
-        mu_lower_peak: rs.analysis.peak_lower,
-        critical_frequency_rad_s: rs.critical_frequency,
-        stability_radius: rs.margin_lower,
-        stability_radius_upper: rs.margin_upper,
-        frequencies: rs.analysis.grid_size(),
+    Ok(Some(MuSummary::from_analysis(
+        box_of.to_owned(),
+        mu.uncertainty.stiffness.clone(),
+        mu.uncertainty.mass.clone(),
+        &rs,
         analysis_seconds,
-        box_samples: mu.box_samples,
-        box_stable: stable.iter().filter(|s| **s).count(),
-        dk: d.dk.clone(),
-    }))
+        &stable,
+        d.dk.clone(),
+    )))
 }
 
 /// The design outputs without wall-clock times (what shards of one experiment must agree on).

@@ -734,6 +734,38 @@ pub struct MuSummary {
     pub dk: Option<DkSummary>,
 }
 
+impl MuSummary {
+    /// The summary of the box of controller `box_of` (relative radii per story or mode):
+    /// plumb-robust's robust-stability analysis `rs` of the loop the uncertainty sees, which
+    /// took `analysis_seconds`, and `stable[i]`: whether the closed loop on building `i`
+    /// sampled in the box is stable.
+    pub fn from_analysis(
+        box_of: String,
+        stiffness_radius: Vec<f64>,
+        mass_radius: Vec<f64>,
+        rs: &plumb_robust::RobustStability,
+        analysis_seconds: f64,
+        stable: &[bool],
+        dk: Option<DkSummary>,
+    ) -> Self {
+        Self {
+            box_of,
+            stiffness_radius,
+            mass_radius,
+            mu_peak: rs.mu_peak(),
+            mu_lower_peak: rs.analysis.peak_lower,
+            critical_frequency_rad_s: rs.critical_frequency,
+            stability_radius: rs.margin_lower,
+            stability_radius_upper: rs.margin_upper,
+            frequencies: rs.analysis.grid_size(),
+            analysis_seconds,
+            box_samples: stable.len(),
+            box_stable: stable.iter().filter(|s| **s).count(),
+            dk,
+        }
+    }
+}
+
 /// summary.json `controllers[].effort`: the effort weight and the design's forces.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EffortSummary {

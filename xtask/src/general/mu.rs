@@ -122,20 +122,14 @@ pub fn design(exp: &GeneralExperiment, c: &Controller) -> Result<(Law, DesignInf
     info.achieved_hinf_norm = Some(nominal_norm);
     info.mu_peak = Some(rs.mu_peak());
     info.stability_radius = Some(rs.margin_lower);
-    info.mu = Some(MuSummary {
-        box_of: c.name.clone(),
-        stiffness_radius: vec![spec.stiffness_radius; up.ndelta()],
-        mass_radius: Vec::new(),
-        mu_peak: rs.mu_peak(),
-        mu_lower_peak: rs.analysis.peak_lower,
-        critical_frequency_rad_s: rs.critical_frequency,
-        stability_radius: rs.margin_lower,
-        stability_radius_upper: rs.margin_upper,
-        frequencies: rs.analysis.grid_size(),
+    info.mu = Some(MuSummary::from_analysis(
+        c.name.clone(),
+        vec![spec.stiffness_radius; up.ndelta()],
+        Vec::new(),
+        &rs,
         analysis_seconds,
-        box_samples: spec.box_samples,
-        box_stable: stable.iter().filter(|s| **s).count(),
-        dk: Some(dk),
-    });
+        &stable,
+        Some(dk),
+    ));
     Ok((law, info))
 }

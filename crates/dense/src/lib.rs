@@ -4,7 +4,7 @@
 //!   with a typed [`DenseError`] that each crate maps into its own error;
 //! - norms ([`fro`], [`norm1`], [`norm_inf`], [`max_abs`]), [`symmetrise`], [`asymmetry`];
 //! - block matrices ([`eye`], [`blocks`], [`hcat`], [`vcat`]);
-//! - products ([`mul`], [`mul3`]) and factorisations ([`Lu`], [`inverse`], [`Llt`],
+//! - products ([`mul`], [`mul3`], [`mul_sparse`]) and factorisations ([`Lu`], [`inverse`], [`Llt`],
 //!   [`ColPivQr`], [`svd`], [`singular_values`], [`self_adjoint_eigen`])
 //!   that take faer's [`Par`] explicitly;
 //! - [`Parallelism`], plumb's own choice of that `Par`.
@@ -50,7 +50,7 @@ pub use faer::Par;
 pub use generalized::generalized_eigen;
 pub use history::{validate_history, HistoryError};
 pub use norm::{fro, max_abs, norm1, norm_inf};
-pub use product::{mul, mul3, mul_complex};
+pub use product::{mul, mul3, mul_complex, mul_sparse};
 pub use spectral::{
     self_adjoint_eigen, self_adjoint_eigenvalues, sigma_max, sigma_min, singular_values, svd, Svd,
 };

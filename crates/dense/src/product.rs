@@ -15,6 +15,59 @@ pub fn mul(a: impl AsRealMat, b: impl AsRealMat, par: Par) -> Mat<f64> {
     c
 }
 
+/// `A B` for a sparse A (a frame's stiffness, Rayleigh damping): only A's nonzero entries
+/// are visited, column by column (`nnz(A) ncols(B)` multiply-adds); faer's dense `matmul`
+/// with `par` when more than a quarter of A is nonzero. The sums run in another order than
+/// `matmul`'s, so the two agree to rounding, not bitwise.
+///
+/// ```
+/// use faer::mat;
+/// use plumb_dense::{mul, mul_sparse, Par};
+///
+/// let a = mat![[2.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 3.0, 0.0, 0.0]];
+/// let b = mat![[1.0, 2.0], [3.0, 4.0], [5.0, 6.0], [7.0, 8.0]];
+/// assert_eq!(mul_sparse(&a, &b, Par::Seq), mul(&a, &b, Par::Seq));
+/// ```
+pub fn mul_sparse(a: impl AsRealMat, b: impl AsRealMat, par: Par) -> Mat<f64> {
+    let (a, b) = (a.as_mat_ref(), b.as_mat_ref());
+    assert_eq!(a.ncols(), b.nrows(), "mul_sparse: inner dimensions differ");
+    let (m, k) = a.shape();
+    // the nonzeros of A by column (row, value)
+    let mut entries = Vec::new();
+    let mut start = Vec::with_capacity(k + 1);
+    for j in 0..k {
+        start.push(entries.len());
+        for i in 0..m {
+            let v = a[(i, j)];
+            if v != 0.0 {
+                entries.push((i, v));
+            }
+        }
+        if 4 * entries.len() > m * k {
+            return mul(a, b, par);
+        }
+    }
+    start.push(entries.len());
+    let mut c = Mat::zeros(m, b.ncols());
+    for col in 0..b.ncols() {
+        let dst = c
+            .col_mut(col)
+            .try_as_col_major_mut()
+            .expect("a new Mat is column-major");
+        let dst = dst.as_slice_mut();
+        for j in 0..k {
+            let x = b[(j, col)];
+            if x == 0.0 {
+                continue;
+            }
+            for &(i, v) in &entries[start[j]..start[j + 1]] {
+                dst[i] += v * x;
+            }
+        }
+    }
+    c
+}
+
 /// `(A B) C`.
 pub fn mul3(a: impl AsRealMat, b: impl AsRealMat, c: impl AsRealMat, par: Par) -> Mat<f64> {
     mul(mul(a, b, par), c, par)

@@ -8,7 +8,7 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::{evd, svd as fsvd};
 use faer::mat::AsMatRef;
 use faer::traits::ComplexField;
-use faer::{Mat, Par};
+use faer::{Auto, Mat, Par};
 
 use crate::{symmetrise, AsRealMat, DenseError};
 
@@ -98,6 +98,34 @@ fn symmetric_evd(
     vectors: bool,
     par: Par,
 ) -> Result<(Vec<f64>, Option<Mat<f64>>), DenseError> {
+    symmetric_evd_with(
+        a,
+        vectors,
+        par,
+        <evd::SelfAdjointEvdParams as Auto<f64>>::auto(),
+    )
+}
+
+/// [`self_adjoint_eigen`] by the implicit QR algorithm on the tridiagonal form at every
+/// order (faer's default switches to divide and conquer from order 128, whose pairs on a
+/// strongly graded matrix, as a frame's M-reduced stiffness, can be far from backward stable:
+/// residuals of 1e-3 `||A||` on the ASCE 20-story benchmark's, against 3e-14 by QR).
+pub(crate) fn self_adjoint_eigen_qr(
+    a: impl AsRealMat,
+    par: Par,
+) -> Result<(Vec<f64>, Mat<f64>), DenseError> {
+    let mut params = <evd::SelfAdjointEvdParams as Auto<f64>>::auto();
+    params.recursion_threshold = usize::MAX;
+    let (d, u) = symmetric_evd_with(a, true, par, params)?;
+    Ok((d, u.unwrap_or_else(|| Mat::zeros(0, 0))))
+}
+
+fn symmetric_evd_with(
+    a: impl AsRealMat,
+    vectors: bool,
+    par: Par,
+    params: evd::SelfAdjointEvdParams,
+) -> Result<(Vec<f64>, Option<Mat<f64>>), DenseError> {
     let s = symmetrise(a);
     let n = s.nrows();
     let mut u = vectors.then(|| Mat::zeros(n, n));
@@ -107,14 +135,14 @@ fn symmetric_evd(
     } else {
         evd::ComputeEigenvectors::No
     };
-    let req = evd::self_adjoint_evd_scratch::<f64>(n, compute, par, Default::default());
+    let req = evd::self_adjoint_evd_scratch::<f64>(n, compute, par, params.into());
     evd::self_adjoint_evd(
         s.as_ref(),
         d.as_mut(),
         u.as_mut().map(|u| u.as_mut()),
         par,
         MemStack::new(&mut MemBuffer::new(req)),
-        Default::default(),
+        params.into(),
     )
     .map_err(|_| DenseError::NoConvergence {
         what: "symmetric eigenvalues",

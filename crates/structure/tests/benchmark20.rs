@@ -38,9 +38,8 @@ fn benchmark_frame_has_291_dofs_and_its_published_frequencies() {
         "{m_seismic}"
     );
     let total: f64 = modal.effective_mass.iter().sum();
-    // to the orthogonality of the modal basis across the split between its K-reduced low
-    // modes and M-reduced high ones (observed 1.9e-8)
-    assert!((total - m_seismic).abs() < 1e-7 * m_seismic);
+    // to the completeness of the M-orthonormal modal basis (rounding: 6e-16)
+    assert!((total - m_seismic).abs() < 1e-12 * m_seismic);
     // the base shear uses the whole building's floor masses (EvalNLBM.m's mi, two frames)
     assert_eq!(b.base_shear_masses()[0], 563320.0);
     assert_eq!(b.base_shear_masses()[19], 583760.0);
@@ -65,4 +64,72 @@ fn frame_data_errors_name_the_field() {
     let err = FrameData::from_json_str("{\"nodes\": [], \"sectionz\": {}}", "x.json").unwrap_err();
     let e = err.to_string();
     assert!(e.contains("x.json") && e.contains("sectionz"), "{e}");
+}
+
+/// The benchmark frame's modes (M lumped, rotational masses 1.6e-8 of the floors', w_n^2 /
+/// w_1^2 = 1.3e11) against nalgebra's symmetric eigensolver on both reduced forms (the K-form
+/// below `sqrt(w_1^2 w_n^2)`, the M-form above, each where its error bound is the smaller),
+/// with scale-free residuals and the M-orthonormality of the basis.
+#[test]
+fn benchmark_modes_match_an_independent_two_form_solution() {
+    let b = benchmark20_building().unwrap();
+    let (w2, phi) =
+        plumb_dense::generalized_eigen(b.mass(), b.stiffness(), plumb_dense::Par::Seq).unwrap();
+    let c = check_modes(b.mass(), b.stiffness(), &w2, &phi);
+    // the oracle's own bound at the split: eps sqrt(w_n^2 / w_1^2) = 8e-11
+    assert!(c[0] < 1e-10, "eigenvalues differ by {:e}", c[0]);
+    assert!(
+        c[1] < 1e-13,
+        "||K v - w^2 M v|| / (||K|| ||v||) = {:e}",
+        c[1]
+    );
+    assert!(c[3] < 1e-12, "||Phi' M Phi - I||_max = {:e}", c[3]);
+    println!("benchmark modes: eigenvalues within {:.2e} of the oracle; residuals {:.2e} (K-scaled), {:.2e} (w^2 M-scaled); Phi' M Phi - I {:.2e}", c[0], c[1], c[2], c[3]);
+}
+
+/// The largest relative difference of `w2` from the oracle's, the largest residuals
+/// `||K v - w^2 M v||` over `||K|| ||v||` and over `w^2 ||M|| ||v||`, and `max |Phi' M Phi - I|`.
+#[allow(clippy::needless_range_loop)] // index loops over modes read as the formulas
+fn check_modes(
+    m: &faer::Mat<f64>,
+    k: &faer::Mat<f64>,
+    w2: &[f64],
+    phi: &faer::Mat<f64>,
+) -> [f64; 4] {
+    use nalgebra::{DMatrix, SymmetricEigen};
+    let n = m.nrows();
+    let na = |a: &faer::Mat<f64>| DMatrix::from_fn(n, n, |i, j| a[(i, j)]);
+    let (mn, kn, p) = (na(m), na(k), na(phi));
+    // the oracle's eigenvalues of L^-1 A L^-T (B = L L'), ascending
+    let reduced_eigenvalues = |bm: &DMatrix<f64>, am: &DMatrix<f64>| {
+        let l = bm.clone().cholesky().unwrap().l();
+        let x = l.solve_lower_triangular(am).unwrap();
+        let y = l.solve_lower_triangular(&x.transpose()).unwrap();
+        let mut e: Vec<f64> = SymmetricEigen::new(0.5 * (&y + y.transpose()))
+            .eigenvalues
+            .iter()
+            .copied()
+            .collect();
+        e.sort_by(f64::total_cmp);
+        e
+    };
+    let lam = reduced_eigenvalues(&mn, &kn);
+    let mu = reduced_eigenvalues(&kn, &mn);
+    let split = (lam[n - 1] / mu[n - 1]).sqrt();
+    let mut worst = 0.0f64;
+    for i in 0..n {
+        let from_k = 1.0 / mu[n - 1 - i];
+        let oracle = if from_k < split { from_k } else { lam[i] };
+        worst = worst.max(((w2[i] - oracle) / oracle).abs());
+    }
+    let (mp, kp) = (&mn * &p, &kn * &p);
+    let (mut res_k, mut res_m) = (0.0f64, 0.0f64);
+    for i in 0..n {
+        let r = kp.column(i) - mp.column(i) * w2[i];
+        let v = p.column(i).norm();
+        res_k = res_k.max(r.norm() / (kn.norm() * v));
+        res_m = res_m.max(r.norm() / (w2[i] * mn.norm() * v));
+    }
+    let orth = (p.transpose() * &mp - DMatrix::<f64>::identity(n, n)).amax();
+    [worst, res_k, res_m, orth]
 }

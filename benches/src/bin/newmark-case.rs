@@ -9,6 +9,9 @@
 //!   (`newmark_plan`, `exact_plan`), and of the plan's modal analysis plumb-dense's
 //!   `generalized_eigen` alone (`eigen`), and prints the medians as JSON (see
 //!   `plumb_benches::timing`).
+//! - `newmark-case once WHAT`: one call of `newmark` (one call, plan included), `newmark_plan`,
+//!   `newmark_run` (a plan's run, the plan built first) or `eigen`, for
+//!   `valgrind --tool=callgrind` (instruction counts, stable under load).
 
 use std::time::Duration;
 
@@ -19,6 +22,8 @@ use plumb_benches::timing::median_time;
 use plumb_dense::generalized_eigen;
 use plumb_sim::SecondOrderMethod;
 use serde_json::{json, Map, Value};
+
+const USAGE: &str = "usage: newmark-case export FILE | time [BUDGET_SECONDS] | once newmark|newmark_plan|newmark_run|eigen";
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -68,7 +73,23 @@ fn main() {
                 }
                 Ok(Value::Object(out))
             }
-            _ => Err("usage: newmark-case export FILE | time [BUDGET_SECONDS]".into()),
+            Some("once") => {
+                let m = SecondOrderMethod::AVERAGE_ACCELERATION;
+                match args.get(1).map(String::as_str) {
+                    Some("newmark") => drop(std::hint::black_box(run(&c, m)?)),
+                    Some("newmark_plan") => drop(std::hint::black_box(plan(&c, m)?)),
+                    Some("newmark_run") => {
+                        let pl = plan(&c, m)?;
+                        drop(std::hint::black_box(run_plan(&c, &pl)?))
+                    }
+                    Some("eigen") => drop(std::hint::black_box(
+                        generalized_eigen(&c.m, &c.k, Par::Seq).map_err(|e| e.to_string())?,
+                    )),
+                    _ => return Err(USAGE.into()),
+                }
+                Ok(json!({"once": args[1]}))
+            }
+            _ => Err(USAGE.into()),
         }
     })();
     match result {

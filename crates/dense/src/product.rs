@@ -32,35 +32,41 @@ pub fn mul_sparse(a: impl AsRealMat, b: impl AsRealMat, par: Par) -> Mat<f64> {
     let (a, b) = (a.as_mat_ref(), b.as_mat_ref());
     assert_eq!(a.ncols(), b.nrows(), "mul_sparse: inner dimensions differ");
     let (m, k) = a.shape();
-    // the nonzeros of A by column (row, value)
-    let mut entries = Vec::new();
+    // the nonzeros of A by column
+    let (mut rows, mut vals) = (Vec::new(), Vec::new());
     let mut start = Vec::with_capacity(k + 1);
     for j in 0..k {
-        start.push(entries.len());
+        start.push(rows.len());
+        let col = a.col(j);
         for i in 0..m {
-            let v = a[(i, j)];
+            let v = col[i];
             if v != 0.0 {
-                entries.push((i, v));
+                rows.push(i);
+                vals.push(v);
             }
         }
-        if 4 * entries.len() > m * k {
+        if 4 * rows.len() > m * k {
             return mul(a, b, par);
         }
     }
-    start.push(entries.len());
+    start.push(rows.len());
     let mut c = Mat::zeros(m, b.ncols());
+    let mut bj = vec![0.0; k];
     for col in 0..b.ncols() {
+        for (dst, src) in bj.iter_mut().zip(b.col(col).iter()) {
+            *dst = *src;
+        }
         let dst = c
             .col_mut(col)
             .try_as_col_major_mut()
             .expect("a new Mat is column-major");
         let dst = dst.as_slice_mut();
-        for j in 0..k {
-            let x = b[(j, col)];
+        for (j, &x) in bj.iter().enumerate() {
             if x == 0.0 {
                 continue;
             }
-            for &(i, v) in &entries[start[j]..start[j + 1]] {
+            let span = start[j]..start[j + 1];
+            for (&i, &v) in rows[span.clone()].iter().zip(&vals[span]) {
                 dst[i] += v * x;
             }
         }

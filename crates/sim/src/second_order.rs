@@ -46,7 +46,7 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat};
 
 use crate::SimError;
-use plumb_dense::{generalized_eigen, mul, Llt, Parallelism};
+use plumb_dense::{generalized_eigen, mul_sparse, Llt, Parallelism};
 
 /// How a [`SecondOrderSystem`] is integrated.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -279,17 +279,15 @@ pub(crate) fn modes(sys: &SecondOrderSystem, par: faer::Par) -> Result<Modes, Si
         )
     })?;
     let w: Vec<f64> = lam.iter().map(|v| v.sqrt()).collect();
-    // the diagonal of Phi' C Phi, phi_i' (C phi_i)
-    let cphi = mul(&sys.c, &phi, par);
+    // the diagonal of Phi' C Phi, phi_i' (C phi_i) (a Rayleigh C is as sparse as K)
+    let cphi = mul_sparse(&sys.c, &phi, par);
     let cdiag: Vec<f64> = (0..n)
         .map(|i| (0..n).map(|r| phi[(r, i)] * cphi[(r, i)]).sum())
         .collect();
     // Caughey & O'Kelly (1965): C is classical (diagonalised by the modes of (K, M)) exactly
     // when C M^-1 K is symmetric. Judged on the matrices, not on Phi' C Phi, whose rounding on
     // a frame with a wide spectrum (about eps ||C|| on every entry) swamps the low modes.
-    let llt = Llt::new(sys.m.as_ref(), "M", par)
-        .map_err(|_| model_err("M", "is not symmetric positive definite"))?;
-    let y = mul(&sys.c, llt.solve(&sys.k), par);
+    let y = mul_sparse(&sys.c, m_inv_k(sys, par)?, par);
     let (mut num, mut den) = (0.0f64, 0.0f64);
     for j in 0..n {
         for i in 0..n {
@@ -308,6 +306,18 @@ pub(crate) fn modes(sys: &SecondOrderSystem, par: faer::Par) -> Result<Modes, Si
         cdiag,
         coupling,
     })
+}
+
+/// `M^-1 K`: a row scaling when M is lumped (diagonal), by M's Cholesky factor otherwise.
+fn m_inv_k(sys: &SecondOrderSystem, par: faer::Par) -> Result<Mat<f64>, SimError> {
+    let n = sys.ndof();
+    let m = &sys.m;
+    if (0..n).all(|j| (0..n).all(|i| i == j || m[(i, j)] == 0.0)) {
+        return Ok(Mat::from_fn(n, n, |i, j| sys.k[(i, j)] / m[(i, i)]));
+    }
+    let llt = Llt::new(m.as_ref(), "M", par)
+        .map_err(|_| model_err("M", "is not symmetric positive definite"))?;
+    Ok(llt.solve(&sys.k))
 }
 
 /// Checks the model, outputs, step and options of a run.

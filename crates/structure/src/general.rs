@@ -106,7 +106,7 @@ pub struct Building {
 /// How a [`Building`] computes its modes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum ModeSolver {
-    /// [`plumb_dense::generalized_eigen`]: the low modes from the K-reduced, the high ones from
+    /// [`plumb_dense::generalized_eigen`]: the low modes in the K-reduced, the high ones in
     /// the M-reduced problem (a frame's wide spectrum).
     Graded,
     /// The Cholesky reduction of M alone (a shear building's narrow spectrum; its frequencies
@@ -366,8 +366,8 @@ impl Building {
     }
 
     /// Frequencies (rad/s, ascending) and mass-normalised mode shapes, each with its top
-    /// floor's displacement positive, by [`plumb_dense::generalized_eigen`] (the low modes from
-    /// the K-reduced, the high ones from the M-reduced problem, so that both ends of a wide
+    /// floor's displacement positive, by [`plumb_dense::generalized_eigen`] (the low modes in
+    /// the K-reduced, the high ones in the M-reduced problem, so that both ends of a wide
     /// spectrum, a frame's light rotational masses, keep their accuracy).
     pub(crate) fn eigen(&self) -> Result<(Vec<f64>, Mat<f64>), StructureError> {
         let mut pivot = vec![0.0; self.ndof()];

@@ -137,7 +137,7 @@ pub(crate) fn mk_eigen(
 
 /// Frequencies (rad/s, ascending) and M-orthonormal shapes of K phi = w^2 M phi accurate at
 /// both ends of a wide spectrum (plumb-dense's [`plumb_dense::generalized_eigen`]: the low modes
-/// from the K-reduced, the high ones from the M-reduced problem), signed as [`mk_eigen`].
+/// in the K-reduced, the high ones in the M-reduced problem), signed as [`mk_eigen`].
 pub(crate) fn mk_eigen_graded(
     m: MatRef<f64>,
     k: MatRef<f64>,

@@ -128,7 +128,7 @@ fn weight_outputs_against_transfer_matrices() {
     }
     assert!(matches!(
         g.weight_outputs(5, &lead),
-        Err(LtiError::Dimension { .. })
+        Err(LtiError::Dense(plumb_dense::DenseError::Dimension { .. }))
     ));
 }
 

@@ -138,6 +138,23 @@ impl DigitalController {
     }
 }
 
+/// The inverse of a bilinear map's shifted matrix, a singular one the typed `Singular` error
+/// naming the pole that makes it so.
+fn bilinear_inverse(
+    m: &Mat<f64>,
+    what: &'static str,
+    par: faer::Par,
+) -> Result<Mat<f64>, LtiError> {
+    inverse_checked(m, what, par).map_err(|e| match e {
+        DenseError::Singular { rcond, .. } => LtiError::Singular {
+            what,
+            rcond,
+            threshold: INVERSE_MIN_RCOND,
+        },
+        e => e.into(),
+    })
+}
+
 impl StateSpace {
     /// Tustin (bilinear) discretisation at `dt`, prewarped at `prewarp` rad/s when given
     /// (python-control's `sample_system(sys, dt, 'tustin', prewarp_frequency=...)`); see the
@@ -169,14 +186,7 @@ impl StateSpace {
         });
         let par = Parallelism::Auto.par(n);
         let what = "alpha I - A (a pole at s = 2 / dt, or at the prewarped alpha)";
-        let r = inverse_checked(&shifted, what, par).map_err(|e| match e {
-            DenseError::Singular { rcond, .. } => LtiError::Singular {
-                what,
-                rcond,
-                threshold: INVERSE_MIN_RCOND,
-            },
-            e => e.into(),
-        })?;
+        let r = bilinear_inverse(&shifted, what, par)?;
         let rb = mul(&r, &self.b, par);
         let g = (2.0 * alpha).sqrt();
         let plus = Mat::from_fn(n, n, |i, j| {
@@ -217,14 +227,7 @@ impl Discrete {
         let plus = Mat::from_fn(n, n, |i, j| self.a[(i, j)] + if i == j { 1.0 } else { 0.0 });
         let par = Parallelism::Auto.par(n);
         let what = "A + I (a pole at z = -1)";
-        let s = inverse_checked(&plus, what, par).map_err(|e| match e {
-            DenseError::Singular { rcond, .. } => LtiError::Singular {
-                what,
-                rcond,
-                threshold: INVERSE_MIN_RCOND,
-            },
-            e => e.into(),
-        })?;
+        let s = bilinear_inverse(&plus, what, par)?;
         let minus = Mat::from_fn(n, n, |i, j| self.a[(i, j)] - if i == j { 1.0 } else { 0.0 });
         let g = (2.0 * alpha).sqrt();
         let sb = mul(&s, &self.b, par);

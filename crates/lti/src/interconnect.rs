@@ -378,16 +378,37 @@ impl StateSpace {
                 w.ninputs(),
             ));
         }
-        let pass = |n: usize| {
-            StateSpace::new(
-                Mat::zeros(0, 0),
-                Mat::zeros(0, n),
-                Mat::zeros(n, 0),
-                Mat::identity(n, n),
-            )
-        };
-        let weight = pass(first)?.append(w)?.append(&pass(p - first - k)?)?;
+        let weight = pass_through(first)?
+            .append(w)?
+            .append(&pass_through(p - first - k)?)?;
         let sys = self.series(&weight)?;
+        Ok(with_names(
+            sys,
+            self.input_names.clone(),
+            self.output_names.clone(),
+        ))
+    }
+
+    /// The inputs `first .. first + w.noutputs()` shaped by `w` (a square weight: the block's
+    /// columns `G_block(s) W(s)`), the other inputs unchanged: the block-diagonal
+    /// `diag(I, W, I)` in series with `self`, as a disturbance of a generalised plant is given
+    /// its spectrum (a Kanai-Tajimi ground filter on the ground acceleration). The state is
+    /// `[x_w; x_self]`; names are kept.
+    pub fn weight_inputs(&self, first: usize, w: &StateSpace) -> Result<StateSpace, LtiError> {
+        let (m, k) = (self.ninputs(), w.noutputs());
+        if w.ninputs() != k || first + k > m {
+            return Err(dim_err(
+                "weight_inputs: a square weight on inputs first .. first + k",
+                k,
+                k,
+                w.noutputs(),
+                w.ninputs(),
+            ));
+        }
+        let weight = pass_through(first)?
+            .append(w)?
+            .append(&pass_through(m - first - k)?)?;
+        let sys = weight.series(self)?;
         Ok(with_names(
             sys,
             self.input_names.clone(),
@@ -430,6 +451,16 @@ impl StateSpace {
         let names = cols.iter().map(|&c| self.input_names[c].clone()).collect();
         Ok(with_names(sys, names, self.output_names.clone()))
     }
+}
+
+/// The static identity on `n` channels (no states), a weight's pass-through block.
+fn pass_through(n: usize) -> Result<StateSpace, LtiError> {
+    StateSpace::new(
+        Mat::zeros(0, 0),
+        Mat::zeros(0, n),
+        Mat::zeros(n, 0),
+        Mat::identity(n, n),
+    )
 }
 
 /// Splits the columns of `m` into three consecutive blocks of widths `w1`, `w2`, `w3`.

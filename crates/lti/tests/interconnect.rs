@@ -132,6 +132,43 @@ fn weight_outputs_against_transfer_matrices() {
     ));
 }
 
+/// `weight_inputs`: the shaped columns are `G_block(jw) W(jw)`, the other columns unchanged;
+/// a Kanai-Tajimi filter on one input against its closed form
+/// `(2 z wg jw + wg^2) / (wg^2 - w^2 + 2 z wg jw)`.
+#[test]
+fn weight_inputs_against_transfer_matrices() {
+    let mut r = rng(11);
+    let g = random_stable(&mut r, 5, 4, 3, true);
+    let (wg, z) = (15.6, 0.6);
+    let kt = StateSpace::new(
+        faer::mat![[0.0, 1.0], [-wg * wg, -2.0 * z * wg]],
+        faer::mat![[0.0], [1.0]],
+        faer::mat![[wg * wg, 2.0 * z * wg]],
+        faer::Mat::zeros(1, 1),
+    )
+    .unwrap();
+    let gw = g.weight_inputs(1, &kt).unwrap();
+    assert_eq!(gw.nstates(), 7);
+    assert_eq!(gw.input_names, g.input_names);
+    assert_eq!(gw.output_names, g.output_names);
+    for w in FREQS {
+        let (a, b) = (g_ref(&g, w), g_at(&gw, w));
+        let s = nalgebra::Complex::new(0.0, w);
+        let shape = (s * (2.0 * z * wg) + wg * wg) / (s * s + s * (2.0 * z * wg) + wg * wg);
+        for i in 0..3 {
+            for j in 0..4 {
+                let expect = if j == 1 { a[(i, j)] * shape } else { a[(i, j)] };
+                let e = (b[(i, j)] - expect).norm() / a.norm();
+                assert!(e < 1e-12, "w {w}, ({i}, {j}): {e:e}");
+            }
+        }
+    }
+    assert!(matches!(
+        g.weight_inputs(4, &kt),
+        Err(LtiError::Dense(plumb_dense::DenseError::Dimension { .. }))
+    ));
+}
+
 #[test]
 fn lft_lower_against_transfer_matrices_with_d22() {
     let mut r = rng(3);

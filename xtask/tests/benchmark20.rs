@@ -209,11 +209,18 @@ fn uncontrolled_elcentro_matches_the_benchmark() {
 
 /// The sample controller on a 20-s El Centro 0.5: its counts (J15-J17 of ctrlr_20.m: 25
 /// devices, 5 sensors, 20 states), a stable design loop, a force within the capacity and a
-/// response below the uncontrolled one.
+/// response below the uncontrolled one. Beside it plumb's H-infinity design on the floor
+/// accelerations with a Kanai-Tajimi ground (`hinf-acc`): its loops on the full frame stable,
+/// two filter states more, and a peak drift and acceleration reduced about as much as the
+/// sample controller's (within 10 %), where the displacement-weighted designs barely act.
 #[test]
 fn sample_controller_short_run() {
     let root = common::workspace();
-    let cfg = shortened("lqg", &["elcentro-0.5"], &["uncontrolled", "sample-lqg"]);
+    let cfg = shortened(
+        "lqg",
+        &["elcentro-0.5"],
+        &["uncontrolled", "sample-lqg", "hinf-acc"],
+    );
     let text = std::fs::read_to_string(&cfg)
         .unwrap()
         .replace("duration_s = 100.0", "duration_s = 20.0");
@@ -234,6 +241,28 @@ fn sample_controller_short_run() {
     for k in [1, 4] {
         let v = j[format!("J{k}")].as_f64().unwrap();
         assert!(v > 0.0 && v < 1.0, "J{k} = {v}");
+    }
+    let h = &s["controllers"][2];
+    assert_eq!(h["name"], "hinf-acc");
+    assert_eq!(h["controller_states"].as_u64(), Some(22));
+    for key in [
+        "design_loop_stable",
+        "full_loop_stable",
+        "integrator_loop_stable",
+    ] {
+        assert_eq!(h[key], true, "{key}: {h}");
+    }
+    let jh = &s["criteria"][2]["by_excitation"][0];
+    for k in [1, 2] {
+        let (v, lqg) = (
+            jh[format!("J{k}")].as_f64().unwrap(),
+            j[format!("J{k}")].as_f64().unwrap(),
+        );
+        eprintln!("J{k}: hinf-acc {v}, sample-lqg {lqg}");
+        assert!(
+            v > 0.0 && v < 1.1 * lqg,
+            "J{k}: hinf-acc {v}, sample-lqg {lqg}"
+        );
     }
 }
 

@@ -663,3 +663,170 @@ fn a_bad_synthesis_or_effort_rolloff_names_the_field() {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+/// A state-space system's transfer matrix at `s = j w`, by nalgebra's LU (the oracle).
+fn transfer_at(p: &plumb_lti::StateSpace, w: f64) -> nalgebra::DMatrix<nalgebra::Complex<f64>> {
+    use nalgebra::{Complex, DMatrix};
+    let c =
+        |m: &Mat<f64>| DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| Complex::new(m[(i, j)], 0.0));
+    let n = p.nstates();
+    let shifted = DMatrix::<Complex<f64>>::identity(n, n) * Complex::new(0.0, w) - c(&p.a);
+    let x = shifted.lu().solve(&c(&p.b)).unwrap();
+    c(&p.c) * x + c(&p.d)
+}
+
+/// The regulated drift-ratio and absolute-acceleration rows and the Kanai-Tajimi ground
+/// filter of an `hinf` design plant, against the closed forms of the user's own M, K and
+/// Rayleigh damping: q(jw) = (K - w^2 M + jw C)^-1 (B0 u - M r a_g), a drift ratio
+/// (q_i - q_(i-1)) / h_i, an absolute acceleration -w^2 q (+ a_g), the ground column shaped
+/// by (2 z wg jw + wg^2) / (wg^2 - w^2 + 2 z wg jw).
+#[test]
+fn drift_ratio_and_acceleration_rows_and_the_ground_filter_match_the_closed_forms() {
+    use nalgebra::{Complex, DMatrix};
+    let (wd, wr, wa, fg, zg) = (0.5, 7.0, 0.3, 2.0, 0.4);
+    let text = config_text().replace(
+        "sync = true\neffort_weight = 1.0\nnoise_gain = 1.0\n",
+        &format!(
+            "displacement_weight = {wd}\ndrift_weight = {wr}\nabsolute_acceleration_weight = {wa}\nground_filter_hz = {fg}\nground_filter_damping = {zg}\neffort_weight = 1.0\nnoise_gain = 1.0\n"
+        ),
+    );
+    let dir = common::empty_dir("shaped-hinf");
+    write_matrices(&dir, 5);
+    let cfg = dir.join("user5.toml");
+    std::fs::write(
+        &cfg,
+        format!("{text}\n[controller_fragility]\nbuildings = 0\n"),
+    )
+    .unwrap();
+    let exp = xtask::general::config::load(&cfg).unwrap();
+    let c = exp
+        .controllers
+        .iter()
+        .find(|c| c.name == "hinf-sync")
+        .unwrap();
+    let p = xtask::general::design::hinf_plant(&exp, c).unwrap();
+    // [a_g; 3 noises; 5 forces] -> [5 displacements; 5 drift ratios; 5 accelerations; 5
+    // efforts; 3 sensors]; the model's 10 states and the filter's 2
+    assert_eq!((p.nstates(), p.ninputs(), p.noutputs()), (12, 9, 23));
+    assert_eq!(p.output_names[5], "z_drift_ratio_story1");
+    assert_eq!(p.output_names[10], "z_abs_acc_floor1");
+
+    // the building's closed form (Rayleigh on modes 1 and 3 at 2 %, Chopra eq. 11.4.9)
+    let m = DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&MASSES));
+    let k = DMatrix::from_fn(5, 5, |i, j| stiffness()[i][j]);
+    let mh = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
+        5,
+        MASSES.iter().map(|x| 1.0 / x.sqrt()),
+    ));
+    let mut w2: Vec<f64> = (&mh * &k * &mh)
+        .symmetric_eigen()
+        .eigenvalues
+        .iter()
+        .copied()
+        .collect();
+    w2.sort_by(f64::total_cmp);
+    let (w1, w3) = (w2[0].sqrt(), w2[2].sqrt());
+    let (a0, a1) = (2.0 * 0.02 * w1 * w3 / (w1 + w3), 2.0 * 0.02 / (w1 + w3));
+    let damping = &m * a0 + &k * a1;
+    let b0 = DMatrix::from_fn(5, 5, |i, j| {
+        1e6 * if i == j {
+            1.0
+        } else if i + 1 == j {
+            -1.0
+        } else {
+            0.0
+        }
+    });
+    let cx = |a: &DMatrix<f64>| a.map(|x| Complex::new(x, 0.0));
+    let wgr = 2.0 * std::f64::consts::PI * fg;
+    for w in [0.3, 1.7, 5.0, 12.0, 40.0] {
+        let jw = Complex::new(0.0, w);
+        let dyn_stiffness = cx(&k) - cx(&m) * Complex::new(w * w, 0.0) + cx(&damping) * jw;
+        let lu = dyn_stiffness.lu();
+        let q_u = lu.solve(&cx(&b0)).unwrap();
+        let q_g = lu
+            .solve(
+                &(cx(&m)
+                    * Complex::new(-1.0, 0.0)
+                    * DMatrix::from_element(5, 1, Complex::new(1.0, 0.0))),
+            )
+            .unwrap();
+        let kt =
+            (jw * (2.0 * zg * wgr) + wgr * wgr) / (jw * jw + jw * (2.0 * zg * wgr) + wgr * wgr);
+        let g = transfer_at(&p, w);
+        // each block's error relative to its column's largest entry (scale-free: the
+        // accelerations' static cancellation leaves small entries with absolute errors)
+        let mut worst: f64 = 0.0;
+        for (col, q, shape, acc_g) in std::iter::once((0, &q_g, kt, Complex::new(1.0, 0.0)))
+            .chain((0..5).map(|j| (4 + j, &q_u, Complex::new(1.0, 0.0), Complex::new(0.0, 0.0))))
+        {
+            let qc = if col == 0 { 0 } else { col - 4 };
+            let below = |i: usize| {
+                if i == 0 {
+                    Complex::new(0.0, 0.0)
+                } else {
+                    q[(i - 1, qc)]
+                }
+            };
+            let blocks: [Vec<Complex<f64>>; 3] = [
+                (0..5).map(|i| q[(i, qc)] * wd * shape).collect(),
+                (0..5)
+                    .map(|i| (q[(i, qc)] - below(i)) / HEIGHTS[i] * wr * shape)
+                    .collect(),
+                (0..5)
+                    .map(|i| (q[(i, qc)] * (-w * w) + acc_g) * wa * shape)
+                    .collect(),
+            ];
+            for (b, expect) in blocks.iter().enumerate() {
+                let scale = expect.iter().map(|x| x.norm()).fold(0.0, f64::max);
+                for (i, x) in expect.iter().enumerate() {
+                    worst = worst.max((g[(5 * b + i, col)] - x).norm() / scale);
+                }
+            }
+        }
+        assert!(worst < 1e-9, "w {w}: worst relative error {worst:e}");
+    }
+    // the design with these rows keeps its loops
+    let (_, info) = xtask::general::design::design(&exp, c).unwrap();
+    assert_eq!(info.controller_states, 12);
+    assert!(info.design_loop_stable && info.full_loop_stable, "{info:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_bad_drift_acceleration_or_ground_filter_key_names_the_field() {
+    use xtask::config::ConfigErrorKind as K;
+    for (field, bad, kind) in [
+        ("drift_weight", "-1.0", "hinf"),
+        ("absolute_acceleration_weight", "nan", "hinf"),
+        ("ground_filter_hz", "0.0", "hinf"),
+        ("ground_filter_hz", "60.0", "hinf"),
+        ("ground_filter_damping", "0.0", "hinf"),
+        ("ground_filter_damping", "0.5", "hinf"),
+        ("drift_weight", "1.0", "benchmark_lqg"),
+        ("ground_filter_hz", "1.0", "none"),
+    ] {
+        // a damping needs its frequency, except where the frequency alone is refused
+        let extra = if field == "ground_filter_damping" && bad == "0.0" {
+            format!("ground_filter_hz = 1.0\n{field} = {bad}\n")
+        } else {
+            format!("{field} = {bad}\n")
+        };
+        let text = config_text().replace(
+            &format!("kind = \"{kind}\"\n"),
+            &format!("kind = \"{kind}\"\n{extra}"),
+        );
+        let dir = common::empty_dir(&format!("shaped-{field}-{kind}-{}", bad.len()));
+        write_matrices(&dir, 5);
+        let cfg = dir.join("user5.toml");
+        std::fs::write(&cfg, text).unwrap();
+        let e = load_err(&cfg);
+        assert!(
+            e.field.ends_with(field) || (kind != "hinf" && e.field.ends_with("kind")),
+            "{field} = {bad} on {kind}: {e}"
+        );
+        assert_eq!(e.kind, K::Invalid, "{e}");
+        assert_eq!(e.file, cfg, "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -111,6 +111,10 @@ struct RawController {
     synthesis: Option<Spanned<String>>,
     effort_rolloff_hz: Option<Spanned<f64>>,
     effort_rolloff_ratio: Option<Spanned<f64>>,
+    drift_weight: Option<Spanned<f64>>,
+    absolute_acceleration_weight: Option<Spanned<f64>>,
+    ground_filter_hz: Option<Spanned<f64>>,
+    ground_filter_damping: Option<Spanned<f64>>,
     // mu (the shear building's names)
     stiffness_radius: Option<Spanned<f64>>,
     dk_max_iter: Option<Spanned<usize>>,
@@ -156,6 +160,12 @@ pub enum Kind {
         synthesis: Synthesis,
         /// The effort weight rising above a corner frequency (None: flat).
         rolloff: Option<Rolloff>,
+        /// Weight on each story's drift ratio (0: none).
+        drift_weight: f64,
+        /// Weight on each floor's absolute acceleration, s^2/m (0: none).
+        absolute_acceleration_weight: f64,
+        /// The ground acceleration's spectrum in the design (None: white).
+        ground_filter: Option<GroundFilter>,
     },
     /// mu-synthesis (D-K iteration) on the design model for each mode's stiffness
     /// `w_i^2 (1 + r delta_i)` (plumb-structure `ModalStiffnessUncertainty`), with the
@@ -178,6 +188,16 @@ pub enum Kind {
 pub struct Rolloff {
     pub corner_hz: f64,
     pub ratio: f64,
+}
+
+/// The design's ground acceleration as Kanai-Tajimi filtered white noise (Kanai 1957,
+/// Tajimi 1960): `(2 z wg s + wg^2) / (s^2 + 2 z wg s + wg^2)`, `wg = 2 pi hz`, unit gain at
+/// s = 0, so that the controller is not asked to reject ground motion far above the site's
+/// frequency (where the design model's truncated modes and the hold are).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroundFilter {
+    pub hz: f64,
+    pub damping: f64,
 }
 
 /// Where an H-infinity controller is designed.
@@ -728,6 +748,10 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
                 )),
             },
         };
+        let shaped_fields = c.drift_weight.is_some()
+            || c.absolute_acceleration_weight.is_some()
+            || c.ground_filter_hz.is_some()
+            || c.ground_filter_damping.is_some();
         let mu_fields = c.stiffness_radius.is_some()
             || c.dk_max_iter.is_some()
             || c.dk_filter_order.is_some()
@@ -752,7 +776,11 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
         };
         let kind = match c.kind {
             RawKind::None => {
-                not_for(lqg_fields || hinf_fields || mu_fields, "kind", "none")?;
+                not_for(
+                    lqg_fields || hinf_fields || mu_fields || shaped_fields,
+                    "kind",
+                    "none",
+                )?;
                 not_for(c.synthesis.is_some(), "synthesis", "none")?;
                 not_for(
                     c.effort_rolloff_hz.is_some() || c.effort_rolloff_ratio.is_some(),
@@ -764,6 +792,7 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
             }
             RawKind::BenchmarkLqg => {
                 not_for(hinf_fields, "sync", "benchmark_lqg")?;
+                not_for(shaped_fields, "drift_weight", "benchmark_lqg")?;
                 not_for(c.synthesis.is_some(), "synthesis", "benchmark_lqg")?;
                 not_for(
                     c.effort_rolloff_hz.is_some() || c.effort_rolloff_ratio.is_some(),
@@ -818,6 +847,63 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
                         Some(Rolloff { corner_hz, ratio })
                     }
                 };
+                let weight = |v: &Option<Spanned<f64>>, f: &str| {
+                    let x = v.as_ref().map_or(0.0, |s| *s.get_ref());
+                    if x.is_finite() && x >= 0.0 {
+                        Ok(x)
+                    } else {
+                        Err(err(
+                            v.as_ref().map_or(cs.clone(), |s| s.span()),
+                            &field(f),
+                            K::Invalid,
+                            format!("{x} is not a finite weight >= 0 (0: no such rows)"),
+                            None,
+                        ))
+                    }
+                };
+                let drift_weight = weight(&c.drift_weight, "drift_weight")?;
+                let absolute_acceleration_weight = weight(
+                    &c.absolute_acceleration_weight,
+                    "absolute_acceleration_weight",
+                )?;
+                let ground_filter = match &c.ground_filter_hz {
+                    None => {
+                        not_for(
+                            c.ground_filter_damping.is_some(),
+                            "ground_filter_damping",
+                            "hinf without `ground_filter_hz`",
+                        )?;
+                        None
+                    }
+                    Some(f) => {
+                        let hz = *f.get_ref();
+                        if !(hz.is_finite() && hz > 0.0 && hz <= 0.5 / DT) {
+                            return Err(err(
+                                f.span(),
+                                &field("ground_filter_hz"),
+                                K::Invalid,
+                                format!("{hz} Hz is not in (0, {}] Hz (the Nyquist frequency of the record step)", 0.5 / DT),
+                                Some("a site frequency: 2.5 Hz for Kanai's firm soil (15.6 rad/s)"),
+                            ));
+                        }
+                        let damping = c
+                            .ground_filter_damping
+                            .as_ref()
+                            .map_or(0.6, |d| *d.get_ref());
+                        if !(damping.is_finite() && damping > 0.0 && damping <= 10.0) {
+                            return Err(err(
+                                c.ground_filter_damping
+                                    .as_ref()
+                                    .map_or(cs.clone(), |d| d.span()),
+                                &field("ground_filter_damping"),
+                                K::Invalid,
+                                format!("{damping} is not a damping ratio in (0, 10]"),
+                                Some("0.6 is Kanai's firm soil"),
+                            ));
+                        }
+                        Some(GroundFilter { hz, damping })
+                    }
+                };
                 Kind::Hinf {
                     sync: c.sync,
                     alpha,
@@ -826,12 +912,16 @@ pub fn parse(path: &Path, text: &str) -> Result<GeneralExperiment, ConfigError> 
                     noise_gain,
                     synthesis,
                     rolloff,
+                    drift_weight,
+                    absolute_acceleration_weight,
+                    ground_filter,
                 }
             }
             RawKind::Mu => {
                 not_for(lqg_fields, "acceleration_weight", "mu")?;
                 // D-K's K-steps are continuous hinfsyn calls on the flat weights
                 not_for(c.synthesis.is_some(), "synthesis", "mu")?;
+                not_for(shaped_fields, "drift_weight", "mu")?;
                 not_for(
                     c.effort_rolloff_hz.is_some() || c.effort_rolloff_ratio.is_some(),
                     "effort_rolloff_hz",

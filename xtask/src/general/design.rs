@@ -15,7 +15,7 @@ use plumb_synthesis::{hinfsyn, hinfsyn_discrete, lqe, lqr, HinfOptions};
 
 use plumb_sim::{newmark_sampled_loop, LinearBuildingOptions, NewmarkReadings};
 
-use super::config::{Controller, GeneralExperiment, Kind, Rolloff, Synthesis, DT};
+use super::config::{Controller, GeneralExperiment, GroundFilter, Kind, Rolloff, Synthesis, DT};
 use crate::Error;
 
 /// A designed digital controller: `u_k = C xk_k + D y_k`, `xk_(k+1) = A xk_k + B y_k`, y the
@@ -131,26 +131,8 @@ pub fn design(exp: &GeneralExperiment, c: &Controller) -> Result<(Law, DesignInf
         Kind::None => Err(err(c, "design", "an uncontrolled run has no controller")),
         Kind::BenchmarkLqg { q, r, sw, sv } => benchmark_lqg(exp, c, *q, *r, *sw, *sv),
         Kind::Hinf {
-            sync,
-            alpha,
-            displacement_weight,
-            effort_weight,
-            noise_gain,
-            synthesis,
-            rolloff,
-        } => hinf(
-            exp,
-            c,
-            Weights {
-                sync: *sync,
-                alpha: *alpha,
-                displacement: *displacement_weight,
-                effort: *effort_weight,
-                noise_gain: *noise_gain,
-            },
-            *synthesis,
-            *rolloff,
-        ),
+            synthesis, rolloff, ..
+        } => hinf(exp, c, *synthesis, *rolloff),
         Kind::Mu { .. } => Err(err(
             c,
             "design",
@@ -167,11 +149,18 @@ pub struct Weights {
     pub displacement: f64,
     pub effort: f64,
     pub noise_gain: f64,
+    /// On each story's drift ratio (0: no rows).
+    pub drift: f64,
+    /// On each floor's absolute acceleration, s^2/m (0: no rows).
+    pub acceleration: f64,
+    /// The ground acceleration's spectrum (None: white).
+    pub ground: Option<GroundFilter>,
 }
 
 /// The design model with compensated readings (the accelerometers less their direct feed of
 /// the forces, D22 = 0), that feed, the full building's model and z = C1 x + D12 u on it:
-/// `[w_d (I + alpha T) q (or w_d q); w_e u]`.
+/// `[w_d (I + alpha T) q (or w_d q); w_r drift ratios; w_a absolute accelerations; w_e u]`
+/// (the drift and acceleration rows only with their weights non-zero).
 pub(crate) struct Regulated {
     pub model: StructuralModel,
     pub feedthrough: Mat<f64>,
@@ -203,15 +192,92 @@ pub(crate) fn regulated(
     .effort(w.effort)
     .build()
     .map_err(|e| err(c, "regulated outputs", e))?;
-    let c1 = m.lift_floor_rows(&reg.c1).map_err(serr(c))?;
+    let mut rows = RowBlocks::split(
+        m.lift_floor_rows(&reg.c1).map_err(serr(c))?,
+        reg.d12,
+        reg.names,
+        m.ncontrols(),
+    );
+    if w.drift > 0.0 {
+        // drift / h per story: the drift ratio the codes and J1 bound
+        let h = exp.building.heights();
+        let (cd, dd) = &m.drift;
+        let scale = |i: usize| w.drift / h[i];
+        rows.push(
+            Mat::from_fn(cd.nrows(), cd.ncols(), |i, j| scale(i) * cd[(i, j)]),
+            Mat::from_fn(dd.nrows(), dd.ncols(), |i, j| scale(i) * dd[(i, j)]),
+            (1..=cd.nrows()).map(|i| format!("z_drift_ratio_story{i}")),
+        );
+    }
+    if w.acceleration > 0.0 {
+        let (ca, da) = &m.abs_acceleration;
+        rows.push(
+            ca * faer::Scale(w.acceleration),
+            da * faer::Scale(w.acceleration),
+            (1..=ca.nrows()).map(|i| format!("z_abs_acc_floor{i}")),
+        );
+    }
+    let (c1, d12, names) = rows.join();
     Ok(Regulated {
         model: m,
         feedthrough,
         full,
         c1,
-        d12: reg.d12,
-        names: reg.names,
+        d12,
+        names,
     })
+}
+
+/// Regulated rows on the model's state, the effort rows kept last (the effort roll-off
+/// weights the last `nu` rows).
+struct RowBlocks {
+    c: Vec<Mat<f64>>,
+    d: Vec<Mat<f64>>,
+    names: Vec<String>,
+    effort: (Mat<f64>, Mat<f64>, Vec<String>),
+}
+
+impl RowBlocks {
+    fn split(c1: Mat<f64>, d12: Mat<f64>, mut names: Vec<String>, nu: usize) -> Self {
+        let k = c1.nrows() - nu;
+        let effort_names = names.split_off(k);
+        Self {
+            c: vec![c1.subrows(0, k).to_owned()],
+            d: vec![d12.subrows(0, k).to_owned()],
+            names,
+            effort: (
+                c1.subrows(k, nu).to_owned(),
+                d12.subrows(k, nu).to_owned(),
+                effort_names,
+            ),
+        }
+    }
+
+    fn push(&mut self, c: Mat<f64>, d: Mat<f64>, names: impl Iterator<Item = String>) {
+        self.c.push(c);
+        self.d.push(d);
+        self.names.extend(names);
+    }
+
+    fn join(mut self) -> (Mat<f64>, Mat<f64>, Vec<String>) {
+        let (ce, de, ne) = self.effort;
+        self.c.push(ce);
+        self.d.push(de);
+        self.names.extend(ne);
+        (stack(&self.c), stack(&self.d), self.names)
+    }
+}
+
+fn stack(blocks: &[Mat<f64>]) -> Mat<f64> {
+    let rows: usize = blocks.iter().map(|b| b.nrows()).sum();
+    let cols = blocks[0].ncols();
+    let mut out = Mat::zeros(rows, cols);
+    let mut r = 0;
+    for b in blocks {
+        out.subrows_mut(r, b.nrows()).copy_from(b);
+        r += b.nrows();
+    }
+    out
 }
 
 /// ctrlr_20.m: `lqry` on the absolute floor accelerations (Q = q I, R = r I per device force in
@@ -264,29 +330,81 @@ fn benchmark_lqg(
     finish(exp, c, &m, &full, k, 1.0, None, None)
 }
 
-fn hinf(
+/// The generalised plant an `hinf` controller `c` is designed on (inputs `[a_g; noise; u]`,
+/// outputs `[z; y]`, `nmeas` the sensors, `ncon` the stories): the design model's regulated
+/// outputs, its ground input shaped by the ground filter and its effort rows by the roll-off.
+pub fn hinf_plant(exp: &GeneralExperiment, c: &Controller) -> Result<StateSpace, Error> {
+    match &c.kind {
+        Kind::Hinf { rolloff, .. } => Ok(plant(exp, c, weights(c)?, *rolloff)?.1),
+        _ => Err(err(c, "design plant", "not an `hinf` controller")),
+    }
+}
+
+fn weights(c: &Controller) -> Result<Weights, Error> {
+    match &c.kind {
+        Kind::Hinf {
+            sync,
+            alpha,
+            displacement_weight,
+            effort_weight,
+            noise_gain,
+            drift_weight,
+            absolute_acceleration_weight,
+            ground_filter,
+            ..
+        } => Ok(Weights {
+            sync: *sync,
+            alpha: *alpha,
+            displacement: *displacement_weight,
+            effort: *effort_weight,
+            noise_gain: *noise_gain,
+            drift: *drift_weight,
+            acceleration: *absolute_acceleration_weight,
+            ground: *ground_filter,
+        }),
+        _ => Err(err(c, "design", "not an `hinf` controller")),
+    }
+}
+
+fn plant(
     exp: &GeneralExperiment,
     c: &Controller,
     w: Weights,
+    rolloff: Option<Rolloff>,
+) -> Result<(Regulated, StateSpace), Error> {
+    let r = regulated(exp, c, w)?;
+    let p = r
+        .model
+        .generalised_plant(&[], &r.c1, &r.d12, &r.names)
+        .map_err(serr(c))?;
+    let p = match w.ground {
+        None => p,
+        Some(g) => p
+            .weight_inputs(0, &kanai_tajimi(g).map_err(|e| err(c, "ground filter", e))?)
+            .map_err(|e| err(c, "ground filter", e))?,
+    };
+    let p = match rolloff {
+        None => p,
+        Some(f) => rolled_off(&p, r.c1.nrows(), r.model.ncontrols(), f)
+            .map_err(|e| err(c, "effort roll-off", e))?,
+    };
+    Ok((r, p))
+}
+
+fn hinf(
+    exp: &GeneralExperiment,
+    c: &Controller,
     synthesis: Synthesis,
     rolloff: Option<Rolloff>,
 ) -> Result<(Law, DesignInfo), Error> {
+    let (r, p) = plant(exp, c, weights(c)?, rolloff)?;
     let Regulated {
         model: m,
         feedthrough,
         full,
-        c1,
-        d12,
-        names,
-    } = regulated(exp, c, w)?;
-    let p = m
-        .generalised_plant(&[], &c1, &d12, &names)
-        .map_err(serr(c))?;
+        ..
+    } = r;
     let (ny, nu) = (m.nsensors(), m.ncontrols());
-    let p = match rolloff {
-        None => p,
-        Some(r) => rolled_off(&p, c1.nrows(), nu, r).map_err(|e| err(c, "effort roll-off", e))?,
-    };
     let (k, levels) = match synthesis {
         Synthesis::Continuous => {
             let sol =
@@ -339,6 +457,18 @@ fn rolled_off(
         &eye * faer::Scale(r.ratio),
     )?;
     p.weight_outputs(nz - nu, &lead)
+}
+
+/// The Kanai-Tajimi filter from white noise to ground acceleration,
+/// `(2 z wg s + wg^2) / (s^2 + 2 z wg s + wg^2)`, strictly proper so that D11 stays 0.
+fn kanai_tajimi(g: GroundFilter) -> Result<StateSpace, plumb_lti::LtiError> {
+    let (wg, z) = (2.0 * std::f64::consts::PI * g.hz, g.damping);
+    StateSpace::new(
+        faer::mat![[0.0, 1.0], [-wg * wg, -2.0 * z * wg]],
+        faer::mat![[0.0], [1.0]],
+        faer::mat![[wg * wg, 2.0 * z * wg]],
+        Mat::zeros(1, 1),
+    )
 }
 
 /// A designed controller and how it becomes the digital one: a continuous design by ZOH, a

@@ -58,6 +58,9 @@ pub fn design(exp: &GeneralExperiment, c: &Controller) -> Result<(Law, DesignInf
             displacement: *displacement_weight,
             effort: *effort_weight,
             noise_gain: *noise_gain,
+            drift: 0.0,
+            acceleration: 0.0,
+            ground: None,
         },
     )?;
     let reduced = exp

@@ -673,10 +673,10 @@ pub fn report(exp: &GeneralExperiment, res: &GeneralResults, failures: &[String]
                 if m.devices.clipped_samples > 0 {
                     let _ = writeln!(
                         s,
-                        "**FORCE BEYOND CAPACITY**: `{}` under `{}` asks up to {:.2} times the device capacity ({} N); clipped at {} of its samples\n",
+                        "**FORCE BEYOND CAPACITY**: `{}` under `{}` asks up to {} times the device capacity ({} N); clipped at {} of its samples\n",
                         c.name,
                         exp.cases[r.case].name,
-                        m.devices.command_over_capacity,
+                        capacity_ratio(m.devices.command_over_capacity),
                         exp.capacity_n,
                         m.devices.clipped_samples
                     );
@@ -1152,5 +1152,15 @@ fn ida_section(s: &mut String, exp: &GeneralExperiment, res: &GeneralResults) {
     ));
     for f in ida_figures(exp, res) {
         let _ = writeln!(s, "![{}]({})\n\n*{}*\n", f.file, f.file, f.caption);
+    }
+}
+
+/// A command's ratio to the capacity: two decimals, or scientific where a loop that grows
+/// without bound asked for more than 10^4 times the capacity.
+fn capacity_ratio(x: f64) -> String {
+    if x < 1e4 {
+        format!("{x:.2}")
+    } else {
+        format!("{x:.2e}")
     }
 }

@@ -6,7 +6,7 @@ use faer::linalg::triangular_solve::{
 };
 use faer::{Mat, MatRef, Par};
 
-use crate::spectral::self_adjoint_eigen_qr;
+use crate::spectral::self_adjoint_eigen;
 use crate::{DenseError, Llt};
 
 /// The low modes are taken from a subspace of the M-form's modes up to this factor above the
@@ -70,7 +70,7 @@ pub fn generalized_eigen(
     let mass = Mass::new(m, par)?;
     let lk = Llt::new(k, "K", par)?;
     // M-form, in full
-    let (lam, v) = self_adjoint_eigen_qr(mass.reduced(k), par)?;
+    let (lam, v) = self_adjoint_eigen(mass.reduced(k), par)?;
     let phi_m = mass.back(v);
     let lam_max = lam[n - 1];
     if !(lam_max > 0.0 && lam_max.is_finite()) {
@@ -169,7 +169,7 @@ fn low_modes(
     let kr = crate::symmetrise(crate::mul(x.transpose(), &kx, par));
     let mr = crate::mul(x.transpose(), &mx, par);
     let lr = Llt::new(&kr, "X' K X", par)?;
-    let (mu, u) = self_adjoint_eigen_qr(reduced(lr.l(), mr.as_ref(), par), par)?;
+    let (mu, u) = self_adjoint_eigen(reduced(lr.l(), mr.as_ref(), par), par)?;
     let kept = mu
         .iter()
         .rev()

@@ -92,40 +92,20 @@ pub fn svd(a: impl AsRealMat, par: Par) -> Result<Svd, DenseError> {
 }
 
 /// Eigenvalues (non-decreasing) and, with `vectors`, orthonormal eigenvectors of the
-/// symmetric part of a real square matrix.
+/// symmetric part of a real square matrix, by the implicit QR algorithm on the tridiagonal
+/// form at every order (Golub & Van Loan, *Matrix Computations*, 4th ed., algorithm 8.3.3,
+/// backward stable). faer's default switches to divide and conquer above order 128, whose
+/// pairs on a strongly graded matrix are far from backward stable: on the ASCE 20-story
+/// benchmark frame's M-reduced stiffness (order 291) residuals of 9e-4 `||A||` and
+/// eigenvalues 1e-5 `||A||` off, against 1e-15 by QR (`tests/self_adjoint.rs` and
+/// plumb-structure's `tests/benchmark20.rs` keep both).
 fn symmetric_evd(
     a: impl AsRealMat,
     vectors: bool,
     par: Par,
 ) -> Result<(Vec<f64>, Option<Mat<f64>>), DenseError> {
-    symmetric_evd_with(
-        a,
-        vectors,
-        par,
-        <evd::SelfAdjointEvdParams as Auto<f64>>::auto(),
-    )
-}
-
-/// [`self_adjoint_eigen`] by the implicit QR algorithm on the tridiagonal form at every
-/// order (faer's default switches to divide and conquer from order 128, whose pairs on a
-/// strongly graded matrix, as a frame's M-reduced stiffness, can be far from backward stable:
-/// residuals of 1e-3 `||A||` on the ASCE 20-story benchmark's, against 3e-14 by QR).
-pub(crate) fn self_adjoint_eigen_qr(
-    a: impl AsRealMat,
-    par: Par,
-) -> Result<(Vec<f64>, Mat<f64>), DenseError> {
     let mut params = <evd::SelfAdjointEvdParams as Auto<f64>>::auto();
     params.recursion_threshold = usize::MAX;
-    let (d, u) = symmetric_evd_with(a, true, par, params)?;
-    Ok((d, u.unwrap_or_else(|| Mat::zeros(0, 0))))
-}
-
-fn symmetric_evd_with(
-    a: impl AsRealMat,
-    vectors: bool,
-    par: Par,
-    params: evd::SelfAdjointEvdParams,
-) -> Result<(Vec<f64>, Option<Mat<f64>>), DenseError> {
     let s = symmetrise(a);
     let n = s.nrows();
     let mut u = vectors.then(|| Mat::zeros(n, n));
@@ -151,7 +131,8 @@ fn symmetric_evd_with(
 }
 
 /// Eigenvalues (non-decreasing) and orthonormal eigenvectors (columns, in the same order) of
-/// the symmetric part of a real square matrix.
+/// the symmetric part of a real square matrix, by the tridiagonal QR algorithm at every order
+/// (faer's divide and conquer is not backward stable on graded matrices: see `symmetric_evd`).
 pub fn self_adjoint_eigen(a: impl AsRealMat, par: Par) -> Result<(Vec<f64>, Mat<f64>), DenseError> {
     let (d, u) = symmetric_evd(a, true, par)?;
     Ok((d, u.unwrap_or_else(|| Mat::zeros(0, 0))))

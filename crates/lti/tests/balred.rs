@@ -297,3 +297,86 @@ fn matches_matlab_balred_with_its_signs() {
         assert!((r.d[(0, 0)] - d).abs() < tb, "{method:?} D {:?}", r.d);
     }
 }
+
+/// A 150-state lightly damped structure in modal coordinates (75 modes, 0.5 to 50 rad/s, 1 %
+/// damping, 2 inputs and 2 outputs), hidden by a random well-conditioned similarity.
+fn lightly_damped(r: &mut ChaCha8Rng) -> StateSpace {
+    let modes = 75;
+    let n = 2 * modes;
+    let mut a = Mat::<f64>::zeros(n, n);
+    for k in 0..modes {
+        let w = 0.5 * 100f64.powf(k as f64 / (modes - 1) as f64);
+        a[(2 * k, 2 * k + 1)] = 1.0;
+        a[(2 * k + 1, 2 * k)] = -w * w;
+        a[(2 * k + 1, 2 * k + 1)] = -2.0 * 0.01 * w;
+    }
+    let b = random_mat(r, n, 2);
+    let c = random_mat(r, 2, n);
+    let t = &Mat::<f64>::identity(n, n) + &(random_mat(r, n, n) * faer::Scale(0.5 / n as f64));
+    let tinv = from_na(&to_na(&t).try_inverse().unwrap());
+    StateSpace::new(&(&tinv * &a) * &t, &tinv * &b, &c * &t, Mat::zeros(2, 2)).unwrap()
+}
+
+/// Largest `||P v - lambda v|| / (||P|| ||v||)`, largest `|U'U - I|` entry and largest
+/// eigenvalue distance from nalgebra's over `||P||` of `plumb_dense::self_adjoint_eigen` on P.
+fn symmetric_eigen_accuracy(p: &Mat<f64>) -> (f64, f64, f64) {
+    let n = p.nrows();
+    let (lam, u) = plumb_dense::self_adjoint_eigen(p, plumb_dense::Par::Seq).unwrap();
+    let (pn, un) = (to_na(p), to_na(&u));
+    let pn = 0.5 * (&pn + pn.transpose());
+    let mut oracle: Vec<f64> = nalgebra::SymmetricEigen::new(pn.clone())
+        .eigenvalues
+        .iter()
+        .copied()
+        .collect();
+    oracle.sort_by(f64::total_cmp);
+    let norm = oracle[0].abs().max(oracle[n - 1].abs());
+    let pu = &pn * &un;
+    let residual = (0..n)
+        .map(|j| (pu.column(j) - un.column(j) * lam[j]).norm() / (norm * un.column(j).norm()))
+        .fold(0.0, f64::max);
+    let orth = (un.transpose() * &un - DMatrix::<f64>::identity(n, n)).amax();
+    let eig = lam
+        .iter()
+        .zip(&oracle)
+        .map(|(x, y)| (x - y).abs() / norm)
+        .fold(0.0, f64::max);
+    (residual, orth, eig)
+}
+
+/// The Gramians balanced truncation factors (graded: eigenvalues over 16 decades) at 150
+/// states: their symmetric eigendecompositions backward stable to `2 n eps`, and the Hankel
+/// singular values above `1e-6 sigma_1` against nalgebra's `sqrt(eig(P Q))`.
+#[test]
+fn gramian_eigendecompositions_of_a_lightly_damped_150_state_system() {
+    let g = lightly_damped(&mut rng(150));
+    let n = g.nstates();
+    let bbt = &g.b * g.b.transpose();
+    let ctc = g.c.transpose() * &g.c;
+    let p = plumb_riccati::lyap(g.a.as_ref(), bbt.as_ref()).unwrap();
+    let q = plumb_riccati::lyap(g.a.transpose(), ctc.as_ref()).unwrap();
+    let tol = 2.0 * n as f64 * f64::EPSILON;
+    for (name, x) in [("P", &p), ("Q", &q)] {
+        let (residual, orth, eig) = symmetric_eigen_accuracy(x);
+        println!("Gramian {name} (n = {n}): residual {residual:.2e}, |U'U - I| {orth:.2e}, eigenvalues {eig:.2e} of ||{name}||");
+        assert!(residual < tol, "{name}: residual {residual:e}");
+        assert!(orth < tol, "{name}: |U'U - I| {orth:e}");
+        assert!(eig < tol, "{name}: eigenvalues {eig:e}");
+    }
+    let ours = g.hsvd().unwrap().values;
+    let pq = to_na(&p) * to_na(&q);
+    let mut want: Vec<f64> = pq
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| z.re.max(0.0).sqrt())
+        .collect();
+    want.sort_by(|x, y| y.total_cmp(x));
+    let worst = ours
+        .iter()
+        .zip(&want)
+        .take_while(|(_, w)| **w > 1e-6 * want[0])
+        .map(|(o, w)| (o / w - 1.0).abs())
+        .fold(0.0, f64::max);
+    println!("Hankel singular values above 1e-6 sigma_1: within {worst:.2e} of nalgebra's");
+    assert!(worst < 1e-8, "{worst:e}");
+}

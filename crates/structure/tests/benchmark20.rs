@@ -133,3 +133,54 @@ fn check_modes(
     let orth = (p.transpose() * &mp - DMatrix::<f64>::identity(n, n)).amax();
     [worst, res_k, res_m, orth]
 }
+
+/// The benchmark frame's M-reduced stiffness `L^-1 K L^-T` (M = L L', order 291, spectrum over
+/// 11 decades from the light rotational masses): the symmetric eigensolver that
+/// `ModeSolver::MassReduced` and every other `self_adjoint_eigen` caller uses must be backward
+/// stable on it (scale-free residuals and orthogonality at rounding) and its eigenvalues must
+/// match nalgebra's symmetric QR to rounding of `||A||`.
+#[test]
+fn mass_reduced_frame_stiffness_eigenpairs_are_backward_stable() {
+    use nalgebra::{DMatrix, SymmetricEigen};
+    let b = benchmark20_building().unwrap();
+    let n = b.ndof();
+    let na = |a: &faer::Mat<f64>| DMatrix::from_fn(n, n, |i, j| a[(i, j)]);
+    let l = na(b.mass()).cholesky().unwrap().l();
+    let x = l.solve_lower_triangular(&na(b.stiffness())).unwrap();
+    let y = l.solve_lower_triangular(&x.transpose()).unwrap();
+    let a = 0.5 * (&y + y.transpose());
+    let af = faer::Mat::from_fn(n, n, |i, j| a[(i, j)]);
+    let (lam, u) = plumb_dense::self_adjoint_eigen(&af, plumb_dense::Par::Seq).unwrap();
+    let only = plumb_dense::self_adjoint_eigenvalues(&af, plumb_dense::Par::Seq).unwrap();
+    let mut oracle: Vec<f64> = SymmetricEigen::new(a.clone())
+        .eigenvalues
+        .iter()
+        .copied()
+        .collect();
+    oracle.sort_by(f64::total_cmp);
+    let norm = oracle[n - 1].abs().max(oracle[0].abs());
+    let un = na(&u);
+    let au = &a * &un;
+    let residual = (0..n)
+        .map(|j| (au.column(j) - un.column(j) * lam[j]).norm() / (norm * un.column(j).norm()))
+        .fold(0.0, f64::max);
+    let orth = (un.transpose() * &un - DMatrix::<f64>::identity(n, n)).amax();
+    let diff = |l: &[f64]| {
+        l.iter()
+            .zip(&oracle)
+            .map(|(p, q)| (p - q).abs() / norm)
+            .fold(0.0, f64::max)
+    };
+    let (eig, eig_only) = (diff(&lam), diff(&only));
+    println!(
+        "frame M-reduced stiffness (n = {n}): residual {residual:.2e}, |U'U - I| {orth:.2e}, eigenvalues {eig:.2e} (values only {eig_only:.2e}) of ||A||"
+    );
+    // 2 n eps (faer's divide and conquer gave a residual of 9e-4 and eigenvalues 1e-5 off)
+    let tol = 2.0 * n as f64 * f64::EPSILON;
+    assert!(residual < tol, "residual {residual:e}");
+    assert!(orth < tol, "|U'U - I| {orth:e}");
+    assert!(
+        eig < tol && eig_only < tol,
+        "eigenvalues {eig:e}, {eig_only:e}"
+    );
+}

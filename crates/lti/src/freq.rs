@@ -20,6 +20,12 @@
 //! 1e8-1e10 rad/s: 1.0e-7 -> 4.8e-14 against nalgebra's LU). A cheaper rule that refines
 //! only such loops was tried (balanced A's row norms spanning 1e6) and missed that test loop,
 //! whose balanced rows span 1e5.
+//!
+//! Backward stable still means off by `cond eps`, 6e-7 on an ill-conditioned 12-state loop;
+//! [`FrequencyResponse::eval_s_accurate`] refines with residuals in twice the working precision
+//! for a value that must be attained to working precision (`freq::accurate`).
+
+mod accurate;
 
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::solve_upper_triangular_in_place;

@@ -26,11 +26,29 @@ pub enum RecordError {
         text: String,
     },
     /// The units could not be recognised (AT2 units line, or no units given for a text file).
-    #[error("{path}, line {line}: unknown units {text:?} (expected g, m/s^2 or cm/s^2)")]
+    #[error("{path}, line {line}: unknown units {text:?} (expected g, gal, or m, cm, mm, in or ft per s^2: m/s^2, m/s2, m_s2, mps2, cm/s2, in/s2, ...)")]
     UnknownUnits {
         path: PathBuf,
         line: usize,
         text: String,
+    },
+    /// A text file's header line that does not describe its columns: more or fewer names
+    /// than columns, the time column not in seconds, the columns the wrong way round.
+    #[error("{path}, line {line}: header {text:?}: {what}")]
+    BadHeader {
+        path: PathBuf,
+        line: usize,
+        text: String,
+        what: String,
+    },
+    /// Units given for a file whose header names other units.
+    #[error("{path}, line {line}: the header {text:?} names the acceleration in {named}, but {given} was given")]
+    UnitsMismatch {
+        path: PathBuf,
+        line: usize,
+        text: String,
+        given: crate::record::Units,
+        named: crate::record::Units,
     },
     /// The file ended before all the declared values were read.
     #[error("{path}, line {line}: data truncated: the header declares {expected} values, the file ends after {found}")]

@@ -20,7 +20,8 @@ pub struct ReadOptions {
     /// (default none).
     pub dt: Option<f64>,
     /// Units of the values on file. `None`: from the AT2 units line, or from a text file's header
-    /// (`acc (g)`, `a [m/s^2]`, ...); an error if the header names none.
+    /// (`acc (g)`, `a [m/s^2]`, `time_s,accel_m_s2`, ...); an error if the header names none.
+    /// Given, they must agree with the units a header names.
     pub units: Option<Units>,
     /// Name of the record; default: the file stem.
     pub name: Option<String>,
@@ -106,7 +107,8 @@ impl Record {
 
     /// Reads a plain-text record: one column of accelerations at step `dt`, or two columns
     /// (time s, acceleration); separators commas, semicolons, tabs or spaces; one optional header
-    /// line; `#` starts a comment. Two-column files give their own step (which must be uniform
+    /// line, checked against the columns where it names them (see `RecordError::BadHeader`);
+    /// `#` starts a comment. Two-column files give their own step (which must be uniform
     /// and increasing, and agree with `dt` if given); times are re-referenced to the first one.
     pub fn read_text(
         path: impl AsRef<Path>,
@@ -117,6 +119,40 @@ impl Record {
         let text = file_text(path)?;
         let mut r = parse_text(&text, path, dt, Some(units))?;
         r.name = stem(path);
+        r.source = Some(path.to_path_buf());
+        Ok(r)
+    }
+
+    /// Reads a two-column text record (time s, acceleration; header and units as
+    /// [`Record::read_with`]) as the points of its piecewise-linear interpolant: times strictly
+    /// increasing at any spacing, as the ASCE benchmark's records are written (Simulink's From
+    /// File block interpolates between their rows; `records/benchmark20/`). Returns the times
+    /// as written and the accelerations in m/s^2; [`Record::from_points`] samples them.
+    pub fn read_points(
+        path: impl AsRef<Path>,
+        units: Option<Units>,
+    ) -> Result<(Vec<f64>, Vec<f64>), RecordError> {
+        let path = path.as_ref();
+        parse_points(&file_text(path)?, path, units)
+    }
+
+    /// [`Record::read_points`] sampled at `dt` from t = 0 to the record's end: its last point,
+    /// or the first zero after its last non-zero value when it ends with zero rows (padding,
+    /// such as the benchmark records' row at 600 s: the interpolant is zero from there).
+    /// Named by the file stem.
+    pub fn read_points_at(
+        path: impl AsRef<Path>,
+        units: Option<Units>,
+        dt: f64,
+    ) -> Result<Record, RecordError> {
+        let path = path.as_ref();
+        let (t, a) = Record::read_points(path, units)?;
+        let end = match a.iter().rposition(|v| *v != 0.0) {
+            Some(i) if i + 1 < a.len() => i + 1,
+            Some(_) => a.len() - 1,
+            None => 0,
+        };
+        let mut r = Record::from_points(stem(path), &t[..=end], &a[..=end], dt, t[end])?;
         r.source = Some(path.to_path_buf());
         Ok(r)
     }
@@ -431,41 +467,131 @@ fn parse_at2(text: &str, path: &Path, units: Option<Units>) -> Result<Record, Re
     })
 }
 
-/// Units named in a column header: `acc (g)`, `a [m/s^2]`, `accel_cm/s2`, `gal`.
-fn header_units(header: &str) -> Option<Units> {
-    // bracketed first
-    for (open, close) in [('(', ')'), ('[', ']'), ('{', '}')] {
-        let mut rest = header;
-        while let Some(i) = rest.find(open) {
-            let after = &rest[i + 1..];
-            if let Some(j) = after.find(close) {
-                if let Some(u) = Units::parse(&after[..j]) {
-                    return Some(u);
-                }
-                rest = &after[j + 1..];
-            } else {
-                break;
+/// The column names of a header line: split at its commas, semicolons or tabs where it has
+/// any (`true` with them), else at spaces, a bracketed unit (`acc (g)`) kept with its name.
+fn header_columns(header: &str) -> (Vec<String>, bool) {
+    if header.contains([',', ';', '\t']) {
+        let names = header
+            .split([',', ';', '\t'])
+            .map(|c| c.trim().to_string())
+            .collect();
+        return (names, true);
+    }
+    let mut names: Vec<String> = Vec::new();
+    for token in header.split_whitespace() {
+        match names.last_mut() {
+            Some(last) if token.starts_with(['(', '[', '{']) => {
+                last.push(' ');
+                last.push_str(token);
             }
+            _ => names.push(token.to_string()),
         }
     }
-    header
-        .split(|c: char| c.is_whitespace() || ",;_".contains(c))
-        .filter(|t| !t.is_empty())
-        .find_map(Units::parse)
+    (names, false)
 }
 
-fn parse_text(
-    text: &str,
-    path: &Path,
-    dt: Option<f64>,
-    units: Option<Units>,
-) -> Result<Record, RecordError> {
-    let p = || -> PathBuf { path.to_path_buf() };
-    if let Some(d) = dt {
-        if !(d > 0.0 && d.is_finite()) {
-            return Err(invalid(&stem(path), "dt", d, "must be positive and finite"));
+/// The unit a column's name gives: in brackets (`a [m/s^2]`, `acc (g)`, `t {s}`), else the
+/// whole name (`g`) or its tail after a `_` or a space (`accel_m_s2`, `acc_g`, `a m/s2`),
+/// `parse` being [`Units::parse`] or the time column's [`time_unit`].
+fn column_unit<T>(name: &str, parse: impl Fn(&str) -> Option<T>) -> Option<T> {
+    for (open, close) in [('(', ')'), ('[', ']'), ('{', '}')] {
+        let mut rest = name;
+        while let Some(i) = rest.find(open) {
+            let after = &rest[i + 1..];
+            let Some(j) = after.find(close) else { break };
+            if let Some(u) = parse(&after[..j]) {
+                return Some(u);
+            }
+            rest = &after[j + 1..];
         }
     }
+    std::iter::once(name)
+        .chain(
+            name.char_indices()
+                .filter(|(_, c)| *c == '_' || c.is_whitespace())
+                .map(|(i, _)| &name[i + 1..]),
+        )
+        .find_map(parse)
+}
+
+/// A time unit as a column name writes it: `Ok(())` for seconds (`s`, `sec`, `secs`,
+/// `second`, `seconds`), `Err(name)` for another one.
+fn time_unit(text: &str) -> Option<Result<(), String>> {
+    let t = text.trim().to_ascii_lowercase();
+    match t.as_str() {
+        "s" | "sec" | "secs" | "second" | "seconds" => Some(Ok(())),
+        "ms" | "msec" | "millisecond" | "milliseconds" | "min" | "minute" | "minutes" | "h"
+        | "hr" | "hour" | "hours" => Some(Err(t)),
+        _ => None,
+    }
+}
+
+/// Units named anywhere in a header that is not one name per column (a title line): in
+/// brackets or at its end first, then any word.
+fn title_units(header: &str) -> Option<Units> {
+    column_unit(header, Units::parse).or_else(|| {
+        header
+            .split(|c: char| c.is_whitespace() || ",;_".contains(c))
+            .filter(|t| !t.is_empty())
+            .find_map(Units::parse)
+    })
+}
+
+/// What a text file's header says of its `ncols` columns: the acceleration's units where it
+/// names them. A header with one name per column (by its separators, or by its words when
+/// their count is the data's) is checked: the count, the time column in seconds and not
+/// named in acceleration units (the columns the wrong way round); any other header is a title,
+/// searched for units.
+fn header_units(
+    header: &str,
+    line: usize,
+    ncols: usize,
+    path: &Path,
+) -> Result<Option<Units>, RecordError> {
+    let bad = |what: String| RecordError::BadHeader {
+        path: path.to_path_buf(),
+        line,
+        text: header.to_string(),
+        what,
+    };
+    let (names, separated) = header_columns(header);
+    if names.len() != ncols {
+        if separated {
+            return Err(bad(format!(
+                "{} column names for {ncols} data column{}: a record has one column (acceleration) or two (time, acceleration)",
+                names.len(),
+                if ncols == 1 { "" } else { "s" }
+            )));
+        }
+        return Ok(title_units(header));
+    }
+    if let [time, _] = names.as_slice() {
+        if let Some(u) = column_unit(time, Units::parse) {
+            return Err(bad(format!(
+                "the first column `{time}` is in {u}: the first column is the time (s), the second the acceleration"
+            )));
+        }
+        if let Some(Err(u)) = column_unit(time, time_unit) {
+            return Err(bad(format!(
+                "the time column `{time}` is in {u}: plumb reads the time in seconds"
+            )));
+        }
+    }
+    let accel = names.last().map_or("", String::as_str);
+    Ok(column_unit(accel, Units::parse))
+}
+
+/// A text record's data rows `(line, column 1, column 2)` (column 2 is 0 in a one-column
+/// file), their number of columns, and the factor of its units to m/s^2 (given, or from the
+/// header).
+struct Columns {
+    rows: Vec<(usize, f64, f64)>,
+    ncols: usize,
+    scale: f64,
+}
+
+fn columns(text: &str, path: &Path, units: Option<Units>) -> Result<Columns, RecordError> {
+    let p = || -> PathBuf { path.to_path_buf() };
     let mut header: Option<(usize, String)> = None;
     let mut ncols = 0usize;
     let mut rows: Vec<(usize, f64, f64)> = Vec::new(); // (line, col0, col1)
@@ -536,14 +662,34 @@ fn parse_text(
     if rows.is_empty() {
         return Err(RecordError::Empty { path: p() });
     }
-    let units = match units {
-        Some(u) => u,
-        None => match &header {
-            Some((line, h)) => header_units(h).ok_or_else(|| RecordError::UnknownUnits {
+    let named = match &header {
+        Some((line, h)) => header_units(h, *line, ncols, path)?,
+        None => None,
+    };
+    let units = match (units, named, &header) {
+        (Some(given), Some(named), Some((line, h))) if given != named => {
+            return Err(RecordError::UnitsMismatch {
                 path: p(),
                 line: *line,
                 text: h.clone(),
-            })?,
+                given,
+                named,
+            })
+        }
+        (Some(u), _, _) | (None, Some(u), _) => u,
+        (None, None, header) => match header {
+            Some((line, h)) => {
+                let (names, _) = header_columns(h);
+                return Err(RecordError::UnknownUnits {
+                    path: p(),
+                    line: *line,
+                    text: names
+                        .last()
+                        .filter(|_| names.len() == ncols)
+                        .unwrap_or(h)
+                        .clone(),
+                });
+            }
             None => {
                 return Err(RecordError::UnknownUnits {
                     path: p(),
@@ -553,7 +699,63 @@ fn parse_text(
             }
         },
     };
-    let scale = units.to_mps2();
+    Ok(Columns {
+        rows,
+        ncols,
+        scale: units.to_mps2(),
+    })
+}
+
+/// Times strictly increasing, else the line of the first that is not.
+fn increasing(rows: &[(usize, f64, f64)], path: &Path) -> Result<(), RecordError> {
+    match rows.windows(2).find(|w| w[1].1 <= w[0].1) {
+        Some(w) => Err(RecordError::NonIncreasingTime {
+            path: path.to_path_buf(),
+            line: w[1].0,
+            previous: w[0].1,
+            time: w[1].1,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// A two-column text record's points: times as written, accelerations in m/s^2.
+fn parse_points(
+    text: &str,
+    path: &Path,
+    units: Option<Units>,
+) -> Result<(Vec<f64>, Vec<f64>), RecordError> {
+    let Columns { rows, ncols, scale } = columns(text, path, units)?;
+    if ncols != 2 {
+        return Err(RecordError::ColumnCount {
+            path: path.to_path_buf(),
+            line: rows[0].0,
+            expected: 2,
+            found: ncols,
+        });
+    }
+    increasing(&rows, path)?;
+    let t = rows.iter().map(|r| r.1).collect();
+    let a = rows
+        .iter()
+        .map(|r| in_mps2(r.2, scale, path, r.0, &r.2.to_string()))
+        .collect::<Result<_, _>>()?;
+    Ok((t, a))
+}
+
+fn parse_text(
+    text: &str,
+    path: &Path,
+    dt: Option<f64>,
+    units: Option<Units>,
+) -> Result<Record, RecordError> {
+    let p = || -> PathBuf { path.to_path_buf() };
+    if let Some(d) = dt {
+        if !(d > 0.0 && d.is_finite()) {
+            return Err(invalid(&stem(path), "dt", d, "must be positive and finite"));
+        }
+    }
+    let Columns { rows, ncols, scale } = columns(text, path, units)?;
     if ncols == 1 {
         let dt = dt.ok_or_else(|| RecordError::MissingDt { path: p() })?;
         return Ok(Record {
@@ -567,32 +769,34 @@ fn parse_text(
         });
     }
     // two columns: time, acceleration
-    for w in rows.windows(2) {
-        if w[1].1 <= w[0].1 {
-            return Err(RecordError::NonIncreasingTime {
-                path: p(),
-                line: w[1].0,
-                previous: w[0].1,
-                time: w[1].1,
-            });
-        }
-    }
+    increasing(&rows, path)?;
     let n = rows.len();
     let t0 = rows[0].1;
     let file_dt = if n >= 2 {
         let d = (rows[n - 1].1 - t0) / (n - 1) as f64;
         // grid check: every stamp within 1e-3 of a step of t0 + k dt
-        for (k, r) in rows.iter().enumerate() {
-            let expected = t0 + k as f64 * d;
-            if (r.1 - expected).abs() > 1e-3 * d {
-                return Err(RecordError::NonUniformTime {
-                    path: p(),
-                    line: r.0,
-                    time: r.1,
-                    expected,
-                    dt: d,
-                });
-            }
+        if let Some(k) = rows
+            .iter()
+            .enumerate()
+            .position(|(k, r)| (r.1 - (t0 + k as f64 * d)).abs() > 1e-3 * d)
+        {
+            // named at the first step unlike the first one (a gap, or padding such as the
+            // benchmark records' row at 600 s), else where the stamps drift off the mean grid
+            let d1 = rows[1].1 - t0;
+            let (k, expected, dt) = match (1..n).find(|&j| {
+                let step = rows[j].1 - rows[j - 1].1;
+                (step - d1).abs() > 1e-3 * d1
+            }) {
+                Some(j) => (j, rows[j - 1].1 + d1, d1),
+                None => (k, t0 + k as f64 * d, d),
+            };
+            return Err(RecordError::NonUniformTime {
+                path: p(),
+                line: rows[k].0,
+                time: rows[k].1,
+                expected,
+                dt,
+            });
         }
         // snap 0.0200000000000001 to 0.02 (relative 1e-9)
         let snapped = (d * 1e9).round() / 1e9;

@@ -18,7 +18,28 @@ pub enum Units {
     Mps2,
     /// cm/s^2 (gal).
     Cmps2,
+    /// mm/s^2.
+    Mmps2,
+    /// in/s^2 (the international inch, 0.0254 m).
+    Inps2,
+    /// ft/s^2 (the international foot, 0.3048 m).
+    Ftps2,
 }
+
+/// The lengths an acceleration unit can be written in, longest name first (`mm` before `m`),
+/// with their size in metres (the inch and foot as defined in 1959: 0.0254 m, 0.3048 m).
+const LENGTHS: [(&str, Units); 6] = [
+    ("inch", Units::Inps2),
+    ("mm", Units::Mmps2),
+    ("cm", Units::Cmps2),
+    ("in", Units::Inps2),
+    ("ft", Units::Ftps2),
+    ("m", Units::Mps2),
+];
+
+/// "per second squared" as written after a length: `/s2` (from `/s^2`, `/sec^2`, `_s2`),
+/// `/s/s`, `ps2` (`mps2`), `s-2` (`m s^-2`, `m.s-2`, `m*s^-2`).
+const PER_SECOND_SQUARED: [&str; 6] = ["/s2", "/s/s", "ps2", "s-2", ".s-2", "*s-2"];
 
 impl Units {
     /// The factor that converts a value in these units to m/s^2.
@@ -27,27 +48,38 @@ impl Units {
             Units::G => G,
             Units::Mps2 => 1.0,
             Units::Cmps2 => 0.01,
+            Units::Mmps2 => 0.001,
+            Units::Inps2 => 0.0254,
+            Units::Ftps2 => 0.3048,
         }
     }
 
-    /// Parses a unit name as written in configuration files: `g`, `m/s^2` (`m/s2`, `mps2`,
-    /// `m/s/s`), `cm/s^2` (`cm/s2`, `cmps2`, `gal`). Case-insensitive.
+    /// Parses a unit name as written in configuration files and column headers: `g`, `gal`,
+    /// or a length (`m`, `cm`, `mm`, `in`, `ft`) per second squared written in any of the
+    /// common ways: `m/s^2`, `m/s2`, `m/s/s`, `m/sec^2`, `m/s**2`, `m/s²`, `mps2`, `m_s2` (a
+    /// column name's `_` for `/`), `m s^-2`, `m.s-2`. Case-insensitive; spaces ignored.
     pub fn parse(text: &str) -> Option<Units> {
         let t: String = text
             .trim()
-            .to_ascii_lowercase()
+            .to_lowercase()
             .chars()
             .filter(|c| !c.is_whitespace())
+            .map(|c| if c == '_' { '/' } else { c })
             .collect();
+        let t = t
+            .replace('\u{b2}', "2")
+            .replace("**", "")
+            .replace('^', "")
+            .replace("sec", "s");
         match t.as_str() {
-            "g" => Some(Units::G),
-            "m/s^2" | "m/s2" | "mps2" | "m/s/s" | "m/sec^2" | "m/sec2" | "m/sec/sec" | "m/s**2" => {
-                Some(Units::Mps2)
-            }
-            "cm/s^2" | "cm/s2" | "cmps2" | "cm/s/s" | "cm/sec^2" | "cm/sec2" | "cm/sec/sec"
-            | "cm/s**2" | "gal" => Some(Units::Cmps2),
-            _ => None,
+            "g" => return Some(Units::G),
+            "gal" => return Some(Units::Cmps2),
+            _ => {}
         }
+        LENGTHS.iter().find_map(|&(length, units)| {
+            let rest = t.strip_prefix(length)?;
+            PER_SECOND_SQUARED.contains(&rest).then_some(units)
+        })
     }
 }
 
@@ -57,6 +89,9 @@ impl std::fmt::Display for Units {
             Units::G => "g",
             Units::Mps2 => "m/s^2",
             Units::Cmps2 => "cm/s^2",
+            Units::Mmps2 => "mm/s^2",
+            Units::Inps2 => "in/s^2",
+            Units::Ftps2 => "ft/s^2",
         })
     }
 }

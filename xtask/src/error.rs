@@ -69,9 +69,9 @@ pub enum Error {
     /// Drawing a figure failed.
     #[error("{0}")]
     Plot(#[from] PlotError),
-    /// A general-building experiment (a `[building]` table) given to sharding or Slurm, which
-    /// split only the shear-building experiment's units.
-    #[error("{}: a `[building]` experiment (general building) cannot be sharded yet: `--shard` (and a Slurm array's SLURM_ARRAY_TASK_ID) and `plumb slurm` take shear-building experiments (`[structure]`) only\n  hint: run it whole, `plumb experiment {}` (inside a Slurm array task: `--shard none`)", file.display(), file.display())]
+    /// A general-building experiment (a `[building]` table) without `[ida]` given to sharding
+    /// or Slurm: its shardable units are the IDA's.
+    #[error("{}: a `[building]` experiment (general building) without `[ida]` cannot be sharded: `--shard` (and a Slurm array's SLURM_ARRAY_TASK_ID) and `plumb slurm` split a general building's IDA units, and this experiment has none\n  hint: run it whole, `plumb experiment {}` (inside a Slurm array task: `--shard none`)", file.display(), file.display())]
     GeneralNotShardable { file: PathBuf },
     /// A shard cannot be run or shards cannot be merged (what is missing, doubled or
     /// mismatched).

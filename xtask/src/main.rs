@@ -189,8 +189,8 @@ fn shard(
     let start = std::time::Instant::now();
     let dir = match out {
         Some(d) => d,
-        None => match xtask::shard::load_with(config, &opts.load_options()) {
-            Ok((exp, _)) => xtask::shard::default_dir(&exp.name),
+        None => match xtask::shard::plan(config, &opts.load_options()) {
+            Ok(p) => xtask::shard::default_dir(&p.name),
             Err(e) => return fail(e),
         },
     };
@@ -320,12 +320,12 @@ fn main() -> ExitCode {
                 force,
                 allow_large,
             };
-            match xtask::shard::merge(&shards, out.as_deref(), &opts) {
+            match xtask::shard::merge_any(&shards, out.as_deref(), &opts) {
                 Ok(done) => {
                     if !quiet {
-                        let _ = writeln!(std::io::stdout().lock(), "{}", done.screen_summary);
+                        let _ = writeln!(std::io::stdout().lock(), "{}", done.screen_summary());
                     }
-                    exit(!done.summary.failures.is_empty())
+                    exit(done.failed())
                 }
                 Err(e) => fail(e),
             }

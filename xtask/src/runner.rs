@@ -574,13 +574,24 @@ pub fn run_general(path: &Path, opts: &RunOptions) -> Result<GeneralCompleted, E
     crate::out_dir::check(&dest, std::slice::from_ref(&exp.source), opts.force)
         .map_err(output::OutputError::from)?;
     let res = crate::general::run(&exp)?;
-    let stage = Staging::new(&dest)?;
-    output::general::write(&stage, &exp, &res)?;
+    write_general(&exp, &res, &dest, start)
+}
+
+/// Writes a general-building experiment's outputs into `dest` (checked by the caller),
+/// atomically, and the lines for the terminal (`start`: when the run began).
+pub fn write_general(
+    exp: &crate::general::GeneralExperiment,
+    res: &crate::general::GeneralResults,
+    dest: &Path,
+    start: Instant,
+) -> Result<GeneralCompleted, Error> {
+    let stage = Staging::new(dest)?;
+    output::general::write(&stage, exp, res)?;
     let out_dir = stage.commit()?;
     let seconds = start.elapsed().as_secs_f64();
     let failed = res.designs.iter().any(|d| d.failure.is_some())
         || res.runs.iter().any(|r| r.result.is_err());
-    let report = output::general::report(&exp, &res, &output::general::failures(&exp, &res));
+    let report = output::general::report(exp, res, &output::general::failures(exp, res));
     // the verdicts (the bold lines at the top of the report, before its first section), the
     // warnings and where the results are
     let verdicts: Vec<&str> = report

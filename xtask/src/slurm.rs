@@ -306,13 +306,14 @@ pub fn write_scripts(
     o: &SlurmOptions,
 ) -> Result<(Scripts, usize), Error> {
     check_options(o)?;
-    let (exp, _) = crate::shard::load_with(
+    // a shear-building experiment's units, or a general one's IDA units
+    let exp = crate::shard::plan(
         config,
         &crate::config::LoadOptions {
             allow_large: o.allow_large,
         },
     )?;
-    let units = crate::units::all(&exp).len();
+    let units = exp.units;
     let cwd = std::env::current_dir().map_err(io(Path::new(".")))?;
     let given = o
         .out

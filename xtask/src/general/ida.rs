@@ -33,7 +33,7 @@ const CLIP_MARGIN: f64 = 1e-9;
 const BOUND_MARGIN: f64 = 0.5;
 
 /// The motions of the suite at the run step, with their intensities (g).
-fn motions(ida: &Ida) -> Result<Vec<(Record, f64)>, Error> {
+pub fn motions(ida: &Ida) -> Result<Vec<(Record, f64)>, Error> {
     (0..ida.suite.len())
         .map(|m| {
             let r = crate::ida::motion(ida, m)?;
@@ -137,10 +137,114 @@ fn stable(d: &DesignOutcome) -> bool {
         .is_none_or(|i| i.full_loop_stable && i.integrator_loop_stable)
 }
 
+/// The units of the experiment's IDA, in order (the shear path's [`IdaUnit`]s on the nominal
+/// building): per motion one unit of every intensity on a building without hinges (one run
+/// scaled), one unit per intensity on a frame with hinges (each simulated). Every IDA
+/// controller is analysed in each unit.
+pub fn units(exp: &GeneralExperiment) -> Vec<IdaUnit> {
+    let Some(ida) = &exp.ida else {
+        return Vec::new();
+    };
+    let ni = ida.intensities_g.len();
+    (0..ida.suite.len())
+        .flat_map(|motion| {
+            let intensities: Vec<Option<usize>> = if exp.plastic.is_some() {
+                (0..ni).map(Some).collect()
+            } else {
+                vec![None]
+            };
+            intensities.into_iter().map(move |intensity| IdaUnit {
+                building: None,
+                motion,
+                intensity,
+            })
+        })
+        .collect()
+}
+
+/// The outcomes of `units` (of [`units`]), in parallel over every (unit, controller): each
+/// analysed controller (its design finished) under the unit's motion at its intensities;
+/// `None` for a controller whose loop is unstable (not run). `motions` are [`motions`].
+pub fn compute(
+    exp: &GeneralExperiment,
+    designs: &[DesignOutcome],
+    motions: &[(Record, f64)],
+    units: &[IdaUnit],
+) -> Result<Vec<IdaOutcome>, Error> {
+    let Some(ida) = &exp.ida else {
+        return Ok(Vec::new());
+    };
+    let ni = ida.intensities_g.len();
+    let levels: Vec<Vec<usize>> = units
+        .iter()
+        .map(|u| u.intensity.map_or_else(|| (0..ni).collect(), |j| vec![j]))
+        .collect();
+    if let Some(u) = units.iter().find(|u| u.motion >= motions.len()) {
+        return Err(Error::NotAvailable {
+            what: format!("IDA motion {} of a suite of {}", u.motion, motions.len()),
+        });
+    }
+    let analysed: Vec<usize> = ida
+        .controllers
+        .iter()
+        .copied()
+        .filter(|&c| designs[c].failure.is_none())
+        .collect();
+    let tasks: Vec<(usize, usize)> = (0..units.len())
+        .flat_map(|k| {
+            analysed
+                .iter()
+                .filter(|&&c| stable(&designs[c]))
+                .map(move |&c| (k, c))
+        })
+        .collect();
+    let points: Vec<Vec<IdaPoint>> = tasks
+        .par_iter()
+        .map(|&(k, c)| {
+            let (rec, im) = &motions[units[k].motion];
+            analyses(exp, ida, designs, c, rec, *im, &levels[k])
+        })
+        .collect();
+    let mut points: std::collections::BTreeMap<(usize, usize), Vec<IdaPoint>> =
+        tasks.into_iter().zip(points).collect();
+    Ok(units
+        .iter()
+        .enumerate()
+        .map(|(k, u)| {
+            let (rec, im) = &motions[u.motion];
+            let drift_ratios = analysed
+                .iter()
+                .map(|&c| (c, points.remove(&(k, c))))
+                .collect();
+            IdaOutcome {
+                intensity_g: *im,
+                pga_g: rec.pga_g(),
+                drift_ratios,
+            }
+        })
+        .collect())
+}
+
+/// The IDA summary, fractiles and fragility fits of the units' outcomes (the shear path's
+/// [`crate::ida::summarise_with`]); None without `[ida]`.
+pub fn summarise(
+    exp: &GeneralExperiment,
+    entries: &[(IdaUnit, &IdaOutcome)],
+) -> Option<IdaResults> {
+    let ida = exp.ida.as_ref()?;
+    let names: Vec<&str> = exp.controllers.iter().map(|c| c.name.as_str()).collect();
+    Some(crate::ida::summarise_with(
+        ida,
+        &names,
+        entries,
+        CONVERGENCE_HINT,
+    ))
+}
+
 /// The IDA of the experiment (None without `[ida]`): every analysed controller (its design
-/// finished) under every motion at every intensity, in parallel, then the shear path's
-/// summary, fractiles and fragility fits. A controller whose loop is unstable is not run (it
-/// has no curves and exceeds every limit, as on the shear path).
+/// finished) under every motion at every intensity ([`units`], [`compute`]), then the shear
+/// path's summary, fractiles and fragility fits. A controller whose loop is unstable is not
+/// run (it has no curves and exceeds every limit, as on the shear path).
 pub fn run(
     exp: &GeneralExperiment,
     designs: &[DesignOutcome],
@@ -149,66 +253,8 @@ pub fn run(
         return Ok(None);
     };
     let motions = motions(ida)?;
-    let ni = ida.intensities_g.len();
-    let analysed: Vec<usize> = ida
-        .controllers
-        .iter()
-        .copied()
-        .filter(|&c| designs[c].failure.is_none())
-        .collect();
-    // one task per controller and motion, or per intensity too on a frame with hinges
-    let levels: Vec<Vec<usize>> = if exp.plastic.is_some() {
-        (0..ni).map(|j| vec![j]).collect()
-    } else {
-        vec![(0..ni).collect()]
-    };
-    let tasks: Vec<(usize, usize, &[usize])> = analysed
-        .iter()
-        .filter(|&&c| stable(&designs[c]))
-        .flat_map(|&c| {
-            let levels = &levels;
-            (0..motions.len()).flat_map(move |m| levels.iter().map(move |l| (c, m, &l[..])))
-        })
-        .collect();
-    let points: Vec<Vec<IdaPoint>> = tasks
-        .par_iter()
-        .map(|&(c, m, l)| analyses(exp, ida, designs, c, &motions[m].0, motions[m].1, l))
-        .collect();
-    let outcomes: Vec<(IdaUnit, IdaOutcome)> = motions
-        .iter()
-        .enumerate()
-        .map(|(m, (rec, im))| {
-            let drift_ratios = analysed
-                .iter()
-                .map(|&c| {
-                    let v: Vec<IdaPoint> = tasks
-                        .iter()
-                        .zip(&points)
-                        .filter(|((tc, tm, _), _)| *tc == c && *tm == m)
-                        .flat_map(|(_, p)| p.iter().cloned())
-                        .collect();
-                    (c, stable(&designs[c]).then_some(v))
-                })
-                .collect();
-            let unit = IdaUnit {
-                building: None,
-                motion: m,
-                intensity: None,
-            };
-            let outcome = IdaOutcome {
-                intensity_g: *im,
-                pga_g: rec.pga_g(),
-                drift_ratios,
-            };
-            (unit, outcome)
-        })
-        .collect();
-    let entries: Vec<(IdaUnit, &IdaOutcome)> = outcomes.iter().map(|(u, o)| (*u, o)).collect();
-    let names: Vec<&str> = exp.controllers.iter().map(|c| c.name.as_str()).collect();
-    Ok(Some(crate::ida::summarise_with(
-        ida,
-        &names,
-        &entries,
-        CONVERGENCE_HINT,
-    )))
+    let units = units(exp);
+    let outcomes = compute(exp, designs, &motions, &units)?;
+    let entries: Vec<(IdaUnit, &IdaOutcome)> = units.iter().copied().zip(&outcomes).collect();
+    Ok(summarise(exp, &entries))
 }

@@ -72,6 +72,23 @@ pub struct GeneralResults {
 
 /// Designs every controller (in parallel) and runs every (controller, case) pair.
 pub fn run(exp: &GeneralExperiment) -> Result<GeneralResults, Error> {
+    let model = design_model(exp)?;
+    let t0 = Instant::now();
+    let designs = design_all(exp);
+    let seconds_design = t0.elapsed().as_secs_f64();
+    finish(exp, model, designs, seconds_design, |d| ida::run(exp, d))
+}
+
+/// The building's natural frequencies (Hz) and its modal design model (mass ratio and error
+/// bounds), which every design and the outputs report.
+pub struct DesignModel {
+    natural_frequencies_hz: Vec<f64>,
+    mass_ratio: f64,
+    bounds: (f64, f64),
+}
+
+/// [`DesignModel`] of the experiment's building.
+pub fn design_model(exp: &GeneralExperiment) -> Result<DesignModel, Error> {
     let structure = |context: &str| {
         let context = context.to_owned();
         move |source| Error::Structure { context, source }
@@ -87,9 +104,19 @@ pub fn run(exp: &GeneralExperiment) -> Result<GeneralResults, Error> {
         .building
         .modal_truncation(exp.design_modes)
         .map_err(structure("design model"))?;
-    let t0 = Instant::now();
-    let designs: Vec<DesignOutcome> = exp
-        .controllers
+    Ok(DesignModel {
+        natural_frequencies_hz,
+        mass_ratio: truncation.mass_ratio,
+        bounds: (
+            truncation.bound_ground_to_displacement,
+            truncation.bound_force_to_displacement,
+        ),
+    })
+}
+
+/// Every controller's design, in parallel (a failed design is an outcome with its message).
+pub fn design_all(exp: &GeneralExperiment) -> Vec<DesignOutcome> {
+    exp.controllers
         .par_iter()
         .map(|c| match c.kind {
             config::Kind::None => DesignOutcome {
@@ -113,8 +140,23 @@ pub fn run(exp: &GeneralExperiment) -> Result<GeneralResults, Error> {
                 },
             },
         })
-        .collect();
-    let seconds_design = t0.elapsed().as_secs_f64();
+        .collect()
+}
+
+/// The stages after the designs: the fragility check, every (controller, case) run, the IDA
+/// (`ida`: [`ida::run`], or a merge's units), J1-J17.
+pub fn finish(
+    exp: &GeneralExperiment,
+    model: DesignModel,
+    designs: Vec<DesignOutcome>,
+    seconds_design: f64,
+    ida: impl FnOnce(&[DesignOutcome]) -> Result<Option<crate::ida::IdaResults>, Error>,
+) -> Result<GeneralResults, Error> {
+    let DesignModel {
+        natural_frequencies_hz,
+        mass_ratio,
+        bounds,
+    } = model;
     let tf = Instant::now();
     let fragility = fragility::assess(exp, &designs)?;
     let seconds_fragility = tf.elapsed().as_secs_f64();
@@ -144,7 +186,7 @@ pub fn run(exp: &GeneralExperiment) -> Result<GeneralResults, Error> {
         .collect();
     let seconds_runs = t1.elapsed().as_secs_f64();
     let t2 = Instant::now();
-    let ida = ida::run(exp, &designs)?;
+    let ida = ida(&designs)?;
     let seconds_ida = t2.elapsed().as_secs_f64();
     let weight_n = G_BENCHMARK * exp.building.base_shear_masses().iter().sum::<f64>();
     let find = |i: usize, j: usize| -> Option<&Measured> {
@@ -173,11 +215,8 @@ pub fn run(exp: &GeneralExperiment) -> Result<GeneralResults, Error> {
         criteria,
         baseline,
         natural_frequencies_hz,
-        design_mass_ratio: truncation.mass_ratio,
-        design_bounds: (
-            truncation.bound_ground_to_displacement,
-            truncation.bound_force_to_displacement,
-        ),
+        design_mass_ratio: mass_ratio,
+        design_bounds: bounds,
         weight_n,
         fragility,
         ida,

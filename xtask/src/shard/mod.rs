@@ -13,11 +13,17 @@
 //! that every unit is present exactly once (else an error naming what is missing or doubled,
 //! and nothing is written), and writes the same outputs as an unsharded run
 //! ([`crate::runner::write_results`]).
+//!
+//! A general-building experiment (`[building]`) with `[ida]` shards its IDA units the same way
+//! ([`general`]).
+
+pub mod general;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::config::{self, Experiment, FigureKind, Motion, Suite};
@@ -396,44 +402,49 @@ fn check_unit(exp: &Experiment, unit: &Unit, result: &Outcome) -> Result<(), Bad
             let Some(ida) = &exp.ida else {
                 return Err(kind("IDA analysis"));
             };
-            finite("result.ida.intensity_g", &[o.intensity_g, o.pga_g])?;
             let want = if u.intensity.is_some() {
                 1
             } else {
                 ida.intensities_g.len()
             };
-            let got: Vec<usize> = o.drift_ratios.iter().map(|(c, _)| *c).collect();
-            let mut sorted = got.clone();
-            sorted.sort_unstable();
-            let mut expected = ida.controllers.clone();
-            expected.sort_unstable();
-            if sorted != expected {
-                return Err((
-                    "result.ida.drift_ratios".into(),
-                    format!(
-                        "controllers {got:?}, but `ida.controllers` are {:?} (indices in the config)",
-                        ida.controllers
-                    ),
-                ));
-            }
-            for (c, points) in &o.drift_ratios {
-                let Some(points) = points else { continue };
-                if points.len() != want {
-                    return Err((
-                        "result.ida.drift_ratios".into(),
-                        format!(
-                            "controller {c}: {} intensities, but the unit has {want}",
-                            points.len()
-                        ),
-                    ));
-                }
-                let d: Vec<f64> = points.iter().filter_map(|p| p.drift_ratio).collect();
-                finite("result.ida.drift_ratios", &d)?;
-            }
-            Ok(())
+            check_ida(o, want, &ida.controllers)
         }
         (Unit::Ida(_), _) => Err(kind("IDA analysis")),
     }
+}
+
+/// An IDA unit's outcome: finite numbers, the drift ratios of the controllers `controllers`
+/// (indices in the config, any order), `want` analyses each where the loop is stable.
+fn check_ida(o: &crate::ida::IdaOutcome, want: usize, controllers: &[usize]) -> Result<(), Bad> {
+    finite("result.ida.intensity_g", &[o.intensity_g, o.pga_g])?;
+    let got: Vec<usize> = o.drift_ratios.iter().map(|(c, _)| *c).collect();
+    let mut sorted = got.clone();
+    sorted.sort_unstable();
+    let mut expected = controllers.to_vec();
+    expected.sort_unstable();
+    if sorted != expected {
+        return Err((
+            "result.ida.drift_ratios".into(),
+            format!(
+                "controllers {got:?}, but the analysed ones are {controllers:?} (indices in the config)"
+            ),
+        ));
+    }
+    for (c, points) in &o.drift_ratios {
+        let Some(points) = points else { continue };
+        if points.len() != want {
+            return Err((
+                "result.ida.drift_ratios".into(),
+                format!(
+                    "controller {c}: {} intensities, but the unit has {want}",
+                    points.len()
+                ),
+            ));
+        }
+        let d: Vec<f64> = points.iter().filter_map(|p| p.drift_ratio).collect();
+        finite("result.ida.drift_ratios", &d)?;
+    }
+    Ok(())
 }
 
 /// One unit of a shard.
@@ -445,9 +456,10 @@ pub struct Entry {
     pub result: Outcome,
 }
 
-/// A shard's partial result (`shard-K-of-N.json`).
+/// A shard's partial result (`shard-K-of-N.json`); `D` what it records of the designs (the
+/// shear path's outputs, a general experiment's [`general::GeneralDesigns`]).
 #[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Partial {
+pub struct Partial<D = DesignOutputs> {
     pub format: String,
     pub format_version: u32,
     pub plumb_version: String,
@@ -460,7 +472,7 @@ pub struct Partial {
     pub shards: usize,
     pub units_total: usize,
     pub designs_hash: String,
-    pub designs: DesignOutputs,
+    pub designs: D,
     /// The hash of `units` (their JSON text), recomputed and checked at merge.
     #[serde(default)]
     pub units_hash: String,
@@ -553,8 +565,9 @@ pub fn load(path: &Path) -> Result<(Experiment, String), Error> {
     load_with(path, &config::LoadOptions::default())
 }
 
-/// [`load`] with the command line's options (`--allow-large`). A general-building experiment
-/// (`[building]`, [`crate::general`]) has no units to shard: [`Error::GeneralNotShardable`].
+/// [`load`] with the command line's options (`--allow-large`), for a shear-building
+/// experiment; a general-building one (`[building]`, [`crate::general`]):
+/// [`Error::GeneralNotShardable`] ([`plan`] and [`run_shard`] take both).
 pub fn load_with(path: &Path, opts: &config::LoadOptions) -> Result<(Experiment, String), Error> {
     let text = config::read_text(path)?;
     if crate::general::is_general(&text) {
@@ -564,6 +577,32 @@ pub fn load_with(path: &Path, opts: &config::LoadOptions) -> Result<(Experiment,
     }
     let exp = config::parse_with(path, &text, opts)?;
     Ok((exp, text))
+}
+
+/// What sharding an experiment file splits: its name and its number of units.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Plan {
+    pub name: String,
+    pub units: usize,
+}
+
+/// The [`Plan`] of the experiment in `path`, validated: a shear-building experiment's units
+/// ([`units::all`]), or a general-building experiment's IDA units ([`general::all`]; one
+/// without `[ida]` has none: [`Error::GeneralNotShardable`]).
+pub fn plan(path: &Path, opts: &config::LoadOptions) -> Result<Plan, Error> {
+    let text = config::read_text(path)?;
+    if crate::general::is_general(&text) {
+        let exp = general::load(path, &text)?;
+        return Ok(Plan {
+            name: exp.name.clone(),
+            units: general::all(&exp).len(),
+        });
+    }
+    let exp = config::parse_with(path, &text, opts)?;
+    Ok(Plan {
+        name: exp.name.clone(),
+        units: units::all(&exp).len(),
+    })
 }
 
 /// Where a shard's file goes without `--out`: `target/experiments/<name>-shards/`.
@@ -589,7 +628,11 @@ pub fn run_shard(
     dir: &Path,
     opts: &RunOptions,
 ) -> Result<ShardRun, Error> {
-    let (exp, text) = load_with(path, &opts.load_options())?;
+    let text = config::read_text(path)?;
+    if crate::general::is_general(&text) {
+        return general::run_shard(path, text, spec, dir, opts);
+    }
+    let exp = config::parse_with(path, &text, &opts.load_options())?;
     if !opts.quiet {
         for w in &exp.warnings {
             eprintln!("{}", w.display(&exp.source));
@@ -652,6 +695,20 @@ pub fn run_shard(
         units_hash: units_hash(&entries)?,
         units: entries,
     };
+    let file = write_partial(dir, spec, &partial)?;
+    Ok(ShardRun {
+        file,
+        units: mine.len(),
+        failed,
+    })
+}
+
+/// Writes a partial result as `dir/shard-K-of-N.json`, atomically (a file beside it, renamed).
+fn write_partial<D: Serialize>(
+    dir: &Path,
+    spec: ShardSpec,
+    partial: &Partial<D>,
+) -> Result<PathBuf, Error> {
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     let file = dir.join(spec.file_name());
     let tmp = dir.join(format!(
@@ -659,13 +716,9 @@ pub fn run_shard(
         spec.file_name(),
         crate::out_dir::unique()
     ));
-    output::write_json(&tmp, &partial)?;
+    output::write_json(&tmp, partial)?;
     std::fs::rename(&tmp, &file).map_err(|e| io(&file, e))?;
-    Ok(ShardRun {
-        file,
-        units: mine.len(),
-        failed,
-    })
+    Ok(file)
 }
 
 fn io(path: &Path, e: std::io::Error) -> Error {
@@ -711,19 +764,17 @@ pub fn shard_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, Error> {
     Ok(files)
 }
 
-/// Reads and checks the shards of `inputs` and writes the merged outputs to `out` (default:
-/// the experiment's output folder). Nothing is written when a check fails.
-pub fn merge(
-    inputs: &[PathBuf],
-    out: Option<&Path>,
-    opts: &RunOptions,
-) -> Result<Completed, Error> {
-    let start = Instant::now();
-    let files = shard_files(inputs)?;
-    let mut shards: Vec<(PathBuf, Partial)> = Vec::new();
+/// Reads every shard file: a `plumb-shard` of this format version, its contents matching the
+/// hashes written with them (`stale`: which part does not, if any), so that an edited or
+/// damaged shard is refused before anything is read from it.
+fn read_partials<D: DeserializeOwned>(
+    files: Vec<PathBuf>,
+    stale: impl Fn(&Partial<D>) -> Result<Option<&'static str>, Error>,
+) -> Result<Vec<(PathBuf, Partial<D>)>, Error> {
+    let mut shards = Vec::new();
     for f in files {
         let text = std::fs::read_to_string(&f).map_err(|e| io(&f, e))?;
-        let p: Partial = serde_json::from_str(&text).map_err(|e| {
+        let p: Partial<D> = serde_json::from_str(&text).map_err(|e| {
             Error::Shard(format!("`{}` is not a plumb shard file: {e}", f.display()))
         })?;
         if p.format != FORMAT || p.format_version != FORMAT_VERSION {
@@ -734,25 +785,27 @@ pub fn merge(
                 p.format_version
             )));
         }
-        // the contents against their hashes: an edited or damaged shard is refused before
-        // anything is read from it
-        if designs_hash(&p.designs)? != p.designs_hash || units_hash(&p.units)? != p.units_hash {
+        if let Some(what) = stale(&p)? {
             return Err(Error::Shard(format!(
-                "`{}`: its {} do not match the hash written with them: the file was edited or damaged; run its shard again",
+                "`{}`: its {what} do not match the hash written with them: the file was edited or damaged; run its shard again",
                 f.display(),
-                if designs_hash(&p.designs)? != p.designs_hash {
-                    "designs"
-                } else {
-                    "unit results"
-                }
             )));
         }
         shards.push((f, p));
     }
+    if shards.is_empty() {
+        return Err(Error::Shard("no shard files given".into()));
+    }
+    Ok(shards)
+}
+
+/// The shards come from one run: this plumb's version, one config (by content and place) and
+/// one set of designs.
+fn check_same_run<D>(shards: &[(PathBuf, Partial<D>)]) -> Result<(), Error> {
     let Some((first_file, first)) = shards.first() else {
         return Err(Error::Shard("no shard files given".into()));
     };
-    for (f, p) in &shards {
+    for (f, p) in shards {
         let differs = |what: &str, a: &str, b: &str| {
             Error::Shard(format!(
                 "`{}` and `{}` have different {what} ({a} vs {b}): they are shards of different runs",
@@ -785,31 +838,26 @@ pub fn merge(
             ));
         }
     }
-    let config_path = PathBuf::from(&first.config_file);
-    let exp = config::parse_with(&config_path, &first.config_text, &opts.load_options())?;
-    let hash = config_hash(&exp, &first.config_text);
-    if hash != first.config_hash {
-        return Err(Error::Shard(format!(
-            "the records of `{}` read here differ from the shards' (hash {hash} vs {}): run the merge where the shards ran, with the same records",
-            first.config_file, first.config_hash
-        )));
-    }
-    // each shard's lengths and indices against the config, on their own: the hashes hold
-    // against accidents, not against a file edited with its hashes recomputed
-    for (f, p) in &shards {
-        check_contents(&exp, f, p)?;
-    }
-    let all = units::all(&exp);
+    Ok(())
+}
+
+/// The outcomes of the experiment's units `all` (of experiment `name`), in order, from the
+/// shards: each unit of the experiment, present exactly once (else an error naming what is
+/// doubled, or missing and the shards that hold it).
+fn fill_slots<D>(
+    all: &[Unit],
+    name: &str,
+    shards: &[(PathBuf, Partial<D>)],
+) -> Result<Vec<Outcome>, Error> {
     let index: HashMap<String, usize> = all.iter().enumerate().map(|(i, u)| (u.id(), i)).collect();
     let mut slots: Vec<Option<(usize, Outcome)>> = vec![None; all.len()];
     for (s, (f, p)) in shards.iter().enumerate() {
         for e in &p.units {
             let i = *index.get(&e.id).ok_or_else(|| {
                 Error::Shard(format!(
-                    "`{}`: unit {} is not a unit of experiment `{}`",
+                    "`{}`: unit {} is not a unit of experiment `{name}`",
                     f.display(),
                     e.id,
-                    exp.name
                 ))
             })?;
             if all[i] != e.unit {
@@ -838,7 +886,7 @@ pub fn merge(
         } else {
             String::new()
         };
-        let n = first.shards;
+        let n = shards[0].1.shards;
         let hint = if shards.iter().all(|(_, p)| p.shards == n) {
             let mut absent: Vec<usize> = missing.iter().map(|&i| i % n + 1).collect();
             absent.sort_unstable();
@@ -855,7 +903,98 @@ pub fn merge(
             ids.join(", ")
         )));
     }
-    let outcomes: Vec<Outcome> = slots.into_iter().flatten().map(|(_, o)| o).collect();
+    Ok(slots.into_iter().flatten().map(|(_, o)| o).collect())
+}
+
+/// What a merge wrote: a shear-building experiment's outputs, or a general one's.
+#[derive(Debug, Clone)]
+pub enum Merged {
+    Shear(Box<Completed>),
+    General(runner::GeneralCompleted),
+}
+
+impl Merged {
+    /// The lines the merge prints.
+    pub fn screen_summary(&self) -> &str {
+        match self {
+            Self::Shear(c) => &c.screen_summary,
+            Self::General(g) => &g.screen_summary,
+        }
+    }
+
+    /// Whether something did not finish (the exit status 3).
+    pub fn failed(&self) -> bool {
+        match self {
+            Self::Shear(c) => !c.summary.failures.is_empty(),
+            Self::General(g) => g.failed,
+        }
+    }
+}
+
+/// The config text of a shard file, read before its kind of designs is known.
+#[derive(Deserialize)]
+struct ConfigOf {
+    config_text: String,
+}
+
+/// [`merge`] for the shards of either kind of experiment: a general-building experiment's
+/// (its config has `[building]`) by [`general::merge`].
+pub fn merge_any(
+    inputs: &[PathBuf],
+    out: Option<&Path>,
+    opts: &RunOptions,
+) -> Result<Merged, Error> {
+    let files = shard_files(inputs)?;
+    let Some(first) = files.first() else {
+        return Err(Error::Shard("no shard files given".into()));
+    };
+    let text = std::fs::read_to_string(first).map_err(|e| io(first, e))?;
+    let general = serde_json::from_str::<ConfigOf>(&text)
+        .is_ok_and(|c| crate::general::is_general(&c.config_text));
+    if general {
+        general::merge(inputs, files, out, opts).map(Merged::General)
+    } else {
+        merge(inputs, out, opts).map(|c| Merged::Shear(Box::new(c)))
+    }
+}
+
+/// Reads and checks the shards of `inputs` (a shear-building experiment's; [`merge_any`] takes
+/// either kind) and writes the merged outputs to `out` (default: the experiment's output
+/// folder). Nothing is written when a check fails.
+pub fn merge(
+    inputs: &[PathBuf],
+    out: Option<&Path>,
+    opts: &RunOptions,
+) -> Result<Completed, Error> {
+    let start = Instant::now();
+    let files = shard_files(inputs)?;
+    let shards: Vec<(PathBuf, Partial)> = read_partials(files, |p| {
+        Ok(if designs_hash(&p.designs)? != p.designs_hash {
+            Some("designs")
+        } else if units_hash(&p.units)? != p.units_hash {
+            Some("unit results")
+        } else {
+            None
+        })
+    })?;
+    check_same_run(&shards)?;
+    let first = &shards[0].1;
+    let config_path = PathBuf::from(&first.config_file);
+    let exp = config::parse_with(&config_path, &first.config_text, &opts.load_options())?;
+    let hash = config_hash(&exp, &first.config_text);
+    if hash != first.config_hash {
+        return Err(Error::Shard(format!(
+            "the records of `{}` read here differ from the shards' (hash {hash} vs {}): run the merge where the shards ran, with the same records",
+            first.config_file, first.config_hash
+        )));
+    }
+    // each shard's lengths and indices against the config, on their own: the hashes hold
+    // against accidents, not against a file edited with its hashes recomputed
+    for (f, p) in &shards {
+        check_contents(&exp, f, p)?;
+    }
+    let all = units::all(&exp);
+    let outcomes = fill_slots(&all, &exp.name, &shards)?;
     let signals = units::signals(&exp)?;
     let dest = out.map_or_else(
         || runner::output_dir(opts, &exp.name, false),

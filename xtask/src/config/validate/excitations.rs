@@ -219,7 +219,13 @@ pub(super) fn read_record(
     })?;
     let (path, r) = match found {
         RecordLocation::File(path) => {
-            let r = Record::read(&path);
+            let at2 = path
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("at2"));
+            let r = match cx.points_step {
+                Some(dt) if !at2 => Record::read_points_at(&path, None, dt),
+                _ => Record::read(&path),
+            };
             (path, r)
         }
         RecordLocation::Shipped(name) => {

@@ -304,6 +304,10 @@ struct Ctx<'a> {
     warnings: Vec<Warning>,
     /// The bounds in force ([`Limits`]).
     limits: Limits,
+    /// Text records read as points and sampled at this step (plumb-excitation
+    /// `Record::read_points_at`), as a general building's cases read theirs; None: as
+    /// uniformly sampled records.
+    points_step: Option<f64>,
 }
 
 impl<'a> Ctx<'a> {
@@ -584,6 +588,7 @@ pub fn controller_fragility(
         loc,
         warnings: Vec::new(),
         limits: Limits::DEFAULT,
+        points_step: None,
     };
     let names = Names {
         what: "excitation",
@@ -595,7 +600,8 @@ pub fn controller_fragility(
 /// `[ida]` and `[fragility]` of another experiment schema (a general building's), by the shear
 /// building's rules (the general path's differences: `ida::general`): `controllers` its
 /// controller names, `first_period_s` the nominal building's T1, `hinges` whether it yields,
-/// `dt` the step its runs take. The IDA (None without `[ida]`) and the plausibility warnings.
+/// `dt` the step its runs take (a text record of the suite is read as a case's is: its points
+/// sampled at `dt`). The IDA (None without `[ida]`) and the plausibility warnings.
 pub fn general_ida(
     loc: &Locator,
     raw: Option<&super::raw::RawIda>,
@@ -609,6 +615,7 @@ pub fn general_ida(
         loc,
         warnings: Vec::new(),
         limits: Limits::DEFAULT,
+        points_step: Some(dt),
     };
     let names = Names {
         what: "controller",
@@ -630,6 +637,7 @@ pub fn validate(loc: &Locator, raw: RawConfig, opts: &LoadOptions) -> R<Experime
         loc,
         warnings: Vec::new(),
         limits: Limits::DEFAULT,
+        points_step: None,
     };
     cx.limits = limits_of(&mut cx, &raw.limits, opts)?;
     let budget = budget_of(&mut cx, &raw.limits, opts)?;

@@ -47,8 +47,9 @@ pub enum RecordError {
         path: PathBuf,
         line: usize,
         text: String,
-        given: crate::record::Units,
-        named: crate::record::Units,
+        /// The units given and the header's, as plumb writes them (`g`, `m/s^2`, ...).
+        given: String,
+        named: String,
     },
     /// The file ended before all the declared values were read.
     #[error("{path}, line {line}: data truncated: the header declares {expected} values, the file ends after {found}")]

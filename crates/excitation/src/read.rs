@@ -672,8 +672,8 @@ fn columns(text: &str, path: &Path, units: Option<Units>) -> Result<Columns, Rec
                 path: p(),
                 line: *line,
                 text: h.clone(),
-                given,
-                named,
+                given: given.to_string(),
+                named: named.to_string(),
             })
         }
         (Some(u), _, _) | (None, Some(u), _) => u,

@@ -283,18 +283,15 @@ fn bad_headers_are_typed_errors_naming_file_line_and_what_is_wrong() {
     // units given that contradict the header
     let p = dir.write("both.csv", "time_s,accel_m_s2\n0,1\n0.01,2\n");
     let e = Record::read_with(&p, &plumb_excitation::ReadOptions::units(Units::G)).unwrap_err();
-    assert!(
-        matches!(
-            e,
-            RecordError::UnitsMismatch {
-                line: 1,
-                given: Units::G,
-                named: Units::Mps2,
-                ..
-            }
-        ),
-        "{e}"
-    );
+    match &e {
+        RecordError::UnitsMismatch {
+            line: 1,
+            given,
+            named,
+            ..
+        } => assert_eq!((given.as_str(), named.as_str()), ("g", "m/s^2")),
+        other => panic!("{other}"),
+    }
     assert!(e.to_string().contains("both.csv"), "{e}");
     // the same units given and named agree
     let r = Record::read_with(&p, &plumb_excitation::ReadOptions::units(Units::Mps2)).unwrap();

@@ -77,7 +77,7 @@ pub fn config_hash(exp: &GeneralExperiment, text: &str) -> String {
 fn mat(h: &mut Fnv, m: &faer::Mat<f64>) {
     h.f64s(&[m.nrows() as f64, m.ncols() as f64]);
     for j in 0..m.ncols() {
-        h.f64s(&m.col_as_slice(j).to_vec());
+        h.f64s(m.col_as_slice(j));
     }
 }
 

@@ -131,26 +131,12 @@ pub fn design(exp: &GeneralExperiment, c: &Controller) -> Result<(Law, DesignInf
         Kind::None => Err(err(c, "design", "an uncontrolled run has no controller")),
         Kind::BenchmarkLqg { q, r, sw, sv } => benchmark_lqg(exp, c, *q, *r, *sw, *sv),
         Kind::Hinf {
-            sync,
-            alpha,
-            displacement_weight,
-            effort_weight,
-            noise_gain,
-            synthesis,
-            rolloff,
-        } => hinf(
-            exp,
-            c,
-            Weights {
-                sync: *sync,
-                alpha: *alpha,
-                displacement: *displacement_weight,
-                effort: *effort_weight,
-                noise_gain: *noise_gain,
-            },
-            *synthesis,
-            *rolloff,
-        ),
+            synthesis, rolloff, ..
+        } => {
+            let w =
+                Weights::of(&c.kind).ok_or_else(|| err(c, "design", "no H-infinity weights"))?;
+            hinf(exp, c, w, *synthesis, *rolloff)
+        }
         Kind::Mu { .. } => Err(err(
             c,
             "design",
@@ -167,6 +153,38 @@ pub struct Weights {
     pub displacement: f64,
     pub effort: f64,
     pub noise_gain: f64,
+}
+
+impl Weights {
+    /// The regulated outputs' weights of an `hinf` or `mu` controller (the same fields in
+    /// both kinds); `None` for the kinds without them.
+    pub fn of(kind: &Kind) -> Option<Weights> {
+        match kind {
+            Kind::Hinf {
+                sync,
+                alpha,
+                displacement_weight,
+                effort_weight,
+                noise_gain,
+                ..
+            }
+            | Kind::Mu {
+                sync,
+                alpha,
+                displacement_weight,
+                effort_weight,
+                noise_gain,
+                ..
+            } => Some(Weights {
+                sync: *sync,
+                alpha: *alpha,
+                displacement: *displacement_weight,
+                effort: *effort_weight,
+                noise_gain: *noise_gain,
+            }),
+            Kind::None | Kind::BenchmarkLqg { .. } => None,
+        }
+    }
 }
 
 /// The design model with compensated readings (the accelerometers less their direct feed of
@@ -500,4 +518,36 @@ pub fn integrator_loop(
         DT,
         &opts,
     )?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weights_of_an_hinf_controller_are_its_fields_and_other_kinds_have_none() {
+        let kind = Kind::Hinf {
+            sync: true,
+            alpha: 0.3,
+            displacement_weight: 2.0,
+            effort_weight: 5.0,
+            noise_gain: 7.0,
+            synthesis: Synthesis::Sampled,
+            rolloff: None,
+        };
+        let w = Weights::of(&kind).unwrap();
+        assert!(w.sync);
+        assert_eq!(
+            (w.alpha, w.displacement, w.effort, w.noise_gain),
+            (0.3, 2.0, 5.0, 7.0)
+        );
+        assert!(Weights::of(&Kind::None).is_none());
+        let lqg = Kind::BenchmarkLqg {
+            q: 1.0,
+            r: 1.0,
+            sw: 1.0,
+            sv: 1.0,
+        };
+        assert!(Weights::of(&lqg).is_none());
+    }
 }

@@ -31,15 +31,7 @@ use crate::Error;
 
 /// Designs `mu` controller `c`.
 pub fn design(exp: &GeneralExperiment, c: &Controller) -> Result<(Law, DesignInfo), Error> {
-    let Kind::Mu {
-        sync,
-        alpha,
-        displacement_weight,
-        effort_weight,
-        noise_gain,
-        mu: spec,
-    } = &c.kind
-    else {
+    let (Kind::Mu { mu: spec, .. }, Some(w)) = (&c.kind, Weights::of(&c.kind)) else {
         return Err(err(c, "design", "not a `mu` controller"));
     };
     let Regulated {
@@ -49,17 +41,7 @@ pub fn design(exp: &GeneralExperiment, c: &Controller) -> Result<(Law, DesignInf
         c1,
         d12,
         names,
-    } = regulated(
-        exp,
-        c,
-        Weights {
-            sync: *sync,
-            alpha: *alpha,
-            displacement: *displacement_weight,
-            effort: *effort_weight,
-            noise_gain: *noise_gain,
-        },
-    )?;
+    } = regulated(exp, c, w)?;
     let reduced = exp
         .building
         .modal_truncation(exp.design_modes)

@@ -72,6 +72,7 @@ mod matvec;
 mod modal;
 mod modal_second_order;
 mod mr_damper;
+mod newmark;
 mod newmark_loop;
 mod nonlinear;
 mod ode;

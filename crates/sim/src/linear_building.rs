@@ -6,7 +6,8 @@
 //!
 //! Each step `t0 -> t1 = t0 + h` solves `M a1 + C v1 + K u1 = p1` with
 //! `v1 = 2/h (u1 - u0) - v0`, `a1 = 4/h^2 (u1 - u0) - 4/h v0 - a0` (Chopra, *Dynamics of
-//! Structures*, 4th ed., table 15.3.3 with beta = 1/4, gamma = 1/2) in the incremental form
+//! Structures*, 4th ed., table 15.3.3 with beta = 1/4, gamma = 1/2; the step plumb-sim's
+//! `newmark` module shares with the yielding frame's loop) in the incremental form
 //!
 //! ```text
 //!   K^ (u1 - u0) = p1 + M (4/h v0 + a0) + C v0 - K u0,   K^ = K + 2/h C + 4/h^2 M,
@@ -24,9 +25,13 @@
 
 use plumb_structure::Building;
 
+use crate::newmark::{
+    check_bound, check_ground, check_step, diverged, dot, lumped, mass_mul, AverageAcceleration,
+    StepForces, StepWork,
+};
 use crate::plastic_frame::{
-    check_bound, check_step, diverged, dot, held_forces, history_responses, matrix_profile,
-    to_skyline, EnergyBalance, FloorRecorder, FrameControl, FrameResponses, FrameState,
+    held_forces, history_responses, matrix_profile, to_skyline, EnergyBalance, FloorRecorder,
+    FrameControl, FrameResponses, FrameState,
 };
 use crate::{IntegrationFailure, SimError};
 
@@ -170,21 +175,7 @@ pub fn simulate_linear_building_with(
     let bad = |what: &'static str, detail: String| SimError::InvalidOption { what, detail };
     check_step(dt, opts.substeps)?;
     check_bound(opts.divergence_bound)?;
-    if ag.len() < 2 {
-        return Err(SimError::InputLength {
-            what: "ground acceleration",
-            channel: 0,
-            expected: 2,
-            found: ag.len(),
-        });
-    }
-    if let Some(k) = ag.iter().position(|v| !v.is_finite()) {
-        return Err(SimError::NonFinite {
-            what: "ground acceleration",
-            channel: 0,
-            sample: k,
-        });
-    }
+    check_ground(ag)?;
     let (m, c, kmat) = (building.mass(), building.damping(), building.stiffness());
     let first = matrix_profile(&[m, c, kmat], n);
     let inside = |what: &'static str| {
@@ -198,28 +189,14 @@ pub fn simulate_linear_building_with(
     let ms = to_skyline(m, &first).map_err(inside("M"))?;
     let cs = to_skyline(c, &first).map_err(inside("C"))?;
     let ks = to_skyline(kmat, &first).map_err(inside("K"))?;
-    // a lumped (diagonal) M multiplies in O(n)
-    let mdiag: Option<Vec<f64>> = (0..n)
-        .all(|j| (0..n).all(|i| i == j || m[(i, j)] == 0.0))
-        .then(|| (0..n).map(|i| m[(i, i)]).collect());
-    let mmul = |x: &[f64], y: &mut [f64]| match &mdiag {
-        Some(d) => {
-            for i in 0..n {
-                y[i] = d[i] * x[i];
-            }
-        }
-        None => ms.mul(x, y),
-    };
+    let mdiag = lumped(m);
+    let mmul = |x: &[f64], y: &mut [f64]| mass_mul(mdiag.as_deref(), &ms, x, y);
     let r = building.ground_influence();
     let mut mr = vec![0.0; n];
     mmul(r, &mut mr);
-    let h = dt / opts.substeps as f64;
-    let (c1, c2) = (2.0 / h, 4.0 / (h * h));
-    // K^ = c2 M + c1 C + K, factorised once
-    let mut khat = ms.clone();
-    for ((kh, cv), kv) in khat.val.iter_mut().zip(&cs.val).zip(&ks.val) {
-        *kh = c2 * *kh + c1 * cv + kv;
-    }
+    let step = AverageAcceleration::new(dt / opts.substeps as f64);
+    // K^ = 4/h^2 M + 2/h C + K, factorised once
+    let mut khat = step.effective_stiffness(&ms, &cs, Some(&ks));
     khat.factor().map_err(|j| {
         bad(
             "K^",
@@ -301,12 +278,9 @@ pub fn simulate_linear_building_with(
             let g1 = ag[k] + frac * (ag[k + 1] - ag[k]);
             load(g1, &fc, &mut p1);
             // K^ du = p1 + M (4/h v0 + a0) + C v0 - K u0 (C v0 and K u0 kept from the last step)
+            step.known_force(&mmul, &v0, &a0, &cv0, &mut tmp, &mut konst);
             for i in 0..n {
-                tmp[i] = 4.0 / h * v0[i] + a0[i];
-            }
-            mmul(&tmp, &mut konst);
-            for i in 0..n {
-                du[i] = p1[i] + (konst[i] + cv0[i]) - ku0[i];
+                du[i] = p1[i] + konst[i] - ku0[i];
             }
             khat.solve(&mut du);
             for i in 0..n {
@@ -325,19 +299,22 @@ pub fn simulate_linear_building_with(
             if let Some(e) = diverged(&u, opts.divergence_bound) {
                 return Err(e.at(&opts.run, (k as f64 + frac) * dt, &dof_name));
             }
-            for i in 0..n {
-                v[i] = c1 * (u[i] - u0[i]) - v0[i];
-                a[i] = c2 * (u[i] - u0[i]) - 4.0 / h * v0[i] - a0[i];
-            }
+            step.velocity_acceleration((&u0, &v0, &a0), &u, &mut v, &mut a);
             steps += 1;
-            // energy: du' (p0 + p1)/2, du' C (v0 + v1)/2, u'Ku/2, v'Mv/2
+            // energy: the step's work, u'Ku/2, v'Mv/2
             for i in 0..n {
                 du[i] = u[i] - u0[i];
             }
-            e.input += 0.5 * (dot(&du, &p0) + dot(&du, &p1));
-            e.control += 0.5 * (dot(&du, &fc_eq) + dot(&du, &fc));
             cs.mul(&v, &mut cv1);
-            e.damping += 0.5 * (dot(&du, &cv0) + dot(&du, &cv1));
+            let forces = StepForces {
+                load: (&p0, &p1),
+                control: (&fc_eq, &fc),
+                damping: (&cv0, &cv1),
+            };
+            let work = StepWork::of(&du, &forces);
+            e.input += work.input;
+            e.control += work.control;
+            e.damping += work.damping;
             ks.mul(&u, &mut ku1);
             e.strain = 0.5 * dot(&u, &ku1);
             mmul(&v, &mut tmp);

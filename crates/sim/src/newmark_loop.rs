@@ -38,7 +38,7 @@ use plumb_dense::{check_finite, eye, mul, Llt, Par};
 use plumb_lti::{DigitalController, SampledClosedLoop};
 use plumb_structure::Building;
 
-use crate::plastic_frame::check_step;
+use crate::newmark::check_step;
 use crate::{LinearBuildingOptions, SimError};
 
 /// What a digital controller reads at a sample of the Newmark loop:

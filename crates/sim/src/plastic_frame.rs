@@ -8,11 +8,12 @@
 //!
 //! Each step `t0 -> t1 = t0 + h` solves `M a1 + C v1 + f_s(u1) = p1` with
 //! `v1 = 2/h (u1 - u0) - v0`, `a1 = 4/h^2 (u1 - u0) - 4/h v0 - a0`, by Newton on
-//! `K^ = K_t(u) + 2/h C + 4/h^2 M` from `u = u0`. The hinges are piecewise linear, so the
-//! tangent is a function of which hinge units yield; its factorisation (skyline LDL') is kept
-//! for the elastic pattern and the last plastic one. A step that does not yield is one linear
-//! solve: the run of a frame that stays elastic is [`crate::simulate_second_order`]'s Newmark
-//! run to rounding.
+//! `K^ = K_t(u) + 2/h C + 4/h^2 M` from `u = u0` (the average-acceleration step of plumb-sim's
+//! `newmark` module, which the linear building's loop shares). The hinges are piecewise
+//! linear, so the tangent is a function of which hinge units yield; its factorisation (skyline
+//! LDL') is kept for the elastic pattern and the last plastic one. A step that does not yield
+//! is one linear solve: the run of a frame that stays elastic is
+//! [`crate::simulate_second_order`]'s Newmark run to rounding.
 //!
 //! # Energy balance
 //! Averaging the equilibrium at both ends of a step and multiplying by `du = h (v0 + v1) / 2`
@@ -27,6 +28,10 @@ use faer::Mat;
 use plumb_structure::plastic::{Connection, ConnectionRecord, PlasticFrame};
 use plumb_structure::Building;
 
+use crate::newmark::{
+    check_bound, check_ground, check_step, diverged, dot, lumped, mass_mul, AverageAcceleration,
+    StepForces, StepWork,
+};
 use crate::skyline::Skyline;
 use crate::{IntegrationFailure, SimError};
 
@@ -430,10 +435,6 @@ pub(crate) fn norm2(x: &[f64]) -> f64 {
     x.iter().map(|v| v * v).sum::<f64>().sqrt()
 }
 
-pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
-    x.iter().zip(y).map(|(a, b)| a * b).sum()
-}
-
 /// [`simulate_plastic_frame_with`] with the default [`PlasticFrameOptions`]: one Newmark step
 /// per record sample, Newton to 1e-10 of the ground load in at most 50 iterations.
 pub fn simulate_plastic_frame(
@@ -486,21 +487,7 @@ pub fn simulate_plastic_frame_with(
         ));
     }
     check_bound(opts.divergence_bound)?;
-    if ag.len() < 2 {
-        return Err(SimError::InputLength {
-            what: "ground acceleration",
-            channel: 0,
-            expected: 2,
-            found: ag.len(),
-        });
-    }
-    if let Some(k) = ag.iter().position(|v| !v.is_finite()) {
-        return Err(SimError::NonFinite {
-            what: "ground acceleration",
-            channel: 0,
-            sample: k,
-        });
-    }
+    check_ground(ag)?;
     frame.reset();
     let (m, c) = (building.mass(), building.damping());
     let first = skyline_of(frame, &[m, c], n);
@@ -513,29 +500,15 @@ pub fn simulate_plastic_frame_with(
         }
     };
     let ms = to_skyline(m, &first).map_err(outside("M"))?;
-    // a lumped (diagonal) M multiplies in O(n)
-    let mdiag: Option<Vec<f64>> = (0..n)
-        .all(|j| (0..n).all(|i| i == j || m[(i, j)] == 0.0))
-        .then(|| (0..n).map(|i| m[(i, i)]).collect());
-    let mmul = |x: &[f64], y: &mut [f64]| match &mdiag {
-        Some(d) => {
-            for i in 0..n {
-                y[i] = d[i] * x[i];
-            }
-        }
-        None => ms.mul(x, y),
-    };
+    let mdiag = lumped(m);
+    let mmul = |x: &[f64], y: &mut [f64]| mass_mul(mdiag.as_deref(), &ms, x, y);
     let cs = to_skyline(c, &first).map_err(outside("C"))?;
     let r = building.ground_influence().to_vec();
     let mut mr = vec![0.0; n];
     mmul(&r, &mut mr);
-    let h = dt / opts.substeps as f64;
-    let (c1, c2) = (2.0 / h, 4.0 / (h * h));
-    // c2 M + c1 C, the constant part of K^
-    let mut base = ms.clone();
-    for (b, cv) in base.val.iter_mut().zip(&cs.val) {
-        *b = c2 * *b + c1 * cv;
-    }
+    let step = AverageAcceleration::new(dt / opts.substeps as f64);
+    // 4/h^2 M + 2/h C, the constant part of K^
+    let base = step.effective_stiffness(&ms, &cs, None);
     let assemble = |frame: &PlasticFrame| -> Result<Skyline, usize> {
         let mut k = base.clone();
         frame.add_tangent(|i, j, v| {
@@ -640,15 +613,9 @@ pub fn simulate_plastic_frame_with(
             let g1 = ag[k] + frac * (ag[k + 1] - ag[k]);
             let t1 = (k as f64 + frac) * dt;
             load(g1, &fc, &mut p1);
-            // M a + C v = K^_0 (u - u0) - M (4/h v0 + a0) - C v0, K^_0 = c2 M + c1 C: the
-            // constant part once per step (C v0 kept from the last step)
-            for i in 0..n {
-                tmp[i] = 4.0 / h * v0[i] + a0[i];
-            }
-            mmul(&tmp, &mut konst);
-            for i in 0..n {
-                konst[i] += cv0[i];
-            }
+            // M a + C v = K^_0 (u - u0) - M (4/h v0 + a0) - C v0, K^_0 = 4/h^2 M + 2/h C:
+            // the constant part once per step (C v0 kept from the last step)
+            step.known_force(&mmul, &v0, &a0, &cv0, &mut tmp, &mut konst);
             u.copy_from_slice(&u0);
             fs.copy_from_slice(&fs0);
             // the step starts on the last step's pattern (its tangent); from an elastic one
@@ -732,23 +699,25 @@ pub fn simulate_plastic_frame_with(
                 return Err(e.at(&opts.run, t1, &dof_name));
             }
             last_print = print;
-            for i in 0..n {
-                v[i] = c1 * (u[i] - u0[i]) - v0[i];
-                a[i] = c2 * (u[i] - u0[i]) - 4.0 / h * v0[i] - a0[i];
-            }
+            step.velocity_acceleration((&u0, &v0, &a0), &u, &mut v, &mut a);
             stats.steps += 1;
             if yielded {
                 stats.yielding_steps += 1;
             }
-            // energy: du' (p0 + p1)/2, du' C (v0 + v1)/2
+            // energy: the step's work, then the hinges' and the stored energies
             for i in 0..n {
                 du[i] = u[i] - u0[i];
             }
-            let din = 0.5 * (dot(&du, &p0) + dot(&du, &p1));
-            e.input += din;
-            e.control += 0.5 * (dot(&du, &fc_eq) + dot(&du, &fc));
             cs.mul(&v, &mut cv1);
-            e.damping += 0.5 * (dot(&du, &cv0) + dot(&du, &cv1));
+            let forces = StepForces {
+                load: (&p0, &p1),
+                control: (&fc_eq, &fc),
+                damping: (&cv0, &cv1),
+            };
+            let work = StepWork::of(&du, &forces);
+            e.input += work.input;
+            e.control += work.control;
+            e.damping += work.damping;
             let last = s + 1 == opts.substeps;
             e.plastic += frame.commit(last);
             e.strain = frame.trial_elastic_energy();
@@ -780,67 +749,5 @@ pub fn simulate_plastic_frame_with(
             .zip(frame.records().iter().copied())
             .collect(),
         stats,
-    })
-}
-
-/// The record step and substeps of a Newmark loop: `dt` positive and finite, `substeps` in
-/// 1..=1000.
-pub(crate) fn check_step(dt: f64, substeps: usize) -> Result<(), SimError> {
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(SimError::TimeStep {
-            what: "dt",
-            value: dt,
-        });
-    }
-    if !(1..=1000).contains(&substeps) {
-        return Err(SimError::InvalidOption {
-            what: "substeps",
-            detail: format!("{substeps} is not in 1..=1000"),
-        });
-    }
-    Ok(())
-}
-
-/// A divergence bound must be positive (or absent).
-pub(crate) fn check_bound(bound: Option<f64>) -> Result<(), SimError> {
-    match bound {
-        Some(b) if !(b > 0.0) => Err(SimError::InvalidOption {
-            what: "divergence_bound",
-            detail: format!("{b} must be positive"),
-        }),
-        _ => Ok(()),
-    }
-}
-
-/// The first displacement beyond `bound`.
-pub(crate) struct Beyond {
-    dof: usize,
-    value: f64,
-    bound: f64,
-}
-
-impl Beyond {
-    pub(crate) fn at(&self, run: &str, time: f64, name: &dyn Fn(usize) -> String) -> SimError {
-        SimError::Integration {
-            run: run.to_owned(),
-            failure: IntegrationFailure::Diverged,
-            time,
-            state: name(self.dof),
-            value: self.value,
-            detail: format!(
-                "the displacement exceeded the divergence bound of {} m",
-                self.bound
-            ),
-        }
-    }
-}
-
-/// Whether some displacement of `u` exceeds `bound` in magnitude.
-pub(crate) fn diverged(u: &[f64], bound: Option<f64>) -> Option<Beyond> {
-    let bound = bound?;
-    u.iter().position(|x| x.abs() > bound).map(|i| Beyond {
-        dof: i,
-        value: u[i],
-        bound,
     })
 }

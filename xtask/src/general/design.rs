@@ -157,6 +157,54 @@ pub struct Weights {
     pub ground: Option<GroundFilter>,
 }
 
+impl Weights {
+    /// The regulated outputs' weights of an `hinf` or `mu` controller (the same fields in
+    /// both kinds); `None` for the kinds without them.
+    pub fn of(kind: &Kind) -> Option<Weights> {
+        match kind {
+            Kind::Hinf {
+                sync,
+                alpha,
+                displacement_weight,
+                effort_weight,
+                noise_gain,
+                drift_weight,
+                absolute_acceleration_weight,
+                ground_filter,
+                ..
+            } => Some(Weights {
+                sync: *sync,
+                alpha: *alpha,
+                displacement: *displacement_weight,
+                effort: *effort_weight,
+                noise_gain: *noise_gain,
+                drift: *drift_weight,
+                acceleration: *absolute_acceleration_weight,
+                ground: *ground_filter,
+            }),
+            // a mu design has no drift, acceleration or ground-filter keys (config refuses them)
+            Kind::Mu {
+                sync,
+                alpha,
+                displacement_weight,
+                effort_weight,
+                noise_gain,
+                ..
+            } => Some(Weights {
+                sync: *sync,
+                alpha: *alpha,
+                displacement: *displacement_weight,
+                effort: *effort_weight,
+                noise_gain: *noise_gain,
+                drift: 0.0,
+                acceleration: 0.0,
+                ground: None,
+            }),
+            Kind::None | Kind::BenchmarkLqg { .. } => None,
+        }
+    }
+}
+
 /// The design model with compensated readings (the accelerometers less their direct feed of
 /// the forces, D22 = 0), that feed, the full building's model and z = C1 x + D12 u on it:
 /// `[w_d (I + alpha T) q (or w_d q); w_r drift ratios; w_a absolute accelerations; w_e u]`
@@ -335,35 +383,13 @@ fn benchmark_lqg(
 /// outputs, its ground input shaped by the ground filter and its effort rows by the roll-off.
 pub fn hinf_plant(exp: &GeneralExperiment, c: &Controller) -> Result<StateSpace, Error> {
     match &c.kind {
-        Kind::Hinf { rolloff, .. } => Ok(plant(exp, c, weights(c)?, *rolloff)?.1),
+        Kind::Hinf { rolloff, .. } => Ok(plant(exp, c, hinf_weights(c)?, *rolloff)?.1),
         _ => Err(err(c, "design plant", "not an `hinf` controller")),
     }
 }
 
-fn weights(c: &Controller) -> Result<Weights, Error> {
-    match &c.kind {
-        Kind::Hinf {
-            sync,
-            alpha,
-            displacement_weight,
-            effort_weight,
-            noise_gain,
-            drift_weight,
-            absolute_acceleration_weight,
-            ground_filter,
-            ..
-        } => Ok(Weights {
-            sync: *sync,
-            alpha: *alpha,
-            displacement: *displacement_weight,
-            effort: *effort_weight,
-            noise_gain: *noise_gain,
-            drift: *drift_weight,
-            acceleration: *absolute_acceleration_weight,
-            ground: *ground_filter,
-        }),
-        _ => Err(err(c, "design", "not an `hinf` controller")),
-    }
+fn hinf_weights(c: &Controller) -> Result<Weights, Error> {
+    Weights::of(&c.kind).ok_or_else(|| err(c, "design", "no H-infinity weights"))
 }
 
 fn plant(
@@ -397,7 +423,7 @@ fn hinf(
     synthesis: Synthesis,
     rolloff: Option<Rolloff>,
 ) -> Result<(Law, DesignInfo), Error> {
-    let (r, p) = plant(exp, c, weights(c)?, rolloff)?;
+    let (r, p) = plant(exp, c, hinf_weights(c)?, rolloff)?;
     let Regulated {
         model: m,
         feedthrough,
@@ -630,4 +656,50 @@ pub fn integrator_loop(
         DT,
         &opts,
     )?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weights_of_an_hinf_controller_are_its_fields_and_other_kinds_have_none() {
+        let kind = Kind::Hinf {
+            sync: true,
+            alpha: 0.3,
+            displacement_weight: 2.0,
+            effort_weight: 5.0,
+            noise_gain: 7.0,
+            synthesis: Synthesis::Sampled,
+            rolloff: None,
+            drift_weight: 11.0,
+            absolute_acceleration_weight: 13.0,
+            ground_filter: Some(GroundFilter {
+                hz: 1.5,
+                damping: 0.4,
+            }),
+        };
+        let w = Weights::of(&kind).unwrap();
+        assert!(w.sync);
+        assert_eq!(
+            (w.alpha, w.displacement, w.effort, w.noise_gain),
+            (0.3, 2.0, 5.0, 7.0)
+        );
+        assert_eq!((w.drift, w.acceleration), (11.0, 13.0));
+        assert_eq!(
+            w.ground,
+            Some(GroundFilter {
+                hz: 1.5,
+                damping: 0.4
+            })
+        );
+        assert!(Weights::of(&Kind::None).is_none());
+        let lqg = Kind::BenchmarkLqg {
+            q: 1.0,
+            r: 1.0,
+            sw: 1.0,
+            sv: 1.0,
+        };
+        assert!(Weights::of(&lqg).is_none());
+    }
 }

@@ -158,8 +158,8 @@ pub struct Weights {
 }
 
 impl Weights {
-    /// The regulated outputs' weights of an `hinf` or `mu` controller (the same fields in
-    /// both kinds); `None` for the kinds without them.
+    /// The regulated outputs' weights of an `hinf` or `mu` controller (a `mu` design has
+    /// no drift, acceleration or ground-filter rows); `None` for the kinds without them.
     pub fn of(kind: &Kind) -> Option<Weights> {
         match kind {
             Kind::Hinf {
@@ -182,7 +182,8 @@ impl Weights {
                 acceleration: *absolute_acceleration_weight,
                 ground: *ground_filter,
             }),
-            // a mu design has no drift, acceleration or ground-filter keys (config refuses them)
+            // the config refuses these keys on `mu`: its rows would have to move with its
+            // uncertain stiffness
             Kind::Mu {
                 sync,
                 alpha,
